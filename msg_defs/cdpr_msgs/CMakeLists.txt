@@ -1,0 +1,33 @@
+cmake_minimum_required(VERSION 3.16)
+project(cdpr_msgs NONE)
+
+# Only the C and C++ compilers of the typesupport libraries are needed.
+enable_language(C CXX)
+
+find_package(ament_cmake REQUIRED)
+find_package(rosidl_default_generators REQUIRED)
+find_package(std_msgs REQUIRED)
+find_package(geometry_msgs REQUIRED)
+
+# Workaround (ROS 2 Jazzy PyPI wheels): the imported *__rosidl_generator_py targets
+# of the message packages we depend on name the include directory of the wheel build
+# machine (/opt/python/cp311-cp311/include/python3.11), which does not exist here, and
+# CMake fails at generate time. Clear it; the Python include dirs come from
+# find_package(Python3) in rosidl_generator_py anyway.
+foreach(_dep std_msgs geometry_msgs builtin_interfaces)
+  if(TARGET ${_dep}::${_dep}__rosidl_generator_py)
+    set_target_properties(${_dep}::${_dep}__rosidl_generator_py
+      PROPERTIES INTERFACE_INCLUDE_DIRECTORIES "")
+  endif()
+endforeach()
+
+rosidl_generate_interfaces(${PROJECT_NAME}
+  "msg/WinchState.msg"
+  "msg/CableState.msg"
+  "msg/ConfigurationChange.msg"
+  "msg/SlackAlarm.msg"
+  DEPENDENCIES std_msgs geometry_msgs
+)
+
+ament_export_dependencies(rosidl_default_runtime)
+ament_package()

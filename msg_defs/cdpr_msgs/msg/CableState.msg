@@ -1,0 +1,58 @@
+# Certified verdict on which cables are taut over one time interval [t_start, t_end]
+# covered by the WinchState with the same sequence number.
+
+# Status values
+# All cables' states certified: the listed cables are taut with positive tension,
+# the others slack, and the pose box is certified.
+uint8 FEASIBLE=0
+# The verdict could not be certified (enclosures too wide); fields are best effort.
+uint8 UNCERTAIN=1
+# More cables are taut than the static model can resolve (tensions not unique).
+uint8 OVERCONSTRAINED=2
+# The certifier failed (numerical failure, time-out, internal error); see reason.
+uint8 FAILED=3
+# Certified that no taut-cable configuration is consistent with the data.
+uint8 UNFEASIBLE=4
+# No verdict because input data were missing or bad (dropped / out-of-order segments).
+uint8 GAP=5
+
+# stamp = t_start (simulated time); frame_id = "world".
+std_msgs/Header header
+
+# Sequence number of the WinchState this verdict certifies (unitless).
+uint64 sequence
+# Start of the certified time interval (s, simulated time).
+float64 t_start
+# End of the certified time interval (s, simulated time).
+float64 t_end
+
+# One of the status constants above.
+uint8 status
+# Human-readable explanation of the status (empty if FEASIBLE).
+string reason
+
+# Taut cables, 1-based cable numbers in increasing order.
+uint8[] taut_cables
+# Label of the configuration: the taut cable numbers concatenated, e.g. "345678".
+string configuration
+
+# Mid pose of the certified box (world frame): position of the platform frame origin (m)
+# and orientation of the platform frame in the world frame (unit quaternion).
+geometry_msgs/Pose pose
+# Half-widths of the certified box of the platform frame origin position (m, world frame axes).
+geometry_msgs/Vector3 position_half_width
+# Half-widths of the certified box of the 12 unknowns, the world coordinates of the
+# attachment points B1..B4 (m, world frame), ordered B1x, B1y, B1z, B2x, ..., B4z.
+float64[12] attachment_box_half_width
+
+# Lower / upper bounds of the cable tensions (N), one entry per cable in cable order;
+# 0 for slack cables.
+float64[] tension_lower
+float64[] tension_upper
+# Lower / upper bounds of the slack margin rho_i - |A_i B_i| (m), one entry per cable
+# in cable order (about 0 for taut cables, > 0 for slack ones).
+float64[] slack_margin_lower
+float64[] slack_margin_upper
+
+# Number of time sub-intervals of [t_start, t_end] the certifier used (unitless).
+uint32 subdivisions

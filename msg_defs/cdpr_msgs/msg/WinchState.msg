@@ -1,0 +1,36 @@
+# State of the winches (cable lengths and actuator velocities) at the start of one
+# control segment, plus the velocity command held over that segment.
+#
+# Actuator model, per cable i, over the segment time s in [0, segment_duration]
+# (s = 0 at segment_start), with first-order actuator time constant t_a:
+#   V(s)   = Vc + (V0 - Vc) * exp(-s / t_a)
+#   rho(s) = rho0 + V0 * s + (Vc - V0) * (s - t_a * (1 - exp(-s / t_a)))
+# where rho0 = length[i], V0 = actuator_velocity[i], Vc = commanded_velocity[i].
+# (Both follow from dV/ds = (Vc - V) / t_a, V(0) = V0, rho(0) = rho0, d rho/ds = V.)
+# All arrays have one entry per cable, in cable order (cable 1 first).
+
+# stamp = segment start time (simulated time, equal to segment_start); frame_id = "world".
+std_msgs/Header header
+
+# Sequence number of this segment (unitless, increases by 1 per segment, starts at 0).
+uint64 sequence
+
+# Segment start time (s, simulated time; equals header.stamp as float seconds).
+float64 segment_start
+# Segment duration (s); the model above holds for s in [0, segment_duration].
+float64 segment_duration
+# Actuator time constant t_a (s) of the first-order velocity response.
+float64 actuator_time_constant
+
+# Cable lengths rho_i at segment start (m; length between the winch exit point A_i,
+# fixed in the world frame, and the platform attachment point B_i).
+float64[] length
+# Actuator velocities V0_i = d rho_i / dt at segment start (m/s; positive = paying out).
+float64[] actuator_velocity
+# Commanded velocities Vc_i (m/s; positive = paying out), constant over the segment.
+float64[] commanded_velocity
+
+# Index of the outer (slower) control loop tick this segment belongs to (unitless).
+uint32 outer_tick
+# True if the outer control loop updated the command at the start of this segment.
+bool outer_update

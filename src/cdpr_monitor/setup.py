@@ -1,0 +1,46 @@
+"""ament_python package cdpr_monitor (built by colcon; see README "Build and test")."""
+
+from glob import glob
+import os
+
+from setuptools import find_packages, setup
+
+package_name = 'cdpr_monitor'
+here = os.path.dirname(os.path.abspath(__file__))
+
+
+def rel_glob(pattern):
+    """Files matching pattern, relative to this directory (setup.py runs from here)."""
+    return sorted(os.path.relpath(p, here) for p in glob(os.path.join(here, pattern))
+                  if os.path.isfile(p))
+
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test', 'test.*']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+        ('share/' + package_name + '/launch', rel_glob('launch/*.py')),
+        # parameter files: the package's own params/ and the repository's top-level params/
+        ('share/' + package_name + '/params',
+         rel_glob('params/*.yaml') + rel_glob('../../params/*.yaml')),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='cdpr_monitor maintainers',
+    maintainer_email='cdpr-monitor@example.com',
+    description='Certifies which cables of a cable-driven parallel robot are taut.',
+    license='Apache-2.0',
+    entry_points={
+        'console_scripts': [
+            'cdpr-monitor = cdpr_monitor.cli:main',
+            'winch_sim = cdpr_monitor.nodes.winch_sim:main',
+            'certifier = cdpr_monitor.nodes.certifier:main',
+            'recorder = cdpr_monitor.nodes.recorder:main',
+            'bringup = cdpr_monitor.nodes.bringup:main',
+            'analyze = cdpr_monitor.cli:analyze_main',
+        ],
+    },
+)
