@@ -1,0 +1,841 @@
+"""Loading and validation of the cdpr_monitor parameter files (YAML).
+
+Four kinds of files live in the ``params/`` folder (see :func:`default_params_dir`):
+
+* robot files (``robot:``): geometry and mass of a cable-driven parallel robot;
+* controller files (``controller:``): gains and sampling periods of the two-loop controller;
+* trajectory files (``trajectory:`` and ``initial_state:``): the desired trajectory and the
+  state of the robot at t = 0;
+* tracker files (``tracker:``): settings of the certified configuration tracker;
+
+plus case files (``case:``) that name one file of each kind (paths relative to the case file).
+
+Units are metres, kilograms, seconds, newtons and radians. The world frame has z up (REP 103);
+platform points are expressed in the platform frame. Cable numbers in the files are ONE-based
+(as in the paper); the loaded objects use ZERO-based indices.
+
+Every problem is reported as a :class:`ParamsError` whose message names the file and the key,
+e.g. ``robot.yaml: key 'robot.cables[3].exit_point': expected 3 numbers, got 2``. List indices in
+key names are zero-based (``cables[3]`` is cable 4). Unknown keys are rejected so that typos are
+never silently ignored; duplicate keys in a YAML mapping are rejected too.
+
+This module does not import rclpy.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import pathlib
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+from typing import Any, NoReturn
+
+import numpy as np
+import yaml
+
+__all__ = [
+    "Case",
+    "ControllerParams",
+    "InitialState",
+    "ParamsError",
+    "RobotParams",
+    "TrackerParams",
+    "TrajectoryParams",
+    "configuration_label",
+    "default_params_dir",
+    "load_case",
+    "load_controller",
+    "load_robot",
+    "load_tracker",
+    "load_trajectory",
+    "parse_configuration",
+]
+
+PathLike = str | os.PathLike[str]
+
+#: Environment variable that overrides the params folder.
+PARAMS_ENV_VAR = "CDPR_MONITOR_PARAMS"
+#: Name of the packaged default case file.
+DEFAULT_CASE_FILE = "paper_case.yaml"
+#: Minimal number of cables of a robot (6 degrees of freedom).
+MIN_CABLES = 6
+#: Relative tolerance of the coplanarity test of the reference points: rejected when
+#: |det(b2 - b1, b3 - b1, b4 - b1)| < COPLANAR_RTOL * scale^3 (scale: largest distance between
+#: them). 1e-6 would accept CoGiRo's b1, b3, b5, b7 (relative det 1.9e-4: b7 is 0.7 mm off the
+#: plane z = 0 of a 1 m platform), which are meant to be rejected; b1..b4 give 5.0e-2.
+COPLANAR_RTOL = 1e-3
+#: Relative tolerance of the "outer period is a multiple of inner period" test.
+PERIOD_RTOL = 1e-9
+#: Supported trajectory kinds and timing laws.
+TRAJECTORY_KINDS = ("circle",)
+TRAJECTORY_TIMINGS = ("constant_speed",)
+
+
+class ParamsError(ValueError):
+    """A parameter file is malformed; the message names the file and the key."""
+
+
+# --------------------------------------------------------------------------- dataclasses
+
+
+def _frozen(arr: np.ndarray) -> np.ndarray:
+    arr = np.array(arr, dtype=float)
+    arr.setflags(write=False)
+    return arr
+
+
+@dataclass(frozen=True, eq=False)
+class RobotParams:
+    """Geometry and mass of a cable-driven parallel robot (units: m, kg, s, N).
+
+    Attributes:
+        name: identifier of the robot.
+        source: citation of where the numbers come from.
+        exit_points: (m, 3) cable exit points A_i, m, world frame (read-only).
+        attachment_points: (m, 3) cable attachment points b_i, m, platform frame (read-only).
+        platform_mass: platform mass, kg (> 0).
+        centre_of_mass: (3,) platform centre of mass, m, platform frame (read-only).
+        gravity: (3,) gravity acceleration, m/s^2, world frame (read-only).
+        reference_indices: ZERO-based indices of the 4 cables whose (non-coplanar)
+            attachment points parametrise the platform pose.
+        tension_limits: (min, max) cable tension, N, or None (informative only).
+        home_position: (3,) home position of the platform frame origin, m, world frame
+            (orientation identity), or None.
+        path: the file the parameters were read from.
+    """
+
+    name: str
+    source: str
+    exit_points: np.ndarray
+    attachment_points: np.ndarray
+    platform_mass: float
+    centre_of_mass: np.ndarray
+    gravity: np.ndarray
+    reference_indices: tuple[int, int, int, int]
+    tension_limits: tuple[float, float] | None
+    home_position: np.ndarray | None
+    path: str
+
+    @property
+    def n_cables(self) -> int:
+        """Number of cables m."""
+        return int(self.exit_points.shape[0])
+
+
+@dataclass(frozen=True, eq=False)
+class ControllerParams:
+    """Two-loop controller of the paper (units: s).
+
+    Attributes:
+        gain: outer-loop proportional gain K, 1/s.
+        actuator_time_constant: first-order actuator time constant t_a, s.
+        outer_period: outer loop sampling period dt_h, s.
+        inner_period: inner loop sampling period dt_i, s.
+        inner_per_outer: the integer dt_h / dt_i (>= 2).
+        path: the file the parameters were read from.
+    """
+
+    gain: float
+    actuator_time_constant: float
+    outer_period: float
+    inner_period: float
+    inner_per_outer: int
+    path: str
+
+
+@dataclass(frozen=True, eq=False)
+class TrajectoryParams:
+    """Desired trajectory of the platform frame (units: m, s, rad; world frame).
+
+    Attributes:
+        kind: trajectory kind ("circle").
+        centre: (3,) circle centre, m, world frame; the circle lies in the horizontal plane
+            through it (read-only).
+        radius: circle radius, m (> 0).
+        duration: time of one full circle, s (> 0).
+        start_angle: azimuth at t = 0 about world z from world x, rad.
+        orientation_rpy: (3,) constant orientation, rad, roll-pitch-yaw about fixed x, y, z.
+        timing: time law ("constant_speed").
+        path: the file the parameters were read from.
+    """
+
+    kind: str
+    centre: np.ndarray
+    radius: float
+    duration: float
+    start_angle: float
+    orientation_rpy: np.ndarray
+    timing: str
+    path: str
+
+
+@dataclass(frozen=True, eq=False)
+class InitialState:
+    """State of the robot at t = 0.
+
+    Attributes:
+        configuration: ZERO-based sorted indices of the cables taut at t = 0.
+        extra_length: (m,) length added to each cable's inverse-kinematics length at t = 0, m
+            (zeros where not given; read-only).
+        actuator_velocity: (m,) actuator (cable length) velocities at t = 0, m/s (read-only).
+    """
+
+    configuration: tuple[int, ...]
+    extra_length: np.ndarray
+    actuator_velocity: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class TrackerParams:
+    """Settings of the certified configuration tracker.
+
+    Attributes:
+        epsilon: smallest time step of the adaptive halving, s (> 0).
+        max_subdivision_depth: maximal number of halvings of a time step (>= 1).
+        krawczyk_inflation: inflation factor around a point solution before the Krawczyk
+            test (>= 1, dimensionless).
+        batch_segments: number of time segments processed per batch (>= 1).
+        successor_probe: offset t_alpha after an event enclosure's upper bound where the
+            successor's feasibility is tested, s (>= 0; 0 => at the upper bound).
+        path: the file the parameters were read from.
+    """
+
+    epsilon: float
+    max_subdivision_depth: int
+    krawczyk_inflation: float
+    batch_segments: int
+    successor_probe: float
+    path: str
+
+
+@dataclass(frozen=True, eq=False)
+class Case:
+    """A full test case: robot, controller, trajectory with initial state, tracker settings."""
+
+    name: str
+    robot: RobotParams
+    controller: ControllerParams
+    trajectory: TrajectoryParams
+    initial_state: InitialState
+    tracker: TrackerParams
+    path: str
+
+
+# --------------------------------------------------------------------------- YAML reading
+
+
+class _StrictLoader(yaml.SafeLoader):
+    """SafeLoader that rejects duplicate keys in a mapping."""
+
+
+def _construct_mapping(
+    loader: _StrictLoader, node: yaml.MappingNode, deep: bool = False
+) -> dict:
+    loader.flatten_mapping(node)
+    result: dict[Any, Any] = {}
+    for key_node, value_node in node.value:
+        key = loader.construct_object(key_node, deep=deep)
+        if key in result:
+            raise yaml.constructor.ConstructorError(
+                None, None, f"duplicate key {key!r}", key_node.start_mark
+            )
+        result[key] = loader.construct_object(value_node, deep=deep)
+    return result
+
+
+_StrictLoader.add_constructor(
+    yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping
+)
+
+
+def _read_yaml(path: pathlib.Path) -> Any:
+    """Read a YAML file; errors name the file (and the line for syntax errors)."""
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
+        raise ParamsError(f"{path}: cannot read file: {reason}") from None
+    try:
+        return yaml.load(text, Loader=_StrictLoader)  # a SafeLoader subclass
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = (
+            f"line {mark.line + 1}, column {mark.column + 1}: "
+            if mark is not None
+            else ""
+        )
+        problem = getattr(exc, "problem", None) or str(exc)
+        raise ParamsError(f"{path}: {where}YAML syntax error: {problem}") from None
+
+
+# --------------------------------------------------------------------------- validation helpers
+
+
+class _Section:
+    """A YAML mapping with the file path and its dotted key, for error messages."""
+
+    def __init__(self, path: pathlib.Path, key: str, data: Any) -> None:
+        self.path = path
+        self.key = key
+        if not isinstance(data, Mapping):
+            self.fail(f"expected a mapping, got {_describe(data)}")
+        self.data: Mapping[Any, Any] = data
+
+    def sub(self, name: str) -> str:
+        return name if self.key == "<top level>" else f"{self.key}.{name}"
+
+    def fail(self, message: str, key: str | None = None) -> NoReturn:
+        raise ParamsError(f"{self.path}: key '{key or self.key}': {message}") from None
+
+    def check_keys(self, required: Iterable[str], optional: Iterable[str] = ()) -> None:
+        required = tuple(required)
+        allowed = set(required) | set(optional)
+        for k in self.data:
+            if k not in allowed:
+                self.fail(
+                    f"unknown key (allowed: {', '.join(sorted(allowed))})",
+                    self.sub(str(k)),
+                )
+        for k in required:
+            if k not in self.data:
+                self.fail("missing key", self.sub(k))
+
+    def has(self, name: str) -> bool:
+        return name in self.data and self.data[name] is not None
+
+    def get(self, name: str) -> Any:
+        return self.data[name]
+
+
+def _describe(value: Any) -> str:
+    if value is None:
+        return "nothing (null)"
+    if isinstance(value, str):
+        return f"string {value!r}"
+    return f"{type(value).__name__} {value!r}"
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+def _number(sec: _Section, name: str) -> float:
+    """A finite float at ``sec[name]``."""
+    return _as_number(sec, sec.sub(name), sec.get(name))
+
+
+def _as_number(sec: _Section, key: str, value: Any) -> float:
+    """``value`` (found at ``key``) as a finite float."""
+    if not _is_number(value):
+        hint = ""
+        if isinstance(value, str):
+            try:
+                float(value)
+                hint = " (YAML reads this as a string: write floats with a dot, e.g. 1.0e-10)"
+            except ValueError:
+                pass
+        sec.fail(f"expected a number, got {_describe(value)}{hint}", key)
+    result = float(value)
+    if not math.isfinite(result):
+        sec.fail(f"expected a finite number, got {result}", key)
+    return result
+
+
+def _positive(sec: _Section, name: str) -> float:
+    value = _number(sec, name)
+    if value <= 0.0:
+        sec.fail(f"expected a positive number, got {value}", sec.sub(name))
+    return value
+
+
+def _non_negative(sec: _Section, name: str) -> float:
+    value = _number(sec, name)
+    if value < 0.0:
+        sec.fail(f"expected a number >= 0, got {value}", sec.sub(name))
+    return value
+
+
+def _integer(sec: _Section, name: str, minimum: int) -> int:
+    value = sec.get(name)
+    if not isinstance(value, int) or isinstance(value, bool):
+        sec.fail(f"expected an integer, got {_describe(value)}", sec.sub(name))
+    if value < minimum:
+        sec.fail(f"expected an integer >= {minimum}, got {value}", sec.sub(name))
+    return int(value)
+
+
+def _string(sec: _Section, name: str) -> str:
+    value = sec.get(name)
+    if not isinstance(value, str) or not value.strip():
+        sec.fail(f"expected a non-empty string, got {_describe(value)}", sec.sub(name))
+    return value.strip()
+
+
+def _choice(sec: _Section, name: str, choices: tuple[str, ...]) -> str:
+    value = _string(sec, name)
+    if value not in choices:
+        sec.fail(
+            f"unsupported value {value!r} (supported: {', '.join(choices)})",
+            sec.sub(name),
+        )
+    return value
+
+
+def _vector(sec: _Section, name: str, size: int, *, what: str = "") -> np.ndarray:
+    """A list of ``size`` finite numbers at ``sec[name]``."""
+    key = sec.sub(name)
+    value = sec.get(name)
+    if not isinstance(value, list | tuple):
+        sec.fail(
+            f"expected a list of {size} numbers, got {_describe(value)}{what}", key
+        )
+    if len(value) != size:
+        sec.fail(f"expected {size} numbers, got {len(value)}{what}", key)
+    out = [_as_number(sec, f"{key}[{i}]", v) for i, v in enumerate(value)]
+    return _frozen(np.array(out))
+
+
+def _one_based_list(sec: _Section, name: str, n_cables: int) -> tuple[int, ...]:
+    """A list of distinct one-based cable numbers -> zero-based indices (file order)."""
+    key = sec.sub(name)
+    value = sec.get(name)
+    if not isinstance(value, list | tuple) or not value:
+        sec.fail(
+            f"expected a non-empty list of cable numbers, got {_describe(value)}", key
+        )
+    seen: list[int] = []
+    for i, v in enumerate(value):
+        if not isinstance(v, int) or isinstance(v, bool):
+            sec.fail(
+                f"expected a cable number (integer), got {_describe(v)}", f"{key}[{i}]"
+            )
+        if not 1 <= v <= n_cables:
+            sec.fail(
+                f"cable {v} does not exist (cables are 1..{n_cables})", f"{key}[{i}]"
+            )
+        if v - 1 in seen:
+            sec.fail(f"duplicate cable {v}", f"{key}[{i}]")
+        seen.append(v - 1)
+    return tuple(seen)
+
+
+def _top(
+    path: pathlib.Path,
+    data: Any,
+    required: tuple[str, ...],
+    optional: tuple[str, ...] = (),
+) -> _Section:
+    if data is None:
+        raise ParamsError(
+            f"{path}: key '{required[0]}': missing key (the file is empty)"
+        )
+    top = _Section(path, "<top level>", data)
+    top.check_keys(required, optional)
+    return top
+
+
+# --------------------------------------------------------------------------- robot
+
+_ROBOT_REQUIRED = (
+    "name",
+    "source",
+    "gravity",
+    "platform_mass",
+    "centre_of_mass",
+    "cables",
+)
+_ROBOT_OPTIONAL = ("reference_points", "tension_limits", "home_position")
+
+
+def load_robot(path: PathLike) -> RobotParams:
+    """Load a robot file (top key ``robot:``); see the module docstring for units and frames."""
+    path = pathlib.Path(path)
+    top = _top(path, _read_yaml(path), ("robot",))
+    sec = _Section(path, "robot", top.get("robot"))
+    sec.check_keys(_ROBOT_REQUIRED, _ROBOT_OPTIONAL)
+    exit_points, attachment_points = _cables(sec)
+    refs = (
+        _reference_points(sec, attachment_points)
+        if sec.has("reference_points")
+        else (0, 1, 2, 3)
+    )
+    if not sec.has("reference_points"):
+        _check_non_coplanar(sec, sec.sub("reference_points"), attachment_points, refs)
+    return RobotParams(
+        name=_string(sec, "name"),
+        source=_string(sec, "source"),
+        exit_points=exit_points,
+        attachment_points=attachment_points,
+        platform_mass=_positive(sec, "platform_mass"),
+        centre_of_mass=_vector(sec, "centre_of_mass", 3),
+        gravity=_vector(sec, "gravity", 3),
+        reference_indices=refs,
+        tension_limits=_tension_limits(sec) if sec.has("tension_limits") else None,
+        home_position=_vector(sec, "home_position", 3)
+        if sec.has("home_position")
+        else None,
+        path=str(path),
+    )
+
+
+def _cables(sec: _Section) -> tuple[np.ndarray, np.ndarray]:
+    key = sec.sub("cables")
+    cables = sec.get("cables")
+    if not isinstance(cables, list):
+        sec.fail(f"expected a list of cables, got {_describe(cables)}", key)
+    if len(cables) < MIN_CABLES:
+        sec.fail(f"expected at least {MIN_CABLES} cables, got {len(cables)}", key)
+    exits, attachments = [], []
+    for i, cable in enumerate(cables):
+        csec = _Section(sec.path, f"{key}[{i}]", cable)
+        csec.check_keys(("exit_point", "attachment_point"))
+        what = f" (cable {i + 1})"
+        exits.append(_vector(csec, "exit_point", 3, what=what))
+        attachments.append(_vector(csec, "attachment_point", 3, what=what))
+    return _frozen(np.vstack(exits)), _frozen(np.vstack(attachments))
+
+
+def _reference_points(
+    sec: _Section, attachment_points: np.ndarray
+) -> tuple[int, int, int, int]:
+    key = sec.sub("reference_points")
+    value = sec.get("reference_points")
+    if not isinstance(value, list | tuple) or len(value) != 4:
+        n = len(value) if isinstance(value, list | tuple) else _describe(value)
+        sec.fail(f"expected 4 cable numbers, got {n}", key)
+    refs = _one_based_list(sec, "reference_points", attachment_points.shape[0])
+    _check_non_coplanar(sec, key, attachment_points, refs)
+    return (refs[0], refs[1], refs[2], refs[3])
+
+
+def _check_non_coplanar(
+    sec: _Section, key: str, attachment_points: np.ndarray, refs: tuple[int, ...]
+) -> None:
+    """Reject coinciding or (nearly) coplanar reference attachment points."""
+    pts = attachment_points[list(refs)]
+    labels = [r + 1 for r in refs]
+    for i in range(4):
+        for j in range(i + 1, 4):
+            if np.allclose(pts[i], pts[j], rtol=0.0, atol=1e-12):
+                sec.fail(
+                    f"reference points of cables {labels[i]} and {labels[j]} coincide "
+                    "(duplicate attachment points)",
+                    key,
+                )
+    edges = pts[1:] - pts[0]
+    scale = float(np.max(np.linalg.norm(pts[:, None, :] - pts[None, :, :], axis=-1)))
+    det = float(np.linalg.det(edges))
+    if abs(det) < COPLANAR_RTOL * scale**3:
+        sec.fail(
+            f"attachment points of cables {labels} are (nearly) coplanar "
+            f"(|det| = {abs(det):.3g} < {COPLANAR_RTOL:g} * {scale:.3g}^3); "
+            "the pose parametrisation needs 4 non-coplanar points",
+            key,
+        )
+
+
+def _tension_limits(sec: _Section) -> tuple[float, float]:
+    lo, hi = (float(v) for v in _vector(sec, "tension_limits", 2))
+    if lo < 0.0 or hi <= lo:
+        sec.fail(
+            f"expected [min, max] with 0 <= min < max, got [{lo}, {hi}]",
+            sec.sub("tension_limits"),
+        )
+    return lo, hi
+
+
+# --------------------------------------------------------------------------- controller
+
+
+def load_controller(path: PathLike) -> ControllerParams:
+    """Load a controller file (top key ``controller:``; units s and 1/s)."""
+    path = pathlib.Path(path)
+    top = _top(path, _read_yaml(path), ("controller",))
+    sec = _Section(path, "controller", top.get("controller"))
+    sec.check_keys(("gain", "actuator_time_constant", "outer_period", "inner_period"))
+    gain = _positive(sec, "gain")
+    t_a = _positive(sec, "actuator_time_constant")
+    dt_h = _positive(sec, "outer_period")
+    dt_i = _positive(sec, "inner_period")
+    if dt_i >= dt_h:
+        sec.fail(
+            f"inner period {dt_i} s must be smaller than outer_period {dt_h} s",
+            sec.sub("inner_period"),
+        )
+    ratio = dt_h / dt_i
+    n = round(ratio)
+    if abs(ratio - n) > PERIOD_RTOL * ratio:
+        sec.fail(
+            f"outer period {dt_h} s is not an integer multiple of inner_period {dt_i} s "
+            f"(ratio {ratio:.12g})",
+            sec.sub("outer_period"),
+        )
+    return ControllerParams(gain, t_a, dt_h, dt_i, int(n), str(path))
+
+
+# --------------------------------------------------------------------------- trajectory
+
+_TRAJ_REQUIRED = ("kind", "centre", "radius", "duration")
+_TRAJ_OPTIONAL = ("start_angle", "orientation_rpy", "timing")
+
+
+def load_trajectory(
+    path: PathLike, n_cables: int
+) -> tuple[TrajectoryParams, InitialState]:
+    """Load a trajectory file (``trajectory:`` and ``initial_state:``).
+
+    ``n_cables`` is the number of cables of the robot, used to validate the initial state.
+    Optional keys: ``start_angle`` (default 0 rad), ``orientation_rpy`` (default zeros),
+    ``timing`` (default constant_speed), ``initial_state.extra_length`` (default none),
+    ``initial_state.actuator_velocity`` (default 0 m/s).
+    """
+    path = pathlib.Path(path)
+    top = _top(path, _read_yaml(path), ("trajectory", "initial_state"))
+    traj = _trajectory(_Section(path, "trajectory", top.get("trajectory")))
+    state = _initial_state(
+        _Section(path, "initial_state", top.get("initial_state")), n_cables
+    )
+    return traj, state
+
+
+def _trajectory(sec: _Section) -> TrajectoryParams:
+    sec.check_keys(_TRAJ_REQUIRED, _TRAJ_OPTIONAL)
+    return TrajectoryParams(
+        kind=_choice(sec, "kind", TRAJECTORY_KINDS),
+        centre=_vector(sec, "centre", 3),
+        radius=_positive(sec, "radius"),
+        duration=_positive(sec, "duration"),
+        start_angle=_number(sec, "start_angle") if sec.has("start_angle") else 0.0,
+        orientation_rpy=(
+            _vector(sec, "orientation_rpy", 3)
+            if sec.has("orientation_rpy")
+            else _frozen(np.zeros(3))
+        ),
+        timing=_choice(sec, "timing", TRAJECTORY_TIMINGS)
+        if sec.has("timing")
+        else "constant_speed",
+        path=str(sec.path),
+    )
+
+
+def _initial_state(sec: _Section, n_cables: int) -> InitialState:
+    sec.check_keys(("configuration",), ("extra_length", "actuator_velocity"))
+    configuration = tuple(sorted(_one_based_list(sec, "configuration", n_cables)))
+    extra = (
+        _extra_length(sec, n_cables)
+        if sec.has("extra_length")
+        else _frozen(np.zeros(n_cables))
+    )
+    velocity = (
+        _actuator_velocity(sec, n_cables)
+        if sec.has("actuator_velocity")
+        else _frozen(np.zeros(n_cables))
+    )
+    return InitialState(configuration, extra, velocity)
+
+
+def _extra_length(sec: _Section, n_cables: int) -> np.ndarray:
+    key = sec.sub("extra_length")
+    value = sec.get("extra_length")
+    if not isinstance(value, Mapping):
+        sec.fail(
+            f"expected a mapping cable number -> metres, got {_describe(value)}", key
+        )
+    out = np.zeros(n_cables)
+    for cable, length in value.items():
+        ckey = f"{key}.{cable}"
+        if not isinstance(cable, int) or isinstance(cable, bool):
+            sec.fail(
+                f"expected a cable number (integer) as key, got {_describe(cable)}",
+                ckey,
+            )
+        if not 1 <= cable <= n_cables:
+            sec.fail(f"cable {cable} does not exist (cables are 1..{n_cables})", ckey)
+        out[cable - 1] = _as_number(sec, ckey, length)
+    return _frozen(out)
+
+
+def _actuator_velocity(sec: _Section, n_cables: int) -> np.ndarray:
+    value = sec.get("actuator_velocity")
+    if isinstance(value, list | tuple):
+        return _vector(
+            sec,
+            "actuator_velocity",
+            n_cables,
+            what=f" (one per cable, {n_cables} cables)",
+        )
+    return _frozen(np.full(n_cables, _number(sec, "actuator_velocity")))
+
+
+# --------------------------------------------------------------------------- tracker
+
+_TRACKER_DEFAULTS: dict[str, float | int] = {
+    "epsilon": 1.0e-10,
+    "max_subdivision_depth": 40,
+    "krawczyk_inflation": 2.0,
+    "batch_segments": 1,
+    "successor_probe": 0.0,
+}
+
+
+def load_tracker(path: PathLike) -> TrackerParams:
+    """Load a tracker file (top key ``tracker:``); missing keys take their defaults."""
+    path = pathlib.Path(path)
+    top = _top(path, _read_yaml(path), ("tracker",))
+    raw = top.get("tracker")
+    sec = _Section(path, "tracker", {} if raw is None else raw)
+    sec.check_keys((), tuple(_TRACKER_DEFAULTS))
+    sec = _Section(
+        path,
+        "tracker",
+        {**_TRACKER_DEFAULTS, **{k: v for k, v in sec.data.items() if v is not None}},
+    )
+    inflation = _number(sec, "krawczyk_inflation")
+    if inflation < 1.0:
+        sec.fail(
+            f"expected a number >= 1, got {inflation}", sec.sub("krawczyk_inflation")
+        )
+    return TrackerParams(
+        epsilon=_positive(sec, "epsilon"),
+        max_subdivision_depth=_integer(sec, "max_subdivision_depth", 1),
+        krawczyk_inflation=inflation,
+        batch_segments=_integer(sec, "batch_segments", 1),
+        successor_probe=_non_negative(sec, "successor_probe"),
+        path=str(path),
+    )
+
+
+# --------------------------------------------------------------------------- case
+
+
+def load_case(path: PathLike | None = None) -> Case:
+    """Load a case file; ``None`` loads the packaged default ``params/paper_case.yaml``.
+
+    The robot, controller, trajectory and tracker paths are relative to the case file's folder
+    (absolute paths are used as they are).
+    """
+    path = (
+        pathlib.Path(path)
+        if path is not None
+        else default_params_dir() / DEFAULT_CASE_FILE
+    )
+    top = _top(path, _read_yaml(path), ("case",))
+    sec = _Section(path, "case", top.get("case"))
+    sec.check_keys(("name", "robot", "controller", "trajectory", "tracker"))
+    name = _string(sec, "name")
+    files = {
+        k: _case_file(sec, k) for k in ("robot", "controller", "trajectory", "tracker")
+    }
+    robot = load_robot(files["robot"])
+    trajectory, initial_state = load_trajectory(files["trajectory"], robot.n_cables)
+    return Case(
+        name=name,
+        robot=robot,
+        controller=load_controller(files["controller"]),
+        trajectory=trajectory,
+        initial_state=initial_state,
+        tracker=load_tracker(files["tracker"]),
+        path=str(path),
+    )
+
+
+def _case_file(sec: _Section, name: str) -> pathlib.Path:
+    target = sec.path.parent / _string(sec, name)
+    if not target.is_file():
+        sec.fail(f"file not found: {target}", sec.sub(name))
+    return target
+
+
+def default_params_dir() -> pathlib.Path:
+    """The params/ folder.
+
+    Looked up in this order: the environment variable ``CDPR_MONITOR_PARAMS``; the repository's
+    ``params/`` relative to this file (``src/cdpr_monitor/cdpr_monitor/params.py`` ->
+    ``../../../params``); the installed ``share/cdpr_monitor/params`` found with
+    ament_index_python (if importable).
+    """
+    env = os.environ.get(PARAMS_ENV_VAR)
+    if env:
+        folder = pathlib.Path(env)
+        if not folder.is_dir():
+            raise ParamsError(f"{PARAMS_ENV_VAR}={env}: not a folder")
+        return folder
+    repo = pathlib.Path(__file__).resolve().parents[3] / "params"
+    if repo.is_dir():
+        return repo
+    share = _ament_share_params()
+    if share is not None:
+        return share
+    raise ParamsError(
+        f"cannot find the params folder: set {PARAMS_ENV_VAR}, or run from the repository, "
+        "or install the cdpr_monitor package"
+    )
+
+
+def _ament_share_params() -> pathlib.Path | None:
+    try:
+        from ament_index_python.packages import get_package_share_directory
+    except ImportError:
+        return None
+    try:
+        folder = pathlib.Path(get_package_share_directory("cdpr_monitor")) / "params"
+    except (LookupError, ValueError, OSError):
+        return None
+    return folder if folder.is_dir() else None
+
+
+# --------------------------------------------------------------------------- labels
+
+
+def configuration_label(indices: Iterable[int], n_cables: int | None = None) -> str:
+    """The paper's label of a cable configuration, from ZERO-based indices.
+
+    Example: ``(2, 3, 4, 5, 6, 7) -> "345678"``. The one-based numbers are sorted. For robots
+    with 10 or more cables (``n_cables >= 10``, or, when ``n_cables`` is None, when a number
+    is >= 10) they are joined with ",": ``(0, 1, 9, 10) -> "1,2,10,11"``.
+    """
+    numbers = sorted(int(i) + 1 for i in indices)
+    wide = (n_cables is not None and n_cables >= 10) or any(n >= 10 for n in numbers)
+    return ("," if wide else "").join(str(n) for n in numbers)
+
+
+def parse_configuration(
+    label_or_list: str | Iterable[int], n_cables: int
+) -> tuple[int, ...]:
+    """ZERO-based sorted indices of a configuration given as a label or a list.
+
+    A label is the paper's string of one-based cable numbers ("345678"; for ``n_cables >= 10``
+    or any label containing "," the numbers are separated by ","). A list holds one-based
+    cable numbers. Raises :class:`ParamsError` on unknown or duplicate cables.
+    """
+    numbers = _label_numbers(label_or_list, n_cables)
+    seen: set[int] = set()
+    for n in numbers:
+        if not 1 <= n <= n_cables:
+            raise ParamsError(
+                f"configuration {label_or_list!r}: cable {n} does not exist (1..{n_cables})"
+            )
+        if n in seen:
+            raise ParamsError(f"configuration {label_or_list!r}: duplicate cable {n}")
+        seen.add(n)
+    return tuple(sorted(n - 1 for n in numbers))
+
+
+def _label_numbers(label_or_list: str | Iterable[int], n_cables: int) -> list[int]:
+    if isinstance(label_or_list, str):
+        text = label_or_list.strip()
+        parts = text.split(",") if ("," in text or n_cables >= 10) else list(text)
+        try:
+            return [int(p) for p in parts]
+        except ValueError:
+            raise ParamsError(
+                f"configuration {label_or_list!r}: not a cable label"
+            ) from None
+    numbers = list(label_or_list)
+    for n in numbers:
+        if not _is_number(n) or int(n) != n:
+            raise ParamsError(
+                f"configuration {label_or_list!r}: {n!r} is not a cable number"
+            )
+    return [int(n) for n in numbers]

@@ -1,0 +1,3 @@
+# expect: tracker | tracker.epsilon | positive
+tracker:
+  epsilon: 0.0
