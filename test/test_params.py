@@ -10,6 +10,8 @@ from typing import Any
 import numpy as np
 import pytest
 import yaml
+
+from cdpr_monitor import params as P
 from cdpr_monitor.params import (
     ParamsError,
     configuration_label,
@@ -20,8 +22,6 @@ from cdpr_monitor.params import (
     load_trajectory,
     parse_configuration,
 )
-
-from cdpr_monitor import params as P
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
 PARAMS = REPO / "params"
@@ -130,9 +130,7 @@ def test_paper_case_default() -> None:
     assert load_case(PARAMS / "paper_case.yaml").name == case.name
 
 
-def test_default_params_dir_env(
-    tmp_path: pathlib.Path, monkeypatch: pytest.MonkeyPatch
-) -> None:
+def test_default_params_dir_env(tmp_path: pathlib.Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.delenv(P.PARAMS_ENV_VAR, raising=False)
     assert P.default_params_dir().resolve() == PARAMS.resolve()
     monkeypatch.setenv(P.PARAMS_ENV_VAR, str(tmp_path))
@@ -226,9 +224,7 @@ def _load_any(kind: str, path: pathlib.Path) -> Any:
 def test_bad_param_files(path: pathlib.Path) -> None:
     header = path.read_text().splitlines()[0]
     assert header.startswith("# expect:"), path
-    kind, key, text = (
-        part.strip() for part in header.removeprefix("# expect:").split("|")
-    )
+    kind, key, text = (part.strip() for part in header.removeprefix("# expect:").split("|"))
     with pytest.raises(ParamsError) as info:
         _load_any(kind, path)
     message = str(info.value)
@@ -326,17 +322,13 @@ def test_bad_robot(
 def test_robot_fewer_than_6_cables(tmp_path: pathlib.Path) -> None:
     data = _good("cogiro.yaml")
     data["robot"]["cables"] = data["robot"]["cables"][:5]
-    with pytest.raises(
-        ParamsError, match=r"bad\.yaml: key 'robot\.cables': expected at least 6"
-    ):
+    with pytest.raises(ParamsError, match=r"bad\.yaml: key 'robot\.cables': expected at least 6"):
         load_robot(_write(tmp_path, "bad.yaml", data))
 
 
 def test_robot_duplicate_attachment_points(tmp_path: pathlib.Path) -> None:
     data = _good("cogiro.yaml")
-    data["robot"]["cables"][1]["attachment_point"] = data["robot"]["cables"][0][
-        "attachment_point"
-    ]
+    data["robot"]["cables"][1]["attachment_point"] = data["robot"]["cables"][0]["attachment_point"]
     with pytest.raises(ParamsError, match="coincide") as info:
         load_robot(_write(tmp_path, "dup.yaml", data))
     assert "robot.reference_points" in str(info.value)
@@ -374,9 +366,7 @@ CONTROLLER_CASES = [
 ]
 
 
-@pytest.mark.parametrize(
-    ("key", "value", "expect_key", "expect_text"), CONTROLLER_CASES
-)
+@pytest.mark.parametrize(("key", "value", "expect_key", "expect_text"), CONTROLLER_CASES)
 def test_bad_controller(
     tmp_path: pathlib.Path, key: str, value: Any, expect_key: str, expect_text: str
 ) -> None:
@@ -385,11 +375,7 @@ def test_bad_controller(
     with pytest.raises(ParamsError) as info:
         load_controller(_write(tmp_path, "ctl.yaml", data))
     message = str(info.value)
-    assert (
-        "ctl.yaml" in message
-        and f"'{expect_key}'" in message
-        and expect_text in message
-    )
+    assert "ctl.yaml" in message and f"'{expect_key}'" in message and expect_text in message
 
 
 def test_controller_multiple_tolerance(tmp_path: pathlib.Path) -> None:
@@ -454,9 +440,7 @@ TRAJECTORY_CASES = [
 ]
 
 
-@pytest.mark.parametrize(
-    ("key", "value", "expect_key", "expect_text"), TRAJECTORY_CASES
-)
+@pytest.mark.parametrize(("key", "value", "expect_key", "expect_text"), TRAJECTORY_CASES)
 def test_bad_trajectory(
     tmp_path: pathlib.Path, key: str, value: Any, expect_key: str, expect_text: str
 ) -> None:
@@ -496,11 +480,7 @@ def test_bad_tracker(
     with pytest.raises(ParamsError) as info:
         load_tracker(_write(tmp_path, "trk.yaml", data))
     message = str(info.value)
-    assert (
-        "trk.yaml" in message
-        and f"'{expect_key}'" in message
-        and expect_text in message
-    )
+    assert "trk.yaml" in message and f"'{expect_key}'" in message and expect_text in message
 
 
 def test_bad_case(tmp_path: pathlib.Path) -> None:
@@ -513,9 +493,7 @@ def test_bad_case(tmp_path: pathlib.Path) -> None:
         (tmp_path / name).write_text((PARAMS / name).read_text())
     data = _good("paper_case.yaml")
     data["case"]["tracker"] = "nothere.yaml"
-    with pytest.raises(
-        ParamsError, match=r"case\.yaml: key 'case\.tracker': file not found"
-    ):
+    with pytest.raises(ParamsError, match=r"case\.yaml: key 'case\.tracker': file not found"):
         load_case(_write(tmp_path, "case.yaml", data))
     data = _good("paper_case.yaml")
     data["case"]["robots"] = "cogiro.yaml"
@@ -552,9 +530,7 @@ def test_configuration_label() -> None:
 def test_configuration_round_trip(label: str, n_cables: int) -> None:
     indices = parse_configuration(label, n_cables)
     assert configuration_label(indices, n_cables) == label
-    assert (
-        parse_configuration(configuration_label(indices, n_cables), n_cables) == indices
-    )
+    assert parse_configuration(configuration_label(indices, n_cables), n_cables) == indices
     numbers = [i + 1 for i in indices]
     assert parse_configuration(numbers, n_cables) == indices
 

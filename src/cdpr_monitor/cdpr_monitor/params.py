@@ -229,9 +229,7 @@ class _StrictLoader(yaml.SafeLoader):
     """SafeLoader that rejects duplicate keys in a mapping."""
 
 
-def _construct_mapping(
-    loader: _StrictLoader, node: yaml.MappingNode, deep: bool = False
-) -> dict:
+def _construct_mapping(loader: _StrictLoader, node: yaml.MappingNode, deep: bool = False) -> dict:
     loader.flatten_mapping(node)
     result: dict[Any, Any] = {}
     for key_node, value_node in node.value:
@@ -244,9 +242,7 @@ def _construct_mapping(
     return result
 
 
-_StrictLoader.add_constructor(
-    yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping
-)
+_StrictLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
 
 
 def _read_yaml(path: pathlib.Path) -> Any:
@@ -260,11 +256,7 @@ def _read_yaml(path: pathlib.Path) -> Any:
         return yaml.load(text, Loader=_StrictLoader)  # a SafeLoader subclass
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
-        where = (
-            f"line {mark.line + 1}, column {mark.column + 1}: "
-            if mark is not None
-            else ""
-        )
+        where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""
         problem = getattr(exc, "problem", None) or str(exc)
         raise ParamsError(f"{path}: {where}YAML syntax error: {problem}") from None
 
@@ -387,9 +379,7 @@ def _vector(sec: _Section, name: str, size: int, *, what: str = "") -> np.ndarra
     key = sec.sub(name)
     value = sec.get(name)
     if not isinstance(value, list | tuple):
-        sec.fail(
-            f"expected a list of {size} numbers, got {_describe(value)}{what}", key
-        )
+        sec.fail(f"expected a list of {size} numbers, got {_describe(value)}{what}", key)
     if len(value) != size:
         sec.fail(f"expected {size} numbers, got {len(value)}{what}", key)
     out = [_as_number(sec, f"{key}[{i}]", v) for i, v in enumerate(value)]
@@ -401,19 +391,13 @@ def _one_based_list(sec: _Section, name: str, n_cables: int) -> tuple[int, ...]:
     key = sec.sub(name)
     value = sec.get(name)
     if not isinstance(value, list | tuple) or not value:
-        sec.fail(
-            f"expected a non-empty list of cable numbers, got {_describe(value)}", key
-        )
+        sec.fail(f"expected a non-empty list of cable numbers, got {_describe(value)}", key)
     seen: list[int] = []
     for i, v in enumerate(value):
         if not isinstance(v, int) or isinstance(v, bool):
-            sec.fail(
-                f"expected a cable number (integer), got {_describe(v)}", f"{key}[{i}]"
-            )
+            sec.fail(f"expected a cable number (integer), got {_describe(v)}", f"{key}[{i}]")
         if not 1 <= v <= n_cables:
-            sec.fail(
-                f"cable {v} does not exist (cables are 1..{n_cables})", f"{key}[{i}]"
-            )
+            sec.fail(f"cable {v} does not exist (cables are 1..{n_cables})", f"{key}[{i}]")
         if v - 1 in seen:
             sec.fail(f"duplicate cable {v}", f"{key}[{i}]")
         seen.append(v - 1)
@@ -427,9 +411,7 @@ def _top(
     optional: tuple[str, ...] = (),
 ) -> _Section:
     if data is None:
-        raise ParamsError(
-            f"{path}: key '{required[0]}': missing key (the file is empty)"
-        )
+        raise ParamsError(f"{path}: key '{required[0]}': missing key (the file is empty)")
     top = _Section(path, "<top level>", data)
     top.check_keys(required, optional)
     return top
@@ -456,9 +438,7 @@ def load_robot(path: PathLike) -> RobotParams:
     sec.check_keys(_ROBOT_REQUIRED, _ROBOT_OPTIONAL)
     exit_points, attachment_points = _cables(sec)
     refs = (
-        _reference_points(sec, attachment_points)
-        if sec.has("reference_points")
-        else (0, 1, 2, 3)
+        _reference_points(sec, attachment_points) if sec.has("reference_points") else (0, 1, 2, 3)
     )
     if not sec.has("reference_points"):
         _check_non_coplanar(sec, sec.sub("reference_points"), attachment_points, refs)
@@ -472,9 +452,7 @@ def load_robot(path: PathLike) -> RobotParams:
         gravity=_vector(sec, "gravity", 3),
         reference_indices=refs,
         tension_limits=_tension_limits(sec) if sec.has("tension_limits") else None,
-        home_position=_vector(sec, "home_position", 3)
-        if sec.has("home_position")
-        else None,
+        home_position=_vector(sec, "home_position", 3) if sec.has("home_position") else None,
         path=str(path),
     )
 
@@ -496,9 +474,7 @@ def _cables(sec: _Section) -> tuple[np.ndarray, np.ndarray]:
     return _frozen(np.vstack(exits)), _frozen(np.vstack(attachments))
 
 
-def _reference_points(
-    sec: _Section, attachment_points: np.ndarray
-) -> tuple[int, int, int, int]:
+def _reference_points(sec: _Section, attachment_points: np.ndarray) -> tuple[int, int, int, int]:
     key = sec.sub("reference_points")
     value = sec.get("reference_points")
     if not isinstance(value, list | tuple) or len(value) != 4:
@@ -580,9 +556,7 @@ _TRAJ_REQUIRED = ("kind", "centre", "radius", "duration")
 _TRAJ_OPTIONAL = ("start_angle", "orientation_rpy", "timing")
 
 
-def load_trajectory(
-    path: PathLike, n_cables: int
-) -> tuple[TrajectoryParams, InitialState]:
+def load_trajectory(path: PathLike, n_cables: int) -> tuple[TrajectoryParams, InitialState]:
     """Load a trajectory file (``trajectory:`` and ``initial_state:``).
 
     ``n_cables`` is the number of cables of the robot, used to validate the initial state.
@@ -593,9 +567,7 @@ def load_trajectory(
     path = pathlib.Path(path)
     top = _top(path, _read_yaml(path), ("trajectory", "initial_state"))
     traj = _trajectory(_Section(path, "trajectory", top.get("trajectory")))
-    state = _initial_state(
-        _Section(path, "initial_state", top.get("initial_state")), n_cables
-    )
+    state = _initial_state(_Section(path, "initial_state", top.get("initial_state")), n_cables)
     return traj, state
 
 
@@ -622,11 +594,7 @@ def _trajectory(sec: _Section) -> TrajectoryParams:
 def _initial_state(sec: _Section, n_cables: int) -> InitialState:
     sec.check_keys(("configuration",), ("extra_length", "actuator_velocity"))
     configuration = tuple(sorted(_one_based_list(sec, "configuration", n_cables)))
-    extra = (
-        _extra_length(sec, n_cables)
-        if sec.has("extra_length")
-        else _frozen(np.zeros(n_cables))
-    )
+    extra = _extra_length(sec, n_cables) if sec.has("extra_length") else _frozen(np.zeros(n_cables))
     velocity = (
         _actuator_velocity(sec, n_cables)
         if sec.has("actuator_velocity")
@@ -639,9 +607,7 @@ def _extra_length(sec: _Section, n_cables: int) -> np.ndarray:
     key = sec.sub("extra_length")
     value = sec.get("extra_length")
     if not isinstance(value, Mapping):
-        sec.fail(
-            f"expected a mapping cable number -> metres, got {_describe(value)}", key
-        )
+        sec.fail(f"expected a mapping cable number -> metres, got {_describe(value)}", key)
     out = np.zeros(n_cables)
     for cable, length in value.items():
         ckey = f"{key}.{cable}"
@@ -693,9 +659,7 @@ def load_tracker(path: PathLike) -> TrackerParams:
     )
     inflation = _number(sec, "krawczyk_inflation")
     if inflation < 1.0:
-        sec.fail(
-            f"expected a number >= 1, got {inflation}", sec.sub("krawczyk_inflation")
-        )
+        sec.fail(f"expected a number >= 1, got {inflation}", sec.sub("krawczyk_inflation"))
     return TrackerParams(
         epsilon=_positive(sec, "epsilon"),
         max_subdivision_depth=_integer(sec, "max_subdivision_depth", 1),
@@ -715,18 +679,12 @@ def load_case(path: PathLike | None = None) -> Case:
     The robot, controller, trajectory and tracker paths are relative to the case file's folder
     (absolute paths are used as they are).
     """
-    path = (
-        pathlib.Path(path)
-        if path is not None
-        else default_params_dir() / DEFAULT_CASE_FILE
-    )
+    path = pathlib.Path(path) if path is not None else default_params_dir() / DEFAULT_CASE_FILE
     top = _top(path, _read_yaml(path), ("case",))
     sec = _Section(path, "case", top.get("case"))
     sec.check_keys(("name", "robot", "controller", "trajectory", "tracker"))
     name = _string(sec, "name")
-    files = {
-        k: _case_file(sec, k) for k in ("robot", "controller", "trajectory", "tracker")
-    }
+    files = {k: _case_file(sec, k) for k in ("robot", "controller", "trajectory", "tracker")}
     robot = load_robot(files["robot"])
     trajectory, initial_state = load_trajectory(files["trajectory"], robot.n_cables)
     return Case(
@@ -800,9 +758,7 @@ def configuration_label(indices: Iterable[int], n_cables: int | None = None) -> 
     return ("," if wide else "").join(str(n) for n in numbers)
 
 
-def parse_configuration(
-    label_or_list: str | Iterable[int], n_cables: int
-) -> tuple[int, ...]:
+def parse_configuration(label_or_list: str | Iterable[int], n_cables: int) -> tuple[int, ...]:
     """ZERO-based sorted indices of a configuration given as a label or a list.
 
     A label is the paper's string of one-based cable numbers ("345678"; for ``n_cables >= 10``
@@ -829,13 +785,9 @@ def _label_numbers(label_or_list: str | Iterable[int], n_cables: int) -> list[in
         try:
             return [int(p) for p in parts]
         except ValueError:
-            raise ParamsError(
-                f"configuration {label_or_list!r}: not a cable label"
-            ) from None
+            raise ParamsError(f"configuration {label_or_list!r}: not a cable label") from None
     numbers = list(label_or_list)
     for n in numbers:
         if not _is_number(n) or int(n) != n:
-            raise ParamsError(
-                f"configuration {label_or_list!r}: {n!r} is not a cable number"
-            )
+            raise ParamsError(f"configuration {label_or_list!r}: {n!r} is not a cable number")
     return [int(n) for n in numbers]
