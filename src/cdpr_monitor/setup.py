@@ -1,7 +1,7 @@
 """ament_python package cdpr_monitor (built by colcon; see README "Build and test")."""
 
-from glob import glob
 import os
+from glob import glob
 
 from setuptools import find_packages, setup
 

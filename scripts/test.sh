@@ -1,0 +1,54 @@
+#!/usr/bin/env bash
+# Build (scripts/setup.sh) and run the whole test suite against the built install:
+# pytest on test/ (and src/cdpr_monitor/test if present), then `ruff check` on src and test.
+# Exits non-zero if setup, any test or the lint fails, or if pytest collected no test.
+# Extra arguments go to pytest (e.g. scripts/test.sh -k msgs -x).
+set -euo pipefail
+
+REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$REPO"
+
+t0=$(date +%s.%N)
+"$REPO/scripts/setup.sh"
+t1=$(date +%s.%N)
+
+# The built install's environment (venv prefix + install/setup.bash), as a user would get
+# with `source .venv/bin/cdpr-env` or `source install/setup.bash` (see README).
+set +u
+# shellcheck disable=SC1091
+. "$REPO/.venv/bin/cdpr-env"
+set -u
+
+paths=(test)
+[ -d src/cdpr_monitor/test ] && paths+=(src/cdpr_monitor/test)
+
+status=0
+echo "[test] pytest ${paths[*]} $*"
+set +e
+python -m pytest "${paths[@]}" "$@"
+rc=$?
+set -e
+if [ "$rc" -eq 5 ]; then
+  echo "[test] pytest collected no tests: failing" >&2
+  status=1
+elif [ "$rc" -ne 0 ]; then
+  echo "[test] pytest failed (exit $rc)" >&2
+  status=1
+fi
+t2=$(date +%s.%N)
+
+echo "[test] ruff check src test"
+if ! ruff check --output-format concise src test; then
+  echo "[test] ruff check failed" >&2
+  status=1
+fi
+t3=$(date +%s.%N)
+
+awk -v a="$t0" -v b="$t1" -v c="$t2" -v d="$t3" \
+  'BEGIN { printf "[test] timings: setup %.1f s, pytest %.1f s, ruff %.1f s, total %.1f s\n", b-a, c-b, d-c, d-a }'
+if [ "$status" -ne 0 ]; then
+  echo "[test] FAILED" >&2
+else
+  echo "[test] OK"
+fi
+exit "$status"

@@ -1,0 +1,87 @@
+"""The colcon install has the layout that ros2 run / ros2 launch / ament_index expect,
+and .venv/bin/cdpr-monitor works without sourcing anything."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import xml.etree.ElementTree as ET
+
+import pytest
+
+EXECUTABLES = ["cdpr-monitor", "winch_sim", "certifier", "recorder", "bringup", "analyze"]
+MESSAGES = ["WinchState", "CableState", "ConfigurationChange", "SlackAlarm"]
+
+
+@pytest.mark.parametrize("exe", EXECUTABLES)
+def test_executables(install_dir, exe):
+    path = install_dir / "cdpr_monitor" / "lib" / "cdpr_monitor" / exe
+    assert path.is_file(), path
+    assert os.access(path, os.X_OK), path
+
+
+def test_ament_index_and_package_xml(install_dir):
+    share = install_dir / "cdpr_monitor" / "share"
+    assert (share / "ament_index" / "resource_index" / "packages" / "cdpr_monitor").is_file()
+    root = ET.parse(share / "cdpr_monitor" / "package.xml").getroot()
+    assert root.findtext("name") == "cdpr_monitor"
+    assert root.find("export/build_type").text == "ament_python"
+    deps = {e.text for e in root.findall("exec_depend")}
+    assert {"rclpy", "std_msgs", "geometry_msgs", "sensor_msgs", "diagnostic_msgs",
+            "visualization_msgs", "rosgraph_msgs", "cdpr_msgs"} <= deps
+    msgs_share = install_dir / "cdpr_msgs" / "share"
+    assert (msgs_share / "ament_index" / "resource_index" / "packages" / "cdpr_msgs").is_file()
+    assert (msgs_share / "ament_index" / "resource_index" / "rosidl_interfaces"
+            / "cdpr_msgs").is_file()
+
+
+@pytest.mark.parametrize("name", MESSAGES)
+def test_msg_files(install_dir, name):
+    assert (install_dir / "cdpr_msgs" / "share" / "cdpr_msgs" / "msg" / f"{name}.msg").is_file()
+
+
+def test_typesupport_libraries(install_dir):
+    msgs = install_dir / "cdpr_msgs"
+    pkg = msgs / "lib" / "python3.11" / "site-packages" / "cdpr_msgs"
+    for ts in ("rosidl_typesupport_c", "rosidl_typesupport_fastrtps_c",
+               "rosidl_typesupport_introspection_c"):
+        found = sorted(pkg.glob(f"cdpr_msgs_s__{ts}*.so"))
+        assert found, f"python typesupport {ts} missing in {pkg}"
+    for lib in ("rosidl_generator_c", "rosidl_generator_py", "rosidl_typesupport_c",
+                "rosidl_typesupport_fastrtps_c", "rosidl_typesupport_introspection_c"):
+        assert (msgs / "lib" / f"libcdpr_msgs__{lib}.so").is_file(), lib
+
+
+def test_setup_bash(install_dir):
+    assert (install_dir / "setup.bash").is_file()
+    assert (install_dir / "local_setup.bash").is_file()
+
+
+def _clean_env() -> dict[str, str]:
+    """The environment of a fresh shell: none of the ROS / venv variables set."""
+    drop = {"PYTHONPATH", "AMENT_PREFIX_PATH", "CMAKE_PREFIX_PATH", "COLCON_PREFIX_PATH",
+            "LD_LIBRARY_PATH", "VIRTUAL_ENV", "_ROS_WHEELS_BOOTSTRAP_COMPLETE"}
+    env = {k: v for k, v in os.environ.items() if k not in drop}
+    env["PATH"] = "/usr/local/bin:/usr/bin:/bin"
+    return env
+
+
+def test_cdpr_monitor_help_from_anywhere(venv_dir, tmp_path):
+    exe = venv_dir / "bin" / "cdpr-monitor"
+    result = subprocess.run([str(exe), "--help"], cwd=tmp_path, env=_clean_env(),
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    assert "cdpr-monitor" in result.stdout
+
+
+def test_installed_msgs_import_after_sourcing(repo_root, venv_dir, tmp_path):
+    """`source .venv/bin/cdpr-env` (venv + install/setup.bash) is enough to use cdpr_msgs."""
+    code = ("from cdpr_msgs.msg import WinchState, CableState, ConfigurationChange, "
+            "SlackAlarm; import cdpr_monitor; print(cdpr_monitor.__file__)")
+    script = f'. "{venv_dir}/bin/cdpr-env" && python -c "{code}"'
+    result = subprocess.run(["bash", "-c", script], cwd=tmp_path, env=_clean_env(),
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    # symlink install: the library is the source tree itself, edits need no re-install
+    path = os.path.realpath(result.stdout.strip())
+    assert path == str(repo_root / "src" / "cdpr_monitor" / "cdpr_monitor" / "__init__.py")
