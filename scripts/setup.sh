@@ -168,6 +168,7 @@ if ((force)) || [ ! -f "$build_stamp" ] || [ ! -f "$REPO/install/setup.bash" ] |
     --parallel-workers 2 \
     --event-handlers console_cohesion+ console_start_end+ console_stderr- \
     --cmake-args -DPython3_EXECUTABLE="$VPY" -DPYTHON_EXECUTABLE="$VPY" -DBUILD_TESTING=OFF \
+      -DCDPR_VENV_PREFIX="$VENV" \
     > "$REPO/log/colcon-build.out" 2>&1 || {
       tail -n 80 "$REPO/log/colcon-build.out" >&2
       echo "setup.sh: colcon build failed (full output: log/colcon-build.out)" >&2

@@ -74,14 +74,16 @@ def test_cdpr_monitor_help_from_anywhere(venv_dir, tmp_path):
     assert "cdpr-monitor" in result.stdout
 
 
-def test_installed_msgs_import_after_sourcing(repo_root, venv_dir, tmp_path):
-    """`source .venv/bin/cdpr-env` (venv + install/setup.bash) is enough to use cdpr_msgs."""
+@pytest.mark.parametrize("script", ["install/setup.bash", ".venv/bin/cdpr-env"])
+def test_installed_msgs_import_after_sourcing(repo_root, tmp_path, script):
+    """Sourcing install/setup.bash (or .venv/bin/cdpr-env) in a fresh shell is enough:
+    `python` is then the venv's, and cdpr_msgs, rclpy and cdpr_monitor import."""
     code = ("from cdpr_msgs.msg import WinchState, CableState, ConfigurationChange, "
-            "SlackAlarm; import cdpr_monitor; print(cdpr_monitor.__file__)")
-    script = f'. "{venv_dir}/bin/cdpr-env" && python -c "{code}"'
-    result = subprocess.run(["bash", "-c", script], cwd=tmp_path, env=_clean_env(),
+            "SlackAlarm; import rclpy; import cdpr_monitor; print(cdpr_monitor.__file__)")
+    shell = f'. "{repo_root / script}" && python -c "{code}"'
+    result = subprocess.run(["bash", "-c", shell], cwd=tmp_path, env=_clean_env(),
                             capture_output=True, text=True, timeout=120)
     assert result.returncode == 0, result.stderr
     # symlink install: the library is the source tree itself, edits need no re-install
-    path = os.path.realpath(result.stdout.strip())
+    path = os.path.realpath(result.stdout.strip().splitlines()[-1])
     assert path == str(repo_root / "src" / "cdpr_monitor" / "cdpr_monitor" / "__init__.py")

@@ -29,5 +29,21 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   DEPENDENCIES std_msgs geometry_msgs
 )
 
+# Environment hook: when the ROS 2 Jazzy runtime comes from a Python virtual environment
+# (scripts/setup.sh passes -DCDPR_VENV_PREFIX=<repo>/.venv), `source install/setup.bash`
+# alone puts that venv's bin/ first on PATH (its python has rclpy) and its prefix on
+# AMENT_PREFIX_PATH (rmw implementation, message packages).
+if(CDPR_VENV_PREFIX)
+  file(WRITE "${CMAKE_CURRENT_BINARY_DIR}/env_hook/cdpr_venv.dsv"
+    "prepend-non-duplicate;AMENT_PREFIX_PATH;${CDPR_VENV_PREFIX}\n"
+    "prepend-non-duplicate;PATH;${CDPR_VENV_PREFIX}/bin\n")
+  file(WRITE "${CMAKE_CURRENT_BINARY_DIR}/env_hook/cdpr_venv.sh"
+    "ament_prepend_unique_value AMENT_PREFIX_PATH \"${CDPR_VENV_PREFIX}\"\n"
+    "ament_prepend_unique_value PATH \"${CDPR_VENV_PREFIX}/bin\"\n")
+  ament_environment_hooks(
+    "${CMAKE_CURRENT_BINARY_DIR}/env_hook/cdpr_venv.dsv"
+    "${CMAKE_CURRENT_BINARY_DIR}/env_hook/cdpr_venv.sh")
+endif()
+
 ament_export_dependencies(rosidl_default_runtime)
 ament_package()
