@@ -1,7 +1,7 @@
 # Settings of the certified configuration tracker (the paper's section II-F algorithm).
 # Units: seconds.
 tracker:
-  epsilon: 1.0e-10                # smallest time step of the adaptive halving, s (> 0; write floats with a dot)
+  epsilon: 1.0e-9                 # smallest time step of the adaptive halving, s (> 0; write floats with a dot)
   max_subdivision_depth: 40       # maximal number of halvings of a time step (integer >= 1)
   krawczyk_inflation: 2.0         # inflation factor applied around a point solution before the Krawczyk test (dimensionless, >= 1)
   batch_segments: 1               # number of time segments processed per batch (integer >= 1)

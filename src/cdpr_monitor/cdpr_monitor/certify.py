@@ -1,0 +1,442 @@
+"""Certification of a cable configuration over a time interval (sections II-C to II-E).
+
+For a configuration C (zero-based dominant cables) and the time interval
+``[t0 + s_lo, t0 + s_hi]`` of one winch segment:
+
+1. the cable lengths are enclosed over the interval (:mod:`cdpr_monitor.winch`);
+2. the pose is certified by the **Krawczyk test** instead of the paper's
+   Kantorovich test: with ``x~`` a float approximate solution, ``Y ~ J(x~)^-1``
+   and a box ``X`` around ``x~``,
+   ``K(X) = x~ - Y F(x~, rho(T)) + (I - Y J(X)) (X - x~)``;
+   if ``K(X)`` lies in the interior of ``X`` then for *every* length vector in
+   ``rho(T)`` (hence for every time of the interval) the system has exactly one
+   solution in ``X``, and it lies in ``K(X)`` (Krawczyk 1969, Moore 1977).  The
+   test is at least as strong as Kantorovich's (it holds whenever
+   Kantorovich's does for a box of the same radius) and needs no norm of the
+   Hessian, though our system's Hessian is constant (see
+   :func:`cdpr_monitor.kinematics.geometric_hessian`);
+3. 6-cable configurations: the geometric system (4)+(5) is square (12 unknowns);
+   slack cables are checked by ``rho_j(T) - |A_j B_j(X)|`` and the tensions by
+   preconditioned interval Gauss elimination on ``H(X) lambda = w(X)`` (II-D);
+4. fewer than 6 dominant cables: the combined geometric and static system
+   (12 + n unknowns, II-E) is certified by the same Krawczyk test;
+5. more than 6: OVERCONSTRAINED (never certified).
+
+Statuses, exactly as the paper defines them (II-C, II-D):
+
+* geometry FEASIBLE: pose certified and every slack margin > 0;
+  UNFEASIBLE: pose certified and some slack margin < 0 throughout;
+  UNCERTAIN: pose test failed or some margin's enclosure holds 0;
+* statics FEASIBLE: every tension's lower bound > 0; UNFEASIBLE: some upper
+  bound < 0; UNCERTAIN otherwise (or the elimination failed);
+* the configuration is FEASIBLE over the interval iff both are (the paper's
+  theorem: it then holds over the whole interval).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import IntEnum
+from typing import NamedTuple
+
+import numpy as np
+
+from .interval import Interval, IntervalError, as_interval, intersect, matmul, norm_inf_upper
+from .kinematics import (
+    distances_interval,
+    geometric_jacobian,
+    geometric_jacobian_interval,
+    geometric_residual,
+    geometric_residual_interval,
+)
+from .linear import SingularSystemError
+from .model import Model
+from .statics import (
+    combined_jacobian,
+    combined_jacobian_interval,
+    combined_residual,
+    combined_residual_interval,
+    solve_tensions,
+    tensions_float,
+)
+from .winch import WinchSegment, length_enclosure, velocity_enclosure
+
+
+class Status(IntEnum):
+    """Feasibility status (values match ``cdpr_msgs/CableState``)."""
+
+    FEASIBLE = 0
+    UNCERTAIN = 1
+    OVERCONSTRAINED = 2
+    FAILED = 3
+    UNFEASIBLE = 4
+    GAP = 5
+
+
+class CertificationError(ArithmeticError):
+    """No certificate could be produced; the message says why and what to try."""
+
+
+class Verdict(NamedTuple):
+    """Result of :func:`certify_configuration` over ``[s_lo, s_hi]`` (segment-local s).
+
+    ``box`` (12,) holds the unique pose solution (world coordinates of the four
+    reference attachment points, m) for every time of the interval when the pose
+    was certified; ``tensions`` (m,) in N (exact 0 for slack cables);
+    ``margins`` (m,) ``rho_i - |A_i B_i|`` in m (exact 0 for dominant cables).
+    ``violated`` lists cables with a certified violation (slack cable with
+    margin < 0, dominant cable with tension < 0); ``straddling`` those whose
+    sign is not decided.  ``z`` is the float approximate solution used.
+    """
+
+    status: Status
+    geometric: Status
+    static: Status
+    taut: tuple[int, ...]
+    s_lo: float
+    s_hi: float
+    box: Interval | None
+    tensions: Interval | None
+    margins: Interval | None
+    violated: tuple[int, ...]
+    straddling: tuple[int, ...]
+    reason: str
+    z: np.ndarray | None
+
+
+@dataclass
+class Data:
+    """Reusable workspace: last approximate solutions per configuration."""
+
+    guesses: dict[tuple[int, ...], np.ndarray] = field(default_factory=dict)
+    certifications: int = 0
+
+    def guess(self, taut: tuple[int, ...]) -> np.ndarray | None:
+        return self.guesses.get(taut)
+
+
+_NEWTON_MAX = 12
+
+
+def _newton(fun, jac, z0: np.ndarray) -> tuple[np.ndarray, bool]:  # type: ignore[no-untyped-def]
+    z = z0.copy()
+    scale = max(1.0, float(np.max(np.abs(z))))
+    for _ in range(_NEWTON_MAX):
+        try:
+            dz = np.linalg.solve(jac(z), fun(z))
+        except np.linalg.LinAlgError:
+            return z, False
+        z = z - dz
+        if not np.all(np.isfinite(z)):
+            return z0, False
+        step = float(np.max(np.abs(dz)))
+        if step <= 1e-15 * scale:
+            return z, True
+        if step <= 1e-9 * scale:
+            # quadratic convergence: one more step reaches full precision
+            final = z - np.linalg.solve(jac(z), fun(z))
+            return (final, True) if np.all(np.isfinite(final)) else (z, True)
+    # accept when the last correction is tiny relative to the scale
+    return z, bool(float(np.max(np.abs(dz))) <= 1e-11 * scale)
+
+
+def approximate_solution(
+    model: Model, taut: tuple[int, ...], rho: np.ndarray, guess: np.ndarray
+) -> tuple[np.ndarray, bool]:
+    """Float Newton solution of the configuration's system (no certificate).
+
+    For 6 cables ``z`` is x (12,); for fewer, ``z = (x, lambda)`` (12 + n,) and a
+    12-long guess gets least-squares tensions appended.
+    """
+    t = np.asarray(taut, dtype=np.intp)
+    if len(t) == 6:
+        z0 = guess[:12]
+        return _newton(
+            lambda z: geometric_residual(model, z, rho, t),
+            lambda z: geometric_jacobian(model, z, t),
+            z0,
+        )
+    z0 = guess
+    if len(guess) != 12 + len(t):
+        z0 = np.concatenate([guess[:12], tensions_float(model, guess[:12], t)])
+    return _newton(
+        lambda z: combined_residual(model, z, rho, t),
+        lambda z: combined_jacobian(model, z, t),
+        z0,
+    )
+
+
+class KrawczykResult(NamedTuple):
+    """A certified box and what the margin refinement reuses."""
+
+    box: Interval  # unique solution for every parameter, intersected with K(X)
+    y: np.ndarray  # preconditioner ~ J(z)^-1
+    contraction: Interval  # C = I - Y J(box)
+    jac: Interval  # J(box)
+
+
+def krawczyk(
+    residual: Interval,
+    z: np.ndarray,
+    jac_point: np.ndarray,
+    jac_box,  # type: ignore[no-untyped-def]
+    inflation: float,
+) -> KrawczykResult:
+    """Krawczyk test around the float point z; returns the certified box.
+
+    ``residual`` encloses F(z, p) for all parameters p; ``jac_box(X)`` encloses
+    the Jacobian over a box X.  Raises :class:`CertificationError`.
+    """
+    try:
+        y = np.linalg.inv(jac_point)
+    except np.linalg.LinAlgError:
+        raise CertificationError("singular Jacobian at the approximate pose") from None
+    if not np.all(np.isfinite(y)):
+        raise CertificationError("singular Jacobian at the approximate pose")
+    d = matmul(y, residual)
+    tiny = 1e-15 * (1.0 + np.abs(z))
+    n = len(z)
+    eye = as_interval(np.eye(n))
+    for factor in (inflation, 10.0 * inflation):
+        r = factor * d.mag() + tiny
+        box = Interval.from_mid_rad(z, r)
+        jac = jac_box(box)
+        c = eye - matmul(y, jac)
+        k = (as_interval(z) - d) + matmul(c, box - z)
+        if k.interior_of(box):
+            # K(X) holds the solution: one more contraction step on K(X) n X
+            box = intersect(k, box)
+            jac = jac_box(box)
+            c = eye - matmul(y, jac)
+            k2 = (as_interval(z) - d) + matmul(c, box - z)
+            try:
+                box = intersect(k2, box)
+            except IntervalError:  # cannot happen mathematically; stay sound
+                pass
+            return KrawczykResult(box, y, c, jac)
+    raise CertificationError(
+        "Krawczyk test failed: the interval is too long or the pose is near a singularity"
+    )
+
+
+def _linear_enclosure(kr: KrawczykResult, rhs: Interval) -> Interval | None:
+    """Enclosure of the solutions v of J v = rhs for all J in ``kr.jac`` (None if
+    the Neumann bound does not apply)."""
+    v0 = kr.y @ rhs.mid()
+    zres = matmul(kr.y, rhs - matmul(kr.jac, v0))
+    beta = norm_inf_upper(kr.contraction)
+    if not beta < 1.0:
+        return None
+    e = float(np.nextafter(float(np.max(zres.mag())) / (1.0 - beta) * (1.0 + 1e-12), np.inf))
+    v = Interval.from_mid_rad(v0, np.full_like(v0, e))
+    try:
+        return intersect(v, (zres + v0) + matmul(kr.contraction, v - v0))
+    except IntervalError:
+        return v
+
+
+def _centered_distances(
+    model: Model, kr: KrawczykResult, z: np.ndarray, residual: Interval, slack: np.ndarray
+) -> Interval:
+    """Enclosure of |A_j B_j(x)| for the solution x at one parameter value.
+
+    Centered form around x~: for the quadratic system the Krawczyk identity
+    ``x - x~ = -Y F(x~) + (I - Y J(xi)) (x - x~)`` holds with ``J(xi)`` in J(X), so
+    ``d(x) = d(x~) - (G Y) F(x~) + (G C)(x - x~)`` with G the gradient of d over X.
+    Multiplying G and Y first keeps the correlation between the pose
+    coordinates, which the box X alone loses (about 20 times tighter here).
+    """
+    n_unknowns = len(z)
+    xb = kr.box[:12]
+    dvec = model.attachment_box(xb, slack) - model.exit_points[slack]  # (k, 3)
+    unit = dvec / Interval(
+        distances_interval(model, xb, slack).lo[:, None],
+        distances_interval(model, xb, slack).hi[:, None],
+    )
+    aff = model.affine[slack]
+    grad = Interval(aff.lo[:, :, None], aff.hi[:, :, None]) * Interval(
+        unit.lo[:, None, :], unit.hi[:, None, :]
+    )  # (k, 4, 3)
+    k = len(slack)
+    g_lo = np.zeros((k, n_unknowns))
+    g_hi = np.zeros((k, n_unknowns))
+    g_lo[:, :12] = grad.lo.reshape(k, 12)
+    g_hi[:, :12] = grad.hi.reshape(k, 12)
+    g = Interval(g_lo, g_hi)
+    d0 = distances_interval(model, as_interval(z[:12]), slack)
+    gy = matmul(g, kr.y)
+    return (d0 - matmul(gy, residual)) + matmul(matmul(g, kr.contraction), kr.box - z)
+
+
+def _refined_margins(
+    model: Model,
+    seg: WinchSegment,
+    kr: KrawczykResult,
+    z: np.ndarray,
+    t: np.ndarray,
+    slack: np.ndarray,
+    s_lo: float,
+    s_hi: float,
+) -> Interval | None:
+    """Slack margins g_j(s) = rho_j(s) - |A_j B_j(x(s))| over [s_lo, s_hi] by the
+    mean-value form in time, g(s_m) + g'([s]) ([s] - s_m).
+
+    The naive enclosure ``rho_j([s]) - |A_j B_j(X)|`` loses the correlation
+    between a slack cable's length and the pose (both move with time).  Here
+    g(s_m) uses :func:`_centered_distances` and x'(s) comes from the implicit
+    function theorem, J(X) x' = -dF/ds, with dF/ds = -2 rho_k rho_k'(s) on the
+    rows (5) of the dominant cables.
+    """
+    s_m = 0.5 * (s_lo + s_hi)
+    rho_m = length_enclosure(seg, s_m, s_m)
+    if len(z) == 12:
+        res_m = geometric_residual_interval(model, z, rho_m, t)
+    else:
+        res_m = combined_residual_interval(model, z, rho_m, t)
+    g_m = rho_m[slack] - _centered_distances(model, kr, z, res_m, slack)
+    if s_hi == s_lo:
+        return g_m
+    n_unknowns = len(z)
+    rho_t = length_enclosure(seg, s_lo, s_hi)
+    vel_t = velocity_enclosure(seg, s_lo, s_hi)
+    rhs = Interval(np.zeros(n_unknowns), np.zeros(n_unknowns))
+    rhs[6 : 6 + len(t)] = (rho_t[t] * vel_t[t]) * 2.0
+    xdot = _linear_enclosure(kr, rhs)
+    if xdot is None:
+        return None
+    xb = kr.box[:12]
+    dvec = model.attachment_box(xb, slack) - model.exit_points[slack]  # (k, 3)
+    bdot = matmul(model.affine[slack], xdot[:12].reshape(4, 3))  # (k, 3)
+    dist = distances_interval(model, xb, slack)
+    ddot = (dvec * bdot).sum(axis=1) / dist
+    gdot = vel_t[slack] - ddot
+    ds = Interval(np.nextafter(s_lo - s_m, -np.inf), np.nextafter(s_hi - s_m, np.inf))
+    return g_m + gdot * ds
+
+
+def _sign_status(iv: Interval) -> tuple[Status, np.ndarray, np.ndarray]:
+    """FEASIBLE if all > 0, UNFEASIBLE if some < 0, else UNCERTAIN."""
+    neg = iv.hi < 0.0
+    strad = (iv.lo <= 0.0) & ~neg
+    if bool(np.any(neg)):
+        return Status.UNFEASIBLE, neg, strad
+    if bool(np.any(strad)):
+        return Status.UNCERTAIN, neg, strad
+    return Status.FEASIBLE, neg, strad
+
+
+def certify_configuration(
+    model: Model,
+    data: Data,
+    taut: tuple[int, ...],
+    seg: WinchSegment,
+    s_lo: float,
+    s_hi: float,
+    guess: np.ndarray,
+    inflation: float = 2.0,
+    method: str = "gauss",
+) -> Verdict:
+    """Certify configuration ``taut`` over ``[seg.start + s_lo, seg.start + s_hi]``.
+
+    ``guess`` is an approximate solution (12 unknowns, or 12 + n for n < 6).
+    Never raises for mathematical reasons: failures give UNCERTAIN with a reason.
+    """
+    m = model.n_cables
+    if seg.length.shape != (m,):
+        raise ValueError(f"segment has {seg.length.shape[0]} cables, the model {m}")
+    if not 0.0 <= s_lo <= s_hi <= seg.duration:
+        raise ValueError(f"time offsets [{s_lo}, {s_hi}] outside [0, {seg.duration}]")
+    data.certifications += 1
+    t = np.asarray(taut, dtype=np.intp)
+    n = len(t)
+    empty: tuple[int, ...] = ()
+
+    def uncertain(reason: str, z: np.ndarray | None = None) -> Verdict:
+        return Verdict(
+            Status.UNCERTAIN, Status.UNCERTAIN, Status.UNCERTAIN, taut, s_lo, s_hi,
+            None, None, None, empty, empty, reason, z,
+        )
+
+    if n > 6:
+        return Verdict(
+            Status.OVERCONSTRAINED, Status.OVERCONSTRAINED, Status.OVERCONSTRAINED, taut,
+            s_lo, s_hi, None, None, None, empty, empty,
+            f"{n} dominant cables: more than 6 is overconstrained", None,
+        )
+    rho = length_enclosure(seg, s_lo, s_hi)
+    rho_mid = seg.length_at(0.5 * (s_lo + s_hi))
+    z, ok = approximate_solution(model, taut, rho_mid, guess)
+    if not ok:
+        return uncertain("Newton's method did not converge for this configuration")
+    slack = np.setdiff1d(np.arange(m), t)
+    try:
+        if n == 6:
+            residual = geometric_residual_interval(model, z, rho, t)
+            kr = krawczyk(
+                residual,
+                z,
+                geometric_jacobian(model, z, t),
+                lambda b: geometric_jacobian_interval(model, b, t),
+                inflation,
+            )
+        else:
+            residual = combined_residual_interval(model, z, rho, t)
+            kr = krawczyk(
+                residual,
+                z,
+                combined_jacobian(model, z, t),
+                lambda b: combined_jacobian_interval(model, b, t),
+                inflation,
+            )
+        box = kr.box
+        xbox = box[:12]
+    except (CertificationError, IntervalError, SingularSystemError) as err:
+        return uncertain(str(err), z)
+
+    margins = Interval(np.zeros(m), np.zeros(m))
+    violated: list[int] = []
+    straddling: list[int] = []
+    if len(slack):
+        slack_margin = rho[slack] - distances_interval(model, xbox, slack)
+        if bool(np.any(slack_margin.lo <= 0.0)):
+            mv = _refined_margins(model, seg, kr, z, t, slack, s_lo, s_hi)
+            if mv is not None:
+                slack_margin = Interval(
+                    np.maximum(slack_margin.lo, mv.lo), np.minimum(slack_margin.hi, mv.hi)
+                )
+        margins[slack] = slack_margin
+        geometric, neg, strad = _sign_status(slack_margin)
+        violated += [int(c) for c in slack[neg]]
+        straddling += [int(c) for c in slack[strad]]
+    else:
+        geometric = Status.FEASIBLE
+
+    tensions = Interval(np.zeros(m), np.zeros(m))
+    reason = ""
+    try:
+        lam = solve_tensions(model, xbox, t, method) if n == 6 else box[12:]
+        static, neg, strad = _sign_status(lam)
+        violated += [int(c) for c in t[neg]]
+        straddling += [int(c) for c in t[strad]]
+        # tau_j = lambda_j rho_j with rho_j = |A_j B_j| for a dominant cable
+        dist = distances_interval(model, xbox, t)
+        try:
+            length = intersect(dist, rho[t])
+        except IntervalError:
+            length = rho[t]
+        tensions[t] = lam * length
+    except (SingularSystemError, IntervalError) as err:
+        static = Status.UNCERTAIN
+        reason = f"statics: {err}"
+    if geometric == Status.FEASIBLE and static == Status.FEASIBLE:
+        status = Status.FEASIBLE
+    elif Status.UNFEASIBLE in (geometric, static):
+        status = Status.UNFEASIBLE
+    else:
+        status = Status.UNCERTAIN
+    if not reason and status != Status.FEASIBLE:
+        reason = f"geometry {geometric.name.lower()}, statics {static.name.lower()}"
+    return Verdict(
+        status, geometric, static, taut, s_lo, s_hi, box, tensions, margins,
+        tuple(sorted(violated)), tuple(sorted(straddling)), reason, z,
+    )

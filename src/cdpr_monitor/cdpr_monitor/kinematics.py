@@ -1,0 +1,177 @@
+"""Kinematics in the paper's 12-unknown parametrisation (section II-B).
+
+The unknowns ``x`` (12,) are the world coordinates of the four reference
+attachment points, ``x = (B_r1, B_r2, B_r3, B_r4)`` stacked, in metres.  For a
+cable configuration (the zero-based indices of the dominant cables, ``taut``),
+the geometric system is
+
+* the 6 rigidity equations (4): ``|B_ri - B_rj|**2 - d_ij**2 = 0``,
+* one equation (5) per dominant cable: ``|A_k - B_k(x)|**2 - rho_k**2 = 0``,
+
+all quadratic in ``x``: the Jacobian is affine in ``x`` and the Hessian constant.
+Float versions serve Newton's method (an approximate solution is all they give);
+interval versions serve the certification.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .interval import Interval, as_interval, matmul
+from .model import PAIRS, Model
+
+_PI = np.array([i for i, _ in PAIRS])
+_PJ = np.array([j for _, j in PAIRS])
+_ROWS6 = np.arange(6)
+
+
+def rotation_from_rpy(rpy: np.ndarray) -> np.ndarray:
+    """Rotation matrix of roll-pitch-yaw angles (rad) about fixed x, y, z: Rz Ry Rx."""
+    r, p, y = (float(v) for v in rpy)
+    cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
+    return np.array(
+        [
+            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+            [-sp, cp * sr, cp * cr],
+        ]
+    )
+
+
+def quaternion_from_rotation(rot: np.ndarray) -> np.ndarray:
+    """Unit quaternion ``(x, y, z, w)`` of a rotation matrix (ROS order)."""
+    m = rot
+    tr = m[0, 0] + m[1, 1] + m[2, 2]
+    if tr > 0:
+        s = 2.0 * np.sqrt(tr + 1.0)
+        q = [(m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s, 0.25 * s]
+    elif m[0, 0] > m[1, 1] and m[0, 0] > m[2, 2]:
+        s = 2.0 * np.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2])
+        q = [0.25 * s, (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s, (m[2, 1] - m[1, 2]) / s]
+    elif m[1, 1] > m[2, 2]:
+        s = 2.0 * np.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2])
+        q = [(m[0, 1] + m[1, 0]) / s, 0.25 * s, (m[1, 2] + m[2, 1]) / s, (m[0, 2] - m[2, 0]) / s]
+    else:
+        s = 2.0 * np.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1])
+        q = [(m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, 0.25 * s, (m[1, 0] - m[0, 1]) / s]
+    qa = np.array(q)
+    return qa / np.linalg.norm(qa)
+
+
+def attachment_points_world(model: Model, position: np.ndarray, rotation: np.ndarray) -> np.ndarray:
+    """World coordinates ``B_i = p + R b_i`` (m, 3) of all attachment points, m."""
+    return np.asarray(position)[None, :] + model.attachment_points @ np.asarray(rotation).T
+
+
+def inverse_kinematics(model: Model, position: np.ndarray, rotation: np.ndarray) -> np.ndarray:
+    """Cable lengths ``rho_i = |A_i B_i|`` (m,) of the pose (float, m)."""
+    b = attachment_points_world(model, position, rotation)
+    out: np.ndarray = np.linalg.norm(model.exit_points - b, axis=1)
+    return out
+
+
+def unknowns_from_pose(model: Model, position: np.ndarray, rotation: np.ndarray) -> np.ndarray:
+    """The 12 unknowns ``x`` of a pose (float)."""
+    b = attachment_points_world(model, position, rotation)
+    return b[list(model.reference)].reshape(12)
+
+
+def pose_from_unknowns(model: Model, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Platform frame position (3,) and rotation (3, 3) of float unknowns ``x``
+    (rotation projected on SO(3); for reporting, not certified)."""
+    xs = np.asarray(x, dtype=np.float64).reshape(4, 3)
+    position = model.origin_affine_mid @ xs
+    rt = model.rotation_map @ (xs - xs.mean(axis=0))
+    u, _, vt = np.linalg.svd(rt.T)
+    rot = u @ vt
+    if np.linalg.det(rot) < 0:
+        u[:, -1] *= -1
+        rot = u @ vt
+    return position, rot
+
+
+def position_box(model: Model, x: Interval) -> Interval:
+    """Interval enclosure of the platform frame origin for the box ``x`` (m, world)."""
+    return matmul(model.origin_affine, x.reshape(4, 3))
+
+
+# -- float geometric system (Newton) ------------------------------------------------
+
+
+def geometric_residual(model: Model, x: np.ndarray, rho: np.ndarray, taut: np.ndarray) -> np.ndarray:
+    """Residuals of equations (4) and (5) at float ``x`` (6 + n,), m^2."""
+    xs = x.reshape(4, 3)
+    d = xs[_PI] - xs[_PJ]
+    rig = np.einsum("ij,ij->i", d, d) - model.d2_mid
+    bt = model.affine_mid[taut] @ xs - model.exit_points[taut]
+    tt = np.einsum("ij,ij->i", bt, bt) - rho[taut] ** 2
+    return np.concatenate([rig, tt])
+
+
+def geometric_jacobian(model: Model, x: np.ndarray, taut: np.ndarray) -> np.ndarray:
+    """Jacobian (6 + n, 12) of :func:`geometric_residual` at float ``x``, m."""
+    xs = x.reshape(4, 3)
+    n = len(taut)
+    jac = np.zeros((6 + n, 4, 3))
+    d = 2.0 * (xs[_PI] - xs[_PJ])
+    jac[_ROWS6, _PI] = d
+    jac[_ROWS6, _PJ] = -d
+    bt = 2.0 * (model.affine_mid[taut] @ xs - model.exit_points[taut])
+    jac[6:] = model.affine_mid[taut][:, :, None] * bt[:, None, :]
+    return jac.reshape(6 + n, 12)
+
+
+def geometric_hessian(model: Model, taut: np.ndarray) -> np.ndarray:
+    """The constant Hessian (6 + n, 12, 12) of the geometric system (float)."""
+    n = len(taut)
+    hes = np.zeros((6 + n, 12, 12))
+    eye3 = np.eye(3)
+    for r, (i, j) in enumerate(PAIRS):
+        e = np.zeros(4)
+        e[i], e[j] = 1.0, -1.0
+        hes[r] = 2.0 * np.kron(np.outer(e, e), eye3)
+    for r, k in enumerate(taut):
+        lk = model.affine_mid[k]
+        hes[6 + r] = 2.0 * np.kron(np.outer(lk, lk), eye3)
+    return hes
+
+
+# -- interval geometric system (certification) ----------------------------------
+
+
+def geometric_residual_interval(
+    model: Model, x: np.ndarray, rho: Interval, taut: np.ndarray
+) -> Interval:
+    """Enclosure of the residuals (6 + n,) at the float point ``x`` for all lengths
+    in the interval ``rho`` (m,), rounding included, m^2."""
+    xs = as_interval(x.reshape(4, 3))
+    d = xs[_PI] - xs[_PJ]
+    rig = d.sqr().sum(axis=1) - model.d2
+    bt = matmul(model.affine[taut], x.reshape(4, 3)) - model.exit_points[taut]
+    tt = bt.sqr().sum(axis=1) - rho[taut].sqr()
+    return Interval(np.concatenate([rig.lo, tt.lo]), np.concatenate([rig.hi, tt.hi]))
+
+
+def geometric_jacobian_interval(model: Model, box: Interval, taut: np.ndarray) -> Interval:
+    """Enclosure (6 + n, 12) of the Jacobian over the box of unknowns ``box`` (12,)."""
+    xs = box.reshape(4, 3)
+    n = len(taut)
+    lo = np.zeros((6 + n, 4, 3))
+    hi = np.zeros((6 + n, 4, 3))
+    d = xs[_PI] - xs[_PJ]
+    # scaling by 2 is exact
+    lo[_ROWS6, _PI], hi[_ROWS6, _PI] = 2.0 * d.lo, 2.0 * d.hi
+    lo[_ROWS6, _PJ], hi[_ROWS6, _PJ] = -2.0 * d.hi, -2.0 * d.lo
+    bt = matmul(model.affine[taut], xs) - model.exit_points[taut]
+    aff = model.affine[taut]
+    tt = Interval(aff.lo[:, :, None], aff.hi[:, :, None]) * Interval(
+        2.0 * bt.lo[:, None, :], 2.0 * bt.hi[:, None, :]
+    )
+    lo[6:], hi[6:] = tt.lo, tt.hi
+    return Interval(lo.reshape(6 + n, 12), hi.reshape(6 + n, 12))
+
+
+def distances_interval(model: Model, box: Interval, cables: np.ndarray) -> Interval:
+    """Enclosure of ``|A_k B_k|`` (k in ``cables``) over the box of unknowns, m."""
+    bk = model.attachment_box(box, cables) - model.exit_points[cables]
+    return bk.sqr().sum(axis=1).sqrt()

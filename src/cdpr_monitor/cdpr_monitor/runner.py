@@ -1,0 +1,94 @@
+"""Offline runs: a parameter case simulated by the winch controller and tracked.
+
+No ROS here: this is what ``cdpr-monitor track`` and ``cdpr-monitor bench`` run,
+and what the tests compare the node suite with.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import Counter
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .certify import Status
+from .controller import WinchController
+from .kinematics import inverse_kinematics, unknowns_from_pose
+from .model import Model
+from .tracker import ConfigurationChange, SegmentReport, Tracker, TrackerSettings, initial_tracker
+from .trajectory import CircleTrajectory
+from .winch import WinchSegment
+
+
+@dataclass
+class Setup:
+    """Everything a run needs, built once from a :class:`~cdpr_monitor.params.Case`."""
+
+    model: Model
+    trajectory: CircleTrajectory
+    controller: WinchController
+    tracker: Tracker
+
+
+def build(case: Any) -> Setup:
+    model = Model.from_params(case.robot)
+    traj = CircleTrajectory.from_params(case.trajectory)
+    p, rot = traj.pose(0.0)
+    rho0 = inverse_kinematics(model, p, rot) + np.asarray(case.initial_state.extra_length)
+    ctl = WinchController(model, case.controller, traj, rho0, case.initial_state.actuator_velocity)
+    settings = TrackerSettings.from_params(case.tracker)
+    tracker = initial_tracker(
+        model, settings, case.initial_state.configuration, unknowns_from_pose(model, p, rot)
+    )
+    return Setup(model, traj, ctl, tracker)
+
+
+@dataclass
+class RunResult:
+    """Outcome of an offline run.  Times in s; latencies in s per segment."""
+
+    events: list[ConfigurationChange] = field(default_factory=list)
+    status_counts: Counter[str] = field(default_factory=Counter)
+    initial: tuple[int, ...] | None = None
+    final: tuple[int, ...] | None = None
+    simulated: float = 0.0
+    wall: float = 0.0
+    latencies: list[float] = field(default_factory=list)
+    reports: list[SegmentReport] = field(default_factory=list)
+    segments: list[WinchSegment] = field(default_factory=list)
+
+
+def run_case(
+    case: Any,
+    duration: float,
+    progress: Callable[[float, float], None] | None = None,
+    keep: bool = False,
+) -> RunResult:
+    """Simulate and track ``duration`` seconds of the case.
+
+    ``keep`` stores every segment and report (memory grows with the run).
+    """
+    setup = build(case)
+    res = RunResult(initial=setup.tracker.taut)
+    t_wall0 = time.perf_counter()
+    last_progress = t_wall0
+    for seg in setup.controller.segments(duration):
+        t0 = time.perf_counter()
+        rep = setup.tracker.process(seg)
+        t1 = time.perf_counter()
+        res.latencies.append(t1 - t0)
+        res.status_counts[Status(rep.status).name] += 1
+        res.events.extend(rep.events)
+        res.simulated = seg.end
+        if keep:
+            res.reports.append(rep)
+            res.segments.append(seg)
+        if progress is not None and t1 - last_progress > 0.5:
+            progress(seg.end, t1 - t_wall0)
+            last_progress = t1
+    res.wall = time.perf_counter() - t_wall0
+    res.final = setup.tracker.taut
+    return res

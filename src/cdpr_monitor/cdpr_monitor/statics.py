@@ -1,0 +1,161 @@
+"""Quasi-static equilibrium of the platform (sections II-B, II-D, II-E).
+
+With ``lambda_j = tau_j / rho_j`` (N/m; same sign as the tension tau_j, and for a
+dominant cable rho_j = |A_j B_j|) the equilibrium of the dominant cables'
+forces ``lambda_j (A_j - B_j)`` and the weight ``M g`` applied at the centre of
+mass C reads ``H lambda = w`` with, column j and right-hand side,
+
+    h_j = [A_j - B_j ; B_j x A_j],        w = [-M g ; (M g) x C]
+
+(forces, and moments about the world origin: ``B_j x (A_j - B_j) = B_j x A_j``).
+H is the paper's matrix of Plücker vectors of the dominant cables with each
+column scaled by rho_j; every entry is affine in the unknowns x.
+
+For fewer than 6 dominant cables the pose is not fixed by geometry; the
+*combined* system (II-E) has the unknowns ``z = (x, lambda)`` (12 + n) and the
+equations (4), (5) and ``H(x) lambda - w(x) = 0``: still quadratic in z.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .interval import Interval, as_interval, concatenate, cross, matmul, skew
+from .kinematics import geometric_jacobian, geometric_jacobian_interval, geometric_residual, geometric_residual_interval
+from .linear import gauss_elimination, krawczyk_solve
+from .model import Model
+
+# -- float versions (Newton) ------------------------------------------------------
+
+
+def _skew(q: np.ndarray) -> np.ndarray:
+    out = np.zeros(q.shape + (3,))
+    out[..., 0, 1], out[..., 0, 2] = -q[..., 2], q[..., 1]
+    out[..., 1, 0], out[..., 1, 2] = q[..., 2], -q[..., 0]
+    out[..., 2, 0], out[..., 2, 1] = -q[..., 1], q[..., 0]
+    return out
+
+
+def wrench_matrix(model: Model, x: np.ndarray, taut: np.ndarray) -> np.ndarray:
+    """H (6, n) at float unknowns x."""
+    xs = x.reshape(4, 3)
+    b = model.affine_mid[taut] @ xs
+    a = model.exit_points[taut]
+    return np.vstack([(a - b).T, np.cross(b, a).T])
+
+
+def gravity_wrench(model: Model, x: np.ndarray) -> np.ndarray:
+    """w (6,) at float unknowns x, N and N m."""
+    mg = model.weight.mid()
+    c = model.com_affine_mid @ x.reshape(4, 3)
+    return np.concatenate([-mg, np.cross(mg, c)])
+
+
+def tensions_float(model: Model, x: np.ndarray, taut: np.ndarray) -> np.ndarray:
+    """Least-squares lambda (n,) at float x (N/m); an approximation only."""
+    sol, *_ = np.linalg.lstsq(wrench_matrix(model, x, taut), gravity_wrench(model, x), rcond=None)
+    out: np.ndarray = sol
+    return out
+
+
+def combined_residual(model: Model, z: np.ndarray, rho: np.ndarray, taut: np.ndarray) -> np.ndarray:
+    """Residual (12 + n,) of the combined system at float z = (x, lambda)."""
+    x, lam = z[:12], z[12:]
+    geo = geometric_residual(model, x, rho, taut)
+    st = wrench_matrix(model, x, taut) @ lam - gravity_wrench(model, x)
+    return np.concatenate([geo, st])
+
+
+def combined_jacobian(model: Model, z: np.ndarray, taut: np.ndarray) -> np.ndarray:
+    """Jacobian (12 + n, 12 + n) of the combined system at float z."""
+    x, lam = z[:12], z[12:]
+    n = len(taut)
+    jac = np.zeros((12 + n, 12 + n))
+    jac[: 6 + n, :12] = geometric_jacobian(model, x, taut)
+    aff = model.affine_mid[taut]  # (n, 4)
+    mu = aff.T @ lam  # (4,)
+    q = (aff * lam[:, None]).T @ model.exit_points[taut]  # (4, 3)
+    mg = model.weight.mid()
+    blocks = np.zeros((6, 4, 3))
+    blocks[:3] = -np.einsum("i,rc->ric", mu, np.eye(3))
+    mom = -_skew(q) - model.com_affine_mid[:, None, None] * _skew(mg)[None]  # (4, 3, 3)
+    blocks[3:] = np.transpose(mom, (1, 0, 2))
+    jac[6 + n :, :12] = blocks.reshape(6, 12)
+    jac[6 + n :, 12:] = wrench_matrix(model, x, taut)
+    return jac
+
+
+# -- interval versions (certification) ---------------------------------------------
+
+
+def wrench_matrix_interval(model: Model, box: Interval, taut: np.ndarray) -> Interval:
+    """Enclosure of H (6, n) over the box of unknowns (12,)."""
+    b = model.attachment_box(box, taut)
+    a = model.exit_points[taut]
+    top = as_interval(a) - b
+    bot = cross(b, a)
+    return concatenate([top.T, bot.T], axis=0)
+
+
+def gravity_wrench_interval(model: Model, box: Interval) -> Interval:
+    """Enclosure of w (6,) over the box of unknowns."""
+    c = matmul(model.com_affine, box.reshape(4, 3))
+    mg = model.weight
+    return concatenate([-mg, cross(mg, c)])
+
+
+def solve_tensions(
+    model: Model, box: Interval, taut: np.ndarray, method: str = "gauss"
+) -> Interval:
+    """Enclosure of lambda (6,) solving H lambda = w for every pose in the box
+    (6-cable configurations; section II-D).  ``method`` is ``"gauss"``
+    (preconditioned interval Gauss elimination, the paper's) or ``"krawczyk"``.
+    Raises :class:`~cdpr_monitor.linear.SingularSystemError`."""
+    if len(taut) != 6:
+        raise ValueError(f"solve_tensions needs 6 dominant cables, got {len(taut)}")
+    h = wrench_matrix_interval(model, box, taut)
+    w = gravity_wrench_interval(model, box)
+    if method == "gauss":
+        return gauss_elimination(h, w)
+    if method == "krawczyk":
+        return krawczyk_solve(h, w)
+    raise ValueError(f"unknown method {method!r}")
+
+
+def combined_residual_interval(
+    model: Model, z: np.ndarray, rho: Interval, taut: np.ndarray
+) -> Interval:
+    """Enclosure of the combined residual at the float point z for all rho."""
+    x, lam = z[:12], z[12:]
+    geo = geometric_residual_interval(model, x, rho, taut)
+    xb = as_interval(x)
+    st = matmul(wrench_matrix_interval(model, xb, taut), lam) - gravity_wrench_interval(model, xb)
+    return concatenate([geo, st])
+
+
+def combined_jacobian_interval(model: Model, box: Interval, taut: np.ndarray) -> Interval:
+    """Enclosure of the combined Jacobian (12 + n, 12 + n) over the box z."""
+    n = len(taut)
+    xb, lam = box[:12], box[12:]
+    geo = geometric_jacobian_interval(model, xb, taut)  # (6+n, 12)
+    aff = model.affine[taut]  # (n, 4)
+    mu = matmul(aff.T, lam)  # (4,)
+    lam_col = Interval(lam.lo[:, None], lam.hi[:, None])
+    q = matmul((aff * lam_col).T, model.exit_points[taut])  # (4, 3)
+    lo = np.zeros((6, 4, 3))
+    hi = np.zeros((6, 4, 3))
+    eye = np.eye(3)
+    lo[:3] = np.einsum("i,rc->ric", -mu.hi, eye)
+    hi[:3] = np.einsum("i,rc->ric", -mu.lo, eye)
+    mg_skew = skew(model.weight)  # (3, 3)
+    mom = -skew(q) - Interval(model.com_affine.lo[:, None, None], model.com_affine.hi[:, None, None]) * Interval(
+        mg_skew.lo[None], mg_skew.hi[None]
+    )  # (4, 3, 3)
+    lo[3:] = np.transpose(mom.lo, (1, 0, 2))
+    hi[3:] = np.transpose(mom.hi, (1, 0, 2))
+    # einsum with eye puts -mu on the diagonal and exact zeros elsewhere
+    stat_x = Interval(lo.reshape(6, 12), hi.reshape(6, 12))
+    h = wrench_matrix_interval(model, xb, taut)  # (6, n)
+    top = concatenate([geo, Interval(np.zeros((6 + n, n)), np.zeros((6 + n, n)))], axis=1)
+    bottom = concatenate([stat_x, h], axis=1)
+    return concatenate([top, bottom], axis=0)

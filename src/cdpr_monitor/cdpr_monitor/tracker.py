@@ -1,0 +1,340 @@
+"""Tracking the cable configuration along a trajectory (sections II-F to II-I).
+
+:class:`Tracker` consumes winch segments in order.  Over each segment it
+certifies the current configuration C with adaptive halving of the time step
+(from the remaining part of the segment down to ``epsilon``).  When C cannot be
+certified on a step shorter than ``epsilon`` it locates the change:
+
+* the end point ``b`` of the short step is certified on its own; if C is
+  certified UNFEASIBLE there with exactly one violated cable, the first time C
+  stops holding lies in ``(a, b]`` (C is certified feasible up to ``a``): that is
+  the certified event-time enclosure.  A slack cable with negative margin is a
+  *gained* dominant cable (cause CABLE_BECAME_TAUT), a dominant cable with
+  negative tension a *lost* one (TENSION_REACHED_ZERO);
+* the successor configuration is chosen as in II-H: every candidate (C plus the
+  gained cable, minus at most one cable; or C minus the lost cable) is
+  certified at ``t_alpha = b + probe``; exactly one must be FEASIBLE, otherwise
+  the verdict is OVERCONSTRAINED (several feasible, or several cables violated
+  at once: simultaneous changes) or FAILED (none).
+
+Nothing is guessed: after an OVERCONSTRAINED or FAILED verdict the tracker has
+no configuration until :meth:`Tracker.acquire` certifies exactly one.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import IntEnum
+from itertools import combinations
+from typing import NamedTuple
+
+import numpy as np
+
+from .certify import Data, Status, Verdict, certify_configuration
+from .interval import Interval, hull
+from .model import Model
+from .params import configuration_label
+from .winch import WinchSegment
+
+
+class Cause(IntEnum):
+    """Cause of a configuration change (values match ``cdpr_msgs``)."""
+
+    CABLE_BECAME_TAUT = 0
+    TENSION_REACHED_ZERO = 1
+    UNKNOWN = 2
+
+
+class ConfigurationChange(NamedTuple):
+    """A change of cable configuration; times in s (absolute, simulated)."""
+
+    t_lower: float
+    t_upper: float
+    before: tuple[int, ...]  # zero-based dominant cables
+    after: tuple[int, ...]
+    cause: Cause
+    cable: int  # zero-based, -1 if unknown
+    certified: bool
+    reason: str
+
+
+class SegmentReport(NamedTuple):
+    """The tracker's verdict for one winch segment.
+
+    ``status`` is FEASIBLE when every part of the segment was certified and every
+    change in it is certified; ``verdict`` is the certificate of the final
+    configuration on the last certified part of the segment (hull of the
+    boxes of its sub-intervals), or None.
+    """
+
+    sequence: int
+    t_start: float
+    t_end: float
+    status: Status
+    taut: tuple[int, ...] | None  # configuration at the end of the segment
+    verdict: Verdict | None
+    events: tuple[ConfigurationChange, ...]
+    subdivisions: int
+    reason: str
+
+
+@dataclass(frozen=True)
+class TrackerSettings:
+    """Tolerances of the tracking (s)."""
+
+    epsilon: float = 1e-10
+    max_depth: int = 40
+    inflation: float = 2.0
+    successor_probe: float = 0.0
+    method: str = "gauss"
+
+    @classmethod
+    def from_params(cls, tracker: object) -> TrackerSettings:
+        return cls(
+            epsilon=float(tracker.epsilon),  # type: ignore[attr-defined]
+            max_depth=int(tracker.max_subdivision_depth),  # type: ignore[attr-defined]
+            inflation=float(tracker.krawczyk_inflation),  # type: ignore[attr-defined]
+            successor_probe=float(tracker.successor_probe),  # type: ignore[attr-defined]
+        )
+
+
+def _down(x: float) -> float:
+    return float(np.nextafter(x, -np.inf))
+
+
+def _up(x: float) -> float:
+    return float(np.nextafter(x, np.inf))
+
+
+def _merge(a: Verdict | None, b: Verdict) -> Verdict:
+    """Hull of two feasible verdicts of the same configuration."""
+    if a is None or a.taut != b.taut or a.box is None or b.box is None:
+        return b
+    assert a.tensions is not None and b.tensions is not None
+    assert a.margins is not None and b.margins is not None
+    return b._replace(
+        s_lo=min(a.s_lo, b.s_lo),
+        box=hull(a.box, b.box),
+        tensions=hull(a.tensions, b.tensions),
+        margins=hull(a.margins, b.margins),
+    )
+
+
+@dataclass
+class Tracker:
+    """Online tracker of the cable configuration (one instance per run)."""
+
+    model: Model
+    settings: TrackerSettings
+    taut: tuple[int, ...] | None
+    guess: np.ndarray  # approximate solution (12 or 12 + n)
+    data: Data = field(default_factory=Data)
+    segments: int = 0
+    last_sequence: int | None = None
+    _continuous: bool = True  # C certified without a hole since the last change
+    _stretch_end: float = 0.0
+
+    # -- public API ---------------------------------------------------------------
+    def process(self, seg: WinchSegment) -> SegmentReport:
+        """Certify one segment (segments must come in order, without gaps)."""
+        self.segments += 1
+        self.last_sequence = seg.sequence
+        if self.taut is None:
+            found = self.acquire(seg, 0.0)
+            if found is None:
+                return SegmentReport(
+                    seg.sequence, seg.start, seg.end, Status.FAILED, None, None, (), 0,
+                    "no configuration could be certified (lost track)",
+                )
+        return self._advance(seg)
+
+    def acquire(self, seg: WinchSegment, s: float) -> tuple[int, ...] | None:
+        """Re-acquire the configuration at segment offset s: certify every 6-cable
+        and 5-cable configuration at that instant from the current pose guess;
+        succeeds iff exactly one is FEASIBLE."""
+        m = self.model.n_cables
+        feasible: list[Verdict] = []
+        for n in (6, 5):
+            for cand in combinations(range(m), n):
+                v = self._certify(cand, seg, s, s, self.guess)
+                if v.status == Status.FEASIBLE:
+                    feasible.append(v)
+            if feasible:
+                break
+        if len(feasible) == 1:
+            self.taut = feasible[0].taut
+            assert feasible[0].z is not None
+            self.guess = feasible[0].z
+            self._continuous = True
+            return self.taut
+        self.taut = None
+        return None
+
+    # -- internals ------------------------------------------------------------------
+    def _certify(
+        self, taut: tuple[int, ...], seg: WinchSegment, s_lo: float, s_hi: float, guess: np.ndarray
+    ) -> Verdict:
+        return certify_configuration(
+            self.model, self.data, taut, seg, s_lo, s_hi, guess,
+            self.settings.inflation, self.settings.method,
+        )
+
+    def _advance(self, seg: WinchSegment) -> SegmentReport:
+        eps = self.settings.epsilon
+        dur = seg.duration
+        s = 0.0
+        h = dur
+        events: list[ConfigurationChange] = []
+        status = Status.FEASIBLE
+        reasons: list[str] = []
+        merged: Verdict | None = None
+        subdivisions = 0
+        assert self.taut is not None
+        while s < dur:
+            end = min(dur, s + h)
+            v = self._certify(self.taut, seg, s, end, self.guess)
+            subdivisions += 1
+            if v.status == Status.FEASIBLE:
+                assert v.z is not None
+                self.guess = v.z
+                merged = _merge(merged, v)
+                s = end
+                h = 2.0 * h
+                continue
+            if v.status == Status.OVERCONSTRAINED:
+                return self._lost(seg, s, Status.OVERCONSTRAINED, v.reason, events, subdivisions)
+            if end - s > eps:
+                h = 0.5 * (end - s)
+                continue
+            # [s, end] is shorter than epsilon and not certified: locate the change
+            outcome = self._locate(seg, s, end)
+            if isinstance(outcome, ConfigurationChange):
+                events.append(outcome)
+                if not outcome.certified:
+                    status = max(status, Status.UNCERTAIN)
+                    reasons.append(outcome.reason)
+                if not outcome.after:
+                    simultaneous = outcome.cause == Cause.UNKNOWN or "several" in outcome.reason
+                    st = Status.OVERCONSTRAINED if simultaneous else Status.FAILED
+                    return self._lost(seg, self._stretch_end, st, outcome.reason, events, subdivisions)
+                merged = None
+                s = self._stretch_end
+                h = dur - s
+            else:
+                # tangential contact or rounding limit: C still holds at `end`, but
+                # [s, end] is not certified.  Report the stretch, go on.
+                status = max(status, Status.UNCERTAIN)
+                reasons.append(outcome)
+                s = self._stretch_end
+                h = dur - s
+        return SegmentReport(
+            seg.sequence, seg.start, seg.end, status, self.taut, merged, tuple(events),
+            subdivisions, "; ".join(reasons),
+        )
+
+    def _lost(
+        self, seg: WinchSegment, s: float, status: Status, reason: str,
+        events: list[ConfigurationChange], subdivisions: int,
+    ) -> SegmentReport:
+        self.taut = None
+        return SegmentReport(
+            seg.sequence, seg.start, seg.end, status, None, None, tuple(events), subdivisions,
+            f"at t = {seg.start + s:.12g} s: {reason}",
+        )
+
+    def _locate(self, seg: WinchSegment, a: float, b: float) -> ConfigurationChange | str:
+        """C holds on [.., a] (certified) but is not certified on [a, b], b - a <= eps.
+
+        The end of the bracket moves forward (steps eps, 2 eps, 4 eps, ...) while C
+        is uncertain at it (the crossing is within the rounding resolution of the
+        point); it stops where C is certified UNFEASIBLE (a change in (a, b']) or
+        FEASIBLE (no change located: an uncertain stretch [a, b']).
+        """
+        assert self.taut is not None
+        taut = self.taut
+        eps = self.settings.epsilon
+        step = eps
+        t_lo = _down(seg.start + a)
+        p = self._certify(taut, seg, b, b, self.guess)
+        while p.status == Status.UNCERTAIN and b < seg.duration and step < 1e-4:
+            b = min(seg.duration, b + step)
+            step *= 2.0
+            p = self._certify(taut, seg, b, b, self.guess)
+        t_hi = _up(seg.start + b)
+        self._stretch_end = b
+        if p.status == Status.FEASIBLE:
+            self._continuous = False
+            return (
+                f"[{t_lo:.12g}, {t_hi:.12g}] s: configuration {configuration_label(taut)} not "
+                "certified (tangential contact or rounding limit), feasible at both ends"
+            )
+        if p.status != Status.UNFEASIBLE:
+            self._continuous = False
+            return (
+                f"[{t_lo:.12g}, {t_hi:.12g}] s: configuration {configuration_label(taut)} "
+                f"uncertain ({p.reason})"
+            )
+        certified_before = self._continuous
+        note = "" if certified_before else "configuration not certified on a stretch before the change"
+        gained = [c for c in p.violated if c not in taut]
+        lost = [c for c in p.violated if c in taut]
+        if len(p.violated) != 1:
+            return ConfigurationChange(
+                t_lo, t_hi, taut, (), Cause.UNKNOWN, -1, False,
+                f"simultaneous changes of cables {[c + 1 for c in p.violated]} within "
+                f"[{t_lo:.12g}, {t_hi:.12g}] s (overconstrained time interval)",
+            )
+        if gained:
+            j = gained[0]
+            cause = Cause.CABLE_BECAME_TAUT
+            base = tuple(sorted(taut + (j,)))
+            cands = [tuple(c for c in base if c != k) for k in taut]
+            if len(base) <= 6:
+                cands.insert(0, base)
+        else:
+            j = lost[0]
+            cause = Cause.TENSION_REACHED_ZERO
+            base = taut
+            cands = [tuple(c for c in taut if c != j)]
+        assert p.z is not None
+        s_alpha = min(seg.duration, b + self.settings.successor_probe)
+        feasible = self._feasible(cands, seg, s_alpha, p.z)
+        if cause == Cause.CABLE_BECAME_TAUT and not feasible and len(taut) == 6:
+            # II-E: the successor may have fewer than 6 cables
+            five = [c for c in combinations(base, 5) if j in c]
+            feasible = self._feasible(five, seg, s_alpha, p.z)
+        if len(feasible) == 1:
+            nxt = feasible[0]
+            assert nxt.z is not None
+            self.taut = nxt.taut
+            self.guess = nxt.z
+            self._continuous = True
+            return ConfigurationChange(t_lo, t_hi, taut, nxt.taut, cause, j, certified_before, note)
+        if len(feasible) > 1:
+            why = "several successor configurations feasible: " + ", ".join(
+                configuration_label(v.taut) for v in feasible
+            )
+        else:
+            why = f"no successor configuration certified feasible at t = {seg.start + s_alpha:.12g} s"
+        return ConfigurationChange(t_lo, t_hi, taut, (), cause, j, False, why)
+
+    def _feasible(
+        self, cands: list[tuple[int, ...]], seg: WinchSegment, s: float, guess: np.ndarray
+    ) -> list[Verdict]:
+        out = []
+        for cand in cands:
+            v = self._certify(cand, seg, s, s, guess)
+            if v.status == Status.FEASIBLE:
+                out.append(v)
+        return out
+
+
+def initial_tracker(
+    model: Model, settings: TrackerSettings, taut: tuple[int, ...], x0: np.ndarray
+) -> Tracker:
+    """A tracker starting in configuration ``taut`` near the unknowns ``x0`` (12,)."""
+    return Tracker(model=model, settings=settings, taut=tuple(sorted(taut)), guess=np.asarray(x0, dtype=np.float64))
+
+
+def tension_range(v: Verdict) -> Interval | None:
+    return v.tensions

@@ -1,0 +1,130 @@
+"""Winch (coiling mechanism) model of section II-A, exact over one inner-loop segment.
+
+The actuator velocity (the rate of the cable length rho, m/s) is first order:
+
+    V(s) = Vc + (V0 - Vc) exp(-s / t_a),      s = time since the segment start,
+
+so the length is its exact integral
+
+    rho(s) = rho0 + Vc s + (V0 - Vc) t_a (1 - exp(-s / t_a))
+           = rho0 + V0 s + (Vc - V0) psi(s),   psi(s) = s - t_a (1 - exp(-s / t_a)).
+
+The paper prints (3) as ``Vc dt - (V1 - Vc) t_a (exp(-(t1 + dt)/t_a) + exp(-t1/t_a))``:
+with the exponential restarted at the segment start (t1 = 0) the bracket must be
+``exp(-dt/t_a) - 1`` (a minus sign, no offset), which gives the formula above;
+its derivative is V(s) and it vanishes at s = 0, as it must.
+
+A segment's floats (rho0, V0, Vc, t_a, start, duration) are taken as exact reals:
+they *define* the model that the certifier proves statements about.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+from .interval import Interval, exp_scalar, hull
+
+_nd = math.nextafter
+
+
+@dataclass(frozen=True)
+class WinchSegment:
+    """One inner-loop segment: everything needed to rebuild every cable length.
+
+    Times in s (simulated), lengths in m, velocities in m/s (rate of rho).
+    """
+
+    sequence: int
+    start: float
+    duration: float
+    time_constant: float
+    length: np.ndarray  # (m,) rho0
+    velocity: np.ndarray  # (m,) V0
+    commanded: np.ndarray  # (m,) Vc
+
+    @property
+    def end(self) -> float:
+        return self.start + self.duration
+
+    def length_at(self, s: float) -> np.ndarray:
+        """Float approximation of rho(s) (m,)."""
+        u = s / self.time_constant
+        psi = self.time_constant * (u - (-math.expm1(-u)))
+        out: np.ndarray = self.length + self.velocity * s + (self.commanded - self.velocity) * psi
+        return out
+
+    def velocity_at(self, s: float) -> np.ndarray:
+        """Float approximation of V(s) (m,)."""
+        out: np.ndarray = self.commanded + (self.velocity - self.commanded) * math.exp(
+            -s / self.time_constant
+        )
+        return out
+
+
+@lru_cache(maxsize=4096)
+def _decay_enclosure(s: float, t_a: float) -> tuple[float, float, float, float]:
+    """Enclosures of ``e = exp(-s/t_a)`` and ``psi(s) = s - t_a (1 - e)`` at float s."""
+    if s == 0.0:
+        return 1.0, 1.0, 0.0, 0.0
+    u_lo = _nd(s / t_a, -math.inf)
+    u_hi = _nd(s / t_a, math.inf)
+    e_lo = exp_scalar(-u_hi)[0]
+    e_hi = exp_scalar(-u_lo)[1]
+    # psi = s - t_a + t_a e, each step rounded outward
+    a_lo = _nd(s - t_a, -math.inf)
+    a_hi = _nd(s - t_a, math.inf)
+    p_lo = _nd(a_lo + _nd(t_a * e_lo, -math.inf), -math.inf)
+    p_hi = _nd(a_hi + _nd(t_a * e_hi, math.inf), math.inf)
+    return e_lo, e_hi, max(p_lo, 0.0), p_hi
+
+
+def _point_enclosures(seg: WinchSegment, s: float) -> tuple[Interval, Interval]:
+    """Enclosures of rho(s) and V(s) (m,) at one float time offset s."""
+    e_lo, e_hi, p_lo, p_hi = _decay_enclosure(float(s), float(seg.time_constant))
+    rho0 = seg.length
+    v0 = seg.velocity
+    vc = seg.commanded
+    dv = Interval(vc) - Interval(v0)  # Vc - V0, rounded outward
+    rho = (Interval(rho0) + Interval(v0) * s) + dv * Interval(p_lo, p_hi)
+    vel = Interval(vc) - dv * Interval(e_lo, e_hi)
+    return rho, vel
+
+
+def length_enclosure(seg: WinchSegment, s_lo: float, s_hi: float) -> Interval:
+    """Interval (m,) holding rho(s) of every cable for every real s in [s_lo, s_hi].
+
+    Where the velocity has a certified sign over the sub-interval (V is monotone
+    in s, so its sign at both ends decides) rho is monotone and the hull of the
+    two end enclosures is exact up to rounding; elsewhere the interval evaluation
+    of ``rho0 + V0 s + (Vc - V0) psi(s)`` with ``psi`` increasing is used.
+    """
+    if not 0.0 <= s_lo <= s_hi:
+        raise ValueError(f"bad time offsets [{s_lo}, {s_hi}]")
+    r_lo, v_lo = _point_enclosures(seg, s_lo)
+    if s_hi == s_lo:
+        return r_lo
+    r_hi, v_hi = _point_enclosures(seg, s_hi)
+    out = hull(r_lo, r_hi)
+    monotone = ((v_lo.lo > 0) & (v_hi.lo > 0)) | ((v_lo.hi < 0) & (v_hi.hi < 0))
+    if not bool(np.all(monotone)):
+        e_lo, _, p_lo, _ = _decay_enclosure(float(s_lo), seg.time_constant)
+        _, e_hi, _, p_hi = _decay_enclosure(float(s_hi), seg.time_constant)
+        dv = Interval(seg.commanded) - Interval(seg.velocity)
+        general = (Interval(seg.length) + Interval(seg.velocity) * Interval(s_lo, s_hi)) + dv * Interval(
+            p_lo, p_hi
+        )
+        out = Interval(
+            np.where(monotone, out.lo, general.lo), np.where(monotone, out.hi, general.hi)
+        )
+    return out
+
+
+def velocity_enclosure(seg: WinchSegment, s_lo: float, s_hi: float) -> Interval:
+    """Interval (m,) holding V(s) for every s in [s_lo, s_hi] (V is monotone in s)."""
+    _, v_lo = _point_enclosures(seg, s_lo)
+    _, v_hi = _point_enclosures(seg, s_hi)
+    return hull(v_lo, v_hi)
