@@ -1,14 +1,42 @@
 """Command-line interface of cdpr_monitor (``cdpr-monitor``).
 
-Subcommands are registered in :func:`build_parser`; their implementations are
-filled in by later work.
+Offline commands (no ROS needed):
+
+* ``cdpr-monitor track``: simulate a parameter case and print its certified
+  configuration changes (the paper's table);
+* ``cdpr-monitor bench``: the same run measured (real-time factor, latency
+  percentiles, peak memory);
+* ``cdpr-monitor analyze``: read a recorded bag (see :mod:`cdpr_monitor.analysis`).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import resource
 import sys
 from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+
+def _case_argument(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--params",
+        metavar="CASE.yaml",
+        default=None,
+        help="case file naming robot, controller, trajectory and tracker files "
+        "(default: params/paper_case.yaml, the paper's CoGiRo circle)",
+    )
+    p.add_argument(
+        "--duration",
+        type=float,
+        default=None,
+        metavar="S",
+        help="simulated seconds to run (default: the trajectory's duration)",
+    )
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -18,8 +46,187 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="store_true", help="print the version and exit")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    sub.add_parser("analyze", help="analyze a recorded bag (not implemented yet)")
+    track = sub.add_parser(
+        "track",
+        help="run a case and print its certified configuration changes",
+        description="Simulate the winch controller of a case and track the cable configuration "
+        "with certified interval checks; print the configuration changes in the paper's format.",
+    )
+    _case_argument(track)
+    track.add_argument("--json", action="store_true", help="write one JSON object to stdout instead")
+    track.add_argument("--plots", metavar="DIR", default=None, help="also write the Fig. 3/4 PNGs to DIR")
+    track.add_argument(
+        "--plot-until", type=float, default=0.2, metavar="S", help="time span of the plots (default 0.2 s)"
+    )
+    bench = sub.add_parser(
+        "bench",
+        help="measure the offline certifier (real-time factor, latency, memory)",
+        description="Run a case through the tracker and print simulated and wall seconds, the "
+        "real-time factor, segments per second, per-segment latency percentiles, peak memory "
+        "and the number of configuration changes.",
+    )
+    _case_argument(bench)
+    bench.add_argument("--json", action="store_true", help="write one JSON object to stdout instead")
+    analyze = sub.add_parser("analyze", help="analyze a recorded bag", add_help=False)
+    analyze.add_argument("rest", nargs=argparse.REMAINDER)
     return parser
+
+
+def _load(params: str | None) -> Any:
+    from .params import ParamsError, load_case
+
+    try:
+        return load_case(params)
+    except ParamsError as err:
+        print(f"cdpr-monitor: {err}", file=sys.stderr)
+        raise SystemExit(2) from None
+
+
+def _progress(enabled: bool, total: float) -> Any:
+    if not enabled:
+        return None
+
+    def show(sim: float, wall: float) -> None:
+        print(
+            f"\r  {sim:8.3f} / {total:.3f} s simulated, {wall:7.1f} s wall, "
+            f"real-time factor {sim / wall:6.3f}",
+            end="",
+            file=sys.stderr,
+            flush=True,
+        )
+
+    return show
+
+
+def format_table(events: Sequence[Any], initial: Sequence[int] | None, per_row: int = 4) -> str:
+    """The paper's table: rows 'Time(s)' and 'Configuration', ``per_row`` columns."""
+    from .params import configuration_label
+
+    cols: list[tuple[str, str]] = []
+    if initial is not None:
+        cols.append(("0", configuration_label(initial)))
+    for e in events:
+        cols.append((f"{e.t_lower:.7f}", configuration_label(e.after) if e.after else "?"))
+    lines = []
+    for i in range(0, len(cols), per_row):
+        chunk = cols[i : i + per_row]
+        w = max(max(len(a), len(b)) for a, b in chunk) + 2
+        lines.append("Time(s)        " + "".join(a.ljust(w) for a, _ in chunk).rstrip())
+        lines.append("Configuration  " + "".join(b.ljust(w) for _, b in chunk).rstrip())
+    return "\n".join(lines)
+
+
+def event_dict(e: Any) -> dict[str, Any]:
+    from .params import configuration_label
+
+    return {
+        "t_lower": e.t_lower,
+        "t_upper": e.t_upper,
+        "from": configuration_label(e.before),
+        "to": configuration_label(e.after) if e.after else None,
+        "cause": e.cause.name,
+        "cable": e.cable + 1 if e.cable >= 0 else None,
+        "certified": e.certified,
+        "reason": e.reason,
+    }
+
+
+def _track(args: argparse.Namespace) -> int:
+    from .params import configuration_label
+    from .runner import run_case
+
+    case = _load(args.params)
+    duration = case.trajectory.duration if args.duration is None else args.duration
+    show = _progress(sys.stderr.isatty(), duration)
+    res = run_case(case, duration, progress=show, keep=args.plots is not None)
+    if show is not None:
+        print(file=sys.stderr)
+    if args.plots is not None:
+        from .figures import plot_cable, plot_tensions
+
+        out = Path(args.plots)
+        out.mkdir(parents=True, exist_ok=True)
+        plot_tensions(res, out / "fig3_tensions.png", t_max=args.plot_until)
+        plot_cable(res, 0, out / "fig4_cable1.png", t_max=args.plot_until)
+    if args.json:
+        obj = {
+            "case": case.name,
+            "events": [event_dict(e) for e in res.events],
+            "status_counts": dict(res.status_counts),
+            "initial_configuration": configuration_label(res.initial) if res.initial else None,
+            "final_configuration": configuration_label(res.final) if res.final else None,
+            "simulated_seconds": res.simulated,
+            "wall_seconds": res.wall,
+            "uncertified_reasons": res.notes,
+        }
+        json.dump(obj, sys.stdout, indent=2)
+        print()
+        return 0
+    print(format_table(res.events, res.initial))
+    print()
+    print("Certified event-time enclosures:")
+    for e in res.events:
+        d = event_dict(e)
+        flag = "certified" if e.certified else f"NOT certified: {e.reason}"
+        print(
+            f"  [{e.t_lower:.12f}, {e.t_upper:.12f}] s  {d['from']} -> {d['to']}  "
+            f"({d['cause'].lower().replace('_', ' ')}, cable {d['cable']})  {flag}"
+        )
+    counts = ", ".join(f"{k} {v}" for k, v in sorted(res.status_counts.items()))
+    print(f"Segments: {counts}")
+    for note in res.notes:
+        print(f"  uncertified: {note}")
+    print(
+        f"Final configuration: {configuration_label(res.final) if res.final else 'unknown'}; "
+        f"{res.simulated:.3f} s simulated in {res.wall:.1f} s wall "
+        f"(real-time factor {res.simulated / res.wall:.3f})"
+    )
+    return 0
+
+
+def _bench(args: argparse.Namespace) -> int:
+    from .runner import run_case
+
+    case = _load(args.params)
+    duration = case.trajectory.duration if args.duration is None else args.duration
+    show = _progress(sys.stderr.isatty(), duration)
+    res = run_case(case, duration, progress=show)
+    if show is not None:
+        print(file=sys.stderr)
+    lat = np.asarray(res.latencies)
+    peak_mib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    figures = {
+        "case": case.name,
+        "cables": case.robot.n_cables,
+        "simulated_seconds": res.simulated,
+        "wall_seconds": res.wall,
+        "real_time_factor": res.simulated / res.wall if res.wall > 0 else float("inf"),
+        "segments": int(lat.size),
+        "segments_per_second": lat.size / res.wall if res.wall > 0 else float("inf"),
+        "latency_p50_ms": float(np.percentile(lat, 50) * 1e3) if lat.size else 0.0,
+        "latency_p99_ms": float(np.percentile(lat, 99) * 1e3) if lat.size else 0.0,
+        "latency_max_ms": float(lat.max() * 1e3) if lat.size else 0.0,
+        "peak_memory_mib": peak_mib,
+        "events": len(res.events),
+        "status_counts": dict(res.status_counts),
+    }
+    if args.json:
+        json.dump(figures, sys.stdout, indent=2)
+        print()
+        return 0
+    print(f"case                 {figures['case']} ({figures['cables']} cables)")
+    print(f"simulated            {figures['simulated_seconds']:.3f} s")
+    print(f"wall                 {figures['wall_seconds']:.2f} s")
+    print(f"real-time factor     {figures['real_time_factor']:.3f}")
+    print(f"segments/s           {figures['segments_per_second']:.1f}")
+    print(
+        f"latency p50/p99/max  {figures['latency_p50_ms']:.3f} / {figures['latency_p99_ms']:.3f} / "
+        f"{figures['latency_max_ms']:.3f} ms per segment"
+    )
+    print(f"peak memory          {figures['peak_memory_mib']:.1f} MiB")
+    print(f"events               {figures['events']}")
+    print("statuses             " + ", ".join(f"{k} {v}" for k, v in sorted(figures["status_counts"].items())))
+    return 0
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -33,7 +240,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.command is None:
         parser.print_help()
         return 0
-    print(f"cdpr-monitor: subcommand {args.command!r} is not implemented yet", file=sys.stderr)
+    if args.command == "track":
+        return _track(args)
+    if args.command == "bench":
+        return _bench(args)
+    if args.command == "analyze":
+        try:
+            from .analysis import main as analysis_main
+        except ImportError:
+            print("cdpr-monitor: 'analyze' is not implemented yet", file=sys.stderr)
+            return 2
+        return int(analysis_main(args.rest))
+    parser.error(f"unknown command {args.command!r}")
     return 2
 
 

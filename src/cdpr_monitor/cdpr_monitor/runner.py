@@ -57,6 +57,7 @@ class RunResult:
     simulated: float = 0.0
     wall: float = 0.0
     latencies: list[float] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)  # why a segment or event is not certified
     reports: list[SegmentReport] = field(default_factory=list)
     segments: list[WinchSegment] = field(default_factory=list)
 
@@ -82,6 +83,11 @@ def run_case(
         res.latencies.append(t1 - t0)
         res.status_counts[Status(rep.status).name] += 1
         res.events.extend(rep.events)
+        if rep.reason:
+            res.notes.append(
+                f"segment {rep.sequence} [{rep.t_start:.6f}, {rep.t_end:.6f}] s "
+                f"{Status(rep.status).name}: {rep.reason}"
+            )
         res.simulated = seg.end
         if keep:
             res.reports.append(rep)
