@@ -276,6 +276,14 @@ class Tracker:
             )
         certified_before = self._continuous
         note = "" if certified_before else "configuration not certified on a stretch before the change"
+        if certified_before and len(p.violated) == 1:
+            # every other cable must keep its certified sign over the whole bracket,
+            # or the cable named as the cause might not be the first to change
+            w = self._certify(taut, seg, a, b, self.guess)
+            undecided = set(w.violated) | set(w.straddling)
+            if w.box is None or not undecided <= set(p.violated):
+                certified_before = False
+                note = "other cables not decided over the event bracket"
         gained = [c for c in p.violated if c not in taut]
         lost = [c for c in p.violated if c in taut]
         if len(p.violated) != 1:
