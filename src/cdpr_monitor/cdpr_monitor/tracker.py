@@ -106,6 +106,20 @@ def _up(x: float) -> float:
     return float(np.nextafter(x, np.inf))
 
 
+def _growth(v: Verdict) -> float:
+    """Step growth after a certified step: large when every sign was decided with
+    room to spare (lower bound >= 2 widths), small when a bound was tight; this
+    only saves failed attempts, it has no bearing on what is certified."""
+    assert v.margins is not None and v.tensions is not None
+    lo = np.concatenate([v.margins.lo, v.tensions.lo])
+    width = np.concatenate([v.margins.hi - v.margins.lo, v.tensions.hi - v.tensions.lo])
+    decided = lo > 0.0
+    if not bool(np.any(decided)):
+        return 2.0
+    ratio = float(np.min(lo[decided] / np.maximum(width[decided], 1e-300)))
+    return 2.0 if ratio >= 2.0 else 1.5 if ratio >= 1.0 else 1.2
+
+
 def _merge(a: Verdict | None, b: Verdict) -> Verdict:
     """Hull of two feasible verdicts of the same configuration."""
     if a is None or a.taut != b.taut or a.box is None or b.box is None:
@@ -199,7 +213,7 @@ class Tracker:
                 self.guess = v.z
                 merged = _merge(merged, v)
                 s = end
-                h = 2.0 * h
+                h = _growth(v) * h
                 continue
             if v.status == Status.OVERCONSTRAINED:
                 return self._lost(seg, s, Status.OVERCONSTRAINED, v.reason, events, subdivisions)
