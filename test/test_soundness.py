@@ -1,0 +1,411 @@
+"""Soundness of the certificates on the paper's case (CoGiRo, 1 m circle, CC 345678).
+
+A cached run of the first RUN_DURATION s of simulated time (keep=True) is checked against
+references that share no code with cdpr_monitor (test/oracles):
+
+(a) at random times inside FEASIBLE verdicts' ``[s_lo, s_hi]`` the 50-digit mpmath
+    solution of the verdict's configuration (lengths from the 50-digit winch formula)
+    lies inside ``verdict.box`` (reference points B1..B4), its tensions inside
+    ``verdict.tensions`` and its slack margins inside ``verdict.margins``;
+(b) the float quasi-static solvers (energy minimisation with unilateral constraints,
+    enumeration of the 6-cable subsets) find the verdict's taut set;
+(c) every certified event's ``[t_lower, t_upper]`` contains the 50-digit event time of
+    its 'before' configuration, and the 'after' configuration is physically feasible at
+    ``t_upper``;
+(d) certifying the 'before' configuration directly on intervals that contain the
+    event time never gives FEASIBLE; FEASIBLE verdicts on short intervals next to it
+    pass the checks of (a).
+
+The mp solver is warm-started from the previous mp solution along the run (never from the
+certifier's pose), starting at the paper's initial pose (1, 0, 2), R = I.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import mpmath
+import numpy as np
+import pytest
+from mpmath import mp
+
+from cdpr_monitor import runner
+from cdpr_monitor.certify import Data, Status, Verdict, certify_configuration
+from cdpr_monitor.params import configuration_label, load_case
+from cdpr_monitor.tracker import Cause
+from cdpr_monitor.winch import WinchSegment
+from oracles.mp_reference import load_robot_yaml, mp_event_time, mp_lengths, mp_solve_configuration
+from oracles.quasi_static import equilibrium_by_energy, feasible_six_subsets
+
+PARAMS = Path(__file__).resolve().parents[1] / "params"
+RUN_DURATION = 0.2
+N_SEGMENTS = 40
+DPS = 50
+COUNTS: dict[str, int] = {}
+
+
+def count(key: str, n: int = 1) -> None:
+    COUNTS[key] = COUNTS.get(key, 0) + n
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _report():  # noqa: ANN202
+    yield
+    print("\n[test_soundness] checks:", ", ".join(f"{k}={v}" for k, v in sorted(COUNTS.items())))
+
+
+def mpf(x: float) -> mpmath.mpf:
+    return mpmath.mpf(float(x))
+
+
+def seg_dict(seg: WinchSegment) -> dict:
+    return {"rho0": seg.length, "V0": seg.velocity, "Vc": seg.commanded, "t_a": seg.time_constant}
+
+
+# -- fixtures ------------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def run() -> runner.RunResult:
+    return runner.run_case(load_case(), RUN_DURATION, keep=True)
+
+
+@pytest.fixture(scope="module")
+def setup() -> runner.Setup:
+    return runner.build(load_case())
+
+
+@pytest.fixture(scope="module")
+def robot() -> dict:
+    return load_robot_yaml(PARAMS / "cogiro.yaml")
+
+
+@pytest.fixture(scope="module")
+def samples(run: runner.RunResult) -> list[int]:
+    """~N_SEGMENTS report indices with FEASIBLE verdicts: every segment with an event and
+    its neighbours, the rest evenly spread over the run."""
+    ok = [i for i, r in enumerate(run.reports) if r.verdict is not None and r.verdict.status == Status.FEASIBLE]
+    with_events = [i for i, r in enumerate(run.reports) if r.events]
+    chosen = {j for i in with_events for j in (i - 1, i, i + 1) if j in ok}
+    rest = [i for i in ok if i not in chosen]
+    need = max(0, N_SEGMENTS - len(chosen))
+    chosen |= {rest[int(k)] for k in np.linspace(0, len(rest) - 1, need)}
+    return sorted(chosen)
+
+
+class Walker:
+    """50-digit solutions along increasing times, each warm-started from the previous one."""
+
+    def __init__(self, robot: dict) -> None:
+        self.robot = robot
+        self.p: object = np.array([1.0, 0.0, 2.0])
+        self.R: object = np.eye(3)
+
+    def solve(self, taut: tuple[int, ...], seg: WinchSegment, s: object):  # noqa: ANN201
+        rho = mp_lengths(seg_dict(seg), s, DPS)
+        res = mp_solve_configuration(self.robot, taut, rho, self.p, self.R, dps=DPS)
+        self.p, self.R = res.p, res.R
+        return res
+
+    def pose_float(self) -> tuple[np.ndarray, np.ndarray]:
+        p = np.array([float(v) for v in self.p])  # type: ignore[attr-defined]
+        r = np.array([[float(self.R[i, j]) for j in range(3)] for i in range(3)])  # type: ignore[index]
+        return p, r
+
+
+def check_verdict_contains(v: Verdict, sol, where: str) -> None:  # noqa: ANN001
+    """The mp solution (of v's configuration at one time of v's interval) is inside v."""
+    assert v.box is not None and v.tensions is not None and v.margins is not None
+    m = len(sol.margins)
+    for i in range(12):
+        count("box coordinate")
+        assert mpf(v.box.lo[i]) <= sol.B_ref[i] <= mpf(v.box.hi[i]), (
+            f"{where}: pose coordinate {i} = {mpmath.nstr(sol.B_ref[i], 20)} outside "
+            f"[{v.box.lo[i]!r}, {v.box.hi[i]!r}]"
+        )
+    for c in range(m):
+        if c in v.taut:
+            count("tension")
+            t = sol.tensions[c]
+            assert t > 0, f"{where}: cable {c + 1} has tension {t} <= 0 in a FEASIBLE configuration"
+            assert mpf(v.tensions.lo[c]) <= t <= mpf(v.tensions.hi[c]), (
+                f"{where}: tension of cable {c + 1} = {mpmath.nstr(t, 20)} N outside "
+                f"[{v.tensions.lo[c]!r}, {v.tensions.hi[c]!r}]"
+            )
+            assert v.margins.lo[c] == 0.0 == v.margins.hi[c]
+            assert abs(sol.margins[c]) < mpf(1e-40)
+        else:
+            count("margin")
+            g = sol.margins[c]
+            assert g > 0, f"{where}: slack cable {c + 1} has margin {g} <= 0 in a FEASIBLE configuration"
+            assert mpf(v.margins.lo[c]) <= g <= mpf(v.margins.hi[c]), (
+                f"{where}: margin of cable {c + 1} = {mpmath.nstr(g, 20)} m outside "
+                f"[{v.margins.lo[c]!r}, {v.margins.hi[c]!r}]"
+            )
+            assert v.tensions.lo[c] == 0.0 == v.tensions.hi[c]
+
+
+def sample_times(v: Verdict, rng: np.random.Generator, n: int) -> list[float]:
+    inner = [float(v.s_lo + u * (v.s_hi - v.s_lo)) for u in np.sort(rng.random(n))]
+    return [v.s_lo] + [min(max(s, v.s_lo), v.s_hi) for s in inner] + [v.s_hi]
+
+
+# -- the run itself --------------------------------------------------------------------
+
+
+def test_run_is_fully_certified(run: runner.RunResult) -> None:
+    """Every segment certified, every event certified, all 6-cable configurations (the
+    paper: no overconstrained interval on this trajectory)."""
+    assert len(run.reports) == round(RUN_DURATION / 0.001)
+    assert dict(run.status_counts) == {"FEASIBLE": len(run.reports)}, run.status_counts
+    assert run.events, "the paper's case has configuration changes in the first 0.2 s"
+    for ev in run.events:
+        assert ev.certified and ev.after and ev.cause != Cause.UNKNOWN, ev
+        assert ev.t_lower < ev.t_upper and ev.t_upper - ev.t_lower < 1e-6
+    for a, b in zip(run.events, run.events[1:]):
+        assert a.after == b.before and a.t_upper <= b.t_lower
+    # the verdict of each report is that of the configuration it ends in
+    for r in run.reports:
+        assert r.verdict is not None and r.verdict.taut == r.taut
+    print("\n[test_soundness] events:", [(round(e.t_lower, 7), configuration_label(e.after)) for e in run.events])
+
+
+# -- (a) + (b): mp solutions inside the verdicts, quasi-static solvers agree ---------------
+
+
+def test_verdicts_contain_mp_solution_and_quasi_static_agrees(
+    run: runner.RunResult, robot: dict, samples: list[int]
+) -> None:
+    rng = np.random.default_rng(2024)
+    walker = Walker(robot)
+    skipped_float = 0
+    extra_subsets = []
+    for k in samples:
+        rep, seg = run.reports[k], run.segments[k]
+        v = rep.verdict
+        assert v is not None
+        for j, s in enumerate(sample_times(v, rng, 3)):
+            sol = walker.solve(v.taut, seg, s)
+            where = f"segment {k} (t = {seg.start + s:.9f} s, CC {configuration_label(v.taut)})"
+            check_verdict_contains(v, sol, where)
+            count("mp solutions in verdicts")
+            if j not in (1, 2):
+                continue
+            # (b) independent float quasi-static solvers, from the previous pose
+            rho_f = [float(x) for x in mp_lengths(seg_dict(seg), s, DPS)]
+            min_margin = min(float(sol.margins[c]) for c in range(len(rho_f)) if c not in v.taut)
+            min_tension = min(float(t) for t in sol.tensions.values())
+            p0, r0 = walker.pose_float()
+            p0 = p0 + np.array([1e-3, -1e-3, 1e-3])  # do not start on the answer
+            if min_margin > 1e-8:
+                subsets = [sub for sub, *_ in feasible_six_subsets(robot, rho_f, p0, r0)]
+                count("six-subset enumeration")
+                assert v.taut in subsets, f"{where}: enumeration finds {subsets}"
+            if min_margin < 1e-8 or min_tension < 1.0:
+                # closer to a change than the float solvers can resolve
+                skipped_float += 1
+                continue
+            # the energy solver's activity tolerance must be below the smallest slack margin
+            _, _, taut_e, _ = equilibrium_by_energy(robot, rho_f, p0, r0, active_tol=min(1e-7, 0.1 * min_margin))
+            count("energy minimisation")
+            assert tuple(sorted(taut_e)) == v.taut, (
+                f"{where}: energy minimisation finds CC {configuration_label(taut_e)} "
+                f"(smallest slack margin {min_margin:.3g} m)"
+            )
+            if len(subsets) > 1:
+                extra_subsets.append((k, subsets))
+    print(
+        f"\n[test_soundness] (b) float solver checks skipped near tangency: {skipped_float}; "
+        f"times with several feasible 6-subsets: {len(extra_subsets)} {extra_subsets[:3]}"
+    )
+    assert COUNTS.get("energy minimisation", 0) >= N_SEGMENTS
+
+
+# -- (c): event enclosures -------------------------------------------------------------
+
+
+def _event_segment(run: runner.RunResult, ev) -> int:  # noqa: ANN001
+    for k, r in enumerate(run.reports):
+        if ev in r.events:
+            return k
+    raise AssertionError(f"event {ev} not in any report")
+
+
+def _mp_event(run: runner.RunResult, robot: dict, ev) -> tuple[int, mpmath.mpf, Walker]:  # noqa: ANN001
+    """The 50-digit event time (segment-local) of ev's 'before' configuration."""
+    k = _event_segment(run, ev)
+    seg = run.segments[k]
+    kind = "taut" if ev.cause == Cause.CABLE_BECAME_TAUT else "zero_tension"
+    with mp.workdps(DPS):
+        lo_local = max(mpf(0), mpf(ev.t_lower) - mpf(seg.start) - mpf(1e-6))
+        hi_local = min(mpf(seg.duration), mpf(ev.t_upper) - mpf(seg.start) + mpf(1e-6))
+    walker = Walker(robot)
+    # warm start: walk the 'before' configuration from the start of the run's segment
+    prev = run.reports[k - 1].verdict
+    assert prev is not None
+    walker.solve(ev.before, seg, 0.0)
+    walker.solve(ev.before, seg, lo_local)
+    t = mp_event_time(
+        robot, ev.before, seg_dict(seg), ev.cable, kind, lo_local, hi_local, walker.p, walker.R, dps=DPS
+    )
+    return k, t, walker
+
+
+@pytest.fixture(scope="module")
+def mp_events(run: runner.RunResult, robot: dict) -> list[tuple[object, int, mpmath.mpf]]:
+    out = []
+    for ev in run.events:
+        if ev.certified:
+            k, t, _ = _mp_event(run, robot, ev)
+            out.append((ev, k, t))
+    return out
+
+
+def test_event_brackets_contain_mp_event_time(
+    run: runner.RunResult, robot: dict, mp_events: list
+) -> None:
+    assert len(mp_events) == len(run.events)
+    for ev, k, t_local in mp_events:
+        seg = run.segments[k]
+        with mp.workdps(DPS):
+            t_abs = mpf(seg.start) + t_local
+            count("event brackets")
+            assert mpf(ev.t_lower) <= t_abs <= mpf(ev.t_upper), (
+                f"event {configuration_label(ev.before)} -> {configuration_label(ev.after)} (cable {ev.cable + 1}, "
+                f"{ev.cause.name}): mp time {mpmath.nstr(t_abs, 20)} s outside [{ev.t_lower!r}, {ev.t_upper!r}]"
+            )
+        print(
+            f"\n[test_soundness] event {configuration_label(ev.before)}->{configuration_label(ev.after)}: "
+            f"mp t = {mpmath.nstr(t_abs, 16)} s in [{ev.t_lower:.12f}, {ev.t_upper:.12f}] "
+            f"(width {ev.t_upper - ev.t_lower:.2e} s)"
+        )
+
+
+def test_event_configurations_physically_consistent(
+    run: runner.RunResult, robot: dict, mp_events: list
+) -> None:
+    """At the mp event time the 'before' configuration has all tensions > 0 and only the
+    event's cable at the limit; just after t_upper the 'after' configuration is feasible."""
+    for ev, k, t_local in mp_events:
+        seg = run.segments[k]
+        walker = Walker(robot)
+        walker.solve(ev.before, seg, 0.0)
+        with mp.workdps(DPS):
+            at = walker.solve(ev.before, seg, t_local)
+            for c in ev.before:
+                if not (ev.cause == Cause.TENSION_REACHED_ZERO and c == ev.cable):
+                    assert at.tensions[c] > 1.0, (ev, c, at.tensions[c])
+            for c in range(robot["m"]):
+                if c in ev.before:
+                    continue
+                if c == ev.cable:
+                    assert abs(at.margins[c]) < mpf(1e-25)
+                else:
+                    assert at.margins[c] > 0, (ev, c, at.margins[c])
+            s_up = mpf(ev.t_upper) - mpf(seg.start)
+            s_up = min(s_up, mpf(seg.duration))
+            after = walker.solve(ev.after, seg, s_up)
+        count("successor feasibility")
+        for c in ev.after:
+            assert after.tensions[c] > 0, f"after {ev}: tension of cable {c + 1} = {after.tensions[c]}"
+        for c in range(robot["m"]):
+            if c not in ev.after:
+                assert after.margins[c] > 0, f"after {ev}: margin of cable {c + 1} = {after.margins[c]}"
+
+
+# -- (d): direct certifications around the events ------------------------------------------
+
+
+def test_no_certificate_across_an_event(
+    run: runner.RunResult, setup: runner.Setup, robot: dict, mp_events: list
+) -> None:
+    """Certifying 'before' on intervals that contain its event time must not give
+    FEASIBLE; FEASIBLE verdicts on intervals just before the event must contain the mp
+    solution (the hardest place: margins and tensions close to 0)."""
+    model = setup.model
+    data = Data()
+    not_certified = 0
+    checked_near = 0
+    for ev, k, t_local in mp_events:
+        seg = run.segments[k]
+        d = seg.duration
+        ts = float(t_local)
+        walker = Walker(robot)
+        walker.solve(ev.before, seg, 0.0)
+        walker.solve(ev.before, seg, max(0.0, ts - 1e-4))
+        guess = np.array([float(x) for x in walker.solve(ev.before, seg, ts).B_ref])
+        for h in (1e-12, 1e-10, 1e-9, 1e-7, 1e-5, 1e-4):
+            for a, b in ((ts - h, ts + h), (ts - h, ts + 1e-13), (ts - 1e-13, ts + h)):
+                a, b = max(0.0, a), min(d, b)
+                with mp.workdps(DPS):
+                    assert mpf(a) <= t_local <= mpf(b)
+                v = certify_configuration(model, data, ev.before, seg, a, b, guess)
+                count("straddling certifications")
+                assert v.status != Status.FEASIBLE, (
+                    f"UNSOUND: {configuration_label(ev.before)} certified FEASIBLE on [{a!r}, {b!r}] "
+                    f"(segment {k}) which contains its event time {mpmath.nstr(t_local, 20)}"
+                )
+                not_certified += 1
+        # short intervals ending before the event
+        for h in (1e-4, 1e-6, 1e-8):
+            a, b = max(0.0, ts - 2 * h), ts - h
+            if b <= a:
+                continue
+            v = certify_configuration(model, data, ev.before, seg, a, b, guess)
+            if v.status != Status.FEASIBLE:
+                continue
+            w2 = Walker(robot)
+            w2.p, w2.R = walker.p, walker.R
+            for s in (a, 0.5 * (a + b), b):
+                sol = w2.solve(ev.before, seg, s)
+                check_verdict_contains(v, sol, f"before event, [{a!r}, {b!r}] of segment {k}")
+                checked_near += 1
+    print(f"\n[test_soundness] (d) straddling intervals not certified: {not_certified}; "
+          f"near-event FEASIBLE checks: {checked_near}")
+    assert checked_near > 0
+
+
+def test_random_subinterval_certificates(run: runner.RunResult, setup: runner.Setup, robot: dict) -> None:
+    """Direct certifications of the run's configurations on random sub-intervals
+    (lengths 1e-9 .. 1e-3 s) of random segments: every FEASIBLE verdict contains the mp
+    solution at random times of its interval."""
+    model = setup.model
+    data = Data()
+    rng = np.random.default_rng(7)
+    walker = Walker(robot)
+    feasible = 0
+    ks = np.sort(rng.choice(len(run.reports), size=25, replace=False))
+    for k in ks:
+        rep, seg = run.reports[int(k)], run.segments[int(k)]
+        v0 = rep.verdict
+        assert v0 is not None and v0.z is not None
+        length = 10.0 ** rng.uniform(-9, -3)
+        a = float(rng.uniform(v0.s_lo, max(v0.s_lo, v0.s_hi - length)))
+        b = min(v0.s_hi, a + length)
+        v = certify_configuration(model, data, v0.taut, seg, a, b, v0.z)
+        count("random sub-interval certifications")
+        if v.status != Status.FEASIBLE:
+            continue
+        feasible += 1
+        for s in sample_times(v, rng, 2):
+            check_verdict_contains(v, walker.solve(v.taut, seg, s), f"sub-interval [{a!r}, {b!r}] of segment {k}")
+    assert feasible >= 15
+
+
+# -- figures ------------------------------------------------------------------------------
+
+
+def test_figures(run: runner.RunResult, tmp_path: Path) -> None:
+    from cdpr_monitor import figures
+
+    p3 = tmp_path / "fig3_tensions.png"
+    p4 = tmp_path / "fig4_cable1.png"
+    figures.plot_tensions(run, p3, t_max=RUN_DURATION, robot_label="CoGiRo")
+    figures.plot_cable(run, 0, p4, t_max=RUN_DURATION)
+    for p in (p3, p4):
+        data = p.read_bytes()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000
+    with pytest.raises(ValueError):
+        figures.plot_cable(run, 8, tmp_path / "bad.png")
+    with pytest.raises(ValueError):
+        figures.plot_tensions(runner.RunResult(), tmp_path / "empty.png")
