@@ -1,0 +1,1303 @@
+"""Compiled (numba) kernel of :func:`cdpr_monitor.certify.certify_configuration`
+for 6-cable configurations: the same certificate, 20-100 times faster.
+
+:func:`certify_configuration_fast` is a drop-in replacement: same arguments, same
+:class:`~cdpr_monitor.certify.Verdict` (statuses, violated / straddling cables,
+boxes, tensions, margins, the float approximate solution ``z``), the same
+reasons.  Configurations of other sizes, and ``method="krawczyk"``, are handed to
+the numpy reference unchanged.
+
+What the kernel does (one compiled call, no Python in between), step by step as
+in :mod:`cdpr_monitor.certify`:
+
+1. the winch length enclosure over ``[s_lo, s_hi]`` (port of
+   :func:`cdpr_monitor.winch.length_enclosure`: monotone hull of the two end
+   enclosures where the velocity sign is certified, else the interval formula),
+   with the exponential enclosed as in :func:`cdpr_monitor.interval.exp_scalar`
+   (argument halving, degree-18 Taylor polynomial in interval arithmetic, the
+   Lagrange remainder, repeated squaring);
+2. float Newton on the 12 geometric equations (same stopping rules as
+   ``certify._newton``; a 12x12 LU with partial pivoting replaces LAPACK);
+3. the Krawczyk test with the same inflation retry and the one extra
+   contraction step;
+4. the naive slack margins, and the refined margins (centered distances plus
+   the mean-value form in time with x' from the implicit function theorem,
+   ``certify._refined_margins``) when a naive one reaches 0;
+5. preconditioned interval Gauss elimination of the statics (paper II-D) and
+   the tensions ``lambda * (|A_j B_j(X)| n rho_j)``.
+
+Rounding (identical rigour to :mod:`cdpr_monitor.interval`)
+----------------------------------------------------------
+* every ``+ - * /`` and ``sqrt`` of an interval bound is followed by a move of one
+  ulp outward (:func:`_up` / :func:`_down`: an exact bit-level ``nextafter``,
+  checked against ``np.nextafter`` in the tests);
+* matrix products use the midpoint-radius form with Rump's ``gamma_k`` bound,
+  the very formulas of :func:`cdpr_monitor.interval.matmul` (valid for any
+  summation order and with or without FMA);
+* sums of a few interval terms are accumulated term by term with outward
+  rounding (rigorous; the reference uses a ``gamma_k`` bound instead);
+* numba compiles without ``fastmath``: no reassociation, no reciprocal
+  approximations, no FMA contraction flags.  IEEE round-to-nearest is assumed,
+  as in the numpy reference.
+
+The compiled code is cached (``cache=True``) in ``__pycache__`` beside this
+file, or, where that folder is not writable, in numba's per-user cache
+(``NUMBA_CACHE_DIR`` chooses another).  The first call of a fresh checkout
+compiles (about 10-20 s); later processes load the cache.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from llvmlite import ir
+from numba import njit, types
+from numba.extending import intrinsic
+
+from . import certify as _ref
+from .certify import Status, Verdict
+from .interval import Interval, _inverse_factorials
+from .model import Model
+from .winch import WinchSegment
+
+__all__ = ["certify_configuration_fast", "warm_up"]
+
+_U = 2.0**-53
+_ETA = 2.0**-1074
+_TINY_NORMAL = 2.0**-1022  # >= k * _ETA for every k <= 2**52
+_INF = np.inf
+_EXP_DEGREE = 18
+_EXP_REMAINDER = 3e-23
+_NEWTON_MAX = 12
+
+# 1/k!, k = 0..18, as intervals (the reference's own enclosures)
+_IFACT_LO = np.array([float(c.lo) for c in _inverse_factorials()])
+_IFACT_HI = np.array([float(c.hi) for c in _inverse_factorials()])
+_PI = np.array([0, 0, 0, 1, 1, 2], dtype=np.int64)
+_PJ = np.array([1, 2, 3, 2, 3, 3], dtype=np.int64)
+
+# kernel result codes
+_OK = 0
+_NEWTON_FAILED = 1
+_SINGULAR_JACOBIAN = 2
+_KRAWCZYK_FAILED = 3
+_ST_OK = 0
+_ST_MID_SINGULAR = 1
+_ST_PIVOT = 2
+
+_FEAS = int(Status.FEASIBLE)
+_UNC = int(Status.UNCERTAIN)
+_UNF = int(Status.UNFEASIBLE)
+
+
+# ---------------------------------------------------------------- rounding
+
+
+@intrinsic
+def _f2i(typingctx, x):  # type: ignore[no-untyped-def]
+    sig = types.int64(types.float64)
+
+    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+        return builder.bitcast(args[0], ir.IntType(64))
+
+    return sig, codegen
+
+
+@intrinsic
+def _i2f(typingctx, i):  # type: ignore[no-untyped-def]
+    sig = types.float64(types.int64)
+
+    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+        return builder.bitcast(args[0], ir.DoubleType())
+
+    return sig, codegen
+
+
+@njit(cache=True, inline="always")
+def _upp(x: float) -> float:
+    """``nextafter(x, +inf)`` (NaN and +inf unchanged): after a product, quotient or sqrt."""
+    if not x < _INF:  # +inf or NaN
+        return x
+    if x == 0.0:
+        return _ETA
+    i = _f2i(x)
+    return _i2f(i + 1) if i > 0 else _i2f(i - 1)
+
+
+@njit(cache=True, inline="always")
+def _downp(x: float) -> float:
+    """``nextafter(x, -inf)``."""
+    return -_upp(-x)
+
+
+@njit(cache=True, inline="always")
+def _up(x: float) -> float:
+    """Upper bound of the exact value of ONE float addition or subtraction whose
+    rounded result is x: ``nextafter(x, +inf)``, except that a zero result is exact
+    (with gradual underflow fl(a + b) = 0 iff a + b = 0), which keeps exact zeros
+    (and the slow subnormal arithmetic) out of the bounds."""
+    if x == 0.0:
+        return x
+    return _upp(x)
+
+
+@njit(cache=True, inline="always")
+def _down(x: float) -> float:
+    """Lower bound of the exact value of one float addition or subtraction."""
+    if x == 0.0:
+        return x
+    return -_upp(-x)
+
+
+@njit(cache=True)
+def nextafter_check(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Vectorised :func:`_down`, :func:`_up` (for the tests)."""
+    lo = np.empty_like(x)
+    hi = np.empty_like(x)
+    for i in range(x.size):
+        lo[i] = _downp(x[i])
+        hi[i] = _upp(x[i])
+    return lo, hi
+
+
+@njit(cache=True, inline="always")
+def _gamma(k: int) -> float:
+    ku = (k + 2) * _U
+    return 1.01 * ku / (1.0 - ku)
+
+
+@njit(cache=True, inline="always")
+def _mul(alo: float, ahi: float, blo: float, bhi: float) -> tuple[float, float]:
+    if (alo == 0.0 and ahi == 0.0) or (blo == 0.0 and bhi == 0.0):
+        return 0.0, 0.0  # exact
+    p1 = alo * blo
+    p2 = alo * bhi
+    p3 = ahi * blo
+    p4 = ahi * bhi
+    return _downp(min(min(p1, p2), min(p3, p4))), _upp(max(max(p1, p2), max(p3, p4)))
+
+
+@njit(cache=True, inline="always")
+def _div(alo: float, ahi: float, blo: float, bhi: float) -> tuple[float, float]:
+    """Caller checks that [blo, bhi] excludes 0."""
+    q1 = alo / blo
+    q2 = alo / bhi
+    q3 = ahi / blo
+    q4 = ahi / bhi
+    return _downp(min(min(q1, q2), min(q3, q4))), _upp(max(max(q1, q2), max(q3, q4)))
+
+
+@njit(cache=True, inline="always")
+def _sqr(lo: float, hi: float) -> tuple[float, float]:
+    if lo > 0.0:
+        mig = lo
+    elif hi < 0.0:
+        mig = -hi
+    else:
+        mig = 0.0
+    mag = max(abs(lo), abs(hi))
+    return max(_downp(mig * mig), 0.0), _upp(mag * mag)
+
+
+@njit(cache=True, inline="always")
+def _sqrt(lo: float, hi: float) -> tuple[float, float]:
+    """Caller checks hi >= 0."""
+    return max(_downp(np.sqrt(max(lo, 0.0))), 0.0), _upp(np.sqrt(hi))
+
+
+# ---------------------------------------------------------------- products
+
+
+@njit(cache=True)
+def _mm(alo, ahi, apt, blo, bhi, bpt, olo, ohi):  # type: ignore[no-untyped-def]
+    """Enclosure of A @ B (2-D), the midpoint-radius product of interval.matmul.
+
+    ``apt`` / ``bpt``: the operand is a point matrix (``lo`` is ``hi``)."""
+    n, k = alo.shape
+    p = blo.shape[1]
+    if apt:
+        ma = alo
+        ra = alo
+    else:
+        ma = np.empty((n, k))
+        ra = np.empty((n, k))
+        for i in range(n):
+            for j in range(k):
+                m = 0.5 * (alo[i, j] + ahi[i, j])
+                m = min(max(m, alo[i, j]), ahi[i, j])
+                ma[i, j] = m
+                ra[i, j] = max(_up(m - alo[i, j]), _up(ahi[i, j] - m))
+    if bpt:
+        mb = blo
+        rb = blo
+    else:
+        mb = np.empty((k, p))
+        rb = np.empty((k, p))
+        for i in range(k):
+            for j in range(p):
+                m = 0.5 * (blo[i, j] + bhi[i, j])
+                m = min(max(m, blo[i, j]), bhi[i, j])
+                mb[i, j] = m
+                rb[i, j] = max(_up(m - blo[i, j]), _up(bhi[i, j] - m))
+    g = _gamma(k)
+    g0 = g * (1.0 + 4 * _U)
+    g1 = 1.0 + g + 4 * _U
+    keta = _TINY_NORMAL  # >= k * 2**-1074, a normal number (no subnormal arithmetic)
+    for i in range(n):
+        for j in range(p):
+            c = 0.0
+            sab = 0.0
+            srb = 0.0
+            sra = 0.0
+            for q in range(k):
+                a = ma[i, q]
+                b = mb[q, j]
+                c += a * b
+                sab += abs(a) * abs(b)
+                if not bpt:
+                    srb += abs(a) * rb[q, j]
+                if not apt:
+                    if bpt:
+                        w = abs(b)
+                    else:
+                        w = _up(abs(b) + rb[q, j])
+                    sra += ra[i, q] * w
+            rad = _upp(sab * g0 + keta)
+            if not bpt:
+                rad = rad + srb * g1
+            if not apt:
+                rad = rad + sra * g1
+            rad = _upp(rad * (1.0 + 4 * _U) + keta)
+            olo[i, j] = _down(c - rad)
+            ohi[i, j] = _up(c + rad)
+
+
+# ---------------------------------------------------------------- float linear algebra
+
+
+@njit(cache=True)
+def _lu(a):  # type: ignore[no-untyped-def]
+    """In-place LU with partial pivoting; returns (piv, ok).  ok is False on an exact
+    zero (or non-finite) pivot, as LAPACK's getrf reports singularity."""
+    n = a.shape[0]
+    piv = np.empty(n, dtype=np.int64)
+    for k in range(n):
+        p = k
+        best = abs(a[k, k])
+        for i in range(k + 1, n):
+            v = abs(a[i, k])
+            if v > best:
+                best = v
+                p = i
+        piv[k] = p
+        if not (best > 0.0 and best < _INF):
+            return piv, False
+        if p != k:
+            for j in range(n):
+                t = a[k, j]
+                a[k, j] = a[p, j]
+                a[p, j] = t
+        inv = 1.0 / a[k, k]
+        for i in range(k + 1, n):
+            f = a[i, k] * inv
+            a[i, k] = f
+            if f != 0.0:
+                for j in range(k + 1, n):
+                    a[i, j] -= f * a[k, j]
+    return piv, True
+
+
+@njit(cache=True)
+def _lu_solve(lu, piv, b):  # type: ignore[no-untyped-def]
+    n = lu.shape[0]
+    x = b.copy()
+    for k in range(n):
+        p = piv[k]
+        if p != k:
+            t = x[k]
+            x[k] = x[p]
+            x[p] = t
+    for i in range(n):
+        s = x[i]
+        for j in range(i):
+            s -= lu[i, j] * x[j]
+        x[i] = s
+    for i in range(n - 1, -1, -1):
+        s = x[i]
+        for j in range(i + 1, n):
+            s -= lu[i, j] * x[j]
+        x[i] = s / lu[i, i]
+    return x
+
+
+@njit(cache=True)
+def _inverse(a):  # type: ignore[no-untyped-def]
+    """Float inverse (an approximation: only a preconditioner); ok False if singular."""
+    n = a.shape[0]
+    lu = a.copy()
+    piv, ok = _lu(lu)
+    out = np.empty((n, n))
+    if not ok:
+        return out, False
+    e = np.zeros(n)
+    for j in range(n):
+        e[:] = 0.0
+        e[j] = 1.0
+        col = _lu_solve(lu, piv, e)
+        for i in range(n):
+            if not np.isfinite(col[i]):
+                return out, False
+            out[i, j] = col[i]
+    return out, True
+
+
+# ---------------------------------------------------------------- winch
+
+
+@njit(cache=True)
+def _exp_enclosure(x: float) -> tuple[float, float]:
+    """Enclosure of exp(x), |x| <= 700 (the method of interval.exp_scalar)."""
+    if not abs(x) <= 700.0:
+        return 0.0, _INF
+    r = x
+    k = 0
+    while abs(r) > 0.5:  # exact halvings until |r| <= 1/2 (the remainder bound's domain)
+        r *= 0.5
+        k += 1
+    plo = _IFACT_LO[_EXP_DEGREE]
+    phi = _IFACT_HI[_EXP_DEGREE]
+    for j in range(_EXP_DEGREE - 1, -1, -1):
+        a = plo * r
+        b = phi * r
+        lo = min(a, b)
+        hi = max(a, b)
+        plo = _down(_downp(lo) + _IFACT_LO[j])
+        phi = _up(_upp(hi) + _IFACT_HI[j])
+    plo = _down(plo - _EXP_REMAINDER)
+    phi = _up(phi + _EXP_REMAINDER)
+    for _ in range(k):
+        plo = _downp(plo * plo) if plo > 0 else 0.0
+        phi = _upp(phi * phi)
+    return max(plo, 0.0), phi
+
+
+@njit(cache=True)
+def _decay(s: float, t_a: float) -> tuple[float, float, float, float]:
+    """Enclosures of e = exp(-s/t_a) and psi(s) = s - t_a (1 - e) (winch._decay_enclosure)."""
+    if s == 0.0:
+        return 1.0, 1.0, 0.0, 0.0
+    u = s / t_a
+    u_lo = _downp(u)
+    u_hi = _upp(u)
+    e_lo = _exp_enclosure(-u_hi)[0]
+    e_hi = _exp_enclosure(-u_lo)[1]
+    a_lo = _down(s - t_a)
+    a_hi = _up(s - t_a)
+    p_lo = _down(a_lo + _downp(t_a * e_lo))
+    p_hi = _up(a_hi + _upp(t_a * e_hi))
+    return e_lo, e_hi, max(p_lo, 0.0), p_hi
+
+
+@njit(cache=True)
+def _point_enclosures(rho0, v0, vc, t_a, s, rlo, rhi, vlo, vhi):  # type: ignore[no-untyped-def]
+    e_lo, e_hi, p_lo, p_hi = _decay(s, t_a)
+    for i in range(rho0.size):
+        dlo = _down(vc[i] - v0[i])
+        dhi = _up(vc[i] - v0[i])
+        vs = v0[i] * s
+        alo = _down(rho0[i] + _downp(vs))
+        ahi = _up(rho0[i] + _upp(vs))
+        blo, bhi = _mul(dlo, dhi, p_lo, p_hi)
+        rlo[i] = _down(alo + blo)
+        rhi[i] = _up(ahi + bhi)
+        clo, chi = _mul(dlo, dhi, e_lo, e_hi)
+        vlo[i] = _down(vc[i] - chi)
+        vhi[i] = _up(vc[i] - clo)
+
+
+@njit(cache=True)
+def _length_enclosure(rho0, v0, vc, t_a, s_lo, s_hi, rlo, rhi, vlo, vhi):  # type: ignore[no-untyped-def]
+    """rho([s_lo, s_hi]) into rlo, rhi and V([s_lo, s_hi]) into vlo, vhi (winch.py)."""
+    m = rho0.size
+    _point_enclosures(rho0, v0, vc, t_a, s_lo, rlo, rhi, vlo, vhi)
+    if s_hi == s_lo:
+        return
+    r2lo = np.empty(m)
+    r2hi = np.empty(m)
+    v2lo = np.empty(m)
+    v2hi = np.empty(m)
+    _point_enclosures(rho0, v0, vc, t_a, s_hi, r2lo, r2hi, v2lo, v2hi)
+    e_lo, _, p_lo, _ = _decay(s_lo, t_a)
+    _, e_hi, _, p_hi = _decay(s_hi, t_a)
+    for i in range(m):
+        mono = (vlo[i] > 0 and v2lo[i] > 0) or (vhi[i] < 0 and v2hi[i] < 0)
+        if mono:
+            rlo[i] = min(rlo[i], r2lo[i])
+            rhi[i] = max(rhi[i], r2hi[i])
+        else:
+            dlo = _down(vc[i] - v0[i])
+            dhi = _up(vc[i] - v0[i])
+            slo, shi = _mul(v0[i], v0[i], s_lo, s_hi)
+            alo = _down(rho0[i] + slo)
+            ahi = _up(rho0[i] + shi)
+            blo, bhi = _mul(dlo, dhi, p_lo, p_hi)
+            rlo[i] = _down(alo + blo)
+            rhi[i] = _up(ahi + bhi)
+        vlo[i] = min(vlo[i], v2lo[i])
+        vhi[i] = max(vhi[i], v2hi[i])
+
+
+@njit(cache=True)
+def _length_at(rho0, v0, vc, t_a, s):  # type: ignore[no-untyped-def]
+    """Float rho(s) (WinchSegment.length_at)."""
+    u = s / t_a
+    psi = t_a * (u - (-np.expm1(-u)))
+    return rho0 + v0 * s + (vc - v0) * psi
+
+
+# ---------------------------------------------------------------- geometry
+
+
+@njit(cache=True)
+def _residual_float(aff_mid, exit_pts, d2_mid, taut, x, rho):  # type: ignore[no-untyped-def]
+    f = np.empty(12)
+    for r in range(6):
+        i = _PI[r]
+        j = _PJ[r]
+        s = 0.0
+        for c in range(3):
+            d = x[3 * i + c] - x[3 * j + c]
+            s += d * d
+        f[r] = s - d2_mid[r]
+    for r in range(6):
+        k = taut[r]
+        s = 0.0
+        for c in range(3):
+            b = 0.0
+            for q in range(4):
+                b += aff_mid[k, q] * x[3 * q + c]
+            b -= exit_pts[k, c]
+            s += b * b
+        f[6 + r] = s - rho[k] ** 2
+    return f
+
+
+@njit(cache=True)
+def _jacobian_float(aff_mid, exit_pts, taut, x):  # type: ignore[no-untyped-def]
+    jac = np.zeros((12, 12))
+    for r in range(6):
+        i = _PI[r]
+        j = _PJ[r]
+        for c in range(3):
+            d = 2.0 * (x[3 * i + c] - x[3 * j + c])
+            jac[r, 3 * i + c] = d
+            jac[r, 3 * j + c] = -d
+    for r in range(6):
+        k = taut[r]
+        for c in range(3):
+            b = 0.0
+            for q in range(4):
+                b += aff_mid[k, q] * x[3 * q + c]
+            b = 2.0 * (b - exit_pts[k, c])
+            for q in range(4):
+                jac[6 + r, 3 * q + c] = aff_mid[k, q] * b
+    return jac
+
+
+@njit(cache=True)
+def _newton(aff_mid, exit_pts, d2_mid, taut, rho, z0):  # type: ignore[no-untyped-def]
+    """certify._newton on the geometric system: (z, ok)."""
+    z = z0.copy()
+    scale = 1.0
+    for i in range(12):
+        scale = max(scale, abs(z[i]))
+    step = _INF
+    for _ in range(_NEWTON_MAX):
+        jac = _jacobian_float(aff_mid, exit_pts, taut, z)
+        piv, ok = _lu(jac)
+        if not ok:
+            return z, False
+        dz = _lu_solve(jac, piv, _residual_float(aff_mid, exit_pts, d2_mid, taut, z, rho))
+        z = z - dz
+        step = 0.0
+        for i in range(12):
+            if not np.isfinite(z[i]):
+                return z0.copy(), False
+            step = max(step, abs(dz[i]))
+        if step <= 1e-15 * scale:
+            return z, True
+        if step <= 1e-9 * scale:
+            jac = _jacobian_float(aff_mid, exit_pts, taut, z)
+            piv, ok = _lu(jac)
+            if not ok:
+                return z, True
+            final = z - _lu_solve(jac, piv, _residual_float(aff_mid, exit_pts, d2_mid, taut, z, rho))
+            for i in range(12):
+                if not np.isfinite(final[i]):
+                    return z, True
+            return final, True
+    return z, step <= 1e-11 * scale
+
+
+@njit(cache=True)
+def _attach(aff_lo, aff_hi, cables, xlo, xhi, xpt, exit_pts, olo, ohi, sub=True):  # type: ignore[no-untyped-def]
+    """B_k(X) - A_k (k in cables; B_k(X) if not sub) into olo, ohi (len(cables), 3)."""
+    k = cables.size
+    alo = np.empty((k, 4))
+    ahi = np.empty((k, 4))
+    for r in range(k):
+        for q in range(4):
+            alo[r, q] = aff_lo[cables[r], q]
+            ahi[r, q] = aff_hi[cables[r], q]
+    bl = xlo.reshape((4, 3))
+    bh = xhi.reshape((4, 3))
+    _mm(alo, ahi, False, bl, bh, xpt, olo, ohi)
+    if not sub:
+        return
+    for r in range(k):
+        for c in range(3):
+            e = exit_pts[cables[r], c]
+            olo[r, c] = _down(olo[r, c] - e)
+            ohi[r, c] = _up(ohi[r, c] - e)
+
+
+@njit(cache=True)
+def _distances(aff_lo, aff_hi, cables, xlo, xhi, xpt, exit_pts, dlo, dhi):  # type: ignore[no-untyped-def]
+    """|A_k B_k(X)| (distances_interval); returns False if a sqrt argument is < 0."""
+    k = cables.size
+    blo = np.empty((k, 3))
+    bhi = np.empty((k, 3))
+    _attach(aff_lo, aff_hi, cables, xlo, xhi, xpt, exit_pts, blo, bhi)
+    for r in range(k):
+        slo = 0.0
+        shi = 0.0
+        for c in range(3):
+            qlo, qhi = _sqr(blo[r, c], bhi[r, c])
+            slo = _down(slo + qlo)
+            shi = _up(shi + qhi)
+        if shi < 0.0:
+            return False
+        dlo[r], dhi[r] = _sqrt(slo, shi)
+    return True
+
+
+@njit(cache=True)
+def _residual_interval(aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, taut, z, rlo, rhi, olo, ohi):  # type: ignore[no-untyped-def]
+    """geometric_residual_interval at the float point z for rho in [rlo, rhi]."""
+    for r in range(6):
+        i = _PI[r]
+        j = _PJ[r]
+        slo = 0.0
+        shi = 0.0
+        for c in range(3):
+            d = z[3 * i + c] - z[3 * j + c]
+            qlo, qhi = _sqr(_down(d), _up(d))
+            slo = _down(slo + qlo)
+            shi = _up(shi + qhi)
+        olo[r] = _down(slo - d2_hi[r])
+        ohi[r] = _up(shi - d2_lo[r])
+    blo = np.empty((6, 3))
+    bhi = np.empty((6, 3))
+    _attach(aff_lo, aff_hi, taut, z, z, True, exit_pts, blo, bhi)
+    for r in range(6):
+        slo = 0.0
+        shi = 0.0
+        for c in range(3):
+            qlo, qhi = _sqr(blo[r, c], bhi[r, c])
+            slo = _down(slo + qlo)
+            shi = _up(shi + qhi)
+        k = taut[r]
+        plo, phi = _sqr(rlo[k], rhi[k])
+        olo[6 + r] = _down(slo - phi)
+        ohi[6 + r] = _up(shi - plo)
+
+
+@njit(cache=True)
+def _jacobian_interval(aff_lo, aff_hi, exit_pts, taut, xlo, xhi, jlo, jhi):  # type: ignore[no-untyped-def]
+    """geometric_jacobian_interval over the box [xlo, xhi]."""
+    jlo[:, :] = 0.0
+    jhi[:, :] = 0.0
+    for r in range(6):
+        i = _PI[r]
+        j = _PJ[r]
+        for c in range(3):
+            dlo = _down(xlo[3 * i + c] - xhi[3 * j + c])
+            dhi = _up(xhi[3 * i + c] - xlo[3 * j + c])
+            jlo[r, 3 * i + c] = 2.0 * dlo
+            jhi[r, 3 * i + c] = 2.0 * dhi
+            jlo[r, 3 * j + c] = -2.0 * dhi
+            jhi[r, 3 * j + c] = -2.0 * dlo
+    blo = np.empty((6, 3))
+    bhi = np.empty((6, 3))
+    _attach(aff_lo, aff_hi, taut, xlo, xhi, False, exit_pts, blo, bhi)
+    for r in range(6):
+        k = taut[r]
+        for q in range(4):
+            for c in range(3):
+                lo, hi = _mul(aff_lo[k, q], aff_hi[k, q], 2.0 * blo[r, c], 2.0 * bhi[r, c])
+                jlo[6 + r, 3 * q + c] = lo
+                jhi[6 + r, 3 * q + c] = hi
+
+
+@njit(cache=True)
+def _contraction(y, jlo, jhi, clo, chi):  # type: ignore[no-untyped-def]
+    """C = I - Y J(X)."""
+    n = y.shape[0]
+    plo = np.empty((n, n))
+    phi = np.empty((n, n))
+    _mm(y, y, True, jlo, jhi, False, plo, phi)
+    for i in range(n):
+        for j in range(n):
+            e = 1.0 if i == j else 0.0
+            clo[i, j] = _down(e - phi[i, j])
+            chi[i, j] = _up(e - plo[i, j])
+
+
+@njit(cache=True)
+def _krawczyk_image(z, dlo, dhi, clo, chi, xlo, xhi, klo, khi):  # type: ignore[no-untyped-def]
+    """K = (z - d) + C (X - z)."""
+    n = z.size
+    wlo = np.empty((n, 1))
+    whi = np.empty((n, 1))
+    for i in range(n):
+        wlo[i, 0] = _down(xlo[i] - z[i])
+        whi[i, 0] = _up(xhi[i] - z[i])
+    plo = np.empty((n, 1))
+    phi = np.empty((n, 1))
+    _mm(clo, chi, False, wlo, whi, False, plo, phi)
+    for i in range(n):
+        klo[i] = _down(_down(z[i] - dhi[i]) + plo[i, 0])
+        khi[i] = _up(_up(z[i] - dlo[i]) + phi[i, 0])
+
+
+@njit(cache=True)
+def _mv_point(y, vlo, vhi, olo, ohi):  # type: ignore[no-untyped-def]
+    """Y @ v for a point matrix Y and an interval vector v."""
+    n = vlo.size
+    a = np.empty((n, 1))
+    b = np.empty((n, 1))
+    for i in range(n):
+        a[i, 0] = vlo[i]
+        b[i, 0] = vhi[i]
+    plo = np.empty((y.shape[0], 1))
+    phi = np.empty((y.shape[0], 1))
+    _mm(y, y, True, a, b, False, plo, phi)
+    for i in range(y.shape[0]):
+        olo[i] = plo[i, 0]
+        ohi[i] = phi[i, 0]
+
+
+# ---------------------------------------------------------------- margins
+
+
+@njit(cache=True)
+def _norm_inf_upper(clo, chi):  # type: ignore[no-untyped-def]
+    n, k = clo.shape
+    g = _gamma(k)
+    best = 0.0
+    for i in range(n):
+        s = 0.0
+        for j in range(k):
+            s += max(abs(clo[i, j]), abs(chi[i, j]))
+        best = max(best, _upp(s * (1.0 + g) + _TINY_NORMAL))
+    return best
+
+
+@njit(cache=True)
+def _linear_enclosure(y, jlo, jhi, clo, chi, rlo, rhi, vlo, vhi):  # type: ignore[no-untyped-def]
+    """certify._linear_enclosure: solutions of J v = rhs for all J in J(X); False if
+    the Neumann bound does not apply."""
+    n = rlo.size
+    rm = np.empty(n)
+    for i in range(n):
+        m = 0.5 * (rlo[i] + rhi[i])
+        rm[i] = min(max(m, rlo[i]), rhi[i])
+    v0 = np.zeros(n)
+    for i in range(n):
+        s = 0.0
+        for j in range(n):
+            s += y[i, j] * rm[j]
+        v0[i] = s
+    # zres = Y (rhs - J v0)
+    v0c = v0.reshape((n, 1))
+    jvlo = np.empty((n, 1))
+    jvhi = np.empty((n, 1))
+    _mm(jlo, jhi, False, v0c, v0c, True, jvlo, jvhi)
+    tlo = np.empty(n)
+    thi = np.empty(n)
+    for i in range(n):
+        tlo[i] = _down(rlo[i] - jvhi[i, 0])
+        thi[i] = _up(rhi[i] - jvlo[i, 0])
+    zlo = np.empty(n)
+    zhi = np.empty(n)
+    _mv_point(y, tlo, thi, zlo, zhi)
+    beta = _norm_inf_upper(clo, chi)
+    if not beta < 1.0:
+        return False
+    zmag = 0.0
+    for i in range(n):
+        zmag = max(zmag, max(abs(zlo[i]), abs(zhi[i])))
+    e = _upp(zmag / (1.0 - beta) * (1.0 + 1e-12))
+    xlo = np.empty(n)
+    xhi = np.empty(n)
+    for i in range(n):
+        xlo[i] = _down(v0[i] - e)
+        xhi[i] = _up(v0[i] + e)
+    wlo = np.empty((n, 1))
+    whi = np.empty((n, 1))
+    for i in range(n):
+        wlo[i, 0] = _down(xlo[i] - v0[i])
+        whi[i, 0] = _up(xhi[i] - v0[i])
+    plo = np.empty((n, 1))
+    phi = np.empty((n, 1))
+    _mm(clo, chi, False, wlo, whi, False, plo, phi)
+    empty = False
+    for i in range(n):
+        lo = _down(_down(zlo[i] + v0[i]) + plo[i, 0])
+        hi = _up(_up(zhi[i] + v0[i]) + phi[i, 0])
+        vlo[i] = max(lo, xlo[i])
+        vhi[i] = min(hi, xhi[i])
+        if vlo[i] > vhi[i]:
+            empty = True
+    if empty:  # cannot happen mathematically: keep the Neumann box
+        for i in range(n):
+            vlo[i] = xlo[i]
+            vhi[i] = xhi[i]
+    return True
+
+
+@njit(cache=True)
+def _refined_margins(  # type: ignore[no-untyped-def]
+    aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, rho0, v0, vc, t_a, taut, slack,
+    z, y, xlo, xhi, jlo, jhi, clo, chi, rlo, rhi, vlo, vhi, s_lo, s_hi, glo, ghi,
+):
+    """certify._refined_margins into glo, ghi (len(slack),); False if not available."""
+    m = rho0.size
+    ns = slack.size
+    s_m = 0.5 * (s_lo + s_hi)
+    rmlo = np.empty(m)
+    rmhi = np.empty(m)
+    vmlo = np.empty(m)
+    vmhi = np.empty(m)
+    _length_enclosure(rho0, v0, vc, t_a, s_m, s_m, rmlo, rmhi, vmlo, vmhi)
+    reslo = np.empty(12)
+    reshi = np.empty(12)
+    _residual_interval(aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, taut, z, rmlo, rmhi, reslo, reshi)
+    # centered distances d(x~) - (G Y) F(x~) + (G C)(X - x~)
+    dvlo = np.empty((ns, 3))
+    dvhi = np.empty((ns, 3))
+    _attach(aff_lo, aff_hi, slack, xlo, xhi, False, exit_pts, dvlo, dvhi)
+    dlo = np.empty(ns)
+    dhi = np.empty(ns)
+    if not _distances(aff_lo, aff_hi, slack, xlo, xhi, False, exit_pts, dlo, dhi):
+        return False
+    gl = np.empty((ns, 12))
+    gh = np.empty((ns, 12))
+    for r in range(ns):
+        if dlo[r] <= 0.0:
+            return False
+        k = slack[r]
+        for c in range(3):
+            ulo, uhi = _div(dvlo[r, c], dvhi[r, c], dlo[r], dhi[r])
+            for q in range(4):
+                lo, hi = _mul(aff_lo[k, q], aff_hi[k, q], ulo, uhi)
+                gl[r, 3 * q + c] = lo
+                gh[r, 3 * q + c] = hi
+    d0lo = np.empty(ns)
+    d0hi = np.empty(ns)
+    if not _distances(aff_lo, aff_hi, slack, z, z, True, exit_pts, d0lo, d0hi):
+        return False
+    gylo = np.empty((ns, 12))
+    gyhi = np.empty((ns, 12))
+    _mm(gl, gh, False, y, y, True, gylo, gyhi)
+    fl = reslo.reshape((12, 1))
+    fh = reshi.reshape((12, 1))
+    t1lo = np.empty((ns, 1))
+    t1hi = np.empty((ns, 1))
+    _mm(gylo, gyhi, False, fl, fh, False, t1lo, t1hi)
+    gclo = np.empty((ns, 12))
+    gchi = np.empty((ns, 12))
+    _mm(gl, gh, False, clo, chi, False, gclo, gchi)
+    wlo = np.empty((12, 1))
+    whi = np.empty((12, 1))
+    for i in range(12):
+        wlo[i, 0] = _down(xlo[i] - z[i])
+        whi[i, 0] = _up(xhi[i] - z[i])
+    t2lo = np.empty((ns, 1))
+    t2hi = np.empty((ns, 1))
+    _mm(gclo, gchi, False, wlo, whi, False, t2lo, t2hi)
+    for r in range(ns):
+        cdlo = _down(_down(d0lo[r] - t1hi[r, 0]) + t2lo[r, 0])
+        cdhi = _up(_up(d0hi[r] - t1lo[r, 0]) + t2hi[r, 0])
+        k = slack[r]
+        glo[r] = _down(rmlo[k] - cdhi)
+        ghi[r] = _up(rmhi[k] - cdlo)
+    if s_hi == s_lo:
+        return True
+    # x' from J(X) x' = -dF/ds, dF/ds = -2 rho rho' on the taut rows
+    qlo = np.zeros(12)
+    qhi = np.zeros(12)
+    for r in range(6):
+        k = taut[r]
+        lo, hi = _mul(rlo[k], rhi[k], vlo[k], vhi[k])
+        qlo[6 + r] = lo * 2.0
+        qhi[6 + r] = hi * 2.0
+    xdlo = np.empty(12)
+    xdhi = np.empty(12)
+    if not _linear_enclosure(y, jlo, jhi, clo, chi, qlo, qhi, xdlo, xdhi):
+        return False
+    bdlo = np.empty((ns, 3))
+    bdhi = np.empty((ns, 3))
+    alo = np.empty((ns, 4))
+    ahi = np.empty((ns, 4))
+    for r in range(ns):
+        for q in range(4):
+            alo[r, q] = aff_lo[slack[r], q]
+            ahi[r, q] = aff_hi[slack[r], q]
+    _mm(alo, ahi, False, xdlo.reshape((4, 3)), xdhi.reshape((4, 3)), False, bdlo, bdhi)
+    dslo = _down(s_lo - s_m)
+    dshi = _up(s_hi - s_m)
+    for r in range(ns):
+        slo = 0.0
+        shi = 0.0
+        for c in range(3):
+            lo, hi = _mul(dvlo[r, c], dvhi[r, c], bdlo[r, c], bdhi[r, c])
+            slo = _down(slo + lo)
+            shi = _up(shi + hi)
+        ddlo, ddhi = _div(slo, shi, dlo[r], dhi[r])
+        k = slack[r]
+        gdlo = _down(vlo[k] - ddhi)
+        gdhi = _up(vhi[k] - ddlo)
+        lo, hi = _mul(gdlo, gdhi, dslo, dshi)
+        glo[r] = _down(glo[r] + lo)
+        ghi[r] = _up(ghi[r] + hi)
+    return True
+
+
+# ---------------------------------------------------------------- statics
+
+
+@njit(cache=True)
+def _cross_iv(alo, ahi, blo, bhi, olo, ohi):  # type: ignore[no-untyped-def]
+    """Interval cross product a x b (3-vectors)."""
+    for c in range(3):
+        i = (c + 1) % 3
+        j = (c + 2) % 3
+        p_lo, p_hi = _mul(alo[i], ahi[i], blo[j], bhi[j])
+        q_lo, q_hi = _mul(alo[j], ahi[j], blo[i], bhi[i])
+        olo[c] = _down(p_lo - q_hi)
+        ohi[c] = _up(p_hi - q_lo)
+
+
+@njit(cache=True)
+def _solve_tensions(aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, xlo, xhi, lam_lo, lam_hi):  # type: ignore[no-untyped-def]
+    """Gauss elimination of H lambda = w over the box (statics.solve_tensions,
+    linear.gauss_elimination).  Returns (code, pivot index)."""
+    n = 6
+    # H columns [A_j - B_j ; B_j x A_j]
+    blo = np.empty((6, 3))
+    bhi = np.empty((6, 3))
+    _attach(aff_lo, aff_hi, taut, xlo, xhi, False, exit_pts, blo, bhi, False)
+    hlo = np.empty((6, 6))
+    hhi = np.empty((6, 6))
+    bj_lo = np.empty(3)
+    bj_hi = np.empty(3)
+    a = np.empty(3)
+    cr_lo = np.empty(3)
+    cr_hi = np.empty(3)
+    for j in range(6):
+        k = taut[j]
+        for c in range(3):
+            a[c] = exit_pts[k, c]
+            bj_lo[c] = blo[j, c]
+            bj_hi[c] = bhi[j, c]
+        for c in range(3):
+            hlo[c, j] = _down(a[c] - bj_hi[c])
+            hhi[c, j] = _up(a[c] - bj_lo[c])
+        _cross_iv(bj_lo, bj_hi, a, a, cr_lo, cr_hi)
+        for c in range(3):
+            hlo[3 + c, j] = cr_lo[c]
+            hhi[3 + c, j] = cr_hi[c]
+    # w = [-M g ; (M g) x C]
+    cl = np.empty((1, 3))
+    ch = np.empty((1, 3))
+    _mm(com_lo.reshape((1, 4)), com_hi.reshape((1, 4)), False, xlo.reshape((4, 3)), xhi.reshape((4, 3)), False, cl, ch)
+    wlo = np.empty((6, 1))
+    whi = np.empty((6, 1))
+    for c in range(3):
+        wlo[c, 0] = -wt_hi[c]
+        whi[c, 0] = -wt_lo[c]
+    _cross_iv(wt_lo, wt_hi, cl[0], ch[0], cr_lo, cr_hi)
+    for c in range(3):
+        wlo[3 + c, 0] = cr_lo[c]
+        whi[3 + c, 0] = cr_hi[c]
+    # precondition by the midpoint inverse
+    hm = np.empty((6, 6))
+    for i in range(6):
+        for j in range(6):
+            mm = 0.5 * (hlo[i, j] + hhi[i, j])
+            hm[i, j] = min(max(mm, hlo[i, j]), hhi[i, j])
+    y, ok = _inverse(hm)
+    if not ok:
+        return _ST_MID_SINGULAR, 0
+    mlo = np.empty((6, 6))
+    mhi = np.empty((6, 6))
+    _mm(y, y, True, hlo, hhi, False, mlo, mhi)
+    rlo2 = np.empty((6, 1))
+    rhi2 = np.empty((6, 1))
+    _mm(y, y, True, wlo, whi, False, rlo2, rhi2)
+    rlo = rlo2[:, 0].copy()
+    rhi = rhi2[:, 0].copy()
+    for k in range(n - 1):
+        plo = mlo[k, k]
+        phi = mhi[k, k]
+        if plo <= 0.0 and phi >= 0.0:
+            return _ST_PIVOT, k
+        for i in range(k + 1, n):
+            flo, fhi = _div(mlo[i, k], mhi[i, k], plo, phi)
+            for j in range(k + 1, n):
+                lo, hi = _mul(flo, fhi, mlo[k, j], mhi[k, j])
+                mlo[i, j] = _down(mlo[i, j] - hi)
+                mhi[i, j] = _up(mhi[i, j] - lo)
+            lo, hi = _mul(flo, fhi, rlo[k], rhi[k])
+            rlo[i] = _down(rlo[i] - hi)
+            rhi[i] = _up(rhi[i] - lo)
+    for k in range(n - 1, -1, -1):
+        plo = mlo[k, k]
+        phi = mhi[k, k]
+        if plo <= 0.0 and phi >= 0.0:
+            return _ST_PIVOT, k
+        slo = rlo[k]
+        shi = rhi[k]
+        for j in range(k + 1, n):
+            lo, hi = _mul(mlo[k, j], mhi[k, j], lam_lo[j], lam_hi[j])
+            slo = _down(slo - hi)
+            shi = _up(shi - lo)
+        lam_lo[k], lam_hi[k] = _div(slo, shi, plo, phi)
+    return _ST_OK, 0
+
+
+# ---------------------------------------------------------------- the kernel
+
+
+@njit(cache=True)
+def _sign_flags(lo, hi, cables, flags):  # type: ignore[no-untyped-def]
+    """_sign_status: returns the status, sets flags[cable] = 1 (violated) / 2 (straddling)."""
+    neg = False
+    strad = False
+    for r in range(cables.size):
+        if hi[r] < 0.0:
+            neg = True
+            flags[cables[r]] = 1
+        elif lo[r] <= 0.0:
+            strad = True
+            flags[cables[r]] = 2
+    if neg:
+        return _UNF
+    if strad:
+        return _UNC
+    return _FEAS
+
+
+@njit(cache=True)
+def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation):  # type: ignore[no-untyped-def]
+    """The whole 6-cable certificate.  Returns (codes (8 + m,) int64, out float64).
+
+    codes: [main code, geometric, static, status, statics code, pivot, refined, 0,
+    per-cable flags (m)]; out: z (12), box lo/hi (12 each), margins lo/hi (m each),
+    tensions lo/hi (m each)."""
+    o = 0
+    aff_lo = mpk[o : o + 4 * m].reshape((m, 4))
+    o += 4 * m
+    aff_hi = mpk[o : o + 4 * m].reshape((m, 4))
+    o += 4 * m
+    aff_mid = mpk[o : o + 4 * m].reshape((m, 4))
+    o += 4 * m
+    exit_pts = mpk[o : o + 3 * m].reshape((m, 3))
+    o += 3 * m
+    d2_lo = mpk[o : o + 6]
+    d2_hi = mpk[o + 6 : o + 12]
+    d2_mid = mpk[o + 12 : o + 18]
+    o += 18
+    com_lo = mpk[o : o + 4]
+    com_hi = mpk[o + 4 : o + 8]
+    o += 8
+    wt_lo = mpk[o : o + 3]
+    wt_hi = mpk[o + 3 : o + 6]
+    rho0 = spk[0:m]
+    v0 = spk[m : 2 * m]
+    vc = spk[2 * m : 3 * m]
+    t_a = spk[3 * m]
+
+    codes = np.zeros(8 + m, dtype=np.int64)
+    out = np.zeros(12 + 24 + 4 * m)
+    flags = codes[8:]
+    z_out = out[0:12]
+    box_lo = out[12:24]
+    box_hi = out[24:36]
+    mar_lo = out[36 : 36 + m]
+    mar_hi = out[36 + m : 36 + 2 * m]
+    ten_lo = out[36 + 2 * m : 36 + 3 * m]
+    ten_hi = out[36 + 3 * m : 36 + 4 * m]
+
+    slack = np.empty(m - 6, dtype=np.int64)
+    ns = 0
+    for c in range(m):
+        found = False
+        for r in range(6):
+            if taut[r] == c:
+                found = True
+        if not found:
+            slack[ns] = c
+            ns += 1
+
+    rlo = np.empty(m)
+    rhi = np.empty(m)
+    vlo = np.empty(m)
+    vhi = np.empty(m)
+    _length_enclosure(rho0, v0, vc, t_a, s_lo, s_hi, rlo, rhi, vlo, vhi)
+    rho_mid = _length_at(rho0, v0, vc, t_a, 0.5 * (s_lo + s_hi))
+    z, ok = _newton(aff_mid, exit_pts, d2_mid, taut, rho_mid, guess)
+    z_out[:] = z
+    if not ok:
+        codes[0] = _NEWTON_FAILED
+        return codes, out
+    # Krawczyk
+    reslo = np.empty(12)
+    reshi = np.empty(12)
+    _residual_interval(aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, taut, z, rlo, rhi, reslo, reshi)
+    y, ok = _inverse(_jacobian_float(aff_mid, exit_pts, taut, z))
+    if not ok:
+        codes[0] = _SINGULAR_JACOBIAN
+        return codes, out
+    dlo = np.empty(12)
+    dhi = np.empty(12)
+    _mv_point(y, reslo, reshi, dlo, dhi)
+    xlo = np.empty(12)
+    xhi = np.empty(12)
+    klo = np.empty(12)
+    khi = np.empty(12)
+    jlo = np.empty((12, 12))
+    jhi = np.empty((12, 12))
+    clo = np.empty((12, 12))
+    chi = np.empty((12, 12))
+    certified = False
+    for attempt in range(2):
+        factor = inflation if attempt == 0 else 10.0 * inflation
+        for i in range(12):
+            r = factor * max(abs(dlo[i]), abs(dhi[i])) + 1e-15 * (1.0 + abs(z[i]))
+            xlo[i] = _down(z[i] - r)
+            xhi[i] = _up(z[i] + r)
+        _jacobian_interval(aff_lo, aff_hi, exit_pts, taut, xlo, xhi, jlo, jhi)
+        _contraction(y, jlo, jhi, clo, chi)
+        _krawczyk_image(z, dlo, dhi, clo, chi, xlo, xhi, klo, khi)
+        inside = True
+        for i in range(12):
+            if not (klo[i] > xlo[i] and khi[i] < xhi[i]):
+                inside = False
+        if inside:
+            for i in range(12):
+                xlo[i] = max(xlo[i], klo[i])
+                xhi[i] = min(xhi[i], khi[i])
+            _jacobian_interval(aff_lo, aff_hi, exit_pts, taut, xlo, xhi, jlo, jhi)
+            _contraction(y, jlo, jhi, clo, chi)
+            _krawczyk_image(z, dlo, dhi, clo, chi, xlo, xhi, klo, khi)
+            empty = False
+            for i in range(12):
+                if max(xlo[i], klo[i]) > min(xhi[i], khi[i]):
+                    empty = True
+            if not empty:
+                for i in range(12):
+                    xlo[i] = max(xlo[i], klo[i])
+                    xhi[i] = min(xhi[i], khi[i])
+            certified = True
+            break
+    if not certified:
+        codes[0] = _KRAWCZYK_FAILED
+        return codes, out
+    box_lo[:] = xlo
+    box_hi[:] = xhi
+
+    # slack margins
+    if ns > 0:
+        slk = slack[:ns]
+        dsl = np.empty(ns)
+        dsh = np.empty(ns)
+        _distances(aff_lo, aff_hi, slk, xlo, xhi, False, exit_pts, dsl, dsh)
+        gl = np.empty(ns)
+        gh = np.empty(ns)
+        any_low = False
+        for r in range(ns):
+            k = slk[r]
+            gl[r] = _down(rlo[k] - dsh[r])
+            gh[r] = _up(rhi[k] - dsl[r])
+            if gl[r] <= 0.0:
+                any_low = True
+        if any_low:
+            ml = np.empty(ns)
+            mh = np.empty(ns)
+            if _refined_margins(
+                aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, rho0, v0, vc, t_a, taut, slk,
+                z, y, xlo, xhi, jlo, jhi, clo, chi, rlo, rhi, vlo, vhi, s_lo, s_hi, ml, mh,
+            ):
+                codes[6] = 1
+                for r in range(ns):
+                    gl[r] = max(gl[r], ml[r])
+                    gh[r] = min(gh[r], mh[r])
+        for r in range(ns):
+            mar_lo[slk[r]] = gl[r]
+            mar_hi[slk[r]] = gh[r]
+        geometric = _sign_flags(gl, gh, slk, flags)
+    else:
+        geometric = _FEAS
+
+    # statics
+    lam_lo = np.empty(6)
+    lam_hi = np.empty(6)
+    st, pivot = _solve_tensions(aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, xlo, xhi, lam_lo, lam_hi)
+    codes[4] = st
+    codes[5] = pivot
+    if st == _ST_OK:
+        static = _sign_flags(lam_lo, lam_hi, taut, flags)
+        dtl = np.empty(6)
+        dth = np.empty(6)
+        _distances(aff_lo, aff_hi, taut, xlo, xhi, False, exit_pts, dtl, dth)
+        empty = False
+        for r in range(6):
+            k = taut[r]
+            if max(dtl[r], rlo[k]) > min(dth[r], rhi[k]):
+                empty = True
+        for r in range(6):
+            k = taut[r]
+            if empty:
+                llo = rlo[k]
+                lhi = rhi[k]
+            else:
+                llo = max(dtl[r], rlo[k])
+                lhi = min(dth[r], rhi[k])
+            ten_lo[k], ten_hi[k] = _mul(lam_lo[r], lam_hi[r], llo, lhi)
+    else:
+        static = _UNC
+    if geometric == _FEAS and static == _FEAS:
+        status = _FEAS
+    elif geometric == _UNF or static == _UNF:
+        status = _UNF
+    else:
+        status = _UNC
+    codes[1] = geometric
+    codes[2] = static
+    codes[3] = status
+    return codes, out
+
+
+# ---------------------------------------------------------------- Python front end
+
+_MODEL_PACKS: dict[int, tuple[Model, np.ndarray]] = {}
+_SEG_CACHE: list[object] = [None, None]
+
+
+def _model_pack(model: Model) -> np.ndarray:
+    entry = _MODEL_PACKS.get(id(model))
+    if entry is not None and entry[0] is model:
+        return entry[1]
+    # M g: a zero gravity component gives the exact product 0 (the reference's
+    # enclosure [-2**-1074, 2**-1074] of it would only bring subnormal arithmetic)
+    zero_g = np.asarray(model.gravity) == 0.0
+    wt_lo = np.where(zero_g, 0.0, model.weight.lo)
+    wt_hi = np.where(zero_g, 0.0, model.weight.hi)
+    pack = np.concatenate(
+        [
+            model.affine.lo.ravel(), model.affine.hi.ravel(), np.asarray(model.affine_mid).ravel(),
+            np.asarray(model.exit_points).ravel(), model.d2.lo, model.d2.hi, np.asarray(model.d2_mid),
+            model.com_affine.lo, model.com_affine.hi, wt_lo, wt_hi,
+        ]
+    ).astype(np.float64)
+    if len(_MODEL_PACKS) > 16:
+        _MODEL_PACKS.clear()
+    _MODEL_PACKS[id(model)] = (model, pack)
+    return pack
+
+
+def _seg_pack(seg: WinchSegment) -> np.ndarray:
+    if _SEG_CACHE[0] is seg:
+        return _SEG_CACHE[1]  # type: ignore[return-value]
+    pack = np.concatenate(
+        [np.asarray(seg.length, dtype=np.float64), np.asarray(seg.velocity, dtype=np.float64),
+         np.asarray(seg.commanded, dtype=np.float64), [float(seg.time_constant)]]
+    )
+    _SEG_CACHE[0] = seg
+    _SEG_CACHE[1] = pack
+    return pack
+
+
+_EMPTY: tuple[int, ...] = ()
+_STATUS = {int(s): s for s in Status}
+
+
+def certify_configuration_fast(
+    model: Model,
+    data: _ref.Data,
+    taut: tuple[int, ...],
+    seg: WinchSegment,
+    s_lo: float,
+    s_hi: float,
+    guess: np.ndarray,
+    inflation: float = 2.0,
+    method: str = "gauss",
+) -> Verdict:
+    """Drop-in for :func:`cdpr_monitor.certify.certify_configuration` (compiled for
+    6-cable configurations with ``method="gauss"``; anything else goes to the
+    reference)."""
+    if len(taut) != 6 or method != "gauss":
+        return _ref.certify_configuration(model, data, taut, seg, s_lo, s_hi, guess, inflation, method)
+    m = model.n_cables
+    if seg.length.shape != (m,):
+        raise ValueError(f"segment has {seg.length.shape[0]} cables, the model {m}")
+    if not 0.0 <= s_lo <= s_hi <= seg.duration:
+        raise ValueError(f"time offsets [{s_lo}, {s_hi}] outside [0, {seg.duration}]")
+    data.certifications += 1
+    t = np.array(taut, dtype=np.int64)
+    g = np.asarray(guess, dtype=np.float64)[:12]
+    codes, out = _kernel(_model_pack(model), _seg_pack(seg), m, t, float(s_lo), float(s_hi), g, float(inflation))
+    code = codes[0]
+    if code != _OK:
+        if code == _NEWTON_FAILED:
+            reason, z = "Newton's method did not converge for this configuration", None
+        elif code == _SINGULAR_JACOBIAN:
+            reason, z = "singular Jacobian at the approximate pose", out[:12].copy()
+        else:
+            reason = "Krawczyk test failed: the interval is too long or the pose is near a singularity"
+            z = out[:12].copy()
+        return Verdict(
+            Status.UNCERTAIN, Status.UNCERTAIN, Status.UNCERTAIN, taut, s_lo, s_hi,
+            None, None, None, _EMPTY, _EMPTY, reason, z,
+        )
+    geometric = _STATUS[int(codes[1])]
+    static = _STATUS[int(codes[2])]
+    status = _STATUS[int(codes[3])]
+    flags = codes[8:]
+    violated = tuple(int(c) for c in np.flatnonzero(flags == 1))
+    straddling = tuple(int(c) for c in np.flatnonzero(flags == 2))
+    reason = ""
+    st = codes[4]
+    if st == _ST_MID_SINGULAR:
+        reason = "statics: midpoint matrix is singular"
+    elif st == _ST_PIVOT:
+        reason = f"statics: pivot {int(codes[5])} holds 0 after preconditioning"
+    if not reason and status != Status.FEASIBLE:
+        reason = f"geometry {geometric.name.lower()}, statics {static.name.lower()}"
+    return Verdict(
+        status, geometric, static, taut, s_lo, s_hi,
+        Interval(out[12:24], out[24:36]),
+        Interval(out[36 + 2 * m : 36 + 3 * m], out[36 + 3 * m : 36 + 4 * m]),
+        Interval(out[36 : 36 + m], out[36 + m : 36 + 2 * m]),
+        violated, straddling, reason, out[:12].copy(),
+    )
+
+
+def warm_up() -> None:
+    """Compile (or load from the cache) the kernel now, on a small synthetic call."""
+    m = 8
+    rng = np.random.default_rng(0)
+    mpk = rng.uniform(0.1, 1.0, 15 * m + 32)
+    spk = np.concatenate([np.full(m, 5.0), np.zeros(2 * m), [0.005]])
+    _kernel(mpk, spk, m, np.arange(6, dtype=np.int64), 0.0, 0.0, np.ones(12), 2.0)
