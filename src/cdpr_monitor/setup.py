@@ -26,6 +26,8 @@ setup(
         # parameter files: the package's own params/ and the repository's top-level params/
         ('share/' + package_name + '/params',
          rel_glob('params/*.yaml') + rel_glob('../../params/*.yaml')),
+        # ROS 2 parameter files of the nodes (--ros-args --params-file)
+        ('share/' + package_name + '/params/nodes', rel_glob('../../params/nodes/*.yaml')),
     ],
     install_requires=['setuptools'],
     zip_safe=True,

@@ -1,0 +1,18 @@
+# ROS 2 parameters of winch_sim (use: --ros-args --params-file params/nodes/winch_sim.yaml).
+# '' / 0 mean "take it from the case files" (params/paper_case.yaml and the files it names).
+winch_sim:
+  ros__parameters:
+    case_file: ""              # case file; "" = params/paper_case.yaml
+    robot_file: ""             # replaces the case's robot file
+    controller_file: ""        # replaces the case's controller file
+    trajectory_file: ""        # replaces the case's trajectory + initial state file
+    gain: 0.0                  # outer-loop gain K, 1/s (0 = controller file)
+    actuator_time_constant: 0.0  # t_a, s (0 = controller file)
+    inner_period: 0.0          # inner loop / segment period, s (0 = controller file)
+    outer_period: 0.0          # outer loop period, s, integer multiple >= 2 of inner_period (0 = file)
+    duration: 0.2              # simulated seconds to run (0 = the trajectory's duration)
+    rate: 0.0                  # real-time factor; 0 = as fast as the certifier acknowledges
+    publish_clock: true        # publish /clock with the segment start times
+    max_in_flight: 8           # segments published ahead of the last cable_state acknowledgement
+    wait_for_subscribers: 1    # start once winch_state has this many subscriptions
+    start_delay: 0.5           # s wall to wait after that (discovery of the other topics)

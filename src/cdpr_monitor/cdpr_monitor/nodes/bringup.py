@@ -1,0 +1,166 @@
+"""bringup: winch_sim, certifier and recorder in one process (the demo).
+
+Runs the case until every segment is published and certified, then closes the bag and prints
+the lag figures and the configuration-change table as received on ``configuration_change``.
+Options set the nodes' parameters; ``--ros-args`` (e.g. ``--params-file``) go to all nodes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from collections.abc import Sequence
+
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+from cdpr_msgs.msg import ConfigurationChange
+
+from . import common
+from .certifier import Certifier
+from .recorder import Recorder
+from .winch_sim import WinchSim
+
+
+class ChangeListener(Node):
+    """Collects the ConfigurationChange messages (TRANSIENT_LOCAL: also those sent before it joined)."""
+
+    def __init__(self, **kwargs: object) -> None:
+        super().__init__("change_listener", **kwargs)  # type: ignore[arg-type]
+        self.changes: list[ConfigurationChange] = []
+        self.sub = self.create_subscription(
+            ConfigurationChange, common.TOPIC_CHANGE, self._on_change, common.latched_qos(1000)
+        )
+
+    def _on_change(self, msg: ConfigurationChange) -> None:
+        self.changes.append(msg)
+
+
+def format_table(changes: Sequence[ConfigurationChange], per_row: int = 4) -> str:
+    """The paper's table (rows 'Time(s)' / 'Configuration') from ConfigurationChange messages."""
+    if not changes:
+        return "(no configuration change)"
+    cols = [("0", changes[0].configuration_before)]
+    cols += [(f"{c.t_lower:.7f}", c.configuration_after or "?") for c in changes]
+    lines = []
+    for i in range(0, len(cols), per_row):
+        chunk = cols[i : i + per_row]
+        w = max(max(len(a), len(b)) for a, b in chunk) + 2
+        lines.append("Time(s)        " + "".join(a.ljust(w) for a, _ in chunk).rstrip())
+        lines.append("Configuration  " + "".join(b.ljust(w) for _, b in chunk).rstrip())
+    return "\n".join(lines)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="bringup", description=__doc__.split("\n\n")[0])
+    p.add_argument("--case", default="", help="case file (default params/paper_case.yaml)")
+    p.add_argument("--duration", type=float, default=0.2, help="simulated seconds (default 0.2)")
+    p.add_argument("--rate", type=float, default=0.0,
+                   help="real-time factor; 0 (default) = as fast as the certifier keeps up")
+    p.add_argument("--max-in-flight", type=int, default=8, help="flow-control window, segments (default 8)")
+    p.add_argument("--bag", default="", help="bag folder to write (default bags/rosbag2_<date-time>)")
+    p.add_argument("--no-record", action="store_true", help="do not run the recorder")
+    p.add_argument("--no-table", action="store_true", help="do not print the configuration-change table")
+    p.add_argument("--timeout", type=float, default=0.0, help="give up after this many wall seconds (0 = never)")
+    common.add_case_arguments_help(p)
+    return p
+
+
+def main(args: Sequence[str] | None = None) -> int:
+    opts, ros_args = build_parser().parse_known_args(list(sys.argv[1:] if args is None else args))
+    context = Context()
+    rclpy.init(args=["bringup", *ros_args], context=context,
+               signal_handler_options=rclpy.signals.SignalHandlerOptions.ALL)
+    nodes: list[Node] = []
+    recorder: Recorder | None = None
+    status = 0
+    try:
+        listener = ChangeListener(context=context)
+        certifier = Certifier(context=context, parameter_overrides=[Parameter("case_file", value=opts.case)])
+        nodes += [listener, certifier]
+        if not opts.no_record:
+            recorder = Recorder(context=context, parameter_overrides=[Parameter("output", value=opts.bag)]
+                                if opts.bag else [])
+            nodes.append(recorder)
+        sim = WinchSim(context=context, parameter_overrides=[
+            Parameter("case_file", value=opts.case),
+            Parameter("duration", value=float(opts.duration)),
+            Parameter("rate", value=float(opts.rate)),
+            Parameter("max_in_flight", value=int(opts.max_in_flight)),
+            Parameter("wait_for_subscribers", value=1 if opts.no_record else 2),
+        ])
+        nodes.append(sim)
+        executor = MultiThreadedExecutor(num_threads=2, context=context)
+        for n in nodes:
+            executor.add_node(n)
+        t0 = time.monotonic()
+        done = 0.0
+        try:
+            while context.ok() and not (sim.all_acknowledged and certifier.idle):
+                executor.spin_once(timeout_sec=0.05)
+                if opts.timeout and time.monotonic() - t0 > opts.timeout:
+                    print(f"[bringup] timeout after {opts.timeout} s", file=sys.stderr)
+                    status = 1
+                    break
+            done = time.monotonic()
+            # let the last messages reach the recorder and the listener
+            t_end = time.monotonic() + 2.0
+            while context.ok() and time.monotonic() < t_end:
+                executor.spin_once(timeout_sec=0.05)
+                if recorder is None or all(recorder.counts.get(t, 0) >= c for t, c in _published(sim, certifier)):
+                    if len(listener.changes) >= certifier.events:
+                        break
+        except (KeyboardInterrupt, ExternalShutdownException):
+            status = 130
+        done = done or time.monotonic()
+        if recorder is not None:
+            recorder.close()
+        wall = done - sim.started_at if sim.started_at is not None else 0.0
+        _report(sim, certifier, recorder, listener, opts, wall)
+    finally:
+        for n in reversed(nodes):
+            n.destroy_node()
+        rclpy.try_shutdown(context=context)
+    return status
+
+
+def _published(sim: WinchSim, certifier: Certifier) -> list[tuple[str, int]]:
+    counts = dict(sim.counts)
+    for k, v in certifier.counts.items():
+        counts[k] = counts.get(k, 0) + v
+    out = []
+    for k, v in counts.items():
+        name = k if k.startswith("/") else "/" + k
+        out.append((name, v))
+    return out
+
+
+def _report(sim: WinchSim, certifier: Certifier, recorder: Recorder | None,
+            listener: ChangeListener, opts: argparse.Namespace, wall: float) -> None:
+    n = certifier.processed
+    sim_s = certifier.last_t_end
+    print(f"[bringup] {sim.published} segments published, {n} certified ({sim_s:.4f} s simulated) "
+          f"in {wall:.2f} s wall: real-time factor {sim_s / wall if wall > 0 else 0.0:.4f}")
+    if n:
+        print(f"[bringup] lag behind the winch (reception -> CableState published): mean "
+              f"{certifier.latency_sum / n * 1e3:.1f} ms, max {certifier.latency_max * 1e3:.1f} ms; "
+              f"processing mean {certifier.processing_sum / n * 1e3:.1f} ms, "
+              f"max {certifier.processing_max * 1e3:.1f} ms")
+    print(f"[bringup] gaps {certifier.gaps}, faults {certifier.faults}, configuration changes {certifier.events}")
+    if recorder is not None:
+        print(f"[bringup] bag {recorder.output}: {recorder.writer.message_count} messages")
+    if not opts.no_table:
+        print("\nConfiguration changes as published on configuration_change:\n")
+        print(format_table(listener.changes))
+        for c in listener.changes:
+            flag = "certified" if c.certified else f"NOT certified: {c.reason}"
+            print(f"  [{c.t_lower:.12f}, {c.t_upper:.12f}] s  {c.configuration_before} -> "
+                  f"{c.configuration_after or '?'}  (cable {c.cable}) {flag}")
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,325 @@
+"""Conversions and QoS shared by the cdpr_monitor nodes (no node in here).
+
+Topic names are relative (they follow the node's namespace) except ``/diagnostics`` and
+``/clock``.  Times in message headers are *simulated* time (the segment times), frame "world".
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import Pose
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from cdpr_msgs.msg import CableState, ConfigurationChange, WinchState
+
+from .. import params
+from ..certify import Status
+from ..kinematics import pose_from_unknowns, position_box, quaternion_from_rotation
+from ..model import Model
+from ..params import configuration_label
+from ..tracker import ConfigurationChange as Change
+from ..tracker import SegmentReport
+from ..winch import WinchSegment
+
+FRAME = "world"
+
+# topic name -> message type (``pkg/msg/Type``) of every topic of the suite
+TOPIC_WINCH_STATE = "winch_state"
+TOPIC_JOINT_STATES = "joint_states"
+TOPIC_CABLE_STATE = "cable_state"
+TOPIC_CHANGE = "configuration_change"
+TOPIC_ALARM = "slack_alarm"
+TOPIC_POSE = "platform_pose"
+TOPIC_MARKERS = "cable_markers"
+TOPIC_DIAGNOSTICS = "/diagnostics"
+TOPIC_CLOCK = "/clock"
+
+SUITE_TOPICS: dict[str, str] = {
+    TOPIC_WINCH_STATE: "cdpr_msgs/msg/WinchState",
+    TOPIC_JOINT_STATES: "sensor_msgs/msg/JointState",
+    TOPIC_CABLE_STATE: "cdpr_msgs/msg/CableState",
+    TOPIC_CHANGE: "cdpr_msgs/msg/ConfigurationChange",
+    TOPIC_ALARM: "cdpr_msgs/msg/SlackAlarm",
+    TOPIC_POSE: "geometry_msgs/msg/PoseStamped",
+    TOPIC_MARKERS: "visualization_msgs/msg/MarkerArray",
+    TOPIC_DIAGNOSTICS: "diagnostic_msgs/msg/DiagnosticArray",
+    TOPIC_CLOCK: "rosgraph_msgs/msg/Clock",
+}
+
+STREAM_DEPTH = 1000
+
+
+def stream_qos(depth: int = STREAM_DEPTH) -> QoSProfile:
+    """Per-segment data streams: RELIABLE, KEEP_LAST(depth), VOLATILE.
+
+    A deep history so that a burst (flow-control window, 1 kHz) never overwrites an
+    unacknowledged sample of a reliable reader.
+    """
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=depth,
+        reliability=ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.VOLATILE,
+    )
+
+
+def input_qos() -> QoSProfile:
+    """What the certifier asks of ``winch_state``: RELIABLE, KEEP_ALL (nothing dropped)."""
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_ALL,
+        depth=STREAM_DEPTH,
+        reliability=ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.VOLATILE,
+    )
+
+
+def latched_qos(depth: int = 100) -> QoSProfile:
+    """``configuration_change``: RELIABLE, KEEP_LAST(depth), TRANSIENT_LOCAL (late joiners get
+    the last ``depth`` changes)."""
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=depth,
+        reliability=ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL,
+    )
+
+
+def stamp(t: float) -> Time:
+    """builtin_interfaces/Time of a non-negative time in s (floor to the nanosecond)."""
+    ns = max(0, int(math.floor(t * 1e9 + 0.5)))
+    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+
+def seconds(t: Time) -> float:
+    return float(t.sec) + 1e-9 * float(t.nanosec)
+
+
+def one_based(indices: Sequence[int] | None) -> list[int]:
+    return [int(i) + 1 for i in sorted(indices)] if indices else []
+
+
+def label(indices: Sequence[int] | None, n_cables: int) -> str:
+    return configuration_label(indices, n_cables) if indices else ""
+
+
+# --------------------------------------------------------------------------- case loading
+
+
+def add_case_arguments_help(parser: argparse.ArgumentParser) -> None:
+    parser.epilog = (
+        "ROS arguments follow --ros-args, e.g. --ros-args --params-file params/nodes/<node>.yaml "
+        "-p duration:=0.1 (parameters are listed in README, section 'Node suite')."
+    )
+
+
+def load_case(
+    case_file: str = "",
+    robot_file: str = "",
+    controller_file: str = "",
+    trajectory_file: str = "",
+    tracker_file: str = "",
+) -> Any:
+    """The case file (``''``: params/paper_case.yaml) with any of its files replaced."""
+    case = params.load_case(case_file or None)
+    changes: dict[str, Any] = {}
+    if robot_file:
+        changes["robot"] = params.load_robot(robot_file)
+    robot = changes.get("robot", case.robot)
+    if controller_file:
+        changes["controller"] = params.load_controller(controller_file)
+    if trajectory_file:
+        changes["trajectory"], changes["initial_state"] = params.load_trajectory(
+            trajectory_file, robot.n_cables
+        )
+    elif robot_file and robot.n_cables != case.robot.n_cables:
+        raise params.ParamsError(
+            f"robot {robot_file} has {robot.n_cables} cables but the trajectory's initial state "
+            f"is for {case.robot.n_cables}: give trajectory_file too"
+        )
+    if tracker_file:
+        changes["tracker"] = params.load_tracker(tracker_file)
+    return dataclasses.replace(case, **changes) if changes else case
+
+
+def override_controller(
+    case: Any,
+    gain: float = 0.0,
+    actuator_time_constant: float = 0.0,
+    inner_period: float = 0.0,
+    outer_period: float = 0.0,
+) -> Any:
+    """The case with controller values replaced where the argument is > 0 (0 keeps the file's)."""
+    ctl = case.controller
+    inner = inner_period if inner_period > 0 else ctl.inner_period
+    outer = outer_period if outer_period > 0 else ctl.outer_period
+    ratio = outer / inner
+    n = int(round(ratio))
+    if n < 2 or abs(ratio - n) > 1e-9 * ratio:
+        raise params.ParamsError(
+            f"outer_period {outer} s must be an integer multiple (>= 2) of inner_period {inner} s"
+        )
+    new = dataclasses.replace(
+        ctl,
+        gain=gain if gain > 0 else ctl.gain,
+        actuator_time_constant=actuator_time_constant if actuator_time_constant > 0
+        else ctl.actuator_time_constant,
+        inner_period=inner,
+        outer_period=outer,
+        inner_per_outer=n,
+    )
+    return dataclasses.replace(case, controller=new)
+
+
+# --------------------------------------------------------------------------- WinchState
+
+
+def winch_state_msg(seg: WinchSegment, inner_per_outer: int) -> WinchState:
+    msg = WinchState()
+    msg.header.stamp = stamp(seg.start)
+    msg.header.frame_id = FRAME
+    msg.sequence = int(seg.sequence)
+    msg.segment_start = float(seg.start)
+    msg.segment_duration = float(seg.duration)
+    msg.actuator_time_constant = float(seg.time_constant)
+    msg.length = [float(x) for x in seg.length]
+    msg.actuator_velocity = [float(x) for x in seg.velocity]
+    msg.commanded_velocity = [float(x) for x in seg.commanded]
+    msg.outer_tick = int(seg.sequence // inner_per_outer)
+    msg.outer_update = bool(seg.sequence % inner_per_outer == 0)
+    return msg
+
+
+def check_winch_state(msg: WinchState, n_cables: int) -> str:
+    """Why ``msg`` cannot be certified ('' if it can)."""
+    arrays = {
+        "length": msg.length,
+        "actuator_velocity": msg.actuator_velocity,
+        "commanded_velocity": msg.commanded_velocity,
+    }
+    for name, arr in arrays.items():
+        if len(arr) != n_cables:
+            return f"{name} has {len(arr)} entries, the robot has {n_cables} cables"
+    scalars = {
+        "segment_start": msg.segment_start,
+        "segment_duration": msg.segment_duration,
+        "actuator_time_constant": msg.actuator_time_constant,
+    }
+    for name, value in scalars.items():
+        if not math.isfinite(value):
+            return f"{name} is not finite ({value})"
+    for name, arr in arrays.items():
+        a = np.asarray(arr, dtype=np.float64)
+        if not np.all(np.isfinite(a)):
+            bad = [i + 1 for i in np.flatnonzero(~np.isfinite(a))]
+            return f"{name} not finite for cables {bad}"
+    if msg.segment_duration <= 0.0:
+        return f"segment_duration {msg.segment_duration} s is not positive"
+    if msg.actuator_time_constant <= 0.0:
+        return f"actuator_time_constant {msg.actuator_time_constant} s is not positive"
+    if msg.segment_start < 0.0:
+        return f"segment_start {msg.segment_start} s is negative"
+    lengths = np.asarray(msg.length, dtype=np.float64)
+    if np.any(lengths <= 0.0):
+        bad = [i + 1 for i in np.flatnonzero(lengths <= 0.0)]
+        return f"non-positive cable length for cables {bad}"
+    return ""
+
+
+def segment_from_msg(msg: WinchState) -> WinchSegment:
+    """The exact segment of a checked WinchState (see :func:`check_winch_state`)."""
+    return WinchSegment(
+        sequence=int(msg.sequence),
+        start=float(msg.segment_start),
+        duration=float(msg.segment_duration),
+        time_constant=float(msg.actuator_time_constant),
+        length=np.array(msg.length, dtype=np.float64),
+        velocity=np.array(msg.actuator_velocity, dtype=np.float64),
+        commanded=np.array(msg.commanded_velocity, dtype=np.float64),
+    )
+
+
+# --------------------------------------------------------------------------- verdicts
+
+
+def change_msg(ev: Change, n_cables: int) -> ConfigurationChange:
+    msg = ConfigurationChange()
+    msg.header.stamp = stamp(ev.t_lower)
+    msg.header.frame_id = FRAME
+    msg.t_lower = float(ev.t_lower)
+    msg.t_upper = float(ev.t_upper)
+    msg.configuration_before = label(ev.before, n_cables)
+    msg.configuration_after = label(ev.after, n_cables)
+    msg.taut_before = one_based(ev.before)
+    msg.taut_after = one_based(ev.after)
+    msg.cause = int(ev.cause)
+    msg.cable = int(ev.cable) + 1 if ev.cable >= 0 else 0
+    msg.certified = bool(ev.certified)
+    msg.reason = ev.reason
+    return msg
+
+
+def pose_msg(position: np.ndarray, rotation: np.ndarray) -> Pose:
+    pose = Pose()
+    pose.position.x, pose.position.y, pose.position.z = (float(v) for v in position)
+    q = quaternion_from_rotation(rotation)
+    pose.orientation.x, pose.orientation.y, pose.orientation.z, pose.orientation.w = (float(v) for v in q)
+    return pose
+
+
+def mid_pose(model: Model, report: SegmentReport) -> tuple[np.ndarray, np.ndarray] | None:
+    """Position (3,) and rotation of the mid of the report's certified box (None: no box)."""
+    v = report.verdict
+    if v is None or v.box is None:
+        return None
+    return pose_from_unknowns(model, v.box.mid())
+
+
+def cable_state_msg(report: SegmentReport, model: Model) -> CableState:
+    n = model.n_cables
+    msg = CableState()
+    msg.header.stamp = stamp(report.t_start)
+    msg.header.frame_id = FRAME
+    msg.sequence = int(report.sequence)
+    msg.t_start = float(report.t_start)
+    msg.t_end = float(report.t_end)
+    msg.status = int(report.status)
+    msg.reason = report.reason
+    msg.taut_cables = one_based(report.taut)
+    msg.configuration = label(report.taut, n)
+    msg.subdivisions = int(report.subdivisions)
+    v = report.verdict
+    if v is not None and v.box is not None:
+        p, rot = pose_from_unknowns(model, v.box.mid())
+        msg.pose = pose_msg(p, rot)
+        half = position_box(model, v.box).rad()
+        msg.position_half_width.x, msg.position_half_width.y, msg.position_half_width.z = (
+            float(h) for h in half
+        )
+        msg.attachment_box_half_width = np.asarray(v.box.rad(), dtype=np.float64)
+    if v is not None and v.tensions is not None:
+        msg.tension_lower = [float(x) for x in v.tensions.lo]
+        msg.tension_upper = [float(x) for x in v.tensions.hi]
+    if v is not None and v.margins is not None:
+        msg.slack_margin_lower = [float(x) for x in v.margins.lo]
+        msg.slack_margin_upper = [float(x) for x in v.margins.hi]
+    return msg
+
+
+def gap_state_msg(sequence: int, t_start: float, t_end: float, reason: str) -> CableState:
+    """CableState with status GAP: nothing is certified for this segment."""
+    msg = CableState()
+    msg.header.stamp = stamp(t_start if math.isfinite(t_start) else 0.0)
+    msg.header.frame_id = FRAME
+    msg.sequence = int(sequence)
+    msg.t_start = float(t_start)
+    msg.t_end = float(t_end)
+    msg.status = int(Status.GAP)
+    msg.reason = reason
+    return msg

@@ -1,0 +1,205 @@
+"""recorder: records topics to a bag in the rosbag2 MCAP layout (raw CDR, no deserialization).
+
+Subscribes with ``raw=True`` to each configured topic (default: every topic of the suite and
+``/diagnostics``) and writes the serialized messages through :class:`cdpr_monitor.bagio.BagWriter`
+(chunked, zstd, full ``ros2msg`` schemas, metadata.yaml written at start, at each split and at
+close).  SIGINT / SIGTERM close the bag cleanly; after ``kill -9`` the bag is readable up to its
+last complete chunk (``cdpr_monitor.bagio.iter_raw``, ``bagio.recover``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import importlib
+import pathlib
+import sys
+from collections.abc import Sequence
+from typing import Any
+
+import rclpy
+from rcl_interfaces.msg import IntegerRange, ParameterDescriptor, ParameterType
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from .. import bagio
+from . import common
+
+DEFAULT_TOPICS = list(common.SUITE_TOPICS)
+
+
+def message_class(typename: str) -> Any:
+    """The Python class of ``pkg/msg/Type``."""
+    pkg, kind, name = typename.split("/")
+    return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
+
+
+def default_output() -> str:
+    return f"bags/rosbag2_{datetime.datetime.now().strftime('%Y_%m_%d-%H_%M_%S')}"
+
+
+def _qos_dict(qos: QoSProfile) -> dict[str, Any]:
+    return bagio.qos_dict(
+        history="keep_all" if qos.history == HistoryPolicy.KEEP_ALL else "keep_last",
+        depth=qos.depth,
+        reliability="best_effort" if qos.reliability == ReliabilityPolicy.BEST_EFFORT else "reliable",
+        durability="transient_local" if qos.durability == DurabilityPolicy.TRANSIENT_LOCAL else "volatile",
+        deadline_ns=qos.deadline.nanoseconds,
+        lifespan_ns=qos.lifespan.nanoseconds,
+        lease_ns=qos.liveliness_lease_duration.nanoseconds,
+    )
+
+
+class Recorder(Node):
+    """Raw-subscription recorder writing a rosbag2-layout MCAP bag."""
+
+    def __init__(self, **kwargs: object) -> None:
+        super().__init__("recorder", **kwargs)  # type: ignore[arg-type]
+        ro = {"read_only": True}
+        self.declare_parameter("topics", DEFAULT_TOPICS, ParameterDescriptor(
+            type=ParameterType.PARAMETER_STRING_ARRAY, **ro,
+            description="topics to record (relative names follow the node's namespace); types of the "
+            "suite's topics are known, others are taken from the graph when they appear"))
+        self.declare_parameter("output", "", ParameterDescriptor(
+            type=ParameterType.PARAMETER_STRING, **ro,
+            description="bag folder to create ('' = bags/rosbag2_<date-time>)"))
+        self.declare_parameter("compression", "zstd", ParameterDescriptor(
+            type=ParameterType.PARAMETER_STRING, **ro, description="chunk compression: zstd, lz4 or none",
+            additional_constraints="one of zstd, lz4, none"))
+        self.declare_parameter("chunk_size", 1024 * 1024, ParameterDescriptor(
+            type=ParameterType.PARAMETER_INTEGER, **ro,
+            description="chunk size, bytes (uncompressed); kill -9 loses at most the open chunk",
+            integer_range=[IntegerRange(from_value=1024, to_value=1 << 30, step=1)]))
+        self.declare_parameter("max_bag_size", 0, ParameterDescriptor(
+            type=ParameterType.PARAMETER_INTEGER, **ro, description="split files at this size, bytes (0 = never)",
+            integer_range=[IntegerRange(from_value=0, to_value=1 << 50, step=1)]))
+        self.declare_parameter("max_bag_duration", 0.0, ParameterDescriptor(
+            type=ParameterType.PARAMETER_DOUBLE, **ro, description="split files after this much time, s (0 = never)"))
+        self.declare_parameter("discovery_period", 0.5, ParameterDescriptor(
+            type=ParameterType.PARAMETER_DOUBLE, **ro,
+            description="period of the graph look-up for topics of unknown type, s"))
+        compression = str(self.get_parameter("compression").value)
+        if compression not in ("zstd", "lz4", "none"):
+            raise ValueError(f"recorder: compression {compression!r} is not one of zstd, lz4, none")
+        if float(self.get_parameter("max_bag_duration").value) < 0:
+            raise ValueError("recorder: max_bag_duration must be >= 0")
+        self.output = pathlib.Path(str(self.get_parameter("output").value) or default_output())
+        self.writer = bagio.BagWriter(
+            self.output,
+            compression=compression,
+            chunk_size=int(self.get_parameter("chunk_size").value),
+            max_file_size=int(self.get_parameter("max_bag_size").value),
+            max_file_duration=int(float(self.get_parameter("max_bag_duration").value) * 1e9),
+        )
+        self.counts: dict[str, int] = {}
+        self.subscriptions_by_topic: dict[str, Any] = {}
+        self.pending: list[str] = []
+        for topic in self.get_parameter("topics").value:
+            name = self.resolve_topic_name(topic)
+            typename = common.SUITE_TOPICS.get(topic) or common.SUITE_TOPICS.get(name.lstrip("/"))
+            if typename is None and name in common.SUITE_TOPICS:
+                typename = common.SUITE_TOPICS[name]
+            if typename is None:
+                self.pending.append(name)
+            else:
+                self._subscribe(name, typename, self._qos_for(topic))
+        self.discovery_timer = self.create_timer(
+            float(self.get_parameter("discovery_period").value), self._on_discovery_timer
+        )
+        self.get_logger().info(
+            f"recording {len(self.subscriptions_by_topic)} topics to {self.output}"
+            + (f"; waiting for {self.pending}" if self.pending else "")
+        )
+
+    @staticmethod
+    def _qos_for(topic: str) -> QoSProfile:
+        if topic.lstrip("/") == common.TOPIC_CHANGE:
+            return QoSProfile(history=HistoryPolicy.KEEP_ALL, depth=1000,
+                              reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        return common.input_qos()
+
+    def _subscribe(self, name: str, typename: str, qos: QoSProfile) -> None:
+        offered = common.latched_qos() if qos.durability == DurabilityPolicy.TRANSIENT_LOCAL else common.stream_qos()
+        self.writer.add_topic(name, typename, bagio.qos_yaml([_qos_dict(offered)]))
+        self.subscriptions_by_topic[name] = self.create_subscription(
+            message_class(typename), name, self._writer_callback(name), qos, raw=True
+        )
+
+    def _writer_callback(self, name: str) -> Any:
+        def on_message(data: bytes) -> None:
+            self._record(name, data)
+
+        return on_message
+
+    def _record(self, topic: str, data: bytes) -> None:
+        if self.writer.closed:
+            return
+        self.writer.write(topic, data, self.get_clock().now().nanoseconds)
+        self.counts[topic] = self.counts.get(topic, 0) + 1
+
+    def _on_discovery_timer(self) -> None:
+        if not self.pending:
+            return
+        known = dict(self.get_topic_names_and_types())
+        for name in list(self.pending):
+            types = known.get(name)
+            if types:
+                infos = self.get_publishers_info_by_topic(name)
+                reliable = all(i.qos_profile.reliability == ReliabilityPolicy.RELIABLE for i in infos)
+                latched = bool(infos) and all(
+                    i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for i in infos)
+                qos = QoSProfile(history=HistoryPolicy.KEEP_ALL, depth=1000,
+                                 reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+                                 durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
+                self._subscribe(name, types[0], qos)
+                self.pending.remove(name)
+                self.get_logger().info(f"recording {name} ({types[0]})")
+
+    def close(self) -> None:
+        """Close the bag (summary, footer, final metadata.yaml); idempotent."""
+        if self.writer.closed:
+            return
+        for name in self.writer.topics:
+            try:
+                infos = self.get_publishers_info_by_topic(name)
+            except Exception:  # context already shut down
+                break
+            if infos:
+                self.writer.set_type_hash(name, str(infos[0].topic_type_hash))
+        self.writer.close()
+        self.get_logger().info(f"closed {self.output}: {self.writer.message_count} messages")
+
+    def destroy_node(self) -> None:
+        self.close()
+        super().destroy_node()
+
+
+def main(args: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="recorder", description=__doc__.split("\n\n")[0])
+    parser.add_argument("-o", "--output", default=None, help="bag folder (same as -p output:=...)")
+    common.add_case_arguments_help(parser)
+    opts, ros_args = parser.parse_known_args(list(sys.argv[1:] if args is None else args))
+    if opts.output:
+        ros_args = [*ros_args] if "--ros-args" in ros_args else [*ros_args, "--ros-args"]
+        ros_args += ["-p", f"output:={opts.output}"]
+    rclpy.init(args=["recorder", *ros_args])
+    node = None
+    try:
+        node = Recorder()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        try:
+            executor.spin()
+        except (KeyboardInterrupt, ExternalShutdownException):
+            pass
+    finally:
+        if node is not None:
+            node.close()
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,295 @@
+"""winch_sim: simulated winches of a CDPR driven by the paper's two-loop controller.
+
+Publishes every inner-loop segment (exact segment data) as ``cdpr_msgs/WinchState`` on
+``winch_state`` and the cable lengths as ``sensor_msgs/JointState`` on ``joint_states``; with
+``publish_clock`` it also drives ``/clock`` (the segment start times) so that the suite can run
+on simulated time.
+
+Pacing (``rate``, the real-time factor): ``rate > 0`` publishes segment k at wall time
+``t_k / rate`` after the start (late ticks catch up: segments are never dropped);
+``rate == 0`` runs as fast as the certifier keeps up: segment k is published only once the
+certifier's CableState of segment ``k - max_in_flight`` arrived on ``cable_state`` (flow
+control).  ``max_in_flight > 0`` also bounds the lead in real-time mode (the simulation then
+slows down rather than running away from a slow certifier).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from collections.abc import Sequence
+
+import rclpy
+from rcl_interfaces.msg import (
+    FloatingPointRange,
+    IntegerRange,
+    ParameterDescriptor,
+    ParameterType,
+    SetParametersResult,
+)
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+
+from cdpr_msgs.msg import CableState, WinchState
+
+from .. import params, runner
+from ..winch import WinchSegment
+from . import common
+
+POLL_PERIOD = 0.001  # s wall: pacing timer (real-time mode, and waiting for subscribers)
+FLOW_PERIOD = 0.05  # s wall: safety-net timer in flow-control mode (acknowledgements drive it)
+
+
+def _float_param(description: str, lo: float, hi: float, read_only: bool = True) -> ParameterDescriptor:
+    return ParameterDescriptor(
+        type=ParameterType.PARAMETER_DOUBLE,
+        description=description,
+        read_only=read_only,
+        floating_point_range=[FloatingPointRange(from_value=lo, to_value=hi, step=0.0)],
+    )
+
+
+def _int_param(description: str, lo: int, hi: int, read_only: bool = False) -> ParameterDescriptor:
+    return ParameterDescriptor(
+        type=ParameterType.PARAMETER_INTEGER,
+        description=description,
+        read_only=read_only,
+        integer_range=[IntegerRange(from_value=lo, to_value=hi, step=1)],
+    )
+
+
+def _str_param(description: str) -> ParameterDescriptor:
+    return ParameterDescriptor(type=ParameterType.PARAMETER_STRING, description=description, read_only=True)
+
+
+# name -> (default, descriptor)
+PARAMETERS: dict[str, tuple[object, ParameterDescriptor]] = {
+    "case_file": ("", _str_param("case file (YAML); '' = params/paper_case.yaml")),
+    "robot_file": ("", _str_param("robot file replacing the case's ('' = the case's)")),
+    "controller_file": ("", _str_param("controller file replacing the case's ('' = the case's)")),
+    "trajectory_file": ("", _str_param("trajectory + initial state file replacing the case's")),
+    "gain": (0.0, _float_param("outer-loop gain K, 1/s (0 = the controller file's)", 0.0, 1.0e4)),
+    "actuator_time_constant": (
+        0.0, _float_param("first-order actuator time constant t_a, s (0 = the file's)", 0.0, 10.0)),
+    "inner_period": (0.0, _float_param("inner loop (segment) period, s (0 = the file's)", 0.0, 1.0)),
+    "outer_period": (
+        0.0, _float_param("outer loop period, s; integer multiple >= 2 of inner_period (0 = the file's)",
+                          0.0, 10.0)),
+    "duration": (0.2, _float_param("simulated time to run, s (0 = the trajectory's duration)", 0.0, 1.0e6)),
+    "rate": (0.0, _float_param("real-time factor (1 = real time); 0 = as fast as the certifier "
+                               "acknowledges (flow control on cable_state)", 0.0, 1.0e3, read_only=False)),
+    "publish_clock": (True, ParameterDescriptor(
+        type=ParameterType.PARAMETER_BOOL, read_only=True,
+        description="publish /clock (rosgraph_msgs/Clock) with the segment start times")),
+    "max_in_flight": (8, _int_param(
+        "flow-control window: segments published ahead of the last cable_state acknowledgement; "
+        "0 = unlimited (only with rate > 0)", 0, 1_000_000)),
+    "wait_for_subscribers": (1, _int_param(
+        "wait until winch_state has this many subscriptions before starting", 0, 1000, read_only=True)),
+    "start_delay": (0.5, _float_param("wall time to wait after the subscribers matched, s", 0.0, 60.0)),
+}
+
+
+class WinchSim(Node):
+    """Runs the controller and winch model of a case and publishes its segments."""
+
+    def __init__(self, **kwargs: object) -> None:
+        super().__init__("winch_sim", **kwargs)  # type: ignore[arg-type]
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        for name, (default, descriptor) in PARAMETERS.items():
+            self.declare_parameter(name, default, descriptor)
+        p = {name: self.get_parameter(name).value for name in PARAMETERS}
+        why = self._check(p)
+        if why:
+            raise ValueError(f"winch_sim: {why}")
+        case = common.load_case(p["case_file"], p["robot_file"], p["controller_file"], p["trajectory_file"])
+        case = common.override_controller(
+            case, p["gain"], p["actuator_time_constant"], p["inner_period"], p["outer_period"]
+        )
+        self.case = case
+        self.setup = runner.build(case)
+        self.controller = self.setup.controller
+        self.n_cables = self.setup.model.n_cables
+        duration = float(p["duration"]) or float(case.trajectory.duration)
+        self.total = int(round(duration / self.controller.inner_period))
+        self.rate = float(p["rate"])
+        self.max_in_flight = int(p["max_in_flight"])
+        self.wait_for = int(p["wait_for_subscribers"])
+        self.start_delay = float(p["start_delay"])
+        self.joint_names = [f"cable_{i + 1}" for i in range(self.n_cables)]
+
+        qos = common.stream_qos()
+        self.winch_pub = self.create_publisher(WinchState, common.TOPIC_WINCH_STATE, qos)
+        self.joint_pub = self.create_publisher(JointState, common.TOPIC_JOINT_STATES, qos)
+        self.clock_pub = self.create_publisher(Clock, common.TOPIC_CLOCK, qos) if p["publish_clock"] else None
+        self.ack_sub = self.create_subscription(CableState, common.TOPIC_CABLE_STATE, self._on_cable_state, qos)
+        self.timer = self.create_timer(POLL_PERIOD, self._on_tick)
+
+        self.published = 0  # segments published
+        self.acked = -1  # highest sequence acknowledged by the certifier
+        self.acks = 0
+        self.counts: dict[str, int] = {}
+        self._matched_at: float | None = None
+        self._wall_start: float | None = None
+        self.wall_end: float | None = None
+        self.finished = False  # every segment published
+        self.get_logger().info(
+            f"case {case.name}: {self.n_cables} cables, {self.total} segments of "
+            f"{self.controller.inner_period} s, rate {self.rate or 'flow control'}, "
+            f"window {self.max_in_flight or 'unlimited'}"
+        )
+
+    # -- parameters ---------------------------------------------------------------------
+    def _current(self, name: str) -> object:
+        if self.has_parameter(name):
+            return self.get_parameter(name).value
+        return PARAMETERS[name][0]
+
+    def _check(self, p: dict[str, object]) -> str:
+        rate = float(p["rate"] if "rate" in p else self._current("rate"))  # type: ignore[arg-type]
+        window = int(p["max_in_flight"] if "max_in_flight" in p else self._current("max_in_flight"))  # type: ignore[call-overload]
+        if rate == 0.0 and window < 1:
+            return "rate 0 (flow control) needs max_in_flight >= 1"
+        return ""
+
+    def _on_set_parameters(self, changed: list[Parameter]) -> SetParametersResult:
+        values = {q.name: q.value for q in changed}
+        why = self._check(values)
+        if not why and "case_file" in values:
+            try:
+                params.load_case(values["case_file"] or None)
+            except (params.ParamsError, OSError) as err:
+                why = str(err)
+        if why:
+            return SetParametersResult(successful=False, reason=why)
+        if hasattr(self, "rate"):  # live changes after construction
+            self.rate = float(values.get("rate", self.rate))
+            self.max_in_flight = int(values.get("max_in_flight", self.max_in_flight))
+            if "rate" in values and self._wall_start is not None:
+                self._rebase()
+        return SetParametersResult(successful=True)
+
+    def _rebase(self) -> None:
+        """Keep the schedule continuous when the rate changes: segment `published` is due now."""
+        if self.rate > 0 and self._wall_start is not None:
+            self._wall_start = time.monotonic() - self.controller.segment_start(self.published) / self.rate
+
+    # -- callbacks ------------------------------------------------------------------------
+    def _on_cable_state(self, msg: CableState) -> None:
+        self.acks += 1
+        if msg.sequence > self.acked:
+            self.acked = int(msg.sequence)
+        if self.rate == 0.0:
+            self._publish_due()
+
+    def _on_tick(self) -> None:
+        if self._wall_start is None and not self._ready():
+            return
+        self._publish_due()
+
+    # -- pacing ---------------------------------------------------------------------------
+    def _ready(self) -> bool:
+        now = time.monotonic()
+        if self._matched_at is None:
+            if self.winch_pub.get_subscription_count() < self.wait_for:
+                return False
+            self._matched_at = now
+        if now - self._matched_at < self.start_delay:
+            return False
+        self._wall_start = now
+        if self.rate == 0.0:
+            self.timer.timer_period_ns = int(FLOW_PERIOD * 1e9)
+        self.get_logger().info("starting")
+        return True
+
+    def _publish_due(self) -> None:
+        if self._wall_start is None or self.finished:
+            return
+        while self.published < self.total:
+            k = self.published
+            if self.max_in_flight > 0 and k > self.acked + self.max_in_flight:
+                return
+            if self.rate > 0.0 and time.monotonic() - self._wall_start < self.controller.segment_start(k) / self.rate:
+                return
+            self._publish(self.controller.next_segment())
+        self.finished = True
+        self.wall_end = time.monotonic()
+        wall = self.wall_end - self._wall_start
+        sim = self.controller.segment_start(self.total)
+        self.get_logger().info(
+            f"published all {self.total} segments ({sim:.4f} s simulated) in {wall:.2f} s wall "
+            f"(real-time factor {sim / wall if wall > 0 else float('inf'):.4f}); "
+            f"last acknowledged {self.acked}"
+        )
+
+    def _publish(self, seg: WinchSegment) -> None:
+        msg = common.winch_state_msg(seg, self.controller.inner_per_outer)
+        if self.clock_pub is not None:
+            self.clock_pub.publish(Clock(clock=msg.header.stamp))
+            self._count(common.TOPIC_CLOCK)
+        self.winch_pub.publish(msg)
+        self._count(common.TOPIC_WINCH_STATE)
+        joints = JointState()
+        joints.header = msg.header
+        joints.name = self.joint_names
+        joints.position = list(msg.length)
+        joints.velocity = list(msg.actuator_velocity)
+        self.joint_pub.publish(joints)
+        self._count(common.TOPIC_JOINT_STATES)
+        self.published += 1
+
+    def _count(self, topic: str) -> None:
+        self.counts[topic] = self.counts.get(topic, 0) + 1
+
+    # -- state for callers ----------------------------------------------------------------
+    @property
+    def all_acknowledged(self) -> bool:
+        return self.finished and self.acked >= self.total - 1
+
+    @property
+    def started_at(self) -> float | None:
+        """time.monotonic() when publishing started (None before)."""
+        return self._wall_start
+
+    @property
+    def wall_elapsed(self) -> float:
+        if self._wall_start is None:
+            return 0.0
+        return (self.wall_end if self.wall_end is not None else time.monotonic()) - self._wall_start
+
+
+def parse_args(argv: Sequence[str] | None, description: str, prog: str) -> tuple[argparse.Namespace, list[str]]:
+    """argparse of our options (before rclpy.init); the rest (ROS args) goes to rclpy."""
+    parser = argparse.ArgumentParser(prog=prog, description=description)
+    common.add_case_arguments_help(parser)
+    parser.add_argument("--exit-when-done", action="store_true",
+                        help="exit once every segment is published and acknowledged")
+    argv = list(sys.argv[1:] if argv is None else argv)
+    return parser.parse_known_args(argv)
+
+
+def main(args: Sequence[str] | None = None) -> int:
+    opts, ros_args = parse_args(args, __doc__.split("\n\n")[0], "winch_sim")
+    rclpy.init(args=["winch_sim", *ros_args])
+    try:
+        node = WinchSim()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        try:
+            while rclpy.ok() and not (opts.exit_when_done and node.all_acknowledged):
+                executor.spin_once(timeout_sec=0.1)
+        except (KeyboardInterrupt, ExternalShutdownException):
+            pass
+        finally:
+            node.destroy_node()
+    finally:
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

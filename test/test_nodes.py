@@ -1,0 +1,247 @@
+"""The node suite over real loopback DDS: nodes in-process, an executor spun in a thread.
+
+conftest.py gives the session its own ROS_DOMAIN_ID and localhost-only discovery.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import subprocess
+import threading
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import pytest
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from rclpy.context import Context
+from rclpy.executors import MultiThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+from cdpr_monitor import params, runner
+from cdpr_monitor.certify import Status
+from cdpr_monitor.nodes import common
+from cdpr_monitor.nodes.certifier import Certifier
+from cdpr_monitor.nodes.winch_sim import WinchSim
+from cdpr_msgs.msg import CableState, ConfigurationChange, SlackAlarm, WinchState
+
+pytestmark = pytest.mark.ros
+
+
+class Suite:
+    """A context with nodes spun by a MultiThreadedExecutor in a background thread."""
+
+    def __init__(self) -> None:
+        self.context = Context()
+        rclpy.init(context=self.context)
+        self.executor = MultiThreadedExecutor(num_threads=3, context=self.context)
+        self.nodes: list[Node] = []
+        self.thread: threading.Thread | None = None
+
+    def add(self, factory: Callable[..., Node], **kwargs: Any) -> Any:
+        node = factory(context=self.context, **kwargs)
+        self.nodes.append(node)
+        self.executor.add_node(node)
+        return node
+
+    def start(self) -> None:
+        self.thread = threading.Thread(target=self.executor.spin, daemon=True)
+        self.thread.start()
+
+    def close(self) -> None:
+        self.executor.shutdown(timeout_sec=5.0)
+        for n in reversed(self.nodes):
+            n.destroy_node()
+        rclpy.try_shutdown(context=self.context)
+        if self.thread is not None:
+            self.thread.join(timeout=10.0)
+
+
+class Listener(Node):
+    """Keeps every message of the certifier's outputs."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__("test_listener", **kwargs)
+        self.states: list[CableState] = []
+        self.changes: list[ConfigurationChange] = []
+        self.alarms: list[SlackAlarm] = []
+        self.diagnostics: list[DiagnosticArray] = []
+        qos = common.stream_qos()
+        self.create_subscription(CableState, common.TOPIC_CABLE_STATE, self.states.append, qos)
+        self.create_subscription(ConfigurationChange, common.TOPIC_CHANGE, self.changes.append, common.latched_qos())
+        self.create_subscription(SlackAlarm, common.TOPIC_ALARM, self.alarms.append, qos)
+        self.create_subscription(DiagnosticArray, common.TOPIC_DIAGNOSTICS, self.diagnostics.append, qos)
+
+
+def wait_for(cond: Callable[[], bool], timeout: float, what: str) -> None:
+    t_end = time.monotonic() + timeout
+    while not cond():
+        if time.monotonic() > t_end:
+            raise AssertionError(f"timed out after {timeout} s waiting for {what}")
+        time.sleep(0.02)
+
+
+@pytest.fixture
+def suite():
+    s = Suite()
+    try:
+        yield s
+    finally:
+        s.close()
+
+
+DURATION = 0.1  # s simulated: two configuration changes (~0.0934 s)
+
+
+def test_events_equal_offline_run(suite: Suite) -> None:
+    listener = suite.add(Listener)
+    certifier = suite.add(Certifier, parameter_overrides=[Parameter("diagnostics_period", value=0.2)])
+    sim = suite.add(WinchSim, parameter_overrides=[
+        Parameter("duration", value=DURATION), Parameter("wait_for_subscribers", value=1),
+        Parameter("start_delay", value=0.3),
+    ])
+    suite.start()
+    wait_for(lambda: sim.all_acknowledged and certifier.idle, 120.0, "the certifier to catch up")
+    n = sim.total
+    wait_for(lambda: len(listener.states) >= n, 10.0, "every CableState")
+    offline = runner.run_case(params.load_case(), DURATION)
+    assert len(offline.events) == 2
+    wait_for(lambda: len(listener.changes) >= len(offline.events), 10.0, "the changes")
+
+    got = [(c.t_lower, c.t_upper, tuple(c.taut_before), tuple(c.taut_after), c.cause, c.cable, c.certified)
+           for c in listener.changes]
+    want = [(e.t_lower, e.t_upper, tuple(i + 1 for i in e.before), tuple(i + 1 for i in e.after), int(e.cause),
+             e.cable + 1, e.certified) for e in offline.events]
+    assert got == want
+    assert [c.configuration_after for c in listener.changes] == [params.configuration_label(e.after)
+                                                                 for e in offline.events]
+    assert [s.sequence for s in listener.states] == list(range(n))
+    assert all(s.status == CableState.FEASIBLE for s in listener.states)
+    assert listener.states[0].configuration == "345678"
+    assert listener.states[-1].configuration == params.configuration_label(offline.final)
+    last = listener.states[-1]
+    assert len(last.tension_lower) == 8 and len(last.slack_margin_upper) == 8
+    assert math.isclose(last.t_end, DURATION, rel_tol=1e-9)
+    assert sim.counts[common.TOPIC_WINCH_STATE] == n
+    wait_for(lambda: len(listener.diagnostics) > 0, 5.0, "diagnostics")
+    values = {kv.key: kv.value for kv in listener.diagnostics[-1].status[0].values}
+    assert {"configuration", "status", "segments_behind", "lag_wall_max_s", "gaps", "faults"} <= set(values)
+    assert certifier.gaps == 0 and certifier.faults == 0
+    assert not [a for a in listener.alarms if a.kind == SlackAlarm.DATA_FAULT]
+
+
+class Feeder(Node):
+    """Publishes hand-made WinchState messages (from the controller's true segments)."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__("test_feeder", **kwargs)
+        self.pub = self.create_publisher(WinchState, common.TOPIC_WINCH_STATE, common.stream_qos())
+
+
+def test_bad_inputs_and_gaps(suite: Suite) -> None:
+    listener = suite.add(Listener)
+    certifier = suite.add(Certifier, parameter_overrides=[Parameter("diagnostics_period", value=0.1)])
+    feeder = suite.add(Feeder)
+    suite.start()
+    wait_for(lambda: feeder.pub.get_subscription_count() >= 1 and certifier.winch_sub is not None, 10.0, "matching")
+    time.sleep(0.3)
+    setup = runner.build(params.load_case())
+    per = setup.controller.inner_per_outer
+    msgs = [common.winch_state_msg(s, per) for s in setup.controller.segments(0.024)]
+
+    def bad(k: int, change: Callable[[WinchState], None]) -> WinchState:
+        m = common.winch_state_msg(common.segment_from_msg(msgs[k]), per)
+        change(m)
+        return m
+
+    stream: list[WinchState] = msgs[0:3]
+    stream.append(bad(3, lambda m: setattr(m, "length", [math.nan] + list(m.length[1:]))))  # NaN
+    stream += msgs[4:6]
+    stream.append(bad(6, lambda m: setattr(m, "length", [-1.0] + list(m.length[1:]))))  # negative length
+    stream += msgs[7:9]
+    stream.append(bad(9, lambda m: setattr(m, "length", list(m.length[:7]))))  # wrong cable count
+    stream += msgs[10:12]
+    stream += msgs[13:15]  # 12 missing
+    stream.append(msgs[14])  # duplicate
+    stream += [msgs[15], msgs[17], msgs[16]]  # reordered
+    stream.append(bad(18, lambda m: setattr(m, "actuator_time_constant", 0.0)))  # non-positive t_a
+    stream += msgs[19:24]
+    for m in stream:
+        feeder.pub.publish(m)
+    wait_for(lambda: certifier.received >= len(stream) and certifier.idle, 240.0, "the certifier")
+    wait_for(lambda: len(listener.states) >= len(stream), 10.0, "the states")
+    time.sleep(0.3)
+
+    gaps = {s.sequence for s in listener.states if s.status == CableState.GAP}
+    assert {3, 6, 9, 12, 14, 16, 18} <= gaps
+    by_seq: dict[int, list[CableState]] = {}
+    for s in listener.states:
+        by_seq.setdefault(s.sequence, []).append(s)
+    assert set(by_seq) == set(range(24)), "one CableState at least for every segment"
+    for k in (0, 1, 2):
+        assert by_seq[k][0].status == CableState.FEASIBLE
+    # after each gap the tracker re-acquires (every 6/5-cable configuration at the segment start)
+    for k in (4, 7, 10, 13, 19, 23):
+        assert by_seq[k][-1].status == CableState.FEASIBLE, (k, by_seq[k][-1].reason)
+        assert by_seq[k][-1].configuration == "345678"
+    faults = [a for a in listener.alarms if a.kind == SlackAlarm.DATA_FAULT]
+    text = " | ".join(a.message for a in faults)
+    for needle in ("not finite", "non-positive cable length", "entries", "missing", "duplicate",
+                   "actuator_time_constant"):
+        assert needle in text, needle
+    assert certifier.faults >= 7 and certifier.gaps >= 5
+    wait_for(lambda: any(int(kv.value) >= 7 for d in listener.diagnostics for kv in d.status[0].values
+                         if kv.key == "faults"), 5.0, "diagnostics counting the faults")
+    levels = {d.status[0].level for d in listener.diagnostics}
+    assert levels & {DiagnosticStatus.ERROR, DiagnosticStatus.WARN} or certifier.faults > 0
+    assert certifier._worker.is_alive()
+
+
+def test_winch_sim_parameters(suite: Suite, repo_root: Path) -> None:
+    from rcl_interfaces.msg import SetParametersResult  # noqa: F401
+
+    sim = suite.add(WinchSim, cli_args=["--ros-args", "--params-file", str(repo_root / "params/nodes/winch_sim.yaml")])
+    assert sim.get_parameter("rate").value == 0.0
+    assert sim.get_parameter("max_in_flight").value >= 1
+    r = sim.set_parameters([Parameter("max_in_flight", value=0)])[0]
+    assert not r.successful and "max_in_flight" in r.reason
+    r = sim.set_parameters([Parameter("rate", value=-1.0)])[0]
+    assert not r.successful
+    r = sim.set_parameters([Parameter("gain", value=3.0)])[0]
+    assert not r.successful  # read-only once running
+    r = sim.set_parameters([Parameter("rate", value=2.0)])[0]
+    assert r.successful and sim.rate == 2.0
+    desc = sim.describe_parameter("gain")
+    assert desc.description and desc.floating_point_range
+    with pytest.raises(Exception, match="integer multiple"):
+        suite.add(WinchSim, parameter_overrides=[Parameter("inner_period", value=0.001),
+                                                 Parameter("outer_period", value=0.0025)])
+    certifier = suite.add(Certifier, cli_args=["--ros-args", "--params-file",
+                                               str(repo_root / "params/nodes/certifier.yaml")])
+    assert certifier.get_parameter("diagnostics_period").value > 0
+
+
+def test_params_files_and_launch_installed(repo_root: Path, install_dir: Path) -> None:
+    share = install_dir / "cdpr_monitor" / "share" / "cdpr_monitor"
+    launch = share / "launch" / "cdpr_monitor.launch.py"
+    assert launch.is_file()
+    compile(launch.read_text(), str(launch), "exec")
+    for name in ("winch_sim", "certifier", "recorder"):
+        assert (share / "params" / "nodes" / f"{name}.yaml").is_file()
+        import yaml
+
+        data = yaml.safe_load((repo_root / "params" / "nodes" / f"{name}.yaml").read_text())
+        assert "ros__parameters" in data[name]
+
+
+@pytest.mark.parametrize("exe", ["winch_sim", "certifier", "recorder", "bringup"])
+def test_help(exe: str, venv_dir: Path) -> None:
+    out = subprocess.run([str(venv_dir / "bin" / "cdpr-run"), exe, "--help"], capture_output=True, text=True,
+                         timeout=120, env=dict(os.environ))
+    assert out.returncode == 0, out.stderr
+    assert "usage" in out.stdout.lower() and exe in out.stdout
+    assert Status.GAP == CableState.GAP
