@@ -330,15 +330,17 @@ def mcap_files(bag: PathLike) -> list[pathlib.Path]:
 def iter_raw(bag: PathLike, errors: list[str] | None = None) -> Iterator[Raw]:
     """Every message of the bag in file order, tolerating files cut short.
 
-    The files are read sequentially (``mcap.reader.NonSeekingReader``, no summary needed); a
-    file that ends inside a record (``kill -9``) yields the messages of its complete chunks and
-    the reason it stopped is appended to ``errors`` (if given).
+    The files are read sequentially (``mcap.reader.NonSeekingReader``, no summary needed) in
+    file order (``iter_messages(log_time_order=False)``: with the default log-time order the
+    reader sorts everything first and so yields nothing from a cut file); a file that ends
+    inside a record (``kill -9``) yields the messages of its complete chunks and the reason it
+    stopped is appended to ``errors`` (if given).
     """
     for path in mcap_files(bag):
         with open(path, "rb") as stream:
             reader = NonSeekingReader(stream)
             try:
-                for schema, channel, message in reader.iter_messages():
+                for schema, channel, message in reader.iter_messages(log_time_order=False):
                     typename = schema.name if schema is not None else ""
                     yield Raw(channel.topic, typename, message.log_time, bytes(message.data), path.name)
             except (McapError, EOFError, ValueError, OSError) as err:
@@ -418,7 +420,7 @@ def recover(bag: PathLike) -> list[str]:
 
 def _iter_tolerant(stream: BinaryIO, errors: list[str]) -> Iterator[Any]:
     try:
-        yield from NonSeekingReader(stream).iter_messages()
+        yield from NonSeekingReader(stream).iter_messages(log_time_order=False)
     except Exception as err:  # cut file
         errors.append(f"{type(err).__name__}: {err}")
 
