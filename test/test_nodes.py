@@ -132,6 +132,28 @@ def test_events_equal_offline_run(suite: Suite) -> None:
     assert {"configuration", "status", "segments_behind", "lag_wall_max_s", "gaps", "faults"} <= set(values)
     assert certifier.gaps == 0 and certifier.faults == 0
     assert not [a for a in listener.alarms if a.kind == SlackAlarm.DATA_FAULT]
+    # configuration_change is TRANSIENT_LOCAL: a late subscriber still gets the history
+    late = Listener(context=suite.context)
+    suite.executor.add_node(late)
+    suite.nodes.append(late)
+    wait_for(lambda: len(late.changes) == len(offline.events), 10.0, "the history of changes")
+    assert [c.t_lower for c in late.changes] == [e.t_lower for e in offline.events]
+
+
+def test_real_time_rate_never_drops(suite: Suite) -> None:
+    listener = suite.add(Listener)
+    certifier = suite.add(Certifier)
+    sim = suite.add(WinchSim, parameter_overrides=[
+        Parameter("duration", value=0.02), Parameter("rate", value=0.5), Parameter("max_in_flight", value=0),
+        Parameter("start_delay", value=0.3), Parameter("publish_clock", value=False),
+    ])
+    suite.start()
+    wait_for(lambda: sim.finished, 30.0, "the simulation")
+    assert 0.038 <= sim.wall_elapsed < 5.0  # 0.02 s simulated at half real time: at least 0.04 s wall
+    wait_for(lambda: sim.all_acknowledged and certifier.idle, 60.0, "the certifier")
+    wait_for(lambda: len(listener.states) >= 20, 10.0, "the states")
+    assert [s.sequence for s in listener.states] == list(range(20))
+    assert common.TOPIC_CLOCK not in sim.counts
 
 
 class Feeder(Node):
