@@ -32,7 +32,7 @@ from mpmath import mp
 from cdpr_monitor import runner
 from cdpr_monitor.certify import Data, Status, Verdict, certify_configuration
 from cdpr_monitor.params import configuration_label, load_case
-from cdpr_monitor.tracker import Cause
+from cdpr_monitor.tracker import Cause, initial_tracker
 from cdpr_monitor.winch import WinchSegment
 from oracles.mp_reference import load_robot_yaml, mp_event_time, mp_lengths, mp_solve_configuration
 from oracles.quasi_static import equilibrium_by_energy, feasible_six_subsets
@@ -390,6 +390,83 @@ def test_random_subinterval_certificates(run: runner.RunResult, setup: runner.Se
         for s in sample_times(v, rng, 2):
             check_verdict_contains(v, walker.solve(v.taut, seg, s), f"sub-interval [{a!r}, {b!r}] of segment {k}")
     assert feasible >= 15
+
+
+# -- a zero-tension event and 5-cable certificates (section II-E) -------------------------
+
+D_ZERO = 0.248288649664602  # extra length of cable 5 at which its tension in 345678 is ~0 (mp)
+
+
+def test_zero_tension_event_and_five_cable_certificates(setup: runner.Setup, robot: dict) -> None:
+    """Cable 5 (lowest tension) is paid out at 3 m/s from a length just short of where its
+    tension vanishes in 345678 (others fixed): the tracker must report TENSION_REACHED_ZERO
+    of cable 5 with a bracket holding the 50-digit instant, then the 5-cable
+    configuration 34678 whose certificates (combined system, II-E) contain the mp
+    solution; a direct 6-cable certificate just before the event contains the mp
+    solution (tension of cable 5 within 1 N of 0)."""
+    c6 = (2, 3, 4, 5, 6, 7)
+    c5 = (2, 3, 5, 6, 7)
+    with mp.workdps(DPS):
+        p = mpmath.matrix([1, 0, 2])
+        rho = []
+        for i in range(robot["m"]):
+            d = robot["A_mp"][i] - p - robot["b_mp"][i]
+            rho.append(float(mpmath.sqrt(d[0] ** 2 + d[1] ** 2 + d[2] ** 2)))
+    rho = np.array(rho)
+    rho[:2] += 0.05
+    rho[4] += D_ZERO - 1.5e-3  # at 3 m/s the tension vanishes about 0.5 ms later
+    walker = Walker(robot)
+    start = walker.solve(c6, WinchSegment(0, 0.0, 1e-3, 0.005, rho, np.zeros(8), np.zeros(8)), 0.0)
+    assert 0 < start.tensions[4] < 1
+    x0 = np.array([float(v) for v in start.B_ref])
+    tracker = initial_tracker(setup.model, setup.tracker.settings, c6, x0)
+    vel = np.zeros(8)
+    vel[4] = 3.0
+    segs, reps = [], []
+    lengths = rho.copy()
+    for k in range(3):
+        seg = WinchSegment(k, k * 1e-3, 1e-3, 0.005, lengths, vel, vel)
+        segs.append(seg)
+        reps.append(tracker.process(seg))
+        lengths = seg.length_at(1e-3)
+    events = [e for r in reps for e in r.events]
+    assert len(events) == 1, events
+    ev = events[0]
+    assert ev.cause == Cause.TENSION_REACHED_ZERO and ev.cable == 4 and ev.before == c6 and ev.after == c5, ev
+    w = Walker(robot)
+    w.p, w.R = start.p, start.R
+    t_ev = mp_event_time(robot, c6, seg_dict(segs[0]), 4, "zero_tension", 0.0, 1e-3, w.p, w.R, dps=DPS)
+    with mp.workdps(DPS):
+        count("event brackets")
+        assert mpf(ev.t_lower) <= t_ev <= mpf(ev.t_upper), (mpmath.nstr(t_ev, 20), ev)
+    print(f"\n[test_soundness] zero-tension event: mp t = {mpmath.nstr(t_ev, 16)} s in "
+          f"[{ev.t_lower!r}, {ev.t_upper!r}], certified={ev.certified} ({ev.reason}); "
+          f"statuses {[r.status.name for r in reps]}")
+    rng = np.random.default_rng(3)
+    checked = 0
+    walker5 = Walker(robot)
+    walker5.p, walker5.R = start.p, start.R
+    for seg, rep in zip(segs, reps):
+        v = rep.verdict
+        if v is None or v.status != Status.FEASIBLE:
+            continue
+        assert v.taut == c5 and v.box is not None and v.box.shape == (17,)
+        for s in sample_times(v, rng, 2):
+            check_verdict_contains(v, walker5.solve(c5, seg, s), f"5-cable verdict, segment {seg.sequence}")
+            checked += 1
+    assert checked >= 6
+    # 6-cable certificate shortly before the event: tensions of cable 5 near 0
+    data = Data()
+    t_loc = float(t_ev)
+    for a, b in ((t_loc - 2e-4, t_loc - 1e-4), (t_loc - 1e-6, t_loc - 5e-7)):
+        v = certify_configuration(setup.model, data, c6, segs[0], a, b, x0)
+        if v.status != Status.FEASIBLE:
+            continue
+        for s in (a, b):
+            sol = w.solve(c6, segs[0], s)
+            check_verdict_contains(v, sol, f"6-cable verdict [{a!r}, {b!r}] before the zero-tension event")
+            checked += 1
+    assert checked >= 8
 
 
 # -- figures ------------------------------------------------------------------------------
