@@ -1,0 +1,1066 @@
+"""Analysis of a recorded bag (``cdpr-monitor analyze BAG``, ``ros2 run cdpr_monitor analyze BAG``).
+
+``BAG`` is a rosbag2 bag folder (``metadata.yaml`` + files) or a single ``.mcap`` file.  Complete
+bags are read with ``rosbags.highlevel.AnyReader``; a single ``.mcap`` file, or a bag with a file
+cut short (``kill -9``: no summary, no footer), is read sequentially with the ``mcap`` library
+(:func:`cdpr_monitor.bagio.iter_raw`, every complete chunk) and decoded with rosbags'
+``deserialize_cdr``; the output then says that the bag is truncated.  The ``cdpr_msgs`` types come
+from ``msg_defs/`` (:func:`cdpr_monitor.bagio.typestore`).  No ROS is needed.
+
+What is reported (text, ``--json``, ``--csv DIR``, ``--plots DIR``):
+
+* the configuration-change table in the paper's format, from the recorded
+  ``configuration_change`` topic (``cdpr_msgs/ConfigurationChange``), and the certified
+  event-time enclosures;
+* the time spent in each configuration, from the ``cable_state`` time ranges split at the events
+  (segments whose status is not FEASIBLE count as "not certified");
+* the smallest certified tension of a taut cable and slack margin of a slack cable, and when
+  (lower bounds of the FEASIBLE CableStates);
+* the alarms (``slack_alarm``) by kind, and the stretches of segments whose status is not
+  FEASIBLE, with their reasons;
+* ``--recertify``: the recorded ``winch_state`` segments run through the certifier again
+  (:class:`cdpr_monitor.tracker.Tracker`, built as the certifier node builds it) and every
+  difference from the recorded verdicts and events (floats compared exactly).
+
+Errors (bad path, not a bag, a bag with none of the suite's topics) raise :class:`AnalysisError`;
+:func:`main` prints them as one line on stderr and returns 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import dataclasses
+import json
+import math
+import pathlib
+import sys
+import time
+from collections import Counter
+from collections.abc import Iterable, Sequence
+from typing import Any
+
+import numpy as np
+
+from . import bagio
+
+MCAP_MAGIC = b"\x89MCAP0\r\n"
+
+TYPE_WINCH = "cdpr_msgs/msg/WinchState"
+TYPE_STATE = "cdpr_msgs/msg/CableState"
+TYPE_CHANGE = "cdpr_msgs/msg/ConfigurationChange"
+TYPE_ALARM = "cdpr_msgs/msg/SlackAlarm"
+OUR_TYPES = {TYPE_WINCH: "winch_state", TYPE_STATE: "cable_state", TYPE_CHANGE: "configuration_change",
+             TYPE_ALARM: "slack_alarm"}
+
+# constants of cdpr_msgs (the values of certify.Status, tracker.Cause and SlackAlarm)
+STATUS_NAMES = {0: "FEASIBLE", 1: "UNCERTAIN", 2: "OVERCONSTRAINED", 3: "FAILED", 4: "UNFEASIBLE", 5: "GAP"}
+FEASIBLE = 0
+GAP = 5
+CAUSE_NAMES = {0: "CABLE_BECAME_TAUT", 1: "TENSION_REACHED_ZERO", 2: "UNKNOWN"}
+ALARM_KINDS = {0: "UNEXPECTED_SLACK", 1: "CONTROL_LOST", 2: "VERDICT_UNCERTAIN", 3: "DATA_FAULT"}
+SEVERITIES = {0: "INFO", 1: "WARN", 2: "ERROR"}
+
+NOT_CERTIFIED = "not certified"
+
+
+class AnalysisError(Exception):
+    """A bag cannot be analysed; the message names the file or topic and says why."""
+
+
+# --------------------------------------------------------------------------- records
+
+
+def _floats(a: Any) -> np.ndarray:
+    return np.asarray(a, dtype=np.float64).reshape(-1)
+
+
+def _ints(a: Any) -> tuple[int, ...]:
+    return tuple(int(x) for x in np.asarray(a).reshape(-1))
+
+
+def _name(table: dict[int, str], value: int) -> str:
+    return table.get(int(value), f"#{int(value)}")
+
+
+@dataclasses.dataclass(frozen=True)
+class State:
+    """One ``cdpr_msgs/CableState``: times in s, tensions in N, margins in m, cables one-based."""
+
+    sequence: int
+    t_start: float
+    t_end: float
+    status: int
+    reason: str
+    taut: tuple[int, ...]
+    configuration: str
+    tension_lo: np.ndarray
+    tension_hi: np.ndarray
+    margin_lo: np.ndarray
+    margin_hi: np.ndarray
+    subdivisions: int
+
+    @classmethod
+    def from_msg(cls, m: Any) -> State:
+        return cls(int(m.sequence), float(m.t_start), float(m.t_end), int(m.status), str(m.reason),
+                   _ints(m.taut_cables), str(m.configuration), _floats(m.tension_lower),
+                   _floats(m.tension_upper), _floats(m.slack_margin_lower), _floats(m.slack_margin_upper),
+                   int(m.subdivisions))
+
+    @property
+    def status_name(self) -> str:
+        return _name(STATUS_NAMES, self.status)
+
+
+@dataclasses.dataclass(frozen=True)
+class Change:
+    """One ``cdpr_msgs/ConfigurationChange`` (cable one-based, 0 = unknown)."""
+
+    t_lower: float
+    t_upper: float
+    before: str
+    after: str
+    taut_before: tuple[int, ...]
+    taut_after: tuple[int, ...]
+    cause: int
+    cable: int
+    certified: bool
+    reason: str
+
+    @classmethod
+    def from_msg(cls, m: Any) -> Change:
+        return cls(float(m.t_lower), float(m.t_upper), str(m.configuration_before), str(m.configuration_after),
+                   _ints(m.taut_before), _ints(m.taut_after), int(m.cause), int(m.cable), bool(m.certified),
+                   str(m.reason))
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"t_lower": self.t_lower, "t_upper": self.t_upper, "from": self.before, "to": self.after or None,
+                "cause": _name(CAUSE_NAMES, self.cause), "cable": self.cable or None,
+                "certified": self.certified, "reason": self.reason}
+
+
+@dataclasses.dataclass(frozen=True)
+class Alarm:
+    """One ``cdpr_msgs/SlackAlarm``."""
+
+    t: float
+    cables: tuple[int, ...]
+    kind: int
+    severity: int
+    message: str
+
+    @classmethod
+    def from_msg(cls, m: Any) -> Alarm:
+        return cls(float(m.t), _ints(m.cables), int(m.kind), int(m.severity), str(m.message))
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"t": self.t, "kind": _name(ALARM_KINDS, self.kind), "severity": _name(SEVERITIES, self.severity),
+                "cables": list(self.cables), "message": self.message}
+
+
+@dataclasses.dataclass(frozen=True)
+class Winch:
+    """One ``cdpr_msgs/WinchState`` (the exact floats of the segment)."""
+
+    sequence: int
+    start: float
+    duration: float
+    time_constant: float
+    length: np.ndarray
+    velocity: np.ndarray
+    commanded: np.ndarray
+
+    @classmethod
+    def from_msg(cls, m: Any) -> Winch:
+        return cls(int(m.sequence), float(m.segment_start), float(m.segment_duration),
+                   float(m.actuator_time_constant), _floats(m.length), _floats(m.actuator_velocity),
+                   _floats(m.commanded_velocity))
+
+
+@dataclasses.dataclass
+class Recording:
+    """What was read from a bag: the suite's messages in recording order."""
+
+    path: pathlib.Path
+    reader: str  # "rosbags" or "mcap"
+    files: list[str]
+    truncated: list[str]  # one note per cut file ([] if the bag is complete)
+    topics: dict[str, tuple[str, int]]  # topic -> (type, messages read)
+    states: list[State] = dataclasses.field(default_factory=list)
+    changes: list[Change] = dataclasses.field(default_factory=list)
+    alarms: list[Alarm] = dataclasses.field(default_factory=list)
+    winch: list[Winch] = dataclasses.field(default_factory=list)
+    notes: list[str] = dataclasses.field(default_factory=list)
+
+
+# --------------------------------------------------------------------------- reading
+
+_CONVERT = {TYPE_STATE: ("states", State.from_msg), TYPE_CHANGE: ("changes", Change.from_msg),
+            TYPE_ALARM: ("alarms", Alarm.from_msg), TYPE_WINCH: ("winch", Winch.from_msg)}
+
+
+def _check_path(path: pathlib.Path) -> tuple[list[pathlib.Path], bool]:
+    """The bag's .mcap files and whether it has a metadata.yaml; AnalysisError if it is no bag."""
+    if not path.exists():
+        raise AnalysisError(f"{path}: no such file or directory")
+    if path.is_file():
+        with open(path, "rb") as f:
+            head = f.read(len(MCAP_MAGIC))
+        if head != MCAP_MAGIC:
+            raise AnalysisError(f"{path}: not a bag (neither a bag folder nor an MCAP file: no MCAP magic)")
+        return [path], False
+    has_meta = (path / "metadata.yaml").is_file()
+    files = bagio.mcap_files(path)
+    if not files and not has_meta:
+        raise AnalysisError(f"{path}: not a bag folder (no metadata.yaml, no .mcap file)")
+    for f in files:
+        with open(f, "rb") as stream:
+            if stream.read(len(MCAP_MAGIC)) != MCAP_MAGIC:
+                raise AnalysisError(f"{f}: not an MCAP file (no MCAP magic)")
+    return files, has_meta
+
+
+def read_bag(bag: str | pathlib.Path) -> Recording:
+    """Read the suite's topics of a bag folder or a single .mcap file (see the module docstring)."""
+    path = pathlib.Path(bag)
+    files, has_meta = _check_path(path)
+    cut = [f for f in files if not bagio.is_complete(f)]
+    if has_meta and not cut:
+        try:
+            return _read_anyreader(path, files)
+        except AnalysisError:
+            raise
+        except Exception as err:  # rosbags refuses the bag: fall back to the tolerant reader if MCAP
+            if not files:
+                raise AnalysisError(f"{path}: rosbags cannot read the bag: {err}") from None
+            rec = _read_mcap(path, files, cut)
+            rec.notes.append(f"rosbags could not read the bag ({type(err).__name__}: {err}); read with mcap")
+            return rec
+    if not files:
+        raise AnalysisError(f"{path}: metadata.yaml names no readable file")
+    return _read_mcap(path, files, cut)
+
+
+def _read_anyreader(path: pathlib.Path, files: list[pathlib.Path]) -> Recording:
+    from rosbags.highlevel import AnyReader
+
+    rec = Recording(path, "rosbags", [f.name for f in files], [], {})
+    with AnyReader([path], default_typestore=bagio.typestore()) as reader:
+        counts: Counter[str] = Counter()
+        for conn in reader.connections:
+            rec.topics[conn.topic] = (conn.msgtype, 0)
+        for conn, _t, raw in reader.messages():
+            counts[conn.topic] += 1
+            conv = _CONVERT.get(conn.msgtype)
+            if conv is None:
+                continue
+            try:
+                msg = reader.deserialize(raw, conn.msgtype)
+                getattr(rec, conv[0]).append(conv[1](msg))
+            except Exception as err:
+                rec.notes.append(f"topic {conn.topic}: a message could not be decoded ({type(err).__name__}: {err})")
+        rec.topics = {k: (v[0], counts[k]) for k, v in rec.topics.items()}
+    return _finish(rec)
+
+
+def _read_mcap(path: pathlib.Path, files: list[pathlib.Path], cut: list[pathlib.Path]) -> Recording:
+    store = bagio.typestore()
+    rec = Recording(path, "mcap", [f.name for f in files], [], {})
+    counts: Counter[str] = Counter()
+    types: dict[str, str] = {}
+    per_file: Counter[str] = Counter()
+    errors: list[str] = []
+    for raw in bagio.iter_raw(path, errors):
+        counts[raw.topic] += 1
+        per_file[raw.file] += 1
+        types.setdefault(raw.topic, raw.typename)
+        conv = _CONVERT.get(raw.typename)
+        if conv is None:
+            continue
+        try:
+            getattr(rec, conv[0]).append(conv[1](store.deserialize_cdr(raw.data, raw.typename)))
+        except Exception as err:
+            rec.notes.append(f"topic {raw.topic}: a message could not be decoded ({type(err).__name__}: {err})")
+    for f in cut:
+        why = "; ".join(e for e in errors if e.startswith(f.name + ":")) or "no footer"
+        rec.truncated.append(f"{f.name}: cut short (no summary/footer, e.g. kill -9): {per_file[f.name]} messages "
+                             f"read from its complete chunks ({why})")
+    for e in errors:
+        if not any(e.startswith(f.name + ":") for f in cut):
+            rec.notes.append(e)
+    rec.topics = {k: (types[k], counts[k]) for k in counts}
+    return _finish(rec)
+
+
+def _finish(rec: Recording) -> Recording:
+    ours = {t: ty for t, (ty, _) in rec.topics.items() if ty in OUR_TYPES}
+    if not ours:
+        listing = ", ".join(f"{t} ({ty})" for t, (ty, _) in sorted(rec.topics.items())) or "none"
+        raise AnalysisError(
+            f"{rec.path}: not a cdpr_monitor bag: none of the topics cable_state, configuration_change, "
+            f"slack_alarm, winch_state (cdpr_msgs) is in it; its topics: {listing}"
+        )
+    for ty, short in OUR_TYPES.items():
+        names = [t for t, tt in ours.items() if tt == ty]
+        if len(names) > 1:
+            rec.notes.append(f"{len(names)} topics of type {ty} ({', '.join(names)}): their messages are merged")
+        elif names and names[0].rsplit("/", 1)[-1] != short:
+            rec.notes.append(f"topic {names[0]} of type {ty} is read as {short}")
+    rec.states.sort(key=lambda s: (s.t_start, s.sequence))
+    rec.changes.sort(key=lambda c: c.t_lower)
+    rec.alarms.sort(key=lambda a: a.t)
+    return rec
+
+
+# --------------------------------------------------------------------------- summary
+
+
+@dataclasses.dataclass(frozen=True)
+class Stretch:
+    """A time range [t0, t1] (s) with one configuration (``certified``) or not certified."""
+
+    t0: float
+    t1: float
+    configuration: str
+    taut: tuple[int, ...]
+    certified: bool
+    status: str
+
+
+def timeline(states: Sequence[State], changes: Sequence[Change]) -> list[Stretch]:
+    """The configuration against time: every CableState's range, split at the events inside it
+    (at their ``t_lower``); ranges of non-FEASIBLE states are "not certified"."""
+    out: list[Stretch] = []
+
+    def add(s: Stretch) -> None:
+        if s.t1 < s.t0:
+            return
+        if out:
+            last = out[-1]
+            same = (last.configuration, last.certified, last.status) == (s.configuration, s.certified, s.status)
+            if same and abs(last.t1 - s.t0) <= 1e-12:
+                out[-1] = dataclasses.replace(last, t1=s.t1)
+                return
+        out.append(s)
+
+    ci = 0
+    for st in states:
+        if st.status != FEASIBLE:
+            add(Stretch(st.t_start, st.t_end, NOT_CERTIFIED, (), False, st.status_name))
+            while ci < len(changes) and changes[ci].t_lower < st.t_end:
+                ci += 1
+            continue
+        t = st.t_start
+        while ci < len(changes) and changes[ci].t_lower < st.t_end:
+            c = changes[ci]
+            ci += 1
+            if c.t_lower < st.t_start:
+                continue
+            add(Stretch(t, c.t_lower, c.before, c.taut_before, True, "FEASIBLE"))
+            t = c.t_lower
+        add(Stretch(t, st.t_end, st.configuration, st.taut, True, "FEASIBLE"))
+    return out
+
+
+def initial_configuration(rec: Recording) -> str | None:
+    """Configuration at the start of the recording: of the first CableState (its ``before`` if an
+    event happened inside it)."""
+    if not rec.states:
+        return rec.changes[0].before if rec.changes else None
+    first = rec.states[0]
+    for c in rec.changes:
+        if first.t_start <= c.t_lower < first.t_end:
+            return c.before
+    return first.configuration or None
+
+
+def _extreme(states: Iterable[State], taut: bool) -> dict[str, Any] | None:
+    """Smallest certified lower bound: tension of a taut cable (taut) or margin of a slack one."""
+    best: dict[str, Any] | None = None
+    for st in states:
+        if st.status != FEASIBLE:
+            continue
+        arr = st.tension_lo if taut else st.margin_lo
+        hi = st.tension_hi if taut else st.margin_hi
+        for k in range(arr.size):
+            if (k + 1 in st.taut) != taut:
+                continue
+            v = float(arr[k])
+            if best is None or v < best["value"]:
+                best = {"value": v, "upper": float(hi[k]) if k < hi.size else math.nan, "cable": k + 1,
+                        "sequence": st.sequence, "t_start": st.t_start, "t_end": st.t_end,
+                        "configuration": st.configuration}
+    return best
+
+
+def _per_cable(states: Sequence[State]) -> list[dict[str, Any]]:
+    n = max((s.tension_lo.size for s in states), default=0)
+    out = []
+    for k in range(n):
+        tens = [float(s.tension_lo[k]) for s in states if s.status == FEASIBLE and k + 1 in s.taut
+                and k < s.tension_lo.size]
+        marg = [float(s.margin_lo[k]) for s in states if s.status == FEASIBLE and k + 1 not in s.taut
+                and k < s.margin_lo.size]
+        out.append({"cable": k + 1, "min_tension": min(tens) if tens else None,
+                    "min_slack_margin": min(marg) if marg else None,
+                    "taut_segments": len(tens), "slack_segments": len(marg)})
+    return out
+
+
+def uncertain_stretches(states: Sequence[State]) -> list[dict[str, Any]]:
+    """Runs of consecutive CableStates whose status is not FEASIBLE."""
+    out: list[dict[str, Any]] = []
+    for st in states:
+        if st.status == FEASIBLE:
+            continue
+        last = out[-1] if out else None
+        if last is not None and st.sequence <= last["last_sequence"] + 1:
+            last["t_end"] = max(last["t_end"], st.t_end)
+            last["last_sequence"] = max(last["last_sequence"], st.sequence)
+            last["segments"] += 1
+            last["statuses"][st.status_name] = last["statuses"].get(st.status_name, 0) + 1
+            if st.reason and st.reason not in last["reasons"] and len(last["reasons"]) < 5:
+                last["reasons"].append(st.reason)
+            continue
+        out.append({"t_start": st.t_start, "t_end": st.t_end, "first_sequence": st.sequence,
+                    "last_sequence": st.sequence, "segments": 1, "statuses": {st.status_name: 1},
+                    "reasons": [st.reason] if st.reason else []})
+    return out
+
+
+def summarize(rec: Recording) -> dict[str, Any]:
+    """The analysis as one JSON-ready object (see :func:`format_text`)."""
+    stretches = timeline(rec.states, rec.changes)
+    total: dict[str, float] = {}
+    for s in stretches:
+        total[s.configuration] = total.get(s.configuration, 0.0) + (s.t1 - s.t0)
+    span = sum(total.values())
+    statuses = Counter(s.status_name for s in rec.states)
+    alarms = Counter(_name(ALARM_KINDS, a.kind) for a in rec.alarms)
+    seqs = [s.sequence for s in rec.states]
+    return {
+        "bag": str(rec.path),
+        "reader": rec.reader,
+        "files": rec.files,
+        "complete": not rec.truncated,
+        "truncated": rec.truncated,
+        "notes": rec.notes,
+        "topics": {t: {"type": ty, "messages": n} for t, (ty, n) in sorted(rec.topics.items())},
+        "segments": len(rec.states),
+        "first_sequence": min(seqs) if seqs else None,
+        "last_sequence": max(seqs) if seqs else None,
+        "t_start": rec.states[0].t_start if rec.states else None,
+        "t_end": max(s.t_end for s in rec.states) if rec.states else None,
+        "status_counts": dict(sorted(statuses.items())),
+        "initial_configuration": initial_configuration(rec),
+        "final_configuration": (rec.states[-1].configuration or None) if rec.states else None,
+        "changes": len(rec.changes),
+        "changes_certified": sum(c.certified for c in rec.changes),
+        "events": [c.as_dict() for c in rec.changes],
+        "time_in_configuration": [
+            {"configuration": k, "seconds": v, "fraction": v / span if span > 0 else 0.0}
+            for k, v in sorted(total.items(), key=lambda kv: (kv[0] == NOT_CERTIFIED, -kv[1]))
+        ],
+        "timeline": [{"t_start": s.t0, "t_end": s.t1, "configuration": s.configuration, "status": s.status}
+                     for s in stretches],
+        "min_tension": _extreme(rec.states, taut=True),
+        "min_slack_margin": _extreme(rec.states, taut=False),
+        "per_cable": _per_cable(rec.states),
+        "alarm_counts": dict(sorted(alarms.items())),
+        "alarms": [a.as_dict() for a in rec.alarms],
+        "uncertain": uncertain_stretches(rec.states),
+    }
+
+
+# --------------------------------------------------------------------------- text
+
+
+def format_table(initial: str | None, changes: Sequence[Change], per_row: int = 4) -> str:
+    """The paper's table (rows 'Time(s)' / 'Configuration', like :func:`cdpr_monitor.cli.format_table`)."""
+    cols: list[tuple[str, str]] = []
+    if initial is not None:
+        cols.append(("0", initial))
+    cols += [(f"{c.t_lower:.7f}", c.after or "?") for c in changes]
+    if not cols:
+        return "(no configuration known)"
+    lines = []
+    for i in range(0, len(cols), per_row):
+        chunk = cols[i : i + per_row]
+        w = max(max(len(a), len(b)) for a, b in chunk) + 2
+        lines.append("Time(s)        " + "".join(a.ljust(w) for a, _ in chunk).rstrip())
+        lines.append("Configuration  " + "".join(b.ljust(w) for _, b in chunk).rstrip())
+    return "\n".join(lines)
+
+
+def _when(d: dict[str, Any]) -> str:
+    return f"segment {d['sequence']} [{d['t_start']:.6f}, {d['t_end']:.6f}] s, configuration {d['configuration']}"
+
+
+def format_text(rec: Recording, summary: dict[str, Any], recert: dict[str, Any] | None = None) -> str:
+    """The human-readable report."""
+    s = summary
+    out: list[str] = []
+    state = "complete" if s["complete"] else "TRUNCATED"
+    out.append(f"Bag {s['bag']}: {len(s['files'])} file(s), {state}, read with {s['reader']}")
+    for t in s["truncated"]:
+        out.append(f"  truncated: {t}")
+    if s["truncated"]:
+        out.append("  (what follows is what the complete chunks hold; `bagio.recover` rewrites the files)")
+    for n in s["notes"]:
+        out.append(f"  note: {n}")
+    ours = [(t, d) for t, d in s["topics"].items() if d["type"] in OUR_TYPES]
+    out.append("Topics: " + ", ".join(f"{t} {d['messages']}" for t, d in ours))
+    if s["segments"]:
+        out.append(f"Segments: {s['segments']} CableStates (sequence {s['first_sequence']}..{s['last_sequence']}), "
+                   f"t = {s['t_start']:.6f} .. {s['t_end']:.6f} s simulated; "
+                   + ", ".join(f"{k} {v}" for k, v in s["status_counts"].items()))
+    else:
+        out.append("Segments: no CableState recorded")
+    out.append("")
+    out.append("Configuration changes (topic configuration_change):")
+    out.append("")
+    out.append(format_table(s["initial_configuration"], rec.changes))
+    out.append("")
+    out.append(f"Number of changes: {s['changes']} ({s['changes_certified']} certified)")
+    for c in rec.changes:
+        flag = "certified" if c.certified else f"NOT certified: {c.reason}"
+        cause = _name(CAUSE_NAMES, c.cause).lower().replace("_", " ")
+        out.append(f"  [{c.t_lower:.12f}, {c.t_upper:.12f}] s  {c.before} -> {c.after or '?'}  "
+                   f"({cause}, cable {c.cable or '?'})  {flag}")
+    out.append("")
+    out.append("Time in each configuration:")
+    for d in s["time_in_configuration"]:
+        out.append(f"  {d['configuration']:<14} {d['seconds']:.7f} s  ({100 * d['fraction']:5.1f} %)")
+    mt, mm = s["min_tension"], s["min_slack_margin"]
+    out.append("")
+    if mt is not None:
+        out.append(f"Smallest certified tension (taut cable): {mt['value']:.4f} N (enclosure up to {mt['upper']:.4f}), "
+                   f"cable {mt['cable']}, {_when(mt)}")
+    else:
+        out.append("Smallest certified tension: none (no FEASIBLE CableState)")
+    if mm is not None:
+        out.append(f"Smallest certified slack margin (slack cable): {mm['value']:.6g} m "
+                   f"(enclosure up to {mm['upper']:.6g}), cable {mm['cable']}, {_when(mm)}")
+    else:
+        out.append("Smallest certified slack margin: none (no slack cable in a FEASIBLE CableState)")
+    out.append("  per cable (min tension when taut N / min margin when slack m): " + ", ".join(
+        f"{d['cable']}: {_fmt(d['min_tension'], '.1f')} / {_fmt(d['min_slack_margin'], '.3g')}"
+        for d in s["per_cable"]))
+    out.append("")
+    if s["alarms"]:
+        out.append("Alarms (slack_alarm): " + ", ".join(f"{k} {v}" for k, v in s["alarm_counts"].items()))
+        for a in s["alarms"][:50]:
+            cables = ",".join(str(c) for c in a["cables"]) or "-"
+            out.append(f"  t = {a['t']:.9f} s  {a['kind']} {a['severity']} cables {cables}: {a['message']}")
+        if len(s["alarms"]) > 50:
+            out.append(f"  ... {len(s['alarms']) - 50} more (see --json / --csv)")
+    else:
+        out.append("Alarms (slack_alarm): none")
+    if s["uncertain"]:
+        out.append(f"Uncertain stretches (status not FEASIBLE): {len(s['uncertain'])}")
+        for u in s["uncertain"]:
+            sts = ", ".join(f"{k} {v}" for k, v in u["statuses"].items())
+            out.append(f"  [{u['t_start']:.6f}, {u['t_end']:.6f}] s  segments {u['first_sequence']}.."
+                       f"{u['last_sequence']} ({sts})")
+            for r in u["reasons"]:
+                out.append(f"      {r}")
+    else:
+        out.append("Uncertain stretches (status not FEASIBLE): none")
+    if recert is not None:
+        out.append("")
+        out.append(format_recertify(recert))
+    return "\n".join(out)
+
+
+def _fmt(v: float | None, spec: str) -> str:
+    return "-" if v is None else format(v, spec)
+
+
+# --------------------------------------------------------------------------- re-certification
+
+
+def _segment(w: Winch) -> Any:
+    from .winch import WinchSegment
+
+    return WinchSegment(sequence=w.sequence, start=w.start, duration=w.duration, time_constant=w.time_constant,
+                        length=w.length.copy(), velocity=w.velocity.copy(), commanded=w.commanded.copy())
+
+
+def _bad_winch(w: Winch, n_cables: int) -> str:
+    """Why the certifier node rejects the segment ('' if it does not); mirrors
+    ``nodes.common.check_winch_state``."""
+    for name, arr in (("length", w.length), ("actuator_velocity", w.velocity), ("commanded_velocity", w.commanded)):
+        if arr.size != n_cables:
+            return f"{name} has {arr.size} entries, the robot has {n_cables} cables"
+        if not np.all(np.isfinite(arr)):
+            return f"{name} not finite"
+    if not all(math.isfinite(v) for v in (w.start, w.duration, w.time_constant)):
+        return "a time is not finite"
+    if w.duration <= 0.0 or w.time_constant <= 0.0 or w.start < 0.0 or np.any(w.length <= 0.0):
+        return "non-positive duration, time constant or length, or negative start"
+    return ""
+
+
+def _state_of_report(rep: Any, n: int) -> State:
+    """The CableState fields the certifier node fills from a SegmentReport (``common.cable_state_msg``)."""
+    from .params import configuration_label
+
+    v = rep.verdict
+    empty = np.zeros(0)
+    tl = th = ml = mh = empty
+    if v is not None and v.tensions is not None:
+        tl, th = _floats(v.tensions.lo), _floats(v.tensions.hi)
+    if v is not None and v.margins is not None:
+        ml, mh = _floats(v.margins.lo), _floats(v.margins.hi)
+    taut = tuple(int(i) + 1 for i in sorted(rep.taut)) if rep.taut else ()
+    label = configuration_label(rep.taut, n) if rep.taut else ""
+    return State(int(rep.sequence), float(rep.t_start), float(rep.t_end), int(rep.status), rep.reason, taut, label,
+                 tl, th, ml, mh, int(rep.subdivisions))
+
+
+def _change_of_event(ev: Any, n: int) -> Change:
+    """The ConfigurationChange fields the certifier node fills (``common.change_msg``)."""
+    from .params import configuration_label
+
+    def lab(x: Any) -> str:
+        return configuration_label(x, n) if x else ""
+
+    def one(x: Any) -> tuple[int, ...]:
+        return tuple(int(i) + 1 for i in sorted(x)) if x else ()
+
+    return Change(float(ev.t_lower), float(ev.t_upper), lab(ev.before), lab(ev.after), one(ev.before),
+                  one(ev.after), int(ev.cause), int(ev.cable) + 1 if ev.cable >= 0 else 0, bool(ev.certified),
+                  ev.reason)
+
+
+def _same(a: Any, b: Any) -> bool:
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        x, y = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
+        return x.shape == y.shape and bool(np.array_equal(x, y, equal_nan=True))
+    if isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b):
+        return True
+    return bool(a == b)
+
+
+def _show(v: Any) -> str:
+    if isinstance(v, float):
+        return repr(v)
+    if isinstance(v, np.ndarray):
+        return np.array2string(v, precision=17, separator=",", max_line_width=10_000)
+    return repr(v)
+
+
+STATE_FIELDS = ("t_start", "t_end", "status", "configuration", "taut", "reason", "subdivisions",
+                "tension_lo", "tension_hi", "margin_lo", "margin_hi")
+CHANGE_FIELDS = ("t_lower", "t_upper", "before", "after", "cause", "cable", "certified", "reason")
+
+
+def recertify(rec: Recording, case_file: str | None = None, initial: str | None = None) -> dict[str, Any]:
+    """Run the recorded ``winch_state`` segments through the certifier again and compare.
+
+    The tracker is built as the certifier node builds it (``runner.build`` of the case, then the
+    initial configuration: ``initial``, else the recording's, else the case's).  Segments are fed
+    in sequence order; missing sequences, time mismatches and rejected segments make the tracker
+    re-acquire, as in the node.  Segments after the last recorded CableState are not run (the
+    certifier had not got there when the recording stopped).  Returns the differences (strings;
+    none for a bag the suite recorded) and figures.
+    """
+    from . import params, runner
+    from .tracker import SegmentReport
+
+    try:
+        case = params.load_case(case_file)
+    except params.ParamsError as err:
+        raise AnalysisError(str(err)) from None
+    if not rec.winch:
+        raise AnalysisError(f"{rec.path}: topic winch_state: no WinchState recorded, nothing to re-certify")
+    setup = runner.build(case)
+    tracker, model = setup.tracker, setup.model
+    n = model.n_cables
+    label = initial or initial_configuration(rec)
+    if label:
+        try:
+            tracker.taut = params.parse_configuration(label, n)
+        except params.ParamsError as err:
+            raise AnalysisError(f"{rec.path}: initial configuration {label!r}: {err}") from None
+    last_seq = max((s.sequence for s in rec.states), default=-1)
+    by_seq: dict[int, Winch] = {}
+    for w in rec.winch:
+        by_seq.setdefault(w.sequence, w)
+    todo = [by_seq[k] for k in sorted(by_seq) if k <= last_seq]
+    skipped = sum(1 for k in by_seq if k > last_seq)
+    from .certify import Status
+
+    states: list[State] = []
+    changes: list[Change] = []
+    expected: int | None = None
+    last_end: float | None = None
+    reacquire = False
+    t0 = time.perf_counter()
+    for w in todo:
+        why = _bad_winch(w, n)
+        if why:
+            states.append(State(w.sequence, w.start, w.start + w.duration, GAP, "", (), "", *([np.zeros(0)] * 4), 0))
+            expected, last_end, reacquire = w.sequence + 1, None, True
+            continue
+        if expected is None:
+            expected, last_end = 0, 0.0
+            if w.sequence != 0 or w.start != 0.0:
+                reacquire, expected, last_end = True, w.sequence, w.start
+        if w.sequence > expected:
+            for k in range(expected, w.sequence):
+                states.append(State(k, last_end if last_end is not None else math.nan, w.start, GAP, "", (), "",
+                                    *([np.zeros(0)] * 4), 0))
+            reacquire = True
+        elif last_end is None or abs(w.start - last_end) > 1e-9:
+            reacquire = True
+        seg = _segment(w)
+        if reacquire:
+            tracker.taut = None
+            reacquire = False
+        try:
+            rep = tracker.process(seg)
+        except Exception as err:
+            tracker.taut = None
+            rep = SegmentReport(seg.sequence, seg.start, seg.end, Status.FAILED, None, None, (), 0,
+                                f"internal error: {err!r}")
+        expected, last_end = w.sequence + 1, seg.end
+        changes += [_change_of_event(ev, n) for ev in rep.events]
+        states.append(_state_of_report(rep, n))
+    wall = time.perf_counter() - t0
+    diffs = _compare(rec, states, changes)
+    return {"case": case.name, "initial_configuration": label, "segments": len(todo), "skipped": skipped,
+            "wall_seconds": wall, "recorded_states": len(rec.states), "recomputed_states": len(states),
+            "recorded_events": len(rec.changes), "recomputed_events": len(changes),
+            "events": [c.as_dict() for c in changes], "differences": diffs}
+
+
+def _compare(rec: Recording, states: Sequence[State], changes: Sequence[Change]) -> list[str]:
+    diffs: list[str] = []
+    recorded: dict[int, list[State]] = {}
+    for s in rec.states:
+        recorded.setdefault(s.sequence, []).append(s)
+    mine: dict[int, list[State]] = {}
+    for s in states:
+        mine.setdefault(s.sequence, []).append(s)
+    for seq in sorted(set(recorded) | set(mine)):
+        a, b = recorded.get(seq, []), mine.get(seq, [])
+        if len(a) != len(b):
+            diffs.append(f"segment {seq}: {len(a)} recorded CableState(s), {len(b)} recomputed"
+                         + ("" if a or not b else " (its CableState is not in the bag)")
+                         + ("" if b or not a else " (its WinchState is not in the bag)"))
+        for x, y in zip(a, b):
+            for f in STATE_FIELDS:
+                u, v = getattr(x, f), getattr(y, f)
+                if f == "reason" and x.status == GAP and y.status == GAP:
+                    continue  # the node's GAP reasons quote its own stream checks
+                if not _same(u, v):
+                    if f == "status":
+                        u, v = _name(STATUS_NAMES, u), _name(STATUS_NAMES, v)
+                    diffs.append(f"segment {seq}: {f}: recorded {_show(u)}, recomputed {_show(v)}")
+    t_last = max((s.t_end for s in rec.states), default=math.inf)
+    mine_events = [c for c in changes if c.t_lower <= t_last]
+    for i, (x, y) in enumerate(zip(rec.changes, mine_events)):
+        for f in CHANGE_FIELDS:
+            if not _same(getattr(x, f), getattr(y, f)):
+                diffs.append(f"event {i + 1} ({x.before} -> {x.after}): {f}: recorded {_show(getattr(x, f))}, "
+                             f"recomputed {_show(getattr(y, f))}")
+    for c in rec.changes[len(mine_events):]:
+        diffs.append(f"event at {c.t_lower!r} s ({c.before} -> {c.after}) recorded but not recomputed")
+    for c in mine_events[len(rec.changes):]:
+        diffs.append(f"event at {c.t_lower!r} s ({c.before} -> {c.after}) recomputed but not recorded")
+    return diffs
+
+
+def format_recertify(r: dict[str, Any]) -> str:
+    lines = [f"Re-certification (case {r['case']}, initial configuration {r['initial_configuration']}): "
+             f"{r['segments']} recorded WinchStates run through the tracker in {r['wall_seconds']:.1f} s; "
+             f"{r['recomputed_states']} verdicts and {r['recomputed_events']} events recomputed, "
+             f"{r['recorded_states']} and {r['recorded_events']} recorded"]
+    if r["skipped"]:
+        lines.append(f"  {r['skipped']} WinchStates after the last recorded CableState not run")
+    if not r["differences"]:
+        lines.append("  differences from the recorded verdicts and events: none")
+    else:
+        lines.append(f"  DIFFERENCES from the recorded verdicts and events: {len(r['differences'])}")
+        lines += [f"    {d}" for d in r["differences"][:100]]
+        if len(r["differences"]) > 100:
+            lines.append(f"    ... {len(r['differences']) - 100} more (see --json)")
+    return "\n".join(lines)
+
+
+# --------------------------------------------------------------------------- CSV
+
+
+def write_csv(rec: Recording, out: pathlib.Path) -> list[pathlib.Path]:
+    """cable_state.csv, events.csv, alarms.csv in ``out``; returns the paths."""
+    out.mkdir(parents=True, exist_ok=True)
+    n = max((s.tension_lo.size for s in rec.states), default=0)
+    paths = [out / "cable_state.csv", out / "events.csv", out / "alarms.csv"]
+    with open(paths[0], "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["sequence", "t_start", "t_end", "status", "configuration", "subdivisions",
+                    *[f"tension_lo_{k + 1}" for k in range(n)], *[f"tension_hi_{k + 1}" for k in range(n)],
+                    *[f"margin_lo_{k + 1}" for k in range(n)], *[f"margin_hi_{k + 1}" for k in range(n)], "reason"])
+
+        def cells(a: np.ndarray) -> list[str]:
+            return [repr(float(a[k])) if k < a.size else "" for k in range(n)]
+
+        for s in rec.states:
+            w.writerow([s.sequence, repr(s.t_start), repr(s.t_end), s.status_name, s.configuration, s.subdivisions,
+                        *cells(s.tension_lo), *cells(s.tension_hi), *cells(s.margin_lo), *cells(s.margin_hi),
+                        s.reason])
+    with open(paths[1], "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["t_lower", "t_upper", "from", "to", "cause", "cable", "certified", "reason"])
+        for c in rec.changes:
+            w.writerow([repr(c.t_lower), repr(c.t_upper), c.before, c.after, _name(CAUSE_NAMES, c.cause),
+                        c.cable, int(c.certified), c.reason])
+    with open(paths[2], "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["t", "kind", "severity", "cables", "message"])
+        for a in rec.alarms:
+            w.writerow([repr(a.t), _name(ALARM_KINDS, a.kind), _name(SEVERITIES, a.severity),
+                        " ".join(str(c) for c in a.cables), a.message])
+    return paths
+
+
+# --------------------------------------------------------------------------- figures
+
+
+def _figure(width: float, height: float) -> Any:
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(width, height), layout="constrained")
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def _steps(states: Sequence[State], values: Any) -> tuple[np.ndarray, np.ndarray]:
+    """Piecewise-constant curve: each state's value over [t_start, t_end]; NaN where missing."""
+    ts: list[float] = []
+    ys: list[float] = []
+    for s in states:
+        v = values(s)
+        if v is None or not math.isfinite(v):
+            if ts and not math.isnan(ys[-1]):
+                ts.append(s.t_start)
+                ys.append(math.nan)
+            continue
+        if ts and abs(ts[-1] - s.t_start) > 1e-12:
+            ts.append(s.t_start)
+            ys.append(math.nan)
+        ts += [s.t_start, s.t_end]
+        ys += [v, v]
+    return np.array(ts), np.array(ys)
+
+
+def _colours(labels: Iterable[str]) -> dict[str, Any]:
+    from matplotlib import colormaps
+
+    cmap = colormaps["Pastel1"]
+    out: dict[str, Any] = {}
+    for lab in labels:
+        if lab == NOT_CERTIFIED:
+            out[lab] = (1.0, 0.6, 0.2, 1.0)
+        elif lab not in out:
+            out[lab] = cmap(len([k for k in out if k != NOT_CERTIFIED]) % cmap.N)
+    return out
+
+
+def _bands(ax: Any, stretches: Sequence[Stretch], colours: dict[str, Any]) -> None:
+    seen: set[str] = set()
+    for s in stretches:
+        lab = s.configuration if s.configuration not in seen else None
+        seen.add(s.configuration)
+        ax.axvspan(s.t0, s.t1, color=colours[s.configuration], alpha=0.45 if s.certified else 0.6, lw=0,
+                   label=(f"CC {lab}" if lab and s.certified else lab), zorder=0)
+
+
+def _feasible_value(k: int, attr: str, taut: bool | None) -> Any:
+    def get(s: State) -> float | None:
+        arr = getattr(s, attr)
+        if s.status != FEASIBLE or k >= arr.size:
+            return None
+        if taut is not None and (k + 1 in s.taut) != taut:
+            return None
+        return float(arr[k])
+
+    return get
+
+
+def plot_all(rec: Recording, out: pathlib.Path, t_max: float | None = None) -> list[pathlib.Path]:
+    """The figures of the recording in ``out`` (PNG, 150 dpi); returns the paths.
+
+    * ``tensions.png`` (the paper's Fig. 3): certified tension enclosures of every cable against
+      time over coloured bands of the taut-cable configuration, events as vertical lines;
+    * ``cable_<i>.png`` (Fig. 4), one per cable: its tension enclosure, its slack intervals shaded;
+    * ``slack_margins.png``: certified lower bounds of the slack margins of the slack cables (log).
+    """
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    out.mkdir(parents=True, exist_ok=True)
+    states = [s for s in rec.states if t_max is None or s.t_start < t_max]
+    changes = [c for c in rec.changes if t_max is None or c.t_lower < t_max]
+    if not states:
+        raise AnalysisError(f"{rec.path}: topic cable_state: no CableState to plot")
+    stretches = timeline(states, changes)
+    colours = _colours(s.configuration for s in stretches)
+    n = max(s.tension_lo.size for s in states)
+    t0 = states[0].t_start
+    t1 = max(s.t_end for s in states)
+    paths: list[pathlib.Path] = []
+    from matplotlib import colormaps
+
+    lines = colormaps["tab10"]
+
+    # Fig. 3
+    fig = _figure(9.0, 5.0)
+    ax = fig.add_subplot()
+    _bands(ax, stretches, colours)
+    for k in range(n):
+        t, lo = _steps(states, _feasible_value(k, "tension_lo", None))
+        _, hi = _steps(states, _feasible_value(k, "tension_hi", None))
+        if t.size:
+            ax.fill_between(t, lo, hi, color=lines(k % 10), alpha=0.35, lw=0)
+            ax.plot(t, 0.5 * (lo + hi), color=lines(k % 10), lw=1.2, label=f"cable {k + 1}")
+    for c in changes:
+        ax.axvline(c.t_lower, color="k", ls="--", lw=0.7)
+    ax.set_xlim(t0, t1)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("certified tension (N)")
+    ax.set_title(f"Cable tensions and taut-cable configuration ({rec.path.name})")
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
+    paths.append(out / "tensions.png")
+    fig.savefig(paths[-1], dpi=150)
+
+    # Fig. 4, one per cable
+    for k in range(n):
+        fig = _figure(7.0, 3.5)
+        ax = fig.add_subplot()
+        first = True
+        for s in stretches:
+            if not s.certified:
+                ax.axvspan(s.t0, s.t1, color=colours[NOT_CERTIFIED], alpha=0.5, lw=0, zorder=0)
+            elif k + 1 not in s.taut:
+                ax.axvspan(s.t0, s.t1, color="0.8", lw=0, zorder=0, label="slack" if first else None)
+                first = False
+        t, lo = _steps(states, _feasible_value(k, "tension_lo", None))
+        _, hi = _steps(states, _feasible_value(k, "tension_hi", None))
+        if t.size:
+            ax.fill_between(t, lo, hi, color=lines(k % 10), alpha=0.4, lw=0, label="enclosure [lo, hi]")
+            ax.plot(t, lo, color=lines(k % 10), lw=1.0)
+        for c in changes:
+            if c.cable == k + 1:
+                ax.axvline(c.t_lower, color="k", ls="--", lw=0.7)
+        ax.set_xlim(t0, t1)
+        ax.set_xlabel("time (s)")
+        ax.set_ylabel(f"tension of cable {k + 1} (N)")
+        ax.set_title(f"Cable {k + 1}: certified tension, slack intervals shaded")
+        ax.legend(loc="best", fontsize=8)
+        paths.append(out / f"cable_{k + 1}.png")
+        fig.savefig(paths[-1], dpi=150)
+
+    # slack margins
+    fig = _figure(9.0, 4.5)
+    ax = fig.add_subplot()
+    drawn = False
+    for k in range(n):
+        t, lo = _steps(states, _feasible_value(k, "margin_lo", False))
+        if t.size and np.any(lo > 0):
+            ax.plot(t, np.where(lo > 0, lo, np.nan), color=lines(k % 10), lw=1.2, label=f"cable {k + 1}")
+            drawn = True
+    for c in changes:
+        ax.axvline(c.t_lower, color="k", ls="--", lw=0.7)
+    if drawn:
+        ax.set_yscale("log")
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
+    ax.set_xlim(t0, t1)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("certified slack margin lower bound (m)")
+    ax.set_title("Slack margins rho - |AB| of the slack cables")
+    paths.append(out / "slack_margins.png")
+    fig.savefig(paths[-1], dpi=150)
+    return paths
+
+
+# --------------------------------------------------------------------------- CLI
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="cdpr-monitor analyze",
+        description="Analyse a bag recorded by the cdpr_monitor suite: configuration changes (the paper's "
+        "table), time in each configuration, smallest certified tension and slack margin, alarms, "
+        "uncertain stretches; optionally re-certify the recorded winch segments.",
+    )
+    p.add_argument("bag", metavar="BAG", help="rosbag2 bag folder or single .mcap file")
+    p.add_argument("--json", action="store_true", help="write one JSON object to stdout instead of text")
+    p.add_argument("--plots", metavar="DIR", default=None, help="write PNG figures to DIR")
+    p.add_argument("--plot-until", metavar="S", type=float, default=None, help="time span of the figures (s)")
+    p.add_argument("--csv", metavar="DIR", default=None, help="write cable_state.csv, events.csv, alarms.csv to DIR")
+    p.add_argument("--recertify", action="store_true",
+                   help="run the recorded winch_state through the certifier again and report every difference "
+                   "from the recorded verdicts and events (exit code 1 if there is one)")
+    p.add_argument("--params", metavar="CASE.yaml", default=None,
+                   help="case file of the robot and tracker for --recertify (default params/paper_case.yaml)")
+    p.add_argument("--initial", metavar="LABEL", default=None,
+                   help="initial configuration for --recertify (default: the recording's first CableState)")
+    return p
+
+
+def analyze(args: argparse.Namespace) -> tuple[dict[str, Any], str]:
+    """Run the analysis of the parsed arguments; returns the JSON object and the text report."""
+    rec = read_bag(args.bag)
+    summary = summarize(rec)
+    recert = recertify(rec, args.params, args.initial) if args.recertify else None
+    if recert is not None:
+        summary["recertify"] = recert
+    try:
+        if args.csv is not None:
+            summary["csv"] = [str(p) for p in write_csv(rec, pathlib.Path(args.csv))]
+        if args.plots is not None:
+            summary["plots"] = [str(p) for p in plot_all(rec, pathlib.Path(args.plots), args.plot_until)]
+    except OSError as err:
+        raise AnalysisError(f"{err.filename or ''}: cannot write: {err.strerror or err}") from None
+    text = format_text(rec, summary, recert)
+    for key in ("csv", "plots"):
+        if key in summary:
+            text += f"\nWrote {key}: " + ", ".join(summary[key])
+    return summary, text
+
+
+def _json_default(o: Any) -> Any:
+    if isinstance(o, np.generic):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    raise TypeError(type(o).__name__)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``cdpr-monitor analyze`` (``argv`` without the command name).  Exit codes: 0 done, 1
+    ``--recertify`` found differences, 2 bad arguments or not an analysable bag."""
+    parser = build_parser()
+    args = parser.parse_args(list(sys.argv[1:] if argv is None else argv))
+    try:
+        summary, text = analyze(args)
+    except AnalysisError as err:
+        print(f"cdpr-monitor analyze: error: {err}", file=sys.stderr)
+        return 2
+    if args.json:
+        json.dump(summary, sys.stdout, indent=2, default=_json_default)
+        print()
+    else:
+        print(text)
+    if summary["truncated"]:
+        print(f"cdpr-monitor analyze: warning: {args.bag} is truncated (a file has no summary/footer); "
+              "analysed what it holds", file=sys.stderr)
+    recert = summary.get("recertify")
+    return 1 if recert is not None and recert["differences"] else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
