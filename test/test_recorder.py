@@ -119,12 +119,13 @@ def _feed(suite: Suite, proc: subprocess.Popen[str], n: int) -> None:
     time.sleep(1.5)
 
 
-def test_sigint_leaves_a_complete_bag(suite: Suite, tmp_path: Path, venv_dir: Path) -> None:
-    bag = tmp_path / "sigint_bag"
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_signal_leaves_a_complete_bag(suite: Suite, tmp_path: Path, venv_dir: Path, sig: int) -> None:
+    bag = tmp_path / "signal_bag"
     proc = _start_recorder(venv_dir, bag)
     try:
         _feed(suite, proc, 150)
-        proc.send_signal(signal.SIGINT)
+        proc.send_signal(sig)
         out, _ = proc.communicate(timeout=30)
     finally:
         if proc.poll() is None:
