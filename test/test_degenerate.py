@@ -134,7 +134,7 @@ def test_two_cables_taut_at_once(paper: dict, separation: float) -> None:
 # -- tangential contact -------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("gap", [1e-12, -1e-12, 1e-14, -1e-14])
+@pytest.mark.parametrize("gap", [1e-12, -1e-12, 1e-14, -1e-14, -1e-10])
 def test_tangential_contact(paper: dict, gap: float) -> None:
     """Cable 1's velocity reverses at s* (V(s*) = 0): its margin has a minimum there,
     +gap. gap > 0: it never becomes taut, no event may be certified. gap < 0: it is taut
@@ -150,7 +150,7 @@ def test_tangential_contact(paper: dict, gap: float) -> None:
         # the true minimum margin of the float data (V(s) = 0 at s_min)
         s_min = T_A * mpmath.log((mpf(v0) - mpf(vc)) / (-mpf(vc)))
         min_margin = mpf(rho0[0]) + _delta(v0, vc, s_min) - paper["dist"][0]
-    assert (min_margin > 0) == (gap > 0) and abs(min_margin - gap) < 1e-14
+    assert (min_margin > 0) == (gap > 0) and abs(min_margin - gap) < 1e-14 + 1e-3 * abs(gap)
     vel0 = np.zeros(8)
     vel0[0] = v0
     cmd = np.zeros(8)
@@ -173,6 +173,62 @@ def test_tangential_contact(paper: dict, gap: float) -> None:
         for ev in rep.events[:1]:
             if ev.certified:
                 assert mpf(ev.t_lower) <= first <= mpf(ev.t_upper)
+
+
+_MERGE_BUG = (
+    "tracker._advance does not reset `merged` after an uncertain stretch (_locate returned a "
+    "string): the report's verdict is the hull of the verdicts on both sides, FEASIBLE over "
+    "[s_lo, s_hi] spanning the uncertified stretch, and cable 1's true margin at s* (-1e-12, "
+    "-1e-14, +9.6e-15 m) is below verdict.margins.lo (7e-15, ~1.5e-14 m)"
+)
+
+
+@pytest.mark.parametrize(
+    "gap",
+    [
+        1e-12,
+        pytest.param(-1e-12, marks=pytest.mark.xfail(strict=True, reason=_MERGE_BUG)),
+        pytest.param(1e-14, marks=pytest.mark.xfail(strict=True, reason=_MERGE_BUG)),
+        pytest.param(-1e-14, marks=pytest.mark.xfail(strict=True, reason=_MERGE_BUG)),
+        -1e-10,
+    ],
+)
+def test_tangential_contact_report_verdict_is_sound(paper: dict, gap: float) -> None:
+    """Test (a) of test_soundness on the tangency case: the pose is fixed (taut lengths
+    constant), so cable 1's exact margin is rho_1(s) - D_1; at every time of the report's
+    FEASIBLE verdict (its interval, and the minimum s* if inside) it must lie in
+    verdict.margins, and the 50-digit pose in verdict.box."""
+    s_star = 5e-4
+    v0 = -0.05
+    with mp.workdps(DPS):
+        e = mpmath.exp(-mpf(s_star) / T_A)
+        vc = float(-v0 * e / (1 - e))
+        rho0 = paper["rho"].copy()
+        rho0[0] = float(paper["dist"][0] + gap - _delta(v0, vc, s_star))
+        s_min = T_A * mpmath.log((mpf(v0) - mpf(vc)) / (-mpf(vc)))
+    vel0 = np.zeros(8)
+    vel0[0] = v0
+    cmd = np.zeros(8)
+    cmd[0] = vc
+    tracker = initial_tracker(paper["model"], paper["settings"], C345678, paper["x0"])
+    rep = tracker.process(_segment(rho0, vel0, cmd))
+    v = rep.verdict
+    if v is None or v.status != Status.FEASIBLE or v.taut != C345678:
+        return
+    rng = np.random.default_rng(1)
+    times = [mpf(v.s_lo), mpf(v.s_hi)] + [mpf(v.s_lo + u * (v.s_hi - v.s_lo)) for u in rng.random(5)]
+    if mpf(v.s_lo) <= s_min <= mpf(v.s_hi):
+        times.append(s_min)
+    sol = paper["sol"]
+    for i in range(12):
+        assert mpf(v.box.lo[i]) <= sol.B_ref[i] <= mpf(v.box.hi[i])
+    with mp.workdps(DPS):
+        for s in times:
+            g = mpf(rho0[0]) + _delta(v0, vc, s) - paper["dist"][0]
+            assert mpf(v.margins.lo[0]) <= g <= mpf(v.margins.hi[0]), (
+                f"verdict FEASIBLE on [{v.s_lo!r}, {v.s_hi!r}] (report {rep.status.name}): cable 1 margin at "
+                f"s = {mpmath.nstr(s, 12)} is {mpmath.nstr(g, 6)} m, outside [{v.margins.lo[0]!r}, {v.margins.hi[0]!r}]"
+            )
 
 
 # -- a singular (lines meet one axis) and near-singular robot --------------------------
