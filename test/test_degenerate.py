@@ -175,21 +175,13 @@ def test_tangential_contact(paper: dict, gap: float) -> None:
                 assert mpf(ev.t_lower) <= first <= mpf(ev.t_upper)
 
 
-_MERGE_BUG = (
-    "tracker._advance does not reset `merged` after an uncertain stretch (_locate returned a "
-    "string): the report's verdict is the hull of the verdicts on both sides, FEASIBLE over "
-    "[s_lo, s_hi] spanning the uncertified stretch, and cable 1's true margin at s* (-1e-12, "
-    "-1e-14, +9.6e-15 m) is below verdict.margins.lo (7e-15, ~1.5e-14 m)"
-)
-
-
 @pytest.mark.parametrize(
     "gap",
     [
         1e-12,
-        pytest.param(-1e-12, marks=pytest.mark.xfail(strict=True, reason=_MERGE_BUG)),
-        pytest.param(1e-14, marks=pytest.mark.xfail(strict=True, reason=_MERGE_BUG)),
-        pytest.param(-1e-14, marks=pytest.mark.xfail(strict=True, reason=_MERGE_BUG)),
+        -1e-12,
+        1e-14,
+        -1e-14,
         -1e-10,
     ],
 )
@@ -411,37 +403,15 @@ def test_bad_lengths_rejected(paper: dict) -> None:
                               0.0, DURATION, paper["x0"])
 
 
-_NAN_BUG = (
-    "certify._sign_status treats NaN margins as positive (NaN comparisons are False): a slack "
-    "cable with a NaN/inf length, velocity or command gets margin [nan, nan] and the verdict is FEASIBLE"
-)
-_NEG_BUG = (
-    "equation (5) only uses rho**2: a negative length of a dominant cable is certified FEASIBLE "
-    "(and tensions[t] falls back to lambda * rho < 0 when intersect(dist, rho) is empty)"
-)
-
-
-_INF_BUG = (
-    "no check of the segment's floats: an infinite slack length gives the margin [1.8e308, inf] > 0 "
-    "and the verdict is FEASIBLE"
-)
-
-
 def _bad_cases() -> list:
+    """NaN / infinite lengths, velocities, commands and a negated length, on a slack cable
+    (cable 1) and a taut one (cable 4).  These once came out FEASIBLE (NaN compares as
+    positive; equation (5) only sees rho**2); WinchSegment.check now rejects them."""
     out = []
     for field in ("length", "velocity", "commanded"):
         for cable, role in ((0, "slack"), (3, "taut")):
             for bad in [np.nan, np.inf, -np.inf] + (["negated"] if field == "length" else []):
-                reason = None
-                is_nan = isinstance(bad, float) and np.isnan(bad)
-                if role == "slack" and (field != "length" or is_nan) and bad != "negated":
-                    reason = _NAN_BUG
-                elif role == "slack" and field == "length" and bad == np.inf:
-                    reason = _INF_BUG
-                elif role == "taut" and field == "length" and bad == "negated":
-                    reason = _NEG_BUG
-                marks = [pytest.mark.xfail(strict=True, reason=reason)] if reason else []
-                out.append(pytest.param(field, cable, bad, marks=marks, id=f"{field}-{role}-{bad}"))
+                out.append(pytest.param(field, cable, bad, id=f"{field}-{role}-{bad}"))
     return out
 
 
@@ -465,7 +435,6 @@ def test_segment_with_bad_values_never_certified(paper: dict, field: str, cable:
 
 
 @pytest.mark.filterwarnings("ignore::RuntimeWarning")
-@pytest.mark.xfail(strict=True, reason=_NAN_BUG)
 def test_tracker_never_certifies_a_nan_segment(paper: dict) -> None:
     rho = paper["rho"].copy()
     rho[0] = np.nan

@@ -342,8 +342,7 @@ def certify_configuration(
     Never raises for mathematical reasons: failures give UNCERTAIN with a reason.
     """
     m = model.n_cables
-    if seg.length.shape != (m,):
-        raise ValueError(f"segment has {seg.length.shape[0]} cables, the model {m}")
+    seg.check(m)
     if not 0.0 <= s_lo <= s_hi <= seg.duration:
         raise ValueError(f"time offsets [{s_lo}, {s_hi}] outside [0, {seg.duration}]")
     data.certifications += 1
@@ -420,11 +419,9 @@ def certify_configuration(
         straddling += [int(c) for c in t[strad]]
         # tau_j = lambda_j rho_j with rho_j = |A_j B_j| for a dominant cable
         dist = distances_interval(model, xbox, t)
-        try:
-            length = intersect(dist, rho[t])
-        except IntervalError:
-            length = rho[t]
-        tensions[t] = lam * length
+        # both enclose the same length; an empty intersection cannot happen for a
+        # valid segment and raises IntervalError (statics uncertain) otherwise
+        tensions[t] = lam * intersect(dist, rho[t])
     except (SingularSystemError, IntervalError) as err:
         static = Status.UNCERTAIN
         reason = f"statics: {err}"

@@ -150,7 +150,12 @@ class Tracker:
 
     # -- public API ---------------------------------------------------------------
     def process(self, seg: WinchSegment) -> SegmentReport:
-        """Certify one segment (segments must come in order, without gaps)."""
+        """Certify one segment (segments must come in order, without gaps).
+
+        Raises ``ValueError`` for a segment with bad data (see
+        :meth:`WinchSegment.check`); the tracker's state is then unchanged.
+        """
+        seg.check(self.model.n_cables)
         self.segments += 1
         self.last_sequence = seg.sequence
         if self.taut is None:
@@ -239,6 +244,7 @@ class Tracker:
                 # [s, end] is not certified.  Report the stretch, go on.
                 status = max(status, Status.UNCERTAIN)
                 reasons.append(outcome)
+                merged = None  # the verdict covers only certified time after the stretch
                 s = self._stretch_end
                 h = dur - s
         return SegmentReport(

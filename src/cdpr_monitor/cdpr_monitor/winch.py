@@ -50,6 +50,33 @@ class WinchSegment:
     def end(self) -> float:
         return self.start + self.duration
 
+    def check(self, n_cables: int) -> None:
+        """Raise ``ValueError`` (naming the field) unless the segment describes a robot
+        with ``n_cables`` cables: finite times, positive duration and time constant,
+        finite velocities, finite positive lengths."""
+        for name in ("start", "duration", "time_constant"):
+            value = getattr(self, name)
+            if not math.isfinite(value):
+                raise ValueError(f"segment {self.sequence}: {name} is {value}")
+        if not self.duration > 0.0 or not self.time_constant > 0.0:
+            raise ValueError(
+                f"segment {self.sequence}: duration {self.duration} s and time constant "
+                f"{self.time_constant} s must be positive"
+            )
+        for name in ("length", "velocity", "commanded"):
+            arr = np.asarray(getattr(self, name))
+            if arr.shape != (n_cables,):
+                raise ValueError(
+                    f"segment {self.sequence}: {name} has {arr.size} values, the robot {n_cables} cables"
+                )
+            bad = ~np.isfinite(arr)
+            if bool(bad.any()):
+                cables = [int(i) + 1 for i in np.flatnonzero(bad)]
+                raise ValueError(f"segment {self.sequence}: {name} of cable(s) {cables} is not finite")
+        if not bool(np.all(self.length > 0.0)):
+            cables = [int(i) + 1 for i in np.flatnonzero(~(self.length > 0.0))]
+            raise ValueError(f"segment {self.sequence}: length of cable(s) {cables} is not positive")
+
     def length_at(self, s: float) -> np.ndarray:
         """Float approximation of rho(s) (m,)."""
         u = s / self.time_constant
