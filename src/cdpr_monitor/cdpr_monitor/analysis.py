@@ -33,6 +33,7 @@ import csv
 import dataclasses
 import json
 import math
+import os
 import pathlib
 import sys
 import time
@@ -213,10 +214,10 @@ def _check_path(path: pathlib.Path) -> tuple[list[pathlib.Path], bool]:
     files = bagio.mcap_files(path)
     if not files and not has_meta:
         raise AnalysisError(f"{path}: not a bag folder (no metadata.yaml, no .mcap file)")
-    for f in files:
-        with open(f, "rb") as stream:
+    for file in files:
+        with open(file, "rb") as stream:
             if stream.read(len(MCAP_MAGIC)) != MCAP_MAGIC:
-                raise AnalysisError(f"{f}: not an MCAP file (no MCAP magic)")
+                raise AnalysisError(f"{file}: not an MCAP file (no MCAP magic)")
     return files, has_meta
 
 
@@ -633,6 +634,12 @@ def _change_of_event(ev: Any, n: int) -> Change:
                   ev.reason)
 
 
+def _gap_state(sequence: int, t_start: float, t_end: float) -> State:
+    """A CableState with status GAP (``common.gap_state_msg``; the reason is not compared)."""
+    e = np.zeros(0)
+    return State(sequence, t_start, t_end, GAP, "", (), "", e, e, e, e, 0)
+
+
 def _same(a: Any, b: Any) -> bool:
     if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
         x, y = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
@@ -700,7 +707,7 @@ def recertify(rec: Recording, case_file: str | None = None, initial: str | None 
     for w in todo:
         why = _bad_winch(w, n)
         if why:
-            states.append(State(w.sequence, w.start, w.start + w.duration, GAP, "", (), "", *([np.zeros(0)] * 4), 0))
+            states.append(_gap_state(w.sequence, w.start, w.start + w.duration))
             expected, last_end, reacquire = w.sequence + 1, None, True
             continue
         if expected is None:
@@ -709,8 +716,7 @@ def recertify(rec: Recording, case_file: str | None = None, initial: str | None 
                 reacquire, expected, last_end = True, w.sequence, w.start
         if w.sequence > expected:
             for k in range(expected, w.sequence):
-                states.append(State(k, last_end if last_end is not None else math.nan, w.start, GAP, "", (), "",
-                                    *([np.zeros(0)] * 4), 0))
+                states.append(_gap_state(k, last_end if last_end is not None else math.nan, w.start))
             reacquire = True
         elif last_end is None or abs(w.start - last_end) > 1e-9:
             reacquire = True
@@ -760,15 +766,15 @@ def _compare(rec: Recording, states: Sequence[State], changes: Sequence[Change])
                     diffs.append(f"segment {seq}: {f}: recorded {_show(u)}, recomputed {_show(v)}")
     t_last = max((s.t_end for s in rec.states), default=math.inf)
     mine_events = [c for c in changes if c.t_lower <= t_last]
-    for i, (x, y) in enumerate(zip(rec.changes, mine_events)):
+    for i, (rc, mc) in enumerate(zip(rec.changes, mine_events)):
         for f in CHANGE_FIELDS:
-            if not _same(getattr(x, f), getattr(y, f)):
-                diffs.append(f"event {i + 1} ({x.before} -> {x.after}): {f}: recorded {_show(getattr(x, f))}, "
-                             f"recomputed {_show(getattr(y, f))}")
-    for c in rec.changes[len(mine_events):]:
-        diffs.append(f"event at {c.t_lower!r} s ({c.before} -> {c.after}) recorded but not recomputed")
-    for c in mine_events[len(rec.changes):]:
-        diffs.append(f"event at {c.t_lower!r} s ({c.before} -> {c.after}) recomputed but not recorded")
+            if not _same(getattr(rc, f), getattr(mc, f)):
+                diffs.append(f"event {i + 1} ({rc.before} -> {rc.after}): {f}: recorded {_show(getattr(rc, f))}, "
+                             f"recomputed {_show(getattr(mc, f))}")
+    for ch in rec.changes[len(mine_events):]:
+        diffs.append(f"event at {ch.t_lower!r} s ({ch.before} -> {ch.after}) recorded but not recomputed")
+    for ch in mine_events[len(rec.changes):]:
+        diffs.append(f"event at {ch.t_lower!r} s ({ch.before} -> {ch.after}) recomputed but not recorded")
     return diffs
 
 
@@ -1050,11 +1056,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     except AnalysisError as err:
         print(f"cdpr-monitor analyze: error: {err}", file=sys.stderr)
         return 2
-    if args.json:
-        json.dump(summary, sys.stdout, indent=2, default=_json_default)
-        print()
-    else:
-        print(text)
+    try:
+        if args.json:
+            json.dump(summary, sys.stdout, indent=2, default=_json_default)
+            print()
+        else:
+            print(text)
+        sys.stdout.flush()
+    except BrokenPipeError:  # `... | head`: the reader is gone, not an error of the analysis
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
     if summary["truncated"]:
         print(f"cdpr-monitor analyze: warning: {args.bag} is truncated (a file has no summary/footer); "
               "analysed what it holds", file=sys.stderr)
