@@ -108,14 +108,14 @@ def test_trajectory_values() -> None:
 
 def test_tracker_values_and_defaults(tmp_path: pathlib.Path) -> None:
     trk = load_tracker(PARAMS / "tracker.yaml")
-    assert trk.epsilon == 1.0e-10
+    assert trk.epsilon == 1.0e-9
     assert (trk.max_subdivision_depth, trk.krawczyk_inflation) == (40, 2.0)
     assert (trk.batch_segments, trk.successor_probe) == (1, 0.0)
     empty = tmp_path / "tracker.yaml"
     empty.write_text("tracker: {}\n")
     dflt = load_tracker(empty)
     assert (dflt.epsilon, dflt.max_subdivision_depth, dflt.batch_segments) == (
-        1.0e-10,
+        1.0e-9,
         40,
         1,
     )

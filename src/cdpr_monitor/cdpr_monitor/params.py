@@ -637,7 +637,7 @@ def _actuator_velocity(sec: _Section, n_cables: int) -> np.ndarray:
 # --------------------------------------------------------------------------- tracker
 
 _TRACKER_DEFAULTS: dict[str, float | int] = {
-    "epsilon": 1.0e-10,
+    "epsilon": 1.0e-9,  # below ~2e-10 s double precision cannot resolve the paper case
     "max_subdivision_depth": 40,
     "krawczyk_inflation": 2.0,
     "batch_segments": 1,
