@@ -112,40 +112,38 @@ def _i2f(typingctx, i):  # type: ignore[no-untyped-def]
     return sig, codegen
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _upp(x: float) -> float:
-    """``nextafter(x, +inf)`` (NaN and +inf unchanged): after a product, quotient or sqrt."""
-    if not x < _INF:  # +inf or NaN
-        return x
-    if x == 0.0:
-        return _ETA
-    i = _f2i(x)
-    return _i2f(i + 1) if i > 0 else _i2f(i - 1)
+    """``nextafter(x, +inf)``, to follow a product, quotient or sqrt (NaN stays NaN,
+    +inf stays +inf).  Branch-free on the bits: +1 for x >= 0 (after -0 -> +0),
+    -1 for x < 0 (two's complement view of a negative float)."""
+    y = x + 0.0  # -0.0 -> +0.0 (round to nearest)
+    i = _f2i(y)
+    r = _i2f(i + (1 if y >= 0.0 else -1))
+    return x if not x < _INF else r
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _downp(x: float) -> float:
     """``nextafter(x, -inf)``."""
     return -_upp(-x)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _up(x: float) -> float:
     """Upper bound of the exact value of ONE float addition or subtraction whose
     rounded result is x: ``nextafter(x, +inf)``, except that a zero result is exact
     (with gradual underflow fl(a + b) = 0 iff a + b = 0), which keeps exact zeros
     (and the slow subnormal arithmetic) out of the bounds."""
-    if x == 0.0:
-        return x
-    return _upp(x)
+    i = _f2i(x)
+    r = _i2f(i + ((1 if x > 0.0 else 0) - (1 if x < 0.0 else 0)))
+    return x if not x < _INF else r
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _down(x: float) -> float:
     """Lower bound of the exact value of one float addition or subtraction."""
-    if x == 0.0:
-        return x
-    return -_upp(-x)
+    return -_up(-x)
 
 
 @njit(cache=True)
@@ -159,13 +157,13 @@ def nextafter_check(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return lo, hi
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _gamma(k: int) -> float:
     ku = (k + 2) * _U
     return 1.01 * ku / (1.0 - ku)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _mul(alo: float, ahi: float, blo: float, bhi: float) -> tuple[float, float]:
     if (alo == 0.0 and ahi == 0.0) or (blo == 0.0 and bhi == 0.0):
         return 0.0, 0.0  # exact
@@ -176,7 +174,7 @@ def _mul(alo: float, ahi: float, blo: float, bhi: float) -> tuple[float, float]:
     return _downp(min(min(p1, p2), min(p3, p4))), _upp(max(max(p1, p2), max(p3, p4)))
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _div(alo: float, ahi: float, blo: float, bhi: float) -> tuple[float, float]:
     """Caller checks that [blo, bhi] excludes 0."""
     q1 = alo / blo
@@ -186,7 +184,7 @@ def _div(alo: float, ahi: float, blo: float, bhi: float) -> tuple[float, float]:
     return _downp(min(min(q1, q2), min(q3, q4))), _upp(max(max(q1, q2), max(q3, q4)))
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _sqr(lo: float, hi: float) -> tuple[float, float]:
     if lo > 0.0:
         mig = lo
@@ -198,7 +196,7 @@ def _sqr(lo: float, hi: float) -> tuple[float, float]:
     return max(_downp(mig * mig), 0.0), _upp(mag * mag)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _sqrt(lo: float, hi: float) -> tuple[float, float]:
     """Caller checks hi >= 0."""
     return max(_downp(np.sqrt(max(lo, 0.0))), 0.0), _upp(np.sqrt(hi))
@@ -208,40 +206,107 @@ def _sqrt(lo: float, hi: float) -> tuple[float, float]:
 
 
 @njit(cache=True)
-def _mm(alo, ahi, apt, blo, bhi, bpt, olo, ohi):  # type: ignore[no-untyped-def]
-    """Enclosure of A @ B (2-D), the midpoint-radius product of interval.matmul.
+def _mid_rad(lo, hi):  # type: ignore[no-untyped-def]
+    """Interval.mid_rad: m in [lo, hi] and r with [lo, hi] in [m - r, m + r]."""
+    m = 0.5 * (lo + hi)
+    m = min(max(m, lo), hi)
+    a = _up(m - lo)
+    b = _up(hi - m)
+    return m, (a if a > b else b)
 
-    ``apt`` / ``bpt``: the operand is a point matrix (``lo`` is ``hi``)."""
+
+@njit(cache=True)
+def _finish(c, sab, srb, sra, bpt, apt, g0, g1):  # type: ignore[no-untyped-def]
+    """Radius of one entry of interval.matmul from the float sums (same constants):
+    ``sab = |mA||mB|``, ``srb = |mA| rB``, ``sra = rA (|mB| + rB)``."""
+    keta = _TINY_NORMAL  # >= k * 2**-1074 for k <= 2**52, a normal number
+    rad = _upp(sab * g0 + keta)
+    if not bpt:
+        rad = rad + srb * g1
+    if not apt:
+        rad = rad + sra * g1
+    rad = _upp(rad * (1.0 + 4 * _U) + keta)
+    return _down(c - rad), _up(c + rad)
+
+
+@njit(cache=True)
+def _mm(alo, ahi, apt, blo, bhi, bpt, olo, ohi):  # type: ignore[no-untyped-def]
+    """Enclosure of A @ B (2-D), the midpoint-radius product of interval.matmul:
+    ``A B`` lies in ``<mA mB, |mA| rB + rA (|mB| + rB)>`` plus Rump's bound
+    ``gamma_k |mA| |mB|`` of the rounding errors of ``fl(mA mB)`` (valid for any
+    summation order, with or without FMA), with the reference's constants.
+
+    ``apt`` / ``bpt``: the operand is a point matrix (``lo`` is ``hi``; no radius)."""
     n, k = alo.shape
     p = blo.shape[1]
-    if apt:
-        ma = alo
-        ra = alo
-    else:
-        ma = np.empty((n, k))
-        ra = np.empty((n, k))
-        for i in range(n):
-            for j in range(k):
-                m = 0.5 * (alo[i, j] + ahi[i, j])
-                m = min(max(m, alo[i, j]), ahi[i, j])
-                ma[i, j] = m
-                ra[i, j] = max(_up(m - alo[i, j]), _up(ahi[i, j] - m))
-    if bpt:
-        mb = blo
-        rb = blo
-    else:
-        mb = np.empty((k, p))
-        rb = np.empty((k, p))
-        for i in range(k):
-            for j in range(p):
-                m = 0.5 * (blo[i, j] + bhi[i, j])
-                m = min(max(m, blo[i, j]), bhi[i, j])
-                mb[i, j] = m
-                rb[i, j] = max(_up(m - blo[i, j]), _up(bhi[i, j] - m))
     g = _gamma(k)
     g0 = g * (1.0 + 4 * _U)
     g1 = 1.0 + g + 4 * _U
-    keta = _TINY_NORMAL  # >= k * 2**-1074, a normal number (no subnormal arithmetic)
+    if apt:
+        # point A: precompute mid / radius of B
+        mb = np.empty((k, p))
+        rb = np.empty((k, p))
+        for q in range(k):
+            for j in range(p):
+                mb[q, j], rb[q, j] = _mid_rad(blo[q, j], bhi[q, j])
+        for i in range(n):
+            for j in range(p):
+                c = 0.0
+                sab = 0.0
+                srb = 0.0
+                for q in range(k):
+                    a = alo[i, q]
+                    aa = abs(a)
+                    b = mb[q, j]
+                    c += a * b
+                    sab += aa * abs(b)
+                    srb += aa * rb[q, j]
+                olo[i, j], ohi[i, j] = _finish(c, sab, srb, 0.0, False, True, g0, g1)
+        return
+    if p == 1 and bpt:
+        # interval matrix times point vector: every entry of A is used once
+        for i in range(n):
+            c = 0.0
+            sab = 0.0
+            sra = 0.0
+            for q in range(k):
+                a, ar = _mid_rad(alo[i, q], ahi[i, q])
+                b = blo[q, 0]
+                ab = abs(b)
+                c += a * b
+                sab += abs(a) * ab
+                sra += ar * ab
+            olo[i, 0], ohi[i, 0] = _finish(c, sab, 0.0, sra, True, False, g0, g1)
+        return
+    ma = np.empty((n, k))
+    ra = np.empty((n, k))
+    for i in range(n):
+        for q in range(k):
+            ma[i, q], ra[i, q] = _mid_rad(alo[i, q], ahi[i, q])
+    if bpt:
+        for i in range(n):
+            for j in range(p):
+                c = 0.0
+                sab = 0.0
+                sra = 0.0
+                for q in range(k):
+                    a = ma[i, q]
+                    b = blo[q, j]
+                    ab = abs(b)
+                    c += a * b
+                    sab += abs(a) * ab
+                    sra += ra[i, q] * ab
+                olo[i, j], ohi[i, j] = _finish(c, sab, 0.0, sra, True, False, g0, g1)
+        return
+    mb = np.empty((k, p))
+    rb = np.empty((k, p))
+    wb = np.empty((k, p))
+    for q in range(k):
+        for j in range(p):
+            m, r = _mid_rad(blo[q, j], bhi[q, j])
+            mb[q, j] = m
+            rb[q, j] = r
+            wb[q, j] = _up(abs(m) + r)
     for i in range(n):
         for j in range(p):
             c = 0.0
@@ -250,25 +315,13 @@ def _mm(alo, ahi, apt, blo, bhi, bpt, olo, ohi):  # type: ignore[no-untyped-def]
             sra = 0.0
             for q in range(k):
                 a = ma[i, q]
+                aa = abs(a)
                 b = mb[q, j]
                 c += a * b
-                sab += abs(a) * abs(b)
-                if not bpt:
-                    srb += abs(a) * rb[q, j]
-                if not apt:
-                    if bpt:
-                        w = abs(b)
-                    else:
-                        w = _up(abs(b) + rb[q, j])
-                    sra += ra[i, q] * w
-            rad = _upp(sab * g0 + keta)
-            if not bpt:
-                rad = rad + srb * g1
-            if not apt:
-                rad = rad + sra * g1
-            rad = _upp(rad * (1.0 + 4 * _U) + keta)
-            olo[i, j] = _down(c - rad)
-            ohi[i, j] = _up(c + rad)
+                sab += aa * abs(b)
+                srb += aa * rb[q, j]
+                sra += ra[i, q] * wb[q, j]
+            olo[i, j], ohi[i, j] = _finish(c, sab, srb, sra, False, False, g0, g1)
 
 
 # ---------------------------------------------------------------- float linear algebra
@@ -307,9 +360,9 @@ def _lu(a):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def _lu_solve(lu, piv, b):  # type: ignore[no-untyped-def]
+def _lu_solve_into(lu, piv, x):  # type: ignore[no-untyped-def]
+    """Solve in place: x <- A^-1 x for the LU factors of :func:`_lu`."""
     n = lu.shape[0]
-    x = b.copy()
     for k in range(n):
         p = piv[k]
         if p != k:
@@ -326,6 +379,12 @@ def _lu_solve(lu, piv, b):  # type: ignore[no-untyped-def]
         for j in range(i + 1, n):
             s -= lu[i, j] * x[j]
         x[i] = s / lu[i, i]
+
+
+@njit(cache=True)
+def _lu_solve(lu, piv, b):  # type: ignore[no-untyped-def]
+    x = b.copy()
+    _lu_solve_into(lu, piv, x)
     return x
 
 
@@ -338,15 +397,16 @@ def _inverse(a):  # type: ignore[no-untyped-def]
     out = np.empty((n, n))
     if not ok:
         return out, False
-    e = np.zeros(n)
+    cols = np.zeros((n, n))  # row j of cols = column j of the inverse
     for j in range(n):
-        e[:] = 0.0
-        e[j] = 1.0
-        col = _lu_solve(lu, piv, e)
-        for i in range(n):
-            if not np.isfinite(col[i]):
+        cols[j, j] = 1.0
+        _lu_solve_into(lu, piv, cols[j])
+    for i in range(n):
+        for j in range(n):
+            v = cols[j, i]
+            if not np.isfinite(v):
                 return out, False
-            out[i, j] = col[i]
+            out[i, j] = v
     return out, True
 
 
