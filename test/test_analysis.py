@@ -73,14 +73,14 @@ def library_bag(tmp_path_factory: pytest.TempPathFactory, library_run: runner.Ru
     return bag
 
 
-def _rosbags_copy(src: Path, dst: Path, tamper: bool = False) -> Path:
-    """Copy of a bag written by rosbags' own writer (version 9, MCAP); with ``tamper`` the first
-    ConfigurationChange's t_lower is moved up by one ulp."""
+def _rosbags_copy(src: Path, dst: Path, tamper: bool = False, storage: str = "MCAP") -> Path:
+    """Copy of a bag written by rosbags' own writer (version 9, MCAP or SQLITE3); with ``tamper``
+    the first ConfigurationChange's t_lower is moved up by one ulp."""
     from rosbags.rosbag2 import StoragePlugin, Writer
 
     store = bagio.typestore()
     done = False
-    with Writer(dst, version=9, storage_plugin=StoragePlugin.MCAP) as w:
+    with Writer(dst, version=9, storage_plugin=getattr(StoragePlugin, storage)) as w:
         conns: dict[str, Any] = {}
         for raw in bagio.iter_raw(src):
             if raw.topic not in conns:
@@ -176,6 +176,8 @@ def test_recertify_suite_bag_and_tampered(suite_bag: Path, tmp_path: Path,
     a = analysis.summarize(analysis.read_bag(copy))
     b = analysis.summarize(analysis.read_bag(suite_bag))
     assert a["reader"] == "rosbags" and _key(a) == _key(b)
+    db3 = analysis.summarize(analysis.read_bag(_rosbags_copy(suite_bag, tmp_path / "sqlite_copy", storage="SQLITE3")))
+    assert _key(db3) == _key(b)
     bad = _rosbags_copy(suite_bag, tmp_path / "tampered", tamper=True)
     code, out, err = _run([str(bad), "--recertify"], capsys)
     assert code == 1

@@ -211,7 +211,7 @@ def _check_path(path: pathlib.Path) -> tuple[list[pathlib.Path], bool]:
             raise AnalysisError(f"{path}: not a bag (neither a bag folder nor an MCAP file: no MCAP magic)")
         return [path], False
     has_meta = (path / "metadata.yaml").is_file()
-    files = bagio.mcap_files(path)
+    files = [f for f in bagio.mcap_files(path) if f.suffix == ".mcap"]  # other storages (.db3): rosbags only
     if not files and not has_meta:
         raise AnalysisError(f"{path}: not a bag folder (no metadata.yaml, no .mcap file)")
     for file in files:
