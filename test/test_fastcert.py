@@ -290,3 +290,46 @@ def test_other_sizes_go_to_the_reference(setup: runner.Setup, cases: list[Case])
     assert data.certifications == 1
     with pytest.raises(ValueError):
         fastcert.certify_configuration_fast(setup.model, data, c.taut, c.seg, 0.5, 0.4, c.guess)
+
+
+@pytest.mark.parametrize("robot_file", ["robot_6cable.yaml", "robot_12cable.yaml", "cogiro.yaml"])
+def test_other_robots_agree(robot_file: str) -> None:
+    """m = 6 (no slack cable), m = 12, and synthetic segments with moving winches."""
+    from cdpr_monitor.kinematics import inverse_kinematics, unknowns_from_pose
+    from cdpr_monitor.model import Model
+    from cdpr_monitor.params import load_robot
+
+    model = Model.from_params(load_robot(PARAMS / robot_file))
+    m = model.n_cables
+    rng = np.random.default_rng(11)
+    subsets = list(combinations(range(m), 6))
+    n_decisive = 0
+    mismatches = []
+    for trial in range(30):
+        p = np.array([0.0, 0.0, 2.0]) + rng.uniform(-0.5, 0.5, 3)
+        rot = np.eye(3)
+        rho0 = inverse_kinematics(model, p, rot) + np.where(rng.uniform(size=m) < 0.3, rng.uniform(0, 0.02, m), 0.0)
+        seg = winch.WinchSegment(
+            sequence=trial, start=0.0, duration=1e-3, time_constant=5e-3, length=rho0,
+            velocity=rng.uniform(-0.05, 0.05, m), commanded=rng.uniform(-0.1, 0.1, m),
+        )
+        guess = unknowns_from_pose(model, p, rot)
+        taut = subsets[int(rng.integers(len(subsets)))]
+        a, b = np.sort(rng.uniform(0.0, 1e-3, 2))
+        for s_lo, s_hi in ((float(a), float(b)), (float(a), float(a)), (0.0, 1e-3)):
+            vr = reference(model, Data(), taut, seg, s_lo, s_hi, guess)
+            vf = fastcert.certify_configuration_fast(model, Data(), taut, seg, s_lo, s_hi, guess)
+            where = f"{robot_file} trial {trial} {taut} [{s_lo}, {s_hi}]"
+            assert {vr.status, vf.status} != set(DECISIVE), where
+            if vr.status != vf.status:
+                mismatches.append(where)
+                continue
+            n_decisive += vr.status in DECISIVE
+            assert vf.violated == vr.violated and vf.straddling == vr.straddling, where
+            assert vf.reason == vr.reason, where
+            if vr.box is not None and vf.box is not None:
+                for name in ("box", "tensions", "margins"):
+                    _check_close(name, getattr(vr, name), getattr(vf, name), f"{where} {name}")
+    print(f"\n{robot_file}: {n_decisive} decisive, status mismatches {mismatches}")
+    assert n_decisive >= 10
+    assert len(mismatches) <= 2, mismatches

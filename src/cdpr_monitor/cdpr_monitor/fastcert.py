@@ -1291,6 +1291,16 @@ def _seg_pack(seg: WinchSegment) -> np.ndarray:
 
 _EMPTY: tuple[int, ...] = ()
 _STATUS = {int(s): s for s in Status}
+_NAMES = {s: s.name.lower() for s in Status}
+_TAUT_ARRAYS: dict[tuple[int, ...], np.ndarray] = {}
+
+
+def _interval(lo: np.ndarray, hi: np.ndarray) -> Interval:
+    """An Interval of two float64 arrays of one shape (without the constructor's checks)."""
+    iv = Interval.__new__(Interval)
+    iv.lo = lo
+    iv.hi = hi
+    return iv
 
 
 def certify_configuration_fast(
@@ -1315,10 +1325,15 @@ def certify_configuration_fast(
     if not 0.0 <= s_lo <= s_hi <= seg.duration:
         raise ValueError(f"time offsets [{s_lo}, {s_hi}] outside [0, {seg.duration}]")
     data.certifications += 1
-    t = np.array(taut, dtype=np.int64)
-    g = np.asarray(guess, dtype=np.float64)[:12]
-    codes, out = _kernel(_model_pack(model), _seg_pack(seg), m, t, float(s_lo), float(s_hi), g, float(inflation))
-    code = codes[0]
+    t = _TAUT_ARRAYS.get(taut)
+    if t is None:
+        t = np.array(taut, dtype=np.int64)
+        if len(_TAUT_ARRAYS) < 4096:
+            _TAUT_ARRAYS[taut] = t
+    g = guess if type(guess) is np.ndarray and guess.dtype == np.float64 else np.asarray(guess, dtype=np.float64)
+    codes, out = _kernel(_model_pack(model), _seg_pack(seg), m, t, float(s_lo), float(s_hi), g[:12], float(inflation))
+    cl = codes.tolist()
+    code = cl[0]
     if code != _OK:
         if code == _NEWTON_FAILED:
             reason, z = "Newton's method did not converge for this configuration", None
@@ -1331,25 +1346,25 @@ def certify_configuration_fast(
             Status.UNCERTAIN, Status.UNCERTAIN, Status.UNCERTAIN, taut, s_lo, s_hi,
             None, None, None, _EMPTY, _EMPTY, reason, z,
         )
-    geometric = _STATUS[int(codes[1])]
-    static = _STATUS[int(codes[2])]
-    status = _STATUS[int(codes[3])]
-    flags = codes[8:]
-    violated = tuple(int(c) for c in np.flatnonzero(flags == 1))
-    straddling = tuple(int(c) for c in np.flatnonzero(flags == 2))
+    geometric = _STATUS[cl[1]]
+    static = _STATUS[cl[2]]
+    status = _STATUS[cl[3]]
+    flags = cl[8:]
+    violated = tuple(c for c in range(m) if flags[c] == 1)
+    straddling = tuple(c for c in range(m) if flags[c] == 2)
     reason = ""
-    st = codes[4]
+    st = cl[4]
     if st == _ST_MID_SINGULAR:
         reason = "statics: midpoint matrix is singular"
     elif st == _ST_PIVOT:
-        reason = f"statics: pivot {int(codes[5])} holds 0 after preconditioning"
+        reason = f"statics: pivot {cl[5]} holds 0 after preconditioning"
     if not reason and status != Status.FEASIBLE:
-        reason = f"geometry {geometric.name.lower()}, statics {static.name.lower()}"
+        reason = f"geometry {_NAMES[geometric]}, statics {_NAMES[static]}"
     return Verdict(
         status, geometric, static, taut, s_lo, s_hi,
-        Interval(out[12:24], out[24:36]),
-        Interval(out[36 + 2 * m : 36 + 3 * m], out[36 + 3 * m : 36 + 4 * m]),
-        Interval(out[36 : 36 + m], out[36 + m : 36 + 2 * m]),
+        _interval(out[12:24], out[24:36]),
+        _interval(out[36 + 2 * m : 36 + 3 * m], out[36 + 3 * m : 36 + 4 * m]),
+        _interval(out[36 : 36 + m], out[36 + m : 36 + 2 * m]),
         violated, straddling, reason, out[:12].copy(),
     )
 
