@@ -290,6 +290,24 @@ def test_other_sizes_go_to_the_reference(setup: runner.Setup, cases: list[Case])
     assert data.certifications == 1
     with pytest.raises(ValueError):
         fastcert.certify_configuration_fast(setup.model, data, c.taut, c.seg, 0.5, 0.4, c.guess)
+    with pytest.raises(ValueError):
+        fastcert.certify_configuration_fast(setup.model, data, c.taut, c.seg, c.s_lo, c.s_hi, c.guess, method="lu")
+
+
+def test_krawczyk_statics_agree(setup: runner.Setup, verdicts: list) -> None:
+    """method="krawczyk" (linear.krawczyk_solve) on the certified cases."""
+    n = 0
+    for c, _, _ in verdicts[::3]:
+        vr = reference(setup.model, Data(), c.taut, c.seg, c.s_lo, c.s_hi, c.guess, 2.0, "krawczyk")
+        vf = fastcert.certify_configuration_fast(setup.model, Data(), c.taut, c.seg, c.s_lo, c.s_hi, c.guess,
+                                                 2.0, "krawczyk")
+        assert vf.status == vr.status and vf.reason == vr.reason, repr(c)
+        assert vf.violated == vr.violated and vf.straddling == vr.straddling, repr(c)
+        if vr.box is not None and vf.box is not None:
+            n += 1
+            for name in ("box", "tensions", "margins"):
+                _check_close(name, getattr(vr, name), getattr(vf, name), f"{c!r} {name}")
+    assert n >= 30
 
 
 @pytest.mark.parametrize("robot_file", ["robot_6cable.yaml", "robot_12cable.yaml", "cogiro.yaml"])

@@ -4,8 +4,8 @@ for 6-cable configurations: the same certificate, 20-100 times faster.
 :func:`certify_configuration_fast` is a drop-in replacement: same arguments, same
 :class:`~cdpr_monitor.certify.Verdict` (statuses, violated / straddling cables,
 boxes, tensions, margins, the float approximate solution ``z``), the same
-reasons.  Configurations of other sizes, and ``method="krawczyk"``, are handed to
-the numpy reference unchanged.
+reasons (both statics methods, ``"gauss"`` and ``"krawczyk"``).  Configurations
+of other sizes are handed to the numpy reference unchanged.
 
 What the kernel does (one compiled call, no Python in between), step by step as
 in :mod:`cdpr_monitor.certify`:
@@ -23,8 +23,9 @@ in :mod:`cdpr_monitor.certify`:
 4. the naive slack margins, and the refined margins (centered distances plus
    the mean-value form in time with x' from the implicit function theorem,
    ``certify._refined_margins``) when a naive one reaches 0;
-5. preconditioned interval Gauss elimination of the statics (paper II-D) and
-   the tensions ``lambda * (|A_j B_j(X)| n rho_j)``.
+5. the statics by preconditioned interval Gauss elimination (paper II-D;
+   ``method="gauss"``) or the linear Krawczyk operator (``"krawczyk"``), and the
+   tensions ``lambda * (|A_j B_j(X)| n rho_j)``.
 
 Rounding (identical rigour to :mod:`cdpr_monitor.interval`)
 ----------------------------------------------------------
@@ -83,6 +84,8 @@ _KRAWCZYK_FAILED = 3
 _ST_OK = 0
 _ST_MID_SINGULAR = 1
 _ST_PIVOT = 2
+_ST_NOT_CONTRACTING = 3
+_ST_EMPTY = 4
 
 _FEAS = int(Status.FEASIBLE)
 _UNC = int(Status.UNCERTAIN)
@@ -949,9 +952,13 @@ def _cross_iv(alo, ahi, blo, bhi, olo, ohi):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def _solve_tensions(aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, xlo, xhi, lam_lo, lam_hi):  # type: ignore[no-untyped-def]
-    """Gauss elimination of H lambda = w over the box (statics.solve_tensions,
-    linear.gauss_elimination).  Returns (code, pivot index)."""
+def _solve_tensions(  # type: ignore[no-untyped-def]
+    aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, xlo, xhi, method, lam_lo, lam_hi
+):
+    """Enclosure of lambda solving H lambda = w for every pose of the box
+    (statics.solve_tensions): method 0 is linear.gauss_elimination (the paper's
+    preconditioned interval Gauss elimination), 1 linear.krawczyk_solve.
+    Returns (code, pivot index, ||I - Y H||_inf bound)."""
     n = 6
     # H columns [A_j - B_j ; B_j x A_j]
     blo = np.empty((6, 3))
@@ -998,7 +1005,9 @@ def _solve_tensions(aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut
             hm[i, j] = min(max(mm, hlo[i, j]), hhi[i, j])
     y, ok = _inverse(hm)
     if not ok:
-        return _ST_MID_SINGULAR, 0
+        return _ST_MID_SINGULAR, 0, 0.0
+    if method == 1:
+        return _krawczyk_linear(hlo, hhi, wlo, whi, y, lam_lo, lam_hi)
     mlo = np.empty((6, 6))
     mhi = np.empty((6, 6))
     _mm(y, y, True, hlo, hhi, False, mlo, mhi)
@@ -1011,7 +1020,7 @@ def _solve_tensions(aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut
         plo = mlo[k, k]
         phi = mhi[k, k]
         if plo <= 0.0 and phi >= 0.0:
-            return _ST_PIVOT, k
+            return _ST_PIVOT, k, 0.0
         for i in range(k + 1, n):
             flo, fhi = _div(mlo[i, k], mhi[i, k], plo, phi)
             for j in range(k + 1, n):
@@ -1025,7 +1034,7 @@ def _solve_tensions(aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut
         plo = mlo[k, k]
         phi = mhi[k, k]
         if plo <= 0.0 and phi >= 0.0:
-            return _ST_PIVOT, k
+            return _ST_PIVOT, k, 0.0
         slo = rlo[k]
         shi = rhi[k]
         for j in range(k + 1, n):
@@ -1033,7 +1042,68 @@ def _solve_tensions(aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut
             slo = _down(slo - hi)
             shi = _up(shi - lo)
         lam_lo[k], lam_hi[k] = _div(slo, shi, plo, phi)
-    return _ST_OK, 0
+    return _ST_OK, 0, 0.0
+
+
+@njit(cache=True)
+def _krawczyk_linear(alo, ahi, blo, bhi, y, xlo, xhi):  # type: ignore[no-untyped-def]
+    """linear.krawczyk_solve (2 iterations) of A x = b, b a column (n, 1), with the
+    midpoint inverse y.  Returns (code, 0, beta)."""
+    n = alo.shape[0]
+    bm = np.empty(n)
+    for i in range(n):
+        bm[i] = _mid_rad(blo[i, 0], bhi[i, 0])[0]
+    x0 = np.zeros((n, 1))
+    for i in range(n):
+        acc = 0.0
+        for j in range(n):
+            acc += y[i, j] * bm[j]
+        x0[i, 0] = acc
+    # z = Y (b - A x0)
+    alo2 = np.empty((n, 1))
+    ahi2 = np.empty((n, 1))
+    _mm(alo, ahi, False, x0, x0, True, alo2, ahi2)
+    tlo = np.empty((n, 1))
+    thi = np.empty((n, 1))
+    for i in range(n):
+        tlo[i, 0] = _down(blo[i, 0] - ahi2[i, 0])
+        thi[i, 0] = _up(bhi[i, 0] - alo2[i, 0])
+    zlo = np.empty((n, 1))
+    zhi = np.empty((n, 1))
+    _mm(y, y, True, tlo, thi, False, zlo, zhi)
+    clo = np.empty((n, n))
+    chi = np.empty((n, n))
+    _contraction(y, alo, ahi, clo, chi)
+    beta = _norm_inf_upper(clo, chi)
+    if not beta < 1.0:
+        return _ST_NOT_CONTRACTING, 0, beta
+    zmag = 0.0
+    for i in range(n):
+        zmag = max(zmag, max(abs(zlo[i, 0]), abs(zhi[i, 0])))
+    e = _upp(zmag / (1.0 - beta) * (1.0 + 1e-12))
+    for i in range(n):
+        xlo[i] = _down(x0[i, 0] - e)
+        xhi[i] = _up(x0[i, 0] + e)
+    wlo = np.empty((n, 1))
+    whi = np.empty((n, 1))
+    plo = np.empty((n, 1))
+    phi = np.empty((n, 1))
+    for _ in range(2):
+        for i in range(n):
+            wlo[i, 0] = _down(xlo[i] - x0[i, 0])
+            whi[i, 0] = _up(xhi[i] - x0[i, 0])
+        _mm(clo, chi, False, wlo, whi, False, plo, phi)
+        empty = False
+        for i in range(n):
+            lo = _down(_down(zlo[i, 0] + x0[i, 0]) + plo[i, 0])
+            hi = _up(_up(zhi[i, 0] + x0[i, 0]) + phi[i, 0])
+            xlo[i] = max(xlo[i], lo)
+            xhi[i] = min(xhi[i], hi)
+            if xlo[i] > xhi[i]:
+                empty = True
+        if empty:
+            return _ST_EMPTY, 0, beta
+    return _ST_OK, 0, beta
 
 
 # ---------------------------------------------------------------- the kernel
@@ -1059,7 +1129,7 @@ def _sign_flags(lo, hi, cables, flags):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation):  # type: ignore[no-untyped-def]
+def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method):  # type: ignore[no-untyped-def]
     """The whole 6-cable certificate.  Returns (codes (8 + m,) int64, out float64).
 
     codes: [main code, geometric, static, status, statics code, pivot, refined, 0,
@@ -1089,7 +1159,7 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation):  # type: ignore[no
     t_a = spk[3 * m]
 
     codes = np.zeros(8 + m, dtype=np.int64)
-    out = np.zeros(12 + 24 + 4 * m)
+    out = np.zeros(12 + 24 + 4 * m + 1)
     flags = codes[8:]
     z_out = out[0:12]
     box_lo = out[12:24]
@@ -1213,7 +1283,10 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation):  # type: ignore[no
     # statics
     lam_lo = np.empty(6)
     lam_hi = np.empty(6)
-    st, pivot = _solve_tensions(aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, xlo, xhi, lam_lo, lam_hi)
+    st, pivot, beta = _solve_tensions(
+        aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, xlo, xhi, method, lam_lo, lam_hi
+    )
+    out[36 + 4 * m] = beta
     codes[4] = st
     codes[5] = pivot
     if st == _ST_OK:
@@ -1292,6 +1365,13 @@ def _seg_pack(seg: WinchSegment) -> np.ndarray:
 _EMPTY: tuple[int, ...] = ()
 _STATUS = {int(s): s for s in Status}
 _NAMES = {s: s.name.lower() for s in Status}
+_METHODS = {"gauss": 0, "krawczyk": 1}
+
+
+def _reference(*args):  # type: ignore[no-untyped-def]
+    """The numpy reference (never this module, also once certify.py dispatches here)."""
+    fn = getattr(_ref, "certify_configuration_reference", _ref.certify_configuration)
+    return fn(*args)
 _TAUT_ARRAYS: dict[tuple[int, ...], np.ndarray] = {}
 
 
@@ -1314,11 +1394,12 @@ def certify_configuration_fast(
     inflation: float = 2.0,
     method: str = "gauss",
 ) -> Verdict:
-    """Drop-in for :func:`cdpr_monitor.certify.certify_configuration` (compiled for
-    6-cable configurations with ``method="gauss"``; anything else goes to the
-    reference)."""
-    if len(taut) != 6 or method != "gauss":
-        return _ref.certify_configuration(model, data, taut, seg, s_lo, s_hi, guess, inflation, method)
+    """Drop-in for :func:`cdpr_monitor.certify.certify_configuration`: compiled for
+    6-cable configurations, the numpy reference for other sizes."""
+    if len(taut) != 6:
+        return _reference(model, data, taut, seg, s_lo, s_hi, guess, inflation, method)
+    if method not in _METHODS:
+        raise ValueError(f"unknown method {method!r}")
     m = model.n_cables
     if seg.length.shape != (m,):
         raise ValueError(f"segment has {seg.length.shape[0]} cables, the model {m}")
@@ -1331,7 +1412,9 @@ def certify_configuration_fast(
         if len(_TAUT_ARRAYS) < 4096:
             _TAUT_ARRAYS[taut] = t
     g = guess if type(guess) is np.ndarray and guess.dtype == np.float64 else np.asarray(guess, dtype=np.float64)
-    codes, out = _kernel(_model_pack(model), _seg_pack(seg), m, t, float(s_lo), float(s_hi), g[:12], float(inflation))
+    codes, out = _kernel(
+        _model_pack(model), _seg_pack(seg), m, t, float(s_lo), float(s_hi), g[:12], float(inflation), _METHODS[method]
+    )
     cl = codes.tolist()
     code = cl[0]
     if code != _OK:
@@ -1358,6 +1441,10 @@ def certify_configuration_fast(
         reason = "statics: midpoint matrix is singular"
     elif st == _ST_PIVOT:
         reason = f"statics: pivot {cl[5]} holds 0 after preconditioning"
+    elif st == _ST_NOT_CONTRACTING:
+        reason = f"statics: ||I - Y A||_inf = {float(out[36 + 4 * m]):.3g} >= 1: not contracting"
+    elif st == _ST_EMPTY:
+        reason = "statics: Krawczyk iteration gave an empty set"
     if not reason and status != Status.FEASIBLE:
         reason = f"geometry {_NAMES[geometric]}, statics {_NAMES[static]}"
     return Verdict(
@@ -1375,4 +1462,4 @@ def warm_up() -> None:
     rng = np.random.default_rng(0)
     mpk = rng.uniform(0.1, 1.0, 15 * m + 32)
     spk = np.concatenate([np.full(m, 5.0), np.zeros(2 * m), [0.005]])
-    _kernel(mpk, spk, m, np.arange(6, dtype=np.int64), 0.0, 0.0, np.ones(12), 2.0)
+    _kernel(mpk, spk, m, np.arange(6, dtype=np.int64), 0.0, 0.0, np.ones(12), 2.0, 0)
