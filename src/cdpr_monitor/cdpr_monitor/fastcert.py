@@ -393,24 +393,48 @@ def _lu_solve(lu, piv, b):  # type: ignore[no-untyped-def]
 
 @njit(cache=True)
 def _inverse(a):  # type: ignore[no-untyped-def]
-    """Float inverse (an approximation: only a preconditioner); ok False if singular."""
+    """Float inverse by Gauss-Jordan with partial pivoting (an approximation: only a
+    preconditioner); ok False on an exact zero or non-finite pivot / result."""
     n = a.shape[0]
-    lu = a.copy()
-    piv, ok = _lu(lu)
-    out = np.empty((n, n))
-    if not ok:
-        return out, False
-    cols = np.zeros((n, n))  # row j of cols = column j of the inverse
-    for j in range(n):
-        cols[j, j] = 1.0
-        _lu_solve_into(lu, piv, cols[j])
+    w = a.copy()
+    inv = np.zeros((n, n))
+    for i in range(n):
+        inv[i, i] = 1.0
+    for k in range(n):
+        p = k
+        best = abs(w[k, k])
+        for i in range(k + 1, n):
+            v = abs(w[i, k])
+            if v > best:
+                best = v
+                p = i
+        if not (best > 0.0 and best < _INF):
+            return inv, False
+        if p != k:
+            for j in range(n):
+                t = w[k, j]
+                w[k, j] = w[p, j]
+                w[p, j] = t
+                t = inv[k, j]
+                inv[k, j] = inv[p, j]
+                inv[p, j] = t
+        d = 1.0 / w[k, k]
+        for j in range(n):
+            w[k, j] *= d
+            inv[k, j] *= d
+        for i in range(n):
+            if i == k:
+                continue
+            f = w[i, k]
+            if f != 0.0:
+                for j in range(n):
+                    w[i, j] -= f * w[k, j]
+                    inv[i, j] -= f * inv[k, j]
     for i in range(n):
         for j in range(n):
-            v = cols[j, i]
-            if not np.isfinite(v):
-                return out, False
-            out[i, j] = v
-    return out, True
+            if not np.isfinite(inv[i, j]):
+                return inv, False
+    return inv, True
 
 
 # ---------------------------------------------------------------- winch
@@ -461,8 +485,8 @@ def _decay(s: float, t_a: float) -> tuple[float, float, float, float]:
 
 
 @njit(cache=True)
-def _point_enclosures(rho0, v0, vc, t_a, s, rlo, rhi, vlo, vhi):  # type: ignore[no-untyped-def]
-    e_lo, e_hi, p_lo, p_hi = _decay(s, t_a)
+def _point_enclosures(rho0, v0, vc, s, e_lo, e_hi, p_lo, p_hi, rlo, rhi, vlo, vhi):  # type: ignore[no-untyped-def]
+    """rho(s) and V(s) from the decay enclosures at s (winch._point_enclosures)."""
     for i in range(rho0.size):
         dlo = _down(vc[i] - v0[i])
         dhi = _up(vc[i] - v0[i])
@@ -481,16 +505,18 @@ def _point_enclosures(rho0, v0, vc, t_a, s, rlo, rhi, vlo, vhi):  # type: ignore
 def _length_enclosure(rho0, v0, vc, t_a, s_lo, s_hi, rlo, rhi, vlo, vhi):  # type: ignore[no-untyped-def]
     """rho([s_lo, s_hi]) into rlo, rhi and V([s_lo, s_hi]) into vlo, vhi (winch.py)."""
     m = rho0.size
-    _point_enclosures(rho0, v0, vc, t_a, s_lo, rlo, rhi, vlo, vhi)
+    e1_lo, e1_hi, p1_lo, p1_hi = _decay(s_lo, t_a)
+    _point_enclosures(rho0, v0, vc, s_lo, e1_lo, e1_hi, p1_lo, p1_hi, rlo, rhi, vlo, vhi)
     if s_hi == s_lo:
         return
     r2lo = np.empty(m)
     r2hi = np.empty(m)
     v2lo = np.empty(m)
     v2hi = np.empty(m)
-    _point_enclosures(rho0, v0, vc, t_a, s_hi, r2lo, r2hi, v2lo, v2hi)
-    e_lo, _, p_lo, _ = _decay(s_lo, t_a)
-    _, e_hi, _, p_hi = _decay(s_hi, t_a)
+    e2_lo, e2_hi, p2_lo, p2_hi = _decay(s_hi, t_a)
+    _point_enclosures(rho0, v0, vc, s_hi, e2_lo, e2_hi, p2_lo, p2_hi, r2lo, r2hi, v2lo, v2hi)
+    p_lo = p1_lo
+    p_hi = p2_hi
     for i in range(m):
         mono = (vlo[i] > 0 and v2lo[i] > 0) or (vhi[i] < 0 and v2hi[i] < 0)
         if mono:
@@ -603,24 +629,41 @@ def _newton(aff_mid, exit_pts, d2_mid, taut, rho, z0):  # type: ignore[no-untype
 
 @njit(cache=True)
 def _attach(aff_lo, aff_hi, cables, xlo, xhi, xpt, exit_pts, olo, ohi, sub=True):  # type: ignore[no-untyped-def]
-    """B_k(X) - A_k (k in cables; B_k(X) if not sub) into olo, ohi (len(cables), 3)."""
-    k = cables.size
-    alo = np.empty((k, 4))
-    ahi = np.empty((k, 4))
-    for r in range(k):
-        for q in range(4):
-            alo[r, q] = aff_lo[cables[r], q]
-            ahi[r, q] = aff_hi[cables[r], q]
-    bl = xlo.reshape((4, 3))
-    bh = xhi.reshape((4, 3))
-    _mm(alo, ahi, False, bl, bh, xpt, olo, ohi)
-    if not sub:
-        return
-    for r in range(k):
+    """B_k(X) - A_k (k in cables; B_k(X) if not sub) into olo, ohi (len(cables), 3):
+    the product affine[cables] @ X.reshape(4, 3) exactly as :func:`_mm` computes it
+    (midpoint-radius, k = 4), written out without scratch arrays."""
+    g = _gamma(4)
+    g0 = g * (1.0 + 4 * _U)
+    g1 = 1.0 + g + 4 * _U
+    for r in range(cables.size):
+        kk = cables[r]
         for c in range(3):
-            e = exit_pts[cables[r], c]
-            olo[r, c] = _down(olo[r, c] - e)
-            ohi[r, c] = _up(ohi[r, c] - e)
+            acc = 0.0
+            sab = 0.0
+            srb = 0.0
+            sra = 0.0
+            for q in range(4):
+                a, ar = _mid_rad(aff_lo[kk, q], aff_hi[kk, q])
+                aa = abs(a)
+                if xpt:
+                    b = xlo[3 * q + c]
+                    ab = abs(b)
+                    w = ab
+                else:
+                    b, rb = _mid_rad(xlo[3 * q + c], xhi[3 * q + c])
+                    ab = abs(b)
+                    srb += aa * rb
+                    w = _up(ab + rb)
+                acc += a * b
+                sab += aa * ab
+                sra += ar * w
+            lo, hi = _finish(acc, sab, srb, sra, xpt, False, g0, g1)
+            if sub:
+                e = exit_pts[kk, c]
+                lo = _down(lo - e)
+                hi = _up(hi - e)
+            olo[r, c] = lo
+            ohi[r, c] = hi
 
 
 @njit(cache=True)
