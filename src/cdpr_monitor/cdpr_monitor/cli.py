@@ -230,8 +230,14 @@ def _bench(args: argparse.Namespace) -> int:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    args_list = list(sys.argv[1:] if argv is None else argv)
+    if args_list[:1] == ["analyze"]:
+        # analyze owns its options (argparse.REMAINDER would miss a leading one)
+        from .analysis import main as analysis_main
+
+        return int(analysis_main(args_list[1:]))
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args = parser.parse_args(args_list)
     if args.version:
         from cdpr_monitor import __version__
 
@@ -244,13 +250,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _track(args)
     if args.command == "bench":
         return _bench(args)
-    if args.command == "analyze":
-        try:
-            from .analysis import main as analysis_main
-        except ImportError:
-            print("cdpr-monitor: 'analyze' is not implemented yet", file=sys.stderr)
-            return 2
-        return int(analysis_main(args.rest))
     parser.error(f"unknown command {args.command!r}")
     return 2
 
