@@ -35,9 +35,10 @@ Statuses, exactly as the paper defines them (II-C, II-D):
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
 from enum import IntEnum
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -325,6 +326,23 @@ def _sign_status(iv: Interval) -> tuple[Status, np.ndarray, np.ndarray]:
     return Status.FEASIBLE, neg, strad
 
 
+_BACKEND = os.environ.get("CDPR_MONITOR_BACKEND", "auto")
+_fast_impl: Any = None
+
+
+def _fast() -> Any:
+    """The compiled kernel (:mod:`cdpr_monitor.fastcert`), or None without numba."""
+    global _fast_impl
+    if _fast_impl is None:
+        try:
+            from . import fastcert
+
+            _fast_impl = fastcert.certify_configuration_fast
+        except ImportError:
+            _fast_impl = False
+    return _fast_impl or None
+
+
 def certify_configuration(
     model: Model,
     data: Data,
@@ -337,6 +355,32 @@ def certify_configuration(
     method: str = "gauss",
 ) -> Verdict:
     """Certify configuration ``taut`` over ``[seg.start + s_lo, seg.start + s_hi]``.
+
+    6-cable configurations go to the compiled kernel (:mod:`cdpr_monitor.fastcert`,
+    same mathematics, same outward rounding) when numba is available, unless the
+    environment variable ``CDPR_MONITOR_BACKEND=numpy`` selects the reference
+    implementation :func:`certify_configuration_reference` for everything.
+    """
+    seg.check(model.n_cables)
+    if len(taut) == 6 and _BACKEND != "numpy":
+        fast = _fast()
+        if fast is not None:
+            return fast(model, data, taut, seg, s_lo, s_hi, guess, inflation, method)  # type: ignore[no-any-return]
+    return certify_configuration_reference(model, data, taut, seg, s_lo, s_hi, guess, inflation, method)
+
+
+def certify_configuration_reference(
+    model: Model,
+    data: Data,
+    taut: tuple[int, ...],
+    seg: WinchSegment,
+    s_lo: float,
+    s_hi: float,
+    guess: np.ndarray,
+    inflation: float = 2.0,
+    method: str = "gauss",
+) -> Verdict:
+    """Reference (numpy) certification of ``taut`` over ``[seg.start + s_lo, seg.start + s_hi]``.
 
     ``guess`` is an approximate solution (12 unknowns, or 12 + n for n < 6).
     Never raises for mathematical reasons: failures give UNCERTAIN with a reason.
