@@ -1154,14 +1154,15 @@ def _krawczyk_linear(alo, ahi, blo, bhi, y, xlo, xhi):  # type: ignore[no-untype
 
 @njit(cache=True)
 def _sign_flags(lo, hi, cables, flags):  # type: ignore[no-untyped-def]
-    """_sign_status: returns the status, sets flags[cable] = 1 (violated) / 2 (straddling)."""
+    """certify._sign_status: returns the status, sets flags[cable] = 1 (violated) /
+    2 (straddling).  A NaN bound counts as straddling (never as a proof of a sign)."""
     neg = False
     strad = False
     for r in range(cables.size):
-        if hi[r] < 0.0:
+        if hi[r] < 0.0 and lo[r] == lo[r]:
             neg = True
             flags[cables[r]] = 1
-        elif lo[r] <= 0.0:
+        elif not lo[r] > 0.0 or hi[r] != hi[r]:
             strad = True
             flags[cables[r]] = 2
     if neg:
@@ -1303,7 +1304,7 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method):  # type: i
             k = slk[r]
             gl[r] = _down(rlo[k] - dsh[r])
             gh[r] = _up(rhi[k] - dsl[r])
-            if gl[r] <= 0.0:
+            if not gl[r] > 0.0:
                 any_low = True
         if any_low:
             ml = np.empty(ns)
