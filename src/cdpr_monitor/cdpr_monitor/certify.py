@@ -353,15 +353,20 @@ def certify_configuration(
     guess: np.ndarray,
     inflation: float = 2.0,
     method: str = "gauss",
+    validate: bool = True,
 ) -> Verdict:
     """Certify configuration ``taut`` over ``[seg.start + s_lo, seg.start + s_hi]``.
+
+    ``validate=False`` skips :meth:`WinchSegment.check` for callers (the tracker)
+    that checked the segment once already.
 
     6-cable configurations go to the compiled kernel (:mod:`cdpr_monitor.fastcert`,
     same mathematics, same outward rounding) when numba is available, unless the
     environment variable ``CDPR_MONITOR_BACKEND=numpy`` selects the reference
     implementation :func:`certify_configuration_reference` for everything.
     """
-    seg.check(model.n_cables)
+    if validate:
+        seg.check(model.n_cables)
     if len(taut) == 6 and _BACKEND != "numpy":
         fast = _fast()
         if fast is not None:

@@ -146,6 +146,7 @@ class Tracker:
     segments: int = 0
     last_sequence: int | None = None
     _continuous: bool = True  # C certified without a hole since the last change
+    _step: float = 0.0  # last certified step length (s), carried over segments
     _stretch_end: float = 0.0
 
     # -- public API ---------------------------------------------------------------
@@ -195,14 +196,14 @@ class Tracker:
     ) -> Verdict:
         return certify_configuration(
             self.model, self.data, taut, seg, s_lo, s_hi, guess,
-            self.settings.inflation, self.settings.method,
+            self.settings.inflation, self.settings.method, validate=False,
         )
 
     def _advance(self, seg: WinchSegment) -> SegmentReport:
         eps = self.settings.epsilon
         dur = seg.duration
         s = 0.0
-        h = dur
+        h = self._step if self._step > 0.0 else dur
         events: list[ConfigurationChange] = []
         status = Status.FEASIBLE
         reasons: list[str] = []
@@ -217,6 +218,7 @@ class Tracker:
                 assert v.z is not None
                 self.guess = v.z
                 merged = _merge(merged, v)
+                self._step = end - s
                 s = end
                 h = _growth(v) * h
                 continue
