@@ -31,9 +31,11 @@ def record(n_segments: int, fast: bool) -> tuple[list, list, float]:
     impl = fastcert.certify_configuration_fast if fast else reference
     calls: list = []
 
-    def rec(model, data, taut, seg, s_lo, s_hi, guess, inflation=2.0, method="gauss"):  # type: ignore[no-untyped-def]
+    def rec(model, data, taut, seg, s_lo, s_hi, guess, inflation=2.0, method="gauss", validate=True):  # type: ignore[no-untyped-def]
         if len(taut) == 6:
             calls.append((seg, taut, s_lo, s_hi, np.array(guess, dtype=np.float64), inflation, method))
+        if validate:
+            seg.check(model.n_cables)
         return impl(model, data, taut, seg, s_lo, s_hi, guess, inflation, method)
 
     orig = tracker.certify_configuration
@@ -51,7 +53,7 @@ def record(n_segments: int, fast: bool) -> tuple[list, list, float]:
     return segs, calls, cpu
 
 
-def replay(fn, model, calls, repeat: int) -> tuple[float, list]:  # type: ignore[no-untyped-def]
+def replay(fn, model, calls, repeat: int, **kw) -> tuple[float, list]:  # type: ignore[no-untyped-def]
     best = np.inf
     out: list = []
     for _ in range(repeat):
@@ -59,7 +61,7 @@ def replay(fn, model, calls, repeat: int) -> tuple[float, list]:  # type: ignore
         out = []
         t0 = time.process_time()
         for seg, taut, s_lo, s_hi, guess, inflation, method in calls:
-            out.append(fn(model, data, taut, seg, s_lo, s_hi, guess, inflation, method))
+            out.append(fn(model, data, taut, seg, s_lo, s_hi, guess, inflation, method, **kw))
         best = min(best, time.process_time() - t0)
     return best / len(calls) * 1e6, out
 
@@ -80,12 +82,18 @@ def main() -> None:
     print(f"{len(segs)} segments, {len(calls)} six-cable certify calls by the tracker "
           f"({len(calls) / len(segs):.1f} per segment)")
     us_ref, v_ref = replay(reference, model, calls, args.repeat)
-    us_fast, v_fast = replay(fastcert.certify_configuration_fast, model, calls, max(args.repeat, 5))
+    # as the tracker calls it (segment validated once per segment, not per call), and
+    # with the per-call WinchSegment.check that the reference always makes
+    us_fast, v_fast = replay(fastcert.certify_configuration_fast, model, calls, max(args.repeat, 5), validate=False)
+    us_fast_v, _ = replay(fastcert.certify_configuration_fast, model, calls, max(args.repeat, 5), validate=True)
     same = sum(a.status == b.status for a, b in zip(v_ref, v_fast))
     statuses = Counter(v.status.name for v in v_ref)
     print(f"statuses (reference): {dict(statuses)}; fast agrees on {same}/{len(calls)}")
     print(f"reference certify_configuration: {us_ref:9.1f} us per call")
-    print(f"fast      certify_configuration: {us_fast:9.1f} us per call   speed-up {us_ref / us_fast:5.1f}x")
+    print(f"fast      certify_configuration: {us_fast:9.1f} us per call   speed-up {us_ref / us_fast:5.1f}x "
+          "(validate=False, as the tracker calls it)")
+    print(f"fast      certify_configuration: {us_fast_v:9.1f} us per call   speed-up {us_ref / us_fast_v:5.1f}x "
+          "(validate=True: WinchSegment.check on every call, as the reference)")
     print(f"tracker CPU per 1 ms segment: reference {cpu_ref / len(segs) * 1e3:.2f} ms, "
           f"fast {cpu_fast / len(segs) * 1e3:.2f} ms ({len(calls_fast)} calls)")
 

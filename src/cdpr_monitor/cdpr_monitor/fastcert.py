@@ -1437,18 +1437,29 @@ def certify_configuration_fast(
     guess: np.ndarray,
     inflation: float = 2.0,
     method: str = "gauss",
+    validate: bool = True,
 ) -> Verdict:
     """Drop-in for :func:`cdpr_monitor.certify.certify_configuration`: compiled for
-    6-cable configurations, the numpy reference for other sizes."""
+    6-cable configurations, the numpy reference for other sizes.
+
+    ``validate=False`` skips :meth:`WinchSegment.check` (for callers that checked
+    the segment already); the checks that keep the compiled code inside its arrays
+    (number of cables, guess length, cable indices) are always made."""
     if len(taut) != 6:
         return _reference(model, data, taut, seg, s_lo, s_hi, guess, inflation, method)
     if method not in _METHODS:
         raise ValueError(f"unknown method {method!r}")
     m = model.n_cables
-    if seg.length.shape != (m,):
+    if validate and hasattr(seg, "check"):
+        seg.check(m)
+    if seg.length.shape != (m,) or seg.velocity.shape != (m,) or seg.commanded.shape != (m,):
         raise ValueError(f"segment has {seg.length.shape[0]} cables, the model {m}")
     if not 0.0 <= s_lo <= s_hi <= seg.duration:
         raise ValueError(f"time offsets [{s_lo}, {s_hi}] outside [0, {seg.duration}]")
+    if not (0 <= min(taut) and max(taut) < m and len(set(taut)) == 6):
+        raise ValueError(f"configuration {taut}: cables must be 6 distinct indices in [0, {m})")
+    if len(guess) < 12:
+        raise ValueError(f"guess has {len(guess)} values, need 12")
     data.certifications += 1
     t = _TAUT_ARRAYS.get(taut)
     if t is None:
