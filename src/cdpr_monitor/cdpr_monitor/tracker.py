@@ -209,6 +209,8 @@ class Tracker:
         reasons: list[str] = []
         merged: Verdict | None = None
         subdivisions = 0
+        stretch_start: float | None = None  # start of an uncertain stretch not yet resolved
+        pending: list[str] = []  # its description
         assert self.taut is not None
         while s < dur:
             end = min(dur, s + h)
@@ -228,12 +230,20 @@ class Tracker:
                 h = 0.5 * (end - s)
                 continue
             # [s, end] is shorter than epsilon and not certified: locate the change
-            outcome = self._locate(seg, s, end)
+            outcome = self._locate(seg, s, end, stretch_start)
+            if outcome is None:  # [s, end] certified in pieces
+                merged = None
+                s = end
+                continue
             if isinstance(outcome, ConfigurationChange):
                 events.append(outcome)
-                if not outcome.certified:
+                if outcome.certified:
+                    pending.clear()  # the uncertain stretch lies inside the certified bracket
+                else:
                     status = max(status, Status.UNCERTAIN)
-                    reasons.append(outcome.reason)
+                    reasons += pending + [outcome.reason]
+                    pending.clear()
+                stretch_start = None
                 if not outcome.after:
                     simultaneous = outcome.cause == Cause.UNKNOWN or "several" in outcome.reason
                     st = Status.OVERCONSTRAINED if simultaneous else Status.FAILED
@@ -242,13 +252,20 @@ class Tracker:
                 s = self._stretch_end
                 h = dur - s
             else:
-                # tangential contact or rounding limit: C still holds at `end`, but
-                # [s, end] is not certified.  Report the stretch, go on.
-                status = max(status, Status.UNCERTAIN)
-                reasons.append(outcome)
+                # tangential contact or rounding limit: C still holds at the stretch
+                # end, but the stretch is not certified.  If a change follows in this
+                # segment, its bracket starts at the stretch (and stays certified);
+                # otherwise the stretch is reported UNCERTAIN.
+                if stretch_start is None:
+                    stretch_start = s
+                pending.append(outcome)
                 merged = None  # the verdict covers only certified time after the stretch
                 s = self._stretch_end
                 h = dur - s
+        if pending:
+            status = max(status, Status.UNCERTAIN)
+            reasons += pending
+            self._continuous = False
         return SegmentReport(
             seg.sequence, seg.start, seg.end, status, self.taut, merged, tuple(events),
             subdivisions, "; ".join(reasons),
@@ -264,7 +281,20 @@ class Tracker:
             f"at t = {seg.start + s:.12g} s: {reason}",
         )
 
-    def _locate(self, seg: WinchSegment, a: float, b: float) -> ConfigurationChange | str:
+    def _certify_pieces(self, seg: WinchSegment, a: float, b: float, depth: int) -> bool:
+        """Certify the current configuration on [a, b] by bisection down to ``depth``."""
+        assert self.taut is not None
+        v = self._certify(self.taut, seg, a, b, self.guess)
+        if v.status == Status.FEASIBLE:
+            return True
+        m = 0.5 * (a + b)
+        if depth == 0 or not a < m < b:
+            return False
+        return self._certify_pieces(seg, a, m, depth - 1) and self._certify_pieces(seg, m, b, depth - 1)
+
+    def _locate(
+        self, seg: WinchSegment, a: float, b: float, since: float | None = None
+    ) -> ConfigurationChange | str | None:
         """C holds on [.., a] (certified) but is not certified on [a, b], b - a <= eps.
 
         The end of the bracket moves forward (steps eps, 2 eps, 4 eps, ...) while C
@@ -276,7 +306,8 @@ class Tracker:
         taut = self.taut
         eps = self.settings.epsilon
         step = eps
-        t_lo = _down(seg.start + a)
+        lower = a if since is None else since  # C certified on [.., lower]
+        t_lo = _down(seg.start + lower)
         p = self._certify(taut, seg, b, b, self.guess)
         while p.status == Status.UNCERTAIN and b < seg.duration and step < 1e-4:
             b = min(seg.duration, b + step)
@@ -284,14 +315,16 @@ class Tracker:
             p = self._certify(taut, seg, b, b, self.guess)
         t_hi = _up(seg.start + b)
         self._stretch_end = b
+        if p.status == Status.FEASIBLE and self._certify_pieces(seg, a, b, 12):
+            # near a crossing just after b the margin's enclosure over [a, b] can
+            # straddle 0 while both ends are certified: shorter pieces certify it
+            return None
         if p.status == Status.FEASIBLE:
-            self._continuous = False
             return (
                 f"[{t_lo:.12g}, {t_hi:.12g}] s: configuration {configuration_label(taut)} not "
                 "certified (tangential contact or rounding limit), feasible at both ends"
             )
         if p.status != Status.UNFEASIBLE:
-            self._continuous = False
             return (
                 f"[{t_lo:.12g}, {t_hi:.12g}] s: configuration {configuration_label(taut)} "
                 f"uncertain ({p.reason})"
@@ -301,7 +334,7 @@ class Tracker:
         if certified_before and len(p.violated) == 1:
             # every other cable must keep its certified sign over the whole bracket,
             # or the cable named as the cause might not be the first to change
-            w = self._certify(taut, seg, a, b, self.guess)
+            w = self._certify(taut, seg, lower, b, self.guess)
             undecided = set(w.violated) | set(w.straddling)
             if w.box is None or not undecided <= set(p.violated):
                 certified_before = False
