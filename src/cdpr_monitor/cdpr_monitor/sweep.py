@@ -1,0 +1,699 @@
+"""Soundness sweep: random smooth trajectories, every FEASIBLE certificate checked by floats.
+
+For each of N random runs (robot, smooth trajectory, controller gains, initial slack):
+
+1. a :class:`FourierTrajectory` (a few random sine terms in position and in a rotation vector,
+   inside a safe box around the robot's home pose) is followed by the library's
+   :class:`~cdpr_monitor.controller.WinchController` with random gains;
+2. the initial lengths are the inverse-kinematics lengths of the trajectory's first pose, plus
+   extra slack on ``m - 6`` cables (8-cable robot: 2) or, optionally, on one cable of a 6-cable
+   robot; the initial configuration is found by the float :class:`Reference` solver (energy
+   minimisation), **not** by the certifier;
+3. the library's :class:`~cdpr_monitor.tracker.Tracker` certifies every segment; for every
+   FEASIBLE segment verdict, at a few times ``s`` of its certified sub-interval
+   ``[s_lo, s_hi]`` (both ends and random interior points), the float reference (which shares
+   no code with ``certify.py`` / ``kinematics.py`` / ``statics.py``: its own pose
+   parametrisation, position ``p`` + rotation matrix ``R``) must find
+
+   * the same taut set (quasi-static energy minimum under the unilateral constraints
+     ``|A_i B_i| <= rho_i``, taut = active constraints with positive multiplier), and
+   * the verdict's configuration solved by Newton (pose + tensions) with its reference
+     attachment points inside ``verdict.box``, its tensions inside ``verdict.tensions`` and
+     its slack margins inside ``verdict.margins``, each within the float solver's tolerance.
+
+A sample where the float solver disagrees while the verdict's configuration is within the float
+solver's resolution of a tangency (smallest slack margin < ``margin_tangency`` m or smallest
+tension < ``tension_tangency`` N) is counted and listed as *undecidable by the float solver*,
+not as a disagreement; a sample where the float solver fails to converge is counted as a
+*solver failure*.  Everything else that does not agree is a **disagreement**.
+
+Run ``python -m cdpr_monitor.sweep --help`` (``scripts/sweep.sh`` runs the full sweep).
+Frames: world z up (REP 103); platform points in the platform frame.  Units: m, kg, s, N, rad.
+The reference solver is injectable (``run_sweep(..., reference=...)``): the test suite also
+runs the sweep with the independent oracle of ``test/oracles/quasi_static.py``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from itertools import combinations
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from scipy.optimize import minimize, nnls, root
+from scipy.spatial.transform import Rotation
+
+from . import params
+from .certify import Status, Verdict
+from .controller import WinchController
+from .kinematics import inverse_kinematics, unknowns_from_pose
+from .model import Model
+from .tracker import TrackerSettings, initial_tracker
+from .winch import WinchSegment
+
+__all__ = [
+    "GAIN_RANGE",
+    "INNER_PERIODS",
+    "INNER_PER_OUTER",
+    "TIME_CONSTANT_RANGE",
+    "FourierTrajectory",
+    "Reference",
+    "RunSpec",
+    "Sample",
+    "SweepResult",
+    "main",
+    "random_spec",
+    "run_one",
+    "run_sweep",
+]
+
+# Documented ranges of the random controller settings (the shipped controller.yaml:
+# K = 35 1/s, t_a = 5 ms, dt_i = 1 ms, dt_h = 10 ms lies inside them).
+GAIN_RANGE = (20.0, 50.0)
+"""Outer-loop gain K, 1/s (uniform)."""
+TIME_CONSTANT_RANGE = (0.002, 0.010)
+"""Actuator time constant t_a, s (uniform)."""
+INNER_PERIODS = (0.0005, 0.001, 0.002)
+"""Inner-loop period dt_i, s (one of)."""
+INNER_PER_OUTER = (5, 10, 20)
+"""dt_h / dt_i (one of); dt_h = 2.5 .. 40 ms."""
+
+ArrayF = np.ndarray
+
+
+# --------------------------------------------------------------------------- trajectories
+
+
+@dataclass(frozen=True)
+class FourierTrajectory:
+    """Smooth random path: a few sine terms in position and in a world rotation vector.
+
+    ``position(t) = start + sum_k a_k * (sin(2 pi f_k t + phi_k) - sin(phi_k))`` (m, world
+    frame; ``a_k`` (3,) per term, phases per axis) and ``rotation(t) = exp([w(t)]x)`` with
+    ``w(t) = sum_k c_k * (sin(2 pi f_k t + psi_k) - sin(psi_k))`` (rad, world frame), so the
+    pose at t = 0 is ``(start, I)``.  Times outside ``[0, duration]`` are clamped.
+    """
+
+    start: ArrayF  # (3,) m
+    amplitudes: ArrayF  # (K, 3) m
+    frequencies: ArrayF  # (K,) Hz
+    phases: ArrayF  # (K, 3) rad
+    rot_amplitudes: ArrayF  # (K, 3) rad
+    rot_phases: ArrayF  # (K, 3) rad
+    duration: float  # s
+
+    def pose(self, t: float) -> tuple[ArrayF, ArrayF]:
+        """Desired (position (3,) m, rotation (3, 3) platform -> world) at time t (s)."""
+        tc = min(max(float(t), 0.0), self.duration)
+        arg = 2.0 * math.pi * self.frequencies[:, None] * tc
+        p = self.start + np.sum(self.amplitudes * (np.sin(arg + self.phases) - np.sin(self.phases)), axis=0)
+        w = np.sum(self.rot_amplitudes * (np.sin(arg + self.rot_phases) - np.sin(self.rot_phases)), axis=0)
+        return p, Rotation.from_rotvec(w).as_matrix()
+
+    @classmethod
+    def random(
+        cls,
+        rng: np.random.Generator,
+        centre: ArrayF,
+        half_box: ArrayF,
+        duration: float,
+        *,
+        terms: int = 3,
+        max_speed: float = 0.5,
+        max_angle: float = 0.08,
+    ) -> FourierTrajectory:
+        """Random path staying inside ``centre +- half_box`` (m, per axis) with speed at most
+        about ``max_speed`` (m/s) and rotation angle at most ``max_angle`` (rad)."""
+        half_box = np.asarray(half_box, dtype=float)
+        start = np.asarray(centre, dtype=float) + rng.uniform(-0.5, 0.5, 3) * half_box
+        freqs = rng.uniform(0.5, 3.0, terms)
+        # each term moves at most 2 |a| and at speed 2 pi f |a|: share the budgets
+        amp = rng.uniform(-1.0, 1.0, (terms, 3))
+        amp *= np.minimum(0.25 * half_box / (2 * np.abs(amp).sum(axis=0) + 1e-12), 1.0)[None, :]
+        speed = np.sqrt(((2 * math.pi * freqs[:, None] * np.abs(amp)).sum(axis=0) ** 2).sum())
+        if speed > max_speed:
+            amp *= max_speed / speed
+        rot = rng.uniform(-1.0, 1.0, (terms, 3))
+        rot *= max_angle / (2.0 * math.sqrt(3.0) * np.abs(rot).sum(axis=0).max())
+        return cls(start, amp, freqs, rng.uniform(0, 2 * math.pi, (terms, 3)), rot,
+                   rng.uniform(0, 2 * math.pi, (terms, 3)), float(duration))
+
+
+# --------------------------------------------------------------------------- float reference
+
+
+def robot_dict(robot: params.RobotParams) -> dict[str, Any]:
+    """The raw geometry of a robot file as the float solvers use it: ``A`` (m, 3) exit
+    points (world, m), ``b`` (m, 3) attachment points (platform, m), ``com`` (3,) (platform, m),
+    ``mass`` (kg), ``gravity`` (3,) (m/s^2), ``m``, ``reference`` (4 zero-based cables)."""
+    return {
+        "A": np.array(robot.exit_points, dtype=float),
+        "b": np.array(robot.attachment_points, dtype=float),
+        "com": np.array(robot.centre_of_mass, dtype=float),
+        "mass": float(robot.platform_mass),
+        "gravity": np.array(robot.gravity, dtype=float),
+        "m": robot.n_cables,
+        "reference": tuple(robot.reference_indices),
+    }
+
+
+def _rot(w: ArrayF) -> ArrayF:
+    return Rotation.from_rotvec(np.asarray(w, dtype=float)).as_matrix()
+
+
+def _skew(a: ArrayF) -> ArrayF:
+    return np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+
+
+def _left_jacobian(w: ArrayF) -> ArrayF:
+    """SO(3) left Jacobian: ``exp([w + dw]x) = exp([J(w) dw]x) exp([w]x) + O(dw^2)``."""
+    t = float(np.linalg.norm(w))
+    K = _skew(w)
+    if t < 1e-6:
+        return np.eye(3) + 0.5 * K + K @ K / 6.0
+    out: ArrayF = np.eye(3) + (1.0 - math.cos(t)) / t**2 * K + (t - math.sin(t)) / t**3 * (K @ K)
+    return out
+
+
+@dataclass(frozen=True)
+class Solution:
+    """A float quasi-static solution of one configuration: pose, tensions (m,) N (0 for slack
+    cables), margins ``rho_i - |A_i B_i|`` (m,) m, and the residual of the square system."""
+
+    taut: tuple[int, ...]
+    p: ArrayF
+    R: ArrayF
+    tensions: ArrayF
+    margins: ArrayF
+    residual: float
+
+    def reference_points(self, robot: Mapping[str, Any]) -> ArrayF:
+        """World coordinates of the 4 reference attachment points, stacked (12,) m: the
+        certifier's unknowns."""
+        ref = list(robot["reference"])
+        return (self.p + robot["b"][ref] @ self.R.T).reshape(12)
+
+    def min_slack_margin(self) -> float:
+        others = [i for i in range(len(self.margins)) if i not in self.taut]
+        return float(min(self.margins[others])) if others else math.inf
+
+    def min_tension(self) -> float:
+        return float(min(self.tensions[list(self.taut)])) if self.taut else math.inf
+
+
+@dataclass
+class Reference:
+    """Float (numpy/scipy) quasi-static solver, independent of the interval code.
+
+    * :meth:`equilibrium`: local minimum of the potential energy ``-M g . C`` over the pose
+      (p, R = exp([w]x) R0) under ``|A_i B_i| <= rho_i`` for all cables (SLSQP), started from
+      a guess; taut set = constraints active within ``active_tol`` (m) whose NNLS tension on
+      the active set exceeds ``tension_tol`` (N).
+    * :meth:`solve`: Newton-like root finding (scipy ``root``, ``hybr``) of the square system
+      of a configuration of n <= 6 cables: n length equations and 6 equilibrium equations in
+      (p, w, tau), residuals scaled to m and to fractions of the weight.
+    """
+
+    robot: Mapping[str, Any]
+    active_tol: float = 1e-7
+    tension_tol: float = 1e-6
+    residual_tol: float = 1e-9
+
+    # -- helpers
+    def _points(self, p: ArrayF, R: ArrayF) -> ArrayF:
+        out: ArrayF = p + self.robot["b"] @ R.T
+        return out
+
+    def margins(self, rho: ArrayF, p: ArrayF, R: ArrayF) -> ArrayF:
+        """``rho_i - |A_i B_i|`` (m,) m."""
+        out: ArrayF = np.asarray(rho, dtype=float) - np.linalg.norm(self.robot["A"] - self._points(p, R), axis=1)
+        return out
+
+    def wrench_matrix(self, p: ArrayF, R: ArrayF, cables: Sequence[int]) -> tuple[ArrayF, ArrayF]:
+        """Unit wrenches (6, n) ``[u_i; (B_i - C) x u_i]`` (moments about the centre of mass C)
+        and the weight wrench (6,) ``[M g; 0]`` (N, N m)."""
+        B = self._points(p, R)
+        C = p + R @ self.robot["com"]
+        cols = []
+        for i in cables:
+            d = self.robot["A"][i] - B[i]
+            u = d / np.linalg.norm(d)
+            cols.append(np.concatenate([u, np.cross(B[i] - C, u)]))
+        H = np.array(cols).T if cols else np.zeros((6, 0))
+        return H, np.concatenate([self.robot["mass"] * self.robot["gravity"], np.zeros(3)])
+
+    def _solution(self, taut: tuple[int, ...], rho: ArrayF, p: ArrayF, R: ArrayF, tau: ArrayF,
+                  residual: float) -> Solution:
+        t = np.zeros(self.robot["m"])
+        t[list(taut)] = tau
+        marg = self.margins(rho, p, R)
+        marg[list(taut)] = 0.0
+        return Solution(taut, p, R, t, marg, residual)
+
+    # -- the two solvers
+    def equilibrium(self, rho: ArrayF, p0: ArrayF, R0: ArrayF, active_tol: float | None = None) -> Solution:
+        """Energy minimum near (p0, R0) for lengths ``rho`` (m,) m; see the class doc."""
+        A, b, c = self.robot["A"], self.robot["b"], self.robot["com"]
+        gn = self.robot["gravity"] / np.linalg.norm(self.robot["gravity"])
+        rho = np.asarray(rho, dtype=float)
+
+        def unpack(x: ArrayF) -> tuple[ArrayF, ArrayF]:
+            return p0 + x[:3], _rot(x[3:]) @ R0
+
+        def fun(x: ArrayF) -> float:
+            p, R = unpack(x)
+            return float(-gn @ (p + R @ c))
+
+        def cons(x: ArrayF) -> ArrayF:
+            p, R = unpack(x)
+            d = p + b @ R.T - A
+            out: ArrayF = (rho**2 - np.einsum("ij,ij->i", d, d)) / (2 * rho)
+            return out
+
+        def cons_jac(x: ArrayF) -> ArrayF:
+            p, R = unpack(x)
+            r = b @ R.T
+            d = p + r - A
+            return np.hstack([-d / rho[:, None], -(np.cross(r, d) @ _left_jacobian(x[3:])) / rho[:, None]])
+
+        def jac(x: ArrayF) -> ArrayF:
+            p, R = unpack(x)
+            return np.concatenate([-gn, -_left_jacobian(x[3:]).T @ np.cross(R @ c, gn)])
+
+        res = minimize(fun, np.zeros(6), jac=jac, method="SLSQP",
+                       constraints=[{"type": "ineq", "fun": cons, "jac": cons_jac}],
+                       options={"ftol": 1e-16, "maxiter": 500})
+        p, R = unpack(res.x)
+        tol = self.active_tol if active_tol is None else active_tol
+        marg = self.margins(rho, p, R)
+        active = [i for i in range(len(rho)) if abs(marg[i]) < tol]
+        if active:
+            H, W = self.wrench_matrix(p, R, active)
+            tau, resid = nnls(H, -W)
+        else:
+            tau, resid = np.zeros(0), float(np.linalg.norm(self.wrench_matrix(p, R, [])[1]))
+        taut = tuple(i for i, t in zip(active, tau) if t > self.tension_tol)
+        t = np.array([t for t in tau if t > self.tension_tol])
+        return self._solution(taut, rho, p, R, t, float(resid) / (self.robot["mass"] * 9.81))
+
+    def solve(self, taut: tuple[int, ...], rho: ArrayF, p0: ArrayF, R0: ArrayF) -> Solution | None:
+        """The square system of configuration ``taut`` (n <= 6 cables) from (p0, R0); None if
+        it does not converge to a residual below ``residual_tol``."""
+        idx = list(taut)
+        n = len(idx)
+        if not 1 <= n <= 6:
+            return None
+        rho = np.asarray(rho, dtype=float)
+        weight = self.robot["mass"] * float(np.linalg.norm(self.robot["gravity"]))
+        A, b, c = self.robot["A"][idx], self.robot["b"][idx], self.robot["com"]
+        mg = self.robot["mass"] * self.robot["gravity"]
+
+        def unpack(x: ArrayF) -> tuple[ArrayF, ArrayF, ArrayF]:
+            return p0 + x[:3], _rot(x[3:6]) @ R0, x[6:] * weight
+
+        def fun(x: ArrayF) -> ArrayF:
+            p, R, tau = unpack(x)
+            B = p + b @ R.T
+            d = A - B
+            dist = np.linalg.norm(d, axis=1)
+            u = d / dist[:, None]
+            f = tau @ u + mg
+            mom = np.cross(B - (p + R @ c), u).T @ tau
+            return np.concatenate([(dist**2 - rho[idx] ** 2) / (2 * rho[idx]), f / weight, mom / weight])
+
+        H, W = self.wrench_matrix(p0, R0, idx)
+        tau0 = np.linalg.lstsq(H, -W, rcond=None)[0]
+        x0 = np.concatenate([np.zeros(6), tau0 / weight])
+        try:
+            res = root(fun, x0, method="hybr", options={"xtol": 1e-15})
+        except (ValueError, np.linalg.LinAlgError):
+            return None
+        resid = float(np.max(np.abs(fun(res.x))))
+        if not np.all(np.isfinite(res.x)) or resid > self.residual_tol:
+            return None
+        p, R, tau = unpack(res.x)
+        return self._solution(tuple(idx), rho, p, R, tau, resid)
+
+    def feasible_six_subsets(self, rho: ArrayF, p0: ArrayF, R0: ArrayF, margin_tol: float = 1e-9,
+                             max_dist: float = 0.3) -> list[tuple[int, ...]]:
+        """Every 6-subset whose square system converges within ``max_dist`` m of p0 with all
+        tensions > 0 and every other margin > ``margin_tol`` m (brute force)."""
+        out = []
+        for sub in combinations(range(self.robot["m"]), 6):
+            sol = self.solve(sub, rho, p0, R0)
+            if sol is None or np.linalg.norm(sol.p - p0) > max_dist:
+                continue
+            if sol.min_tension() > 0 and sol.min_slack_margin() > margin_tol:
+                out.append(sub)
+        return out
+
+
+ReferenceFactory = Callable[[Mapping[str, Any]], Any]
+"""Builds a reference solver for a robot dict (default: :class:`Reference`)."""
+
+
+# --------------------------------------------------------------------------- one run
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One random run: robot file, trajectory, controller settings, initial extra lengths."""
+
+    index: int
+    robot_file: Path
+    trajectory: FourierTrajectory
+    gain: float  # 1/s
+    time_constant: float  # s
+    inner_period: float  # s
+    inner_per_outer: int
+    extra_length: ArrayF  # (m,) m
+    duration: float  # s simulated
+
+    def describe(self) -> str:
+        slack = ", ".join(f"cable {i + 1} +{1e3 * v:.2f} mm" for i, v in enumerate(self.extra_length) if v)
+        p0 = self.trajectory.start
+        return (f"run {self.index}: {self.robot_file.name}, start ({p0[0]:.3f}, {p0[1]:.3f}, {p0[2]:.3f}) m, "
+                f"K {self.gain:.1f} 1/s, t_a {1e3 * self.time_constant:.2f} ms, dt_i {1e3 * self.inner_period:g} ms, "
+                f"dt_h {1e3 * self.inner_period * self.inner_per_outer:g} ms, slack [{slack or 'none'}], "
+                f"{self.duration:g} s")
+
+
+@dataclass(frozen=True)
+class _Controller:
+    """The attributes :class:`WinchController` reads from a controller file."""
+
+    gain: float
+    actuator_time_constant: float
+    inner_period: float
+    inner_per_outer: int
+
+
+def random_spec(index: int, rng: np.random.Generator, robot_file: Path, duration: float,
+                half_box: Sequence[float] = (0.6, 0.6, 0.3)) -> RunSpec:
+    """A random run on ``robot_file``: a trajectory inside ``home +- half_box`` (m), gains in
+    the documented ranges, and extra slack chosen so that the other 6 cables hold the platform
+    at the first pose with tensions >= 5 % of the weight / 6 (8+ cables: on ``m - 6`` cables;
+    6 cables: on none, or with probability 1/2 on one cable, 0.5-3 mm)."""
+    robot = params.load_robot(robot_file)
+    home = np.asarray(robot.home_position if robot.home_position is not None else (0.0, 0.0, 2.0))
+    ref = Reference(robot_dict(robot))
+    m = robot.n_cables
+    weight = robot.platform_mass * 9.81
+    for _ in range(200):
+        traj = FourierTrajectory.random(rng, home, np.asarray(half_box), duration)
+        p, R = traj.pose(0.0)
+        extra = np.zeros(m)
+        if m > 6:
+            subsets = list(combinations(range(m), 6))
+            ok = []
+            for sub in subsets:
+                H, W = ref.wrench_matrix(p, R, sub)
+                try:
+                    tau = np.linalg.solve(H, -W)
+                except np.linalg.LinAlgError:
+                    continue
+                if np.all(tau > 0.05 * weight / 6):
+                    ok.append(sub)
+            if not ok:
+                continue
+            sub = ok[int(rng.integers(len(ok)))]
+            slack = [i for i in range(m) if i not in sub]
+            extra[slack] = rng.uniform(0.0005, 0.02, len(slack))
+        else:
+            H, W = ref.wrench_matrix(p, R, range(m))
+            tau = np.linalg.solve(H, -W)
+            if not np.all(tau > 0.05 * weight / 6):
+                continue
+            if rng.random() < 0.5:
+                extra[int(rng.integers(m))] = rng.uniform(0.0005, 0.003)
+        return RunSpec(index, Path(robot_file), traj, float(rng.uniform(*GAIN_RANGE)),
+                       float(rng.uniform(*TIME_CONSTANT_RANGE)), float(rng.choice(INNER_PERIODS)),
+                       int(rng.choice(INNER_PER_OUTER)), extra, float(duration))
+    raise RuntimeError(f"{robot_file}: no start pose with 6 cables under tension found")
+
+
+@dataclass
+class Sample:
+    """One check of a FEASIBLE verdict at one time; ``outcome`` is 'agree', 'disagree',
+    'undecidable' (float solver within its tolerance of a tangency) or 'solver_failed'."""
+
+    run: int
+    sequence: int
+    t: float  # s, absolute simulated time
+    verdict_taut: tuple[int, ...]
+    reference_taut: tuple[int, ...] | None
+    outcome: str
+    detail: str
+
+
+@dataclass
+class SweepResult:
+    """Counts of a sweep (or of one run) and the samples that did not agree."""
+
+    runs: int = 0
+    segments: int = 0
+    checked_segments: int = 0
+    samples: int = 0
+    disagreements: list[Sample] = field(default_factory=list)
+    undecidable: list[Sample] = field(default_factory=list)
+    solver_failures: list[Sample] = field(default_factory=list)
+    status_counts: dict[str, int] = field(default_factory=dict)
+    events: int = 0
+    certified_events: int = 0
+    configurations: set[str] = field(default_factory=set)
+    initial_not_certified: int = 0
+    wall_tracker: float = 0.0  # s
+    wall_reference: float = 0.0  # s
+    lines: list[str] = field(default_factory=list)
+
+    def merge(self, other: SweepResult) -> None:
+        self.runs += other.runs
+        self.segments += other.segments
+        self.checked_segments += other.checked_segments
+        self.samples += other.samples
+        self.disagreements += other.disagreements
+        self.undecidable += other.undecidable
+        self.solver_failures += other.solver_failures
+        for k, v in other.status_counts.items():
+            self.status_counts[k] = self.status_counts.get(k, 0) + v
+        self.events += other.events
+        self.certified_events += other.certified_events
+        self.configurations |= other.configurations
+        self.initial_not_certified += other.initial_not_certified
+        self.wall_tracker += other.wall_tracker
+        self.wall_reference += other.wall_reference
+        self.lines += other.lines
+
+    def summary(self) -> str:
+        """The figures, one per line; the first line is
+        ``checked N segments (M samples), disagreements D``."""
+        out = [
+            f"checked {self.checked_segments} segments ({self.samples} samples), disagreements {len(self.disagreements)}",
+            f"undecidable by the float solver: {len(self.undecidable)} samples (within its tolerance of a tangency)",
+            f"float solver failures: {len(self.solver_failures)} samples",
+            f"runs {self.runs}, segments {self.segments}, statuses "
+            + ", ".join(f"{k} {v}" for k, v in sorted(self.status_counts.items())),
+            f"configuration changes {self.events} ({self.certified_events} certified); configurations seen: "
+            + " ".join(sorted(self.configurations)),
+            f"wall: tracker {self.wall_tracker:.1f} s, float reference {self.wall_reference:.1f} s",
+        ]
+        for title, items in (("DISAGREEMENT", self.disagreements), ("undecidable", self.undecidable),
+                             ("solver failed", self.solver_failures)):
+            for s in items[:50]:
+                out.append(f"  {title}: run {s.run} segment {s.sequence} t = {s.t:.12f} s: certified "
+                           f"{params.configuration_label(s.verdict_taut)}, float "
+                           f"{params.configuration_label(s.reference_taut) if s.reference_taut is not None else '?'}"
+                           f": {s.detail}")
+            if len(items) > 50:
+                out.append(f"  ... {len(items) - 50} more {title} samples")
+        return "\n".join(out)
+
+
+@dataclass(frozen=True)
+class Tolerances:
+    """Tolerances of the float comparison (m, N)."""
+
+    position: float = 1e-8  # m, box containment of the reference points
+    tension_rel: float = 1e-7  # relative, tension containment
+    tension_abs: float = 1e-6  # N
+    margin: float = 1e-9  # m, slack margin containment
+    margin_tangency: float = 1e-7  # m: a smaller slack margin is below the float solver's resolution
+    tension_tangency: float = 1e-2  # N: a smaller tension is below the float solver's resolution
+
+
+def _outside(lo: float, hi: float, x: float, tol: float) -> bool:
+    return not (lo - tol <= x <= hi + tol)
+
+
+def check_verdict(ref: Any, robot: Mapping[str, Any], v: Verdict, rho: ArrayF, p0: ArrayF, R0: ArrayF,
+                  tol: Tolerances) -> tuple[str, str, tuple[int, ...] | None, Solution | None]:
+    """Compare one FEASIBLE verdict at one time (lengths ``rho`` (m,) m) with the float reference
+    warm-started at (p0, R0).  Returns ``(outcome, detail, reference taut set, solution of the
+    verdict's configuration)``."""
+    sol = ref.solve(v.taut, rho, p0, R0)
+    start_p, start_R = (sol.p, sol.R) if sol is not None else (p0, R0)
+    active_tol = tol.margin_tangency
+    if sol is not None and sol.min_slack_margin() > 0:
+        active_tol = min(active_tol, 0.1 * sol.min_slack_margin())
+    eq = ref.equilibrium(rho, start_p, start_R, active_tol=active_tol)
+    eq_taut = tuple(sorted(eq.taut))
+    near = sol is not None and (sol.min_slack_margin() < tol.margin_tangency or sol.min_tension() < tol.tension_tangency)
+    problems: list[str] = []
+    if sol is None:
+        if eq_taut == v.taut:
+            return "solver_failed", "energy minimum agrees, the configuration's square system did not converge", \
+                eq_taut, None
+        return "solver_failed", "the configuration's square system did not converge", eq_taut, None
+    if sol.min_tension() <= 0:
+        problems.append(f"float tension {sol.min_tension():.6g} N <= 0")
+    if sol.min_slack_margin() <= 0:
+        problems.append(f"float slack margin {sol.min_slack_margin():.6g} m <= 0")
+    if eq_taut != v.taut:
+        problems.append(f"energy minimum has taut set {params.configuration_label(eq_taut)}")
+    assert v.box is not None and v.tensions is not None and v.margins is not None
+    x = sol.reference_points(robot)
+    for i in range(12):
+        if _outside(float(v.box.lo[i]), float(v.box.hi[i]), float(x[i]), tol.position):
+            problems.append(f"reference coordinate {i} = {x[i]!r} m outside [{v.box.lo[i]!r}, {v.box.hi[i]!r}]")
+    for c in range(len(rho)):
+        if c in v.taut:
+            t = float(sol.tensions[c])
+            if _outside(float(v.tensions.lo[c]), float(v.tensions.hi[c]), t, tol.tension_abs + tol.tension_rel * abs(t)):
+                problems.append(f"tension of cable {c + 1} = {t!r} N outside "
+                                f"[{v.tensions.lo[c]!r}, {v.tensions.hi[c]!r}]")
+        else:
+            g = float(sol.margins[c])
+            if _outside(float(v.margins.lo[c]), float(v.margins.hi[c]), g, tol.margin):
+                problems.append(f"margin of cable {c + 1} = {g!r} m outside [{v.margins.lo[c]!r}, {v.margins.hi[c]!r}]")
+    if not problems:
+        return "agree", "", eq_taut, sol
+    detail = "; ".join(problems) + (f" (smallest float slack margin {sol.min_slack_margin():.3g} m, "
+                                    f"smallest tension {sol.min_tension():.3g} N)")
+    return ("undecidable" if near else "disagree"), detail, eq_taut, sol
+
+
+def run_one(spec: RunSpec, *, samples_per_segment: int = 3, tolerances: Tolerances | None = None,
+            reference: ReferenceFactory | None = None, tracker_file: Path | None = None,
+            seed: int = 0, enumerate_every: int = 0) -> SweepResult:
+    """Simulate, certify and check one run (see the module doc).  ``samples_per_segment``:
+    times per FEASIBLE verdict (its two ends, then random interior points); ``enumerate_every``
+    > 0 also checks every n-th sample by 6-subset enumeration (6-cable verdicts)."""
+    tol = tolerances or Tolerances()
+    robot_params = params.load_robot(spec.robot_file)
+    robot = robot_dict(robot_params)
+    ref = (reference or Reference)(robot)
+    model = Model.from_params(robot_params)
+    tracker_params = params.load_tracker(tracker_file or params.default_params_dir() / "tracker.yaml")
+    settings = TrackerSettings.from_params(tracker_params)
+    rng = np.random.default_rng(seed)
+    res = SweepResult(runs=1)
+    p, R = spec.trajectory.pose(0.0)
+    rho0 = inverse_kinematics(model, p, R) + spec.extra_length
+    eq0 = ref.equilibrium(rho0, p, R)
+    taut0 = tuple(sorted(eq0.taut))
+    label0 = params.configuration_label(taut0)
+    res.lines.append(spec.describe() + f"; initial configuration (float solver) {label0}")
+    ctl = WinchController(model, _Controller(spec.gain, spec.time_constant, spec.inner_period, spec.inner_per_outer),
+                          spec.trajectory, rho0, np.zeros(model.n_cables))  # type: ignore[arg-type]
+    tracker = initial_tracker(model, settings, taut0, unknowns_from_pose(model, eq0.p, eq0.R))
+    walk_p, walk_R = eq0.p, eq0.R
+    n_seg = int(round(spec.duration / spec.inner_period))
+    for k in range(n_seg):
+        seg: WinchSegment = ctl.next_segment()
+        t0 = time.perf_counter()
+        rep = tracker.process(seg)
+        res.wall_tracker += time.perf_counter() - t0
+        res.segments += 1
+        name = Status(rep.status).name
+        res.status_counts[name] = res.status_counts.get(name, 0) + 1
+        res.events += len(rep.events)
+        res.certified_events += sum(1 for e in rep.events if e.certified)
+        if k == 0 and rep.status != Status.FEASIBLE and not rep.events:
+            res.initial_not_certified += 1
+        if rep.taut is not None:
+            res.configurations.add(params.configuration_label(rep.taut))
+        v = rep.verdict
+        if rep.status != Status.FEASIBLE or v is None or v.status != Status.FEASIBLE:
+            continue
+        res.checked_segments += 1
+        inner = sorted(float(s) for s in rng.uniform(v.s_lo, v.s_hi, max(0, samples_per_segment - 2)))
+        times = ([v.s_lo, v.s_hi] if samples_per_segment >= 2 else [v.s_hi]) + inner
+        t1 = time.perf_counter()
+        for s in sorted(set(times)):
+            rho = seg.length_at(s)
+            outcome, detail, eq_taut, sol = check_verdict(ref, robot, v, rho, walk_p, walk_R, tol)
+            if sol is not None and outcome in ("agree", "undecidable"):
+                walk_p, walk_R = sol.p, sol.R
+            if enumerate_every and outcome == "agree" and len(v.taut) == 6 and res.samples % enumerate_every == 0:
+                subsets = ref.feasible_six_subsets(rho, walk_p + 1e-3, walk_R)
+                if v.taut not in subsets:
+                    near = sol is not None and (sol.min_slack_margin() < tol.margin_tangency
+                                                or sol.min_tension() < tol.tension_tangency)
+                    outcome = "undecidable" if near else "disagree"
+                    detail = "6-subset enumeration finds " + str([params.configuration_label(x) for x in subsets])
+            res.samples += 1
+            sample = Sample(spec.index, seg.sequence, seg.start + s, v.taut, eq_taut, outcome, detail)
+            {"disagree": res.disagreements, "undecidable": res.undecidable,
+             "solver_failed": res.solver_failures}.get(outcome, []).append(sample)
+        res.wall_reference += time.perf_counter() - t1
+    res.lines.append(
+        f"  run {spec.index}: {res.segments} segments, checked {res.checked_segments} ({res.samples} samples), "
+        f"disagreements {len(res.disagreements)}, undecidable {len(res.undecidable)}, "
+        f"solver failures {len(res.solver_failures)}, events {res.events}, final configuration "
+        f"{params.configuration_label(tracker.taut) if tracker.taut is not None else 'none'}, "
+        + ", ".join(f"{k} {v}" for k, v in sorted(res.status_counts.items()))
+        + f" (tracker {res.wall_tracker:.1f} s, reference {res.wall_reference:.1f} s)"
+    )
+    return res
+
+
+def run_sweep(robot_files: Sequence[Path], n_trajectories: int, duration: float, *, seed: int = 1,
+              samples_per_segment: int = 3, reference: ReferenceFactory | None = None,
+              tolerances: Tolerances | None = None, enumerate_every: int = 0,
+              progress: Callable[[str], None] | None = None) -> SweepResult:
+    """``n_trajectories`` random runs of ``duration`` s each, alternating over ``robot_files``."""
+    rng = np.random.default_rng(seed)
+    total = SweepResult()
+    for i in range(n_trajectories):
+        spec = random_spec(i, rng, Path(robot_files[i % len(robot_files)]), duration)
+        one = run_one(spec, samples_per_segment=samples_per_segment, tolerances=tolerances,
+                      reference=reference, seed=seed * 1000 + i, enumerate_every=enumerate_every)
+        total.merge(one)
+        if progress is not None:
+            for line in one.lines:
+                progress(line)
+    return total
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Command line: run the sweep, print the figures, exit 1 on any disagreement."""
+    parser = argparse.ArgumentParser(prog="python -m cdpr_monitor.sweep", description=__doc__.split("\n\n")[0])
+    parser.add_argument("--trajectories", type=int, default=20, help="number of random runs (default 20)")
+    parser.add_argument("--duration", type=float, default=0.2, help="simulated s per run (default 0.2)")
+    parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--samples", type=int, default=3, help="times checked per FEASIBLE verdict (default 3)")
+    parser.add_argument("--enumerate-every", type=int, default=10,
+                        help="also check every n-th sample by 6-subset enumeration (0 = never; default 10)")
+    parser.add_argument("--robots", default="cogiro.yaml,robot_6cable.yaml",
+                        help="comma-separated robot files (relative to the params folder or paths)")
+    a = parser.parse_args(argv)
+    files = []
+    for name in a.robots.split(","):
+        path = Path(name)
+        files.append(path if path.is_file() else params.default_params_dir() / name)
+    t0 = time.perf_counter()
+    res = run_sweep(files, a.trajectories, a.duration, seed=a.seed, samples_per_segment=a.samples,
+                    enumerate_every=a.enumerate_every, progress=lambda s: print(s, flush=True))
+    print(res.summary())
+    print(f"sweep took {time.perf_counter() - t0:.1f} s wall")
+    return 1 if res.disagreements else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
