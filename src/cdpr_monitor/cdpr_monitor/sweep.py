@@ -494,7 +494,8 @@ class SweepResult:
         """The figures, one per line; the first line is
         ``checked N segments (M samples), disagreements D``."""
         out = [
-            f"checked {self.checked_segments} segments ({self.samples} samples), disagreements {len(self.disagreements)}",
+            f"checked {self.checked_segments} segments ({self.samples} samples), "
+            f"disagreements {len(self.disagreements)}",
             f"undecidable by the float solver: {len(self.undecidable)} samples (within its tolerance of a tangency)",
             f"float solver failures: {len(self.solver_failures)} samples",
             f"runs {self.runs}, segments {self.segments}, statuses "
@@ -543,7 +544,8 @@ def check_verdict(ref: Any, robot: Mapping[str, Any], v: Verdict, rho: ArrayF, p
         active_tol = min(active_tol, 0.1 * sol.min_slack_margin())
     eq = ref.equilibrium(rho, start_p, start_R, active_tol=active_tol)
     eq_taut = tuple(sorted(eq.taut))
-    near = sol is not None and (sol.min_slack_margin() < tol.margin_tangency or sol.min_tension() < tol.tension_tangency)
+    near = sol is not None and (sol.min_slack_margin() < tol.margin_tangency
+                                or sol.min_tension() < tol.tension_tangency)
     problems: list[str] = []
     if sol is None:
         if eq_taut == v.taut:
@@ -564,7 +566,8 @@ def check_verdict(ref: Any, robot: Mapping[str, Any], v: Verdict, rho: ArrayF, p
     for c in range(len(rho)):
         if c in v.taut:
             t = float(sol.tensions[c])
-            if _outside(float(v.tensions.lo[c]), float(v.tensions.hi[c]), t, tol.tension_abs + tol.tension_rel * abs(t)):
+            t_tol = tol.tension_abs + tol.tension_rel * abs(t)
+            if _outside(float(v.tensions.lo[c]), float(v.tensions.hi[c]), t, t_tol):
                 problems.append(f"tension of cable {c + 1} = {t!r} N outside "
                                 f"[{v.tensions.lo[c]!r}, {v.tensions.hi[c]!r}]")
         else:
