@@ -17,7 +17,8 @@ in :mod:`cdpr_monitor.certify`:
    (argument halving, degree-18 Taylor polynomial in interval arithmetic, the
    Lagrange remainder, repeated squaring);
 2. float Newton on the 12 geometric equations (same stopping rules as
-   ``certify._newton``; a 12x12 LU with partial pivoting replaces LAPACK);
+   ``certify._newton``; a 12x12 LU with partial pivoting replaces LAPACK, and
+   Gauss-Jordan replaces ``np.linalg.inv`` for the preconditioners);
 3. the Krawczyk test with the same inflation retry and the one extra
    contraction step;
 4. the naive slack margins, and the refined margins (centered distances plus
@@ -30,21 +31,39 @@ in :mod:`cdpr_monitor.certify`:
 Rounding (identical rigour to :mod:`cdpr_monitor.interval`)
 ----------------------------------------------------------
 * every ``+ - * /`` and ``sqrt`` of an interval bound is followed by a move of one
-  ulp outward (:func:`_up` / :func:`_down`: an exact bit-level ``nextafter``,
-  checked against ``np.nextafter`` in the tests);
+  ulp outward (:func:`_upp` / :func:`_downp`: an exact bit-level ``nextafter``,
+  checked against ``np.nextafter`` in the tests).  After a single addition or
+  subtraction (:func:`_up` / :func:`_down`) a zero result is kept as it is: with
+  gradual underflow ``fl(a + b) = 0`` iff ``a + b = 0`` exactly.  Exact zeros
+  (the zero entries of the Jacobian, point intervals' radii, a zero gravity
+  component times the mass) thus stay exact, instead of becoming +-2**-1074
+  bounds whose subnormal arithmetic is ~100 times slower;
 * matrix products use the midpoint-radius form with Rump's ``gamma_k`` bound,
   the very formulas of :func:`cdpr_monitor.interval.matmul` (valid for any
-  summation order and with or without FMA);
+  summation order and with or without FMA), except that the underflow term
+  ``k * 2**-1074`` is replaced by the larger normal number ``2**-1022``;
 * sums of a few interval terms are accumulated term by term with outward
   rounding (rigorous; the reference uses a ``gamma_k`` bound instead);
+* the exponential's argument is halved until ``|r| <= 1/2`` by a loop (exact),
+  not by ``ceil(log2(...))``, so the Taylor remainder bound always applies;
+* a NaN bound never proves a sign (it counts as straddling 0);
 * numba compiles without ``fastmath``: no reassociation, no reciprocal
   approximations, no FMA contraction flags.  IEEE round-to-nearest is assumed,
   as in the numpy reference.
 
-The compiled code is cached (``cache=True``) in ``__pycache__`` beside this
-file, or, where that folder is not writable, in numba's per-user cache
-(``NUMBA_CACHE_DIR`` chooses another).  The first call of a fresh checkout
-compiles (about 10-20 s); later processes load the cache.
+Boxes, tensions and margins agree with the reference to within a few ulps
+(the tests require intersection and at most a factor 10 in width; in practice
+the widths are equal); ``z`` agrees to ~1e-12 (another LU).
+
+Cost (scripts/profile_certifier.py, CoGiRo paper case): ~40 us per call against
+~2.2 ms for the reference.  The compiled code is cached (``cache=True``) in
+``__pycache__`` beside this file (for the colcon symlink install that is
+``src/cdpr_monitor/cdpr_monitor/__pycache__``, git-ignored), or, where that
+folder is not writable, in numba's per-user cache (``NUMBA_CACHE_DIR`` chooses
+another).  The first call in a fresh checkout compiles (about 20 s of CPU);
+later processes load the cache in well under a second.  The segment pack is
+cached by identity of the last :class:`WinchSegment` (segments are immutable:
+do not modify their arrays in place).
 """
 
 from __future__ import annotations
@@ -247,11 +266,11 @@ def _mm(alo, ahi, apt, blo, bhi, bpt, olo, ohi):  # type: ignore[no-untyped-def]
     g1 = 1.0 + g + 4 * _U
     if apt:
         # point A: precompute mid / radius of B
-        mb = np.empty((k, p))
-        rb = np.empty((k, p))
+        kp = k * p
+        mr = np.empty(2 * kp)
         for q in range(k):
             for j in range(p):
-                mb[q, j], rb[q, j] = _mid_rad(blo[q, j], bhi[q, j])
+                mr[q * p + j], mr[kp + q * p + j] = _mid_rad(blo[q, j], bhi[q, j])
         for i in range(n):
             for j in range(p):
                 c = 0.0
@@ -260,10 +279,10 @@ def _mm(alo, ahi, apt, blo, bhi, bpt, olo, ohi):  # type: ignore[no-untyped-def]
                 for q in range(k):
                     a = alo[i, q]
                     aa = abs(a)
-                    b = mb[q, j]
+                    b = mr[q * p + j]
                     c += a * b
                     sab += aa * abs(b)
-                    srb += aa * rb[q, j]
+                    srb += aa * mr[kp + q * p + j]
                 olo[i, j], ohi[i, j] = _finish(c, sab, srb, 0.0, False, True, g0, g1)
         return
     if p == 1 and bpt:
@@ -281,11 +300,14 @@ def _mm(alo, ahi, apt, blo, bhi, bpt, olo, ohi):  # type: ignore[no-untyped-def]
                 sra += ar * ab
             olo[i, 0], ohi[i, 0] = _finish(c, sab, 0.0, sra, True, False, g0, g1)
         return
-    ma = np.empty((n, k))
-    ra = np.empty((n, k))
+    # interval A: one scratch allocation, flat indexing (the sums below stay in
+    # registers; the scratch is only read)
+    nk = n * k
+    kp = k * p
+    buf = np.empty(2 * nk + (3 * kp if not bpt else 0))
     for i in range(n):
         for q in range(k):
-            ma[i, q], ra[i, q] = _mid_rad(alo[i, q], ahi[i, q])
+            buf[i * k + q], buf[nk + i * k + q] = _mid_rad(alo[i, q], ahi[i, q])
     if bpt:
         for i in range(n):
             for j in range(p):
@@ -293,23 +315,23 @@ def _mm(alo, ahi, apt, blo, bhi, bpt, olo, ohi):  # type: ignore[no-untyped-def]
                 sab = 0.0
                 sra = 0.0
                 for q in range(k):
-                    a = ma[i, q]
+                    a = buf[i * k + q]
                     b = blo[q, j]
                     ab = abs(b)
                     c += a * b
                     sab += abs(a) * ab
-                    sra += ra[i, q] * ab
+                    sra += buf[nk + i * k + q] * ab
                 olo[i, j], ohi[i, j] = _finish(c, sab, 0.0, sra, True, False, g0, g1)
         return
-    mb = np.empty((k, p))
-    rb = np.empty((k, p))
-    wb = np.empty((k, p))
+    o_mb = 2 * nk
+    o_rb = o_mb + kp
+    o_wb = o_rb + kp
     for q in range(k):
         for j in range(p):
             m, r = _mid_rad(blo[q, j], bhi[q, j])
-            mb[q, j] = m
-            rb[q, j] = r
-            wb[q, j] = _up(abs(m) + r)
+            buf[o_mb + q * p + j] = m
+            buf[o_rb + q * p + j] = r
+            buf[o_wb + q * p + j] = _up(abs(m) + r)
     for i in range(n):
         for j in range(p):
             c = 0.0
@@ -317,13 +339,13 @@ def _mm(alo, ahi, apt, blo, bhi, bpt, olo, ohi):  # type: ignore[no-untyped-def]
             srb = 0.0
             sra = 0.0
             for q in range(k):
-                a = ma[i, q]
+                a = buf[i * k + q]
                 aa = abs(a)
-                b = mb[q, j]
+                b = buf[o_mb + q * p + j]
                 c += a * b
                 sab += aa * abs(b)
-                srb += aa * rb[q, j]
-                sra += ra[i, q] * wb[q, j]
+                srb += aa * buf[o_rb + q * p + j]
+                sra += buf[nk + i * k + q] * buf[o_wb + q * p + j]
             olo[i, j], ohi[i, j] = _finish(c, sab, srb, sra, False, False, g0, g1)
 
 
@@ -331,11 +353,10 @@ def _mm(alo, ahi, apt, blo, bhi, bpt, olo, ohi):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def _lu(a):  # type: ignore[no-untyped-def]
-    """In-place LU with partial pivoting; returns (piv, ok).  ok is False on an exact
-    zero (or non-finite) pivot, as LAPACK's getrf reports singularity."""
+def _lu_into(a, piv):  # type: ignore[no-untyped-def]
+    """In-place LU with partial pivoting, pivots into piv; False on an exact zero (or
+    non-finite) pivot, as LAPACK's getrf reports singularity."""
     n = a.shape[0]
-    piv = np.empty(n, dtype=np.int64)
     for k in range(n):
         p = k
         best = abs(a[k, k])
@@ -346,7 +367,7 @@ def _lu(a):  # type: ignore[no-untyped-def]
                 p = i
         piv[k] = p
         if not (best > 0.0 and best < _INF):
-            return piv, False
+            return False
         if p != k:
             for j in range(n):
                 t = a[k, j]
@@ -359,7 +380,7 @@ def _lu(a):  # type: ignore[no-untyped-def]
             if f != 0.0:
                 for j in range(k + 1, n):
                     a[i, j] -= f * a[k, j]
-    return piv, True
+    return True
 
 
 @njit(cache=True)
@@ -382,13 +403,6 @@ def _lu_solve_into(lu, piv, x):  # type: ignore[no-untyped-def]
         for j in range(i + 1, n):
             s -= lu[i, j] * x[j]
         x[i] = s / lu[i, i]
-
-
-@njit(cache=True)
-def _lu_solve(lu, piv, b):  # type: ignore[no-untyped-def]
-    x = b.copy()
-    _lu_solve_into(lu, piv, x)
-    return x
 
 
 @njit(cache=True)
@@ -549,6 +563,13 @@ def _length_at(rho0, v0, vc, t_a, s):  # type: ignore[no-untyped-def]
 @njit(cache=True)
 def _residual_float(aff_mid, exit_pts, d2_mid, taut, x, rho):  # type: ignore[no-untyped-def]
     f = np.empty(12)
+    _residual_float_into(aff_mid, exit_pts, d2_mid, taut, x, rho, f)
+    return f
+
+
+@njit(cache=True)
+def _residual_float_into(aff_mid, exit_pts, d2_mid, taut, x, rho, f):  # type: ignore[no-untyped-def]
+    """kinematics.geometric_residual (float) into f (12,)."""
     for r in range(6):
         i = _PI[r]
         j = _PJ[r]
@@ -567,12 +588,19 @@ def _residual_float(aff_mid, exit_pts, d2_mid, taut, x, rho):  # type: ignore[no
             b -= exit_pts[k, c]
             s += b * b
         f[6 + r] = s - rho[k] ** 2
-    return f
 
 
 @njit(cache=True)
 def _jacobian_float(aff_mid, exit_pts, taut, x):  # type: ignore[no-untyped-def]
-    jac = np.zeros((12, 12))
+    jac = np.empty((12, 12))
+    _jacobian_float_into(aff_mid, exit_pts, taut, x, jac)
+    return jac
+
+
+@njit(cache=True)
+def _jacobian_float_into(aff_mid, exit_pts, taut, x, jac):  # type: ignore[no-untyped-def]
+    """kinematics.geometric_jacobian (float) into jac (12, 12)."""
+    jac[:, :] = 0.0
     for r in range(6):
         i = _PI[r]
         j = _PJ[r]
@@ -589,37 +617,44 @@ def _jacobian_float(aff_mid, exit_pts, taut, x):  # type: ignore[no-untyped-def]
             b = 2.0 * (b - exit_pts[k, c])
             for q in range(4):
                 jac[6 + r, 3 * q + c] = aff_mid[k, q] * b
-    return jac
 
 
 @njit(cache=True)
 def _newton(aff_mid, exit_pts, d2_mid, taut, rho, z0):  # type: ignore[no-untyped-def]
-    """certify._newton on the geometric system: (z, ok)."""
+    """certify._newton on the geometric system: (z, ok).  Same steps and stopping
+    rules; the linear solves by LU with partial pivoting, in preallocated buffers."""
     z = z0.copy()
+    jac = np.empty((12, 12))
+    f = np.empty(12)
+    piv = np.empty(12, dtype=np.int64)
     scale = 1.0
     for i in range(12):
         scale = max(scale, abs(z[i]))
     step = _INF
     for _ in range(_NEWTON_MAX):
-        jac = _jacobian_float(aff_mid, exit_pts, taut, z)
-        piv, ok = _lu(jac)
-        if not ok:
+        _jacobian_float_into(aff_mid, exit_pts, taut, z, jac)
+        if not _lu_into(jac, piv):
             return z, False
-        dz = _lu_solve(jac, piv, _residual_float(aff_mid, exit_pts, d2_mid, taut, z, rho))
-        z = z - dz
+        _residual_float_into(aff_mid, exit_pts, d2_mid, taut, z, rho, f)
+        _lu_solve_into(jac, piv, f)  # f = dz
         step = 0.0
+        finite = True
         for i in range(12):
+            z[i] -= f[i]
             if not np.isfinite(z[i]):
-                return z0.copy(), False
-            step = max(step, abs(dz[i]))
+                finite = False
+            step = max(step, abs(f[i]))
+        if not finite:
+            return z0.copy(), False
         if step <= 1e-15 * scale:
             return z, True
         if step <= 1e-9 * scale:
-            jac = _jacobian_float(aff_mid, exit_pts, taut, z)
-            piv, ok = _lu(jac)
-            if not ok:
+            _jacobian_float_into(aff_mid, exit_pts, taut, z, jac)
+            if not _lu_into(jac, piv):
                 return z, True
-            final = z - _lu_solve(jac, piv, _residual_float(aff_mid, exit_pts, d2_mid, taut, z, rho))
+            _residual_float_into(aff_mid, exit_pts, d2_mid, taut, z, rho, f)
+            _lu_solve_into(jac, piv, f)
+            final = z - f
             for i in range(12):
                 if not np.isfinite(final[i]):
                     return z, True
@@ -748,14 +783,13 @@ def _jacobian_interval(aff_lo, aff_hi, exit_pts, taut, xlo, xhi, jlo, jhi):  # t
 def _contraction(y, jlo, jhi, clo, chi):  # type: ignore[no-untyped-def]
     """C = I - Y J(X)."""
     n = y.shape[0]
-    plo = np.empty((n, n))
-    phi = np.empty((n, n))
-    _mm(y, y, True, jlo, jhi, False, plo, phi)
+    _mm(y, y, True, jlo, jhi, False, clo, chi)  # Y J(X), then I - (Y J(X)) in place
     for i in range(n):
         for j in range(n):
             e = 1.0 if i == j else 0.0
-            clo[i, j] = _down(e - phi[i, j])
-            chi[i, j] = _up(e - plo[i, j])
+            plo = clo[i, j]
+            clo[i, j] = _down(e - chi[i, j])
+            chi[i, j] = _up(e - plo)
 
 
 @njit(cache=True)
