@@ -68,6 +68,8 @@ do not modify their arrays in place).
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from llvmlite import ir
 from numba import njit, types
@@ -114,24 +116,27 @@ _UNF = int(Status.UNFEASIBLE)
 # ---------------------------------------------------------------- rounding
 
 
-@intrinsic
-def _f2i(typingctx, x):  # type: ignore[no-untyped-def]
+def _f2i_codegen(typingctx, x):
     sig = types.int64(types.float64)
 
-    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+    def codegen(context, builder, signature, args):
         return builder.bitcast(args[0], ir.IntType(64))
 
     return sig, codegen
 
 
-@intrinsic
-def _i2f(typingctx, i):  # type: ignore[no-untyped-def]
+def _i2f_codegen(typingctx, i):
     sig = types.float64(types.int64)
 
-    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+    def codegen(context, builder, signature, args):
         return builder.bitcast(args[0], ir.DoubleType())
 
     return sig, codegen
+
+
+# bit casts float64 <-> int64 (LLVM bitcast)
+_f2i: Any = intrinsic(_f2i_codegen)
+_i2f: Any = intrinsic(_i2f_codegen)
 
 
 @njit(cache=True)
@@ -228,7 +233,7 @@ def _sqrt(lo: float, hi: float) -> tuple[float, float]:
 
 
 @njit(cache=True)
-def _mid_rad(lo, hi):  # type: ignore[no-untyped-def]
+def _mid_rad(lo, hi):
     """Interval.mid_rad: m in [lo, hi] and r with [lo, hi] in [m - r, m + r]."""
     m = 0.5 * (lo + hi)
     m = min(max(m, lo), hi)
@@ -238,7 +243,7 @@ def _mid_rad(lo, hi):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def _finish(c, sab, srb, sra, bpt, apt, g0, g1):  # type: ignore[no-untyped-def]
+def _finish(c, sab, srb, sra, bpt, apt, g0, g1):
     """Radius of one entry of interval.matmul from the float sums (same constants):
     ``sab = |mA||mB|``, ``srb = |mA| rB``, ``sra = rA (|mB| + rB)``."""
     keta = _TINY_NORMAL  # >= k * 2**-1074 for k <= 2**52, a normal number
@@ -252,7 +257,7 @@ def _finish(c, sab, srb, sra, bpt, apt, g0, g1):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def _mm(alo, ahi, apt, blo, bhi, bpt, olo, ohi):  # type: ignore[no-untyped-def]
+def _mm(alo, ahi, apt, blo, bhi, bpt, olo, ohi):
     """Enclosure of A @ B (2-D), the midpoint-radius product of interval.matmul:
     ``A B`` lies in ``<mA mB, |mA| rB + rA (|mB| + rB)>`` plus Rump's bound
     ``gamma_k |mA| |mB|`` of the rounding errors of ``fl(mA mB)`` (valid for any
@@ -353,7 +358,7 @@ def _mm(alo, ahi, apt, blo, bhi, bpt, olo, ohi):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def _lu_into(a, piv):  # type: ignore[no-untyped-def]
+def _lu_into(a, piv):
     """In-place LU with partial pivoting, pivots into piv; False on an exact zero (or
     non-finite) pivot, as LAPACK's getrf reports singularity."""
     n = a.shape[0]
@@ -384,7 +389,7 @@ def _lu_into(a, piv):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def _lu_solve_into(lu, piv, x):  # type: ignore[no-untyped-def]
+def _lu_solve_into(lu, piv, x):
     """Solve in place: x <- A^-1 x for the LU factors of :func:`_lu`."""
     n = lu.shape[0]
     for k in range(n):
@@ -406,7 +411,7 @@ def _lu_solve_into(lu, piv, x):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def _inverse(a):  # type: ignore[no-untyped-def]
+def _inverse(a):
     """Float inverse by Gauss-Jordan with partial pivoting (an approximation: only a
     preconditioner); ok False on an exact zero or non-finite pivot / result."""
     n = a.shape[0]
@@ -499,7 +504,7 @@ def _decay(s: float, t_a: float) -> tuple[float, float, float, float]:
 
 
 @njit(cache=True)
-def _point_enclosures(rho0, v0, vc, s, e_lo, e_hi, p_lo, p_hi, rlo, rhi, vlo, vhi):  # type: ignore[no-untyped-def]
+def _point_enclosures(rho0, v0, vc, s, e_lo, e_hi, p_lo, p_hi, rlo, rhi, vlo, vhi):
     """rho(s) and V(s) from the decay enclosures at s (winch._point_enclosures)."""
     for i in range(rho0.size):
         dlo = _down(vc[i] - v0[i])
@@ -516,7 +521,7 @@ def _point_enclosures(rho0, v0, vc, s, e_lo, e_hi, p_lo, p_hi, rlo, rhi, vlo, vh
 
 
 @njit(cache=True)
-def _length_enclosure(rho0, v0, vc, t_a, s_lo, s_hi, rlo, rhi, vlo, vhi):  # type: ignore[no-untyped-def]
+def _length_enclosure(rho0, v0, vc, t_a, s_lo, s_hi, rlo, rhi, vlo, vhi):
     """rho([s_lo, s_hi]) into rlo, rhi and V([s_lo, s_hi]) into vlo, vhi (winch.py)."""
     m = rho0.size
     e1_lo, e1_hi, p1_lo, p1_hi = _decay(s_lo, t_a)
@@ -550,7 +555,7 @@ def _length_enclosure(rho0, v0, vc, t_a, s_lo, s_hi, rlo, rhi, vlo, vhi):  # typ
 
 
 @njit(cache=True)
-def _length_at(rho0, v0, vc, t_a, s):  # type: ignore[no-untyped-def]
+def _length_at(rho0, v0, vc, t_a, s):
     """Float rho(s) (WinchSegment.length_at)."""
     u = s / t_a
     psi = t_a * (u - (-np.expm1(-u)))
@@ -561,14 +566,14 @@ def _length_at(rho0, v0, vc, t_a, s):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def _residual_float(aff_mid, exit_pts, d2_mid, taut, x, rho):  # type: ignore[no-untyped-def]
+def _residual_float(aff_mid, exit_pts, d2_mid, taut, x, rho):
     f = np.empty(12)
     _residual_float_into(aff_mid, exit_pts, d2_mid, taut, x, rho, f)
     return f
 
 
 @njit(cache=True)
-def _residual_float_into(aff_mid, exit_pts, d2_mid, taut, x, rho, f):  # type: ignore[no-untyped-def]
+def _residual_float_into(aff_mid, exit_pts, d2_mid, taut, x, rho, f):
     """kinematics.geometric_residual (float) into f (12,)."""
     for r in range(6):
         i = _PI[r]
@@ -591,14 +596,14 @@ def _residual_float_into(aff_mid, exit_pts, d2_mid, taut, x, rho, f):  # type: i
 
 
 @njit(cache=True)
-def _jacobian_float(aff_mid, exit_pts, taut, x):  # type: ignore[no-untyped-def]
+def _jacobian_float(aff_mid, exit_pts, taut, x):
     jac = np.empty((12, 12))
     _jacobian_float_into(aff_mid, exit_pts, taut, x, jac)
     return jac
 
 
 @njit(cache=True)
-def _jacobian_float_into(aff_mid, exit_pts, taut, x, jac):  # type: ignore[no-untyped-def]
+def _jacobian_float_into(aff_mid, exit_pts, taut, x, jac):
     """kinematics.geometric_jacobian (float) into jac (12, 12)."""
     jac[:, :] = 0.0
     for r in range(6):
@@ -620,7 +625,7 @@ def _jacobian_float_into(aff_mid, exit_pts, taut, x, jac):  # type: ignore[no-un
 
 
 @njit(cache=True)
-def _newton(aff_mid, exit_pts, d2_mid, taut, rho, z0):  # type: ignore[no-untyped-def]
+def _newton(aff_mid, exit_pts, d2_mid, taut, rho, z0):
     """certify._newton on the geometric system: (z, ok).  Same steps and stopping
     rules; the linear solves by LU with partial pivoting, in preallocated buffers."""
     z = z0.copy()
@@ -663,7 +668,7 @@ def _newton(aff_mid, exit_pts, d2_mid, taut, rho, z0):  # type: ignore[no-untype
 
 
 @njit(cache=True)
-def _attach(aff_lo, aff_hi, cables, xlo, xhi, xpt, exit_pts, olo, ohi, sub=True):  # type: ignore[no-untyped-def]
+def _attach(aff_lo, aff_hi, cables, xlo, xhi, xpt, exit_pts, olo, ohi, sub=True):
     """B_k(X) - A_k (k in cables; B_k(X) if not sub) into olo, ohi (len(cables), 3):
     the product affine[cables] @ X.reshape(4, 3) exactly as :func:`_mm` computes it
     (midpoint-radius, k = 4), written out without scratch arrays."""
@@ -702,7 +707,7 @@ def _attach(aff_lo, aff_hi, cables, xlo, xhi, xpt, exit_pts, olo, ohi, sub=True)
 
 
 @njit(cache=True)
-def _distances(aff_lo, aff_hi, cables, xlo, xhi, xpt, exit_pts, dlo, dhi):  # type: ignore[no-untyped-def]
+def _distances(aff_lo, aff_hi, cables, xlo, xhi, xpt, exit_pts, dlo, dhi):
     """|A_k B_k(X)| (distances_interval); returns False if a sqrt argument is < 0."""
     k = cables.size
     blo = np.empty((k, 3))
@@ -722,7 +727,7 @@ def _distances(aff_lo, aff_hi, cables, xlo, xhi, xpt, exit_pts, dlo, dhi):  # ty
 
 
 @njit(cache=True)
-def _residual_interval(aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, taut, z, rlo, rhi, olo, ohi):  # type: ignore[no-untyped-def]
+def _residual_interval(aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, taut, z, rlo, rhi, olo, ohi):
     """geometric_residual_interval at the float point z for rho in [rlo, rhi]."""
     for r in range(6):
         i = _PI[r]
@@ -753,7 +758,7 @@ def _residual_interval(aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, taut, z, rlo, rhi
 
 
 @njit(cache=True)
-def _jacobian_interval(aff_lo, aff_hi, exit_pts, taut, xlo, xhi, jlo, jhi):  # type: ignore[no-untyped-def]
+def _jacobian_interval(aff_lo, aff_hi, exit_pts, taut, xlo, xhi, jlo, jhi):
     """geometric_jacobian_interval over the box [xlo, xhi]."""
     jlo[:, :] = 0.0
     jhi[:, :] = 0.0
@@ -780,7 +785,7 @@ def _jacobian_interval(aff_lo, aff_hi, exit_pts, taut, xlo, xhi, jlo, jhi):  # t
 
 
 @njit(cache=True)
-def _contraction(y, jlo, jhi, clo, chi):  # type: ignore[no-untyped-def]
+def _contraction(y, jlo, jhi, clo, chi):
     """C = I - Y J(X)."""
     n = y.shape[0]
     _mm(y, y, True, jlo, jhi, False, clo, chi)  # Y J(X), then I - (Y J(X)) in place
@@ -793,7 +798,7 @@ def _contraction(y, jlo, jhi, clo, chi):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def _krawczyk_image(z, dlo, dhi, clo, chi, xlo, xhi, klo, khi):  # type: ignore[no-untyped-def]
+def _krawczyk_image(z, dlo, dhi, clo, chi, xlo, xhi, klo, khi):
     """K = (z - d) + C (X - z)."""
     n = z.size
     wlo = np.empty((n, 1))
@@ -810,7 +815,7 @@ def _krawczyk_image(z, dlo, dhi, clo, chi, xlo, xhi, klo, khi):  # type: ignore[
 
 
 @njit(cache=True)
-def _mv_point(y, vlo, vhi, olo, ohi):  # type: ignore[no-untyped-def]
+def _mv_point(y, vlo, vhi, olo, ohi):
     """Y @ v for a point matrix Y and an interval vector v."""
     n = vlo.size
     a = np.empty((n, 1))
@@ -830,7 +835,7 @@ def _mv_point(y, vlo, vhi, olo, ohi):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def _norm_inf_upper(clo, chi):  # type: ignore[no-untyped-def]
+def _norm_inf_upper(clo, chi):
     n, k = clo.shape
     g = _gamma(k)
     best = 0.0
@@ -843,7 +848,7 @@ def _norm_inf_upper(clo, chi):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def _linear_enclosure(y, jlo, jhi, clo, chi, rlo, rhi, vlo, vhi):  # type: ignore[no-untyped-def]
+def _linear_enclosure(y, jlo, jhi, clo, chi, rlo, rhi, vlo, vhi):
     """certify._linear_enclosure: solutions of J v = rhs for all J in J(X); False if
     the Neumann bound does not apply."""
     n = rlo.size
@@ -906,7 +911,7 @@ def _linear_enclosure(y, jlo, jhi, clo, chi, rlo, rhi, vlo, vhi):  # type: ignor
 
 
 @njit(cache=True)
-def _refined_margins(  # type: ignore[no-untyped-def]
+def _refined_margins(
     aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, rho0, v0, vc, t_a, taut, slack,
     z, y, xlo, xhi, jlo, jhi, clo, chi, rlo, rhi, vlo, vhi, s_lo, s_hi, glo, ghi,
 ):
@@ -1017,7 +1022,7 @@ def _refined_margins(  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def _cross_iv(alo, ahi, blo, bhi, olo, ohi):  # type: ignore[no-untyped-def]
+def _cross_iv(alo, ahi, blo, bhi, olo, ohi):
     """Interval cross product a x b (3-vectors)."""
     for c in range(3):
         i = (c + 1) % 3
@@ -1029,7 +1034,7 @@ def _cross_iv(alo, ahi, blo, bhi, olo, ohi):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def _solve_tensions(  # type: ignore[no-untyped-def]
+def _solve_tensions(
     aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, xlo, xhi, method, lam_lo, lam_hi
 ):
     """Enclosure of lambda solving H lambda = w for every pose of the box
@@ -1123,7 +1128,7 @@ def _solve_tensions(  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def _krawczyk_linear(alo, ahi, blo, bhi, y, xlo, xhi):  # type: ignore[no-untyped-def]
+def _krawczyk_linear(alo, ahi, blo, bhi, y, xlo, xhi):
     """linear.krawczyk_solve (2 iterations) of A x = b, b a column (n, 1), with the
     midpoint inverse y.  Returns (code, 0, beta)."""
     n = alo.shape[0]
@@ -1187,7 +1192,7 @@ def _krawczyk_linear(alo, ahi, blo, bhi, y, xlo, xhi):  # type: ignore[no-untype
 
 
 @njit(cache=True)
-def _sign_flags(lo, hi, cables, flags):  # type: ignore[no-untyped-def]
+def _sign_flags(lo, hi, cables, flags):
     """certify._sign_status: returns the status, sets flags[cable] = 1 (violated) /
     2 (straddling).  A NaN bound counts as straddling (never as a proof of a sign)."""
     neg = False
@@ -1207,7 +1212,7 @@ def _sign_flags(lo, hi, cables, flags):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method):  # type: ignore[no-untyped-def]
+def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method):
     """The whole 6-cable certificate.  Returns (codes (8 + m,) int64, out float64).
 
     codes: [main code, geometric, static, status, statics code, pivot, refined, 0,
@@ -1446,7 +1451,7 @@ _NAMES = {s: s.name.lower() for s in Status}
 _METHODS = {"gauss": 0, "krawczyk": 1}
 
 
-def _reference(*args):  # type: ignore[no-untyped-def]
+def _reference(*args):
     """The numpy reference (never this module, also once certify.py dispatches here)."""
     fn = getattr(_ref, "certify_configuration_reference", _ref.certify_configuration)
     return fn(*args)
