@@ -318,7 +318,7 @@ def _refined_margins(
 def _sign_status(iv: Interval) -> tuple[Status, np.ndarray, np.ndarray]:
     """FEASIBLE if all > 0, UNFEASIBLE if some < 0, else UNCERTAIN."""
     neg = iv.hi < 0.0
-    strad = (iv.lo <= 0.0) & ~neg
+    strad = ~(iv.lo > 0.0) & ~neg  # a NaN bound never proves a sign
     if bool(np.any(neg)):
         return Status.UNFEASIBLE, neg, strad
     if bool(np.any(strad)):
@@ -370,7 +370,7 @@ def certify_configuration(
     if len(taut) == 6 and _BACKEND != "numpy":
         fast = _fast()
         if fast is not None:
-            return fast(model, data, taut, seg, s_lo, s_hi, guess, inflation, method)  # type: ignore[no-any-return]
+            return fast(model, data, taut, seg, s_lo, s_hi, guess, inflation, method, validate=False)  # type: ignore[no-any-return]
     return certify_configuration_reference(model, data, taut, seg, s_lo, s_hi, guess, inflation, method)
 
 
