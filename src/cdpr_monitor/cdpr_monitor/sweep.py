@@ -164,7 +164,20 @@ def robot_dict(robot: params.RobotParams) -> dict[str, Any]:
 
 
 def _rot(w: ArrayF) -> ArrayF:
-    return Rotation.from_rotvec(np.asarray(w, dtype=float)).as_matrix()
+    """Rotation matrix ``exp([w]x)`` of a rotation vector w (rad), Rodrigues' formula."""
+    t = math.sqrt(float(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]))
+    K = _skew(w)
+    if t < 1e-8:
+        return np.eye(3) + K + 0.5 * (K @ K)
+    out: ArrayF = np.eye(3) + (math.sin(t) / t) * K + ((1.0 - math.cos(t)) / (t * t)) * (K @ K)
+    return out
+
+
+def _cross(a: ArrayF, b: ArrayF) -> ArrayF:
+    """Row-wise cross product of (n, 3) arrays (np.cross is slow on small arrays)."""
+    return np.stack([a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
+                     a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
+                     a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]], axis=-1)
 
 
 def _skew(a: ArrayF) -> ArrayF:
@@ -280,7 +293,7 @@ class Reference:
             p, R = unpack(x)
             r = b @ R.T
             d = p + r - A
-            return np.hstack([-d / rho[:, None], -(np.cross(r, d) @ _left_jacobian(x[3:])) / rho[:, None]])
+            return np.hstack([-d / rho[:, None], -(_cross(r, d) @ _left_jacobian(x[3:])) / rho[:, None]])
 
         def jac(x: ArrayF) -> ArrayF:
             p, R = unpack(x)
@@ -324,7 +337,7 @@ class Reference:
             dist = np.linalg.norm(d, axis=1)
             u = d / dist[:, None]
             f = tau @ u + mg
-            mom = np.cross(B - (p + R @ c), u).T @ tau
+            mom = _cross(B - (p + R @ c), u).T @ tau
             return np.concatenate([(dist**2 - rho[idx] ** 2) / (2 * rho[idx]), f / weight, mom / weight])
 
         H, W = self.wrench_matrix(p0, R0, idx)
@@ -395,11 +408,14 @@ class _Controller:
 
 
 def random_spec(index: int, rng: np.random.Generator, robot_file: Path, duration: float,
-                half_box: Sequence[float] = (0.6, 0.6, 0.3)) -> RunSpec:
+                half_box: Sequence[float] = (0.6, 0.6, 0.3),
+                slack_range: tuple[float, float] = (0.0005, 0.02)) -> RunSpec:
     """A random run on ``robot_file``: a trajectory inside ``home +- half_box`` (m), gains in
-    the documented ranges, and extra slack chosen so that the other 6 cables hold the platform
-    at the first pose with tensions >= 5 % of the weight / 6 (8+ cables: on ``m - 6`` cables;
-    6 cables: on none, or with probability 1/2 on one cable, 0.5-3 mm)."""
+    the documented ranges, and extra length: on ``m - 6`` cables (robots with more than 6
+    cables: uniform in ``slack_range``, m), chosen so that the other 6 cables hold the platform
+    at the first pose with tensions >= 5 % of the weight / 6; on a 6-cable robot, with
+    probability 1/2, 0.5-3 mm on one cable (which moves the platform's start pose off the
+    trajectory: a 6-cable robot stays fully taut under such changes)."""
     robot = params.load_robot(robot_file)
     home = np.asarray(robot.home_position if robot.home_position is not None else (0.0, 0.0, 2.0))
     ref = Reference(robot_dict(robot))
@@ -424,7 +440,7 @@ def random_spec(index: int, rng: np.random.Generator, robot_file: Path, duration
                 continue
             sub = ok[int(rng.integers(len(ok)))]
             slack = [i for i in range(m) if i not in sub]
-            extra[slack] = rng.uniform(0.0005, 0.02, len(slack))
+            extra[slack] = rng.uniform(*slack_range, len(slack))
         else:
             H, W = ref.wrench_matrix(p, R, range(m))
             tau = np.linalg.solve(H, -W)
@@ -528,6 +544,12 @@ class Tolerances:
     tension_tangency: float = 1e-2  # N: a smaller tension is below the float solver's resolution
 
 
+def _near_tangency(sol: Solution, tol: Tolerances) -> bool:
+    """The configuration's float solution is within the float solver's resolution of a change:
+    smallest slack margin or smallest tension (in absolute value) below the tangency tolerances."""
+    return abs(sol.min_slack_margin()) < tol.margin_tangency or abs(sol.min_tension()) < tol.tension_tangency
+
+
 def _outside(lo: float, hi: float, x: float, tol: float) -> bool:
     return not (lo - tol <= x <= hi + tol)
 
@@ -544,8 +566,7 @@ def check_verdict(ref: Any, robot: Mapping[str, Any], v: Verdict, rho: ArrayF, p
         active_tol = min(active_tol, 0.1 * sol.min_slack_margin())
     eq = ref.equilibrium(rho, start_p, start_R, active_tol=active_tol)
     eq_taut = tuple(sorted(eq.taut))
-    near = sol is not None and (sol.min_slack_margin() < tol.margin_tangency
-                                or sol.min_tension() < tol.tension_tangency)
+    near = sol is not None and _near_tangency(sol, tol)
     problems: list[str] = []
     if sol is None:
         if eq_taut == v.taut:
@@ -562,18 +583,20 @@ def check_verdict(ref: Any, robot: Mapping[str, Any], v: Verdict, rho: ArrayF, p
     x = sol.reference_points(robot)
     for i in range(12):
         if _outside(float(v.box.lo[i]), float(v.box.hi[i]), float(x[i]), tol.position):
-            problems.append(f"reference coordinate {i} = {x[i]!r} m outside [{v.box.lo[i]!r}, {v.box.hi[i]!r}]")
+            problems.append(f"reference coordinate {i} = {float(x[i])!r} m outside "
+                            f"[{float(v.box.lo[i])!r}, {float(v.box.hi[i])!r}]")
     for c in range(len(rho)):
         if c in v.taut:
             t = float(sol.tensions[c])
             t_tol = tol.tension_abs + tol.tension_rel * abs(t)
             if _outside(float(v.tensions.lo[c]), float(v.tensions.hi[c]), t, t_tol):
                 problems.append(f"tension of cable {c + 1} = {t!r} N outside "
-                                f"[{v.tensions.lo[c]!r}, {v.tensions.hi[c]!r}]")
+                                f"[{float(v.tensions.lo[c])!r}, {float(v.tensions.hi[c])!r}]")
         else:
             g = float(sol.margins[c])
             if _outside(float(v.margins.lo[c]), float(v.margins.hi[c]), g, tol.margin):
-                problems.append(f"margin of cable {c + 1} = {g!r} m outside [{v.margins.lo[c]!r}, {v.margins.hi[c]!r}]")
+                problems.append(f"margin of cable {c + 1} = {g!r} m outside "
+                                f"[{float(v.margins.lo[c])!r}, {float(v.margins.hi[c])!r}]")
     if not problems:
         return "agree", "", eq_taut, sol
     detail = "; ".join(problems) + (f" (smallest float slack margin {sol.min_slack_margin():.3g} m, "
@@ -633,11 +656,11 @@ def run_one(spec: RunSpec, *, samples_per_segment: int = 3, tolerances: Toleranc
             outcome, detail, eq_taut, sol = check_verdict(ref, robot, v, rho, walk_p, walk_R, tol)
             if sol is not None and outcome in ("agree", "undecidable"):
                 walk_p, walk_R = sol.p, sol.R
-            if enumerate_every and outcome == "agree" and len(v.taut) == 6 and res.samples % enumerate_every == 0:
+            if (enumerate_every and outcome == "agree" and len(v.taut) == 6 and model.n_cables <= 8
+                    and res.samples % enumerate_every == 0):
                 subsets = ref.feasible_six_subsets(rho, walk_p + 1e-3, walk_R)
                 if v.taut not in subsets:
-                    near = sol is not None and (sol.min_slack_margin() < tol.margin_tangency
-                                                or sol.min_tension() < tol.tension_tangency)
+                    near = sol is not None and _near_tangency(sol, tol)
                     outcome = "undecidable" if near else "disagree"
                     detail = "6-subset enumeration finds " + str([params.configuration_label(x) for x in subsets])
             res.samples += 1
@@ -659,12 +682,14 @@ def run_one(spec: RunSpec, *, samples_per_segment: int = 3, tolerances: Toleranc
 def run_sweep(robot_files: Sequence[Path], n_trajectories: int, duration: float, *, seed: int = 1,
               samples_per_segment: int = 3, reference: ReferenceFactory | None = None,
               tolerances: Tolerances | None = None, enumerate_every: int = 0,
+              slack_range: tuple[float, float] = (0.0005, 0.02),
               progress: Callable[[str], None] | None = None) -> SweepResult:
-    """``n_trajectories`` random runs of ``duration`` s each, alternating over ``robot_files``."""
+    """``n_trajectories`` random runs of ``duration`` s each, alternating over ``robot_files``
+    (see :func:`random_spec` for ``slack_range``, m, and :func:`run_one`)."""
     rng = np.random.default_rng(seed)
     total = SweepResult()
     for i in range(n_trajectories):
-        spec = random_spec(i, rng, Path(robot_files[i % len(robot_files)]), duration)
+        spec = random_spec(i, rng, Path(robot_files[i % len(robot_files)]), duration, slack_range=slack_range)
         one = run_one(spec, samples_per_segment=samples_per_segment, tolerances=tolerances,
                       reference=reference, seed=seed * 1000 + i, enumerate_every=enumerate_every)
         total.merge(one)
