@@ -1,0 +1,17 @@
+#!/usr/bin/env bash
+# Soundness sweep (cdpr_monitor.sweep): 20 random smooth trajectories on CoGiRo and on the
+# 6-cable robot, every FEASIBLE segment verdict checked at several times by the float
+# quasi-static reference (energy minimisation, Newton on the verdict's configuration, 6-subset
+# enumeration). Prints one line per run and the figures, starting with
+#   checked N segments (M samples), disagreements D
+# Exits 1 if D > 0. Takes several minutes. Extra arguments go to the sweep, e.g.
+#   scripts/sweep.sh --trajectories 4 --duration 0.05 --seed 7 --robots cogiro.yaml,robot_12cable.yaml
+set -euo pipefail
+REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$REPO"
+"$REPO/scripts/setup.sh"
+set +u
+# shellcheck disable=SC1091
+. "$REPO/.venv/bin/cdpr-env"
+set -u
+exec python -m cdpr_monitor.sweep --trajectories 20 --duration 0.2 "$@"
