@@ -275,10 +275,11 @@ def test_bad_winch_data_is_never_certified(suite: Suite, offline: runner.RunResu
         assert statuses == [CableState.FEASIBLE, CableState.GAP], (seq, statuses)
         assert "duplicate or out of order" in by_seq[seq][1].reason
     # every FEASIBLE state carries the genuine segment's times and the offline configuration
+    # (31: the shifted segment, certified from its own data after a fresh acquisition)
     for s in listener.states:
         if s.status == CableState.FEASIBLE:
-            assert (s.t_start, s.t_end) == (msgs[s.sequence].segment_start,
-                                             msgs[s.sequence].segment_start + msgs[s.sequence].segment_duration)
+            start = msgs[s.sequence].segment_start + (1e-6 if s.sequence == 31 else 0.0)
+            assert (s.t_start, s.t_end) == (start, start + msgs[s.sequence].segment_duration), s.sequence
             assert s.configuration == params.configuration_label(offline.reports[s.sequence].taut)
     # re-acquired after every fault
     for seq in sorted(bad_seqs | {31, 39}):
