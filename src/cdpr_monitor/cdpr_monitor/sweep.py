@@ -487,6 +487,7 @@ class SweepResult:
     wall_tracker: float = 0.0  # s
     wall_reference: float = 0.0  # s
     lines: list[str] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)  # segments not certified / events not certified, why
 
     def merge(self, other: SweepResult) -> None:
         self.runs += other.runs
@@ -505,6 +506,7 @@ class SweepResult:
         self.wall_tracker += other.wall_tracker
         self.wall_reference += other.wall_reference
         self.lines += other.lines
+        self.notes += other.notes
 
     def summary(self) -> str:
         """The figures, one per line; the first line is
@@ -520,6 +522,10 @@ class SweepResult:
             + " ".join(sorted(self.configurations)),
             f"wall: tracker {self.wall_tracker:.1f} s, float reference {self.wall_reference:.1f} s",
         ]
+        for note in self.notes[:30]:
+            out.append(f"  not certified: {note}")
+        if len(self.notes) > 30:
+            out.append(f"  ... {len(self.notes) - 30} more segments not certified")
         for title, items in (("DISAGREEMENT", self.disagreements), ("undecidable", self.undecidable),
                              ("solver failed", self.solver_failures)):
             for s in items[:50]:
@@ -644,6 +650,9 @@ def run_one(spec: RunSpec, *, samples_per_segment: int = 3, tolerances: Toleranc
             res.initial_not_certified += 1
         if rep.taut is not None:
             res.configurations.add(params.configuration_label(rep.taut))
+        if rep.status != Status.FEASIBLE or any(not e.certified for e in rep.events):
+            res.notes.append(f"run {spec.index} segment {seg.sequence} [{seg.start:.6f}, {seg.end:.6f}] s "
+                             f"{name}: {rep.reason or 'uncertified event: ' + '; '.join(e.reason for e in rep.events)}")
         v = rep.verdict
         if rep.status != Status.FEASIBLE or v is None or v.status != Status.FEASIBLE:
             continue
@@ -662,7 +671,9 @@ def run_one(spec: RunSpec, *, samples_per_segment: int = 3, tolerances: Toleranc
                 if v.taut not in subsets:
                     near = sol is not None and _near_tangency(sol, tol)
                     outcome = "undecidable" if near else "disagree"
-                    detail = "6-subset enumeration finds " + str([params.configuration_label(x) for x in subsets])
+                    detail = ("6-subset enumeration finds " + str([params.configuration_label(x) for x in subsets])
+                              + (f" (smallest float slack margin {sol.min_slack_margin():.3g} m, smallest tension "
+                                 f"{sol.min_tension():.3g} N)" if sol is not None else ""))
             res.samples += 1
             sample = Sample(spec.index, seg.sequence, seg.start + s, v.taut, eq_taut, outcome, detail)
             {"disagree": res.disagreements, "undecidable": res.undecidable,
