@@ -42,7 +42,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from .interval import Interval, IntervalError, as_interval, intersect, matmul, norm_inf_upper
+from .interval import Interval, IntervalError, as_interval, concatenate, intersect, matmul, norm_inf_upper
 from .kinematics import (
     distances_interval,
     geometric_jacobian,
@@ -51,7 +51,7 @@ from .kinematics import (
     geometric_residual_interval,
 )
 from .linear import SingularSystemError
-from .model import Model
+from .model import PAIRS, Model
 from .statics import (
     combined_jacobian,
     combined_jacobian_interval,
@@ -60,7 +60,7 @@ from .statics import (
     solve_tensions,
     tensions_float,
 )
-from .winch import WinchSegment, length_enclosure, velocity_enclosure
+from .winch import WinchSegment, acceleration_enclosure, length_enclosure, velocity_enclosure
 
 
 class Status(IntEnum):
@@ -117,6 +117,8 @@ class Data:
 
 
 _NEWTON_MAX = 12
+_PI = np.array([i for i, _ in PAIRS])
+_PJ = np.array([j for _, j in PAIRS])
 
 
 def _newton(fun, jac, z0: np.ndarray) -> tuple[np.ndarray, bool]:  # type: ignore[no-untyped-def]
@@ -182,11 +184,19 @@ def krawczyk(
     jac_point: np.ndarray,
     jac_box,  # type: ignore[no-untyped-def]
     inflation: float,
+    motion: tuple[Interval, Interval, Interval] | None = None,
 ) -> KrawczykResult:
     """Krawczyk test around the float point z; returns the certified box.
 
     ``residual`` encloses F(z, p) for all parameters p; ``jac_box(X)`` encloses
     the Jacobian over a box X.  Raises :class:`CertificationError`.
+
+    ``motion = (F_m, dF, ds)`` gives the mean-value form in time of the residual,
+    ``F(z, s) = F(z, s_m) + dF/ds(xi) (s - s_m)`` with ``F_m`` enclosing F(z, s_m),
+    ``dF`` enclosing dF/ds over the interval and ``ds`` the range of s - s_m;
+    then ``Y F(z, s)`` lies in ``Y F_m + (Y dF) ds``: the lengths move together
+    along the trajectory, which ``residual`` (every length independently in its
+    range) does not know, and that product keeps.
     """
     try:
         y = np.linalg.inv(jac_point)
@@ -195,26 +205,34 @@ def krawczyk(
     if not np.all(np.isfinite(y)):
         raise CertificationError("singular Jacobian at the approximate pose")
     d = matmul(y, residual)
+    if motion is not None:
+        res_m, rate, ds = motion
+        d_mv = matmul(y, res_m) + matmul(y, rate) * ds
+        d = Interval(np.maximum(d.lo, d_mv.lo), np.minimum(d.hi, d_mv.hi))
     tiny = 1e-15 * (1.0 + np.abs(z))
     n = len(z)
     eye = as_interval(np.eye(n))
-    for factor in (inflation, 10.0 * inflation):
-        r = factor * d.mag() + tiny
+    # epsilon-inflation: start from the Newton step's size, then inflate the
+    # Krawczyk image itself (it spreads the coupling between coordinates)
+    r = inflation * d.mag() + tiny
+    for attempt in range(4):
         box = Interval.from_mid_rad(z, r)
         jac = jac_box(box)
         c = eye - matmul(y, jac)
         k = (as_interval(z) - d) + matmul(c, box - z)
-        if k.interior_of(box):
-            # K(X) holds the solution: one more contraction step on K(X) n X
-            box = intersect(k, box)
-            jac = jac_box(box)
-            c = eye - matmul(y, jac)
-            k2 = (as_interval(z) - d) + matmul(c, box - z)
-            try:
-                box = intersect(k2, box)
-            except IntervalError:  # cannot happen mathematically; stay sound
-                pass
-            return KrawczykResult(box, y, c, jac)
+        if not k.interior_of(box):
+            r = np.maximum(r, inflation * (k - z).mag() + tiny) * (1.0 if attempt < 2 else 10.0)
+            continue
+        # K(X) holds the solution: one more contraction step on K(X) n X
+        box = intersect(k, box)
+        jac = jac_box(box)
+        c = eye - matmul(y, jac)
+        k2 = (as_interval(z) - d) + matmul(c, box - z)
+        try:
+            box = intersect(k2, box)
+        except IntervalError:  # cannot happen mathematically; stay sound
+            pass
+        return KrawczykResult(box, y, c, jac)
     raise CertificationError(
         "Krawczyk test failed: the interval is too long or the pose is near a singularity"
     )
@@ -272,21 +290,31 @@ def _centered_distances(
 def _refined_margins(
     model: Model,
     seg: WinchSegment,
-    kr: KrawczykResult,
+    kr_t: KrawczykResult,
+    jac_point: np.ndarray,
+    jac_box: Any,
+    inflation: float,
     z: np.ndarray,
     t: np.ndarray,
     slack: np.ndarray,
     s_lo: float,
     s_hi: float,
 ) -> Interval | None:
-    """Slack margins g_j(s) = rho_j(s) - |A_j B_j(x(s))| over [s_lo, s_hi] by the
-    mean-value form in time, g(s_m) + g'([s]) ([s] - s_m).
+    """Slack margins g_j(s) = rho_j(s) - |A_j B_j(x(s))| over [s_lo, s_hi] by Taylor
+    forms in time about s_m (the midpoint, where z solves the system).
 
-    The naive enclosure ``rho_j([s]) - |A_j B_j(X)|`` loses the correlation
-    between a slack cable's length and the pose (both move with time).  Here
-    g(s_m) uses :func:`_centered_distances` and x'(s) comes from the implicit
-    function theorem, J(X) x' = -dF/ds, with dF/ds = -2 rho_k rho_k'(s) on the
-    rows (5) of the dominant cables.
+    * first order: g(s_m) + g'([s]) ([s] - s_m);
+    * second order (6 dominant cables): g(s_m) + g'(s_m)([s] - s_m) + g''([s]) [0, h^2/8]
+      (Lagrange remainder, h = s_hi - s_lo).
+
+    The naive ``rho_j([s]) - |A_j B_j(X)|`` loses the correlation between a slack
+    cable's length and the pose (both move with time), and the first-order form
+    that between V_j(s) and d/ds |A_j B_j| (the controller drives them together).
+    Point quantities at s_m use a Krawczyk box of their own (as narrow as
+    rounding allows); only the derivatives over [s] use the box over T,
+    ``kr_t``.  x' and x'' come from differentiating F(x(s), s) = 0 (implicit
+    function theorem): J x' = 2 rho_k V_k on the rows (5), and J x'' = q with
+    q = -2 |X_i' - X_j'|^2 on the rows (4), 2 (V_k^2 + rho_k V_k') - 2 |B_k'|^2 on (5).
     """
     s_m = 0.5 * (s_lo + s_hi)
     rho_m = length_enclosure(seg, s_m, s_m)
@@ -294,25 +322,58 @@ def _refined_margins(
         res_m = geometric_residual_interval(model, z, rho_m, t)
     else:
         res_m = combined_residual_interval(model, z, rho_m, t)
-    g_m = rho_m[slack] - _centered_distances(model, kr, z, res_m, slack)
     if s_hi == s_lo:
-        return g_m
+        return rho_m[slack] - _centered_distances(model, kr_t, z, res_m, slack)
+    try:
+        kr_m = krawczyk(res_m, z, jac_point, jac_box, inflation)
+    except (CertificationError, IntervalError):
+        return None
+    g_m = rho_m[slack] - _centered_distances(model, kr_m, z, res_m, slack)
     n_unknowns = len(z)
+    n = len(t)
+    ds = Interval(np.nextafter(s_lo - s_m, -np.inf), np.nextafter(s_hi - s_m, np.inf))
+
+    def slack_rates(kr: KrawczykResult, rho: Interval, vel: Interval) -> tuple[Interval, ...] | None:
+        rhs = Interval(np.zeros(n_unknowns), np.zeros(n_unknowns))
+        rhs[6 : 6 + n] = (rho[t] * vel[t]) * 2.0
+        xdot = _linear_enclosure(kr, rhs)
+        if xdot is None:
+            return None
+        xb = kr.box[:12]
+        dvec = model.attachment_box(xb, slack) - model.exit_points[slack]  # (k, 3)
+        bdot = matmul(model.affine[slack], xdot[:12].reshape(4, 3))  # (k, 3)
+        dist = distances_interval(model, xb, slack)
+        proj = (dvec * bdot).sum(axis=1)
+        return vel[slack] - proj / dist, xdot, dvec, bdot, dist, proj
+
     rho_t = length_enclosure(seg, s_lo, s_hi)
     vel_t = velocity_enclosure(seg, s_lo, s_hi)
-    rhs = Interval(np.zeros(n_unknowns), np.zeros(n_unknowns))
-    rhs[6 : 6 + len(t)] = (rho_t[t] * vel_t[t]) * 2.0
-    xdot = _linear_enclosure(kr, rhs)
-    if xdot is None:
+    over_t = slack_rates(kr_t, rho_t, vel_t)
+    if over_t is None:
         return None
-    xb = kr.box[:12]
-    dvec = model.attachment_box(xb, slack) - model.exit_points[slack]  # (k, 3)
-    bdot = matmul(model.affine[slack], xdot[:12].reshape(4, 3))  # (k, 3)
-    dist = distances_interval(model, xb, slack)
-    ddot = (dvec * bdot).sum(axis=1) / dist
-    gdot = vel_t[slack] - ddot
-    ds = Interval(np.nextafter(s_lo - s_m, -np.inf), np.nextafter(s_hi - s_m, np.inf))
-    return g_m + gdot * ds
+    gdot_t, xdot, dvec, bdot, dist, proj = over_t
+    first = g_m + gdot_t * ds
+    if n != 6:
+        return first
+    at_m = slack_rates(kr_m, rho_m, velocity_enclosure(seg, s_m, s_m))
+    if at_m is None:
+        return first
+    gdot_m = at_m[0]
+    xd = xdot.reshape(4, 3)
+    rig = (xd[_PI] - xd[_PJ]).sqr().sum(axis=1) * -2.0
+    bdot_t = matmul(model.affine[t], xd)  # (6, 3)
+    acc_t = acceleration_enclosure(seg, s_lo, s_hi)
+    taut_q = (vel_t[t].sqr() + rho_t[t] * acc_t[t] - bdot_t.sqr().sum(axis=1)) * 2.0
+    xddot = _linear_enclosure(kr_t, concatenate([rig, taut_q]))
+    if xddot is None:
+        return first
+    bddot = matmul(model.affine[slack], xddot.reshape(4, 3))
+    dddot = (bdot.sqr().sum(axis=1) + (dvec * bddot).sum(axis=1)) / dist - proj.sqr() / (dist * dist.sqr())
+    gddot = acc_t[slack] - dddot
+    half = 0.5 * (s_hi - s_lo)
+    quad = Interval(0.0, float(np.nextafter(np.nextafter(half * half, np.inf) * 0.5, np.inf)))
+    second = g_m + gdot_m * ds + gddot * quad
+    return Interval(np.maximum(first.lo, second.lo), np.minimum(first.hi, second.hi))
 
 
 def _sign_status(iv: Interval) -> tuple[Status, np.ndarray, np.ndarray]:
@@ -420,22 +481,30 @@ def certify_configuration_reference(
     try:
         if n == 6:
             residual = geometric_residual_interval(model, z, rho, t)
-            kr = krawczyk(
-                residual,
-                z,
-                geometric_jacobian(model, z, t),
-                lambda b: geometric_jacobian_interval(model, b, t),
-                inflation,
-            )
+            jac_point = geometric_jacobian(model, z, t)
+
+            def jac_box(b: Interval) -> Interval:
+                return geometric_jacobian_interval(model, b, t)
         else:
             residual = combined_residual_interval(model, z, rho, t)
-            kr = krawczyk(
-                residual,
-                z,
-                combined_jacobian(model, z, t),
-                lambda b: combined_jacobian_interval(model, b, t),
-                inflation,
-            )
+            jac_point = combined_jacobian(model, z, t)
+
+            def jac_box(b: Interval) -> Interval:
+                return combined_jacobian_interval(model, b, t)
+
+        motion = None
+        if s_hi > s_lo:
+            s_m = 0.5 * (s_lo + s_hi)
+            rho_m = length_enclosure(seg, s_m, s_m)
+            if n == 6:
+                res_m = geometric_residual_interval(model, z, rho_m, t)
+            else:
+                res_m = combined_residual_interval(model, z, rho_m, t)
+            rate = Interval(np.zeros(len(z)), np.zeros(len(z)))
+            rate[6 : 6 + n] = (rho[t] * velocity_enclosure(seg, s_lo, s_hi)[t]) * -2.0
+            ds = Interval(np.nextafter(s_lo - s_m, -np.inf), np.nextafter(s_hi - s_m, np.inf))
+            motion = (res_m, rate, ds)
+        kr = krawczyk(residual, z, jac_point, jac_box, inflation, motion)
         box = kr.box
         xbox = box[:12]
     except (CertificationError, IntervalError, SingularSystemError) as err:
@@ -447,7 +516,7 @@ def certify_configuration_reference(
     if len(slack):
         slack_margin = rho[slack] - distances_interval(model, xbox, slack)
         if bool(np.any(slack_margin.lo <= 0.0)):
-            mv = _refined_margins(model, seg, kr, z, t, slack, s_lo, s_hi)
+            mv = _refined_margins(model, seg, kr, jac_point, jac_box, inflation, z, t, slack, s_lo, s_hi)
             if mv is not None:
                 slack_margin = Interval(
                     np.maximum(slack_margin.lo, mv.lo), np.minimum(slack_margin.hi, mv.hi)

@@ -155,3 +155,11 @@ def velocity_enclosure(seg: WinchSegment, s_lo: float, s_hi: float) -> Interval:
     _, v_lo = _point_enclosures(seg, s_lo)
     _, v_hi = _point_enclosures(seg, s_hi)
     return hull(v_lo, v_hi)
+
+
+def acceleration_enclosure(seg: WinchSegment, s_lo: float, s_hi: float) -> Interval:
+    """Interval (m,) holding V'(s) = (Vc - V0) exp(-s/t_a) / t_a for s in [s_lo, s_hi], m/s^2."""
+    _, e_hi, _, _ = _decay_enclosure(float(s_lo), seg.time_constant)
+    e_lo, _, _, _ = _decay_enclosure(float(s_hi), seg.time_constant)
+    dv = Interval(seg.commanded) - Interval(seg.velocity)
+    return (dv * Interval(e_lo, e_hi)) / seg.time_constant
