@@ -361,9 +361,6 @@ def test_bad_node_parameter_refused_at_start(ctx: Any, tmp_path: Path, node: str
     assert name in err or name.replace("_file", "") in err or Path(str(value)).name in err, err
 
 
-@pytest.mark.xfail(strict=True, reason="recorder: discovery_period has no range; 0 is accepted (a zero-period "
-                   "timer) and a negative value fails in rcl ('failed to create timer: timer period must be "
-                   "non-negative') without naming the parameter")
 @pytest.mark.parametrize("value", [0.0, -1.0])
 def test_recorder_discovery_period_refused_with_its_name(ctx: Any, tmp_path: Path, value: float) -> None:
     err = _start_error(ctx, "recorder", [Parameter("discovery_period", value=value),
@@ -469,9 +466,6 @@ def test_shipped_node_parameter_files_start(ctx: Any, tmp_path: Path) -> None:
         n.destroy_node()
 
 
-@pytest.mark.xfail(strict=True, reason="a misspelt key in a node parameter file (e.g. 'lag_warnin' for "
-                   "'lag_warning') is silently ignored: the nodes declare no undeclared-parameter check, "
-                   "unlike params.py, which rejects unknown keys")
 @pytest.mark.parametrize("node", ["certifier", "winch_sim", "recorder"])
 def test_misspelt_key_in_node_parameter_file_refused(ctx: Any, tmp_path: Path, node: str) -> None:
     key = {"certifier": "lag_warnin", "winch_sim": "max_in_flght", "recorder": "chunk_sise"}[node]

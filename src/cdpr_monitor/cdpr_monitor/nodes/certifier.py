@@ -100,6 +100,7 @@ class Certifier(Node):
         self.add_on_set_parameters_callback(self._on_set_parameters)
         for name, (default, descriptor) in PARAMETERS.items():
             self.declare_parameter(name, default, descriptor)
+        common.reject_unknown_parameters(self)
         p = {name: self.get_parameter(name).value for name in PARAMETERS}
         case = common.load_case(p["case_file"], p["robot_file"], "", p["trajectory_file"], p["tracker_file"])
         setup = runner.build(case)

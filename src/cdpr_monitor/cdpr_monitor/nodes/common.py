@@ -56,6 +56,22 @@ SUITE_TOPICS: dict[str, str] = {
 STREAM_DEPTH = 1000
 
 
+_NOT_OURS = ("use_sim_time", "start_type_description_service")
+
+
+def reject_unknown_parameters(node: Any) -> None:
+    """Raise ``ValueError`` naming every parameter given to ``node`` (parameter file,
+    ``-p``, overrides) that it does not declare: rclpy silently drops them, so a
+    misspelt key would otherwise be ignored."""
+    unknown = sorted(
+        name
+        for name in getattr(node, "_parameter_overrides", {})
+        if not node.has_parameter(name) and name not in _NOT_OURS and not name.startswith("qos_overrides.")
+    )
+    if unknown:
+        raise ValueError(f"{node.get_name()}: unknown parameter(s) {', '.join(unknown)} (misspelt?)")
+
+
 def stream_qos(depth: int = STREAM_DEPTH) -> QoSProfile:
     """Per-segment data streams: RELIABLE, KEEP_LAST(depth), VOLATILE.
 

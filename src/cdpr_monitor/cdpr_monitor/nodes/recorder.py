@@ -18,7 +18,7 @@ from collections.abc import Sequence
 from typing import Any
 
 import rclpy
-from rcl_interfaces.msg import IntegerRange, ParameterDescriptor, ParameterType
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -78,7 +78,11 @@ class Recorder(Node):
             type=ParameterType.PARAMETER_DOUBLE, **ro, description="split files after this much time, s (0 = never)"))
         self.declare_parameter("discovery_period", 0.5, ParameterDescriptor(
             type=ParameterType.PARAMETER_DOUBLE, **ro,
-            description="period of the graph look-up for topics of unknown type, s"))
+            description="period of the graph look-up for topics of unknown type, s",
+            floating_point_range=[FloatingPointRange(from_value=0.01, to_value=3600.0)]))
+        common.reject_unknown_parameters(self)
+        if not float(self.get_parameter("discovery_period").value) > 0.0:
+            raise ValueError("recorder: discovery_period must be > 0 s")
         compression = str(self.get_parameter("compression").value)
         if compression not in ("zstd", "lz4", "none"):
             raise ValueError(f"recorder: compression {compression!r} is not one of zstd, lz4, none")

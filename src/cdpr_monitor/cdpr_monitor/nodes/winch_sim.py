@@ -102,6 +102,7 @@ class WinchSim(Node):
         self.add_on_set_parameters_callback(self._on_set_parameters)
         for name, (default, descriptor) in PARAMETERS.items():
             self.declare_parameter(name, default, descriptor)
+        common.reject_unknown_parameters(self)
         p = {name: self.get_parameter(name).value for name in PARAMETERS}
         why = self._check(p)
         if why:
