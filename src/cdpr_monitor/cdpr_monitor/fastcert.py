@@ -19,11 +19,17 @@ in :mod:`cdpr_monitor.certify`:
 2. float Newton on the 12 geometric equations (same stopping rules as
    ``certify._newton``; a 12x12 LU with partial pivoting replaces LAPACK, and
    Gauss-Jordan replaces ``np.linalg.inv`` for the preconditioners);
-3. the Krawczyk test with the same inflation retry and the one extra
-   contraction step;
-4. the naive slack margins, and the refined margins (centered distances plus
-   the mean-value form in time with x' from the implicit function theorem,
-   ``certify._refined_margins``) when a naive one reaches 0;
+3. the Krawczyk test with the mean-value form in time of the residual,
+   ``d = (Y F) n (Y F(z, s_m) + (Y dF/ds) [s - s_m])`` with dF/ds = -2 rho_k V_k
+   on the taut rows, the same epsilon-inflation (up to 4 boxes, inflating the
+   Krawczyk image) and the one extra contraction step (``certify.krawczyk``);
+4. the naive slack margins, and the refined margins when a naive one reaches 0
+   (``certify._refined_margins``): for an interval, a second Krawczyk box at the
+   point time s_m gives g(s_m) by centered distances; the first-order form
+   g(s_m) + g'(T) ds (x' from the implicit function theorem over the box of T)
+   is intersected with the second-order form g(s_m) + g'(s_m) ds + g''(T) [0, ds^2/2]
+   (x'' from J(X_T) x'' = q, V' from the winch acceleration enclosure); at a
+   single time, the centered form with the box of T;
 5. the statics by preconditioned interval Gauss elimination (paper II-D;
    ``method="gauss"``) or the linear Krawczyk operator (``"krawczyk"``), and the
    tensions ``lambda * (|A_j B_j(X)| n rho_j)``.
@@ -55,8 +61,8 @@ Boxes, tensions and margins agree with the reference to within a few ulps
 (the tests require intersection and at most a factor 10 in width; in practice
 the widths are equal); ``z`` agrees to ~1e-12 (another LU).
 
-Cost (scripts/profile_certifier.py, CoGiRo paper case): ~40 us per call against
-~2.2 ms for the reference.  The compiled code is cached (``cache=True``) in
+Cost (scripts/profile_certifier.py, CoGiRo paper case): ~55-65 us per call against
+~3 ms for the reference, about 2-3 calls per 1 ms segment.  The compiled code is cached (``cache=True``) in
 ``__pycache__`` beside this file (for the colcon symlink install that is
 ``src/cdpr_monitor/cdpr_monitor/__pycache__``, git-ignored), or, where that
 folder is not writable, in numba's per-user cache (``NUMBA_CACHE_DIR`` chooses
@@ -911,23 +917,64 @@ def _linear_enclosure(y, jlo, jhi, clo, chi, rlo, rhi, vlo, vhi):
 
 
 @njit(cache=True)
-def _refined_margins(
-    aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, rho0, v0, vc, t_a, taut, slack,
-    z, y, xlo, xhi, jlo, jhi, clo, chi, rlo, rhi, vlo, vhi, s_lo, s_hi, glo, ghi,
-):
-    """certify._refined_margins into glo, ghi (len(slack),); False if not available."""
-    m = rho0.size
+def _krawczyk(aff_lo, aff_hi, exit_pts, taut, z, y, dlo, dhi, inflation, xlo, xhi, jlo, jhi, clo, chi):
+    """certify.krawczyk from d (an enclosure of Y F(z, p) for all parameters p):
+    epsilon-inflation (the first box from the Newton step's size ``inflation |d|``,
+    then, while K(X) is not inside X, ``r = max(r, inflation |K - z| + tiny)``, times
+    10 from the third retry on; 4 boxes at most), then one more contraction step on
+    K(X) n X.  The box into xlo, xhi; J and C = I - Y J of the box of that step into
+    jlo, jhi, clo, chi.  False if the test fails."""
+    n = z.size
+    klo = np.empty(n)
+    khi = np.empty(n)
+    r = np.empty(n)
+    tiny = np.empty(n)
+    for i in range(n):
+        tiny[i] = 1e-15 * (1.0 + abs(z[i]))
+        r[i] = inflation * max(abs(dlo[i]), abs(dhi[i])) + tiny[i]
+    for attempt in range(4):
+        for i in range(n):
+            xlo[i] = _down(z[i] - r[i])
+            xhi[i] = _up(z[i] + r[i])
+        _jacobian_interval(aff_lo, aff_hi, exit_pts, taut, xlo, xhi, jlo, jhi)
+        _contraction(y, jlo, jhi, clo, chi)
+        _krawczyk_image(z, dlo, dhi, clo, chi, xlo, xhi, klo, khi)
+        inside = True
+        for i in range(n):
+            if not (klo[i] > xlo[i] and khi[i] < xhi[i]):
+                inside = False
+        if not inside:
+            grow = 1.0 if attempt < 2 else 10.0
+            for i in range(n):
+                mag = max(abs(_down(klo[i] - z[i])), abs(_up(khi[i] - z[i])))
+                r[i] = max(r[i], inflation * mag + tiny[i]) * grow
+            continue
+        # K(X) holds the solution: one more contraction step on K(X) n X
+        for i in range(n):
+            xlo[i] = max(xlo[i], klo[i])
+            xhi[i] = min(xhi[i], khi[i])
+        _jacobian_interval(aff_lo, aff_hi, exit_pts, taut, xlo, xhi, jlo, jhi)
+        _contraction(y, jlo, jhi, clo, chi)
+        _krawczyk_image(z, dlo, dhi, clo, chi, xlo, xhi, klo, khi)
+        empty = False
+        for i in range(n):
+            if max(xlo[i], klo[i]) > min(xhi[i], khi[i]):
+                empty = True
+        if not empty:  # (an empty intersection cannot happen mathematically)
+            for i in range(n):
+                xlo[i] = max(xlo[i], klo[i])
+                xhi[i] = min(xhi[i], khi[i])
+        return True
+    return False
+
+
+@njit(cache=True)
+def _centered_margins(aff_lo, aff_hi, exit_pts, slack, z, y, xlo, xhi, clo, chi, reslo, reshi, rmlo, rmhi, glo, ghi):
+    """rho_j - |A_j B_j(x)| at one time, |A_j B_j| by the centered form
+    ``d(x~) - (G Y) F(x~) + (G C)(X - x~)`` (certify._centered_distances) of the
+    Krawczyk result (X, Y, C), F(x~) in [reslo, reshi], rho in [rmlo, rmhi]; into
+    glo, ghi (len(slack),).  False if not available."""
     ns = slack.size
-    s_m = 0.5 * (s_lo + s_hi)
-    rmlo = np.empty(m)
-    rmhi = np.empty(m)
-    vmlo = np.empty(m)
-    vmhi = np.empty(m)
-    _length_enclosure(rho0, v0, vc, t_a, s_m, s_m, rmlo, rmhi, vmlo, vmhi)
-    reslo = np.empty(12)
-    reshi = np.empty(12)
-    _residual_interval(aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, taut, z, rmlo, rmhi, reslo, reshi)
-    # centered distances d(x~) - (G Y) F(x~) + (G C)(X - x~)
     dvlo = np.empty((ns, 3))
     dvhi = np.empty((ns, 3))
     _attach(aff_lo, aff_hi, slack, xlo, xhi, False, exit_pts, dvlo, dvhi)
@@ -976,9 +1023,19 @@ def _refined_margins(
         k = slack[r]
         glo[r] = _down(rmlo[k] - cdhi)
         ghi[r] = _up(rmhi[k] - cdlo)
-    if s_hi == s_lo:
-        return True
-    # x' from J(X) x' = -dF/ds, dF/ds = -2 rho rho' on the taut rows
+    return True
+
+
+@njit(cache=True)
+def _slack_rates(
+    aff_lo, aff_hi, exit_pts, taut, slack, y, xlo, xhi, jlo, jhi, clo, chi, rlo, rhi, vlo, vhi,
+    gdlo, gdhi, xdlo, xdhi, dvlo, dvhi, bdlo, bdhi, dlo, dhi, prlo, prhi,
+):
+    """slack_rates of certify._refined_margins for one Krawczyk result (X, Y, J, C)
+    and rho, V in [rlo, rhi], [vlo, vhi]: x' from J(X) x' = 2 rho_k V_k on the taut
+    rows (into xdlo, xdhi), B_j - A_j over X (dv), B_j' (bd), |A_j B_j(X)| (d),
+    (B_j - A_j).B_j' (pr), and g_j' = V_j - pr / d (gd).  False if not available."""
+    ns = slack.size
     qlo = np.zeros(12)
     qhi = np.zeros(12)
     for r in range(6):
@@ -986,12 +1043,11 @@ def _refined_margins(
         lo, hi = _mul(rlo[k], rhi[k], vlo[k], vhi[k])
         qlo[6 + r] = lo * 2.0
         qhi[6 + r] = hi * 2.0
-    xdlo = np.empty(12)
-    xdhi = np.empty(12)
     if not _linear_enclosure(y, jlo, jhi, clo, chi, qlo, qhi, xdlo, xdhi):
         return False
-    bdlo = np.empty((ns, 3))
-    bdhi = np.empty((ns, 3))
+    _attach(aff_lo, aff_hi, slack, xlo, xhi, False, exit_pts, dvlo, dvhi)
+    if not _distances(aff_lo, aff_hi, slack, xlo, xhi, False, exit_pts, dlo, dhi):
+        return False
     alo = np.empty((ns, 4))
     ahi = np.empty((ns, 4))
     for r in range(ns):
@@ -999,22 +1055,187 @@ def _refined_margins(
             alo[r, q] = aff_lo[slack[r], q]
             ahi[r, q] = aff_hi[slack[r], q]
     _mm(alo, ahi, False, xdlo.reshape((4, 3)), xdhi.reshape((4, 3)), False, bdlo, bdhi)
-    dslo = _down(s_lo - s_m)
-    dshi = _up(s_hi - s_m)
     for r in range(ns):
+        if not dlo[r] > 0.0:
+            return False
         slo = 0.0
         shi = 0.0
         for c in range(3):
             lo, hi = _mul(dvlo[r, c], dvhi[r, c], bdlo[r, c], bdhi[r, c])
             slo = _down(slo + lo)
             shi = _up(shi + hi)
+        prlo[r] = slo
+        prhi[r] = shi
         ddlo, ddhi = _div(slo, shi, dlo[r], dhi[r])
         k = slack[r]
-        gdlo = _down(vlo[k] - ddhi)
-        gdhi = _up(vhi[k] - ddlo)
-        lo, hi = _mul(gdlo, gdhi, dslo, dshi)
-        glo[r] = _down(glo[r] + lo)
-        ghi[r] = _up(ghi[r] + hi)
+        gdlo[r] = _down(vlo[k] - ddhi)
+        gdhi[r] = _up(vhi[k] - ddlo)
+    return True
+
+
+@njit(cache=True)
+def _refined_margins(
+    aff_lo, aff_hi, exit_pts, rho0, v0, vc, t_a, taut, slack, inflation,
+    z, y, xlo, xhi, jlo, jhi, clo, chi, rlo, rhi, vlo, vhi,
+    rmlo, rmhi, vmlo, vmhi, resmlo, resmhi, s_lo, s_hi, glo, ghi,
+):
+    """certify._refined_margins into glo, ghi (len(slack),); False if not available.
+
+    (xlo .. chi) is the Krawczyk result over T = [s_lo, s_hi] (kr_t), rho and V over T
+    in [rlo, rhi], [vlo, vhi]; at the point time s_m: rho, V in [rmlo, rmhi],
+    [vmlo, vmhi] and the residual F(z, s_m) in [resmlo, resmhi]."""
+    ns = slack.size
+    if s_hi == s_lo:
+        return _centered_margins(
+            aff_lo, aff_hi, exit_pts, slack, z, y, xlo, xhi, clo, chi, resmlo, resmhi, rmlo, rmhi, glo, ghi
+        )
+    s_m = 0.5 * (s_lo + s_hi)
+    # a Krawczyk box of its own at the point time s_m (same z, Y)
+    dmlo = np.empty(12)
+    dmhi = np.empty(12)
+    _mv_point(y, resmlo, resmhi, dmlo, dmhi)
+    xmlo = np.empty(12)
+    xmhi = np.empty(12)
+    jmlo = np.empty((12, 12))
+    jmhi = np.empty((12, 12))
+    cmlo = np.empty((12, 12))
+    cmhi = np.empty((12, 12))
+    if not _krawczyk(aff_lo, aff_hi, exit_pts, taut, z, y, dmlo, dmhi, inflation, xmlo, xmhi, jmlo, jmhi, cmlo, cmhi):
+        return False
+    gmlo = np.empty(ns)
+    gmhi = np.empty(ns)
+    if not _centered_margins(
+        aff_lo, aff_hi, exit_pts, slack, z, y, xmlo, xmhi, cmlo, cmhi, resmlo, resmhi, rmlo, rmhi, gmlo, gmhi
+    ):
+        return False
+    dslo = _down(s_lo - s_m)
+    dshi = _up(s_hi - s_m)
+    # first order: g(s_m) + g'(T) ds
+    gdlo = np.empty(ns)
+    gdhi = np.empty(ns)
+    xdlo = np.empty(12)
+    xdhi = np.empty(12)
+    dvlo = np.empty((ns, 3))
+    dvhi = np.empty((ns, 3))
+    bdlo = np.empty((ns, 3))
+    bdhi = np.empty((ns, 3))
+    dlo = np.empty(ns)
+    dhi = np.empty(ns)
+    prlo = np.empty(ns)
+    prhi = np.empty(ns)
+    if not _slack_rates(
+        aff_lo, aff_hi, exit_pts, taut, slack, y, xlo, xhi, jlo, jhi, clo, chi, rlo, rhi, vlo, vhi,
+        gdlo, gdhi, xdlo, xdhi, dvlo, dvhi, bdlo, bdhi, dlo, dhi, prlo, prhi,
+    ):
+        return False
+    for r in range(ns):
+        lo, hi = _mul(gdlo[r], gdhi[r], dslo, dshi)
+        glo[r] = _down(gmlo[r] + lo)
+        ghi[r] = _up(gmhi[r] + hi)
+    # second order: g(s_m) + g'(s_m) ds + g''(T) [0, max (s - s_m)^2 / 2]
+    g1lo = np.empty(ns)
+    g1hi = np.empty(ns)
+    x1lo = np.empty(12)
+    x1hi = np.empty(12)
+    w1lo = np.empty((ns, 3))
+    w1hi = np.empty((ns, 3))
+    b1lo = np.empty((ns, 3))
+    b1hi = np.empty((ns, 3))
+    d1lo = np.empty(ns)
+    d1hi = np.empty(ns)
+    p1lo = np.empty(ns)
+    p1hi = np.empty(ns)
+    if not _slack_rates(
+        aff_lo, aff_hi, exit_pts, taut, slack, y, xmlo, xmhi, jmlo, jmhi, cmlo, cmhi, rmlo, rmhi, vmlo, vmhi,
+        g1lo, g1hi, x1lo, x1hi, w1lo, w1hi, b1lo, b1hi, d1lo, d1hi, p1lo, p1hi,
+    ):
+        return True
+    # V'(T) = (Vc - V0) exp(-s/t_a) / t_a
+    m = rho0.size
+    e_hi = _decay(s_lo, t_a)[1]
+    e_lo = _decay(s_hi, t_a)[0]
+    aclo = np.empty(m)
+    achi = np.empty(m)
+    for i in range(m):
+        lo, hi = _mul(_down(vc[i] - v0[i]), _up(vc[i] - v0[i]), e_lo, e_hi)
+        aclo[i], achi[i] = _div(lo, hi, t_a, t_a)
+    # J(X_T) x'' = q: -2 |X_i' - X_j'|^2 on the rigidity rows,
+    # 2 (V_k^2 + rho_k V_k') - 2 |B_k'|^2 on the taut rows
+    qlo = np.empty(12)
+    qhi = np.empty(12)
+    for r in range(6):
+        i = _PI[r]
+        j = _PJ[r]
+        slo = 0.0
+        shi = 0.0
+        for c in range(3):
+            lo, hi = _sqr(_down(xdlo[3 * i + c] - xdhi[3 * j + c]), _up(xdhi[3 * i + c] - xdlo[3 * j + c]))
+            slo = _down(slo + lo)
+            shi = _up(shi + hi)
+        qlo[r] = -2.0 * shi
+        qhi[r] = -2.0 * slo
+    btlo = np.empty((6, 3))
+    bthi = np.empty((6, 3))
+    atlo = np.empty((6, 4))
+    athi = np.empty((6, 4))
+    for r in range(6):
+        for q in range(4):
+            atlo[r, q] = aff_lo[taut[r], q]
+            athi[r, q] = aff_hi[taut[r], q]
+    _mm(atlo, athi, False, xdlo.reshape((4, 3)), xdhi.reshape((4, 3)), False, btlo, bthi)
+    for r in range(6):
+        k = taut[r]
+        alo, ahi = _sqr(vlo[k], vhi[k])
+        lo, hi = _mul(rlo[k], rhi[k], aclo[k], achi[k])
+        alo = _down(alo + lo)
+        ahi = _up(ahi + hi)
+        for c in range(3):
+            lo, hi = _sqr(btlo[r, c], bthi[r, c])
+            alo = _down(alo - hi)
+            ahi = _up(ahi - lo)
+        qlo[6 + r] = 2.0 * alo
+        qhi[6 + r] = 2.0 * ahi
+    xxlo = np.empty(12)
+    xxhi = np.empty(12)
+    if not _linear_enclosure(y, jlo, jhi, clo, chi, qlo, qhi, xxlo, xxhi):
+        return True
+    bblo = np.empty((ns, 3))
+    bbhi = np.empty((ns, 3))
+    alo2 = np.empty((ns, 4))
+    ahi2 = np.empty((ns, 4))
+    for r in range(ns):
+        for q in range(4):
+            alo2[r, q] = aff_lo[slack[r], q]
+            ahi2[r, q] = aff_hi[slack[r], q]
+    _mm(alo2, ahi2, False, xxlo.reshape((4, 3)), xxhi.reshape((4, 3)), False, bblo, bbhi)
+    dm = max(-dslo, dshi)
+    quad = _upp(_upp(dm * dm) * 0.5)  # >= (s - s_m)^2 / 2 on T (also when s_m is rounded)
+    for r in range(ns):
+        # d'' = (|B'|^2 + (B - A).B'') / d - ((B - A).B')^2 / d^3
+        nlo = 0.0
+        nhi = 0.0
+        for c in range(3):
+            lo, hi = _sqr(bdlo[r, c], bdhi[r, c])
+            nlo = _down(nlo + lo)
+            nhi = _up(nhi + hi)
+            lo, hi = _mul(dvlo[r, c], dvhi[r, c], bblo[r, c], bbhi[r, c])
+            nlo = _down(nlo + lo)
+            nhi = _up(nhi + hi)
+        alo, ahi = _div(nlo, nhi, dlo[r], dhi[r])
+        plo, phi = _sqr(prlo[r], prhi[r])
+        slo, shi = _sqr(dlo[r], dhi[r])
+        clo3, chi3 = _mul(dlo[r], dhi[r], slo, shi)
+        blo, bhi = _div(plo, phi, clo3, chi3)
+        k = slack[r]
+        # g'' = V' - d''
+        gglo = _down(aclo[k] - _up(ahi - blo))
+        gghi = _up(achi[k] - _down(alo - bhi))
+        lo1, hi1 = _mul(g1lo[r], g1hi[r], dslo, dshi)
+        lo2, hi2 = _mul(gglo, gghi, 0.0, quad)
+        lo = _down(_down(gmlo[r] + lo1) + lo2)
+        hi = _up(_up(gmhi[r] + hi1) + hi2)
+        glo[r] = max(glo[r], lo)
+        ghi[r] = min(ghi[r], hi)
     return True
 
 
@@ -1285,45 +1506,45 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method):
     dlo = np.empty(12)
     dhi = np.empty(12)
     _mv_point(y, reslo, reshi, dlo, dhi)
+    # the point time s_m: rho, V and the residual F(z, s_m)
+    s_m = 0.5 * (s_lo + s_hi)
+    rmlo = np.empty(m)
+    rmhi = np.empty(m)
+    vmlo = np.empty(m)
+    vmhi = np.empty(m)
+    _length_enclosure(rho0, v0, vc, t_a, s_m, s_m, rmlo, rmhi, vmlo, vmhi)
+    resmlo = np.empty(12)
+    resmhi = np.empty(12)
+    _residual_interval(aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, taut, z, rmlo, rmhi, resmlo, resmhi)
+    if s_hi > s_lo:
+        # mean-value form in time: d = (Y F) n (Y F(z, s_m) + (Y dF/ds) ds), with
+        # dF/ds = -2 rho_k V_k on the taut rows (0 on the rigidity rows)
+        ratelo = np.zeros(12)
+        ratehi = np.zeros(12)
+        for r in range(6):
+            k = taut[r]
+            lo, hi = _mul(rlo[k], rhi[k], vlo[k], vhi[k])
+            ratelo[6 + r] = -2.0 * hi
+            ratehi[6 + r] = -2.0 * lo
+        ymlo = np.empty(12)
+        ymhi = np.empty(12)
+        _mv_point(y, resmlo, resmhi, ymlo, ymhi)
+        yrlo = np.empty(12)
+        yrhi = np.empty(12)
+        _mv_point(y, ratelo, ratehi, yrlo, yrhi)
+        dslo = _down(s_lo - s_m)
+        dshi = _up(s_hi - s_m)
+        for i in range(12):
+            lo, hi = _mul(yrlo[i], yrhi[i], dslo, dshi)
+            dlo[i] = max(dlo[i], _down(ymlo[i] + lo))
+            dhi[i] = min(dhi[i], _up(ymhi[i] + hi))
     xlo = np.empty(12)
     xhi = np.empty(12)
-    klo = np.empty(12)
-    khi = np.empty(12)
     jlo = np.empty((12, 12))
     jhi = np.empty((12, 12))
     clo = np.empty((12, 12))
     chi = np.empty((12, 12))
-    certified = False
-    for attempt in range(2):
-        factor = inflation if attempt == 0 else 10.0 * inflation
-        for i in range(12):
-            r = factor * max(abs(dlo[i]), abs(dhi[i])) + 1e-15 * (1.0 + abs(z[i]))
-            xlo[i] = _down(z[i] - r)
-            xhi[i] = _up(z[i] + r)
-        _jacobian_interval(aff_lo, aff_hi, exit_pts, taut, xlo, xhi, jlo, jhi)
-        _contraction(y, jlo, jhi, clo, chi)
-        _krawczyk_image(z, dlo, dhi, clo, chi, xlo, xhi, klo, khi)
-        inside = True
-        for i in range(12):
-            if not (klo[i] > xlo[i] and khi[i] < xhi[i]):
-                inside = False
-        if inside:
-            for i in range(12):
-                xlo[i] = max(xlo[i], klo[i])
-                xhi[i] = min(xhi[i], khi[i])
-            _jacobian_interval(aff_lo, aff_hi, exit_pts, taut, xlo, xhi, jlo, jhi)
-            _contraction(y, jlo, jhi, clo, chi)
-            _krawczyk_image(z, dlo, dhi, clo, chi, xlo, xhi, klo, khi)
-            empty = False
-            for i in range(12):
-                if max(xlo[i], klo[i]) > min(xhi[i], khi[i]):
-                    empty = True
-            if not empty:
-                for i in range(12):
-                    xlo[i] = max(xlo[i], klo[i])
-                    xhi[i] = min(xhi[i], khi[i])
-            certified = True
-            break
+    certified = _krawczyk(aff_lo, aff_hi, exit_pts, taut, z, y, dlo, dhi, inflation, xlo, xhi, jlo, jhi, clo, chi)
     if not certified:
         codes[0] = _KRAWCZYK_FAILED
         return codes, out
@@ -1349,8 +1570,9 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method):
             ml = np.empty(ns)
             mh = np.empty(ns)
             if _refined_margins(
-                aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, rho0, v0, vc, t_a, taut, slk,
-                z, y, xlo, xhi, jlo, jhi, clo, chi, rlo, rhi, vlo, vhi, s_lo, s_hi, ml, mh,
+                aff_lo, aff_hi, exit_pts, rho0, v0, vc, t_a, taut, slk, inflation,
+                z, y, xlo, xhi, jlo, jhi, clo, chi, rlo, rhi, vlo, vhi,
+                rmlo, rmhi, vmlo, vmhi, resmlo, resmhi, s_lo, s_hi, ml, mh,
             ):
                 codes[6] = 1
                 for r in range(ns):
