@@ -370,8 +370,9 @@ def _refined_margins(
     bddot = matmul(model.affine[slack], xddot.reshape(4, 3))
     dddot = (bdot.sqr().sum(axis=1) + (dvec * bddot).sum(axis=1)) / dist - proj.sqr() / (dist * dist.sqr())
     gddot = acc_t[slack] - dddot
-    half = 0.5 * (s_hi - s_lo)
-    quad = Interval(0.0, float(np.nextafter(np.nextafter(half * half, np.inf) * 0.5, np.inf)))
+    # (s - s_m)^2 / 2 <= mag(ds)^2 / 2 (s_m is a float, not the exact midpoint)
+    dm = float(ds.mag().max())
+    quad = Interval(0.0, float(np.nextafter(np.nextafter(dm * dm, np.inf) * 0.5, np.inf)))
     second = g_m + gdot_m * ds + gddot * quad
     return Interval(np.maximum(first.lo, second.lo), np.minimum(first.hi, second.hi))
 
@@ -516,7 +517,10 @@ def certify_configuration_reference(
     if len(slack):
         slack_margin = rho[slack] - distances_interval(model, xbox, slack)
         if bool(np.any(slack_margin.lo <= 0.0)):
-            mv = _refined_margins(model, seg, kr, jac_point, jac_box, inflation, z, t, slack, s_lo, s_hi)
+            try:
+                mv = _refined_margins(model, seg, kr, jac_point, jac_box, inflation, z, t, slack, s_lo, s_hi)
+            except IntervalError:  # e.g. a distance enclosure holding 0: keep the naive margins
+                mv = None
             if mv is not None:
                 slack_margin = Interval(
                     np.maximum(slack_margin.lo, mv.lo), np.minimum(slack_margin.hi, mv.hi)
