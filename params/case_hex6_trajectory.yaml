@@ -1,0 +1,18 @@
+# Trajectory and initial state of the scaling benchmark case case_hex6.yaml (hex6, 6 cables):
+# the paper's circle (as params/trajectory_circle.yaml: centre (0, 0, 2), radius 1 m, 20 s, start (1, 0, 2)).
+# Initial configuration 123456 (the only 6-cable one; tensions about 178-260 N at the start, numpy), certified FEASIBLE and unique by Tracker.acquire at t = 0.
+# Units: metres, seconds, radians. World frame: z up (REP 103).
+trajectory:
+  kind: circle                    # trajectory kind (only 'circle' is supported)
+  centre: [0.0, 0.0, 2.0]         # circle centre (platform frame origin), m, world frame
+  radius: 1.0                     # circle radius, m
+  duration: 20.0                  # time to run the full circle once, s
+  start_angle: 0.0                # angle at t = 0, rad (0 => start at centre + (radius, 0, 0))
+  orientation_rpy: [0.0, 0.0, 0.0]  # constant platform orientation, rad, roll-pitch-yaw
+  timing: constant_speed          # time law along the circle
+
+# State of the robot at t = 0.
+initial_state:
+  configuration: [1, 2, 3, 4, 5, 6]  # one-based numbers of the cables taut at t = 0
+  extra_length: {}                # no slack cable: all 6 cables at their inverse-kinematics lengths
+  actuator_velocity: 0.0          # actuator velocities at t = 0, m/s

@@ -1,0 +1,476 @@
+"""Speed benchmarks of cdpr_monitor (``scripts/bench.sh``, ``python -m cdpr_monitor.benchmarks``).
+
+Prints one table with:
+
+a. the offline certifier on the paper's circle (``cdpr-monitor bench --json`` in a subprocess,
+   so that peak memory is that process's own ``ru_maxrss``);
+b. the node suite over loopback DDS (winch_sim at ``rate`` real time with no flow-control
+   window, certifier, recorder, and a probe node, all in this process): end-to-end latency from
+   WinchState published to CableState received, certifier lag from its ``/diagnostics``, dropped
+   segments (published minus CableStates received by the deadline), recorder losses per topic;
+c. a recorder load test: a publisher in this process publishes WinchState and CableState as
+   fast as it can for a few seconds, the recorder runs as its own process; messages/s and MB/s
+   written, messages lost per topic (published vs in the bag's metadata.yaml);
+d. cost vs number of cables (6, 7, 8, 12: ``params/case_*.yaml``) and vs trajectory length.
+
+Benchmarks print figures; they are never timed unit tests (``test/test_benchmarks.py`` runs this
+with tiny durations and only checks that the table is produced).  ROS is imported lazily: the
+offline parts (a, d) need no ROS.
+
+End-to-end latency method: a subclass of ``WinchSim`` stores ``time.monotonic()`` per sequence
+just before publishing the segment (the ``/clock`` and ``winch_state`` publications); a probe
+node in the same process stores ``time.monotonic()`` when its ``cable_state`` callback runs (the
+executor's delay included).  Same process, same clock: latency = receive - publish per sequence.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import random
+import resource
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[3]
+PAPER_CASE = "params/paper_case.yaml"
+SCALING_CASES = (
+    ("params/case_hex6.yaml", 6),
+    ("params/case_cogiro7.yaml", 7),
+    ("params/case_cogiro.yaml", 8),
+    ("params/case_ring12.yaml", 12),
+)
+
+
+def _params_dir() -> Path:
+    here = REPO / "params"
+    if (here / "paper_case.yaml").is_file():
+        return REPO
+    from .params import default_params_dir
+
+    return default_params_dir().parent
+
+
+def _ros_isolation() -> None:
+    """Own ROS_DOMAIN_ID (unless set) and localhost-only discovery, before any rclpy.init."""
+    os.environ.setdefault("ROS_DOMAIN_ID", str(random.randint(101, 200)))
+    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    os.environ.pop("ROS_LOCALHOST_ONLY", None)
+
+
+def _pct(values: Sequence[float], q: float) -> float:
+    return float(np.percentile(np.asarray(values), q)) if len(values) else float("nan")
+
+
+# --------------------------------------------------------------------------- offline (a, d)
+
+CLI = "import sys; from cdpr_monitor.cli import main; sys.exit(main())"
+
+
+def offline_command(case: str, duration: float) -> list[str]:
+    return [sys.executable, "-c", CLI, "bench", "--duration", f"{duration:g}", "--params", case, "--json"]
+
+
+def offline(case: str, duration: float, timeout: float = 900.0) -> dict[str, Any]:
+    """``cdpr-monitor bench --json`` in its own process; adds the process's wall time."""
+    cmd = offline_command(case, duration)
+    t0 = time.monotonic()
+    out = subprocess.run(cmd, cwd=_params_dir(), capture_output=True, text=True, timeout=timeout)
+    if out.returncode != 0:
+        raise RuntimeError(f"{' '.join(cmd[3:])}: exit {out.returncode}: {out.stderr.strip()[-500:]}")
+    res: dict[str, Any] = json.loads(out.stdout)
+    res["process_wall_seconds"] = time.monotonic() - t0
+    res["command"] = f"cdpr-monitor bench --duration {duration:g} --params {case} --json"
+    return res
+
+
+# --------------------------------------------------------------------------- node suite (b)
+
+def suite(duration: float = 2.0, rate: float = 1.0, catch_up: float = 120.0,
+          bag_dir: Path | None = None) -> dict[str, Any]:
+    """winch_sim (rate real time, no window) + certifier + recorder + probe, in-process, loopback DDS."""
+    _ros_isolation()
+    import rclpy
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rclpy.context import Context
+    from rclpy.executors import MultiThreadedExecutor
+    from rclpy.node import Node
+    from rclpy.parameter import Parameter
+
+    from cdpr_msgs.msg import CableState
+
+    from .nodes import common
+    from .nodes.certifier import Certifier
+    from .nodes.recorder import Recorder
+    from .nodes.winch_sim import WinchSim
+
+    class TimedWinchSim(WinchSim):
+        def __init__(self, **kwargs: Any) -> None:
+            self.pub_wall: dict[int, float] = {}
+            super().__init__(**kwargs)
+
+        def _publish(self, seg: Any) -> None:
+            self.pub_wall[self.published] = time.monotonic()
+            super()._publish(seg)
+
+    class Probe(Node):
+        def __init__(self, **kwargs: Any) -> None:
+            super().__init__("bench_probe", **kwargs)
+            self.rx_wall: dict[int, float] = {}
+            self.diagnostics: list[dict[str, str]] = []
+            qos = common.stream_qos()
+            self.create_subscription(CableState, common.TOPIC_CABLE_STATE, self._on_state, qos)
+            self.create_subscription(DiagnosticArray, common.TOPIC_DIAGNOSTICS, self._on_diag, qos)
+
+        def _on_state(self, msg: CableState) -> None:
+            self.rx_wall.setdefault(int(msg.sequence), time.monotonic())
+
+        def _on_diag(self, msg: DiagnosticArray) -> None:
+            for st in msg.status:
+                self.diagnostics.append({kv.key: kv.value for kv in st.values})
+
+    tmp = Path(tempfile.mkdtemp(prefix="cdpr_bench_suite_")) if bag_dir is None else bag_dir
+    bag = tmp / "bag"
+    context = Context()
+    rclpy.init(args=["bench_suite", "--ros-args", "--log-level", "warn"], context=context)
+    executor = MultiThreadedExecutor(num_threads=3, context=context)
+    nodes: list[Any] = []
+    thread = None
+    try:
+        probe = Probe(context=context)
+        certifier = Certifier(context=context, parameter_overrides=[Parameter("diagnostics_period", value=0.5)])
+        recorder = Recorder(context=context, parameter_overrides=[Parameter("output", value=str(bag))])
+        sim = TimedWinchSim(context=context, parameter_overrides=[
+            Parameter("duration", value=float(duration)), Parameter("rate", value=float(rate)),
+            Parameter("max_in_flight", value=0), Parameter("wait_for_subscribers", value=2),
+            Parameter("start_delay", value=1.0),
+        ])
+        nodes = [probe, certifier, recorder, sim]
+        for n in nodes:
+            executor.add_node(n)
+        thread = threading.Thread(target=executor.spin, daemon=True)
+        thread.start()
+        t0 = time.monotonic()
+        while not sim.finished and time.monotonic() - t0 < duration / max(rate, 1e-9) + 60.0:
+            time.sleep(0.05)
+        t_fin = time.monotonic()
+        while len(probe.rx_wall) < sim.published and time.monotonic() - t_fin < catch_up:
+            time.sleep(0.05)
+        wall_all = time.monotonic() - (sim.started_at or t0)
+        time.sleep(1.2)  # a last diagnostics message, and the last messages to the recorder
+        published = {("/" + k.lstrip("/")): v for k, v in {**sim.counts, **certifier.counts}.items()}
+        t_wait = time.monotonic()
+        while (any(recorder.counts.get(t, 0) < n for t, n in published.items())
+               and time.monotonic() - t_wait < 5.0):
+            time.sleep(0.05)
+            published = {("/" + k.lstrip("/")): v for k, v in {**sim.counts, **certifier.counts}.items()}
+        certifier.diag_timer.cancel()
+        time.sleep(0.3)
+        published = {("/" + k.lstrip("/")): v for k, v in {**sim.counts, **certifier.counts}.items()}
+        recorder.close()
+        in_bag = _bag_counts(bag)
+        lat = [probe.rx_wall[s] - sim.pub_wall[s] for s in probe.rx_wall if s in sim.pub_wall]
+        diag = probe.diagnostics
+        behind = [int(d.get("segments_behind", 0)) for d in diag]
+        last = diag[-1] if diag else {}
+        return {
+            "simulated_seconds": duration,
+            "rate": rate,
+            "segments_published": sim.published,
+            "cable_states_received": len(probe.rx_wall),
+            "dropped_segments": sim.published - len(probe.rx_wall),
+            "winch_wall_seconds": sim.wall_elapsed,
+            "wall_until_last_cable_state": wall_all,
+            "e2e_latency_p50_ms": _pct(lat, 50) * 1e3,
+            "e2e_latency_p99_ms": _pct(lat, 99) * 1e3,
+            "e2e_latency_max_ms": (max(lat) if lat else float("nan")) * 1e3,
+            "diag_lag_mean_ms": float(last.get("lag_wall_mean_s", "nan")) * 1e3,
+            "diag_lag_max_ms": float(last.get("lag_wall_max_s", "nan")) * 1e3,
+            "diag_processing_mean_ms": float(last.get("processing_mean_s", "nan")) * 1e3,
+            "diag_segments_behind_max": max(behind) if behind else -1,
+            "diagnostics_messages": len(diag),
+            "recorder_published": published,
+            "recorder_in_bag": in_bag,
+            "recorder_lost": {t: n - in_bag.get(t, 0) for t, n in published.items()},
+        }
+    finally:
+        executor.shutdown(timeout_sec=5.0)
+        for n in reversed(nodes):
+            n.destroy_node()
+        rclpy.try_shutdown(context=context)
+        if thread is not None:
+            thread.join(timeout=10.0)
+        if bag_dir is None:
+            shutil.rmtree(tmp, ignore_errors=True)
+
+
+def _bag_counts(bag: Path) -> dict[str, int]:
+    import yaml
+
+    meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    return {t["topic_metadata"]["name"]: int(t["message_count"]) for t in meta["topics_with_message_count"]}
+
+
+# --------------------------------------------------------------------------- recorder load (c)
+
+RECORDER = "import sys; from cdpr_monitor.nodes.recorder import main; sys.exit(main())"
+
+
+def recorder_command(bag: Path) -> list[str]:
+    return [sys.executable, "-c", RECORDER, "-o", str(bag), "--ros-args",
+            "-p", "topics:=[winch_state, cable_state]", "--log-level", "warn"]
+
+
+def recorder_load(seconds: float = 3.0, bag_dir: Path | None = None) -> dict[str, Any]:
+    """Publish WinchState + CableState as fast as possible for ``seconds``; recorder in a subprocess."""
+    _ros_isolation()
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.serialization import serialize_message
+
+    from cdpr_msgs.msg import CableState, WinchState
+
+    from .nodes import common
+
+    tmp = Path(tempfile.mkdtemp(prefix="cdpr_bench_rec_")) if bag_dir is None else bag_dir
+    bag = tmp / "load_bag"
+    proc = subprocess.Popen(recorder_command(bag), cwd=tmp, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            text=True)
+    context = Context()
+    rclpy.init(context=context)
+    node = rclpy.create_node("bench_load", context=context)
+    try:
+        qos = common.stream_qos()
+        pubs = {"/winch_state": node.create_publisher(WinchState, common.TOPIC_WINCH_STATE, qos),
+                "/cable_state": node.create_publisher(CableState, common.TOPIC_CABLE_STATE, qos)}
+        ws = WinchState()
+        ws.length = [10.0] * 8
+        ws.actuator_velocity = [0.0] * 8
+        ws.commanded_velocity = [0.0] * 8
+        ws.segment_duration = 0.001
+        ws.actuator_time_constant = 0.005
+        cs = CableState()
+        cs.configuration = "345678"
+        msgs = {"/winch_state": ws, "/cable_state": cs}
+        size = {t: len(serialize_message(m)) for t, m in msgs.items()}
+        t0 = time.monotonic()
+        while any(p.get_subscription_count() < 1 for p in pubs.values()):
+            if time.monotonic() - t0 > 30.0 or proc.poll() is not None:
+                raise RuntimeError("recorder did not subscribe: " + (proc.stdout.read() if proc.stdout else ""))
+            time.sleep(0.05)
+        time.sleep(0.5)
+        sent = dict.fromkeys(pubs, 0)
+        t_start = time.monotonic()
+        seq = 0
+        while time.monotonic() - t_start < seconds:
+            for _ in range(50):
+                ws.sequence = seq
+                cs.sequence = seq
+                pubs["/winch_state"].publish(ws)
+                pubs["/cable_state"].publish(cs)
+                seq += 1
+        pub_seconds = time.monotonic() - t_start
+        sent = dict.fromkeys(pubs, seq)
+        time.sleep(2.0)  # let the recorder drain
+        proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(timeout=30.0)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+        in_bag = _bag_counts(bag)
+        total_bytes = sum(in_bag.get(t, 0) * size[t] for t in pubs)
+        total = sum(in_bag.get(t, 0) for t in pubs)
+        files = sum(p.stat().st_size for p in bag.glob("*.mcap"))
+        return {
+            "publish_seconds": pub_seconds,
+            "published": sent,
+            "in_bag": in_bag,
+            "lost": {t: sent[t] - in_bag.get(t, 0) for t in pubs},
+            "message_bytes": size,
+            "messages_per_second": total / pub_seconds,
+            "published_per_second": sum(sent.values()) / pub_seconds,
+            "mb_per_second": total_bytes / pub_seconds / 1e6,
+            "bag_file_mb": files / 1e6,
+            "command": "cdpr-run recorder -o BAG --ros-args -p 'topics:=[winch_state, cable_state]'",
+        }
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+        if bag_dir is None:
+            shutil.rmtree(tmp, ignore_errors=True)
+
+
+# --------------------------------------------------------------------------- the table
+
+def _f(x: float, nd: int = 3) -> str:
+    return "n/a" if x != x else f"{x:.{nd}f}"
+
+
+def run(args: argparse.Namespace) -> dict[str, Any]:
+    res: dict[str, Any] = {"nproc": os.cpu_count(), "args": vars(args)}
+    say = (lambda m: print(f"[bench] {m}", file=sys.stderr, flush=True)) if not args.quiet else (lambda m: None)
+    lengths = sorted({float(x) for x in args.lengths.split(",") if x})
+    if args.warm_up:
+        say("warm-up (numba cache, discarded): 0.01 s of each case")
+        for case in (PAPER_CASE, *(c for c, _ in SCALING_CASES)):
+            offline(case, 0.01)
+    say(f"offline: {PAPER_CASE}, {args.duration:g} s")
+    res["offline"] = offline(PAPER_CASE, args.duration)
+    res["lengths"] = []
+    for d in lengths:
+        if d == args.duration:
+            r = res["offline"]
+        else:
+            say(f"offline: {PAPER_CASE}, {d:g} s")
+            r = offline(PAPER_CASE, d)
+        res["lengths"].append(r)
+    res["scaling"] = []
+    for case, _m in SCALING_CASES:
+        say(f"offline: {case}, {args.scaling_duration:g} s")
+        res["scaling"].append(offline(case, args.scaling_duration))
+    if not args.no_ros:
+        say(f"node suite: {args.suite_duration:g} s simulated at rate {args.rate:g}")
+        res["suite"] = suite(args.suite_duration, args.rate, catch_up=args.catch_up)
+        say(f"recorder load: {args.load_seconds:g} s")
+        res["recorder_load"] = recorder_load(args.load_seconds)
+    res["bench_peak_memory_mib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    return res
+
+
+def format_table(res: dict[str, Any]) -> str:
+    rows: list[tuple[str, str, str]] = []
+
+    def row(part: str, what: str, value: str) -> None:
+        rows.append((part, what, value))
+
+    o = res["offline"]
+    part = f"(a) offline, {o['case']}, {o['simulated_seconds']:g} s"
+    row(part, "real-time factor", _f(o["real_time_factor"], 3))
+    row(part, "segments/s", _f(o["segments_per_second"], 1))
+    row(part, "latency per segment p50 / p99 / max", f"{_f(o['latency_p50_ms'])} / {_f(o['latency_p99_ms'])} / "
+        f"{_f(o['latency_max_ms'], 1)} ms")
+    row(part, "peak memory (process)", f"{o['peak_memory_mib']:.0f} MiB")
+    row(part, "wall / events / statuses", f"{o['wall_seconds']:.1f} s / {o['events']} / "
+        + ", ".join(f"{k} {v}" for k, v in sorted(o["status_counts"].items())))
+    if "suite" in res:
+        s = res["suite"]
+        part = f"(b) node suite, {s['simulated_seconds']:g} s at rate {s['rate']:g} (1 kHz)"
+        row(part, "end-to-end WinchState pub -> CableState rx p50 / p99 / max",
+            f"{_f(s['e2e_latency_p50_ms'], 1)} / {_f(s['e2e_latency_p99_ms'], 1)} / "
+            f"{_f(s['e2e_latency_max_ms'], 1)} ms")
+        row(part, "certifier lag (/diagnostics) mean / max",
+            f"{_f(s['diag_lag_mean_ms'], 1)} / {_f(s['diag_lag_max_ms'], 1)} ms")
+        row(part, "certifier segments_behind max, processing mean",
+            f"{s['diag_segments_behind_max']}, {_f(s['diag_processing_mean_ms'], 2)} ms")
+        row(part, "dropped segments (published - CableStates received)",
+            f"{s['dropped_segments']} ({s['segments_published']} - {s['cable_states_received']})")
+        row(part, "wall: winch publishing / until last CableState",
+            f"{s['winch_wall_seconds']:.2f} s / {s['wall_until_last_cable_state']:.2f} s")
+        lost = {t: n for t, n in s["recorder_lost"].items() if n}
+        row(part, "recorder: messages lost (published - in bag)",
+            f"{sum(s['recorder_lost'].values())} of {sum(s['recorder_published'].values())}"
+            + (f" ({', '.join(f'{t} {n}' for t, n in sorted(lost.items()))})" if lost else " (every topic complete)"))
+    if "recorder_load" in res:
+        r = res["recorder_load"]
+        part = f"(c) recorder load test, {r['publish_seconds']:.1f} s, 2 topics"
+        row(part, "messages/s written (published/s)",
+            f"{r['messages_per_second']:.0f} ({r['published_per_second']:.0f})")
+        row(part, "MB/s written (CDR; bag file)", f"{r['mb_per_second']:.2f} ({r['bag_file_mb']:.2f} MB zstd)")
+        row(part, "messages lost per topic (published - in bag)",
+            ", ".join(f"{t} {r['lost'][t]} of {r['published'][t]}" for t in sorted(r["lost"])))
+    for sc in res["scaling"]:
+        part = f"(d) cables, {sc['simulated_seconds']:g} s"
+        row(part, f"{sc['cables']:>2} cables ({sc['case']})",
+            f"RTF {_f(sc['real_time_factor'], 3)}, p50 {_f(sc['latency_p50_ms'])} ms, "
+            f"p99 {_f(sc['latency_p99_ms'], 1)} ms, {sc['events']} events")
+    for ln in res["lengths"]:
+        part = "(d) trajectory length, paper case"
+        row(part, f"{ln['simulated_seconds']:g} s simulated",
+            f"wall {ln['wall_seconds']:.1f} s (process {ln['process_wall_seconds']:.1f} s), "
+            f"RTF {_f(ln['real_time_factor'], 3)}, peak {ln['peak_memory_mib']:.0f} MiB")
+    w0 = max(len(r[0]) for r in rows)
+    w1 = max(len(r[1]) for r in rows)
+    out = [f"{'part':<{w0}} | {'figure':<{w1}} | value", f"{'-' * w0}-+-{'-' * w1}-+-{'-' * 30}"]
+    prev = None
+    for p, w, v in rows:
+        out.append(f"{(p if p != prev else ''):<{w0}} | {w:<{w1}} | {v}")
+        prev = p
+    return "\n".join(out)
+
+
+def commands(res: dict[str, Any]) -> list[str]:
+    a = res["args"]
+    out = [f"cdpr-monitor bench --duration {a['duration']:g} --params {PAPER_CASE} --json"]
+    for ln in res["lengths"]:
+        out.append(ln["command"])
+    for sc in res["scaling"]:
+        out.append(sc["command"])
+    if "suite" in res:
+        out.append(f"in-process: WinchSim(rate {a['rate']:g}, max_in_flight 0, duration {a['suite_duration']:g}) "
+                   "+ Certifier(diagnostics_period 0.5) + Recorder + probe (cdpr_monitor.benchmarks.suite)")
+    if "recorder_load" in res:
+        out.append(res["recorder_load"]["command"] + f"  + publisher loop {a['load_seconds']:g} s "
+                   "(cdpr_monitor.benchmarks.recorder_load)")
+    return list(dict.fromkeys(out))
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="python -m cdpr_monitor.benchmarks", description=__doc__.split("\n\n")[0])
+    p.add_argument("--duration", type=float, default=20.0, help="offline run of the paper case, s (default 20)")
+    p.add_argument("--lengths", default="1,5,20", help="trajectory lengths, s (default 1,5,20)")
+    p.add_argument("--scaling-duration", type=float, default=2.0, help="simulated s per cable-count case (2)")
+    p.add_argument("--suite-duration", type=float, default=3.0, help="node suite, simulated s (default 3)")
+    p.add_argument("--rate", type=float, default=1.0, help="winch_sim real-time factor (default 1)")
+    p.add_argument("--catch-up", type=float, default=120.0,
+                   help="wall s to wait for the certifier after the winch finished (default 120)")
+    p.add_argument("--load-seconds", type=float, default=3.0, help="recorder load test, s (default 3)")
+    p.add_argument("--no-warm-up", dest="warm_up", action="store_false",
+                   help="skip the discarded 0.01 s runs that fill the numba cache first")
+    p.add_argument("--no-ros", action="store_true", help="offline parts only")
+    p.add_argument("--json", action="store_true", help="also write the figures as JSON to stdout")
+    p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    t0 = time.monotonic()
+    res = run(args)
+    res["total_wall_seconds"] = time.monotonic() - t0
+    print(f"machine: {res['nproc']} cores (nproc {_nproc()}); python {sys.version.split()[0]}")
+    print("commands:")
+    for c in commands(res):
+        print(f"  {c}")
+    print()
+    print(format_table(res))
+    print()
+    print(f"total benchmark wall time {res['total_wall_seconds']:.0f} s")
+    if args.json:
+        print(json.dumps(res, indent=2, default=str))
+    return 0
+
+
+def _nproc() -> str:
+    try:
+        return subprocess.run(["nproc"], capture_output=True, text=True, check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return str(os.cpu_count())
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,44 @@
+"""Smoke test of the benchmark code (cdpr_monitor.benchmarks, scripts/bench.sh) with tiny
+durations: the table is produced with every part; no speed is checked (benchmarks print
+figures, they are not timed tests)."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from cdpr_monitor import benchmarks, params, runner
+
+pytestmark = pytest.mark.ros
+
+
+@pytest.mark.parametrize("case, cables", benchmarks.SCALING_CASES)
+def test_scaling_cases_start_in_a_configuration_the_tracker_acquires(repo_root, case, cables) -> None:
+    c = params.load_case(repo_root / case)
+    assert c.robot.n_cables == cables
+    setup = runner.build(c)
+    seg = next(iter(setup.controller.segments(0.001)))
+    want = setup.tracker.taut
+    setup.tracker.taut = None
+    assert setup.tracker.acquire(seg, 0.0) == want
+
+
+def test_bench_table_is_produced(capsys) -> None:
+    assert benchmarks.main([
+        "--duration", "0.01", "--lengths", "0.005,0.01", "--scaling-duration", "0.005",
+        "--suite-duration", "0.05", "--load-seconds", "0.3", "--catch-up", "20", "--no-warm-up",
+        "--quiet", "--json",
+    ]) == 0
+    out = capsys.readouterr().out
+    table, _, js = out.partition("\n{")
+    for needle in ("cores (nproc", "commands:", "(a) offline", "real-time factor", "(b) node suite",
+                   "end-to-end", "dropped segments", "(c) recorder load test", "messages/s",
+                   "(d) cables", "12 cables", "(d) trajectory length", "cdpr-monitor bench --duration"):
+        assert needle in table, needle
+    res = json.loads("{" + js)
+    assert res["suite"]["segments_published"] == 50
+    assert res["suite"]["cable_states_received"] + res["suite"]["dropped_segments"] == 50
+    assert [s["cables"] for s in res["scaling"]] == [6, 7, 8, 12]
+    assert res["offline"]["segments"] == 10
+    assert sum(res["recorder_load"]["in_bag"].values()) > 0
