@@ -3,6 +3,8 @@
 # Why cable 2: without cable 8 (or 5, 6, 7) no 6 cables hold the platform with positive tensions
 # at the circle's start (1, 0, 2); without cable 2 the paper's initial state fits (CoGiRo's
 # 345678 is 234567 here) and 6-cable equilibria exist at the home pose (0, 0, 2) as well.
+# Checked: Tracker.acquire at the home pose (lengths = inverse kinematics, cable 6 + 5 cm)
+# certifies 123457 as the unique feasible configuration (test/test_benchmarks.py).
 # CoGiRo is the 8-cable suspended CDPR of LIRMM and Tecnalia, the example robot of
 # J.-P. Merlet, "Checking the cable configuration of cable-driven parallel robots on a trajectory" (section III).
 #

@@ -42,3 +42,20 @@ def test_bench_table_is_produced(capsys) -> None:
     assert [s["cables"] for s in res["scaling"]] == [6, 7, 8, 12]
     assert res["offline"]["segments"] == 10
     assert sum(res["recorder_load"]["in_bag"].values()) > 0
+
+
+def test_seven_cable_robot_acquires_at_the_home_pose(repo_root) -> None:
+    import numpy as np
+
+    from cdpr_monitor import winch
+    from cdpr_monitor.kinematics import inverse_kinematics, unknowns_from_pose
+
+    setup = runner.build(params.load_case(repo_root / "params/case_cogiro7.yaml"))
+    p, rot = np.array([0.0, 0.0, 2.0]), np.eye(3)
+    rho = inverse_kinematics(setup.model, p, rot).copy()
+    rho[5] += 0.05  # cable 6 slack
+    seg = winch.WinchSegment(0, start=0.0, duration=0.001, time_constant=0.005, length=rho,
+                             velocity=np.zeros(7), commanded=np.zeros(7))
+    setup.tracker.taut = None
+    setup.tracker.guess = unknowns_from_pose(setup.model, p, rot)
+    assert setup.tracker.acquire(seg, 0.0) == (0, 1, 2, 3, 4, 6)
