@@ -220,9 +220,9 @@ class Tracker:
                 assert v.z is not None
                 self.guess = v.z
                 merged = _merge(merged, v)
-                self._step = end - s
                 s = end
                 h = _growth(v) * h
+                self._step = h  # the next segment starts with the grown step
                 continue
             if v.status == Status.OVERCONSTRAINED:
                 return self._lost(seg, s, Status.OVERCONSTRAINED, v.reason, events, subdivisions)
