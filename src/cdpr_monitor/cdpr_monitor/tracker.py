@@ -111,12 +111,13 @@ def _growth(v: Verdict) -> float:
     room to spare (lower bound >= 2 widths), small when a bound was tight; this
     only saves failed attempts, it has no bearing on what is certified."""
     assert v.margins is not None and v.tensions is not None
-    lo = np.concatenate([v.margins.lo, v.tensions.lo])
-    width = np.concatenate([v.margins.hi - v.margins.lo, v.tensions.hi - v.tensions.lo])
+    # margins of dominant cables and tensions of slack ones are exact zeros: skipped
+    lo = v.margins.lo + v.tensions.lo
+    width = (v.margins.hi - v.margins.lo) + (v.tensions.hi - v.tensions.lo)
     decided = lo > 0.0
-    if not bool(np.any(decided)):
+    if not decided.any():
         return 2.0
-    ratio = float(np.min(lo[decided] / np.maximum(width[decided], 1e-300)))
+    ratio = float((lo[decided] / np.maximum(width[decided], 1e-300)).min())
     return 2.0 if ratio >= 2.0 else 1.5 if ratio >= 1.0 else 1.2
 
 

@@ -63,6 +63,12 @@ class WinchSegment:
                 f"segment {self.sequence}: duration {self.duration} s and time constant "
                 f"{self.time_constant} s must be positive"
             )
+        if (
+            self.length.shape == self.velocity.shape == self.commanded.shape == (n_cables,)
+            and bool(np.isfinite(self.velocity).all() and np.isfinite(self.commanded).all())
+            and bool((self.length > 0.0).all() and np.isfinite(self.length).all())
+        ):
+            return  # the common case, checked with few numpy calls
         for name in ("length", "velocity", "commanded"):
             arr = np.asarray(getattr(self, name))
             if arr.shape != (n_cables,):
