@@ -2,10 +2,10 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 20754212360
+    nanoseconds: 1256945039
   starting_time:
-    nanoseconds_since_epoch: 1797055916008827477
-  message_count: 1225
+    nanoseconds_since_epoch: 1797059061743641716
+  message_count: 1205
   topics_with_message_count:
   - topic_metadata:
       name: /winch_state
@@ -182,7 +182,7 @@ rosbag2_bagfile_information:
           nsec: 0
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
-    message_count: 21
+    message_count: 1
   - topic_metadata:
       name: /clock
       type: rosgraph_msgs/msg/Clock
@@ -212,9 +212,9 @@ rosbag2_bagfile_information:
   files:
   - path: sample_paper_0.2s_0.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797055916008827477
+      nanoseconds_since_epoch: 1797059061743641716
     duration:
-      nanoseconds: 20754212360
-    message_count: 1225
+      nanoseconds: 1256945039
+    message_count: 1205
   custom_data: null
   ros_distro: jazzy
