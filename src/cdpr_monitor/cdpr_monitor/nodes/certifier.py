@@ -107,6 +107,9 @@ class Certifier(Node):
         setup = runner.build(case)
         self.model = setup.model
         self.tracker = setup.tracker
+        # load (or compile) the certifier kernel now, not on the first live segment
+        warm = runner.build(case)
+        warm.tracker.process(warm.controller.next_segment())
         self.n_cables = self.model.n_cables
         initial = str(p["initial_configuration"]).strip()
         if initial == "acquire":
