@@ -19,6 +19,10 @@ os.environ["ROS_DOMAIN_ID"] = str(1 + os.getpid() % 100)
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ.pop("ROS_LOCALHOST_ONLY", None)
 os.environ.pop("ROS_STATIC_PEERS", None)
+# Fast DDS over UDP loopback only: its shared-memory transport leaves segments in /dev/shm
+# when a process dies, and stale ones made a new subscriber in a later run receive nothing
+# (seen here: test_certifier_restarted_mid_run failed until /dev/shm/fastrtps_* was cleared).
+os.environ["FASTDDS_BUILTIN_TRANSPORTS"] = "UDPv4"
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 

@@ -80,8 +80,8 @@ PARAMETERS: dict[str, tuple[object, ParameterDescriptor]] = {
     "lag_warning": (1.0, _descriptor(
         ParameterType.PARAMETER_DOUBLE, "wall-clock lag behind the winch above which diagnostics WARN, s",
         read_only=False, floating_point_range=[FloatingPointRange(from_value=0.0, to_value=1.0e6, step=0.0)])),
-    "markers_every": (20, _descriptor(
-        ParameterType.PARAMETER_INTEGER, "publish cable_markers every n-th segment (20: 50 Hz at 1 kHz)",
+    "markers_every": (1, _descriptor(
+        ParameterType.PARAMETER_INTEGER, "publish cable_markers every n-th segment",
         read_only=False,
         integer_range=[IntegerRange(from_value=1, to_value=1_000_000, step=1)])),
     "change_history": (100, _descriptor(
