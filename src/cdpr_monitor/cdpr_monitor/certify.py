@@ -268,10 +268,8 @@ def _centered_distances(
     n_unknowns = len(z)
     xb = kr.box[:12]
     dvec = model.attachment_box(xb, slack) - model.exit_points[slack]  # (k, 3)
-    unit = dvec / Interval(
-        distances_interval(model, xb, slack).lo[:, None],
-        distances_interval(model, xb, slack).hi[:, None],
-    )
+    dist = distances_interval(model, xb, slack)
+    unit = dvec / Interval(dist.lo[:, None], dist.hi[:, None])
     aff = model.affine[slack]
     grad = Interval(aff.lo[:, :, None], aff.hi[:, :, None]) * Interval(
         unit.lo[:, None, :], unit.hi[:, None, :]

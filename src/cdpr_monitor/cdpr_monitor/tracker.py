@@ -31,7 +31,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .certify import Data, Status, Verdict, certify_configuration
-from .interval import Interval, hull
+from .interval import hull
 from .model import Model
 from .params import configuration_label
 from .winch import WinchSegment
@@ -398,7 +398,3 @@ def initial_tracker(
 ) -> Tracker:
     """A tracker starting in configuration ``taut`` near the unknowns ``x0`` (12,)."""
     return Tracker(model=model, settings=settings, taut=tuple(sorted(taut)), guess=np.asarray(x0, dtype=np.float64))
-
-
-def tension_range(v: Verdict) -> Interval | None:
-    return v.tensions
