@@ -88,6 +88,10 @@ class Verdict(NamedTuple):
     ``violated`` lists cables with a certified violation (slack cable with
     margin < 0, dominant cable with tension < 0); ``straddling`` those whose
     sign is not decided.  ``z`` is the float approximate solution used.
+    ``room`` (dimensionless) is the smallest ratio, over the positive lower bounds
+    of the margins and tensions, of the lower bound to its enclosure's width
+    (inf if there is none): how far the certified signs are from undecided (the
+    tracker grows its step from it; it has no bearing on what is certified).
     """
 
     status: Status
@@ -103,6 +107,17 @@ class Verdict(NamedTuple):
     straddling: tuple[int, ...]
     reason: str
     z: np.ndarray | None
+    room: float = 0.0
+
+
+def decided_room(margins: Interval, tensions: Interval) -> float:
+    """:attr:`Verdict.room` of these enclosures (m,) (zeros of the other kind skipped)."""
+    lo = margins.lo + tensions.lo
+    width = (margins.hi - margins.lo) + (tensions.hi - tensions.lo)
+    decided = lo > 0.0
+    if not bool(decided.any()):
+        return float("inf")
+    return float((lo[decided] / np.maximum(width[decided], 1e-300)).min())
 
 
 @dataclass
@@ -212,14 +227,17 @@ def krawczyk(
     tiny = 1e-15 * (1.0 + np.abs(z))
     n = len(z)
     eye = as_interval(np.eye(n))
-    # epsilon-inflation: start from the Newton step's size, then inflate the
-    # Krawczyk image itself (it spreads the coupling between coordinates)
-    r = inflation * d.mag() + tiny
+    # epsilon-inflation: start from the Newton step's size grown by the predicted
+    # coupling, then inflate the Krawczyk image itself
+    r = _first_radius(y, d.mag(), jac_box, z, inflation, tiny)
     for attempt in range(4):
         box = Interval.from_mid_rad(z, r)
         jac = jac_box(box)
-        c = eye - matmul(y, jac)
-        k = (as_interval(z) - d) + matmul(c, box - z)
+        # a hopeless box can overflow to infinite bounds: still enclosures, and the
+        # test below then fails
+        with np.errstate(over="ignore", invalid="ignore"):
+            c = eye - matmul(y, jac)
+            k = (as_interval(z) - d) + matmul(c, box - z)
         if not k.interior_of(box):
             r = np.maximum(r, inflation * (k - z).mag() + tiny) * (1.0 if attempt < 2 else 10.0)
             continue
@@ -236,6 +254,63 @@ def krawczyk(
     raise CertificationError(
         "Krawczyk test failed: the interval is too long or the pose is near a singularity"
     )
+
+
+def _first_radius(
+    y: np.ndarray, dmag: np.ndarray, jac_box, z: np.ndarray, inflation: float, tiny: np.ndarray  # type: ignore[no-untyped-def]
+) -> np.ndarray:
+    """Radius of the first Krawczyk box: ``inflation |d| + tiny``, grown (at most 3
+    times, floats: no rigour needed, it only saves failed attempts) until it covers
+    the predicted image ``inflation (|d| + |Y| rad(J(z +- r)) r) + tiny``."""
+    r = inflation * dmag + tiny
+    ay = np.abs(y)
+    for _ in range(3):
+        with np.errstate(over="ignore", invalid="ignore"):
+            e = jac_box(Interval.from_mid_rad(z, r)).rad() @ r
+            rn = inflation * (dmag + ay @ e) + tiny
+        if not bool(np.all(np.isfinite(rn))):
+            break  # hopeless box sizes: leave it to the Krawczyk test to fail
+        grown = bool(np.any(rn > 1.01 * r))
+        r = np.maximum(r, rn)
+        if not grown:
+            break
+    return r
+
+
+def krawczyk_inside(residual: Interval, z: np.ndarray, kr: KrawczykResult, jac_box, inflation: float) -> KrawczykResult:  # type: ignore[no-untyped-def]
+    """Krawczyk test at one parameter value (``residual`` encloses F(z)) on boxes
+    inside the certified box ``kr.box``, which must hold z.
+
+    No new contraction: ``kr.contraction`` encloses I - Y J over a box containing
+    ``kr.box``, hence over every box X inside it, and the segment from z to any x
+    in X stays in X, so ``K(X) = z - Y F(z) + C (X - z)`` is a valid Krawczyk
+    operator.  Epsilon-inflation as in :func:`krawczyk` (each box intersected
+    with ``kr.box``), then one more contraction step.  The result carries
+    ``jac_box`` of the new box (for the residuals of :func:`_linear_enclosure`)
+    and ``kr``'s contraction.  Raises :class:`CertificationError`.
+    """
+    outer = kr.box
+    if not (bool(np.all(outer.lo <= z)) and bool(np.all(z <= outer.hi))):
+        raise CertificationError("the approximate solution lies outside the certified box")
+    d = matmul(kr.y, residual)
+    c = kr.contraction
+    tiny = 1e-15 * (1.0 + np.abs(z))
+    r = inflation * d.mag() + tiny
+    for attempt in range(4):
+        wide = Interval.from_mid_rad(z, r)
+        box = Interval(np.maximum(wide.lo, outer.lo), np.minimum(wide.hi, outer.hi))
+        k = (as_interval(z) - d) + matmul(c, box - z)
+        if not k.interior_of(box):
+            r = np.maximum(r, inflation * (k - z).mag() + tiny) * (1.0 if attempt < 2 else 10.0)
+            continue
+        box = intersect(k, box)
+        k2 = (as_interval(z) - d) + matmul(c, box - z)
+        try:
+            box = intersect(k2, box)
+        except IntervalError:  # cannot happen mathematically; stay sound
+            pass
+        return KrawczykResult(box, kr.y, c, jac_box(box))
+    raise CertificationError("Krawczyk test at the point time failed")
 
 
 def _linear_enclosure(kr: KrawczykResult, rhs: Interval) -> Interval | None:
@@ -323,7 +398,7 @@ def _refined_margins(
     if s_hi == s_lo:
         return rho_m[slack] - _centered_distances(model, kr_t, z, res_m, slack)
     try:
-        kr_m = krawczyk(res_m, z, jac_point, jac_box, inflation)
+        kr_m = krawczyk_inside(res_m, z, kr_t, jac_box, inflation)
     except (CertificationError, IntervalError):
         return None
     g_m = rho_m[slack] - _centered_distances(model, kr_m, z, res_m, slack)
@@ -556,4 +631,5 @@ def certify_configuration_reference(
     return Verdict(
         status, geometric, static, taut, s_lo, s_hi, box, tensions, margins,
         tuple(sorted(violated)), tuple(sorted(straddling)), reason, z,
+        decided_room(margins, tensions),
     )

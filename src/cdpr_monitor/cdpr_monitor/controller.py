@@ -63,14 +63,15 @@ class WinchController:
             rho_c = inverse_kinematics(self.model, p, rot)
             self._commanded = self.gain * (rho_c - self._length)
         duration = self.segment_start(k + 1) - start
+        # no copies: these arrays are replaced, never modified in place
         seg = WinchSegment(
             sequence=k,
             start=start,
             duration=duration,
             time_constant=self.time_constant,
-            length=self._length.copy(),
-            velocity=self._velocity.copy(),
-            commanded=self._commanded.copy(),
+            length=self._length,
+            velocity=self._velocity,
+            commanded=self._commanded,
         )
         self._length = seg.length_at(duration)
         self._velocity = seg.velocity_at(duration)

@@ -917,6 +917,52 @@ def _linear_enclosure(y, jlo, jhi, clo, chi, rlo, rhi, vlo, vhi):
 
 
 @njit(cache=True)
+def _first_radius(aff, taut, y, dlo, dhi, inflation, tiny, r):
+    """certify._first_radius: the radius of the first Krawczyk box, grown (floats,
+    no rigour needed: it only saves failed attempts) until it covers the predicted
+    image ``inflation (|d| + |Y| rad(J(z +- r)) r)``.  For the geometric system
+    rad(J) r is ``2 sum_c (r_ic + r_jc)^2`` on the rigidity row (i, j) and
+    ``2 sum_c (sum_q |a_kq| r_qc)^2`` on the row of cable k."""
+    e = np.empty(12)
+    rn = np.empty(12)
+    for _ in range(3):
+        for row in range(6):
+            i = _PI[row]
+            j = _PJ[row]
+            acc = 0.0
+            for c in range(3):
+                w = r[3 * i + c] + r[3 * j + c]
+                acc += w * w
+            e[row] = 2.0 * acc
+            k = taut[row]
+            acc = 0.0
+            for c in range(3):
+                rb = 0.0
+                for q in range(4):
+                    rb += abs(aff[k, q]) * r[3 * q + c]
+                acc += rb * rb
+            e[6 + row] = 2.0 * acc
+        grown = False
+        finite = True
+        for i in range(12):
+            ci = 0.0
+            for j in range(12):
+                ci += abs(y[i, j]) * e[j]
+            rn[i] = inflation * (max(abs(dlo[i]), abs(dhi[i])) + ci) + tiny[i]
+            if not rn[i] < _INF:
+                finite = False
+        if not finite:
+            break  # hopeless box sizes: leave it to the Krawczyk test to fail
+        for i in range(12):
+            if rn[i] > 1.01 * r[i]:
+                grown = True
+            if rn[i] > r[i]:
+                r[i] = rn[i]
+        if not grown:
+            break
+
+
+@njit(cache=True)
 def _krawczyk(aff_lo, aff_hi, exit_pts, taut, z, y, dlo, dhi, inflation, xlo, xhi, jlo, jhi, clo, chi):
     """certify.krawczyk from d (an enclosure of Y F(z, p) for all parameters p):
     epsilon-inflation (the first box from the Newton step's size ``inflation |d|``,
@@ -932,6 +978,7 @@ def _krawczyk(aff_lo, aff_hi, exit_pts, taut, z, y, dlo, dhi, inflation, xlo, xh
     for i in range(n):
         tiny[i] = 1e-15 * (1.0 + abs(z[i]))
         r[i] = inflation * max(abs(dlo[i]), abs(dhi[i])) + tiny[i]
+    _first_radius(aff_lo, taut, y, dlo, dhi, inflation, tiny, r)
     for attempt in range(4):
         for i in range(n):
             xlo[i] = _down(z[i] - r[i])
@@ -961,6 +1008,56 @@ def _krawczyk(aff_lo, aff_hi, exit_pts, taut, z, y, dlo, dhi, inflation, xlo, xh
             if max(xlo[i], klo[i]) > min(xhi[i], khi[i]):
                 empty = True
         if not empty:  # (an empty intersection cannot happen mathematically)
+            for i in range(n):
+                xlo[i] = max(xlo[i], klo[i])
+                xhi[i] = min(xhi[i], khi[i])
+        return True
+    return False
+
+
+@njit(cache=True)
+def _krawczyk_inside(z, dlo, dhi, inflation, clo, chi, blo, bhi, xlo, xhi):
+    """certify.krawczyk_inside: the Krawczyk test at one parameter value (d encloses
+    Y F(z)) on boxes inside a certified box B = [blo, bhi] that holds z, with the
+    contraction C = [clo, chi] of a box containing B (it encloses I - Y J over every
+    such box; no new Jacobian).  Epsilon-inflation as in :func:`_krawczyk`, each
+    box intersected with B, then one more contraction step.  The box into xlo, xhi;
+    False if the test fails."""
+    n = z.size
+    for i in range(n):
+        if not (blo[i] <= z[i] and z[i] <= bhi[i]):
+            return False
+    klo = np.empty(n)
+    khi = np.empty(n)
+    r = np.empty(n)
+    tiny = np.empty(n)
+    for i in range(n):
+        tiny[i] = 1e-15 * (1.0 + abs(z[i]))
+        r[i] = inflation * max(abs(dlo[i]), abs(dhi[i])) + tiny[i]
+    for attempt in range(4):
+        for i in range(n):
+            xlo[i] = max(_down(z[i] - r[i]), blo[i])
+            xhi[i] = min(_up(z[i] + r[i]), bhi[i])
+        _krawczyk_image(z, dlo, dhi, clo, chi, xlo, xhi, klo, khi)
+        inside = True
+        for i in range(n):
+            if not (klo[i] > xlo[i] and khi[i] < xhi[i]):
+                inside = False
+        if not inside:
+            grow = 1.0 if attempt < 2 else 10.0
+            for i in range(n):
+                mag = max(abs(_down(klo[i] - z[i])), abs(_up(khi[i] - z[i])))
+                r[i] = max(r[i], inflation * mag + tiny[i]) * grow
+            continue
+        for i in range(n):
+            xlo[i] = max(xlo[i], klo[i])
+            xhi[i] = min(xhi[i], khi[i])
+        _krawczyk_image(z, dlo, dhi, clo, chi, xlo, xhi, klo, khi)
+        empty = False
+        for i in range(n):
+            if max(xlo[i], klo[i]) > min(xhi[i], khi[i]):
+                empty = True
+        if not empty:
             for i in range(n):
                 xlo[i] = max(xlo[i], klo[i])
                 xhi[i] = min(xhi[i], khi[i])
@@ -1090,22 +1187,19 @@ def _refined_margins(
             aff_lo, aff_hi, exit_pts, slack, z, y, xlo, xhi, clo, chi, resmlo, resmhi, rmlo, rmhi, glo, ghi
         )
     s_m = 0.5 * (s_lo + s_hi)
-    # a Krawczyk box of its own at the point time s_m (same z, Y)
+    # a Krawczyk box of its own at the point time s_m, inside X_T, with the same z, Y
+    # and C_T = I - Y J(X_T) (certify.krawczyk_inside)
     dmlo = np.empty(12)
     dmhi = np.empty(12)
     _mv_point(y, resmlo, resmhi, dmlo, dmhi)
     xmlo = np.empty(12)
     xmhi = np.empty(12)
-    jmlo = np.empty((12, 12))
-    jmhi = np.empty((12, 12))
-    cmlo = np.empty((12, 12))
-    cmhi = np.empty((12, 12))
-    if not _krawczyk(aff_lo, aff_hi, exit_pts, taut, z, y, dmlo, dmhi, inflation, xmlo, xmhi, jmlo, jmhi, cmlo, cmhi):
+    if not _krawczyk_inside(z, dmlo, dmhi, inflation, clo, chi, xlo, xhi, xmlo, xmhi):
         return False
     gmlo = np.empty(ns)
     gmhi = np.empty(ns)
     if not _centered_margins(
-        aff_lo, aff_hi, exit_pts, slack, z, y, xmlo, xmhi, cmlo, cmhi, resmlo, resmhi, rmlo, rmhi, gmlo, gmhi
+        aff_lo, aff_hi, exit_pts, slack, z, y, xmlo, xmhi, clo, chi, resmlo, resmhi, rmlo, rmhi, gmlo, gmhi
     ):
         return False
     dslo = _down(s_lo - s_m)
@@ -1133,6 +1227,11 @@ def _refined_margins(
         glo[r] = _down(gmlo[r] + lo)
         ghi[r] = _up(gmhi[r] + hi)
     # second order: g(s_m) + g'(s_m) ds + g''(T) [0, max (s - s_m)^2 / 2]
+    # J(X_m) for the residual of the Neumann bound of x'(s_m); C_T (a superset of
+    # I - Y J(X_m)) for its contraction
+    jmlo = np.empty((12, 12))
+    jmhi = np.empty((12, 12))
+    _jacobian_interval(aff_lo, aff_hi, exit_pts, taut, xmlo, xmhi, jmlo, jmhi)
     g1lo = np.empty(ns)
     g1hi = np.empty(ns)
     x1lo = np.empty(12)
@@ -1146,7 +1245,7 @@ def _refined_margins(
     p1lo = np.empty(ns)
     p1hi = np.empty(ns)
     if not _slack_rates(
-        aff_lo, aff_hi, exit_pts, taut, slack, y, xmlo, xmhi, jmlo, jmhi, cmlo, cmhi, rmlo, rmhi, vmlo, vmhi,
+        aff_lo, aff_hi, exit_pts, taut, slack, y, xmlo, xmhi, jmlo, jmhi, clo, chi, rmlo, rmhi, vmlo, vmhi,
         g1lo, g1hi, x1lo, x1hi, w1lo, w1hi, b1lo, b1hi, d1lo, d1hi, p1lo, p1hi,
     ):
         return True
@@ -1438,7 +1537,7 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method):
 
     codes: [main code, geometric, static, status, statics code, pivot, refined, 0,
     per-cable flags (m)]; out: z (12), box lo/hi (12 each), margins lo/hi (m each),
-    tensions lo/hi (m each)."""
+    tensions lo/hi (m each), the statics' contraction bound, Verdict.room."""
     o = 0
     aff_lo = mpk[o : o + 4 * m].reshape((m, 4))
     o += 4 * m
@@ -1463,7 +1562,7 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method):
     t_a = spk[3 * m]
 
     codes = np.zeros(8 + m, dtype=np.int64)
-    out = np.zeros(12 + 24 + 4 * m + 1)
+    out = np.zeros(12 + 24 + 4 * m + 2)
     flags = codes[8:]
     z_out = out[0:12]
     box_lo = out[12:24]
@@ -1624,6 +1723,14 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method):
     codes[1] = geometric
     codes[2] = static
     codes[3] = status
+    # Verdict.room (certify.decided_room), same operations
+    room = _INF
+    for c in range(m):
+        lo = mar_lo[c] + ten_lo[c]
+        if lo > 0.0:
+            w = (mar_hi[c] - mar_lo[c]) + (ten_hi[c] - ten_lo[c])
+            room = min(room, lo / max(w, 1e-300))
+    out[37 + 4 * m] = room
     return codes, out
 
 
@@ -1656,6 +1763,9 @@ def _model_pack(model: Model) -> np.ndarray:
 
 
 def _seg_pack(seg: WinchSegment) -> np.ndarray:
+    packed = getattr(seg, "packed", None)
+    if packed is not None:
+        return packed  # type: ignore[no-any-return]
     if _SEG_CACHE[0] is seg:
         return _SEG_CACHE[1]  # type: ignore[return-value]
     pack = np.concatenate(
@@ -1677,7 +1787,7 @@ def _reference(*args):
     """The numpy reference (never this module, also once certify.py dispatches here)."""
     fn = getattr(_ref, "certify_configuration_reference", _ref.certify_configuration)
     return fn(*args)
-_TAUT_ARRAYS: dict[tuple[int, ...], np.ndarray] = {}
+_TAUT_ARRAYS: dict[tuple[tuple[int, ...], int], np.ndarray] = {}
 
 
 def _interval(lo: np.ndarray, hi: np.ndarray) -> Interval:
@@ -1708,7 +1818,8 @@ def certify_configuration_fast(
     (number of cables, guess length, cable indices) are always made."""
     if len(taut) != 6:
         return _reference(model, data, taut, seg, s_lo, s_hi, guess, inflation, method)
-    if method not in _METHODS:
+    meth = _METHODS.get(method)
+    if meth is None:
         raise ValueError(f"unknown method {method!r}")
     m = model.n_cables
     if validate and hasattr(seg, "check"):
@@ -1717,19 +1828,20 @@ def certify_configuration_fast(
         raise ValueError(f"segment has {seg.length.shape[0]} cables, the model {m}")
     if not 0.0 <= s_lo <= s_hi <= seg.duration:
         raise ValueError(f"time offsets [{s_lo}, {s_hi}] outside [0, {seg.duration}]")
-    if not (0 <= min(taut) and max(taut) < m and len(set(taut)) == 6):
-        raise ValueError(f"configuration {taut}: cables must be 6 distinct indices in [0, {m})")
+    key = (taut, m)
+    t = _TAUT_ARRAYS.get(key)
+    if t is None:
+        if not (0 <= min(taut) and max(taut) < m and len(set(taut)) == 6):
+            raise ValueError(f"configuration {taut}: cables must be 6 distinct indices in [0, {m})")
+        t = np.array(taut, dtype=np.int64)
+        if len(_TAUT_ARRAYS) < 4096:
+            _TAUT_ARRAYS[key] = t
     if len(guess) < 12:
         raise ValueError(f"guess has {len(guess)} values, need 12")
     data.certifications += 1
-    t = _TAUT_ARRAYS.get(taut)
-    if t is None:
-        t = np.array(taut, dtype=np.int64)
-        if len(_TAUT_ARRAYS) < 4096:
-            _TAUT_ARRAYS[taut] = t
     g = guess if type(guess) is np.ndarray and guess.dtype == np.float64 else np.asarray(guess, dtype=np.float64)
     codes, out = _kernel(
-        _model_pack(model), _seg_pack(seg), m, t, float(s_lo), float(s_hi), g[:12], float(inflation), _METHODS[method]
+        _model_pack(model), _seg_pack(seg), m, t, float(s_lo), float(s_hi), g[:12], float(inflation), meth
     )
     cl = codes.tolist()
     code = cl[0]
@@ -1744,6 +1856,14 @@ def certify_configuration_fast(
         return Verdict(
             Status.UNCERTAIN, Status.UNCERTAIN, Status.UNCERTAIN, taut, s_lo, s_hi,
             None, None, None, _EMPTY, _EMPTY, reason, z,
+        )
+    if cl[3] == _FEAS:  # every sign decided: nothing violated or straddling, no reason
+        return Verdict(
+            Status.FEASIBLE, Status.FEASIBLE, Status.FEASIBLE, taut, s_lo, s_hi,
+            _interval(out[12:24], out[24:36]),
+            _interval(out[36 + 2 * m : 36 + 3 * m], out[36 + 3 * m : 36 + 4 * m]),
+            _interval(out[36 : 36 + m], out[36 + m : 36 + 2 * m]),
+            _EMPTY, _EMPTY, "", out[:12].copy(), float(out[37 + 4 * m]),
         )
     geometric = _STATUS[cl[1]]
     static = _STATUS[cl[2]]
@@ -1768,7 +1888,7 @@ def certify_configuration_fast(
         _interval(out[12:24], out[24:36]),
         _interval(out[36 + 2 * m : 36 + 3 * m], out[36 + 3 * m : 36 + 4 * m]),
         _interval(out[36 : 36 + m], out[36 + m : 36 + 2 * m]),
-        violated, straddling, reason, out[:12].copy(),
+        violated, straddling, reason, out[:12].copy(), float(out[37 + 4 * m]),
     )
 
 

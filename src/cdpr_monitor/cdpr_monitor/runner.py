@@ -58,6 +58,7 @@ class RunResult:
     wall: float = 0.0
     latencies: list[float] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)  # why a segment or event is not certified
+    certifications: int = 0  # certify_configuration calls made by the tracker
     reports: list[SegmentReport] = field(default_factory=list)
     segments: list[WinchSegment] = field(default_factory=list)
 
@@ -97,4 +98,5 @@ def run_case(
             last_progress = t1
     res.wall = time.perf_counter() - t_wall0
     res.final = setup.tracker.taut
+    res.certifications = setup.tracker.data.certifications
     return res

@@ -110,15 +110,8 @@ def _growth(v: Verdict) -> float:
     """Step growth after a certified step: large when every sign was decided with
     room to spare (lower bound >= 2 widths), small when a bound was tight; this
     only saves failed attempts, it has no bearing on what is certified."""
-    assert v.margins is not None and v.tensions is not None
-    # margins of dominant cables and tensions of slack ones are exact zeros: skipped
-    lo = v.margins.lo + v.tensions.lo
-    width = (v.margins.hi - v.margins.lo) + (v.tensions.hi - v.tensions.lo)
-    decided = lo > 0.0
-    if not decided.any():
-        return 2.0
-    ratio = float((lo[decided] / np.maximum(width[decided], 1e-300)).min())
-    return 2.0 if ratio >= 2.0 else 1.5 if ratio >= 1.0 else 1.2
+    room = v.room
+    return 2.0 if room >= 2.0 else 1.5 if room >= 1.0 else 1.2
 
 
 def _merge(a: Verdict | None, b: Verdict) -> Verdict:
@@ -132,6 +125,7 @@ def _merge(a: Verdict | None, b: Verdict) -> Verdict:
         box=hull(a.box, b.box),
         tensions=hull(a.tensions, b.tensions),
         margins=hull(a.margins, b.margins),
+        room=min(a.room, b.room),
     )
 
 

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cached_property, lru_cache
 
 import numpy as np
 
@@ -50,6 +50,15 @@ class WinchSegment:
     def end(self) -> float:
         return self.start + self.duration
 
+    @cached_property
+    def packed(self) -> np.ndarray:
+        """``[rho0 (m), V0 (m), Vc (m), t_a]`` as one float64 array (computed once:
+        a segment's arrays must not be modified in place)."""
+        return np.concatenate(
+            [np.asarray(self.length, dtype=np.float64), np.asarray(self.velocity, dtype=np.float64),
+             np.asarray(self.commanded, dtype=np.float64), [float(self.time_constant)]]
+        )
+
     def check(self, n_cables: int) -> None:
         """Raise ``ValueError`` (naming the field) unless the segment describes a robot
         with ``n_cables`` cables: finite times, positive duration and time constant,
@@ -63,12 +72,12 @@ class WinchSegment:
                 f"segment {self.sequence}: duration {self.duration} s and time constant "
                 f"{self.time_constant} s must be positive"
             )
-        if (
-            self.length.shape == self.velocity.shape == self.commanded.shape == (n_cables,)
-            and bool(np.isfinite(self.velocity).all() and np.isfinite(self.commanded).all())
-            and bool((self.length > 0.0).all() and np.isfinite(self.length).all())
-        ):
-            return  # the common case, checked with few numpy calls
+        if self.length.shape == self.velocity.shape == self.commanded.shape == (n_cables,):
+            # the common case in two numpy calls: a sum is finite only if every term
+            # is (a finite sum that overflows takes the detailed checks below, which pass)
+            packed = self.packed
+            if math.isfinite(float(packed.sum())) and float(packed[:n_cables].min()) > 0.0:
+                return
         for name in ("length", "velocity", "commanded"):
             arr = np.asarray(getattr(self, name))
             if arr.shape != (n_cables,):
