@@ -313,6 +313,7 @@ START_CASES: list[tuple[str, str, Any, str]] = [
     ("certifier", "diagnostics_period", "fast", "type"),
     ("certifier", "lag_warning", -1.0, "out of range"),
     ("certifier", "markers_every", 0, "out of range"),
+    ("certifier", "pose_every", 0, "out of range"),
     ("certifier", "change_history", 0, "out of range"),
     ("certifier", "max_gap_states", 0, "out of range"),
     ("certifier", "initial_configuration", "19", "cable 9 does not exist"),
@@ -384,6 +385,7 @@ LIVE_CASES: list[tuple[str, str, Any, str]] = [
     ("certifier", "lag_warning", -1.0, "out of range"),
     ("certifier", "markers_every", 0, "out of range"),
     ("certifier", "markers_every", "x", "type"),
+    ("certifier", "pose_every", -2, "out of range"),
     ("certifier", "time_tolerance", 0.1, "read-only"),
     ("certifier", "initial_configuration", "345678", "read-only"),
     ("certifier", "case_file", "params/paper_case.yaml", "read-only"),
@@ -420,6 +422,7 @@ def test_bad_node_parameters_refused_at_run_time(live_nodes: dict[str, Node]) ->
     # good live values are applied
     assert cert.set_parameters([Parameter("lag_warning", value=0.25)])[0].successful and cert.lag_warning == 0.25
     assert cert.set_parameters([Parameter("markers_every", value=5)])[0].successful and cert.markers_every == 5
+    assert cert.set_parameters([Parameter("pose_every", value=3)])[0].successful and cert.pose_every == 3
     # the cross-check goes both ways: with an unlimited window, rate 0 is refused
     assert sim.set_parameters([Parameter("rate", value=1.0)])[0].successful
     assert sim.set_parameters([Parameter("max_in_flight", value=0)])[0].successful

@@ -17,10 +17,13 @@ from typing import Any
 import pytest
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from geometry_msgs.msg import PoseStamped
 from rclpy.context import Context
 from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.serialization import serialize_message
+from visualization_msgs.msg import MarkerArray
 
 from cdpr_monitor import params, runner
 from cdpr_monitor.certify import Status
@@ -154,6 +157,74 @@ def test_real_time_rate_never_drops(suite: Suite) -> None:
     wait_for(lambda: len(listener.states) >= 20, 10.0, "the states")
     assert [s.sequence for s in listener.states] == list(range(20))
     assert common.TOPIC_CLOCK not in sim.counts
+
+
+class Display(Node):
+    """Keeps the certifier's display topics (cable_markers, platform_pose)."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__("test_display", **kwargs)
+        self.markers: list[MarkerArray] = []
+        self.poses: list[PoseStamped] = []
+        qos = common.stream_qos()
+        self.create_subscription(MarkerArray, common.TOPIC_MARKERS, self.markers.append, qos)
+        self.create_subscription(PoseStamped, common.TOPIC_POSE, self.poses.append, qos)
+
+
+def test_markers_and_pose_decimated_cable_state_every_segment(suite: Suite) -> None:
+    listener = suite.add(Listener)
+    display = suite.add(Display)
+    certifier = suite.add(Certifier, parameter_overrides=[Parameter("markers_every", value=7),
+                                                          Parameter("pose_every", value=3)])
+    sim = suite.add(WinchSim, parameter_overrides=[
+        Parameter("duration", value=0.03), Parameter("wait_for_subscribers", value=1),
+        Parameter("start_delay", value=0.5),
+    ])
+    suite.start()
+    wait_for(lambda: sim.all_acknowledged and certifier.idle, 120.0, "the run")
+    wait_for(lambda: len(listener.states) >= 30 and len(display.markers) >= 5 and len(display.poses) >= 10,
+             10.0, "the messages")
+    time.sleep(0.3)
+    states = {s.sequence: s for s in listener.states}
+    assert [s.sequence for s in listener.states] == list(range(30))
+    ends = {k: s.t_end for k, s in states.items()}
+    # markers for segments 0, 7, 14, 21, 28 only, stamped with the segment's end, 8 cables + platform
+    assert [common.seconds(m.markers[0].header.stamp) for m in display.markers] == pytest.approx(
+        [ends[k] for k in range(0, 30, 7)], abs=1e-9)
+    assert all(len(m.markers) == 9 for m in display.markers)
+    last, rep = display.markers[-1], states[28]
+    taut = {i - 1 for i in rep.taut_cables}
+    assert [m.color.g > 0.7 for m in last.markers[:8]] == [i in taut for i in range(8)]
+    # the cable lines end at different attachment points (the reused message was updated per cable)
+    ends_xyz = {(m.points[1].x, m.points[1].y, m.points[1].z) for m in last.markers[:8]}
+    assert len(ends_xyz) == 8 and all(len(m.points) == 2 for m in last.markers[:8])
+    # platform_pose every 3rd segment, equal to the CableState's pose of that segment
+    assert [round(common.seconds(p.header.stamp), 9) for p in display.poses] == [
+        round(ends[k], 9) for k in range(0, 30, 3)]
+    by_end = {round(t, 9): k for k, t in ends.items()}
+    for p in display.poses:
+        assert p.pose == states[by_end[round(common.seconds(p.header.stamp), 9)]].pose
+    assert certifier.counts[common.TOPIC_MARKERS] == 5 and certifier.counts[common.TOPIC_POSE] == 10
+
+
+def test_default_decimation() -> None:
+    from cdpr_monitor.nodes.certifier import PARAMETERS
+
+    assert PARAMETERS["markers_every"][0] == 20 and PARAMETERS["pose_every"][0] == 1
+
+
+@pytest.mark.parametrize("frame_id", ["", "w", "world", "abcdefgh", "x" * 13])
+def test_header_sequence_reads_serialized_messages(frame_id: str) -> None:
+    setup = runner.build(params.load_case())
+    seg = setup.controller.next_segment()
+    rep = setup.tracker.process(seg)
+    for seq in (0, 1, 255, 2**40 + 7):
+        state = common.cable_state_msg(rep, setup.model)
+        state.header.frame_id, state.sequence = frame_id, seq
+        winch = common.winch_state_msg(seg, 10)
+        winch.header.frame_id, winch.sequence = frame_id, seq
+        assert common.header_sequence(bytes(serialize_message(state))) == seq
+        assert common.header_sequence(bytes(serialize_message(winch))) == seq
 
 
 class Feeder(Node):

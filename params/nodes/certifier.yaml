@@ -9,6 +9,7 @@ certifier:
     time_tolerance: 1.0e-9     # s: allowed mismatch between a segment start and the previous end
     diagnostics_period: 1.0    # s wall
     lag_warning: 1.0           # s wall: diagnostics WARN above this lag behind the winch
-    markers_every: 1           # publish cable_markers every n-th segment (20: 50 Hz at 1 kHz)
+    markers_every: 20          # publish cable_markers every n-th segment (20: 50 Hz at 1 kHz; 1 = every one)
+    pose_every: 1              # publish platform_pose every n-th certified segment
     change_history: 100        # configuration changes kept for late subscribers
     max_gap_states: 100        # at most this many GAP CableStates per gap

@@ -14,7 +14,7 @@ from collections.abc import Sequence
 
 import rclpy
 from rclpy.context import Context
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
@@ -66,6 +66,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-record", action="store_true", help="do not run the recorder")
     p.add_argument("--no-table", action="store_true", help="do not print the configuration-change table")
     p.add_argument("--timeout", type=float, default=0.0, help="give up after this many wall seconds (0 = never)")
+    common.add_executor_argument(p)
     common.add_case_arguments_help(p)
     return p
 
@@ -94,7 +95,7 @@ def main(args: Sequence[str] | None = None) -> int:
             Parameter("wait_for_subscribers", value=1 if opts.no_record else 2),
         ])
         nodes.append(sim)
-        executor = MultiThreadedExecutor(num_threads=2, context=context)
+        executor = common.make_executor(opts.executor, context)
         for n in nodes:
             executor.add_node(n)
         t0 = time.monotonic()

@@ -36,7 +36,6 @@ from rcl_interfaces.msg import (
     ParameterType,
     SetParametersResult,
 )
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from std_msgs.msg import ColorRGBA
@@ -80,8 +79,15 @@ PARAMETERS: dict[str, tuple[object, ParameterDescriptor]] = {
     "lag_warning": (1.0, _descriptor(
         ParameterType.PARAMETER_DOUBLE, "wall-clock lag behind the winch above which diagnostics WARN, s",
         read_only=False, floating_point_range=[FloatingPointRange(from_value=0.0, to_value=1.0e6, step=0.0)])),
-    "markers_every": (1, _descriptor(
-        ParameterType.PARAMETER_INTEGER, "publish cable_markers every n-th segment",
+    "markers_every": (20, _descriptor(
+        ParameterType.PARAMETER_INTEGER,
+        "publish cable_markers every n-th segment (20: 50 Hz at 1 kHz, plenty for RViz / Foxglove; "
+        "1 = every segment, which costs about a quarter of a millisecond per segment)",
+        read_only=False,
+        integer_range=[IntegerRange(from_value=1, to_value=1_000_000, step=1)])),
+    "pose_every": (1, _descriptor(
+        ParameterType.PARAMETER_INTEGER,
+        "publish platform_pose every n-th certified segment (1 = every one)",
         read_only=False,
         integer_range=[IntegerRange(from_value=1, to_value=1_000_000, step=1)])),
     "change_history": (100, _descriptor(
@@ -120,6 +126,7 @@ class Certifier(Node):
         self.tolerance = float(p["time_tolerance"])
         self.lag_warning = float(p["lag_warning"])
         self.markers_every = int(p["markers_every"])
+        self.pose_every = int(p["pose_every"])
         self.max_gap_states = int(p["max_gap_states"])
 
         qos = common.stream_qos()
@@ -134,6 +141,9 @@ class Certifier(Node):
         self.winch_sub = self.create_subscription(
             WinchState, common.TOPIC_WINCH_STATE, self._on_winch_state, common.input_qos()
         )
+        self._pose = PoseStamped()
+        self._pose.header.frame_id = common.FRAME
+        self._markers = self._marker_template()
         self.diag_timer = self.create_timer(float(p["diagnostics_period"]), self._on_diagnostics_timer)
 
         # state of the stream (worker thread only)
@@ -183,6 +193,8 @@ class Certifier(Node):
                     self.lag_warning = float(q.value)
                 elif q.name == "markers_every":
                     self.markers_every = int(q.value)
+                elif q.name == "pose_every":
+                    self.pose_every = int(q.value)
         return SetParametersResult(successful=True)
 
     # -- callbacks ------------------------------------------------------------------------------
@@ -307,17 +319,18 @@ class Certifier(Node):
                 self._alarm(SlackAlarm.UNEXPECTED_SLACK, SlackAlarm.WARN, ev.t_lower, [ev.cable + 1],
                             f"cable {ev.cable + 1} became slack (tension reached zero) in "
                             f"[{ev.t_lower:.12g}, {ev.t_upper:.12g}] s")
-        self._publish_state(common.cable_state_msg(rep, self.model))
-        self._check_alarms(rep)
         mid = common.mid_pose(self.model, rep)
+        state = common.cable_state_msg(rep, self.model, mid)
+        self._publish_state(state)
+        self._check_alarms(rep)
         if mid is not None:
             self._last_pose = mid
-            pose = PoseStamped()
-            pose.header.stamp = common.stamp(rep.t_end)
-            pose.header.frame_id = common.FRAME
-            pose.pose = common.pose_msg(*mid)
-            self.pose_pub.publish(pose)
-            self._count(common.TOPIC_POSE)
+            if rep.sequence % self.pose_every == 0:
+                pose = self._pose
+                pose.header.stamp = common.stamp(rep.t_end)
+                pose.pose = state.pose
+                self.pose_pub.publish(pose)
+                self._count(common.TOPIC_POSE)
         if rep.sequence % self.markers_every == 0 and self._last_pose is not None:
             self.marker_pub.publish(self.markers(rep, *self._last_pose, certified=mid is not None))
             self._count(common.TOPIC_MARKERS)
@@ -366,18 +379,11 @@ class Certifier(Node):
         self.counts[topic] = self.counts.get(topic, 0) + 1
 
     # -- messages ----------------------------------------------------------------------------------
-    def markers(self, rep: SegmentReport, position: np.ndarray, rotation: np.ndarray,
-                certified: bool) -> MarkerArray:
-        """Cables (exit point -> attachment point; taut green, slack grey, uncertain orange) and
-        the platform (box of its attachment points) at the mid pose."""
+    def _marker_template(self) -> MarkerArray:
+        """The MarkerArray published on cable_markers, built once; :meth:`markers` updates it."""
         out = MarkerArray()
-        stamp = common.stamp(rep.t_end)
-        b = attachment_points_world(self.model, position, rotation)
-        taut = set(rep.taut) if rep.taut is not None else set()
-        sure = certified and rep.status == Status.FEASIBLE
         for i in range(self.n_cables):
             m = Marker()
-            m.header.stamp = stamp
             m.header.frame_id = common.FRAME
             m.ns = "cables"
             m.id = i
@@ -385,25 +391,44 @@ class Certifier(Node):
             m.action = Marker.ADD
             m.pose.orientation.w = 1.0
             m.scale.x = 0.02
-            m.color = (GREEN if i in taut else GREY) if sure else ORANGE
             a = self.model.exit_points[i]
-            m.points = [Point(x=float(a[0]), y=float(a[1]), z=float(a[2])),
-                        Point(x=float(b[i, 0]), y=float(b[i, 1]), z=float(b[i, 2]))]
+            m.points = [Point(x=float(a[0]), y=float(a[1]), z=float(a[2])), Point()]
             out.markers.append(m)
         pts = self.model.attachment_points
         lo, hi = pts.min(axis=0), pts.max(axis=0)
-        centre = position + rotation @ (0.5 * (lo + hi))
+        self._platform_centre = 0.5 * (lo + hi)
         m = Marker()
-        m.header.stamp = stamp
         m.header.frame_id = common.FRAME
         m.ns = "platform"
         m.id = 0
         m.type = Marker.CUBE
         m.action = Marker.ADD
-        m.pose = common.pose_msg(centre, rotation)
         m.scale.x, m.scale.y, m.scale.z = (float(max(v, 0.02)) for v in hi - lo)
-        m.color = PLATFORM if sure else ORANGE
         out.markers.append(m)
+        return out
+
+    def markers(self, rep: SegmentReport, position: np.ndarray, rotation: np.ndarray,
+                certified: bool) -> MarkerArray:
+        """Cables (exit point -> attachment point; taut green, slack grey, uncertain orange) and
+        the platform (box of its attachment points) at the mid pose.
+
+        The same MarkerArray object every call (updated in place: publishing serializes it)."""
+        out = self._markers
+        stamp = common.stamp(rep.t_end)
+        b = attachment_points_world(self.model, position, rotation).tolist()
+        taut = set(rep.taut) if rep.taut is not None else set()
+        sure = certified and rep.status == Status.FEASIBLE
+        cables = out.markers
+        for i in range(self.n_cables):
+            m = cables[i]
+            m.header.stamp = stamp
+            m.color = (GREEN if i in taut else GREY) if sure else ORANGE
+            p = m.points[1]
+            p.x, p.y, p.z = b[i]
+        m = cables[self.n_cables]
+        m.header.stamp = stamp
+        m.pose = common.pose_msg(position + rotation @ self._platform_centre, rotation)
+        m.color = PLATFORM if sure else ORANGE
         return out
 
     def diagnostics(self) -> DiagnosticArray:
@@ -466,16 +491,17 @@ class Certifier(Node):
 
 def main(args: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="certifier", description=__doc__.split("\n\n")[0])
+    common.add_executor_argument(parser)
     common.add_case_arguments_help(parser)
-    _, ros_args = parser.parse_known_args(list(sys.argv[1:] if args is None else args))
+    opts, ros_args = parser.parse_known_args(list(sys.argv[1:] if args is None else args))
     rclpy.init(args=["certifier", *ros_args])
     try:
         node = Certifier()
-        executor = SingleThreadedExecutor()
+        executor = common.make_executor(opts.executor, node.context)
         executor.add_node(node)
         try:
-            executor.spin()
-        except (KeyboardInterrupt, ExternalShutdownException):
+            common.spin_until(executor, node.context)
+        except KeyboardInterrupt:
             pass
         finally:
             node.destroy_node()

@@ -7,8 +7,10 @@ Topic names are relative (they follow the node's namespace) except ``/diagnostic
 from __future__ import annotations
 
 import argparse
+import array
 import dataclasses
 import math
+import struct
 from collections.abc import Sequence
 from typing import Any
 
@@ -125,6 +127,54 @@ def label(indices: Sequence[int] | None, n_cables: int) -> str:
     return configuration_label(indices, n_cables) if indices else ""
 
 
+# --------------------------------------------------------------------------- executors
+
+EXECUTORS = ("events", "single", "multi")
+DEFAULT_EXECUTOR = "events"
+
+
+def add_executor_argument(parser: argparse.ArgumentParser, default: str = DEFAULT_EXECUTOR) -> None:
+    parser.add_argument(
+        "--executor", choices=EXECUTORS, default=default,
+        help=f"rclpy executor (default {default}): 'events' = rclpy.experimental.EventsExecutor "
+        "(C++ event queue, several times less overhead per callback than the Python executors: "
+        "what lets the suite keep up with a 1 kHz winch), 'single' = SingleThreadedExecutor, "
+        "'multi' = MultiThreadedExecutor(2)")
+
+
+def make_executor(kind: str = DEFAULT_EXECUTOR, context: Any = None, num_threads: int = 2) -> Any:
+    """An rclpy executor: ``events`` (EventsExecutor, single-threaded, falls back to ``single``
+    where this rclpy has none), ``single`` or ``multi``."""
+    from rclpy.executors import MultiThreadedExecutor, SingleThreadedExecutor
+
+    if kind == "events":
+        try:
+            from rclpy.experimental import EventsExecutor
+        except ImportError:  # rclpy before Jazzy's 7.1 has none
+            kind = "single"
+        else:
+            return EventsExecutor(context=context)
+    if kind == "multi":
+        return MultiThreadedExecutor(num_threads=num_threads, context=context)
+    if kind == "single":
+        return SingleThreadedExecutor(context=context)
+    raise ValueError(f"unknown executor {kind!r} (one of {', '.join(EXECUTORS)})")
+
+
+def spin_until(executor: Any, context: Any, done: Any = None, period: float = 0.1) -> None:
+    """Spin ``executor`` until ``context`` shuts down or ``done()`` is true.
+
+    ``spin_once`` in a loop rather than ``spin()``: the EventsExecutor's ``spin()`` here never
+    ran a timer when called from a thread, and this gives every executor the same exit path."""
+    from rclpy.executors import ExternalShutdownException
+
+    try:
+        while context.ok() and not (done is not None and done()):
+            executor.spin_once(timeout_sec=period)
+    except ExternalShutdownException:
+        pass
+
+
 # --------------------------------------------------------------------------- case loading
 
 
@@ -196,6 +246,11 @@ def override_controller(
 # --------------------------------------------------------------------------- WinchState
 
 
+def _doubles(values: Any) -> array.array[float]:
+    """float64[] field value (array.array('d'): what the generated setter keeps as is)."""
+    return array.array("d", np.asarray(values, dtype=np.float64).tolist())
+
+
 def winch_state_msg(seg: WinchSegment, inner_per_outer: int) -> WinchState:
     msg = WinchState()
     msg.header.stamp = stamp(seg.start)
@@ -204,9 +259,9 @@ def winch_state_msg(seg: WinchSegment, inner_per_outer: int) -> WinchState:
     msg.segment_start = float(seg.start)
     msg.segment_duration = float(seg.duration)
     msg.actuator_time_constant = float(seg.time_constant)
-    msg.length = [float(x) for x in seg.length]
-    msg.actuator_velocity = [float(x) for x in seg.velocity]
-    msg.commanded_velocity = [float(x) for x in seg.commanded]
+    msg.length = _doubles(seg.length)
+    msg.actuator_velocity = _doubles(seg.velocity)
+    msg.commanded_velocity = _doubles(seg.commanded)
     msg.outer_tick = int(seg.sequence // inner_per_outer)
     msg.outer_update = bool(seg.sequence % inner_per_outer == 0)
     return msg
@@ -283,9 +338,9 @@ def change_msg(ev: Change, n_cables: int) -> ConfigurationChange:
 
 def pose_msg(position: np.ndarray, rotation: np.ndarray) -> Pose:
     pose = Pose()
-    pose.position.x, pose.position.y, pose.position.z = (float(v) for v in position)
-    q = quaternion_from_rotation(rotation)
-    pose.orientation.x, pose.orientation.y, pose.orientation.z, pose.orientation.w = (float(v) for v in q)
+    p, o = pose.position, pose.orientation
+    p.x, p.y, p.z = np.asarray(position, dtype=np.float64).tolist()
+    o.x, o.y, o.z, o.w = quaternion_from_rotation(rotation).tolist()
     return pose
 
 
@@ -297,7 +352,11 @@ def mid_pose(model: Model, report: SegmentReport) -> tuple[np.ndarray, np.ndarra
     return pose_from_unknowns(model, v.box.mid())
 
 
-def cable_state_msg(report: SegmentReport, model: Model) -> CableState:
+_NO_MID: Any = object()
+
+
+def cable_state_msg(report: SegmentReport, model: Model, mid: Any = _NO_MID) -> CableState:
+    """The CableState of a segment report; ``mid`` = :func:`mid_pose` of it if already known."""
     n = model.n_cables
     msg = CableState()
     msg.header.stamp = stamp(report.t_start)
@@ -312,20 +371,33 @@ def cable_state_msg(report: SegmentReport, model: Model) -> CableState:
     msg.subdivisions = int(report.subdivisions)
     v = report.verdict
     if v is not None and v.box is not None:
-        p, rot = pose_from_unknowns(model, v.box.mid())
+        p, rot = pose_from_unknowns(model, v.box.mid()) if mid is _NO_MID or mid is None else mid
         msg.pose = pose_msg(p, rot)
-        half = position_box(model, v.box).rad()
-        msg.position_half_width.x, msg.position_half_width.y, msg.position_half_width.z = (
-            float(h) for h in half
-        )
+        h = msg.position_half_width
+        h.x, h.y, h.z = np.asarray(position_box(model, v.box).rad(), dtype=np.float64).tolist()
         msg.attachment_box_half_width = np.asarray(v.box.rad(), dtype=np.float64)
     if v is not None and v.tensions is not None:
-        msg.tension_lower = [float(x) for x in v.tensions.lo]
-        msg.tension_upper = [float(x) for x in v.tensions.hi]
+        msg.tension_lower = _doubles(v.tensions.lo)
+        msg.tension_upper = _doubles(v.tensions.hi)
     if v is not None and v.margins is not None:
-        msg.slack_margin_lower = [float(x) for x in v.margins.lo]
-        msg.slack_margin_upper = [float(x) for x in v.margins.hi]
+        msg.slack_margin_lower = _doubles(v.margins.lo)
+        msg.slack_margin_upper = _doubles(v.margins.hi)
     return msg
+
+
+def header_sequence(data: bytes | bytearray | memoryview) -> int:
+    """``sequence`` of a serialized (CDR) CableState or WinchState without deserializing it.
+
+    Both start with ``std_msgs/Header header`` (int32 sec, uint32 nanosec, string frame_id)
+    then ``uint64 sequence``: 4 bytes of encapsulation header (byte 1: 1 = little endian), then
+    the fields aligned to their size relative to byte 4.  About 1 us against about 40 us for
+    ``deserialize_message`` of a CableState (what a winch acknowledgement at 1 kHz costs)."""
+    endian = "<" if data[1] & 1 else ">"
+    (n,) = struct.unpack_from(endian + "I", data, 12)
+    offset = 12 + n  # relative to byte 4: 4 + 4 + 4 + n
+    offset += -offset % 8
+    (seq,) = struct.unpack_from(endian + "Q", data, 4 + offset)
+    return int(seq)
 
 
 def gap_state_msg(sequence: int, t_start: float, t_end: float, reason: str) -> CableState:

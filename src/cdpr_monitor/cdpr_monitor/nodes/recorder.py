@@ -19,7 +19,6 @@ from typing import Any
 
 import rclpy
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -97,6 +96,7 @@ class Recorder(Node):
             max_file_duration=int(float(self.get_parameter("max_bag_duration").value) * 1e9),
         )
         self.counts: dict[str, int] = {}
+        self._rx_clock = self.get_clock()
         self.subscriptions_by_topic: dict[str, Any] = {}
         self.pending: list[str] = []
         for topic in self.get_parameter("topics").value:
@@ -139,7 +139,7 @@ class Recorder(Node):
     def _record(self, topic: str, data: bytes) -> None:
         if self.writer.closed:
             return
-        self.writer.write(topic, data, self.get_clock().now().nanoseconds)
+        self.writer.write(topic, data, self._rx_clock.now().nanoseconds)
         self.counts[topic] = self.counts.get(topic, 0) + 1
 
     def _on_discovery_timer(self) -> None:
@@ -182,6 +182,7 @@ class Recorder(Node):
 def main(args: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="recorder", description=__doc__.split("\n\n")[0])
     parser.add_argument("-o", "--output", default=None, help="bag folder (same as -p output:=...)")
+    common.add_executor_argument(parser)
     common.add_case_arguments_help(parser)
     opts, ros_args = parser.parse_known_args(list(sys.argv[1:] if args is None else args))
     if opts.output:
@@ -191,11 +192,11 @@ def main(args: Sequence[str] | None = None) -> int:
     node = None
     try:
         node = Recorder()
-        executor = SingleThreadedExecutor()
+        executor = common.make_executor(opts.executor, node.context)
         executor.add_node(node)
         try:
-            executor.spin()
-        except (KeyboardInterrupt, ExternalShutdownException):
+            common.spin_until(executor, node.context)
+        except KeyboardInterrupt:
             pass
     finally:
         if node is not None:

@@ -28,7 +28,6 @@ from rcl_interfaces.msg import (
     ParameterType,
     SetParametersResult,
 )
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
@@ -122,12 +121,16 @@ class WinchSim(Node):
         self.wait_for = int(p["wait_for_subscribers"])
         self.start_delay = float(p["start_delay"])
         self.joint_names = [f"cable_{i + 1}" for i in range(self.n_cables)]
+        self._joints = JointState()  # reused: publish() serializes it
+        self._joints.name = self.joint_names
 
         qos = common.stream_qos()
         self.winch_pub = self.create_publisher(WinchState, common.TOPIC_WINCH_STATE, qos)
         self.joint_pub = self.create_publisher(JointState, common.TOPIC_JOINT_STATES, qos)
         self.clock_pub = self.create_publisher(Clock, common.TOPIC_CLOCK, qos) if p["publish_clock"] else None
-        self.ack_sub = self.create_subscription(CableState, common.TOPIC_CABLE_STATE, self._on_cable_state, qos)
+        # raw: only the sequence is read (common.header_sequence), no deserialization
+        self.ack_sub = self.create_subscription(CableState, common.TOPIC_CABLE_STATE, self._on_cable_state, qos,
+                                                raw=True)
         self.timer = self.create_timer(POLL_PERIOD, self._on_tick)
 
         self.published = 0  # segments published
@@ -180,10 +183,11 @@ class WinchSim(Node):
             self._wall_start = time.monotonic() - self.controller.segment_start(self.published) / self.rate
 
     # -- callbacks ------------------------------------------------------------------------
-    def _on_cable_state(self, msg: CableState) -> None:
+    def _on_cable_state(self, data: bytes) -> None:
         self.acks += 1
-        if msg.sequence > self.acked:
-            self.acked = int(msg.sequence)
+        seq = common.header_sequence(data)
+        if seq > self.acked:
+            self.acked = seq
         if self.rate == 0.0:
             self._publish_due()
 
@@ -234,11 +238,10 @@ class WinchSim(Node):
             self._count(common.TOPIC_CLOCK)
         self.winch_pub.publish(msg)
         self._count(common.TOPIC_WINCH_STATE)
-        joints = JointState()
+        joints = self._joints
         joints.header = msg.header
-        joints.name = self.joint_names
-        joints.position = list(msg.length)
-        joints.velocity = list(msg.actuator_velocity)
+        joints.position = msg.length
+        joints.velocity = msg.actuator_velocity
         self.joint_pub.publish(joints)
         self._count(common.TOPIC_JOINT_STATES)
         self.published += 1
@@ -269,6 +272,7 @@ def parse_args(argv: Sequence[str] | None, description: str, prog: str) -> tuple
     common.add_case_arguments_help(parser)
     parser.add_argument("--exit-when-done", action="store_true",
                         help="exit once every segment is published and acknowledged")
+    common.add_executor_argument(parser)
     argv = list(sys.argv[1:] if argv is None else argv)
     return parser.parse_known_args(argv)
 
@@ -278,12 +282,11 @@ def main(args: Sequence[str] | None = None) -> int:
     rclpy.init(args=["winch_sim", *ros_args])
     try:
         node = WinchSim()
-        executor = SingleThreadedExecutor()
+        executor = common.make_executor(opts.executor, node.context)
         executor.add_node(node)
         try:
-            while rclpy.ok() and not (opts.exit_when_done and node.all_acknowledged):
-                executor.spin_once(timeout_sec=0.1)
-        except (KeyboardInterrupt, ExternalShutdownException):
+            common.spin_until(executor, node.context, lambda: opts.exit_when_done and node.all_acknowledged)
+        except KeyboardInterrupt:
             pass
         finally:
             node.destroy_node()
