@@ -98,13 +98,12 @@ def offline(case: str, duration: float, timeout: float = 900.0) -> dict[str, Any
 # --------------------------------------------------------------------------- node suite (b)
 
 def suite(duration: float = 2.0, rate: float = 1.0, catch_up: float = 120.0,
-          bag_dir: Path | None = None) -> dict[str, Any]:
+          bag_dir: Path | None = None, executor_kind: str = "events") -> dict[str, Any]:
     """winch_sim (rate real time, no window) + certifier + recorder + probe, in-process, loopback DDS."""
     _ros_isolation()
     import rclpy
     from diagnostic_msgs.msg import DiagnosticArray
     from rclpy.context import Context
-    from rclpy.executors import MultiThreadedExecutor
     from rclpy.node import Node
     from rclpy.parameter import Parameter
 
@@ -130,11 +129,12 @@ def suite(duration: float = 2.0, rate: float = 1.0, catch_up: float = 120.0,
             self.rx_wall: dict[int, float] = {}
             self.diagnostics: list[dict[str, str]] = []
             qos = common.stream_qos()
-            self.create_subscription(CableState, common.TOPIC_CABLE_STATE, self._on_state, qos)
+            # raw: the probe reads the sequence only (it shares the executor with the suite)
+            self.create_subscription(CableState, common.TOPIC_CABLE_STATE, self._on_state, qos, raw=True)
             self.create_subscription(DiagnosticArray, common.TOPIC_DIAGNOSTICS, self._on_diag, qos)
 
-        def _on_state(self, msg: CableState) -> None:
-            self.rx_wall.setdefault(int(msg.sequence), time.monotonic())
+        def _on_state(self, data: bytes) -> None:
+            self.rx_wall.setdefault(common.header_sequence(data), time.monotonic())
 
         def _on_diag(self, msg: DiagnosticArray) -> None:
             for st in msg.status:
@@ -144,7 +144,7 @@ def suite(duration: float = 2.0, rate: float = 1.0, catch_up: float = 120.0,
     bag = tmp / "bag"
     context = Context()
     rclpy.init(args=["bench_suite", "--ros-args", "--log-level", "warn"], context=context)
-    executor = MultiThreadedExecutor(num_threads=3, context=context)
+    executor = common.make_executor(executor_kind, context, num_threads=3)
     nodes: list[Any] = []
     thread = None
     try:
@@ -159,7 +159,13 @@ def suite(duration: float = 2.0, rate: float = 1.0, catch_up: float = 120.0,
         nodes = [probe, certifier, recorder, sim]
         for n in nodes:
             executor.add_node(n)
-        thread = threading.Thread(target=executor.spin, daemon=True)
+        stop = threading.Event()
+
+        def spin() -> None:
+            while not stop.is_set() and context.ok():
+                executor.spin_once(timeout_sec=0.05)
+
+        thread = threading.Thread(target=spin, daemon=True)
         thread.start()
         t0 = time.monotonic()
         while not sim.finished and time.monotonic() - t0 < duration / max(rate, 1e-9) + 60.0:
@@ -205,6 +211,9 @@ def suite(duration: float = 2.0, rate: float = 1.0, catch_up: float = 120.0,
             "recorder_lost": {t: n - in_bag.get(t, 0) for t, n in published.items()},
         }
     finally:
+        if thread is not None:
+            stop.set()
+            thread.join(timeout=10.0)
         executor.shutdown(timeout_sec=5.0)
         for n in reversed(nodes):
             n.destroy_node()
@@ -227,12 +236,12 @@ def _bag_counts(bag: Path) -> dict[str, int]:
 RECORDER = "import sys; from cdpr_monitor.nodes.recorder import main; sys.exit(main())"
 
 
-def recorder_command(bag: Path) -> list[str]:
-    return [sys.executable, "-c", RECORDER, "-o", str(bag), "--ros-args",
+def recorder_command(bag: Path, executor: str = "events") -> list[str]:
+    return [sys.executable, "-c", RECORDER, "-o", str(bag), "--executor", executor, "--ros-args",
             "-p", "topics:=[winch_state, cable_state]", "--log-level", "warn"]
 
 
-def recorder_load(seconds: float = 3.0, bag_dir: Path | None = None) -> dict[str, Any]:
+def recorder_load(seconds: float = 3.0, bag_dir: Path | None = None, executor_kind: str = "events") -> dict[str, Any]:
     """Publish WinchState + CableState as fast as possible for ``seconds``; recorder in a subprocess."""
     _ros_isolation()
     import rclpy
@@ -245,8 +254,8 @@ def recorder_load(seconds: float = 3.0, bag_dir: Path | None = None) -> dict[str
 
     tmp = Path(tempfile.mkdtemp(prefix="cdpr_bench_rec_")) if bag_dir is None else bag_dir
     bag = tmp / "load_bag"
-    proc = subprocess.Popen(recorder_command(bag), cwd=tmp, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                            text=True)
+    proc = subprocess.Popen(recorder_command(bag, executor_kind), cwd=tmp, stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
     context = Context()
     rclpy.init(context=context)
     node = rclpy.create_node("bench_load", context=context)
