@@ -102,6 +102,11 @@ _IFACT_LO = np.array([float(c.lo) for c in _inverse_factorials()])
 _IFACT_HI = np.array([float(c.hi) for c in _inverse_factorials()])
 _PI = np.array([0, 0, 0, 1, 1, 2], dtype=np.int64)
 _PJ = np.array([1, 2, 3, 2, 3, 3], dtype=np.int64)
+# rows of the geometric Jacobian that can be non-zero in the columns of point p, in
+# increasing order: the three rigidity rows of pairs holding p, the six cable rows
+_COL_ROWS = np.array(
+    [[r for r in range(6) if p in (_PI[r], _PJ[r])] + list(range(6, 12)) for p in range(4)], dtype=np.int64
+)
 
 # kernel result codes
 _OK = 0
@@ -804,6 +809,41 @@ def _contraction(y, jlo, jhi, clo, chi):
 
 
 @njit(cache=True)
+def _contraction_geometric(y, jlo, jhi, clo, chi):
+    """:func:`_contraction` for the Jacobian of the geometric system: the same
+    products and order, without the structural zeros of J (rigidity row (i, j) is
+    zero outside the columns of points i and j), which add nothing to any sum."""
+    g = _gamma(12)
+    g0 = g * (1.0 + 4 * _U)
+    g1 = 1.0 + g + 4 * _U
+    mb = np.empty((12, 12))
+    rb = np.empty((12, 12))
+    for q in range(12):
+        for j in range(12):
+            if q < 6 and _PI[q] != j // 3 and _PJ[q] != j // 3:
+                continue
+            mb[q, j], rb[q, j] = _mid_rad(jlo[q, j], jhi[q, j])
+    for i in range(12):
+        for j in range(12):
+            pt = j // 3
+            c = 0.0
+            sab = 0.0
+            srb = 0.0
+            for t in range(9):
+                q = _COL_ROWS[pt, t]
+                a = y[i, q]
+                aa = abs(a)
+                b = mb[q, j]
+                c += a * b
+                sab += aa * abs(b)
+                srb += aa * rb[q, j]
+            lo, hi = _finish(c, sab, srb, 0.0, False, True, g0, g1)
+            e = 1.0 if i == j else 0.0
+            clo[i, j] = _down(e - hi)
+            chi[i, j] = _up(e - lo)
+
+
+@njit(cache=True)
 def _krawczyk_image(z, dlo, dhi, clo, chi, xlo, xhi, klo, khi):
     """K = (z - d) + C (X - z)."""
     n = z.size
@@ -837,6 +877,101 @@ def _mv_point(y, vlo, vhi, olo, ohi):
         ohi[i] = phi[i, 0]
 
 
+@njit(cache=True)
+def _mid_rad_pre(clo, chi, cpre):
+    """Midpoint, radius and ``|mid| + rad`` (rounded up) of every entry of C into
+    cpre (3, n, k): what :func:`_mm` computes of an interval operand, once for a
+    contraction that several products reuse."""
+    n, k = clo.shape
+    for i in range(n):
+        for j in range(k):
+            m, r = _mid_rad(clo[i, j], chi[i, j])
+            cpre[0, i, j] = m
+            cpre[1, i, j] = r
+            cpre[2, i, j] = _up(abs(m) + r)
+
+
+@njit(cache=True)
+def _cmv_pre(cpre, wlo, whi, plo, phi):
+    """C @ w for an interval matrix C given by :func:`_mid_rad_pre` and an interval
+    vector w (n,): the general branch of :func:`_mm`, same operations and order."""
+    n = cpre.shape[1]
+    k = cpre.shape[2]
+    g = _gamma(k)
+    g0 = g * (1.0 + 4 * _U)
+    g1 = 1.0 + g + 4 * _U
+    mb = np.empty(k)
+    rb = np.empty(k)
+    wb = np.empty(k)
+    for q in range(k):
+        m, r = _mid_rad(wlo[q], whi[q])
+        mb[q] = m
+        rb[q] = r
+        wb[q] = _up(abs(m) + r)
+    for i in range(n):
+        c = 0.0
+        sab = 0.0
+        srb = 0.0
+        sra = 0.0
+        for q in range(k):
+            a = cpre[0, i, q]
+            aa = abs(a)
+            b = mb[q]
+            c += a * b
+            sab += aa * abs(b)
+            srb += aa * rb[q]
+            sra += cpre[1, i, q] * wb[q]
+        plo[i], phi[i] = _finish(c, sab, srb, sra, False, False, g0, g1)
+
+
+@njit(cache=True)
+def _mm_right_pre(alo, ahi, cpre, olo, ohi):
+    """A @ C for interval A (n, k) and C given by :func:`_mid_rad_pre` (k, p): the
+    general branch of :func:`_mm`, same operations and order."""
+    n, k = alo.shape
+    p = cpre.shape[2]
+    g = _gamma(k)
+    g0 = g * (1.0 + 4 * _U)
+    g1 = 1.0 + g + 4 * _U
+    ma = np.empty((n, k))
+    ra = np.empty((n, k))
+    for i in range(n):
+        for q in range(k):
+            ma[i, q], ra[i, q] = _mid_rad(alo[i, q], ahi[i, q])
+    for i in range(n):
+        for j in range(p):
+            c = 0.0
+            sab = 0.0
+            srb = 0.0
+            sra = 0.0
+            for q in range(k):
+                a = ma[i, q]
+                aa = abs(a)
+                b = cpre[0, q, j]
+                c += a * b
+                sab += aa * abs(b)
+                srb += aa * cpre[1, q, j]
+                sra += ra[i, q] * cpre[2, q, j]
+            olo[i, j], ohi[i, j] = _finish(c, sab, srb, sra, False, False, g0, g1)
+
+
+@njit(cache=True)
+def _krawczyk_image_pre(z, dlo, dhi, cpre, xlo, xhi, klo, khi):
+    """:func:`_krawczyk_image` with C given by :func:`_mid_rad_pre`."""
+    n = z.size
+    wlo = np.empty(n)
+    whi = np.empty(n)
+    for i in range(n):
+        wlo[i] = _down(xlo[i] - z[i])
+        whi[i] = _up(xhi[i] - z[i])
+    plo = np.empty(n)
+    phi = np.empty(n)
+    _cmv_pre(cpre, wlo, whi, plo, phi)
+    for i in range(n):
+        klo[i] = _down(_down(z[i] - dhi[i]) + plo[i])
+        khi[i] = _up(_up(z[i] - dlo[i]) + phi[i])
+
+
 # ---------------------------------------------------------------- margins
 
 
@@ -854,9 +989,10 @@ def _norm_inf_upper(clo, chi):
 
 
 @njit(cache=True)
-def _linear_enclosure(y, jlo, jhi, clo, chi, rlo, rhi, vlo, vhi):
+def _linear_enclosure(y, jlo, jhi, cpre, beta, rlo, rhi, vlo, vhi):
     """certify._linear_enclosure: solutions of J v = rhs for all J in J(X); False if
-    the Neumann bound does not apply."""
+    the Neumann bound does not apply.  C = I - Y J(X) by :func:`_mid_rad_pre`,
+    beta >= its infinity norm (:func:`_norm_inf_upper`)."""
     n = rlo.size
     rm = np.empty(n)
     for i in range(n):
@@ -881,7 +1017,6 @@ def _linear_enclosure(y, jlo, jhi, clo, chi, rlo, rhi, vlo, vhi):
     zlo = np.empty(n)
     zhi = np.empty(n)
     _mv_point(y, tlo, thi, zlo, zhi)
-    beta = _norm_inf_upper(clo, chi)
     if not beta < 1.0:
         return False
     zmag = 0.0
@@ -893,18 +1028,18 @@ def _linear_enclosure(y, jlo, jhi, clo, chi, rlo, rhi, vlo, vhi):
     for i in range(n):
         xlo[i] = _down(v0[i] - e)
         xhi[i] = _up(v0[i] + e)
-    wlo = np.empty((n, 1))
-    whi = np.empty((n, 1))
+    wlo = np.empty(n)
+    whi = np.empty(n)
     for i in range(n):
-        wlo[i, 0] = _down(xlo[i] - v0[i])
-        whi[i, 0] = _up(xhi[i] - v0[i])
-    plo = np.empty((n, 1))
-    phi = np.empty((n, 1))
-    _mm(clo, chi, False, wlo, whi, False, plo, phi)
+        wlo[i] = _down(xlo[i] - v0[i])
+        whi[i] = _up(xhi[i] - v0[i])
+    plo = np.empty(n)
+    phi = np.empty(n)
+    _cmv_pre(cpre, wlo, whi, plo, phi)
     empty = False
     for i in range(n):
-        lo = _down(_down(zlo[i] + v0[i]) + plo[i, 0])
-        hi = _up(_up(zhi[i] + v0[i]) + phi[i, 0])
+        lo = _down(_down(zlo[i] + v0[i]) + plo[i])
+        hi = _up(_up(zhi[i] + v0[i]) + phi[i])
         vlo[i] = max(lo, xlo[i])
         vhi[i] = min(hi, xhi[i])
         if vlo[i] > vhi[i]:
@@ -984,7 +1119,7 @@ def _krawczyk(aff_lo, aff_hi, exit_pts, taut, z, y, dlo, dhi, inflation, xlo, xh
             xlo[i] = _down(z[i] - r[i])
             xhi[i] = _up(z[i] + r[i])
         _jacobian_interval(aff_lo, aff_hi, exit_pts, taut, xlo, xhi, jlo, jhi)
-        _contraction(y, jlo, jhi, clo, chi)
+        _contraction_geometric(y, jlo, jhi, clo, chi)
         _krawczyk_image(z, dlo, dhi, clo, chi, xlo, xhi, klo, khi)
         inside = True
         for i in range(n):
@@ -1001,7 +1136,7 @@ def _krawczyk(aff_lo, aff_hi, exit_pts, taut, z, y, dlo, dhi, inflation, xlo, xh
             xlo[i] = max(xlo[i], klo[i])
             xhi[i] = min(xhi[i], khi[i])
         _jacobian_interval(aff_lo, aff_hi, exit_pts, taut, xlo, xhi, jlo, jhi)
-        _contraction(y, jlo, jhi, clo, chi)
+        _contraction_geometric(y, jlo, jhi, clo, chi)
         _krawczyk_image(z, dlo, dhi, clo, chi, xlo, xhi, klo, khi)
         empty = False
         for i in range(n):
@@ -1016,10 +1151,10 @@ def _krawczyk(aff_lo, aff_hi, exit_pts, taut, z, y, dlo, dhi, inflation, xlo, xh
 
 
 @njit(cache=True)
-def _krawczyk_inside(z, dlo, dhi, inflation, clo, chi, blo, bhi, xlo, xhi):
+def _krawczyk_inside(z, dlo, dhi, inflation, cpre, blo, bhi, xlo, xhi):
     """certify.krawczyk_inside: the Krawczyk test at one parameter value (d encloses
     Y F(z)) on boxes inside a certified box B = [blo, bhi] that holds z, with the
-    contraction C = [clo, chi] of a box containing B (it encloses I - Y J over every
+    contraction C (by :func:`_mid_rad_pre`) of a box containing B (it encloses I - Y J over every
     such box; no new Jacobian).  Epsilon-inflation as in :func:`_krawczyk`, each
     box intersected with B, then one more contraction step.  The box into xlo, xhi;
     False if the test fails."""
@@ -1038,7 +1173,7 @@ def _krawczyk_inside(z, dlo, dhi, inflation, clo, chi, blo, bhi, xlo, xhi):
         for i in range(n):
             xlo[i] = max(_down(z[i] - r[i]), blo[i])
             xhi[i] = min(_up(z[i] + r[i]), bhi[i])
-        _krawczyk_image(z, dlo, dhi, clo, chi, xlo, xhi, klo, khi)
+        _krawczyk_image_pre(z, dlo, dhi, cpre, xlo, xhi, klo, khi)
         inside = True
         for i in range(n):
             if not (klo[i] > xlo[i] and khi[i] < xhi[i]):
@@ -1052,7 +1187,7 @@ def _krawczyk_inside(z, dlo, dhi, inflation, clo, chi, blo, bhi, xlo, xhi):
         for i in range(n):
             xlo[i] = max(xlo[i], klo[i])
             xhi[i] = min(xhi[i], khi[i])
-        _krawczyk_image(z, dlo, dhi, clo, chi, xlo, xhi, klo, khi)
+        _krawczyk_image_pre(z, dlo, dhi, cpre, xlo, xhi, klo, khi)
         empty = False
         for i in range(n):
             if max(xlo[i], klo[i]) > min(xhi[i], khi[i]):
@@ -1066,7 +1201,7 @@ def _krawczyk_inside(z, dlo, dhi, inflation, clo, chi, blo, bhi, xlo, xhi):
 
 
 @njit(cache=True)
-def _centered_margins(aff_lo, aff_hi, exit_pts, slack, z, y, xlo, xhi, clo, chi, reslo, reshi, rmlo, rmhi, glo, ghi):
+def _centered_margins(aff_lo, aff_hi, exit_pts, slack, z, y, xlo, xhi, cpre, reslo, reshi, rmlo, rmhi, glo, ghi):
     """rho_j - |A_j B_j(x)| at one time, |A_j B_j| by the centered form
     ``d(x~) - (G Y) F(x~) + (G C)(X - x~)`` (certify._centered_distances) of the
     Krawczyk result (X, Y, C), F(x~) in [reslo, reshi], rho in [rmlo, rmhi]; into
@@ -1105,7 +1240,7 @@ def _centered_margins(aff_lo, aff_hi, exit_pts, slack, z, y, xlo, xhi, clo, chi,
     _mm(gylo, gyhi, False, fl, fh, False, t1lo, t1hi)
     gclo = np.empty((ns, 12))
     gchi = np.empty((ns, 12))
-    _mm(gl, gh, False, clo, chi, False, gclo, gchi)
+    _mm_right_pre(gl, gh, cpre, gclo, gchi)
     wlo = np.empty((12, 1))
     whi = np.empty((12, 1))
     for i in range(12):
@@ -1125,7 +1260,7 @@ def _centered_margins(aff_lo, aff_hi, exit_pts, slack, z, y, xlo, xhi, clo, chi,
 
 @njit(cache=True)
 def _slack_rates(
-    aff_lo, aff_hi, exit_pts, taut, slack, y, xlo, xhi, jlo, jhi, clo, chi, rlo, rhi, vlo, vhi,
+    aff_lo, aff_hi, exit_pts, taut, slack, y, xlo, xhi, jlo, jhi, cpre, beta, rlo, rhi, vlo, vhi,
     gdlo, gdhi, xdlo, xdhi, dvlo, dvhi, bdlo, bdhi, dlo, dhi, prlo, prhi,
 ):
     """slack_rates of certify._refined_margins for one Krawczyk result (X, Y, J, C)
@@ -1140,7 +1275,7 @@ def _slack_rates(
         lo, hi = _mul(rlo[k], rhi[k], vlo[k], vhi[k])
         qlo[6 + r] = lo * 2.0
         qhi[6 + r] = hi * 2.0
-    if not _linear_enclosure(y, jlo, jhi, clo, chi, qlo, qhi, xdlo, xdhi):
+    if not _linear_enclosure(y, jlo, jhi, cpre, beta, qlo, qhi, xdlo, xdhi):
         return False
     _attach(aff_lo, aff_hi, slack, xlo, xhi, False, exit_pts, dvlo, dvhi)
     if not _distances(aff_lo, aff_hi, slack, xlo, xhi, False, exit_pts, dlo, dhi):
@@ -1182,10 +1317,13 @@ def _refined_margins(
     in [rlo, rhi], [vlo, vhi]; at the point time s_m: rho, V in [rmlo, rmhi],
     [vmlo, vmhi] and the residual F(z, s_m) in [resmlo, resmhi]."""
     ns = slack.size
+    cpre = np.empty((3, 12, 12))
+    _mid_rad_pre(clo, chi, cpre)
     if s_hi == s_lo:
         return _centered_margins(
-            aff_lo, aff_hi, exit_pts, slack, z, y, xlo, xhi, clo, chi, resmlo, resmhi, rmlo, rmhi, glo, ghi
+            aff_lo, aff_hi, exit_pts, slack, z, y, xlo, xhi, cpre, resmlo, resmhi, rmlo, rmhi, glo, ghi
         )
+    beta = _norm_inf_upper(clo, chi)
     s_m = 0.5 * (s_lo + s_hi)
     # a Krawczyk box of its own at the point time s_m, inside X_T, with the same z, Y
     # and C_T = I - Y J(X_T) (certify.krawczyk_inside)
@@ -1194,12 +1332,12 @@ def _refined_margins(
     _mv_point(y, resmlo, resmhi, dmlo, dmhi)
     xmlo = np.empty(12)
     xmhi = np.empty(12)
-    if not _krawczyk_inside(z, dmlo, dmhi, inflation, clo, chi, xlo, xhi, xmlo, xmhi):
+    if not _krawczyk_inside(z, dmlo, dmhi, inflation, cpre, xlo, xhi, xmlo, xmhi):
         return False
     gmlo = np.empty(ns)
     gmhi = np.empty(ns)
     if not _centered_margins(
-        aff_lo, aff_hi, exit_pts, slack, z, y, xmlo, xmhi, clo, chi, resmlo, resmhi, rmlo, rmhi, gmlo, gmhi
+        aff_lo, aff_hi, exit_pts, slack, z, y, xmlo, xmhi, cpre, resmlo, resmhi, rmlo, rmhi, gmlo, gmhi
     ):
         return False
     dslo = _down(s_lo - s_m)
@@ -1218,7 +1356,7 @@ def _refined_margins(
     prlo = np.empty(ns)
     prhi = np.empty(ns)
     if not _slack_rates(
-        aff_lo, aff_hi, exit_pts, taut, slack, y, xlo, xhi, jlo, jhi, clo, chi, rlo, rhi, vlo, vhi,
+        aff_lo, aff_hi, exit_pts, taut, slack, y, xlo, xhi, jlo, jhi, cpre, beta, rlo, rhi, vlo, vhi,
         gdlo, gdhi, xdlo, xdhi, dvlo, dvhi, bdlo, bdhi, dlo, dhi, prlo, prhi,
     ):
         return False
@@ -1245,7 +1383,7 @@ def _refined_margins(
     p1lo = np.empty(ns)
     p1hi = np.empty(ns)
     if not _slack_rates(
-        aff_lo, aff_hi, exit_pts, taut, slack, y, xmlo, xmhi, jmlo, jmhi, clo, chi, rmlo, rmhi, vmlo, vmhi,
+        aff_lo, aff_hi, exit_pts, taut, slack, y, xmlo, xmhi, jmlo, jmhi, cpre, beta, rmlo, rmhi, vmlo, vmhi,
         g1lo, g1hi, x1lo, x1hi, w1lo, w1hi, b1lo, b1hi, d1lo, d1hi, p1lo, p1hi,
     ):
         return True
@@ -1296,7 +1434,7 @@ def _refined_margins(
         qhi[6 + r] = 2.0 * ahi
     xxlo = np.empty(12)
     xxhi = np.empty(12)
-    if not _linear_enclosure(y, jlo, jhi, clo, chi, qlo, qhi, xxlo, xxhi):
+    if not _linear_enclosure(y, jlo, jhi, cpre, beta, qlo, qhi, xxlo, xxhi):
         return True
     bblo = np.empty((ns, 3))
     bbhi = np.empty((ns, 3))
