@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Build (scripts/setup.sh) and run the whole test suite against the built install:
-# pytest on test/ (and src/cdpr_monitor/test if present), then `ruff check` on src and test.
-# Exits non-zero if setup, any test or the lint fails, or if pytest collected no test.
+# pytest on test/ (and src/cdpr_monitor/test if present), then `ruff check` on src and test, then mypy.
+# Exits non-zero if setup, any test, the lint or the type check fails, or if pytest collected no test.
 # Extra arguments go to pytest (e.g. scripts/test.sh -k msgs -x).
 set -euo pipefail
 
@@ -44,8 +44,15 @@ if ! ruff check --output-format concise src test; then
 fi
 t3=$(date +%s.%N)
 
-awk -v a="$t0" -v b="$t1" -v c="$t2" -v d="$t3" \
-  'BEGIN { printf "[test] timings: setup %.1f s, pytest %.1f s, ruff %.1f s, total %.1f s\n", b-a, c-b, d-c, d-a }'
+echo "[test] mypy (pyproject.toml [tool.mypy]: src/cdpr_monitor/cdpr_monitor)"
+if ! mypy --no-error-summary; then
+  echo "[test] mypy failed" >&2
+  status=1
+fi
+t4=$(date +%s.%N)
+
+awk -v a="$t0" -v b="$t1" -v c="$t2" -v d="$t3" -v e="$t4" \
+  'BEGIN { printf "[test] timings: setup %.1f s, pytest %.1f s, ruff %.1f s, mypy %.1f s, total %.1f s\n", b-a, c-b, d-c, e-d, e-a }'
 if [ "$status" -ne 0 ]; then
   echo "[test] FAILED" >&2
 else

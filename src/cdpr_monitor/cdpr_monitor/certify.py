@@ -36,6 +36,7 @@ Statuses, exactly as the paper defines them (II-C, II-D):
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from enum import IntEnum
 from typing import Any, NamedTuple
@@ -61,6 +62,8 @@ from .statics import (
     tensions_float,
 )
 from .winch import WinchSegment, acceleration_enclosure, length_enclosure, velocity_enclosure
+
+JacobianBox = Callable[[Interval], Interval]  # encloses the Jacobian over a box
 
 
 class Status(IntEnum):
@@ -136,7 +139,9 @@ _PI = np.array([i for i, _ in PAIRS])
 _PJ = np.array([j for _, j in PAIRS])
 
 
-def _newton(fun, jac, z0: np.ndarray) -> tuple[np.ndarray, bool]:  # type: ignore[no-untyped-def]
+def _newton(
+    fun: Callable[[np.ndarray], np.ndarray], jac: Callable[[np.ndarray], np.ndarray], z0: np.ndarray
+) -> tuple[np.ndarray, bool]:
     z = z0.copy()
     scale = max(1.0, float(np.max(np.abs(z))))
     for _ in range(_NEWTON_MAX):
@@ -197,7 +202,7 @@ def krawczyk(
     residual: Interval,
     z: np.ndarray,
     jac_point: np.ndarray,
-    jac_box,  # type: ignore[no-untyped-def]
+    jac_box: JacobianBox,
     inflation: float,
     motion: tuple[Interval, Interval, Interval] | None = None,
 ) -> KrawczykResult:
@@ -257,7 +262,7 @@ def krawczyk(
 
 
 def _first_radius(
-    y: np.ndarray, dmag: np.ndarray, jac_box, z: np.ndarray, inflation: float, tiny: np.ndarray  # type: ignore[no-untyped-def]
+    y: np.ndarray, dmag: np.ndarray, jac_box: JacobianBox, z: np.ndarray, inflation: float, tiny: np.ndarray
 ) -> np.ndarray:
     """Radius of the first Krawczyk box: ``inflation |d| + tiny``, grown (at most 3
     times, floats: no rigour needed, it only saves failed attempts) until it covers
@@ -277,7 +282,9 @@ def _first_radius(
     return r
 
 
-def krawczyk_inside(residual: Interval, z: np.ndarray, kr: KrawczykResult, jac_box, inflation: float) -> KrawczykResult:  # type: ignore[no-untyped-def]
+def krawczyk_inside(
+    residual: Interval, z: np.ndarray, kr: KrawczykResult, jac_box: JacobianBox, inflation: float
+) -> KrawczykResult:
     """Krawczyk test at one parameter value (``residual`` encloses F(z)) on boxes
     inside the certified box ``kr.box``, which must hold z.
 
@@ -505,7 +512,7 @@ def certify_configuration(
     if len(taut) == 6 and _BACKEND != "numpy":
         fast = _fast()
         if fast is not None:
-            return fast(model, data, taut, seg, s_lo, s_hi, guess, inflation, method, validate=False)  # type: ignore[no-any-return]
+            return fast(model, data, taut, seg, s_lo, s_hi, guess, inflation, method, validate=False)
     return certify_configuration_reference(model, data, taut, seg, s_lo, s_hi, guess, inflation, method)
 
 

@@ -15,6 +15,7 @@ import argparse
 import json
 import resource
 import sys
+import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -184,13 +185,29 @@ def _track(args: argparse.Namespace) -> int:
     return 0
 
 
+def _warm_up() -> None:
+    """Load (or compile) the compiled kernel if numba is there."""
+    try:
+        from . import fastcert
+    except ImportError:
+        return
+    fastcert.warm_up()
+
+
 def _bench(args: argparse.Namespace) -> int:
     from .runner import run_case
 
     case = _load(args.params)
     duration = case.trajectory.duration if args.duration is None else args.duration
+    # the one-off start-up (numba loads the compiled kernel from its cache, or
+    # compiles it in a fresh checkout) is measured apart from the tracking loop
+    t0 = time.perf_counter()
+    _warm_up()
+    startup = time.perf_counter() - t0
     show = _progress(sys.stderr.isatty(), duration)
+    cpu0 = time.process_time()
     res = run_case(case, duration, progress=show)
+    cpu = time.process_time() - cpu0
     if show is not None:
         print(file=sys.stderr)
     lat = np.asarray(res.latencies)
@@ -199,8 +216,14 @@ def _bench(args: argparse.Namespace) -> int:
         "case": case.name,
         "cables": case.robot.n_cables,
         "simulated_seconds": res.simulated,
+        "startup_seconds": startup,
         "wall_seconds": res.wall,
+        "cpu_seconds": cpu,
         "real_time_factor": res.simulated / res.wall if res.wall > 0 else float("inf"),
+        "cpu_real_time_factor": res.simulated / cpu if cpu > 0 else float("inf"),
+        # the certifier alone: Tracker.process wall time, without the winch simulation
+        "certifier_real_time_factor": res.simulated / float(np.sum(res.latencies)) if res.latencies else float("inf"),
+        "certifications_per_segment": res.certifications / max(len(res.latencies), 1),
         "segments": int(lat.size),
         "segments_per_second": lat.size / res.wall if res.wall > 0 else float("inf"),
         "latency_p50_ms": float(np.percentile(lat, 50) * 1e3) if lat.size else 0.0,
@@ -216,8 +239,13 @@ def _bench(args: argparse.Namespace) -> int:
         return 0
     print(f"case                 {figures['case']} ({figures['cables']} cables)")
     print(f"simulated            {figures['simulated_seconds']:.3f} s")
-    print(f"wall                 {figures['wall_seconds']:.2f} s")
-    print(f"real-time factor     {figures['real_time_factor']:.3f}")
+    print(f"start-up             {figures['startup_seconds']:.2f} s (compiled kernel loaded, not in the figures below)")
+    print(f"wall                 {figures['wall_seconds']:.2f} s (CPU {figures['cpu_seconds']:.2f} s, one thread)")
+    print(f"real-time factor     {figures['real_time_factor']:.3f} (wall), "
+          f"{figures['cpu_real_time_factor']:.3f} (CPU time)")
+    print(f"certifier alone      real-time factor {figures['certifier_real_time_factor']:.3f} "
+          "(sum of Tracker.process times; the rest is the winch simulation)")
+    print(f"certifications       {figures['certifications_per_segment']:.3f} per segment")
     print(f"segments/s           {figures['segments_per_second']:.1f}")
     print(
         f"latency p50/p99/max  {figures['latency_p50_ms']:.3f} / {figures['latency_p99_ms']:.3f} / "

@@ -1903,7 +1903,7 @@ def _model_pack(model: Model) -> np.ndarray:
 def _seg_pack(seg: WinchSegment) -> np.ndarray:
     packed = getattr(seg, "packed", None)
     if packed is not None:
-        return packed  # type: ignore[no-any-return]
+        return packed
     if _SEG_CACHE[0] is seg:
         return _SEG_CACHE[1]  # type: ignore[return-value]
     pack = np.concatenate(

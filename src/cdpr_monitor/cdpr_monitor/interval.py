@@ -30,7 +30,7 @@ Infinite and NaN bounds are not supported: constructors reject NaN.
 from __future__ import annotations
 
 import math
-from typing import Union
+from typing import Any, Union
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -112,13 +112,13 @@ class Interval:
     def __len__(self) -> int:
         return len(self.lo)
 
-    def __getitem__(self, key: object) -> Interval:
-        return Interval(self.lo[key], self.hi[key])  # type: ignore[index]
+    def __getitem__(self, key: Any) -> Interval:
+        return Interval(self.lo[key], self.hi[key])
 
-    def __setitem__(self, key: object, value: Operand) -> None:
+    def __setitem__(self, key: Any, value: Operand) -> None:
         v = as_interval(value)
-        self.lo[key] = v.lo  # type: ignore[index]
-        self.hi[key] = v.hi  # type: ignore[index]
+        self.lo[key] = v.lo
+        self.hi[key] = v.hi
 
     def copy(self) -> Interval:
         return Interval(self.lo.copy(), self.hi.copy())

@@ -109,7 +109,7 @@ class Model:
             n_cables=m,
             exit_points=_ro(a),
             attachment_points=_ro(b),
-            reference=ref,  # type: ignore[arg-type]
+            reference=ref,
             affine=_ro_interval(affine.copy()),
             affine_mid=_ro(affine.mid()),
             com_affine=_ro_interval(com_aff.copy()),

@@ -359,7 +359,7 @@ class Tracker:
         feasible = self._feasible(cands, seg, s_alpha, p.z)
         if cause == Cause.CABLE_BECAME_TAUT and not feasible and len(taut) == 6:
             # II-E: the successor may have fewer than 6 cables
-            five = [c for c in combinations(base, 5) if j in c]
+            five: list[tuple[int, ...]] = [c for c in combinations(base, 5) if j in c]
             feasible = self._feasible(five, seg, s_alpha, p.z)
         if len(feasible) == 1:
             nxt = feasible[0]
