@@ -194,8 +194,8 @@ class KrawczykResult(NamedTuple):
 
     box: Interval  # unique solution for every parameter, intersected with K(X)
     y: np.ndarray  # preconditioner ~ J(z)^-1
-    contraction: Interval  # C = I - Y J(box)
-    jac: Interval  # J(box)
+    contraction: Interval  # C = I - Y J over a box holding both box and z
+    jac: Interval  # J over that box
 
 
 def krawczyk(
@@ -246,9 +246,11 @@ def krawczyk(
         if not k.interior_of(box):
             r = np.maximum(r, inflation * (k - z).mag() + tiny) * (1.0 if attempt < 2 else 10.0)
             continue
-        # K(X) holds the solution: one more contraction step on K(X) n X
+        # K(X) holds the solution: one more contraction step on X' = K(X) n X, with J
+        # over the hull of X' and z (the slopes in the Krawczyk operator join z to
+        # the points of X'; K(X) need not hold z)
         box = intersect(k, box)
-        jac = jac_box(box)
+        jac = jac_box(Interval(np.minimum(box.lo, z), np.maximum(box.hi, z)))
         c = eye - matmul(y, jac)
         k2 = (as_interval(z) - d) + matmul(c, box - z)
         try:

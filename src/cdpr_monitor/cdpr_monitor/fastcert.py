@@ -1103,8 +1103,8 @@ def _krawczyk(aff_lo, aff_hi, exit_pts, taut, z, y, dlo, dhi, inflation, xlo, xh
     epsilon-inflation (the first box from the Newton step's size ``inflation |d|``,
     then, while K(X) is not inside X, ``r = max(r, inflation |K - z| + tiny)``, times
     10 from the third retry on; 4 boxes at most), then one more contraction step on
-    K(X) n X.  The box into xlo, xhi; J and C = I - Y J of the box of that step into
-    jlo, jhi, clo, chi.  False if the test fails."""
+    K(X) n X.  The box into xlo, xhi; J and C = I - Y J of the box of that step
+    (joined with z) into jlo, jhi, clo, chi.  False if the test fails."""
     n = z.size
     klo = np.empty(n)
     khi = np.empty(n)
@@ -1131,11 +1131,17 @@ def _krawczyk(aff_lo, aff_hi, exit_pts, taut, z, y, dlo, dhi, inflation, xlo, xh
                 mag = max(abs(_down(klo[i] - z[i])), abs(_up(khi[i] - z[i])))
                 r[i] = max(r[i], inflation * mag + tiny[i]) * grow
             continue
-        # K(X) holds the solution: one more contraction step on K(X) n X
+        # K(X) holds the solution: one more contraction step on X' = K(X) n X, with J
+        # over the hull of X' and z (the slopes in the Krawczyk operator join z to
+        # the points of X'; K(X) need not hold z)
+        hlo = np.empty(n)
+        hhi = np.empty(n)
         for i in range(n):
             xlo[i] = max(xlo[i], klo[i])
             xhi[i] = min(xhi[i], khi[i])
-        _jacobian_interval(aff_lo, aff_hi, exit_pts, taut, xlo, xhi, jlo, jhi)
+            hlo[i] = min(xlo[i], z[i])
+            hhi[i] = max(xhi[i], z[i])
+        _jacobian_interval(aff_lo, aff_hi, exit_pts, taut, hlo, hhi, jlo, jhi)
         _contraction_geometric(y, jlo, jhi, clo, chi)
         _krawczyk_image(z, dlo, dhi, clo, chi, xlo, xhi, klo, khi)
         empty = False
