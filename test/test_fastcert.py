@@ -176,6 +176,13 @@ def test_fast_agrees_with_reference(verdicts: list) -> None:
         assert np.max(np.abs(vf.z - vr.z)) < 1e-9, where
         for name in ("box", "tensions", "margins"):
             _check_close(name, getattr(vr, name), getattr(vf, name), f"{where} {name}")
+        # the kernel's Verdict.room is certify.decided_room of its own enclosures
+        assert vf.margins is not None and vf.tensions is not None
+        assert vf.room == certify.decided_room(vf.margins, vf.tensions), where
+        if vf.status == Status.FEASIBLE:
+            # ulp-level width differences move large ratios; the step growth reads
+            # only whether room >= 1 or >= 2
+            assert min(vf.room, 100.0) == pytest.approx(min(vr.room, 100.0), rel=0.05), where
     assert len(mismatches) <= max(2, len(verdicts) // 50), mismatches
 
 
