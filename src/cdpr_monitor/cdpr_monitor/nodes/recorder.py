@@ -10,10 +10,12 @@ last complete chunk (``cdpr_monitor.bagio.iter_raw``, ``bagio.recover``).
 from __future__ import annotations
 
 import argparse
+import bisect
 import datetime
 import importlib
 import pathlib
 import sys
+import time
 from collections.abc import Sequence
 from typing import Any
 
@@ -75,6 +77,12 @@ class Recorder(Node):
             integer_range=[IntegerRange(from_value=0, to_value=1 << 50, step=1)]))
         self.declare_parameter("max_bag_duration", 0.0, ParameterDescriptor(
             type=ParameterType.PARAMETER_DOUBLE, **ro, description="split files after this much time, s (0 = never)"))
+        self.declare_parameter("poll_period", 0.01, ParameterDescriptor(
+            type=ParameterType.PARAMETER_DOUBLE, **ro,
+            description="take the recorded topics' messages in batches every this many s (their "
+            "subscriptions belong to the hidden node _<name>_inbox, which nobody spins); 0 = one "
+            "callback per message (several times the CPU per message at 1 kHz)",
+            floating_point_range=[FloatingPointRange(from_value=0.0, to_value=1.0)]))
         self.declare_parameter("discovery_period", 0.5, ParameterDescriptor(
             type=ParameterType.PARAMETER_DOUBLE, **ro,
             description="period of the graph look-up for topics of unknown type, s",
@@ -97,6 +105,14 @@ class Recorder(Node):
         )
         self.counts: dict[str, int] = {}
         self._rx_clock = self.get_clock()
+        self.poll_period = float(self.get_parameter("poll_period").value)
+        # polling: the subscriptions live on a node of their own that no executor spins, and a
+        # timer of this node takes what they hold (one wake-up per period instead of one per message)
+        self._inbox: Node | None = None
+        if self.poll_period > 0:
+            self._inbox = Node(f"_{self.get_name()}_inbox", context=self.context, namespace=self.get_namespace(),
+                               start_parameter_services=False, enable_rosout=False)
+        self._held: list[tuple[int, int, str, bytes]] = []  # taken, not yet written (see _poll)
         self.subscriptions_by_topic: dict[str, Any] = {}
         self.pending: list[str] = []
         for topic in self.get_parameter("topics").value:
@@ -111,6 +127,7 @@ class Recorder(Node):
         self.discovery_timer = self.create_timer(
             float(self.get_parameter("discovery_period").value), self._on_discovery_timer
         )
+        self.poll_timer = self.create_timer(self.poll_period, self._poll) if self._inbox is not None else None
         self.get_logger().info(
             f"recording {len(self.subscriptions_by_topic)} topics to {self.output}"
             + (f"; waiting for {self.pending}" if self.pending else "")
@@ -126,7 +143,8 @@ class Recorder(Node):
     def _subscribe(self, name: str, typename: str, qos: QoSProfile) -> None:
         offered = common.latched_qos() if qos.durability == DurabilityPolicy.TRANSIENT_LOCAL else common.stream_qos()
         self.writer.add_topic(name, typename, bagio.qos_yaml([_qos_dict(offered)]))
-        self.subscriptions_by_topic[name] = self.create_subscription(
+        owner = self._inbox if self._inbox is not None else self
+        self.subscriptions_by_topic[name] = owner.create_subscription(
             message_class(typename), name, self._writer_callback(name), qos, raw=True
         )
 
@@ -136,11 +154,41 @@ class Recorder(Node):
 
         return on_message
 
-    def _record(self, topic: str, data: bytes) -> None:
+    def _record(self, topic: str, data: bytes, log_time: int | None = None, publish_time: int | None = None) -> None:
         if self.writer.closed:
             return
-        self.writer.write(topic, data, self._rx_clock.now().nanoseconds)
+        self.writer.write(topic, data, self._rx_clock.now().nanoseconds if log_time is None else log_time,
+                          publish_time)
         self.counts[topic] = self.counts.get(topic, 0) + 1
+
+    def _poll(self, final: bool = False) -> None:
+        """Take every message the subscriptions hold and write them in log-time order.
+
+        Log time = the DDS reception time of the message (system clock, what the callback's
+        ``now()`` would have been less the executor's delay), or ``now()`` on simulated time;
+        publish time = its source timestamp.  Messages received after this poll began may still
+        be taken here (on another topic) and be older than one a later poll takes: they are
+        held back until the next poll, so the file is in log-time order, as with callbacks."""
+        if self.writer.closed:
+            return
+        cut = time.time_ns()
+        sim = bool(getattr(self._rx_clock, "ros_time_is_active", False))
+        now = self._rx_clock.now().nanoseconds if sim else 0
+        batch = self._held
+        for name, sub in self.subscriptions_by_topic.items():
+            with sub.handle:
+                take = sub.handle.take_message
+                kind = sub.msg_type
+                while (got := take(kind, True)) is not None:
+                    data, info = got
+                    batch.append((int(info["received_timestamp"]), int(info["source_timestamp"]), name, data))
+        if not batch:
+            return
+        batch.sort(key=lambda m: m[0])
+        keep = len(batch) if final or sim else bisect.bisect_right(batch, cut, key=lambda m: m[0])
+        for received, sent, name, data in batch[:keep]:
+            self._record(name, data, now if sim else received, sent)
+        self._held = batch[keep:]
 
     def _on_discovery_timer(self) -> None:
         if not self.pending:
@@ -164,6 +212,14 @@ class Recorder(Node):
         """Close the bag (summary, footer, final metadata.yaml); idempotent."""
         if self.writer.closed:
             return
+        if self._inbox is not None:
+            try:
+                self._poll(final=True)  # what arrived since the last poll
+            except Exception as err:  # context already shut down: what was taken is written
+                self.get_logger().warning(f"last poll failed: {err!r}")
+                for received, sent, name, data in self._held:
+                    self._record(name, data, received, sent)
+                self._held = []
         for name in self.writer.topics:
             try:
                 infos = self.get_publishers_info_by_topic(name)
@@ -176,6 +232,8 @@ class Recorder(Node):
 
     def destroy_node(self) -> None:
         self.close()
+        if self._inbox is not None:
+            self._inbox.destroy_node()
         super().destroy_node()
 
 
