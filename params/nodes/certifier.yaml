@@ -11,5 +11,6 @@ certifier:
     lag_warning: 1.0           # s wall: diagnostics WARN above this lag behind the winch
     markers_every: 20          # publish cable_markers every n-th segment (20: 50 Hz at 1 kHz; 1 = every one)
     pose_every: 1              # publish platform_pose every n-th certified segment
+    poll_period: 0.002         # s: the worker takes waiting WinchStates in batches this often (0 = a callback each)
     change_history: 100        # configuration changes kept for late subscribers
     max_gap_states: 100        # at most this many GAP CableStates per gap

@@ -8,4 +8,5 @@ recorder:
     chunk_size: 1048576        # bytes per chunk (uncompressed); kill -9 loses at most the open chunk
     max_bag_size: 0            # bytes per .mcap file before a split (0 = never)
     max_bag_duration: 0.0      # s per .mcap file before a split (0 = never)
+    poll_period: 0.01          # s: messages are taken in batches this often (0 = a callback per message)
     discovery_period: 0.5      # s: look-up period for configured topics of unknown type

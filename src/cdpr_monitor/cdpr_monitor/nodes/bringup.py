@@ -95,6 +95,7 @@ def main(args: Sequence[str] | None = None) -> int:
             Parameter("wait_for_subscribers", value=1 if opts.no_record else 2),
         ])
         nodes.append(sim)
+        common.freeze_gc()
         executor = common.make_executor(opts.executor, context)
         for n in nodes:
             executor.add_node(n)

@@ -90,6 +90,13 @@ PARAMETERS: dict[str, tuple[object, ParameterDescriptor]] = {
         "publish platform_pose every n-th certified segment (1 = every one)",
         read_only=False,
         integer_range=[IntegerRange(from_value=1, to_value=1_000_000, step=1)])),
+    "poll_period": (0.002, _descriptor(
+        ParameterType.PARAMETER_DOUBLE,
+        "the worker thread takes the WinchStates waiting on winch_state every this many s and "
+        "certifies them in a batch (the subscription belongs to the hidden node _<name>_inbox, "
+        "which nobody spins; a wake-up per period, not two per segment); "
+        "0 = a callback per WinchState that queues it for the worker",
+        floating_point_range=[FloatingPointRange(from_value=0.0, to_value=1.0, step=0.0)])),
     "change_history": (100, _descriptor(
         ParameterType.PARAMETER_INTEGER, "configuration changes kept for late subscribers (TRANSIENT_LOCAL depth)",
         integer_range=[IntegerRange(from_value=1, to_value=100_000, step=1)])),
@@ -128,6 +135,7 @@ class Certifier(Node):
         self.markers_every = int(p["markers_every"])
         self.pose_every = int(p["pose_every"])
         self.max_gap_states = int(p["max_gap_states"])
+        self.poll_period = float(p["poll_period"])
 
         qos = common.stream_qos()
         self.state_pub = self.create_publisher(CableState, common.TOPIC_CABLE_STATE, qos)
@@ -138,9 +146,14 @@ class Certifier(Node):
         self.pose_pub = self.create_publisher(PoseStamped, common.TOPIC_POSE, qos)
         self.marker_pub = self.create_publisher(MarkerArray, common.TOPIC_MARKERS, qos)
         self.diag_pub = self.create_publisher(DiagnosticArray, common.TOPIC_DIAGNOSTICS, qos)
-        self.winch_sub = self.create_subscription(
-            WinchState, common.TOPIC_WINCH_STATE, self._on_winch_state, common.input_qos()
-        )
+        # polling: the worker takes from a subscription that no executor spins
+        self._inbox: Node | None = None
+        if self.poll_period > 0:
+            self._inbox = Node(f"_{self.get_name()}_inbox", context=self.context, namespace=self.get_namespace(),
+                               start_parameter_services=False, enable_rosout=False)
+        topic = common.TOPIC_WINCH_STATE if self._inbox is None else self.resolve_topic_name(common.TOPIC_WINCH_STATE)
+        self.winch_sub = (self._inbox or self).create_subscription(
+            WinchState, topic, self._on_winch_state, common.input_qos())
         self._pose = PoseStamped()
         self._pose.header.frame_id = common.FRAME
         self._markers = self._marker_template()
@@ -172,7 +185,10 @@ class Certifier(Node):
         self.processing_sum = 0.0
         self._rx_times: dict[int, float] = {}
         self._queue: queue.Queue[tuple[WinchState, float] | None] = queue.Queue()
-        self._worker = threading.Thread(target=self._work, name="certifier-worker", daemon=True)
+        self._stop = threading.Event()
+        self._batch_left = 0  # segments taken, not yet certified (polling)
+        self._worker = threading.Thread(target=self._work if self._inbox is None else self._work_polling,
+                                        name="certifier-worker", daemon=True)
         self._worker.start()
         label = common.label(self.tracker.taut, self.n_cables) if self.tracker.taut else "to acquire"
         self.get_logger().info(f"robot {self.robot_name} ({self.n_cables} cables), initial configuration {label}")
@@ -201,7 +217,7 @@ class Certifier(Node):
     def _on_winch_state(self, msg: WinchState) -> None:
         self.received += 1
         self.last_received_seq = max(self.last_received_seq, int(msg.sequence))
-        self._queue.put((msg, time.monotonic()))
+        self._queue.put((msg, time.time()))
 
     def _on_diagnostics_timer(self) -> None:
         self.diag_pub.publish(self.diagnostics())
@@ -222,7 +238,45 @@ class Certifier(Node):
             finally:
                 self.busy = False
 
+    def _work_polling(self) -> None:
+        """Every poll_period: take what the subscription holds, certify it in order."""
+        sub = self.winch_sub
+        period = self.poll_period
+        while not self._stop.wait(period):
+            batch: list[tuple[WinchState, float]] = []
+            try:
+                with sub.handle:
+                    take = sub.handle.take_message
+                    while (got := take(WinchState, False)) is not None:
+                        msg, info = got
+                        # reception = DDS reception time (system clock): the wait in the reader counts as lag
+                        batch.append((msg, 1e-9 * info["received_timestamp"]))
+            except Exception as err:  # destroyed / shut down
+                if self._stop.is_set() or not self.context.ok():
+                    return
+                self.get_logger().error(f"taking winch_state failed: {err!r}")
+                continue
+            if not batch:
+                continue
+            self.busy = True
+            self._batch_left = len(batch)
+            try:
+                for msg, _ in batch:
+                    self.received += 1
+                    self.last_received_seq = max(self.last_received_seq, int(msg.sequence))
+                for msg, t_rx in batch:
+                    self._batch_left -= 1
+                    try:
+                        self._handle(msg, t_rx)
+                    except Exception as err:  # never let the worker die: report and go on
+                        self.get_logger().error(f"internal error on segment {msg.sequence}: {err!r}")
+                        self._fault(msg, f"internal error: {err!r}", as_gap=True)
+            finally:
+                self._batch_left = 0
+                self.busy = False
+
     def _handle(self, msg: WinchState, t_rx: float) -> None:
+        """Certify one segment; ``t_rx``: its reception, ``time.time()`` s."""
         seq = int(msg.sequence)
         why = common.check_winch_state(msg, self.n_cables)
         if why:
@@ -267,11 +321,11 @@ class Certifier(Node):
         self._expected = seq + 1
         self._last_end = seg.end
         self._publish_report(rep)
-        t2 = time.monotonic()
+        t_pub = time.time()
         self.processed += 1
         self.last_sequence = seq
         self.last_t_end = seg.end
-        self.latency_last = t2 - t_rx
+        self.latency_last = max(0.0, t_pub - t_rx)
         self.latency_max = max(self.latency_max, self.latency_last)
         self.latency_sum += self.latency_last
         self.processing_max = max(self.processing_max, t1 - t0)
@@ -433,7 +487,7 @@ class Certifier(Node):
 
     def diagnostics(self) -> DiagnosticArray:
         behind = max(0, self.last_received_seq - self.last_sequence)
-        queued = self._queue.qsize() + (1 if self.busy else 0)
+        queued = self._queue.qsize() + self._batch_left + (1 if self.busy else 0)
         taut = self.tracker.taut
         status = self._last_status
         mean = self.latency_sum / self.processed if self.processed else 0.0
@@ -484,8 +538,11 @@ class Certifier(Node):
         return self._queue.empty() and not self.busy
 
     def destroy_node(self) -> None:
+        self._stop.set()
         self._queue.put(None)
         self._worker.join(timeout=30.0)
+        if self._inbox is not None:
+            self._inbox.destroy_node()
         super().destroy_node()
 
 
@@ -497,6 +554,7 @@ def main(args: Sequence[str] | None = None) -> int:
     rclpy.init(args=["certifier", *ros_args])
     try:
         node = Certifier()
+        common.freeze_gc()
         executor = common.make_executor(opts.executor, node.context)
         executor.add_node(node)
         try:

@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import array
 import dataclasses
+import io
 import math
 import struct
 from collections.abc import Sequence
@@ -23,7 +24,7 @@ from cdpr_msgs.msg import CableState, ConfigurationChange, WinchState
 
 from .. import params
 from ..certify import Status
-from ..kinematics import pose_from_unknowns, position_box, quaternion_from_rotation
+from ..kinematics import pose_from_unknowns, position_box
 from ..model import Model
 from ..params import configuration_label
 from ..tracker import ConfigurationChange as Change
@@ -153,12 +154,36 @@ def make_executor(kind: str = DEFAULT_EXECUTOR, context: Any = None, num_threads
         except ImportError:  # rclpy before Jazzy's 7.1 has none
             kind = "single"
         else:
-            return EventsExecutor(context=context)
+            try:
+                return EventsExecutor(context=context)
+            except io.UnsupportedOperation:
+                # its wrapper calls faulthandler.enable(), which needs a stderr with a file
+                # descriptor (not so under pytest's capture): build it as the wrapper does
+                import rclpy
+                from rclpy.impl.implementation_singleton import rclpy_implementation
+
+                ctx = context if context is not None else rclpy.get_default_context()
+                ex = rclpy_implementation.EventsExecutor(ctx)
+                ctx.on_shutdown(ex.wake)
+                return ex
     if kind == "multi":
         return MultiThreadedExecutor(num_threads=num_threads, context=context)
     if kind == "single":
         return SingleThreadedExecutor(context=context)
     raise ValueError(f"unknown executor {kind!r} (one of {', '.join(EXECUTORS)})")
+
+
+def freeze_gc() -> None:
+    """Move every object alive now (modules, numba's compiled kernel, the nodes) to the
+    garbage collector's permanent generation.
+
+    A full collection of a certifier process scans about 130 000 objects and takes about 40 ms
+    here: it came every 0.5-1 s at 1 kHz and stalled the certifier (lag spikes of 50-90 ms).
+    After the freeze a full collection only scans what was created since (well under 1 ms)."""
+    import gc
+
+    gc.collect()
+    gc.freeze()
 
 
 def spin_until(executor: Any, context: Any, done: Any = None, period: float = 0.1) -> None:
@@ -285,10 +310,10 @@ def check_winch_state(msg: WinchState, n_cables: int) -> str:
     for name, value in scalars.items():
         if not math.isfinite(value):
             return f"{name} is not finite ({value})"
+    isfinite = math.isfinite
     for name, arr in arrays.items():
-        a = np.asarray(arr, dtype=np.float64)
-        if not np.all(np.isfinite(a)):
-            bad = [i + 1 for i in np.flatnonzero(~np.isfinite(a))]
+        if not all(map(isfinite, arr)):  # plain Python: no numpy call (it releases the GIL) per segment
+            bad = [i + 1 for i, v in enumerate(arr) if not isfinite(v)]
             return f"{name} not finite for cables {bad}"
     if msg.segment_duration <= 0.0:
         return f"segment_duration {msg.segment_duration} s is not positive"
@@ -296,11 +321,16 @@ def check_winch_state(msg: WinchState, n_cables: int) -> str:
         return f"actuator_time_constant {msg.actuator_time_constant} s is not positive"
     if msg.segment_start < 0.0:
         return f"segment_start {msg.segment_start} s is negative"
-    lengths = np.asarray(msg.length, dtype=np.float64)
-    if np.any(lengths <= 0.0):
-        bad = [i + 1 for i in np.flatnonzero(lengths <= 0.0)]
+    if min(msg.length) <= 0.0:
+        bad = [i + 1 for i, v in enumerate(msg.length) if v <= 0.0]
         return f"non-positive cable length for cables {bad}"
     return ""
+
+
+def _float64s(values: Any) -> np.ndarray:
+    if isinstance(values, array.array) and values.typecode == "d":
+        return np.frombuffer(values, dtype=np.float64).copy()
+    return np.array(values, dtype=np.float64)
 
 
 def segment_from_msg(msg: WinchState) -> WinchSegment:
@@ -310,9 +340,9 @@ def segment_from_msg(msg: WinchState) -> WinchSegment:
         start=float(msg.segment_start),
         duration=float(msg.segment_duration),
         time_constant=float(msg.actuator_time_constant),
-        length=np.array(msg.length, dtype=np.float64),
-        velocity=np.array(msg.actuator_velocity, dtype=np.float64),
-        commanded=np.array(msg.commanded_velocity, dtype=np.float64),
+        length=_float64s(msg.length),
+        velocity=_float64s(msg.actuator_velocity),
+        commanded=_float64s(msg.commanded_velocity),
     )
 
 
@@ -336,11 +366,32 @@ def change_msg(ev: Change, n_cables: int) -> ConfigurationChange:
     return msg
 
 
+def _quaternion(rot: Any) -> tuple[float, float, float, float]:
+    """``kinematics.quaternion_from_rotation`` in plain Python floats (the same branches and
+    formulas; no numpy call per segment)."""
+    (m00, m01, m02), (m10, m11, m12), (m20, m21, m22) = np.asarray(rot, dtype=np.float64).tolist()
+    tr = m00 + m11 + m22
+    if tr > 0:
+        s = 2.0 * math.sqrt(tr + 1.0)
+        q = ((m21 - m12) / s, (m02 - m20) / s, (m10 - m01) / s, 0.25 * s)
+    elif m00 > m11 and m00 > m22:
+        s = 2.0 * math.sqrt(1.0 + m00 - m11 - m22)
+        q = (0.25 * s, (m01 + m10) / s, (m02 + m20) / s, (m21 - m12) / s)
+    elif m11 > m22:
+        s = 2.0 * math.sqrt(1.0 + m11 - m00 - m22)
+        q = ((m01 + m10) / s, 0.25 * s, (m12 + m21) / s, (m02 - m20) / s)
+    else:
+        s = 2.0 * math.sqrt(1.0 + m22 - m00 - m11)
+        q = ((m02 + m20) / s, (m12 + m21) / s, 0.25 * s, (m10 - m01) / s)
+    n = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    return (q[0] / n, q[1] / n, q[2] / n, q[3] / n)
+
+
 def pose_msg(position: np.ndarray, rotation: np.ndarray) -> Pose:
     pose = Pose()
     p, o = pose.position, pose.orientation
     p.x, p.y, p.z = np.asarray(position, dtype=np.float64).tolist()
-    o.x, o.y, o.z, o.w = quaternion_from_rotation(rotation).tolist()
+    o.x, o.y, o.z, o.w = _quaternion(rotation)
     return pose
 
 

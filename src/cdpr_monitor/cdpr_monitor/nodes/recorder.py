@@ -250,6 +250,7 @@ def main(args: Sequence[str] | None = None) -> int:
     node = None
     try:
         node = Recorder()
+        common.freeze_gc()
         executor = common.make_executor(opts.executor, node.context)
         executor.add_node(node)
         try:

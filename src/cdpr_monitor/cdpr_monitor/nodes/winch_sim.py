@@ -282,6 +282,7 @@ def main(args: Sequence[str] | None = None) -> int:
     rclpy.init(args=["winch_sim", *ros_args])
     try:
         node = WinchSim()
+        common.freeze_gc()
         executor = common.make_executor(opts.executor, node.context)
         executor.add_node(node)
         try:
