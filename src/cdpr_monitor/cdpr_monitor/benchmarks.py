@@ -97,9 +97,20 @@ def offline(case: str, duration: float, timeout: float = 900.0) -> dict[str, Any
 
 # --------------------------------------------------------------------------- node suite (b)
 
+LAST_SUITE_SERIES: list[tuple[int, float]] = []  # (sequence, end-to-end latency s) of the last suite() run
+
+
+CERTIFIER = "import sys; from cdpr_monitor.nodes.certifier import main; sys.exit(main())"
+
+
 def suite(duration: float = 2.0, rate: float = 1.0, catch_up: float = 120.0,
-          bag_dir: Path | None = None, executor_kind: str = "events") -> dict[str, Any]:
-    """winch_sim (rate real time, no window) + certifier + recorder + probe, in-process, loopback DDS."""
+          bag_dir: Path | None = None, executor_kind: str = "events", processes: bool = False,
+          diagnostics_period: float = 0.5) -> dict[str, Any]:
+    """winch_sim (rate real time, no window) + certifier + recorder + probe over loopback DDS.
+
+    ``processes=False``: all four in this process, one executor (what ``bringup`` does).
+    ``processes=True``: certifier and recorder each in its own process (``cdpr-run certifier``,
+    ``cdpr-run recorder``, as a user runs them), winch_sim and the probe in this one."""
     _ros_isolation()
     import rclpy
     from diagnostic_msgs.msg import DiagnosticArray
@@ -107,11 +118,9 @@ def suite(duration: float = 2.0, rate: float = 1.0, catch_up: float = 120.0,
     from rclpy.node import Node
     from rclpy.parameter import Parameter
 
-    from cdpr_msgs.msg import CableState
-
     from .nodes import common
     from .nodes.certifier import Certifier
-    from .nodes.recorder import Recorder
+    from .nodes.recorder import Recorder, message_class
     from .nodes.winch_sim import WinchSim
 
     class TimedWinchSim(WinchSim):
@@ -123,43 +132,74 @@ def suite(duration: float = 2.0, rate: float = 1.0, catch_up: float = 120.0,
             self.pub_wall[self.published] = time.monotonic()
             super()._publish(seg)
 
+    certifier_topics = (common.TOPIC_CABLE_STATE, common.TOPIC_CHANGE, common.TOPIC_ALARM, common.TOPIC_POSE,
+                        common.TOPIC_MARKERS)
+
     class Probe(Node):
-        def __init__(self, **kwargs: Any) -> None:
+        def __init__(self, count_all: bool, **kwargs: Any) -> None:
             super().__init__("bench_probe", **kwargs)
             self.rx_wall: dict[int, float] = {}
             self.diagnostics: list[dict[str, str]] = []
+            self.counts: dict[str, int] = {}
             qos = common.stream_qos()
             # raw: the probe reads the sequence only (it shares the executor with the suite)
-            self.create_subscription(CableState, common.TOPIC_CABLE_STATE, self._on_state, qos, raw=True)
+            self.create_subscription(message_class(common.SUITE_TOPICS[common.TOPIC_CABLE_STATE]),
+                                     common.TOPIC_CABLE_STATE, self._on_state, qos, raw=True)
             self.create_subscription(DiagnosticArray, common.TOPIC_DIAGNOSTICS, self._on_diag, qos)
+            for topic in certifier_topics[1:] if count_all else ():
+                q = common.latched_qos() if topic == common.TOPIC_CHANGE else qos
+                self.create_subscription(message_class(common.SUITE_TOPICS[topic]), topic,
+                                         self._counter("/" + topic), q, raw=True)
+
+        def _counter(self, topic: str) -> Any:
+            def on_message(_data: bytes) -> None:
+                self.counts[topic] = self.counts.get(topic, 0) + 1
+
+            return on_message
 
         def _on_state(self, data: bytes) -> None:
             self.rx_wall.setdefault(common.header_sequence(data), time.monotonic())
+            self.counts["/cable_state"] = self.counts.get("/cable_state", 0) + 1
 
         def _on_diag(self, msg: DiagnosticArray) -> None:
+            self.counts["/diagnostics"] = self.counts.get("/diagnostics", 0) + 1
             for st in msg.status:
                 self.diagnostics.append({kv.key: kv.value for kv in st.values})
 
     tmp = Path(tempfile.mkdtemp(prefix="cdpr_bench_suite_")) if bag_dir is None else bag_dir
     bag = tmp / "bag"
+    procs: dict[str, subprocess.Popen[str]] = {}
+    if processes:
+        warn = ["--log-level", "warn"]
+        procs["certifier"] = subprocess.Popen(
+            [sys.executable, "-c", CERTIFIER, "--executor", executor_kind, "--ros-args",
+             "-p", f"diagnostics_period:={diagnostics_period}", *warn],
+            cwd=tmp, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        procs["recorder"] = subprocess.Popen(
+            [sys.executable, "-c", RECORDER, "-o", str(bag), "--executor", executor_kind, "--ros-args", *warn],
+            cwd=tmp, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     context = Context()
     rclpy.init(args=["bench_suite", "--ros-args", "--log-level", "warn"], context=context)
     executor = common.make_executor(executor_kind, context, num_threads=3)
     nodes: list[Any] = []
     thread = None
+    stop = threading.Event()
     try:
-        probe = Probe(context=context)
-        certifier = Certifier(context=context, parameter_overrides=[Parameter("diagnostics_period", value=0.5)])
-        recorder = Recorder(context=context, parameter_overrides=[Parameter("output", value=str(bag))])
+        probe = Probe(processes, context=context)
+        certifier = recorder = None
+        if not processes:
+            certifier = Certifier(context=context, parameter_overrides=[
+                Parameter("diagnostics_period", value=float(diagnostics_period))])
+            recorder = Recorder(context=context, parameter_overrides=[Parameter("output", value=str(bag))])
         sim = TimedWinchSim(context=context, parameter_overrides=[
             Parameter("duration", value=float(duration)), Parameter("rate", value=float(rate)),
             Parameter("max_in_flight", value=0), Parameter("wait_for_subscribers", value=2),
             Parameter("start_delay", value=1.0),
         ])
-        nodes = [probe, certifier, recorder, sim]
+        nodes = [n for n in (probe, certifier, recorder, sim) if n is not None]
         for n in nodes:
             executor.add_node(n)
-        stop = threading.Event()
+        common.freeze_gc()  # as the nodes' main() and bringup do
 
         def spin() -> None:
             while not stop.is_set() and context.ok():
@@ -168,31 +208,70 @@ def suite(duration: float = 2.0, rate: float = 1.0, catch_up: float = 120.0,
         thread = threading.Thread(target=spin, daemon=True)
         thread.start()
         t0 = time.monotonic()
+        while sim.started_at is None and time.monotonic() - t0 < 120.0:
+            if any(p.poll() is not None for p in procs.values()):
+                raise RuntimeError("a node process exited: " + "; ".join(
+                    f"{k}: {p.stdout.read() if p.stdout else ''}" for k, p in procs.items() if p.poll() is not None))
+            time.sleep(0.01)
+        cpu0 = _thread_cpu()
+        pcpu0 = {k: _process_cpu(p.pid) for k, p in procs.items()}
+        t0 = time.monotonic()
         while not sim.finished and time.monotonic() - t0 < duration / max(rate, 1e-9) + 60.0:
             time.sleep(0.05)
         t_fin = time.monotonic()
         while len(probe.rx_wall) < sim.published and time.monotonic() - t_fin < catch_up:
             time.sleep(0.05)
         wall_all = time.monotonic() - (sim.started_at or t0)
+        cpu1 = _thread_cpu()
+        named = {thread.native_id: "executor"}
+        if certifier is not None:
+            named[certifier._worker.native_id] = "certifier worker"
+        cpu: dict[str, float] = {}
+        for tid, c in cpu1.items():
+            key = named.get(tid, "other (DDS, main)")
+            cpu[key] = cpu.get(key, 0.0) + c - cpu0.get(tid, 0.0)
+        for k, p in procs.items():
+            cpu[f"{k} process"] = _process_cpu(p.pid) - pcpu0[k]
+
+        def published() -> dict[str, int]:
+            theirs = certifier.counts if certifier is not None else probe.counts
+            return {("/" + k.lstrip("/")): v for k, v in {**sim.counts, **theirs}.items()}
+
         time.sleep(1.2)  # a last diagnostics message, and the last messages to the recorder
-        published = {("/" + k.lstrip("/")): v for k, v in {**sim.counts, **certifier.counts}.items()}
-        t_wait = time.monotonic()
-        while (any(recorder.counts.get(t, 0) < n for t, n in published.items())
-               and time.monotonic() - t_wait < 5.0):
-            time.sleep(0.05)
-            published = {("/" + k.lstrip("/")): v for k, v in {**sim.counts, **certifier.counts}.items()}
-        certifier.diag_timer.cancel()
-        time.sleep(0.3)
-        published = {("/" + k.lstrip("/")): v for k, v in {**sim.counts, **certifier.counts}.items()}
-        recorder.close()
+        if recorder is not None:
+            assert certifier is not None
+            t_wait = time.monotonic()
+            while (any(recorder.counts.get(t, 0) < n for t, n in published().items())
+                   and time.monotonic() - t_wait < 5.0):
+                time.sleep(0.05)
+            certifier.diag_timer.cancel()
+            time.sleep(0.3)
+            pub = published()
+            recorder.close()
+        else:
+            procs["certifier"].send_signal(signal.SIGINT)  # no more diagnostics
+            procs["certifier"].wait(timeout=30.0)
+            time.sleep(1.0)
+            pub = published()
+            procs["recorder"].send_signal(signal.SIGINT)
+            procs["recorder"].wait(timeout=30.0)
         in_bag = _bag_counts(bag)
         lat = [probe.rx_wall[s] - sim.pub_wall[s] for s in probe.rx_wall if s in sim.pub_wall]
+        # steady state: after the first simulated second (start-up: discovery, first calls)
+        steady = [probe.rx_wall[s] - sim.pub_wall[s] for s in probe.rx_wall
+                  if s in sim.pub_wall and s >= 1000]
+        by_seq = sorted((s, probe.rx_wall[s] - sim.pub_wall[s]) for s in probe.rx_wall if s in sim.pub_wall)
+        worst = sorted(by_seq, key=lambda x: -x[1])[:10]
+        LAST_SUITE_SERIES[:] = by_seq
         diag = probe.diagnostics
         behind = [int(d.get("segments_behind", 0)) for d in diag]
         last = diag[-1] if diag else {}
         return {
             "simulated_seconds": duration,
             "rate": rate,
+            "mode": "one process per node (certifier, recorder; winch_sim + probe)" if processes
+            else "one process",
+            "executor": executor_kind,
             "segments_published": sim.published,
             "cable_states_received": len(probe.rx_wall),
             "dropped_segments": sim.published - len(probe.rx_wall),
@@ -201,27 +280,57 @@ def suite(duration: float = 2.0, rate: float = 1.0, catch_up: float = 120.0,
             "e2e_latency_p50_ms": _pct(lat, 50) * 1e3,
             "e2e_latency_p99_ms": _pct(lat, 99) * 1e3,
             "e2e_latency_max_ms": (max(lat) if lat else float("nan")) * 1e3,
+            "e2e_steady_p50_ms": _pct(steady, 50) * 1e3,
+            "e2e_steady_p99_ms": _pct(steady, 99) * 1e3,
+            "e2e_steady_max_ms": (max(steady) if steady else float("nan")) * 1e3,
+            "e2e_worst": [(s, round(x * 1e3, 1)) for s, x in worst],
             "diag_lag_mean_ms": float(last.get("lag_wall_mean_s", "nan")) * 1e3,
             "diag_lag_max_ms": float(last.get("lag_wall_max_s", "nan")) * 1e3,
             "diag_processing_mean_ms": float(last.get("processing_mean_s", "nan")) * 1e3,
             "diag_segments_behind_max": max(behind) if behind else -1,
             "diagnostics_messages": len(diag),
-            "recorder_published": published,
+            "cpu_seconds": cpu,
+            "cpu_window_seconds": wall_all,
+            "recorder_published": pub,
             "recorder_in_bag": in_bag,
-            "recorder_lost": {t: n - in_bag.get(t, 0) for t, n in published.items()},
+            "recorder_lost": {t: n - in_bag.get(t, 0) for t, n in pub.items()},
         }
     finally:
+        stop.set()
         if thread is not None:
-            stop.set()
             thread.join(timeout=10.0)
         executor.shutdown(timeout_sec=5.0)
         for n in reversed(nodes):
             n.destroy_node()
         rclpy.try_shutdown(context=context)
-        if thread is not None:
-            thread.join(timeout=10.0)
+        for p in procs.values():
+            if p.poll() is None:
+                p.kill()
+                p.wait()
         if bag_dir is None:
             shutil.rmtree(tmp, ignore_errors=True)
+
+
+def _process_cpu(pid: int) -> float:
+    """CPU seconds (user + system, all threads) of a process (Linux /proc)."""
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    except OSError:
+        return float("nan")
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def _thread_cpu() -> dict[int, float]:
+    """CPU seconds (user + system) of each thread of this process, by native thread id (Linux)."""
+    out: dict[int, float] = {}
+    tick = os.sysconf("SC_CLK_TCK")
+    for task in Path("/proc/self/task").glob("*"):
+        try:
+            fields = (task / "stat").read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        out[int(task.name)] = (int(fields[11]) + int(fields[12])) / tick
+    return out
 
 
 def _bag_counts(bag: Path) -> dict[str, int]:
