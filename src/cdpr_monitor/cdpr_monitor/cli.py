@@ -12,6 +12,7 @@ Offline commands (no ROS needed):
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import resource
 import sys
@@ -204,6 +205,9 @@ def _bench(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     _warm_up()
     startup = time.perf_counter() - t0
+    # what is loaded now lives as long as the process: out of the cyclic collector's
+    # full passes (each one scanned every module object, tens of ms, as the nodes do)
+    gc.freeze()
     show = _progress(sys.stderr.isatty(), duration)
     cpu0 = time.process_time()
     res = run_case(case, duration, progress=show)
