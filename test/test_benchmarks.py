@@ -37,8 +37,10 @@ def test_bench_table_is_produced(capsys) -> None:
                    "(d) cables", "12 cables", "(d) trajectory length", "cdpr-monitor bench --duration"):
         assert needle in table, needle
     res = json.loads("{" + js)
-    assert res["suite"]["segments_published"] == 50
-    assert res["suite"]["cable_states_received"] + res["suite"]["dropped_segments"] == 50
+    for key in ("suite", "suite_processes"):
+        assert res[key]["segments_published"] == 50, key
+        assert res[key]["cable_states_received"] + res[key]["dropped_segments"] == 50, key
+    assert "one process per node" in table
     assert [s["cables"] for s in res["scaling"]] == [6, 7, 8, 12]
     assert res["offline"]["segments"] == 10
     assert sum(res["recorder_load"]["in_bag"].values()) > 0

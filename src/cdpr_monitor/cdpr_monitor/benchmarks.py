@@ -464,6 +464,9 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     if not args.no_ros:
         say(f"node suite: {args.suite_duration:g} s simulated at rate {args.rate:g}")
         res["suite"] = suite(args.suite_duration, args.rate, catch_up=args.catch_up)
+        if args.processes:
+            say(f"node suite, one process per node: {args.suite_duration:g} s simulated at rate {args.rate:g}")
+            res["suite_processes"] = suite(args.suite_duration, args.rate, catch_up=args.catch_up, processes=True)
         say(f"recorder load: {args.load_seconds:g} s")
         res["recorder_load"] = recorder_load(args.load_seconds)
     res["bench_peak_memory_mib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
@@ -478,19 +481,28 @@ def format_table(res: dict[str, Any]) -> str:
 
     o = res["offline"]
     part = f"(a) offline, {o['case']}, {o['simulated_seconds']:g} s"
-    row(part, "real-time factor", _f(o["real_time_factor"], 3))
+    row(part, "real-time factor: wall / CPU time / certifier alone",
+        f"{_f(o['real_time_factor'], 3)} / {_f(o.get('cpu_real_time_factor', float('nan')), 3)} / "
+        f"{_f(o.get('certifier_real_time_factor', float('nan')), 3)}")
+    row(part, "start-up (kernel load, not in the figures), certifications per segment",
+        f"{o.get('startup_seconds', float('nan')):.2f} s, {o.get('certifications_per_segment', float('nan')):.3f}")
     row(part, "segments/s", _f(o["segments_per_second"], 1))
     row(part, "latency per segment p50 / p99 / max", f"{_f(o['latency_p50_ms'])} / {_f(o['latency_p99_ms'])} / "
         f"{_f(o['latency_max_ms'], 1)} ms")
     row(part, "peak memory (process)", f"{o['peak_memory_mib']:.0f} MiB")
     row(part, "wall / events / statuses", f"{o['wall_seconds']:.1f} s / {o['events']} / "
         + ", ".join(f"{k} {v}" for k, v in sorted(o["status_counts"].items())))
-    if "suite" in res:
-        s = res["suite"]
-        part = f"(b) node suite, {s['simulated_seconds']:g} s at rate {s['rate']:g} (1 kHz)"
+    for key, label in (("suite", "one process"), ("suite_processes", "one process per node")):
+        if key not in res:
+            continue
+        s = res[key]
+        part = f"(b) node suite, {label}, {s['simulated_seconds']:g} s at rate {s['rate']:g} (1 kHz)"
         row(part, "end-to-end WinchState pub -> CableState rx p50 / p99 / max",
             f"{_f(s['e2e_latency_p50_ms'], 1)} / {_f(s['e2e_latency_p99_ms'], 1)} / "
             f"{_f(s['e2e_latency_max_ms'], 1)} ms")
+        row(part, "the same after the first simulated second",
+            f"{_f(s['e2e_steady_p50_ms'], 1)} / {_f(s['e2e_steady_p99_ms'], 1)} / "
+            f"{_f(s['e2e_steady_max_ms'], 1)} ms")
         row(part, "certifier lag (/diagnostics) mean / max",
             f"{_f(s['diag_lag_mean_ms'], 1)} / {_f(s['diag_lag_max_ms'], 1)} ms")
         row(part, "certifier segments_behind max, processing mean",
@@ -541,6 +553,9 @@ def commands(res: dict[str, Any]) -> list[str]:
     if "suite" in res:
         out.append(f"in-process: WinchSim(rate {a['rate']:g}, max_in_flight 0, duration {a['suite_duration']:g}) "
                    "+ Certifier(diagnostics_period 0.5) + Recorder + probe (cdpr_monitor.benchmarks.suite)")
+    if "suite_processes" in res:
+        out.append("one process per node: cdpr-run certifier, cdpr-run recorder as processes; WinchSim + probe "
+                   "in the benchmark process (cdpr_monitor.benchmarks.suite(processes=True))")
     if "recorder_load" in res:
         out.append(res["recorder_load"]["command"] + f"  + publisher loop {a['load_seconds']:g} s "
                    "(cdpr_monitor.benchmarks.recorder_load)")
@@ -560,6 +575,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-warm-up", dest="warm_up", action="store_false",
                    help="skip the discarded 0.01 s runs that fill the numba cache first")
     p.add_argument("--no-ros", action="store_true", help="offline parts only")
+    p.add_argument("--no-processes", dest="processes", action="store_false",
+                   help="skip the node suite with one process per node (certifier, recorder: cdpr-run processes)")
     p.add_argument("--json", action="store_true", help="also write the figures as JSON to stdout")
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     return p
