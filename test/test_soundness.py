@@ -486,3 +486,58 @@ def test_figures(run: runner.RunResult, tmp_path: Path) -> None:
         figures.plot_cable(run, 8, tmp_path / "bad.png")
     with pytest.raises(ValueError):
         figures.plot_tensions(runner.RunResult(), tmp_path / "empty.png")
+
+
+def test_bounds_time_range_is_rounded_inward() -> None:
+    """tracker.bounds_time_range: each end is the exact sum start + offset when that is a
+    float, else at most one ulp inside it (checked in exact rational arithmetic)."""
+    from fractions import Fraction
+
+    from cdpr_monitor.interval import Interval
+    from cdpr_monitor.tracker import SegmentReport, bounds_time_range
+
+    rng = np.random.default_rng(5)
+    box = Interval(np.zeros(12), np.zeros(12))
+    for _ in range(2000):
+        start = float(rng.uniform(0.0, 30.0))
+        s_lo, s_hi = sorted(float(x) for x in rng.uniform(0.0, 1e-3, 2))
+        if rng.uniform() < 0.2:
+            s_lo = 0.0
+        v = Verdict(Status.FEASIBLE, Status.FEASIBLE, Status.FEASIBLE, (0, 1, 2, 3, 4, 5), s_lo, s_hi,
+                    box, None, None, (), (), "", None)
+        rep = SegmentReport(0, start, start + 1e-3, Status.FEASIBLE, (0, 1, 2, 3, 4, 5), v, (), 1, "")
+        rng_out = bounds_time_range(rep)
+        assert rng_out is not None
+        lo, hi = rng_out
+        exact_lo = Fraction(start) + Fraction(s_lo)
+        exact_hi = Fraction(start) + Fraction(s_hi)
+        assert exact_lo <= Fraction(lo) and exact_hi >= Fraction(hi), (start, s_lo, s_hi)
+        assert lo <= np.nextafter(start + s_lo, np.inf) and hi >= np.nextafter(start + s_hi, -np.inf)
+        if s_lo == 0.0:
+            assert lo == start
+
+
+def test_bounds_time_range_starts_after_the_change() -> None:
+    """In a segment with a configuration change, the published bounds hold from the upper
+    end of the last change's bracket on, never before it."""
+    from cdpr_monitor.tracker import bounds_time_range
+
+    s = runner.build(load_case())
+    seen = 0
+    for seg in s.controller.segments(0.2):
+        rep = s.tracker.process(seg)
+        rng_out = bounds_time_range(rep)
+        if rng_out is None:
+            continue
+        lo, hi = rng_out
+        assert rep.t_start <= lo <= hi <= rep.t_end, (rep.sequence, lo, hi)
+        if rep.events:
+            seen += 1
+            # the bounds start at the bracket's certified end: the event's t_upper is
+            # that time rounded up, the bounds' start the same time rounded inward
+            t_up = max(e.t_upper for e in rep.events)
+            assert max(e.t_lower for e in rep.events) < lo <= t_up, (rep.sequence, lo, rep.events)
+            assert t_up - lo <= 2 * np.spacing(t_up), (rep.sequence, lo, t_up)
+        else:
+            assert lo == rep.t_start
+    assert seen >= 3

@@ -25,6 +25,14 @@ uint64 sequence
 float64 t_start
 # End of the certified time interval (s, simulated time).
 float64 t_end
+# Time interval (s, simulated time) on which pose, position_half_width,
+# attachment_box_half_width, the tension and the slack-margin bounds hold: the whole
+# [t_start, t_end] unless the configuration changed inside the segment, then the
+# certified part after the last change (from the upper end of its event bracket).
+# Rounded inward (each end at most one ulp inside the exact time). Both 0 when the
+# message carries no certified bounds.
+float64 bounds_t_start
+float64 bounds_t_end
 
 # One of the status constants above.
 uint8 status

@@ -100,13 +100,16 @@ class State:
     margin_lo: np.ndarray
     margin_hi: np.ndarray
     subdivisions: int
+    bounds_t_start: float = 0.0  # where the tension and margin bounds hold (0, 0: no bounds)
+    bounds_t_end: float = 0.0
 
     @classmethod
     def from_msg(cls, m: Any) -> State:
         return cls(int(m.sequence), float(m.t_start), float(m.t_end), int(m.status), str(m.reason),
                    _ints(m.taut_cables), str(m.configuration), _floats(m.tension_lower),
                    _floats(m.tension_upper), _floats(m.slack_margin_lower), _floats(m.slack_margin_upper),
-                   int(m.subdivisions))
+                   int(m.subdivisions), float(getattr(m, "bounds_t_start", 0.0)),
+                   float(getattr(m, "bounds_t_end", 0.0)))
 
     @property
     def status_name(self) -> str:
@@ -605,6 +608,7 @@ def _bad_winch(w: Winch, n_cables: int) -> str:
 def _state_of_report(rep: Any, n: int) -> State:
     """The CableState fields the certifier node fills from a SegmentReport (``common.cable_state_msg``)."""
     from .params import configuration_label
+    from .tracker import bounds_time_range
 
     v = rep.verdict
     empty = np.zeros(0)
@@ -615,8 +619,9 @@ def _state_of_report(rep: Any, n: int) -> State:
         ml, mh = _floats(v.margins.lo), _floats(v.margins.hi)
     taut = tuple(int(i) + 1 for i in sorted(rep.taut)) if rep.taut else ()
     label = configuration_label(rep.taut, n) if rep.taut else ""
+    bounds = bounds_time_range(rep) or (0.0, 0.0)
     return State(int(rep.sequence), float(rep.t_start), float(rep.t_end), int(rep.status), rep.reason, taut, label,
-                 tl, th, ml, mh, int(rep.subdivisions))
+                 tl, th, ml, mh, int(rep.subdivisions), *bounds)
 
 
 def _change_of_event(ev: Any, n: int) -> Change:
@@ -658,7 +663,7 @@ def _show(v: Any) -> str:
 
 
 STATE_FIELDS = ("t_start", "t_end", "status", "configuration", "taut", "reason", "subdivisions",
-                "tension_lo", "tension_hi", "margin_lo", "margin_hi")
+                "tension_lo", "tension_hi", "margin_lo", "margin_hi", "bounds_t_start", "bounds_t_end")
 CHANGE_FIELDS = ("t_lower", "t_upper", "before", "after", "cause", "cable", "certified", "reason")
 
 
@@ -806,6 +811,7 @@ def write_csv(rec: Recording, out: pathlib.Path) -> list[pathlib.Path]:
     with open(paths[0], "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["sequence", "t_start", "t_end", "status", "configuration", "subdivisions",
+                    "bounds_t_start", "bounds_t_end",
                     *[f"tension_lo_{k + 1}" for k in range(n)], *[f"tension_hi_{k + 1}" for k in range(n)],
                     *[f"margin_lo_{k + 1}" for k in range(n)], *[f"margin_hi_{k + 1}" for k in range(n)], "reason"])
 
@@ -814,8 +820,8 @@ def write_csv(rec: Recording, out: pathlib.Path) -> list[pathlib.Path]:
 
         for s in rec.states:
             w.writerow([s.sequence, repr(s.t_start), repr(s.t_end), s.status_name, s.configuration, s.subdivisions,
-                        *cells(s.tension_lo), *cells(s.tension_hi), *cells(s.margin_lo), *cells(s.margin_hi),
-                        s.reason])
+                        repr(s.bounds_t_start), repr(s.bounds_t_end), *cells(s.tension_lo), *cells(s.tension_hi),
+                        *cells(s.margin_lo), *cells(s.margin_hi), s.reason])
     with open(paths[1], "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["t_lower", "t_upper", "from", "to", "cause", "cable", "certified", "reason"])
@@ -844,20 +850,23 @@ def _figure(width: float, height: float) -> Any:
 
 
 def _steps(states: Sequence[State], values: Any) -> tuple[np.ndarray, np.ndarray]:
-    """Piecewise-constant curve: each state's value over [t_start, t_end]; NaN where missing."""
+    """Piecewise-constant curve: each state's bound over the time range it holds for
+    ([bounds_t_start, bounds_t_end], the whole [t_start, t_end] in a bag without those
+    fields); NaN where missing."""
     ts: list[float] = []
     ys: list[float] = []
     for s in states:
         v = values(s)
+        t0, t1 = (s.bounds_t_start, s.bounds_t_end) if s.bounds_t_end > s.bounds_t_start else (s.t_start, s.t_end)
         if v is None or not math.isfinite(v):
             if ts and not math.isnan(ys[-1]):
                 ts.append(s.t_start)
                 ys.append(math.nan)
             continue
-        if ts and abs(ts[-1] - s.t_start) > 1e-12:
-            ts.append(s.t_start)
+        if ts and abs(ts[-1] - t0) > 1e-12:
+            ts.append(t0)
             ys.append(math.nan)
-        ts += [s.t_start, s.t_end]
+        ts += [t0, t1]
         ys += [v, v]
     return np.array(ts), np.array(ys)
 

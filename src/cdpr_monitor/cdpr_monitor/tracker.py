@@ -387,6 +387,29 @@ class Tracker:
         return out
 
 
+def _sum_inward(a: float, b: float, lower: bool) -> float:
+    """fl(a + b) moved one ulp towards the inside when rounding moved it outside the
+    exact a + b (inside = above it for a lower end, below it for an upper end)."""
+    s = a + b
+    bb = s - a
+    err = (a - (s - bb)) + (b - bb)  # TwoSum: a + b = s + err exactly
+    if lower and err > 0.0:
+        return _up(s)
+    if not lower and err < 0.0:
+        return _down(s)
+    return s
+
+
+def bounds_time_range(report: SegmentReport) -> tuple[float, float] | None:
+    """Absolute time range (s, simulated) on which ``report.verdict``'s box, tensions
+    and margins hold (the verdict's segment offsets plus the segment start, rounded
+    inward), or None without a verdict."""
+    v = report.verdict
+    if v is None or v.box is None:
+        return None
+    return _sum_inward(report.t_start, v.s_lo, True), _sum_inward(report.t_start, v.s_hi, False)
+
+
 def initial_tracker(
     model: Model, settings: TrackerSettings, taut: tuple[int, ...], x0: np.ndarray
 ) -> Tracker:

@@ -28,7 +28,7 @@ from ..kinematics import pose_from_unknowns, position_box
 from ..model import Model
 from ..params import configuration_label
 from ..tracker import ConfigurationChange as Change
-from ..tracker import SegmentReport
+from ..tracker import SegmentReport, bounds_time_range
 from ..winch import WinchSegment
 
 FRAME = "world"
@@ -421,6 +421,9 @@ def cable_state_msg(report: SegmentReport, model: Model, mid: Any = _NO_MID) -> 
     msg.configuration = label(report.taut, n)
     msg.subdivisions = int(report.subdivisions)
     v = report.verdict
+    bounds = bounds_time_range(report)
+    if bounds is not None:
+        msg.bounds_t_start, msg.bounds_t_end = bounds
     if v is not None and v.box is not None:
         p, rot = pose_from_unknowns(model, v.box.mid()) if mid is _NO_MID or mid is None else mid
         msg.pose = pose_msg(p, rot)
