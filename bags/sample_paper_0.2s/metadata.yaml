@@ -2,10 +2,10 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 1256945039
+    nanoseconds: 229534759
   starting_time:
-    nanoseconds_since_epoch: 1797059061743641716
-  message_count: 1205
+    nanoseconds_since_epoch: 1797066510913454343
+  message_count: 1014
   topics_with_message_count:
   - topic_metadata:
       name: /winch_state
@@ -71,7 +71,7 @@ rosbag2_bagfile_information:
           sec: 0
           nsec: 0
         avoid_ros_namespace_conventions: false
-      type_description_hash: RIHS01_e124a12dc219876a16dfd5268875e08ae050b3476cf44681375e9197d3c36a55
+      type_description_hash: RIHS01_52f66ae43adcbb4c7396a0937131d992747880c9adb32043c6e0f1da2560d03f
     message_count: 200
   - topic_metadata:
       name: /configuration_change
@@ -160,7 +160,7 @@ rosbag2_bagfile_information:
           nsec: 0
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_86cb8800b6fb05b5eff1abd7a56f62a5641d3ae9a1c29e78e67e704f1d067dcf
-    message_count: 200
+    message_count: 10
   - topic_metadata:
       name: /diagnostics
       type: diagnostic_msgs/msg/DiagnosticArray
@@ -182,7 +182,7 @@ rosbag2_bagfile_information:
           nsec: 0
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
-    message_count: 1
+    message_count: 0
   - topic_metadata:
       name: /clock
       type: rosgraph_msgs/msg/Clock
@@ -212,9 +212,9 @@ rosbag2_bagfile_information:
   files:
   - path: sample_paper_0.2s_0.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797059061743641716
+      nanoseconds_since_epoch: 1797066510913454343
     duration:
-      nanoseconds: 1256945039
-    message_count: 1205
+      nanoseconds: 229534759
+    message_count: 1014
   custom_data: null
   ros_distro: jazzy
