@@ -21,11 +21,14 @@ in :mod:`cdpr_monitor.certify`:
    Gauss-Jordan replaces ``np.linalg.inv`` for the preconditioners);
 3. the Krawczyk test with the mean-value form in time of the residual,
    ``d = (Y F) n (Y F(z, s_m) + (Y dF/ds) [s - s_m])`` with dF/ds = -2 rho_k V_k
-   on the taut rows, the same epsilon-inflation (up to 4 boxes, inflating the
-   Krawczyk image) and the one extra contraction step (``certify.krawczyk``);
+   on the taut rows, the first radius from the predicted coupling
+   (``certify._first_radius``), the same epsilon-inflation (up to 4 boxes,
+   inflating the Krawczyk image) and the one extra contraction step, with J over
+   the hull of its box and z (``certify.krawczyk``);
 4. the naive slack margins, and the refined margins when a naive one reaches 0
-   (``certify._refined_margins``): for an interval, a second Krawczyk box at the
-   point time s_m gives g(s_m) by centered distances; the first-order form
+   (``certify._refined_margins``): for an interval, a Krawczyk box at the point
+   time s_m inside the box over T, with that box's contraction
+   (``certify.krawczyk_inside``), gives g(s_m) by centered distances; the first-order form
    g(s_m) + g'(T) ds (x' from the implicit function theorem over the box of T)
    is intersected with the second-order form g(s_m) + g'(s_m) ds + g''(T) [0, ds^2/2]
    (x'' from J(X_T) x'' = q, V' from the winch acceleration enclosure); at a
@@ -61,9 +64,9 @@ Boxes, tensions and margins agree with the reference to within a few ulps
 (the tests require intersection and at most a factor 10 in width; in practice
 the widths are equal); ``z`` agrees to ~1e-12 (another LU).
 
-Cost (scripts/profile_certifier.py, CoGiRo paper case): ~55-65 us per call against
-~3 ms for the reference, about 2-3 calls per 1 ms segment.  The compiled code is cached (``cache=True``) in
-``__pycache__`` beside this file (for the colcon symlink install that is
+Cost (scripts/profile_certifier.py, CoGiRo paper case): ~50-65 us per call against
+~4.5 ms for the reference, 1.14 calls per 1 ms segment on the 20 s circle.  The
+compiled code is cached (``cache=True``) in ``__pycache__`` beside this file (for the colcon symlink install that is
 ``src/cdpr_monitor/cdpr_monitor/__pycache__``, git-ignored), or, where that
 folder is not writable, in numba's per-user cache (``NUMBA_CACHE_DIR`` chooses
 another).  The first call in a fresh checkout compiles (about 20 s of CPU);
