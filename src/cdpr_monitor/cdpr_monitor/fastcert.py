@@ -66,11 +66,11 @@ the widths are equal); ``z`` agrees to ~1e-12 (another LU).
 
 Cost (scripts/profile_certifier.py, CoGiRo paper case): ~50-65 us per call against
 ~4.5 ms for the reference, 1.14 calls per 1 ms segment on the 20 s circle.  The
-compiled code is cached (``cache=True``) in ``__pycache__`` beside this file (for the colcon symlink install that is
-``src/cdpr_monitor/cdpr_monitor/__pycache__``, git-ignored), or, where that
-folder is not writable, in numba's per-user cache (``NUMBA_CACHE_DIR`` chooses
-another).  The first call in a fresh checkout compiles (about 20 s of CPU);
-later processes load the cache in well under a second.  The segment pack is
+compiled code is cached (``cache=True``) in ``__pycache__`` beside this file (for
+the colcon symlink install that is ``src/cdpr_monitor/cdpr_monitor/__pycache__``,
+git-ignored), or, where that folder is not writable, in numba's per-user cache
+(``NUMBA_CACHE_DIR`` chooses another).  The first call in a fresh checkout
+compiles (about 30 s of CPU); later processes load the cache in about 0.6 s.  The segment pack is
 cached by identity of the last :class:`WinchSegment` (segments are immutable:
 do not modify their arrays in place).
 """
