@@ -2,10 +2,11 @@
 
 Extends test_nodes.py / test_recorder.py / test_params.py where they stop:
 
-1. the certifier destroyed in the middle of a run and a new one created while the winch keeps
-   publishing in real time: the new one reports the gap (DATA_FAULT alarm, diagnostics
-   ``gaps``), re-acquires, certifies nothing for the segments it never saw, and its verdicts and
-   events after re-acquisition agree with the offline run's;
+1. the certifier process killed with SIGKILL in the middle of a run and a new ``cdpr-run
+   certifier`` process started while the winch keeps publishing in real time: the new one
+   reports the gap (DATA_FAULT alarm, diagnostics ``gaps``), re-acquires, certifies nothing for
+   the segments it never saw, its verdicts and events after re-acquisition agree with the
+   offline run's, and it exits cleanly on SIGINT;
 2. the recorder (a subprocess) killed with SIGKILL while recording the live suite (winch_sim +
    certifier): the run goes on; the bag is readable (bagio.iter_raw) and its analysis says
    TRUNCATED (test_recorder.py::test_kill9_leaves_a_readable_bag covers a hand-fed recorder);
@@ -75,53 +76,93 @@ def _overlap(a: tuple[float, float], b: tuple[float, float]) -> bool:
 # --------------------------------------------------------------------------- 1. restart
 
 
-@pytest.mark.xfail(strict=False, reason="flaky here: the restarted certifier (a new node in the same process) "
-                   "sometimes receives no WinchState at all (seen with stale Fast DDS shared memory in /dev/shm, "
-                   "and once in a fresh clone); the gap handling itself is also covered by test_nodes.py")
-def test_certifier_restarted_mid_run(suite: Suite, offline: runner.RunResult) -> None:
+def _certifier_process(venv_dir: Path) -> subprocess.Popen[str]:
+    """``cdpr-run certifier`` as its own process (the environment's ROS_DOMAIN_ID)."""
+    return subprocess.Popen(
+        [str(venv_dir / "bin" / "cdpr-run"), "certifier", "--ros-args", "-p", "diagnostics_period:=0.1",
+         "--log-level", "warn"],
+        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=dict(os.environ))
+
+
+def _stop(proc: subprocess.Popen[str]) -> str:
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGINT)
+    try:
+        out, _ = proc.communicate(timeout=30)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        out, _ = proc.communicate()
+    return out or ""
+
+
+def test_certifier_restarted_mid_run(suite: Suite, venv_dir: Path) -> None:
+    """A certifier process killed with SIGKILL (a crash) while the winch publishes in real time,
+    and a new ``cdpr-run certifier`` process started: what a user with a respawning launch gets."""
+    offline = runner.run_case(params.load_case(), 0.2, keep=True)
     listener = suite.add(Listener)
-    first = suite.add(Certifier, parameter_overrides=[Parameter("diagnostics_period", value=0.1)])
-    # real time (rate 0.04: 0.1 s simulated in 2.5 s wall), no flow control: the winch keeps
-    # publishing while no certifier listens
-    sim = suite.add(WinchSim, parameter_overrides=[
-        Parameter("duration", value=0.1), Parameter("rate", value=0.04), Parameter("max_in_flight", value=0),
-        Parameter("start_delay", value=0.3), Parameter("publish_clock", value=False),
-    ])
-    suite.start()
-    wait_for(lambda: first.processed >= 20, 60.0, "the first certifier")
-    suite.executor.remove_node(first)
-    first.destroy_node()  # drains its queue, then goes
-    suite.nodes.remove(first)
-    stop = first.last_sequence
-    wait_for(lambda: sim.published >= stop + 15, 30.0, "the winch to go on publishing")
-    second = suite.add(Certifier, parameter_overrides=[Parameter("diagnostics_period", value=0.1)])
-    wait_for(lambda: sim.finished, 60.0, "the winch")
-    n = sim.total
-    wait_for(lambda: second.last_sequence == n - 1 and second.idle, 60.0, "the second certifier")
-    time.sleep(0.5)
+    first = _certifier_process(venv_dir)
+    second: subprocess.Popen[str] | None = None
+    try:
+        # real time (rate 0.02: 0.2 s simulated in 10 s wall), no flow control: the winch keeps
+        # publishing while no certifier listens; it starts once the certifier subscribed.  The
+        # second process needs 1.5-3 s to start and be discovered: the winch publishes for ~8 s more
+        sim = suite.add(WinchSim, parameter_overrides=[
+            Parameter("duration", value=0.2), Parameter("rate", value=0.02), Parameter("max_in_flight", value=0),
+            Parameter("wait_for_subscribers", value=1), Parameter("start_delay", value=0.5),
+            Parameter("publish_clock", value=False),
+        ])
+        suite.start()
+        wait_for(lambda: len(listener.states) >= 20 or first.poll() is not None, 120.0, "the first certifier")
+        assert first.poll() is None, _stop(first)
+        first.send_signal(signal.SIGKILL)
+        first.communicate(timeout=30)
+        time.sleep(0.2)  # CableStates the first one sent before it died may still be on their way
+        killed_at = max(st.sequence for st in listener.states)
+        wait_for(lambda: sim.published >= killed_at + 15, 30.0, "the winch to go on publishing")
+        second = _certifier_process(venv_dir)
+        wait_for(lambda: sim.finished, 120.0, "the winch")
+        n = sim.total
+        assert n == 200
+        try:
+            wait_for(lambda: any(st.sequence == n - 1 for st in listener.states) or second.poll() is not None,
+                     60.0, "the second certifier")
+        except AssertionError:
+            got = sorted({st.sequence for st in listener.states})
+            diag = [(kv.key, kv.value) for d in listener.diagnostics[-2:] for st in d.status for kv in st.values]
+            raise AssertionError(f"second certifier: CableStates {got[-5:]}, last diagnostics {diag}, "
+                                 f"output: {_stop(second)[-3000:]}") from None
+        assert second.poll() is None, _stop(second)
+        time.sleep(0.5)
+    finally:
+        for proc in (first, second):
+            if proc is not None:
+                out = _stop(proc)
+    assert second is not None and second.returncode == 0, out  # SIGINT: a clean exit
 
     by_seq: dict[int, list[CableState]] = {}
-    for s in listener.states:
-        by_seq.setdefault(s.sequence, []).append(s)
+    for st in listener.states:
+        by_seq.setdefault(st.sequence, []).append(st)
     seen = sorted(by_seq)
-    resumed = min(k for k in seen if k > stop)
+    # the first certifier's verdicts are 0..stop without a hole; the second one's start after the hole
+    stop = next((a for a, b in zip(seen, seen[1:]) if b != a + 1), seen[-1])
+    assert stop >= killed_at - 1, (stop, killed_at)
+    resumed = min((k for k in seen if k > stop), default=n)
     missing = set(range(stop + 1, resumed))
-    print(f"\n[test_faults] restart: first certifier up to segment {stop}, second from {resumed}; "
-          f"{len(missing)} segments never certified; second: gaps {second.gaps}, faults {second.faults}")
+    print(f"\n[test_faults] restart: first certifier (SIGKILL) up to segment {stop}, second from {resumed}; "
+          f"{len(missing)} segments never certified")
     assert len(missing) >= 5
     assert seen == [k for k in range(n) if k not in missing]
     # nothing certified for the missing segments, no FEASIBLE state spans more than its segment
     assert not any(k in missing for k in by_seq)
     dt = 0.001
-    for s in listener.states:
-        if s.status == CableState.FEASIBLE:
-            assert math.isclose(s.t_start, s.sequence * dt, abs_tol=1e-12), s.sequence
-            assert math.isclose(s.t_end - s.t_start, dt, rel_tol=1e-9), s.sequence
+    for st in listener.states:
+        if st.status == CableState.FEASIBLE:
+            assert math.isclose(st.t_start, st.sequence * dt, abs_tol=1e-12), st.sequence
+            assert math.isclose(st.t_end - st.t_start, dt, rel_tol=1e-9), st.sequence
     # the new certifier reports the gap: DATA_FAULT alarm naming the segment it started at, diagnostics
     faults = [a for a in listener.alarms if a.kind == SlackAlarm.DATA_FAULT]
     assert any(f"stream starts at segment {resumed}" in a.message and "re-acquiring" in a.message for a in faults), \
         [a.message for a in faults]
-    assert second.gaps >= 1
     wait_for(lambda: any(int(v) >= 1 for v in _diag(listener, "gaps")), 5.0, "diagnostics with the gap")
     # re-acquired at its first segment; from there every verdict agrees with the offline run's
     for k in range(resumed, n):
@@ -133,7 +174,7 @@ def test_certifier_restarted_mid_run(suite: Suite, offline: runner.RunResult) ->
     t_resume = resumed * dt
     got = [c for c in listener.changes if c.t_lower >= t_resume]
     want = [e for e in offline.events if e.t_lower >= t_resume]
-    assert want, "the paper's case changes configuration at 0.0934 s"
+    assert want, "the paper's case changes configuration at 0.0934, 0.0935, 0.1728 and 0.1872 s"
     assert len(got) == len(want)
     exact = 0
     for c, e in zip(got, want):
@@ -144,7 +185,6 @@ def test_certifier_restarted_mid_run(suite: Suite, offline: runner.RunResult) ->
         exact += (c.t_lower, c.t_upper) == (e.t_lower, e.t_upper)
     print(f"[test_faults] restart: {len(got)} events after re-acquisition agree with the offline run "
           f"({exact} with bit-identical brackets)")
-    assert second._worker.is_alive()
 
 
 # --------------------------------------------------------------------------- 2. kill -9 recorder
