@@ -125,9 +125,13 @@ def decided_room(margins: Interval, tensions: Interval) -> float:
 
 @dataclass
 class Data:
-    """Reusable workspace: last approximate solutions per configuration."""
+    """Reusable workspace: last approximate solutions per configuration, and the
+    compiled kernel's last preconditioners (float ``J(z)^-1``, 12 x 12) per
+    configuration, from which its Newton iterations start (neither has any bearing
+    on what is certified)."""
 
     guesses: dict[tuple[int, ...], np.ndarray] = field(default_factory=dict)
+    preconditioners: dict[tuple[int, ...], np.ndarray] = field(default_factory=dict)
     certifications: int = 0
 
     def guess(self, taut: tuple[int, ...]) -> np.ndarray | None:

@@ -682,6 +682,40 @@ def _newton(aff_mid, exit_pts, d2_mid, taut, rho, z0):
 
 
 @njit(cache=True)
+def _newton_chord(aff_mid, exit_pts, d2_mid, taut, rho, z0, yprev):
+    """Chord iterations ``z <- z - Y F(z)`` with the preconditioner Y of the previous
+    certification of this configuration (a nearby pose): each step costs a residual
+    and a product instead of a Jacobian and an LU.  (z, ok); ok is False, and
+    :func:`_newton` takes over, unless the steps shrink at least 100 times per
+    iteration down to ``1e-13 scale`` (the error is then below ``1e-15 scale``, as
+    Newton's).  Only the approximate point: no bearing on what is certified."""
+    z = z0.copy()
+    f = np.empty(12)
+    scale = 1.0
+    for i in range(12):
+        scale = max(scale, abs(z[i]))
+    prev = _INF
+    for _ in range(8):
+        _residual_float_into(aff_mid, exit_pts, d2_mid, taut, z, rho, f)
+        step = 0.0
+        for i in range(12):
+            d = 0.0
+            for j in range(12):
+                d += yprev[i, j] * f[j]
+            z[i] -= d
+            step = max(step, abs(d))
+        if not step < _INF or step > 0.01 * prev:
+            return z0, False
+        if step <= 1e-13 * scale:
+            for i in range(12):
+                if not np.isfinite(z[i]):
+                    return z0, False
+            return z, True
+        prev = step
+    return z0, False
+
+
+@njit(cache=True)
 def _attach(aff_lo, aff_hi, cables, xlo, xhi, xpt, exit_pts, olo, ohi, sub=True):
     """B_k(X) - A_k (k in cables; B_k(X) if not sub) into olo, ohi (len(cables), 3):
     the product affine[cables] @ X.reshape(4, 3) exactly as :func:`_mm` computes it
@@ -1679,10 +1713,14 @@ def _sign_flags(lo, hi, cables, flags):
 
 
 @njit(cache=True)
-def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method):
+def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have_y, ynext):
     """The whole 6-cable certificate.  Returns (codes (8 + m,) int64, out float64).
 
-    codes: [main code, geometric, static, status, statics code, pivot, refined, 0,
+    ``yprev`` (12, 12): the preconditioner of the previous certification of this
+    configuration if ``have_y`` (the chord start of Newton's method); the new one is
+    written to ``ynext`` (12, 12) when computed (codes[7] = 1).
+
+    codes: [main code, geometric, static, status, statics code, pivot, refined, preconditioner written,
     per-cable flags (m)]; out: z (12), box lo/hi (12 each), margins lo/hi (m each),
     tensions lo/hi (m each), the statics' contraction bound, Verdict.room."""
     o = 0
@@ -1736,7 +1774,11 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method):
     vhi = np.empty(m)
     _length_enclosure(rho0, v0, vc, t_a, s_lo, s_hi, rlo, rhi, vlo, vhi)
     rho_mid = _length_at(rho0, v0, vc, t_a, 0.5 * (s_lo + s_hi))
-    z, ok = _newton(aff_mid, exit_pts, d2_mid, taut, rho_mid, guess)
+    ok = False
+    if have_y:
+        z, ok = _newton_chord(aff_mid, exit_pts, d2_mid, taut, rho_mid, guess, yprev)
+    if not ok:
+        z, ok = _newton(aff_mid, exit_pts, d2_mid, taut, rho_mid, guess)
     z_out[:] = z
     if not ok:
         codes[0] = _NEWTON_FAILED
@@ -1749,6 +1791,8 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method):
     if not ok:
         codes[0] = _SINGULAR_JACOBIAN
         return codes, out
+    ynext[:, :] = y
+    codes[7] = 1
     dlo = np.empty(12)
     dhi = np.empty(12)
     _mv_point(y, reslo, reshi, dlo, dhi)
@@ -1925,6 +1969,7 @@ def _seg_pack(seg: WinchSegment) -> np.ndarray:
 
 
 _EMPTY: tuple[int, ...] = ()
+_NO_Y = np.zeros((12, 12))
 _STATUS = {int(s): s for s in Status}
 _NAMES = {s: s.name.lower() for s in Status}
 _METHODS = {"gauss": 0, "krawczyk": 1}
@@ -1987,10 +2032,18 @@ def certify_configuration_fast(
         raise ValueError(f"guess has {len(guess)} values, need 12")
     data.certifications += 1
     g = guess if type(guess) is np.ndarray and guess.dtype == np.float64 else np.asarray(guess, dtype=np.float64)
+    prec = data.preconditioners
+    yprev = prec.get(taut)
+    ynext = np.empty((12, 12))
     codes, out = _kernel(
-        _model_pack(model), _seg_pack(seg), m, t, float(s_lo), float(s_hi), g[:12], float(inflation), meth
+        _model_pack(model), _seg_pack(seg), m, t, float(s_lo), float(s_hi), g[:12], float(inflation), meth,
+        _NO_Y if yprev is None else yprev, yprev is not None, ynext,
     )
     cl = codes.tolist()
+    if cl[7]:
+        if yprev is None and len(prec) >= 512:
+            prec.clear()
+        prec[taut] = ynext
     code = cl[0]
     if code != _OK:
         if code == _NEWTON_FAILED:
@@ -2045,4 +2098,6 @@ def warm_up() -> None:
     rng = np.random.default_rng(0)
     mpk = rng.uniform(0.1, 1.0, 15 * m + 32)
     spk = np.concatenate([np.full(m, 5.0), np.zeros(2 * m), [0.005]])
-    _kernel(mpk, spk, m, np.arange(6, dtype=np.int64), 0.0, 0.0, np.ones(12), 2.0, 0)
+    y = np.eye(12)
+    _kernel(mpk, spk, m, np.arange(6, dtype=np.int64), 0.0, 0.0, np.ones(12), 2.0, 0, y, False, y.copy())
+    _kernel(mpk, spk, m, np.arange(6, dtype=np.int64), 0.0, 0.0, np.ones(12), 2.0, 0, y, True, y.copy())
