@@ -2,9 +2,9 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 229534759
+    nanoseconds: 155665760
   starting_time:
-    nanoseconds_since_epoch: 1797066510913454343
+    nanoseconds_since_epoch: 1797067948203367717
   message_count: 1014
   topics_with_message_count:
   - topic_metadata:
@@ -212,9 +212,9 @@ rosbag2_bagfile_information:
   files:
   - path: sample_paper_0.2s_0.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797066510913454343
+      nanoseconds_since_epoch: 1797067948203367717
     duration:
-      nanoseconds: 229534759
+      nanoseconds: 155665760
     message_count: 1014
   custom_data: null
   ros_distro: jazzy
