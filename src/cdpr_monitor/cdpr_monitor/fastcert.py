@@ -70,9 +70,9 @@ compiled code is cached (``cache=True``) in ``__pycache__`` beside this file (fo
 the colcon symlink install that is ``src/cdpr_monitor/cdpr_monitor/__pycache__``,
 git-ignored), or, where that folder is not writable, in numba's per-user cache
 (``NUMBA_CACHE_DIR`` chooses another).  The first call in a fresh checkout
-compiles (about 30 s of CPU); later processes load the cache in about 0.6 s.  The segment pack is
-cached by identity of the last :class:`WinchSegment` (segments are immutable:
-do not modify their arrays in place).
+compiles (about 30 s of CPU); later processes load the cache in about 0.6 s.  The
+segment's floats reach the kernel as :attr:`WinchSegment.packed`, computed once per
+segment (segments are immutable: do not modify their arrays in place).
 """
 
 from __future__ import annotations
@@ -881,23 +881,6 @@ def _contraction_geometric(y, jlo, jhi, clo, chi):
 
 
 @njit(cache=True)
-def _krawczyk_image(z, dlo, dhi, clo, chi, xlo, xhi, klo, khi):
-    """K = (z - d) + C (X - z)."""
-    n = z.size
-    wlo = np.empty((n, 1))
-    whi = np.empty((n, 1))
-    for i in range(n):
-        wlo[i, 0] = _down(xlo[i] - z[i])
-        whi[i, 0] = _up(xhi[i] - z[i])
-    plo = np.empty((n, 1))
-    phi = np.empty((n, 1))
-    _mm(clo, chi, False, wlo, whi, False, plo, phi)
-    for i in range(n):
-        klo[i] = _down(_down(z[i] - dhi[i]) + plo[i, 0])
-        khi[i] = _up(_up(z[i] - dlo[i]) + phi[i, 0])
-
-
-@njit(cache=True)
 def _mv_point(y, vlo, vhi, olo, ohi):
     """Y @ v for a point matrix Y and an interval vector v."""
     n = vlo.size
@@ -994,7 +977,7 @@ def _mm_right_pre(alo, ahi, cpre, olo, ohi):
 
 @njit(cache=True)
 def _krawczyk_image_pre(z, dlo, dhi, cpre, xlo, xhi, klo, khi):
-    """:func:`_krawczyk_image` with C given by :func:`_mid_rad_pre`."""
+    """K = (z - d) + C (X - z), C given by :func:`_mid_rad_pre`."""
     n = z.size
     wlo = np.empty(n)
     whi = np.empty(n)
@@ -1135,13 +1118,15 @@ def _first_radius(aff, taut, y, dlo, dhi, inflation, tiny, r):
 
 
 @njit(cache=True)
-def _krawczyk(aff_lo, aff_hi, exit_pts, taut, z, y, dlo, dhi, inflation, xlo, xhi, jlo, jhi, clo, chi):
+def _krawczyk(aff_lo, aff_hi, exit_pts, taut, z, y, dlo, dhi, inflation, xlo, xhi, jlo, jhi, clo, chi, cpre):
     """certify.krawczyk from d (an enclosure of Y F(z, p) for all parameters p):
-    epsilon-inflation (the first box from the Newton step's size ``inflation |d|``,
-    then, while K(X) is not inside X, ``r = max(r, inflation |K - z| + tiny)``, times
-    10 from the third retry on; 4 boxes at most), then one more contraction step on
-    K(X) n X.  The box into xlo, xhi; J and C = I - Y J of the box of that step
-    (joined with z) into jlo, jhi, clo, chi.  False if the test fails."""
+    epsilon-inflation (the first box from the Newton step's size ``inflation |d|``
+    grown by :func:`_first_radius`, then, while K(X) is not inside X,
+    ``r = max(r, inflation |K - z| + tiny)``, times 10 from the third retry on; 4
+    boxes at most), then one more contraction step on K(X) n X.  The box into xlo,
+    xhi; J and C = I - Y J of the box of that step (joined with z) into jlo, jhi,
+    clo, chi, and C's midpoint-radius form (:func:`_mid_rad_pre`) into cpre.  False
+    if the test fails."""
     n = z.size
     klo = np.empty(n)
     khi = np.empty(n)
@@ -1157,7 +1142,8 @@ def _krawczyk(aff_lo, aff_hi, exit_pts, taut, z, y, dlo, dhi, inflation, xlo, xh
             xhi[i] = _up(z[i] + r[i])
         _jacobian_interval(aff_lo, aff_hi, exit_pts, taut, xlo, xhi, jlo, jhi)
         _contraction_geometric(y, jlo, jhi, clo, chi)
-        _krawczyk_image(z, dlo, dhi, clo, chi, xlo, xhi, klo, khi)
+        _mid_rad_pre(clo, chi, cpre)
+        _krawczyk_image_pre(z, dlo, dhi, cpre, xlo, xhi, klo, khi)
         inside = True
         for i in range(n):
             if not (klo[i] > xlo[i] and khi[i] < xhi[i]):
@@ -1180,7 +1166,8 @@ def _krawczyk(aff_lo, aff_hi, exit_pts, taut, z, y, dlo, dhi, inflation, xlo, xh
             hhi[i] = max(xhi[i], z[i])
         _jacobian_interval(aff_lo, aff_hi, exit_pts, taut, hlo, hhi, jlo, jhi)
         _contraction_geometric(y, jlo, jhi, clo, chi)
-        _krawczyk_image(z, dlo, dhi, clo, chi, xlo, xhi, klo, khi)
+        _mid_rad_pre(clo, chi, cpre)
+        _krawczyk_image_pre(z, dlo, dhi, cpre, xlo, xhi, klo, khi)
         empty = False
         for i in range(n):
             if max(xlo[i], klo[i]) > min(xhi[i], khi[i]):
@@ -1351,17 +1338,15 @@ def _slack_rates(
 @njit(cache=True)
 def _refined_margins(
     aff_lo, aff_hi, exit_pts, rho0, v0, vc, t_a, taut, slack, inflation,
-    z, y, xlo, xhi, jlo, jhi, clo, chi, rlo, rhi, vlo, vhi,
+    z, y, xlo, xhi, jlo, jhi, clo, chi, cpre, rlo, rhi, vlo, vhi,
     rmlo, rmhi, vmlo, vmhi, resmlo, resmhi, s_lo, s_hi, glo, ghi,
 ):
     """certify._refined_margins into glo, ghi (len(slack),); False if not available.
 
-    (xlo .. chi) is the Krawczyk result over T = [s_lo, s_hi] (kr_t), rho and V over T
+    (xlo .. cpre) is the Krawczyk result over T = [s_lo, s_hi] (kr_t), rho and V over T
     in [rlo, rhi], [vlo, vhi]; at the point time s_m: rho, V in [rmlo, rmhi],
     [vmlo, vmhi] and the residual F(z, s_m) in [resmlo, resmhi]."""
     ns = slack.size
-    cpre = np.empty((3, 12, 12))
-    _mid_rad_pre(clo, chi, cpre)
     if s_hi == s_lo:
         return _centered_margins(
             aff_lo, aff_hi, exit_pts, slack, z, y, xlo, xhi, cpre, resmlo, resmhi, rmlo, rmhi, glo, ghi
@@ -1834,7 +1819,10 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have
     jhi = np.empty((12, 12))
     clo = np.empty((12, 12))
     chi = np.empty((12, 12))
-    certified = _krawczyk(aff_lo, aff_hi, exit_pts, taut, z, y, dlo, dhi, inflation, xlo, xhi, jlo, jhi, clo, chi)
+    cpre = np.empty((3, 12, 12))
+    certified = _krawczyk(
+        aff_lo, aff_hi, exit_pts, taut, z, y, dlo, dhi, inflation, xlo, xhi, jlo, jhi, clo, chi, cpre
+    )
     if not certified:
         codes[0] = _KRAWCZYK_FAILED
         return codes, out
@@ -1861,7 +1849,7 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have
             mh = np.empty(ns)
             if _refined_margins(
                 aff_lo, aff_hi, exit_pts, rho0, v0, vc, t_a, taut, slk, inflation,
-                z, y, xlo, xhi, jlo, jhi, clo, chi, rlo, rhi, vlo, vhi,
+                z, y, xlo, xhi, jlo, jhi, clo, chi, cpre, rlo, rhi, vlo, vhi,
                 rmlo, rmhi, vmlo, vmhi, resmlo, resmhi, s_lo, s_hi, ml, mh,
             ):
                 codes[6] = 1
@@ -1928,7 +1916,6 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have
 # ---------------------------------------------------------------- Python front end
 
 _MODEL_PACKS: dict[int, tuple[Model, np.ndarray]] = {}
-_SEG_CACHE: list[object] = [None, None]
 
 
 def _model_pack(model: Model) -> np.ndarray:
@@ -1954,18 +1941,7 @@ def _model_pack(model: Model) -> np.ndarray:
 
 
 def _seg_pack(seg: WinchSegment) -> np.ndarray:
-    packed = getattr(seg, "packed", None)
-    if packed is not None:
-        return packed
-    if _SEG_CACHE[0] is seg:
-        return _SEG_CACHE[1]  # type: ignore[return-value]
-    pack = np.concatenate(
-        [np.asarray(seg.length, dtype=np.float64), np.asarray(seg.velocity, dtype=np.float64),
-         np.asarray(seg.commanded, dtype=np.float64), [float(seg.time_constant)]]
-    )
-    _SEG_CACHE[0] = seg
-    _SEG_CACHE[1] = pack
-    return pack
+    return seg.packed
 
 
 _EMPTY: tuple[int, ...] = ()
@@ -2014,7 +1990,7 @@ def certify_configuration_fast(
     if meth is None:
         raise ValueError(f"unknown method {method!r}")
     m = model.n_cables
-    if validate and hasattr(seg, "check"):
+    if validate:
         seg.check(m)
     if seg.length.shape != (m,) or seg.velocity.shape != (m,) or seg.commanded.shape != (m,):
         raise ValueError(f"segment has {seg.length.shape[0]} cables, the model {m}")
