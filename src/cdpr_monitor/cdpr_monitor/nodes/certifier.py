@@ -554,13 +554,8 @@ def main(args: Sequence[str] | None = None) -> int:
     rclpy.init(args=["certifier", *ros_args])
     try:
         node = Certifier()
-        common.freeze_gc()
-        executor = common.make_executor(opts.executor, node.context)
-        executor.add_node(node)
         try:
-            common.spin_until(executor, node.context)
-        except KeyboardInterrupt:
-            pass
+            common.run_node(node, opts.executor)
         finally:
             node.destroy_node()
     finally:

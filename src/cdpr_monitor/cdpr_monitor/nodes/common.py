@@ -186,6 +186,19 @@ def freeze_gc() -> None:
     gc.freeze()
 
 
+def run_node(node: Any, executor_kind: str, done: Any = None) -> None:
+    """What every executable's ``main`` does with its node: freeze the garbage collector's
+    generations (:func:`freeze_gc`), spin it on an executor of ``executor_kind`` until shutdown,
+    Ctrl-C or ``done()``.  The caller destroys the node."""
+    freeze_gc()
+    executor = make_executor(executor_kind, node.context)
+    executor.add_node(node)
+    try:
+        spin_until(executor, node.context, done)
+    except KeyboardInterrupt:
+        pass
+
+
 def spin_until(executor: Any, context: Any, done: Any = None, period: float = 0.1) -> None:
     """Spin ``executor`` until ``context`` shuts down or ``done()`` is true.
 

@@ -250,13 +250,7 @@ def main(args: Sequence[str] | None = None) -> int:
     node = None
     try:
         node = Recorder()
-        common.freeze_gc()
-        executor = common.make_executor(opts.executor, node.context)
-        executor.add_node(node)
-        try:
-            common.spin_until(executor, node.context)
-        except KeyboardInterrupt:
-            pass
+        common.run_node(node, opts.executor)
     finally:
         if node is not None:
             node.close()

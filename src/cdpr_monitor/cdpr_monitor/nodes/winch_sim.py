@@ -282,13 +282,8 @@ def main(args: Sequence[str] | None = None) -> int:
     rclpy.init(args=["winch_sim", *ros_args])
     try:
         node = WinchSim()
-        common.freeze_gc()
-        executor = common.make_executor(opts.executor, node.context)
-        executor.add_node(node)
         try:
-            common.spin_until(executor, node.context, lambda: opts.exit_when_done and node.all_acknowledged)
-        except KeyboardInterrupt:
-            pass
+            common.run_node(node, opts.executor, lambda: opts.exit_when_done and node.all_acknowledged)
         finally:
             node.destroy_node()
     finally:
