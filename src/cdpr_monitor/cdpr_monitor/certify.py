@@ -126,7 +126,8 @@ def decided_room(margins: Interval, tensions: Interval) -> float:
 @dataclass
 class Data:
     """Reusable workspace: last approximate solutions per configuration, and the
-    compiled kernel's last preconditioners (float ``J(z)^-1``, 12 x 12) per
+    compiled kernel's last preconditioners (float ``J(z)^-1``, 12 x 12, or
+    (12 + n) x (12 + n) for n < 6 cables) per
     configuration, from which its Newton iterations start (neither has any bearing
     on what is certified)."""
 
@@ -508,14 +509,15 @@ def certify_configuration(
     ``validate=False`` skips :meth:`WinchSegment.check` for callers (the tracker)
     that checked the segment once already.
 
-    6-cable configurations go to the compiled kernel (:mod:`cdpr_monitor.fastcert`,
-    same mathematics, same outward rounding) when numba is available, unless the
+    Configurations of 1 to 6 cables go to the compiled kernel
+    (:mod:`cdpr_monitor.fastcert`, same mathematics, same outward rounding) when
+    numba is available, unless the
     environment variable ``CDPR_MONITOR_BACKEND=numpy`` selects the reference
     implementation :func:`certify_configuration_reference` for everything.
     """
     if validate:
         seg.check(model.n_cables)
-    if len(taut) == 6 and _BACKEND != "numpy":
+    if 0 < len(taut) <= 6 and _BACKEND != "numpy":
         fast = _fast()
         if fast is not None:
             return fast(model, data, taut, seg, s_lo, s_hi, guess, inflation, method, validate=False)

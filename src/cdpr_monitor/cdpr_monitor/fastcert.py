@@ -588,7 +588,7 @@ def _residual_float(aff_mid, exit_pts, d2_mid, taut, x, rho):
 
 @njit(cache=True)
 def _residual_float_into(aff_mid, exit_pts, d2_mid, taut, x, rho, f):
-    """kinematics.geometric_residual (float) into f (12,)."""
+    """kinematics.geometric_residual (float) into f[:6 + n] (n = len(taut))."""
     for r in range(6):
         i = _PI[r]
         j = _PJ[r]
@@ -597,7 +597,7 @@ def _residual_float_into(aff_mid, exit_pts, d2_mid, taut, x, rho, f):
             d = x[3 * i + c] - x[3 * j + c]
             s += d * d
         f[r] = s - d2_mid[r]
-    for r in range(6):
+    for r in range(taut.size):
         k = taut[r]
         s = 0.0
         for c in range(3):
@@ -618,7 +618,8 @@ def _jacobian_float(aff_mid, exit_pts, taut, x):
 
 @njit(cache=True)
 def _jacobian_float_into(aff_mid, exit_pts, taut, x, jac):
-    """kinematics.geometric_jacobian (float) into jac (12, 12)."""
+    """kinematics.geometric_jacobian (float) into jac[:6 + n, :12] (n = len(taut));
+    every other entry of jac is set to 0."""
     jac[:, :] = 0.0
     for r in range(6):
         i = _PI[r]
@@ -627,7 +628,7 @@ def _jacobian_float_into(aff_mid, exit_pts, taut, x, jac):
             d = 2.0 * (x[3 * i + c] - x[3 * j + c])
             jac[r, 3 * i + c] = d
             jac[r, 3 * j + c] = -d
-    for r in range(6):
+    for r in range(taut.size):
         k = taut[r]
         for c in range(3):
             b = 0.0
@@ -776,7 +777,8 @@ def _distances(aff_lo, aff_hi, cables, xlo, xhi, xpt, exit_pts, dlo, dhi):
 
 @njit(cache=True)
 def _residual_interval(aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, taut, z, rlo, rhi, olo, ohi):
-    """geometric_residual_interval at the float point z for rho in [rlo, rhi]."""
+    """geometric_residual_interval at the float point z for rho in [rlo, rhi], into
+    olo[:6 + n], ohi[:6 + n] (n = len(taut))."""
     for r in range(6):
         i = _PI[r]
         j = _PJ[r]
@@ -789,10 +791,11 @@ def _residual_interval(aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, taut, z, rlo, rhi
             shi = _up(shi + qhi)
         olo[r] = _down(slo - d2_hi[r])
         ohi[r] = _up(shi - d2_lo[r])
-    blo = np.empty((6, 3))
-    bhi = np.empty((6, 3))
+    nt = taut.size
+    blo = np.empty((nt, 3))
+    bhi = np.empty((nt, 3))
     _attach(aff_lo, aff_hi, taut, z, z, True, exit_pts, blo, bhi)
-    for r in range(6):
+    for r in range(nt):
         slo = 0.0
         shi = 0.0
         for c in range(3):
@@ -807,7 +810,8 @@ def _residual_interval(aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, taut, z, rlo, rhi
 
 @njit(cache=True)
 def _jacobian_interval(aff_lo, aff_hi, exit_pts, taut, xlo, xhi, jlo, jhi):
-    """geometric_jacobian_interval over the box [xlo, xhi]."""
+    """geometric_jacobian_interval over the box [xlo, xhi] into the rows 0 .. 6 + n
+    and columns 0 .. 12 of jlo, jhi (n = len(taut)); every other entry is set to 0."""
     jlo[:, :] = 0.0
     jhi[:, :] = 0.0
     for r in range(6):
@@ -820,10 +824,11 @@ def _jacobian_interval(aff_lo, aff_hi, exit_pts, taut, xlo, xhi, jlo, jhi):
             jhi[r, 3 * i + c] = 2.0 * dhi
             jlo[r, 3 * j + c] = -2.0 * dhi
             jhi[r, 3 * j + c] = -2.0 * dlo
-    blo = np.empty((6, 3))
-    bhi = np.empty((6, 3))
+    nt = taut.size
+    blo = np.empty((nt, 3))
+    bhi = np.empty((nt, 3))
     _attach(aff_lo, aff_hi, taut, xlo, xhi, False, exit_pts, blo, bhi)
-    for r in range(6):
+    for r in range(nt):
         k = taut[r]
         for q in range(4):
             for c in range(3):
@@ -1235,8 +1240,10 @@ def _centered_margins(aff_lo, aff_hi, exit_pts, slack, z, y, xlo, xhi, cpre, res
     """rho_j - |A_j B_j(x)| at one time, |A_j B_j| by the centered form
     ``d(x~) - (G Y) F(x~) + (G C)(X - x~)`` (certify._centered_distances) of the
     Krawczyk result (X, Y, C), F(x~) in [reslo, reshi], rho in [rmlo, rmhi]; into
-    glo, ghi (len(slack),).  False if not available."""
+    glo, ghi (len(slack),).  False if not available.  z has 12 unknowns, or 12 + n
+    for the combined system of II-E (G is then 0 in the lambda columns)."""
     ns = slack.size
+    nz = z.size
     dvlo = np.empty((ns, 3))
     dvhi = np.empty((ns, 3))
     _attach(aff_lo, aff_hi, slack, xlo, xhi, False, exit_pts, dvlo, dvhi)
@@ -1244,8 +1251,8 @@ def _centered_margins(aff_lo, aff_hi, exit_pts, slack, z, y, xlo, xhi, cpre, res
     dhi = np.empty(ns)
     if not _distances(aff_lo, aff_hi, slack, xlo, xhi, False, exit_pts, dlo, dhi):
         return False
-    gl = np.empty((ns, 12))
-    gh = np.empty((ns, 12))
+    gl = np.zeros((ns, nz))
+    gh = np.zeros((ns, nz))
     for r in range(ns):
         if dlo[r] <= 0.0:
             return False
@@ -1260,20 +1267,20 @@ def _centered_margins(aff_lo, aff_hi, exit_pts, slack, z, y, xlo, xhi, cpre, res
     d0hi = np.empty(ns)
     if not _distances(aff_lo, aff_hi, slack, z, z, True, exit_pts, d0lo, d0hi):
         return False
-    gylo = np.empty((ns, 12))
-    gyhi = np.empty((ns, 12))
+    gylo = np.empty((ns, nz))
+    gyhi = np.empty((ns, nz))
     _mm(gl, gh, False, y, y, True, gylo, gyhi)
-    fl = reslo.reshape((12, 1))
-    fh = reshi.reshape((12, 1))
+    fl = reslo.reshape((nz, 1))
+    fh = reshi.reshape((nz, 1))
     t1lo = np.empty((ns, 1))
     t1hi = np.empty((ns, 1))
     _mm(gylo, gyhi, False, fl, fh, False, t1lo, t1hi)
-    gclo = np.empty((ns, 12))
-    gchi = np.empty((ns, 12))
+    gclo = np.empty((ns, nz))
+    gchi = np.empty((ns, nz))
     _mm_right_pre(gl, gh, cpre, gclo, gchi)
-    wlo = np.empty((12, 1))
-    whi = np.empty((12, 1))
-    for i in range(12):
+    wlo = np.empty((nz, 1))
+    whi = np.empty((nz, 1))
+    for i in range(nz):
         wlo[i, 0] = _down(xlo[i] - z[i])
         whi[i, 0] = _up(xhi[i] - z[i])
     t2lo = np.empty((ns, 1))
@@ -1296,11 +1303,14 @@ def _slack_rates(
     """slack_rates of certify._refined_margins for one Krawczyk result (X, Y, J, C)
     and rho, V in [rlo, rhi], [vlo, vhi]: x' from J(X) x' = 2 rho_k V_k on the taut
     rows (into xdlo, xdhi), B_j - A_j over X (dv), B_j' (bd), |A_j B_j(X)| (d),
-    (B_j - A_j).B_j' (pr), and g_j' = V_j - pr / d (gd).  False if not available."""
+    (B_j - A_j).B_j' (pr), and g_j' = V_j - pr / d (gd).  False if not available.
+    12 unknowns, or 12 + n for the combined system (x' then holds lambda' too)."""
     ns = slack.size
-    qlo = np.zeros(12)
-    qhi = np.zeros(12)
-    for r in range(6):
+    nz = y.shape[0]
+    nt = taut.size
+    qlo = np.zeros(nz)
+    qhi = np.zeros(nz)
+    for r in range(nt):
         k = taut[r]
         lo, hi = _mul(rlo[k], rhi[k], vlo[k], vhi[k])
         qlo[6 + r] = lo * 2.0
@@ -1316,7 +1326,7 @@ def _slack_rates(
         for q in range(4):
             alo[r, q] = aff_lo[slack[r], q]
             ahi[r, q] = aff_hi[slack[r], q]
-    _mm(alo, ahi, False, xdlo.reshape((4, 3)), xdhi.reshape((4, 3)), False, bdlo, bdhi)
+    _mm(alo, ahi, False, xdlo[:12].reshape((4, 3)), xdhi[:12].reshape((4, 3)), False, bdlo, bdhi)
     for r in range(ns):
         if not dlo[r] > 0.0:
             return False
@@ -1345,8 +1355,11 @@ def _refined_margins(
 
     (xlo .. cpre) is the Krawczyk result over T = [s_lo, s_hi] (kr_t), rho and V over T
     in [rlo, rhi], [vlo, vhi]; at the point time s_m: rho, V in [rmlo, rmhi],
-    [vmlo, vmhi] and the residual F(z, s_m) in [resmlo, resmhi]."""
+    [vmlo, vmhi] and the residual F(z, s_m) in [resmlo, resmhi].  Fewer than 6 taut
+    cables (the combined system, 12 + n unknowns): the first-order form only, as
+    certify._refined_margins."""
     ns = slack.size
+    nz = z.size
     if s_hi == s_lo:
         return _centered_margins(
             aff_lo, aff_hi, exit_pts, slack, z, y, xlo, xhi, cpre, resmlo, resmhi, rmlo, rmhi, glo, ghi
@@ -1355,11 +1368,11 @@ def _refined_margins(
     s_m = 0.5 * (s_lo + s_hi)
     # a Krawczyk box of its own at the point time s_m, inside X_T, with the same z, Y
     # and C_T = I - Y J(X_T) (certify.krawczyk_inside)
-    dmlo = np.empty(12)
-    dmhi = np.empty(12)
+    dmlo = np.empty(nz)
+    dmhi = np.empty(nz)
     _mv_point(y, resmlo, resmhi, dmlo, dmhi)
-    xmlo = np.empty(12)
-    xmhi = np.empty(12)
+    xmlo = np.empty(nz)
+    xmhi = np.empty(nz)
     if not _krawczyk_inside(z, dmlo, dmhi, inflation, cpre, xlo, xhi, xmlo, xmhi):
         return False
     gmlo = np.empty(ns)
@@ -1373,8 +1386,8 @@ def _refined_margins(
     # first order: g(s_m) + g'(T) ds
     gdlo = np.empty(ns)
     gdhi = np.empty(ns)
-    xdlo = np.empty(12)
-    xdhi = np.empty(12)
+    xdlo = np.empty(nz)
+    xdhi = np.empty(nz)
     dvlo = np.empty((ns, 3))
     dvhi = np.empty((ns, 3))
     bdlo = np.empty((ns, 3))
@@ -1392,6 +1405,8 @@ def _refined_margins(
         lo, hi = _mul(gdlo[r], gdhi[r], dslo, dshi)
         glo[r] = _down(gmlo[r] + lo)
         ghi[r] = _up(gmhi[r] + hi)
+    if taut.size != 6:
+        return True
     # second order: g(s_m) + g'(s_m) ds + g''(T) [0, max (s - s_m)^2 / 2]
     # J(X_m) for the residual of the Neumann bound of x'(s_m); C_T (a superset of
     # I - Y J(X_m)) for its contraction
@@ -1913,6 +1928,618 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have
     return codes, out
 
 
+# ---------------------------------------------------------------- II-E: fewer than 6 taut cables
+# The combined system (statics.py) in z = (x, lambda), 12 + n unknowns:
+# rows 0..6 rigidity (4), rows 6..6+n cables (5), rows 6+n..12+n  H(x) lambda - w(x).
+
+# the non-zero entries of -skew(v) - n_q skew(M g), skew(v) = [[0, -v2, v1], [v2, 0, -v0],
+# [-v1, v0, 0]]: (row, column, sign, component of v and of M g)
+_SKEW = np.array(
+    [[0, 1, 1, 2], [0, 2, -1, 1], [1, 0, -1, 2], [1, 2, 1, 0], [2, 0, 1, 1], [2, 1, -1, 0]], dtype=np.int64
+)
+
+
+@njit(cache=True)
+def _statics_float_into(aff_mid, exit_pts, com_mid, wt_mid, taut, z, f):
+    """statics.combined_residual's last 6 rows (float) into f[6 + n:]."""
+    n = taut.size
+    x = z[:12]
+    cc = np.zeros(3)
+    for c in range(3):
+        for q in range(4):
+            cc[c] += com_mid[q] * x[3 * q + c]
+    for c in range(3):
+        f[6 + n + c] = wt_mid[c]  # - w = + M g
+        i = (c + 1) % 3
+        j = (c + 2) % 3
+        f[9 + n + c] = -(wt_mid[i] * cc[j] - wt_mid[j] * cc[i])
+    b = np.empty(3)
+    for r in range(n):
+        k = taut[r]
+        lam = z[12 + r]
+        for c in range(3):
+            s = 0.0
+            for q in range(4):
+                s += aff_mid[k, q] * x[3 * q + c]
+            b[c] = s
+        for c in range(3):
+            i = (c + 1) % 3
+            j = (c + 2) % 3
+            f[6 + n + c] += lam * (exit_pts[k, c] - b[c])
+            f[9 + n + c] += lam * (b[i] * exit_pts[k, j] - b[j] * exit_pts[k, i])
+
+
+@njit(cache=True)
+def _combined_residual_float_into(aff_mid, exit_pts, d2_mid, com_mid, wt_mid, taut, z, rho, f):
+    """statics.combined_residual (float) into f (12 + n,)."""
+    _residual_float_into(aff_mid, exit_pts, d2_mid, taut, z, rho, f)
+    _statics_float_into(aff_mid, exit_pts, com_mid, wt_mid, taut, z, f)
+
+
+@njit(cache=True)
+def _combined_jacobian_float_into(aff_mid, exit_pts, com_mid, wt_mid, taut, z, jac):
+    """statics.combined_jacobian (float) into jac (12 + n, 12 + n): the geometric rows,
+    then d(H lambda - w)/dx = [-mu_q I ; -[Q_q]x - n_q [M g]x] per point q (mu_q =
+    sum_j a_jq lambda_j, Q_q = sum_j a_jq lambda_j A_j) and d/d lambda = H(x)."""
+    n = taut.size
+    _jacobian_float_into(aff_mid, exit_pts, taut, z, jac)
+    b = np.empty(3)
+    for q in range(4):
+        mu = 0.0
+        qv = np.zeros(3)
+        for r in range(n):
+            k = taut[r]
+            al = aff_mid[k, q] * z[12 + r]
+            mu += al
+            for c in range(3):
+                qv[c] += al * exit_pts[k, c]
+        for c in range(3):
+            jac[6 + n + c, 3 * q + c] = -mu
+        # -skew(Q) - n_q skew(M g); skew(v) = [[0, -v2, v1], [v2, 0, -v0], [-v1, v0, 0]]
+        cq = com_mid[q]
+        jac[9 + n, 3 * q + 1] = qv[2] + cq * wt_mid[2]
+        jac[9 + n, 3 * q + 2] = -qv[1] - cq * wt_mid[1]
+        jac[10 + n, 3 * q + 0] = -qv[2] - cq * wt_mid[2]
+        jac[10 + n, 3 * q + 2] = qv[0] + cq * wt_mid[0]
+        jac[11 + n, 3 * q + 0] = qv[1] + cq * wt_mid[1]
+        jac[11 + n, 3 * q + 1] = -qv[0] - cq * wt_mid[0]
+    for r in range(n):
+        k = taut[r]
+        for c in range(3):
+            s = 0.0
+            for q in range(4):
+                s += aff_mid[k, q] * z[3 * q + c]
+            b[c] = s
+        for c in range(3):
+            i = (c + 1) % 3
+            j = (c + 2) % 3
+            jac[6 + n + c, 12 + r] = exit_pts[k, c] - b[c]
+            jac[9 + n + c, 12 + r] = b[i] * exit_pts[k, j] - b[j] * exit_pts[k, i]
+
+
+@njit(cache=True)
+def _tensions_guess(aff_mid, exit_pts, com_mid, wt_mid, taut, x):
+    """Float least-squares lambda (n,) at the pose x (statics.tensions_float; normal
+    equations, an approximation only: Newton's starting point)."""
+    n = taut.size
+    z = np.zeros(12 + n)
+    z[:12] = x[:12]
+    jac = np.empty((12 + n, 12 + n))
+    _combined_jacobian_float_into(aff_mid, exit_pts, com_mid, wt_mid, taut, z, jac)
+    f = np.zeros(12 + n)
+    _statics_float_into(aff_mid, exit_pts, com_mid, wt_mid, taut, z, f)  # = w at lambda = 0
+    hth = np.empty((n, n))
+    htw = np.empty(n)
+    for a in range(n):
+        s = 0.0
+        for r in range(6):
+            s += jac[6 + n + r, 12 + a] * f[6 + n + r]
+        htw[a] = -s
+        for c in range(n):
+            s = 0.0
+            for r in range(6):
+                s += jac[6 + n + r, 12 + a] * jac[6 + n + r, 12 + c]
+            hth[a, c] = s
+    piv = np.empty(n, dtype=np.int64)
+    if _lu_into(hth, piv):
+        _lu_solve_into(hth, piv, htw)
+        for r in range(n):
+            z[12 + r] = htw[r]
+    return z
+
+
+@njit(cache=True)
+def _newton_combined(aff_mid, exit_pts, d2_mid, com_mid, wt_mid, taut, rho, z0, yprev, have_y):
+    """Float solution of the combined system: chord iterations from the previous
+    preconditioner when ``have_y`` (:func:`_newton_chord`'s rule), else / then
+    Newton (certify._newton's stopping rules).  (z, ok, the chord iterations
+    converged); no bearing on what is certified."""
+    nz = z0.size
+    f = np.empty(nz)
+    scale = 1.0
+    for i in range(nz):
+        scale = max(scale, abs(z0[i]))
+    if have_y:
+        z = z0.copy()
+        prev = _INF
+        for _ in range(8):
+            _combined_residual_float_into(aff_mid, exit_pts, d2_mid, com_mid, wt_mid, taut, z, rho, f)
+            step = 0.0
+            for i in range(nz):
+                d = 0.0
+                for j in range(nz):
+                    d += yprev[i, j] * f[j]
+                z[i] -= d
+                step = max(step, abs(d))
+            if not step < _INF or step > 0.01 * prev:
+                break
+            if step <= 1e-13 * scale:
+                finite = True
+                for i in range(nz):
+                    if not np.isfinite(z[i]):
+                        finite = False
+                if finite:
+                    return z, True, True
+                break
+            prev = step
+    z = z0.copy()
+    jac = np.empty((nz, nz))
+    piv = np.empty(nz, dtype=np.int64)
+    step = _INF
+    for _ in range(_NEWTON_MAX):
+        _combined_jacobian_float_into(aff_mid, exit_pts, com_mid, wt_mid, taut, z, jac)
+        if not _lu_into(jac, piv):
+            return z, False, False
+        _combined_residual_float_into(aff_mid, exit_pts, d2_mid, com_mid, wt_mid, taut, z, rho, f)
+        _lu_solve_into(jac, piv, f)  # f = dz
+        step = 0.0
+        finite = True
+        for i in range(nz):
+            z[i] -= f[i]
+            if not np.isfinite(z[i]):
+                finite = False
+            step = max(step, abs(f[i]))
+        if not finite:
+            return z0.copy(), False, False
+        if step <= 1e-15 * scale:
+            return z, True, False
+        if step <= 1e-9 * scale:
+            _combined_jacobian_float_into(aff_mid, exit_pts, com_mid, wt_mid, taut, z, jac)
+            if not _lu_into(jac, piv):
+                return z, True, False
+            _combined_residual_float_into(aff_mid, exit_pts, d2_mid, com_mid, wt_mid, taut, z, rho, f)
+            _lu_solve_into(jac, piv, f)
+            final = z - f
+            for i in range(nz):
+                if not np.isfinite(final[i]):
+                    return z, True, False
+            return final, True, False
+    return z, step <= 1e-11 * scale, False
+
+
+@njit(cache=True)
+def _com_interval(com_lo, com_hi, xlo, xhi, clo, chi):
+    """C = sum_q n_q X_q (3,), term by term with outward rounding."""
+    for c in range(3):
+        slo = 0.0
+        shi = 0.0
+        for q in range(4):
+            lo, hi = _mul(com_lo[q], com_hi[q], xlo[3 * q + c], xhi[3 * q + c])
+            slo = _down(slo + lo)
+            shi = _up(shi + hi)
+        clo[c] = slo
+        chi[c] = shi
+
+
+@njit(cache=True)
+def _statics_residual_interval(aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, z, olo, ohi):
+    """H(x) lambda - w(x) at the float point z = (x, lambda) (affine coefficients and
+    mass are intervals) into olo[6 + n:], ohi[6 + n:]."""
+    n = taut.size
+    blo = np.empty((n, 3))
+    bhi = np.empty((n, 3))
+    _attach(aff_lo, aff_hi, taut, z, z, True, exit_pts, blo, bhi, False)
+    cl = np.empty(3)
+    ch = np.empty(3)
+    _com_interval(com_lo, com_hi, z, z, cl, ch)
+    mlo = np.empty(3)
+    mhi = np.empty(3)
+    _cross_iv(wt_lo, wt_hi, cl, ch, mlo, mhi)
+    for c in range(3):
+        olo[6 + n + c] = wt_lo[c]
+        ohi[6 + n + c] = wt_hi[c]
+        olo[9 + n + c] = -mhi[c]
+        ohi[9 + n + c] = -mlo[c]
+    a = np.empty(3)
+    crlo = np.empty(3)
+    crhi = np.empty(3)
+    for r in range(n):
+        k = taut[r]
+        lam = z[12 + r]
+        for c in range(3):
+            a[c] = exit_pts[k, c]
+        _cross_iv(blo[r], bhi[r], a, a, crlo, crhi)
+        for c in range(3):
+            lo, hi = _mul(lam, lam, _down(a[c] - bhi[r, c]), _up(a[c] - blo[r, c]))
+            olo[6 + n + c] = _down(olo[6 + n + c] + lo)
+            ohi[6 + n + c] = _up(ohi[6 + n + c] + hi)
+            lo, hi = _mul(lam, lam, crlo[c], crhi[c])
+            olo[9 + n + c] = _down(olo[9 + n + c] + lo)
+            ohi[9 + n + c] = _up(ohi[9 + n + c] + hi)
+
+
+@njit(cache=True)
+def _combined_residual_interval(
+    aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, com_lo, com_hi, wt_lo, wt_hi, taut, z, rlo, rhi, olo, ohi
+):
+    """statics.combined_residual_interval: the combined residual at the float point z
+    for rho in [rlo, rhi], into olo, ohi (12 + n,)."""
+    _residual_interval(aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, taut, z, rlo, rhi, olo, ohi)
+    _statics_residual_interval(aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, z, olo, ohi)
+
+
+@njit(cache=True)
+def _combined_jacobian_interval(aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, zlo, zhi, jlo, jhi):
+    """statics.combined_jacobian_interval over the box [zlo, zhi] (12 + n,) into jlo,
+    jhi (12 + n, 12 + n); the float version's formulas (:func:`_combined_jacobian_float_into`)
+    in interval arithmetic, sums term by term with outward rounding."""
+    n = taut.size
+    _jacobian_interval(aff_lo, aff_hi, exit_pts, taut, zlo, zhi, jlo, jhi)
+    qlo = np.empty(3)
+    qhi = np.empty(3)
+    for q in range(4):
+        mlo = 0.0
+        mhi = 0.0
+        qlo[:] = 0.0
+        qhi[:] = 0.0
+        for r in range(n):
+            k = taut[r]
+            alo, ahi = _mul(aff_lo[k, q], aff_hi[k, q], zlo[12 + r], zhi[12 + r])
+            mlo = _down(mlo + alo)
+            mhi = _up(mhi + ahi)
+            for c in range(3):
+                e = exit_pts[k, c]
+                lo, hi = _mul(alo, ahi, e, e)
+                qlo[c] = _down(qlo[c] + lo)
+                qhi[c] = _up(qhi[c] + hi)
+        for c in range(3):
+            jlo[6 + n + c, 3 * q + c] = -mhi
+            jhi[6 + n + c, 3 * q + c] = -mlo
+        # -skew(Q_q) - n_q skew(M g): entry (row, column, sign, component)
+        for e6 in range(6):
+            row = _SKEW[e6, 0]
+            col = _SKEW[e6, 1]
+            comp = _SKEW[e6, 3]
+            lo, hi = _mul(com_lo[q], com_hi[q], wt_lo[comp], wt_hi[comp])
+            slo = _down(qlo[comp] + lo)
+            shi = _up(qhi[comp] + hi)
+            if _SKEW[e6, 2] > 0:
+                jlo[9 + n + row, 3 * q + col] = slo
+                jhi[9 + n + row, 3 * q + col] = shi
+            else:
+                jlo[9 + n + row, 3 * q + col] = -shi
+                jhi[9 + n + row, 3 * q + col] = -slo
+    blo = np.empty((n, 3))
+    bhi = np.empty((n, 3))
+    _attach(aff_lo, aff_hi, taut, zlo, zhi, False, exit_pts, blo, bhi, False)
+    a = np.empty(3)
+    crlo = np.empty(3)
+    crhi = np.empty(3)
+    for r in range(n):
+        k = taut[r]
+        for c in range(3):
+            a[c] = exit_pts[k, c]
+        _cross_iv(blo[r], bhi[r], a, a, crlo, crhi)
+        for c in range(3):
+            jlo[6 + n + c, 12 + r] = _down(a[c] - bhi[r, c])
+            jhi[6 + n + c, 12 + r] = _up(a[c] - blo[r, c])
+            jlo[9 + n + c, 12 + r] = crlo[c]
+            jhi[9 + n + c, 12 + r] = crhi[c]
+
+
+@njit(cache=True)
+def _krawczyk_combined(
+    aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, z, y, dlo, dhi, inflation,
+    xlo, xhi, jlo, jhi, clo, chi, cpre,
+):
+    """:func:`_krawczyk` for the combined system (12 + n unknowns): the same first
+    radius rule (certify._first_radius, with rad(J) of the combined Jacobian over
+    z +- r), epsilon-inflation, 4 boxes at most and the one more contraction step;
+    C = I - Y J by the general product (:func:`_contraction`)."""
+    nz = z.size
+    klo = np.empty(nz)
+    khi = np.empty(nz)
+    r = np.empty(nz)
+    tiny = np.empty(nz)
+    for i in range(nz):
+        tiny[i] = 1e-15 * (1.0 + abs(z[i]))
+        r[i] = inflation * max(abs(dlo[i]), abs(dhi[i])) + tiny[i]
+    # first radius (floats: only picks the box)
+    rn = np.empty(nz)
+    e = np.empty(nz)
+    for _ in range(3):
+        for i in range(nz):
+            xlo[i] = z[i] - r[i]
+            xhi[i] = z[i] + r[i]
+        _combined_jacobian_interval(aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, xlo, xhi, jlo, jhi)
+        for i in range(nz):
+            s = 0.0
+            for j in range(nz):
+                s += 0.5 * (jhi[i, j] - jlo[i, j]) * r[j]
+            e[i] = s
+        grown = False
+        finite = True
+        for i in range(nz):
+            ci = 0.0
+            for j in range(nz):
+                ci += abs(y[i, j]) * e[j]
+            rn[i] = inflation * (max(abs(dlo[i]), abs(dhi[i])) + ci) + tiny[i]
+            if not rn[i] < _INF:
+                finite = False
+        if not finite:
+            break
+        for i in range(nz):
+            if rn[i] > 1.01 * r[i]:
+                grown = True
+            if rn[i] > r[i]:
+                r[i] = rn[i]
+        if not grown:
+            break
+    for attempt in range(4):
+        for i in range(nz):
+            xlo[i] = _down(z[i] - r[i])
+            xhi[i] = _up(z[i] + r[i])
+        _combined_jacobian_interval(aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, xlo, xhi, jlo, jhi)
+        _contraction(y, jlo, jhi, clo, chi)
+        _mid_rad_pre(clo, chi, cpre)
+        _krawczyk_image_pre(z, dlo, dhi, cpre, xlo, xhi, klo, khi)
+        inside = True
+        for i in range(nz):
+            if not (klo[i] > xlo[i] and khi[i] < xhi[i]):
+                inside = False
+        if not inside:
+            grow = 1.0 if attempt < 2 else 10.0
+            for i in range(nz):
+                mag = max(abs(_down(klo[i] - z[i])), abs(_up(khi[i] - z[i])))
+                r[i] = max(r[i], inflation * mag + tiny[i]) * grow
+            continue
+        hlo = np.empty(nz)
+        hhi = np.empty(nz)
+        for i in range(nz):
+            xlo[i] = max(xlo[i], klo[i])
+            xhi[i] = min(xhi[i], khi[i])
+            hlo[i] = min(xlo[i], z[i])
+            hhi[i] = max(xhi[i], z[i])
+        _combined_jacobian_interval(aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, hlo, hhi, jlo, jhi)
+        _contraction(y, jlo, jhi, clo, chi)
+        _mid_rad_pre(clo, chi, cpre)
+        _krawczyk_image_pre(z, dlo, dhi, cpre, xlo, xhi, klo, khi)
+        empty = False
+        for i in range(nz):
+            if max(xlo[i], klo[i]) > min(xhi[i], khi[i]):
+                empty = True
+        if not empty:
+            for i in range(nz):
+                xlo[i] = max(xlo[i], klo[i])
+                xhi[i] = min(xhi[i], khi[i])
+        return True
+    return False
+
+
+@njit(cache=True)
+def _kernel_combined(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, yprev, have_y, ynext):
+    """The whole certificate of a configuration of n < 6 taut cables (II-E): the
+    combined system in z = (x, lambda), 12 + n unknowns, through the steps of
+    :func:`_kernel` (winch enclosure, Newton, Krawczyk with the mean-value form in
+    time, naive and refined slack margins) with lambda taken from the certified
+    box (no separate statics).  Returns (codes (8 + m,), out) laid out as
+    :func:`_kernel`'s with 12 + n for 12 (codes[5]: 1 if the chord iterations from
+    ``yprev`` converged): z (nz), box lo / hi (nz each), margins
+    lo / hi, tensions lo / hi (m each), 0, Verdict.room.  ``guess``: 12 + n
+    values, or 12 (least-squares lambda appended)."""
+    n = taut.size
+    nz = 12 + n
+    o = 0
+    aff_lo = mpk[o : o + 4 * m].reshape((m, 4))
+    o += 4 * m
+    aff_hi = mpk[o : o + 4 * m].reshape((m, 4))
+    o += 4 * m
+    aff_mid = mpk[o : o + 4 * m].reshape((m, 4))
+    o += 4 * m
+    exit_pts = mpk[o : o + 3 * m].reshape((m, 3))
+    o += 3 * m
+    d2_lo = mpk[o : o + 6]
+    d2_hi = mpk[o + 6 : o + 12]
+    d2_mid = mpk[o + 12 : o + 18]
+    o += 18
+    com_lo = mpk[o : o + 4]
+    com_hi = mpk[o + 4 : o + 8]
+    o += 8
+    wt_lo = mpk[o : o + 3]
+    wt_hi = mpk[o + 3 : o + 6]
+    com_mid = np.empty(4)
+    for q in range(4):
+        com_mid[q] = 0.5 * (com_lo[q] + com_hi[q])
+    wt_mid = np.empty(3)
+    for c in range(3):
+        wt_mid[c] = 0.5 * (wt_lo[c] + wt_hi[c])
+    rho0 = spk[0:m]
+    v0 = spk[m : 2 * m]
+    vc = spk[2 * m : 3 * m]
+    t_a = spk[3 * m]
+
+    codes = np.zeros(8 + m, dtype=np.int64)
+    out = np.zeros(3 * nz + 4 * m + 2)
+    flags = codes[8:]
+    z_out = out[0:nz]
+    box_lo = out[nz : 2 * nz]
+    box_hi = out[2 * nz : 3 * nz]
+    o = 3 * nz
+    mar_lo = out[o : o + m]
+    mar_hi = out[o + m : o + 2 * m]
+    ten_lo = out[o + 2 * m : o + 3 * m]
+    ten_hi = out[o + 3 * m : o + 4 * m]
+
+    slack = np.empty(m - n, dtype=np.int64)
+    ns = 0
+    for c in range(m):
+        found = False
+        for r in range(n):
+            if taut[r] == c:
+                found = True
+        if not found:
+            slack[ns] = c
+            ns += 1
+
+    rlo = np.empty(m)
+    rhi = np.empty(m)
+    vlo = np.empty(m)
+    vhi = np.empty(m)
+    _length_enclosure(rho0, v0, vc, t_a, s_lo, s_hi, rlo, rhi, vlo, vhi)
+    rho_mid = _length_at(rho0, v0, vc, t_a, 0.5 * (s_lo + s_hi))
+    if guess.size == nz:
+        z0 = guess.copy()
+    else:
+        z0 = _tensions_guess(aff_mid, exit_pts, com_mid, wt_mid, taut, guess)
+    z, ok, chord = _newton_combined(aff_mid, exit_pts, d2_mid, com_mid, wt_mid, taut, rho_mid, z0, yprev, have_y)
+    codes[5] = 1 if chord else 0
+    z_out[:] = z
+    if not ok:
+        codes[0] = _NEWTON_FAILED
+        return codes, out
+    reslo = np.empty(nz)
+    reshi = np.empty(nz)
+    _combined_residual_interval(
+        aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, com_lo, com_hi, wt_lo, wt_hi, taut, z, rlo, rhi, reslo, reshi
+    )
+    jf = np.empty((nz, nz))
+    _combined_jacobian_float_into(aff_mid, exit_pts, com_mid, wt_mid, taut, z, jf)
+    y, ok = _inverse(jf)
+    if not ok:
+        codes[0] = _SINGULAR_JACOBIAN
+        return codes, out
+    ynext[:, :] = y
+    codes[7] = 1
+    dlo = np.empty(nz)
+    dhi = np.empty(nz)
+    _mv_point(y, reslo, reshi, dlo, dhi)
+    s_m = 0.5 * (s_lo + s_hi)
+    rmlo = np.empty(m)
+    rmhi = np.empty(m)
+    vmlo = np.empty(m)
+    vmhi = np.empty(m)
+    _length_enclosure(rho0, v0, vc, t_a, s_m, s_m, rmlo, rmhi, vmlo, vmhi)
+    resmlo = np.empty(nz)
+    resmhi = np.empty(nz)
+    _combined_residual_interval(
+        aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, com_lo, com_hi, wt_lo, wt_hi, taut, z, rmlo, rmhi, resmlo, resmhi
+    )
+    if s_hi > s_lo:
+        # mean-value form in time, dF/ds = -2 rho_k V_k on the cable rows only
+        ratelo = np.zeros(nz)
+        ratehi = np.zeros(nz)
+        for r in range(n):
+            k = taut[r]
+            lo, hi = _mul(rlo[k], rhi[k], vlo[k], vhi[k])
+            ratelo[6 + r] = -2.0 * hi
+            ratehi[6 + r] = -2.0 * lo
+        ymlo = np.empty(nz)
+        ymhi = np.empty(nz)
+        _mv_point(y, resmlo, resmhi, ymlo, ymhi)
+        yrlo = np.empty(nz)
+        yrhi = np.empty(nz)
+        _mv_point(y, ratelo, ratehi, yrlo, yrhi)
+        dslo = _down(s_lo - s_m)
+        dshi = _up(s_hi - s_m)
+        for i in range(nz):
+            lo, hi = _mul(yrlo[i], yrhi[i], dslo, dshi)
+            dlo[i] = max(dlo[i], _down(ymlo[i] + lo))
+            dhi[i] = min(dhi[i], _up(ymhi[i] + hi))
+    xlo = np.empty(nz)
+    xhi = np.empty(nz)
+    jlo = np.empty((nz, nz))
+    jhi = np.empty((nz, nz))
+    clo = np.empty((nz, nz))
+    chi = np.empty((nz, nz))
+    cpre = np.empty((3, nz, nz))
+    if not _krawczyk_combined(
+        aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, z, y, dlo, dhi, inflation,
+        xlo, xhi, jlo, jhi, clo, chi, cpre,
+    ):
+        codes[0] = _KRAWCZYK_FAILED
+        return codes, out
+    box_lo[:] = xlo
+    box_hi[:] = xhi
+
+    # slack margins: naive, then refined where one reaches 0
+    slk = slack[:ns]
+    dsl = np.empty(ns)
+    dsh = np.empty(ns)
+    _distances(aff_lo, aff_hi, slk, xlo, xhi, False, exit_pts, dsl, dsh)
+    gl = np.empty(ns)
+    gh = np.empty(ns)
+    any_low = False
+    for r in range(ns):
+        k = slk[r]
+        gl[r] = _down(rlo[k] - dsh[r])
+        gh[r] = _up(rhi[k] - dsl[r])
+        if not gl[r] > 0.0:
+            any_low = True
+    if any_low:
+        ml = np.empty(ns)
+        mh = np.empty(ns)
+        if _refined_margins(
+            aff_lo, aff_hi, exit_pts, rho0, v0, vc, t_a, taut, slk, inflation,
+            z, y, xlo, xhi, jlo, jhi, clo, chi, cpre, rlo, rhi, vlo, vhi,
+            rmlo, rmhi, vmlo, vmhi, resmlo, resmhi, s_lo, s_hi, ml, mh,
+        ):
+            codes[6] = 1
+            for r in range(ns):
+                gl[r] = max(gl[r], ml[r])
+                gh[r] = min(gh[r], mh[r])
+    for r in range(ns):
+        mar_lo[slk[r]] = gl[r]
+        mar_hi[slk[r]] = gh[r]
+    geometric = _sign_flags(gl, gh, slk, flags) if ns > 0 else _FEAS
+
+    # statics: lambda from the box; tau_j = lambda_j (|A_j B_j(X)| n rho_j)
+    static = _sign_flags(xlo[12:], xhi[12:], taut, flags)
+    dtl = np.empty(n)
+    dth = np.empty(n)
+    _distances(aff_lo, aff_hi, taut, xlo, xhi, False, exit_pts, dtl, dth)
+    empty = False
+    for r in range(n):
+        k = taut[r]
+        if max(dtl[r], rlo[k]) > min(dth[r], rhi[k]):
+            empty = True
+    for r in range(n):
+        k = taut[r]
+        if empty:
+            llo = rlo[k]
+            lhi = rhi[k]
+        else:
+            llo = max(dtl[r], rlo[k])
+            lhi = min(dth[r], rhi[k])
+        ten_lo[k], ten_hi[k] = _mul(xlo[12 + r], xhi[12 + r], llo, lhi)
+    if geometric == _FEAS and static == _FEAS:
+        status = _FEAS
+    elif geometric == _UNF or static == _UNF:
+        status = _UNF
+    else:
+        status = _UNC
+    codes[1] = geometric
+    codes[2] = static
+    codes[3] = status
+    room = _INF
+    for c in range(m):
+        lo = mar_lo[c] + ten_lo[c]
+        if lo > 0.0:
+            w = (mar_hi[c] - mar_lo[c]) + (ten_hi[c] - ten_lo[c])
+            room = min(room, lo / max(w, 1e-300))
+    out[3 * nz + 4 * m + 1] = room
+    return codes, out
+
+
 # ---------------------------------------------------------------- Python front end
 
 _MODEL_PACKS: dict[int, tuple[Model, np.ndarray]] = {}
@@ -1979,12 +2606,15 @@ def certify_configuration_fast(
     validate: bool = True,
 ) -> Verdict:
     """Drop-in for :func:`cdpr_monitor.certify.certify_configuration`: compiled for
-    6-cable configurations, the numpy reference for other sizes.
+    configurations of 1 to 6 cables (fewer than 6: :func:`_kernel_combined`), the
+    numpy reference for other sizes (more than 6: OVERCONSTRAINED).
 
     ``validate=False`` skips :meth:`WinchSegment.check` (for callers that checked
     the segment already); the checks that keep the compiled code inside its arrays
     (number of cables, guess length, cable indices) are always made."""
     if len(taut) != 6:
+        if 0 < len(taut) < 6:
+            return _certify_combined(model, data, taut, seg, s_lo, s_hi, guess, inflation, validate)
         return _reference(model, data, taut, seg, s_lo, s_hi, guess, inflation, method)
     meth = _METHODS.get(method)
     if meth is None:
@@ -2068,6 +2698,77 @@ def certify_configuration_fast(
     )
 
 
+def _certify_combined(
+    model: Model, data: _ref.Data, taut: tuple[int, ...], seg: WinchSegment, s_lo: float, s_hi: float,
+    guess: np.ndarray, inflation: float, validate: bool,
+) -> Verdict:
+    """:func:`certify_configuration_fast` for n < 6 taut cables (II-E): the combined
+    system of 12 + n unknowns, compiled (:func:`_kernel_combined`)."""
+    m = model.n_cables
+    n = len(taut)
+    nz = 12 + n
+    if validate:
+        seg.check(m)
+    if seg.length.shape != (m,) or seg.velocity.shape != (m,) or seg.commanded.shape != (m,):
+        raise ValueError(f"segment has {seg.length.shape[0]} cables, the model {m}")
+    if not 0.0 <= s_lo <= s_hi <= seg.duration:
+        raise ValueError(f"time offsets [{s_lo}, {s_hi}] outside [0, {seg.duration}]")
+    key = (taut, m)
+    t = _TAUT_ARRAYS.get(key)
+    if t is None:
+        if not (0 <= min(taut) and max(taut) < m and len(set(taut)) == n):
+            raise ValueError(f"configuration {taut}: cables must be {n} distinct indices in [0, {m})")
+        t = np.array(taut, dtype=np.int64)
+        if len(_TAUT_ARRAYS) < 4096:
+            _TAUT_ARRAYS[key] = t
+    if len(guess) < 12:
+        raise ValueError(f"guess has {len(guess)} values, need 12 or {nz}")
+    data.certifications += 1
+    g = np.asarray(guess, dtype=np.float64)
+    g = g if len(g) == nz else np.ascontiguousarray(g[:12])
+    prec = data.preconditioners
+    yprev = prec.get(taut)
+    have_y = yprev is not None and yprev.shape == (nz, nz)
+    ynext = np.empty((nz, nz))
+    codes, out = _kernel_combined(
+        _model_pack(model), _seg_pack(seg), m, t, float(s_lo), float(s_hi), g, float(inflation),
+        yprev if have_y else np.zeros((nz, nz)), have_y, ynext,
+    )
+    cl = codes.tolist()
+    if cl[7]:
+        if yprev is None and len(prec) >= 512:
+            prec.clear()
+        prec[taut] = ynext
+    code = cl[0]
+    z = out[:nz].copy()
+    if code != _OK:
+        if code == _NEWTON_FAILED:
+            reason, zr = "Newton's method did not converge for this configuration", None
+        elif code == _SINGULAR_JACOBIAN:
+            reason, zr = "singular Jacobian at the approximate pose", z
+        else:
+            reason = "Krawczyk test failed: the interval is too long or the pose is near a singularity"
+            zr = z
+        return Verdict(
+            Status.UNCERTAIN, Status.UNCERTAIN, Status.UNCERTAIN, taut, s_lo, s_hi,
+            None, None, None, _EMPTY, _EMPTY, reason, zr,
+        )
+    o = 3 * nz
+    box = _interval(out[nz : 2 * nz], out[2 * nz : 3 * nz])
+    tensions = _interval(out[o + 2 * m : o + 3 * m], out[o + 3 * m : o + 4 * m])
+    margins = _interval(out[o : o + m], out[o + m : o + 2 * m])
+    room = float(out[o + 4 * m + 1])
+    geometric, static, status = _STATUS[cl[1]], _STATUS[cl[2]], _STATUS[cl[3]]
+    flags = cl[8:]
+    violated = tuple(c for c in range(m) if flags[c] == 1)
+    straddling = tuple(c for c in range(m) if flags[c] == 2)
+    reason = "" if status == Status.FEASIBLE else f"geometry {_NAMES[geometric]}, statics {_NAMES[static]}"
+    return Verdict(
+        status, geometric, static, taut, s_lo, s_hi, box, tensions, margins,
+        violated, straddling, reason, z, room,
+    )
+
+
 def warm_up() -> None:
     """Compile (or load from the cache) the kernel now, on a small synthetic call."""
     m = 8
@@ -2077,3 +2778,6 @@ def warm_up() -> None:
     y = np.eye(12)
     _kernel(mpk, spk, m, np.arange(6, dtype=np.int64), 0.0, 0.0, np.ones(12), 2.0, 0, y, False, y.copy())
     _kernel(mpk, spk, m, np.arange(6, dtype=np.int64), 0.0, 0.0, np.ones(12), 2.0, 0, y, True, y.copy())
+    y5 = np.eye(17)
+    for s_hi, have in ((0.0, False), (1e-3, True)):
+        _kernel_combined(mpk, spk, m, np.arange(5, dtype=np.int64), 0.0, s_hi, np.ones(12), 2.0, y5, have, y5.copy())
