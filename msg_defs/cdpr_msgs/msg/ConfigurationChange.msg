@@ -7,6 +7,15 @@ uint8 CABLE_BECAME_TAUT=0
 uint8 TENSION_REACHED_ZERO=1
 # Cause not determined.
 uint8 UNKNOWN=2
+# A tension reached zero (or a cable became taut) and every candidate successor is certified
+# unfeasible near the pose (e.g. the set without that cable has that cable's margin negative):
+# no quasi-static configuration continues the motion, the platform must jump; certified like
+# the other causes (t_lower / t_upper enclose the change), configuration_after is empty.
+uint8 QUASI_STATIC_END=3
+# The certifier had no configuration (start, lost track, data gap) and certified one at
+# t_lower = t_upper; configuration_before is empty; certified is true iff every candidate was
+# tried and every other one certified unfeasible (reason says otherwise).
+uint8 REACQUIRED=4
 
 # stamp = t_lower (simulated time); frame_id = "world".
 std_msgs/Header header
@@ -26,7 +35,9 @@ uint8[] taut_after
 uint8 cause
 # The cable that changed state (1-based), 0 if unknown.
 uint8 cable
-# True if the event time enclosure and the change are certified.
+# True if the event time enclosure and the change are certified, including the successor
+# configuration_after: the only candidate certified feasible just after the change, every other
+# candidate certified unfeasible (otherwise reason says "successor ambiguous" and names them).
 bool certified
 # Human-readable explanation (why not certified, or details of the event).
 string reason

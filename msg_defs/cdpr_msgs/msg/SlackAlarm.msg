@@ -9,6 +9,9 @@ uint8 CONTROL_LOST=1
 uint8 VERDICT_UNCERTAIN=2
 # Input data missing, late, out of order or invalid.
 uint8 DATA_FAULT=3
+# No quasi-static configuration continues the motion (ConfigurationChange QUASI_STATIC_END):
+# the platform leaves the quasi-static regime (severity ERROR).
+uint8 QUASI_STATIC_LOST=4
 
 # Severity values (mirror diagnostic_msgs/DiagnosticStatus levels OK/WARN/ERROR)
 uint8 INFO=0

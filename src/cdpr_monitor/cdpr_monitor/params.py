@@ -198,6 +198,9 @@ class TrackerParams:
         batch_segments: number of time segments processed per batch (>= 1).
         successor_probe: offset t_alpha after an event enclosure's upper bound where the
             successor's feasibility is tested, s (>= 0; 0 => at the upper bound).
+        acquisition_limit: most configurations certified by one re-acquisition (>= 1);
+            with more candidates than that (many cables) only those formed from the
+            cables nearest to taut at the current pose guess are tried.
         path: the file the parameters were read from.
     """
 
@@ -207,6 +210,7 @@ class TrackerParams:
     batch_segments: int
     successor_probe: float
     path: str
+    acquisition_limit: int = 2000
 
 
 @dataclass(frozen=True, eq=False)
@@ -642,6 +646,7 @@ _TRACKER_DEFAULTS: dict[str, float | int] = {
     "krawczyk_inflation": 2.0,
     "batch_segments": 1,
     "successor_probe": 0.0,
+    "acquisition_limit": 2000,  # C(8,6) + C(8,5) = 84 for CoGiRo; C(12,6) + C(12,5) = 1716
 }
 
 
@@ -667,6 +672,7 @@ def load_tracker(path: PathLike) -> TrackerParams:
         batch_segments=_integer(sec, "batch_segments", 1),
         successor_probe=_non_negative(sec, "successor_probe"),
         path=str(path),
+        acquisition_limit=_integer(sec, "acquisition_limit", 1),
     )
 
 

@@ -159,3 +159,42 @@ def combined_jacobian_interval(model: Model, box: Interval, taut: np.ndarray) ->
     top = concatenate([geo, Interval(np.zeros((6 + n, n)), np.zeros((6 + n, n)))], axis=1)
     bottom = concatenate([stat_x, h], axis=1)
     return concatenate([top, bottom], axis=0)
+
+
+def no_equilibrium_near(model: Model, x0: np.ndarray, radius: float, taut: np.ndarray) -> bool:
+    """True if it is proven that the cables ``taut`` cannot hold the platform in
+    equilibrium with non-negative tensions at any pose of the box ``x0 +- radius``
+    (12 unknowns, m): no ``lambda >= 0`` with ``H(x) lambda = w(x)`` for x in the box.
+
+    Farkas' lemma: a vector u (6,) with ``u . h_j(x) > 0`` for every cable j and
+    ``u . w(x) < 0`` over the box excludes it (``u . H lambda >= 0 > u . w``).  u
+    comes from a float linear programme at x0 (maximise the smallest of these
+    margins, ``|u_i| <= 1``; no rigour needed: it is only a candidate); both
+    inequalities are then verified in interval arithmetic over the box (outward
+    rounding, :func:`wrench_matrix_interval`, :func:`gravity_wrench_interval`).
+    False when no such u is found (nothing proven)."""
+    from scipy.optimize import linprog
+
+    x0 = np.asarray(x0[:12], dtype=np.float64)
+    h = wrench_matrix(model, x0, taut)  # (6, n)
+    w = gravity_wrench(model, x0)
+    scale = np.concatenate([np.linalg.norm(h, axis=0), [np.linalg.norm(w)]])
+    if not np.all(np.isfinite(scale)) or np.any(scale <= 0.0):
+        return False
+    g = np.column_stack([-h, w[:, None]]) / scale  # columns: -h_j / |h_j|, w / |w|
+    n = g.shape[1]
+    # maximise t: u . g_k + t <= 0 for every column k
+    a_ub = np.hstack([g.T, np.ones((n, 1))])
+    res = linprog(
+        c=np.r_[np.zeros(6), -1.0], A_ub=a_ub, b_ub=np.zeros(n),
+        bounds=[(-1.0, 1.0)] * 6 + [(None, 1.0)], method="highs",
+    )
+    if not res.success or not res.x[6] > 0.0:
+        return False
+    u = res.x[:6]
+    lo = np.nextafter(x0 - radius, -np.inf)
+    hi = np.nextafter(x0 + radius, np.inf)
+    box = Interval(lo, hi)
+    uh = matmul(u.reshape(1, 6), wrench_matrix_interval(model, box, taut))  # (1, n)
+    uw = matmul(u.reshape(1, 6), gravity_wrench_interval(model, box).reshape(6, 1))  # (1, 1)
+    return bool(np.all(uh.lo > 0.0) and np.all(uw.hi < 0.0))

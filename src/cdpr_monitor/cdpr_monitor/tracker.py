@@ -23,9 +23,11 @@ no configuration until :meth:`Tracker.acquire` certifies exactly one.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from enum import IntEnum
 from itertools import combinations
+from math import comb
 from typing import NamedTuple
 
 import numpy as np
@@ -34,6 +36,7 @@ from .certify import Data, Status, Verdict, certify_configuration
 from .interval import hull
 from .model import Model
 from .params import configuration_label
+from .statics import no_equilibrium_near
 from .winch import WinchSegment
 
 
@@ -43,10 +46,30 @@ class Cause(IntEnum):
     CABLE_BECAME_TAUT = 0
     TENSION_REACHED_ZERO = 1
     UNKNOWN = 2
+    # a change after which no candidate configuration holds near the pose (every one
+    # certified UNFEASIBLE): the platform leaves the quasi-static regime (it must jump)
+    QUASI_STATIC_END = 3
+    # the tracker had no configuration and certified one (Tracker.acquire)
+    REACQUIRED = 4
+
+
+class Successor(IntEnum):
+    """How the configuration after a change was established (:meth:`Tracker._successor`)."""
+
+    UNIQUE = 0  # one candidate certified FEASIBLE, every other certified UNFEASIBLE
+    AMBIGUOUS = 1  # one or several FEASIBLE, the others not all certified UNFEASIBLE
+    NONE_CERTIFIED = 2  # no candidate certified FEASIBLE, not all certified UNFEASIBLE
+    NO_QUASI_STATIC = 3  # every candidate certified UNFEASIBLE (cause QUASI_STATIC_END)
+    SIMULTANEOUS = 4  # several cables changed within the bracket: no candidate list
 
 
 class ConfigurationChange(NamedTuple):
-    """A change of cable configuration; times in s (absolute, simulated)."""
+    """A change of cable configuration; times in s (absolute, simulated).
+
+    ``successor`` says how ``after`` was established; ``candidates`` lists the
+    candidate configurations not certified UNFEASIBLE when the successor is not
+    UNIQUE (the ambiguity); ``t_successor`` is the time at which ``after`` was
+    certified FEASIBLE (NaN if it was not)."""
 
     t_lower: float
     t_upper: float
@@ -56,6 +79,9 @@ class ConfigurationChange(NamedTuple):
     cable: int  # zero-based, -1 if unknown
     certified: bool
     reason: str
+    successor: Successor = Successor.UNIQUE
+    candidates: tuple[tuple[int, ...], ...] = ()
+    t_successor: float = math.nan
 
 
 class SegmentReport(NamedTuple):
@@ -87,6 +113,11 @@ class TrackerSettings:
     inflation: float = 2.0
     successor_probe: float = 0.0
     method: str = "gauss"
+    acquisition_limit: int = 2000  # most certifications of one Tracker.acquire
+    successor_window: float = 1e-5  # s after the bracket where the successor may be certified
+    # m: "near the pose": a candidate without equilibrium (tensions >= 0) at every pose
+    # within this distance (each coordinate of the 4 reference points) is excluded
+    successor_radius: float = 1e-3
 
     @classmethod
     def from_params(cls, tracker: object) -> TrackerSettings:
@@ -95,7 +126,18 @@ class TrackerSettings:
             max_depth=int(tracker.max_subdivision_depth),  # type: ignore[attr-defined]
             inflation=float(tracker.krawczyk_inflation),  # type: ignore[attr-defined]
             successor_probe=float(tracker.successor_probe),  # type: ignore[attr-defined]
+            acquisition_limit=int(getattr(tracker, "acquisition_limit", 2000)),
         )
+
+
+# the segment's status when a change leaves the tracker without a configuration
+_LOST_STATUS = {
+    Successor.SIMULTANEOUS: Status.OVERCONSTRAINED,  # several cables at once
+    Successor.AMBIGUOUS: Status.OVERCONSTRAINED,  # several successors feasible
+    Successor.NONE_CERTIFIED: Status.FAILED,
+    Successor.NO_QUASI_STATIC: Status.UNCERTAIN,  # a certified event; nothing holds after it
+    Successor.UNIQUE: Status.FAILED,  # (not reached)
+}
 
 
 def _down(x: float) -> float:
@@ -143,6 +185,9 @@ class Tracker:
     _continuous: bool = True  # C certified without a hole since the last change
     _step: float = 0.0  # last certified step length (s), carried over segments
     _stretch_end: float = 0.0
+    _uncertain_since: float | None = None  # absolute start of an uncertain stretch (not continuous)
+    acquisition: ConfigurationChange | None = None  # outcome of the last acquire()
+    _exclusions: dict[tuple[tuple[int, ...], bytes], bool] = field(default_factory=dict)
 
     # -- public API ---------------------------------------------------------------
     def process(self, seg: WinchSegment) -> SegmentReport:
@@ -156,32 +201,86 @@ class Tracker:
         self.last_sequence = seg.sequence
         if self.taut is None:
             found = self.acquire(seg, 0.0)
+            acq = self.acquisition
+            assert acq is not None
             if found is None:
                 return SegmentReport(
                     seg.sequence, seg.start, seg.end, Status.FAILED, None, None, (), 0,
-                    "no configuration could be certified (lost track)",
+                    f"no configuration could be certified (lost track): {acq.reason}",
                 )
+            rep = self._advance(seg)
+            return rep._replace(events=(acq,) + rep.events)
         return self._advance(seg)
 
     def acquire(self, seg: WinchSegment, s: float) -> tuple[int, ...] | None:
-        """Re-acquire the configuration at segment offset s: certify every 6-cable
-        and 5-cable configuration at that instant from the current pose guess;
-        succeeds iff exactly one is FEASIBLE."""
+        """Re-acquire the configuration at segment offset s: certify the 6-cable
+        configurations at that instant from the current pose guess, then, if none is
+        FEASIBLE, the 5-cable ones; succeeds iff exactly one is FEASIBLE.
+
+        At most ``settings.acquisition_limit`` certifications: with more candidates
+        (many cables) only the configurations of the k cables nearest to taut at the
+        pose guess (smallest float margins ``rho_i - |A_i B_i|``) are tried, k the
+        largest with C(k, 6) + C(k, 5) within the limit.  The outcome is kept in
+        :attr:`acquisition` (a REACQUIRED change, ``certified`` iff every candidate
+        was tried and every other one certified UNFEASIBLE), which :meth:`process`
+        adds to the segment's events."""
         m = self.model.n_cables
+        cables = list(range(m))
+        limit = max(1, self.settings.acquisition_limit)
+        full = comb(m, 6) + comb(m, 5) <= limit
+        if not full:
+            k = 6
+            while k < m and comb(k + 1, 6) + comb(k + 1, 5) <= limit:
+                k += 1
+            rho = seg.length_at(s)
+            x = np.asarray(self.guess[:12], dtype=np.float64).reshape(4, 3)
+            attach = np.asarray(self.model.affine_mid) @ x
+            margin = rho - np.linalg.norm(attach - np.asarray(self.model.exit_points), axis=1)
+            cables = sorted(int(c) for c in np.argsort(margin, kind="stable")[:k])
         feasible: list[Verdict] = []
+        undecided: list[tuple[int, ...]] = []
         for n in (6, 5):
-            for cand in combinations(range(m), n):
-                v = self._certify(cand, seg, s, s, self.guess)
+            for cand in combinations(cables, n):
+                v = self._certify(cand, seg, s, s, self.guess[:12])
                 if v.status == Status.FEASIBLE:
                     feasible.append(v)
+                elif v.status != Status.UNFEASIBLE:
+                    undecided.append(cand)
+            if len(feasible) == 1:  # a unique one needs every other excluded near the pose
+                undecided = [c for c in undecided if not self._excluded(c, self.guess[:12])]
             if feasible:
                 break
+        t = seg.start + s
+        labels = ", ".join(configuration_label(v.taut) for v in feasible)
+        scope = "" if full else (
+            f" (only the {len(cables)} cables nearest to taut tried: acquisition_limit {limit}"
+            f" < {comb(m, 6) + comb(m, 5)} candidates)"
+        )
         if len(feasible) == 1:
-            self.taut = feasible[0].taut
-            assert feasible[0].z is not None
-            self.guess = feasible[0].z
-            self._continuous = True
+            v = feasible[0]
+            certified = full and not undecided
+            why = "re-acquired: the only candidate certified feasible"
+            if undecided:
+                why += f"; not unique: {len(undecided)} candidates not decided"
+            why += scope
+            self.acquisition = ConfigurationChange(
+                t, t, (), v.taut, Cause.REACQUIRED, -1, certified, why,
+                Successor.UNIQUE if certified else Successor.AMBIGUOUS, tuple(undecided[:8]), t,
+            )
+            self.taut = v.taut
+            assert v.z is not None
+            self.guess = v.z
+            self._continuous = certified
             return self.taut
+        why = (
+            f"several configurations certified feasible: {labels}" if feasible
+            else f"no configuration certified feasible ({len(undecided)} not decided)"
+        ) + scope
+        self.acquisition = ConfigurationChange(
+            t, t, (), (), Cause.REACQUIRED, -1, False, why,
+            Successor.AMBIGUOUS if feasible else Successor.NONE_CERTIFIED,
+            tuple(v.taut for v in feasible), math.nan,
+        )
         self.taut = None
         return None
 
@@ -240,8 +339,7 @@ class Tracker:
                     pending.clear()
                 stretch_start = None
                 if not outcome.after:
-                    simultaneous = outcome.cause == Cause.UNKNOWN or "several" in outcome.reason
-                    st = Status.OVERCONSTRAINED if simultaneous else Status.FAILED
+                    st = _LOST_STATUS[outcome.successor]
                     return self._lost(seg, self._stretch_end, st, outcome.reason, events, subdivisions)
                 merged = None
                 s = self._stretch_end
@@ -303,6 +401,10 @@ class Tracker:
         step = eps
         lower = a if since is None else since  # C certified on [.., lower]
         t_lo = _down(seg.start + lower)
+        if not self._continuous and self._uncertain_since is not None:
+            # C was not certified on a stretch that began earlier (perhaps in an earlier
+            # segment): the change may lie anywhere since then
+            t_lo = min(t_lo, self._uncertain_since)
         p = self._certify(taut, seg, b, b, self.guess)
         while p.status == Status.UNCERTAIN and b < seg.duration and step < 1e-4:
             b = min(seg.duration, b + step)
@@ -314,6 +416,8 @@ class Tracker:
             # near a crossing just after b the margin's enclosure over [a, b] can
             # straddle 0 while both ends are certified: shorter pieces certify it
             return None
+        if p.status != Status.UNFEASIBLE and self._uncertain_since is None:
+            self._uncertain_since = t_lo
         if p.status == Status.FEASIBLE:
             return (
                 f"[{t_lo:.12g}, {t_hi:.12g}] s: configuration {configuration_label(taut)} not "
@@ -341,6 +445,7 @@ class Tracker:
                 t_lo, t_hi, taut, (), Cause.UNKNOWN, -1, False,
                 f"simultaneous changes of cables {[c + 1 for c in p.violated]} within "
                 f"[{t_lo:.12g}, {t_hi:.12g}] s (overconstrained time interval)",
+                Successor.SIMULTANEOUS,
             )
         if gained:
             j = gained[0]
@@ -349,42 +454,140 @@ class Tracker:
             cands = [tuple(c for c in base if c != k) for k in taut]
             if len(base) <= 6:
                 cands.insert(0, base)
+            # II-E: then 5-cable successors, when every 6-cable one is certified UNFEASIBLE
+            later: list[tuple[int, ...]] = [c for c in combinations(base, 5) if j in c] if len(taut) == 6 else []
         else:
             j = lost[0]
             cause = Cause.TENSION_REACHED_ZERO
-            base = taut
             cands = [tuple(c for c in taut if c != j)]
+            later = []
         assert p.z is not None
-        s_alpha = min(seg.duration, b + self.settings.successor_probe)
-        feasible = self._feasible(cands, seg, s_alpha, p.z)
-        if cause == Cause.CABLE_BECAME_TAUT and not feasible and len(taut) == 6:
-            # II-E: the successor may have fewer than 6 cables
-            five: list[tuple[int, ...]] = [c for c in combinations(base, 5) if j in c]
-            feasible = self._feasible(five, seg, s_alpha, p.z)
-        if len(feasible) == 1:
-            nxt = feasible[0]
-            assert nxt.z is not None
+        kind, nxt, others, s_succ = self._successor(taut, j, cands, later, seg, b, p.z[:12])
+        t_succ = seg.start + s_succ
+        names = tuple(v.taut for v in others)
+        if kind == Successor.UNIQUE:
+            assert nxt is not None and nxt.z is not None
             self.taut = nxt.taut
             self.guess = nxt.z
             self._continuous = True
-            return ConfigurationChange(t_lo, t_hi, taut, nxt.taut, cause, j, certified_before, note)
-        if len(feasible) > 1:
-            why = "several successor configurations feasible: " + ", ".join(
-                configuration_label(v.taut) for v in feasible
+            self._uncertain_since = None
+            self._stretch_end = s_succ
+            if s_succ > b:
+                note = (note + "; " if note else "") + (
+                    f"successor certified at t = {t_succ:.12g} s, cable {j + 1} alone undecided "
+                    "in between (II-H)"
+                )
+            return ConfigurationChange(
+                t_lo, t_hi, taut, nxt.taut, cause, j, certified_before, note, kind, (), t_succ,
             )
+        labels = ", ".join(configuration_label(c) for c in names)
+        if kind == Successor.NO_QUASI_STATIC:
+            tried = ", ".join(configuration_label(c) for c in cands + later)
+            return ConfigurationChange(
+                t_lo, t_hi, taut, (), Cause.QUASI_STATIC_END, j, certified_before,
+                f"no quasi-static successor near the pose: every candidate ({tried}) certified "
+                f"unfeasible at t = {t_succ:.12g} s; the platform leaves the quasi-static regime"
+                + (f" ({note})" if note else ""),
+                kind,
+            )
+        if kind == Successor.AMBIGUOUS and nxt is not None:
+            # one candidate feasible, others not excluded: follow it, uncertified
+            assert nxt.z is not None
+            self.taut = nxt.taut
+            self.guess = nxt.z
+            self._continuous = False
+            self._stretch_end = s_succ
+            return ConfigurationChange(
+                t_lo, t_hi, taut, nxt.taut, cause, j, False,
+                f"successor ambiguous: {configuration_label(nxt.taut)} certified feasible at "
+                f"t = {t_succ:.12g} s, "
+                + (f"not excluded: {labels}" if labels else "other cables not certified in between"),
+                kind, names, t_succ,
+            )
+        if kind == Successor.AMBIGUOUS:
+            why = f"successor ambiguous: several configurations certified feasible: {labels}"
         else:
-            why = f"no successor configuration certified feasible at t = {seg.start + s_alpha:.12g} s"
-        return ConfigurationChange(t_lo, t_hi, taut, (), cause, j, False, why)
+            why = (
+                f"no successor configuration certified feasible up to t = {t_succ:.12g} s"
+                + (f" (not decided: {labels})" if labels else "")
+            )
+        return ConfigurationChange(t_lo, t_hi, taut, (), cause, j, False, why, kind, names)
 
-    def _feasible(
-        self, cands: list[tuple[int, ...]], seg: WinchSegment, s: float, guess: np.ndarray
-    ) -> list[Verdict]:
-        out = []
-        for cand in cands:
-            v = self._certify(cand, seg, s, s, guess)
-            if v.status == Status.FEASIBLE:
-                out.append(v)
-        return out
+    def _successor(
+        self, taut: tuple[int, ...], j: int, cands: list[tuple[int, ...]], later: list[tuple[int, ...]],
+        seg: WinchSegment, b: float, guess: np.ndarray,
+    ) -> tuple[Successor, Verdict | None, list[Verdict], float]:
+        """The successor of C = ``taut`` after the change of cable j located in (a, b].
+
+        Every candidate is certified at the single time s = b + successor_probe, then,
+        while that does not decide, at s = b + 4^k epsilon (up to ``successor_window``
+        after b, within the segment): just after the crossing the changing cable's
+        tension (or the leaving cable's margin) is enclosed around 0.  UNIQUE: one
+        candidate C' FEASIBLE at s, every other certified UNFEASIBLE there, and, for
+        s > b, C' certified on [b, s] for every cable outside C' xor C and j (pose box
+        and signs): no other cable changes in between, so (II-H: a change lasts
+        until the next event) C' is the configuration just after the change.
+        ``later`` candidates (5 cables) are tried at an s where every one of
+        ``cands`` is certified UNFEASIBLE.  Returns (kind, the feasible candidate or
+        None, the candidates not certified UNFEASIBLE besides it, s)."""
+        eps = self.settings.epsilon
+        end = min(seg.duration, b + max(self.settings.successor_window, self.settings.successor_probe))
+        s = min(seg.duration, b + self.settings.successor_probe)
+        step = 4.0 * eps
+        kind, nxt, others = Successor.NONE_CERTIFIED, None, []
+        while True:
+            vs = [self._certify(c, seg, s, s, guess) for c in cands]
+            if later and all(v.status == Status.UNFEASIBLE for v in vs):
+                vs += [self._certify(c, seg, s, s, guess) for c in later]
+            feas = [v for v in vs if v.status == Status.FEASIBLE]
+            open_ = [
+                v for v in vs
+                if v.status not in (Status.FEASIBLE, Status.UNFEASIBLE) and not self._excluded(v.taut, guess)
+            ]
+            if len(feas) == 1 and not open_:
+                changed = (set(taut) ^ set(feas[0].taut)) | {j}
+                if s == b or self._unchanged(feas[0].taut, seg, b, s, changed, guess, 6):
+                    return Successor.UNIQUE, feas[0], [], s
+            if len(feas) > 1:
+                return Successor.AMBIGUOUS, None, feas + open_, s
+            if not feas and not open_:
+                return Successor.NO_QUASI_STATIC, None, [], s
+            kind = Successor.AMBIGUOUS if feas else Successor.NONE_CERTIFIED
+            nxt = feas[0] if feas else None
+            others = open_
+            if s >= end:
+                return kind, nxt, others, s
+            s = min(end, b + step)
+            step *= 4.0
+
+    def _excluded(self, taut: tuple[int, ...], x: np.ndarray) -> bool:
+        """``taut`` proven to have no equilibrium with tensions >= 0 at any pose within
+        ``successor_radius`` of x (:func:`~cdpr_monitor.statics.no_equilibrium_near`;
+        the statics alone, whatever the lengths: valid at every time)."""
+        key = (taut, x.tobytes())
+        hit = self._exclusions.get(key)
+        if hit is None:
+            hit = no_equilibrium_near(self.model, x, self.settings.successor_radius, np.asarray(taut, dtype=np.intp))
+            if len(self._exclusions) > 256:
+                self._exclusions.clear()
+            self._exclusions[key] = hit
+        return hit
+
+    def _unchanged(
+        self, taut: tuple[int, ...], seg: WinchSegment, lo: float, hi: float, changed: set[int],
+        guess: np.ndarray, depth: int,
+    ) -> bool:
+        """``taut``'s pose certified on [lo, hi] and every cable's sign certified there
+        except those of ``changed`` (bisection down to ``depth``)."""
+        v = self._certify(taut, seg, lo, hi, guess)
+        if v.box is not None and set(v.violated) | set(v.straddling) <= changed:
+            return True
+        mid = 0.5 * (lo + hi)
+        if depth == 0 or not lo < mid < hi:
+            return False
+        return self._unchanged(taut, seg, lo, mid, changed, guess, depth - 1) and self._unchanged(
+            taut, seg, mid, hi, changed, guess, depth - 1
+        )
 
 
 def _sum_inward(a: float, b: float, lower: bool) -> float:

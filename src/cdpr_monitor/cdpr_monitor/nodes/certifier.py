@@ -369,6 +369,10 @@ class Certifier(Node):
                 f"configuration change in [{ev.t_lower:.12g}, {ev.t_upper:.12g}] s: "
                 f"{common.label(ev.before, n)} -> {common.label(ev.after, n) or '?'}"
             )
+            if ev.cause == Cause.QUASI_STATIC_END:
+                self._alarm(SlackAlarm.QUASI_STATIC_LOST, SlackAlarm.ERROR, ev.t_lower, common.one_based(ev.before),
+                            f"the platform leaves the quasi-static regime in [{ev.t_lower:.12g}, "
+                            f"{ev.t_upper:.12g}] s: {ev.reason}")
             if ev.cause == Cause.TENSION_REACHED_ZERO and ev.cable >= 0:
                 self._alarm(SlackAlarm.UNEXPECTED_SLACK, SlackAlarm.WARN, ev.t_lower, [ev.cable + 1],
                             f"cable {ev.cable + 1} became slack (tension reached zero) in "
