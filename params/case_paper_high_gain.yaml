@@ -3,6 +3,6 @@
 case:
   name: paper_circle_high_gain       # case identifier (string)
   robot: cogiro.yaml                   # robot file
-  controller: controller_high_gain.yaml  # controller file (gain 80 1/s)
+  controller: controller_high_gain.yaml  # controller file (gain 60 1/s)
   trajectory: trajectory_circle.yaml   # trajectory and initial-state file
   tracker: tracker.yaml                # tracker settings file
