@@ -4,7 +4,9 @@
 #   (b) the node suite over loopback DDS, winch_sim at 1 kHz real time + certifier + recorder:
 #       end-to-end latency WinchState -> CableState, certifier lag, dropped segments, bag losses,
 #   (c) a recorder load test (publishing as fast as possible for a few seconds),
-#   (d) cost vs number of cables (6, 7, 8, 12) and vs trajectory length (1, 5, 20 s).
+#   (d) cost vs number of cables (6, 7, 8, 12) and vs trajectory length (1, 5, 20 s),
+#   (e) the paper's circle with gain 60 1/s (params/case_paper_high_gain.yaml: 5-cable stretches, II-E),
+#   (f) Tracker.acquire time by cable count (the (d) cases, at their start).
 # Benchmarks print figures; nothing here is a pass/fail test. About 3-5 minutes on 2 cores.
 # Extra arguments go to python -m cdpr_monitor.benchmarks (--help), e.g.
 #   scripts/bench.sh --duration 5 --lengths 1,5 --suite-duration 2 --json

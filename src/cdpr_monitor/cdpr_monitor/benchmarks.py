@@ -45,6 +45,8 @@ import numpy as np
 
 REPO = Path(__file__).resolve().parents[3]
 PAPER_CASE = "params/paper_case.yaml"
+# the paper's circle with gain 60 1/s: 5-cable configurations (II-E) appear
+FIVE_CABLE_CASE = "params/case_paper_high_gain.yaml"
 SCALING_CASES = (
     ("params/case_hex6.yaml", 6),
     ("params/case_cogiro7.yaml", 7),
@@ -435,6 +437,37 @@ def recorder_load(seconds: float = 3.0, bag_dir: Path | None = None, executor_ki
 
 # --------------------------------------------------------------------------- the table
 
+def acquisition(case: str, repeats: int = 5) -> dict[str, Any]:
+    """Wall time of ``Tracker.acquire`` at the start of ``case`` (in this process, after
+    one discarded call that loads the kernel): median of ``repeats``, with the number of
+    certifications of one acquisition and its outcome."""
+    from .params import configuration_label, load_case
+    from .runner import build
+
+    setup = build(load_case(_params_dir() / case))
+    trk = setup.tracker
+    seg = setup.controller.next_segment()
+    guess = trk.guess.copy()
+    times, certs = [], 0
+    for k in range(repeats + 1):
+        trk.guess = guess.copy()
+        n0 = trk.data.certifications
+        t0 = time.perf_counter()
+        found = trk.acquire(seg, 0.0)
+        dt = time.perf_counter() - t0
+        certs = trk.data.certifications - n0
+        if k:
+            times.append(dt)
+    acq = trk.acquisition
+    return {
+        "case": case, "cables": setup.model.n_cables, "acquire_ms": float(np.median(times) * 1e3),
+        "certifications": certs, "limit": trk.settings.acquisition_limit,
+        "found": configuration_label(found) if found else "none",
+        "certified": bool(acq.certified) if acq is not None else False,
+        "command": f"python -m cdpr_monitor.benchmarks (acquisition: Tracker.acquire at the start of {case})",
+    }
+
+
 def _f(x: float, nd: int = 3) -> str:
     return "n/a" if x != x else f"{x:.{nd}f}"
 
@@ -445,7 +478,7 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     lengths = sorted({float(x) for x in args.lengths.split(",") if x})
     if args.warm_up:
         say("warm-up (numba cache, discarded): 0.01 s of each case")
-        for case in (PAPER_CASE, *(c for c, _ in SCALING_CASES)):
+        for case in (PAPER_CASE, FIVE_CABLE_CASE, *(c for c, _ in SCALING_CASES)):
             offline(case, 0.01)
     say(f"offline: {PAPER_CASE}, {args.duration:g} s")
     res["offline"] = offline(PAPER_CASE, args.duration)
@@ -457,6 +490,12 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
             say(f"offline: {PAPER_CASE}, {d:g} s")
             r = offline(PAPER_CASE, d)
         res["lengths"].append(r)
+    if args.five_cable_duration > 0:
+        say(f"offline: {FIVE_CABLE_CASE}, {args.five_cable_duration:g} s")
+        res["five_cable"] = offline(FIVE_CABLE_CASE, args.five_cable_duration)
+    if args.acquisition:
+        say("acquisition time by cable count")
+        res["acquisition"] = [acquisition(case) for case, _m in SCALING_CASES]
     res["scaling"] = []
     for case, _m in SCALING_CASES:
         say(f"offline: {case}, {args.scaling_duration:g} s")
@@ -523,6 +562,23 @@ def format_table(res: dict[str, Any]) -> str:
         row(part, "MB/s written (CDR; bag file)", f"{r['mb_per_second']:.2f} ({r['bag_file_mb']:.2f} MB zstd)")
         row(part, "messages lost per topic (published - in bag)",
             ", ".join(f"{t} {r['lost'][t]} of {r['published'][t]}" for t in sorted(r["lost"])))
+    if "five_cable" in res:
+        f5 = res["five_cable"]
+        part = f"(e) 5-cable stretches (II-E), {f5['case']}, {f5['simulated_seconds']:g} s"
+        bad = sum(n for k, n in f5["status_counts"].items() if k in ("UNCERTAIN", "FAILED"))
+        row(part, "real-time factor: wall / CPU time / certifier alone",
+            f"{_f(f5['real_time_factor'], 3)} / {_f(f5.get('cpu_real_time_factor', float('nan')), 3)} / "
+            f"{_f(f5.get('certifier_real_time_factor', float('nan')), 3)}")
+        row(part, "latency per segment p50 / p99 / max", f"{_f(f5['latency_p50_ms'])} / "
+            f"{_f(f5['latency_p99_ms'])} / {_f(f5['latency_max_ms'], 1)} ms")
+        row(part, "events / statuses / UNCERTAIN + FAILED", f"{f5['events']} / "
+            + ", ".join(f"{k} {v}" for k, v in sorted(f5["status_counts"].items()))
+            + f" / {100.0 * bad / max(f5['segments'], 1):.3f} %")
+    for ac in res.get("acquisition", []):
+        part = "(f) Tracker.acquire at the start, by cable count"
+        row(part, f"{ac['cables']:>2} cables ({ac['case']})",
+            f"{_f(ac['acquire_ms'], 2)} ms, {ac['certifications']} certifications (limit {ac['limit']}), "
+            f"found {ac['found']}{' (certified unique)' if ac['certified'] else ''}")
     for sc in res["scaling"]:
         part = f"(d) cables, {sc['simulated_seconds']:g} s"
         row(part, f"{sc['cables']:>2} cables ({sc['case']})",
@@ -548,6 +604,10 @@ def commands(res: dict[str, Any]) -> list[str]:
     out = [f"cdpr-monitor bench --duration {a['duration']:g} --params {PAPER_CASE} --json"]
     for ln in res["lengths"]:
         out.append(ln["command"])
+    if "five_cable" in res:
+        out.append(res["five_cable"]["command"])
+    if res.get("acquisition"):
+        out.append(res["acquisition"][0]["command"].replace(res["acquisition"][0]["case"], "each (d) case"))
     for sc in res["scaling"]:
         out.append(sc["command"])
     if "suite" in res:
@@ -566,6 +626,10 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m cdpr_monitor.benchmarks", description=__doc__.split("\n\n")[0])
     p.add_argument("--duration", type=float, default=20.0, help="offline run of the paper case, s (default 20)")
     p.add_argument("--lengths", default="1,5,20", help="trajectory lengths, s (default 1,5,20)")
+    p.add_argument("--five-cable-duration", type=float, default=20.0,
+                   help=f"offline run of {FIVE_CABLE_CASE} (5-cable stretches), s (default 20; 0 skips)")
+    p.add_argument("--no-acquisition", dest="acquisition", action="store_false",
+                   help="skip the Tracker.acquire timings by cable count")
     p.add_argument("--scaling-duration", type=float, default=2.0, help="simulated s per cable-count case (2)")
     p.add_argument("--suite-duration", type=float, default=3.0, help="node suite, simulated s (default 3)")
     p.add_argument("--rate", type=float, default=1.0, help="winch_sim real-time factor (default 1)")

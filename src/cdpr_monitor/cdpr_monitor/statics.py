@@ -19,6 +19,7 @@ equations (4), (5) and ``H(x) lambda - w(x) = 0``: still quadratic in z.
 from __future__ import annotations
 
 import numpy as np
+from scipy.optimize import linprog  # loaded with the module, not at the first change
 
 from .interval import Interval, as_interval, concatenate, cross, matmul, skew
 from .kinematics import geometric_jacobian, geometric_jacobian_interval, geometric_residual, geometric_residual_interval
@@ -173,8 +174,6 @@ def no_equilibrium_near(model: Model, x0: np.ndarray, radius: float, taut: np.nd
     inequalities are then verified in interval arithmetic over the box (outward
     rounding, :func:`wrench_matrix_interval`, :func:`gravity_wrench_interval`).
     False when no such u is found (nothing proven)."""
-    from scipy.optimize import linprog
-
     x0 = np.asarray(x0[:12], dtype=np.float64)
     h = wrench_matrix(model, x0, taut)  # (6, n)
     w = gravity_wrench(model, x0)
