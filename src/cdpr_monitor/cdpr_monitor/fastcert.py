@@ -1,11 +1,15 @@
 """Compiled (numba) kernel of :func:`cdpr_monitor.certify.certify_configuration`
-for 6-cable configurations: the same certificate, 20-100 times faster.
+for configurations of 1 to 6 cables: the same certificate, 20-100 times faster.
 
 :func:`certify_configuration_fast` is a drop-in replacement: same arguments, same
 :class:`~cdpr_monitor.certify.Verdict` (statuses, violated / straddling cables,
 boxes, tensions, margins, the float approximate solution ``z``), the same
-reasons (both statics methods, ``"gauss"`` and ``"krawczyk"``).  Configurations
-of other sizes are handed to the numpy reference unchanged.
+reasons (both statics methods, ``"gauss"`` and ``"krawczyk"``).  Fewer than 6
+cables (II-E): :func:`_kernel_combined`, the combined system of 12 + n unknowns
+(pose and lambda) through the same steps (Newton with the chord start, Krawczyk
+with the mean-value form in time, naive / centered / first-order margins; lambda
+from the box, no separate statics).  More than 6 go to the numpy reference
+(OVERCONSTRAINED).
 
 What the kernel does (one compiled call, no Python in between), step by step as
 in :mod:`cdpr_monitor.certify`:
