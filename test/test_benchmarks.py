@@ -26,7 +26,7 @@ def test_scaling_cases_start_in_a_configuration_the_tracker_acquires(repo_root, 
 
 def test_bench_table_is_produced(capsys) -> None:
     assert benchmarks.main([
-        "--duration", "0.01", "--lengths", "0.005,0.01", "--scaling-duration", "0.005",
+        "--duration", "0.01", "--lengths", "0.005,0.01", "--scaling-duration", "0.005", "--five-cable-duration", "0.01",
         "--suite-duration", "0.05", "--load-seconds", "0.3", "--catch-up", "20", "--no-warm-up",
         "--quiet", "--json",
     ]) == 0
@@ -34,7 +34,8 @@ def test_bench_table_is_produced(capsys) -> None:
     table, _, js = out.partition("\n{")
     for needle in ("cores (nproc", "commands:", "(a) offline", "real-time factor", "(b) node suite",
                    "end-to-end", "dropped segments", "(c) recorder load test", "messages/s",
-                   "(d) cables", "12 cables", "(d) trajectory length", "cdpr-monitor bench --duration"):
+                   "(d) cables", "12 cables", "(d) trajectory length", "cdpr-monitor bench --duration",
+                   "(e) 5-cable stretches", "UNCERTAIN + FAILED", "(f) Tracker.acquire"):
         assert needle in table, needle
     res = json.loads("{" + js)
     for key in ("suite", "suite_processes"):
@@ -42,6 +43,8 @@ def test_bench_table_is_produced(capsys) -> None:
         assert res[key]["cable_states_received"] + res[key]["dropped_segments"] == 50, key
     assert "one process per node" in table
     assert [s["cables"] for s in res["scaling"]] == [6, 7, 8, 12]
+    assert [a["cables"] for a in res["acquisition"]] == [6, 7, 8, 12]
+    assert all(0 < a["certifications"] <= a["limit"] for a in res["acquisition"])
     assert res["offline"]["segments"] == 10
     assert sum(res["recorder_load"]["in_bag"].values()) > 0
 

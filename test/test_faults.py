@@ -41,7 +41,7 @@ from cdpr_monitor.nodes import common
 from cdpr_monitor.nodes.certifier import Certifier
 from cdpr_monitor.nodes.recorder import Recorder
 from cdpr_monitor.nodes.winch_sim import WinchSim
-from cdpr_msgs.msg import CableState, SlackAlarm, WinchState
+from cdpr_msgs.msg import CableState, ConfigurationChange, SlackAlarm, WinchState
 from test_nodes import Listener, Suite, wait_for
 
 pytestmark = pytest.mark.ros
@@ -173,6 +173,11 @@ def test_certifier_restarted_mid_run(suite: Suite, venv_dir: Path) -> None:
     # and the events after re-acquisition are the offline run's (same cables, overlapping brackets)
     t_resume = resumed * dt
     got = [c for c in listener.changes if c.t_lower >= t_resume]
+    # the re-acquisition itself is published as a change of cause REACQUIRED
+    reacquired = [c for c in got if c.cause == ConfigurationChange.REACQUIRED]
+    assert len(reacquired) == 1 and not reacquired[0].taut_before, reacquired
+    assert reacquired[0].configuration_after == params.configuration_label(offline.reports[resumed].taut)
+    got = [c for c in got if c.cause != ConfigurationChange.REACQUIRED]
     want = [e for e in offline.events if e.t_lower >= t_resume]
     assert want, "the paper's case changes configuration at 0.0934, 0.0935, 0.1728 and 0.1872 s"
     assert len(got) == len(want)
