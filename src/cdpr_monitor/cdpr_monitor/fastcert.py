@@ -1717,16 +1717,9 @@ def _sign_flags(lo, hi, cables, flags):
 
 
 @njit(cache=True)
-def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have_y, ynext):
-    """The whole 6-cable certificate.  Returns (codes (8 + m,) int64, out float64).
-
-    ``yprev`` (12, 12): the preconditioner of the previous certification of this
-    configuration if ``have_y`` (the chord start of Newton's method); the new one is
-    written to ``ynext`` (12, 12) when computed (codes[7] = 1).
-
-    codes: [main code, geometric, static, status, statics code, pivot, refined, preconditioner written,
-    per-cable flags (m)]; out: z (12), box lo/hi (12 each), margins lo/hi (m each),
-    tensions lo/hi (m each), the statics' contraction bound, Verdict.room."""
+def _unpack_model(mpk, m):
+    """The arrays of :func:`_model_pack`: affine lo / hi / mid (m, 4), exit points
+    (m, 3), d2 lo / hi / mid (6,), n_q lo / hi (4,), M g lo / hi (3,)."""
     o = 0
     aff_lo = mpk[o : o + 4 * m].reshape((m, 4))
     o += 4 * m
@@ -1745,6 +1738,143 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have
     o += 8
     wt_lo = mpk[o : o + 3]
     wt_hi = mpk[o + 3 : o + 6]
+    return aff_lo, aff_hi, aff_mid, exit_pts, d2_lo, d2_hi, d2_mid, com_lo, com_hi, wt_lo, wt_hi
+
+
+@njit(cache=True)
+def _slack_cables(taut, m):
+    """The cables 0 .. m - 1 not in taut, increasing."""
+    slack = np.empty(m - taut.size, dtype=np.int64)
+    ns = 0
+    for c in range(m):
+        found = False
+        for r in range(taut.size):
+            if taut[r] == c:
+                found = True
+        if not found:
+            slack[ns] = c
+            ns += 1
+    return slack[:ns]
+
+
+@njit(cache=True)
+def _mean_value_in_time(y, taut, rlo, rhi, vlo, vhi, resmlo, resmhi, s_lo, s_hi, dlo, dhi):
+    """d = (Y F) n (Y F(z, s_m) + (Y dF/ds) ds) in place (d holds Y F on entry), with
+    dF/ds = -2 rho_k V_k on the cable rows 6 .. 6 + n (0 elsewhere: the rigidity and
+    statics rows do not depend on time)."""
+    nz = dlo.size
+    s_m = 0.5 * (s_lo + s_hi)
+    ratelo = np.zeros(nz)
+    ratehi = np.zeros(nz)
+    for r in range(taut.size):
+        k = taut[r]
+        lo, hi = _mul(rlo[k], rhi[k], vlo[k], vhi[k])
+        ratelo[6 + r] = -2.0 * hi
+        ratehi[6 + r] = -2.0 * lo
+    ymlo = np.empty(nz)
+    ymhi = np.empty(nz)
+    _mv_point(y, resmlo, resmhi, ymlo, ymhi)
+    yrlo = np.empty(nz)
+    yrhi = np.empty(nz)
+    _mv_point(y, ratelo, ratehi, yrlo, yrhi)
+    dslo = _down(s_lo - s_m)
+    dshi = _up(s_hi - s_m)
+    for i in range(nz):
+        lo, hi = _mul(yrlo[i], yrhi[i], dslo, dshi)
+        dlo[i] = max(dlo[i], _down(ymlo[i] + lo))
+        dhi[i] = min(dhi[i], _up(ymhi[i] + hi))
+
+
+@njit(cache=True)
+def _slack_margins(
+    aff_lo, aff_hi, exit_pts, rho0, v0, vc, t_a, taut, slk, inflation,
+    z, y, xlo, xhi, jlo, jhi, clo, chi, cpre, rlo, rhi, vlo, vhi,
+    rmlo, rmhi, vmlo, vmhi, resmlo, resmhi, s_lo, s_hi, mar_lo, mar_hi, flags,
+):
+    """The slack margins rho_j(T) - |A_j B_j(X)| (naive), intersected with the refined
+    ones (:func:`_refined_margins`) when a naive lower bound is <= 0, into mar_lo,
+    mar_hi (indexed by cable), sign flags as :func:`_sign_flags`.  Returns (1 if the
+    refined margins were used else 0, the geometric status)."""
+    ns = slk.size
+    dsl = np.empty(ns)
+    dsh = np.empty(ns)
+    _distances(aff_lo, aff_hi, slk, xlo, xhi, False, exit_pts, dsl, dsh)
+    gl = np.empty(ns)
+    gh = np.empty(ns)
+    any_low = False
+    for r in range(ns):
+        k = slk[r]
+        gl[r] = _down(rlo[k] - dsh[r])
+        gh[r] = _up(rhi[k] - dsl[r])
+        if not gl[r] > 0.0:
+            any_low = True
+    refined = 0
+    if any_low:
+        ml = np.empty(ns)
+        mh = np.empty(ns)
+        if _refined_margins(
+            aff_lo, aff_hi, exit_pts, rho0, v0, vc, t_a, taut, slk, inflation,
+            z, y, xlo, xhi, jlo, jhi, clo, chi, cpre, rlo, rhi, vlo, vhi,
+            rmlo, rmhi, vmlo, vmhi, resmlo, resmhi, s_lo, s_hi, ml, mh,
+        ):
+            refined = 1
+            for r in range(ns):
+                gl[r] = max(gl[r], ml[r])
+                gh[r] = min(gh[r], mh[r])
+    for r in range(ns):
+        mar_lo[slk[r]] = gl[r]
+        mar_hi[slk[r]] = gh[r]
+    return refined, _sign_flags(gl, gh, slk, flags)
+
+
+@njit(cache=True)
+def _tensions_into(aff_lo, aff_hi, exit_pts, taut, xlo, xhi, lam_lo, lam_hi, rlo, rhi, ten_lo, ten_hi):
+    """tau_j = lambda_j (|A_j B_j(X)| n rho_j) (rho_j alone if that intersection is
+    empty, which cannot happen for a valid segment) into ten_lo, ten_hi (by cable)."""
+    n = taut.size
+    dtl = np.empty(n)
+    dth = np.empty(n)
+    _distances(aff_lo, aff_hi, taut, xlo, xhi, False, exit_pts, dtl, dth)
+    empty = False
+    for r in range(n):
+        k = taut[r]
+        if max(dtl[r], rlo[k]) > min(dth[r], rhi[k]):
+            empty = True
+    for r in range(n):
+        k = taut[r]
+        if empty:
+            llo = rlo[k]
+            lhi = rhi[k]
+        else:
+            llo = max(dtl[r], rlo[k])
+            lhi = min(dth[r], rhi[k])
+        ten_lo[k], ten_hi[k] = _mul(lam_lo[r], lam_hi[r], llo, lhi)
+
+
+@njit(cache=True)
+def _room(mar_lo, mar_hi, ten_lo, ten_hi):
+    """Verdict.room (certify.decided_room), the same operations."""
+    room = _INF
+    for c in range(mar_lo.size):
+        lo = mar_lo[c] + ten_lo[c]
+        if lo > 0.0:
+            w = (mar_hi[c] - mar_lo[c]) + (ten_hi[c] - ten_lo[c])
+            room = min(room, lo / max(w, 1e-300))
+    return room
+
+
+@njit(cache=True)
+def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have_y, ynext):
+    """The whole 6-cable certificate.  Returns (codes (8 + m,) int64, out float64).
+
+    ``yprev`` (12, 12): the preconditioner of the previous certification of this
+    configuration if ``have_y`` (the chord start of Newton's method); the new one is
+    written to ``ynext`` (12, 12) when computed (codes[7] = 1).
+
+    codes: [main code, geometric, static, status, statics code, pivot, refined, preconditioner written,
+    per-cable flags (m)]; out: z (12), box lo/hi (12 each), margins lo/hi (m each),
+    tensions lo/hi (m each), the statics' contraction bound, Verdict.room."""
+    aff_lo, aff_hi, aff_mid, exit_pts, d2_lo, d2_hi, d2_mid, com_lo, com_hi, wt_lo, wt_hi = _unpack_model(mpk, m)
     rho0 = spk[0:m]
     v0 = spk[m : 2 * m]
     vc = spk[2 * m : 3 * m]
@@ -1761,16 +1891,8 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have
     ten_lo = out[36 + 2 * m : 36 + 3 * m]
     ten_hi = out[36 + 3 * m : 36 + 4 * m]
 
-    slack = np.empty(m - 6, dtype=np.int64)
-    ns = 0
-    for c in range(m):
-        found = False
-        for r in range(6):
-            if taut[r] == c:
-                found = True
-        if not found:
-            slack[ns] = c
-            ns += 1
+    slack = _slack_cables(taut, m)
+    ns = slack.size
 
     rlo = np.empty(m)
     rhi = np.empty(m)
@@ -1811,27 +1933,7 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have
     resmhi = np.empty(12)
     _residual_interval(aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, taut, z, rmlo, rmhi, resmlo, resmhi)
     if s_hi > s_lo:
-        # mean-value form in time: d = (Y F) n (Y F(z, s_m) + (Y dF/ds) ds), with
-        # dF/ds = -2 rho_k V_k on the taut rows (0 on the rigidity rows)
-        ratelo = np.zeros(12)
-        ratehi = np.zeros(12)
-        for r in range(6):
-            k = taut[r]
-            lo, hi = _mul(rlo[k], rhi[k], vlo[k], vhi[k])
-            ratelo[6 + r] = -2.0 * hi
-            ratehi[6 + r] = -2.0 * lo
-        ymlo = np.empty(12)
-        ymhi = np.empty(12)
-        _mv_point(y, resmlo, resmhi, ymlo, ymhi)
-        yrlo = np.empty(12)
-        yrhi = np.empty(12)
-        _mv_point(y, ratelo, ratehi, yrlo, yrhi)
-        dslo = _down(s_lo - s_m)
-        dshi = _up(s_hi - s_m)
-        for i in range(12):
-            lo, hi = _mul(yrlo[i], yrhi[i], dslo, dshi)
-            dlo[i] = max(dlo[i], _down(ymlo[i] + lo))
-            dhi[i] = min(dhi[i], _up(ymhi[i] + hi))
+        _mean_value_in_time(y, taut, rlo, rhi, vlo, vhi, resmlo, resmhi, s_lo, s_hi, dlo, dhi)
     xlo = np.empty(12)
     xhi = np.empty(12)
     jlo = np.empty((12, 12))
@@ -1849,38 +1951,13 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have
     box_hi[:] = xhi
 
     # slack margins
+    geometric = _FEAS
     if ns > 0:
-        slk = slack[:ns]
-        dsl = np.empty(ns)
-        dsh = np.empty(ns)
-        _distances(aff_lo, aff_hi, slk, xlo, xhi, False, exit_pts, dsl, dsh)
-        gl = np.empty(ns)
-        gh = np.empty(ns)
-        any_low = False
-        for r in range(ns):
-            k = slk[r]
-            gl[r] = _down(rlo[k] - dsh[r])
-            gh[r] = _up(rhi[k] - dsl[r])
-            if not gl[r] > 0.0:
-                any_low = True
-        if any_low:
-            ml = np.empty(ns)
-            mh = np.empty(ns)
-            if _refined_margins(
-                aff_lo, aff_hi, exit_pts, rho0, v0, vc, t_a, taut, slk, inflation,
-                z, y, xlo, xhi, jlo, jhi, clo, chi, cpre, rlo, rhi, vlo, vhi,
-                rmlo, rmhi, vmlo, vmhi, resmlo, resmhi, s_lo, s_hi, ml, mh,
-            ):
-                codes[6] = 1
-                for r in range(ns):
-                    gl[r] = max(gl[r], ml[r])
-                    gh[r] = min(gh[r], mh[r])
-        for r in range(ns):
-            mar_lo[slk[r]] = gl[r]
-            mar_hi[slk[r]] = gh[r]
-        geometric = _sign_flags(gl, gh, slk, flags)
-    else:
-        geometric = _FEAS
+        codes[6], geometric = _slack_margins(
+            aff_lo, aff_hi, exit_pts, rho0, v0, vc, t_a, taut, slack, inflation,
+            z, y, xlo, xhi, jlo, jhi, clo, chi, cpre, rlo, rhi, vlo, vhi,
+            rmlo, rmhi, vmlo, vmhi, resmlo, resmhi, s_lo, s_hi, mar_lo, mar_hi, flags,
+        )
 
     # statics
     lam_lo = np.empty(6)
@@ -1893,23 +1970,7 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have
     codes[5] = pivot
     if st == _ST_OK:
         static = _sign_flags(lam_lo, lam_hi, taut, flags)
-        dtl = np.empty(6)
-        dth = np.empty(6)
-        _distances(aff_lo, aff_hi, taut, xlo, xhi, False, exit_pts, dtl, dth)
-        empty = False
-        for r in range(6):
-            k = taut[r]
-            if max(dtl[r], rlo[k]) > min(dth[r], rhi[k]):
-                empty = True
-        for r in range(6):
-            k = taut[r]
-            if empty:
-                llo = rlo[k]
-                lhi = rhi[k]
-            else:
-                llo = max(dtl[r], rlo[k])
-                lhi = min(dth[r], rhi[k])
-            ten_lo[k], ten_hi[k] = _mul(lam_lo[r], lam_hi[r], llo, lhi)
+        _tensions_into(aff_lo, aff_hi, exit_pts, taut, xlo, xhi, lam_lo, lam_hi, rlo, rhi, ten_lo, ten_hi)
     else:
         static = _UNC
     if geometric == _FEAS and static == _FEAS:
@@ -1921,14 +1982,7 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have
     codes[1] = geometric
     codes[2] = static
     codes[3] = status
-    # Verdict.room (certify.decided_room), same operations
-    room = _INF
-    for c in range(m):
-        lo = mar_lo[c] + ten_lo[c]
-        if lo > 0.0:
-            w = (mar_hi[c] - mar_lo[c]) + (ten_hi[c] - ten_lo[c])
-            room = min(room, lo / max(w, 1e-300))
-    out[37 + 4 * m] = room
+    out[37 + 4 * m] = _room(mar_lo, mar_hi, ten_lo, ten_hi)
     return codes, out
 
 
@@ -2343,24 +2397,7 @@ def _kernel_combined(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, yprev, hav
     values, or 12 (least-squares lambda appended)."""
     n = taut.size
     nz = 12 + n
-    o = 0
-    aff_lo = mpk[o : o + 4 * m].reshape((m, 4))
-    o += 4 * m
-    aff_hi = mpk[o : o + 4 * m].reshape((m, 4))
-    o += 4 * m
-    aff_mid = mpk[o : o + 4 * m].reshape((m, 4))
-    o += 4 * m
-    exit_pts = mpk[o : o + 3 * m].reshape((m, 3))
-    o += 3 * m
-    d2_lo = mpk[o : o + 6]
-    d2_hi = mpk[o + 6 : o + 12]
-    d2_mid = mpk[o + 12 : o + 18]
-    o += 18
-    com_lo = mpk[o : o + 4]
-    com_hi = mpk[o + 4 : o + 8]
-    o += 8
-    wt_lo = mpk[o : o + 3]
-    wt_hi = mpk[o + 3 : o + 6]
+    aff_lo, aff_hi, aff_mid, exit_pts, d2_lo, d2_hi, d2_mid, com_lo, com_hi, wt_lo, wt_hi = _unpack_model(mpk, m)
     com_mid = np.empty(4)
     for q in range(4):
         com_mid[q] = 0.5 * (com_lo[q] + com_hi[q])
@@ -2384,16 +2421,8 @@ def _kernel_combined(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, yprev, hav
     ten_lo = out[o + 2 * m : o + 3 * m]
     ten_hi = out[o + 3 * m : o + 4 * m]
 
-    slack = np.empty(m - n, dtype=np.int64)
-    ns = 0
-    for c in range(m):
-        found = False
-        for r in range(n):
-            if taut[r] == c:
-                found = True
-        if not found:
-            slack[ns] = c
-            ns += 1
+    slack = _slack_cables(taut, m)
+    ns = slack.size
 
     rlo = np.empty(m)
     rhi = np.empty(m)
@@ -2439,26 +2468,7 @@ def _kernel_combined(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, yprev, hav
         aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, com_lo, com_hi, wt_lo, wt_hi, taut, z, rmlo, rmhi, resmlo, resmhi
     )
     if s_hi > s_lo:
-        # mean-value form in time, dF/ds = -2 rho_k V_k on the cable rows only
-        ratelo = np.zeros(nz)
-        ratehi = np.zeros(nz)
-        for r in range(n):
-            k = taut[r]
-            lo, hi = _mul(rlo[k], rhi[k], vlo[k], vhi[k])
-            ratelo[6 + r] = -2.0 * hi
-            ratehi[6 + r] = -2.0 * lo
-        ymlo = np.empty(nz)
-        ymhi = np.empty(nz)
-        _mv_point(y, resmlo, resmhi, ymlo, ymhi)
-        yrlo = np.empty(nz)
-        yrhi = np.empty(nz)
-        _mv_point(y, ratelo, ratehi, yrlo, yrhi)
-        dslo = _down(s_lo - s_m)
-        dshi = _up(s_hi - s_m)
-        for i in range(nz):
-            lo, hi = _mul(yrlo[i], yrhi[i], dslo, dshi)
-            dlo[i] = max(dlo[i], _down(ymlo[i] + lo))
-            dhi[i] = min(dhi[i], _up(ymhi[i] + hi))
+        _mean_value_in_time(y, taut, rlo, rhi, vlo, vhi, resmlo, resmhi, s_lo, s_hi, dlo, dhi)
     xlo = np.empty(nz)
     xhi = np.empty(nz)
     jlo = np.empty((nz, nz))
@@ -2476,55 +2486,17 @@ def _kernel_combined(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, yprev, hav
     box_hi[:] = xhi
 
     # slack margins: naive, then refined where one reaches 0
-    slk = slack[:ns]
-    dsl = np.empty(ns)
-    dsh = np.empty(ns)
-    _distances(aff_lo, aff_hi, slk, xlo, xhi, False, exit_pts, dsl, dsh)
-    gl = np.empty(ns)
-    gh = np.empty(ns)
-    any_low = False
-    for r in range(ns):
-        k = slk[r]
-        gl[r] = _down(rlo[k] - dsh[r])
-        gh[r] = _up(rhi[k] - dsl[r])
-        if not gl[r] > 0.0:
-            any_low = True
-    if any_low:
-        ml = np.empty(ns)
-        mh = np.empty(ns)
-        if _refined_margins(
-            aff_lo, aff_hi, exit_pts, rho0, v0, vc, t_a, taut, slk, inflation,
+    geometric = _FEAS
+    if ns > 0:
+        codes[6], geometric = _slack_margins(
+            aff_lo, aff_hi, exit_pts, rho0, v0, vc, t_a, taut, slack, inflation,
             z, y, xlo, xhi, jlo, jhi, clo, chi, cpre, rlo, rhi, vlo, vhi,
-            rmlo, rmhi, vmlo, vmhi, resmlo, resmhi, s_lo, s_hi, ml, mh,
-        ):
-            codes[6] = 1
-            for r in range(ns):
-                gl[r] = max(gl[r], ml[r])
-                gh[r] = min(gh[r], mh[r])
-    for r in range(ns):
-        mar_lo[slk[r]] = gl[r]
-        mar_hi[slk[r]] = gh[r]
-    geometric = _sign_flags(gl, gh, slk, flags) if ns > 0 else _FEAS
+            rmlo, rmhi, vmlo, vmhi, resmlo, resmhi, s_lo, s_hi, mar_lo, mar_hi, flags,
+        )
 
     # statics: lambda from the box; tau_j = lambda_j (|A_j B_j(X)| n rho_j)
     static = _sign_flags(xlo[12:], xhi[12:], taut, flags)
-    dtl = np.empty(n)
-    dth = np.empty(n)
-    _distances(aff_lo, aff_hi, taut, xlo, xhi, False, exit_pts, dtl, dth)
-    empty = False
-    for r in range(n):
-        k = taut[r]
-        if max(dtl[r], rlo[k]) > min(dth[r], rhi[k]):
-            empty = True
-    for r in range(n):
-        k = taut[r]
-        if empty:
-            llo = rlo[k]
-            lhi = rhi[k]
-        else:
-            llo = max(dtl[r], rlo[k])
-            lhi = min(dth[r], rhi[k])
-        ten_lo[k], ten_hi[k] = _mul(xlo[12 + r], xhi[12 + r], llo, lhi)
+    _tensions_into(aff_lo, aff_hi, exit_pts, taut, xlo, xhi, xlo[12:], xhi[12:], rlo, rhi, ten_lo, ten_hi)
     if geometric == _FEAS and static == _FEAS:
         status = _FEAS
     elif geometric == _UNF or static == _UNF:
@@ -2534,13 +2506,7 @@ def _kernel_combined(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, yprev, hav
     codes[1] = geometric
     codes[2] = static
     codes[3] = status
-    room = _INF
-    for c in range(m):
-        lo = mar_lo[c] + ten_lo[c]
-        if lo > 0.0:
-            w = (mar_hi[c] - mar_lo[c]) + (ten_hi[c] - ten_lo[c])
-            room = min(room, lo / max(w, 1e-300))
-    out[3 * nz + 4 * m + 1] = room
+    out[3 * nz + 4 * m + 1] = _room(mar_lo, mar_hi, ten_lo, ten_hi)
     return codes, out
 
 
