@@ -65,13 +65,14 @@ def test_five_to_six_successor_certified() -> None:
 
 def test_ambiguous_when_others_not_excluded(monkeypatch: pytest.MonkeyPatch) -> None:
     setup = runner.build(params.load_case(PARAMS / "case_paper_high_gain.yaml"))
-    monkeypatch.setattr(Tracker, "_excluded", lambda self, taut, x: False)
+    monkeypatch.setattr(Tracker, "_excluded", lambda self, taut, x, seg, s: False)
     reps = _run(setup, T_END)
     rep, ev = _change(reps, C5)
     assert ev.successor == Successor.AMBIGUOUS and not ev.certified and ev.after == C6
     assert ev.candidates and C6 not in ev.candidates
     assert "successor ambiguous" in ev.reason and "not excluded" in ev.reason
     assert rep.status == Status.UNCERTAIN
+    assert all(r.status == Status.FEASIBLE for r in reps[rep.sequence + 1 :])  # 123568 followed
 
 
 def test_two_feasible_successors_reported(monkeypatch: pytest.MonkeyPatch) -> None:

@@ -33,11 +33,12 @@ from typing import NamedTuple
 import numpy as np
 
 from .certify import Data, Status, Verdict, certify_configuration
-from .interval import hull
+from .interval import Interval, IntervalError, hull
+from .kinematics import distances_interval
 from .model import Model
 from .params import configuration_label
 from .statics import no_equilibrium_near
-from .winch import WinchSegment
+from .winch import WinchSegment, length_enclosure
 
 
 class Cause(IntEnum):
@@ -185,7 +186,8 @@ class Tracker:
     _continuous: bool = True  # C certified without a hole since the last change
     _step: float = 0.0  # last certified step length (s), carried over segments
     _stretch_end: float = 0.0
-    _uncertain_since: float | None = None  # absolute start of an uncertain stretch (not continuous)
+    # (sequence, absolute start) of an uncertain stretch that reached the end of that segment
+    _open_stretch: tuple[int, float] | None = None
     acquisition: ConfigurationChange | None = None  # outcome of the last acquire()
     _exclusions: dict[tuple[tuple[int, ...], bytes], bool] = field(default_factory=dict)
 
@@ -247,7 +249,7 @@ class Tracker:
                 elif v.status != Status.UNFEASIBLE:
                     undecided.append(cand)
             if len(feasible) == 1:  # a unique one needs every other excluded near the pose
-                undecided = [c for c in undecided if not self._excluded(c, self.guess[:12])]
+                undecided = [c for c in undecided if not self._excluded(c, self.guess[:12], seg, s)]
             if feasible:
                 break
         t = seg.start + s
@@ -270,7 +272,8 @@ class Tracker:
             self.taut = v.taut
             assert v.z is not None
             self.guess = v.z
-            self._continuous = certified
+            # C is certified from here on (its uniqueness is the REACQUIRED event's flag)
+            self._continuous = True
             return self.taut
         why = (
             f"several configurations certified feasible: {labels}" if feasible
@@ -401,10 +404,11 @@ class Tracker:
         step = eps
         lower = a if since is None else since  # C certified on [.., lower]
         t_lo = _down(seg.start + lower)
-        if not self._continuous and self._uncertain_since is not None:
-            # C was not certified on a stretch that began earlier (perhaps in an earlier
-            # segment): the change may lie anywhere since then
-            t_lo = min(t_lo, self._uncertain_since)
+        open_stretch, self._open_stretch = self._open_stretch, None
+        if since is None and a == 0.0 and open_stretch is not None and open_stretch[0] == seg.sequence - 1:
+            # C is not certified since a stretch that began in the previous segment and
+            # reached its end: the change may lie anywhere since then
+            t_lo = min(t_lo, open_stretch[1])
         p = self._certify(taut, seg, b, b, self.guess)
         while p.status == Status.UNCERTAIN and b < seg.duration and step < 1e-4:
             b = min(seg.duration, b + step)
@@ -416,8 +420,8 @@ class Tracker:
             # near a crossing just after b the margin's enclosure over [a, b] can
             # straddle 0 while both ends are certified: shorter pieces certify it
             return None
-        if p.status != Status.UNFEASIBLE and self._uncertain_since is None:
-            self._uncertain_since = t_lo
+        if p.status != Status.UNFEASIBLE and b >= seg.duration:
+            self._open_stretch = (seg.sequence, t_lo)
         if p.status == Status.FEASIBLE:
             return (
                 f"[{t_lo:.12g}, {t_hi:.12g}] s: configuration {configuration_label(taut)} not "
@@ -470,7 +474,6 @@ class Tracker:
             self.taut = nxt.taut
             self.guess = nxt.z
             self._continuous = True
-            self._uncertain_since = None
             self._stretch_end = s_succ
             if s_succ > b:
                 note = (note + "; " if note else "") + (
@@ -495,7 +498,7 @@ class Tracker:
             assert nxt.z is not None
             self.taut = nxt.taut
             self.guess = nxt.z
-            self._continuous = False
+            self._continuous = True  # C' certified from s_succ on (the ambiguity is this event's)
             self._stretch_end = s_succ
             return ConfigurationChange(
                 t_lo, t_hi, taut, nxt.taut, cause, j, False,
@@ -542,7 +545,7 @@ class Tracker:
             feas = [v for v in vs if v.status == Status.FEASIBLE]
             open_ = [
                 v for v in vs
-                if v.status not in (Status.FEASIBLE, Status.UNFEASIBLE) and not self._excluded(v.taut, guess)
+                if v.status not in (Status.FEASIBLE, Status.UNFEASIBLE) and not self._excluded(v.taut, guess, seg, s)
             ]
             if len(feas) == 1 and not open_:
                 changed = (set(taut) ^ set(feas[0].taut)) | {j}
@@ -560,14 +563,27 @@ class Tracker:
             s = min(end, b + step)
             step *= 4.0
 
-    def _excluded(self, taut: tuple[int, ...], x: np.ndarray) -> bool:
-        """``taut`` proven to have no equilibrium with tensions >= 0 at any pose within
-        ``successor_radius`` of x (:func:`~cdpr_monitor.statics.no_equilibrium_near`;
-        the statics alone, whatever the lengths: valid at every time)."""
+    def _excluded(self, taut: tuple[int, ...], x: np.ndarray, seg: WinchSegment, s: float) -> bool:
+        """``taut`` proven to have no solution at any pose within ``successor_radius``
+        of x (each of the 12 coordinates) at segment offset s: some cable of it cannot
+        be at its length there (its distance enclosure over that box excludes its
+        length enclosure), or no tensions >= 0 balance the weight there
+        (:func:`~cdpr_monitor.statics.no_equilibrium_near`, valid at every time)."""
+        r = self.settings.successor_radius
+        t = np.asarray(taut, dtype=np.intp)
+        x = np.asarray(x[:12], dtype=np.float64)
+        box = Interval(np.nextafter(x - r, -np.inf), np.nextafter(x + r, np.inf))
+        rho = length_enclosure(seg, s, s)[t]
+        try:
+            dist = distances_interval(self.model, box, t)
+        except IntervalError:
+            dist = None
+        if dist is not None and bool(np.any(dist.hi < rho.lo) or np.any(dist.lo > rho.hi)):
+            return True
         key = (taut, x.tobytes())
         hit = self._exclusions.get(key)
         if hit is None:
-            hit = no_equilibrium_near(self.model, x, self.settings.successor_radius, np.asarray(taut, dtype=np.intp))
+            hit = no_equilibrium_near(self.model, x, r, t)
             if len(self._exclusions) > 256:
                 self._exclusions.clear()
             self._exclusions[key] = hit
