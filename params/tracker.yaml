@@ -1,8 +1,9 @@
 # Settings of the certified configuration tracker (the paper's section II-F algorithm).
-# Units: seconds.
+# Units: seconds, metres.
 tracker:
   epsilon: 1.0e-9                 # smallest time step of the adaptive halving, s (> 0; write floats with a dot)
-  max_subdivision_depth: 40       # maximal number of halvings of a time step (integer >= 1)
+  max_subdivision_depth: 40       # maximal number of halvings of one time step (integer >= 1); with 1 ms segments epsilon binds first
   krawczyk_inflation: 2.0         # inflation factor applied around a point solution before the Krawczyk test (dimensionless, >= 1)
-  batch_segments: 1               # number of time segments processed per batch (integer >= 1)
   successor_probe: 0.0            # t_alpha, offset after an event enclosure's upper bound where successor feasibility is tested, s (>= 0; 0 => at the upper bound)
+  max_certifications: 200         # work bound: certifications per segment, acquisition included (integer >= 1); when reached the rest of the segment is UNCERTAIN ("work bound reached"); ~50 us each => <= ~10 ms per segment
+  near_taut_tolerance: 1.0e-8     # delta of the NEAR_TAUT verdict, m (>= 0): a slack margin enclosed in [-delta, delta] is certified within delta of taut

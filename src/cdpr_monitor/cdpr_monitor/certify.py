@@ -31,6 +31,20 @@ Statuses, exactly as the paper defines them (II-C, II-D):
   bound < 0; UNCERTAIN otherwise (or the elimination failed);
 * the configuration is FEASIBLE over the interval iff both are (the paper's
   theorem: it then holds over the whole interval).
+
+One status beyond the paper, NEAR_TAUT (a platform at rest: the controller drives
+the slack cables to their inverse-kinematics lengths, so their margins tend to 0
+below what double precision resolves): the pose is certified as for FEASIBLE
+(unique solution of C's system in the box for every time of the interval), every
+tension of C has a positive lower bound, and every slack margin is either
+certified positive or enclosed in ``[-delta, delta]`` with ``delta`` the
+``near_taut`` tolerance (m) given by the caller; no margin is certified negative.
+Those cables are listed in :attr:`Verdict.near_taut`.  It does not say that C is
+*the* configuration: a margin in ``[-delta, 0)`` means that at C's pose cable j
+would be stretched by at most delta beyond its length, i.e. j may be taut too
+(C plus j then hold the platform, and C's pose and tensions are those of the
+rigid model without j).  Physically, the platform is at C's certified pose with
+cable j at its length to within delta, its tension undetermined.
 """
 
 from __future__ import annotations
@@ -75,6 +89,16 @@ class Status(IntEnum):
     FAILED = 3
     UNFEASIBLE = 4
     GAP = 5
+    NEAR_TAUT = 6
+
+
+def worse(a: Status, b: Status) -> Status:
+    """The weaker of two statuses of parts of one interval: FEASIBLE, then
+    NEAR_TAUT, then the others by value (NEAR_TAUT's value 6 is its message
+    constant, not its rank)."""
+    ra = 0.5 if a == Status.NEAR_TAUT else float(a)
+    rb = 0.5 if b == Status.NEAR_TAUT else float(b)
+    return a if ra >= rb else b
 
 
 class CertificationError(ArithmeticError):
@@ -95,6 +119,9 @@ class Verdict(NamedTuple):
     of the margins and tensions, of the lower bound to its enclosure's width
     (inf if there is none): how far the certified signs are from undecided (the
     tracker grows its step from it; it has no bearing on what is certified).
+    ``near_taut`` (status NEAR_TAUT only) lists the slack cables whose margin is
+    enclosed in ``[-delta, delta]`` without a certified sign (they are also in
+    ``straddling``); see the module docstring for what that certifies.
     """
 
     status: Status
@@ -111,6 +138,7 @@ class Verdict(NamedTuple):
     reason: str
     z: np.ndarray | None
     room: float = 0.0
+    near_taut: tuple[int, ...] = ()
 
 
 def decided_room(margins: Interval, tensions: Interval) -> float:
@@ -502,11 +530,14 @@ def certify_configuration(
     inflation: float = 2.0,
     method: str = "gauss",
     validate: bool = True,
+    near_taut: float = 0.0,
 ) -> Verdict:
     """Certify configuration ``taut`` over ``[seg.start + s_lo, seg.start + s_hi]``.
 
     ``validate=False`` skips :meth:`WinchSegment.check` for callers (the tracker)
-    that checked the segment once already.
+    that checked the segment once already.  ``near_taut`` is the tolerance delta
+    (m, >= 0) of the NEAR_TAUT status (module docstring); 0 gives it only to a
+    margin enclosed in [0, 0].
 
     6-cable configurations go to the compiled kernel (:mod:`cdpr_monitor.fastcert`,
     same mathematics, same outward rounding) when numba is available, unless the
@@ -518,8 +549,12 @@ def certify_configuration(
     if len(taut) == 6 and _BACKEND != "numpy":
         fast = _fast()
         if fast is not None:
-            return fast(model, data, taut, seg, s_lo, s_hi, guess, inflation, method, validate=False)
-    return certify_configuration_reference(model, data, taut, seg, s_lo, s_hi, guess, inflation, method)
+            return fast(
+                model, data, taut, seg, s_lo, s_hi, guess, inflation, method, validate=False, near_taut=near_taut
+            )
+    return certify_configuration_reference(
+        model, data, taut, seg, s_lo, s_hi, guess, inflation, method, near_taut
+    )
 
 
 def certify_configuration_reference(
@@ -532,6 +567,7 @@ def certify_configuration_reference(
     guess: np.ndarray,
     inflation: float = 2.0,
     method: str = "gauss",
+    near_taut: float = 0.0,
 ) -> Verdict:
     """Reference (numpy) certification of ``taut`` over ``[seg.start + s_lo, seg.start + s_hi]``.
 
@@ -639,10 +675,31 @@ def certify_configuration_reference(
         status = Status.UNFEASIBLE
     else:
         status = Status.UNCERTAIN
+    near: tuple[int, ...] = ()
+    if status == Status.UNCERTAIN and static == Status.FEASIBLE and near_taut_margins(
+        margins.lo, margins.hi, straddling, near_taut
+    ):
+        status = geometric = Status.NEAR_TAUT
+        near = tuple(sorted(straddling))
+        reason = near_taut_reason(near, near_taut)
     if not reason and status != Status.FEASIBLE:
         reason = f"geometry {geometric.name.lower()}, statics {static.name.lower()}"
     return Verdict(
         status, geometric, static, taut, s_lo, s_hi, box, tensions, margins,
         tuple(sorted(violated)), tuple(sorted(straddling)), reason, z,
-        decided_room(margins, tensions),
+        decided_room(margins, tensions), near,
     )
+
+
+def near_taut_margins(lo: np.ndarray, hi: np.ndarray, straddling: Any, delta: float) -> bool:
+    """True iff every cable of ``straddling`` (not empty) has its margin enclosure
+    ``[lo, hi]`` inside ``[-delta, delta]`` (a NaN bound fails)."""
+    cables = list(straddling)
+    return bool(cables) and all(-delta <= lo[c] and hi[c] <= delta for c in cables)
+
+
+def near_taut_reason(cables: tuple[int, ...], delta: float) -> str:
+    """:attr:`Verdict.reason` of a NEAR_TAUT verdict."""
+    label = ", ".join(str(c + 1) for c in cables)
+    return f"slack margin of cable(s) {label} within {delta:.3g} m of taut (sign not decided)"
+

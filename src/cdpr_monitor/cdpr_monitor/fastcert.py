@@ -125,6 +125,7 @@ _ST_EMPTY = 4
 _FEAS = int(Status.FEASIBLE)
 _UNC = int(Status.UNCERTAIN)
 _UNF = int(Status.UNFEASIBLE)
+_NEAR = int(Status.NEAR_TAUT)
 
 
 # ---------------------------------------------------------------- rounding
@@ -1698,12 +1699,13 @@ def _sign_flags(lo, hi, cables, flags):
 
 
 @njit(cache=True)
-def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have_y, ynext):
+def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have_y, ynext, near_taut):
     """The whole 6-cable certificate.  Returns (codes (8 + m,) int64, out float64).
 
     ``yprev`` (12, 12): the preconditioner of the previous certification of this
     configuration if ``have_y`` (the chord start of Newton's method); the new one is
-    written to ``ynext`` (12, 12) when computed (codes[7] = 1).
+    written to ``ynext`` (12, 12) when computed (codes[7] = 1).  ``near_taut``: the
+    tolerance delta (m) of the NEAR_TAUT status (``certify.near_taut_margins``).
 
     codes: [main code, geometric, static, status, statics code, pivot, refined, preconditioner written,
     per-cable flags (m)]; out: z (12), box lo/hi (12 each), margins lo/hi (m each),
@@ -1899,6 +1901,19 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have
         status = _UNF
     else:
         status = _UNC
+    if status == _UNC and static == _FEAS and ns > 0:
+        # NEAR_TAUT: every undecided slack margin enclosed in [-delta, delta]
+        near = False
+        for r in range(ns):
+            k = slack[r]
+            if flags[k] == 2:
+                near = True
+                if not (-near_taut <= mar_lo[k] and mar_hi[k] <= near_taut):
+                    near = False
+                    break
+        if near:
+            status = _NEAR
+            geometric = _NEAR
     codes[1] = geometric
     codes[2] = static
     codes[3] = status
@@ -1977,6 +1992,7 @@ def certify_configuration_fast(
     inflation: float = 2.0,
     method: str = "gauss",
     validate: bool = True,
+    near_taut: float = 0.0,
 ) -> Verdict:
     """Drop-in for :func:`cdpr_monitor.certify.certify_configuration`: compiled for
     6-cable configurations, the numpy reference for other sizes.
@@ -1985,7 +2001,7 @@ def certify_configuration_fast(
     the segment already); the checks that keep the compiled code inside its arrays
     (number of cables, guess length, cable indices) are always made."""
     if len(taut) != 6:
-        return _reference(model, data, taut, seg, s_lo, s_hi, guess, inflation, method)
+        return _reference(model, data, taut, seg, s_lo, s_hi, guess, inflation, method, near_taut)
     meth = _METHODS.get(method)
     if meth is None:
         raise ValueError(f"unknown method {method!r}")
@@ -2013,7 +2029,7 @@ def certify_configuration_fast(
     ynext = np.empty((12, 12))
     codes, out = _kernel(
         _model_pack(model), _seg_pack(seg), m, t, float(s_lo), float(s_hi), g[:12], float(inflation), meth,
-        _NO_Y if yprev is None else yprev, yprev is not None, ynext,
+        _NO_Y if yprev is None else yprev, yprev is not None, ynext, float(near_taut),
     )
     cl = codes.tolist()
     if cl[7]:
@@ -2057,6 +2073,10 @@ def certify_configuration_fast(
         reason = f"statics: ||I - Y A||_inf = {float(out[36 + 4 * m]):.3g} >= 1: not contracting"
     elif st == _ST_EMPTY:
         reason = "statics: Krawczyk iteration gave an empty set"
+    near: tuple[int, ...] = ()
+    if status == Status.NEAR_TAUT:
+        near = straddling
+        reason = _ref.near_taut_reason(near, near_taut)
     if not reason and status != Status.FEASIBLE:
         reason = f"geometry {_NAMES[geometric]}, statics {_NAMES[static]}"
     return Verdict(
@@ -2064,7 +2084,7 @@ def certify_configuration_fast(
         _interval(out[12:24], out[24:36]),
         _interval(out[36 + 2 * m : 36 + 3 * m], out[36 + 3 * m : 36 + 4 * m]),
         _interval(out[36 : 36 + m], out[36 + m : 36 + 2 * m]),
-        violated, straddling, reason, out[:12].copy(), float(out[37 + 4 * m]),
+        violated, straddling, reason, out[:12].copy(), float(out[37 + 4 * m]), near,
     )
 
 
@@ -2074,6 +2094,7 @@ def warm_up() -> None:
     rng = np.random.default_rng(0)
     mpk = rng.uniform(0.1, 1.0, 15 * m + 32)
     spk = np.concatenate([np.full(m, 5.0), np.zeros(2 * m), [0.005]])
+    spk.setflags(write=False)  # as WinchSegment.packed (numba types read-only arrays apart)
     y = np.eye(12)
-    _kernel(mpk, spk, m, np.arange(6, dtype=np.int64), 0.0, 0.0, np.ones(12), 2.0, 0, y, False, y.copy())
-    _kernel(mpk, spk, m, np.arange(6, dtype=np.int64), 0.0, 0.0, np.ones(12), 2.0, 0, y, True, y.copy())
+    _kernel(mpk, spk, m, np.arange(6, dtype=np.int64), 0.0, 0.0, np.ones(12), 2.0, 0, y, False, y.copy(), 0.0)
+    _kernel(mpk, spk, m, np.arange(6, dtype=np.int64), 0.0, 0.0, np.ones(12), 2.0, 0, y, True, y.copy(), 0.0)

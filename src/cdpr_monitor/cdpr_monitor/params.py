@@ -40,6 +40,7 @@ __all__ = [
     "InitialState",
     "ParamsError",
     "RobotParams",
+    "TRACKER_DEFAULTS",
     "TrackerParams",
     "TrajectoryParams",
     "configuration_label",
@@ -192,20 +193,24 @@ class TrackerParams:
 
     Attributes:
         epsilon: smallest time step of the adaptive halving, s (> 0).
-        max_subdivision_depth: maximal number of halvings of a time step (>= 1).
+        max_subdivision_depth: maximal number of halvings of one time step (>= 1).
         krawczyk_inflation: inflation factor around a point solution before the Krawczyk
             test (>= 1, dimensionless).
-        batch_segments: number of time segments processed per batch (>= 1).
         successor_probe: offset t_alpha after an event enclosure's upper bound where the
             successor's feasibility is tested, s (>= 0; 0 => at the upper bound).
+        max_certifications: work bound, certifications per segment (>= 1); when reached
+            the rest of the segment is UNCERTAIN.
+        near_taut_tolerance: tolerance delta of the NEAR_TAUT status, m (>= 0): a slack
+            margin enclosed in [-delta, delta] is reported within delta of taut.
         path: the file the parameters were read from.
     """
 
     epsilon: float
     max_subdivision_depth: int
     krawczyk_inflation: float
-    batch_segments: int
     successor_probe: float
+    max_certifications: int
+    near_taut_tolerance: float
     path: str
 
 
@@ -636,12 +641,17 @@ def _actuator_velocity(sec: _Section, n_cables: int) -> np.ndarray:
 
 # --------------------------------------------------------------------------- tracker
 
-_TRACKER_DEFAULTS: dict[str, float | int] = {
+TRACKER_DEFAULTS: dict[str, float | int] = {
     "epsilon": 1.0e-9,  # below ~2e-10 s double precision cannot resolve the paper case
     "max_subdivision_depth": 40,
     "krawczyk_inflation": 2.0,
-    "batch_segments": 1,
     "successor_probe": 0.0,
+    # the paper case's busiest segment (an event: halvings, location, successors)
+    # needs 106; about 50 us each in the compiled kernel: <= ~10 ms per segment
+    "max_certifications": 200,
+    # 10 nm: far below a cable's elastic stretch, far above the ~1e-10 m margin
+    # enclosures of the paper case at rest
+    "near_taut_tolerance": 1.0e-8,
 }
 
 
@@ -651,11 +661,11 @@ def load_tracker(path: PathLike) -> TrackerParams:
     top = _top(path, _read_yaml(path), ("tracker",))
     raw = top.get("tracker")
     sec = _Section(path, "tracker", {} if raw is None else raw)
-    sec.check_keys((), tuple(_TRACKER_DEFAULTS))
+    sec.check_keys((), tuple(TRACKER_DEFAULTS))
     sec = _Section(
         path,
         "tracker",
-        {**_TRACKER_DEFAULTS, **{k: v for k, v in sec.data.items() if v is not None}},
+        {**TRACKER_DEFAULTS, **{k: v for k, v in sec.data.items() if v is not None}},
     )
     inflation = _number(sec, "krawczyk_inflation")
     if inflation < 1.0:
@@ -664,8 +674,9 @@ def load_tracker(path: PathLike) -> TrackerParams:
         epsilon=_positive(sec, "epsilon"),
         max_subdivision_depth=_integer(sec, "max_subdivision_depth", 1),
         krawczyk_inflation=inflation,
-        batch_segments=_integer(sec, "batch_segments", 1),
         successor_probe=_non_negative(sec, "successor_probe"),
+        max_certifications=_integer(sec, "max_certifications", 1),
+        near_taut_tolerance=_non_negative(sec, "near_taut_tolerance"),
         path=str(path),
     )
 

@@ -19,6 +19,21 @@ certified on a step shorter than ``epsilon`` it locates the change:
 
 Nothing is guessed: after an OVERCONSTRAINED or FAILED verdict the tracker has
 no configuration until :meth:`Tracker.acquire` certifies exactly one.
+
+Bounded work: every segment (its acquisition included) may use at most
+``max_certifications`` certifications; when that bound is reached the segment is
+UNCERTAIN from that time on ("work bound reached"), the tracker keeps C and goes
+on with the next segment, and C is no longer *continuous*: a later change of C
+is reported with ``certified=False`` (C may have changed on the uncertified part).
+
+At rest (NEAR_TAUT, see :mod:`cdpr_monitor.certify`): a step on which C's pose
+and tensions are certified and every undecided slack margin lies within
+``[-delta, delta]`` is accepted without halving when the margins at the step's
+start are already undecided (or the step is shorter than ``epsilon``) and C is
+certified NEAR_TAUT or FEASIBLE at the step's end point; the near-taut stretch is
+not certified FEASIBLE time: it breaks C's continuity exactly as an uncertain
+stretch does (an event located after it in the same segment has a bracket
+starting at the stretch; after the segment's end, events are uncertified).
 """
 
 from __future__ import annotations
@@ -30,10 +45,10 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .certify import Data, Status, Verdict, certify_configuration
+from .certify import Data, Status, Verdict, certify_configuration, worse
 from .interval import hull
 from .model import Model
-from .params import configuration_label
+from .params import TRACKER_DEFAULTS, configuration_label
 from .winch import WinchSegment
 
 
@@ -62,9 +77,11 @@ class SegmentReport(NamedTuple):
     """The tracker's verdict for one winch segment.
 
     ``status`` is FEASIBLE when every part of the segment was certified and every
-    change in it is certified; ``verdict`` is the certificate of the final
+    change in it is certified; NEAR_TAUT when in addition some part was certified
+    NEAR_TAUT (and nothing is worse); ``verdict`` is the certificate of the final
     configuration on the last certified part of the segment (hull of the
-    boxes of its sub-intervals), or None.
+    boxes of its sub-intervals, status NEAR_TAUT with the union of the near-taut
+    cables if one of them was), or None.
     """
 
     sequence: int
@@ -76,17 +93,26 @@ class SegmentReport(NamedTuple):
     events: tuple[ConfigurationChange, ...]
     subdivisions: int
     reason: str
+    work: int = 0  # certifications made for this segment (bounded by max_certifications)
 
 
 @dataclass(frozen=True)
 class TrackerSettings:
-    """Tolerances of the tracking (s)."""
+    """Settings of the tracking; the defaults are those of ``params/tracker.yaml``
+    (:data:`cdpr_monitor.params.TRACKER_DEFAULTS`).
 
-    epsilon: float = 1e-10
-    max_depth: int = 40
-    inflation: float = 2.0
-    successor_probe: float = 0.0
+    ``epsilon`` (s): smallest step of the adaptive halving; ``max_depth``: most
+    halvings of one step; ``max_certifications``: the per-segment work bound;
+    ``near_taut`` (m): the tolerance delta of the NEAR_TAUT status.
+    """
+
+    epsilon: float = float(TRACKER_DEFAULTS["epsilon"])
+    max_depth: int = int(TRACKER_DEFAULTS["max_subdivision_depth"])
+    inflation: float = float(TRACKER_DEFAULTS["krawczyk_inflation"])
+    successor_probe: float = float(TRACKER_DEFAULTS["successor_probe"])
     method: str = "gauss"
+    max_certifications: int = int(TRACKER_DEFAULTS["max_certifications"])
+    near_taut: float = float(TRACKER_DEFAULTS["near_taut_tolerance"])
 
     @classmethod
     def from_params(cls, tracker: object) -> TrackerSettings:
@@ -95,7 +121,13 @@ class TrackerSettings:
             max_depth=int(tracker.max_subdivision_depth),  # type: ignore[attr-defined]
             inflation=float(tracker.krawczyk_inflation),  # type: ignore[attr-defined]
             successor_probe=float(tracker.successor_probe),  # type: ignore[attr-defined]
+            max_certifications=int(tracker.max_certifications),  # type: ignore[attr-defined]
+            near_taut=float(tracker.near_taut_tolerance),  # type: ignore[attr-defined]
         )
+
+
+class WorkBoundReached(Exception):
+    """Raised by :meth:`Tracker._certify` when the segment's work bound is used up."""
 
 
 def _down(x: float) -> float:
@@ -115,18 +147,27 @@ def _growth(v: Verdict) -> float:
 
 
 def _merge(a: Verdict | None, b: Verdict) -> Verdict:
-    """Hull of two feasible verdicts of the same configuration."""
+    """Hull of two FEASIBLE or NEAR_TAUT verdicts of the same configuration on
+    adjacent intervals (NEAR_TAUT if either is, with both near-taut sets)."""
     if a is None or a.taut != b.taut or a.box is None or b.box is None:
         return b
     assert a.tensions is not None and b.tensions is not None
     assert a.margins is not None and b.margins is not None
-    return b._replace(
+    near = tuple(sorted(set(a.near_taut) | set(b.near_taut)))
+    out = b._replace(
         s_lo=min(a.s_lo, b.s_lo),
         box=hull(a.box, b.box),
         tensions=hull(a.tensions, b.tensions),
         margins=hull(a.margins, b.margins),
         room=min(a.room, b.room),
     )
+    if near and b.status != Status.NEAR_TAUT:
+        out = out._replace(
+            status=a.status, geometric=a.geometric, straddling=near, near_taut=near, reason=a.reason
+        )
+    elif near:
+        out = out._replace(straddling=near, near_taut=near)
+    return out
 
 
 @dataclass
@@ -143,6 +184,9 @@ class Tracker:
     _continuous: bool = True  # C certified without a hole since the last change
     _step: float = 0.0  # last certified step length (s), carried over segments
     _stretch_end: float = 0.0
+    _work: int = 0  # certifications made for the current segment
+    _near_end: bool = False  # the last segment ended with a near-taut piece
+    hole_since: float | None = None  # absolute time (s) since which C is not continuous
 
     # -- public API ---------------------------------------------------------------
     def process(self, seg: WinchSegment) -> SegmentReport:
@@ -154,13 +198,23 @@ class Tracker:
         seg.check(self.model.n_cables)
         self.segments += 1
         self.last_sequence = seg.sequence
+        self._work = 0
         if self.taut is None:
-            found = self.acquire(seg, 0.0)
+            try:
+                found = self.acquire(seg, 0.0)
+            except WorkBoundReached:
+                return SegmentReport(
+                    seg.sequence, seg.start, seg.end, Status.UNCERTAIN, None, None, (), 0,
+                    f"work bound of {self.settings.max_certifications} certifications reached "
+                    "while re-acquiring the configuration (lost track)", self._work,
+                )
             if found is None:
                 return SegmentReport(
                     seg.sequence, seg.start, seg.end, Status.FAILED, None, None, (), 0,
-                    "no configuration could be certified (lost track)",
+                    "no configuration could be certified (lost track)", self._work,
                 )
+            self._near_end = False
+            self.hole_since = None
         return self._advance(seg)
 
     def acquire(self, seg: WinchSegment, s: float) -> tuple[int, ...] | None:
@@ -189,9 +243,15 @@ class Tracker:
     def _certify(
         self, taut: tuple[int, ...], seg: WinchSegment, s_lo: float, s_hi: float, guess: np.ndarray
     ) -> Verdict:
+        """One certification, counted against the segment's work bound (raises
+        :class:`WorkBoundReached` once ``max_certifications`` were made)."""
+        if self._work >= self.settings.max_certifications:
+            raise WorkBoundReached
+        self._work += 1
         return certify_configuration(
             self.model, self.data, taut, seg, s_lo, s_hi, guess,
             self.settings.inflation, self.settings.method, validate=False,
+            near_taut=self.settings.near_taut,
         )
 
     def _advance(self, seg: WinchSegment) -> SegmentReport:
@@ -204,66 +264,133 @@ class Tracker:
         reasons: list[str] = []
         merged: Verdict | None = None
         subdivisions = 0
-        stretch_start: float | None = None  # start of an uncertain stretch not yet resolved
-        pending: list[str] = []  # its description
+        depth = 0  # halvings of the current step
+        stretch_start: float | None = None  # start of a hole (uncertain or near-taut) not yet resolved
+        pending: list[str] = []  # descriptions of its uncertain parts
+        near_s = self._near_end  # s ends a near-taut piece
+        near_reason = ""
+        near_part = False  # a near-taut piece not inside a certified event bracket
         assert self.taut is not None
-        while s < dur:
-            end = min(dur, s + h)
-            v = self._certify(self.taut, seg, s, end, self.guess)
-            subdivisions += 1
-            if v.status == Status.FEASIBLE:
-                assert v.z is not None
-                self.guess = v.z
-                merged = _merge(merged, v)
-                s = end
-                h = _growth(v) * h
-                self._step = h  # the next segment starts with the grown step
-                continue
-            if v.status == Status.OVERCONSTRAINED:
-                return self._lost(seg, s, Status.OVERCONSTRAINED, v.reason, events, subdivisions)
-            if end - s > eps:
-                h = 0.5 * (end - s)
-                continue
-            # [s, end] is shorter than epsilon and not certified: locate the change
-            outcome = self._locate(seg, s, end, stretch_start)
-            if outcome is None:  # [s, end] certified in pieces
-                merged = None
-                s = end
-                continue
-            if isinstance(outcome, ConfigurationChange):
-                events.append(outcome)
-                if outcome.certified:
-                    pending.clear()  # the uncertain stretch lies inside the certified bracket
+        try:
+            while s < dur:
+                end = min(dur, s + h)
+                v = self._certify(self.taut, seg, s, end, self.guess)
+                subdivisions += 1
+                if v.status == Status.FEASIBLE:
+                    assert v.z is not None
+                    self.guess = v.z
+                    merged = _merge(merged, v)
+                    s = end
+                    h = _growth(v) * h
+                    self._step = h  # the next segment starts with the grown step
+                    near_s = False
+                    depth = 0
+                    continue
+                if v.status == Status.OVERCONSTRAINED:
+                    return self._lost(seg, s, Status.OVERCONSTRAINED, v.reason, events, subdivisions)
+                short = end - s <= eps or depth >= self.settings.max_depth
+                if v.status == Status.NEAR_TAUT and near_s:
+                    # at rest (after a near-taut piece): accept [s, end] as near-taut if
+                    # C is near-taut or feasible at its end point.  A margin crossing 0
+                    # is certified negative at the end point soon after the crossing and
+                    # takes the halving below
+                    assert v.z is not None
+                    p = self._certify(self.taut, seg, end, end, v.z)
+                    if p.status in (Status.NEAR_TAUT, Status.FEASIBLE):
+                        if stretch_start is None:
+                            stretch_start = s
+                        merged = _merge(merged, v)
+                        near_reason = v.reason
+                        near_part = True
+                        self.guess = v.z
+                        s = end
+                        h = 2.0 * h
+                        self._step = h
+                        depth = 0
+                        continue
+                if not short:
+                    h = 0.5 * (end - s)
+                    depth += 1
+                    continue
+                # [s, end] is shorter than epsilon (or halved max_depth times) and
+                # not certified: locate the change
+                depth = 0
+                outcome = self._locate(seg, s, end, stretch_start)
+                if outcome is None:  # [s, end] certified in pieces
+                    merged = None
+                    s = end
+                    continue
+                if isinstance(outcome, ConfigurationChange):
+                    events.append(outcome)
+                    if outcome.certified:
+                        pending.clear()  # the uncertain stretch lies inside the certified bracket
+                        near_part = False  # so does a near-taut one
+                    else:
+                        status = worse(status, Status.UNCERTAIN)
+                        reasons += pending + [outcome.reason]
+                        pending.clear()
+                    stretch_start = None
+                    near_s = False
+                    if not outcome.after:
+                        simultaneous = outcome.cause == Cause.UNKNOWN or "several" in outcome.reason
+                        st = Status.OVERCONSTRAINED if simultaneous else Status.FAILED
+                        return self._lost(seg, self._stretch_end, st, outcome.reason, events, subdivisions)
+                    if self._continuous:  # set by _locate with the successor
+                        self.hole_since = None
+                    merged = None
+                    s = self._stretch_end
+                    h = dur - s
                 else:
-                    status = max(status, Status.UNCERTAIN)
-                    reasons += pending + [outcome.reason]
-                    pending.clear()
-                stretch_start = None
-                if not outcome.after:
-                    simultaneous = outcome.cause == Cause.UNKNOWN or "several" in outcome.reason
-                    st = Status.OVERCONSTRAINED if simultaneous else Status.FAILED
-                    return self._lost(seg, self._stretch_end, st, outcome.reason, events, subdivisions)
-                merged = None
-                s = self._stretch_end
-                h = dur - s
-            else:
-                # tangential contact or rounding limit: C still holds at the stretch
-                # end, but the stretch is not certified.  If a change follows in this
-                # segment, its bracket starts at the stretch (and stays certified);
-                # otherwise the stretch is reported UNCERTAIN.
-                if stretch_start is None:
-                    stretch_start = s
-                pending.append(outcome)
-                merged = None  # the verdict covers only certified time after the stretch
-                s = self._stretch_end
-                h = dur - s
+                    # tangential contact or rounding limit: C still holds at the stretch
+                    # end, but the stretch is not certified.  If a change follows in this
+                    # segment, its bracket starts at the stretch (and stays certified);
+                    # otherwise the stretch is reported UNCERTAIN.
+                    if stretch_start is None:
+                        stretch_start = s
+                    b = self._stretch_end
+                    w = self._certify(self.taut, seg, s, b, self.guess)
+                    if w.status == Status.NEAR_TAUT:
+                        # the stretch is near-taut as a whole; it enters rest if C is
+                        # still near-taut at its end (else a tangential contact)
+                        merged = _merge(merged, w)
+                        near_reason = w.reason
+                        near_part = True
+                        near_s = self._certify(self.taut, seg, b, b, self.guess).status == Status.NEAR_TAUT
+                    else:
+                        pending.append(outcome)
+                        merged = None  # the verdict covers only certified time after the stretch
+                        near_s = False
+                    s = b
+                    h = dur - s
+        except WorkBoundReached:
+            # nothing is certified from s on: report it, keep C (not continuous any more)
+            status = worse(status, Status.UNCERTAIN)
+            if stretch_start is None:
+                stretch_start = s
+            assert self.taut is not None
+            reasons += pending + [
+                f"work bound of {self.settings.max_certifications} certifications reached: "
+                f"configuration {configuration_label(self.taut)} not certified on "
+                f"[{_down(seg.start + s):.12g}, {seg.end:.12g}] s"
+            ]
+            pending.clear()
+            near_s = False
+            self._step = 0.0
         if pending:
-            status = max(status, Status.UNCERTAIN)
+            status = worse(status, Status.UNCERTAIN)
             reasons += pending
+        if near_part:
+            status = worse(status, Status.NEAR_TAUT)
+        if stretch_start is not None:
             self._continuous = False
+            if self.hole_since is None:
+                self.hole_since = _down(seg.start + stretch_start)
+        self._near_end = near_s
+        if status == Status.NEAR_TAUT and not reasons:
+            reasons.append(near_reason)
         return SegmentReport(
             seg.sequence, seg.start, seg.end, status, self.taut, merged, tuple(events),
-            subdivisions, "; ".join(reasons),
+            subdivisions, "; ".join(reasons), self._work,
         )
 
     def _lost(
@@ -273,7 +400,7 @@ class Tracker:
         self.taut = None
         return SegmentReport(
             seg.sequence, seg.start, seg.end, status, None, None, tuple(events), subdivisions,
-            f"at t = {seg.start + s:.12g} s: {reason}",
+            f"at t = {seg.start + s:.12g} s: {reason}", self._work,
         )
 
     def _certify_pieces(self, seg: WinchSegment, a: float, b: float, depth: int) -> bool:
@@ -304,7 +431,7 @@ class Tracker:
         lower = a if since is None else since  # C certified on [.., lower]
         t_lo = _down(seg.start + lower)
         p = self._certify(taut, seg, b, b, self.guess)
-        while p.status == Status.UNCERTAIN and b < seg.duration and step < 1e-4:
+        while p.status in (Status.UNCERTAIN, Status.NEAR_TAUT) and b < seg.duration and step < 1e-4:
             b = min(seg.duration, b + step)
             step *= 2.0
             p = self._certify(taut, seg, b, b, self.guess)

@@ -36,6 +36,11 @@ class WinchSegment:
     """One inner-loop segment: everything needed to rebuild every cable length.
 
     Times in s (simulated), lengths in m, velocities in m/s (rate of rho).
+
+    Immutable, as :class:`~cdpr_monitor.model.Model` is: the fields cannot be
+    reassigned, and the three arrays are read-only float64 copies of what was
+    given (so neither the caller's arrays nor the segment's can change a
+    certificate computed from :attr:`packed` behind its back).
     """
 
     sequence: int
@@ -46,18 +51,23 @@ class WinchSegment:
     velocity: np.ndarray  # (m,) V0
     commanded: np.ndarray  # (m,) Vc
 
+    def __post_init__(self) -> None:
+        for name in ("length", "velocity", "commanded"):
+            arr = np.array(getattr(self, name), dtype=np.float64)  # a copy
+            arr.setflags(write=False)
+            object.__setattr__(self, name, arr)
+
     @property
     def end(self) -> float:
         return self.start + self.duration
 
     @cached_property
     def packed(self) -> np.ndarray:
-        """``[rho0 (m), V0 (m), Vc (m), t_a]`` as one float64 array (computed once:
-        a segment's arrays must not be modified in place)."""
-        return np.concatenate(
-            [np.asarray(self.length, dtype=np.float64), np.asarray(self.velocity, dtype=np.float64),
-             np.asarray(self.commanded, dtype=np.float64), [float(self.time_constant)]]
-        )
+        """``[rho0 (m), V0 (m), Vc (m), t_a]`` as one read-only float64 array
+        (computed once; the segment is immutable)."""
+        out = np.concatenate([self.length, self.velocity, self.commanded, [float(self.time_constant)]])
+        out.setflags(write=False)
+        return out
 
     def check(self, n_cables: int) -> None:
         """Raise ``ValueError`` (naming the field) unless the segment describes a robot
