@@ -110,15 +110,23 @@ def test_tracker_values_and_defaults(tmp_path: pathlib.Path) -> None:
     trk = load_tracker(PARAMS / "tracker.yaml")
     assert trk.epsilon == 1.0e-9
     assert (trk.max_subdivision_depth, trk.krawczyk_inflation) == (40, 2.0)
-    assert (trk.batch_segments, trk.successor_probe) == (1, 0.0)
+    assert (trk.max_certifications, trk.near_taut_tolerance, trk.successor_probe) == (200, 1.0e-8, 0.0)
     empty = tmp_path / "tracker.yaml"
     empty.write_text("tracker: {}\n")
     dflt = load_tracker(empty)
-    assert (dflt.epsilon, dflt.max_subdivision_depth, dflt.batch_segments) == (
+    assert (dflt.epsilon, dflt.max_subdivision_depth, dflt.max_certifications, dflt.near_taut_tolerance) == (
         1.0e-9,
         40,
-        1,
+        200,
+        1.0e-8,
     )
+
+
+def test_tracker_settings_defaults_match_the_file() -> None:
+    # one set of defaults: the library's TrackerSettings and params/tracker.yaml agree
+    from cdpr_monitor.tracker import TrackerSettings
+
+    assert TrackerSettings.from_params(load_tracker(PARAMS / "tracker.yaml")) == TrackerSettings()
 
 
 def test_paper_case_default() -> None:
@@ -464,7 +472,11 @@ TRACKER_CASES = [
     ("tracker.epsilon", -1.0e-10, "tracker.epsilon", "positive"),
     ("tracker.max_subdivision_depth", 4.5, "tracker.max_subdivision_depth", "integer"),
     ("tracker.max_subdivision_depth", 0, "tracker.max_subdivision_depth", ">= 1"),
-    ("tracker.batch_segments", 0, "tracker.batch_segments", ">= 1"),
+    ("tracker.batch_segments", 1, "tracker.batch_segments", "unknown key"),
+    ("tracker.max_certifications", 0, "tracker.max_certifications", ">= 1"),
+    ("tracker.max_certifications", 1.5, "tracker.max_certifications", "integer"),
+    ("tracker.near_taut_tolerance", -1.0e-9, "tracker.near_taut_tolerance", ">= 0"),
+    ("tracker.near_taut_tolerance", "1e-9", "tracker.near_taut_tolerance", "write floats with a dot"),
     ("tracker.krawczyk_inflation", 0.5, "tracker.krawczyk_inflation", ">= 1"),
     ("tracker.successor_probe", -0.1, "tracker.successor_probe", ">= 0"),
     ("tracker.epsilom", 1.0e-10, "tracker.epsilom", "unknown key"),

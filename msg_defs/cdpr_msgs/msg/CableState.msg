@@ -15,6 +15,15 @@ uint8 FAILED=3
 uint8 UNFEASIBLE=4
 # No verdict because input data were missing or bad (dropped / out-of-order segments).
 uint8 GAP=5
+# Platform at rest (or a cable about to become taut or slack): the pose box of the listed
+# configuration is certified (its pose is unique in the box for every time of the interval),
+# its tensions are certified positive, and every slack cable is either certified slack
+# (margin > 0) or listed in near_taut_cables: its margin rho_i - |A_i B_i| at that pose is
+# certified within [-near_taut_tolerance, near_taut_tolerance] m, sign undecided. A negative
+# margin would mean that cable is taut too (stretched by at most the tolerance at this pose):
+# the configuration is certified only up to that cable. Not certified FEASIBLE time: a later
+# configuration change is certified only if its bracket covers the near-taut stretch.
+uint8 NEAR_TAUT=6
 
 # stamp = t_start (simulated time); frame_id = "world".
 std_msgs/Header header
@@ -64,3 +73,8 @@ float64[] slack_margin_upper
 
 # Number of time sub-intervals of [t_start, t_end] the certifier used (unitless).
 uint32 subdivisions
+
+# Cables within near_taut_tolerance of taut (status NEAR_TAUT only; 1-based, increasing).
+uint8[] near_taut_cables
+# The tolerance of NEAR_TAUT (m; the tracker's near_taut_tolerance), 0 for other statuses.
+float64 near_taut_tolerance

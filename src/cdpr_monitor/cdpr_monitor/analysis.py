@@ -55,9 +55,11 @@ OUR_TYPES = {TYPE_WINCH: "winch_state", TYPE_STATE: "cable_state", TYPE_CHANGE: 
              TYPE_ALARM: "slack_alarm"}
 
 # constants of cdpr_msgs (the values of certify.Status, tracker.Cause and SlackAlarm)
-STATUS_NAMES = {0: "FEASIBLE", 1: "UNCERTAIN", 2: "OVERCONSTRAINED", 3: "FAILED", 4: "UNFEASIBLE", 5: "GAP"}
+STATUS_NAMES = {0: "FEASIBLE", 1: "UNCERTAIN", 2: "OVERCONSTRAINED", 3: "FAILED", 4: "UNFEASIBLE", 5: "GAP",
+                6: "NEAR_TAUT"}
 FEASIBLE = 0
 GAP = 5
+NEAR_TAUT = 6
 CAUSE_NAMES = {0: "CABLE_BECAME_TAUT", 1: "TENSION_REACHED_ZERO", 2: "UNKNOWN"}
 ALARM_KINDS = {0: "UNEXPECTED_SLACK", 1: "CONTROL_LOST", 2: "VERDICT_UNCERTAIN", 3: "DATA_FAULT"}
 SEVERITIES = {0: "INFO", 1: "WARN", 2: "ERROR"}
@@ -102,6 +104,8 @@ class State:
     subdivisions: int
     bounds_t_start: float = 0.0  # where the tension and margin bounds hold (0, 0: no bounds)
     bounds_t_end: float = 0.0
+    near_taut: tuple[int, ...] = ()  # status NEAR_TAUT: cables within near_taut_tolerance of taut
+    near_taut_tolerance: float = 0.0  # m
 
     @classmethod
     def from_msg(cls, m: Any) -> State:
@@ -109,7 +113,8 @@ class State:
                    _ints(m.taut_cables), str(m.configuration), _floats(m.tension_lower),
                    _floats(m.tension_upper), _floats(m.slack_margin_lower), _floats(m.slack_margin_upper),
                    int(m.subdivisions), float(getattr(m, "bounds_t_start", 0.0)),
-                   float(getattr(m, "bounds_t_end", 0.0)))
+                   float(getattr(m, "bounds_t_end", 0.0)), _ints(getattr(m, "near_taut_cables", ())),
+                   float(getattr(m, "near_taut_tolerance", 0.0)))
 
     @property
     def status_name(self) -> str:
@@ -349,6 +354,15 @@ def timeline(states: Sequence[State], changes: Sequence[Change]) -> list[Stretch
 
     ci = 0
     for st in states:
+        if st.status == NEAR_TAUT and st.configuration:
+            # the configuration's pose and tensions are certified, the near-taut cables
+            # only to within the tolerance: counted apart from the certified time
+            near = ",".join(str(c) for c in st.near_taut)
+            add(Stretch(st.t_start, st.t_end, f"{st.configuration} (near taut: {near})", st.taut, False,
+                        st.status_name))
+            while ci < len(changes) and changes[ci].t_lower < st.t_end:
+                ci += 1
+            continue
         if st.status != FEASIBLE:
             add(Stretch(st.t_start, st.t_end, NOT_CERTIFIED, (), False, st.status_name))
             while ci < len(changes) and changes[ci].t_lower < st.t_end:
@@ -411,11 +425,32 @@ def _per_cable(states: Sequence[State]) -> list[dict[str, Any]]:
     return out
 
 
-def uncertain_stretches(states: Sequence[State]) -> list[dict[str, Any]]:
-    """Runs of consecutive CableStates whose status is not FEASIBLE."""
+def near_taut_stretches(states: Sequence[State]) -> list[dict[str, Any]]:
+    """Runs of consecutive NEAR_TAUT CableStates, with their configurations and near-taut cables."""
     out: list[dict[str, Any]] = []
     for st in states:
-        if st.status == FEASIBLE:
+        if st.status != NEAR_TAUT:
+            continue
+        last = out[-1] if out else None
+        if last is not None and st.sequence <= last["last_sequence"] + 1:
+            last["t_end"] = max(last["t_end"], st.t_end)
+            last["last_sequence"] = max(last["last_sequence"], st.sequence)
+            last["segments"] += 1
+            last["near_taut_cables"] = sorted(set(last["near_taut_cables"]) | set(st.near_taut))
+            if st.configuration not in last["configurations"]:
+                last["configurations"].append(st.configuration)
+            continue
+        out.append({"t_start": st.t_start, "t_end": st.t_end, "first_sequence": st.sequence,
+                    "last_sequence": st.sequence, "segments": 1, "configurations": [st.configuration],
+                    "near_taut_cables": sorted(st.near_taut), "tolerance": st.near_taut_tolerance})
+    return out
+
+
+def uncertain_stretches(states: Sequence[State]) -> list[dict[str, Any]]:
+    """Runs of consecutive CableStates whose status is neither FEASIBLE nor NEAR_TAUT."""
+    out: list[dict[str, Any]] = []
+    for st in states:
+        if st.status in (FEASIBLE, NEAR_TAUT):
             continue
         last = out[-1] if out else None
         if last is not None and st.sequence <= last["last_sequence"] + 1:
@@ -473,6 +508,7 @@ def summarize(rec: Recording) -> dict[str, Any]:
         "alarm_counts": dict(sorted(alarms.items())),
         "alarms": [a.as_dict() for a in rec.alarms],
         "uncertain": uncertain_stretches(rec.states),
+        "near_taut": near_taut_stretches(rec.states),
     }
 
 
@@ -570,6 +606,17 @@ def format_text(rec: Recording, summary: dict[str, Any], recert: dict[str, Any] 
                 out.append(f"      {r}")
     else:
         out.append("Uncertain stretches (status not FEASIBLE): none")
+    if s["near_taut"]:
+        n_seg = sum(u["segments"] for u in s["near_taut"])
+        out.append(f"Near-taut stretches (status NEAR_TAUT, pose and tensions certified, the cables listed "
+                   f"within the tolerance of taut): {len(s['near_taut'])} ({n_seg} segments)")
+        for u in s["near_taut"][:50]:
+            cables = ",".join(str(c) for c in u["near_taut_cables"]) or "-"
+            out.append(f"  [{u['t_start']:.6f}, {u['t_end']:.6f}] s  segments {u['first_sequence']}.."
+                       f"{u['last_sequence']}  {'/'.join(u['configurations'])}  cables {cables} within "
+                       f"{u['tolerance']:.3g} m")
+    else:
+        out.append("Near-taut stretches (status NEAR_TAUT): none")
     if recert is not None:
         out.append("")
         out.append(format_recertify(recert))
@@ -620,8 +667,10 @@ def _state_of_report(rep: Any, n: int) -> State:
     taut = tuple(int(i) + 1 for i in sorted(rep.taut)) if rep.taut else ()
     label = configuration_label(rep.taut, n) if rep.taut else ""
     bounds = bounds_time_range(rep) or (0.0, 0.0)
+    near = tuple(int(i) + 1 for i in sorted(v.near_taut)) if v is not None and rep.status == NEAR_TAUT else ()
+    tol = float(getattr(rep, "near_taut_tolerance", 0.0)) if near else 0.0
     return State(int(rep.sequence), float(rep.t_start), float(rep.t_end), int(rep.status), rep.reason, taut, label,
-                 tl, th, ml, mh, int(rep.subdivisions), *bounds)
+                 tl, th, ml, mh, int(rep.subdivisions), *bounds, near, tol)
 
 
 def _change_of_event(ev: Any, n: int) -> Change:

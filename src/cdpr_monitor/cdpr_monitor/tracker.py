@@ -94,6 +94,7 @@ class SegmentReport(NamedTuple):
     subdivisions: int
     reason: str
     work: int = 0  # certifications made for this segment (bounded by max_certifications)
+    near_taut_tolerance: float = 0.0  # delta (m) of a NEAR_TAUT status, else 0
 
 
 @dataclass(frozen=True)
@@ -391,6 +392,7 @@ class Tracker:
         return SegmentReport(
             seg.sequence, seg.start, seg.end, status, self.taut, merged, tuple(events),
             subdivisions, "; ".join(reasons), self._work,
+            self.settings.near_taut if status == Status.NEAR_TAUT else 0.0,
         )
 
     def _lost(

@@ -408,6 +408,11 @@ class Certifier(Node):
                 self._alarm(SlackAlarm.VERDICT_UNCERTAIN, SlackAlarm.INFO, rep.t_start, common.one_based(rep.taut),
                             f"certified again: configuration {common.label(rep.taut, self.n_cables)}")
             return
+        if status == Status.NEAR_TAUT:  # a definite certified verdict (at rest): information only
+            self._alarm(SlackAlarm.VERDICT_UNCERTAIN, SlackAlarm.INFO, rep.t_start, common.one_based(rep.taut),
+                        f"segment {rep.sequence}: NEAR_TAUT: configuration {common.label(rep.taut, self.n_cables)} "
+                        f"pose and tensions certified; {rep.reason}")
+            return
         severity = SlackAlarm.WARN if status == Status.UNCERTAIN else SlackAlarm.ERROR
         what = "configuration lost" if rep.taut is None else "verdict not certified"
         self._alarm(SlackAlarm.VERDICT_UNCERTAIN, severity, rep.t_start, common.one_based(rep.taut),
@@ -495,13 +500,15 @@ class Certifier(Node):
         message = "certified"
         if status is None:
             message = "waiting for winch_state"
-        elif status != Status.FEASIBLE:
+        elif status not in (Status.FEASIBLE, Status.NEAR_TAUT):
             level = DiagnosticStatus.WARN if status == Status.UNCERTAIN else DiagnosticStatus.ERROR
             detail = self.last_fault if status == Status.GAP else "verdict not certified"
             message = f"{Status(status).name}: {detail}"
         elif taut is not None and len(taut) < 6:
             level = DiagnosticStatus.ERROR
             message = "fewer than 6 cables taut"
+        elif status == Status.NEAR_TAUT:  # certified pose and tensions (at rest)
+            message = "certified, some slack cables within near_taut_tolerance of taut (NEAR_TAUT)"
         if level == DiagnosticStatus.OK and (self.latency_last > self.lag_warning):
             level = DiagnosticStatus.WARN
             message = f"lagging {self.latency_last:.3f} s behind the winch"

@@ -449,6 +449,9 @@ def cable_state_msg(report: SegmentReport, model: Model, mid: Any = _NO_MID) -> 
     if v is not None and v.margins is not None:
         msg.slack_margin_lower = _doubles(v.margins.lo)
         msg.slack_margin_upper = _doubles(v.margins.hi)
+    if report.status == Status.NEAR_TAUT and v is not None:
+        msg.near_taut_cables = one_based(v.near_taut)
+        msg.near_taut_tolerance = float(report.near_taut_tolerance)
     return msg
 
 
