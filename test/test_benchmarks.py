@@ -28,13 +28,15 @@ def test_bench_table_is_produced(capsys) -> None:
     assert benchmarks.main([
         "--duration", "0.01", "--lengths", "0.005,0.01", "--scaling-duration", "0.005",
         "--suite-duration", "0.05", "--load-seconds", "0.3", "--catch-up", "20", "--no-warm-up",
-        "--quiet", "--json",
+        "--rest-duration", "0.01", "--quiet", "--json",
     ]) == 0
     out = capsys.readouterr().out
     table, _, js = out.partition("\n{")
     for needle in ("cores (nproc", "commands:", "(a) offline", "real-time factor", "(b) node suite",
                    "end-to-end", "dropped segments", "(c) recorder load test", "messages/s",
-                   "(d) cables", "12 cables", "(d) trajectory length", "cdpr-monitor bench --duration"):
+                   "(d) cables", "12 cables", "(d) trajectory length", "cdpr-monitor bench --duration",
+                   "(e) paper case held at rest", "UNCERTAIN + FAILED share", "(f) hostile segment",
+                   "commanded 1e6 m/s"):
         assert needle in table, needle
     res = json.loads("{" + js)
     for key in ("suite", "suite_processes"):
@@ -43,6 +45,7 @@ def test_bench_table_is_produced(capsys) -> None:
     assert "one process per node" in table
     assert [s["cables"] for s in res["scaling"]] == [6, 7, 8, 12]
     assert res["offline"]["segments"] == 10
+    assert all(h["work"] <= h["bound"] for h in res["hostile"]) and len(res["hostile"]) == 4
     assert sum(res["recorder_load"]["in_bag"].values()) > 0
 
 

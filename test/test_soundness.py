@@ -22,6 +22,7 @@ certifier's pose), starting at the paper's initial pose (1, 0, 2), R = I.
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import mpmath
@@ -32,7 +33,7 @@ from mpmath import mp
 from cdpr_monitor import runner
 from cdpr_monitor.certify import Data, Status, Verdict, certify_configuration
 from cdpr_monitor.params import configuration_label, load_case
-from cdpr_monitor.tracker import Cause, initial_tracker
+from cdpr_monitor.tracker import Cause, TrackerSettings, initial_tracker
 from cdpr_monitor.winch import WinchSegment
 from oracles.mp_reference import load_robot_yaml, mp_event_time, mp_lengths, mp_solve_configuration
 from oracles.quasi_static import equilibrium_by_energy, feasible_six_subsets
@@ -419,26 +420,37 @@ def test_zero_tension_event_and_five_cable_certificates(setup: runner.Setup, rob
     start = walker.solve(c6, WinchSegment(0, 0.0, 1e-3, 0.005, rho, np.zeros(8), np.zeros(8)), 0.0)
     assert 0 < start.tensions[4] < 1
     x0 = np.array([float(v) for v in start.B_ref])
-    tracker = initial_tracker(setup.model, setup.tracker.settings, c6, x0)
     vel = np.zeros(8)
     vel[4] = 3.0
-    segs, reps = [], []
-    lengths = rho.copy()
-    for k in range(3):
-        seg = WinchSegment(k, k * 1e-3, 1e-3, 0.005, lengths, vel, vel)
-        segs.append(seg)
-        reps.append(tracker.process(seg))
-        lengths = seg.length_at(1e-3)
-    events = [e for r in reps for e in r.events]
-    assert len(events) == 1, events
-    ev = events[0]
-    assert ev.cause == Cause.TENSION_REACHED_ZERO and ev.cable == 4 and ev.before == c6 and ev.after == c5, ev
+
+    def track(settings: TrackerSettings) -> tuple[list[WinchSegment], list]:  # noqa: ANN401
+        tracker = initial_tracker(setup.model, settings, c6, x0)
+        segs, reps = [], []
+        lengths = rho.copy()
+        for k in range(3):
+            seg = WinchSegment(k, k * 1e-3, 1e-3, 0.005, lengths, vel, vel)
+            segs.append(seg)
+            reps.append(tracker.process(seg))
+            lengths = seg.length_at(1e-3)
+        return segs, reps
+
+    # the tension's approach to 0 takes ~1000 certifications (ever shorter steps): above the
+    # default work bound, which makes segment 0 UNCERTAIN and the event uncertified, with a
+    # bracket that must still hold the instant; the rest of the test lifts the bound
+    bounded = track(setup.tracker.settings)
+    segs, reps = track(dataclasses.replace(setup.tracker.settings, max_certifications=4000))
     w = Walker(robot)
     w.p, w.R = start.p, start.R
     t_ev = mp_event_time(robot, c6, seg_dict(segs[0]), 4, "zero_tension", 0.0, 1e-3, w.p, w.R, dps=DPS)
-    with mp.workdps(DPS):
-        count("event brackets")
-        assert mpf(ev.t_lower) <= t_ev <= mpf(ev.t_upper), (mpmath.nstr(t_ev, 20), ev)
+    for rs in (bounded[1], reps):
+        events = [e for r in rs for e in r.events]
+        assert len(events) == 1, events
+        ev = events[0]
+        assert ev.cause == Cause.TENSION_REACHED_ZERO and ev.cable == 4 and ev.before == c6 and ev.after == c5, ev
+        with mp.workdps(DPS):
+            count("event brackets")
+            assert mpf(ev.t_lower) <= t_ev <= mpf(ev.t_upper), (mpmath.nstr(t_ev, 20), ev)
+    assert ev.certified
     print(f"\n[test_soundness] zero-tension event: mp t = {mpmath.nstr(t_ev, 16)} s in "
           f"[{ev.t_lower!r}, {ev.t_upper!r}], certified={ev.certified} ({ev.reason}); "
           f"statuses {[r.status.name for r in reps]}")

@@ -11,7 +11,14 @@ b. the node suite over loopback DDS (winch_sim at ``rate`` real time with no flo
 c. a recorder load test: a publisher in this process publishes WinchState and CableState as
    fast as it can for a few seconds, the recorder runs as its own process; messages/s and MB/s
    written, messages lost per topic (published vs in the bag's metadata.yaml);
-d. cost vs number of cables (6, 7, 8, 12: ``params/case_*.yaml``) and vs trajectory length.
+d. cost vs number of cables (6, 7, 8, 12: ``params/case_*.yaml``) and vs trajectory length;
+e. the paper case held at rest: ``--rest-duration`` s (default 25: the 20 s circle, then the
+   trajectory stays at its end point and the platform holds still), real-time factor and the
+   share of UNCERTAIN + FAILED segments;
+f. hostile segments (commanded velocity or V0 of 1e6 m/s, lengths x 1000, a 1e-300 s time
+   constant) fed to the paper-case tracker after 10 good segments, in this process: time and
+   certifications (the work counter) of the hostile segment, statuses of the 3 good segments
+   after it.
 
 Benchmarks print figures; they are never timed unit tests (``test/test_benchmarks.py`` runs this
 with tiny durations and only checks that the table is produced).  ROS is imported lazily: the
@@ -93,6 +100,54 @@ def offline(case: str, duration: float, timeout: float = 900.0) -> dict[str, Any
     res["process_wall_seconds"] = time.monotonic() - t0
     res["command"] = f"cdpr-monitor bench --duration {duration:g} --params {case} --json"
     return res
+
+
+# --------------------------------------------------------------------------- hostile segments (f)
+
+HOSTILE_KINDS = ("commanded 1e6 m/s", "V0 1e6 m/s", "lengths x 1000", "time constant 1e-300 s")
+
+
+def _hostile_segment(g: Any, kind: str) -> Any:
+    import dataclasses
+
+    big = np.full_like(g.commanded, 1e6)
+    if kind.startswith("commanded"):
+        return dataclasses.replace(g, commanded=big)
+    if kind.startswith("V0"):
+        return dataclasses.replace(g, velocity=big, commanded=-big)
+    if kind.startswith("lengths"):
+        return dataclasses.replace(g, length=g.length * 1e3)
+    return dataclasses.replace(g, time_constant=1e-300, commanded=g.commanded + 1e3)
+
+
+def hostile(repeat: int = 3) -> list[dict[str, Any]]:
+    """Per hostile kind: the worst of ``repeat`` runs (each on a fresh tracker after 10 good
+    segments of the paper case) of the hostile segment's time and work, and what follows."""
+    from .certify import Status
+    from .params import load_case
+    from .runner import build
+    from .tracker import initial_tracker
+
+    setup = build(load_case(_params_dir() / PAPER_CASE))
+    segs = list(setup.controller.segments(0.015))
+    bound = setup.tracker.settings.max_certifications
+    out = []
+    for kind in HOSTILE_KINDS:
+        worst_t, worst_w, status, after = 0.0, 0, "", []
+        for _ in range(repeat):
+            tr = initial_tracker(setup.model, setup.tracker.settings, setup.tracker.taut, setup.tracker.guess)
+            for g in segs[:10]:
+                tr.process(g)
+            bad = _hostile_segment(segs[10], kind)
+            t0 = time.perf_counter()
+            rep = tr.process(bad)
+            dt = time.perf_counter() - t0
+            if dt >= worst_t:
+                worst_t, worst_w, status = dt, rep.work, Status(rep.status).name
+            after = [Status(tr.process(g).status).name for g in segs[11:14]]
+        out.append({"kind": kind, "worst_ms": 1e3 * worst_t, "work": worst_w, "bound": bound, "status": status,
+                    "after": after})
+    return out
 
 
 # --------------------------------------------------------------------------- node suite (b)
@@ -457,6 +512,11 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
             say(f"offline: {PAPER_CASE}, {d:g} s")
             r = offline(PAPER_CASE, d)
         res["lengths"].append(r)
+    if args.rest_duration > 0:
+        say(f"offline at rest: {PAPER_CASE}, {args.rest_duration:g} s")
+        res["rest"] = offline(PAPER_CASE, args.rest_duration)
+    say("hostile segments")
+    res["hostile"] = hostile()
     res["scaling"] = []
     for case, _m in SCALING_CASES:
         say(f"offline: {case}, {args.scaling_duration:g} s")
@@ -533,6 +593,24 @@ def format_table(res: dict[str, Any]) -> str:
         row(part, f"{ln['simulated_seconds']:g} s simulated",
             f"wall {ln['wall_seconds']:.1f} s (process {ln['process_wall_seconds']:.1f} s), "
             f"RTF {_f(ln['real_time_factor'], 3)}, peak {ln['peak_memory_mib']:.0f} MiB")
+    if "rest" in res:
+        o = res["rest"]
+        part = f"(e) paper case held at rest, {o['simulated_seconds']:g} s (circle 20 s, then still)"
+        counts = o["status_counts"]
+        n = max(1, sum(counts.values()))
+        bad = counts.get("UNCERTAIN", 0) + counts.get("FAILED", 0)
+        row(part, "real-time factor: wall / CPU time / certifier alone",
+            f"{_f(o['real_time_factor'], 3)} / {_f(o.get('cpu_real_time_factor', float('nan')), 3)} / "
+            f"{_f(o.get('certifier_real_time_factor', float('nan')), 3)}")
+        row(part, "latency per segment p50 / p99 / max, certifications per segment",
+            f"{_f(o['latency_p50_ms'])} / {_f(o['latency_p99_ms'])} / {_f(o['latency_max_ms'], 1)} ms, "
+            f"{o.get('certifications_per_segment', float('nan')):.3f}")
+        row(part, "statuses; UNCERTAIN + FAILED share",
+            ", ".join(f"{k} {v}" for k, v in sorted(counts.items())) + f"; {100.0 * bad / n:.3f} %")
+    for h in res.get("hostile", []):
+        part = "(f) hostile segment after 10 good ones (paper case)"
+        row(part, h["kind"], f"worst {_f(h['worst_ms'], 2)} ms, {h['work']} certifications (bound {h['bound']}), "
+            f"{h['status']}; next 3: {', '.join(h['after'])}")
     w0 = max(len(r[0]) for r in rows)
     w1 = max(len(r[1]) for r in rows)
     out = [f"{'part':<{w0}} | {'figure':<{w1}} | value", f"{'-' * w0}-+-{'-' * w1}-+-{'-' * 30}"]
@@ -548,6 +626,10 @@ def commands(res: dict[str, Any]) -> list[str]:
     out = [f"cdpr-monitor bench --duration {a['duration']:g} --params {PAPER_CASE} --json"]
     for ln in res["lengths"]:
         out.append(ln["command"])
+    if "rest" in res:
+        out.append(res["rest"]["command"])
+    if "hostile" in res:
+        out.append("in-process: cdpr_monitor.benchmarks.hostile() (paper case, 10 good segments, one hostile, 3 good)")
     for sc in res["scaling"]:
         out.append(sc["command"])
     if "suite" in res:
@@ -566,6 +648,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m cdpr_monitor.benchmarks", description=__doc__.split("\n\n")[0])
     p.add_argument("--duration", type=float, default=20.0, help="offline run of the paper case, s (default 20)")
     p.add_argument("--lengths", default="1,5,20", help="trajectory lengths, s (default 1,5,20)")
+    p.add_argument("--rest-duration", type=float, default=25.0,
+                   help="paper case held at rest after the circle, s (default 25; 0 skips)")
     p.add_argument("--scaling-duration", type=float, default=2.0, help="simulated s per cable-count case (2)")
     p.add_argument("--suite-duration", type=float, default=3.0, help="node suite, simulated s (default 3)")
     p.add_argument("--rate", type=float, default=1.0, help="winch_sim real-time factor (default 1)")

@@ -131,6 +131,18 @@ class WorkBoundReached(Exception):
     """Raised by :meth:`Tracker._certify` when the segment's work bound is used up."""
 
 
+class _PoseLost(Exception):
+    """C's pose is not certified at a single time s of the segment."""
+
+    def __init__(self, s: float, reason: str) -> None:
+        super().__init__(reason)
+        self.s = s
+        self.reason = reason
+
+
+_POINT_CHECK_DEPTH = 4  # halvings with the pose test failing before the point s is tried
+
+
 def _down(x: float) -> float:
     return float(np.nextafter(x, -np.inf))
 
@@ -309,6 +321,13 @@ class Tracker:
                         self._step = h
                         depth = 0
                         continue
+                if depth == _POINT_CHECK_DEPTH and v.box is None:
+                    # after repeated failures of the pose test: if C's pose cannot be
+                    # certified even at the single time s, no shorter step can certify
+                    # it (hostile data: absurd lengths or velocities); stop here
+                    pt = self._certify(self.taut, seg, s, s, self.guess)
+                    if pt.box is None:
+                        raise _PoseLost(s, pt.reason)
                 if not short:
                     h = 0.5 * (end - s)
                     depth += 1
@@ -363,15 +382,19 @@ class Tracker:
                         near_s = False
                     s = b
                     h = dur - s
-        except WorkBoundReached:
+        except (WorkBoundReached, _PoseLost) as stop:
             # nothing is certified from s on: report it, keep C (not continuous any more)
             status = worse(status, Status.UNCERTAIN)
             if stretch_start is None:
                 stretch_start = s
             assert self.taut is not None
+            why = (
+                f"work bound of {self.settings.max_certifications} certifications reached"
+                if isinstance(stop, WorkBoundReached)
+                else f"pose not certified at t = {seg.start + stop.s:.12g} s itself ({stop.reason})"
+            )
             reasons += pending + [
-                f"work bound of {self.settings.max_certifications} certifications reached: "
-                f"configuration {configuration_label(self.taut)} not certified on "
+                f"{why}: configuration {configuration_label(self.taut)} not certified on "
                 f"[{_down(seg.start + s):.12g}, {seg.end:.12g}] s"
             ]
             pending.clear()
@@ -432,6 +455,9 @@ class Tracker:
         step = eps
         lower = a if since is None else since  # C certified on [.., lower]
         t_lo = _down(seg.start + lower)
+        if not self._continuous and self.hole_since is not None:
+            # C was not certified on a hole since the last change: the change may lie in it
+            t_lo = min(t_lo, self.hole_since)
         p = self._certify(taut, seg, b, b, self.guess)
         while p.status in (Status.UNCERTAIN, Status.NEAR_TAUT) and b < seg.duration and step < 1e-4:
             b = min(seg.duration, b + step)
