@@ -137,7 +137,7 @@ def test_tracker_at_rest_gives_near_taut_at_motion_cost(model: Model, robot: dic
     reports = [tr.process(rest_segment(model, k)) for k in range(30)]
     assert [r.status for r in reports] == [Status.NEAR_TAUT] * 30, [r.reason for r in reports]
     assert all(r.work <= settings.max_certifications for r in reports)
-    assert max(r.work for r in reports[1:]) <= 3  # entering rest costs more, once
+    assert max(r.work for r in reports[1:]) == 1  # entering rest costs more, once
     for r in reports:
         assert r.taut == C and not r.events and r.near_taut_tolerance == settings.near_taut
         assert r.verdict is not None and r.verdict.status == Status.NEAR_TAUT
@@ -165,13 +165,13 @@ def _small_circle_case(tmp_path: Path):  # noqa: ANN202
 
 
 def test_tracker_circle_then_rest(tmp_path: Path) -> None:
-    """After the motion the verdict is NEAR_TAUT at 2 certifications per segment, not UNCERTAIN;
+    """After the motion the verdict is NEAR_TAUT at 1 certification per segment, not UNCERTAIN;
     a certified change is never preceded by a near-taut stretch that its bracket does not cover
     (such a change is reported uncertified)."""
     res = runner.run_case(_small_circle_case(tmp_path), 0.8, keep=True)
     tail = res.reports[-300:]
     assert [r.status for r in tail] == [Status.NEAR_TAUT] * 300
-    assert max(r.work for r in tail) <= 3
+    assert max(r.work for r in tail) == 1
     settings = TrackerSettings()
     assert max(r.work for r in res.reports) <= settings.max_certifications
     bad = sum(r.status not in (Status.FEASIBLE, Status.NEAR_TAUT) for r in res.reports)

@@ -28,12 +28,14 @@ is reported with ``certified=False`` (C may have changed on the uncertified part
 
 At rest (NEAR_TAUT, see :mod:`cdpr_monitor.certify`): a step on which C's pose
 and tensions are certified and every undecided slack margin lies within
-``[-delta, delta]`` is accepted without halving when the margins at the step's
-start are already undecided (or the step is shorter than ``epsilon``) and C is
-certified NEAR_TAUT or FEASIBLE at the step's end point; the near-taut stretch is
-not certified FEASIBLE time: it breaks C's continuity exactly as an uncertain
-stretch does (an event located after it in the same segment has a bracket
-starting at the stretch; after the segment's end, events are uncertified).
+``[-delta, delta]`` is accepted without halving when it follows a near-taut
+piece; the first such piece is an uncertain stretch found by the usual location
+(halving to ``epsilon``, the bracket end moved while C is undecided at it) that
+is certified NEAR_TAUT as a whole and ends where C is NEAR_TAUT at a point.  The
+near-taut stretch is not certified FEASIBLE time: it breaks C's continuity
+exactly as an uncertain stretch does (an event located after it in the same
+segment has a bracket starting at the stretch; after the segment's end, events
+are uncertified and their bracket starts at :attr:`Tracker.hole_since`).
 """
 
 from __future__ import annotations
@@ -303,24 +305,22 @@ class Tracker:
                     return self._lost(seg, s, Status.OVERCONSTRAINED, v.reason, events, subdivisions)
                 short = end - s <= eps or depth >= self.settings.max_depth
                 if v.status == Status.NEAR_TAUT and near_s:
-                    # at rest (after a near-taut piece): accept [s, end] as near-taut if
-                    # C is near-taut or feasible at its end point.  A margin crossing 0
-                    # is certified negative at the end point soon after the crossing and
-                    # takes the halving below
+                    # at rest (after a near-taut piece): accept [s, end] as near-taut, one
+                    # certification per step as in motion.  A margin that really crosses 0
+                    # leaves [-delta, delta] and is located as usual; the bracket of that
+                    # change starts at the near-taut stretch in any case
                     assert v.z is not None
-                    p = self._certify(self.taut, seg, end, end, v.z)
-                    if p.status in (Status.NEAR_TAUT, Status.FEASIBLE):
-                        if stretch_start is None:
-                            stretch_start = s
-                        merged = _merge(merged, v)
-                        near_reason = v.reason
-                        near_part = True
-                        self.guess = v.z
-                        s = end
-                        h = 2.0 * h
-                        self._step = h
-                        depth = 0
-                        continue
+                    if stretch_start is None:
+                        stretch_start = s
+                    merged = _merge(merged, v)
+                    near_reason = v.reason
+                    near_part = True
+                    self.guess = v.z
+                    s = end
+                    h = 2.0 * h
+                    self._step = h
+                    depth = 0
+                    continue
                 if depth == _POINT_CHECK_DEPTH and v.box is None:
                     # after repeated failures of the pose test: if C's pose cannot be
                     # certified even at the single time s, no shorter step can certify
