@@ -174,6 +174,11 @@ def test_tracker_circle_then_rest(tmp_path: Path) -> None:
     assert max(r.work for r in tail) == 1
     settings = TrackerSettings()
     assert max(r.work for r in res.reports) <= settings.max_certifications
+    for r in res.reports:
+        v = r.verdict
+        if r.status == Status.NEAR_TAUT and v is not None and v.margins is not None and v.tensions is not None:
+            assert v.near_taut and all(v.margins.lo[c] >= -settings.near_taut for c in v.near_taut)
+            assert all(v.tensions.lo[c] > 0 for c in v.taut)
     bad = sum(r.status not in (Status.FEASIBLE, Status.NEAR_TAUT) for r in res.reports)
     assert bad <= 5, [r.reason for r in res.reports if r.status not in (Status.FEASIBLE, Status.NEAR_TAUT)]
     near_since: float | None = None  # start of the near-taut stretch since the last change

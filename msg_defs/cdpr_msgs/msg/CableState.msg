@@ -18,8 +18,9 @@ uint8 GAP=5
 # Platform at rest (or a cable about to become taut or slack): the pose box of the listed
 # configuration is certified (its pose is unique in the box for every time of the interval),
 # its tensions are certified positive, and every slack cable is either certified slack
-# (margin > 0) or listed in near_taut_cables: its margin rho_i - |A_i B_i| at that pose is
-# certified within [-near_taut_tolerance, near_taut_tolerance] m, sign undecided. A negative
+# (margin > 0) or listed in near_taut_cables: its margin rho_i - |A_i B_i| at that pose has
+# an undecided sign and is certified >= -near_taut_tolerance (m), within the slack-margin
+# bounds (inside [-near_taut_tolerance, near_taut_tolerance] on each certified step). A negative
 # margin would mean that cable is taut too (stretched by at most the tolerance at this pose):
 # the configuration is certified only up to that cable. Not certified FEASIBLE time: a later
 # configuration change is certified only if its bracket covers the near-taut stretch.

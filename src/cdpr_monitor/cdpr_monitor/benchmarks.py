@@ -131,11 +131,13 @@ def hostile(repeat: int = 3) -> list[dict[str, Any]]:
     setup = build(load_case(_params_dir() / PAPER_CASE))
     segs = list(setup.controller.segments(0.015))
     bound = setup.tracker.settings.max_certifications
+    taut = setup.tracker.taut
+    assert taut is not None
     out = []
     for kind in HOSTILE_KINDS:
         worst_t, worst_w, status, after = 0.0, 0, "", []
         for _ in range(repeat):
-            tr = initial_tracker(setup.model, setup.tracker.settings, setup.tracker.taut, setup.tracker.guess)
+            tr = initial_tracker(setup.model, setup.tracker.settings, taut, setup.tracker.guess)
             for g in segs[:10]:
                 tr.process(g)
             bad = _hostile_segment(segs[10], kind)
