@@ -313,3 +313,18 @@ def test_analysis_counts_near_taut(model: Model) -> None:
     assert len(stretches) == 1 and stretches[0].configuration.startswith("345678 (near taut: ")
     assert not stretches[0].certified
 
+
+
+def test_reacquisition_is_bounded_for_many_cables() -> None:
+    """12 cables: a re-acquisition (924 six-cable and 792 five-cable candidates) inside
+    process() stops at the work bound with a clear reason; a direct acquire() is not bounded."""
+    setup = runner.build(load_case(PARAMS / "case_ring12.yaml"))
+    segs = list(setup.controller.segments(0.002))
+    tr = setup.tracker
+    want = tr.taut
+    tr.taut = None
+    rep = tr.process(segs[0])
+    assert rep.status == Status.UNCERTAIN and rep.taut is None
+    assert rep.work == tr.settings.max_certifications
+    assert "work bound of 200 certifications reached while re-acquiring" in rep.reason
+    assert tr.acquire(segs[0], 0.0) == want  # the public call, outside process(): unbounded

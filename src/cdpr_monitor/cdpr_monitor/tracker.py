@@ -200,6 +200,7 @@ class Tracker:
     _step: float = 0.0  # last certified step length (s), carried over segments
     _stretch_end: float = 0.0
     _work: int = 0  # certifications made for the current segment
+    _limit: int | None = None  # the work bound while process() runs (direct calls are unbounded)
     _near_end: bool = False  # the last segment ended with a near-taut piece
     hole_since: float | None = None  # absolute time (s) since which C is not continuous
 
@@ -214,6 +215,13 @@ class Tracker:
         self.segments += 1
         self.last_sequence = seg.sequence
         self._work = 0
+        self._limit = self.settings.max_certifications
+        try:
+            return self._process(seg)
+        finally:
+            self._limit = None
+
+    def _process(self, seg: WinchSegment) -> SegmentReport:
         if self.taut is None:
             try:
                 found = self.acquire(seg, 0.0)
@@ -258,9 +266,10 @@ class Tracker:
     def _certify(
         self, taut: tuple[int, ...], seg: WinchSegment, s_lo: float, s_hi: float, guess: np.ndarray
     ) -> Verdict:
-        """One certification, counted against the segment's work bound (raises
-        :class:`WorkBoundReached` once ``max_certifications`` were made)."""
-        if self._work >= self.settings.max_certifications:
+        """One certification, counted against the segment's work bound (inside
+        :meth:`process`: raises :class:`WorkBoundReached` once ``max_certifications``
+        were made)."""
+        if self._limit is not None and self._work >= self._limit:
             raise WorkBoundReached
         self._work += 1
         return certify_configuration(
