@@ -35,7 +35,9 @@ in :mod:`cdpr_monitor.certify`:
    single time, the centered form with the box of T;
 5. the statics by preconditioned interval Gauss elimination (paper II-D;
    ``method="gauss"``) or the linear Krawczyk operator (``"krawczyk"``), and the
-   tensions ``lambda * (|A_j B_j(X)| n rho_j)``.
+   tensions ``lambda * (|A_j B_j(X)| n rho_j)``;
+6. the NEAR_TAUT decision (``certify.near_taut_margins``): statics FEASIBLE, no margin
+   certified negative, every undecided margin inside ``[-near_taut, near_taut]``.
 
 Rounding (identical rigour to :mod:`cdpr_monitor.interval`)
 ----------------------------------------------------------
