@@ -328,3 +328,21 @@ def test_reacquisition_is_bounded_for_many_cables() -> None:
     assert rep.work == tr.settings.max_certifications
     assert "work bound of 200 certifications reached while re-acquiring" in rep.reason
     assert tr.acquire(segs[0], 0.0) == want  # the public call, outside process(): unbounded
+
+
+def test_cable_state_message_carries_near_taut(model: Model) -> None:
+    pytest.importorskip("cdpr_msgs")
+    from cdpr_monitor.nodes import common
+    from cdpr_msgs.msg import CableState
+
+    assert CableState.NEAR_TAUT == int(Status.NEAR_TAUT) == 6
+    tr = initial_tracker(model, TrackerSettings(), C, unknowns_from_pose(model, P0, np.eye(3)))
+    rep = tr.process(rest_segment(model))
+    msg = common.cable_state_msg(rep, model)
+    assert msg.status == CableState.NEAR_TAUT and msg.configuration == "345678"
+    assert list(msg.near_taut_cables) == [c + 1 for c in rep.verdict.near_taut] and msg.near_taut_tolerance == DELTA
+    assert all(lo >= -DELTA for lo in np.asarray(msg.slack_margin_lower)[[0, 1]])
+    # other statuses carry none
+    moving = tr.process(dataclasses.replace(rest_segment(model, 1), commanded=np.full(8, 1e6)))
+    other = common.cable_state_msg(moving, model)
+    assert list(other.near_taut_cables) == [] and other.near_taut_tolerance == 0.0
