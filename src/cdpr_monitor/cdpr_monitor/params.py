@@ -103,6 +103,13 @@ class RobotParams:
         home_position: (3,) home position of the platform frame origin, m, world frame
             (orientation identity), or None.
         path: the file the parameters were read from.
+        cable_length_range: (min, max) plausible cable length, m: a winch segment whose
+            length is <= min or > max is rejected as bad data (key ``cable_length_range``;
+            default ``[0, DEFAULT_LENGTH_FACTOR * D]``, D = the largest distance between two
+            exit points).
+        max_cable_speed: plausible bound on |actuator velocity| and |commanded velocity|,
+            m/s: a segment above it is rejected as bad data (key ``max_cable_speed``;
+            default ``DEFAULT_MAX_CABLE_SPEED``).
     """
 
     name: str
@@ -116,6 +123,8 @@ class RobotParams:
     tension_limits: tuple[float, float] | None
     home_position: np.ndarray | None
     path: str
+    cable_length_range: tuple[float, float] = (0.0, math.inf)
+    max_cable_speed: float = math.inf
 
     @property
     def n_cables(self) -> int:
@@ -427,7 +436,13 @@ _ROBOT_REQUIRED = (
     "centre_of_mass",
     "cables",
 )
-_ROBOT_OPTIONAL = ("reference_points", "tension_limits", "home_position")
+_ROBOT_OPTIONAL = ("reference_points", "tension_limits", "home_position", "cable_length_range",
+                   "max_cable_speed")
+#: Default upper bound of the plausible cable length: this many times the largest distance
+#: between two exit points (a slack cable may be longer than its chord, not 10 times the frame).
+DEFAULT_LENGTH_FACTOR = 10.0
+#: Default bound on plausible winch speeds (actuator and commanded velocity), m/s.
+DEFAULT_MAX_CABLE_SPEED = 10.0
 
 
 def load_robot(path: PathLike) -> RobotParams:
@@ -454,6 +469,9 @@ def load_robot(path: PathLike) -> RobotParams:
         tension_limits=_tension_limits(sec) if sec.has("tension_limits") else None,
         home_position=_vector(sec, "home_position", 3) if sec.has("home_position") else None,
         path=str(path),
+        cable_length_range=_length_range(sec, exit_points),
+        max_cable_speed=_positive(sec, "max_cable_speed") if sec.has("max_cable_speed")
+        else DEFAULT_MAX_CABLE_SPEED,
     )
 
 
@@ -509,6 +527,18 @@ def _check_non_coplanar(
             "the pose parametrisation needs 4 non-coplanar points",
             key,
         )
+
+
+def _length_range(sec: _Section, exit_points: np.ndarray) -> tuple[float, float]:
+    """``cable_length_range: [min, max]`` (m, 0 <= min < max, finite), or the default."""
+    if not sec.has("cable_length_range"):
+        span = float(np.max(np.linalg.norm(exit_points[:, None, :] - exit_points[None, :, :], axis=-1)))
+        return 0.0, DEFAULT_LENGTH_FACTOR * span
+    lo, hi = (float(v) for v in _vector(sec, "cable_length_range", 2))
+    if not (0.0 <= lo < hi < math.inf):
+        sec.fail(f"expected [min, max] in m with 0 <= min < max (finite), got [{lo}, {hi}]",
+                 sec.sub("cable_length_range"))
+    return lo, hi
 
 
 def _tension_limits(sec: _Section) -> tuple[float, float]:

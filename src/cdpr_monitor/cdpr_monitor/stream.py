@@ -1,0 +1,306 @@
+"""Accountability of a stream of winch segments (ROS-free): what may be certified, and what not.
+
+The certifier node and ``cdpr-monitor analyze --recertify`` feed every received segment to one
+:class:`StreamMonitor`, which decides, before the tracker sees it, whether the segment continues
+the stream it is checking.  The rules (README, "Node suite", "Stream rules"):
+
+* **Validity and plausibility** (:meth:`StreamMonitor.validate`, the one segment validator):
+  the structural checks of :meth:`WinchSegment.check` (cable count, finite values, positive
+  duration and time constant, positive lengths), then ``segment_start >= 0``, every length in
+  the robot's ``cable_length_range`` (min exclusive, max inclusive, m) and every
+  ``|actuator_velocity|`` and ``|commanded_velocity|`` <= the robot's ``max_cable_speed`` (m/s).
+* **Continuity** with the previous segment k-1 (its model evaluated at its end, floats):
+  ``|start_k - end_{k-1}| <= time_tolerance`` (s), ``|rho_k(0) - rho_{k-1}(dt)| <=
+  length_tolerance`` (m) and ``|V_k(0) - V_{k-1}(dt)| <= velocity_tolerance`` (m/s) per cable.
+* **Sequence**: ``sequence`` must be the previous one + 1.  Higher: the segments in between are
+  missing.  Lower (and not 0): a duplicate or a late segment, ignored.  0 again, or a start time
+  earlier than the last accepted segment's end (by more than ``time_tolerance``) with a sequence
+  that does not go back: the publisher restarted, a new run.
+
+A violation never leads to a certificate: an invalid, implausible or discontinuous segment gets
+status GAP itself; missing segments get GAP states; after any of them, and at a new run, the
+tracker re-acquires (it certifies the configuration from the next segment's own data).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+
+from .winch import WinchSegment
+
+# fault kinds (Fault.kind)
+BAD = "bad"  # invalid or implausible values
+DISCONTINUOUS = "discontinuous"  # time, length or velocity do not continue the previous segment
+MISSING = "missing"  # sequence numbers skipped
+DUPLICATE = "duplicate"  # sequence below the next expected one: ignored
+RESTART = "restart"  # sequence 0 again, or time went back: a new run
+LATE_START = "late_start"  # the first segment is not sequence 0 at t = 0
+INTERLEAVED = "interleaved"  # the sequence keeps going back: several publishers?
+
+
+@dataclass(frozen=True)
+class StreamSettings:
+    """Tolerances of the stream checks.
+
+    Attributes:
+        time_tolerance: s allowed between a segment's start and the previous segment's end.
+        length_tolerance: m allowed between a segment's start lengths and the previous
+            segment's model lengths at its end (the -1 cm glitch must be caught: default 1 mm).
+        velocity_tolerance: m/s allowed between a segment's start actuator velocities and the
+            previous segment's model velocities at its end.
+        interleave_count: this many sequence regressions (restart or duplicate) within the
+            last ``interleave_window`` segments mean an interleaved stream (two publishers?).
+        interleave_window: segments.
+    """
+
+    time_tolerance: float = 1e-9
+    length_tolerance: float = 1e-3
+    velocity_tolerance: float = 1e-2
+    interleave_count: int = 3
+    interleave_window: int = 100
+
+    def __post_init__(self) -> None:
+        for name in ("time_tolerance", "length_tolerance", "velocity_tolerance"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0.0):
+                raise ValueError(f"stream setting {name} must be a finite number >= 0, got {v}")
+        if self.interleave_count < 2 or self.interleave_window < self.interleave_count:
+            raise ValueError(f"stream settings interleave_count {self.interleave_count} must be >= 2 and "
+                             f"<= interleave_window {self.interleave_window}")
+
+
+@dataclass(frozen=True)
+class Plausibility:
+    """Bounds of plausible segment values (from the robot file).
+
+    ``length_range``: (min, max) m, a length must be > min and <= max; ``max_speed``: m/s,
+    bound on |actuator velocity| and |commanded velocity|."""
+
+    length_range: tuple[float, float] = (0.0, math.inf)
+    max_speed: float = math.inf
+
+    @classmethod
+    def of_robot(cls, robot: object) -> Plausibility:
+        """The bounds of a :class:`cdpr_monitor.params.RobotParams`."""
+        lo, hi = robot.cable_length_range  # type: ignore[attr-defined]
+        return cls((float(lo), float(hi)), float(robot.max_cable_speed))  # type: ignore[attr-defined]
+
+
+class Fault(NamedTuple):
+    """Something wrong with the stream at one segment."""
+
+    kind: str  # BAD, DISCONTINUOUS, MISSING, DUPLICATE, RESTART, LATE_START, INTERLEAVED
+    sequence: int  # the segment that revealed it
+    t: float  # s (simulated): where it was found (a finite time)
+    message: str  # names the segment and the field / the numbers
+    error: bool  # severity ERROR (else WARN: restarts and late starts re-acquire, nothing is lost)
+
+
+class Decision(NamedTuple):
+    """What to do with one segment.
+
+    ``certify``: give it to the tracker (after ``tracker.taut = None`` if ``reacquire``);
+    otherwise, if ``gap_self``, it gets a GAP state (and is not certified), else nothing (an
+    ignored duplicate: its sequence number already has its state).  ``missing`` = (first,
+    stop): sequences first..stop-1 never arrived, between ``gap_times`` (s); they get GAP states.
+    """
+
+    certify: bool
+    reacquire: bool
+    gap_self: bool
+    missing: tuple[int, int] | None
+    gap_times: tuple[float, float]
+    faults: tuple[Fault, ...]
+
+
+_NO_GAP = (math.nan, math.nan)
+
+
+def _finite(t: float) -> float:
+    return t if math.isfinite(t) else 0.0
+
+
+class StreamMonitor:
+    """Sequence, time and value continuity of one winch stream (one instance per subscription).
+
+    Counters (read freely): ``received``, ``accepted`` (given to the tracker), ``gaps`` (stretches
+    of the stream across which nothing is certified), ``faults`` (faults with severity ERROR),
+    ``missing`` (sequence numbers that never arrived), ``duplicates`` (ignored), ``rejected``
+    (invalid, implausible or discontinuous segments), ``restarts``, ``runs``; ``interleaved`` is
+    true once the sequence went back ``interleave_count`` times within ``interleave_window``.
+    """
+
+    def __init__(self, n_cables: int, plausibility: Plausibility | None = None,
+                 settings: StreamSettings | None = None) -> None:
+        self.n_cables = int(n_cables)
+        self.plausibility = plausibility or Plausibility()
+        self.settings = settings or StreamSettings()
+        self.received = 0
+        self.accepted = 0
+        self.gaps = 0
+        self.faults = 0
+        self.missing = 0
+        self.duplicates = 0
+        self.rejected = 0
+        self.restarts = 0
+        self.runs = 0
+        self.interleaved = False
+        self.expected: int | None = None  # next sequence expected (None before the first segment)
+        self.last_end: float | None = None  # end of the last accepted segment, s
+        self._previous: WinchSegment | None = None  # last accepted segment if it is the predecessor
+        self._regressions: deque[int] = deque()  # `received` counts at which the sequence went back
+
+    # -- the one segment validator --------------------------------------------------------------
+    def validate(self, seg: WinchSegment) -> str:
+        """Why ``seg`` cannot be certified on its own ('' if it can): structure (cable count,
+        finite values, positive duration / time constant / lengths), then plausibility."""
+        try:
+            seg.check(self.n_cables)
+        except ValueError as err:
+            return str(err)
+        k = seg.sequence
+        if seg.start < 0.0:
+            return f"segment {k}: segment_start {seg.start!r} s is negative"
+        lo, hi = self.plausibility.length_range
+        length = seg.length
+        if float(length.min()) <= lo or float(length.max()) > hi:
+            bad = [i + 1 for i, v in enumerate(length.tolist()) if not lo < v <= hi]
+            return (f"segment {k}: length of cable(s) {bad} ({', '.join(f'{length[i - 1]:.6g}' for i in bad)} m) "
+                    f"outside the robot's cable_length_range ({lo:g}, {hi:g}] m")
+        vmax = self.plausibility.max_speed
+        for name, arr in (("actuator_velocity", seg.velocity), ("commanded_velocity", seg.commanded)):
+            if float(np.abs(arr).max()) > vmax:
+                bad = [i + 1 for i, v in enumerate(arr.tolist()) if abs(v) > vmax]
+                return (f"segment {k}: {name} of cable(s) {bad} ({', '.join(f'{arr[i - 1]:.6g}' for i in bad)} "
+                        f"m/s) above the robot's max_cable_speed {vmax:g} m/s")
+        return ""
+
+    def discontinuity(self, previous: WinchSegment, seg: WinchSegment) -> str:
+        """Why ``seg`` does not continue ``previous`` ('' if it does): time, then lengths and
+        velocities against ``previous``'s model at its end (float evaluation)."""
+        st = self.settings
+        k = seg.sequence
+        end = previous.end
+        if abs(seg.start - end) > st.time_tolerance:
+            return (f"segment {k}: starts at {seg.start:.12g} s, previous segment ended at {end:.12g} s "
+                    f"(time_tolerance {st.time_tolerance:g} s)")
+        dt = previous.duration
+        for name, model, value, tol, unit in (
+            ("length", previous.length_at(dt), seg.length, st.length_tolerance, "m"),
+            ("actuator_velocity", previous.velocity_at(dt), seg.velocity, st.velocity_tolerance, "m/s"),
+        ):
+            diff = np.abs(value - model)
+            worst = float(diff.max())
+            if not worst <= tol:
+                i = int(np.argmax(diff))
+                return (f"segment {k}: {name} of cable {i + 1} starts at {value[i]:.9g} {unit}, the previous "
+                        f"segment's model ends at {model[i]:.9g} {unit} (difference {worst:.3g} {unit} > "
+                        f"{name.split('_')[-1]}_tolerance {tol:g} {unit})")
+        return ""
+
+    # -- the stream ------------------------------------------------------------------------------
+    def accept(self, seg: WinchSegment) -> Decision:
+        """Decide on the next received segment (in reception order) and update the state."""
+        self.received += 1
+        k = int(seg.sequence)
+        faults: list[Fault] = []
+        why = self.validate(seg)
+        if why:
+            self.rejected += 1
+            self.faults += 1
+            expected = self.expected
+            if expected is not None and 0 < k < expected:  # a late copy: its sequence has its state
+                return Decision(False, False, False, None, _NO_GAP, (Fault(
+                    BAD, k, _finite(seg.start), f"bad data: {why} (sequence {k} already past: ignored)", True),))
+            self.gaps += 1
+            missing = None
+            gap_times = _NO_GAP
+            if expected is not None and k > expected:
+                self.missing += k - expected
+                missing = (expected, k)
+                t_prev = self.last_end if self.last_end is not None and self._previous is not None else math.nan
+                gap_times = (t_prev, _finite(seg.start))
+            self.expected = k + 1
+            self._previous = None
+            return Decision(False, False, True, missing, gap_times,
+                            (Fault(BAD, k, _finite(seg.start), f"bad data: {why}", True),))
+        st = self.settings
+        expected, last_end = self.expected, self.last_end
+        reacquire = False
+        missing: tuple[int, int] | None = None
+        gap_times = _NO_GAP
+        if expected is None:
+            self.runs += 1
+            if k != 0 or seg.start != 0.0:
+                reacquire = True
+                faults.append(Fault(LATE_START, k, seg.start, f"stream starts at segment {k} (t = "
+                                    f"{seg.start:.9g} s), not at segment 0 at t = 0: re-acquiring", False))
+        elif (k == 0 and expected > 0) or (
+                k >= expected and last_end is not None and seg.start < last_end - st.time_tolerance):
+            self.restarts += 1
+            self.runs += 1
+            reacquire = True
+            self._regressed(faults, k, seg.start)
+            after = f"after segment {expected - 1}" + (f" (ended at t = {last_end:.9g} s)" if last_end is not None
+                                                        else "")
+            faults.append(Fault(RESTART, k, seg.start, f"segment {k} at t = {seg.start:.9g} s {after}: the "
+                                "publisher restarted, a new run: re-acquiring", False))
+        elif k < expected:
+            self.duplicates += 1
+            self.faults += 1
+            self._regressed(faults, k, seg.start)
+            faults.append(Fault(DUPLICATE, k, seg.start, f"segment {k}: duplicate or out of order (expected "
+                                f"{expected}); ignored", True))
+            return Decision(False, False, False, None, _NO_GAP, tuple(faults))
+        elif k > expected:
+            self.missing += k - expected
+            self.gaps += 1
+            self.faults += 1
+            reacquire = True
+            missing = (expected, k)
+            t_prev = last_end if last_end is not None and self._previous is not None else math.nan
+            gap_times = (t_prev, seg.start)
+            faults.append(Fault(MISSING, k, seg.start, f"segments {expected}..{k - 1} missing (between t = "
+                                f"{t_prev:.9g} s and {seg.start:.9g} s): re-acquiring", True))
+        elif self._previous is None:
+            reacquire = True  # the predecessor was rejected: nothing to check continuity against
+        else:
+            why = self.discontinuity(self._previous, seg)
+            if why:
+                self.rejected += 1
+                self.gaps += 1
+                self.faults += 1
+                self.expected = k + 1
+                self._previous = None
+                return Decision(False, False, True, None, _NO_GAP,
+                                (Fault(DISCONTINUOUS, k, seg.start, f"{why}: not certified, re-acquiring", True),))
+        self.accepted += 1
+        self.expected = k + 1
+        self.last_end = seg.end
+        self._previous = seg
+        return Decision(True, reacquire, False, missing, gap_times, tuple(faults))
+
+    def _regressed(self, faults: list[Fault], k: int, t: float) -> None:
+        st = self.settings
+        marks = self._regressions
+        marks.append(self.received)
+        while marks and marks[0] <= self.received - st.interleave_window:
+            marks.popleft()
+        if len(marks) >= st.interleave_count and not self.interleaved:
+            self.interleaved = True
+            self.faults += 1
+            faults.append(Fault(INTERLEAVED, k, _finite(t), f"the sequence went back {len(marks)} times within "
+                                f"{st.interleave_window} segments: several publishers on one stream?", True))
+
+
+def gap_sequences(decision: Decision, cap: int) -> range:
+    """The missing sequences of ``decision`` that get a GAP state: at most ``cap`` (the first)."""
+    if decision.missing is None:
+        return range(0)
+    first, stop = decision.missing
+    return range(first, min(stop, first + cap))
