@@ -209,6 +209,8 @@ class StreamMonitor:
         self.received += 1
         k = int(seg.sequence)
         faults: list[Fault] = []
+        missing: tuple[int, int] | None = None
+        gap_times = _NO_GAP
         why = self.validate(seg)
         if why:
             self.rejected += 1
@@ -218,8 +220,6 @@ class StreamMonitor:
                 return Decision(False, False, False, None, _NO_GAP, (Fault(
                     BAD, k, _finite(seg.start), f"bad data: {why} (sequence {k} already past: ignored)", True),))
             self.gaps += 1
-            missing = None
-            gap_times = _NO_GAP
             if expected is not None and k > expected:
                 self.missing += k - expected
                 missing = (expected, k)
@@ -232,8 +232,6 @@ class StreamMonitor:
         st = self.settings
         expected, last_end = self.expected, self.last_end
         reacquire = False
-        missing: tuple[int, int] | None = None
-        gap_times = _NO_GAP
         if expected is None:
             self.runs += 1
             if k != 0 or seg.start != 0.0:
