@@ -275,13 +275,13 @@ def test_bad_winch_data_is_never_certified(suite: Suite, offline: runner.RunResu
 
     # (sequence, corruption, words the alarm must contain); 3 good segments after each
     faults: list[tuple[int, Callable[[WinchState], None], str]] = [
-        (3, setitem("actuator_velocity", 2, math.nan), "actuator_velocity not finite"),
-        (7, setitem("commanded_velocity", 0, math.inf), "commanded_velocity not finite"),
-        (11, lambda m: setattr(m, "segment_duration", -0.001), "segment_duration"),
-        (15, lambda m: setattr(m, "segment_duration", 0.0), "segment_duration"),
-        (19, lambda m: setattr(m, "segment_start", math.nan), "segment_start is not finite"),
-        (23, setitem("length", 4, 0.0), "non-positive cable length"),
-        (27, lambda m: setattr(m, "commanded_velocity", list(m.commanded_velocity) + [0.0]), "9 entries"),
+        (3, setitem("actuator_velocity", 2, math.nan), "actuator_velocity of cable(s) [3] is not finite"),
+        (7, setitem("commanded_velocity", 0, math.inf), "commanded_velocity of cable(s) [1] is not finite"),
+        (11, lambda m: setattr(m, "segment_duration", -0.001), "segment_duration -0.001 s"),
+        (15, lambda m: setattr(m, "segment_duration", 0.0), "segment_duration 0.0 s"),
+        (19, lambda m: setattr(m, "segment_start", math.nan), "segment_start is nan"),
+        (23, setitem("length", 4, 0.0), "length of cable(s) [5] is not positive"),
+        (27, lambda m: setattr(m, "commanded_velocity", list(m.commanded_velocity) + [0.0]), "9 values"),
     ]
     bad_seqs = {k for k, _, _ in faults}
     stream: list[WinchState] = []
@@ -300,35 +300,34 @@ def test_bad_winch_data_is_never_certified(suite: Suite, offline: runner.RunResu
     for m in stream:
         feeder.pub.publish(m)
     wait_for(lambda: certifier.received >= len(stream) and certifier.idle, 240.0, "the certifier")
-    wait_for(lambda: len(listener.states) >= len(stream), 10.0, "the states")
+    wait_for(lambda: len(listener.states) >= 45, 10.0, "the states")  # one per sequence 0..44
     time.sleep(0.3)
 
     by_seq: dict[int, list[CableState]] = {}
     for s in listener.states:
         by_seq.setdefault(s.sequence, []).append(s)
-    assert set(by_seq) == set(range(45))
+    assert set(by_seq) == set(range(45)) and len(listener.states) == 45
     # nothing certified from bad data
     for seq in bad_seqs | {39}:
         assert [s.status for s in by_seq[seq]] == [CableState.GAP], (seq, [s.reason for s in by_seq[seq]])
-    # the discontinuous segment: GAP first; certified afterwards only from a fresh acquisition at its
-    # own start (its data is self-consistent); the altered duplicate and the old re-sent segment are ignored
-    assert by_seq[31][0].status == CableState.GAP and "starts at" in by_seq[31][0].reason
+    # the discontinuous segment: a GAP, not certified (32 re-acquires); the altered duplicate and the
+    # old re-sent segment are ignored (their sequence numbers keep their one state)
+    assert [s.status for s in by_seq[31]] == [CableState.GAP] and "starts at" in by_seq[31][0].reason
     for seq in (2, 33):
-        statuses = [s.status for s in by_seq[seq]]
-        assert statuses == [CableState.FEASIBLE, CableState.GAP], (seq, statuses)
-        assert "duplicate or out of order" in by_seq[seq][1].reason
+        assert [s.status for s in by_seq[seq]] == [CableState.FEASIBLE], seq
     # every FEASIBLE state carries the genuine segment's times and the offline configuration
-    # (31: the shifted segment, certified from its own data after a fresh acquisition)
     for s in listener.states:
         if s.status == CableState.FEASIBLE:
-            start = msgs[s.sequence].segment_start + (1e-6 if s.sequence == 31 else 0.0)
+            start = msgs[s.sequence].segment_start
             assert (s.t_start, s.t_end) == (start, start + msgs[s.sequence].segment_duration), s.sequence
             assert s.configuration == params.configuration_label(offline.reports[s.sequence].taut)
     # re-acquired after every fault
     for seq in sorted(bad_seqs | {31, 39}):
         nxt = by_seq[seq + 1][-1]
         assert nxt.status == CableState.FEASIBLE, (seq + 1, nxt.reason)
-    alarms = [a for a in listener.alarms if a.kind == SlackAlarm.DATA_FAULT]
+    # (the stall alarm may come too: the feeder publishes everything at once, then stops)
+    alarms = [a for a in listener.alarms if a.kind == SlackAlarm.DATA_FAULT and "stall" not in a.message
+              and "resumed" not in a.message]
     text = " | ".join(a.message for a in alarms)
     for seq, _, words in faults:
         assert any(f"segment {seq}" in a.message and words in a.message for a in alarms), (seq, words, text)

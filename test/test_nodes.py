@@ -270,11 +270,12 @@ def test_bad_inputs_and_gaps(suite: Suite) -> None:
     time.sleep(0.3)
 
     gaps = {s.sequence for s in listener.states if s.status == CableState.GAP}
-    assert {3, 6, 9, 12, 14, 16, 18} <= gaps
+    assert gaps == {3, 6, 9, 12, 16, 18}  # the duplicate 14 and the late 16 are ignored (no second state)
     by_seq: dict[int, list[CableState]] = {}
     for s in listener.states:
         by_seq.setdefault(s.sequence, []).append(s)
-    assert set(by_seq) == set(range(24)), "one CableState at least for every segment"
+    assert set(by_seq) == set(range(24)), "one CableState for every segment"
+    assert all(len(v) == 1 for v in by_seq.values()), {k: len(v) for k, v in by_seq.items() if len(v) != 1}
     for k in (0, 1, 2):
         assert by_seq[k][0].status == CableState.FEASIBLE
     # after each gap the tracker re-acquires (every 6/5-cable configuration at the segment start)
@@ -283,8 +284,9 @@ def test_bad_inputs_and_gaps(suite: Suite) -> None:
         assert by_seq[k][-1].configuration == "345678"
     faults = [a for a in listener.alarms if a.kind == SlackAlarm.DATA_FAULT]
     text = " | ".join(a.message for a in faults)
-    for needle in ("not finite", "non-positive cable length", "entries", "missing", "duplicate",
-                   "actuator_time_constant"):
+    for needle in ("length of cable(s) [1] is not finite", "length of cable(s) [1] is not positive",
+                   "length has 7 values", "segments 12..12 missing", "segment 14: duplicate",
+                   "time constant 0.0 s must be positive"):
         assert needle in text, needle
     assert certifier.faults >= 7 and certifier.gaps >= 5
     wait_for(lambda: any(int(kv.value) >= 7 for d in listener.diagnostics for kv in d.status[0].values

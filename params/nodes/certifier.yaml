@@ -11,6 +11,9 @@ certifier:
     lag_warning: 1.0           # s wall: diagnostics WARN above this lag behind the winch
     markers_every: 20          # publish cable_markers every n-th segment (20: 50 Hz at 1 kHz; 1 = every one)
     pose_every: 1              # publish platform_pose every n-th certified segment
-    poll_period: 0.002         # s: the worker takes waiting WinchStates in batches this often (0 = a callback each)
+    length_tolerance: 1.0e-3   # m: allowed mismatch between a segment's start lengths and the previous segment's model at its end
+    velocity_tolerance: 1.0e-2 # m/s: the same for the actuator velocities
+    stall_timeout: 2.0         # wall s without winch_state before the stall alarm (0 = never)
+    max_queue: 300000          # WinchStates waiting for the worker at most; beyond: dropped and reported
     change_history: 100        # configuration changes kept for late subscribers
     max_gap_states: 100        # at most this many GAP CableStates per gap

@@ -590,21 +590,6 @@ def _segment(w: Winch) -> Any:
                         length=w.length.copy(), velocity=w.velocity.copy(), commanded=w.commanded.copy())
 
 
-def _bad_winch(w: Winch, n_cables: int) -> str:
-    """Why the certifier node rejects the segment ('' if it does not); mirrors
-    ``nodes.common.check_winch_state``."""
-    for name, arr in (("length", w.length), ("actuator_velocity", w.velocity), ("commanded_velocity", w.commanded)):
-        if arr.size != n_cables:
-            return f"{name} has {arr.size} entries, the robot has {n_cables} cables"
-        if not np.all(np.isfinite(arr)):
-            return f"{name} not finite"
-    if not all(math.isfinite(v) for v in (w.start, w.duration, w.time_constant)):
-        return "a time is not finite"
-    if w.duration <= 0.0 or w.time_constant <= 0.0 or w.start < 0.0 or np.any(w.length <= 0.0):
-        return "non-positive duration, time constant or length, or negative start"
-    return ""
-
-
 def _state_of_report(rep: Any, n: int) -> State:
     """The CableState fields the certifier node fills from a SegmentReport (``common.cable_state_msg``)."""
     from .params import configuration_label
@@ -667,15 +652,18 @@ STATE_FIELDS = ("t_start", "t_end", "status", "configuration", "taut", "reason",
 CHANGE_FIELDS = ("t_lower", "t_upper", "before", "after", "cause", "cable", "certified", "reason")
 
 
-def recertify(rec: Recording, case_file: str | None = None, initial: str | None = None) -> dict[str, Any]:
+def recertify(rec: Recording, case_file: str | None = None, initial: str | None = None,
+              settings: Any = None, max_gap_states: int = 100) -> dict[str, Any]:
     """Run the recorded ``winch_state`` segments through the certifier again and compare.
 
     The tracker is built as the certifier node builds it (``runner.build`` of the case, then the
     initial configuration: ``initial``, else the recording's, else the case's).  Segments are fed
-    in sequence order; missing sequences, time mismatches and rejected segments make the tracker
-    re-acquire, as in the node.  Segments after the last recorded CableState are not run (the
-    certifier had not got there when the recording stopped).  Returns the differences (strings;
-    none for a bag the suite recorded) and figures.
+    in recording order through the same stream rules as in the node
+    (:class:`cdpr_monitor.stream.StreamMonitor` with ``settings``, default
+    :class:`~cdpr_monitor.stream.StreamSettings`, i.e. the node's default tolerances; at most
+    ``max_gap_states`` GAP states per gap, as the node's parameter).  Segments after the last
+    recorded CableState are not run (the certifier had not got there when the recording
+    stopped).  Returns the differences (strings; none for a bag the suite recorded) and figures.
     """
     from . import params, runner
     from .tracker import SegmentReport
@@ -696,46 +684,33 @@ def recertify(rec: Recording, case_file: str | None = None, initial: str | None 
         except params.ParamsError as err:
             raise AnalysisError(f"{rec.path}: initial configuration {label!r}: {err}") from None
     last_seq = max((s.sequence for s in rec.states), default=-1)
-    by_seq: dict[int, Winch] = {}
-    for w in rec.winch:
-        by_seq.setdefault(w.sequence, w)
-    todo = [by_seq[k] for k in sorted(by_seq) if k <= last_seq]
-    skipped = sum(1 for k in by_seq if k > last_seq)
+    todo = [w for w in rec.winch if w.sequence <= last_seq]  # in recording (reception) order
+    skipped = len(rec.winch) - len(todo)
     from .certify import Status
+    from .stream import Plausibility, StreamMonitor, StreamSettings, gap_sequences
 
+    mon = StreamMonitor(n, Plausibility.of_robot(case.robot), settings or StreamSettings())
     states: list[State] = []
     changes: list[Change] = []
-    expected: int | None = None
-    last_end: float | None = None
-    reacquire = False
     t0 = time.perf_counter()
     for w in todo:
-        why = _bad_winch(w, n)
-        if why:
-            states.append(_gap_state(w.sequence, w.start, w.start + w.duration))
-            expected, last_end, reacquire = w.sequence + 1, None, True
-            continue
-        if expected is None:
-            expected, last_end = 0, 0.0
-            if w.sequence != 0 or w.start != 0.0:
-                reacquire, expected, last_end = True, w.sequence, w.start
-        if w.sequence > expected:
-            for k in range(expected, w.sequence):
-                states.append(_gap_state(k, last_end if last_end is not None else math.nan, w.start))
-            reacquire = True
-        elif last_end is None or abs(w.start - last_end) > 1e-9:
-            reacquire = True
         seg = _segment(w)
-        if reacquire:
+        d = mon.accept(seg)
+        t_prev, t_next = d.gap_times
+        states += [_gap_state(k, t_prev, t_next) for k in gap_sequences(d, max_gap_states)]
+        if d.gap_self:
+            t = w.start if math.isfinite(w.start) else 0.0
+            states.append(_gap_state(w.sequence, t, t + w.duration))
+        if not d.certify:
+            continue
+        if d.reacquire:
             tracker.taut = None
-            reacquire = False
         try:
             rep = tracker.process(seg)
         except Exception as err:
             tracker.taut = None
             rep = SegmentReport(seg.sequence, seg.start, seg.end, Status.FAILED, None, None, (), 0,
                                 f"internal error: {err!r}")
-        expected, last_end = w.sequence + 1, seg.end
         changes += [_change_of_event(ev, n) for ev in rep.events]
         states.append(_state_of_report(rep, n))
     wall = time.perf_counter() - t0

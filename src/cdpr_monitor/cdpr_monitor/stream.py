@@ -43,6 +43,11 @@ LATE_START = "late_start"  # the first segment is not sequence 0 at t = 0
 INTERLEAVED = "interleaved"  # the sequence keeps going back: several publishers?
 
 
+#: WinchSegment field -> cdpr_msgs/WinchState field, for the messages of WinchSegment.check
+MESSAGE_FIELDS = {"start": "segment_start", "duration": "segment_duration", "time_constant": "actuator_time_constant",
+                  "velocity": "actuator_velocity", "commanded": "commanded_velocity"}
+
+
 @dataclass(frozen=True)
 class StreamSettings:
     """Tolerances of the stream checks.
@@ -162,7 +167,10 @@ class StreamMonitor:
         try:
             seg.check(self.n_cables)
         except ValueError as err:
-            return str(err)
+            why = str(err)
+            head, _, rest = why.partition(": ")
+            word, sep, tail = rest.partition(" ")
+            return f"{head}: {MESSAGE_FIELDS.get(word, word)}{sep}{tail}" if rest else why
         k = seg.sequence
         if seg.start < 0.0:
             return f"segment {k}: segment_start {seg.start!r} s is negative"
@@ -266,7 +274,7 @@ class StreamMonitor:
             faults.append(Fault(MISSING, k, seg.start, f"segments {expected}..{k - 1} missing (between t = "
                                 f"{t_prev:.9g} s and {seg.start:.9g} s): re-acquiring", True))
         elif self._previous is None:
-            reacquire = True  # the predecessor was rejected: nothing to check continuity against
+            reacquire = True  # the predecessor was rejected or lost: nothing to check continuity against
         else:
             why = self.discontinuity(self._previous, seg)
             if why:
@@ -282,6 +290,26 @@ class StreamMonitor:
         self.last_end = seg.end
         self._previous = seg
         return Decision(True, reacquire, False, missing, gap_times, tuple(faults))
+
+    def skip(self, first: int, stop: int) -> Decision:
+        """Sequences ``first..stop-1`` will never be seen (dropped before they reached this
+        monitor): a Decision whose ``missing`` is what of them is still ahead (GAP states), and
+        the next segment re-acquires.  Counted in ``missing`` and ``gaps``, not in ``faults`` (the
+        caller reports the drop)."""
+        expected = self.expected if self.expected is not None else first
+        self._previous = None
+        if stop <= expected:
+            return Decision(False, False, False, None, _NO_GAP, ())
+        self.missing += stop - expected
+        self.gaps += 1
+        t_prev = self.last_end if self.last_end is not None else math.nan
+        self.expected = stop
+        return Decision(False, False, False, (expected, stop), (t_prev, math.nan), ())
+
+    def break_continuity(self) -> None:
+        """Nothing certified across this point (an internal error of the caller): the next
+        segment re-acquires."""
+        self._previous = None
 
     def _regressed(self, faults: list[Fault], k: int, t: float) -> None:
         st = self.settings

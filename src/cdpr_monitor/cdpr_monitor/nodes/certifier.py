@@ -1,18 +1,21 @@
 """certifier: certifies, segment by segment, which cables of the robot are taut.
 
-Subscribes to ``winch_state`` (cdpr_msgs/WinchState, RELIABLE + KEEP_ALL) and runs the
-configuration tracker of :mod:`cdpr_monitor.tracker` on every segment, in order, in a worker
-thread (the callbacks only queue messages, so diagnostics keep flowing and the queueing lag is
-measured).  Publishes ``cable_state`` (one CableState per received segment), ``configuration_change``
-(RELIABLE + TRANSIENT_LOCAL), ``slack_alarm``, ``platform_pose``, ``cable_markers`` and
-``/diagnostics``.
+Subscribes to ``winch_state`` (cdpr_msgs/WinchState, RELIABLE + KEEP_ALL).  The subscription's
+callback (executor thread) only moves each message, still serialized, out of DDS into the
+certifier's own queue (at most ``max_queue``; what does not fit is reported, never silently
+lost); a worker thread takes them in order, checks each against the stream
+(:mod:`cdpr_monitor.stream`: validity, plausibility for the robot, sequence, time, length and
+velocity continuity, restarts) and runs the configuration tracker of :mod:`cdpr_monitor.tracker`
+on those that pass.  Publishes ``cable_state`` (one CableState per received or missing segment),
+``configuration_change`` (RELIABLE + TRANSIENT_LOCAL), ``slack_alarm``, ``platform_pose``,
+``cable_markers`` and ``/diagnostics``.
 
-Bad input (non-finite values, non-positive lengths / durations / time constant, wrong cable
-count) and missing, duplicated or reordered segments are reported (log, DATA_FAULT alarm,
-CableState with status GAP, diagnostics) and nothing is certified across them: the next good
-segment starts with ``tracker.taut = None``, so the tracker re-acquires the configuration (it
-certifies every 6- and 5-cable configuration at the segment start and accepts it only if exactly
-one is feasible; until then the segments get status FAILED).
+A segment that fails a stream rule is reported (log, DATA_FAULT alarm, CableState with status
+GAP, diagnostics) and nothing is certified across it: the next accepted segment starts with
+``tracker.taut = None``, so the tracker re-acquires the configuration (it certifies every 6- and
+5-cable configuration at the segment start and accepts it only if exactly one is feasible; until
+then the segments get status FAILED).  A stream that stops raises a stall alarm after
+``stall_timeout``; a second publisher on ``winch_state`` is named in an alarm and diagnostics.
 """
 
 from __future__ import annotations
@@ -38,6 +41,7 @@ from rcl_interfaces.msg import (
 )
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.serialization import deserialize_message
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
@@ -46,6 +50,7 @@ from cdpr_msgs.msg import CableState, ConfigurationChange, SlackAlarm, WinchStat
 from .. import params, runner
 from ..certify import Status
 from ..kinematics import attachment_points_world
+from ..stream import MISSING, Decision, Fault, Plausibility, StreamMonitor, StreamSettings, gap_sequences
 from ..tracker import Cause, SegmentReport
 from . import common
 
@@ -53,6 +58,8 @@ GREEN = ColorRGBA(r=0.1, g=0.8, b=0.1, a=1.0)
 GREY = ColorRGBA(r=0.5, g=0.5, b=0.5, a=0.6)
 ORANGE = ColorRGBA(r=1.0, g=0.55, b=0.0, a=1.0)
 PLATFORM = ColorRGBA(r=0.2, g=0.4, b=0.9, a=0.5)
+#: s wall: period of the stall and publisher checks, and the worker's idle wake-up
+WATCH_PERIOD = 0.25
 
 
 def _descriptor(kind: int, description: str, read_only: bool = True, **ranges: object) -> ParameterDescriptor:
@@ -90,13 +97,25 @@ PARAMETERS: dict[str, tuple[object, ParameterDescriptor]] = {
         "publish platform_pose every n-th certified segment (1 = every one)",
         read_only=False,
         integer_range=[IntegerRange(from_value=1, to_value=1_000_000, step=1)])),
-    "poll_period": (0.002, _descriptor(
+    "length_tolerance": (1e-3, _descriptor(
         ParameterType.PARAMETER_DOUBLE,
-        "the worker thread takes the WinchStates waiting on winch_state every this many s and "
-        "certifies them in a batch (the subscription belongs to the hidden node _<name>_inbox, "
-        "which nobody spins; a wake-up per period, not two per segment); "
-        "0 = a callback per WinchState that queues it for the worker",
+        "allowed mismatch between a segment's start lengths and the previous segment's model at its end, m",
         floating_point_range=[FloatingPointRange(from_value=0.0, to_value=1.0, step=0.0)])),
+    "velocity_tolerance": (1e-2, _descriptor(
+        ParameterType.PARAMETER_DOUBLE,
+        "allowed mismatch between a segment's start actuator velocities and the previous segment's model "
+        "at its end, m/s",
+        floating_point_range=[FloatingPointRange(from_value=0.0, to_value=10.0, step=0.0)])),
+    "stall_timeout": (2.0, _descriptor(
+        ParameterType.PARAMETER_DOUBLE,
+        "wall s without winch_state (once a stream has started) after which the stream is reported stalled "
+        "(DATA_FAULT WARN, diagnostics WARN); 0 = never",
+        floating_point_range=[FloatingPointRange(from_value=0.0, to_value=3600.0, step=0.0)])),
+    "max_queue": (300_000, _descriptor(
+        ParameterType.PARAMETER_INTEGER,
+        "WinchStates waiting for the worker at most (about 0.3 kB each); beyond, arrivals are dropped "
+        "and reported (DATA_FAULT, GAP states, segments_dropped)",
+        integer_range=[IntegerRange(from_value=1, to_value=100_000_000, step=1)])),
     "change_history": (100, _descriptor(
         ParameterType.PARAMETER_INTEGER, "configuration changes kept for late subscribers (TRANSIENT_LOCAL depth)",
         integer_range=[IntegerRange(from_value=1, to_value=100_000, step=1)])),
@@ -130,12 +149,15 @@ class Certifier(Node):
         elif initial:
             self.tracker.taut = params.parse_configuration(initial, self.n_cables)
         self.robot_name = case.robot.name
-        self.tolerance = float(p["time_tolerance"])
+        self.stream = StreamMonitor(self.n_cables, Plausibility.of_robot(case.robot), StreamSettings(
+            time_tolerance=float(p["time_tolerance"]), length_tolerance=float(p["length_tolerance"]),
+            velocity_tolerance=float(p["velocity_tolerance"])))
+        self.stall_timeout = float(p["stall_timeout"])
+        self.max_queue = int(p["max_queue"])
         self.lag_warning = float(p["lag_warning"])
         self.markers_every = int(p["markers_every"])
         self.pose_every = int(p["pose_every"])
         self.max_gap_states = int(p["max_gap_states"])
-        self.poll_period = float(p["poll_period"])
 
         qos = common.stream_qos()
         self.state_pub = self.create_publisher(CableState, common.TOPIC_CABLE_STATE, qos)
@@ -146,49 +168,50 @@ class Certifier(Node):
         self.pose_pub = self.create_publisher(PoseStamped, common.TOPIC_POSE, qos)
         self.marker_pub = self.create_publisher(MarkerArray, common.TOPIC_MARKERS, qos)
         self.diag_pub = self.create_publisher(DiagnosticArray, common.TOPIC_DIAGNOSTICS, qos)
-        # polling: the worker takes from a subscription that no executor spins
-        self._inbox: Node | None = None
-        if self.poll_period > 0:
-            self._inbox = Node(f"_{self.get_name()}_inbox", context=self.context, namespace=self.get_namespace(),
-                               start_parameter_services=False, enable_rosout=False)
-        topic = common.TOPIC_WINCH_STATE if self._inbox is None else self.resolve_topic_name(common.TOPIC_WINCH_STATE)
-        self.winch_sub = (self._inbox or self).create_subscription(
-            WinchState, topic, self._on_winch_state, common.input_qos())
         self._pose = PoseStamped()
         self._pose.header.frame_id = common.FRAME
         self._markers = self._marker_template()
-        self.diag_timer = self.create_timer(float(p["diagnostics_period"]), self._on_diagnostics_timer)
 
-        # state of the stream (worker thread only)
-        self._expected: int | None = None  # next sequence expected
-        self._last_end: float | None = None
-        self._reacquire = False
+        # intake: the executor's callback moves each WinchState (serialized) out of DDS at once into
+        # this queue; the worker thread deserializes and certifies them in order
+        self._queue: queue.SimpleQueue[tuple[bytes, float] | None] = queue.SimpleQueue()
+        self._dropped = 0  # arrivals refused because the queue held max_queue (callback thread)
+        self._dropped_first = -1  # their first and last sequence numbers since the last report
+        self._dropped_last = -1
+        self._dropped_reported = 0  # (worker thread)
+        self._lock = threading.Lock()  # drop bookkeeping and publication counts (two threads)
+        self._last_rx = 0.0  # time.monotonic() of the last arrival
+        self.winch_sub = self.create_subscription(
+            WinchState, common.TOPIC_WINCH_STATE, self._on_winch_state, common.input_qos(), raw=True)
+        self.diag_timer = self.create_timer(float(p["diagnostics_period"]), self._on_diagnostics_timer)
+        self.watch_timer = self.create_timer(WATCH_PERIOD, self._on_watch_timer)
+
+        # state of the stream (worker thread only; the rules are in cdpr_monitor.stream)
         self._last_status: int | None = None
         self._last_taut: tuple[int, ...] | None = self.tracker.taut
         self._last_pose: tuple[np.ndarray, np.ndarray] | None = None
         # figures (read by the diagnostics timer)
         self.counts: dict[str, int] = {}
         self.received = 0
-        self.processed = 0
-        self.last_received_seq = -1
+        self.processed = 0  # segments the worker finished with (certified, GAP or ignored)
+        self.certified = 0  # of which given to the tracker
+        self.gap_states = 0  # GAP CableStates published
+        self.internal_errors = 0
+        self.drop_reports = 0
         self.last_sequence = -1
         self.last_t_end = 0.0
-        self.gaps = 0
-        self.faults = 0
         self.events = 0
         self.busy = False
+        self._current_rx = 0.0  # time.time() of the reception of the segment in work
         self.last_fault = ""
+        self.stalled = False
+        self.winch_publishers: list[str] = []  # nodes publishing winch_state, when more than one
         self.latency_last = 0.0  # s wall: reception to publication of the segment's CableState
         self.latency_max = 0.0
         self.latency_sum = 0.0
         self.processing_max = 0.0
         self.processing_sum = 0.0
-        self._rx_times: dict[int, float] = {}
-        self._queue: queue.Queue[tuple[WinchState, float] | None] = queue.Queue()
-        self._stop = threading.Event()
-        self._batch_left = 0  # segments taken, not yet certified (polling)
-        self._worker = threading.Thread(target=self._work if self._inbox is None else self._work_polling,
-                                        name="certifier-worker", daemon=True)
+        self._worker = threading.Thread(target=self._work, name="certifier-worker", daemon=True)
         self._worker.start()
         label = common.label(self.tracker.taut, self.n_cables) if self.tracker.taut else "to acquire"
         self.get_logger().info(f"robot {self.robot_name} ({self.n_cables} cables), initial configuration {label}")
@@ -214,102 +237,93 @@ class Certifier(Node):
         return SetParametersResult(successful=True)
 
     # -- callbacks ------------------------------------------------------------------------------
-    def _on_winch_state(self, msg: WinchState) -> None:
+    def _on_winch_state(self, data: bytes) -> None:
+        """Executor thread: only move the message out of DDS (into the worker's queue)."""
+        self._last_rx = time.monotonic()
+        if self._queue.qsize() >= self.max_queue:
+            seq = common.header_sequence(data)
+            with self._lock:
+                if self._dropped_first < 0:
+                    self._dropped_first = seq
+                self._dropped_last = seq
+                self._dropped += 1
+            self.received += 1
+            return
+        self._queue.put((data, time.time()))
         self.received += 1
-        self.last_received_seq = max(self.last_received_seq, int(msg.sequence))
-        self._queue.put((msg, time.time()))
 
     def _on_diagnostics_timer(self) -> None:
         self.diag_pub.publish(self.diagnostics())
         self._count(common.TOPIC_DIAGNOSTICS)
 
+    def _on_watch_timer(self) -> None:
+        """Stall alarm and publishers of winch_state (executor thread)."""
+        if (self.stall_timeout > 0.0 and not self.stalled and self.received
+                and time.monotonic() - self._last_rx > self.stall_timeout):
+            self.stalled = True
+            self._alarm(SlackAlarm.DATA_FAULT, SlackAlarm.WARN, self.last_t_end, [],
+                        f"stream stalled: no winch_state for {time.monotonic() - self._last_rx:.3g} s "
+                        f"(stall_timeout {self.stall_timeout:g} s; last segment {self.last_sequence})")
+        elif self.stalled and time.monotonic() - self._last_rx <= self.stall_timeout:
+            self.stalled = False
+            self._alarm(SlackAlarm.DATA_FAULT, SlackAlarm.INFO, self.last_t_end, [], "winch_state resumed")
+        n = self.count_publishers(self.winch_sub.topic_name)
+        if n > 1 and len(self.winch_publishers) != n:
+            infos = self.get_publishers_info_by_topic(self.winch_sub.topic_name)
+            self.winch_publishers = sorted(
+                (i.node_namespace.rstrip("/") + "/" + i.node_name) for i in infos)
+            self._alarm(SlackAlarm.DATA_FAULT, SlackAlarm.ERROR, self.last_t_end, [],
+                        f"{n} publishers on {self.winch_sub.topic_name}: {', '.join(self.winch_publishers)}: "
+                        "one stream per certifier (interleaved segments are not certified across)")
+        elif n <= 1 and self.winch_publishers:
+            self.winch_publishers = []
+
     # -- worker -----------------------------------------------------------------------------------
     def _work(self) -> None:
+        get = self._queue.get
         while True:
-            item = self._queue.get()
+            try:
+                item = get(timeout=WATCH_PERIOD)
+            except queue.Empty:
+                if self._dropped != self._dropped_reported:
+                    self._report_dropped(None)
+                continue
             if item is None:
                 return
+            data, t_rx = item
             self.busy = True
+            self._current_rx = t_rx
+            msg = None
             try:
-                self._handle(*item)
+                msg = deserialize_message(data, WinchState)
+                if self._dropped != self._dropped_reported:
+                    self._report_dropped(int(msg.sequence))
+                self._handle(msg, t_rx)
             except Exception as err:  # never let the worker die: report and go on
-                self.get_logger().error(f"internal error on segment {item[0].sequence}: {err!r}")
-                self._fault(item[0], f"internal error: {err!r}", as_gap=True)
+                seq = int(msg.sequence) if msg is not None else common.header_sequence(data)
+                self._internal_error(seq, msg, err)
             finally:
-                self.busy = False
-
-    def _work_polling(self) -> None:
-        """Every poll_period: take what the subscription holds, certify it in order."""
-        sub = self.winch_sub
-        period = self.poll_period
-        while not self._stop.wait(period):
-            batch: list[tuple[WinchState, float]] = []
-            try:
-                with sub.handle:
-                    take = sub.handle.take_message
-                    while (got := take(WinchState, False)) is not None:
-                        msg, info = got
-                        # reception = DDS reception time (system clock): the wait in the reader counts as lag
-                        batch.append((msg, 1e-9 * info["received_timestamp"]))
-            except Exception as err:  # destroyed / shut down
-                if self._stop.is_set() or not self.context.ok():
-                    return
-                self.get_logger().error(f"taking winch_state failed: {err!r}")
-                continue
-            if not batch:
-                continue
-            self.busy = True
-            self._batch_left = len(batch)
-            try:
-                for msg, _ in batch:
-                    self.received += 1
-                    self.last_received_seq = max(self.last_received_seq, int(msg.sequence))
-                for msg, t_rx in batch:
-                    self._batch_left -= 1
-                    try:
-                        self._handle(msg, t_rx)
-                    except Exception as err:  # never let the worker die: report and go on
-                        self.get_logger().error(f"internal error on segment {msg.sequence}: {err!r}")
-                        self._fault(msg, f"internal error: {err!r}", as_gap=True)
-            finally:
-                self._batch_left = 0
+                self.processed += 1
                 self.busy = False
 
     def _handle(self, msg: WinchState, t_rx: float) -> None:
-        """Certify one segment; ``t_rx``: its reception, ``time.time()`` s."""
+        """Check one segment against the stream (:class:`StreamMonitor`), then certify it or
+        publish GAP states; ``t_rx``: its reception, ``time.time()`` s."""
         seq = int(msg.sequence)
-        why = common.check_winch_state(msg, self.n_cables)
-        if why:
-            self._fault(msg, f"segment {seq}: bad data: {why}", as_gap=True)
-            self._expected = max(self._expected or 0, seq + 1)
-            self._last_end = None
-            return
-        if self._expected is None:
-            self._expected = 0
-            self._last_end = 0.0
-            if seq != 0 or msg.segment_start != 0.0:
-                self._reacquire = True
-                self.gaps += 1
-                self._alarm(SlackAlarm.DATA_FAULT, SlackAlarm.WARN, msg.segment_start, [],
-                            f"stream starts at segment {seq} (t = {msg.segment_start:.9g} s): re-acquiring")
-                self._expected = seq
-                self._last_end = msg.segment_start
-        if seq < self._expected:
-            self._fault(msg, f"segment {seq}: duplicate or out of order (expected {self._expected}); ignored",
-                        as_gap=False)
-            return
-        if seq > self._expected:
-            self._missing(self._expected, seq, msg.segment_start)
-        elif self._last_end is not None and abs(msg.segment_start - self._last_end) > self.tolerance:
-            self._fault(msg, f"segment {seq}: starts at {msg.segment_start:.12g} s, previous segment ended "
-                        f"at {self._last_end:.12g} s", as_gap=False)
-            self._reacquire = True
-        elif self._last_end is None:
-            self._reacquire = True
         seg = common.segment_from_msg(msg)
-        if self._reacquire:
+        d = self.stream.accept(seg)
+        for f in d.faults:
+            self._report(f)
+        if d.missing is not None:
+            self._missing(d)
+        if d.gap_self:
+            t = seg.start if math.isfinite(seg.start) else 0.0
+            self._publish_gap(seq, t, t + seg.duration, d.faults[0].message)
+            self._status_changed(Status.GAP)
+        if not d.certify:
+            return
+        if d.reacquire:
             self.tracker.taut = None
-            self._reacquire = False
         t0 = time.monotonic()
         try:
             rep = self.tracker.process(seg)
@@ -318,11 +332,9 @@ class Certifier(Node):
             self.tracker.taut = None
             rep = SegmentReport(seq, seg.start, seg.end, Status.FAILED, None, None, (), 0, f"internal error: {err!r}")
         t1 = time.monotonic()
-        self._expected = seq + 1
-        self._last_end = seg.end
         self._publish_report(rep)
         t_pub = time.time()
-        self.processed += 1
+        self.certified += 1
         self.last_sequence = seq
         self.last_t_end = seg.end
         self.latency_last = max(0.0, t_pub - t_rx)
@@ -331,32 +343,67 @@ class Certifier(Node):
         self.processing_max = max(self.processing_max, t1 - t0)
         self.processing_sum += t1 - t0
 
-    def _missing(self, first: int, seq: int, t_next: float) -> None:
-        """Segments first..seq-1 never arrived."""
-        t_prev = self._last_end if self._last_end is not None else math.nan
-        why = f"segments {first}..{seq - 1} missing (between t = {t_prev:.9g} s and {t_next:.9g} s)"
-        self.get_logger().warning(why)
-        self.gaps += 1
-        self.faults += 1
-        self.last_fault = why
-        self._alarm(SlackAlarm.DATA_FAULT, SlackAlarm.ERROR, t_next, [], why + ": re-acquiring")
-        for k in range(first, min(seq, first + self.max_gap_states)):
-            self._publish_state(common.gap_state_msg(k, t_prev, t_next, why))
-        self._reacquire = True
+    def _report(self, f: Fault) -> None:
+        """Log and alarm one stream fault (DATA_FAULT: ERROR, or WARN for restarts / late starts)."""
+        if f.error:
+            self.get_logger().error(f.message)
+            self.last_fault = f.message
+        else:
+            self.get_logger().warning(f.message)
+        self._alarm(SlackAlarm.DATA_FAULT, SlackAlarm.ERROR if f.error else SlackAlarm.WARN, f.t, [], f.message)
+
+    def _missing(self, d: Decision) -> None:
+        """GAP states for the segments that never arrived (at most max_gap_states)."""
+        assert d.missing is not None
+        t_prev, t_next = d.gap_times
+        first, stop = d.missing
+        why = f"segments {first}..{stop - 1} missing"
+        for k in gap_sequences(d, self.max_gap_states):
+            self._publish_gap(k, t_prev, t_next, why)
         self._status_changed(Status.GAP)
 
-    def _fault(self, msg: WinchState, why: str, as_gap: bool) -> None:
-        """Bad segment: log, alarm, GAP state; with as_gap nothing is certified across it."""
+    def _report_dropped(self, next_seq: int | None) -> None:
+        """Arrivals the callback refused (queue full): DATA_FAULT now; their GAP states come from
+        the sequence jump at the next segment, or here if none follows (``next_seq`` None)."""
+        with self._lock:
+            n = self._dropped - self._dropped_reported
+            self._dropped_reported += n
+            first, last = self._dropped_first, self._dropped_last
+            self._dropped_first = self._dropped_last = -1
+        why = (f"{n} segment(s) {first}..{last} dropped: the certifier's queue held max_queue = "
+               f"{self.max_queue} segments (the certifier is too slow for this stream)")
+        self.drop_reports += 1
+        self._report(Fault(MISSING, last, self.last_t_end, why, True))
+        if next_seq is None:
+            d = self.stream.skip(first, last + 1)
+            if d.missing is not None:
+                self._missing(d)
+
+    def _internal_error(self, seq: int, msg: WinchState | None, err: Exception) -> None:
+        self.internal_errors += 1
+        why = f"segment {seq}: internal error: {err!r}"
         self.get_logger().error(why)
-        self.faults += 1
         self.last_fault = why
-        t = msg.segment_start
-        self._alarm(SlackAlarm.DATA_FAULT, SlackAlarm.ERROR, t if math.isfinite(t) else 0.0, [], why)
-        self._publish_state(common.gap_state_msg(int(msg.sequence), t, t + msg.segment_duration, why))
-        if as_gap:
-            self.gaps += 1
-            self._reacquire = True
-            self._status_changed(Status.GAP)
+        self.stream.break_continuity()
+        self.tracker.taut = None
+        t = float(msg.segment_start) if msg is not None and math.isfinite(msg.segment_start) else 0.0
+        self._alarm(SlackAlarm.DATA_FAULT, SlackAlarm.ERROR, t, [], why)
+        self._publish_gap(seq, t, t, why)
+        self._status_changed(Status.GAP)
+
+    def _publish_gap(self, seq: int, t_start: float, t_end: float, why: str) -> None:
+        self._publish_state(common.gap_state_msg(seq, t_start, t_end, why))
+        self.gap_states += 1
+
+    @property
+    def faults(self) -> int:
+        """Faults of severity ERROR so far (stream faults, drops, internal errors)."""
+        return self.stream.faults + self.drop_reports + self.internal_errors
+
+    @property
+    def gaps(self) -> int:
+        """Stretches of the stream across which nothing was certified."""
+        return self.stream.gaps + self.internal_errors
 
     # -- publication -------------------------------------------------------------------------------
     def _publish_report(self, rep: SegmentReport) -> None:
@@ -430,7 +477,8 @@ class Certifier(Node):
         self._count(common.TOPIC_CABLE_STATE)
 
     def _count(self, topic: str) -> None:
-        self.counts[topic] = self.counts.get(topic, 0) + 1
+        with self._lock:
+            self.counts[topic] = self.counts.get(topic, 0) + 1
 
     # -- messages ----------------------------------------------------------------------------------
     def _marker_template(self) -> MarkerArray:
@@ -485,12 +533,23 @@ class Certifier(Node):
         m.color = PLATFORM if sure else ORANGE
         return out
 
+    def lag_now(self) -> float:
+        """Wall s since the reception of the oldest segment not yet finished (0 when caught up)."""
+        if self.segments_behind() == 0:
+            return 0.0
+        return max(0.0, time.time() - self._current_rx) if self.busy else self.latency_last
+
+    def segments_behind(self) -> int:
+        """Received WinchStates not yet finished: in the certifier's queue plus the one in work."""
+        return max(0, self.received - self.processed - self._dropped)
+
     def diagnostics(self) -> DiagnosticArray:
-        behind = max(0, self.last_received_seq - self.last_sequence)
-        queued = self._queue.qsize() + self._batch_left + (1 if self.busy else 0)
+        behind = self.segments_behind()
+        lag = self.lag_now()
         taut = self.tracker.taut
         status = self._last_status
-        mean = self.latency_sum / self.processed if self.processed else 0.0
+        mon = self.stream
+        mean = self.latency_sum / self.certified if self.certified else 0.0
         level = DiagnosticStatus.OK
         message = "certified"
         if status is None:
@@ -502,9 +561,20 @@ class Certifier(Node):
         elif taut is not None and len(taut) < 6:
             level = DiagnosticStatus.ERROR
             message = "fewer than 6 cables taut"
-        if level == DiagnosticStatus.OK and (self.latency_last > self.lag_warning):
+        if len(self.winch_publishers) > 1:
+            level = DiagnosticStatus.ERROR
+            names = ", ".join(self.winch_publishers)
+            message = f"{len(self.winch_publishers)} publishers on winch_state: {names}; " + message
+        elif mon.interleaved and level < DiagnosticStatus.ERROR:
+            level = DiagnosticStatus.ERROR
+            message = "interleaved winch_state stream (several publishers?); " + message
+        if self.stalled and level < DiagnosticStatus.ERROR:
             level = DiagnosticStatus.WARN
-            message = f"lagging {self.latency_last:.3f} s behind the winch"
+            message = (f"stalled: no winch_state for {time.monotonic() - self._last_rx:.1f} s "
+                       f"(last segment {self.last_sequence}); " + message)
+        if level == DiagnosticStatus.OK and lag > self.lag_warning:
+            level = DiagnosticStatus.WARN
+            message = f"lagging {lag:.3f} s behind the winch ({behind} segments waiting)"
         st = DiagnosticStatus(level=level, name="cdpr_monitor: certifier", message=message,
                               hardware_id=self.robot_name)
         values = {
@@ -512,18 +582,30 @@ class Certifier(Node):
             "status": Status(status).name if status is not None else "NONE",
             "segments_received": self.received,
             "segments_processed": self.processed,
+            "segments_certified": self.certified,
+            "segments_gap_states": self.gap_states,
+            "segments_missing": mon.missing,
+            "segments_rejected": mon.rejected,
+            "segments_duplicate": mon.duplicates,
+            "segments_dropped": self._dropped,
             "last_sequence": self.last_sequence,
             "last_t_end_s": f"{self.last_t_end:.9f}",
             "segments_behind": behind,
-            "segments_queued": queued,
+            "segments_queued": self._queue.qsize(),
+            "lag_wall_now_s": f"{lag:.6f}",
             "lag_wall_last_s": f"{self.latency_last:.6f}",
             "lag_wall_mean_s": f"{mean:.6f}",
             "lag_wall_max_s": f"{self.latency_max:.6f}",
-            "processing_mean_s": f"{self.processing_sum / self.processed if self.processed else 0.0:.6f}",
+            "processing_mean_s": f"{self.processing_sum / self.certified if self.certified else 0.0:.6f}",
             "processing_max_s": f"{self.processing_max:.6f}",
             "configuration_changes": self.events,
             "gaps": self.gaps,
             "faults": self.faults,
+            "restarts": mon.restarts,
+            "runs": mon.runs,
+            "stalled": self.stalled,
+            "winch_state_publishers": max(len(self.winch_publishers), self.count_publishers(self.winch_sub.topic_name)),
+            "interleaved": mon.interleaved,
             "last_fault": self.last_fault,
         }
         st.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
@@ -535,14 +617,12 @@ class Certifier(Node):
     # -- state for callers ---------------------------------------------------------------------------
     @property
     def idle(self) -> bool:
-        return self._queue.empty() and not self.busy
+        """Every received WinchState finished with (certified, GAP or ignored, or dropped)."""
+        return self.segments_behind() == 0
 
     def destroy_node(self) -> None:
-        self._stop.set()
         self._queue.put(None)
         self._worker.join(timeout=30.0)
-        if self._inbox is not None:
-            self._inbox.destroy_node()
         super().destroy_node()
 
 

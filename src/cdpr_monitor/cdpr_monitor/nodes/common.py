@@ -305,41 +305,6 @@ def winch_state_msg(seg: WinchSegment, inner_per_outer: int) -> WinchState:
     return msg
 
 
-def check_winch_state(msg: WinchState, n_cables: int) -> str:
-    """Why ``msg`` cannot be certified ('' if it can)."""
-    arrays = {
-        "length": msg.length,
-        "actuator_velocity": msg.actuator_velocity,
-        "commanded_velocity": msg.commanded_velocity,
-    }
-    for name, arr in arrays.items():
-        if len(arr) != n_cables:
-            return f"{name} has {len(arr)} entries, the robot has {n_cables} cables"
-    scalars = {
-        "segment_start": msg.segment_start,
-        "segment_duration": msg.segment_duration,
-        "actuator_time_constant": msg.actuator_time_constant,
-    }
-    for name, value in scalars.items():
-        if not math.isfinite(value):
-            return f"{name} is not finite ({value})"
-    isfinite = math.isfinite
-    for name, arr in arrays.items():
-        if not all(map(isfinite, arr)):  # plain Python: no numpy call (it releases the GIL) per segment
-            bad = [i + 1 for i, v in enumerate(arr) if not isfinite(v)]
-            return f"{name} not finite for cables {bad}"
-    if msg.segment_duration <= 0.0:
-        return f"segment_duration {msg.segment_duration} s is not positive"
-    if msg.actuator_time_constant <= 0.0:
-        return f"actuator_time_constant {msg.actuator_time_constant} s is not positive"
-    if msg.segment_start < 0.0:
-        return f"segment_start {msg.segment_start} s is negative"
-    if min(msg.length) <= 0.0:
-        bad = [i + 1 for i, v in enumerate(msg.length) if v <= 0.0]
-        return f"non-positive cable length for cables {bad}"
-    return ""
-
-
 def _float64s(values: Any) -> np.ndarray:
     if isinstance(values, array.array) and values.typecode == "d":
         return np.frombuffer(values, dtype=np.float64).copy()
@@ -347,7 +312,8 @@ def _float64s(values: Any) -> np.ndarray:
 
 
 def segment_from_msg(msg: WinchState) -> WinchSegment:
-    """The exact segment of a checked WinchState (see :func:`check_winch_state`)."""
+    """The exact segment of a WinchState, unchecked (:meth:`cdpr_monitor.stream.StreamMonitor.validate`
+    checks it)."""
     return WinchSegment(
         sequence=int(msg.sequence),
         start=float(msg.segment_start),
