@@ -191,8 +191,10 @@ def test_restart_with_time_jump_back(segments: list[WinchSegment]) -> None:
 
 
 def test_late_start(segments: list[WinchSegment]) -> None:
-    out = run(monitor(), segments[5:10])
+    mon = monitor()
+    out = run(mon, segments[5:10])
     assert out[0].certify and out[0].reacquire and kinds(out[0]) == [stream.LATE_START]
+    assert (mon.gaps, mon.faults) == (1, 0)
     assert all(o.certify and not o.reacquire for o in out[1:])
 
 

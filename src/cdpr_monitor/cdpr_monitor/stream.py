@@ -242,8 +242,9 @@ class StreamMonitor:
         reacquire = False
         if expected is None:
             self.runs += 1
-            if k != 0 or seg.start != 0.0:
+            if k != 0 or seg.start != 0.0:  # segments before it are not ours to certify: a gap
                 reacquire = True
+                self.gaps += 1
                 faults.append(Fault(LATE_START, k, seg.start, f"stream starts at segment {k} (t = "
                                     f"{seg.start:.9g} s), not at segment 0 at t = 0: re-acquiring", False))
         elif (k == 0 and expected > 0) or (
