@@ -143,10 +143,16 @@ def _published(sim: WinchSim, certifier: Certifier) -> list[tuple[str, int]]:
 
 def _report(sim: WinchSim, certifier: Certifier, recorder: Recorder | None,
             listener: ChangeListener, opts: argparse.Namespace, wall: float) -> None:
-    n = certifier.processed
+    n = certifier.certified
     sim_s = certifier.last_t_end
+    mon = certifier.stream
     print(f"[bringup] {sim.published} segments published, {n} certified ({sim_s:.4f} s simulated) "
           f"in {wall:.2f} s wall: real-time factor {sim_s / wall if wall > 0 else 0.0:.4f}")
+    accounted = n + mon.rejected + mon.missing
+    print(f"[bringup] accounting: {certifier.received} received by the certifier, {n} certified, "
+          f"{mon.rejected} rejected (GAP), {mon.missing} missing (GAP), {mon.duplicates} duplicates ignored, "
+          f"{certifier.segments_dropped} dropped (queue full), {certifier.segments_behind()} still waiting: "
+          f"{accounted} of {sim.published} accounted for, {max(0, sim.published - accounted)} unaccounted")
     if n:
         print(f"[bringup] lag behind the winch (reception -> CableState published): mean "
               f"{certifier.latency_sum / n * 1e3:.1f} ms, max {certifier.latency_max * 1e3:.1f} ms; "
@@ -155,6 +161,10 @@ def _report(sim: WinchSim, certifier: Certifier, recorder: Recorder | None,
     print(f"[bringup] gaps {certifier.gaps}, faults {certifier.faults}, configuration changes {certifier.events}")
     if recorder is not None:
         print(f"[bringup] bag {recorder.output}: {recorder.writer.message_count} messages")
+        for topic, count in sorted(_published(sim, certifier)):
+            kept = recorder.counts.get(topic, 0)
+            print(f"[bringup]   {topic}: {count} published, {kept} recorded"
+                  + (f", {count - kept} LOST" if kept < count else ""))
     if not opts.no_table:
         print("\nConfiguration changes as published on configuration_change:\n")
         print(format_table(listener.changes))

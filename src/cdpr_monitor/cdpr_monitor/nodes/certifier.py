@@ -174,11 +174,11 @@ class Certifier(Node):
 
         # intake: the executor's callback moves each WinchState (serialized) out of DDS at once into
         # this queue; the worker thread deserializes and certifies them in order
-        self._queue: queue.SimpleQueue[tuple[bytes, float] | None] = queue.SimpleQueue()
+        # items: (serialized WinchState, reception time.time(), the run of arrivals dropped just
+        # before it or None); a run is [first sequence, last sequence, count]
+        self._queue: queue.SimpleQueue[tuple[bytes, float, list[int] | None] | None] = queue.SimpleQueue()
         self._dropped = 0  # arrivals refused because the queue held max_queue (callback thread)
-        self._dropped_first = -1  # their first and last sequence numbers since the last report
-        self._dropped_last = -1
-        self._dropped_reported = 0  # (worker thread)
+        self._drop_run: list[int] | None = None  # the current run of dropped arrivals
         self._lock = threading.Lock()  # drop bookkeeping and publication counts (two threads)
         self._last_rx = 0.0  # time.monotonic() of the last arrival
         self.winch_sub = self.create_subscription(
@@ -243,13 +243,20 @@ class Certifier(Node):
         if self._queue.qsize() >= self.max_queue:
             seq = common.header_sequence(data)
             with self._lock:
-                if self._dropped_first < 0:
-                    self._dropped_first = seq
-                self._dropped_last = seq
+                run = self._drop_run
+                if run is None:
+                    self._drop_run = [seq, seq, 1]
+                else:
+                    run[1] = seq
+                    run[2] += 1
                 self._dropped += 1
             self.received += 1
             return
-        self._queue.put((data, time.time()))
+        before = None
+        if self._drop_run is not None:
+            with self._lock:
+                before, self._drop_run = self._drop_run, None
+        self._queue.put((data, time.time(), before))
         self.received += 1
 
     def _on_diagnostics_timer(self) -> None:
@@ -285,19 +292,22 @@ class Certifier(Node):
             try:
                 item = get(timeout=WATCH_PERIOD)
             except queue.Empty:
-                if self._dropped != self._dropped_reported:
-                    self._report_dropped(None)
+                if self._drop_run is not None:  # dropped, and nothing arrived after them
+                    with self._lock:
+                        run, self._drop_run = self._drop_run, None
+                    if run is not None:
+                        self._report_dropped(run, last=True)
                 continue
             if item is None:
                 return
-            data, t_rx = item
+            data, t_rx, before = item
             self.busy = True
             self._current_rx = t_rx
             msg = None
             try:
                 msg = deserialize_message(data, WinchState)
-                if self._dropped != self._dropped_reported:
-                    self._report_dropped(int(msg.sequence))
+                if before is not None:
+                    self._report_dropped(before, last=False)
                 self._handle(msg, t_rx)
             except Exception as err:  # never let the worker die: report and go on
                 seq = int(msg.sequence) if msg is not None else common.header_sequence(data)
@@ -362,20 +372,17 @@ class Certifier(Node):
             self._publish_gap(k, t_prev, t_next, why)
         self._status_changed(Status.GAP)
 
-    def _report_dropped(self, next_seq: int | None) -> None:
-        """Arrivals the callback refused (queue full): DATA_FAULT now; their GAP states come from
-        the sequence jump at the next segment, or here if none follows (``next_seq`` None)."""
-        with self._lock:
-            n = self._dropped - self._dropped_reported
-            self._dropped_reported += n
-            first, last = self._dropped_first, self._dropped_last
-            self._dropped_first = self._dropped_last = -1
-        why = (f"{n} segment(s) {first}..{last} dropped: the certifier's queue held max_queue = "
+    def _report_dropped(self, run: list[int], last: bool) -> None:
+        """A run of arrivals the callback refused (queue full): DATA_FAULT now; their GAP states
+        come from the sequence jump at the segment that follows them, or here if none followed
+        (``last``)."""
+        first, end, n = run
+        why = (f"{n} segment(s) {first}..{end} dropped: the certifier's queue held max_queue = "
                f"{self.max_queue} segments (the certifier is too slow for this stream)")
         self.drop_reports += 1
-        self._report(Fault(MISSING, last, self.last_t_end, why, True))
-        if next_seq is None:
-            d = self.stream.skip(first, last + 1)
+        self._report(Fault(MISSING, end, self.last_t_end, why, True))
+        if last:
+            d = self.stream.skip(first, end + 1)
             if d.missing is not None:
                 self._missing(d)
 
@@ -538,6 +545,11 @@ class Certifier(Node):
         if self.segments_behind() == 0:
             return 0.0
         return max(0.0, time.time() - self._current_rx) if self.busy else self.latency_last
+
+    @property
+    def segments_dropped(self) -> int:
+        """WinchStates refused because the queue held max_queue (reported)."""
+        return self._dropped
 
     def segments_behind(self) -> int:
         """Received WinchStates not yet finished: in the certifier's queue plus the one in work."""

@@ -1,0 +1,219 @@
+"""The certifier's stream rules as users meet them: ``cdpr-run certifier`` in its own process,
+a hand-written controller (a publisher in this process) restarted from sequence 0, hostile
+values, a second publisher, a second subscriber, a stall, an overfull queue; ``cdpr-run
+winch_sim`` run twice.  Every wait is on a condition (with a generous timeout), not a sleep.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import pytest
+from rclpy.node import Node
+
+from cdpr_monitor import params, runner
+from cdpr_monitor.nodes import common
+from cdpr_msgs.msg import CableState, SlackAlarm, WinchState
+from test_nodes import Listener, Suite, wait_for
+
+pytestmark = pytest.mark.ros
+
+CASE = params.load_case()
+
+
+class Controller(Node):
+    """A user's controller: publishes WinchState (stream QoS) under its own node name."""
+
+    def __init__(self, name: str = "my_controller", **kwargs: Any) -> None:
+        super().__init__(name, **kwargs)
+        self.pub = self.create_publisher(WinchState, common.TOPIC_WINCH_STATE, common.stream_qos())
+
+
+class SecondListener(Node):
+    """One more subscriber on cable_state (what ``ros2 topic hz cable_state`` adds)."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__("second_listener", **kwargs)
+        self.sequences: list[int] = []
+        self.create_subscription(CableState, common.TOPIC_CABLE_STATE,
+                                 lambda m: self.sequences.append(m.sequence), common.stream_qos())
+
+
+@pytest.fixture
+def suite():
+    s = Suite()
+    try:
+        yield s
+    finally:
+        s.close()
+
+
+def certifier_process(venv_dir: Path, *params_: str) -> subprocess.Popen[str]:
+    args = [str(venv_dir / "bin" / "cdpr-run"), "certifier", "--ros-args", "-p", "diagnostics_period:=0.1"]
+    for p in params_:
+        args += ["-p", p]
+    return subprocess.Popen(args + ["--log-level", "warn"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            text=True, env=dict(os.environ))
+
+
+def stop(proc: subprocess.Popen[str]) -> str:
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGINT)
+    try:
+        out, _ = proc.communicate(timeout=30)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        out, _ = proc.communicate()
+    return out or ""
+
+
+def messages(duration: float) -> list[WinchState]:
+    setup = runner.build(CASE)
+    return [common.winch_state_msg(s, setup.controller.inner_per_outer) for s in setup.controller.segments(duration)]
+
+
+def altered(msg: WinchState, field: str, i: int, value: Callable[[float], float]) -> WinchState:
+    out = common.winch_state_msg(common.segment_from_msg(msg), 1)
+    arr = list(getattr(out, field))
+    arr[i] = value(arr[i])
+    setattr(out, field, arr)
+    return out
+
+
+def diag(listener: Listener, key: str) -> list[str]:
+    return [kv.value for d in listener.diagnostics for st in d.status for kv in st.values if kv.key == key]
+
+
+def alarms(listener: Listener, words: str) -> list[SlackAlarm]:
+    return [a for a in listener.alarms if a.kind == SlackAlarm.DATA_FAULT and words in a.message]
+
+
+def states_of(listener: Listener, since: int) -> dict[int, list[CableState]]:
+    out: dict[int, list[CableState]] = {}
+    for s in listener.states[since:]:
+        out.setdefault(s.sequence, []).append(s)
+    return out
+
+
+def test_restart_hostile_values_second_publisher_stall(suite: Suite, venv_dir: Path) -> None:
+    listener = suite.add(Listener)
+    second = suite.add(SecondListener)
+    ctl = suite.add(Controller)
+    proc = certifier_process(venv_dir, "stall_timeout:=0.5")
+    try:
+        suite.start()
+        wait_for(lambda: ctl.pub.get_subscription_count() >= 1 and len(listener.diagnostics) > 0
+                 or proc.poll() is not None, 180.0, "the certifier process")
+        assert proc.poll() is None, stop(proc)
+        msgs = messages(0.03)
+        # 1. a run 0..29, certified
+        for m in msgs:
+            ctl.pub.publish(m)
+        wait_for(lambda: len(listener.states) >= 30, 60.0, "30 CableStates")
+        assert [s.sequence for s in listener.states] == list(range(30))
+        assert all(s.status == CableState.FEASIBLE for s in listener.states)
+        # 2. the stream stops: stall alarm (WARN), diagnostics say stalled
+        wait_for(lambda: bool(alarms(listener, "stream stalled")), 30.0, "the stall alarm")
+        assert alarms(listener, "stream stalled")[0].severity == SlackAlarm.WARN
+        wait_for(lambda: "True" in diag(listener, "stalled"), 10.0, "diagnostics stalled")
+        # 3. the controller restarts from sequence 0 with hostile values in it
+        n0 = len(listener.states)
+        run2 = list(msgs[:20])
+        run2[5] = altered(run2[5], "length", 3, lambda v: v - 0.01)  # -1 cm glitch on one segment
+        run2[9] = altered(run2[9], "commanded_velocity", 2, lambda v: 1e3)  # 1e3 m/s
+        run2[13] = altered(run2[13], "length", 0, lambda v: 1e300)  # 1e300 m on the slack cable 1
+        for m in run2:
+            ctl.pub.publish(m)
+        wait_for(lambda: len(listener.states) >= n0 + 20, 60.0, "the restarted run's CableStates")
+        after = states_of(listener, n0)
+        assert sorted(after) == list(range(20)) and all(len(v) == 1 for v in after.values())
+        restart = alarms(listener, "publisher restarted")
+        assert restart and restart[0].severity == SlackAlarm.WARN
+        for k in (5, 9, 13):
+            assert after[k][0].status == CableState.GAP, (k, after[k][0].reason)
+            assert after[k + 1][0].status == CableState.FEASIBLE, (k + 1, after[k + 1][0].reason)
+        assert "length_tolerance" in after[5][0].reason
+        assert "max_cable_speed" in after[9][0].reason and "cable_length_range" in after[13][0].reason
+        assert all(s[0].status == CableState.FEASIBLE for k, s in after.items() if k not in (5, 9, 13))
+        assert all(s[0].configuration == "345678" for k, s in after.items() if k not in (5, 9, 13))
+        wait_for(lambda: bool(alarms(listener, "winch_state resumed")), 10.0, "the resumption")
+        wait_for(lambda: "1" in diag(listener, "restarts"), 10.0, "diagnostics restarts")
+        # 4. a second publisher appears: named in an alarm and in the diagnostics
+        other = suite.add(Controller, name="second_controller")
+        wait_for(lambda: bool(alarms(listener, "/second_controller")), 30.0, "the second-publisher alarm")
+        text = alarms(listener, "/second_controller")[0].message
+        assert "2 publishers" in text and "/my_controller" in text
+        wait_for(lambda: "2" in diag(listener, "winch_state_publishers"), 10.0, "diagnostics publishers")
+        other.destroy_node()
+        # the second subscriber on cable_state got every state too
+        wait_for(lambda: len(second.sequences) >= len(listener.states), 10.0, "the second subscriber")
+    finally:
+        out = stop(proc)
+    assert "Traceback" not in out, out
+
+
+def test_overfull_queue_is_reported(suite: Suite, venv_dir: Path) -> None:
+    """max_queue 1 and a burst of 400 segments: whatever is dropped is reported and every
+    sequence number gets exactly one state (certified or GAP)."""
+    listener = suite.add(Listener)
+    ctl = suite.add(Controller)
+    proc = certifier_process(venv_dir, "max_queue:=1", "max_gap_states:=1000", "stall_timeout:=0.0")
+    try:
+        suite.start()
+        wait_for(lambda: ctl.pub.get_subscription_count() >= 1 and len(listener.diagnostics) > 0
+                 or proc.poll() is not None, 180.0, "the certifier process")
+        assert proc.poll() is None, stop(proc)
+        msgs = messages(0.4)
+        for m in msgs:
+            ctl.pub.publish(m)
+        wait_for(lambda: len(listener.states) >= len(msgs), 120.0, "a state for every segment")
+        by_seq = states_of(listener, 0)
+        assert sorted(by_seq) == list(range(len(msgs))) and all(len(v) == 1 for v in by_seq.values())
+        wait_for(lambda: any(int(v) > 0 for v in diag(listener, "segments_processed"))
+                 and int(diag(listener, "segments_behind")[-1]) == 0, 30.0, "diagnostics caught up")
+        dropped = max(int(v) for v in diag(listener, "segments_dropped"))
+        gaps = [k for k, v in by_seq.items() if v[0].status == CableState.GAP]
+        assert dropped > 0, "max_queue 1 and a burst of 400: nothing dropped?"
+        assert len(gaps) == dropped
+        assert alarms(listener, "dropped: the certifier's queue held max_queue = 1")
+        assert all(by_seq[k][0].reason.endswith("missing") for k in gaps)
+    finally:
+        out = stop(proc)
+    assert "Traceback" not in out, out
+
+
+def test_winch_sim_restarted(suite: Suite, venv_dir: Path) -> None:
+    """``cdpr-run winch_sim`` run twice beside one ``cdpr-run certifier``: the second run
+    (sequence 0 again) is a new run, re-acquired and certified to its end."""
+    listener = suite.add(Listener)
+    proc = certifier_process(venv_dir)
+    sims: list[subprocess.Popen[str]] = []
+    try:
+        suite.start()
+        wait_for(lambda: len(listener.diagnostics) > 0 or proc.poll() is not None, 180.0, "the certifier process")
+        assert proc.poll() is None, stop(proc)
+        for run in range(2):
+            n0 = len(listener.states)
+            sim = subprocess.Popen([str(venv_dir / "bin" / "cdpr-run"), "winch_sim", "--ros-args", "-p",
+                                    "duration:=0.05", "-p", "publish_clock:=false", "--log-level", "warn"],
+                                   stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=dict(os.environ))
+            sims.append(sim)
+            wait_for(lambda n0=n0, sim=sim: len(listener.states) >= n0 + 50 or sim.poll() not in (None, 0), 180.0,
+                     f"run {run + 1}'s CableStates")
+            out = stop(sim)
+            assert "Traceback" not in out, out
+            after = states_of(listener, n0)
+            assert sorted(after) == list(range(50)), (run, sorted(after))
+            assert all(v[0].status == CableState.FEASIBLE for v in after.values()), run
+        assert alarms(listener, "publisher restarted")
+        wait_for(lambda: "2" in diag(listener, "runs"), 10.0, "diagnostics runs")
+    finally:
+        for s in sims:
+            stop(s)
+        out = stop(proc)
+    assert "Traceback" not in out, out
