@@ -102,15 +102,37 @@ LAST_SUITE_SERIES: list[tuple[int, float]] = []  # (sequence, end-to-end latency
 
 CERTIFIER = "import sys; from cdpr_monitor.nodes.certifier import main; sys.exit(main())"
 
+# one more subscriber on cable_state in its own process, as ``ros2 topic hz cable_state`` adds
+# (raw, like hz; RELIABLE + KEEP_LAST(100): a reliable reader the writer must serve); prints its count
+EXTRA_SUBSCRIBER = """
+import sys, rclpy
+from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy
+from cdpr_msgs.msg import CableState
+rclpy.init(args=sys.argv)
+node = rclpy.create_node("extra_cable_state_subscriber")
+n = [0]
+def on(_data):
+    n[0] += 1
+node.create_subscription(CableState, "cable_state", on, QoSProfile(
+    history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE), raw=True)
+try:
+    rclpy.spin(node)
+except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
+    pass
+print(f"extra subscriber: {n[0]} CableStates", flush=True)
+"""
+
 
 def suite(duration: float = 2.0, rate: float = 1.0, catch_up: float = 120.0,
           bag_dir: Path | None = None, executor_kind: str = "events", processes: bool = False,
-          diagnostics_period: float = 0.5) -> dict[str, Any]:
+          diagnostics_period: float = 0.5, extra_subscriber: bool = True) -> dict[str, Any]:
     """winch_sim (rate real time, no window) + certifier + recorder + probe over loopback DDS.
 
     ``processes=False``: all four in this process, one executor (what ``bringup`` does).
     ``processes=True``: certifier and recorder each in its own process (``cdpr-run certifier``,
-    ``cdpr-run recorder``, as a user runs them), winch_sim and the probe in this one."""
+    ``cdpr-run recorder``, as a user runs them), winch_sim and the probe in this one.
+    ``extra_subscriber``: one more subscriber on ``cable_state`` in a process of its own
+    (:data:`EXTRA_SUBSCRIBER`, what ``ros2 topic hz`` adds)."""
     _ros_isolation()
     import rclpy
     from diagnostic_msgs.msg import DiagnosticArray
@@ -178,6 +200,9 @@ def suite(duration: float = 2.0, rate: float = 1.0, catch_up: float = 120.0,
         procs["recorder"] = subprocess.Popen(
             [sys.executable, "-c", RECORDER, "-o", str(bag), "--executor", executor_kind, "--ros-args", *warn],
             cwd=tmp, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    if extra_subscriber:
+        procs["extra"] = subprocess.Popen([sys.executable, "-c", EXTRA_SUBSCRIBER, "--ros-args", "--log-level", "warn"],
+                                          cwd=tmp, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     context = Context()
     rclpy.init(args=["bench_suite", "--ros-args", "--log-level", "warn"], context=context)
     executor = common.make_executor(executor_kind, context, num_threads=3)
@@ -193,7 +218,7 @@ def suite(duration: float = 2.0, rate: float = 1.0, catch_up: float = 120.0,
             recorder = Recorder(context=context, parameter_overrides=[Parameter("output", value=str(bag))])
         sim = TimedWinchSim(context=context, parameter_overrides=[
             Parameter("duration", value=float(duration)), Parameter("rate", value=float(rate)),
-            Parameter("max_in_flight", value=0), Parameter("wait_for_subscribers", value=2),
+            Parameter("max_in_flight", value=0), Parameter("wait_for_subscribers", value=3 if extra_subscriber else 2),
             Parameter("start_delay", value=1.0),
         ])
         nodes = [n for n in (probe, certifier, recorder, sim) if n is not None]
@@ -238,6 +263,13 @@ def suite(duration: float = 2.0, rate: float = 1.0, catch_up: float = 120.0,
             return {("/" + k.lstrip("/")): v for k, v in {**sim.counts, **theirs}.items()}
 
         time.sleep(1.2)  # a last diagnostics message, and the last messages to the recorder
+        extra_count = -1
+        if "extra" in procs:
+            procs["extra"].send_signal(signal.SIGINT)
+            out, _ = procs["extra"].communicate(timeout=30.0)
+            for line in (out or "").splitlines():
+                if line.startswith("extra subscriber:"):
+                    extra_count = int(line.split()[2])
         if recorder is not None:
             assert certifier is not None
             t_wait = time.monotonic()
@@ -275,6 +307,7 @@ def suite(duration: float = 2.0, rate: float = 1.0, catch_up: float = 120.0,
             "segments_published": sim.published,
             "cable_states_received": len(probe.rx_wall),
             "dropped_segments": sim.published - len(probe.rx_wall),
+            "extra_subscriber_cable_states": extra_count,
             "winch_wall_seconds": sim.wall_elapsed,
             "wall_until_last_cable_state": wall_all,
             "e2e_latency_p50_ms": _pct(lat, 50) * 1e3,
@@ -443,43 +476,42 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     res: dict[str, Any] = {"nproc": os.cpu_count(), "args": vars(args)}
     say = (lambda m: print(f"[bench] {m}", file=sys.stderr, flush=True)) if not args.quiet else (lambda m: None)
     lengths = sorted({float(x) for x in args.lengths.split(",") if x})
-    if args.warm_up:
-        say("warm-up (numba cache, discarded): 0.01 s of each case")
-        for case in (PAPER_CASE, *(c for c, _ in SCALING_CASES)):
-            offline(case, 0.01)
-    say(f"offline: {PAPER_CASE}, {args.duration:g} s")
-    res["offline"] = offline(PAPER_CASE, args.duration)
-    res["lengths"] = []
-    for d in lengths:
-        if d == args.duration:
-            r = res["offline"]
-        else:
-            say(f"offline: {PAPER_CASE}, {d:g} s")
-            r = offline(PAPER_CASE, d)
-        res["lengths"].append(r)
-    res["scaling"] = []
-    for case, _m in SCALING_CASES:
-        say(f"offline: {case}, {args.scaling_duration:g} s")
-        res["scaling"].append(offline(case, args.scaling_duration))
+    res["lengths"], res["scaling"] = [], []
+    if not args.suite_only:
+        if args.warm_up:
+            say("warm-up (numba cache, discarded): 0.01 s of each case")
+            for case in (PAPER_CASE, *(c for c, _ in SCALING_CASES)):
+                offline(case, 0.01)
+        say(f"offline: {PAPER_CASE}, {args.duration:g} s")
+        res["offline"] = offline(PAPER_CASE, args.duration)
+        res["lengths"] = []
+        for d in lengths:
+            if d == args.duration:
+                r = res["offline"]
+            else:
+                say(f"offline: {PAPER_CASE}, {d:g} s")
+                r = offline(PAPER_CASE, d)
+            res["lengths"].append(r)
+        res["scaling"] = []
+        for case, _m in SCALING_CASES:
+            say(f"offline: {case}, {args.scaling_duration:g} s")
+            res["scaling"].append(offline(case, args.scaling_duration))
     if not args.no_ros:
         say(f"node suite: {args.suite_duration:g} s simulated at rate {args.rate:g}")
-        res["suite"] = suite(args.suite_duration, args.rate, catch_up=args.catch_up)
+        res["suite"] = suite(args.suite_duration, args.rate, catch_up=args.catch_up,
+                             extra_subscriber=args.extra_subscriber)
         if args.processes:
             say(f"node suite, one process per node: {args.suite_duration:g} s simulated at rate {args.rate:g}")
-            res["suite_processes"] = suite(args.suite_duration, args.rate, catch_up=args.catch_up, processes=True)
-        say(f"recorder load: {args.load_seconds:g} s")
-        res["recorder_load"] = recorder_load(args.load_seconds)
+            res["suite_processes"] = suite(args.suite_duration, args.rate, catch_up=args.catch_up, processes=True,
+                                           extra_subscriber=args.extra_subscriber)
+        if not args.suite_only:
+            say(f"recorder load: {args.load_seconds:g} s")
+            res["recorder_load"] = recorder_load(args.load_seconds)
     res["bench_peak_memory_mib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     return res
 
 
-def format_table(res: dict[str, Any]) -> str:
-    rows: list[tuple[str, str, str]] = []
-
-    def row(part: str, what: str, value: str) -> None:
-        rows.append((part, what, value))
-
-    o = res["offline"]
+def _offline_rows(o: dict[str, Any], row: Any) -> None:
     part = f"(a) offline, {o['case']}, {o['simulated_seconds']:g} s"
     row(part, "real-time factor: wall / CPU time / certifier alone",
         f"{_f(o['real_time_factor'], 3)} / {_f(o.get('cpu_real_time_factor', float('nan')), 3)} / "
@@ -492,6 +524,17 @@ def format_table(res: dict[str, Any]) -> str:
     row(part, "peak memory (process)", f"{o['peak_memory_mib']:.0f} MiB")
     row(part, "wall / events / statuses", f"{o['wall_seconds']:.1f} s / {o['events']} / "
         + ", ".join(f"{k} {v}" for k, v in sorted(o["status_counts"].items())))
+
+
+def format_table(res: dict[str, Any]) -> str:
+    rows: list[tuple[str, str, str]] = []
+
+    def row(part: str, what: str, value: str) -> None:
+        rows.append((part, what, value))
+
+    o = res.get("offline")
+    if o is not None:
+        _offline_rows(o, row)
     for key, label in (("suite", "one process"), ("suite_processes", "one process per node")):
         if key not in res:
             continue
@@ -507,8 +550,11 @@ def format_table(res: dict[str, Any]) -> str:
             f"{_f(s['diag_lag_mean_ms'], 1)} / {_f(s['diag_lag_max_ms'], 1)} ms")
         row(part, "certifier segments_behind max, processing mean",
             f"{s['diag_segments_behind_max']}, {_f(s['diag_processing_mean_ms'], 2)} ms")
-        row(part, "dropped segments (published - CableStates received)",
+        row(part, "unaccounted segments (published - sequences with a CableState)",
             f"{s['dropped_segments']} ({s['segments_published']} - {s['cable_states_received']})")
+        if s.get("extra_subscriber_cable_states", -1) >= 0:
+            row(part, "extra subscriber on cable_state (own process): CableStates received",
+                str(s["extra_subscriber_cable_states"]))
         row(part, "wall: winch publishing / until last CableState",
             f"{s['winch_wall_seconds']:.2f} s / {s['wall_until_last_cable_state']:.2f} s")
         lost = {t: n for t, n in s["recorder_lost"].items() if n}
@@ -533,6 +579,8 @@ def format_table(res: dict[str, Any]) -> str:
         row(part, f"{ln['simulated_seconds']:g} s simulated",
             f"wall {ln['wall_seconds']:.1f} s (process {ln['process_wall_seconds']:.1f} s), "
             f"RTF {_f(ln['real_time_factor'], 3)}, peak {ln['peak_memory_mib']:.0f} MiB")
+    if not rows:
+        return "(no figures)"
     w0 = max(len(r[0]) for r in rows)
     w1 = max(len(r[1]) for r in rows)
     out = [f"{'part':<{w0}} | {'figure':<{w1}} | value", f"{'-' * w0}-+-{'-' * w1}-+-{'-' * 30}"]
@@ -545,7 +593,7 @@ def format_table(res: dict[str, Any]) -> str:
 
 def commands(res: dict[str, Any]) -> list[str]:
     a = res["args"]
-    out = [f"cdpr-monitor bench --duration {a['duration']:g} --params {PAPER_CASE} --json"]
+    out = [f"cdpr-monitor bench --duration {a['duration']:g} --params {PAPER_CASE} --json"] if "offline" in res else []
     for ln in res["lengths"]:
         out.append(ln["command"])
     for sc in res["scaling"]:
@@ -575,6 +623,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-warm-up", dest="warm_up", action="store_false",
                    help="skip the discarded 0.01 s runs that fill the numba cache first")
     p.add_argument("--no-ros", action="store_true", help="offline parts only")
+    p.add_argument("--suite-only", action="store_true", help="the node suite parts (b) only")
+    p.add_argument("--no-extra-subscriber", dest="extra_subscriber", action="store_false",
+                   help="(b) without the extra cable_state subscriber process")
     p.add_argument("--no-processes", dest="processes", action="store_false",
                    help="skip the node suite with one process per node (certifier, recorder: cdpr-run processes)")
     p.add_argument("--json", action="store_true", help="also write the figures as JSON to stdout")
