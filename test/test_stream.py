@@ -311,3 +311,11 @@ def test_never_certified_through_the_tracker(segments: list[WinchSegment]) -> No
         assert statuses[k] == Status.GAP
         assert statuses[k + 1] == Status.FEASIBLE
     assert sorted(statuses) == list(range(len(segs)))
+
+
+def test_analyze_counts_sequences_missing_from_a_bag() -> None:
+    from cdpr_monitor import analysis
+
+    acc = analysis._sequence_accounting([0, 1, 2, 5, 6, 6, 9])
+    assert acc == {"messages": 7, "distinct": 6, "first": 0, "last": 9, "missing": 4, "repeated": 1}
+    assert analysis._sequence_accounting([]) is None

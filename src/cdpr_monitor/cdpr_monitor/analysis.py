@@ -473,7 +473,21 @@ def summarize(rec: Recording) -> dict[str, Any]:
         "alarm_counts": dict(sorted(alarms.items())),
         "alarms": [a.as_dict() for a in rec.alarms],
         "uncertain": uncertain_stretches(rec.states),
+        "sequences": {"winch_state": _sequence_accounting([w.sequence for w in rec.winch]),
+                      "cable_state": _sequence_accounting(seqs)},
     }
+
+
+def _sequence_accounting(seqs: Sequence[int]) -> dict[str, Any] | None:
+    """Distinct sequence numbers of one recorded stream against the range they span: what the
+    bag lacks (a bag can be complete as a file and still miss messages).  A stream that restarted
+    (sequence 0 again) is counted over the union of its runs."""
+    if not seqs:
+        return None
+    distinct = set(seqs)
+    lo, hi = min(distinct), max(distinct)
+    return {"messages": len(seqs), "distinct": len(distinct), "first": lo, "last": hi,
+            "missing": hi - lo + 1 - len(distinct), "repeated": len(seqs) - len(distinct)}
 
 
 # --------------------------------------------------------------------------- text
@@ -520,6 +534,12 @@ def format_text(rec: Recording, summary: dict[str, Any], recert: dict[str, Any] 
                    + ", ".join(f"{k} {v}" for k, v in s["status_counts"].items()))
     else:
         out.append("Segments: no CableState recorded")
+    for topic, acc in s["sequences"].items():
+        if acc is not None:
+            miss = acc["missing"]
+            out.append(f"Sequences on {topic}: {acc['distinct']} distinct of {acc['first']}..{acc['last']}, "
+                       + (f"{miss} MISSING from the bag" if miss else "none missing")
+                       + (f", {acc['repeated']} repeated (restarts or duplicates)" if acc["repeated"] else ""))
     out.append("")
     out.append("Configuration changes (topic configuration_change):")
     out.append("")
