@@ -240,7 +240,7 @@ def test_bad_inputs_and_gaps(suite: Suite) -> None:
     certifier = suite.add(Certifier, parameter_overrides=[Parameter("diagnostics_period", value=0.1)])
     feeder = suite.add(Feeder)
     suite.start()
-    wait_for(lambda: feeder.pub.get_subscription_count() >= 1 and certifier.winch_sub is not None, 10.0, "matching")
+    wait_for(lambda: feeder.pub.get_subscription_count() >= 1, 10.0, "matching")
     time.sleep(0.3)
     setup = runner.build(params.load_case())
     per = setup.controller.inner_per_outer

@@ -89,6 +89,11 @@ def diag(listener: Listener, key: str) -> list[str]:
     return [kv.value for d in listener.diagnostics for st in d.status for kv in st.values if kv.key == key]
 
 
+def latest(d: Any) -> dict[str, str]:
+    """The key-values of a DiagnosticArray's first status."""
+    return {kv.key: kv.value for kv in d.status[0].values} if d.status else {}
+
+
 def alarms(listener: Listener, words: str) -> list[SlackAlarm]:
     return [a for a in listener.alarms if a.kind == SlackAlarm.DATA_FAULT and words in a.message]
 
@@ -117,6 +122,10 @@ def test_restart_hostile_values_second_publisher_stall(suite: Suite, venv_dir: P
         wait_for(lambda: len(listener.states) >= 30, 60.0, "30 CableStates")
         assert [s.sequence for s in listener.states] == list(range(30))
         assert all(s.status == CableState.FEASIBLE for s in listener.states)
+        # caught up and idle: nothing behind, the lag reads 0 (the lag warning clears)
+        caught_up = {"lag_wall_now_s": "0.000000", "segments_behind": "0", "segments_certified": "30"}
+        wait_for(lambda: any(caught_up.items() <= latest(d).items() for d in listener.diagnostics), 10.0,
+                 "diagnostics caught up")
         # 2. the stream stops: stall alarm (WARN), diagnostics say stalled
         wait_for(lambda: bool(alarms(listener, "stream stalled")), 30.0, "the stall alarm")
         assert alarms(listener, "stream stalled")[0].severity == SlackAlarm.WARN

@@ -216,9 +216,16 @@ def suite(duration: float = 2.0, rate: float = 1.0, catch_up: float = 120.0,
             certifier = Certifier(context=context, parameter_overrides=[
                 Parameter("diagnostics_period", value=float(diagnostics_period))])
             recorder = Recorder(context=context, parameter_overrides=[Parameter("output", value=str(bag))])
+        # the cable_state readers (probe, recorder, extra subscriber) discovered before the winch starts
+        readers = 2 + (1 if extra_subscriber else 0)
+        t_wait = time.monotonic()
+        while probe.count_subscribers(common.TOPIC_CABLE_STATE) < readers and time.monotonic() - t_wait < 120.0:
+            if any(p.poll() is not None for p in procs.values()):
+                break
+            time.sleep(0.05)
         sim = TimedWinchSim(context=context, parameter_overrides=[
             Parameter("duration", value=float(duration)), Parameter("rate", value=float(rate)),
-            Parameter("max_in_flight", value=0), Parameter("wait_for_subscribers", value=3 if extra_subscriber else 2),
+            Parameter("max_in_flight", value=0), Parameter("wait_for_subscribers", value=2),
             Parameter("start_delay", value=1.0),
         ])
         nodes = [n for n in (probe, certifier, recorder, sim) if n is not None]

@@ -22,10 +22,10 @@ from __future__ import annotations
 
 import argparse
 import math
-import queue
 import sys
 import threading
 import time
+from collections import deque
 from collections.abc import Sequence
 
 import numpy as np
@@ -39,9 +39,11 @@ from rcl_interfaces.msg import (
     ParameterType,
     SetParametersResult,
 )
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.serialization import deserialize_message
+from rclpy.type_support import check_is_valid_msg_type
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
@@ -60,6 +62,13 @@ ORANGE = ColorRGBA(r=1.0, g=0.55, b=0.0, a=1.0)
 PLATFORM = ColorRGBA(r=0.2, g=0.4, b=0.9, a=0.5)
 #: s wall: period of the stall and publisher checks, and the worker's idle wake-up
 WATCH_PERIOD = 0.25
+#: s wall: the intake thread takes what waits in DDS when the worker has not for this long
+INTAKE_PERIOD = 0.02
+#: s: the interpreter's thread switch interval in a process with a certifier (Python's default is
+#: 5 ms).  The subscription callback needs the GIL for every WinchState while the worker thread
+#: certifies: with 5 ms it got it about once per 5 ms, fewer than the 1000 WinchStates/s of a
+#: 1 kHz winch, and the messages waited in DDS (measured: end-to-end p50 3 s at 1 kHz).
+SWITCH_INTERVAL = 1e-4
 
 
 def _descriptor(kind: int, description: str, read_only: bool = True, **ranges: object) -> ParameterDescriptor:
@@ -172,17 +181,23 @@ class Certifier(Node):
         self._pose.header.frame_id = common.FRAME
         self._markers = self._marker_template()
 
-        # intake: the executor's callback moves each WinchState (serialized) out of DDS at once into
-        # this queue; the worker thread deserializes and certifies them in order
-        # items: (serialized WinchState, reception time.time(), the run of arrivals dropped just
-        # before it or None); a run is [first sequence, last sequence, count]
-        self._queue: queue.SimpleQueue[tuple[bytes, float, list[int] | None] | None] = queue.SimpleQueue()
-        self._dropped = 0  # arrivals refused because the queue held max_queue (callback thread)
+        # intake (see _drain): a subscription that no executor sees, taken by the worker thread
+        # between segments and by the intake thread when the worker is busy; items of _pending:
+        # (serialized WinchState, DDS reception time.time(), the run of arrivals dropped just before
+        # it or None); a run is [first sequence, last sequence, count]
+        check_is_valid_msg_type(WinchState)  # loads its type support
+        with self.handle:
+            self._winch_handle = _rclpy.Subscription(
+                self.handle, WinchState, common.TOPIC_WINCH_STATE, common.input_qos().get_c_qos_profile())
+        self.winch_topic = self._winch_handle.get_topic_name()
+        self._pending: deque[tuple[bytes, float, list[int] | None]] = deque()
+        self._take_lock = threading.Lock()  # one taker at a time: arrival order is kept
+        self._lock = threading.Lock()  # publication counts (two threads)
+        self._dropped = 0  # arrivals refused because _pending held max_queue
         self._drop_run: list[int] | None = None  # the current run of dropped arrivals
-        self._lock = threading.Lock()  # drop bookkeeping and publication counts (two threads)
         self._last_rx = 0.0  # time.monotonic() of the last arrival
-        self.winch_sub = self.create_subscription(
-            WinchState, common.TOPIC_WINCH_STATE, self._on_winch_state, common.input_qos(), raw=True)
+        self._last_drain = time.monotonic()
+        self._stop = threading.Event()
         self.diag_timer = self.create_timer(float(p["diagnostics_period"]), self._on_diagnostics_timer)
         self.watch_timer = self.create_timer(WATCH_PERIOD, self._on_watch_timer)
 
@@ -211,8 +226,12 @@ class Certifier(Node):
         self.latency_sum = 0.0
         self.processing_max = 0.0
         self.processing_sum = 0.0
+        if sys.getswitchinterval() > SWITCH_INTERVAL:
+            sys.setswitchinterval(SWITCH_INTERVAL)  # process-wide (see SWITCH_INTERVAL)
         self._worker = threading.Thread(target=self._work, name="certifier-worker", daemon=True)
+        self._intake = threading.Thread(target=self._intake_loop, name="certifier-intake", daemon=True)
         self._worker.start()
+        self._intake.start()
         label = common.label(self.tracker.taut, self.n_cables) if self.tracker.taut else "to acquire"
         self.get_logger().info(f"robot {self.robot_name} ({self.n_cables} cables), initial configuration {label}")
 
@@ -237,27 +256,49 @@ class Certifier(Node):
         return SetParametersResult(successful=True)
 
     # -- callbacks ------------------------------------------------------------------------------
-    def _on_winch_state(self, data: bytes) -> None:
-        """Executor thread: only move the message out of DDS (into the worker's queue)."""
-        self._last_rx = time.monotonic()
-        if self._queue.qsize() >= self.max_queue:
-            seq = common.header_sequence(data)
-            with self._lock:
-                run = self._drop_run
-                if run is None:
-                    self._drop_run = [seq, seq, 1]
-                else:
-                    run[1] = seq
-                    run[2] += 1
-                self._dropped += 1
-            self.received += 1
-            return
-        before = None
-        if self._drop_run is not None:
-            with self._lock:
-                before, self._drop_run = self._drop_run, None
-        self._queue.put((data, time.time(), before))
-        self.received += 1
+    def _drain(self) -> int:
+        """Take every WinchState waiting in DDS into ``_pending`` (any thread; returns how many).
+
+        DDS keeps at most 5000 samples per reader whatever the QoS (Fast DDS's default
+        resource limits, measured) and loses the rest silently: nothing may wait there.  Beyond
+        ``max_queue`` waiting here, arrivals are dropped and reported (:meth:`_report_dropped`)."""
+        with self._take_lock:
+            n = 0
+            pending = self._pending
+            limit = self.max_queue
+            with self._winch_handle:
+                take = self._winch_handle.take_message
+                while (got := take(WinchState, True)) is not None:
+                    data, info = got
+                    n += 1
+                    if len(pending) >= limit:
+                        seq = common.header_sequence(data)
+                        run = self._drop_run
+                        if run is None:
+                            self._drop_run = [seq, seq, 1]
+                        else:
+                            run[1] = seq
+                            run[2] += 1
+                        self._dropped += 1
+                        continue
+                    before, self._drop_run = self._drop_run, None
+                    pending.append((data, 1e-9 * info["received_timestamp"], before))
+            self.received += n
+            self._last_drain = time.monotonic()
+            if n:
+                self._last_rx = self._last_drain
+            return n
+
+    def _intake_loop(self) -> None:
+        """While the worker is busy on a long segment, take what arrives every INTAKE_PERIOD."""
+        while not self._stop.wait(INTAKE_PERIOD):
+            if time.monotonic() - self._last_drain >= INTAKE_PERIOD:
+                try:
+                    self._drain()
+                except Exception as err:  # destroyed / shut down
+                    if self._stop.is_set() or not self.context.ok():
+                        return
+                    self.get_logger().error(f"taking winch_state failed: {err!r}")
 
     def _on_diagnostics_timer(self) -> None:
         self.diag_pub.publish(self.diagnostics())
@@ -274,33 +315,45 @@ class Certifier(Node):
         elif self.stalled and time.monotonic() - self._last_rx <= self.stall_timeout:
             self.stalled = False
             self._alarm(SlackAlarm.DATA_FAULT, SlackAlarm.INFO, self.last_t_end, [], "winch_state resumed")
-        n = self.count_publishers(self.winch_sub.topic_name)
+        n = self.count_publishers(self.winch_topic)
         if n > 1 and len(self.winch_publishers) != n:
-            infos = self.get_publishers_info_by_topic(self.winch_sub.topic_name)
+            infos = self.get_publishers_info_by_topic(self.winch_topic)
             self.winch_publishers = sorted(
                 (i.node_namespace.rstrip("/") + "/" + i.node_name) for i in infos)
             self._alarm(SlackAlarm.DATA_FAULT, SlackAlarm.ERROR, self.last_t_end, [],
-                        f"{n} publishers on {self.winch_sub.topic_name}: {', '.join(self.winch_publishers)}: "
+                        f"{n} publishers on {self.winch_topic}: {', '.join(self.winch_publishers)}: "
                         "one stream per certifier (interleaved segments are not certified across)")
         elif n <= 1 and self.winch_publishers:
             self.winch_publishers = []
 
     # -- worker -----------------------------------------------------------------------------------
     def _work(self) -> None:
-        get = self._queue.get
-        while True:
+        """Take from DDS, certify in order; when nothing waits, block in rcl_wait (GIL released)."""
+        pending = self._pending
+        context = self.context.handle
+        assert context is not None
+        wait_set = _rclpy.WaitSet(1, 0, 0, 0, 0, 0, context)
+        while not self._stop.is_set():
             try:
-                item = get(timeout=WATCH_PERIOD)
-            except queue.Empty:
-                if self._drop_run is not None:  # dropped, and nothing arrived after them
-                    with self._lock:
-                        run, self._drop_run = self._drop_run, None
-                    if run is not None:
-                        self._report_dropped(run, last=True)
+                self._drain()
+                if not pending:
+                    with self._winch_handle, context:
+                        wait_set.clear_entities()
+                        wait_set.add_subscription(self._winch_handle)
+                        wait_set.wait(int(WATCH_PERIOD * 1e9))
+                    if not pending and not self._drain() and self._drop_run is not None:
+                        with self._take_lock:  # dropped, and nothing arrived after them
+                            run, self._drop_run = self._drop_run, None
+                        if run is not None:
+                            self._report_dropped(run, last=True)
+                    continue
+            except Exception as err:  # destroyed / shut down
+                if self._stop.is_set() or not self.context.ok():
+                    return
+                self.get_logger().error(f"taking winch_state failed: {err!r}")
+                self._stop.wait(WATCH_PERIOD)
                 continue
-            if item is None:
-                return
-            data, t_rx, before = item
+            data, t_rx, before = pending.popleft()
             self.busy = True
             self._current_rx = t_rx
             msg = None
@@ -310,8 +363,10 @@ class Certifier(Node):
                     self._report_dropped(before, last=False)
                 self._handle(msg, t_rx)
             except Exception as err:  # never let the worker die: report and go on
-                seq = int(msg.sequence) if msg is not None else common.header_sequence(data)
-                self._internal_error(seq, msg, err)
+                try:
+                    self._internal_error(msg, data, err)
+                except Exception as again:  # noqa: BLE001 - last resort: log only
+                    self.get_logger().error(f"internal error while reporting {err!r}: {again!r}")
             finally:
                 self.processed += 1
                 self.busy = False
@@ -386,8 +441,13 @@ class Certifier(Node):
             if d.missing is not None:
                 self._missing(d)
 
-    def _internal_error(self, seq: int, msg: WinchState | None, err: Exception) -> None:
+    def _internal_error(self, msg: WinchState | None, data: bytes, err: Exception) -> None:
+        """A segment that could not be handled (e.g. not deserializable): a GAP, re-acquire."""
         self.internal_errors += 1
+        try:
+            seq = int(msg.sequence) if msg is not None else common.header_sequence(data)
+        except Exception:  # noqa: BLE001 - a malformed message: no sequence to name
+            seq = -1
         why = f"segment {seq}: internal error: {err!r}"
         self.get_logger().error(why)
         self.last_fault = why
@@ -395,7 +455,8 @@ class Certifier(Node):
         self.tracker.taut = None
         t = float(msg.segment_start) if msg is not None and math.isfinite(msg.segment_start) else 0.0
         self._alarm(SlackAlarm.DATA_FAULT, SlackAlarm.ERROR, t, [], why)
-        self._publish_gap(seq, t, t, why)
+        if seq >= 0:
+            self._publish_gap(seq, t, t, why)
         self._status_changed(Status.GAP)
 
     def _publish_gap(self, seq: int, t_start: float, t_end: float, why: str) -> None:
@@ -603,7 +664,7 @@ class Certifier(Node):
             "last_sequence": self.last_sequence,
             "last_t_end_s": f"{self.last_t_end:.9f}",
             "segments_behind": behind,
-            "segments_queued": self._queue.qsize(),
+            "segments_queued": len(self._pending),
             "lag_wall_now_s": f"{lag:.6f}",
             "lag_wall_last_s": f"{self.latency_last:.6f}",
             "lag_wall_mean_s": f"{mean:.6f}",
@@ -616,7 +677,7 @@ class Certifier(Node):
             "restarts": mon.restarts,
             "runs": mon.runs,
             "stalled": self.stalled,
-            "winch_state_publishers": max(len(self.winch_publishers), self.count_publishers(self.winch_sub.topic_name)),
+            "winch_state_publishers": max(len(self.winch_publishers), self.count_publishers(self.winch_topic)),
             "interleaved": mon.interleaved,
             "last_fault": self.last_fault,
         }
@@ -633,8 +694,10 @@ class Certifier(Node):
         return self.segments_behind() == 0
 
     def destroy_node(self) -> None:
-        self._queue.put(None)
+        self._stop.set()
         self._worker.join(timeout=30.0)
+        self._intake.join(timeout=5.0)
+        self._winch_handle.destroy_when_not_in_use()
         super().destroy_node()
 
 
