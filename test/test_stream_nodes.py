@@ -226,3 +226,31 @@ def test_winch_sim_restarted(suite: Suite, venv_dir: Path) -> None:
             stop(s)
         out = stop(proc)
     assert "Traceback" not in out, out
+
+
+def test_malformed_message_is_a_gap(suite: Suite) -> None:
+    """A WinchState whose serialized data is cut short (a hostile or broken publisher): reported,
+    no certificate from it, the worker goes on and re-acquires."""
+    from rclpy.parameter import Parameter
+    from rclpy.serialization import serialize_message
+
+    from cdpr_monitor.nodes.certifier import Certifier
+
+    listener = suite.add(Listener)
+    certifier = suite.add(Certifier, parameter_overrides=[Parameter("diagnostics_period", value=0.1)])
+    ctl = suite.add(Controller)
+    suite.start()
+    wait_for(lambda: ctl.pub.get_subscription_count() >= 1, 30.0, "matching")
+    msgs = messages(0.01)
+    for m in msgs[:5]:
+        ctl.pub.publish(m)
+    ctl.pub.publish(serialize_message(msgs[5])[:60])  # the header and sequence, then cut
+    for m in msgs[6:]:
+        ctl.pub.publish(m)
+    wait_for(lambda: certifier.received >= 10 and certifier.idle and len(listener.states) >= 10, 60.0,
+             "the certifier")
+    by_seq = states_of(listener, 0)
+    assert sorted(by_seq) == list(range(10))
+    assert by_seq[5][0].status == CableState.GAP and "internal error" in by_seq[5][0].reason
+    assert by_seq[6][0].status == CableState.FEASIBLE
+    assert certifier._worker.is_alive() and certifier.faults >= 1
