@@ -301,6 +301,10 @@ class Certifier(Node):
                     self.get_logger().error(f"taking winch_state failed: {err!r}")
 
     def _on_diagnostics_timer(self) -> None:
+        try:
+            self._drain()  # so that segments_behind also counts what was still in DDS
+        except Exception as err:  # noqa: BLE001 - shutting down: the figures without it
+            self.get_logger().debug(f"taking winch_state failed: {err!r}")
         self.diag_pub.publish(self.diagnostics())
         self._count(common.TOPIC_DIAGNOSTICS)
 
