@@ -55,11 +55,14 @@ OUR_TYPES = {TYPE_WINCH: "winch_state", TYPE_STATE: "cable_state", TYPE_CHANGE: 
              TYPE_ALARM: "slack_alarm"}
 
 # constants of cdpr_msgs (the values of certify.Status, tracker.Cause and SlackAlarm)
-STATUS_NAMES = {0: "FEASIBLE", 1: "UNCERTAIN", 2: "OVERCONSTRAINED", 3: "FAILED", 4: "UNFEASIBLE", 5: "GAP"}
+STATUS_NAMES = {0: "FEASIBLE", 1: "UNCERTAIN", 2: "OVERCONSTRAINED", 3: "FAILED", 4: "UNFEASIBLE", 5: "GAP",
+                6: "NEAR_TAUT"}
 FEASIBLE = 0
 GAP = 5
+NEAR_TAUT = 6
 CAUSE_NAMES = {0: "CABLE_BECAME_TAUT", 1: "TENSION_REACHED_ZERO", 2: "UNKNOWN", 3: "QUASI_STATIC_END", 4: "REACQUIRED"}
-ALARM_KINDS = {0: "UNEXPECTED_SLACK", 1: "CONTROL_LOST", 2: "VERDICT_UNCERTAIN", 3: "DATA_FAULT"}
+ALARM_KINDS = {0: "UNEXPECTED_SLACK", 1: "CONTROL_LOST", 2: "VERDICT_UNCERTAIN", 3: "DATA_FAULT",
+               4: "QUASI_STATIC_LOST"}
 SEVERITIES = {0: "INFO", 1: "WARN", 2: "ERROR"}
 
 NOT_CERTIFIED = "not certified"
@@ -102,6 +105,8 @@ class State:
     subdivisions: int
     bounds_t_start: float = 0.0  # where the tension and margin bounds hold (0, 0: no bounds)
     bounds_t_end: float = 0.0
+    near_taut: tuple[int, ...] = ()  # status NEAR_TAUT: cables within near_taut_tolerance of taut
+    near_taut_tolerance: float = 0.0  # m
 
     @classmethod
     def from_msg(cls, m: Any) -> State:
@@ -109,7 +114,8 @@ class State:
                    _ints(m.taut_cables), str(m.configuration), _floats(m.tension_lower),
                    _floats(m.tension_upper), _floats(m.slack_margin_lower), _floats(m.slack_margin_upper),
                    int(m.subdivisions), float(getattr(m, "bounds_t_start", 0.0)),
-                   float(getattr(m, "bounds_t_end", 0.0)))
+                   float(getattr(m, "bounds_t_end", 0.0)), _ints(getattr(m, "near_taut_cables", ())),
+                   float(getattr(m, "near_taut_tolerance", 0.0)))
 
     @property
     def status_name(self) -> str:
@@ -349,6 +355,15 @@ def timeline(states: Sequence[State], changes: Sequence[Change]) -> list[Stretch
 
     ci = 0
     for st in states:
+        if st.status == NEAR_TAUT and st.configuration:
+            # the configuration's pose and tensions are certified, the near-taut cables
+            # only to within the tolerance: counted apart from the certified time
+            near = ",".join(str(c) for c in st.near_taut)
+            add(Stretch(st.t_start, st.t_end, f"{st.configuration} (near taut: {near})", st.taut, False,
+                        st.status_name))
+            while ci < len(changes) and changes[ci].t_lower < st.t_end:
+                ci += 1
+            continue
         if st.status != FEASIBLE:
             add(Stretch(st.t_start, st.t_end, NOT_CERTIFIED, (), False, st.status_name))
             while ci < len(changes) and changes[ci].t_lower < st.t_end:
@@ -411,11 +426,32 @@ def _per_cable(states: Sequence[State]) -> list[dict[str, Any]]:
     return out
 
 
-def uncertain_stretches(states: Sequence[State]) -> list[dict[str, Any]]:
-    """Runs of consecutive CableStates whose status is not FEASIBLE."""
+def near_taut_stretches(states: Sequence[State]) -> list[dict[str, Any]]:
+    """Runs of consecutive NEAR_TAUT CableStates, with their configurations and near-taut cables."""
     out: list[dict[str, Any]] = []
     for st in states:
-        if st.status == FEASIBLE:
+        if st.status != NEAR_TAUT:
+            continue
+        last = out[-1] if out else None
+        if last is not None and st.sequence <= last["last_sequence"] + 1:
+            last["t_end"] = max(last["t_end"], st.t_end)
+            last["last_sequence"] = max(last["last_sequence"], st.sequence)
+            last["segments"] += 1
+            last["near_taut_cables"] = sorted(set(last["near_taut_cables"]) | set(st.near_taut))
+            if st.configuration not in last["configurations"]:
+                last["configurations"].append(st.configuration)
+            continue
+        out.append({"t_start": st.t_start, "t_end": st.t_end, "first_sequence": st.sequence,
+                    "last_sequence": st.sequence, "segments": 1, "configurations": [st.configuration],
+                    "near_taut_cables": sorted(st.near_taut), "tolerance": st.near_taut_tolerance})
+    return out
+
+
+def uncertain_stretches(states: Sequence[State]) -> list[dict[str, Any]]:
+    """Runs of consecutive CableStates whose status is neither FEASIBLE nor NEAR_TAUT."""
+    out: list[dict[str, Any]] = []
+    for st in states:
+        if st.status in (FEASIBLE, NEAR_TAUT):
             continue
         last = out[-1] if out else None
         if last is not None and st.sequence <= last["last_sequence"] + 1:
@@ -473,7 +509,22 @@ def summarize(rec: Recording) -> dict[str, Any]:
         "alarm_counts": dict(sorted(alarms.items())),
         "alarms": [a.as_dict() for a in rec.alarms],
         "uncertain": uncertain_stretches(rec.states),
+        "near_taut": near_taut_stretches(rec.states),
+        "sequences": {"winch_state": _sequence_accounting([w.sequence for w in rec.winch]),
+                      "cable_state": _sequence_accounting(seqs)},
     }
+
+
+def _sequence_accounting(seqs: Sequence[int]) -> dict[str, Any] | None:
+    """Distinct sequence numbers of one recorded stream against the range they span: what the
+    bag lacks (a bag can be complete as a file and still miss messages).  A stream that restarted
+    (sequence 0 again) is counted over the union of its runs."""
+    if not seqs:
+        return None
+    distinct = set(seqs)
+    lo, hi = min(distinct), max(distinct)
+    return {"messages": len(seqs), "distinct": len(distinct), "first": lo, "last": hi,
+            "missing": hi - lo + 1 - len(distinct), "repeated": len(seqs) - len(distinct)}
 
 
 # --------------------------------------------------------------------------- text
@@ -520,6 +571,12 @@ def format_text(rec: Recording, summary: dict[str, Any], recert: dict[str, Any] 
                    + ", ".join(f"{k} {v}" for k, v in s["status_counts"].items()))
     else:
         out.append("Segments: no CableState recorded")
+    for topic, acc in s["sequences"].items():
+        if acc is not None:
+            miss = acc["missing"]
+            out.append(f"Sequences on {topic}: {acc['distinct']} distinct of {acc['first']}..{acc['last']}, "
+                       + (f"{miss} MISSING from the bag" if miss else "none missing")
+                       + (f", {acc['repeated']} repeated (restarts or duplicates)" if acc["repeated"] else ""))
     out.append("")
     out.append("Configuration changes (topic configuration_change):")
     out.append("")
@@ -570,6 +627,17 @@ def format_text(rec: Recording, summary: dict[str, Any], recert: dict[str, Any] 
                 out.append(f"      {r}")
     else:
         out.append("Uncertain stretches (status not FEASIBLE): none")
+    if s["near_taut"]:
+        n_seg = sum(u["segments"] for u in s["near_taut"])
+        out.append(f"Near-taut stretches (status NEAR_TAUT, pose and tensions certified, the cables listed "
+                   f"within the tolerance of taut): {len(s['near_taut'])} ({n_seg} segments)")
+        for u in s["near_taut"][:50]:
+            cables = ",".join(str(c) for c in u["near_taut_cables"]) or "-"
+            out.append(f"  [{u['t_start']:.6f}, {u['t_end']:.6f}] s  segments {u['first_sequence']}.."
+                       f"{u['last_sequence']}  {'/'.join(u['configurations'])}  cables {cables} within "
+                       f"{u['tolerance']:.3g} m")
+    else:
+        out.append("Near-taut stretches (status NEAR_TAUT): none")
     if recert is not None:
         out.append("")
         out.append(format_recertify(recert))
@@ -590,21 +658,6 @@ def _segment(w: Winch) -> Any:
                         length=w.length.copy(), velocity=w.velocity.copy(), commanded=w.commanded.copy())
 
 
-def _bad_winch(w: Winch, n_cables: int) -> str:
-    """Why the certifier node rejects the segment ('' if it does not); mirrors
-    ``nodes.common.check_winch_state``."""
-    for name, arr in (("length", w.length), ("actuator_velocity", w.velocity), ("commanded_velocity", w.commanded)):
-        if arr.size != n_cables:
-            return f"{name} has {arr.size} entries, the robot has {n_cables} cables"
-        if not np.all(np.isfinite(arr)):
-            return f"{name} not finite"
-    if not all(math.isfinite(v) for v in (w.start, w.duration, w.time_constant)):
-        return "a time is not finite"
-    if w.duration <= 0.0 or w.time_constant <= 0.0 or w.start < 0.0 or np.any(w.length <= 0.0):
-        return "non-positive duration, time constant or length, or negative start"
-    return ""
-
-
 def _state_of_report(rep: Any, n: int) -> State:
     """The CableState fields the certifier node fills from a SegmentReport (``common.cable_state_msg``)."""
     from .params import configuration_label
@@ -620,8 +673,10 @@ def _state_of_report(rep: Any, n: int) -> State:
     taut = tuple(int(i) + 1 for i in sorted(rep.taut)) if rep.taut else ()
     label = configuration_label(rep.taut, n) if rep.taut else ""
     bounds = bounds_time_range(rep) or (0.0, 0.0)
+    near = tuple(int(i) + 1 for i in sorted(v.near_taut)) if v is not None and rep.status == NEAR_TAUT else ()
+    tol = float(getattr(rep, "near_taut_tolerance", 0.0)) if near else 0.0
     return State(int(rep.sequence), float(rep.t_start), float(rep.t_end), int(rep.status), rep.reason, taut, label,
-                 tl, th, ml, mh, int(rep.subdivisions), *bounds)
+                 tl, th, ml, mh, int(rep.subdivisions), *bounds, near, tol)
 
 
 def _change_of_event(ev: Any, n: int) -> Change:
@@ -667,15 +722,18 @@ STATE_FIELDS = ("t_start", "t_end", "status", "configuration", "taut", "reason",
 CHANGE_FIELDS = ("t_lower", "t_upper", "before", "after", "cause", "cable", "certified", "reason")
 
 
-def recertify(rec: Recording, case_file: str | None = None, initial: str | None = None) -> dict[str, Any]:
+def recertify(rec: Recording, case_file: str | None = None, initial: str | None = None,
+              settings: Any = None, max_gap_states: int = 100) -> dict[str, Any]:
     """Run the recorded ``winch_state`` segments through the certifier again and compare.
 
     The tracker is built as the certifier node builds it (``runner.build`` of the case, then the
     initial configuration: ``initial``, else the recording's, else the case's).  Segments are fed
-    in sequence order; missing sequences, time mismatches and rejected segments make the tracker
-    re-acquire, as in the node.  Segments after the last recorded CableState are not run (the
-    certifier had not got there when the recording stopped).  Returns the differences (strings;
-    none for a bag the suite recorded) and figures.
+    in recording order through the same stream rules as in the node
+    (:class:`cdpr_monitor.stream.StreamMonitor` with ``settings``, default
+    :class:`~cdpr_monitor.stream.StreamSettings`, i.e. the node's default tolerances; at most
+    ``max_gap_states`` GAP states per gap, as the node's parameter).  Segments after the last
+    recorded CableState are not run (the certifier had not got there when the recording
+    stopped).  Returns the differences (strings; none for a bag the suite recorded) and figures.
     """
     from . import params, runner
     from .tracker import SegmentReport
@@ -696,46 +754,33 @@ def recertify(rec: Recording, case_file: str | None = None, initial: str | None 
         except params.ParamsError as err:
             raise AnalysisError(f"{rec.path}: initial configuration {label!r}: {err}") from None
     last_seq = max((s.sequence for s in rec.states), default=-1)
-    by_seq: dict[int, Winch] = {}
-    for w in rec.winch:
-        by_seq.setdefault(w.sequence, w)
-    todo = [by_seq[k] for k in sorted(by_seq) if k <= last_seq]
-    skipped = sum(1 for k in by_seq if k > last_seq)
+    todo = [w for w in rec.winch if w.sequence <= last_seq]  # in recording (reception) order
+    skipped = len(rec.winch) - len(todo)
     from .certify import Status
+    from .stream import Plausibility, StreamMonitor, StreamSettings, gap_sequences
 
+    mon = StreamMonitor(n, Plausibility.of_robot(case.robot), settings or StreamSettings())
     states: list[State] = []
     changes: list[Change] = []
-    expected: int | None = None
-    last_end: float | None = None
-    reacquire = False
     t0 = time.perf_counter()
     for w in todo:
-        why = _bad_winch(w, n)
-        if why:
-            states.append(_gap_state(w.sequence, w.start, w.start + w.duration))
-            expected, last_end, reacquire = w.sequence + 1, None, True
-            continue
-        if expected is None:
-            expected, last_end = 0, 0.0
-            if w.sequence != 0 or w.start != 0.0:
-                reacquire, expected, last_end = True, w.sequence, w.start
-        if w.sequence > expected:
-            for k in range(expected, w.sequence):
-                states.append(_gap_state(k, last_end if last_end is not None else math.nan, w.start))
-            reacquire = True
-        elif last_end is None or abs(w.start - last_end) > 1e-9:
-            reacquire = True
         seg = _segment(w)
-        if reacquire:
+        d = mon.accept(seg)
+        t_prev, t_next = d.gap_times
+        states += [_gap_state(k, t_prev, t_next) for k in gap_sequences(d, max_gap_states)]
+        if d.gap_self:
+            t = w.start if math.isfinite(w.start) else 0.0
+            states.append(_gap_state(w.sequence, t, t + w.duration))
+        if not d.certify:
+            continue
+        if d.reacquire:
             tracker.taut = None
-            reacquire = False
         try:
             rep = tracker.process(seg)
         except Exception as err:
             tracker.taut = None
             rep = SegmentReport(seg.sequence, seg.start, seg.end, Status.FAILED, None, None, (), 0,
                                 f"internal error: {err!r}")
-        expected, last_end = w.sequence + 1, seg.end
         changes += [_change_of_event(ev, n) for ev in rep.events]
         states.append(_state_of_report(rep, n))
     wall = time.perf_counter() - t0

@@ -11,7 +11,14 @@ b. the node suite over loopback DDS (winch_sim at ``rate`` real time with no flo
 c. a recorder load test: a publisher in this process publishes WinchState and CableState as
    fast as it can for a few seconds, the recorder runs as its own process; messages/s and MB/s
    written, messages lost per topic (published vs in the bag's metadata.yaml);
-d. cost vs number of cables (6, 7, 8, 12: ``params/case_*.yaml``) and vs trajectory length.
+d. cost vs number of cables (6, 7, 8, 12: ``params/case_*.yaml``) and vs trajectory length;
+e. the paper case held at rest: ``--rest-duration`` s (default 25: the 20 s circle, then the
+   trajectory stays at its end point and the platform holds still), real-time factor and the
+   share of UNCERTAIN + FAILED segments;
+f. hostile segments (commanded velocity or V0 of 1e6 m/s, lengths x 1000, a 1e-300 s time
+   constant) fed to the paper-case tracker after 10 good segments, in this process: time and
+   certifications (the work counter) of the hostile segment, statuses of the 3 good segments
+   after it.
 
 Benchmarks print figures; they are never timed unit tests (``test/test_benchmarks.py`` runs this
 with tiny durations and only checks that the table is produced).  ROS is imported lazily: the
@@ -97,6 +104,56 @@ def offline(case: str, duration: float, timeout: float = 900.0) -> dict[str, Any
     return res
 
 
+# --------------------------------------------------------------------------- hostile segments (f)
+
+HOSTILE_KINDS = ("commanded 1e6 m/s", "V0 1e6 m/s", "lengths x 1000", "time constant 1e-300 s")
+
+
+def _hostile_segment(g: Any, kind: str) -> Any:
+    import dataclasses
+
+    big = np.full_like(g.commanded, 1e6)
+    if kind.startswith("commanded"):
+        return dataclasses.replace(g, commanded=big)
+    if kind.startswith("V0"):
+        return dataclasses.replace(g, velocity=big, commanded=-big)
+    if kind.startswith("lengths"):
+        return dataclasses.replace(g, length=g.length * 1e3)
+    return dataclasses.replace(g, time_constant=1e-300, commanded=g.commanded + 1e3)
+
+
+def hostile(repeat: int = 3) -> list[dict[str, Any]]:
+    """Per hostile kind: the worst of ``repeat`` runs (each on a fresh tracker after 10 good
+    segments of the paper case) of the hostile segment's time and work, and what follows."""
+    from .certify import Status
+    from .params import load_case
+    from .runner import build
+    from .tracker import initial_tracker
+
+    setup = build(load_case(_params_dir() / PAPER_CASE))
+    segs = list(setup.controller.segments(0.015))
+    bound = setup.tracker.settings.max_certifications
+    taut = setup.tracker.taut
+    assert taut is not None
+    out = []
+    for kind in HOSTILE_KINDS:
+        worst_t, worst_w, status, after = 0.0, 0, "", []
+        for _ in range(repeat):
+            tr = initial_tracker(setup.model, setup.tracker.settings, taut, setup.tracker.guess)
+            for g in segs[:10]:
+                tr.process(g)
+            bad = _hostile_segment(segs[10], kind)
+            t0 = time.perf_counter()
+            rep = tr.process(bad)
+            dt = time.perf_counter() - t0
+            if dt >= worst_t:
+                worst_t, worst_w, status = dt, rep.work, Status(rep.status).name
+            after = [Status(tr.process(g).status).name for g in segs[11:14]]
+        out.append({"kind": kind, "worst_ms": 1e3 * worst_t, "work": worst_w, "bound": bound, "status": status,
+                    "after": after})
+    return out
+
+
 # --------------------------------------------------------------------------- node suite (b)
 
 LAST_SUITE_SERIES: list[tuple[int, float]] = []  # (sequence, end-to-end latency s) of the last suite() run
@@ -104,15 +161,37 @@ LAST_SUITE_SERIES: list[tuple[int, float]] = []  # (sequence, end-to-end latency
 
 CERTIFIER = "import sys; from cdpr_monitor.nodes.certifier import main; sys.exit(main())"
 
+# one more subscriber on cable_state in its own process, as ``ros2 topic hz cable_state`` adds
+# (raw, like hz; RELIABLE + KEEP_LAST(100): a reliable reader the writer must serve); prints its count
+EXTRA_SUBSCRIBER = """
+import sys, rclpy
+from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy
+from cdpr_msgs.msg import CableState
+rclpy.init(args=sys.argv)
+node = rclpy.create_node("extra_cable_state_subscriber")
+n = [0]
+def on(_data):
+    n[0] += 1
+node.create_subscription(CableState, "cable_state", on, QoSProfile(
+    history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE), raw=True)
+try:
+    rclpy.spin(node)
+except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
+    pass
+print(f"extra subscriber: {n[0]} CableStates", flush=True)
+"""
+
 
 def suite(duration: float = 2.0, rate: float = 1.0, catch_up: float = 120.0,
           bag_dir: Path | None = None, executor_kind: str = "events", processes: bool = False,
-          diagnostics_period: float = 0.5) -> dict[str, Any]:
+          diagnostics_period: float = 0.5, extra_subscriber: bool = True) -> dict[str, Any]:
     """winch_sim (rate real time, no window) + certifier + recorder + probe over loopback DDS.
 
     ``processes=False``: all four in this process, one executor (what ``bringup`` does).
     ``processes=True``: certifier and recorder each in its own process (``cdpr-run certifier``,
-    ``cdpr-run recorder``, as a user runs them), winch_sim and the probe in this one."""
+    ``cdpr-run recorder``, as a user runs them), winch_sim and the probe in this one.
+    ``extra_subscriber``: one more subscriber on ``cable_state`` in a process of its own
+    (:data:`EXTRA_SUBSCRIBER`, what ``ros2 topic hz`` adds)."""
     _ros_isolation()
     import rclpy
     from diagnostic_msgs.msg import DiagnosticArray
@@ -180,6 +259,9 @@ def suite(duration: float = 2.0, rate: float = 1.0, catch_up: float = 120.0,
         procs["recorder"] = subprocess.Popen(
             [sys.executable, "-c", RECORDER, "-o", str(bag), "--executor", executor_kind, "--ros-args", *warn],
             cwd=tmp, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    if extra_subscriber:
+        procs["extra"] = subprocess.Popen([sys.executable, "-c", EXTRA_SUBSCRIBER, "--ros-args", "--log-level", "warn"],
+                                          cwd=tmp, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     context = Context()
     rclpy.init(args=["bench_suite", "--ros-args", "--log-level", "warn"], context=context)
     executor = common.make_executor(executor_kind, context, num_threads=3)
@@ -193,6 +275,13 @@ def suite(duration: float = 2.0, rate: float = 1.0, catch_up: float = 120.0,
             certifier = Certifier(context=context, parameter_overrides=[
                 Parameter("diagnostics_period", value=float(diagnostics_period))])
             recorder = Recorder(context=context, parameter_overrides=[Parameter("output", value=str(bag))])
+        # the cable_state readers (probe, recorder, extra subscriber) discovered before the winch starts
+        readers = 2 + (1 if extra_subscriber else 0)
+        t_wait = time.monotonic()
+        while probe.count_subscribers(common.TOPIC_CABLE_STATE) < readers and time.monotonic() - t_wait < 120.0:
+            if any(p.poll() is not None for p in procs.values()):
+                break
+            time.sleep(0.05)
         sim = TimedWinchSim(context=context, parameter_overrides=[
             Parameter("duration", value=float(duration)), Parameter("rate", value=float(rate)),
             Parameter("max_in_flight", value=0), Parameter("wait_for_subscribers", value=2),
@@ -240,6 +329,13 @@ def suite(duration: float = 2.0, rate: float = 1.0, catch_up: float = 120.0,
             return {("/" + k.lstrip("/")): v for k, v in {**sim.counts, **theirs}.items()}
 
         time.sleep(1.2)  # a last diagnostics message, and the last messages to the recorder
+        extra_count = -1
+        if "extra" in procs:
+            procs["extra"].send_signal(signal.SIGINT)
+            out, _ = procs["extra"].communicate(timeout=30.0)
+            for line in (out or "").splitlines():
+                if line.startswith("extra subscriber:"):
+                    extra_count = int(line.split()[2])
         if recorder is not None:
             assert certifier is not None
             t_wait = time.monotonic()
@@ -277,6 +373,7 @@ def suite(duration: float = 2.0, rate: float = 1.0, catch_up: float = 120.0,
             "segments_published": sim.published,
             "cable_states_received": len(probe.rx_wall),
             "dropped_segments": sim.published - len(probe.rx_wall),
+            "extra_subscriber_cable_states": extra_count,
             "winch_wall_seconds": sim.wall_elapsed,
             "wall_until_last_cable_state": wall_all,
             "e2e_latency_p50_ms": _pct(lat, 50) * 1e3,
@@ -476,49 +573,53 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     res: dict[str, Any] = {"nproc": os.cpu_count(), "args": vars(args)}
     say = (lambda m: print(f"[bench] {m}", file=sys.stderr, flush=True)) if not args.quiet else (lambda m: None)
     lengths = sorted({float(x) for x in args.lengths.split(",") if x})
-    if args.warm_up:
-        say("warm-up (numba cache, discarded): 0.01 s of each case")
-        for case in (PAPER_CASE, FIVE_CABLE_CASE, *(c for c, _ in SCALING_CASES)):
-            offline(case, 0.01)
-    say(f"offline: {PAPER_CASE}, {args.duration:g} s")
-    res["offline"] = offline(PAPER_CASE, args.duration)
-    res["lengths"] = []
-    for d in lengths:
-        if d == args.duration:
-            r = res["offline"]
-        else:
-            say(f"offline: {PAPER_CASE}, {d:g} s")
-            r = offline(PAPER_CASE, d)
-        res["lengths"].append(r)
-    if args.five_cable_duration > 0:
-        say(f"offline: {FIVE_CABLE_CASE}, {args.five_cable_duration:g} s")
-        res["five_cable"] = offline(FIVE_CABLE_CASE, args.five_cable_duration)
-    if args.acquisition:
-        say("acquisition time by cable count")
-        res["acquisition"] = [acquisition(case) for case, _m in SCALING_CASES]
-    res["scaling"] = []
-    for case, _m in SCALING_CASES:
-        say(f"offline: {case}, {args.scaling_duration:g} s")
-        res["scaling"].append(offline(case, args.scaling_duration))
+    res["lengths"], res["scaling"] = [], []
+    if not args.suite_only:
+        if args.warm_up:
+            say("warm-up (numba cache, discarded): 0.01 s of each case")
+            for case in (PAPER_CASE, FIVE_CABLE_CASE, *(c for c, _ in SCALING_CASES)):
+                offline(case, 0.01)
+        say(f"offline: {PAPER_CASE}, {args.duration:g} s")
+        res["offline"] = offline(PAPER_CASE, args.duration)
+        res["lengths"] = []
+        for d in lengths:
+            if d == args.duration:
+                r = res["offline"]
+            else:
+                say(f"offline: {PAPER_CASE}, {d:g} s")
+                r = offline(PAPER_CASE, d)
+            res["lengths"].append(r)
+        if args.rest_duration > 0:
+            say(f"offline at rest: {PAPER_CASE}, {args.rest_duration:g} s")
+            res["rest"] = offline(PAPER_CASE, args.rest_duration)
+        if args.five_cable_duration > 0:
+            say(f"offline: {FIVE_CABLE_CASE}, {args.five_cable_duration:g} s")
+            res["five_cable"] = offline(FIVE_CABLE_CASE, args.five_cable_duration)
+        if args.acquisition:
+            say("acquisition time by cable count")
+            res["acquisition"] = [acquisition(case) for case, _m in SCALING_CASES]
+        say("hostile segments")
+        res["hostile"] = hostile()
+        res["scaling"] = []
+        for case, _m in SCALING_CASES:
+            say(f"offline: {case}, {args.scaling_duration:g} s")
+            res["scaling"].append(offline(case, args.scaling_duration))
     if not args.no_ros:
         say(f"node suite: {args.suite_duration:g} s simulated at rate {args.rate:g}")
-        res["suite"] = suite(args.suite_duration, args.rate, catch_up=args.catch_up)
+        res["suite"] = suite(args.suite_duration, args.rate, catch_up=args.catch_up,
+                             extra_subscriber=args.extra_subscriber)
         if args.processes:
             say(f"node suite, one process per node: {args.suite_duration:g} s simulated at rate {args.rate:g}")
-            res["suite_processes"] = suite(args.suite_duration, args.rate, catch_up=args.catch_up, processes=True)
-        say(f"recorder load: {args.load_seconds:g} s")
-        res["recorder_load"] = recorder_load(args.load_seconds)
+            res["suite_processes"] = suite(args.suite_duration, args.rate, catch_up=args.catch_up, processes=True,
+                                           extra_subscriber=args.extra_subscriber)
+        if not args.suite_only:
+            say(f"recorder load: {args.load_seconds:g} s")
+            res["recorder_load"] = recorder_load(args.load_seconds)
     res["bench_peak_memory_mib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     return res
 
 
-def format_table(res: dict[str, Any]) -> str:
-    rows: list[tuple[str, str, str]] = []
-
-    def row(part: str, what: str, value: str) -> None:
-        rows.append((part, what, value))
-
-    o = res["offline"]
+def _offline_rows(o: dict[str, Any], row: Any) -> None:
     part = f"(a) offline, {o['case']}, {o['simulated_seconds']:g} s"
     row(part, "real-time factor: wall / CPU time / certifier alone",
         f"{_f(o['real_time_factor'], 3)} / {_f(o.get('cpu_real_time_factor', float('nan')), 3)} / "
@@ -531,6 +632,17 @@ def format_table(res: dict[str, Any]) -> str:
     row(part, "peak memory (process)", f"{o['peak_memory_mib']:.0f} MiB")
     row(part, "wall / events / statuses", f"{o['wall_seconds']:.1f} s / {o['events']} / "
         + ", ".join(f"{k} {v}" for k, v in sorted(o["status_counts"].items())))
+
+
+def format_table(res: dict[str, Any]) -> str:
+    rows: list[tuple[str, str, str]] = []
+
+    def row(part: str, what: str, value: str) -> None:
+        rows.append((part, what, value))
+
+    o = res.get("offline")
+    if o is not None:
+        _offline_rows(o, row)
     for key, label in (("suite", "one process"), ("suite_processes", "one process per node")):
         if key not in res:
             continue
@@ -546,8 +658,11 @@ def format_table(res: dict[str, Any]) -> str:
             f"{_f(s['diag_lag_mean_ms'], 1)} / {_f(s['diag_lag_max_ms'], 1)} ms")
         row(part, "certifier segments_behind max, processing mean",
             f"{s['diag_segments_behind_max']}, {_f(s['diag_processing_mean_ms'], 2)} ms")
-        row(part, "dropped segments (published - CableStates received)",
+        row(part, "unaccounted segments (published - sequences with a CableState)",
             f"{s['dropped_segments']} ({s['segments_published']} - {s['cable_states_received']})")
+        if s.get("extra_subscriber_cable_states", -1) >= 0:
+            row(part, "extra subscriber on cable_state (own process): CableStates received",
+                str(s["extra_subscriber_cable_states"]))
         row(part, "wall: winch publishing / until last CableState",
             f"{s['winch_wall_seconds']:.2f} s / {s['wall_until_last_cable_state']:.2f} s")
         lost = {t: n for t, n in s["recorder_lost"].items() if n}
@@ -564,7 +679,7 @@ def format_table(res: dict[str, Any]) -> str:
             ", ".join(f"{t} {r['lost'][t]} of {r['published'][t]}" for t in sorted(r["lost"])))
     if "five_cable" in res:
         f5 = res["five_cable"]
-        part = f"(e) 5-cable stretches (II-E), {f5['case']}, {f5['simulated_seconds']:g} s"
+        part = f"(g) 5-cable stretches (II-E), {f5['case']}, {f5['simulated_seconds']:g} s"
         bad = sum(n for k, n in f5["status_counts"].items() if k in ("UNCERTAIN", "FAILED"))
         row(part, "real-time factor: wall / CPU time / certifier alone",
             f"{_f(f5['real_time_factor'], 3)} / {_f(f5.get('cpu_real_time_factor', float('nan')), 3)} / "
@@ -575,7 +690,7 @@ def format_table(res: dict[str, Any]) -> str:
             + ", ".join(f"{k} {v}" for k, v in sorted(f5["status_counts"].items()))
             + f" / {100.0 * bad / max(f5['segments'], 1):.3f} %")
     for ac in res.get("acquisition", []):
-        part = "(f) Tracker.acquire at the start, by cable count"
+        part = "(h) Tracker.acquire at the start, by cable count"
         row(part, f"{ac['cables']:>2} cables ({ac['case']})",
             f"{_f(ac['acquire_ms'], 2)} ms, {ac['certifications']} certifications (limit {ac['limit']}), "
             f"found {ac['found']}{' (certified unique)' if ac['certified'] else ''}")
@@ -589,6 +704,26 @@ def format_table(res: dict[str, Any]) -> str:
         row(part, f"{ln['simulated_seconds']:g} s simulated",
             f"wall {ln['wall_seconds']:.1f} s (process {ln['process_wall_seconds']:.1f} s), "
             f"RTF {_f(ln['real_time_factor'], 3)}, peak {ln['peak_memory_mib']:.0f} MiB")
+    if "rest" in res:
+        o = res["rest"]
+        part = f"(e) paper case held at rest, {o['simulated_seconds']:g} s (circle 20 s, then still)"
+        counts = o["status_counts"]
+        n = max(1, sum(counts.values()))
+        bad = counts.get("UNCERTAIN", 0) + counts.get("FAILED", 0)
+        row(part, "real-time factor: wall / CPU time / certifier alone",
+            f"{_f(o['real_time_factor'], 3)} / {_f(o.get('cpu_real_time_factor', float('nan')), 3)} / "
+            f"{_f(o.get('certifier_real_time_factor', float('nan')), 3)}")
+        row(part, "latency per segment p50 / p99 / max, certifications per segment",
+            f"{_f(o['latency_p50_ms'])} / {_f(o['latency_p99_ms'])} / {_f(o['latency_max_ms'], 1)} ms, "
+            f"{o.get('certifications_per_segment', float('nan')):.3f}")
+        row(part, "statuses; UNCERTAIN + FAILED share",
+            ", ".join(f"{k} {v}" for k, v in sorted(counts.items())) + f"; {100.0 * bad / n:.3f} %")
+    for h in res.get("hostile", []):
+        part = "(f) hostile segment after 10 good ones (paper case)"
+        row(part, h["kind"], f"worst {_f(h['worst_ms'], 2)} ms, {h['work']} certifications (bound {h['bound']}), "
+            f"{h['status']}; next 3: {', '.join(h['after'])}")
+    if not rows:
+        return "(no figures)"
     w0 = max(len(r[0]) for r in rows)
     w1 = max(len(r[1]) for r in rows)
     out = [f"{'part':<{w0}} | {'figure':<{w1}} | value", f"{'-' * w0}-+-{'-' * w1}-+-{'-' * 30}"]
@@ -601,9 +736,13 @@ def format_table(res: dict[str, Any]) -> str:
 
 def commands(res: dict[str, Any]) -> list[str]:
     a = res["args"]
-    out = [f"cdpr-monitor bench --duration {a['duration']:g} --params {PAPER_CASE} --json"]
+    out = [f"cdpr-monitor bench --duration {a['duration']:g} --params {PAPER_CASE} --json"] if "offline" in res else []
     for ln in res["lengths"]:
         out.append(ln["command"])
+    if "rest" in res:
+        out.append(res["rest"]["command"])
+    if "hostile" in res:
+        out.append("in-process: cdpr_monitor.benchmarks.hostile() (paper case, 10 good segments, one hostile, 3 good)")
     if "five_cable" in res:
         out.append(res["five_cable"]["command"])
     if res.get("acquisition"):
@@ -626,6 +765,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m cdpr_monitor.benchmarks", description=__doc__.split("\n\n")[0])
     p.add_argument("--duration", type=float, default=20.0, help="offline run of the paper case, s (default 20)")
     p.add_argument("--lengths", default="1,5,20", help="trajectory lengths, s (default 1,5,20)")
+    p.add_argument("--rest-duration", type=float, default=25.0,
+                   help="paper case held at rest after the circle, s (default 25; 0 skips)")
     p.add_argument("--five-cable-duration", type=float, default=20.0,
                    help=f"offline run of {FIVE_CABLE_CASE} (5-cable stretches), s (default 20; 0 skips)")
     p.add_argument("--no-acquisition", dest="acquisition", action="store_false",
@@ -639,6 +780,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-warm-up", dest="warm_up", action="store_false",
                    help="skip the discarded 0.01 s runs that fill the numba cache first")
     p.add_argument("--no-ros", action="store_true", help="offline parts only")
+    p.add_argument("--suite-only", action="store_true", help="the node suite parts (b) only")
+    p.add_argument("--no-extra-subscriber", dest="extra_subscriber", action="store_false",
+                   help="(b) without the extra cable_state subscriber process")
     p.add_argument("--no-processes", dest="processes", action="store_false",
                    help="skip the node suite with one process per node (certifier, recorder: cdpr-run processes)")
     p.add_argument("--json", action="store_true", help="also write the figures as JSON to stdout")

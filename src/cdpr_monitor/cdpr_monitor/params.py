@@ -40,6 +40,7 @@ __all__ = [
     "InitialState",
     "ParamsError",
     "RobotParams",
+    "TRACKER_DEFAULTS",
     "TrackerParams",
     "TrajectoryParams",
     "configuration_label",
@@ -103,6 +104,13 @@ class RobotParams:
         home_position: (3,) home position of the platform frame origin, m, world frame
             (orientation identity), or None.
         path: the file the parameters were read from.
+        cable_length_range: (min, max) plausible cable length, m: a winch segment whose
+            length is <= min or > max is rejected as bad data (key ``cable_length_range``;
+            default ``[0, DEFAULT_LENGTH_FACTOR * D]``, D = the largest distance between two
+            exit points).
+        max_cable_speed: plausible bound on |actuator velocity| and |commanded velocity|,
+            m/s: a segment above it is rejected as bad data (key ``max_cable_speed``;
+            default ``DEFAULT_MAX_CABLE_SPEED``).
     """
 
     name: str
@@ -116,6 +124,8 @@ class RobotParams:
     tension_limits: tuple[float, float] | None
     home_position: np.ndarray | None
     path: str
+    cable_length_range: tuple[float, float] = (0.0, math.inf)
+    max_cable_speed: float = math.inf
 
     @property
     def n_cables(self) -> int:
@@ -192,12 +202,15 @@ class TrackerParams:
 
     Attributes:
         epsilon: smallest time step of the adaptive halving, s (> 0).
-        max_subdivision_depth: maximal number of halvings of a time step (>= 1).
+        max_subdivision_depth: maximal number of halvings of one time step (>= 1).
         krawczyk_inflation: inflation factor around a point solution before the Krawczyk
             test (>= 1, dimensionless).
-        batch_segments: number of time segments processed per batch (>= 1).
         successor_probe: offset t_alpha after an event enclosure's upper bound where the
             successor's feasibility is tested, s (>= 0; 0 => at the upper bound).
+        max_certifications: work bound, certifications per segment (>= 1); when reached
+            the rest of the segment is UNCERTAIN.
+        near_taut_tolerance: tolerance delta of the NEAR_TAUT status, m (>= 0): a slack
+            margin enclosed in [-delta, delta] is reported within delta of taut.
         acquisition_limit: most configurations certified by one re-acquisition (>= 1);
             with more candidates than that (many cables) only those formed from the
             cables nearest to taut at the current pose guess are tried.
@@ -207,8 +220,9 @@ class TrackerParams:
     epsilon: float
     max_subdivision_depth: int
     krawczyk_inflation: float
-    batch_segments: int
     successor_probe: float
+    max_certifications: int
+    near_taut_tolerance: float
     path: str
     acquisition_limit: int = 2000
 
@@ -431,7 +445,13 @@ _ROBOT_REQUIRED = (
     "centre_of_mass",
     "cables",
 )
-_ROBOT_OPTIONAL = ("reference_points", "tension_limits", "home_position")
+_ROBOT_OPTIONAL = ("reference_points", "tension_limits", "home_position", "cable_length_range",
+                   "max_cable_speed")
+#: Default upper bound of the plausible cable length: this many times the largest distance
+#: between two exit points (a slack cable may be longer than its chord, not 10 times the frame).
+DEFAULT_LENGTH_FACTOR = 10.0
+#: Default bound on plausible winch speeds (actuator and commanded velocity), m/s.
+DEFAULT_MAX_CABLE_SPEED = 10.0
 
 
 def load_robot(path: PathLike) -> RobotParams:
@@ -458,6 +478,9 @@ def load_robot(path: PathLike) -> RobotParams:
         tension_limits=_tension_limits(sec) if sec.has("tension_limits") else None,
         home_position=_vector(sec, "home_position", 3) if sec.has("home_position") else None,
         path=str(path),
+        cable_length_range=_length_range(sec, exit_points),
+        max_cable_speed=_positive(sec, "max_cable_speed") if sec.has("max_cable_speed")
+        else DEFAULT_MAX_CABLE_SPEED,
     )
 
 
@@ -513,6 +536,18 @@ def _check_non_coplanar(
             "the pose parametrisation needs 4 non-coplanar points",
             key,
         )
+
+
+def _length_range(sec: _Section, exit_points: np.ndarray) -> tuple[float, float]:
+    """``cable_length_range: [min, max]`` (m, 0 <= min < max, finite), or the default."""
+    if not sec.has("cable_length_range"):
+        span = float(np.max(np.linalg.norm(exit_points[:, None, :] - exit_points[None, :, :], axis=-1)))
+        return 0.0, DEFAULT_LENGTH_FACTOR * span
+    lo, hi = (float(v) for v in _vector(sec, "cable_length_range", 2))
+    if not (0.0 <= lo < hi < math.inf):
+        sec.fail(f"expected [min, max] in m with 0 <= min < max (finite), got [{lo}, {hi}]",
+                 sec.sub("cable_length_range"))
+    return lo, hi
 
 
 def _tension_limits(sec: _Section) -> tuple[float, float]:
@@ -640,12 +675,17 @@ def _actuator_velocity(sec: _Section, n_cables: int) -> np.ndarray:
 
 # --------------------------------------------------------------------------- tracker
 
-_TRACKER_DEFAULTS: dict[str, float | int] = {
+TRACKER_DEFAULTS: dict[str, float | int] = {
     "epsilon": 1.0e-9,  # below ~2e-10 s double precision cannot resolve the paper case
     "max_subdivision_depth": 40,
     "krawczyk_inflation": 2.0,
-    "batch_segments": 1,
     "successor_probe": 0.0,
+    # the paper case's busiest segment (an event: halvings, location, successors)
+    # needs 106; about 50 us each in the compiled kernel: <= ~10 ms per segment
+    "max_certifications": 200,
+    # 10 nm: far below a cable's elastic stretch, far above the ~1e-10 m margin
+    # enclosures of the paper case at rest
+    "near_taut_tolerance": 1.0e-8,
     "acquisition_limit": 2000,  # C(8,6) + C(8,5) = 84 for CoGiRo; C(12,6) + C(12,5) = 1716
 }
 
@@ -656,11 +696,11 @@ def load_tracker(path: PathLike) -> TrackerParams:
     top = _top(path, _read_yaml(path), ("tracker",))
     raw = top.get("tracker")
     sec = _Section(path, "tracker", {} if raw is None else raw)
-    sec.check_keys((), tuple(_TRACKER_DEFAULTS))
+    sec.check_keys((), tuple(TRACKER_DEFAULTS))
     sec = _Section(
         path,
         "tracker",
-        {**_TRACKER_DEFAULTS, **{k: v for k, v in sec.data.items() if v is not None}},
+        {**TRACKER_DEFAULTS, **{k: v for k, v in sec.data.items() if v is not None}},
     )
     inflation = _number(sec, "krawczyk_inflation")
     if inflation < 1.0:
@@ -669,8 +709,9 @@ def load_tracker(path: PathLike) -> TrackerParams:
         epsilon=_positive(sec, "epsilon"),
         max_subdivision_depth=_integer(sec, "max_subdivision_depth", 1),
         krawczyk_inflation=inflation,
-        batch_segments=_integer(sec, "batch_segments", 1),
         successor_probe=_non_negative(sec, "successor_probe"),
+        max_certifications=_integer(sec, "max_certifications", 1),
+        near_taut_tolerance=_non_negative(sec, "near_taut_tolerance"),
         path=str(path),
         acquisition_limit=_integer(sec, "acquisition_limit", 1),
     )
