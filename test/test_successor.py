@@ -19,6 +19,7 @@ near the pose, the quasi-static end event, re-acquisitions and the acquisition b
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -36,6 +37,15 @@ T_END = 1.556  # just after the 5-cable stretch 12568 of the high-gain case (1.5
 C5, C6 = (0, 1, 4, 5, 7), (0, 1, 2, 4, 5, 7)  # 12568, 123568
 
 
+def _high_gain() -> runner.Setup:
+    """The high-gain case with a work bound above what its 5-cable segments need (about
+    4000 certifications: the approach of a tension to 0, see README "Speed"), so that the
+    successor logic is what is tested here."""
+    setup = runner.build(params.load_case(PARAMS / "case_paper_high_gain.yaml"))
+    setup.tracker.settings = replace(setup.tracker.settings, max_certifications=20000)
+    return setup
+
+
 def _run(setup: runner.Setup, t_end: float, trk: Tracker | None = None) -> list:
     trk = trk or setup.tracker
     reps = []
@@ -51,7 +61,7 @@ def _change(reps: list, before: tuple[int, ...] | None = None, after: tuple[int,
 
 
 def test_five_to_six_successor_certified() -> None:
-    setup = runner.build(params.load_case(PARAMS / "case_paper_high_gain.yaml"))
+    setup = _high_gain()
     reps = _run(setup, T_END)
     _, e_in = _change(reps, after=C5)
     assert e_in.after == C5 and e_in.certified and e_in.cause == Cause.TENSION_REACHED_ZERO
@@ -64,7 +74,7 @@ def test_five_to_six_successor_certified() -> None:
 
 
 def test_ambiguous_when_others_not_excluded(monkeypatch: pytest.MonkeyPatch) -> None:
-    setup = runner.build(params.load_case(PARAMS / "case_paper_high_gain.yaml"))
+    setup = _high_gain()
     monkeypatch.setattr(Tracker, "_excluded", lambda self, taut, x, seg, s: False)
     reps = _run(setup, T_END)
     rep, ev = _change(reps, C5)
@@ -78,7 +88,7 @@ def test_ambiguous_when_others_not_excluded(monkeypatch: pytest.MonkeyPatch) -> 
 def test_two_feasible_successors_reported(monkeypatch: pytest.MonkeyPatch) -> None:
     """13568 is made FEASIBLE at the successor's time (its verdict replaced by 123568's
     with its own cables): two feasible successors, named; no configuration after."""
-    setup = runner.build(params.load_case(PARAMS / "case_paper_high_gain.yaml"))
+    setup = _high_gain()
     other = (0, 2, 4, 5, 7)
     real = Tracker._certify
 
@@ -97,7 +107,10 @@ def test_two_feasible_successors_reported(monkeypatch: pytest.MonkeyPatch) -> No
     assert rep.status == Status.OVERCONSTRAINED and rep.taut is None
 
 
-def _sweep_run(seed: int, index: int, duration: float) -> tuple[Tracker, list, list]:
+def _sweep_run(seed: int, index: int, duration: float, work: int | None = 20000) -> tuple[Tracker, list, list]:
+    """The sweep's run ``index`` of ``seed`` (the tracker alone); ``work``: the work bound
+    (None: tracker.yaml's; the approach of a tension to 0 before the changes of seed 3's
+    run 6 needs more than its 200 certifications per segment)."""
     robots = [PARAMS / "cogiro.yaml", PARAMS / "robot_6cable.yaml"]
     rng = np.random.default_rng(seed)
     for i in range(index + 1):
@@ -106,6 +119,8 @@ def _sweep_run(seed: int, index: int, duration: float) -> tuple[Tracker, list, l
     ref = sweep.Reference(sweep.robot_dict(robot_params))
     model = Model.from_params(robot_params)
     settings = TrackerSettings.from_params(params.load_tracker(PARAMS / "tracker.yaml"))
+    if work is not None:
+        settings = replace(settings, max_certifications=work)
     p, rot = spec.trajectory.pose(0.0)
     from cdpr_monitor.controller import WinchController
     from cdpr_monitor.kinematics import inverse_kinematics
@@ -136,6 +151,18 @@ def test_sweep_seed3_run6_quasi_static_end() -> None:
     assert len(reacq) == 2 and all(e.after for e in reacq)
     assert not any(r.status == Status.FAILED for r in reps)
     assert not any("no successor configuration certified" in e.reason for e in events)
+
+
+def test_sweep_seed3_run6_default_work_bound_claims_nothing() -> None:
+    """With the default work bound the approach is cut short (UNCERTAIN "work bound
+    reached"): the change after that hole is not certified and is no quasi-static end."""
+    _, _, reps = _sweep_run(3, 6, 0.5, work=None)
+    events = [e for r in reps for e in r.events]
+    assert not any(e.cause == Cause.QUASI_STATIC_END for e in events)
+    for e in events:
+        if e.cause == Cause.TENSION_REACHED_ZERO and not e.after:
+            assert not e.certified and e.successor == Successor.NONE_CERTIFIED, e
+    assert any(e.cause == Cause.REACQUIRED and e.certified for e in events)
 
 
 def test_no_equilibrium_near_is_sound(setup_paper: runner.Setup) -> None:

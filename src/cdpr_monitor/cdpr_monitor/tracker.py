@@ -642,13 +642,22 @@ class Tracker:
                 t_lo, t_hi, taut, nxt.taut, cause, j, certified_before, note, kind, (), t_succ,
             )
         labels = ", ".join(configuration_label(c) for c in names)
+        if kind == Successor.NO_QUASI_STATIC and not certified_before:
+            # C not certified up to the bracket: other changes may have happened in the
+            # hole, the candidates of C need not hold the successor: nothing is claimed
+            return ConfigurationChange(
+                t_lo, t_hi, taut, (), cause, j, False,
+                f"no successor among the candidates of {configuration_label(taut)} (all certified "
+                f"unfeasible at t = {t_succ:.12g} s), but {note}: not a certified end of the "
+                "quasi-static regime",
+                Successor.NONE_CERTIFIED,
+            )
         if kind == Successor.NO_QUASI_STATIC:
             tried = ", ".join(configuration_label(c) for c in cands + later)
             return ConfigurationChange(
-                t_lo, t_hi, taut, (), Cause.QUASI_STATIC_END, j, certified_before,
+                t_lo, t_hi, taut, (), Cause.QUASI_STATIC_END, j, True,
                 f"no quasi-static successor near the pose: every candidate ({tried}) certified "
-                f"unfeasible at t = {t_succ:.12g} s; the platform leaves the quasi-static regime"
-                + (f" ({note})" if note else ""),
+                f"unfeasible at t = {t_succ:.12g} s; the platform leaves the quasi-static regime",
                 kind,
             )
         if kind == Successor.AMBIGUOUS and nxt is not None:
