@@ -33,7 +33,7 @@ def test_bench_table_is_produced(capsys) -> None:
     out = capsys.readouterr().out
     table, _, js = out.partition("\n{")
     for needle in ("cores (nproc", "commands:", "(a) offline", "real-time factor", "(b) node suite",
-                   "end-to-end", "dropped segments", "(c) recorder load test", "messages/s",
+                   "end-to-end", "unaccounted segments", "extra subscriber on cable_state", "(c) recorder load test", "messages/s",
                    "(d) cables", "12 cables", "(d) trajectory length", "cdpr-monitor bench --duration"):
         assert needle in table, needle
     res = json.loads("{" + js)
