@@ -254,3 +254,36 @@ def test_malformed_message_is_a_gap(suite: Suite) -> None:
     assert by_seq[5][0].status == CableState.GAP and "internal error" in by_seq[5][0].reason
     assert by_seq[6][0].status == CableState.FEASIBLE
     assert certifier._worker.is_alive() and certifier.faults >= 1
+
+
+def test_dds_reader_holds_more_than_5000(rclpy_context: Any) -> None:
+    """Fast DDS's default 5000-sample reader limit is lifted (params/fastdds_profiles.xml, set by
+    cdpr_monitor.nodes.common): a reader that does not take for 8000 messages loses none."""
+    import time
+
+    from std_msgs.msg import Int64
+
+    assert os.environ["FASTRTPS_DEFAULT_PROFILES_FILE"].endswith("fastdds_profiles.xml")
+    a = Node("cap_publisher", context=rclpy_context)
+    b = Node("cap_subscriber", context=rclpy_context)
+    try:
+        sub = b.create_subscription(Int64, "cap_test", lambda m: None, common.input_qos())
+        pub = a.create_publisher(Int64, "cap_test", common.stream_qos())
+        wait_for(lambda: pub.get_subscription_count() >= 1, 30.0, "matching")
+        for i in range(8000):
+            pub.publish(Int64(data=i))
+            if i % 500 == 499:
+                time.sleep(0.01)  # let the writer's KEEP_LAST(1000) history be acknowledged
+        got: list[int] = []
+
+        def take_all() -> bool:
+            with sub.handle:
+                while (m := sub.handle.take_message(Int64, False)) is not None:
+                    got.append(m[0].data)
+            return len(got) >= 8000
+
+        wait_for(take_all, 30.0, "8000 samples")
+        assert got == list(range(8000))
+    finally:
+        a.destroy_node()
+        b.destroy_node()

@@ -28,6 +28,8 @@ setup(
          rel_glob('params/*.yaml') + rel_glob('../../params/*.yaml')),
         # ROS 2 parameter files of the nodes (--ros-args --params-file)
         ('share/' + package_name + '/params/nodes', rel_glob('../../params/nodes/*.yaml')),
+        # Fast DDS reader resource limits (nodes.common.use_dds_profiles)
+        ('share/' + package_name + '/params', rel_glob('../../params/*.xml')),
     ],
     install_requires=['setuptools'],
     zip_safe=True,

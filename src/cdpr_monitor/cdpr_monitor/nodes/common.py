@@ -11,6 +11,7 @@ import array
 import dataclasses
 import io
 import math
+import os
 import struct
 from collections.abc import Sequence
 from typing import Any
@@ -57,6 +58,35 @@ SUITE_TOPICS: dict[str, str] = {
 }
 
 STREAM_DEPTH = 1000
+
+#: Fast DDS profiles file (params/): default DataReader resource limits of 100 000 samples
+DDS_PROFILES_FILE = "fastdds_profiles.xml"
+
+
+def use_dds_profiles() -> str:
+    """Point Fast DDS at ``params/fastdds_profiles.xml`` unless the user chose a profiles file
+    (``FASTRTPS_DEFAULT_PROFILES_FILE`` or ``FASTDDS_DEFAULT_PROFILES_FILE``); returns the file
+    in use ('' if none).  Must run before the first ``rclpy.init`` of the process: it is called
+    when this module is imported, which every node module does.
+
+    Fast DDS keeps at most 5000 samples per reader by default whatever the QoS depth, and what a
+    reader cannot hold is lost without notice (measured: KEEP_ALL and KEEP_LAST(20000) readers
+    both stopped at 5000 of 8000): the recorder lost 10 000 of 15 000 segments of a 5 kHz burst.
+    The file raises that limit; the ROS QoS of each subscription still applies."""
+    for var in ("FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_DEFAULT_PROFILES_FILE"):
+        if os.environ.get(var):
+            return os.environ[var]
+    try:
+        path = params.default_params_dir() / DDS_PROFILES_FILE
+    except params.ParamsError:
+        return ""
+    if not path.is_file():
+        return ""
+    os.environ["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(path)
+    return str(path)
+
+
+use_dds_profiles()
 
 
 _NOT_OURS = ("use_sim_time", "start_type_description_service")
