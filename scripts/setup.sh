@@ -7,7 +7,8 @@
 #   2. install/: `colcon build --symlink-install` of msg_defs/ and src/ (skipped when no input
 #                file changed since the last successful build);
 #   3. .venv/bin/cdpr-monitor, .venv/bin/cdpr-run, .venv/bin/cdpr-env: wrappers that run the
-#                built install without sourcing anything (see README "Build and test").
+#                built install without sourcing anything (see README "Build and test");
+#   4. the certifier kernel compiled into numba's on-disk cache (what the installed nodes load).
 #
 # Usage: scripts/setup.sh [--relock] [--force]
 #   --relock  resolve requirements/base.in afresh in a scratch venv and rewrite
@@ -225,5 +226,18 @@ cat > "$VENV/bin/cdpr-monitor" <<EOF
 exec "$VPY" -c 'import sys; from cdpr_monitor.cli import main; sys.exit(main())' "\$@"
 EOF
 chmod +x "$VENV/bin/cdpr-run" "$VENV/bin/cdpr-monitor"
+
+# ---------------------------------------------------------------- compiled kernel
+# numba's on-disk cache of the certifier kernel (cache=True: __pycache__ beside fastcert.py as the
+# installed package imports it): compiled here once, so that a node's first start only loads it
+# (1-2 min of compilation otherwise). Re-checked on every run: a few seconds when up to date.
+t=$(now)
+( . "$VENV/bin/cdpr-env"
+  "$VPY" -c 'from cdpr_monitor.nodes.certifier import warm_kernel
+wall, compiled = warm_kernel()
+print(f"[setup] certifier kernel: {compiled} functions compiled ({wall:.1f} s)" if compiled
+      else f"[setup] certifier kernel: in numba'"'"'s cache ({wall:.1f} s)")' ) || {
+  echo "setup.sh: compiling the certifier kernel failed" >&2; exit 1; }
+log "kernel: $(elapsed "$t") s"
 
 log "done in $(elapsed "$T0") s (source install/setup.bash after .venv/bin/cdpr-env, or run .venv/bin/cdpr-monitor)"

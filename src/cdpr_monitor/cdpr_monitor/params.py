@@ -225,8 +225,59 @@ class Case:
 # --------------------------------------------------------------------------- YAML reading
 
 
+MAX_FILE_BYTES = 1 << 20
+"""Largest parameter file read, bytes (the shipped ones are under 4 kB); a larger one is refused
+without reading it whole."""
+MAX_DEPTH = 64
+"""Deepest nesting of YAML sequences / mappings accepted (the shipped files nest 4 deep)."""
+
+
+MAX_NODES = 100_000
+"""Most YAML nodes a parameter file may hold once its aliases are expanded (an "alias bomb" of a
+few hundred bytes expands to billions)."""
+
+
 class _StrictLoader(yaml.SafeLoader):
-    """SafeLoader that rejects duplicate keys in a mapping."""
+    """SafeLoader that rejects duplicate keys in a mapping, documents that hold more than
+    :data:`MAX_NODES` nodes or nest deeper than :data:`MAX_DEPTH` once aliases are expanded
+    (measured while composing, on the unexpanded graph: no expansion, no RecursionError)."""
+
+    def __init__(self, stream: Any) -> None:
+        super().__init__(stream)
+        self._size: dict[int, tuple[int, int]] = {}  # id(node) -> (expanded nodes, expanded depth)
+        self._open = 0  # collections being composed
+
+    def compose_node(self, parent: Any, index: Any) -> Any:
+        start = self.peek_event()
+        nested = isinstance(start, yaml.SequenceStartEvent | yaml.MappingStartEvent)
+        if nested:
+            self._open += 1
+            if self._open > MAX_DEPTH:
+                raise yaml.composer.ComposerError(
+                    None, None, f"nested more than {MAX_DEPTH} levels deep", start.start_mark)
+        try:
+            node = super().compose_node(parent, index)
+        finally:
+            if nested:
+                self._open -= 1
+        if id(node) not in self._size:
+            if isinstance(node, yaml.SequenceNode):
+                children = [self._size[id(c)] for c in node.value]
+            elif isinstance(node, yaml.MappingNode):
+                children = [self._size[id(c)] for kv in node.value for c in kv]
+            else:
+                children = []
+            count = 1 + sum(c[0] for c in children)
+            depth = 1 + max((c[1] for c in children), default=0)
+            if count > MAX_NODES:
+                raise yaml.composer.ComposerError(
+                    None, None, f"more than {MAX_NODES} values once aliases are expanded", start.start_mark)
+            if depth > MAX_DEPTH:
+                raise yaml.composer.ComposerError(
+                    None, None, f"nested more than {MAX_DEPTH} levels deep once aliases are expanded",
+                    start.start_mark)
+            self._size[id(node)] = (count, depth)
+        return node
 
 
 def _construct_mapping(loader: _StrictLoader, node: yaml.MappingNode, deep: bool = False) -> dict:
@@ -236,7 +287,7 @@ def _construct_mapping(loader: _StrictLoader, node: yaml.MappingNode, deep: bool
         key = loader.construct_object(key_node, deep=deep)
         if key in result:
             raise yaml.constructor.ConstructorError(
-                None, None, f"duplicate key {key!r}", key_node.start_mark
+                None, None, f"duplicate key {_short(key)}", key_node.start_mark
             )
         result[key] = loader.construct_object(value_node, deep=deep)
     return result
@@ -246,9 +297,14 @@ _StrictLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _c
 
 
 def _read_yaml(path: pathlib.Path) -> Any:
-    """Read a YAML file; errors name the file (and the line for syntax errors)."""
+    """Read a YAML file of at most :data:`MAX_FILE_BYTES`; errors name the file (and the line
+    for syntax errors)."""
     try:
-        text = path.read_text(encoding="utf-8")
+        with open(path, "rb") as f:
+            raw = f.read(MAX_FILE_BYTES + 1)
+        if len(raw) > MAX_FILE_BYTES:
+            raise ParamsError(f"{path}: larger than {MAX_FILE_BYTES} bytes: not a parameter file?")
+        text = raw.decode("utf-8")
     except (OSError, UnicodeDecodeError) as exc:
         reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
         raise ParamsError(f"{path}: cannot read file: {reason}") from None
@@ -287,7 +343,7 @@ class _Section:
             if k not in allowed:
                 self.fail(
                     f"unknown key (allowed: {', '.join(sorted(allowed))})",
-                    self.sub(str(k)),
+                    self.sub(str(k)[:80]),
                 )
         for k in required:
             if k not in self.data:
@@ -300,12 +356,18 @@ class _Section:
         return self.data[name]
 
 
+def _short(value: Any, limit: int = 80) -> str:
+    """repr of ``value``, cut to ``limit`` characters (an error message stays one short line)."""
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 5] + " ...)"
+
+
 def _describe(value: Any) -> str:
     if value is None:
         return "nothing (null)"
     if isinstance(value, str):
-        return f"string {value!r}"
-    return f"{type(value).__name__} {value!r}"
+        return f"string {_short(value)}"
+    return f"{type(value).__name__} {_short(value)}"
 
 
 def _is_number(value: Any) -> bool:
@@ -368,7 +430,7 @@ def _choice(sec: _Section, name: str, choices: tuple[str, ...]) -> str:
     value = _string(sec, name)
     if value not in choices:
         sec.fail(
-            f"unsupported value {value!r} (supported: {', '.join(choices)})",
+            f"unsupported value {_short(value)} (supported: {', '.join(choices)})",
             sec.sub(name),
         )
     return value

@@ -21,8 +21,11 @@ from rclpy.parameter import Parameter
 from cdpr_msgs.msg import ConfigurationChange
 
 from . import common
+from .certifier import PARAMETERS as Certifier_PARAMETERS
 from .certifier import Certifier
+from .recorder import PARAMETERS as Recorder_PARAMETERS
 from .recorder import Recorder
+from .winch_sim import PARAMETERS as WinchSim_PARAMETERS
 from .winch_sim import WinchSim
 
 
@@ -57,11 +60,11 @@ def format_table(changes: Sequence[ConfigurationChange], per_row: int = 4) -> st
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="bringup", description=__doc__.split("\n\n")[0])
-    p.add_argument("--case", default="", help="case file (default params/paper_case.yaml)")
-    p.add_argument("--duration", type=float, default=0.2, help="simulated seconds (default 0.2)")
-    p.add_argument("--rate", type=float, default=0.0,
+    p.add_argument("--case", default=None, help="case file (default params/paper_case.yaml)")
+    p.add_argument("--duration", type=float, default=None, help="simulated seconds (default 0.2)")
+    p.add_argument("--rate", type=float, default=None,
                    help="real-time factor; 0 (default) = as fast as the certifier keeps up")
-    p.add_argument("--max-in-flight", type=int, default=8, help="flow-control window, segments (default 8)")
+    p.add_argument("--max-in-flight", type=int, default=None, help="flow-control window, segments (default 8)")
     p.add_argument("--bag", default="", help="bag folder to write (default bags/rosbag2_<date-time>)")
     p.add_argument("--no-record", action="store_true", help="do not run the recorder")
     p.add_argument("--no-table", action="store_true", help="do not print the configuration-change table")
@@ -71,30 +74,56 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _given(**values: object) -> list[Parameter]:
+    """Parameter overrides for the options given (None: not given, the node's default or a
+    ``-p`` / parameter file value applies)."""
+    return [Parameter(name, value=v) for name, v in values.items() if v is not None]
+
+
 def main(args: Sequence[str] | None = None) -> int:
+    """Exit code 0 when every segment is certified, 1 on --timeout, 2 on a bad parameter or
+    file, 130 / 143 after SIGINT / SIGTERM (the bag is closed and the report printed)."""
     opts, ros_args = build_parser().parse_known_args(list(sys.argv[1:] if args is None else args))
     context = Context()
-    rclpy.init(args=["bringup", *ros_args], context=context,
-               signal_handler_options=rclpy.signals.SignalHandlerOptions.ALL)
+    try:
+        rclpy.init(args=["bringup", *ros_args], context=context,
+                   signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+    except common.START_ERRORS as err:
+        print(f"bringup: error: {common.one_line(err)}", file=sys.stderr)
+        return 2
+    # ROS arguments (-p, --params-file) go to every node: a parameter is refused only if no
+    # node of the three declares it, and goes to each node that does
+    shared = {*Certifier_PARAMETERS, *WinchSim_PARAMETERS, *Recorder_PARAMETERS}
+    stop = common.StopSignals()
     nodes: list[Node] = []
     recorder: Recorder | None = None
     status = 0
     try:
-        listener = ChangeListener(context=context)
-        certifier = Certifier(context=context, parameter_overrides=[Parameter("case_file", value=opts.case)])
-        nodes += [listener, certifier]
-        if not opts.no_record:
-            recorder = Recorder(context=context, parameter_overrides=[Parameter("output", value=opts.bag)]
-                                if opts.bag else [])
-            nodes.append(recorder)
-        sim = WinchSim(context=context, parameter_overrides=[
-            Parameter("case_file", value=opts.case),
-            Parameter("duration", value=float(opts.duration)),
-            Parameter("rate", value=float(opts.rate)),
-            Parameter("max_in_flight", value=int(opts.max_in_flight)),
-            Parameter("wait_for_subscribers", value=1 if opts.no_record else 2),
-        ])
-        nodes.append(sim)
+        try:
+            listener = ChangeListener(context=context)
+            nodes.append(listener)
+            certifier = Certifier(context=context, shared_parameters=shared,
+                                  parameter_overrides=_given(case_file=opts.case))
+            nodes.append(certifier)
+            if not opts.no_record:
+                recorder = Recorder(context=context, shared_parameters=shared,
+                                    parameter_overrides=_given(output=opts.bag or None))
+                nodes.append(recorder)
+            sim = WinchSim(context=context, shared_parameters=shared, parameter_overrides=[
+                *_given(case_file=opts.case, rate=None if opts.rate is None else float(opts.rate),
+                        duration=None if opts.duration is None else float(opts.duration),
+                        max_in_flight=opts.max_in_flight),
+                Parameter("wait_for_certifiers", value=1),
+                Parameter("wait_for_recorder", value=recorder is not None),
+            ])
+            nodes.append(sim)
+        except common.START_ERRORS as err:
+            print(f"bringup: error: {common.one_line(err)}", file=sys.stderr)
+            return 2
+        except KeyboardInterrupt:
+            print("bringup: interrupted while starting", file=sys.stderr)
+            return 130
+        stop.arm()
         common.freeze_gc()
         executor = common.make_executor(opts.executor, context)
         for n in nodes:
@@ -102,7 +131,7 @@ def main(args: Sequence[str] | None = None) -> int:
         t0 = time.monotonic()
         done = 0.0
         try:
-            while context.ok() and not (sim.all_acknowledged and certifier.idle):
+            while context.ok() and not stop.requested and not (sim.all_acknowledged and certifier.idle):
                 executor.spin_once(timeout_sec=0.05)
                 if opts.timeout and time.monotonic() - t0 > opts.timeout:
                     print(f"[bringup] timeout after {opts.timeout} s", file=sys.stderr)
@@ -111,19 +140,22 @@ def main(args: Sequence[str] | None = None) -> int:
             done = time.monotonic()
             # let the last messages reach the recorder and the listener
             t_end = time.monotonic() + 2.0
-            while context.ok() and time.monotonic() < t_end:
+            while context.ok() and not stop.requested and time.monotonic() < t_end:
                 executor.spin_once(timeout_sec=0.05)
                 if recorder is None or all(recorder.counts.get(t, 0) >= c for t, c in _published(sim, certifier)):
                     if len(listener.changes) >= certifier.events:
                         break
-        except (KeyboardInterrupt, ExternalShutdownException):
-            status = 130
+        except ExternalShutdownException:
+            pass
+        if stop.received is not None:
+            status = 128 + int(stop.received)
         done = done or time.monotonic()
         if recorder is not None:
             recorder.close()
         wall = done - sim.started_at if sim.started_at is not None else 0.0
         _report(sim, certifier, recorder, listener, opts, wall)
     finally:
+        stop.arm()  # nothing interrupts the close
         for n in reversed(nodes):
             n.destroy_node()
         rclpy.try_shutdown(context=context)

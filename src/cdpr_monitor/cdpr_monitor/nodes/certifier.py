@@ -19,14 +19,15 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import queue
 import sys
 import threading
 import time
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, PoseStamped
 from rcl_interfaces.msg import (
@@ -106,30 +107,75 @@ PARAMETERS: dict[str, tuple[object, ParameterDescriptor]] = {
 }
 
 
+def _kernel_dispatchers() -> list[Any]:
+    try:
+        import numba
+
+        from .. import fastcert
+    except ImportError:
+        return []
+    return [v for v in vars(fastcert).values() if isinstance(v, numba.core.registry.CPUDispatcher)]
+
+
+def kernel_cached() -> bool | None:
+    """Whether numba's on-disk cache holds the compiled kernel's entry point (None: no numba,
+    or its cache cannot be inspected)."""
+    try:
+        from .. import fastcert
+
+        return os.path.exists(getattr(fastcert._kernel, "_cache")._cache_file._index_path)  # noqa: B009 (private)
+    except (ImportError, AttributeError):
+        return None
+
+
+def warm_kernel(case: Any = None, logger: Any = None) -> tuple[float, int]:
+    """Load the compiled certifier kernel, compiling what numba's cache does not hold, by
+    certifying the first segment of ``case`` (``None``: the paper case); ``scripts/setup.sh``
+    calls it so that the nodes' first start only loads.  Logs (``logger``) before and after;
+    returns (wall seconds, functions compiled)."""
+    if case is None:
+        case = params.load_case()
+    cached = kernel_cached()
+    if logger is not None and cached is False:
+        logger.warning("compiling the certifier kernel (not in numba's cache: first start after a change "
+                       "of fastcert.py; scripts/setup.sh compiles it): this takes 1-2 minutes")
+    t0 = time.monotonic()
+    warm = runner.build(case)
+    warm.tracker.process(warm.controller.next_segment())
+    wall = time.monotonic() - t0
+    compiled = sum(sum(d.stats.cache_misses.values()) for d in _kernel_dispatchers())
+    if logger is not None:
+        how = f"compiled ({compiled} functions not in numba's cache)" if compiled else "loaded"
+        logger.info(f"certifier kernel {how} in {wall:.1f} s")
+    return wall, compiled
+
+
 class Certifier(Node):
     """Certified cable-configuration monitor of a stream of winch segments."""
 
     def __init__(self, **kwargs: object) -> None:
+        shared = kwargs.pop("shared_parameters", ())
         super().__init__("certifier", **kwargs)  # type: ignore[arg-type]
         self.add_on_set_parameters_callback(self._on_set_parameters)
-        for name, (default, descriptor) in PARAMETERS.items():
-            self.declare_parameter(name, default, descriptor)
-        common.reject_unknown_parameters(self)
-        p = {name: self.get_parameter(name).value for name in PARAMETERS}
+        p = common.declare_parameters(self, PARAMETERS, shared)  # type: ignore[arg-type]
         case = common.load_case(p["case_file"], p["robot_file"], "", p["trajectory_file"], p["tracker_file"])
         setup = runner.build(case)
         self.model = setup.model
         self.tracker = setup.tracker
-        # load (or compile) the certifier kernel now, not on the first live segment
-        warm = runner.build(case)
-        warm.tracker.process(warm.controller.next_segment())
         self.n_cables = self.model.n_cables
         initial = str(p["initial_configuration"]).strip()
         if initial == "acquire":
             self.tracker.taut = None
         elif initial:
-            self.tracker.taut = params.parse_configuration(initial, self.n_cables)
+            try:
+                self.tracker.taut = params.parse_configuration(initial, self.n_cables)
+            except params.ParamsError as err:
+                raise common.ParameterError(f"parameter 'initial_configuration': {err}") from None
+        # load (or compile) the certifier kernel now, not on the first live segment
+        warm_kernel(case, self.get_logger())
         self.robot_name = case.robot.name
+        # distinct per robot: two robots of one type differ by their namespace
+        self.hardware_id = f"{self.robot_name}@{self.get_namespace()}"
         self.tolerance = float(p["time_tolerance"])
         self.lag_warning = float(p["lag_warning"])
         self.markers_every = int(p["markers_every"])
@@ -149,8 +195,9 @@ class Certifier(Node):
         # polling: the worker takes from a subscription that no executor spins
         self._inbox: Node | None = None
         if self.poll_period > 0:
+            # no global arguments: a `-r __node:=x` remap must not rename it to x as well
             self._inbox = Node(f"_{self.get_name()}_inbox", context=self.context, namespace=self.get_namespace(),
-                               start_parameter_services=False, enable_rosout=False)
+                               start_parameter_services=False, enable_rosout=False, use_global_arguments=False)
         topic = common.TOPIC_WINCH_STATE if self._inbox is None else self.resolve_topic_name(common.TOPIC_WINCH_STATE)
         self.winch_sub = (self._inbox or self).create_subscription(
             WinchState, topic, self._on_winch_state, common.input_qos())
@@ -192,6 +239,9 @@ class Certifier(Node):
         self._worker.start()
         label = common.label(self.tracker.taut, self.n_cables) if self.tracker.taut else "to acquire"
         self.get_logger().info(f"robot {self.robot_name} ({self.n_cables} cables), initial configuration {label}")
+        # last: kernel loaded, subscription up (winch_sim waits for this, see common.ready_msg)
+        self.ready_pub = self.create_publisher(DiagnosticStatus, common.TOPIC_READY, common.ready_qos())
+        self.ready_pub.publish(common.ready_msg(self, common.ROLE_CERTIFIER, self._inbox or self))
 
     # -- parameters -------------------------------------------------------------------------
     def _on_set_parameters(self, changed: list[Parameter]) -> SetParametersResult:
@@ -505,8 +555,8 @@ class Certifier(Node):
         if level == DiagnosticStatus.OK and (self.latency_last > self.lag_warning):
             level = DiagnosticStatus.WARN
             message = f"lagging {self.latency_last:.3f} s behind the winch"
-        st = DiagnosticStatus(level=level, name="cdpr_monitor: certifier", message=message,
-                              hardware_id=self.robot_name)
+        st = DiagnosticStatus(level=level, name=f"{self.get_fully_qualified_name()}: certification",
+                              message=message, hardware_id=self.hardware_id)
         values = {
             "configuration": common.label(taut, self.n_cables) if taut else "unknown",
             "status": Status(status).name if status is not None else "NONE",
@@ -551,16 +601,7 @@ def main(args: Sequence[str] | None = None) -> int:
     common.add_executor_argument(parser)
     common.add_case_arguments_help(parser)
     opts, ros_args = parser.parse_known_args(list(sys.argv[1:] if args is None else args))
-    rclpy.init(args=["certifier", *ros_args])
-    try:
-        node = Certifier()
-        try:
-            common.run_node(node, opts.executor)
-        finally:
-            node.destroy_node()
-    finally:
-        rclpy.try_shutdown()
-    return 0
+    return common.run_main("certifier", ros_args, Certifier, opts.executor)
 
 
 if __name__ == "__main__":

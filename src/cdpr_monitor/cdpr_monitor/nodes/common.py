@@ -11,13 +11,20 @@ import array
 import dataclasses
 import io
 import math
+import signal
 import struct
-from collections.abc import Sequence
+import sys
+from collections.abc import Callable, Iterable, Sequence
 from typing import Any
 
 import numpy as np
 from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Pose
+from rcl_interfaces.msg import ParameterDescriptor, ParameterType
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException, ParameterException
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from cdpr_msgs.msg import CableState, ConfigurationChange, WinchState
@@ -43,6 +50,7 @@ TOPIC_POSE = "platform_pose"
 TOPIC_MARKERS = "cable_markers"
 TOPIC_DIAGNOSTICS = "/diagnostics"
 TOPIC_CLOCK = "/clock"
+TOPIC_READY = "ready"  # diagnostic_msgs/DiagnosticStatus, TRANSIENT_LOCAL: see ready_msg
 
 SUITE_TOPICS: dict[str, str] = {
     TOPIC_WINCH_STATE: "cdpr_msgs/msg/WinchState",
@@ -62,17 +70,82 @@ STREAM_DEPTH = 1000
 _NOT_OURS = ("use_sim_time", "start_type_description_service")
 
 
-def reject_unknown_parameters(node: Any) -> None:
-    """Raise ``ValueError`` naming every parameter given to ``node`` (parameter file,
-    ``-p``, overrides) that it does not declare: rclpy silently drops them, so a
-    misspelt key would otherwise be ignored."""
+class ParameterError(ValueError):
+    """A node parameter (or a file it names) that cannot be used; the message names it."""
+
+
+_TYPE_NAMES = {
+    ParameterType.PARAMETER_BOOL: "a boolean",
+    ParameterType.PARAMETER_INTEGER: "an integer",
+    ParameterType.PARAMETER_DOUBLE: "a number (double)",
+    ParameterType.PARAMETER_STRING: "a string",
+    ParameterType.PARAMETER_STRING_ARRAY: "a list of strings",
+}
+
+
+def coerce_parameter(param: Parameter, kind: int) -> Parameter:
+    """``param`` as the declared type ``kind`` where that loses nothing: an integer for a double
+    (``-p duration:=20``) and an integer for a string (``-p initial_configuration:=345678``,
+    which the ROS argument parser reads as an integer).  Anything else is returned as is (the
+    declaration then refuses it with a type error)."""
+    if param.type_ == Parameter.Type.INTEGER:
+        if kind == ParameterType.PARAMETER_DOUBLE and abs(param.value) <= 2**53:
+            return Parameter(param.name, Parameter.Type.DOUBLE, float(param.value))
+        if kind == ParameterType.PARAMETER_STRING:
+            return Parameter(param.name, Parameter.Type.STRING, str(param.value))
+    return param
+
+
+def declare_parameters(
+    node: Any, table: dict[str, tuple[object, ParameterDescriptor]], shared: Iterable[str] = ()
+) -> dict[str, Any]:
+    """Declare every parameter of ``table`` (name -> (default, descriptor)) on ``node`` and return
+    their values.
+
+    Overrides (``-p``, parameter files) of an integer for a double or a string are converted
+    (:func:`coerce_parameter`), at start and on later set requests.  A refused value raises
+    :class:`ParameterError` naming the parameter and why; so does a parameter given to the node
+    that it does not declare (rclpy would drop it silently), unless it is in ``shared`` (names
+    that another node of the same process declares, see ``bringup``)."""
+    overrides = getattr(node, "_parameter_overrides", {})
+    kinds = {name: int(d.type) for name, (_, d) in table.items()}
+    for name, (default, descriptor) in table.items():
+        given = overrides.get(name)
+        if given is not None:
+            overrides[name] = coerce_parameter(given, kinds[name])
+        try:
+            node.declare_parameter(name, default, descriptor)
+        except InvalidParameterTypeException:
+            value = overrides[name].value if name in overrides else default
+            raise ParameterError(
+                f"parameter '{name}': wrong type: {value!r} is not {_TYPE_NAMES.get(kinds[name], 'of its type')}"
+                + (f" (quote a text: -p \"{name}:='...'\")" if kinds[name] == ParameterType.PARAMETER_STRING else "")
+            ) from None
+        except InvalidParameterValueException as err:
+            reason = str(err).split("Reason: ", 1)[-1].rsplit(f": {name}", 1)[0]
+            raise ParameterError(f"parameter '{name}': {reason}") from None
+    reject_unknown_parameters(node, shared)
+
+    def coerce_all(changed: list[Parameter]) -> list[Parameter]:
+        return [coerce_parameter(q, kinds[q.name]) if q.name in kinds else q for q in changed]
+
+    node.add_pre_set_parameters_callback(coerce_all)
+    return {name: node.get_parameter(name).value for name in table}
+
+
+def reject_unknown_parameters(node: Any, shared: Iterable[str] = ()) -> None:
+    """Raise :class:`ParameterError` naming every parameter given to ``node`` (parameter file,
+    ``-p``, overrides) that it does not declare and that is not in ``shared``: rclpy silently
+    drops them, so a misspelt key would otherwise be ignored."""
+    known = set(shared)
     unknown = sorted(
         name
         for name in getattr(node, "_parameter_overrides", {})
-        if not node.has_parameter(name) and name not in _NOT_OURS and not name.startswith("qos_overrides.")
+        if not node.has_parameter(name) and name not in _NOT_OURS and name not in known
+        and not name.startswith("qos_overrides.")
     )
     if unknown:
-        raise ValueError(f"{node.get_name()}: unknown parameter(s) {', '.join(unknown)} (misspelt?)")
+        raise ParameterError(f"unknown parameter(s) {', '.join(unknown)} (misspelt?)")
 
 
 def stream_qos(depth: int = STREAM_DEPTH) -> QoSProfile:
@@ -108,6 +181,30 @@ def latched_qos(depth: int = 100) -> QoSProfile:
         reliability=ReliabilityPolicy.RELIABLE,
         durability=DurabilityPolicy.TRANSIENT_LOCAL,
     )
+
+
+def ready_qos() -> QoSProfile:
+    """``ready``: RELIABLE, KEEP_LAST(100), TRANSIENT_LOCAL (a winch that starts later still gets
+    every ready message of the nodes alive; it goes away with its node)."""
+    return latched_qos(100)
+
+
+ROLE_CERTIFIER = "certifier"
+ROLE_RECORDER = "recorder"
+
+
+def ready_msg(node: Any, role: str, winch_state_node: Any) -> DiagnosticStatus:
+    """The message a node publishes once on ``ready`` when it can take ``winch_state`` from
+    segment 0 on (certifier: kernel loaded and subscribed; recorder: bag open and subscribed).
+
+    ``name`` = the node's fully qualified name, ``message`` "ready", key-values ``role``
+    (certifier / recorder) and ``winch_state_node`` (fully qualified name of the node that holds
+    its winch_state subscription, which winch_sim looks for in the graph)."""
+    return DiagnosticStatus(
+        level=DiagnosticStatus.OK, name=node.get_fully_qualified_name(), message="ready",
+        hardware_id=role,
+        values=[KeyValue(key="role", value=role),
+                KeyValue(key="winch_state_node", value=winch_state_node.get_fully_qualified_name())])
 
 
 def stamp(t: float) -> Time:
@@ -186,10 +283,84 @@ def freeze_gc() -> None:
     gc.freeze()
 
 
+class StopSignals:
+    """SIGINT and SIGTERM as the executables handle them (rclpy's own handlers are not installed).
+
+    While the node starts, SIGINT raises KeyboardInterrupt (SIGTERM keeps its default); once
+    :meth:`arm` is called, the first SIGINT / SIGTERM only sets :attr:`received` (the spin loop
+    then ends and the node closes in order: bag written, nodes destroyed, context shut down), and
+    every later one is ignored, so that the second SIGINT that ``ros2 launch`` sends after the
+    terminal's (to the whole process group) cannot interrupt the close."""
+
+    def __init__(self) -> None:
+        self.received: int | None = None
+
+    def arm(self) -> None:
+        signal.signal(signal.SIGINT, self._on_signal)
+        signal.signal(signal.SIGTERM, self._on_signal)
+
+    def _on_signal(self, signum: int, frame: Any) -> None:
+        if self.received is None:
+            self.received = signum
+
+    @property
+    def requested(self) -> bool:
+        return self.received is not None
+
+
+START_ERRORS: tuple[type[BaseException], ...] = (
+    params.ParamsError, ParameterError, ValueError, OSError, ParameterException, _rclpy.RCLError)
+
+
+def one_line(err: BaseException) -> str:
+    """The message of ``err`` on one line."""
+    text = " ".join(str(err).split())
+    return text or type(err).__name__
+
+
+def run_main(prog: str, ros_args: Sequence[str], factory: Callable[[], Any], executor_kind: str,
+             done: Callable[[Any], bool] | None = None) -> int:
+    """What every executable's ``main`` does: ``rclpy.init`` (ROS arguments ``ros_args``, no
+    rclpy signal handlers), build the node with ``factory()``, spin it (:func:`run_node`) until
+    ``done(node)``, SIGINT or SIGTERM (:class:`StopSignals`), then destroy it (the node's
+    ``destroy_node`` closes what it holds) and shut the context down.
+
+    A bad parameter, parameter file or path at start (:data:`START_ERRORS`) is one line on
+    stderr, ``<prog>: error: ...``, and exit code 2; Ctrl-C while starting exits with 130, no
+    traceback.  Returns the exit code."""
+    import rclpy
+    from rclpy.signals import SignalHandlerOptions
+
+    stop = StopSignals()
+    try:
+        rclpy.init(args=[prog, *ros_args], signal_handler_options=SignalHandlerOptions.NO)
+    except START_ERRORS as err:
+        print(f"{prog}: error: {one_line(err)}", file=sys.stderr)
+        return 2
+    node = None
+    try:
+        try:
+            node = factory()
+        except START_ERRORS as err:
+            print(f"{prog}: error: {one_line(err)}", file=sys.stderr)
+            return 2
+        except KeyboardInterrupt:
+            print(f"{prog}: interrupted while starting", file=sys.stderr)
+            return 130
+        stop.arm()
+        run_node(node, executor_kind, lambda: stop.requested or (done is not None and done(node)))
+        return 0
+    finally:
+        stop.arm()  # from now on a signal is ignored: nothing interrupts the close
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
 def run_node(node: Any, executor_kind: str, done: Any = None) -> None:
-    """What every executable's ``main`` does with its node: freeze the garbage collector's
-    generations (:func:`freeze_gc`), spin it on an executor of ``executor_kind`` until shutdown,
-    Ctrl-C or ``done()``.  The caller destroys the node."""
+    """Freeze the garbage collector's generations (:func:`freeze_gc`), spin ``node`` on an
+    executor of ``executor_kind`` until shutdown, Ctrl-C (KeyboardInterrupt) or ``done()``.
+    The caller destroys the node."""
     freeze_gc()
     executor = make_executor(executor_kind, node.context)
     executor.add_node(node)

@@ -19,7 +19,7 @@ import time
 from collections.abc import Sequence
 from typing import Any
 
-import rclpy
+from diagnostic_msgs.msg import DiagnosticStatus
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -52,57 +52,67 @@ def _qos_dict(qos: QoSProfile) -> dict[str, Any]:
     )
 
 
+def _param(kind: int, default: object, description: str, **ranges: object) -> tuple[object, ParameterDescriptor]:
+    return default, ParameterDescriptor(type=kind, read_only=True, description=description, **ranges)
+
+
+PARAMETERS: dict[str, tuple[object, ParameterDescriptor]] = {
+    "topics": _param(
+        ParameterType.PARAMETER_STRING_ARRAY, DEFAULT_TOPICS,
+        "topics to record (relative names follow the node's namespace); types of the suite's topics "
+        "are known, others are taken from the graph when they appear"),
+    "output": _param(ParameterType.PARAMETER_STRING, "", "bag folder to create ('' = bags/rosbag2_<date-time>)"),
+    "compression": _param(ParameterType.PARAMETER_STRING, "zstd", "chunk compression: zstd, lz4 or none",
+                          additional_constraints="one of zstd, lz4, none"),
+    "chunk_size": _param(
+        ParameterType.PARAMETER_INTEGER, 1024 * 1024,
+        "chunk size, bytes (uncompressed); kill -9 loses at most the open chunk",
+        integer_range=[IntegerRange(from_value=1024, to_value=1 << 30, step=1)]),
+    "max_bag_size": _param(
+        ParameterType.PARAMETER_INTEGER, 0, "split files at this size, bytes (0 = never)",
+        integer_range=[IntegerRange(from_value=0, to_value=1 << 50, step=1)]),
+    "max_bag_duration": _param(ParameterType.PARAMETER_DOUBLE, 0.0, "split files after this much time, s (0 = never)"),
+    "poll_period": _param(
+        ParameterType.PARAMETER_DOUBLE, 0.01,
+        "take the recorded topics' messages in batches every this many s (their subscriptions belong "
+        "to the hidden node _<name>_inbox, which nobody spins); 0 = one callback per message (several "
+        "times the CPU per message at 1 kHz)",
+        floating_point_range=[FloatingPointRange(from_value=0.0, to_value=1.0)]),
+    "discovery_period": _param(
+        ParameterType.PARAMETER_DOUBLE, 0.5, "period of the graph look-up for topics of unknown type "
+        "and for type hashes, s", floating_point_range=[FloatingPointRange(from_value=0.01, to_value=3600.0)]),
+}
+
+
 class Recorder(Node):
     """Raw-subscription recorder writing a rosbag2-layout MCAP bag."""
 
     def __init__(self, **kwargs: object) -> None:
+        shared = kwargs.pop("shared_parameters", ())
         super().__init__("recorder", **kwargs)  # type: ignore[arg-type]
-        ro = {"read_only": True}
-        self.declare_parameter("topics", DEFAULT_TOPICS, ParameterDescriptor(
-            type=ParameterType.PARAMETER_STRING_ARRAY, **ro,
-            description="topics to record (relative names follow the node's namespace); types of the "
-            "suite's topics are known, others are taken from the graph when they appear"))
-        self.declare_parameter("output", "", ParameterDescriptor(
-            type=ParameterType.PARAMETER_STRING, **ro,
-            description="bag folder to create ('' = bags/rosbag2_<date-time>)"))
-        self.declare_parameter("compression", "zstd", ParameterDescriptor(
-            type=ParameterType.PARAMETER_STRING, **ro, description="chunk compression: zstd, lz4 or none",
-            additional_constraints="one of zstd, lz4, none"))
-        self.declare_parameter("chunk_size", 1024 * 1024, ParameterDescriptor(
-            type=ParameterType.PARAMETER_INTEGER, **ro,
-            description="chunk size, bytes (uncompressed); kill -9 loses at most the open chunk",
-            integer_range=[IntegerRange(from_value=1024, to_value=1 << 30, step=1)]))
-        self.declare_parameter("max_bag_size", 0, ParameterDescriptor(
-            type=ParameterType.PARAMETER_INTEGER, **ro, description="split files at this size, bytes (0 = never)",
-            integer_range=[IntegerRange(from_value=0, to_value=1 << 50, step=1)]))
-        self.declare_parameter("max_bag_duration", 0.0, ParameterDescriptor(
-            type=ParameterType.PARAMETER_DOUBLE, **ro, description="split files after this much time, s (0 = never)"))
-        self.declare_parameter("poll_period", 0.01, ParameterDescriptor(
-            type=ParameterType.PARAMETER_DOUBLE, **ro,
-            description="take the recorded topics' messages in batches every this many s (their "
-            "subscriptions belong to the hidden node _<name>_inbox, which nobody spins); 0 = one "
-            "callback per message (several times the CPU per message at 1 kHz)",
-            floating_point_range=[FloatingPointRange(from_value=0.0, to_value=1.0)]))
-        self.declare_parameter("discovery_period", 0.5, ParameterDescriptor(
-            type=ParameterType.PARAMETER_DOUBLE, **ro,
-            description="period of the graph look-up for topics of unknown type, s",
-            floating_point_range=[FloatingPointRange(from_value=0.01, to_value=3600.0)]))
-        common.reject_unknown_parameters(self)
-        if not float(self.get_parameter("discovery_period").value) > 0.0:
-            raise ValueError("recorder: discovery_period must be > 0 s")
-        compression = str(self.get_parameter("compression").value)
+        p = common.declare_parameters(self, PARAMETERS, shared)  # type: ignore[arg-type]
+        if not float(p["discovery_period"]) > 0.0:
+            raise common.ParameterError("parameter 'discovery_period' must be > 0 s")
+        compression = str(p["compression"])
         if compression not in ("zstd", "lz4", "none"):
-            raise ValueError(f"recorder: compression {compression!r} is not one of zstd, lz4, none")
-        if float(self.get_parameter("max_bag_duration").value) < 0:
-            raise ValueError("recorder: max_bag_duration must be >= 0")
-        self.output = pathlib.Path(str(self.get_parameter("output").value) or default_output())
-        self.writer = bagio.BagWriter(
-            self.output,
-            compression=compression,
-            chunk_size=int(self.get_parameter("chunk_size").value),
-            max_file_size=int(self.get_parameter("max_bag_size").value),
-            max_file_duration=int(float(self.get_parameter("max_bag_duration").value) * 1e9),
-        )
+            raise common.ParameterError(f"parameter 'compression': {compression!r} is not one of zstd, lz4, none")
+        if float(p["max_bag_duration"]) < 0:
+            raise common.ParameterError("parameter 'max_bag_duration' must be >= 0")
+        self.output = pathlib.Path(str(p["output"]) or default_output())
+        try:
+            self.writer = bagio.BagWriter(
+                self.output,
+                compression=compression,
+                chunk_size=int(p["chunk_size"]),
+                max_file_size=int(p["max_bag_size"]),
+                max_file_duration=int(float(p["max_bag_duration"]) * 1e9),
+            )
+        except FileExistsError as err:
+            raise common.ParameterError(f"parameter 'output': {err}") from None
+        except OSError as err:
+            raise common.ParameterError(
+                f"parameter 'output': cannot create the bag folder {self.output}: "
+                f"{err.strerror or err}" + (f" ({err.filename})" if err.filename else "")) from None
         self.counts: dict[str, int] = {}
         self._rx_clock = self.get_clock()
         self.poll_period = float(self.get_parameter("poll_period").value)
@@ -110,8 +120,9 @@ class Recorder(Node):
         # timer of this node takes what they hold (one wake-up per period instead of one per message)
         self._inbox: Node | None = None
         if self.poll_period > 0:
+            # no global arguments: a `-r __node:=x` remap must not rename it to x as well
             self._inbox = Node(f"_{self.get_name()}_inbox", context=self.context, namespace=self.get_namespace(),
-                               start_parameter_services=False, enable_rosout=False)
+                               start_parameter_services=False, enable_rosout=False, use_global_arguments=False)
         self._held: list[tuple[int, int, str, bytes]] = []  # taken, not yet written (see _poll)
         self.subscriptions_by_topic: dict[str, Any] = {}
         self.pending: list[str] = []
@@ -124,14 +135,17 @@ class Recorder(Node):
                 self.pending.append(name)
             else:
                 self._subscribe(name, typename, self._qos_for(topic))
-        self.discovery_timer = self.create_timer(
-            float(self.get_parameter("discovery_period").value), self._on_discovery_timer
-        )
+        self.discovery_timer = self.create_timer(float(p["discovery_period"]), self._on_discovery_timer)
         self.poll_timer = self.create_timer(self.poll_period, self._poll) if self._inbox is not None else None
         self.get_logger().info(
             f"recording {len(self.subscriptions_by_topic)} topics to {self.output}"
             + (f"; waiting for {self.pending}" if self.pending else "")
         )
+        # last: bag open, subscriptions up (winch_sim's wait_for_recorder waits for this)
+        winch_state = self.resolve_topic_name(common.TOPIC_WINCH_STATE)
+        if winch_state in self.subscriptions_by_topic:
+            self.ready_pub = self.create_publisher(DiagnosticStatus, common.TOPIC_READY, common.ready_qos())
+            self.ready_pub.publish(common.ready_msg(self, common.ROLE_RECORDER, self._inbox or self))
 
     @staticmethod
     def _qos_for(topic: str) -> QoSProfile:
@@ -190,7 +204,17 @@ class Recorder(Node):
             self._record(name, data, now if sim else received, sent)
         self._held = batch[keep:]
 
+    def _type_hashes(self) -> None:
+        """Type hashes of the recorded topics from their publishers in the graph (looked up while
+        the node runs: at close the context may be gone)."""
+        for name, topic in self.writer.topics.items():
+            if not topic.type_hash:
+                infos = self.get_publishers_info_by_topic(name)
+                if infos:
+                    self.writer.set_type_hash(name, str(infos[0].topic_type_hash))
+
     def _on_discovery_timer(self) -> None:
+        self._type_hashes()
         if not self.pending:
             return
         known = dict(self.get_topic_names_and_types())
@@ -220,13 +244,10 @@ class Recorder(Node):
                 for received, sent, name, data in self._held:
                     self._record(name, data, received, sent)
                 self._held = []
-        for name in self.writer.topics:
-            try:
-                infos = self.get_publishers_info_by_topic(name)
-            except Exception:  # context already shut down
-                break
-            if infos:
-                self.writer.set_type_hash(name, str(infos[0].topic_type_hash))
+        try:
+            self._type_hashes()  # publishers that appeared since the last discovery period
+        except Exception as err:  # context already shut down: the hashes found so far stay
+            self.get_logger().warning(f"type hash look-up failed: {err!r}")
         self.writer.close()
         self.get_logger().info(f"closed {self.output}: {self.writer.message_count} messages")
 
@@ -246,17 +267,7 @@ def main(args: Sequence[str] | None = None) -> int:
     if opts.output:
         ros_args = [*ros_args] if "--ros-args" in ros_args else [*ros_args, "--ros-args"]
         ros_args += ["-p", f"output:={opts.output}"]
-    rclpy.init(args=["recorder", *ros_args])
-    node = None
-    try:
-        node = Recorder()
-        common.run_node(node, opts.executor)
-    finally:
-        if node is not None:
-            node.close()
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return common.run_main("recorder", ros_args, Recorder, opts.executor)
 
 
 if __name__ == "__main__":

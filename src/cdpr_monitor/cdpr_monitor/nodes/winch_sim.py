@@ -20,7 +20,7 @@ import sys
 import time
 from collections.abc import Sequence
 
-import rclpy
+from diagnostic_msgs.msg import DiagnosticStatus
 from rcl_interfaces.msg import (
     FloatingPointRange,
     IntegerRange,
@@ -87,25 +87,34 @@ PARAMETERS: dict[str, tuple[object, ParameterDescriptor]] = {
     "max_in_flight": (8, _int_param(
         "flow-control window: segments published ahead of the last cable_state acknowledgement; "
         "0 = unlimited (only with rate > 0)", 0, 1_000_000)),
-    "wait_for_subscribers": (1, _int_param(
-        "wait until winch_state has this many subscriptions before starting", 0, 1000, read_only=True)),
-    "start_delay": (0.5, _float_param("wall time to wait after the subscribers matched, s", 0.0, 60.0)),
+    "wait_for_certifiers": (1, _int_param(
+        "start once this many certifiers said ready (kernel loaded, subscribed) on 'ready' and their "
+        "winch_state subscriptions (and, with flow control, cable_state publishers) are matched; 0 = "
+        "do not wait for any", 0, 1000, read_only=True)),
+    "wait_for_recorder": (False, ParameterDescriptor(
+        type=ParameterType.PARAMETER_BOOL, read_only=True,
+        description="also wait for a ready recorder (bag open, subscribed)")),
+    "wait_for_subscribers": (0, _int_param(
+        "and for at least this many winch_state subscriptions (any node)", 0, 1000, read_only=True)),
+    "start_delay": (0.5, _float_param(
+        "wall time to wait once all the above are there (discovery of the other topics), s", 0.0, 60.0)),
 }
+
+WAIT_CHECK_PERIOD = 0.05  # s wall: start conditions checked this often while waiting
+WAIT_LOG_PERIOD = 5.0  # s wall: what it waits for is logged this often
 
 
 class WinchSim(Node):
     """Runs the controller and winch model of a case and publishes its segments."""
 
     def __init__(self, **kwargs: object) -> None:
+        shared = kwargs.pop("shared_parameters", ())
         super().__init__("winch_sim", **kwargs)  # type: ignore[arg-type]
         self.add_on_set_parameters_callback(self._on_set_parameters)
-        for name, (default, descriptor) in PARAMETERS.items():
-            self.declare_parameter(name, default, descriptor)
-        common.reject_unknown_parameters(self)
-        p = {name: self.get_parameter(name).value for name in PARAMETERS}
+        p = common.declare_parameters(self, PARAMETERS, shared)  # type: ignore[arg-type]
         why = self._check(p)
         if why:
-            raise ValueError(f"winch_sim: {why}")
+            raise common.ParameterError(why)
         case = common.load_case(p["case_file"], p["robot_file"], p["controller_file"], p["trajectory_file"])
         case = common.override_controller(
             case, p["gain"], p["actuator_time_constant"], p["inner_period"], p["outer_period"]
@@ -118,6 +127,8 @@ class WinchSim(Node):
         self.total = int(round(duration / self.controller.inner_period))
         self.rate = float(p["rate"])
         self.max_in_flight = int(p["max_in_flight"])
+        self.wait_for_certifiers = int(p["wait_for_certifiers"])
+        self.wait_for_recorder = bool(p["wait_for_recorder"])
         self.wait_for = int(p["wait_for_subscribers"])
         self.start_delay = float(p["start_delay"])
         self.joint_names = [f"cable_{i + 1}" for i in range(self.n_cables)]
@@ -131,7 +142,12 @@ class WinchSim(Node):
         # raw: only the sequence is read (common.header_sequence), no deserialization
         self.ack_sub = self.create_subscription(CableState, common.TOPIC_CABLE_STATE, self._on_cable_state, qos,
                                                 raw=True)
-        self.timer = self.create_timer(POLL_PERIOD, self._on_tick)
+        self.ready_nodes: dict[str, tuple[str, str]] = {}  # name -> (role, winch_state node)
+        self.ready_sub = self.create_subscription(DiagnosticStatus, common.TOPIC_READY, self._on_ready,
+                                                  common.ready_qos())
+        self.timer = self.create_timer(WAIT_CHECK_PERIOD, self._on_tick)
+        self._waiting_since = time.monotonic()
+        self._wait_logged = self._waiting_since
 
         self.published = 0  # segments published
         self.acked = -1  # highest sequence acknowledged by the certifier
@@ -191,6 +207,14 @@ class WinchSim(Node):
         if self.rate == 0.0:
             self._publish_due()
 
+    def _on_ready(self, msg: DiagnosticStatus) -> None:
+        values = {kv.key: kv.value for kv in msg.values}
+        role = values.get("role", "")
+        if msg.name not in self.ready_nodes and role in (common.ROLE_CERTIFIER, common.ROLE_RECORDER):
+            self.ready_nodes[msg.name] = (role, values.get("winch_state_node", msg.name))
+            if self._wall_start is None:
+                self.get_logger().info(f"{role} {msg.name} is ready")
+
     def _on_tick(self) -> None:
         if self._wall_start is None and not self._ready():
             return
@@ -200,16 +224,36 @@ class WinchSim(Node):
     def _ready(self) -> bool:
         now = time.monotonic()
         if self._matched_at is None:
-            if self.winch_pub.get_subscription_count() < self.wait_for:
+            missing = self.waiting_for()
+            if missing:
+                if now - self._wait_logged >= WAIT_LOG_PERIOD:
+                    self._wait_logged = now
+                    self.get_logger().info(f"waiting {now - self._waiting_since:.0f} s for {missing}")
                 return False
             self._matched_at = now
         if now - self._matched_at < self.start_delay:
             return False
         self._wall_start = now
-        if self.rate == 0.0:
-            self.timer.timer_period_ns = int(FLOW_PERIOD * 1e9)
+        self.timer.timer_period_ns = int((FLOW_PERIOD if self.rate == 0.0 else POLL_PERIOD) * 1e9)
         self.get_logger().info("starting")
         return True
+
+    def waiting_for(self) -> str:
+        """What the start still waits for ('' = nothing): ready certifiers / recorder whose
+        winch_state subscription is in the graph (and, with flow control, the certifiers'
+        cable_state publishers), and the matched winch_state subscriptions."""
+        subscribers = {_full_name(i) for i in self.get_subscriptions_info_by_topic(self.winch_pub.topic_name)}
+        ackers = {_full_name(i) for i in self.get_publishers_info_by_topic(self.ack_sub.topic_name)}
+        up = {common.ROLE_CERTIFIER: 0, common.ROLE_RECORDER: 0}
+        for name, (role, holder) in self.ready_nodes.items():
+            if holder in subscribers and (role != common.ROLE_CERTIFIER or self.rate > 0 or name in ackers):
+                up[role] += 1
+        need = {common.ROLE_CERTIFIER: self.wait_for_certifiers, common.ROLE_RECORDER: int(self.wait_for_recorder)}
+        out = [f"{need[r]} ready {r}{'s' if need[r] > 1 else ''} (have {up[r]})" for r in need if up[r] < need[r]]
+        subs = max(self.wait_for, sum(need.values()))
+        if self.winch_pub.get_subscription_count() < subs:
+            out.append(f"{subs} matched winch_state subscriptions (have {self.winch_pub.get_subscription_count()})")
+        return ", ".join(out)
 
     def _publish_due(self) -> None:
         if self._wall_start is None or self.finished:
@@ -266,6 +310,11 @@ class WinchSim(Node):
         return (self.wall_end if self.wall_end is not None else time.monotonic()) - self._wall_start
 
 
+def _full_name(info: object) -> str:
+    ns = str(getattr(info, "node_namespace", "/")).rstrip("/")
+    return f"{ns}/{getattr(info, 'node_name', '')}"
+
+
 def parse_args(argv: Sequence[str] | None, description: str, prog: str) -> tuple[argparse.Namespace, list[str]]:
     """argparse of our options (before rclpy.init); the rest (ROS args) goes to rclpy."""
     parser = argparse.ArgumentParser(prog=prog, description=description)
@@ -279,16 +328,8 @@ def parse_args(argv: Sequence[str] | None, description: str, prog: str) -> tuple
 
 def main(args: Sequence[str] | None = None) -> int:
     opts, ros_args = parse_args(args, __doc__.split("\n\n")[0], "winch_sim")
-    rclpy.init(args=["winch_sim", *ros_args])
-    try:
-        node = WinchSim()
-        try:
-            common.run_node(node, opts.executor, lambda: opts.exit_when_done and node.all_acknowledged)
-        finally:
-            node.destroy_node()
-    finally:
-        rclpy.try_shutdown()
-    return 0
+    return common.run_main("winch_sim", ros_args, WinchSim, opts.executor,
+                           lambda node: opts.exit_when_done and node.all_acknowledged)
 
 
 if __name__ == "__main__":
