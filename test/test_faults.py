@@ -473,9 +473,9 @@ def test_bad_node_parameters_refused_at_run_time(live_nodes: dict[str, Node]) ->
 def _params_file(tmp_path: Path, node: str, key: str, value: Any) -> Path:
     """params/nodes/<node>.yaml with one entry changed (or added)."""
     data = yaml.safe_load((REPO / "params" / "nodes" / f"{node}.yaml").read_text())
-    data[node]["ros__parameters"][key] = value
+    data[f"/**/{node}"]["ros__parameters"][key] = value
     if node == "recorder":
-        data[node]["ros__parameters"]["output"] = str(tmp_path / f"bag_{key}")
+        data[f"/**/{node}"]["ros__parameters"]["output"] = str(tmp_path / f"bag_{key}")
     path = tmp_path / f"{node}_{key}.yaml"
     path.write_text(yaml.safe_dump(data))
     return path

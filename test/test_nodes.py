@@ -328,7 +328,7 @@ def test_params_files_and_launch_installed(repo_root: Path, install_dir: Path) -
         import yaml
 
         data = yaml.safe_load((repo_root / "params" / "nodes" / f"{name}.yaml").read_text())
-        assert "ros__parameters" in data[name]
+        assert "ros__parameters" in data[f"/**/{name}"]
 
 
 @pytest.mark.parametrize("exe", ["winch_sim", "certifier", "recorder", "bringup"])

@@ -1,5 +1,5 @@
 # ROS 2 parameters of certifier (use: --ros-args --params-file params/nodes/certifier.yaml).
-certifier:
+/**/certifier:                # certifier in any namespace
   ros__parameters:
     case_file: ""              # case file; "" = params/paper_case.yaml (robot, tracker, initial state)
     robot_file: ""             # replaces the case's robot file

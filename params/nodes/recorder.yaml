@@ -1,5 +1,5 @@
 # ROS 2 parameters of recorder (use: --ros-args --params-file params/nodes/recorder.yaml).
-recorder:
+/**/recorder:                # recorder in any namespace
   ros__parameters:
     topics: [winch_state, joint_states, cable_state, configuration_change, slack_alarm,
              platform_pose, cable_markers, /diagnostics, /clock]

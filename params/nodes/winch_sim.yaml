@@ -1,6 +1,6 @@
 # ROS 2 parameters of winch_sim (use: --ros-args --params-file params/nodes/winch_sim.yaml).
 # '' / 0 mean "take it from the case files" (params/paper_case.yaml and the files it names).
-winch_sim:
+/**/winch_sim:                # winch_sim in any namespace
   ros__parameters:
     case_file: ""              # case file; "" = params/paper_case.yaml
     robot_file: ""             # replaces the case's robot file
@@ -14,5 +14,7 @@ winch_sim:
     rate: 0.0                  # real-time factor; 0 = as fast as the certifier acknowledges
     publish_clock: true        # publish /clock with the segment start times
     max_in_flight: 8           # segments published ahead of the last cable_state acknowledgement
-    wait_for_subscribers: 1    # start once winch_state has this many subscriptions
+    wait_for_certifiers: 1     # start once this many certifiers said ready (0 = do not wait)
+    wait_for_recorder: false   # and a ready recorder
+    wait_for_subscribers: 0    # and at least this many winch_state subscriptions
     start_delay: 0.5           # s wall to wait after that (discovery of the other topics)

@@ -194,6 +194,7 @@ def suite(duration: float = 2.0, rate: float = 1.0, catch_up: float = 120.0,
         sim = TimedWinchSim(context=context, parameter_overrides=[
             Parameter("duration", value=float(duration)), Parameter("rate", value=float(rate)),
             Parameter("max_in_flight", value=0), Parameter("wait_for_subscribers", value=2),
+            Parameter("wait_for_recorder", value=True),
             Parameter("start_delay", value=1.0),
         ])
         nodes = [n for n in (probe, certifier, recorder, sim) if n is not None]

@@ -1,7 +1,14 @@
-"""Launch winch_sim, certifier and recorder, each in its own process (needs a full ROS 2 install
-with launch_ros: ``ros2 launch cdpr_monitor cdpr_monitor.launch.py duration:=0.2 record:=true``).
+"""Launch winch_sim, certifier and recorder, each in its own process, in one namespace (needs a
+full ROS 2 install with launch_ros):
 
-Without ROS 2 launch (as in this repository's PyPI-based environment) use ``cdpr-run bringup``.
+    ros2 launch cdpr_monitor cdpr_monitor.launch.py duration:=0.2 record:=true
+    ros2 launch cdpr_monitor cdpr_monitor.launch.py namespace:=robot2 publish_clock:=false
+
+The processes may start in any order: winch_sim waits until ``wait_for_certifiers`` certifiers
+(and the recorder when ``record`` is true) said ready on ``ready``.  Two robots side by side: one
+launch per namespace, ``/clock`` published by only one of them (``publish_clock:=false`` in the
+others).  Without ROS 2 launch (as in this repository's PyPI-based environment) use
+``cdpr-run bringup`` or one ``cdpr-run <exe>`` per node.
 """
 
 import os
@@ -11,32 +18,51 @@ from launch.actions import DeclareLaunchArgument
 from launch.conditions import IfCondition
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
+from launch_ros.parameter_descriptions import ParameterValue
 
 from launch import LaunchDescription
+
+# name -> (default, description); each becomes a launch argument
+ARGUMENTS = {
+    'namespace': ('', "namespace of the three nodes and their relative topics ('' = none)"),
+    'duration': ('0.2', 'simulated seconds (0 = the trajectory)'),
+    'rate': ('0.0', 'real-time factor; 0 = flow control: as fast as the certifier acknowledges'),
+    'max_in_flight': ('8', 'segments published ahead of the last acknowledged one; 0 = unlimited (rate > 0)'),
+    'wait_for_certifiers': ('1', 'winch_sim starts once this many certifiers are ready; 0 = at once'),
+    'start_delay': ('0.5', 'wall s winch_sim waits after that (discovery)'),
+    'publish_clock': ('true', 'winch_sim publishes /clock (false in all namespaces but one)'),
+    'case_file': ('', "case file ('' = the paper case)"),
+    'initial_configuration': ('', "certifier: taut cables at segment 0 ('' = the case's, 'acquire')"),
+    'record': ('true', 'run the recorder (winch_sim then also waits for it)'),
+    'bag': ('', "bag folder ('' = bags/rosbag2_<date-time>)"),
+    'use_sim_time': ('false', 'nodes follow /clock'),
+}
 
 
 def generate_launch_description():
     share = get_package_share_directory('cdpr_monitor')
     params = os.path.join(share, 'params', 'nodes')
-    duration = LaunchConfiguration('duration')
-    rate = LaunchConfiguration('rate')
-    case_file = LaunchConfiguration('case_file')
+    arg = {name: LaunchConfiguration(name) for name in ARGUMENTS}
+    # launch_ros reads a substituted parameter value as YAML ('' would be null, '345678' an
+    # integer): the string parameters keep their text
+    text = {name: ParameterValue(arg[name], value_type=str) for name in ('case_file', 'initial_configuration', 'bag')}
+    common = {'namespace': arg['namespace'], 'output': 'screen'}
+    sim_time = {'use_sim_time': arg['use_sim_time']}
     return LaunchDescription([
-        DeclareLaunchArgument('duration', default_value='0.2', description='simulated seconds'),
-        DeclareLaunchArgument('rate', default_value='0.0',
-                              description='real-time factor; 0 = as fast as the certifier keeps up'),
-        DeclareLaunchArgument('case_file', default_value='', description="case file ('' = paper case)"),
-        DeclareLaunchArgument('record', default_value='true', description='run the recorder'),
-        DeclareLaunchArgument('bag', default_value='', description="bag folder ('' = bags/rosbag2_<date>)"),
-        DeclareLaunchArgument('use_sim_time', default_value='false',
-                              description='nodes follow /clock published by winch_sim'),
-        Node(package='cdpr_monitor', executable='certifier', name='certifier', output='screen',
-             parameters=[os.path.join(params, 'certifier.yaml'),
-                         {'case_file': case_file, 'use_sim_time': LaunchConfiguration('use_sim_time')}]),
-        Node(package='cdpr_monitor', executable='recorder', name='recorder', output='screen',
-             condition=IfCondition(LaunchConfiguration('record')),
-             parameters=[os.path.join(params, 'recorder.yaml'), {'output': LaunchConfiguration('bag')}]),
-        Node(package='cdpr_monitor', executable='winch_sim', name='winch_sim', output='screen',
-             parameters=[os.path.join(params, 'winch_sim.yaml'),
-                         {'case_file': case_file, 'duration': duration, 'rate': rate}]),
+        *(DeclareLaunchArgument(name, default_value=default, description=text)
+          for name, (default, text) in ARGUMENTS.items()),
+        Node(package='cdpr_monitor', executable='certifier', name='certifier', **common,
+             parameters=[os.path.join(params, 'certifier.yaml'), sim_time,
+                         {'case_file': text['case_file'],
+                          'initial_configuration': text['initial_configuration']}]),
+        Node(package='cdpr_monitor', executable='recorder', name='recorder', **common,
+             condition=IfCondition(arg['record']),
+             parameters=[os.path.join(params, 'recorder.yaml'), sim_time, {'output': text['bag']}]),
+        Node(package='cdpr_monitor', executable='winch_sim', name='winch_sim', **common,
+             parameters=[os.path.join(params, 'winch_sim.yaml'), sim_time,
+                         {'case_file': text['case_file'], 'duration': arg['duration'], 'rate': arg['rate'],
+                          'max_in_flight': arg['max_in_flight'],
+                          'wait_for_certifiers': arg['wait_for_certifiers'],
+                          'wait_for_recorder': arg['record'], 'start_delay': arg['start_delay'],
+                          'publish_clock': arg['publish_clock']}]),
     ])

@@ -239,9 +239,8 @@ class Certifier(Node):
         self._worker.start()
         label = common.label(self.tracker.taut, self.n_cables) if self.tracker.taut else "to acquire"
         self.get_logger().info(f"robot {self.robot_name} ({self.n_cables} cables), initial configuration {label}")
-        # last: kernel loaded, subscription up (winch_sim waits for this, see common.ready_msg)
-        self.ready_pub = self.create_publisher(DiagnosticStatus, common.TOPIC_READY, common.ready_qos())
-        self.ready_pub.publish(common.ready_msg(self, common.ROLE_CERTIFIER, self._inbox or self))
+        # last: kernel loaded, subscription up (winch_sim waits for this: common.ReadyAnnouncer)
+        self.ready = common.ReadyAnnouncer(self, common.ROLE_CERTIFIER, {"winch_state": self.winch_sub})
 
     # -- parameters -------------------------------------------------------------------------
     def _on_set_parameters(self, changed: list[Parameter]) -> SetParametersResult:

@@ -50,7 +50,7 @@ TOPIC_POSE = "platform_pose"
 TOPIC_MARKERS = "cable_markers"
 TOPIC_DIAGNOSTICS = "/diagnostics"
 TOPIC_CLOCK = "/clock"
-TOPIC_READY = "ready"  # diagnostic_msgs/DiagnosticStatus, TRANSIENT_LOCAL: see ready_msg
+TOPIC_READY = "ready"  # diagnostic_msgs/DiagnosticStatus, TRANSIENT_LOCAL: see ReadyAnnouncer
 
 SUITE_TOPICS: dict[str, str] = {
     TOPIC_WINCH_STATE: "cdpr_msgs/msg/WinchState",
@@ -193,18 +193,41 @@ ROLE_CERTIFIER = "certifier"
 ROLE_RECORDER = "recorder"
 
 
-def ready_msg(node: Any, role: str, winch_state_node: Any) -> DiagnosticStatus:
-    """The message a node publishes once on ``ready`` when it can take ``winch_state`` from
-    segment 0 on (certifier: kernel loaded and subscribed; recorder: bag open and subscribed).
+READY_PERIOD = 0.1  # s wall: matched counts re-checked this often by ReadyAnnouncer
 
-    ``name`` = the node's fully qualified name, ``message`` "ready", key-values ``role``
-    (certifier / recorder) and ``winch_state_node`` (fully qualified name of the node that holds
-    its winch_state subscription, which winch_sim looks for in the graph)."""
-    return DiagnosticStatus(
-        level=DiagnosticStatus.OK, name=node.get_fully_qualified_name(), message="ready",
-        hardware_id=role,
-        values=[KeyValue(key="role", value=role),
-                KeyValue(key="winch_state_node", value=winch_state_node.get_fully_qualified_name())])
+
+class ReadyAnnouncer:
+    """Publishes on ``ready`` (TRANSIENT_LOCAL) that ``node`` can take ``winch_state`` from
+    segment 0 on, with the number of publishers each of its subscriptions in ``subscriptions``
+    (key -> subscription) is matched with, again whenever one changes (checked every
+    :data:`READY_PERIOD`).  Create it last in the node's ``__init__``: kernel loaded, bag open,
+    subscriptions created.
+
+    Message (diagnostic_msgs/DiagnosticStatus): ``name`` = the node's fully qualified name,
+    ``message`` "ready", ``hardware_id`` and key ``role`` = certifier / recorder, then one key
+    ``<key>_publishers`` per subscription (its reader-side matched publisher count: what
+    decides whether it receives a message published now)."""
+
+    def __init__(self, node: Any, role: str, subscriptions: dict[str, Any]) -> None:
+        from diagnostic_msgs.msg import DiagnosticStatus as Status
+
+        self.node = node
+        self.role = role
+        self.subscriptions = subscriptions
+        self.pub = node.create_publisher(Status, TOPIC_READY, ready_qos())
+        self._last: tuple[int, ...] | None = None
+        self.announce()
+        self.timer = node.create_timer(READY_PERIOD, self.announce)
+
+    def announce(self) -> None:
+        counts = tuple(int(sub.get_publisher_count()) for sub in self.subscriptions.values())
+        if counts == self._last:
+            return
+        self._last = counts
+        values = [KeyValue(key="role", value=self.role)]
+        values += [KeyValue(key=f"{key}_publishers", value=str(n)) for key, n in zip(self.subscriptions, counts)]
+        self.pub.publish(DiagnosticStatus(level=DiagnosticStatus.OK, name=self.node.get_fully_qualified_name(),
+                                          message="ready", hardware_id=self.role, values=values))
 
 
 def stamp(t: float) -> Time:

@@ -19,7 +19,6 @@ import time
 from collections.abc import Sequence
 from typing import Any
 
-from diagnostic_msgs.msg import DiagnosticStatus
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -142,10 +141,9 @@ class Recorder(Node):
             + (f"; waiting for {self.pending}" if self.pending else "")
         )
         # last: bag open, subscriptions up (winch_sim's wait_for_recorder waits for this)
-        winch_state = self.resolve_topic_name(common.TOPIC_WINCH_STATE)
-        if winch_state in self.subscriptions_by_topic:
-            self.ready_pub = self.create_publisher(DiagnosticStatus, common.TOPIC_READY, common.ready_qos())
-            self.ready_pub.publish(common.ready_msg(self, common.ROLE_RECORDER, self._inbox or self))
+        watched = {key: self.subscriptions_by_topic.get(self.resolve_topic_name(key))
+                   for key in (common.TOPIC_WINCH_STATE, common.TOPIC_CABLE_STATE)}
+        self.ready = common.ReadyAnnouncer(self, common.ROLE_RECORDER, {k: v for k, v in watched.items() if v})
 
     @staticmethod
     def _qos_for(topic: str) -> QoSProfile:

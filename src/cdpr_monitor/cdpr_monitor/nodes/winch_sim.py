@@ -142,7 +142,7 @@ class WinchSim(Node):
         # raw: only the sequence is read (common.header_sequence), no deserialization
         self.ack_sub = self.create_subscription(CableState, common.TOPIC_CABLE_STATE, self._on_cable_state, qos,
                                                 raw=True)
-        self.ready_nodes: dict[str, tuple[str, str]] = {}  # name -> (role, winch_state node)
+        self.ready_nodes: dict[str, dict[str, str]] = {}  # name -> key-values of its last ready message
         self.ready_sub = self.create_subscription(DiagnosticStatus, common.TOPIC_READY, self._on_ready,
                                                   common.ready_qos())
         self.timer = self.create_timer(WAIT_CHECK_PERIOD, self._on_tick)
@@ -210,10 +210,10 @@ class WinchSim(Node):
     def _on_ready(self, msg: DiagnosticStatus) -> None:
         values = {kv.key: kv.value for kv in msg.values}
         role = values.get("role", "")
-        if msg.name not in self.ready_nodes and role in (common.ROLE_CERTIFIER, common.ROLE_RECORDER):
-            self.ready_nodes[msg.name] = (role, values.get("winch_state_node", msg.name))
-            if self._wall_start is None:
+        if role in (common.ROLE_CERTIFIER, common.ROLE_RECORDER):
+            if msg.name not in self.ready_nodes and self._wall_start is None:
                 self.get_logger().info(f"{role} {msg.name} is ready")
+            self.ready_nodes[msg.name] = values
 
     def _on_tick(self) -> None:
         if self._wall_start is None and not self._ready():
@@ -235,24 +235,44 @@ class WinchSim(Node):
             return False
         self._wall_start = now
         self.timer.timer_period_ns = int((FLOW_PERIOD if self.rate == 0.0 else POLL_PERIOD) * 1e9)
+        if self.clock_pub is not None:
+            clocks = self.count_publishers(common.TOPIC_CLOCK)
+            if clocks > 1:
+                self.get_logger().warning(
+                    f"/clock has {clocks - 1} other publisher(s): with robots in several namespaces, "
+                    "set publish_clock false in all but one")
         self.get_logger().info("starting")
         return True
 
     def waiting_for(self) -> str:
-        """What the start still waits for ('' = nothing): ready certifiers / recorder whose
-        winch_state subscription is in the graph (and, with flow control, the certifiers'
-        cable_state publishers), and the matched winch_state subscriptions."""
-        subscribers = {_full_name(i) for i in self.get_subscriptions_info_by_topic(self.winch_pub.topic_name)}
-        ackers = {_full_name(i) for i in self.get_publishers_info_by_topic(self.ack_sub.topic_name)}
-        up = {common.ROLE_CERTIFIER: 0, common.ROLE_RECORDER: 0}
-        for name, (role, holder) in self.ready_nodes.items():
-            if holder in subscribers and (role != common.ROLE_CERTIFIER or self.rate > 0 or name in ackers):
-                up[role] += 1
-        need = {common.ROLE_CERTIFIER: self.wait_for_certifiers, common.ROLE_RECORDER: int(self.wait_for_recorder)}
-        out = [f"{need[r]} ready {r}{'s' if need[r] > 1 else ''} (have {up[r]})" for r in need if up[r] < need[r]]
-        subs = max(self.wait_for, sum(need.values()))
-        if self.winch_pub.get_subscription_count() < subs:
-            out.append(f"{subs} matched winch_state subscriptions (have {self.winch_pub.get_subscription_count()})")
+        """What the start still waits for ('' = nothing).
+
+        A certifier counts once its ready message says its winch_state subscription is matched
+        (and, with flow control, this node's cable_state subscription is matched with as many
+        publishers as there are certifiers); the recorder once its winch_state subscription is
+        matched and its cable_state one with every counted certifier.  Only nodes that still
+        publish on ``ready`` count (a node that died is gone from the graph)."""
+        alive = {_full_name(i) for i in self.get_publishers_info_by_topic(self.ready_sub.topic_name)}
+        ready = {name: v for name, v in self.ready_nodes.items() if name in alive}
+
+        def matched(values: dict[str, str], key: str, n: int) -> bool:
+            return int(values.get(f"{key}_publishers", "0")) >= n
+
+        certifiers = [n for n, v in ready.items()
+                      if v["role"] == common.ROLE_CERTIFIER and matched(v, "winch_state", 1)]
+        if self.rate == 0.0 and self.ack_sub.get_publisher_count() < min(len(certifiers), self.wait_for_certifiers):
+            certifiers = []
+        counted = min(len(certifiers), max(self.wait_for_certifiers, 1))
+        recorders = [n for n, v in ready.items() if v["role"] == common.ROLE_RECORDER
+                     and matched(v, "winch_state", 1) and matched(v, "cable_state", counted)]
+        out = []
+        if len(certifiers) < self.wait_for_certifiers:
+            out.append(f"{self.wait_for_certifiers} ready certifier(s) (have {len(certifiers)})")
+        if self.wait_for_recorder and not recorders:
+            out.append("a ready recorder")
+        subs = self.winch_pub.get_subscription_count()
+        if subs < self.wait_for:
+            out.append(f"{self.wait_for} matched winch_state subscriptions (have {subs})")
         return ", ".join(out)
 
     def _publish_due(self) -> None:

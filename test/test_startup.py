@@ -1,0 +1,202 @@
+"""The node suite as separate processes, as a user starts it: every start order, Ctrl-C to the
+process group (then a second SIGINT, as ``ros2 launch`` sends), SIGTERM; the bag is then read.
+
+Each test starts ``cdpr-run certifier``, ``cdpr-run recorder`` and ``cdpr-run winch_sim`` (the
+kernel is loaded from numba's cache, compiled by scripts/setup.sh).
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+
+from cdpr_monitor import bagio
+from cdpr_monitor.certify import Status
+
+pytestmark = pytest.mark.ros
+
+N = 100  # segments (0.1 s simulated: both configuration changes of the paper case)
+
+
+class Proc:
+    """A node process; ``group``: join that process group (0: a new one of its own, in this
+    session; None: a new session)."""
+
+    def __init__(self, venv_dir: Path, log: Path, exe: str, *args: str, group: int | None = None) -> None:
+        self.exe = exe
+        self.log = log
+        self._out = open(log, "w")  # noqa: SIM115 (closed in wait)
+        cmd = [str(venv_dir / "bin" / "cdpr-run"), exe, *args]
+        kwargs: dict[str, object] = {"start_new_session": True} if group is None else {"process_group": group}
+        self.p = subprocess.Popen(cmd, stdout=self._out, stderr=subprocess.STDOUT, env=dict(os.environ),
+                                  **kwargs)  # type: ignore[call-overload]
+
+    @property
+    def pid(self) -> int:
+        return self.p.pid
+
+    def text(self) -> str:
+        return self.log.read_text()
+
+    def wait_for_text(self, text: str, timeout: float) -> None:
+        t_end = time.monotonic() + timeout
+        while text not in self.text():
+            assert self.p.poll() is None, f"{self.exe} exited ({self.p.returncode}):\n{self.text()}"
+            assert time.monotonic() < t_end, f"{self.exe}: no {text!r} after {timeout} s:\n{self.text()}"
+            time.sleep(0.05)
+
+    def wait(self, timeout: float) -> int:
+        try:
+            return self.p.wait(timeout=timeout)
+        finally:
+            self._out.close()
+
+    def kill(self) -> None:
+        if self.p.poll() is None:
+            os.killpg(os.getpgid(self.p.pid), signal.SIGKILL)
+            self.p.wait(timeout=10)
+        self._out.close()
+
+
+def _start(venv_dir: Path, tmp_path: Path, which: str, bag: Path, winch_args: list[str],
+           group: int | None = None) -> Proc:
+    log = tmp_path / f"{which}.log"
+    if which == "certifier":
+        return Proc(venv_dir, log, "certifier", group=group)
+    if which == "recorder":
+        return Proc(venv_dir, log, "recorder", "-o", str(bag), group=group)
+    return Proc(venv_dir, log, "winch_sim", *winch_args, group=group)
+
+
+def _bag_checks(bag: Path) -> dict[str, list]:
+    """Every .mcap complete, metadata.yaml counts and times equal to the messages in the files,
+    type hashes present; returns the messages by topic."""
+    files = bagio.mcap_files(bag)
+    assert files and all(bagio.is_complete(f) for f in files), files
+    meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    msgs = bagio.read_rosbags(bag)
+    by_topic: dict[str, list] = {}
+    for topic, _, m in msgs:
+        by_topic.setdefault(topic, []).append(m)
+    assert meta["message_count"] == len(msgs) > 0
+    counts = {t["topic_metadata"]["name"]: t["message_count"] for t in meta["topics_with_message_count"]}
+    assert {t: c for t, c in counts.items() if c} == {t: len(v) for t, v in by_topic.items()}
+    times = [t for _, t, _ in msgs]
+    start = meta["starting_time"]["nanoseconds_since_epoch"]
+    assert start == min(times) and start > 1_700_000_000 * 10**9  # not the placeholder (1970)
+    assert start + meta["duration"]["nanoseconds"] == max(times)
+    for t in meta["topics_with_message_count"]:
+        if t["message_count"]:
+            assert t["topic_metadata"]["type_description_hash"].startswith("RIHS01_"), t
+    return by_topic
+
+
+ORDERS = [
+    ("certifier", "recorder", "winch_sim"),
+    ("winch_sim", "recorder", "certifier"),  # certifier last
+    ("recorder", "winch_sim", "certifier"),  # recorder first
+    ("winch_sim", "certifier", "recorder"),  # recorder last
+    ("certifier", "winch_sim", "recorder"),
+]
+
+
+@pytest.mark.parametrize(("order", "rate"), [*((o, 0.0) for o in ORDERS), (ORDERS[1], 1.0), (ORDERS[3], 1.0)],
+                         ids=[*("-".join(o) + "-flow" for o in ORDERS), "-".join(ORDERS[1]) + "-realtime",
+                              "-".join(ORDERS[3]) + "-realtime"])
+def test_every_start_order_certifies_from_segment_0(tmp_path: Path, venv_dir: Path, order: tuple[str, ...],
+                                                    rate: float) -> None:
+    bag = tmp_path / "bag"
+    winch_args = ["--exit-when-done", "--ros-args", "-p", f"duration:={N / 1000}", "-p", f"rate:={rate}",
+                  "-p", f"max_in_flight:={8 if rate == 0 else 0}", "-p", "wait_for_recorder:=true"]
+    procs: dict[str, Proc] = {}
+    try:
+        for which in order:
+            procs[which] = _start(venv_dir, tmp_path, which, bag, winch_args)
+            if which == "winch_sim" and which != order[-1]:
+                procs[which].wait_for_text("waiting", 60.0)  # it is up and waits (logged every 5 s)
+            else:
+                time.sleep(1.0)  # the next one starts while this one is still starting
+        assert procs["winch_sim"].wait(180.0) == 0, procs["winch_sim"].text()
+        time.sleep(1.5)  # the last CableStates reach the recorder
+        for which in ("certifier", "recorder"):
+            os.killpg(os.getpgid(procs[which].pid), signal.SIGINT)
+        for which in ("certifier", "recorder"):
+            assert procs[which].wait(30.0) == 0, procs[which].text()
+    finally:
+        for p in procs.values():
+            p.kill()
+    for p in procs.values():
+        assert "Traceback" not in p.text(), p.text()
+    by_topic = _bag_checks(bag)
+    assert [m.sequence for m in by_topic["/winch_state"]] == list(range(N))
+    states = by_topic["/cable_state"]
+    assert [m.sequence for m in states] == list(range(N))
+    assert all(m.status == Status.FEASIBLE for m in states), [(m.sequence, m.status) for m in states][:5]
+    assert len(by_topic["/configuration_change"]) == 2
+
+
+def _suite_in_one_group(tmp_path: Path, venv_dir: Path, bag: Path) -> tuple[list[Proc], int]:
+    """The three nodes in one process group (as a terminal's foreground job), the winch in real
+    time for 60 s; returns once the recorder has been writing for a while."""
+    first = _start(venv_dir, tmp_path, "certifier", bag, [], group=0)
+    group = os.getpgid(first.pid)
+    rec = _start(venv_dir, tmp_path, "recorder", bag, [], group=group)
+    sim = _start(venv_dir, tmp_path, "winch_sim", bag, ["--ros-args", "-p", "duration:=60", "-p", "rate:=1",
+                                                       "-p", "max_in_flight:=0", "-p", "wait_for_recorder:=true"],
+                 group=group)
+    sim.wait_for_text("starting", 120.0)
+    time.sleep(1.0)
+    return [first, rec, sim], group
+
+
+def test_ctrl_c_to_the_process_group_then_a_second_sigint(tmp_path: Path, venv_dir: Path) -> None:
+    bag = tmp_path / "bag"
+    procs, group = _suite_in_one_group(tmp_path, venv_dir, bag)
+    try:
+        os.killpg(group, signal.SIGINT)  # the terminal's Ctrl-C
+        time.sleep(0.05)
+        for p in procs:  # what ros2 launch sends each process next
+            if p.p.poll() is None:
+                os.kill(p.pid, signal.SIGINT)
+        codes = [p.wait(30.0) for p in procs]
+    finally:
+        for p in procs:
+            p.kill()
+    for p in procs:
+        assert "Traceback" not in p.text() and "RCLError" not in p.text(), p.text()
+    assert codes == [0, 0, 0], [p.text() for p in procs]
+    by_topic = _bag_checks(bag)
+    seqs = [m.sequence for m in by_topic["/winch_state"]]
+    assert seqs == list(range(len(seqs))) and len(seqs) > 500
+
+
+def test_sigterm_leaves_a_complete_bag_and_no_traceback(tmp_path: Path, venv_dir: Path) -> None:
+    bag = tmp_path / "bag"
+    procs, group = _suite_in_one_group(tmp_path, venv_dir, bag)
+    try:
+        os.killpg(group, signal.SIGTERM)
+        codes = [p.wait(30.0) for p in procs]
+    finally:
+        for p in procs:
+            p.kill()
+    for p in procs:
+        assert "Traceback" not in p.text() and "RCLError" not in p.text(), p.text()
+    assert codes == [0, 0, 0], [p.text() for p in procs]
+    by_topic = _bag_checks(bag)
+    assert len(by_topic["/winch_state"]) > 500
+
+
+def test_first_start_does_not_compile(venv_dir: Path) -> None:
+    """scripts/setup.sh left the whole certifier kernel in numba's cache."""
+    out = subprocess.run(
+        [str(venv_dir / "bin" / "python"), "-c",
+         "from cdpr_monitor.nodes.certifier import warm_kernel; print('compiled', warm_kernel()[1])"],
+        capture_output=True, text=True, timeout=300, env=dict(os.environ))
+    assert out.returncode == 0, out.stderr
+    assert "compiled 0" in out.stdout, out.stdout + "(run scripts/setup.sh: it compiles the kernel)"
