@@ -1,0 +1,254 @@
+"""Node names, namespaces, parameters as users give them, and the launch file (without launch).
+
+Two robots side by side in two namespaces, a node renamed by a global ``-r __node:=x`` (what
+``ros2 launch``'s ``name=`` and ``ros2 run ... -r __node:=x`` do), ``-p duration:=20`` and
+``-p initial_configuration:=345678``, bringup's parameter routing, one-line errors with exit
+code 2, and the launch file's arguments and Node actions checked against the installed layout.
+"""
+
+from __future__ import annotations
+
+import ast
+import os
+import subprocess
+import sys
+import types
+from pathlib import Path
+from typing import Any
+
+import pytest
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.context import Context
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+from cdpr_monitor.certify import Status
+from cdpr_monitor.nodes import common
+from cdpr_monitor.nodes.certifier import PARAMETERS as CERTIFIER_PARAMETERS
+from cdpr_monitor.nodes.certifier import Certifier
+from cdpr_monitor.nodes.recorder import PARAMETERS as RECORDER_PARAMETERS
+from cdpr_monitor.nodes.recorder import Recorder
+from cdpr_monitor.nodes.winch_sim import PARAMETERS as WINCH_PARAMETERS
+from cdpr_monitor.nodes.winch_sim import WinchSim
+from cdpr_msgs.msg import CableState
+from test_nodes import Suite, wait_for
+
+pytestmark = pytest.mark.ros
+
+
+@pytest.fixture
+def suite():
+    s = Suite()
+    try:
+        yield s
+    finally:
+        s.close()
+
+
+class Watcher(Node):
+    """CableStates and diagnostics of two namespaces."""
+
+    def __init__(self, namespaces: list[str], **kwargs: Any) -> None:
+        super().__init__("test_watcher", **kwargs)
+        self.states: dict[str, list[CableState]] = {ns: [] for ns in namespaces}
+        self.diagnostics: list[DiagnosticArray] = []
+        for ns in namespaces:
+            self.create_subscription(CableState, f"/{ns}/{common.TOPIC_CABLE_STATE}", self.states[ns].append,
+                                     common.stream_qos())
+        self.create_subscription(DiagnosticArray, common.TOPIC_DIAGNOSTICS, self.diagnostics.append,
+                                 common.stream_qos())
+
+
+def test_two_robots_in_two_namespaces_one_clock(suite: Suite) -> None:
+    watcher = suite.add(Watcher, namespaces=["r1", "r2"])
+    sims = {}
+    for ns, clock in (("r1", True), ("r2", False)):
+        suite.add(Certifier, namespace=ns, parameter_overrides=[Parameter("diagnostics_period", value=0.2)])
+        sims[ns] = suite.add(WinchSim, namespace=ns, parameter_overrides=[
+            Parameter("duration", value=0.05), Parameter("publish_clock", value=clock)])
+    suite.start()
+    wait_for(lambda: all(s.all_acknowledged for s in sims.values()), 120.0, "both winches acknowledged")
+    wait_for(lambda: all(len(v) >= 50 for v in watcher.states.values()), 10.0, "every CableState")
+    for ns, states in watcher.states.items():
+        assert [m.sequence for m in states] == list(range(50)), ns
+        assert all(m.status == Status.FEASIBLE for m in states), ns
+    assert watcher.count_publishers(common.TOPIC_CLOCK) == 1
+    wait_for(lambda: len({s.name for d in watcher.diagnostics for s in d.status}) >= 2, 10.0, "both diagnostics")
+    names = {s.name: s.hardware_id for d in watcher.diagnostics for s in d.status}
+    assert names == {"/r1/certifier: certification": "cogiro@/r1", "/r2/certifier: certification": "cogiro@/r2"}
+
+
+@pytest.mark.parametrize("node", [Certifier, Recorder], ids=["certifier", "recorder"])
+def test_renamed_node_keeps_graph_names_unique(node: type[Node], tmp_path: Path) -> None:
+    ctx = Context()
+    rclpy.init(args=["x", "--ros-args", "-r", "__node:=monitor2", "-r", "__ns:=/robot9"], context=ctx)
+    observer_ctx = Context()
+    rclpy.init(context=observer_ctx)
+    n = observer = None
+    try:
+        extra = [Parameter("output", value=str(tmp_path / "bag"))] if node is Recorder else []
+        n = node(context=ctx, parameter_overrides=extra)
+        assert n.get_fully_qualified_name() == "/robot9/monitor2"
+        observer = Node("test_observer", context=observer_ctx)
+        want = {("monitor2", "/robot9"), ("_monitor2_inbox", "/robot9")}
+        wait_for(lambda: want <= set(observer.get_node_names_and_namespaces()), 10.0, "the nodes in the graph")
+        names = [(a, b) for a, b in observer.get_node_names_and_namespaces() if b == "/robot9"]
+        assert sorted(names) == sorted(want), names
+        # the subscriptions of the inbox follow the remapped namespace
+        topic = "/robot9/winch_state"
+        wait_for(lambda: observer.count_subscribers(topic) >= 1, 10.0, topic)
+    finally:
+        for x in (n, observer):
+            if x is not None:
+                x.destroy_node()
+        rclpy.try_shutdown(context=ctx)
+        rclpy.try_shutdown(context=observer_ctx)
+
+
+def test_integer_given_for_a_double_or_a_label(rclpy_context: Any) -> None:
+    sim = WinchSim(context=rclpy_context, cli_args=["--ros-args", "-p", "duration:=20", "-p", "rate:=1"])
+    cert = Certifier(context=rclpy_context, cli_args=["--ros-args", "-p", "initial_configuration:=345678",
+                                                      "-p", "lag_warning:=2"])
+    try:
+        assert sim.get_parameter("duration").value == 20.0 and sim.total == 20000
+        assert sim.rate == 1.0
+        assert cert.get_parameter("initial_configuration").value == "345678"
+        assert cert.tracker.taut == (2, 3, 4, 5, 6, 7)
+        assert cert.lag_warning == 2.0
+        # live: ros2 param set certifier lag_warning 3
+        assert cert.set_parameters([Parameter("lag_warning", value=3)])[0].successful
+        assert cert.get_parameter("lag_warning").value == 3.0 and cert.lag_warning == 3.0
+        # the quoted form stays a string
+        quoted = Certifier(context=rclpy_context, cli_args=["--ros-args", "-p", "initial_configuration:='235678'"])
+        assert quoted.tracker.taut == (1, 2, 4, 5, 6, 7)
+        quoted.destroy_node()
+    finally:
+        sim.destroy_node()
+        cert.destroy_node()
+
+
+def _bomb(path: Path) -> Path:
+    lines = ['a: &a ["x","x","x","x","x","x","x","x","x"]']
+    for i in range(1, 9):
+        prev, cur = chr(96 + i), chr(97 + i)
+        lines.append(f"{cur}: &{cur} [" + ",".join([f"*{prev}"] * 9) + "]")
+    lines.append("robot: *i")
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+ERROR_CASES = [
+    ("winch_sim", ["--ros-args", "-p", "duration:=-1"], "parameter 'duration'"),
+    ("winch_sim", ["--ros-args", "-p", "rate:=fast"], "parameter 'rate': wrong type"),
+    ("winch_sim", ["--ros-args", "-p", "max_in_flght:=3"], "unknown parameter(s) max_in_flght"),
+    ("winch_sim", ["--ros-args", "--params-file", "/nonexistent/w.yaml"], "/nonexistent/w.yaml"),
+    ("winch_sim", ["--ros-args", "-p", "case_file:=/nonexistent/case.yaml"], "/nonexistent/case.yaml"),
+    ("certifier", ["--ros-args", "-p", "initial_configuration:=3456789"], "cable 9 does not exist"),
+    ("certifier", ["--ros-args", "-p", "robot_file:=BOMB"], "once aliases are expanded"),
+    ("recorder", ["-o", "/proc/no_such_dir/bag"], "parameter 'output': cannot create the bag folder"),
+    ("recorder", ["--ros-args", "-p", "chunk_size:=1.5"], "parameter 'chunk_size': wrong type"),
+    ("bringup", ["--ros-args", "-p", "no_such_parameter:=1"], "unknown parameter(s) no_such_parameter"),
+]
+
+
+@pytest.mark.parametrize(("exe", "args", "text"), ERROR_CASES, ids=[f"{e}-{a[-1]}" for e, a, _ in ERROR_CASES])
+def test_bad_start_is_one_line_and_exit_code_2(exe: str, args: list[str], text: str, venv_dir: Path,
+                                               tmp_path: Path) -> None:
+    bomb = _bomb(tmp_path / "bomb.yaml")
+    args = [a.replace("BOMB", str(bomb)) for a in args]
+    out = subprocess.run([str(venv_dir / "bin" / "cdpr-run"), exe, *args], capture_output=True, text=True,
+                         timeout=120, env=dict(os.environ))
+    assert out.returncode == 2, out.stdout + out.stderr
+    assert "Traceback" not in out.stderr + out.stdout
+    ours = [line for line in out.stderr.splitlines() if line.startswith(f"{exe}: error:")]
+    assert len(ours) == 1 and text in ours[0], out.stderr
+    # nothing else but rcl's own log lines
+    assert all(line.startswith(("[", f"{exe}: error:")) for line in out.stderr.splitlines()), out.stderr
+
+
+def test_bringup_routes_parameters_to_the_nodes_that_declare_them(venv_dir: Path) -> None:
+    out = subprocess.run([str(venv_dir / "bin" / "cdpr-run"), "bringup", "--no-record", "--no-table",
+                          "--ros-args", "-p", "initial_configuration:=acquire", "-p", "duration:=0.05"],
+                         capture_output=True, text=True, timeout=300, env=dict(os.environ))
+    assert out.returncode == 0, out.stdout + out.stderr
+    assert "50 segments published, 50 certified" in out.stdout, out.stdout
+    assert "initial configuration to acquire" in out.stderr + out.stdout
+
+
+# --------------------------------------------------------------------------- launch file
+
+class _Recorded:
+    """Stands in for a launch class: keeps its constructor's arguments."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        self.args = args
+        self.kwargs = kwargs
+
+
+class _ParameterValue(_Recorded):
+    def __init__(self, value: Any, value_type: Any = None) -> None:
+        super().__init__(value, value_type=value_type)
+        self.value = value
+        self.value_type = value_type
+
+
+def _stub_launch(monkeypatch: pytest.MonkeyPatch, share: Path) -> None:
+    """launch, launch_ros and ament_index_python's look-up replaced by recorders (launch_ros is
+    not installable here)."""
+    mods = {
+        "launch": {"LaunchDescription": type("LaunchDescription", (_Recorded,), {})},
+        "launch.actions": {"DeclareLaunchArgument": type("DeclareLaunchArgument", (_Recorded,), {})},
+        "launch.conditions": {"IfCondition": type("IfCondition", (_Recorded,), {})},
+        "launch.substitutions": {"LaunchConfiguration": type("LaunchConfiguration", (_Recorded,), {})},
+        "launch_ros": {},
+        "launch_ros.actions": {"Node": type("Node", (_Recorded,), {})},
+        "launch_ros.parameter_descriptions": {"ParameterValue": _ParameterValue},
+    }
+    for name, attrs in mods.items():
+        mod = types.ModuleType(name)
+        for k, v in attrs.items():
+            setattr(mod, k, v)
+        monkeypatch.setitem(sys.modules, name, mod)
+    import ament_index_python.packages as packages
+
+    monkeypatch.setattr(packages, "get_package_share_directory", lambda pkg: str(share))
+
+
+def test_launch_file_arguments_and_nodes(install_dir: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    share = install_dir / "cdpr_monitor" / "share" / "cdpr_monitor"
+    path = share / "launch" / "cdpr_monitor.launch.py"
+    ast.parse(path.read_text())
+    _stub_launch(monkeypatch, share)
+    scope: dict[str, Any] = {"__name__": "cdpr_monitor_launch", "__file__": str(path)}
+    exec(compile(path.read_text(), str(path), "exec"), scope)  # noqa: S102 - the installed launch file
+    desc = scope["generate_launch_description"]()
+    actions = desc.args[0]
+    declared = {a.args[0]: a.kwargs["default_value"] for a in actions if type(a).__name__ == "DeclareLaunchArgument"}
+    for name in ("namespace", "rate", "max_in_flight", "wait_for_certifiers", "start_delay", "publish_clock",
+                 "record", "duration"):
+        assert name in declared, name
+    nodes = [a for a in actions if type(a).__name__ == "Node"]
+    tables = {"certifier": CERTIFIER_PARAMETERS, "recorder": RECORDER_PARAMETERS, "winch_sim": WINCH_PARAMETERS}
+    assert sorted(n.kwargs["executable"] for n in nodes) == sorted(tables)
+    for n in nodes:
+        exe = n.kwargs["executable"]
+        assert n.kwargs["package"] == "cdpr_monitor"
+        assert os.access(install_dir / "cdpr_monitor" / "lib" / "cdpr_monitor" / exe, os.X_OK), exe
+        assert n.kwargs["namespace"].args == ("namespace",)
+        files = [p for p in n.kwargs["parameters"] if isinstance(p, str)]
+        assert files and all(Path(f).is_file() for f in files), files
+        for entry in n.kwargs["parameters"]:
+            if isinstance(entry, dict):
+                for key, value in entry.items():
+                    assert key in tables[exe] or key == "use_sim_time", (exe, key)
+                    launch_arg = value.value if isinstance(value, _ParameterValue) else value
+                    assert launch_arg.args[0] in declared, (exe, key)
+                    # string parameters keep their text (launch_ros reads other values as YAML)
+                    if key in tables[exe] and isinstance(tables[exe][key][0], str):
+                        assert isinstance(value, _ParameterValue) and value.value_type is str, (exe, key)
+    # winch_sim waits for the recorder exactly when it is launched
+    sim = next(n for n in nodes if n.kwargs["executable"] == "winch_sim")
+    rec = next(n for n in nodes if n.kwargs["executable"] == "recorder")
+    sim_params = next(p for p in sim.kwargs["parameters"] if isinstance(p, dict) and "wait_for_recorder" in p)
+    assert sim_params["wait_for_recorder"].args == rec.kwargs["condition"].args[0].args == ("record",)
