@@ -348,6 +348,52 @@ def test_unreadable_and_empty_files(tmp_path: pathlib.Path) -> None:
         load_controller(listing)
 
 
+def _alias_bomb(levels: int) -> str:
+    """A YAML alias bomb: 9**levels strings once expanded, a few hundred bytes as written."""
+    lines = ['a0: &a0 ["x","x","x","x","x","x","x","x","x"]']
+    for i in range(1, levels):
+        lines.append(f"a{i}: &a{i} [" + ",".join([f"*a{i - 1}"] * 9) + "]")
+    lines.append(f"robot: *a{levels - 1}")
+    return "\n".join(lines) + "\n"
+
+
+def test_yaml_limits(tmp_path: pathlib.Path) -> None:
+    import resource
+    import time
+
+    cases = {
+        "bomb.yaml": (_alias_bomb(9), "more than 100000 values once aliases are expanded"),
+        "deep.yaml": ("robot: " + "[" * 5000 + "]" * 5000 + "\n", "nested more than 64 levels deep"),
+        "deepmap.yaml": ("robot:\n" + "".join("  " * (i + 1) + f"k{i}:\n" for i in range(100)),
+                         "nested more than 64 levels deep"),
+        "chain.yaml": ("a0: &a0 [x]\n" + "".join(f"a{i}: &a{i} [*a{i - 1}]\n" for i in range(1, 100))
+                       + "robot: *a99\n", "nested more than 64 levels deep once aliases are expanded"),
+    }
+    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    for name, (text, why) in cases.items():
+        path = tmp_path / name
+        path.write_text(text)
+        t0 = time.monotonic()
+        with pytest.raises(ParamsError, match=why) as info:
+            load_robot(path)
+        assert time.monotonic() - t0 < 5.0 and len(str(info.value)) < 300, name
+    big = tmp_path / "big.yaml"
+    with open(big, "wb") as f:
+        f.truncate(300 * 1024 * 1024)  # sparse: 300 MB, nothing to read but zeros
+    with pytest.raises(ParamsError, match="larger than 1048576 bytes"):
+        load_robot(big)
+    assert resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - rss < 100 * 1024  # kB: nothing read whole
+    # anchors and aliases within the limits are fine (yaml.safe_dump writes them for shared
+    # lists: test_robot_duplicate_attachment_points reads such a file)
+    text = (PARAMS / "cogiro.yaml").read_text()
+    first = next(line for line in text.splitlines() if "exit_point" in line)
+    tagged = text.replace(first, first.replace("exit_point:", "exit_point: &e0"), 1)
+    path = tmp_path / "anchor.yaml"
+    path.write_text(tagged)
+    assert "&e0" in path.read_text()
+    assert load_robot(path).n_cables == 8
+
+
 CONTROLLER_CASES = [
     ("controller.gain", 0.0, "controller.gain", "positive"),
     ("controller.gain", -35.0, "controller.gain", "positive"),

@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
 import queue
 import sys
 import threading
@@ -118,13 +117,14 @@ def _kernel_dispatchers() -> list[Any]:
 
 
 def kernel_cached() -> bool | None:
-    """Whether numba's on-disk cache holds the compiled kernel's entry point (None: no numba,
-    or its cache cannot be inspected)."""
+    """Whether numba's on-disk cache holds an up-to-date compiled kernel entry point (its index
+    exists and was written for the current fastcert.py); None: no numba, or its cache cannot be
+    inspected (numba's private API)."""
     try:
         from .. import fastcert
 
-        return os.path.exists(getattr(fastcert._kernel, "_cache")._cache_file._index_path)  # noqa: B009 (private)
-    except (ImportError, AttributeError):
+        return bool(getattr(fastcert._kernel, "_cache")._cache_file._load_index())  # noqa: B009 (private)
+    except Exception:  # noqa: BLE001 - ImportError, AttributeError, an unreadable index
         return None
 
 
