@@ -232,7 +232,7 @@ chmod +x "$VENV/bin/cdpr-run" "$VENV/bin/cdpr-monitor"
 # installed package imports it): compiled here once, so that a node's first start only loads it
 # (1-2 min of compilation otherwise). Re-checked on every run: a few seconds when up to date.
 t=$(now)
-( . "$VENV/bin/cdpr-env"
+( set +u; . "$VENV/bin/cdpr-env"; set -u
   "$VPY" -c 'from cdpr_monitor.nodes.certifier import warm_kernel
 wall, compiled = warm_kernel()
 print(f"[setup] certifier kernel: {compiled} functions compiled ({wall:.1f} s)" if compiled

@@ -100,6 +100,8 @@ PARAMETERS: dict[str, tuple[object, ParameterDescriptor]] = {
         "wall time to wait once all the above are there (discovery of the other topics), s", 0.0, 60.0)),
 }
 
+MAX_PER_CALLBACK = 100  # segments published per callback at most (a winch that fell behind returns
+# to the executor in between, so that a signal or an acknowledgement is handled)
 WAIT_CHECK_PERIOD = 0.05  # s wall: start conditions checked this often while waiting
 WAIT_LOG_PERIOD = 5.0  # s wall: what it waits for is logged this often
 
@@ -278,8 +280,11 @@ class WinchSim(Node):
     def _publish_due(self) -> None:
         if self._wall_start is None or self.finished:
             return
+        stop = self.published + MAX_PER_CALLBACK
         while self.published < self.total:
             k = self.published
+            if k >= stop:  # behind schedule: catch up over several callbacks (signals, acks)
+                return
             if self.max_in_flight > 0 and k > self.acked + self.max_in_flight:
                 return
             if self.rate > 0.0 and time.monotonic() - self._wall_start < self.controller.segment_start(k) / self.rate:
