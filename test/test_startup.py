@@ -192,6 +192,26 @@ def test_sigterm_leaves_a_complete_bag_and_no_traceback(tmp_path: Path, venv_dir
     assert len(by_topic["/winch_state"]) > 500
 
 
+def test_bringup_ctrl_c_twice(tmp_path: Path, venv_dir: Path) -> None:
+    bag = tmp_path / "bag"
+    p = Proc(venv_dir, tmp_path / "bringup.log", "bringup", "--duration", "60", "--rate", "1",
+             "--max-in-flight", "0", "--bag", str(bag), "--no-table", group=0)
+    try:
+        p.wait_for_text("starting", 120.0)
+        time.sleep(2.0)
+        os.killpg(p.pid, signal.SIGINT)
+        time.sleep(0.05)
+        os.killpg(p.pid, signal.SIGINT)
+        assert p.wait(30.0) == 128 + signal.SIGINT, p.text()
+    finally:
+        p.kill()
+    assert "Traceback" not in p.text(), p.text()
+    assert "[bringup] bag" in p.text()
+    by_topic = _bag_checks(bag)
+    seqs = [m.sequence for m in by_topic["/winch_state"]]
+    assert seqs == list(range(len(seqs))) and len(seqs) > 500
+
+
 def test_first_start_does_not_compile(venv_dir: Path) -> None:
     """scripts/setup.sh left the whole certifier kernel in numba's cache."""
     out = subprocess.run(

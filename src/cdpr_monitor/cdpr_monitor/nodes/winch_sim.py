@@ -258,7 +258,8 @@ class WinchSim(Node):
         ready = {name: v for name, v in self.ready_nodes.items() if name in alive}
 
         def matched(values: dict[str, str], key: str, n: int) -> bool:
-            return int(values.get(f"{key}_publishers", "0")) >= n
+            # no such key: that node does not subscribe to the topic (a recorder told other topics)
+            return int(values.get(f"{key}_publishers", n)) >= n
 
         certifiers = [n for n, v in ready.items()
                       if v["role"] == common.ROLE_CERTIFIER and matched(v, "winch_state", 1)]
