@@ -155,15 +155,27 @@ def _suite_in_one_group(tmp_path: Path, venv_dir: Path, bag: Path) -> tuple[list
     return [first, rec, sim], group
 
 
+def _more_sigints(procs: list[Proc], timeout: float = 30.0) -> None:
+    """A SIGINT to each process still running every 20 ms until all have exited: the close and
+    the interpreter's exit must not be interruptible (ros2 launch sends one more; an impatient
+    user several)."""
+    t_end = time.monotonic() + timeout
+    while time.monotonic() < t_end and any(p.p.poll() is None for p in procs):
+        time.sleep(0.02)
+        for p in procs:
+            if p.p.poll() is None:
+                try:
+                    os.kill(p.pid, signal.SIGINT)
+                except ProcessLookupError:
+                    pass
+
+
 def test_ctrl_c_to_the_process_group_then_a_second_sigint(tmp_path: Path, venv_dir: Path) -> None:
     bag = tmp_path / "bag"
     procs, group = _suite_in_one_group(tmp_path, venv_dir, bag)
     try:
         os.killpg(group, signal.SIGINT)  # the terminal's Ctrl-C
-        time.sleep(0.05)
-        for p in procs:  # what ros2 launch sends each process next
-            if p.p.poll() is None:
-                os.kill(p.pid, signal.SIGINT)
+        _more_sigints(procs)  # what ros2 launch sends each process next, and more, until they exit
         codes = [p.wait(30.0) for p in procs]
     finally:
         for p in procs:
@@ -200,8 +212,7 @@ def test_bringup_ctrl_c_twice(tmp_path: Path, venv_dir: Path) -> None:
         p.wait_for_text("starting", 120.0)
         time.sleep(2.0)
         os.killpg(p.pid, signal.SIGINT)
-        time.sleep(0.05)
-        os.killpg(p.pid, signal.SIGINT)
+        _more_sigints([p])
         assert p.wait(30.0) == 128 + signal.SIGINT, p.text()
     finally:
         p.kill()

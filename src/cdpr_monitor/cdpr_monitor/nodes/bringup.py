@@ -155,7 +155,7 @@ def main(args: Sequence[str] | None = None) -> int:
         wall = done - sim.started_at if sim.started_at is not None else 0.0
         _report(sim, certifier, recorder, listener, opts, wall)
     finally:
-        stop.arm()  # nothing interrupts the close
+        stop.ignore()  # nothing interrupts the close and the exit
         for n in reversed(nodes):
             n.destroy_node()
         rclpy.try_shutdown(context=context)

@@ -313,7 +313,8 @@ class StopSignals:
     :meth:`arm` is called, the first SIGINT / SIGTERM only sets :attr:`received` (the spin loop
     then ends and the node closes in order: bag written, nodes destroyed, context shut down), and
     every later one is ignored, so that the second SIGINT that ``ros2 launch`` sends after the
-    terminal's (to the whole process group) cannot interrupt the close."""
+    terminal's (to the whole process group) cannot interrupt the close; :meth:`ignore` then
+    keeps them ignored through the close and the interpreter's exit."""
 
     def __init__(self) -> None:
         self.received: int | None = None
@@ -325,6 +326,13 @@ class StopSignals:
     def _on_signal(self, signum: int, frame: Any) -> None:
         if self.received is None:
             self.received = signum
+
+    def ignore(self) -> None:
+        """Ignore SIGINT and SIGTERM from now on (closing, then exiting: SIG_IGN stays in force
+        while the interpreter finalizes, where a Python-level handler would already be reset to
+        the default and a late second SIGINT would kill the process)."""
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
 
     @property
     def requested(self) -> bool:
@@ -374,7 +382,7 @@ def run_main(prog: str, ros_args: Sequence[str], factory: Callable[[], Any], exe
         run_node(node, executor_kind, lambda: stop.requested or (done is not None and done(node)))
         return 0
     finally:
-        stop.arm()  # from now on a signal is ignored: nothing interrupts the close
+        stop.ignore()  # nothing interrupts the close and the exit (the process's main: not restored)
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
