@@ -128,6 +128,16 @@ def test_integer_given_for_a_double_or_a_label(rclpy_context: Any) -> None:
         cert.destroy_node()
 
 
+def test_integer_in_a_parameter_file(rclpy_context: Any, tmp_path: Path) -> None:
+    path = tmp_path / "certifier.yaml"
+    path.write_text("/**/certifier:\n  ros__parameters:\n    initial_configuration: 235678\n    lag_warning: 3\n")
+    cert = Certifier(context=rclpy_context, cli_args=["--ros-args", "--params-file", str(path)])
+    try:
+        assert cert.tracker.taut == (1, 2, 4, 5, 6, 7) and cert.lag_warning == 3.0
+    finally:
+        cert.destroy_node()
+
+
 def _bomb(path: Path) -> Path:
     lines = ['a: &a ["x","x","x","x","x","x","x","x","x"]']
     for i in range(1, 9):
