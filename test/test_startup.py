@@ -11,6 +11,7 @@ import os
 import signal
 import subprocess
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
@@ -18,6 +19,7 @@ import yaml
 
 from cdpr_monitor import bagio
 from cdpr_monitor.certify import Status
+from cdpr_monitor.nodes import common
 
 pytestmark = pytest.mark.ros
 
@@ -231,3 +233,69 @@ def test_first_start_does_not_compile(venv_dir: Path) -> None:
         capture_output=True, text=True, timeout=300, env=dict(os.environ))
     assert out.returncode == 0, out.stderr
     assert "compiled 0" in out.stdout, out.stdout + "(run scripts/setup.sh: it compiles the kernel)"
+
+
+class FakeNode:
+    """A node that announces itself on ``ready`` as ``role`` with the given matched counts."""
+
+    def __init__(self, context: object, name: str, role: str, counts: dict[str, int], cable_state: bool) -> None:
+        from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
+        from rclpy.node import Node
+
+        from cdpr_msgs.msg import CableState
+
+        self.node = Node(name, context=context)
+        self.pub = self.node.create_publisher(DiagnosticStatus, common.TOPIC_READY, common.ready_qos())
+        self.acks = self.node.create_publisher(CableState, common.TOPIC_CABLE_STATE, 10) if cable_state else None
+        values = [KeyValue(key="role", value=role)] + [KeyValue(key=f"{k}_publishers", value=str(v))
+                                                         for k, v in counts.items()]
+        self.pub.publish(DiagnosticStatus(name=self.node.get_fully_qualified_name(), message="ready",
+                                          hardware_id=role, values=values))
+
+
+def test_winch_waits_for_a_ready_matched_living_certifier(rclpy_context: object) -> None:
+    """What winch_sim's start waits for, without the real nodes: a subscriber is not enough (the
+    recorder's was, before), nor a certifier whose winch_state subscription is not matched yet,
+    nor one that is gone."""
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.parameter import Parameter
+
+    from cdpr_monitor.nodes.winch_sim import WinchSim
+    from test_nodes import wait_for
+
+    sim = WinchSim(context=rclpy_context, parameter_overrides=[Parameter("start_delay", value=60.0),
+                                                               Parameter("wait_for_recorder", value=True)])
+    executor = SingleThreadedExecutor(context=rclpy_context)
+    executor.add_node(sim)
+    fakes: list[FakeNode] = []
+
+    def spin_until(cond: Callable[[], bool], what: str) -> None:
+        def step() -> bool:
+            executor.spin_once(timeout_sec=0.02)
+            return cond()
+        wait_for(step, 20.0, what)
+
+    try:
+        assert "1 ready certifier(s) (have 0)" in sim.waiting_for()
+        rec = FakeNode(rclpy_context, "fake_recorder", common.ROLE_RECORDER, {"winch_state": 1, "cable_state": 1},
+                       False)
+        fakes.append(rec)
+        spin_until(lambda: "/fake_recorder" in sim.ready_nodes, "the recorder's ready message")
+        assert "1 ready certifier(s) (have 0)" in sim.waiting_for()  # a recorder is not a certifier
+        unmatched = FakeNode(rclpy_context, "fake_certifier", common.ROLE_CERTIFIER, {"winch_state": 0}, True)
+        fakes.append(unmatched)
+        spin_until(lambda: "/fake_certifier" in sim.ready_nodes, "the certifier's ready message")
+        assert "1 ready certifier(s) (have 0)" in sim.waiting_for()  # its subscription is not matched
+        unmatched.node.destroy_node()
+        fakes.remove(unmatched)
+        good = FakeNode(rclpy_context, "fake_certifier2", common.ROLE_CERTIFIER, {"winch_state": 1}, True)
+        fakes.append(good)
+        spin_until(lambda: sim.waiting_for() == "", "nothing to wait for")
+        assert sim.started_at is None  # start_delay 60 s
+        good.node.destroy_node()
+        fakes.remove(good)
+        spin_until(lambda: "1 ready certifier(s) (have 0)" in sim.waiting_for(), "the certifier gone")
+    finally:
+        for f in fakes:
+            f.node.destroy_node()
+        sim.destroy_node()
