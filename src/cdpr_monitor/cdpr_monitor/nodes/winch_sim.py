@@ -236,7 +236,9 @@ class WinchSim(Node):
         if now - self._matched_at < self.start_delay:
             return False
         self._wall_start = now
-        self.timer.timer_period_ns = int((FLOW_PERIOD if self.rate == 0.0 else POLL_PERIOD) * 1e9)
+        # a new timer for the pacing (the EventsExecutor does not see a changed timer_period_ns)
+        self.timer.cancel()
+        self.timer = self.create_timer(FLOW_PERIOD if self.rate == 0.0 else POLL_PERIOD, self._on_tick)
         if self.clock_pub is not None:
             clocks = self.count_publishers(common.TOPIC_CLOCK)
             if clocks > 1:
