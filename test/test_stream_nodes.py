@@ -240,7 +240,8 @@ def test_malformed_message_is_a_gap(suite: Suite) -> None:
     certifier = suite.add(Certifier, parameter_overrides=[Parameter("diagnostics_period", value=0.1)])
     ctl = suite.add(Controller)
     suite.start()
-    wait_for(lambda: ctl.pub.get_subscription_count() >= 1, 30.0, "matching")
+    wait_for(lambda: ctl.pub.get_subscription_count() >= 1 and certifier.state_pub.get_subscription_count() >= 1,
+             30.0, "matching")
     msgs = messages(0.01)
     for m in msgs[:5]:
         ctl.pub.publish(m)

@@ -27,9 +27,9 @@ import threading
 import time
 from collections import deque
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, PoseStamped
 from rcl_interfaces.msg import (
@@ -134,35 +134,81 @@ PARAMETERS: dict[str, tuple[object, ParameterDescriptor]] = {
 }
 
 
+def _kernel_dispatchers() -> list[Any]:
+    try:
+        import numba
+
+        from .. import fastcert
+    except ImportError:
+        return []
+    return [v for v in vars(fastcert).values() if isinstance(v, numba.core.registry.CPUDispatcher)]
+
+
+def kernel_cached() -> bool | None:
+    """Whether numba's on-disk cache holds an up-to-date compiled kernel entry point (its index
+    exists and was written for the current fastcert.py); None: no numba, or its cache cannot be
+    inspected (numba's private API)."""
+    try:
+        from .. import fastcert
+
+        return bool(getattr(fastcert._kernel, "_cache")._cache_file._load_index())  # noqa: B009 (private)
+    except Exception:  # noqa: BLE001 - ImportError, AttributeError, an unreadable index
+        return None
+
+
+def warm_kernel(case: Any = None, logger: Any = None) -> tuple[float, int]:
+    """Load the compiled certifier kernel, compiling what numba's cache does not hold, by
+    certifying the first segment of ``case`` (``None``: the paper case); ``scripts/setup.sh``
+    calls it so that the nodes' first start only loads.  Logs (``logger``) before and after;
+    returns (wall seconds, functions compiled)."""
+    if case is None:
+        case = params.load_case()
+    cached = kernel_cached()
+    if logger is not None and cached is False:
+        logger.warning("compiling the certifier kernel (not in numba's cache: first start after a change "
+                       "of fastcert.py; scripts/setup.sh compiles it): this takes 1-2 minutes")
+    t0 = time.monotonic()
+    warm = runner.build(case)
+    warm.tracker.process(warm.controller.next_segment())
+    wall = time.monotonic() - t0
+    compiled = sum(sum(d.stats.cache_misses.values()) for d in _kernel_dispatchers())
+    if logger is not None:
+        how = f"compiled ({compiled} functions not in numba's cache)" if compiled else "loaded"
+        logger.info(f"certifier kernel {how} in {wall:.1f} s")
+    return wall, compiled
+
+
 class Certifier(Node):
     """Certified cable-configuration monitor of a stream of winch segments."""
 
     def __init__(self, **kwargs: object) -> None:
+        shared = kwargs.pop("shared_parameters", ())
         super().__init__("certifier", **kwargs)  # type: ignore[arg-type]
         self.add_on_set_parameters_callback(self._on_set_parameters)
-        for name, (default, descriptor) in PARAMETERS.items():
-            self.declare_parameter(name, default, descriptor)
-        common.reject_unknown_parameters(self)
-        p = {name: self.get_parameter(name).value for name in PARAMETERS}
+        p = common.declare_parameters(self, PARAMETERS, shared)  # type: ignore[arg-type]
         case = common.load_case(p["case_file"], p["robot_file"], "", p["trajectory_file"], p["tracker_file"])
         setup = runner.build(case)
         self.model = setup.model
         self.tracker = setup.tracker
-        # load (or compile) the certifier kernel now, not on the first live segment
-        warm = runner.build(case)
-        warm.tracker.process(warm.controller.next_segment())
         self.n_cables = self.model.n_cables
         initial = str(p["initial_configuration"]).strip()
         if initial == "acquire":
             self.tracker.taut = None
         elif initial:
-            self.tracker.taut = params.parse_configuration(initial, self.n_cables)
+            try:
+                self.tracker.taut = params.parse_configuration(initial, self.n_cables)
+            except params.ParamsError as err:
+                raise common.ParameterError(f"parameter 'initial_configuration': {err}") from None
+        # load (or compile) the certifier kernel now, not on the first live segment
+        warm_kernel(case, self.get_logger())
         self.robot_name = case.robot.name
         self.stream = StreamMonitor(self.n_cables, Plausibility.of_robot(case.robot), StreamSettings(
             time_tolerance=float(p["time_tolerance"]), length_tolerance=float(p["length_tolerance"]),
             velocity_tolerance=float(p["velocity_tolerance"])))
         self.stall_timeout = float(p["stall_timeout"])
         self.max_queue = int(p["max_queue"])
+        # distinct per robot: two robots of one type differ by their namespace
+        self.hardware_id = f"{self.robot_name}@{self.get_namespace()}"
         self.lag_warning = float(p["lag_warning"])
         self.markers_every = int(p["markers_every"])
         self.pose_every = int(p["pose_every"])
@@ -234,6 +280,8 @@ class Certifier(Node):
         self._intake.start()
         label = common.label(self.tracker.taut, self.n_cables) if self.tracker.taut else "to acquire"
         self.get_logger().info(f"robot {self.robot_name} ({self.n_cables} cables), initial configuration {label}")
+        # last: kernel loaded, subscription up (winch_sim waits for this: common.ReadyAnnouncer)
+        self.ready = common.ReadyAnnouncer(self, common.ROLE_CERTIFIER, {"winch_state": self._winch_handle})
 
     # -- parameters -------------------------------------------------------------------------
     def _on_set_parameters(self, changed: list[Parameter]) -> SetParametersResult:
@@ -659,8 +707,8 @@ class Certifier(Node):
         if level == DiagnosticStatus.OK and lag > self.lag_warning:
             level = DiagnosticStatus.WARN
             message = f"lagging {lag:.3f} s behind the winch ({behind} segments waiting)"
-        st = DiagnosticStatus(level=level, name="cdpr_monitor: certifier", message=message,
-                              hardware_id=self.robot_name)
+        st = DiagnosticStatus(level=level, name=f"{self.get_fully_qualified_name()}: certification",
+                              message=message, hardware_id=self.hardware_id)
         values = {
             "configuration": common.label(taut, self.n_cables) if taut else "unknown",
             "status": Status(status).name if status is not None else "NONE",
@@ -717,16 +765,7 @@ def main(args: Sequence[str] | None = None) -> int:
     common.add_executor_argument(parser)
     common.add_case_arguments_help(parser)
     opts, ros_args = parser.parse_known_args(list(sys.argv[1:] if args is None else args))
-    rclpy.init(args=["certifier", *ros_args])
-    try:
-        node = Certifier()
-        try:
-            common.run_node(node, opts.executor)
-        finally:
-            node.destroy_node()
-    finally:
-        rclpy.try_shutdown()
-    return 0
+    return common.run_main("certifier", ros_args, Certifier, opts.executor)
 
 
 if __name__ == "__main__":
