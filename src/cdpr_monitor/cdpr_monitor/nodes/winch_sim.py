@@ -20,7 +20,7 @@ import sys
 import time
 from collections.abc import Sequence
 
-import rclpy
+from diagnostic_msgs.msg import DiagnosticStatus
 from rcl_interfaces.msg import (
     FloatingPointRange,
     IntegerRange,
@@ -87,25 +87,36 @@ PARAMETERS: dict[str, tuple[object, ParameterDescriptor]] = {
     "max_in_flight": (8, _int_param(
         "flow-control window: segments published ahead of the last cable_state acknowledgement; "
         "0 = unlimited (only with rate > 0)", 0, 1_000_000)),
-    "wait_for_subscribers": (1, _int_param(
-        "wait until winch_state has this many subscriptions before starting", 0, 1000, read_only=True)),
-    "start_delay": (0.5, _float_param("wall time to wait after the subscribers matched, s", 0.0, 60.0)),
+    "wait_for_certifiers": (1, _int_param(
+        "start once this many certifiers said ready (kernel loaded, subscribed) on 'ready' and their "
+        "winch_state subscriptions (and, with flow control, cable_state publishers) are matched; 0 = "
+        "do not wait for any", 0, 1000, read_only=True)),
+    "wait_for_recorder": (False, ParameterDescriptor(
+        type=ParameterType.PARAMETER_BOOL, read_only=True,
+        description="also wait for a ready recorder (bag open, subscribed)")),
+    "wait_for_subscribers": (0, _int_param(
+        "and for at least this many winch_state subscriptions (any node)", 0, 1000, read_only=True)),
+    "start_delay": (0.5, _float_param(
+        "wall time to wait once all the above are there (discovery of the other topics), s", 0.0, 60.0)),
 }
+
+MAX_PER_CALLBACK = 100  # segments published per callback at most (a winch that fell behind returns
+# to the executor in between, so that a signal or an acknowledgement is handled)
+WAIT_CHECK_PERIOD = 0.05  # s wall: start conditions checked this often while waiting
+WAIT_LOG_PERIOD = 5.0  # s wall: what it waits for is logged this often
 
 
 class WinchSim(Node):
     """Runs the controller and winch model of a case and publishes its segments."""
 
     def __init__(self, **kwargs: object) -> None:
+        shared = kwargs.pop("shared_parameters", ())
         super().__init__("winch_sim", **kwargs)  # type: ignore[arg-type]
         self.add_on_set_parameters_callback(self._on_set_parameters)
-        for name, (default, descriptor) in PARAMETERS.items():
-            self.declare_parameter(name, default, descriptor)
-        common.reject_unknown_parameters(self)
-        p = {name: self.get_parameter(name).value for name in PARAMETERS}
+        p = common.declare_parameters(self, PARAMETERS, shared)  # type: ignore[arg-type]
         why = self._check(p)
         if why:
-            raise ValueError(f"winch_sim: {why}")
+            raise common.ParameterError(why)
         case = common.load_case(p["case_file"], p["robot_file"], p["controller_file"], p["trajectory_file"])
         case = common.override_controller(
             case, p["gain"], p["actuator_time_constant"], p["inner_period"], p["outer_period"]
@@ -118,6 +129,8 @@ class WinchSim(Node):
         self.total = int(round(duration / self.controller.inner_period))
         self.rate = float(p["rate"])
         self.max_in_flight = int(p["max_in_flight"])
+        self.wait_for_certifiers = int(p["wait_for_certifiers"])
+        self.wait_for_recorder = bool(p["wait_for_recorder"])
         self.wait_for = int(p["wait_for_subscribers"])
         self.start_delay = float(p["start_delay"])
         self.joint_names = [f"cable_{i + 1}" for i in range(self.n_cables)]
@@ -131,7 +144,12 @@ class WinchSim(Node):
         # raw: only the sequence is read (common.header_sequence), no deserialization
         self.ack_sub = self.create_subscription(CableState, common.TOPIC_CABLE_STATE, self._on_cable_state, qos,
                                                 raw=True)
-        self.timer = self.create_timer(POLL_PERIOD, self._on_tick)
+        self.ready_nodes: dict[str, dict[str, str]] = {}  # name -> key-values of its last ready message
+        self.ready_sub = self.create_subscription(DiagnosticStatus, common.TOPIC_READY, self._on_ready,
+                                                  common.ready_qos())
+        self.timer = self.create_timer(WAIT_CHECK_PERIOD, self._on_tick)
+        self._waiting_since = time.monotonic()
+        self._wait_logged = self._waiting_since
 
         self.published = 0  # segments published
         self.acked = -1  # highest sequence acknowledged by the certifier
@@ -191,6 +209,14 @@ class WinchSim(Node):
         if self.rate == 0.0:
             self._publish_due()
 
+    def _on_ready(self, msg: DiagnosticStatus) -> None:
+        values = {kv.key: kv.value for kv in msg.values}
+        role = values.get("role", "")
+        if role in (common.ROLE_CERTIFIER, common.ROLE_RECORDER):
+            if msg.name not in self.ready_nodes and self._wall_start is None:
+                self.get_logger().info(f"{role} {msg.name} is ready")
+            self.ready_nodes[msg.name] = values
+
     def _on_tick(self) -> None:
         if self._wall_start is None and not self._ready():
             return
@@ -200,22 +226,68 @@ class WinchSim(Node):
     def _ready(self) -> bool:
         now = time.monotonic()
         if self._matched_at is None:
-            if self.winch_pub.get_subscription_count() < self.wait_for:
+            missing = self.waiting_for()
+            if missing:
+                if now - self._wait_logged >= WAIT_LOG_PERIOD:
+                    self._wait_logged = now
+                    self.get_logger().info(f"waiting {now - self._waiting_since:.0f} s for {missing}")
                 return False
             self._matched_at = now
         if now - self._matched_at < self.start_delay:
             return False
         self._wall_start = now
-        if self.rate == 0.0:
-            self.timer.timer_period_ns = int(FLOW_PERIOD * 1e9)
+        # a new timer for the pacing (the EventsExecutor does not see a changed timer_period_ns)
+        self.timer.cancel()
+        self.timer = self.create_timer(FLOW_PERIOD if self.rate == 0.0 else POLL_PERIOD, self._on_tick)
+        if self.clock_pub is not None:
+            clocks = self.count_publishers(common.TOPIC_CLOCK)
+            if clocks > 1:
+                self.get_logger().warning(
+                    f"/clock has {clocks - 1} other publisher(s): with robots in several namespaces, "
+                    "set publish_clock false in all but one")
         self.get_logger().info("starting")
         return True
+
+    def waiting_for(self) -> str:
+        """What the start still waits for ('' = nothing).
+
+        A certifier counts once its ready message says its winch_state subscription is matched
+        (and, with flow control, this node's cable_state subscription is matched with as many
+        publishers as there are certifiers); the recorder once its winch_state subscription is
+        matched and its cable_state one with every counted certifier.  Only nodes that still
+        publish on ``ready`` count (a node that died is gone from the graph)."""
+        alive = {_full_name(i) for i in self.get_publishers_info_by_topic(self.ready_sub.topic_name)}
+        ready = {name: v for name, v in self.ready_nodes.items() if name in alive}
+
+        def matched(values: dict[str, str], key: str, n: int) -> bool:
+            # no such key: that node does not subscribe to the topic (a recorder told other topics)
+            return int(values.get(f"{key}_publishers", n)) >= n
+
+        certifiers = [n for n, v in ready.items()
+                      if v["role"] == common.ROLE_CERTIFIER and matched(v, "winch_state", 1)]
+        if self.rate == 0.0 and self.ack_sub.get_publisher_count() < min(len(certifiers), self.wait_for_certifiers):
+            certifiers = []
+        counted = min(len(certifiers), max(self.wait_for_certifiers, 1))
+        recorders = [n for n, v in ready.items() if v["role"] == common.ROLE_RECORDER
+                     and matched(v, "winch_state", 1) and matched(v, "cable_state", counted)]
+        out = []
+        if len(certifiers) < self.wait_for_certifiers:
+            out.append(f"{self.wait_for_certifiers} ready certifier(s) (have {len(certifiers)})")
+        if self.wait_for_recorder and not recorders:
+            out.append("a ready recorder")
+        subs = self.winch_pub.get_subscription_count()
+        if subs < self.wait_for:
+            out.append(f"{self.wait_for} matched winch_state subscriptions (have {subs})")
+        return ", ".join(out)
 
     def _publish_due(self) -> None:
         if self._wall_start is None or self.finished:
             return
+        stop = self.published + MAX_PER_CALLBACK
         while self.published < self.total:
             k = self.published
+            if k >= stop:  # behind schedule: catch up over several callbacks (signals, acks)
+                return
             if self.max_in_flight > 0 and k > self.acked + self.max_in_flight:
                 return
             if self.rate > 0.0 and time.monotonic() - self._wall_start < self.controller.segment_start(k) / self.rate:
@@ -266,6 +338,11 @@ class WinchSim(Node):
         return (self.wall_end if self.wall_end is not None else time.monotonic()) - self._wall_start
 
 
+def _full_name(info: object) -> str:
+    ns = str(getattr(info, "node_namespace", "/")).rstrip("/")
+    return f"{ns}/{getattr(info, 'node_name', '')}"
+
+
 def parse_args(argv: Sequence[str] | None, description: str, prog: str) -> tuple[argparse.Namespace, list[str]]:
     """argparse of our options (before rclpy.init); the rest (ROS args) goes to rclpy."""
     parser = argparse.ArgumentParser(prog=prog, description=description)
@@ -279,16 +356,8 @@ def parse_args(argv: Sequence[str] | None, description: str, prog: str) -> tuple
 
 def main(args: Sequence[str] | None = None) -> int:
     opts, ros_args = parse_args(args, __doc__.split("\n\n")[0], "winch_sim")
-    rclpy.init(args=["winch_sim", *ros_args])
-    try:
-        node = WinchSim()
-        try:
-            common.run_node(node, opts.executor, lambda: opts.exit_when_done and node.all_acknowledged)
-        finally:
-            node.destroy_node()
-    finally:
-        rclpy.try_shutdown()
-    return 0
+    return common.run_main("winch_sim", ros_args, WinchSim, opts.executor,
+                           lambda node: opts.exit_when_done and node.all_acknowledged)
 
 
 if __name__ == "__main__":
