@@ -319,3 +319,16 @@ def test_analyze_counts_sequences_missing_from_a_bag() -> None:
     acc = analysis._sequence_accounting([0, 1, 2, 5, 6, 6, 9])
     assert acc == {"messages": 7, "distinct": 6, "first": 0, "last": 9, "missing": 4, "repeated": 1}
     assert analysis._sequence_accounting([]) is None
+
+
+def test_break_continuity(segments: list[WinchSegment]) -> None:
+    """The caller could not handle segment 5 (e.g. not deserializable) and gave it a GAP: 6
+    re-acquires and 5 is not reported missing; a bogus sequence number is not trusted."""
+    mon = monitor()
+    run(mon, segments[:5])
+    mon.break_continuity(5)
+    d = mon.accept(segments[6])
+    assert d.certify and d.reacquire and d.missing is None and not d.faults
+    mon.break_continuity(10**12)
+    d = mon.accept(segments[7])
+    assert d.certify and d.reacquire and d.missing is None

@@ -251,7 +251,7 @@ def test_malformed_message_is_a_gap(suite: Suite) -> None:
     wait_for(lambda: certifier.received >= 10 and certifier.idle and len(listener.states) >= 10, 60.0,
              "the certifier")
     by_seq = states_of(listener, 0)
-    assert sorted(by_seq) == list(range(10))
+    assert sorted(by_seq) == list(range(10)) and all(len(v) == 1 for v in by_seq.values()), by_seq
     assert by_seq[5][0].status == CableState.GAP and "internal error" in by_seq[5][0].reason
     assert by_seq[6][0].status == CableState.FEASIBLE
     assert certifier._worker.is_alive() and certifier.faults >= 1

@@ -307,10 +307,14 @@ class StreamMonitor:
         self.expected = stop
         return Decision(False, False, False, (expected, stop), (t_prev, math.nan), ())
 
-    def break_continuity(self) -> None:
+    def break_continuity(self, sequence: int | None = None) -> None:
         """Nothing certified across this point (an internal error of the caller): the next
-        segment re-acquires."""
+        segment re-acquires.  ``sequence``: the segment the caller could not handle (it gave it a
+        GAP state itself): if it is the next one expected it is not reported missing again (any
+        other number, read from a malformed message, is not trusted); None if unknown."""
         self._previous = None
+        if sequence is not None and sequence == (self.expected if self.expected is not None else 0):
+            self.expected = sequence + 1
 
     def _regressed(self, faults: list[Fault], k: int, t: float) -> None:
         st = self.settings

@@ -503,7 +503,7 @@ class Certifier(Node):
         why = f"segment {seq}: internal error: {err!r}"
         self.get_logger().error(why)
         self.last_fault = why
-        self.stream.break_continuity()
+        self.stream.break_continuity(seq if msg is None else None)
         self.tracker.taut = None
         t = float(msg.segment_start) if msg is not None and math.isfinite(msg.segment_start) else 0.0
         self._alarm(SlackAlarm.DATA_FAULT, SlackAlarm.ERROR, t, [], why)
