@@ -317,17 +317,20 @@ def test_analysis_counts_near_taut(model: Model) -> None:
 
 def test_reacquisition_is_bounded_for_many_cables() -> None:
     """12 cables: a re-acquisition (924 six-cable and 792 five-cable candidates) inside
-    process() stops at the work bound with a clear reason; a direct acquire() is not bounded."""
+    process() stays within the work bound: only the configurations of the cables nearest
+    to taut are tried (the REACQUIRED event says so and is not certified); a direct
+    acquire() tries them all (within acquisition_limit)."""
     setup = runner.build(load_case(PARAMS / "case_ring12.yaml"))
     segs = list(setup.controller.segments(0.002))
     tr = setup.tracker
     want = tr.taut
     tr.taut = None
     rep = tr.process(segs[0])
-    assert rep.status == Status.UNCERTAIN and rep.taut is None
-    assert rep.work == tr.settings.max_certifications
-    assert "work bound of 200 certifications reached while re-acquiring" in rep.reason
-    assert tr.acquire(segs[0], 0.0) == want  # the public call, outside process(): unbounded
+    assert rep.work <= tr.settings.max_certifications
+    acq = rep.events[0]
+    assert acq.after == want and not acq.certified and "cables nearest to taut tried" in acq.reason
+    assert tr.acquire(segs[0], 0.0) == want  # the public call, outside process(): all candidates
+    assert tr.acquisition is not None and "nearest" not in tr.acquisition.reason
 
 
 def test_cable_state_message_carries_near_taut(model: Model) -> None:
