@@ -340,3 +340,30 @@ def test_help(exe: str, venv_dir: Path) -> None:
     assert out.returncode == 0, out.stderr
     assert "usage" in out.stdout.lower() and exe in out.stdout
     assert Status.GAP == CableState.GAP
+
+
+def test_quasi_static_end_and_reacquisition_published(suite: Suite) -> None:
+    """A report with a QUASI_STATIC_END change and one with a REACQUIRED change: both are
+    published on configuration_change with their cause, the first with an ERROR
+    QUASI_STATIC_LOST alarm naming the cables of the configuration it ended."""
+    from cdpr_monitor.tracker import Cause, SegmentReport, Successor
+    from cdpr_monitor.tracker import ConfigurationChange as Change
+
+    listener = suite.add(Listener)
+    certifier = suite.add(Certifier)
+    suite.start()
+    wait_for(lambda: certifier.change_pub.get_subscription_count() >= 1, 10.0, "matching")
+    c6 = (0, 2, 3, 4, 5, 7)
+    end = Change(0.2408, 0.2409, c6, (), Cause.QUASI_STATIC_END, 1, True, "no quasi-static successor near the pose",
+                 Successor.NO_QUASI_STATIC)
+    certifier._publish_report(SegmentReport(240, 0.240, 0.241, Status.UNCERTAIN, None, None, (end,), 3, end.reason))
+    acq = Change(0.242, 0.242, (), (0, 3, 4, 5, 6, 7), Cause.REACQUIRED, -1, True, "re-acquired", Successor.UNIQUE)
+    certifier._publish_report(SegmentReport(242, 0.242, 0.243, Status.UNCERTAIN, None, None, (acq,), 1, ""))
+    wait_for(lambda: len(listener.changes) >= 2, 10.0, "the two changes")
+    assert [c.cause for c in listener.changes] == [ConfigurationChange.QUASI_STATIC_END, ConfigurationChange.REACQUIRED]
+    assert listener.changes[0].certified and listener.changes[0].configuration_after == ""
+    assert listener.changes[1].configuration_after == "145678" and list(listener.changes[1].taut_before) == []
+    wait_for(lambda: any(a.kind == SlackAlarm.QUASI_STATIC_LOST for a in listener.alarms), 10.0, "the alarm")
+    alarm = next(a for a in listener.alarms if a.kind == SlackAlarm.QUASI_STATIC_LOST)
+    assert alarm.severity == SlackAlarm.ERROR and list(alarm.cables) == [1, 3, 4, 5, 6, 8]
+    assert "leaves the quasi-static regime" in alarm.message
