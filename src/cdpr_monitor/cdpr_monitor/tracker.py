@@ -11,14 +11,19 @@ certified on a step shorter than ``epsilon`` it locates the change:
   the certified event-time enclosure.  A slack cable with negative margin is a
   *gained* dominant cable (cause CABLE_BECAME_TAUT), a dominant cable with
   negative tension a *lost* one (TENSION_REACHED_ZERO);
-* the successor configuration is chosen as in II-H: every candidate (C plus the
-  gained cable, minus at most one cable; or C minus the lost cable) is
-  certified at ``t_alpha = b + probe``; exactly one must be FEASIBLE, otherwise
-  the verdict is OVERCONSTRAINED (several feasible, or several cables violated
-  at once: simultaneous changes) or FAILED (none).
+* the successor configuration is chosen as in II-H (:meth:`Tracker._successor`):
+  every candidate (C plus the gained cable, minus at most one cable, then 5-cable
+  ones; or C minus the lost cable) is certified at ``t_alpha = b + probe`` and,
+  while that does not decide, at later times up to ``successor_window`` after
+  ``b``; the successor is UNIQUE (certified) when one candidate is FEASIBLE, every
+  other is certified UNFEASIBLE or has no solution near the pose, and nothing but
+  the changing cables changes in between; otherwise AMBIGUOUS (named), a
+  certified QUASI_STATIC_END (every candidate unfeasible: the platform leaves
+  the quasi-static regime), FAILED (none certified) or OVERCONSTRAINED (several
+  cables violated at once, or several successors feasible).
 
-Nothing is guessed: after an OVERCONSTRAINED or FAILED verdict the tracker has
-no configuration until :meth:`Tracker.acquire` certifies exactly one.
+Nothing is guessed: without a configuration the tracker has none until
+:meth:`Tracker.acquire` certifies exactly one (a REACQUIRED change).
 
 Bounded work: every segment (its acquisition included) may use at most
 ``max_certifications`` certifications; when that bound is reached the segment is
