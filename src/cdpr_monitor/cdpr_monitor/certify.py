@@ -57,7 +57,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from .interval import Interval, IntervalError, as_interval, concatenate, intersect, matmul, norm_inf_upper
+from .interval import Interval, IntervalError, as_interval, concatenate, cross, intersect, matmul, norm_inf_upper
 from .kinematics import (
     distances_interval,
     geometric_jacobian,
@@ -65,7 +65,7 @@ from .kinematics import (
     geometric_residual,
     geometric_residual_interval,
 )
-from .linear import SingularSystemError
+from .linear import SingularSystemError, gauss_elimination
 from .model import PAIRS, Model
 from .statics import (
     combined_jacobian,
@@ -74,6 +74,7 @@ from .statics import (
     combined_residual_interval,
     solve_tensions,
     tensions_float,
+    wrench_matrix_interval,
 )
 from .winch import WinchSegment, acceleration_enclosure, length_enclosure, velocity_enclosure
 
@@ -492,6 +493,61 @@ def _refined_margins(
     return Interval(np.maximum(first.lo, second.lo), np.minimum(first.hi, second.hi))
 
 
+def _tensions_in_time(
+    model: Model,
+    seg: WinchSegment,
+    kr_t: KrawczykResult,
+    jac_box: Any,
+    inflation: float,
+    z: np.ndarray,
+    t: np.ndarray,
+    lam_t: Interval,
+    s_lo: float,
+    s_hi: float,
+    method: str,
+) -> Interval | None:
+    """lambda (6,) over [s_lo, s_hi] by the mean-value form in time about s_m (the
+    midpoint, where z solves the system): ``lambda(s_m) + lambda'([s]) ([s] - s_m)``.
+
+    ``lambda(s_m)`` solves H lambda = w on a Krawczyk box at the single time s_m
+    (as narrow as rounding allows; :func:`krawczyk_inside`, as the refined margins);
+    lambda' comes from differentiating H(x(s)) lambda(s) = w(x(s)):
+    ``H lambda' = w' - H' lambda`` with, over T, H = H(X_T), lambda = ``lam_t`` (the
+    enclosure over the box X_T), x' from J(X_T) x' = 2 rho_k V_k (implicit function
+    theorem), h_j' = [-B_j' ; B_j' x A_j] and w' = [0 ; (M g) x C'].  Gauss
+    elimination on H(X_T) over-estimates lambda over T many times (the pose box loses
+    the correlation between the coordinates); here that over-estimation only
+    multiplies the change of lambda over T.  None if not available."""
+    s_m = 0.5 * (s_lo + s_hi)
+    rho_m = length_enclosure(seg, s_m, s_m)
+    res_m = geometric_residual_interval(model, z, rho_m, t)
+    try:
+        kr_m = krawczyk_inside(res_m, z, kr_t, jac_box, inflation)
+        lam_m = solve_tensions(model, kr_m.box[:12], t, method)
+    except (CertificationError, IntervalError, SingularSystemError):
+        return None
+    rho_t = length_enclosure(seg, s_lo, s_hi)
+    vel_t = velocity_enclosure(seg, s_lo, s_hi)
+    rhs = Interval(np.zeros(12), np.zeros(12))
+    rhs[6:12] = (rho_t[t] * vel_t[t]) * 2.0
+    xdot = _linear_enclosure(kr_t, rhs)
+    if xdot is None:
+        return None
+    xd = xdot.reshape(4, 3)
+    bdot = matmul(model.affine[t], xd)  # (6, 3) B_j'
+    cdot = matmul(model.com_affine, xd)  # (3,) C'
+    lam_col = Interval(lam_t.lo[:, None], lam_t.hi[:, None])
+    # w' - H' lambda = [sum_j lambda_j B_j' ; (M g) x C' - sum_j lambda_j B_j' x A_j]
+    top = (bdot * lam_col).sum(axis=0)
+    bot = cross(model.weight, cdot) - (cross(bdot, model.exit_points[t]) * lam_col).sum(axis=0)
+    try:
+        lam_dot = gauss_elimination(wrench_matrix_interval(model, kr_t.box[:12], t), concatenate([top, bot]))
+    except SingularSystemError:
+        return None
+    ds = Interval(np.nextafter(s_lo - s_m, -np.inf), np.nextafter(s_hi - s_m, np.inf))
+    return lam_m + lam_dot * ds
+
+
 def _sign_status(iv: Interval) -> tuple[Status, np.ndarray, np.ndarray]:
     """FEASIBLE if all > 0, UNFEASIBLE if some < 0, else UNCERTAIN."""
     neg = iv.hi < 0.0
@@ -660,6 +716,13 @@ def certify_configuration_reference(
     reason = ""
     try:
         lam = solve_tensions(model, xbox, t, method) if n == 6 else box[12:]
+        if n == 6 and s_hi > s_lo and bool(np.any(~(lam.lo > 0.0))):
+            mv_lam = _tensions_in_time(model, seg, kr, jac_box, inflation, z, t, lam, s_lo, s_hi, method)
+            if mv_lam is not None:
+                try:
+                    lam = intersect(lam, mv_lam)
+                except IntervalError:  # two enclosures of one value: cannot happen; keep the first
+                    pass
         static, neg, strad = _sign_status(lam)
         violated += [int(c) for c in t[neg]]
         straddling += [int(c) for c in t[strad]]
