@@ -1635,6 +1635,191 @@ def _solve_tensions(
     return _ST_OK, 0, 0.0
 
 
+
+@njit(cache=True)
+def _wrench_into(aff_lo, aff_hi, exit_pts, taut, xlo, xhi, hlo, hhi):
+    """H (6, 6) over the box of unknowns, columns [A_j - B_j ; B_j x A_j], into hlo, hhi
+    (the same operations as :func:`_solve_tensions`)."""
+    blo = np.empty((6, 3))
+    bhi = np.empty((6, 3))
+    _attach(aff_lo, aff_hi, taut, xlo, xhi, False, exit_pts, blo, bhi, False)
+    bj_lo = np.empty(3)
+    bj_hi = np.empty(3)
+    a = np.empty(3)
+    cr_lo = np.empty(3)
+    cr_hi = np.empty(3)
+    for j in range(6):
+        k = taut[j]
+        for c in range(3):
+            a[c] = exit_pts[k, c]
+            bj_lo[c] = blo[j, c]
+            bj_hi[c] = bhi[j, c]
+        for c in range(3):
+            hlo[c, j] = _down(a[c] - bj_hi[c])
+            hhi[c, j] = _up(a[c] - bj_lo[c])
+        _cross_iv(bj_lo, bj_hi, a, a, cr_lo, cr_hi)
+        for c in range(3):
+            hlo[3 + c, j] = cr_lo[c]
+            hhi[3 + c, j] = cr_hi[c]
+
+
+@njit(cache=True)
+def _gauss_into(hlo, hhi, wlo, whi, xlo, xhi):
+    """linear.gauss_elimination of H x = w (6 x 6, w a vector) preconditioned by the
+    midpoint inverse, into xlo, xhi; False if a pivot holds 0 or the midpoint is
+    singular (the elimination of :func:`_solve_tensions`, method 0)."""
+    n = 6
+    hm = np.empty((6, 6))
+    for i in range(6):
+        for j in range(6):
+            mm = 0.5 * (hlo[i, j] + hhi[i, j])
+            hm[i, j] = min(max(mm, hlo[i, j]), hhi[i, j])
+    y, ok = _inverse(hm)
+    if not ok:
+        return False
+    mlo = np.empty((6, 6))
+    mhi = np.empty((6, 6))
+    _mm(y, y, True, hlo, hhi, False, mlo, mhi)
+    rlo2 = np.empty((6, 1))
+    rhi2 = np.empty((6, 1))
+    _mm(y, y, True, wlo.reshape((6, 1)), whi.reshape((6, 1)), False, rlo2, rhi2)
+    rlo = rlo2[:, 0].copy()
+    rhi = rhi2[:, 0].copy()
+    for k in range(n - 1):
+        plo = mlo[k, k]
+        phi = mhi[k, k]
+        if plo <= 0.0 and phi >= 0.0:
+            return False
+        for i in range(k + 1, n):
+            flo, fhi = _div(mlo[i, k], mhi[i, k], plo, phi)
+            for j in range(k + 1, n):
+                lo, hi = _mul(flo, fhi, mlo[k, j], mhi[k, j])
+                mlo[i, j] = _down(mlo[i, j] - hi)
+                mhi[i, j] = _up(mhi[i, j] - lo)
+            lo, hi = _mul(flo, fhi, rlo[k], rhi[k])
+            rlo[i] = _down(rlo[i] - hi)
+            rhi[i] = _up(rhi[i] - lo)
+    for k in range(n - 1, -1, -1):
+        plo = mlo[k, k]
+        phi = mhi[k, k]
+        if plo <= 0.0 and phi >= 0.0:
+            return False
+        slo = rlo[k]
+        shi = rhi[k]
+        for j in range(k + 1, n):
+            lo, hi = _mul(mlo[k, j], mhi[k, j], xlo[j], xhi[j])
+            slo = _down(slo - hi)
+            shi = _up(shi - lo)
+        xlo[k], xhi[k] = _div(slo, shi, plo, phi)
+    return True
+
+
+@njit(cache=True)
+def _tensions_in_time(
+    aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, inflation,
+    z, y, xlo, xhi, jlo, jhi, clo, chi, cpre, rlo, rhi, vlo, vhi, resmlo, resmhi,
+    s_lo, s_hi, method, lam_lo, lam_hi,
+):
+    """certify._tensions_in_time: lambda (6,) over T = [s_lo, s_hi] by the mean-value
+    form in time, lambda(s_m) + lambda'(T) (T - s_m), intersected into lam_lo, lam_hi
+    (the enclosure over the box X_T on entry).  lambda(s_m) by :func:`_solve_tensions`
+    on the Krawczyk box at the point time s_m (:func:`_krawczyk_inside`, F(z, s_m) in
+    [resmlo, resmhi]); lambda' from H(X_T) lambda' = w' - H' lambda =
+    [sum_j lambda_j B_j' ; (M g) x C' - sum_j lambda_j B_j' x A_j] (lambda over X_T),
+    x' from J(X_T) x' = 2 rho_k V_k (rho, V over T in [rlo, rhi], [vlo, vhi]).
+    False (lam untouched) if not available."""
+    s_m = 0.5 * (s_lo + s_hi)
+    dmlo = np.empty(12)
+    dmhi = np.empty(12)
+    _mv_point(y, resmlo, resmhi, dmlo, dmhi)
+    xmlo = np.empty(12)
+    xmhi = np.empty(12)
+    if not _krawczyk_inside(z, dmlo, dmhi, inflation, cpre, xlo, xhi, xmlo, xmhi):
+        return False
+    lmlo = np.empty(6)
+    lmhi = np.empty(6)
+    st, pivot, beta_s = _solve_tensions(
+        aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, xmlo, xmhi, method, lmlo, lmhi
+    )
+    if st != _ST_OK:
+        return False
+    # x'(T): J(X_T) x' = 2 rho_k V_k on the taut rows
+    beta = _norm_inf_upper(clo, chi)
+    qlo = np.zeros(12)
+    qhi = np.zeros(12)
+    for r in range(6):
+        k = taut[r]
+        lo, hi = _mul(rlo[k], rhi[k], vlo[k], vhi[k])
+        qlo[6 + r] = lo * 2.0
+        qhi[6 + r] = hi * 2.0
+    xdlo = np.empty(12)
+    xdhi = np.empty(12)
+    if not _linear_enclosure(y, jlo, jhi, cpre, beta, qlo, qhi, xdlo, xdhi):
+        return False
+    atlo = np.empty((6, 4))
+    athi = np.empty((6, 4))
+    for r in range(6):
+        for q in range(4):
+            atlo[r, q] = aff_lo[taut[r], q]
+            athi[r, q] = aff_hi[taut[r], q]
+    bdlo = np.empty((6, 3))  # B_j'
+    bdhi = np.empty((6, 3))
+    _mm(atlo, athi, False, xdlo.reshape((4, 3)), xdhi.reshape((4, 3)), False, bdlo, bdhi)
+    cdlo = np.empty((1, 3))  # C'
+    cdhi = np.empty((1, 3))
+    _mm(com_lo.reshape((1, 4)), com_hi.reshape((1, 4)), False, xdlo.reshape((4, 3)), xdhi.reshape((4, 3)), False,
+        cdlo, cdhi)
+    # the right-hand side w' - H' lambda
+    wlo = np.empty(6)
+    whi = np.empty(6)
+    crlo = np.empty(3)
+    crhi = np.empty(3)
+    _cross_iv(wt_lo, wt_hi, cdlo[0], cdhi[0], crlo, crhi)
+    for c in range(3):
+        wlo[c] = 0.0
+        whi[c] = 0.0
+        wlo[3 + c] = crlo[c]
+        whi[3 + c] = crhi[c]
+    bj_lo = np.empty(3)
+    bj_hi = np.empty(3)
+    a = np.empty(3)
+    for j in range(6):
+        k = taut[j]
+        for c in range(3):
+            a[c] = exit_pts[k, c]
+            bj_lo[c] = bdlo[j, c]
+            bj_hi[c] = bdhi[j, c]
+        _cross_iv(bj_lo, bj_hi, a, a, crlo, crhi)
+        for c in range(3):
+            lo, hi = _mul(lam_lo[j], lam_hi[j], bj_lo[c], bj_hi[c])
+            wlo[c] = _down(wlo[c] + lo)
+            whi[c] = _up(whi[c] + hi)
+            lo, hi = _mul(lam_lo[j], lam_hi[j], crlo[c], crhi[c])
+            wlo[3 + c] = _down(wlo[3 + c] - hi)
+            whi[3 + c] = _up(whi[3 + c] - lo)
+    hlo = np.empty((6, 6))
+    hhi = np.empty((6, 6))
+    _wrench_into(aff_lo, aff_hi, exit_pts, taut, xlo, xhi, hlo, hhi)
+    ldlo = np.empty(6)
+    ldhi = np.empty(6)
+    if not _gauss_into(hlo, hhi, wlo, whi, ldlo, ldhi):
+        return False
+    dslo = _down(s_lo - s_m)
+    dshi = _up(s_hi - s_m)
+    nlo = np.empty(6)
+    nhi = np.empty(6)
+    for r in range(6):
+        lo, hi = _mul(ldlo[r], ldhi[r], dslo, dshi)
+        nlo[r] = max(lam_lo[r], _down(lmlo[r] + lo))
+        nhi[r] = min(lam_hi[r], _up(lmhi[r] + hi))
+        if not nlo[r] <= nhi[r]:  # two enclosures of one value: cannot happen; keep the first
+            return False
+    for r in range(6):
+        lam_lo[r] = nlo[r]
+        lam_hi[r] = nhi[r]
+    return True
+
+
 @njit(cache=True)
 def _krawczyk_linear(alo, ahi, blo, bhi, y, xlo, xhi):
     """linear.krawczyk_solve (2 iterations) of A x = b, b a column (n, 1), with the
@@ -1972,6 +2157,17 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have
     out[36 + 4 * m] = beta
     codes[4] = st
     codes[5] = pivot
+    if st == _ST_OK and s_hi > s_lo:
+        low = False
+        for r in range(6):
+            if not lam_lo[r] > 0.0:
+                low = True
+        if low:
+            _tensions_in_time(
+                aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, inflation,
+                z, y, xlo, xhi, jlo, jhi, clo, chi, cpre, rlo, rhi, vlo, vhi, resmlo, resmhi,
+                s_lo, s_hi, method, lam_lo, lam_hi,
+            )
     if st == _ST_OK:
         static = _sign_flags(lam_lo, lam_hi, taut, flags)
         _tensions_into(aff_lo, aff_hi, exit_pts, taut, xlo, xhi, lam_lo, lam_hi, rlo, rhi, ten_lo, ten_hi)
