@@ -30,8 +30,9 @@ import numpy as np
 import pytest
 from mpmath import mp
 
-from cdpr_monitor import runner
+from cdpr_monitor import certify, runner
 from cdpr_monitor.certify import Data, Status, Verdict, certify_configuration
+from cdpr_monitor.statics import solve_tensions
 from cdpr_monitor.params import configuration_label, load_case
 from cdpr_monitor.tracker import Cause, TrackerSettings, initial_tracker
 from cdpr_monitor.winch import WinchSegment
@@ -434,9 +435,9 @@ def test_zero_tension_event_and_five_cable_certificates(setup: runner.Setup, rob
             lengths = seg.length_at(1e-3)
         return segs, reps
 
-    # the tension's approach to 0 takes ~1000 certifications (ever shorter steps): above the
-    # default work bound, which makes segment 0 UNCERTAIN and the event uncertified, with a
-    # bracket that must still hold the instant; the rest of the test lifts the bound
+    # the tension's approach to 0 (about 50 certifications with the mean-value form in time
+    # of the tensions, 1050 without: ever shorter steps) under the default work bound, and
+    # with a bound far above it; the event is the same in both
     bounded = track(setup.tracker.settings)
     segs, reps = track(dataclasses.replace(setup.tracker.settings, max_certifications=4000))
     w = Walker(robot)
@@ -451,6 +452,9 @@ def test_zero_tension_event_and_five_cable_certificates(setup: runner.Setup, rob
             count("event brackets")
             assert mpf(ev.t_lower) <= t_ev <= mpf(ev.t_upper), (mpmath.nstr(t_ev, 20), ev)
     assert ev.certified
+    # under the default work bound too: certified, every segment FEASIBLE
+    assert [e for r in bounded[1] for e in r.events][0].certified
+    assert [r.status for r in bounded[1]] == [Status.FEASIBLE] * 3, [r.status.name for r in bounded[1]]
     print(f"\n[test_soundness] zero-tension event: mp t = {mpmath.nstr(t_ev, 16)} s in "
           f"[{ev.t_lower!r}, {ev.t_upper!r}], certified={ev.certified} ({ev.reason}); "
           f"statuses {[r.status.name for r in reps]}")
@@ -479,6 +483,72 @@ def test_zero_tension_event_and_five_cable_certificates(setup: runner.Setup, rob
             check_verdict_contains(v, sol, f"6-cable verdict [{a!r}, {b!r}] before the zero-tension event")
             checked += 1
     assert checked >= 8
+
+
+
+def test_tension_mean_value_form_near_zero(setup: runner.Setup, robot: dict) -> None:
+    """The tensions over an interval by the mean-value form in time (lambda(s_m) +
+    lambda'(T) (T - s_m), intersected with Gauss elimination over the box) while the
+    tension of cable 5 in 345678 approaches 0 and crosses it (the setting of
+    test_zero_tension_event_and_five_cable_certificates): at sampled times of each
+    interval the 50-digit pose and every tension (also the negative ones after the zero)
+    lie inside the verdict of the compiled kernel (fresh and warmed Data) and of the
+    numpy reference; and the form is in use: the enclosure of cable 5 is at least 5
+    times narrower than Gauss elimination over the verdict's pose box gives."""
+    c6 = (2, 3, 4, 5, 6, 7)
+    with mp.workdps(DPS):
+        p = mpmath.matrix([1, 0, 2])
+        rho = []
+        for i in range(robot["m"]):
+            d = robot["A_mp"][i] - p - robot["b_mp"][i]
+            rho.append(float(mpmath.sqrt(d[0] ** 2 + d[1] ** 2 + d[2] ** 2)))
+    rho = np.array(rho)
+    rho[:2] += 0.05
+    rho[4] += D_ZERO - 1.5e-3
+    vel = np.zeros(8)
+    vel[4] = 3.0
+    seg = WinchSegment(0, 0.0, 1e-3, 0.005, rho, vel, vel)
+    walker = Walker(robot)
+    start = walker.solve(c6, seg, 0.0)
+    x0 = np.array([float(v) for v in start.B_ref])
+    t_ev = float(mp_event_time(robot, c6, seg_dict(seg), 4, "zero_tension", 0.0, 1e-3, walker.p, walker.R, dps=DPS))
+    # before the zero (ever closer), across it, after it
+    intervals = [(t_ev - d - h, t_ev - d) for d, h in ((1e-4, 1e-4), (1e-6, 2e-6), (1e-8, 3e-8), (2e-10, 1e-9))]
+    intervals += [(t_ev - 1e-7, t_ev + 1e-7), (t_ev - 1e-9, t_ev + 2e-9), (t_ev + 1e-8, t_ev + 5e-8)]
+    warm = Data()
+    certify_configuration(setup.model, warm, c6, seg, 0.0, 1e-5, x0)  # warms the preconditioner
+    rng = np.random.default_rng(11)
+    t = np.asarray(c6)
+    checked = 0
+    for a, b in intervals:
+        verdicts = {
+            "kernel, fresh Data": certify_configuration(setup.model, Data(), c6, seg, a, b, x0),
+            "kernel, warmed Data": certify_configuration(setup.model, warm, c6, seg, a, b, x0),
+            "reference": certify.certify_configuration_reference(setup.model, Data(), c6, seg, a, b, x0),
+        }
+        for name, v in verdicts.items():
+            where = f"{name} on [{a!r}, {b!r}]"
+            assert v.box is not None and v.tensions is not None, (where, v.reason)
+            # the form is in use (cable 5's enclosure at least 5x narrower than Gauss over the box)
+            lam_box = solve_tensions(setup.model, v.box, t)
+            assert (v.tensions.hi[4] - v.tensions.lo[4]) * 5.0 < (lam_box.hi[4] - lam_box.lo[4]) * rho[4], where
+            w = Walker(robot)
+            w.p, w.R = start.p, start.R
+            for s in sample_times(v, rng, 3):
+                sol = w.solve(c6, seg, s)
+                for i in range(12):
+                    count("box coordinate")
+                    assert mpf(v.box.lo[i]) <= sol.B_ref[i] <= mpf(v.box.hi[i]), (where, s, i)
+                for c in c6:
+                    count("tension")
+                    assert mpf(v.tensions.lo[c]) <= sol.tensions[c] <= mpf(v.tensions.hi[c]), (
+                        f"{where}: tension of cable {c + 1} at s = {s!r}: {mpmath.nstr(sol.tensions[c], 20)} N "
+                        f"outside [{v.tensions.lo[c]!r}, {v.tensions.hi[c]!r}]"
+                    )
+                checked += 1
+        # the kernel and the reference agree on the status
+        assert len({v.status for v in verdicts.values()}) == 1, {k: v.status.name for k, v in verdicts.items()}
+    assert checked == len(intervals) * 3 * 5
 
 
 # -- figures ------------------------------------------------------------------------------
