@@ -17,7 +17,9 @@ For a configuration C (zero-based dominant cables) and the time interval
    :func:`cdpr_monitor.kinematics.geometric_hessian`);
 3. 6-cable configurations: the geometric system (4)+(5) is square (12 unknowns);
    slack cables are checked by ``rho_j(T) - |A_j B_j(X)|`` and the tensions by
-   preconditioned interval Gauss elimination on ``H(X) lambda = w(X)`` (II-D);
+   preconditioned interval Gauss elimination on ``H(X) lambda = w(X)`` (II-D),
+   intersected, when a lower bound is <= 0, with the mean-value form in time
+   (:func:`_tensions_in_time`; the refined margins likewise, :func:`_refined_margins`);
 4. fewer than 6 dominant cables: the combined geometric and static system
    (12 + n unknowns, II-E) is certified by the same Krawczyk test;
 5. more than 6: OVERCONSTRAINED (never certified).

@@ -38,8 +38,11 @@ in :mod:`cdpr_monitor.certify`:
    (x'' from J(X_T) x'' = q, V' from the winch acceleration enclosure); at a
    single time, the centered form with the box of T;
 5. the statics by preconditioned interval Gauss elimination (paper II-D;
-   ``method="gauss"``) or the linear Krawczyk operator (``"krawczyk"``), and the
-   tensions ``lambda * (|A_j B_j(X)| n rho_j)``;
+   ``method="gauss"``) or the linear Krawczyk operator (``"krawczyk"``) over the box;
+   when a lower bound is <= 0, intersected with the mean-value form in time
+   (``certify._tensions_in_time``, :func:`_tensions_in_time`): lambda(s_m) on the
+   point-time Krawczyk box plus lambda'(T) ds, H(X_T) lambda' = w' - H' lambda by
+   Gauss elimination; the tensions ``lambda * (|A_j B_j(X)| n rho_j)``;
 6. the NEAR_TAUT decision (``certify.near_taut_margins``): statics FEASIBLE, no margin
    certified negative, every undecided margin inside ``[-near_taut, near_taut]``.
 
