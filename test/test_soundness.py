@@ -32,8 +32,8 @@ from mpmath import mp
 
 from cdpr_monitor import certify, runner
 from cdpr_monitor.certify import Data, Status, Verdict, certify_configuration
-from cdpr_monitor.statics import solve_tensions
 from cdpr_monitor.params import configuration_label, load_case
+from cdpr_monitor.statics import solve_tensions
 from cdpr_monitor.tracker import Cause, TrackerSettings, initial_tracker
 from cdpr_monitor.winch import WinchSegment
 from oracles.mp_reference import load_robot_yaml, mp_event_time, mp_lengths, mp_solve_configuration
