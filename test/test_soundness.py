@@ -546,8 +546,18 @@ def test_tension_mean_value_form_near_zero(setup: runner.Setup, robot: dict) -> 
                         f"outside [{v.tensions.lo[c]!r}, {v.tensions.hi[c]!r}]"
                     )
                 checked += 1
-        # the kernel and the reference agree on the status
+        # the kernel (fresh and warmed) and the reference agree: statuses, and tension
+        # enclosures that intersect, neither more than 10 times wider than the other
         assert len({v.status for v in verdicts.values()}) == 1, {k: v.status.name for k, v in verdicts.items()}
+        ref_t = verdicts["reference"].tensions
+        assert ref_t is not None
+        for name in ("kernel, fresh Data", "kernel, warmed Data"):
+            ker_t = verdicts[name].tensions
+            assert ker_t is not None
+            for c in c6:
+                assert max(ker_t.lo[c], ref_t.lo[c]) <= min(ker_t.hi[c], ref_t.hi[c]), (name, a, b, c)
+                wk, wr = ker_t.hi[c] - ker_t.lo[c], ref_t.hi[c] - ref_t.lo[c]
+                assert wk <= 10.0 * wr and wr <= 10.0 * wk, (name, a, b, c, wk, wr)
     assert checked == len(intervals) * 3 * 5
 
 
