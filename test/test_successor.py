@@ -109,8 +109,7 @@ def test_two_feasible_successors_reported(monkeypatch: pytest.MonkeyPatch) -> No
 
 def _sweep_run(seed: int, index: int, duration: float, work: int | None = 20000) -> tuple[Tracker, list, list]:
     """The sweep's run ``index`` of ``seed`` (the tracker alone); ``work``: the work bound
-    (None: tracker.yaml's; the approach of a tension to 0 before the changes of seed 3's
-    run 6 needs more than its 200 certifications per segment)."""
+    (None: tracker.yaml's)."""
     robots = [PARAMS / "cogiro.yaml", PARAMS / "robot_6cable.yaml"]
     rng = np.random.default_rng(seed)
     for i in range(index + 1):
@@ -153,15 +152,17 @@ def test_sweep_seed3_run6_quasi_static_end() -> None:
     assert not any("no successor configuration certified" in e.reason for e in events)
 
 
-def test_sweep_seed3_run6_default_work_bound_claims_nothing() -> None:
-    """With the default work bound the approach is cut short (UNCERTAIN "work bound
-    reached"): the change after that hole is not certified and is no quasi-static end."""
+def test_sweep_seed3_run6_default_work_bound() -> None:
+    """With the default work bound (200 certifications per segment) the approach of the
+    tension to 0 fits in it (the tensions' mean-value form in time): the same certified
+    quasi-static ends as with a bound of 20000, every segment within the bound."""
     _, _, reps = _sweep_run(3, 6, 0.5, work=None)
     events = [e for r in reps for e in r.events]
-    assert not any(e.cause == Cause.QUASI_STATIC_END for e in events)
-    for e in events:
-        if e.cause == Cause.TENSION_REACHED_ZERO and not e.after:
-            assert not e.certified and e.successor == Successor.NONE_CERTIFIED, e
+    ends = [e for e in events if e.cause == Cause.QUASI_STATIC_END]
+    assert [round(e.t_lower, 4) for e in ends] == [0.2409, 0.4669], events
+    assert all(e.certified and e.successor == Successor.NO_QUASI_STATIC for e in ends), ends
+    assert not any("work bound" in r.reason for r in reps)
+    assert not any(r.status == Status.FAILED for r in reps)
     assert any(e.cause == Cause.REACQUIRED and e.certified for e in events)
 
 
