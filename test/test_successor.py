@@ -38,12 +38,10 @@ C5, C6 = (0, 1, 4, 5, 7), (0, 1, 2, 4, 5, 7)  # 12568, 123568
 
 
 def _high_gain() -> runner.Setup:
-    """The high-gain case with a work bound above what its 5-cable segments need (about
-    4000 certifications: the approach of a tension to 0, see README "Speed"), so that the
-    successor logic is what is tested here."""
-    setup = runner.build(params.load_case(PARAMS / "case_paper_high_gain.yaml"))
-    setup.tracker.settings = replace(setup.tracker.settings, max_certifications=20000)
-    return setup
+    """The high-gain case with its default work bound (200 certifications per segment):
+    its 5-cable segments need about 110 (the approach of a tension to 0, with the
+    tensions' mean-value form in time; about 4000 without it, see README "Speed")."""
+    return runner.build(params.load_case(PARAMS / "case_paper_high_gain.yaml"))
 
 
 def _run(setup: runner.Setup, t_end: float, trk: Tracker | None = None) -> list:
