@@ -73,6 +73,12 @@ git-ignored), or, where that folder is not writable, in numba's per-user cache
 compiles (about 30 s of CPU); later processes load the cache in about 0.6 s.  The
 segment's floats reach the kernel as :attr:`WinchSegment.packed`, computed once per
 segment (segments are immutable: do not modify their arrays in place).
+
+Work arrays: the 6-cable path takes its arrays as slices of one scratch array
+(``ws``, :func:`_ws_size` floats, shared by all calls: the kernel holds the GIL), in
+stack order (a function's slices end where its callees' begin), instead of about
+300 small allocations per call; the ``*_w`` functions take the scratch, the
+functions of the same name without ``_w`` allocate their own and call them.
 """
 
 from __future__ import annotations
@@ -272,12 +278,21 @@ def _finish(c, sab, srb, sra, bpt, apt, g0, g1):
 
 @njit(cache=True)
 def _mm(alo, ahi, apt, blo, bhi, bpt, olo, ohi):
+    """:func:`_mm_w` with a scratch array of its own."""
+    n, k = alo.shape
+    p = blo.shape[1]
+    _mm_w(alo, ahi, apt, blo, bhi, bpt, olo, ohi, np.empty(2 * n * k + 3 * k * p))
+
+
+@njit(cache=True)
+def _mm_w(alo, ahi, apt, blo, bhi, bpt, olo, ohi, sc):
     """Enclosure of A @ B (2-D), the midpoint-radius product of interval.matmul:
     ``A B`` lies in ``<mA mB, |mA| rB + rA (|mB| + rB)>`` plus Rump's bound
     ``gamma_k |mA| |mB|`` of the rounding errors of ``fl(mA mB)`` (valid for any
     summation order, with or without FMA), with the reference's constants.
 
-    ``apt`` / ``bpt``: the operand is a point matrix (``lo`` is ``hi``; no radius)."""
+    ``apt`` / ``bpt``: the operand is a point matrix (``lo`` is ``hi``; no radius).
+    ``sc``: scratch, at least ``2 n k + 3 k p`` floats (A is n x k, B k x p)."""
     n, k = alo.shape
     p = blo.shape[1]
     g = _gamma(k)
@@ -286,7 +301,7 @@ def _mm(alo, ahi, apt, blo, bhi, bpt, olo, ohi):
     if apt:
         # point A: precompute mid / radius of B
         kp = k * p
-        mr = np.empty(2 * kp)
+        mr = sc
         for q in range(k):
             for j in range(p):
                 mr[q * p + j], mr[kp + q * p + j] = _mid_rad(blo[q, j], bhi[q, j])
@@ -323,7 +338,7 @@ def _mm(alo, ahi, apt, blo, bhi, bpt, olo, ohi):
     # registers; the scratch is only read)
     nk = n * k
     kp = k * p
-    buf = np.empty(2 * nk + (3 * kp if not bpt else 0))
+    buf = sc
     for i in range(n):
         for q in range(k):
             buf[i * k + q], buf[nk + i * k + q] = _mid_rad(alo[i, q], ahi[i, q])
@@ -429,8 +444,16 @@ def _inverse(a):
     """Float inverse by Gauss-Jordan with partial pivoting (an approximation: only a
     preconditioner); ok False on an exact zero or non-finite pivot / result."""
     n = a.shape[0]
-    w = a.copy()
-    inv = np.zeros((n, n))
+    inv = np.empty((n, n))
+    return inv, _inverse_w(a, inv, np.empty((n, n)))
+
+
+@njit(cache=True)
+def _inverse_w(a, inv, w):
+    """:func:`_inverse` into inv (n, n), w (n, n) a scratch; returns ok."""
+    n = a.shape[0]
+    w[:, :] = a
+    inv[:, :] = 0.0
     for i in range(n):
         inv[i, i] = 1.0
     for k in range(n):
@@ -442,7 +465,7 @@ def _inverse(a):
                 best = v
                 p = i
         if not (best > 0.0 and best < _INF):
-            return inv, False
+            return False
         if p != k:
             for j in range(n):
                 t = w[k, j]
@@ -466,8 +489,8 @@ def _inverse(a):
     for i in range(n):
         for j in range(n):
             if not np.isfinite(inv[i, j]):
-                return inv, False
-    return inv, True
+                return False
+    return True
 
 
 # ---------------------------------------------------------------- winch
@@ -536,16 +559,27 @@ def _point_enclosures(rho0, v0, vc, s, e_lo, e_hi, p_lo, p_hi, rlo, rhi, vlo, vh
 
 @njit(cache=True)
 def _length_enclosure(rho0, v0, vc, t_a, s_lo, s_hi, rlo, rhi, vlo, vhi):
+    """:func:`_length_enclosure_w` with a scratch array of its own."""
+    return _length_enclosure_w(rho0, v0, vc, t_a, s_lo, s_hi, rlo, rhi, vlo, vhi, np.empty(4 * rho0.size))
+
+
+@njit(cache=True)
+def _length_enclosure_w(rho0, v0, vc, t_a, s_lo, s_hi, rlo, rhi, vlo, vhi, sc):
     """rho([s_lo, s_hi]) into rlo, rhi and V([s_lo, s_hi]) into vlo, vhi (winch.py)."""
+    o = 0  # scratch used so far (sc: see the wrapper's size)
     m = rho0.size
     e1_lo, e1_hi, p1_lo, p1_hi = _decay(s_lo, t_a)
     _point_enclosures(rho0, v0, vc, s_lo, e1_lo, e1_hi, p1_lo, p1_hi, rlo, rhi, vlo, vhi)
     if s_hi == s_lo:
         return
-    r2lo = np.empty(m)
-    r2hi = np.empty(m)
-    v2lo = np.empty(m)
-    v2hi = np.empty(m)
+    r2lo = sc[o : o + m]
+    o += m
+    r2hi = sc[o : o + m]
+    o += m
+    v2lo = sc[o : o + m]
+    o += m
+    v2hi = sc[o : o + m]
+    o += m
     e2_lo, e2_hi, p2_lo, p2_hi = _decay(s_hi, t_a)
     _point_enclosures(rho0, v0, vc, s_hi, e2_lo, e2_hi, p2_lo, p2_hi, r2lo, r2hi, v2lo, v2hi)
     p_lo = p1_lo
@@ -574,6 +608,15 @@ def _length_at(rho0, v0, vc, t_a, s):
     u = s / t_a
     psi = t_a * (u - (-np.expm1(-u)))
     return rho0 + v0 * s + (vc - v0) * psi
+
+
+@njit(cache=True)
+def _length_at_into(rho0, v0, vc, t_a, s, out):
+    """:func:`_length_at` into out (the same operations, element by element)."""
+    u = s / t_a
+    psi = t_a * (u - (-np.expm1(-u)))
+    for i in range(rho0.size):
+        out[i] = (rho0[i] + v0[i] * s) + (vc[i] - v0[i]) * psi
 
 
 # ---------------------------------------------------------------- geometry
@@ -756,10 +799,17 @@ def _attach(aff_lo, aff_hi, cables, xlo, xhi, xpt, exit_pts, olo, ohi, sub=True)
 
 @njit(cache=True)
 def _distances(aff_lo, aff_hi, cables, xlo, xhi, xpt, exit_pts, dlo, dhi):
-    """|A_k B_k(X)| (distances_interval); returns False if a sqrt argument is < 0."""
+    """:func:`_distances_w` with a scratch array of its own."""
+    return _distances_w(aff_lo, aff_hi, cables, xlo, xhi, xpt, exit_pts, dlo, dhi, np.empty(6 * cables.size))
+
+
+@njit(cache=True)
+def _distances_w(aff_lo, aff_hi, cables, xlo, xhi, xpt, exit_pts, dlo, dhi, sc):
+    """|A_k B_k(X)| (distances_interval); returns False if a sqrt argument is < 0.
+    ``sc``: scratch, at least 6 len(cables) floats."""
     k = cables.size
-    blo = np.empty((k, 3))
-    bhi = np.empty((k, 3))
+    blo = sc[0 : 3 * k].reshape((k, 3))
+    bhi = sc[3 * k : 6 * k].reshape((k, 3))
     _attach(aff_lo, aff_hi, cables, xlo, xhi, xpt, exit_pts, blo, bhi)
     for r in range(k):
         slo = 0.0
@@ -776,7 +826,14 @@ def _distances(aff_lo, aff_hi, cables, xlo, xhi, xpt, exit_pts, dlo, dhi):
 
 @njit(cache=True)
 def _residual_interval(aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, taut, z, rlo, rhi, olo, ohi):
-    """geometric_residual_interval at the float point z for rho in [rlo, rhi]."""
+    """:func:`_residual_interval_w` with a scratch array of its own."""
+    _residual_interval_w(aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, taut, z, rlo, rhi, olo, ohi, np.empty(36))
+
+
+@njit(cache=True)
+def _residual_interval_w(aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, taut, z, rlo, rhi, olo, ohi, sc):
+    """geometric_residual_interval at the float point z for rho in [rlo, rhi];
+    ``sc``: scratch, at least 36 floats."""
     for r in range(6):
         i = _PI[r]
         j = _PJ[r]
@@ -789,8 +846,8 @@ def _residual_interval(aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, taut, z, rlo, rhi
             shi = _up(shi + qhi)
         olo[r] = _down(slo - d2_hi[r])
         ohi[r] = _up(shi - d2_lo[r])
-    blo = np.empty((6, 3))
-    bhi = np.empty((6, 3))
+    blo = sc[0:18].reshape((6, 3))
+    bhi = sc[18:36].reshape((6, 3))
     _attach(aff_lo, aff_hi, taut, z, z, True, exit_pts, blo, bhi)
     for r in range(6):
         slo = 0.0
@@ -807,7 +864,14 @@ def _residual_interval(aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, taut, z, rlo, rhi
 
 @njit(cache=True)
 def _jacobian_interval(aff_lo, aff_hi, exit_pts, taut, xlo, xhi, jlo, jhi):
-    """geometric_jacobian_interval over the box [xlo, xhi]."""
+    """:func:`_jacobian_interval_w` with a scratch array of its own."""
+    _jacobian_interval_w(aff_lo, aff_hi, exit_pts, taut, xlo, xhi, jlo, jhi, np.empty(36))
+
+
+@njit(cache=True)
+def _jacobian_interval_w(aff_lo, aff_hi, exit_pts, taut, xlo, xhi, jlo, jhi, sc):
+    """geometric_jacobian_interval over the box [xlo, xhi]; ``sc``: scratch, at
+    least 36 floats."""
     jlo[:, :] = 0.0
     jhi[:, :] = 0.0
     for r in range(6):
@@ -820,8 +884,8 @@ def _jacobian_interval(aff_lo, aff_hi, exit_pts, taut, xlo, xhi, jlo, jhi):
             jhi[r, 3 * i + c] = 2.0 * dhi
             jlo[r, 3 * j + c] = -2.0 * dhi
             jhi[r, 3 * j + c] = -2.0 * dlo
-    blo = np.empty((6, 3))
-    bhi = np.empty((6, 3))
+    blo = sc[0:18].reshape((6, 3))
+    bhi = sc[18:36].reshape((6, 3))
     _attach(aff_lo, aff_hi, taut, xlo, xhi, False, exit_pts, blo, bhi)
     for r in range(6):
         k = taut[r]
@@ -847,54 +911,126 @@ def _contraction(y, jlo, jhi, clo, chi):
 
 @njit(cache=True)
 def _contraction_geometric(y, jlo, jhi, clo, chi):
+    """:func:`_contraction_geometric_w` with a scratch array of its own."""
+    _contraction_geometric_w(y, jlo, jhi, clo, chi, np.empty(432))
+
+
+@njit(cache=True)
+def _contraction_geometric_w(y, jlo, jhi, clo, chi, sc):
     """:func:`_contraction` for the Jacobian of the geometric system: the same
     products and order, without the structural zeros of J (rigidity row (i, j) is
-    zero outside the columns of points i and j), which add nothing to any sum."""
+    zero outside the columns of points i and j), which add nothing to any sum.
+    The three columns of a point share their non-zero rows: they are summed side by
+    side (each entry's terms in the same order as in :func:`_mm`: the same floats).
+    ``sc``: scratch, at least 432 floats."""
     g = _gamma(12)
     g0 = g * (1.0 + 4 * _U)
     g1 = 1.0 + g + 4 * _U
-    mb = np.empty((12, 12))
-    rb = np.empty((12, 12))
+    mb = sc[0:144].reshape((12, 12))
+    ab = sc[144:288].reshape((12, 12))
+    rb = sc[288:432].reshape((12, 12))
     for q in range(12):
         for j in range(12):
             if q < 6 and _PI[q] != j // 3 and _PJ[q] != j // 3:
                 continue
-            mb[q, j], rb[q, j] = _mid_rad(jlo[q, j], jhi[q, j])
+            m, r = _mid_rad(jlo[q, j], jhi[q, j])
+            mb[q, j] = m
+            ab[q, j] = abs(m)
+            rb[q, j] = r
     for i in range(12):
-        for j in range(12):
-            pt = j // 3
-            c = 0.0
-            sab = 0.0
-            srb = 0.0
+        for pt in range(4):
+            j0 = 3 * pt
+            c0 = 0.0
+            c1 = 0.0
+            c2 = 0.0
+            s0 = 0.0
+            s1 = 0.0
+            s2 = 0.0
+            r0 = 0.0
+            r1 = 0.0
+            r2 = 0.0
             for t in range(9):
                 q = _COL_ROWS[pt, t]
                 a = y[i, q]
                 aa = abs(a)
-                b = mb[q, j]
-                c += a * b
-                sab += aa * abs(b)
-                srb += aa * rb[q, j]
-            lo, hi = _finish(c, sab, srb, 0.0, False, True, g0, g1)
-            e = 1.0 if i == j else 0.0
-            clo[i, j] = _down(e - hi)
-            chi[i, j] = _up(e - lo)
+                c0 += a * mb[q, j0]
+                c1 += a * mb[q, j0 + 1]
+                c2 += a * mb[q, j0 + 2]
+                s0 += aa * ab[q, j0]
+                s1 += aa * ab[q, j0 + 1]
+                s2 += aa * ab[q, j0 + 2]
+                r0 += aa * rb[q, j0]
+                r1 += aa * rb[q, j0 + 1]
+                r2 += aa * rb[q, j0 + 2]
+            lo, hi = _finish(c0, s0, r0, 0.0, False, True, g0, g1)
+            e = 1.0 if i == j0 else 0.0
+            clo[i, j0] = _down(e - hi)
+            chi[i, j0] = _up(e - lo)
+            lo, hi = _finish(c1, s1, r1, 0.0, False, True, g0, g1)
+            e = 1.0 if i == j0 + 1 else 0.0
+            clo[i, j0 + 1] = _down(e - hi)
+            chi[i, j0 + 1] = _up(e - lo)
+            lo, hi = _finish(c2, s2, r2, 0.0, False, True, g0, g1)
+            e = 1.0 if i == j0 + 2 else 0.0
+            clo[i, j0 + 2] = _down(e - hi)
+            chi[i, j0 + 2] = _up(e - lo)
 
 
 @njit(cache=True)
 def _mv_point(y, vlo, vhi, olo, ohi):
     """Y @ v for a point matrix Y and an interval vector v."""
+    _mv_point_w(y, vlo, vhi, olo, ohi, np.empty(2 * vlo.size))
+
+
+@njit(cache=True)
+def _mv_point_w(y, vlo, vhi, olo, ohi, sc):
+    """Y @ v for a point matrix Y and an interval vector v (n,): the point-A branch
+    of :func:`_mm` with p = 1, same operations and order, without the column copies.
+    ``sc``: scratch, at least 2 n floats."""
     n = vlo.size
-    a = np.empty((n, 1))
-    b = np.empty((n, 1))
-    for i in range(n):
-        a[i, 0] = vlo[i]
-        b[i, 0] = vhi[i]
-    plo = np.empty((y.shape[0], 1))
-    phi = np.empty((y.shape[0], 1))
-    _mm(y, y, True, a, b, False, plo, phi)
-    for i in range(y.shape[0]):
-        olo[i] = plo[i, 0]
-        ohi[i] = phi[i, 0]
+    g = _gamma(n)
+    g0 = g * (1.0 + 4 * _U)
+    g1 = 1.0 + g + 4 * _U
+    for q in range(n):
+        sc[q], sc[n + q] = _mid_rad(vlo[q], vhi[q])
+    rows = y.shape[0]
+    # two rows side by side (independent sums, each in the order of _mm)
+    for i in range(0, rows - 1, 2):
+        c = 0.0
+        sab = 0.0
+        srb = 0.0
+        c2 = 0.0
+        sab2 = 0.0
+        srb2 = 0.0
+        for q in range(n):
+            b = sc[q]
+            ab = abs(b)
+            rq = sc[n + q]
+            a = y[i, q]
+            aa = abs(a)
+            c += a * b
+            sab += aa * ab
+            srb += aa * rq
+            a2 = y[i + 1, q]
+            aa2 = abs(a2)
+            c2 += a2 * b
+            sab2 += aa2 * ab
+            srb2 += aa2 * rq
+        olo[i], ohi[i] = _finish(c, sab, srb, 0.0, False, True, g0, g1)
+        olo[i + 1], ohi[i + 1] = _finish(c2, sab2, srb2, 0.0, False, True, g0, g1)
+    if rows % 2:
+        i = rows - 1
+        c = 0.0
+        sab = 0.0
+        srb = 0.0
+        for q in range(n):
+            a = y[i, q]
+            aa = abs(a)
+            b = sc[q]
+            c += a * b
+            sab += aa * abs(b)
+            srb += aa * sc[n + q]
+        olo[i], ohi[i] = _finish(c, sab, srb, 0.0, False, True, g0, g1)
 
 
 @njit(cache=True)
@@ -913,22 +1049,57 @@ def _mid_rad_pre(clo, chi, cpre):
 
 @njit(cache=True)
 def _cmv_pre(cpre, wlo, whi, plo, phi):
+    """:func:`_cmv_pre_w` with a scratch array of its own."""
+    _cmv_pre_w(cpre, wlo, whi, plo, phi, np.empty(3 * cpre.shape[2]))
+
+
+@njit(cache=True)
+def _cmv_pre_w(cpre, wlo, whi, plo, phi, sc):
     """C @ w for an interval matrix C given by :func:`_mid_rad_pre` and an interval
-    vector w (n,): the general branch of :func:`_mm`, same operations and order."""
+    vector w (n,): the general branch of :func:`_mm`, same operations and order.
+    ``sc``: scratch, at least 3 n floats."""
     n = cpre.shape[1]
     k = cpre.shape[2]
     g = _gamma(k)
     g0 = g * (1.0 + 4 * _U)
     g1 = 1.0 + g + 4 * _U
-    mb = np.empty(k)
-    rb = np.empty(k)
-    wb = np.empty(k)
+    mb = sc[0:k]
+    rb = sc[k : 2 * k]
+    wb = sc[2 * k : 3 * k]
     for q in range(k):
         m, r = _mid_rad(wlo[q], whi[q])
         mb[q] = m
         rb[q] = r
         wb[q] = _up(abs(m) + r)
-    for i in range(n):
+    # two rows side by side (independent sums, each in the order of _mm)
+    for i in range(0, n - 1, 2):
+        c = 0.0
+        sab = 0.0
+        srb = 0.0
+        sra = 0.0
+        c2 = 0.0
+        sab2 = 0.0
+        srb2 = 0.0
+        sra2 = 0.0
+        for q in range(k):
+            b = mb[q]
+            ab = abs(b)
+            a = cpre[0, i, q]
+            aa = abs(a)
+            c += a * b
+            sab += aa * ab
+            srb += aa * rb[q]
+            sra += cpre[1, i, q] * wb[q]
+            a2 = cpre[0, i + 1, q]
+            aa2 = abs(a2)
+            c2 += a2 * b
+            sab2 += aa2 * ab
+            srb2 += aa2 * rb[q]
+            sra2 += cpre[1, i + 1, q] * wb[q]
+        plo[i], phi[i] = _finish(c, sab, srb, sra, False, False, g0, g1)
+        plo[i + 1], phi[i + 1] = _finish(c2, sab2, srb2, sra2, False, False, g0, g1)
+    if n % 2:
+        i = n - 1
         c = 0.0
         sab = 0.0
         srb = 0.0
@@ -946,15 +1117,24 @@ def _cmv_pre(cpre, wlo, whi, plo, phi):
 
 @njit(cache=True)
 def _mm_right_pre(alo, ahi, cpre, olo, ohi):
+    """:func:`_mm_right_pre_w` with a scratch array of its own."""
+    return _mm_right_pre_w(alo, ahi, cpre, olo, ohi, np.empty(2 * alo.shape[0] * alo.shape[1]))
+
+
+@njit(cache=True)
+def _mm_right_pre_w(alo, ahi, cpre, olo, ohi, sc):
     """A @ C for interval A (n, k) and C given by :func:`_mid_rad_pre` (k, p): the
     general branch of :func:`_mm`, same operations and order."""
+    o = 0  # scratch used so far (sc: see the wrapper's size)
     n, k = alo.shape
     p = cpre.shape[2]
     g = _gamma(k)
     g0 = g * (1.0 + 4 * _U)
     g1 = 1.0 + g + 4 * _U
-    ma = np.empty((n, k))
-    ra = np.empty((n, k))
+    ma = sc[o : o + n * k].reshape((n, k))
+    o += n * k
+    ra = sc[o : o + n * k].reshape((n, k))
+    o += n * k
     for i in range(n):
         for q in range(k):
             ma[i, q], ra[i, q] = _mid_rad(alo[i, q], ahi[i, q])
@@ -977,16 +1157,23 @@ def _mm_right_pre(alo, ahi, cpre, olo, ohi):
 
 @njit(cache=True)
 def _krawczyk_image_pre(z, dlo, dhi, cpre, xlo, xhi, klo, khi):
-    """K = (z - d) + C (X - z), C given by :func:`_mid_rad_pre`."""
+    """:func:`_krawczyk_image_pre_w` with a scratch array of its own."""
+    _krawczyk_image_pre_w(z, dlo, dhi, cpre, xlo, xhi, klo, khi, np.empty(7 * z.size))
+
+
+@njit(cache=True)
+def _krawczyk_image_pre_w(z, dlo, dhi, cpre, xlo, xhi, klo, khi, sc):
+    """K = (z - d) + C (X - z), C given by :func:`_mid_rad_pre`.  ``sc``: scratch,
+    at least 7 n floats."""
     n = z.size
-    wlo = np.empty(n)
-    whi = np.empty(n)
+    wlo = sc[0:n]
+    whi = sc[n : 2 * n]
     for i in range(n):
         wlo[i] = _down(xlo[i] - z[i])
         whi[i] = _up(xhi[i] - z[i])
-    plo = np.empty(n)
-    phi = np.empty(n)
-    _cmv_pre(cpre, wlo, whi, plo, phi)
+    plo = sc[2 * n : 3 * n]
+    phi = sc[3 * n : 4 * n]
+    _cmv_pre_w(cpre, wlo, whi, plo, phi, sc[4 * n :])
     for i in range(n):
         klo[i] = _down(_down(z[i] - dhi[i]) + plo[i])
         khi[i] = _up(_up(z[i] - dlo[i]) + phi[i])
@@ -1010,15 +1197,23 @@ def _norm_inf_upper(clo, chi):
 
 @njit(cache=True)
 def _linear_enclosure(y, jlo, jhi, cpre, beta, rlo, rhi, vlo, vhi):
+    """:func:`_linear_enclosure_w` with a scratch array of its own."""
+    n = rlo.size
+    return _linear_enclosure_w(y, jlo, jhi, cpre, beta, rlo, rhi, vlo, vhi, np.empty(14 * n + 2 * n * n))
+
+
+@njit(cache=True)
+def _linear_enclosure_w(y, jlo, jhi, cpre, beta, rlo, rhi, vlo, vhi, sc):
     """certify._linear_enclosure: solutions of J v = rhs for all J in J(X); False if
     the Neumann bound does not apply.  C = I - Y J(X) by :func:`_mid_rad_pre`,
-    beta >= its infinity norm (:func:`_norm_inf_upper`)."""
+    beta >= its infinity norm (:func:`_norm_inf_upper`).  ``sc``: scratch, at least
+    14 n + 2 n^2 floats."""
     n = rlo.size
-    rm = np.empty(n)
+    rm = sc[0:n]
     for i in range(n):
         m = 0.5 * (rlo[i] + rhi[i])
         rm[i] = min(max(m, rlo[i]), rhi[i])
-    v0 = np.zeros(n)
+    v0 = sc[n : 2 * n]
     for i in range(n):
         s = 0.0
         for j in range(n):
@@ -1026,36 +1221,37 @@ def _linear_enclosure(y, jlo, jhi, cpre, beta, rlo, rhi, vlo, vhi):
         v0[i] = s
     # zres = Y (rhs - J v0)
     v0c = v0.reshape((n, 1))
-    jvlo = np.empty((n, 1))
-    jvhi = np.empty((n, 1))
-    _mm(jlo, jhi, False, v0c, v0c, True, jvlo, jvhi)
-    tlo = np.empty(n)
-    thi = np.empty(n)
+    jvlo = sc[2 * n : 3 * n].reshape((n, 1))
+    jvhi = sc[3 * n : 4 * n].reshape((n, 1))
+    rest = sc[12 * n :]  # scratch of the products
+    _mm_w(jlo, jhi, False, v0c, v0c, True, jvlo, jvhi, rest)
+    tlo = sc[4 * n : 5 * n]
+    thi = sc[5 * n : 6 * n]
     for i in range(n):
         tlo[i] = _down(rlo[i] - jvhi[i, 0])
         thi[i] = _up(rhi[i] - jvlo[i, 0])
-    zlo = np.empty(n)
-    zhi = np.empty(n)
-    _mv_point(y, tlo, thi, zlo, zhi)
+    zlo = sc[6 * n : 7 * n]
+    zhi = sc[7 * n : 8 * n]
+    _mv_point_w(y, tlo, thi, zlo, zhi, rest)
     if not beta < 1.0:
         return False
     zmag = 0.0
     for i in range(n):
         zmag = max(zmag, max(abs(zlo[i]), abs(zhi[i])))
     e = _upp(zmag / (1.0 - beta) * (1.0 + 1e-12))
-    xlo = np.empty(n)
-    xhi = np.empty(n)
+    xlo = sc[8 * n : 9 * n]
+    xhi = sc[9 * n : 10 * n]
     for i in range(n):
         xlo[i] = _down(v0[i] - e)
         xhi[i] = _up(v0[i] + e)
-    wlo = np.empty(n)
-    whi = np.empty(n)
+    wlo = sc[10 * n : 11 * n]
+    whi = sc[11 * n : 12 * n]
     for i in range(n):
         wlo[i] = _down(xlo[i] - v0[i])
         whi[i] = _up(xhi[i] - v0[i])
-    plo = np.empty(n)
-    phi = np.empty(n)
-    _cmv_pre(cpre, wlo, whi, plo, phi)
+    plo = rest[0:n]
+    phi = rest[n : 2 * n]
+    _cmv_pre_w(cpre, wlo, whi, plo, phi, rest[2 * n :])
     empty = False
     for i in range(n):
         lo = _down(_down(zlo[i] + v0[i]) + plo[i])
@@ -1073,13 +1269,20 @@ def _linear_enclosure(y, jlo, jhi, cpre, beta, rlo, rhi, vlo, vhi):
 
 @njit(cache=True)
 def _first_radius(aff, taut, y, dlo, dhi, inflation, tiny, r):
+    """:func:`_first_radius_w` with a scratch array of its own."""
+    _first_radius_w(aff, taut, y, dlo, dhi, inflation, tiny, r, np.empty(24))
+
+
+@njit(cache=True)
+def _first_radius_w(aff, taut, y, dlo, dhi, inflation, tiny, r, sc):
     """certify._first_radius: the radius of the first Krawczyk box, grown (floats,
     no rigour needed: it only saves failed attempts) until it covers the predicted
     image ``inflation (|d| + |Y| rad(J(z +- r)) r)``.  For the geometric system
     rad(J) r is ``2 sum_c (r_ic + r_jc)^2`` on the rigidity row (i, j) and
-    ``2 sum_c (sum_q |a_kq| r_qc)^2`` on the row of cable k."""
-    e = np.empty(12)
-    rn = np.empty(12)
+    ``2 sum_c (sum_q |a_kq| r_qc)^2`` on the row of cable k.  ``sc``: scratch, at
+    least 24 floats."""
+    e = sc[0:12]
+    rn = sc[12:24]
     for _ in range(3):
         for row in range(6):
             i = _PI[row]
@@ -1119,6 +1322,14 @@ def _first_radius(aff, taut, y, dlo, dhi, inflation, tiny, r):
 
 @njit(cache=True)
 def _krawczyk(aff_lo, aff_hi, exit_pts, taut, z, y, dlo, dhi, inflation, xlo, xhi, jlo, jhi, clo, chi, cpre):
+    """:func:`_krawczyk_w` with a scratch array of its own."""
+    return _krawczyk_w(
+        aff_lo, aff_hi, exit_pts, taut, z, y, dlo, dhi, inflation, xlo, xhi, jlo, jhi, clo, chi, cpre, np.empty(504)
+    )
+
+
+@njit(cache=True)
+def _krawczyk_w(aff_lo, aff_hi, exit_pts, taut, z, y, dlo, dhi, inflation, xlo, xhi, jlo, jhi, clo, chi, cpre, sc):
     """certify.krawczyk from d (an enclosure of Y F(z, p) for all parameters p):
     epsilon-inflation (the first box from the Newton step's size ``inflation |d|``
     grown by :func:`_first_radius`, then, while K(X) is not inside X,
@@ -1126,24 +1337,27 @@ def _krawczyk(aff_lo, aff_hi, exit_pts, taut, z, y, dlo, dhi, inflation, xlo, xh
     boxes at most), then one more contraction step on K(X) n X.  The box into xlo,
     xhi; J and C = I - Y J of the box of that step (joined with z) into jlo, jhi,
     clo, chi, and C's midpoint-radius form (:func:`_mid_rad_pre`) into cpre.  False
-    if the test fails."""
+    if the test fails.  ``sc``: scratch, at least 504 floats (n = 12)."""
     n = z.size
-    klo = np.empty(n)
-    khi = np.empty(n)
-    r = np.empty(n)
-    tiny = np.empty(n)
+    klo = sc[0:n]
+    khi = sc[n : 2 * n]
+    r = sc[2 * n : 3 * n]
+    tiny = sc[3 * n : 4 * n]
+    hlo = sc[4 * n : 5 * n]
+    hhi = sc[5 * n : 6 * n]
+    rest = sc[6 * n :]
     for i in range(n):
         tiny[i] = 1e-15 * (1.0 + abs(z[i]))
         r[i] = inflation * max(abs(dlo[i]), abs(dhi[i])) + tiny[i]
-    _first_radius(aff_lo, taut, y, dlo, dhi, inflation, tiny, r)
+    _first_radius_w(aff_lo, taut, y, dlo, dhi, inflation, tiny, r, rest)
     for attempt in range(4):
         for i in range(n):
             xlo[i] = _down(z[i] - r[i])
             xhi[i] = _up(z[i] + r[i])
-        _jacobian_interval(aff_lo, aff_hi, exit_pts, taut, xlo, xhi, jlo, jhi)
-        _contraction_geometric(y, jlo, jhi, clo, chi)
+        _jacobian_interval_w(aff_lo, aff_hi, exit_pts, taut, xlo, xhi, jlo, jhi, rest)
+        _contraction_geometric_w(y, jlo, jhi, clo, chi, rest)
         _mid_rad_pre(clo, chi, cpre)
-        _krawczyk_image_pre(z, dlo, dhi, cpre, xlo, xhi, klo, khi)
+        _krawczyk_image_pre_w(z, dlo, dhi, cpre, xlo, xhi, klo, khi, rest)
         inside = True
         for i in range(n):
             if not (klo[i] > xlo[i] and khi[i] < xhi[i]):
@@ -1157,17 +1371,15 @@ def _krawczyk(aff_lo, aff_hi, exit_pts, taut, z, y, dlo, dhi, inflation, xlo, xh
         # K(X) holds the solution: one more contraction step on X' = K(X) n X, with J
         # over the hull of X' and z (the slopes in the Krawczyk operator join z to
         # the points of X'; K(X) need not hold z)
-        hlo = np.empty(n)
-        hhi = np.empty(n)
         for i in range(n):
             xlo[i] = max(xlo[i], klo[i])
             xhi[i] = min(xhi[i], khi[i])
             hlo[i] = min(xlo[i], z[i])
             hhi[i] = max(xhi[i], z[i])
-        _jacobian_interval(aff_lo, aff_hi, exit_pts, taut, hlo, hhi, jlo, jhi)
-        _contraction_geometric(y, jlo, jhi, clo, chi)
+        _jacobian_interval_w(aff_lo, aff_hi, exit_pts, taut, hlo, hhi, jlo, jhi, rest)
+        _contraction_geometric_w(y, jlo, jhi, clo, chi, rest)
         _mid_rad_pre(clo, chi, cpre)
-        _krawczyk_image_pre(z, dlo, dhi, cpre, xlo, xhi, klo, khi)
+        _krawczyk_image_pre_w(z, dlo, dhi, cpre, xlo, xhi, klo, khi, rest)
         empty = False
         for i in range(n):
             if max(xlo[i], klo[i]) > min(xhi[i], khi[i]):
@@ -1182,20 +1394,27 @@ def _krawczyk(aff_lo, aff_hi, exit_pts, taut, z, y, dlo, dhi, inflation, xlo, xh
 
 @njit(cache=True)
 def _krawczyk_inside(z, dlo, dhi, inflation, cpre, blo, bhi, xlo, xhi):
+    """:func:`_krawczyk_inside_w` with a scratch array of its own."""
+    return _krawczyk_inside_w(z, dlo, dhi, inflation, cpre, blo, bhi, xlo, xhi, np.empty(11 * z.size))
+
+
+@njit(cache=True)
+def _krawczyk_inside_w(z, dlo, dhi, inflation, cpre, blo, bhi, xlo, xhi, sc):
     """certify.krawczyk_inside: the Krawczyk test at one parameter value (d encloses
     Y F(z)) on boxes inside a certified box B = [blo, bhi] that holds z, with the
     contraction C (by :func:`_mid_rad_pre`) of a box containing B (it encloses I - Y J over every
     such box; no new Jacobian).  Epsilon-inflation as in :func:`_krawczyk`, each
     box intersected with B, then one more contraction step.  The box into xlo, xhi;
-    False if the test fails."""
+    False if the test fails.  ``sc``: scratch, at least 11 n floats."""
     n = z.size
     for i in range(n):
         if not (blo[i] <= z[i] and z[i] <= bhi[i]):
             return False
-    klo = np.empty(n)
-    khi = np.empty(n)
-    r = np.empty(n)
-    tiny = np.empty(n)
+    klo = sc[0:n]
+    khi = sc[n : 2 * n]
+    r = sc[2 * n : 3 * n]
+    tiny = sc[3 * n : 4 * n]
+    rest = sc[4 * n :]
     for i in range(n):
         tiny[i] = 1e-15 * (1.0 + abs(z[i]))
         r[i] = inflation * max(abs(dlo[i]), abs(dhi[i])) + tiny[i]
@@ -1203,7 +1422,7 @@ def _krawczyk_inside(z, dlo, dhi, inflation, cpre, blo, bhi, xlo, xhi):
         for i in range(n):
             xlo[i] = max(_down(z[i] - r[i]), blo[i])
             xhi[i] = min(_up(z[i] + r[i]), bhi[i])
-        _krawczyk_image_pre(z, dlo, dhi, cpre, xlo, xhi, klo, khi)
+        _krawczyk_image_pre_w(z, dlo, dhi, cpre, xlo, xhi, klo, khi, rest)
         inside = True
         for i in range(n):
             if not (klo[i] > xlo[i] and khi[i] < xhi[i]):
@@ -1217,7 +1436,7 @@ def _krawczyk_inside(z, dlo, dhi, inflation, cpre, blo, bhi, xlo, xhi):
         for i in range(n):
             xlo[i] = max(xlo[i], klo[i])
             xhi[i] = min(xhi[i], khi[i])
-        _krawczyk_image_pre(z, dlo, dhi, cpre, xlo, xhi, klo, khi)
+        _krawczyk_image_pre_w(z, dlo, dhi, cpre, xlo, xhi, klo, khi, rest)
         empty = False
         for i in range(n):
             if max(xlo[i], klo[i]) > min(xhi[i], khi[i]):
@@ -1232,20 +1451,36 @@ def _krawczyk_inside(z, dlo, dhi, inflation, cpre, blo, bhi, xlo, xhi):
 
 @njit(cache=True)
 def _centered_margins(aff_lo, aff_hi, exit_pts, slack, z, y, xlo, xhi, cpre, reslo, reshi, rmlo, rmhi, glo, ghi):
+    """:func:`_centered_margins_w` with a scratch array of its own."""
+    return _centered_margins_w(
+        aff_lo, aff_hi, exit_pts, slack, z, y, xlo, xhi, cpre, reslo, reshi, rmlo, rmhi, glo, ghi, np.empty(110 *
+        slack.size + 64)
+    )
+
+
+@njit(cache=True)
+def _centered_margins_w(aff_lo, aff_hi, exit_pts, slack, z, y, xlo, xhi, cpre, reslo, reshi, rmlo, rmhi, glo, ghi, sc):
     """rho_j - |A_j B_j(x)| at one time, |A_j B_j| by the centered form
     ``d(x~) - (G Y) F(x~) + (G C)(X - x~)`` (certify._centered_distances) of the
     Krawczyk result (X, Y, C), F(x~) in [reslo, reshi], rho in [rmlo, rmhi]; into
     glo, ghi (len(slack),).  False if not available."""
+    o = 0  # scratch used so far (sc: see the wrapper's size)
     ns = slack.size
-    dvlo = np.empty((ns, 3))
-    dvhi = np.empty((ns, 3))
+    dvlo = sc[o : o + ns * 3].reshape((ns, 3))
+    o += ns * 3
+    dvhi = sc[o : o + ns * 3].reshape((ns, 3))
+    o += ns * 3
     _attach(aff_lo, aff_hi, slack, xlo, xhi, False, exit_pts, dvlo, dvhi)
-    dlo = np.empty(ns)
-    dhi = np.empty(ns)
-    if not _distances(aff_lo, aff_hi, slack, xlo, xhi, False, exit_pts, dlo, dhi):
+    dlo = sc[o : o + ns]
+    o += ns
+    dhi = sc[o : o + ns]
+    o += ns
+    if not _distances_w(aff_lo, aff_hi, slack, xlo, xhi, False, exit_pts, dlo, dhi, sc[o:]):
         return False
-    gl = np.empty((ns, 12))
-    gh = np.empty((ns, 12))
+    gl = sc[o : o + ns * 12].reshape((ns, 12))
+    o += ns * 12
+    gh = sc[o : o + ns * 12].reshape((ns, 12))
+    o += ns * 12
     for r in range(ns):
         if dlo[r] <= 0.0:
             return False
@@ -1256,29 +1491,41 @@ def _centered_margins(aff_lo, aff_hi, exit_pts, slack, z, y, xlo, xhi, cpre, res
                 lo, hi = _mul(aff_lo[k, q], aff_hi[k, q], ulo, uhi)
                 gl[r, 3 * q + c] = lo
                 gh[r, 3 * q + c] = hi
-    d0lo = np.empty(ns)
-    d0hi = np.empty(ns)
-    if not _distances(aff_lo, aff_hi, slack, z, z, True, exit_pts, d0lo, d0hi):
+    d0lo = sc[o : o + ns]
+    o += ns
+    d0hi = sc[o : o + ns]
+    o += ns
+    if not _distances_w(aff_lo, aff_hi, slack, z, z, True, exit_pts, d0lo, d0hi, sc[o:]):
         return False
-    gylo = np.empty((ns, 12))
-    gyhi = np.empty((ns, 12))
-    _mm(gl, gh, False, y, y, True, gylo, gyhi)
+    gylo = sc[o : o + ns * 12].reshape((ns, 12))
+    o += ns * 12
+    gyhi = sc[o : o + ns * 12].reshape((ns, 12))
+    o += ns * 12
+    _mm_w(gl, gh, False, y, y, True, gylo, gyhi, sc[o:])
     fl = reslo.reshape((12, 1))
     fh = reshi.reshape((12, 1))
-    t1lo = np.empty((ns, 1))
-    t1hi = np.empty((ns, 1))
-    _mm(gylo, gyhi, False, fl, fh, False, t1lo, t1hi)
-    gclo = np.empty((ns, 12))
-    gchi = np.empty((ns, 12))
-    _mm_right_pre(gl, gh, cpre, gclo, gchi)
-    wlo = np.empty((12, 1))
-    whi = np.empty((12, 1))
+    t1lo = sc[o : o + ns * 1].reshape((ns, 1))
+    o += ns * 1
+    t1hi = sc[o : o + ns * 1].reshape((ns, 1))
+    o += ns * 1
+    _mm_w(gylo, gyhi, False, fl, fh, False, t1lo, t1hi, sc[o:])
+    gclo = sc[o : o + ns * 12].reshape((ns, 12))
+    o += ns * 12
+    gchi = sc[o : o + ns * 12].reshape((ns, 12))
+    o += ns * 12
+    _mm_right_pre_w(gl, gh, cpre, gclo, gchi, sc[o:])
+    wlo = sc[o : o + 12 * 1].reshape((12, 1))
+    o += 12 * 1
+    whi = sc[o : o + 12 * 1].reshape((12, 1))
+    o += 12 * 1
     for i in range(12):
         wlo[i, 0] = _down(xlo[i] - z[i])
         whi[i, 0] = _up(xhi[i] - z[i])
-    t2lo = np.empty((ns, 1))
-    t2hi = np.empty((ns, 1))
-    _mm(gclo, gchi, False, wlo, whi, False, t2lo, t2hi)
+    t2lo = sc[o : o + ns * 1].reshape((ns, 1))
+    o += ns * 1
+    t2hi = sc[o : o + ns * 1].reshape((ns, 1))
+    o += ns * 1
+    _mm_w(gclo, gchi, False, wlo, whi, False, t2lo, t2hi, sc[o:])
     for r in range(ns):
         cdlo = _down(_down(d0lo[r] - t1hi[r, 0]) + t2lo[r, 0])
         cdhi = _up(_up(d0hi[r] - t1lo[r, 0]) + t2hi[r, 0])
@@ -1293,30 +1540,49 @@ def _slack_rates(
     aff_lo, aff_hi, exit_pts, taut, slack, y, xlo, xhi, jlo, jhi, cpre, beta, rlo, rhi, vlo, vhi,
     gdlo, gdhi, xdlo, xdhi, dvlo, dvhi, bdlo, bdhi, dlo, dhi, prlo, prhi,
 ):
+    """:func:`_slack_rates_w` with a scratch array of its own."""
+    return _slack_rates_w(
+        aff_lo, aff_hi, exit_pts, taut, slack, y, xlo, xhi, jlo, jhi, cpre, beta, rlo, rhi, vlo, vhi, gdlo, gdhi, xdlo,
+        xdhi, dvlo, dvhi, bdlo, bdhi, dlo, dhi, prlo, prhi, np.empty(16 * slack.size + 512)
+    )
+
+
+@njit(cache=True)
+def _slack_rates_w(
+    aff_lo, aff_hi, exit_pts, taut, slack, y, xlo, xhi, jlo, jhi, cpre, beta, rlo, rhi, vlo, vhi,
+    gdlo, gdhi, xdlo, xdhi, dvlo, dvhi, bdlo, bdhi, dlo, dhi, prlo, prhi, sc,
+):
     """slack_rates of certify._refined_margins for one Krawczyk result (X, Y, J, C)
     and rho, V in [rlo, rhi], [vlo, vhi]: x' from J(X) x' = 2 rho_k V_k on the taut
     rows (into xdlo, xdhi), B_j - A_j over X (dv), B_j' (bd), |A_j B_j(X)| (d),
     (B_j - A_j).B_j' (pr), and g_j' = V_j - pr / d (gd).  False if not available."""
+    o = 0  # scratch used so far (sc: see the wrapper's size)
     ns = slack.size
-    qlo = np.zeros(12)
-    qhi = np.zeros(12)
+    qlo = sc[o : o + 12]
+    o += 12
+    qlo[:] = 0.0
+    qhi = sc[o : o + 12]
+    o += 12
+    qhi[:] = 0.0
     for r in range(6):
         k = taut[r]
         lo, hi = _mul(rlo[k], rhi[k], vlo[k], vhi[k])
         qlo[6 + r] = lo * 2.0
         qhi[6 + r] = hi * 2.0
-    if not _linear_enclosure(y, jlo, jhi, cpre, beta, qlo, qhi, xdlo, xdhi):
+    if not _linear_enclosure_w(y, jlo, jhi, cpre, beta, qlo, qhi, xdlo, xdhi, sc[o:]):
         return False
     _attach(aff_lo, aff_hi, slack, xlo, xhi, False, exit_pts, dvlo, dvhi)
-    if not _distances(aff_lo, aff_hi, slack, xlo, xhi, False, exit_pts, dlo, dhi):
+    if not _distances_w(aff_lo, aff_hi, slack, xlo, xhi, False, exit_pts, dlo, dhi, sc[o:]):
         return False
-    alo = np.empty((ns, 4))
-    ahi = np.empty((ns, 4))
+    alo = sc[o : o + ns * 4].reshape((ns, 4))
+    o += ns * 4
+    ahi = sc[o : o + ns * 4].reshape((ns, 4))
+    o += ns * 4
     for r in range(ns):
         for q in range(4):
             alo[r, q] = aff_lo[slack[r], q]
             ahi[r, q] = aff_hi[slack[r], q]
-    _mm(alo, ahi, False, xdlo.reshape((4, 3)), xdhi.reshape((4, 3)), False, bdlo, bdhi)
+    _mm_w(alo, ahi, False, xdlo.reshape((4, 3)), xdhi.reshape((4, 3)), False, bdlo, bdhi, sc[o:])
     for r in range(ns):
         if not dlo[r] > 0.0:
             return False
@@ -1341,51 +1607,83 @@ def _refined_margins(
     z, y, xlo, xhi, jlo, jhi, clo, chi, cpre, rlo, rhi, vlo, vhi,
     rmlo, rmhi, vmlo, vmhi, resmlo, resmhi, s_lo, s_hi, glo, ghi,
 ):
+    """:func:`_refined_margins_w` with a scratch array of its own."""
+    return _refined_margins_w(
+        aff_lo, aff_hi, exit_pts, rho0, v0, vc, t_a, taut, slack, inflation, z, y, xlo, xhi, jlo, jhi, clo, chi, cpre,
+        rlo, rhi, vlo, vhi, rmlo, rmhi, vmlo, vmhi, resmlo, resmhi, s_lo, s_hi, glo, ghi, np.empty(_ws_size(rho0.size))
+    )
+
+
+@njit(cache=True)
+def _refined_margins_w(
+    aff_lo, aff_hi, exit_pts, rho0, v0, vc, t_a, taut, slack, inflation,
+    z, y, xlo, xhi, jlo, jhi, clo, chi, cpre, rlo, rhi, vlo, vhi,
+    rmlo, rmhi, vmlo, vmhi, resmlo, resmhi, s_lo, s_hi, glo, ghi, sc,
+):
     """certify._refined_margins into glo, ghi (len(slack),); False if not available.
 
     (xlo .. cpre) is the Krawczyk result over T = [s_lo, s_hi] (kr_t), rho and V over T
     in [rlo, rhi], [vlo, vhi]; at the point time s_m: rho, V in [rmlo, rmhi],
     [vmlo, vmhi] and the residual F(z, s_m) in [resmlo, resmhi]."""
+    o = 0  # scratch used so far (sc: see the wrapper's size)
     ns = slack.size
     if s_hi == s_lo:
-        return _centered_margins(
-            aff_lo, aff_hi, exit_pts, slack, z, y, xlo, xhi, cpre, resmlo, resmhi, rmlo, rmhi, glo, ghi
+        return _centered_margins_w(
+            aff_lo, aff_hi, exit_pts, slack, z, y, xlo, xhi, cpre, resmlo, resmhi, rmlo, rmhi, glo, ghi, sc[o:]
         )
     beta = _norm_inf_upper(clo, chi)
     s_m = 0.5 * (s_lo + s_hi)
     # a Krawczyk box of its own at the point time s_m, inside X_T, with the same z, Y
     # and C_T = I - Y J(X_T) (certify.krawczyk_inside)
-    dmlo = np.empty(12)
-    dmhi = np.empty(12)
-    _mv_point(y, resmlo, resmhi, dmlo, dmhi)
-    xmlo = np.empty(12)
-    xmhi = np.empty(12)
-    if not _krawczyk_inside(z, dmlo, dmhi, inflation, cpre, xlo, xhi, xmlo, xmhi):
+    dmlo = sc[o : o + 12]
+    o += 12
+    dmhi = sc[o : o + 12]
+    o += 12
+    _mv_point_w(y, resmlo, resmhi, dmlo, dmhi, sc[o:])
+    xmlo = sc[o : o + 12]
+    o += 12
+    xmhi = sc[o : o + 12]
+    o += 12
+    if not _krawczyk_inside_w(z, dmlo, dmhi, inflation, cpre, xlo, xhi, xmlo, xmhi, sc[o:]):
         return False
-    gmlo = np.empty(ns)
-    gmhi = np.empty(ns)
-    if not _centered_margins(
-        aff_lo, aff_hi, exit_pts, slack, z, y, xmlo, xmhi, cpre, resmlo, resmhi, rmlo, rmhi, gmlo, gmhi
+    gmlo = sc[o : o + ns]
+    o += ns
+    gmhi = sc[o : o + ns]
+    o += ns
+    if not _centered_margins_w(
+        aff_lo, aff_hi, exit_pts, slack, z, y, xmlo, xmhi, cpre, resmlo, resmhi, rmlo, rmhi, gmlo, gmhi, sc[o:]
     ):
         return False
     dslo = _down(s_lo - s_m)
     dshi = _up(s_hi - s_m)
     # first order: g(s_m) + g'(T) ds
-    gdlo = np.empty(ns)
-    gdhi = np.empty(ns)
-    xdlo = np.empty(12)
-    xdhi = np.empty(12)
-    dvlo = np.empty((ns, 3))
-    dvhi = np.empty((ns, 3))
-    bdlo = np.empty((ns, 3))
-    bdhi = np.empty((ns, 3))
-    dlo = np.empty(ns)
-    dhi = np.empty(ns)
-    prlo = np.empty(ns)
-    prhi = np.empty(ns)
-    if not _slack_rates(
+    gdlo = sc[o : o + ns]
+    o += ns
+    gdhi = sc[o : o + ns]
+    o += ns
+    xdlo = sc[o : o + 12]
+    o += 12
+    xdhi = sc[o : o + 12]
+    o += 12
+    dvlo = sc[o : o + ns * 3].reshape((ns, 3))
+    o += ns * 3
+    dvhi = sc[o : o + ns * 3].reshape((ns, 3))
+    o += ns * 3
+    bdlo = sc[o : o + ns * 3].reshape((ns, 3))
+    o += ns * 3
+    bdhi = sc[o : o + ns * 3].reshape((ns, 3))
+    o += ns * 3
+    dlo = sc[o : o + ns]
+    o += ns
+    dhi = sc[o : o + ns]
+    o += ns
+    prlo = sc[o : o + ns]
+    o += ns
+    prhi = sc[o : o + ns]
+    o += ns
+    if not _slack_rates_w(
         aff_lo, aff_hi, exit_pts, taut, slack, y, xlo, xhi, jlo, jhi, cpre, beta, rlo, rhi, vlo, vhi,
-        gdlo, gdhi, xdlo, xdhi, dvlo, dvhi, bdlo, bdhi, dlo, dhi, prlo, prhi,
+        gdlo, gdhi, xdlo, xdhi, dvlo, dvhi, bdlo, bdhi, dlo, dhi, prlo, prhi, sc[o:],
     ):
         return False
     for r in range(ns):
@@ -1395,39 +1693,57 @@ def _refined_margins(
     # second order: g(s_m) + g'(s_m) ds + g''(T) [0, max (s - s_m)^2 / 2]
     # J(X_m) for the residual of the Neumann bound of x'(s_m); C_T (a superset of
     # I - Y J(X_m)) for its contraction
-    jmlo = np.empty((12, 12))
-    jmhi = np.empty((12, 12))
-    _jacobian_interval(aff_lo, aff_hi, exit_pts, taut, xmlo, xmhi, jmlo, jmhi)
-    g1lo = np.empty(ns)
-    g1hi = np.empty(ns)
-    x1lo = np.empty(12)
-    x1hi = np.empty(12)
-    w1lo = np.empty((ns, 3))
-    w1hi = np.empty((ns, 3))
-    b1lo = np.empty((ns, 3))
-    b1hi = np.empty((ns, 3))
-    d1lo = np.empty(ns)
-    d1hi = np.empty(ns)
-    p1lo = np.empty(ns)
-    p1hi = np.empty(ns)
-    if not _slack_rates(
+    jmlo = sc[o : o + 12 * 12].reshape((12, 12))
+    o += 12 * 12
+    jmhi = sc[o : o + 12 * 12].reshape((12, 12))
+    o += 12 * 12
+    _jacobian_interval_w(aff_lo, aff_hi, exit_pts, taut, xmlo, xmhi, jmlo, jmhi, sc[o:])
+    g1lo = sc[o : o + ns]
+    o += ns
+    g1hi = sc[o : o + ns]
+    o += ns
+    x1lo = sc[o : o + 12]
+    o += 12
+    x1hi = sc[o : o + 12]
+    o += 12
+    w1lo = sc[o : o + ns * 3].reshape((ns, 3))
+    o += ns * 3
+    w1hi = sc[o : o + ns * 3].reshape((ns, 3))
+    o += ns * 3
+    b1lo = sc[o : o + ns * 3].reshape((ns, 3))
+    o += ns * 3
+    b1hi = sc[o : o + ns * 3].reshape((ns, 3))
+    o += ns * 3
+    d1lo = sc[o : o + ns]
+    o += ns
+    d1hi = sc[o : o + ns]
+    o += ns
+    p1lo = sc[o : o + ns]
+    o += ns
+    p1hi = sc[o : o + ns]
+    o += ns
+    if not _slack_rates_w(
         aff_lo, aff_hi, exit_pts, taut, slack, y, xmlo, xmhi, jmlo, jmhi, cpre, beta, rmlo, rmhi, vmlo, vmhi,
-        g1lo, g1hi, x1lo, x1hi, w1lo, w1hi, b1lo, b1hi, d1lo, d1hi, p1lo, p1hi,
+        g1lo, g1hi, x1lo, x1hi, w1lo, w1hi, b1lo, b1hi, d1lo, d1hi, p1lo, p1hi, sc[o:],
     ):
         return True
     # V'(T) = (Vc - V0) exp(-s/t_a) / t_a
     m = rho0.size
     e_hi = _decay(s_lo, t_a)[1]
     e_lo = _decay(s_hi, t_a)[0]
-    aclo = np.empty(m)
-    achi = np.empty(m)
+    aclo = sc[o : o + m]
+    o += m
+    achi = sc[o : o + m]
+    o += m
     for i in range(m):
         lo, hi = _mul(_down(vc[i] - v0[i]), _up(vc[i] - v0[i]), e_lo, e_hi)
         aclo[i], achi[i] = _div(lo, hi, t_a, t_a)
     # J(X_T) x'' = q: -2 |X_i' - X_j'|^2 on the rigidity rows,
     # 2 (V_k^2 + rho_k V_k') - 2 |B_k'|^2 on the taut rows
-    qlo = np.empty(12)
-    qhi = np.empty(12)
+    qlo = sc[o : o + 12]
+    o += 12
+    qhi = sc[o : o + 12]
+    o += 12
     for r in range(6):
         i = _PI[r]
         j = _PJ[r]
@@ -1439,15 +1755,19 @@ def _refined_margins(
             shi = _up(shi + hi)
         qlo[r] = -2.0 * shi
         qhi[r] = -2.0 * slo
-    btlo = np.empty((6, 3))
-    bthi = np.empty((6, 3))
-    atlo = np.empty((6, 4))
-    athi = np.empty((6, 4))
+    btlo = sc[o : o + 6 * 3].reshape((6, 3))
+    o += 6 * 3
+    bthi = sc[o : o + 6 * 3].reshape((6, 3))
+    o += 6 * 3
+    atlo = sc[o : o + 6 * 4].reshape((6, 4))
+    o += 6 * 4
+    athi = sc[o : o + 6 * 4].reshape((6, 4))
+    o += 6 * 4
     for r in range(6):
         for q in range(4):
             atlo[r, q] = aff_lo[taut[r], q]
             athi[r, q] = aff_hi[taut[r], q]
-    _mm(atlo, athi, False, xdlo.reshape((4, 3)), xdhi.reshape((4, 3)), False, btlo, bthi)
+    _mm_w(atlo, athi, False, xdlo.reshape((4, 3)), xdhi.reshape((4, 3)), False, btlo, bthi, sc[o:])
     for r in range(6):
         k = taut[r]
         alo, ahi = _sqr(vlo[k], vhi[k])
@@ -1460,19 +1780,25 @@ def _refined_margins(
             ahi = _up(ahi - lo)
         qlo[6 + r] = 2.0 * alo
         qhi[6 + r] = 2.0 * ahi
-    xxlo = np.empty(12)
-    xxhi = np.empty(12)
-    if not _linear_enclosure(y, jlo, jhi, cpre, beta, qlo, qhi, xxlo, xxhi):
+    xxlo = sc[o : o + 12]
+    o += 12
+    xxhi = sc[o : o + 12]
+    o += 12
+    if not _linear_enclosure_w(y, jlo, jhi, cpre, beta, qlo, qhi, xxlo, xxhi, sc[o:]):
         return True
-    bblo = np.empty((ns, 3))
-    bbhi = np.empty((ns, 3))
-    alo2 = np.empty((ns, 4))
-    ahi2 = np.empty((ns, 4))
+    bblo = sc[o : o + ns * 3].reshape((ns, 3))
+    o += ns * 3
+    bbhi = sc[o : o + ns * 3].reshape((ns, 3))
+    o += ns * 3
+    alo2 = sc[o : o + ns * 4].reshape((ns, 4))
+    o += ns * 4
+    ahi2 = sc[o : o + ns * 4].reshape((ns, 4))
+    o += ns * 4
     for r in range(ns):
         for q in range(4):
             alo2[r, q] = aff_lo[slack[r], q]
             ahi2[r, q] = aff_hi[slack[r], q]
-    _mm(alo2, ahi2, False, xxlo.reshape((4, 3)), xxhi.reshape((4, 3)), False, bblo, bbhi)
+    _mm_w(alo2, ahi2, False, xxlo.reshape((4, 3)), xxhi.reshape((4, 3)), False, bblo, bbhi, sc[o:])
     dm = max(-dslo, dshi)
     quad = _upp(_upp(dm * dm) * 0.5)  # >= (s - s_m)^2 / 2 on T (also when s_m is rounded)
     for r in range(ns):
@@ -1523,22 +1849,42 @@ def _cross_iv(alo, ahi, blo, bhi, olo, ohi):
 def _solve_tensions(
     aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, xlo, xhi, method, lam_lo, lam_hi
 ):
+    """:func:`_solve_tensions_w` with a scratch array of its own."""
+    return _solve_tensions_w(
+        aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, xlo, xhi, method, lam_lo, lam_hi, np.empty(512)
+    )
+
+
+@njit(cache=True)
+def _solve_tensions_w(
+    aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, xlo, xhi, method, lam_lo, lam_hi
+, sc):
     """Enclosure of lambda solving H lambda = w for every pose of the box
     (statics.solve_tensions): method 0 is linear.gauss_elimination (the paper's
     preconditioned interval Gauss elimination), 1 linear.krawczyk_solve.
     Returns (code, pivot index, ||I - Y H||_inf bound)."""
+    o = 0  # scratch used so far (sc: see the wrapper's size)
     n = 6
     # H columns [A_j - B_j ; B_j x A_j]
-    blo = np.empty((6, 3))
-    bhi = np.empty((6, 3))
+    blo = sc[o : o + 6 * 3].reshape((6, 3))
+    o += 6 * 3
+    bhi = sc[o : o + 6 * 3].reshape((6, 3))
+    o += 6 * 3
     _attach(aff_lo, aff_hi, taut, xlo, xhi, False, exit_pts, blo, bhi, False)
-    hlo = np.empty((6, 6))
-    hhi = np.empty((6, 6))
-    bj_lo = np.empty(3)
-    bj_hi = np.empty(3)
-    a = np.empty(3)
-    cr_lo = np.empty(3)
-    cr_hi = np.empty(3)
+    hlo = sc[o : o + 6 * 6].reshape((6, 6))
+    o += 6 * 6
+    hhi = sc[o : o + 6 * 6].reshape((6, 6))
+    o += 6 * 6
+    bj_lo = sc[o : o + 3]
+    o += 3
+    bj_hi = sc[o : o + 3]
+    o += 3
+    a = sc[o : o + 3]
+    o += 3
+    cr_lo = sc[o : o + 3]
+    o += 3
+    cr_hi = sc[o : o + 3]
+    o += 3
     for j in range(6):
         k = taut[j]
         for c in range(3):
@@ -1553,11 +1899,18 @@ def _solve_tensions(
             hlo[3 + c, j] = cr_lo[c]
             hhi[3 + c, j] = cr_hi[c]
     # w = [-M g ; (M g) x C]
-    cl = np.empty((1, 3))
-    ch = np.empty((1, 3))
-    _mm(com_lo.reshape((1, 4)), com_hi.reshape((1, 4)), False, xlo.reshape((4, 3)), xhi.reshape((4, 3)), False, cl, ch)
-    wlo = np.empty((6, 1))
-    whi = np.empty((6, 1))
+    cl = sc[o : o + 1 * 3].reshape((1, 3))
+    o += 1 * 3
+    ch = sc[o : o + 1 * 3].reshape((1, 3))
+    o += 1 * 3
+    _mm_w(
+        com_lo.reshape((1, 4)), com_hi.reshape((1, 4)), False, xlo.reshape((4, 3)), xhi.reshape((4, 3)), False, cl, ch,
+        sc[o:]
+    )
+    wlo = sc[o : o + 6 * 1].reshape((6, 1))
+    o += 6 * 1
+    whi = sc[o : o + 6 * 1].reshape((6, 1))
+    o += 6 * 1
     for c in range(3):
         wlo[c, 0] = -wt_hi[c]
         whi[c, 0] = -wt_lo[c]
@@ -1566,24 +1919,29 @@ def _solve_tensions(
         wlo[3 + c, 0] = cr_lo[c]
         whi[3 + c, 0] = cr_hi[c]
     # precondition by the midpoint inverse
-    hm = np.empty((6, 6))
+    hm = sc[o : o + 6 * 6].reshape((6, 6))
+    o += 6 * 6
+    y = sc[o : o + 6 * 6].reshape((6, 6))
+    o += 6 * 6
     for i in range(6):
         for j in range(6):
             mm = 0.5 * (hlo[i, j] + hhi[i, j])
             hm[i, j] = min(max(mm, hlo[i, j]), hhi[i, j])
-    y, ok = _inverse(hm)
+    ok = _inverse_w(hm, y, sc[o : o + 36].reshape((6, 6)))
     if not ok:
         return _ST_MID_SINGULAR, 0, 0.0
     if method == 1:
         return _krawczyk_linear(hlo, hhi, wlo, whi, y, lam_lo, lam_hi)
-    mlo = np.empty((6, 6))
-    mhi = np.empty((6, 6))
-    _mm(y, y, True, hlo, hhi, False, mlo, mhi)
-    rlo2 = np.empty((6, 1))
-    rhi2 = np.empty((6, 1))
-    _mm(y, y, True, wlo, whi, False, rlo2, rhi2)
-    rlo = rlo2[:, 0].copy()
-    rhi = rhi2[:, 0].copy()
+    mlo = sc[o : o + 6 * 6].reshape((6, 6))
+    o += 6 * 6
+    mhi = sc[o : o + 6 * 6].reshape((6, 6))
+    o += 6 * 6
+    _mm_w(y, y, True, hlo, hhi, False, mlo, mhi, sc[o:])
+    rlo = sc[o : o + 6]
+    o += 6
+    rhi = sc[o : o + 6]
+    o += 6
+    _mm_w(y, y, True, wlo, whi, False, rlo.reshape((6, 1)), rhi.reshape((6, 1)), sc[o:])
     for k in range(n - 1):
         plo = mlo[k, k]
         phi = mhi[k, k]
@@ -1698,8 +2056,19 @@ def _sign_flags(lo, hi, cables, flags):
 
 
 @njit(cache=True)
-def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have_y, ynext):
+def _ws_size(m):
+    """Floats of scratch the 6-cable kernel needs for m cables (an upper bound of
+    what its functions carve, with room to spare; see :func:`_kernel`)."""
+    return 4096 + 256 * m
+
+
+@njit(cache=True)
+def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have_y, ynext, ws):
     """The whole 6-cable certificate.  Returns (codes (8 + m,) int64, out float64).
+
+    ``ws``: scratch (float64, 1-D, contents ignored): the kernel's work arrays are
+    slices of it instead of allocations (about 300 a call otherwise); a new one is
+    allocated when it is shorter than :func:`_ws_size` (m).
 
     ``yprev`` (12, 12): the preconditioner of the previous certification of this
     configuration if ``have_y`` (the chord start of Newton's method); the new one is
@@ -1741,6 +2110,10 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have
     mar_hi = out[36 + m : 36 + 2 * m]
     ten_lo = out[36 + 2 * m : 36 + 3 * m]
     ten_hi = out[36 + 3 * m : 36 + 4 * m]
+    if ws.size < _ws_size(m):
+        ws = np.empty(_ws_size(m))
+    sc = ws
+    o = 0  # scratch used so far
 
     slack = np.empty(m - 6, dtype=np.int64)
     ns = 0
@@ -1753,12 +2126,18 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have
             slack[ns] = c
             ns += 1
 
-    rlo = np.empty(m)
-    rhi = np.empty(m)
-    vlo = np.empty(m)
-    vhi = np.empty(m)
-    _length_enclosure(rho0, v0, vc, t_a, s_lo, s_hi, rlo, rhi, vlo, vhi)
-    rho_mid = _length_at(rho0, v0, vc, t_a, 0.5 * (s_lo + s_hi))
+    rlo = sc[o : o + m]
+    o += m
+    rhi = sc[o : o + m]
+    o += m
+    vlo = sc[o : o + m]
+    o += m
+    vhi = sc[o : o + m]
+    o += m
+    _length_enclosure_w(rho0, v0, vc, t_a, s_lo, s_hi, rlo, rhi, vlo, vhi, sc[o:])
+    rho_mid = sc[o : o + m]
+    o += m
+    _length_at_into(rho0, v0, vc, t_a, 0.5 * (s_lo + s_hi), rho_mid)
     ok = False
     if have_y:
         z, ok = _newton_chord(aff_mid, exit_pts, d2_mid, taut, rho_mid, guess, yprev)
@@ -1769,59 +2148,87 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have
         codes[0] = _NEWTON_FAILED
         return codes, out
     # Krawczyk
-    reslo = np.empty(12)
-    reshi = np.empty(12)
-    _residual_interval(aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, taut, z, rlo, rhi, reslo, reshi)
-    y, ok = _inverse(_jacobian_float(aff_mid, exit_pts, taut, z))
+    reslo = sc[o : o + 12]
+    o += 12
+    reshi = sc[o : o + 12]
+    o += 12
+    _residual_interval_w(aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, taut, z, rlo, rhi, reslo, reshi, sc[o:])
+    jz = sc[o : o + 144].reshape((12, 12))
+    o += 144
+    _jacobian_float_into(aff_mid, exit_pts, taut, z, jz)
+    y = ynext  # the preconditioner is written in place (read by the caller iff codes[7])
+    ok = _inverse_w(jz, y, sc[o : o + 144].reshape((12, 12)))
     if not ok:
         codes[0] = _SINGULAR_JACOBIAN
         return codes, out
-    ynext[:, :] = y
     codes[7] = 1
-    dlo = np.empty(12)
-    dhi = np.empty(12)
-    _mv_point(y, reslo, reshi, dlo, dhi)
+    dlo = sc[o : o + 12]
+    o += 12
+    dhi = sc[o : o + 12]
+    o += 12
+    _mv_point_w(y, reslo, reshi, dlo, dhi, sc[o:])
     # the point time s_m: rho, V and the residual F(z, s_m)
     s_m = 0.5 * (s_lo + s_hi)
-    rmlo = np.empty(m)
-    rmhi = np.empty(m)
-    vmlo = np.empty(m)
-    vmhi = np.empty(m)
-    _length_enclosure(rho0, v0, vc, t_a, s_m, s_m, rmlo, rmhi, vmlo, vmhi)
-    resmlo = np.empty(12)
-    resmhi = np.empty(12)
-    _residual_interval(aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, taut, z, rmlo, rmhi, resmlo, resmhi)
+    rmlo = sc[o : o + m]
+    o += m
+    rmhi = sc[o : o + m]
+    o += m
+    vmlo = sc[o : o + m]
+    o += m
+    vmhi = sc[o : o + m]
+    o += m
+    _length_enclosure_w(rho0, v0, vc, t_a, s_m, s_m, rmlo, rmhi, vmlo, vmhi, sc[o:])
+    resmlo = sc[o : o + 12]
+    o += 12
+    resmhi = sc[o : o + 12]
+    o += 12
+    _residual_interval_w(aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, taut, z, rmlo, rmhi, resmlo, resmhi, sc[o:])
     if s_hi > s_lo:
         # mean-value form in time: d = (Y F) n (Y F(z, s_m) + (Y dF/ds) ds), with
         # dF/ds = -2 rho_k V_k on the taut rows (0 on the rigidity rows)
-        ratelo = np.zeros(12)
-        ratehi = np.zeros(12)
+        ratelo = sc[o : o + 12]
+        o += 12
+        ratelo[:] = 0.0
+        ratehi = sc[o : o + 12]
+        o += 12
+        ratehi[:] = 0.0
         for r in range(6):
             k = taut[r]
             lo, hi = _mul(rlo[k], rhi[k], vlo[k], vhi[k])
             ratelo[6 + r] = -2.0 * hi
             ratehi[6 + r] = -2.0 * lo
-        ymlo = np.empty(12)
-        ymhi = np.empty(12)
-        _mv_point(y, resmlo, resmhi, ymlo, ymhi)
-        yrlo = np.empty(12)
-        yrhi = np.empty(12)
-        _mv_point(y, ratelo, ratehi, yrlo, yrhi)
+        ymlo = sc[o : o + 12]
+        o += 12
+        ymhi = sc[o : o + 12]
+        o += 12
+        _mv_point_w(y, resmlo, resmhi, ymlo, ymhi, sc[o:])
+        yrlo = sc[o : o + 12]
+        o += 12
+        yrhi = sc[o : o + 12]
+        o += 12
+        _mv_point_w(y, ratelo, ratehi, yrlo, yrhi, sc[o:])
         dslo = _down(s_lo - s_m)
         dshi = _up(s_hi - s_m)
         for i in range(12):
             lo, hi = _mul(yrlo[i], yrhi[i], dslo, dshi)
             dlo[i] = max(dlo[i], _down(ymlo[i] + lo))
             dhi[i] = min(dhi[i], _up(ymhi[i] + hi))
-    xlo = np.empty(12)
-    xhi = np.empty(12)
-    jlo = np.empty((12, 12))
-    jhi = np.empty((12, 12))
-    clo = np.empty((12, 12))
-    chi = np.empty((12, 12))
-    cpre = np.empty((3, 12, 12))
-    certified = _krawczyk(
-        aff_lo, aff_hi, exit_pts, taut, z, y, dlo, dhi, inflation, xlo, xhi, jlo, jhi, clo, chi, cpre
+    xlo = sc[o : o + 12]
+    o += 12
+    xhi = sc[o : o + 12]
+    o += 12
+    jlo = sc[o : o + 12 * 12].reshape((12, 12))
+    o += 12 * 12
+    jhi = sc[o : o + 12 * 12].reshape((12, 12))
+    o += 12 * 12
+    clo = sc[o : o + 12 * 12].reshape((12, 12))
+    o += 12 * 12
+    chi = sc[o : o + 12 * 12].reshape((12, 12))
+    o += 12 * 12
+    cpre = sc[o : o + 3 * 12 * 12].reshape((3, 12, 12))
+    o += 3 * 12 * 12
+    certified = _krawczyk_w(
+        aff_lo, aff_hi, exit_pts, taut, z, y, dlo, dhi, inflation, xlo, xhi, jlo, jhi, clo, chi, cpre, sc[o:]
     )
     if not certified:
         codes[0] = _KRAWCZYK_FAILED
@@ -1832,11 +2239,15 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have
     # slack margins
     if ns > 0:
         slk = slack[:ns]
-        dsl = np.empty(ns)
-        dsh = np.empty(ns)
-        _distances(aff_lo, aff_hi, slk, xlo, xhi, False, exit_pts, dsl, dsh)
-        gl = np.empty(ns)
-        gh = np.empty(ns)
+        dsl = sc[o : o + ns]
+        o += ns
+        dsh = sc[o : o + ns]
+        o += ns
+        _distances_w(aff_lo, aff_hi, slk, xlo, xhi, False, exit_pts, dsl, dsh, sc[o:])
+        gl = sc[o : o + ns]
+        o += ns
+        gh = sc[o : o + ns]
+        o += ns
         any_low = False
         for r in range(ns):
             k = slk[r]
@@ -1845,12 +2256,14 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have
             if not gl[r] > 0.0:
                 any_low = True
         if any_low:
-            ml = np.empty(ns)
-            mh = np.empty(ns)
-            if _refined_margins(
+            ml = sc[o : o + ns]
+            o += ns
+            mh = sc[o : o + ns]
+            o += ns
+            if _refined_margins_w(
                 aff_lo, aff_hi, exit_pts, rho0, v0, vc, t_a, taut, slk, inflation,
                 z, y, xlo, xhi, jlo, jhi, clo, chi, cpre, rlo, rhi, vlo, vhi,
-                rmlo, rmhi, vmlo, vmhi, resmlo, resmhi, s_lo, s_hi, ml, mh,
+                rmlo, rmhi, vmlo, vmhi, resmlo, resmhi, s_lo, s_hi, ml, mh, sc[o:],
             ):
                 codes[6] = 1
                 for r in range(ns):
@@ -1864,19 +2277,23 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have
         geometric = _FEAS
 
     # statics
-    lam_lo = np.empty(6)
-    lam_hi = np.empty(6)
-    st, pivot, beta = _solve_tensions(
-        aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, xlo, xhi, method, lam_lo, lam_hi
+    lam_lo = sc[o : o + 6]
+    o += 6
+    lam_hi = sc[o : o + 6]
+    o += 6
+    st, pivot, beta = _solve_tensions_w(
+        aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, xlo, xhi, method, lam_lo, lam_hi, sc[o:]
     )
     out[36 + 4 * m] = beta
     codes[4] = st
     codes[5] = pivot
     if st == _ST_OK:
         static = _sign_flags(lam_lo, lam_hi, taut, flags)
-        dtl = np.empty(6)
-        dth = np.empty(6)
-        _distances(aff_lo, aff_hi, taut, xlo, xhi, False, exit_pts, dtl, dth)
+        dtl = sc[o : o + 6]
+        o += 6
+        dth = sc[o : o + 6]
+        o += 6
+        _distances_w(aff_lo, aff_hi, taut, xlo, xhi, False, exit_pts, dtl, dth, sc[o:])
         empty = False
         for r in range(6):
             k = taut[r]
@@ -1946,6 +2363,9 @@ def _seg_pack(seg: WinchSegment) -> np.ndarray:
 
 _EMPTY: tuple[int, ...] = ()
 _NO_Y = np.zeros((12, 12))
+# the kernel's scratch, shared by every call: the kernel holds the GIL (no nogil), so
+# calls never overlap; it grows it for robots with more cables (_ws_size)
+_WS = np.empty(4096 + 256 * 16)
 _STATUS = {int(s): s for s in Status}
 _NAMES = {s: s.name.lower() for s in Status}
 _METHODS = {"gauss": 0, "krawczyk": 1}
@@ -2013,7 +2433,7 @@ def certify_configuration_fast(
     ynext = np.empty((12, 12))
     codes, out = _kernel(
         _model_pack(model), _seg_pack(seg), m, t, float(s_lo), float(s_hi), g[:12], float(inflation), meth,
-        _NO_Y if yprev is None else yprev, yprev is not None, ynext,
+        _NO_Y if yprev is None else yprev, yprev is not None, ynext, _WS,
     )
     cl = codes.tolist()
     if cl[7]:
@@ -2075,5 +2495,5 @@ def warm_up() -> None:
     mpk = rng.uniform(0.1, 1.0, 15 * m + 32)
     spk = np.concatenate([np.full(m, 5.0), np.zeros(2 * m), [0.005]])
     y = np.eye(12)
-    _kernel(mpk, spk, m, np.arange(6, dtype=np.int64), 0.0, 0.0, np.ones(12), 2.0, 0, y, False, y.copy())
-    _kernel(mpk, spk, m, np.arange(6, dtype=np.int64), 0.0, 0.0, np.ones(12), 2.0, 0, y, True, y.copy())
+    _kernel(mpk, spk, m, np.arange(6, dtype=np.int64), 0.0, 0.0, np.ones(12), 2.0, 0, y, False, y.copy(), _WS)
+    _kernel(mpk, spk, m, np.arange(6, dtype=np.int64), 0.0, 0.0, np.ones(12), 2.0, 0, y, True, y.copy(), _WS)
