@@ -12,6 +12,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterator
 from typing import Any
 
@@ -73,8 +74,14 @@ class WinchController:
             velocity=self._velocity,
             commanded=self._commanded,
         )
-        self._length = seg.length_at(duration)
-        self._velocity = seg.velocity_at(duration)
+        # the end state: seg.length_at(duration) and seg.velocity_at(duration) with the
+        # same float operations (Vc - V0 computed once: V0 - Vc is its exact negation)
+        t_a = seg.time_constant
+        u = duration / t_a
+        psi = t_a * (u - (-math.expm1(-u)))
+        dv = seg.commanded - seg.velocity
+        self._length = seg.length + seg.velocity * duration + dv * psi
+        self._velocity = seg.commanded - dv * math.exp(-duration / t_a)
         self._k = k + 1
         return seg
 
