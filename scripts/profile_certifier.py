@@ -31,12 +31,13 @@ def record(n_segments: int, fast: bool) -> tuple[list, list, float]:
     impl = fastcert.certify_configuration_fast if fast else reference
     calls: list = []
 
-    def rec(model, data, taut, seg, s_lo, s_hi, guess, inflation=2.0, method="gauss", validate=True):  # type: ignore[no-untyped-def]
+    def rec(model, data, taut, seg, s_lo, s_hi, guess, inflation=2.0, method="gauss", validate=True,  # type: ignore[no-untyped-def]
+            near_taut=0.0):
         if len(taut) == 6:
-            calls.append((seg, taut, s_lo, s_hi, np.array(guess, dtype=np.float64), inflation, method))
+            calls.append((seg, taut, s_lo, s_hi, np.array(guess, dtype=np.float64), inflation, method, near_taut))
         if validate:
             seg.check(model.n_cables)
-        return impl(model, data, taut, seg, s_lo, s_hi, guess, inflation, method)
+        return impl(model, data, taut, seg, s_lo, s_hi, guess, inflation, method, near_taut=near_taut)
 
     orig = tracker.certify_configuration
     tracker.certify_configuration = rec  # type: ignore[assignment]
@@ -60,8 +61,8 @@ def replay(fn, model, calls, repeat: int, **kw) -> tuple[float, list]:  # type: 
         data = certify.Data()
         out = []
         t0 = time.process_time()
-        for seg, taut, s_lo, s_hi, guess, inflation, method in calls:
-            out.append(fn(model, data, taut, seg, s_lo, s_hi, guess, inflation, method, **kw))
+        for seg, taut, s_lo, s_hi, guess, inflation, method, near_taut in calls:
+            out.append(fn(model, data, taut, seg, s_lo, s_hi, guess, inflation, method, near_taut=near_taut, **kw))
         best = min(best, time.process_time() - t0)
     return best / len(calls) * 1e6, out
 
