@@ -765,38 +765,72 @@ def _newton_chord(aff_mid, exit_pts, d2_mid, taut, rho, z0, yprev):
 def _attach(aff_lo, aff_hi, cables, xlo, xhi, xpt, exit_pts, olo, ohi, sub=True):
     """B_k(X) - A_k (k in cables; B_k(X) if not sub) into olo, ohi (len(cables), 3):
     the product affine[cables] @ X.reshape(4, 3) exactly as :func:`_mm` computes it
-    (midpoint-radius, k = 4), written out without scratch arrays.  Column by column:
-    the midpoint and radius of the four X entries of a column are computed once for
-    all cables (each entry's terms in the order of :func:`_mm`: the same floats)."""
+    (midpoint-radius, k = 4), written out without scratch arrays, each midpoint and
+    radius computed once where it is reused (each entry's terms in the order of
+    :func:`_mm`: the same floats)."""
     g = _gamma(4)
     g0 = g * (1.0 + 4 * _U)
     g1 = 1.0 + g + 4 * _U
+    if xpt:
+        # a point X needs no midpoints of its own: row by row, the cable's four
+        # affine midpoints and radii computed once for its three columns
+        for r in range(cables.size):
+            kk = cables[r]
+            a0, ar0 = _mid_rad(aff_lo[kk, 0], aff_hi[kk, 0])
+            a1, ar1 = _mid_rad(aff_lo[kk, 1], aff_hi[kk, 1])
+            a2, ar2 = _mid_rad(aff_lo[kk, 2], aff_hi[kk, 2])
+            a3, ar3 = _mid_rad(aff_lo[kk, 3], aff_hi[kk, 3])
+            aa0 = abs(a0)
+            aa1 = abs(a1)
+            aa2 = abs(a2)
+            aa3 = abs(a3)
+            for c in range(3):
+                b0 = xlo[c]
+                b1 = xlo[3 + c]
+                b2 = xlo[6 + c]
+                b3 = xlo[9 + c]
+                ab0 = abs(b0)
+                ab1 = abs(b1)
+                ab2 = abs(b2)
+                ab3 = abs(b3)
+                acc = 0.0
+                sab = 0.0
+                sra = 0.0
+                acc += a0 * b0
+                sab += aa0 * ab0
+                sra += ar0 * ab0
+                acc += a1 * b1
+                sab += aa1 * ab1
+                sra += ar1 * ab1
+                acc += a2 * b2
+                sab += aa2 * ab2
+                sra += ar2 * ab2
+                acc += a3 * b3
+                sab += aa3 * ab3
+                sra += ar3 * ab3
+                lo, hi = _finish(acc, sab, 0.0, sra, True, False, g0, g1)
+                if sub:
+                    e = exit_pts[kk, c]
+                    lo = _down(lo - e)
+                    hi = _up(hi - e)
+                olo[r, c] = lo
+                ohi[r, c] = hi
+        return
+    # an interval X: column by column, the midpoints and radii of the column's four
+    # entries computed once for all cables
     for c in range(3):
-        if xpt:
-            b0 = xlo[c]
-            b1 = xlo[3 + c]
-            b2 = xlo[6 + c]
-            b3 = xlo[9 + c]
-            rb0 = rb1 = rb2 = rb3 = 0.0
-        else:
-            b0, rb0 = _mid_rad(xlo[c], xhi[c])
-            b1, rb1 = _mid_rad(xlo[3 + c], xhi[3 + c])
-            b2, rb2 = _mid_rad(xlo[6 + c], xhi[6 + c])
-            b3, rb3 = _mid_rad(xlo[9 + c], xhi[9 + c])
+        b0, rb0 = _mid_rad(xlo[c], xhi[c])
+        b1, rb1 = _mid_rad(xlo[3 + c], xhi[3 + c])
+        b2, rb2 = _mid_rad(xlo[6 + c], xhi[6 + c])
+        b3, rb3 = _mid_rad(xlo[9 + c], xhi[9 + c])
         ab0 = abs(b0)
         ab1 = abs(b1)
         ab2 = abs(b2)
         ab3 = abs(b3)
-        if xpt:
-            w0 = ab0
-            w1 = ab1
-            w2 = ab2
-            w3 = ab3
-        else:
-            w0 = _up(ab0 + rb0)
-            w1 = _up(ab1 + rb1)
-            w2 = _up(ab2 + rb2)
-            w3 = _up(ab3 + rb3)
+        w0 = _up(ab0 + rb0)
+        w1 = _up(ab1 + rb1)
+        w2 = _up(ab2 + rb2)
+        w3 = _up(ab3 + rb3)
         for r in range(cables.size):
             kk = cables[r]
             a0, ar0 = _mid_rad(aff_lo[kk, 0], aff_hi[kk, 0])
@@ -811,27 +845,23 @@ def _attach(aff_lo, aff_hi, cables, xlo, xhi, xpt, exit_pts, olo, ohi, sub=True)
             sab = 0.0
             srb = 0.0
             sra = 0.0
-            if not xpt:
-                srb += aa0 * rb0
+            srb += aa0 * rb0
             acc += a0 * b0
             sab += aa0 * ab0
             sra += ar0 * w0
-            if not xpt:
-                srb += aa1 * rb1
+            srb += aa1 * rb1
             acc += a1 * b1
             sab += aa1 * ab1
             sra += ar1 * w1
-            if not xpt:
-                srb += aa2 * rb2
+            srb += aa2 * rb2
             acc += a2 * b2
             sab += aa2 * ab2
             sra += ar2 * w2
-            if not xpt:
-                srb += aa3 * rb3
+            srb += aa3 * rb3
             acc += a3 * b3
             sab += aa3 * ab3
             sra += ar3 * w3
-            lo, hi = _finish(acc, sab, srb, sra, xpt, False, g0, g1)
+            lo, hi = _finish(acc, sab, srb, sra, False, False, g0, g1)
             if sub:
                 e = exit_pts[kk, c]
                 lo = _down(lo - e)
