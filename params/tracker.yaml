@@ -7,3 +7,4 @@ tracker:
   successor_probe: 0.0            # t_alpha, offset after an event enclosure's upper bound where successor feasibility is tested, s (>= 0; 0 => at the upper bound)
   max_certifications: 200         # work bound: certifications per segment, acquisition included (integer >= 1); when reached the rest of the segment is UNCERTAIN ("work bound reached"); ~50 us each => <= ~10 ms per segment
   near_taut_tolerance: 1.0e-8     # delta of the NEAR_TAUT verdict, m (>= 0): a slack margin enclosed in [-delta, delta] is certified within delta of taut
+  acquisition_limit: 2000         # most configurations certified by one re-acquisition (integer >= 1); beyond, only those of the cables nearest to taut

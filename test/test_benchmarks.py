@@ -26,7 +26,7 @@ def test_scaling_cases_start_in_a_configuration_the_tracker_acquires(repo_root, 
 
 def test_bench_table_is_produced(capsys) -> None:
     assert benchmarks.main([
-        "--duration", "0.01", "--lengths", "0.005,0.01", "--scaling-duration", "0.005",
+        "--duration", "0.01", "--lengths", "0.005,0.01", "--scaling-duration", "0.005", "--five-cable-duration", "0.01",
         "--suite-duration", "0.05", "--load-seconds", "0.3", "--catch-up", "20", "--no-warm-up",
         "--rest-duration", "0.01", "--quiet", "--json",
     ]) == 0
@@ -37,7 +37,7 @@ def test_bench_table_is_produced(capsys) -> None:
                    "(c) recorder load test", "messages/s",
                    "(d) cables", "12 cables", "(d) trajectory length", "cdpr-monitor bench --duration",
                    "(e) paper case held at rest", "UNCERTAIN + FAILED share", "(f) hostile segment",
-                   "commanded 1e6 m/s"):
+                   "commanded 1e6 m/s", "(g) 5-cable stretches", "UNCERTAIN + FAILED", "(h) Tracker.acquire"):
         assert needle in table, needle
     res = json.loads("{" + js)
     for key in ("suite", "suite_processes"):
@@ -45,6 +45,8 @@ def test_bench_table_is_produced(capsys) -> None:
         assert res[key]["cable_states_received"] + res[key]["dropped_segments"] == 50, key
     assert "one process per node" in table
     assert [s["cables"] for s in res["scaling"]] == [6, 7, 8, 12]
+    assert [a["cables"] for a in res["acquisition"]] == [6, 7, 8, 12]
+    assert all(0 < a["certifications"] <= a["limit"] for a in res["acquisition"])
     assert res["offline"]["segments"] == 10
     assert all(h["work"] <= h["bound"] for h in res["hostile"]) and len(res["hostile"]) == 4
     assert sum(res["recorder_load"]["in_bag"].values()) > 0

@@ -1,11 +1,15 @@
 """Compiled (numba) kernel of :func:`cdpr_monitor.certify.certify_configuration`
-for 6-cable configurations: the same certificate, 20-100 times faster.
+for configurations of 1 to 6 cables: the same certificate, 20-100 times faster.
 
 :func:`certify_configuration_fast` is a drop-in replacement: same arguments, same
 :class:`~cdpr_monitor.certify.Verdict` (statuses, violated / straddling cables,
 boxes, tensions, margins, the float approximate solution ``z``), the same
-reasons (both statics methods, ``"gauss"`` and ``"krawczyk"``).  Configurations
-of other sizes are handed to the numpy reference unchanged.
+reasons (both statics methods, ``"gauss"`` and ``"krawczyk"``).  Fewer than 6
+cables (II-E): :func:`_kernel_combined`, the combined system of 12 + n unknowns
+(pose and lambda) through the same steps (Newton with the chord start, Krawczyk
+with the mean-value form in time, naive / centered / first-order margins; lambda
+from the box, no separate statics).  More than 6 go to the numpy reference
+(OVERCONSTRAINED).
 
 What the kernel does (one compiled call, no Python in between), step by step as
 in :mod:`cdpr_monitor.certify`:
@@ -75,12 +79,6 @@ git-ignored), or, where that folder is not writable, in numba's per-user cache
 compiles (about 30 s of CPU); later processes load the cache in about 0.6 s.  The
 segment's floats reach the kernel as :attr:`WinchSegment.packed`, computed once per
 segment (segments are immutable: do not modify their arrays in place).
-
-Work arrays: the 6-cable path takes its arrays as slices of one scratch array
-(``ws``, :func:`_ws_size` floats, shared by all calls: the kernel holds the GIL), in
-stack order (a function's slices end where its callees' begin), instead of about
-300 small allocations per call; the ``*_w`` functions take the scratch, the
-functions of the same name without ``_w`` allocate their own and call them.
 """
 
 from __future__ import annotations
@@ -281,21 +279,12 @@ def _finish(c, sab, srb, sra, bpt, apt, g0, g1):
 
 @njit(cache=True)
 def _mm(alo, ahi, apt, blo, bhi, bpt, olo, ohi):
-    """:func:`_mm_w` with a scratch array of its own."""
-    n, k = alo.shape
-    p = blo.shape[1]
-    _mm_w(alo, ahi, apt, blo, bhi, bpt, olo, ohi, np.empty(2 * n * k + 3 * k * p))
-
-
-@njit(cache=True)
-def _mm_w(alo, ahi, apt, blo, bhi, bpt, olo, ohi, sc):
     """Enclosure of A @ B (2-D), the midpoint-radius product of interval.matmul:
     ``A B`` lies in ``<mA mB, |mA| rB + rA (|mB| + rB)>`` plus Rump's bound
     ``gamma_k |mA| |mB|`` of the rounding errors of ``fl(mA mB)`` (valid for any
     summation order, with or without FMA), with the reference's constants.
 
-    ``apt`` / ``bpt``: the operand is a point matrix (``lo`` is ``hi``; no radius).
-    ``sc``: scratch, at least ``2 n k + 3 k p`` floats (A is n x k, B k x p)."""
+    ``apt`` / ``bpt``: the operand is a point matrix (``lo`` is ``hi``; no radius)."""
     n, k = alo.shape
     p = blo.shape[1]
     g = _gamma(k)
@@ -304,7 +293,7 @@ def _mm_w(alo, ahi, apt, blo, bhi, bpt, olo, ohi, sc):
     if apt:
         # point A: precompute mid / radius of B
         kp = k * p
-        mr = sc
+        mr = np.empty(2 * kp)
         for q in range(k):
             for j in range(p):
                 mr[q * p + j], mr[kp + q * p + j] = _mid_rad(blo[q, j], bhi[q, j])
@@ -341,7 +330,7 @@ def _mm_w(alo, ahi, apt, blo, bhi, bpt, olo, ohi, sc):
     # registers; the scratch is only read)
     nk = n * k
     kp = k * p
-    buf = sc
+    buf = np.empty(2 * nk + (3 * kp if not bpt else 0))
     for i in range(n):
         for q in range(k):
             buf[i * k + q], buf[nk + i * k + q] = _mid_rad(alo[i, q], ahi[i, q])
@@ -447,16 +436,8 @@ def _inverse(a):
     """Float inverse by Gauss-Jordan with partial pivoting (an approximation: only a
     preconditioner); ok False on an exact zero or non-finite pivot / result."""
     n = a.shape[0]
-    inv = np.empty((n, n))
-    return inv, _inverse_w(a, inv, np.empty((n, n)))
-
-
-@njit(cache=True)
-def _inverse_w(a, inv, w):
-    """:func:`_inverse` into inv (n, n), w (n, n) a scratch; returns ok."""
-    n = a.shape[0]
-    w[:, :] = a
-    inv[:, :] = 0.0
+    w = a.copy()
+    inv = np.zeros((n, n))
     for i in range(n):
         inv[i, i] = 1.0
     for k in range(n):
@@ -468,7 +449,7 @@ def _inverse_w(a, inv, w):
                 best = v
                 p = i
         if not (best > 0.0 and best < _INF):
-            return False
+            return inv, False
         if p != k:
             for j in range(n):
                 t = w[k, j]
@@ -492,8 +473,8 @@ def _inverse_w(a, inv, w):
     for i in range(n):
         for j in range(n):
             if not np.isfinite(inv[i, j]):
-                return False
-    return True
+                return inv, False
+    return inv, True
 
 
 # ---------------------------------------------------------------- winch
@@ -562,27 +543,16 @@ def _point_enclosures(rho0, v0, vc, s, e_lo, e_hi, p_lo, p_hi, rlo, rhi, vlo, vh
 
 @njit(cache=True)
 def _length_enclosure(rho0, v0, vc, t_a, s_lo, s_hi, rlo, rhi, vlo, vhi):
-    """:func:`_length_enclosure_w` with a scratch array of its own."""
-    return _length_enclosure_w(rho0, v0, vc, t_a, s_lo, s_hi, rlo, rhi, vlo, vhi, np.empty(4 * rho0.size))
-
-
-@njit(cache=True)
-def _length_enclosure_w(rho0, v0, vc, t_a, s_lo, s_hi, rlo, rhi, vlo, vhi, sc):
     """rho([s_lo, s_hi]) into rlo, rhi and V([s_lo, s_hi]) into vlo, vhi (winch.py)."""
-    o = 0  # scratch used so far (sc: see the wrapper's size)
     m = rho0.size
     e1_lo, e1_hi, p1_lo, p1_hi = _decay(s_lo, t_a)
     _point_enclosures(rho0, v0, vc, s_lo, e1_lo, e1_hi, p1_lo, p1_hi, rlo, rhi, vlo, vhi)
     if s_hi == s_lo:
         return
-    r2lo = sc[o : o + m]
-    o += m
-    r2hi = sc[o : o + m]
-    o += m
-    v2lo = sc[o : o + m]
-    o += m
-    v2hi = sc[o : o + m]
-    o += m
+    r2lo = np.empty(m)
+    r2hi = np.empty(m)
+    v2lo = np.empty(m)
+    v2hi = np.empty(m)
     e2_lo, e2_hi, p2_lo, p2_hi = _decay(s_hi, t_a)
     _point_enclosures(rho0, v0, vc, s_hi, e2_lo, e2_hi, p2_lo, p2_hi, r2lo, r2hi, v2lo, v2hi)
     p_lo = p1_lo
@@ -613,15 +583,6 @@ def _length_at(rho0, v0, vc, t_a, s):
     return rho0 + v0 * s + (vc - v0) * psi
 
 
-@njit(cache=True)
-def _length_at_into(rho0, v0, vc, t_a, s, out):
-    """:func:`_length_at` into out (the same operations, element by element)."""
-    u = s / t_a
-    psi = t_a * (u - (-np.expm1(-u)))
-    for i in range(rho0.size):
-        out[i] = (rho0[i] + v0[i] * s) + (vc[i] - v0[i]) * psi
-
-
 # ---------------------------------------------------------------- geometry
 
 
@@ -634,7 +595,7 @@ def _residual_float(aff_mid, exit_pts, d2_mid, taut, x, rho):
 
 @njit(cache=True)
 def _residual_float_into(aff_mid, exit_pts, d2_mid, taut, x, rho, f):
-    """kinematics.geometric_residual (float) into f (12,)."""
+    """kinematics.geometric_residual (float) into f[:6 + n] (n = len(taut))."""
     for r in range(6):
         i = _PI[r]
         j = _PJ[r]
@@ -643,7 +604,7 @@ def _residual_float_into(aff_mid, exit_pts, d2_mid, taut, x, rho, f):
             d = x[3 * i + c] - x[3 * j + c]
             s += d * d
         f[r] = s - d2_mid[r]
-    for r in range(6):
+    for r in range(taut.size):
         k = taut[r]
         s = 0.0
         for c in range(3):
@@ -664,7 +625,8 @@ def _jacobian_float(aff_mid, exit_pts, taut, x):
 
 @njit(cache=True)
 def _jacobian_float_into(aff_mid, exit_pts, taut, x, jac):
-    """kinematics.geometric_jacobian (float) into jac (12, 12)."""
+    """kinematics.geometric_jacobian (float) into jac[:6 + n, :12] (n = len(taut));
+    every other entry of jac is set to 0."""
     jac[:, :] = 0.0
     for r in range(6):
         i = _PI[r]
@@ -673,7 +635,7 @@ def _jacobian_float_into(aff_mid, exit_pts, taut, x, jac):
             d = 2.0 * (x[3 * i + c] - x[3 * j + c])
             jac[r, 3 * i + c] = d
             jac[r, 3 * j + c] = -d
-    for r in range(6):
+    for r in range(taut.size):
         k = taut[r]
         for c in range(3):
             b = 0.0
@@ -872,17 +834,10 @@ def _attach(aff_lo, aff_hi, cables, xlo, xhi, xpt, exit_pts, olo, ohi, sub=True)
 
 @njit(cache=True)
 def _distances(aff_lo, aff_hi, cables, xlo, xhi, xpt, exit_pts, dlo, dhi):
-    """:func:`_distances_w` with a scratch array of its own."""
-    return _distances_w(aff_lo, aff_hi, cables, xlo, xhi, xpt, exit_pts, dlo, dhi, np.empty(6 * cables.size))
-
-
-@njit(cache=True)
-def _distances_w(aff_lo, aff_hi, cables, xlo, xhi, xpt, exit_pts, dlo, dhi, sc):
-    """|A_k B_k(X)| (distances_interval); returns False if a sqrt argument is < 0.
-    ``sc``: scratch, at least 6 len(cables) floats."""
+    """|A_k B_k(X)| (distances_interval); returns False if a sqrt argument is < 0."""
     k = cables.size
-    blo = sc[0 : 3 * k].reshape((k, 3))
-    bhi = sc[3 * k : 6 * k].reshape((k, 3))
+    blo = np.empty((k, 3))
+    bhi = np.empty((k, 3))
     _attach(aff_lo, aff_hi, cables, xlo, xhi, xpt, exit_pts, blo, bhi)
     for r in range(k):
         slo = 0.0
@@ -899,14 +854,8 @@ def _distances_w(aff_lo, aff_hi, cables, xlo, xhi, xpt, exit_pts, dlo, dhi, sc):
 
 @njit(cache=True)
 def _residual_interval(aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, taut, z, rlo, rhi, olo, ohi):
-    """:func:`_residual_interval_w` with a scratch array of its own."""
-    _residual_interval_w(aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, taut, z, rlo, rhi, olo, ohi, np.empty(36))
-
-
-@njit(cache=True)
-def _residual_interval_w(aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, taut, z, rlo, rhi, olo, ohi, sc):
-    """geometric_residual_interval at the float point z for rho in [rlo, rhi];
-    ``sc``: scratch, at least 36 floats."""
+    """geometric_residual_interval at the float point z for rho in [rlo, rhi], into
+    olo[:6 + n], ohi[:6 + n] (n = len(taut))."""
     for r in range(6):
         i = _PI[r]
         j = _PJ[r]
@@ -919,10 +868,11 @@ def _residual_interval_w(aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, taut, z, rlo, r
             shi = _up(shi + qhi)
         olo[r] = _down(slo - d2_hi[r])
         ohi[r] = _up(shi - d2_lo[r])
-    blo = sc[0:18].reshape((6, 3))
-    bhi = sc[18:36].reshape((6, 3))
+    nt = taut.size
+    blo = np.empty((nt, 3))
+    bhi = np.empty((nt, 3))
     _attach(aff_lo, aff_hi, taut, z, z, True, exit_pts, blo, bhi)
-    for r in range(6):
+    for r in range(nt):
         slo = 0.0
         shi = 0.0
         for c in range(3):
@@ -937,14 +887,8 @@ def _residual_interval_w(aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, taut, z, rlo, r
 
 @njit(cache=True)
 def _jacobian_interval(aff_lo, aff_hi, exit_pts, taut, xlo, xhi, jlo, jhi):
-    """:func:`_jacobian_interval_w` with a scratch array of its own."""
-    _jacobian_interval_w(aff_lo, aff_hi, exit_pts, taut, xlo, xhi, jlo, jhi, np.empty(36))
-
-
-@njit(cache=True)
-def _jacobian_interval_w(aff_lo, aff_hi, exit_pts, taut, xlo, xhi, jlo, jhi, sc):
-    """geometric_jacobian_interval over the box [xlo, xhi]; ``sc``: scratch, at
-    least 36 floats."""
+    """geometric_jacobian_interval over the box [xlo, xhi] into the rows 0 .. 6 + n
+    and columns 0 .. 12 of jlo, jhi (n = len(taut)); every other entry is set to 0."""
     jlo[:, :] = 0.0
     jhi[:, :] = 0.0
     for r in range(6):
@@ -957,10 +901,11 @@ def _jacobian_interval_w(aff_lo, aff_hi, exit_pts, taut, xlo, xhi, jlo, jhi, sc)
             jhi[r, 3 * i + c] = 2.0 * dhi
             jlo[r, 3 * j + c] = -2.0 * dhi
             jhi[r, 3 * j + c] = -2.0 * dlo
-    blo = sc[0:18].reshape((6, 3))
-    bhi = sc[18:36].reshape((6, 3))
+    nt = taut.size
+    blo = np.empty((nt, 3))
+    bhi = np.empty((nt, 3))
     _attach(aff_lo, aff_hi, taut, xlo, xhi, False, exit_pts, blo, bhi)
-    for r in range(6):
+    for r in range(nt):
         k = taut[r]
         for q in range(4):
             for c in range(3):
@@ -984,24 +929,18 @@ def _contraction(y, jlo, jhi, clo, chi):
 
 @njit(cache=True)
 def _contraction_geometric(y, jlo, jhi, clo, chi):
-    """:func:`_contraction_geometric_w` with a scratch array of its own."""
-    _contraction_geometric_w(y, jlo, jhi, clo, chi, np.empty(432))
-
-
-@njit(cache=True)
-def _contraction_geometric_w(y, jlo, jhi, clo, chi, sc):
     """:func:`_contraction` for the Jacobian of the geometric system: the same
     products and order, without the structural zeros of J (rigidity row (i, j) is
     zero outside the columns of points i and j), which add nothing to any sum.
     The three columns of a point share their non-zero rows: they are summed side by
     side (each entry's terms in the same order as in :func:`_mm`: the same floats).
-    ``sc``: scratch, at least 432 floats."""
+    """
     g = _gamma(12)
     g0 = g * (1.0 + 4 * _U)
     g1 = 1.0 + g + 4 * _U
-    mb = sc[0:144].reshape((12, 12))
-    ab = sc[144:288].reshape((12, 12))
-    rb = sc[288:432].reshape((12, 12))
+    mb = np.empty((12, 12))
+    ab = np.empty((12, 12))
+    rb = np.empty((12, 12))
     for q in range(12):
         for j in range(12):
             if q < 6 and _PI[q] != j // 3 and _PJ[q] != j // 3:
@@ -1051,16 +990,11 @@ def _contraction_geometric_w(y, jlo, jhi, clo, chi, sc):
 
 @njit(cache=True)
 def _mv_point(y, vlo, vhi, olo, ohi):
-    """Y @ v for a point matrix Y and an interval vector v."""
-    _mv_point_w(y, vlo, vhi, olo, ohi, np.empty(2 * vlo.size))
-
-
-@njit(cache=True)
-def _mv_point_w(y, vlo, vhi, olo, ohi, sc):
     """Y @ v for a point matrix Y and an interval vector v (n,): the point-A branch
     of :func:`_mm` with p = 1, same operations and order, without the column copies.
-    ``sc``: scratch, at least 2 n floats."""
+    """
     n = vlo.size
+    sc = np.empty(2 * n)
     g = _gamma(n)
     g0 = g * (1.0 + 4 * _U)
     g1 = 1.0 + g + 4 * _U
@@ -1122,23 +1056,17 @@ def _mid_rad_pre(clo, chi, cpre):
 
 @njit(cache=True)
 def _cmv_pre(cpre, wlo, whi, plo, phi):
-    """:func:`_cmv_pre_w` with a scratch array of its own."""
-    _cmv_pre_w(cpre, wlo, whi, plo, phi, np.empty(3 * cpre.shape[2]))
-
-
-@njit(cache=True)
-def _cmv_pre_w(cpre, wlo, whi, plo, phi, sc):
     """C @ w for an interval matrix C given by :func:`_mid_rad_pre` and an interval
     vector w (n,): the general branch of :func:`_mm`, same operations and order.
-    ``sc``: scratch, at least 3 n floats."""
+    """
     n = cpre.shape[1]
     k = cpre.shape[2]
     g = _gamma(k)
     g0 = g * (1.0 + 4 * _U)
     g1 = 1.0 + g + 4 * _U
-    mb = sc[0:k]
-    rb = sc[k : 2 * k]
-    wb = sc[2 * k : 3 * k]
+    mb = np.empty(k)
+    rb = np.empty(k)
+    wb = np.empty(k)
     for q in range(k):
         m, r = _mid_rad(wlo[q], whi[q])
         mb[q] = m
@@ -1190,24 +1118,15 @@ def _cmv_pre_w(cpre, wlo, whi, plo, phi, sc):
 
 @njit(cache=True)
 def _mm_right_pre(alo, ahi, cpre, olo, ohi):
-    """:func:`_mm_right_pre_w` with a scratch array of its own."""
-    return _mm_right_pre_w(alo, ahi, cpre, olo, ohi, np.empty(2 * alo.shape[0] * alo.shape[1]))
-
-
-@njit(cache=True)
-def _mm_right_pre_w(alo, ahi, cpre, olo, ohi, sc):
     """A @ C for interval A (n, k) and C given by :func:`_mid_rad_pre` (k, p): the
     general branch of :func:`_mm`, same operations and order."""
-    o = 0  # scratch used so far (sc: see the wrapper's size)
     n, k = alo.shape
     p = cpre.shape[2]
     g = _gamma(k)
     g0 = g * (1.0 + 4 * _U)
     g1 = 1.0 + g + 4 * _U
-    ma = sc[o : o + n * k].reshape((n, k))
-    o += n * k
-    ra = sc[o : o + n * k].reshape((n, k))
-    o += n * k
+    ma = np.empty((n, k))
+    ra = np.empty((n, k))
     for i in range(n):
         for q in range(k):
             ma[i, q], ra[i, q] = _mid_rad(alo[i, q], ahi[i, q])
@@ -1230,23 +1149,16 @@ def _mm_right_pre_w(alo, ahi, cpre, olo, ohi, sc):
 
 @njit(cache=True)
 def _krawczyk_image_pre(z, dlo, dhi, cpre, xlo, xhi, klo, khi):
-    """:func:`_krawczyk_image_pre_w` with a scratch array of its own."""
-    _krawczyk_image_pre_w(z, dlo, dhi, cpre, xlo, xhi, klo, khi, np.empty(7 * z.size))
-
-
-@njit(cache=True)
-def _krawczyk_image_pre_w(z, dlo, dhi, cpre, xlo, xhi, klo, khi, sc):
-    """K = (z - d) + C (X - z), C given by :func:`_mid_rad_pre`.  ``sc``: scratch,
-    at least 7 n floats."""
+    """K = (z - d) + C (X - z), C given by :func:`_mid_rad_pre`."""
     n = z.size
-    wlo = sc[0:n]
-    whi = sc[n : 2 * n]
+    wlo = np.empty(n)
+    whi = np.empty(n)
     for i in range(n):
         wlo[i] = _down(xlo[i] - z[i])
         whi[i] = _up(xhi[i] - z[i])
-    plo = sc[2 * n : 3 * n]
-    phi = sc[3 * n : 4 * n]
-    _cmv_pre_w(cpre, wlo, whi, plo, phi, sc[4 * n :])
+    plo = np.empty(n)
+    phi = np.empty(n)
+    _cmv_pre(cpre, wlo, whi, plo, phi)
     for i in range(n):
         klo[i] = _down(_down(z[i] - dhi[i]) + plo[i])
         khi[i] = _up(_up(z[i] - dlo[i]) + phi[i])
@@ -1270,23 +1182,15 @@ def _norm_inf_upper(clo, chi):
 
 @njit(cache=True)
 def _linear_enclosure(y, jlo, jhi, cpre, beta, rlo, rhi, vlo, vhi):
-    """:func:`_linear_enclosure_w` with a scratch array of its own."""
-    n = rlo.size
-    return _linear_enclosure_w(y, jlo, jhi, cpre, beta, rlo, rhi, vlo, vhi, np.empty(14 * n + 2 * n * n))
-
-
-@njit(cache=True)
-def _linear_enclosure_w(y, jlo, jhi, cpre, beta, rlo, rhi, vlo, vhi, sc):
     """certify._linear_enclosure: solutions of J v = rhs for all J in J(X); False if
     the Neumann bound does not apply.  C = I - Y J(X) by :func:`_mid_rad_pre`,
-    beta >= its infinity norm (:func:`_norm_inf_upper`).  ``sc``: scratch, at least
-    14 n + 2 n^2 floats."""
+    beta >= its infinity norm (:func:`_norm_inf_upper`)."""
     n = rlo.size
-    rm = sc[0:n]
+    rm = np.empty(n)
     for i in range(n):
         m = 0.5 * (rlo[i] + rhi[i])
         rm[i] = min(max(m, rlo[i]), rhi[i])
-    v0 = sc[n : 2 * n]
+    v0 = np.zeros(n)
     for i in range(n):
         s = 0.0
         for j in range(n):
@@ -1294,37 +1198,36 @@ def _linear_enclosure_w(y, jlo, jhi, cpre, beta, rlo, rhi, vlo, vhi, sc):
         v0[i] = s
     # zres = Y (rhs - J v0)
     v0c = v0.reshape((n, 1))
-    jvlo = sc[2 * n : 3 * n].reshape((n, 1))
-    jvhi = sc[3 * n : 4 * n].reshape((n, 1))
-    rest = sc[12 * n :]  # scratch of the products
-    _mm_w(jlo, jhi, False, v0c, v0c, True, jvlo, jvhi, rest)
-    tlo = sc[4 * n : 5 * n]
-    thi = sc[5 * n : 6 * n]
+    jvlo = np.empty((n, 1))
+    jvhi = np.empty((n, 1))
+    _mm(jlo, jhi, False, v0c, v0c, True, jvlo, jvhi)
+    tlo = np.empty(n)
+    thi = np.empty(n)
     for i in range(n):
         tlo[i] = _down(rlo[i] - jvhi[i, 0])
         thi[i] = _up(rhi[i] - jvlo[i, 0])
-    zlo = sc[6 * n : 7 * n]
-    zhi = sc[7 * n : 8 * n]
-    _mv_point_w(y, tlo, thi, zlo, zhi, rest)
+    zlo = np.empty(n)
+    zhi = np.empty(n)
+    _mv_point(y, tlo, thi, zlo, zhi)
     if not beta < 1.0:
         return False
     zmag = 0.0
     for i in range(n):
         zmag = max(zmag, max(abs(zlo[i]), abs(zhi[i])))
     e = _upp(zmag / (1.0 - beta) * (1.0 + 1e-12))
-    xlo = sc[8 * n : 9 * n]
-    xhi = sc[9 * n : 10 * n]
+    xlo = np.empty(n)
+    xhi = np.empty(n)
     for i in range(n):
         xlo[i] = _down(v0[i] - e)
         xhi[i] = _up(v0[i] + e)
-    wlo = sc[10 * n : 11 * n]
-    whi = sc[11 * n : 12 * n]
+    wlo = np.empty(n)
+    whi = np.empty(n)
     for i in range(n):
         wlo[i] = _down(xlo[i] - v0[i])
         whi[i] = _up(xhi[i] - v0[i])
-    plo = rest[0:n]
-    phi = rest[n : 2 * n]
-    _cmv_pre_w(cpre, wlo, whi, plo, phi, rest[2 * n :])
+    plo = np.empty(n)
+    phi = np.empty(n)
+    _cmv_pre(cpre, wlo, whi, plo, phi)
     empty = False
     for i in range(n):
         lo = _down(_down(zlo[i] + v0[i]) + plo[i])
@@ -1342,20 +1245,13 @@ def _linear_enclosure_w(y, jlo, jhi, cpre, beta, rlo, rhi, vlo, vhi, sc):
 
 @njit(cache=True)
 def _first_radius(aff, taut, y, dlo, dhi, inflation, tiny, r):
-    """:func:`_first_radius_w` with a scratch array of its own."""
-    _first_radius_w(aff, taut, y, dlo, dhi, inflation, tiny, r, np.empty(24))
-
-
-@njit(cache=True)
-def _first_radius_w(aff, taut, y, dlo, dhi, inflation, tiny, r, sc):
     """certify._first_radius: the radius of the first Krawczyk box, grown (floats,
     no rigour needed: it only saves failed attempts) until it covers the predicted
     image ``inflation (|d| + |Y| rad(J(z +- r)) r)``.  For the geometric system
     rad(J) r is ``2 sum_c (r_ic + r_jc)^2`` on the rigidity row (i, j) and
-    ``2 sum_c (sum_q |a_kq| r_qc)^2`` on the row of cable k.  ``sc``: scratch, at
-    least 24 floats."""
-    e = sc[0:12]
-    rn = sc[12:24]
+    ``2 sum_c (sum_q |a_kq| r_qc)^2`` on the row of cable k."""
+    e = np.empty(12)
+    rn = np.empty(12)
     for _ in range(3):
         for row in range(6):
             i = _PI[row]
@@ -1395,14 +1291,6 @@ def _first_radius_w(aff, taut, y, dlo, dhi, inflation, tiny, r, sc):
 
 @njit(cache=True)
 def _krawczyk(aff_lo, aff_hi, exit_pts, taut, z, y, dlo, dhi, inflation, xlo, xhi, jlo, jhi, clo, chi, cpre):
-    """:func:`_krawczyk_w` with a scratch array of its own."""
-    return _krawczyk_w(
-        aff_lo, aff_hi, exit_pts, taut, z, y, dlo, dhi, inflation, xlo, xhi, jlo, jhi, clo, chi, cpre, np.empty(504)
-    )
-
-
-@njit(cache=True)
-def _krawczyk_w(aff_lo, aff_hi, exit_pts, taut, z, y, dlo, dhi, inflation, xlo, xhi, jlo, jhi, clo, chi, cpre, sc):
     """certify.krawczyk from d (an enclosure of Y F(z, p) for all parameters p):
     epsilon-inflation (the first box from the Newton step's size ``inflation |d|``
     grown by :func:`_first_radius`, then, while K(X) is not inside X,
@@ -1410,27 +1298,24 @@ def _krawczyk_w(aff_lo, aff_hi, exit_pts, taut, z, y, dlo, dhi, inflation, xlo, 
     boxes at most), then one more contraction step on K(X) n X.  The box into xlo,
     xhi; J and C = I - Y J of the box of that step (joined with z) into jlo, jhi,
     clo, chi, and C's midpoint-radius form (:func:`_mid_rad_pre`) into cpre.  False
-    if the test fails.  ``sc``: scratch, at least 504 floats (n = 12)."""
+    if the test fails."""
     n = z.size
-    klo = sc[0:n]
-    khi = sc[n : 2 * n]
-    r = sc[2 * n : 3 * n]
-    tiny = sc[3 * n : 4 * n]
-    hlo = sc[4 * n : 5 * n]
-    hhi = sc[5 * n : 6 * n]
-    rest = sc[6 * n :]
+    klo = np.empty(n)
+    khi = np.empty(n)
+    r = np.empty(n)
+    tiny = np.empty(n)
     for i in range(n):
         tiny[i] = 1e-15 * (1.0 + abs(z[i]))
         r[i] = inflation * max(abs(dlo[i]), abs(dhi[i])) + tiny[i]
-    _first_radius_w(aff_lo, taut, y, dlo, dhi, inflation, tiny, r, rest)
+    _first_radius(aff_lo, taut, y, dlo, dhi, inflation, tiny, r)
     for attempt in range(4):
         for i in range(n):
             xlo[i] = _down(z[i] - r[i])
             xhi[i] = _up(z[i] + r[i])
-        _jacobian_interval_w(aff_lo, aff_hi, exit_pts, taut, xlo, xhi, jlo, jhi, rest)
-        _contraction_geometric_w(y, jlo, jhi, clo, chi, rest)
+        _jacobian_interval(aff_lo, aff_hi, exit_pts, taut, xlo, xhi, jlo, jhi)
+        _contraction_geometric(y, jlo, jhi, clo, chi)
         _mid_rad_pre(clo, chi, cpre)
-        _krawczyk_image_pre_w(z, dlo, dhi, cpre, xlo, xhi, klo, khi, rest)
+        _krawczyk_image_pre(z, dlo, dhi, cpre, xlo, xhi, klo, khi)
         inside = True
         for i in range(n):
             if not (klo[i] > xlo[i] and khi[i] < xhi[i]):
@@ -1444,15 +1329,17 @@ def _krawczyk_w(aff_lo, aff_hi, exit_pts, taut, z, y, dlo, dhi, inflation, xlo, 
         # K(X) holds the solution: one more contraction step on X' = K(X) n X, with J
         # over the hull of X' and z (the slopes in the Krawczyk operator join z to
         # the points of X'; K(X) need not hold z)
+        hlo = np.empty(n)
+        hhi = np.empty(n)
         for i in range(n):
             xlo[i] = max(xlo[i], klo[i])
             xhi[i] = min(xhi[i], khi[i])
             hlo[i] = min(xlo[i], z[i])
             hhi[i] = max(xhi[i], z[i])
-        _jacobian_interval_w(aff_lo, aff_hi, exit_pts, taut, hlo, hhi, jlo, jhi, rest)
-        _contraction_geometric_w(y, jlo, jhi, clo, chi, rest)
+        _jacobian_interval(aff_lo, aff_hi, exit_pts, taut, hlo, hhi, jlo, jhi)
+        _contraction_geometric(y, jlo, jhi, clo, chi)
         _mid_rad_pre(clo, chi, cpre)
-        _krawczyk_image_pre_w(z, dlo, dhi, cpre, xlo, xhi, klo, khi, rest)
+        _krawczyk_image_pre(z, dlo, dhi, cpre, xlo, xhi, klo, khi)
         empty = False
         for i in range(n):
             if max(xlo[i], klo[i]) > min(xhi[i], khi[i]):
@@ -1467,27 +1354,20 @@ def _krawczyk_w(aff_lo, aff_hi, exit_pts, taut, z, y, dlo, dhi, inflation, xlo, 
 
 @njit(cache=True)
 def _krawczyk_inside(z, dlo, dhi, inflation, cpre, blo, bhi, xlo, xhi):
-    """:func:`_krawczyk_inside_w` with a scratch array of its own."""
-    return _krawczyk_inside_w(z, dlo, dhi, inflation, cpre, blo, bhi, xlo, xhi, np.empty(11 * z.size))
-
-
-@njit(cache=True)
-def _krawczyk_inside_w(z, dlo, dhi, inflation, cpre, blo, bhi, xlo, xhi, sc):
     """certify.krawczyk_inside: the Krawczyk test at one parameter value (d encloses
     Y F(z)) on boxes inside a certified box B = [blo, bhi] that holds z, with the
     contraction C (by :func:`_mid_rad_pre`) of a box containing B (it encloses I - Y J over every
     such box; no new Jacobian).  Epsilon-inflation as in :func:`_krawczyk`, each
     box intersected with B, then one more contraction step.  The box into xlo, xhi;
-    False if the test fails.  ``sc``: scratch, at least 11 n floats."""
+    False if the test fails."""
     n = z.size
     for i in range(n):
         if not (blo[i] <= z[i] and z[i] <= bhi[i]):
             return False
-    klo = sc[0:n]
-    khi = sc[n : 2 * n]
-    r = sc[2 * n : 3 * n]
-    tiny = sc[3 * n : 4 * n]
-    rest = sc[4 * n :]
+    klo = np.empty(n)
+    khi = np.empty(n)
+    r = np.empty(n)
+    tiny = np.empty(n)
     for i in range(n):
         tiny[i] = 1e-15 * (1.0 + abs(z[i]))
         r[i] = inflation * max(abs(dlo[i]), abs(dhi[i])) + tiny[i]
@@ -1495,7 +1375,7 @@ def _krawczyk_inside_w(z, dlo, dhi, inflation, cpre, blo, bhi, xlo, xhi, sc):
         for i in range(n):
             xlo[i] = max(_down(z[i] - r[i]), blo[i])
             xhi[i] = min(_up(z[i] + r[i]), bhi[i])
-        _krawczyk_image_pre_w(z, dlo, dhi, cpre, xlo, xhi, klo, khi, rest)
+        _krawczyk_image_pre(z, dlo, dhi, cpre, xlo, xhi, klo, khi)
         inside = True
         for i in range(n):
             if not (klo[i] > xlo[i] and khi[i] < xhi[i]):
@@ -1509,7 +1389,7 @@ def _krawczyk_inside_w(z, dlo, dhi, inflation, cpre, blo, bhi, xlo, xhi, sc):
         for i in range(n):
             xlo[i] = max(xlo[i], klo[i])
             xhi[i] = min(xhi[i], khi[i])
-        _krawczyk_image_pre_w(z, dlo, dhi, cpre, xlo, xhi, klo, khi, rest)
+        _krawczyk_image_pre(z, dlo, dhi, cpre, xlo, xhi, klo, khi)
         empty = False
         for i in range(n):
             if max(xlo[i], klo[i]) > min(xhi[i], khi[i]):
@@ -1524,36 +1404,22 @@ def _krawczyk_inside_w(z, dlo, dhi, inflation, cpre, blo, bhi, xlo, xhi, sc):
 
 @njit(cache=True)
 def _centered_margins(aff_lo, aff_hi, exit_pts, slack, z, y, xlo, xhi, cpre, reslo, reshi, rmlo, rmhi, glo, ghi):
-    """:func:`_centered_margins_w` with a scratch array of its own."""
-    return _centered_margins_w(
-        aff_lo, aff_hi, exit_pts, slack, z, y, xlo, xhi, cpre, reslo, reshi, rmlo, rmhi, glo, ghi, np.empty(110 *
-        slack.size + 64)
-    )
-
-
-@njit(cache=True)
-def _centered_margins_w(aff_lo, aff_hi, exit_pts, slack, z, y, xlo, xhi, cpre, reslo, reshi, rmlo, rmhi, glo, ghi, sc):
     """rho_j - |A_j B_j(x)| at one time, |A_j B_j| by the centered form
     ``d(x~) - (G Y) F(x~) + (G C)(X - x~)`` (certify._centered_distances) of the
     Krawczyk result (X, Y, C), F(x~) in [reslo, reshi], rho in [rmlo, rmhi]; into
-    glo, ghi (len(slack),).  False if not available."""
-    o = 0  # scratch used so far (sc: see the wrapper's size)
+    glo, ghi (len(slack),).  False if not available.  z has 12 unknowns, or 12 + n
+    for the combined system of II-E (G is then 0 in the lambda columns)."""
     ns = slack.size
-    dvlo = sc[o : o + ns * 3].reshape((ns, 3))
-    o += ns * 3
-    dvhi = sc[o : o + ns * 3].reshape((ns, 3))
-    o += ns * 3
+    nz = z.size
+    dvlo = np.empty((ns, 3))
+    dvhi = np.empty((ns, 3))
     _attach(aff_lo, aff_hi, slack, xlo, xhi, False, exit_pts, dvlo, dvhi)
-    dlo = sc[o : o + ns]
-    o += ns
-    dhi = sc[o : o + ns]
-    o += ns
-    if not _distances_w(aff_lo, aff_hi, slack, xlo, xhi, False, exit_pts, dlo, dhi, sc[o:]):
+    dlo = np.empty(ns)
+    dhi = np.empty(ns)
+    if not _distances(aff_lo, aff_hi, slack, xlo, xhi, False, exit_pts, dlo, dhi):
         return False
-    gl = sc[o : o + ns * 12].reshape((ns, 12))
-    o += ns * 12
-    gh = sc[o : o + ns * 12].reshape((ns, 12))
-    o += ns * 12
+    gl = np.zeros((ns, nz))
+    gh = np.zeros((ns, nz))
     for r in range(ns):
         if dlo[r] <= 0.0:
             return False
@@ -1564,41 +1430,29 @@ def _centered_margins_w(aff_lo, aff_hi, exit_pts, slack, z, y, xlo, xhi, cpre, r
                 lo, hi = _mul(aff_lo[k, q], aff_hi[k, q], ulo, uhi)
                 gl[r, 3 * q + c] = lo
                 gh[r, 3 * q + c] = hi
-    d0lo = sc[o : o + ns]
-    o += ns
-    d0hi = sc[o : o + ns]
-    o += ns
-    if not _distances_w(aff_lo, aff_hi, slack, z, z, True, exit_pts, d0lo, d0hi, sc[o:]):
+    d0lo = np.empty(ns)
+    d0hi = np.empty(ns)
+    if not _distances(aff_lo, aff_hi, slack, z, z, True, exit_pts, d0lo, d0hi):
         return False
-    gylo = sc[o : o + ns * 12].reshape((ns, 12))
-    o += ns * 12
-    gyhi = sc[o : o + ns * 12].reshape((ns, 12))
-    o += ns * 12
-    _mm_w(gl, gh, False, y, y, True, gylo, gyhi, sc[o:])
-    fl = reslo.reshape((12, 1))
-    fh = reshi.reshape((12, 1))
-    t1lo = sc[o : o + ns * 1].reshape((ns, 1))
-    o += ns * 1
-    t1hi = sc[o : o + ns * 1].reshape((ns, 1))
-    o += ns * 1
-    _mm_w(gylo, gyhi, False, fl, fh, False, t1lo, t1hi, sc[o:])
-    gclo = sc[o : o + ns * 12].reshape((ns, 12))
-    o += ns * 12
-    gchi = sc[o : o + ns * 12].reshape((ns, 12))
-    o += ns * 12
-    _mm_right_pre_w(gl, gh, cpre, gclo, gchi, sc[o:])
-    wlo = sc[o : o + 12 * 1].reshape((12, 1))
-    o += 12 * 1
-    whi = sc[o : o + 12 * 1].reshape((12, 1))
-    o += 12 * 1
-    for i in range(12):
+    gylo = np.empty((ns, nz))
+    gyhi = np.empty((ns, nz))
+    _mm(gl, gh, False, y, y, True, gylo, gyhi)
+    fl = reslo.reshape((nz, 1))
+    fh = reshi.reshape((nz, 1))
+    t1lo = np.empty((ns, 1))
+    t1hi = np.empty((ns, 1))
+    _mm(gylo, gyhi, False, fl, fh, False, t1lo, t1hi)
+    gclo = np.empty((ns, nz))
+    gchi = np.empty((ns, nz))
+    _mm_right_pre(gl, gh, cpre, gclo, gchi)
+    wlo = np.empty((nz, 1))
+    whi = np.empty((nz, 1))
+    for i in range(nz):
         wlo[i, 0] = _down(xlo[i] - z[i])
         whi[i, 0] = _up(xhi[i] - z[i])
-    t2lo = sc[o : o + ns * 1].reshape((ns, 1))
-    o += ns * 1
-    t2hi = sc[o : o + ns * 1].reshape((ns, 1))
-    o += ns * 1
-    _mm_w(gclo, gchi, False, wlo, whi, False, t2lo, t2hi, sc[o:])
+    t2lo = np.empty((ns, 1))
+    t2hi = np.empty((ns, 1))
+    _mm(gclo, gchi, False, wlo, whi, False, t2lo, t2hi)
     for r in range(ns):
         cdlo = _down(_down(d0lo[r] - t1hi[r, 0]) + t2lo[r, 0])
         cdhi = _up(_up(d0hi[r] - t1lo[r, 0]) + t2hi[r, 0])
@@ -1613,49 +1467,33 @@ def _slack_rates(
     aff_lo, aff_hi, exit_pts, taut, slack, y, xlo, xhi, jlo, jhi, cpre, beta, rlo, rhi, vlo, vhi,
     gdlo, gdhi, xdlo, xdhi, dvlo, dvhi, bdlo, bdhi, dlo, dhi, prlo, prhi,
 ):
-    """:func:`_slack_rates_w` with a scratch array of its own."""
-    return _slack_rates_w(
-        aff_lo, aff_hi, exit_pts, taut, slack, y, xlo, xhi, jlo, jhi, cpre, beta, rlo, rhi, vlo, vhi, gdlo, gdhi, xdlo,
-        xdhi, dvlo, dvhi, bdlo, bdhi, dlo, dhi, prlo, prhi, np.empty(16 * slack.size + 512)
-    )
-
-
-@njit(cache=True)
-def _slack_rates_w(
-    aff_lo, aff_hi, exit_pts, taut, slack, y, xlo, xhi, jlo, jhi, cpre, beta, rlo, rhi, vlo, vhi,
-    gdlo, gdhi, xdlo, xdhi, dvlo, dvhi, bdlo, bdhi, dlo, dhi, prlo, prhi, sc,
-):
     """slack_rates of certify._refined_margins for one Krawczyk result (X, Y, J, C)
     and rho, V in [rlo, rhi], [vlo, vhi]: x' from J(X) x' = 2 rho_k V_k on the taut
     rows (into xdlo, xdhi), B_j - A_j over X (dv), B_j' (bd), |A_j B_j(X)| (d),
-    (B_j - A_j).B_j' (pr), and g_j' = V_j - pr / d (gd).  False if not available."""
-    o = 0  # scratch used so far (sc: see the wrapper's size)
+    (B_j - A_j).B_j' (pr), and g_j' = V_j - pr / d (gd).  False if not available.
+    12 unknowns, or 12 + n for the combined system (x' then holds lambda' too)."""
     ns = slack.size
-    qlo = sc[o : o + 12]
-    o += 12
-    qlo[:] = 0.0
-    qhi = sc[o : o + 12]
-    o += 12
-    qhi[:] = 0.0
-    for r in range(6):
+    nz = y.shape[0]
+    nt = taut.size
+    qlo = np.zeros(nz)
+    qhi = np.zeros(nz)
+    for r in range(nt):
         k = taut[r]
         lo, hi = _mul(rlo[k], rhi[k], vlo[k], vhi[k])
         qlo[6 + r] = lo * 2.0
         qhi[6 + r] = hi * 2.0
-    if not _linear_enclosure_w(y, jlo, jhi, cpre, beta, qlo, qhi, xdlo, xdhi, sc[o:]):
+    if not _linear_enclosure(y, jlo, jhi, cpre, beta, qlo, qhi, xdlo, xdhi):
         return False
     _attach(aff_lo, aff_hi, slack, xlo, xhi, False, exit_pts, dvlo, dvhi)
-    if not _distances_w(aff_lo, aff_hi, slack, xlo, xhi, False, exit_pts, dlo, dhi, sc[o:]):
+    if not _distances(aff_lo, aff_hi, slack, xlo, xhi, False, exit_pts, dlo, dhi):
         return False
-    alo = sc[o : o + ns * 4].reshape((ns, 4))
-    o += ns * 4
-    ahi = sc[o : o + ns * 4].reshape((ns, 4))
-    o += ns * 4
+    alo = np.empty((ns, 4))
+    ahi = np.empty((ns, 4))
     for r in range(ns):
         for q in range(4):
             alo[r, q] = aff_lo[slack[r], q]
             ahi[r, q] = aff_hi[slack[r], q]
-    _mm_w(alo, ahi, False, xdlo.reshape((4, 3)), xdhi.reshape((4, 3)), False, bdlo, bdhi, sc[o:])
+    _mm(alo, ahi, False, xdlo[:12].reshape((4, 3)), xdhi[:12].reshape((4, 3)), False, bdlo, bdhi)
     for r in range(ns):
         if not dlo[r] > 0.0:
             return False
@@ -1680,143 +1518,98 @@ def _refined_margins(
     z, y, xlo, xhi, jlo, jhi, clo, chi, cpre, rlo, rhi, vlo, vhi,
     rmlo, rmhi, vmlo, vmhi, resmlo, resmhi, s_lo, s_hi, glo, ghi,
 ):
-    """:func:`_refined_margins_w` with a scratch array of its own."""
-    return _refined_margins_w(
-        aff_lo, aff_hi, exit_pts, rho0, v0, vc, t_a, taut, slack, inflation, z, y, xlo, xhi, jlo, jhi, clo, chi, cpre,
-        rlo, rhi, vlo, vhi, rmlo, rmhi, vmlo, vmhi, resmlo, resmhi, s_lo, s_hi, glo, ghi, np.empty(_ws_size(rho0.size))
-    )
-
-
-@njit(cache=True)
-def _refined_margins_w(
-    aff_lo, aff_hi, exit_pts, rho0, v0, vc, t_a, taut, slack, inflation,
-    z, y, xlo, xhi, jlo, jhi, clo, chi, cpre, rlo, rhi, vlo, vhi,
-    rmlo, rmhi, vmlo, vmhi, resmlo, resmhi, s_lo, s_hi, glo, ghi, sc,
-):
     """certify._refined_margins into glo, ghi (len(slack),); False if not available.
 
     (xlo .. cpre) is the Krawczyk result over T = [s_lo, s_hi] (kr_t), rho and V over T
     in [rlo, rhi], [vlo, vhi]; at the point time s_m: rho, V in [rmlo, rmhi],
-    [vmlo, vmhi] and the residual F(z, s_m) in [resmlo, resmhi]."""
-    o = 0  # scratch used so far (sc: see the wrapper's size)
+    [vmlo, vmhi] and the residual F(z, s_m) in [resmlo, resmhi].  Fewer than 6 taut
+    cables (the combined system, 12 + n unknowns): the first-order form only, as
+    certify._refined_margins."""
     ns = slack.size
+    nz = z.size
     if s_hi == s_lo:
-        return _centered_margins_w(
-            aff_lo, aff_hi, exit_pts, slack, z, y, xlo, xhi, cpre, resmlo, resmhi, rmlo, rmhi, glo, ghi, sc[o:]
+        return _centered_margins(
+            aff_lo, aff_hi, exit_pts, slack, z, y, xlo, xhi, cpre, resmlo, resmhi, rmlo, rmhi, glo, ghi
         )
     beta = _norm_inf_upper(clo, chi)
     s_m = 0.5 * (s_lo + s_hi)
     # a Krawczyk box of its own at the point time s_m, inside X_T, with the same z, Y
     # and C_T = I - Y J(X_T) (certify.krawczyk_inside)
-    dmlo = sc[o : o + 12]
-    o += 12
-    dmhi = sc[o : o + 12]
-    o += 12
-    _mv_point_w(y, resmlo, resmhi, dmlo, dmhi, sc[o:])
-    xmlo = sc[o : o + 12]
-    o += 12
-    xmhi = sc[o : o + 12]
-    o += 12
-    if not _krawczyk_inside_w(z, dmlo, dmhi, inflation, cpre, xlo, xhi, xmlo, xmhi, sc[o:]):
+    dmlo = np.empty(nz)
+    dmhi = np.empty(nz)
+    _mv_point(y, resmlo, resmhi, dmlo, dmhi)
+    xmlo = np.empty(nz)
+    xmhi = np.empty(nz)
+    if not _krawczyk_inside(z, dmlo, dmhi, inflation, cpre, xlo, xhi, xmlo, xmhi):
         return False
-    gmlo = sc[o : o + ns]
-    o += ns
-    gmhi = sc[o : o + ns]
-    o += ns
-    if not _centered_margins_w(
-        aff_lo, aff_hi, exit_pts, slack, z, y, xmlo, xmhi, cpre, resmlo, resmhi, rmlo, rmhi, gmlo, gmhi, sc[o:]
+    gmlo = np.empty(ns)
+    gmhi = np.empty(ns)
+    if not _centered_margins(
+        aff_lo, aff_hi, exit_pts, slack, z, y, xmlo, xmhi, cpre, resmlo, resmhi, rmlo, rmhi, gmlo, gmhi
     ):
         return False
     dslo = _down(s_lo - s_m)
     dshi = _up(s_hi - s_m)
     # first order: g(s_m) + g'(T) ds
-    gdlo = sc[o : o + ns]
-    o += ns
-    gdhi = sc[o : o + ns]
-    o += ns
-    xdlo = sc[o : o + 12]
-    o += 12
-    xdhi = sc[o : o + 12]
-    o += 12
-    dvlo = sc[o : o + ns * 3].reshape((ns, 3))
-    o += ns * 3
-    dvhi = sc[o : o + ns * 3].reshape((ns, 3))
-    o += ns * 3
-    bdlo = sc[o : o + ns * 3].reshape((ns, 3))
-    o += ns * 3
-    bdhi = sc[o : o + ns * 3].reshape((ns, 3))
-    o += ns * 3
-    dlo = sc[o : o + ns]
-    o += ns
-    dhi = sc[o : o + ns]
-    o += ns
-    prlo = sc[o : o + ns]
-    o += ns
-    prhi = sc[o : o + ns]
-    o += ns
-    if not _slack_rates_w(
+    gdlo = np.empty(ns)
+    gdhi = np.empty(ns)
+    xdlo = np.empty(nz)
+    xdhi = np.empty(nz)
+    dvlo = np.empty((ns, 3))
+    dvhi = np.empty((ns, 3))
+    bdlo = np.empty((ns, 3))
+    bdhi = np.empty((ns, 3))
+    dlo = np.empty(ns)
+    dhi = np.empty(ns)
+    prlo = np.empty(ns)
+    prhi = np.empty(ns)
+    if not _slack_rates(
         aff_lo, aff_hi, exit_pts, taut, slack, y, xlo, xhi, jlo, jhi, cpre, beta, rlo, rhi, vlo, vhi,
-        gdlo, gdhi, xdlo, xdhi, dvlo, dvhi, bdlo, bdhi, dlo, dhi, prlo, prhi, sc[o:],
+        gdlo, gdhi, xdlo, xdhi, dvlo, dvhi, bdlo, bdhi, dlo, dhi, prlo, prhi,
     ):
         return False
     for r in range(ns):
         lo, hi = _mul(gdlo[r], gdhi[r], dslo, dshi)
         glo[r] = _down(gmlo[r] + lo)
         ghi[r] = _up(gmhi[r] + hi)
+    if taut.size != 6:
+        return True
     # second order: g(s_m) + g'(s_m) ds + g''(T) [0, max (s - s_m)^2 / 2]
     # J(X_m) for the residual of the Neumann bound of x'(s_m); C_T (a superset of
     # I - Y J(X_m)) for its contraction
-    jmlo = sc[o : o + 12 * 12].reshape((12, 12))
-    o += 12 * 12
-    jmhi = sc[o : o + 12 * 12].reshape((12, 12))
-    o += 12 * 12
-    _jacobian_interval_w(aff_lo, aff_hi, exit_pts, taut, xmlo, xmhi, jmlo, jmhi, sc[o:])
-    g1lo = sc[o : o + ns]
-    o += ns
-    g1hi = sc[o : o + ns]
-    o += ns
-    x1lo = sc[o : o + 12]
-    o += 12
-    x1hi = sc[o : o + 12]
-    o += 12
-    w1lo = sc[o : o + ns * 3].reshape((ns, 3))
-    o += ns * 3
-    w1hi = sc[o : o + ns * 3].reshape((ns, 3))
-    o += ns * 3
-    b1lo = sc[o : o + ns * 3].reshape((ns, 3))
-    o += ns * 3
-    b1hi = sc[o : o + ns * 3].reshape((ns, 3))
-    o += ns * 3
-    d1lo = sc[o : o + ns]
-    o += ns
-    d1hi = sc[o : o + ns]
-    o += ns
-    p1lo = sc[o : o + ns]
-    o += ns
-    p1hi = sc[o : o + ns]
-    o += ns
-    if not _slack_rates_w(
+    jmlo = np.empty((12, 12))
+    jmhi = np.empty((12, 12))
+    _jacobian_interval(aff_lo, aff_hi, exit_pts, taut, xmlo, xmhi, jmlo, jmhi)
+    g1lo = np.empty(ns)
+    g1hi = np.empty(ns)
+    x1lo = np.empty(12)
+    x1hi = np.empty(12)
+    w1lo = np.empty((ns, 3))
+    w1hi = np.empty((ns, 3))
+    b1lo = np.empty((ns, 3))
+    b1hi = np.empty((ns, 3))
+    d1lo = np.empty(ns)
+    d1hi = np.empty(ns)
+    p1lo = np.empty(ns)
+    p1hi = np.empty(ns)
+    if not _slack_rates(
         aff_lo, aff_hi, exit_pts, taut, slack, y, xmlo, xmhi, jmlo, jmhi, cpre, beta, rmlo, rmhi, vmlo, vmhi,
-        g1lo, g1hi, x1lo, x1hi, w1lo, w1hi, b1lo, b1hi, d1lo, d1hi, p1lo, p1hi, sc[o:],
+        g1lo, g1hi, x1lo, x1hi, w1lo, w1hi, b1lo, b1hi, d1lo, d1hi, p1lo, p1hi,
     ):
         return True
     # V'(T) = (Vc - V0) exp(-s/t_a) / t_a
     m = rho0.size
     e_hi = _decay(s_lo, t_a)[1]
     e_lo = _decay(s_hi, t_a)[0]
-    aclo = sc[o : o + m]
-    o += m
-    achi = sc[o : o + m]
-    o += m
+    aclo = np.empty(m)
+    achi = np.empty(m)
     for i in range(m):
         lo, hi = _mul(_down(vc[i] - v0[i]), _up(vc[i] - v0[i]), e_lo, e_hi)
         aclo[i], achi[i] = _div(lo, hi, t_a, t_a)
     # J(X_T) x'' = q: -2 |X_i' - X_j'|^2 on the rigidity rows,
     # 2 (V_k^2 + rho_k V_k') - 2 |B_k'|^2 on the taut rows
-    qlo = sc[o : o + 12]
-    o += 12
-    qhi = sc[o : o + 12]
-    o += 12
+    qlo = np.empty(12)
+    qhi = np.empty(12)
     for r in range(6):
         i = _PI[r]
         j = _PJ[r]
@@ -1828,19 +1621,15 @@ def _refined_margins_w(
             shi = _up(shi + hi)
         qlo[r] = -2.0 * shi
         qhi[r] = -2.0 * slo
-    btlo = sc[o : o + 6 * 3].reshape((6, 3))
-    o += 6 * 3
-    bthi = sc[o : o + 6 * 3].reshape((6, 3))
-    o += 6 * 3
-    atlo = sc[o : o + 6 * 4].reshape((6, 4))
-    o += 6 * 4
-    athi = sc[o : o + 6 * 4].reshape((6, 4))
-    o += 6 * 4
+    btlo = np.empty((6, 3))
+    bthi = np.empty((6, 3))
+    atlo = np.empty((6, 4))
+    athi = np.empty((6, 4))
     for r in range(6):
         for q in range(4):
             atlo[r, q] = aff_lo[taut[r], q]
             athi[r, q] = aff_hi[taut[r], q]
-    _mm_w(atlo, athi, False, xdlo.reshape((4, 3)), xdhi.reshape((4, 3)), False, btlo, bthi, sc[o:])
+    _mm(atlo, athi, False, xdlo.reshape((4, 3)), xdhi.reshape((4, 3)), False, btlo, bthi)
     for r in range(6):
         k = taut[r]
         alo, ahi = _sqr(vlo[k], vhi[k])
@@ -1853,25 +1642,19 @@ def _refined_margins_w(
             ahi = _up(ahi - lo)
         qlo[6 + r] = 2.0 * alo
         qhi[6 + r] = 2.0 * ahi
-    xxlo = sc[o : o + 12]
-    o += 12
-    xxhi = sc[o : o + 12]
-    o += 12
-    if not _linear_enclosure_w(y, jlo, jhi, cpre, beta, qlo, qhi, xxlo, xxhi, sc[o:]):
+    xxlo = np.empty(12)
+    xxhi = np.empty(12)
+    if not _linear_enclosure(y, jlo, jhi, cpre, beta, qlo, qhi, xxlo, xxhi):
         return True
-    bblo = sc[o : o + ns * 3].reshape((ns, 3))
-    o += ns * 3
-    bbhi = sc[o : o + ns * 3].reshape((ns, 3))
-    o += ns * 3
-    alo2 = sc[o : o + ns * 4].reshape((ns, 4))
-    o += ns * 4
-    ahi2 = sc[o : o + ns * 4].reshape((ns, 4))
-    o += ns * 4
+    bblo = np.empty((ns, 3))
+    bbhi = np.empty((ns, 3))
+    alo2 = np.empty((ns, 4))
+    ahi2 = np.empty((ns, 4))
     for r in range(ns):
         for q in range(4):
             alo2[r, q] = aff_lo[slack[r], q]
             ahi2[r, q] = aff_hi[slack[r], q]
-    _mm_w(alo2, ahi2, False, xxlo.reshape((4, 3)), xxhi.reshape((4, 3)), False, bblo, bbhi, sc[o:])
+    _mm(alo2, ahi2, False, xxlo.reshape((4, 3)), xxhi.reshape((4, 3)), False, bblo, bbhi)
     dm = max(-dslo, dshi)
     quad = _upp(_upp(dm * dm) * 0.5)  # >= (s - s_m)^2 / 2 on T (also when s_m is rounded)
     for r in range(ns):
@@ -1922,42 +1705,22 @@ def _cross_iv(alo, ahi, blo, bhi, olo, ohi):
 def _solve_tensions(
     aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, xlo, xhi, method, lam_lo, lam_hi
 ):
-    """:func:`_solve_tensions_w` with a scratch array of its own."""
-    return _solve_tensions_w(
-        aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, xlo, xhi, method, lam_lo, lam_hi, np.empty(512)
-    )
-
-
-@njit(cache=True)
-def _solve_tensions_w(
-    aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, xlo, xhi, method, lam_lo, lam_hi
-, sc):
     """Enclosure of lambda solving H lambda = w for every pose of the box
     (statics.solve_tensions): method 0 is linear.gauss_elimination (the paper's
     preconditioned interval Gauss elimination), 1 linear.krawczyk_solve.
     Returns (code, pivot index, ||I - Y H||_inf bound)."""
-    o = 0  # scratch used so far (sc: see the wrapper's size)
     n = 6
     # H columns [A_j - B_j ; B_j x A_j]
-    blo = sc[o : o + 6 * 3].reshape((6, 3))
-    o += 6 * 3
-    bhi = sc[o : o + 6 * 3].reshape((6, 3))
-    o += 6 * 3
+    blo = np.empty((6, 3))
+    bhi = np.empty((6, 3))
     _attach(aff_lo, aff_hi, taut, xlo, xhi, False, exit_pts, blo, bhi, False)
-    hlo = sc[o : o + 6 * 6].reshape((6, 6))
-    o += 6 * 6
-    hhi = sc[o : o + 6 * 6].reshape((6, 6))
-    o += 6 * 6
-    bj_lo = sc[o : o + 3]
-    o += 3
-    bj_hi = sc[o : o + 3]
-    o += 3
-    a = sc[o : o + 3]
-    o += 3
-    cr_lo = sc[o : o + 3]
-    o += 3
-    cr_hi = sc[o : o + 3]
-    o += 3
+    hlo = np.empty((6, 6))
+    hhi = np.empty((6, 6))
+    bj_lo = np.empty(3)
+    bj_hi = np.empty(3)
+    a = np.empty(3)
+    cr_lo = np.empty(3)
+    cr_hi = np.empty(3)
     for j in range(6):
         k = taut[j]
         for c in range(3):
@@ -1972,18 +1735,11 @@ def _solve_tensions_w(
             hlo[3 + c, j] = cr_lo[c]
             hhi[3 + c, j] = cr_hi[c]
     # w = [-M g ; (M g) x C]
-    cl = sc[o : o + 1 * 3].reshape((1, 3))
-    o += 1 * 3
-    ch = sc[o : o + 1 * 3].reshape((1, 3))
-    o += 1 * 3
-    _mm_w(
-        com_lo.reshape((1, 4)), com_hi.reshape((1, 4)), False, xlo.reshape((4, 3)), xhi.reshape((4, 3)), False, cl, ch,
-        sc[o:]
-    )
-    wlo = sc[o : o + 6 * 1].reshape((6, 1))
-    o += 6 * 1
-    whi = sc[o : o + 6 * 1].reshape((6, 1))
-    o += 6 * 1
+    cl = np.empty((1, 3))
+    ch = np.empty((1, 3))
+    _mm(com_lo.reshape((1, 4)), com_hi.reshape((1, 4)), False, xlo.reshape((4, 3)), xhi.reshape((4, 3)), False, cl, ch)
+    wlo = np.empty((6, 1))
+    whi = np.empty((6, 1))
     for c in range(3):
         wlo[c, 0] = -wt_hi[c]
         whi[c, 0] = -wt_lo[c]
@@ -1992,29 +1748,24 @@ def _solve_tensions_w(
         wlo[3 + c, 0] = cr_lo[c]
         whi[3 + c, 0] = cr_hi[c]
     # precondition by the midpoint inverse
-    hm = sc[o : o + 6 * 6].reshape((6, 6))
-    o += 6 * 6
-    y = sc[o : o + 6 * 6].reshape((6, 6))
-    o += 6 * 6
+    hm = np.empty((6, 6))
     for i in range(6):
         for j in range(6):
             mm = 0.5 * (hlo[i, j] + hhi[i, j])
             hm[i, j] = min(max(mm, hlo[i, j]), hhi[i, j])
-    ok = _inverse_w(hm, y, sc[o : o + 36].reshape((6, 6)))
+    y, ok = _inverse(hm)
     if not ok:
         return _ST_MID_SINGULAR, 0, 0.0
     if method == 1:
         return _krawczyk_linear(hlo, hhi, wlo, whi, y, lam_lo, lam_hi)
-    mlo = sc[o : o + 6 * 6].reshape((6, 6))
-    o += 6 * 6
-    mhi = sc[o : o + 6 * 6].reshape((6, 6))
-    o += 6 * 6
-    _mm_w(y, y, True, hlo, hhi, False, mlo, mhi, sc[o:])
-    rlo = sc[o : o + 6]
-    o += 6
-    rhi = sc[o : o + 6]
-    o += 6
-    _mm_w(y, y, True, wlo, whi, False, rlo.reshape((6, 1)), rhi.reshape((6, 1)), sc[o:])
+    mlo = np.empty((6, 6))
+    mhi = np.empty((6, 6))
+    _mm(y, y, True, hlo, hhi, False, mlo, mhi)
+    rlo2 = np.empty((6, 1))
+    rhi2 = np.empty((6, 1))
+    _mm(y, y, True, wlo, whi, False, rlo2, rhi2)
+    rlo = rlo2[:, 0].copy()
+    rhi = rhi2[:, 0].copy()
     for k in range(n - 1):
         plo = mlo[k, k]
         phi = mhi[k, k]
@@ -2129,28 +1880,9 @@ def _sign_flags(lo, hi, cables, flags):
 
 
 @njit(cache=True)
-def _ws_size(m):
-    """Floats of scratch the 6-cable kernel needs for m cables (an upper bound of
-    what its functions carve, with room to spare; see :func:`_kernel`)."""
-    return 4096 + 256 * m
-
-
-@njit(cache=True)
-def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have_y, ynext, near_taut, ws):
-    """The whole 6-cable certificate.  Returns (codes (8 + m,) int64, out float64).
-
-    ``ws``: scratch (float64, 1-D, contents ignored): the kernel's work arrays are
-    slices of it instead of allocations (about 300 a call otherwise); a new one is
-    allocated when it is shorter than :func:`_ws_size` (m).
-
-    ``yprev`` (12, 12): the preconditioner of the previous certification of this
-    configuration if ``have_y`` (the chord start of Newton's method); the new one is
-    written to ``ynext`` (12, 12) when computed (codes[7] = 1).  ``near_taut``: the
-    tolerance delta (m) of the NEAR_TAUT status (``certify.near_taut_margins``).
-
-    codes: [main code, geometric, static, status, statics code, pivot, refined, preconditioner written,
-    per-cable flags (m)]; out: z (12), box lo/hi (12 each), margins lo/hi (m each),
-    tensions lo/hi (m each), the statics' contraction bound, Verdict.room."""
+def _unpack_model(mpk, m):
+    """The arrays of :func:`_model_pack`: affine lo / hi / mid (m, 4), exit points
+    (m, 3), d2 lo / hi / mid (6,), n_q lo / hi (4,), M g lo / hi (3,)."""
     o = 0
     aff_lo = mpk[o : o + 4 * m].reshape((m, 4))
     o += 4 * m
@@ -2169,6 +1901,144 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have
     o += 8
     wt_lo = mpk[o : o + 3]
     wt_hi = mpk[o + 3 : o + 6]
+    return aff_lo, aff_hi, aff_mid, exit_pts, d2_lo, d2_hi, d2_mid, com_lo, com_hi, wt_lo, wt_hi
+
+
+@njit(cache=True)
+def _slack_cables(taut, m):
+    """The cables 0 .. m - 1 not in taut, increasing."""
+    slack = np.empty(m - taut.size, dtype=np.int64)
+    ns = 0
+    for c in range(m):
+        found = False
+        for r in range(taut.size):
+            if taut[r] == c:
+                found = True
+        if not found:
+            slack[ns] = c
+            ns += 1
+    return slack[:ns]
+
+
+@njit(cache=True)
+def _mean_value_in_time(y, taut, rlo, rhi, vlo, vhi, resmlo, resmhi, s_lo, s_hi, dlo, dhi):
+    """d = (Y F) n (Y F(z, s_m) + (Y dF/ds) ds) in place (d holds Y F on entry), with
+    dF/ds = -2 rho_k V_k on the cable rows 6 .. 6 + n (0 elsewhere: the rigidity and
+    statics rows do not depend on time)."""
+    nz = dlo.size
+    s_m = 0.5 * (s_lo + s_hi)
+    ratelo = np.zeros(nz)
+    ratehi = np.zeros(nz)
+    for r in range(taut.size):
+        k = taut[r]
+        lo, hi = _mul(rlo[k], rhi[k], vlo[k], vhi[k])
+        ratelo[6 + r] = -2.0 * hi
+        ratehi[6 + r] = -2.0 * lo
+    ymlo = np.empty(nz)
+    ymhi = np.empty(nz)
+    _mv_point(y, resmlo, resmhi, ymlo, ymhi)
+    yrlo = np.empty(nz)
+    yrhi = np.empty(nz)
+    _mv_point(y, ratelo, ratehi, yrlo, yrhi)
+    dslo = _down(s_lo - s_m)
+    dshi = _up(s_hi - s_m)
+    for i in range(nz):
+        lo, hi = _mul(yrlo[i], yrhi[i], dslo, dshi)
+        dlo[i] = max(dlo[i], _down(ymlo[i] + lo))
+        dhi[i] = min(dhi[i], _up(ymhi[i] + hi))
+
+
+@njit(cache=True)
+def _slack_margins(
+    aff_lo, aff_hi, exit_pts, rho0, v0, vc, t_a, taut, slk, inflation,
+    z, y, xlo, xhi, jlo, jhi, clo, chi, cpre, rlo, rhi, vlo, vhi,
+    rmlo, rmhi, vmlo, vmhi, resmlo, resmhi, s_lo, s_hi, mar_lo, mar_hi, flags,
+):
+    """The slack margins rho_j(T) - |A_j B_j(X)| (naive), intersected with the refined
+    ones (:func:`_refined_margins`) when a naive lower bound is <= 0, into mar_lo,
+    mar_hi (indexed by cable), sign flags as :func:`_sign_flags`.  Returns (1 if the
+    refined margins were used else 0, the geometric status)."""
+    ns = slk.size
+    dsl = np.empty(ns)
+    dsh = np.empty(ns)
+    _distances(aff_lo, aff_hi, slk, xlo, xhi, False, exit_pts, dsl, dsh)
+    gl = np.empty(ns)
+    gh = np.empty(ns)
+    any_low = False
+    for r in range(ns):
+        k = slk[r]
+        gl[r] = _down(rlo[k] - dsh[r])
+        gh[r] = _up(rhi[k] - dsl[r])
+        if not gl[r] > 0.0:
+            any_low = True
+    refined = 0
+    if any_low:
+        ml = np.empty(ns)
+        mh = np.empty(ns)
+        if _refined_margins(
+            aff_lo, aff_hi, exit_pts, rho0, v0, vc, t_a, taut, slk, inflation,
+            z, y, xlo, xhi, jlo, jhi, clo, chi, cpre, rlo, rhi, vlo, vhi,
+            rmlo, rmhi, vmlo, vmhi, resmlo, resmhi, s_lo, s_hi, ml, mh,
+        ):
+            refined = 1
+            for r in range(ns):
+                gl[r] = max(gl[r], ml[r])
+                gh[r] = min(gh[r], mh[r])
+    for r in range(ns):
+        mar_lo[slk[r]] = gl[r]
+        mar_hi[slk[r]] = gh[r]
+    return refined, _sign_flags(gl, gh, slk, flags)
+
+
+@njit(cache=True)
+def _tensions_into(aff_lo, aff_hi, exit_pts, taut, xlo, xhi, lam_lo, lam_hi, rlo, rhi, ten_lo, ten_hi):
+    """tau_j = lambda_j (|A_j B_j(X)| n rho_j) (rho_j alone if that intersection is
+    empty, which cannot happen for a valid segment) into ten_lo, ten_hi (by cable)."""
+    n = taut.size
+    dtl = np.empty(n)
+    dth = np.empty(n)
+    _distances(aff_lo, aff_hi, taut, xlo, xhi, False, exit_pts, dtl, dth)
+    empty = False
+    for r in range(n):
+        k = taut[r]
+        if max(dtl[r], rlo[k]) > min(dth[r], rhi[k]):
+            empty = True
+    for r in range(n):
+        k = taut[r]
+        if empty:
+            llo = rlo[k]
+            lhi = rhi[k]
+        else:
+            llo = max(dtl[r], rlo[k])
+            lhi = min(dth[r], rhi[k])
+        ten_lo[k], ten_hi[k] = _mul(lam_lo[r], lam_hi[r], llo, lhi)
+
+
+@njit(cache=True)
+def _room(mar_lo, mar_hi, ten_lo, ten_hi):
+    """Verdict.room (certify.decided_room), the same operations."""
+    room = _INF
+    for c in range(mar_lo.size):
+        lo = mar_lo[c] + ten_lo[c]
+        if lo > 0.0:
+            w = (mar_hi[c] - mar_lo[c]) + (ten_hi[c] - ten_lo[c])
+            room = min(room, lo / max(w, 1e-300))
+    return room
+
+
+@njit(cache=True)
+def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have_y, ynext, near_taut):
+    """The whole 6-cable certificate.  Returns (codes (8 + m,) int64, out float64).
+
+    ``yprev`` (12, 12): the preconditioner of the previous certification of this
+    configuration if ``have_y`` (the chord start of Newton's method); the new one is
+    written to ``ynext`` (12, 12) when computed (codes[7] = 1).  ``near_taut``: the
+    tolerance delta (m) of the NEAR_TAUT status (``certify.near_taut_margins``).
+
+    codes: [main code, geometric, static, status, statics code, pivot, refined, preconditioner written,
+    per-cable flags (m)]; out: z (12), box lo/hi (12 each), margins lo/hi (m each),
+    tensions lo/hi (m each), the statics' contraction bound, Verdict.room."""
+    aff_lo, aff_hi, aff_mid, exit_pts, d2_lo, d2_hi, d2_mid, com_lo, com_hi, wt_lo, wt_hi = _unpack_model(mpk, m)
     rho0 = spk[0:m]
     v0 = spk[m : 2 * m]
     vc = spk[2 * m : 3 * m]
@@ -2184,34 +2054,16 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have
     mar_hi = out[36 + m : 36 + 2 * m]
     ten_lo = out[36 + 2 * m : 36 + 3 * m]
     ten_hi = out[36 + 3 * m : 36 + 4 * m]
-    if ws.size < _ws_size(m):
-        ws = np.empty(_ws_size(m))
-    sc = ws
-    o = 0  # scratch used so far
 
-    slack = np.empty(m - 6, dtype=np.int64)
-    ns = 0
-    for c in range(m):
-        found = False
-        for r in range(6):
-            if taut[r] == c:
-                found = True
-        if not found:
-            slack[ns] = c
-            ns += 1
+    slack = _slack_cables(taut, m)
+    ns = slack.size
 
-    rlo = sc[o : o + m]
-    o += m
-    rhi = sc[o : o + m]
-    o += m
-    vlo = sc[o : o + m]
-    o += m
-    vhi = sc[o : o + m]
-    o += m
-    _length_enclosure_w(rho0, v0, vc, t_a, s_lo, s_hi, rlo, rhi, vlo, vhi, sc[o:])
-    rho_mid = sc[o : o + m]
-    o += m
-    _length_at_into(rho0, v0, vc, t_a, 0.5 * (s_lo + s_hi), rho_mid)
+    rlo = np.empty(m)
+    rhi = np.empty(m)
+    vlo = np.empty(m)
+    vhi = np.empty(m)
+    _length_enclosure(rho0, v0, vc, t_a, s_lo, s_hi, rlo, rhi, vlo, vhi)
+    rho_mid = _length_at(rho0, v0, vc, t_a, 0.5 * (s_lo + s_hi))
     ok = False
     if have_y:
         z, ok = _newton_chord(aff_mid, exit_pts, d2_mid, taut, rho_mid, guess, yprev)
@@ -2222,87 +2074,39 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have
         codes[0] = _NEWTON_FAILED
         return codes, out
     # Krawczyk
-    reslo = sc[o : o + 12]
-    o += 12
-    reshi = sc[o : o + 12]
-    o += 12
-    _residual_interval_w(aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, taut, z, rlo, rhi, reslo, reshi, sc[o:])
-    jz = sc[o : o + 144].reshape((12, 12))
-    o += 144
-    _jacobian_float_into(aff_mid, exit_pts, taut, z, jz)
-    y = ynext  # the preconditioner is written in place (read by the caller iff codes[7])
-    ok = _inverse_w(jz, y, sc[o : o + 144].reshape((12, 12)))
+    reslo = np.empty(12)
+    reshi = np.empty(12)
+    _residual_interval(aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, taut, z, rlo, rhi, reslo, reshi)
+    y, ok = _inverse(_jacobian_float(aff_mid, exit_pts, taut, z))
     if not ok:
         codes[0] = _SINGULAR_JACOBIAN
         return codes, out
+    ynext[:, :] = y
     codes[7] = 1
-    dlo = sc[o : o + 12]
-    o += 12
-    dhi = sc[o : o + 12]
-    o += 12
-    _mv_point_w(y, reslo, reshi, dlo, dhi, sc[o:])
+    dlo = np.empty(12)
+    dhi = np.empty(12)
+    _mv_point(y, reslo, reshi, dlo, dhi)
     # the point time s_m: rho, V and the residual F(z, s_m)
     s_m = 0.5 * (s_lo + s_hi)
-    rmlo = sc[o : o + m]
-    o += m
-    rmhi = sc[o : o + m]
-    o += m
-    vmlo = sc[o : o + m]
-    o += m
-    vmhi = sc[o : o + m]
-    o += m
-    _length_enclosure_w(rho0, v0, vc, t_a, s_m, s_m, rmlo, rmhi, vmlo, vmhi, sc[o:])
-    resmlo = sc[o : o + 12]
-    o += 12
-    resmhi = sc[o : o + 12]
-    o += 12
-    _residual_interval_w(aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, taut, z, rmlo, rmhi, resmlo, resmhi, sc[o:])
+    rmlo = np.empty(m)
+    rmhi = np.empty(m)
+    vmlo = np.empty(m)
+    vmhi = np.empty(m)
+    _length_enclosure(rho0, v0, vc, t_a, s_m, s_m, rmlo, rmhi, vmlo, vmhi)
+    resmlo = np.empty(12)
+    resmhi = np.empty(12)
+    _residual_interval(aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, taut, z, rmlo, rmhi, resmlo, resmhi)
     if s_hi > s_lo:
-        # mean-value form in time: d = (Y F) n (Y F(z, s_m) + (Y dF/ds) ds), with
-        # dF/ds = -2 rho_k V_k on the taut rows (0 on the rigidity rows)
-        ratelo = sc[o : o + 12]
-        o += 12
-        ratelo[:] = 0.0
-        ratehi = sc[o : o + 12]
-        o += 12
-        ratehi[:] = 0.0
-        for r in range(6):
-            k = taut[r]
-            lo, hi = _mul(rlo[k], rhi[k], vlo[k], vhi[k])
-            ratelo[6 + r] = -2.0 * hi
-            ratehi[6 + r] = -2.0 * lo
-        ymlo = sc[o : o + 12]
-        o += 12
-        ymhi = sc[o : o + 12]
-        o += 12
-        _mv_point_w(y, resmlo, resmhi, ymlo, ymhi, sc[o:])
-        yrlo = sc[o : o + 12]
-        o += 12
-        yrhi = sc[o : o + 12]
-        o += 12
-        _mv_point_w(y, ratelo, ratehi, yrlo, yrhi, sc[o:])
-        dslo = _down(s_lo - s_m)
-        dshi = _up(s_hi - s_m)
-        for i in range(12):
-            lo, hi = _mul(yrlo[i], yrhi[i], dslo, dshi)
-            dlo[i] = max(dlo[i], _down(ymlo[i] + lo))
-            dhi[i] = min(dhi[i], _up(ymhi[i] + hi))
-    xlo = sc[o : o + 12]
-    o += 12
-    xhi = sc[o : o + 12]
-    o += 12
-    jlo = sc[o : o + 12 * 12].reshape((12, 12))
-    o += 12 * 12
-    jhi = sc[o : o + 12 * 12].reshape((12, 12))
-    o += 12 * 12
-    clo = sc[o : o + 12 * 12].reshape((12, 12))
-    o += 12 * 12
-    chi = sc[o : o + 12 * 12].reshape((12, 12))
-    o += 12 * 12
-    cpre = sc[o : o + 3 * 12 * 12].reshape((3, 12, 12))
-    o += 3 * 12 * 12
-    certified = _krawczyk_w(
-        aff_lo, aff_hi, exit_pts, taut, z, y, dlo, dhi, inflation, xlo, xhi, jlo, jhi, clo, chi, cpre, sc[o:]
+        _mean_value_in_time(y, taut, rlo, rhi, vlo, vhi, resmlo, resmhi, s_lo, s_hi, dlo, dhi)
+    xlo = np.empty(12)
+    xhi = np.empty(12)
+    jlo = np.empty((12, 12))
+    jhi = np.empty((12, 12))
+    clo = np.empty((12, 12))
+    chi = np.empty((12, 12))
+    cpre = np.empty((3, 12, 12))
+    certified = _krawczyk(
+        aff_lo, aff_hi, exit_pts, taut, z, y, dlo, dhi, inflation, xlo, xhi, jlo, jhi, clo, chi, cpre
     )
     if not certified:
         codes[0] = _KRAWCZYK_FAILED
@@ -2311,77 +2115,26 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have
     box_hi[:] = xhi
 
     # slack margins
+    geometric = _FEAS
     if ns > 0:
-        slk = slack[:ns]
-        dsl = sc[o : o + ns]
-        o += ns
-        dsh = sc[o : o + ns]
-        o += ns
-        _distances_w(aff_lo, aff_hi, slk, xlo, xhi, False, exit_pts, dsl, dsh, sc[o:])
-        gl = sc[o : o + ns]
-        o += ns
-        gh = sc[o : o + ns]
-        o += ns
-        any_low = False
-        for r in range(ns):
-            k = slk[r]
-            gl[r] = _down(rlo[k] - dsh[r])
-            gh[r] = _up(rhi[k] - dsl[r])
-            if not gl[r] > 0.0:
-                any_low = True
-        if any_low:
-            ml = sc[o : o + ns]
-            o += ns
-            mh = sc[o : o + ns]
-            o += ns
-            if _refined_margins_w(
-                aff_lo, aff_hi, exit_pts, rho0, v0, vc, t_a, taut, slk, inflation,
-                z, y, xlo, xhi, jlo, jhi, clo, chi, cpre, rlo, rhi, vlo, vhi,
-                rmlo, rmhi, vmlo, vmhi, resmlo, resmhi, s_lo, s_hi, ml, mh, sc[o:],
-            ):
-                codes[6] = 1
-                for r in range(ns):
-                    gl[r] = max(gl[r], ml[r])
-                    gh[r] = min(gh[r], mh[r])
-        for r in range(ns):
-            mar_lo[slk[r]] = gl[r]
-            mar_hi[slk[r]] = gh[r]
-        geometric = _sign_flags(gl, gh, slk, flags)
-    else:
-        geometric = _FEAS
+        codes[6], geometric = _slack_margins(
+            aff_lo, aff_hi, exit_pts, rho0, v0, vc, t_a, taut, slack, inflation,
+            z, y, xlo, xhi, jlo, jhi, clo, chi, cpre, rlo, rhi, vlo, vhi,
+            rmlo, rmhi, vmlo, vmhi, resmlo, resmhi, s_lo, s_hi, mar_lo, mar_hi, flags,
+        )
 
     # statics
-    lam_lo = sc[o : o + 6]
-    o += 6
-    lam_hi = sc[o : o + 6]
-    o += 6
-    st, pivot, beta = _solve_tensions_w(
-        aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, xlo, xhi, method, lam_lo, lam_hi, sc[o:]
+    lam_lo = np.empty(6)
+    lam_hi = np.empty(6)
+    st, pivot, beta = _solve_tensions(
+        aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, xlo, xhi, method, lam_lo, lam_hi
     )
     out[36 + 4 * m] = beta
     codes[4] = st
     codes[5] = pivot
     if st == _ST_OK:
         static = _sign_flags(lam_lo, lam_hi, taut, flags)
-        dtl = sc[o : o + 6]
-        o += 6
-        dth = sc[o : o + 6]
-        o += 6
-        _distances_w(aff_lo, aff_hi, taut, xlo, xhi, False, exit_pts, dtl, dth, sc[o:])
-        empty = False
-        for r in range(6):
-            k = taut[r]
-            if max(dtl[r], rlo[k]) > min(dth[r], rhi[k]):
-                empty = True
-        for r in range(6):
-            k = taut[r]
-            if empty:
-                llo = rlo[k]
-                lhi = rhi[k]
-            else:
-                llo = max(dtl[r], rlo[k])
-                lhi = min(dth[r], rhi[k])
-            ten_lo[k], ten_hi[k] = _mul(lam_lo[r], lam_hi[r], llo, lhi)
+        _tensions_into(aff_lo, aff_hi, exit_pts, taut, xlo, xhi, lam_lo, lam_hi, rlo, rhi, ten_lo, ten_hi)
     else:
         static = _UNC
     if geometric == _FEAS and static == _FEAS:
@@ -2406,14 +2159,531 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have
     codes[1] = geometric
     codes[2] = static
     codes[3] = status
-    # Verdict.room (certify.decided_room), same operations
-    room = _INF
-    for c in range(m):
-        lo = mar_lo[c] + ten_lo[c]
-        if lo > 0.0:
-            w = (mar_hi[c] - mar_lo[c]) + (ten_hi[c] - ten_lo[c])
-            room = min(room, lo / max(w, 1e-300))
-    out[37 + 4 * m] = room
+    out[37 + 4 * m] = _room(mar_lo, mar_hi, ten_lo, ten_hi)
+    return codes, out
+
+
+# ---------------------------------------------------------------- II-E: fewer than 6 taut cables
+# The combined system (statics.py) in z = (x, lambda), 12 + n unknowns:
+# rows 0..6 rigidity (4), rows 6..6+n cables (5), rows 6+n..12+n  H(x) lambda - w(x).
+
+# the non-zero entries of -skew(v) - n_q skew(M g), skew(v) = [[0, -v2, v1], [v2, 0, -v0],
+# [-v1, v0, 0]]: (row, column, sign, component of v and of M g)
+_SKEW = np.array(
+    [[0, 1, 1, 2], [0, 2, -1, 1], [1, 0, -1, 2], [1, 2, 1, 0], [2, 0, 1, 1], [2, 1, -1, 0]], dtype=np.int64
+)
+
+
+@njit(cache=True)
+def _statics_float_into(aff_mid, exit_pts, com_mid, wt_mid, taut, z, f):
+    """statics.combined_residual's last 6 rows (float) into f[6 + n:]."""
+    n = taut.size
+    x = z[:12]
+    cc = np.zeros(3)
+    for c in range(3):
+        for q in range(4):
+            cc[c] += com_mid[q] * x[3 * q + c]
+    for c in range(3):
+        f[6 + n + c] = wt_mid[c]  # - w = + M g
+        i = (c + 1) % 3
+        j = (c + 2) % 3
+        f[9 + n + c] = -(wt_mid[i] * cc[j] - wt_mid[j] * cc[i])
+    b = np.empty(3)
+    for r in range(n):
+        k = taut[r]
+        lam = z[12 + r]
+        for c in range(3):
+            s = 0.0
+            for q in range(4):
+                s += aff_mid[k, q] * x[3 * q + c]
+            b[c] = s
+        for c in range(3):
+            i = (c + 1) % 3
+            j = (c + 2) % 3
+            f[6 + n + c] += lam * (exit_pts[k, c] - b[c])
+            f[9 + n + c] += lam * (b[i] * exit_pts[k, j] - b[j] * exit_pts[k, i])
+
+
+@njit(cache=True)
+def _combined_residual_float_into(aff_mid, exit_pts, d2_mid, com_mid, wt_mid, taut, z, rho, f):
+    """statics.combined_residual (float) into f (12 + n,)."""
+    _residual_float_into(aff_mid, exit_pts, d2_mid, taut, z, rho, f)
+    _statics_float_into(aff_mid, exit_pts, com_mid, wt_mid, taut, z, f)
+
+
+@njit(cache=True)
+def _combined_jacobian_float_into(aff_mid, exit_pts, com_mid, wt_mid, taut, z, jac):
+    """statics.combined_jacobian (float) into jac (12 + n, 12 + n): the geometric rows,
+    then d(H lambda - w)/dx = [-mu_q I ; -[Q_q]x - n_q [M g]x] per point q (mu_q =
+    sum_j a_jq lambda_j, Q_q = sum_j a_jq lambda_j A_j) and d/d lambda = H(x)."""
+    n = taut.size
+    _jacobian_float_into(aff_mid, exit_pts, taut, z, jac)
+    b = np.empty(3)
+    for q in range(4):
+        mu = 0.0
+        qv = np.zeros(3)
+        for r in range(n):
+            k = taut[r]
+            al = aff_mid[k, q] * z[12 + r]
+            mu += al
+            for c in range(3):
+                qv[c] += al * exit_pts[k, c]
+        for c in range(3):
+            jac[6 + n + c, 3 * q + c] = -mu
+        # -skew(Q) - n_q skew(M g); skew(v) = [[0, -v2, v1], [v2, 0, -v0], [-v1, v0, 0]]
+        cq = com_mid[q]
+        jac[9 + n, 3 * q + 1] = qv[2] + cq * wt_mid[2]
+        jac[9 + n, 3 * q + 2] = -qv[1] - cq * wt_mid[1]
+        jac[10 + n, 3 * q + 0] = -qv[2] - cq * wt_mid[2]
+        jac[10 + n, 3 * q + 2] = qv[0] + cq * wt_mid[0]
+        jac[11 + n, 3 * q + 0] = qv[1] + cq * wt_mid[1]
+        jac[11 + n, 3 * q + 1] = -qv[0] - cq * wt_mid[0]
+    for r in range(n):
+        k = taut[r]
+        for c in range(3):
+            s = 0.0
+            for q in range(4):
+                s += aff_mid[k, q] * z[3 * q + c]
+            b[c] = s
+        for c in range(3):
+            i = (c + 1) % 3
+            j = (c + 2) % 3
+            jac[6 + n + c, 12 + r] = exit_pts[k, c] - b[c]
+            jac[9 + n + c, 12 + r] = b[i] * exit_pts[k, j] - b[j] * exit_pts[k, i]
+
+
+@njit(cache=True)
+def _tensions_guess(aff_mid, exit_pts, com_mid, wt_mid, taut, x):
+    """Float least-squares lambda (n,) at the pose x (statics.tensions_float; normal
+    equations, an approximation only: Newton's starting point)."""
+    n = taut.size
+    z = np.zeros(12 + n)
+    z[:12] = x[:12]
+    jac = np.empty((12 + n, 12 + n))
+    _combined_jacobian_float_into(aff_mid, exit_pts, com_mid, wt_mid, taut, z, jac)
+    f = np.zeros(12 + n)
+    _statics_float_into(aff_mid, exit_pts, com_mid, wt_mid, taut, z, f)  # = w at lambda = 0
+    hth = np.empty((n, n))
+    htw = np.empty(n)
+    for a in range(n):
+        s = 0.0
+        for r in range(6):
+            s += jac[6 + n + r, 12 + a] * f[6 + n + r]
+        htw[a] = -s
+        for c in range(n):
+            s = 0.0
+            for r in range(6):
+                s += jac[6 + n + r, 12 + a] * jac[6 + n + r, 12 + c]
+            hth[a, c] = s
+    piv = np.empty(n, dtype=np.int64)
+    if _lu_into(hth, piv):
+        _lu_solve_into(hth, piv, htw)
+        for r in range(n):
+            z[12 + r] = htw[r]
+    return z
+
+
+@njit(cache=True)
+def _newton_combined(aff_mid, exit_pts, d2_mid, com_mid, wt_mid, taut, rho, z0, yprev, have_y):
+    """Float solution of the combined system: chord iterations from the previous
+    preconditioner when ``have_y`` (:func:`_newton_chord`'s rule), else / then
+    Newton (certify._newton's stopping rules).  (z, ok, the chord iterations
+    converged); no bearing on what is certified."""
+    nz = z0.size
+    f = np.empty(nz)
+    scale = 1.0
+    for i in range(nz):
+        scale = max(scale, abs(z0[i]))
+    if have_y:
+        z = z0.copy()
+        prev = _INF
+        for _ in range(8):
+            _combined_residual_float_into(aff_mid, exit_pts, d2_mid, com_mid, wt_mid, taut, z, rho, f)
+            step = 0.0
+            for i in range(nz):
+                d = 0.0
+                for j in range(nz):
+                    d += yprev[i, j] * f[j]
+                z[i] -= d
+                step = max(step, abs(d))
+            if not step < _INF or step > 0.01 * prev:
+                break
+            if step <= 1e-13 * scale:
+                finite = True
+                for i in range(nz):
+                    if not np.isfinite(z[i]):
+                        finite = False
+                if finite:
+                    return z, True, True
+                break
+            prev = step
+    z = z0.copy()
+    jac = np.empty((nz, nz))
+    piv = np.empty(nz, dtype=np.int64)
+    step = _INF
+    for _ in range(_NEWTON_MAX):
+        _combined_jacobian_float_into(aff_mid, exit_pts, com_mid, wt_mid, taut, z, jac)
+        if not _lu_into(jac, piv):
+            return z, False, False
+        _combined_residual_float_into(aff_mid, exit_pts, d2_mid, com_mid, wt_mid, taut, z, rho, f)
+        _lu_solve_into(jac, piv, f)  # f = dz
+        step = 0.0
+        finite = True
+        for i in range(nz):
+            z[i] -= f[i]
+            if not np.isfinite(z[i]):
+                finite = False
+            step = max(step, abs(f[i]))
+        if not finite:
+            return z0.copy(), False, False
+        if step <= 1e-15 * scale:
+            return z, True, False
+        if step <= 1e-9 * scale:
+            _combined_jacobian_float_into(aff_mid, exit_pts, com_mid, wt_mid, taut, z, jac)
+            if not _lu_into(jac, piv):
+                return z, True, False
+            _combined_residual_float_into(aff_mid, exit_pts, d2_mid, com_mid, wt_mid, taut, z, rho, f)
+            _lu_solve_into(jac, piv, f)
+            final = z - f
+            for i in range(nz):
+                if not np.isfinite(final[i]):
+                    return z, True, False
+            return final, True, False
+    return z, step <= 1e-11 * scale, False
+
+
+@njit(cache=True)
+def _com_interval(com_lo, com_hi, xlo, xhi, clo, chi):
+    """C = sum_q n_q X_q (3,), term by term with outward rounding."""
+    for c in range(3):
+        slo = 0.0
+        shi = 0.0
+        for q in range(4):
+            lo, hi = _mul(com_lo[q], com_hi[q], xlo[3 * q + c], xhi[3 * q + c])
+            slo = _down(slo + lo)
+            shi = _up(shi + hi)
+        clo[c] = slo
+        chi[c] = shi
+
+
+@njit(cache=True)
+def _statics_residual_interval(aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, z, olo, ohi):
+    """H(x) lambda - w(x) at the float point z = (x, lambda) (affine coefficients and
+    mass are intervals) into olo[6 + n:], ohi[6 + n:]."""
+    n = taut.size
+    blo = np.empty((n, 3))
+    bhi = np.empty((n, 3))
+    _attach(aff_lo, aff_hi, taut, z, z, True, exit_pts, blo, bhi, False)
+    cl = np.empty(3)
+    ch = np.empty(3)
+    _com_interval(com_lo, com_hi, z, z, cl, ch)
+    mlo = np.empty(3)
+    mhi = np.empty(3)
+    _cross_iv(wt_lo, wt_hi, cl, ch, mlo, mhi)
+    for c in range(3):
+        olo[6 + n + c] = wt_lo[c]
+        ohi[6 + n + c] = wt_hi[c]
+        olo[9 + n + c] = -mhi[c]
+        ohi[9 + n + c] = -mlo[c]
+    a = np.empty(3)
+    crlo = np.empty(3)
+    crhi = np.empty(3)
+    for r in range(n):
+        k = taut[r]
+        lam = z[12 + r]
+        for c in range(3):
+            a[c] = exit_pts[k, c]
+        _cross_iv(blo[r], bhi[r], a, a, crlo, crhi)
+        for c in range(3):
+            lo, hi = _mul(lam, lam, _down(a[c] - bhi[r, c]), _up(a[c] - blo[r, c]))
+            olo[6 + n + c] = _down(olo[6 + n + c] + lo)
+            ohi[6 + n + c] = _up(ohi[6 + n + c] + hi)
+            lo, hi = _mul(lam, lam, crlo[c], crhi[c])
+            olo[9 + n + c] = _down(olo[9 + n + c] + lo)
+            ohi[9 + n + c] = _up(ohi[9 + n + c] + hi)
+
+
+@njit(cache=True)
+def _combined_residual_interval(
+    aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, com_lo, com_hi, wt_lo, wt_hi, taut, z, rlo, rhi, olo, ohi
+):
+    """statics.combined_residual_interval: the combined residual at the float point z
+    for rho in [rlo, rhi], into olo, ohi (12 + n,)."""
+    _residual_interval(aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, taut, z, rlo, rhi, olo, ohi)
+    _statics_residual_interval(aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, z, olo, ohi)
+
+
+@njit(cache=True)
+def _combined_jacobian_interval(aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, zlo, zhi, jlo, jhi):
+    """statics.combined_jacobian_interval over the box [zlo, zhi] (12 + n,) into jlo,
+    jhi (12 + n, 12 + n); the float version's formulas (:func:`_combined_jacobian_float_into`)
+    in interval arithmetic, sums term by term with outward rounding."""
+    n = taut.size
+    _jacobian_interval(aff_lo, aff_hi, exit_pts, taut, zlo, zhi, jlo, jhi)
+    qlo = np.empty(3)
+    qhi = np.empty(3)
+    for q in range(4):
+        mlo = 0.0
+        mhi = 0.0
+        qlo[:] = 0.0
+        qhi[:] = 0.0
+        for r in range(n):
+            k = taut[r]
+            alo, ahi = _mul(aff_lo[k, q], aff_hi[k, q], zlo[12 + r], zhi[12 + r])
+            mlo = _down(mlo + alo)
+            mhi = _up(mhi + ahi)
+            for c in range(3):
+                e = exit_pts[k, c]
+                lo, hi = _mul(alo, ahi, e, e)
+                qlo[c] = _down(qlo[c] + lo)
+                qhi[c] = _up(qhi[c] + hi)
+        for c in range(3):
+            jlo[6 + n + c, 3 * q + c] = -mhi
+            jhi[6 + n + c, 3 * q + c] = -mlo
+        # -skew(Q_q) - n_q skew(M g): entry (row, column, sign, component)
+        for e6 in range(6):
+            row = _SKEW[e6, 0]
+            col = _SKEW[e6, 1]
+            comp = _SKEW[e6, 3]
+            lo, hi = _mul(com_lo[q], com_hi[q], wt_lo[comp], wt_hi[comp])
+            slo = _down(qlo[comp] + lo)
+            shi = _up(qhi[comp] + hi)
+            if _SKEW[e6, 2] > 0:
+                jlo[9 + n + row, 3 * q + col] = slo
+                jhi[9 + n + row, 3 * q + col] = shi
+            else:
+                jlo[9 + n + row, 3 * q + col] = -shi
+                jhi[9 + n + row, 3 * q + col] = -slo
+    blo = np.empty((n, 3))
+    bhi = np.empty((n, 3))
+    _attach(aff_lo, aff_hi, taut, zlo, zhi, False, exit_pts, blo, bhi, False)
+    a = np.empty(3)
+    crlo = np.empty(3)
+    crhi = np.empty(3)
+    for r in range(n):
+        k = taut[r]
+        for c in range(3):
+            a[c] = exit_pts[k, c]
+        _cross_iv(blo[r], bhi[r], a, a, crlo, crhi)
+        for c in range(3):
+            jlo[6 + n + c, 12 + r] = _down(a[c] - bhi[r, c])
+            jhi[6 + n + c, 12 + r] = _up(a[c] - blo[r, c])
+            jlo[9 + n + c, 12 + r] = crlo[c]
+            jhi[9 + n + c, 12 + r] = crhi[c]
+
+
+@njit(cache=True)
+def _krawczyk_combined(
+    aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, z, y, dlo, dhi, inflation,
+    xlo, xhi, jlo, jhi, clo, chi, cpre,
+):
+    """:func:`_krawczyk` for the combined system (12 + n unknowns): the same first
+    radius rule (certify._first_radius, with rad(J) of the combined Jacobian over
+    z +- r), epsilon-inflation, 4 boxes at most and the one more contraction step;
+    C = I - Y J by the general product (:func:`_contraction`)."""
+    nz = z.size
+    klo = np.empty(nz)
+    khi = np.empty(nz)
+    r = np.empty(nz)
+    tiny = np.empty(nz)
+    for i in range(nz):
+        tiny[i] = 1e-15 * (1.0 + abs(z[i]))
+        r[i] = inflation * max(abs(dlo[i]), abs(dhi[i])) + tiny[i]
+    # first radius (floats: only picks the box)
+    rn = np.empty(nz)
+    e = np.empty(nz)
+    for _ in range(3):
+        for i in range(nz):
+            xlo[i] = z[i] - r[i]
+            xhi[i] = z[i] + r[i]
+        _combined_jacobian_interval(aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, xlo, xhi, jlo, jhi)
+        for i in range(nz):
+            s = 0.0
+            for j in range(nz):
+                s += 0.5 * (jhi[i, j] - jlo[i, j]) * r[j]
+            e[i] = s
+        grown = False
+        finite = True
+        for i in range(nz):
+            ci = 0.0
+            for j in range(nz):
+                ci += abs(y[i, j]) * e[j]
+            rn[i] = inflation * (max(abs(dlo[i]), abs(dhi[i])) + ci) + tiny[i]
+            if not rn[i] < _INF:
+                finite = False
+        if not finite:
+            break
+        for i in range(nz):
+            if rn[i] > 1.01 * r[i]:
+                grown = True
+            if rn[i] > r[i]:
+                r[i] = rn[i]
+        if not grown:
+            break
+    for attempt in range(4):
+        for i in range(nz):
+            xlo[i] = _down(z[i] - r[i])
+            xhi[i] = _up(z[i] + r[i])
+        _combined_jacobian_interval(aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, xlo, xhi, jlo, jhi)
+        _contraction(y, jlo, jhi, clo, chi)
+        _mid_rad_pre(clo, chi, cpre)
+        _krawczyk_image_pre(z, dlo, dhi, cpre, xlo, xhi, klo, khi)
+        inside = True
+        for i in range(nz):
+            if not (klo[i] > xlo[i] and khi[i] < xhi[i]):
+                inside = False
+        if not inside:
+            grow = 1.0 if attempt < 2 else 10.0
+            for i in range(nz):
+                mag = max(abs(_down(klo[i] - z[i])), abs(_up(khi[i] - z[i])))
+                r[i] = max(r[i], inflation * mag + tiny[i]) * grow
+            continue
+        hlo = np.empty(nz)
+        hhi = np.empty(nz)
+        for i in range(nz):
+            xlo[i] = max(xlo[i], klo[i])
+            xhi[i] = min(xhi[i], khi[i])
+            hlo[i] = min(xlo[i], z[i])
+            hhi[i] = max(xhi[i], z[i])
+        _combined_jacobian_interval(aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, hlo, hhi, jlo, jhi)
+        _contraction(y, jlo, jhi, clo, chi)
+        _mid_rad_pre(clo, chi, cpre)
+        _krawczyk_image_pre(z, dlo, dhi, cpre, xlo, xhi, klo, khi)
+        empty = False
+        for i in range(nz):
+            if max(xlo[i], klo[i]) > min(xhi[i], khi[i]):
+                empty = True
+        if not empty:
+            for i in range(nz):
+                xlo[i] = max(xlo[i], klo[i])
+                xhi[i] = min(xhi[i], khi[i])
+        return True
+    return False
+
+
+@njit(cache=True)
+def _kernel_combined(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, yprev, have_y, ynext):
+    """The whole certificate of a configuration of n < 6 taut cables (II-E): the
+    combined system in z = (x, lambda), 12 + n unknowns, through the steps of
+    :func:`_kernel` (winch enclosure, Newton, Krawczyk with the mean-value form in
+    time, naive and refined slack margins) with lambda taken from the certified
+    box (no separate statics).  Returns (codes (8 + m,), out) laid out as
+    :func:`_kernel`'s with 12 + n for 12 (codes[5]: 1 if the chord iterations from
+    ``yprev`` converged): z (nz), box lo / hi (nz each), margins
+    lo / hi, tensions lo / hi (m each), 0, Verdict.room.  ``guess``: 12 + n
+    values, or 12 (least-squares lambda appended)."""
+    n = taut.size
+    nz = 12 + n
+    aff_lo, aff_hi, aff_mid, exit_pts, d2_lo, d2_hi, d2_mid, com_lo, com_hi, wt_lo, wt_hi = _unpack_model(mpk, m)
+    com_mid = np.empty(4)
+    for q in range(4):
+        com_mid[q] = 0.5 * (com_lo[q] + com_hi[q])
+    wt_mid = np.empty(3)
+    for c in range(3):
+        wt_mid[c] = 0.5 * (wt_lo[c] + wt_hi[c])
+    rho0 = spk[0:m]
+    v0 = spk[m : 2 * m]
+    vc = spk[2 * m : 3 * m]
+    t_a = spk[3 * m]
+
+    codes = np.zeros(8 + m, dtype=np.int64)
+    out = np.zeros(3 * nz + 4 * m + 2)
+    flags = codes[8:]
+    z_out = out[0:nz]
+    box_lo = out[nz : 2 * nz]
+    box_hi = out[2 * nz : 3 * nz]
+    o = 3 * nz
+    mar_lo = out[o : o + m]
+    mar_hi = out[o + m : o + 2 * m]
+    ten_lo = out[o + 2 * m : o + 3 * m]
+    ten_hi = out[o + 3 * m : o + 4 * m]
+
+    slack = _slack_cables(taut, m)
+    ns = slack.size
+
+    rlo = np.empty(m)
+    rhi = np.empty(m)
+    vlo = np.empty(m)
+    vhi = np.empty(m)
+    _length_enclosure(rho0, v0, vc, t_a, s_lo, s_hi, rlo, rhi, vlo, vhi)
+    rho_mid = _length_at(rho0, v0, vc, t_a, 0.5 * (s_lo + s_hi))
+    if guess.size == nz:
+        z0 = guess.copy()
+    else:
+        z0 = _tensions_guess(aff_mid, exit_pts, com_mid, wt_mid, taut, guess)
+    z, ok, chord = _newton_combined(aff_mid, exit_pts, d2_mid, com_mid, wt_mid, taut, rho_mid, z0, yprev, have_y)
+    codes[5] = 1 if chord else 0
+    z_out[:] = z
+    if not ok:
+        codes[0] = _NEWTON_FAILED
+        return codes, out
+    reslo = np.empty(nz)
+    reshi = np.empty(nz)
+    _combined_residual_interval(
+        aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, com_lo, com_hi, wt_lo, wt_hi, taut, z, rlo, rhi, reslo, reshi
+    )
+    jf = np.empty((nz, nz))
+    _combined_jacobian_float_into(aff_mid, exit_pts, com_mid, wt_mid, taut, z, jf)
+    y, ok = _inverse(jf)
+    if not ok:
+        codes[0] = _SINGULAR_JACOBIAN
+        return codes, out
+    ynext[:, :] = y
+    codes[7] = 1
+    dlo = np.empty(nz)
+    dhi = np.empty(nz)
+    _mv_point(y, reslo, reshi, dlo, dhi)
+    s_m = 0.5 * (s_lo + s_hi)
+    rmlo = np.empty(m)
+    rmhi = np.empty(m)
+    vmlo = np.empty(m)
+    vmhi = np.empty(m)
+    _length_enclosure(rho0, v0, vc, t_a, s_m, s_m, rmlo, rmhi, vmlo, vmhi)
+    resmlo = np.empty(nz)
+    resmhi = np.empty(nz)
+    _combined_residual_interval(
+        aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, com_lo, com_hi, wt_lo, wt_hi, taut, z, rmlo, rmhi, resmlo, resmhi
+    )
+    if s_hi > s_lo:
+        _mean_value_in_time(y, taut, rlo, rhi, vlo, vhi, resmlo, resmhi, s_lo, s_hi, dlo, dhi)
+    xlo = np.empty(nz)
+    xhi = np.empty(nz)
+    jlo = np.empty((nz, nz))
+    jhi = np.empty((nz, nz))
+    clo = np.empty((nz, nz))
+    chi = np.empty((nz, nz))
+    cpre = np.empty((3, nz, nz))
+    if not _krawczyk_combined(
+        aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, z, y, dlo, dhi, inflation,
+        xlo, xhi, jlo, jhi, clo, chi, cpre,
+    ):
+        codes[0] = _KRAWCZYK_FAILED
+        return codes, out
+    box_lo[:] = xlo
+    box_hi[:] = xhi
+
+    # slack margins: naive, then refined where one reaches 0
+    geometric = _FEAS
+    if ns > 0:
+        codes[6], geometric = _slack_margins(
+            aff_lo, aff_hi, exit_pts, rho0, v0, vc, t_a, taut, slack, inflation,
+            z, y, xlo, xhi, jlo, jhi, clo, chi, cpre, rlo, rhi, vlo, vhi,
+            rmlo, rmhi, vmlo, vmhi, resmlo, resmhi, s_lo, s_hi, mar_lo, mar_hi, flags,
+        )
+
+    # statics: lambda from the box; tau_j = lambda_j (|A_j B_j(X)| n rho_j)
+    static = _sign_flags(xlo[12:], xhi[12:], taut, flags)
+    _tensions_into(aff_lo, aff_hi, exit_pts, taut, xlo, xhi, xlo[12:], xhi[12:], rlo, rhi, ten_lo, ten_hi)
+    if geometric == _FEAS and static == _FEAS:
+        status = _FEAS
+    elif geometric == _UNF or static == _UNF:
+        status = _UNF
+    else:
+        status = _UNC
+    codes[1] = geometric
+    codes[2] = static
+    codes[3] = status
+    out[3 * nz + 4 * m + 1] = _room(mar_lo, mar_hi, ten_lo, ten_hi)
     return codes, out
 
 
@@ -2450,9 +2720,6 @@ def _seg_pack(seg: WinchSegment) -> np.ndarray:
 
 _EMPTY: tuple[int, ...] = ()
 _NO_Y = np.zeros((12, 12))
-# the kernel's scratch, shared by every call: the kernel holds the GIL (no nogil), so
-# calls never overlap; it grows it for robots with more cables (_ws_size)
-_WS = np.empty(4096 + 256 * 16)
 _STATUS = {int(s): s for s in Status}
 _NAMES = {s: s.name.lower() for s in Status}
 _METHODS = {"gauss": 0, "krawczyk": 1}
@@ -2487,12 +2754,15 @@ def certify_configuration_fast(
     near_taut: float = 0.0,
 ) -> Verdict:
     """Drop-in for :func:`cdpr_monitor.certify.certify_configuration`: compiled for
-    6-cable configurations, the numpy reference for other sizes.
+    configurations of 1 to 6 cables (fewer than 6: :func:`_kernel_combined`), the
+    numpy reference for other sizes (more than 6: OVERCONSTRAINED).
 
     ``validate=False`` skips :meth:`WinchSegment.check` (for callers that checked
     the segment already); the checks that keep the compiled code inside its arrays
     (number of cables, guess length, cable indices) are always made."""
     if len(taut) != 6:
+        if 0 < len(taut) < 6:
+            return _certify_combined(model, data, taut, seg, s_lo, s_hi, guess, inflation, validate, near_taut)
         return _reference(model, data, taut, seg, s_lo, s_hi, guess, inflation, method, near_taut)
     meth = _METHODS.get(method)
     if meth is None:
@@ -2521,7 +2791,7 @@ def certify_configuration_fast(
     ynext = np.empty((12, 12))
     codes, out = _kernel(
         _model_pack(model), _seg_pack(seg), m, t, float(s_lo), float(s_hi), g[:12], float(inflation), meth,
-        _NO_Y if yprev is None else yprev, yprev is not None, ynext, float(near_taut), _WS,
+        _NO_Y if yprev is None else yprev, yprev is not None, ynext, float(near_taut),
     )
     cl = codes.tolist()
     if cl[7]:
@@ -2580,6 +2850,88 @@ def certify_configuration_fast(
     )
 
 
+def _certify_combined(
+    model: Model, data: _ref.Data, taut: tuple[int, ...], seg: WinchSegment, s_lo: float, s_hi: float,
+    guess: np.ndarray, inflation: float, validate: bool, near_taut: float = 0.0,
+) -> Verdict:
+    """:func:`certify_configuration_fast` for n < 6 taut cables (II-E): the combined
+    system of 12 + n unknowns, compiled (:func:`_kernel_combined`); the NEAR_TAUT
+    decision of the reference (``certify.near_taut_margins``) on its margins."""
+    m = model.n_cables
+    n = len(taut)
+    nz = 12 + n
+    if validate:
+        seg.check(m)
+    if seg.length.shape != (m,) or seg.velocity.shape != (m,) or seg.commanded.shape != (m,):
+        raise ValueError(f"segment has {seg.length.shape[0]} cables, the model {m}")
+    if not 0.0 <= s_lo <= s_hi <= seg.duration:
+        raise ValueError(f"time offsets [{s_lo}, {s_hi}] outside [0, {seg.duration}]")
+    key = (taut, m)
+    t = _TAUT_ARRAYS.get(key)
+    if t is None:
+        if not (0 <= min(taut) and max(taut) < m and len(set(taut)) == n):
+            raise ValueError(f"configuration {taut}: cables must be {n} distinct indices in [0, {m})")
+        t = np.array(taut, dtype=np.int64)
+        if len(_TAUT_ARRAYS) < 4096:
+            _TAUT_ARRAYS[key] = t
+    if len(guess) < 12:
+        raise ValueError(f"guess has {len(guess)} values, need 12 or {nz}")
+    data.certifications += 1
+    g = np.asarray(guess, dtype=np.float64)
+    g = g if len(g) == nz else np.ascontiguousarray(g[:12])
+    prec = data.preconditioners
+    yprev = prec.get(taut)
+    have_y = yprev is not None and yprev.shape == (nz, nz)
+    ynext = np.empty((nz, nz))
+    codes, out = _kernel_combined(
+        _model_pack(model), _seg_pack(seg), m, t, float(s_lo), float(s_hi), g, float(inflation),
+        yprev if have_y else np.zeros((nz, nz)), have_y, ynext,
+    )
+    cl = codes.tolist()
+    if cl[7]:
+        if yprev is None and len(prec) >= 512:
+            prec.clear()
+        prec[taut] = ynext
+    code = cl[0]
+    z = out[:nz].copy()
+    if code != _OK:
+        if code == _NEWTON_FAILED:
+            reason, zr = "Newton's method did not converge for this configuration", None
+        elif code == _SINGULAR_JACOBIAN:
+            reason, zr = "singular Jacobian at the approximate pose", z
+        else:
+            reason = "Krawczyk test failed: the interval is too long or the pose is near a singularity"
+            zr = z
+        return Verdict(
+            Status.UNCERTAIN, Status.UNCERTAIN, Status.UNCERTAIN, taut, s_lo, s_hi,
+            None, None, None, _EMPTY, _EMPTY, reason, zr,
+        )
+    o = 3 * nz
+    box = _interval(out[nz : 2 * nz], out[2 * nz : 3 * nz])
+    tensions = _interval(out[o + 2 * m : o + 3 * m], out[o + 3 * m : o + 4 * m])
+    margins = _interval(out[o : o + m], out[o + m : o + 2 * m])
+    room = float(out[o + 4 * m + 1])
+    geometric, static, status = _STATUS[cl[1]], _STATUS[cl[2]], _STATUS[cl[3]]
+    flags = cl[8:]
+    violated = tuple(c for c in range(m) if flags[c] == 1)
+    straddling = tuple(c for c in range(m) if flags[c] == 2)
+    near: tuple[int, ...] = ()
+    if status == Status.UNCERTAIN and static == Status.FEASIBLE and _ref.near_taut_margins(
+        margins.lo, margins.hi, straddling, near_taut
+    ):
+        status = geometric = Status.NEAR_TAUT
+        near = straddling
+        reason = _ref.near_taut_reason(near, near_taut)
+    elif status == Status.FEASIBLE:
+        reason = ""
+    else:
+        reason = f"geometry {_NAMES[geometric]}, statics {_NAMES[static]}"
+    return Verdict(
+        status, geometric, static, taut, s_lo, s_hi, box, tensions, margins,
+        violated, straddling, reason, z, room, near,
+    )
+
+
 def warm_up() -> None:
     """Compile (or load from the cache) the kernel now, on a small synthetic call."""
     m = 8
@@ -2588,5 +2940,8 @@ def warm_up() -> None:
     spk = np.concatenate([np.full(m, 5.0), np.zeros(2 * m), [0.005]])
     spk.setflags(write=False)  # as WinchSegment.packed (numba types read-only arrays apart)
     y = np.eye(12)
-    _kernel(mpk, spk, m, np.arange(6, dtype=np.int64), 0.0, 0.0, np.ones(12), 2.0, 0, y, False, y.copy(), 0.0, _WS)
-    _kernel(mpk, spk, m, np.arange(6, dtype=np.int64), 0.0, 0.0, np.ones(12), 2.0, 0, y, True, y.copy(), 0.0, _WS)
+    _kernel(mpk, spk, m, np.arange(6, dtype=np.int64), 0.0, 0.0, np.ones(12), 2.0, 0, y, False, y.copy(), 0.0)
+    _kernel(mpk, spk, m, np.arange(6, dtype=np.int64), 0.0, 0.0, np.ones(12), 2.0, 0, y, True, y.copy(), 0.0)
+    y5 = np.eye(17)
+    for s_hi, have in ((0.0, False), (1e-3, True)):
+        _kernel_combined(mpk, spk, m, np.arange(5, dtype=np.int64), 0.0, s_hi, np.ones(12), 2.0, y5, have, y5.copy())

@@ -211,6 +211,9 @@ class TrackerParams:
             the rest of the segment is UNCERTAIN.
         near_taut_tolerance: tolerance delta of the NEAR_TAUT status, m (>= 0): a slack
             margin enclosed in [-delta, delta] is reported within delta of taut.
+        acquisition_limit: most configurations certified by one re-acquisition (>= 1);
+            with more candidates than that (many cables) only those formed from the
+            cables nearest to taut at the current pose guess are tried.
         path: the file the parameters were read from.
     """
 
@@ -221,6 +224,7 @@ class TrackerParams:
     max_certifications: int
     near_taut_tolerance: float
     path: str
+    acquisition_limit: int = 2000
 
 
 @dataclass(frozen=True, eq=False)
@@ -744,6 +748,7 @@ TRACKER_DEFAULTS: dict[str, float | int] = {
     # 10 nm: far below a cable's elastic stretch, far above the ~1e-10 m margin
     # enclosures of the paper case at rest
     "near_taut_tolerance": 1.0e-8,
+    "acquisition_limit": 2000,  # C(8,6) + C(8,5) = 84 for CoGiRo; C(12,6) + C(12,5) = 1716
 }
 
 
@@ -770,6 +775,7 @@ def load_tracker(path: PathLike) -> TrackerParams:
         max_certifications=_integer(sec, "max_certifications", 1),
         near_taut_tolerance=_non_negative(sec, "near_taut_tolerance"),
         path=str(path),
+        acquisition_limit=_integer(sec, "acquisition_limit", 1),
     )
 
 
