@@ -288,3 +288,33 @@ def test_dds_reader_holds_more_than_5000(rclpy_context: Any) -> None:
     finally:
         a.destroy_node()
         b.destroy_node()
+
+
+def test_segment_from_cdr_equals_rclpy_deserialization() -> None:
+    """The certifier's direct CDR reader gives exactly what rclpy's deserialization gives (bit
+    for bit, NaN and infinities included), and declines (None) what it does not handle."""
+    import math
+
+    from rclpy.serialization import deserialize_message, serialize_message
+
+    from cdpr_msgs.msg import WinchState
+
+    msgs = messages(0.02)
+    odd = common.winch_state_msg(common.segment_from_msg(msgs[3]), 1)
+    odd.length = [math.nan, -math.inf, 1e300] + list(odd.length[3:7])  # 7 entries
+    odd.header.frame_id = "a_longer_frame_id_of_odd_length"
+    for m in [*msgs, odd]:
+        data = serialize_message(m)
+        got = common.segment_from_cdr(data)
+        want = common.segment_from_msg(deserialize_message(data, WinchState))
+        assert got is not None
+        assert (got.sequence, got.start, got.duration, got.time_constant) == (
+            want.sequence, want.start, want.duration, want.time_constant)
+        for a, b in ((got.length, want.length), (got.velocity, want.velocity), (got.commanded, want.commanded)):
+            assert a.dtype == b.dtype and a.tobytes() == b.tobytes()
+    empty = common.winch_state_msg(common.segment_from_msg(msgs[0]), 1)
+    empty.actuator_velocity = []
+    assert common.segment_from_cdr(serialize_message(empty)) is None
+    data = serialize_message(msgs[5])
+    for cut in (8, 20, 40, 60, 100, len(data) - 8):
+        assert common.segment_from_cdr(data[:cut]) is None, cut

@@ -54,6 +54,7 @@ from ..certify import Status
 from ..kinematics import attachment_points_world
 from ..stream import MISSING, Decision, Fault, Plausibility, StreamMonitor, StreamSettings, gap_sequences
 from ..tracker import Cause, SegmentReport
+from ..winch import WinchSegment
 from . import common
 
 GREEN = ColorRGBA(r=0.1, g=0.8, b=0.1, a=1.0)
@@ -408,26 +409,27 @@ class Certifier(Node):
             data, t_rx, before = pending.popleft()
             self.busy = True
             self._current_rx = t_rx
-            msg = None
+            seg = None
             try:
-                msg = deserialize_message(data, WinchState)
+                seg = common.segment_from_cdr(data)  # or, where it does not apply, through rclpy:
+                if seg is None:
+                    seg = common.segment_from_msg(deserialize_message(data, WinchState))
                 if before is not None:
                     self._report_dropped(before, last=False)
-                self._handle(msg, t_rx)
+                self._handle(seg, t_rx)
             except Exception as err:  # never let the worker die: report and go on
                 try:
-                    self._internal_error(msg, data, err)
+                    self._internal_error(seg, data, err)
                 except Exception as again:  # noqa: BLE001 - last resort: log only
                     self.get_logger().error(f"internal error while reporting {err!r}: {again!r}")
             finally:
                 self.processed += 1
                 self.busy = False
 
-    def _handle(self, msg: WinchState, t_rx: float) -> None:
+    def _handle(self, seg: WinchSegment, t_rx: float) -> None:
         """Check one segment against the stream (:class:`StreamMonitor`), then certify it or
         publish GAP states; ``t_rx``: its reception, ``time.time()`` s."""
-        seq = int(msg.sequence)
-        seg = common.segment_from_msg(msg)
+        seq = seg.sequence
         d = self.stream.accept(seg)
         for f in d.faults:
             self._report(f)
@@ -493,19 +495,19 @@ class Certifier(Node):
             if d.missing is not None:
                 self._missing(d)
 
-    def _internal_error(self, msg: WinchState | None, data: bytes, err: Exception) -> None:
+    def _internal_error(self, seg: WinchSegment | None, data: bytes, err: Exception) -> None:
         """A segment that could not be handled (e.g. not deserializable): a GAP, re-acquire."""
         self.internal_errors += 1
         try:
-            seq = int(msg.sequence) if msg is not None else common.header_sequence(data)
+            seq = int(seg.sequence) if seg is not None else common.header_sequence(data)
         except Exception:  # noqa: BLE001 - a malformed message: no sequence to name
             seq = -1
         why = f"segment {seq}: internal error: {err!r}"
         self.get_logger().error(why)
         self.last_fault = why
-        self.stream.break_continuity(seq if msg is None else None)
+        self.stream.break_continuity(seq if seg is None else None)
         self.tracker.taut = None
-        t = float(msg.segment_start) if msg is not None and math.isfinite(msg.segment_start) else 0.0
+        t = float(seg.start) if seg is not None and math.isfinite(seg.start) else 0.0
         self._alarm(SlackAlarm.DATA_FAULT, SlackAlarm.ERROR, t, [], why)
         if seq >= 0:
             self._publish_gap(seq, t, t, why)

@@ -668,6 +668,49 @@ def header_sequence(data: bytes | bytearray | memoryview) -> int:
     return int(seq)
 
 
+def segment_from_cdr(data: bytes | bytearray | memoryview) -> WinchSegment | None:
+    """The segment of a serialized (CDR, XCDR1) WinchState read directly with ``struct`` and
+    ``numpy.frombuffer``, or None where this reader does not apply (another encapsulation, an
+    empty array, sizes that do not add up): then deserialize it with rclpy.
+
+    What :func:`segment_from_msg` of ``deserialize_message(data, WinchState)`` gives, at a
+    fraction of the cost (measured: rclpy's deserialization and the message's construction were
+    the certifier's largest cost after the tracker and the publications).  Layout after the 4
+    encapsulation bytes, alignments relative to byte 4: Header (int32, uint32, string), uint64
+    sequence, 3 float64, 3 x (uint32 count, float64[count] aligned to 8), uint32, bool."""
+    if len(data) < 16 or data[0] != 0 or data[1] > 1:
+        return None
+    endian = "<" if data[1] & 1 else ">"
+    size = len(data) - 4
+    (n,) = struct.unpack_from(endian + "I", data, 12)
+    off = 12 + n
+    off += -off % 8
+    if off + 32 > size:
+        return None
+    seq, start, duration, t_a = struct.unpack_from(endian + "Q3d", data, 4 + off)
+    off += 32
+    arrays = []
+    dtype = np.dtype(endian + "f8")
+    for _ in range(3):
+        off += -off % 4
+        if off + 4 > size:
+            return None
+        (count,) = struct.unpack_from(endian + "I", data, 4 + off)
+        off += 4
+        if count == 0:
+            return None
+        off += -off % 8
+        if off + 8 * count > size:
+            return None
+        arrays.append(np.frombuffer(data, dtype=dtype, count=count, offset=4 + off).astype(np.float64))
+        off += 8 * count
+    off += -off % 4
+    if off + 5 > size:  # uint32 outer_tick, bool outer_update
+        return None
+    return WinchSegment(sequence=int(seq), start=float(start), duration=float(duration), time_constant=float(t_a),
+                        length=arrays[0], velocity=arrays[1], commanded=arrays[2])
+
+
 def gap_state_msg(sequence: int, t_start: float, t_end: float, reason: str) -> CableState:
     """CableState with status GAP: nothing is certified for this segment."""
     msg = CableState()
