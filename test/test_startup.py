@@ -125,10 +125,10 @@ def test_every_start_order_certifies_from_segment_0(tmp_path: Path, venv_dir: Pa
             else:
                 time.sleep(1.0)  # the next one starts while this one is still starting
         assert procs["winch_sim"].wait(180.0) == 0, procs["winch_sim"].text()
-        time.sleep(1.5)  # the last CableStates reach the recorder
+        # the winch exits once its readers acknowledged everything (common.flush_publishers);
+        # the certifier, stopped first, likewise waits for the recorder's acknowledgements
         for which in ("certifier", "recorder"):
             os.killpg(os.getpgid(procs[which].pid), signal.SIGINT)
-        for which in ("certifier", "recorder"):
             assert procs[which].wait(30.0) == 0, procs[which].text()
     finally:
         for p in procs.values():

@@ -15,6 +15,7 @@ import os
 import signal
 import struct
 import sys
+import time
 from collections.abc import Callable, Iterable, Sequence
 from typing import Any
 
@@ -414,8 +415,34 @@ def run_main(prog: str, ros_args: Sequence[str], factory: Callable[[], Any], exe
     finally:
         stop.ignore()  # nothing interrupts the close and the exit (the process's main: not restored)
         if node is not None:
+            flush_publishers(node)
             node.destroy_node()
         rclpy.try_shutdown()
+
+
+FLUSH_TIMEOUT = 2.0  # s: at most this long in all for the readers' acknowledgements at exit
+
+
+def flush_publishers(node: Any, timeout: float = FLUSH_TIMEOUT) -> bool:
+    """Wait (at most ``timeout`` s in all) until every matched RELIABLE reader acknowledged what
+    ``node``'s publishers sent: a process that exits drops the samples its writers still hold, so
+    a winch that exits once the certifier acknowledged its last segment could otherwise leave the
+    recorder short of the last messages.  Logs the publishers not flushed; returns True if all were."""
+    from rclpy.duration import Duration
+
+    t_end = time.monotonic() + timeout
+    late = []
+    for pub in list(node.publishers):
+        left = max(0.0, t_end - time.monotonic())
+        try:
+            if not pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))):
+                late.append(pub.topic_name)
+        except Exception:  # noqa: BLE001 - destroyed or context gone: nothing left to flush
+            continue
+    if late:
+        node.get_logger().warning(f"exiting with unacknowledged messages on {', '.join(late)} "
+                                  f"(waited {timeout:g} s)")
+    return not late
 
 
 def run_node(node: Any, executor_kind: str, done: Any = None) -> None:
