@@ -730,33 +730,103 @@ def _newton_chord(aff_mid, exit_pts, d2_mid, taut, rho, z0, yprev):
 def _attach(aff_lo, aff_hi, cables, xlo, xhi, xpt, exit_pts, olo, ohi, sub=True):
     """B_k(X) - A_k (k in cables; B_k(X) if not sub) into olo, ohi (len(cables), 3):
     the product affine[cables] @ X.reshape(4, 3) exactly as :func:`_mm` computes it
-    (midpoint-radius, k = 4), written out without scratch arrays."""
+    (midpoint-radius, k = 4), written out without scratch arrays, each midpoint and
+    radius computed once where it is reused (each entry's terms in the order of
+    :func:`_mm`: the same floats)."""
     g = _gamma(4)
     g0 = g * (1.0 + 4 * _U)
     g1 = 1.0 + g + 4 * _U
-    for r in range(cables.size):
-        kk = cables[r]
-        for c in range(3):
+    if xpt:
+        # a point X needs no midpoints of its own: row by row, the cable's four
+        # affine midpoints and radii computed once for its three columns
+        for r in range(cables.size):
+            kk = cables[r]
+            a0, ar0 = _mid_rad(aff_lo[kk, 0], aff_hi[kk, 0])
+            a1, ar1 = _mid_rad(aff_lo[kk, 1], aff_hi[kk, 1])
+            a2, ar2 = _mid_rad(aff_lo[kk, 2], aff_hi[kk, 2])
+            a3, ar3 = _mid_rad(aff_lo[kk, 3], aff_hi[kk, 3])
+            aa0 = abs(a0)
+            aa1 = abs(a1)
+            aa2 = abs(a2)
+            aa3 = abs(a3)
+            for c in range(3):
+                b0 = xlo[c]
+                b1 = xlo[3 + c]
+                b2 = xlo[6 + c]
+                b3 = xlo[9 + c]
+                ab0 = abs(b0)
+                ab1 = abs(b1)
+                ab2 = abs(b2)
+                ab3 = abs(b3)
+                acc = 0.0
+                sab = 0.0
+                sra = 0.0
+                acc += a0 * b0
+                sab += aa0 * ab0
+                sra += ar0 * ab0
+                acc += a1 * b1
+                sab += aa1 * ab1
+                sra += ar1 * ab1
+                acc += a2 * b2
+                sab += aa2 * ab2
+                sra += ar2 * ab2
+                acc += a3 * b3
+                sab += aa3 * ab3
+                sra += ar3 * ab3
+                lo, hi = _finish(acc, sab, 0.0, sra, True, False, g0, g1)
+                if sub:
+                    e = exit_pts[kk, c]
+                    lo = _down(lo - e)
+                    hi = _up(hi - e)
+                olo[r, c] = lo
+                ohi[r, c] = hi
+        return
+    # an interval X: column by column, the midpoints and radii of the column's four
+    # entries computed once for all cables
+    for c in range(3):
+        b0, rb0 = _mid_rad(xlo[c], xhi[c])
+        b1, rb1 = _mid_rad(xlo[3 + c], xhi[3 + c])
+        b2, rb2 = _mid_rad(xlo[6 + c], xhi[6 + c])
+        b3, rb3 = _mid_rad(xlo[9 + c], xhi[9 + c])
+        ab0 = abs(b0)
+        ab1 = abs(b1)
+        ab2 = abs(b2)
+        ab3 = abs(b3)
+        w0 = _up(ab0 + rb0)
+        w1 = _up(ab1 + rb1)
+        w2 = _up(ab2 + rb2)
+        w3 = _up(ab3 + rb3)
+        for r in range(cables.size):
+            kk = cables[r]
+            a0, ar0 = _mid_rad(aff_lo[kk, 0], aff_hi[kk, 0])
+            a1, ar1 = _mid_rad(aff_lo[kk, 1], aff_hi[kk, 1])
+            a2, ar2 = _mid_rad(aff_lo[kk, 2], aff_hi[kk, 2])
+            a3, ar3 = _mid_rad(aff_lo[kk, 3], aff_hi[kk, 3])
+            aa0 = abs(a0)
+            aa1 = abs(a1)
+            aa2 = abs(a2)
+            aa3 = abs(a3)
             acc = 0.0
             sab = 0.0
             srb = 0.0
             sra = 0.0
-            for q in range(4):
-                a, ar = _mid_rad(aff_lo[kk, q], aff_hi[kk, q])
-                aa = abs(a)
-                if xpt:
-                    b = xlo[3 * q + c]
-                    ab = abs(b)
-                    w = ab
-                else:
-                    b, rb = _mid_rad(xlo[3 * q + c], xhi[3 * q + c])
-                    ab = abs(b)
-                    srb += aa * rb
-                    w = _up(ab + rb)
-                acc += a * b
-                sab += aa * ab
-                sra += ar * w
-            lo, hi = _finish(acc, sab, srb, sra, xpt, False, g0, g1)
+            srb += aa0 * rb0
+            acc += a0 * b0
+            sab += aa0 * ab0
+            sra += ar0 * w0
+            srb += aa1 * rb1
+            acc += a1 * b1
+            sab += aa1 * ab1
+            sra += ar1 * w1
+            srb += aa2 * rb2
+            acc += a2 * b2
+            sab += aa2 * ab2
+            sra += ar2 * w2
+            srb += aa3 * rb3
+            acc += a3 * b3
+            sab += aa3 * ab3
+            sra += ar3 * w3
+            lo, hi = _finish(acc, sab, srb, sra, False, False, g0, g1)
             if sub:
                 e = exit_pts[kk, c]
                 lo = _down(lo - e)
@@ -864,52 +934,113 @@ def _contraction(y, jlo, jhi, clo, chi):
 def _contraction_geometric(y, jlo, jhi, clo, chi):
     """:func:`_contraction` for the Jacobian of the geometric system: the same
     products and order, without the structural zeros of J (rigidity row (i, j) is
-    zero outside the columns of points i and j), which add nothing to any sum."""
+    zero outside the columns of points i and j), which add nothing to any sum.
+    The three columns of a point share their non-zero rows: they are summed side by
+    side (each entry's terms in the same order as in :func:`_mm`: the same floats).
+    """
     g = _gamma(12)
     g0 = g * (1.0 + 4 * _U)
     g1 = 1.0 + g + 4 * _U
     mb = np.empty((12, 12))
+    ab = np.empty((12, 12))
     rb = np.empty((12, 12))
     for q in range(12):
         for j in range(12):
             if q < 6 and _PI[q] != j // 3 and _PJ[q] != j // 3:
                 continue
-            mb[q, j], rb[q, j] = _mid_rad(jlo[q, j], jhi[q, j])
+            m, r = _mid_rad(jlo[q, j], jhi[q, j])
+            mb[q, j] = m
+            ab[q, j] = abs(m)
+            rb[q, j] = r
     for i in range(12):
-        for j in range(12):
-            pt = j // 3
-            c = 0.0
-            sab = 0.0
-            srb = 0.0
+        for pt in range(4):
+            j0 = 3 * pt
+            c0 = 0.0
+            c1 = 0.0
+            c2 = 0.0
+            s0 = 0.0
+            s1 = 0.0
+            s2 = 0.0
+            r0 = 0.0
+            r1 = 0.0
+            r2 = 0.0
             for t in range(9):
                 q = _COL_ROWS[pt, t]
                 a = y[i, q]
                 aa = abs(a)
-                b = mb[q, j]
-                c += a * b
-                sab += aa * abs(b)
-                srb += aa * rb[q, j]
-            lo, hi = _finish(c, sab, srb, 0.0, False, True, g0, g1)
-            e = 1.0 if i == j else 0.0
-            clo[i, j] = _down(e - hi)
-            chi[i, j] = _up(e - lo)
+                c0 += a * mb[q, j0]
+                c1 += a * mb[q, j0 + 1]
+                c2 += a * mb[q, j0 + 2]
+                s0 += aa * ab[q, j0]
+                s1 += aa * ab[q, j0 + 1]
+                s2 += aa * ab[q, j0 + 2]
+                r0 += aa * rb[q, j0]
+                r1 += aa * rb[q, j0 + 1]
+                r2 += aa * rb[q, j0 + 2]
+            lo, hi = _finish(c0, s0, r0, 0.0, False, True, g0, g1)
+            e = 1.0 if i == j0 else 0.0
+            clo[i, j0] = _down(e - hi)
+            chi[i, j0] = _up(e - lo)
+            lo, hi = _finish(c1, s1, r1, 0.0, False, True, g0, g1)
+            e = 1.0 if i == j0 + 1 else 0.0
+            clo[i, j0 + 1] = _down(e - hi)
+            chi[i, j0 + 1] = _up(e - lo)
+            lo, hi = _finish(c2, s2, r2, 0.0, False, True, g0, g1)
+            e = 1.0 if i == j0 + 2 else 0.0
+            clo[i, j0 + 2] = _down(e - hi)
+            chi[i, j0 + 2] = _up(e - lo)
 
 
 @njit(cache=True)
 def _mv_point(y, vlo, vhi, olo, ohi):
-    """Y @ v for a point matrix Y and an interval vector v."""
+    """Y @ v for a point matrix Y and an interval vector v (n,): the point-A branch
+    of :func:`_mm` with p = 1, same operations and order, without the column copies.
+    """
     n = vlo.size
-    a = np.empty((n, 1))
-    b = np.empty((n, 1))
-    for i in range(n):
-        a[i, 0] = vlo[i]
-        b[i, 0] = vhi[i]
-    plo = np.empty((y.shape[0], 1))
-    phi = np.empty((y.shape[0], 1))
-    _mm(y, y, True, a, b, False, plo, phi)
-    for i in range(y.shape[0]):
-        olo[i] = plo[i, 0]
-        ohi[i] = phi[i, 0]
+    sc = np.empty(2 * n)
+    g = _gamma(n)
+    g0 = g * (1.0 + 4 * _U)
+    g1 = 1.0 + g + 4 * _U
+    for q in range(n):
+        sc[q], sc[n + q] = _mid_rad(vlo[q], vhi[q])
+    rows = y.shape[0]
+    # two rows side by side (independent sums, each in the order of _mm)
+    for i in range(0, rows - 1, 2):
+        c = 0.0
+        sab = 0.0
+        srb = 0.0
+        c2 = 0.0
+        sab2 = 0.0
+        srb2 = 0.0
+        for q in range(n):
+            b = sc[q]
+            ab = abs(b)
+            rq = sc[n + q]
+            a = y[i, q]
+            aa = abs(a)
+            c += a * b
+            sab += aa * ab
+            srb += aa * rq
+            a2 = y[i + 1, q]
+            aa2 = abs(a2)
+            c2 += a2 * b
+            sab2 += aa2 * ab
+            srb2 += aa2 * rq
+        olo[i], ohi[i] = _finish(c, sab, srb, 0.0, False, True, g0, g1)
+        olo[i + 1], ohi[i + 1] = _finish(c2, sab2, srb2, 0.0, False, True, g0, g1)
+    if rows % 2:
+        i = rows - 1
+        c = 0.0
+        sab = 0.0
+        srb = 0.0
+        for q in range(n):
+            a = y[i, q]
+            aa = abs(a)
+            b = sc[q]
+            c += a * b
+            sab += aa * abs(b)
+            srb += aa * sc[n + q]
+        olo[i], ohi[i] = _finish(c, sab, srb, 0.0, False, True, g0, g1)
 
 
 @njit(cache=True)
@@ -929,7 +1060,8 @@ def _mid_rad_pre(clo, chi, cpre):
 @njit(cache=True)
 def _cmv_pre(cpre, wlo, whi, plo, phi):
     """C @ w for an interval matrix C given by :func:`_mid_rad_pre` and an interval
-    vector w (n,): the general branch of :func:`_mm`, same operations and order."""
+    vector w (n,): the general branch of :func:`_mm`, same operations and order.
+    """
     n = cpre.shape[1]
     k = cpre.shape[2]
     g = _gamma(k)
@@ -943,7 +1075,35 @@ def _cmv_pre(cpre, wlo, whi, plo, phi):
         mb[q] = m
         rb[q] = r
         wb[q] = _up(abs(m) + r)
-    for i in range(n):
+    # two rows side by side (independent sums, each in the order of _mm)
+    for i in range(0, n - 1, 2):
+        c = 0.0
+        sab = 0.0
+        srb = 0.0
+        sra = 0.0
+        c2 = 0.0
+        sab2 = 0.0
+        srb2 = 0.0
+        sra2 = 0.0
+        for q in range(k):
+            b = mb[q]
+            ab = abs(b)
+            a = cpre[0, i, q]
+            aa = abs(a)
+            c += a * b
+            sab += aa * ab
+            srb += aa * rb[q]
+            sra += cpre[1, i, q] * wb[q]
+            a2 = cpre[0, i + 1, q]
+            aa2 = abs(a2)
+            c2 += a2 * b
+            sab2 += aa2 * ab
+            srb2 += aa2 * rb[q]
+            sra2 += cpre[1, i + 1, q] * wb[q]
+        plo[i], phi[i] = _finish(c, sab, srb, sra, False, False, g0, g1)
+        plo[i + 1], phi[i + 1] = _finish(c2, sab2, srb2, sra2, False, False, g0, g1)
+    if n % 2:
+        i = n - 1
         c = 0.0
         sab = 0.0
         srb = 0.0

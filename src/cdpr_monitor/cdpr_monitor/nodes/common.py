@@ -15,6 +15,7 @@ import os
 import signal
 import struct
 import sys
+import time
 from collections.abc import Callable, Iterable, Sequence
 from typing import Any
 
@@ -414,8 +415,34 @@ def run_main(prog: str, ros_args: Sequence[str], factory: Callable[[], Any], exe
     finally:
         stop.ignore()  # nothing interrupts the close and the exit (the process's main: not restored)
         if node is not None:
+            flush_publishers(node)
             node.destroy_node()
         rclpy.try_shutdown()
+
+
+FLUSH_TIMEOUT = 2.0  # s: at most this long in all for the readers' acknowledgements at exit
+
+
+def flush_publishers(node: Any, timeout: float = FLUSH_TIMEOUT) -> bool:
+    """Wait (at most ``timeout`` s in all) until every matched RELIABLE reader acknowledged what
+    ``node``'s publishers sent: a process that exits drops the samples its writers still hold, so
+    a winch that exits once the certifier acknowledged its last segment could otherwise leave the
+    recorder short of the last messages.  Logs the publishers not flushed; returns True if all were."""
+    from rclpy.duration import Duration
+
+    t_end = time.monotonic() + timeout
+    late = []
+    for pub in list(node.publishers):
+        left = max(0.0, t_end - time.monotonic())
+        try:
+            if not pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))):
+                late.append(pub.topic_name)
+        except Exception:  # noqa: BLE001 - destroyed or context gone: nothing left to flush
+            continue
+    if late:
+        node.get_logger().warning(f"exiting with unacknowledged messages on {', '.join(late)} "
+                                  f"(waited {timeout:g} s)")
+    return not late
 
 
 def run_node(node: Any, executor_kind: str, done: Any = None) -> None:
@@ -666,6 +693,49 @@ def header_sequence(data: bytes | bytearray | memoryview) -> int:
     offset += -offset % 8
     (seq,) = struct.unpack_from(endian + "Q", data, 4 + offset)
     return int(seq)
+
+
+def segment_from_cdr(data: bytes | bytearray | memoryview) -> WinchSegment | None:
+    """The segment of a serialized (CDR, XCDR1) WinchState read directly with ``struct`` and
+    ``numpy.frombuffer``, or None where this reader does not apply (another encapsulation, an
+    empty array, sizes that do not add up): then deserialize it with rclpy.
+
+    What :func:`segment_from_msg` of ``deserialize_message(data, WinchState)`` gives, at a
+    fraction of the cost (measured: rclpy's deserialization and the message's construction were
+    the certifier's largest cost after the tracker and the publications).  Layout after the 4
+    encapsulation bytes, alignments relative to byte 4: Header (int32, uint32, string), uint64
+    sequence, 3 float64, 3 x (uint32 count, float64[count] aligned to 8), uint32, bool."""
+    if len(data) < 16 or data[0] != 0 or data[1] > 1:
+        return None
+    endian = "<" if data[1] & 1 else ">"
+    size = len(data) - 4
+    (n,) = struct.unpack_from(endian + "I", data, 12)
+    off = 12 + n
+    off += -off % 8
+    if off + 32 > size:
+        return None
+    seq, start, duration, t_a = struct.unpack_from(endian + "Q3d", data, 4 + off)
+    off += 32
+    arrays = []
+    dtype = np.dtype(endian + "f8")
+    for _ in range(3):
+        off += -off % 4
+        if off + 4 > size:
+            return None
+        (count,) = struct.unpack_from(endian + "I", data, 4 + off)
+        off += 4
+        if count == 0:
+            return None
+        off += -off % 8
+        if off + 8 * count > size:
+            return None
+        arrays.append(np.frombuffer(data, dtype=dtype, count=count, offset=4 + off).astype(np.float64))
+        off += 8 * count
+    off += -off % 4
+    if off + 5 > size:  # uint32 outer_tick, bool outer_update
+        return None
+    return WinchSegment(sequence=int(seq), start=float(start), duration=float(duration), time_constant=float(t_a),
+                        length=arrays[0], velocity=arrays[1], commanded=arrays[2])
 
 
 def gap_state_msg(sequence: int, t_start: float, t_end: float, reason: str) -> CableState:
