@@ -7,7 +7,7 @@
 #   2. install/: `colcon build --symlink-install` of msg_defs/ and src/ (skipped when no input
 #                file changed since the last successful build);
 #   3. .venv/bin/cdpr-monitor, .venv/bin/cdpr-run, .venv/bin/cdpr-env: wrappers that run the
-#                built install without sourcing anything (see README "Build and test");
+#                built install without sourcing anything (see docs/build.md);
 #   4. the certifier kernel compiled into numba's on-disk cache (what the installed nodes load).
 #
 # Usage: scripts/setup.sh [--relock] [--force]

@@ -40,7 +40,7 @@ C5, C6 = (0, 1, 4, 5, 7), (0, 1, 2, 4, 5, 7)  # 12568, 123568
 def _high_gain() -> runner.Setup:
     """The high-gain case with its default work bound (200 certifications per segment):
     its 5-cable segments need about 110 (the approach of a tension to 0, with the
-    tensions' mean-value form in time; about 4000 without it, see README "Speed")."""
+    tensions' mean-value form in time; about 4000 without it, see docs/performance.md)."""
     return runner.build(params.load_case(PARAMS / "case_paper_high_gain.yaml"))
 
 

@@ -1,4 +1,4 @@
-"""ament_python package cdpr_monitor (built by colcon; see README "Build and test")."""
+"""ament_python package cdpr_monitor (built by colcon; see docs/build.md)."""
 
 import os
 from glob import glob

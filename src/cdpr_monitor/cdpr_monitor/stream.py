@@ -2,7 +2,7 @@
 
 The certifier node and ``cdpr-monitor analyze --recertify`` feed every received segment to one
 :class:`StreamMonitor`, which decides, before the tracker sees it, whether the segment continues
-the stream it is checking.  The rules (README, "Node suite", "Stream rules"):
+the stream it is checking.  The rules (docs/nodes.md, "Stream rules"):
 
 * **Validity and plausibility** (:meth:`StreamMonitor.validate`, the one segment validator):
   the structural checks of :meth:`WinchSegment.check` (cable count, finite values, positive

@@ -478,7 +478,7 @@ def spin_until(executor: Any, context: Any, done: Any = None, period: float = 0.
 def add_case_arguments_help(parser: argparse.ArgumentParser) -> None:
     parser.epilog = (
         "ROS arguments follow --ros-args, e.g. --ros-args --params-file params/nodes/<node>.yaml "
-        "-p duration:=0.1 (parameters are listed in README, section 'Node suite')."
+        "-p duration:=0.1 (parameters are listed in docs/nodes.md)."
     )
 
 
