@@ -626,3 +626,16 @@ def test_dimension_errors() -> None:
         gauss_elimination(np.ones((2, 3)), np.ones(2))
     with pytest.raises(ValueError):
         krawczyk_solve(np.eye(3), np.ones(2))
+
+
+def test_format_enclosure_rounds_outward() -> None:
+    from decimal import Decimal
+
+    from cdpr_monitor.interval import format_enclosure
+
+    lo, hi = 0.09348472979085015, 0.0934847306699369
+    text = format_enclosure(lo, hi)
+    assert text == "[0.093484729790, 0.093484730670]"
+    a, b = (Decimal(x) for x in text.strip("[]").split(", "))
+    assert a <= Decimal(lo) and Decimal(hi) <= b
+    assert format_enclosure(-1.5e-13, 2.0, 12) == "[-0.000000000001, 2.000000000000]"

@@ -44,6 +44,7 @@ from typing import Any
 import numpy as np
 
 from . import bagio
+from .interval import format_enclosure
 
 MCAP_MAGIC = b"\x89MCAP0\r\n"
 
@@ -586,7 +587,7 @@ def format_text(rec: Recording, summary: dict[str, Any], recert: dict[str, Any] 
     for c in rec.changes:
         flag = "certified" if c.certified else f"NOT certified: {c.reason}"
         cause = _name(CAUSE_NAMES, c.cause).lower().replace("_", " ")
-        out.append(f"  [{c.t_lower:.12f}, {c.t_upper:.12f}] s  {c.before} -> {c.after or '?'}  "
+        out.append(f"  {format_enclosure(c.t_lower, c.t_upper)} s  {c.before} -> {c.after or '?'}  "
                    f"({cause}, cable {c.cable or '?'})  {flag}")
     out.append("")
     out.append("Time in each configuration:")

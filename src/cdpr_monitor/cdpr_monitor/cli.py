@@ -134,6 +134,7 @@ def event_dict(e: Any) -> dict[str, Any]:
 
 
 def _track(args: argparse.Namespace) -> int:
+    from .interval import format_enclosure
     from .params import configuration_label
     from .runner import run_case
 
@@ -171,7 +172,7 @@ def _track(args: argparse.Namespace) -> int:
         d = event_dict(e)
         flag = "certified" if e.certified else f"NOT certified: {e.reason}"
         print(
-            f"  [{e.t_lower:.12f}, {e.t_upper:.12f}] s  {d['from']} -> {d['to']}  "
+            f"  {format_enclosure(e.t_lower, e.t_upper)} s  {d['from']} -> {d['to']}  "
             f"({d['cause'].lower().replace('_', ' ')}, cable {d['cable']})  {flag}"
         )
     counts = ", ".join(f"{k} {v}" for k, v in sorted(res.status_counts.items()))

@@ -473,3 +473,17 @@ def skew(q: Interval) -> Interval:
         else:
             lo[..., r, c], hi[..., r, c] = -q.hi[..., k], -q.lo[..., k]
     return Interval(lo, hi)
+
+
+def format_enclosure(lo: float, hi: float, decimals: int = 12) -> str:
+    """``[lo, hi]`` printed with ``decimals`` decimals, rounded outward (the lower end
+    down, the upper end up, from the floats' exact decimal values): the printed
+    interval contains the enclosure, so a certified time range stays certified."""
+    from decimal import ROUND_CEILING, ROUND_FLOOR, Decimal
+
+    q = Decimal(1).scaleb(-decimals)
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        return f"[{lo}, {hi}]"
+    a = Decimal(lo).quantize(q, rounding=ROUND_FLOOR)
+    b = Decimal(hi).quantize(q, rounding=ROUND_CEILING)
+    return f"[{a:f}, {b:f}]"

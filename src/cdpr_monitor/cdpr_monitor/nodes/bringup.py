@@ -20,6 +20,7 @@ from rclpy.parameter import Parameter
 
 from cdpr_msgs.msg import ConfigurationChange
 
+from ..interval import format_enclosure
 from . import common
 from .certifier import PARAMETERS as Certifier_PARAMETERS
 from .certifier import Certifier
@@ -202,7 +203,7 @@ def _report(sim: WinchSim, certifier: Certifier, recorder: Recorder | None,
         print(format_table(listener.changes))
         for c in listener.changes:
             flag = "certified" if c.certified else f"NOT certified: {c.reason}"
-            print(f"  [{c.t_lower:.12f}, {c.t_upper:.12f}] s  {c.configuration_before} -> "
+            print(f"  {format_enclosure(c.t_lower, c.t_upper)} s  {c.configuration_before} -> "
                   f"{c.configuration_after or '?'}  (cable {c.cable}) {flag}")
 
 
