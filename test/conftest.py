@@ -61,3 +61,15 @@ def rclpy_context():
     finally:
         if context.ok():
             rclpy.shutdown(context=context)
+
+
+@pytest.fixture
+def suite():
+    """test_nodes.Suite: nodes spun on one executor in a thread, closed after the test."""
+    from test_nodes import Suite
+
+    s = Suite()
+    try:
+        yield s
+    finally:
+        s.close()

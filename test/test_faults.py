@@ -50,15 +50,6 @@ REPO = Path(__file__).resolve().parents[1]
 BAD = REPO / "test" / "data" / "bad_params"
 
 
-@pytest.fixture
-def suite():
-    s = Suite()
-    try:
-        yield s
-    finally:
-        s.close()
-
-
 @pytest.fixture(scope="module")
 def offline() -> runner.RunResult:
     """The offline run of the paper's case over 0.1 s (reports kept): the reference."""

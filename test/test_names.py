@@ -37,15 +37,6 @@ from test_nodes import Suite, wait_for
 pytestmark = pytest.mark.ros
 
 
-@pytest.fixture
-def suite():
-    s = Suite()
-    try:
-        yield s
-    finally:
-        s.close()
-
-
 class Watcher(Node):
     """CableStates and diagnostics of two namespaces."""
 

@@ -88,15 +88,6 @@ def wait_for(cond: Callable[[], bool], timeout: float, what: str) -> None:
         time.sleep(0.02)
 
 
-@pytest.fixture
-def suite():
-    s = Suite()
-    try:
-        yield s
-    finally:
-        s.close()
-
-
 DURATION = 0.1  # s simulated: two configuration changes (~0.0934 s)
 
 

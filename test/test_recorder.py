@@ -29,15 +29,6 @@ from test_nodes import Listener, Suite, wait_for
 pytestmark = pytest.mark.ros
 
 
-@pytest.fixture
-def suite():
-    s = Suite()
-    try:
-        yield s
-    finally:
-        s.close()
-
-
 def _mcap_decoded(bag: Path) -> list[tuple[str, Any]]:
     out = []
     for path in bagio.mcap_files(bag):

@@ -44,15 +44,6 @@ class SecondListener(Node):
                                  lambda m: self.sequences.append(m.sequence), common.stream_qos())
 
 
-@pytest.fixture
-def suite():
-    s = Suite()
-    try:
-        yield s
-    finally:
-        s.close()
-
-
 def certifier_process(venv_dir: Path, *params_: str) -> subprocess.Popen[str]:
     args = [str(venv_dir / "bin" / "cdpr-run"), "certifier", "--ros-args", "-p", "diagnostics_period:=0.1"]
     for p in params_:
