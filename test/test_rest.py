@@ -303,7 +303,7 @@ def test_segment_is_immutable(model: Model) -> None:
 
 def test_analysis_counts_near_taut(model: Model) -> None:
     tr = initial_tracker(model, TrackerSettings(), C, unknowns_from_pose(model, P0, np.eye(3)))
-    states = [analysis._state_of_report(tr.process(rest_segment(model, k)), model.n_cables) for k in range(4)]
+    states = [analysis.state_of_report(tr.process(rest_segment(model, k)), model.n_cables) for k in range(4)]
     assert [s.status_name for s in states] == ["NEAR_TAUT"] * 4
     assert all(s.near_taut and set(s.near_taut) <= {1, 2} and s.near_taut_tolerance == DELTA for s in states)
     runs = analysis.near_taut_stretches(states)

@@ -565,19 +565,19 @@ def test_tension_mean_value_form_near_zero(setup: runner.Setup, robot: dict) -> 
 
 
 def test_figures(run: runner.RunResult, tmp_path: Path) -> None:
+    """One figure routine for tracked runs and bags: Fig. 3, one Fig. 4 per cable, margins."""
     from cdpr_monitor import figures
 
-    p3 = tmp_path / "fig3_tensions.png"
-    p4 = tmp_path / "fig4_cable1.png"
-    figures.plot_tensions(run, p3, t_max=RUN_DURATION, robot_label="CoGiRo")
-    figures.plot_cable(run, 0, p4, t_max=RUN_DURATION)
-    for p in (p3, p4):
+    paths = figures.plot_run(run, tmp_path, 8, "CoGiRo", t_max=RUN_DURATION)
+    names = [p.name for p in paths]
+    assert names == ["tensions.png"] + [f"cable_{i}.png" for i in range(1, 9)] + ["slack_margins.png"]
+    for p in paths:
         data = p.read_bytes()
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000
-    with pytest.raises(ValueError):
-        figures.plot_cable(run, 8, tmp_path / "bad.png")
-    with pytest.raises(ValueError):
-        figures.plot_tensions(runner.RunResult(), tmp_path / "empty.png")
+    with pytest.raises(ValueError, match="keep=True"):
+        figures.plot_run(runner.RunResult(), tmp_path / "empty", 8)
+    with pytest.raises(ValueError, match="before"):
+        figures.plot_run(run, tmp_path / "late", 8, t_max=-1.0)
 
 
 def test_bounds_time_range_is_rounded_inward() -> None:

@@ -44,7 +44,7 @@ from typing import Any
 import numpy as np
 
 from . import bagio
-from .interval import format_enclosure
+from .report import change_line, configuration_table
 
 MCAP_MAGIC = b"\x89MCAP0\r\n"
 
@@ -531,23 +531,6 @@ def _sequence_accounting(seqs: Sequence[int]) -> dict[str, Any] | None:
 # --------------------------------------------------------------------------- text
 
 
-def format_table(initial: str | None, changes: Sequence[Change], per_row: int = 4) -> str:
-    """The paper's table (rows 'Time(s)' / 'Configuration', like :func:`cdpr_monitor.cli.format_table`)."""
-    cols: list[tuple[str, str]] = []
-    if initial is not None:
-        cols.append(("0", initial))
-    cols += [(f"{c.t_lower:.7f}", c.after or "?") for c in changes]
-    if not cols:
-        return "(no configuration known)"
-    lines = []
-    for i in range(0, len(cols), per_row):
-        chunk = cols[i : i + per_row]
-        w = max(max(len(a), len(b)) for a, b in chunk) + 2
-        lines.append("Time(s)        " + "".join(a.ljust(w) for a, _ in chunk).rstrip())
-        lines.append("Configuration  " + "".join(b.ljust(w) for _, b in chunk).rstrip())
-    return "\n".join(lines)
-
-
 def _when(d: dict[str, Any]) -> str:
     return f"segment {d['sequence']} [{d['t_start']:.6f}, {d['t_end']:.6f}] s, configuration {d['configuration']}"
 
@@ -581,14 +564,12 @@ def format_text(rec: Recording, summary: dict[str, Any], recert: dict[str, Any] 
     out.append("")
     out.append("Configuration changes (topic configuration_change):")
     out.append("")
-    out.append(format_table(s["initial_configuration"], rec.changes))
+    out.append(configuration_table(s["initial_configuration"], [(c.t_lower, c.after) for c in rec.changes]))
     out.append("")
     out.append(f"Number of changes: {s['changes']} ({s['changes_certified']} certified)")
     for c in rec.changes:
-        flag = "certified" if c.certified else f"NOT certified: {c.reason}"
-        cause = _name(CAUSE_NAMES, c.cause).lower().replace("_", " ")
-        out.append(f"  {format_enclosure(c.t_lower, c.t_upper)} s  {c.before} -> {c.after or '?'}  "
-                   f"({cause}, cable {c.cable or '?'})  {flag}")
+        out.append(change_line(c.t_lower, c.t_upper, c.before, c.after, _name(CAUSE_NAMES, c.cause), c.cable,
+                               c.certified, c.reason))
     out.append("")
     out.append("Time in each configuration:")
     for d in s["time_in_configuration"]:
@@ -659,7 +640,7 @@ def _segment(w: Winch) -> Any:
                         length=w.length.copy(), velocity=w.velocity.copy(), commanded=w.commanded.copy())
 
 
-def _state_of_report(rep: Any, n: int) -> State:
+def state_of_report(rep: Any, n: int) -> State:
     """The CableState fields the certifier node fills from a SegmentReport (``common.cable_state_msg``)."""
     from .params import configuration_label
     from .tracker import bounds_time_range
@@ -680,7 +661,7 @@ def _state_of_report(rep: Any, n: int) -> State:
                  tl, th, ml, mh, int(rep.subdivisions), *bounds, near, tol)
 
 
-def _change_of_event(ev: Any, n: int) -> Change:
+def change_of_event(ev: Any, n: int) -> Change:
     """The ConfigurationChange fields the certifier node fills (``common.change_msg``)."""
     from .params import configuration_label
 
@@ -782,8 +763,8 @@ def recertify(rec: Recording, case_file: str | None = None, initial: str | None 
             tracker.taut = None
             rep = SegmentReport(seg.sequence, seg.start, seg.end, Status.FAILED, None, None, (), 0,
                                 f"internal error: {err!r}")
-        changes += [_change_of_event(ev, n) for ev in rep.events]
-        states.append(_state_of_report(rep, n))
+        changes += [change_of_event(ev, n) for ev in rep.events]
+        states.append(state_of_report(rep, n))
     wall = time.perf_counter() - t0
     diffs = _compare(rec, states, changes)
     return {"case": case.name, "initial_configuration": label, "segments": len(todo), "skipped": skipped,
@@ -883,168 +864,13 @@ def write_csv(rec: Recording, out: pathlib.Path) -> list[pathlib.Path]:
     return paths
 
 
-# --------------------------------------------------------------------------- figures
+def plot_bag(rec: Recording, out: pathlib.Path, t_max: float | None = None) -> list[pathlib.Path]:
+    """The figures of the recording (:func:`cdpr_monitor.figures.plot_states`) in ``out``."""
+    from .figures import plot_states
 
-
-def _figure(width: float, height: float) -> Any:
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(width, height), layout="constrained")
-    FigureCanvasAgg(fig)
-    return fig
-
-
-def _steps(states: Sequence[State], values: Any) -> tuple[np.ndarray, np.ndarray]:
-    """Piecewise-constant curve: each state's bound over the time range it holds for
-    ([bounds_t_start, bounds_t_end], the whole [t_start, t_end] in a bag without those
-    fields); NaN where missing."""
-    ts: list[float] = []
-    ys: list[float] = []
-    for s in states:
-        v = values(s)
-        t0, t1 = (s.bounds_t_start, s.bounds_t_end) if s.bounds_t_end > s.bounds_t_start else (s.t_start, s.t_end)
-        if v is None or not math.isfinite(v):
-            if ts and not math.isnan(ys[-1]):
-                ts.append(s.t_start)
-                ys.append(math.nan)
-            continue
-        if ts and abs(ts[-1] - t0) > 1e-12:
-            ts.append(t0)
-            ys.append(math.nan)
-        ts += [t0, t1]
-        ys += [v, v]
-    return np.array(ts), np.array(ys)
-
-
-def _colours(labels: Iterable[str]) -> dict[str, Any]:
-    from matplotlib import colormaps
-
-    cmap = colormaps["Pastel1"]
-    out: dict[str, Any] = {}
-    for lab in labels:
-        if lab == NOT_CERTIFIED:
-            out[lab] = (1.0, 0.6, 0.2, 1.0)
-        elif lab not in out:
-            out[lab] = cmap(len([k for k in out if k != NOT_CERTIFIED]) % cmap.N)
-    return out
-
-
-def _bands(ax: Any, stretches: Sequence[Stretch], colours: dict[str, Any]) -> None:
-    seen: set[str] = set()
-    for s in stretches:
-        lab = s.configuration if s.configuration not in seen else None
-        seen.add(s.configuration)
-        ax.axvspan(s.t0, s.t1, color=colours[s.configuration], alpha=0.45 if s.certified else 0.6, lw=0,
-                   label=(f"CC {lab}" if lab and s.certified else lab), zorder=0)
-
-
-def _feasible_value(k: int, attr: str, taut: bool | None) -> Any:
-    def get(s: State) -> float | None:
-        arr = getattr(s, attr)
-        if s.status != FEASIBLE or k >= arr.size:
-            return None
-        if taut is not None and (k + 1 in s.taut) != taut:
-            return None
-        return float(arr[k])
-
-    return get
-
-
-def plot_all(rec: Recording, out: pathlib.Path, t_max: float | None = None) -> list[pathlib.Path]:
-    """The figures of the recording in ``out`` (PNG, 150 dpi); returns the paths.
-
-    * ``tensions.png`` (the paper's Fig. 3): certified tension enclosures of every cable against
-      time over coloured bands of the taut-cable configuration, events as vertical lines;
-    * ``cable_<i>.png`` (Fig. 4), one per cable: its tension enclosure, its slack intervals shaded;
-    * ``slack_margins.png``: certified lower bounds of the slack margins of the slack cables (log).
-    """
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
-    out.mkdir(parents=True, exist_ok=True)
-    states = [s for s in rec.states if t_max is None or s.t_start < t_max]
-    changes = [c for c in rec.changes if t_max is None or c.t_lower < t_max]
-    if not states:
+    if not rec.states:
         raise AnalysisError(f"{rec.path}: topic cable_state: no CableState to plot")
-    stretches = timeline(states, changes)
-    colours = _colours(s.configuration for s in stretches)
-    n = max(s.tension_lo.size for s in states)
-    t0 = states[0].t_start
-    t1 = max(s.t_end for s in states)
-    paths: list[pathlib.Path] = []
-    from matplotlib import colormaps
-
-    lines = colormaps["tab10"]
-
-    # Fig. 3
-    fig = _figure(9.0, 5.0)
-    ax = fig.add_subplot()
-    _bands(ax, stretches, colours)
-    for k in range(n):
-        t, lo = _steps(states, _feasible_value(k, "tension_lo", None))
-        _, hi = _steps(states, _feasible_value(k, "tension_hi", None))
-        if t.size:
-            ax.fill_between(t, lo, hi, color=lines(k % 10), alpha=0.35, lw=0)
-            ax.plot(t, 0.5 * (lo + hi), color=lines(k % 10), lw=1.2, label=f"cable {k + 1}")
-    for c in changes:
-        ax.axvline(c.t_lower, color="k", ls="--", lw=0.7)
-    ax.set_xlim(t0, t1)
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("certified tension (N)")
-    ax.set_title(f"Cable tensions and taut-cable configuration ({rec.path.name})")
-    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
-    paths.append(out / "tensions.png")
-    fig.savefig(paths[-1], dpi=150)
-
-    # Fig. 4, one per cable
-    for k in range(n):
-        fig = _figure(7.0, 3.5)
-        ax = fig.add_subplot()
-        first = True
-        for s in stretches:
-            if not s.certified:
-                ax.axvspan(s.t0, s.t1, color=colours[NOT_CERTIFIED], alpha=0.5, lw=0, zorder=0)
-            elif k + 1 not in s.taut:
-                ax.axvspan(s.t0, s.t1, color="0.8", lw=0, zorder=0, label="slack" if first else None)
-                first = False
-        t, lo = _steps(states, _feasible_value(k, "tension_lo", None))
-        _, hi = _steps(states, _feasible_value(k, "tension_hi", None))
-        if t.size:
-            ax.fill_between(t, lo, hi, color=lines(k % 10), alpha=0.4, lw=0, label="enclosure [lo, hi]")
-            ax.plot(t, lo, color=lines(k % 10), lw=1.0)
-        for c in changes:
-            if c.cable == k + 1:
-                ax.axvline(c.t_lower, color="k", ls="--", lw=0.7)
-        ax.set_xlim(t0, t1)
-        ax.set_xlabel("time (s)")
-        ax.set_ylabel(f"tension of cable {k + 1} (N)")
-        ax.set_title(f"Cable {k + 1}: certified tension, slack intervals shaded")
-        ax.legend(loc="best", fontsize=8)
-        paths.append(out / f"cable_{k + 1}.png")
-        fig.savefig(paths[-1], dpi=150)
-
-    # slack margins
-    fig = _figure(9.0, 4.5)
-    ax = fig.add_subplot()
-    drawn = False
-    for k in range(n):
-        t, lo = _steps(states, _feasible_value(k, "margin_lo", False))
-        if t.size and np.any(lo > 0):
-            ax.plot(t, np.where(lo > 0, lo, np.nan), color=lines(k % 10), lw=1.2, label=f"cable {k + 1}")
-            drawn = True
-    for c in changes:
-        ax.axvline(c.t_lower, color="k", ls="--", lw=0.7)
-    if drawn:
-        ax.set_yscale("log")
-        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
-    ax.set_xlim(t0, t1)
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("certified slack margin lower bound (m)")
-    ax.set_title("Slack margins rho - |AB| of the slack cables")
-    paths.append(out / "slack_margins.png")
-    fig.savefig(paths[-1], dpi=150)
-    return paths
+    return plot_states(rec.states, rec.changes, out, rec.path.name, t_max)
 
 
 # --------------------------------------------------------------------------- CLI
@@ -1083,7 +909,7 @@ def analyze(args: argparse.Namespace) -> tuple[dict[str, Any], str]:
         if args.csv is not None:
             summary["csv"] = [str(p) for p in write_csv(rec, pathlib.Path(args.csv))]
         if args.plots is not None:
-            summary["plots"] = [str(p) for p in plot_all(rec, pathlib.Path(args.plots), args.plot_until)]
+            summary["plots"] = [str(p) for p in plot_bag(rec, pathlib.Path(args.plots), args.plot_until)]
     except OSError as err:
         raise AnalysisError(f"{err.filename or ''}: cannot write: {err.strerror or err}") from None
     text = format_text(rec, summary, recert)

@@ -56,7 +56,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _case_argument(track)
     track.add_argument("--json", action="store_true", help="write one JSON object to stdout instead")
-    track.add_argument("--plots", metavar="DIR", default=None, help="also write the Fig. 3/4 PNGs to DIR")
+    track.add_argument("--plots", metavar="DIR", default=None,
+                       help="also write the figures (Fig. 3, Fig. 4 per cable, slack margins) to DIR")
     track.add_argument(
         "--plot-until", type=float, default=0.2, metavar="S", help="time span of the plots (default 0.2 s)"
     )
@@ -100,24 +101,6 @@ def _progress(enabled: bool, total: float) -> Any:
     return show
 
 
-def format_table(events: Sequence[Any], initial: Sequence[int] | None, per_row: int = 4) -> str:
-    """The paper's table: rows 'Time(s)' and 'Configuration', ``per_row`` columns."""
-    from .params import configuration_label
-
-    cols: list[tuple[str, str]] = []
-    if initial is not None:
-        cols.append(("0", configuration_label(initial)))
-    for e in events:
-        cols.append((f"{e.t_lower:.7f}", configuration_label(e.after) if e.after else "?"))
-    lines = []
-    for i in range(0, len(cols), per_row):
-        chunk = cols[i : i + per_row]
-        w = max(max(len(a), len(b)) for a, b in chunk) + 2
-        lines.append("Time(s)        " + "".join(a.ljust(w) for a, _ in chunk).rstrip())
-        lines.append("Configuration  " + "".join(b.ljust(w) for _, b in chunk).rstrip())
-    return "\n".join(lines)
-
-
 def event_dict(e: Any) -> dict[str, Any]:
     from .params import configuration_label
 
@@ -134,8 +117,8 @@ def event_dict(e: Any) -> dict[str, Any]:
 
 
 def _track(args: argparse.Namespace) -> int:
-    from .interval import format_enclosure
     from .params import configuration_label
+    from .report import change_line, configuration_table
     from .runner import run_case
 
     case = _load(args.params)
@@ -145,12 +128,9 @@ def _track(args: argparse.Namespace) -> int:
     if show is not None:
         print(file=sys.stderr)
     if args.plots is not None:
-        from .figures import plot_cable, plot_tensions
+        from .figures import plot_run
 
-        out = Path(args.plots)
-        out.mkdir(parents=True, exist_ok=True)
-        plot_tensions(res, out / "fig3_tensions.png", t_max=args.plot_until)
-        plot_cable(res, 0, out / "fig4_cable1.png", t_max=args.plot_until)
+        plot_run(res, Path(args.plots), len(case.robot.exit_points), case.name, t_max=args.plot_until)
     if args.json:
         obj = {
             "case": case.name,
@@ -165,16 +145,13 @@ def _track(args: argparse.Namespace) -> int:
         json.dump(obj, sys.stdout, indent=2)
         print()
         return 0
-    print(format_table(res.events, res.initial))
+    print(configuration_table(configuration_label(res.initial) if res.initial else None,
+                              [(e.t_lower, configuration_label(e.after) if e.after else None) for e in res.events]))
     print()
     print("Certified event-time enclosures:")
     for e in res.events:
         d = event_dict(e)
-        flag = "certified" if e.certified else f"NOT certified: {e.reason}"
-        print(
-            f"  {format_enclosure(e.t_lower, e.t_upper)} s  {d['from']} -> {d['to']}  "
-            f"({d['cause'].lower().replace('_', ' ')}, cable {d['cable']})  {flag}"
-        )
+        print(change_line(e.t_lower, e.t_upper, d["from"], d["to"], d["cause"], d["cable"], e.certified, e.reason))
     counts = ", ".join(f"{k} {v}" for k, v in sorted(res.status_counts.items()))
     print(f"Segments: {counts}")
     for note in res.notes:

@@ -1,174 +1,231 @@
-"""Figures of a tracked run, like the paper's Fig. 3 and Fig. 4 (matplotlib, Agg).
+"""Figures of a certified run, like the paper's Fig. 3 and Fig. 4 (matplotlib, Agg, PNG 150 dpi).
 
-Both functions take a :class:`cdpr_monitor.runner.RunResult` produced with
-``keep=True`` (the per-segment reports are needed) and write a PNG file (dpi 150).
+One drawing routine, :func:`plot_states`, for both sources of certified segments:
 
-* :func:`plot_tensions`: the certified tension enclosures of every cable against time
-  (midpoint as a line, ``[lo, hi]`` shaded), with a vertical line at each
-  configuration change labelled with the new configuration (Fig. 3).
-* :func:`plot_cable`: the tension of one cable, its slack time intervals shaded
-  (Fig. 4).
+* a recorded bag (``cdpr-monitor analyze --plots DIR``): its ``cable_state`` and
+  ``configuration_change`` messages as :class:`cdpr_monitor.analysis.State` /
+  :class:`~cdpr_monitor.analysis.Change` records;
+* a tracked run (``cdpr-monitor track --plots DIR``, :func:`plot_run`): the tracker's reports
+  mapped to the same records with the certifier node's field mapping
+  (:func:`cdpr_monitor.analysis.state_of_report`).
 
-Each report's verdict encloses the tensions over the verdict's time interval
-``[t_start + s_lo, t_start + s_hi]`` (the last certified stretch of the segment), so
-the curves are drawn from those intervals: times in s, tensions in N.  matplotlib is
-imported lazily: the rest of the package does not need it.
+Figures written to the output folder:
+
+* ``tensions.png`` (Fig. 3): the certified tension enclosures of every cable against time
+  (midpoint as a line, ``[lo, hi]`` shaded) over coloured bands of the taut-cable
+  configuration, each configuration change as a dashed line;
+* ``cable_<i>.png`` (Fig. 4), one per cable (one-based ``i``): its tension enclosure, its slack
+  intervals shaded grey, stretches without a certified configuration orange;
+* ``slack_margins.png``: the certified lower bounds of the slack margins ``rho - |AB|`` of the
+  slack cables (log scale).
+
+Each state's bounds are drawn over the time range they are certified for
+(``[bounds_t_start, bounds_t_end]``; the whole segment for bags without those fields).  Times
+in s, tensions in N, margins in m.  matplotlib is imported lazily: the rest of the package does
+not need it.
 """
 
 from __future__ import annotations
 
+import math
 import os
+import pathlib
+from collections.abc import Callable, Iterable, Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .params import configuration_label
+from .analysis import FEASIBLE, NOT_CERTIFIED, Change, State, Stretch, change_of_event, state_of_report, timeline
 
 if TYPE_CHECKING:
     from .runner import RunResult
 
+__all__ = ["DPI", "plot_run", "plot_states"]
+
 DPI = 150
 
 
-def _new_figure(width: float, height: float) -> Any:
+def _figure(width: float, height: float) -> Any:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(width, height))
+    fig = Figure(figsize=(width, height), layout="constrained")
     FigureCanvasAgg(fig)
     return fig
 
 
-def _tension_series(result: RunResult, t_max: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Times (k,) and tension bounds lo, hi (k, m) from the reports' verdicts.
-
-    Every verdict contributes its two end times with the same enclosure (it holds over the
-    whole interval); NaN rows separate reports that do not join up.
-    """
-    times: list[float] = []
-    lows: list[np.ndarray] = []
-    highs: list[np.ndarray] = []
-    m = None
-    for rep in result.reports:
-        v = rep.verdict
-        if v is None or v.tensions is None:
+def _steps(states: Sequence[State], values: Callable[[State], float | None]) -> tuple[np.ndarray, np.ndarray]:
+    """Piecewise-constant curve: each state's bound over the time range it holds for; NaN
+    separates states that do not join up or have no value."""
+    ts: list[float] = []
+    ys: list[float] = []
+    for s in states:
+        v = values(s)
+        t0, t1 = (s.bounds_t_start, s.bounds_t_end) if s.bounds_t_end > s.bounds_t_start else (s.t_start, s.t_end)
+        if v is None or not math.isfinite(v):
+            if ts and not math.isnan(ys[-1]):
+                ts.append(s.t_start)
+                ys.append(math.nan)
             continue
-        t0 = rep.t_start + v.s_lo
-        if t0 > t_max:
-            break
-        t1 = min(rep.t_start + v.s_hi, t_max)
-        m = len(v.tensions.lo)
-        if times and abs(times[-1] - t0) > 1e-12:
-            times.append(np.nan)
-            lows.append(np.full(m, np.nan))
-            highs.append(np.full(m, np.nan))
-        times += [t0, t1]
-        lows += [v.tensions.lo, v.tensions.lo]
-        highs += [v.tensions.hi, v.tensions.hi]
-    if m is None:
-        raise ValueError("the run has no certified verdicts to plot (run it with keep=True)")
-    return np.array(times), np.array(lows), np.array(highs)
+        if ts and abs(ts[-1] - t0) > 1e-12:
+            ts.append(t0)
+            ys.append(math.nan)
+        ts += [t0, t1]
+        ys += [v, v]
+    return np.array(ts), np.array(ys)
 
 
-def _change_time(ev: Any) -> float:
-    return 0.5 * (ev.t_lower + ev.t_upper)
+def _colours(labels: Iterable[str]) -> dict[str, Any]:
+    from matplotlib import colormaps
+
+    cmap = colormaps["Pastel1"]
+    out: dict[str, Any] = {}
+    for lab in labels:
+        if lab == NOT_CERTIFIED:
+            out[lab] = (1.0, 0.6, 0.2, 1.0)
+        elif lab not in out:
+            out[lab] = cmap(len([k for k in out if k != NOT_CERTIFIED]) % cmap.N)
+    return out
 
 
-def plot_tensions(
-    result: RunResult,
-    path: str | os.PathLike[str],
-    t_max: float = 0.2,
-    robot_label: str | None = None,
-) -> None:
-    """All cable tensions (N) against time (s) over ``[0, t_max]`` (the paper's Fig. 3).
+def _bands(ax: Any, stretches: Sequence[Stretch], colours: dict[str, Any]) -> None:
+    seen: set[str] = set()
+    for s in stretches:
+        lab = s.configuration if s.configuration not in seen else None
+        seen.add(s.configuration)
+        ax.axvspan(s.t0, s.t1, color=colours[s.configuration], alpha=0.45 if s.certified else 0.6, lw=0,
+                   label=(f"CC {lab}" if lab and s.certified else lab), zorder=0)
 
-    Solid lines: midpoints of the certified tension enclosures; shaded bands: the
-    enclosures.  Dashed vertical lines: configuration changes (midpoint of the certified
-    event enclosure), labelled with the new configuration (one-based cable numbers).
-    Raises ``ValueError`` when the run has no kept reports.
+
+def _feasible_value(k: int, attr: str, taut: bool | None) -> Callable[[State], float | None]:
+    """The zero-based cable ``k``'s ``attr`` bound of a FEASIBLE state (None otherwise; with
+    ``taut`` given, only while the cable is (not) in the configuration)."""
+
+    def get(s: State) -> float | None:
+        arr = getattr(s, attr)
+        if s.status != FEASIBLE or k >= arr.size:
+            return None
+        if taut is not None and (k + 1 in s.taut) != taut:
+            return None
+        return float(arr[k])
+
+    return get
+
+
+def plot_states(
+    states: Sequence[State],
+    changes: Sequence[Change],
+    out: str | os.PathLike[str],
+    name: str = "",
+    t_max: float | None = None,
+) -> list[pathlib.Path]:
+    """Write ``tensions.png``, ``cable_<i>.png`` and ``slack_margins.png`` (see the module
+    docstring) into the folder ``out`` (created); returns the paths.
+
+    ``name`` goes into the title of Fig. 3; ``t_max`` (s) limits the time span.  Raises
+    ``ValueError`` when no state lies in the time span.
     """
-    t, lo, hi = _tension_series(result, t_max)
-    m = lo.shape[1]
-    fig = _new_figure(9.0, 5.0)
-    ax = fig.add_subplot(1, 1, 1)
-    colors = [f"C{i % 10}" for i in range(m)]
-    for i in range(m):
-        mid = 0.5 * (lo[:, i] + hi[:, i])
-        ax.plot(t, mid, color=colors[i], lw=1.2, label=f"cable {i + 1}")
-        ax.fill_between(t, lo[:, i], hi[:, i], color=colors[i], alpha=0.25, lw=0)
-    top = float(np.nanmax(hi)) if np.isfinite(hi).any() else 1.0
-    if result.initial:
-        ax.text(0.0, top * 1.02, configuration_label(result.initial, m), fontsize=8, ha="left", va="bottom")
-    last = -np.inf
-    side = "right"
-    for ev in result.events:
-        tc = _change_time(ev)
-        if tc > t_max:
-            continue
-        ax.axvline(tc, color="0.3", ls="--", lw=0.8)
-        label = configuration_label(ev.after, m) if ev.after else "lost"
-        # changes closer than 2 % of the axis: put the labels on alternate sides of the lines
-        side = ("left" if side == "right" else "right") if tc - last < 0.02 * t_max else "right"
-        ax.text(tc, top * 1.02, label, fontsize=8, rotation=90, ha=side, va="bottom")
-        last = tc
-    ax.set_xlim(0.0, t_max)
-    ax.set_ylim(min(0.0, float(np.nanmin(lo))), top * 1.15)
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    folder = pathlib.Path(out)
+    folder.mkdir(parents=True, exist_ok=True)
+    states = [s for s in states if t_max is None or s.t_start < t_max]
+    changes = [c for c in changes if t_max is None or c.t_lower < t_max]
+    if not states:
+        raise ValueError("no certified state to plot" + (f" before {t_max:g} s" if t_max is not None else ""))
+    stretches = timeline(states, changes)
+    colours = _colours(s.configuration for s in stretches)
+    n = max(s.tension_lo.size for s in states)
+    t0 = states[0].t_start
+    t1 = max(s.t_end for s in states)
+    paths: list[pathlib.Path] = []
+    from matplotlib import colormaps
+
+    lines = colormaps["tab10"]
+
+    # Fig. 3
+    fig = _figure(9.0, 5.0)
+    ax = fig.add_subplot()
+    _bands(ax, stretches, colours)
+    for k in range(n):
+        t, lo = _steps(states, _feasible_value(k, "tension_lo", None))
+        _, hi = _steps(states, _feasible_value(k, "tension_hi", None))
+        if t.size:
+            ax.fill_between(t, lo, hi, color=lines(k % 10), alpha=0.35, lw=0)
+            ax.plot(t, 0.5 * (lo + hi), color=lines(k % 10), lw=1.2, label=f"cable {k + 1}")
+    for c in changes:
+        ax.axvline(c.t_lower, color="k", ls="--", lw=0.7)
+    ax.set_xlim(t0, t1)
     ax.set_xlabel("time (s)")
-    ax.set_ylabel("cable tension (N)")
-    name = f"{robot_label}: " if robot_label else ""
-    ax.set_title(f"{name}cable tensions during the first {t_max:g} s (certified enclosures)")
-    ax.legend(loc="center right", fontsize=8, ncol=1, framealpha=0.8)
-    ax.grid(True, alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(os.fspath(path), dpi=DPI)
+    ax.set_ylabel("certified tension (N)")
+    ax.set_title("Cable tensions and taut-cable configuration" + (f" ({name})" if name else ""))
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
+    paths.append(folder / "tensions.png")
+    fig.savefig(paths[-1], dpi=DPI)
+
+    # Fig. 4, one per cable
+    for k in range(n):
+        fig = _figure(7.0, 3.5)
+        ax = fig.add_subplot()
+        first = True
+        for s in stretches:
+            if not s.certified:
+                ax.axvspan(s.t0, s.t1, color=colours[NOT_CERTIFIED], alpha=0.5, lw=0, zorder=0)
+            elif k + 1 not in s.taut:
+                ax.axvspan(s.t0, s.t1, color="0.8", lw=0, zorder=0, label="slack" if first else None)
+                first = False
+        t, lo = _steps(states, _feasible_value(k, "tension_lo", None))
+        _, hi = _steps(states, _feasible_value(k, "tension_hi", None))
+        if t.size:
+            ax.fill_between(t, lo, hi, color=lines(k % 10), alpha=0.4, lw=0, label="enclosure [lo, hi]")
+            ax.plot(t, lo, color=lines(k % 10), lw=1.0)
+        for c in changes:
+            if c.cable == k + 1:
+                ax.axvline(c.t_lower, color="k", ls="--", lw=0.7)
+        ax.set_xlim(t0, t1)
+        ax.set_xlabel("time (s)")
+        ax.set_ylabel(f"tension of cable {k + 1} (N)")
+        ax.set_title(f"Cable {k + 1}: certified tension, slack intervals shaded")
+        ax.legend(loc="best", fontsize=8)
+        paths.append(folder / f"cable_{k + 1}.png")
+        fig.savefig(paths[-1], dpi=DPI)
+
+    # slack margins
+    fig = _figure(9.0, 4.5)
+    ax = fig.add_subplot()
+    drawn = False
+    for k in range(n):
+        t, lo = _steps(states, _feasible_value(k, "margin_lo", False))
+        if t.size and np.any(lo > 0):
+            ax.plot(t, np.where(lo > 0, lo, np.nan), color=lines(k % 10), lw=1.2, label=f"cable {k + 1}")
+            drawn = True
+    for c in changes:
+        ax.axvline(c.t_lower, color="k", ls="--", lw=0.7)
+    if drawn:
+        ax.set_yscale("log")
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
+    ax.set_xlim(t0, t1)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("certified slack margin lower bound (m)")
+    ax.set_title("Slack margins rho - |AB| of the slack cables")
+    paths.append(folder / "slack_margins.png")
+    fig.savefig(paths[-1], dpi=DPI)
+    return paths
 
 
-def _slack_intervals(result: RunResult, cable: int, t_max: float) -> list[tuple[float, float]]:
-    """Time intervals in [0, t_max] where ``cable`` is not in the configuration."""
-    out: list[tuple[float, float]] = []
-    taut = result.initial
-    t = 0.0
-    for ev in result.events:
-        tc = min(_change_time(ev), t_max)
-        if taut is None or cable not in taut:
-            out.append((t, tc))
-        taut, t = (ev.after or None), tc
-        if tc >= t_max:
-            break
-    if t < t_max and (taut is None or cable not in taut):
-        out.append((t, t_max))
-    return [(a, b) for a, b in out if b > a]
-
-
-def plot_cable(
+def plot_run(
     result: RunResult,
-    cable: int,
-    path: str | os.PathLike[str],
-    t_max: float = 0.2,
-) -> None:
-    """Tension (N) of one cable (ZERO-based index ``cable``) against time (s) over
-    ``[0, t_max]``, its slack intervals shaded (the paper's Fig. 4).
-
-    Raises ``ValueError`` for a cable index out of range or a run without kept reports.
-    """
-    t, lo, hi = _tension_series(result, t_max)
-    m = lo.shape[1]
-    if not 0 <= int(cable) < m:
-        raise ValueError(f"cable index {cable} out of range for {m} cables (zero-based)")
-    c = int(cable)
-    fig = _new_figure(9.0, 4.0)
-    ax = fig.add_subplot(1, 1, 1)
-    mid = 0.5 * (lo[:, c] + hi[:, c])
-    ax.plot(t, mid, color="C0", lw=1.4, label=f"cable {c + 1} tension (midpoint)")
-    ax.fill_between(t, lo[:, c], hi[:, c], color="C0", alpha=0.3, lw=0, label="certified enclosure")
-    for k, (a, b) in enumerate(_slack_intervals(result, c, t_max)):
-        ax.axvspan(a, b, color="0.85", zorder=0, label="slack" if k == 0 else None)
-    ax.set_xlim(0.0, t_max)
-    ax.set_ylim(min(0.0, float(np.nanmin(lo[:, c]))), max(1.0, float(np.nanmax(hi[:, c]))) * 1.1)
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel(f"tension of cable {c + 1} (N)")
-    ax.set_title(f"Tension of cable {c + 1} during the first {t_max:g} s")
-    ax.legend(loc="best", fontsize=8)
-    ax.grid(True, alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(os.fspath(path), dpi=DPI)
+    out: str | os.PathLike[str],
+    n_cables: int,
+    name: str = "",
+    t_max: float | None = None,
+) -> list[pathlib.Path]:
+    """The figures of a tracked run (:func:`cdpr_monitor.runner.run_case` with ``keep=True``:
+    the per-segment reports are needed) of a robot with ``n_cables`` cables; see
+    :func:`plot_states`.  Raises ``ValueError`` for a run without kept reports."""
+    if not result.reports:
+        raise ValueError("the run has no kept reports to plot (run it with keep=True)")
+    states = [state_of_report(rep, n_cables) for rep in result.reports]
+    changes = [change_of_event(ev, n_cables) for ev in result.events]
+    return plot_states(states, changes, out, name, t_max)

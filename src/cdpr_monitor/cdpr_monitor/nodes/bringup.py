@@ -20,7 +20,8 @@ from rclpy.parameter import Parameter
 
 from cdpr_msgs.msg import ConfigurationChange
 
-from ..interval import format_enclosure
+from ..analysis import CAUSE_NAMES
+from ..report import change_line, configuration_table
 from . import common
 from .certifier import PARAMETERS as Certifier_PARAMETERS
 from .certifier import Certifier
@@ -42,21 +43,6 @@ class ChangeListener(Node):
 
     def _on_change(self, msg: ConfigurationChange) -> None:
         self.changes.append(msg)
-
-
-def format_table(changes: Sequence[ConfigurationChange], per_row: int = 4) -> str:
-    """The paper's table (rows 'Time(s)' / 'Configuration') from ConfigurationChange messages."""
-    if not changes:
-        return "(no configuration change)"
-    cols = [("0", changes[0].configuration_before)]
-    cols += [(f"{c.t_lower:.7f}", c.configuration_after or "?") for c in changes]
-    lines = []
-    for i in range(0, len(cols), per_row):
-        chunk = cols[i : i + per_row]
-        w = max(max(len(a), len(b)) for a, b in chunk) + 2
-        lines.append("Time(s)        " + "".join(a.ljust(w) for a, _ in chunk).rstrip())
-        lines.append("Configuration  " + "".join(b.ljust(w) for _, b in chunk).rstrip())
-    return "\n".join(lines)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -200,11 +186,15 @@ def _report(sim: WinchSim, certifier: Certifier, recorder: Recorder | None,
                   + (f", {count - kept} LOST" if kept < count else ""))
     if not opts.no_table:
         print("\nConfiguration changes as published on configuration_change:\n")
-        print(format_table(listener.changes))
-        for c in listener.changes:
-            flag = "certified" if c.certified else f"NOT certified: {c.reason}"
-            print(f"  {format_enclosure(c.t_lower, c.t_upper)} s  {c.configuration_before} -> "
-                  f"{c.configuration_after or '?'}  (cable {c.cable}) {flag}")
+        changes = listener.changes
+        if not changes:
+            print("(no configuration change)")
+        else:
+            print(configuration_table(changes[0].configuration_before,
+                                      [(c.t_lower, c.configuration_after) for c in changes]))
+        for c in changes:
+            print(change_line(c.t_lower, c.t_upper, c.configuration_before, c.configuration_after,
+                              CAUSE_NAMES.get(c.cause, f"#{c.cause}"), c.cable, c.certified, c.reason))
 
 
 if __name__ == "__main__":
