@@ -7,7 +7,11 @@ The suite runs against the colcon install: scripts/test.sh sources .venv/bin/cdp
 from __future__ import annotations
 
 import os
+import threading
+import time
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -24,7 +28,97 @@ os.environ.pop("ROS_STATIC_PEERS", None)
 # (seen here: test_certifier_restarted_mid_run failed until /dev/shm/fastrtps_* was cleared).
 os.environ["FASTDDS_BUILTIN_TRANSPORTS"] = "UDPv4"
 
+import rclpy  # noqa: E402  (after the environment above)
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
+from rclpy.context import Context  # noqa: E402
+from rclpy.executors import MultiThreadedExecutor  # noqa: E402
+from rclpy.node import Node  # noqa: E402
+
+from cdpr_monitor.nodes import common  # noqa: E402
+from cdpr_msgs.msg import CableState, ConfigurationChange, SlackAlarm  # noqa: E402
+
 REPO_ROOT = Path(__file__).resolve().parents[1]
+
+
+# --------------------------------------------------------------------------- helpers of the ROS tests
+# (imported by the test files as ``from conftest import Suite, Listener, wait_for, settle``)
+
+
+class Suite:
+    """A context with nodes spun by a MultiThreadedExecutor in a background thread."""
+
+    def __init__(self) -> None:
+        self.context = Context()
+        rclpy.init(context=self.context)
+        self.executor = MultiThreadedExecutor(num_threads=3, context=self.context)
+        self.nodes: list[Node] = []
+        self.thread: threading.Thread | None = None
+
+    def add(self, factory: Callable[..., Node], **kwargs: Any) -> Any:
+        node = factory(context=self.context, **kwargs)
+        self.nodes.append(node)
+        self.executor.add_node(node)
+        return node
+
+    def start(self) -> None:
+        self.thread = threading.Thread(target=self.executor.spin, daemon=True)
+        self.thread.start()
+
+    def close(self) -> None:
+        self.executor.shutdown(timeout_sec=5.0)
+        for n in reversed(self.nodes):
+            n.destroy_node()
+        rclpy.try_shutdown(context=self.context)
+        if self.thread is not None:
+            self.thread.join(timeout=10.0)
+
+
+class Listener(Node):
+    """Keeps every message of the certifier's outputs."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__("test_listener", **kwargs)
+        self.states: list[CableState] = []
+        self.changes: list[ConfigurationChange] = []
+        self.alarms: list[SlackAlarm] = []
+        self.diagnostics: list[DiagnosticArray] = []
+        qos = common.stream_qos()
+        self.create_subscription(CableState, common.TOPIC_CABLE_STATE, self.states.append, qos)
+        self.create_subscription(ConfigurationChange, common.TOPIC_CHANGE, self.changes.append, common.latched_qos())
+        self.create_subscription(SlackAlarm, common.TOPIC_ALARM, self.alarms.append, qos)
+        self.create_subscription(DiagnosticArray, common.TOPIC_DIAGNOSTICS, self.diagnostics.append, qos)
+
+
+def wait_for(cond: Callable[[], bool], timeout: float, what: str) -> None:
+    t_end = time.monotonic() + timeout
+    while not cond():
+        if time.monotonic() > t_end:
+            raise AssertionError(f"timed out after {timeout} s waiting for {what}")
+        time.sleep(0.02)
+
+
+def settle(value: Callable[[], object], quiet: float = 0.3, timeout: float = 10.0, what: str = "") -> None:
+    """Wait until ``value()`` has not changed for ``quiet`` s (e.g. a message count once
+    the last late message has arrived); fails after ``timeout`` s of changes."""
+    t_end = time.monotonic() + timeout
+    last, since = value(), time.monotonic()
+    while time.monotonic() - since < quiet:
+        if time.monotonic() > t_end:
+            raise AssertionError(f"{what or 'value'} still changing after {timeout} s (last {last!r})")
+        time.sleep(0.02)
+        now = value()
+        if now != last:
+            last, since = now, time.monotonic()
+
+
+@pytest.fixture(scope="session", autouse=True)
+def compiled_kernel() -> None:
+    """The numba kernel loaded (from the cache scripts/setup.sh compiled, or compiled) once per
+    test session, before the first test: its start-up is not charged to whichever test runs
+    first."""
+    from cdpr_monitor import fastcert
+
+    fastcert.warm_up()
 
 
 @pytest.fixture(scope="session")
@@ -65,9 +159,7 @@ def rclpy_context():
 
 @pytest.fixture
 def suite():
-    """test_nodes.Suite: nodes spun on one executor in a thread, closed after the test."""
-    from test_nodes import Suite
-
+    """A :class:`Suite`: nodes spun on one executor in a thread, closed after the test."""
     s = Suite()
     try:
         yield s

@@ -26,7 +26,6 @@ import math
 import os
 import signal
 import subprocess
-import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -42,7 +41,7 @@ from cdpr_monitor.nodes.certifier import Certifier
 from cdpr_monitor.nodes.recorder import Recorder
 from cdpr_monitor.nodes.winch_sim import WinchSim
 from cdpr_msgs.msg import CableState, ConfigurationChange, SlackAlarm, WinchState
-from test_nodes import Listener, Suite, wait_for
+from conftest import Listener, Suite, settle, wait_for
 
 pytestmark = pytest.mark.ros
 
@@ -107,7 +106,7 @@ def test_certifier_restarted_mid_run(suite: Suite, venv_dir: Path) -> None:
         assert first.poll() is None, _stop(first)
         first.send_signal(signal.SIGKILL)
         first.communicate(timeout=30)
-        time.sleep(0.2)  # CableStates the first one sent before it died may still be on their way
+        settle(lambda: len(listener.states), what="the first certifier's last CableStates")
         killed_at = max(st.sequence for st in listener.states)
         wait_for(lambda: sim.published >= killed_at + 15, 30.0, "the winch to go on publishing")
         second = _certifier_process(venv_dir)
@@ -123,7 +122,7 @@ def test_certifier_restarted_mid_run(suite: Suite, venv_dir: Path) -> None:
             raise AssertionError(f"second certifier: CableStates {got[-5:]}, last diagnostics {diag}, "
                                  f"output: {_stop(second)[-3000:]}") from None
         assert second.poll() is None, _stop(second)
-        time.sleep(0.5)
+        settle(lambda: len(listener.states), what="the second certifier's CableStates")
     finally:
         for proc in (first, second):
             if proc is not None:
@@ -252,7 +251,6 @@ def test_bad_winch_data_is_never_certified(suite: Suite, offline: runner.RunResu
     feeder = suite.add(Feeder)
     suite.start()
     wait_for(lambda: feeder.pub.get_subscription_count() >= 1, 10.0, "matching")
-    time.sleep(0.3)
     setup = runner.build(params.load_case())
     per = setup.controller.inner_per_outer
     msgs = [common.winch_state_msg(s, per) for s in setup.controller.segments(0.045)]
@@ -297,7 +295,7 @@ def test_bad_winch_data_is_never_certified(suite: Suite, offline: runner.RunResu
         feeder.pub.publish(m)
     wait_for(lambda: certifier.received >= len(stream) and certifier.idle, 240.0, "the certifier")
     wait_for(lambda: len(listener.states) >= 45, 10.0, "the states")  # one per sequence 0..44
-    time.sleep(0.3)
+    settle(lambda: (len(listener.states), len(listener.alarms)), what="the states and alarms")
 
     by_seq: dict[int, list[CableState]] = {}
     for s in listener.states:

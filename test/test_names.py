@@ -32,7 +32,7 @@ from cdpr_monitor.nodes.recorder import Recorder
 from cdpr_monitor.nodes.winch_sim import PARAMETERS as WINCH_PARAMETERS
 from cdpr_monitor.nodes.winch_sim import WinchSim
 from cdpr_msgs.msg import CableState
-from test_nodes import Suite, wait_for
+from conftest import Suite, wait_for
 
 pytestmark = pytest.mark.ros
 

@@ -8,18 +8,13 @@ from __future__ import annotations
 import math
 import os
 import subprocess
-import threading
-import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import pytest
-import rclpy
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import PoseStamped
-from rclpy.context import Context
-from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.serialization import serialize_message
@@ -31,61 +26,9 @@ from cdpr_monitor.nodes import common
 from cdpr_monitor.nodes.certifier import Certifier
 from cdpr_monitor.nodes.winch_sim import WinchSim
 from cdpr_msgs.msg import CableState, ConfigurationChange, SlackAlarm, WinchState
+from conftest import Listener, Suite, settle, wait_for
 
 pytestmark = pytest.mark.ros
-
-
-class Suite:
-    """A context with nodes spun by a MultiThreadedExecutor in a background thread."""
-
-    def __init__(self) -> None:
-        self.context = Context()
-        rclpy.init(context=self.context)
-        self.executor = MultiThreadedExecutor(num_threads=3, context=self.context)
-        self.nodes: list[Node] = []
-        self.thread: threading.Thread | None = None
-
-    def add(self, factory: Callable[..., Node], **kwargs: Any) -> Any:
-        node = factory(context=self.context, **kwargs)
-        self.nodes.append(node)
-        self.executor.add_node(node)
-        return node
-
-    def start(self) -> None:
-        self.thread = threading.Thread(target=self.executor.spin, daemon=True)
-        self.thread.start()
-
-    def close(self) -> None:
-        self.executor.shutdown(timeout_sec=5.0)
-        for n in reversed(self.nodes):
-            n.destroy_node()
-        rclpy.try_shutdown(context=self.context)
-        if self.thread is not None:
-            self.thread.join(timeout=10.0)
-
-
-class Listener(Node):
-    """Keeps every message of the certifier's outputs."""
-
-    def __init__(self, **kwargs: Any) -> None:
-        super().__init__("test_listener", **kwargs)
-        self.states: list[CableState] = []
-        self.changes: list[ConfigurationChange] = []
-        self.alarms: list[SlackAlarm] = []
-        self.diagnostics: list[DiagnosticArray] = []
-        qos = common.stream_qos()
-        self.create_subscription(CableState, common.TOPIC_CABLE_STATE, self.states.append, qos)
-        self.create_subscription(ConfigurationChange, common.TOPIC_CHANGE, self.changes.append, common.latched_qos())
-        self.create_subscription(SlackAlarm, common.TOPIC_ALARM, self.alarms.append, qos)
-        self.create_subscription(DiagnosticArray, common.TOPIC_DIAGNOSTICS, self.diagnostics.append, qos)
-
-
-def wait_for(cond: Callable[[], bool], timeout: float, what: str) -> None:
-    t_end = time.monotonic() + timeout
-    while not cond():
-        if time.monotonic() > t_end:
-            raise AssertionError(f"timed out after {timeout} s waiting for {what}")
-        time.sleep(0.02)
 
 
 DURATION = 0.1  # s simulated: two configuration changes (~0.0934 s)
@@ -175,7 +118,7 @@ def test_markers_and_pose_decimated_cable_state_every_segment(suite: Suite) -> N
     wait_for(lambda: sim.all_acknowledged and certifier.idle, 120.0, "the run")
     wait_for(lambda: len(listener.states) >= 30 and len(display.markers) >= 5 and len(display.poses) >= 10,
              10.0, "the messages")
-    time.sleep(0.3)
+    settle(lambda: (len(listener.states), len(display.markers), len(display.poses)), what="the messages")
     states = {s.sequence: s for s in listener.states}
     assert [s.sequence for s in listener.states] == list(range(30))
     ends = {k: s.t_end for k, s in states.items()}
@@ -232,7 +175,6 @@ def test_bad_inputs_and_gaps(suite: Suite) -> None:
     feeder = suite.add(Feeder)
     suite.start()
     wait_for(lambda: feeder.pub.get_subscription_count() >= 1, 10.0, "matching")
-    time.sleep(0.3)
     setup = runner.build(params.load_case())
     per = setup.controller.inner_per_outer
     msgs = [common.winch_state_msg(s, per) for s in setup.controller.segments(0.024)]
@@ -258,7 +200,7 @@ def test_bad_inputs_and_gaps(suite: Suite) -> None:
         feeder.pub.publish(m)
     wait_for(lambda: certifier.received >= len(stream) and certifier.idle, 240.0, "the certifier")
     wait_for(lambda: len(listener.states) >= len(stream), 10.0, "the states")
-    time.sleep(0.3)
+    settle(lambda: (len(listener.states), len(listener.alarms)), what="the states and alarms")
 
     gaps = {s.sequence for s in listener.states if s.status == CableState.GAP}
     assert gaps == {3, 6, 9, 12, 16, 18}  # the duplicate 14 and the late 16 are ignored (no second state)

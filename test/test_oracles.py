@@ -79,7 +79,6 @@ def test_load_robot_yaml(robot: dict) -> None:
     assert robot["A_mp"][0][0] == mpmath.mpf(-7.1775)
 
 
-@pytest.mark.skipif(not PARAMS_YAML.exists(), reason="params/cogiro.yaml not written yet")
 def test_params_yaml_matches_cogiro_md(robot: dict) -> None:
     other = load_robot_yaml(PARAMS_YAML)
     for key in ("A", "b", "com", "gravity"):

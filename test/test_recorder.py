@@ -6,7 +6,6 @@ from __future__ import annotations
 import os
 import signal
 import subprocess
-import time
 from pathlib import Path
 from typing import Any
 
@@ -15,6 +14,7 @@ import pytest
 import yaml
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
@@ -24,7 +24,7 @@ from cdpr_monitor.nodes.certifier import Certifier
 from cdpr_monitor.nodes.recorder import Recorder
 from cdpr_monitor.nodes.winch_sim import WinchSim
 from cdpr_msgs.msg import WinchState
-from test_nodes import Listener, Suite, wait_for
+from conftest import Listener, Suite, settle, wait_for
 
 pytestmark = pytest.mark.ros
 
@@ -51,9 +51,9 @@ def test_bag_holds_every_message(suite: Suite, tmp_path: Path) -> None:
     ])
     suite.start()
     wait_for(lambda: sim.all_acknowledged and certifier.idle, 120.0, "the run")
-    time.sleep(0.3)
     certifier.diag_timer.cancel()
-    time.sleep(0.5)
+    settle(lambda: sum(certifier.counts.values()) + sum(recorder.counts.values()), quiet=0.5,
+           what="the certifier's and recorder's counts")
     published = {("/" + k.lstrip("/")): v for k, v in {**sim.counts, **certifier.counts}.items()}
     wait_for(lambda: all(recorder.counts.get(t, 0) >= n for t, n in published.items()), 10.0, "the recorder")
     recorder.close()
@@ -103,11 +103,11 @@ def _feed(suite: Suite, proc: subprocess.Popen[str], n: int) -> None:
     suite.start()
     wait_for(lambda: feeder.pub.get_subscription_count() >= 1 or proc.poll() is not None, 60.0, "the recorder")
     assert proc.poll() is None, proc.stdout.read() if proc.stdout else ""
-    time.sleep(0.5)
     setup = runner.build(params.load_case())
     for seg in setup.controller.segments(n * setup.controller.inner_period):
         feeder.pub.publish(common.winch_state_msg(seg, setup.controller.inner_per_outer))
-    time.sleep(1.5)
+    # reliable: acknowledged = received by the recorder's reader
+    assert feeder.pub.wait_for_all_acked(Duration(seconds=30)), "the recorder did not acknowledge every segment"
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])

@@ -261,7 +261,7 @@ def test_winch_waits_for_a_ready_matched_living_certifier(rclpy_context: object)
     from rclpy.parameter import Parameter
 
     from cdpr_monitor.nodes.winch_sim import WinchSim
-    from test_nodes import wait_for
+    from conftest import wait_for
 
     sim = WinchSim(context=rclpy_context, parameter_overrides=[Parameter("start_delay", value=60.0),
                                                                Parameter("wait_for_recorder", value=True)])

@@ -19,7 +19,7 @@ from rclpy.node import Node
 from cdpr_monitor import params, runner
 from cdpr_monitor.nodes import common
 from cdpr_msgs.msg import CableState, SlackAlarm, WinchState
-from test_nodes import Listener, Suite, wait_for
+from conftest import Listener, Suite, wait_for
 
 pytestmark = pytest.mark.ros
 

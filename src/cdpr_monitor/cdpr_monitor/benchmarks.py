@@ -635,7 +635,8 @@ def _offline_rows(o: dict[str, Any], row: Any) -> None:
         + ", ".join(f"{k} {v}" for k, v in sorted(o["status_counts"].items())))
 
 
-def format_table(res: dict[str, Any]) -> str:
+def table_rows(res: dict[str, Any]) -> list[tuple[str, str, str]]:
+    """The figures of a :func:`run` result as (part, figure, value) rows."""
     rows: list[tuple[str, str, str]] = []
 
     def row(part: str, what: str, value: str) -> None:
@@ -723,6 +724,12 @@ def format_table(res: dict[str, Any]) -> str:
         part = "(f) hostile segment after 10 good ones (paper case)"
         row(part, h["kind"], f"worst {_f(h['worst_ms'], 2)} ms, {h['work']} certifications (bound {h['bound']}), "
             f"{h['status']}; next 3: {', '.join(h['after'])}")
+    return rows
+
+
+def format_table(res: dict[str, Any]) -> str:
+    """The figures as a plain-text table (one row per figure, the part named once)."""
+    rows = table_rows(res)
     if not rows:
         return "(no figures)"
     w0 = max(len(r[0]) for r in rows)
@@ -733,6 +740,33 @@ def format_table(res: dict[str, Any]) -> str:
         out.append(f"{(p if p != prev else ''):<{w0}} | {w:<{w1}} | {v}")
         prev = p
     return "\n".join(out)
+
+
+DOC_BEGIN = "<!-- bench:begin (written by scripts/bench.sh --write-doc; do not edit by hand) -->"
+DOC_END = "<!-- bench:end -->"
+
+
+def markdown_table(res: dict[str, Any], header: str) -> str:
+    """The figures as the dated Markdown block of docs/performance.md: ``header`` (date,
+    commit, machine), the commands, then one table."""
+    out = [header, "", "Commands:", ""]
+    out += [f"* `{c}`" for c in commands(res)]
+    out += ["", "| part | figure | value |", "| --- | --- | --- |"]
+    prev = None
+    for p, w, v in table_rows(res):
+        cells = [(p if p != prev else ""), w, v]
+        out.append("| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |")
+        prev = p
+    return "\n".join(out)
+
+
+def write_doc(path: Path, block: str) -> None:
+    """Replace the text between :data:`DOC_BEGIN` and :data:`DOC_END` in ``path`` by ``block``."""
+    text = path.read_text()
+    a, b = text.find(DOC_BEGIN), text.find(DOC_END)
+    if a < 0 or b < a:
+        raise SystemExit(f"{path}: no {DOC_BEGIN!r} ... {DOC_END!r} markers to write the table between")
+    path.write_text(text[: a + len(DOC_BEGIN)] + "\n" + block + "\n" + text[b:])
 
 
 def commands(res: dict[str, Any]) -> list[str]:
@@ -787,6 +821,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-processes", dest="processes", action="store_false",
                    help="skip the node suite with one process per node (certifier, recorder: cdpr-run processes)")
     p.add_argument("--json", action="store_true", help="also write the figures as JSON to stdout")
+    p.add_argument("--write-doc", metavar="FILE.md", default=None,
+                   help="also write the dated table into FILE.md between its bench:begin/bench:end markers "
+                   "(docs/performance.md)")
+    p.add_argument("--note", default="", help="text added to the dated header of --write-doc (e.g. 'one core')")
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     return p
 
@@ -804,9 +842,24 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(format_table(res))
     print()
     print(f"total benchmark wall time {res['total_wall_seconds']:.0f} s")
+    if args.write_doc:
+        load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+        header = (f"**Figures of {time.strftime('%Y-%m-%d', time.gmtime())}** (commit {_commit()}, "
+                  f"{res['nproc']} cores, load average {load:.1f} at the end"
+                  + (f", {args.note}" if args.note else "") + f"; `scripts/bench.sh {' '.join(argv or sys.argv[1:])}`)")
+        write_doc(Path(args.write_doc), markdown_table(res, header))
+        print(f"wrote the table into {args.write_doc}")
     if args.json:
         print(json.dumps(res, indent=2, default=str))
     return 0
+
+
+def _commit() -> str:
+    try:
+        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
+                              check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "?"
 
 
 def _nproc() -> str:
