@@ -255,3 +255,32 @@ def test_launch_file_arguments_and_nodes(install_dir: Path, monkeypatch: pytest.
     rec = next(n for n in nodes if n.kwargs["executable"] == "recorder")
     sim_params = next(p for p in sim.kwargs["parameters"] if isinstance(p, dict) and "wait_for_recorder" in p)
     assert sim_params["wait_for_recorder"].args == rec.kwargs["condition"].args[0].args == ("record",)
+
+
+def test_parameter_tables_in_docs_are_the_declared_ones(repo_root: Path) -> None:
+    """docs/nodes.md holds the tables generated from the declarations (paramdoc --check)."""
+    from cdpr_monitor.nodes import paramdoc
+
+    assert paramdoc.main(["--check", str(repo_root / "docs" / "nodes.md")]) == 0
+    text = (repo_root / "docs" / "nodes.md").read_text()
+    for table in paramdoc.TABLES.values():
+        for name, (_, d) in table.items():
+            assert f"| `{name}` |" in text and d.description, name
+
+
+def test_parameter_helper_types_and_ranges() -> None:
+    from rcl_interfaces.msg import ParameterType
+
+    assert common.parameter(True, "b")[1].type == ParameterType.PARAMETER_BOOL
+    _, d = common.parameter(3, "n", lo=1, hi=9, live=True)
+    assert d.type == ParameterType.PARAMETER_INTEGER and not d.read_only
+    assert (d.integer_range[0].from_value, d.integer_range[0].to_value) == (1, 9)
+    _, d = common.parameter(0.5, "x, s", lo=0.0, hi=1.0)
+    assert d.type == ParameterType.PARAMETER_DOUBLE and d.read_only and d.floating_point_range[0].to_value == 1.0
+    assert common.parameter(["a"], "t")[1].type == ParameterType.PARAMETER_STRING_ARRAY
+    with pytest.raises(TypeError, match="both lo and hi"):
+        common.parameter(1.0, "x", lo=0.0)
+    with pytest.raises(TypeError, match="int or float"):
+        common.parameter("s", "x", lo=0, hi=1)
+    with pytest.raises(TypeError, match="no parameter type"):
+        common.parameter(None, "x")

@@ -32,13 +32,6 @@ from typing import Any
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, PoseStamped
-from rcl_interfaces.msg import (
-    FloatingPointRange,
-    IntegerRange,
-    ParameterDescriptor,
-    ParameterType,
-    SetParametersResult,
-)
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -72,67 +65,44 @@ INTAKE_PERIOD = 0.02
 SWITCH_INTERVAL = 1e-4
 
 
-def _descriptor(kind: int, description: str, read_only: bool = True, **ranges: object) -> ParameterDescriptor:
-    return ParameterDescriptor(type=kind, description=description, read_only=read_only, **ranges)
+P = common.parameter
 
-
-PARAMETERS: dict[str, tuple[object, ParameterDescriptor]] = {
-    "case_file": ("", _descriptor(ParameterType.PARAMETER_STRING,
-                                  "case file (YAML); '' = params/paper_case.yaml")),
-    "robot_file": ("", _descriptor(ParameterType.PARAMETER_STRING, "robot file replacing the case's")),
-    "trajectory_file": ("", _descriptor(ParameterType.PARAMETER_STRING,
-                                        "trajectory + initial state file replacing the case's")),
-    "tracker_file": ("", _descriptor(ParameterType.PARAMETER_STRING, "tracker settings replacing the case's")),
-    "initial_configuration": ("", _descriptor(
-        ParameterType.PARAMETER_STRING,
-        "taut cables at segment 0, e.g. '345678'; '' = the case's initial state; "
-        "'acquire' = certify it from the first segment")),
-    "time_tolerance": (1e-9, _descriptor(
-        ParameterType.PARAMETER_DOUBLE, "allowed mismatch between a segment's start and the previous end, s",
-        floating_point_range=[FloatingPointRange(from_value=0.0, to_value=1.0, step=0.0)])),
-    "diagnostics_period": (1.0, _descriptor(
-        ParameterType.PARAMETER_DOUBLE, "period of /diagnostics, s (wall)",
-        floating_point_range=[FloatingPointRange(from_value=0.01, to_value=60.0, step=0.0)])),
-    "lag_warning": (1.0, _descriptor(
-        ParameterType.PARAMETER_DOUBLE, "wall-clock lag behind the winch above which diagnostics WARN, s",
-        read_only=False, floating_point_range=[FloatingPointRange(from_value=0.0, to_value=1.0e6, step=0.0)])),
-    "markers_every": (20, _descriptor(
-        ParameterType.PARAMETER_INTEGER,
-        "publish cable_markers every n-th segment (20: 50 Hz at 1 kHz, plenty for RViz / Foxglove; "
-        "1 = every segment, which costs about a quarter of a millisecond per segment)",
-        read_only=False,
-        integer_range=[IntegerRange(from_value=1, to_value=1_000_000, step=1)])),
-    "pose_every": (1, _descriptor(
-        ParameterType.PARAMETER_INTEGER,
-        "publish platform_pose every n-th certified segment (1 = every one)",
-        read_only=False,
-        integer_range=[IntegerRange(from_value=1, to_value=1_000_000, step=1)])),
-    "length_tolerance": (1e-3, _descriptor(
-        ParameterType.PARAMETER_DOUBLE,
-        "allowed mismatch between a segment's start lengths and the previous segment's model at its end, m",
-        floating_point_range=[FloatingPointRange(from_value=0.0, to_value=1.0, step=0.0)])),
-    "velocity_tolerance": (1e-2, _descriptor(
-        ParameterType.PARAMETER_DOUBLE,
-        "allowed mismatch between a segment's start actuator velocities and the previous segment's model "
-        "at its end, m/s",
-        floating_point_range=[FloatingPointRange(from_value=0.0, to_value=10.0, step=0.0)])),
-    "stall_timeout": (2.0, _descriptor(
-        ParameterType.PARAMETER_DOUBLE,
-        "wall s without winch_state (once a stream has started) after which the stream is reported stalled "
-        "(DATA_FAULT WARN, diagnostics WARN); 0 = never",
-        floating_point_range=[FloatingPointRange(from_value=0.0, to_value=3600.0, step=0.0)])),
-    "max_queue": (300_000, _descriptor(
-        ParameterType.PARAMETER_INTEGER,
-        "WinchStates waiting for the worker at most (about 0.3 kB each); beyond, arrivals are dropped "
-        "and reported (DATA_FAULT, GAP states, segments_dropped)",
-        integer_range=[IntegerRange(from_value=1, to_value=100_000_000, step=1)])),
-    "change_history": (100, _descriptor(
-        ParameterType.PARAMETER_INTEGER, "configuration changes kept for late subscribers (TRANSIENT_LOCAL depth)",
-        integer_range=[IntegerRange(from_value=1, to_value=100_000, step=1)])),
-    "max_gap_states": (100, _descriptor(
-        ParameterType.PARAMETER_INTEGER, "at most this many GAP CableStates per gap (one per missing segment)",
-        integer_range=[IntegerRange(from_value=1, to_value=1_000_000, step=1)])),
+PARAMETERS: common.ParameterTable = {
+    "case_file": P("", "case file (YAML); '' = params/paper_case.yaml"),
+    "robot_file": P("", "robot file replacing the case's"),
+    "trajectory_file": P("", "trajectory + initial state file replacing the case's"),
+    "tracker_file": P("", "tracker settings replacing the case's"),
+    "initial_configuration": P(
+        "", "taut cables at segment 0, e.g. '345678'; '' = the case's initial state; "
+        "'acquire' = certify it from the first segment"),
+    "time_tolerance": P(1e-9, "allowed mismatch between a segment's start and the previous end, s", lo=0.0, hi=1.0),
+    "diagnostics_period": P(1.0, "period of /diagnostics, s (wall)", lo=0.01, hi=60.0),
+    "lag_warning": P(1.0, "wall-clock lag behind the winch above which diagnostics WARN, s", lo=0.0, hi=1.0e6,
+                     live=True),
+    "markers_every": P(
+        20, "publish cable_markers every n-th segment (20: 50 Hz at 1 kHz, plenty for RViz / Foxglove; "
+        "1 = every segment, which costs about a quarter of a millisecond per segment)", lo=1, hi=1_000_000,
+        live=True),
+    "pose_every": P(1, "publish platform_pose every n-th certified segment (1 = every one)", lo=1, hi=1_000_000,
+                    live=True),
+    "length_tolerance": P(
+        1e-3, "allowed mismatch between a segment's start lengths and the previous segment's model at its end, m",
+        lo=0.0, hi=1.0),
+    "velocity_tolerance": P(
+        1e-2, "allowed mismatch between a segment's start actuator velocities and the previous segment's model "
+        "at its end, m/s", lo=0.0, hi=10.0),
+    "stall_timeout": P(
+        2.0, "wall s without winch_state (once a stream has started) after which the stream is reported stalled "
+        "(DATA_FAULT WARN, diagnostics WARN); 0 = never", lo=0.0, hi=3600.0),
+    "max_queue": P(
+        300_000, "WinchStates waiting for the worker at most (about 0.3 kB each); beyond, arrivals are dropped "
+        "and reported (DATA_FAULT, GAP states, segments_dropped)", lo=1, hi=100_000_000),
+    "change_history": P(100, "configuration changes kept for late subscribers (TRANSIENT_LOCAL depth)",
+                        lo=1, hi=100_000),
+    "max_gap_states": P(100, "at most this many GAP CableStates per gap (one per missing segment)",
+                        lo=1, hi=1_000_000),
 }
+del P
 
 
 def _kernel_dispatchers() -> list[Any]:
@@ -185,7 +155,6 @@ class Certifier(Node):
     def __init__(self, **kwargs: object) -> None:
         shared = kwargs.pop("shared_parameters", ())
         super().__init__("certifier", **kwargs)  # type: ignore[arg-type]
-        self.add_on_set_parameters_callback(self._on_set_parameters)
         p = common.declare_parameters(self, PARAMETERS, shared)  # type: ignore[arg-type]
         case = common.load_case(p["case_file"], p["robot_file"], "", p["trajectory_file"], p["tracker_file"])
         setup = runner.build(case)
@@ -214,6 +183,7 @@ class Certifier(Node):
         self.markers_every = int(p["markers_every"])
         self.pose_every = int(p["pose_every"])
         self.max_gap_states = int(p["max_gap_states"])
+        self.add_post_set_parameters_callback(self._apply_parameters)
 
         qos = common.stream_qos()
         self.state_pub = self.create_publisher(CableState, common.TOPIC_CABLE_STATE, qos)
@@ -285,24 +255,15 @@ class Certifier(Node):
         self.ready = common.ReadyAnnouncer(self, common.ROLE_CERTIFIER, {"winch_state": self._winch_handle})
 
     # -- parameters -------------------------------------------------------------------------
-    def _on_set_parameters(self, changed: list[Parameter]) -> SetParametersResult:
+    def _apply_parameters(self, changed: list[Parameter]) -> None:
+        """Apply the live parameters once set (their ranges were checked by rclpy)."""
         for q in changed:
-            if q.name == "initial_configuration" and q.value not in ("", "acquire"):
-                try:
-                    n = self.model.n_cables if hasattr(self, "model") else None
-                    if n is not None:
-                        params.parse_configuration(str(q.value), n)
-                except params.ParamsError as err:
-                    return SetParametersResult(successful=False, reason=str(err))
-        if hasattr(self, "model"):
-            for q in changed:
-                if q.name == "lag_warning":
-                    self.lag_warning = float(q.value)
-                elif q.name == "markers_every":
-                    self.markers_every = int(q.value)
-                elif q.name == "pose_every":
-                    self.pose_every = int(q.value)
-        return SetParametersResult(successful=True)
+            if q.name == "lag_warning":
+                self.lag_warning = float(q.value)
+            elif q.name == "markers_every":
+                self.markers_every = int(q.value)
+            elif q.name == "pose_every":
+                self.pose_every = int(q.value)
 
     # -- callbacks ------------------------------------------------------------------------------
     def _drain(self) -> int:

@@ -23,7 +23,7 @@ import numpy as np
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Pose
-from rcl_interfaces.msg import ParameterDescriptor, ParameterType
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException, ParameterException
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.parameter import Parameter
@@ -114,6 +114,84 @@ _TYPE_NAMES = {
 }
 
 
+#: a node's parameter table: name -> (default, descriptor), declared by :func:`declare_parameters`
+ParameterTable = dict[str, tuple[object, ParameterDescriptor]]
+
+
+def parameter(
+    default: object,
+    description: str,
+    *,
+    lo: float | None = None,
+    hi: float | None = None,
+    live: bool = False,
+    constraints: str = "",
+) -> tuple[object, ParameterDescriptor]:
+    """One entry of a node's parameter table: ``(default, descriptor)``.
+
+    The type follows the default (bool, int, float, str, list of str); ``lo``/``hi`` give the
+    inclusive range of an int or float parameter (both or neither); ``live`` parameters may be
+    changed while the node runs (``ros2 param set``), the others are read-only.  The
+    description is what ``ros2 param describe`` shows: state the unit."""
+    if isinstance(default, bool):
+        kind = ParameterType.PARAMETER_BOOL
+    elif isinstance(default, int):
+        kind = ParameterType.PARAMETER_INTEGER
+    elif isinstance(default, float):
+        kind = ParameterType.PARAMETER_DOUBLE
+    elif isinstance(default, str):
+        kind = ParameterType.PARAMETER_STRING
+    elif isinstance(default, list) and all(isinstance(x, str) for x in default):
+        kind = ParameterType.PARAMETER_STRING_ARRAY
+    else:
+        raise TypeError(f"parameter default {default!r}: no parameter type for {type(default).__name__}")
+    d = ParameterDescriptor(type=kind, description=description, read_only=not live,
+                            additional_constraints=constraints)
+    if (lo is None) != (hi is None):
+        raise TypeError(f"parameter {description!r}: give both lo and hi, or neither")
+    if lo is not None and hi is not None:
+        if kind == ParameterType.PARAMETER_INTEGER:
+            d.integer_range = [IntegerRange(from_value=int(lo), to_value=int(hi), step=1)]
+        elif kind == ParameterType.PARAMETER_DOUBLE:
+            d.floating_point_range = [FloatingPointRange(from_value=float(lo), to_value=float(hi), step=0.0)]
+        else:
+            raise TypeError(f"parameter {description!r}: a range needs an int or float default")
+    return default, d
+
+
+def _range_text(d: ParameterDescriptor) -> str:
+    if d.integer_range:
+        r = d.integer_range[0]
+        return f"[{r.from_value}, {r.to_value}]"
+    if d.floating_point_range:
+        r = d.floating_point_range[0]
+        return f"[{r.from_value:g}, {r.to_value:g}]"
+    return ""
+
+
+def parameter_table(table: ParameterTable) -> str:
+    """The Markdown table of a node's parameters (docs/nodes.md is checked against it by
+    ``test/test_names.py``): name, type and range, default, live or read-only, description."""
+    kinds = {ParameterType.PARAMETER_BOOL: "bool", ParameterType.PARAMETER_INTEGER: "int",
+             ParameterType.PARAMETER_DOUBLE: "double", ParameterType.PARAMETER_STRING: "string",
+             ParameterType.PARAMETER_STRING_ARRAY: "string[]"}
+    out = ["| name | type | default | changes | description |", "| --- | --- | --- | --- | --- |"]
+    for name, (default, d) in table.items():
+        kind = " ".join(x for x in (kinds.get(int(d.type), "?"), _range_text(d)) if x)
+        if isinstance(default, bool):
+            shown = "true" if default else "false"
+        elif isinstance(default, list):
+            shown = ", ".join(f"`{x}`" for x in default)
+        elif isinstance(default, str):
+            shown = f"`'{default}'`"
+        else:
+            shown = f"`{default:g}`" if isinstance(default, float) else f"`{default}`"
+        desc = d.description + (f" ({d.additional_constraints})" if d.additional_constraints else "")
+        out.append(f"| `{name}` | {kind} | {shown} | {'read-only' if d.read_only else 'live'} | "
+                   f"{desc.replace('|', '/')} |")
+    return "\n".join(out)
+
+
 def coerce_parameter(param: Parameter, kind: int) -> Parameter:
     """``param`` as the declared type ``kind`` where that loses nothing: an integer for a double
     (``-p duration:=20``) and an integer for a string (``-p initial_configuration:=345678``,
@@ -128,7 +206,7 @@ def coerce_parameter(param: Parameter, kind: int) -> Parameter:
 
 
 def declare_parameters(
-    node: Any, table: dict[str, tuple[object, ParameterDescriptor]], shared: Iterable[str] = ()
+    node: Any, table: ParameterTable, shared: Iterable[str] = ()
 ) -> dict[str, Any]:
     """Declare every parameter of ``table`` (name -> (default, descriptor)) on ``node`` and return
     their values.

@@ -19,7 +19,6 @@ import time
 from collections.abc import Sequence
 from typing import Any
 
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -51,36 +50,25 @@ def _qos_dict(qos: QoSProfile) -> dict[str, Any]:
     )
 
 
-def _param(kind: int, default: object, description: str, **ranges: object) -> tuple[object, ParameterDescriptor]:
-    return default, ParameterDescriptor(type=kind, read_only=True, description=description, **ranges)
+P = common.parameter
 
-
-PARAMETERS: dict[str, tuple[object, ParameterDescriptor]] = {
-    "topics": _param(
-        ParameterType.PARAMETER_STRING_ARRAY, DEFAULT_TOPICS,
-        "topics to record (relative names follow the node's namespace); types of the suite's topics "
-        "are known, others are taken from the graph when they appear"),
-    "output": _param(ParameterType.PARAMETER_STRING, "", "bag folder to create ('' = bags/rosbag2_<date-time>)"),
-    "compression": _param(ParameterType.PARAMETER_STRING, "zstd", "chunk compression: zstd, lz4 or none",
-                          additional_constraints="one of zstd, lz4, none"),
-    "chunk_size": _param(
-        ParameterType.PARAMETER_INTEGER, 1024 * 1024,
-        "chunk size, bytes (uncompressed); kill -9 loses at most the open chunk",
-        integer_range=[IntegerRange(from_value=1024, to_value=1 << 30, step=1)]),
-    "max_bag_size": _param(
-        ParameterType.PARAMETER_INTEGER, 0, "split files at this size, bytes (0 = never)",
-        integer_range=[IntegerRange(from_value=0, to_value=1 << 50, step=1)]),
-    "max_bag_duration": _param(ParameterType.PARAMETER_DOUBLE, 0.0, "split files after this much time, s (0 = never)"),
-    "poll_period": _param(
-        ParameterType.PARAMETER_DOUBLE, 0.01,
-        "take the recorded topics' messages in batches every this many s (their subscriptions belong "
+PARAMETERS: common.ParameterTable = {
+    "topics": P(list(DEFAULT_TOPICS), "topics to record (relative names follow the node's namespace); types of the "
+                "suite's topics are known, others are taken from the graph when they appear"),
+    "output": P("", "bag folder to create ('' = bags/rosbag2_<date-time>)"),
+    "compression": P("zstd", "chunk compression: zstd, lz4 or none", constraints="one of zstd, lz4, none"),
+    "chunk_size": P(1024 * 1024, "chunk size, bytes (uncompressed); kill -9 loses at most the open chunk",
+                    lo=1024, hi=1 << 30),
+    "max_bag_size": P(0, "split files at this size, bytes (0 = never)", lo=0, hi=1 << 50),
+    "max_bag_duration": P(0.0, "split files after this much time, s (0 = never)", lo=0.0, hi=1.0e9),
+    "poll_period": P(
+        0.01, "take the recorded topics' messages in batches every this many s (their subscriptions belong "
         "to the hidden node _<name>_inbox, which nobody spins); 0 = one callback per message (several "
-        "times the CPU per message at 1 kHz)",
-        floating_point_range=[FloatingPointRange(from_value=0.0, to_value=1.0)]),
-    "discovery_period": _param(
-        ParameterType.PARAMETER_DOUBLE, 0.5, "period of the graph look-up for topics of unknown type "
-        "and for type hashes, s", floating_point_range=[FloatingPointRange(from_value=0.01, to_value=3600.0)]),
+        "times the CPU per message at 1 kHz)", lo=0.0, hi=1.0),
+    "discovery_period": P(0.5, "period of the graph look-up for topics of unknown type and for type hashes, s",
+                          lo=0.01, hi=3600.0),
 }
+del P
 
 
 class Recorder(Node):
@@ -90,8 +78,6 @@ class Recorder(Node):
         shared = kwargs.pop("shared_parameters", ())
         super().__init__("recorder", **kwargs)  # type: ignore[arg-type]
         p = common.declare_parameters(self, PARAMETERS, shared)  # type: ignore[arg-type]
-        if not float(p["discovery_period"]) > 0.0:
-            raise common.ParameterError("parameter 'discovery_period' must be > 0 s")
         compression = str(p["compression"])
         if compression not in ("zstd", "lz4", "none"):
             raise common.ParameterError(f"parameter 'compression': {compression!r} is not one of zstd, lz4, none")

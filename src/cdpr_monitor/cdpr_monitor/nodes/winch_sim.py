@@ -22,10 +22,6 @@ from collections.abc import Sequence
 
 from diagnostic_msgs.msg import DiagnosticStatus
 from rcl_interfaces.msg import (
-    FloatingPointRange,
-    IntegerRange,
-    ParameterDescriptor,
-    ParameterType,
     SetParametersResult,
 )
 from rclpy.node import Node
@@ -35,7 +31,7 @@ from sensor_msgs.msg import JointState
 
 from cdpr_msgs.msg import CableState, WinchState
 
-from .. import params, runner
+from .. import runner
 from ..winch import WinchSegment
 from . import common
 
@@ -43,67 +39,46 @@ POLL_PERIOD = 0.001  # s wall: pacing timer (real-time mode, and waiting for sub
 FLOW_PERIOD = 0.05  # s wall: safety-net timer in flow-control mode (acknowledgements drive it)
 
 
-def _float_param(description: str, lo: float, hi: float, read_only: bool = True) -> ParameterDescriptor:
-    return ParameterDescriptor(
-        type=ParameterType.PARAMETER_DOUBLE,
-        description=description,
-        read_only=read_only,
-        floating_point_range=[FloatingPointRange(from_value=lo, to_value=hi, step=0.0)],
-    )
+P = common.parameter
 
-
-def _int_param(description: str, lo: int, hi: int, read_only: bool = False) -> ParameterDescriptor:
-    return ParameterDescriptor(
-        type=ParameterType.PARAMETER_INTEGER,
-        description=description,
-        read_only=read_only,
-        integer_range=[IntegerRange(from_value=lo, to_value=hi, step=1)],
-    )
-
-
-def _str_param(description: str) -> ParameterDescriptor:
-    return ParameterDescriptor(type=ParameterType.PARAMETER_STRING, description=description, read_only=True)
-
-
-# name -> (default, descriptor)
-PARAMETERS: dict[str, tuple[object, ParameterDescriptor]] = {
-    "case_file": ("", _str_param("case file (YAML); '' = params/paper_case.yaml")),
-    "robot_file": ("", _str_param("robot file replacing the case's ('' = the case's)")),
-    "controller_file": ("", _str_param("controller file replacing the case's ('' = the case's)")),
-    "trajectory_file": ("", _str_param("trajectory + initial state file replacing the case's")),
-    "gain": (0.0, _float_param("outer-loop gain K, 1/s (0 = the controller file's)", 0.0, 1.0e4)),
-    "actuator_time_constant": (
-        0.0, _float_param("first-order actuator time constant t_a, s (0 = the file's)", 0.0, 10.0)),
-    "inner_period": (0.0, _float_param("inner loop (segment) period, s (0 = the file's)", 0.0, 1.0)),
-    "outer_period": (
-        0.0, _float_param("outer loop period, s; integer multiple >= 2 of inner_period (0 = the file's)",
-                          0.0, 10.0)),
-    "duration": (0.2, _float_param("simulated time to run, s (0 = the trajectory's duration)", 0.0, 1.0e6)),
-    "rate": (0.0, _float_param("real-time factor (1 = real time); 0 = as fast as the certifier "
-                               "acknowledges (flow control on cable_state)", 0.0, 1.0e3, read_only=False)),
-    "publish_clock": (True, ParameterDescriptor(
-        type=ParameterType.PARAMETER_BOOL, read_only=True,
-        description="publish /clock (rosgraph_msgs/Clock) with the segment start times")),
-    "max_in_flight": (8, _int_param(
-        "flow-control window: segments published ahead of the last cable_state acknowledgement; "
-        "0 = unlimited (only with rate > 0)", 0, 1_000_000)),
-    "wait_for_certifiers": (1, _int_param(
-        "start once this many certifiers said ready (kernel loaded, subscribed) on 'ready' and their "
+PARAMETERS: common.ParameterTable = {
+    "case_file": P("", "case file (YAML); '' = params/paper_case.yaml"),
+    "robot_file": P("", "robot file replacing the case's ('' = the case's)"),
+    "controller_file": P("", "controller file replacing the case's ('' = the case's)"),
+    "trajectory_file": P("", "trajectory + initial state file replacing the case's"),
+    "gain": P(0.0, "outer-loop gain K, 1/s (0 = the controller file's)", lo=0.0, hi=1.0e4),
+    "actuator_time_constant": P(0.0, "first-order actuator time constant t_a, s (0 = the file's)", lo=0.0, hi=10.0),
+    "inner_period": P(0.0, "inner loop (segment) period, s (0 = the file's)", lo=0.0, hi=1.0),
+    "outer_period": P(0.0, "outer loop period, s; integer multiple >= 2 of inner_period (0 = the file's)",
+                      lo=0.0, hi=10.0),
+    "duration": P(0.2, "simulated time to run, s (0 = the trajectory's duration)", lo=0.0, hi=1.0e6),
+    "rate": P(0.0, "real-time factor (1 = real time); 0 = as fast as the certifier acknowledges (flow control "
+              "on cable_state)", lo=0.0, hi=1.0e3, live=True),
+    "publish_clock": P(True, "publish /clock (rosgraph_msgs/Clock) with the segment start times"),
+    "max_in_flight": P(8, "flow-control window: segments published ahead of the last cable_state acknowledgement; "
+                       "0 = unlimited (only with rate > 0)", lo=0, hi=1_000_000, live=True),
+    "wait_for_certifiers": P(
+        1, "start once this many certifiers said ready (kernel loaded, subscribed) on 'ready' and their "
         "winch_state subscriptions (and, with flow control, cable_state publishers) are matched; 0 = "
-        "do not wait for any", 0, 1000, read_only=True)),
-    "wait_for_recorder": (False, ParameterDescriptor(
-        type=ParameterType.PARAMETER_BOOL, read_only=True,
-        description="also wait for a ready recorder (bag open, subscribed)")),
-    "wait_for_subscribers": (0, _int_param(
-        "and for at least this many winch_state subscriptions (any node)", 0, 1000, read_only=True)),
-    "start_delay": (0.5, _float_param(
-        "wall time to wait once all the above are there (discovery of the other topics), s", 0.0, 60.0)),
+        "do not wait for any", lo=0, hi=1000),
+    "wait_for_recorder": P(False, "also wait for a ready recorder (bag open, subscribed)"),
+    "wait_for_subscribers": P(0, "and for at least this many winch_state subscriptions (any node)", lo=0, hi=1000),
+    "start_delay": P(0.5, "wall time to wait once all the above are there (discovery of the other topics), s",
+                     lo=0.0, hi=60.0),
 }
+del P
 
 MAX_PER_CALLBACK = 100  # segments published per callback at most (a winch that fell behind returns
 # to the executor in between, so that a signal or an acknowledgement is handled)
 WAIT_CHECK_PERIOD = 0.05  # s wall: start conditions checked this often while waiting
 WAIT_LOG_PERIOD = 5.0  # s wall: what it waits for is logged this often
+
+
+def _flow_control_problem(rate: float, max_in_flight: int) -> str:
+    """Why ``rate`` and ``max_in_flight`` cannot run together ('' when they can)."""
+    if rate == 0.0 and max_in_flight < 1:
+        return "rate 0 (flow control) needs max_in_flight >= 1"
+    return ""
 
 
 class WinchSim(Node):
@@ -112,9 +87,8 @@ class WinchSim(Node):
     def __init__(self, **kwargs: object) -> None:
         shared = kwargs.pop("shared_parameters", ())
         super().__init__("winch_sim", **kwargs)  # type: ignore[arg-type]
-        self.add_on_set_parameters_callback(self._on_set_parameters)
         p = common.declare_parameters(self, PARAMETERS, shared)  # type: ignore[arg-type]
-        why = self._check(p)
+        why = _flow_control_problem(float(p["rate"]), int(p["max_in_flight"]))
         if why:
             raise common.ParameterError(why)
         case = common.load_case(p["case_file"], p["robot_file"], p["controller_file"], p["trajectory_file"])
@@ -159,6 +133,8 @@ class WinchSim(Node):
         self._wall_start: float | None = None
         self.wall_end: float | None = None
         self.finished = False  # every segment published
+        self.add_on_set_parameters_callback(self._validate_parameters)
+        self.add_post_set_parameters_callback(self._apply_parameters)
         self.get_logger().info(
             f"case {case.name}: {self.n_cables} cables, {self.total} segments of "
             f"{self.controller.inner_period} s, rate {self.rate or 'flow control'}, "
@@ -166,34 +142,24 @@ class WinchSim(Node):
         )
 
     # -- parameters ---------------------------------------------------------------------
-    def _current(self, name: str) -> object:
-        if self.has_parameter(name):
-            return self.get_parameter(name).value
-        return PARAMETERS[name][0]
-
-    def _check(self, p: dict[str, object]) -> str:
-        rate = float(p["rate"] if "rate" in p else self._current("rate"))  # type: ignore[arg-type]
-        window = int(p["max_in_flight"] if "max_in_flight" in p else self._current("max_in_flight"))  # type: ignore[call-overload]
-        if rate == 0.0 and window < 1:
-            return "rate 0 (flow control) needs max_in_flight >= 1"
-        return ""
-
-    def _on_set_parameters(self, changed: list[Parameter]) -> SetParametersResult:
+    def _validate_parameters(self, changed: list[Parameter]) -> SetParametersResult:
+        """Refuse a live change that leaves flow control without a window (ranges and
+        read-only parameters are checked by rclpy)."""
         values = {q.name: q.value for q in changed}
-        why = self._check(values)
-        if not why and "case_file" in values:
-            try:
-                params.load_case(values["case_file"] or None)
-            except (params.ParamsError, OSError) as err:
-                why = str(err)
-        if why:
-            return SetParametersResult(successful=False, reason=why)
-        if hasattr(self, "rate"):  # live changes after construction
-            self.rate = float(values.get("rate", self.rate))
-            self.max_in_flight = int(values.get("max_in_flight", self.max_in_flight))
-            if "rate" in values and self._wall_start is not None:
-                self._rebase()
-        return SetParametersResult(successful=True)
+        rate = float(values.get("rate", self.rate))
+        window = int(values.get("max_in_flight", self.max_in_flight))
+        why = _flow_control_problem(rate, window)
+        return SetParametersResult(successful=not why, reason=why)
+
+    def _apply_parameters(self, changed: list[Parameter]) -> None:
+        """Apply the live parameters once set: the schedule stays continuous across a rate change."""
+        for q in changed:
+            if q.name == "rate":
+                self.rate = float(q.value)
+                if self._wall_start is not None:
+                    self._rebase()
+            elif q.name == "max_in_flight":
+                self.max_in_flight = int(q.value)
 
     def _rebase(self) -> None:
         """Keep the schedule continuous when the rate changes: segment `published` is due now."""
