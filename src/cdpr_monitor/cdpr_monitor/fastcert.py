@@ -90,7 +90,8 @@ from typing import Any
 
 import numpy as np
 from llvmlite import ir
-from numba import njit, types
+from numba import carray, njit, types
+from numba.core import cgutils
 from numba.extending import intrinsic
 
 from . import certify as _ref
@@ -161,6 +162,35 @@ def _i2f_codegen(typingctx, i):
 # bit casts float64 <-> int64 (LLVM bitcast)
 _f2i: Any = intrinsic(_f2i_codegen)
 _i2f: Any = intrinsic(_i2f_codegen)
+
+
+# Scratch arrays on the stack.  ``carray(_sf(n), n)`` (or a shape tuple) is an
+# uninitialised float64 array in the calling function's stack frame (``_szf``: zeroed;
+# ``_si`` / ``_szi``: int64) without a heap allocation or a reference count (no meminfo):
+# about 40 ns less than ``np.empty`` per array, ~280 arrays per certification.  Only
+# for arrays that do not outlive the function that creates them (never returned or
+# stored), created outside loops (an alloca in a loop body grows the frame).
+def _stack_codegen(elem: Any, zero: bool) -> Any:
+    def typer(typingctx: Any, n: Any) -> Any:
+        sig = types.CPointer(elem)(types.intp)
+
+        def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+            count = args[0]
+            ptr = builder.alloca(context.get_value_type(elem), size=count)
+            if zero:
+                nbytes = builder.mul(count, ir.Constant(count.type, 8))
+                cgutils.memset(builder, ptr, nbytes, 0)
+            return ptr
+
+        return sig, codegen
+
+    return typer
+
+
+_sf: Any = intrinsic(_stack_codegen(types.float64, False))
+_szf: Any = intrinsic(_stack_codegen(types.float64, True))
+_si: Any = intrinsic(_stack_codegen(types.int64, False))
+_szi: Any = intrinsic(_stack_codegen(types.int64, True))
 
 
 @njit(cache=True)
@@ -296,7 +326,7 @@ def _mm(alo, ahi, apt, blo, bhi, bpt, olo, ohi):
     if apt:
         # point A: precompute mid / radius of B
         kp = k * p
-        mr = np.empty(2 * kp)
+        mr = carray(_sf(2 * kp), 2 * kp)
         for q in range(k):
             for j in range(p):
                 mr[q * p + j], mr[kp + q * p + j] = _mid_rad(blo[q, j], bhi[q, j])
@@ -333,7 +363,7 @@ def _mm(alo, ahi, apt, blo, bhi, bpt, olo, ohi):
     # registers; the scratch is only read)
     nk = n * k
     kp = k * p
-    buf = np.empty(2 * nk + (3 * kp if not bpt else 0))
+    buf = carray(_sf(2 * nk + (3 * kp if not bpt else 0)), 2 * nk + (3 * kp if not bpt else 0))
     for i in range(n):
         for q in range(k):
             buf[i * k + q], buf[nk + i * k + q] = _mid_rad(alo[i, q], ahi[i, q])
@@ -552,10 +582,10 @@ def _length_enclosure(rho0, v0, vc, t_a, s_lo, s_hi, rlo, rhi, vlo, vhi):
     _point_enclosures(rho0, v0, vc, s_lo, e1_lo, e1_hi, p1_lo, p1_hi, rlo, rhi, vlo, vhi)
     if s_hi == s_lo:
         return
-    r2lo = np.empty(m)
-    r2hi = np.empty(m)
-    v2lo = np.empty(m)
-    v2hi = np.empty(m)
+    r2lo = carray(_sf(m), m)
+    r2hi = carray(_sf(m), m)
+    v2lo = carray(_sf(m), m)
+    v2hi = carray(_sf(m), m)
     e2_lo, e2_hi, p2_lo, p2_hi = _decay(s_hi, t_a)
     _point_enclosures(rho0, v0, vc, s_hi, e2_lo, e2_hi, p2_lo, p2_hi, r2lo, r2hi, v2lo, v2hi)
     p_lo = p1_lo
@@ -654,9 +684,9 @@ def _newton(aff_mid, exit_pts, d2_mid, taut, rho, z0):
     """certify._newton on the geometric system: (z, ok).  Same steps and stopping
     rules; the linear solves by LU with partial pivoting, in preallocated buffers."""
     z = z0.copy()
-    jac = np.empty((12, 12))
-    f = np.empty(12)
-    piv = np.empty(12, dtype=np.int64)
+    jac = carray(_sf(12 * 12), (12, 12))
+    f = carray(_sf(12), 12)
+    piv = carray(_si(12), 12)
     scale = 1.0
     for i in range(12):
         scale = max(scale, abs(z[i]))
@@ -701,7 +731,7 @@ def _newton_chord(aff_mid, exit_pts, d2_mid, taut, rho, z0, yprev):
     iteration down to ``1e-13 scale`` (the error is then below ``1e-15 scale``, as
     Newton's).  Only the approximate point: no bearing on what is certified."""
     z = z0.copy()
-    f = np.empty(12)
+    f = carray(_sf(12), 12)
     scale = 1.0
     for i in range(12):
         scale = max(scale, abs(z[i]))
@@ -839,8 +869,8 @@ def _attach(aff_lo, aff_hi, cables, xlo, xhi, xpt, exit_pts, olo, ohi, sub=True)
 def _distances(aff_lo, aff_hi, cables, xlo, xhi, xpt, exit_pts, dlo, dhi):
     """|A_k B_k(X)| (distances_interval); returns False if a sqrt argument is < 0."""
     k = cables.size
-    blo = np.empty((k, 3))
-    bhi = np.empty((k, 3))
+    blo = carray(_sf(k * 3), (k, 3))
+    bhi = carray(_sf(k * 3), (k, 3))
     _attach(aff_lo, aff_hi, cables, xlo, xhi, xpt, exit_pts, blo, bhi)
     for r in range(k):
         slo = 0.0
@@ -872,8 +902,8 @@ def _residual_interval(aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, taut, z, rlo, rhi
         olo[r] = _down(slo - d2_hi[r])
         ohi[r] = _up(shi - d2_lo[r])
     nt = taut.size
-    blo = np.empty((nt, 3))
-    bhi = np.empty((nt, 3))
+    blo = carray(_sf(nt * 3), (nt, 3))
+    bhi = carray(_sf(nt * 3), (nt, 3))
     _attach(aff_lo, aff_hi, taut, z, z, True, exit_pts, blo, bhi)
     for r in range(nt):
         slo = 0.0
@@ -905,8 +935,8 @@ def _jacobian_interval(aff_lo, aff_hi, exit_pts, taut, xlo, xhi, jlo, jhi):
             jlo[r, 3 * j + c] = -2.0 * dhi
             jhi[r, 3 * j + c] = -2.0 * dlo
     nt = taut.size
-    blo = np.empty((nt, 3))
-    bhi = np.empty((nt, 3))
+    blo = carray(_sf(nt * 3), (nt, 3))
+    bhi = carray(_sf(nt * 3), (nt, 3))
     _attach(aff_lo, aff_hi, taut, xlo, xhi, False, exit_pts, blo, bhi)
     for r in range(nt):
         k = taut[r]
@@ -941,9 +971,9 @@ def _contraction_geometric(y, jlo, jhi, clo, chi):
     g = _gamma(12)
     g0 = g * (1.0 + 4 * _U)
     g1 = 1.0 + g + 4 * _U
-    mb = np.empty((12, 12))
-    ab = np.empty((12, 12))
-    rb = np.empty((12, 12))
+    mb = carray(_sf(12 * 12), (12, 12))
+    ab = carray(_sf(12 * 12), (12, 12))
+    rb = carray(_sf(12 * 12), (12, 12))
     for q in range(12):
         for j in range(12):
             if q < 6 and _PI[q] != j // 3 and _PJ[q] != j // 3:
@@ -997,7 +1027,7 @@ def _mv_point(y, vlo, vhi, olo, ohi):
     of :func:`_mm` with p = 1, same operations and order, without the column copies.
     """
     n = vlo.size
-    sc = np.empty(2 * n)
+    sc = carray(_sf(2 * n), 2 * n)
     g = _gamma(n)
     g0 = g * (1.0 + 4 * _U)
     g1 = 1.0 + g + 4 * _U
@@ -1067,9 +1097,9 @@ def _cmv_pre(cpre, wlo, whi, plo, phi):
     g = _gamma(k)
     g0 = g * (1.0 + 4 * _U)
     g1 = 1.0 + g + 4 * _U
-    mb = np.empty(k)
-    rb = np.empty(k)
-    wb = np.empty(k)
+    mb = carray(_sf(k), k)
+    rb = carray(_sf(k), k)
+    wb = carray(_sf(k), k)
     for q in range(k):
         m, r = _mid_rad(wlo[q], whi[q])
         mb[q] = m
@@ -1128,8 +1158,8 @@ def _mm_right_pre(alo, ahi, cpre, olo, ohi):
     g = _gamma(k)
     g0 = g * (1.0 + 4 * _U)
     g1 = 1.0 + g + 4 * _U
-    ma = np.empty((n, k))
-    ra = np.empty((n, k))
+    ma = carray(_sf(n * k), (n, k))
+    ra = carray(_sf(n * k), (n, k))
     for i in range(n):
         for q in range(k):
             ma[i, q], ra[i, q] = _mid_rad(alo[i, q], ahi[i, q])
@@ -1154,13 +1184,13 @@ def _mm_right_pre(alo, ahi, cpre, olo, ohi):
 def _krawczyk_image_pre(z, dlo, dhi, cpre, xlo, xhi, klo, khi):
     """K = (z - d) + C (X - z), C given by :func:`_mid_rad_pre`."""
     n = z.size
-    wlo = np.empty(n)
-    whi = np.empty(n)
+    wlo = carray(_sf(n), n)
+    whi = carray(_sf(n), n)
     for i in range(n):
         wlo[i] = _down(xlo[i] - z[i])
         whi[i] = _up(xhi[i] - z[i])
-    plo = np.empty(n)
-    phi = np.empty(n)
+    plo = carray(_sf(n), n)
+    phi = carray(_sf(n), n)
     _cmv_pre(cpre, wlo, whi, plo, phi)
     for i in range(n):
         klo[i] = _down(_down(z[i] - dhi[i]) + plo[i])
@@ -1189,11 +1219,11 @@ def _linear_enclosure(y, jlo, jhi, cpre, beta, rlo, rhi, vlo, vhi):
     the Neumann bound does not apply.  C = I - Y J(X) by :func:`_mid_rad_pre`,
     beta >= its infinity norm (:func:`_norm_inf_upper`)."""
     n = rlo.size
-    rm = np.empty(n)
+    rm = carray(_sf(n), n)
     for i in range(n):
         m = 0.5 * (rlo[i] + rhi[i])
         rm[i] = min(max(m, rlo[i]), rhi[i])
-    v0 = np.zeros(n)
+    v0 = carray(_szf(n), n)
     for i in range(n):
         s = 0.0
         for j in range(n):
@@ -1201,16 +1231,16 @@ def _linear_enclosure(y, jlo, jhi, cpre, beta, rlo, rhi, vlo, vhi):
         v0[i] = s
     # zres = Y (rhs - J v0)
     v0c = v0.reshape((n, 1))
-    jvlo = np.empty((n, 1))
-    jvhi = np.empty((n, 1))
+    jvlo = carray(_sf(n * 1), (n, 1))
+    jvhi = carray(_sf(n * 1), (n, 1))
     _mm(jlo, jhi, False, v0c, v0c, True, jvlo, jvhi)
-    tlo = np.empty(n)
-    thi = np.empty(n)
+    tlo = carray(_sf(n), n)
+    thi = carray(_sf(n), n)
     for i in range(n):
         tlo[i] = _down(rlo[i] - jvhi[i, 0])
         thi[i] = _up(rhi[i] - jvlo[i, 0])
-    zlo = np.empty(n)
-    zhi = np.empty(n)
+    zlo = carray(_sf(n), n)
+    zhi = carray(_sf(n), n)
     _mv_point(y, tlo, thi, zlo, zhi)
     if not beta < 1.0:
         return False
@@ -1218,18 +1248,18 @@ def _linear_enclosure(y, jlo, jhi, cpre, beta, rlo, rhi, vlo, vhi):
     for i in range(n):
         zmag = max(zmag, max(abs(zlo[i]), abs(zhi[i])))
     e = _upp(zmag / (1.0 - beta) * (1.0 + 1e-12))
-    xlo = np.empty(n)
-    xhi = np.empty(n)
+    xlo = carray(_sf(n), n)
+    xhi = carray(_sf(n), n)
     for i in range(n):
         xlo[i] = _down(v0[i] - e)
         xhi[i] = _up(v0[i] + e)
-    wlo = np.empty(n)
-    whi = np.empty(n)
+    wlo = carray(_sf(n), n)
+    whi = carray(_sf(n), n)
     for i in range(n):
         wlo[i] = _down(xlo[i] - v0[i])
         whi[i] = _up(xhi[i] - v0[i])
-    plo = np.empty(n)
-    phi = np.empty(n)
+    plo = carray(_sf(n), n)
+    phi = carray(_sf(n), n)
     _cmv_pre(cpre, wlo, whi, plo, phi)
     empty = False
     for i in range(n):
@@ -1253,8 +1283,8 @@ def _first_radius(aff, taut, y, dlo, dhi, inflation, tiny, r):
     image ``inflation (|d| + |Y| rad(J(z +- r)) r)``.  For the geometric system
     rad(J) r is ``2 sum_c (r_ic + r_jc)^2`` on the rigidity row (i, j) and
     ``2 sum_c (sum_q |a_kq| r_qc)^2`` on the row of cable k."""
-    e = np.empty(12)
-    rn = np.empty(12)
+    e = carray(_sf(12), 12)
+    rn = carray(_sf(12), 12)
     for _ in range(3):
         for row in range(6):
             i = _PI[row]
@@ -1303,10 +1333,10 @@ def _krawczyk(aff_lo, aff_hi, exit_pts, taut, z, y, dlo, dhi, inflation, xlo, xh
     clo, chi, and C's midpoint-radius form (:func:`_mid_rad_pre`) into cpre.  False
     if the test fails."""
     n = z.size
-    klo = np.empty(n)
-    khi = np.empty(n)
-    r = np.empty(n)
-    tiny = np.empty(n)
+    klo = carray(_sf(n), n)
+    khi = carray(_sf(n), n)
+    r = carray(_sf(n), n)
+    tiny = carray(_sf(n), n)
     for i in range(n):
         tiny[i] = 1e-15 * (1.0 + abs(z[i]))
         r[i] = inflation * max(abs(dlo[i]), abs(dhi[i])) + tiny[i]
@@ -1332,8 +1362,8 @@ def _krawczyk(aff_lo, aff_hi, exit_pts, taut, z, y, dlo, dhi, inflation, xlo, xh
         # K(X) holds the solution: one more contraction step on X' = K(X) n X, with J
         # over the hull of X' and z (the slopes in the Krawczyk operator join z to
         # the points of X'; K(X) need not hold z)
-        hlo = np.empty(n)
-        hhi = np.empty(n)
+        hlo = carray(_sf(n), n)
+        hhi = carray(_sf(n), n)
         for i in range(n):
             xlo[i] = max(xlo[i], klo[i])
             xhi[i] = min(xhi[i], khi[i])
@@ -1367,10 +1397,10 @@ def _krawczyk_inside(z, dlo, dhi, inflation, cpre, blo, bhi, xlo, xhi):
     for i in range(n):
         if not (blo[i] <= z[i] and z[i] <= bhi[i]):
             return False
-    klo = np.empty(n)
-    khi = np.empty(n)
-    r = np.empty(n)
-    tiny = np.empty(n)
+    klo = carray(_sf(n), n)
+    khi = carray(_sf(n), n)
+    r = carray(_sf(n), n)
+    tiny = carray(_sf(n), n)
     for i in range(n):
         tiny[i] = 1e-15 * (1.0 + abs(z[i]))
         r[i] = inflation * max(abs(dlo[i]), abs(dhi[i])) + tiny[i]
@@ -1414,15 +1444,15 @@ def _centered_margins(aff_lo, aff_hi, exit_pts, slack, z, y, xlo, xhi, cpre, res
     for the combined system of II-E (G is then 0 in the lambda columns)."""
     ns = slack.size
     nz = z.size
-    dvlo = np.empty((ns, 3))
-    dvhi = np.empty((ns, 3))
+    dvlo = carray(_sf(ns * 3), (ns, 3))
+    dvhi = carray(_sf(ns * 3), (ns, 3))
     _attach(aff_lo, aff_hi, slack, xlo, xhi, False, exit_pts, dvlo, dvhi)
-    dlo = np.empty(ns)
-    dhi = np.empty(ns)
+    dlo = carray(_sf(ns), ns)
+    dhi = carray(_sf(ns), ns)
     if not _distances(aff_lo, aff_hi, slack, xlo, xhi, False, exit_pts, dlo, dhi):
         return False
-    gl = np.zeros((ns, nz))
-    gh = np.zeros((ns, nz))
+    gl = carray(_szf(ns * nz), (ns, nz))
+    gh = carray(_szf(ns * nz), (ns, nz))
     for r in range(ns):
         if dlo[r] <= 0.0:
             return False
@@ -1433,28 +1463,28 @@ def _centered_margins(aff_lo, aff_hi, exit_pts, slack, z, y, xlo, xhi, cpre, res
                 lo, hi = _mul(aff_lo[k, q], aff_hi[k, q], ulo, uhi)
                 gl[r, 3 * q + c] = lo
                 gh[r, 3 * q + c] = hi
-    d0lo = np.empty(ns)
-    d0hi = np.empty(ns)
+    d0lo = carray(_sf(ns), ns)
+    d0hi = carray(_sf(ns), ns)
     if not _distances(aff_lo, aff_hi, slack, z, z, True, exit_pts, d0lo, d0hi):
         return False
-    gylo = np.empty((ns, nz))
-    gyhi = np.empty((ns, nz))
+    gylo = carray(_sf(ns * nz), (ns, nz))
+    gyhi = carray(_sf(ns * nz), (ns, nz))
     _mm(gl, gh, False, y, y, True, gylo, gyhi)
     fl = reslo.reshape((nz, 1))
     fh = reshi.reshape((nz, 1))
-    t1lo = np.empty((ns, 1))
-    t1hi = np.empty((ns, 1))
+    t1lo = carray(_sf(ns * 1), (ns, 1))
+    t1hi = carray(_sf(ns * 1), (ns, 1))
     _mm(gylo, gyhi, False, fl, fh, False, t1lo, t1hi)
-    gclo = np.empty((ns, nz))
-    gchi = np.empty((ns, nz))
+    gclo = carray(_sf(ns * nz), (ns, nz))
+    gchi = carray(_sf(ns * nz), (ns, nz))
     _mm_right_pre(gl, gh, cpre, gclo, gchi)
-    wlo = np.empty((nz, 1))
-    whi = np.empty((nz, 1))
+    wlo = carray(_sf(nz * 1), (nz, 1))
+    whi = carray(_sf(nz * 1), (nz, 1))
     for i in range(nz):
         wlo[i, 0] = _down(xlo[i] - z[i])
         whi[i, 0] = _up(xhi[i] - z[i])
-    t2lo = np.empty((ns, 1))
-    t2hi = np.empty((ns, 1))
+    t2lo = carray(_sf(ns * 1), (ns, 1))
+    t2hi = carray(_sf(ns * 1), (ns, 1))
     _mm(gclo, gchi, False, wlo, whi, False, t2lo, t2hi)
     for r in range(ns):
         cdlo = _down(_down(d0lo[r] - t1hi[r, 0]) + t2lo[r, 0])
@@ -1478,8 +1508,8 @@ def _slack_rates(
     ns = slack.size
     nz = y.shape[0]
     nt = taut.size
-    qlo = np.zeros(nz)
-    qhi = np.zeros(nz)
+    qlo = carray(_szf(nz), nz)
+    qhi = carray(_szf(nz), nz)
     for r in range(nt):
         k = taut[r]
         lo, hi = _mul(rlo[k], rhi[k], vlo[k], vhi[k])
@@ -1490,8 +1520,8 @@ def _slack_rates(
     _attach(aff_lo, aff_hi, slack, xlo, xhi, False, exit_pts, dvlo, dvhi)
     if not _distances(aff_lo, aff_hi, slack, xlo, xhi, False, exit_pts, dlo, dhi):
         return False
-    alo = np.empty((ns, 4))
-    ahi = np.empty((ns, 4))
+    alo = carray(_sf(ns * 4), (ns, 4))
+    ahi = carray(_sf(ns * 4), (ns, 4))
     for r in range(ns):
         for q in range(4):
             alo[r, q] = aff_lo[slack[r], q]
@@ -1538,15 +1568,15 @@ def _refined_margins(
     s_m = 0.5 * (s_lo + s_hi)
     # a Krawczyk box of its own at the point time s_m, inside X_T, with the same z, Y
     # and C_T = I - Y J(X_T) (certify.krawczyk_inside)
-    dmlo = np.empty(nz)
-    dmhi = np.empty(nz)
+    dmlo = carray(_sf(nz), nz)
+    dmhi = carray(_sf(nz), nz)
     _mv_point(y, resmlo, resmhi, dmlo, dmhi)
-    xmlo = np.empty(nz)
-    xmhi = np.empty(nz)
+    xmlo = carray(_sf(nz), nz)
+    xmhi = carray(_sf(nz), nz)
     if not _krawczyk_inside(z, dmlo, dmhi, inflation, cpre, xlo, xhi, xmlo, xmhi):
         return False
-    gmlo = np.empty(ns)
-    gmhi = np.empty(ns)
+    gmlo = carray(_sf(ns), ns)
+    gmhi = carray(_sf(ns), ns)
     if not _centered_margins(
         aff_lo, aff_hi, exit_pts, slack, z, y, xmlo, xmhi, cpre, resmlo, resmhi, rmlo, rmhi, gmlo, gmhi
     ):
@@ -1554,18 +1584,18 @@ def _refined_margins(
     dslo = _down(s_lo - s_m)
     dshi = _up(s_hi - s_m)
     # first order: g(s_m) + g'(T) ds
-    gdlo = np.empty(ns)
-    gdhi = np.empty(ns)
-    xdlo = np.empty(nz)
-    xdhi = np.empty(nz)
-    dvlo = np.empty((ns, 3))
-    dvhi = np.empty((ns, 3))
-    bdlo = np.empty((ns, 3))
-    bdhi = np.empty((ns, 3))
-    dlo = np.empty(ns)
-    dhi = np.empty(ns)
-    prlo = np.empty(ns)
-    prhi = np.empty(ns)
+    gdlo = carray(_sf(ns), ns)
+    gdhi = carray(_sf(ns), ns)
+    xdlo = carray(_sf(nz), nz)
+    xdhi = carray(_sf(nz), nz)
+    dvlo = carray(_sf(ns * 3), (ns, 3))
+    dvhi = carray(_sf(ns * 3), (ns, 3))
+    bdlo = carray(_sf(ns * 3), (ns, 3))
+    bdhi = carray(_sf(ns * 3), (ns, 3))
+    dlo = carray(_sf(ns), ns)
+    dhi = carray(_sf(ns), ns)
+    prlo = carray(_sf(ns), ns)
+    prhi = carray(_sf(ns), ns)
     if not _slack_rates(
         aff_lo, aff_hi, exit_pts, taut, slack, y, xlo, xhi, jlo, jhi, cpre, beta, rlo, rhi, vlo, vhi,
         gdlo, gdhi, xdlo, xdhi, dvlo, dvhi, bdlo, bdhi, dlo, dhi, prlo, prhi,
@@ -1580,21 +1610,21 @@ def _refined_margins(
     # second order: g(s_m) + g'(s_m) ds + g''(T) [0, max (s - s_m)^2 / 2]
     # J(X_m) for the residual of the Neumann bound of x'(s_m); C_T (a superset of
     # I - Y J(X_m)) for its contraction
-    jmlo = np.empty((12, 12))
-    jmhi = np.empty((12, 12))
+    jmlo = carray(_sf(12 * 12), (12, 12))
+    jmhi = carray(_sf(12 * 12), (12, 12))
     _jacobian_interval(aff_lo, aff_hi, exit_pts, taut, xmlo, xmhi, jmlo, jmhi)
-    g1lo = np.empty(ns)
-    g1hi = np.empty(ns)
-    x1lo = np.empty(12)
-    x1hi = np.empty(12)
-    w1lo = np.empty((ns, 3))
-    w1hi = np.empty((ns, 3))
-    b1lo = np.empty((ns, 3))
-    b1hi = np.empty((ns, 3))
-    d1lo = np.empty(ns)
-    d1hi = np.empty(ns)
-    p1lo = np.empty(ns)
-    p1hi = np.empty(ns)
+    g1lo = carray(_sf(ns), ns)
+    g1hi = carray(_sf(ns), ns)
+    x1lo = carray(_sf(12), 12)
+    x1hi = carray(_sf(12), 12)
+    w1lo = carray(_sf(ns * 3), (ns, 3))
+    w1hi = carray(_sf(ns * 3), (ns, 3))
+    b1lo = carray(_sf(ns * 3), (ns, 3))
+    b1hi = carray(_sf(ns * 3), (ns, 3))
+    d1lo = carray(_sf(ns), ns)
+    d1hi = carray(_sf(ns), ns)
+    p1lo = carray(_sf(ns), ns)
+    p1hi = carray(_sf(ns), ns)
     if not _slack_rates(
         aff_lo, aff_hi, exit_pts, taut, slack, y, xmlo, xmhi, jmlo, jmhi, cpre, beta, rmlo, rmhi, vmlo, vmhi,
         g1lo, g1hi, x1lo, x1hi, w1lo, w1hi, b1lo, b1hi, d1lo, d1hi, p1lo, p1hi,
@@ -1604,15 +1634,15 @@ def _refined_margins(
     m = rho0.size
     e_hi = _decay(s_lo, t_a)[1]
     e_lo = _decay(s_hi, t_a)[0]
-    aclo = np.empty(m)
-    achi = np.empty(m)
+    aclo = carray(_sf(m), m)
+    achi = carray(_sf(m), m)
     for i in range(m):
         lo, hi = _mul(_down(vc[i] - v0[i]), _up(vc[i] - v0[i]), e_lo, e_hi)
         aclo[i], achi[i] = _div(lo, hi, t_a, t_a)
     # J(X_T) x'' = q: -2 |X_i' - X_j'|^2 on the rigidity rows,
     # 2 (V_k^2 + rho_k V_k') - 2 |B_k'|^2 on the taut rows
-    qlo = np.empty(12)
-    qhi = np.empty(12)
+    qlo = carray(_sf(12), 12)
+    qhi = carray(_sf(12), 12)
     for r in range(6):
         i = _PI[r]
         j = _PJ[r]
@@ -1624,10 +1654,10 @@ def _refined_margins(
             shi = _up(shi + hi)
         qlo[r] = -2.0 * shi
         qhi[r] = -2.0 * slo
-    btlo = np.empty((6, 3))
-    bthi = np.empty((6, 3))
-    atlo = np.empty((6, 4))
-    athi = np.empty((6, 4))
+    btlo = carray(_sf(6 * 3), (6, 3))
+    bthi = carray(_sf(6 * 3), (6, 3))
+    atlo = carray(_sf(6 * 4), (6, 4))
+    athi = carray(_sf(6 * 4), (6, 4))
     for r in range(6):
         for q in range(4):
             atlo[r, q] = aff_lo[taut[r], q]
@@ -1645,14 +1675,14 @@ def _refined_margins(
             ahi = _up(ahi - lo)
         qlo[6 + r] = 2.0 * alo
         qhi[6 + r] = 2.0 * ahi
-    xxlo = np.empty(12)
-    xxhi = np.empty(12)
+    xxlo = carray(_sf(12), 12)
+    xxhi = carray(_sf(12), 12)
     if not _linear_enclosure(y, jlo, jhi, cpre, beta, qlo, qhi, xxlo, xxhi):
         return True
-    bblo = np.empty((ns, 3))
-    bbhi = np.empty((ns, 3))
-    alo2 = np.empty((ns, 4))
-    ahi2 = np.empty((ns, 4))
+    bblo = carray(_sf(ns * 3), (ns, 3))
+    bbhi = carray(_sf(ns * 3), (ns, 3))
+    alo2 = carray(_sf(ns * 4), (ns, 4))
+    ahi2 = carray(_sf(ns * 4), (ns, 4))
     for r in range(ns):
         for q in range(4):
             alo2[r, q] = aff_lo[slack[r], q]
@@ -1714,16 +1744,16 @@ def _solve_tensions(
     Returns (code, pivot index, ||I - Y H||_inf bound)."""
     n = 6
     # H columns [A_j - B_j ; B_j x A_j]
-    blo = np.empty((6, 3))
-    bhi = np.empty((6, 3))
+    blo = carray(_sf(6 * 3), (6, 3))
+    bhi = carray(_sf(6 * 3), (6, 3))
     _attach(aff_lo, aff_hi, taut, xlo, xhi, False, exit_pts, blo, bhi, False)
-    hlo = np.empty((6, 6))
-    hhi = np.empty((6, 6))
-    bj_lo = np.empty(3)
-    bj_hi = np.empty(3)
-    a = np.empty(3)
-    cr_lo = np.empty(3)
-    cr_hi = np.empty(3)
+    hlo = carray(_sf(6 * 6), (6, 6))
+    hhi = carray(_sf(6 * 6), (6, 6))
+    bj_lo = carray(_sf(3), 3)
+    bj_hi = carray(_sf(3), 3)
+    a = carray(_sf(3), 3)
+    cr_lo = carray(_sf(3), 3)
+    cr_hi = carray(_sf(3), 3)
     for j in range(6):
         k = taut[j]
         for c in range(3):
@@ -1738,11 +1768,11 @@ def _solve_tensions(
             hlo[3 + c, j] = cr_lo[c]
             hhi[3 + c, j] = cr_hi[c]
     # w = [-M g ; (M g) x C]
-    cl = np.empty((1, 3))
-    ch = np.empty((1, 3))
+    cl = carray(_sf(1 * 3), (1, 3))
+    ch = carray(_sf(1 * 3), (1, 3))
     _mm(com_lo.reshape((1, 4)), com_hi.reshape((1, 4)), False, xlo.reshape((4, 3)), xhi.reshape((4, 3)), False, cl, ch)
-    wlo = np.empty((6, 1))
-    whi = np.empty((6, 1))
+    wlo = carray(_sf(6 * 1), (6, 1))
+    whi = carray(_sf(6 * 1), (6, 1))
     for c in range(3):
         wlo[c, 0] = -wt_hi[c]
         whi[c, 0] = -wt_lo[c]
@@ -1751,7 +1781,7 @@ def _solve_tensions(
         wlo[3 + c, 0] = cr_lo[c]
         whi[3 + c, 0] = cr_hi[c]
     # precondition by the midpoint inverse
-    hm = np.empty((6, 6))
+    hm = carray(_sf(6 * 6), (6, 6))
     for i in range(6):
         for j in range(6):
             mm = 0.5 * (hlo[i, j] + hhi[i, j])
@@ -1761,11 +1791,11 @@ def _solve_tensions(
         return _ST_MID_SINGULAR, 0, 0.0
     if method == 1:
         return _krawczyk_linear(hlo, hhi, wlo, whi, y, lam_lo, lam_hi)
-    mlo = np.empty((6, 6))
-    mhi = np.empty((6, 6))
+    mlo = carray(_sf(6 * 6), (6, 6))
+    mhi = carray(_sf(6 * 6), (6, 6))
     _mm(y, y, True, hlo, hhi, False, mlo, mhi)
-    rlo2 = np.empty((6, 1))
-    rhi2 = np.empty((6, 1))
+    rlo2 = carray(_sf(6 * 1), (6, 1))
+    rhi2 = carray(_sf(6 * 1), (6, 1))
     _mm(y, y, True, wlo, whi, False, rlo2, rhi2)
     rlo = rlo2[:, 0].copy()
     rhi = rhi2[:, 0].copy()
@@ -1803,14 +1833,14 @@ def _solve_tensions(
 def _wrench_into(aff_lo, aff_hi, exit_pts, taut, xlo, xhi, hlo, hhi):
     """H (6, 6) over the box of unknowns, columns [A_j - B_j ; B_j x A_j], into hlo, hhi
     (the same operations as :func:`_solve_tensions`)."""
-    blo = np.empty((6, 3))
-    bhi = np.empty((6, 3))
+    blo = carray(_sf(6 * 3), (6, 3))
+    bhi = carray(_sf(6 * 3), (6, 3))
     _attach(aff_lo, aff_hi, taut, xlo, xhi, False, exit_pts, blo, bhi, False)
-    bj_lo = np.empty(3)
-    bj_hi = np.empty(3)
-    a = np.empty(3)
-    cr_lo = np.empty(3)
-    cr_hi = np.empty(3)
+    bj_lo = carray(_sf(3), 3)
+    bj_hi = carray(_sf(3), 3)
+    a = carray(_sf(3), 3)
+    cr_lo = carray(_sf(3), 3)
+    cr_hi = carray(_sf(3), 3)
     for j in range(6):
         k = taut[j]
         for c in range(3):
@@ -1832,7 +1862,7 @@ def _gauss_into(hlo, hhi, wlo, whi, xlo, xhi):
     midpoint inverse, into xlo, xhi; False if a pivot holds 0 or the midpoint is
     singular (the elimination of :func:`_solve_tensions`, method 0)."""
     n = 6
-    hm = np.empty((6, 6))
+    hm = carray(_sf(6 * 6), (6, 6))
     for i in range(6):
         for j in range(6):
             mm = 0.5 * (hlo[i, j] + hhi[i, j])
@@ -1840,11 +1870,11 @@ def _gauss_into(hlo, hhi, wlo, whi, xlo, xhi):
     y, ok = _inverse(hm)
     if not ok:
         return False
-    mlo = np.empty((6, 6))
-    mhi = np.empty((6, 6))
+    mlo = carray(_sf(6 * 6), (6, 6))
+    mhi = carray(_sf(6 * 6), (6, 6))
     _mm(y, y, True, hlo, hhi, False, mlo, mhi)
-    rlo2 = np.empty((6, 1))
-    rhi2 = np.empty((6, 1))
+    rlo2 = carray(_sf(6 * 1), (6, 1))
+    rhi2 = carray(_sf(6 * 1), (6, 1))
     _mm(y, y, True, wlo.reshape((6, 1)), whi.reshape((6, 1)), False, rlo2, rhi2)
     rlo = rlo2[:, 0].copy()
     rhi = rhi2[:, 0].copy()
@@ -1892,15 +1922,15 @@ def _tensions_in_time(
     x' from J(X_T) x' = 2 rho_k V_k (rho, V over T in [rlo, rhi], [vlo, vhi]).
     False (lam untouched) if not available."""
     s_m = 0.5 * (s_lo + s_hi)
-    dmlo = np.empty(12)
-    dmhi = np.empty(12)
+    dmlo = carray(_sf(12), 12)
+    dmhi = carray(_sf(12), 12)
     _mv_point(y, resmlo, resmhi, dmlo, dmhi)
-    xmlo = np.empty(12)
-    xmhi = np.empty(12)
+    xmlo = carray(_sf(12), 12)
+    xmhi = carray(_sf(12), 12)
     if not _krawczyk_inside(z, dmlo, dmhi, inflation, cpre, xlo, xhi, xmlo, xmhi):
         return False
-    lmlo = np.empty(6)
-    lmhi = np.empty(6)
+    lmlo = carray(_sf(6), 6)
+    lmhi = carray(_sf(6), 6)
     st, pivot, beta_s = _solve_tensions(
         aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, xmlo, xmhi, method, lmlo, lmhi
     )
@@ -1908,44 +1938,44 @@ def _tensions_in_time(
         return False
     # x'(T): J(X_T) x' = 2 rho_k V_k on the taut rows
     beta = _norm_inf_upper(clo, chi)
-    qlo = np.zeros(12)
-    qhi = np.zeros(12)
+    qlo = carray(_szf(12), 12)
+    qhi = carray(_szf(12), 12)
     for r in range(6):
         k = taut[r]
         lo, hi = _mul(rlo[k], rhi[k], vlo[k], vhi[k])
         qlo[6 + r] = lo * 2.0
         qhi[6 + r] = hi * 2.0
-    xdlo = np.empty(12)
-    xdhi = np.empty(12)
+    xdlo = carray(_sf(12), 12)
+    xdhi = carray(_sf(12), 12)
     if not _linear_enclosure(y, jlo, jhi, cpre, beta, qlo, qhi, xdlo, xdhi):
         return False
-    atlo = np.empty((6, 4))
-    athi = np.empty((6, 4))
+    atlo = carray(_sf(6 * 4), (6, 4))
+    athi = carray(_sf(6 * 4), (6, 4))
     for r in range(6):
         for q in range(4):
             atlo[r, q] = aff_lo[taut[r], q]
             athi[r, q] = aff_hi[taut[r], q]
-    bdlo = np.empty((6, 3))  # B_j'
-    bdhi = np.empty((6, 3))
+    bdlo = carray(_sf(6 * 3), (6, 3))  # B_j'
+    bdhi = carray(_sf(6 * 3), (6, 3))
     _mm(atlo, athi, False, xdlo.reshape((4, 3)), xdhi.reshape((4, 3)), False, bdlo, bdhi)
-    cdlo = np.empty((1, 3))  # C'
-    cdhi = np.empty((1, 3))
+    cdlo = carray(_sf(1 * 3), (1, 3))  # C'
+    cdhi = carray(_sf(1 * 3), (1, 3))
     _mm(com_lo.reshape((1, 4)), com_hi.reshape((1, 4)), False, xdlo.reshape((4, 3)), xdhi.reshape((4, 3)), False,
         cdlo, cdhi)
     # the right-hand side w' - H' lambda
-    wlo = np.empty(6)
-    whi = np.empty(6)
-    crlo = np.empty(3)
-    crhi = np.empty(3)
+    wlo = carray(_sf(6), 6)
+    whi = carray(_sf(6), 6)
+    crlo = carray(_sf(3), 3)
+    crhi = carray(_sf(3), 3)
     _cross_iv(wt_lo, wt_hi, cdlo[0], cdhi[0], crlo, crhi)
     for c in range(3):
         wlo[c] = 0.0
         whi[c] = 0.0
         wlo[3 + c] = crlo[c]
         whi[3 + c] = crhi[c]
-    bj_lo = np.empty(3)
-    bj_hi = np.empty(3)
-    a = np.empty(3)
+    bj_lo = carray(_sf(3), 3)
+    bj_hi = carray(_sf(3), 3)
+    a = carray(_sf(3), 3)
     for j in range(6):
         k = taut[j]
         for c in range(3):
@@ -1960,17 +1990,17 @@ def _tensions_in_time(
             lo, hi = _mul(lam_lo[j], lam_hi[j], crlo[c], crhi[c])
             wlo[3 + c] = _down(wlo[3 + c] - hi)
             whi[3 + c] = _up(whi[3 + c] - lo)
-    hlo = np.empty((6, 6))
-    hhi = np.empty((6, 6))
+    hlo = carray(_sf(6 * 6), (6, 6))
+    hhi = carray(_sf(6 * 6), (6, 6))
     _wrench_into(aff_lo, aff_hi, exit_pts, taut, xlo, xhi, hlo, hhi)
-    ldlo = np.empty(6)
-    ldhi = np.empty(6)
+    ldlo = carray(_sf(6), 6)
+    ldhi = carray(_sf(6), 6)
     if not _gauss_into(hlo, hhi, wlo, whi, ldlo, ldhi):
         return False
     dslo = _down(s_lo - s_m)
     dshi = _up(s_hi - s_m)
-    nlo = np.empty(6)
-    nhi = np.empty(6)
+    nlo = carray(_sf(6), 6)
+    nhi = carray(_sf(6), 6)
     for r in range(6):
         lo, hi = _mul(ldlo[r], ldhi[r], dslo, dshi)
         nlo[r] = max(lam_lo[r], _down(lmlo[r] + lo))
@@ -1988,29 +2018,29 @@ def _krawczyk_linear(alo, ahi, blo, bhi, y, xlo, xhi):
     """linear.krawczyk_solve (2 iterations) of A x = b, b a column (n, 1), with the
     midpoint inverse y.  Returns (code, 0, beta)."""
     n = alo.shape[0]
-    bm = np.empty(n)
+    bm = carray(_sf(n), n)
     for i in range(n):
         bm[i] = _mid_rad(blo[i, 0], bhi[i, 0])[0]
-    x0 = np.zeros((n, 1))
+    x0 = carray(_szf(n * 1), (n, 1))
     for i in range(n):
         acc = 0.0
         for j in range(n):
             acc += y[i, j] * bm[j]
         x0[i, 0] = acc
     # z = Y (b - A x0)
-    alo2 = np.empty((n, 1))
-    ahi2 = np.empty((n, 1))
+    alo2 = carray(_sf(n * 1), (n, 1))
+    ahi2 = carray(_sf(n * 1), (n, 1))
     _mm(alo, ahi, False, x0, x0, True, alo2, ahi2)
-    tlo = np.empty((n, 1))
-    thi = np.empty((n, 1))
+    tlo = carray(_sf(n * 1), (n, 1))
+    thi = carray(_sf(n * 1), (n, 1))
     for i in range(n):
         tlo[i, 0] = _down(blo[i, 0] - ahi2[i, 0])
         thi[i, 0] = _up(bhi[i, 0] - alo2[i, 0])
-    zlo = np.empty((n, 1))
-    zhi = np.empty((n, 1))
+    zlo = carray(_sf(n * 1), (n, 1))
+    zhi = carray(_sf(n * 1), (n, 1))
     _mm(y, y, True, tlo, thi, False, zlo, zhi)
-    clo = np.empty((n, n))
-    chi = np.empty((n, n))
+    clo = carray(_sf(n * n), (n, n))
+    chi = carray(_sf(n * n), (n, n))
     _contraction(y, alo, ahi, clo, chi)
     beta = _norm_inf_upper(clo, chi)
     if not beta < 1.0:
@@ -2022,10 +2052,10 @@ def _krawczyk_linear(alo, ahi, blo, bhi, y, xlo, xhi):
     for i in range(n):
         xlo[i] = _down(x0[i, 0] - e)
         xhi[i] = _up(x0[i, 0] + e)
-    wlo = np.empty((n, 1))
-    whi = np.empty((n, 1))
-    plo = np.empty((n, 1))
-    phi = np.empty((n, 1))
+    wlo = carray(_sf(n * 1), (n, 1))
+    whi = carray(_sf(n * 1), (n, 1))
+    plo = carray(_sf(n * 1), (n, 1))
+    phi = carray(_sf(n * 1), (n, 1))
     for _ in range(2):
         for i in range(n):
             wlo[i, 0] = _down(xlo[i] - x0[i, 0])
@@ -2115,18 +2145,18 @@ def _mean_value_in_time(y, taut, rlo, rhi, vlo, vhi, resmlo, resmhi, s_lo, s_hi,
     statics rows do not depend on time)."""
     nz = dlo.size
     s_m = 0.5 * (s_lo + s_hi)
-    ratelo = np.zeros(nz)
-    ratehi = np.zeros(nz)
+    ratelo = carray(_szf(nz), nz)
+    ratehi = carray(_szf(nz), nz)
     for r in range(taut.size):
         k = taut[r]
         lo, hi = _mul(rlo[k], rhi[k], vlo[k], vhi[k])
         ratelo[6 + r] = -2.0 * hi
         ratehi[6 + r] = -2.0 * lo
-    ymlo = np.empty(nz)
-    ymhi = np.empty(nz)
+    ymlo = carray(_sf(nz), nz)
+    ymhi = carray(_sf(nz), nz)
     _mv_point(y, resmlo, resmhi, ymlo, ymhi)
-    yrlo = np.empty(nz)
-    yrhi = np.empty(nz)
+    yrlo = carray(_sf(nz), nz)
+    yrhi = carray(_sf(nz), nz)
     _mv_point(y, ratelo, ratehi, yrlo, yrhi)
     dslo = _down(s_lo - s_m)
     dshi = _up(s_hi - s_m)
@@ -2147,11 +2177,11 @@ def _slack_margins(
     mar_hi (indexed by cable), sign flags as :func:`_sign_flags`.  Returns (1 if the
     refined margins were used else 0, the geometric status)."""
     ns = slk.size
-    dsl = np.empty(ns)
-    dsh = np.empty(ns)
+    dsl = carray(_sf(ns), ns)
+    dsh = carray(_sf(ns), ns)
     _distances(aff_lo, aff_hi, slk, xlo, xhi, False, exit_pts, dsl, dsh)
-    gl = np.empty(ns)
-    gh = np.empty(ns)
+    gl = carray(_sf(ns), ns)
+    gh = carray(_sf(ns), ns)
     any_low = False
     for r in range(ns):
         k = slk[r]
@@ -2161,8 +2191,8 @@ def _slack_margins(
             any_low = True
     refined = 0
     if any_low:
-        ml = np.empty(ns)
-        mh = np.empty(ns)
+        ml = carray(_sf(ns), ns)
+        mh = carray(_sf(ns), ns)
         if _refined_margins(
             aff_lo, aff_hi, exit_pts, rho0, v0, vc, t_a, taut, slk, inflation,
             z, y, xlo, xhi, jlo, jhi, clo, chi, cpre, rlo, rhi, vlo, vhi,
@@ -2183,8 +2213,8 @@ def _tensions_into(aff_lo, aff_hi, exit_pts, taut, xlo, xhi, lam_lo, lam_hi, rlo
     """tau_j = lambda_j (|A_j B_j(X)| n rho_j) (rho_j alone if that intersection is
     empty, which cannot happen for a valid segment) into ten_lo, ten_hi (by cable)."""
     n = taut.size
-    dtl = np.empty(n)
-    dth = np.empty(n)
+    dtl = carray(_sf(n), n)
+    dth = carray(_sf(n), n)
     _distances(aff_lo, aff_hi, taut, xlo, xhi, False, exit_pts, dtl, dth)
     empty = False
     for r in range(n):
@@ -2246,10 +2276,10 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have
     slack = _slack_cables(taut, m)
     ns = slack.size
 
-    rlo = np.empty(m)
-    rhi = np.empty(m)
-    vlo = np.empty(m)
-    vhi = np.empty(m)
+    rlo = carray(_sf(m), m)
+    rhi = carray(_sf(m), m)
+    vlo = carray(_sf(m), m)
+    vhi = carray(_sf(m), m)
     _length_enclosure(rho0, v0, vc, t_a, s_lo, s_hi, rlo, rhi, vlo, vhi)
     rho_mid = _length_at(rho0, v0, vc, t_a, 0.5 * (s_lo + s_hi))
     ok = False
@@ -2262,8 +2292,8 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have
         codes[0] = _NEWTON_FAILED
         return codes, out
     # Krawczyk
-    reslo = np.empty(12)
-    reshi = np.empty(12)
+    reslo = carray(_sf(12), 12)
+    reshi = carray(_sf(12), 12)
     _residual_interval(aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, taut, z, rlo, rhi, reslo, reshi)
     y, ok = _inverse(_jacobian_float(aff_mid, exit_pts, taut, z))
     if not ok:
@@ -2271,28 +2301,28 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have
         return codes, out
     ynext[:, :] = y
     codes[7] = 1
-    dlo = np.empty(12)
-    dhi = np.empty(12)
+    dlo = carray(_sf(12), 12)
+    dhi = carray(_sf(12), 12)
     _mv_point(y, reslo, reshi, dlo, dhi)
     # the point time s_m: rho, V and the residual F(z, s_m)
     s_m = 0.5 * (s_lo + s_hi)
-    rmlo = np.empty(m)
-    rmhi = np.empty(m)
-    vmlo = np.empty(m)
-    vmhi = np.empty(m)
+    rmlo = carray(_sf(m), m)
+    rmhi = carray(_sf(m), m)
+    vmlo = carray(_sf(m), m)
+    vmhi = carray(_sf(m), m)
     _length_enclosure(rho0, v0, vc, t_a, s_m, s_m, rmlo, rmhi, vmlo, vmhi)
-    resmlo = np.empty(12)
-    resmhi = np.empty(12)
+    resmlo = carray(_sf(12), 12)
+    resmhi = carray(_sf(12), 12)
     _residual_interval(aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, taut, z, rmlo, rmhi, resmlo, resmhi)
     if s_hi > s_lo:
         _mean_value_in_time(y, taut, rlo, rhi, vlo, vhi, resmlo, resmhi, s_lo, s_hi, dlo, dhi)
-    xlo = np.empty(12)
-    xhi = np.empty(12)
-    jlo = np.empty((12, 12))
-    jhi = np.empty((12, 12))
-    clo = np.empty((12, 12))
-    chi = np.empty((12, 12))
-    cpre = np.empty((3, 12, 12))
+    xlo = carray(_sf(12), 12)
+    xhi = carray(_sf(12), 12)
+    jlo = carray(_sf(12 * 12), (12, 12))
+    jhi = carray(_sf(12 * 12), (12, 12))
+    clo = carray(_sf(12 * 12), (12, 12))
+    chi = carray(_sf(12 * 12), (12, 12))
+    cpre = carray(_sf(3 * 12 * 12), (3, 12, 12))
     certified = _krawczyk(
         aff_lo, aff_hi, exit_pts, taut, z, y, dlo, dhi, inflation, xlo, xhi, jlo, jhi, clo, chi, cpre
     )
@@ -2312,8 +2342,8 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have
         )
 
     # statics
-    lam_lo = np.empty(6)
-    lam_hi = np.empty(6)
+    lam_lo = carray(_sf(6), 6)
+    lam_hi = carray(_sf(6), 6)
     st, pivot, beta = _solve_tensions(
         aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, xlo, xhi, method, lam_lo, lam_hi
     )
@@ -2378,7 +2408,7 @@ def _statics_float_into(aff_mid, exit_pts, com_mid, wt_mid, taut, z, f):
     """statics.combined_residual's last 6 rows (float) into f[6 + n:]."""
     n = taut.size
     x = z[:12]
-    cc = np.zeros(3)
+    cc = carray(_szf(3), 3)
     for c in range(3):
         for q in range(4):
             cc[c] += com_mid[q] * x[3 * q + c]
@@ -2387,7 +2417,7 @@ def _statics_float_into(aff_mid, exit_pts, com_mid, wt_mid, taut, z, f):
         i = (c + 1) % 3
         j = (c + 2) % 3
         f[9 + n + c] = -(wt_mid[i] * cc[j] - wt_mid[j] * cc[i])
-    b = np.empty(3)
+    b = carray(_sf(3), 3)
     for r in range(n):
         k = taut[r]
         lam = z[12 + r]
@@ -2417,7 +2447,7 @@ def _combined_jacobian_float_into(aff_mid, exit_pts, com_mid, wt_mid, taut, z, j
     sum_j a_jq lambda_j, Q_q = sum_j a_jq lambda_j A_j) and d/d lambda = H(x)."""
     n = taut.size
     _jacobian_float_into(aff_mid, exit_pts, taut, z, jac)
-    b = np.empty(3)
+    b = carray(_sf(3), 3)
     for q in range(4):
         mu = 0.0
         qv = np.zeros(3)
@@ -2458,12 +2488,12 @@ def _tensions_guess(aff_mid, exit_pts, com_mid, wt_mid, taut, x):
     n = taut.size
     z = np.zeros(12 + n)
     z[:12] = x[:12]
-    jac = np.empty((12 + n, 12 + n))
+    jac = carray(_sf((12 + n) * (12 + n)), (12 + n, 12 + n))
     _combined_jacobian_float_into(aff_mid, exit_pts, com_mid, wt_mid, taut, z, jac)
-    f = np.zeros(12 + n)
+    f = carray(_szf(12 + n), 12 + n)
     _statics_float_into(aff_mid, exit_pts, com_mid, wt_mid, taut, z, f)  # = w at lambda = 0
-    hth = np.empty((n, n))
-    htw = np.empty(n)
+    hth = carray(_sf(n * n), (n, n))
+    htw = carray(_sf(n), n)
     for a in range(n):
         s = 0.0
         for r in range(6):
@@ -2474,7 +2504,7 @@ def _tensions_guess(aff_mid, exit_pts, com_mid, wt_mid, taut, x):
             for r in range(6):
                 s += jac[6 + n + r, 12 + a] * jac[6 + n + r, 12 + c]
             hth[a, c] = s
-    piv = np.empty(n, dtype=np.int64)
+    piv = carray(_si(n), n)
     if _lu_into(hth, piv):
         _lu_solve_into(hth, piv, htw)
         for r in range(n):
@@ -2489,7 +2519,7 @@ def _newton_combined(aff_mid, exit_pts, d2_mid, com_mid, wt_mid, taut, rho, z0, 
     Newton (certify._newton's stopping rules).  (z, ok, the chord iterations
     converged); no bearing on what is certified."""
     nz = z0.size
-    f = np.empty(nz)
+    f = carray(_sf(nz), nz)
     scale = 1.0
     for i in range(nz):
         scale = max(scale, abs(z0[i]))
@@ -2517,8 +2547,8 @@ def _newton_combined(aff_mid, exit_pts, d2_mid, com_mid, wt_mid, taut, rho, z0, 
                 break
             prev = step
     z = z0.copy()
-    jac = np.empty((nz, nz))
-    piv = np.empty(nz, dtype=np.int64)
+    jac = carray(_sf(nz * nz), (nz, nz))
+    piv = carray(_si(nz), nz)
     step = _INF
     for _ in range(_NEWTON_MAX):
         _combined_jacobian_float_into(aff_mid, exit_pts, com_mid, wt_mid, taut, z, jac)
@@ -2570,23 +2600,23 @@ def _statics_residual_interval(aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, 
     """H(x) lambda - w(x) at the float point z = (x, lambda) (affine coefficients and
     mass are intervals) into olo[6 + n:], ohi[6 + n:]."""
     n = taut.size
-    blo = np.empty((n, 3))
-    bhi = np.empty((n, 3))
+    blo = carray(_sf(n * 3), (n, 3))
+    bhi = carray(_sf(n * 3), (n, 3))
     _attach(aff_lo, aff_hi, taut, z, z, True, exit_pts, blo, bhi, False)
-    cl = np.empty(3)
-    ch = np.empty(3)
+    cl = carray(_sf(3), 3)
+    ch = carray(_sf(3), 3)
     _com_interval(com_lo, com_hi, z, z, cl, ch)
-    mlo = np.empty(3)
-    mhi = np.empty(3)
+    mlo = carray(_sf(3), 3)
+    mhi = carray(_sf(3), 3)
     _cross_iv(wt_lo, wt_hi, cl, ch, mlo, mhi)
     for c in range(3):
         olo[6 + n + c] = wt_lo[c]
         ohi[6 + n + c] = wt_hi[c]
         olo[9 + n + c] = -mhi[c]
         ohi[9 + n + c] = -mlo[c]
-    a = np.empty(3)
-    crlo = np.empty(3)
-    crhi = np.empty(3)
+    a = carray(_sf(3), 3)
+    crlo = carray(_sf(3), 3)
+    crhi = carray(_sf(3), 3)
     for r in range(n):
         k = taut[r]
         lam = z[12 + r]
@@ -2619,8 +2649,8 @@ def _combined_jacobian_interval(aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo,
     in interval arithmetic, sums term by term with outward rounding."""
     n = taut.size
     _jacobian_interval(aff_lo, aff_hi, exit_pts, taut, zlo, zhi, jlo, jhi)
-    qlo = np.empty(3)
-    qhi = np.empty(3)
+    qlo = carray(_sf(3), 3)
+    qhi = carray(_sf(3), 3)
     for q in range(4):
         mlo = 0.0
         mhi = 0.0
@@ -2653,12 +2683,12 @@ def _combined_jacobian_interval(aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo,
             else:
                 jlo[9 + n + row, 3 * q + col] = -shi
                 jhi[9 + n + row, 3 * q + col] = -slo
-    blo = np.empty((n, 3))
-    bhi = np.empty((n, 3))
+    blo = carray(_sf(n * 3), (n, 3))
+    bhi = carray(_sf(n * 3), (n, 3))
     _attach(aff_lo, aff_hi, taut, zlo, zhi, False, exit_pts, blo, bhi, False)
-    a = np.empty(3)
-    crlo = np.empty(3)
-    crhi = np.empty(3)
+    a = carray(_sf(3), 3)
+    crlo = carray(_sf(3), 3)
+    crhi = carray(_sf(3), 3)
     for r in range(n):
         k = taut[r]
         for c in range(3):
@@ -2681,16 +2711,16 @@ def _krawczyk_combined(
     z +- r), epsilon-inflation, 4 boxes at most and the one more contraction step;
     C = I - Y J by the general product (:func:`_contraction`)."""
     nz = z.size
-    klo = np.empty(nz)
-    khi = np.empty(nz)
-    r = np.empty(nz)
-    tiny = np.empty(nz)
+    klo = carray(_sf(nz), nz)
+    khi = carray(_sf(nz), nz)
+    r = carray(_sf(nz), nz)
+    tiny = carray(_sf(nz), nz)
     for i in range(nz):
         tiny[i] = 1e-15 * (1.0 + abs(z[i]))
         r[i] = inflation * max(abs(dlo[i]), abs(dhi[i])) + tiny[i]
     # first radius (floats: only picks the box)
-    rn = np.empty(nz)
-    e = np.empty(nz)
+    rn = carray(_sf(nz), nz)
+    e = carray(_sf(nz), nz)
     for _ in range(3):
         for i in range(nz):
             xlo[i] = z[i] - r[i]
@@ -2737,8 +2767,8 @@ def _krawczyk_combined(
                 mag = max(abs(_down(klo[i] - z[i])), abs(_up(khi[i] - z[i])))
                 r[i] = max(r[i], inflation * mag + tiny[i]) * grow
             continue
-        hlo = np.empty(nz)
-        hhi = np.empty(nz)
+        hlo = carray(_sf(nz), nz)
+        hhi = carray(_sf(nz), nz)
         for i in range(nz):
             xlo[i] = max(xlo[i], klo[i])
             xhi[i] = min(xhi[i], khi[i])
@@ -2774,10 +2804,10 @@ def _kernel_combined(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, yprev, hav
     n = taut.size
     nz = 12 + n
     aff_lo, aff_hi, aff_mid, exit_pts, d2_lo, d2_hi, d2_mid, com_lo, com_hi, wt_lo, wt_hi = _unpack_model(mpk, m)
-    com_mid = np.empty(4)
+    com_mid = carray(_sf(4), 4)
     for q in range(4):
         com_mid[q] = 0.5 * (com_lo[q] + com_hi[q])
-    wt_mid = np.empty(3)
+    wt_mid = carray(_sf(3), 3)
     for c in range(3):
         wt_mid[c] = 0.5 * (wt_lo[c] + wt_hi[c])
     rho0 = spk[0:m]
@@ -2800,10 +2830,10 @@ def _kernel_combined(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, yprev, hav
     slack = _slack_cables(taut, m)
     ns = slack.size
 
-    rlo = np.empty(m)
-    rhi = np.empty(m)
-    vlo = np.empty(m)
-    vhi = np.empty(m)
+    rlo = carray(_sf(m), m)
+    rhi = carray(_sf(m), m)
+    vlo = carray(_sf(m), m)
+    vhi = carray(_sf(m), m)
     _length_enclosure(rho0, v0, vc, t_a, s_lo, s_hi, rlo, rhi, vlo, vhi)
     rho_mid = _length_at(rho0, v0, vc, t_a, 0.5 * (s_lo + s_hi))
     if guess.size == nz:
@@ -2816,12 +2846,12 @@ def _kernel_combined(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, yprev, hav
     if not ok:
         codes[0] = _NEWTON_FAILED
         return codes, out
-    reslo = np.empty(nz)
-    reshi = np.empty(nz)
+    reslo = carray(_sf(nz), nz)
+    reshi = carray(_sf(nz), nz)
     _combined_residual_interval(
         aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, com_lo, com_hi, wt_lo, wt_hi, taut, z, rlo, rhi, reslo, reshi
     )
-    jf = np.empty((nz, nz))
+    jf = carray(_sf(nz * nz), (nz, nz))
     _combined_jacobian_float_into(aff_mid, exit_pts, com_mid, wt_mid, taut, z, jf)
     y, ok = _inverse(jf)
     if not ok:
@@ -2829,29 +2859,29 @@ def _kernel_combined(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, yprev, hav
         return codes, out
     ynext[:, :] = y
     codes[7] = 1
-    dlo = np.empty(nz)
-    dhi = np.empty(nz)
+    dlo = carray(_sf(nz), nz)
+    dhi = carray(_sf(nz), nz)
     _mv_point(y, reslo, reshi, dlo, dhi)
     s_m = 0.5 * (s_lo + s_hi)
-    rmlo = np.empty(m)
-    rmhi = np.empty(m)
-    vmlo = np.empty(m)
-    vmhi = np.empty(m)
+    rmlo = carray(_sf(m), m)
+    rmhi = carray(_sf(m), m)
+    vmlo = carray(_sf(m), m)
+    vmhi = carray(_sf(m), m)
     _length_enclosure(rho0, v0, vc, t_a, s_m, s_m, rmlo, rmhi, vmlo, vmhi)
-    resmlo = np.empty(nz)
-    resmhi = np.empty(nz)
+    resmlo = carray(_sf(nz), nz)
+    resmhi = carray(_sf(nz), nz)
     _combined_residual_interval(
         aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, com_lo, com_hi, wt_lo, wt_hi, taut, z, rmlo, rmhi, resmlo, resmhi
     )
     if s_hi > s_lo:
         _mean_value_in_time(y, taut, rlo, rhi, vlo, vhi, resmlo, resmhi, s_lo, s_hi, dlo, dhi)
-    xlo = np.empty(nz)
-    xhi = np.empty(nz)
-    jlo = np.empty((nz, nz))
-    jhi = np.empty((nz, nz))
-    clo = np.empty((nz, nz))
-    chi = np.empty((nz, nz))
-    cpre = np.empty((3, nz, nz))
+    xlo = carray(_sf(nz), nz)
+    xhi = carray(_sf(nz), nz)
+    jlo = carray(_sf(nz * nz), (nz, nz))
+    jhi = carray(_sf(nz * nz), (nz, nz))
+    clo = carray(_sf(nz * nz), (nz, nz))
+    chi = carray(_sf(nz * nz), (nz, nz))
+    cpre = carray(_sf(3 * nz * nz), (3, nz, nz))
     if not _krawczyk_combined(
         aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, z, y, dlo, dhi, inflation,
         xlo, xhi, jlo, jhi, clo, chi, cpre,
