@@ -77,13 +77,18 @@ def run_case(
     res = RunResult(initial=setup.tracker.taut)
     t_wall0 = time.perf_counter()
     last_progress = t_wall0
+    process = setup.tracker.process
+    clock = time.perf_counter
+    latencies = res.latencies
+    counts: dict[int, int] = {}
     for seg in setup.controller.segments(duration):
-        t0 = time.perf_counter()
-        rep = setup.tracker.process(seg)
-        t1 = time.perf_counter()
-        res.latencies.append(t1 - t0)
-        res.status_counts[Status(rep.status).name] += 1
-        res.events.extend(rep.events)
+        t0 = clock()
+        rep = process(seg)
+        t1 = clock()
+        latencies.append(t1 - t0)
+        counts[rep.status] = counts.get(rep.status, 0) + 1
+        if rep.events:
+            res.events.extend(rep.events)
         if rep.reason:
             res.notes.append(
                 f"segment {rep.sequence} [{rep.t_start:.6f}, {rep.t_end:.6f}] s "
@@ -97,6 +102,8 @@ def run_case(
             progress(seg.end, t1 - t_wall0)
             last_progress = t1
     res.wall = time.perf_counter() - t_wall0
+    for status, count in counts.items():
+        res.status_counts[Status(status).name] += count
     res.final = setup.tracker.taut
     res.certifications = setup.tracker.data.certifications
     return res

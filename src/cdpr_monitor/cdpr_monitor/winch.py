@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import cached_property, lru_cache
+from functools import lru_cache
 
 import numpy as np
 
@@ -51,22 +51,47 @@ class WinchSegment:
     velocity: np.ndarray  # (m,) V0
     commanded: np.ndarray  # (m,) Vc
 
-    def __post_init__(self) -> None:
-        for name in ("length", "velocity", "commanded"):
-            arr = np.array(getattr(self, name), dtype=np.float64)  # a copy
-            arr.setflags(write=False)
-            object.__setattr__(self, name, arr)
+    def __init__(
+        self, sequence: int, start: float, duration: float, time_constant: float,
+        length: np.ndarray, velocity: np.ndarray, commanded: np.ndarray,
+    ) -> None:
+        # the instance dict written directly (the generated frozen __init__ goes through
+        # object.__setattr__ per field: several us per segment); frozen afterwards as usual
+        d = self.__dict__
+        d["sequence"] = sequence
+        d["start"] = start
+        d["duration"] = duration
+        d["time_constant"] = time_constant
+        arrs = [np.asarray(a, dtype=np.float64) for a in (length, velocity, commanded)]
+        try:
+            t_a = float(time_constant)
+        except (TypeError, ValueError):
+            t_a = math.nan  # check() names the field
+        if arrs[0].ndim == 1 and arrs[1].ndim == 1 and arrs[2].ndim == 1:
+            # one copy of the caller's arrays, the three fields read-only views of it
+            packed = np.concatenate([arrs[0], arrs[1], arrs[2], [t_a]])
+            packed.setflags(write=False)
+            i = arrs[0].size
+            j = i + arrs[1].size
+            views = [packed[:i], packed[i:j], packed[j:-1]]
+        else:  # not a vector: kept for check() to refuse with the field's name
+            views = [np.array(a) for a in arrs]
+            for a in views:
+                a.setflags(write=False)
+            packed = np.concatenate([a.ravel() for a in views] + [np.array([t_a])])
+            packed.setflags(write=False)
+        d["length"], d["velocity"], d["commanded"] = views
+        d["_packed"] = packed
 
     @property
     def end(self) -> float:
         return self.start + self.duration
 
-    @cached_property
+    @property
     def packed(self) -> np.ndarray:
-        """``[rho0 (m), V0 (m), Vc (m), t_a]`` as one read-only float64 array
-        (computed once; the segment is immutable)."""
-        out = np.concatenate([self.length, self.velocity, self.commanded, [float(self.time_constant)]])
-        out.setflags(write=False)
+        """``[rho0 (m), V0 (m), Vc (m), t_a]`` as one read-only float64 array (built
+        with the segment, which is immutable; the three array fields are views of it)."""
+        out: np.ndarray = self._packed  # type: ignore[attr-defined]
         return out
 
     def check(self, n_cables: int) -> None:
@@ -83,10 +108,10 @@ class WinchSegment:
                 f"{self.time_constant} s must be positive"
             )
         if self.length.shape == self.velocity.shape == self.commanded.shape == (n_cables,):
-            # the common case in two numpy calls: a sum is finite only if every term
+            # the common case without numpy calls: a sum is finite only if every term
             # is (a finite sum that overflows takes the detailed checks below, which pass)
-            packed = self.packed
-            if math.isfinite(float(packed.sum())) and float(packed[:n_cables].min()) > 0.0:
+            vals = self._packed.tolist()  # type: ignore[attr-defined]
+            if math.isfinite(sum(vals)) and min(vals[:n_cables]) > 0.0:
                 return
         for name in ("length", "velocity", "commanded"):
             arr = np.asarray(getattr(self, name))
