@@ -811,51 +811,51 @@ def _attach(aff_lo, aff_hi, cables, xlo, xhi, xpt, exit_pts, olo, ohi, sub=True)
                 olo[r, c] = lo
                 ohi[r, c] = hi
         return
-    # an interval X: column by column, the midpoints and radii of the column's four
-    # entries computed once for all cables
-    for c in range(3):
-        b0, rb0 = _mid_rad(xlo[c], xhi[c])
-        b1, rb1 = _mid_rad(xlo[3 + c], xhi[3 + c])
-        b2, rb2 = _mid_rad(xlo[6 + c], xhi[6 + c])
-        b3, rb3 = _mid_rad(xlo[9 + c], xhi[9 + c])
-        ab0 = abs(b0)
-        ab1 = abs(b1)
-        ab2 = abs(b2)
-        ab3 = abs(b3)
-        w0 = _up(ab0 + rb0)
-        w1 = _up(ab1 + rb1)
-        w2 = _up(ab2 + rb2)
-        w3 = _up(ab3 + rb3)
-        for r in range(cables.size):
-            kk = cables[r]
-            a0, ar0 = _mid_rad(aff_lo[kk, 0], aff_hi[kk, 0])
-            a1, ar1 = _mid_rad(aff_lo[kk, 1], aff_hi[kk, 1])
-            a2, ar2 = _mid_rad(aff_lo[kk, 2], aff_hi[kk, 2])
-            a3, ar3 = _mid_rad(aff_lo[kk, 3], aff_hi[kk, 3])
-            aa0 = abs(a0)
-            aa1 = abs(a1)
-            aa2 = abs(a2)
-            aa3 = abs(a3)
+    # an interval X: the midpoints and radii of X's entries computed once for all
+    # cables, then cable by cable, the cable's four affine midpoints and radii once
+    # for its three columns (each entry's terms in the order of _mm: the same floats)
+    xm = carray(_sf(12), 12)
+    xr = carray(_sf(12), 12)
+    xa = carray(_sf(12), 12)
+    xw = carray(_sf(12), 12)
+    for i in range(12):
+        b, rb = _mid_rad(xlo[i], xhi[i])
+        ab = abs(b)
+        xm[i] = b
+        xr[i] = rb
+        xa[i] = ab
+        xw[i] = _up(ab + rb)
+    for r in range(cables.size):
+        kk = cables[r]
+        a0, ar0 = _mid_rad(aff_lo[kk, 0], aff_hi[kk, 0])
+        a1, ar1 = _mid_rad(aff_lo[kk, 1], aff_hi[kk, 1])
+        a2, ar2 = _mid_rad(aff_lo[kk, 2], aff_hi[kk, 2])
+        a3, ar3 = _mid_rad(aff_lo[kk, 3], aff_hi[kk, 3])
+        aa0 = abs(a0)
+        aa1 = abs(a1)
+        aa2 = abs(a2)
+        aa3 = abs(a3)
+        for c in range(3):
             acc = 0.0
             sab = 0.0
             srb = 0.0
             sra = 0.0
-            srb += aa0 * rb0
-            acc += a0 * b0
-            sab += aa0 * ab0
-            sra += ar0 * w0
-            srb += aa1 * rb1
-            acc += a1 * b1
-            sab += aa1 * ab1
-            sra += ar1 * w1
-            srb += aa2 * rb2
-            acc += a2 * b2
-            sab += aa2 * ab2
-            sra += ar2 * w2
-            srb += aa3 * rb3
-            acc += a3 * b3
-            sab += aa3 * ab3
-            sra += ar3 * w3
+            srb += aa0 * xr[c]
+            acc += a0 * xm[c]
+            sab += aa0 * xa[c]
+            sra += ar0 * xw[c]
+            srb += aa1 * xr[3 + c]
+            acc += a1 * xm[3 + c]
+            sab += aa1 * xa[3 + c]
+            sra += ar1 * xw[3 + c]
+            srb += aa2 * xr[6 + c]
+            acc += a2 * xm[6 + c]
+            sab += aa2 * xa[6 + c]
+            sra += ar2 * xw[6 + c]
+            srb += aa3 * xr[9 + c]
+            acc += a3 * xm[9 + c]
+            sab += aa3 * xa[9 + c]
+            sra += ar3 * xw[9 + c]
             lo, hi = _finish(acc, sab, srb, sra, False, False, g0, g1)
             if sub:
                 e = exit_pts[kk, c]
