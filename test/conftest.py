@@ -28,14 +28,14 @@ os.environ.pop("ROS_STATIC_PEERS", None)
 # (seen here: test_certifier_restarted_mid_run failed until /dev/shm/fastrtps_* was cleared).
 os.environ["FASTDDS_BUILTIN_TRANSPORTS"] = "UDPv4"
 
-import rclpy  # noqa: E402  (after the environment above)
-from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
-from rclpy.context import Context  # noqa: E402
-from rclpy.executors import MultiThreadedExecutor  # noqa: E402
-from rclpy.node import Node  # noqa: E402
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.context import Context
+from rclpy.executors import MultiThreadedExecutor
+from rclpy.node import Node
 
-from cdpr_monitor.nodes import common  # noqa: E402
-from cdpr_msgs.msg import CableState, ConfigurationChange, SlackAlarm  # noqa: E402
+from cdpr_monitor.nodes import common
+from cdpr_msgs.msg import CableState, ConfigurationChange, SlackAlarm
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 

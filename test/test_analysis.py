@@ -135,7 +135,7 @@ def test_suite_bag(suite_bag: Path, library_bag: Path, library_run: runner.RunRe
     mt = s["min_tension"]
     assert 0 < mt["value"] <= mt["upper"] and mt["cable"] in (3, 4, 5, 6, 7, 8)
     mm = s["min_slack_margin"]
-    assert 0 < mm["value"] and mm["cable"] in (1, 2, 3, 4)
+    assert mm["value"] > 0 and mm["cable"] in (1, 2, 3, 4)
     # the brute-force minimum over every report of the library run
     lows = [float(r.verdict.tensions.lo[k]) for r in library_run.reports for k in r.taut]
     assert mt["value"] == min(lows)

@@ -133,7 +133,7 @@ def verdicts(setup: runner.Setup, cases: list[Case]) -> list[tuple[Case, Verdict
     return out
 
 
-def _check_close(name: str, a, b, where: str) -> None:  # noqa: ANN001
+def _check_close(name: str, a, b, where: str) -> None:
     lo = np.maximum(a.lo, b.lo)
     hi = np.minimum(a.hi, b.hi)
     assert np.all(lo <= hi), f"{where}: {name} of reference and fast do not intersect"

@@ -22,6 +22,7 @@ Extends test_nodes.py / test_recorder.py / test_params.py where they stop:
 
 from __future__ import annotations
 
+import itertools
 import math
 import os
 import signal
@@ -134,7 +135,7 @@ def test_certifier_restarted_mid_run(suite: Suite, venv_dir: Path) -> None:
         by_seq.setdefault(st.sequence, []).append(st)
     seen = sorted(by_seq)
     # the first certifier's verdicts are 0..stop without a hole; the second one's start after the hole
-    stop = next((a for a, b in zip(seen, seen[1:]) if b != a + 1), seen[-1])
+    stop = next((a for a, b in itertools.pairwise(seen) if b != a + 1), seen[-1])
     assert stop >= killed_at - 1, (stop, killed_at)
     resumed = min((k for k in seen if k > stop), default=n)
     missing = set(range(stop + 1, resumed))
@@ -374,7 +375,7 @@ def _start_error(ctx: Any, node: str, overrides: list[Parameter], cli: list[str]
     """The error message of creating the node (AssertionError if it starts)."""
     try:
         n = NODES[node](context=ctx, parameter_overrides=overrides, cli_args=cli or [])
-    except Exception as err:  # noqa: BLE001 - rclpy raises several kinds
+    except Exception as err:
         return f"{type(err).__name__}: {err}"
     n.destroy_node()
     raise AssertionError(f"{node} started with {[(p.name, p.value) for p in overrides]} {cli or ''}")

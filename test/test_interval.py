@@ -32,7 +32,7 @@ CHECKS = {"n": 0}
 
 
 @pytest.fixture(scope="module", autouse=True)
-def _report_counts():  # noqa: ANN202
+def _report_counts():
     yield
     print(f"\n[test_interval] enclosure checks performed: {CHECKS['n']}")
 
@@ -301,7 +301,7 @@ def test_exp_interval_encloses() -> None:
 # -- sums, dot, matmul --------------------------------------------------------------------
 
 
-def _mp_sum(vals) -> mpmath.mpf:  # noqa: ANN001
+def _mp_sum(vals) -> mpmath.mpf:
     acc = mpmath.mpf(0)
     for v in vals:
         acc += v

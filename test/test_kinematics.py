@@ -55,7 +55,7 @@ COUNT = {"n": 0}
 
 
 @pytest.fixture(scope="module", autouse=True)
-def _report():  # noqa: ANN202
+def _report():
     yield
     print(f"\n[test_kinematics] enclosure / agreement checks: {COUNT['n']}")
 
@@ -258,7 +258,7 @@ def test_geometric_residual_vanishes_at_ik_lengths(robot: tuple[Model, Ref]) -> 
 # -- derivatives --------------------------------------------------------------------
 
 
-def _fd_jacobian(fun, z: np.ndarray, h: float) -> np.ndarray:  # noqa: ANN001
+def _fd_jacobian(fun, z: np.ndarray, h: float) -> np.ndarray:
     cols = []
     for q in range(len(z)):
         e = np.zeros_like(z)

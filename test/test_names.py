@@ -224,7 +224,7 @@ def test_launch_file_arguments_and_nodes(install_dir: Path, monkeypatch: pytest.
     ast.parse(path.read_text())
     _stub_launch(monkeypatch, share)
     scope: dict[str, Any] = {"__name__": "cdpr_monitor_launch", "__file__": str(path)}
-    exec(compile(path.read_text(), str(path), "exec"), scope)  # noqa: S102 - the installed launch file
+    exec(compile(path.read_text(), str(path), "exec"), scope)
     desc = scope["generate_launch_description"]()
     actions = desc.args[0]
     declared = {a.args[0]: a.kwargs["default_value"] for a in actions if type(a).__name__ == "DeclareLaunchArgument"}

@@ -344,15 +344,15 @@ def test_robot_duplicate_attachment_points(tmp_path: pathlib.Path) -> None:
 
 def test_unreadable_and_empty_files(tmp_path: pathlib.Path) -> None:
     missing = tmp_path / "nothere.yaml"
-    with pytest.raises(ParamsError, match="nothere.yaml: cannot read file"):
+    with pytest.raises(ParamsError, match=r"nothere\.yaml: cannot read file"):
         load_robot(missing)
     empty = tmp_path / "empty.yaml"
     empty.write_text("")
-    with pytest.raises(ParamsError, match="empty.yaml: key 'robot': missing key"):
+    with pytest.raises(ParamsError, match=r"empty\.yaml: key 'robot': missing key"):
         load_robot(empty)
     listing = tmp_path / "list.yaml"
     listing.write_text("- 1\n- 2\n")
-    with pytest.raises(ParamsError, match="list.yaml: .*expected a mapping"):
+    with pytest.raises(ParamsError, match=r"list\.yaml: .*expected a mapping"):
         load_controller(listing)
 
 

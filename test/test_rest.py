@@ -147,7 +147,7 @@ def test_tracker_at_rest_gives_near_taut_at_motion_cost(model: Model, robot: dic
     assert tr.hole_since is not None and not tr._continuous
 
 
-def _small_circle_case(tmp_path: Path):  # noqa: ANN202
+def _small_circle_case(tmp_path: Path):
     """A 2 cm circle in 0.2 s, then the platform held still (the trajectory stays at its end)."""
     for name in ("cogiro.yaml", "controller.yaml", "tracker.yaml"):
         (tmp_path / name).write_text((PARAMS / name).read_text())

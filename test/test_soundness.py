@@ -51,7 +51,7 @@ def count(key: str, n: int = 1) -> None:
 
 
 @pytest.fixture(scope="module", autouse=True)
-def _report():  # noqa: ANN202
+def _report():
     yield
     print("\n[test_soundness] checks:", ", ".join(f"{k}={v}" for k, v in sorted(COUNTS.items())))
 
@@ -103,7 +103,7 @@ class Walker:
         self.p: object = np.array([1.0, 0.0, 2.0])
         self.R: object = np.eye(3)
 
-    def solve(self, taut: tuple[int, ...], seg: WinchSegment, s: object):  # noqa: ANN201
+    def solve(self, taut: tuple[int, ...], seg: WinchSegment, s: object):
         rho = mp_lengths(seg_dict(seg), s, DPS)
         res = mp_solve_configuration(self.robot, taut, rho, self.p, self.R, dps=DPS)
         self.p, self.R = res.p, res.R
@@ -115,7 +115,7 @@ class Walker:
         return p, r
 
 
-def check_verdict_contains(v: Verdict, sol, where: str) -> None:  # noqa: ANN001
+def check_verdict_contains(v: Verdict, sol, where: str) -> None:
     """The mp solution (of v's configuration at one time of v's interval) is inside v."""
     assert v.box is not None and v.tensions is not None and v.margins is not None
     m = len(sol.margins)
@@ -226,14 +226,14 @@ def test_verdicts_contain_mp_solution_and_quasi_static_agrees(
 # -- (c): event enclosures -------------------------------------------------------------
 
 
-def _event_segment(run: runner.RunResult, ev) -> int:  # noqa: ANN001
+def _event_segment(run: runner.RunResult, ev) -> int:
     for k, r in enumerate(run.reports):
         if ev in r.events:
             return k
     raise AssertionError(f"event {ev} not in any report")
 
 
-def _mp_event(run: runner.RunResult, robot: dict, ev) -> tuple[int, mpmath.mpf, Walker]:  # noqa: ANN001
+def _mp_event(run: runner.RunResult, robot: dict, ev) -> tuple[int, mpmath.mpf, Walker]:
     """The 50-digit event time (segment-local) of ev's 'before' configuration."""
     k = _event_segment(run, ev)
     seg = run.segments[k]
@@ -424,7 +424,7 @@ def test_zero_tension_event_and_five_cable_certificates(setup: runner.Setup, rob
     vel = np.zeros(8)
     vel[4] = 3.0
 
-    def track(settings: TrackerSettings) -> tuple[list[WinchSegment], list]:  # noqa: ANN401
+    def track(settings: TrackerSettings) -> tuple[list[WinchSegment], list]:
         tracker = initial_tracker(setup.model, settings, c6, x0)
         segs, reps = [], []
         lengths = rho.copy()
@@ -453,7 +453,7 @@ def test_zero_tension_event_and_five_cable_certificates(setup: runner.Setup, rob
             assert mpf(ev.t_lower) <= t_ev <= mpf(ev.t_upper), (mpmath.nstr(t_ev, 20), ev)
     assert ev.certified
     # under the default work bound too: certified, every segment FEASIBLE
-    assert [e for r in bounded[1] for e in r.events][0].certified
+    assert next(e for r in bounded[1] for e in r.events).certified
     assert [r.status for r in bounded[1]] == [Status.FEASIBLE] * 3, [r.status.name for r in bounded[1]]
     print(f"\n[test_soundness] zero-tension event: mp t = {mpmath.nstr(t_ev, 16)} s in "
           f"[{ev.t_lower!r}, {ev.t_upper!r}], certified={ev.certified} ({ev.reason}); "

@@ -7,6 +7,7 @@ kernel is loaded from numba's cache, compiled by scripts/setup.sh).
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import subprocess
@@ -166,10 +167,8 @@ def _more_sigints(procs: list[Proc], timeout: float = 30.0) -> None:
         time.sleep(0.02)
         for p in procs:
             if p.p.poll() is None:
-                try:
+                with contextlib.suppress(ProcessLookupError):
                     os.kill(p.pid, signal.SIGINT)
-                except ProcessLookupError:
-                    pass
 
 
 def test_ctrl_c_to_the_process_group_then_a_second_sigint(tmp_path: Path, venv_dir: Path) -> None:

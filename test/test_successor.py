@@ -52,7 +52,7 @@ def _run(setup: runner.Setup, t_end: float, trk: Tracker | None = None) -> list:
     return reps
 
 
-def _change(reps: list, before: tuple[int, ...] | None = None, after: tuple[int, ...] | None = None):  # noqa: ANN202
+def _change(reps: list, before: tuple[int, ...] | None = None, after: tuple[int, ...] | None = None):
     evs = [(r, e) for r in reps for e in r.events if before in (None, e.before) and after in (None, e.after)]
     assert len(evs) == 1, [e for r in reps for e in r.events]
     return evs[0]
@@ -90,7 +90,7 @@ def test_two_feasible_successors_reported(monkeypatch: pytest.MonkeyPatch) -> No
     other = (0, 2, 4, 5, 7)
     real = Tracker._certify
 
-    def certify(self: Tracker, taut: tuple[int, ...], seg, s_lo: float, s_hi: float, guess) -> Verdict:  # noqa: ANN001
+    def certify(self: Tracker, taut: tuple[int, ...], seg, s_lo: float, s_hi: float, guess) -> Verdict:
         if taut == other and s_lo == s_hi and self.taut == C5:
             v = real(self, C6, seg, s_lo, s_hi, guess)
             return v._replace(taut=other) if v.status == Status.FEASIBLE else v
@@ -130,7 +130,7 @@ def _sweep_run(seed: int, index: int, duration: float, work: int | None = 20000)
     )
     trk = initial_tracker(model, settings, tuple(sorted(eq0.taut)), unknowns_from_pose(model, eq0.p, eq0.R))
     segs, reps = [], []
-    for _ in range(int(round(duration / spec.inner_period))):
+    for _ in range(round(duration / spec.inner_period)):
         seg = ctl.next_segment()
         segs.append(seg)
         reps.append(trk.process(seg))

@@ -7,6 +7,7 @@ evaluated here with mpmath at 50 digits. Bounds are compared exactly (``mpf(floa
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import mpmath
@@ -25,7 +26,7 @@ COUNT = {"length": 0, "velocity": 0, "segments": 0}
 
 
 @pytest.fixture(scope="module", autouse=True)
-def _report():  # noqa: ANN202
+def _report():
     yield
     print(f"\n[test_winch] checks: {COUNT}")
 
@@ -199,7 +200,7 @@ def test_controller_segments_are_continuous(controller_segments: list[WinchSegme
     worst_vel = mpmath.mpf(0)
     worst_t = mpmath.mpf(0)
     segs = controller_segments
-    for a, b in zip(segs, segs[1:]):
+    for a, b in itertools.pairwise(segs):
         assert b.sequence == a.sequence + 1
         with mp.workdps(DPS):
             gap = mpf(a.start) + mpf(a.duration) - mpf(b.start)

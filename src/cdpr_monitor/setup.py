@@ -31,7 +31,22 @@ setup(
         # Fast DDS reader resource limits (nodes.common.use_dds_profiles)
         ('share/' + package_name + '/params', rel_glob('../../params/*.xml')),
     ],
-    install_requires=['setuptools'],
+    # runtime dependencies of the library and the nodes (rclpy and the message packages
+    # come from ROS 2: package.xml); the tested versions are pinned in requirements/lock.txt
+    install_requires=[
+        'setuptools',
+        'numpy>=1.26',
+        'scipy>=1.11',
+        'numba>=0.59',
+        'PyYAML>=6.0',
+        'mcap>=1.1',
+        'mcap-ros2-support>=0.5',
+        'rosbags>=0.10',
+    ],
+    extras_require={
+        'figures': ['matplotlib>=3.8'],
+        'test': ['pytest>=8', 'pytest-timeout', 'mpmath>=1.3', 'ruff', 'mypy'],
+    },
     zip_safe=True,
     maintainer='cdpr_monitor maintainers',
     maintainer_email='cdpr-monitor@example.com',

@@ -39,8 +39,8 @@ RESIDUAL_TOL = mpmath.mpf("1e-40")
 """Maximum accepted residual norm of a converged configuration solve."""
 
 __all__ = [
-    "ConfigurationResult",
     "DEFAULT_DPS",
+    "ConfigurationResult",
     "load_robot_yaml",
     "mp_event_time",
     "mp_length",
@@ -69,7 +69,7 @@ def load_robot_yaml(path: str | Path) -> dict[str, Any]:
     """
     with open(path, encoding="utf-8") as fh:
         data = yaml.safe_load(fh)
-    rob = data["robot"] if "robot" in data else data
+    rob = data.get("robot", data)
     cables = rob["cables"]
     A = np.array([[float(x) for x in c["exit_point"]] for c in cables], dtype=float)
     b = np.array([[float(x) for x in c["attachment_point"]] for c in cables], dtype=float)

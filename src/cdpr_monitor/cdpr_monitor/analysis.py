@@ -39,12 +39,46 @@ import sys
 import time
 from collections import Counter
 from collections.abc import Iterable, Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from . import bagio
 from .report import change_line, configuration_table
+
+if TYPE_CHECKING:
+    from .tracker import ConfigurationChange, SegmentReport
+    from .winch import WinchSegment
+
+__all__ = [
+    "ALARM_KINDS",
+    "CAUSE_NAMES",
+    "NOT_CERTIFIED",
+    "SEVERITIES",
+    "STATUS_NAMES",
+    "Alarm",
+    "AnalysisError",
+    "Change",
+    "Recording",
+    "State",
+    "Stretch",
+    "Winch",
+    "analyze",
+    "change_of_event",
+    "format_recertify",
+    "format_text",
+    "initial_configuration",
+    "main",
+    "near_taut_stretches",
+    "plot_bag",
+    "read_bag",
+    "recertify",
+    "state_of_report",
+    "summarize",
+    "timeline",
+    "uncertain_stretches",
+    "write_csv",
+]
 
 MCAP_MAGIC = b"\x89MCAP0\r\n"
 
@@ -111,6 +145,7 @@ class State:
 
     @classmethod
     def from_msg(cls, m: Any) -> State:
+        """The record of one deserialized ``cdpr_msgs/CableState``."""
         return cls(int(m.sequence), float(m.t_start), float(m.t_end), int(m.status), str(m.reason),
                    _ints(m.taut_cables), str(m.configuration), _floats(m.tension_lower),
                    _floats(m.tension_upper), _floats(m.slack_margin_lower), _floats(m.slack_margin_upper),
@@ -120,6 +155,7 @@ class State:
 
     @property
     def status_name(self) -> str:
+        """The status as its ``CableState`` constant name (FEASIBLE, GAP, ...)."""
         return _name(STATUS_NAMES, self.status)
 
 
@@ -140,11 +176,13 @@ class Change:
 
     @classmethod
     def from_msg(cls, m: Any) -> Change:
+        """The record of one deserialized ``cdpr_msgs/ConfigurationChange``."""
         return cls(float(m.t_lower), float(m.t_upper), str(m.configuration_before), str(m.configuration_after),
                    _ints(m.taut_before), _ints(m.taut_after), int(m.cause), int(m.cable), bool(m.certified),
                    str(m.reason))
 
     def as_dict(self) -> dict[str, Any]:
+        """The change as a JSON object (times in s, cable one-based or None)."""
         return {"t_lower": self.t_lower, "t_upper": self.t_upper, "from": self.before, "to": self.after or None,
                 "cause": _name(CAUSE_NAMES, self.cause), "cable": self.cable or None,
                 "certified": self.certified, "reason": self.reason}
@@ -162,9 +200,11 @@ class Alarm:
 
     @classmethod
     def from_msg(cls, m: Any) -> Alarm:
+        """The record of one deserialized ``cdpr_msgs/SlackAlarm``."""
         return cls(float(m.t), _ints(m.cables), int(m.kind), int(m.severity), str(m.message))
 
     def as_dict(self) -> dict[str, Any]:
+        """The alarm as a JSON object (kind and severity by name)."""
         return {"t": self.t, "kind": _name(ALARM_KINDS, self.kind), "severity": _name(SEVERITIES, self.severity),
                 "cables": list(self.cables), "message": self.message}
 
@@ -183,6 +223,7 @@ class Winch:
 
     @classmethod
     def from_msg(cls, m: Any) -> Winch:
+        """The record of one deserialized ``cdpr_msgs/WinchState``."""
         return cls(int(m.sequence), float(m.segment_start), float(m.segment_duration),
                    float(m.actuator_time_constant), _floats(m.length), _floats(m.actuator_velocity),
                    _floats(m.commanded_velocity))
@@ -633,14 +674,14 @@ def _fmt(v: float | None, spec: str) -> str:
 # --------------------------------------------------------------------------- re-certification
 
 
-def _segment(w: Winch) -> Any:
+def _segment(w: Winch) -> WinchSegment:
     from .winch import WinchSegment
 
     return WinchSegment(sequence=w.sequence, start=w.start, duration=w.duration, time_constant=w.time_constant,
                         length=w.length.copy(), velocity=w.velocity.copy(), commanded=w.commanded.copy())
 
 
-def state_of_report(rep: Any, n: int) -> State:
+def state_of_report(rep: SegmentReport, n: int) -> State:
     """The CableState fields the certifier node fills from a SegmentReport (``common.cable_state_msg``)."""
     from .params import configuration_label
     from .tracker import bounds_time_range
@@ -661,14 +702,14 @@ def state_of_report(rep: Any, n: int) -> State:
                  tl, th, ml, mh, int(rep.subdivisions), *bounds, near, tol)
 
 
-def change_of_event(ev: Any, n: int) -> Change:
+def change_of_event(ev: ConfigurationChange, n: int) -> Change:
     """The ConfigurationChange fields the certifier node fills (``common.change_msg``)."""
     from .params import configuration_label
 
-    def lab(x: Any) -> str:
+    def lab(x: tuple[int, ...] | None) -> str:
         return configuration_label(x, n) if x else ""
 
-    def one(x: Any) -> tuple[int, ...]:
+    def one(x: tuple[int, ...] | None) -> tuple[int, ...]:
         return tuple(int(i) + 1 for i in sorted(x)) if x else ()
 
     return Change(float(ev.t_lower), float(ev.t_upper), lab(ev.before), lab(ev.after), one(ev.before),
@@ -811,6 +852,7 @@ def _compare(rec: Recording, states: Sequence[State], changes: Sequence[Change])
 
 
 def format_recertify(r: dict[str, Any]) -> str:
+    """The text of a :func:`recertify` result: the counts compared and every difference."""
     lines = [f"Re-certification (case {r['case']}, initial configuration {r['initial_configuration']}): "
              f"{r['segments']} recorded WinchStates run through the tracker in {r['wall_seconds']:.1f} s; "
              f"{r['recomputed_states']} verdicts and {r['recomputed_events']} events recomputed, "

@@ -31,6 +31,11 @@ from mcap.exceptions import McapError
 from mcap.reader import NonSeekingReader
 from mcap.writer import CompressionType, Writer
 
+__all__ = [
+    "BagWriter", "Raw", "is_complete", "iter_raw", "mcap_files", "msg_defs_dir", "msgdef", "qos_dict", "qos_yaml",
+    "read_mcap", "read_rosbags", "recover", "typestore", "write_metadata",
+]
+
 PathLike = str | os.PathLike[str]
 
 BAG_VERSION = 9  # rosbag2 metadata version of ROS 2 Jazzy
@@ -81,7 +86,7 @@ def msgdef(typename: str) -> str:
 def qos_yaml(profiles: Iterable[dict[str, Any]]) -> str:
     """The offered QoS profiles as rosbag2 (metadata version 9) writes them in MCAP channel
     metadata: a YAML list of mappings (see :func:`qos_dict`)."""
-    return yaml.safe_dump(list(profiles), default_flow_style=False, sort_keys=False)
+    return str(yaml.safe_dump(list(profiles), default_flow_style=False, sort_keys=False))
 
 
 def qos_dict(
@@ -174,6 +179,7 @@ class BagWriter:
         self.write_metadata()
 
     def set_type_hash(self, name: str, type_hash: str) -> None:
+        """Record the type hash (``RIHS01_...``) of topic ``name`` for the metadata (empty: unknown)."""
         if name in self.topics and type_hash:
             self.topics[name].type_hash = type_hash
 
@@ -209,6 +215,7 @@ class BagWriter:
 
     @property
     def message_count(self) -> int:
+        """Messages written so far, all files."""
         return sum(f.count for f in self.files)
 
     def write_metadata(self) -> None:
@@ -243,7 +250,7 @@ class BagWriter:
 
     def _close_file(self) -> None:
         if self._writer is not None:
-            self._writer.finish()
+            self._writer.finish()  # type: ignore[no-untyped-call]  # mcap's Writer is untyped
             self._writer = None
         if self._stream is not None:
             self._stream.close()
@@ -253,6 +260,7 @@ class BagWriter:
 def write_metadata(
     path: pathlib.Path, topics: Iterable[_Topic], files: list[_File], ros_distro: str = "jazzy"
 ) -> None:
+    """Write the rosbag2 ``metadata.yaml`` (version 9) of the bag folder ``path`` atomically."""
     starts = [f.start_ns for f in files if f.start_ns is not None]
     start = min(starts) if starts else 0
     end = max((f.end_ns for f in files if f.count), default=start)
@@ -411,7 +419,7 @@ def recover(bag: PathLike) -> list[str]:
                         meta["topic_type_hash"] = t.type_hash
                     channel_ids[m.topic] = w.register_channel(m.topic, MESSAGE_ENCODING, schema_ids[t.typename], meta)
                 w.add_message(channel_ids[m.topic], log_time=m.log_time, data=m.data, publish_time=m.log_time)
-            w.finish()
+            w.finish()  # type: ignore[no-untyped-call]  # mcap's Writer is untyped
         tmp.replace(mfile)
         notes.append(f"{mfile.name}: cut ({'; '.join(errors) or 'no footer'}); rewritten with {f.count} messages")
     write_metadata(path, topics.values(), files)

@@ -50,6 +50,11 @@ from typing import Any
 
 import numpy as np
 
+__all__ = [
+    "acquisition", "commands", "format_table", "hostile", "main", "markdown_table", "offline", "recorder_load",
+    "run", "suite", "table_rows", "write_doc",
+]
+
 REPO = Path(__file__).resolve().parents[3]
 PAPER_CASE = "params/paper_case.yaml"
 # the paper's circle with gain 60 1/s: 5-cable configurations (II-E) appear
@@ -571,8 +576,9 @@ def _f(x: float, nd: int = 3) -> str:
 
 
 def run(args: argparse.Namespace) -> dict[str, Any]:
+    """Run the parts the parsed options select; returns every figure (the JSON object)."""
     res: dict[str, Any] = {"nproc": os.cpu_count(), "args": vars(args)}
-    say = (lambda m: print(f"[bench] {m}", file=sys.stderr, flush=True)) if not args.quiet else (lambda m: None)
+    say = (lambda m: print(f"[bench] {m}", file=sys.stderr, flush=True)) if not args.quiet else (lambda _: None)
     lengths = sorted({float(x) for x in args.lengths.split(",") if x})
     res["lengths"], res["scaling"] = [], []
     if not args.suite_only:
@@ -770,6 +776,7 @@ def write_doc(path: Path, block: str) -> None:
 
 
 def commands(res: dict[str, Any]) -> list[str]:
+    """The command line of each part of a :func:`run` result, as printed above the table."""
     a = res["args"]
     out = [f"cdpr-monitor bench --duration {a['duration']:g} --params {PAPER_CASE} --json"] if "offline" in res else []
     for ln in res["lengths"]:
@@ -830,6 +837,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m cdpr_monitor.benchmarks``: run, print the commands and the table."""
     args = build_parser().parse_args(argv)
     t0 = time.monotonic()
     res = run(args)

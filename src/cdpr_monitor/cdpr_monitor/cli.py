@@ -17,11 +17,17 @@ import json
 import resource
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from .params import Case
+    from .tracker import ConfigurationChange
+
+__all__ = ["analyze_main", "build_parser", "event_dict", "main"]
 
 
 def _case_argument(p: argparse.ArgumentParser) -> None:
@@ -42,6 +48,7 @@ def _case_argument(p: argparse.ArgumentParser) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The ``cdpr-monitor`` argument parser (commands track, bench, analyze, sweep)."""
     parser = argparse.ArgumentParser(
         prog="cdpr-monitor",
         description="Certify which cables of a cable-driven parallel robot are taut.",
@@ -75,7 +82,7 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _load(params: str | None) -> Any:
+def _load(params: str | None) -> Case:
     from .params import ParamsError, load_case
 
     try:
@@ -85,7 +92,7 @@ def _load(params: str | None) -> Any:
         raise SystemExit(2) from None
 
 
-def _progress(enabled: bool, total: float) -> Any:
+def _progress(enabled: bool, total: float) -> Callable[[float, float], None] | None:
     if not enabled:
         return None
 
@@ -101,7 +108,8 @@ def _progress(enabled: bool, total: float) -> Any:
     return show
 
 
-def event_dict(e: Any) -> dict[str, Any]:
+def event_dict(e: ConfigurationChange) -> dict[str, Any]:
+    """A configuration change as the JSON object of ``track --json`` (cables one-based)."""
     from .params import configuration_label
 
     return {
@@ -130,7 +138,7 @@ def _track(args: argparse.Namespace) -> int:
     if args.plots is not None:
         from .figures import plot_run
 
-        plot_run(res, Path(args.plots), len(case.robot.exit_points), case.name, t_max=args.plot_until)
+        plot_run(res, Path(args.plots), case.robot.n_cables, case.name, t_max=args.plot_until)
     if args.json:
         obj = {
             "case": case.name,
@@ -194,7 +202,7 @@ def _bench(args: argparse.Namespace) -> int:
         print(file=sys.stderr)
     lat = np.asarray(res.latencies)
     peak_mib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
-    figures = {
+    figures: dict[str, Any] = {
         "case": case.name,
         "cables": case.robot.n_cables,
         "simulated_seconds": res.simulated,
@@ -240,6 +248,7 @@ def _bench(args: argparse.Namespace) -> int:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """``cdpr-monitor``: run a command; returns the exit code (2 for bad input)."""
     args_list = list(sys.argv[1:] if argv is None else argv)
     if args_list[:1] == ["analyze"]:
         # analyze owns its options (argparse.REMAINDER would miss a leading one)

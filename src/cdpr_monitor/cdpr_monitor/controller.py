@@ -20,8 +20,10 @@ import numpy as np
 
 from .kinematics import inverse_kinematics
 from .model import Model
-from .trajectory import CircleTrajectory
+from .trajectory import Trajectory
 from .winch import WinchSegment
+
+__all__ = ["WinchController"]
 
 
 class WinchController:
@@ -35,7 +37,7 @@ class WinchController:
         self,
         model: Model,
         controller: Any,
-        trajectory: CircleTrajectory,
+        trajectory: Trajectory,
         initial_lengths: np.ndarray,
         initial_velocity: np.ndarray,
     ) -> None:
@@ -57,6 +59,7 @@ class WinchController:
         return k * self.inner_period
 
     def next_segment(self) -> WinchSegment:
+        """The next inner-loop winch segment (the outer loop re-plans every ``inner_per_outer`` of them)."""
         k = self._k
         start = self.segment_start(k)
         if k % self.inner_per_outer == 0:
@@ -87,6 +90,6 @@ class WinchController:
 
     def segments(self, duration: float) -> Iterator[WinchSegment]:
         """Segments covering [0, duration] (s)."""
-        n = int(round(duration / self.inner_period))
+        n = round(duration / self.inner_period)
         for _ in range(n):
             yield self.next_segment()

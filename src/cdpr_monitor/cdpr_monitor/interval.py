@@ -35,6 +35,12 @@ from typing import Any, Union
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+__all__ = [
+    "Interval", "IntervalError", "as_interval", "concatenate", "cross", "dot", "exp", "exp_scalar",
+    "format_enclosure", "hull", "intersect", "matmul", "norm2_upper", "norm_inf_upper", "skew", "sqr", "sqrt",
+    "stack",
+]
+
 FloatArray = NDArray[np.float64]
 Operand = Union["Interval", float, int, np.ndarray]
 
@@ -71,7 +77,7 @@ def _gamma(k: int) -> float:
 class Interval:
     """An array of closed real intervals ``[lo, hi]`` (float64, any shape)."""
 
-    __slots__ = ("lo", "hi")
+    __slots__ = ("hi", "lo")
     __array_priority__ = 1000  # make ndarray <op> Interval defer to Interval
 
     lo: FloatArray
@@ -107,6 +113,7 @@ class Interval:
 
     @property
     def shape(self) -> tuple[int, ...]:
+        """Shape of the interval array."""
         return self.lo.shape
 
     def __len__(self) -> int:
@@ -121,13 +128,16 @@ class Interval:
         self.hi[key] = v.hi
 
     def copy(self) -> Interval:
+        """An independent copy."""
         return Interval(self.lo.copy(), self.hi.copy())
 
     def reshape(self, *shape: int) -> Interval:
+        """The same intervals in another shape."""
         return Interval(self.lo.reshape(*shape), self.hi.reshape(*shape))
 
     @property
-    def T(self) -> Interval:  # noqa: N802 - numpy's name
+    def T(self) -> Interval:
+        """The transpose (2-D arrays)."""
         return Interval(self.lo.T, self.hi.T)
 
     def __repr__(self) -> str:
@@ -146,6 +156,7 @@ class Interval:
         return m, r
 
     def rad(self) -> FloatArray:
+        """Radius of each interval, rounded up (see :meth:`mid_rad`)."""
         return self.mid_rad()[1]
 
     def width(self) -> FloatArray:
@@ -167,11 +178,13 @@ class Interval:
 
     # -- set operations -----------------------------------------------------------
     def contains(self, x: ArrayLike) -> NDArray[np.bool_]:
+        """Whether each interval contains the matching element of ``x``."""
         xa = np.asarray(x, dtype=np.float64)
         out: NDArray[np.bool_] = (self.lo <= xa) & (xa <= self.hi)
         return out
 
     def contains_zero(self) -> NDArray[np.bool_]:
+        """Whether each interval contains 0."""
         out: NDArray[np.bool_] = (self.lo <= 0.0) & (self.hi >= 0.0)
         return out
 
@@ -180,6 +193,7 @@ class Interval:
         return bool(np.all(self.lo > other.lo) and np.all(self.hi < other.hi))
 
     def subset_of(self, other: Interval) -> bool:
+        """Whether every interval lies inside the matching one of ``other``."""
         return bool(np.all(self.lo >= other.lo) and np.all(self.hi <= other.hi))
 
     # -- arithmetic -------------------------------------------------------------
@@ -223,6 +237,7 @@ class Interval:
     __rmul__ = __mul__
 
     def reciprocal(self) -> Interval:
+        """Enclosure of ``1 / x``; raises :class:`IntervalError` if an interval contains 0."""
         if bool(np.any(self.contains_zero())):
             raise IntervalError("division by an interval that contains 0")
         return Interval(_down(1.0 / self.hi), _up(1.0 / self.lo))
@@ -256,6 +271,7 @@ class Interval:
         return Interval(lo, _up(np.sqrt(self.hi)))
 
     def exp(self) -> Interval:
+        """Rigorous enclosure of ``exp(x)`` (see :func:`exp`)."""
         return exp(self)
 
     def sum(self, axis: int | None = None) -> Interval:
@@ -293,12 +309,14 @@ def intersect(a: Interval, b: Interval) -> Interval:
 
 
 def stack(items: list[Interval], axis: int = 0) -> Interval:
+    """Stack interval arrays along a new ``axis`` (as ``numpy.stack``)."""
     return Interval(
         np.stack([i.lo for i in items], axis=axis), np.stack([i.hi for i in items], axis=axis)
     )
 
 
 def concatenate(items: list[Interval], axis: int = 0) -> Interval:
+    """Join interval arrays along an existing ``axis`` (as ``numpy.concatenate``)."""
     return Interval(
         np.concatenate([i.lo for i in items], axis=axis),
         np.concatenate([i.hi for i in items], axis=axis),
@@ -373,10 +391,12 @@ def norm2_upper(x: Interval) -> float:
 
 
 def sqrt(x: Interval) -> Interval:
+    """Enclosure of the square root (see :meth:`Interval.sqrt`)."""
     return x.sqrt()
 
 
 def sqr(x: Interval) -> Interval:
+    """Enclosure of the square (see :meth:`Interval.sqr`)."""
     return x.sqr()
 
 
@@ -403,7 +423,7 @@ def _exp_point(x: FloatArray) -> Interval:
     amax = float(np.max(np.abs(x))) if x.size else 0.0
     if amax > 700.0:
         raise IntervalError("exp argument out of range (|x| > 700)")
-    k = 0 if amax <= 0.5 else int(math.ceil(math.log2(amax / 0.5)))
+    k = 0 if amax <= 0.5 else math.ceil(math.log2(amax / 0.5))
     r = x * (2.0**-k)  # exact: scaling by a power of two
     coeffs = _inverse_factorials()
     rr = as_interval(r)
@@ -436,7 +456,7 @@ def exp_scalar(x: float) -> tuple[float, float]:
     if not math.isfinite(x) or abs(x) > 700.0:
         raise IntervalError(f"exp argument {x!r} out of range")
     ax = abs(x)
-    k = 0 if ax <= 0.5 else int(math.ceil(math.log2(ax / 0.5)))
+    k = 0 if ax <= 0.5 else math.ceil(math.log2(ax / 0.5))
     r = math.ldexp(x, -k)
     nd, nu = math.nextafter, math.inf
     coeffs = _inverse_factorials()

@@ -55,12 +55,14 @@ def quaternion_from_rotation(rot: np.ndarray) -> np.ndarray:
         s = 2.0 * np.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1])
         q = [(m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, 0.25 * s, (m[1, 0] - m[0, 1]) / s]
     qa = np.array(q)
-    return qa / np.linalg.norm(qa)
+    unit: np.ndarray = qa / np.linalg.norm(qa)
+    return unit
 
 
 def attachment_points_world(model: Model, position: np.ndarray, rotation: np.ndarray) -> np.ndarray:
     """World coordinates ``B_i = p + R b_i`` (m, 3) of all attachment points, m."""
-    return np.asarray(position)[None, :] + model.attachment_points @ np.asarray(rotation).T
+    points: np.ndarray = np.asarray(position)[None, :] + model.attachment_points @ np.asarray(rotation).T
+    return points
 
 
 def inverse_kinematics(model: Model, position: np.ndarray, rotation: np.ndarray) -> np.ndarray:
@@ -173,5 +175,5 @@ def geometric_jacobian_interval(model: Model, box: Interval, taut: np.ndarray) -
 
 def distances_interval(model: Model, box: Interval, cables: np.ndarray) -> Interval:
     """Enclosure of ``|A_k B_k|`` (k in ``cables``) over the box of unknowns, m."""
-    bk = model.attachment_box(box, cables) - model.exit_points[cables]
+    bk: Interval = model.attachment_box(box, cables) - model.exit_points[cables]
     return bk.sqr().sum(axis=1).sqrt()

@@ -18,6 +18,8 @@ import numpy as np
 
 from .interval import Interval, IntervalError, as_interval, intersect, matmul, norm_inf_upper
 
+__all__ = ["SingularSystemError", "gauss_elimination", "krawczyk_solve"]
+
 
 class SingularSystemError(ArithmeticError):
     """The interval linear system could not be solved: a pivot interval holds 0 or

@@ -35,12 +35,12 @@ import numpy as np
 import yaml
 
 __all__ = [
+    "TRACKER_DEFAULTS",
     "Case",
     "ControllerParams",
     "InitialState",
     "ParamsError",
     "RobotParams",
-    "TRACKER_DEFAULTS",
     "TrackerParams",
     "TrajectoryParams",
     "configuration_label",
@@ -255,7 +255,7 @@ MAX_NODES = 100_000
 few hundred bytes expands to billions)."""
 
 
-class _StrictLoader(yaml.SafeLoader):
+class _StrictLoader(yaml.SafeLoader):  # type: ignore[misc]  # PyYAML without type stubs
     """SafeLoader that rejects duplicate keys in a mapping, documents that hold more than
     :data:`MAX_NODES` nodes or nest deeper than :data:`MAX_DEPTH` once aliases are expanded
     (measured while composing, on the unexpanded graph: no expansion, no RecursionError)."""
@@ -298,7 +298,7 @@ class _StrictLoader(yaml.SafeLoader):
         return node
 
 
-def _construct_mapping(loader: _StrictLoader, node: yaml.MappingNode, deep: bool = False) -> dict:
+def _construct_mapping(loader: _StrictLoader, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
     loader.flatten_mapping(node)
     result: dict[Any, Any] = {}
     for key_node, value_node in node.value:

@@ -10,7 +10,7 @@ import time
 from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -21,6 +21,11 @@ from .model import Model
 from .tracker import ConfigurationChange, SegmentReport, Tracker, TrackerSettings, initial_tracker
 from .trajectory import CircleTrajectory
 from .winch import WinchSegment
+
+if TYPE_CHECKING:
+    from .params import Case
+
+__all__ = ["RunResult", "Setup", "build", "run_case"]
 
 
 @dataclass
@@ -33,7 +38,8 @@ class Setup:
     tracker: Tracker
 
 
-def build(case: Any) -> Setup:
+def build(case: Case) -> Setup:
+    """The model, trajectory, winch controller and tracker of a case, at t = 0."""
     model = Model.from_params(case.robot)
     traj = CircleTrajectory.from_params(case.trajectory)
     p, rot = traj.pose(0.0)
@@ -64,7 +70,7 @@ class RunResult:
 
 
 def run_case(
-    case: Any,
+    case: Case,
     duration: float,
     progress: Callable[[float, float], None] | None = None,
     keep: bool = False,

@@ -26,6 +26,12 @@ from .kinematics import geometric_jacobian, geometric_jacobian_interval, geometr
 from .linear import gauss_elimination, krawczyk_solve
 from .model import Model
 
+__all__ = [
+    "combined_jacobian", "combined_jacobian_interval", "combined_residual", "combined_residual_interval",
+    "gravity_wrench", "gravity_wrench_interval", "no_equilibrium_near", "solve_tensions", "tensions_float",
+    "wrench_matrix", "wrench_matrix_interval",
+]
+
 # -- float versions (Newton) ------------------------------------------------------
 
 

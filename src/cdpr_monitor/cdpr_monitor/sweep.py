@@ -168,7 +168,8 @@ def _rot(w: ArrayF) -> ArrayF:
     t = math.sqrt(float(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]))
     K = _skew(w)
     if t < 1e-8:
-        return np.eye(3) + K + 0.5 * (K @ K)
+        small: ArrayF = np.eye(3) + K + 0.5 * (K @ K)
+        return small
     out: ArrayF = np.eye(3) + (math.sin(t) / t) * K + ((1.0 - math.cos(t)) / (t * t)) * (K @ K)
     return out
 
@@ -189,7 +190,8 @@ def _left_jacobian(w: ArrayF) -> ArrayF:
     t = float(np.linalg.norm(w))
     K = _skew(w)
     if t < 1e-6:
-        return np.eye(3) + 0.5 * K + K @ K / 6.0
+        small: ArrayF = np.eye(3) + 0.5 * K + K @ K / 6.0
+        return small
     out: ArrayF = np.eye(3) + (1.0 - math.cos(t)) / t**2 * K + (t - math.sin(t)) / t**3 * (K @ K)
     return out
 
@@ -210,7 +212,8 @@ class Solution:
         """World coordinates of the 4 reference attachment points, stacked (12,) m: the
         certifier's unknowns."""
         ref = list(robot["reference"])
-        return (self.p + robot["b"][ref] @ self.R.T).reshape(12)
+        x: ArrayF = (self.p + robot["b"][ref] @ self.R.T).reshape(12)
+        return x
 
     def min_slack_margin(self) -> float:
         others = [i for i in range(len(self.margins)) if i not in self.taut]
@@ -296,7 +299,7 @@ class Reference:
             return np.hstack([-d / rho[:, None], -(_cross(r, d) @ _left_jacobian(x[3:])) / rho[:, None]])
 
         def jac(x: ArrayF) -> ArrayF:
-            p, R = unpack(x)
+            _p, R = unpack(x)
             return np.concatenate([-gn, -_left_jacobian(x[3:]).T @ np.cross(R @ c, gn)])
 
         res = minimize(fun, np.zeros(6), jac=jac, method="SLSQP",
@@ -389,6 +392,7 @@ class RunSpec:
     duration: float  # s simulated
 
     def describe(self) -> str:
+        """One line describing the run (robot, gains, initial slack)."""
         slack = ", ".join(f"cable {i + 1} +{1e3 * v:.2f} mm" for i, v in enumerate(self.extra_length) if v)
         p0 = self.trajectory.start
         return (f"run {self.index}: {self.robot_file.name}, start ({p0[0]:.3f}, {p0[1]:.3f}, {p0[2]:.3f}) m, "
@@ -490,6 +494,7 @@ class SweepResult:
     notes: list[str] = field(default_factory=list)  # segments not certified / events not certified, why
 
     def merge(self, other: SweepResult) -> None:
+        """Add the runs and counts of ``other`` to this result."""
         self.runs += other.runs
         self.segments += other.segments
         self.checked_segments += other.checked_segments
@@ -632,10 +637,10 @@ def run_one(spec: RunSpec, *, samples_per_segment: int = 3, tolerances: Toleranc
     label0 = params.configuration_label(taut0)
     res.lines.append(spec.describe() + f"; initial configuration (float solver) {label0}")
     ctl = WinchController(model, _Controller(spec.gain, spec.time_constant, spec.inner_period, spec.inner_per_outer),
-                          spec.trajectory, rho0, np.zeros(model.n_cables))  # type: ignore[arg-type]
+                          spec.trajectory, rho0, np.zeros(model.n_cables))
     tracker = initial_tracker(model, settings, taut0, unknowns_from_pose(model, eq0.p, eq0.R))
     walk_p, walk_R = eq0.p, eq0.R
-    n_seg = int(round(spec.duration / spec.inner_period))
+    n_seg = round(spec.duration / spec.inner_period)
     for k in range(n_seg):
         seg: WinchSegment = ctl.next_segment()
         t0 = time.perf_counter()

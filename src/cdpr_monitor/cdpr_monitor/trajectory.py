@@ -8,11 +8,26 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
 from .kinematics import rotation_from_rpy
+
+if TYPE_CHECKING:
+    from .params import TrajectoryParams
+
+__all__ = ["CircleTrajectory", "Trajectory"]
+
+
+class Trajectory(Protocol):
+    """What the controller needs of a desired trajectory (:class:`CircleTrajectory`, the
+    sweep's random ``FourierTrajectory``)."""
+
+    def pose(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """Desired (position (3,), m, world frame; rotation (3, 3), platform to world) at
+        time ``t`` (s)."""
+        ...
 
 
 @dataclass(frozen=True)
@@ -31,7 +46,8 @@ class CircleTrajectory:
     rotation: np.ndarray
 
     @classmethod
-    def from_params(cls, traj: Any) -> CircleTrajectory:
+    def from_params(cls, traj: TrajectoryParams) -> CircleTrajectory:
+        """The circle of a trajectory file (``kind: circle``); ``ValueError`` for another kind."""
         if traj.kind != "circle":
             raise ValueError(f"unsupported trajectory kind {traj.kind!r}")
         return cls(

@@ -28,6 +28,8 @@ import numpy as np
 
 from .interval import Interval, exp_scalar, hull
 
+__all__ = ["WinchSegment", "acceleration_enclosure", "length_enclosure", "velocity_enclosure"]
+
 _nd = math.nextafter
 
 
@@ -59,6 +61,7 @@ class WinchSegment:
 
     @property
     def end(self) -> float:
+        """End time of the segment, s."""
         return self.start + self.duration
 
     @cached_property
@@ -163,8 +166,8 @@ def length_enclosure(seg: WinchSegment, s_lo: float, s_hi: float) -> Interval:
     out = hull(r_lo, r_hi)
     monotone = ((v_lo.lo > 0) & (v_hi.lo > 0)) | ((v_lo.hi < 0) & (v_hi.hi < 0))
     if not bool(np.all(monotone)):
-        e_lo, _, p_lo, _ = _decay_enclosure(float(s_lo), seg.time_constant)
-        _, e_hi, _, p_hi = _decay_enclosure(float(s_hi), seg.time_constant)
+        _e_lo, _, p_lo, _ = _decay_enclosure(float(s_lo), seg.time_constant)
+        _, _e_hi, _, p_hi = _decay_enclosure(float(s_hi), seg.time_constant)
         dv = Interval(seg.commanded) - Interval(seg.velocity)
         general = (Interval(seg.length) + Interval(seg.velocity) * Interval(s_lo, s_hi)) + dv * Interval(
             p_lo, p_hi

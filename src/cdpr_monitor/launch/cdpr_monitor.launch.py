@@ -40,6 +40,7 @@ ARGUMENTS = {
 
 
 def generate_launch_description():
+    """The launch description: winch_sim, certifier and recorder in the namespace argument."""
     share = get_package_share_directory('cdpr_monitor')
     params = os.path.join(share, 'params', 'nodes')
     arg = {name: LaunchConfiguration(name) for name in ARGUMENTS}

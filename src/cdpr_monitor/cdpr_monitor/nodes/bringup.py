@@ -46,6 +46,7 @@ class ChangeListener(Node):
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The ``bringup`` argument parser (the nodes' main parameters as options)."""
     p = argparse.ArgumentParser(prog="bringup", description=__doc__.split("\n\n")[0])
     p.add_argument("--case", default=None, help="case file (default params/paper_case.yaml)")
     p.add_argument("--duration", type=float, default=None, help="simulated seconds (default 0.2)")
@@ -129,9 +130,10 @@ def main(args: Sequence[str] | None = None) -> int:
             t_end = time.monotonic() + 2.0
             while context.ok() and not stop.requested and time.monotonic() < t_end:
                 executor.spin_once(timeout_sec=0.05)
-                if recorder is None or all(recorder.counts.get(t, 0) >= c for t, c in _published(sim, certifier)):
-                    if len(listener.changes) >= certifier.events:
-                        break
+                recorded = recorder is None or all(recorder.counts.get(t, 0) >= c
+                                                   for t, c in _published(sim, certifier))
+                if recorded and len(listener.changes) >= certifier.events:
+                    break
         except ExternalShutdownException:
             pass
         if stop.received is not None:

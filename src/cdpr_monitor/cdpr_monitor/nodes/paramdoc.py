@@ -40,6 +40,7 @@ def render(text: str) -> str:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """Print, write or check the parameter tables; returns the exit code."""
     p = argparse.ArgumentParser(prog="python -m cdpr_monitor.nodes.paramdoc", description=__doc__.split("\n\n")[0])
     g = p.add_mutually_exclusive_group()
     g.add_argument("--write", metavar="FILE.md", help="rewrite the tables between the markers of FILE.md")

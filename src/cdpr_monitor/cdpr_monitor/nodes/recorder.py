@@ -35,6 +35,7 @@ def message_class(typename: str) -> Any:
 
 
 def default_output() -> str:
+    """The default bag folder, ``bags/rosbag2_<date-time>`` (local time, as ``ros2 bag record``)."""
     return f"bags/rosbag2_{datetime.datetime.now().strftime('%Y_%m_%d-%H_%M_%S')}"
 
 
@@ -236,6 +237,7 @@ class Recorder(Node):
         self.get_logger().info(f"closed {self.output}: {self.writer.message_count} messages")
 
     def destroy_node(self) -> None:
+        """Close the bag (complete metadata), then destroy the node."""
         self.close()
         if self._inbox is not None:
             self._inbox.destroy_node()
@@ -243,6 +245,7 @@ class Recorder(Node):
 
 
 def main(args: Sequence[str] | None = None) -> int:
+    """``ros2 run cdpr_monitor recorder``; returns the exit code (2 for a bad parameter or path)."""
     parser = argparse.ArgumentParser(prog="recorder", description=__doc__.split("\n\n")[0])
     parser.add_argument("-o", "--output", default=None, help="bag folder (same as -p output:=...)")
     common.add_executor_argument(parser)

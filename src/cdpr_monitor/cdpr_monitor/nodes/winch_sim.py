@@ -100,7 +100,7 @@ class WinchSim(Node):
         self.controller = self.setup.controller
         self.n_cables = self.setup.model.n_cables
         duration = float(p["duration"]) or float(case.trajectory.duration)
-        self.total = int(round(duration / self.controller.inner_period))
+        self.total = round(duration / self.controller.inner_period)
         self.rate = float(p["rate"])
         self.max_in_flight = int(p["max_in_flight"])
         self.wait_for_certifiers = int(p["wait_for_certifiers"])
@@ -290,6 +290,7 @@ class WinchSim(Node):
     # -- state for callers ----------------------------------------------------------------
     @property
     def all_acknowledged(self) -> bool:
+        """Every segment published and acknowledged by the certifier."""
         return self.finished and self.acked >= self.total - 1
 
     @property
@@ -299,6 +300,7 @@ class WinchSim(Node):
 
     @property
     def wall_elapsed(self) -> float:
+        """Wall seconds since the first segment was published (0 before)."""
         if self._wall_start is None:
             return 0.0
         return (self.wall_end if self.wall_end is not None else time.monotonic()) - self._wall_start
@@ -321,6 +323,7 @@ def parse_args(argv: Sequence[str] | None, description: str, prog: str) -> tuple
 
 
 def main(args: Sequence[str] | None = None) -> int:
+    """``ros2 run cdpr_monitor winch_sim``; returns the exit code (2 for a bad parameter)."""
     opts, ros_args = parse_args(args, __doc__.split("\n\n")[0], "winch_sim")
     return common.run_main("winch_sim", ros_args, WinchSim, opts.executor,
                            lambda node: opts.exit_when_done and node.all_acknowledged)
