@@ -65,12 +65,14 @@ class Suite:
         self.thread.start()
 
     def close(self) -> None:
+        # the spinning thread has returned before the nodes and the context go away (else
+        # it may wait on a destroyed guard condition)
         self.executor.shutdown(timeout_sec=5.0)
+        if self.thread is not None:
+            self.thread.join(timeout=10.0)
         for n in reversed(self.nodes):
             n.destroy_node()
         rclpy.try_shutdown(context=self.context)
-        if self.thread is not None:
-            self.thread.join(timeout=10.0)
 
 
 class Listener(Node):

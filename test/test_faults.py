@@ -367,7 +367,7 @@ START_CASES: list[tuple[str, str, Any, str]] = [
     ("recorder", "compression", "gzip", "not one of"),
     ("recorder", "chunk_size", 10, "out of range"),
     ("recorder", "max_bag_size", -1, "out of range"),
-    ("recorder", "max_bag_duration", -1.0, ">= 0"),
+    ("recorder", "max_bag_duration", -1.0, "out of range"),
 ]
 
 

@@ -98,7 +98,7 @@ def _start_recorder(venv_dir: Path, bag: Path, *extra: str) -> subprocess.Popen[
     return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=dict(os.environ))
 
 
-def _feed(suite: Suite, proc: subprocess.Popen[str], n: int) -> None:
+def _feed(suite: Suite, proc: subprocess.Popen[str], n: int, bag: Path) -> None:
     feeder = suite.add(Feeder)
     suite.start()
     wait_for(lambda: feeder.pub.get_subscription_count() >= 1 or proc.poll() is not None, 60.0, "the recorder")
@@ -106,8 +106,11 @@ def _feed(suite: Suite, proc: subprocess.Popen[str], n: int) -> None:
     setup = runner.build(params.load_case())
     for seg in setup.controller.segments(n * setup.controller.inner_period):
         feeder.pub.publish(common.winch_state_msg(seg, setup.controller.inner_per_outer))
-    # reliable: acknowledged = received by the recorder's reader
+    # reliable: acknowledged = received by the recorder's reader; then its writes to the bag
+    # (every poll_period) settle
     assert feeder.pub.wait_for_all_acked(Duration(seconds=30)), "the recorder did not acknowledge every segment"
+    settle(lambda: sum(f.stat().st_size for f in bag.glob("*.mcap")), quiet=0.5, timeout=30.0,
+           what="the bag's size")
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
@@ -115,7 +118,7 @@ def test_signal_leaves_a_complete_bag(suite: Suite, tmp_path: Path, venv_dir: Pa
     bag = tmp_path / "signal_bag"
     proc = _start_recorder(venv_dir, bag)
     try:
-        _feed(suite, proc, 150)
+        _feed(suite, proc, 150, bag)
         proc.send_signal(sig)
         out, _ = proc.communicate(timeout=30)
     finally:
@@ -134,7 +137,7 @@ def test_kill9_leaves_a_readable_bag(suite: Suite, tmp_path: Path, venv_dir: Pat
     bag = tmp_path / "kill9_bag"
     proc = _start_recorder(venv_dir, bag, "-p", "chunk_size:=2048")
     try:
-        _feed(suite, proc, 300)
+        _feed(suite, proc, 300, bag)
         proc.send_signal(signal.SIGKILL)
         proc.communicate(timeout=30)
     finally:

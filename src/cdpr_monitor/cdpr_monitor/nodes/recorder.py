@@ -82,8 +82,6 @@ class Recorder(Node):
         compression = str(p["compression"])
         if compression not in ("zstd", "lz4", "none"):
             raise common.ParameterError(f"parameter 'compression': {compression!r} is not one of zstd, lz4, none")
-        if float(p["max_bag_duration"]) < 0:
-            raise common.ParameterError("parameter 'max_bag_duration' must be >= 0")
         self.output = pathlib.Path(str(p["output"]) or default_output())
         try:
             self.writer = bagio.BagWriter(
