@@ -24,6 +24,7 @@ def test_scaling_cases_start_in_a_configuration_the_tracker_acquires(repo_root, 
     assert setup.tracker.acquire(seg, 0.0) == want
 
 
+@pytest.mark.slow
 def test_bench_table_is_produced(capsys) -> None:
     assert benchmarks.main([
         "--duration", "0.01", "--lengths", "0.005,0.01", "--scaling-duration", "0.005", "--five-cable-duration", "0.01",

@@ -86,6 +86,7 @@ def _stop(proc: subprocess.Popen[str]) -> str:
     return out or ""
 
 
+@pytest.mark.slow
 def test_certifier_restarted_mid_run(suite: Suite, venv_dir: Path) -> None:
     """A certifier process killed with SIGKILL (a crash) while the winch publishes in real time,
     and a new ``cdpr-run certifier`` process started: what a user with a respawning launch gets."""
@@ -186,6 +187,7 @@ def test_certifier_restarted_mid_run(suite: Suite, venv_dir: Path) -> None:
 # --------------------------------------------------------------------------- 2. kill -9 recorder
 
 
+@pytest.mark.slow
 def test_recorder_kill9_while_recording_the_live_suite(suite: Suite, tmp_path: Path, venv_dir: Path) -> None:
     bag = tmp_path / "live_kill9"
     proc = subprocess.Popen(

@@ -113,6 +113,7 @@ def _feed(suite: Suite, proc: subprocess.Popen[str], n: int, bag: Path) -> None:
            what="the bag's size")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
 def test_signal_leaves_a_complete_bag(suite: Suite, tmp_path: Path, venv_dir: Path, sig: int) -> None:
     bag = tmp_path / "signal_bag"

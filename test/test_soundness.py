@@ -175,6 +175,7 @@ def test_run_is_fully_certified(run: runner.RunResult) -> None:
 # -- (a) + (b): mp solutions inside the verdicts, quasi-static solvers agree ---------------
 
 
+@pytest.mark.slow
 def test_verdicts_contain_mp_solution_and_quasi_static_agrees(
     run: runner.RunResult, robot: dict, samples: list[int]
 ) -> None:

@@ -112,6 +112,7 @@ ORDERS = [
 @pytest.mark.parametrize(("order", "rate"), [*((o, 0.0) for o in ORDERS), (ORDERS[1], 1.0), (ORDERS[3], 1.0)],
                          ids=[*("-".join(o) + "-flow" for o in ORDERS), "-".join(ORDERS[1]) + "-realtime",
                               "-".join(ORDERS[3]) + "-realtime"])
+@pytest.mark.slow
 def test_every_start_order_certifies_from_segment_0(tmp_path: Path, venv_dir: Path, order: tuple[str, ...],
                                                     rate: float) -> None:
     bag = tmp_path / "bag"
@@ -171,6 +172,7 @@ def _more_sigints(procs: list[Proc], timeout: float = 30.0) -> None:
                     os.kill(p.pid, signal.SIGINT)
 
 
+@pytest.mark.slow
 def test_ctrl_c_to_the_process_group_then_a_second_sigint(tmp_path: Path, venv_dir: Path) -> None:
     bag = tmp_path / "bag"
     procs, group = _suite_in_one_group(tmp_path, venv_dir, bag)
@@ -189,6 +191,7 @@ def test_ctrl_c_to_the_process_group_then_a_second_sigint(tmp_path: Path, venv_d
     assert seqs == list(range(len(seqs))) and len(seqs) > 500
 
 
+@pytest.mark.slow
 def test_sigterm_leaves_a_complete_bag_and_no_traceback(tmp_path: Path, venv_dir: Path) -> None:
     bag = tmp_path / "bag"
     procs, group = _suite_in_one_group(tmp_path, venv_dir, bag)
@@ -205,6 +208,7 @@ def test_sigterm_leaves_a_complete_bag_and_no_traceback(tmp_path: Path, venv_dir
     assert len(by_topic["/winch_state"]) > 500
 
 
+@pytest.mark.slow
 def test_bringup_ctrl_c_twice(tmp_path: Path, venv_dir: Path) -> None:
     bag = tmp_path / "bag"
     p = Proc(venv_dir, tmp_path / "bringup.log", "bringup", "--duration", "60", "--rate", "1",

@@ -96,6 +96,7 @@ def states_of(listener: Listener, since: int) -> dict[int, list[CableState]]:
     return out
 
 
+@pytest.mark.slow
 def test_restart_hostile_values_second_publisher_stall(suite: Suite, venv_dir: Path) -> None:
     listener = suite.add(Listener)
     second = suite.add(SecondListener)
@@ -159,6 +160,7 @@ def test_restart_hostile_values_second_publisher_stall(suite: Suite, venv_dir: P
     assert "Traceback" not in out, out
 
 
+@pytest.mark.slow
 def test_overfull_queue_is_reported(suite: Suite, venv_dir: Path) -> None:
     """max_queue 1 and a burst of 400 segments: whatever is dropped is reported and every
     sequence number gets exactly one state (certified or GAP)."""
@@ -189,6 +191,7 @@ def test_overfull_queue_is_reported(suite: Suite, venv_dir: Path) -> None:
     assert "Traceback" not in out, out
 
 
+@pytest.mark.slow
 def test_winch_sim_restarted(suite: Suite, venv_dir: Path) -> None:
     """``cdpr-run winch_sim`` run twice beside one ``cdpr-run certifier``: the second run
     (sequence 0 again) is a new run, re-acquired and certified to its end."""

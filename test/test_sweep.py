@@ -43,6 +43,7 @@ def _report(title: str, res: sweep.SweepResult, wall: float) -> None:
     print("  " + res.summary().replace("\n", "\n  "))
 
 
+@pytest.mark.slow
 def test_short_sweep_has_no_disagreement() -> None:
     t0 = time.perf_counter()
     # seed 4 and 0.1-2 mm of slack: configuration changes within the 0.05 s
