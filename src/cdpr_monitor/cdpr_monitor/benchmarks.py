@@ -51,8 +51,19 @@ from typing import Any
 import numpy as np
 
 __all__ = [
-    "acquisition", "commands", "format_table", "hostile", "main", "markdown_table", "offline", "recorder_load",
-    "run", "suite", "table_rows", "write_doc",
+    "acquisition",
+    "commands",
+    "doc_markers",
+    "format_table",
+    "hostile",
+    "main",
+    "markdown_table",
+    "offline",
+    "recorder_load",
+    "run",
+    "suite",
+    "table_rows",
+    "write_doc",
 ]
 
 REPO = Path(__file__).resolve().parents[3]
@@ -748,8 +759,10 @@ def format_table(res: dict[str, Any]) -> str:
     return "\n".join(out)
 
 
-DOC_BEGIN = "<!-- bench:begin (written by scripts/bench.sh --write-doc; do not edit by hand) -->"
-DOC_END = "<!-- bench:end -->"
+def doc_markers(block: str) -> tuple[str, str]:
+    """The markers around the table ``block`` (e.g. ``offline``, ``suite``) in a Markdown file."""
+    return (f"<!-- bench:{block} begin (written by scripts/bench.sh --write-doc; do not edit by hand) -->",
+            f"<!-- bench:{block} end -->")
 
 
 def markdown_table(res: dict[str, Any], header: str) -> str:
@@ -766,13 +779,15 @@ def markdown_table(res: dict[str, Any], header: str) -> str:
     return "\n".join(out)
 
 
-def write_doc(path: Path, block: str) -> None:
-    """Replace the text between :data:`DOC_BEGIN` and :data:`DOC_END` in ``path`` by ``block``."""
+def write_doc(path: Path, name: str, block: str) -> None:
+    """Replace the text between the markers of table ``name`` (:func:`doc_markers`) in
+    ``path`` by ``block``."""
+    begin, end = doc_markers(name)
     text = path.read_text()
-    a, b = text.find(DOC_BEGIN), text.find(DOC_END)
+    a, b = text.find(begin), text.find(end)
     if a < 0 or b < a:
-        raise SystemExit(f"{path}: no {DOC_BEGIN!r} ... {DOC_END!r} markers to write the table between")
-    path.write_text(text[: a + len(DOC_BEGIN)] + "\n" + block + "\n" + text[b:])
+        raise SystemExit(f"{path}: no {begin!r} ... {end!r} markers to write the table between")
+    path.write_text(text[: a + len(begin)] + "\n" + block + "\n" + text[b:])
 
 
 def commands(res: dict[str, Any]) -> list[str]:
@@ -829,8 +844,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="skip the node suite with one process per node (certifier, recorder: cdpr-run processes)")
     p.add_argument("--json", action="store_true", help="also write the figures as JSON to stdout")
     p.add_argument("--write-doc", metavar="FILE.md", default=None,
-                   help="also write the dated table into FILE.md between its bench:begin/bench:end markers "
+                   help="also write the dated table into FILE.md between the markers of --doc-block "
                    "(docs/performance.md)")
+    p.add_argument("--doc-block", default="offline", metavar="NAME",
+                   help="which table of --write-doc: offline (default) or suite (the node suite parts)")
     p.add_argument("--note", default="", help="text added to the dated header of --write-doc (e.g. 'one core')")
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     return p
@@ -855,7 +872,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         header = (f"**Figures of {time.strftime('%Y-%m-%d', time.gmtime())}** (commit {_commit()}, "
                   f"{res['nproc']} cores, load average {load:.1f} at the end"
                   + (f", {args.note}" if args.note else "") + f"; `scripts/bench.sh {' '.join(argv or sys.argv[1:])}`)")
-        write_doc(Path(args.write_doc), markdown_table(res, header))
+        write_doc(Path(args.write_doc), args.doc_block, markdown_table(res, header))
         print(f"wrote the table into {args.write_doc}")
     if args.json:
         print(json.dumps(res, indent=2, default=str))
