@@ -306,3 +306,17 @@ def test_cli_executables(tmp_path: Path, venv_dir: Path, library_bag: Path) -> N
     assert bad.returncode == 2 and "Traceback" not in bad.stderr
     assert bad.stderr.strip().splitlines() == [f"cdpr-monitor analyze: error: {tmp_path / 'nope'}: "
                                                "no such file or directory"]
+
+
+def test_plot_until_before_the_first_state_is_one_line(tmp_path: Path, repo_root: Path,
+                                                        capsys: pytest.CaptureFixture[str]) -> None:
+    """``--plot-until`` before every state: a one-line error, exit 2 (analyze and track)."""
+    from cdpr_monitor import cli
+
+    sample = repo_root / "bags" / "sample_paper_0.2s"
+    assert analysis.main([str(sample), "--plots", str(tmp_path / "a"), "--plot-until", "-1"]) == 2
+    err = capsys.readouterr().err
+    assert "no certified state to plot" in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
+    assert cli.main(["track", "--duration", "0.002", "--plots", str(tmp_path / "t"), "--plot-until", "-1"]) == 2
+    err = capsys.readouterr().err
+    assert "no certified state to plot" in err and len(err.strip().splitlines()) == 1

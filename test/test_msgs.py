@@ -133,6 +133,7 @@ def test_serialization_round_trip(msg_type):
     assert deserialize_message(serialize_message(msg), msg_type) == msg
 
 
+@pytest.mark.ros
 def test_publish_subscribe_loopback(rclpy_context):
     """One context, one node publishing and subscribing every type, RELIABLE QoS."""
     import rclpy

@@ -912,7 +912,10 @@ def plot_bag(rec: Recording, out: pathlib.Path, t_max: float | None = None) -> l
 
     if not rec.states:
         raise AnalysisError(f"{rec.path}: topic cable_state: no CableState to plot")
-    return plot_states(rec.states, rec.changes, out, rec.path.name, t_max)
+    try:
+        return plot_states(rec.states, rec.changes, out, rec.path.name, t_max)
+    except ValueError as err:
+        raise AnalysisError(f"{rec.path}: --plots: {err}") from None
 
 
 # --------------------------------------------------------------------------- CLI

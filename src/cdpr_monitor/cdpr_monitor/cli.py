@@ -48,7 +48,7 @@ def _case_argument(p: argparse.ArgumentParser) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The ``cdpr-monitor`` argument parser (commands track, bench, analyze, sweep)."""
+    """The ``cdpr-monitor`` argument parser (commands track, bench, analyze)."""
     parser = argparse.ArgumentParser(
         prog="cdpr-monitor",
         description="Certify which cables of a cable-driven parallel robot are taut.",
@@ -138,7 +138,14 @@ def _track(args: argparse.Namespace) -> int:
     if args.plots is not None:
         from .figures import plot_run
 
-        plot_run(res, Path(args.plots), case.robot.n_cables, case.name, t_max=args.plot_until)
+        try:
+            plot_run(res, Path(args.plots), case.robot.n_cables, case.name, t_max=args.plot_until)
+        except ValueError as err:
+            print(f"cdpr-monitor track: --plots {args.plots}: {err}", file=sys.stderr)
+            return 2
+        except OSError as err:
+            print(f"cdpr-monitor track: --plots {args.plots}: cannot write: {err.strerror or err}", file=sys.stderr)
+            return 2
     if args.json:
         obj = {
             "case": case.name,
