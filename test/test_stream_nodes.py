@@ -96,6 +96,7 @@ def states_of(listener: Listener, since: int) -> dict[int, list[CableState]]:
     return out
 
 
+@pytest.mark.slow
 def test_restart_hostile_values_second_publisher_stall(suite: Suite, venv_dir: Path) -> None:
     listener = suite.add(Listener)
     second = suite.add(SecondListener)
@@ -103,7 +104,7 @@ def test_restart_hostile_values_second_publisher_stall(suite: Suite, venv_dir: P
     proc = certifier_process(venv_dir, "stall_timeout:=0.5")
     try:
         suite.start()
-        wait_for(lambda: ctl.pub.get_subscription_count() >= 1 and len(listener.diagnostics) > 0
+        wait_for(lambda: (ctl.pub.get_subscription_count() >= 1 and len(listener.diagnostics) > 0)
                  or proc.poll() is not None, 180.0, "the certifier process")
         assert proc.poll() is None, stop(proc)
         msgs = messages(0.03)
@@ -159,6 +160,7 @@ def test_restart_hostile_values_second_publisher_stall(suite: Suite, venv_dir: P
     assert "Traceback" not in out, out
 
 
+@pytest.mark.slow
 def test_overfull_queue_is_reported(suite: Suite, venv_dir: Path) -> None:
     """max_queue 1 and a burst of 400 segments: whatever is dropped is reported and every
     sequence number gets exactly one state (certified or GAP)."""
@@ -167,7 +169,7 @@ def test_overfull_queue_is_reported(suite: Suite, venv_dir: Path) -> None:
     proc = certifier_process(venv_dir, "max_queue:=1", "max_gap_states:=1000", "stall_timeout:=0.0")
     try:
         suite.start()
-        wait_for(lambda: ctl.pub.get_subscription_count() >= 1 and len(listener.diagnostics) > 0
+        wait_for(lambda: (ctl.pub.get_subscription_count() >= 1 and len(listener.diagnostics) > 0)
                  or proc.poll() is not None, 180.0, "the certifier process")
         assert proc.poll() is None, stop(proc)
         msgs = messages(0.4)
@@ -189,6 +191,7 @@ def test_overfull_queue_is_reported(suite: Suite, venv_dir: Path) -> None:
     assert "Traceback" not in out, out
 
 
+@pytest.mark.slow
 def test_winch_sim_restarted(suite: Suite, venv_dir: Path) -> None:
     """``cdpr-run winch_sim`` run twice beside one ``cdpr-run certifier``: the second run
     (sequence 0 again) is a new run, re-acquired and certified to its end."""
