@@ -64,20 +64,28 @@ class WinchSegment:
         d["start"] = start
         d["duration"] = duration
         d["time_constant"] = time_constant
-        arrs = [np.asarray(a, dtype=np.float64) for a in (length, velocity, commanded)]
         try:
             t_a = float(time_constant)
         except (TypeError, ValueError):
             t_a = math.nan  # check() names the field
-        if arrs[0].ndim == 1 and arrs[1].ndim == 1 and arrs[2].ndim == 1:
+        nd = np.ndarray
+        if (
+            type(length) is nd and type(velocity) is nd and type(commanded) is nd
+            and length.ndim == 1 and velocity.ndim == 1 and commanded.ndim == 1
+        ):
             # one copy of the caller's arrays, the three fields read-only views of it
-            packed = np.concatenate([arrs[0], arrs[1], arrs[2], [t_a]])
+            i = length.size
+            j = i + velocity.size
+            k = j + commanded.size
+            packed = np.empty(k + 1)
+            packed[:i] = length
+            packed[i:j] = velocity
+            packed[j:k] = commanded
+            packed[k] = t_a
             packed.setflags(write=False)
-            i = arrs[0].size
-            j = i + arrs[1].size
-            views = [packed[:i], packed[i:j], packed[j:-1]]
-        else:  # not a vector: kept for check() to refuse with the field's name
-            views = [np.array(a) for a in arrs]
+            views = [packed[:i], packed[i:j], packed[j:k]]
+        else:  # lists, or not vectors (kept for check() to refuse with the field's name)
+            views = [np.array(a, dtype=np.float64) for a in (length, velocity, commanded)]
             for a in views:
                 a.setflags(write=False)
             packed = np.concatenate([a.ravel() for a in views] + [np.array([t_a])])
