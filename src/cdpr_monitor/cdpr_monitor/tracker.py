@@ -55,7 +55,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .certify import Data, Status, Verdict, certify_configuration, worse
-from .interval import Interval, IntervalError, hull
+from .interval import Interval, IntervalError
 from .kinematics import distances_interval
 from .model import Model
 from .params import TRACKER_DEFAULTS, configuration_label
@@ -209,6 +209,15 @@ def _growth(v: Verdict) -> float:
     return 2.0 if room >= 2.0 else 1.5 if room >= 1.0 else 1.2
 
 
+def _hull(a: Interval, b: Interval) -> Interval:
+    """:func:`~cdpr_monitor.interval.hull` of two Intervals of one shape (two numpy
+    calls, no conversions: the tracker merges a verdict per certified step)."""
+    out = Interval.__new__(Interval)
+    out.lo = np.minimum(a.lo, b.lo)
+    out.hi = np.maximum(a.hi, b.hi)
+    return out
+
+
 def _merge(a: Verdict | None, b: Verdict) -> Verdict:
     """Hull of two FEASIBLE or NEAR_TAUT verdicts of the same configuration on
     adjacent intervals (NEAR_TAUT if either is, with both near-taut sets)."""
@@ -216,12 +225,12 @@ def _merge(a: Verdict | None, b: Verdict) -> Verdict:
         return b
     assert a.tensions is not None and b.tensions is not None
     assert a.margins is not None and b.margins is not None
-    near = tuple(sorted(set(a.near_taut) | set(b.near_taut)))
+    near = tuple(sorted(set(a.near_taut) | set(b.near_taut))) if a.near_taut or b.near_taut else ()
     out = b._replace(
         s_lo=min(a.s_lo, b.s_lo),
-        box=hull(a.box, b.box),
-        tensions=hull(a.tensions, b.tensions),
-        margins=hull(a.margins, b.margins),
+        box=_hull(a.box, b.box),
+        tensions=_hull(a.tensions, b.tensions),
+        margins=_hull(a.margins, b.margins),
         room=min(a.room, b.room),
     )
     if near and b.status != Status.NEAR_TAUT:
