@@ -193,6 +193,26 @@ _si: Any = intrinsic(_stack_codegen(types.int64, False))
 _szi: Any = intrinsic(_stack_codegen(types.int64, True))
 
 
+def _data_ptr_codegen(typingctx: Any, arr: Any) -> Any:
+    sig = types.CPointer(arr.dtype)(arr)
+
+    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+        return context.make_array(signature.args[0])(context, builder, args[0]).data
+
+    return sig, codegen
+
+
+_data_ptr: Any = intrinsic(_data_ptr_codegen)
+
+
+@njit(cache=True)
+def _borrow(a):
+    """The same memory as ``a`` (C-contiguous) without a reference to its owner: no
+    atomic reference counting when it is passed around.  Only while ``a``'s owner
+    lives (the kernels' views of their input and output arrays, within the call)."""
+    return carray(_data_ptr(a), a.shape)
+
+
 @njit(cache=True)
 def _upp(x: float) -> float:
     """``nextafter(x, +inf)``, to follow a product, quotient or sqrt (NaN stays NaN,
@@ -2257,6 +2277,18 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have
     per-cable flags (m)]; out: z (12), box lo/hi (12 each), margins lo/hi (m each),
     tensions lo/hi (m each), the statics' contraction bound, Verdict.room."""
     aff_lo, aff_hi, aff_mid, exit_pts, d2_lo, d2_hi, d2_mid, com_lo, com_hi, wt_lo, wt_hi = _unpack_model(mpk, m)
+    # the model's views borrowed (mpk outlives the call): no reference counting
+    aff_lo = _borrow(aff_lo)
+    aff_hi = _borrow(aff_hi)
+    aff_mid = _borrow(aff_mid)
+    exit_pts = _borrow(exit_pts)
+    d2_lo = _borrow(d2_lo)
+    d2_hi = _borrow(d2_hi)
+    d2_mid = _borrow(d2_mid)
+    com_lo = _borrow(com_lo)
+    com_hi = _borrow(com_hi)
+    wt_lo = _borrow(wt_lo)
+    wt_hi = _borrow(wt_hi)
     rho0 = spk[0:m]
     v0 = spk[m : 2 * m]
     vc = spk[2 * m : 3 * m]
@@ -2804,6 +2836,18 @@ def _kernel_combined(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, yprev, hav
     n = taut.size
     nz = 12 + n
     aff_lo, aff_hi, aff_mid, exit_pts, d2_lo, d2_hi, d2_mid, com_lo, com_hi, wt_lo, wt_hi = _unpack_model(mpk, m)
+    # the model's views borrowed (mpk outlives the call): no reference counting
+    aff_lo = _borrow(aff_lo)
+    aff_hi = _borrow(aff_hi)
+    aff_mid = _borrow(aff_mid)
+    exit_pts = _borrow(exit_pts)
+    d2_lo = _borrow(d2_lo)
+    d2_hi = _borrow(d2_hi)
+    d2_mid = _borrow(d2_mid)
+    com_lo = _borrow(com_lo)
+    com_hi = _borrow(com_hi)
+    wt_lo = _borrow(wt_lo)
+    wt_hi = _borrow(wt_hi)
     com_mid = carray(_sf(4), 4)
     for q in range(4):
         com_mid[q] = 0.5 * (com_lo[q] + com_hi[q])
