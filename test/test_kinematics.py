@@ -17,6 +17,7 @@ from pathlib import Path
 import mpmath
 import numpy as np
 import pytest
+import yaml
 from mpmath import mp
 
 from cdpr_monitor.interval import Interval
@@ -48,7 +49,11 @@ from cdpr_monitor.statics import (
 from oracles.mp_reference import load_robot_yaml, pose_to_b1234
 
 PARAMS = Path(__file__).resolve().parents[1] / "params"
-ROBOTS = ["cogiro.yaml", "robot_6cable.yaml", "robot_12cable.yaml"]
+DATA = Path(__file__).resolve().parent / "data"
+# virtual reference points: declared (all four), and chosen automatically (RoboCrane: planar
+# platform, shared attachment points: cables 1, 2, 4 and a virtual point)
+ROBOTS = ["cogiro.yaml", "robot_6cable.yaml", "robot_12cable.yaml", "robot_robocrane.yaml",
+          str(DATA / "robot_cogiro_virtual_refs.yaml")]
 EXACT = 4000  # bits: + - * of the values below are exact
 DPS = 60
 COUNT = {"n": 0}
@@ -72,20 +77,29 @@ def encl(lo: float, hi: float, v: mpmath.mpf, what: str) -> None:
 class Ref:
     """Exact reference data of one robot (independent of cdpr_monitor)."""
 
-    def __init__(self, name: str) -> None:
+    def __init__(self, name: str, ref: list | None = None) -> None:
         self.robot = load_robot_yaml(PARAMS / name)
         r = self.robot
         self.m = r["m"]
+        if ref is not None:  # the certifier's automatic choice (the definition of its unknowns)
+            r["ref"] = ref
         self.ref = r["ref"]
+        # the reference points, platform frame: attachment points or virtual points
+        self.bref = [r["b_mp"][i] if isinstance(i, int) else mpmath.matrix([mpf(v) for v in i])
+                     for i in self.ref]
         with mp.workdps(DPS):
             basis = mpmath.matrix(4, 4)
-            for c, i in enumerate(self.ref):
+            for c in range(4):
                 for k in range(3):
-                    basis[k, c] = r["b_mp"][i][k]
+                    basis[k, c] = self.bref[c][k]
                 basis[3, c] = 1
             self.l = []
             for k in range(self.m):
                 rhs = mpmath.matrix([r["b_mp"][k][0], r["b_mp"][k][1], r["b_mp"][k][2], 1])
+                same = [i for i in range(4) if list(r["b_mp"][k]) == list(self.bref[i])]
+                if same:  # exactly the unit vector (lu_solve would leave ~1e-64 residues)
+                    self.l.append([mpmath.mpf(int(i == same[0])) for i in range(4)])
+                    continue
                 sol = mpmath.lu_solve(basis, rhs)
                 self.l.append([sol[i] for i in range(4)])
             sol = mpmath.lu_solve(basis, mpmath.matrix([r["com_mp"][0], r["com_mp"][1], r["com_mp"][2], 1]))
@@ -95,7 +109,7 @@ class Ref:
         with mp.workprec(EXACT):
             self.d2 = []
             for i, j in PAIRS:
-                bi, bj = r["b_mp"][self.ref[i]], r["b_mp"][self.ref[j]]
+                bi, bj = self.bref[i], self.bref[j]
                 self.d2.append(sum((bi[k] - bj[k]) ** 2 for k in range(3)))
             self.mg = [r["mass_mp"] * r["gravity_mp"][k] for k in range(3)]
 
@@ -143,7 +157,15 @@ def _cross(a: list, b: list) -> list:
 
 @pytest.fixture(scope="module", params=ROBOTS)
 def robot(request: pytest.FixtureRequest) -> tuple[Model, Ref]:
-    return Model.from_params(load_robot(PARAMS / request.param)), Ref(request.param)
+    model = Model.from_params(load_robot(PARAMS / request.param))
+    raw = load_robot_yaml(PARAMS / request.param)
+    ref = None
+    if "reference_points" not in yaml.safe_load((PARAMS / request.param).read_text())["robot"]:
+        # automatic choice: the cables the model names, its virtual points as numbers
+        ref = [r if r is not None else [float(v) for v in model.reference_points[i]]
+               for i, r in enumerate(model.reference)]
+        assert raw["ref"] == [0, 1, 2, 3]  # the oracle's default, not usable here
+    return model, Ref(request.param, ref)
 
 
 def random_pose(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
@@ -169,10 +191,13 @@ def mp_vec(a: np.ndarray) -> list:
 
 def test_affine_coefficients_enclose_exact(robot: tuple[Model, Ref]) -> None:
     model, ref = robot
-    assert model.reference == tuple(ref.ref)
+    assert model.reference == tuple(i if isinstance(i, int) else None for i in ref.ref)
+    for i in range(4):
+        assert [mpf(v) for v in model.reference_points[i]] == list(ref.bref[i])
     for k in range(model.n_cables):
-        if k in ref.ref:  # reference rows are exact unit vectors
-            e = np.eye(4)[ref.ref.index(k)]
+        same = [i for i in range(4) if list(ref.robot["b_mp"][k]) == list(ref.bref[i])]
+        if same:  # attached at a reference point: the exact unit row (shared points too)
+            e = np.eye(4)[same[0]]
             assert np.array_equal(model.affine.lo[k], e) and np.array_equal(model.affine.hi[k], e)
             continue
         for i in range(4):
@@ -195,7 +220,7 @@ def test_exact_coefficients_reproduce_attachment_points(robot: tuple[Model, Ref]
     r = ref.robot
     with mp.workdps(DPS):
         for k in range(ref.m):
-            bk = [sum(ref.l[k][i] * r["b_mp"][ref.ref[i]][c] for i in range(4)) for c in range(3)]
+            bk = [sum(ref.l[k][i] * ref.bref[i][c] for i in range(4)) for c in range(3)]
             assert max(abs(bk[c] - r["b_mp"][k][c]) for c in range(3)) < mpf(1e-50)
             assert abs(sum(ref.l[k]) - 1) < mpf(1e-50)
     rng = np.random.default_rng(2)

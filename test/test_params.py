@@ -337,9 +337,9 @@ def test_robot_fewer_than_6_cables(tmp_path: pathlib.Path) -> None:
 def test_robot_duplicate_attachment_points(tmp_path: pathlib.Path) -> None:
     data = _good("cogiro.yaml")
     data["robot"]["cables"][1]["attachment_point"] = data["robot"]["cables"][0]["attachment_point"]
-    with pytest.raises(ParamsError, match="coincide") as info:
+    with pytest.raises(ParamsError, match="cables 1 and 2 share their attachment point") as info:
         load_robot(_write(tmp_path, "dup.yaml", data))
-    assert "robot.reference_points" in str(info.value)
+    assert "robot.reference_points" in str(info.value) and "7 distinct attachment points" in str(info.value)
 
 
 def test_unreadable_and_empty_files(tmp_path: pathlib.Path) -> None:

@@ -63,7 +63,11 @@ def load_robot_yaml(path: str | Path) -> dict[str, Any]:
     * ``A`` (m, 3) exit points, world frame, m; ``b`` (m, 3) attachments, platform frame, m;
     * ``mass`` (kg), ``com`` (3,) centre of mass in the platform frame (m),
       ``gravity`` (3,) world frame (m/s^2);
-    * ``ref`` list of the zero-based indices of the certifier's reference points;
+    * ``ref`` the certifier's reference points, each a zero-based cable index (its
+      attachment point) or a platform-frame point (3 floats, a virtual point), from the
+      file's ``reference_points`` (default cables 1-4).  When the file gives none and its
+      cables 1-4 are not usable, the certifier chooses them itself: set ``ref`` to the
+      model's ``reference_points`` (platform frame) to express poses in its unknowns;
     * ``A_mp``, ``b_mp`` lists of 3x1 ``mp.matrix``; ``mass_mp`` mpf; ``com_mp``,
       ``gravity_mp`` 3x1 ``mp.matrix``.
     """
@@ -76,7 +80,8 @@ def load_robot_yaml(path: str | Path) -> dict[str, Any]:
     com = np.array([float(x) for x in rob["centre_of_mass"]], dtype=float)
     grav = np.array([float(x) for x in rob.get("gravity", [0.0, 0.0, -9.81])], dtype=float)
     mass = float(rob["platform_mass"])
-    ref = [int(i) - 1 for i in rob.get("reference_points", [1, 2, 3, 4])]
+    ref = [[float(x) for x in i] if isinstance(i, list) else int(i) - 1
+           for i in rob.get("reference_points", [1, 2, 3, 4])]
     return {
         "name": str(rob.get("name", "")),
         "m": len(cables),
@@ -167,12 +172,14 @@ def _as_mp_pose(p0: Any, R0: Any) -> tuple[mpmath.matrix, mpmath.matrix]:
 def pose_to_b1234(robot: Mapping[str, Any], p: Any, R: Any) -> mpmath.matrix:
     """World coordinates (m) of the certifier's reference points as a 12x1 ``mp.matrix``.
 
-    Order: B_ref[0].x, .y, .z, B_ref[1].x, ... with ``ref`` = ``robot["ref"]``.
+    Order: B_ref[0].x, .y, .z, B_ref[1].x, ... with ``ref`` = ``robot["ref"]`` (cable
+    indices or platform-frame points).
     """
     p, R = _as_mp_pose(p, R)
     out: list[mpmath.mpf] = []
     for i in robot["ref"]:
-        Bi = p + R * robot["b_mp"][i]
+        bi = robot["b_mp"][i] if isinstance(i, int | np.integer) else _vec([float(x) for x in i])
+        Bi = p + R * bi
         out.extend([Bi[0], Bi[1], Bi[2]])
     return mpmath.matrix(out)
 

@@ -1,7 +1,9 @@
 """Kinematics in the paper's 12-unknown parametrisation (section II-B).
 
 The unknowns ``x`` (12,) are the world coordinates of the four reference
-attachment points, ``x = (B_r1, B_r2, B_r3, B_r4)`` stacked, in metres.  For a
+points (attachment points or virtual points of the platform, see
+:mod:`cdpr_monitor.model`), ``x = (B_r1, B_r2, B_r3, B_r4)`` stacked, in metres.  Every
+attachment point is the fixed affine combination ``B_k = sum_i l_ki B_ri``, so for a
 cable configuration (the zero-based indices of the dominant cables, ``taut``),
 the geometric system is
 
@@ -73,7 +75,13 @@ def inverse_kinematics(model: Model, position: np.ndarray, rotation: np.ndarray)
 def unknowns_from_pose(model: Model, position: np.ndarray, rotation: np.ndarray) -> np.ndarray:
     """The 12 unknowns ``x`` of a pose (float)."""
     b = attachment_points_world(model, position, rotation)
-    return b[list(model.reference)].reshape(12)
+    cables = [r for r in model.reference if r is not None]
+    if len(cables) == 4:
+        return b[cables].reshape(12)
+    pos, rot = np.asarray(position), np.asarray(rotation)
+    out = [b[r] if r is not None else pos + rot @ model.reference_points[i]
+           for i, r in enumerate(model.reference)]
+    return np.concatenate(out)
 
 
 def pose_from_unknowns(model: Model, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

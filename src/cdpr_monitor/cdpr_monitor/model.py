@@ -3,12 +3,16 @@
 A :class:`Model` is immutable and built once from a robot parameter file.  It
 holds, besides the raw geometry, the constants of section II-B of the paper:
 
-* the four *reference* attachment points ``B_r1..B_r4`` (non-coplanar) whose
-  world coordinates are the 12 unknowns ``x`` of the pose;
+* the four *reference* points ``B_r1..B_r4`` (non-coplanar, rigidly attached to the
+  platform) whose world coordinates are the 12 unknowns ``x`` of the pose: attachment
+  points of cables, or *virtual* points (a planar platform, or cables sharing
+  attachment points, has no 4 non-coplanar attachment points; the parametrisation
+  only needs 4 non-coplanar points of the platform);
 * the affine coefficients ``l_k`` with ``OB_k = sum_i l_ki OB_ri`` for every
   attachment point and ``n`` with ``OC = sum_i n_i OB_ri`` for the centre of mass
   (and ``o`` for the platform frame origin), as rigorous interval enclosures: they
-  solve a 4x4 linear system whose solution is not exactly representable;
+  solve a 4x4 linear system whose solution is not exactly representable (a cable
+  whose attachment point is a reference point has the exact unit row);
 * the squared distances ``d_ij**2`` between reference points (equations (4)).
 
 Frames: exit points ``A_i`` in the world frame (z up, REP 103), attachment points
@@ -54,7 +58,9 @@ class Model:
     n_cables: int
     exit_points: np.ndarray  # (m, 3) A_i, world frame, m
     attachment_points: np.ndarray  # (m, 3) b_i, platform frame, m
-    reference: tuple[int, int, int, int]  # zero-based cables whose B_i are the unknowns
+    # per reference point: the zero-based cable whose B_i it is, or None (virtual point)
+    reference: tuple[int | None, int | None, int | None, int | None]
+    reference_points: np.ndarray  # (4, 3) the reference points, platform frame, m
     affine: Interval  # (m, 4) l_ki, dimensionless
     affine_mid: np.ndarray  # (m, 4) float approximation of ``affine``
     com_affine: Interval  # (4,) n_i
@@ -68,6 +74,7 @@ class Model:
     gravity: np.ndarray  # (3,) m/s^2, world frame
     weight: Interval  # (3,) M g, N, world frame
     tension_limits: tuple[float, float] | None
+    reference_choice: str = ""  # how the reference points were chosen (params.RobotParams)
 
     @classmethod
     def from_params(cls, robot: Any) -> Model:
@@ -77,10 +84,12 @@ class Model:
         m = a.shape[0]
         if a.shape != (m, 3) or b.shape != (m, 3) or m < 6:
             raise ModelError(f"need m >= 6 cables with 3D points, got {a.shape} and {b.shape}")
-        ref = tuple(int(i) for i in robot.reference_indices)
-        if len(ref) != 4 or len(set(ref)) != 4:
+        ref = tuple(None if i is None else int(i) for i in robot.reference_indices)
+        cables = [i for i in ref if i is not None]
+        if len(ref) != 4 or len(set(cables)) != len(cables):
             raise ModelError(f"need 4 distinct reference points, got {ref}")
-        bref = b[list(ref)]
+        virtual = np.asarray(getattr(robot, "virtual_points", np.zeros((4, 3))), dtype=np.float64)
+        bref = np.array([b[r] if r is not None else virtual[i] for i, r in enumerate(ref)])
         # [b_r1 .. b_r4; 1 1 1 1] l = [p; 1]: affine coordinates of any point p
         basis = np.vstack([bref.T, np.ones(4)])
         if abs(np.linalg.det(basis)) < 1e-9 * max(1.0, float(np.abs(bref).max())) ** 3:
@@ -90,9 +99,12 @@ class Model:
         coeffs = gauss_elimination(as_interval(basis), as_interval(rhs))  # (4, m+2)
         coeffs_t = coeffs.T
         affine = coeffs_t[:m]
-        # reference rows are exact unit vectors
-        affine.lo[list(ref)] = np.eye(4)
-        affine.hi[list(ref)] = np.eye(4)
+        # the affine coordinates of a reference point are exactly a unit vector: the rows
+        # of the cables attached there (shared attachment points included)
+        for i in range(4):
+            same = np.flatnonzero(np.all(b == bref[i], axis=1))
+            affine.lo[same] = np.eye(4)[i]
+            affine.hi[same] = np.eye(4)[i]
         com_aff = coeffs_t[m]
         origin_aff = coeffs_t[m + 1]
         # X (4x3, rows B_ri) = bref @ R.T + 1 p.T ; R.T = pinv-like map of the centred basis
@@ -110,6 +122,7 @@ class Model:
             exit_points=_ro(a),
             attachment_points=_ro(b),
             reference=ref,
+            reference_points=_ro(bref),
             affine=_ro_interval(affine.copy()),
             affine_mid=_ro(affine.mid()),
             com_affine=_ro_interval(com_aff.copy()),
@@ -123,6 +136,7 @@ class Model:
             gravity=_ro(g),
             weight=_ro_interval(weight.copy()),
             tension_limits=None if limits is None else (float(limits[0]), float(limits[1])),
+            reference_choice=str(getattr(robot, "reference_choice", "")),
         )
 
     def check_lengths(self, lengths: np.ndarray, what: str = "lengths") -> None:

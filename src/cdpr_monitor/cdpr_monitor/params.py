@@ -28,7 +28,7 @@ import math
 import os
 import pathlib
 from collections.abc import Iterable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, NoReturn
 
 import numpy as np
@@ -98,8 +98,9 @@ class RobotParams:
         platform_mass: platform mass, kg (> 0).
         centre_of_mass: (3,) platform centre of mass, m, platform frame (read-only).
         gravity: (3,) gravity acceleration, m/s^2, world frame (read-only).
-        reference_indices: ZERO-based indices of the 4 cables whose (non-coplanar)
-            attachment points parametrise the platform pose.
+        reference_indices: for each of the 4 reference points that parametrise the
+            platform pose (paper II-B, non-coplanar), the ZERO-based index of the cable whose
+            attachment point it is, or None for a virtual point (``virtual_points``).
         tension_limits: (min, max) cable tension, N, or None (informative only).
         home_position: (3,) home position of the platform frame origin, m, world frame
             (orientation identity), or None.
@@ -111,6 +112,9 @@ class RobotParams:
         max_cable_speed: plausible bound on |actuator velocity| and |commanded velocity|,
             m/s: a segment above it is rejected as bad data (key ``max_cable_speed``;
             default ``DEFAULT_MAX_CABLE_SPEED``).
+        virtual_points: (4, 3) platform-frame coordinates (m) of the virtual reference points,
+            row i used where ``reference_indices[i]`` is None (other rows 0; read-only).
+        reference_choice: how the reference points were chosen (for logs and docs).
     """
 
     name: str
@@ -120,12 +124,20 @@ class RobotParams:
     platform_mass: float
     centre_of_mass: np.ndarray
     gravity: np.ndarray
-    reference_indices: tuple[int, int, int, int]
+    reference_indices: tuple[int | None, int | None, int | None, int | None]
     tension_limits: tuple[float, float] | None
     home_position: np.ndarray | None
     path: str
     cable_length_range: tuple[float, float] = (0.0, math.inf)
     max_cable_speed: float = math.inf
+    virtual_points: np.ndarray = field(default_factory=lambda: _frozen(np.zeros((4, 3))))
+    reference_choice: str = "declared"
+
+    @property
+    def reference_points(self) -> np.ndarray:
+        """(4, 3) platform-frame coordinates (m) of the 4 reference points."""
+        return np.array([self.attachment_points[r] if r is not None else self.virtual_points[i]
+                         for i, r in enumerate(self.reference_indices)], dtype=np.float64)
 
     @property
     def n_cables(self) -> int:
@@ -523,11 +535,11 @@ def load_robot(path: PathLike) -> RobotParams:
     sec = _Section(path, "robot", top.get("robot"))
     sec.check_keys(_ROBOT_REQUIRED, _ROBOT_OPTIONAL)
     exit_points, attachment_points = _cables(sec)
-    refs = (
-        _reference_points(sec, attachment_points) if sec.has("reference_points") else (0, 1, 2, 3)
-    )
-    if not sec.has("reference_points"):
-        _check_non_coplanar(sec, sec.sub("reference_points"), attachment_points, refs)
+    if sec.has("reference_points"):
+        refs, virtual = _reference_points(sec, attachment_points)
+        choice = "declared (robot.reference_points)"
+    else:
+        refs, virtual, choice = _automatic_reference(sec, attachment_points)
     return RobotParams(
         name=_string(sec, "name"),
         source=_string(sec, "source"),
@@ -543,6 +555,8 @@ def load_robot(path: PathLike) -> RobotParams:
         cable_length_range=_length_range(sec, exit_points),
         max_cable_speed=_positive(sec, "max_cable_speed") if sec.has("max_cable_speed")
         else DEFAULT_MAX_CABLE_SPEED,
+        virtual_points=virtual,
+        reference_choice=choice,
     )
 
 
@@ -563,42 +577,156 @@ def _cables(sec: _Section) -> tuple[np.ndarray, np.ndarray]:
     return _frozen(np.vstack(exits)), _frozen(np.vstack(attachments))
 
 
-def _reference_points(sec: _Section, attachment_points: np.ndarray) -> tuple[int, int, int, int]:
+#: Two attachment points closer than this (m, in every coordinate) are one point.
+SAME_POINT_ATOL = 1e-12
+
+
+def _point_groups(b: np.ndarray) -> list[list[int]]:
+    """Zero-based cables grouped by shared attachment point (first-seen order)."""
+    groups: list[list[int]] = []
+    for k, pt in enumerate(b):
+        for g in groups:
+            if np.allclose(b[g[0]], pt, rtol=0.0, atol=SAME_POINT_ATOL):
+                g.append(k)
+                break
+        else:
+            groups.append([k])
+    return groups
+
+
+def _groups_text(groups: list[list[int]]) -> str:
+    return ", ".join("cables " + "+".join(str(k + 1) for k in g) if len(g) > 1 else f"cable {g[0] + 1}"
+                     for g in groups)
+
+
+def _relative_volume(pts: np.ndarray) -> tuple[float, float]:
+    """``(|det(p2 - p1, p3 - p1, p4 - p1)|, scale)`` of 4 points, scale their largest distance."""
+    scale = float(np.max(np.linalg.norm(pts[:, None, :] - pts[None, :, :], axis=-1)))
+    return abs(float(np.linalg.det(pts[1:] - pts[0]))), scale
+
+
+def _non_coplanar(pts: np.ndarray) -> bool:
+    """4 distinct points, not (nearly) coplanar (the test of :data:`COPLANAR_RTOL`)."""
+    if len(_point_groups(pts)) < 4:
+        return False
+    det, scale = _relative_volume(pts)
+    return det >= COPLANAR_RTOL * scale**3
+
+
+def _spread(b: np.ndarray, groups: list[list[int]]) -> tuple[list[int], float, float]:
+    """Greedy choice among the distinct attachment points: a = cable 1's, b the farthest
+    from a, c the farthest from the line ab, d the farthest from the plane abc (lowest
+    cable number on ties).  Returns ``([a, b, c, d], line ratio, plane ratio)``: the
+    largest distance from the line ab over |ab|, and |det| / scale^3 of (a, b, c, d)."""
+    reps = [g[0] for g in groups]
+    pa = b[reps[0]]
+    ib = max(reps, key=lambda k: (float(np.linalg.norm(b[k] - pa)), -k))
+    u = b[ib] - pa
+    lu = float(np.linalg.norm(u))
+    ic = max(reps, key=lambda k: (float(np.linalg.norm(np.cross(u, b[k] - pa))), -k))
+    line = float(np.linalg.norm(np.cross(u, b[ic] - pa))) / lu**2
+    nrm = np.cross(u, b[ic] - pa)
+    idd = max(reps, key=lambda k: (abs(float(np.dot(nrm, b[k] - pa))), -k))
+    det, scale = _relative_volume(b[[reps[0], ib, ic, idd]])
+    return [reps[0], ib, ic, idd], line, det / scale**3
+
+
+def _automatic_reference(
+    sec: _Section, b: np.ndarray
+) -> tuple[tuple[int | None, int | None, int | None, int | None], np.ndarray, str]:
+    """The reference points when the file gives none (documented in docs/algorithm.md):
+    cables 1-4 if their attachment points are 4 distinct non-coplanar points (the paper's
+    choice); else 4 non-coplanar distinct attachment points chosen by :func:`_spread`; for
+    a planar platform, its 3 spread points a, b, c and a virtual fourth point on the normal
+    of their plane through their centroid g, at the distance max |p - g| (p = a, b, c) on
+    the side where the normal's first non-zero coordinate is positive."""
+    if _non_coplanar(b[:4]):
+        return (0, 1, 2, 3), _frozen(np.zeros((4, 3))), "cables 1, 2, 3, 4 (default)"
+    groups = _point_groups(b)
+    if len(groups) < 3:
+        sec.fail(f"only {len(groups)} distinct attachment points ({_groups_text(groups)}): "
+                 "the cables cannot hold the platform's orientation (3 non-collinear ones needed)",
+                 sec.sub("cables"))
+    (ia, ib, ic, idd), line, plane = _spread(b, groups)
+    if line < COPLANAR_RTOL:
+        sec.fail(f"all {len(groups)} distinct attachment points lie (nearly) on one line "
+                 f"({_groups_text(groups)}): the rotation of the platform about it is not "
+                 "determined by the cables", sec.sub("cables"))
+    why = ("they share attachment points" if len(_point_groups(b[:4])) < 4
+           else "they are (nearly) coplanar")
+    if plane >= COPLANAR_RTOL:
+        return ((ia, ib, ic, idd), _frozen(np.zeros((4, 3))),
+                f"automatic: cables {ia + 1}, {ib + 1}, {ic + 1}, {idd + 1} (cables 1-4: {why})")
+    pa, pb, pc = b[ia], b[ib], b[ic]
+    nrm = np.cross(pb - pa, pc - pa)
+    nrm = nrm / np.linalg.norm(nrm)
+    if nrm[np.flatnonzero(np.abs(nrm) > 1e-12)[0]] < 0.0:
+        nrm = -nrm
+    g = (pa + pb + pc) / 3.0
+    h = max(float(np.linalg.norm(p - g)) for p in (pa, pb, pc))
+    virtual = np.zeros((4, 3))
+    virtual[3] = g + h * nrm
+    pt = ", ".join(f"{v:.6g}" for v in virtual[3])
+    return ((ia, ib, ic, None), _frozen(virtual),
+            f"automatic: cables {ia + 1}, {ib + 1}, {ic + 1} and the virtual point [{pt}] m "
+            f"(planar platform: its {len(groups)} distinct attachment points lie in one plane)")
+
+
+def _reference_points(
+    sec: _Section, b: np.ndarray
+) -> tuple[tuple[int | None, int | None, int | None, int | None], np.ndarray]:
+    """``reference_points``: 4 entries, each a one-based cable number (its attachment point)
+    or a virtual point ``[x, y, z]`` (m, platform frame); non-coplanar."""
     key = sec.sub("reference_points")
     value = sec.get("reference_points")
     if not isinstance(value, list | tuple) or len(value) != 4:
         n = len(value) if isinstance(value, list | tuple) else _describe(value)
-        sec.fail(f"expected 4 cable numbers, got {n}", key)
-    refs = _one_based_list(sec, "reference_points", attachment_points.shape[0])
-    _check_non_coplanar(sec, key, attachment_points, refs)
-    return (refs[0], refs[1], refs[2], refs[3])
-
-
-def _check_non_coplanar(
-    sec: _Section, key: str, attachment_points: np.ndarray, refs: tuple[int, ...]
-) -> None:
-    """Reject coinciding or (nearly) coplanar reference attachment points."""
-    pts = attachment_points[list(refs)]
-    labels = [r + 1 for r in refs]
+        sec.fail(f"expected 4 cable numbers or platform points [x, y, z], got {n}", key)
+    m = b.shape[0]
+    refs: list[int | None] = []
+    virtual = np.zeros((4, 3))
+    for i, v in enumerate(value):
+        if isinstance(v, list | tuple):
+            if len(v) != 3:
+                sec.fail(f"expected a point [x, y, z] (3 numbers), got {len(v)}", f"{key}[{i}]")
+            virtual[i] = [_as_number(sec, f"{key}[{i}][{c}]", x) for c, x in enumerate(v)]
+            refs.append(None)
+            continue
+        if not isinstance(v, int) or isinstance(v, bool):
+            sec.fail(f"expected a cable number (integer) or a point [x, y, z] (m, platform frame), "
+                     f"got {_describe(v)}", f"{key}[{i}]")
+        if not 1 <= v <= m:
+            sec.fail(f"cable {v} does not exist (cables are 1..{m})", f"{key}[{i}]")
+        if v - 1 in refs:
+            sec.fail(f"duplicate cable {v}", f"{key}[{i}]")
+        refs.append(v - 1)
+    pts = np.array([b[r] if r is not None else virtual[i] for i, r in enumerate(refs)])
+    names = [f"cable {r + 1}" if r is not None else f"virtual point {i + 1}" for i, r in enumerate(refs)]
+    groups = _point_groups(b)
+    hint = ("name cables with distinct non-coplanar points, add a virtual point [x, y, z] "
+            "(m, platform frame), or omit robot.reference_points for the automatic choice")
     for i in range(4):
         for j in range(i + 1, 4):
-            if np.allclose(pts[i], pts[j], rtol=0.0, atol=1e-12):
-                sec.fail(
-                    f"reference points of cables {labels[i]} and {labels[j]} coincide "
-                    "(duplicate attachment points)",
-                    key,
-                )
-    edges = pts[1:] - pts[0]
-    scale = float(np.max(np.linalg.norm(pts[:, None, :] - pts[None, :, :], axis=-1)))
-    det = float(np.linalg.det(edges))
-    if abs(det) < COPLANAR_RTOL * scale**3:
-        sec.fail(
-            f"attachment points of cables {labels} are (nearly) coplanar "
-            f"(|det| = {abs(det):.3g} < {COPLANAR_RTOL:g} * {scale:.3g}^3); "
-            "the pose parametrisation needs 4 non-coplanar points",
-            key,
-        )
-
+            if np.allclose(pts[i], pts[j], rtol=0.0, atol=SAME_POINT_ATOL):
+                ri, rj = refs[i], refs[j]
+                if ri is not None and rj is not None:
+                    sec.fail(f"cables {ri + 1} and {rj + 1} share their attachment point "
+                             f"(the platform has {len(groups)} distinct attachment points: "
+                             f"{_groups_text(groups)}); {hint}", key)
+                sec.fail(f"reference points {i + 1} ({names[i]}) and {j + 1} ({names[j]}) coincide; {hint}",
+                         key)
+    det, scale = _relative_volume(pts)
+    if det < COPLANAR_RTOL * scale**3:
+        planar = len(groups) < 4 or _spread(b, groups)[2] < COPLANAR_RTOL
+        if planar and all(r is not None for r in refs):
+            sec.fail(f"the platform is planar: its {len(groups)} distinct attachment points lie in "
+                     "one plane, so no 4 of them are non-coplanar; add a virtual reference point "
+                     "off that plane ([x, y, z], m, platform frame) or omit robot.reference_points "
+                     "for the automatic choice", key)
+        sec.fail(f"reference points ({', '.join(names)}) are (nearly) coplanar "
+                 f"(|det| = {det:.3g} < {COPLANAR_RTOL:g} * {scale:.3g}^3); "
+                 "the pose parametrisation needs 4 non-coplanar points", key)
+    return (refs[0], refs[1], refs[2], refs[3]), _frozen(virtual)
 
 def _length_range(sec: _Section, exit_points: np.ndarray) -> tuple[float, float]:
     """``cable_length_range: [min, max]`` (m, 0 <= min < max, finite), or the default."""

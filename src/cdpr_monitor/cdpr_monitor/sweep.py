@@ -151,7 +151,8 @@ class FourierTrajectory:
 def robot_dict(robot: params.RobotParams) -> dict[str, Any]:
     """The raw geometry of a robot file as the float solvers use it: ``A`` (m, 3) exit
     points (world, m), ``b`` (m, 3) attachment points (platform, m), ``com`` (3,) (platform, m),
-    ``mass`` (kg), ``gravity`` (3,) (m/s^2), ``m``, ``reference`` (4 zero-based cables)."""
+    ``mass`` (kg), ``gravity`` (3,) (m/s^2), ``m``, ``reference_points`` (4, 3) the certifier's
+    reference points (platform, m: attachment points or virtual points)."""
     return {
         "A": np.array(robot.exit_points, dtype=float),
         "b": np.array(robot.attachment_points, dtype=float),
@@ -159,7 +160,7 @@ def robot_dict(robot: params.RobotParams) -> dict[str, Any]:
         "mass": float(robot.platform_mass),
         "gravity": np.array(robot.gravity, dtype=float),
         "m": robot.n_cables,
-        "reference": tuple(robot.reference_indices),
+        "reference_points": np.array(robot.reference_points, dtype=float),
     }
 
 
@@ -207,10 +208,9 @@ class Solution:
     residual: float
 
     def reference_points(self, robot: Mapping[str, Any]) -> ArrayF:
-        """World coordinates of the 4 reference attachment points, stacked (12,) m: the
-        certifier's unknowns."""
-        ref = list(robot["reference"])
-        return (self.p + robot["b"][ref] @ self.R.T).reshape(12)
+        """World coordinates of the 4 reference points, stacked (12,) m: the certifier's
+        unknowns."""
+        return (self.p + robot["reference_points"] @ self.R.T).reshape(12)
 
     def min_slack_margin(self) -> float:
         others = [i for i in range(len(self.margins)) if i not in self.taut]
