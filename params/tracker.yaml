@@ -8,3 +8,5 @@ tracker:
   max_certifications: 200         # work bound: certifications per segment, acquisition included (integer >= 1); when reached the rest of the segment is UNCERTAIN ("work bound reached"); ~50 us each => <= ~10 ms per segment
   near_taut_tolerance: 1.0e-8     # delta of the NEAR_TAUT verdict, m (>= 0): a slack margin enclosed in [-delta, delta] is certified within delta of taut
   acquisition_limit: 2000         # most configurations certified by one re-acquisition (integer >= 1); beyond, only those of the cables nearest to taut
+  acquisition_search: local       # Tracker.acquire: 'local' (from the pose guess; the uniqueness region is stated) or 'wide' (also from the guess rotated about the vertical: finds other branches, reports ambiguity)
+  acquisition_yaw_step: 30.0      # angle between the start poses of the wide search, deg (0 < step <= 180)

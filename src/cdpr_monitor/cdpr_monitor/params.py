@@ -226,6 +226,10 @@ class TrackerParams:
         acquisition_limit: most configurations certified by one re-acquisition (>= 1);
             with more candidates than that (many cables) only those formed from the
             cables nearest to taut at the current pose guess are tried.
+        acquisition_search: "local" (from the pose guess) or "wide" (also from the guess
+            rotated about the vertical: finds other branches, reports ambiguity).
+        acquisition_yaw_step: angle between the start poses of the wide search, deg
+            (0 < step <= 180).
         path: the file the parameters were read from.
     """
 
@@ -237,6 +241,8 @@ class TrackerParams:
     near_taut_tolerance: float
     path: str
     acquisition_limit: int = 2000
+    acquisition_search: str = "local"
+    acquisition_yaw_step: float = 30.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -880,18 +886,30 @@ TRACKER_DEFAULTS: dict[str, float | int] = {
 }
 
 
+#: Acquisition search of Tracker.acquire (cdpr_monitor.acquisition): "local" or "wide", and
+#: the angle (deg) between the wide search's start poses about the vertical.
+TRACKER_ACQUISITION_DEFAULTS: dict[str, str | float] = {
+    "acquisition_search": "local",
+    "acquisition_yaw_step": 30.0,
+}
+
+
 def load_tracker(path: PathLike) -> TrackerParams:
     """Load a tracker file (top key ``tracker:``); missing keys take their defaults."""
     path = pathlib.Path(path)
     top = _top(path, _read_yaml(path), ("tracker",))
     raw = top.get("tracker")
     sec = _Section(path, "tracker", {} if raw is None else raw)
-    sec.check_keys((), tuple(TRACKER_DEFAULTS))
+    sec.check_keys((), tuple(TRACKER_DEFAULTS) + tuple(TRACKER_ACQUISITION_DEFAULTS))
     sec = _Section(
         path,
         "tracker",
-        {**TRACKER_DEFAULTS, **{k: v for k, v in sec.data.items() if v is not None}},
+        {**TRACKER_DEFAULTS, **TRACKER_ACQUISITION_DEFAULTS,
+         **{k: v for k, v in sec.data.items() if v is not None}},
     )
+    yaw_step = _positive(sec, "acquisition_yaw_step")
+    if yaw_step > 180.0:
+        sec.fail(f"expected an angle in (0, 180] deg, got {yaw_step}", sec.sub("acquisition_yaw_step"))
     inflation = _number(sec, "krawczyk_inflation")
     if inflation < 1.0:
         sec.fail(f"expected a number >= 1, got {inflation}", sec.sub("krawczyk_inflation"))
@@ -904,6 +922,8 @@ def load_tracker(path: PathLike) -> TrackerParams:
         near_taut_tolerance=_non_negative(sec, "near_taut_tolerance"),
         path=str(path),
         acquisition_limit=_integer(sec, "acquisition_limit", 1),
+        acquisition_search=_choice(sec, "acquisition_search", ("local", "wide")),
+        acquisition_yaw_step=yaw_step,
     )
 
 

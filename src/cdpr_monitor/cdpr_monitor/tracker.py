@@ -54,6 +54,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from . import acquisition as _acq
+from .acquisition import AcquisitionRegion, Branch
 from .certify import Data, Status, Verdict, certify_configuration, worse
 from .interval import Interval, IntervalError, hull
 from .kinematics import distances_interval
@@ -153,6 +155,10 @@ class TrackerSettings:
     # m: "near the pose": a candidate without equilibrium (tensions >= 0) at every pose
     # within this distance (each coordinate of the 4 reference points) is excluded
     successor_radius: float = 1e-3
+    # Tracker.acquire: "local" (from the pose guess) or "wide" (also from the guess rotated
+    # about the vertical by multiples of acquisition_yaw_step degrees; cdpr_monitor.acquisition)
+    acquisition_search: str = "local"
+    acquisition_yaw_step: float = 30.0
 
     @classmethod
     def from_params(cls, tracker: object) -> TrackerSettings:
@@ -164,6 +170,8 @@ class TrackerSettings:
             max_certifications=int(tracker.max_certifications),  # type: ignore[attr-defined]
             near_taut=float(tracker.near_taut_tolerance),  # type: ignore[attr-defined]
             acquisition_limit=int(getattr(tracker, "acquisition_limit", 2000)),
+            acquisition_search=str(getattr(tracker, "acquisition_search", "local")),
+            acquisition_yaw_step=float(getattr(tracker, "acquisition_yaw_step", 30.0)),
         )
 
 
@@ -252,6 +260,7 @@ class Tracker:
     _near_end: bool = False  # the last segment ended with a near-taut piece
     hole_since: float | None = None  # absolute time (s) since which C is not continuous
     acquisition: ConfigurationChange | None = None  # outcome of the last acquire()
+    acquisition_region: AcquisitionRegion | None = None  # what that outcome covers
     _exclusions: dict[tuple[tuple[int, ...], bytes], bool] = field(default_factory=dict)
 
     # -- public API ---------------------------------------------------------------
@@ -294,28 +303,41 @@ class Tracker:
             return rep._replace(events=(acq,) + rep.events)
         return self._advance(seg)
 
-    def acquire(self, seg: WinchSegment, s: float) -> tuple[int, ...] | None:
+    def acquire(self, seg: WinchSegment, s: float, search: str | None = None) -> tuple[int, ...] | None:
         """Re-acquire the configuration at segment offset s: certify the 6-cable
         configurations at that instant from the current pose guess, then, if none is
         FEASIBLE, the 5-cable ones; succeeds iff exactly one is FEASIBLE.
+
+        ``search`` ("local" or "wide", default ``settings.acquisition_search``): "wide"
+        also starts from the pose guess rotated about the vertical by multiples of
+        ``settings.acquisition_yaw_step`` degrees, tries the 5-cable configurations too,
+        and succeeds iff exactly one distinct FEASIBLE solution (a :class:`Branch`) is
+        found; several are reported as ambiguity (AMBIGUOUS, nothing acquired).
 
         At most ``settings.acquisition_limit`` certifications (and, inside
         :meth:`process`, what is left of the segment's ``max_certifications``): with more candidates
         (many cables) only the configurations of the k cables nearest to taut at the
         pose guess (smallest float margins ``rho_i - |A_i B_i|``) are tried, k the
-        largest with C(k, 6) + C(k, 5) within the limit.  The outcome is kept in
+        largest with (C(k, 6) + C(k, 5)) x starts within the limit.  The outcome is kept in
         :attr:`acquisition` (a REACQUIRED change, ``certified`` iff every candidate
         was tried and every other one certified UNFEASIBLE), which :meth:`process`
-        adds to the segment's events."""
+        adds to the segment's events, and what it covers (pose box, uniqueness radius
+        and orientation range, branches; :mod:`cdpr_monitor.acquisition`) in
+        :attr:`acquisition_region`, also stated in the change's reason."""
+        search = self.settings.acquisition_search if search is None else search
+        if search not in _acq.SEARCHES:
+            raise ValueError(f"acquisition search {search!r}: expected one of {', '.join(_acq.SEARCHES)}")
         m = self.model.n_cables
         cables = list(range(m))
+        starts = _acq.start_poses(self.model, self.guess, search, self.settings.acquisition_yaw_step)
+        per = len(starts)
         limit = max(1, self.settings.acquisition_limit)
         if self._limit is not None:  # inside process(): within the segment's work bound too
             limit = max(1, min(limit, self._limit - self._work))
-        full = comb(m, 6) + comb(m, 5) <= limit
+        full = (comb(m, 6) + comb(m, 5)) * per <= limit
         if not full:
             k = 6
-            while k < m and comb(k + 1, 6) + comb(k + 1, 5) <= limit:
+            while k < m and (comb(k + 1, 6) + comb(k + 1, 5)) * per <= limit:
                 k += 1
             rho = seg.length_at(s)
             x = np.asarray(self.guess[:12], dtype=np.float64).reshape(4, 3)
@@ -324,48 +346,78 @@ class Tracker:
             cables = sorted(int(c) for c in np.argsort(margin, kind="stable")[:k])
         feasible: list[Verdict] = []
         undecided: list[tuple[int, ...]] = []
+        branches: list[Branch] = []
+        tried: list[tuple[int, ...]] = []
         for n in (6, 5):
             for cand in combinations(cables, n):
+                tried.append(cand)
                 v = self._certify(cand, seg, s, s, self.guess[:12])
                 if v.status == Status.FEASIBLE:
                     feasible.append(v)
                 elif v.status != Status.UNFEASIBLE:
                     undecided.append(cand)
+                for k, x0 in enumerate(starts):
+                    w = v if k == 0 else self._certify(cand, seg, s, s, x0)
+                    if w.status == Status.FEASIBLE and w.box is not None and w.z is not None:
+                        if k == 0 or _acq.proper(self.model, w.box[:12]):
+                            _acq.add_branch(branches, _acq.branch(self.model, cand, w.box[:12], w.z, self.guess))
             if len(feasible) == 1:  # a unique one needs every other excluded near the pose
                 undecided = [c for c in undecided if not self._excluded(c, self.guess[:12], seg, s)]
-            if feasible:
+            if feasible and search == "local":
                 break
         t = seg.start + s
         labels = ", ".join(configuration_label(v.taut) for v in feasible)
         scope = "" if full else (
             f" (only the {len(cables)} cables nearest to taut tried: acquisition_limit {limit}"
-            f" < {comb(m, 6) + comb(m, 5)} candidates)"
+            f" < {(comb(m, 6) + comb(m, 5)) * per} certifications)"
         )
-        if len(feasible) == 1:
-            v = feasible[0]
-            certified = full and not undecided
+        if search == "local":
+            one = feasible[0] if len(feasible) == 1 else None
+            chosen = None if one is None or one.box is None else (one.taut, one.z, one.box[:12])
+            many = False
+        else:
+            chosen = (branches[0].taut, branches[0].z, branches[0].box) if len(branches) == 1 else None
+            many = len(branches) > 1
+        if chosen is not None:
+            taut, z, box = chosen
+            assert z is not None and box is not None
+            # the region: against every 6- and 5-cable configuration of the cables tried
+            others = [c for n in (6, 5) for c in combinations(cables, n)]
+            radius = _acq.uniqueness_radius(self.model, taut, z, seg, s, others, self.settings.successor_radius)
+            orient = _acq.orientation_range(self.model, radius)
+            said = _acq.statement(radius, orient, len(others), search, per, self.settings.acquisition_yaw_step,
+                                  scope, len(taut) == 6)
+            self.acquisition_region = AcquisitionRegion(search, len(tried), per, box, radius, orient,
+                                                        tuple(branches), said)
+            certified = full and not undecided and len(feasible) == 1
             why = "re-acquired: the only candidate certified feasible"
             if undecided:
                 why += f"; not unique: {len(undecided)} candidates not decided"
-            why += scope
+            why += f"; {said}"
             self.acquisition = ConfigurationChange(
-                t, t, (), v.taut, Cause.REACQUIRED, -1, certified, why,
+                t, t, (), taut, Cause.REACQUIRED, -1, certified, why,
                 Successor.UNIQUE if certified else Successor.AMBIGUOUS, tuple(undecided[:8]), t,
             )
-            self.taut = v.taut
-            assert v.z is not None
-            self.guess = v.z
+            self.taut = taut
+            self.guess = z
             # C is certified from here on (its uniqueness is the REACQUIRED event's flag)
             self._continuous = True
             return self.taut
-        why = (
-            f"several configurations certified feasible: {labels}" if feasible
-            else f"no configuration certified feasible ({len(undecided)} not decided)"
-        ) + scope
+        if many:
+            why = (f"ambiguous: {len(branches)} feasible solutions found by the wide search: "
+                   + "; ".join(b.describe() for b in sorted(branches, key=lambda b: b.rotation_deg)[:8]) + scope)
+            found = tuple(b.taut for b in branches)
+        else:
+            why = (
+                f"several configurations certified feasible: {labels}" if feasible
+                else f"no configuration certified feasible ({len(undecided)} not decided)"
+            ) + scope
+            found = tuple(v.taut for v in feasible)
+        self.acquisition_region = AcquisitionRegion(search, len(tried), per, None, 0.0, 0.0, tuple(branches), why)
         self.acquisition = ConfigurationChange(
             t, t, (), (), Cause.REACQUIRED, -1, False, why,
-            Successor.AMBIGUOUS if feasible else Successor.NONE_CERTIFIED,
-            tuple(v.taut for v in feasible), math.nan,
+            Successor.AMBIGUOUS if found else Successor.NONE_CERTIFIED,
+            found, math.nan,
         )
         self.taut = None
         return None
