@@ -113,11 +113,15 @@ def test_exclusion_never_excludes_the_true_configuration() -> None:
     assert taut is not None
     model, x = setup.model, np.asarray(trk.guess[:12])
     rho = length_enclosure(seg, 0.0, 0.0)
-    farkas: dict[tuple[tuple[int, ...], float], bool] = {}
+    directions = acquisition._Directions(model, x, taut)
     for k in range(acquisition.RADIUS_STEPS):
         r = 1e-3 * 10.0**-k
         dist = acquisition.distances_within(model, x, r)
-        assert not acquisition.excluded_within(model, taut, x, rho, r, dist, farkas), r
+        assert not acquisition.excluded_within(model, taut, x, rho, r, dist, directions), r
+        # the closed-form Farkas candidates of the 5-cable subsets hold at the centre
+        for j in range(6):
+            sub = tuple(c for i, c in enumerate(taut) if i != j)
+            assert sub in directions.seeded
     assert acquisition.unique_in_box(model, taut, trk.guess, rho, 1e-6)
     assert not acquisition.unique_in_box(model, taut, trk.guess, rho, 5.0)  # holds its mirror image too
 

@@ -47,7 +47,7 @@ from .kinematics import (
 )
 from .model import Model
 from .params import configuration_label
-from .statics import no_equilibrium_near
+from .statics import excludes_equilibrium, farkas_direction, gravity_wrench, wrench_matrix
 from .winch import WinchSegment, length_enclosure
 
 SEARCHES = ("local", "wide")
@@ -157,16 +157,53 @@ def distances_within(model: Model, x: np.ndarray, r: float) -> Interval | None:
         return None
 
 
+class _Directions:
+    """Farkas candidates u per configuration at one point x: closed-form ones first, the
+    linear programme's (:func:`~cdpr_monitor.statics.farkas_direction`, computed once) next."""
+
+    def __init__(self, model: Model, x: np.ndarray, taut: tuple[int, ...]) -> None:
+        self.model, self.x = model, x
+        self.seeded: dict[tuple[int, ...], np.ndarray] = {}
+        self.lp: dict[tuple[int, ...], np.ndarray | None] = {}
+        if len(taut) != 6:
+            return
+        # D = C - {j} of a 6-cable C with tensions lambda > 0 at x: with G = H_C^-1,
+        # u = -G_j + e sum_{i in D} G_i gives u . h_i = e > 0 on D and
+        # u . w = -lambda_j + e sum_D lambda_i < 0 for e = lambda_j / (2 sum_D lambda_i)
+        t = np.asarray(taut, dtype=np.intp)
+        try:
+            g = np.linalg.inv(wrench_matrix(model, x, t))
+        except np.linalg.LinAlgError:
+            return
+        lam = g @ gravity_wrench(model, x)
+        if not (np.all(np.isfinite(lam)) and np.all(lam > 0.0)):
+            return
+        for j in range(6):
+            rest = [i for i in range(6) if i != j]
+            e = 0.5 * lam[j] / float(np.sum(lam[rest]))
+            self.seeded[tuple(int(c) for c in t[rest])] = -g[j] + e * g[rest].sum(axis=0)
+
+    def excluded(self, taut: tuple[int, ...], box: Interval) -> bool:
+        t = np.asarray(taut, dtype=np.intp)
+        u = self.seeded.get(taut)
+        if u is not None and excludes_equilibrium(self.model, u, box, t):
+            return True
+        if taut not in self.lp:
+            self.lp[taut] = farkas_direction(self.model, self.x, t)
+        lp = self.lp[taut]
+        return lp is not None and excludes_equilibrium(self.model, lp, box, t)
+
+
 def excluded_within(
     model: Model, taut: tuple[int, ...], x: np.ndarray, rho: Interval, r: float, dist: Interval | None,
-    farkas: dict[tuple[tuple[int, ...], float], bool],
+    directions: _Directions,
 ) -> bool:
     """``taut`` proven to have no feasible pose in the box ``x +- r`` (12 unknowns) for the
     lengths ``rho`` (m,), ``dist`` the cables' distances over the box
     (:func:`distances_within`): one of its cables cannot be at its length there, or a cable
     not in it would be longer than its length everywhere there (stretched), or no tensions
-    >= 0 balance the weight there (:func:`~cdpr_monitor.statics.no_equilibrium_near`, cached
-    in ``farkas`` by (taut, r))."""
+    >= 0 balance the weight there (Farkas, as
+    :func:`~cdpr_monitor.statics.no_equilibrium_near`, candidates from ``directions``)."""
     if dist is not None:
         t = list(taut)
         if bool(np.any(dist.hi[t] < rho.lo[t]) or np.any(dist.lo[t] > rho.hi[t])):
@@ -174,10 +211,7 @@ def excluded_within(
         others = [k for k in range(model.n_cables) if k not in taut]
         if others and bool(np.any(dist.lo[others] > rho.hi[others])):
             return True
-    key = (taut, r)
-    if key not in farkas:
-        farkas[key] = no_equilibrium_near(model, x, r, np.asarray(taut, dtype=np.intp))
-    return farkas[key]
+    return directions.excluded(taut, _box(x, r))
 
 
 def unique_in_box(model: Model, taut: tuple[int, ...], z: np.ndarray, rho: Interval, r: float) -> bool:
@@ -210,12 +244,12 @@ def uniqueness_radius(
     rho = length_enclosure(seg, s, s)
     x = np.asarray(z[:12], dtype=np.float64)
     cands = [o for o in others if o != taut]
-    farkas: dict[tuple[tuple[int, ...], float], bool] = {}
+    directions = _Directions(model, x, taut)
     r = r0
     for _ in range(RADIUS_STEPS):
         dist = distances_within(model, x, r)
         if (len(taut) != 6 or unique_in_box(model, taut, z, rho, r)) and all(
-            excluded_within(model, o, x, rho, r, dist, farkas) for o in cands
+            excluded_within(model, o, x, rho, r, dist, directions) for o in cands
         ):
             return r
         r *= 0.1

@@ -169,17 +169,29 @@ def no_equilibrium_near(model: Model, x0: np.ndarray, radius: float, taut: np.nd
 
     Farkas' lemma: a vector u (6,) with ``u . h_j(x) > 0`` for every cable j and
     ``u . w(x) < 0`` over the box excludes it (``u . H lambda >= 0 > u . w``).  u
-    comes from a float linear programme at x0 (maximise the smallest of these
-    margins, ``|u_i| <= 1``; no rigour needed: it is only a candidate); both
-    inequalities are then verified in interval arithmetic over the box (outward
-    rounding, :func:`wrench_matrix_interval`, :func:`gravity_wrench_interval`).
-    False when no such u is found (nothing proven)."""
+    comes from a float linear programme at x0 (:func:`farkas_direction`); both
+    inequalities are then verified in interval arithmetic over the box
+    (:func:`excludes_equilibrium`).  False when no such u is found (nothing proven)."""
+    x0 = np.asarray(x0[:12], dtype=np.float64)
+    u = farkas_direction(model, x0, taut)
+    if u is None:
+        return False
+    lo = np.nextafter(x0 - radius, -np.inf)
+    hi = np.nextafter(x0 + radius, np.inf)
+    return excludes_equilibrium(model, u, Interval(lo, hi), taut)
+
+
+def farkas_direction(model: Model, x0: np.ndarray, taut: np.ndarray) -> np.ndarray | None:
+    """A candidate u (6,) for :func:`no_equilibrium_near` at the float unknowns x0: the
+    float linear programme maximising the smallest of ``u . h_j / |h_j|`` and
+    ``-u . w / |w|`` with ``|u_i| <= 1`` (no rigour needed: it is only a candidate), or
+    None when that smallest margin is not positive."""
     x0 = np.asarray(x0[:12], dtype=np.float64)
     h = wrench_matrix(model, x0, taut)  # (6, n)
     w = gravity_wrench(model, x0)
     scale = np.concatenate([np.linalg.norm(h, axis=0), [np.linalg.norm(w)]])
     if not np.all(np.isfinite(scale)) or np.any(scale <= 0.0):
-        return False
+        return None
     g = np.column_stack([-h, w[:, None]]) / scale  # columns: -h_j / |h_j|, w / |w|
     n = g.shape[1]
     # maximise t: u . g_k + t <= 0 for every column k
@@ -189,11 +201,15 @@ def no_equilibrium_near(model: Model, x0: np.ndarray, radius: float, taut: np.nd
         bounds=[(-1.0, 1.0)] * 6 + [(None, 1.0)], method="highs",
     )
     if not res.success or not res.x[6] > 0.0:
-        return False
-    u = res.x[:6]
-    lo = np.nextafter(x0 - radius, -np.inf)
-    hi = np.nextafter(x0 + radius, np.inf)
-    box = Interval(lo, hi)
+        return None
+    out: np.ndarray = res.x[:6]
+    return out
+
+
+def excludes_equilibrium(model: Model, u: np.ndarray, box: Interval, taut: np.ndarray) -> bool:
+    """``u . h_j(x) > 0`` for every cable j of ``taut`` and ``u . w(x) < 0`` proven for every
+    x in the box of unknowns (interval arithmetic, outward rounding): then no tensions >= 0
+    balance the weight anywhere in the box (Farkas)."""
     uh = matmul(u.reshape(1, 6), wrench_matrix_interval(model, box, taut))  # (1, n)
     uw = matmul(u.reshape(1, 6), gravity_wrench_interval(model, box).reshape(6, 1))  # (1, 1)
     return bool(np.all(uh.lo > 0.0) and np.all(uw.hi < 0.0))
