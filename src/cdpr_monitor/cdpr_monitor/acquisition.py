@@ -68,6 +68,7 @@ class Branch(NamedTuple):
     rotation_deg: float
 
     def describe(self) -> str:
+        """One line: configuration, position (m) and rotation from the guess (deg)."""
         p = ", ".join(f"{v:.3f}" for v in self.position)
         return f"{configuration_label(self.taut)} at ({p}) m rotated {self.rotation_deg:.1f} deg"
 
@@ -103,7 +104,7 @@ def start_poses(model: Model, guess: np.ndarray, search: str, yaw_step_deg: floa
     if search == "local":
         return [x0]
     p, rot = pose_from_unknowns(model, x0)
-    n = max(1, int(round(360.0 / yaw_step_deg)))
+    n = max(1, round(360.0 / yaw_step_deg))
     return [x0] + [unknowns_from_pose(model, p, _rot_z(np.radians(k * 360.0 / n)) @ rot) for k in range(1, n)]
 
 
