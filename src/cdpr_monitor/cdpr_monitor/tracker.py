@@ -359,7 +359,9 @@ class Tracker:
                 for k, x0 in enumerate(starts):
                     w = v if k == 0 else self._certify(cand, seg, s, s, x0)
                     if w.status == Status.FEASIBLE and w.box is not None and w.z is not None:
-                        if k == 0 or _acq.proper(self.model, w.box[:12]):
+                        # a mirror image of the 4 points is no pose (k = 0: the guess's own solution)
+                        orientation = _acq.proper(self.model, w.box[:12])
+                        if orientation is True or (k == 0 and orientation is None):
                             _acq.add_branch(branches, _acq.branch(self.model, cand, w.box[:12], w.z, self.guess))
             if len(feasible) == 1:  # a unique one needs every other excluded near the pose
                 undecided = [c for c in undecided if not self._excluded(c, self.guess[:12], seg, s)]
