@@ -190,3 +190,16 @@ def test_search_settings(tmp_path: pathlib.Path) -> None:
     setup, seg = _start("paper_case.yaml")
     with pytest.raises(ValueError, match="acquisition search 'everywhere'"):
         setup.tracker.acquire(seg, 0.0, "everywhere")
+
+
+def test_cli_acquire(capsys: pytest.CaptureFixture[str]) -> None:
+    import json
+
+    from cdpr_monitor import cli
+
+    assert cli.main(["acquire", "--search", "wide", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["acquired"] is None and out["successor"] == "AMBIGUOUS" and len(out["branches"]) >= 2
+    assert cli.main(["acquire", "--params", str(PARAMS / "case_robocrane.yaml")]) == 0
+    text = capsys.readouterr().out
+    assert "local search: acquired 123456 (certified True)" in text and "unique within +-1e-03 m" in text

@@ -6,7 +6,9 @@ Offline commands (no ROS needed):
   configuration changes (the paper's table);
 * ``cdpr-monitor bench``: the same run measured (real-time factor, latency
   percentiles, peak memory);
-* ``cdpr-monitor analyze``: read a recorded bag (see :mod:`cdpr_monitor.analysis`).
+* ``cdpr-monitor analyze``: read a recorded bag (see :mod:`cdpr_monitor.analysis`);
+* ``cdpr-monitor acquire``: acquire the configuration at one time of a case and print what
+  its uniqueness covers, or the branches a wide search finds (:mod:`cdpr_monitor.acquisition`).
 """
 
 from __future__ import annotations
@@ -48,7 +50,7 @@ def _case_argument(p: argparse.ArgumentParser) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The ``cdpr-monitor`` argument parser (commands track, bench, analyze, sweep)."""
+    """The ``cdpr-monitor`` argument parser (commands track, bench, acquire, analyze)."""
     parser = argparse.ArgumentParser(
         prog="cdpr-monitor",
         description="Certify which cables of a cable-driven parallel robot are taut.",
@@ -77,6 +79,20 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _case_argument(bench)
     bench.add_argument("--json", action="store_true", help="write one JSON object to stdout instead")
+    acq = sub.add_parser(
+        "acquire",
+        help="acquire the configuration at one time of a case: uniqueness region, branches",
+        description="Simulate the case up to the segment starting at --time, forget the "
+        "configuration and acquire it there (Tracker.acquire); print the outcome, the region its "
+        "uniqueness covers and every feasible solution the search found.",
+    )
+    acq.add_argument("--params", metavar="CASE.yaml", default=None,
+                     help="case file (default: params/paper_case.yaml)")
+    acq.add_argument("--time", type=float, default=0.0, metavar="S",
+                     help="acquire at the start of the segment holding this time, s (default 0)")
+    acq.add_argument("--search", choices=("local", "wide"), default=None,
+                     help="acquisition search (default: the tracker file's acquisition_search)")
+    acq.add_argument("--json", action="store_true", help="write one JSON object to stdout instead")
     analyze = sub.add_parser("analyze", help="analyze a recorded bag", add_help=False)
     analyze.add_argument("rest", nargs=argparse.REMAINDER)
     return parser
@@ -247,6 +263,48 @@ def _bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def _acquire(args: argparse.Namespace) -> int:
+    from .params import configuration_label
+    from .runner import build
+
+    case = _load(args.params)
+    setup = build(case)
+    seg = None
+    for seg in setup.controller.segments(max(args.time, 0.0) + case.controller.inner_period):
+        if seg.end > args.time:
+            break
+        setup.tracker.process(seg)
+    assert seg is not None
+    trk = setup.tracker
+    trk.taut = None
+    found = trk.acquire(seg, 0.0, args.search)
+    change, region = trk.acquisition, trk.acquisition_region
+    assert change is not None and region is not None
+    out = {
+        "time": seg.start,
+        "search": region.search,
+        "acquired": configuration_label(found) if found else None,
+        "certified": change.certified,
+        "successor": change.successor.name,
+        "radius_m": region.radius,
+        "orientation_range_deg": float(np.degrees(region.orientation_range)),
+        "branches": [{"configuration": configuration_label(b.taut), "position_m": [float(v) for v in b.position],
+                      "rotation_deg": b.rotation_deg} for b in region.branches],
+        "reason": change.reason,
+    }
+    if args.json:
+        json.dump(out, sys.stdout, indent=2)
+        print()
+        return 0
+    print(f"t = {seg.start:.6f} s, {region.search} search: "
+          + (f"acquired {out['acquired']} (certified {change.certified})" if found else
+             f"nothing acquired ({change.successor.name})"))
+    print(change.reason)
+    for b in sorted(region.branches, key=lambda b: b.rotation_deg):
+        print(f"  feasible: {b.describe()}")
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """``cdpr-monitor``: run a command; returns the exit code (2 for bad input)."""
     args_list = list(sys.argv[1:] if argv is None else argv)
@@ -269,6 +327,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _track(args)
     if args.command == "bench":
         return _bench(args)
+    if args.command == "acquire":
+        return _acquire(args)
     parser.error(f"unknown command {args.command!r}")
     return 2
 
