@@ -313,3 +313,20 @@ def test_unknowns_of_a_virtual_point() -> None:
     rot = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
     x = unknowns_from_pose(model, np.array([0.1, 0.2, 1.5]), rot)
     np.testing.assert_allclose(x[9:], np.array([0.1, 0.2, 1.5]) + rot @ model.reference_points[3])
+
+
+def test_cable_state_of_a_five_cable_verdict(crane_run: runner.RunResult) -> None:
+    """A 5-cable verdict's box carries the multipliers after the 12 unknowns: the pose and
+    position box of the published CableState use the 12 (the node failed on it before)."""
+    from cdpr_monitor.kinematics import position_box
+    from cdpr_monitor.nodes import common
+
+    model = Model.from_params(load_robot(CRANE))
+    rep = next(r for r in crane_run.reports if r.taut is not None and len(r.taut) == 5 and not r.events)
+    assert rep.verdict is not None and rep.verdict.box is not None and rep.verdict.box.lo.size == 17
+    msg = common.cable_state_msg(rep, model)
+    assert msg.configuration == configuration_label(rep.taut)
+    half = position_box(model, rep.verdict.box).rad()
+    assert (msg.position_half_width.x, msg.position_half_width.y, msg.position_half_width.z) == tuple(half)
+    p, _ = pose_from_unknowns(model, rep.verdict.box.mid())
+    assert (msg.pose.position.x, msg.pose.position.y, msg.pose.position.z) == tuple(p)

@@ -88,8 +88,9 @@ def unknowns_from_pose(model: Model, position: np.ndarray, rotation: np.ndarray)
 
 def pose_from_unknowns(model: Model, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Platform frame position (3,) and rotation (3, 3) of float unknowns ``x``
-    (rotation projected on SO(3); for reporting, not certified)."""
-    xs = np.asarray(x, dtype=np.float64).reshape(4, 3)
+    (rotation projected on SO(3); for reporting, not certified).  ``x`` may carry the
+    multipliers of the combined system after the 12 unknowns (a 5-cable verdict's box)."""
+    xs = np.asarray(x, dtype=np.float64)[:12].reshape(4, 3)
     position = model.origin_affine_mid @ xs
     rt = model.rotation_map @ (xs - xs.mean(axis=0))
     u, _, vt = np.linalg.svd(rt.T)
@@ -101,8 +102,9 @@ def pose_from_unknowns(model: Model, x: np.ndarray) -> tuple[np.ndarray, np.ndar
 
 
 def position_box(model: Model, x: Interval) -> Interval:
-    """Interval enclosure of the platform frame origin for the box ``x`` (m, world)."""
-    return matmul(model.origin_affine, x.reshape(4, 3))
+    """Interval enclosure of the platform frame origin for the box ``x`` (m, world); the
+    first 12 entries (a 5-cable verdict's box carries its multipliers after them)."""
+    return matmul(model.origin_affine, x[:12].reshape(4, 3))
 
 
 # -- float geometric system (Newton) ------------------------------------------------
