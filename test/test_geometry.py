@@ -330,3 +330,5 @@ def test_cable_state_of_a_five_cable_verdict(crane_run: runner.RunResult) -> Non
     assert (msg.position_half_width.x, msg.position_half_width.y, msg.position_half_width.z) == tuple(half)
     p, _ = pose_from_unknowns(model, rep.verdict.box.mid())
     assert (msg.pose.position.x, msg.pose.position.y, msg.pose.position.z) == tuple(p)
+    # float64[12]: the half widths of the 12 unknowns, not of the multipliers
+    assert list(msg.attachment_box_half_width) == list(rep.verdict.box[:12].rad())

@@ -745,7 +745,7 @@ def cable_state_msg(report: SegmentReport, model: Model, mid: Any = _NO_MID) -> 
         msg.pose = pose_msg(p, rot)
         h = msg.position_half_width
         h.x, h.y, h.z = np.asarray(position_box(model, v.box).rad(), dtype=np.float64).tolist()
-        msg.attachment_box_half_width = np.asarray(v.box.rad(), dtype=np.float64)
+        msg.attachment_box_half_width = np.asarray(v.box[:12].rad(), dtype=np.float64)  # float64[12]
     if v is not None and v.tensions is not None:
         msg.tension_lower = _doubles(v.tensions.lo)
         msg.tension_upper = _doubles(v.tensions.hi)
