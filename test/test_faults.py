@@ -168,7 +168,10 @@ def test_certifier_restarted_mid_run(suite: Suite, venv_dir: Path) -> None:
     # the re-acquisition itself is published as a change of cause REACQUIRED
     reacquired = [c for c in got if c.cause == ConfigurationChange.REACQUIRED]
     assert len(reacquired) == 1 and not reacquired[0].taut_before, reacquired
-    assert reacquired[0].configuration_after == params.configuration_label(offline.reports[resumed].taut)
+    # acquired at the start of segment `resumed`: the configuration the offline run ends the
+    # previous segment with (a change inside segment `resumed` follows as its own event)
+    at_start = offline.reports[resumed - 1].taut if resumed > 0 else offline.initial
+    assert reacquired[0].configuration_after == params.configuration_label(at_start)
     got = [c for c in got if c.cause != ConfigurationChange.REACQUIRED]
     want = [e for e in offline.events if e.t_lower >= t_resume]
     assert want, "the paper's case changes configuration at 0.0934, 0.0935, 0.1728 and 0.1872 s"
