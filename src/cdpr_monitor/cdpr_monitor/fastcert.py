@@ -73,8 +73,10 @@ Boxes, tensions and margins agree with the reference to within a few ulps
 (the tests require intersection and at most a factor 10 in width; in practice
 the widths are equal); ``z`` agrees to ~1e-12 (another LU).
 
-Cost (scripts/profile_certifier.py, CoGiRo paper case): ~50-65 us per call against
-~4.5 ms for the reference, 1.14 calls per 1 ms segment on the 20 s circle.  The
+Cost (CoGiRo paper case): ~32 us per call against ~4.5 ms for the reference, 1.14 calls
+per 1 ms segment on the 20 s circle.  Scratch arrays live on the stack (``carray`` of an
+``alloca``, :func:`_sf`) and the packed model's views are borrowed (:func:`_borrow`): no heap
+allocation or atomic reference count for them (a quarter of the kernel's time before).  The
 compiled code is cached (``cache=True``) in ``__pycache__`` beside this file (for
 the colcon symlink install that is ``src/cdpr_monitor/cdpr_monitor/__pycache__``,
 git-ignored), or, where that folder is not writable, in numba's per-user cache
