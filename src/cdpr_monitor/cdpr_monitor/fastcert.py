@@ -488,13 +488,14 @@ def _lu_solve_into(lu, piv, x):
 
 
 @njit(cache=True)
-def _inverse(a):
-    """Float inverse by Gauss-Jordan with partial pivoting (an approximation: only a
-    preconditioner); ok False on an exact zero or non-finite pivot / result."""
-    n = a.shape[0]
-    w = a.copy()
-    inv = np.zeros((n, n))
+def _inverse_into(w, inv):
+    """Float inverse of w (destroyed) by Gauss-Jordan with partial pivoting into inv
+    (an approximation: only a preconditioner); False on an exact zero or non-finite
+    pivot / result."""
+    n = w.shape[0]
     for i in range(n):
+        for j in range(n):
+            inv[i, j] = 0.0
         inv[i, i] = 1.0
     for k in range(n):
         p = k
@@ -505,7 +506,7 @@ def _inverse(a):
                 best = v
                 p = i
         if not (best > 0.0 and best < _INF):
-            return inv, False
+            return False
         if p != k:
             for j in range(n):
                 t = w[k, j]
@@ -529,8 +530,8 @@ def _inverse(a):
     for i in range(n):
         for j in range(n):
             if not np.isfinite(inv[i, j]):
-                return inv, False
-    return inv, True
+                return False
+    return True
 
 
 # ---------------------------------------------------------------- winch
@@ -1809,7 +1810,8 @@ def _solve_tensions(
         for j in range(6):
             mm = 0.5 * (hlo[i, j] + hhi[i, j])
             hm[i, j] = min(max(mm, hlo[i, j]), hhi[i, j])
-    y, ok = _inverse(hm)
+    y = carray(_sf(6 * 6), (6, 6))
+    ok = _inverse_into(hm, y)
     if not ok:
         return _ST_MID_SINGULAR, 0, 0.0
     if method == 1:
@@ -1820,8 +1822,11 @@ def _solve_tensions(
     rlo2 = carray(_sf(6 * 1), (6, 1))
     rhi2 = carray(_sf(6 * 1), (6, 1))
     _mm(y, y, True, wlo, whi, False, rlo2, rhi2)
-    rlo = rlo2[:, 0].copy()
-    rhi = rhi2[:, 0].copy()
+    rlo = carray(_sf(6), 6)
+    rhi = carray(_sf(6), 6)
+    for i in range(6):
+        rlo[i] = rlo2[i, 0]
+        rhi[i] = rhi2[i, 0]
     for k in range(n - 1):
         plo = mlo[k, k]
         phi = mhi[k, k]
@@ -1890,7 +1895,8 @@ def _gauss_into(hlo, hhi, wlo, whi, xlo, xhi):
         for j in range(6):
             mm = 0.5 * (hlo[i, j] + hhi[i, j])
             hm[i, j] = min(max(mm, hlo[i, j]), hhi[i, j])
-    y, ok = _inverse(hm)
+    y = carray(_sf(6 * 6), (6, 6))
+    ok = _inverse_into(hm, y)
     if not ok:
         return False
     mlo = carray(_sf(6 * 6), (6, 6))
@@ -1899,8 +1905,11 @@ def _gauss_into(hlo, hhi, wlo, whi, xlo, xhi):
     rlo2 = carray(_sf(6 * 1), (6, 1))
     rhi2 = carray(_sf(6 * 1), (6, 1))
     _mm(y, y, True, wlo.reshape((6, 1)), whi.reshape((6, 1)), False, rlo2, rhi2)
-    rlo = rlo2[:, 0].copy()
-    rhi = rhi2[:, 0].copy()
+    rlo = carray(_sf(6), 6)
+    rhi = carray(_sf(6), 6)
+    for i in range(6):
+        rlo[i] = rlo2[i, 0]
+        rhi[i] = rhi2[i, 0]
     for k in range(n - 1):
         plo = mlo[k, k]
         phi = mhi[k, k]
@@ -2330,7 +2339,10 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have
     reslo = carray(_sf(12), 12)
     reshi = carray(_sf(12), 12)
     _residual_interval(aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, taut, z, rlo, rhi, reslo, reshi)
-    y, ok = _inverse(_jacobian_float(aff_mid, exit_pts, taut, z))
+    jz = carray(_sf(12 * 12), (12, 12))
+    _jacobian_float_into(aff_mid, exit_pts, taut, z, jz)
+    y = carray(_sf(12 * 12), (12, 12))
+    ok = _inverse_into(jz, y)
     if not ok:
         codes[0] = _SINGULAR_JACOBIAN
         return codes, out
@@ -2900,7 +2912,8 @@ def _kernel_combined(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, yprev, hav
     )
     jf = carray(_sf(nz * nz), (nz, nz))
     _combined_jacobian_float_into(aff_mid, exit_pts, com_mid, wt_mid, taut, z, jf)
-    y, ok = _inverse(jf)
+    y = carray(_sf(nz * nz), (nz, nz))
+    ok = _inverse_into(jf, y)
     if not ok:
         codes[0] = _SINGULAR_JACOBIAN
         return codes, out
