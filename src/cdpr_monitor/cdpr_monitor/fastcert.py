@@ -2288,19 +2288,11 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have
     codes: [main code, geometric, static, status, statics code, pivot, refined, preconditioner written,
     per-cable flags (m)]; out: z (12), box lo/hi (12 each), margins lo/hi (m each),
     tensions lo/hi (m each), the statics' contraction bound, Verdict.room."""
+    # the inputs borrowed (they outlive the call): their views are passed down without
+    # atomic reference counting
+    mpk = _borrow(mpk)
+    spk = _borrow(spk)
     aff_lo, aff_hi, aff_mid, exit_pts, d2_lo, d2_hi, d2_mid, com_lo, com_hi, wt_lo, wt_hi = _unpack_model(mpk, m)
-    # the model's views borrowed (mpk outlives the call): no reference counting
-    aff_lo = _borrow(aff_lo)
-    aff_hi = _borrow(aff_hi)
-    aff_mid = _borrow(aff_mid)
-    exit_pts = _borrow(exit_pts)
-    d2_lo = _borrow(d2_lo)
-    d2_hi = _borrow(d2_hi)
-    d2_mid = _borrow(d2_mid)
-    com_lo = _borrow(com_lo)
-    com_hi = _borrow(com_hi)
-    wt_lo = _borrow(wt_lo)
-    wt_hi = _borrow(wt_hi)
     rho0 = spk[0:m]
     v0 = spk[m : 2 * m]
     vc = spk[2 * m : 3 * m]
@@ -2850,19 +2842,11 @@ def _kernel_combined(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, yprev, hav
     values, or 12 (least-squares lambda appended)."""
     n = taut.size
     nz = 12 + n
+    # the inputs borrowed (they outlive the call): their views are passed down without
+    # atomic reference counting
+    mpk = _borrow(mpk)
+    spk = _borrow(spk)
     aff_lo, aff_hi, aff_mid, exit_pts, d2_lo, d2_hi, d2_mid, com_lo, com_hi, wt_lo, wt_hi = _unpack_model(mpk, m)
-    # the model's views borrowed (mpk outlives the call): no reference counting
-    aff_lo = _borrow(aff_lo)
-    aff_hi = _borrow(aff_hi)
-    aff_mid = _borrow(aff_mid)
-    exit_pts = _borrow(exit_pts)
-    d2_lo = _borrow(d2_lo)
-    d2_hi = _borrow(d2_hi)
-    d2_mid = _borrow(d2_mid)
-    com_lo = _borrow(com_lo)
-    com_hi = _borrow(com_hi)
-    wt_lo = _borrow(wt_lo)
-    wt_hi = _borrow(wt_hi)
     com_mid = carray(_sf(4), 4)
     for q in range(4):
         com_mid[q] = 0.5 * (com_lo[q] + com_hi[q])
