@@ -1,0 +1,145 @@
+#!/usr/bin/env python3
+"""CPU per segment of the certifier node's worker path, replayed without a winch.
+
+Serializes the first --segments WinchStates of the paper case (what winch_sim publishes),
+creates a Certifier node (own DDS domain, loopback) and, with --readers K, a process holding K
+RELIABLE subscriptions on cable_state and one on platform_pose (what the probe, the recorder,
+winch_sim's acknowledgements and an extra subscriber add), then feeds every serialized message
+through what the certifier's worker thread does with it (``common.segment_from_cdr``,
+``Certifier._handle``: stream checks, tracker, CableState build, publications).  Prints the CPU
+time (``time.thread_time`` of this thread, best of --repeat passes, each pass a new node and
+tracker on the same segments) per segment in all and split by stage (wrapped functions; the
+stages' sum is below the total by the wrapper-free rest of ``_handle``).
+
+    source .venv/bin/cdpr-env && python scripts/profile_node.py [--segments 2000] [--readers 4]
+
+CPU time, not wall time: other load on the machine matters little (the DDS threads that send
+to the readers run beside this thread and are not counted; ``process`` CPU is printed too).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import time
+from collections import defaultdict
+from typing import Any
+
+READERS = """
+import sys, rclpy
+from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy
+from cdpr_msgs.msg import CableState
+from geometry_msgs.msg import PoseStamped
+rclpy.init(args=sys.argv)
+node = rclpy.create_node("profile_readers")
+qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+n = [0]
+def on(_data):
+    n[0] += 1
+subs = [node.create_subscription(CableState, "cable_state", on, qos, raw=True) for _ in range(int(sys.argv[1]))]
+subs.append(node.create_subscription(PoseStamped, "platform_pose", on, qos, raw=True))
+try:
+    rclpy.spin(node)
+except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
+    pass
+"""
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--segments", type=int, default=2000)
+    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--readers", type=int, default=0, help="cable_state readers in another process")
+    args = parser.parse_args()
+    os.environ.setdefault("ROS_DOMAIN_ID", str(150 + os.getpid() % 50))
+    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+
+    import rclpy
+    from rclpy.serialization import serialize_message
+
+    from cdpr_monitor import params, runner, stream, tracker
+    from cdpr_monitor.nodes import certifier as certifier_module
+    from cdpr_monitor.nodes import common
+
+    case = params.load_case()
+    ctl = runner.build(case).controller
+    data = [serialize_message(common.winch_state_msg(ctl.next_segment(), ctl.inner_per_outer))
+            for _ in range(args.segments)]
+
+    readers = None
+    if args.readers:
+        readers = subprocess.Popen([sys.executable, "-c", READERS, str(args.readers), "--ros-args",
+                                    "--log-level", "warn"])
+    rclpy.init(args=["profile_node", "--ros-args", "--log-level", "warn"])
+    spent: dict[str, float] = defaultdict(float)
+    clock = time.thread_time
+
+    def timed(name: str, fn: Any) -> Any:
+        def wrapper(*a: Any, **k: Any) -> Any:
+            t0 = clock()
+            try:
+                return fn(*a, **k)
+            finally:
+                spent[name] += clock() - t0
+        return wrapper
+
+    # the stages (module attributes the certifier looks up at call time)
+    patches = [
+        (common, "segment_from_cdr", "decode (segment_from_cdr)"),
+        (common, "cable_state_msg", "CableState build"),
+        (common, "mid_pose", "mid pose"),
+        (stream.StreamMonitor, "accept", "stream accept"),
+        (tracker.Tracker, "process", "tracker"),
+    ]
+    originals = [(obj, attr, getattr(obj, attr)) for obj, attr, _ in patches]
+    for (obj, attr, name), (_, _, fn) in zip(patches, originals):
+        setattr(obj, attr, timed(name, fn))
+    best: dict[str, float] | None = None
+    try:
+        for _ in range(args.repeat):
+            spent.clear()
+            node = certifier_module.Certifier()
+            for attr, name in (("state_pub", "publish cable_state"), ("pose_pub", "publish platform_pose"),
+                               ("marker_pub", "publish cable_markers"), ("alarm_pub", "publish slack_alarm"),
+                               ("change_pub", "publish configuration_change")):
+                pub = getattr(node, attr)
+                pub.publish = timed(name, pub.publish)  # type: ignore[method-assign]
+            t_wait = time.monotonic()
+            while args.readers and node.state_pub.get_subscription_count() < args.readers \
+                    and time.monotonic() - t_wait < 60:
+                time.sleep(0.05)
+            common.freeze_gc()
+            spent.clear()  # not the kernel's warm-up in the constructor
+            p0, t0 = time.process_time(), clock()
+            for raw in data:
+                seg = common.segment_from_cdr(raw)
+                node._handle(seg, time.time())
+            total = clock() - t0
+            proc = time.process_time() - p0
+            figures = {"total (worker thread)": total, "process (all threads)": proc, **spent}
+            node.destroy_node()
+            if best is None or figures["total (worker thread)"] < best["total (worker thread)"]:
+                best = figures
+    finally:
+        for obj, attr, fn in originals:
+            setattr(obj, attr, fn)
+        rclpy.try_shutdown()
+        if readers is not None:
+            readers.terminate()
+            readers.wait()
+    assert best is not None
+    n = args.segments
+    print(f"[profile_node] {n} segments of the paper case, {args.readers} cable_state reader(s), "
+          f"best of {args.repeat} (CPU us per segment)")
+    for name, v in best.items():
+        print(f"  {name:32s} {1e6 * v / n:8.1f}")
+    rest = best["total (worker thread)"] - sum(v for k, v in best.items() if k not in (
+        "total (worker thread)", "process (all threads)"))
+    print(f"  {'rest of _handle':32s} {1e6 * rest / n:8.1f}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
