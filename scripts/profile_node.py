@@ -88,8 +88,7 @@ def main() -> int:
     # the stages (module attributes the certifier looks up at call time)
     patches = [
         (common, "segment_from_cdr", "decode (segment_from_cdr)"),
-        (common, "cable_state_msg", "CableState build"),
-        (common, "mid_pose", "mid pose"),
+        (common.CableStateBuilder, "build", "CableState build (with mid pose)"),
         (stream.StreamMonitor, "accept", "stream accept"),
         (tracker.Tracker, "process", "tracker"),
     ]

@@ -224,6 +224,7 @@ class Certifier(Node):
         self.pose_pub = self.create_publisher(PoseStamped, common.TOPIC_POSE, qos)
         self.marker_pub = self.create_publisher(MarkerArray, common.TOPIC_MARKERS, qos)
         self.diag_pub = self.create_publisher(DiagnosticArray, common.TOPIC_DIAGNOSTICS, qos)
+        self._states = common.CableStateBuilder(self.model)  # one CableState, filled per segment
         self._pose = PoseStamped()
         self._pose.header.frame_id = common.FRAME
         self._markers = self._marker_template()
@@ -251,7 +252,7 @@ class Certifier(Node):
         # state of the stream (worker thread only; the rules are in cdpr_monitor.stream)
         self._last_status: int | None = None
         self._last_taut: tuple[int, ...] | None = self.tracker.taut
-        self._last_pose: tuple[np.ndarray, np.ndarray] | None = None
+        self._last_pose: common.MidPose | None = None
         # figures (read by the diagnostics timer)
         self.counts: dict[str, int] = {}
         self.received = 0
@@ -546,8 +547,7 @@ class Certifier(Node):
                 self._alarm(SlackAlarm.UNEXPECTED_SLACK, SlackAlarm.WARN, ev.t_lower, [ev.cable + 1],
                             f"cable {ev.cable + 1} became slack (tension reached zero) in "
                             f"[{ev.t_lower:.12g}, {ev.t_upper:.12g}] s")
-        mid = common.mid_pose(self.model, rep)
-        state = common.cable_state_msg(rep, self.model, mid)
+        state, mid = self._states.build(rep)
         self._publish_state(state)
         self._check_alarms(rep)
         if mid is not None:
@@ -559,7 +559,9 @@ class Certifier(Node):
                 self.pose_pub.publish(pose)
                 self._count(common.TOPIC_POSE)
         if rep.sequence % self.markers_every == 0 and self._last_pose is not None:
-            self.marker_pub.publish(self.markers(rep, *self._last_pose, certified=mid is not None))
+            last = self._last_pose
+            self.marker_pub.publish(self.markers(rep, np.array(last.position), last.rotation_matrix(),
+                                                 certified=mid is not None))
             self._count(common.TOPIC_MARKERS)
 
     def _check_alarms(self, rep: SegmentReport) -> None:

@@ -1,0 +1,151 @@
+"""The certifier's CableState build (nodes.common.CableStateBuilder): every field as the
+library's own functions give it, the certified position box checked against exact rational
+arithmetic, and nothing of a previous report left in the reused message."""
+
+from __future__ import annotations
+
+from fractions import Fraction
+
+import numpy as np
+import pytest
+
+from cdpr_monitor import params, runner
+from cdpr_monitor.certify import Status
+from cdpr_monitor.kinematics import pose_from_unknowns, position_box
+from cdpr_monitor.params import configuration_label
+from cdpr_monitor.tracker import SegmentReport, bounds_time_range
+
+pytest.importorskip("cdpr_msgs")
+from rclpy.serialization import serialize_message  # noqa: E402
+
+from cdpr_monitor.nodes import common  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def reports() -> tuple[object, list[SegmentReport]]:
+    """The paper case's first 0.3 s (its first changes included), a segment at rest (NEAR_TAUT)
+    and a report without a verdict."""
+    setup = runner.build(params.load_case())
+    out = [setup.tracker.process(seg) for seg in setup.controller.segments(0.3)]
+    assert any(r.events for r in out)
+    out.append(SegmentReport(7, 0.5, 0.501, Status.FAILED, None, None, (), 0, "no configuration"))
+    return setup.model, out
+
+
+def _expected(rep: SegmentReport, n: int) -> dict[str, object]:
+    """The fields of the CableState of ``rep`` from the library's functions (what the node
+    published before the builder)."""
+    v = rep.verdict
+    bounds = bounds_time_range(rep) or (0.0, 0.0)
+    out: dict[str, object] = {
+        "sequence": rep.sequence, "t_start": rep.t_start, "t_end": rep.t_end, "status": int(rep.status),
+        "reason": rep.reason, "taut_cables": [i + 1 for i in sorted(rep.taut)] if rep.taut else [],
+        "configuration": configuration_label(rep.taut, n) if rep.taut else "", "subdivisions": rep.subdivisions,
+        "bounds": bounds,
+        "tensions": ((list(v.tensions.lo), list(v.tensions.hi)) if v is not None and v.tensions is not None
+                     else ([], [])),
+        "margins": ((list(v.margins.lo), list(v.margins.hi)) if v is not None and v.margins is not None
+                    else ([], [])),
+        "near": [i + 1 for i in v.near_taut] if v is not None and rep.status == Status.NEAR_TAUT else [],
+        "tolerance": rep.near_taut_tolerance if rep.status == Status.NEAR_TAUT else 0.0,
+    }
+    return out
+
+
+def _fields(msg: object) -> dict[str, object]:
+    return {
+        "sequence": msg.sequence, "t_start": msg.t_start, "t_end": msg.t_end, "status": msg.status,  # type: ignore[attr-defined]
+        "reason": msg.reason, "taut_cables": list(msg.taut_cables), "configuration": msg.configuration,  # type: ignore[attr-defined]
+        "subdivisions": msg.subdivisions, "bounds": (msg.bounds_t_start, msg.bounds_t_end),  # type: ignore[attr-defined]
+        "tensions": (list(msg.tension_lower), list(msg.tension_upper)),  # type: ignore[attr-defined]
+        "margins": (list(msg.slack_margin_lower), list(msg.slack_margin_upper)),  # type: ignore[attr-defined]
+        "near": list(msg.near_taut_cables), "tolerance": msg.near_taut_tolerance,  # type: ignore[attr-defined]
+    }
+
+
+def test_fields_match_the_library(reports: tuple[object, list[SegmentReport]]) -> None:
+    model, reps = reports
+    builder = common.CableStateBuilder(model)  # type: ignore[arg-type]
+    with_box = 0
+    for rep in reps:
+        msg, mid = builder.build(rep)
+        assert _fields(msg) == _expected(rep, model.n_cables)  # type: ignore[attr-defined]
+        assert common.seconds(msg.header.stamp) == pytest.approx(rep.t_start, abs=1e-9)
+        assert msg.header.frame_id == common.FRAME
+        v = rep.verdict
+        if v is None or v.box is None:
+            assert mid is None and msg.pose.orientation.w == 1.0 and msg.position_half_width.x == 0.0
+            assert not np.asarray(msg.attachment_box_half_width).any()
+            continue
+        with_box += 1
+        assert np.array_equal(np.asarray(msg.attachment_box_half_width), v.box.rad())
+        # the certified half-widths: interval.matmul's enclosure, to a few ulps (summation order)
+        ref = position_box(model, v.box).rad()  # type: ignore[arg-type]
+        h = msg.position_half_width
+        assert np.allclose([h.x, h.y, h.z], ref, rtol=1e-12, atol=0.0)
+        # the mid pose (display): the SVD's pose of the box mid, to rounding
+        p, rot = pose_from_unknowns(model, v.box.mid())  # type: ignore[arg-type]
+        assert mid is not None
+        assert np.allclose(mid.position, p, rtol=0.0, atol=1e-12)
+        assert np.allclose(mid.rotation_matrix(), rot, rtol=0.0, atol=1e-12)
+        q = msg.pose.orientation
+        ref_q = common._quaternion(rot)
+        assert np.allclose([q.x, q.y, q.z, q.w], ref_q, rtol=0.0, atol=1e-12)
+        assert [msg.pose.position.x, msg.pose.position.y, msg.pose.position.z] == list(mid.position)
+    assert with_box >= len(reps) - 2
+
+
+def test_position_box_holds_exactly(reports: tuple[object, list[SegmentReport]]) -> None:
+    """The platform origin o . X over the box, for every coefficient in the model's interval
+    enclosure of o and every X in the box, computed exactly in rationals, lies in the box the
+    half-widths are the radius of."""
+    model, reps = reports
+    boxes = common.BoxSummarizer(model)  # type: ignore[arg-type]
+    o_lo = [Fraction(v) for v in model.origin_affine.lo]  # type: ignore[attr-defined]
+    o_hi = [Fraction(v) for v in model.origin_affine.hi]  # type: ignore[attr-defined]
+    checked = 0
+    for rep in reps[::7]:
+        v = rep.verdict
+        if v is None or v.box is None:
+            continue
+        m, r = v.box.mid_rad()
+        lo, hi = boxes.position_box(m.tolist(), r.tolist())
+        for j in range(3):
+            e_lo = e_hi = Fraction(0)
+            for i in range(4):
+                xl, xh = Fraction(v.box.lo[3 * i + j]), Fraction(v.box.hi[3 * i + j])
+                corners = [a * b for a in (o_lo[i], o_hi[i]) for b in (xl, xh)]
+                e_lo += min(corners)
+                e_hi += max(corners)
+            assert Fraction(lo[j]) <= e_lo and e_hi <= Fraction(hi[j])
+            half = boxes.position_half_width(m.tolist(), r.tolist())[j]
+            mid = Fraction(min(max(0.5 * (lo[j] + hi[j]), lo[j]), hi[j]))
+            assert mid - Fraction(half) <= Fraction(lo[j]) and Fraction(hi[j]) <= mid + Fraction(half)
+        checked += 1
+    assert checked >= 10
+
+
+def test_reused_message_keeps_nothing_of_the_previous(reports: tuple[object, list[SegmentReport]]) -> None:
+    """Built into the same message after any other report, the bytes published are those of a
+    fresh message."""
+    model, reps = reports
+    near = next(r for r in reps if r.verdict is not None)
+    near = near.verdict._replace(near_taut=(0, 1))  # type: ignore[union-attr]
+    rich = reps[150]._replace(status=Status.NEAR_TAUT, verdict=near, near_taut_tolerance=1e-8)
+    order = [rich, reps[-1], reps[3], rich, *reps[::37], reps[-1]]
+    shared = common.CableStateBuilder(model)  # type: ignore[arg-type]
+    for rep in order:
+        fresh = serialize_message(common.cable_state_msg(rep, model))  # type: ignore[arg-type]
+        assert serialize_message(shared.build(rep)[0]) == fresh
+    msg = common.cable_state_msg(rich, model)  # type: ignore[arg-type]
+    assert list(msg.near_taut_cables) == [1, 2] and msg.near_taut_tolerance == 1e-8
+
+
+def test_far_from_rigid_unknowns_fall_back_to_the_svd(reports: tuple[object, list[SegmentReport]]) -> None:
+    model, _ = reports
+    boxes = common.BoxSummarizer(model)  # type: ignore[arg-type]
+    x = np.arange(12, dtype=np.float64) * np.array([1.0, -2.0, 0.5] * 4)  # a reflection-like mess
+    p, rot = pose_from_unknowns(model, x)  # type: ignore[arg-type]
+    mid = boxes.mid_pose(x.tolist())
+    assert np.allclose(mid.rotation_matrix(), rot, atol=1e-12) and np.allclose(mid.position, p, atol=1e-12)
+    assert np.allclose(mid.rotation_matrix() @ mid.rotation_matrix().T, np.eye(3), atol=1e-12)
