@@ -332,3 +332,32 @@ def test_break_continuity(segments: list[WinchSegment]) -> None:
     mon.break_continuity(10**12)
     d = mon.accept(segments[7])
     assert d.certify and d.reacquire and d.missing is None
+
+
+def test_continuity_against_a_non_finite_model_end_is_a_fault(segments: list[WinchSegment]) -> None:
+    """A previous segment whose model end is not finite (time constant 5e-324 s: dt / t_a
+    overflows; with Vc = V0 on one cable its length is 0 * inf = NaN, the others' are infinite)
+    never lets the next segment through; the NaN cable is named (as numpy's argmax did)."""
+    for cable in (0, 5, N - 1):
+        first = changed(segments[0], time_constant=5e-324,
+                        commanded=with_value(segments[0].commanded, cable, float(segments[0].velocity[cable])))
+        mon = monitor()
+        assert mon.accept(first).certify
+        d = mon.accept(segments[1])
+        assert not d.certify and d.gap_self and kinds(d) == [stream.DISCONTINUOUS]
+        assert f"cable {cable + 1} " in d.faults[0].message
+
+
+def test_continuity_names_the_worst_cable(segments: list[WinchSegment]) -> None:
+    nxt = segments[1]
+    bumped = changed(nxt, length=with_value(with_value(nxt.length, 2, nxt.length[2] + 0.002), 6,
+                                            nxt.length[6] - 0.005))
+    mon = monitor()
+    mon.accept(segments[0])
+    d = mon.accept(bumped)
+    assert not d.certify and "length of cable 7 " in d.faults[0].message and "> length_tolerance" in d.faults[0].message
+    # within the tolerance on every cable although the differences add up beyond it
+    mon = monitor(length_tolerance=0.0009)
+    mon.accept(segments[0])
+    spread = nxt.length + np.array([0.0008, -0.0008] * (N // 2) + [0.0008] * (N % 2))
+    assert mon.accept(changed(nxt, length=spread)).certify

@@ -29,8 +29,6 @@ from collections import deque
 from dataclasses import dataclass
 from typing import NamedTuple
 
-import numpy as np
-
 from .winch import WinchSegment
 
 # fault kinds (Fault.kind)
@@ -174,18 +172,24 @@ class StreamMonitor:
         k = seg.sequence
         if seg.start < 0.0:
             return f"segment {k}: segment_start {seg.start!r} s is negative"
+        # plain Python on the packed floats (finite: checked above): numpy calls on a few
+        # values cost more than the comparisons
+        n = self.n_cables
+        packed = seg.packed.tolist()
         lo, hi = self.plausibility.length_range
-        length = seg.length
-        if float(length.min()) <= lo or float(length.max()) > hi:
-            bad = [i + 1 for i, v in enumerate(length.tolist()) if not lo < v <= hi]
+        length = packed[:n]
+        if min(length) <= lo or max(length) > hi:
+            bad = [i + 1 for i, v in enumerate(length) if not lo < v <= hi]
             return (f"segment {k}: length of cable(s) {bad} ({', '.join(f'{length[i - 1]:.6g}' for i in bad)} m) "
                     f"outside the robot's cable_length_range ({lo:g}, {hi:g}] m")
         vmax = self.plausibility.max_speed
-        for name, arr in (("actuator_velocity", seg.velocity), ("commanded_velocity", seg.commanded)):
-            if float(np.abs(arr).max()) > vmax:
-                bad = [i + 1 for i, v in enumerate(arr.tolist()) if abs(v) > vmax]
-                return (f"segment {k}: {name} of cable(s) {bad} ({', '.join(f'{arr[i - 1]:.6g}' for i in bad)} "
-                        f"m/s) above the robot's max_cable_speed {vmax:g} m/s")
+        speeds = packed[n:3 * n]
+        if max(speeds) > vmax or -min(speeds) > vmax:
+            for name, arr in (("actuator_velocity", speeds[:n]), ("commanded_velocity", speeds[n:])):
+                bad = [i + 1 for i, v in enumerate(arr) if abs(v) > vmax]
+                if bad:
+                    return (f"segment {k}: {name} of cable(s) {bad} ({', '.join(f'{arr[i - 1]:.6g}' for i in bad)} "
+                            f"m/s) above the robot's max_cable_speed {vmax:g} m/s")
         return ""
 
     def discontinuity(self, previous: WinchSegment, seg: WinchSegment) -> str:
@@ -197,17 +201,31 @@ class StreamMonitor:
         if abs(seg.start - end) > st.time_tolerance:
             return (f"segment {k}: starts at {seg.start:.12g} s, previous segment ended at {end:.12g} s "
                     f"(time_tolerance {st.time_tolerance:g} s)")
-        dt = previous.duration
+        # previous.length_at(dt) and previous.velocity_at(dt), the same float operations per
+        # cable in plain Python (numpy calls on a few values cost more than the arithmetic)
+        dt, t_a = previous.duration, previous.time_constant
+        u = dt / t_a
+        psi = t_a * (u - (-math.expm1(-u)))
+        decay = math.exp(-dt / t_a)
+        n = self.n_cables
+        before = previous.packed.tolist()
+        now = seg.packed.tolist()
+        rho, vel, cmd = before[:n], before[n:2 * n], before[2 * n:3 * n]
         for name, model, value, tol, unit in (
-            ("length", previous.length_at(dt), seg.length, st.length_tolerance, "m"),
-            ("actuator_velocity", previous.velocity_at(dt), seg.velocity, st.velocity_tolerance, "m/s"),
+            ("length", [r + v * dt + (c - v) * psi for r, v, c in zip(rho, vel, cmd)], now[:n],
+             st.length_tolerance, "m"),
+            ("actuator_velocity", [c + (v - c) * decay for v, c in zip(vel, cmd)], now[n:2 * n],
+             st.velocity_tolerance, "m/s"),
         ):
-            diff = np.abs(value - model)
-            worst = float(diff.max())
-            if not worst <= tol:
-                i = int(np.argmax(diff))
+            diff = [abs(a - b) for a, b in zip(value, model)]
+            if sum(diff) <= tol:  # each difference then is (a sum keeps NaN and inf)
+                continue
+            bad = [j for j, d in enumerate(diff) if not d <= tol]  # NaN first, as np.argmax
+            if bad:
+                nan = [j for j in bad if diff[j] != diff[j]]
+                i = nan[0] if nan else max(bad, key=diff.__getitem__)
                 return (f"segment {k}: {name} of cable {i + 1} starts at {value[i]:.9g} {unit}, the previous "
-                        f"segment's model ends at {model[i]:.9g} {unit} (difference {worst:.3g} {unit} > "
+                        f"segment's model ends at {model[i]:.9g} {unit} (difference {diff[i]:.3g} {unit} > "
                         f"{name.split('_')[-1]}_tolerance {tol:g} {unit})")
         return ""
 

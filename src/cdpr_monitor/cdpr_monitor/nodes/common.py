@@ -884,6 +884,9 @@ def header_sequence(data: bytes | bytearray | memoryview) -> int:
     return int(seq)
 
 
+_FLOAT64 = np.dtype(np.float64)
+
+
 def segment_from_cdr(data: bytes | bytearray | memoryview) -> WinchSegment | None:
     """The segment of a serialized (CDR, XCDR1) WinchState read directly with ``struct`` and
     ``numpy.frombuffer``, or None where this reader does not apply (another encapsulation, an
@@ -918,7 +921,8 @@ def segment_from_cdr(data: bytes | bytearray | memoryview) -> WinchSegment | Non
         off += -off % 8
         if off + 8 * count > size:
             return None
-        arrays.append(np.frombuffer(data, dtype=dtype, count=count, offset=4 + off).astype(np.float64))
+        view = np.frombuffer(data, dtype=dtype, count=count, offset=4 + off)
+        arrays.append(view if dtype == _FLOAT64 else view.astype(np.float64))  # WinchSegment copies it
         off += 8 * count
     off += -off % 4
     if off + 5 > size:  # uint32 outer_tick, bool outer_update
