@@ -149,3 +149,18 @@ def test_far_from_rigid_unknowns_fall_back_to_the_svd(reports: tuple[object, lis
     mid = boxes.mid_pose(x.tolist())
     assert np.allclose(mid.rotation_matrix(), rot, atol=1e-12) and np.allclose(mid.position, p, atol=1e-12)
     assert np.allclose(mid.rotation_matrix() @ mid.rotation_matrix().T, np.eye(3), atol=1e-12)
+
+
+def test_reused_winch_state_is_a_fresh_one() -> None:
+    """winch_sim fills one WinchState per segment: the bytes are those of a new message, and the
+    certifier reads the segment back exactly."""
+    from cdpr_msgs.msg import WinchState
+
+    setup = runner.build(params.load_case())
+    shared = WinchState()
+    for seg in setup.controller.segments(0.02):
+        data = serialize_message(common.winch_state_msg(seg, 10, shared))
+        assert data == serialize_message(common.winch_state_msg(seg, 10))
+        back = common.segment_from_cdr(data)
+        assert back is not None and back.sequence == seg.sequence and back.start == seg.start
+        assert np.array_equal(back.packed, seg.packed)

@@ -544,22 +544,22 @@ def override_controller(
 # --------------------------------------------------------------------------- WinchState
 
 
-def _doubles(values: Any) -> array.array[float]:
-    """float64[] field value (array.array('d'): what the generated setter keeps as is)."""
-    return array.array("d", np.asarray(values, dtype=np.float64).tolist())
-
-
-def winch_state_msg(seg: WinchSegment, inner_per_outer: int) -> WinchState:
-    msg = WinchState()
-    msg.header.stamp = stamp(seg.start)
+def winch_state_msg(seg: WinchSegment, inner_per_outer: int, msg: WinchState | None = None) -> WinchState:
+    """The WinchState of a segment: a new message, or ``msg`` with every field overwritten (a
+    publisher that serializes it at once can reuse one message)."""
+    if msg is None:
+        msg = WinchState()
+    ns = max(0, int(math.floor(seg.start * 1e9 + 0.5)))  # as stamp(), in place
+    st = msg.header.stamp
+    st.sec, st.nanosec = ns // 1_000_000_000, ns % 1_000_000_000
     msg.header.frame_id = FRAME
     msg.sequence = int(seg.sequence)
     msg.segment_start = float(seg.start)
     msg.segment_duration = float(seg.duration)
     msg.actuator_time_constant = float(seg.time_constant)
-    msg.length = _doubles(seg.length)
-    msg.actuator_velocity = _doubles(seg.velocity)
-    msg.commanded_velocity = _doubles(seg.commanded)
+    msg.length = array.array("d", seg.length.tolist())
+    msg.actuator_velocity = array.array("d", seg.velocity.tolist())
+    msg.commanded_velocity = array.array("d", seg.commanded.tolist())
     msg.outer_tick = int(seg.sequence // inner_per_outer)
     msg.outer_update = bool(seg.sequence % inner_per_outer == 0)
     return msg

@@ -134,7 +134,9 @@ class WinchSim(Node):
         self.wait_for = int(p["wait_for_subscribers"])
         self.start_delay = float(p["start_delay"])
         self.joint_names = [f"cable_{i + 1}" for i in range(self.n_cables)]
-        self._joints = JointState()  # reused: publish() serializes it
+        self._winch_msg = WinchState()  # reused, as the two below: publish() serializes them
+        self._clock_msg = Clock()
+        self._joints = JointState()
         self._joints.name = self.joint_names
 
         qos = common.stream_qos()
@@ -304,9 +306,11 @@ class WinchSim(Node):
         )
 
     def _publish(self, seg: WinchSegment) -> None:
-        msg = common.winch_state_msg(seg, self.controller.inner_per_outer)
+        msg = common.winch_state_msg(seg, self.controller.inner_per_outer, self._winch_msg)
         if self.clock_pub is not None:
-            self.clock_pub.publish(Clock(clock=msg.header.stamp))
+            clock = self._clock_msg
+            clock.clock = msg.header.stamp
+            self.clock_pub.publish(clock)
             self._count(common.TOPIC_CLOCK)
         self.winch_pub.publish(msg)
         self._count(common.TOPIC_WINCH_STATE)
