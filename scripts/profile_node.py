@@ -88,10 +88,13 @@ def main() -> int:
     # the stages (module attributes the certifier looks up at call time)
     patches = [
         (common, "segment_from_cdr", "decode (segment_from_cdr)"),
-        (common.CableStateBuilder, "build", "CableState build (with mid pose)"),
+        (common, "cable_state_msg", "CableState build"),  # before CableStateBuilder
+        (common, "mid_pose", "mid pose"),
+        (getattr(common, "CableStateBuilder", None), "build", "CableState build (with mid pose)"),
         (stream.StreamMonitor, "accept", "stream accept"),
         (tracker.Tracker, "process", "tracker"),
     ]
+    patches = [p for p in patches if p[0] is not None and hasattr(p[0], p[1])]
     originals = [(obj, attr, getattr(obj, attr)) for obj, attr, _ in patches]
     for (obj, attr, name), (_, _, fn) in zip(patches, originals):
         setattr(obj, attr, timed(name, fn))
