@@ -164,3 +164,38 @@ def test_reused_winch_state_is_a_fresh_one() -> None:
         back = common.segment_from_cdr(data)
         assert back is not None and back.sequence == seg.sequence and back.start == seg.start
         assert np.array_equal(back.packed, seg.packed)
+
+
+def test_serialized_cable_state_is_rclpy_s(reports: tuple[object, list[SegmentReport]]) -> None:
+    """The bytes the certifier publishes (CableStateBuilder.serialize) deserialize to the
+    message of CableStateBuilder.build and have rclpy's length, for every kind of report: with and without a box, empty
+    arrays, NEAR_TAUT cables, reasons of every length (alignment) and non-ASCII text."""
+    from geometry_msgs.msg import PoseStamped
+    from rclpy.serialization import deserialize_message
+
+    from cdpr_msgs.msg import CableState
+
+    model, reps = reports
+    builder = common.CableStateBuilder(model)  # type: ignore[arg-type]
+    rich = reps[150]._replace(status=Status.NEAR_TAUT, verdict=reps[150].verdict._replace(near_taut=(0, 3, 5)),  # type: ignore[union-attr]
+                              near_taut_tolerance=1e-8)
+    extra = [rich, rich._replace(taut=None), reps[-1]._replace(reason="contrainte non certifiée: τ ≥ 0 ✓")]
+    extra += [reps[-1]._replace(reason="x" * k, sequence=2**40 + k) for k in range(9)]
+    extra += [reps[5]._replace(reason="y" * k, taut=(0, 1, 2, 3, 4, 5, 6, 7)[: 5 + k % 4]) for k in range(9)]
+    checked = 0
+    for rep in [*reps, *extra]:
+        data, mid = builder.serialize(rep)
+        msg, mid2 = builder.build(rep)
+        # the same length and fields (rmw_fastrtps leaves its padding bytes unset: not compared)
+        assert len(data) == len(serialize_message(msg)) and deserialize_message(data, CableState) == msg
+        assert mid == mid2
+        if mid is not None:
+            pose = PoseStamped()
+            pose.header.stamp = common.stamp(rep.t_end)
+            pose.header.frame_id = common.FRAME
+            pose.pose = msg.pose
+            raw = common.pose_stamped_cdr(rep.t_end, mid)
+            assert len(raw) == len(serialize_message(pose)) and deserialize_message(raw, PoseStamped) == pose
+        assert common.header_sequence(data) == rep.sequence
+        checked += 1
+    assert checked == len(reps) + len(extra)

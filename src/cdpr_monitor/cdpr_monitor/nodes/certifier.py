@@ -224,9 +224,7 @@ class Certifier(Node):
         self.pose_pub = self.create_publisher(PoseStamped, common.TOPIC_POSE, qos)
         self.marker_pub = self.create_publisher(MarkerArray, common.TOPIC_MARKERS, qos)
         self.diag_pub = self.create_publisher(DiagnosticArray, common.TOPIC_DIAGNOSTICS, qos)
-        self._states = common.CableStateBuilder(self.model)  # one CableState, filled per segment
-        self._pose = PoseStamped()
-        self._pose.header.frame_id = common.FRAME
+        self._states = common.CableStateBuilder(self.model)
         self._markers = self._marker_template()
 
         # intake (see _drain): a subscription that no executor sees, taken by the worker thread
@@ -547,16 +545,13 @@ class Certifier(Node):
                 self._alarm(SlackAlarm.UNEXPECTED_SLACK, SlackAlarm.WARN, ev.t_lower, [ev.cable + 1],
                             f"cable {ev.cable + 1} became slack (tension reached zero) in "
                             f"[{ev.t_lower:.12g}, {ev.t_upper:.12g}] s")
-        state, mid = self._states.build(rep)
-        self._publish_state(state)
+        data, mid = self._states.serialize(rep)  # published as bytes (see common, "CDR out")
+        self._publish_state(data)
         self._check_alarms(rep)
         if mid is not None:
             self._last_pose = mid
             if rep.sequence % self.pose_every == 0:
-                pose = self._pose
-                pose.header.stamp = common.stamp(rep.t_end)
-                pose.pose = state.pose
-                self.pose_pub.publish(pose)
+                self.pose_pub.publish(common.pose_stamped_cdr(rep.t_end, mid))
                 self._count(common.TOPIC_POSE)
         if rep.sequence % self.markers_every == 0 and self._last_pose is not None:
             last = self._last_pose
@@ -605,7 +600,7 @@ class Certifier(Node):
         self.alarm_pub.publish(msg)
         self._count(common.TOPIC_ALARM)
 
-    def _publish_state(self, msg: CableState) -> None:
+    def _publish_state(self, msg: CableState | bytes) -> None:
         self.state_pub.publish(msg)
         self._count(common.TOPIC_CABLE_STATE)
 

@@ -802,6 +802,7 @@ class CableStateBuilder:
         self.msg.header.frame_id = FRAME
         self._zeros12 = np.zeros(12, dtype=np.float64)
         self._labels: dict[tuple[int, ...] | None, tuple[str, array.array[int]]] = {}
+        self._cdr_labels: dict[tuple[int, ...] | None, tuple[str, bytes]] = {}
 
     def _label(self, taut: tuple[int, ...] | None) -> tuple[str, array.array[int]]:
         got = self._labels.get(taut)
@@ -859,9 +860,136 @@ class CableStateBuilder:
             msg.near_taut_tolerance = 0.0
         return msg, mid
 
+    def serialize(self, report: SegmentReport) -> tuple[bytes, MidPose | None]:
+        """The serialized CableState of ``report`` (the bytes ``serialize_message`` gives of
+        :meth:`build`'s message, written directly) and the mid pose of its box (or None)."""
+        v = report.verdict
+        text, taut = self._cdr_label(report.taut)
+        out = _cdr_header(*_stamp_ns(report.t_start), _FRAME_CDR)
+        _align(out, 8)
+        bounds = bounds_time_range(report)
+        b0, b1 = bounds if bounds is not None else (0.0, 0.0)
+        out += _SEQ_TIMES_STATUS.pack(int(report.sequence), float(report.t_start), float(report.t_end), b0, b1,
+                                      int(report.status))
+        _align(out, 4)
+        out += _cdr_string(report.reason)
+        _align(out, 4)
+        out += taut  # uint8[] taut_cables and the configuration string
+        mid = None
+        if v is not None and v.box is not None:
+            box = self.boxes.summary(v.box)
+            mid = box.mid
+            fields = (*mid.position, *mid.quaternion, *box.position_half_width, *box.half_width.tolist())
+        else:
+            fields = _NO_BOX
+        _align(out, 8)
+        out += _POSE_BOXES.pack(*fields)
+        if v is not None and v.tensions is not None:
+            _cdr_doubles(out, v.tensions.lo.tolist())
+            _cdr_doubles(out, v.tensions.hi.tolist())
+        else:
+            _cdr_doubles(out, [])
+            _cdr_doubles(out, [])
+        if v is not None and v.margins is not None:
+            _cdr_doubles(out, v.margins.lo.tolist())
+            _cdr_doubles(out, v.margins.hi.tolist())
+        else:
+            _cdr_doubles(out, [])
+            _cdr_doubles(out, [])
+        _align(out, 4)
+        out += _U32.pack(int(report.subdivisions))
+        near = report.status == Status.NEAR_TAUT and v is not None
+        _cdr_bytes(out, bytes(one_based(v.near_taut)) if near and v is not None else b"")
+        _align(out, 8)
+        out += _F64.pack(float(report.near_taut_tolerance) if near else 0.0)
+        return bytes(out), mid
+
+    def _cdr_label(self, taut: tuple[int, ...] | None) -> tuple[str, bytes]:
+        """The configuration label and the serialized ``taut_cables`` + ``configuration``
+        (uint8[], then string aligned to 4), cached per configuration."""
+        got = self._cdr_labels.get(taut)
+        if got is None:
+            text, numbers = self._label(taut)
+            part = bytearray(_U32.pack(len(numbers)) + numbers.tobytes())
+            part += b"\x00" * (-len(part) % 4)  # the string after it is aligned to 4 (part starts aligned)
+            part += _cdr_string(text)
+            got = self._cdr_labels[taut] = (text, bytes(part))
+        return got
+
+
+# --------------------------------------------------------------------------- CDR out
+#
+# The certifier publishes its CableState and PoseStamped of every segment as serialized bytes
+# (``Publisher.publish(bytes)``): rclpy's conversion of a message object to C and its
+# serialization cost about 55 us more per CableState at 1 kHz than publishing the bytes
+# (measured with cold caches, one message per ms).  Layout: XCDR1 little endian as rmw_fastrtps
+# writes it (encapsulation 00 01 00 00), each primitive aligned to its size relative to byte 4,
+# strings as uint32 length (NUL included), bytes, NUL; sequences as uint32 count then the
+# elements; padding bytes are zeros here (rmw_fastrtps leaves them unset).
+# test/test_cable_state_build.py checks the length and every field against rclpy's serializer
+# and deserializer.
+
+_CDR_HEAD = b"\x00\x01\x00\x00"
+_STAMP = struct.Struct("<iI")
+_U32 = struct.Struct("<I")
+_SEQ_TIMES_STATUS = struct.Struct("<Q4dB")
+_POSE_BOXES = struct.Struct("<22d")  # Pose (7), Vector3 (3), float64[12]
+_F64 = struct.Struct("<d")
+_POSE7 = struct.Struct("<7d")
+
+
+def _cdr_string(text: str) -> bytes:
+    """A CDR string without its alignment: uint32 length (with the NUL), bytes, NUL."""
+    data = text.encode()
+    return _U32.pack(len(data) + 1) + data + b"\x00"
+
+
+def _cdr_header(sec: int, nanosec: int, frame: bytes) -> bytearray:
+    """Encapsulation and std_msgs/Header (``frame`` = :func:`_cdr_string` of the frame id)."""
+    out = bytearray(_CDR_HEAD)
+    out += _STAMP.pack(sec, nanosec)
+    out += frame
+    return out
+
+
+def _align(out: bytearray, n: int) -> None:
+    pad = -(len(out) - 4) % n
+    if pad:
+        out += b"\x00" * pad
+
+
+_FRAME_CDR = _cdr_string(FRAME)
+
+
+def _stamp_ns(t: float) -> tuple[int, int]:
+    ns = max(0, int(math.floor(t * 1e9 + 0.5)))  # as stamp()
+    return ns // 1_000_000_000, ns % 1_000_000_000
+
+
+def pose_stamped_cdr(t: float, mid: MidPose) -> bytes:
+    """Serialized geometry_msgs/PoseStamped of the mid pose at time ``t`` (s; frame "world")."""
+    out = _cdr_header(*_stamp_ns(t), _FRAME_CDR)
+    _align(out, 8)
+    out += _POSE7.pack(*mid.position, *mid.quaternion)
+    return bytes(out)
+
+
+def _cdr_doubles(out: bytearray, values: list[float]) -> None:
+    _align(out, 4)
+    out += _U32.pack(len(values))
+    _align(out, 8)  # also when empty (as Fast CDR does)
+    out += struct.pack(f"<{len(values)}d", *values)
+
+
+def _cdr_bytes(out: bytearray, values: bytes) -> None:
+    _align(out, 4)
+    out += _U32.pack(len(values))
+    out += values
+
 
 _EMPTY_D: array.array[float] = array.array("d")
 _EMPTY_B: array.array[int] = array.array("B")
+_NO_BOX = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0) + (0.0,) * 15  # identity pose, zero half-widths
 
 
 def cable_state_msg(report: SegmentReport, model: Model) -> CableState:
