@@ -91,6 +91,7 @@ def main() -> int:
         (common, "cable_state_msg", "CableState build"),  # before CableStateBuilder
         (common, "mid_pose", "mid pose"),
         (getattr(common, "CableStateBuilder", None), "build", "CableState build (with mid pose)"),
+        (getattr(common, "CableStateBuilder", None), "serialize", "CableState CDR (with mid pose)"),
         (stream.StreamMonitor, "accept", "stream accept"),
         (tracker.Tracker, "process", "tracker"),
     ]
