@@ -48,6 +48,7 @@ except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
 
 
 def main() -> int:
+    """Replay, print the table; returns the exit code."""
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--segments", type=int, default=2000)
     parser.add_argument("--repeat", type=int, default=3)

@@ -16,9 +16,9 @@ from cdpr_monitor.params import configuration_label
 from cdpr_monitor.tracker import SegmentReport, bounds_time_range
 
 pytest.importorskip("cdpr_msgs")
-from rclpy.serialization import serialize_message  # noqa: E402
+from rclpy.serialization import serialize_message
 
-from cdpr_monitor.nodes import common  # noqa: E402
+from cdpr_monitor.nodes import common
 
 
 @pytest.fixture(scope="module")
@@ -199,3 +199,23 @@ def test_serialized_cable_state_is_rclpy_s(reports: tuple[object, list[SegmentRe
         assert common.header_sequence(data) == rep.sequence
         checked += 1
     assert checked == len(reps) + len(extra)
+
+
+def test_five_cable_box_publishes_its_12_unknowns(reports: tuple[object, list[SegmentReport]]) -> None:
+    """A 5-cable verdict's box carries the 5 multipliers of its combined system after the 12
+    unknowns: the message holds the unknowns' half-widths and pose only."""
+    from rclpy.serialization import deserialize_message
+
+    from cdpr_monitor.interval import Interval
+    from cdpr_msgs.msg import CableState
+
+    model, reps = reports
+    rep = reps[100]
+    box = rep.verdict.box  # type: ignore[union-attr]
+    wide = Interval(np.concatenate([box.lo, np.full(5, -3.0)]), np.concatenate([box.hi, np.full(5, 7.0)]))
+    five = rep._replace(verdict=rep.verdict._replace(box=wide))  # type: ignore[union-attr]
+    builder = common.CableStateBuilder(model)  # type: ignore[arg-type]
+    msg, mid = builder.build(five)
+    ref, ref_mid = common.CableStateBuilder(model).build(rep)  # type: ignore[arg-type]
+    assert msg == ref and mid == ref_mid
+    assert deserialize_message(builder.serialize(five)[0], CableState) == ref

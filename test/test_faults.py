@@ -22,6 +22,7 @@ Extends test_nodes.py / test_recorder.py / test_params.py where they stop:
 
 from __future__ import annotations
 
+import itertools
 import math
 import os
 import signal
@@ -85,6 +86,7 @@ def _stop(proc: subprocess.Popen[str]) -> str:
     return out or ""
 
 
+@pytest.mark.slow
 def test_certifier_restarted_mid_run(suite: Suite, venv_dir: Path) -> None:
     """A certifier process killed with SIGKILL (a crash) while the winch publishes in real time,
     and a new ``cdpr-run certifier`` process started: what a user with a respawning launch gets."""
@@ -134,7 +136,7 @@ def test_certifier_restarted_mid_run(suite: Suite, venv_dir: Path) -> None:
         by_seq.setdefault(st.sequence, []).append(st)
     seen = sorted(by_seq)
     # the first certifier's verdicts are 0..stop without a hole; the second one's start after the hole
-    stop = next((a for a, b in zip(seen, seen[1:]) if b != a + 1), seen[-1])
+    stop = next((a for a, b in itertools.pairwise(seen) if b != a + 1), seen[-1])
     assert stop >= killed_at - 1, (stop, killed_at)
     resumed = min((k for k in seen if k > stop), default=n)
     missing = set(range(stop + 1, resumed))
@@ -185,6 +187,7 @@ def test_certifier_restarted_mid_run(suite: Suite, venv_dir: Path) -> None:
 # --------------------------------------------------------------------------- 2. kill -9 recorder
 
 
+@pytest.mark.slow
 def test_recorder_kill9_while_recording_the_live_suite(suite: Suite, tmp_path: Path, venv_dir: Path) -> None:
     bag = tmp_path / "live_kill9"
     proc = subprocess.Popen(
@@ -366,7 +369,7 @@ START_CASES: list[tuple[str, str, Any, str]] = [
     ("recorder", "compression", "gzip", "not one of"),
     ("recorder", "chunk_size", 10, "out of range"),
     ("recorder", "max_bag_size", -1, "out of range"),
-    ("recorder", "max_bag_duration", -1.0, ">= 0"),
+    ("recorder", "max_bag_duration", -1.0, "out of range"),
 ]
 
 
@@ -374,7 +377,7 @@ def _start_error(ctx: Any, node: str, overrides: list[Parameter], cli: list[str]
     """The error message of creating the node (AssertionError if it starts)."""
     try:
         n = NODES[node](context=ctx, parameter_overrides=overrides, cli_args=cli or [])
-    except Exception as err:  # noqa: BLE001 - rclpy raises several kinds
+    except Exception as err:
         return f"{type(err).__name__}: {err}"
     n.destroy_node()
     raise AssertionError(f"{node} started with {[(p.name, p.value) for p in overrides]} {cli or ''}")

@@ -337,22 +337,22 @@ def test_robot_fewer_than_6_cables(tmp_path: pathlib.Path) -> None:
 def test_robot_duplicate_attachment_points(tmp_path: pathlib.Path) -> None:
     data = _good("cogiro.yaml")
     data["robot"]["cables"][1]["attachment_point"] = data["robot"]["cables"][0]["attachment_point"]
-    with pytest.raises(ParamsError, match="coincide") as info:
+    with pytest.raises(ParamsError, match="cables 1 and 2 share their attachment point") as info:
         load_robot(_write(tmp_path, "dup.yaml", data))
-    assert "robot.reference_points" in str(info.value)
+    assert "robot.reference_points" in str(info.value) and "7 distinct attachment points" in str(info.value)
 
 
 def test_unreadable_and_empty_files(tmp_path: pathlib.Path) -> None:
     missing = tmp_path / "nothere.yaml"
-    with pytest.raises(ParamsError, match="nothere.yaml: cannot read file"):
+    with pytest.raises(ParamsError, match=r"nothere\.yaml: cannot read file"):
         load_robot(missing)
     empty = tmp_path / "empty.yaml"
     empty.write_text("")
-    with pytest.raises(ParamsError, match="empty.yaml: key 'robot': missing key"):
+    with pytest.raises(ParamsError, match=r"empty\.yaml: key 'robot': missing key"):
         load_robot(empty)
     listing = tmp_path / "list.yaml"
     listing.write_text("- 1\n- 2\n")
-    with pytest.raises(ParamsError, match="list.yaml: .*expected a mapping"):
+    with pytest.raises(ParamsError, match=r"list\.yaml: .*expected a mapping"):
         load_controller(listing)
 
 

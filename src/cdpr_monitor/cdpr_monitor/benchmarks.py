@@ -50,6 +50,22 @@ from typing import Any
 
 import numpy as np
 
+__all__ = [
+    "acquisition",
+    "commands",
+    "doc_markers",
+    "format_table",
+    "hostile",
+    "main",
+    "markdown_table",
+    "offline",
+    "recorder_load",
+    "run",
+    "suite",
+    "table_rows",
+    "write_doc",
+]
+
 REPO = Path(__file__).resolve().parents[3]
 PAPER_CASE = "params/paper_case.yaml"
 # the paper's circle with gain 60 1/s: 5-cable configurations (II-E) appear
@@ -571,8 +587,9 @@ def _f(x: float, nd: int = 3) -> str:
 
 
 def run(args: argparse.Namespace) -> dict[str, Any]:
+    """Run the parts the parsed options select; returns every figure (the JSON object)."""
     res: dict[str, Any] = {"nproc": os.cpu_count(), "args": vars(args)}
-    say = (lambda m: print(f"[bench] {m}", file=sys.stderr, flush=True)) if not args.quiet else (lambda m: None)
+    say = (lambda m: print(f"[bench] {m}", file=sys.stderr, flush=True)) if not args.quiet else (lambda _: None)
     lengths = sorted({float(x) for x in args.lengths.split(",") if x})
     res["lengths"], res["scaling"] = [], []
     if not args.suite_only:
@@ -742,8 +759,10 @@ def format_table(res: dict[str, Any]) -> str:
     return "\n".join(out)
 
 
-DOC_BEGIN = "<!-- bench:begin (written by scripts/bench.sh --write-doc; do not edit by hand) -->"
-DOC_END = "<!-- bench:end -->"
+def doc_markers(block: str) -> tuple[str, str]:
+    """The markers around the table ``block`` (e.g. ``offline``, ``suite``) in a Markdown file."""
+    return (f"<!-- bench:{block} begin (written by scripts/bench.sh --write-doc; do not edit by hand) -->",
+            f"<!-- bench:{block} end -->")
 
 
 def markdown_table(res: dict[str, Any], header: str) -> str:
@@ -760,16 +779,19 @@ def markdown_table(res: dict[str, Any], header: str) -> str:
     return "\n".join(out)
 
 
-def write_doc(path: Path, block: str) -> None:
-    """Replace the text between :data:`DOC_BEGIN` and :data:`DOC_END` in ``path`` by ``block``."""
+def write_doc(path: Path, name: str, block: str) -> None:
+    """Replace the text between the markers of table ``name`` (:func:`doc_markers`) in
+    ``path`` by ``block``."""
+    begin, end = doc_markers(name)
     text = path.read_text()
-    a, b = text.find(DOC_BEGIN), text.find(DOC_END)
+    a, b = text.find(begin), text.find(end)
     if a < 0 or b < a:
-        raise SystemExit(f"{path}: no {DOC_BEGIN!r} ... {DOC_END!r} markers to write the table between")
-    path.write_text(text[: a + len(DOC_BEGIN)] + "\n" + block + "\n" + text[b:])
+        raise SystemExit(f"{path}: no {begin!r} ... {end!r} markers to write the table between")
+    path.write_text(text[: a + len(begin)] + "\n" + block + "\n" + text[b:])
 
 
 def commands(res: dict[str, Any]) -> list[str]:
+    """The command line of each part of a :func:`run` result, as printed above the table."""
     a = res["args"]
     out = [f"cdpr-monitor bench --duration {a['duration']:g} --params {PAPER_CASE} --json"] if "offline" in res else []
     for ln in res["lengths"]:
@@ -822,14 +844,17 @@ def build_parser() -> argparse.ArgumentParser:
                    help="skip the node suite with one process per node (certifier, recorder: cdpr-run processes)")
     p.add_argument("--json", action="store_true", help="also write the figures as JSON to stdout")
     p.add_argument("--write-doc", metavar="FILE.md", default=None,
-                   help="also write the dated table into FILE.md between its bench:begin/bench:end markers "
+                   help="also write the dated table into FILE.md between the markers of --doc-block "
                    "(docs/performance.md)")
+    p.add_argument("--doc-block", default="offline", metavar="NAME",
+                   help="which table of --write-doc: offline (default) or suite (the node suite parts)")
     p.add_argument("--note", default="", help="text added to the dated header of --write-doc (e.g. 'one core')")
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     return p
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m cdpr_monitor.benchmarks``: run, print the commands and the table."""
     args = build_parser().parse_args(argv)
     t0 = time.monotonic()
     res = run(args)
@@ -847,7 +872,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         header = (f"**Figures of {time.strftime('%Y-%m-%d', time.gmtime())}** (commit {_commit()}, "
                   f"{res['nproc']} cores, load average {load:.1f} at the end"
                   + (f", {args.note}" if args.note else "") + f"; `scripts/bench.sh {' '.join(argv or sys.argv[1:])}`)")
-        write_doc(Path(args.write_doc), markdown_table(res, header))
+        write_doc(Path(args.write_doc), args.doc_block, markdown_table(res, header))
         print(f"wrote the table into {args.write_doc}")
     if args.json:
         print(json.dumps(res, indent=2, default=str))
