@@ -168,13 +168,16 @@ def test_reused_winch_state_is_a_fresh_one() -> None:
 
 def test_serialized_cable_state_is_rclpy_s(reports: tuple[object, list[SegmentReport]]) -> None:
     """The bytes the certifier publishes (CableStateBuilder.serialize) deserialize to the
-    message of CableStateBuilder.build and have rclpy's length, for every kind of report: with and without a box, empty
-    arrays, NEAR_TAUT cables, reasons of every length (alignment) and non-ASCII text."""
+    message of CableStateBuilder.build (rclpy) with their exact size (rosbags), for every kind
+    of report: with and without a box, empty arrays, NEAR_TAUT cables, reasons of every length
+    (alignment) and non-ASCII text."""
     from geometry_msgs.msg import PoseStamped
     from rclpy.serialization import deserialize_message
 
+    from cdpr_monitor import bagio
     from cdpr_msgs.msg import CableState
 
+    store = bagio.typestore()
     model, reps = reports
     builder = common.CableStateBuilder(model)  # type: ignore[arg-type]
     rich = reps[150]._replace(status=Status.NEAR_TAUT, verdict=reps[150].verdict._replace(near_taut=(0, 3, 5)),  # type: ignore[union-attr]
@@ -186,8 +189,10 @@ def test_serialized_cable_state_is_rclpy_s(reports: tuple[object, list[SegmentRe
     for rep in [*reps, *extra]:
         data, mid = builder.serialize(rep)
         msg, mid2 = builder.build(rep)
-        # the same length and fields (rmw_fastrtps leaves its padding bytes unset: not compared)
-        assert len(data) == len(serialize_message(msg)) and deserialize_message(data, CableState) == msg
+        # the fields, and the exact size (rosbags refuses a wrong one; rmw_fastrtps leaves its
+        # padding bytes unset and serialize_message adds trailing ones: bytes not compared)
+        assert deserialize_message(data, CableState) == msg
+        assert store.deserialize_cdr(data, "cdpr_msgs/msg/CableState").sequence == rep.sequence
         assert mid == mid2
         if mid is not None:
             pose = PoseStamped()
@@ -195,7 +200,9 @@ def test_serialized_cable_state_is_rclpy_s(reports: tuple[object, list[SegmentRe
             pose.header.frame_id = common.FRAME
             pose.pose = msg.pose
             raw = common.pose_stamped_cdr(rep.t_end, mid)
-            assert len(raw) == len(serialize_message(pose)) and deserialize_message(raw, PoseStamped) == pose
+            assert deserialize_message(raw, PoseStamped) == pose
+            back = store.deserialize_cdr(raw, "geometry_msgs/msg/PoseStamped")
+            assert back.pose.orientation.w == pose.pose.orientation.w
         assert common.header_sequence(data) == rep.sequence
         checked += 1
     assert checked == len(reps) + len(extra)
@@ -219,3 +226,47 @@ def test_five_cable_box_publishes_its_12_unknowns(reports: tuple[object, list[Se
     ref, ref_mid = common.CableStateBuilder(model).build(rep)  # type: ignore[arg-type]
     assert msg == ref and mid == ref_mid
     assert deserialize_message(builder.serialize(five)[0], CableState) == ref
+
+
+def test_dds_delivers_the_same_bytes_for_the_message_object(
+        reports: tuple[object, list[SegmentReport]], rclpy_context: object) -> None:
+    """What a raw subscriber receives when rclpy publishes the message object (exact size, as
+    the recorder stores it) and when the certifier publishes its bytes: the same length and the
+    same bytes outside the padding (rmw_fastrtps leaves its padding bytes unset)."""
+    import time
+
+    from rclpy.node import Node
+
+    from cdpr_msgs.msg import CableState
+    from conftest import wait_for
+
+    model, reps = reports
+    chosen = [reps[0], reps[100], reps[-1], reps[-1]._replace(reason="abc")]
+    builder = common.CableStateBuilder(model)  # type: ignore[arg-type]
+    node = Node("cdr_round_trip", context=rclpy_context)  # type: ignore[arg-type]
+    got: list[bytes] = []
+    try:
+        sub = node.create_subscription(CableState, "cdr_test", got.append, common.stream_qos(), raw=True)
+        pub = node.create_publisher(CableState, "cdr_test", common.stream_qos())
+        wait_for(lambda: pub.get_subscription_count() >= 1, 30.0, "matching")
+        for rep in chosen:
+            pub.publish(common.cable_state_msg(rep, model))  # type: ignore[arg-type]
+            pub.publish(builder.serialize(rep)[0])
+
+        def take() -> bool:
+            with sub.handle:
+                while (m := sub.handle.take_message(CableState, True)) is not None:
+                    got.append(m[0])
+            return len(got) >= 2 * len(chosen)
+
+        t0 = time.monotonic()
+        wait_for(take, 30.0, "the messages")
+        assert time.monotonic() - t0 < 30.0
+    finally:
+        node.destroy_node()
+    for k, rep in enumerate(chosen):
+        wire, ours = got[2 * k], got[2 * k + 1]
+        assert len(wire) == len(ours), rep.sequence
+        assert ours == builder.serialize(rep)[0]
+        # the same bytes where ours are not padding (padding is zero here, unset on the wire)
+        assert all(a == b for a, b in zip(wire, ours) if b != 0), rep.sequence

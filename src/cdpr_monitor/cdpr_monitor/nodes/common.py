@@ -1005,9 +1005,12 @@ class CableStateBuilder:
 # (measured with cold caches, one message per ms).  Layout: XCDR1 little endian as rmw_fastrtps
 # writes it (encapsulation 00 01 00 00), each primitive aligned to its size relative to byte 4,
 # strings as uint32 length (NUL included), bytes, NUL; sequences as uint32 count then the
-# elements; padding bytes are zeros here (rmw_fastrtps leaves them unset).
-# test/test_cable_state_build.py checks the length and every field against rclpy's serializer
-# and deserializer.
+# elements (an empty one without alignment after its count); padding bytes are zeros here
+# (rmw_fastrtps leaves them unset).  ``serialize_message`` is no reference for the length: its
+# buffers carry trailing bytes where a message holds empty sequences (docs/nodes.md, "Pitfall").
+# test/test_cable_state_build.py checks every field with rclpy's deserializer and the exact size
+# with rosbags' (which refuses a wrong length), and the bytes a DDS round trip of the message
+# object delivers.
 
 _CDR_HEAD = b"\x00\x01\x00\x00"
 _STAMP = struct.Struct("<iI")
@@ -1057,8 +1060,9 @@ def pose_stamped_cdr(t: float, mid: MidPose) -> bytes:
 def _cdr_doubles(out: bytearray, values: list[float]) -> None:
     _align(out, 4)
     out += _U32.pack(len(values))
-    _align(out, 8)  # also when empty (as Fast CDR does)
-    out += struct.pack(f"<{len(values)}d", *values)
+    if values:  # an empty sequence has no alignment after its count (as on the wire)
+        _align(out, 8)
+        out += struct.pack(f"<{len(values)}d", *values)
 
 
 def _cdr_bytes(out: bytearray, values: bytes) -> None:
