@@ -270,3 +270,63 @@ def test_dds_delivers_the_same_bytes_for_the_message_object(
         assert ours == builder.serialize(rep)[0]
         # the same bytes where ours are not padding (padding is zero here, unset on the wire)
         assert all(a == b for a, b in zip(wire, ours) if b != 0), rep.sequence
+
+
+def test_winch_messages_written_directly(rclpy_context: object) -> None:
+    """winch_sim's serialized WinchState, Clock and JointState (common.WinchCdr): rclpy
+    deserializes them to the message objects it would have published, rosbags accepts their size,
+    the certifier reads the segment back exactly, and a DDS round trip of the message objects
+    delivers the same length."""
+    from rclpy.node import Node
+    from rclpy.serialization import deserialize_message
+    from rosgraph_msgs.msg import Clock
+    from sensor_msgs.msg import JointState
+
+    from cdpr_monitor import bagio
+    from cdpr_msgs.msg import WinchState
+    from conftest import wait_for
+
+    store = bagio.typestore()
+    setup = runner.build(params.load_case())
+    names = [f"cable_{i + 1}" for i in range(setup.model.n_cables)]
+    cdr = common.WinchCdr(10, names)
+    segs = list(setup.controller.segments(0.012))
+    expected = []
+    for seg in segs:
+        winch, clock, joints = cdr.messages(seg)
+        w = common.winch_state_msg(seg, 10)
+        j = JointState(header=w.header, name=names, position=w.length, velocity=w.actuator_velocity)
+        c = Clock(clock=w.header.stamp)
+        assert deserialize_message(winch, WinchState) == w
+        assert deserialize_message(clock, Clock) == c and deserialize_message(joints, JointState) == j
+        for data, kind in ((winch, "cdpr_msgs/msg/WinchState"), (clock, "rosgraph_msgs/msg/Clock"),
+                           (joints, "sensor_msgs/msg/JointState")):
+            store.deserialize_cdr(data, kind)  # raises on a wrong size
+        back = common.segment_from_cdr(winch)
+        assert back is not None and np.array_equal(back.packed, seg.packed) and back.start == seg.start
+        expected.append((w, j))
+    node = Node("winch_cdr_round_trip", context=rclpy_context)  # type: ignore[arg-type]
+    got: dict[str, list[bytes]] = {"w": [], "j": []}
+    try:
+        subs = {k: node.create_subscription(t, f"cdr_{k}", lambda _m: None, common.stream_qos(), raw=True)
+                for k, t in (("w", WinchState), ("j", JointState))}
+        pubs = {k: node.create_publisher(t, f"cdr_{k}", common.stream_qos())
+                for k, t in (("w", WinchState), ("j", JointState))}
+        wait_for(lambda: all(p.get_subscription_count() >= 1 for p in pubs.values()), 30.0, "matching")
+        for w, j in expected[:3]:
+            pubs["w"].publish(w)
+            pubs["j"].publish(j)
+
+        def take() -> bool:
+            for k, t in (("w", WinchState), ("j", JointState)):
+                with subs[k].handle:
+                    while (m := subs[k].handle.take_message(t, True)) is not None:
+                        got[k].append(m[0])
+            return all(len(v) >= 3 for v in got.values())
+
+        wait_for(take, 30.0, "the messages")
+    finally:
+        node.destroy_node()
+    for k, seg in enumerate(segs[:3]):
+        winch, _, joints = cdr.messages(seg)
+        assert len(got["w"][k]) == len(winch) and len(got["j"][k]) == len(joints)

@@ -1071,6 +1071,48 @@ def _cdr_bytes(out: bytearray, values: bytes) -> None:
     out += values
 
 
+_SEQ_3D = struct.Struct("<Q3d")
+_TICK = struct.Struct("<I?")
+
+
+class WinchCdr:
+    """The serialized WinchState, rosgraph_msgs/Clock and sensor_msgs/JointState that winch_sim
+    publishes per segment, written directly (see "CDR out"; rclpy's conversion of the three
+    message objects was most of winch_sim's cost per segment).  ``joint_names``: the JointState
+    names (constant)."""
+
+    def __init__(self, inner_per_outer: int, joint_names: Sequence[str]) -> None:
+        self.inner_per_outer = int(inner_per_outer)
+        names = bytearray(_U32.pack(len(joint_names)))
+        for name in joint_names:
+            names += b"\x00" * (-len(names) % 4)  # each string aligned to 4 (relative to its start)
+            names += _cdr_string(name)
+        self._names = bytes(names)
+
+    def messages(self, seg: WinchSegment) -> tuple[bytes, bytes, bytes]:
+        """(WinchState, Clock, JointState) of ``seg``: what :func:`winch_state_msg` gives,
+        the clock at the segment start, and the joints (lengths, actuator velocities) stamped so."""
+        sec, nanosec = _stamp_ns(seg.start)
+        length, velocity = seg.length.tolist(), seg.velocity.tolist()
+        out = _cdr_header(sec, nanosec, _FRAME_CDR)
+        _align(out, 8)
+        out += _SEQ_3D.pack(int(seg.sequence), float(seg.start), float(seg.duration), float(seg.time_constant))
+        _cdr_doubles(out, length)
+        _cdr_doubles(out, velocity)
+        _cdr_doubles(out, seg.commanded.tolist())
+        _align(out, 4)
+        k = int(seg.sequence)
+        out += _TICK.pack(k // self.inner_per_outer, k % self.inner_per_outer == 0)
+        clock = _CDR_HEAD + _STAMP.pack(sec, nanosec)
+        joints = _cdr_header(sec, nanosec, _FRAME_CDR)
+        _align(joints, 4)
+        joints += self._names
+        _cdr_doubles(joints, length)
+        _cdr_doubles(joints, velocity)
+        _cdr_doubles(joints, [])  # effort
+        return bytes(out), clock, bytes(joints)
+
+
 _EMPTY_D: array.array[float] = array.array("d")
 _EMPTY_B: array.array[int] = array.array("B")
 _NO_BOX = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0) + (0.0,) * 15  # identity pose, zero half-widths

@@ -108,10 +108,7 @@ class WinchSim(Node):
         self.wait_for = int(p["wait_for_subscribers"])
         self.start_delay = float(p["start_delay"])
         self.joint_names = [f"cable_{i + 1}" for i in range(self.n_cables)]
-        self._winch_msg = WinchState()  # reused, as the two below: publish() serializes them
-        self._clock_msg = Clock()
-        self._joints = JointState()
-        self._joints.name = self.joint_names
+        self._cdr = common.WinchCdr(self.controller.inner_per_outer, self.joint_names)
 
         qos = common.stream_qos()
         self.winch_pub = self.create_publisher(WinchState, common.TOPIC_WINCH_STATE, qos)
@@ -272,18 +269,12 @@ class WinchSim(Node):
         )
 
     def _publish(self, seg: WinchSegment) -> None:
-        msg = common.winch_state_msg(seg, self.controller.inner_per_outer, self._winch_msg)
+        winch, clock, joints = self._cdr.messages(seg)  # serialized (common.WinchCdr)
         if self.clock_pub is not None:
-            clock = self._clock_msg
-            clock.clock = msg.header.stamp
             self.clock_pub.publish(clock)
             self._count(common.TOPIC_CLOCK)
-        self.winch_pub.publish(msg)
+        self.winch_pub.publish(winch)
         self._count(common.TOPIC_WINCH_STATE)
-        joints = self._joints
-        joints.header = msg.header
-        joints.position = msg.length
-        joints.velocity = msg.actuator_velocity
         self.joint_pub.publish(joints)
         self._count(common.TOPIC_JOINT_STATES)
         self.published += 1
