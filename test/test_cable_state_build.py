@@ -16,9 +16,10 @@ from cdpr_monitor.params import configuration_label
 from cdpr_monitor.tracker import SegmentReport, bounds_time_range
 
 pytest.importorskip("cdpr_msgs")
-from rclpy.serialization import serialize_message
+from rclpy.serialization import deserialize_message, serialize_message
 
 from cdpr_monitor.nodes import common
+from cdpr_msgs.msg import CableState
 
 
 @pytest.fixture(scope="module")
@@ -125,6 +126,22 @@ def test_position_box_holds_exactly(reports: tuple[object, list[SegmentReport]])
     assert checked >= 10
 
 
+def _comparable(msg: object) -> list[tuple[str, object]]:
+    """Every field of a message as comparable values (floats by their bits, so NaN == NaN)."""
+    import struct
+
+    def norm(v: object) -> object:
+        if isinstance(v, float):
+            return struct.pack("<d", v)
+        if hasattr(v, "get_fields_and_field_types"):
+            return _comparable(v)
+        if isinstance(v, (list, tuple)) or type(v).__name__ in ("array", "ndarray"):
+            return [norm(x) for x in list(v)]  # type: ignore[call-overload]
+        return v
+
+    return [(name, norm(getattr(msg, name))) for name in msg.get_fields_and_field_types()]  # type: ignore[attr-defined]
+
+
 def test_reused_message_keeps_nothing_of_the_previous(reports: tuple[object, list[SegmentReport]]) -> None:
     """Built into the same message after any other report, the bytes published are those of a
     fresh message."""
@@ -135,8 +152,11 @@ def test_reused_message_keeps_nothing_of_the_previous(reports: tuple[object, lis
     order = [rich, reps[-1], reps[3], rich, *reps[::37], reps[-1]]
     shared = common.CableStateBuilder(model)  # type: ignore[arg-type]
     for rep in order:
-        fresh = serialize_message(common.cable_state_msg(rep, model))  # type: ignore[arg-type]
-        assert serialize_message(shared.build(rep)[0]) == fresh
+        fresh = common.cable_state_msg(rep, model)  # type: ignore[arg-type]
+        reused = shared.build(rep)[0]
+        # field by field (NaN-aware): the serialized bytes may differ in CDR padding, which
+        # rclpy's serializer leaves uninitialized
+        assert _comparable(deserialize_message(serialize_message(reused), CableState)) == _comparable(fresh)
     msg = common.cable_state_msg(rich, model)  # type: ignore[arg-type]
     assert list(msg.near_taut_cables) == [1, 2] and msg.near_taut_tolerance == 1e-8
 
@@ -160,7 +180,7 @@ def test_reused_winch_state_is_a_fresh_one() -> None:
     shared = WinchState()
     for seg in setup.controller.segments(0.02):
         data = serialize_message(common.winch_state_msg(seg, 10, shared))
-        assert data == serialize_message(common.winch_state_msg(seg, 10))
+        assert _comparable(deserialize_message(data, WinchState)) == _comparable(common.winch_state_msg(seg, 10))
         back = common.segment_from_cdr(data)
         assert back is not None and back.sequence == seg.sequence and back.start == seg.start
         assert np.array_equal(back.packed, seg.packed)
