@@ -31,6 +31,7 @@ from __future__ import annotations
 import argparse
 import csv
 import dataclasses
+import functools
 import json
 import math
 import os
@@ -681,29 +682,43 @@ def _segment(w: Winch) -> WinchSegment:
                         length=w.length.copy(), velocity=w.velocity.copy(), commanded=w.commanded.copy())
 
 
-def state_of_report(rep: SegmentReport, n: int) -> State:
-    """The CableState fields the certifier node fills from a SegmentReport (``common.cable_state_msg``)."""
+@functools.lru_cache(maxsize=4096)
+def _configuration_fields(taut: tuple[int, ...], n: int) -> tuple[tuple[int, ...], str]:
+    """The one-based taut cables and the label of a zero-based configuration (cached)."""
     from .params import configuration_label
+
+    return tuple(int(i) + 1 for i in sorted(taut)), configuration_label(taut, n)
+
+
+_NO_FLOATS = np.zeros(0)
+_NO_FLOATS.setflags(write=False)
+
+
+def state_of_report(rep: SegmentReport, n: int) -> State:
+    """The CableState fields of a segment report, the one mapping of the report to the message:
+    the certifier node writes its messages from it (``nodes.common.CableStateBuilder``) and
+    ``--recertify`` compares with it.  Cables one-based, times in s, tensions in N, margins in m;
+    the pose fields (display and box summary) are the node's."""
     from .tracker import bounds_time_range
 
     v = rep.verdict
-    empty = np.zeros(0)
-    tl = th = ml = mh = empty
+    tl = th = ml = mh = _NO_FLOATS
     if v is not None and v.tensions is not None:
         tl, th = _floats(v.tensions.lo), _floats(v.tensions.hi)
     if v is not None and v.margins is not None:
         ml, mh = _floats(v.margins.lo), _floats(v.margins.hi)
-    taut = tuple(int(i) + 1 for i in sorted(rep.taut)) if rep.taut else ()
-    label = configuration_label(rep.taut, n) if rep.taut else ""
+    taut, label = _configuration_fields(tuple(rep.taut), n) if rep.taut else ((), "")
     bounds = bounds_time_range(rep) or (0.0, 0.0)
-    near = tuple(int(i) + 1 for i in sorted(v.near_taut)) if v is not None and rep.status == NEAR_TAUT else ()
-    tol = float(getattr(rep, "near_taut_tolerance", 0.0)) if near else 0.0
+    near_taut = v is not None and rep.status == NEAR_TAUT
+    near = tuple(int(i) + 1 for i in sorted(v.near_taut)) if near_taut and v is not None else ()
+    tol = float(rep.near_taut_tolerance) if near_taut else 0.0
     return State(int(rep.sequence), float(rep.t_start), float(rep.t_end), int(rep.status), rep.reason, taut, label,
                  tl, th, ml, mh, int(rep.subdivisions), *bounds, near, tol)
 
 
 def change_of_event(ev: ConfigurationChange, n: int) -> Change:
-    """The ConfigurationChange fields the certifier node fills (``common.change_msg``)."""
+    """The ConfigurationChange fields of a tracker event, the one mapping of the event to the
+    message (``nodes.common.change_msg`` writes its messages from it)."""
     from .params import configuration_label
 
     def lab(x: tuple[int, ...] | None) -> str:

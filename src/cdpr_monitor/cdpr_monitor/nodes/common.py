@@ -32,13 +32,14 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from cdpr_msgs.msg import CableState, ConfigurationChange, WinchState
 
 from .. import params
+from ..analysis import change_of_event, state_of_report
 from ..certify import Status
 from ..interval import _ETA, _U, _gamma
 from ..kinematics import pose_from_unknowns
 from ..model import Model
 from ..params import configuration_label
 from ..tracker import ConfigurationChange as Change
-from ..tracker import SegmentReport, bounds_time_range
+from ..tracker import SegmentReport
 from ..winch import WinchSegment
 
 FRAME = "world"
@@ -667,19 +668,22 @@ def segment_from_msg(msg: WinchState) -> WinchSegment:
 
 
 def change_msg(ev: Change, n_cables: int) -> ConfigurationChange:
+    """The ConfigurationChange of a tracker event (fields from
+    :func:`cdpr_monitor.analysis.change_of_event`)."""
+    f = change_of_event(ev, n_cables)
     msg = ConfigurationChange()
-    msg.header.stamp = stamp(ev.t_lower)
+    msg.header.stamp = stamp(f.t_lower)
     msg.header.frame_id = FRAME
-    msg.t_lower = float(ev.t_lower)
-    msg.t_upper = float(ev.t_upper)
-    msg.configuration_before = label(ev.before, n_cables)
-    msg.configuration_after = label(ev.after, n_cables)
-    msg.taut_before = one_based(ev.before)
-    msg.taut_after = one_based(ev.after)
-    msg.cause = int(ev.cause)
-    msg.cable = int(ev.cable) + 1 if ev.cable >= 0 else 0
-    msg.certified = bool(ev.certified)
-    msg.reason = ev.reason
+    msg.t_lower = f.t_lower
+    msg.t_upper = f.t_upper
+    msg.configuration_before = f.before
+    msg.configuration_after = f.after
+    msg.taut_before = list(f.taut_before)
+    msg.taut_after = list(f.taut_after)
+    msg.cause = f.cause
+    msg.cable = f.cable
+    msg.certified = f.certified
+    msg.reason = f.reason
     return msg
 
 
@@ -881,32 +885,31 @@ class CableStateBuilder:
         self.msg = CableState() if msg is None else msg
         self.msg.header.frame_id = FRAME
         self._zeros12 = np.zeros(12, dtype=np.float64)
-        self._labels: dict[tuple[int, ...] | None, tuple[str, array.array[int]]] = {}
-        self._cdr_labels: dict[tuple[int, ...] | None, tuple[str, bytes]] = {}
+        self._labels: dict[tuple[int, ...], array.array[int]] = {}
+        self._cdr_labels: dict[tuple[int, ...], bytes] = {}
 
-    def _label(self, taut: tuple[int, ...] | None) -> tuple[str, array.array[int]]:
+    def _taut_array(self, taut: tuple[int, ...]) -> array.array[int]:
         got = self._labels.get(taut)
         if got is None:
-            got = self._labels[taut] = (label(taut, self.n_cables), array.array("B", one_based(taut)))
+            got = self._labels[taut] = array.array("B", taut)
         return got
 
     def build(self, report: SegmentReport) -> tuple[CableState, MidPose | None]:
         """The message of ``report`` (the builder's own) and the mid pose of its box (None
-        without a certified box)."""
+        without a certified box); the fields from :func:`cdpr_monitor.analysis.state_of_report`."""
+        f = state_of_report(report, self.n_cables)
         msg = self.msg
-        ns = max(0, int(math.floor(report.t_start * 1e9 + 0.5)))  # as stamp()
         st = msg.header.stamp
-        st.sec, st.nanosec = ns // 1_000_000_000, ns % 1_000_000_000
-        msg.sequence = int(report.sequence)
-        msg.t_start = float(report.t_start)
-        msg.t_end = float(report.t_end)
-        msg.status = int(report.status)
-        msg.reason = report.reason
-        msg.configuration, msg.taut_cables = self._label(report.taut)
-        msg.subdivisions = int(report.subdivisions)
+        st.sec, st.nanosec = _stamp_ns(f.t_start)
+        msg.sequence = f.sequence
+        msg.t_start = f.t_start
+        msg.t_end = f.t_end
+        msg.status = f.status
+        msg.reason = f.reason
+        msg.configuration, msg.taut_cables = f.configuration, self._taut_array(f.taut)
+        msg.subdivisions = f.subdivisions
+        msg.bounds_t_start, msg.bounds_t_end = f.bounds_t_start, f.bounds_t_end
         v = report.verdict
-        bounds = bounds_time_range(report)
-        msg.bounds_t_start, msg.bounds_t_end = bounds if bounds is not None else (0.0, 0.0)
         pose = msg.pose
         p, o, h = pose.position, pose.orientation, msg.position_half_width
         mid = None
@@ -922,37 +925,25 @@ class CableStateBuilder:
             o.w = 1.0
             h.x = h.y = h.z = 0.0
             msg.attachment_box_half_width[:] = self._zeros12
-        if v is not None and v.tensions is not None:
-            msg.tension_lower = array.array("d", v.tensions.lo.tolist())
-            msg.tension_upper = array.array("d", v.tensions.hi.tolist())
-        else:
-            msg.tension_lower = msg.tension_upper = _EMPTY_D
-        if v is not None and v.margins is not None:
-            msg.slack_margin_lower = array.array("d", v.margins.lo.tolist())
-            msg.slack_margin_upper = array.array("d", v.margins.hi.tolist())
-        else:
-            msg.slack_margin_lower = msg.slack_margin_upper = _EMPTY_D
-        if report.status == Status.NEAR_TAUT and v is not None:
-            msg.near_taut_cables = array.array("B", one_based(v.near_taut))
-            msg.near_taut_tolerance = float(report.near_taut_tolerance)
-        else:
-            msg.near_taut_cables = _EMPTY_B
-            msg.near_taut_tolerance = 0.0
+        msg.tension_lower = array.array("d", f.tension_lo.tolist()) if f.tension_lo.size else _EMPTY_D
+        msg.tension_upper = array.array("d", f.tension_hi.tolist()) if f.tension_hi.size else _EMPTY_D
+        msg.slack_margin_lower = array.array("d", f.margin_lo.tolist()) if f.margin_lo.size else _EMPTY_D
+        msg.slack_margin_upper = array.array("d", f.margin_hi.tolist()) if f.margin_hi.size else _EMPTY_D
+        msg.near_taut_cables = array.array("B", f.near_taut) if f.near_taut else _EMPTY_B
+        msg.near_taut_tolerance = f.near_taut_tolerance
         return msg, mid
 
     def serialize(self, report: SegmentReport) -> tuple[bytes, MidPose | None]:
         """The serialized CableState of ``report`` (the bytes ``serialize_message`` gives of
         :meth:`build`'s message, written directly) and the mid pose of its box (or None)."""
+        f = state_of_report(report, self.n_cables)
         v = report.verdict
-        text, taut = self._cdr_label(report.taut)
-        out = _cdr_header(*_stamp_ns(report.t_start), _FRAME_CDR)
+        taut = self._cdr_label(f.taut, f.configuration)
+        out = _cdr_header(*_stamp_ns(f.t_start), _FRAME_CDR)
         _align(out, 8)
-        bounds = bounds_time_range(report)
-        b0, b1 = bounds if bounds is not None else (0.0, 0.0)
-        out += _SEQ_TIMES_STATUS.pack(int(report.sequence), float(report.t_start), float(report.t_end), b0, b1,
-                                      int(report.status))
+        out += _SEQ_TIMES_STATUS.pack(f.sequence, f.t_start, f.t_end, f.bounds_t_start, f.bounds_t_end, f.status)
         _align(out, 4)
-        out += _cdr_string(report.reason)
+        out += _cdr_string(f.reason)
         _align(out, 4)
         out += taut  # uint8[] taut_cables and the configuration string
         mid = None
@@ -964,36 +955,26 @@ class CableStateBuilder:
             fields = _NO_BOX
         _align(out, 8)
         out += _POSE_BOXES.pack(*fields)
-        if v is not None and v.tensions is not None:
-            _cdr_doubles(out, v.tensions.lo.tolist())
-            _cdr_doubles(out, v.tensions.hi.tolist())
-        else:
-            _cdr_doubles(out, [])
-            _cdr_doubles(out, [])
-        if v is not None and v.margins is not None:
-            _cdr_doubles(out, v.margins.lo.tolist())
-            _cdr_doubles(out, v.margins.hi.tolist())
-        else:
-            _cdr_doubles(out, [])
-            _cdr_doubles(out, [])
+        _cdr_doubles(out, f.tension_lo.tolist())
+        _cdr_doubles(out, f.tension_hi.tolist())
+        _cdr_doubles(out, f.margin_lo.tolist())
+        _cdr_doubles(out, f.margin_hi.tolist())
         _align(out, 4)
-        out += _U32.pack(int(report.subdivisions))
-        near = report.status == Status.NEAR_TAUT and v is not None
-        _cdr_bytes(out, bytes(one_based(v.near_taut)) if near and v is not None else b"")
+        out += _U32.pack(f.subdivisions)
+        _cdr_bytes(out, bytes(f.near_taut))
         _align(out, 8)
-        out += _F64.pack(float(report.near_taut_tolerance) if near else 0.0)
+        out += _F64.pack(f.near_taut_tolerance)
         return bytes(out), mid
 
-    def _cdr_label(self, taut: tuple[int, ...] | None) -> tuple[str, bytes]:
-        """The configuration label and the serialized ``taut_cables`` + ``configuration``
-        (uint8[], then string aligned to 4), cached per configuration."""
+    def _cdr_label(self, taut: tuple[int, ...], text: str) -> bytes:
+        """The serialized ``taut_cables`` (one-based ``taut``) + ``configuration`` (``text``):
+        uint8[], then a string aligned to 4; cached per configuration."""
         got = self._cdr_labels.get(taut)
         if got is None:
-            text, numbers = self._label(taut)
-            part = bytearray(_U32.pack(len(numbers)) + numbers.tobytes())
+            part = bytearray(_U32.pack(len(taut)) + bytes(taut))
             part += b"\x00" * (-len(part) % 4)  # the string after it is aligned to 4 (part starts aligned)
             part += _cdr_string(text)
-            got = self._cdr_labels[taut] = (text, bytes(part))
+            got = self._cdr_labels[taut] = bytes(part)
         return got
 
 
