@@ -11,6 +11,7 @@ import contextlib
 import os
 import signal
 import subprocess
+import textwrap
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -302,3 +303,26 @@ def test_winch_waits_for_a_ready_matched_living_certifier(rclpy_context: object)
         for f in fakes:
             f.node.destroy_node()
         sim.destroy_node()
+
+
+def test_warm_kernel_covers_the_five_cable_kernel(venv_dir: Path) -> None:
+    """After warm_kernel (what the certifier runs at start and scripts/setup.sh runs once), a
+    5-cable certification (II-E) compiles nothing: the first 5-cable configuration of a live
+    run must not stall the certifier while numba compiles."""
+    code = textwrap.dedent("""
+        from cdpr_monitor import fastcert, params, runner
+        from cdpr_monitor.nodes.certifier import warm_kernel
+        warm_kernel()
+        assert fastcert._kernel_combined.signatures, "the 5-cable kernel was not loaded"
+        misses = sum(sum(d.stats.cache_misses.values()) for d in (fastcert._kernel, fastcert._kernel_combined))
+        s = runner.build(params.load_case("params/case_paper_high_gain.yaml"))
+        for seg in s.controller.segments(1.6):  # its first 5-cable stretch is at 1.554 s
+            s.tracker.process(seg)
+        after = sum(sum(d.stats.cache_misses.values()) for d in (fastcert._kernel, fastcert._kernel_combined))
+        print("compiled during the run:", after - misses)
+        assert after == misses
+    """)
+    out = subprocess.run([str(venv_dir / "bin" / "python"), "-c", code], capture_output=True, text=True,
+                         timeout=600, env=dict(os.environ))
+    assert out.returncode == 0, out.stdout + out.stderr
+    assert "compiled during the run: 0" in out.stdout

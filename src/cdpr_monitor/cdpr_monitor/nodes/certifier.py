@@ -43,7 +43,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 from cdpr_msgs.msg import CableState, ConfigurationChange, SlackAlarm, WinchState
 
 from .. import params, runner
-from ..certify import Status
+from ..certify import Status, certify_configuration
 from ..kinematics import attachment_points_world
 from ..stream import MISSING, Decision, Fault, Plausibility, StreamMonitor, StreamSettings, gap_sequences
 from ..tracker import Cause, SegmentReport
@@ -140,7 +140,14 @@ def warm_kernel(case: Any = None, logger: Any = None) -> tuple[float, int]:
                        "of fastcert.py; scripts/setup.sh compiles it): this takes 1-2 minutes")
     t0 = time.monotonic()
     warm = runner.build(case)
-    warm.tracker.process(warm.controller.next_segment())
+    seg = warm.controller.next_segment()
+    warm.tracker.process(seg)
+    # the fewer-than-six-cable kernel (II-E, a 5-cable configuration), through the tracker's
+    # own call: else the first 5-cable configuration of a live run compiles it (about 15-40 s)
+    taut = warm.tracker.taut
+    if taut is not None and len(taut) >= 6:
+        certify_configuration(warm.model, warm.tracker.data, tuple(sorted(taut))[:5], seg, 0.0, seg.duration,
+                              warm.tracker.guess)
     wall = time.monotonic() - t0
     compiled = sum(sum(d.stats.cache_misses.values()) for d in _kernel_dispatchers())
     if logger is not None:
