@@ -684,10 +684,15 @@ def table_rows(res: dict[str, Any]) -> list[tuple[str, str, str]]:
                 str(s["extra_subscriber_cable_states"]))
         row(part, "wall: winch publishing / until last CableState",
             f"{s['winch_wall_seconds']:.2f} s / {s['wall_until_last_cable_state']:.2f} s")
-        lost = {t: n for t, n in s["recorder_lost"].items() if n}
+        # in the one-process-per-node layout the certifier's topics are counted as the probe
+        # received them: a bag holding more than that (a last /diagnostics) is no loss
+        lost = {t: n for t, n in s["recorder_lost"].items() if n > 0}
+        extra = {t: -n for t, n in s["recorder_lost"].items() if n < 0}
         row(part, "recorder: messages lost (published - in bag)",
-            f"{sum(s['recorder_lost'].values())} of {sum(s['recorder_published'].values())}"
-            + (f" ({', '.join(f'{t} {n}' for t, n in sorted(lost.items()))})" if lost else " (every topic complete)"))
+            f"{sum(lost.values())} of {sum(s['recorder_published'].values())}"
+            + (f" ({', '.join(f'{t} {n}' for t, n in sorted(lost.items()))})" if lost else " (every topic complete)")
+            + (f"; in the bag beyond the probe's count: {', '.join(f'{t} {n}' for t, n in sorted(extra.items()))}"
+               if extra else ""))
     if "recorder_load" in res:
         r = res["recorder_load"]
         part = f"(c) recorder load test, {r['publish_seconds']:.1f} s, 2 topics"
