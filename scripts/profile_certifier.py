@@ -58,7 +58,7 @@ def replay(fn, model, calls, repeat: int, **kw) -> tuple[float, list]:  # type: 
     best = np.inf
     out: list = []
     for _ in range(repeat):
-        data = certify.Data()
+        data = certify.Data(model)
         out = []
         t0 = time.process_time()
         for seg, taut, s_lo, s_hi, guess, inflation, method, near_taut in calls:

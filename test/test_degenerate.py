@@ -288,7 +288,7 @@ def test_singular_wrench_configuration_not_certified(tmp_path: Path, shift: floa
         smallest = min(abs(sv[i]) for i in range(6))
     assert smallest < (1e-40 if shift == 0.0 else 1e-7), smallest
     x0 = np.concatenate([HOME + b for b in robot["b"][:4]])
-    data = Data()
+    data = Data(model)
     seg = WinchSegment(0, 0.0, DURATION, T_A, rho, np.zeros(6), np.zeros(6))
     outcomes = []
     for s_lo, s_hi in ((0.0, 0.0), (0.0, DURATION), (2e-4, 2e-4 + 1e-9)):
@@ -335,7 +335,7 @@ def test_nearly_coplanar_reference_points_are_sound(paper: dict, tmp_path: Path,
     cmd = np.full(8, 0.01)
     seg = WinchSegment(0, 0.0, DURATION, T_A, rho, np.zeros(8), cmd)
     x0 = np.concatenate([p + rot @ bb for bb in b[:4]])
-    data = Data()
+    data = Data(model)
     outcomes = []
     for s_lo, s_hi in ((0.0, 0.0), (0.0, 1e-6), (0.0, DURATION)):
         v = certify_configuration(model, data, C345678, seg, s_lo, s_hi, x0)
@@ -374,7 +374,7 @@ def test_coplanar_reference_points_rejected(paper: dict) -> None:
 @pytest.mark.parametrize("taut", [(0, 2, 3, 4, 5, 6, 7), tuple(range(8))])
 def test_more_than_six_cables_overconstrained(paper: dict, taut: tuple[int, ...]) -> None:
     seg = _segment(paper["rho"], np.zeros(8), np.zeros(8))
-    v = certify_configuration(paper["model"], Data(), taut, seg, 0.0, DURATION, paper["x0"])
+    v = certify_configuration(paper["model"], Data(paper["model"]), taut, seg, 0.0, DURATION, paper["x0"])
     assert v.status == Status.OVERCONSTRAINED and v.box is None and v.tensions is None
     tracker = initial_tracker(paper["model"], paper["settings"], taut, paper["x0"])
     rep = tracker.process(seg)
@@ -397,9 +397,9 @@ def test_bad_lengths_rejected(paper: dict) -> None:
     seg = _segment(paper["rho"], np.zeros(8), np.zeros(8))
     for s_lo, s_hi in ((-1e-6, 1e-6), (5e-4, 1e-4), (0.0, 2 * DURATION)):
         with pytest.raises(ValueError):
-            certify_configuration(model, Data(), C345678, seg, s_lo, s_hi, paper["x0"])
+            certify_configuration(model, Data(model), C345678, seg, s_lo, s_hi, paper["x0"])
     with pytest.raises(ValueError):
-        certify_configuration(model, Data(), C345678, _segment(paper["rho"][:7], np.zeros(7), np.zeros(7)),
+        certify_configuration(model, Data(model), C345678, _segment(paper["rho"][:7], np.zeros(7), np.zeros(7)),
                               0.0, DURATION, paper["x0"])
 
 
@@ -425,7 +425,7 @@ def test_segment_with_bad_values_never_certified(paper: dict, field: str, cable:
     arrs[field][cable] = -arrs[field][cable] if bad == "negated" else bad
     try:
         seg = _segment(arrs["length"], arrs["velocity"], arrs["commanded"])
-        v = certify_configuration(paper["model"], Data(), C345678, seg, 0.0, DURATION, paper["x0"])
+        v = certify_configuration(paper["model"], Data(paper["model"]), C345678, seg, 0.0, DURATION, paper["x0"])
     except (ValueError, ArithmeticError):
         return
     assert v.status != Status.FEASIBLE, (

@@ -69,17 +69,13 @@ def cases(setup: runner.Setup) -> list[Case]:
     rng = np.random.default_rng(20261212)
     trk = setup.tracker
     states: list[tuple[winch.WinchSegment, tuple[int, ...], np.ndarray, tracker.SegmentReport]] = []
-    orig = tracker.certify_configuration
-    tracker.certify_configuration = fastcert.certify_configuration_fast  # type: ignore[assignment]
-    try:
-        for _ in range(N_SEGMENTS):
-            seg = setup.controller.next_segment()
-            assert trk.taut is not None
-            before, guess = trk.taut, trk.guess.copy()
-            rep = trk.process(seg)
-            states.append((seg, before, guess, rep))
-    finally:
-        tracker.certify_configuration = orig  # type: ignore[assignment]
+    assert trk.settings.backend == "compiled"
+    for _ in range(N_SEGMENTS):
+        seg = setup.controller.next_segment()
+        assert trk.taut is not None
+        before, guess = trk.taut, trk.guess.copy()
+        rep = trk.process(seg)
+        states.append((seg, before, guess, rep))
     events = [(seg, ev) for seg, _, _, rep in states for ev in rep.events]
     assert events, "the run should have configuration changes"
     assert all(ev.certified for _, ev in events)
@@ -127,8 +123,8 @@ def verdicts(setup: runner.Setup, cases: list[Case]) -> list[tuple[Case, Verdict
     model = setup.model
     out = []
     for c in cases:
-        vr = reference(model, Data(), c.taut, c.seg, c.s_lo, c.s_hi, c.guess)
-        vf = fastcert.certify_configuration_fast(model, Data(), c.taut, c.seg, c.s_lo, c.s_hi, c.guess)
+        vr = reference(model, Data(model), c.taut, c.seg, c.s_lo, c.s_hi, c.guess)
+        vf = fastcert.certify_configuration_fast(model, Data(model), c.taut, c.seg, c.s_lo, c.s_hi, c.guess)
         out.append((c, vr, vf))
     return out
 
@@ -166,7 +162,7 @@ def test_fast_agrees_with_reference(verdicts: list) -> None:
         assert vf.taut == vr.taut and vf.s_lo == vr.s_lo and vf.s_hi == vr.s_hi
         assert vf.geometric == vr.geometric and vf.static == vr.static, where
         assert vf.violated == vr.violated and vf.straddling == vr.straddling, where
-        assert vf.reason == vr.reason, where
+        assert vf.reason == vr.reason and vf.failure == vr.failure, where
         assert (vf.box is None) == (vr.box is None), where
         if (vr.z is None) != (vf.z is None):
             mismatches.append(where)
@@ -269,9 +265,10 @@ def test_exp_enclosure_is_rigorous() -> None:
 def test_length_enclosure_matches_winch(setup: runner.Setup, cases: list[Case]) -> None:
     m = setup.model.n_cables
     for c in cases[:: max(1, len(cases) // 60)]:
-        spk = fastcert._seg_pack(c.seg)
+        spk = c.seg.packed
+        r0, v0, vc, ta, _ = fastcert.segment_layout(m)
         rlo, rhi, vlo, vhi = (np.empty(m) for _ in range(4))
-        fastcert._length_enclosure(spk[:m], spk[m : 2 * m], spk[2 * m : 3 * m], spk[3 * m], c.s_lo, c.s_hi,
+        fastcert._length_enclosure(spk[r0 : r0 + m], spk[v0 : v0 + m], spk[vc : vc + m], spk[ta], c.s_lo, c.s_hi,
                                    rlo, rhi, vlo, vhi)
         ref = winch.length_enclosure(c.seg, c.s_lo, c.s_hi)
         vref = winch.velocity_enclosure(c.seg, c.s_lo, c.s_hi)
@@ -287,10 +284,10 @@ def test_length_enclosure_matches_winch(setup: runner.Setup, cases: list[Case]) 
 def test_other_sizes_go_to_the_reference(setup: runner.Setup, cases: list[Case]) -> None:
     c = cases[0]
     five = c.taut[:5]
-    vr = reference(setup.model, Data(), five, c.seg, c.s_lo, c.s_hi, c.guess)
-    vf = fastcert.certify_configuration_fast(setup.model, Data(), five, c.seg, c.s_lo, c.s_hi, c.guess)
+    vr = reference(setup.model, Data(setup.model), five, c.seg, c.s_lo, c.s_hi, c.guess)
+    vf = fastcert.certify_configuration_fast(setup.model, Data(setup.model), five, c.seg, c.s_lo, c.s_hi, c.guess)
     assert vf.status == vr.status and vf.reason == vr.reason
-    data = Data()
+    data = Data(setup.model)
     fastcert.certify_configuration_fast(setup.model, data, c.taut, c.seg, c.s_lo, c.s_hi, c.guess)
     assert data.certifications == 1
     with pytest.raises(ValueError):
@@ -303,10 +300,10 @@ def test_krawczyk_statics_agree(setup: runner.Setup, verdicts: list) -> None:
     """method="krawczyk" (linear.krawczyk_solve) on the certified cases."""
     n = 0
     for c, _, _ in verdicts[::3]:
-        vr = reference(setup.model, Data(), c.taut, c.seg, c.s_lo, c.s_hi, c.guess, 2.0, "krawczyk")
-        vf = fastcert.certify_configuration_fast(setup.model, Data(), c.taut, c.seg, c.s_lo, c.s_hi, c.guess,
+        vr = reference(setup.model, Data(setup.model), c.taut, c.seg, c.s_lo, c.s_hi, c.guess, 2.0, "krawczyk")
+        vf = fastcert.certify_configuration_fast(setup.model, Data(setup.model), c.taut, c.seg, c.s_lo, c.s_hi, c.guess,
                                                  2.0, "krawczyk")
-        assert vf.status == vr.status and vf.reason == vr.reason, repr(c)
+        assert vf.status == vr.status and vf.reason == vr.reason and vf.failure == vr.failure, repr(c)
         assert vf.violated == vr.violated and vf.straddling == vr.straddling, repr(c)
         if vr.box is not None and vf.box is not None:
             n += 1
@@ -340,8 +337,8 @@ def test_other_robots_agree(robot_file: str) -> None:
         taut = subsets[int(rng.integers(len(subsets)))]
         a, b = np.sort(rng.uniform(0.0, 1e-3, 2))
         for s_lo, s_hi in ((float(a), float(b)), (float(a), float(a)), (0.0, 1e-3)):
-            vr = reference(model, Data(), taut, seg, s_lo, s_hi, guess)
-            vf = fastcert.certify_configuration_fast(model, Data(), taut, seg, s_lo, s_hi, guess)
+            vr = reference(model, Data(model), taut, seg, s_lo, s_hi, guess)
+            vf = fastcert.certify_configuration_fast(model, Data(model), taut, seg, s_lo, s_hi, guess)
             where = f"{robot_file} trial {trial} {taut} [{s_lo}, {s_hi}]"
             assert {vr.status, vf.status} != set(DECISIVE), where
             if vr.status != vf.status:
@@ -349,7 +346,7 @@ def test_other_robots_agree(robot_file: str) -> None:
                 continue
             n_decisive += vr.status in DECISIVE
             assert vf.violated == vr.violated and vf.straddling == vr.straddling, where
-            assert vf.reason == vr.reason, where
+            assert vf.reason == vr.reason and vf.failure == vr.failure, where
             if vr.box is not None and vf.box is not None:
                 for name in ("box", "tensions", "margins"):
                     _check_close(name, getattr(vr, name), getattr(vf, name), f"{where} {name}")

@@ -113,7 +113,7 @@ def cases(setup: runner.Setup, scenario: tuple[list[WinchSegment], np.ndarray]) 
             if taut != C5:
                 a, b = np.sort(rng.uniform(0.0, seg.duration, 2))
                 out.append((seg, taut, float(a), float(b), "other"))
-    data_f, data_r = Data(), Data()
+    data_f, data_r = Data(setup.model), Data(setup.model)
     res = []
     for seg, taut, a, b, kind in out:
         vf = fastcert.certify_configuration_fast(setup.model, data_f, taut, seg, a, b, guess)
@@ -134,7 +134,7 @@ def test_warmed_chord_newton_agrees(setup: runner.Setup, scenario: tuple[list[Wi
     """Consecutive 50 us intervals with one warmed Data each: from the second call on
     the compiled kernel starts from the previous preconditioner (chord iterations)."""
     segs, guess = scenario
-    data_f, data_r = Data(), Data()
+    data_f, data_r = Data(setup.model), Data(setup.model)
     zf, zr = guess.copy(), guess.copy()
     chord = 0
     for seg in segs[1:]:
@@ -150,13 +150,13 @@ def test_warmed_chord_newton_agrees(setup: runner.Setup, scenario: tuple[list[Wi
             chord += warmed
             assert data_f.preconditioners[C5].shape == (17, 17)
     assert chord >= 38
-    # the chord iterations themselves converge here (the kernel reports it in codes[5])
+    # the chord iterations themselves converge here (the kernel reports it in codes[C_PIVOT])
     y = data_f.preconditioners[C5]
     codes, _ = fastcert._kernel_combined(
-        fastcert._model_pack(setup.model), segs[2].packed, 8, np.array(C5), 0.0, 5e-5, zf, 2.0, y, True,
+        data_f.model_pack, segs[2].packed, 8, np.array(C5), 0.0, 5e-5, zf, 2.0, y, True,
         np.empty((17, 17)),
     )
-    assert codes[0] == 0 and codes[5] == 1
+    assert codes[fastcert.C_FAILURE] == 0 and codes[fastcert.C_PIVOT] == 1
 
 
 def test_compiled_combined_holds_the_mp_solution(setup: runner.Setup, cases: list[tuple]) -> None:

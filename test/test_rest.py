@@ -92,10 +92,10 @@ def test_near_taut_certificate_against_mpmath(model: Model, robot: dict, offset:
     seg = rest_segment(model, offsets={0: offset, 1: -offset})
     x0 = unknowns_from_pose(model, P0, np.eye(3))
     for s_lo, s_hi in ((0.0, 1e-3), (0.0, 0.0), (2e-4, 7e-4)):
-        fast = certify_configuration_fast(model, Data(), C, seg, s_lo, s_hi, x0, near_taut=DELTA)
-        ref = certify_configuration_reference(model, Data(), C, seg, s_lo, s_hi, x0, near_taut=DELTA)
+        fast = certify_configuration_fast(model, Data(model), C, seg, s_lo, s_hi, x0, near_taut=DELTA)
+        ref = certify_configuration_reference(model, Data(model), C, seg, s_lo, s_hi, x0, near_taut=DELTA)
         assert (fast.status, fast.near_taut, fast.violated) == (ref.status, ref.near_taut, ref.violated)
-        assert fast.reason == ref.reason
+        assert fast.reason == ref.reason and fast.failure == ref.failure
         for v in (fast, ref):
             assert v.status in (Status.FEASIBLE, Status.NEAR_TAUT, Status.UNFEASIBLE), v.reason
             margins = mp_check(v, robot, seg, DELTA)
@@ -114,11 +114,11 @@ def test_near_taut_needs_the_tolerance(model: Model) -> None:
     statuses), and a margin certified negative is never NEAR_TAUT."""
     seg = rest_segment(model)
     x0 = unknowns_from_pose(model, P0, np.eye(3))
-    v = certify_configuration_fast(model, Data(), C, seg, 0.0, 1e-3, x0)
+    v = certify_configuration_fast(model, Data(model), C, seg, 0.0, 1e-3, x0)
     assert v.status == Status.UNCERTAIN and not v.near_taut and set(v.straddling) <= {0, 1}
     assert v.box is not None
     neg = rest_segment(model, offsets={0: -3e-9})
-    v = certify_configuration_fast(model, Data(), C, neg, 0.0, 1e-3, x0, near_taut=1.0)
+    v = certify_configuration_fast(model, Data(model), C, neg, 0.0, 1e-3, x0, near_taut=1.0)
     assert v.status == Status.UNFEASIBLE and v.violated == (0,) and not v.near_taut
 
 

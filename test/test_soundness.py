@@ -325,7 +325,7 @@ def test_no_certificate_across_an_event(
     FEASIBLE; FEASIBLE verdicts on intervals just before the event must contain the mp
     solution (the hardest place: margins and tensions close to 0)."""
     model = setup.model
-    data = Data()
+    data = Data(model)
     not_certified = 0
     checked_near = 0
     for ev, k, t_local in mp_events:
@@ -372,7 +372,7 @@ def test_random_subinterval_certificates(run: runner.RunResult, setup: runner.Se
     (lengths 1e-9 .. 1e-3 s) of random segments: every FEASIBLE verdict contains the mp
     solution at random times of its interval."""
     model = setup.model
-    data = Data()
+    data = Data(model)
     rng = np.random.default_rng(7)
     walker = Walker(robot)
     feasible = 0
@@ -472,7 +472,7 @@ def test_zero_tension_event_and_five_cable_certificates(setup: runner.Setup, rob
             checked += 1
     assert checked >= 6
     # 6-cable certificate shortly before the event: tensions of cable 5 near 0
-    data = Data()
+    data = Data(setup.model)
     t_loc = float(t_ev)
     for a, b in ((t_loc - 2e-4, t_loc - 1e-4), (t_loc - 1e-6, t_loc - 5e-7)):
         v = certify_configuration(setup.model, data, c6, segs[0], a, b, x0)
@@ -515,16 +515,16 @@ def test_tension_mean_value_form_near_zero(setup: runner.Setup, robot: dict) -> 
     # before the zero (ever closer), across it, after it
     intervals = [(t_ev - d - h, t_ev - d) for d, h in ((1e-4, 1e-4), (1e-6, 2e-6), (1e-8, 3e-8), (2e-10, 1e-9))]
     intervals += [(t_ev - 1e-7, t_ev + 1e-7), (t_ev - 1e-9, t_ev + 2e-9), (t_ev + 1e-8, t_ev + 5e-8)]
-    warm = Data()
+    warm = Data(setup.model)
     certify_configuration(setup.model, warm, c6, seg, 0.0, 1e-5, x0)  # warms the preconditioner
     rng = np.random.default_rng(11)
     t = np.asarray(c6)
     checked = 0
     for a, b in intervals:
         verdicts = {
-            "kernel, fresh Data": certify_configuration(setup.model, Data(), c6, seg, a, b, x0),
+            "kernel, fresh Data": certify_configuration(setup.model, Data(setup.model), c6, seg, a, b, x0),
             "kernel, warmed Data": certify_configuration(setup.model, warm, c6, seg, a, b, x0),
-            "reference": certify.certify_configuration_reference(setup.model, Data(), c6, seg, a, b, x0),
+            "reference": certify.certify_configuration_reference(setup.model, Data(setup.model), c6, seg, a, b, x0),
         }
         for name, v in verdicts.items():
             where = f"{name} on [{a!r}, {b!r}]"

@@ -51,14 +51,12 @@ cable j at its length to within delta, its tension undetermined.
 
 from __future__ import annotations
 
-import os
 from collections.abc import Callable
-from dataclasses import dataclass, field
-from enum import IntEnum
 from typing import Any, NamedTuple
 
 import numpy as np
 
+from . import fastcert
 from .interval import Interval, IntervalError, as_interval, concatenate, cross, intersect, matmul, norm_inf_upper
 from .kinematics import (
     distances_interval,
@@ -78,96 +76,65 @@ from .statics import (
     tensions_float,
     wrench_matrix_interval,
 )
+from .verdict import (
+    Failure,
+    Status,
+    Verdict,
+    decided_room,
+    failure_reason,
+    failure_text,
+    near_taut_margins,
+    near_taut_reason,
+    overconstrained_verdict,
+    signs_reason,
+    uncertain_verdict,
+    worse,
+)
 from .winch import WinchSegment, acceleration_enclosure, length_enclosure, velocity_enclosure
+from .workspace import Data
 
 JacobianBox = Callable[[Interval], Interval]  # encloses the Jacobian over a box
 
+__all__ = [
+    "BACKENDS",
+    "BackendError",
+    "CertificationError",
+    "Data",
+    "Failure",
+    "Status",
+    "Verdict",
+    "certify_configuration",
+    "certify_configuration_reference",
+    "check_backend",
+    "decided_room",
+    "near_taut_margins",
+    "near_taut_reason",
+    "worse",
+]
 
-class Status(IntEnum):
-    """Feasibility status (values match ``cdpr_msgs/CableState``)."""
-
-    FEASIBLE = 0
-    UNCERTAIN = 1
-    OVERCONSTRAINED = 2
-    FAILED = 3
-    UNFEASIBLE = 4
-    GAP = 5
-    NEAR_TAUT = 6
+#: The certification backends: the compiled kernel (:mod:`cdpr_monitor.fastcert`) for
+#: configurations of 1 to 6 cables, or the numpy reference of this module for all.
+BACKENDS = ("compiled", "reference")
 
 
-def worse(a: Status, b: Status) -> Status:
-    """The weaker of two statuses of parts of one interval: FEASIBLE, then
-    NEAR_TAUT, then the others by value (NEAR_TAUT's value 6 is its message
-    constant, not its rank)."""
-    ra = 0.5 if a == Status.NEAR_TAUT else float(a)
-    rb = 0.5 if b == Status.NEAR_TAUT else float(b)
-    return a if ra >= rb else b
+class BackendError(ValueError):
+    """An unknown certification backend was asked for (the message names it)."""
+
+
+def check_backend(backend: str) -> str:
+    """``backend`` if it is one of :data:`BACKENDS`, else :class:`BackendError`."""
+    if backend not in BACKENDS:
+        raise BackendError(f"unknown certification backend {backend!r}: expected one of {', '.join(BACKENDS)}")
+    return backend
 
 
 class CertificationError(ArithmeticError):
-    """No certificate could be produced; the message says why and what to try."""
+    """No certificate could be produced; ``failure`` says why (:class:`Failure`)."""
 
-
-class Verdict(NamedTuple):
-    """Result of :func:`certify_configuration` over ``[s_lo, s_hi]`` (segment-local s).
-
-    ``box`` (12,) holds the unique pose solution (world coordinates of the four
-    reference attachment points, m) for every time of the interval when the pose
-    was certified; ``tensions`` (m,) in N (exact 0 for slack cables);
-    ``margins`` (m,) ``rho_i - |A_i B_i|`` in m (exact 0 for dominant cables).
-    ``violated`` lists cables with a certified violation (slack cable with
-    margin < 0, dominant cable with tension < 0); ``straddling`` those whose
-    sign is not decided.  ``z`` is the float approximate solution used.
-    ``room`` (dimensionless) is the smallest ratio, over the positive lower bounds
-    of the margins and tensions, of the lower bound to its enclosure's width
-    (inf if there is none): how far the certified signs are from undecided (the
-    tracker grows its step from it; it has no bearing on what is certified).
-    ``near_taut`` (status NEAR_TAUT only) lists the slack cables whose margin is
-    enclosed in ``[-delta, delta]`` without a certified sign (they are also in
-    ``straddling``); see the module docstring for what that certifies.
-    """
-
-    status: Status
-    geometric: Status
-    static: Status
-    taut: tuple[int, ...]
-    s_lo: float
-    s_hi: float
-    box: Interval | None
-    tensions: Interval | None
-    margins: Interval | None
-    violated: tuple[int, ...]
-    straddling: tuple[int, ...]
-    reason: str
-    z: np.ndarray | None
-    room: float = 0.0
-    near_taut: tuple[int, ...] = ()
-
-
-def decided_room(margins: Interval, tensions: Interval) -> float:
-    """:attr:`Verdict.room` of these enclosures (m,) (zeros of the other kind skipped)."""
-    lo = margins.lo + tensions.lo
-    width = (margins.hi - margins.lo) + (tensions.hi - tensions.lo)
-    decided = lo > 0.0
-    if not bool(decided.any()):
-        return float("inf")
-    return float((lo[decided] / np.maximum(width[decided], 1e-300)).min())
-
-
-@dataclass
-class Data:
-    """Reusable workspace: last approximate solutions per configuration, and the
-    compiled kernel's last preconditioners (float ``J(z)^-1``, 12 x 12, or
-    (12 + n) x (12 + n) for n < 6 cables) per
-    configuration, from which its Newton iterations start (neither has any bearing
-    on what is certified)."""
-
-    guesses: dict[tuple[int, ...], np.ndarray] = field(default_factory=dict)
-    preconditioners: dict[tuple[int, ...], np.ndarray] = field(default_factory=dict)
-    certifications: int = 0
-
-    def guess(self, taut: tuple[int, ...]) -> np.ndarray | None:
-        return self.guesses.get(taut)
+    def __init__(self, failure: Failure, **detail: object) -> None:
+        super().__init__(failure_text(failure, **detail))
+        self.failure = failure
+        self.detail = detail
 
 
 _NEWTON_MAX = 12
@@ -257,9 +224,9 @@ def krawczyk(
     try:
         y = np.linalg.inv(jac_point)
     except np.linalg.LinAlgError:
-        raise CertificationError("singular Jacobian at the approximate pose") from None
+        raise CertificationError(Failure.SINGULAR_JACOBIAN) from None
     if not np.all(np.isfinite(y)):
-        raise CertificationError("singular Jacobian at the approximate pose")
+        raise CertificationError(Failure.SINGULAR_JACOBIAN)
     d = matmul(y, residual)
     if motion is not None:
         res_m, rate, ds = motion
@@ -294,9 +261,7 @@ def krawczyk(
         except IntervalError:  # cannot happen mathematically; stay sound
             pass
         return KrawczykResult(box, y, c, jac)
-    raise CertificationError(
-        "Krawczyk test failed: the interval is too long or the pose is near a singularity"
-    )
+    raise CertificationError(Failure.KRAWCZYK_FAILED)
 
 
 def _first_radius(
@@ -336,7 +301,7 @@ def krawczyk_inside(
     """
     outer = kr.box
     if not (bool(np.all(outer.lo <= z)) and bool(np.all(z <= outer.hi))):
-        raise CertificationError("the approximate solution lies outside the certified box")
+        raise CertificationError(Failure.POINT_OUTSIDE_BOX)
     d = matmul(kr.y, residual)
     c = kr.contraction
     tiny = 1e-15 * (1.0 + np.abs(z))
@@ -355,7 +320,7 @@ def krawczyk_inside(
         except IntervalError:  # cannot happen mathematically; stay sound
             pass
         return KrawczykResult(box, kr.y, c, jac_box(box))
-    raise CertificationError("Krawczyk test at the point time failed")
+    raise CertificationError(Failure.POINT_KRAWCZYK_FAILED)
 
 
 def _linear_enclosure(kr: KrawczykResult, rhs: Interval) -> Interval | None:
@@ -561,23 +526,6 @@ def _sign_status(iv: Interval) -> tuple[Status, np.ndarray, np.ndarray]:
     return Status.FEASIBLE, neg, strad
 
 
-_BACKEND = os.environ.get("CDPR_MONITOR_BACKEND", "auto")
-_fast_impl: Any = None
-
-
-def _fast() -> Any:
-    """The compiled kernel (:mod:`cdpr_monitor.fastcert`), or None without numba."""
-    global _fast_impl
-    if _fast_impl is None:
-        try:
-            from . import fastcert
-
-            _fast_impl = fastcert.certify_configuration_fast
-        except ImportError:
-            _fast_impl = False
-    return _fast_impl or None
-
-
 def certify_configuration(
     model: Model,
     data: Data,
@@ -590,28 +538,33 @@ def certify_configuration(
     method: str = "gauss",
     validate: bool = True,
     near_taut: float = 0.0,
+    backend: str = "compiled",
 ) -> Verdict:
     """Certify configuration ``taut`` over ``[seg.start + s_lo, seg.start + s_hi]``.
 
+    ``data`` is the workspace of ``model`` (:class:`Data`, built by ``Data(model)``).
     ``validate=False`` skips :meth:`WinchSegment.check` for callers (the tracker)
     that checked the segment once already.  ``near_taut`` is the tolerance delta
     (m, >= 0) of the NEAR_TAUT status (module docstring); 0 gives it only to a
     margin enclosed in [0, 0].
 
-    Configurations of 1 to 6 cables go to the compiled kernel
-    (:mod:`cdpr_monitor.fastcert`, same mathematics, same outward rounding) when
-    numba is available, unless the
-    environment variable ``CDPR_MONITOR_BACKEND=numpy`` selects the reference
-    implementation :func:`certify_configuration_reference` for everything.
+    ``backend`` (:data:`BACKENDS`): ``"compiled"`` certifies configurations of 1 to
+    6 cables with the compiled kernel (:mod:`cdpr_monitor.fastcert`, same
+    mathematics, same outward rounding, same verdicts), ``"reference"`` everything
+    with :func:`certify_configuration_reference`; another value raises
+    :class:`BackendError`.
     """
+    if data.model is not model:
+        raise ValueError(f"the workspace was built for model {data.model.name!r}, not for this one")
     if validate:
         seg.check(model.n_cables)
-    if 0 < len(taut) <= 6 and _BACKEND != "numpy":
-        fast = _fast()
-        if fast is not None:
-            return fast(
+    if backend == "compiled":
+        if 0 < len(taut) <= 6:
+            return fastcert.certify_configuration_fast(
                 model, data, taut, seg, s_lo, s_hi, guess, inflation, method, validate=False, near_taut=near_taut
             )
+    elif backend != "reference":
+        check_backend(backend)
     return certify_configuration_reference(
         model, data, taut, seg, s_lo, s_hi, guess, inflation, method, near_taut
     )
@@ -641,25 +594,14 @@ def certify_configuration_reference(
     data.certifications += 1
     t = np.asarray(taut, dtype=np.intp)
     n = len(t)
-    empty: tuple[int, ...] = ()
-
-    def uncertain(reason: str, z: np.ndarray | None = None) -> Verdict:
-        return Verdict(
-            Status.UNCERTAIN, Status.UNCERTAIN, Status.UNCERTAIN, taut, s_lo, s_hi,
-            None, None, None, empty, empty, reason, z,
-        )
 
     if n > 6:
-        return Verdict(
-            Status.OVERCONSTRAINED, Status.OVERCONSTRAINED, Status.OVERCONSTRAINED, taut,
-            s_lo, s_hi, None, None, None, empty, empty,
-            f"{n} dominant cables: more than 6 is overconstrained", None,
-        )
+        return overconstrained_verdict(taut, s_lo, s_hi)
     rho = length_enclosure(seg, s_lo, s_hi)
     rho_mid = seg.length_at(0.5 * (s_lo + s_hi))
     z, ok = approximate_solution(model, taut, rho_mid, guess)
     if not ok:
-        return uncertain("Newton's method did not converge for this configuration")
+        return uncertain_verdict(taut, s_lo, s_hi, Failure.NEWTON_FAILED, None)
     slack = np.setdiff1d(np.arange(m), t)
     try:
         if n == 6:
@@ -690,8 +632,10 @@ def certify_configuration_reference(
         kr = krawczyk(residual, z, jac_point, jac_box, inflation, motion)
         box = kr.box
         xbox = box[:12]
-    except (CertificationError, IntervalError, SingularSystemError) as err:
-        return uncertain(str(err), z)
+    except CertificationError as err:
+        return uncertain_verdict(taut, s_lo, s_hi, err.failure, z, **err.detail)
+    except (IntervalError, SingularSystemError) as err:
+        return uncertain_verdict(taut, s_lo, s_hi, Failure.POSE_ARITHMETIC, z, detail=str(err))
 
     margins = Interval(np.zeros(m), np.zeros(m))
     violated: list[int] = []
@@ -715,7 +659,8 @@ def certify_configuration_reference(
         geometric = Status.FEASIBLE
 
     tensions = Interval(np.zeros(m), np.zeros(m))
-    reason = ""
+    failure = Failure.NONE
+    detail: dict[str, object] = {}
     try:
         lam = solve_tensions(model, xbox, t, method) if n == 6 else box[12:]
         if n == 6 and s_hi > s_lo and bool(np.any(~(lam.lo > 0.0))):
@@ -733,9 +678,12 @@ def certify_configuration_reference(
         # both enclose the same length; an empty intersection cannot happen for a
         # valid segment and raises IntervalError (statics uncertain) otherwise
         tensions[t] = lam * intersect(dist, rho[t])
-    except (SingularSystemError, IntervalError) as err:
+    except SingularSystemError as err:
         static = Status.UNCERTAIN
-        reason = f"statics: {err}"
+        failure, detail = err.failure, err.detail
+    except IntervalError as err:
+        static = Status.UNCERTAIN
+        failure, detail = Failure.STATICS_ARITHMETIC, {"detail": str(err)}
     if geometric == Status.FEASIBLE and static == Status.FEASIBLE:
         status = Status.FEASIBLE
     elif Status.UNFEASIBLE in (geometric, static):
@@ -748,25 +696,17 @@ def certify_configuration_reference(
     ):
         status = geometric = Status.NEAR_TAUT
         near = tuple(sorted(straddling))
+        failure = Failure.NEAR_TAUT
         reason = near_taut_reason(near, near_taut)
-    if not reason and status != Status.FEASIBLE:
-        reason = f"geometry {geometric.name.lower()}, statics {static.name.lower()}"
+    elif failure != Failure.NONE:
+        reason = failure_reason(failure, **detail)
+    elif status != Status.FEASIBLE:
+        failure = Failure.SIGNS
+        reason = signs_reason(geometric, static)
+    else:
+        reason = ""
     return Verdict(
         status, geometric, static, taut, s_lo, s_hi, box, tensions, margins,
         tuple(sorted(violated)), tuple(sorted(straddling)), reason, z,
-        decided_room(margins, tensions), near,
+        decided_room(margins, tensions), near, failure,
     )
-
-
-def near_taut_margins(lo: np.ndarray, hi: np.ndarray, straddling: Any, delta: float) -> bool:
-    """True iff every cable of ``straddling`` (not empty) has its margin enclosure
-    ``[lo, hi]`` inside ``[-delta, delta]`` (a NaN bound fails)."""
-    cables = list(straddling)
-    return bool(cables) and all(-delta <= lo[c] and hi[c] <= delta for c in cables)
-
-
-def near_taut_reason(cables: tuple[int, ...], delta: float) -> str:
-    """:attr:`Verdict.reason` of a NEAR_TAUT verdict."""
-    label = ", ".join(str(c + 1) for c in cables)
-    return f"slack margin of cable(s) {label} within {delta:.3g} m of taut (sign not decided)"
-

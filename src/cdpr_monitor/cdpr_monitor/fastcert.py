@@ -86,20 +86,33 @@ segment (segments are immutable: do not modify their arrays in place).
 
 from __future__ import annotations
 
-from typing import Any
+from functools import lru_cache
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 from llvmlite import ir
 from numba import njit, types
 from numba.extending import intrinsic
 
-from . import certify as _ref
-from .certify import Status, Verdict
 from .interval import Interval, _inverse_factorials
 from .model import Model
+from .verdict import (
+    Failure,
+    Status,
+    Verdict,
+    failure_reason,
+    near_taut_margins,
+    near_taut_reason,
+    overconstrained_verdict,
+    signs_reason,
+    uncertain_verdict,
+)
 from .winch import WinchSegment
 
-__all__ = ["certify_configuration_fast", "warm_up"]
+if TYPE_CHECKING:
+    from .workspace import Data
+
+__all__ = ["OutLayout", "certify_configuration_fast", "model_layout", "out_layout", "pack_model", "warm_up"]
 
 _U = 2.0**-53
 _ETA = 2.0**-1074
@@ -120,16 +133,92 @@ _COL_ROWS = np.array(
     [[r for r in range(6) if p in (_PI[r], _PJ[r])] + list(range(6, 12)) for p in range(4)], dtype=np.int64
 )
 
-# kernel result codes
-_OK = 0
-_NEWTON_FAILED = 1
-_SINGULAR_JACOBIAN = 2
-_KRAWCZYK_FAILED = 3
-_ST_OK = 0
-_ST_MID_SINGULAR = 1
-_ST_PIVOT = 2
-_ST_NOT_CONTRACTING = 3
-_ST_EMPTY = 4
+# ---------------------------------------------------------------- packed layouts
+# The kernels' inputs and outputs are flat arrays, laid out here once for the kernels and
+# the Python front end (numba freezes a global's value into its on-disk cache, which is
+# refreshed when this file changes: hence here, not in another module).
+
+# the kernel's failure codes: the values of verdict.Failure (checked at import, below)
+_OK = 0  # Failure.NONE
+_NEWTON_FAILED = 4  # Failure.NEWTON_FAILED
+_SINGULAR_JACOBIAN = 5  # Failure.SINGULAR_JACOBIAN
+_KRAWCZYK_FAILED = 6  # Failure.KRAWCZYK_FAILED
+_ST_OK = 0  # Failure.NONE
+_ST_MID_SINGULAR = 8  # Failure.STATICS_SINGULAR
+_ST_PIVOT = 9  # Failure.STATICS_PIVOT
+_ST_NOT_CONTRACTING = 10  # Failure.STATICS_NOT_CONTRACTING
+_ST_EMPTY = 11  # Failure.STATICS_EMPTY
+
+# the kernel's int64 codes (size C_FLAGS + m): indices
+C_FAILURE = 0  # _OK or the failure of the pose test (nothing certified)
+C_GEOMETRIC = 1  # Status of the slack margins
+C_STATIC = 2  # Status of the tensions
+C_STATUS = 3  # Status of the verdict
+C_STATICS = 4  # 6 cables: _ST_OK or the statics' failure
+C_PIVOT = 5  # 6 cables: the pivot of _ST_PIVOT; fewer: 1 if the chord iterations converged
+C_REFINED = 6  # 1 if the refined slack margins were used
+C_Y_WRITTEN = 7  # 1 if the new preconditioner was written to ynext
+C_FLAGS = 8  # from here, per cable: 1 violated, 2 straddling, else 0
+
+
+def out_layout(nz: int, m: int) -> tuple[int, int, int, int, int, int, int, int, int]:
+    """Offsets in the kernel's float64 output, nz unknowns (12, or 12 + n for n < 6
+    cables) and m cables: z from 0 (nz), then ``(box lo, box hi`` (nz each)``,
+    margins lo, margins hi, tensions lo, tensions hi`` (m each, by cable)``, the
+    statics' contraction bound, Verdict.room, size)``."""
+    box_lo = nz
+    box_hi = 2 * nz
+    mar_lo = 3 * nz
+    mar_hi = mar_lo + m
+    ten_lo = mar_hi + m
+    ten_hi = ten_lo + m
+    beta = ten_hi + m
+    room = beta + 1
+    return box_lo, box_hi, mar_lo, mar_hi, ten_lo, ten_hi, beta, room, room + 1
+
+
+class OutLayout(NamedTuple):
+    """:func:`out_layout` by name (the Python front end's view)."""
+
+    box_lo: int
+    box_hi: int
+    margins_lo: int
+    margins_hi: int
+    tensions_lo: int
+    tensions_hi: int
+    beta: int
+    room: int
+    size: int
+
+
+def model_layout(m: int) -> tuple[int, int, int, int, int, int, int, int, int, int, int, int]:
+    """Offsets in :func:`pack_model`'s array for m cables: ``(affine lo, affine hi,
+    affine mid`` ((m, 4) each, row-major)``, exit points`` ((m, 3))``, d2 lo, d2 hi,
+    d2 mid`` (6 each)``, n_q lo, n_q hi`` (4 each)``, M g lo, M g hi`` (3 each)``,
+    size)``; the size is 15 m + 32."""
+    aff_lo = 0
+    aff_hi = 4 * m
+    aff_mid = 8 * m
+    exit_pts = 12 * m
+    d2_lo = 15 * m
+    d2_hi = d2_lo + 6
+    d2_mid = d2_hi + 6
+    com_lo = d2_mid + 6
+    com_hi = com_lo + 4
+    wt_lo = com_hi + 4
+    wt_hi = wt_lo + 3
+    return aff_lo, aff_hi, aff_mid, exit_pts, d2_lo, d2_hi, d2_mid, com_lo, com_hi, wt_lo, wt_hi, wt_hi + 3
+
+
+def segment_layout(m: int) -> tuple[int, int, int, int, int]:
+    """Offsets in :attr:`WinchSegment.packed` for m cables: ``(rho0, V0, Vc``
+    (m each)``, t_a, size)``."""
+    return 0, m, 2 * m, 3 * m, 3 * m + 1
+
+
+_out_layout = njit(cache=True)(out_layout)
+_model_layout = njit(cache=True)(model_layout)
+_segment_layout = njit(cache=True)(segment_layout)
 
 _FEAS = int(Status.FEASIBLE)
 _UNC = int(Status.UNCERTAIN)
@@ -2069,27 +2158,29 @@ def _sign_flags(lo, hi, cables, flags):
 
 @njit(cache=True)
 def _unpack_model(mpk, m):
-    """The arrays of :func:`_model_pack`: affine lo / hi / mid (m, 4), exit points
-    (m, 3), d2 lo / hi / mid (6,), n_q lo / hi (4,), M g lo / hi (3,)."""
-    o = 0
-    aff_lo = mpk[o : o + 4 * m].reshape((m, 4))
-    o += 4 * m
-    aff_hi = mpk[o : o + 4 * m].reshape((m, 4))
-    o += 4 * m
-    aff_mid = mpk[o : o + 4 * m].reshape((m, 4))
-    o += 4 * m
-    exit_pts = mpk[o : o + 3 * m].reshape((m, 3))
-    o += 3 * m
-    d2_lo = mpk[o : o + 6]
-    d2_hi = mpk[o + 6 : o + 12]
-    d2_mid = mpk[o + 12 : o + 18]
-    o += 18
-    com_lo = mpk[o : o + 4]
-    com_hi = mpk[o + 4 : o + 8]
-    o += 8
-    wt_lo = mpk[o : o + 3]
-    wt_hi = mpk[o + 3 : o + 6]
+    """The arrays of :func:`pack_model` (:func:`model_layout`): affine lo / hi / mid
+    (m, 4), exit points (m, 3), d2 lo / hi / mid (6,), n_q lo / hi (4,), M g lo / hi (3,)."""
+    a_lo, a_hi, a_mid, e, d_lo, d_hi, d_mid, c_lo, c_hi, w_lo, w_hi, size = _model_layout(m)
+    aff_lo = mpk[a_lo : a_lo + 4 * m].reshape((m, 4))
+    aff_hi = mpk[a_hi : a_hi + 4 * m].reshape((m, 4))
+    aff_mid = mpk[a_mid : a_mid + 4 * m].reshape((m, 4))
+    exit_pts = mpk[e : e + 3 * m].reshape((m, 3))
+    d2_lo = mpk[d_lo : d_lo + 6]
+    d2_hi = mpk[d_hi : d_hi + 6]
+    d2_mid = mpk[d_mid : d_mid + 6]
+    com_lo = mpk[c_lo : c_lo + 4]
+    com_hi = mpk[c_hi : c_hi + 4]
+    wt_lo = mpk[w_lo : w_lo + 3]
+    wt_hi = mpk[w_hi : size]
     return aff_lo, aff_hi, aff_mid, exit_pts, d2_lo, d2_hi, d2_mid, com_lo, com_hi, wt_lo, wt_hi
+
+
+@njit(cache=True)
+def _unpack_segment(spk, m):
+    """The arrays of :attr:`WinchSegment.packed` (:func:`segment_layout`): rho0, V0,
+    Vc (m,) and t_a."""
+    r0, v0, vc, ta, size = _segment_layout(m)
+    return spk[r0 : r0 + m], spk[v0 : v0 + m], spk[vc : vc + m], spk[ta]
 
 
 @njit(cache=True)
@@ -2216,32 +2307,28 @@ def _room(mar_lo, mar_hi, ten_lo, ten_hi):
 
 @njit(cache=True)
 def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have_y, ynext, near_taut):
-    """The whole 6-cable certificate.  Returns (codes (8 + m,) int64, out float64).
+    """The whole 6-cable certificate.  Returns (codes (C_FLAGS + m,) int64, out float64).
 
     ``yprev`` (12, 12): the preconditioner of the previous certification of this
     configuration if ``have_y`` (the chord start of Newton's method); the new one is
-    written to ``ynext`` (12, 12) when computed (codes[7] = 1).  ``near_taut``: the
-    tolerance delta (m) of the NEAR_TAUT status (``certify.near_taut_margins``).
+    written to ``ynext`` (12, 12) when computed (codes[C_Y_WRITTEN] = 1).  ``near_taut``:
+    the tolerance delta (m) of the NEAR_TAUT status (``verdict.near_taut_margins``).
 
-    codes: [main code, geometric, static, status, statics code, pivot, refined, preconditioner written,
-    per-cable flags (m)]; out: z (12), box lo/hi (12 each), margins lo/hi (m each),
-    tensions lo/hi (m each), the statics' contraction bound, Verdict.room."""
+    codes: indexed by the ``C_*`` constants; out: laid out by :func:`out_layout` (nz = 12)."""
     aff_lo, aff_hi, aff_mid, exit_pts, d2_lo, d2_hi, d2_mid, com_lo, com_hi, wt_lo, wt_hi = _unpack_model(mpk, m)
-    rho0 = spk[0:m]
-    v0 = spk[m : 2 * m]
-    vc = spk[2 * m : 3 * m]
-    t_a = spk[3 * m]
+    rho0, v0, vc, t_a = _unpack_segment(spk, m)
 
-    codes = np.zeros(8 + m, dtype=np.int64)
-    out = np.zeros(12 + 24 + 4 * m + 2)
-    flags = codes[8:]
+    codes = np.zeros(C_FLAGS + m, dtype=np.int64)
+    o_blo, o_bhi, o_mlo, o_mhi, o_tlo, o_thi, o_beta, o_room, o_size = _out_layout(12, m)
+    out = np.zeros(o_size)
+    flags = codes[C_FLAGS:]
     z_out = out[0:12]
-    box_lo = out[12:24]
-    box_hi = out[24:36]
-    mar_lo = out[36 : 36 + m]
-    mar_hi = out[36 + m : 36 + 2 * m]
-    ten_lo = out[36 + 2 * m : 36 + 3 * m]
-    ten_hi = out[36 + 3 * m : 36 + 4 * m]
+    box_lo = out[o_blo : o_blo + 12]
+    box_hi = out[o_bhi : o_bhi + 12]
+    mar_lo = out[o_mlo : o_mlo + m]
+    mar_hi = out[o_mhi : o_mhi + m]
+    ten_lo = out[o_tlo : o_tlo + m]
+    ten_hi = out[o_thi : o_thi + m]
 
     slack = _slack_cables(taut, m)
     ns = slack.size
@@ -2259,7 +2346,7 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have
         z, ok = _newton(aff_mid, exit_pts, d2_mid, taut, rho_mid, guess)
     z_out[:] = z
     if not ok:
-        codes[0] = _NEWTON_FAILED
+        codes[C_FAILURE] = _NEWTON_FAILED
         return codes, out
     # Krawczyk
     reslo = np.empty(12)
@@ -2267,10 +2354,10 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have
     _residual_interval(aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, taut, z, rlo, rhi, reslo, reshi)
     y, ok = _inverse(_jacobian_float(aff_mid, exit_pts, taut, z))
     if not ok:
-        codes[0] = _SINGULAR_JACOBIAN
+        codes[C_FAILURE] = _SINGULAR_JACOBIAN
         return codes, out
     ynext[:, :] = y
-    codes[7] = 1
+    codes[C_Y_WRITTEN] = 1
     dlo = np.empty(12)
     dhi = np.empty(12)
     _mv_point(y, reslo, reshi, dlo, dhi)
@@ -2297,7 +2384,7 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have
         aff_lo, aff_hi, exit_pts, taut, z, y, dlo, dhi, inflation, xlo, xhi, jlo, jhi, clo, chi, cpre
     )
     if not certified:
-        codes[0] = _KRAWCZYK_FAILED
+        codes[C_FAILURE] = _KRAWCZYK_FAILED
         return codes, out
     box_lo[:] = xlo
     box_hi[:] = xhi
@@ -2305,7 +2392,7 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have
     # slack margins
     geometric = _FEAS
     if ns > 0:
-        codes[6], geometric = _slack_margins(
+        codes[C_REFINED], geometric = _slack_margins(
             aff_lo, aff_hi, exit_pts, rho0, v0, vc, t_a, taut, slack, inflation,
             z, y, xlo, xhi, jlo, jhi, clo, chi, cpre, rlo, rhi, vlo, vhi,
             rmlo, rmhi, vmlo, vmhi, resmlo, resmhi, s_lo, s_hi, mar_lo, mar_hi, flags,
@@ -2317,9 +2404,9 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have
     st, pivot, beta = _solve_tensions(
         aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, xlo, xhi, method, lam_lo, lam_hi
     )
-    out[36 + 4 * m] = beta
-    codes[4] = st
-    codes[5] = pivot
+    out[o_beta] = beta
+    codes[C_STATICS] = st
+    codes[C_PIVOT] = pivot
     if st == _ST_OK and s_hi > s_lo:
         low = False
         for r in range(6):
@@ -2355,10 +2442,10 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have
         if near:
             status = _NEAR
             geometric = _NEAR
-    codes[1] = geometric
-    codes[2] = static
-    codes[3] = status
-    out[37 + 4 * m] = _room(mar_lo, mar_hi, ten_lo, ten_hi)
+    codes[C_GEOMETRIC] = geometric
+    codes[C_STATIC] = static
+    codes[C_STATUS] = status
+    out[o_room] = _room(mar_lo, mar_hi, ten_lo, ten_hi)
     return codes, out
 
 
@@ -2766,10 +2853,9 @@ def _kernel_combined(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, yprev, hav
     combined system in z = (x, lambda), 12 + n unknowns, through the steps of
     :func:`_kernel` (winch enclosure, Newton, Krawczyk with the mean-value form in
     time, naive and refined slack margins) with lambda taken from the certified
-    box (no separate statics).  Returns (codes (8 + m,), out) laid out as
-    :func:`_kernel`'s with 12 + n for 12 (codes[5]: 1 if the chord iterations from
-    ``yprev`` converged): z (nz), box lo / hi (nz each), margins
-    lo / hi, tensions lo / hi (m each), 0, Verdict.room.  ``guess``: 12 + n
+    box (no separate statics).  Returns (codes (C_FLAGS + m,), out) as :func:`_kernel`
+    (codes[C_PIVOT]: 1 if the chord iterations from ``yprev`` converged; out laid out by
+    :func:`out_layout` with nz = 12 + n, its statics' bound 0).  ``guess``: 12 + n
     values, or 12 (least-squares lambda appended)."""
     n = taut.size
     nz = 12 + n
@@ -2780,22 +2866,19 @@ def _kernel_combined(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, yprev, hav
     wt_mid = np.empty(3)
     for c in range(3):
         wt_mid[c] = 0.5 * (wt_lo[c] + wt_hi[c])
-    rho0 = spk[0:m]
-    v0 = spk[m : 2 * m]
-    vc = spk[2 * m : 3 * m]
-    t_a = spk[3 * m]
+    rho0, v0, vc, t_a = _unpack_segment(spk, m)
 
-    codes = np.zeros(8 + m, dtype=np.int64)
-    out = np.zeros(3 * nz + 4 * m + 2)
-    flags = codes[8:]
+    codes = np.zeros(C_FLAGS + m, dtype=np.int64)
+    o_blo, o_bhi, o_mlo, o_mhi, o_tlo, o_thi, o_beta, o_room, o_size = _out_layout(nz, m)
+    out = np.zeros(o_size)
+    flags = codes[C_FLAGS:]
     z_out = out[0:nz]
-    box_lo = out[nz : 2 * nz]
-    box_hi = out[2 * nz : 3 * nz]
-    o = 3 * nz
-    mar_lo = out[o : o + m]
-    mar_hi = out[o + m : o + 2 * m]
-    ten_lo = out[o + 2 * m : o + 3 * m]
-    ten_hi = out[o + 3 * m : o + 4 * m]
+    box_lo = out[o_blo : o_blo + nz]
+    box_hi = out[o_bhi : o_bhi + nz]
+    mar_lo = out[o_mlo : o_mlo + m]
+    mar_hi = out[o_mhi : o_mhi + m]
+    ten_lo = out[o_tlo : o_tlo + m]
+    ten_hi = out[o_thi : o_thi + m]
 
     slack = _slack_cables(taut, m)
     ns = slack.size
@@ -2811,10 +2894,10 @@ def _kernel_combined(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, yprev, hav
     else:
         z0 = _tensions_guess(aff_mid, exit_pts, com_mid, wt_mid, taut, guess)
     z, ok, chord = _newton_combined(aff_mid, exit_pts, d2_mid, com_mid, wt_mid, taut, rho_mid, z0, yprev, have_y)
-    codes[5] = 1 if chord else 0
+    codes[C_PIVOT] = 1 if chord else 0
     z_out[:] = z
     if not ok:
-        codes[0] = _NEWTON_FAILED
+        codes[C_FAILURE] = _NEWTON_FAILED
         return codes, out
     reslo = np.empty(nz)
     reshi = np.empty(nz)
@@ -2825,10 +2908,10 @@ def _kernel_combined(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, yprev, hav
     _combined_jacobian_float_into(aff_mid, exit_pts, com_mid, wt_mid, taut, z, jf)
     y, ok = _inverse(jf)
     if not ok:
-        codes[0] = _SINGULAR_JACOBIAN
+        codes[C_FAILURE] = _SINGULAR_JACOBIAN
         return codes, out
     ynext[:, :] = y
-    codes[7] = 1
+    codes[C_Y_WRITTEN] = 1
     dlo = np.empty(nz)
     dhi = np.empty(nz)
     _mv_point(y, reslo, reshi, dlo, dhi)
@@ -2856,7 +2939,7 @@ def _kernel_combined(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, yprev, hav
         aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, z, y, dlo, dhi, inflation,
         xlo, xhi, jlo, jhi, clo, chi, cpre,
     ):
-        codes[0] = _KRAWCZYK_FAILED
+        codes[C_FAILURE] = _KRAWCZYK_FAILED
         return codes, out
     box_lo[:] = xlo
     box_hi[:] = xhi
@@ -2864,7 +2947,7 @@ def _kernel_combined(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, yprev, hav
     # slack margins: naive, then refined where one reaches 0
     geometric = _FEAS
     if ns > 0:
-        codes[6], geometric = _slack_margins(
+        codes[C_REFINED], geometric = _slack_margins(
             aff_lo, aff_hi, exit_pts, rho0, v0, vc, t_a, taut, slack, inflation,
             z, y, xlo, xhi, jlo, jhi, clo, chi, cpre, rlo, rhi, vlo, vhi,
             rmlo, rmhi, vmlo, vmhi, resmlo, resmhi, s_lo, s_hi, mar_lo, mar_hi, flags,
@@ -2879,56 +2962,59 @@ def _kernel_combined(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, yprev, hav
         status = _UNF
     else:
         status = _UNC
-    codes[1] = geometric
-    codes[2] = static
-    codes[3] = status
-    out[3 * nz + 4 * m + 1] = _room(mar_lo, mar_hi, ten_lo, ten_hi)
+    codes[C_GEOMETRIC] = geometric
+    codes[C_STATIC] = static
+    codes[C_STATUS] = status
+    out[o_room] = _room(mar_lo, mar_hi, ten_lo, ten_hi)
     return codes, out
 
 
 # ---------------------------------------------------------------- Python front end
 
-_MODEL_PACKS: dict[int, tuple[Model, np.ndarray]] = {}
+# the kernel's codes are the values of verdict.Failure (the constants above are frozen into
+# numba's cache with this file; a change of Failure alone must not go unnoticed)
+for _code, _failure in (
+    (_OK, Failure.NONE), (_NEWTON_FAILED, Failure.NEWTON_FAILED), (_SINGULAR_JACOBIAN, Failure.SINGULAR_JACOBIAN),
+    (_KRAWCZYK_FAILED, Failure.KRAWCZYK_FAILED), (_ST_MID_SINGULAR, Failure.STATICS_SINGULAR),
+    (_ST_PIVOT, Failure.STATICS_PIVOT), (_ST_NOT_CONTRACTING, Failure.STATICS_NOT_CONTRACTING),
+    (_ST_EMPTY, Failure.STATICS_EMPTY),
+):
+    if _code != int(_failure):
+        raise ImportError(f"fastcert: kernel code {_code} is not Failure.{_failure.name} = {int(_failure)}")
 
 
-def _model_pack(model: Model) -> np.ndarray:
-    entry = _MODEL_PACKS.get(id(model))
-    if entry is not None and entry[0] is model:
-        return entry[1]
+def pack_model(model: Model) -> np.ndarray:
+    """The model's constants as one float64 array in :func:`model_layout`
+    (what :class:`~cdpr_monitor.workspace.Data` keeps for the kernel)."""
+    m = model.n_cables
+    a_lo, a_hi, a_mid, e, d_lo, d_hi, d_mid, c_lo, c_hi, w_lo, w_hi, size = model_layout(m)
+    pack = np.empty(size, dtype=np.float64)
+    pack[a_lo:a_hi] = model.affine.lo.ravel()
+    pack[a_hi:a_mid] = model.affine.hi.ravel()
+    pack[a_mid:e] = np.asarray(model.affine_mid).ravel()
+    pack[e:d_lo] = np.asarray(model.exit_points).ravel()
+    pack[d_lo:d_hi] = model.d2.lo
+    pack[d_hi:d_mid] = model.d2.hi
+    pack[d_mid:c_lo] = np.asarray(model.d2_mid)
+    pack[c_lo:c_hi] = model.com_affine.lo
+    pack[c_hi:w_lo] = model.com_affine.hi
     # M g: a zero gravity component gives the exact product 0 (the reference's
     # enclosure [-2**-1074, 2**-1074] of it would only bring subnormal arithmetic)
     zero_g = np.asarray(model.gravity) == 0.0
-    wt_lo = np.where(zero_g, 0.0, model.weight.lo)
-    wt_hi = np.where(zero_g, 0.0, model.weight.hi)
-    pack = np.concatenate(
-        [
-            model.affine.lo.ravel(), model.affine.hi.ravel(), np.asarray(model.affine_mid).ravel(),
-            np.asarray(model.exit_points).ravel(), model.d2.lo, model.d2.hi, np.asarray(model.d2_mid),
-            model.com_affine.lo, model.com_affine.hi, wt_lo, wt_hi,
-        ]
-    ).astype(np.float64)
-    if len(_MODEL_PACKS) > 16:
-        _MODEL_PACKS.clear()
-    _MODEL_PACKS[id(model)] = (model, pack)
-    return pack
+    pack[w_lo:w_hi] = np.where(zero_g, 0.0, model.weight.lo)
+    pack[w_hi:size] = np.where(zero_g, 0.0, model.weight.hi)
+    return pack  # writable, as the kernel was compiled for (do not modify it)
 
 
-def _seg_pack(seg: WinchSegment) -> np.ndarray:
-    return seg.packed
+@lru_cache(maxsize=64)
+def _layout(nz: int, m: int) -> OutLayout:
+    return OutLayout(*out_layout(nz, m))
 
 
 _EMPTY: tuple[int, ...] = ()
 _NO_Y = np.zeros((12, 12))
 _STATUS = {int(s): s for s in Status}
-_NAMES = {s: s.name.lower() for s in Status}
 _METHODS = {"gauss": 0, "krawczyk": 1}
-
-
-def _reference(*args):
-    """The numpy reference (never this module, also once certify.py dispatches here)."""
-    fn = getattr(_ref, "certify_configuration_reference", _ref.certify_configuration)
-    return fn(*args)
-_TAUT_ARRAYS: dict[tuple[tuple[int, ...], int], np.ndarray] = {}
 
 
 def _interval(lo: np.ndarray, hi: np.ndarray) -> Interval:
@@ -2939,9 +3025,43 @@ def _interval(lo: np.ndarray, hi: np.ndarray) -> Interval:
     return iv
 
 
+def _check_call(
+    model: Model, data: Data, taut: tuple[int, ...], seg: WinchSegment, s_lo: float, s_hi: float,
+    guess: np.ndarray, validate: bool,
+) -> np.ndarray:
+    """The checks that keep the compiled code inside its arrays; returns taut as int64."""
+    if data.model is not model:
+        raise ValueError(f"the workspace was built for model {data.model.name!r}, not for this one")
+    m = model.n_cables
+    if validate:
+        seg.check(m)
+    if seg.length.shape != (m,) or seg.velocity.shape != (m,) or seg.commanded.shape != (m,):
+        raise ValueError(f"segment has {seg.length.shape[0]} cables, the model {m}")
+    if not 0.0 <= s_lo <= s_hi <= seg.duration:
+        raise ValueError(f"time offsets [{s_lo}, {s_hi}] outside [0, {seg.duration}]")
+    n = len(taut)
+    t = data.taut_arrays.get(taut)
+    if t is None:
+        if not (0 <= min(taut) and max(taut) < m and len(set(taut)) == n):
+            raise ValueError(f"configuration {taut}: cables must be {n} distinct indices in [0, {m})")
+        t = np.array(taut, dtype=np.int64)
+        if len(data.taut_arrays) < 4096:
+            data.taut_arrays[taut] = t
+    if len(guess) < 12:
+        raise ValueError(f"guess has {len(guess)} values, need 12" + ("" if n == 6 else f" or {12 + n}"))
+    return t
+
+
+def _keep_preconditioner(data: Data, taut: tuple[int, ...], had: bool, ynext: np.ndarray) -> None:
+    prec = data.preconditioners
+    if not had and len(prec) >= 512:
+        prec.clear()
+    prec[taut] = ynext
+
+
 def certify_configuration_fast(
     model: Model,
-    data: _ref.Data,
+    data: Data,
     taut: tuple[int, ...],
     seg: WinchSegment,
     s_lo: float,
@@ -2952,182 +3072,138 @@ def certify_configuration_fast(
     validate: bool = True,
     near_taut: float = 0.0,
 ) -> Verdict:
-    """Drop-in for :func:`cdpr_monitor.certify.certify_configuration`: compiled for
-    configurations of 1 to 6 cables (fewer than 6: :func:`_kernel_combined`), the
-    numpy reference for other sizes (more than 6: OVERCONSTRAINED).
+    """:func:`cdpr_monitor.certify.certify_configuration` with the compiled kernel, for
+    configurations of 1 to 6 cables (fewer than 6: :func:`_kernel_combined`); more than
+    6 are OVERCONSTRAINED (never certified), no cable raises ``ValueError``.
 
-    ``validate=False`` skips :meth:`WinchSegment.check` (for callers that checked
-    the segment already); the checks that keep the compiled code inside its arrays
-    (number of cables, guess length, cable indices) are always made."""
-    if len(taut) != 6:
-        if 0 < len(taut) < 6:
+    ``data`` is the model's workspace (``Data(model)``).  ``validate=False`` skips
+    :meth:`WinchSegment.check` (for callers that checked the segment already); the
+    checks that keep the compiled code inside its arrays (workspace, number of
+    cables, guess length, cable indices) are always made."""
+    n = len(taut)
+    if n != 6:
+        if 0 < n < 6:
             return _certify_combined(model, data, taut, seg, s_lo, s_hi, guess, inflation, validate, near_taut)
-        return _reference(model, data, taut, seg, s_lo, s_hi, guess, inflation, method, near_taut)
+        if n == 0:
+            raise ValueError("configuration (): no dominant cable")
+        if data.model is not model:
+            raise ValueError(f"the workspace was built for model {data.model.name!r}, not for this one")
+        seg.check(model.n_cables)
+        if not 0.0 <= s_lo <= s_hi <= seg.duration:
+            raise ValueError(f"time offsets [{s_lo}, {s_hi}] outside [0, {seg.duration}]")
+        data.certifications += 1
+        return overconstrained_verdict(taut, s_lo, s_hi)
     meth = _METHODS.get(method)
     if meth is None:
         raise ValueError(f"unknown method {method!r}")
+    t = _check_call(model, data, taut, seg, s_lo, s_hi, guess, validate)
     m = model.n_cables
-    if validate:
-        seg.check(m)
-    if seg.length.shape != (m,) or seg.velocity.shape != (m,) or seg.commanded.shape != (m,):
-        raise ValueError(f"segment has {seg.length.shape[0]} cables, the model {m}")
-    if not 0.0 <= s_lo <= s_hi <= seg.duration:
-        raise ValueError(f"time offsets [{s_lo}, {s_hi}] outside [0, {seg.duration}]")
-    key = (taut, m)
-    t = _TAUT_ARRAYS.get(key)
-    if t is None:
-        if not (0 <= min(taut) and max(taut) < m and len(set(taut)) == 6):
-            raise ValueError(f"configuration {taut}: cables must be 6 distinct indices in [0, {m})")
-        t = np.array(taut, dtype=np.int64)
-        if len(_TAUT_ARRAYS) < 4096:
-            _TAUT_ARRAYS[key] = t
-    if len(guess) < 12:
-        raise ValueError(f"guess has {len(guess)} values, need 12")
     data.certifications += 1
     g = guess if type(guess) is np.ndarray and guess.dtype == np.float64 else np.asarray(guess, dtype=np.float64)
-    prec = data.preconditioners
-    yprev = prec.get(taut)
+    yprev = data.preconditioners.get(taut)
     ynext = np.empty((12, 12))
     codes, out = _kernel(
-        _model_pack(model), _seg_pack(seg), m, t, float(s_lo), float(s_hi), g[:12], float(inflation), meth,
+        data.model_pack, seg.packed, m, t, float(s_lo), float(s_hi), g[:12], float(inflation), meth,
         _NO_Y if yprev is None else yprev, yprev is not None, ynext, float(near_taut),
     )
     cl = codes.tolist()
-    if cl[7]:
-        if yprev is None and len(prec) >= 512:
-            prec.clear()
-        prec[taut] = ynext
-    code = cl[0]
+    if cl[C_Y_WRITTEN]:
+        _keep_preconditioner(data, taut, yprev is not None, ynext)
+    code = cl[C_FAILURE]
     if code != _OK:
-        if code == _NEWTON_FAILED:
-            reason, z = "Newton's method did not converge for this configuration", None
-        elif code == _SINGULAR_JACOBIAN:
-            reason, z = "singular Jacobian at the approximate pose", out[:12].copy()
-        else:
-            reason = "Krawczyk test failed: the interval is too long or the pose is near a singularity"
-            z = out[:12].copy()
+        return uncertain_verdict(taut, s_lo, s_hi, Failure(code), None if code == _NEWTON_FAILED else out[:12].copy())
+    lay = _layout(12, m)
+    box = _interval(out[lay.box_lo : lay.box_hi], out[lay.box_hi : lay.margins_lo])
+    margins = _interval(out[lay.margins_lo : lay.margins_hi], out[lay.margins_hi : lay.tensions_lo])
+    tensions = _interval(out[lay.tensions_lo : lay.tensions_hi], out[lay.tensions_hi : lay.beta])
+    room = float(out[lay.room])
+    if cl[C_STATUS] == _FEAS:  # every sign decided: nothing violated or straddling, no reason
         return Verdict(
-            Status.UNCERTAIN, Status.UNCERTAIN, Status.UNCERTAIN, taut, s_lo, s_hi,
-            None, None, None, _EMPTY, _EMPTY, reason, z,
+            Status.FEASIBLE, Status.FEASIBLE, Status.FEASIBLE, taut, s_lo, s_hi, box, tensions, margins,
+            _EMPTY, _EMPTY, "", out[:12].copy(), room,
         )
-    if cl[3] == _FEAS:  # every sign decided: nothing violated or straddling, no reason
-        return Verdict(
-            Status.FEASIBLE, Status.FEASIBLE, Status.FEASIBLE, taut, s_lo, s_hi,
-            _interval(out[12:24], out[24:36]),
-            _interval(out[36 + 2 * m : 36 + 3 * m], out[36 + 3 * m : 36 + 4 * m]),
-            _interval(out[36 : 36 + m], out[36 + m : 36 + 2 * m]),
-            _EMPTY, _EMPTY, "", out[:12].copy(), float(out[37 + 4 * m]),
-        )
-    geometric = _STATUS[cl[1]]
-    static = _STATUS[cl[2]]
-    status = _STATUS[cl[3]]
-    flags = cl[8:]
+    geometric = _STATUS[cl[C_GEOMETRIC]]
+    static = _STATUS[cl[C_STATIC]]
+    status = _STATUS[cl[C_STATUS]]
+    flags = cl[C_FLAGS:]
     violated = tuple(c for c in range(m) if flags[c] == 1)
     straddling = tuple(c for c in range(m) if flags[c] == 2)
-    reason = ""
-    st = cl[4]
-    if st == _ST_MID_SINGULAR:
-        reason = "statics: midpoint matrix is singular"
-    elif st == _ST_PIVOT:
-        reason = f"statics: pivot {cl[5]} holds 0 after preconditioning"
-    elif st == _ST_NOT_CONTRACTING:
-        reason = f"statics: ||I - Y A||_inf = {float(out[36 + 4 * m]):.3g} >= 1: not contracting"
-    elif st == _ST_EMPTY:
-        reason = "statics: Krawczyk iteration gave an empty set"
     near: tuple[int, ...] = ()
+    st = cl[C_STATICS]
     if status == Status.NEAR_TAUT:
         near = straddling
-        reason = _ref.near_taut_reason(near, near_taut)
-    if not reason and status != Status.FEASIBLE:
-        reason = f"geometry {_NAMES[geometric]}, statics {_NAMES[static]}"
+        failure = Failure.NEAR_TAUT
+        reason = near_taut_reason(near, near_taut)
+    elif st != _ST_OK:
+        failure = Failure(st)
+        if st == _ST_PIVOT:
+            reason = failure_reason(failure, pivot=cl[C_PIVOT])
+        elif st == _ST_NOT_CONTRACTING:
+            reason = failure_reason(failure, beta=float(out[lay.beta]))
+        else:
+            reason = failure_reason(failure)
+    else:
+        failure = Failure.SIGNS
+        reason = signs_reason(geometric, static)
     return Verdict(
-        status, geometric, static, taut, s_lo, s_hi,
-        _interval(out[12:24], out[24:36]),
-        _interval(out[36 + 2 * m : 36 + 3 * m], out[36 + 3 * m : 36 + 4 * m]),
-        _interval(out[36 : 36 + m], out[36 + m : 36 + 2 * m]),
-        violated, straddling, reason, out[:12].copy(), float(out[37 + 4 * m]), near,
+        status, geometric, static, taut, s_lo, s_hi, box, tensions, margins,
+        violated, straddling, reason, out[:12].copy(), room, near, failure,
     )
 
 
 def _certify_combined(
-    model: Model, data: _ref.Data, taut: tuple[int, ...], seg: WinchSegment, s_lo: float, s_hi: float,
+    model: Model, data: Data, taut: tuple[int, ...], seg: WinchSegment, s_lo: float, s_hi: float,
     guess: np.ndarray, inflation: float, validate: bool, near_taut: float = 0.0,
 ) -> Verdict:
     """:func:`certify_configuration_fast` for n < 6 taut cables (II-E): the combined
     system of 12 + n unknowns, compiled (:func:`_kernel_combined`); the NEAR_TAUT
-    decision of the reference (``certify.near_taut_margins``) on its margins."""
+    decision of the reference (``verdict.near_taut_margins``) on its margins."""
+    t = _check_call(model, data, taut, seg, s_lo, s_hi, guess, validate)
     m = model.n_cables
-    n = len(taut)
-    nz = 12 + n
-    if validate:
-        seg.check(m)
-    if seg.length.shape != (m,) or seg.velocity.shape != (m,) or seg.commanded.shape != (m,):
-        raise ValueError(f"segment has {seg.length.shape[0]} cables, the model {m}")
-    if not 0.0 <= s_lo <= s_hi <= seg.duration:
-        raise ValueError(f"time offsets [{s_lo}, {s_hi}] outside [0, {seg.duration}]")
-    key = (taut, m)
-    t = _TAUT_ARRAYS.get(key)
-    if t is None:
-        if not (0 <= min(taut) and max(taut) < m and len(set(taut)) == n):
-            raise ValueError(f"configuration {taut}: cables must be {n} distinct indices in [0, {m})")
-        t = np.array(taut, dtype=np.int64)
-        if len(_TAUT_ARRAYS) < 4096:
-            _TAUT_ARRAYS[key] = t
-    if len(guess) < 12:
-        raise ValueError(f"guess has {len(guess)} values, need 12 or {nz}")
+    nz = 12 + len(taut)
     data.certifications += 1
     g = np.asarray(guess, dtype=np.float64)
     g = g if len(g) == nz else np.ascontiguousarray(g[:12])
-    prec = data.preconditioners
-    yprev = prec.get(taut)
+    yprev = data.preconditioners.get(taut)
     have_y = yprev is not None and yprev.shape == (nz, nz)
     ynext = np.empty((nz, nz))
     codes, out = _kernel_combined(
-        _model_pack(model), _seg_pack(seg), m, t, float(s_lo), float(s_hi), g, float(inflation),
+        data.model_pack, seg.packed, m, t, float(s_lo), float(s_hi), g, float(inflation),
         yprev if have_y else np.zeros((nz, nz)), have_y, ynext,
     )
     cl = codes.tolist()
-    if cl[7]:
-        if yprev is None and len(prec) >= 512:
-            prec.clear()
-        prec[taut] = ynext
-    code = cl[0]
+    if cl[C_Y_WRITTEN]:
+        _keep_preconditioner(data, taut, yprev is not None, ynext)
+    code = cl[C_FAILURE]
     z = out[:nz].copy()
     if code != _OK:
-        if code == _NEWTON_FAILED:
-            reason, zr = "Newton's method did not converge for this configuration", None
-        elif code == _SINGULAR_JACOBIAN:
-            reason, zr = "singular Jacobian at the approximate pose", z
-        else:
-            reason = "Krawczyk test failed: the interval is too long or the pose is near a singularity"
-            zr = z
-        return Verdict(
-            Status.UNCERTAIN, Status.UNCERTAIN, Status.UNCERTAIN, taut, s_lo, s_hi,
-            None, None, None, _EMPTY, _EMPTY, reason, zr,
-        )
-    o = 3 * nz
-    box = _interval(out[nz : 2 * nz], out[2 * nz : 3 * nz])
-    tensions = _interval(out[o + 2 * m : o + 3 * m], out[o + 3 * m : o + 4 * m])
-    margins = _interval(out[o : o + m], out[o + m : o + 2 * m])
-    room = float(out[o + 4 * m + 1])
-    geometric, static, status = _STATUS[cl[1]], _STATUS[cl[2]], _STATUS[cl[3]]
-    flags = cl[8:]
+        return uncertain_verdict(taut, s_lo, s_hi, Failure(code), None if code == _NEWTON_FAILED else z)
+    lay = _layout(nz, m)
+    box = _interval(out[lay.box_lo : lay.box_hi], out[lay.box_hi : lay.margins_lo])
+    margins = _interval(out[lay.margins_lo : lay.margins_hi], out[lay.margins_hi : lay.tensions_lo])
+    tensions = _interval(out[lay.tensions_lo : lay.tensions_hi], out[lay.tensions_hi : lay.beta])
+    room = float(out[lay.room])
+    geometric, static, status = _STATUS[cl[C_GEOMETRIC]], _STATUS[cl[C_STATIC]], _STATUS[cl[C_STATUS]]
+    flags = cl[C_FLAGS:]
     violated = tuple(c for c in range(m) if flags[c] == 1)
     straddling = tuple(c for c in range(m) if flags[c] == 2)
     near: tuple[int, ...] = ()
-    if status == Status.UNCERTAIN and static == Status.FEASIBLE and _ref.near_taut_margins(
+    if status == Status.UNCERTAIN and static == Status.FEASIBLE and near_taut_margins(
         margins.lo, margins.hi, straddling, near_taut
     ):
         status = geometric = Status.NEAR_TAUT
         near = straddling
-        reason = _ref.near_taut_reason(near, near_taut)
+        failure = Failure.NEAR_TAUT
+        reason = near_taut_reason(near, near_taut)
     elif status == Status.FEASIBLE:
+        failure = Failure.NONE
         reason = ""
     else:
-        reason = f"geometry {_NAMES[geometric]}, statics {_NAMES[static]}"
+        failure = Failure.SIGNS
+        reason = signs_reason(geometric, static)
     return Verdict(
         status, geometric, static, taut, s_lo, s_hi, box, tensions, margins,
-        violated, straddling, reason, z, room, near,
+        violated, straddling, reason, z, room, near, failure,
     )
 
 
@@ -3135,8 +3211,11 @@ def warm_up() -> None:
     """Compile (or load from the cache) the kernel now, on a small synthetic call."""
     m = 8
     rng = np.random.default_rng(0)
-    mpk = rng.uniform(0.1, 1.0, 15 * m + 32)
-    spk = np.concatenate([np.full(m, 5.0), np.zeros(2 * m), [0.005]])
+    mpk = rng.uniform(0.1, 1.0, model_layout(m)[-1])
+    r0, v0, vc, ta, size = segment_layout(m)
+    spk = np.zeros(size)
+    spk[r0 : r0 + m] = 5.0
+    spk[ta] = 0.005
     spk.setflags(write=False)  # as WinchSegment.packed (numba types read-only arrays apart)
     y = np.eye(12)
     _kernel(mpk, spk, m, np.arange(6, dtype=np.int64), 0.0, 0.0, np.ones(12), 2.0, 0, y, False, y.copy(), 0.0)

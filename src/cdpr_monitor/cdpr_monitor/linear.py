@@ -17,21 +17,30 @@ from __future__ import annotations
 import numpy as np
 
 from .interval import Interval, IntervalError, as_interval, intersect, matmul, norm_inf_upper
+from .verdict import Failure, failure_text
 
 
 class SingularSystemError(ArithmeticError):
     """The interval linear system could not be solved: a pivot interval holds 0 or
     the preconditioned matrix is not contracting.  Try a narrower interval matrix
-    (a shorter time step) or check the configuration for a singularity."""
+    (a shorter time step) or check the configuration for a singularity.
+
+    ``failure`` is its code (one of :data:`~cdpr_monitor.verdict.STATICS_FAILURES`),
+    ``detail`` the values of its text (:data:`~cdpr_monitor.verdict.REASONS`)."""
+
+    def __init__(self, failure: Failure, **detail: object) -> None:
+        super().__init__(failure_text(failure, **detail))
+        self.failure = failure
+        self.detail = detail
 
 
 def _preconditioner(a: Interval) -> np.ndarray:
     try:
         y: np.ndarray = np.linalg.inv(a.mid())
     except np.linalg.LinAlgError:
-        raise SingularSystemError("midpoint matrix is singular") from None
+        raise SingularSystemError(Failure.STATICS_SINGULAR) from None
     if not np.all(np.isfinite(y)):
-        raise SingularSystemError("midpoint matrix is singular")
+        raise SingularSystemError(Failure.STATICS_SINGULAR)
     return y
 
 
@@ -56,7 +65,7 @@ def gauss_elimination(a_in: Interval | np.ndarray, b_in: Interval | np.ndarray) 
     for k in range(n - 1):
         piv = m[k, k]
         if bool(piv.contains_zero()):
-            raise SingularSystemError(f"pivot {k} holds 0 after preconditioning")
+            raise SingularSystemError(Failure.STATICS_PIVOT, pivot=k)
         f = m[k + 1 :, k] / piv  # (n-k-1,)
         f_col = Interval(f.lo[:, None], f.hi[:, None])
         m_k = m[k, k + 1 :]
@@ -67,7 +76,7 @@ def gauss_elimination(a_in: Interval | np.ndarray, b_in: Interval | np.ndarray) 
     for k in range(n - 1, -1, -1):
         piv = m[k, k]
         if bool(piv.contains_zero()):
-            raise SingularSystemError(f"pivot {k} holds 0 after preconditioning")
+            raise SingularSystemError(Failure.STATICS_PIVOT, pivot=k)
         if k < n - 1:
             row = m[k, k + 1 :]
             acc = (Interval(row.lo[:, None], row.hi[:, None]) * x[k + 1 :]).sum(axis=0)
@@ -91,7 +100,7 @@ def krawczyk_solve(
     c = as_interval(np.eye(n)) - matmul(y, a)
     beta = norm_inf_upper(c)
     if not beta < 1.0:
-        raise SingularSystemError(f"||I - Y A||_inf = {beta:.3g} >= 1: not contracting")
+        raise SingularSystemError(Failure.STATICS_NOT_CONTRACTING, beta=beta)
     zmag = z.mag()
     e = float(np.max(zmag if zmag.ndim == 1 else zmag.max(axis=0))) / (1.0 - beta)
     e = float(np.nextafter(e * (1.0 + 1e-12), np.inf))
@@ -100,5 +109,5 @@ def krawczyk_solve(
         try:
             x = intersect(x, z + x0 + matmul(c, x - x0))
         except IntervalError:
-            raise SingularSystemError("Krawczyk iteration gave an empty set") from None
+            raise SingularSystemError(Failure.STATICS_EMPTY) from None
     return x

@@ -47,88 +47,32 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from enum import IntEnum
 from itertools import combinations
 from math import comb
-from typing import NamedTuple
 
 import numpy as np
 
-from .certify import Data, Status, Verdict, certify_configuration, worse
+from .certify import certify_configuration, check_backend
 from .interval import Interval, IntervalError, hull
 from .kinematics import distances_interval
 from .model import Model
 from .params import TRACKER_DEFAULTS, configuration_label
 from .statics import no_equilibrium_near
+from .verdict import Cause, ConfigurationChange, SegmentReport, Status, Successor, Verdict, worse
 from .winch import WinchSegment, length_enclosure
+from .workspace import Data
 
-
-class Cause(IntEnum):
-    """Cause of a configuration change (values match ``cdpr_msgs``)."""
-
-    CABLE_BECAME_TAUT = 0
-    TENSION_REACHED_ZERO = 1
-    UNKNOWN = 2
-    # a change after which no candidate configuration holds near the pose (every one
-    # certified UNFEASIBLE): the platform leaves the quasi-static regime (it must jump)
-    QUASI_STATIC_END = 3
-    # the tracker had no configuration and certified one (Tracker.acquire)
-    REACQUIRED = 4
-
-
-class Successor(IntEnum):
-    """How the configuration after a change was established (:meth:`Tracker._successor`)."""
-
-    UNIQUE = 0  # one candidate certified FEASIBLE, every other certified UNFEASIBLE
-    AMBIGUOUS = 1  # one or several FEASIBLE, the others not all certified UNFEASIBLE
-    NONE_CERTIFIED = 2  # no candidate certified FEASIBLE, not all certified UNFEASIBLE
-    NO_QUASI_STATIC = 3  # every candidate certified UNFEASIBLE (cause QUASI_STATIC_END)
-    SIMULTANEOUS = 4  # several cables changed within the bracket: no candidate list
-
-
-class ConfigurationChange(NamedTuple):
-    """A change of cable configuration; times in s (absolute, simulated).
-
-    ``successor`` says how ``after`` was established; ``candidates`` lists the
-    candidate configurations not certified UNFEASIBLE when the successor is not
-    UNIQUE (the ambiguity); ``t_successor`` is the time at which ``after`` was
-    certified FEASIBLE (NaN if it was not)."""
-
-    t_lower: float
-    t_upper: float
-    before: tuple[int, ...]  # zero-based dominant cables
-    after: tuple[int, ...]
-    cause: Cause
-    cable: int  # zero-based, -1 if unknown
-    certified: bool
-    reason: str
-    successor: Successor = Successor.UNIQUE
-    candidates: tuple[tuple[int, ...], ...] = ()
-    t_successor: float = math.nan
-
-
-class SegmentReport(NamedTuple):
-    """The tracker's verdict for one winch segment.
-
-    ``status`` is FEASIBLE when every part of the segment was certified and every
-    change in it is certified; NEAR_TAUT when in addition some part was certified
-    NEAR_TAUT (and nothing is worse); ``verdict`` is the certificate of the final
-    configuration on the last certified part of the segment (hull of the
-    boxes of its sub-intervals, status NEAR_TAUT with the union of the near-taut
-    cables if one of them was), or None.
-    """
-
-    sequence: int
-    t_start: float
-    t_end: float
-    status: Status
-    taut: tuple[int, ...] | None  # configuration at the end of the segment
-    verdict: Verdict | None
-    events: tuple[ConfigurationChange, ...]
-    subdivisions: int
-    reason: str
-    work: int = 0  # certifications made for this segment (bounded by max_certifications)
-    near_taut_tolerance: float = 0.0  # delta (m) of a NEAR_TAUT status, else 0
+__all__ = [
+    "Cause",
+    "ConfigurationChange",
+    "SegmentReport",
+    "Successor",
+    "Tracker",
+    "TrackerSettings",
+    "WorkBoundReached",
+    "bounds_time_range",
+    "initial_tracker",
+]
 
 
 @dataclass(frozen=True)
@@ -138,7 +82,9 @@ class TrackerSettings:
 
     ``epsilon`` (s): smallest step of the adaptive halving; ``max_depth``: most
     halvings of one step; ``max_certifications``: the per-segment work bound;
-    ``near_taut`` (m): the tolerance delta of the NEAR_TAUT status.
+    ``near_taut`` (m): the tolerance delta of the NEAR_TAUT status; ``backend``:
+    the certification backend (:data:`cdpr_monitor.certify.BACKENDS`, checked here:
+    :class:`~cdpr_monitor.certify.BackendError`).
     """
 
     epsilon: float = float(TRACKER_DEFAULTS["epsilon"])
@@ -153,9 +99,14 @@ class TrackerSettings:
     # m: "near the pose": a candidate without equilibrium (tensions >= 0) at every pose
     # within this distance (each coordinate of the 4 reference points) is excluded
     successor_radius: float = 1e-3
+    backend: str = "compiled"
+
+    def __post_init__(self) -> None:
+        check_backend(self.backend)
 
     @classmethod
-    def from_params(cls, tracker: object) -> TrackerSettings:
+    def from_params(cls, tracker: object, backend: str = "compiled") -> TrackerSettings:
+        """From a :class:`cdpr_monitor.params.TrackerParams`, with the given backend."""
         return cls(
             epsilon=float(tracker.epsilon),  # type: ignore[attr-defined]
             max_depth=int(tracker.max_subdivision_depth),  # type: ignore[attr-defined]
@@ -164,6 +115,7 @@ class TrackerSettings:
             max_certifications=int(tracker.max_certifications),  # type: ignore[attr-defined]
             near_taut=float(tracker.near_taut_tolerance),  # type: ignore[attr-defined]
             acquisition_limit=int(getattr(tracker, "acquisition_limit", 2000)),
+            backend=backend,
         )
 
 
@@ -241,7 +193,7 @@ class Tracker:
     settings: TrackerSettings
     taut: tuple[int, ...] | None
     guess: np.ndarray  # approximate solution (12 or 12 + n)
-    data: Data = field(default_factory=Data)
+    data: Data = field(init=False)  # the model's workspace, Data(model)
     segments: int = 0
     last_sequence: int | None = None
     _continuous: bool = True  # C certified without a hole since the last change
@@ -253,6 +205,9 @@ class Tracker:
     hole_since: float | None = None  # absolute time (s) since which C is not continuous
     acquisition: ConfigurationChange | None = None  # outcome of the last acquire()
     _exclusions: dict[tuple[tuple[int, ...], bytes], bool] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        self.data = Data(self.model)
 
     # -- public API ---------------------------------------------------------------
     def process(self, seg: WinchSegment) -> SegmentReport:
@@ -383,7 +338,7 @@ class Tracker:
         return certify_configuration(
             self.model, self.data, taut, seg, s_lo, s_hi, guess,
             self.settings.inflation, self.settings.method, validate=False,
-            near_taut=self.settings.near_taut,
+            near_taut=self.settings.near_taut, backend=self.settings.backend,
         )
 
     def _advance(self, seg: WinchSegment) -> SegmentReport:
