@@ -51,6 +51,7 @@ cable j at its length to within delta, its tension undetermined.
 
 from __future__ import annotations
 
+import contextlib
 from collections.abc import Callable
 from typing import Any, NamedTuple
 
@@ -256,10 +257,8 @@ def krawczyk(
         jac = jac_box(Interval(np.minimum(box.lo, z), np.maximum(box.hi, z)))
         c = eye - matmul(y, jac)
         k2 = (as_interval(z) - d) + matmul(c, box - z)
-        try:
+        with contextlib.suppress(IntervalError):  # cannot happen mathematically; stay sound
             box = intersect(k2, box)
-        except IntervalError:  # cannot happen mathematically; stay sound
-            pass
         return KrawczykResult(box, y, c, jac)
     raise CertificationError(Failure.KRAWCZYK_FAILED)
 
@@ -270,7 +269,7 @@ def _first_radius(
     """Radius of the first Krawczyk box: ``inflation |d| + tiny``, grown (at most 3
     times, floats: no rigour needed, it only saves failed attempts) until it covers
     the predicted image ``inflation (|d| + |Y| rad(J(z +- r)) r) + tiny``."""
-    r = inflation * dmag + tiny
+    r: np.ndarray = inflation * dmag + tiny
     ay = np.abs(y)
     for _ in range(3):
         with np.errstate(over="ignore", invalid="ignore"):
@@ -315,10 +314,8 @@ def krawczyk_inside(
             continue
         box = intersect(k, box)
         k2 = (as_interval(z) - d) + matmul(c, box - z)
-        try:
+        with contextlib.suppress(IntervalError):  # cannot happen mathematically; stay sound
             box = intersect(k2, box)
-        except IntervalError:  # cannot happen mathematically; stay sound
-            pass
         return KrawczykResult(box, kr.y, c, jac_box(box))
     raise CertificationError(Failure.POINT_KRAWCZYK_FAILED)
 
@@ -374,7 +371,6 @@ def _refined_margins(
     model: Model,
     seg: WinchSegment,
     kr_t: KrawczykResult,
-    jac_point: np.ndarray,
     jac_box: Any,
     inflation: float,
     z: np.ndarray,
@@ -644,7 +640,7 @@ def certify_configuration_reference(
         slack_margin = rho[slack] - distances_interval(model, xbox, slack)
         if bool(np.any(slack_margin.lo <= 0.0)):
             try:
-                mv = _refined_margins(model, seg, kr, jac_point, jac_box, inflation, z, t, slack, s_lo, s_hi)
+                mv = _refined_margins(model, seg, kr, jac_box, inflation, z, t, slack, s_lo, s_hi)
             except IntervalError:  # e.g. a distance enclosure holding 0: keep the naive margins
                 mv = None
             if mv is not None:
@@ -666,10 +662,8 @@ def certify_configuration_reference(
         if n == 6 and s_hi > s_lo and bool(np.any(~(lam.lo > 0.0))):
             mv_lam = _tensions_in_time(model, seg, kr, jac_box, inflation, z, t, lam, s_lo, s_hi, method)
             if mv_lam is not None:
-                try:
+                with contextlib.suppress(IntervalError):  # two enclosures of one value: cannot fail
                     lam = intersect(lam, mv_lam)
-                except IntervalError:  # two enclosures of one value: cannot happen; keep the first
-                    pass
         static, neg, strad = _sign_status(lam)
         violated += [int(c) for c in t[neg]]
         straddling += [int(c) for c in t[strad]]
