@@ -45,6 +45,12 @@ def _case_argument(p: argparse.ArgumentParser) -> None:
         metavar="S",
         help="simulated seconds to run (default: the trajectory's duration)",
     )
+    p.add_argument(
+        "--backend",
+        choices=("compiled", "reference"),
+        default="compiled",
+        help="certification backend: the compiled kernel (default) or the numpy reference (20-100 times slower)",
+    )
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -132,7 +138,7 @@ def _track(args: argparse.Namespace) -> int:
     case = _load(args.params)
     duration = case.trajectory.duration if args.duration is None else args.duration
     show = _progress(sys.stderr.isatty(), duration)
-    res = run_case(case, duration, progress=show, keep=args.plots is not None)
+    res = run_case(case, duration, progress=show, keep=args.plots is not None, backend=args.backend)
     if show is not None:
         print(file=sys.stderr)
     if args.plots is not None:
@@ -196,7 +202,7 @@ def _bench(args: argparse.Namespace) -> int:
     gc.freeze()
     show = _progress(sys.stderr.isatty(), duration)
     cpu0 = time.process_time()
-    res = run_case(case, duration, progress=show)
+    res = run_case(case, duration, progress=show, backend=args.backend)
     cpu = time.process_time() - cpu0
     if show is not None:
         print(file=sys.stderr)

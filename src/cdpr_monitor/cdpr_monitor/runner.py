@@ -38,14 +38,15 @@ class Setup:
     tracker: Tracker
 
 
-def build(case: Case) -> Setup:
-    """The model, trajectory, winch controller and tracker of a case, at t = 0."""
+def build(case: Case, backend: str = "compiled") -> Setup:
+    """The model, trajectory, winch controller and tracker of a case, at t = 0; the
+    tracker certifies with ``backend`` (:data:`cdpr_monitor.certify.BACKENDS`)."""
     model = Model.from_params(case.robot)
     traj = CircleTrajectory.from_params(case.trajectory)
     p, rot = traj.pose(0.0)
     rho0 = inverse_kinematics(model, p, rot) + np.asarray(case.initial_state.extra_length)
     ctl = WinchController(model, case.controller, traj, rho0, case.initial_state.actuator_velocity)
-    settings = TrackerSettings.from_params(case.tracker)
+    settings = TrackerSettings.from_params(case.tracker, backend)
     tracker = initial_tracker(
         model, settings, case.initial_state.configuration, unknowns_from_pose(model, p, rot)
     )
@@ -74,12 +75,14 @@ def run_case(
     duration: float,
     progress: Callable[[float, float], None] | None = None,
     keep: bool = False,
+    backend: str = "compiled",
 ) -> RunResult:
     """Simulate and track ``duration`` seconds of the case.
 
-    ``keep`` stores every segment and report (memory grows with the run).
+    ``keep`` stores every segment and report (memory grows with the run); ``backend``
+    as in :func:`build`.
     """
-    setup = build(case)
+    setup = build(case, backend)
     res = RunResult(initial=setup.tracker.taut)
     t_wall0 = time.perf_counter()
     last_progress = t_wall0
