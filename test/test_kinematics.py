@@ -413,3 +413,27 @@ def test_solve_tensions_encloses_exact(robot: tuple[Model, Ref], method: str) ->
                     encl(lam.lo[j], lam.hi[j], sol[j], f"lambda[{j}] ({method})")
     with pytest.raises(ValueError):
         solve_tensions(model, Interval(x), np.arange(5), method)
+
+
+def test_quaternion_from_rotation_every_branch() -> None:
+    """Against scipy's conversion, on random rotations and on half turns about each axis
+    (trace <= 0: the three diagonal branches); the quaternion's sign is free."""
+    from scipy.spatial.transform import Rotation
+
+    from cdpr_monitor.kinematics import quaternion_from_rotation, quaternion_of
+
+    rng = np.random.default_rng(5)
+    mats = list(Rotation.random(200, random_state=rng).as_matrix())
+    for axis in np.eye(3):
+        for angle in (np.pi, 0.97 * np.pi):
+            mats.append(Rotation.from_rotvec(angle * (axis + 0.01 * rng.standard_normal(3))).as_matrix())
+    branches = set()
+    for rot in mats:
+        q = np.array(quaternion_from_rotation(rot))
+        ref = Rotation.from_matrix(rot).as_quat()
+        assert abs(np.linalg.norm(q) - 1.0) < 1e-15
+        assert min(np.abs(q - ref).max(), np.abs(q + ref).max()) < 1e-12, rot
+        assert quaternion_of(*rot.ravel().tolist()) == tuple(q)
+        tr = np.trace(rot)
+        branches.add("trace" if tr > 0 else int(np.argmax(np.diag(rot))))
+    assert branches == {"trace", 0, 1, 2}

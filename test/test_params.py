@@ -613,3 +613,11 @@ def test_parse_configuration_values() -> None:
 def test_parse_configuration_errors(value: Any, n_cables: int, text: str) -> None:
     with pytest.raises(ParamsError, match=text):
         parse_configuration(value, n_cables)
+
+
+def test_inner_per_outer_one_tolerance() -> None:
+    """The period check of the controller file and of the node's override is one function."""
+    assert P.inner_per_outer(0.01, 0.001) == 10
+    assert P.inner_per_outer(0.01 * (1 + 0.5 * P.PERIOD_RTOL), 0.001) == 10
+    assert P.inner_per_outer(0.0105, 0.001) is None
+    assert P.inner_per_outer(0.001, 0.001) is None  # N >= 2

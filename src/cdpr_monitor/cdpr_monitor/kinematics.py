@@ -15,6 +15,8 @@ interval versions serve the certification.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .interval import Interval, as_interval, matmul
@@ -38,25 +40,34 @@ def rotation_from_rpy(rpy: np.ndarray) -> np.ndarray:
     )
 
 
-def quaternion_from_rotation(rot: np.ndarray) -> np.ndarray:
-    """Unit quaternion ``(x, y, z, w)`` of a rotation matrix (ROS order)."""
-    m = rot
-    tr = m[0, 0] + m[1, 1] + m[2, 2]
+def quaternion_of(
+    m00: float, m01: float, m02: float, m10: float, m11: float, m12: float, m20: float, m21: float, m22: float
+) -> tuple[float, float, float, float]:
+    """Unit quaternion ``(x, y, z, w)`` (ROS order) of the rotation matrix with rows
+    ``(m00, m01, m02), (m10, m11, m12), (m20, m21, m22)``, in plain Python floats (the
+    branch on the largest of the trace and the diagonal keeps the division well
+    conditioned; for display: the pose of a message)."""
+    tr = m00 + m11 + m22
     if tr > 0:
-        s = 2.0 * np.sqrt(tr + 1.0)
-        q = [(m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s, 0.25 * s]
-    elif m[0, 0] > m[1, 1] and m[0, 0] > m[2, 2]:
-        s = 2.0 * np.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2])
-        q = [0.25 * s, (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s, (m[2, 1] - m[1, 2]) / s]
-    elif m[1, 1] > m[2, 2]:
-        s = 2.0 * np.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2])
-        q = [(m[0, 1] + m[1, 0]) / s, 0.25 * s, (m[1, 2] + m[2, 1]) / s, (m[0, 2] - m[2, 0]) / s]
+        s = 2.0 * math.sqrt(tr + 1.0)
+        q = ((m21 - m12) / s, (m02 - m20) / s, (m10 - m01) / s, 0.25 * s)
+    elif m00 > m11 and m00 > m22:
+        s = 2.0 * math.sqrt(1.0 + m00 - m11 - m22)
+        q = (0.25 * s, (m01 + m10) / s, (m02 + m20) / s, (m21 - m12) / s)
+    elif m11 > m22:
+        s = 2.0 * math.sqrt(1.0 + m11 - m00 - m22)
+        q = ((m01 + m10) / s, 0.25 * s, (m12 + m21) / s, (m02 - m20) / s)
     else:
-        s = 2.0 * np.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1])
-        q = [(m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, 0.25 * s, (m[1, 0] - m[0, 1]) / s]
-    qa = np.array(q)
-    unit: np.ndarray = qa / np.linalg.norm(qa)
-    return unit
+        s = 2.0 * math.sqrt(1.0 + m22 - m00 - m11)
+        q = ((m02 + m20) / s, (m12 + m21) / s, 0.25 * s, (m10 - m01) / s)
+    n = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    return (q[0] / n, q[1] / n, q[2] / n, q[3] / n)
+
+
+def quaternion_from_rotation(rot: np.ndarray) -> tuple[float, float, float, float]:
+    """:func:`quaternion_of` of a (3, 3) rotation matrix."""
+    (m00, m01, m02), (m10, m11, m12), (m20, m21, m22) = np.asarray(rot, dtype=np.float64).tolist()
+    return quaternion_of(m00, m01, m02, m10, m11, m12, m20, m21, m22)
 
 
 def attachment_points_world(model: Model, position: np.ndarray, rotation: np.ndarray) -> np.ndarray:

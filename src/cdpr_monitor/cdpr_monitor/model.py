@@ -34,6 +34,24 @@ class ModelError(ValueError):
     """The robot geometry cannot be used (e.g. coplanar reference points)."""
 
 
+#: Smallest :func:`relative_volume` of the reference points a :class:`Model` accepts:
+#: below it the affine coordinates (a 4x4 solve) are not computed.  Robot files are held
+#: to the stricter ``params.COPLANAR_RTOL`` in the same measure (a conditioning policy:
+#: the affine coefficients grow like 1 / relative volume).
+MIN_RELATIVE_VOLUME = 1e-9
+
+
+def relative_volume(points: np.ndarray) -> float:
+    """``|det(p2 - p1, p3 - p1, p4 - p1)| / scale^3`` of 4 points (4, 3), ``scale`` the
+    largest distance between two of them (0 if they all coincide); dimensionless: 0 for
+    coplanar points, 1/sqrt(2) for a regular tetrahedron, 5.0e-2 for CoGiRo's b1..b4."""
+    pts = np.asarray(points, dtype=np.float64)
+    scale = float(np.max(np.linalg.norm(pts[:, None, :] - pts[None, :, :], axis=-1)))
+    if not scale > 0.0:
+        return 0.0
+    return abs(float(np.linalg.det(pts[1:] - pts[0]))) / scale**3
+
+
 def _ro(a: np.ndarray) -> np.ndarray:
     a = np.array(a, dtype=np.float64)
     a.setflags(write=False)
@@ -83,8 +101,11 @@ class Model:
         bref = b[list(ref)]
         # [b_r1 .. b_r4; 1 1 1 1] l = [p; 1]: affine coordinates of any point p
         basis = np.vstack([bref.T, np.ones(4)])
-        if abs(np.linalg.det(basis)) < 1e-9 * max(1.0, float(np.abs(bref).max())) ** 3:
-            raise ModelError("reference points are coplanar")
+        if not relative_volume(bref) >= MIN_RELATIVE_VOLUME:
+            raise ModelError(
+                f"reference points are coplanar (relative volume {relative_volume(bref):.3g} "
+                f"< {MIN_RELATIVE_VOLUME:g})"
+            )
         com = np.asarray(robot.centre_of_mass, dtype=np.float64)
         rhs = np.vstack([np.vstack([b, com[None, :], np.zeros((1, 3))]).T, np.ones(m + 2)])
         coeffs = gauss_elimination(as_interval(basis), as_interval(rhs))  # (4, m+2)

@@ -45,6 +45,7 @@ __all__ = [
     "TrajectoryParams",
     "configuration_label",
     "default_params_dir",
+    "inner_per_outer",
     "load_case",
     "load_controller",
     "load_robot",
@@ -640,15 +641,25 @@ def load_controller(path: PathLike) -> ControllerParams:
             f"inner period {dt_i} s must be smaller than outer_period {dt_h} s",
             sec.sub("inner_period"),
         )
-    ratio = dt_h / dt_i
-    n = round(ratio)
-    if abs(ratio - n) > PERIOD_RTOL * ratio:
+    n = inner_per_outer(dt_h, dt_i)
+    if n is None:
+        ratio = dt_h / dt_i
         sec.fail(
             f"outer period {dt_h} s is not an integer multiple of inner_period {dt_i} s "
             f"(ratio {ratio:.12g})",
             sec.sub("outer_period"),
         )
-    return ControllerParams(gain, t_a, dt_h, dt_i, int(n), str(path))
+    return ControllerParams(gain, t_a, dt_h, dt_i, n, str(path))
+
+
+def inner_per_outer(outer_period: float, inner_period: float) -> int | None:
+    """N with ``outer_period = N inner_period`` (s), N >= 2, to within the relative
+    tolerance :data:`PERIOD_RTOL`; None if the outer period is no such multiple."""
+    ratio = outer_period / inner_period
+    n = round(ratio)
+    if n < 2 or abs(ratio - n) > PERIOD_RTOL * ratio:
+        return None
+    return int(n)
 
 
 # --------------------------------------------------------------------------- trajectory

@@ -600,9 +600,8 @@ def override_controller(
     ctl = case.controller
     inner = inner_period if inner_period > 0 else ctl.inner_period
     outer = outer_period if outer_period > 0 else ctl.outer_period
-    ratio = outer / inner
-    n = int(round(ratio))
-    if n < 2 or abs(ratio - n) > 1e-9 * ratio:
+    n = params.inner_per_outer(outer, inner)
+    if n is None:
         raise params.ParamsError(
             f"outer_period {outer} s must be an integer multiple (>= 2) of inner_period {inner} s"
         )
