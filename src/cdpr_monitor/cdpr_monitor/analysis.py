@@ -47,7 +47,7 @@ from . import bagio
 from .report import change_line, configuration_table
 
 if TYPE_CHECKING:
-    from .tracker import ConfigurationChange, SegmentReport
+    from .verdict import ConfigurationChange, SegmentReport
     from .winch import WinchSegment
 
 __all__ = [
@@ -759,7 +759,7 @@ def recertify(rec: Recording, case_file: str | None = None, initial: str | None 
     stopped).  Returns the differences (strings; none for a bag the suite recorded) and figures.
     """
     from . import params, runner
-    from .tracker import SegmentReport
+    from .verdict import SegmentReport, Status
 
     try:
         case = params.load_case(case_file)
@@ -779,7 +779,6 @@ def recertify(rec: Recording, case_file: str | None = None, initial: str | None 
     last_seq = max((s.sequence for s in rec.states), default=-1)
     todo = [w for w in rec.winch if w.sequence <= last_seq]  # in recording (reception) order
     skipped = len(rec.winch) - len(todo)
-    from .certify import Status
     from .stream import Plausibility, StreamMonitor, StreamSettings, gap_sequences
 
     mon = StreamMonitor(n, Plausibility.of_robot(case.robot), settings or StreamSettings())

@@ -130,10 +130,10 @@ def _hostile_segment(g: Any, kind: str) -> Any:
 def hostile(repeat: int = 3) -> list[dict[str, Any]]:
     """Per hostile kind: the worst of ``repeat`` runs (each on a fresh tracker after 10 good
     segments of the paper case) of the hostile segment's time and work, and what follows."""
-    from .certify import Status
     from .params import load_case
     from .runner import build
     from .tracker import initial_tracker
+    from .verdict import Status
 
     setup = build(load_case(_params_dir() / PAPER_CASE))
     segs = list(setup.controller.segments(0.015))

@@ -25,7 +25,7 @@ import numpy as np
 
 if TYPE_CHECKING:
     from .params import Case
-    from .tracker import ConfigurationChange
+    from .verdict import ConfigurationChange
 
 __all__ = ["analyze_main", "build_parser", "event_dict", "main"]
 

@@ -14,12 +14,12 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .certify import Status
 from .controller import WinchController
 from .kinematics import inverse_kinematics, unknowns_from_pose
 from .model import Model
-from .tracker import ConfigurationChange, SegmentReport, Tracker, TrackerSettings, initial_tracker
+from .tracker import Tracker, TrackerSettings, initial_tracker
 from .trajectory import CircleTrajectory
+from .verdict import ConfigurationChange, SegmentReport, Status
 from .winch import WinchSegment
 
 if TYPE_CHECKING:

@@ -50,11 +50,11 @@ from scipy.optimize import minimize, nnls, root
 from scipy.spatial.transform import Rotation
 
 from . import params
-from .certify import Status, Verdict
 from .controller import WinchController
 from .kinematics import inverse_kinematics, unknowns_from_pose
 from .model import Model
 from .tracker import TrackerSettings, initial_tracker
+from .verdict import Status, Verdict
 from .winch import WinchSegment
 
 __all__ = [
