@@ -2179,7 +2179,7 @@ def _unpack_model(mpk, m):
 def _unpack_segment(spk, m):
     """The arrays of :attr:`WinchSegment.packed` (:func:`segment_layout`): rho0, V0,
     Vc (m,) and t_a."""
-    r0, v0, vc, ta, size = _segment_layout(m)
+    r0, v0, vc, ta, _size = _segment_layout(m)
     return spk[r0 : r0 + m], spk[v0 : v0 + m], spk[vc : vc + m], spk[ta]
 
 
@@ -2869,7 +2869,7 @@ def _kernel_combined(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, yprev, hav
     rho0, v0, vc, t_a = _unpack_segment(spk, m)
 
     codes = np.zeros(C_FLAGS + m, dtype=np.int64)
-    o_blo, o_bhi, o_mlo, o_mhi, o_tlo, o_thi, o_beta, o_room, o_size = _out_layout(nz, m)
+    o_blo, o_bhi, o_mlo, o_mhi, o_tlo, o_thi, _o_beta, o_room, o_size = _out_layout(nz, m)
     out = np.zeros(o_size)
     flags = codes[C_FLAGS:]
     z_out = out[0:nz]
@@ -3042,7 +3042,7 @@ def _check_call(
     n = len(taut)
     t = data.taut_arrays.get(taut)
     if t is None:
-        if not (0 <= min(taut) and max(taut) < m and len(set(taut)) == n):
+        if not (min(taut) >= 0 and max(taut) < m and len(set(taut)) == n):
             raise ValueError(f"configuration {taut}: cables must be {n} distinct indices in [0, {m})")
         t = np.array(taut, dtype=np.int64)
         if len(data.taut_arrays) < 4096:
@@ -3212,7 +3212,7 @@ def warm_up() -> None:
     m = 8
     rng = np.random.default_rng(0)
     mpk = rng.uniform(0.1, 1.0, model_layout(m)[-1])
-    r0, v0, vc, ta, size = segment_layout(m)
+    r0, _, _, ta, size = segment_layout(m)
     spk = np.zeros(size)
     spk[r0 : r0 + m] = 5.0
     spk[ta] = 0.005
