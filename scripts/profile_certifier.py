@@ -22,7 +22,7 @@ import numpy as np
 from cdpr_monitor import certify, fastcert, runner, tracker
 from cdpr_monitor.params import load_case
 
-reference = getattr(certify, "certify_configuration_reference", certify.certify_configuration)
+reference = certify.certify_configuration_reference
 
 
 def record(n_segments: int, fast: bool) -> tuple[list, list, float]:
@@ -32,7 +32,7 @@ def record(n_segments: int, fast: bool) -> tuple[list, list, float]:
     calls: list = []
 
     def rec(model, data, taut, seg, s_lo, s_hi, guess, inflation=2.0, method="gauss", validate=True,  # type: ignore[no-untyped-def]
-            near_taut=0.0):
+            near_taut=0.0, backend="compiled"):  # the backend is `fast`'s
         if len(taut) == 6:
             calls.append((seg, taut, s_lo, s_hi, np.array(guess, dtype=np.float64), inflation, method, near_taut))
         if validate:
