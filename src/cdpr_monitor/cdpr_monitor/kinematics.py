@@ -1,7 +1,9 @@
 """Kinematics in the paper's 12-unknown parametrisation (section II-B).
 
 The unknowns ``x`` (12,) are the world coordinates of the four reference
-attachment points, ``x = (B_r1, B_r2, B_r3, B_r4)`` stacked, in metres.  For a
+points (attachment points or virtual points of the platform, see
+:mod:`cdpr_monitor.model`), ``x = (B_r1, B_r2, B_r3, B_r4)`` stacked, in metres.  Every
+attachment point is the fixed affine combination ``B_k = sum_i l_ki B_ri``, so for a
 cable configuration (the zero-based indices of the dominant cables, ``taut``),
 the geometric system is
 
@@ -86,13 +88,20 @@ def inverse_kinematics(model: Model, position: np.ndarray, rotation: np.ndarray)
 def unknowns_from_pose(model: Model, position: np.ndarray, rotation: np.ndarray) -> np.ndarray:
     """The 12 unknowns ``x`` of a pose (float)."""
     b = attachment_points_world(model, position, rotation)
-    return b[list(model.reference)].reshape(12)
+    cables = [r for r in model.reference if r is not None]
+    if len(cables) == 4:
+        return b[cables].reshape(12)
+    pos, rot = np.asarray(position), np.asarray(rotation)
+    out = [b[r] if r is not None else pos + rot @ model.reference_points[i]
+           for i, r in enumerate(model.reference)]
+    return np.concatenate(out)
 
 
 def pose_from_unknowns(model: Model, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Platform frame position (3,) and rotation (3, 3) of float unknowns ``x``
-    (rotation projected on SO(3); for reporting, not certified)."""
-    xs = np.asarray(x, dtype=np.float64).reshape(4, 3)
+    (rotation projected on SO(3); for reporting, not certified).  ``x`` may carry the
+    multipliers of the combined system after the 12 unknowns (a 5-cable verdict's box)."""
+    xs = np.asarray(x, dtype=np.float64)[:12].reshape(4, 3)
     position = model.origin_affine_mid @ xs
     rt = model.rotation_map @ (xs - xs.mean(axis=0))
     u, _, vt = np.linalg.svd(rt.T)
@@ -104,8 +113,9 @@ def pose_from_unknowns(model: Model, x: np.ndarray) -> tuple[np.ndarray, np.ndar
 
 
 def position_box(model: Model, x: Interval) -> Interval:
-    """Interval enclosure of the platform frame origin for the box ``x`` (m, world)."""
-    return matmul(model.origin_affine, x.reshape(4, 3))
+    """Interval enclosure of the platform frame origin for the box ``x`` (m, world); the
+    first 12 entries (a 5-cable verdict's box carries its multipliers after them)."""
+    return matmul(model.origin_affine, x[:12].reshape(4, 3))
 
 
 # -- float geometric system (Newton) ------------------------------------------------
