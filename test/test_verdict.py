@@ -4,8 +4,10 @@
 from __future__ import annotations
 
 import dataclasses
+import re
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -103,3 +105,16 @@ def test_no_import_cycle() -> None:
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
     assert verdict.Verdict is certify.Verdict
+
+
+def test_no_branching_on_reason_text() -> None:
+    """The library decides on codes (Failure, Successor, Status), never on a reason's text."""
+    pattern = re.compile(r"\bin\s+[\w.\[\]]*\.reason\b|\.reason\s*[=!]=|\.reason\.(startswith|endswith|find|index)\(")
+    src = Path(certify.__file__).parent
+    offenders = [
+        f"{path.relative_to(src)}:{k}: {line.strip()}"
+        for path in sorted(src.rglob("*.py"))
+        for k, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1)
+        if pattern.search(line)
+    ]
+    assert not offenders, offenders
