@@ -118,3 +118,13 @@ def test_no_branching_on_reason_text() -> None:
         if pattern.search(line)
     ]
     assert not offenders, offenders
+
+
+def test_failure_errors_keep_their_code_through_pickle() -> None:
+    import pickle
+
+    err = pickle.loads(pickle.dumps(SingularSystemError(Failure.STATICS_NOT_CONTRACTING, beta=1.5)))
+    assert isinstance(err, SingularSystemError) and err.failure == Failure.STATICS_NOT_CONTRACTING
+    assert str(err) == "||I - Y A||_inf = 1.5 >= 1: not contracting"
+    cert = pickle.loads(pickle.dumps(certify.CertificationError(Failure.KRAWCZYK_FAILED)))
+    assert cert.failure == Failure.KRAWCZYK_FAILED and str(cert) == REASONS[Failure.KRAWCZYK_FAILED]

@@ -79,11 +79,11 @@ from .statics import (
 )
 from .verdict import (
     Failure,
+    FailureError,
     Status,
     Verdict,
     decided_room,
     failure_reason,
-    failure_text,
     near_taut_margins,
     near_taut_reason,
     overconstrained_verdict,
@@ -129,13 +129,8 @@ def check_backend(backend: str) -> str:
     return backend
 
 
-class CertificationError(ArithmeticError):
+class CertificationError(FailureError):
     """No certificate could be produced; ``failure`` says why (:class:`Failure`)."""
-
-    def __init__(self, failure: Failure, **detail: object) -> None:
-        super().__init__(failure_text(failure, **detail))
-        self.failure = failure
-        self.detail = detail
 
 
 _NEWTON_MAX = 12

@@ -17,23 +17,18 @@ from __future__ import annotations
 import numpy as np
 
 from .interval import Interval, IntervalError, as_interval, intersect, matmul, norm_inf_upper
-from .verdict import Failure, failure_text
+from .verdict import Failure, FailureError
 
 __all__ = ["SingularSystemError", "gauss_elimination", "krawczyk_solve"]
 
 
-class SingularSystemError(ArithmeticError):
+class SingularSystemError(FailureError):
     """The interval linear system could not be solved: a pivot interval holds 0 or
     the preconditioned matrix is not contracting.  Try a narrower interval matrix
     (a shorter time step) or check the configuration for a singularity.
 
     ``failure`` is its code (one of :data:`~cdpr_monitor.verdict.STATICS_FAILURES`),
     ``detail`` the values of its text (:data:`~cdpr_monitor.verdict.REASONS`)."""
-
-    def __init__(self, failure: Failure, **detail: object) -> None:
-        super().__init__(failure_text(failure, **detail))
-        self.failure = failure
-        self.detail = detail
 
 
 def _preconditioner(a: Interval) -> np.ndarray:

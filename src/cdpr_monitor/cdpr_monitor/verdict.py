@@ -33,6 +33,7 @@ __all__ = [
     "Cause",
     "ConfigurationChange",
     "Failure",
+    "FailureError",
     "SegmentReport",
     "Status",
     "Successor",
@@ -130,6 +131,23 @@ def failure_text(failure: Failure, **detail: object) -> str:
     """The table text of ``failure`` (:data:`REASONS`) with its details filled in."""
     text = REASONS[failure]
     return text.format(**detail) if detail else text
+
+
+class FailureError(ArithmeticError):
+    """An arithmetic step could not conclude; ``failure`` says why (:class:`Failure`),
+    ``detail`` holds the values of its text, which is the message."""
+
+    def __init__(self, failure: Failure, **detail: object) -> None:
+        super().__init__(failure_text(failure, **detail))
+        self.failure = failure
+        self.detail = detail
+
+    def __reduce__(self) -> tuple[object, ...]:
+        return (_rebuild_error, (type(self), self.failure, self.detail))
+
+
+def _rebuild_error(cls: type[FailureError], failure: Failure, detail: dict[str, object]) -> FailureError:
+    return cls(failure, **detail)
 
 
 def failure_reason(failure: Failure, **detail: object) -> str:
