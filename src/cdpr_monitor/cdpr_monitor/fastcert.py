@@ -1,15 +1,18 @@
 """Compiled (numba) kernel of :func:`cdpr_monitor.certify.certify_configuration`
 for configurations of 1 to 6 cables: the same certificate, 20-100 times faster.
 
-:func:`certify_configuration_fast` is a drop-in replacement: same arguments, same
-:class:`~cdpr_monitor.certify.Verdict` (statuses, violated / straddling cables,
-boxes, tensions, margins, the float approximate solution ``z``), the same
-reasons (both statics methods, ``"gauss"`` and ``"krawczyk"``).  Fewer than 6
-cables (II-E): :func:`_kernel_combined`, the combined system of 12 + n unknowns
-(pose and lambda) through the same steps (Newton with the chord start, Krawczyk
-with the mean-value form in time, naive / centered / first-order margins; lambda
-from the box, no separate statics).  More than 6 go to the numpy reference
-(OVERCONSTRAINED).
+It is the ``backend="compiled"`` of :func:`~cdpr_monitor.certify.certify_configuration`;
+:func:`certify_configuration_fast` takes the same arguments and gives the same
+:class:`~cdpr_monitor.verdict.Verdict` (statuses, violated / straddling cables,
+boxes, tensions, margins, the float approximate solution ``z``), the same failure
+codes and reasons (both statics methods, ``"gauss"`` and ``"krawczyk"``): the
+kernel returns :class:`~cdpr_monitor.verdict.Failure` values, the texts come from
+the one table of :mod:`cdpr_monitor.verdict`.  Fewer than 6 cables (II-E):
+:func:`_kernel_combined`, the combined system of 12 + n unknowns (pose and lambda)
+through the same steps (Newton with the chord start, Krawczyk with the mean-value
+form in time, naive / centered / first-order margins; lambda from the box, no
+separate statics).  More than 6: OVERCONSTRAINED, never certified.  This module
+does not import :mod:`cdpr_monitor.certify` (which imports it).
 
 What the kernel does (one compiled call, no Python in between), step by step as
 in :mod:`cdpr_monitor.certify`:
@@ -81,7 +84,10 @@ git-ignored), or, where that folder is not writable, in numba's per-user cache
 (``NUMBA_CACHE_DIR`` chooses another).  The first call in a fresh checkout
 compiles (about 30 s of CPU); later processes load the cache in about 0.6 s.  The
 segment's floats reach the kernel as :attr:`WinchSegment.packed`, computed once per
-segment (segments are immutable: do not modify their arrays in place).
+segment (segments are immutable: do not modify their arrays in place), the model's
+as :attr:`Data.model_pack <cdpr_monitor.workspace.Data>` (:func:`pack_model`, once
+per workspace); both layouts, and those of the kernel's outputs, are named in the
+"packed layouts" section below.
 """
 
 from __future__ import annotations
