@@ -36,6 +36,8 @@ from ..analysis import change_of_event, state_of_report
 from ..certify import Status
 from ..interval import _ETA, _U, _gamma
 from ..kinematics import pose_from_unknowns
+from ..kinematics import quaternion_from_rotation as _quaternion
+from ..kinematics import quaternion_of as _quaternion_of
 from ..model import Model
 from ..params import configuration_label
 from ..tracker import ConfigurationChange as Change
@@ -684,32 +686,6 @@ def change_msg(ev: Change, n_cables: int) -> ConfigurationChange:
     msg.certified = f.certified
     msg.reason = f.reason
     return msg
-
-
-def _quaternion(rot: Any) -> tuple[float, float, float, float]:
-    """``kinematics.quaternion_from_rotation`` in plain Python floats (the same branches and
-    formulas; no numpy call per segment)."""
-    (m00, m01, m02), (m10, m11, m12), (m20, m21, m22) = np.asarray(rot, dtype=np.float64).tolist()
-    return _quaternion_of(m00, m01, m02, m10, m11, m12, m20, m21, m22)
-
-
-def _quaternion_of(m00: float, m01: float, m02: float, m10: float, m11: float, m12: float,
-                   m20: float, m21: float, m22: float) -> tuple[float, float, float, float]:
-    tr = m00 + m11 + m22
-    if tr > 0:
-        s = 2.0 * math.sqrt(tr + 1.0)
-        q = ((m21 - m12) / s, (m02 - m20) / s, (m10 - m01) / s, 0.25 * s)
-    elif m00 > m11 and m00 > m22:
-        s = 2.0 * math.sqrt(1.0 + m00 - m11 - m22)
-        q = (0.25 * s, (m01 + m10) / s, (m02 + m20) / s, (m21 - m12) / s)
-    elif m11 > m22:
-        s = 2.0 * math.sqrt(1.0 + m11 - m00 - m22)
-        q = ((m01 + m10) / s, 0.25 * s, (m12 + m21) / s, (m02 - m20) / s)
-    else:
-        s = 2.0 * math.sqrt(1.0 + m22 - m00 - m11)
-        q = ((m02 + m20) / s, (m12 + m21) / s, 0.25 * s, (m10 - m01) / s)
-    n = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
-    return (q[0] / n, q[1] / n, q[2] / n, q[3] / n)
 
 
 def pose_msg(position: np.ndarray, rotation: np.ndarray) -> Pose:
