@@ -295,8 +295,8 @@ def test_kernel_and_reference_agree_and_hold_the_oracle(which: str, crane_run: r
         assert rep.taut is not None and rep.verdict is not None and rep.verdict.z is not None
         guess = rep.verdict.z[:12] if len(rep.taut) == 6 else rep.verdict.z
         a, b = sorted(float(x) for x in rng.uniform(0.0, seg.duration, 2))
-        vr = certify.certify_configuration_reference(setup.model, Data(), rep.taut, seg, a, b, guess)
-        vf = fastcert.certify_configuration_fast(setup.model, Data(), rep.taut, seg, a, b, guess)
+        vr = certify.certify_configuration_reference(setup.model, Data(setup.model), rep.taut, seg, a, b, guess)
+        vf = fastcert.certify_configuration_fast(setup.model, Data(setup.model), rep.taut, seg, a, b, guess)
         assert vr.status == vf.status == Status.FEASIBLE, (k, vr.reason, vf.reason)
         assert vr.box is not None and vf.box is not None
         assert np.all(np.maximum(vr.box.lo, vf.box.lo) <= np.minimum(vr.box.hi, vf.box.hi))

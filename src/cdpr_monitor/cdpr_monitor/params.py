@@ -34,6 +34,8 @@ from typing import Any, NoReturn
 import numpy as np
 import yaml
 
+from .model import volume_and_scale
+
 __all__ = [
     "TRACKER_DEFAULTS",
     "Case",
@@ -45,6 +47,7 @@ __all__ = [
     "TrajectoryParams",
     "configuration_label",
     "default_params_dir",
+    "inner_per_outer",
     "load_case",
     "load_controller",
     "load_robot",
@@ -605,17 +608,11 @@ def _groups_text(groups: list[list[int]]) -> str:
                      for g in groups)
 
 
-def _relative_volume(pts: np.ndarray) -> tuple[float, float]:
-    """``(|det(p2 - p1, p3 - p1, p4 - p1)|, scale)`` of 4 points, scale their largest distance."""
-    scale = float(np.max(np.linalg.norm(pts[:, None, :] - pts[None, :, :], axis=-1)))
-    return abs(float(np.linalg.det(pts[1:] - pts[0]))), scale
-
-
 def _non_coplanar(pts: np.ndarray) -> bool:
     """4 distinct points, not (nearly) coplanar (the test of :data:`COPLANAR_RTOL`)."""
     if len(_point_groups(pts)) < 4:
         return False
-    det, scale = _relative_volume(pts)
+    det, scale = volume_and_scale(pts)
     return det >= COPLANAR_RTOL * scale**3
 
 
@@ -633,7 +630,7 @@ def _spread(b: np.ndarray, groups: list[list[int]]) -> tuple[list[int], float, f
     line = float(np.linalg.norm(np.cross(u, b[ic] - pa))) / lu**2
     nrm = np.cross(u, b[ic] - pa)
     idd = max(reps, key=lambda k: (abs(float(np.dot(nrm, b[k] - pa))), -k))
-    det, scale = _relative_volume(b[[reps[0], ib, ic, idd]])
+    det, scale = volume_and_scale(b[[reps[0], ib, ic, idd]])
     return [reps[0], ib, ic, idd], line, det / scale**3
 
 
@@ -721,7 +718,7 @@ def _reference_points(
                              f"{_groups_text(groups)}); {hint}", key)
                 sec.fail(f"reference points {i + 1} ({names[i]}) and {j + 1} ({names[j]}) coincide; {hint}",
                          key)
-    det, scale = _relative_volume(pts)
+    det, scale = volume_and_scale(pts)
     if det < COPLANAR_RTOL * scale**3:
         planar = len(groups) < 4 or _spread(b, groups)[2] < COPLANAR_RTOL
         if planar and all(r is not None for r in refs):
@@ -774,15 +771,25 @@ def load_controller(path: PathLike) -> ControllerParams:
             f"inner period {dt_i} s must be smaller than outer_period {dt_h} s",
             sec.sub("inner_period"),
         )
-    ratio = dt_h / dt_i
-    n = round(ratio)
-    if abs(ratio - n) > PERIOD_RTOL * ratio:
+    n = inner_per_outer(dt_h, dt_i)
+    if n is None:
+        ratio = dt_h / dt_i
         sec.fail(
             f"outer period {dt_h} s is not an integer multiple of inner_period {dt_i} s "
             f"(ratio {ratio:.12g})",
             sec.sub("outer_period"),
         )
-    return ControllerParams(gain, t_a, dt_h, dt_i, int(n), str(path))
+    return ControllerParams(gain, t_a, dt_h, dt_i, n, str(path))
+
+
+def inner_per_outer(outer_period: float, inner_period: float) -> int | None:
+    """N with ``outer_period = N inner_period`` (s), N >= 2, to within the relative
+    tolerance :data:`PERIOD_RTOL`; None if the outer period is no such multiple."""
+    ratio = outer_period / inner_period
+    n = round(ratio)
+    if n < 2 or abs(ratio - n) > PERIOD_RTOL * ratio:
+        return None
+    return int(n)
 
 
 # --------------------------------------------------------------------------- trajectory
