@@ -2058,7 +2058,7 @@ def _tensions_in_time(
         return False
     lmlo = carray(_sf(6), 6)
     lmhi = carray(_sf(6), 6)
-    st, pivot, beta_s = _solve_tensions(
+    st, _pivot, _beta_s = _solve_tensions(
         aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, xmlo, xmhi, method, lmlo, lmhi
     )
     if st != _ST_OK:
@@ -2968,10 +2968,7 @@ def _kernel_combined(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, yprev, hav
     vhi = carray(_sf(m), m)
     _length_enclosure(rho0, v0, vc, t_a, s_lo, s_hi, rlo, rhi, vlo, vhi)
     rho_mid = _length_at(rho0, v0, vc, t_a, 0.5 * (s_lo + s_hi))
-    if guess.size == nz:
-        z0 = guess.copy()
-    else:
-        z0 = _tensions_guess(aff_mid, exit_pts, com_mid, wt_mid, taut, guess)
+    z0 = guess.copy() if guess.size == nz else _tensions_guess(aff_mid, exit_pts, com_mid, wt_mid, taut, guess)
     z, ok, chord = _newton_combined(aff_mid, exit_pts, d2_mid, com_mid, wt_mid, taut, rho_mid, z0, yprev, have_y)
     codes[C_PIVOT] = 1 if chord else 0
     z_out[:] = z

@@ -123,7 +123,7 @@ def kernel_cached() -> bool | None:
         from .. import fastcert
 
         return bool(getattr(fastcert._kernel, "_cache")._cache_file._load_index())  # noqa: B009 (private)
-    except Exception:  # noqa: BLE001 - ImportError, AttributeError, an unreadable index
+    except Exception:
         return None
 
 
@@ -319,7 +319,7 @@ class Certifier(Node):
     def _on_diagnostics_timer(self) -> None:
         try:
             self._drain()  # so that segments_behind also counts what was still in DDS
-        except Exception as err:  # noqa: BLE001 - shutting down: the figures without it
+        except Exception as err:
             self.get_logger().debug(f"taking winch_state failed: {err!r}")
         self.diag_pub.publish(self.diagnostics())
         self._count(common.TOPIC_DIAGNOSTICS)
@@ -387,7 +387,7 @@ class Certifier(Node):
             except Exception as err:  # never let the worker die: report and go on
                 try:
                     self._internal_error(seg, data, err)
-                except Exception as again:  # noqa: BLE001 - last resort: log only
+                except Exception as again:
                     self.get_logger().error(f"internal error while reporting {err!r}: {again!r}")
             finally:
                 self.processed += 1
@@ -467,7 +467,7 @@ class Certifier(Node):
         self.internal_errors += 1
         try:
             seq = int(seg.sequence) if seg is not None else common.header_sequence(data)
-        except Exception:  # noqa: BLE001 - a malformed message: no sequence to name
+        except Exception:
             seq = -1
         why = f"segment {seq}: internal error: {err!r}"
         self.get_logger().error(why)
@@ -645,6 +645,7 @@ class Certifier(Node):
         return max(0, self.received - self.processed - self._dropped)
 
     def diagnostics(self) -> DiagnosticArray:
+        """The ``/diagnostics`` message of now: level, configuration, lag, counters."""
         behind = self.segments_behind()
         lag = self.lag_now()
         taut = self.tracker.taut
@@ -724,6 +725,7 @@ class Certifier(Node):
         return self.segments_behind() == 0
 
     def destroy_node(self) -> None:
+        """Stop the worker and intake threads (the queue is left), then destroy the node."""
         self._stop.set()
         self._worker.join(timeout=30.0)
         self._intake.join(timeout=5.0)
@@ -732,6 +734,7 @@ class Certifier(Node):
 
 
 def main(args: Sequence[str] | None = None) -> int:
+    """``ros2 run cdpr_monitor certifier``; returns the exit code (2 for a bad parameter or file)."""
     parser = argparse.ArgumentParser(prog="certifier", description=__doc__.split("\n\n")[0])
     common.add_executor_argument(parser)
     common.add_case_arguments_help(parser)

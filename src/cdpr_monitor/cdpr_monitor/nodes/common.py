@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import array
+import contextlib
 import dataclasses
 import io
 import math
@@ -333,6 +334,7 @@ class ReadyAnnouncer:
         self.timer = node.create_timer(READY_PERIOD, self.announce)
 
     def announce(self) -> None:
+        """Publish the ready message when the matched publisher counts changed."""
         counts = tuple(int(sub.get_publisher_count()) for sub in self.subscriptions.values())
         if counts == self._last:
             return
@@ -345,19 +347,22 @@ class ReadyAnnouncer:
 
 def stamp(t: float) -> Time:
     """builtin_interfaces/Time of a non-negative time in s (floor to the nanosecond)."""
-    ns = max(0, int(math.floor(t * 1e9 + 0.5)))
+    ns = max(0, math.floor(t * 1e9 + 0.5))
     return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
 
 
 def seconds(t: Time) -> float:
+    """A ``builtin_interfaces/Time`` in s."""
     return float(t.sec) + 1e-9 * float(t.nanosec)
 
 
 def one_based(indices: Sequence[int] | None) -> list[int]:
+    """Zero-based cable indices as sorted one-based cable numbers (the messages' convention)."""
     return [int(i) + 1 for i in sorted(indices)] if indices else []
 
 
 def label(indices: Sequence[int] | None, n_cables: int) -> str:
+    """The configuration label of zero-based cable indices ("" for none)."""
     return configuration_label(indices, n_cables) if indices else ""
 
 
@@ -368,6 +373,7 @@ DEFAULT_EXECUTOR = "events"
 
 
 def add_executor_argument(parser: argparse.ArgumentParser, default: str = DEFAULT_EXECUTOR) -> None:
+    """Add ``--executor {events,single,multi}`` to a node's argument parser."""
     parser.add_argument(
         "--executor", choices=EXECUTORS, default=default,
         help=f"rclpy executor (default {default}): 'events' = rclpy.experimental.EventsExecutor "
@@ -433,10 +439,11 @@ class StopSignals:
         self.received: int | None = None
 
     def arm(self) -> None:
+        """Install the SIGINT and SIGTERM handlers."""
         signal.signal(signal.SIGINT, self._on_signal)
         signal.signal(signal.SIGTERM, self._on_signal)
 
-    def _on_signal(self, signum: int, frame: Any) -> None:
+    def _on_signal(self, signum: int, _frame: Any) -> None:
         if self.received is None:
             self.received = signum
 
@@ -449,6 +456,7 @@ class StopSignals:
 
     @property
     def requested(self) -> bool:
+        """Whether a stop signal was received."""
         return self.received is not None
 
 
@@ -519,7 +527,7 @@ def flush_publishers(node: Any, timeout: float = FLUSH_TIMEOUT) -> bool:
         try:
             if not pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))):
                 late.append(pub.topic_name)
-        except Exception:  # noqa: BLE001 - destroyed or context gone: nothing left to flush
+        except Exception:
             continue
     if late:
         node.get_logger().warning(f"exiting with unacknowledged messages on {', '.join(late)} "
@@ -534,10 +542,8 @@ def run_node(node: Any, executor_kind: str, done: Any = None) -> None:
     freeze_gc()
     executor = make_executor(executor_kind, node.context)
     executor.add_node(node)
-    try:
+    with contextlib.suppress(KeyboardInterrupt):
         spin_until(executor, node.context, done)
-    except KeyboardInterrupt:
-        pass
 
 
 def spin_until(executor: Any, context: Any, done: Any = None, period: float = 0.1) -> None:
@@ -558,6 +564,7 @@ def spin_until(executor: Any, context: Any, done: Any = None, period: float = 0.
 
 
 def add_case_arguments_help(parser: argparse.ArgumentParser) -> None:
+    """Add the epilog on ``--ros-args`` and parameter files to a node's ``--help``."""
     parser.epilog = (
         "ROS arguments follow --ros-args, e.g. --ros-args --params-file params/nodes/<node>.yaml "
         "-p duration:=0.1 (parameters are listed in docs/nodes.md)."
@@ -629,7 +636,7 @@ def winch_state_msg(seg: WinchSegment, inner_per_outer: int, msg: WinchState | N
     publisher that serializes it at once can reuse one message)."""
     if msg is None:
         msg = WinchState()
-    ns = max(0, int(math.floor(seg.start * 1e9 + 0.5)))  # as stamp(), in place
+    ns = max(0, math.floor(seg.start * 1e9 + 0.5))  # as stamp(), in place
     st = msg.header.stamp
     st.sec, st.nanosec = ns // 1_000_000_000, ns % 1_000_000_000
     msg.header.frame_id = FRAME
@@ -689,6 +696,7 @@ def change_msg(ev: Change, n_cables: int) -> ConfigurationChange:
 
 
 def pose_msg(position: np.ndarray, rotation: np.ndarray) -> Pose:
+    """A ``geometry_msgs/Pose`` of a position (m, world frame) and a rotation matrix (platform to world)."""
     pose = Pose()
     p, o = pose.position, pose.orientation
     p.x, p.y, p.z = np.asarray(position, dtype=np.float64).tolist()
@@ -738,6 +746,7 @@ class MidPose(NamedTuple):
     quaternion: tuple[float, float, float, float]
 
     def rotation_matrix(self) -> np.ndarray:
+        """The rotation (3, 3), platform to world."""
         return np.array(self.rotation, dtype=np.float64).reshape(3, 3)
 
 
@@ -1001,7 +1010,7 @@ _FRAME_CDR = _cdr_string(FRAME)
 
 
 def _stamp_ns(t: float) -> tuple[int, int]:
-    ns = max(0, int(math.floor(t * 1e9 + 0.5)))  # as stamp()
+    ns = max(0, math.floor(t * 1e9 + 0.5))  # as stamp()
     return ns // 1_000_000_000, ns % 1_000_000_000
 
 
