@@ -128,3 +128,14 @@ def test_failure_errors_keep_their_code_through_pickle() -> None:
     assert str(err) == "||I - Y A||_inf = 1.5 >= 1: not contracting"
     cert = pickle.loads(pickle.dumps(certify.CertificationError(Failure.KRAWCZYK_FAILED)))
     assert cert.failure == Failure.KRAWCZYK_FAILED and str(cert) == REASONS[Failure.KRAWCZYK_FAILED]
+
+
+def test_package_exports_resolve() -> None:
+    """Every name of ``cdpr_monitor.__all__`` is importable from the package (lazily)."""
+    import cdpr_monitor
+
+    for name in cdpr_monitor.__all__:
+        assert getattr(cdpr_monitor, name) is not None, name
+    assert cdpr_monitor.Status is verdict.Status and cdpr_monitor.Verdict is verdict.Verdict
+    with pytest.raises(AttributeError, match="no attribute"):
+        cdpr_monitor.no_such_name  # noqa: B018
