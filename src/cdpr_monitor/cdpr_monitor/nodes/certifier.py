@@ -68,10 +68,7 @@ SWITCH_INTERVAL = 1e-4
 P = common.parameter
 
 PARAMETERS: common.ParameterTable = {
-    "case_file": P("", "case file (YAML); '' = params/paper_case.yaml"),
-    "robot_file": P("", "robot file replacing the case's"),
-    "trajectory_file": P("", "trajectory + initial state file replacing the case's"),
-    "tracker_file": P("", "tracker settings replacing the case's"),
+    **common.case_file_parameters("robot", "trajectory", "tracker"),
     "initial_configuration": P(
         "", "taut cables at segment 0, e.g. '345678'; '' = the case's initial state; "
         "'acquire' = certify it from the first segment"),

@@ -164,6 +164,18 @@ def parameter(
     return default, d
 
 
+def case_file_parameters(*files: str) -> ParameterTable:
+    """The case file and the part files (``robot``, ``controller``, ``trajectory``,
+    ``tracker``) a node reads, as entries of its parameter table: read-only paths, '' = the
+    case's own (:func:`load_case`)."""
+    what = {"robot": "robot file", "controller": "controller file",
+            "trajectory": "trajectory + initial state file", "tracker": "tracker settings file"}
+    table = {"case_file": parameter("", "case file (YAML); '' = params/paper_case.yaml")}
+    for f in files:
+        table[f"{f}_file"] = parameter("", f"{what[f]} replacing the case's ('' = the case's)")
+    return table
+
+
 def _range_text(d: ParameterDescriptor) -> str:
     if d.integer_range:
         r = d.integer_range[0]

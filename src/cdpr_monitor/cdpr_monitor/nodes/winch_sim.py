@@ -42,10 +42,7 @@ FLOW_PERIOD = 0.05  # s wall: safety-net timer in flow-control mode (acknowledge
 P = common.parameter
 
 PARAMETERS: common.ParameterTable = {
-    "case_file": P("", "case file (YAML); '' = params/paper_case.yaml"),
-    "robot_file": P("", "robot file replacing the case's ('' = the case's)"),
-    "controller_file": P("", "controller file replacing the case's ('' = the case's)"),
-    "trajectory_file": P("", "trajectory + initial state file replacing the case's"),
+    **common.case_file_parameters("robot", "controller", "trajectory"),
     "gain": P(0.0, "outer-loop gain K, 1/s (0 = the controller file's)", lo=0.0, hi=1.0e4),
     "actuator_time_constant": P(0.0, "first-order actuator time constant t_a, s (0 = the file's)", lo=0.0, hi=10.0),
     "inner_period": P(0.0, "inner loop (segment) period, s (0 = the file's)", lo=0.0, hi=1.0),
