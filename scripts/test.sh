@@ -5,6 +5,14 @@
 # Extra arguments go to pytest (e.g. scripts/test.sh -k msgs -x).
 set -euo pipefail
 
+case "${1:-}" in
+  -h|--help)
+    sed -n '2,5p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'
+    echo "pytest's own options: scripts/test.sh --pytest-help (after setup)"
+    exit 0 ;;
+  --pytest-help) shift; set -- --help "$@" ;;
+esac
+
 REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$REPO"
 
