@@ -35,7 +35,7 @@ from cdpr_monitor.model import Model, ModelError
 from cdpr_monitor.params import load_case, load_robot
 from cdpr_monitor.tracker import Cause, TrackerSettings, initial_tracker
 from cdpr_monitor.winch import WinchSegment
-from oracles.mp_reference import load_robot_yaml, mp_length, mp_solve_configuration
+from oracles.mp_reference import load_robot_yaml, mp_length, mp_solve_configuration, mp_translated_lengths
 
 PARAMS = Path(__file__).resolve().parents[1] / "params"
 DPS = 50
@@ -55,12 +55,8 @@ def paper() -> dict:
     case = load_case()
     model = Model.from_params(case.robot)
     robot = load_robot_yaml(PARAMS / "cogiro.yaml")
+    rho = mp_translated_lengths(robot, [1, 0, 2], DPS)
     with mp.workdps(DPS):
-        p = mpmath.matrix([1, 0, 2])
-        rho = []
-        for i in range(robot["m"]):
-            d = robot["A_mp"][i] - p - robot["b_mp"][i]
-            rho.append(float(mpmath.sqrt(d[0] ** 2 + d[1] ** 2 + d[2] ** 2)))
         rho[0] += 0.05
         rho[1] += 0.05
         sol = mp_solve_configuration(robot, C345678, rho, np.array([1.0, 0.0, 2.0]), np.eye(3), dps=DPS)

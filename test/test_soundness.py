@@ -36,7 +36,13 @@ from cdpr_monitor.params import configuration_label, load_case
 from cdpr_monitor.statics import solve_tensions
 from cdpr_monitor.tracker import Cause, TrackerSettings, initial_tracker
 from cdpr_monitor.winch import WinchSegment
-from oracles.mp_reference import load_robot_yaml, mp_event_time, mp_lengths, mp_solve_configuration
+from oracles.mp_reference import (
+    load_robot_yaml,
+    mp_event_time,
+    mp_lengths,
+    mp_solve_configuration,
+    mp_translated_lengths,
+)
 from oracles.quasi_static import equilibrium_by_energy, feasible_six_subsets
 
 PARAMS = Path(__file__).resolve().parents[1] / "params"
@@ -409,13 +415,7 @@ def test_zero_tension_event_and_five_cable_certificates(setup: runner.Setup, rob
     solution (tension of cable 5 within 1 N of 0)."""
     c6 = (2, 3, 4, 5, 6, 7)
     c5 = (2, 3, 5, 6, 7)
-    with mp.workdps(DPS):
-        p = mpmath.matrix([1, 0, 2])
-        rho = []
-        for i in range(robot["m"]):
-            d = robot["A_mp"][i] - p - robot["b_mp"][i]
-            rho.append(float(mpmath.sqrt(d[0] ** 2 + d[1] ** 2 + d[2] ** 2)))
-    rho = np.array(rho)
+    rho = np.array(mp_translated_lengths(robot, [1, 0, 2], DPS))
     rho[:2] += 0.05
     rho[4] += D_ZERO - 1.5e-3  # at 3 m/s the tension vanishes about 0.5 ms later
     walker = Walker(robot)
@@ -497,13 +497,7 @@ def test_tension_mean_value_form_near_zero(setup: runner.Setup, robot: dict) -> 
     numpy reference; and the form is in use: the enclosure of cable 5 is at least 5
     times narrower than Gauss elimination over the verdict's pose box gives."""
     c6 = (2, 3, 4, 5, 6, 7)
-    with mp.workdps(DPS):
-        p = mpmath.matrix([1, 0, 2])
-        rho = []
-        for i in range(robot["m"]):
-            d = robot["A_mp"][i] - p - robot["b_mp"][i]
-            rho.append(float(mpmath.sqrt(d[0] ** 2 + d[1] ** 2 + d[2] ** 2)))
-    rho = np.array(rho)
+    rho = np.array(mp_translated_lengths(robot, [1, 0, 2], DPS))
     rho[:2] += 0.05
     rho[4] += D_ZERO - 1.5e-3
     vel = np.zeros(8)

@@ -125,6 +125,18 @@ def mp_lengths(segment: Mapping[str, Any], s: Any, dps: int = DEFAULT_DPS) -> li
 # ----------------------------------------------------------------------------- linear algebra
 
 
+def mp_translated_lengths(robot: Mapping[str, Any], p: Sequence[Any], dps: int = DEFAULT_DPS) -> list[float]:
+    """The cable lengths |A_i - p - b_i| (m) of the platform at position ``p`` (m, world frame)
+    with the identity orientation, computed at ``dps`` digits and rounded to the nearest float."""
+    with mp.workdps(dps):
+        pm = mpmath.matrix([mpmath.mpf(x) for x in p])
+        out = []
+        for i in range(robot["m"]):
+            d = robot["A_mp"][i] - pm - robot["b_mp"][i]
+            out.append(float(mpmath.sqrt(d[0] ** 2 + d[1] ** 2 + d[2] ** 2)))
+    return out
+
+
 def _vec(x: Sequence[Any]) -> mpmath.matrix:
     return mpmath.matrix([mpmath.mpf(v) if not isinstance(v, mpmath.mpf) else v for v in x])
 
