@@ -18,7 +18,9 @@ def _winch(store, seq: int):
     return T["cdpr_msgs/msg/WinchState"](header=header, sequence=seq, segment_start=seq * 1e-3,
                                          segment_duration=1e-3, actuator_time_constant=5e-3, length=arr + 10.0,
                                          actuator_velocity=arr, commanded_velocity=-arr, outer_tick=seq // 10,
-                                         outer_update=seq % 10 == 0)
+                                         outer_update=seq % 10 == 0, length_error=np.zeros(0),
+                                             velocity_error=np.zeros(0), actuator_time_constant_min=0.0,
+                                             actuator_time_constant_max=0.0)
 
 
 def _write(path: Path, n: int, **kwargs) -> bagio.BagWriter:

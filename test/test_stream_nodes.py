@@ -299,18 +299,28 @@ def test_segment_from_cdr_equals_rclpy_deserialization() -> None:
     odd = common.winch_state_msg(common.segment_from_msg(msgs[3]), 1)
     odd.length = [math.nan, -math.inf, 1e300] + list(odd.length[3:7])  # 7 entries
     odd.header.frame_id = "a_longer_frame_id_of_odd_length"
-    for m in [*msgs, odd]:
+    bounded = common.winch_state_msg(common.segment_from_msg(msgs[4]), 1)
+    bounded.length_error = [1e-6] * 8
+    bounded.velocity_error = [1e-3, math.nan, 0.0]  # wrong count and NaN: read as given, refused by check()
+    bounded.actuator_time_constant_min, bounded.actuator_time_constant_max = 4e-3, 6e-3
+    only_t = common.winch_state_msg(common.segment_from_msg(msgs[6]), 1)
+    only_t.actuator_time_constant_max = 1.0
+    for m in [*msgs, odd, bounded, only_t]:
         data = serialize_message(m)
         got = common.segment_from_cdr(data)
         want = common.segment_from_msg(deserialize_message(data, WinchState))
         assert got is not None
         assert (got.sequence, got.start, got.duration, got.time_constant) == (
             want.sequence, want.start, want.duration, want.time_constant)
-        for a, b in ((got.length, want.length), (got.velocity, want.velocity), (got.commanded, want.commanded)):
+        for a, b in ((got.length, want.length), (got.velocity, want.velocity), (got.commanded, want.commanded),
+                     (got.length_error, want.length_error), (got.velocity_error, want.velocity_error)):
             assert a.dtype == b.dtype and a.tobytes() == b.tobytes()
+        assert (got.bounded, got.time_constant_min, got.time_constant_max) == (
+            want.bounded, want.time_constant_min, want.time_constant_max)
+    assert common.segment_from_cdr(serialize_message(bounded)).bounded  # type: ignore[union-attr]
     empty = common.winch_state_msg(common.segment_from_msg(msgs[0]), 1)
     empty.actuator_velocity = []
     assert common.segment_from_cdr(serialize_message(empty)) is None
     data = serialize_message(msgs[5])
-    for cut in (8, 20, 40, 60, 100, len(data) - 8):
+    for cut in (8, 20, 40, 60, 100, len(data) - 12, len(data) - 20, len(data) - 60):  # (rclpy's buffer may end in spare bytes)
         assert common.segment_from_cdr(data[:cut]) is None, cut

@@ -34,3 +34,18 @@ float64[] commanded_velocity
 uint32 outer_tick
 # True if the outer control loop updated the command at the start of this segment.
 bool outer_update
+
+# Measurement bounds: what a real robot's encoders, velocity estimators and drive data sheets
+# allow (all zero = the exact model above, as a simulation gives). The true start length of
+# cable i lies in length[i] +- length_error[i] (m), its true start velocity in
+# actuator_velocity[i] +- velocity_error[i] (m/s), and the true time constant t_a in
+# [actuator_time_constant_min, actuator_time_constant_max] (s); commanded_velocity stays exact
+# (the controller's own output). Every verdict and event enclosure computed from this segment
+# then holds for every length history consistent with these bounds.
+# Empty (= 0 for every cable) or one entry per cable, each finite and >= 0.
+float64[] length_error
+float64[] velocity_error
+# Both 0 = t_a is exactly actuator_time_constant; otherwise
+# 0 < actuator_time_constant_min <= actuator_time_constant <= actuator_time_constant_max.
+float64 actuator_time_constant_min
+float64 actuator_time_constant_max

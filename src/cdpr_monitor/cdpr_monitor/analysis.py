@@ -221,13 +221,24 @@ class Winch:
     length: np.ndarray
     velocity: np.ndarray
     commanded: np.ndarray
+    bounds: dict[str, Any] = dataclasses.field(default_factory=dict)  # WinchSegment keywords; {} = exact
 
     @classmethod
     def from_msg(cls, m: Any) -> Winch:
-        """The record of one deserialized ``cdpr_msgs/WinchState``."""
+        """The record of one deserialized ``cdpr_msgs/WinchState`` (bags recorded before the
+        bound fields existed read as exact segments)."""
+        bounds: dict[str, Any] = {}
+        le, ve = getattr(m, "length_error", ()), getattr(m, "velocity_error", ())
+        t_min, t_max = getattr(m, "actuator_time_constant_min", 0.0), getattr(m, "actuator_time_constant_max", 0.0)
+        if len(le):
+            bounds["length_error"] = _floats(le)
+        if len(ve):
+            bounds["velocity_error"] = _floats(ve)
+        if t_min != 0.0 or t_max != 0.0:
+            bounds["time_constant_min"], bounds["time_constant_max"] = float(t_min), float(t_max)
         return cls(int(m.sequence), float(m.segment_start), float(m.segment_duration),
                    float(m.actuator_time_constant), _floats(m.length), _floats(m.actuator_velocity),
-                   _floats(m.commanded_velocity))
+                   _floats(m.commanded_velocity), bounds)
 
 
 @dataclasses.dataclass
@@ -679,7 +690,8 @@ def _segment(w: Winch) -> WinchSegment:
     from .winch import WinchSegment
 
     return WinchSegment(sequence=w.sequence, start=w.start, duration=w.duration, time_constant=w.time_constant,
-                        length=w.length.copy(), velocity=w.velocity.copy(), commanded=w.commanded.copy())
+                        length=w.length.copy(), velocity=w.velocity.copy(), commanded=w.commanded.copy(),
+                        **w.bounds)
 
 
 @functools.lru_cache(maxsize=4096)

@@ -11,7 +11,9 @@ the stream it is checking.  The rules (docs/nodes.md, "Stream rules"):
   ``|actuator_velocity|`` and ``|commanded_velocity|`` <= the robot's ``max_cable_speed`` (m/s).
 * **Continuity** with the previous segment k-1 (its model evaluated at its end, floats):
   ``|start_k - end_{k-1}| <= time_tolerance`` (s), ``|rho_k(0) - rho_{k-1}(dt)| <=
-  length_tolerance`` (m) and ``|V_k(0) - V_{k-1}(dt)| <= velocity_tolerance`` (m/s) per cable.
+  length_tolerance`` (m) and ``|V_k(0) - V_{k-1}(dt)| <= velocity_tolerance`` (m/s) per cable;
+  for segments with measurement bounds each tolerance grows by how far the bounds of both
+  segments let the true values move (:meth:`StreamMonitor._bounded_tolerances`).
 * **Sequence**: ``sequence`` must be the previous one + 1.  Higher: the segments in between are
   missing.  Lower (and not 0): a duplicate or a late segment, ignored.  0 again, or a start time
   earlier than the last accepted segment's end (by more than ``time_tolerance``) with a sequence
@@ -172,6 +174,9 @@ class StreamMonitor:
         k = seg.sequence
         if seg.start < 0.0:
             return f"segment {k}: segment_start {seg.start!r} s is negative"
+        if seg.bounded:
+            # TODO(measured): remove once the kernel and the numpy reference enclose bounded segments
+            return f"segment {k}: measurement bounds are not supported by this certifier yet"
         # plain Python on the packed floats (finite: checked above): numpy calls on a few
         # values cost more than the comparisons
         n = self.n_cables
@@ -211,13 +216,18 @@ class StreamMonitor:
         before = previous.packed.tolist()
         now = seg.packed.tolist()
         rho, vel, cmd = before[:n], before[n:2 * n], before[2 * n:3 * n]
-        for name, model, value, tol, unit in (
+        ltol = vtol = None  # per cable, where a segment carries measurement bounds
+        if previous.bounded or seg.bounded:
+            ltol, vtol = self._bounded_tolerances(previous, seg)
+        for name, model, value, tol, tols, unit in (
             ("length", [r + v * dt + (c - v) * psi for r, v, c in zip(rho, vel, cmd)], now[:n],
-             st.length_tolerance, "m"),
+             st.length_tolerance, ltol, "m"),
             ("actuator_velocity", [c + (v - c) * decay for v, c in zip(vel, cmd)], now[n:2 * n],
-             st.velocity_tolerance, "m/s"),
+             st.velocity_tolerance, vtol, "m/s"),
         ):
             diff = [abs(a - b) for a, b in zip(value, model)]
+            if tols is not None:  # the excess over each cable's tolerance
+                diff = [d - t + tol for d, t in zip(diff, tols)]
             if sum(diff) <= tol:  # each difference then is (a sum keeps NaN and inf)
                 continue
             bad = [j for j, d in enumerate(diff) if not d <= tol]  # NaN first, as np.argmax
@@ -228,6 +238,29 @@ class StreamMonitor:
                         f"segment's model ends at {model[i]:.9g} {unit} (difference {diff[i]:.3g} {unit} > "
                         f"{name.split('_')[-1]}_tolerance {tol:g} {unit})")
         return ""
+
+    def _bounded_tolerances(self, previous: WinchSegment, seg: WinchSegment) -> tuple[list[float], list[float]]:
+        """Per-cable length and velocity tolerances (m, m/s) between segments with measurement
+        bounds: the settings' tolerance plus how far the bounds let the true values move (the
+        new segment's errors, and the previous segment's errors carried to its end: rho(dt)
+        moves by at most e_rho + e_V dt and V(dt) by e_V, plus |Vc - V0| times the spread of
+        psi(dt) and exp(-dt/t_a) over the time-constant range)."""
+        st = self.settings
+        dt = previous.duration
+        spread_psi = spread_exp = 0.0
+        t_lo, t_hi = previous.time_constant_min, previous.time_constant_max
+        if t_lo != t_hi:
+            def psi(t: float) -> float:
+                return t * (dt / t - (-math.expm1(-dt / t)))
+            spread_psi = abs(psi(t_hi) - psi(t_lo))
+            spread_exp = abs(math.exp(-dt / t_hi) - math.exp(-dt / t_lo))
+        rho_e, vel_e = previous.length_error.tolist(), previous.velocity_error.tolist()
+        now_rho_e, now_vel_e = seg.length_error.tolist(), seg.velocity_error.tolist()
+        dv = [abs(c - v) for v, c in zip(previous.velocity.tolist(), previous.commanded.tolist())]
+        ltol = [st.length_tolerance + a + b * dt + d * spread_psi + c
+                for a, b, c, d in zip(rho_e, vel_e, now_rho_e, dv)]
+        vtol = [st.velocity_tolerance + b + d * spread_exp + c for b, c, d in zip(vel_e, now_vel_e, dv)]
+        return ltol, vtol
 
     # -- the stream ------------------------------------------------------------------------------
     def accept(self, seg: WinchSegment) -> Decision:

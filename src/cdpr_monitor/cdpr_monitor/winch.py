@@ -15,7 +15,12 @@ with the exponential restarted at the segment start (t1 = 0) the bracket must be
 its derivative is V(s) and it vanishes at s = 0, as it must.
 
 A segment's floats (rho0, V0, Vc, t_a, start, duration) are taken as exact reals:
-they *define* the model that the certifier proves statements about.
+they *define* the model that the certifier proves statements about.  A segment measured
+on a real robot may carry bounds instead (issue "certificates under measurement
+uncertainty"): the true rho0_i within ``length[i] +- length_error[i]``, the true V0_i
+within ``velocity[i] +- velocity_error[i]`` and the true t_a within
+``[time_constant_min, time_constant_max]``; Vc (the controller's output) stays exact.
+Then every enclosure holds for every history consistent with the bounds.
 """
 
 from __future__ import annotations
@@ -52,10 +57,16 @@ class WinchSegment:
     length: np.ndarray  # (m,) rho0
     velocity: np.ndarray  # (m,) V0
     commanded: np.ndarray  # (m,) Vc
+    length_error: np.ndarray  # (m,) >= 0, m: true rho0 in length +- length_error
+    velocity_error: np.ndarray  # (m,) >= 0, m/s: true V0 in velocity +- velocity_error
+    time_constant_min: float  # s: true t_a in [time_constant_min, time_constant_max]
+    time_constant_max: float
 
     def __init__(
         self, sequence: int, start: float, duration: float, time_constant: float,
         length: np.ndarray, velocity: np.ndarray, commanded: np.ndarray,
+        length_error: np.ndarray | None = None, velocity_error: np.ndarray | None = None,
+        time_constant_min: float | None = None, time_constant_max: float | None = None,
     ) -> None:
         # the instance dict written directly (the generated frozen __init__ goes through
         # object.__setattr__ per field: several us per segment); frozen afterwards as usual
@@ -92,6 +103,26 @@ class WinchSegment:
             packed.setflags(write=False)
         d["length"], d["velocity"], d["commanded"] = views
         d["_packed"] = packed
+        bounded = False
+        for name, err in (("length_error", length_error), ("velocity_error", velocity_error)):
+            if err is None:
+                arr = _zeros(views[0].size)
+            else:
+                arr = np.array(err, dtype=np.float64)
+                arr.setflags(write=False)
+                bounded = bounded or bool(np.any(arr != 0.0))
+            d[name] = arr
+        t_lo = t_a if time_constant_min is None else float(time_constant_min)
+        t_hi = t_a if time_constant_max is None else float(time_constant_max)
+        d["time_constant_min"], d["time_constant_max"] = t_lo, t_hi
+        d["_bounded"] = bounded or t_lo != t_a or t_hi != t_a
+
+    @property
+    def bounded(self) -> bool:
+        """True if the segment carries a nonzero measurement bound (a length or velocity
+        error, or a time-constant range wider than one value)."""
+        out: bool = self._bounded  # type: ignore[attr-defined]
+        return out
 
     @property
     def end(self) -> float:
@@ -137,6 +168,35 @@ class WinchSegment:
         if not bool(np.all(self.length > 0.0)):
             cables = [int(i) + 1 for i in np.flatnonzero(~(self.length > 0.0))]
             raise ValueError(f"segment {self.sequence}: length of cable(s) {cables} is not positive")
+        if self.bounded:
+            self.check_bounds(n_cables)
+
+    def check_bounds(self, n_cables: int) -> None:
+        """Raise ``ValueError`` (naming the field) unless the measurement bounds are valid:
+        errors finite and >= 0 with one value per cable, ``0 < time_constant_min <=
+        time_constant <= time_constant_max`` finite, each true length interval positive."""
+        for name in ("length_error", "velocity_error"):
+            arr = getattr(self, name)
+            if arr.shape != (n_cables,):
+                raise ValueError(
+                    f"segment {self.sequence}: {name} has {arr.size} values, the robot {n_cables} cables"
+                )
+            bad = ~(np.isfinite(arr) & (arr >= 0.0))
+            if bool(bad.any()):
+                cables = [int(i) + 1 for i in np.flatnonzero(bad)]
+                raise ValueError(f"segment {self.sequence}: {name} of cable(s) {cables} is not finite and >= 0")
+        t_lo, t_a, t_hi = self.time_constant_min, self.time_constant, self.time_constant_max
+        if not (math.isfinite(t_lo) and math.isfinite(t_hi) and 0.0 < t_lo <= t_a <= t_hi):
+            raise ValueError(
+                f"segment {self.sequence}: time constant range [{t_lo}, {t_hi}] s must be finite, "
+                f"positive and contain time_constant {t_a} s"
+            )
+        short = ~(self.length - self.length_error > 0.0)
+        if bool(short.any()):
+            cables = [int(i) + 1 for i in np.flatnonzero(short)]
+            raise ValueError(
+                f"segment {self.sequence}: length - length_error of cable(s) {cables} is not positive"
+            )
 
     def length_at(self, s: float) -> np.ndarray:
         """Float approximation of rho(s) (m,)."""
@@ -151,6 +211,14 @@ class WinchSegment:
             -s / self.time_constant
         )
         return out
+
+
+@lru_cache(maxsize=64)
+def _zeros(m: int) -> np.ndarray:
+    """A read-only (m,) array of zeros (shared: the default of the error fields)."""
+    z = np.zeros(m)
+    z.setflags(write=False)
+    return z
 
 
 @lru_cache(maxsize=4096)

@@ -661,6 +661,16 @@ def winch_state_msg(seg: WinchSegment, inner_per_outer: int, msg: WinchState | N
     msg.commanded_velocity = array.array("d", seg.commanded.tolist())
     msg.outer_tick = int(seg.sequence // inner_per_outer)
     msg.outer_update = bool(seg.sequence % inner_per_outer == 0)
+    if seg.bounded:
+        msg.length_error = array.array("d", seg.length_error.tolist())
+        msg.velocity_error = array.array("d", seg.velocity_error.tolist())
+        msg.actuator_time_constant_min = float(seg.time_constant_min)
+        msg.actuator_time_constant_max = float(seg.time_constant_max)
+    else:
+        msg.length_error = array.array("d")
+        msg.velocity_error = array.array("d")
+        msg.actuator_time_constant_min = 0.0
+        msg.actuator_time_constant_max = 0.0
     return msg
 
 
@@ -671,8 +681,8 @@ def _float64s(values: Any) -> np.ndarray:
 
 
 def segment_from_msg(msg: WinchState) -> WinchSegment:
-    """The exact segment of a WinchState, unchecked (:meth:`cdpr_monitor.stream.StreamMonitor.validate`
-    checks it)."""
+    """The segment of a WinchState (with its measurement bounds, if any), unchecked
+    (:meth:`cdpr_monitor.stream.StreamMonitor.validate` checks it)."""
     return WinchSegment(
         sequence=int(msg.sequence),
         start=float(msg.segment_start),
@@ -681,7 +691,24 @@ def segment_from_msg(msg: WinchState) -> WinchSegment:
         length=_float64s(msg.length),
         velocity=_float64s(msg.actuator_velocity),
         commanded=_float64s(msg.commanded_velocity),
+        **measurement_bounds(msg.length_error, msg.velocity_error,
+                             msg.actuator_time_constant_min, msg.actuator_time_constant_max),
     )
+
+
+def measurement_bounds(length_error: Any, velocity_error: Any, t_min: float, t_max: float) -> dict[str, Any]:
+    """The WinchSegment keyword arguments of a WinchState's bound fields (message
+    conventions: an empty error array is 0 for every cable, t_min = t_max = 0 is the exact
+    time constant); {} for an exact segment."""
+    out: dict[str, Any] = {}
+    if len(length_error):
+        out["length_error"] = _float64s(length_error)
+    if len(velocity_error):
+        out["velocity_error"] = _float64s(velocity_error)
+    if t_min != 0.0 or t_max != 0.0:
+        out["time_constant_min"] = float(t_min)
+        out["time_constant_max"] = float(t_max)
+    return out
 
 
 # --------------------------------------------------------------------------- verdicts
@@ -1050,6 +1077,21 @@ def _cdr_bytes(out: bytearray, values: bytes) -> None:
 
 _SEQ_3D = struct.Struct("<Q3d")
 _TICK = struct.Struct("<I?")
+_2D = struct.Struct("<2d")
+
+
+def _no_bounds_cdr(offset: int) -> bytes:
+    """The bound fields of an exact WinchState (two empty arrays, two 0.0) serialized after
+    ``offset`` bytes of message (relative alignment)."""
+    out = bytearray(offset)
+    _cdr_doubles(out, [])
+    _cdr_doubles(out, [])
+    _align(out, 8)
+    out += _2D.pack(0.0, 0.0)
+    return bytes(out[offset:])
+
+
+_NO_BOUNDS = [_no_bounds_cdr(k) for k in range(8)]
 
 
 class WinchCdr:
@@ -1080,6 +1122,13 @@ class WinchCdr:
         _align(out, 4)
         k = int(seg.sequence)
         out += _TICK.pack(k // self.inner_per_outer, k % self.inner_per_outer == 0)
+        if seg.bounded:
+            _cdr_doubles(out, seg.length_error.tolist())
+            _cdr_doubles(out, seg.velocity_error.tolist())
+            _align(out, 8)
+            out += _2D.pack(float(seg.time_constant_min), float(seg.time_constant_max))
+        else:
+            out += _NO_BOUNDS[len(out) % 8]
         clock = _CDR_HEAD + _STAMP.pack(sec, nanosec)
         joints = _cdr_header(sec, nanosec, _FRAME_CDR)
         _align(joints, 4)
@@ -1127,7 +1176,8 @@ def segment_from_cdr(data: bytes | bytearray | memoryview) -> WinchSegment | Non
     fraction of the cost (measured: rclpy's deserialization and the message's construction were
     the certifier's largest cost after the tracker and the publications).  Layout after the 4
     encapsulation bytes, alignments relative to byte 4: Header (int32, uint32, string), uint64
-    sequence, 3 float64, 3 x (uint32 count, float64[count] aligned to 8), uint32, bool."""
+    sequence, 3 float64, 3 x (uint32 count, float64[count] aligned to 8), uint32, bool, the
+    bound fields (2 x float64[], 2 float64)."""
     if len(data) < 16 or data[0] != 0 or data[1] > 1:
         return None
     endian = "<" if data[1] & 1 else ">"
@@ -1158,8 +1208,30 @@ def segment_from_cdr(data: bytes | bytearray | memoryview) -> WinchSegment | Non
     off += -off % 4
     if off + 5 > size:  # uint32 outer_tick, bool outer_update
         return None
+    off += 5
+    errors = []
+    for _ in range(2):  # length_error, velocity_error (possibly empty)
+        off += -off % 4
+        if off + 4 > size:
+            return None
+        (count,) = struct.unpack_from(endian + "I", data, 4 + off)
+        off += 4
+        if count:
+            off += -off % 8
+            if off + 8 * count > size:
+                return None
+            errors.append(np.frombuffer(data, dtype=dtype, count=count, offset=4 + off).astype(np.float64))
+            off += 8 * count
+        else:
+            errors.append(_EMPTY_D)
+    off += -off % 8
+    if off + 16 > size:
+        return None
+    t_min, t_max = struct.unpack_from(endian + "2d", data, 4 + off)
+    bounds = measurement_bounds(errors[0], errors[1], t_min, t_max) if (
+        len(errors[0]) or len(errors[1]) or t_min != 0.0 or t_max != 0.0) else {}
     return WinchSegment(sequence=int(seq), start=float(start), duration=float(duration), time_constant=float(t_a),
-                        length=arrays[0], velocity=arrays[1], commanded=arrays[2])
+                        length=arrays[0], velocity=arrays[1], commanded=arrays[2], **bounds)
 
 
 def gap_state_msg(sequence: int, t_start: float, t_end: float, reason: str) -> CableState:
