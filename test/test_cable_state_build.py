@@ -9,12 +9,12 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
-from cdpr_monitor.winch import WinchSegment
 from cdpr_monitor import params, runner
 from cdpr_monitor.certify import Status
 from cdpr_monitor.kinematics import pose_from_unknowns, position_box
 from cdpr_monitor.params import configuration_label
 from cdpr_monitor.tracker import SegmentReport, bounds_time_range
+from cdpr_monitor.winch import WinchSegment
 
 pytest.importorskip("cdpr_msgs")
 from rclpy.serialization import deserialize_message, serialize_message
@@ -313,8 +313,9 @@ def test_winch_messages_written_directly(rclpy_context: object) -> None:
     cdr = common.WinchCdr(10, names)
     segs = list(setup.controller.segments(0.012))
     segs += [WinchSegment(s.sequence, s.start, s.duration, s.time_constant, s.length, s.velocity, s.commanded,
-                          length_error=np.full(s.length.size, 1e-6 * (k + 1)), velocity_error=np.arange(s.length.size) * 1e-4,
-                          time_constant_min=0.9 * s.time_constant, time_constant_max=1.1 * s.time_constant)
+                          length_error=np.full(s.length.size, 1e-6 * (k + 1)),
+                          velocity_error=np.arange(s.length.size) * 1e-4,
+                          time_constant_range=(0.9 * s.time_constant, 1.1 * s.time_constant))
              for k, s in enumerate(segs[:3])]
     expected = []
     for seg in segs:
@@ -329,9 +330,8 @@ def test_winch_messages_written_directly(rclpy_context: object) -> None:
             store.deserialize_cdr(data, kind)  # raises on a wrong size
         back = common.segment_from_cdr(winch)
         assert back is not None and np.array_equal(back.packed, seg.packed) and back.start == seg.start
-        assert back.bounded == seg.bounded and np.array_equal(back.length_error, seg.length_error)
-        assert np.array_equal(back.velocity_error, seg.velocity_error)
-        assert (back.time_constant_min, back.time_constant_max) == (seg.time_constant_min, seg.time_constant_max)
+        assert back.bounded == seg.bounded and back.time_constant_range == seg.time_constant_range
+        assert all(np.array_equal(a, b) for a, b in zip(back.errors(), seg.errors(), strict=True))
         expected.append((w, j))
     node = Node("winch_cdr_round_trip", context=rclpy_context)  # type: ignore[arg-type]
     got: dict[str, list[bytes]] = {"w": [], "j": []}

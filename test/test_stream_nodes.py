@@ -313,14 +313,14 @@ def test_segment_from_cdr_equals_rclpy_deserialization() -> None:
         assert (got.sequence, got.start, got.duration, got.time_constant) == (
             want.sequence, want.start, want.duration, want.time_constant)
         for a, b in ((got.length, want.length), (got.velocity, want.velocity), (got.commanded, want.commanded),
-                     (got.length_error, want.length_error), (got.velocity_error, want.velocity_error)):
+                     *zip(got.errors(), want.errors(), strict=True)):
             assert a.dtype == b.dtype and a.tobytes() == b.tobytes()
-        assert (got.bounded, got.time_constant_min, got.time_constant_max) == (
-            want.bounded, want.time_constant_min, want.time_constant_max)
+        assert (got.bounded, got.time_constant_range) == (want.bounded, want.time_constant_range)
     assert common.segment_from_cdr(serialize_message(bounded)).bounded  # type: ignore[union-attr]
     empty = common.winch_state_msg(common.segment_from_msg(msgs[0]), 1)
     empty.actuator_velocity = []
     assert common.segment_from_cdr(serialize_message(empty)) is None
     data = serialize_message(msgs[5])
-    for cut in (8, 20, 40, 60, 100, len(data) - 12, len(data) - 20, len(data) - 60):  # (rclpy's buffer may end in spare bytes)
+    # (rclpy's buffer may end in spare bytes past the message)
+    for cut in (8, 20, 40, 60, 100, len(data) - 12, len(data) - 20, len(data) - 60):
         assert common.segment_from_cdr(data[:cut]) is None, cut

@@ -235,7 +235,7 @@ class Winch:
         if len(ve):
             bounds["velocity_error"] = _floats(ve)
         if t_min != 0.0 or t_max != 0.0:
-            bounds["time_constant_min"], bounds["time_constant_max"] = float(t_min), float(t_max)
+            bounds["time_constant_range"] = (float(t_min), float(t_max))
         return cls(int(m.sequence), float(m.segment_start), float(m.segment_duration),
                    float(m.actuator_time_constant), _floats(m.length), _floats(m.actuator_velocity),
                    _floats(m.commanded_velocity), bounds)

@@ -254,8 +254,8 @@ class StreamMonitor:
                 return t * (dt / t - (-math.expm1(-dt / t)))
             spread_psi = abs(psi(t_hi) - psi(t_lo))
             spread_exp = abs(math.exp(-dt / t_hi) - math.exp(-dt / t_lo))
-        rho_e, vel_e = previous.length_error.tolist(), previous.velocity_error.tolist()
-        now_rho_e, now_vel_e = seg.length_error.tolist(), seg.velocity_error.tolist()
+        rho_e, vel_e = (a.tolist() for a in previous.errors())
+        now_rho_e, now_vel_e = (a.tolist() for a in seg.errors())
         dv = [abs(c - v) for v, c in zip(previous.velocity.tolist(), previous.commanded.tolist())]
         ltol = [st.length_tolerance + a + b * dt + d * spread_psi + c
                 for a, b, c, d in zip(rho_e, vel_e, now_rho_e, dv)]

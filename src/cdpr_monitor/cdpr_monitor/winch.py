@@ -57,16 +57,17 @@ class WinchSegment:
     length: np.ndarray  # (m,) rho0
     velocity: np.ndarray  # (m,) V0
     commanded: np.ndarray  # (m,) Vc
-    length_error: np.ndarray  # (m,) >= 0, m: true rho0 in length +- length_error
-    velocity_error: np.ndarray  # (m,) >= 0, m/s: true V0 in velocity +- velocity_error
-    time_constant_min: float  # s: true t_a in [time_constant_min, time_constant_max]
-    time_constant_max: float
+    # measurement bounds (None = exact): true rho0 in length +- length_error (m), true V0 in
+    # velocity +- velocity_error (m/s), true t_a in time_constant_range (s)
+    length_error: np.ndarray | None
+    velocity_error: np.ndarray | None
+    time_constant_range: tuple[float, float] | None
 
     def __init__(
         self, sequence: int, start: float, duration: float, time_constant: float,
         length: np.ndarray, velocity: np.ndarray, commanded: np.ndarray,
         length_error: np.ndarray | None = None, velocity_error: np.ndarray | None = None,
-        time_constant_min: float | None = None, time_constant_max: float | None = None,
+        time_constant_range: tuple[float, float] | None = None,
     ) -> None:
         # the instance dict written directly (the generated frozen __init__ goes through
         # object.__setattr__ per field: several us per segment); frozen afterwards as usual
@@ -103,19 +104,24 @@ class WinchSegment:
             packed.setflags(write=False)
         d["length"], d["velocity"], d["commanded"] = views
         d["_packed"] = packed
-        bounded = False
+        # an all-zero error and a one-value range are stored as None (exact), so that equal
+        # models compare equal and dataclasses.replace of another field keeps the meaning
         for name, err in (("length_error", length_error), ("velocity_error", velocity_error)):
-            if err is None:
-                arr = _zeros(views[0].size)
-            else:
+            arr = None
+            if err is not None:
                 arr = np.array(err, dtype=np.float64)
-                arr.setflags(write=False)
-                bounded = bounded or bool(np.any(arr != 0.0))
+                if arr.ndim == 1 and arr.size and not bool(np.any(arr != 0.0)):
+                    arr = None
+                else:
+                    arr.setflags(write=False)
             d[name] = arr
-        t_lo = t_a if time_constant_min is None else float(time_constant_min)
-        t_hi = t_a if time_constant_max is None else float(time_constant_max)
-        d["time_constant_min"], d["time_constant_max"] = t_lo, t_hi
-        d["_bounded"] = bounded or t_lo != t_a or t_hi != t_a
+        rng = None
+        if time_constant_range is not None:
+            t_lo, t_hi = (float(v) for v in time_constant_range)
+            if not t_lo == t_hi == t_a:
+                rng = (t_lo, t_hi)
+        d["time_constant_range"] = rng
+        d["_bounded"] = d["length_error"] is not None or d["velocity_error"] is not None or rng is not None
 
     @property
     def bounded(self) -> bool:
@@ -123,6 +129,24 @@ class WinchSegment:
         error, or a time-constant range wider than one value)."""
         out: bool = self._bounded  # type: ignore[attr-defined]
         return out
+
+    @property
+    def time_constant_min(self) -> float:
+        """Smallest true time constant, s (``time_constant`` for an exact one)."""
+        rng = self.time_constant_range
+        return self.time_constant if rng is None else rng[0]
+
+    @property
+    def time_constant_max(self) -> float:
+        """Largest true time constant, s (``time_constant`` for an exact one)."""
+        rng = self.time_constant_range
+        return self.time_constant if rng is None else rng[1]
+
+    def errors(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(length_error (m), velocity_error (m/s))`` as (m,) arrays, zeros where exact."""
+        m = self.length.size
+        le, ve = self.length_error, self.velocity_error
+        return (_zeros(m) if le is None else le), (_zeros(m) if ve is None else ve)
 
     @property
     def end(self) -> float:
@@ -175,8 +199,7 @@ class WinchSegment:
         """Raise ``ValueError`` (naming the field) unless the measurement bounds are valid:
         errors finite and >= 0 with one value per cable, ``0 < time_constant_min <=
         time_constant <= time_constant_max`` finite, each true length interval positive."""
-        for name in ("length_error", "velocity_error"):
-            arr = getattr(self, name)
+        for name, arr in zip(("length_error", "velocity_error"), self.errors(), strict=True):
             if arr.shape != (n_cables,):
                 raise ValueError(
                     f"segment {self.sequence}: {name} has {arr.size} values, the robot {n_cables} cables"
@@ -191,7 +214,7 @@ class WinchSegment:
                 f"segment {self.sequence}: time constant range [{t_lo}, {t_hi}] s must be finite, "
                 f"positive and contain time_constant {t_a} s"
             )
-        short = ~(self.length - self.length_error > 0.0)
+        short = ~(self.length - self.errors()[0] > 0.0)
         if bool(short.any()):
             cables = [int(i) + 1 for i in np.flatnonzero(short)]
             raise ValueError(

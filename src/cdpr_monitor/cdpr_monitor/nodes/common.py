@@ -661,16 +661,10 @@ def winch_state_msg(seg: WinchSegment, inner_per_outer: int, msg: WinchState | N
     msg.commanded_velocity = array.array("d", seg.commanded.tolist())
     msg.outer_tick = int(seg.sequence // inner_per_outer)
     msg.outer_update = bool(seg.sequence % inner_per_outer == 0)
-    if seg.bounded:
-        msg.length_error = array.array("d", seg.length_error.tolist())
-        msg.velocity_error = array.array("d", seg.velocity_error.tolist())
-        msg.actuator_time_constant_min = float(seg.time_constant_min)
-        msg.actuator_time_constant_max = float(seg.time_constant_max)
-    else:
-        msg.length_error = array.array("d")
-        msg.velocity_error = array.array("d")
-        msg.actuator_time_constant_min = 0.0
-        msg.actuator_time_constant_max = 0.0
+    le, ve, rng = seg.length_error, seg.velocity_error, seg.time_constant_range
+    msg.length_error = array.array("d") if le is None else array.array("d", le.tolist())
+    msg.velocity_error = array.array("d") if ve is None else array.array("d", ve.tolist())
+    msg.actuator_time_constant_min, msg.actuator_time_constant_max = (0.0, 0.0) if rng is None else rng
     return msg
 
 
@@ -706,8 +700,7 @@ def measurement_bounds(length_error: Any, velocity_error: Any, t_min: float, t_m
     if len(velocity_error):
         out["velocity_error"] = _float64s(velocity_error)
     if t_min != 0.0 or t_max != 0.0:
-        out["time_constant_min"] = float(t_min)
-        out["time_constant_max"] = float(t_max)
+        out["time_constant_range"] = (float(t_min), float(t_max))
     return out
 
 
@@ -1123,10 +1116,11 @@ class WinchCdr:
         k = int(seg.sequence)
         out += _TICK.pack(k // self.inner_per_outer, k % self.inner_per_outer == 0)
         if seg.bounded:
-            _cdr_doubles(out, seg.length_error.tolist())
-            _cdr_doubles(out, seg.velocity_error.tolist())
+            le, ve, rng = seg.length_error, seg.velocity_error, seg.time_constant_range
+            _cdr_doubles(out, [] if le is None else le.tolist())
+            _cdr_doubles(out, [] if ve is None else ve.tolist())
             _align(out, 8)
-            out += _2D.pack(float(seg.time_constant_min), float(seg.time_constant_max))
+            out += _2D.pack(*((0.0, 0.0) if rng is None else rng))
         else:
             out += _NO_BOUNDS[len(out) % 8]
         clock = _CDR_HEAD + _STAMP.pack(sec, nanosec)
@@ -1209,7 +1203,7 @@ def segment_from_cdr(data: bytes | bytearray | memoryview) -> WinchSegment | Non
     if off + 5 > size:  # uint32 outer_tick, bool outer_update
         return None
     off += 5
-    errors = []
+    errors: list[Any] = []
     for _ in range(2):  # length_error, velocity_error (possibly empty)
         off += -off % 4
         if off + 4 > size:
