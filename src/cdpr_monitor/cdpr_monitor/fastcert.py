@@ -226,9 +226,19 @@ def segment_layout(m: int) -> tuple[int, int, int, int, int]:
     return 0, m, 2 * m, 3 * m, 3 * m + 1
 
 
+def bounds_layout(m: int) -> tuple[int, int, int, int, int]:
+    """Offsets of the measurement bounds in the :attr:`WinchSegment.packed` of a bounded
+    segment (:attr:`WinchSegment.bounded`), after :func:`segment_layout`'s:
+    ``(length error (m), velocity error (m/s)`` (m each)``, t_a min, t_a max (s), size)``.
+    An exact segment's array ends at ``segment_layout(m)[-1]``: its size tells them apart."""
+    b = 3 * m + 1
+    return b, b + m, b + 2 * m, b + 2 * m + 1, b + 2 * m + 2
+
+
 _out_layout = njit(cache=True)(out_layout)
 _model_layout = njit(cache=True)(model_layout)
 _segment_layout = njit(cache=True)(segment_layout)
+_bounds_layout = njit(cache=True)(bounds_layout)
 
 _FEAS = int(Status.FEASIBLE)
 _UNC = int(Status.UNCERTAIN)
@@ -725,6 +735,132 @@ def _length_enclosure(rho0, v0, vc, t_a, s_lo, s_hi, rlo, rhi, vlo, vhi):
             rhi[i] = _up(ahi + bhi)
         vlo[i] = min(vlo[i], v2lo[i])
         vhi[i] = max(vhi[i], v2hi[i])
+
+
+# A bounded segment (winch.py, "measurement bounds"): rho0 in R0, V0 in W0, t_a in
+# [t_lo, t_hi], Vc exact; rho(s) = rho0 + Vc s + (V0 - Vc) phi(s, t_a), phi = s - psi in
+# [0, s] increasing in s and t_a; exp(-s/t_a) increasing in t_a, decreasing in s.
+
+
+@njit(cache=True)
+def _bounded_decay(s, t_lo, t_hi):
+    """Enclosures of e = exp(-s/t_a) and phi(s, t_a) = s - psi(s) for every t_a in
+    [t_lo, t_hi] (both increasing in t_a): (e_lo, e_hi, phi_lo, phi_hi)."""
+    if s == 0.0:
+        return 1.0, 1.0, 0.0, 0.0
+    a_lo, _a_hi, _ap_lo, ap_hi = _decay(s, t_lo)
+    _b_lo, b_hi, bp_lo, _bp_hi = _decay(s, t_hi)
+    return a_lo, b_hi, max(_down(s - ap_hi), 0.0), min(_up(s - bp_lo), s)
+
+
+@njit(cache=True)
+def _bounded_parameters(spk, m, i):
+    """(R0 lo, R0 hi, D lo, D hi) of cable i: the true rho0 (m) and V0 - Vc (m/s),
+    rounded outward (an error of 0 keeps the value exact)."""
+    o_r, o_v, o_c, _o_t, _size = _segment_layout(m)
+    o_le, o_ve, _o_tl, _o_th, _bsize = _bounds_layout(m)
+    r = spk[o_r + i]
+    e = spk[o_le + i]
+    r_lo = r if e == 0.0 else _down(r - e)
+    r_hi = r if e == 0.0 else _up(r + e)
+    v = spk[o_v + i]
+    w = spk[o_ve + i]
+    w_lo = v if w == 0.0 else _down(v - w)
+    w_hi = v if w == 0.0 else _up(v + w)
+    c = spk[o_c + i]
+    return r_lo, r_hi, _down(w_lo - c), _up(w_hi - c)
+
+
+@njit(cache=True)
+def _bounded_point(spk, m, s, e_lo, e_hi, f_lo, f_hi, rlo, rhi, vlo, vhi):
+    """rho(s) = R0 + Vc s + D phi and V(s) = Vc + D e over the bounds (winch._bounded_point_enclosures)."""
+    o_c = _segment_layout(m)[2]
+    for i in range(m):
+        r_lo, r_hi, d_lo, d_hi = _bounded_parameters(spk, m, i)
+        c = spk[o_c + i]
+        cs = c * s
+        alo = _down(r_lo + _downp(cs))
+        ahi = _up(r_hi + _upp(cs))
+        blo, bhi = _mul(d_lo, d_hi, f_lo, f_hi)
+        rlo[i] = _down(alo + blo)
+        rhi[i] = _up(ahi + bhi)
+        clo, chi = _mul(d_lo, d_hi, e_lo, e_hi)
+        vlo[i] = _down(c + clo)
+        vhi[i] = _up(c + chi)
+
+
+@njit(cache=True)
+def _bounded_length_enclosure(spk, m, s_lo, s_hi, rlo, rhi, vlo, vhi):
+    """:func:`_length_enclosure` of a bounded segment (winch._bounded_length_enclosure):
+    the monotone hull of the end enclosures where V's sign is certified over the bounds,
+    else R0 + Vc [s_lo, s_hi] + D phi([s_lo, s_hi] x [t_lo, t_hi])."""
+    o_tl = _bounds_layout(m)[2]
+    t_lo = spk[o_tl]
+    t_hi = spk[o_tl + 1]
+    e1_lo, e1_hi, f1_lo, f1_hi = _bounded_decay(s_lo, t_lo, t_hi)
+    _bounded_point(spk, m, s_lo, e1_lo, e1_hi, f1_lo, f1_hi, rlo, rhi, vlo, vhi)
+    if s_hi == s_lo:
+        return
+    r2lo = carray(_sf(m), m)
+    r2hi = carray(_sf(m), m)
+    v2lo = carray(_sf(m), m)
+    v2hi = carray(_sf(m), m)
+    e2_lo, e2_hi, f2_lo, f2_hi = _bounded_decay(s_hi, t_lo, t_hi)
+    _bounded_point(spk, m, s_hi, e2_lo, e2_hi, f2_lo, f2_hi, r2lo, r2hi, v2lo, v2hi)
+    o_c = _segment_layout(m)[2]
+    for i in range(m):
+        mono = (vlo[i] > 0 and v2lo[i] > 0) or (vhi[i] < 0 and v2hi[i] < 0)
+        if mono:
+            rlo[i] = min(rlo[i], r2lo[i])
+            rhi[i] = max(rhi[i], r2hi[i])
+        else:
+            r_lo, r_hi, d_lo, d_hi = _bounded_parameters(spk, m, i)
+            c = spk[o_c + i]
+            slo, shi = _mul(c, c, s_lo, s_hi)
+            alo = _down(r_lo + slo)
+            ahi = _up(r_hi + shi)
+            blo, bhi = _mul(d_lo, d_hi, f1_lo, f2_hi)
+            rlo[i] = _down(alo + blo)
+            rhi[i] = _up(ahi + bhi)
+        vlo[i] = min(vlo[i], v2lo[i])
+        vhi[i] = max(vhi[i], v2hi[i])
+
+
+@njit(cache=True)
+def _winch_enclosure(spk, m, s_lo, s_hi, rlo, rhi, vlo, vhi):
+    """rho([s_lo, s_hi]) into rlo, rhi and V([s_lo, s_hi]) into vlo, vhi, exact or
+    bounded segment (the packed array's size tells them apart)."""
+    if spk.size > _segment_layout(m)[4]:
+        _bounded_length_enclosure(spk, m, s_lo, s_hi, rlo, rhi, vlo, vhi)
+    else:
+        rho0, v0, vc, t_a = _unpack_segment(spk, m)
+        _length_enclosure(rho0, v0, vc, t_a, s_lo, s_hi, rlo, rhi, vlo, vhi)
+
+
+@njit(cache=True)
+def _acceleration_into(spk, m, s_lo, s_hi, aclo, achi):
+    """V'([s_lo, s_hi]) = (Vc - V0) exp(-s/t_a) / t_a into aclo, achi (winch.acceleration_enclosure);
+    over the bounds: -D times exp(-s/t_a) / t_a over [s_lo, s_hi] x [t_lo, t_hi]."""
+    if spk.size > _segment_layout(m)[4]:
+        o_tl = _bounds_layout(m)[2]
+        t_lo = spk[o_tl]
+        t_hi = spk[o_tl + 1]
+        e_hi = _decay(s_lo, t_hi)[1]
+        e_lo = _decay(s_hi, t_lo)[0]
+        q_lo = _downp(e_lo / t_hi)
+        q_hi = _upp(e_hi / t_lo)
+        for i in range(m):
+            _r_lo, _r_hi, d_lo, d_hi = _bounded_parameters(spk, m, i)
+            lo, hi = _mul(d_lo, d_hi, q_lo, q_hi)
+            aclo[i] = -hi
+            achi[i] = -lo
+        return
+    rho0, v0, vc, t_a = _unpack_segment(spk, m)
+    e_hi = _decay(s_lo, t_a)[1]
+    e_lo = _decay(s_hi, t_a)[0]
+    for i in range(m):
+        lo, hi = _mul(_down(vc[i] - v0[i]), _up(vc[i] - v0[i]), e_lo, e_hi)
+        aclo[i], achi[i] = _div(lo, hi, t_a, t_a)
 
 
 @njit(cache=True)
@@ -1666,7 +1802,7 @@ def _slack_rates(
 
 @njit(cache=True)
 def _refined_margins(
-    aff_lo, aff_hi, exit_pts, rho0, v0, vc, t_a, taut, slack, inflation,
+    aff_lo, aff_hi, exit_pts, spk, taut, slack, inflation,
     z, y, xlo, xhi, jlo, jhi, clo, chi, cpre, rlo, rhi, vlo, vhi,
     rmlo, rmhi, vmlo, vmhi, resmlo, resmhi, s_lo, s_hi, glo, ghi,
 ):
@@ -1750,14 +1886,10 @@ def _refined_margins(
     ):
         return True
     # V'(T) = (Vc - V0) exp(-s/t_a) / t_a
-    m = rho0.size
-    e_hi = _decay(s_lo, t_a)[1]
-    e_lo = _decay(s_hi, t_a)[0]
+    m = vlo.size
     aclo = carray(_sf(m), m)
     achi = carray(_sf(m), m)
-    for i in range(m):
-        lo, hi = _mul(_down(vc[i] - v0[i]), _up(vc[i] - v0[i]), e_lo, e_hi)
-        aclo[i], achi[i] = _div(lo, hi, t_a, t_a)
+    _acceleration_into(spk, m, s_lo, s_hi, aclo, achi)
     # J(X_T) x'' = q: -2 |X_i' - X_j'|^2 on the rigidity rows,
     # 2 (V_k^2 + rho_k V_k') - 2 |B_k'|^2 on the taut rows
     qlo = carray(_sf(12), 12)
@@ -2297,7 +2429,7 @@ def _mean_value_in_time(y, taut, rlo, rhi, vlo, vhi, resmlo, resmhi, s_lo, s_hi,
 
 @njit(cache=True)
 def _slack_margins(
-    aff_lo, aff_hi, exit_pts, rho0, v0, vc, t_a, taut, slk, inflation,
+    aff_lo, aff_hi, exit_pts, spk, taut, slk, inflation,
     z, y, xlo, xhi, jlo, jhi, clo, chi, cpre, rlo, rhi, vlo, vhi,
     rmlo, rmhi, vmlo, vmhi, resmlo, resmhi, s_lo, s_hi, mar_lo, mar_hi, flags,
 ):
@@ -2323,7 +2455,7 @@ def _slack_margins(
         ml = carray(_sf(ns), ns)
         mh = carray(_sf(ns), ns)
         if _refined_margins(
-            aff_lo, aff_hi, exit_pts, rho0, v0, vc, t_a, taut, slk, inflation,
+            aff_lo, aff_hi, exit_pts, spk, taut, slk, inflation,
             z, y, xlo, xhi, jlo, jhi, clo, chi, cpre, rlo, rhi, vlo, vhi,
             rmlo, rmhi, vmlo, vmhi, resmlo, resmhi, s_lo, s_hi, ml, mh,
         ):
@@ -2409,7 +2541,7 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have
     rhi = carray(_sf(m), m)
     vlo = carray(_sf(m), m)
     vhi = carray(_sf(m), m)
-    _length_enclosure(rho0, v0, vc, t_a, s_lo, s_hi, rlo, rhi, vlo, vhi)
+    _winch_enclosure(spk, m, s_lo, s_hi, rlo, rhi, vlo, vhi)
     rho_mid = _length_at(rho0, v0, vc, t_a, 0.5 * (s_lo + s_hi))
     ok = False
     if have_y:
@@ -2442,7 +2574,7 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have
     rmhi = carray(_sf(m), m)
     vmlo = carray(_sf(m), m)
     vmhi = carray(_sf(m), m)
-    _length_enclosure(rho0, v0, vc, t_a, s_m, s_m, rmlo, rmhi, vmlo, vmhi)
+    _winch_enclosure(spk, m, s_m, s_m, rmlo, rmhi, vmlo, vmhi)
     resmlo = carray(_sf(12), 12)
     resmhi = carray(_sf(12), 12)
     _residual_interval(aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, taut, z, rmlo, rmhi, resmlo, resmhi)
@@ -2468,7 +2600,7 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have
     geometric = _FEAS
     if ns > 0:
         codes[C_REFINED], geometric = _slack_margins(
-            aff_lo, aff_hi, exit_pts, rho0, v0, vc, t_a, taut, slack, inflation,
+            aff_lo, aff_hi, exit_pts, spk, taut, slack, inflation,
             z, y, xlo, xhi, jlo, jhi, clo, chi, cpre, rlo, rhi, vlo, vhi,
             rmlo, rmhi, vmlo, vmhi, resmlo, resmhi, s_lo, s_hi, mar_lo, mar_hi, flags,
         )
@@ -2966,7 +3098,7 @@ def _kernel_combined(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, yprev, hav
     rhi = carray(_sf(m), m)
     vlo = carray(_sf(m), m)
     vhi = carray(_sf(m), m)
-    _length_enclosure(rho0, v0, vc, t_a, s_lo, s_hi, rlo, rhi, vlo, vhi)
+    _winch_enclosure(spk, m, s_lo, s_hi, rlo, rhi, vlo, vhi)
     rho_mid = _length_at(rho0, v0, vc, t_a, 0.5 * (s_lo + s_hi))
     z0 = guess.copy() if guess.size == nz else _tensions_guess(aff_mid, exit_pts, com_mid, wt_mid, taut, guess)
     z, ok, chord = _newton_combined(aff_mid, exit_pts, d2_mid, com_mid, wt_mid, taut, rho_mid, z0, yprev, have_y)
@@ -2997,7 +3129,7 @@ def _kernel_combined(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, yprev, hav
     rmhi = carray(_sf(m), m)
     vmlo = carray(_sf(m), m)
     vmhi = carray(_sf(m), m)
-    _length_enclosure(rho0, v0, vc, t_a, s_m, s_m, rmlo, rmhi, vmlo, vmhi)
+    _winch_enclosure(spk, m, s_m, s_m, rmlo, rmhi, vmlo, vmhi)
     resmlo = carray(_sf(nz), nz)
     resmhi = carray(_sf(nz), nz)
     _combined_residual_interval(
@@ -3025,7 +3157,7 @@ def _kernel_combined(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, yprev, hav
     geometric = _FEAS
     if ns > 0:
         codes[C_REFINED], geometric = _slack_margins(
-            aff_lo, aff_hi, exit_pts, rho0, v0, vc, t_a, taut, slack, inflation,
+            aff_lo, aff_hi, exit_pts, spk, taut, slack, inflation,
             z, y, xlo, xhi, jlo, jhi, clo, chi, cpre, rlo, rhi, vlo, vhi,
             rmlo, rmhi, vmlo, vmhi, resmlo, resmhi, s_lo, s_hi, mar_lo, mar_hi, flags,
         )
@@ -3114,6 +3246,10 @@ def _check_call(
         seg.check(m)
     if seg.length.shape != (m,) or seg.velocity.shape != (m,) or seg.commanded.shape != (m,):
         raise ValueError(f"segment has {seg.length.shape[0]} cables, the model {m}")
+    size = seg.packed.size
+    if size != 3 * m + 1 and (size != 5 * m + 3 or not seg.bounded):
+        raise ValueError(f"segment {seg.sequence}: measurement bounds for {(size - 3 * m - 3) / 2:g} cables, "
+                         f"the model {m}")
     if not 0.0 <= s_lo <= s_hi <= seg.duration:
         raise ValueError(f"time offsets [{s_lo}, {s_hi}] outside [0, {seg.duration}]")
     n = len(taut)

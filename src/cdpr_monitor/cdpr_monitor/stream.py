@@ -174,9 +174,6 @@ class StreamMonitor:
         k = seg.sequence
         if seg.start < 0.0:
             return f"segment {k}: segment_start {seg.start!r} s is negative"
-        if seg.bounded:
-            # TODO(measured): remove once the kernel and the numpy reference enclose bounded segments
-            return f"segment {k}: measurement bounds are not supported by this certifier yet"
         # plain Python on the packed floats (finite: checked above): numpy calls on a few
         # values cost more than the comparisons
         n = self.n_cables

@@ -121,7 +121,16 @@ class WinchSegment:
             if not t_lo == t_hi == t_a:
                 rng = (t_lo, t_hi)
         d["time_constant_range"] = rng
-        d["_bounded"] = d["length_error"] is not None or d["velocity_error"] is not None or rng is not None
+        bounded = d["length_error"] is not None or d["velocity_error"] is not None or rng is not None
+        d["_bounded"] = bounded
+        if bounded:
+            # the bounds follow the exact part (fastcert.bounds_layout): length errors,
+            # velocity errors, t_a min, t_a max
+            le, ve = self.errors()
+            tail = np.array(rng if rng is not None else (t_a, t_a), dtype=np.float64)
+            packed = np.concatenate([packed, le.ravel(), ve.ravel(), tail])
+            packed.setflags(write=False)
+            d["_packed"] = packed
 
     @property
     def bounded(self) -> bool:
@@ -156,7 +165,9 @@ class WinchSegment:
     @property
     def packed(self) -> np.ndarray:
         """``[rho0 (m), V0 (m), Vc (m), t_a]`` as one read-only float64 array (built
-        with the segment, which is immutable; the three array fields are views of it)."""
+        with the segment, which is immutable; the three array fields are views of it),
+        followed for a :attr:`bounded` segment by ``[length_error (m), velocity_error
+        (m/s), time_constant_min, time_constant_max]`` (``fastcert.bounds_layout``)."""
         out: np.ndarray = self._packed  # type: ignore[attr-defined]
         return out
 
@@ -178,6 +189,8 @@ class WinchSegment:
             # is (a finite sum that overflows takes the detailed checks below, which pass)
             vals = self._packed.tolist()  # type: ignore[attr-defined]
             if math.isfinite(sum(vals)) and min(vals[:n_cables]) > 0.0:
+                if self._bounded:  # type: ignore[attr-defined]
+                    self.check_bounds(n_cables)
                 return
         for name in ("length", "velocity", "commanded"):
             arr = np.asarray(getattr(self, name))
@@ -220,6 +233,25 @@ class WinchSegment:
             raise ValueError(
                 f"segment {self.sequence}: length - length_error of cable(s) {cables} is not positive"
             )
+
+    def with_bounds(
+        self, length_error: float | np.ndarray = 0.0, velocity_error: float | np.ndarray = 0.0,
+        time_constant_spread: float = 0.0,
+    ) -> WinchSegment:
+        """This segment's values taken as measurements: the true rho0 within
+        ``length +- length_error`` (m), V0 within ``velocity +- velocity_error`` (m/s) (a
+        value or one per cable), t_a within ``time_constant (1 -+ time_constant_spread)``
+        (rounded outward, so that it holds time_constant)."""
+        m = self.length.size
+        t_a = float(self.time_constant)
+        rng = None
+        if time_constant_spread:
+            rng = (_nd(t_a * (1.0 - time_constant_spread), 0.0), _nd(t_a * (1.0 + time_constant_spread), math.inf))
+        return WinchSegment(
+            self.sequence, self.start, self.duration, self.time_constant, self.length, self.velocity,
+            self.commanded, np.broadcast_to(np.asarray(length_error, dtype=np.float64), (m,)),
+            np.broadcast_to(np.asarray(velocity_error, dtype=np.float64), (m,)), rng,
+        )
 
     def length_at(self, s: float) -> np.ndarray:
         """Float approximation of rho(s) (m,)."""
@@ -283,6 +315,8 @@ def length_enclosure(seg: WinchSegment, s_lo: float, s_hi: float) -> Interval:
     """
     if not 0.0 <= s_lo <= s_hi:
         raise ValueError(f"bad time offsets [{s_lo}, {s_hi}]")
+    if seg.bounded:
+        return _bounded_length_enclosure(seg, s_lo, s_hi)
     r_lo, v_lo = _point_enclosures(seg, s_lo)
     if s_hi == s_lo:
         return r_lo
@@ -304,6 +338,8 @@ def length_enclosure(seg: WinchSegment, s_lo: float, s_hi: float) -> Interval:
 
 def velocity_enclosure(seg: WinchSegment, s_lo: float, s_hi: float) -> Interval:
     """Interval (m,) holding V(s) for every s in [s_lo, s_hi] (V is monotone in s)."""
+    if seg.bounded:
+        return hull(_bounded_point_enclosures(seg, s_lo)[1], _bounded_point_enclosures(seg, s_hi)[1])
     _, v_lo = _point_enclosures(seg, s_lo)
     _, v_hi = _point_enclosures(seg, s_hi)
     return hull(v_lo, v_hi)
@@ -311,7 +347,89 @@ def velocity_enclosure(seg: WinchSegment, s_lo: float, s_hi: float) -> Interval:
 
 def acceleration_enclosure(seg: WinchSegment, s_lo: float, s_hi: float) -> Interval:
     """Interval (m,) holding V'(s) = (Vc - V0) exp(-s/t_a) / t_a for s in [s_lo, s_hi], m/s^2."""
+    if seg.bounded:
+        return _bounded_acceleration_enclosure(seg, s_lo, s_hi)
     _, e_hi, _, _ = _decay_enclosure(float(s_lo), seg.time_constant)
     e_lo, _, _, _ = _decay_enclosure(float(s_hi), seg.time_constant)
     dv = Interval(seg.commanded) - Interval(seg.velocity)
     return (dv * Interval(e_lo, e_hi)) / seg.time_constant
+
+
+
+# ------------------------------------------------------------- measurement bounds
+# A bounded segment: rho0 in R0, V0 in W0, t_a in [t_lo, t_hi] (Vc exact).  Written as
+#     rho(s) = rho0 + Vc s + (V0 - Vc) phi(s, t_a),   phi = t_a (1 - exp(-s/t_a)) = s - psi,
+#     V(s)   = Vc + (V0 - Vc) exp(-s/t_a),
+# phi in [0, s] is increasing in s and in t_a (d phi / d t_a = 1 - (1 + u) e^-u >= 0,
+# u = s/t_a), exp(-s/t_a) increasing in t_a and decreasing in s.  At one s each
+# parameter occurs once, so the interval evaluation over the box is sharp (up to rounding).
+
+
+def _bounded_parameters(seg: WinchSegment) -> tuple[Interval, Interval]:
+    """``(R0, D)``: the true rho0 (m) and V0 - Vc (m/s) of every cable, rounded outward
+    (an error of 0 keeps the value exact)."""
+    le, ve = seg.errors()
+    r0 = Interval(
+        np.where(le == 0.0, seg.length, np.nextafter(seg.length - le, -np.inf)),
+        np.where(le == 0.0, seg.length, np.nextafter(seg.length + le, np.inf)),
+    )
+    w0 = Interval(
+        np.where(ve == 0.0, seg.velocity, np.nextafter(seg.velocity - ve, -np.inf)),
+        np.where(ve == 0.0, seg.velocity, np.nextafter(seg.velocity + ve, np.inf)),
+    )
+    return r0, w0 - Interval(seg.commanded)
+
+
+def _phi_enclosure(s: float, t_lo: float, t_hi: float) -> tuple[float, float]:
+    """Enclosure of phi(s, t_a) = s - psi(s) for every t_a in [t_lo, t_hi] (increasing in t_a)."""
+    if s == 0.0:
+        return 0.0, 0.0
+    p_hi = _decay_enclosure(s, t_lo)[3]
+    p_lo = _decay_enclosure(s, t_hi)[2]
+    return max(_nd(s - p_hi, -math.inf), 0.0), min(_nd(s - p_lo, math.inf), s)
+
+
+def _bounded_point_enclosures(seg: WinchSegment, s: float) -> tuple[Interval, Interval]:
+    """Enclosures of rho(s) and V(s) (m,) at one float s, for every history in the bounds."""
+    s = float(s)
+    t_lo, t_hi = seg.time_constant_min, seg.time_constant_max
+    r0, d = _bounded_parameters(seg)
+    e_lo = _decay_enclosure(s, t_lo)[0]
+    e_hi = _decay_enclosure(s, t_hi)[1]
+    f_lo, f_hi = _phi_enclosure(s, t_lo, t_hi)
+    vc = Interval(seg.commanded)
+    rho = (r0 + vc * s) + d * Interval(f_lo, f_hi)
+    vel = vc + d * Interval(e_lo, e_hi)
+    return rho, vel
+
+
+def _bounded_length_enclosure(seg: WinchSegment, s_lo: float, s_hi: float) -> Interval:
+    """:func:`length_enclosure` of a bounded segment: where V has a certified sign at both
+    ends over the whole box, rho is monotone in s for every history (V is monotone in s),
+    so the hull of the two end enclosures holds; elsewhere R0 + Vc [s_lo, s_hi] + D phi([s_lo,
+    s_hi] x [t_lo, t_hi]) with phi increasing in both."""
+    r_lo, v_lo = _bounded_point_enclosures(seg, s_lo)
+    if s_hi == s_lo:
+        return r_lo
+    r_hi, v_hi = _bounded_point_enclosures(seg, s_hi)
+    out = hull(r_lo, r_hi)
+    monotone = ((v_lo.lo > 0) & (v_hi.lo > 0)) | ((v_lo.hi < 0) & (v_hi.hi < 0))
+    if not bool(np.all(monotone)):
+        t_lo, t_hi = seg.time_constant_min, seg.time_constant_max
+        r0, d = _bounded_parameters(seg)
+        f_lo = _phi_enclosure(float(s_lo), t_lo, t_hi)[0]
+        f_hi = _phi_enclosure(float(s_hi), t_lo, t_hi)[1]
+        general = (r0 + Interval(seg.commanded) * Interval(s_lo, s_hi)) + d * Interval(f_lo, f_hi)
+        out = Interval(np.where(monotone, out.lo, general.lo), np.where(monotone, out.hi, general.hi))
+    return out
+
+
+def _bounded_acceleration_enclosure(seg: WinchSegment, s_lo: float, s_hi: float) -> Interval:
+    """:func:`acceleration_enclosure` of a bounded segment: -D exp(-s/t_a) / t_a by interval
+    evaluation over [s_lo, s_hi] x [t_lo, t_hi] (not monotone in t_a)."""
+    t_lo, t_hi = seg.time_constant_min, seg.time_constant_max
+    _, d = _bounded_parameters(seg)
+    e_hi = _decay_enclosure(float(s_lo), t_hi)[1]
+    e_lo = _decay_enclosure(float(s_hi), t_lo)[0]
+    rate = Interval(_nd(e_lo / t_hi, -math.inf), _nd(e_hi / t_lo, math.inf))  # exp(-s/t_a) / t_a > 0
+    return -(d * rate)
