@@ -855,7 +855,7 @@ def _acceleration_into(spk, m, s_lo, s_hi, aclo, achi):
             aclo[i] = -hi
             achi[i] = -lo
         return
-    rho0, v0, vc, t_a = _unpack_segment(spk, m)
+    _rho0, v0, vc, t_a = _unpack_segment(spk, m)
     e_hi = _decay(s_lo, t_a)[1]
     e_lo = _decay(s_hi, t_a)[0]
     for i in range(m):
