@@ -359,3 +359,45 @@ def test_bounded_tracker_events_hold_every_history(run: tuple, robot: dict) -> N
             with mp.workdps(DPS):
                 assert all(after.tensions[c] > 0 for c in ev.after)
                 assert all(after.margins[c] > 0 for c in range(8) if c not in ev.after)
+
+
+# -------------------------------------------------------------------- the sweep, bounded
+
+
+@pytest.mark.slow
+def test_sweep_with_random_bounds_has_no_disagreement() -> None:
+    """The soundness sweep fed measured segments (random bounds per run, values moved inside
+    them) and checked for the simulated history and two corner histories per sample."""
+    from cdpr_monitor import sweep
+
+    robots = [PARAMS / "cogiro.yaml", PARAMS / "robot_6cable.yaml"]
+    res = sweep.run_sweep(robots, 3, 0.05, seed=4, samples_per_segment=3, slack_range=(0.0001, 0.002),
+                          bounds="random")
+    print("\n[test_measured] " + "\n  ".join(res.lines) + "\n  " + res.summary().replace("\n", "\n  "))
+    assert res.runs == 3 and all("bounds: length" in line for line in res.lines if line.startswith("run "))
+    assert res.checked_segments >= 50 and res.samples >= 9 * 50
+    assert not res.disagreements, res.summary()
+    assert not res.solver_failures, res.summary()
+    assert len(res.undecidable) <= res.samples // 20, res.summary()
+
+
+def test_sweep_bounds_are_honoured() -> None:
+    """Bounds.measure keeps the truth inside the measured bounds; the corners lie on them."""
+    from cdpr_monitor import sweep
+
+    st = runner.build(load_case())
+    seg = st.controller.next_segment()
+    rng = np.random.default_rng(3)
+    for b in (sweep.Bounds(1e-6, 2e-3, 0.05), sweep.Bounds.random(rng, 1e-3), sweep.Bounds(0.0, 0.0, 0.0)):
+        meas = b.measure(seg, rng)
+        le, ve = meas.errors()
+        assert np.all(np.abs(meas.length - seg.length) <= le) and np.all(np.abs(meas.velocity - seg.velocity) <= ve)
+        assert meas.time_constant_min <= seg.time_constant <= meas.time_constant_max
+        assert meas.bounded == bool(b.length_error or b.velocity_error or b.time_constant_spread)
+        for c in b.corners(meas, rng):
+            assert np.all(np.abs(np.abs(c.length - meas.length) - le) <= 4 * np.spacing(meas.length))
+            assert c.time_constant in (meas.time_constant_min, meas.time_constant_max)
+    assert sweep.Bounds.parse("random") is None
+    assert sweep.Bounds.parse("1e-7,2e-4,0.05") == sweep.Bounds(1e-7, 2e-4, 0.05)
+    with pytest.raises(ValueError, match="expected LE,VE,SPREAD"):
+        sweep.Bounds.parse("1e-7,-1,0")

@@ -27,6 +27,12 @@ tension < ``tension_tangency`` N) is counted and listed as *undecidable by the f
 not as a disagreement; a sample where the float solver fails to converge is counted as a
 *solver failure*.  Everything else that does not agree is a **disagreement**.
 
+Measured inputs (``--bounds``): the tracker is fed *measured* segments instead, whose values
+are the simulated ones moved by random offsets inside the bounds (:class:`Bounds`), with those
+bounds attached (:meth:`WinchSegment.with_bounds`); each sample is then checked for the
+simulated history and for ``histories`` more histories drawn at corners of the bounds (per
+cable: start length and velocity at either end, one time constant at either end).
+
 Run ``python -m cdpr_monitor.sweep --help`` (``scripts/sweep.sh`` runs the full sweep).
 Frames: world z up (REP 103); platform points in the platform frame.  Units: m, kg, s, N, rad.
 The reference solver is injectable (``run_sweep(..., reference=...)``): the test suite also
@@ -36,6 +42,7 @@ runs the sweep with the independent oracle of ``test/oracles/quasi_static.py``.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import sys
 import time
@@ -62,6 +69,7 @@ __all__ = [
     "INNER_PERIODS",
     "INNER_PER_OUTER",
     "TIME_CONSTANT_RANGE",
+    "Bounds",
     "FourierTrajectory",
     "Reference",
     "RunSpec",
@@ -85,6 +93,81 @@ INNER_PER_OUTER = (5, 10, 20)
 """dt_h / dt_i (one of); dt_h = 2.5 .. 40 ms."""
 
 ArrayF = np.ndarray
+
+
+# --------------------------------------------------------------------------- measurement bounds
+
+
+@dataclass(frozen=True)
+class Bounds:
+    """Measurement bounds of a sweep run: start lengths within +- ``length_error`` (m), start
+    velocities within +- ``velocity_error`` (m/s), the time constant within
+    ``t_a (1 -+ time_constant_spread)``; ``histories``: corner histories checked per sample
+    besides the simulated one."""
+
+    length_error: float
+    velocity_error: float
+    time_constant_spread: float
+    histories: int = 2
+
+    @classmethod
+    def parse(cls, text: str, histories: int = 2) -> Bounds | None:
+        """``"LE,VE,SPREAD"`` (m, m/s, relative) or ``"random"`` (None: drawn per run)."""
+        if text == "random":
+            return None
+        parts = [float(x) for x in text.split(",")]
+        if len(parts) != 3 or not all(math.isfinite(x) and x >= 0.0 for x in parts) or parts[2] >= 0.5:
+            raise ValueError(f"--bounds {text!r}: expected LE,VE,SPREAD (m, m/s, relative < 0.5), each >= 0, or random")
+        return cls(parts[0], parts[1], parts[2], histories)
+
+    @classmethod
+    def random(cls, rng: np.random.Generator, inner_period: float, histories: int = 2) -> Bounds:
+        """Length error log-uniform in [1e-11, 1e-6] m, velocity error that of an encoder
+        difference over one inner period (2 e / dt_i), or 0 with probability 1/4, spread
+        uniform in [0, 0.05] (t_a within up to +-5 %)."""
+        e = float(10.0 ** rng.uniform(-11.0, -6.0))
+        ve = 0.0 if rng.random() < 0.25 else 2.0 * e / inner_period
+        return cls(e, ve, float(rng.uniform(0.0, 0.05)), histories)
+
+    def describe(self) -> str:
+        """One phrase for the run's line."""
+        return (f"bounds: length +-{self.length_error:.2g} m, velocity +-{self.velocity_error:.2g} m/s, "
+                f"t_a +-{100 * self.time_constant_spread:.2g} %")
+
+    def measure(self, seg: WinchSegment, rng: np.random.Generator) -> WinchSegment:
+        """A measured segment whose bounds hold ``seg``'s values (the truth): each value moved
+        by a random offset within its bound (checked exactly: the difference of two close
+        floats is exact)."""
+        m = seg.length.size
+        le = np.full(m, self.length_error)
+        ve = np.full(m, self.velocity_error)
+        length = seg.length + rng.uniform(-1.0, 1.0, m) * le
+        length = np.where(np.abs(length - seg.length) <= le, length, seg.length)
+        velocity = seg.velocity + rng.uniform(-1.0, 1.0, m) * ve
+        velocity = np.where(np.abs(velocity - seg.velocity) <= ve, velocity, seg.velocity)
+        sp = self.time_constant_spread
+        t_true = float(seg.time_constant)
+        t_m = t_true * (1.0 + 0.5 * sp * float(rng.uniform(-1.0, 1.0))) if sp else t_true
+        out = WinchSegment(seg.sequence, seg.start, seg.duration, t_m, length, velocity, seg.commanded)
+        out = out.with_bounds(le, ve, sp)
+        if not out.time_constant_min <= t_true <= out.time_constant_max:  # (not reached for sp < 0.5)
+            out = WinchSegment(seg.sequence, seg.start, seg.duration, t_m, length, velocity, seg.commanded,
+                               le, ve, (min(out.time_constant_min, t_true), max(out.time_constant_max, t_true)))
+        return out
+
+    def corners(self, measured: WinchSegment, rng: np.random.Generator) -> list[WinchSegment]:
+        """``histories`` exact segments at random corners of ``measured``'s bounds."""
+        m = measured.length.size
+        le, ve = measured.errors()
+        out = []
+        for _ in range(self.histories):
+            t_a = measured.time_constant_max if rng.random() < 0.5 else measured.time_constant_min
+            out.append(WinchSegment(
+                measured.sequence, measured.start, measured.duration, t_a,
+                measured.length + rng.choice([-1.0, 1.0], m) * le,
+                measured.velocity + rng.choice([-1.0, 1.0], m) * ve, measured.commanded,
+            ))
+        return out
 
 
 # --------------------------------------------------------------------------- trajectories
@@ -390,6 +473,7 @@ class RunSpec:
     inner_per_outer: int
     extra_length: ArrayF  # (m,) m
     duration: float  # s simulated
+    bounds: Bounds | None = None  # measured inputs (None: the exact segments)
 
     def describe(self) -> str:
         """One line describing the run (robot, gains, initial slack)."""
@@ -398,7 +482,7 @@ class RunSpec:
         return (f"run {self.index}: {self.robot_file.name}, start ({p0[0]:.3f}, {p0[1]:.3f}, {p0[2]:.3f}) m, "
                 f"K {self.gain:.1f} 1/s, t_a {1e3 * self.time_constant:.2f} ms, dt_i {1e3 * self.inner_period:g} ms, "
                 f"dt_h {1e3 * self.inner_period * self.inner_per_outer:g} ms, slack [{slack or 'none'}], "
-                f"{self.duration:g} s")
+                f"{self.duration:g} s" + ("" if self.bounds is None else f", {self.bounds.describe()}"))
 
 
 @dataclass(frozen=True)
@@ -641,8 +725,11 @@ def run_one(spec: RunSpec, *, samples_per_segment: int = 3, tolerances: Toleranc
     tracker = initial_tracker(model, settings, taut0, unknowns_from_pose(model, eq0.p, eq0.R))
     walk_p, walk_R = eq0.p, eq0.R
     n_seg = round(spec.duration / spec.inner_period)
+    bounds = spec.bounds
+    brng = np.random.default_rng(seed + 104729)
     for k in range(n_seg):
-        seg: WinchSegment = ctl.next_segment()
+        true_seg: WinchSegment = ctl.next_segment()
+        seg = true_seg if bounds is None else bounds.measure(true_seg, brng)
         t0 = time.perf_counter()
         rep = tracker.process(seg)
         res.wall_tracker += time.perf_counter() - t0
@@ -665,10 +752,14 @@ def run_one(spec: RunSpec, *, samples_per_segment: int = 3, tolerances: Toleranc
         inner = sorted(float(s) for s in rng.uniform(v.s_lo, v.s_hi, max(0, samples_per_segment - 2)))
         times = ([v.s_lo, v.s_hi] if samples_per_segment >= 2 else [v.s_hi]) + inner
         t1 = time.perf_counter()
-        for s in sorted(set(times)):
-            rho = seg.length_at(s)
+        # the simulated history first (it carries the walk), then corners of the bounds
+        others = [] if bounds is None else bounds.corners(seg, brng)
+        for s, hist in [(s, h) for s in sorted(set(times)) for h in [true_seg, *others]]:
+            rho = hist.length_at(s)
             outcome, detail, eq_taut, sol = check_verdict(ref, robot, v, rho, walk_p, walk_R, tol)
-            if sol is not None and outcome in ("agree", "undecidable"):
+            if hist is not true_seg:
+                detail = (detail + "; " if detail else "") + "corner history of the bounds"
+            elif sol is not None and outcome in ("agree", "undecidable"):
                 walk_p, walk_R = sol.p, sol.R
             if (enumerate_every and outcome == "agree" and len(v.taut) == 6 and model.n_cables <= 8
                     and res.samples % enumerate_every == 0):
@@ -699,13 +790,21 @@ def run_sweep(robot_files: Sequence[Path], n_trajectories: int, duration: float,
               samples_per_segment: int = 3, reference: ReferenceFactory | None = None,
               tolerances: Tolerances | None = None, enumerate_every: int = 0,
               slack_range: tuple[float, float] = (0.0005, 0.02),
-              progress: Callable[[str], None] | None = None) -> SweepResult:
+              progress: Callable[[str], None] | None = None,
+              bounds: Bounds | str | None = None) -> SweepResult:
     """``n_trajectories`` random runs of ``duration`` s each, alternating over ``robot_files``
-    (see :func:`random_spec` for ``slack_range``, m, and :func:`run_one`)."""
+    (see :func:`random_spec` for ``slack_range``, m, and :func:`run_one`).  ``bounds``: measured
+    inputs, the same for every run, or ``"random"`` (:meth:`Bounds.random` per run; the runs'
+    trajectories and settings are those of the sweep without bounds)."""
     rng = np.random.default_rng(seed)
+    brng = np.random.default_rng(seed + 7919)
     total = SweepResult()
     for i in range(n_trajectories):
         spec = random_spec(i, rng, Path(robot_files[i % len(robot_files)]), duration, slack_range=slack_range)
+        if bounds == "random":
+            spec = dataclasses.replace(spec, bounds=Bounds.random(brng, spec.inner_period))
+        elif isinstance(bounds, Bounds):
+            spec = dataclasses.replace(spec, bounds=bounds)
         one = run_one(spec, samples_per_segment=samples_per_segment, tolerances=tolerances,
                       reference=reference, seed=seed * 1000 + i, enumerate_every=enumerate_every)
         total.merge(one)
@@ -726,14 +825,25 @@ def main(argv: Sequence[str] | None = None) -> int:
                         help="also check every n-th sample by 6-subset enumeration (0 = never; default 10)")
     parser.add_argument("--robots", default="cogiro.yaml,robot_6cable.yaml",
                         help="comma-separated robot files (relative to the params folder or paths)")
+    parser.add_argument("--bounds", default=None, metavar="LE,VE,SPREAD|random",
+                        help="measured inputs: start lengths within +-LE m, velocities within +-VE m/s, time "
+                             "constant within +-SPREAD (relative); 'random': drawn per run (Bounds.random)")
+    parser.add_argument("--histories", type=int, default=2,
+                        help="with --bounds: corner histories checked per sample besides the simulated one")
     a = parser.parse_args(argv)
+    try:
+        bounds: Bounds | str | None = None if a.bounds is None else (Bounds.parse(a.bounds, a.histories) or "random")
+    except ValueError as err:
+        parser.error(str(err))
+    if bounds == "random" and a.histories != 2:
+        parser.error("--histories with --bounds random: not supported (2 corner histories per sample)")
     files = []
     for name in a.robots.split(","):
         path = Path(name)
         files.append(path if path.is_file() else params.default_params_dir() / name)
     t0 = time.perf_counter()
     res = run_sweep(files, a.trajectories, a.duration, seed=a.seed, samples_per_segment=a.samples,
-                    enumerate_every=a.enumerate_every, progress=lambda s: print(s, flush=True))
+                    enumerate_every=a.enumerate_every, progress=lambda s: print(s, flush=True), bounds=bounds)
     print(res.summary())
     print(f"sweep took {time.perf_counter() - t0:.1f} s wall")
     return 1 if res.disagreements else 0
