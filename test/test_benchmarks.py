@@ -29,7 +29,7 @@ def test_bench_table_is_produced(capsys) -> None:
     assert benchmarks.main([
         "--duration", "0.01", "--lengths", "0.005,0.01", "--scaling-duration", "0.005", "--five-cable-duration", "0.01",
         "--suite-duration", "0.05", "--load-seconds", "0.3", "--catch-up", "20", "--no-warm-up",
-        "--rest-duration", "0.01", "--quiet", "--json",
+        "--rest-duration", "0.01", "--measured-duration", "0.01", "--quiet", "--json",
     ]) == 0
     out = capsys.readouterr().out
     table, _, js = out.partition("\n{")
@@ -38,7 +38,9 @@ def test_bench_table_is_produced(capsys) -> None:
                    "(c) recorder load test", "messages/s",
                    "(d) cables", "12 cables", "(d) trajectory length", "cdpr-monitor bench --duration",
                    "(e) paper case held at rest", "UNCERTAIN + FAILED share", "(f) hostile segment",
-                   "commanded 1e6 m/s", "(g) 5-cable stretches", "UNCERTAIN + FAILED", "(h) Tracker.acquire"):
+                   "commanded 1e6 m/s", "(g) 5-cable stretches", "UNCERTAIN + FAILED", "(h) Tracker.acquire",
+                   "(i) measured inputs (bounds LE,VE,SPREAD = 1e-09,2e-06,0.05)", "cost vs (a)",
+                   "(i) one compiled certification", "--bounds 1e-6,2e-3,0.05"):
         assert needle in table, needle
     res = json.loads("{" + js)
     for key in ("suite", "suite_processes"):

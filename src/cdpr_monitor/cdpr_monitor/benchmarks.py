@@ -18,7 +18,10 @@ e. the paper case held at rest: ``--rest-duration`` s (default 25: the 20 s circ
 f. hostile segments (commanded velocity or V0 of 1e6 m/s, lengths x 1000, a 1e-300 s time
    constant) fed to the paper-case tracker after 10 good segments, in this process: time and
    certifications (the work counter) of the hostile segment, statuses of the 3 good segments
-   after it.
+   after it;
+i. measured inputs (bounded segments, :data:`MEASURED_BOUNDS`): the paper case tracked from
+   segments carrying measurement bounds (``cdpr-monitor bench --bounds``), and one compiled
+   certification over a whole segment, exact vs bounded (:func:`measured_kernel`).
 
 Benchmarks print figures; they are never timed unit tests (``test/test_benchmarks.py`` runs this
 with tiny durations and only checks that the table is produced).  ROS is imported lazily: the
@@ -58,6 +61,7 @@ __all__ = [
     "hostile",
     "main",
     "markdown_table",
+    "measured_kernel",
     "offline",
     "recorder_load",
     "run",
@@ -103,21 +107,73 @@ def _pct(values: Sequence[float], q: float) -> float:
 CLI = "import sys; from cdpr_monitor.cli import main; sys.exit(main())"
 
 
-def offline_command(case: str, duration: float) -> list[str]:
-    return [sys.executable, "-c", CLI, "bench", "--duration", f"{duration:g}", "--params", case, "--json"]
+def offline_command(case: str, duration: float, bounds: str | None = None) -> list[str]:
+    extra = [] if bounds is None else ["--bounds", bounds]
+    return [sys.executable, "-c", CLI, "bench", "--duration", f"{duration:g}", "--params", case, "--json", *extra]
 
 
-def offline(case: str, duration: float, timeout: float = 900.0) -> dict[str, Any]:
-    """``cdpr-monitor bench --json`` in its own process; adds the process's wall time."""
-    cmd = offline_command(case, duration)
+def offline(case: str, duration: float, timeout: float = 900.0, bounds: str | None = None) -> dict[str, Any]:
+    """``cdpr-monitor bench --json`` in its own process (``bounds``: its ``--bounds``); adds the
+    process's wall time."""
+    cmd = offline_command(case, duration, bounds)
     t0 = time.monotonic()
     out = subprocess.run(cmd, cwd=_params_dir(), capture_output=True, text=True, timeout=timeout)
     if out.returncode != 0:
         raise RuntimeError(f"{' '.join(cmd[3:])}: exit {out.returncode}: {out.stderr.strip()[-500:]}")
     res: dict[str, Any] = json.loads(out.stdout)
     res["process_wall_seconds"] = time.monotonic() - t0
-    res["command"] = f"cdpr-monitor bench --duration {duration:g} --params {case} --json"
+    res["command"] = f"cdpr-monitor bench --duration {duration:g} --params {case} --json" + (
+        "" if bounds is None else f" --bounds {bounds}")
     return res
+
+
+# --------------------------------------------------------------------------- measured inputs (i)
+
+#: (i): the bounds of the offline rows: LE,VE,SPREAD (VE = 2 LE / dt_i, an encoder difference
+#: over one 1 ms period; the time constant within +-5 %)
+MEASURED_BOUNDS = ("1e-9,2e-6,0.05", "1e-6,2e-3,0.05")
+
+
+def measured_kernel(n_segments: int = 300, repeats: int = 5) -> list[dict[str, Any]]:
+    """Cost of one compiled certification, exact vs bounded segments (paper case): the tracker's
+    configuration and pose guess before each of the first ``n_segments`` segments, certified over
+    the whole segment, exact and with each of :data:`MEASURED_BOUNDS`, interleaved ``repeats``
+    times; the best time of each (us per certification) and the ratio to the exact one."""
+    from . import fastcert, runner
+    from .params import load_case
+    from .workspace import Data
+
+    st = runner.build(load_case())
+    cases = []
+    for _ in range(n_segments):
+        seg = st.controller.next_segment()
+        if st.tracker.taut is not None and len(st.tracker.taut) == 6:
+            cases.append((seg, st.tracker.taut, st.tracker.guess.copy()))
+        st.tracker.process(seg)
+    model = st.model
+    bounds = [None, *MEASURED_BOUNDS]
+    variants = []
+    for b in bounds:
+        if b is None:
+            variants.append([c[0] for c in cases])
+        else:
+            le, ve, sp = (float(x) for x in b.split(","))
+            variants.append([c[0].with_bounds(le, ve, sp) for c in cases])
+    best = [float("inf")] * len(bounds)
+    statuses: list[dict[str, int]] = [{} for _ in bounds]
+    for r in range(repeats):
+        for k, segs in enumerate(variants):
+            data = Data(model)
+            t0 = time.perf_counter()
+            for seg, (_, taut, guess) in zip(segs, cases, strict=True):
+                v = fastcert.certify_configuration_fast(model, data, taut, seg, 0.0, seg.duration, guess,
+                                                        validate=False)
+                if r == 0:
+                    statuses[k][v.status.name] = statuses[k].get(v.status.name, 0) + 1
+            best[k] = min(best[k], (time.perf_counter() - t0) / max(1, len(segs)))
+    return [{"bounds": b or "exact", "us_per_certification": 1e6 * t, "ratio": t / best[0],
+             "certifications": len(cases), "statuses": statuses[k]}
+            for k, (b, t) in enumerate(zip(bounds, best, strict=True))]
 
 
 # --------------------------------------------------------------------------- hostile segments (f)
@@ -616,6 +672,14 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
         if args.acquisition:
             say("acquisition time by cable count")
             res["acquisition"] = [acquisition(case) for case, _m in SCALING_CASES]
+        if args.measured:
+            res["measured"] = []
+            for b in MEASURED_BOUNDS:
+                d = args.duration if b == MEASURED_BOUNDS[0] else args.measured_duration
+                say(f"offline, measured inputs {b}: {PAPER_CASE}, {d:g} s")
+                res["measured"].append(offline(PAPER_CASE, d, bounds=b))
+            say("kernel cost, exact vs bounded segments")
+            res["measured_kernel"] = measured_kernel()
         say("hostile segments")
         res["hostile"] = hostile()
         res["scaling"] = []
@@ -742,6 +806,25 @@ def table_rows(res: dict[str, Any]) -> list[tuple[str, str, str]]:
             f"{o.get('certifications_per_segment', float('nan')):.3f}")
         row(part, "statuses; UNCERTAIN + FAILED share",
             ", ".join(f"{k} {v}" for k, v in sorted(counts.items())) + f"; {100.0 * bad / n:.3f} %")
+    for o in res.get("measured", []):
+        part = f"(i) measured inputs (bounds LE,VE,SPREAD = {','.join(f'{x:g}' for x in o['bounds'])}), paper case"
+        base = res.get("offline") if o["simulated_seconds"] == res.get("offline", {}).get("simulated_seconds") else None
+        counts = o["status_counts"]
+        n = max(1, sum(counts.values()))
+        row(part, f"{o['simulated_seconds']:g} s: real-time factor wall / certifier alone"
+            + (", cost vs (a) (certifier time ratio)" if base else ""),
+            f"{_f(o['real_time_factor'], 3)} / {_f(o.get('certifier_real_time_factor', float('nan')), 3)}"
+            + (f", x{base['certifier_real_time_factor'] / o['certifier_real_time_factor']:.2f}" if base else ""))
+        row(part, "certifications per segment, latency p50 / p99 / max",
+            f"{o.get('certifications_per_segment', float('nan')):.3f}, {_f(o['latency_p50_ms'])} / "
+            f"{_f(o['latency_p99_ms'])} / {_f(o['latency_max_ms'], 1)} ms")
+        row(part, "events / statuses (FEASIBLE share)", f"{o['events']} / "
+            + ", ".join(f"{k} {v}" for k, v in sorted(counts.items()))
+            + f" ({100.0 * counts.get('FEASIBLE', 0) / n:.1f} %)")
+    for mk in res.get("measured_kernel", []):
+        part = "(i) one compiled certification over a whole segment, exact vs bounded (paper case)"
+        row(part, f"{mk['bounds']}", f"{_f(mk['us_per_certification'], 1)} us (x{mk['ratio']:.2f}), "
+            f"{mk['certifications']} segments: " + ", ".join(f"{k} {v}" for k, v in sorted(mk["statuses"].items())))
     for h in res.get("hostile", []):
         part = "(f) hostile segment after 10 good ones (paper case)"
         row(part, h["kind"], f"worst {_f(h['worst_ms'], 2)} ms, {h['work']} certifications (bound {h['bound']}), "
@@ -803,6 +886,11 @@ def commands(res: dict[str, Any]) -> list[str]:
         out.append(ln["command"])
     if "rest" in res:
         out.append(res["rest"]["command"])
+    for o in res.get("measured", []):
+        out.append(o["command"])
+    if res.get("measured_kernel"):
+        out.append("in-process: cdpr_monitor.benchmarks.measured_kernel() (paper case, first 300 segments, "
+                   "each certified over the whole segment, exact and bounded, best of 5)")
     if "hostile" in res:
         out.append("in-process: cdpr_monitor.benchmarks.hostile() (paper case, 10 good segments, one hostile, 3 good)")
     if "five_cable" in res:
@@ -831,6 +919,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="paper case held at rest after the circle, s (default 25; 0 skips)")
     p.add_argument("--five-cable-duration", type=float, default=20.0,
                    help=f"offline run of {FIVE_CABLE_CASE} (5-cable stretches), s (default 20; 0 skips)")
+    p.add_argument("--no-measured", dest="measured", action="store_false",
+                   help="skip (i), the measured inputs (bounded segments)")
+    p.add_argument("--measured-duration", type=float, default=2.0,
+                   help=f"(i): simulated s of the {MEASURED_BOUNDS[1]} row (default 2; the first row runs --duration)")
     p.add_argument("--no-acquisition", dest="acquisition", action="store_false",
                    help="skip the Tracker.acquire timings by cable count")
     p.add_argument("--scaling-duration", type=float, default=2.0, help="simulated s per cable-count case (2)")

@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import gc
 import json
+import math
 import resource
 import sys
 import time
@@ -85,6 +86,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _case_argument(bench)
     bench.add_argument("--json", action="store_true", help="write one JSON object to stdout instead")
+    bench.add_argument("--bounds", metavar="LE,VE,SPREAD", default=None,
+                       help="track the segments as measurements: start lengths within +-LE m, velocities "
+                       "within +-VE m/s, time constant within +-SPREAD (relative)")
     acq = sub.add_parser(
         "acquire",
         help="acquire the configuration at one time of a case: uniqueness region, branches",
@@ -215,6 +219,16 @@ def _bench(args: argparse.Namespace) -> int:
 
     case = _load(args.params)
     duration = case.trajectory.duration if args.duration is None else args.duration
+    bounds = None
+    if args.bounds is not None:
+        try:
+            le, ve, sp = (float(x) for x in args.bounds.split(","))
+        except ValueError:
+            raise SystemExit(f"cdpr-monitor bench: --bounds {args.bounds!r}: expected LE,VE,SPREAD") from None
+        if not (all(math.isfinite(x) and x >= 0.0 for x in (le, ve, sp)) and sp < 1.0):
+            raise SystemExit(f"cdpr-monitor bench: --bounds {args.bounds!r}: errors must be finite and >= 0, "
+                             "0 <= SPREAD < 1")
+        bounds = (le, ve, sp)
     # the one-off start-up (numba loads the compiled kernel from its cache, or
     # compiles it in a fresh checkout) is measured apart from the tracking loop
     t0 = time.perf_counter()
@@ -225,7 +239,7 @@ def _bench(args: argparse.Namespace) -> int:
     gc.freeze()
     show = _progress(sys.stderr.isatty(), duration)
     cpu0 = time.process_time()
-    res = run_case(case, duration, progress=show, backend=args.backend)
+    res = run_case(case, duration, progress=show, backend=args.backend, bounds=bounds)
     cpu = time.process_time() - cpu0
     if show is not None:
         print(file=sys.stderr)
@@ -251,6 +265,7 @@ def _bench(args: argparse.Namespace) -> int:
         "peak_memory_mib": peak_mib,
         "events": len(res.events),
         "status_counts": dict(res.status_counts),
+        "bounds": bounds,
     }
     if args.json:
         json.dump(figures, sys.stdout, indent=2)
@@ -273,6 +288,9 @@ def _bench(args: argparse.Namespace) -> int:
     print(f"peak memory          {figures['peak_memory_mib']:.1f} MiB")
     print(f"events               {figures['events']}")
     print("statuses             " + ", ".join(f"{k} {v}" for k, v in sorted(figures["status_counts"].items())))
+    if bounds is not None:
+        print(f"measured inputs      lengths +-{bounds[0]:g} m, velocities +-{bounds[1]:g} m/s, "
+              f"time constant +-{100 * bounds[2]:g} %")
     return 0
 
 

@@ -76,11 +76,14 @@ def run_case(
     progress: Callable[[float, float], None] | None = None,
     keep: bool = False,
     backend: str = "compiled",
+    bounds: tuple[float, float, float] | None = None,
 ) -> RunResult:
     """Simulate and track ``duration`` seconds of the case.
 
     ``keep`` stores every segment and report (memory grows with the run); ``backend``
-    as in :func:`build`.
+    as in :func:`build`; ``bounds`` = (length error m, velocity error m/s, time-constant
+    spread): the segments are tracked as measurements
+    (:meth:`~cdpr_monitor.winch.WinchSegment.with_bounds`).
     """
     setup = build(case, backend)
     res = RunResult(initial=setup.tracker.taut)
@@ -91,6 +94,8 @@ def run_case(
     latencies = res.latencies
     counts: dict[int, int] = {}
     for seg in setup.controller.segments(duration):
+        if bounds is not None:
+            seg = seg.with_bounds(*bounds)
         t0 = clock()
         rep = process(seg)
         t1 = clock()
