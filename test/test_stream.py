@@ -361,3 +361,53 @@ def test_continuity_names_the_worst_cable(segments: list[WinchSegment]) -> None:
     mon.accept(segments[0])
     spread = nxt.length + np.array([0.0008, -0.0008] * (N // 2) + [0.0008] * (N % 2))
     assert mon.accept(changed(nxt, length=spread)).certify
+
+
+def bounded(seg: WinchSegment, length_error: float = 0.0, velocity_error: float = 0.0,
+            spread: float = 0.0) -> WinchSegment:
+    """``seg`` with the same error on every cable and a time-constant range of +- spread."""
+    t = seg.time_constant
+    return changed(seg, length_error=np.full(N, length_error), velocity_error=np.full(N, velocity_error),
+                   time_constant_range=(t * (1 - spread), t * (1 + spread)) if spread else None)
+
+
+def test_bounds_widen_the_continuity_tolerance(segments: list[WinchSegment]) -> None:
+    """A start length 2 mm off the previous model's end (length_tolerance 1 mm) continues the
+    stream only if the segments' length errors cover the other 1 mm; the same for velocities."""
+    mon = monitor()
+    prev, seg = segments[4], segments[5]
+    glitch = changed(seg, length=with_value(seg.length, 2, seg.length[2] + 2e-3))
+    assert "length of cable 3" in mon.discontinuity(prev, glitch)
+    assert mon.discontinuity(bounded(prev, 0.6e-3), bounded(glitch, 0.6e-3)) == ""
+    assert "length of cable 3" in mon.discontinuity(bounded(prev, 0.4e-3), bounded(glitch, 0.4e-3))
+    # the previous segment's velocity error moves its end length by e_V dt (dt = 1 ms)
+    assert mon.discontinuity(bounded(prev, 0.0, 1.1), glitch) == ""
+    vel = changed(seg, velocity=with_value(seg.velocity, 0, seg.velocity[0] + 0.015))
+    assert "actuator_velocity of cable 1" in mon.discontinuity(prev, vel)
+    assert mon.discontinuity(prev, bounded(vel, 0.0, 0.006)) == ""
+
+
+def test_time_constant_range_widens_the_continuity_tolerance(segments: list[WinchSegment]) -> None:
+    """A start length explained by a time constant inside the previous segment's range."""
+    mon = monitor(length_tolerance=1e-12, velocity_tolerance=1e-9)
+    prev = next(s for s in segments if np.max(np.abs(s.commanded - s.velocity)) > 1e-3)
+    other = changed(prev, time_constant=prev.time_constant * 1.08)
+    nxt = WinchSegment(prev.sequence + 1, prev.end, prev.duration, prev.time_constant,
+                       other.length_at(prev.duration), other.velocity_at(prev.duration), prev.commanded)
+    assert mon.discontinuity(prev, nxt) != ""
+    assert mon.discontinuity(bounded(prev, spread=0.1), nxt) == ""
+    assert mon.discontinuity(bounded(prev, spread=0.03), nxt) != ""  # (tolerance: the whole spread of the range)
+
+
+@pytest.mark.parametrize(("fields", "words"), [
+    ({"length_error": np.full(N, math.nan)}, "length_error of cable(s) [1, 2, 3, 4, 5, 6, 7, 8] is not finite"),
+    ({"velocity_error": -np.ones(N)}, "velocity_error of cable(s)"),
+    ({"length_error": np.ones(3)}, "length_error has 3 values, the robot 8 cables"),
+    ({"time_constant_range": (0.006, 0.01)}, "time constant range [0.006, 0.01] s must be finite, positive and "
+                                             "contain time_constant 0.005 s"),
+    ({"time_constant_range": (0.0, 0.01)}, "must be finite, positive"),
+    ({"length_error": np.full(N, 1e3)}, "length - length_error of cable(s)"),
+])
+def test_invalid_bounds_named(segments: list[WinchSegment], fields: dict[str, object], words: str) -> None:
+    why = monitor().validate(changed(segments[3], **fields))
+    assert why.startswith("segment 3: ") and words in why, why

@@ -226,8 +226,8 @@ class StreamMonitor:
              st.velocity_tolerance, vtol, "m/s"),
         ):
             diff = [abs(a - b) for a, b in zip(value, model)]
-            if tols is not None:  # the excess over each cable's tolerance
-                diff = [d - t + tol for d, t in zip(diff, tols)]
+            if tols is not None:  # each cable's excess over its own tolerance, shifted onto tol (NaN kept)
+                diff = [0.0 if d <= t else d - t + tol for d, t in zip(diff, tols)]
             if sum(diff) <= tol:  # each difference then is (a sum keeps NaN and inf)
                 continue
             bad = [j for j, d in enumerate(diff) if not d <= tol]  # NaN first, as np.argmax
