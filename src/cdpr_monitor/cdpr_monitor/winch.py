@@ -178,6 +178,8 @@ class WinchSegment:
             # is (a finite sum that overflows takes the detailed checks below, which pass)
             vals = self._packed.tolist()  # type: ignore[attr-defined]
             if math.isfinite(sum(vals)) and min(vals[:n_cables]) > 0.0:
+                if self.bounded:
+                    self.check_bounds(n_cables)
                 return
         for name in ("length", "velocity", "commanded"):
             arr = np.asarray(getattr(self, name))
