@@ -63,9 +63,13 @@ def library_bag(tmp_path_factory: pytest.TempPathFactory, library_run: runner.Ru
         if topic in (common.TOPIC_WINCH_STATE, common.TOPIC_CABLE_STATE, common.TOPIC_CHANGE, common.TOPIC_ALARM):
             w.add_topic("/" + topic, ty)
     t = 1_000_000_000
+    # (winch_sim's own bytes: rclpy's serialize_message of a WinchState with empty bound arrays
+    # returns its size estimate, 8 bytes longer than the message, which rosbags refuses; the
+    # payload rclpy publishes has the exact size)
+    winch = common.WinchCdr(setup.controller.inner_per_outer, [])
     for seg, rep in zip(library_run.segments, library_run.reports):
         t += 1000
-        w.write("/winch_state", serialize_message(common.winch_state_msg(seg, setup.controller.inner_per_outer)), t)
+        w.write("/winch_state", winch.messages(seg)[0], t)
         for ev in rep.events:
             w.write("/configuration_change", serialize_message(common.change_msg(ev, setup.model.n_cables)), t)
         w.write("/cable_state", serialize_message(common.cable_state_msg(rep, setup.model)), t)
@@ -260,6 +264,40 @@ def test_alarms_and_uncertain_stretches(tmp_path: Path, capsys: pytest.CaptureFi
     code, out, err = _run([str(bag)], capsys)
     assert "Uncertain stretches (status not FEASIBLE): 1" in out and "segments 2..4 (UNCERTAIN 2, GAP 1)" in out
     assert "pose not certified on segment 2" in out and "DATA_FAULT WARN" in out
+
+
+def test_measurement_bounds_reported_and_drawn(tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                                               library_run: runner.RunResult) -> None:
+    """A bag whose WinchStates carry measurement bounds (on 2 of 3 segments): the report, the
+    JSON and the figures name them; a bag of exact segments says so."""
+    from cdpr_monitor.winch import WinchSegment
+
+    bag = tmp_path / "measured"
+    w = bagio.BagWriter(bag)
+    w.add_topic("/winch_state", analysis.TYPE_WINCH)
+    w.add_topic("/cable_state", analysis.TYPE_STATE)
+    for k, (seg, rep) in enumerate(zip(library_run.segments[:3], library_run.reports[:3], strict=True)):
+        if k:
+            seg = WinchSegment(seg.sequence, seg.start, seg.duration, seg.time_constant, seg.length,
+                               seg.velocity, seg.commanded, length_error=np.full(8, 1e-6 * k),
+                               velocity_error=np.full(8, 2e-4),
+                               time_constant_range=(0.9 * seg.time_constant, 1.1 * seg.time_constant))
+        w.write("/winch_state", common.WinchCdr(10, []).messages(seg)[0], 1000 + k)
+        w.write("/cable_state", serialize_message(common.cable_state_msg(rep, runner.build(params.load_case()).model)),
+                1000 + k)
+    w.close()
+    code, out, err = _run([str(bag), "--json"], capsys)
+    assert code == 0, err
+    b = json.loads(out)["measurement_bounds"]
+    assert (b["bounded"], b["segments"], b["length_error"], b["velocity_error"]) == (2, 3, 2e-6, 2e-4)
+    assert b["time_constant_range"] == [0.9 * 0.005, 1.1 * 0.005]
+    code, out, err = _run([str(bag), "--plots", str(tmp_path / "fig")], capsys)
+    assert code == 0, err
+    assert ("Measurement bounds (winch_state): 2 of 3 segments: length error up to 2e-06 m, velocity error up to "
+            "0.0002 m/s, time constant in [0.0045, 0.0055] s") in out
+    assert (tmp_path / "fig" / "slack_margins.png").stat().st_size > 0
+    exact = analysis.stream_bounds(analysis.read_bag(bag).winch[:1])
+    assert exact is not None and exact.bounded == 0 and exact.describe() == "none (the exact model)"
 
 
 def _foreign_bag(path: Path) -> Path:

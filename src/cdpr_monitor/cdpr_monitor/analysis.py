@@ -40,7 +40,7 @@ import sys
 import time
 from collections import Counter
 from collections.abc import Iterable, Sequence
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 
@@ -60,6 +60,7 @@ __all__ = [
     "Alarm",
     "AnalysisError",
     "Change",
+    "MeasurementBounds",
     "Recording",
     "State",
     "Stretch",
@@ -75,6 +76,7 @@ __all__ = [
     "read_bag",
     "recertify",
     "state_of_report",
+    "stream_bounds",
     "summarize",
     "timeline",
     "uncertain_stretches",
@@ -239,6 +241,49 @@ class Winch:
         return cls(int(m.sequence), float(m.segment_start), float(m.segment_duration),
                    float(m.actuator_time_constant), _floats(m.length), _floats(m.actuator_velocity),
                    _floats(m.commanded_velocity), bounds)
+
+
+class MeasurementBounds(NamedTuple):
+    """The measurement bounds a stream of WinchStates carried (cdpr_msgs/WinchState's bound
+    fields): how many segments had any, the largest length error (m) and velocity error (m/s)
+    over all cables, and the widest time-constant range (s; None if every t_a was exact)."""
+
+    bounded: int  # segments with a nonzero bound
+    segments: int  # segments read
+    length_error: float
+    velocity_error: float
+    time_constant_range: tuple[float, float] | None
+
+    def describe(self) -> str:
+        """One line for a report or a figure title."""
+        if not self.bounded:
+            return "none (the exact model)"
+        rng = self.time_constant_range
+        t_a = "exact time constant" if rng is None else f"time constant in [{rng[0]:.6g}, {rng[1]:.6g}] s"
+        return (f"{self.bounded} of {self.segments} segments: length error up to {self.length_error:.3g} m, "
+                f"velocity error up to {self.velocity_error:.3g} m/s, {t_a}")
+
+
+def stream_bounds(winch: Iterable[Winch]) -> MeasurementBounds | None:
+    """The :class:`MeasurementBounds` of recorded WinchStates (None if there are none)."""
+    n = bounded = 0
+    le = ve = 0.0
+    t_lo, t_hi = math.inf, -math.inf
+    for w in winch:
+        n += 1
+        b = w.bounds
+        if not b:
+            continue
+        bounded += 1
+        if "length_error" in b:
+            le = max(le, float(np.max(b["length_error"])))
+        if "velocity_error" in b:
+            ve = max(ve, float(np.max(b["velocity_error"])))
+        if "time_constant_range" in b:
+            t_lo, t_hi = min(t_lo, b["time_constant_range"][0]), max(t_hi, b["time_constant_range"][1])
+    if not n:
+        return None
+    return MeasurementBounds(bounded, n, le, ve, (t_lo, t_hi) if t_lo <= t_hi else None)
 
 
 @dataclasses.dataclass
@@ -564,9 +609,14 @@ def summarize(rec: Recording) -> dict[str, Any]:
         "alarms": [a.as_dict() for a in rec.alarms],
         "uncertain": uncertain_stretches(rec.states),
         "near_taut": near_taut_stretches(rec.states),
+        "measurement_bounds": _bounds_dict(stream_bounds(rec.winch)),
         "sequences": {"winch_state": _sequence_accounting([w.sequence for w in rec.winch]),
                       "cable_state": _sequence_accounting(seqs)},
     }
+
+
+def _bounds_dict(b: MeasurementBounds | None) -> dict[str, Any] | None:
+    return None if b is None else {**b._asdict(), "text": b.describe()}
 
 
 def _sequence_accounting(seqs: Sequence[int]) -> dict[str, Any] | None:
@@ -614,6 +664,10 @@ def format_text(rec: Recording, summary: dict[str, Any], recert: dict[str, Any] 
             out.append(f"Sequences on {topic}: {acc['distinct']} distinct of {acc['first']}..{acc['last']}, "
                        + (f"{miss} MISSING from the bag" if miss else "none missing")
                        + (f", {acc['repeated']} repeated (restarts or duplicates)" if acc["repeated"] else ""))
+    if s["measurement_bounds"] is not None:
+        out.append(f"Measurement bounds (winch_state): {s['measurement_bounds']['text']}"
+                   + ("; every certificate holds for every history within them" if s["measurement_bounds"]["bounded"]
+                      else ""))
     out.append("")
     out.append("Configuration changes (topic configuration_change):")
     out.append("")
@@ -939,7 +993,7 @@ def plot_bag(rec: Recording, out: pathlib.Path, t_max: float | None = None) -> l
     if not rec.states:
         raise AnalysisError(f"{rec.path}: topic cable_state: no CableState to plot")
     try:
-        return plot_states(rec.states, rec.changes, out, rec.path.name, t_max)
+        return plot_states(rec.states, rec.changes, out, rec.path.name, t_max, stream_bounds(rec.winch))
     except ValueError as err:
         raise AnalysisError(f"{rec.path}: --plots: {err}") from None
 

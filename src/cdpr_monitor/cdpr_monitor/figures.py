@@ -17,7 +17,10 @@ Figures written to the output folder:
 * ``cable_<i>.png`` (Fig. 4), one per cable (one-based ``i``): its tension enclosure, its slack
   intervals shaded grey, stretches without a certified configuration orange;
 * ``slack_margins.png``: the certified lower bounds of the slack margins ``rho - |AB|`` of the
-  slack cables (log scale).
+  slack cables (log scale); for measured inputs (segments with measurement bounds) the largest
+  length error as a horizontal line, the scale below which a margin cannot be decided.
+
+The titles name the measurement bounds of the run when there are any.
 
 Each state's bounds are drawn over the time range they are certified for
 (``[bounds_t_start, bounds_t_end]``; the whole segment for bags without those fields).  Times
@@ -35,7 +38,17 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .analysis import FEASIBLE, NOT_CERTIFIED, Change, State, Stretch, change_of_event, state_of_report, timeline
+from .analysis import (
+    FEASIBLE,
+    NOT_CERTIFIED,
+    Change,
+    MeasurementBounds,
+    State,
+    Stretch,
+    change_of_event,
+    state_of_report,
+    timeline,
+)
 
 if TYPE_CHECKING:
     from .runner import RunResult
@@ -118,13 +131,16 @@ def plot_states(
     out: str | os.PathLike[str],
     name: str = "",
     t_max: float | None = None,
+    bounds: MeasurementBounds | None = None,
 ) -> list[pathlib.Path]:
     """Write ``tensions.png``, ``cable_<i>.png`` and ``slack_margins.png`` (see the module
     docstring) into the folder ``out`` (created); returns the paths.
 
-    ``name`` goes into the title of Fig. 3; ``t_max`` (s) limits the time span.  Raises
-    ``ValueError`` when no state lies in the time span.
+    ``name`` goes into the title of Fig. 3; ``t_max`` (s) limits the time span; ``bounds``: the
+    run's measurement bounds (:func:`cdpr_monitor.analysis.stream_bounds`), shown when any
+    segment had one.  Raises ``ValueError`` when no state lies in the time span.
     """
+    measured = "" if bounds is None or not bounds.bounded else "\nmeasured input: " + bounds.describe()
     import matplotlib
 
     matplotlib.use("Agg", force=False)
@@ -159,7 +175,8 @@ def plot_states(
     ax.set_xlim(t0, t1)
     ax.set_xlabel("time (s)")
     ax.set_ylabel("certified tension (N)")
-    ax.set_title("Cable tensions and taut-cable configuration" + (f" ({name})" if name else ""))
+    ax.set_title("Cable tensions and taut-cable configuration" + (f" ({name})" if name else "") + measured,
+                 fontsize=10 if measured else None)
     ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
     paths.append(folder / "tensions.png")
     fig.savefig(paths[-1], dpi=DPI)
@@ -202,13 +219,17 @@ def plot_states(
             drawn = True
     for c in changes:
         ax.axvline(c.t_lower, color="k", ls="--", lw=0.7)
+    if measured and bounds is not None and bounds.length_error > 0:
+        ax.axhline(bounds.length_error, color="r", ls=":", lw=1.0,
+                   label=f"length error {bounds.length_error:.3g} m")
+        drawn = True
     if drawn:
         ax.set_yscale("log")
         ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
     ax.set_xlim(t0, t1)
     ax.set_xlabel("time (s)")
     ax.set_ylabel("certified slack margin lower bound (m)")
-    ax.set_title("Slack margins rho - |AB| of the slack cables")
+    ax.set_title("Slack margins rho - |AB| of the slack cables" + measured, fontsize=10 if measured else None)
     paths.append(folder / "slack_margins.png")
     fig.savefig(paths[-1], dpi=DPI)
     return paths
@@ -220,6 +241,7 @@ def plot_run(
     n_cables: int,
     name: str = "",
     t_max: float | None = None,
+    bounds: MeasurementBounds | None = None,
 ) -> list[pathlib.Path]:
     """The figures of a tracked run (:func:`cdpr_monitor.runner.run_case` with ``keep=True``:
     the per-segment reports are needed) of a robot with ``n_cables`` cables; see
@@ -228,4 +250,4 @@ def plot_run(
         raise ValueError("the run has no kept reports to plot (run it with keep=True)")
     states = [state_of_report(rep, n_cables) for rep in result.reports]
     changes = [change_of_event(ev, n_cables) for ev in result.events]
-    return plot_states(states, changes, out, name, t_max)
+    return plot_states(states, changes, out, name, t_max, bounds)
