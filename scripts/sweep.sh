@@ -9,6 +9,22 @@
 set -euo pipefail
 REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$REPO"
+for arg in "$@"; do
+  case "$arg" in
+    -h|--help)  # the script's own lines, then (if built) the module's options; no setup
+      sed -n '2,8p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'
+      if [ -x "$REPO/.venv/bin/python" ]; then
+        echo
+        set +u
+        # shellcheck disable=SC1091
+        . "$REPO/.venv/bin/cdpr-env"
+        set -u
+        exec python -m cdpr_monitor.sweep --help
+      fi
+      echo "(run scripts/setup.sh first for the full list of options)"
+      exit 0 ;;
+  esac
+done
 "$REPO/scripts/setup.sh"
 set +u
 # shellcheck disable=SC1091
