@@ -8,7 +8,8 @@
 #   (e) the paper case held at rest (the 20 s circle, then still),
 #   (f) hostile segments (worst time per segment at the work bound),
 #   (g) the paper's circle with gain 60 1/s (params/case_paper_high_gain.yaml: 5-cable stretches, II-E),
-#   (h) Tracker.acquire time by cable count (the (d) cases, at their start).
+#   (h) Tracker.acquire time by cable count (the (d) cases, at their start),
+#   (i) measured inputs: the circle from bounded segments (--bounds), kernel cost exact vs bounded.
 # Benchmarks print figures; nothing here is a pass/fail test. About 3-5 minutes on 2 cores.
 # Extra arguments go to python -m cdpr_monitor.benchmarks (--help), e.g.
 #   scripts/bench.sh --duration 5 --lengths 1,5 --suite-duration 2 --json
@@ -18,7 +19,7 @@ cd "$REPO"
 for arg in "$@"; do
   case "$arg" in
     -h|--help)  # the script's own lines, then (if built) the module's options; no setup
-      sed -n '2,14p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'
+      sed -n '2,15p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'
       if [ -x "$REPO/.venv/bin/python" ]; then
         echo
         set +u

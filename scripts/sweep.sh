@@ -6,13 +6,14 @@
 #   checked N segments (M samples), disagreements D
 # Exits 1 if D > 0. Takes several minutes. Extra arguments go to the sweep, e.g.
 #   scripts/sweep.sh --trajectories 4 --duration 0.05 --seed 7 --robots cogiro.yaml,robot_12cable.yaml
+#   scripts/sweep.sh --bounds random   (measured inputs: random bounds per run, corner histories checked)
 set -euo pipefail
 REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$REPO"
 for arg in "$@"; do
   case "$arg" in
     -h|--help)  # the script's own lines, then (if built) the module's options; no setup
-      sed -n '2,8p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'
+      sed -n '2,9p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'
       if [ -x "$REPO/.venv/bin/python" ]; then
         echo
         set +u

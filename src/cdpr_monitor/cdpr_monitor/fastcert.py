@@ -22,7 +22,9 @@ in :mod:`cdpr_monitor.certify`:
    enclosures where the velocity sign is certified, else the interval formula),
    with the exponential enclosed as in :func:`cdpr_monitor.interval.exp_scalar`
    (argument halving, degree-18 Taylor polynomial in interval arithmetic, the
-   Lagrange remainder, repeated squaring);
+   Lagrange remainder, repeated squaring); a segment with measurement bounds (its packed
+   array continues with :func:`bounds_layout`) is enclosed over the whole parameter box
+   (:func:`_winch_enclosure`, :func:`_acceleration_into`), an exact one as before;
 2. float Newton on the 12 geometric equations (same stopping rules as
    ``certify._newton``; a 12x12 LU with partial pivoting replaces LAPACK, and
    Gauss-Jordan replaces ``np.linalg.inv`` for the preconditioners);

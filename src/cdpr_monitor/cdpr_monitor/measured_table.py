@@ -9,8 +9,11 @@ simulated ones (the bounds are centred on the truth: only their width matters he
 
 Printed per error level (a markdown table, then the details):
 
-* the fraction of segments with a definite verdict (segment status FEASIBLE: every taut and
-  slack cable decided over the whole segment) and the other statuses;
+* the fraction of segments with a definite verdict (segment status FEASIBLE in the exact run's
+  configuration: every taut and slack cable decided over the whole segment), the FEASIBLE
+  segments of another configuration (after losing the track, a re-acquisition may certify
+  another equilibrium branch of the same lengths: sound, but not the robot's), the other
+  statuses;
 * the undecidable cables: at the middle of every segment the configuration of the exact run
   is certified once on the bounded segment; a cable whose sign (margin or tension) is not
   decided there counts the segment's duration; total seconds and the longest stretch;
@@ -53,6 +56,7 @@ class ExactRun:
 
     segments: list[WinchSegment] = field(default_factory=list)
     configurations: list[tuple[int, ...]] = field(default_factory=list)
+    ends: list[tuple[int, ...] | None] = field(default_factory=list)  # configuration at the segment's end
     guesses: list[np.ndarray] = field(default_factory=list)
     events: list[ConfigurationChange] = field(default_factory=list)
     statuses: Counter[str] = field(default_factory=Counter)
@@ -87,6 +91,7 @@ class LevelResult:
     spread: float  # relative
     segments: int = 0
     statuses: Counter[str] = field(default_factory=Counter)
+    other_branch: int = 0  # FEASIBLE segments of another configuration than the exact run's (re-acquired)
     undecided: dict[int, list[float]] = field(default_factory=dict)  # cable -> [total s, longest s]
     pose_lost: float = 0.0  # s where the exact run's configuration has no certified pose box
     events: list[EventOutcome] = field(default_factory=list)
@@ -97,8 +102,8 @@ class LevelResult:
 
     @property
     def definite(self) -> float:
-        """Fraction of segments certified FEASIBLE."""
-        return self.statuses.get("FEASIBLE", 0) / max(1, self.segments)
+        """Fraction of segments certified FEASIBLE in the exact run's configuration."""
+        return (self.statuses.get("FEASIBLE", 0) - self.other_branch) / max(1, self.segments)
 
 
 def run_exact(case: Case, duration: float) -> ExactRun:
@@ -118,6 +123,7 @@ def run_exact(case: Case, duration: float) -> ExactRun:
                 taut = ev.after
         out.segments.append(seg)
         out.configurations.append(taut if taut is not None else ())
+        out.ends.append(rep.taut)
         out.guesses.append(guess)
         out.events.extend(rep.events)
     out.wall = time.perf_counter() - t0
@@ -136,10 +142,12 @@ def run_level(case: Case, exact: ExactRun, length_error: float, velocity_error: 
     changes: list[ConfigurationChange] = []
     bounded = [seg.with_bounds(length_error, ve, spread) for seg in exact.segments]
     t0 = time.perf_counter()
-    for seg in bounded:
+    for seg, end in zip(bounded, exact.ends, strict=True):
         rep = st.tracker.process(seg)
         res.segments += 1
         res.statuses[Status(rep.status).name] += 1
+        if rep.status == Status.FEASIBLE and rep.taut != end:
+            res.other_branch += 1
         changes.extend(rep.events)
     res.wall = time.perf_counter() - t0
     res.certifications = st.tracker.data.certifications
@@ -179,13 +187,14 @@ def run_level(case: Case, exact: ExactRun, length_error: float, velocity_error: 
 def format_table(exact: ExactRun, results: Sequence[LevelResult], duration: float) -> str:
     """The markdown table and, under it, the undecidable cables of each level."""
     evs = exact.events
-    head = ["length error (m)", "velocity error (m/s)", "t_a range", "definite segments", "other statuses"]
+    head = ["length error (m)", "velocity error (m/s)", "t_a range", "definite segments",
+            "FEASIBLE in another configuration", "other statuses"]
     head += [f"change {k + 1} ({configuration_label(e.before)}->{configuration_label(e.after)}, "
              f"t = {e.t_lower:.4f} s)" for k, e in enumerate(evs)]
     head += ["changes reported (certified)", "tracking wall (s)"]
     n = max(1, len(exact.segments))
     rows = [
-        ["exact", "exact", "exact", f"{100 * exact.statuses.get('FEASIBLE', 0) / n:.1f} %",
+        ["exact", "exact", "exact", f"{100 * exact.statuses.get('FEASIBLE', 0) / n:.1f} %", "-",
          ", ".join(f"{k} {v}" for k, v in sorted(exact.statuses.items()) if k != "FEASIBLE") or "-"]
         + [f"certified, {e.t_upper - e.t_lower:.2g} s" if e.certified else "not certified" for e in evs]
         + [f"{len(evs)} ({sum(1 for e in evs if e.certified)})", f"{exact.wall:.1f}"]
@@ -194,7 +203,7 @@ def format_table(exact: ExactRun, results: Sequence[LevelResult], duration: floa
         other = ", ".join(f"{k} {v}" for k, v in sorted(r.statuses.items()) if k != "FEASIBLE") or "-"
         rows.append(
             [f"{r.length_error:g}", f"{r.velocity_error:g}", f"+-{100 * r.spread:g} %",
-             f"{100 * r.definite:.1f} %", other]
+             f"{100 * r.definite:.1f} %", f"{r.other_branch}" if r.other_branch else "-", other]
             + [o.describe() for o in r.events]
             + [f"{r.changes} ({r.certified_changes})", f"{r.wall:.1f}"]
         )

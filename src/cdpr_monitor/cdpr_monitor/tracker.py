@@ -404,8 +404,25 @@ class Tracker:
             near_taut=self.settings.near_taut, backend=self.settings.backend,
         )
 
-    def _advance(self, seg: WinchSegment) -> SegmentReport:
+    def _epsilon(self, seg: WinchSegment) -> float:
+        """The smallest step of the halving and of the bracket's moves in ``seg``: the
+        settings' epsilon, or for a segment with measurement bounds the time in which the
+        fastest cable moves by an eighth of the length width the bounds leave at the
+        segment's end (shorter steps cannot shrink the enclosures further: the bounds'
+        share does not depend on the step).  It only saves work: every certificate is
+        checked as usual whatever the step."""
         eps = self.settings.epsilon
+        if not seg.bounded:
+            return eps
+        rho = length_enclosure(seg, seg.duration, seg.duration)
+        width = float(np.max(rho.hi - rho.lo))
+        speed = float(np.max(np.abs(seg.velocity) + np.abs(seg.commanded) + seg.errors()[1]))
+        if not (width > 0.0 and speed > 0.0):
+            return eps
+        return min(max(eps, width / (8.0 * speed)), 1e-2 * seg.duration)
+
+    def _advance(self, seg: WinchSegment) -> SegmentReport:
+        eps = self._epsilon(seg)
         dur = seg.duration
         s = 0.0
         h = self._step if self._step > 0.0 else dur
@@ -581,19 +598,22 @@ class Tracker:
         The end of the bracket moves forward (steps eps, 2 eps, 4 eps, ...) while C
         is uncertain at it (the crossing is within the rounding resolution of the
         point); it stops where C is certified UNFEASIBLE (a change in (a, b']) or
-        FEASIBLE (no change located: an uncertain stretch [a, b']).
+        FEASIBLE (no change located: an uncertain stretch [a, b']).  The steps stop growing
+        at 1e-4 s, or for a segment with measurement bounds (whose uncertain stretches can
+        last long) at the segment's duration.
         """
         assert self.taut is not None
         taut = self.taut
-        eps = self.settings.epsilon
+        eps = self._epsilon(seg)
         step = eps
+        longest = seg.duration if seg.bounded else 1e-4
         lower = a if since is None else since  # C certified on [.., lower]
         t_lo = _down(seg.start + lower)
         if not self._continuous and self.hole_since is not None:
             # C was not certified on a hole since the last change: the change may lie in it
             t_lo = min(t_lo, self.hole_since)
         p = self._certify(taut, seg, b, b, self.guess)
-        while p.status in (Status.UNCERTAIN, Status.NEAR_TAUT) and b < seg.duration and step < 1e-4:
+        while p.status in (Status.UNCERTAIN, Status.NEAR_TAUT) and b < seg.duration and step < longest:
             b = min(seg.duration, b + step)
             step *= 2.0
             p = self._certify(taut, seg, b, b, self.guess)
