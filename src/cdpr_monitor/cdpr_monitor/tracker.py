@@ -407,10 +407,10 @@ class Tracker:
     def _epsilon(self, seg: WinchSegment) -> float:
         """The smallest step of the halving and of the bracket's moves in ``seg``: the
         settings' epsilon, or for a segment with measurement bounds the time in which the
-        fastest cable moves by an eighth of the length width the bounds leave at the
-        segment's end (shorter steps cannot shrink the enclosures further: the bounds'
-        share does not depend on the step).  It only saves work: every certificate is
-        checked as usual whatever the step."""
+        fastest cable moves by the length width the bounds leave at the segment's end
+        (shorter steps cannot shrink the enclosures further: the bounds' share does not
+        depend on the step).  It only saves work: every certificate is checked as usual
+        whatever the step."""
         eps = self.settings.epsilon
         if not seg.bounded:
             return eps
@@ -419,7 +419,7 @@ class Tracker:
         speed = float(np.max(np.abs(seg.velocity) + np.abs(seg.commanded) + seg.errors()[1]))
         if not (width > 0.0 and speed > 0.0):
             return eps
-        return min(max(eps, width / (8.0 * speed)), 1e-2 * seg.duration)
+        return min(max(eps, width / speed), 1e-2 * seg.duration)
 
     def _advance(self, seg: WinchSegment) -> SegmentReport:
         eps = self._epsilon(seg)
