@@ -319,12 +319,16 @@ def test_bounded_certificates_hold_every_history(run: tuple, robot: dict) -> Non
     assert statuses.get("FEASIBLE", 0) >= 10 and solves >= 60, (statuses, solves)
 
 
-def test_bounded_tracker_events_hold_every_history(run: tuple, robot: dict) -> None:
-    """The tracker on bounded segments over the first configuration changes (1e-11 m, 2e-8 m/s,
-    t_a +-0.01 %: with 1e-9 m the first change's successor is no longer decided, see
-    docs/soundness.md): they are still certified, each history's mp event time lies in the
-    bracket and its successor is feasible at the bracket's end; the segment verdicts hold for
-    every sampled history."""
+@pytest.mark.parametrize("bounds, certified", [
+    ((1e-11, 2e-8, 1e-4), 2),  # both first changes certified
+    ((1e-9, 2e-6, 0.05), 1),  # the first change's successor is no longer decided (docs/soundness.md)
+    ((1e-7, 2e-4, 0.05), 0),  # neither: the segments around them UNCERTAIN
+])
+def test_bounded_tracker_events_hold_every_history(run: tuple, robot: dict, bounds: tuple, certified: int) -> None:
+    """The tracker on bounded segments over the first configuration changes: the changes it
+    certifies hold for every history (each one's mp event time lies in the bracket, its
+    successor is feasible at the bracket's end); every FEASIBLE segment verdict holds for
+    sampled histories; at 1e-11 m both changes are still certified."""
     st, states = run
     # a tracker in the state before segment 85, fed the same segments with bounds
     trk = runner.build(load_case()).tracker
@@ -333,18 +337,19 @@ def test_bounded_tracker_events_hold_every_history(run: tuple, robot: dict) -> N
     rng = np.random.default_rng(5)
     events = []
     for seg0, _, guess, _ in states[85:100]:
-        seg = seg0.with_bounds(1e-11, 2e-8, 1e-4)
+        seg = seg0.with_bounds(*bounds)
         rep = trk.process(seg)
-        assert rep.status == Status.FEASIBLE, rep.reason
-        events += [(seg, guess, ev) for ev in rep.events]
+        assert rep.status == Status.FEASIBLE or certified < 2, rep.reason
+        events += [(seg, guess, ev) for ev in rep.events if ev.certified]
         v = rep.verdict
-        if v is not None and v.box is not None and not rep.events:
+        if rep.status == Status.FEASIBLE and v is not None and v.box is not None and not rep.events:
             h = histories(seg, rng, 0)[int(rng.integers(9))]
             _mp_check(robot, v, h, float(rng.uniform(v.s_lo, v.s_hi)), st.model)
-    assert len(events) >= 2 and all(ev.certified for _, _, ev in events), [ev.reason for _, _, ev in events]
+    assert len(events) >= certified, [ev.reason for _, _, ev in events]
     for seg, guess, ev in events:
         assert ev.cause == Cause.CABLE_BECAME_TAUT
         lo, hi = ev.t_lower - seg.start, ev.t_upper - seg.start
+        assert lo >= 0.0  # (else the bracket starts in the previous segment: another history)
         for h in histories(seg, rng, 2):  # the 8 corners, a per-cable corner, 2 random points
             p, rot = pose_from_unknowns(st.model, guess)
             start = mp_solve_configuration(robot, ev.before, mp_rho(h, max(0.0, lo)), p, rot, dps=DPS)
