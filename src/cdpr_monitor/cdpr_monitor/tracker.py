@@ -423,6 +423,9 @@ class Tracker:
 
     def _advance(self, seg: WinchSegment) -> SegmentReport:
         eps = self._epsilon(seg)
+        # a failed step this short is located; with measurement bounds from 16 epsilon on (the
+        # certified steps shrink geometrically towards an undecidable stretch: stop early)
+        shortest = eps if not seg.bounded else 16.0 * eps
         dur = seg.duration
         s = 0.0
         h = self._step if self._step > 0.0 else dur
@@ -455,7 +458,7 @@ class Tracker:
                     continue
                 if v.status == Status.OVERCONSTRAINED:
                     return self._lost(seg, s, Status.OVERCONSTRAINED, v.reason, events, subdivisions)
-                short = end - s <= eps or depth >= self.settings.max_depth
+                short = end - s <= shortest or depth >= self.settings.max_depth
                 if v.status == Status.NEAR_TAUT and near_s:
                     # at rest (after a near-taut piece): accept [s, end] as near-taut, one
                     # certification per step as in motion.  A margin that really crosses 0
