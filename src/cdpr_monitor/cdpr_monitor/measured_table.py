@@ -185,41 +185,46 @@ def run_level(case: Case, exact: ExactRun, length_error: float, velocity_error: 
 
 
 def format_table(exact: ExactRun, results: Sequence[LevelResult], duration: float) -> str:
-    """The markdown table and, under it, the undecidable cables of each level."""
-    evs = exact.events
-    head = ["length error (m)", "velocity error (m/s)", "t_a range", "definite segments",
-            "FEASIBLE in another configuration", "other statuses"]
-    head += [f"change {k + 1} ({configuration_label(e.before)}->{configuration_label(e.after)}, "
-             f"t = {e.t_lower:.4f} s)" for k, e in enumerate(evs)]
-    head += ["changes reported (certified)", "tracking wall (s)"]
+    """Three markdown parts: the levels (definite share, statuses, changes, cost), the exact
+    run's changes at each level, and the undecidable cables of each level."""
     n = max(1, len(exact.segments))
-    rows = [
-        ["exact", "exact", "exact", f"{100 * exact.statuses.get('FEASIBLE', 0) / n:.1f} %", "-",
-         ", ".join(f"{k} {v}" for k, v in sorted(exact.statuses.items()) if k != "FEASIBLE") or "-"]
-        + [f"certified, {e.t_upper - e.t_lower:.2g} s" if e.certified else "not certified" for e in evs]
-        + [f"{len(evs)} ({sum(1 for e in evs if e.certified)})", f"{exact.wall:.1f}"]
-    ]
+    head = ["length error (m)", "velocity error (m/s)", "t_a range", "definite segments",
+            "FEASIBLE in another configuration", "other statuses", "changes reported (certified)",
+            "certifications", "tracking wall (s)"]
+    rows = [["exact", "exact", "exact", f"{100 * exact.statuses.get('FEASIBLE', 0) / n:.1f} %", "-",
+             ", ".join(f"{k} {v}" for k, v in sorted(exact.statuses.items()) if k != "FEASIBLE") or "-",
+             f"{len(exact.events)} ({sum(1 for e in exact.events if e.certified)})",
+             str(exact.certifications), f"{exact.wall:.1f}"]]
     for r in results:
-        other = ", ".join(f"{k} {v}" for k, v in sorted(r.statuses.items()) if k != "FEASIBLE") or "-"
-        rows.append(
-            [f"{r.length_error:g}", f"{r.velocity_error:g}", f"+-{100 * r.spread:g} %",
-             f"{100 * r.definite:.1f} %", f"{r.other_branch}" if r.other_branch else "-", other]
-            + [o.describe() for o in r.events]
-            + [f"{r.changes} ({r.certified_changes})", f"{r.wall:.1f}"]
+        rows.append([
+            f"{r.length_error:g}", f"{r.velocity_error:g}", f"+-{100 * r.spread:g} %", f"{100 * r.definite:.1f} %",
+            f"{r.other_branch}" if r.other_branch else "-",
+            ", ".join(f"{k} {v}" for k, v in sorted(r.statuses.items()) if k != "FEASIBLE") or "-",
+            f"{r.changes} ({r.certified_changes})", str(r.certifications), f"{r.wall:.1f}",
+        ])
+    lines = _markdown(head, rows)
+    lines += ["", "The exact run's configuration changes (time enclosure width):", ""]
+    head2 = ["change", "exact"] + [f"{r.length_error:g} m" for r in results]
+    rows2 = []
+    for k, e in enumerate(exact.events):
+        rows2.append(
+            [f"{k + 1}: {configuration_label(e.before)} -> {configuration_label(e.after)} at {e.t_lower:.4f} s",
+             f"certified, {e.t_upper - e.t_lower:.2g} s" if e.certified else "not certified"]
+            + [r.events[k].describe() for r in results]
         )
-    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    lines += ["| " + " | ".join(row) + " |" for row in rows]
-    lines.append("")
-    lines.append(f"Undecidable cables (the exact run's configuration certified at the middle of each of the "
-                 f"{results[0].segments if results else 0} segments of {duration:g} s; cable: total s, longest "
-                 "stretch s):")
-    lines.append("")
+    lines += _markdown(head2, rows2)
+    lines += ["", f"Undecidable cables (the exact run's configuration certified at the middle of each of the "
+              f"{n} segments of {duration:g} s; cable: total s, longest stretch s):", ""]
     for r in results:
         cables = "; ".join(f"cable {c + 1}: {tot:.3f} s, longest {lng:.3f} s"
                            for c, (tot, lng) in sorted(r.undecided.items())) or "none"
         lost = f" (no pose box: {r.pose_lost:.3f} s)" if r.pose_lost else ""
         lines.append(f"- length error {r.length_error:g} m: {cables}{lost}")
     return "\n".join(lines)
+
+
+def _markdown(head: Sequence[str], rows: Sequence[Sequence[str]]) -> list[str]:
+    return ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)] + ["| " + " | ".join(r) + " |" for r in rows]
 
 
 def main(argv: Sequence[str] | None = None, out: Callable[[str], None] = print) -> int:
