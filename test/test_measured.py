@@ -406,3 +406,31 @@ def test_sweep_bounds_are_honoured() -> None:
     assert sweep.Bounds.parse("1e-7,2e-4,0.05") == sweep.Bounds(1e-7, 2e-4, 0.05)
     with pytest.raises(ValueError, match="expected LE,VE,SPREAD"):
         sweep.Bounds.parse("1e-7,-1,0")
+
+
+# -------------------------------------------------------------------- the measured table, bench --bounds
+
+
+def test_measured_table_prints_its_parts() -> None:
+    from cdpr_monitor import measured_table
+
+    lines: list[str] = []
+    assert measured_table.main(["--duration", "0.1", "--errors", "0,1e-9"], out=lines.append) == 0
+    text = "\n".join(lines)
+    assert "| exact | exact | exact | 100.0 % |" in text
+    assert "| 0 | 0 | +-5 % |" in text and "| 1e-09 | 2e-06 | +-5 % |" in text  # e_V = 2 e / 1 ms
+    assert "The exact run's configuration changes" in text and "Undecidable cables" in text
+    assert "1: 345678 -> 235678 at 0.0934 s | certified," in text
+
+
+def test_bench_bounds_option(capsys: pytest.CaptureFixture[str]) -> None:
+    import json
+
+    from cdpr_monitor import cli
+
+    assert cli.main(["bench", "--duration", "0.01", "--bounds", "1e-9,2e-6,0.05", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["bounds"] == [1e-9, 2e-6, 0.05] and out["segments"] == 10
+    for bad in ("1e-9,2e-6", "-1,0,0", "0,0,1.5", "a,b,c"):
+        with pytest.raises(SystemExit, match="--bounds"):
+            cli.main(["bench", "--duration", "0.01", f"--bounds={bad}"])
