@@ -18,7 +18,8 @@ Printed per error level (a markdown table, then the details):
   is certified once on the bounded segment; a cable whose sign (margin or tension) is not
   decided there counts the segment's duration; total seconds and the longest stretch;
 * the configuration changes of the exact run: whether the bounded run certifies each one
-  (same cable, bracket within 10 ms), the width of its time enclosure, else what it reports.
+  (same cable and cause, a bracket holding its time to within 10 ms), the width of its time
+  enclosure, else what it reports.
 
 ``python -m cdpr_monitor.measured_table --help`` (about 15 minutes for the default 20 s on one core).
 """
@@ -47,7 +48,8 @@ ERRORS = (1e-9, 1e-7, 1e-6, 1e-5)
 SPREAD = 0.05
 """Time constant within t_a (1 -+ SPREAD): a 10 % range."""
 MATCH_WINDOW = 0.01
-"""s: a bounded run's change matches an exact one of the same cable within this distance."""
+"""s: a bounded run's change (same cable, same cause) matches an exact one when its bracket,
+widened by this, holds the exact one's time."""
 
 
 @dataclass
@@ -177,9 +179,10 @@ def run_level(case: Case, exact: ExactRun, length_error: float, velocity_error: 
             else:
                 run_len[c] = 0.0
     for ev in exact.events:
+        t_ev = 0.5 * (ev.t_lower + ev.t_upper)
         near = [c for c in changes if c.cable == ev.cable and c.cause == ev.cause
-                and abs(0.5 * (c.t_lower + c.t_upper) - 0.5 * (ev.t_lower + ev.t_upper)) <= MATCH_WINDOW]
-        near.sort(key=lambda c: (not c.certified, abs(c.t_lower - ev.t_lower)))
+                and c.t_lower - MATCH_WINDOW <= t_ev <= c.t_upper + MATCH_WINDOW]
+        near.sort(key=lambda c: (not c.certified, c.t_upper - c.t_lower))
         res.events.append(EventOutcome(ev, near[0] if near else None))
     return res
 
