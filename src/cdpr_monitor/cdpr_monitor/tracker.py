@@ -422,10 +422,10 @@ class Tracker:
         return min(max(eps, width / speed), 1e-2 * seg.duration)
 
     def _advance(self, seg: WinchSegment) -> SegmentReport:
-        eps = self._epsilon(seg)
         # a failed step this short is located; with measurement bounds from 16 epsilon on (the
-        # certified steps shrink geometrically towards an undecidable stretch: stop early)
-        shortest = eps if not seg.bounded else 16.0 * eps
+        # certified steps shrink geometrically towards an undecidable stretch: stop early),
+        # computed on the first failure (-1: not yet)
+        shortest = self.settings.epsilon if not seg.bounded else -1.0
         dur = seg.duration
         s = 0.0
         h = self._step if self._step > 0.0 else dur
@@ -458,6 +458,8 @@ class Tracker:
                     continue
                 if v.status == Status.OVERCONSTRAINED:
                     return self._lost(seg, s, Status.OVERCONSTRAINED, v.reason, events, subdivisions)
+                if shortest < 0.0:
+                    shortest = 16.0 * self._epsilon(seg)
                 short = end - s <= shortest or depth >= self.settings.max_depth
                 if v.status == Status.NEAR_TAUT and near_s:
                     # at rest (after a near-taut piece): accept [s, end] as near-taut, one

@@ -189,7 +189,7 @@ class WinchSegment:
             # is (a finite sum that overflows takes the detailed checks below, which pass)
             vals = self._packed.tolist()  # type: ignore[attr-defined]
             if math.isfinite(sum(vals)) and min(vals[:n_cables]) > 0.0:
-                if self.bounded:
+                if self.bounded and not self._bounds_ok(vals, n_cables):
                     self.check_bounds(n_cables)
                 return
         for name in ("length", "velocity", "commanded"):
@@ -207,6 +207,19 @@ class WinchSegment:
             raise ValueError(f"segment {self.sequence}: length of cable(s) {cables} is not positive")
         if self.bounded:
             self.check_bounds(n_cables)
+
+    def _bounds_ok(self, vals: list[float], n: int) -> bool:
+        """check_bounds on the packed floats (finite: checked by the caller) in plain Python:
+        True if valid (else check_bounds names the fault)."""
+        if len(vals) != 5 * n + 3:
+            return False
+        le = vals[3 * n + 1 : 4 * n + 1]
+        t_lo, t_hi = vals[-2], vals[-1]
+        return (
+            min(le) >= 0.0 and min(vals[4 * n + 1 : 5 * n + 1]) >= 0.0
+            and 0.0 < t_lo <= vals[3 * n] <= t_hi
+            and all(r - e > 0.0 for r, e in zip(vals[:n], le))
+        )
 
     def check_bounds(self, n_cables: int) -> None:
         """Raise ``ValueError`` (naming the field) unless the measurement bounds are valid:
