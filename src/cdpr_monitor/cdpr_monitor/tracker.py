@@ -429,6 +429,8 @@ class Tracker:
         dur = seg.duration
         s = 0.0
         h = self._step if self._step > 0.0 else dur
+        if seg.bounded and h < 1e-2 * dur:
+            h = dur  # (a step left tiny by an undecidable stretch: halving down is cheaper than growing)
         events: list[ConfigurationChange] = []
         status = Status.FEASIBLE
         reasons: list[str] = []
