@@ -434,3 +434,14 @@ def test_bench_bounds_option(capsys: pytest.CaptureFixture[str]) -> None:
     for bad in ("1e-9,2e-6", "-1,0,0", "0,0,1.5", "a,b,c"):
         with pytest.raises(SystemExit, match="--bounds"):
             cli.main(["bench", "--duration", "0.01", f"--bounds={bad}"])
+
+
+def test_stream_accepts_bounded_segments(run: tuple) -> None:
+    """The stream validates bounded segments (no refusal any more) and checks their continuity
+    with the widened tolerances."""
+    _, states = run
+    mon = StreamMonitor(8)
+    prev = bounded(states[10][0], 1e-6)
+    nxt = bounded(states[11][0], 1e-6)
+    assert mon.validate(prev) == "" and mon.validate(nxt) == ""
+    assert mon.discontinuity(prev, nxt) == ""
