@@ -10,3 +10,5 @@ tracker:
   acquisition_limit: 2000         # most configurations certified by one re-acquisition (integer >= 1); beyond, only those of the cables nearest to taut
   acquisition_search: local       # Tracker.acquire: 'local' (from the pose guess; the uniqueness region is stated) or 'wide' (also from the guess rotated about the vertical: finds other branches, reports ambiguity)
   acquisition_yaw_step: 30.0      # angle between the start poses of the wide search, deg (0 < step <= 180)
+  acquisition_reach: 0.05         # local search: a configuration certified feasible with its pose box farther than this from the pose guess (any coordinate of the 4 reference points), m (> 0), is another equilibrium branch: reported, not taken
+  acquisition_backoff: 16         # most segments between two acquisition attempts while the track stays lost (integer >= 1; the wait doubles after each failed attempt, from 1; 1 = every segment)

@@ -203,3 +203,90 @@ def test_cli_acquire(capsys: pytest.CaptureFixture[str]) -> None:
     assert cli.main(["acquire", "--params", str(PARAMS / "case_robocrane.yaml")]) == 0
     text = capsys.readouterr().out
     assert "local search: acquired 123456 (certified True)" in text and "unique within +-1e-03 m" in text
+
+
+# --------------------------------------------------------------------------- lost track under bounds
+
+
+@pytest.fixture(scope="module")
+def circle_at_4553() -> tuple[runner.Setup, np.ndarray, WinchSegment]:
+    """The exact tracker on the paper's circle up to segment 4553 (t = 4.553 s, 345678), its
+    pose guess there, and that segment."""
+    setup = runner.build(load_case())
+    for seg in setup.controller.segments(4.554):
+        if seg.sequence == 4553:
+            return setup, setup.tracker.guess.copy(), seg
+        setup.tracker.process(seg)
+    raise AssertionError("segment 4553 not reached")
+
+
+@pytest.mark.parametrize("stale", [False, True])
+def test_far_branch_not_taken(circle_at_4553: tuple[runner.Setup, np.ndarray, WinchSegment], stale: bool) -> None:
+    """Measured input (1e-6 m, 2e-3 m/s, t_a +-5 %): the robot's configuration 345678 is not
+    decidable, but a 5-cable equilibrium about 2 m away is certified FEASIBLE.  The local
+    search does not take it (the robot does not jump): nothing acquired, the branch named,
+    from the pose guess at the robot's pose and from one 1 m off (a guess gone stale)."""
+    _, guess, seg = circle_at_4553
+    bounded = seg.with_bounds(1e-6, 2e-3, 0.05)
+    trk = runner.build(load_case()).tracker
+    g = np.array(guess)
+    if stale:
+        g[0:12:3] += 0.85
+        g[1:12:3] -= 0.95
+    trk.taut, trk.guess = None, g
+    assert trk.acquire(bounded, 0.0) is None
+    ev = trk.acquisition
+    assert ev is not None and not ev.certified and ev.after == ()
+    assert "another equilibrium branch of these lengths, not taken" in ev.reason, ev.reason
+    far = ev.reason.rsplit(": ", 1)[1]
+    label, _, dist = far.split(",")[0].partition(" at ")
+    assert len(label) == 5 and float(dist.split()[0]) > 1.0, far
+    # with the exact segment the robot's configuration is acquired at once
+    trk.taut, trk.guess = None, np.array(guess)
+    assert trk.acquire(seg, 0.0) == (2, 3, 4, 5, 6, 7)
+
+
+def test_lost_track_follows_the_pose_with_backoff() -> None:
+    """Measured input (1e-7 m, 2e-4 m/s, t_a +-5 %) on the paper's first 0.45 s: the track is
+    lost for a stretch; the pose guess keeps within 1 cm of the exact run's pose there, the
+    acquisition attempts come after 1, 2, 4, 8, 16, 16, ... segments, and the configuration
+    re-acquired is the exact run's."""
+    case = load_case()
+    exact = runner.build(case)
+    trk = runner.build(case).tracker
+    lost: list[int] = []
+    attempts: list[int] = []
+    reacquired: list[tuple[int, ...]] = []
+    off = 0.0
+    for seg in exact.controller.segments(0.45):
+        exact.tracker.process(seg)
+        was_lost = trk.taut is None
+        rep = trk.process(seg.with_bounds(1e-7, 2e-4, 0.05))
+        if was_lost:
+            lost.append(seg.sequence)
+            if "acquisition attempts failed, the next in" not in rep.reason:
+                attempts.append(seg.sequence)
+        elif len(attempts) < 8:
+            attempts = []  # the attempts of the longest lost stretch are kept
+            if trk.taut is None:  # still lost: the followed guess against the exact pose
+                off = max(off, float(np.max(np.abs(np.asarray(trk.guess[:12]) - exact.tracker.guess[:12]))))
+        reacquired += [ev.after for ev in rep.events if ev.cause == Cause.REACQUIRED and ev.after]
+    # the guess moves at the attempts only: at most 16 segments of the platform's motion
+    # behind (about 0.3 mm per segment here), against 1.3 m for a guess left where the track was lost
+    assert len(lost) >= 100 and off < 1e-2, (len(lost), off)
+    gaps = np.diff(attempts).tolist()
+    assert gaps[:5] == [1, 2, 4, 8, 16] and set(gaps[5:]) <= {16}, gaps
+    assert reacquired and reacquired[-1] == exact.tracker.taut
+
+
+def test_backoff_of_one_tries_every_segment() -> None:
+    settings = load_tracker(PARAMS / "tracker.yaml")
+    assert (settings.acquisition_backoff, settings.acquisition_reach) == (16, 0.05)
+    case = load_case()
+    case = dataclasses.replace(case, tracker=dataclasses.replace(case.tracker, acquisition_backoff=1))
+    trk = runner.build(case).tracker
+    assert trk.settings.acquisition_backoff == 1
+    waits = 0
+    for seg in runner.build(case).controller.segments(0.3):
+        waits += "acquisition attempts failed, the next in" in trk.process(seg.with_bounds(1e-7, 2e-4, 0.05)).reason
+    assert waits == 0

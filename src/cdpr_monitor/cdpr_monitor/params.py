@@ -233,6 +233,12 @@ class TrackerParams:
             rotated about the vertical: finds other branches, reports ambiguity).
         acquisition_yaw_step: angle between the start poses of the wide search, deg
             (0 < step <= 180).
+        acquisition_reach: the local search takes a configuration only if its certified
+            pose box lies within this distance of the pose guess, m (> 0, each coordinate of
+            the 4 reference points); one farther away is another equilibrium branch of the
+            same lengths, reported and not taken.
+        acquisition_backoff: most segments between two acquisition attempts while the track
+            stays lost (the wait doubles after each failed attempt, from 1; >= 1).
         path: the file the parameters were read from.
     """
 
@@ -246,6 +252,8 @@ class TrackerParams:
     acquisition_limit: int = 2000
     acquisition_search: str = "local"
     acquisition_yaw_step: float = 30.0
+    acquisition_reach: float = 0.05
+    acquisition_backoff: int = 16
 
 
 @dataclass(frozen=True, eq=False)
@@ -898,6 +906,8 @@ TRACKER_DEFAULTS: dict[str, float | int] = {
 TRACKER_ACQUISITION_DEFAULTS: dict[str, str | float] = {
     "acquisition_search": "local",
     "acquisition_yaw_step": 30.0,
+    "acquisition_reach": 0.05,
+    "acquisition_backoff": 16,
 }
 
 
@@ -931,6 +941,8 @@ def load_tracker(path: PathLike) -> TrackerParams:
         acquisition_limit=_integer(sec, "acquisition_limit", 1),
         acquisition_search=_choice(sec, "acquisition_search", ("local", "wide")),
         acquisition_yaw_step=yaw_step,
+        acquisition_reach=_positive(sec, "acquisition_reach"),
+        acquisition_backoff=_integer(sec, "acquisition_backoff", 1),
     )
 
 

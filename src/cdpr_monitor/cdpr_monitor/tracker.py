@@ -105,6 +105,14 @@ class TrackerSettings:
     # about the vertical by multiples of acquisition_yaw_step degrees; cdpr_monitor.acquisition)
     acquisition_search: str = "local"
     acquisition_yaw_step: float = 30.0
+    # m: the local search takes a configuration only if its certified pose box lies within
+    # this distance of the pose guess (each coordinate of the 4 reference points); one
+    # farther away is another equilibrium branch of the same lengths, reported, not taken
+    acquisition_reach: float = 0.05
+    # most segments between two acquisition attempts while the track stays lost (the wait
+    # doubles after each failed attempt, from 1: bounded cost per segment when nothing
+    # can be certified, e.g. coarse measured inputs); 1 = an attempt on every segment
+    acquisition_backoff: int = 16
     backend: str = "compiled"
 
     def __post_init__(self) -> None:
@@ -123,6 +131,8 @@ class TrackerSettings:
             acquisition_limit=int(getattr(tracker, "acquisition_limit", 2000)),
             acquisition_search=str(getattr(tracker, "acquisition_search", "local")),
             acquisition_yaw_step=float(getattr(tracker, "acquisition_yaw_step", 30.0)),
+            acquisition_reach=float(getattr(tracker, "acquisition_reach", 0.05)),
+            acquisition_backoff=int(getattr(tracker, "acquisition_backoff", 16)),
             backend=backend,
         )
 
@@ -223,6 +233,10 @@ class Tracker:
     acquisition: ConfigurationChange | None = None  # outcome of the last acquire()
     acquisition_region: AcquisitionRegion | None = None  # what that outcome covers
     _exclusions: dict[tuple[tuple[int, ...], bytes], bool] = field(default_factory=dict)
+    # the configuration whose float solution carries the pose guess while the track is lost
+    _guide: tuple[int, ...] | None = None
+    _failed_acquisitions: int = 0  # consecutive failed attempts of the current loss
+    _acquisition_wait: int = 0  # segments to skip before the next attempt
 
     def __post_init__(self) -> None:
         self.data = Data(self.model)
@@ -246,6 +260,14 @@ class Tracker:
 
     def _process(self, seg: WinchSegment) -> SegmentReport:
         if self.taut is None:
+            if self._acquisition_wait > 0:
+                self._acquisition_wait -= 1
+                return SegmentReport(
+                    seg.sequence, seg.start, seg.end, Status.FAILED, None, None, (), 0,
+                    f"lost track: {self._failed_acquisitions} acquisition attempts failed, the next in "
+                    f"{self._acquisition_wait + 1} segment(s) (acquisition_backoff "
+                    f"{self.settings.acquisition_backoff})", self._work,
+                )
             try:
                 found = self.acquire(seg, 0.0)
             except WorkBoundReached:
@@ -257,10 +279,14 @@ class Tracker:
             acq = self.acquisition
             assert acq is not None
             if found is None:
+                self._failed_acquisitions += 1
+                self._acquisition_wait = min(2 ** (self._failed_acquisitions - 1),
+                                             max(1, self.settings.acquisition_backoff)) - 1
                 return SegmentReport(
                     seg.sequence, seg.start, seg.end, Status.FAILED, None, None, (), 0,
                     f"no configuration could be certified (lost track): {acq.reason}", self._work,
                 )
+            self._failed_acquisitions = self._acquisition_wait = 0
             self._near_end = False
             self.hole_since = None
             rep = self._advance(seg)
@@ -312,6 +338,10 @@ class Tracker:
         undecided: list[tuple[int, ...]] = []
         branches: list[Branch] = []
         tried: list[tuple[int, ...]] = []
+        far: list[tuple[float, tuple[int, ...]]] = []  # local search: FEASIBLE beyond the reach
+        open_: list[Verdict] = []  # neither FEASIBLE nor UNFEASIBLE, with a float solution
+        guess12 = np.asarray(self.guess[:12], dtype=np.float64)
+        reach = self.settings.acquisition_reach
         for n in (6, 5):
             for cand in combinations(cables, n):
                 tried.append(cand)
@@ -320,6 +350,8 @@ class Tracker:
                     feasible.append(v)
                 elif v.status != Status.UNFEASIBLE:
                     undecided.append(cand)
+                    if v.z is not None:
+                        open_.append(v)
                 for k, x0 in enumerate(starts):
                     w = v if k == 0 else self._certify(cand, seg, s, s, x0)
                     if w.status == Status.FEASIBLE and w.box is not None and w.z is not None:
@@ -327,6 +359,19 @@ class Tracker:
                         orientation = _acq.proper(self.model, w.box[:12])
                         if orientation is True or (k == 0 and orientation is None):
                             _acq.add_branch(branches, _acq.branch(self.model, cand, w.box[:12], w.z, self.guess))
+            if search == "local" and feasible and open_:
+                # another branch: a FEASIBLE pose farther from the guess than an undecided
+                # candidate's float solution, by more than the reach (the robot is more
+                # likely there: the continuous motion is not followed by a jump)
+                nearest = min(float(np.max(np.abs(np.asarray(u.z[:12]) - guess12))) for u in open_)  # type: ignore[index]
+                keep = []
+                for v in feasible:
+                    d = _distance(v, guess12)
+                    if d > nearest + reach:
+                        far.append((d, v.taut))
+                    else:
+                        keep.append(v)
+                feasible = keep
             if len(feasible) == 1:  # a unique one needs every other excluded near the pose
                 undecided = [c for c in undecided if not self._excluded(c, self.guess[:12], seg, s)]
             if feasible and search == "local":
@@ -360,6 +405,9 @@ class Tracker:
             if undecided:
                 why += f"; not unique: {len(undecided)} candidates not decided"
             why += f"; {said}"
+            if far:
+                why += (f"; other equilibrium branches beyond acquisition_reach {reach:g} m, not taken: "
+                        + ", ".join(f"{configuration_label(c)} at {d:.3g} m" for d, c in sorted(far)[:4]))
             self.acquisition = ConfigurationChange(
                 t, t, (), taut, Cause.REACQUIRED, -1, certified, why,
                 Successor.UNIQUE if certified else Successor.AMBIGUOUS, tuple(undecided[:8]), t,
@@ -376,9 +424,16 @@ class Tracker:
         else:
             why = (
                 f"several configurations certified feasible: {labels}" if feasible
-                else f"no configuration certified feasible ({len(undecided)} not decided)"
+                else f"no configuration certified feasible near the pose guess ({len(undecided)} not decided)"
             ) + scope
             found = tuple(v.taut for v in feasible)
+        if far:
+            far.sort()
+            why += (f"; certified feasible only farther than acquisition_reach {reach:g} m from the pose guess "
+                    "(another equilibrium branch of these lengths, not taken): "
+                    + ", ".join(f"{configuration_label(c)} at {d:.3g} m" for d, c in far[:4]))
+        if search == "local" and not feasible:
+            self._follow(open_, guess12)
         self.acquisition_region = AcquisitionRegion(search, len(tried), per, None, 0.0, 0.0, tuple(branches), why)
         self.acquisition = ConfigurationChange(
             t, t, (), (), Cause.REACQUIRED, -1, False, why,
@@ -389,6 +444,27 @@ class Tracker:
         return None
 
     # -- internals ------------------------------------------------------------------
+    def _follow(self, candidates: list[Verdict], guess12: np.ndarray) -> None:
+        """Carry the pose guess along while the track is lost (an uncertified estimate: it
+        only chooses where the next acquisition starts and what is "near"): the float
+        solution of the configuration followed so far if it is still open (neither
+        certified FEASIBLE nor UNFEASIBLE), else that of the open candidate nearest to
+        the guess, if within ``acquisition_reach``.  Without it a lost stretch keeps the
+        guess where the track was lost, and a later acquisition from there can certify
+        another equilibrium branch, far from the robot."""
+        best: tuple[float, Verdict] | None = None
+        for v in candidates:
+            assert v.z is not None
+            d = float(np.max(np.abs(np.asarray(v.z[:12]) - guess12)))
+            if v.taut == self._guide:
+                best = (-1.0, v)
+                break
+            if best is None or d < best[0]:
+                best = (d, v)
+        if best is not None:
+            self.guess = best[1].z  # type: ignore[assignment]
+            self._guide = best[1].taut
+
     def _certify(
         self, taut: tuple[int, ...], seg: WinchSegment, s_lo: float, s_hi: float, guess: np.ndarray
     ) -> Verdict:
@@ -580,6 +656,7 @@ class Tracker:
         self, seg: WinchSegment, s: float, status: Status, reason: str,
         events: list[ConfigurationChange], subdivisions: int,
     ) -> SegmentReport:
+        self._guide = self.taut
         self.taut = None
         return SegmentReport(
             seg.sequence, seg.start, seg.end, status, None, None, tuple(events), subdivisions,
@@ -834,6 +911,16 @@ def _sum_inward(a: float, b: float, lower: bool) -> float:
     if not lower and err < 0.0:
         return _down(s)
     return s
+
+
+def _distance(v: Verdict, x: np.ndarray) -> float:
+    """Largest distance (m) from the 12 values ``x`` to the verdict's pose box (or its float
+    solution where it has no box), over the coordinates of the 4 reference points."""
+    if v.box is not None:
+        b = v.box[:12]
+        return float(np.max(np.maximum(np.abs(np.asarray(b.lo) - x), np.abs(np.asarray(b.hi) - x))))
+    assert v.z is not None
+    return float(np.max(np.abs(np.asarray(v.z[:12]) - x)))
 
 
 def bounds_time_range(report: SegmentReport) -> tuple[float, float] | None:
