@@ -247,3 +247,85 @@ def test_controller_commands_follow_the_p_law(controller_segments: list[WinchSeg
                 rho_c = mpmath.sqrt(d[0] ** 2 + d[1] ** 2 + d[2] ** 2)
                 expect = gain * (rho_c - mpf(seg.length[i]))
                 assert abs(mpf(seg.commanded[i]) - expect) <= mpf(1e-11), (k, i)
+
+
+def _reference_segments(case_file: str, duration: float) -> list[tuple[int, float, float, bytes]]:
+    """The controller of section II-A written out plainly with numpy (the implementation
+    the compiled end-state loop replaced): (sequence, start, duration, packed bytes) of
+    every segment."""
+    from cdpr_monitor.kinematics import inverse_kinematics
+
+    case = load_case(PARAMS / case_file)
+    setup = runner.build(case)  # the model, trajectory and start state of the case
+    ctl = setup.controller
+    model, traj = setup.model, setup.trajectory
+    gain = float(case.controller.gain)
+    t_a = float(case.controller.actuator_time_constant)
+    period = float(case.controller.inner_period)
+    per = int(case.controller.inner_per_outer)
+    p0, rot0 = traj.pose(0.0)
+    length = inverse_kinematics(model, p0, rot0) + np.asarray(case.initial_state.extra_length)
+    velocity = np.array(case.initial_state.actuator_velocity, dtype=np.float64)
+    commanded = np.zeros(model.n_cables)
+    out = []
+    for k in range(round(duration / period)):
+        start = k * period
+        if k % per == 0:
+            p, rot = traj.pose(start + period * per)
+            commanded = gain * (inverse_kinematics(model, p, rot) - length)
+        dur = (k + 1) * period - start
+        out.append((k, start, dur, np.concatenate([length, velocity, commanded, [t_a]]).tobytes()))
+        u = dur / t_a
+        psi = t_a * (u - (-math.expm1(-u)))
+        dv = commanded - velocity
+        length = length + velocity * dur + dv * psi
+        velocity = commanded - dv * math.exp(-dur / t_a)
+    assert ctl.inner_period == period
+    return out
+
+
+@pytest.mark.parametrize(("case_file", "duration"), [("paper_case.yaml", 20.0), ("case_paper_high_gain.yaml", 2.0)])
+def test_controller_segments_bit_identical_to_the_plain_simulation(case_file: str, duration: float) -> None:
+    """The controller's segments (compiled end-state loop, packed arrays handed over
+    without a copy) are the plain numpy simulation's, bit for bit, over the whole run."""
+    ref = _reference_segments(case_file, duration)
+    got = runner.build(load_case(PARAMS / case_file)).controller.segments(duration)
+    n = 0
+    for seg, (k, start, dur, packed) in zip(got, ref, strict=True):
+        assert (seg.sequence, seg.start, seg.duration) == (k, start, dur)
+        assert seg.packed.tobytes() == packed, f"segment {k} differs"
+        assert not seg.packed.flags.writeable and not seg.length.flags.writeable
+        assert not seg.bounded and seg.time_constant == seg.packed[-1]
+        n += 1
+    assert n == len(ref) > 0
+
+
+def test_from_packed_is_the_constructor_without_copy() -> None:
+    """WinchSegment.from_packed gives the segment the constructor gives (every field),
+    keeps the array it is handed, and refuses a writable or malformed one."""
+    import dataclasses
+
+    rng = np.random.default_rng(3)
+    m = 8
+    rho0, v0, vc = rng.uniform(5, 10, m), rng.normal(0, 0.1, m), rng.normal(0, 0.1, m)
+    packed = np.concatenate([rho0, v0, vc, [0.05]])
+    packed.setflags(write=False)
+    fast = WinchSegment.from_packed(7, 1.5, 1e-3, 0.05, packed, m)
+    slow = WinchSegment(7, 1.5, 1e-3, 0.05, rho0, v0, vc)
+    for f in dataclasses.fields(WinchSegment):
+        a, b = getattr(fast, f.name), getattr(slow, f.name)
+        if isinstance(b, np.ndarray):
+            assert a.tobytes() == b.tobytes() and not a.flags.writeable, f.name
+        else:
+            assert a == b, f.name
+    assert fast.packed is packed and fast.bounded == slow.bounded and fast.end == slow.end
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        fast.start = 0.0  # type: ignore[misc]
+    writable = packed.copy()
+    for bad in (writable, packed[:-1], packed.astype(np.float32)):
+        if bad is not writable:
+            bad.setflags(write=False)
+        with pytest.raises(ValueError, match="read-only float64"):
+            WinchSegment.from_packed(7, 1.5, 1e-3, 0.05, bad, m)
+    with pytest.raises(ValueError, match="time constant"):
+        WinchSegment.from_packed(7, 1.5, 1e-3, 0.06, packed, m)

@@ -8,6 +8,11 @@
   velocity towards ``Vc`` with the first-order response of
   :mod:`cdpr_monitor.winch`; each inner period is one :class:`WinchSegment`
   whose end state (length and velocity) starts the next one.
+
+The end state is computed by a small compiled loop (:func:`_winch_step`, the float
+operations of :meth:`WinchSegment.length_at` / ``velocity_at``, bit for bit) straight
+into the next segment's packed array: eight numpy operations on (m,) arrays and the
+segment's copy cost about 5 us per segment, as much as a seventh of a certification.
 """
 
 from __future__ import annotations
@@ -17,6 +22,7 @@ from collections.abc import Iterator
 from typing import Any
 
 import numpy as np
+from numba import njit
 
 from .kinematics import inverse_kinematics
 from .model import Model
@@ -24,6 +30,25 @@ from .trajectory import Trajectory
 from .winch import WinchSegment
 
 __all__ = ["WinchController"]
+
+
+@njit(cache=True)
+def _winch_step(state: np.ndarray, m: int, duration: float, psi: float, decay: float, out: np.ndarray) -> None:
+    """``out`` = the packed state ``[rho, V, Vc, t_a]`` (3 m + 1,) after ``duration`` s from
+    ``state``: rho0 + V0 s + (Vc - V0) psi(s) and Vc - (Vc - V0) exp(-s/t_a), per cable with
+    the float operations of :meth:`WinchSegment.length_at` and ``velocity_at`` (``psi`` =
+    psi(duration), ``decay`` = exp(-duration/t_a), both computed by the caller); Vc and t_a
+    copied.  Plain IEEE products and sums in this order, no fused multiply-add (numba's
+    default, no fastmath): the same floats as the numpy expressions."""
+    for i in range(m):
+        rho0 = state[i]
+        v0 = state[m + i]
+        vc = state[2 * m + i]
+        dv = vc - v0
+        out[i] = (rho0 + v0 * duration) + dv * psi
+        out[m + i] = vc - dv * decay
+        out[2 * m + i] = vc
+    out[3 * m] = state[3 * m]
 
 
 class WinchController:
@@ -49,10 +74,26 @@ class WinchController:
         self.outer_period = self.inner_period * self.inner_per_outer
         self.trajectory = trajectory
         model.check_lengths(initial_lengths, "initial lengths")
-        self._length = np.array(initial_lengths, dtype=np.float64)
-        self._velocity = np.array(initial_velocity, dtype=np.float64)
-        self._commanded = np.zeros(model.n_cables)
+        m = model.n_cables
+        self._m = m
+        velocity = np.asarray(initial_velocity, dtype=np.float64)
+        if velocity.shape != (m,):
+            raise ValueError(f"initial velocity: expected {m} values, got shape {velocity.shape}")
+        # the state at the start of the next segment, packed as a segment is (WinchSegment.packed):
+        # rho (m,), V (m,), the last commanded Vc (m,), t_a; it becomes that segment's packed
+        # array (read-only from then on) and the next state is computed into a new one
+        state = np.empty(3 * m + 1)
+        state[:m] = np.asarray(initial_lengths, dtype=np.float64)
+        state[m : 2 * m] = velocity
+        state[2 * m : 3 * m] = 0.0
+        state[3 * m] = self.time_constant
+        self._state = state
         self._k = 0
+        # load the compiled end-state loop now (numba's cache; compiled by scripts/setup.sh),
+        # with the argument types of next_segment (a read-only state), not in the first segment
+        warm = state.copy()
+        warm.setflags(write=False)
+        _winch_step(warm, m, 0.0, 0.0, 1.0, np.empty(3 * m + 1))
 
     def segment_start(self, k: int) -> float:
         """Start time (s) of inner segment k."""
@@ -61,30 +102,25 @@ class WinchController:
     def next_segment(self) -> WinchSegment:
         """The next inner-loop winch segment (the outer loop re-plans every ``inner_per_outer`` of them)."""
         k = self._k
-        start = self.segment_start(k)
+        m = self._m
+        period = self.inner_period
+        start = k * period  # segment_start(k)
+        state = self._state
         if k % self.inner_per_outer == 0:
             p, rot = self.trajectory.pose(start + self.outer_period)
             rho_c = inverse_kinematics(self.model, p, rot)
-            self._commanded = self.gain * (rho_c - self._length)
-        duration = self.segment_start(k + 1) - start
-        # no copies: these arrays are replaced, never modified in place
-        seg = WinchSegment(
-            sequence=k,
-            start=start,
-            duration=duration,
-            time_constant=self.time_constant,
-            length=self._length,
-            velocity=self._velocity,
-            commanded=self._commanded,
-        )
+            np.multiply(self.gain, rho_c - state[:m], out=state[2 * m : 3 * m])
+        duration = (k + 1) * period - start
+        t_a = self.time_constant
+        state.setflags(write=False)
+        seg = WinchSegment.from_packed(k, start, duration, t_a, state, m)
         # the end state: seg.length_at(duration) and seg.velocity_at(duration) with the
         # same float operations (Vc - V0 computed once: V0 - Vc is its exact negation)
-        t_a = seg.time_constant
         u = duration / t_a
         psi = t_a * (u - (-math.expm1(-u)))
-        dv = seg.commanded - seg.velocity
-        self._length = seg.length + seg.velocity * duration + dv * psi
-        self._velocity = seg.commanded - dv * math.exp(-duration / t_a)
+        nxt = np.empty(3 * m + 1)
+        _winch_step(state, m, duration, psi, math.exp(-duration / t_a), nxt)
+        self._state = nxt
         self._k = k + 1
         return seg
 

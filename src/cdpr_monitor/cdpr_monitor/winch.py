@@ -123,6 +123,40 @@ class WinchSegment:
         d["time_constant_range"] = rng
         d["_bounded"] = d["length_error"] is not None or d["velocity_error"] is not None or rng is not None
 
+    @classmethod
+    def from_packed(
+        cls, sequence: int, start: float, duration: float, time_constant: float, packed: np.ndarray, m: int
+    ) -> WinchSegment:
+        """An exact segment (no measurement bounds) whose :attr:`packed` is ``packed``
+        itself, without a copy: ``[rho0 (m,), V0 (m,), Vc (m,), t_a]``, a read-only
+        float64 array of 3 m + 1 values with ``packed[3 m] == time_constant``, which the
+        caller hands over (it must never write it again).  ``ValueError`` otherwise.
+        For a producer that builds each segment's array itself
+        (:class:`~cdpr_monitor.controller.WinchController`)."""
+        if (
+            type(packed) is not np.ndarray or packed.dtype != np.float64 or packed.shape != (3 * m + 1,)
+            or packed.flags.writeable or not packed[3 * m] == time_constant
+        ):
+            raise ValueError(
+                f"segment {sequence}: packed must be a read-only float64 array of {3 * m + 1} values "
+                "ending with the time constant"
+            )
+        seg = object.__new__(cls)
+        d = seg.__dict__
+        d["sequence"] = sequence
+        d["start"] = start
+        d["duration"] = duration
+        d["time_constant"] = time_constant
+        d["length"] = packed[:m]
+        d["velocity"] = packed[m : 2 * m]
+        d["commanded"] = packed[2 * m : 3 * m]
+        d["_packed"] = packed
+        d["length_error"] = None
+        d["velocity_error"] = None
+        d["time_constant_range"] = None
+        d["_bounded"] = False
+        return seg
+
     @property
     def bounded(self) -> bool:
         """True if the segment carries a nonzero measurement bound (a length or velocity
