@@ -3092,6 +3092,26 @@ _EMPTY: tuple[int, ...] = ()
 _NO_Y = np.zeros((12, 12))
 _STATUS = {int(s): s for s in Status}
 _METHODS = {"gauss": 0, "krawczyk": 1}
+_S_FEASIBLE = Status.FEASIBLE
+_NO_FAILURE = Failure.NONE
+_new_interval = Interval.__new__
+_new_tuple = tuple.__new__
+# the FEASIBLE verdict is built as a plain tuple of all its fields (namedtuple's _make,
+# without the generated __new__'s frame: one per certification); its field count, checked:
+if len(Verdict._fields) != 16:  # pragma: no cover (a new Verdict field needs the line below)
+    raise ImportError("fastcert: Verdict has a new field; certify_configuration_fast builds it by position")
+
+
+@lru_cache(maxsize=64)
+def _out_slices(nz: int, m: int) -> tuple[slice, slice, slice, slice, slice, slice, int]:
+    """:func:`_layout` as the slices of the box, margins and tensions bounds (lo, hi each)
+    and the index of the room."""
+    lay = _layout(nz, m)
+    return (
+        slice(lay.box_lo, lay.box_hi), slice(lay.box_hi, lay.margins_lo),
+        slice(lay.margins_lo, lay.margins_hi), slice(lay.margins_hi, lay.tensions_lo),
+        slice(lay.tensions_lo, lay.tensions_hi), slice(lay.tensions_hi, lay.beta), lay.room,
+    )
 
 
 def _interval(lo: np.ndarray, hi: np.ndarray) -> Interval:
@@ -3189,16 +3209,24 @@ def certify_configuration_fast(
     code = cl[C_FAILURE]
     if code != _OK:
         return uncertain_verdict(taut, s_lo, s_hi, Failure(code), None if code == _NEWTON_FAILED else out[:12].copy())
-    lay = _layout(12, m)
-    box = _interval(out[lay.box_lo : lay.box_hi], out[lay.box_hi : lay.margins_lo])
-    margins = _interval(out[lay.margins_lo : lay.margins_hi], out[lay.margins_hi : lay.tensions_lo])
-    tensions = _interval(out[lay.tensions_lo : lay.tensions_hi], out[lay.tensions_hi : lay.beta])
-    room = float(out[lay.room])
+    # box, margins, tensions: Intervals of views of out (as _interval, inlined: per call)
+    b_lo, b_hi, mg_lo, mg_hi, tn_lo, tn_hi, i_room = _out_slices(12, m)
+    box = _new_interval(Interval)
+    box.lo = out[b_lo]
+    box.hi = out[b_hi]
+    margins = _new_interval(Interval)
+    margins.lo = out[mg_lo]
+    margins.hi = out[mg_hi]
+    tensions = _new_interval(Interval)
+    tensions.lo = out[tn_lo]
+    tensions.hi = out[tn_hi]
+    room = float(out[i_room])
     if cl[C_STATUS] == _FEAS:  # every sign decided: nothing violated or straddling, no reason
-        return Verdict(
-            Status.FEASIBLE, Status.FEASIBLE, Status.FEASIBLE, taut, s_lo, s_hi, box, tensions, margins,
-            _EMPTY, _EMPTY, "", out[:12].copy(), room,
-        )
+        f = _S_FEASIBLE
+        return _new_tuple(Verdict, (
+            f, f, f, taut, s_lo, s_hi, box, tensions, margins, _EMPTY, _EMPTY, "", out[:12].copy(), room,
+            _EMPTY, _NO_FAILURE,
+        ))
     geometric = _STATUS[cl[C_GEOMETRIC]]
     static = _STATUS[cl[C_STATIC]]
     status = _STATUS[cl[C_STATUS]]
@@ -3216,7 +3244,7 @@ def certify_configuration_fast(
         if st == _ST_PIVOT:
             reason = failure_reason(failure, pivot=cl[C_PIVOT])
         elif st == _ST_NOT_CONTRACTING:
-            reason = failure_reason(failure, beta=float(out[lay.beta]))
+            reason = failure_reason(failure, beta=float(out[_layout(12, m).beta]))
         else:
             reason = failure_reason(failure)
     else:

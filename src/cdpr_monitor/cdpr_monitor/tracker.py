@@ -55,6 +55,7 @@ import numpy as np
 from . import acquisition as _acq
 from .acquisition import AcquisitionRegion, Branch
 from .certify import certify_configuration, check_backend
+from .fastcert import certify_configuration_fast
 from .interval import Interval, IntervalError
 from .kinematics import distances_interval
 from .model import Model
@@ -398,13 +399,40 @@ class Tracker:
         if self._limit is not None and self._work >= self._limit:
             raise WorkBoundReached
         self._work += 1
+        st = self.settings
+        if st.backend == "compiled" and 0 < len(taut) <= 6:
+            # certify_configuration's choice for this backend, without its layer (one
+            # call per step: its argument passing is a few percent of a certification)
+            return certify_configuration_fast(
+                self.model, self.data, taut, seg, s_lo, s_hi, guess, st.inflation, st.method, False, st.near_taut
+            )
         return certify_configuration(
             self.model, self.data, taut, seg, s_lo, s_hi, guess,
-            self.settings.inflation, self.settings.method, validate=False,
-            near_taut=self.settings.near_taut, backend=self.settings.backend,
+            st.inflation, st.method, validate=False, near_taut=st.near_taut, backend=st.backend,
         )
 
     def _advance(self, seg: WinchSegment) -> SegmentReport:
+        dur = seg.duration
+        h = self._step if self._step > 0.0 else dur
+        assert self.taut is not None
+        if h >= dur and (self._limit is None or self._work < self._limit):
+            # the common case ahead of the general loop's bookkeeping: the first step
+            # covers the segment and is certified FEASIBLE (what _steps would conclude)
+            v = self._certify(self.taut, seg, 0.0, dur, self.guess)
+            if v.status != Status.FEASIBLE:
+                return self._steps(seg, v)
+            assert v.z is not None
+            self.guess = v.z
+            self._step = _growth(v) * h
+            self._near_end = False
+            return SegmentReport(
+                seg.sequence, seg.start, seg.end, Status.FEASIBLE, self.taut, v, (), 1, "", self._work, 0.0
+            )
+        return self._steps(seg, None)
+
+    def _steps(self, seg: WinchSegment, first: Verdict | None) -> SegmentReport:
+        """The segment's steps (adaptive halving, change location); ``first``: the
+        verdict of the first step [0, min(duration, step)] if it was certified already."""
         eps = self.settings.epsilon
         dur = seg.duration
         s = 0.0
@@ -424,7 +452,10 @@ class Tracker:
         try:
             while s < dur:
                 end = min(dur, s + h)
-                v = self._certify(self.taut, seg, s, end, self.guess)
+                if first is None:
+                    v = self._certify(self.taut, seg, s, end, self.guess)
+                else:
+                    v, first = first, None
                 subdivisions += 1
                 if v.status == Status.FEASIBLE:
                     assert v.z is not None
