@@ -249,7 +249,23 @@ def test_controller_commands_follow_the_p_law(controller_segments: list[WinchSeg
                 assert abs(mpf(seg.commanded[i]) - expect) <= mpf(1e-11), (k, i)
 
 
-def _reference_segments(case_file: str, duration: float) -> list[tuple[int, float, float, bytes]]:
+class _Turning:
+    """The case's trajectory, its orientation turning about the vertical (a new rotation
+    at every outer step, as the sweep's random trajectories have)."""
+
+    def __init__(self, base: object) -> None:
+        self.base = base
+
+    def pose(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        from cdpr_monitor.kinematics import rotation_from_rpy
+
+        p, rot = self.base.pose(t)  # type: ignore[attr-defined]
+        return p, rotation_from_rpy(np.array([0.0, 0.0, 0.2 * math.sin(t)])) @ rot
+
+
+def _reference_segments(
+    case_file: str, duration: float, turning: bool = False
+) -> list[tuple[int, float, float, bytes]]:
     """The controller of section II-A written out plainly with numpy (the implementation
     the compiled end-state loop replaced): (sequence, start, duration, packed bytes) of
     every segment."""
@@ -258,7 +274,8 @@ def _reference_segments(case_file: str, duration: float) -> list[tuple[int, floa
     case = load_case(PARAMS / case_file)
     setup = runner.build(case)  # the model, trajectory and start state of the case
     ctl = setup.controller
-    model, traj = setup.model, setup.trajectory
+    model = setup.model
+    traj = _Turning(setup.trajectory) if turning else setup.trajectory
     gain = float(case.controller.gain)
     t_a = float(case.controller.actuator_time_constant)
     period = float(case.controller.inner_period)
@@ -284,12 +301,29 @@ def _reference_segments(case_file: str, duration: float) -> list[tuple[int, floa
     return out
 
 
-@pytest.mark.parametrize(("case_file", "duration"), [("paper_case.yaml", 20.0), ("case_paper_high_gain.yaml", 2.0)])
-def test_controller_segments_bit_identical_to_the_plain_simulation(case_file: str, duration: float) -> None:
+@pytest.mark.parametrize(
+    ("case_file", "duration", "turning"),
+    [("paper_case.yaml", 20.0, False), ("case_paper_high_gain.yaml", 2.0, False), ("paper_case.yaml", 1.0, True)],
+)
+def test_controller_segments_bit_identical_to_the_plain_simulation(
+    case_file: str, duration: float, turning: bool
+) -> None:
     """The controller's segments (compiled end-state loop, packed arrays handed over
-    without a copy) are the plain numpy simulation's, bit for bit, over the whole run."""
-    ref = _reference_segments(case_file, duration)
-    got = runner.build(load_case(PARAMS / case_file)).controller.segments(duration)
+    without a copy, the rotated attachment points kept while the orientation holds) are
+    the plain numpy simulation's, bit for bit, over the whole run."""
+    from cdpr_monitor.controller import WinchController
+
+    ref = _reference_segments(case_file, duration, turning)
+    case = load_case(PARAMS / case_file)
+    setup = runner.build(case)
+    ctl = setup.controller
+    if turning:
+        from cdpr_monitor.kinematics import inverse_kinematics
+
+        traj = _Turning(setup.trajectory)
+        rho0 = inverse_kinematics(setup.model, *traj.pose(0.0)) + np.asarray(case.initial_state.extra_length)
+        ctl = WinchController(setup.model, case.controller, traj, rho0, case.initial_state.actuator_velocity)
+    got = ctl.segments(duration)
     n = 0
     for seg, (k, start, dur, packed) in zip(got, ref, strict=True):
         assert (seg.sequence, seg.start, seg.duration) == (k, start, dur)

@@ -24,7 +24,6 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from .kinematics import inverse_kinematics
 from .model import Model
 from .trajectory import Trajectory
 from .winch import WinchSegment
@@ -89,11 +88,27 @@ class WinchController:
         state[3 * m] = self.time_constant
         self._state = state
         self._k = 0
+        self._rotation_key = b""
+        self._rotated = np.zeros((m, 3))
         # load the compiled end-state loop now (numba's cache; compiled by scripts/setup.sh),
         # with the argument types of next_segment (a read-only state), not in the first segment
         warm = state.copy()
         warm.setflags(write=False)
         _winch_step(warm, m, 0.0, 0.0, 1.0, np.empty(3 * m + 1))
+
+    def _lengths_of(self, position: np.ndarray, rotation: np.ndarray) -> np.ndarray:
+        """:func:`~cdpr_monitor.kinematics.inverse_kinematics` of the pose (m,), m, with
+        its numpy operations (``np.linalg.norm(d, axis=1)`` of a real d is ``sqrt(add.reduce(d *
+        d, axis=1))``), the rotated attachment points kept while the rotation's floats stay
+        the same (the circle's constant orientation)."""
+        rot = np.asarray(rotation, dtype=np.float64)
+        key = rot.tobytes()
+        if key != self._rotation_key:
+            self._rotation_key = key
+            self._rotated = self.model.attachment_points @ rot.T
+        d = self.model.exit_points - (np.asarray(position)[None, :] + self._rotated)
+        out: np.ndarray = np.sqrt(np.add.reduce(d * d, axis=1))
+        return out
 
     def segment_start(self, k: int) -> float:
         """Start time (s) of inner segment k."""
@@ -108,8 +123,7 @@ class WinchController:
         state = self._state
         if k % self.inner_per_outer == 0:
             p, rot = self.trajectory.pose(start + self.outer_period)
-            rho_c = inverse_kinematics(self.model, p, rot)
-            np.multiply(self.gain, rho_c - state[:m], out=state[2 * m : 3 * m])
+            np.multiply(self.gain, self._lengths_of(p, rot) - state[:m], out=state[2 * m : 3 * m])
         duration = (k + 1) * period - start
         t_a = self.time_constant
         state.setflags(write=False)
