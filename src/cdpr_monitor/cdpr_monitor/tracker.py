@@ -138,6 +138,12 @@ _LOST_STATUS = {
 }
 
 
+_FEASIBLE = Status.FEASIBLE
+_new_tuple = tuple.__new__
+if len(SegmentReport._fields) != 11:  # pragma: no cover (Tracker._advance builds it by position)
+    raise ImportError("tracker: SegmentReport has a new field; Tracker._advance builds it by position")
+
+
 class WorkBoundReached(Exception):
     """Raised by :meth:`Tracker._certify` when the segment's work bound is used up."""
 
@@ -241,7 +247,7 @@ class Tracker:
         self._work = 0
         self._limit = self.settings.max_certifications
         try:
-            return self._process(seg)
+            return self._advance(seg) if self.taut is not None else self._process(seg)
         finally:
             self._limit = None
 
@@ -419,15 +425,16 @@ class Tracker:
             # the common case ahead of the general loop's bookkeeping: the first step
             # covers the segment and is certified FEASIBLE (what _steps would conclude)
             v = self._certify(self.taut, seg, 0.0, dur, self.guess)
-            if v.status != Status.FEASIBLE:
+            if v.status != _FEASIBLE:
                 return self._steps(seg, v)
             assert v.z is not None
             self.guess = v.z
             self._step = _growth(v) * h
             self._near_end = False
-            return SegmentReport(
-                seg.sequence, seg.start, seg.end, Status.FEASIBLE, self.taut, v, (), 1, "", self._work, 0.0
-            )
+            # SegmentReport(...) with every field, as a plain tuple (namedtuple's _make)
+            return _new_tuple(SegmentReport, (
+                seg.sequence, seg.start, seg.end, _FEASIBLE, self.taut, v, (), 1, "", self._work, 0.0
+            ))
         return self._steps(seg, None)
 
     def _steps(self, seg: WinchSegment, first: Verdict | None) -> SegmentReport:
