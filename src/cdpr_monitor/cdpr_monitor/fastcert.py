@@ -3200,7 +3200,8 @@ def certify_configuration_fast(
     yprev = data.preconditioners.get(taut)
     ynext = np.empty((12, 12))
     codes, out = _kernel(
-        data.model_pack, seg.packed, m, t, float(s_lo), float(s_hi), g[:12], float(inflation), meth,
+        data.model_pack, seg.packed, m, t, float(s_lo), float(s_hi), g if len(g) == 12 else g[:12],
+        float(inflation), meth,
         _NO_Y if yprev is None else yprev, yprev is not None, ynext, float(near_taut),
     )
     cl = codes.tolist()

@@ -36,6 +36,7 @@ from .interval import Interval, exp_scalar, hull
 __all__ = ["WinchSegment", "acceleration_enclosure", "length_enclosure", "velocity_enclosure"]
 
 _nd = math.nextafter
+_F64 = np.dtype(np.float64)
 
 
 @dataclass(frozen=True)
@@ -134,7 +135,7 @@ class WinchSegment:
         For a producer that builds each segment's array itself
         (:class:`~cdpr_monitor.controller.WinchController`)."""
         if (
-            type(packed) is not np.ndarray or packed.dtype != np.float64 or packed.shape != (3 * m + 1,)
+            type(packed) is not np.ndarray or packed.dtype is not _F64 or packed.shape != (3 * m + 1,)
             or packed.flags.writeable or not packed[3 * m] == time_constant
         ):
             raise ValueError(
