@@ -39,8 +39,10 @@ def record(n_segments: int, fast: bool) -> tuple[list, list, float]:
             seg.check(model.n_cables)
         return impl(model, data, taut, seg, s_lo, s_hi, guess, inflation, method, near_taut=near_taut)
 
-    orig = tracker.certify_configuration
+    # the tracker calls the compiled front end directly for 1-6 cables, certify_configuration otherwise
+    orig, orig_fast = tracker.certify_configuration, tracker.certify_configuration_fast
     tracker.certify_configuration = rec  # type: ignore[assignment]
+    tracker.certify_configuration_fast = rec  # type: ignore[assignment]
     segs = []
     try:
         t0 = time.process_time()
@@ -51,6 +53,7 @@ def record(n_segments: int, fast: bool) -> tuple[list, list, float]:
         cpu = time.process_time() - t0
     finally:
         tracker.certify_configuration = orig  # type: ignore[assignment]
+        tracker.certify_configuration_fast = orig_fast  # type: ignore[assignment]
     return segs, calls, cpu
 
 
