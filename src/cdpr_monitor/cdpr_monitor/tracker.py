@@ -55,6 +55,7 @@ import numpy as np
 from . import acquisition as _acq
 from .acquisition import AcquisitionRegion, Branch
 from .certify import certify_configuration, check_backend
+from .fastcert import certify_configuration_fast
 from .interval import Interval, IntervalError
 from .kinematics import distances_interval
 from .model import Model
@@ -145,6 +146,12 @@ _LOST_STATUS = {
     Successor.NO_QUASI_STATIC: Status.UNCERTAIN,  # a certified event; nothing holds after it
     Successor.UNIQUE: Status.FAILED,  # (not reached)
 }
+
+
+_FEASIBLE = Status.FEASIBLE
+_new_tuple = tuple.__new__
+if len(SegmentReport._fields) != 11:  # pragma: no cover (Tracker._advance builds it by position)
+    raise ImportError("tracker: SegmentReport has a new field; Tracker._advance builds it by position")
 
 
 class WorkBoundReached(Exception):
@@ -254,7 +261,7 @@ class Tracker:
         self._work = 0
         self._limit = self.settings.max_certifications
         try:
-            return self._process(seg)
+            return self._advance(seg) if self.taut is not None else self._process(seg)
         finally:
             self._limit = None
 
@@ -474,10 +481,16 @@ class Tracker:
         if self._limit is not None and self._work >= self._limit:
             raise WorkBoundReached
         self._work += 1
+        st = self.settings
+        if st.backend == "compiled" and 0 < len(taut) <= 6:
+            # certify_configuration's choice for this backend, without its layer (one
+            # call per step: its argument passing is a few percent of a certification)
+            return certify_configuration_fast(
+                self.model, self.data, taut, seg, s_lo, s_hi, guess, st.inflation, st.method, False, st.near_taut
+            )
         return certify_configuration(
             self.model, self.data, taut, seg, s_lo, s_hi, guess,
-            self.settings.inflation, self.settings.method, validate=False,
-            near_taut=self.settings.near_taut, backend=self.settings.backend,
+            st.inflation, st.method, validate=False, near_taut=st.near_taut, backend=st.backend,
         )
 
     def _epsilon(self, seg: WinchSegment) -> float:
@@ -498,6 +511,28 @@ class Tracker:
         return min(max(eps, width / speed), 1e-2 * seg.duration)
 
     def _advance(self, seg: WinchSegment) -> SegmentReport:
+        dur = seg.duration
+        h = self._step if self._step > 0.0 else dur
+        assert self.taut is not None
+        if h >= dur and (self._limit is None or self._work < self._limit):
+            # the common case ahead of the general loop's bookkeeping: the first step
+            # covers the segment and is certified FEASIBLE (what _steps would conclude)
+            v = self._certify(self.taut, seg, 0.0, dur, self.guess)
+            if v.status != _FEASIBLE:
+                return self._steps(seg, v)
+            assert v.z is not None
+            self.guess = v.z
+            self._step = _growth(v) * h
+            self._near_end = False
+            # SegmentReport(...) with every field, as a plain tuple (namedtuple's _make)
+            return _new_tuple(SegmentReport, (
+                seg.sequence, seg.start, seg.end, _FEASIBLE, self.taut, v, (), 1, "", self._work, 0.0
+            ))
+        return self._steps(seg, None)
+
+    def _steps(self, seg: WinchSegment, first: Verdict | None) -> SegmentReport:
+        """The segment's steps (adaptive halving, change location); ``first``: the
+        verdict of the first step [0, min(duration, step)] if it was certified already."""
         # a failed step this short is located; with measurement bounds from 16 epsilon on (the
         # certified steps shrink geometrically towards an undecidable stretch: stop early),
         # computed on the first failure (-1: not yet)
@@ -522,7 +557,10 @@ class Tracker:
         try:
             while s < dur:
                 end = min(dur, s + h)
-                v = self._certify(self.taut, seg, s, end, self.guess)
+                if first is None:
+                    v = self._certify(self.taut, seg, s, end, self.guess)
+                else:
+                    v, first = first, None
                 subdivisions += 1
                 if v.status == Status.FEASIBLE:
                     assert v.z is not None
