@@ -278,6 +278,7 @@ class Tracker:
             try:
                 found = self.acquire(seg, 0.0)
             except WorkBoundReached:
+                self._back_off()
                 return SegmentReport(
                     seg.sequence, seg.start, seg.end, Status.UNCERTAIN, None, None, (), 0,
                     f"work bound of {self.settings.max_certifications} certifications reached "
@@ -286,9 +287,7 @@ class Tracker:
             acq = self.acquisition
             assert acq is not None
             if found is None:
-                self._failed_acquisitions += 1
-                self._acquisition_wait = min(2 ** (self._failed_acquisitions - 1),
-                                             max(1, self.settings.acquisition_backoff)) - 1
+                self._back_off()
                 return SegmentReport(
                     seg.sequence, seg.start, seg.end, Status.FAILED, None, None, (), 0,
                     f"no configuration could be certified (lost track): {acq.reason}", self._work,
@@ -299,6 +298,13 @@ class Tracker:
             rep = self._advance(seg)
             return rep._replace(events=(acq,) + rep.events)
         return self._advance(seg)
+
+    def _back_off(self) -> None:
+        """One more failed acquisition attempt: wait 1, 2, 4, ... segments (at most
+        ``acquisition_backoff``) before the next."""
+        self._failed_acquisitions += 1
+        self._acquisition_wait = min(2 ** (self._failed_acquisitions - 1),
+                                     max(1, self.settings.acquisition_backoff)) - 1
 
     def acquire(self, seg: WinchSegment, s: float, search: str | None = None) -> tuple[int, ...] | None:
         """Re-acquire the configuration at segment offset s: certify the 6-cable
