@@ -26,6 +26,7 @@ Then every enclosure holds for every history consistent with the bounds.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -368,19 +369,26 @@ def length_enclosure(seg: WinchSegment, s_lo: float, s_hi: float) -> Interval:
     r_lo, v_lo = _point_enclosures(seg, s_lo)
     if s_hi == s_lo:
         return r_lo
-    r_hi, v_hi = _point_enclosures(seg, s_hi)
-    out = hull(r_lo, r_hi)
-    monotone = ((v_lo.lo > 0) & (v_hi.lo > 0)) | ((v_lo.hi < 0) & (v_hi.hi < 0))
-    if not bool(np.all(monotone)):
+
+    def general() -> Interval:
         _e_lo, _, p_lo, _ = _decay_enclosure(float(s_lo), seg.time_constant)
         _, _e_hi, _, p_hi = _decay_enclosure(float(s_hi), seg.time_constant)
         dv = Interval(seg.commanded) - Interval(seg.velocity)
-        general = (Interval(seg.length) + Interval(seg.velocity) * Interval(s_lo, s_hi)) + dv * Interval(
-            p_lo, p_hi
-        )
-        out = Interval(
-            np.where(monotone, out.lo, general.lo), np.where(monotone, out.hi, general.hi)
-        )
+        return (Interval(seg.length) + Interval(seg.velocity) * Interval(s_lo, s_hi)) + dv * Interval(p_lo, p_hi)
+
+    return _monotone_hull(r_lo, v_lo, *_point_enclosures(seg, s_hi), general)
+
+
+def _monotone_hull(r_lo: Interval, v_lo: Interval, r_hi: Interval, v_hi: Interval,
+                   general: Callable[[], Interval]) -> Interval:
+    """rho over [s_lo, s_hi] from its enclosures ``r_lo``, ``r_hi`` at the two ends: their
+    hull for the cables whose velocity has a certified sign at both ends (V is monotone in
+    s, so rho is monotone over the interval), else ``general()`` (the interval formula)."""
+    out = hull(r_lo, r_hi)
+    monotone = ((v_lo.lo > 0) & (v_hi.lo > 0)) | ((v_lo.hi < 0) & (v_hi.hi < 0))
+    if not bool(np.all(monotone)):
+        g = general()
+        out = Interval(np.where(monotone, out.lo, g.lo), np.where(monotone, out.hi, g.hi))
     return out
 
 
@@ -459,17 +467,15 @@ def _bounded_length_enclosure(seg: WinchSegment, s_lo: float, s_hi: float) -> In
     r_lo, v_lo = _bounded_point_enclosures(seg, s_lo)
     if s_hi == s_lo:
         return r_lo
-    r_hi, v_hi = _bounded_point_enclosures(seg, s_hi)
-    out = hull(r_lo, r_hi)
-    monotone = ((v_lo.lo > 0) & (v_hi.lo > 0)) | ((v_lo.hi < 0) & (v_hi.hi < 0))
-    if not bool(np.all(monotone)):
+
+    def general() -> Interval:
         t_lo, t_hi = seg.time_constant_min, seg.time_constant_max
         r0, d = _bounded_parameters(seg)
         f_lo = _phi_enclosure(float(s_lo), t_lo, t_hi)[0]
         f_hi = _phi_enclosure(float(s_hi), t_lo, t_hi)[1]
-        general = (r0 + Interval(seg.commanded) * Interval(s_lo, s_hi)) + d * Interval(f_lo, f_hi)
-        out = Interval(np.where(monotone, out.lo, general.lo), np.where(monotone, out.hi, general.hi))
-    return out
+        return (r0 + Interval(seg.commanded) * Interval(s_lo, s_hi)) + d * Interval(f_lo, f_hi)
+
+    return _monotone_hull(r_lo, v_lo, *_bounded_point_enclosures(seg, s_hi), general)
 
 
 def _bounded_acceleration_enclosure(seg: WinchSegment, s_lo: float, s_hi: float) -> Interval:
