@@ -58,6 +58,7 @@ setup(
             'winch_sim = cdpr_monitor.nodes.winch_sim:main',
             'certifier = cdpr_monitor.nodes.certifier:main',
             'recorder = cdpr_monitor.nodes.recorder:main',
+            'joint_input = cdpr_monitor.nodes.joint_input:main',
             'bringup = cdpr_monitor.nodes.bringup:main',
             'analyze = cdpr_monitor.cli:analyze_main',
         ],

@@ -93,10 +93,13 @@ class Fault(NamedTuple):
 
 
 class Output(NamedTuple):
-    """What one JointState sample gave: the segment it completed (None if none) and the faults."""
+    """What one JointState sample gave: the segment it completed (None if none), the faults,
+    and the number of commands accepted up to the segment's start (its command's count: a
+    change from the previous segment's means a new command; -1 without a segment)."""
 
     segment: WinchSegment | None
     faults: tuple[Fault, ...]
+    command_count: int = -1
 
 
 def _per_joint(name: str, values: Sequence[float] | float, n: int, *, positive: bool = False,
@@ -233,6 +236,7 @@ class _Pending(NamedTuple):
 
     start: _Sample
     commanded: np.ndarray  # m/s, the command in force over it
+    command_count: int  # commands accepted before it
 
 
 def _g(dt: float, t: float) -> float:
@@ -251,6 +255,7 @@ class JointStateConverter:
     def __init__(self, settings: JointInputSettings) -> None:
         self.settings = settings
         self._command: np.ndarray | None = None  # m/s in cable order; None = no valid command
+        self._commands = 0  # commands accepted
         self._origin_ns: int | None = None
         self._last_ns: int | None = None
         self._next_index = 0
@@ -290,6 +295,7 @@ class JointStateConverter:
             return Fault(COMMAND, -1, f"command not finite for joint(s) {', '.join(bad)}: no valid command "
                          "in force until the next one (segments skipped)")
         self._command = st.length_scale * mine
+        self._commands += 1
         return None
 
     def joint_state(self, stamp_ns: int, names: Sequence[str], position: Sequence[float],
@@ -326,11 +332,11 @@ class JointStateConverter:
         if self._command is None:
             faults.append(Fault(NO_COMMAND, index, f"segment {index} skipped: no valid velocity command in force"))
             return Output(seg, tuple(faults))
-        self._pending = _Pending(sample, self._command)
+        self._pending = _Pending(sample, self._command, self._commands)
         if sample.velocity is None:
             faults.append(Fault(NO_VELOCITY, index, f"segment {index} skipped: sample {index} has no velocity "
                                 "and none can be estimated (no previous sample with a command)"))
-        return Output(seg, tuple(faults))
+        return Output(seg, tuple(faults), -1 if seg is None or pending is None else pending.command_count)
 
     # -- steps ----------------------------------------------------------------------------
     def _mapping(self, names: Sequence[str]) -> np.ndarray | str:

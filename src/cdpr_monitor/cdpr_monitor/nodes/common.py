@@ -58,6 +58,9 @@ TOPIC_MARKERS = "cable_markers"
 TOPIC_DIAGNOSTICS = "/diagnostics"
 TOPIC_CLOCK = "/clock"
 TOPIC_READY = "ready"  # diagnostic_msgs/DiagnosticStatus, TRANSIENT_LOCAL: see ReadyAnnouncer
+# std_msgs/Float64MultiArray: a ros2_control velocity controller's command topic (winch_sim
+# output standard, joint_input); remap it to your controller's (``<controller>/commands``)
+TOPIC_COMMANDS = "velocity_controller/commands"
 
 SUITE_TOPICS: dict[str, str] = {
     TOPIC_WINCH_STATE: "cdpr_msgs/msg/WinchState",
@@ -69,6 +72,7 @@ SUITE_TOPICS: dict[str, str] = {
     TOPIC_MARKERS: "visualization_msgs/msg/MarkerArray",
     TOPIC_DIAGNOSTICS: "diagnostic_msgs/msg/DiagnosticArray",
     TOPIC_CLOCK: "rosgraph_msgs/msg/Clock",
+    TOPIC_COMMANDS: "std_msgs/msg/Float64MultiArray",
 }
 
 STREAM_DEPTH = 1000
@@ -116,6 +120,7 @@ _TYPE_NAMES = {
     ParameterType.PARAMETER_DOUBLE: "a number (double)",
     ParameterType.PARAMETER_STRING: "a string",
     ParameterType.PARAMETER_STRING_ARRAY: "a list of strings",
+    ParameterType.PARAMETER_DOUBLE_ARRAY: "a list of numbers (doubles)",
 }
 
 
@@ -134,8 +139,8 @@ def parameter(
 ) -> tuple[object, ParameterDescriptor]:
     """One entry of a node's parameter table: ``(default, descriptor)``.
 
-    The type follows the default (bool, int, float, str, list of str); ``lo``/``hi`` give the
-    inclusive range of an int or float parameter (both or neither); ``live`` parameters may be
+    The type follows the default (bool, int, float, str, list of str, non-empty list of float);
+    ``lo``/``hi`` give the inclusive range of an int or float parameter (both or neither); ``live`` parameters may be
     changed while the node runs (``ros2 param set``), the others are read-only.  The
     description is what ``ros2 param describe`` shows: state the unit."""
     if isinstance(default, bool):
@@ -148,6 +153,8 @@ def parameter(
         kind = ParameterType.PARAMETER_STRING
     elif isinstance(default, list) and all(isinstance(x, str) for x in default):
         kind = ParameterType.PARAMETER_STRING_ARRAY
+    elif isinstance(default, list) and all(isinstance(x, float) for x in default):
+        kind = ParameterType.PARAMETER_DOUBLE_ARRAY
     else:
         raise TypeError(f"parameter default {default!r}: no parameter type for {type(default).__name__}")
     d = ParameterDescriptor(type=kind, description=description, read_only=not live,
@@ -191,14 +198,16 @@ def parameter_table(table: ParameterTable) -> str:
     ``test/test_names.py``): name, type and range, default, live or read-only, description."""
     kinds = {ParameterType.PARAMETER_BOOL: "bool", ParameterType.PARAMETER_INTEGER: "int",
              ParameterType.PARAMETER_DOUBLE: "double", ParameterType.PARAMETER_STRING: "string",
-             ParameterType.PARAMETER_STRING_ARRAY: "string[]"}
+             ParameterType.PARAMETER_STRING_ARRAY: "string[]", ParameterType.PARAMETER_DOUBLE_ARRAY: "double[]"}
     out = ["| name | type | default | changes | description |", "| --- | --- | --- | --- | --- |"]
     for name, (default, d) in table.items():
         kind = " ".join(x for x in (kinds.get(int(d.type), "?"), _range_text(d)) if x)
         if isinstance(default, bool):
             shown = "true" if default else "false"
+        elif isinstance(default, list) and default and isinstance(default[0], float):
+            shown = "`[" + ", ".join(f"{x:g}" for x in default) + "]`"
         elif isinstance(default, list):
-            shown = ", ".join(f"`{x}`" for x in default)
+            shown = ", ".join(f"`{x}`" for x in default) or "`[]`"
         elif isinstance(default, str):
             shown = f"`'{default}'`"
         else:
@@ -211,9 +220,13 @@ def parameter_table(table: ParameterTable) -> str:
 
 def coerce_parameter(param: Parameter, kind: int) -> Parameter:
     """``param`` as the declared type ``kind`` where that loses nothing: an integer for a double
-    (``-p duration:=20``) and an integer for a string (``-p initial_configuration:=345678``,
-    which the ROS argument parser reads as an integer).  Anything else is returned as is (the
-    declaration then refuses it with a type error)."""
+    (``-p duration:=20``), an integer for a string (``-p initial_configuration:=345678``,
+    which the ROS argument parser reads as an integer) and a list of integers for a list of
+    doubles (``-p length_scale:=[1]``).  Anything else is returned as is (the declaration then
+    refuses it with a type error)."""
+    if (param.type_ == Parameter.Type.INTEGER_ARRAY and kind == ParameterType.PARAMETER_DOUBLE_ARRAY
+            and all(abs(v) <= 2**53 for v in param.value)):
+        return Parameter(param.name, Parameter.Type.DOUBLE_ARRAY, [float(v) for v in param.value])
     if param.type_ == Parameter.Type.INTEGER:
         if kind == ParameterType.PARAMETER_DOUBLE and abs(param.value) <= 2**53:
             return Parameter(param.name, Parameter.Type.DOUBLE, float(param.value))
@@ -317,6 +330,7 @@ def ready_qos() -> QoSProfile:
 
 ROLE_CERTIFIER = "certifier"
 ROLE_RECORDER = "recorder"
+ROLE_JOINT_INPUT = "joint_input"
 
 
 READY_PERIOD = 0.1  # s wall: matched counts re-checked this often by ReadyAnnouncer
@@ -1101,9 +1115,11 @@ class WinchCdr:
             names += _cdr_string(name)
         self._names = bytes(names)
 
-    def messages(self, seg: WinchSegment) -> tuple[bytes, bytes, bytes]:
+    def messages(self, seg: WinchSegment, outer: tuple[int, bool] | None = None) -> tuple[bytes, bytes, bytes]:
         """(WinchState, Clock, JointState) of ``seg``: what :func:`winch_state_msg` gives,
-        the clock at the segment start, and the joints (lengths, actuator velocities) stamped so."""
+        the clock at the segment start, and the joints (lengths, actuator velocities) stamped so.
+        ``outer``: the WinchState's ``(outer_tick, outer_update)`` where they do not follow from
+        the sequence and ``inner_per_outer`` (joint_input)."""
         sec, nanosec = _stamp_ns(seg.start)
         length, velocity = seg.length.tolist(), seg.velocity.tolist()
         out = _cdr_header(sec, nanosec, _FRAME_CDR)
@@ -1114,7 +1130,7 @@ class WinchCdr:
         _cdr_doubles(out, seg.commanded.tolist())
         _align(out, 4)
         k = int(seg.sequence)
-        out += _TICK.pack(k // self.inner_per_outer, k % self.inner_per_outer == 0)
+        out += _TICK.pack(*(outer or (k // self.inner_per_outer, k % self.inner_per_outer == 0)))
         if seg.bounded:
             le, ve, rng = seg.length_error, seg.velocity_error, seg.time_constant_range
             _cdr_doubles(out, [] if le is None else le.tolist())
@@ -1124,13 +1140,23 @@ class WinchCdr:
         else:
             out += _NO_BOUNDS[len(out) % 8]
         clock = _CDR_HEAD + _STAMP.pack(sec, nanosec)
+        return bytes(out), clock, self._joints(sec, nanosec, length, velocity)
+
+    def _joints(self, sec: int, nanosec: int, position: list[float], velocity: list[float]) -> bytes:
         joints = _cdr_header(sec, nanosec, _FRAME_CDR)
         _align(joints, 4)
         joints += self._names
-        _cdr_doubles(joints, length)
+        _cdr_doubles(joints, position)
         _cdr_doubles(joints, velocity)
         _cdr_doubles(joints, [])  # effort
-        return bytes(out), clock, bytes(joints)
+        return bytes(joints)
+
+    def joint_state(self, t: float, position: Sequence[float], velocity: Sequence[float]) -> tuple[bytes, bytes]:
+        """(JointState, Clock) at time ``t`` (s) with these positions and velocities (the
+        ``joint_names`` order): what winch_sim publishes with ``output standard``."""
+        sec, nanosec = _stamp_ns(t)
+        return (self._joints(sec, nanosec, list(position), list(velocity)),
+                _CDR_HEAD + _STAMP.pack(sec, nanosec))
 
 
 _EMPTY_D: array.array[float] = array.array("d")

@@ -15,11 +15,13 @@ from pathlib import Path
 
 from . import common
 from .certifier import PARAMETERS as CERTIFIER
+from .joint_input import PARAMETERS as JOINT_INPUT
 from .recorder import PARAMETERS as RECORDER
 from .winch_sim import PARAMETERS as WINCH_SIM
 
 #: node executable -> its parameter table, in the order of docs/nodes.md
-TABLES: dict[str, common.ParameterTable] = {"winch_sim": WINCH_SIM, "certifier": CERTIFIER, "recorder": RECORDER}
+TABLES: dict[str, common.ParameterTable] = {"winch_sim": WINCH_SIM, "certifier": CERTIFIER, "recorder": RECORDER,
+                                            "joint_input": JOINT_INPUT}
 
 
 def _markers(node: str) -> tuple[str, str]:

@@ -3,7 +3,13 @@
 Publishes every inner-loop segment (exact segment data) as ``cdpr_msgs/WinchState`` on
 ``winch_state`` and the cable lengths as ``sensor_msgs/JointState`` on ``joint_states``; with
 ``publish_clock`` it also drives ``/clock`` (the segment start times) so that the suite can run
-on simulated time.
+on simulated time.  With ``output standard`` it publishes instead what a ros2_control cable
+robot publishes (``joint_input`` turns it into WinchStates): ``joint_states`` with the winch
+joints' positions (rad, whole encoder counts of ``counts_per_revolution``) and velocities
+(rad/s) at each segment start, and the velocity controller's commands (rad/s,
+``std_msgs/Float64MultiArray`` on ``velocity_controller/commands``) at each outer-loop update,
+published before the sample of the update that applies them; after the last segment, one more
+sample (its end state) completes it.
 
 Pacing (``rate``, the real-time factor): ``rate > 0`` publishes segment k at wall time
 ``t_k / rate`` after the start (late ticks catch up: segments are never dropped);
@@ -28,10 +34,11 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
 
 from cdpr_msgs.msg import CableState, WinchState
 
-from .. import runner
+from .. import joint_input, runner
 from ..winch import WinchSegment
 from . import common
 
@@ -62,6 +69,16 @@ PARAMETERS: common.ParameterTable = {
     "wait_for_subscribers": P(0, "and for at least this many winch_state subscriptions (any node)", lo=0, hi=1000),
     "start_delay": P(0.5, "wall time to wait once all the above are there (discovery of the other topics), s",
                      lo=0.0, hi=60.0),
+    "output": P("winch_state", "winch_state (cdpr_msgs/WinchState and joint_states of the cable lengths) or "
+                "standard (what a ros2_control robot publishes: joint_states in rad with quantised encoder "
+                "positions, velocity commands on velocity_controller/commands; joint_input converts them, and "
+                "the start then also waits for a ready joint_input)", constraints="one of winch_state, standard"),
+    "joints": P([], "output standard: the winch joint names of cables 1..m; [] = winch_1..winch_m"),
+    "length_scale": P([0.0625], "output standard: cable length per joint angle, m/rad (drum radius): one value "
+                      "or one per joint"),
+    "length_offset": P([0.0], "output standard: cable length at joint position 0, m: one value or one per joint"),
+    "counts_per_revolution": P([1048576.0], "output standard: encoder counts per joint revolution (positions "
+                               "are truncated to whole counts); 0 = not quantised: one value or one per joint"),
 }
 del P
 
@@ -71,10 +88,15 @@ WAIT_CHECK_PERIOD = 0.05  # s wall: start conditions checked this often while wa
 WAIT_LOG_PERIOD = 5.0  # s wall: what it waits for is logged this often
 
 
-def _flow_control_problem(rate: float, max_in_flight: int) -> str:
-    """Why ``rate`` and ``max_in_flight`` cannot run together ('' when they can)."""
-    if rate == 0.0 and max_in_flight < 1:
-        return "rate 0 (flow control) needs max_in_flight >= 1"
+OUTPUTS = ("winch_state", "standard")
+
+
+def _flow_control_problem(rate: float, max_in_flight: int, standard: bool = False) -> str:
+    """Why ``rate`` and ``max_in_flight`` cannot run together ('' when they can): with
+    ``output standard`` a segment is acknowledged only after the next sample, hence 2."""
+    need = 2 if standard else 1
+    if rate == 0.0 and max_in_flight < need:
+        return f"rate 0 (flow control) needs max_in_flight >= {need}" + (" with output standard" if standard else "")
     return ""
 
 
@@ -85,7 +107,10 @@ class WinchSim(Node):
         shared = kwargs.pop("shared_parameters", ())
         super().__init__("winch_sim", **kwargs)  # type: ignore[arg-type]
         p = common.declare_parameters(self, PARAMETERS, shared)  # type: ignore[arg-type]
-        why = _flow_control_problem(float(p["rate"]), int(p["max_in_flight"]))
+        if p["output"] not in OUTPUTS:
+            raise common.ParameterError(f"parameter 'output': {p['output']!r} is not one of {', '.join(OUTPUTS)}")
+        self.standard = p["output"] == "standard"
+        why = _flow_control_problem(float(p["rate"]), int(p["max_in_flight"]), self.standard)
         if why:
             raise common.ParameterError(why)
         case = common.load_case(p["case_file"], p["robot_file"], p["controller_file"], p["trajectory_file"])
@@ -104,11 +129,27 @@ class WinchSim(Node):
         self.wait_for_recorder = bool(p["wait_for_recorder"])
         self.wait_for = int(p["wait_for_subscribers"])
         self.start_delay = float(p["start_delay"])
-        self.joint_names = [f"cable_{i + 1}" for i in range(self.n_cables)]
+        self.joints: joint_input.JointInputSettings | None = None
+        if self.standard:
+            from .joint_input import settings_of
+
+            self.joints = settings_of({**p, "command_joints": [], "calibration_error": [0.0],
+                                       "velocity_error": [0.0], "velocity_source": "auto", "bounds": True,
+                                       "time_constant_min": 0.0, "time_constant_max": 0.0},
+                                      self.n_cables, self.controller.time_constant)
+            if self.joints.n_cables != self.n_cables:
+                raise common.ParameterError(f"parameter 'joints': {self.joints.n_cables} joints, the robot has "
+                                            f"{self.n_cables} cables")
+            self.joint_names = list(self.joints.joints)
+        else:
+            self.joint_names = [f"cable_{i + 1}" for i in range(self.n_cables)]
         self._cdr = common.WinchCdr(self.controller.inner_per_outer, self.joint_names)
 
         qos = common.stream_qos()
-        self.winch_pub = self.create_publisher(WinchState, common.TOPIC_WINCH_STATE, qos)
+        # output standard: no winch_state publisher (joint_input is the one the certifier hears)
+        self.winch_pub = None if self.standard else self.create_publisher(WinchState, common.TOPIC_WINCH_STATE, qos)
+        self.command_pub = self.create_publisher(Float64MultiArray, common.TOPIC_COMMANDS, qos) \
+            if self.standard else None
         self.joint_pub = self.create_publisher(JointState, common.TOPIC_JOINT_STATES, qos)
         self.clock_pub = self.create_publisher(Clock, common.TOPIC_CLOCK, qos) if p["publish_clock"] else None
         # raw: only the sequence is read (common.header_sequence), no deserialization
@@ -135,6 +176,7 @@ class WinchSim(Node):
             f"case {case.name}: {self.n_cables} cables, {self.total} segments of "
             f"{self.controller.inner_period} s, rate {self.rate or 'flow control'}, "
             f"window {self.max_in_flight or 'unlimited'}"
+            + (f"; output standard: joints {', '.join(self.joint_names)}" if self.standard else "")
         )
 
     # -- parameters ---------------------------------------------------------------------
@@ -144,7 +186,7 @@ class WinchSim(Node):
         values = {q.name: q.value for q in changed}
         rate = float(values.get("rate", self.rate))
         window = int(values.get("max_in_flight", self.max_in_flight))
-        why = _flow_control_problem(rate, window)
+        why = _flow_control_problem(rate, window, self.standard)
         return SetParametersResult(successful=not why, reason=why)
 
     def _apply_parameters(self, changed: list[Parameter]) -> None:
@@ -174,7 +216,7 @@ class WinchSim(Node):
     def _on_ready(self, msg: DiagnosticStatus) -> None:
         values = {kv.key: kv.value for kv in msg.values}
         role = values.get("role", "")
-        if role in (common.ROLE_CERTIFIER, common.ROLE_RECORDER):
+        if role in (common.ROLE_CERTIFIER, common.ROLE_RECORDER, common.ROLE_JOINT_INPUT):
             if msg.name not in self.ready_nodes and self._wall_start is None:
                 self.get_logger().info(f"{role} {msg.name} is ready")
             self.ready_nodes[msg.name] = values
@@ -216,7 +258,9 @@ class WinchSim(Node):
         A certifier counts once its ready message says its winch_state subscription is matched
         (and, with flow control, this node's cable_state subscription is matched with as many
         publishers as there are certifiers); the recorder once its winch_state subscription is
-        matched and its cable_state one with every counted certifier.  Only nodes that still
+        matched and its cable_state one with every counted certifier; with ``output standard``
+        (and certifiers to wait for) also a joint_input whose joint_states and commands
+        subscriptions are matched.  Only nodes that still
         publish on ``ready`` count (a node that died is gone from the graph)."""
         alive = {_full_name(i) for i in self.get_publishers_info_by_topic(self.ready_sub.topic_name)}
         ready = {name: v for name, v in self.ready_nodes.items() if name in alive}
@@ -237,9 +281,14 @@ class WinchSim(Node):
             out.append(f"{self.wait_for_certifiers} ready certifier(s) (have {len(certifiers)})")
         if self.wait_for_recorder and not recorders:
             out.append("a ready recorder")
-        subs = self.winch_pub.get_subscription_count()
+        if self.standard and self.wait_for_certifiers > 0 and not any(
+                v["role"] == common.ROLE_JOINT_INPUT and matched(v, "joint_states", 1) and matched(v, "commands", 1)
+                for v in ready.values()):
+            out.append("a ready joint_input")
+        pub = self.joint_pub if self.winch_pub is None else self.winch_pub
+        subs = pub.get_subscription_count()
         if subs < self.wait_for:
-            out.append(f"{self.wait_for} matched winch_state subscriptions (have {subs})")
+            out.append(f"{self.wait_for} matched {pub.topic_name.lstrip('/')} subscriptions (have {subs})")
         return ", ".join(out)
 
     def _publish_due(self) -> None:
@@ -255,6 +304,8 @@ class WinchSim(Node):
             if self.rate > 0.0 and time.monotonic() - self._wall_start < self.controller.segment_start(k) / self.rate:
                 return
             self._publish(self.controller.next_segment())
+        if self.standard:  # the end sample of the last segment (joint_input completes a segment at the next sample)
+            self._publish_joints(self.controller.next_segment(), command=False)
         self.finished = True
         self.wall_end = time.monotonic()
         wall = self.wall_end - self._wall_start
@@ -266,6 +317,11 @@ class WinchSim(Node):
         )
 
     def _publish(self, seg: WinchSegment) -> None:
+        if self.standard:
+            self._publish_joints(seg, command=seg.sequence % self.controller.inner_per_outer == 0)
+            self.published += 1
+            return
+        assert self.winch_pub is not None
         winch, clock, joints = self._cdr.messages(seg)  # serialized (common.WinchCdr)
         if self.clock_pub is not None:
             self.clock_pub.publish(clock)
@@ -275,6 +331,21 @@ class WinchSim(Node):
         self.joint_pub.publish(joints)
         self._count(common.TOPIC_JOINT_STATES)
         self.published += 1
+
+    def _publish_joints(self, seg: WinchSegment, command: bool) -> None:
+        """Output standard: the velocity command of an outer-loop update (before the sample
+        of the update that applies it), then the sample at the segment start, and the clock."""
+        assert self.joints is not None and self.command_pub is not None
+        enc = joint_input.encode(self.joints, seg.length, seg.velocity, seg.commanded)
+        if command:
+            self.command_pub.publish(Float64MultiArray(data=enc.command.tolist()))
+            self._count(common.TOPIC_COMMANDS)
+        joints, clock = self._cdr.joint_state(seg.start, enc.position.tolist(), enc.velocity.tolist())
+        if self.clock_pub is not None:
+            self.clock_pub.publish(clock)
+            self._count(common.TOPIC_CLOCK)
+        self.joint_pub.publish(joints)
+        self._count(common.TOPIC_JOINT_STATES)
 
     def _count(self, topic: str) -> None:
         self.counts[topic] = self.counts.get(topic, 0) + 1

@@ -1,0 +1,276 @@
+"""joint_input: the standard topics of a ros2_control cable robot as certifiable winch segments.
+
+Subscribes to ``joint_states`` (``sensor_msgs/JointState``, a joint state broadcaster's) and to
+``velocity_controller/commands`` (``std_msgs/Float64MultiArray``, a velocity controller's
+``commands``; remap it to your controller's) and publishes ``winch_state``
+(``cdpr_msgs/WinchState`` with measurement bounds: one segment from each sample to the next), so
+that the certifier, the recorder and bags work unchanged.  The conversion is
+:mod:`cdpr_monitor.joint_input` (ROS-free): joints mapped to cables by name, length = offset +
+scale * position, encoder quantisation and calibration errors, the command in force over a
+segment = the last one received before its first sample.
+
+Start: it converts from the first JointState received once ``wait_for_certifiers`` certifiers
+said ready on ``ready`` (earlier samples are counted and dropped: the certifier would miss
+them), then says ready itself (role ``joint_input``), which ``winch_sim`` with ``output
+standard`` waits for.  Bad input (a missing joint, NaN, a stamp that goes back, a command of the
+wrong size) is logged, counted in ``/diagnostics`` and leaves a gap in the sequence numbers
+that the certifier reports; the node keeps running.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from collections.abc import Sequence
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+
+from cdpr_msgs.msg import WinchState
+
+from .. import joint_input as ji
+from . import common
+
+P = common.parameter
+
+PARAMETERS: common.ParameterTable = {
+    **common.case_file_parameters("robot", "controller"),
+    "joints": P([], "winch joint names in cable order (the JointState names of cables 1..m); [] = winch_1..winch_m "
+                "(m: the robot file's cables)"),
+    "command_joints": P([], "the velocity controller's joints, in the order of its commands' data; [] = joints"),
+    "length_scale": P([0.0625], "cable length per joint angle, m/rad (the drum radius; negative if the cable pays "
+                      "out for a negative angle): one value for every joint or one per joint"),
+    "length_offset": P([0.0], "cable length at joint position 0, m: one value or one per joint"),
+    "counts_per_revolution": P([1048576.0], "encoder counts per joint revolution (the position is a whole number "
+                               "of counts; the length error counts one whole count); 0 = positions not quantised: "
+                               "one value or one per joint"),
+    "calibration_error": P([0.0], "bound on the error of length_offset + length_scale * position beyond "
+                           "quantisation (calibration, drum radius), m: one value or one per joint"),
+    "velocity_error": P([0.0], "bound on the error of the JointState velocity (times length_scale), m/s: one "
+                        "value or one per joint (estimated velocities get their own derived error)"),
+    "velocity_source": P("auto", "start velocities: joint_states (required in each sample), estimate (from two "
+                         "lengths under the winch model), auto (the sample's if it has velocities, else estimated)",
+                         constraints="one of auto, joint_states, estimate"),
+    "actuator_time_constant": P(0.0, "nominal first-order actuator time constant t_a, s (0 = the controller "
+                                "file's)", lo=0.0, hi=10.0),
+    "time_constant_min": P(0.0, "smallest true t_a, s (0 with time_constant_max 0 = exactly "
+                           "actuator_time_constant)", lo=0.0, hi=10.0),
+    "time_constant_max": P(0.0, "largest true t_a, s", lo=0.0, hi=10.0),
+    "bounds": P(True, "publish the measurement bounds; false = exact segments (the certificates are then about "
+                "the converted floats only: simulations without encoders)"),
+    "wait_for_certifiers": P(1, "start converting once this many certifiers said ready on 'ready' with a matched "
+                             "winch_state subscription (earlier samples are dropped, counted); 0 = at once",
+                             lo=0, hi=1000),
+    "diagnostics_period": P(1.0, "period of /diagnostics, s (wall)", lo=0.01, hi=60.0),
+    "log_period": P(5.0, "faults of one kind are logged at most once per this many s (wall; the first at once, "
+                    "then a count)", lo=0.0, hi=3600.0, live=True),
+}
+del P
+
+WAIT_CHECK_PERIOD = 0.05  # s wall: start conditions checked this often while waiting
+WAIT_LOG_PERIOD = 5.0  # s wall: what it waits for is logged this often
+_ERROR_KINDS = (ji.SAMPLE, ji.COMMAND, ji.NO_COMMAND, ji.INCONSISTENT, ji.NO_VELOCITY)
+
+
+def settings_of(p: dict[str, object], n_cables: int, t_a: float) -> ji.JointInputSettings:
+    """The converter settings of the node's parameter values (raises ParameterError naming the
+    parameter)."""
+    joints = list(p["joints"]) or [f"winch_{i + 1}" for i in range(n_cables)]  # type: ignore[call-overload]
+    t_lo, t_hi = float(p["time_constant_min"]), float(p["time_constant_max"])  # type: ignore[arg-type]
+    t_nom = float(p["actuator_time_constant"]) or t_a  # type: ignore[arg-type]
+    try:
+        return ji.JointInputSettings.create(
+            joints, t_nom, command_joints=list(p["command_joints"]),  # type: ignore[call-overload]
+            length_scale=list(p["length_scale"]),  # type: ignore[call-overload]
+            length_offset=list(p["length_offset"]),  # type: ignore[call-overload]
+            counts_per_revolution=list(p["counts_per_revolution"]),  # type: ignore[call-overload]
+            calibration_error=list(p["calibration_error"]),  # type: ignore[call-overload]
+            velocity_error=list(p["velocity_error"]),  # type: ignore[call-overload]
+            time_constant_range=None if t_lo == t_hi == 0.0 else (t_lo, t_hi),
+            velocity_source=str(p["velocity_source"]), bounds=bool(p["bounds"]))
+    except ji.JointInputError as err:
+        name = str(err).split(":", 1)[0]
+        name = "time_constant_min/max" if name.startswith("time_constant") else name
+        raise common.ParameterError(f"parameter '{name}': {str(err).split(': ', 1)[-1]}") from None
+
+
+class JointInput(Node):
+    """JointState + velocity commands in, bounded WinchState segments out."""
+
+    def __init__(self, **kwargs: object) -> None:
+        shared = kwargs.pop("shared_parameters", ())
+        super().__init__("joint_input", **kwargs)  # type: ignore[arg-type]
+        p = common.declare_parameters(self, PARAMETERS, shared)  # type: ignore[arg-type]
+        case = common.load_case(p["case_file"], p["robot_file"], p["controller_file"])
+        if case.robot.n_cables != (len(p["joints"]) or case.robot.n_cables):
+            raise common.ParameterError(
+                f"parameter 'joints': {len(p['joints'])} joints, the robot {case.robot.name} has "
+                f"{case.robot.n_cables} cables")
+        self.settings = settings_of(p, case.robot.n_cables, case.controller.actuator_time_constant)
+        self.converter = ji.JointStateConverter(self.settings)
+        self.wait_for_certifiers = int(p["wait_for_certifiers"])
+        self.log_period = float(p["log_period"])
+        self._cdr = common.WinchCdr(1, self.settings.joints)
+
+        qos = common.stream_qos()
+        self.winch_pub = self.create_publisher(WinchState, common.TOPIC_WINCH_STATE, qos)
+        self.diag_pub = self.create_publisher(DiagnosticArray, common.TOPIC_DIAGNOSTICS, qos)
+        self.joint_sub = self.create_subscription(JointState, common.TOPIC_JOINT_STATES, self._on_joint_state, qos)
+        self.command_sub = self.create_subscription(Float64MultiArray, common.TOPIC_COMMANDS, self._on_command, qos)
+        self.ready_nodes: dict[str, dict[str, str]] = {}
+        self.ready_sub = self.create_subscription(DiagnosticStatus, common.TOPIC_READY, self._on_ready,
+                                                  common.ready_qos())
+        self.ready: common.ReadyAnnouncer | None = None
+        self.started = False
+        self._waiting_since = self._wait_logged = time.monotonic()
+        self.wait_timer = self.create_timer(WAIT_CHECK_PERIOD, self._on_wait_timer)
+        self.diag_timer = self.create_timer(float(p["diagnostics_period"]), self._on_diagnostics_timer)
+        self.add_post_set_parameters_callback(self._apply_parameters)
+
+        # figures (diagnostics)
+        self.samples_received = 0
+        self.samples_before_start = 0
+        self.commands_received = 0
+        self.segments_published = 0
+        self.faults: dict[str, int] = {}  # kind -> count
+        self.last_fault = ""
+        self._fault_at = 0.0  # time.monotonic() of the last fault
+        self._logged: dict[str, tuple[float, int]] = {}  # kind -> (last log time, faults not logged since)
+        self._last_tick = -1  # command count of the last segment published (outer_tick, outer_update)
+        st = self.settings
+        rng = st.time_constant_range
+        self.get_logger().info(
+            f"robot {case.robot.name}: joints {', '.join(st.joints)} (cables 1..{st.n_cables}); commands from "
+            f"{self.command_sub.topic_name} ({', '.join(st.command_joints)}); t_a {st.time_constant} s"
+            + (f" in [{rng[0]}, {rng[1]}] s" if rng else " exactly")
+            + ("" if st.bounds else "; bounds off: exact segments"))
+
+    # -- parameters -------------------------------------------------------------------------
+    def _apply_parameters(self, changed: list[Parameter]) -> None:
+        """Apply the live parameters once set (ranges and read-only ones are checked by rclpy)."""
+        for q in changed:
+            if q.name == "log_period":
+                self.log_period = float(q.value)
+
+    # -- start ------------------------------------------------------------------------------
+    def _on_ready(self, msg: DiagnosticStatus) -> None:
+        self.ready_nodes[msg.name] = {kv.key: kv.value for kv in msg.values}
+
+    def waiting_for(self) -> str:
+        """What the start still waits for ('' = nothing): ready certifiers (still in the graph)
+        whose winch_state subscription is matched."""
+        alive = {f"{str(i.node_namespace).rstrip('/')}/{i.node_name}"
+                 for i in self.get_publishers_info_by_topic(self.ready_sub.topic_name)}
+        have = sum(1 for name, v in self.ready_nodes.items() if name in alive
+                   and v.get("role") == common.ROLE_CERTIFIER and int(v.get("winch_state_publishers", 0)) >= 1)
+        if have < self.wait_for_certifiers:
+            return f"{self.wait_for_certifiers} ready certifier(s) (have {have})"
+        return ""
+
+    def _on_wait_timer(self) -> None:
+        missing = self.waiting_for()
+        now = time.monotonic()
+        if missing:
+            if now - self._wait_logged >= WAIT_LOG_PERIOD:
+                self._wait_logged = now
+                self.get_logger().info(f"waiting {now - self._waiting_since:.0f} s for {missing} "
+                                       f"({self.samples_before_start} samples dropped meanwhile)")
+            return
+        self.wait_timer.cancel()
+        self.started = True
+        self.get_logger().info("starting: segment 0 begins at the next JointState")
+        # last: subscriptions up and the certifier listening (winch_sim output standard waits for this)
+        self.ready = common.ReadyAnnouncer(self, common.ROLE_JOINT_INPUT,
+                                           {"joint_states": self.joint_sub, "commands": self.command_sub})
+
+    # -- input ------------------------------------------------------------------------------
+    def _on_command(self, msg: Float64MultiArray) -> None:
+        self.commands_received += 1
+        fault = self.converter.command(msg.data)
+        if fault is not None:
+            self._fault(fault)
+
+    def _on_joint_state(self, msg: JointState) -> None:
+        self.samples_received += 1
+        if not self.started:
+            self.samples_before_start += 1
+            return
+        st = msg.header.stamp
+        out = self.converter.joint_state(st.sec * 1_000_000_000 + st.nanosec, msg.name, msg.position, msg.velocity)
+        if out.segment is not None:
+            tick = out.command_count
+            winch, _, _ = self._cdr.messages(out.segment, (tick, tick != self._last_tick))
+            self._last_tick = tick
+            self.winch_pub.publish(winch)
+            self.segments_published += 1
+        for f in out.faults:
+            self._fault(f)
+
+    def _fault(self, f: ji.Fault) -> None:
+        self.faults[f.kind] = self.faults.get(f.kind, 0) + 1
+        self.last_fault = f.message
+        now = time.monotonic()
+        self._fault_at = now
+        last, quiet = self._logged.get(f.kind, (-1e300, 0))
+        if now - last < self.log_period:
+            self._logged[f.kind] = (last, quiet + 1)
+            return
+        more = f" ({quiet} more '{f.kind}' fault(s) since the last one logged)" if quiet else ""
+        if f.kind in _ERROR_KINDS:  # (rclpy: one severity per call site)
+            self.get_logger().error(f.message + more)
+        else:
+            self.get_logger().warning(f.message + more)
+        self._logged[f.kind] = (now, 0)
+
+    # -- diagnostics ------------------------------------------------------------------------
+    def _on_diagnostics_timer(self) -> None:
+        self.diag_pub.publish(self.diagnostics())
+
+    def diagnostics(self) -> DiagnosticArray:
+        """The ``/diagnostics`` message of now: level, message, counters."""
+        recent = time.monotonic() - self._fault_at < 2.0 * self.diag_timer.timer_period_ns * 1e-9
+        level, message = DiagnosticStatus.OK, "converting"
+        if not self.started:
+            level, message = DiagnosticStatus.WARN, f"waiting for {self.waiting_for() or 'the start'}"
+        elif self.converter.samples == 0:
+            level, message = DiagnosticStatus.WARN, f"no JointState on {self.joint_sub.topic_name} yet"
+        elif not self.converter.has_command:
+            level, message = DiagnosticStatus.ERROR, f"no valid command in force ({self.command_sub.topic_name})"
+        if recent and level < DiagnosticStatus.ERROR:
+            level, message = DiagnosticStatus.ERROR, f"bad input: {self.last_fault}"
+        st = DiagnosticStatus(level=level, name=f"{self.get_fully_qualified_name()}: joint input", message=message,
+                              hardware_id=f"joint_input@{self.get_namespace()}")
+        origin = self.converter.origin_ns
+        values: dict[str, object] = {
+            "samples_received": self.samples_received,
+            "samples_before_start": self.samples_before_start,
+            "samples_converted": self.converter.samples,
+            "commands_received": self.commands_received,
+            "segments_published": self.segments_published,
+            **{f"faults_{k}": self.faults.get(k, 0) for k in (ji.STAMP, ji.SAMPLE, ji.COMMAND, ji.NO_COMMAND,
+                                                              ji.NO_VELOCITY, ji.INCONSISTENT)},
+            "time_origin_s": "" if origin is None else f"{origin * 1e-9:.9f}",
+            "last_fault": self.last_fault,
+        }
+        st.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
+        out = DiagnosticArray()
+        out.header.stamp = self.get_clock().now().to_msg()
+        out.status = [st]
+        return out
+
+
+def main(args: Sequence[str] | None = None) -> int:
+    """``ros2 run cdpr_monitor joint_input``; returns the exit code (2 for a bad parameter)."""
+    parser = argparse.ArgumentParser(prog="joint_input", description=__doc__.split("\n\n")[0])
+    common.add_executor_argument(parser)
+    common.add_case_arguments_help(parser)
+    opts, ros_args = parser.parse_known_args(list(sys.argv[1:] if args is None else args))
+    return common.run_main("joint_input", ros_args, JointInput, opts.executor)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

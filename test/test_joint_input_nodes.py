@@ -1,0 +1,203 @@
+"""The standard ROS 2 input path end to end: winch_sim (output standard: JointState with encoder
+positions, Float64MultiArray commands) -> joint_input -> certifier -> recorder, each a process of
+its own as a user starts them; and joint_input's handling of bad input (in one process).
+
+The truth is the library's run of the paper case (the controller's exact segments and the
+tracker's certified changes), never the nodes' own output.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import signal
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cdpr_monitor import joint_input as ji
+from cdpr_monitor import params, runner
+from cdpr_monitor.certify import Status
+from cdpr_monitor.nodes import common
+
+pytestmark = pytest.mark.ros
+
+N = 100  # segments (0.1 s simulated: both configuration changes of the paper case's start)
+
+
+@pytest.fixture(scope="module")
+def library() -> tuple[list, list]:
+    """The paper case's first N exact segments and the certified changes of the library run."""
+    setup = runner.build(params.load_case(None))
+    segs, events = [], []
+    for seg in setup.controller.segments(N * setup.controller.inner_period):
+        segs.append(seg)
+        events.extend(setup.tracker.process(seg).events)
+    assert len(events) == 2 and all(e.certified for e in events)
+    return segs, events
+
+
+def _run_suite(tmp_path: Path, venv_dir: Path, joint_args: list[str], sim_args: list[str]) -> dict[str, list]:
+    from test_startup import Proc, _bag_checks
+
+    bag = tmp_path / "bag"
+    procs = {
+        "certifier": Proc(venv_dir, tmp_path / "certifier.log", "certifier"),
+        "recorder": Proc(venv_dir, tmp_path / "recorder.log", "recorder", "-o", str(bag)),
+        "joint_input": Proc(venv_dir, tmp_path / "joint_input.log", "joint_input", "--ros-args", *joint_args),
+    }
+    try:
+        time.sleep(1.0)  # the winch starts while the others are still starting: it waits for them
+        sim = procs["winch_sim"] = Proc(
+            venv_dir, tmp_path / "winch_sim.log", "winch_sim", "--exit-when-done", "--ros-args",
+            "-p", "output:=standard", "-p", f"duration:={N / 1000}", "-p", "wait_for_recorder:=true", *sim_args)
+        assert sim.wait(240.0) == 0, sim.text()
+        for which in ("joint_input", "certifier", "recorder"):
+            os.killpg(os.getpgid(procs[which].pid), signal.SIGINT)
+            assert procs[which].wait(30.0) == 0, procs[which].text()
+    finally:
+        for p in procs.values():
+            p.kill()
+    for p in procs.values():
+        assert "Traceback" not in p.text(), p.text()
+    assert "joint_input /joint_input is ready" in procs["winch_sim"].text()
+    by_topic = _bag_checks(bag)
+    # every input and every segment accounted for, in the bag
+    assert len(by_topic["/joint_states"]) == N + 1  # the end sample completes the last segment
+    assert len(by_topic["/velocity_controller/commands"]) == N // 10  # one per outer-loop update
+    assert [m.sequence for m in by_topic["/winch_state"]] == list(range(N))
+    assert [m.sequence for m in by_topic["/cable_state"]] == list(range(N))
+    return by_topic
+
+
+def test_exact_inputs_give_the_library_run(tmp_path: Path, venv_dir: Path, library: tuple[list, list]) -> None:
+    """Unquantised encoders, bounds off (exact pass-through): every segment is the controller's,
+    bit for bit (a power-of-two drum radius converts exactly), and the certificates are the
+    library's."""
+    segs, events = library
+    by_topic = _run_suite(tmp_path, venv_dir, ["-p", "bounds:=false", "-p", "counts_per_revolution:=[0.0]"],
+                          ["-p", "counts_per_revolution:=[0.0]"])
+    for m, seg in zip(by_topic["/winch_state"], segs, strict=True):
+        assert np.array_equal(np.asarray(m.length), seg.length), m.sequence
+        assert np.array_equal(np.asarray(m.actuator_velocity), seg.velocity), m.sequence
+        assert np.array_equal(np.asarray(m.commanded_velocity), seg.commanded), m.sequence
+        assert abs(m.segment_start - seg.start) < 1e-15 and m.actuator_time_constant == seg.time_constant
+        assert len(m.length_error) == 0 and m.actuator_time_constant_max == 0.0
+        assert m.outer_update == (m.sequence % 10 == 0)
+    assert all(m.status == Status.FEASIBLE for m in by_topic["/cable_state"])
+    changes = by_topic["/configuration_change"]
+    assert len(changes) == len(events) == 2
+    for c, e in zip(changes, events, strict=True):
+        assert c.certified and (c.t_lower, c.t_upper) == (e.t_lower, e.t_upper)
+
+
+def _bounded_case(by_topic: dict[str, list], events: list, coarse: bool) -> None:
+    """Every segment has a definite verdict or an honest UNCERTAIN; every certified change
+    encloses the library's certified change (the truth's event lies in both); a change not
+    certified is a stretch of UNCERTAIN segments around the truth's event."""
+    states = by_topic["/cable_state"]
+    allowed = {Status.FEASIBLE, Status.NEAR_TAUT, Status.UNCERTAIN}
+    assert {m.status for m in states} <= allowed, [(m.sequence, m.status, m.reason) for m in states
+                                                   if m.status not in allowed][:5]
+    for m in by_topic["/winch_state"]:
+        assert len(m.length_error) == 8 and min(m.length_error) > 0.0
+        assert (m.actuator_time_constant_min, m.actuator_time_constant_max) == (0.0045, 0.0055)
+    certified = [c for c in by_topic["/configuration_change"] if c.certified]
+    for e in events:
+        mine = [c for c in certified if c.t_lower <= e.t_upper and e.t_lower <= c.t_upper]
+        if mine:
+            assert len(mine) == 1 and mine[0].t_lower <= e.t_lower and e.t_upper <= mine[0].t_upper
+        else:
+            k = int(e.t_lower / 0.001)
+            assert states[k].status == Status.UNCERTAIN, (k, states[k].status, states[k].reason)
+    if not coarse:
+        assert len(certified) == len(events)  # a 20-bit encoder decides the paper's changes
+
+
+_MEASURED = pytest.mark.xfail(
+    reason="needs certificates under measurement bounds (issue 13 item 1, engineer 'measured'): until "
+           "they are on main the certifier refuses every bounded segment as a GAP", strict=False)
+
+
+@_MEASURED
+@pytest.mark.parametrize("cpr", [2.0**20, 4096.0], ids=["20bit", "12bit"])
+def test_quantised_encoders_bounded_segments(tmp_path: Path, venv_dir: Path, library: tuple[list, list],
+                                             cpr: float) -> None:
+    """Quantised encoders and a 10 % time-constant range: bounded segments; a 20-bit encoder
+    certifies the paper case's changes, a 12-bit one (15 um of cable per count) may leave them
+    UNCERTAIN, never wrong."""
+    _, events = library
+    by_topic = _run_suite(tmp_path, venv_dir, [
+        "-p", f"counts_per_revolution:=[{cpr}]", "-p", "time_constant_min:=0.0045",
+        "-p", "time_constant_max:=0.0055"], ["-p", f"counts_per_revolution:=[{cpr}]"])
+    _bounded_case(by_topic, events, coarse=cpr < 2**16)
+
+
+# --------------------------------------------------------------------------- bad input, one process
+
+
+def test_bad_input_is_reported_and_the_node_keeps_running(suite, library: tuple[list, list]) -> None:
+    """A missing joint, a NaN position, a repeated stamp and a command of the wrong size: each is
+    logged and counted by joint_input, the segments that need the bad sample are missing for
+    the certifier (GAP states), and everything else is certified."""
+    from rclpy.node import Node
+    from rclpy.parameter import Parameter
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray
+
+    from cdpr_monitor.nodes.certifier import Certifier
+    from cdpr_monitor.nodes.joint_input import JointInput
+    from conftest import Listener, settle, wait_for
+
+    segs, _ = library
+    cert = suite.add(Certifier)
+    node = suite.add(JointInput, parameter_overrides=[Parameter("bounds", value=False),
+                                                      Parameter("counts_per_revolution", value=[0.0])])
+    listener = suite.add(Listener)
+    src = suite.add(Node, node_name="fake_robot")
+    qos = common.stream_qos()
+    js_pub = src.create_publisher(JointState, common.TOPIC_JOINT_STATES, qos)
+    cmd_pub = src.create_publisher(Float64MultiArray, common.TOPIC_COMMANDS, qos)
+    suite.start()
+    wait_for(lambda: node.started, 60.0, "joint_input to start (a ready certifier)")
+    wait_for(lambda: node.joint_sub.get_publisher_count() and node.command_sub.get_publisher_count()
+             and listener.count_publishers(common.TOPIC_CABLE_STATE) > 0, 20.0, "matched topics")
+    time.sleep(0.5)
+    settings = node.settings
+    n = 60
+    for k, seg in enumerate(segs[:n + 1]):
+        enc = ji.encode(settings, seg.length, seg.velocity, seg.commanded)
+        if k % 10 == 0:
+            cmd_pub.publish(Float64MultiArray(data=enc.command.tolist()))
+        if k == 35:
+            cmd_pub.publish(Float64MultiArray(data=[0.0] * 3))  # refused: the previous one stays
+        names, pos = list(settings.joints), enc.position.tolist()
+        if k == 20:
+            names, pos = names[1:], pos[1:]  # winch_1 missing
+        if k == 40:
+            pos[4] = math.nan
+        msg = JointState(name=names, position=pos, velocity=enc.velocity.tolist()[:len(names)])
+        msg.header.stamp = common.stamp(seg.start)
+        js_pub.publish(msg)
+        if k == 30:
+            js_pub.publish(msg)  # the same sample again (a repeated stamp): ignored
+        time.sleep(0.003)  # about the paper's 1 kHz, a little slower
+    settle(lambda: len(listener.states), quiet=1.0, timeout=60.0, what="cable states")
+    assert node.faults == {ji.SAMPLE: 2, ji.STAMP: 1, ji.COMMAND: 1}
+    assert node.segments_published == n - 4  # 19, 20, 39, 40 need a refused sample
+    states = {m.sequence: m for m in listener.states}
+    assert sorted(states) == list(range(n))  # the missing ones as GAP states
+    gaps = sorted(k for k, m in states.items() if m.status == Status.GAP)
+    assert gaps == [19, 20, 39, 40], [(k, states[k].reason) for k in gaps]
+    for k, m in states.items():  # 21 and 41 re-acquire the configuration (a REACQUIRED change)
+        if k not in gaps:
+            assert m.status == Status.FEASIBLE, (k, m.status, m.reason)
+    assert any(a.kind == a.DATA_FAULT and "19..20" in a.message for a in listener.alarms), \
+        [a.message for a in listener.alarms]
+    diag = node.diagnostics().status[0]
+    values = {kv.key: kv.value for kv in diag.values}
+    assert values["faults_sample"] == "2" and values["faults_command"] == "1" and values["faults_stamp"] == "1"
+    assert "sample 40 refused: position of winch_5 not finite" in node.last_fault
+    assert cert.received == n - 4
