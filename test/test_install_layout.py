@@ -9,7 +9,7 @@ import xml.etree.ElementTree as ET
 
 import pytest
 
-EXECUTABLES = ["cdpr-monitor", "winch_sim", "certifier", "recorder", "bringup", "analyze"]
+EXECUTABLES = ["cdpr-monitor", "winch_sim", "certifier", "recorder", "joint_input", "bringup", "analyze"]
 MESSAGES = ["WinchState", "CableState", "ConfigurationChange", "SlackAlarm"]
 
 

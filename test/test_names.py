@@ -27,6 +27,7 @@ from cdpr_monitor.certify import Status
 from cdpr_monitor.nodes import common
 from cdpr_monitor.nodes.certifier import PARAMETERS as CERTIFIER_PARAMETERS
 from cdpr_monitor.nodes.certifier import Certifier
+from cdpr_monitor.nodes.joint_input import PARAMETERS as JOINT_INPUT_PARAMETERS
 from cdpr_monitor.nodes.recorder import PARAMETERS as RECORDER_PARAMETERS
 from cdpr_monitor.nodes.recorder import Recorder
 from cdpr_monitor.nodes.winch_sim import PARAMETERS as WINCH_PARAMETERS
@@ -152,6 +153,13 @@ ERROR_CASES = [
     ("recorder", ["-o", "/proc/no_such_dir/bag"], "parameter 'output': cannot create the bag folder"),
     ("recorder", ["--ros-args", "-p", "chunk_size:=1.5"], "parameter 'chunk_size': wrong type"),
     ("bringup", ["--ros-args", "-p", "no_such_parameter:=1"], "unknown parameter(s) no_such_parameter"),
+    ("joint_input", ["--ros-args", "-p", "joints:=[a, b]"], "parameter 'joints': 2 joints, the robot cogiro has 8"),
+    ("joint_input", ["--ros-args", "-p", "length_scale:=[1, 2, 3]"], "parameter 'length_scale': 3 values for 8"),
+    ("joint_input", ["--ros-args", "-p", "time_constant_min:=0.006", "-p", "time_constant_max:=0.007"],
+     "parameter 'time_constant_min/max'"),
+    ("joint_input", ["--ros-args", "-p", "velocity_source:=guess"], "parameter 'velocity_source'"),
+    ("winch_sim", ["--ros-args", "-p", "output:=standard", "-p", "max_in_flight:=1"],
+     "max_in_flight >= 2 with output standard"),
 ]
 
 
@@ -203,7 +211,8 @@ def _stub_launch(monkeypatch: pytest.MonkeyPatch, share: Path) -> None:
         "launch": {"LaunchDescription": type("LaunchDescription", (_Recorded,), {})},
         "launch.actions": {"DeclareLaunchArgument": type("DeclareLaunchArgument", (_Recorded,), {})},
         "launch.conditions": {"IfCondition": type("IfCondition", (_Recorded,), {})},
-        "launch.substitutions": {"LaunchConfiguration": type("LaunchConfiguration", (_Recorded,), {})},
+        "launch.substitutions": {"LaunchConfiguration": type("LaunchConfiguration", (_Recorded,), {}),
+                                 "EqualsSubstitution": type("EqualsSubstitution", (_Recorded,), {})},
         "launch_ros": {},
         "launch_ros.actions": {"Node": type("Node", (_Recorded,), {})},
         "launch_ros.parameter_descriptions": {"ParameterValue": _ParameterValue},
@@ -232,7 +241,8 @@ def test_launch_file_arguments_and_nodes(install_dir: Path, monkeypatch: pytest.
                  "record", "duration"):
         assert name in declared, name
     nodes = [a for a in actions if type(a).__name__ == "Node"]
-    tables = {"certifier": CERTIFIER_PARAMETERS, "recorder": RECORDER_PARAMETERS, "winch_sim": WINCH_PARAMETERS}
+    tables = {"certifier": CERTIFIER_PARAMETERS, "recorder": RECORDER_PARAMETERS, "winch_sim": WINCH_PARAMETERS,
+              "joint_input": JOINT_INPUT_PARAMETERS}
     assert sorted(n.kwargs["executable"] for n in nodes) == sorted(tables)
     for n in nodes:
         exe = n.kwargs["executable"]
@@ -255,6 +265,11 @@ def test_launch_file_arguments_and_nodes(install_dir: Path, monkeypatch: pytest.
     rec = next(n for n in nodes if n.kwargs["executable"] == "recorder")
     sim_params = next(p for p in sim.kwargs["parameters"] if isinstance(p, dict) and "wait_for_recorder" in p)
     assert sim_params["wait_for_recorder"].args == rec.kwargs["condition"].args[0].args == ("record",)
+    # joint_input runs exactly when winch_sim publishes the standard topics
+    joint = next(n for n in nodes if n.kwargs["executable"] == "joint_input")
+    equals = joint.kwargs["condition"].args[0]
+    assert type(equals).__name__ == "EqualsSubstitution" and equals.args[1] == "standard"
+    assert equals.args[0].args == sim_params["output"].value.args == ("output",)
 
 
 def test_parameter_tables_in_docs_are_the_declared_ones(repo_root: Path) -> None:
@@ -278,6 +293,11 @@ def test_parameter_helper_types_and_ranges() -> None:
     _, d = common.parameter(0.5, "x, s", lo=0.0, hi=1.0)
     assert d.type == ParameterType.PARAMETER_DOUBLE and d.read_only and d.floating_point_range[0].to_value == 1.0
     assert common.parameter(["a"], "t")[1].type == ParameterType.PARAMETER_STRING_ARRAY
+    assert common.parameter([], "t")[1].type == ParameterType.PARAMETER_STRING_ARRAY
+    assert common.parameter([0.5], "x, m")[1].type == ParameterType.PARAMETER_DOUBLE_ARRAY
+    ints = common.coerce_parameter(Parameter("x", Parameter.Type.INTEGER_ARRAY, [1, 2]),
+                                   ParameterType.PARAMETER_DOUBLE_ARRAY)
+    assert ints.type_ == Parameter.Type.DOUBLE_ARRAY and ints.value == [1.0, 2.0]
     with pytest.raises(TypeError, match="both lo and hi"):
         common.parameter(1.0, "x", lo=0.0)
     with pytest.raises(TypeError, match="int or float"):

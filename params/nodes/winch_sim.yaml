@@ -18,3 +18,8 @@
     wait_for_recorder: false   # and a ready recorder
     wait_for_subscribers: 0    # and at least this many winch_state subscriptions
     start_delay: 0.5           # s wall to wait after that (discovery of the other topics)
+    output: winch_state        # winch_state, or standard: joint_states (rad) + velocity_controller/commands (run joint_input)
+    joints: []                 # output standard: joint names of cables 1..m; [] = winch_1..winch_m
+    length_scale: [0.0625]     # output standard: m/rad (drum radius); one value or one per joint
+    length_offset: [0.0]       # output standard: m, cable length at joint position 0
+    counts_per_revolution: [1048576.0]  # output standard: encoder counts per revolution; 0 = not quantised

@@ -3,6 +3,11 @@ full ROS 2 install with launch_ros):
 
     ros2 launch cdpr_monitor cdpr_monitor.launch.py duration:=0.2 record:=true
     ros2 launch cdpr_monitor cdpr_monitor.launch.py namespace:=robot2 publish_clock:=false
+    ros2 launch cdpr_monitor cdpr_monitor.launch.py output:=standard
+
+``output:=standard``: winch_sim publishes what a ros2_control robot does (joint_states in rad
+with 20-bit encoder positions, velocity_controller/commands) and joint_input, launched too,
+turns it into winch_state for the certifier (params/nodes/joint_input.yaml).
 
 The processes may start in any order: winch_sim waits until ``wait_for_certifiers`` certifiers
 (and the recorder when ``record`` is true) said ready on ``ready``.  Two robots side by side: one
@@ -16,7 +21,7 @@ import os
 from ament_index_python.packages import get_package_share_directory
 from launch.actions import DeclareLaunchArgument
 from launch.conditions import IfCondition
-from launch.substitutions import LaunchConfiguration
+from launch.substitutions import EqualsSubstitution, LaunchConfiguration
 from launch_ros.actions import Node
 from launch_ros.parameter_descriptions import ParameterValue
 
@@ -36,6 +41,8 @@ ARGUMENTS = {
     'record': ('true', 'run the recorder (winch_sim then also waits for it)'),
     'bag': ('', "bag folder ('' = bags/rosbag2_<date-time>)"),
     'use_sim_time': ('false', 'nodes follow /clock'),
+    'output': ('winch_state', "winch_sim's output: winch_state, or standard (JointState + velocity commands, "
+               'converted by a joint_input node launched with it)'),
 }
 
 
@@ -46,7 +53,8 @@ def generate_launch_description():
     arg = {name: LaunchConfiguration(name) for name in ARGUMENTS}
     # launch_ros reads a substituted parameter value as YAML ('' would be null, '345678' an
     # integer): the string parameters keep their text
-    text = {name: ParameterValue(arg[name], value_type=str) for name in ('case_file', 'initial_configuration', 'bag')}
+    text = {name: ParameterValue(arg[name], value_type=str)
+            for name in ('case_file', 'initial_configuration', 'bag', 'output')}
     common = {'namespace': arg['namespace'], 'output': 'screen'}
     sim_time = {'use_sim_time': arg['use_sim_time']}
     return LaunchDescription([
@@ -59,11 +67,14 @@ def generate_launch_description():
         Node(package='cdpr_monitor', executable='recorder', name='recorder', **common,
              condition=IfCondition(arg['record']),
              parameters=[os.path.join(params, 'recorder.yaml'), sim_time, {'output': text['bag']}]),
+        Node(package='cdpr_monitor', executable='joint_input', name='joint_input', **common,
+             condition=IfCondition(EqualsSubstitution(arg['output'], 'standard')),
+             parameters=[os.path.join(params, 'joint_input.yaml'), sim_time, {'case_file': text['case_file']}]),
         Node(package='cdpr_monitor', executable='winch_sim', name='winch_sim', **common,
              parameters=[os.path.join(params, 'winch_sim.yaml'), sim_time,
                          {'case_file': text['case_file'], 'duration': arg['duration'], 'rate': arg['rate'],
                           'max_in_flight': arg['max_in_flight'],
                           'wait_for_certifiers': arg['wait_for_certifiers'],
                           'wait_for_recorder': arg['record'], 'start_delay': arg['start_delay'],
-                          'publish_clock': arg['publish_clock']}]),
+                          'publish_clock': arg['publish_clock'], 'output': text['output']}]),
     ])

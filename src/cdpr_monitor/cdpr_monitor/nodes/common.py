@@ -25,7 +25,12 @@ from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Pose
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
-from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException, ParameterException
+from rclpy.exceptions import (
+    InvalidParameterTypeException,
+    InvalidParameterValueException,
+    ParameterException,
+    ParameterUninitializedException,
+)
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -253,7 +258,12 @@ def declare_parameters(
         if given is not None:
             overrides[name] = coerce_parameter(given, kinds[name])
         try:
-            node.declare_parameter(name, default, descriptor)
+            if isinstance(default, list) and not default:
+                # rclpy infers a byte array from [] (then refuses a list of strings): declare the
+                # type instead; without an override it stays unset and reads as the default
+                node.declare_parameter(name, Parameter.Type(kinds[name]), descriptor)
+            else:
+                node.declare_parameter(name, default, descriptor)
         except InvalidParameterTypeException:
             value = overrides[name].value if name in overrides else default
             raise ParameterError(
@@ -269,7 +279,14 @@ def declare_parameters(
         return [coerce_parameter(q, kinds[q.name]) if q.name in kinds else q for q in changed]
 
     node.add_pre_set_parameters_callback(coerce_all)
-    return {name: node.get_parameter(name).value for name in table}
+
+    def value(name: str) -> Any:
+        try:
+            return node.get_parameter(name).value
+        except ParameterUninitializedException:  # an empty-list default not overridden
+            return table[name][0]
+
+    return {name: value(name) for name in table}
 
 
 def reject_unknown_parameters(node: Any, shared: Iterable[str] = ()) -> None:
