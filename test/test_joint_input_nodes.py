@@ -201,3 +201,17 @@ def test_bad_input_is_reported_and_the_node_keeps_running(suite, library: tuple[
     assert values["faults_sample"] == "2" and values["faults_command"] == "1" and values["faults_stamp"] == "1"
     assert "sample 40 refused: position of winch_5 not finite" in node.last_fault
     assert cert.received == n - 4
+
+
+def test_bringup_output_standard(venv_dir: Path) -> None:
+    """bringup runs joint_input in its process with --output standard and accounts for it."""
+    import subprocess
+
+    out = subprocess.run([str(venv_dir / "bin" / "cdpr-run"), "bringup", "--output", "standard", "--no-record",
+                          "--no-table", "--duration", "0.05", "--ros-args", "-p", "bounds:=false",
+                          "-p", "counts_per_revolution:=[0.0]"],
+                         capture_output=True, text=True, timeout=300, env=dict(os.environ))
+    assert out.returncode == 0, out.stdout + out.stderr
+    assert "50 segments published, 50 certified" in out.stdout, out.stdout
+    assert "50 of 50 accounted for" in out.stdout, out.stdout
+    assert "joint_input: 51 JointStates, 5 commands received, 50 segments published; faults: none" in out.stdout

@@ -1,5 +1,9 @@
 """bringup: winch_sim, certifier and recorder in one process (the demo).
 
+With ``--output standard`` winch_sim publishes a ros2_control robot's topics (JointState,
+velocity commands) and a joint_input node, in the same process, converts them for the
+certifier.
+
 Runs the case until every segment is published and certified, then closes the bag and prints
 the lag figures and the configuration-change table as received on ``configuration_change``.
 Options set the nodes' parameters; ``--ros-args`` (e.g. ``--params-file``) go to all nodes.
@@ -25,6 +29,8 @@ from ..report import change_line, configuration_table
 from . import common
 from .certifier import PARAMETERS as Certifier_PARAMETERS
 from .certifier import Certifier
+from .joint_input import PARAMETERS as JointInput_PARAMETERS
+from .joint_input import JointInput
 from .recorder import PARAMETERS as Recorder_PARAMETERS
 from .recorder import Recorder
 from .winch_sim import PARAMETERS as WinchSim_PARAMETERS
@@ -54,6 +60,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="real-time factor; 0 (default) = as fast as the certifier keeps up")
     p.add_argument("--max-in-flight", type=int, default=None, help="flow-control window, segments (default 8)")
     p.add_argument("--bag", default="", help="bag folder to write (default bags/rosbag2_<date-time>)")
+    p.add_argument("--output", choices=("winch_state", "standard"), default="winch_state",
+                   help="winch_sim's output: winch_state (default) or standard (JointState + velocity commands, "
+                   "converted by a joint_input node)")
     p.add_argument("--no-record", action="store_true", help="do not run the recorder")
     p.add_argument("--no-table", action="store_true", help="do not print the configuration-change table")
     p.add_argument("--timeout", type=float, default=0.0, help="give up after this many wall seconds (0 = never)")
@@ -81,10 +90,11 @@ def main(args: Sequence[str] | None = None) -> int:
         return 2
     # ROS arguments (-p, --params-file) go to every node: a parameter is refused only if no
     # node of the three declares it, and goes to each node that does
-    shared = {*Certifier_PARAMETERS, *WinchSim_PARAMETERS, *Recorder_PARAMETERS}
+    shared = {*Certifier_PARAMETERS, *WinchSim_PARAMETERS, *Recorder_PARAMETERS, *JointInput_PARAMETERS}
     stop = common.StopSignals()
     nodes: list[Node] = []
     recorder: Recorder | None = None
+    joints: JointInput | None = None
     status = 0
     try:
         try:
@@ -97,12 +107,17 @@ def main(args: Sequence[str] | None = None) -> int:
                 recorder = Recorder(context=context, shared_parameters=shared,
                                     parameter_overrides=_given(output=opts.bag or None))
                 nodes.append(recorder)
+            if opts.output == "standard":
+                joints = JointInput(context=context, shared_parameters=shared,
+                                    parameter_overrides=_given(case_file=opts.case))
+                nodes.append(joints)
             sim = WinchSim(context=context, shared_parameters=shared, parameter_overrides=[
                 *_given(case_file=opts.case, rate=None if opts.rate is None else float(opts.rate),
                         duration=None if opts.duration is None else float(opts.duration),
                         max_in_flight=opts.max_in_flight),
                 Parameter("wait_for_certifiers", value=1),
                 Parameter("wait_for_recorder", value=recorder is not None),
+                Parameter("output", value=opts.output),
             ])
             nodes.append(sim)
         except common.START_ERRORS as err:
@@ -131,7 +146,7 @@ def main(args: Sequence[str] | None = None) -> int:
             while context.ok() and not stop.requested and time.monotonic() < t_end:
                 executor.spin_once(timeout_sec=0.05)
                 recorded = recorder is None or all(recorder.counts.get(t, 0) >= c
-                                                   for t, c in _published(sim, certifier))
+                                                   for t, c in _published(sim, certifier, joints))
                 if recorded and len(listener.changes) >= certifier.events:
                     break
         except ExternalShutdownException:
@@ -142,7 +157,7 @@ def main(args: Sequence[str] | None = None) -> int:
         if recorder is not None:
             recorder.close()
         wall = done - sim.started_at if sim.started_at is not None else 0.0
-        _report(sim, certifier, recorder, listener, opts, wall)
+        _report(sim, certifier, recorder, listener, opts, wall, joints)
     finally:
         stop.ignore()  # nothing interrupts the close and the exit
         for n in reversed(nodes):
@@ -151,8 +166,10 @@ def main(args: Sequence[str] | None = None) -> int:
     return status
 
 
-def _published(sim: WinchSim, certifier: Certifier) -> list[tuple[str, int]]:
+def _published(sim: WinchSim, certifier: Certifier, joints: JointInput | None = None) -> list[tuple[str, int]]:
     counts = dict(sim.counts)
+    if joints is not None:
+        counts[common.TOPIC_WINCH_STATE] = counts.get(common.TOPIC_WINCH_STATE, 0) + joints.segments_published
     for k, v in certifier.counts.items():
         counts[k] = counts.get(k, 0) + v
     out = []
@@ -163,7 +180,7 @@ def _published(sim: WinchSim, certifier: Certifier) -> list[tuple[str, int]]:
 
 
 def _report(sim: WinchSim, certifier: Certifier, recorder: Recorder | None,
-            listener: ChangeListener, opts: argparse.Namespace, wall: float) -> None:
+            listener: ChangeListener, opts: argparse.Namespace, wall: float, joints: JointInput | None = None) -> None:
     n = certifier.certified
     sim_s = certifier.last_t_end
     mon = certifier.stream
@@ -180,9 +197,13 @@ def _report(sim: WinchSim, certifier: Certifier, recorder: Recorder | None,
               f"processing mean {certifier.processing_sum / n * 1e3:.1f} ms, "
               f"max {certifier.processing_max * 1e3:.1f} ms")
     print(f"[bringup] gaps {certifier.gaps}, faults {certifier.faults}, configuration changes {certifier.events}")
+    if joints is not None:
+        faults = ", ".join(f"{k} {v}" for k, v in sorted(joints.faults.items())) or "none"
+        print(f"[bringup] joint_input: {joints.samples_received} JointStates, {joints.commands_received} commands "
+              f"received, {joints.segments_published} segments published; faults: {faults}")
     if recorder is not None:
         print(f"[bringup] bag {recorder.output}: {recorder.writer.message_count} messages")
-        for topic, count in sorted(_published(sim, certifier)):
+        for topic, count in sorted(_published(sim, certifier, joints)):
             kept = recorder.counts.get(topic, 0)
             print(f"[bringup]   {topic}: {count} published, {kept} recorded"
                   + (f", {count - kept} LOST" if kept < count else ""))

@@ -280,13 +280,13 @@ def declare_parameters(
 
     node.add_pre_set_parameters_callback(coerce_all)
 
-    def value(name: str) -> Any:
+    def current(name: str) -> Any:
         try:
             return node.get_parameter(name).value
         except ParameterUninitializedException:  # an empty-list default not overridden
             return table[name][0]
 
-    return {name: value(name) for name in table}
+    return {name: current(name) for name in table}
 
 
 def reject_unknown_parameters(node: Any, shared: Iterable[str] = ()) -> None:
