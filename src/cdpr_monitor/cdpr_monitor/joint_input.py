@@ -53,6 +53,7 @@ converted floats, e.g. a simulation without encoders).
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -237,6 +238,15 @@ class _Pending(NamedTuple):
     start: _Sample
     commanded: np.ndarray  # m/s, the command in force over it
     command_count: int  # commands accepted before it
+
+
+@functools.lru_cache(maxsize=256)
+def _decay_range(dt: float, t_lo: float, t_hi: float) -> tuple[float, float, float, float]:
+    """``psi(dt)`` and ``exp(-dt/t)`` at the ends of the time-constant range (both monotone in
+    t), each pair in increasing order: psi = dt - t (1 - exp(-dt/t))."""
+    p = [dt - t * (-math.expm1(-dt / t)) for t in (t_lo, t_hi)]
+    e = [math.exp(-dt / t) for t in (t_lo, t_hi)]
+    return min(p), max(p), min(e), max(e)
 
 
 def _g(dt: float, t: float) -> float:
@@ -434,21 +444,15 @@ class JointStateConverter:
         relative slack)."""
         st = self.settings
         assert s.velocity is not None and s.velocity_error is not None
-        t_lo, t_hi = st.time_constant_min, st.time_constant_max
         v_lo, v_hi = s.velocity - s.velocity_error, s.velocity + s.velocity_error
-        rho_lo = rho_hi = None
-        end_lo = end_hi = None
-        for t in (t_lo, t_hi):
-            psi = dt - t * (-math.expm1(-dt / t))
-            decay = math.exp(-dt / t)
-            for v in (v_lo, v_hi):
-                r = v * dt + (vc - v) * psi
-                w = vc + (v - vc) * decay
-                rho_lo = r if rho_lo is None else np.minimum(rho_lo, r)
-                rho_hi = r if rho_hi is None else np.maximum(rho_hi, r)
-                end_lo = w if end_lo is None else np.minimum(end_lo, w)
-                end_hi = w if end_hi is None else np.maximum(end_hi, w)
-        assert rho_lo is not None and rho_hi is not None and end_lo is not None and end_hi is not None
+        p_lo, p_hi, e_lo, e_hi = _decay_range(dt, st.time_constant_min, st.time_constant_max)
+        # rho(dt) - rho0 = V0 (dt - psi) + Vc psi with dt - psi >= 0: smallest at the smallest V0,
+        # then at an end of the psi range (linear); V(dt) = Vc + (V0 - Vc) E likewise with E > 0
+        a, b = vc - v_lo, vc - v_hi
+        rho_lo = v_lo * dt + np.minimum(a * p_lo, a * p_hi)
+        rho_hi = v_hi * dt + np.maximum(b * p_lo, b * p_hi)
+        end_lo = vc - np.maximum(a * e_lo, a * e_hi)
+        end_hi = vc - np.minimum(b * e_lo, b * e_hi)
         slack = _CHECK_SLACK * (np.abs(s.length) + np.abs(s.velocity) * dt + np.abs(vc) * dt) + 1e-15
         lo = s.length - s.length_error + rho_lo - slack
         hi = s.length + s.length_error + rho_hi + slack
