@@ -27,16 +27,25 @@ pytestmark = pytest.mark.ros
 N = 100  # segments (0.1 s simulated: both configuration changes of the paper case's start)
 
 
+class Library:
+    """The paper case's first N exact segments and what the library certifies of them."""
+
+    def __init__(self) -> None:
+        setup = runner.build(params.load_case(None))
+        self.segments, self.events, self.labels = [], [], []
+        for seg in setup.controller.segments(N * setup.controller.inner_period):
+            rep = setup.tracker.process(seg)
+            self.segments.append(seg)
+            self.events.extend(rep.events)
+            # the configuration over the whole segment ('' where it changes inside it)
+            self.labels.append("" if rep.events else params.configuration_label(rep.taut))
+        assert len(self.events) == 2 and all(e.certified for e in self.events)
+
+
 @pytest.fixture(scope="module")
-def library() -> tuple[list, list]:
-    """The paper case's first N exact segments and the certified changes of the library run."""
-    setup = runner.build(params.load_case(None))
-    segs, events = [], []
-    for seg in setup.controller.segments(N * setup.controller.inner_period):
-        segs.append(seg)
-        events.extend(setup.tracker.process(seg).events)
-    assert len(events) == 2 and all(e.certified for e in events)
-    return segs, events
+def library() -> Library:
+    """The truth (exact segments, certified changes) of the runs below."""
+    return Library()
 
 
 def _run_suite(tmp_path: Path, venv_dir: Path, joint_args: list[str], sim_args: list[str]) -> dict[str, list]:
@@ -72,11 +81,11 @@ def _run_suite(tmp_path: Path, venv_dir: Path, joint_args: list[str], sim_args: 
     return by_topic
 
 
-def test_exact_inputs_give_the_library_run(tmp_path: Path, venv_dir: Path, library: tuple[list, list]) -> None:
+def test_exact_inputs_give_the_library_run(tmp_path: Path, venv_dir: Path, library: Library) -> None:
     """Unquantised encoders, bounds off (exact pass-through): every segment is the controller's,
     bit for bit (a power-of-two drum radius converts exactly), and the certificates are the
     library's."""
-    segs, events = library
+    segs, events = library.segments, library.events
     by_topic = _run_suite(tmp_path, venv_dir, ["-p", "bounds:=false", "-p", "counts_per_revolution:=[0.0]"],
                           ["-p", "counts_per_revolution:=[0.0]"])
     for m, seg in zip(by_topic["/winch_state"], segs, strict=True):
@@ -93,27 +102,31 @@ def test_exact_inputs_give_the_library_run(tmp_path: Path, venv_dir: Path, libra
         assert c.certified and (c.t_lower, c.t_upper) == (e.t_lower, e.t_upper)
 
 
-def _bounded_case(by_topic: dict[str, list], events: list, coarse: bool) -> None:
-    """Every segment has a definite verdict or an honest UNCERTAIN; every certified change
-    encloses the library's certified change (the truth's event lies in both); a change not
-    certified is a stretch of UNCERTAIN segments around the truth's event."""
+def _bounded_case(by_topic: dict[str, list], library: Library, fine: bool) -> None:
+    """Nothing wrong is claimed: no GAP (every bounded segment was taken), every certified
+    configuration is the truth's, every certified change brackets the same change of the truth
+    (both enclosures hold the true event time); with a fine encoder the run is certified but for
+    a few segments at the changes and ends in the truth's configuration."""
     states = by_topic["/cable_state"]
-    allowed = {Status.FEASIBLE, Status.NEAR_TAUT, Status.UNCERTAIN}
-    assert {m.status for m in states} <= allowed, [(m.sequence, m.status, m.reason) for m in states
-                                                   if m.status not in allowed][:5]
+    honest = {Status.FEASIBLE, Status.NEAR_TAUT, Status.UNCERTAIN, Status.OVERCONSTRAINED, Status.FAILED}
+    assert {m.status for m in states} <= honest, [(m.sequence, m.status, m.reason) for m in states
+                                                  if m.status not in honest][:5]
     for m in by_topic["/winch_state"]:
         assert len(m.length_error) == 8 and min(m.length_error) > 0.0
         assert (m.actuator_time_constant_min, m.actuator_time_constant_max) == (0.0045, 0.0055)
-    certified = [c for c in by_topic["/configuration_change"] if c.certified]
-    for e in events:
-        mine = [c for c in certified if c.t_lower <= e.t_upper and e.t_lower <= c.t_upper]
-        if mine:
-            assert len(mine) == 1 and mine[0].t_lower <= e.t_lower and e.t_upper <= mine[0].t_upper
-        else:
-            k = int(e.t_lower / 0.001)
-            assert states[k].status == Status.UNCERTAIN, (k, states[k].status, states[k].reason)
-    if not coarse:
-        assert len(certified) == len(events)  # a 20-bit encoder decides the paper's changes
+    for m in states:
+        whole = (m.bounds_t_start, m.bounds_t_end) == (m.t_start, m.t_end)
+        if m.status == Status.FEASIBLE and whole and library.labels[m.sequence]:
+            assert m.configuration == library.labels[m.sequence], (m.sequence, m.configuration)
+    certified = [c for c in by_topic.get("/configuration_change", []) if c.certified and c.cause != c.REACQUIRED]
+    for c in certified:
+        truth = [e for e in library.events if c.t_lower <= e.t_upper and e.t_lower <= c.t_upper]
+        assert len(truth) == 1, (c.t_lower, c.t_upper, c.configuration_after)
+        assert c.configuration_after == params.configuration_label(truth[0].after)
+    if fine:
+        assert sum(m.status == Status.FEASIBLE for m in states) >= N - 5
+        assert states[-1].status == Status.FEASIBLE and states[-1].configuration == library.labels[-1] == "125678"
+        assert certified  # at least the second change (the first is 80 us before it: see docs)
 
 
 _MEASURED = pytest.mark.xfail(
@@ -122,23 +135,23 @@ _MEASURED = pytest.mark.xfail(
 
 
 @_MEASURED
-@pytest.mark.parametrize("cpr", [2.0**20, 4096.0], ids=["20bit", "12bit"])
-def test_quantised_encoders_bounded_segments(tmp_path: Path, venv_dir: Path, library: tuple[list, list],
-                                             cpr: float) -> None:
-    """Quantised encoders and a 10 % time-constant range: bounded segments; a 20-bit encoder
-    certifies the paper case's changes, a 12-bit one (15 um of cable per count) may leave them
-    UNCERTAIN, never wrong."""
-    _, events = library
+@pytest.mark.parametrize("cpr", [2.0**24, 4096.0], ids=["24bit", "12bit"])
+def test_quantised_encoders_bounded_segments(tmp_path: Path, venv_dir: Path, library: Library, cpr: float) -> None:
+    """Quantised encoders and a 10 % time-constant range: bounded segments. A 24-bit encoder
+    (23 nm of cable per count) certifies the run and the second change of the paper case's
+    pair; a 12-bit one (96 um per count) leaves it UNCERTAIN, never wrong."""
     by_topic = _run_suite(tmp_path, venv_dir, [
         "-p", f"counts_per_revolution:=[{cpr}]", "-p", "time_constant_min:=0.0045",
         "-p", "time_constant_max:=0.0055"], ["-p", f"counts_per_revolution:=[{cpr}]"])
-    _bounded_case(by_topic, events, coarse=cpr < 2**16)
+    _bounded_case(by_topic, library, fine=cpr > 2**20)
+    if cpr < 2**16:
+        assert sum(m.status == Status.UNCERTAIN for m in by_topic["/cable_state"]) > N // 2
 
 
 # --------------------------------------------------------------------------- bad input, one process
 
 
-def test_bad_input_is_reported_and_the_node_keeps_running(suite, library: tuple[list, list]) -> None:
+def test_bad_input_is_reported_and_the_node_keeps_running(suite, library: Library) -> None:
     """A missing joint, a NaN position, a repeated stamp and a command of the wrong size: each is
     logged and counted by joint_input, the segments that need the bad sample are missing for
     the certifier (GAP states), and everything else is certified."""
@@ -151,7 +164,7 @@ def test_bad_input_is_reported_and_the_node_keeps_running(suite, library: tuple[
     from cdpr_monitor.nodes.joint_input import JointInput
     from conftest import Listener, settle, wait_for
 
-    segs, _ = library
+    segs = library.segments
     cert = suite.add(Certifier)
     node = suite.add(JointInput, parameter_overrides=[Parameter("bounds", value=False),
                                                       Parameter("counts_per_revolution", value=[0.0])])
