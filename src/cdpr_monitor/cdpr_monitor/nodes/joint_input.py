@@ -20,9 +20,11 @@ that the certifier reports; the node keeps running.
 from __future__ import annotations
 
 import argparse
+import bisect
 import sys
 import time
 from collections.abc import Sequence
+from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
@@ -65,6 +67,9 @@ PARAMETERS: common.ParameterTable = {
     "wait_for_certifiers": P(1, "start converting once this many certifiers said ready on 'ready' with a matched "
                              "winch_state subscription (earlier samples are dropped, counted); 0 = at once",
                              lo=0, hi=1000),
+    "poll_period": P(0.001, "take the JointStates and commands every this many s (wall) and convert them in the "
+                     "order of their DDS reception times (whatever the executor's callback order)",
+                     lo=0.0001, hi=1.0),
     "diagnostics_period": P(1.0, "period of /diagnostics, s (wall)", lo=0.01, hi=60.0),
     "log_period": P(5.0, "faults of one kind are logged at most once per this many s (wall; the first at once, "
                     "then a count)", lo=0.0, hi=3600.0, live=True),
@@ -119,8 +124,19 @@ class JointInput(Node):
         qos = common.stream_qos()
         self.winch_pub = self.create_publisher(WinchState, common.TOPIC_WINCH_STATE, qos)
         self.diag_pub = self.create_publisher(DiagnosticArray, common.TOPIC_DIAGNOSTICS, qos)
-        self.joint_sub = self.create_subscription(JointState, common.TOPIC_JOINT_STATES, self._on_joint_state, qos)
-        self.command_sub = self.create_subscription(Float64MultiArray, common.TOPIC_COMMANDS, self._on_command, qos)
+        # the inputs: subscriptions of a hidden node that no executor spins, taken by a timer in
+        # the order of their DDS reception times (which command came before which sample is the
+        # whole association; executors order callbacks by entity, not by arrival). No global
+        # arguments (a `-r __node:=x` must not rename it too): the names are resolved by this node
+        self._inbox = Node(f"_{self.get_name()}_inbox", context=self.context, namespace=self.get_namespace(),
+                           start_parameter_services=False, enable_rosout=False, use_global_arguments=False)
+        self.command_sub = self._inbox.create_subscription(
+            Float64MultiArray, self.resolve_topic_name(common.TOPIC_COMMANDS), _unused, qos)
+        self.joint_sub = self._inbox.create_subscription(
+            JointState, self.resolve_topic_name(common.TOPIC_JOINT_STATES), _unused, qos)
+        self._held: list[tuple[int, int, Any]] = []  # taken, received after the last poll began
+        self._closing = False
+        self.poll_timer = self.create_timer(float(p["poll_period"]), self._poll)
         self.ready_nodes: dict[str, dict[str, str]] = {}
         self.ready_sub = self.create_subscription(DiagnosticStatus, common.TOPIC_READY, self._on_ready,
                                                   common.ready_qos())
@@ -188,6 +204,32 @@ class JointInput(Node):
                                            {"joint_states": self.joint_sub, "commands": self.command_sub})
 
     # -- input ------------------------------------------------------------------------------
+    def _poll(self, final: bool = False) -> None:
+        """Take every waiting command and JointState and handle them in the order of their DDS
+        reception times; those received after this poll began are held for the next one (a
+        sample taken now may otherwise precede a command that arrived before it but is taken
+        later). A command and a sample received at the same nanosecond: the command first."""
+        if self._closing:
+            return
+        cut = time.time_ns()
+        batch = self._held
+        for kind, sub in ((0, self.command_sub), (1, self.joint_sub)):
+            with sub.handle:
+                take = sub.handle.take_message
+                while (got := take(sub.msg_type, False)) is not None:
+                    msg, info = got
+                    batch.append((int(info["received_timestamp"]), kind, msg))
+        if not batch:
+            return
+        batch.sort(key=lambda m: (m[0], m[1]))
+        keep = len(batch) if final else bisect.bisect_right(batch, cut, key=lambda m: m[0])
+        self._held = batch[keep:]
+        for _, kind, msg in batch[:keep]:
+            if kind == 0:
+                self._on_command(msg)
+            else:
+                self._on_joint_state(msg)
+
     def _on_command(self, msg: Float64MultiArray) -> None:
         self.commands_received += 1
         fault = self.converter.command(msg.data)
@@ -261,6 +303,19 @@ class JointInput(Node):
         out.header.stamp = self.get_clock().now().to_msg()
         out.status = [st]
         return out
+
+
+    def destroy_node(self) -> None:
+        """Stop polling, then destroy this node and the input node (what it still holds is
+        dropped)."""
+        self._closing = True
+        self.poll_timer.cancel()
+        super().destroy_node()
+        self._inbox.destroy_node()
+
+
+def _unused(_msg: object) -> None:
+    """The inbox subscriptions' callback (never called: no executor spins the inbox node)."""
 
 
 def main(args: Sequence[str] | None = None) -> int:
