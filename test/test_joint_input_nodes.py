@@ -81,6 +81,7 @@ def _run_suite(tmp_path: Path, venv_dir: Path, joint_args: list[str], sim_args: 
     return by_topic
 
 
+@pytest.mark.slow
 def test_exact_inputs_give_the_library_run(tmp_path: Path, venv_dir: Path, library: Library) -> None:
     """Unquantised encoders, bounds off (exact pass-through): every segment is the controller's,
     bit for bit (a power-of-two drum radius converts exactly), and the certificates are the
@@ -134,6 +135,7 @@ _MEASURED = pytest.mark.xfail(
            "they are on main the certifier refuses every bounded segment as a GAP", strict=False)
 
 
+@pytest.mark.slow
 @_MEASURED
 @pytest.mark.parametrize("cpr", [2.0**24, 4096.0], ids=["24bit", "12bit"])
 def test_quantised_encoders_bounded_segments(tmp_path: Path, venv_dir: Path, library: Library, cpr: float) -> None:
