@@ -298,6 +298,34 @@ def test_inconsistent_segments_are_refused(truth: list[WinchSegment]) -> None:
     assert {10, 20, 30} <= set(refused)  # the segments that ran with the new command
 
 
+def test_long_segment_refused_with_max_duration(truth: list[WinchSegment]) -> None:
+    """A sample lost upstream (the broadcaster skipped it): with max_duration the 2 ms segment
+    is refused (a command may have changed inside it), not certified as one."""
+    sim = _settings()
+    conv = ji.JointStateConverter(_settings(max_duration=0.0015))
+    segs, faults = [], []
+    for k, seg in enumerate(truth[:25]):
+        enc = ji.encode(sim, seg.length, seg.velocity, seg.commanded)
+        if k % 10 == 0:
+            conv.command(enc.command.tolist())
+        if k == 10:
+            continue  # never received
+        out = conv.joint_state(k * 1_000_000, sim.joints, enc.position.tolist(), enc.velocity.tolist())
+        faults.extend(out.faults)
+        segs.extend([out.segment] if out.segment is not None else [])
+    assert [(f.kind, f.sample) for f in faults] == [(ji.DURATION, 9)] and "0.002 s between" in faults[0].message
+    assert [s.sequence for s in segs] == [*range(9), *range(10, 23)]  # sample 11 took number 10
+
+
+def test_zero_stamps_are_named(truth: list[WinchSegment]) -> None:
+    sim = _settings()
+    conv = ji.JointStateConverter(sim)
+    enc = ji.encode(sim, truth[0].length, truth[0].velocity, truth[0].commanded)
+    conv.joint_state(0, sim.joints, enc.position.tolist())
+    out = conv.joint_state(0, sim.joints, enc.position.tolist())
+    assert out.faults[0].kind == ji.STAMP and "are the JointStates stamped?" in out.faults[0].message
+
+
 def test_exact_mode_passes_the_floats_through(truth: list[WinchSegment]) -> None:
     sim = _settings(counts_per_revolution=0.0)
     conv = ji.JointStateConverter(_settings(counts_per_revolution=0.0, bounds=False, time_constant_range=None))
@@ -335,6 +363,7 @@ def test_offset_and_negative_scale(truth: list[WinchSegment]) -> None:
     ({"time_constant": 0.0}, "actuator_time_constant"),
     ({"time_constant_range": (0.006, 0.007)}, "contain"),
     ({"velocity_source": "guess"}, "velocity_source"),
+    ({"max_duration": -1.0}, "max_segment_duration"),
 ])
 def test_bad_settings(kw: dict, text: str) -> None:
     args: dict = {"joints": ["a", "b", "c"], "time_constant": 0.005, **kw}

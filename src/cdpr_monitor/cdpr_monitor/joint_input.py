@@ -72,6 +72,7 @@ COMMAND = "command"  # wrong size or non-finite command
 NO_COMMAND = "no_command"  # no valid command in force: the segment is skipped
 NO_VELOCITY = "no_velocity"  # no velocity in the sample and none can be estimated yet
 INCONSISTENT = "inconsistent"  # the next sample contradicts the segment's bounded model
+DURATION = "duration"  # longer than max_duration between two samples (samples missing?)
 
 VELOCITY_SOURCES = ("auto", "joint_states", "estimate")
 
@@ -142,6 +143,7 @@ class JointInputSettings:
     time_constant_range: tuple[float, float] | None
     velocity_source: str
     bounds: bool
+    max_duration: float  # s: a longer segment is refused (0 = no limit)
     command_order: np.ndarray  # (m,) int: cable i's command is commands[command_order[i]]
     quantum: np.ndarray  # (m,) m: |length_scale| * one encoder count (0 if not quantised)
 
@@ -160,6 +162,7 @@ class JointInputSettings:
         time_constant_range: tuple[float, float] | None = None,
         velocity_source: str = "auto",
         bounds: bool = True,
+        max_duration: float = 0.0,
     ) -> JointInputSettings:
         """Checked settings (raises :class:`JointInputError` naming the setting).
         ``command_joints`` empty = ``joints`` (the controller's joint order)."""
@@ -188,6 +191,8 @@ class JointInputSettings:
                 raise JointInputError(f"time_constant_min/max: [{lo}, {hi}] s must be finite, > 0 and contain "
                                       f"actuator_time_constant {t_a} s")
             rng = None if lo == hi == t_a else (lo, hi)
+        if not (math.isfinite(max_duration) and max_duration >= 0.0):
+            raise JointInputError(f"max_segment_duration: {max_duration} s must be finite and >= 0")
         if velocity_source not in VELOCITY_SOURCES:
             raise JointInputError(f"velocity_source: {velocity_source!r} is not one of {', '.join(VELOCITY_SOURCES)}")
         scale = _per_joint("length_scale", length_scale, n, nonzero=True)
@@ -203,7 +208,7 @@ class JointInputSettings:
             calibration_error=_per_joint("calibration_error", calibration_error, n, nonneg=True),
             velocity_error=_per_joint("velocity_error", velocity_error, n, nonneg=True),
             time_constant=t_a, time_constant_range=rng, velocity_source=velocity_source, bounds=bool(bounds),
-            command_order=order, quantum=quantum,
+            max_duration=float(max_duration), command_order=order, quantum=quantum,
         )
 
     @property
@@ -315,8 +320,9 @@ class JointStateConverter:
         faults: list[Fault] = []
         if self._last_ns is not None and stamp_ns <= self._last_ns:
             what = "repeats" if stamp_ns == self._last_ns else f"is {(self._last_ns - stamp_ns) * 1e-9:.9g} s before"
+            hint = " (are the JointStates stamped?)" if stamp_ns == 0 else ""
             return Output(None, (Fault(STAMP, -1, f"sample stamped {stamp_ns * 1e-9:.9f} s {what} the previous "
-                                       "one: ignored"),))
+                                       f"one: ignored{hint}"),))
         index = self._next_index
         self._next_index += 1
         self._last_ns = stamp_ns
@@ -333,9 +339,16 @@ class JointStateConverter:
         seg = None
         pending = self._pending  # sample index - 1 with the command of its segment, or None
         if pending is not None and pending.start.velocity is not None:
-            seg, why = self._complete(pending, sample)
-            if seg is None:
-                faults.append(Fault(INCONSISTENT, pending.start.seq, why))
+            dt_ns = sample.stamp_ns - pending.start.stamp_ns
+            if self.settings.max_duration and dt_ns * 1e-9 > self.settings.max_duration:
+                faults.append(Fault(DURATION, pending.start.seq, f"segment {pending.start.seq} refused: "
+                                    f"{dt_ns * 1e-9:.6g} s between samples {pending.start.seq} and {index}, more "
+                                    f"than max_segment_duration {self.settings.max_duration:g} s (samples missing? "
+                                    "a command may have changed in between)"))
+            else:
+                seg, why = self._complete(pending, sample)
+                if seg is None:
+                    faults.append(Fault(INCONSISTENT, pending.start.seq, why))
         if sample.velocity is None:
             sample = self._estimate(sample, pending)
         self._pending = None

@@ -62,6 +62,9 @@ PARAMETERS: common.ParameterTable = {
     "time_constant_min": P(0.0, "smallest true t_a, s (0 with time_constant_max 0 = exactly "
                            "actuator_time_constant)", lo=0.0, hi=10.0),
     "time_constant_max": P(0.0, "largest true t_a, s", lo=0.0, hi=10.0),
+    "max_segment_duration": P(0.0, "refuse a segment longer than this, s (samples missing: a command may have "
+                              "changed in between); 0 = no limit (e.g. 1.5 x the joint state broadcaster's period)",
+                              lo=0.0, hi=3600.0),
     "bounds": P(True, "publish the measurement bounds; false = exact segments (the certificates are then about "
                 "the converted floats only: simulations without encoders)"),
     "wait_for_certifiers": P(1, "start converting once this many certifiers said ready on 'ready' with a matched "
@@ -78,7 +81,7 @@ del P
 
 WAIT_CHECK_PERIOD = 0.05  # s wall: start conditions checked this often while waiting
 WAIT_LOG_PERIOD = 5.0  # s wall: what it waits for is logged this often
-_ERROR_KINDS = (ji.SAMPLE, ji.COMMAND, ji.NO_COMMAND, ji.INCONSISTENT, ji.NO_VELOCITY)
+_ERROR_KINDS = (ji.SAMPLE, ji.COMMAND, ji.NO_COMMAND, ji.INCONSISTENT, ji.NO_VELOCITY, ji.DURATION)
 
 
 def settings_of(p: dict[str, object], n_cables: int, t_a: float) -> ji.JointInputSettings:
@@ -96,10 +99,12 @@ def settings_of(p: dict[str, object], n_cables: int, t_a: float) -> ji.JointInpu
             calibration_error=list(p["calibration_error"]),  # type: ignore[call-overload]
             velocity_error=list(p["velocity_error"]),  # type: ignore[call-overload]
             time_constant_range=None if t_lo == t_hi == 0.0 else (t_lo, t_hi),
-            velocity_source=str(p["velocity_source"]), bounds=bool(p["bounds"]))
+            velocity_source=str(p["velocity_source"]), bounds=bool(p["bounds"]),
+            max_duration=float(p["max_segment_duration"]))  # type: ignore[arg-type]
     except ji.JointInputError as err:
         name = str(err).split(":", 1)[0]
         name = "time_constant_min/max" if name.startswith("time_constant") else name
+        name = "actuator_time_constant" if name.startswith("actuator") else name
         raise common.ParameterError(f"parameter '{name}': {str(err).split(': ', 1)[-1]}") from None
 
 
@@ -294,7 +299,7 @@ class JointInput(Node):
             "commands_received": self.commands_received,
             "segments_published": self.segments_published,
             **{f"faults_{k}": self.faults.get(k, 0) for k in (ji.STAMP, ji.SAMPLE, ji.COMMAND, ji.NO_COMMAND,
-                                                              ji.NO_VELOCITY, ji.INCONSISTENT)},
+                                                              ji.NO_VELOCITY, ji.INCONSISTENT, ji.DURATION)},
             "time_origin_s": "" if origin is None else f"{origin * 1e-9:.9f}",
             "last_fault": self.last_fault,
         }

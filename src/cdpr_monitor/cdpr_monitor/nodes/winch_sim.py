@@ -135,6 +135,7 @@ class WinchSim(Node):
 
             self.joints = settings_of({**p, "command_joints": [], "calibration_error": [0.0],
                                        "velocity_error": [0.0], "velocity_source": "auto", "bounds": True,
+                                       "max_segment_duration": 0.0,
                                        "time_constant_min": 0.0, "time_constant_max": 0.0},
                                       self.n_cables, self.controller.time_constant)
             if self.joints.n_cables != self.n_cables:
