@@ -418,7 +418,7 @@ class JointStateConverter:
         if pending is None or pending.start.seq != sample.seq - 1:
             return sample
         st, prev = self.settings, pending.start
-        dt = (sample.stamp_ns - prev.stamp_ns) * 1e-9
+        dt = (sample.stamp_ns - prev.stamp_ns) / 1e9
         vc = pending.commanded
         x = sample.length - prev.length - vc * dt
         ex = prev.length_error + sample.length_error
@@ -430,7 +430,7 @@ class JointStateConverter:
         vel = vc + mid
         if not st.bounds:
             return sample._replace(velocity=vel, velocity_error=np.zeros(st.n_cables))
-        err = (rad + st.velocity_error + 1e-9 * (np.abs(vc) + np.abs(mid) + np.abs(rad))) * (1.0 + _MARGIN)
+        err = (rad + 1e-9 * (np.abs(vc) + np.abs(mid) + np.abs(rad))) * (1.0 + _MARGIN)  # 1e-9: g and the products in floats
         return sample._replace(velocity=vel, velocity_error=err)
 
     def _complete(self, pending: _Pending, end: _Sample) -> tuple[WinchSegment | None, str]:
@@ -438,13 +438,13 @@ class JointStateConverter:
         contradicts its bounded model)."""
         st, s = self.settings, pending.start
         assert self._origin_ns is not None and s.velocity is not None and s.velocity_error is not None
-        dt = (end.stamp_ns - s.stamp_ns) * 1e-9
+        dt = (end.stamp_ns - s.stamp_ns) / 1e9  # correctly rounded (ns < 2**53)
         if st.bounds:
             why = self._inconsistency(s, pending.commanded, dt, end)
             if why:
                 return None, why
         b = st.bounds
-        seg = WinchSegment(sequence=s.seq, start=(s.stamp_ns - self._origin_ns) * 1e-9, duration=dt,
+        seg = WinchSegment(sequence=s.seq, start=(s.stamp_ns - self._origin_ns) / 1e9, duration=dt,
                            time_constant=st.time_constant, length=s.length, velocity=s.velocity,
                            commanded=pending.commanded, length_error=s.length_error if b else None,
                            velocity_error=s.velocity_error if b else None,
