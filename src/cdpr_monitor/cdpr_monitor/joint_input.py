@@ -430,7 +430,8 @@ class JointStateConverter:
         vel = vc + mid
         if not st.bounds:
             return sample._replace(velocity=vel, velocity_error=np.zeros(st.n_cables))
-        err = (rad + 1e-9 * (np.abs(vc) + np.abs(mid) + np.abs(rad))) * (1.0 + _MARGIN)  # 1e-9: g and the products in floats
+        # 1e-9 relative: g and the products evaluated in floats
+        err = (rad + 1e-9 * (np.abs(vc) + np.abs(mid) + np.abs(rad))) * (1.0 + _MARGIN)
         return sample._replace(velocity=vel, velocity_error=err)
 
     def _complete(self, pending: _Pending, end: _Sample) -> tuple[WinchSegment | None, str]:
