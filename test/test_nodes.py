@@ -261,7 +261,7 @@ def test_params_files_and_launch_installed(repo_root: Path, install_dir: Path) -
     launch = share / "launch" / "cdpr_monitor.launch.py"
     assert launch.is_file()
     compile(launch.read_text(), str(launch), "exec")
-    for name in ("winch_sim", "certifier", "recorder"):
+    for name in ("winch_sim", "certifier", "recorder", "joint_input"):
         assert (share / "params" / "nodes" / f"{name}.yaml").is_file()
         import yaml
 
@@ -269,7 +269,7 @@ def test_params_files_and_launch_installed(repo_root: Path, install_dir: Path) -
         assert "ros__parameters" in data[f"/**/{name}"]
 
 
-@pytest.mark.parametrize("exe", ["winch_sim", "certifier", "recorder", "bringup"])
+@pytest.mark.parametrize("exe", ["winch_sim", "certifier", "recorder", "joint_input", "bringup"])
 def test_help(exe: str, venv_dir: Path) -> None:
     out = subprocess.run([str(venv_dir / "bin" / "cdpr-run"), exe, "--help"], capture_output=True, text=True,
                          timeout=120, env=dict(os.environ))
