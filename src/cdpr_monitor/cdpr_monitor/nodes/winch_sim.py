@@ -66,7 +66,8 @@ PARAMETERS: common.ParameterTable = {
         "winch_state subscriptions (and, with flow control, cable_state publishers) are matched; 0 = "
         "do not wait for any", lo=0, hi=1000),
     "wait_for_recorder": P(False, "also wait for a ready recorder (bag open, subscribed)"),
-    "wait_for_subscribers": P(0, "and for at least this many winch_state subscriptions (any node)", lo=0, hi=1000),
+    "wait_for_subscribers": P(0, "and for at least this many winch_state subscriptions (any node; joint_states with "
+                              "output standard)", lo=0, hi=1000),
     "start_delay": P(0.5, "wall time to wait once all the above are there (discovery of the other topics), s",
                      lo=0.0, hi=60.0),
     "output": P("winch_state", "winch_state (cdpr_msgs/WinchState and joint_states of the cable lengths) or "
