@@ -82,13 +82,16 @@ def _run_suite(tmp_path: Path, venv_dir: Path, joint_args: list[str], sim_args: 
 
 
 @pytest.mark.slow
-def test_exact_inputs_give_the_library_run(tmp_path: Path, venv_dir: Path, library: Library) -> None:
+@pytest.mark.parametrize("rate", [0.0, 1.0], ids=["flow", "realtime"])
+def test_exact_inputs_give_the_library_run(tmp_path: Path, venv_dir: Path, library: Library, rate: float) -> None:
     """Unquantised encoders, bounds off (exact pass-through): every segment is the controller's,
-    bit for bit (a power-of-two drum radius converts exactly), and the certificates are the
-    library's."""
+    bit for bit (a power-of-two drum radius converts exactly; each command is attributed to
+    the segment it drove), and the certificates are the library's; with flow control and in
+    real time (1 kHz, the segments published as they are due)."""
     segs, events = library.segments, library.events
     by_topic = _run_suite(tmp_path, venv_dir, ["-p", "bounds:=false", "-p", "counts_per_revolution:=[0.0]"],
-                          ["-p", "counts_per_revolution:=[0.0]"])
+                          ["-p", "counts_per_revolution:=[0.0]", "-p", f"rate:={rate}",
+                           "-p", f"max_in_flight:={8 if rate == 0 else 0}"])
     for m, seg in zip(by_topic["/winch_state"], segs, strict=True):
         assert np.array_equal(np.asarray(m.length), seg.length), m.sequence
         assert np.array_equal(np.asarray(m.actuator_velocity), seg.velocity), m.sequence
