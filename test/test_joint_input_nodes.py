@@ -12,6 +12,7 @@ import math
 import os
 import signal
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -233,3 +234,53 @@ def test_bringup_output_standard(venv_dir: Path) -> None:
     assert "50 segments published, 50 certified" in out.stdout, out.stdout
     assert "50 of 50 accounted for" in out.stdout, out.stdout
     assert "joint_input: 51 JointStates, 5 commands received, 50 segments published; faults: none" in out.stdout
+
+
+def test_waits_for_a_ready_certifier_then_says_ready(rclpy_context: object) -> None:
+    """Samples before a certifier is ready are dropped and counted (the certifier would miss
+    them); then joint_input starts at the next sample and says ready (role joint_input) with
+    its matched publisher counts, which winch_sim with output standard waits for."""
+    from diagnostic_msgs.msg import DiagnosticStatus
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+    from sensor_msgs.msg import JointState
+
+    from cdpr_monitor.nodes.joint_input import JointInput
+    from conftest import wait_for
+    from test_startup import FakeNode
+
+    node = JointInput(context=rclpy_context)
+    probe = Node("probe", context=rclpy_context)  # type: ignore[arg-type]
+    ready: list[DiagnosticStatus] = []
+    probe.create_subscription(DiagnosticStatus, common.TOPIC_READY, ready.append, common.ready_qos())
+    pub = probe.create_publisher(JointState, common.TOPIC_JOINT_STATES, common.stream_qos())
+    executor = SingleThreadedExecutor(context=rclpy_context)  # type: ignore[arg-type]
+    executor.add_node(node)
+    executor.add_node(probe)
+    fake = None
+
+    def spin_until(cond: Callable[[], object], what: str) -> None:
+        def step() -> bool:
+            executor.spin_once(timeout_sec=0.02)
+            return bool(cond())
+        wait_for(step, 20.0, what)
+
+    try:
+        spin_until(lambda: node.joint_sub.get_publisher_count() > 0, "the probe's publisher matched")
+        pub.publish(JointState(name=["winch_1"], position=[0.0]))
+        spin_until(lambda: node.samples_before_start == 1, "the sample dropped before the start")
+        diag = node.diagnostics().status[0]
+        assert diag.level == DiagnosticStatus.WARN and "1 ready certifier(s) (have 0)" in diag.message
+        assert not node.started and not [m for m in ready if m.name == "/joint_input"]
+        fake = FakeNode(rclpy_context, "fake_certifier", common.ROLE_CERTIFIER, {"winch_state": 1}, False)
+        spin_until(lambda: node.started, "the start")
+        spin_until(lambda: any(m.name == "/joint_input" for m in ready), "joint_input's ready message")
+        values = {kv.key: kv.value for kv in next(m for m in ready if m.name == "/joint_input").values}
+        assert values["role"] == common.ROLE_JOINT_INPUT and int(values["joint_states_publishers"]) >= 1
+        assert values["commands_publishers"] == "0"  # nobody publishes commands here
+        assert node.converter.samples == 0  # the dropped sample is not sample 0
+    finally:
+        if fake is not None:
+            fake.node.destroy_node()
+        probe.destroy_node()
+        node.destroy_node()
