@@ -139,13 +139,7 @@ def _bounded_case(by_topic: dict[str, list], library: Library, fine: bool) -> No
         assert states[-1].status == Status.FEASIBLE and states[-1].configuration == library.labels[-1] == "125678"
 
 
-_MEASURED = pytest.mark.xfail(
-    reason="needs certificates under measurement bounds (issue 13 item 1, engineer 'measured'): until "
-           "they are on main the certifier refuses every bounded segment as a GAP", strict=False)
-
-
 @pytest.mark.slow
-@_MEASURED
 @pytest.mark.parametrize("cpr", [2.0**24, 4096.0], ids=["24bit", "12bit"])
 def test_quantised_encoders_bounded_segments(tmp_path: Path, venv_dir: Path, library: Library, cpr: float) -> None:
     """Quantised encoders and a 10 % time-constant range: bounded segments. A 24-bit encoder

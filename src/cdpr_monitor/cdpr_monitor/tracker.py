@@ -404,11 +404,33 @@ class Tracker:
             near_taut=self.settings.near_taut, backend=self.settings.backend,
         )
 
-    def _advance(self, seg: WinchSegment) -> SegmentReport:
+    def _epsilon(self, seg: WinchSegment) -> float:
+        """The smallest step of the halving and of the bracket's moves in ``seg``: the
+        settings' epsilon, or for a segment with measurement bounds the time in which the
+        fastest cable moves by the length width the bounds leave at the segment's end
+        (shorter steps cannot shrink the enclosures further: the bounds' share does not
+        depend on the step).  It only saves work: every certificate is checked as usual
+        whatever the step."""
         eps = self.settings.epsilon
+        if not seg.bounded:
+            return eps
+        rho = length_enclosure(seg, seg.duration, seg.duration)
+        width = float(np.max(rho.hi - rho.lo))
+        speed = float(np.max(np.abs(seg.velocity) + np.abs(seg.commanded) + seg.errors()[1]))
+        if not (width > 0.0 and speed > 0.0):
+            return eps
+        return min(max(eps, width / speed), 1e-2 * seg.duration)
+
+    def _advance(self, seg: WinchSegment) -> SegmentReport:
+        # a failed step this short is located; with measurement bounds from 16 epsilon on (the
+        # certified steps shrink geometrically towards an undecidable stretch: stop early),
+        # computed on the first failure (-1: not yet)
+        shortest = self.settings.epsilon if not seg.bounded else -1.0
         dur = seg.duration
         s = 0.0
         h = self._step if self._step > 0.0 else dur
+        if seg.bounded and h < 1e-2 * dur:
+            h = dur  # (a step left tiny by an undecidable stretch: halving down is cheaper than growing)
         events: list[ConfigurationChange] = []
         status = Status.FEASIBLE
         reasons: list[str] = []
@@ -438,7 +460,9 @@ class Tracker:
                     continue
                 if v.status == Status.OVERCONSTRAINED:
                     return self._lost(seg, s, Status.OVERCONSTRAINED, v.reason, events, subdivisions)
-                short = end - s <= eps or depth >= self.settings.max_depth
+                if shortest < 0.0:
+                    shortest = 16.0 * self._epsilon(seg)
+                short = end - s <= shortest or depth >= self.settings.max_depth
                 if v.status == Status.NEAR_TAUT and near_s:
                     # at rest (after a near-taut piece): accept [s, end] as near-taut, one
                     # certification per step as in motion.  A margin that really crosses 0
@@ -581,19 +605,22 @@ class Tracker:
         The end of the bracket moves forward (steps eps, 2 eps, 4 eps, ...) while C
         is uncertain at it (the crossing is within the rounding resolution of the
         point); it stops where C is certified UNFEASIBLE (a change in (a, b']) or
-        FEASIBLE (no change located: an uncertain stretch [a, b']).
+        FEASIBLE (no change located: an uncertain stretch [a, b']).  The steps stop growing
+        at 1e-4 s, or for a segment with measurement bounds (whose uncertain stretches can
+        last long) at the segment's duration.
         """
         assert self.taut is not None
         taut = self.taut
-        eps = self.settings.epsilon
+        eps = self._epsilon(seg)
         step = eps
+        longest = seg.duration if seg.bounded else 1e-4
         lower = a if since is None else since  # C certified on [.., lower]
         t_lo = _down(seg.start + lower)
         if not self._continuous and self.hole_since is not None:
             # C was not certified on a hole since the last change: the change may lie in it
             t_lo = min(t_lo, self.hole_since)
         p = self._certify(taut, seg, b, b, self.guess)
-        while p.status in (Status.UNCERTAIN, Status.NEAR_TAUT) and b < seg.duration and step < 1e-4:
+        while p.status in (Status.UNCERTAIN, Status.NEAR_TAUT) and b < seg.duration and step < longest:
             b = min(seg.duration, b + step)
             step *= 2.0
             p = self._certify(taut, seg, b, b, self.guess)
