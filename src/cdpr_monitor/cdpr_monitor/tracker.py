@@ -55,6 +55,7 @@ import numpy as np
 from . import acquisition as _acq
 from .acquisition import AcquisitionRegion, Branch
 from .certify import certify_configuration, check_backend
+from .fastcert import certify_configuration_fast
 from .interval import Interval, IntervalError
 from .kinematics import distances_interval
 from .model import Model
@@ -105,6 +106,14 @@ class TrackerSettings:
     # about the vertical by multiples of acquisition_yaw_step degrees; cdpr_monitor.acquisition)
     acquisition_search: str = "local"
     acquisition_yaw_step: float = 30.0
+    # m: the local search takes a configuration only if its certified pose box lies within
+    # this distance of the pose guess (each coordinate of the 4 reference points); one
+    # farther away is another equilibrium branch of the same lengths, reported, not taken
+    acquisition_reach: float = 0.05
+    # most segments between two acquisition attempts while the track stays lost (the wait
+    # doubles after each failed attempt, from 1: bounded cost per segment when nothing
+    # can be certified, e.g. coarse measured inputs); 1 = an attempt on every segment
+    acquisition_backoff: int = 16
     backend: str = "compiled"
 
     def __post_init__(self) -> None:
@@ -123,6 +132,8 @@ class TrackerSettings:
             acquisition_limit=int(getattr(tracker, "acquisition_limit", 2000)),
             acquisition_search=str(getattr(tracker, "acquisition_search", "local")),
             acquisition_yaw_step=float(getattr(tracker, "acquisition_yaw_step", 30.0)),
+            acquisition_reach=float(getattr(tracker, "acquisition_reach", 0.05)),
+            acquisition_backoff=int(getattr(tracker, "acquisition_backoff", 16)),
             backend=backend,
         )
 
@@ -135,6 +146,12 @@ _LOST_STATUS = {
     Successor.NO_QUASI_STATIC: Status.UNCERTAIN,  # a certified event; nothing holds after it
     Successor.UNIQUE: Status.FAILED,  # (not reached)
 }
+
+
+_FEASIBLE = Status.FEASIBLE
+_new_tuple = tuple.__new__
+if len(SegmentReport._fields) != 11:  # pragma: no cover (Tracker._advance builds it by position)
+    raise ImportError("tracker: SegmentReport has a new field; Tracker._advance builds it by position")
 
 
 class WorkBoundReached(Exception):
@@ -223,6 +240,10 @@ class Tracker:
     acquisition: ConfigurationChange | None = None  # outcome of the last acquire()
     acquisition_region: AcquisitionRegion | None = None  # what that outcome covers
     _exclusions: dict[tuple[tuple[int, ...], bytes], bool] = field(default_factory=dict)
+    # the configuration whose float solution carries the pose guess while the track is lost
+    _guide: tuple[int, ...] | None = None
+    _failed_acquisitions: int = 0  # consecutive failed attempts of the current loss
+    _acquisition_wait: int = 0  # segments to skip before the next attempt
 
     def __post_init__(self) -> None:
         self.data = Data(self.model)
@@ -240,15 +261,24 @@ class Tracker:
         self._work = 0
         self._limit = self.settings.max_certifications
         try:
-            return self._process(seg)
+            return self._advance(seg) if self.taut is not None else self._process(seg)
         finally:
             self._limit = None
 
     def _process(self, seg: WinchSegment) -> SegmentReport:
         if self.taut is None:
+            if self._acquisition_wait > 0:
+                self._acquisition_wait -= 1
+                return SegmentReport(
+                    seg.sequence, seg.start, seg.end, Status.FAILED, None, None, (), 0,
+                    f"lost track: {self._failed_acquisitions} acquisition attempts failed, the next in "
+                    f"{self._acquisition_wait + 1} segment(s) (acquisition_backoff "
+                    f"{self.settings.acquisition_backoff})", self._work,
+                )
             try:
                 found = self.acquire(seg, 0.0)
             except WorkBoundReached:
+                self._back_off()
                 return SegmentReport(
                     seg.sequence, seg.start, seg.end, Status.UNCERTAIN, None, None, (), 0,
                     f"work bound of {self.settings.max_certifications} certifications reached "
@@ -257,15 +287,24 @@ class Tracker:
             acq = self.acquisition
             assert acq is not None
             if found is None:
+                self._back_off()
                 return SegmentReport(
                     seg.sequence, seg.start, seg.end, Status.FAILED, None, None, (), 0,
                     f"no configuration could be certified (lost track): {acq.reason}", self._work,
                 )
+            self._failed_acquisitions = self._acquisition_wait = 0
             self._near_end = False
             self.hole_since = None
             rep = self._advance(seg)
             return rep._replace(events=(acq,) + rep.events)
         return self._advance(seg)
+
+    def _back_off(self) -> None:
+        """One more failed acquisition attempt: wait 1, 2, 4, ... segments (at most
+        ``acquisition_backoff``) before the next."""
+        self._failed_acquisitions += 1
+        self._acquisition_wait = min(2 ** (self._failed_acquisitions - 1),
+                                     max(1, self.settings.acquisition_backoff)) - 1
 
     def acquire(self, seg: WinchSegment, s: float, search: str | None = None) -> tuple[int, ...] | None:
         """Re-acquire the configuration at segment offset s: certify the 6-cable
@@ -312,6 +351,10 @@ class Tracker:
         undecided: list[tuple[int, ...]] = []
         branches: list[Branch] = []
         tried: list[tuple[int, ...]] = []
+        far: list[tuple[float, tuple[int, ...]]] = []  # local search: FEASIBLE beyond the reach
+        open_: list[Verdict] = []  # neither FEASIBLE nor UNFEASIBLE, with a float solution
+        guess12 = np.asarray(self.guess[:12], dtype=np.float64)
+        reach = self.settings.acquisition_reach
         for n in (6, 5):
             for cand in combinations(cables, n):
                 tried.append(cand)
@@ -320,6 +363,8 @@ class Tracker:
                     feasible.append(v)
                 elif v.status != Status.UNFEASIBLE:
                     undecided.append(cand)
+                    if v.z is not None:
+                        open_.append(v)
                 for k, x0 in enumerate(starts):
                     w = v if k == 0 else self._certify(cand, seg, s, s, x0)
                     if w.status == Status.FEASIBLE and w.box is not None and w.z is not None:
@@ -327,6 +372,19 @@ class Tracker:
                         orientation = _acq.proper(self.model, w.box[:12])
                         if orientation is True or (k == 0 and orientation is None):
                             _acq.add_branch(branches, _acq.branch(self.model, cand, w.box[:12], w.z, self.guess))
+            if search == "local" and feasible and open_:
+                # another branch: a FEASIBLE pose farther from the guess than an undecided
+                # candidate's float solution, by more than the reach (the robot is more
+                # likely there: the continuous motion is not followed by a jump)
+                nearest = min(float(np.max(np.abs(np.asarray(u.z[:12]) - guess12))) for u in open_)  # type: ignore[index]
+                keep = []
+                for v in feasible:
+                    d = _distance(v, guess12)
+                    if d > nearest + reach:
+                        far.append((d, v.taut))
+                    else:
+                        keep.append(v)
+                feasible = keep
             if len(feasible) == 1:  # a unique one needs every other excluded near the pose
                 undecided = [c for c in undecided if not self._excluded(c, self.guess[:12], seg, s)]
             if feasible and search == "local":
@@ -360,6 +418,9 @@ class Tracker:
             if undecided:
                 why += f"; not unique: {len(undecided)} candidates not decided"
             why += f"; {said}"
+            if far:
+                why += (f"; other equilibrium branches beyond acquisition_reach {reach:g} m, not taken: "
+                        + ", ".join(f"{configuration_label(c)} at {d:.3g} m" for d, c in sorted(far)[:4]))
             self.acquisition = ConfigurationChange(
                 t, t, (), taut, Cause.REACQUIRED, -1, certified, why,
                 Successor.UNIQUE if certified else Successor.AMBIGUOUS, tuple(undecided[:8]), t,
@@ -376,9 +437,16 @@ class Tracker:
         else:
             why = (
                 f"several configurations certified feasible: {labels}" if feasible
-                else f"no configuration certified feasible ({len(undecided)} not decided)"
+                else f"no configuration certified feasible near the pose guess ({len(undecided)} not decided)"
             ) + scope
             found = tuple(v.taut for v in feasible)
+        if far:
+            far.sort()
+            why += (f"; certified feasible only farther than acquisition_reach {reach:g} m from the pose guess "
+                    "(another equilibrium branch of these lengths, not taken): "
+                    + ", ".join(f"{configuration_label(c)} at {d:.3g} m" for d, c in far[:4]))
+        if search == "local" and not feasible:
+            self._follow(open_, guess12)
         self.acquisition_region = AcquisitionRegion(search, len(tried), per, None, 0.0, 0.0, tuple(branches), why)
         self.acquisition = ConfigurationChange(
             t, t, (), (), Cause.REACQUIRED, -1, False, why,
@@ -389,6 +457,27 @@ class Tracker:
         return None
 
     # -- internals ------------------------------------------------------------------
+    def _follow(self, candidates: list[Verdict], guess12: np.ndarray) -> None:
+        """Carry the pose guess along while the track is lost (an uncertified estimate: it
+        only chooses where the next acquisition starts and what is "near"): the float
+        solution of the configuration followed so far if it is still open (neither
+        certified FEASIBLE nor UNFEASIBLE), else that of the open candidate nearest to
+        the guess, if within ``acquisition_reach``.  Without it a lost stretch keeps the
+        guess where the track was lost, and a later acquisition from there can certify
+        another equilibrium branch, far from the robot."""
+        best: tuple[float, Verdict] | None = None
+        for v in candidates:
+            assert v.z is not None
+            d = float(np.max(np.abs(np.asarray(v.z[:12]) - guess12)))
+            if v.taut == self._guide:
+                best = (-1.0, v)
+                break
+            if best is None or d < best[0]:
+                best = (d, v)
+        if best is not None:
+            self.guess = best[1].z  # type: ignore[assignment]
+            self._guide = best[1].taut
+
     def _certify(
         self, taut: tuple[int, ...], seg: WinchSegment, s_lo: float, s_hi: float, guess: np.ndarray
     ) -> Verdict:
@@ -398,10 +487,16 @@ class Tracker:
         if self._limit is not None and self._work >= self._limit:
             raise WorkBoundReached
         self._work += 1
+        st = self.settings
+        if st.backend == "compiled" and 0 < len(taut) <= 6:
+            # certify_configuration's choice for this backend, without its layer (one
+            # call per step: its argument passing is a few percent of a certification)
+            return certify_configuration_fast(
+                self.model, self.data, taut, seg, s_lo, s_hi, guess, st.inflation, st.method, False, st.near_taut
+            )
         return certify_configuration(
             self.model, self.data, taut, seg, s_lo, s_hi, guess,
-            self.settings.inflation, self.settings.method, validate=False,
-            near_taut=self.settings.near_taut, backend=self.settings.backend,
+            st.inflation, st.method, validate=False, near_taut=st.near_taut, backend=st.backend,
         )
 
     def _epsilon(self, seg: WinchSegment) -> float:
@@ -422,6 +517,28 @@ class Tracker:
         return min(max(eps, width / speed), 1e-2 * seg.duration)
 
     def _advance(self, seg: WinchSegment) -> SegmentReport:
+        dur = seg.duration
+        h = self._step if self._step > 0.0 else dur
+        assert self.taut is not None
+        if h >= dur and (self._limit is None or self._work < self._limit):
+            # the common case ahead of the general loop's bookkeeping: the first step
+            # covers the segment and is certified FEASIBLE (what _steps would conclude)
+            v = self._certify(self.taut, seg, 0.0, dur, self.guess)
+            if v.status != _FEASIBLE:
+                return self._steps(seg, v)
+            assert v.z is not None
+            self.guess = v.z
+            self._step = _growth(v) * h
+            self._near_end = False
+            # SegmentReport(...) with every field, as a plain tuple (namedtuple's _make)
+            return _new_tuple(SegmentReport, (
+                seg.sequence, seg.start, seg.end, _FEASIBLE, self.taut, v, (), 1, "", self._work, 0.0
+            ))
+        return self._steps(seg, None)
+
+    def _steps(self, seg: WinchSegment, first: Verdict | None) -> SegmentReport:
+        """The segment's steps (adaptive halving, change location); ``first``: the
+        verdict of the first step [0, min(duration, step)] if it was certified already."""
         # a failed step this short is located; with measurement bounds from 16 epsilon on (the
         # certified steps shrink geometrically towards an undecidable stretch: stop early),
         # computed on the first failure (-1: not yet)
@@ -446,7 +563,10 @@ class Tracker:
         try:
             while s < dur:
                 end = min(dur, s + h)
-                v = self._certify(self.taut, seg, s, end, self.guess)
+                if first is None:
+                    v = self._certify(self.taut, seg, s, end, self.guess)
+                else:
+                    v, first = first, None
                 subdivisions += 1
                 if v.status == Status.FEASIBLE:
                     assert v.z is not None
@@ -580,6 +700,7 @@ class Tracker:
         self, seg: WinchSegment, s: float, status: Status, reason: str,
         events: list[ConfigurationChange], subdivisions: int,
     ) -> SegmentReport:
+        self._guide = self.taut
         self.taut = None
         return SegmentReport(
             seg.sequence, seg.start, seg.end, status, None, None, tuple(events), subdivisions,
@@ -834,6 +955,16 @@ def _sum_inward(a: float, b: float, lower: bool) -> float:
     if not lower and err < 0.0:
         return _down(s)
     return s
+
+
+def _distance(v: Verdict, x: np.ndarray) -> float:
+    """Largest distance (m) from the 12 values ``x`` to the verdict's pose box (or its float
+    solution where it has no box), over the coordinates of the 4 reference points."""
+    if v.box is not None:
+        b = v.box[:12]
+        return float(np.max(np.maximum(np.abs(np.asarray(b.lo) - x), np.abs(np.asarray(b.hi) - x))))
+    assert v.z is not None
+    return float(np.max(np.abs(np.asarray(v.z[:12]) - x)))
 
 
 def bounds_time_range(report: SegmentReport) -> tuple[float, float] | None:
