@@ -229,15 +229,11 @@ class Winch:
     def from_msg(cls, m: Any) -> Winch:
         """The record of one deserialized ``cdpr_msgs/WinchState`` (bags recorded before the
         bound fields existed read as exact segments)."""
-        bounds: dict[str, Any] = {}
-        le, ve = getattr(m, "length_error", ()), getattr(m, "velocity_error", ())
-        t_min, t_max = getattr(m, "actuator_time_constant_min", 0.0), getattr(m, "actuator_time_constant_max", 0.0)
-        if len(le):
-            bounds["length_error"] = _floats(le)
-        if len(ve):
-            bounds["velocity_error"] = _floats(ve)
-        if t_min != 0.0 or t_max != 0.0:
-            bounds["time_constant_range"] = (float(t_min), float(t_max))
+        from .winch import bounds_from_fields
+
+        bounds = bounds_from_fields(getattr(m, "length_error", ()), getattr(m, "velocity_error", ()),
+                                    getattr(m, "actuator_time_constant_min", 0.0),
+                                    getattr(m, "actuator_time_constant_max", 0.0))
         return cls(int(m.sequence), float(m.segment_start), float(m.segment_duration),
                    float(m.actuator_time_constant), _floats(m.length), _floats(m.actuator_velocity),
                    _floats(m.commanded_velocity), bounds)

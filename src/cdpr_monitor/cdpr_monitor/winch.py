@@ -29,12 +29,13 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import Any
 
 import numpy as np
 
 from .interval import Interval, exp_scalar, hull
 
-__all__ = ["WinchSegment", "acceleration_enclosure", "length_enclosure", "velocity_enclosure"]
+__all__ = ["WinchSegment", "acceleration_enclosure", "bounds_from_fields", "length_enclosure", "velocity_enclosure"]
 
 _nd = math.nextafter
 _F64 = np.dtype(np.float64)
@@ -315,6 +316,21 @@ class WinchSegment:
             -s / self.time_constant
         )
         return out
+
+
+def bounds_from_fields(length_error: Any, velocity_error: Any, t_min: float, t_max: float) -> dict[str, Any]:
+    """The :class:`WinchSegment` keyword arguments of the bound fields of a
+    ``cdpr_msgs/WinchState`` (its conventions: an empty error array is 0 for every cable,
+    ``t_min = t_max = 0`` the exact time constant); ``{}`` for an exact segment.  Errors in m
+    and m/s, times in s."""
+    out: dict[str, Any] = {}
+    if len(length_error):
+        out["length_error"] = np.array(length_error, dtype=np.float64).reshape(-1)
+    if len(velocity_error):
+        out["velocity_error"] = np.array(velocity_error, dtype=np.float64).reshape(-1)
+    if t_min != 0.0 or t_max != 0.0:
+        out["time_constant_range"] = (float(t_min), float(t_max))
+    return out
 
 
 @lru_cache(maxsize=64)

@@ -48,7 +48,7 @@ from ..model import Model
 from ..params import configuration_label
 from ..tracker import ConfigurationChange as Change
 from ..tracker import SegmentReport
-from ..winch import WinchSegment
+from ..winch import WinchSegment, bounds_from_fields
 
 FRAME = "world"
 
@@ -716,23 +716,9 @@ def segment_from_msg(msg: WinchState) -> WinchSegment:
         length=_float64s(msg.length),
         velocity=_float64s(msg.actuator_velocity),
         commanded=_float64s(msg.commanded_velocity),
-        **measurement_bounds(msg.length_error, msg.velocity_error,
+        **bounds_from_fields(msg.length_error, msg.velocity_error,
                              msg.actuator_time_constant_min, msg.actuator_time_constant_max),
     )
-
-
-def measurement_bounds(length_error: Any, velocity_error: Any, t_min: float, t_max: float) -> dict[str, Any]:
-    """The WinchSegment keyword arguments of a WinchState's bound fields (message
-    conventions: an empty error array is 0 for every cable, t_min = t_max = 0 is the exact
-    time constant); {} for an exact segment."""
-    out: dict[str, Any] = {}
-    if len(length_error):
-        out["length_error"] = _float64s(length_error)
-    if len(velocity_error):
-        out["velocity_error"] = _float64s(velocity_error)
-    if t_min != 0.0 or t_max != 0.0:
-        out["time_constant_range"] = (float(t_min), float(t_max))
-    return out
 
 
 # --------------------------------------------------------------------------- verdicts
@@ -1265,7 +1251,7 @@ def segment_from_cdr(data: bytes | bytearray | memoryview) -> WinchSegment | Non
     if off + 16 > size:
         return None
     t_min, t_max = struct.unpack_from(endian + "2d", data, 4 + off)
-    bounds = measurement_bounds(errors[0], errors[1], t_min, t_max) if (
+    bounds = bounds_from_fields(errors[0], errors[1], t_min, t_max) if (
         len(errors[0]) or len(errors[1]) or t_min != 0.0 or t_max != 0.0) else {}
     return WinchSegment(sequence=int(seq), start=float(start), duration=float(duration), time_constant=float(t_a),
                         length=arrays[0], velocity=arrays[1], commanded=arrays[2], **bounds)
