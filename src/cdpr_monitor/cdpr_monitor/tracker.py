@@ -167,6 +167,14 @@ class _PoseLost(Exception):
         self.reason = reason
 
 
+class _Undecidable(Exception):
+    """A bounded segment inside a hole: C is not decided at the segment's end either."""
+
+    def __init__(self, reason: str) -> None:
+        super().__init__(reason)
+        self.reason = reason
+
+
 _POINT_CHECK_DEPTH = 4  # halvings with the pose test failing before the point s is tried
 
 
@@ -242,6 +250,7 @@ class Tracker:
     _exclusions: dict[tuple[tuple[int, ...], bytes], bool] = field(default_factory=dict)
     # the configuration whose float solution carries the pose guess while the track is lost
     _guide: tuple[int, ...] | None = None
+    _prev_uncertain: bool = False  # the last segment's status was UNCERTAIN
     _failed_acquisitions: int = 0  # consecutive failed attempts of the current loss
     _acquisition_wait: int = 0  # segments to skip before the next attempt
 
@@ -530,6 +539,7 @@ class Tracker:
             self.guess = v.z
             self._step = _growth(v) * h
             self._near_end = False
+            self._prev_uncertain = False
             # SegmentReport(...) with every field, as a plain tuple (namedtuple's _make)
             return _new_tuple(SegmentReport, (
                 seg.sequence, seg.start, seg.end, _FEASIBLE, self.taut, v, (), 1, "", self._work, 0.0
@@ -580,6 +590,16 @@ class Tracker:
                     continue
                 if v.status == Status.OVERCONSTRAINED:
                     return self._lost(seg, s, Status.OVERCONSTRAINED, v.reason, events, subdivisions)
+                if seg.bounded and s == 0.0 and end == dur and self._prev_uncertain:
+                    # measured input after an UNCERTAIN segment (an undecided stretch): if C is
+                    # not decided at the segment's end either (neither certified nor
+                    # violated), the stretch goes on; halving cannot decide more than the
+                    # bounds allow, so report the segment UNCERTAIN at once
+                    pt = self._certify(self.taut, seg, dur, dur, self.guess)
+                    if pt.status not in (Status.FEASIBLE, Status.NEAR_TAUT, Status.UNFEASIBLE,
+                                         Status.OVERCONSTRAINED):
+                        raise _Undecidable(
+                            f"not decided at t = {seg.end:.12g} s either under the measurement bounds ({pt.reason})")
                 if shortest < 0.0:
                     shortest = 16.0 * self._epsilon(seg)
                 short = end - s <= shortest or depth >= self.settings.max_depth
@@ -660,17 +680,18 @@ class Tracker:
                         near_s = False
                     s = b
                     h = dur - s
-        except (WorkBoundReached, _PoseLost) as stop:
+        except (WorkBoundReached, _PoseLost, _Undecidable) as stop:
             # nothing is certified from s on: report it, keep C (not continuous any more)
             status = worse(status, Status.UNCERTAIN)
             if stretch_start is None:
                 stretch_start = s
             assert self.taut is not None
-            why = (
-                f"work bound of {self.settings.max_certifications} certifications reached"
-                if isinstance(stop, WorkBoundReached)
-                else f"pose not certified at t = {seg.start + stop.s:.12g} s itself ({stop.reason})"
-            )
+            if isinstance(stop, WorkBoundReached):
+                why = f"work bound of {self.settings.max_certifications} certifications reached"
+            elif isinstance(stop, _PoseLost):
+                why = f"pose not certified at t = {seg.start + stop.s:.12g} s itself ({stop.reason})"
+            else:
+                why = stop.reason
             reasons += pending + [
                 f"{why}: configuration {configuration_label(self.taut)} not certified on "
                 f"[{_down(seg.start + s):.12g}, {seg.end:.12g}] s"
@@ -688,6 +709,7 @@ class Tracker:
             if self.hole_since is None:
                 self.hole_since = _down(seg.start + stretch_start)
         self._near_end = near_s
+        self._prev_uncertain = status == Status.UNCERTAIN
         if status == Status.NEAR_TAUT and not reasons:
             reasons.append(near_reason)
         return SegmentReport(
