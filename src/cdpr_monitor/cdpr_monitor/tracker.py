@@ -168,7 +168,7 @@ class _PoseLost(Exception):
 
 
 class _Undecidable(Exception):
-    """A bounded segment inside a hole: C is not decided at the segment's end either."""
+    """A bounded segment after an UNCERTAIN one: C is not decided at its end either."""
 
     def __init__(self, reason: str) -> None:
         super().__init__(reason)
@@ -471,7 +471,7 @@ class Tracker:
         only chooses where the next acquisition starts and what is "near"): the float
         solution of the configuration followed so far if it is still open (neither
         certified FEASIBLE nor UNFEASIBLE), else that of the open candidate nearest to
-        the guess, if within ``acquisition_reach``.  Without it a lost stretch keeps the
+        the guess.  Without it a lost stretch keeps the
         guess where the track was lost, and a later acquisition from there can certify
         another equilibrium branch, far from the robot."""
         best: tuple[float, Verdict] | None = None
