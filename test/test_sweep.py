@@ -68,6 +68,7 @@ class OracleReference:
     def __init__(self, robot: Mapping[str, Any]) -> None:
         self.robot = dict(robot)
         self.own = sweep.Reference(robot)  # only to build Solution objects (margins, tensions arrays)
+        self.active_tol = qs.ACTIVE_TOL  # m: |rho - |AB|| below it is taut (the oracle's own)
 
     def _solution(self, taut: Sequence[int], rho: np.ndarray, p: np.ndarray, R: np.ndarray,
                   tensions: Mapping[int, float]) -> sweep.Solution:
@@ -187,6 +188,31 @@ def test_check_detects_a_wrong_verdict(one_verdict: Any, mutation: str) -> None:
                                                 sweep.Tolerances())
     assert outcome == "disagree", (mutation, outcome, detail)
     print(f"\n[test_sweep] mutated {mutation}: {detail[:160]}")
+
+
+class _StretchedMinimum(sweep.Reference):
+    """A reference whose energy minimiser stops outside the feasible set (as SLSQP did in the
+    bounded sweep of seed 4: two cables 6e-7 m too long), with another taut set."""
+
+    def equilibrium(self, rho: Any, p0: Any, R0: Any, active_tol: float | None = None) -> sweep.Solution:
+        eq = super().equilibrium(rho, p0, R0, active_tol)
+        margins = eq.margins.copy()
+        margins[[2, 4]] = -6e-7
+        return sweep.Solution((3, 5, 6), eq.p, eq.R, eq.tensions, margins, eq.residual)
+
+
+def test_infeasible_energy_minimum_is_a_solver_failure(one_verdict: Any) -> None:
+    """An energy minimum that stretches a cable by more than the reference's taut tolerance is
+    no quasi-static state: a solver failure, not a disagreement; the verdict's own solution is
+    still checked (a wrong box remains a disagreement)."""
+    v, seg, robot, _, sol = one_verdict
+    ref = _StretchedMinimum(robot)
+    rho = seg.length_at(v.s_hi)
+    outcome, detail, _, _ = sweep.check_verdict(ref, robot, v, rho, sol.p, sol.R, sweep.Tolerances())
+    assert outcome == "solver_failed" and "stretched by 6e-07 m" in detail, detail
+    bad = v._replace(box=_shift(v.box, 4, 1e-6 + float(v.box.hi[4] - v.box.lo[4])))
+    outcome, detail, _, _ = sweep.check_verdict(ref, robot, bad, rho, sol.p, sol.R, sweep.Tolerances())
+    assert outcome == "disagree" and "reference coordinate 4" in detail, detail
 
 
 def test_random_trajectory_is_smooth_and_inside_its_box() -> None:

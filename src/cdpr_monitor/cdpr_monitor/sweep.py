@@ -652,8 +652,9 @@ def _outside(lo: float, hi: float, x: float, tol: float) -> bool:
 def check_verdict(ref: Any, robot: Mapping[str, Any], v: Verdict, rho: ArrayF, p0: ArrayF, R0: ArrayF,
                   tol: Tolerances) -> tuple[str, str, tuple[int, ...] | None, Solution | None]:
     """Compare one FEASIBLE verdict at one time (lengths ``rho`` (m,) m) with the float reference
-    warm-started at (p0, R0).  Returns ``(outcome, detail, reference taut set, solution of the
-    verdict's configuration)``."""
+    warm-started at (p0, R0) (``ref``: ``solve``, ``equilibrium`` and ``active_tol``, m, the
+    distance from a cable's length below which it counts as taut).  Returns ``(outcome, detail,
+    reference taut set, solution of the verdict's configuration)``."""
     sol = ref.solve(v.taut, rho, p0, R0)
     start_p, start_R = (sol.p, sol.R) if sol is not None else (p0, R0)
     active_tol = tol.margin_tangency
@@ -661,6 +662,11 @@ def check_verdict(ref: Any, robot: Mapping[str, Any], v: Verdict, rho: ArrayF, p
         active_tol = min(active_tol, 0.1 * sol.min_slack_margin())
     eq = ref.equilibrium(rho, start_p, start_R, active_tol=active_tol)
     eq_taut = tuple(sorted(eq.taut))
+    # SLSQP may stop outside the feasible set (a cable longer than its length by more than the
+    # tolerance that defines "taut"): that is no quasi-static state, so its taut set is no
+    # evidence either way (a solver failure); the verdict's own solution is still checked
+    stretched = float(-np.min(eq.margins))
+    eq_failed = stretched > ref.active_tol
     near = sol is not None and _near_tangency(sol, tol)
     problems: list[str] = []
     if sol is None:
@@ -672,7 +678,7 @@ def check_verdict(ref: Any, robot: Mapping[str, Any], v: Verdict, rho: ArrayF, p
         problems.append(f"float tension {sol.min_tension():.6g} N <= 0")
     if sol.min_slack_margin() <= 0:
         problems.append(f"float slack margin {sol.min_slack_margin():.6g} m <= 0")
-    if eq_taut != v.taut:
+    if eq_taut != v.taut and not eq_failed:
         problems.append(f"energy minimum has taut set {params.configuration_label(eq_taut)}")
     assert v.box is not None and v.tensions is not None and v.margins is not None
     x = sol.reference_points(robot)
@@ -692,6 +698,9 @@ def check_verdict(ref: Any, robot: Mapping[str, Any], v: Verdict, rho: ArrayF, p
             if _outside(float(v.margins.lo[c]), float(v.margins.hi[c]), g, tol.margin):
                 problems.append(f"margin of cable {c + 1} = {g!r} m outside "
                                 f"[{float(v.margins.lo[c])!r}, {float(v.margins.hi[c])!r}]")
+    if not problems and eq_failed:
+        return ("solver_failed", f"energy minimum infeasible: a cable stretched by {stretched:.3g} m "
+                f"(> active_tol {ref.active_tol:g} m); the configuration's solution agrees", eq_taut, sol)
     if not problems:
         return "agree", "", eq_taut, sol
     detail = "; ".join(problems) + (f" (smallest float slack margin {sol.min_slack_margin():.3g} m, "
