@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import math
 import os
-import signal
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -50,7 +49,7 @@ def library() -> Library:
 
 
 def _run_suite(tmp_path: Path, venv_dir: Path, joint_args: list[str], sim_args: list[str]) -> dict[str, list]:
-    from test_startup import Proc, _bag_checks
+    from test_startup import Proc, _bag_checks, stop_in_order
 
     bag = tmp_path / "bag"
     procs = {
@@ -64,9 +63,7 @@ def _run_suite(tmp_path: Path, venv_dir: Path, joint_args: list[str], sim_args: 
             venv_dir, tmp_path / "winch_sim.log", "winch_sim", "--exit-when-done", "--ros-args",
             "-p", "output:=standard", "-p", f"duration:={N / 1000}", "-p", "wait_for_recorder:=true", *sim_args)
         assert sim.wait(240.0) == 0, sim.text()
-        for which in ("joint_input", "certifier", "recorder"):
-            os.killpg(os.getpgid(procs[which].pid), signal.SIGINT)
-            assert procs[which].wait(30.0) == 0, procs[which].text()
+        stop_in_order(procs, ("joint_input", "certifier", "recorder"))
     finally:
         for p in procs.values():
             p.kill()

@@ -78,6 +78,14 @@ def _start(venv_dir: Path, tmp_path: Path, which: str, bag: Path, winch_args: li
     return Proc(venv_dir, log, "winch_sim", *winch_args, group=group)
 
 
+def stop_in_order(procs: dict[str, Proc], order: tuple[str, ...]) -> None:
+    """Ctrl-C (SIGINT) to each named process's group in turn, as a terminal sends it; each
+    must exit with 0 within 30 s before the next is stopped."""
+    for which in order:
+        os.killpg(os.getpgid(procs[which].pid), signal.SIGINT)
+        assert procs[which].wait(30.0) == 0, procs[which].text()
+
+
 def _bag_checks(bag: Path) -> dict[str, list]:
     """Every .mcap complete, metadata.yaml counts and times equal to the messages in the files,
     type hashes present; returns the messages by topic."""
@@ -130,9 +138,7 @@ def test_every_start_order_certifies_from_segment_0(tmp_path: Path, venv_dir: Pa
         assert procs["winch_sim"].wait(180.0) == 0, procs["winch_sim"].text()
         # the winch exits once its readers acknowledged everything (common.flush_publishers);
         # the certifier, stopped first, likewise waits for the recorder's acknowledgements
-        for which in ("certifier", "recorder"):
-            os.killpg(os.getpgid(procs[which].pid), signal.SIGINT)
-            assert procs[which].wait(30.0) == 0, procs[which].text()
+        stop_in_order(procs, ("certifier", "recorder"))
     finally:
         for p in procs.values():
             p.kill()
