@@ -229,6 +229,8 @@ def hostile(repeat: int = 3) -> list[dict[str, Any]]:
 # --------------------------------------------------------------------------- node suite (b)
 
 LAST_SUITE_SERIES: list[tuple[int, float]] = []  # (sequence, end-to-end latency s) of the last suite() run
+#: sequence -> (publication, reception) time.monotonic() s of the last suite() run
+LAST_SUITE_TIMES: dict[int, tuple[float, float]] = {}
 
 
 CERTIFIER = "import sys; from cdpr_monitor.nodes.certifier import main; sys.exit(main())"
@@ -254,16 +256,76 @@ print(f"extra subscriber: {n[0]} CableStates", flush=True)
 """
 
 
+#: the machine watch of (b): a process that sleeps 1 ms in a loop and records how late it wakes
+#: up, with the hypervisor's steal time (/proc/stat) over each late wake-up; prints JSON on SIGINT
+STALL_MONITOR = """
+import json, signal, sys, time
+def steal():
+    try:
+        with open("/proc/stat") as f:
+            return int(f.readline().split()[8]) / 100.0  # s, all CPUs (USER_HZ)
+    except (OSError, IndexError, ValueError):
+        return float("nan")
+stop = []
+signal.signal(signal.SIGINT, lambda *_: stop.append(1))
+late, n, worst = [], 0, 0.0
+st0 = st = steal()
+print("ready", flush=True)
+while not stop:
+    t0 = time.monotonic()
+    time.sleep(0.001)
+    over = time.monotonic() - t0 - 0.001
+    n += 1
+    worst = max(worst, over)
+    if over > 0.005:
+        st1 = steal()
+        late.append((round(t0, 4), round(over * 1e3, 2), round((st1 - st) * 1e3, 1)))
+        st = st1
+    elif n % 1000 == 0:
+        st = steal()
+print(json.dumps({"samples": n, "worst_ms": worst * 1e3, "late": late,
+                  "steal_ms": (steal() - st0) * 1e3}), flush=True)
+"""
+
+
+class MachineWatch:
+    """:data:`STALL_MONITOR` in its own process while the suite runs: the machine's own stalls
+    (a sleeper that wakes up late was not run by the kernel, whatever our nodes do; steal time is
+    the hypervisor running other guests), so that a figure taken through one is known as such."""
+
+    def __init__(self) -> None:
+        self.proc = subprocess.Popen([sys.executable, "-c", STALL_MONITOR], stdout=subprocess.PIPE, text=True)
+        assert self.proc.stdout is not None
+        self.proc.stdout.readline()  # "ready"
+
+    def stop(self) -> dict[str, Any]:
+        """Stop the monitor; its figures: samples, worst_ms, late [(t, overshoot ms, steal ms)], steal_ms."""
+        self.proc.send_signal(signal.SIGINT)
+        try:
+            out, _ = self.proc.communicate(timeout=10.0)
+            return dict(json.loads(out.strip().splitlines()[-1]))
+        except (subprocess.TimeoutExpired, ValueError, IndexError):
+            self.proc.kill()
+            return {"samples": 0, "worst_ms": float("nan"), "late": [], "steal_ms": float("nan")}
+
+
+def stalls_during(watch: dict[str, Any], t0: float, t1: float) -> list[tuple[float, float, float]]:
+    """The late wake-ups of a :class:`MachineWatch` result between monotonic times t0 and t1."""
+    return [(float(x[0]), float(x[1]), float(x[2])) for x in watch.get("late", []) if t0 - 0.2 <= x[0] <= t1]
+
+
 def suite(duration: float = 2.0, rate: float = 1.0, catch_up: float = 120.0,
           bag_dir: Path | None = None, executor_kind: str = "events", processes: bool = False,
-          diagnostics_period: float = 0.5, extra_subscriber: bool = True) -> dict[str, Any]:
+          diagnostics_period: float = 0.5, extra_subscriber: bool = True,
+          thread_priority: int | None = None) -> dict[str, Any]:
     """winch_sim (rate real time, no window) + certifier + recorder + probe over loopback DDS.
 
     ``processes=False``: all four in this process, one executor (what ``bringup`` does).
     ``processes=True``: certifier and recorder each in its own process (``cdpr-run certifier``,
     ``cdpr-run recorder``, as a user runs them), winch_sim and the probe in this one.
     ``extra_subscriber``: one more subscriber on ``cable_state`` in a process of its own
-    (:data:`EXTRA_SUBSCRIBER`, what ``ros2 topic hz`` adds)."""
+    (:data:`EXTRA_SUBSCRIBER`, what ``ros2 topic hz`` adds).  ``thread_priority``: the
+    certifier's parameter of that name (None: its default)."""
     _ros_isolation()
     import rclpy
     from diagnostic_msgs.msg import DiagnosticArray
@@ -322,11 +384,12 @@ def suite(duration: float = 2.0, rate: float = 1.0, catch_up: float = 120.0,
     tmp = Path(tempfile.mkdtemp(prefix="cdpr_bench_suite_")) if bag_dir is None else bag_dir
     bag = tmp / "bag"
     procs: dict[str, subprocess.Popen[str]] = {}
+    priority = [] if thread_priority is None else ["-p", f"thread_priority:={thread_priority}"]
     if processes:
         warn = ["--log-level", "warn"]
         procs["certifier"] = subprocess.Popen(
             [sys.executable, "-c", CERTIFIER, "--executor", executor_kind, "--ros-args",
-             "-p", f"diagnostics_period:={diagnostics_period}", *warn],
+             "-p", f"diagnostics_period:={diagnostics_period}", *priority, *warn],
             cwd=tmp, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
         procs["recorder"] = subprocess.Popen(
             [sys.executable, "-c", RECORDER, "-o", str(bag), "--executor", executor_kind, "--ros-args", *warn],
@@ -339,13 +402,15 @@ def suite(duration: float = 2.0, rate: float = 1.0, catch_up: float = 120.0,
     executor = common.make_executor(executor_kind, context, num_threads=3)
     nodes: list[Any] = []
     thread = None
+    watch: MachineWatch | None = None
     stop = threading.Event()
     try:
         probe = Probe(processes, context=context)
         certifier = recorder = None
         if not processes:
             certifier = Certifier(context=context, parameter_overrides=[
-                Parameter("diagnostics_period", value=float(diagnostics_period))])
+                Parameter("diagnostics_period", value=float(diagnostics_period)),
+                *([] if thread_priority is None else [Parameter("thread_priority", value=int(thread_priority))])])
             recorder = Recorder(context=context, parameter_overrides=[Parameter("output", value=str(bag))])
         # the cable_state readers (probe, recorder, extra subscriber) discovered before the winch starts
         readers = 2 + (1 if extra_subscriber else 0)
@@ -370,6 +435,7 @@ def suite(duration: float = 2.0, rate: float = 1.0, catch_up: float = 120.0,
                 executor.spin_once(timeout_sec=0.05)
 
         thread = threading.Thread(target=spin, daemon=True)
+        watch = MachineWatch()
         thread.start()
         t0 = time.monotonic()
         while sim.started_at is None and time.monotonic() - t0 < 120.0:
@@ -386,6 +452,10 @@ def suite(duration: float = 2.0, rate: float = 1.0, catch_up: float = 120.0,
         while len(probe.rx_wall) < sim.published and time.monotonic() - t_fin < catch_up:
             time.sleep(0.05)
         wall_all = time.monotonic() - (sim.started_at or t0)
+        machine = watch.stop()
+        t_first = min(sim.pub_wall.values(), default=t0)
+        t_last = max(probe.rx_wall.values(), default=time.monotonic())
+        stalls = stalls_during(machine, t_first, t_last)
         cpu1 = _thread_cpu()
         named = {thread.native_id: "executor"}
         if certifier is not None:
@@ -403,10 +473,10 @@ def suite(duration: float = 2.0, rate: float = 1.0, catch_up: float = 120.0,
 
         time.sleep(1.2)  # a last diagnostics message, and the last messages to the recorder
         extra_count = -1
+        stop_notes: list[str] = []
         if "extra" in procs:
-            procs["extra"].send_signal(signal.SIGINT)
-            out, _ = procs["extra"].communicate(timeout=30.0)
-            for line in (out or "").splitlines():
+            out = _interrupt(procs["extra"], "extra subscriber", stop_notes)
+            for line in out.splitlines():
                 if line.startswith("extra subscriber:"):
                     extra_count = int(line.split()[2])
         if recorder is not None:
@@ -420,12 +490,10 @@ def suite(duration: float = 2.0, rate: float = 1.0, catch_up: float = 120.0,
             pub = published()
             recorder.close()
         else:
-            procs["certifier"].send_signal(signal.SIGINT)  # no more diagnostics
-            procs["certifier"].wait(timeout=30.0)
+            _interrupt(procs["certifier"], "certifier", stop_notes)  # no more diagnostics
             time.sleep(1.0)
             pub = published()
-            procs["recorder"].send_signal(signal.SIGINT)
-            procs["recorder"].wait(timeout=30.0)
+            _interrupt(procs["recorder"], "recorder", stop_notes)
         in_bag = _bag_counts(bag)
         lat = [probe.rx_wall[s] - sim.pub_wall[s] for s in probe.rx_wall if s in sim.pub_wall]
         # steady state: after the first simulated second (start-up: discovery, first calls)
@@ -434,6 +502,8 @@ def suite(duration: float = 2.0, rate: float = 1.0, catch_up: float = 120.0,
         by_seq = sorted((s, probe.rx_wall[s] - sim.pub_wall[s]) for s in probe.rx_wall if s in sim.pub_wall)
         worst = sorted(by_seq, key=lambda x: -x[1])[:10]
         LAST_SUITE_SERIES[:] = by_seq
+        LAST_SUITE_TIMES.clear()
+        LAST_SUITE_TIMES.update((s, (sim.pub_wall[s], probe.rx_wall[s])) for s in probe.rx_wall if s in sim.pub_wall)
         diag = probe.diagnostics
         behind = [int(d.get("segments_behind", 0)) for d in diag]
         last = diag[-1] if diag else {}
@@ -456,16 +526,23 @@ def suite(duration: float = 2.0, rate: float = 1.0, catch_up: float = 120.0,
             "e2e_steady_p99_ms": _pct(steady, 99) * 1e3,
             "e2e_steady_max_ms": (max(steady) if steady else float("nan")) * 1e3,
             "e2e_worst": [(s, round(x * 1e3, 1)) for s, x in worst],
+            "machine_worst_wakeup_ms": max((x[1] for x in stalls), default=0.0),
+            "machine_late_wakeups": len(stalls),
+            "machine_stall_steal_ms": sum(x[2] for x in stalls),
+            "machine_stalls": stalls,
+            "machine_watch_samples": machine.get("samples", 0),
             "diag_lag_mean_ms": float(last.get("lag_wall_mean_s", "nan")) * 1e3,
             "diag_lag_max_ms": float(last.get("lag_wall_max_s", "nan")) * 1e3,
             "diag_processing_mean_ms": float(last.get("processing_mean_s", "nan")) * 1e3,
             "diag_segments_behind_max": max(behind) if behind else -1,
+            "certifier_worker_scheduling": last.get("worker_scheduling", "?"),
             "diagnostics_messages": len(diag),
             "cpu_seconds": cpu,
             "cpu_window_seconds": wall_all,
             "recorder_published": pub,
             "recorder_in_bag": in_bag,
             "recorder_lost": {t: n - in_bag.get(t, 0) for t, n in pub.items()},
+            "stop_notes": stop_notes,
         }
     finally:
         stop.set()
@@ -475,12 +552,28 @@ def suite(duration: float = 2.0, rate: float = 1.0, catch_up: float = 120.0,
         for n in reversed(nodes):
             n.destroy_node()
         rclpy.try_shutdown(context=context)
-        for p in procs.values():
+        for p in [*procs.values(), *([watch.proc] if watch is not None else [])]:
             if p.poll() is None:
                 p.kill()
                 p.wait()
         if bag_dir is None:
             shutil.rmtree(tmp, ignore_errors=True)
+
+
+def _interrupt(proc: subprocess.Popen[str], name: str, notes: list[str], timeout: float = 30.0) -> str:
+    """SIGINT to a node process of the suite, as Ctrl-C; its output.  A process still running
+    ``timeout`` s later is killed and named in ``notes`` with the end of its output."""
+    proc.send_signal(signal.SIGINT)
+    try:
+        out, _ = proc.communicate(timeout=timeout)
+        if proc.returncode != 0:
+            notes.append(f"{name} exited with {proc.returncode} after SIGINT: {(out or '')[-400:]!r}")
+        return out or ""
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        out, _ = proc.communicate()
+        notes.append(f"{name} still running {timeout:g} s after SIGINT (killed): {(out or '')[-400:]!r}")
+        return out or ""
 
 
 def _process_cpu(pid: int) -> float:
@@ -689,11 +782,18 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     if not args.no_ros:
         say(f"node suite: {args.suite_duration:g} s simulated at rate {args.rate:g}")
         res["suite"] = suite(args.suite_duration, args.rate, catch_up=args.catch_up,
-                             extra_subscriber=args.extra_subscriber)
+                             extra_subscriber=args.extra_subscriber, thread_priority=args.thread_priority)
         if args.processes:
             say(f"node suite, one process per node: {args.suite_duration:g} s simulated at rate {args.rate:g}")
-            res["suite_processes"] = suite(args.suite_duration, args.rate, catch_up=args.catch_up, processes=True,
-                                           extra_subscriber=args.extra_subscriber)
+            runs = []
+            for i in range(max(1, args.suite_runs)):
+                if i:
+                    say(f"node suite, one process per node: run {i + 1} of {args.suite_runs}")
+                runs.append(suite(args.suite_duration, args.rate, catch_up=args.catch_up, processes=True,
+                                  extra_subscriber=args.extra_subscriber, thread_priority=args.thread_priority))
+            res["suite_processes"] = runs[0]
+            if len(runs) > 1:
+                res["suite_processes_runs"] = runs
         if not args.suite_only:
             say(f"recorder load: {args.load_seconds:g} s")
             res["recorder_load"] = recorder_load(args.load_seconds)
@@ -714,6 +814,21 @@ def _offline_rows(o: dict[str, Any], row: Any) -> None:
     row(part, "peak memory (process)", f"{o['peak_memory_mib']:.0f} MiB")
     row(part, "wall / events / statuses", f"{o['wall_seconds']:.1f} s / {o['events']} / "
         + ", ".join(f"{k} {v}" for k, v in sorted(o["status_counts"].items())))
+
+
+#: ms: a suite run in which the machine watch woke up this late is "disturbed": for that long
+#: the kernel ran no process of ours, whatever the suite did (the p99 target itself)
+DISTURBED_MS = 10.0
+
+
+def machine_summary(s: dict[str, Any]) -> str:
+    """The machine watch's figures of one suite result, with "disturbed" past DISTURBED_MS."""
+    n = s["machine_late_wakeups"]
+    if not n:
+        return "none"
+    worst = s["machine_worst_wakeup_ms"]
+    return (f"{n}, worst {worst:.1f} ms, steal {s['machine_stall_steal_ms']:.0f} ms"
+            + (" (disturbed)" if worst > DISTURBED_MS else ""))
 
 
 def table_rows(res: dict[str, Any]) -> list[tuple[str, str, str]]:
@@ -741,11 +856,17 @@ def table_rows(res: dict[str, Any]) -> list[tuple[str, str, str]]:
             f"{_f(s['diag_lag_mean_ms'], 1)} / {_f(s['diag_lag_max_ms'], 1)} ms")
         row(part, "certifier segments_behind max, processing mean",
             f"{s['diag_segments_behind_max']}, {_f(s['diag_processing_mean_ms'], 2)} ms")
+        row(part, "certifier worker thread (/diagnostics worker_scheduling)", s.get("certifier_worker_scheduling", "?"))
         row(part, "unaccounted segments (published - sequences with a CableState)",
             f"{s['dropped_segments']} ({s['segments_published']} - {s['cable_states_received']})")
+        if "machine_late_wakeups" in s:
+            row(part, "machine: late wake-ups of a 1 ms sleeper (own process) > 5 ms, worst, their steal time",
+                machine_summary(s))
         if s.get("extra_subscriber_cable_states", -1) >= 0:
             row(part, "extra subscriber on cable_state (own process): CableStates received",
                 str(s["extra_subscriber_cable_states"]))
+        for note in s.get("stop_notes", []):
+            row(part, "stopping the node processes (SIGINT)", note)
         row(part, "wall: winch publishing / until last CableState",
             f"{s['winch_wall_seconds']:.2f} s / {s['wall_until_last_cable_state']:.2f} s")
         # in the one-process-per-node layout the certifier's topics are counted as the probe
@@ -757,6 +878,19 @@ def table_rows(res: dict[str, Any]) -> list[tuple[str, str, str]]:
             + (f" ({', '.join(f'{t} {n}' for t, n in sorted(lost.items()))})" if lost else " (every topic complete)")
             + (f"; in the bag beyond the probe's count: {', '.join(f'{t} {n}' for t, n in sorted(extra.items()))}"
                if extra else ""))
+    runs = res.get("suite_processes_runs", [])
+    if runs:
+        part = (f"(b) node suite, one process per node, {len(runs)} runs of {runs[0]['simulated_seconds']:g} s "
+                "(the first above)")
+        row(part, "end-to-end p50 per run", ", ".join(_f(r["e2e_latency_p50_ms"], 1) for r in runs) + " ms")
+        row(part, "end-to-end p99 per run", ", ".join(_f(r["e2e_latency_p99_ms"], 1) for r in runs) + " ms")
+        row(part, "unaccounted segments per run", ", ".join(str(r["dropped_segments"]) for r in runs))
+        row(part, "machine per run (late wake-ups > 5 ms of a 1 ms sleeper)",
+            "; ".join(machine_summary(r) for r in runs))
+        quiet = [r for r in runs if r.get("machine_worst_wakeup_ms", 0.0) <= DISTURBED_MS]
+        row(part, "p99 <= 10 ms: runs (of the undisturbed runs)",
+            f"{sum(r['e2e_latency_p99_ms'] <= 10.0 for r in runs)} of {len(runs)} "
+            f"({sum(r['e2e_latency_p99_ms'] <= 10.0 for r in quiet)} of {len(quiet)})")
     if "recorder_load" in res:
         r = res["recorder_load"]
         part = f"(c) recorder load test, {r['publish_seconds']:.1f} s, 2 topics"
@@ -903,8 +1037,11 @@ def commands(res: dict[str, Any]) -> list[str]:
         out.append(f"in-process: WinchSim(rate {a['rate']:g}, max_in_flight 0, duration {a['suite_duration']:g}) "
                    "+ Certifier(diagnostics_period 0.5) + Recorder + probe (cdpr_monitor.benchmarks.suite)")
     if "suite_processes" in res:
-        out.append("one process per node: cdpr-run certifier, cdpr-run recorder as processes; WinchSim + probe "
-                   "in the benchmark process (cdpr_monitor.benchmarks.suite(processes=True))")
+        tp = a.get("thread_priority")
+        out.append("one process per node: cdpr-run certifier"
+                   + (f" -p thread_priority:={tp}" if tp is not None else "")
+                   + ", cdpr-run recorder as processes; WinchSim + probe in the benchmark process, a machine "
+                   "watch (1 ms sleeper) in its own (cdpr_monitor.benchmarks.suite(processes=True))")
     if "recorder_load" in res:
         out.append(res["recorder_load"]["command"] + f"  + publisher loop {a['load_seconds']:g} s "
                    "(cdpr_monitor.benchmarks.recorder_load)")
@@ -927,7 +1064,13 @@ def build_parser() -> argparse.ArgumentParser:
                    help="skip the Tracker.acquire timings by cable count")
     p.add_argument("--scaling-duration", type=float, default=2.0, help="simulated s per cable-count case (2)")
     p.add_argument("--suite-duration", type=float, default=3.0, help="node suite, simulated s (default 3)")
+    p.add_argument("--suite-runs", type=int, default=1,
+                   help="runs of the node suite with one process per node (default 1; each is reported with "
+                   "the machine's own stalls during it)")
     p.add_argument("--rate", type=float, default=1.0, help="winch_sim real-time factor (default 1)")
+    p.add_argument("--thread-priority", type=int, default=None, metavar="N",
+                   help="(b): the certifier's thread_priority parameter (default: the node's default; 0 = "
+                   "the normal scheduler)")
     p.add_argument("--catch-up", type=float, default=120.0,
                    help="wall s to wait for the certifier after the winch finished (default 120)")
     p.add_argument("--load-seconds", type=float, default=3.0, help="recorder load test, s (default 3)")

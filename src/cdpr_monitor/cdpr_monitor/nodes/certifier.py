@@ -94,6 +94,11 @@ PARAMETERS: common.ParameterTable = {
     "max_queue": P(
         300_000, "WinchStates waiting for the worker at most (about 0.3 kB each); beyond, arrivals are dropped "
         "and reported (DATA_FAULT, GAP states, segments_dropped)", lo=1, hi=100_000_000),
+    "thread_priority": P(
+        10, "SCHED_FIFO priority of the worker thread that certifies the segments (Linux; 0 = the normal "
+        "scheduler). Lets a certifier that fell behind catch up on a loaded machine. Needs CAP_SYS_NICE or an "
+        "rtprio limit; if refused, the worker runs normally and the log and /diagnostics (worker_scheduling) "
+        "say so", lo=0, hi=98),
     "change_history": P(100, "configuration changes kept for late subscribers (TRANSIENT_LOCAL depth)",
                         lo=1, hi=100_000),
     "max_gap_states": P(100, "at most this many GAP CableStates per gap (one per missing segment)",
@@ -181,6 +186,8 @@ class Certifier(Node):
             velocity_tolerance=float(p["velocity_tolerance"])))
         self.stall_timeout = float(p["stall_timeout"])
         self.max_queue = int(p["max_queue"])
+        self.thread_priority = int(p["thread_priority"])
+        self.worker_scheduling = "not started"  # set by the worker thread (common.real_time_priority)
         # distinct per robot: two robots of one type differ by their namespace
         self.hardware_id = f"{self.robot_name}@{self.get_namespace()}"
         self.lag_warning = float(p["lag_warning"])
@@ -349,6 +356,10 @@ class Certifier(Node):
         pending = self._pending
         context = self.context.handle
         assert context is not None
+        self.worker_scheduling = common.real_time_priority(self.thread_priority)
+        log = self.get_logger()
+        (log.info if self.worker_scheduling.startswith("SCHED_FIFO") or not self.thread_priority else log.warning)(
+            f"worker thread: {self.worker_scheduling}")
         wait_set = _rclpy.WaitSet(1, 0, 0, 0, 0, 0, context)
         while not self._stop.is_set():
             try:
@@ -708,6 +719,7 @@ class Certifier(Node):
             "winch_state_publishers": max(len(self.winch_publishers), self.count_publishers(self.winch_topic)),
             "interleaved": mon.interleaved,
             "last_fault": self.last_fault,
+            "worker_scheduling": self.worker_scheduling,
         }
         st.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
         out = DiagnosticArray()

@@ -455,6 +455,28 @@ def make_executor(kind: str = DEFAULT_EXECUTOR, context: Any = None, num_threads
     raise ValueError(f"unknown executor {kind!r} (one of {', '.join(EXECUTORS)})")
 
 
+def real_time_priority(priority: int) -> str:
+    """Run the calling thread under SCHED_FIFO at ``priority`` (Linux; 0: leave it to the normal
+    scheduler); returns what the thread runs under, with the reason where the request was refused.
+
+    A thread of the normal scheduler shares its core with whatever else runs: on a loaded machine
+    a certifier that fell behind by one long segment got half a core and caught up at barely
+    more than the segments' arrival rate (measured on 2 cores at 1 kHz: a 5 ms stretch became
+    80 ms of segments waiting).  SCHED_FIFO needs CAP_SYS_NICE or an rtprio limit
+    (``/etc/security/limits.conf``: ``@realtime - rtprio 98``); the kernel's RT throttling
+    (``/proc/sys/kernel/sched_rt_runtime_us``) still leaves every core 5 % for the others."""
+    if priority <= 0:
+        return "SCHED_OTHER (thread_priority 0)"
+    if not hasattr(os, "sched_setscheduler"):
+        return f"SCHED_OTHER (SCHED_FIFO {priority} not supported on this system)"
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))  # 0: this thread (Linux)
+    except OSError as err:
+        return (f"SCHED_OTHER (SCHED_FIFO {priority} refused: {err.strerror or err}; "
+                "grant CAP_SYS_NICE or an rtprio limit, or set thread_priority to 0)")
+    return f"SCHED_FIFO {priority}"
+
+
 def freeze_gc() -> None:
     """Move every object alive now (modules, numba's compiled kernel, the nodes) to the
     garbage collector's permanent generation.
