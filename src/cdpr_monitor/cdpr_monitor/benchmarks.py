@@ -347,11 +347,11 @@ def suite(duration: float = 2.0, rate: float = 1.0, catch_up: float = 120.0,
             self.pub_wall[self.published] = time.monotonic()
             super()._publish(seg)
 
-    certifier_topics = (common.TOPIC_CABLE_STATE, common.TOPIC_CHANGE, common.TOPIC_ALARM, common.TOPIC_POSE,
-                        common.TOPIC_MARKERS)
-
     class Probe(Node):
-        def __init__(self, count_all: bool, **kwargs: Any) -> None:
+        """cable_state (the latency) and /diagnostics (the certifier's figures and publication
+        counts): what a probe adds to the machine's load is part of what it measures."""
+
+        def __init__(self, **kwargs: Any) -> None:
             super().__init__("bench_probe", **kwargs)
             self.rx_wall: dict[int, float] = {}
             self.diagnostics: list[dict[str, str]] = []
@@ -361,16 +361,6 @@ def suite(duration: float = 2.0, rate: float = 1.0, catch_up: float = 120.0,
             self.create_subscription(message_class(common.SUITE_TOPICS[common.TOPIC_CABLE_STATE]),
                                      common.TOPIC_CABLE_STATE, self._on_state, qos, raw=True)
             self.create_subscription(DiagnosticArray, common.TOPIC_DIAGNOSTICS, self._on_diag, qos)
-            for topic in certifier_topics[1:] if count_all else ():
-                q = common.latched_qos() if topic == common.TOPIC_CHANGE else qos
-                self.create_subscription(message_class(common.SUITE_TOPICS[topic]), topic,
-                                         self._counter("/" + topic), q, raw=True)
-
-        def _counter(self, topic: str) -> Any:
-            def on_message(_data: bytes) -> None:
-                self.counts[topic] = self.counts.get(topic, 0) + 1
-
-            return on_message
 
         def _on_state(self, data: bytes) -> None:
             self.rx_wall.setdefault(common.header_sequence(data), time.monotonic())
@@ -405,7 +395,7 @@ def suite(duration: float = 2.0, rate: float = 1.0, catch_up: float = 120.0,
     watch: MachineWatch | None = None
     stop = threading.Event()
     try:
-        probe = Probe(processes, context=context)
+        probe = Probe(context=context)
         certifier = recorder = None
         if not processes:
             certifier = Certifier(context=context, parameter_overrides=[
@@ -468,7 +458,13 @@ def suite(duration: float = 2.0, rate: float = 1.0, catch_up: float = 120.0,
             cpu[f"{k} process"] = _process_cpu(p.pid) - pcpu0[k]
 
         def published() -> dict[str, int]:
-            theirs = certifier.counts if certifier is not None else probe.counts
+            if certifier is not None:
+                theirs = dict(certifier.counts)
+            else:  # the certifier's own counts (its last /diagnostics), /diagnostics as received
+                last = probe.diagnostics[-1] if probe.diagnostics else {}
+                theirs = {k[len("published_"):]: int(v) for k, v in last.items()
+                          if k.startswith("published_") and k != "published_diagnostics"}
+                theirs["/diagnostics"] = probe.counts.get("/diagnostics", 0)
             return {("/" + k.lstrip("/")): v for k, v in {**sim.counts, **theirs}.items()}
 
         time.sleep(1.2)  # a last diagnostics message, and the last messages to the recorder

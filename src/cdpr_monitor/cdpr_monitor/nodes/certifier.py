@@ -721,6 +721,8 @@ class Certifier(Node):
             "last_fault": self.last_fault,
             "worker_scheduling": self.worker_scheduling,
         }
+        with self._lock:
+            values.update((f"published_{t.lstrip('/')}", n) for t, n in self.counts.items())
         st.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
         out = DiagnosticArray()
         out.header.stamp = self.get_clock().now().to_msg()
