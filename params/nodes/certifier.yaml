@@ -15,5 +15,6 @@
     velocity_tolerance: 1.0e-2 # m/s: the same for the actuator velocities
     stall_timeout: 2.0         # wall s without winch_state before the stall alarm (0 = never)
     max_queue: 300000          # WinchStates waiting for the worker at most; beyond: dropped and reported
+    thread_priority: 10        # SCHED_FIFO priority of the worker thread (0 = normal scheduler; needs an rtprio limit)
     change_history: 100        # configuration changes kept for late subscribers
     max_gap_states: 100        # at most this many GAP CableStates per gap
