@@ -46,6 +46,10 @@ def test_bench_table_is_produced(capsys) -> None:
     for key in ("suite", "suite_processes"):
         assert res[key]["segments_published"] == 50, key
         assert res[key]["cable_states_received"] + res[key]["dropped_segments"] == 50, key
+        assert res[key]["stop_notes"] == [], key  # every node process exited 0 on SIGINT
+        assert res[key]["machine_watch_samples"] > 0, key
+        assert res[key]["certifier_worker_scheduling"].startswith(("SCHED_FIFO 10", "SCHED_OTHER")), key
+    assert "late wake-ups of a 1 ms sleeper" in table and "worker_scheduling" in table
     assert "one process per node" in table
     assert [s["cables"] for s in res["scaling"]] == [6, 7, 8, 12]
     assert [a["cables"] for a in res["acquisition"]] == [6, 7, 8, 12]
@@ -70,3 +74,34 @@ def test_seven_cable_robot_acquires_at_the_home_pose(repo_root) -> None:
     setup.tracker.taut = None
     setup.tracker.guess = unknowns_from_pose(setup.model, p, rot)
     assert setup.tracker.acquire(seg, 0.0) == (0, 1, 2, 3, 4, 6)
+
+
+def _run(p99: float, worst: float, late: int) -> dict:
+    return {"e2e_latency_p50_ms": 0.8, "e2e_latency_p99_ms": p99, "dropped_segments": 0, "simulated_seconds": 3.0,
+            "machine_late_wakeups": late, "machine_worst_wakeup_ms": worst, "machine_stall_steal_ms": 0.0}
+
+
+def test_repeated_suite_runs_are_judged_with_the_machine_watch() -> None:
+    """--suite-runs: one row per figure with every run; a run whose watch woke up more than
+    DISTURBED_MS late is named disturbed and left out of the undisturbed count."""
+    runs = [_run(3.0, 0.0, 0), _run(12.0, 0.0, 0), _run(70.0, 150.0, 2), _run(4.0, 6.0, 1)]
+    res = {"scaling": [], "lengths": [], "suite_processes_runs": runs}
+    rows = {what: value for _, what, value in benchmarks.table_rows(res)}
+    assert rows["end-to-end p99 per run"] == "3.0, 12.0, 70.0, 4.0 ms"
+    machine = rows["machine per run (late wake-ups > 5 ms of a 1 ms sleeper)"].split("; ")
+    assert machine[0] == "none" and machine[1] == "none"
+    assert machine[2].endswith("(disturbed)") and "worst 150.0 ms" in machine[2]
+    assert "worst 6.0 ms" in machine[3] and "disturbed" not in machine[3]
+    assert rows["p99 <= 10 ms: runs (of the undisturbed runs)"] == "2 of 4 (2 of 3)"
+
+
+def test_machine_watch_reports_late_wake_ups() -> None:
+    """The watch process runs, counts its 1 ms sleeps and gives the late ones in a window."""
+    import time
+
+    watch = benchmarks.MachineWatch()
+    time.sleep(0.3)
+    got = watch.stop()
+    assert got["samples"] > 50 and got["worst_ms"] >= 0.0
+    fake = {"late": [(10.0, 7.5, 0.0), (20.0, 30.0, 10.0)]}
+    assert benchmarks.stalls_during(fake, 15.0, 25.0) == [(20.0, 30.0, 10.0)]
