@@ -229,8 +229,6 @@ def hostile(repeat: int = 3) -> list[dict[str, Any]]:
 # --------------------------------------------------------------------------- node suite (b)
 
 LAST_SUITE_SERIES: list[tuple[int, float]] = []  # (sequence, end-to-end latency s) of the last suite() run
-#: sequence -> (publication, reception) time.monotonic() s of the last suite() run
-LAST_SUITE_TIMES: dict[int, tuple[float, float]] = {}
 
 
 CERTIFIER = "import sys; from cdpr_monitor.nodes.certifier import main; sys.exit(main())"
@@ -364,7 +362,6 @@ def suite(duration: float = 2.0, rate: float = 1.0, catch_up: float = 120.0,
 
         def _on_state(self, data: bytes) -> None:
             self.rx_wall.setdefault(common.header_sequence(data), time.monotonic())
-            self.counts["/cable_state"] = self.counts.get("/cable_state", 0) + 1
 
         def _on_diag(self, msg: DiagnosticArray) -> None:
             self.counts["/diagnostics"] = self.counts.get("/diagnostics", 0) + 1
@@ -498,8 +495,6 @@ def suite(duration: float = 2.0, rate: float = 1.0, catch_up: float = 120.0,
         by_seq = sorted((s, probe.rx_wall[s] - sim.pub_wall[s]) for s in probe.rx_wall if s in sim.pub_wall)
         worst = sorted(by_seq, key=lambda x: -x[1])[:10]
         LAST_SUITE_SERIES[:] = by_seq
-        LAST_SUITE_TIMES.clear()
-        LAST_SUITE_TIMES.update((s, (sim.pub_wall[s], probe.rx_wall[s])) for s in probe.rx_wall if s in sim.pub_wall)
         diag = probe.diagnostics
         behind = [int(d.get("segments_behind", 0)) for d in diag]
         last = diag[-1] if diag else {}
