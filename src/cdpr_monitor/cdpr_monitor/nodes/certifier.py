@@ -370,8 +370,13 @@ class Certifier(Node):
                         wait_set.add_subscription(self._winch_handle)
                         wait_set.wait(int(WATCH_PERIOD * 1e9))
                     if not pending and not self._drain() and self._drop_run is not None:
-                        with self._take_lock:  # dropped, and nothing arrived after them
-                            run, self._drop_run = self._drop_run, None
+                        # dropped, and nothing arrived after them: checked again under the lock, as
+                        # the intake thread may have taken an arrival meanwhile (it carries the run)
+                        # and dropped more after it (a run that must not be reported before it)
+                        run = None
+                        with self._take_lock:
+                            if not pending:
+                                run, self._drop_run = self._drop_run, None
                         if run is not None:
                             self._report_dropped(run, last=True)
                     continue
