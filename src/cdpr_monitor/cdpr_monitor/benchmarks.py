@@ -308,7 +308,8 @@ class MachineWatch:
 
 
 def stalls_during(watch: dict[str, Any], t0: float, t1: float) -> list[tuple[float, float, float]]:
-    """The late wake-ups of a :class:`MachineWatch` result between monotonic times t0 and t1."""
+    """The late wake-ups of a :class:`MachineWatch` result that began between monotonic times
+    t0 - 0.2 s and t1 (a stall that began just before the first publication still delays it)."""
     return [(float(x[0]), float(x[1]), float(x[2])) for x in watch.get("late", []) if t0 - 0.2 <= x[0] <= t1]
 
 

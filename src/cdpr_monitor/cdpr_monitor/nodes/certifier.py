@@ -357,9 +357,10 @@ class Certifier(Node):
         context = self.context.handle
         assert context is not None
         self.worker_scheduling = common.real_time_priority(self.thread_priority)
-        log = self.get_logger()
-        (log.info if self.worker_scheduling.startswith("SCHED_FIFO") or not self.thread_priority else log.warning)(
-            f"worker thread: {self.worker_scheduling}")
+        if self.thread_priority and not self.worker_scheduling.startswith("SCHED_FIFO"):
+            self.get_logger().warning(f"worker thread: {self.worker_scheduling}")  # refused: say why
+        else:
+            self.get_logger().info(f"worker thread: {self.worker_scheduling}")
         wait_set = _rclpy.WaitSet(1, 0, 0, 0, 0, 0, context)
         while not self._stop.is_set():
             try:
