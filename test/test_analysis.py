@@ -121,7 +121,10 @@ def test_suite_bag(suite_bag: Path, library_bag: Path, library_run: runner.RunRe
     assert table[0].split()[1:] == ["0", "0.0934045", "0.0934847"]
     assert table[1].split()[1:] == ["345678", "235678", "125678"]
     assert "Number of changes: 2 (2 certified)" in out
-    assert "Alarms (slack_alarm): none" in out and "Uncertain stretches (status not FEASIBLE): none" in out
+    # one alarm per cable that left (4, then 3) and joined (2, then 1) the taut set, with the enclosure
+    assert "Alarms (slack_alarm): CABLE_BECAME_SLACK 2, CABLE_BECAME_TAUT 2" in out, out
+    assert "CABLE_BECAME_SLACK WARN cables 4 in [0.09340450" in out, out
+    assert "Uncertain stretches (status not FEASIBLE): none" in out
 
     code, out, err = _run([str(suite_bag), "--json"], capsys)
     assert code == 0, err
@@ -153,7 +156,7 @@ def test_suite_bag(suite_bag: Path, library_bag: Path, library_run: runner.RunRe
     assert len(rows) == 1 + 100 and rows[0].startswith("sequence,t_start,t_end,status,configuration")
     assert "tension_lo_8" in rows[0] and "margin_hi_8" in rows[0]
     assert len((tmp_path / "csv" / "events.csv").read_text().splitlines()) == 3
-    assert len((tmp_path / "csv" / "alarms.csv").read_text().splitlines()) == 1
+    assert len((tmp_path / "csv" / "alarms.csv").read_text().splitlines()) == 1 + 4  # the per-cable alarms
     pngs = sorted(p.name for p in (tmp_path / "png").glob("*.png"))
     assert pngs == sorted(["tensions.png", "slack_margins.png", *[f"cable_{k}.png" for k in range(1, 9)]])
     for p in (tmp_path / "png").glob("*.png"):

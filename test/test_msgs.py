@@ -73,6 +73,8 @@ def make_configuration_change() -> ConfigurationChange:
     m.cable = 2
     m.certified = True
     m.reason = "slack margin of cable 2 reached zero"
+    m.cables_taut = [2]
+    m.cables_slack = []
     return m
 
 
@@ -84,6 +86,7 @@ def make_slack_alarm() -> SlackAlarm:
     m.kind = SlackAlarm.CONTROL_LOST
     m.severity = SlackAlarm.ERROR
     m.message = "only 5 cables taut"
+    m.t_lower = m.t_upper = 7.00000025
     return m
 
 
@@ -120,9 +123,9 @@ def test_fields_and_types():
     assert CableState().attachment_box_half_width.shape == (12,)
     assert set(ConfigurationChange.get_fields_and_field_types()) == {
         "header", "t_lower", "t_upper", "configuration_before", "configuration_after",
-        "taut_before", "taut_after", "cause", "cable", "certified", "reason"}
+        "taut_before", "taut_after", "cause", "cable", "certified", "reason", "cables_taut", "cables_slack"}
     assert set(SlackAlarm.get_fields_and_field_types()) == {
-        "header", "t", "cables", "kind", "severity", "message"}
+        "header", "t", "cables", "kind", "severity", "message", "t_lower", "t_upper", "certified"}
 
 
 @pytest.mark.parametrize("msg_type", list(FACTORIES), ids=lambda t: t.__name__)

@@ -1,11 +1,18 @@
 # A change of the taut-cable configuration, with a certified enclosure of its time.
+# Published on configuration_change: RELIABLE, KEEP_LAST(change_history = 100), TRANSIENT_LOCAL
+# (a late subscriber needs durability transient_local and a depth >= the changes it wants).
+# Every cable that changed state is in cables_taut / cables_slack; cause and cable name the
+# event that triggered the change (one cable), not all its consequences.
 
-# Cause values
-# A slack cable became taut (its slack margin reached zero).
+# Cause values (the triggering event)
+# The slack margin of slack cable `cable` reached zero: it became taut. The successor may leave
+# another cable slack at the same time (345678 -> 235678: cable 2 became taut, cable 4 became
+# slack; cables_taut = [2], cables_slack = [4]).
 uint8 CABLE_BECAME_TAUT=0
-# The tension of a taut cable reached zero (it becomes slack).
+# The tension of taut cable `cable` reached zero: it became slack (cables_slack = [cable]).
 uint8 TENSION_REACHED_ZERO=1
-# Cause not determined.
+# Several cables changed within the event bracket (simultaneous changes, cable = 0, the reason
+# names them); configuration_after is empty and the change is not certified.
 uint8 UNKNOWN=2
 # A tension reached zero (or a cable became taut) and every candidate successor is certified
 # unfeasible near the pose (e.g. the set without that cable has that cable's margin negative):
@@ -33,7 +40,7 @@ uint8[] taut_after
 
 # One of the cause constants above.
 uint8 cause
-# The cable that changed state (1-based), 0 if unknown.
+# The cable of the triggering event (1-based; the cause says what happened to it), 0 if unknown.
 uint8 cable
 # True if the event time enclosure and the change are certified, including the successor
 # configuration_after: the only candidate certified feasible just after the change, every other
@@ -41,3 +48,11 @@ uint8 cable
 bool certified
 # Human-readable explanation (why not certified, or details of the event).
 string reason
+
+# Cables that became taut at this change (1-based, increasing): taut_after minus taut_before.
+# Cables that became slack (1-based, increasing): taut_before minus taut_after. When
+# configuration_after is empty (QUASI_STATIC_END, a successor not established) only the cause's
+# cable is known: in cables_slack if it was taut, in cables_taut if it was slack. Both empty for
+# REACQUIRED (nothing known before) and UNKNOWN (simultaneous changes).
+uint8[] cables_taut
+uint8[] cables_slack

@@ -45,6 +45,7 @@ from typing import TYPE_CHECKING, Any, NamedTuple
 import numpy as np
 
 from . import bagio
+from .interval import format_enclosure
 from .report import change_line, configuration_table
 
 if TYPE_CHECKING:
@@ -67,6 +68,7 @@ __all__ = [
     "Winch",
     "analyze",
     "change_of_event",
+    "changed_cables",
     "format_recertify",
     "format_text",
     "initial_configuration",
@@ -98,10 +100,13 @@ STATUS_NAMES = {0: "FEASIBLE", 1: "UNCERTAIN", 2: "OVERCONSTRAINED", 3: "FAILED"
 FEASIBLE = 0
 GAP = 5
 NEAR_TAUT = 6
+REACQUIRED = 4
 CAUSE_NAMES = {0: "CABLE_BECAME_TAUT", 1: "TENSION_REACHED_ZERO", 2: "UNKNOWN", 3: "QUASI_STATIC_END", 4: "REACQUIRED"}
-ALARM_KINDS = {0: "UNEXPECTED_SLACK", 1: "CONTROL_LOST", 2: "VERDICT_UNCERTAIN", 3: "DATA_FAULT",
-               4: "QUASI_STATIC_LOST"}
+ALARM_KINDS = {0: "CABLE_BECAME_SLACK", 1: "CONTROL_LOST", 2: "VERDICT_UNCERTAIN", 3: "DATA_FAULT",
+               4: "QUASI_STATIC_LOST", 5: "CABLE_BECAME_TAUT"}
 SEVERITIES = {0: "INFO", 1: "WARN", 2: "ERROR"}
+#: the alarm kinds raised for a configuration change (they carry its enclosure and certified flag)
+CHANGE_ALARMS = ("CABLE_BECAME_SLACK", "CABLE_BECAME_TAUT", "QUASI_STATIC_LOST")
 
 NOT_CERTIFIED = "not certified"
 
@@ -164,7 +169,9 @@ class State:
 
 @dataclasses.dataclass(frozen=True)
 class Change:
-    """One ``cdpr_msgs/ConfigurationChange`` (cable one-based, 0 = unknown)."""
+    """One ``cdpr_msgs/ConfigurationChange`` (cables one-based; ``cable`` 0 = unknown): ``cause``
+    and ``cable`` name the triggering event, ``became_taut`` / ``became_slack`` every cable that
+    changed state (the message's ``cables_taut`` / ``cables_slack``)."""
 
     t_lower: float
     t_upper: float
@@ -176,40 +183,72 @@ class Change:
     cable: int
     certified: bool
     reason: str
+    became_taut: tuple[int, ...] = ()
+    became_slack: tuple[int, ...] = ()
 
     @classmethod
     def from_msg(cls, m: Any) -> Change:
-        """The record of one deserialized ``cdpr_msgs/ConfigurationChange``."""
+        """The record of one deserialized ``cdpr_msgs/ConfigurationChange`` (bags recorded before
+        ``cables_taut`` / ``cables_slack`` existed: derived from the other fields)."""
+        before, after, cause, cable = _ints(m.taut_before), _ints(m.taut_after), int(m.cause), int(m.cable)
+        if hasattr(m, "cables_taut"):
+            taut, slack = _ints(m.cables_taut), _ints(m.cables_slack)
+        else:
+            taut, slack = changed_cables(before, after, cause, cable)
         return cls(float(m.t_lower), float(m.t_upper), str(m.configuration_before), str(m.configuration_after),
-                   _ints(m.taut_before), _ints(m.taut_after), int(m.cause), int(m.cable), bool(m.certified),
-                   str(m.reason))
+                   before, after, cause, cable, bool(m.certified), str(m.reason), taut, slack)
 
     def as_dict(self) -> dict[str, Any]:
-        """The change as a JSON object (times in s, cable one-based or None)."""
+        """The change as a JSON object (times in s, cables one-based, cable None if unknown)."""
         return {"t_lower": self.t_lower, "t_upper": self.t_upper, "from": self.before, "to": self.after or None,
                 "cause": _name(CAUSE_NAMES, self.cause), "cable": self.cable or None,
+                "became_taut": list(self.became_taut), "became_slack": list(self.became_slack),
                 "certified": self.certified, "reason": self.reason}
+
+
+def changed_cables(before: Sequence[int], after: Sequence[int], cause: int, cable: int
+                   ) -> tuple[tuple[int, ...], tuple[int, ...]]:
+    """The cables that became taut and those that became slack at a change (one-based, increasing;
+    ``ConfigurationChange.cables_taut`` / ``cables_slack``): the set differences of the taut cables
+    ``before`` and ``after``; when ``after`` is empty (QUASI_STATIC_END, no successor established)
+    only the cause's ``cable``, on the side it left; nothing for REACQUIRED (``before`` empty) or
+    an unknown cable (simultaneous changes)."""
+    if not before or cause == REACQUIRED:
+        return (), ()
+    if after:
+        return tuple(sorted(set(after) - set(before))), tuple(sorted(set(before) - set(after)))
+    if cable <= 0:
+        return (), ()
+    return ((), (cable,)) if cable in before else ((cable,), ())
 
 
 @dataclasses.dataclass(frozen=True)
 class Alarm:
-    """One ``cdpr_msgs/SlackAlarm``."""
+    """One ``cdpr_msgs/SlackAlarm`` (times in s; ``t_lower`` / ``t_upper`` / ``certified``: the
+    change's enclosure and flag for the per-cable kinds, else ``t``, ``t`` and False)."""
 
     t: float
     cables: tuple[int, ...]
     kind: int
     severity: int
     message: str
+    t_lower: float = math.nan
+    t_upper: float = math.nan
+    certified: bool = False
 
     @classmethod
     def from_msg(cls, m: Any) -> Alarm:
-        """The record of one deserialized ``cdpr_msgs/SlackAlarm``."""
-        return cls(float(m.t), _ints(m.cables), int(m.kind), int(m.severity), str(m.message))
+        """The record of one deserialized ``cdpr_msgs/SlackAlarm`` (older bags: no enclosure, NaN)."""
+        return cls(float(m.t), _ints(m.cables), int(m.kind), int(m.severity), str(m.message),
+                   float(getattr(m, "t_lower", math.nan)), float(getattr(m, "t_upper", math.nan)),
+                   bool(getattr(m, "certified", False)))
 
     def as_dict(self) -> dict[str, Any]:
-        """The alarm as a JSON object (kind and severity by name)."""
+        """The alarm as a JSON object (kind and severity by name; no enclosure recorded: None)."""
         return {"t": self.t, "kind": _name(ALARM_KINDS, self.kind), "severity": _name(SEVERITIES, self.severity),
-                "cables": list(self.cables), "message": self.message}
+                "cables": list(self.cables), "t_lower": self.t_lower if math.isfinite(self.t_lower) else None,
+                "t_upper": self.t_upper if math.isfinite(self.t_upper) else None,
+                "certified": self.certified, "message": self.message}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -672,7 +711,7 @@ def format_text(rec: Recording, summary: dict[str, Any], recert: dict[str, Any] 
     out.append(f"Number of changes: {s['changes']} ({s['changes_certified']} certified)")
     for c in rec.changes:
         out.append(change_line(c.t_lower, c.t_upper, c.before, c.after, _name(CAUSE_NAMES, c.cause), c.cable,
-                               c.certified, c.reason))
+                               c.certified, c.reason, c.became_taut, c.became_slack))
     out.append("")
     out.append("Time in each configuration:")
     for d in s["time_in_configuration"]:
@@ -697,7 +736,11 @@ def format_text(rec: Recording, summary: dict[str, Any], recert: dict[str, Any] 
         out.append("Alarms (slack_alarm): " + ", ".join(f"{k} {v}" for k, v in s["alarm_counts"].items()))
         for a in s["alarms"][:50]:
             cables = ",".join(str(c) for c in a["cables"]) or "-"
-            out.append(f"  t = {a['t']:.9f} s  {a['kind']} {a['severity']} cables {cables}: {a['message']}")
+            span = ""
+            if a["kind"] in CHANGE_ALARMS and a["t_lower"] is not None:
+                span = (f" in {format_enclosure(a['t_lower'], a['t_upper'])} s "
+                        + ("certified" if a["certified"] else "NOT certified"))
+            out.append(f"  t = {a['t']:.9f} s  {a['kind']} {a['severity']} cables {cables}{span}: {a['message']}")
         if len(s["alarms"]) > 50:
             out.append(f"  ... {len(s['alarms']) - 50} more (see --json / --csv)")
     else:
@@ -789,9 +832,9 @@ def change_of_event(ev: ConfigurationChange, n: int) -> Change:
     def one(x: tuple[int, ...] | None) -> tuple[int, ...]:
         return tuple(int(i) + 1 for i in sorted(x)) if x else ()
 
-    return Change(float(ev.t_lower), float(ev.t_upper), lab(ev.before), lab(ev.after), one(ev.before),
-                  one(ev.after), int(ev.cause), int(ev.cable) + 1 if ev.cable >= 0 else 0, bool(ev.certified),
-                  ev.reason)
+    before, after, cause, cable = one(ev.before), one(ev.after), int(ev.cause), int(ev.cable) + 1 if ev.cable >= 0 else 0
+    return Change(float(ev.t_lower), float(ev.t_upper), lab(ev.before), lab(ev.after), before, after, cause, cable,
+                  bool(ev.certified), ev.reason, *changed_cables(before, after, cause, cable))
 
 
 def _gap_state(sequence: int, t_start: float, t_end: float) -> State:
@@ -819,7 +862,8 @@ def _show(v: Any) -> str:
 
 STATE_FIELDS = ("t_start", "t_end", "status", "configuration", "taut", "reason", "subdivisions",
                 "tension_lo", "tension_hi", "margin_lo", "margin_hi", "bounds_t_start", "bounds_t_end")
-CHANGE_FIELDS = ("t_lower", "t_upper", "before", "after", "cause", "cable", "certified", "reason")
+CHANGE_FIELDS = ("t_lower", "t_upper", "before", "after", "cause", "cable", "certified", "reason", "became_taut",
+                 "became_slack")
 
 
 def recertify(rec: Recording, case_file: str | None = None, initial: str | None = None,
@@ -969,16 +1013,19 @@ def write_csv(rec: Recording, out: pathlib.Path) -> list[pathlib.Path]:
                         *cells(s.margin_lo), *cells(s.margin_hi), s.reason])
     with open(paths[1], "w", newline="") as f:
         w = csv.writer(f)
-        w.writerow(["t_lower", "t_upper", "from", "to", "cause", "cable", "certified", "reason"])
+        w.writerow(["t_lower", "t_upper", "from", "to", "cause", "cable", "certified", "reason", "became_taut",
+                    "became_slack"])
         for c in rec.changes:
             w.writerow([repr(c.t_lower), repr(c.t_upper), c.before, c.after, _name(CAUSE_NAMES, c.cause),
-                        c.cable, int(c.certified), c.reason])
+                        c.cable, int(c.certified), c.reason, " ".join(str(k) for k in c.became_taut),
+                        " ".join(str(k) for k in c.became_slack)])
     with open(paths[2], "w", newline="") as f:
         w = csv.writer(f)
-        w.writerow(["t", "kind", "severity", "cables", "message"])
+        w.writerow(["t", "kind", "severity", "cables", "message", "t_lower", "t_upper", "certified"])
         for a in rec.alarms:
             w.writerow([repr(a.t), _name(ALARM_KINDS, a.kind), _name(SEVERITIES, a.severity),
-                        " ".join(str(c) for c in a.cables), a.message])
+                        " ".join(str(c) for c in a.cables), a.message, repr(a.t_lower), repr(a.t_upper),
+                        int(a.certified)])
     return paths
 
 

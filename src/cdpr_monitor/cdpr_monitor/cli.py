@@ -136,8 +136,12 @@ def _progress(enabled: bool, total: float) -> Callable[[float, float], None] | N
 
 def event_dict(e: ConfigurationChange) -> dict[str, Any]:
     """A configuration change as the JSON object of ``track --json`` (cables one-based)."""
+    from .analysis import changed_cables
     from .params import configuration_label
 
+    before = tuple(int(i) + 1 for i in sorted(e.before))
+    after = tuple(int(i) + 1 for i in sorted(e.after))
+    taut, slack = changed_cables(before, after, int(e.cause), e.cable + 1 if e.cable >= 0 else 0)
     return {
         "t_lower": e.t_lower,
         "t_upper": e.t_upper,
@@ -145,6 +149,8 @@ def event_dict(e: ConfigurationChange) -> dict[str, Any]:
         "to": configuration_label(e.after) if e.after else None,
         "cause": e.cause.name,
         "cable": e.cable + 1 if e.cable >= 0 else None,
+        "became_taut": list(taut),
+        "became_slack": list(slack),
         "certified": e.certified,
         "reason": e.reason,
     }
@@ -192,7 +198,8 @@ def _track(args: argparse.Namespace) -> int:
     print("Certified event-time enclosures:")
     for e in res.events:
         d = event_dict(e)
-        print(change_line(e.t_lower, e.t_upper, d["from"], d["to"], d["cause"], d["cable"], e.certified, e.reason))
+        print(change_line(e.t_lower, e.t_upper, d["from"], d["to"], d["cause"], d["cable"], e.certified, e.reason,
+                          d["became_taut"], d["became_slack"]))
     counts = ", ".join(f"{k} {v}" for k, v in sorted(res.status_counts.items()))
     print(f"Segments: {counts}")
     for note in res.notes:

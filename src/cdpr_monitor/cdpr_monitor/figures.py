@@ -15,7 +15,9 @@ Figures written to the output folder:
   (midpoint as a line, ``[lo, hi]`` shaded) over coloured bands of the taut-cable
   configuration, each configuration change as a dashed line;
 * ``cable_<i>.png`` (Fig. 4), one per cable (one-based ``i``): its tension enclosure, its slack
-  intervals shaded grey, stretches without a certified configuration orange;
+  intervals shaded grey, stretches without a certified configuration orange, the changes at
+  which it became taut (dashed) or slack (dotted: ``ConfigurationChange.cables_taut`` /
+  ``cables_slack``);
 * ``slack_margins.png``: the certified lower bounds of the slack margins ``rho - |AB|`` of the
   slack cables (log scale); for measured inputs (segments with measurement bounds) the largest
   length error as a horizontal line, the scale below which a margin cannot be decided.
@@ -197,9 +199,13 @@ def plot_states(
         if t.size:
             ax.fill_between(t, lo, hi, color=lines(k % 10), alpha=0.4, lw=0, label="enclosure [lo, hi]")
             ax.plot(t, lo, color=lines(k % 10), lw=1.0)
-        for c in changes:
-            if c.cable == k + 1:
-                ax.axvline(c.t_lower, color="k", ls="--", lw=0.7)
+        shown: set[str] = set()
+        for c in changes:  # the message's words: cables_taut / cables_slack of each change
+            what = "became taut" if k + 1 in c.became_taut else "became slack" if k + 1 in c.became_slack else ""
+            if what:
+                ax.axvline(c.t_lower, color="k", ls="--" if what == "became taut" else ":", lw=0.8,
+                           label=f"cable {k + 1} {what}" if what not in shown else None)
+                shown.add(what)
         ax.set_xlim(t0, t1)
         ax.set_xlabel("time (s)")
         ax.set_ylabel(f"tension of cable {k + 1} (N)")

@@ -49,12 +49,17 @@ def change_line(
     cable: int | None,
     certified: bool,
     reason: str,
+    became_taut: Sequence[int] = (),
+    became_slack: Sequence[int] = (),
 ) -> str:
     """One configuration change: its event-time enclosure printed outward (s), the
-    configurations before and after, the cause (a ``ConfigurationChange`` cause name such
-    as ``CABLE_SLACKENS``), the one-based cable (None: unknown) and whether it is certified
-    (else the reason)."""
+    configurations before and after, the cables that became taut and slack (one-based, the
+    message's ``cables_taut`` / ``cables_slack``), the cause (a ``ConfigurationChange`` cause
+    name such as ``CABLE_BECAME_TAUT``) with its one-based cable (None: unknown) and whether it
+    is certified (else the reason)."""
     flag = "certified" if certified else f"NOT certified: {reason}"
     what = cause.lower().replace("_", " ")
+    moved = [f"cable {c} became taut" for c in became_taut] + [f"cable {c} became slack" for c in became_slack]
     return (f"  {format_enclosure(t_lower, t_upper)} s  {before} -> {after or '?'}  "
-            f"({what}, cable {cable if cable else '?'})  {flag}")
+            + (f"({', '.join(moved)}; " if moved else "(")
+            + f"cause: {what}, cable {cable if cable else '?'})  {flag}")

@@ -217,7 +217,8 @@ def _report(sim: WinchSim, certifier: Certifier, recorder: Recorder | None,
                                       [(c.t_lower, c.configuration_after) for c in changes]))
         for c in changes:
             print(change_line(c.t_lower, c.t_upper, c.configuration_before, c.configuration_after,
-                              CAUSE_NAMES.get(c.cause, f"#{c.cause}"), c.cable, c.certified, c.reason))
+                              CAUSE_NAMES.get(c.cause, f"#{c.cause}"), c.cable, c.certified, c.reason,
+                              list(c.cables_taut), list(c.cables_slack)))
 
 
 if __name__ == "__main__":

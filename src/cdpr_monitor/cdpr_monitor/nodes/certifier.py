@@ -7,8 +7,10 @@ lost); a worker thread takes them in order, checks each against the stream
 (:mod:`cdpr_monitor.stream`: validity, plausibility for the robot, sequence, time, length and
 velocity continuity, restarts) and runs the configuration tracker of :mod:`cdpr_monitor.tracker`
 on those that pass.  Publishes ``cable_state`` (one CableState per received or missing segment),
-``configuration_change`` (RELIABLE + TRANSIENT_LOCAL), ``slack_alarm``, ``platform_pose``,
-``cable_markers`` and ``/diagnostics``.
+``configuration_change`` and ``slack_alarm`` (RELIABLE + TRANSIENT_LOCAL: one alarm per cable
+that became slack or taut at a change, with the change's enclosure), ``platform_pose``,
+``cable_markers`` and ``/diagnostics``; the first publication after start waits (at most
+``start_hold``) until the subscriptions the graph shows are matched.
 
 A segment that fails a stream rule is reported (log, DATA_FAULT alarm, CableState with status
 GAP, diagnostics) and nothing is certified across it: the next accepted segment starts with
@@ -46,7 +48,9 @@ from .. import params, runner
 from ..certify import Status, certify_configuration
 from ..kinematics import attachment_points_world
 from ..stream import MISSING, Decision, Fault, Plausibility, StreamMonitor, StreamSettings, gap_sequences
+from ..analysis import change_of_event
 from ..tracker import Cause, SegmentReport
+from ..tracker import ConfigurationChange as Change
 from ..winch import WinchSegment
 from . import common
 
@@ -103,6 +107,12 @@ PARAMETERS: common.ParameterTable = {
                         lo=1, hi=100_000),
     "max_gap_states": P(100, "at most this many GAP CableStates per gap (one per missing segment)",
                         lo=1, hi=1_000_000),
+    "alarm_history": P(1000, "slack alarms kept for subscribers that match later, e.g. after a restart "
+                       "(TRANSIENT_LOCAL depth)", lo=1, hi=100_000),
+    "start_hold": P(
+        5.0, "wall s the worker holds its first publication after start until every subscription the ROS graph "
+        "shows on cable_state, slack_alarm and configuration_change is matched (the segments queue meanwhile, "
+        "nothing is lost); 0 = do not wait", lo=0.0, hi=600.0),
 }
 del P
 
@@ -201,7 +211,9 @@ class Certifier(Node):
         self.change_pub = self.create_publisher(
             ConfigurationChange, common.TOPIC_CHANGE, common.latched_qos(int(p["change_history"]))
         )
-        self.alarm_pub = self.create_publisher(SlackAlarm, common.TOPIC_ALARM, qos)
+        self.alarm_pub = self.create_publisher(
+            SlackAlarm, common.TOPIC_ALARM, common.latched_qos(int(p["alarm_history"])))
+        self.start_hold = float(p["start_hold"])
         self.pose_pub = self.create_publisher(PoseStamped, common.TOPIC_POSE, qos)
         self.marker_pub = self.create_publisher(MarkerArray, common.TOPIC_MARKERS, qos)
         self.diag_pub = self.create_publisher(DiagnosticArray, common.TOPIC_DIAGNOSTICS, qos)
@@ -362,6 +374,7 @@ class Certifier(Node):
         else:
             self.get_logger().info(f"worker thread: {self.worker_scheduling}")
         wait_set = _rclpy.WaitSet(1, 0, 0, 0, 0, 0, context)
+        held = False
         while not self._stop.is_set():
             try:
                 self._drain()
@@ -387,6 +400,9 @@ class Certifier(Node):
                 self.get_logger().error(f"taking winch_state failed: {err!r}")
                 self._stop.wait(WATCH_PERIOD)
                 continue
+            if not held:
+                held = True
+                self._hold_first_burst()
             data, t_rx, before = pending.popleft()
             self.busy = True
             self._current_rx = t_rx
@@ -406,6 +422,29 @@ class Certifier(Node):
             finally:
                 self.processed += 1
                 self.busy = False
+
+    def _hold_first_burst(self) -> None:
+        """Before the first publication after start (worker thread): wait, at most ``start_hold``
+        wall s, until each output publisher is matched with every subscription the ROS graph shows
+        on its topic, so that subscribers already running (e.g. when this certifier restarts)
+        receive the first CableStates and alarms; arrivals queue meanwhile (nothing is lost)."""
+        if self.start_hold <= 0.0:
+            return
+        pubs = (self.state_pub, self.alarm_pub, self.change_pub)
+        t_end = time.monotonic() + self.start_hold
+        while True:
+            short = [(pub.topic_name, pub.get_subscription_count(), self.count_subscribers(pub.topic_name))
+                     for pub in pubs]
+            short = [x for x in short if x[1] < x[2]]
+            if not short or self._stop.is_set():
+                return
+            if time.monotonic() >= t_end:
+                self.get_logger().warning(
+                    "first publication after start: " + "; ".join(
+                        f"{topic} matched with {m} of its {n} subscriptions" for topic, m, n in short)
+                    + f" after start_hold = {self.start_hold:g} s (incompatible QoS?): publishing anyway")
+                return
+            self._stop.wait(0.01)
 
     def _handle(self, seg: WinchSegment, t_rx: float) -> None:
         """Check one segment against the stream (:class:`StreamMonitor`), then certify it or
@@ -522,11 +561,8 @@ class Certifier(Node):
             if ev.cause == Cause.QUASI_STATIC_END:
                 self._alarm(SlackAlarm.QUASI_STATIC_LOST, SlackAlarm.ERROR, ev.t_lower, common.one_based(ev.before),
                             f"the platform leaves the quasi-static regime in [{ev.t_lower:.12g}, "
-                            f"{ev.t_upper:.12g}] s: {ev.reason}")
-            if ev.cause == Cause.TENSION_REACHED_ZERO and ev.cable >= 0:
-                self._alarm(SlackAlarm.UNEXPECTED_SLACK, SlackAlarm.WARN, ev.t_lower, [ev.cable + 1],
-                            f"cable {ev.cable + 1} became slack (tension reached zero) in "
-                            f"[{ev.t_lower:.12g}, {ev.t_upper:.12g}] s")
+                            f"{ev.t_upper:.12g}] s: {ev.reason}", (ev.t_lower, ev.t_upper, ev.certified))
+            self._cable_alarms(ev)
         data, mid = self._states.serialize(rep)  # published as bytes (see common, "CDR out")
         self._publish_state(data)
         self._check_alarms(rep)
@@ -540,6 +576,27 @@ class Certifier(Node):
             self.marker_pub.publish(self.markers(rep, np.array(last.position), last.rotation_matrix(),
                                                  certified=mid is not None))
             self._count(common.TOPIC_MARKERS)
+
+    def _cable_alarms(self, ev: Change) -> None:
+        """One CABLE_BECAME_SLACK alarm per cable that left the taut set at the change ``ev`` (WARN;
+        ERROR when fewer than 6 stay taut or no quasi-static configuration follows) and one
+        CABLE_BECAME_TAUT (INFO) per cable that joined it, each with the change's enclosure and
+        certified flag (the cables of :func:`cdpr_monitor.analysis.change_of_event`)."""
+        f = change_of_event(ev, self.n_cables)
+        when = (f.t_lower, f.t_upper, f.certified)
+        span = f"in [{f.t_lower:.12g}, {f.t_upper:.12g}] s ({'certified' if f.certified else 'NOT certified'})"
+        change = f"{f.before} -> {f.after or '?'}, cause {ev.cause.name} of cable {f.cable or '?'}"
+        stay = len(f.taut_after) if f.after else len(f.taut_before) - len(f.became_slack)
+        for c in f.became_slack:
+            severity = SlackAlarm.ERROR if stay < 6 or ev.cause == Cause.QUASI_STATIC_END else SlackAlarm.WARN
+            left = (f"{stay} cables stay taut" if f.after else
+                    "no quasi-static configuration follows" if ev.cause == Cause.QUASI_STATIC_END
+                    else "successor not established")
+            self._alarm(SlackAlarm.CABLE_BECAME_SLACK, severity, f.t_lower, [c],
+                        f"cable {c} became slack {span}: {change}; {left}", when)
+        for c in f.became_taut:
+            self._alarm(SlackAlarm.CABLE_BECAME_TAUT, SlackAlarm.INFO, f.t_lower, [c],
+                        f"cable {c} became taut {span}: {change}", when)
 
     def _check_alarms(self, rep: SegmentReport) -> None:
         n_taut = len(rep.taut) if rep.taut is not None else None
@@ -570,11 +627,15 @@ class Certifier(Node):
         self._alarm(SlackAlarm.VERDICT_UNCERTAIN, severity, rep.t_start, common.one_based(rep.taut),
                     f"segment {rep.sequence}: {what}: {Status(status).name}: {rep.reason}")
 
-    def _alarm(self, kind: int, severity: int, t: float, cables: list[int], message: str) -> None:
+    def _alarm(self, kind: int, severity: int, t: float, cables: list[int], message: str,
+               change: tuple[float, float, bool] | None = None) -> None:
+        """Publish a SlackAlarm; ``change``: the (t_lower, t_upper, certified) of the configuration
+        change it is raised for (else t, t, False)."""
         msg = SlackAlarm()
         msg.header.stamp = common.stamp(t)
         msg.header.frame_id = common.FRAME
         msg.t = float(t)
+        msg.t_lower, msg.t_upper, msg.certified = change if change is not None else (float(t), float(t), False)
         msg.cables = cables
         msg.kind = kind
         msg.severity = severity

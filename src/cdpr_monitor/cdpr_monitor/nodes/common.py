@@ -763,6 +763,8 @@ def change_msg(ev: Change, n_cables: int) -> ConfigurationChange:
     msg.cable = f.cable
     msg.certified = f.certified
     msg.reason = f.reason
+    msg.cables_taut = list(f.became_taut)
+    msg.cables_slack = list(f.became_slack)
     return msg
 
 
