@@ -18,3 +18,5 @@
     thread_priority: 10        # SCHED_FIFO priority of the worker thread (0 = normal scheduler; needs an rtprio limit)
     change_history: 100        # configuration changes kept for late subscribers
     max_gap_states: 100        # at most this many GAP CableStates per gap
+    alarm_history: 1000        # slack alarms kept for subscribers that match later (TRANSIENT_LOCAL depth)
+    start_hold: 5.0            # wall s: first publication held until the graph's subscriptions are matched (0 = no hold)
