@@ -175,7 +175,7 @@ def test_circle_20s_one_slack_alarm_per_cable_that_left(tmp_path: Path, venv_dir
             p = procs.get(name)
             if p is not None and p.poll() is None:
                 p.send_signal(signal.SIGINT)
-        for name, p in procs.items():
+        for p in procs.values():
             try:
                 p.wait(timeout=30)
             except subprocess.TimeoutExpired:

@@ -15,6 +15,7 @@ here depends on how fast a process starts or is discovered.
 
 from __future__ import annotations
 
+import itertools
 import os
 import signal
 import subprocess
@@ -198,7 +199,7 @@ def test_slow_subscriber_accounts_for_every_sequence(tmp_path: Path, venv_dir: P
     seqs = [s for s, _ in listener.states()]
     assert seqs == sorted(set(seqs)) and all(0 <= s < n for s in seqs)
     # what it lost is exactly what the sequence jumps say (one CableState per segment was published)
-    lost_by_jumps = seqs[0] + sum(b - a - 1 for a, b in zip(seqs, seqs[1:], strict=False)) + (n - 1 - seqs[-1])
+    lost_by_jumps = seqs[0] + sum(b - a - 1 for a, b in itertools.pairwise(seqs)) + (n - 1 - seqs[-1])
     assert lost_by_jumps == n - len(seqs)
     print(f"\n[test_delivery] slow subscriber (KEEP_LAST 10, 2 ms per message): got {len(seqs)} of {n} "
           f"CableStates, the sequence jumps account for the {lost_by_jumps} it lost")

@@ -832,7 +832,8 @@ def change_of_event(ev: ConfigurationChange, n: int) -> Change:
     def one(x: tuple[int, ...] | None) -> tuple[int, ...]:
         return tuple(int(i) + 1 for i in sorted(x)) if x else ()
 
-    before, after, cause, cable = one(ev.before), one(ev.after), int(ev.cause), int(ev.cable) + 1 if ev.cable >= 0 else 0
+    before, after, cause = one(ev.before), one(ev.after), int(ev.cause)
+    cable = int(ev.cable) + 1 if ev.cable >= 0 else 0
     return Change(float(ev.t_lower), float(ev.t_upper), lab(ev.before), lab(ev.after), before, after, cause, cable,
                   bool(ev.certified), ev.reason, *changed_cables(before, after, cause, cable))
 

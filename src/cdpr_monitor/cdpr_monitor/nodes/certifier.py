@@ -45,10 +45,10 @@ from visualization_msgs.msg import Marker, MarkerArray
 from cdpr_msgs.msg import CableState, ConfigurationChange, SlackAlarm, WinchState
 
 from .. import params, runner
+from ..analysis import change_of_event
 from ..certify import Status, certify_configuration
 from ..kinematics import attachment_points_world
 from ..stream import MISSING, Decision, Fault, Plausibility, StreamMonitor, StreamSettings, gap_sequences
-from ..analysis import change_of_event
 from ..tracker import Cause, SegmentReport
 from ..tracker import ConfigurationChange as Change
 from ..winch import WinchSegment
