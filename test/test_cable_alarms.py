@@ -210,3 +210,21 @@ def test_circle_20s_one_slack_alarm_per_cable_that_left(tmp_path: Path, venv_dir
             assert a[1] == "WARN", a  # 6 cables stay taut at every change of the circle
             assert math.isfinite(a[3]) and a[3] <= a[4]
             assert f"cable {a[2][0]} became slack" in a[6], a
+    # the enclosures contain the change: the independent 50-digit event time (test/oracles, as
+    # test_soundness computes it) of every change of the first 0.2 s lies in its slack alarm's
+    import mpmath
+    from oracles.mp_reference import load_robot_yaml
+    from test_soundness import _mp_event
+
+    short = runner.run_case(params.load_case(), 0.2, keep=True)
+    robot = load_robot_yaml(REPO / "params" / "cogiro.yaml")
+    checked = 0
+    for ev in short.events:
+        k, t_local, _ = _mp_event(short, robot, ev)
+        with mpmath.workdps(50):
+            t = mpmath.mpf(short.segments[k].start) + t_local
+            for cable, lo, hi, _ in slack:
+                if (lo, hi) == (ev.t_lower, ev.t_upper):
+                    assert mpmath.mpf(lo) <= t <= mpmath.mpf(hi), (cable, lo, hi, mpmath.nstr(t, 20))
+                    checked += 1
+    assert checked == len(short.events) == 4
