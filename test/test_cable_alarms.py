@@ -115,6 +115,48 @@ def test_message_and_analysis_carry_the_cables(tmp_path: Path) -> None:
     assert analysis.ALARM_KINDS[SlackAlarm.CABLE_BECAME_TAUT] == "CABLE_BECAME_TAUT"
 
 
+@pytest.mark.ros
+def test_certifier_alarm_per_cable_and_severity(suite: Suite) -> None:
+    """The certifier's alarms for hand-made changes: 345678 -> 235678 (WARN for cable 4, INFO for
+    cable 2), an uncertified 6 -> 5 change (ERROR: fewer than 6 stay taut, certified False), a
+    QUASI_STATIC_END whose cause cable was taut (ERROR) and a REACQUIRED one (no per-cable alarm);
+    each with the change's enclosure."""
+    from cdpr_monitor.nodes.certifier import Certifier
+    from cdpr_monitor.tracker import SegmentReport
+    from cdpr_monitor.verdict import Status
+
+    listener = suite.add(Listener)
+    certifier = suite.add(Certifier)
+    suite.start()
+    wait_for(lambda: certifier.alarm_pub.get_subscription_count() >= 1, 30.0, "matching")
+    c5 = (1, 2, 4, 5, 6)
+    events = [
+        ConfigurationChange(0.0934, 0.0935, C345678, C235678, Cause.CABLE_BECAME_TAUT, 1, True, ""),
+        ConfigurationChange(0.1, 0.11, C235678, c5, Cause.TENSION_REACHED_ZERO, 7, False, "successor ambiguous",
+                            Successor.AMBIGUOUS),
+        ConfigurationChange(0.2, 0.21, c5, (), Cause.QUASI_STATIC_END, 4, True, "no quasi-static successor",
+                            Successor.NO_QUASI_STATIC),
+        ConfigurationChange(0.3, 0.3, (), C345678, Cause.REACQUIRED, -1, True, "re-acquired"),
+    ]
+    for k, ev in enumerate(events):
+        certifier._publish_report(SegmentReport(k, 0.0, 0.001, Status.UNCERTAIN, None, None, (ev,), 1, ""))
+    wait_for(lambda: len(listener.changes) >= 4, 30.0, "the changes")
+    wait_for(lambda: sum(a.kind == SlackAlarm.QUASI_STATIC_LOST for a in listener.alarms) >= 1, 30.0, "the alarms")
+    per_cable = [(a.kind, a.severity, list(a.cables), a.t_lower, a.t_upper, a.certified) for a in listener.alarms
+                 if a.kind in (SlackAlarm.CABLE_BECAME_SLACK, SlackAlarm.CABLE_BECAME_TAUT)]
+    slack, taut, warn, error, info = (SlackAlarm.CABLE_BECAME_SLACK, SlackAlarm.CABLE_BECAME_TAUT, SlackAlarm.WARN,
+                                      SlackAlarm.ERROR, SlackAlarm.INFO)
+    assert per_cable == [
+        (slack, warn, [4], 0.0934, 0.0935, True), (taut, info, [2], 0.0934, 0.0935, True),
+        (slack, error, [8], 0.1, 0.11, False),
+        (slack, error, [5], 0.2, 0.21, True),
+    ]
+    assert [(list(c.cables_taut), list(c.cables_slack)) for c in listener.changes] == [
+        ([2], [4]), ([], [8]), ([], [5]), ([], [])]
+    qs = next(a for a in listener.alarms if a.kind == SlackAlarm.QUASI_STATIC_LOST)
+    assert (qs.t_lower, qs.t_upper, qs.certified) == (0.2, 0.21, True)
+
+
 # --------------------------------------------------------------------------- end to end, 20 s circle
 
 
@@ -213,6 +255,7 @@ def test_circle_20s_one_slack_alarm_per_cable_that_left(tmp_path: Path, venv_dir
     # the enclosures contain the change: the independent 50-digit event time (test/oracles, as
     # test_soundness computes it) of every change of the first 0.2 s lies in its slack alarm's
     import mpmath
+
     from oracles.mp_reference import load_robot_yaml
     from test_soundness import _mp_event
 

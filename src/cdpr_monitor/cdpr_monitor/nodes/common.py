@@ -307,8 +307,10 @@ def reject_unknown_parameters(node: Any, shared: Iterable[str] = ()) -> None:
 def stream_qos(depth: int = STREAM_DEPTH) -> QoSProfile:
     """Per-segment data streams: RELIABLE, KEEP_LAST(depth), VOLATILE.
 
-    A deep history so that a burst (flow-control window, 1 kHz) never overwrites an
-    unacknowledged sample of a reliable reader.
+    The writer keeps the last ``depth`` samples for retransmission: a reliable reader more than
+    ``depth`` samples behind loses the oldest (the writer never blocks on a slow reader); a
+    ``cable_state`` reader tells what it lost from the sequence jumps (docs/nodes.md, "QoS for
+    consumers").
     """
     return QoSProfile(
         history=HistoryPolicy.KEEP_LAST,
