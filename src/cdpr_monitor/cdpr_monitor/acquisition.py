@@ -26,6 +26,27 @@ is FEASIBLE.  That is a statement about a region, made explicit here:
   (nothing acquired).  It is a search: finding one branch does not prove that there
   is no other.
 
+**At rest** (docs/algorithm.md, "Acquisition at rest"): when the platform rests, the slack
+cables are at their lengths to within what double precision resolves, no candidate is
+FEASIBLE and several can be certified NEAR_TAUT (pose certified, tensions > 0, the
+undecided slack margins within ``[-delta, delta]``).  The acquisition then accepts a
+NEAR_TAUT candidate C and says what that covers:
+
+* C's certificate (the NEAR_TAUT verdict: pose box, tensions > 0, the cables of
+  ``near_taut`` within delta of taut, sign not decided), at the instant of the acquisition;
+* **the indistinguishable configurations** (:func:`rest_group`): the other candidates
+  certified NEAR_TAUT whose cables at length (taut ones and near-taut ones, within delta)
+  are the same set A as C's.  They differ from C only in cables within delta of taut: which
+  of them holds is not decided, and the change is not certified (``certified`` false,
+  successor AMBIGUOUS, the others named).  What is certified of them together: each one's
+  NEAR_TAUT certificate, the cables ``taut_in_all`` (taut with positive tension in every
+  one), every cable outside A certified slack in every one;
+* **the others**: within the uniqueness radius of C's pose, none of the other 6- and 5-cable
+  configurations has a feasible pose (:func:`uniqueness_radius` against every candidate
+  outside the group, Farkas candidates seeded from every member); with a group of one the
+  change is certified (unique among the 6- and 5-cable configurations; C plus some of its
+  near-taut cables taut too, 7 or more cables, is what NEAR_TAUT itself leaves open).
+
 Units: m, rad unless the name says deg; world frame.
 """
 
@@ -48,6 +69,7 @@ from .kinematics import (
 from .model import Model
 from .params import configuration_label
 from .statics import excludes_equilibrium, farkas_direction, gravity_wrench, wrench_matrix
+from .verdict import Verdict
 from .winch import WinchSegment, length_enclosure
 
 SEARCHES = ("local", "wide")
@@ -80,7 +102,14 @@ class AcquisitionRegion(NamedTuple):
     poses per candidate; ``pose_box`` (12,): the accepted configuration's certificate (None
     if nothing was acquired); ``radius`` (m), ``orientation_range`` (rad): the uniqueness
     region (module docstring; 0 if not proven); ``branches``: every distinct FEASIBLE
-    solution found (more than one: ambiguous); ``statement``: the same in one sentence."""
+    solution found (more than one: ambiguous); ``statement``: the same in one sentence.
+
+    At rest (an acquisition certified NEAR_TAUT, module docstring "At rest"): ``near_taut``
+    the acquired configuration's cables within delta of taut (sign not decided; empty for a
+    FEASIBLE acquisition), ``indistinguishable`` the other configurations certified NEAR_TAUT
+    at the same instant with the same cables at length (:func:`rest_group`), ``taut_in_all``
+    the cables taut (tension > 0) in every one of them, ``at_length`` the cables each of them
+    holds at their lengths within delta (zero-based, increasing)."""
 
     search: str
     configurations: int
@@ -90,6 +119,10 @@ class AcquisitionRegion(NamedTuple):
     orientation_range: float
     branches: tuple[Branch, ...]
     statement: str
+    near_taut: tuple[int, ...] = ()
+    indistinguishable: tuple[tuple[int, ...], ...] = ()
+    taut_in_all: tuple[int, ...] = ()
+    at_length: tuple[int, ...] = ()
 
 
 def _rot_z(angle: float) -> np.ndarray:
@@ -162,10 +195,17 @@ class _Directions:
     """Farkas candidates u per configuration at one point x: closed-form ones first, the
     linear programme's (:func:`~cdpr_monitor.statics.farkas_direction`, computed once) next."""
 
-    def __init__(self, model: Model, x: np.ndarray, taut: tuple[int, ...]) -> None:
+    def __init__(self, model: Model, x: np.ndarray, taut: tuple[int, ...],
+                 seeds: Iterable[tuple[int, ...]] = ()) -> None:
         self.model, self.x = model, x
-        self.seeded: dict[tuple[int, ...], np.ndarray] = {}
+        self.seeded: dict[tuple[int, ...], list[np.ndarray]] = {}
         self.lp: dict[tuple[int, ...], np.ndarray | None] = {}
+        self._seed(taut)
+        for c in seeds:
+            self._seed_any(c)
+
+    def _seed(self, taut: tuple[int, ...]) -> None:
+        model, x = self.model, self.x
         if len(taut) != 6:
             return
         # D = C - {j} of a 6-cable C with tensions lambda > 0 at x: with G = H_C^-1,
@@ -182,13 +222,41 @@ class _Directions:
         for j in range(6):
             rest = [i for i in range(6) if i != j]
             e = 0.5 * lam[j] / float(np.sum(lam[rest]))
-            self.seeded[tuple(int(c) for c in t[rest])] = -g[j] + e * g[rest].sum(axis=0)
+            self.seeded.setdefault(tuple(int(c) for c in t[rest]), []).append(-g[j] + e * g[rest].sum(axis=0))
+
+    def _seed_any(self, taut: tuple[int, ...]) -> None:
+        """Closed-form candidates from a 6-cable C whatever the signs of its tensions lambda
+        at x (G = H_C^-1, so G_k . h_i = delta_ki): for C itself when lambda_j < 0,
+        u = G_j + e sum_{i != j} G_i (u . h_i = 1 or e > 0, u . w = lambda_j + e S < 0); for
+        D = C - {k}, u = -sgn(lambda_k) G_k + e sum_{i in D} G_i (u . h_i = e > 0 on D,
+        u . w = -|lambda_k| + e S < 0); S the sum of the other lambdas, e = |lambda| / (2 max(S,
+        |lambda|)).  Only candidates: :func:`excludes_equilibrium` verifies them over the box."""
+        if len(taut) != 6:
+            return
+        t = np.asarray(taut, dtype=np.intp)
+        try:
+            g = np.linalg.inv(wrench_matrix(self.model, self.x, t))
+        except np.linalg.LinAlgError:
+            return
+        lam = g @ gravity_wrench(self.model, self.x)
+        if not (np.all(np.isfinite(lam)) and np.all(np.isfinite(g))):
+            return
+        for k in range(6):
+            rest = [i for i in range(6) if i != k]
+            a, total = abs(float(lam[k])), float(np.sum(lam[rest]))
+            if a == 0.0:
+                continue
+            e = 0.5 * a / max(total, a)
+            if lam[k] < 0.0:
+                self.seeded.setdefault(taut, []).append(g[k] + e * g[rest].sum(axis=0))
+            sub = tuple(int(c) for c in t[rest])
+            self.seeded.setdefault(sub, []).append(-np.sign(lam[k]) * g[k] + e * g[rest].sum(axis=0))
 
     def excluded(self, taut: tuple[int, ...], box: Interval) -> bool:
         t = np.asarray(taut, dtype=np.intp)
-        u = self.seeded.get(taut)
-        if u is not None and excludes_equilibrium(self.model, u, box, t):
-            return True
+        for u in self.seeded.get(taut, ()):
+            if excludes_equilibrium(self.model, u, box, t):
+                return True
         if taut not in self.lp:
             self.lp[taut] = farkas_direction(self.model, self.x, t)
         lp = self.lp[taut]
@@ -237,15 +305,17 @@ def unique_in_box(model: Model, taut: tuple[int, ...], z: np.ndarray, rho: Inter
 
 def uniqueness_radius(
     model: Model, taut: tuple[int, ...], z: np.ndarray, seg: WinchSegment, s: float,
-    others: Iterable[tuple[int, ...]], r0: float,
+    others: Iterable[tuple[int, ...]], r0: float, seeds: Iterable[tuple[int, ...]] = (),
 ) -> float:
     """The uniqueness radius (module docstring) of configuration ``taut`` at its
     approximate solution ``z`` at segment offset s, against the configurations
-    ``others``: the largest ``r0 / 10^k`` (k < RADIUS_STEPS) that passes, else 0."""
+    ``others``: the largest ``r0 / 10^k`` (k < RADIUS_STEPS) that passes, else 0.
+    ``seeds``: more 6-cable configurations whose tensions at z seed Farkas candidates for
+    their 5-cable subsets (at rest: the configurations indistinguishable from ``taut``)."""
     rho = length_enclosure(seg, s, s)
     x = np.asarray(z[:12], dtype=np.float64)
     cands = [o for o in others if o != taut]
-    directions = _Directions(model, x, taut)
+    directions = _Directions(model, x, taut, seeds)
     r = r0
     for _ in range(RADIUS_STEPS):
         dist = distances_within(model, x, r)
@@ -286,3 +356,59 @@ def statement(region_radius: float, orient: float, n_configs: int, search: str, 
                 f"rotated about the vertical by multiples of {yaw_step_deg:g} deg), no other feasible "
                 "solution found (a search, not a proof that none exists)")
     return head + tail + scope
+
+
+# -- at rest -----------------------------------------------------------------------------------
+
+
+def at_length(v: Verdict) -> frozenset[int]:
+    """The cables a FEASIBLE or NEAR_TAUT verdict holds at their lengths to within delta:
+    its taut cables and its near-taut ones (zero-based)."""
+    return frozenset(v.taut) | frozenset(v.near_taut)
+
+
+def rest_group(chosen: Verdict, near: Iterable[Verdict]) -> list[Verdict]:
+    """``chosen`` and the verdicts of ``near`` (NEAR_TAUT candidates at the same instant) with
+    the same cables at length (:func:`at_length`): the configurations that differ from
+    ``chosen`` only in cables within delta of taut.  ``chosen`` first, then in the order given."""
+    a = at_length(chosen)
+    return [chosen] + [v for v in near if v.taut != chosen.taut and at_length(v) == a]
+
+
+def _cables(cs: Iterable[int]) -> str:
+    return ", ".join(str(c + 1) for c in sorted(cs))
+
+
+def rest_statement(group: list[Verdict], delta: float, region_radius: float, orient: float, n_others: int,
+                   search: str, starts: int, yaw_step_deg: float, scope: str) -> str:
+    """The REACQUIRED change's reason for an acquisition certified NEAR_TAUT (``group[0]`` the
+    acquired configuration, the rest its indistinguishable ones; ``n_others`` the candidates
+    outside the group; module docstring, "At rest")."""
+    c = group[0]
+    head = (f"re-acquired at rest: {configuration_label(c.taut)} certified near-taut (NEAR_TAUT: pose unique in "
+            f"its box, tensions > 0, cable(s) {_cables(c.near_taut)} within {delta:.3g} m of taut, sign not decided)")
+    if len(group) > 1:
+        alike = ", ".join(configuration_label(v.taut) for v in group[1:])
+        common = frozenset(c.taut).intersection(*(v.taut for v in group[1:]))
+        a = at_length(c)
+        head += (f"; not unique: {alike} certified NEAR_TAUT too, differing from it only in cables within "
+                 f"{delta:.3g} m of taut (each holds cables {_cables(a)} at their lengths within {delta:.3g} m): "
+                 f"which of them holds is not decided; cable(s) {_cables(common)} taut in every one, "
+                 f"{_cables(a - common)} undecided"
+                 + (f", {_cables(frozenset(range(len(c.margins))) - a)} certified slack" if c.margins is not None
+                    and len(a) < len(c.margins) else ""))
+    if region_radius > 0.0:
+        what = f"none of the other {n_others}" if len(group) == 1 else f"none of the {n_others} others of the"
+        region = (f"; within +-{region_radius:.0e} m of the acquired pose in every coordinate of the 4 reference "
+                  f"points (translations up to {region_radius:.0e} m, or rotations about the platform origin up to "
+                  f"{np.degrees(orient):.2g} deg) {what} 6- and 5-cable configurations has a feasible pose")
+    else:
+        region = ("; the other candidates excluded only at their own solutions near the pose guess (no region of "
+                  f"+-{10.0 ** -9:.0e} m or more)")
+    if search == "local":
+        tail = ("; local search from the pose guess: other branches farther away not searched "
+                "(acquisition_search: wide)")
+    else:
+        tail = (f"; wide search from {starts} starts (the pose guess rotated about the vertical by multiples of "
+                f"{yaw_step_deg:g} deg), no feasible solution found elsewhere (a search, not a proof that none exists)")
+    return head + region + tail + scope

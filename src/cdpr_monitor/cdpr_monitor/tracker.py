@@ -253,6 +253,7 @@ class Tracker:
     _prev_uncertain: bool = False  # the last segment's status was UNCERTAIN
     _failed_acquisitions: int = 0  # consecutive failed attempts of the current loss
     _acquisition_wait: int = 0  # segments to skip before the next attempt
+    _rest_taut: tuple[int, ...] | None = None  # configuration of the last NEAR_TAUT segment (acquire's preference)
 
     def __post_init__(self) -> None:
         self.data = Data(self.model)
@@ -302,7 +303,10 @@ class Tracker:
                     f"no configuration could be certified (lost track): {acq.reason}", self._work,
                 )
             self._failed_acquisitions = self._acquisition_wait = 0
-            self._near_end = False
+            # acquired NEAR_TAUT at s = 0 (at rest): the segment starts at the end of a near-taut
+            # piece, its near-taut steps are accepted whole as after tracking into rest
+            region = self.acquisition_region
+            self._near_end = region is not None and bool(region.near_taut)
             self.hole_since = None
             rep = self._advance(seg)
             return rep._replace(events=(acq,) + rep.events)
@@ -362,6 +366,7 @@ class Tracker:
         tried: list[tuple[int, ...]] = []
         far: list[tuple[float, tuple[int, ...]]] = []  # local search: FEASIBLE beyond the reach
         open_: list[Verdict] = []  # neither FEASIBLE nor UNFEASIBLE, with a float solution
+        near: list[Verdict] = []  # NEAR_TAUT at s from the guess (at rest: acquisition.rest_group)
         guess12 = np.asarray(self.guess[:12], dtype=np.float64)
         reach = self.settings.acquisition_reach
         for n in (6, 5):
@@ -374,6 +379,8 @@ class Tracker:
                     undecided.append(cand)
                     if v.z is not None:
                         open_.append(v)
+                    if v.status == Status.NEAR_TAUT and v.box is not None:
+                        near.append(v)
                 for k, x0 in enumerate(starts):
                     w = v if k == 0 else self._certify(cand, seg, s, s, x0)
                     if w.status == Status.FEASIBLE and w.box is not None and w.z is not None:
@@ -404,13 +411,18 @@ class Tracker:
             f" (only the {len(cables)} cables nearest to taut tried: acquisition_limit {limit}"
             f" < {(comb(m, 6) + comb(m, 5)) * per} certifications)"
         )
+        if near and not feasible and not branches:
+            # at rest: no candidate FEASIBLE, some certified NEAR_TAUT
+            rest = self._acquire_at_rest(seg, s, search, near, open_, undecided, cables, full, per, len(tried), scope)
+            if rest is not None:
+                return rest
         if search == "local":
             one = feasible[0] if len(feasible) == 1 else None
             chosen = None if one is None or one.box is None else (one.taut, one.z, one.box[:12])
             many = False
-        else:
-            chosen = (branches[0].taut, branches[0].z, branches[0].box) if len(branches) == 1 else None
-            many = len(branches) > 1
+        else:  # (a NEAR_TAUT solution at the guess besides a FEASIBLE branch: ambiguous too)
+            chosen = (branches[0].taut, branches[0].z, branches[0].box) if len(branches) == 1 and not near else None
+            many = len(branches) > 1 or bool(branches and near)
         if chosen is not None:
             taut, z, box = chosen
             assert z is not None and box is not None
@@ -441,8 +453,10 @@ class Tracker:
             return self.taut
         if many:
             why = (f"ambiguous: {len(branches)} feasible solutions found by the wide search: "
-                   + "; ".join(b.describe() for b in sorted(branches, key=lambda b: b.rotation_deg)[:8]) + scope)
-            found = tuple(b.taut for b in branches)
+                   + "; ".join(b.describe() for b in sorted(branches, key=lambda b: b.rotation_deg)[:8])
+                   + (f"; and certified near-taut at the pose guess: {', '.join(configuration_label(v.taut) for v in near)}"
+                      if near else "") + scope)
+            found = tuple(b.taut for b in branches) + tuple(v.taut for v in near)
         else:
             why = (
                 f"several configurations certified feasible: {labels}" if feasible
@@ -464,6 +478,63 @@ class Tracker:
         )
         self.taut = None
         return None
+
+    def _acquire_at_rest(
+        self, seg: WinchSegment, s: float, search: str, near: list[Verdict], open_: list[Verdict],
+        undecided: list[tuple[int, ...]], cables: list[int], full: bool, per: int, tried: int, scope: str,
+    ) -> tuple[int, ...] | None:
+        """The acquisition when no candidate is FEASIBLE at s and some are certified NEAR_TAUT
+        (the platform at rest; :mod:`cdpr_monitor.acquisition`, "At rest"): accept one, C (the
+        configuration of the last NEAR_TAUT segment if it is one of them, else the one whose
+        smallest tension is largest), state the configurations indistinguishable from it
+        (:func:`~cdpr_monitor.acquisition.rest_group`) and the region where every other is
+        excluded.  The REACQUIRED change is certified iff C is the only NEAR_TAUT candidate,
+        every candidate was tried and every other one is certified UNFEASIBLE or excluded near
+        the pose.  None (nothing decided here) when every NEAR_TAUT candidate lies farther from
+        the pose guess than an undecided candidate's solution by more than
+        ``acquisition_reach`` (another branch: the robot does not jump)."""
+        guess12 = np.asarray(self.guess[:12], dtype=np.float64)
+        if search == "local":
+            nearest = min(float(np.max(np.abs(np.asarray(u.z[:12]) - guess12))) for u in open_)  # type: ignore[index]
+            near = [v for v in near if _distance(v, guess12) <= nearest + self.settings.acquisition_reach]
+            if not near:
+                return None
+        pick = next((v for v in near if v.taut == self._rest_taut), None)
+        if pick is None:
+            pick = max(near, key=lambda v: float(np.min(v.tensions.lo[list(v.taut)])))  # type: ignore[union-attr]
+        assert pick.z is not None and pick.box is not None
+        group = _acq.rest_group(pick, near)
+        alike = {v.taut for v in group}
+        others = [c for n in (6, 5) for c in combinations(cables, n) if c not in alike]
+        # Farkas candidates in closed form from every 6-cable configuration's tensions at the
+        # pose (at rest the distance tests exclude little: every cable is near its length)
+        radius = _acq.uniqueness_radius(self.model, pick.taut, pick.z, seg, s, others, self.settings.successor_radius,
+                                        seeds=[c for c in combinations(cables, 6)])
+        orient = _acq.orientation_range(self.model, radius)
+        # every candidate outside the group is excluded within the radius when it is > 0; else
+        # each undecided one must be excluded near the pose on its own
+        rest_open = [] if radius > 0.0 else [
+            c for c in undecided if c not in alike and not self._excluded(c, pick.z[:12], seg, s)]
+        certified = full and len(group) == 1 and not rest_open
+        said = _acq.rest_statement(group, self.settings.near_taut, radius, orient, len(others), search, per,
+                                   self.settings.acquisition_yaw_step, scope)
+        if rest_open:
+            said += f"; not unique: {len(rest_open)} other candidates not decided"
+        t = seg.start + s
+        common = frozenset(pick.taut).intersection(*(v.taut for v in group[1:]))
+        self.acquisition_region = AcquisitionRegion(
+            search, tried, per, pick.box[:12], radius, orient, (), said, pick.near_taut,
+            tuple(v.taut for v in group[1:]), tuple(sorted(common)), tuple(sorted(_acq.at_length(pick))),
+        )
+        self.acquisition = ConfigurationChange(
+            t, t, (), pick.taut, Cause.REACQUIRED, -1, certified, said,
+            Successor.UNIQUE if certified else Successor.AMBIGUOUS,
+            (tuple(v.taut for v in group[1:]) + tuple(rest_open))[:8], t,
+        )
+        self.taut = pick.taut
+        self.guess = pick.z
+        self._continuous = True  # as for a FEASIBLE acquisition; the near-taut steps that follow break it
+        return self.taut
 
     # -- internals ------------------------------------------------------------------
     def _follow(self, candidates: list[Verdict], guess12: np.ndarray) -> None:
@@ -709,6 +780,8 @@ class Tracker:
             if self.hole_since is None:
                 self.hole_since = _down(seg.start + stretch_start)
         self._near_end = near_s
+        if status == Status.NEAR_TAUT:
+            self._rest_taut = self.taut
         self._prev_uncertain = status == Status.UNCERTAIN
         if status == Status.NEAR_TAUT and not reasons:
             reasons.append(near_reason)
