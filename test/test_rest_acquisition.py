@@ -13,9 +13,15 @@ quasi-static solvers), not against the code's own output.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Iterable
+import os
+import signal
+import subprocess
+import threading
+import time
+from collections.abc import Iterable, Iterator
 from itertools import combinations
 from pathlib import Path
+from typing import Any
 
 import mpmath
 import numpy as np
@@ -298,3 +304,114 @@ def test_pure_rest_from_the_first_segment(case: Case) -> None:
     _check_rest_entry(reports, 0, tr)
     region = tr.acquisition_region
     assert region is not None and region.radius > 0.0 and "has a feasible pose" in region.statement
+
+
+# -- the node: a certifier process killed and restarted while the platform rests ---------------------------
+
+
+def _rest_stream(segs: list[WinchSegment]) -> Iterator[WinchSegment]:
+    """The run's segments, then its last (rest) segment again and again, numbered on."""
+    yield from segs
+    last = segs[-1]
+    k = last.sequence + 1
+    while True:
+        yield dataclasses.replace(last, sequence=k, start=k * last.duration)
+        k += 1
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_certifier_killed_and_restarted_at_rest(case: Case, segments: list[WinchSegment], rest_from: int,
+                                                suite: Any, venv_dir: Path) -> None:
+    """``cdpr-run certifier`` tracks a winch stream into rest, is killed with SIGKILL, and a new
+    certifier process starts while the platform rests (the stream goes on): every CableState of
+    the new certifier is NEAR_TAUT (before: FAILED, every one), and its REACQUIRED change
+    (configuration_change keeps it for late subscribers) says what it certified."""
+    from cdpr_monitor.nodes import common
+    from cdpr_msgs.msg import CableState, ConfigurationChange, WinchState
+    from conftest import Listener, settle, wait_for
+    from rclpy.node import Node
+
+    class Winch(Node):
+        def __init__(self, **kwargs: Any) -> None:
+            super().__init__("rest_winch", **kwargs)
+            self.pub = self.create_publisher(WinchState, common.TOPIC_WINCH_STATE, common.stream_qos())
+
+    def certifier() -> subprocess.Popen[str]:
+        return subprocess.Popen(
+            [str(venv_dir / "bin" / "cdpr-run"), "certifier", "--ros-args", "-p", f"case_file:={case.path}",
+             "-p", "diagnostics_period:=0.1", "--log-level", "error"],
+            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=dict(os.environ))
+
+    def stop(proc: subprocess.Popen[str]) -> str:
+        if proc.poll() is None:
+            proc.send_signal(signal.SIGINT)
+        try:
+            out, _ = proc.communicate(timeout=30)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            out, _ = proc.communicate()
+        return out or ""
+
+    listener = suite.add(Listener)
+    winch = suite.add(Winch)
+    done = threading.Event()
+    published = [0]
+
+    def publish() -> None:  # about 1 kHz until the test has seen enough
+        for seg in _rest_stream(segments):
+            if done.is_set():
+                return
+            winch.pub.publish(common.winch_state_msg(seg, 10))
+            published[0] = seg.sequence
+            time.sleep(1e-3)
+
+    first = certifier()
+    second: subprocess.Popen[str] | None = None
+    thread = threading.Thread(target=publish, daemon=True)
+    try:
+        suite.start()
+        wait_for(lambda: winch.pub.get_subscription_count() >= 1 or first.poll() is not None, 180.0,
+                 "the first certifier's subscription")
+        assert first.poll() is None, stop(first)
+        thread.start()
+        wait_for(lambda: any(st.sequence >= rest_from + 50 for st in listener.states) or first.poll() is not None,
+                 180.0, "the first certifier to track into rest")
+        assert first.poll() is None, stop(first)
+        first.send_signal(signal.SIGKILL)
+        first.communicate(timeout=30)
+        settle(lambda: len(listener.states), what="the first certifier's last CableStates")
+        killed_at = max(st.sequence for st in listener.states)
+        assert [st.status for st in listener.states if st.sequence >= rest_from][-20:] == [CableState.NEAR_TAUT] * 20
+        n_kill = len(listener.states)
+        second = certifier()
+
+        def fresh() -> list[CableState]:
+            return [st for st in listener.states[n_kill:] if st.sequence > killed_at]
+
+        def restarted() -> list[ConfigurationChange]:
+            return [c for c in listener.changes if c.cause == ConfigurationChange.REACQUIRED
+                    and c.t_lower > killed_at * 1e-3]
+
+        wait_for(lambda: len(fresh()) >= 200 or second.poll() is not None, 300.0, "the second certifier's CableStates")
+        assert second.poll() is None, stop(second)
+        wait_for(lambda: bool(restarted()), 30.0, "the second certifier's REACQUIRED change")
+    finally:
+        done.set()
+        if thread.is_alive():
+            thread.join(timeout=10)
+        for proc in (first, second):
+            if proc is not None:
+                out = stop(proc)
+    assert second is not None and second.returncode == 0, out
+    assert "Traceback" not in out, out
+    states = fresh()
+    assert all(st.status == CableState.NEAR_TAUT for st in states), [(st.sequence, st.reason) for st in states
+                                                                    if st.status != CableState.NEAR_TAUT][:5]
+    assert all(st.near_taut_cables and st.configuration for st in states)
+    (acq,) = restarted()
+    assert acq.t_lower == acq.t_upper and not acq.taut_before and not acq.certified
+    assert acq.reason.startswith(f"re-acquired at rest: {acq.configuration_after} certified near-taut")
+    # the new certifier's first certified segment is the acquisition's
+    assert min(st.sequence for st in states) >= round(acq.t_lower / 1e-3)
+    assert all(st.configuration == acq.configuration_after for st in states)
