@@ -327,10 +327,11 @@ def test_certifier_killed_and_restarted_at_rest(case: Case, segments: list[Winch
     certifier process starts while the platform rests (the stream goes on): every CableState of
     the new certifier is NEAR_TAUT (before: FAILED, every one), and its REACQUIRED change
     (configuration_change keeps it for late subscribers) says what it certified."""
+    from rclpy.node import Node
+
     from cdpr_monitor.nodes import common
     from cdpr_msgs.msg import CableState, ConfigurationChange, WinchState
     from conftest import Listener, settle, wait_for
-    from rclpy.node import Node
 
     class Winch(Node):
         def __init__(self, **kwargs: Any) -> None:

@@ -23,7 +23,9 @@ certified on a step shorter than ``epsilon`` it locates the change:
   cables violated at once, or several successors feasible).
 
 Nothing is guessed: without a configuration the tracker has none until
-:meth:`Tracker.acquire` certifies exactly one (a REACQUIRED change).
+:meth:`Tracker.acquire` certifies exactly one (a REACQUIRED change), or, at rest
+(no candidate FEASIBLE), one NEAR_TAUT, the change naming the configurations that
+differ from it only in near-taut cables (:mod:`cdpr_monitor.acquisition`, "At rest").
 
 Bounded work: every segment (its acquisition included) may use at most
 ``max_certifications`` certifications; when that bound is reached the segment is
@@ -322,7 +324,9 @@ class Tracker:
     def acquire(self, seg: WinchSegment, s: float, search: str | None = None) -> tuple[int, ...] | None:
         """Re-acquire the configuration at segment offset s: certify the 6-cable
         configurations at that instant from the current pose guess, then, if none is
-        FEASIBLE, the 5-cable ones; succeeds iff exactly one is FEASIBLE.
+        FEASIBLE, the 5-cable ones; succeeds iff exactly one is FEASIBLE, or, when none is
+        and some are NEAR_TAUT (the platform at rest), with one of those
+        (:meth:`_acquire_at_rest`).
 
         ``search`` ("local" or "wide", default ``settings.acquisition_search``): "wide"
         also starts from the pose guess rotated about the vertical by multiples of
@@ -454,8 +458,8 @@ class Tracker:
         if many:
             why = (f"ambiguous: {len(branches)} feasible solutions found by the wide search: "
                    + "; ".join(b.describe() for b in sorted(branches, key=lambda b: b.rotation_deg)[:8])
-                   + (f"; and certified near-taut at the pose guess: {', '.join(configuration_label(v.taut) for v in near)}"
-                      if near else "") + scope)
+                   + ("; and certified near-taut at the pose guess: "
+                      + ", ".join(configuration_label(v.taut) for v in near) if near else "") + scope)
             found = tuple(b.taut for b in branches) + tuple(v.taut for v in near)
         else:
             why = (
