@@ -306,6 +306,34 @@ def test_pure_rest_from_the_first_segment(case: Case) -> None:
     assert region is not None and region.radius > 0.0 and "has a feasible pose" in region.statement
 
 
+def test_wide_search_at_rest_is_ambiguous(case: Case, segments: list[WinchSegment], rest_from: int) -> None:
+    """The wide search at rest finds FEASIBLE branches rotated by about 100 degrees besides the
+    near-taut rest configuration at the guess: ambiguous, nothing acquired, both named (before,
+    the rest configuration did not count: a single rotated branch would have been taken)."""
+    tr = runner.build(case).tracker
+    tr.taut = None
+    assert tr.acquire(segments[rest_from + 100], 0.0, "wide") is None
+    acq, region = tr.acquisition, tr.acquisition_region
+    assert acq is not None and region is not None and region.branches
+    assert not acq.certified and acq.successor == Successor.AMBIGUOUS
+    assert "and certified near-taut at the pose guess: " in acq.reason
+    assert all(b.rotation_deg > 30.0 for b in region.branches)  # the rest pose itself is not FEASIBLE
+
+
+def test_acquire_command_at_rest(case: Case, capsys: pytest.CaptureFixture[str]) -> None:
+    """``cdpr-monitor acquire --time 0.6 --json`` at rest: the near-taut acquisition's fields."""
+    import json
+
+    from cdpr_monitor import cli
+
+    assert cli.main(["acquire", "--params", case.path, "--time", "0.6", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["acquired"] and out["near_taut_cables"] and not out["certified"]
+    assert out["successor"] == "AMBIGUOUS" and len(out["indistinguishable"]) == 3
+    assert out["at_length"] == list(range(1, 9)) and set(out["taut_in_all"]) < set(out["at_length"])
+    assert out["reason"].startswith(f"re-acquired at rest: {out['acquired']} certified near-taut")
+
+
 # -- the node: a certifier process killed and restarted while the platform rests ---------------------------
 
 

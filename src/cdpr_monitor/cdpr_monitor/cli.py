@@ -322,6 +322,11 @@ def _acquire(args: argparse.Namespace) -> int:
         "branches": [{"configuration": configuration_label(b.taut), "position_m": [float(v) for v in b.position],
                       "rotation_deg": b.rotation_deg} for b in region.branches],
         "reason": change.reason,
+        # at rest (an acquisition certified NEAR_TAUT; one-based cables): docs/algorithm.md
+        "near_taut_cables": [c + 1 for c in region.near_taut],
+        "indistinguishable": [configuration_label(c) for c in region.indistinguishable],
+        "taut_in_all": [c + 1 for c in region.taut_in_all],
+        "at_length": [c + 1 for c in region.at_length],
     }
     if args.json:
         json.dump(out, sys.stdout, indent=2)
