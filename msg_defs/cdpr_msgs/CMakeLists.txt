@@ -26,6 +26,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/CableState.msg"
   "msg/ConfigurationChange.msg"
   "msg/SlackAlarm.msg"
+  "msg/Withdrawal.msg"
   DEPENDENCIES std_msgs geometry_msgs
 )
 

@@ -18,9 +18,13 @@ What is reported (text, ``--json``, ``--csv DIR``, ``--plots DIR``):
   (lower bounds of the FEASIBLE CableStates);
 * the alarms (``slack_alarm``) by kind, and the stretches of segments whose status is not
   FEASIBLE, with their reasons;
+* the verdicts and changes the certifier withdrew (``withdrawal``, ``cdpr_msgs/Withdrawal``: the
+  next segment did not continue their data): their CableStates count as status WITHDRAWN (not
+  certified), their changes are listed as withdrawn and left out of the table and of the
+  certified count;
 * ``--recertify``: the recorded ``winch_state`` segments run through the certifier again
   (:class:`cdpr_monitor.tracker.Tracker`, built as the certifier node builds it) and every
-  difference from the recorded verdicts and events (floats compared exactly).
+  difference from the recorded verdicts, events and withdrawals (floats compared exactly).
 
 Errors (bad path, not a bag, a bag with none of the suite's topics) raise :class:`AnalysisError`;
 :func:`main` prints them as one line on stderr and returns 2.
@@ -65,6 +69,7 @@ __all__ = [
     "State",
     "Stretch",
     "Winch",
+    "Withdrawn",
     "analyze",
     "change_of_event",
     "format_recertify",
@@ -89,8 +94,9 @@ TYPE_WINCH = "cdpr_msgs/msg/WinchState"
 TYPE_STATE = "cdpr_msgs/msg/CableState"
 TYPE_CHANGE = "cdpr_msgs/msg/ConfigurationChange"
 TYPE_ALARM = "cdpr_msgs/msg/SlackAlarm"
+TYPE_WITHDRAWAL = "cdpr_msgs/msg/Withdrawal"
 OUR_TYPES = {TYPE_WINCH: "winch_state", TYPE_STATE: "cable_state", TYPE_CHANGE: "configuration_change",
-             TYPE_ALARM: "slack_alarm"}
+             TYPE_ALARM: "slack_alarm", TYPE_WITHDRAWAL: "withdrawal"}
 
 # constants of cdpr_msgs (the values of certify.Status, tracker.Cause and SlackAlarm)
 STATUS_NAMES = {0: "FEASIBLE", 1: "UNCERTAIN", 2: "OVERCONSTRAINED", 3: "FAILED", 4: "UNFEASIBLE", 5: "GAP",
@@ -102,6 +108,9 @@ CAUSE_NAMES = {0: "CABLE_BECAME_TAUT", 1: "TENSION_REACHED_ZERO", 2: "UNKNOWN", 
 ALARM_KINDS = {0: "UNEXPECTED_SLACK", 1: "CONTROL_LOST", 2: "VERDICT_UNCERTAIN", 3: "DATA_FAULT",
                4: "QUASI_STATIC_LOST"}
 SEVERITIES = {0: "INFO", 1: "WARN", 2: "ERROR"}
+#: the analysis' status of a CableState that a Withdrawal withdrew (not a cdpr_msgs constant)
+WITHDRAWN = 255
+STATUS_NAMES[WITHDRAWN] = "WITHDRAWN"
 
 NOT_CERTIFIED = "not certified"
 
@@ -282,6 +291,49 @@ def stream_bounds(winch: Iterable[Winch]) -> MeasurementBounds | None:
     return MeasurementBounds(bounded, n, le, ve, (t_lo, t_hi) if t_lo <= t_hi else None)
 
 
+def _same_change(a: Change, b: Change) -> bool:
+    return all(_same(getattr(a, f), getattr(b, f)) for f in CHANGE_FIELDS)
+
+
+@dataclasses.dataclass(frozen=True)
+class Withdrawn:
+    """One ``cdpr_msgs/Withdrawal``: the verdicts on ``sequences`` (CableStates of
+    [t_start, t_end] s) and the changes published with them, withdrawn because segment
+    ``revealed_by`` does not continue their data."""
+
+    sequences: tuple[int, ...]
+    t_start: float
+    t_end: float
+    statuses: tuple[int, ...]
+    changes: tuple[Change, ...]
+    revealed_by: int
+    reason: str
+
+    @classmethod
+    def from_msg(cls, m: Any) -> Withdrawn:
+        """The record of one deserialized ``cdpr_msgs/Withdrawal``."""
+        return cls(_ints(m.sequences), float(m.t_start), float(m.t_end), _ints(m.statuses),
+                   tuple(Change.from_msg(c) for c in m.changes), int(m.revealed_by), str(m.reason))
+
+    def covers(self, st: State) -> bool:
+        """Whether the CableState ``st`` is one this withdrawal withdraws (its sequence, in its
+        time range: a restarted stream reuses sequence numbers)."""
+        if st.sequence not in self.sequences:
+            return False
+        return not self.statuses or self.t_start <= st.t_start <= self.t_end
+
+    def withdraws(self, ch: Change) -> bool:
+        """Whether the recorded change ``ch`` is one of the withdrawn changes."""
+        return any(_same_change(ch, c) for c in self.changes)
+
+    def as_dict(self) -> dict[str, Any]:
+        """The withdrawal as a JSON object."""
+        return {"sequences": list(self.sequences), "t_start": self.t_start, "t_end": self.t_end,
+                "statuses": [_name(STATUS_NAMES, v) for v in self.statuses],
+                "changes": [c.as_dict() for c in self.changes], "revealed_by": self.revealed_by,
+                "reason": self.reason}
+
+
 @dataclasses.dataclass
 class Recording:
     """What was read from a bag: the suite's messages in recording order."""
@@ -296,12 +348,14 @@ class Recording:
     alarms: list[Alarm] = dataclasses.field(default_factory=list)
     winch: list[Winch] = dataclasses.field(default_factory=list)
     notes: list[str] = dataclasses.field(default_factory=list)
+    withdrawals: list[Withdrawn] = dataclasses.field(default_factory=list)
 
 
 # --------------------------------------------------------------------------- reading
 
 _CONVERT = {TYPE_STATE: ("states", State.from_msg), TYPE_CHANGE: ("changes", Change.from_msg),
-            TYPE_ALARM: ("alarms", Alarm.from_msg), TYPE_WINCH: ("winch", Winch.from_msg)}
+            TYPE_ALARM: ("alarms", Alarm.from_msg), TYPE_WINCH: ("winch", Winch.from_msg),
+            TYPE_WITHDRAWAL: ("withdrawals", Withdrawn.from_msg)}
 
 
 def _check_path(path: pathlib.Path) -> tuple[list[pathlib.Path], bool]:
@@ -403,7 +457,7 @@ def _finish(rec: Recording) -> Recording:
         listing = ", ".join(f"{t} ({ty})" for t, (ty, _) in sorted(rec.topics.items())) or "none"
         raise AnalysisError(
             f"{rec.path}: not a cdpr_monitor bag: none of the topics cable_state, configuration_change, "
-            f"slack_alarm, winch_state (cdpr_msgs) is in it; its topics: {listing}"
+            f"slack_alarm, winch_state, withdrawal (cdpr_msgs) is in it; its topics: {listing}"
         )
     for ty, short in OUR_TYPES.items():
         names = [t for t, tt in ours.items() if tt == ty]
@@ -415,6 +469,20 @@ def _finish(rec: Recording) -> Recording:
     rec.changes.sort(key=lambda c: c.t_lower)
     rec.alarms.sort(key=lambda a: a.t)
     return rec
+
+
+def withdrawn_applied(rec: Recording) -> tuple[list[State], list[Change], list[Change]]:
+    """The recording's CableStates with the withdrawn ones given status WITHDRAWN (reason: the
+    withdrawal's), its changes that stand and those withdrawn."""
+    if not rec.withdrawals:
+        return list(rec.states), list(rec.changes), []
+    states = []
+    for st in rec.states:
+        w = next((w for w in rec.withdrawals if w.covers(st)), None)
+        states.append(st if w is None else dataclasses.replace(
+            st, status=WITHDRAWN, reason=f"withdrawn ({st.status_name}; segment {w.revealed_by}): {w.reason}"))
+    gone = [c for c in rec.changes if any(w.withdraws(c) for w in rec.withdrawals)]
+    return states, [c for c in rec.changes if c not in gone], gone
 
 
 # --------------------------------------------------------------------------- summary
@@ -565,12 +633,13 @@ def uncertain_stretches(states: Sequence[State]) -> list[dict[str, Any]]:
 
 def summarize(rec: Recording) -> dict[str, Any]:
     """The analysis as one JSON-ready object (see :func:`format_text`)."""
-    stretches = timeline(rec.states, rec.changes)
+    states, standing, gone = withdrawn_applied(rec)
+    stretches = timeline(states, standing)
     total: dict[str, float] = {}
     for s in stretches:
         total[s.configuration] = total.get(s.configuration, 0.0) + (s.t1 - s.t0)
     span = sum(total.values())
-    statuses = Counter(s.status_name for s in rec.states)
+    statuses = Counter(s.status_name for s in states)
     alarms = Counter(_name(ALARM_KINDS, a.kind) for a in rec.alarms)
     seqs = [s.sequence for s in rec.states]
     return {
@@ -589,22 +658,25 @@ def summarize(rec: Recording) -> dict[str, Any]:
         "status_counts": dict(sorted(statuses.items())),
         "initial_configuration": initial_configuration(rec),
         "final_configuration": (rec.states[-1].configuration or None) if rec.states else None,
-        "changes": len(rec.changes),
-        "changes_certified": sum(c.certified for c in rec.changes),
-        "events": [c.as_dict() for c in rec.changes],
+        "changes": len(standing),
+        "changes_certified": sum(c.certified for c in standing),
+        "changes_withdrawn": len(gone),
+        "events": [{**c.as_dict(), "withdrawn": c in gone} for c in rec.changes],
+        "withdrawals": [w.as_dict() for w in rec.withdrawals],
+        "verdicts_withdrawn": sum(s.status == WITHDRAWN for s in states),
         "time_in_configuration": [
             {"configuration": k, "seconds": v, "fraction": v / span if span > 0 else 0.0}
             for k, v in sorted(total.items(), key=lambda kv: (kv[0] == NOT_CERTIFIED, -kv[1]))
         ],
         "timeline": [{"t_start": s.t0, "t_end": s.t1, "configuration": s.configuration, "status": s.status}
                      for s in stretches],
-        "min_tension": _extreme(rec.states, taut=True),
-        "min_slack_margin": _extreme(rec.states, taut=False),
-        "per_cable": _per_cable(rec.states),
+        "min_tension": _extreme(states, taut=True),
+        "min_slack_margin": _extreme(states, taut=False),
+        "per_cable": _per_cable(states),
         "alarm_counts": dict(sorted(alarms.items())),
         "alarms": [a.as_dict() for a in rec.alarms],
-        "uncertain": uncertain_stretches(rec.states),
-        "near_taut": near_taut_stretches(rec.states),
+        "uncertain": uncertain_stretches(states),
+        "near_taut": near_taut_stretches(states),
         "measurement_bounds": _bounds_dict(stream_bounds(rec.winch)),
         "sequences": {"winch_state": _sequence_accounting([w.sequence for w in rec.winch]),
                       "cable_state": _sequence_accounting(seqs)},
@@ -667,12 +739,26 @@ def format_text(rec: Recording, summary: dict[str, Any], recert: dict[str, Any] 
     out.append("")
     out.append("Configuration changes (topic configuration_change):")
     out.append("")
-    out.append(configuration_table(s["initial_configuration"], [(c.t_lower, c.after) for c in rec.changes]))
+    standing = [c for c, e in zip(rec.changes, s["events"]) if not e["withdrawn"]]
+    out.append(configuration_table(s["initial_configuration"], [(c.t_lower, c.after) for c in standing]))
     out.append("")
-    out.append(f"Number of changes: {s['changes']} ({s['changes_certified']} certified)")
-    for c in rec.changes:
-        out.append(change_line(c.t_lower, c.t_upper, c.before, c.after, _name(CAUSE_NAMES, c.cause), c.cable,
-                               c.certified, c.reason))
+    out.append(f"Number of changes: {s['changes']} ({s['changes_certified']} certified)"
+               + (f"; {s['changes_withdrawn']} more WITHDRAWN (not counted)" if s["changes_withdrawn"] else ""))
+    for c, e in zip(rec.changes, s["events"]):
+        line = change_line(c.t_lower, c.t_upper, c.before, c.after, _name(CAUSE_NAMES, c.cause), c.cable,
+                           c.certified, c.reason)
+        out.append(("  WITHDRAWN:" + line) if e["withdrawn"] else line)
+    if s["withdrawals"]:
+        out.append("")
+        out.append(f"Withdrawn (topic withdrawal): {s['verdicts_withdrawn']} verdict(s), {s['changes_withdrawn']} "
+                   "change(s); not certified (the next segment did not continue their data)")
+        for w in s["withdrawals"][:50]:
+            seqs = ",".join(str(q) for q in w["sequences"])
+            changes = "; ".join(f"{c['from']} -> {c['to'] or '?'} in [{c['t_lower']:.9f}, {c['t_upper']:.9f}] s"
+                                for c in w["changes"]) or "no change"
+            out.append(f"  segment(s) {seqs} [{w['t_start']:.6f}, {w['t_end']:.6f}] s "
+                       f"({'/'.join(w['statuses']) or '?'}), {changes}; revealed by segment {w['revealed_by']}: "
+                       f"{w['reason']}")
     out.append("")
     out.append("Time in each configuration:")
     for d in s["time_in_configuration"]:

@@ -9,19 +9,29 @@ the stream it is checking.  The rules (docs/nodes.md, "Stream rules"):
   duration and time constant, positive lengths), then ``segment_start >= 0``, every length in
   the robot's ``cable_length_range`` (min exclusive, max inclusive, m) and every
   ``|actuator_velocity|`` and ``|commanded_velocity|`` <= the robot's ``max_cable_speed`` (m/s).
-* **Continuity** with the previous segment k-1 (its model evaluated at its end, floats):
-  ``|start_k - end_{k-1}| <= time_tolerance`` (s), ``|rho_k(0) - rho_{k-1}(dt)| <=
-  length_tolerance`` (m) and ``|V_k(0) - V_{k-1}(dt)| <= velocity_tolerance`` (m/s) per cable;
-  for segments with measurement bounds each tolerance grows by how far the bounds of both
-  segments let the true values move (:meth:`StreamMonitor._bounded_tolerances`).
+* **Continuity** with the previous segment k-1, at the level of the proofs: segment k's start
+  time, lengths and actuator velocities must equal segment k-1's model at its end (``start +
+  duration``, ``rho(dt)``, ``V(dt)`` of section II-A, as exact reals) to within what rounding
+  can explain (:func:`rounding_allowances`: ``ROUNDING_ULPS`` units of roundoff of the
+  magnitudes of the formula's terms, the publisher's float evaluation of the same formulas,
+  plus what the time's rounding moves the state), plus the settings' ``time_tolerance`` (s),
+  ``length_tolerance`` (m) and ``velocity_tolerance`` (m/s) (default 0).  The model end is
+  enclosed with outward rounding (:func:`cdpr_monitor.winch.length_enclosure`) where the float
+  evaluation does not already decide.  For segments with measurement bounds each allowance grows
+  by how far the bounds of both segments let the true values move
+  (:meth:`StreamMonitor._bounded_tolerances`).  A segment that does not continue its predecessor
+  also withdraws the predecessor's verdict (:attr:`Decision.withdraw`): one of the two is wrong,
+  and the predecessor's commanded velocity (over its whole duration) is checked only here.
 * **Sequence**: ``sequence`` must be the previous one + 1.  Higher: the segments in between are
   missing.  Lower (and not 0): a duplicate or a late segment, ignored.  0 again, or a start time
-  earlier than the last accepted segment's end (by more than ``time_tolerance``) with a sequence
+  earlier than the last accepted segment's end (by more than the time allowance) with a sequence
   that does not go back: the publisher restarted, a new run.
 
 A violation never leads to a certificate: an invalid, implausible or discontinuous segment gets
 status GAP itself; missing segments get GAP states; after any of them, and at a new run, the
-tracker re-acquires (it certifies the configuration from the next segment's own data).
+tracker re-acquires (it certifies the configuration from the next segment's own data).  A
+verdict already given on the predecessor of a discontinuous segment is withdrawn by the caller
+(the certifier publishes a ``cdpr_msgs/Withdrawal``; docs/nodes.md, "Stream rules").
 """
 
 from __future__ import annotations
@@ -31,7 +41,10 @@ from collections import deque
 from dataclasses import dataclass
 from typing import NamedTuple
 
-from .winch import WinchSegment
+import numpy as np
+
+from .interval import IntervalError
+from .winch import WinchSegment, length_enclosure, velocity_enclosure
 
 # fault kinds (Fault.kind)
 BAD = "bad"  # invalid or implausible values
@@ -43,6 +56,17 @@ LATE_START = "late_start"  # the first segment is not sequence 0 at t = 0
 INTERLEAVED = "interleaved"  # the sequence keeps going back: several publishers?
 
 
+#: Units of roundoff (of 1.0, 2**-52) per unit of magnitude that continuity allows for rounding
+#: (:func:`rounding_allowances`).  A float evaluation of ``(rho0 + V0 dt) + (Vc - V0) psi(dt)``,
+#: ``psi = t_a (dt/t_a - (-expm1(-dt/t_a)))``, is within 3.5 of them times the magnitude
+#: ``|rho0| + (|V0| + |Vc - V0|) dt`` of the exact value (seven roundings of at most half an
+#: ulp, psi's error at most 5/2 ulp of dt, expm1 within one ulp); ``Vc - (Vc - V0) exp(-dt/t_a)``
+#: within 3 of them times ``|Vc| + |V0|``.  16 allows every such publisher (winch_sim, the
+#: controller, joint_input's exact pass-through) with a factor of 4 to spare; the float fast path
+#: of :meth:`StreamMonitor.discontinuity` accepts within half of it.
+ROUNDING_ULPS = 16.0
+_EPS = 2.0**-52
+
 #: WinchSegment field -> cdpr_msgs/WinchState field, for the messages of WinchSegment.check
 MESSAGE_FIELDS = {"start": "segment_start", "duration": "segment_duration", "time_constant": "actuator_time_constant",
                   "velocity": "actuator_velocity", "commanded": "commanded_velocity"}
@@ -50,22 +74,26 @@ MESSAGE_FIELDS = {"start": "segment_start", "duration": "segment_duration", "tim
 
 @dataclass(frozen=True)
 class StreamSettings:
-    """Tolerances of the stream checks.
+    """Tolerances of the stream checks, beyond what rounding explains (:func:`rounding_allowances`).
 
     Attributes:
-        time_tolerance: s allowed between a segment's start and the previous segment's end.
+        time_tolerance: s allowed between a segment's start and the previous segment's end,
+            on top of the rounding allowance (default 0: the exact model).
         length_tolerance: m allowed between a segment's start lengths and the previous
-            segment's model lengths at its end (the -1 cm glitch must be caught: default 1 mm).
+            segment's model lengths at its end, on top of the rounding allowance and the
+            measurement bounds (default 0: a -0.9 mm glitch, any glitch above about 1e-14 m,
+            is a discontinuity).  For a publisher whose segments do not continue each other
+            exactly (another float evaluation, single precision).
         velocity_tolerance: m/s allowed between a segment's start actuator velocities and the
-            previous segment's model velocities at its end.
+            previous segment's model velocities at its end, likewise (default 0).
         interleave_count: this many sequence regressions (restart or duplicate) within the
             last ``interleave_window`` segments mean an interleaved stream (two publishers?).
         interleave_window: segments.
     """
 
-    time_tolerance: float = 1e-9
-    length_tolerance: float = 1e-3
-    velocity_tolerance: float = 1e-2
+    time_tolerance: float = 0.0
+    length_tolerance: float = 0.0
+    velocity_tolerance: float = 0.0
     interleave_count: int = 3
     interleave_window: int = 100
 
@@ -113,6 +141,9 @@ class Decision(NamedTuple):
     otherwise, if ``gap_self``, it gets a GAP state (and is not certified), else nothing (an
     ignored duplicate: its sequence number already has its state).  ``missing`` = (first,
     stop): sequences first..stop-1 never arrived, between ``gap_times`` (s); they get GAP states.
+    ``withdraw``: the sequence of the previous accepted segment (given to the tracker just
+    before this one) whose verdict and configuration changes must be withdrawn, because this
+    segment does not continue it (None: nothing to withdraw).
     """
 
     certify: bool
@@ -121,6 +152,31 @@ class Decision(NamedTuple):
     missing: tuple[int, int] | None
     gap_times: tuple[float, float]
     faults: tuple[Fault, ...]
+    withdraw: int | None = None
+
+
+def rounding_allowances(previous: WinchSegment) -> tuple[float, list[float], list[float]]:
+    """What rounding can explain between ``previous``'s model end and the next segment's start:
+    ``(time s, [length m per cable], [velocity m/s per cable])``.
+
+    With ``u = ROUNDING_ULPS * 2**-52``: the time allowance ``dT = u (|start| + duration)``; per
+    cable the length allowance ``u (|rho0| + (|V0| + |Vc - V0|) dt) + max(|V0|, |Vc|) dT`` and
+    the velocity allowance ``u (|Vc| + |V0|) + |Vc - V0| / t_a * dT`` (the second terms: how far
+    the state moves within the time allowance, for a publisher whose segment times are
+    rounded otherwise, e.g. joint_input's nanosecond stamps; |V| <= max(|V0|, |Vc|) and
+    |V'| <= |Vc - V0| / t_a over the segment).  Float evaluation, rounded up by a relative
+    2**-40 (an allowance, not an enclosure)."""
+    u = ROUNDING_ULPS * _EPS
+    up = 1.0 + 2.0**-40
+    dt, t_a = previous.duration, previous.time_constant
+    d_t = u * (abs(previous.start) + abs(dt)) * up
+    n = previous.length.size
+    vals = previous.packed.tolist()
+    rho, vel, cmd = vals[:n], vals[n:2 * n], vals[2 * n:3 * n]
+    lengths = [(u * (abs(r) + (abs(v) + abs(c - v)) * dt) + max(abs(v), abs(c)) * d_t) * up
+               for r, v, c in zip(rho, vel, cmd)]
+    velocities = [(u * (abs(c) + abs(v)) + abs(c - v) / t_a * d_t) * up for v, c in zip(vel, cmd)]
+    return d_t, lengths, velocities
 
 
 _NO_GAP = (math.nan, math.nan)
@@ -136,7 +192,8 @@ class StreamMonitor:
     Counters (read freely): ``received``, ``accepted`` (given to the tracker), ``gaps`` (stretches
     of the stream across which nothing is certified), ``faults`` (faults with severity ERROR),
     ``missing`` (sequence numbers that never arrived), ``duplicates`` (ignored), ``rejected``
-    (invalid, implausible or discontinuous segments), ``restarts``, ``runs``; ``interleaved`` is
+    (invalid, implausible or discontinuous segments), ``restarts``, ``runs``, ``withdrawn``
+    (verdicts of accepted segments that the next one did not continue); ``interleaved`` is
     true once the sequence went back ``interleave_count`` times within ``interleave_window``.
     """
 
@@ -154,10 +211,12 @@ class StreamMonitor:
         self.rejected = 0
         self.restarts = 0
         self.runs = 0
+        self.withdrawn = 0
         self.interleaved = False
         self.expected: int | None = None  # next sequence expected (None before the first segment)
         self.last_end: float | None = None  # end of the last accepted segment, s
         self._previous: WinchSegment | None = None  # last accepted segment if it is the predecessor
+        self._last_slack = 0.0  # time allowance at the end of the last accepted segment, s
         self._regressions: deque[int] = deque()  # `received` counts at which the sequence went back
 
     # -- the one segment validator --------------------------------------------------------------
@@ -196,16 +255,27 @@ class StreamMonitor:
 
     def discontinuity(self, previous: WinchSegment, seg: WinchSegment) -> str:
         """Why ``seg`` does not continue ``previous`` ('' if it does): time, then lengths and
-        velocities against ``previous``'s model at its end (float evaluation)."""
+        velocities against ``previous``'s model at its end, to within the rounding allowances
+        (:func:`rounding_allowances`) plus the settings' tolerances (and the measurement bounds).
+
+        Exact segments: a cable whose float model end (the same float operations as the
+        publishers') is within half its allowance continues (the float value is within 3.5
+        units of roundoff of the magnitude of the exact one, the allowance is 16); any other
+        is decided against the outward-rounded enclosure of the exact model end
+        (:func:`~cdpr_monitor.winch.length_enclosure`, ``velocity_enclosure``) widened by the
+        allowance.  Bounded segments: the float model end, within the allowance plus what the
+        bounds let the true values move (as before)."""
         st = self.settings
         k = seg.sequence
         end = previous.end
-        if abs(seg.start - end) > st.time_tolerance:
-            return (f"segment {k}: starts at {seg.start:.12g} s, previous segment ended at {end:.12g} s "
-                    f"(time_tolerance {st.time_tolerance:g} s)")
+        dt, t_a = previous.duration, previous.time_constant
+        t_allow = ROUNDING_ULPS * _EPS * (abs(previous.start) + abs(dt)) * (1.0 + 2.0**-40) + st.time_tolerance
+        if not abs(seg.start - end) <= t_allow + abs(math.nextafter(end, math.inf) - end):
+            return (f"segment {k}: starts at {seg.start:.17g} s, previous segment ended at {end:.17g} s "
+                    f"(difference {seg.start - end:.3g} s > {t_allow:.3g} s allowed: rounding + "
+                    f"time_tolerance {st.time_tolerance:g} s)")
         # previous.length_at(dt) and previous.velocity_at(dt), the same float operations per
         # cable in plain Python (numpy calls on a few values cost more than the arithmetic)
-        dt, t_a = previous.duration, previous.time_constant
         u = dt / t_a
         psi = t_a * (u - (-math.expm1(-u)))
         decay = math.exp(-dt / t_a)
@@ -213,35 +283,65 @@ class StreamMonitor:
         before = previous.packed.tolist()
         now = seg.packed.tolist()
         rho, vel, cmd = before[:n], before[n:2 * n], before[2 * n:3 * n]
-        ltol = vtol = None  # per cable, where a segment carries measurement bounds
-        if previous.bounded or seg.bounded:
-            ltol, vtol = self._bounded_tolerances(previous, seg)
-        for name, model, value, tol, tols, unit in (
-            ("length", [r + v * dt + (c - v) * psi for r, v, c in zip(rho, vel, cmd)], now[:n],
-             st.length_tolerance, ltol, "m"),
-            ("actuator_velocity", [c + (v - c) * decay for v, c in zip(vel, cmd)], now[n:2 * n],
-             st.velocity_tolerance, vtol, "m/s"),
+        models = ([r + v * dt + (c - v) * psi for r, v, c in zip(rho, vel, cmd)],
+                  [c + (v - c) * decay for v, c in zip(vel, cmd)])
+        values = (now[:n], now[n:2 * n])
+        diffs = [[abs(a - b) for a, b in zip(value, model)] for value, model in zip(values, models)]
+        bounded = previous.bounded or seg.bounded
+        # the common case first: every difference within half the smallest allowance (lengths:
+        # at least u |rho0|; velocities: 0); a sum keeps NaN and inf
+        if not bounded and sum(diffs[0]) <= 0.5 * (ROUNDING_ULPS * _EPS * min(rho) + st.length_tolerance) and \
+                sum(diffs[1]) <= 0.5 * st.velocity_tolerance:
+            return ""
+        _, r_allow, v_allow = rounding_allowances(previous)
+        if bounded:
+            ltol, vtol = self._bounded_tolerances(previous, seg, r_allow, v_allow)
+        else:
+            ltol = [a + st.length_tolerance for a in r_allow]
+            vtol = [a + st.velocity_tolerance for a in v_allow]
+        for name, model, value, diff, tols, unit, tol in (
+            ("length", models[0], values[0], diffs[0], ltol, "m", st.length_tolerance),
+            ("actuator_velocity", models[1], values[1], diffs[1], vtol, "m/s", st.velocity_tolerance),
         ):
-            diff = [abs(a - b) for a, b in zip(value, model)]
-            if tols is not None:  # each cable's excess over its own tolerance, shifted onto tol (NaN kept)
-                diff = [0.0 if d <= t else d - t + tol for d, t in zip(diff, tols)]
-            if sum(diff) <= tol:  # each difference then is (a sum keeps NaN and inf)
-                continue
-            bad = [j for j, d in enumerate(diff) if not d <= tol]  # NaN first, as np.argmax
+            if bounded:
+                bad = [j for j, (d, t) in enumerate(zip(diff, tols)) if not d <= t]
+            else:  # fast path: within half the allowance (see above), else the enclosure decides
+                bad = [j for j, (d, t) in enumerate(zip(diff, tols)) if not d <= 0.5 * t]
+                if bad:
+                    bad = self._outside_enclosure(previous, name, value, tols, bad)
             if bad:
+                # NaN first (as np.argmax), then the largest excess over the cable's allowance
                 nan = [j for j in bad if diff[j] != diff[j]]
-                i = nan[0] if nan else max(bad, key=diff.__getitem__)
-                return (f"segment {k}: {name} of cable {i + 1} starts at {value[i]:.9g} {unit}, the previous "
-                        f"segment's model ends at {model[i]:.9g} {unit} (difference {diff[i]:.3g} {unit} > "
-                        f"{name.split('_')[-1]}_tolerance {tol:g} {unit})")
+                i = nan[0] if nan else max(bad, key=lambda j: diff[j] - tols[j])
+                how = "rounding + measurement bounds" if bounded else "rounding"
+                return (f"segment {k}: {name} of cable {i + 1} starts at {value[i]:.17g} {unit}, the previous "
+                        f"segment's model ends at {model[i]:.17g} {unit} (difference {diff[i]:.3g} {unit} > "
+                        f"{tols[i]:.3g} {unit} allowed: {how} + {name.split('_')[-1]}_tolerance {tol:g} {unit})")
         return ""
 
-    def _bounded_tolerances(self, previous: WinchSegment, seg: WinchSegment) -> tuple[list[float], list[float]]:
+    @staticmethod
+    def _outside_enclosure(previous: WinchSegment, name: str, value: list[float], allow: list[float],
+                           cables: list[int]) -> list[int]:
+        """Of ``cables``, those whose start ``value`` lies outside the outward-rounded enclosure
+        of ``previous``'s exact model end (length or actuator_velocity) widened by ``allow``
+        (every one if the enclosure cannot be computed, e.g. a non-finite model end)."""
+        dt = previous.duration
+        try:
+            with np.errstate(all="ignore"):
+                enc = (length_enclosure if name == "length" else velocity_enclosure)(previous, dt, dt)
+            lo, hi = enc.lo.tolist(), enc.hi.tolist()
+        except (ArithmeticError, IntervalError, ValueError, OverflowError):
+            return cables
+        return [j for j in cables if not (lo[j] - allow[j] <= value[j] <= hi[j] + allow[j])]
+
+    def _bounded_tolerances(self, previous: WinchSegment, seg: WinchSegment, r_allow: list[float],
+                            v_allow: list[float]) -> tuple[list[float], list[float]]:
         """Per-cable length and velocity tolerances (m, m/s) between segments with measurement
-        bounds: the settings' tolerance plus how far the bounds let the true values move (the
-        new segment's errors, and the previous segment's errors carried to its end: rho(dt)
-        moves by at most e_rho + e_V dt and V(dt) by e_V, plus |Vc - V0| times the spread of
-        psi(dt) and exp(-dt/t_a) over the time-constant range)."""
+        bounds: the rounding allowances ``r_allow``, ``v_allow`` plus the settings' tolerance
+        plus how far the bounds let the true values move (the new segment's errors, and the
+        previous segment's errors carried to its end: rho(dt) moves by at most e_rho + e_V dt
+        and V(dt) by e_V, plus |Vc - V0| times the spread of psi(dt) and exp(-dt/t_a) over the
+        time-constant range)."""
         st = self.settings
         dt = previous.duration
         spread_psi = spread_exp = 0.0
@@ -254,9 +354,10 @@ class StreamMonitor:
         rho_e, vel_e = (a.tolist() for a in previous.errors())
         now_rho_e, now_vel_e = (a.tolist() for a in seg.errors())
         dv = [abs(c - v) for v, c in zip(previous.velocity.tolist(), previous.commanded.tolist())]
-        ltol = [st.length_tolerance + a + b * dt + d * spread_psi + c
-                for a, b, c, d in zip(rho_e, vel_e, now_rho_e, dv)]
-        vtol = [st.velocity_tolerance + b + d * spread_exp + c for b, c, d in zip(vel_e, now_vel_e, dv)]
+        ltol = [st.length_tolerance + r + a + b * dt + d * spread_psi + c
+                for a, b, c, d, r in zip(rho_e, vel_e, now_rho_e, dv, r_allow)]
+        vtol = [st.velocity_tolerance + r + b + d * spread_exp + c
+                for b, c, d, r in zip(vel_e, now_vel_e, dv, v_allow)]
         return ltol, vtol
 
     # -- the stream ------------------------------------------------------------------------------
@@ -296,7 +397,7 @@ class StreamMonitor:
                 faults.append(Fault(LATE_START, k, seg.start, f"stream starts at segment {k} (t = "
                                     f"{seg.start:.9g} s), not at segment 0 at t = 0: re-acquiring", False))
         elif (k == 0 and expected > 0) or (
-                k >= expected and last_end is not None and seg.start < last_end - st.time_tolerance):
+                k >= expected and last_end is not None and seg.start < last_end - self._last_slack):
             self.restarts += 1
             self.runs += 1
             reacquire = True
@@ -330,13 +431,17 @@ class StreamMonitor:
                 self.rejected += 1
                 self.gaps += 1
                 self.faults += 1
+                self.withdrawn += 1
                 self.expected = k + 1
+                withdrawn = int(self._previous.sequence)
                 self._previous = None
-                return Decision(False, False, True, None, _NO_GAP,
-                                (Fault(DISCONTINUOUS, k, seg.start, f"{why}: not certified, re-acquiring", True),))
+                return Decision(False, False, True, None, _NO_GAP, (Fault(
+                    DISCONTINUOUS, k, seg.start, f"{why}: not certified, re-acquiring; the verdict of segment "
+                    f"{withdrawn} is withdrawn", True),), withdrawn)
         self.accepted += 1
         self.expected = k + 1
         self.last_end = seg.end
+        self._last_slack = ROUNDING_ULPS * _EPS * (abs(seg.start) + seg.duration) + st.time_tolerance
         self._previous = seg
         return Decision(True, reacquire, False, missing, gap_times, tuple(faults))
 

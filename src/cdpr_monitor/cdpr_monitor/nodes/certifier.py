@@ -7,14 +7,17 @@ lost); a worker thread takes them in order, checks each against the stream
 (:mod:`cdpr_monitor.stream`: validity, plausibility for the robot, sequence, time, length and
 velocity continuity, restarts) and runs the configuration tracker of :mod:`cdpr_monitor.tracker`
 on those that pass.  Publishes ``cable_state`` (one CableState per received or missing segment),
-``configuration_change`` (RELIABLE + TRANSIENT_LOCAL), ``slack_alarm``, ``platform_pose``,
-``cable_markers`` and ``/diagnostics``.
+``configuration_change`` (RELIABLE + TRANSIENT_LOCAL), ``withdrawal`` (RELIABLE +
+TRANSIENT_LOCAL), ``slack_alarm``, ``platform_pose``, ``cable_markers`` and ``/diagnostics``.
 
 A segment that fails a stream rule is reported (log, DATA_FAULT alarm, CableState with status
 GAP, diagnostics) and nothing is certified across it: the next accepted segment starts with
 ``tracker.taut = None``, so the tracker re-acquires the configuration (it certifies every 6- and
 5-cable configuration at the segment start and accepts it only if exactly one is feasible; until
-then the segments get status FAILED).  A stream that stops raises a stall alarm after
+then the segments get status FAILED).  A segment that does not continue the previous one also
+withdraws the verdict published on that one and the changes published with it (a
+``cdpr_msgs/Withdrawal`` and a DATA_FAULT ERROR alarm): one of the two is wrong, and the verdict
+was published before the next segment could check it (latency).  A stream that stops raises a stall alarm after
 ``stall_timeout``; a second publisher on ``winch_state`` is named in an alarm and diagnostics.
 """
 
@@ -40,7 +43,7 @@ from rclpy.type_support import check_is_valid_msg_type
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
-from cdpr_msgs.msg import CableState, ConfigurationChange, SlackAlarm, WinchState
+from cdpr_msgs.msg import CableState, ConfigurationChange, SlackAlarm, WinchState, Withdrawal
 
 from .. import params, runner
 from ..certify import Status, certify_configuration
@@ -72,7 +75,8 @@ PARAMETERS: common.ParameterTable = {
     "initial_configuration": P(
         "", "taut cables at segment 0, e.g. '345678'; '' = the case's initial state; "
         "'acquire' = certify it from the first segment"),
-    "time_tolerance": P(1e-9, "allowed mismatch between a segment's start and the previous end, s", lo=0.0, hi=1.0),
+    "time_tolerance": P(0.0, "allowed mismatch between a segment's start and the previous end beyond what rounding "
+                        "explains, s (0: the exact model, docs/nodes.md 'Stream rules')", lo=0.0, hi=1.0),
     "diagnostics_period": P(1.0, "period of /diagnostics, s (wall)", lo=0.01, hi=60.0),
     "lag_warning": P(1.0, "wall-clock lag behind the winch above which diagnostics WARN, s", lo=0.0, hi=1.0e6,
                      live=True),
@@ -83,11 +87,12 @@ PARAMETERS: common.ParameterTable = {
     "pose_every": P(1, "publish platform_pose every n-th certified segment (1 = every one)", lo=1, hi=1_000_000,
                     live=True),
     "length_tolerance": P(
-        1e-3, "allowed mismatch between a segment's start lengths and the previous segment's model at its end, m",
-        lo=0.0, hi=1.0),
+        0.0, "allowed mismatch between a segment's start lengths and the previous segment's model at its end "
+        "beyond what rounding and the measurement bounds explain, m (0: the exact model)", lo=0.0, hi=1.0),
     "velocity_tolerance": P(
-        1e-2, "allowed mismatch between a segment's start actuator velocities and the previous segment's model "
-        "at its end, m/s", lo=0.0, hi=10.0),
+        0.0, "allowed mismatch between a segment's start actuator velocities and the previous segment's model "
+        "at its end beyond what rounding and the measurement bounds explain, m/s (0: the exact model)",
+        lo=0.0, hi=10.0),
     "stall_timeout": P(
         2.0, "wall s without winch_state (once a stream has started) after which the stream is reported stalled "
         "(DATA_FAULT WARN, diagnostics WARN); 0 = never", lo=0.0, hi=3600.0),
@@ -99,8 +104,8 @@ PARAMETERS: common.ParameterTable = {
         "scheduler). Lets a certifier that fell behind catch up on a loaded machine. Needs CAP_SYS_NICE or an "
         "rtprio limit; if refused, the worker runs normally and the log and /diagnostics (worker_scheduling) "
         "say so", lo=0, hi=98),
-    "change_history": P(100, "configuration changes kept for late subscribers (TRANSIENT_LOCAL depth)",
-                        lo=1, hi=100_000),
+    "change_history": P(100, "configuration changes, and withdrawals, kept for late subscribers (TRANSIENT_LOCAL "
+                        "depth)", lo=1, hi=100_000),
     "max_gap_states": P(100, "at most this many GAP CableStates per gap (one per missing segment)",
                         lo=1, hi=1_000_000),
 }
@@ -202,6 +207,8 @@ class Certifier(Node):
             ConfigurationChange, common.TOPIC_CHANGE, common.latched_qos(int(p["change_history"]))
         )
         self.alarm_pub = self.create_publisher(SlackAlarm, common.TOPIC_ALARM, qos)
+        self.withdrawal_pub = self.create_publisher(
+            Withdrawal, common.TOPIC_WITHDRAWAL, common.latched_qos(int(p["change_history"])))
         self.pose_pub = self.create_publisher(PoseStamped, common.TOPIC_POSE, qos)
         self.marker_pub = self.create_publisher(MarkerArray, common.TOPIC_MARKERS, qos)
         self.diag_pub = self.create_publisher(DiagnosticArray, common.TOPIC_DIAGNOSTICS, qos)
@@ -232,6 +239,7 @@ class Certifier(Node):
         self._last_status: int | None = None
         self._last_taut: tuple[int, ...] | None = self.tracker.taut
         self._last_pose: common.MidPose | None = None
+        self._last_report: SegmentReport | None = None  # of the last segment given to the tracker
         # figures (read by the diagnostics timer)
         self.counts: dict[str, int] = {}
         self.received = 0
@@ -243,6 +251,8 @@ class Certifier(Node):
         self.last_sequence = -1
         self.last_t_end = 0.0
         self.events = 0
+        self.verdicts_withdrawn = 0
+        self.changes_withdrawn = 0
         self.busy = False
         self._current_rx = 0.0  # time.time() of the reception of the segment in work
         self.last_fault = ""
@@ -414,6 +424,8 @@ class Certifier(Node):
         d = self.stream.accept(seg)
         for f in d.faults:
             self._report(f)
+        if d.withdraw is not None:
+            self._withdraw(d.withdraw, seq, d.faults[0].message)
         if d.missing is not None:
             self._missing(d)
         if d.gap_self:
@@ -432,6 +444,7 @@ class Certifier(Node):
             self.tracker.taut = None
             rep = SegmentReport(seq, seg.start, seg.end, Status.FAILED, None, None, (), 0, f"internal error: {err!r}")
         t1 = time.monotonic()
+        self._last_report = rep
         self._publish_report(rep)
         t_pub = time.time()
         self.certified += 1
@@ -442,6 +455,30 @@ class Certifier(Node):
         self.latency_sum += self.latency_last
         self.processing_max = max(self.processing_max, t1 - t0)
         self.processing_sum += t1 - t0
+
+    def _withdraw(self, sequence: int, revealed_by: int, why: str) -> None:
+        """Withdraw the verdict published on segment ``sequence`` and the changes published with
+        it (segment ``revealed_by`` does not continue it): a Withdrawal and a DATA_FAULT ERROR."""
+        rep, self._last_report = self._last_report, None
+        if rep is not None and rep.sequence != sequence:
+            rep = None  # (not expected: the stream monitor's predecessor is the last one certified)
+        n = self.n_cables
+        msg = common.withdrawal_msg(rep, sequence, revealed_by, why, n)
+        self.withdrawal_pub.publish(msg)
+        self._count(common.TOPIC_WITHDRAWAL)
+        self.verdicts_withdrawn += 1
+        self.changes_withdrawn += len(msg.changes)
+        what = f"segment {sequence}'s verdict"
+        t = float(rep.t_start) if rep is not None and math.isfinite(rep.t_start) else self.last_t_end
+        if rep is not None:
+            what += f" ({Status(rep.status).name} {common.label(rep.taut, n) if rep.taut else 'no configuration'})"
+            if msg.changes:
+                what += " and its " + "; ".join(
+                    f"{'certified ' if c.certified else ''}change {c.configuration_before or '?'} -> "
+                    f"{c.configuration_after or '?'} in [{c.t_lower:.12g}, {c.t_upper:.12g}] s" for c in msg.changes)
+        text = f"{what} withdrawn: segment {revealed_by} does not continue its data ({why})"
+        self.get_logger().error(text)
+        self._alarm(SlackAlarm.DATA_FAULT, SlackAlarm.ERROR, t, [], text)
 
     def _report(self, f: Fault) -> None:
         """Log and alarm one stream fault (DATA_FAULT: ERROR, or WARN for restarts / late starts)."""
@@ -717,6 +754,8 @@ class Certifier(Node):
             "processing_mean_s": f"{self.processing_sum / self.certified if self.certified else 0.0:.6f}",
             "processing_max_s": f"{self.processing_max:.6f}",
             "configuration_changes": self.events,
+            "verdicts_withdrawn": self.verdicts_withdrawn,
+            "changes_withdrawn": self.changes_withdrawn,
             "gaps": self.gaps,
             "faults": self.faults,
             "restarts": mon.restarts,

@@ -35,7 +35,7 @@ from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from cdpr_msgs.msg import CableState, ConfigurationChange, WinchState
+from cdpr_msgs.msg import CableState, ConfigurationChange, WinchState, Withdrawal
 
 from .. import params
 from ..analysis import change_of_event, state_of_report
@@ -66,6 +66,8 @@ TOPIC_READY = "ready"  # diagnostic_msgs/DiagnosticStatus, TRANSIENT_LOCAL: see 
 # std_msgs/Float64MultiArray: a ros2_control velocity controller's command topic (winch_sim
 # output standard, joint_input); remap it to your controller's (``<controller>/commands``)
 TOPIC_COMMANDS = "velocity_controller/commands"
+# cdpr_msgs/Withdrawal, TRANSIENT_LOCAL: verdicts and changes withdrawn (docs/nodes.md, "Stream rules")
+TOPIC_WITHDRAWAL = "withdrawal"
 
 SUITE_TOPICS: dict[str, str] = {
     TOPIC_WINCH_STATE: "cdpr_msgs/msg/WinchState",
@@ -78,6 +80,7 @@ SUITE_TOPICS: dict[str, str] = {
     TOPIC_DIAGNOSTICS: "diagnostic_msgs/msg/DiagnosticArray",
     TOPIC_CLOCK: "rosgraph_msgs/msg/Clock",
     TOPIC_COMMANDS: "std_msgs/msg/Float64MultiArray",
+    TOPIC_WITHDRAWAL: "cdpr_msgs/msg/Withdrawal",
 }
 
 STREAM_DEPTH = 1000
@@ -1289,4 +1292,23 @@ def gap_state_msg(sequence: int, t_start: float, t_end: float, reason: str) -> C
     msg.t_end = float(t_end)
     msg.status = int(Status.GAP)
     msg.reason = reason
+    return msg
+
+
+def withdrawal_msg(rep: SegmentReport | None, sequence: int, revealed_by: int, reason: str,
+                   n_cables: int) -> Withdrawal:
+    """The Withdrawal of the verdict on segment ``sequence`` (its report ``rep``, with the
+    configuration changes published with it; None if the report is not known: then only the
+    sequence is named), revealed by segment ``revealed_by``."""
+    msg = Withdrawal()
+    msg.header.frame_id = FRAME
+    msg.sequences = [int(sequence)]
+    msg.revealed_by = int(revealed_by)
+    msg.reason = reason
+    if rep is not None:
+        t0, t1 = float(rep.t_start), float(rep.t_end)
+        msg.t_start, msg.t_end = t0, t1
+        msg.statuses = [int(rep.status)]
+        msg.changes = [change_msg(ev, n_cables) for ev in rep.events]
+        msg.header.stamp = stamp(t0 if math.isfinite(t0) else 0.0)
     return msg
