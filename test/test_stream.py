@@ -109,9 +109,13 @@ def test_length_glitch_of_one_cm(segments: list[WinchSegment]) -> None:
 
 
 def test_length_glitch_below_tolerance_accepted(segments: list[WinchSegment]) -> None:
+    """-0.5 mm: a discontinuity by default (what rounding explains is about 1e-14 m); accepted
+    only with a length_tolerance that covers it."""
     segs = list(segments)
     segs[10] = changed(segs[10], length=with_value(segs[10].length, 3, segs[10].length[3] - 0.5e-3))
-    assert all(d.certify for d in run(monitor(), segs))
+    out = run(monitor(), segs)
+    assert not out[10].certify and out[10].withdraw == 9
+    assert all(d.certify for d in run(monitor(length_tolerance=1e-3), segs))
     assert not run(monitor(length_tolerance=1e-4), segs)[10].certify
 
 
@@ -256,7 +260,8 @@ def test_time_gap(segments: list[WinchSegment]) -> None:
 def test_time_within_tolerance(segments: list[WinchSegment]) -> None:
     segs = list(segments[:10])
     segs[5] = changed(segs[5], start=segs[5].start + 5e-10)
-    assert all(d.certify for d in run(monitor(), segs))
+    assert not run(monitor(), segs)[5].certify  # (rounding explains about 1e-16 s here)
+    assert all(d.certify for d in run(monitor(time_tolerance=1e-9), segs))
 
 
 def test_two_interleaved_streams(segments: list[WinchSegment]) -> None:
@@ -355,7 +360,8 @@ def test_continuity_names_the_worst_cable(segments: list[WinchSegment]) -> None:
     mon = monitor()
     mon.accept(segments[0])
     d = mon.accept(bumped)
-    assert not d.certify and "length of cable 7 " in d.faults[0].message and "> length_tolerance" in d.faults[0].message
+    assert not d.certify and "length of cable 7 " in d.faults[0].message
+    assert "allowed: rounding + length_tolerance" in d.faults[0].message
     # within the tolerance on every cable although the differences add up beyond it
     mon = monitor(length_tolerance=0.0009)
     mon.accept(segments[0])
@@ -374,7 +380,7 @@ def bounded(seg: WinchSegment, length_error: float = 0.0, velocity_error: float 
 def test_bounds_widen_the_continuity_tolerance(segments: list[WinchSegment]) -> None:
     """A start length 2 mm off the previous model's end (length_tolerance 1 mm) continues the
     stream only if the segments' length errors cover the other 1 mm; the same for velocities."""
-    mon = monitor()
+    mon = monitor(length_tolerance=1e-3, velocity_tolerance=1e-2)
     prev, seg = segments[4], segments[5]
     glitch = changed(seg, length=with_value(seg.length, 2, seg.length[2] + 2e-3))
     assert "length of cable 3" in mon.discontinuity(prev, glitch)

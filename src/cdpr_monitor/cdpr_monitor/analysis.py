@@ -947,10 +947,16 @@ def recertify(rec: Recording, case_file: str | None = None, initial: str | None 
     mon = StreamMonitor(n, Plausibility.of_robot(case.robot), settings or StreamSettings())
     states: list[State] = []
     changes: list[Change] = []
+    withdrawals: list[Withdrawn] = []
+    last: tuple[SegmentReport, list[Change]] | None = None  # the last segment given to the tracker
     t0 = time.perf_counter()
     for w in todo:
         seg = _segment(w)
         d = mon.accept(seg)
+        if d.withdraw is not None:
+            withdrawals.append(_withdrawn(last if last is not None and last[0].sequence == d.withdraw else None,
+                                          d.withdraw, w.sequence, d.faults[0].message))
+            last = None
         t_prev, t_next = d.gap_times
         states += [_gap_state(k, t_prev, t_next) for k in gap_sequences(d, max_gap_states)]
         if d.gap_self:
@@ -966,14 +972,47 @@ def recertify(rec: Recording, case_file: str | None = None, initial: str | None 
             tracker.taut = None
             rep = SegmentReport(seg.sequence, seg.start, seg.end, Status.FAILED, None, None, (), 0,
                                 f"internal error: {err!r}")
-        changes += [change_of_event(ev, n) for ev in rep.events]
+        mine = [change_of_event(ev, n) for ev in rep.events]
+        changes += mine
+        last = (rep, mine)
         states.append(state_of_report(rep, n))
     wall = time.perf_counter() - t0
-    diffs = _compare(rec, states, changes)
+    diffs = _compare(rec, states, changes) + _compare_withdrawals(rec.withdrawals, withdrawals)
     return {"case": case.name, "initial_configuration": label, "segments": len(todo), "skipped": skipped,
             "wall_seconds": wall, "recorded_states": len(rec.states), "recomputed_states": len(states),
             "recorded_events": len(rec.changes), "recomputed_events": len(changes),
-            "events": [c.as_dict() for c in changes], "differences": diffs}
+            "events": [c.as_dict() for c in changes], "recorded_withdrawals": len(rec.withdrawals),
+            "recomputed_withdrawals": len(withdrawals), "withdrawals": [x.as_dict() for x in withdrawals],
+            "differences": diffs}
+
+
+def _withdrawn(last: tuple[SegmentReport, list[Change]] | None, sequence: int, revealed_by: int,
+               reason: str) -> Withdrawn:
+    """The Withdrawal the certifier publishes (``nodes.common.withdrawal_msg``) of the verdict on
+    segment ``sequence`` (``last``: its report and changes; None: not known)."""
+    if last is None:
+        return Withdrawn((sequence,), 0.0, 0.0, (), (), revealed_by, reason)
+    rep, mine = last
+    return Withdrawn((sequence,), float(rep.t_start), float(rep.t_end), (int(rep.status),), tuple(mine),
+                     revealed_by, reason)
+
+
+def _compare_withdrawals(recorded: Sequence[Withdrawn], mine: Sequence[Withdrawn]) -> list[str]:
+    """Differences between the recorded and the recomputed withdrawals (in order)."""
+    diffs = []
+    for i, (a, b) in enumerate(zip(recorded, mine)):
+        for f in ("sequences", "t_start", "t_end", "statuses", "revealed_by"):  # (reasons quote the stream checks)
+            if not _same(getattr(a, f), getattr(b, f)):
+                diffs.append(f"withdrawal {i + 1} (segment(s) {a.sequences}): {f}: recorded {_show(getattr(a, f))}, "
+                             f"recomputed {_show(getattr(b, f))}")
+        if len(a.changes) != len(b.changes) or not all(_same_change(x, y) for x, y in zip(a.changes, b.changes)):
+            diffs.append(f"withdrawal {i + 1} (segment(s) {a.sequences}): changes: recorded "
+                         f"{[c.as_dict() for c in a.changes]}, recomputed {[c.as_dict() for c in b.changes]}")
+    for a in recorded[len(mine):]:
+        diffs.append(f"withdrawal of segment(s) {a.sequences} recorded but not recomputed")
+    for b in mine[len(recorded):]:
+        diffs.append(f"withdrawal of segment(s) {b.sequences} recomputed but not recorded")
+    return diffs
 
 
 def _compare(rec: Recording, states: Sequence[State], changes: Sequence[Change]) -> list[str]:
@@ -1018,7 +1057,9 @@ def format_recertify(r: dict[str, Any]) -> str:
     lines = [f"Re-certification (case {r['case']}, initial configuration {r['initial_configuration']}): "
              f"{r['segments']} recorded WinchStates run through the tracker in {r['wall_seconds']:.1f} s; "
              f"{r['recomputed_states']} verdicts and {r['recomputed_events']} events recomputed, "
-             f"{r['recorded_states']} and {r['recorded_events']} recorded"]
+             f"{r['recorded_states']} and {r['recorded_events']} recorded"
+             + (f"; {r['recomputed_withdrawals']} withdrawals recomputed, {r['recorded_withdrawals']} recorded"
+                if r["recomputed_withdrawals"] or r["recorded_withdrawals"] else "")]
     if r["skipped"]:
         lines.append(f"  {r['skipped']} WinchStates after the last recorded CableState not run")
     if not r["differences"]:
