@@ -7,7 +7,7 @@ import time
 
 import pytest
 
-from cdpr_msgs.msg import CableState, ConfigurationChange, SlackAlarm, WinchState
+from cdpr_msgs.msg import CableState, ConfigurationChange, SlackAlarm, WinchState, Withdrawal
 
 
 def _header(msg, sec: int, nanosec: int) -> None:
@@ -87,11 +87,25 @@ def make_slack_alarm() -> SlackAlarm:
     return m
 
 
+def make_withdrawal() -> Withdrawal:
+    m = Withdrawal()
+    _header(m, 0, 92_000_000)
+    m.sequences = [92]
+    m.t_start = 0.092
+    m.t_end = 0.093
+    m.statuses = [CableState.FEASIBLE]
+    m.changes = [make_configuration_change()]
+    m.revealed_by = 93
+    m.reason = "segment 93: actuator_velocity of cable 4 starts at ..."
+    return m
+
+
 FACTORIES = {
     WinchState: make_winch_state,
     CableState: make_cable_state,
     ConfigurationChange: make_configuration_change,
     SlackAlarm: make_slack_alarm,
+    Withdrawal: make_withdrawal,
 }
 
 
@@ -123,6 +137,11 @@ def test_fields_and_types():
         "taut_before", "taut_after", "cause", "cable", "certified", "reason"}
     assert set(SlackAlarm.get_fields_and_field_types()) == {
         "header", "t", "cables", "kind", "severity", "message"}
+    fields = Withdrawal.get_fields_and_field_types()
+    assert fields["sequences"] == "sequence<uint64>" and fields["statuses"] == "sequence<uint8>"
+    assert fields["changes"] == "sequence<cdpr_msgs/ConfigurationChange>"
+    assert set(fields) == {"header", "sequences", "t_start", "t_end", "statuses", "changes", "revealed_by",
+                           "reason"}
 
 
 @pytest.mark.parametrize("msg_type", list(FACTORIES), ids=lambda t: t.__name__)

@@ -132,7 +132,7 @@ class Recorder(Node):
 
     @staticmethod
     def _qos_for(topic: str) -> QoSProfile:
-        if topic.lstrip("/") == common.TOPIC_CHANGE:
+        if topic.lstrip("/") in (common.TOPIC_CHANGE, common.TOPIC_WITHDRAWAL):
             return QoSProfile(history=HistoryPolicy.KEEP_ALL, depth=1000,
                               reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
         return common.input_qos()
