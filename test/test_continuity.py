@@ -15,6 +15,7 @@
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 from typing import Any, NamedTuple
 
@@ -53,7 +54,7 @@ def _worst(segs: list[WinchSegment]) -> tuple[float, float]:
     enclosure of the model end, and of the start time from the end, each as a fraction of its
     rounding allowance (1 = at the limit)."""
     enc_worst = time_worst = 0.0
-    for a, b in zip(segs, segs[1:]):
+    for a, b in itertools.pairwise(segs):
         d_t, r_allow, v_allow = rounding_allowances(a)
         time_worst = max(time_worst, abs(b.start - a.end) / d_t)
         dt = a.duration

@@ -6,13 +6,13 @@
     trajectory_file: ""        # replaces the case's trajectory + initial state file
     tracker_file: ""           # replaces the case's tracker settings
     initial_configuration: ""  # "" = the case's; "345678"; or "acquire" (certify it at segment 0)
-    time_tolerance: 1.0e-9     # s: allowed mismatch between a segment start and the previous end
+    time_tolerance: 0.0        # s: mismatch allowed between a segment start and the previous end beyond rounding (0: exact)
     diagnostics_period: 1.0    # s wall
     lag_warning: 1.0           # s wall: diagnostics WARN above this lag behind the winch
     markers_every: 20          # publish cable_markers every n-th segment (20: 50 Hz at 1 kHz; 1 = every one)
     pose_every: 1              # publish platform_pose every n-th certified segment
-    length_tolerance: 1.0e-3   # m: allowed mismatch between a segment's start lengths and the previous segment's model at its end
-    velocity_tolerance: 1.0e-2 # m/s: the same for the actuator velocities
+    length_tolerance: 0.0      # m: the same for the start lengths against the previous segment's model end, beyond rounding and the bounds
+    velocity_tolerance: 0.0    # m/s: the same for the actuator velocities
     stall_timeout: 2.0         # wall s without winch_state before the stall alarm (0 = never)
     max_queue: 300000          # WinchStates waiting for the worker at most; beyond: dropped and reported
     thread_priority: 10        # SCHED_FIFO priority of the worker thread (0 = normal scheduler; needs an rtprio limit)
