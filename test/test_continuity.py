@@ -277,3 +277,17 @@ def test_no_withdrawal_without_a_predecessor(segments: list[WinchSegment]) -> No
     segs = list(segments[:20])
     out = _decisions(segs[:5] + segs[6:10] + [segs[8]] + segs[10:12] + [dataclasses.replace(segs[0])])
     assert all(d.withdraw is None for d in out)
+
+
+@pytest.mark.parametrize("back", [1e-12, 1e-6, 0.9e-3])
+def test_a_start_inside_the_previous_segment_is_a_discontinuity(segments: list[WinchSegment], back: float) -> None:
+    """Time going back less than one segment, the sequence going on: a discontinuity (ERROR,
+    withdrawal), not a restart (WARN, nothing withdrawn) as any step back beyond 1 ns was."""
+    segs = list(segments[:20])
+    segs[10] = dataclasses.replace(segs[10], start=segs[10].start - back)
+    out = _decisions(segs)
+    assert [f.kind for f in out[10].faults] == [stream.DISCONTINUOUS] and out[10].withdraw == 9
+    assert "starts at" in out[10].faults[0].message
+    # back beyond the previous segment's start: a restart, as before
+    segs[10] = dataclasses.replace(segments[10], start=segments[9].start - 1e-6)
+    assert [f.kind for f in _decisions(segs)[10].faults] == [stream.RESTART]

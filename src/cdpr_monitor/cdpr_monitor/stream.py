@@ -24,8 +24,8 @@ the stream it is checking.  The rules (docs/nodes.md, "Stream rules"):
   and the predecessor's commanded velocity (over its whole duration) is checked only here.
 * **Sequence**: ``sequence`` must be the previous one + 1.  Higher: the segments in between are
   missing.  Lower (and not 0): a duplicate or a late segment, ignored.  0 again, or a start time
-  earlier than the last accepted segment's end (by more than the time allowance) with a sequence
-  that does not go back: the publisher restarted, a new run.
+  earlier than the last accepted segment's start with a sequence that does not go back: the
+  publisher restarted, a new run (a start inside the last segment is a discontinuity).
 
 A violation never leads to a certificate: an invalid, implausible or discontinuous segment gets
 status GAP itself; missing segments get GAP states; after any of them, and at a new run, the
@@ -216,7 +216,7 @@ class StreamMonitor:
         self.expected: int | None = None  # next sequence expected (None before the first segment)
         self.last_end: float | None = None  # end of the last accepted segment, s
         self._previous: WinchSegment | None = None  # last accepted segment if it is the predecessor
-        self._last_slack = 0.0  # time allowance at the end of the last accepted segment, s
+        self._last_start = 0.0  # start of the last accepted segment, s
         self._regressions: deque[int] = deque()  # `received` counts at which the sequence went back
 
     # -- the one segment validator --------------------------------------------------------------
@@ -386,7 +386,6 @@ class StreamMonitor:
             self._previous = None
             return Decision(False, False, True, missing, gap_times,
                             (Fault(BAD, k, _finite(seg.start), f"bad data: {why}", True),))
-        st = self.settings
         expected, last_end = self.expected, self.last_end
         reacquire = False
         if expected is None:
@@ -397,7 +396,7 @@ class StreamMonitor:
                 faults.append(Fault(LATE_START, k, seg.start, f"stream starts at segment {k} (t = "
                                     f"{seg.start:.9g} s), not at segment 0 at t = 0: re-acquiring", False))
         elif (k == 0 and expected > 0) or (
-                k >= expected and last_end is not None and seg.start < last_end - self._last_slack):
+                k >= expected and last_end is not None and seg.start < self._last_start):
             self.restarts += 1
             self.runs += 1
             reacquire = True
@@ -441,7 +440,7 @@ class StreamMonitor:
         self.accepted += 1
         self.expected = k + 1
         self.last_end = seg.end
-        self._last_slack = ROUNDING_ULPS * _EPS * (abs(seg.start) + seg.duration) + st.time_tolerance
+        self._last_start = seg.start
         self._previous = seg
         return Decision(True, reacquire, False, missing, gap_times, tuple(faults))
 
