@@ -89,6 +89,7 @@ def _pass_through(segs: list[WinchSegment]) -> list[WinchSegment]:
     return out
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("case_file", "duration", "what"), [
     (None, 25.0, "the 20 s circle, then 5 s at rest"),
     ("params/case_paper_high_gain.yaml", 20.0, "the high-gain circle"),

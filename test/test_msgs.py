@@ -1,4 +1,4 @@
-"""cdpr_msgs: the four message types import, carry their constants, and round-trip
+"""cdpr_msgs: the five message types import, carry their constants, and round-trip
 through rclpy publish/subscribe on loopback."""
 
 from __future__ import annotations
