@@ -18,9 +18,13 @@ What is reported (text, ``--json``, ``--csv DIR``, ``--plots DIR``):
   (lower bounds of the FEASIBLE CableStates);
 * the alarms (``slack_alarm``) by kind, and the stretches of segments whose status is not
   FEASIBLE, with their reasons;
+* the verdicts and changes the certifier withdrew (``withdrawal``, ``cdpr_msgs/Withdrawal``: the
+  next segment did not continue their data): their CableStates count as status WITHDRAWN (not
+  certified), their changes are listed as withdrawn and left out of the table and of the
+  certified count;
 * ``--recertify``: the recorded ``winch_state`` segments run through the certifier again
   (:class:`cdpr_monitor.tracker.Tracker`, built as the certifier node builds it) and every
-  difference from the recorded verdicts and events (floats compared exactly).
+  difference from the recorded verdicts, events and withdrawals (floats compared exactly).
 
 Errors (bad path, not a bag, a bag with none of the suite's topics) raise :class:`AnalysisError`;
 :func:`main` prints them as one line on stderr and returns 2.
@@ -66,6 +70,7 @@ __all__ = [
     "State",
     "Stretch",
     "Winch",
+    "Withdrawn",
     "analyze",
     "change_of_event",
     "changed_cables",
@@ -91,8 +96,9 @@ TYPE_WINCH = "cdpr_msgs/msg/WinchState"
 TYPE_STATE = "cdpr_msgs/msg/CableState"
 TYPE_CHANGE = "cdpr_msgs/msg/ConfigurationChange"
 TYPE_ALARM = "cdpr_msgs/msg/SlackAlarm"
+TYPE_WITHDRAWAL = "cdpr_msgs/msg/Withdrawal"
 OUR_TYPES = {TYPE_WINCH: "winch_state", TYPE_STATE: "cable_state", TYPE_CHANGE: "configuration_change",
-             TYPE_ALARM: "slack_alarm"}
+             TYPE_ALARM: "slack_alarm", TYPE_WITHDRAWAL: "withdrawal"}
 
 # constants of cdpr_msgs (the values of certify.Status, tracker.Cause and SlackAlarm)
 STATUS_NAMES = {0: "FEASIBLE", 1: "UNCERTAIN", 2: "OVERCONSTRAINED", 3: "FAILED", 4: "UNFEASIBLE", 5: "GAP",
@@ -107,6 +113,9 @@ ALARM_KINDS = {0: "CABLE_BECAME_SLACK", 1: "CONTROL_LOST", 2: "VERDICT_UNCERTAIN
 SEVERITIES = {0: "INFO", 1: "WARN", 2: "ERROR"}
 #: the alarm kinds raised for a configuration change (they carry its enclosure and certified flag)
 CHANGE_ALARMS = ("CABLE_BECAME_SLACK", "CABLE_BECAME_TAUT", "QUASI_STATIC_LOST")
+#: the analysis' status of a CableState that a Withdrawal withdrew (not a cdpr_msgs constant)
+WITHDRAWN = 255
+STATUS_NAMES[WITHDRAWN] = "WITHDRAWN"
 
 NOT_CERTIFIED = "not certified"
 
@@ -321,6 +330,49 @@ def stream_bounds(winch: Iterable[Winch]) -> MeasurementBounds | None:
     return MeasurementBounds(bounded, n, le, ve, (t_lo, t_hi) if t_lo <= t_hi else None)
 
 
+def _same_change(a: Change, b: Change) -> bool:
+    return all(_same(getattr(a, f), getattr(b, f)) for f in CHANGE_FIELDS)
+
+
+@dataclasses.dataclass(frozen=True)
+class Withdrawn:
+    """One ``cdpr_msgs/Withdrawal``: the verdicts on ``sequences`` (CableStates of
+    [t_start, t_end] s) and the changes published with them, withdrawn because segment
+    ``revealed_by`` does not continue their data."""
+
+    sequences: tuple[int, ...]
+    t_start: float
+    t_end: float
+    statuses: tuple[int, ...]
+    changes: tuple[Change, ...]
+    revealed_by: int
+    reason: str
+
+    @classmethod
+    def from_msg(cls, m: Any) -> Withdrawn:
+        """The record of one deserialized ``cdpr_msgs/Withdrawal``."""
+        return cls(_ints(m.sequences), float(m.t_start), float(m.t_end), _ints(m.statuses),
+                   tuple(Change.from_msg(c) for c in m.changes), int(m.revealed_by), str(m.reason))
+
+    def covers(self, st: State) -> bool:
+        """Whether the CableState ``st`` is one this withdrawal withdraws (its sequence, in its
+        time range: a restarted stream reuses sequence numbers)."""
+        if st.sequence not in self.sequences:
+            return False
+        return not self.statuses or self.t_start <= st.t_start <= self.t_end
+
+    def withdraws(self, ch: Change) -> bool:
+        """Whether the recorded change ``ch`` is one of the withdrawn changes."""
+        return any(_same_change(ch, c) for c in self.changes)
+
+    def as_dict(self) -> dict[str, Any]:
+        """The withdrawal as a JSON object."""
+        return {"sequences": list(self.sequences), "t_start": self.t_start, "t_end": self.t_end,
+                "statuses": [_name(STATUS_NAMES, v) for v in self.statuses],
+                "changes": [c.as_dict() for c in self.changes], "revealed_by": self.revealed_by,
+                "reason": self.reason}
+
+
 @dataclasses.dataclass
 class Recording:
     """What was read from a bag: the suite's messages in recording order."""
@@ -335,12 +387,14 @@ class Recording:
     alarms: list[Alarm] = dataclasses.field(default_factory=list)
     winch: list[Winch] = dataclasses.field(default_factory=list)
     notes: list[str] = dataclasses.field(default_factory=list)
+    withdrawals: list[Withdrawn] = dataclasses.field(default_factory=list)
 
 
 # --------------------------------------------------------------------------- reading
 
 _CONVERT = {TYPE_STATE: ("states", State.from_msg), TYPE_CHANGE: ("changes", Change.from_msg),
-            TYPE_ALARM: ("alarms", Alarm.from_msg), TYPE_WINCH: ("winch", Winch.from_msg)}
+            TYPE_ALARM: ("alarms", Alarm.from_msg), TYPE_WINCH: ("winch", Winch.from_msg),
+            TYPE_WITHDRAWAL: ("withdrawals", Withdrawn.from_msg)}
 
 
 def _check_path(path: pathlib.Path) -> tuple[list[pathlib.Path], bool]:
@@ -442,7 +496,7 @@ def _finish(rec: Recording) -> Recording:
         listing = ", ".join(f"{t} ({ty})" for t, (ty, _) in sorted(rec.topics.items())) or "none"
         raise AnalysisError(
             f"{rec.path}: not a cdpr_monitor bag: none of the topics cable_state, configuration_change, "
-            f"slack_alarm, winch_state (cdpr_msgs) is in it; its topics: {listing}"
+            f"slack_alarm, winch_state, withdrawal (cdpr_msgs) is in it; its topics: {listing}"
         )
     for ty, short in OUR_TYPES.items():
         names = [t for t, tt in ours.items() if tt == ty]
@@ -454,6 +508,20 @@ def _finish(rec: Recording) -> Recording:
     rec.changes.sort(key=lambda c: c.t_lower)
     rec.alarms.sort(key=lambda a: a.t)
     return rec
+
+
+def withdrawn_applied(rec: Recording) -> tuple[list[State], list[Change], list[Change]]:
+    """The recording's CableStates with the withdrawn ones given status WITHDRAWN (reason: the
+    withdrawal's), its changes that stand and those withdrawn."""
+    if not rec.withdrawals:
+        return list(rec.states), list(rec.changes), []
+    states = []
+    for st in rec.states:
+        w = next((w for w in rec.withdrawals if w.covers(st)), None)
+        states.append(st if w is None else dataclasses.replace(
+            st, status=WITHDRAWN, reason=f"withdrawn ({st.status_name}; segment {w.revealed_by}): {w.reason}"))
+    gone = [c for c in rec.changes if any(w.withdraws(c) for w in rec.withdrawals)]
+    return states, [c for c in rec.changes if c not in gone], gone
 
 
 # --------------------------------------------------------------------------- summary
@@ -604,12 +672,13 @@ def uncertain_stretches(states: Sequence[State]) -> list[dict[str, Any]]:
 
 def summarize(rec: Recording) -> dict[str, Any]:
     """The analysis as one JSON-ready object (see :func:`format_text`)."""
-    stretches = timeline(rec.states, rec.changes)
+    states, standing, gone = withdrawn_applied(rec)
+    stretches = timeline(states, standing)
     total: dict[str, float] = {}
     for s in stretches:
         total[s.configuration] = total.get(s.configuration, 0.0) + (s.t1 - s.t0)
     span = sum(total.values())
-    statuses = Counter(s.status_name for s in rec.states)
+    statuses = Counter(s.status_name for s in states)
     alarms = Counter(_name(ALARM_KINDS, a.kind) for a in rec.alarms)
     seqs = [s.sequence for s in rec.states]
     return {
@@ -628,22 +697,25 @@ def summarize(rec: Recording) -> dict[str, Any]:
         "status_counts": dict(sorted(statuses.items())),
         "initial_configuration": initial_configuration(rec),
         "final_configuration": (rec.states[-1].configuration or None) if rec.states else None,
-        "changes": len(rec.changes),
-        "changes_certified": sum(c.certified for c in rec.changes),
-        "events": [c.as_dict() for c in rec.changes],
+        "changes": len(standing),
+        "changes_certified": sum(c.certified for c in standing),
+        "changes_withdrawn": len(gone),
+        "events": [{**c.as_dict(), "withdrawn": c in gone} for c in rec.changes],
+        "withdrawals": [w.as_dict() for w in rec.withdrawals],
+        "verdicts_withdrawn": sum(s.status == WITHDRAWN for s in states),
         "time_in_configuration": [
             {"configuration": k, "seconds": v, "fraction": v / span if span > 0 else 0.0}
             for k, v in sorted(total.items(), key=lambda kv: (kv[0] == NOT_CERTIFIED, -kv[1]))
         ],
         "timeline": [{"t_start": s.t0, "t_end": s.t1, "configuration": s.configuration, "status": s.status}
                      for s in stretches],
-        "min_tension": _extreme(rec.states, taut=True),
-        "min_slack_margin": _extreme(rec.states, taut=False),
-        "per_cable": _per_cable(rec.states),
+        "min_tension": _extreme(states, taut=True),
+        "min_slack_margin": _extreme(states, taut=False),
+        "per_cable": _per_cable(states),
         "alarm_counts": dict(sorted(alarms.items())),
         "alarms": [a.as_dict() for a in rec.alarms],
-        "uncertain": uncertain_stretches(rec.states),
-        "near_taut": near_taut_stretches(rec.states),
+        "uncertain": uncertain_stretches(states),
+        "near_taut": near_taut_stretches(states),
         "measurement_bounds": _bounds_dict(stream_bounds(rec.winch)),
         "sequences": {"winch_state": _sequence_accounting([w.sequence for w in rec.winch]),
                       "cable_state": _sequence_accounting(seqs)},
@@ -706,12 +778,26 @@ def format_text(rec: Recording, summary: dict[str, Any], recert: dict[str, Any] 
     out.append("")
     out.append("Configuration changes (topic configuration_change):")
     out.append("")
-    out.append(configuration_table(s["initial_configuration"], [(c.t_lower, c.after) for c in rec.changes]))
+    standing = [c for c, e in zip(rec.changes, s["events"]) if not e["withdrawn"]]
+    out.append(configuration_table(s["initial_configuration"], [(c.t_lower, c.after) for c in standing]))
     out.append("")
-    out.append(f"Number of changes: {s['changes']} ({s['changes_certified']} certified)")
-    for c in rec.changes:
-        out.append(change_line(c.t_lower, c.t_upper, c.before, c.after, _name(CAUSE_NAMES, c.cause), c.cable,
-                               c.certified, c.reason, c.became_taut, c.became_slack))
+    out.append(f"Number of changes: {s['changes']} ({s['changes_certified']} certified)"
+               + (f"; {s['changes_withdrawn']} more WITHDRAWN (not counted)" if s["changes_withdrawn"] else ""))
+    for c, e in zip(rec.changes, s["events"]):
+        line = change_line(c.t_lower, c.t_upper, c.before, c.after, _name(CAUSE_NAMES, c.cause), c.cable,
+                           c.certified, c.reason, c.became_taut, c.became_slack)
+        out.append(("  WITHDRAWN:" + line) if e["withdrawn"] else line)
+    if s["withdrawals"]:
+        out.append("")
+        out.append(f"Withdrawn (topic withdrawal): {s['verdicts_withdrawn']} verdict(s), {s['changes_withdrawn']} "
+                   "change(s); not certified (the next segment did not continue their data)")
+        for w in s["withdrawals"][:50]:
+            seqs = ",".join(str(q) for q in w["sequences"])
+            changes = "; ".join(f"{c['from']} -> {c['to'] or '?'} in [{c['t_lower']:.9f}, {c['t_upper']:.9f}] s"
+                                for c in w["changes"]) or "no change"
+            out.append(f"  segment(s) {seqs} [{w['t_start']:.6f}, {w['t_end']:.6f}] s "
+                       f"({'/'.join(w['statuses']) or '?'}), {changes}; revealed by segment {w['revealed_by']}: "
+                       f"{w['reason']}")
     out.append("")
     out.append("Time in each configuration:")
     for d in s["time_in_configuration"]:
@@ -906,10 +992,16 @@ def recertify(rec: Recording, case_file: str | None = None, initial: str | None 
     mon = StreamMonitor(n, Plausibility.of_robot(case.robot), settings or StreamSettings())
     states: list[State] = []
     changes: list[Change] = []
+    withdrawals: list[Withdrawn] = []
+    last: tuple[SegmentReport, list[Change]] | None = None  # the last segment given to the tracker
     t0 = time.perf_counter()
     for w in todo:
         seg = _segment(w)
         d = mon.accept(seg)
+        if d.withdraw is not None:
+            withdrawals.append(_withdrawn(last if last is not None and last[0].sequence == d.withdraw else None,
+                                          d.withdraw, w.sequence, d.faults[0].message))
+            last = None
         t_prev, t_next = d.gap_times
         states += [_gap_state(k, t_prev, t_next) for k in gap_sequences(d, max_gap_states)]
         if d.gap_self:
@@ -925,14 +1017,47 @@ def recertify(rec: Recording, case_file: str | None = None, initial: str | None 
             tracker.taut = None
             rep = SegmentReport(seg.sequence, seg.start, seg.end, Status.FAILED, None, None, (), 0,
                                 f"internal error: {err!r}")
-        changes += [change_of_event(ev, n) for ev in rep.events]
+        mine = [change_of_event(ev, n) for ev in rep.events]
+        changes += mine
+        last = (rep, mine)
         states.append(state_of_report(rep, n))
     wall = time.perf_counter() - t0
-    diffs = _compare(rec, states, changes)
+    diffs = _compare(rec, states, changes) + _compare_withdrawals(rec.withdrawals, withdrawals)
     return {"case": case.name, "initial_configuration": label, "segments": len(todo), "skipped": skipped,
             "wall_seconds": wall, "recorded_states": len(rec.states), "recomputed_states": len(states),
             "recorded_events": len(rec.changes), "recomputed_events": len(changes),
-            "events": [c.as_dict() for c in changes], "differences": diffs}
+            "events": [c.as_dict() for c in changes], "recorded_withdrawals": len(rec.withdrawals),
+            "recomputed_withdrawals": len(withdrawals), "withdrawals": [x.as_dict() for x in withdrawals],
+            "differences": diffs}
+
+
+def _withdrawn(last: tuple[SegmentReport, list[Change]] | None, sequence: int, revealed_by: int,
+               reason: str) -> Withdrawn:
+    """The Withdrawal the certifier publishes (``nodes.common.withdrawal_msg``) of the verdict on
+    segment ``sequence`` (``last``: its report and changes; None: not known)."""
+    if last is None:
+        return Withdrawn((sequence,), 0.0, 0.0, (), (), revealed_by, reason)
+    rep, mine = last
+    return Withdrawn((sequence,), float(rep.t_start), float(rep.t_end), (int(rep.status),), tuple(mine),
+                     revealed_by, reason)
+
+
+def _compare_withdrawals(recorded: Sequence[Withdrawn], mine: Sequence[Withdrawn]) -> list[str]:
+    """Differences between the recorded and the recomputed withdrawals (in order)."""
+    diffs = []
+    for i, (a, b) in enumerate(zip(recorded, mine)):
+        for f in ("sequences", "t_start", "t_end", "statuses", "revealed_by"):  # (reasons quote the stream checks)
+            if not _same(getattr(a, f), getattr(b, f)):
+                diffs.append(f"withdrawal {i + 1} (segment(s) {a.sequences}): {f}: recorded {_show(getattr(a, f))}, "
+                             f"recomputed {_show(getattr(b, f))}")
+        if len(a.changes) != len(b.changes) or not all(_same_change(x, y) for x, y in zip(a.changes, b.changes)):
+            diffs.append(f"withdrawal {i + 1} (segment(s) {a.sequences}): changes: recorded "
+                         f"{[c.as_dict() for c in a.changes]}, recomputed {[c.as_dict() for c in b.changes]}")
+    for a in recorded[len(mine):]:
+        diffs.append(f"withdrawal of segment(s) {a.sequences} recorded but not recomputed")
+    for b in mine[len(recorded):]:
+        diffs.append(f"withdrawal of segment(s) {b.sequences} recomputed but not recorded")
+    return diffs
 
 
 def _compare(rec: Recording, states: Sequence[State], changes: Sequence[Change]) -> list[str]:
@@ -977,7 +1102,9 @@ def format_recertify(r: dict[str, Any]) -> str:
     lines = [f"Re-certification (case {r['case']}, initial configuration {r['initial_configuration']}): "
              f"{r['segments']} recorded WinchStates run through the tracker in {r['wall_seconds']:.1f} s; "
              f"{r['recomputed_states']} verdicts and {r['recomputed_events']} events recomputed, "
-             f"{r['recorded_states']} and {r['recorded_events']} recorded"]
+             f"{r['recorded_states']} and {r['recorded_events']} recorded"
+             + (f"; {r['recomputed_withdrawals']} withdrawals recomputed, {r['recorded_withdrawals']} recorded"
+                if r["recomputed_withdrawals"] or r["recorded_withdrawals"] else "")]
     if r["skipped"]:
         lines.append(f"  {r['skipped']} WinchStates after the last recorded CableState not run")
     if not r["differences"]:
