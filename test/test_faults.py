@@ -101,7 +101,7 @@ def test_certifier_restarted_mid_run(suite: Suite, venv_dir: Path) -> None:
         sim = suite.add(WinchSim, parameter_overrides=[
             Parameter("duration", value=0.2), Parameter("rate", value=0.02), Parameter("max_in_flight", value=0),
             Parameter("wait_for_subscribers", value=1), Parameter("start_delay", value=0.5),
-            Parameter("publish_clock", value=False),
+            Parameter("publish_clock", value=False), Parameter("wait_for_recorder", value=False),
         ])
         suite.start()
         wait_for(lambda: len(listener.states) >= 20 or first.poll() is not None, 120.0, "the first certifier")

@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+import yaml
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.context import Context
@@ -58,7 +59,8 @@ def test_two_robots_in_two_namespaces_one_clock(suite: Suite) -> None:
     for ns, clock in (("r1", True), ("r2", False)):
         suite.add(Certifier, namespace=ns, parameter_overrides=[Parameter("diagnostics_period", value=0.2)])
         sims[ns] = suite.add(WinchSim, namespace=ns, parameter_overrides=[
-            Parameter("duration", value=0.05), Parameter("publish_clock", value=clock)])
+            Parameter("duration", value=0.05), Parameter("publish_clock", value=clock),
+            Parameter("wait_for_recorder", value=False)])
     suite.start()
     wait_for(lambda: all(s.all_acknowledged for s in sims.values()), 120.0, "both winches acknowledged")
     wait_for(lambda: all(len(v) >= 50 for v in watcher.states.values()), 10.0, "every CableState")
@@ -209,8 +211,10 @@ def _stub_launch(monkeypatch: pytest.MonkeyPatch, share: Path) -> None:
     not installable here)."""
     mods = {
         "launch": {"LaunchDescription": type("LaunchDescription", (_Recorded,), {})},
-        "launch.actions": {"DeclareLaunchArgument": type("DeclareLaunchArgument", (_Recorded,), {})},
-        "launch.conditions": {"IfCondition": type("IfCondition", (_Recorded,), {})},
+        "launch.actions": {"DeclareLaunchArgument": type("DeclareLaunchArgument", (_Recorded,), {}),
+                           "Shutdown": type("Shutdown", (_Recorded,), {})},
+        "launch.conditions": {"IfCondition": type("IfCondition", (_Recorded,), {}),
+                              "UnlessCondition": type("UnlessCondition", (_Recorded,), {})},
         "launch.substitutions": {"LaunchConfiguration": type("LaunchConfiguration", (_Recorded,), {}),
                                  "EqualsSubstitution": type("EqualsSubstitution", (_Recorded,), {})},
         "launch_ros": {},
@@ -270,6 +274,34 @@ def test_launch_file_arguments_and_nodes(install_dir: Path, monkeypatch: pytest.
     equals = joint.kwargs["condition"].args[0]
     assert type(equals).__name__ == "EqualsSubstitution" and equals.args[1] == "standard"
     assert equals.args[0].args == sim_params["output"].value.args == ("output",)
+
+
+def test_launch_ends_with_the_run(install_dir: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The launch returns by itself when the run is over: winch_sim exits at the end of its run
+    (exit_when_done, by default and in its shipped parameter file) and its exit is a Shutdown of
+    the launch, unless keep_alive (false by default); nothing else ends the launch."""
+    share = install_dir / "cdpr_monitor" / "share" / "cdpr_monitor"
+    path = share / "launch" / "cdpr_monitor.launch.py"
+    _stub_launch(monkeypatch, share)
+    scope: dict[str, Any] = {"__name__": "cdpr_monitor_launch", "__file__": str(path)}
+    exec(compile(path.read_text(), str(path), "exec"), scope)
+    actions = scope["generate_launch_description"]().args[0]
+    declared = {a.args[0]: a.kwargs["default_value"] for a in actions if type(a).__name__ == "DeclareLaunchArgument"}
+    assert declared["keep_alive"] == "false"
+    nodes = {a.kwargs["executable"]: a for a in actions if type(a).__name__ == "Node"}
+    (shutdown,) = nodes["winch_sim"].kwargs["on_exit"]
+    assert type(shutdown).__name__ == "Shutdown" and shutdown.kwargs["reason"]
+    unless = shutdown.kwargs["condition"]
+    assert type(unless).__name__ == "UnlessCondition" and unless.args[0].args == ("keep_alive",)
+    assert all("on_exit" not in n.kwargs for exe, n in nodes.items() if exe != "winch_sim")
+    files = [f for f in nodes["winch_sim"].kwargs["parameters"] if isinstance(f, str)]
+    given: dict[str, Any] = {}
+    for f in files:
+        given.update(yaml.safe_load(Path(f).read_text())["/**/winch_sim"]["ros__parameters"])
+    for entry in nodes["winch_sim"].kwargs["parameters"]:
+        if isinstance(entry, dict):
+            given.update(entry)
+    assert given.get("exit_when_done", WINCH_PARAMETERS["exit_when_done"][0]) is True
 
 
 def test_parameter_tables_in_docs_are_the_declared_ones(repo_root: Path) -> None:

@@ -39,7 +39,7 @@ def test_events_equal_offline_run(suite: Suite) -> None:
     certifier = suite.add(Certifier, parameter_overrides=[Parameter("diagnostics_period", value=0.2)])
     sim = suite.add(WinchSim, parameter_overrides=[
         Parameter("duration", value=DURATION), Parameter("wait_for_subscribers", value=1),
-        Parameter("start_delay", value=0.3),
+        Parameter("start_delay", value=0.3), Parameter("wait_for_recorder", value=False),
     ])
     suite.start()
     wait_for(lambda: sim.all_acknowledged and certifier.idle, 120.0, "the certifier to catch up")
@@ -83,6 +83,7 @@ def test_real_time_rate_never_drops(suite: Suite) -> None:
     sim = suite.add(WinchSim, parameter_overrides=[
         Parameter("duration", value=0.02), Parameter("rate", value=0.5), Parameter("max_in_flight", value=0),
         Parameter("start_delay", value=0.3), Parameter("publish_clock", value=False),
+        Parameter("wait_for_recorder", value=False),
     ])
     suite.start()
     wait_for(lambda: sim.finished, 30.0, "the simulation")
@@ -112,7 +113,7 @@ def test_markers_and_pose_decimated_cable_state_every_segment(suite: Suite) -> N
                                                           Parameter("pose_every", value=3)])
     sim = suite.add(WinchSim, parameter_overrides=[
         Parameter("duration", value=0.03), Parameter("wait_for_subscribers", value=1),
-        Parameter("start_delay", value=0.5),
+        Parameter("start_delay", value=0.5), Parameter("wait_for_recorder", value=False),
     ])
     suite.start()
     wait_for(lambda: sim.all_acknowledged and certifier.idle, 120.0, "the run")

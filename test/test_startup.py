@@ -124,9 +124,11 @@ ORDERS = [
 @pytest.mark.slow
 def test_every_start_order_certifies_from_segment_0(tmp_path: Path, venv_dir: Path, order: tuple[str, ...],
                                                     rate: float) -> None:
+    """With the defaults (as ``ros2 run`` one node at a time): winch_sim waits for a ready
+    certifier and a ready recorder (wait_for_recorder), and exits by itself at the end of its run."""
     bag = tmp_path / "bag"
-    winch_args = ["--exit-when-done", "--ros-args", "-p", f"duration:={N / 1000}", "-p", f"rate:={rate}",
-                  "-p", f"max_in_flight:={8 if rate == 0 else 0}", "-p", "wait_for_recorder:=true"]
+    winch_args = ["--ros-args", "-p", f"duration:={N / 1000}", "-p", f"rate:={rate}",
+                  "-p", f"max_in_flight:={8 if rate == 0 else 0}"]
     procs: dict[str, Proc] = {}
     try:
         for which in order:
@@ -150,6 +152,9 @@ def test_every_start_order_certifies_from_segment_0(tmp_path: Path, venv_dir: Pa
     assert [m.sequence for m in states] == list(range(N))
     assert all(m.status == Status.FEASIBLE for m in states), [(m.sequence, m.status) for m in states][:5]
     assert len(by_topic["/configuration_change"]) == 2
+    assert [m.last_segment for m in by_topic["/winch_state"]] == [False] * (N - 1) + [True]
+    # the certifier's "run complete" (published at once) is in the bag too
+    assert any(st.message.startswith("run complete") for d in by_topic["/diagnostics"] for st in d.status)
 
 
 def _suite_in_one_group(tmp_path: Path, venv_dir: Path, bag: Path) -> tuple[list[Proc], int]:

@@ -193,8 +193,9 @@ def test_overfull_queue_is_reported(suite: Suite, venv_dir: Path) -> None:
 
 @pytest.mark.slow
 def test_winch_sim_restarted(suite: Suite, venv_dir: Path) -> None:
-    """``cdpr-run winch_sim`` run twice beside one ``cdpr-run certifier``: the second run
-    (sequence 0 again) is a new run, re-acquired and certified to its end."""
+    """``cdpr-run winch_sim`` run twice beside one ``cdpr-run certifier`` (no recorder): the
+    second run (sequence 0 again, after the first one's last_segment) is a new run, certified to
+    its end, not a restart."""
     listener = suite.add(Listener)
     proc = certifier_process(venv_dir)
     sims: list[subprocess.Popen[str]] = []
@@ -205,7 +206,8 @@ def test_winch_sim_restarted(suite: Suite, venv_dir: Path) -> None:
         for run in range(2):
             n0 = len(listener.states)
             sim = subprocess.Popen([str(venv_dir / "bin" / "cdpr-run"), "winch_sim", "--ros-args", "-p",
-                                    "duration:=0.05", "-p", "publish_clock:=false", "--log-level", "warn"],
+                                    "duration:=0.05", "-p", "publish_clock:=false", "-p", "wait_for_recorder:=false",
+                                    "--log-level", "warn"],
                                    stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=dict(os.environ))
             sims.append(sim)
             wait_for(lambda n0=n0, sim=sim: len(listener.states) >= n0 + 50 or sim.poll() not in (None, 0), 180.0,
@@ -215,8 +217,9 @@ def test_winch_sim_restarted(suite: Suite, venv_dir: Path) -> None:
             after = states_of(listener, n0)
             assert sorted(after) == list(range(50)), (run, sorted(after))
             assert all(v[0].status == CableState.FEASIBLE for v in after.values()), run
-        assert alarms(listener, "publisher restarted")
-        wait_for(lambda: "2" in diag(listener, "runs"), 10.0, "diagnostics runs")
+        assert not alarms(listener, "publisher restarted")  # the first run ended with its last segment
+        wait_for(lambda: "2" in diag(listener, "runs") and "2" in diag(listener, "runs_complete"), 10.0,
+                 "diagnostics runs")
     finally:
         for s in sims:
             stop(s)

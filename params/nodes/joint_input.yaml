@@ -23,5 +23,6 @@
     max_segment_duration: 0.0  # s: refuse longer segments (samples missing); 0 = no limit
     bounds: true               # false = exact segments (no error bounds: simulations without encoders)
     wait_for_certifiers: 1     # start converting once this many certifiers are ready (0 = at once)
+    poll_period: 0.001         # s wall: JointStates and commands taken and converted in reception order this often
     diagnostics_period: 1.0    # s wall
     log_period: 5.0            # s wall: a fault kind is logged at most this often (then with a count)

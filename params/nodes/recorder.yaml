@@ -2,7 +2,7 @@
 /**/recorder:                # recorder in any namespace
   ros__parameters:
     topics: [winch_state, joint_states, cable_state, configuration_change, slack_alarm,
-             platform_pose, cable_markers, /diagnostics, /clock]
+             platform_pose, cable_markers, /diagnostics, /clock, velocity_controller/commands]
     output: ""                 # bag folder; "" = bags/rosbag2_<date-time>
     compression: zstd          # zstd, lz4 or none (per chunk)
     chunk_size: 1048576        # bytes per chunk (uncompressed); kill -9 loses at most the open chunk

@@ -15,9 +15,11 @@
     publish_clock: true        # publish /clock with the segment start times
     max_in_flight: 8           # segments published ahead of the last cable_state acknowledgement
     wait_for_certifiers: 1     # start once this many certifiers said ready (0 = do not wait)
-    wait_for_recorder: false   # and a ready recorder
+    wait_for_recorder: true    # and a ready recorder (the bag holds the run from segment 0 in any start order)
+    recorder_timeout: 0.0      # s wall: start without the recorder after this long, with a warning (0 = wait)
     wait_for_subscribers: 0    # and at least this many winch_state subscriptions
     start_delay: 0.5           # s wall to wait after that (discovery of the other topics)
+    exit_when_done: true       # exit at the end of the run (false: stay up, stream publishers withdrawn)
     output: winch_state        # winch_state, or standard: joint_states (rad) + velocity_controller/commands (run joint_input)
     joints: []                 # output standard: joint names of cables 1..m; [] = winch_1..winch_m
     length_scale: [0.0625]     # output standard: m/rad (drum radius); one value or one per joint

@@ -49,3 +49,9 @@ float64[] velocity_error
 # 0 < actuator_time_constant_min <= actuator_time_constant <= actuator_time_constant_max.
 float64 actuator_time_constant_min
 float64 actuator_time_constant_max
+
+# End of the run: true on the last segment of a run (the publisher sends no segment after it
+# until a new run starts again at sequence 0). The certifier then reports "run complete" (no
+# stall alarm for the silence that follows) and takes the next sequence 0 as a new run, not as a
+# restart. A stream that stops without it is a stall. False on every other segment.
+bool last_segment

@@ -136,7 +136,8 @@ class StreamMonitor:
     Counters (read freely): ``received``, ``accepted`` (given to the tracker), ``gaps`` (stretches
     of the stream across which nothing is certified), ``faults`` (faults with severity ERROR),
     ``missing`` (sequence numbers that never arrived), ``duplicates`` (ignored), ``rejected``
-    (invalid, implausible or discontinuous segments), ``restarts``, ``runs``; ``interleaved`` is
+    (invalid, implausible or discontinuous segments), ``restarts``, ``runs``, ``completed``
+    (runs that ended with their last segment, :meth:`end_run`); ``interleaved`` is
     true once the sequence went back ``interleave_count`` times within ``interleave_window``.
     """
 
@@ -154,6 +155,7 @@ class StreamMonitor:
         self.rejected = 0
         self.restarts = 0
         self.runs = 0
+        self.completed = 0  # runs that ended with their last segment (end_run)
         self.interleaved = False
         self.expected: int | None = None  # next sequence expected (None before the first segment)
         self.last_end: float | None = None  # end of the last accepted segment, s
@@ -354,6 +356,15 @@ class StreamMonitor:
         t_prev = self.last_end if self.last_end is not None else math.nan
         self.expected = stop
         return Decision(False, False, False, (expected, stop), (t_prev, math.nan), ())
+
+    def end_run(self) -> None:
+        """The run ended (its publisher marked its last segment): the next segment starts a new
+        run, checked as the first segment of a stream (sequence 0 at t = 0 is no fault; it is
+        not a restart).  Counted in ``completed``."""
+        self.completed += 1
+        self.expected = None
+        self.last_end = None
+        self._previous = None
 
     def break_continuity(self, sequence: int | None = None) -> None:
         """Nothing certified across this point (an internal error of the caller): the next

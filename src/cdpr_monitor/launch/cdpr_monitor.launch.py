@@ -10,7 +10,11 @@ with 20-bit encoder positions, velocity_controller/commands) and joint_input, la
 turns it into winch_state for the certifier (params/nodes/joint_input.yaml).
 
 The processes may start in any order: winch_sim waits until ``wait_for_certifiers`` certifiers
-(and the recorder when ``record`` is true) said ready on ``ready``.  Two robots side by side: one
+(and the recorder when ``record`` is true) said ready on ``ready``.  The launch ends by itself
+when the run is over: winch_sim marks its last segment (``last_segment``), exits once it is
+acknowledged, and its exit shuts the launch down (SIGINT to the certifier and the recorder,
+which closes a complete bag); ``keep_alive:=true`` keeps the certifier and the recorder up
+after it (for a next run, e.g. by another controller).  Two robots side by side: one
 launch per namespace, ``/clock`` published by only one of them (``publish_clock:=false`` in the
 others).  Without ROS 2 launch (as in this repository's PyPI-based environment) use
 ``cdpr-run bringup`` or one ``cdpr-run <exe>`` per node.
@@ -19,8 +23,8 @@ others).  Without ROS 2 launch (as in this repository's PyPI-based environment) 
 import os
 
 from ament_index_python.packages import get_package_share_directory
-from launch.actions import DeclareLaunchArgument
-from launch.conditions import IfCondition
+from launch.actions import DeclareLaunchArgument, Shutdown
+from launch.conditions import IfCondition, UnlessCondition
 from launch.substitutions import EqualsSubstitution, LaunchConfiguration
 from launch_ros.actions import Node
 from launch_ros.parameter_descriptions import ParameterValue
@@ -43,6 +47,8 @@ ARGUMENTS = {
     'use_sim_time': ('false', 'nodes follow /clock'),
     'output': ('winch_state', "winch_sim's output: winch_state, or standard (JointState + velocity commands, "
                'converted by a joint_input node launched with it)'),
+    'keep_alive': ('false', 'keep the certifier and the recorder up when winch_sim has ended its run '
+                   '(false: the launch ends with the run)'),
 }
 
 
@@ -70,7 +76,10 @@ def generate_launch_description():
         Node(package='cdpr_monitor', executable='joint_input', name='joint_input', **common,
              condition=IfCondition(EqualsSubstitution(arg['output'], 'standard')),
              parameters=[os.path.join(params, 'joint_input.yaml'), sim_time, {'case_file': text['case_file']}]),
+        # winch_sim exits at the end of its run (exit_when_done, true in winch_sim.yaml): the launch then
+        # shuts down, unless keep_alive
         Node(package='cdpr_monitor', executable='winch_sim', name='winch_sim', **common,
+             on_exit=[Shutdown(reason='winch_sim ended its run', condition=UnlessCondition(arg['keep_alive']))],
              parameters=[os.path.join(params, 'winch_sim.yaml'), sim_time,
                          {'case_file': text['case_file'], 'duration': arg['duration'], 'rate': arg['rate'],
                           'max_in_flight': arg['max_in_flight'],

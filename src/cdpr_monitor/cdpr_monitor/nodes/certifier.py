@@ -16,6 +16,11 @@ GAP, diagnostics) and nothing is certified across it: the next accepted segment 
 5-cable configuration at the segment start and accepts it only if exactly one is feasible; until
 then the segments get status FAILED).  A stream that stops raises a stall alarm after
 ``stall_timeout``; a second publisher on ``winch_state`` is named in an alarm and diagnostics.
+
+A run ends with a segment whose ``last_segment`` is true: the certifier reports "run complete"
+(log, ``/diagnostics`` at once), raises no stall alarm for the silence that follows, and takes
+the next segment as the first of a new run, certified as by a certifier started afresh
+(``initial_configuration`` at its segment 0), not as a restart.
 """
 
 from __future__ import annotations
@@ -167,17 +172,12 @@ class Certifier(Node):
         p = common.declare_parameters(self, PARAMETERS, shared)  # type: ignore[arg-type]
         case = common.load_case(p["case_file"], p["robot_file"], "", p["trajectory_file"], p["tracker_file"])
         setup = runner.build(case)
+        self.case = case
         self.model = setup.model
         self.tracker = setup.tracker
         self.n_cables = self.model.n_cables
-        initial = str(p["initial_configuration"]).strip()
-        if initial == "acquire":
-            self.tracker.taut = None
-        elif initial:
-            try:
-                self.tracker.taut = params.parse_configuration(initial, self.n_cables)
-            except params.ParamsError as err:
-                raise common.ParameterError(f"parameter 'initial_configuration': {err}") from None
+        self.initial_configuration = str(p["initial_configuration"]).strip()
+        self._set_initial_configuration()
         # load (or compile) the certifier kernel now, not on the first live segment
         warm_kernel(case, self.get_logger())
         self.robot_name = case.robot.name
@@ -247,6 +247,10 @@ class Certifier(Node):
         self._current_rx = 0.0  # time.time() of the reception of the segment in work
         self.last_fault = ""
         self.stalled = False
+        # end of run (worker thread): the sequence and end time of the last segment of the run
+        # that ended (its last_segment), None while a run goes on or before the first
+        self.run_complete: tuple[int, float] | None = None
+        self.runs_complete = 0
         self.winch_publishers: list[str] = []  # nodes publishing winch_state, when more than one
         self.latency_last = 0.0  # s wall: reception to publication of the segment's CableState
         self.latency_max = 0.0
@@ -263,6 +267,17 @@ class Certifier(Node):
         self.get_logger().info(f"robot {self.robot_name} ({self.n_cables} cables), initial configuration {label}")
         # last: kernel loaded, subscription up (winch_sim waits for this: common.ReadyAnnouncer)
         self.ready = common.ReadyAnnouncer(self, common.ROLE_CERTIFIER, {"winch_state": self._winch_handle})
+
+    def _set_initial_configuration(self) -> None:
+        """The tracker's configuration at segment 0 (parameter ``initial_configuration``)."""
+        initial = self.initial_configuration
+        if initial == "acquire":
+            self.tracker.taut = None
+        elif initial:
+            try:
+                self.tracker.taut = params.parse_configuration(initial, self.n_cables)
+            except params.ParamsError as err:
+                raise common.ParameterError(f"parameter 'initial_configuration': {err}") from None
 
     # -- parameters -------------------------------------------------------------------------
     def _apply_parameters(self, changed: list[Parameter]) -> None:
@@ -331,7 +346,7 @@ class Certifier(Node):
     def _on_watch_timer(self) -> None:
         """Stall alarm and publishers of winch_state (executor thread)."""
         if (self.stall_timeout > 0.0 and not self.stalled and self.received
-                and time.monotonic() - self._last_rx > self.stall_timeout):
+                and time.monotonic() - self._last_rx > self.stall_timeout and not self._run_ends_here()):
             self.stalled = True
             self._alarm(SlackAlarm.DATA_FAULT, SlackAlarm.WARN, self.last_t_end, [],
                         f"stream stalled: no winch_state for {time.monotonic() - self._last_rx:.3g} s "
@@ -349,6 +364,18 @@ class Certifier(Node):
                         "one stream per certifier (interleaved segments are not certified across)")
         elif n <= 1 and self.winch_publishers:
             self.winch_publishers = []
+
+    def _run_ends_here(self) -> bool:
+        """Whether the stream's silence is the end of a run: its last segment (``last_segment``)
+        was certified, or is the last one still waiting in the queue (a certifier behind)."""
+        if self.run_complete is not None:
+            return True
+        try:
+            data = self._pending[-1][0]
+        except IndexError:
+            return False
+        got = common.winch_state_from_cdr(data)
+        return got is not None and got[1]
 
     # -- worker -----------------------------------------------------------------------------------
     def _work(self) -> None:
@@ -391,12 +418,17 @@ class Certifier(Node):
             self.busy = True
             self._current_rx = t_rx
             seg = None
+            last = False
             try:
-                seg = common.segment_from_cdr(data)  # or, where it does not apply, through rclpy:
-                if seg is None:
-                    seg = common.segment_from_msg(deserialize_message(data, WinchState))
+                got = common.winch_state_from_cdr(data)  # or, where it does not apply, through rclpy:
+                if got is None:
+                    msg = deserialize_message(data, WinchState)
+                    got = common.segment_from_msg(msg), bool(msg.last_segment)
+                seg, last = got
                 if before is not None:
                     self._report_dropped(before, last=False)
+                if self.run_complete is not None:
+                    self._new_run(seg)
                 self._handle(seg, t_rx)
             except Exception as err:  # never let the worker die: report and go on
                 try:
@@ -406,6 +438,11 @@ class Certifier(Node):
             finally:
                 self.processed += 1
                 self.busy = False
+            if last and seg is not None:  # once counted as processed (the diagnostics published now)
+                try:
+                    self._end_of_run(seg)
+                except Exception as err:
+                    self.get_logger().error(f"internal error at the end of the run: {err!r}")
 
     def _handle(self, seg: WinchSegment, t_rx: float) -> None:
         """Check one segment against the stream (:class:`StreamMonitor`), then certify it or
@@ -442,6 +479,32 @@ class Certifier(Node):
         self.latency_sum += self.latency_last
         self.processing_max = max(self.processing_max, t1 - t0)
         self.processing_sum += t1 - t0
+
+    def _end_of_run(self, seg: WinchSegment) -> None:
+        """The run's last segment (``last_segment``) is finished with: report the run complete
+        (log, /diagnostics now), no stall alarm for the silence that follows; the next segment
+        starts a new run (:meth:`_new_run`)."""
+        self.run_complete = (int(seg.sequence), float(seg.end) if math.isfinite(seg.end) else 0.0)
+        self.runs_complete += 1
+        self.stream.end_run()
+        mon = self.stream
+        self.get_logger().info(
+            f"run complete: last segment {seg.sequence} (t = {self.run_complete[1]:.6g} s); "
+            f"{self.certified} segments certified, {self.gap_states} GAP states, {mon.missing} missing, "
+            f"{mon.rejected} rejected since the start; ready for the next run")
+        self.diag_pub.publish(self.diagnostics())
+        self._count(common.TOPIC_DIAGNOSTICS)
+
+    def _new_run(self, seg: WinchSegment) -> None:
+        """The first segment after a complete run: a new run, certified as by a certifier
+        started afresh (the case's tracker at segment 0, ``initial_configuration``)."""
+        self.run_complete = None
+        self.tracker = runner.build(self.case).tracker
+        self._set_initial_configuration()
+        self._last_taut = self.tracker.taut
+        self._last_status = None
+        self._last_pose = None
+        self.get_logger().info(f"a new run starts at segment {seg.sequence} (t = {seg.start:.6g} s)")
 
     def _report(self, f: Fault) -> None:
         """Log and alarm one stream fault (DATA_FAULT: ERROR, or WARN for restarts / late starts)."""
@@ -679,6 +742,9 @@ class Certifier(Node):
             message = "fewer than 6 cables taut"
         elif status == Status.NEAR_TAUT:  # certified pose and tensions (at rest)
             message = "certified, some slack cables within near_taut_tolerance of taut (NEAR_TAUT)"
+        if self.run_complete is not None and status is not None:  # the end of a run, not a stall
+            message = (f"run complete (last segment {self.run_complete[0]}), ready for the next run"
+                       + ("" if message == "certified" else f"; {message}"))
         if len(self.winch_publishers) > 1:
             level = DiagnosticStatus.ERROR
             names = ", ".join(self.winch_publishers)
@@ -722,6 +788,8 @@ class Certifier(Node):
             "restarts": mon.restarts,
             "runs": mon.runs,
             "stalled": self.stalled,
+            "run_complete": self.run_complete is not None,
+            "runs_complete": self.runs_complete,
             "winch_state_publishers": max(len(self.winch_publishers), self.count_publishers(self.winch_topic)),
             "interleaved": mon.interleaved,
             "last_fault": self.last_fault,

@@ -696,9 +696,10 @@ def override_controller(
 # --------------------------------------------------------------------------- WinchState
 
 
-def winch_state_msg(seg: WinchSegment, inner_per_outer: int, msg: WinchState | None = None) -> WinchState:
+def winch_state_msg(seg: WinchSegment, inner_per_outer: int, msg: WinchState | None = None,
+                    last: bool = False) -> WinchState:
     """The WinchState of a segment: a new message, or ``msg`` with every field overwritten (a
-    publisher that serializes it at once can reuse one message)."""
+    publisher that serializes it at once can reuse one message); ``last``: ``last_segment``."""
     if msg is None:
         msg = WinchState()
     ns = max(0, math.floor(seg.start * 1e9 + 0.5))  # as stamp(), in place
@@ -718,6 +719,7 @@ def winch_state_msg(seg: WinchSegment, inner_per_outer: int, msg: WinchState | N
     msg.length_error = array.array("d") if le is None else array.array("d", le.tolist())
     msg.velocity_error = array.array("d") if ve is None else array.array("d", ve.tolist())
     msg.actuator_time_constant_min, msg.actuator_time_constant_max = (0.0, 0.0) if rng is None else rng
+    msg.last_segment = bool(last)
     return msg
 
 
@@ -1140,11 +1142,13 @@ class WinchCdr:
             names += _cdr_string(name)
         self._names = bytes(names)
 
-    def messages(self, seg: WinchSegment, outer: tuple[int, bool] | None = None) -> tuple[bytes, bytes, bytes]:
+    def messages(self, seg: WinchSegment, outer: tuple[int, bool] | None = None,
+                 last: bool = False) -> tuple[bytes, bytes, bytes]:
         """(WinchState, Clock, JointState) of ``seg``: what :func:`winch_state_msg` gives,
         the clock at the segment start, and the joints (lengths, actuator velocities) stamped so.
         ``outer``: the WinchState's ``(outer_tick, outer_update)`` where they do not follow from
-        the sequence and ``inner_per_outer`` (joint_input)."""
+        the sequence and ``inner_per_outer`` (joint_input); ``last``: its ``last_segment`` (the
+        end of the run)."""
         sec, nanosec = _stamp_ns(seg.start)
         length, velocity = seg.length.tolist(), seg.velocity.tolist()
         out = _cdr_header(sec, nanosec, _FRAME_CDR)
@@ -1164,6 +1168,7 @@ class WinchCdr:
             out += _2D.pack(*((0.0, 0.0) if rng is None else rng))
         else:
             out += _NO_BOUNDS[len(out) % 8]
+        out += b"\x01" if last else b"\x00"  # bool last_segment
         clock = _CDR_HEAD + _STAMP.pack(sec, nanosec)
         return bytes(out), clock, self._joints(sec, nanosec, length, velocity)
 
@@ -1213,7 +1218,14 @@ _FLOAT64 = np.dtype(np.float64)
 
 
 def segment_from_cdr(data: bytes | bytearray | memoryview) -> WinchSegment | None:
-    """The segment of a serialized (CDR, XCDR1) WinchState read directly with ``struct`` and
+    """The segment of a serialized WinchState (:func:`winch_state_from_cdr` without its
+    ``last_segment``), or None where the direct reader does not apply."""
+    got = winch_state_from_cdr(data)
+    return None if got is None else got[0]
+
+
+def winch_state_from_cdr(data: bytes | bytearray | memoryview) -> tuple[WinchSegment, bool] | None:
+    """The segment and ``last_segment`` (end of the run) of a serialized (CDR, XCDR1) WinchState read directly with ``struct`` and
     ``numpy.frombuffer``, or None where this reader does not apply (another encapsulation, an
     empty array, sizes that do not add up): then deserialize it with rclpy.
 
@@ -1222,7 +1234,8 @@ def segment_from_cdr(data: bytes | bytearray | memoryview) -> WinchSegment | Non
     the certifier's largest cost after the tracker and the publications).  Layout after the 4
     encapsulation bytes, alignments relative to byte 4: Header (int32, uint32, string), uint64
     sequence, 3 float64, 3 x (uint32 count, float64[count] aligned to 8), uint32, bool, the
-    bound fields (2 x float64[], 2 float64)."""
+    bound fields (2 x float64[], 2 float64), bool last_segment (absent from the WinchStates of
+    publishers built before it was added: False)."""
     if len(data) < 16 or data[0] != 0 or data[1] > 1:
         return None
     endian = "<" if data[1] & 1 else ">"
@@ -1273,10 +1286,41 @@ def segment_from_cdr(data: bytes | bytearray | memoryview) -> WinchSegment | Non
     if off + 16 > size:
         return None
     t_min, t_max = struct.unpack_from(endian + "2d", data, 4 + off)
+    off += 16
+    last = off < size and data[4 + off] != 0
     bounds = bounds_from_fields(errors[0], errors[1], t_min, t_max) if (
         len(errors[0]) or len(errors[1]) or t_min != 0.0 or t_max != 0.0) else {}
     return WinchSegment(sequence=int(seq), start=float(start), duration=float(duration), time_constant=float(t_a),
-                        length=arrays[0], velocity=arrays[1], commanded=arrays[2], **bounds)
+                        length=arrays[0], velocity=arrays[1], commanded=arrays[2], **bounds), bool(last)
+
+
+def winch_state_last_segment(data: bytes | bytearray | memoryview) -> bool:
+    """``last_segment`` of a serialized (CDR, XCDR1) WinchState without building its segment
+    (the recorder reads it from each one it records): False where it is absent or the layout
+    does not add up (see :func:`winch_state_from_cdr`)."""
+    if len(data) < 16 or data[0] != 0 or data[1] > 1:
+        return False
+    endian = "<" if data[1] & 1 else ">"
+    size = len(data) - 4
+    (n,) = struct.unpack_from(endian + "I", data, 12)
+    off = 12 + n
+    off += -off % 8
+    off += 32  # uint64 sequence, 3 float64
+    for k in range(5):  # length, actuator_velocity, commanded_velocity; (tick) length_error, velocity_error
+        if k == 3:
+            off += -off % 4
+            off += 5  # uint32 outer_tick, bool outer_update
+        off += -off % 4
+        if off + 4 > size:
+            return False
+        (count,) = struct.unpack_from(endian + "I", data, 4 + off)
+        off += 4
+        if count:
+            off += -off % 8
+            off += 8 * count
+    off += -off % 8
+    off += 16  # actuator_time_constant_min, _max
+    return off < size and data[4 + off] != 0
 
 
 def gap_state_msg(sequence: int, t_start: float, t_end: float, reason: str) -> CableState:

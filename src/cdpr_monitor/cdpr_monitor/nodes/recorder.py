@@ -5,6 +5,12 @@ Subscribes with ``raw=True`` to each configured topic (default: every topic of t
 (chunked, zstd, full ``ros2msg`` schemas, metadata.yaml written at start, at each split and at
 close).  SIGINT / SIGTERM close the bag cleanly; after ``kill -9`` the bag is readable up to its
 last complete chunk (``cdpr_monitor.bagio.iter_raw``, ``bagio.recover``).
+
+The end of a run: once it recorded a WinchState with ``last_segment`` true, a stop signal first
+waits (at most :data:`TAIL_TIMEOUT` s) for the certifier's CableState of that segment and for the
+topics to go quiet, so that a launch that shuts everything down at once when the winch has
+exited does not cut the bag's tail.  A recorder that joins a stream already under way (its first
+WinchState is not segment 0) says so at WARN: the bag lacks the segments before it.
 """
 
 from __future__ import annotations
@@ -26,6 +32,8 @@ from .. import bagio
 from . import common
 
 DEFAULT_TOPICS = list(common.SUITE_TOPICS)
+TAIL_TIMEOUT = 2.0  # s wall: at a stop after the end of a run, wait at most this long for its tail
+TAIL_QUIET = 0.1  # s wall: ... and until nothing arrived for this long
 
 
 def message_class(typename: str) -> Any:
@@ -98,6 +106,13 @@ class Recorder(Node):
                 f"parameter 'output': cannot create the bag folder {self.output}: "
                 f"{err.strerror or err}" + (f" ({err.filename})" if err.filename else "")) from None
         self.counts: dict[str, int] = {}
+        # the run's end as recorded: sequence of the last WinchState with last_segment (None while a
+        # run goes on), the last CableState sequence recorded, the first WinchState's sequence
+        self._winch_topic = self.resolve_topic_name(common.TOPIC_WINCH_STATE)
+        self._state_topic = self.resolve_topic_name(common.TOPIC_CABLE_STATE)
+        self.run_end: int | None = None
+        self.last_cable_state = -1
+        self.first_winch_state: int | None = None
         self._rx_clock = self.get_clock()
         self.poll_period = float(self.get_parameter("poll_period").value)
         # polling: the subscriptions live on a node of their own that no executor spins, and a
@@ -157,6 +172,23 @@ class Recorder(Node):
         self.writer.write(topic, data, self._rx_clock.now().nanoseconds if log_time is None else log_time,
                           publish_time)
         self.counts[topic] = self.counts.get(topic, 0) + 1
+        if topic == self._winch_topic:
+            self._on_winch_state(data)
+        elif topic == self._state_topic:
+            self.last_cable_state = common.header_sequence(data)
+
+    def _on_winch_state(self, data: bytes) -> None:
+        """Follow the runs in the recorded WinchStates: the end of a run (``last_segment``), and
+        a first WinchState that is not segment 0 (the recorder joined late: said at WARN)."""
+        seq = common.header_sequence(data)
+        if self.first_winch_state is None:
+            self.first_winch_state = seq
+            if seq > 0:
+                self.get_logger().warning(
+                    f"joined late: the first {self._winch_topic} recorded is segment {seq}, segments 0..{seq - 1} "
+                    "are not in the bag (the stream began before this recorder was ready; winch_sim waits for a "
+                    "recorder unless wait_for_recorder is false)")
+        self.run_end = seq if common.winch_state_last_segment(data) else None
 
     def _poll(self, final: bool = False) -> None:
         """Take every message the subscriptions hold and write them in log-time order.
@@ -215,11 +247,42 @@ class Recorder(Node):
                 self.pending.remove(name)
                 self.get_logger().info(f"recording {name} ({types[0]})")
 
+    def _tail_recorded(self) -> bool:
+        """Nothing to wait for at a stop: no run ended, or the CableState of its last segment is
+        recorded (or nobody publishes cable_state)."""
+        end = self.run_end
+        return (end is None or self.last_cable_state >= end or self._state_topic not in self.subscriptions_by_topic
+                or self.count_publishers(self._state_topic) == 0)
+
+    def _await_tail(self) -> None:
+        """After the end of a run: take messages until the last segment's CableState is recorded
+        and nothing arrived for TAIL_QUIET s, at most TAIL_TIMEOUT s (see the module's doc)."""
+        if self.run_end is None or self._inbox is None:
+            return
+        t_end = time.monotonic() + TAIL_TIMEOUT
+        quiet_since = time.monotonic()
+        while time.monotonic() < t_end:
+            before = self.writer.message_count + len(self._held)
+            self._poll()
+            now = time.monotonic()
+            if self.writer.message_count + len(self._held) != before:
+                quiet_since = now
+            if self._tail_recorded() and now - quiet_since >= TAIL_QUIET:
+                return
+            time.sleep(0.01)
+        if not self._tail_recorded():
+            self.get_logger().warning(f"closing without the CableState of the run's last segment {self.run_end} "
+                                      f"(waited {TAIL_TIMEOUT:g} s)")
+
     def close(self) -> None:
         """Close the bag (summary, footer, final metadata.yaml); idempotent."""
         if self.writer.closed:
             return
         if self._inbox is not None:
+            try:
+                self._await_tail()
+            except Exception as err:  # context already shut down: close with what was taken
+                self.get_logger().warning(f"waiting for the run's tail failed: {err!r}")
             try:
                 self._poll(final=True)  # what arrived since the last poll
             except Exception as err:  # context already shut down: what was taken is written

@@ -17,6 +17,13 @@ Pacing (``rate``, the real-time factor): ``rate > 0`` publishes segment k at wal
 certifier's CableState of segment ``k - max_in_flight`` arrived on ``cable_state`` (flow
 control).  ``max_in_flight > 0`` also bounds the lead in real-time mode (the simulation then
 slows down rather than running away from a slow certifier).
+
+The end of the run: the last segment's WinchState has ``last_segment`` true; once every segment
+is acknowledged (when certifiers were waited for) the node exits (``exit_when_done``, as ``ros2
+bag play`` does at the end of its bag), or, with ``exit_when_done`` false, stays up idle with its
+stream publishers withdrawn, so that a next run by another publisher is no second publisher.
+By default it waits for a ready recorder too (``wait_for_recorder``), so that the bag is complete
+whatever the start order.
 """
 
 from __future__ import annotations
@@ -65,7 +72,14 @@ PARAMETERS: common.ParameterTable = {
         1, "start once this many certifiers said ready (kernel loaded, subscribed) on 'ready' and their "
         "winch_state subscriptions (and, with flow control, cable_state publishers) are matched; 0 = "
         "do not wait for any", lo=0, hi=1000),
-    "wait_for_recorder": P(False, "also wait for a ready recorder (bag open, subscribed)"),
+    "wait_for_recorder": P(True, "also wait for a ready recorder (bag open, subscribed), so that the bag holds "
+                           "the run from segment 0 whatever the start order; false = do not (no recorder, or "
+                           "a recorder that may join late: it then says so)"),
+    "recorder_timeout": P(0.0, "with wait_for_recorder: once everything else is there, start without a recorder "
+                          "after this many wall s, with a warning; 0 = wait as long as it takes", lo=0.0, hi=3600.0),
+    "exit_when_done": P(True, "exit once the run is over: every segment published (the last with last_segment "
+                        "true) and, when certifiers were waited for, acknowledged; false = stay up idle, the "
+                        "stream publishers withdrawn (a next run by another publisher is no second publisher)"),
     "wait_for_subscribers": P(0, "and for at least this many winch_state subscriptions (any node; joint_states with "
                               "output standard)", lo=0, hi=1000),
     "start_delay": P(0.5, "wall time to wait once all the above are there (discovery of the other topics), s",
@@ -90,6 +104,7 @@ WAIT_LOG_PERIOD = 5.0  # s wall: what it waits for is logged this often
 
 
 OUTPUTS = ("winch_state", "standard")
+WAITING_FOR_RECORDER = "a ready recorder"  # what waiting_for() names for wait_for_recorder
 
 
 def _flow_control_problem(rate: float, max_in_flight: int, standard: bool = False) -> str:
@@ -128,6 +143,10 @@ class WinchSim(Node):
         self.max_in_flight = int(p["max_in_flight"])
         self.wait_for_certifiers = int(p["wait_for_certifiers"])
         self.wait_for_recorder = bool(p["wait_for_recorder"])
+        self.recorder_timeout = float(p["recorder_timeout"])
+        self.exit_when_done = bool(p["exit_when_done"])
+        self._others_ready_at: float | None = None  # when all but the recorder were there
+        self.withdrawn = False  # stream publishers destroyed after the run (exit_when_done false)
         self.wait_for = int(p["wait_for_subscribers"])
         self.start_delay = float(p["start_delay"])
         self.joints: joint_input.JointInputSettings | None = None
@@ -227,16 +246,41 @@ class WinchSim(Node):
         if self._wall_start is None and not self._ready():
             return
         self._publish_due()
+        if self.finished and not self.exit_when_done and not self.withdrawn and self.run_over:
+            self._withdraw()
+
+    def _withdraw(self) -> None:
+        """The run is over and the node stays up: its readers' acknowledgements flushed, the
+        stream publishers leave the graph (a next run by another publisher is no second one)."""
+        common.flush_publishers(self)
+        for pub in (self.winch_pub, self.command_pub, self.joint_pub, self.clock_pub):
+            if pub is not None:
+                self.destroy_publisher(pub)
+        self.withdrawn = True
+        self.get_logger().info("run over: stream publishers withdrawn (exit_when_done false: staying up)")
 
     # -- pacing ---------------------------------------------------------------------------
     def _ready(self) -> bool:
         now = time.monotonic()
         if self._matched_at is None:
             missing = self.waiting_for()
+            if missing == WAITING_FOR_RECORDER and self.recorder_timeout > 0.0:
+                if self._others_ready_at is None:
+                    self._others_ready_at = now
+                if now - self._others_ready_at >= self.recorder_timeout:
+                    self.get_logger().warning(
+                        f"no ready recorder after {self.recorder_timeout:g} s (recorder_timeout): starting without "
+                        "one; nothing records this run from segment 0 (a recorder started later says it joined late)")
+                    self.wait_for_recorder = False
+                    missing = self.waiting_for()
+            elif missing != WAITING_FOR_RECORDER:
+                self._others_ready_at = None
             if missing:
                 if now - self._wait_logged >= WAIT_LOG_PERIOD:
                     self._wait_logged = now
-                    self.get_logger().info(f"waiting {now - self._waiting_since:.0f} s for {missing}")
+                    hint = (" (start one: cdpr-run recorder / ros2 run cdpr_monitor recorder; -p wait_for_recorder:=false "
+                            "runs without)" if WAITING_FOR_RECORDER in missing else "")
+                    self.get_logger().info(f"waiting {now - self._waiting_since:.0f} s for {missing}{hint}")
                 return False
             self._matched_at = now
         if now - self._matched_at < self.start_delay:
@@ -282,7 +326,7 @@ class WinchSim(Node):
         if len(certifiers) < self.wait_for_certifiers:
             out.append(f"{self.wait_for_certifiers} ready certifier(s) (have {len(certifiers)})")
         if self.wait_for_recorder and not recorders:
-            out.append("a ready recorder")
+            out.append(WAITING_FOR_RECORDER)
         if self.standard and self.wait_for_certifiers > 0 and not any(
                 v["role"] == common.ROLE_JOINT_INPUT and matched(v, "joint_states", 1) and matched(v, "commands", 1)
                 for v in ready.values()):
@@ -305,7 +349,7 @@ class WinchSim(Node):
                 return
             if self.rate > 0.0 and time.monotonic() - self._wall_start < self.controller.segment_start(k) / self.rate:
                 return
-            self._publish(self.controller.next_segment())
+            self._publish(self.controller.next_segment(), last=k == self.total - 1)
         if self.standard:  # the end sample of the last segment (joint_input completes a segment at the next sample)
             self._publish_joints(self.controller.next_segment(), command=False)
         self.finished = True
@@ -318,13 +362,13 @@ class WinchSim(Node):
             f"last acknowledged {self.acked}"
         )
 
-    def _publish(self, seg: WinchSegment) -> None:
+    def _publish(self, seg: WinchSegment, last: bool = False) -> None:
         if self.standard:
             self._publish_joints(seg, command=seg.sequence % self.controller.inner_per_outer == 0)
             self.published += 1
             return
         assert self.winch_pub is not None
-        winch, clock, joints = self._cdr.messages(seg)  # serialized (common.WinchCdr)
+        winch, clock, joints = self._cdr.messages(seg, last=last)  # serialized (common.WinchCdr)
         if self.clock_pub is not None:
             self.clock_pub.publish(clock)
             self._count(common.TOPIC_CLOCK)
@@ -359,6 +403,11 @@ class WinchSim(Node):
         return self.finished and self.acked >= self.total - 1
 
     @property
+    def run_over(self) -> bool:
+        """Every segment published and, when certifiers were waited for, acknowledged."""
+        return self.finished and (self.all_acknowledged or self.wait_for_certifiers == 0)
+
+    @property
     def started_at(self) -> float | None:
         """time.monotonic() when publishing started (None before)."""
         return self._wall_start
@@ -381,7 +430,8 @@ def parse_args(argv: Sequence[str] | None, description: str, prog: str) -> tuple
     parser = argparse.ArgumentParser(prog=prog, description=description)
     common.add_case_arguments_help(parser)
     parser.add_argument("--exit-when-done", action="store_true",
-                        help="exit once every segment is published and acknowledged")
+                        help="exit once every segment is published and acknowledged (the default: parameter "
+                        "exit_when_done; kept for scripts)")
     common.add_executor_argument(parser)
     argv = list(sys.argv[1:] if argv is None else argv)
     return parser.parse_known_args(argv)
@@ -391,7 +441,7 @@ def main(args: Sequence[str] | None = None) -> int:
     """``ros2 run cdpr_monitor winch_sim``; returns the exit code (2 for a bad parameter)."""
     opts, ros_args = parse_args(args, __doc__.split("\n\n")[0], "winch_sim")
     return common.run_main("winch_sim", ros_args, WinchSim, opts.executor,
-                           lambda node: opts.exit_when_done and node.all_acknowledged)
+                           lambda node: (opts.exit_when_done or node.exit_when_done) and node.run_over)
 
 
 if __name__ == "__main__":
