@@ -242,3 +242,61 @@ def test_shipped_parameter_file_equals_the_defaults(repo_root: Path, node: str) 
     for name, value in values.items():
         default = table[name][0]
         assert value == default and type(value) is type(default), (node, name, value, default)
+
+
+# --------------------------------------------------------------------------- the recorder's tail
+
+
+class TailFeeder(Node):
+    """Publishes WinchStates and, later, the certifier's CableStates."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__("tail_feeder", **kwargs)
+        self.winch = self.create_publisher(WinchState, common.TOPIC_WINCH_STATE, common.stream_qos())
+        self.states = self.create_publisher(CableState, common.TOPIC_CABLE_STATE, common.stream_qos())
+
+
+def test_recorder_stopped_at_the_end_of_a_run_keeps_its_tail(suite: Suite, tmp_path: Path) -> None:
+    """A recorder stopped right after it recorded the run's last WinchState (ros2 launch's
+    shutdown when winch_sim has exited) waits for the certifier's CableState of that segment,
+    published only once the close has begun."""
+    import threading
+
+    from cdpr_monitor import bagio
+    from cdpr_monitor.nodes.recorder import Recorder
+
+    closing = threading.Event()
+
+    class ClosingRecorder(Recorder):
+        def _await_tail(self) -> None:
+            closing.set()
+            super()._await_tail()
+
+    bag = tmp_path / "bag"
+    rec = suite.add(ClosingRecorder, parameter_overrides=[Parameter("output", value=str(bag))])
+    feeder = suite.add(TailFeeder)
+    suite.start()
+    wait_for(lambda: feeder.winch.get_subscription_count() >= 1 and feeder.states.get_subscription_count() >= 1,
+             30.0, "matching")
+    segs = _segments(0.01)
+    n = len(segs)
+    for k, s in enumerate(segs):
+        feeder.winch.publish(common.winch_state_msg(s, CASE_INNER_PER_OUTER, last=k == n - 1))
+    for k in range(n - 1):
+        feeder.states.publish(common.gap_state_msg(k, segs[k].start, segs[k].end, "test"))
+    wait_for(lambda: rec.counts.get("/winch_state", 0) == n and rec.counts.get("/cable_state", 0) == n - 1, 30.0,
+             "the recorder")
+    assert rec.run_end == n - 1
+
+    def certifier_tail() -> None:
+        closing.wait(30.0)
+        time.sleep(0.2)  # the close has begun and would be over without the wait for the tail
+        feeder.states.publish(common.gap_state_msg(n - 1, segs[-1].start, segs[-1].end, "test"))
+
+    tail = threading.Thread(target=certifier_tail)
+    tail.start()
+    suite.executor.remove_node(rec)  # stopped: no executor spins it any more; close as run_main does
+    rec.close()
+    tail.join(30.0)
+    seqs = [m.sequence for topic, _, m in bagio.read_rosbags(bag) if topic == "/cable_state"]
+    assert seqs == list(range(n))
