@@ -44,7 +44,7 @@ def _segments(duration: float) -> list[Any]:
 def test_last_segment_round_trip() -> None:
     """winch_sim's own CDR writer, rclpy's serialization and both direct readers agree on
     ``last_segment``; the bytes are exact for rosbags (a bag reader rejects a wrong size)."""
-    from rosbags.typesys import Stores, get_typestore, get_types_from_msg
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
     store = get_typestore(Stores.ROS2_JAZZY)
     msg_dir = Path(__file__).resolve().parents[1] / "msg_defs" / "cdpr_msgs" / "msg"
@@ -185,9 +185,8 @@ def test_winch_sim_twice_with_the_defaults(tmp_path: Path, venv_dir: Path) -> No
     stall, no restart, no second publisher) and certifies the second run from segment 0; the bag,
     closed by SIGINT to the certifier and the recorder at once (what ros2 launch does when
     winch_sim has exited), holds both runs whole and the certifier's "run complete"."""
-    from test_startup import Proc, _bag_checks
-
     from cdpr_monitor.nodes.winch_sim import PARAMETERS as WINCH
+    from test_startup import Proc, _bag_checks
 
     assert WINCH["exit_when_done"][0] is True and WINCH["wait_for_recorder"][0] is True
     bag = tmp_path / "bag"
@@ -300,3 +299,61 @@ def test_recorder_stopped_at_the_end_of_a_run_keeps_its_tail(suite: Suite, tmp_p
     tail.join(30.0)
     seqs = [m.sequence for topic, _, m in bagio.read_rosbags(bag) if topic == "/cable_state"]
     assert seqs == list(range(n))
+
+
+# --------------------------------------------------------------------------- item 3: start orders, loudly
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_recorder_that_joins_late_says_so(tmp_path: Path, venv_dir: Path, repo_root: Path) -> None:
+    """winch_sim told not to wait for a recorder (``wait_for_recorder false``) runs in real time
+    beside a certifier; a recorder started once the stream is under way says at WARN that it
+    joined late, and ``cdpr-monitor analyze`` says the bag starts late."""
+    import subprocess
+
+    from test_startup import Proc
+
+    bag = tmp_path / "bag"
+    cert = Proc(venv_dir, tmp_path / "certifier.log", "certifier")
+    sim = Proc(venv_dir, tmp_path / "winch_sim.log", "winch_sim", "--ros-args", "-p", "duration:=600",
+               "-p", "rate:=1", "-p", "max_in_flight:=0", "-p", "wait_for_recorder:=false")
+    rec = None
+    try:
+        sim.wait_for_text("starting", 180.0)
+        rec = Proc(venv_dir, tmp_path / "recorder.log", "recorder", "-o", str(bag))
+        rec.wait_for_text("joined late", 180.0)
+        for p in (sim, cert, rec):
+            os.killpg(os.getpgid(p.pid), signal.SIGINT)
+        assert sim.wait(30.0) == 0 and cert.wait(30.0) == 0 and rec.wait(30.0) == 0
+    finally:
+        for p in (cert, sim, *([rec] if rec else [])):
+            p.kill()
+    assert rec is not None
+    assert "WARN" in next(line for line in rec.text().splitlines() if "joined late" in line)
+    out = subprocess.run([str(venv_dir / "bin" / "cdpr-monitor"), "analyze", str(bag)], capture_output=True,
+                         text=True, timeout=300, env=dict(os.environ), cwd=repo_root)
+    assert out.returncode == 0, out.stderr
+    assert "STARTS LATE: segments 0.." in out.stdout, out.stdout
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_recorder_timeout_starts_without_a_recorder_and_warns(tmp_path: Path, venv_dir: Path) -> None:
+    """With ``recorder_timeout`` and no recorder, winch_sim starts after it with a warning, and
+    exits by itself at the end of its run."""
+    from test_startup import Proc
+
+    cert = Proc(venv_dir, tmp_path / "certifier.log", "certifier")
+    sim = Proc(venv_dir, tmp_path / "winch_sim.log", "winch_sim", "--ros-args", "-p", "duration:=0.05",
+               "-p", "recorder_timeout:=0.5")
+    try:
+        assert sim.wait(240.0) == 0, sim.text()
+        os.killpg(os.getpgid(cert.pid), signal.SIGINT)
+        assert cert.wait(30.0) == 0
+    finally:
+        for p in (cert, sim):
+            p.kill()
+    warning = next(line for line in sim.text().splitlines() if "no ready recorder after 0.5 s" in line)
+    assert "WARN" in warning
+    assert "published all 50 segments" in sim.text() and "run complete" in cert.text()

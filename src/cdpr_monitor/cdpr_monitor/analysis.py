@@ -659,7 +659,9 @@ def format_text(rec: Recording, summary: dict[str, Any], recert: dict[str, Any] 
             miss = acc["missing"]
             out.append(f"Sequences on {topic}: {acc['distinct']} distinct of {acc['first']}..{acc['last']}, "
                        + (f"{miss} MISSING from the bag" if miss else "none missing")
-                       + (f", {acc['repeated']} repeated (restarts or duplicates)" if acc["repeated"] else ""))
+                       + (f", {acc['repeated']} repeated (restarts or duplicates)" if acc["repeated"] else "")
+                       + (f"; STARTS LATE: segments 0..{acc['first'] - 1} are not in the bag (recorded from "
+                          "after the stream began)" if acc["first"] > 0 else ""))
     if s["measurement_bounds"] is not None:
         out.append(f"Measurement bounds (winch_state): {s['measurement_bounds']['text']}"
                    + ("; every certificate holds for every history within them" if s["measurement_bounds"]["bounded"]

@@ -342,9 +342,9 @@ def suite(duration: float = 2.0, rate: float = 1.0, catch_up: float = 120.0,
             self.pub_wall: dict[int, float] = {}
             super().__init__(**kwargs)
 
-        def _publish(self, seg: Any) -> None:
+        def _publish(self, seg: Any, last: bool = False) -> None:
             self.pub_wall[self.published] = time.monotonic()
-            super()._publish(seg)
+            super()._publish(seg, last)
 
     class Probe(Node):
         """cable_state (the latency) and /diagnostics (the certifier's figures and publication

@@ -1225,9 +1225,10 @@ def segment_from_cdr(data: bytes | bytearray | memoryview) -> WinchSegment | Non
 
 
 def winch_state_from_cdr(data: bytes | bytearray | memoryview) -> tuple[WinchSegment, bool] | None:
-    """The segment and ``last_segment`` (end of the run) of a serialized (CDR, XCDR1) WinchState read directly with ``struct`` and
-    ``numpy.frombuffer``, or None where this reader does not apply (another encapsulation, an
-    empty array, sizes that do not add up): then deserialize it with rclpy.
+    """The segment and ``last_segment`` (end of the run) of a serialized (CDR, XCDR1) WinchState
+    read directly with ``struct`` and ``numpy.frombuffer``, or None where this reader does not
+    apply (another encapsulation, an empty array, sizes that do not add up): then deserialize it
+    with rclpy.
 
     What :func:`segment_from_msg` of ``deserialize_message(data, WinchState)`` gives, at a
     fraction of the cost (measured: rclpy's deserialization and the message's construction were
@@ -1320,7 +1321,7 @@ def winch_state_last_segment(data: bytes | bytearray | memoryview) -> bool:
             off += 8 * count
     off += -off % 8
     off += 16  # actuator_time_constant_min, _max
-    return off < size and data[4 + off] != 0
+    return off < size and bool(data[4 + off])
 
 
 def gap_state_msg(sequence: int, t_start: float, t_end: float, reason: str) -> CableState:

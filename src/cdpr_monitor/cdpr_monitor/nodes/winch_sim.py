@@ -278,8 +278,8 @@ class WinchSim(Node):
             if missing:
                 if now - self._wait_logged >= WAIT_LOG_PERIOD:
                     self._wait_logged = now
-                    hint = (" (start one: cdpr-run recorder / ros2 run cdpr_monitor recorder; -p wait_for_recorder:=false "
-                            "runs without)" if WAITING_FOR_RECORDER in missing else "")
+                    hint = (" (start one: cdpr-run recorder / ros2 run cdpr_monitor recorder; "
+                            "-p wait_for_recorder:=false runs without)" if WAITING_FOR_RECORDER in missing else "")
                     self.get_logger().info(f"waiting {now - self._waiting_since:.0f} s for {missing}{hint}")
                 return False
             self._matched_at = now
