@@ -119,6 +119,7 @@ def _level_message(listener: Listener) -> list[tuple[int, str, dict[str, str]]]:
     return out
 
 
+@pytest.mark.ros
 def test_run_complete_then_a_new_run_then_a_stall(suite: Suite) -> None:
     """Run 1 ends with last_segment: "run complete", OK, no stall alarm although the stream is
     silent for longer than stall_timeout; run 2 (sequence 0 again) is a new run certified from the
@@ -255,6 +256,7 @@ class TailFeeder(Node):
         self.states = self.create_publisher(CableState, common.TOPIC_CABLE_STATE, common.stream_qos())
 
 
+@pytest.mark.ros
 def test_recorder_stopped_at_the_end_of_a_run_keeps_its_tail(suite: Suite, tmp_path: Path) -> None:
     """A recorder stopped right after it recorded the run's last WinchState (ros2 launch's
     shutdown when winch_sim has exited) waits for the certifier's CableState of that segment,
@@ -357,3 +359,36 @@ def test_recorder_timeout_starts_without_a_recorder_and_warns(tmp_path: Path, ve
     warning = next(line for line in sim.text().splitlines() if "no ready recorder after 0.5 s" in line)
     assert "WARN" in warning
     assert "published all 50 segments" in sim.text() and "run complete" in cert.text()
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_winch_sim_that_stays_up_withdraws_its_stream(suite: Suite, tmp_path: Path, venv_dir: Path) -> None:
+    """``exit_when_done false``: at the end of its run ``cdpr-run winch_sim`` stays up but its
+    stream publishers leave the graph, so a second winch_sim's run is a new run without a "2
+    publishers" fault (what a finished winch_sim still alive gave)."""
+    from test_startup import Proc
+
+    listener = suite.add(Listener)
+    suite.start()
+    cert = Proc(venv_dir, tmp_path / "certifier.log", "certifier", "--ros-args", "-p", "diagnostics_period:=0.1")
+    args = ["--ros-args", "-p", "duration:=0.03", "-p", "wait_for_recorder:=false"]
+    first = Proc(venv_dir, tmp_path / "winch_sim_1.log", "winch_sim", *args, "-p", "exit_when_done:=false")
+    second = None
+    try:
+        first.wait_for_text("stream publishers withdrawn", 240.0)
+        cert.wait_for_text("run complete", 60.0)
+        second = Proc(venv_dir, tmp_path / "winch_sim_2.log", "winch_sim", *args, "-r", "__node:=winch_sim_2")
+        assert second.wait(240.0) == 0, second.text()
+        wait_for(lambda: len(listener.states) >= 60, 60.0, "both runs' CableStates")
+        assert first.p.poll() is None  # still up
+        for p in (first, cert):
+            os.killpg(os.getpgid(p.pid), signal.SIGINT)
+        assert first.wait(30.0) == 0 and cert.wait(30.0) == 0
+    finally:
+        for p in (cert, first, *([second] if second else [])):
+            p.kill()
+    assert [s.sequence for s in listener.states] == list(range(30)) * 2
+    assert all(s.status == CableState.FEASIBLE for s in listener.states)
+    assert cert.text().count("run complete") == 2
+    assert [a.message for a in listener.alarms if a.kind == SlackAlarm.DATA_FAULT] == []
