@@ -20,7 +20,8 @@
     actuator_time_constant: 0.0  # t_a, s (0 = the controller file's)
     time_constant_min: 0.0     # true t_a in [min, max], s; both 0 = exactly t_a
     time_constant_max: 0.0
-    max_segment_duration: 0.0  # s: refuse longer segments (samples missing); 0 = no limit
+    max_segment_duration: 0.0  # s: refuse longer segments (samples lost); 0 = 1.5 x sample_period
+    sample_period: 0.0         # s: expected JointState period; 0 = the controller file's inner_period
     bounds: true               # false = exact segments (no error bounds: simulations without encoders)
     wait_for_certifiers: 1     # start converting once this many certifiers are ready (0 = at once)
     diagnostics_period: 1.0    # s wall

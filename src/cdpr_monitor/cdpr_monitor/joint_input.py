@@ -25,8 +25,10 @@ winch velocities as ``std_msgs/Float64MultiArray`` on a velocity controller's ``
   bounded segments are then refused by the consistency check below if the lengths show it.
   A command of the wrong size is refused and the previous one stays in force (as
   forward_command_controller refuses it and leaves the command interfaces unchanged); a
-  non-finite command leaves no valid command (segments skipped until a valid one arrives), and
-  so does no command at all yet.
+  non-finite command, or one whose cable speed ``|length_scale * command|`` exceeds
+  ``max_speed`` (the robot file's ``max_cable_speed``: the robot does something the model does not
+  know), leaves no valid command (segments skipped until a valid one arrives), and so does no
+  command at all yet.  Every refused command is a :data:`COMMAND` fault naming why.
 * **Bounds** (``bounds`` true): the true start length of cable i lies in ``length +-
   length_error`` with ``length_error = |length_scale| * 2 pi / counts_per_revolution`` (one whole
   encoder count: truncating, rounding and ceiling encoders alike) ``+ calibration_error`` plus
@@ -41,6 +43,12 @@ winch velocities as ``std_msgs/Float64MultiArray`` on a velocity controller's ``
   (its length, and its velocity when measured) must intersect what the model allows at the end
   of segment k for every history within the bounds; otherwise segment k is refused (bounds too
   small, wrong command association or time constant).  This is a check, not a proof.
+* **Lost samples**: the winch model of a segment holds one commanded velocity, so a segment
+  between two samples further apart than ``max_duration`` (default ``1.5 * sample_period``, the
+  expected JointState period) is refused (a :data:`DURATION` fault: a command may have been
+  applied by an update whose sample was lost) and the velocity is not estimated across it; the
+  samples lost are counted (:attr:`JointStateConverter.samples_lost`: ``round(dt /
+  sample_period) - 1``, at least 1, per such gap).
 * **Refused input** (a fault each, nothing raised): a stamp not later than the previous one
   (duplicate or out of order: ignored, it takes no sequence number); a sample missing a mapped
   joint, with a position or velocity array of the wrong size or a non-finite value of a mapped
@@ -72,7 +80,7 @@ COMMAND = "command"  # wrong size or non-finite command
 NO_COMMAND = "no_command"  # no valid command in force: the segment is skipped
 NO_VELOCITY = "no_velocity"  # no velocity in the sample and none can be estimated yet
 INCONSISTENT = "inconsistent"  # the next sample contradicts the segment's bounded model
-DURATION = "duration"  # longer than max_duration between two samples (samples missing?)
+DURATION = "duration"  # longer than max_duration between two samples (samples lost): refused
 
 VELOCITY_SOURCES = ("auto", "joint_states", "estimate")
 
@@ -144,6 +152,8 @@ class JointInputSettings:
     velocity_source: str
     bounds: bool
     max_duration: float  # s: a longer segment is refused (0 = no limit)
+    sample_period: float  # s: the expected JointState period (0 = unknown: losses not counted)
+    max_speed: float  # m/s: a command of a larger cable speed is refused (inf = no limit)
     command_order: np.ndarray  # (m,) int: cable i's command is commands[command_order[i]]
     quantum: np.ndarray  # (m,) m: |length_scale| * one encoder count (0 if not quantised)
 
@@ -162,10 +172,13 @@ class JointInputSettings:
         time_constant_range: tuple[float, float] | None = None,
         velocity_source: str = "auto",
         bounds: bool = True,
-        max_duration: float = 0.0,
+        max_duration: float | None = None,
+        sample_period: float = 0.0,
+        max_speed: float = math.inf,
     ) -> JointInputSettings:
         """Checked settings (raises :class:`JointInputError` naming the setting).
-        ``command_joints`` empty = ``joints`` (the controller's joint order)."""
+        ``command_joints`` empty = ``joints`` (the controller's joint order).  ``max_duration``
+        None = ``1.5 * sample_period`` (no limit if ``sample_period`` is 0); 0 = no limit."""
         joints = tuple(str(j) for j in joints)
         n = len(joints)
         if n == 0:
@@ -191,8 +204,14 @@ class JointInputSettings:
                 raise JointInputError(f"time_constant_min/max: [{lo}, {hi}] s must be finite, > 0 and contain "
                                       f"actuator_time_constant {t_a} s")
             rng = None if lo == hi == t_a else (lo, hi)
+        if not (math.isfinite(sample_period) and sample_period >= 0.0):
+            raise JointInputError(f"sample_period: {sample_period} s must be finite and >= 0")
+        if max_duration is None:
+            max_duration = 1.5 * sample_period
         if not (math.isfinite(max_duration) and max_duration >= 0.0):
             raise JointInputError(f"max_segment_duration: {max_duration} s must be finite and >= 0")
+        if not (max_speed > 0.0):  # inf allowed (no limit); NaN refused
+            raise JointInputError(f"max_cable_speed: {max_speed} m/s must be > 0")
         if velocity_source not in VELOCITY_SOURCES:
             raise JointInputError(f"velocity_source: {velocity_source!r} is not one of {', '.join(VELOCITY_SOURCES)}")
         scale = _per_joint("length_scale", length_scale, n, nonzero=True)
@@ -208,7 +227,8 @@ class JointInputSettings:
             calibration_error=_per_joint("calibration_error", calibration_error, n, nonneg=True),
             velocity_error=_per_joint("velocity_error", velocity_error, n, nonneg=True),
             time_constant=t_a, time_constant_range=rng, velocity_source=velocity_source, bounds=bool(bounds),
-            max_duration=float(max_duration), command_order=order, quantum=quantum,
+            max_duration=float(max_duration), sample_period=float(sample_period), max_speed=float(max_speed),
+            command_order=order, quantum=quantum,
         )
 
     @property
@@ -276,6 +296,7 @@ class JointStateConverter:
         self._next_index = 0
         self._pending: _Pending | None = None
         self._maps: dict[tuple[str, ...], np.ndarray | str] = {}  # names -> indices or why not
+        self._lost = 0  # JointState samples lost (estimated from the stamps)
 
     # -- state ----------------------------------------------------------------------------
     @property
@@ -289,6 +310,12 @@ class JointStateConverter:
         return self._next_index
 
     @property
+    def samples_lost(self) -> int:
+        """JointState samples lost so far, estimated from the gaps between stamps longer than
+        ``max_duration``: ``round(dt / sample_period) - 1`` (at least 1) each."""
+        return self._lost
+
+    @property
     def has_command(self) -> bool:
         """Whether a valid command is in force."""
         return self._command is not None
@@ -298,18 +325,33 @@ class JointStateConverter:
         """A Float64MultiArray's ``data`` (rad/s, the controller's joint order), received now:
         in force from the next sample on.  Returns the fault if refused (None if accepted)."""
         st = self.settings
-        values = np.asarray(data, dtype=np.float64).ravel()
+        try:
+            values = np.asarray(data, dtype=np.float64).ravel()
+        except (TypeError, ValueError, OverflowError) as err:
+            return Fault(COMMAND, -1, f"command refused: not an array of numbers ({err}); the previous command "
+                         "stays in force")
         if values.size != len(st.command_joints):
             return Fault(COMMAND, -1, f"command of {values.size} values refused: the velocity controller has "
                          f"{len(st.command_joints)} joints ({', '.join(st.command_joints)}); the previous "
                          "command stays in force")
         mine = values[st.command_order]
+        with np.errstate(over="ignore", invalid="ignore"):
+            speed = st.length_scale * mine
         if not bool(np.all(np.isfinite(mine))):
             bad = [st.joints[i] for i in np.flatnonzero(~np.isfinite(mine))]
             self._command = None
             return Fault(COMMAND, -1, f"command not finite for joint(s) {', '.join(bad)}: no valid command "
                          "in force until the next one (segments skipped)")
-        self._command = st.length_scale * mine
+        too_fast = ~(np.abs(speed) <= st.max_speed)  # also an overflow to inf
+        if bool(too_fast.any()):
+            i = int(np.flatnonzero(too_fast)[0])
+            self._command = None
+            return Fault(COMMAND, -1, f"command refused for joint(s) "
+                         f"{', '.join(st.joints[j] for j in np.flatnonzero(too_fast))}: {st.joints[i]} "
+                         f"{float(mine[i]):.6g} rad/s is a cable speed of {float(abs(speed[i])):.6g} m/s, above "
+                         f"max_cable_speed {st.max_speed:g} m/s; no valid command in force until the next one "
+                         "(segments skipped)")
+        self._command = speed
         self._commands += 1
         return None
 
@@ -325,9 +367,11 @@ class JointStateConverter:
                                        f"one: ignored{hint}"),))
         index = self._next_index
         self._next_index += 1
-        self._last_ns = stamp_ns
+        prev_ns, self._last_ns = self._last_ns, stamp_ns
         if self._origin_ns is None:
             self._origin_ns = stamp_ns
+        lost = self._losses(stamp_ns - (prev_ns if prev_ns is not None else stamp_ns))
+        self._lost += lost
         sample, why = self._read(index, stamp_ns, names, position, velocity)
         if sample is None:
             faults.append(Fault(SAMPLE, index, f"sample {index} refused: {why}"))
@@ -338,30 +382,49 @@ class JointStateConverter:
             return Output(None, tuple(faults))
         seg = None
         pending = self._pending  # sample index - 1 with the command of its segment, or None
-        if pending is not None and pending.start.velocity is not None:
-            dt_ns = sample.stamp_ns - pending.start.stamp_ns
-            if self.settings.max_duration and dt_ns * 1e-9 > self.settings.max_duration:
+        if lost:
+            if pending is not None:  # no velocity estimate across the loss either
                 faults.append(Fault(DURATION, pending.start.seq, f"segment {pending.start.seq} refused: "
-                                    f"{dt_ns * 1e-9:.6g} s between samples {pending.start.seq} and {index}, more "
-                                    f"than max_segment_duration {self.settings.max_duration:g} s (samples missing? "
-                                    "a command may have changed in between)"))
+                                    f"{(sample.stamp_ns - pending.start.stamp_ns) * 1e-9:.6g} s between samples "
+                                    f"{pending.start.seq} and {index}, more than max_segment_duration "
+                                    f"{self.settings.max_duration:g} s ({self._lost_text(lost)}: a command may "
+                                    "have been applied in between; the winch model holds one per segment)"))
             else:
-                seg, why = self._complete(pending, sample)
-                if seg is None:
-                    faults.append(Fault(INCONSISTENT, pending.start.seq, why))
+                faults.append(Fault(DURATION, index, f"{self._lost_text(lost)} before sample {index}"))
+            pending = None
+        if pending is not None and pending.start.velocity is not None:
+            seg, why = self._complete(pending, sample)
+            if seg is None:
+                faults.append(Fault(INCONSISTENT, pending.start.seq, why))
         if sample.velocity is None:
             sample = self._estimate(sample, pending)
         self._pending = None
+        count = -1 if seg is None or pending is None else pending.command_count
         if self._command is None:
             faults.append(Fault(NO_COMMAND, index, f"segment {index} skipped: no valid velocity command in force"))
-            return Output(seg, tuple(faults))
+            return Output(seg, tuple(faults), count)
         self._pending = _Pending(sample, self._command, self._commands)
         if sample.velocity is None:
             faults.append(Fault(NO_VELOCITY, index, f"segment {index} skipped: sample {index} has no velocity "
                                 "and none can be estimated (no previous sample with a command)"))
-        return Output(seg, tuple(faults), -1 if seg is None or pending is None else pending.command_count)
+        return Output(seg, tuple(faults), count)
 
     # -- steps ----------------------------------------------------------------------------
+    def _losses(self, dt_ns: int) -> int:
+        """Samples lost in a gap of ``dt_ns`` between two stamps (0 if not over max_duration)."""
+        st = self.settings
+        if not st.max_duration or dt_ns * 1e-9 <= st.max_duration:
+            return 0
+        if not st.sample_period:
+            return 1
+        return max(1, round(dt_ns * 1e-9 / st.sample_period) - 1)
+
+    def _lost_text(self, lost: int) -> str:
+        st = self.settings
+        if not st.sample_period:
+            return "samples lost"
+        return f"about {lost} sample(s) of {st.sample_period:g} s lost"
+
     def _mapping(self, names: Sequence[str]) -> np.ndarray | str:
         key = tuple(names)
         got = self._maps.get(key)
@@ -392,8 +455,13 @@ class JointStateConverter:
         bad = ~np.isfinite(pos)
         if bool(bad.any()):
             return None, f"position of {', '.join(st.joints[i] for i in np.flatnonzero(bad))} not finite"
-        scaled = st.length_scale * pos
-        length = st.length_offset + scaled
+        with np.errstate(over="ignore", invalid="ignore"):
+            scaled = st.length_scale * pos
+            length = st.length_offset + scaled
+        bad = ~np.isfinite(length)
+        if bool(bad.any()):
+            return None, f"position of {', '.join(st.joints[i] for i in np.flatnonzero(bad))} out of range (the length " \
+                "overflows)"
         if not st.bounds:
             length_error = np.zeros(st.n_cables)
         else:
@@ -405,7 +473,11 @@ class JointStateConverter:
             bad = ~np.isfinite(w)
             if bool(bad.any()):
                 return None, f"velocity of {', '.join(st.joints[i] for i in np.flatnonzero(bad))} not finite"
-            vel = st.length_scale * w
+            with np.errstate(over="ignore", invalid="ignore"):
+                vel = st.length_scale * w
+            bad = ~np.isfinite(vel)
+            if bool(bad.any()):
+                return None, f"velocity of {', '.join(st.joints[i] for i in np.flatnonzero(bad))} out of range"
             vel_err = (st.velocity_error + _MARGIN * np.abs(vel)) * (1.0 + _MARGIN) if st.bounds else \
                 np.zeros(st.n_cables)
         elif st.velocity_source == "joint_states":

@@ -62,9 +62,13 @@ PARAMETERS: common.ParameterTable = {
     "time_constant_min": P(0.0, "smallest true t_a, s (0 with time_constant_max 0 = exactly "
                            "actuator_time_constant)", lo=0.0, hi=10.0),
     "time_constant_max": P(0.0, "largest true t_a, s", lo=0.0, hi=10.0),
-    "max_segment_duration": P(0.0, "refuse a segment longer than this, s (samples missing: a command may have "
-                              "changed in between); 0 = no limit (e.g. 1.5 x the joint state broadcaster's period)",
-                              lo=0.0, hi=3600.0),
+    "max_segment_duration": P(0.0, "refuse a segment longer than this, s (samples lost: a command may have "
+                              "been applied in between, and the winch model holds one command per segment); the "
+                              "samples lost are counted (samples_lost); 0 = 1.5 x sample_period (give a large value, "
+                              "e.g. 3600, for no limit)", lo=0.0, hi=3600.0),
+    "sample_period": P(0.0, "expected period of the JointStates (the joint state broadcaster's, i.e. the "
+                       "controller manager's update period), s; 0 = the controller file's inner_period",
+                       lo=0.0, hi=60.0),
     "bounds": P(True, "publish the measurement bounds; false = exact segments (the certificates are then about "
                 "the converted floats only: simulations without encoders)"),
     "wait_for_certifiers": P(1, "start converting once this many certifiers said ready on 'ready' with a matched "
@@ -84,9 +88,11 @@ WAIT_LOG_PERIOD = 5.0  # s wall: what it waits for is logged this often
 _ERROR_KINDS = (ji.SAMPLE, ji.COMMAND, ji.NO_COMMAND, ji.INCONSISTENT, ji.NO_VELOCITY, ji.DURATION)
 
 
-def settings_of(p: dict[str, object], n_cables: int, t_a: float) -> ji.JointInputSettings:
+def settings_of(p: dict[str, object], n_cables: int, t_a: float, inner_period: float = 0.0,
+                max_speed: float = float("inf")) -> ji.JointInputSettings:
     """The converter settings of the node's parameter values (raises ParameterError naming the
-    parameter)."""
+    parameter); ``inner_period`` (s) is the sample period when ``sample_period`` is 0 or absent,
+    ``max_speed`` (m/s) the robot file's ``max_cable_speed``."""
     joints = list(p["joints"]) or [f"winch_{i + 1}" for i in range(n_cables)]  # type: ignore[call-overload]
     t_lo, t_hi = float(p["time_constant_min"]), float(p["time_constant_max"])  # type: ignore[arg-type]
     t_nom = float(p["actuator_time_constant"]) or t_a  # type: ignore[arg-type]
@@ -100,7 +106,9 @@ def settings_of(p: dict[str, object], n_cables: int, t_a: float) -> ji.JointInpu
             velocity_error=list(p["velocity_error"]),  # type: ignore[call-overload]
             time_constant_range=None if t_lo == t_hi == 0.0 else (t_lo, t_hi),
             velocity_source=str(p["velocity_source"]), bounds=bool(p["bounds"]),
-            max_duration=float(p["max_segment_duration"]))  # type: ignore[arg-type]
+            max_duration=float(p["max_segment_duration"]) or None,  # type: ignore[arg-type]
+            sample_period=float(p.get("sample_period", 0.0)) or inner_period,  # type: ignore[arg-type]
+            max_speed=max_speed)
     except ji.JointInputError as err:
         name = str(err).split(":", 1)[0]
         name = "time_constant_min/max" if name.startswith("time_constant") else name
@@ -120,7 +128,8 @@ class JointInput(Node):
             raise common.ParameterError(
                 f"parameter 'joints': {len(p['joints'])} joints, the robot {case.robot.name} has "
                 f"{case.robot.n_cables} cables")
-        self.settings = settings_of(p, case.robot.n_cables, case.controller.actuator_time_constant)
+        self.settings = settings_of(p, case.robot.n_cables, case.controller.actuator_time_constant,
+                                    case.controller.inner_period, case.robot.max_cable_speed)
         self.converter = ji.JointStateConverter(self.settings)
         self.wait_for_certifiers = int(p["wait_for_certifiers"])
         self.log_period = float(p["log_period"])
@@ -168,7 +177,9 @@ class JointInput(Node):
             f"robot {case.robot.name}: joints {', '.join(st.joints)} (cables 1..{st.n_cables}); commands from "
             f"{self.command_sub.topic_name} ({', '.join(st.command_joints)}); t_a {st.time_constant} s"
             + (f" in [{rng[0]}, {rng[1]}] s" if rng else " exactly")
-            + ("" if st.bounds else "; bounds off: exact segments"))
+            + ("" if st.bounds else "; bounds off: exact segments")
+            + f"; samples every {st.sample_period:g} s, segments longer than {st.max_duration:g} s refused"
+            + f"; commands above {st.max_speed:g} m/s refused")
 
     # -- parameters -------------------------------------------------------------------------
     def _apply_parameters(self, changed: list[Parameter]) -> None:
@@ -230,10 +241,15 @@ class JointInput(Node):
         keep = len(batch) if final else bisect.bisect_right(batch, cut, key=lambda m: m[0])
         self._held = batch[keep:]
         for _, kind, msg in batch[:keep]:
-            if kind == 0:
-                self._on_command(msg)
-            else:
-                self._on_joint_state(msg)
+            try:
+                if kind == 0:
+                    self._on_command(msg)
+                else:
+                    self._on_joint_state(msg)
+            except Exception as err:  # a message nothing above foresaw: refused, the node keeps running
+                what = "command" if kind == 0 else "JointState"
+                self._fault(ji.Fault(ji.COMMAND if kind == 0 else ji.SAMPLE, -1,
+                                     f"{what} refused: {type(err).__name__}: {err}"))
 
     def _on_command(self, msg: Float64MultiArray) -> None:
         self.commands_received += 1
@@ -296,11 +312,14 @@ class JointInput(Node):
             "samples_received": self.samples_received,
             "samples_before_start": self.samples_before_start,
             "samples_converted": self.converter.samples,
+            "samples_lost": self.converter.samples_lost,
             "commands_received": self.commands_received,
             "segments_published": self.segments_published,
             **{f"faults_{k}": self.faults.get(k, 0) for k in (ji.STAMP, ji.SAMPLE, ji.COMMAND, ji.NO_COMMAND,
                                                               ji.NO_VELOCITY, ji.INCONSISTENT, ji.DURATION)},
             "time_origin_s": "" if origin is None else f"{origin * 1e-9:.9f}",
+            "sample_period_s": f"{self.settings.sample_period:g}",
+            "max_segment_duration_s": f"{self.settings.max_duration:g}",
             "last_fault": self.last_fault,
         }
         st.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
