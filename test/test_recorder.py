@@ -149,7 +149,7 @@ def test_kill9_leaves_a_readable_bag(suite: Suite, tmp_path: Path, venv_dir: Pat
     assert files and not bagio.is_complete(files[-1])
     errors: list[str] = []
     raws = list(bagio.iter_raw(bag, errors))
-    assert 250 <= len(raws) < 300, (len(raws), errors)  # all but the open chunk
+    assert 250 <= len(raws) <= 300, (len(raws), errors)  # all but the open chunk (unless flushed since)
     seqs = [m.sequence for _, _, m in bagio.read_mcap(bag)]
     assert seqs == list(range(len(raws)))
     bagio.recover(bag)

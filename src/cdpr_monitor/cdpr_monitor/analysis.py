@@ -22,8 +22,15 @@ What is reported (text, ``--json``, ``--csv DIR``, ``--plots DIR``):
   (:class:`cdpr_monitor.tracker.Tracker`, built as the certifier node builds it) and every
   difference from the recorded verdicts and events (floats compared exactly).
 
-Errors (bad path, not a bag, a bag with none of the suite's topics) raise :class:`AnalysisError`;
-:func:`main` prints them as one line on stderr and returns 2.
+A bag that holds the suite's topics of several robots (namespaces, e.g. ``/robot1/cable_state``
+and ``/robot2/cable_state``) is analysed per robot namespace: one report each (text: one after
+the other, each headed by its namespace; ``--json``: ``{"namespaces": [...], "reports": {ns:
+report}}``; ``--csv`` / ``--plots DIR``: ``DIR/<namespace>/``), never merged; ``--namespace NS``
+picks one.  A topic's namespace is its name without the last part (``/cable_state``: ``/``).
+
+Errors (bad path, not a bag, a bag with none of the suite's topics, a file cut before anything
+of them could be read) raise :class:`AnalysisError`; :func:`main` prints them as one line on
+stderr and returns 2.
 """
 
 from __future__ import annotations
@@ -72,6 +79,8 @@ __all__ = [
     "initial_configuration",
     "main",
     "near_taut_stretches",
+    "robot_namespaces",
+    "topic_namespace",
     "plot_bag",
     "read_bag",
     "recertify",
@@ -296,6 +305,7 @@ class Recording:
     alarms: list[Alarm] = dataclasses.field(default_factory=list)
     winch: list[Winch] = dataclasses.field(default_factory=list)
     notes: list[str] = dataclasses.field(default_factory=list)
+    namespace: str | None = None  # the robot namespace read (None: every topic)
 
 
 # --------------------------------------------------------------------------- reading
@@ -325,31 +335,50 @@ def _check_path(path: pathlib.Path) -> tuple[list[pathlib.Path], bool]:
     return files, has_meta
 
 
-def read_bag(bag: str | pathlib.Path) -> Recording:
-    """Read the suite's topics of a bag folder or a single .mcap file (see the module docstring)."""
+def topic_namespace(topic: str) -> str:
+    """The namespace of a topic name: all but its last part (``/robot1/cable_state``:
+    ``/robot1``; ``/cable_state``: ``/``)."""
+    return topic.rsplit("/", 1)[0] or "/"
+
+
+def robot_namespaces(topics: dict[str, tuple[str, int]]) -> list[str]:
+    """The namespaces of the suite's topics (cdpr_msgs types) in a recording, sorted."""
+    return sorted({topic_namespace(t) for t, (ty, _) in topics.items() if ty in OUR_TYPES})
+
+
+def read_bag(bag: str | pathlib.Path, namespace: str | None = None) -> Recording:
+    """Read the suite's topics of a bag folder or a single .mcap file (see the module docstring);
+    with ``namespace``, only the suite's topics of that robot namespace (``/robot1``; ``/`` for
+    topics without one) are read."""
     path = pathlib.Path(bag)
     files, has_meta = _check_path(path)
+    if namespace is not None:
+        namespace = "/" + namespace.strip("/") if namespace.strip("/") else "/"
     cut = [f for f in files if not bagio.is_complete(f)]
     if has_meta and not cut:
         try:
-            return _read_anyreader(path, files)
+            return _read_anyreader(path, files, namespace)
         except AnalysisError:
             raise
         except Exception as err:  # rosbags refuses the bag: fall back to the tolerant reader if MCAP
             if not files:
                 raise AnalysisError(f"{path}: rosbags cannot read the bag: {err}") from None
-            rec = _read_mcap(path, files, cut)
+            rec = _read_mcap(path, files, cut, namespace)
             rec.notes.append(f"rosbags could not read the bag ({type(err).__name__}: {err}); read with mcap")
             return rec
     if not files:
         raise AnalysisError(f"{path}: metadata.yaml names no readable file")
-    return _read_mcap(path, files, cut)
+    return _read_mcap(path, files, cut, namespace)
 
 
-def _read_anyreader(path: pathlib.Path, files: list[pathlib.Path]) -> Recording:
+def _wanted(topic: str, namespace: str | None) -> bool:
+    return namespace is None or topic_namespace(topic) == namespace
+
+
+def _read_anyreader(path: pathlib.Path, files: list[pathlib.Path], namespace: str | None = None) -> Recording:
     from rosbags.highlevel import AnyReader
 
-    rec = Recording(path, "rosbags", [f.name for f in files], [], {})
+    rec = Recording(path, "rosbags", [f.name for f in files], [], {}, namespace=namespace)
     with AnyReader([path], default_typestore=bagio.typestore()) as reader:
         counts: Counter[str] = Counter()
         for conn in reader.connections:
@@ -357,7 +386,7 @@ def _read_anyreader(path: pathlib.Path, files: list[pathlib.Path]) -> Recording:
         for conn, _t, raw in reader.messages():
             counts[conn.topic] += 1
             conv = _CONVERT.get(conn.msgtype)
-            if conv is None:
+            if conv is None or not _wanted(conn.topic, namespace):
                 continue
             try:
                 msg = reader.deserialize(raw, conn.msgtype)
@@ -368,19 +397,21 @@ def _read_anyreader(path: pathlib.Path, files: list[pathlib.Path]) -> Recording:
     return _finish(rec)
 
 
-def _read_mcap(path: pathlib.Path, files: list[pathlib.Path], cut: list[pathlib.Path]) -> Recording:
+def _read_mcap(path: pathlib.Path, files: list[pathlib.Path], cut: list[pathlib.Path],
+               namespace: str | None = None) -> Recording:
     store = bagio.typestore()
-    rec = Recording(path, "mcap", [f.name for f in files], [], {})
+    rec = Recording(path, "mcap", [f.name for f in files], [], {}, namespace=namespace)
     counts: Counter[str] = Counter()
     types: dict[str, str] = {}
     per_file: Counter[str] = Counter()
     errors: list[str] = []
-    for raw in bagio.iter_raw(path, errors):
+    channels: dict[str, str] = {}  # also the topics of no complete message (a cut file)
+    for raw in bagio.iter_raw(path, errors, channels):
         counts[raw.topic] += 1
         per_file[raw.file] += 1
         types.setdefault(raw.topic, raw.typename)
         conv = _CONVERT.get(raw.typename)
-        if conv is None:
+        if conv is None or not _wanted(raw.topic, namespace):
             continue
         try:
             getattr(rec, conv[0]).append(conv[1](store.deserialize_cdr(raw.data, raw.typename)))
@@ -393,14 +424,24 @@ def _read_mcap(path: pathlib.Path, files: list[pathlib.Path], cut: list[pathlib.
     for e in errors:
         if not any(e.startswith(f.name + ":") for f in cut):
             rec.notes.append(e)
-    rec.topics = {k: (types[k], counts[k]) for k in counts}
+    rec.topics = {k: (types.get(k) or channels.get(k, ""), counts[k]) for k in {**channels, **counts}}
+    if cut and not any(ty in OUR_TYPES for ty, _ in rec.topics.values()):
+        raise AnalysisError(
+            f"{path}: truncated: " + "; ".join(rec.truncated)
+            + (f"; nothing of the suite's topics is readable before the cut (topics read: "
+               f"{', '.join(sorted(rec.topics))})" if rec.topics else
+               "; the cut is before its first complete chunk: no channel and no message is readable"))
     return _finish(rec)
 
 
 def _finish(rec: Recording) -> Recording:
-    ours = {t: ty for t, (ty, _) in rec.topics.items() if ty in OUR_TYPES}
+    ours = {t: ty for t, (ty, _) in rec.topics.items() if ty in OUR_TYPES and _wanted(t, rec.namespace)}
     if not ours:
         listing = ", ".join(f"{t} ({ty})" for t, (ty, _) in sorted(rec.topics.items())) or "none"
+        if rec.namespace is not None and robot_namespaces(rec.topics):
+            raise AnalysisError(
+                f"{rec.path}: no cdpr_monitor topic in namespace {rec.namespace}; the bag's robot namespaces: "
+                f"{', '.join(robot_namespaces(rec.topics))}")
         raise AnalysisError(
             f"{rec.path}: not a cdpr_monitor bag: none of the topics cable_state, configuration_change, "
             f"slack_alarm, winch_state (cdpr_msgs) is in it; its topics: {listing}"
@@ -575,6 +616,7 @@ def summarize(rec: Recording) -> dict[str, Any]:
     seqs = [s.sequence for s in rec.states]
     return {
         "bag": str(rec.path),
+        "namespace": rec.namespace,
         "reader": rec.reader,
         "files": rec.files,
         "complete": not rec.truncated,
@@ -639,14 +681,16 @@ def format_text(rec: Recording, summary: dict[str, Any], recert: dict[str, Any] 
     s = summary
     out: list[str] = []
     state = "complete" if s["complete"] else "TRUNCATED"
-    out.append(f"Bag {s['bag']}: {len(s['files'])} file(s), {state}, read with {s['reader']}")
+    ns = f" robot namespace {s['namespace']}:" if s.get("namespace") is not None else ""
+    out.append(f"Bag {s['bag']}:{ns} {len(s['files'])} file(s), {state}, read with {s['reader']}")
     for t in s["truncated"]:
         out.append(f"  truncated: {t}")
     if s["truncated"]:
         out.append("  (what follows is what the complete chunks hold; `bagio.recover` rewrites the files)")
     for n in s["notes"]:
         out.append(f"  note: {n}")
-    ours = [(t, d) for t, d in s["topics"].items() if d["type"] in OUR_TYPES]
+    ours = [(t, d) for t, d in s["topics"].items() if d["type"] in OUR_TYPES
+            and (s.get("namespace") is None or topic_namespace(t) == s["namespace"])]
     out.append("Topics: " + ", ".join(f"{t} {d['messages']}" for t, d in ours))
     if s["segments"]:
         out.append(f"Segments: {s['segments']} CableStates (sequence {s['first_sequence']}..{s['last_sequence']}), "
@@ -1016,12 +1060,36 @@ def build_parser() -> argparse.ArgumentParser:
                    help="case file of the robot and tracker for --recertify (default params/paper_case.yaml)")
     p.add_argument("--initial", metavar="LABEL", default=None,
                    help="initial configuration for --recertify (default: the recording's first CableState)")
+    p.add_argument("--namespace", metavar="NS", default=None,
+                   help="analyse only the robot of this namespace (e.g. /robot1; / for topics without one); "
+                   "default: every robot namespace of the bag, one report each")
     return p
 
 
 def analyze(args: argparse.Namespace) -> tuple[dict[str, Any], str]:
-    """Run the analysis of the parsed arguments; returns the JSON object and the text report."""
-    rec = read_bag(args.bag)
+    """Run the analysis of the parsed arguments; returns the JSON object and the text report.
+    A bag of several robot namespaces (and no ``--namespace``) gives one report per namespace:
+    ``{"namespaces": [...], "reports": {ns: report}, "truncated": [...]}`` and the reports' texts
+    one after the other."""
+    namespace = getattr(args, "namespace", None)
+    rec = read_bag(args.bag, namespace)
+    spaces = robot_namespaces(rec.topics)
+    if namespace is None and len(spaces) > 1:
+        reports: dict[str, dict[str, Any]] = {}
+        texts = [f"Bag {rec.path}: {len(spaces)} robot namespaces ({', '.join(spaces)}): one report each"]
+        for ns in spaces:
+            sub = argparse.Namespace(**{**vars(args), "namespace": ns})
+            for key in ("csv", "plots"):
+                if getattr(args, key, None) is not None:
+                    setattr(sub, key, str(pathlib.Path(getattr(args, key)) / (ns.strip("/").replace("/", "_"))))
+            reports[ns], text = analyze(sub)
+            texts.append(f"\n=== robot namespace {ns} ===\n{text}")
+        diffs = [d for r in reports.values() for d in (r.get("recertify") or {}).get("differences", [])]
+        combined: dict[str, Any] = {"bag": str(rec.path), "namespaces": spaces, "reports": reports,
+                                    "truncated": rec.truncated}
+        if args.recertify:
+            combined["recertify"] = {"differences": diffs}
+        return combined, "\n".join(texts)
     summary = summarize(rec)
     recert = recertify(rec, args.params, args.initial) if args.recertify else None
     if recert is not None:

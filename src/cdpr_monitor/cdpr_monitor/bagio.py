@@ -9,7 +9,16 @@ definition text from rosbags' ``generate_msgdef``; messages ``cdr``), which ``ro
   ``msg_defs/cdpr_msgs/msg/*.msg`` (or the installed ``share/cdpr_msgs/msg``);
 * :class:`BagWriter` -- chunked, compressed (zstd) writer that splits by size or duration and
   keeps ``metadata.yaml`` valid at all times (provisional at start and at each split, final at
-  :meth:`BagWriter.close`);
+  :meth:`BagWriter.close`).  Each file is a valid (truncated) MCAP from its first byte on: the
+  header and every schema and channel are on disk as soon as they are declared (written outside
+  the chunks, and repeated inside the first chunk that uses them, as the MCAP specification
+  allows for identical records), and :meth:`BagWriter.flush` closes the open chunk (the
+  recorder calls it every ``flush_period``), so a ``kill -9`` loses at most that much;
+* as rosbag2 (ROS 2 Jazzy, ``rosbag2_storage_mcap``) writes them: each channel's metadata holds
+  ``offered_qos_profiles`` and ``topic_type_hash`` (:func:`type_hash`: the RIHS01 hash of the
+  installed type description), and each closed file a Metadata record named ``rosbag2`` with key
+  ``serialized_metadata`` (the bag's metadata, ``metadata.yaml``'s
+  ``rosbag2_bagfile_information`` as YAML text);
 * :func:`iter_raw` -- tolerant reader: every message of every complete chunk, also of files cut
   short (``kill -9``: no summary, no footer);
 * :func:`recover` -- rewrites such cut files into complete ones (summary + footer) and rewrites
@@ -20,6 +29,7 @@ definition text from rosbags' ``generate_msgdef``; messages ``cdr``), which ``ro
 from __future__ import annotations
 
 import dataclasses
+import json
 import os
 import pathlib
 from collections.abc import Iterable, Iterator
@@ -27,13 +37,16 @@ from functools import lru_cache
 from typing import Any, BinaryIO
 
 import yaml
+from mcap.data_stream import RecordBuilder
 from mcap.exceptions import McapError
 from mcap.reader import NonSeekingReader
+from mcap.records import Channel, Message, Schema
+from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
 
 __all__ = [
-    "BagWriter", "Raw", "is_complete", "iter_raw", "mcap_files", "msg_defs_dir", "msgdef", "qos_dict", "qos_yaml",
-    "read_mcap", "read_rosbags", "recover", "typestore", "write_metadata",
+    "BagWriter", "Raw", "is_complete", "iter_raw", "mcap_files", "metadata_info", "msg_defs_dir", "msgdef", "qos_dict",
+    "qos_yaml", "read_mcap", "read_rosbags", "recover", "type_hash", "typestore", "write_metadata",
 ]
 
 PathLike = str | os.PathLike[str]
@@ -42,6 +55,8 @@ BAG_VERSION = 9  # rosbag2 metadata version of ROS 2 Jazzy
 SCHEMA_ENCODING = "ros2msg"
 MESSAGE_ENCODING = "cdr"
 LIBRARY = "cdpr_monitor.bagio (mcap python)"
+METADATA_NAME = "rosbag2"  # the MCAP Metadata record rosbag2 writes ...
+METADATA_KEY = "serialized_metadata"  # ... and its key (value: the bag metadata as YAML)
 
 
 # --------------------------------------------------------------------------- types
@@ -81,6 +96,31 @@ def msgdef(typename: str) -> str:
     """Full ROS 2 message definition text of ``pkg/msg/Type`` (rosbag2 MCAP schema data)."""
     text, _ = typestore().generate_msgdef(typename, ros_version=2)
     return str(text)
+
+
+@lru_cache(maxsize=256)
+def type_hash(typename: str) -> str:
+    """The RIHS01 type hash of ``pkg/msg/Type`` (what rclpy's ``topic_type_hash`` shows for a
+    publisher of it), read from the type description rosidl generated at build time:
+    ``share/<pkg>/msg/<Type>.json`` (``type_hashes[0].hash_string``) under each prefix of
+    ``AMENT_PREFIX_PATH`` or the repository's ``install/``.  '' if not found (the type is
+    not installed here)."""
+    pkg, kind, name = typename.split("/")
+    prefixes = [pathlib.Path(p) for p in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
+    prefixes.append(pathlib.Path(__file__).resolve().parents[3] / "install" / pkg)
+    for prefix in prefixes:
+        path = prefix / "share" / pkg / kind / f"{name}.json"
+        try:
+            hashes = json.loads(path.read_text(encoding="utf8"))["type_hashes"]
+        except (OSError, ValueError, KeyError, TypeError):
+            continue
+        for h in hashes:
+            if isinstance(h, dict) and h.get("type_name") == typename and str(h.get("hash_string", "")):
+                return str(h["hash_string"])
+    return ""
+
+
+_installed_type_hash = type_hash  # (BagWriter.add_topic has a parameter of that name)
 
 
 def qos_yaml(profiles: Iterable[dict[str, Any]]) -> str:
@@ -137,7 +177,8 @@ class BagWriter:
     ``chunk_size`` bytes (uncompressed) per chunk: a process killed with ``kill -9`` loses at most
     the chunk being filled.  ``max_file_size`` (bytes on disk, 0 = unlimited) and
     ``max_file_duration`` (ns of log time, 0 = unlimited) start a new ``<bag>_<i>.mcap`` file.
-    Files are opened unbuffered so that every finished chunk is in the OS at once.
+    Each file's header, schemas and channels are in the OS as soon as they are declared, and
+    every finished chunk too (:meth:`flush` finishes the open one); see the module docstring.
     """
 
     def __init__(
@@ -161,10 +202,12 @@ class BagWriter:
         self.ros_distro = ros_distro
         self.topics: dict[str, _Topic] = {}
         self.files: list[_File] = []
+        self.custom_data: dict[str, str] = {}
         self._stream: BinaryIO | None = None
         self._writer: Writer | None = None
         self._schemas: dict[str, int] = {}
         self._channels: dict[str, int] = {}
+        self._unflushed = 0  # messages written since the last flush
         self.closed = False
         self._open_file()
 
@@ -174,7 +217,7 @@ class BagWriter:
         if name in self.topics:
             return
         msgdef(typename)  # fail early on unknown types
-        self.topics[name] = _Topic(name, typename, qos, type_hash)
+        self.topics[name] = _Topic(name, typename, qos, type_hash or _installed_type_hash(typename))
         self._add_channel(self.topics[name])
         self.write_metadata()
 
@@ -182,6 +225,13 @@ class BagWriter:
         """Record the type hash (``RIHS01_...``) of topic ``name`` for the metadata (empty: unknown)."""
         if name in self.topics and type_hash:
             self.topics[name].type_hash = type_hash
+
+    def flush(self) -> None:
+        """Write the open chunk (if it holds messages) and everything before it to the OS, so
+        that a process killed now leaves every message written so far readable."""
+        if self._writer is not None and self._stream is not None and self._unflushed:
+            self._writer.flush()
+            self._unflushed = 0
 
     def write(self, topic: str, data: bytes, log_time: int, publish_time: int | None = None) -> None:
         """One serialized (CDR) message; times in ns."""
@@ -202,6 +252,7 @@ class BagWriter:
                                  sequence=t.count)
         t.count += 1
         f.count += 1
+        self._unflushed += 1
         f.start_ns = log_time if f.start_ns is None else min(f.start_ns, log_time)
         f.end_ns = max(f.end_ns, log_time)
 
@@ -220,36 +271,56 @@ class BagWriter:
 
     def write_metadata(self) -> None:
         """metadata.yaml as rosbag2 writes it (atomically replaced)."""
-        write_metadata(self.path, self.topics.values(), self.files, self.ros_distro)
+        write_metadata(self.path, self.topics.values(), self.files, self.ros_distro, self.custom_data)
+
+    def set_custom_data(self, key: str, value: str) -> None:
+        """One ``custom_data`` entry of the bag metadata (metadata.yaml and the files'
+        serialized metadata), e.g. the namespace of the robot recorded."""
+        self.custom_data[str(key)] = str(value)
+        self.write_metadata()
 
     # -- internals -----------------------------------------------------------------------------
     def _open_file(self) -> None:
         name = f"{self.path.name}_{len(self.files)}.mcap"
-        self._stream = open(self.path / name, "wb", buffering=0)  # noqa: SIM115 (closed in _close_file)
+        # a buffered file that the writer uses as it is (it wraps an unbuffered one in a
+        # BufferedWriter of its own, which held the first 8 KiB back), flushed here
+        self._stream = open(self.path / name, "wb")  # noqa: SIM115 (closed in _close_file)
         self._writer = Writer(self._stream, chunk_size=self.chunk_size, compression=self.compression)
         self._writer.start(profile="ros2", library=LIBRARY)
+        self._unflushed = 0
         self._schemas = {}
         self._channels = {}
         self.files.append(_File(name))
         for t in self.topics.values():
             self._add_channel(t)
+        self._stream.flush()
         self.write_metadata()
 
     def _add_channel(self, t: _Topic) -> None:
-        assert self._writer is not None
+        """Register the topic's schema and channel with the writer (they go into the next chunk
+        and the summary) and write them to the data section at once (between chunks: the
+        writer keeps no record half-built between its calls)."""
+        assert self._writer is not None and self._stream is not None
+        out = RecordBuilder()
         if t.typename not in self._schemas:
-            self._schemas[t.typename] = self._writer.register_schema(
-                name=t.typename, encoding=SCHEMA_ENCODING, data=msgdef(t.typename).encode("utf8")
-            )
-        metadata = {"offered_qos_profiles": t.qos}
-        if t.type_hash:
-            metadata["topic_type_hash"] = t.type_hash
-        self._channels[t.name] = self._writer.register_channel(
+            data = msgdef(t.typename).encode("utf8")
+            sid = self._writer.register_schema(name=t.typename, encoding=SCHEMA_ENCODING, data=data)
+            self._schemas[t.typename] = sid
+            Schema(id=sid, name=t.typename, encoding=SCHEMA_ENCODING, data=data).write(out)
+        metadata = channel_metadata(t)
+        cid = self._writer.register_channel(
             topic=t.name, message_encoding=MESSAGE_ENCODING, schema_id=self._schemas[t.typename], metadata=metadata
         )
+        self._channels[t.name] = cid
+        Channel(id=cid, topic=t.name, message_encoding=MESSAGE_ENCODING, schema_id=self._schemas[t.typename],
+                metadata=metadata).write(out)
+        self._stream.write(out.end())
+        self._stream.flush()
 
     def _close_file(self) -> None:
         if self._writer is not None:
+            self._writer.add_metadata(METADATA_NAME, {METADATA_KEY: serialized_metadata(
+                self.topics.values(), self.files, self.ros_distro, self.custom_data)})
             self._writer.finish()  # type: ignore[no-untyped-call]  # mcap's Writer is untyped
             self._writer = None
         if self._stream is not None:
@@ -257,10 +328,14 @@ class BagWriter:
             self._stream = None
 
 
-def write_metadata(
-    path: pathlib.Path, topics: Iterable[_Topic], files: list[_File], ros_distro: str = "jazzy"
-) -> None:
-    """Write the rosbag2 ``metadata.yaml`` (version 9) of the bag folder ``path`` atomically."""
+def channel_metadata(t: _Topic) -> dict[str, str]:
+    """The MCAP channel metadata of a topic as rosbag2 writes it (both keys always present)."""
+    return {"offered_qos_profiles": t.qos, "topic_type_hash": t.type_hash}
+
+
+def metadata_info(topics: Iterable[_Topic], files: list[_File], ros_distro: str = "jazzy",
+                  custom_data: dict[str, str] | None = None) -> dict[str, Any]:
+    """The bag metadata (``rosbag2_bagfile_information`` of metadata.yaml, version 9)."""
     starts = [f.start_ns for f in files if f.start_ns is not None]
     start = min(starts) if starts else 0
     end = max((f.end_ns for f in files if f.count), default=start)
@@ -297,9 +372,26 @@ def write_metadata(
         "compression_mode": "",
         "relative_file_paths": [f.name for f in files],
         "files": [file_entry(f) for f in files],
-        "custom_data": None,
+        "custom_data": dict(custom_data) if custom_data else None,
         "ros_distro": ros_distro,
     }
+    return info
+
+
+def serialized_metadata(topics: Iterable[_Topic], files: list[_File], ros_distro: str = "jazzy",
+                        custom_data: dict[str, str] | None = None) -> str:
+    """The ``serialized_metadata`` value of the ``rosbag2`` Metadata record: the bag metadata as
+    YAML (the mapping under ``rosbag2_bagfile_information``, as rosbag2 and rosbags write it)."""
+    info = metadata_info(topics, files, ros_distro, custom_data)
+    return str(yaml.safe_dump(info, default_flow_style=False, sort_keys=False))
+
+
+def write_metadata(
+    path: pathlib.Path, topics: Iterable[_Topic], files: list[_File], ros_distro: str = "jazzy",
+    custom_data: dict[str, str] | None = None,
+) -> None:
+    """Write the rosbag2 ``metadata.yaml`` (version 9) of the bag folder ``path`` atomically."""
+    info = metadata_info(topics, files, ros_distro, custom_data)
     text = yaml.safe_dump({"rosbag2_bagfile_information": info}, default_flow_style=False, sort_keys=False)
     tmp = path / "metadata.yaml.tmp"
     tmp.write_text(text, encoding="utf8")
@@ -335,26 +427,37 @@ def mcap_files(bag: PathLike) -> list[pathlib.Path]:
     return sorted(path.glob("*.mcap"), key=lambda p: (len(p.name), p.name))
 
 
-def iter_raw(bag: PathLike, errors: list[str] | None = None) -> Iterator[Raw]:
+def iter_raw(bag: PathLike, errors: list[str] | None = None,
+             channels: dict[str, str] | None = None) -> Iterator[Raw]:
     """Every message of the bag in file order, tolerating files cut short.
 
-    The files are read sequentially (``mcap.reader.NonSeekingReader``, no summary needed) in
-    file order (``iter_messages(log_time_order=False)``: with the default log-time order the
-    reader sorts everything first and so yields nothing from a cut file); a file that ends
-    inside a record (``kill -9``) yields the messages of its complete chunks and the reason it
-    stopped is appended to ``errors`` (if given).
+    The files are read sequentially (``mcap.stream_reader.StreamReader``, no summary needed) in
+    file order; a file that ends inside a record (``kill -9``) yields the messages of its
+    complete chunks and the reason it stopped is appended to ``errors`` (if given).  Every
+    channel read (also of a topic without a message) is put in ``channels`` (if given) as
+    topic -> ``pkg/msg/Type``.
     """
     for path in mcap_files(bag):
+        schemas: dict[int, Schema] = {}
+        chans: dict[int, Channel] = {}
         with open(path, "rb") as stream:
-            reader = NonSeekingReader(stream)
             try:
-                for schema, channel, message in reader.iter_messages(log_time_order=False):
-                    typename = schema.name if schema is not None else ""
-                    yield Raw(channel.topic, typename, message.log_time, bytes(message.data), path.name)
-            except (McapError, EOFError, ValueError, OSError) as err:
-                if errors is not None:
-                    errors.append(f"{path.name}: {type(err).__name__}: {err}")
-            except Exception as err:  # mcap raises a few struct / decompression errors on cut data
+                for record in StreamReader(stream).records:
+                    if isinstance(record, Schema):
+                        schemas[record.id] = record
+                    elif isinstance(record, Channel):
+                        chans[record.id] = record
+                        if channels is not None:
+                            sch = schemas.get(record.schema_id)
+                            channels.setdefault(record.topic, sch.name if sch is not None else "")
+                    elif isinstance(record, Message):
+                        channel = chans.get(record.channel_id)
+                        if channel is None:
+                            raise McapError(f"no channel record found with id {record.channel_id}")
+                        schema = schemas.get(channel.schema_id)
+                        typename = schema.name if schema is not None else ""
+                        yield Raw(channel.topic, typename, record.log_time, bytes(record.data), path.name)
+            except Exception as err:  # McapError, EOFError, struct / decompression errors on cut data
                 if errors is not None:
                     errors.append(f"{path.name}: {type(err).__name__}: {err}")
 
@@ -414,11 +517,10 @@ def recover(bag: PathLike) -> list[str]:
                     if t.typename not in schema_ids:
                         schema_ids[t.typename] = w.register_schema(t.typename, SCHEMA_ENCODING,
                                                                    msgdef(t.typename).encode("utf8"))
-                    meta = {"offered_qos_profiles": t.qos}
-                    if t.type_hash:
-                        meta["topic_type_hash"] = t.type_hash
-                    channel_ids[m.topic] = w.register_channel(m.topic, MESSAGE_ENCODING, schema_ids[t.typename], meta)
+                    channel_ids[m.topic] = w.register_channel(m.topic, MESSAGE_ENCODING, schema_ids[t.typename],
+                                                              channel_metadata(t))
                 w.add_message(channel_ids[m.topic], log_time=m.log_time, data=m.data, publish_time=m.log_time)
+            w.add_metadata(METADATA_NAME, {METADATA_KEY: serialized_metadata(topics.values(), files)})
             w.finish()  # type: ignore[no-untyped-call]  # mcap's Writer is untyped
         tmp.replace(mfile)
         notes.append(f"{mfile.name}: cut ({'; '.join(errors) or 'no footer'}); rewritten with {f.count} messages")

@@ -4,7 +4,15 @@ Subscribes with ``raw=True`` to each configured topic (default: every topic of t
 ``/diagnostics``) and writes the serialized messages through :class:`cdpr_monitor.bagio.BagWriter`
 (chunked, zstd, full ``ros2msg`` schemas, metadata.yaml written at start, at each split and at
 close).  SIGINT / SIGTERM close the bag cleanly; after ``kill -9`` the bag is readable up to its
-last complete chunk (``cdpr_monitor.bagio.iter_raw``, ``bagio.recover``).
+last complete chunk (``cdpr_monitor.bagio.iter_raw``, ``bagio.recover``): the header, schemas and
+channels are on disk from the start and the open chunk is written every ``flush_period``.
+
+In a namespace other than ``/`` (one recorder per robot) the two global topics are kept to the
+robot's own: a ``/diagnostics`` message keeps only the statuses of its namespace's nodes (status
+``name`` starting with ``<namespace>/``, as the suite's nodes name them, or ``hardware_id``
+ending with ``@<namespace>``) and is dropped if none is left; ``/clock`` (which carries no
+sender) is recorded only while every ``/clock`` publisher in the graph is a node of the
+namespace, and dropped (counted, logged) while another one is there.
 """
 
 from __future__ import annotations
@@ -21,6 +29,7 @@ from typing import Any
 
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message, serialize_message
 
 from .. import bagio
 from . import common
@@ -60,6 +69,8 @@ PARAMETERS: common.ParameterTable = {
     "compression": P("zstd", "chunk compression: zstd, lz4 or none", constraints="one of zstd, lz4, none"),
     "chunk_size": P(1024 * 1024, "chunk size, bytes (uncompressed); kill -9 loses at most the open chunk",
                     lo=1024, hi=1 << 30),
+    "flush_period": P(1.0, "write the open chunk to the file at least every this many s (wall), so that kill -9 "
+                      "loses at most this much; 0 = only when a chunk is full", lo=0.0, hi=3600.0),
     "max_bag_size": P(0, "split files at this size, bytes (0 = never)", lo=0, hi=1 << 50),
     "max_bag_duration": P(0.0, "split files after this much time, s (0 = never)", lo=0.0, hi=1.0e9),
     "poll_period": P(
@@ -98,6 +109,12 @@ class Recorder(Node):
                 f"parameter 'output': cannot create the bag folder {self.output}: "
                 f"{err.strerror or err}" + (f" ({err.filename})" if err.filename else "")) from None
         self.counts: dict[str, int] = {}
+        self.dropped: dict[str, int] = {}  # another robot's /diagnostics and /clock (namespaced recorder)
+        ns = self.get_namespace()
+        self.own_namespace = "" if ns == "/" else ns.rstrip("/")
+        self._foreign_clock: list[str] = []  # /clock publishers of other namespaces (see _on_discovery_timer)
+        if self.own_namespace:
+            self.writer.set_custom_data("namespace", self.own_namespace)
         self._rx_clock = self.get_clock()
         self.poll_period = float(self.get_parameter("poll_period").value)
         # polling: the subscriptions live on a node of their own that no executor spins, and a
@@ -121,6 +138,8 @@ class Recorder(Node):
                 self._subscribe(name, typename, self._qos_for(topic))
         self.discovery_timer = self.create_timer(float(p["discovery_period"]), self._on_discovery_timer)
         self.poll_timer = self.create_timer(self.poll_period, self._poll) if self._inbox is not None else None
+        period = float(p["flush_period"])
+        self.flush_timer = self.create_timer(period, self._on_flush_timer) if period > 0 else None
         self.get_logger().info(
             f"recording {len(self.subscriptions_by_topic)} topics to {self.output}"
             + (f"; waiting for {self.pending}" if self.pending else "")
@@ -154,6 +173,12 @@ class Recorder(Node):
     def _record(self, topic: str, data: bytes, log_time: int | None = None, publish_time: int | None = None) -> None:
         if self.writer.closed:
             return
+        if self.own_namespace and topic in (common.TOPIC_DIAGNOSTICS, common.TOPIC_CLOCK):
+            kept = self._own(topic, data)
+            if kept is None:
+                self.dropped[topic] = self.dropped.get(topic, 0) + 1
+                return
+            data = kept
         self.writer.write(topic, data, self._rx_clock.now().nanoseconds if log_time is None else log_time,
                           publish_time)
         self.counts[topic] = self.counts.get(topic, 0) + 1
@@ -187,6 +212,27 @@ class Recorder(Node):
             self._record(name, data, now if sim else received, sent)
         self._held = batch[keep:]
 
+    def _own(self, topic: str, data: bytes) -> bytes | None:
+        """What of a /diagnostics or /clock message belongs to this recorder's robot (None:
+        nothing); see the module docstring."""
+        if topic == common.TOPIC_CLOCK:
+            return None if self._foreign_clock else data
+        from diagnostic_msgs.msg import DiagnosticArray
+
+        msg = deserialize_message(bytes(data), DiagnosticArray)
+        ns = self.own_namespace
+        mine = [s for s in msg.status if s.name.startswith(ns + "/") or s.hardware_id.endswith("@" + ns)]
+        if not mine:
+            return None
+        if len(mine) == len(msg.status):
+            return data
+        msg.status = mine
+        return bytes(serialize_message(msg))
+
+    def _on_flush_timer(self) -> None:
+        if not self.writer.closed:
+            self.writer.flush()
+
     def _type_hashes(self) -> None:
         """Type hashes of the recorded topics from their publishers in the graph (looked up while
         the node runs: at close the context may be gone)."""
@@ -198,6 +244,18 @@ class Recorder(Node):
 
     def _on_discovery_timer(self) -> None:
         self._type_hashes()
+        if self.own_namespace and common.TOPIC_CLOCK in self.subscriptions_by_topic:
+            foreign = sorted({f"{str(i.node_namespace).rstrip('/')}/{i.node_name}"
+                              for i in self.get_publishers_info_by_topic(common.TOPIC_CLOCK)
+                              if str(i.node_namespace).rstrip("/") != self.own_namespace})
+            if foreign != self._foreign_clock:
+                if foreign:
+                    self.get_logger().warning(
+                        f"/clock not recorded while other robots' nodes publish it ({', '.join(foreign)}): "
+                        "its messages do not say who sent them")
+                else:
+                    self.get_logger().info("/clock recorded again (only this namespace's nodes publish it)")
+            self._foreign_clock = foreign
         if not self.pending:
             return
         known = dict(self.get_topic_names_and_types())
@@ -232,7 +290,9 @@ class Recorder(Node):
         except Exception as err:  # context already shut down: the hashes found so far stay
             self.get_logger().warning(f"type hash look-up failed: {err!r}")
         self.writer.close()
-        self.get_logger().info(f"closed {self.output}: {self.writer.message_count} messages")
+        dropped = ", ".join(f"{n} {t}" for t, n in sorted(self.dropped.items()))
+        self.get_logger().info(f"closed {self.output}: {self.writer.message_count} messages"
+                               + (f" (not recorded, another robot's: {dropped})" if dropped else ""))
 
     def destroy_node(self) -> None:
         """Close the bag (complete metadata), then destroy the node."""
