@@ -112,7 +112,8 @@ def test_cut_single_chunk_file_is_reported_truncated(tmp_path: Path, runs: dict[
     with open(g, "wb") as stream:
         mw = Writer(stream, chunk_size=1 << 30, compression=CompressionType.ZSTD)
         mw.start(profile="ros2")
-        sid = mw.register_schema("cdpr_msgs/msg/CableState", "ros2msg", bagio.msgdef("cdpr_msgs/msg/CableState").encode())
+        sid = mw.register_schema("cdpr_msgs/msg/CableState", "ros2msg",
+                                 bagio.msgdef("cdpr_msgs/msg/CableState").encode())
         cid = mw.register_channel("/cable_state", "cdpr", sid, {})
         setup = runner.build(params.load_case())
         for k, rep in enumerate(runs["/robot2"].reports):

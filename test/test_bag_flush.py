@@ -17,7 +17,6 @@ import yaml
 from mcap.reader import make_reader
 
 from cdpr_monitor import bagio
-
 from test_bagio import _winch, _write  # the bagio tests' message helpers
 
 
@@ -122,7 +121,7 @@ def test_recorder_killed_at_once_and_after_a_second_leaves_a_readable_file(tmp_p
     bag = tmp_path / "at_once"
     proc = start(bag)
     try:
-        wait(lambda: (bag / "at_once_0.mcap").is_file() and (bag / "at_once_0.mcap").stat().st_size > 0
+        wait(lambda: ((bag / "at_once_0.mcap").is_file() and (bag / "at_once_0.mcap").stat().st_size > 0)
              or proc.poll() is not None, 120.0, "the bag file")
     finally:
         kill(proc)

@@ -15,7 +15,6 @@ import subprocess
 import time
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from cdpr_monitor import joint_input as ji
@@ -173,7 +172,6 @@ def test_node_survives_a_hostile_publisher(venv_dir: Path, tmp_path: Path) -> No
 
     from cdpr_monitor.nodes import common
     from cdpr_msgs.msg import WinchState
-    from conftest import wait_for
 
     log = open(tmp_path / "joint_input.log", "w")  # noqa: SIM115
     proc = subprocess.Popen([str(venv_dir / "bin" / "cdpr-run"), "joint_input", "--ros-args",

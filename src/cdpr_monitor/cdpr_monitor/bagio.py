@@ -230,7 +230,7 @@ class BagWriter:
         """Write the open chunk (if it holds messages) and everything before it to the OS, so
         that a process killed now leaves every message written so far readable."""
         if self._writer is not None and self._stream is not None and self._unflushed:
-            self._writer.flush()
+            self._writer.flush()  # type: ignore[no-untyped-call]  # mcap's Writer is untyped
             self._unflushed = 0
 
     def write(self, topic: str, data: bytes, log_time: int, publish_time: int | None = None) -> None:
@@ -314,7 +314,7 @@ class BagWriter:
         self._channels[t.name] = cid
         Channel(id=cid, topic=t.name, message_encoding=MESSAGE_ENCODING, schema_id=self._schemas[t.typename],
                 metadata=metadata).write(out)
-        self._stream.write(out.end())
+        self._stream.write(out.end())  # type: ignore[no-untyped-call]  # (mcap's RecordBuilder)
         self._stream.flush()
 
     def _close_file(self) -> None:

@@ -460,8 +460,8 @@ class JointStateConverter:
             length = st.length_offset + scaled
         bad = ~np.isfinite(length)
         if bool(bad.any()):
-            return None, f"position of {', '.join(st.joints[i] for i in np.flatnonzero(bad))} out of range (the length " \
-                "overflows)"
+            names = ", ".join(st.joints[i] for i in np.flatnonzero(bad))
+            return None, f"position of {names} out of range (the length overflows)"
         if not st.bounds:
             length_error = np.zeros(st.n_cables)
         else:

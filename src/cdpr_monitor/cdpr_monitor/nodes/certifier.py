@@ -56,6 +56,8 @@ ORANGE = ColorRGBA(r=1.0, g=0.55, b=0.0, a=1.0)
 PLATFORM = ColorRGBA(r=0.2, g=0.4, b=0.9, a=0.5)
 #: s wall: period of the stall and publisher checks, and the worker's idle wake-up
 WATCH_PERIOD = 0.25
+UNNAMED_WAITS = 20  # watch periods (5 s) the two-publishers alarm waits for the graph to name a publisher
+UNNAMED_PUBLISHER = "(unnamed)"  # a winch_state publisher whose node the graph does not know
 #: s wall: the intake thread takes what waits in DDS when the worker has not for this long
 INTAKE_PERIOD = 0.02
 #: s: the interpreter's thread switch interval in a process with a certifier (Python's default is
@@ -248,6 +250,7 @@ class Certifier(Node):
         self.last_fault = ""
         self.stalled = False
         self.winch_publishers: list[str] = []  # nodes publishing winch_state, when more than one
+        self._unnamed_waits = 0  # watch periods waited for the graph to name a publisher
         self.latency_last = 0.0  # s wall: reception to publication of the segment's CableState
         self.latency_max = 0.0
         self.latency_sum = 0.0
@@ -342,10 +345,17 @@ class Certifier(Node):
         n = self.count_publishers(self.winch_topic)
         if n > 1 and len(self.winch_publishers) != n:
             infos = self.get_publishers_info_by_topic(self.winch_topic)
-            self.winch_publishers = sorted(
-                (i.node_namespace.rstrip("/") + "/" + i.node_name) for i in infos)
+            known = sorted(name for i in infos if (name := common.endpoint_node_name(i)))
+            unnamed = len(infos) - len(known)
+            if unnamed and self._unnamed_waits < UNNAMED_WAITS:  # discovery names them soon, as a rule
+                self._unnamed_waits += 1
+                return
+            self._unnamed_waits = 0
+            self.winch_publishers = known + [UNNAMED_PUBLISHER] * unnamed
+            listing = ", ".join(known) + (f"{' and ' if known else ''}{unnamed} of a node the graph does not "
+                                          "know (not a ROS node, or not discovered yet)" if unnamed else "")
             self._alarm(SlackAlarm.DATA_FAULT, SlackAlarm.ERROR, self.last_t_end, [],
-                        f"{n} publishers on {self.winch_topic}: {', '.join(self.winch_publishers)}: "
+                        f"{n} publishers on {self.winch_topic}: {listing}: "
                         "one stream per certifier (interleaved segments are not certified across)")
         elif n <= 1 and self.winch_publishers:
             self.winch_publishers = []

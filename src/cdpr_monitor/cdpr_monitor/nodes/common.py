@@ -1290,3 +1290,17 @@ def gap_state_msg(sequence: int, t_start: float, t_end: float, reason: str) -> C
     msg.status = int(Status.GAP)
     msg.reason = reason
     return msg
+
+
+#: what rclpy's graph look-ups give for the node of an endpoint whose participant is not known
+#: (not discovered yet, or a DDS writer that is no ROS node)
+UNKNOWN_NODE_NAMES = frozenset({"_NODE_NAME_UNKNOWN_", "_NODE_NAMESPACE_UNKNOWN_"})
+
+
+def endpoint_node_name(info: object) -> str:
+    """The fully qualified node name (``/ns/name``) of a ``TopicEndpointInfo``, '' if the graph
+    does not know the node (see :data:`UNKNOWN_NODE_NAMES`)."""
+    name, ns = str(getattr(info, "node_name", "")), str(getattr(info, "node_namespace", ""))
+    if not name or name in UNKNOWN_NODE_NAMES or ns in UNKNOWN_NODE_NAMES:
+        return ""
+    return f"{ns.rstrip('/')}/{name}"
