@@ -143,6 +143,9 @@ def test_recorder_killed_at_once_and_after_a_second_leaves_a_readable_file(tmp_p
         for seg in setup.controller.segments(40 * setup.controller.inner_period):
             pub.publish(common.winch_state_msg(seg, setup.controller.inner_per_outer))
         assert pub.wait_for_all_acked(Duration(seconds=30))
+        # the hash read from the installed type description is the one the graph shows
+        graph = {str(i.topic_type_hash) for i in node.get_publishers_info_by_topic(common.TOPIC_WINCH_STATE)}
+        assert graph == {bagio.type_hash("cdpr_msgs/msg/WinchState")}, graph
         t0 = time.monotonic()
         wait(lambda: _channels(bag / "after_a_second_0.mcap")[2] == 40, 30.0, "the 40 messages on disk")
         assert time.monotonic() - t0 < 10.0  # a flush period (1 s) plus a poll, on a loaded machine

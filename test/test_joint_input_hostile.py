@@ -259,3 +259,6 @@ def test_node_survives_a_hostile_publisher(venv_dir: Path, tmp_path: Path) -> No
                 proc.wait(10)
         log.close()
     assert alive
+    text = (tmp_path / "joint_input.log").read_text()
+    assert "command not finite for joint(s) winch_1" in text, text[-3000:]  # logged (the first of a kind at once)
+    assert "Traceback" not in text, text[-3000:]
