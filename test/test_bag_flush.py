@@ -159,3 +159,19 @@ def test_recorder_killed_at_once_and_after_a_second_leaves_a_readable_file(tmp_p
     assert seqs == list(range(40))
     bagio.recover(bag)
     assert [m.sequence for t, _, m in bagio.read_rosbags(bag) if t == "/winch_state"] == seqs
+
+
+def test_recover_keeps_the_channels_of_a_cut_file(tmp_path: Path) -> None:
+    """A cut file's topics without a message (declared at once) stay in the recovered bag."""
+    w = _write(tmp_path / "b", 30, chunk_size=1 << 20)
+    w.add_topic("/slack_alarm", "cdpr_msgs/msg/SlackAlarm")
+    w.flush()  # then the process dies: no summary, no footer
+    notes = bagio.recover(tmp_path / "b")
+    assert "rewritten with 30 messages" in notes[0]
+    meta = yaml.safe_load((tmp_path / "b" / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    got = {t["topic_metadata"]["name"]: (t["message_count"], t["topic_metadata"]["type_description_hash"])
+           for t in meta["topics_with_message_count"]}
+    assert got == {"/winch_state": (30, bagio.type_hash("cdpr_msgs/msg/WinchState")),
+                   "/slack_alarm": (0, bagio.type_hash("cdpr_msgs/msg/SlackAlarm"))}
+    assert len(bagio.read_rosbags(tmp_path / "b")) == 30
+    w._stream.close()  # type: ignore[union-attr]  # (the dead writer's file)

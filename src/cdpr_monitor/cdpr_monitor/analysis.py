@@ -1079,9 +1079,10 @@ def analyze(args: argparse.Namespace) -> tuple[dict[str, Any], str]:
         texts = [f"Bag {rec.path}: {len(spaces)} robot namespaces ({', '.join(spaces)}): one report each"]
         for ns in spaces:
             sub = argparse.Namespace(**{**vars(args), "namespace": ns})
+            folder = ns.strip("/").replace("/", "_") or "_root"
             for key in ("csv", "plots"):
                 if getattr(args, key, None) is not None:
-                    setattr(sub, key, str(pathlib.Path(getattr(args, key)) / (ns.strip("/").replace("/", "_"))))
+                    setattr(sub, key, str(pathlib.Path(getattr(args, key)) / folder))
             reports[ns], text = analyze(sub)
             texts.append(f"\n=== robot namespace {ns} ===\n{text}")
         diffs = [d for r in reports.values() for d in (r.get("recertify") or {}).get("differences", [])]

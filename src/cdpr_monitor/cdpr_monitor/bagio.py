@@ -39,7 +39,6 @@ from typing import Any, BinaryIO
 import yaml
 from mcap.data_stream import RecordBuilder
 from mcap.exceptions import McapError
-from mcap.reader import NonSeekingReader
 from mcap.records import Channel, Message, Schema
 from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
@@ -487,10 +486,16 @@ def recover(bag: PathLike) -> list[str]:
         complete = is_complete(mfile)
         errors: list[str] = []
         channels_meta: dict[str, dict[str, str]] = {}
+        declared: dict[str, str] = {}  # every channel read, also of topics without a message
         with open(mfile, "rb") as stream:
-            for _schema, channel, _message in _iter_tolerant(stream, errors):
+            for channel in _channels_tolerant(stream):
                 channels_meta.setdefault(channel.topic, dict(channel.metadata))
-        msgs = list(iter_raw(mfile))
+        msgs = list(iter_raw(mfile, errors, declared))
+        for name, typename in declared.items():
+            if typename and name not in topics and _known_type(typename):
+                meta = channels_meta.get(name, {})
+                topics[name] = _Topic(name, typename, meta.get("offered_qos_profiles", ""),
+                                      meta.get("topic_type_hash", "") or type_hash(typename))
         f = _File(mfile.name)
         for m in msgs:
             t = topics.setdefault(m.topic, _Topic(m.topic, m.typename))
@@ -511,14 +516,15 @@ def recover(bag: PathLike) -> list[str]:
             w.start(profile="ros2", library=LIBRARY)
             schema_ids: dict[str, int] = {}
             channel_ids: dict[str, int] = {}
-            for m in msgs:
-                if m.topic not in channel_ids:
-                    t = topics[m.topic]
+            for name in [*declared, *(m.topic for m in msgs)]:
+                if name not in channel_ids and name in topics:
+                    t = topics[name]
                     if t.typename not in schema_ids:
                         schema_ids[t.typename] = w.register_schema(t.typename, SCHEMA_ENCODING,
                                                                    msgdef(t.typename).encode("utf8"))
-                    channel_ids[m.topic] = w.register_channel(m.topic, MESSAGE_ENCODING, schema_ids[t.typename],
-                                                              channel_metadata(t))
+                    channel_ids[name] = w.register_channel(name, MESSAGE_ENCODING, schema_ids[t.typename],
+                                                           channel_metadata(t))
+            for m in msgs:
                 w.add_message(channel_ids[m.topic], log_time=m.log_time, data=m.data, publish_time=m.log_time)
             w.add_metadata(METADATA_NAME, {METADATA_KEY: serialized_metadata(topics.values(), files)})
             w.finish()  # type: ignore[no-untyped-call]  # mcap's Writer is untyped
@@ -528,11 +534,22 @@ def recover(bag: PathLike) -> list[str]:
     return notes
 
 
-def _iter_tolerant(stream: BinaryIO, errors: list[str]) -> Iterator[Any]:
+def _channels_tolerant(stream: BinaryIO) -> Iterator[Channel]:
+    """The channel records of a file, also of a cut one (up to the cut)."""
     try:
-        yield from NonSeekingReader(stream).iter_messages(log_time_order=False)
-    except Exception as err:  # cut file
-        errors.append(f"{type(err).__name__}: {err}")
+        for record in StreamReader(stream).records:
+            if isinstance(record, Channel):
+                yield record
+    except Exception:  # cut file: the channels before the cut
+        return
+
+
+def _known_type(typename: str) -> bool:
+    try:
+        msgdef(typename)
+    except Exception:  # not in the type store: its channel is not rewritten
+        return False
+    return True
 
 
 def read_mcap(bag: PathLike) -> list[tuple[str, int, Any]]:
