@@ -157,6 +157,8 @@ def test_out_of_range_positions_are_refused(truth: list[WinchSegment]) -> None:
 # --------------------------------------------------------------------------- the node, a hostile publisher
 
 
+@pytest.mark.ros
+@pytest.mark.slow
 def test_node_survives_a_hostile_publisher(venv_dir: Path, tmp_path: Path) -> None:
     """joint_input in its own process (today it exits 1 on the first NaN command): NaN, inf,
     huge, empty and wrong-size commands and lossy, NaN and huge JointStates; it keeps running,
