@@ -175,3 +175,44 @@ def test_recover_keeps_the_channels_of_a_cut_file(tmp_path: Path) -> None:
                    "/slack_alarm": (0, bagio.type_hash("cdpr_msgs/msg/SlackAlarm"))}
     assert len(bagio.read_rosbags(tmp_path / "b")) == 30
     w._stream.close()  # type: ignore[union-attr]  # (the dead writer's file)
+
+
+@pytest.mark.ros
+def test_recorder_on_sim_time_without_clock_still_writes(tmp_path: Path, venv_dir: Path) -> None:
+    """use_sim_time and no /clock (yet): the recorder's polling and flushing run on the steady
+    clock, so the messages reach the file (today its ROS-time poll timer never fired: nothing
+    was written until the close)."""
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.node import Node
+
+    from cdpr_monitor import params, runner
+    from cdpr_monitor.nodes import common
+    from cdpr_msgs.msg import WinchState
+
+    bag = tmp_path / "sim"
+    proc = subprocess.Popen([str(venv_dir / "bin" / "cdpr-run"), "recorder", "--ros-args", "-p", f"output:={bag}",
+                             "-p", "use_sim_time:=true"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            text=True, env=dict(os.environ))
+    ctx = Context()
+    rclpy.init(context=ctx)
+    node = Node("test_sim_feeder", context=ctx)
+    pub = node.create_publisher(WinchState, common.TOPIC_WINCH_STATE, common.stream_qos())
+    try:
+        t_end = time.monotonic() + 120.0
+        while pub.get_subscription_count() < 1 and proc.poll() is None:
+            assert time.monotonic() < t_end, "the recorder did not subscribe"
+            time.sleep(0.02)
+        setup = runner.build(params.load_case())
+        for seg in setup.controller.segments(10 * setup.controller.inner_period):
+            pub.publish(common.winch_state_msg(seg, setup.controller.inner_per_outer))
+        t_end = time.monotonic() + 30.0
+        while _channels(bag / "sim_0.mcap")[2] < 10:
+            assert time.monotonic() < t_end, "the messages never reached the file"
+            time.sleep(0.05)
+    finally:
+        proc.send_signal(signal.SIGKILL)
+        proc.communicate(timeout=30)
+        node.destroy_node()
+        rclpy.try_shutdown(context=ctx)
+    assert [m.sequence for t, _, m in bagio.read_mcap(bag) if t == "/winch_state"] == list(range(10))

@@ -27,6 +27,7 @@ import time
 from collections.abc import Sequence
 from typing import Any
 
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message, serialize_message
@@ -74,8 +75,8 @@ PARAMETERS: common.ParameterTable = {
     "max_bag_size": P(0, "split files at this size, bytes (0 = never)", lo=0, hi=1 << 50),
     "max_bag_duration": P(0.0, "split files after this much time, s (0 = never)", lo=0.0, hi=1.0e9),
     "poll_period": P(
-        0.01, "take the recorded topics' messages in batches every this many s (their subscriptions belong "
-        "to the hidden node _<name>_inbox, which nobody spins); 0 = one callback per message (several "
+        0.01, "take the recorded topics' messages in batches every this many s (wall, also on sim time; their "
+        "subscriptions belong to the hidden node _<name>_inbox, which nobody spins); 0 = one callback per message (several "
         "times the CPU per message at 1 kHz)", lo=0.0, hi=1.0),
     "discovery_period": P(0.5, "period of the graph look-up for topics of unknown type and for type hashes, s",
                           lo=0.01, hi=3600.0),
@@ -137,9 +138,13 @@ class Recorder(Node):
             else:
                 self._subscribe(name, typename, self._qos_for(topic))
         self.discovery_timer = self.create_timer(float(p["discovery_period"]), self._on_discovery_timer)
-        self.poll_timer = self.create_timer(self.poll_period, self._poll) if self._inbox is not None else None
+        # polling and flushing on the steady clock: wall seconds also with use_sim_time (a /clock that
+        # has not started or has stopped must not stop the recording)
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.poll_timer = self.create_timer(self.poll_period, self._poll, clock=steady) \
+            if self._inbox is not None else None
         period = float(p["flush_period"])
-        self.flush_timer = self.create_timer(period, self._on_flush_timer) if period > 0 else None
+        self.flush_timer = self.create_timer(period, self._on_flush_timer, clock=steady) if period > 0 else None
         self.get_logger().info(
             f"recording {len(self.subscriptions_by_topic)} topics to {self.output}"
             + (f"; waiting for {self.pending}" if self.pending else "")
