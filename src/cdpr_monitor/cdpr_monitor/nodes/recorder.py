@@ -76,8 +76,8 @@ PARAMETERS: common.ParameterTable = {
     "max_bag_duration": P(0.0, "split files after this much time, s (0 = never)", lo=0.0, hi=1.0e9),
     "poll_period": P(
         0.01, "take the recorded topics' messages in batches every this many s (wall, also on sim time; their "
-        "subscriptions belong to the hidden node _<name>_inbox, which nobody spins); 0 = one callback per message (several "
-        "times the CPU per message at 1 kHz)", lo=0.0, hi=1.0),
+        "subscriptions belong to the hidden node _<name>_inbox, which nobody spins); 0 = one callback per message "
+        "(several times the CPU per message at 1 kHz)", lo=0.0, hi=1.0),
     "discovery_period": P(0.5, "period of the graph look-up for topics of unknown type and for type hashes, s",
                           lo=0.01, hi=3600.0),
 }
