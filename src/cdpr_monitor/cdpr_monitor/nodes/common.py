@@ -1361,3 +1361,17 @@ def withdrawal_msg(rep: SegmentReport | None, sequence: int, revealed_by: int, r
         msg.changes = [change_msg(ev, n_cables) for ev in rep.events]
         msg.header.stamp = stamp(t0 if math.isfinite(t0) else 0.0)
     return msg
+
+
+#: what rclpy's graph look-ups give for the node of an endpoint whose participant is not known
+#: (not discovered yet, or a DDS writer that is no ROS node)
+UNKNOWN_NODE_NAMES = frozenset({"_NODE_NAME_UNKNOWN_", "_NODE_NAMESPACE_UNKNOWN_"})
+
+
+def endpoint_node_name(info: object) -> str:
+    """The fully qualified node name (``/ns/name``) of a ``TopicEndpointInfo``, '' if the graph
+    does not know the node (see :data:`UNKNOWN_NODE_NAMES`)."""
+    name, ns = str(getattr(info, "node_name", "")), str(getattr(info, "node_namespace", ""))
+    if not name or name in UNKNOWN_NODE_NAMES or ns in UNKNOWN_NODE_NAMES:
+        return ""
+    return f"{ns.rstrip('/')}/{name}"
