@@ -3,7 +3,7 @@
 # lengths of the desired pose at the next outer sampling time); the inner loop applies them every
 # inner_period to first-order actuators V = Vc + (V0 - Vc) exp(-t / t_a).
 # The paper does not give these gains; the values below are the calibration point of
-# /work/shared/data/cogiro.md (they put the first configuration change near the paper's 0.0936 s).
+# docs/data/cogiro.md (they put the first configuration change near the paper's 0.0936 s).
 # Units: seconds.
 controller:
   gain: 35.0                      # K, proportional gain of the outer loop, 1/s

@@ -2,7 +2,7 @@
 # outer_period, the desired actuator velocities Vc = K (rho_c - rho_m) (rho_c: inverse-kinematics
 # lengths of the desired pose at the next outer sampling time); the inner loop applies them every
 # inner_period to first-order actuators V = Vc + (V0 - Vc) exp(-t / t_a).
-# The controller of controller.yaml (the calibration point of /work/shared/data/cogiro.md) with
+# The controller of controller.yaml (the calibration point of docs/data/cogiro.md) with
 # the gain raised from 35 to 60 1/s: on the paper's circle the platform then enters 5-cable
 # configurations (II-E) 8 times in 20 s, a few microseconds each (case_paper_high_gain.yaml).
 # Units: seconds.

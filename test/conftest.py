@@ -91,6 +91,29 @@ class Listener(Node):
         self.create_subscription(DiagnosticArray, common.TOPIC_DIAGNOSTICS, self.diagnostics.append, qos)
 
 
+def endpoint_gids(node: Node, entity: Any) -> set[bytes]:
+    """The graph's endpoints that ``entity`` can match: the publishers on a subscription's
+    topic, the subscriptions on a publisher's topic (their GIDs, as ``node`` sees them)."""
+    from rclpy.subscription import Subscription
+
+    topic = entity.topic_name
+    infos = (node.get_publishers_info_by_topic(topic) if isinstance(entity, Subscription)
+             else node.get_subscriptions_info_by_topic(topic))
+    return {bytes(i.endpoint_gid) for i in infos}
+
+
+def matched_with_new(node: Node, entity: Any, old: set[bytes]) -> bool:
+    """True once an endpoint not in ``old`` (e.g. of a process started after ``old`` was taken)
+    is in the graph and ``entity`` (a Publisher or Subscription of ``node``) is matched with
+    every endpoint of the graph: what it publishes now reaches the new one, or it hears it.
+    (A process killed with SIGKILL stays in the graph until its lease runs out: counted too.)"""
+    from rclpy.subscription import Subscription
+
+    now = endpoint_gids(node, entity)
+    matched = entity.get_publisher_count() if isinstance(entity, Subscription) else entity.get_subscription_count()
+    return bool(now - old) and matched >= len(now)
+
+
 def wait_for(cond: Callable[[], bool], timeout: float, what: str) -> None:
     t_end = time.monotonic() + timeout
     while not cond():

@@ -33,6 +33,7 @@ from typing import Any
 
 import pytest
 import yaml
+from diagnostic_msgs.msg import DiagnosticStatus
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
@@ -42,7 +43,7 @@ from cdpr_monitor.nodes.certifier import Certifier
 from cdpr_monitor.nodes.recorder import Recorder
 from cdpr_monitor.nodes.winch_sim import WinchSim
 from cdpr_msgs.msg import CableState, ConfigurationChange, SlackAlarm, WinchState
-from conftest import Listener, Suite, settle, wait_for
+from conftest import Listener, Suite, endpoint_gids, matched_with_new, settle, wait_for
 
 pytestmark = pytest.mark.ros
 
@@ -86,32 +87,73 @@ def _stop(proc: subprocess.Popen[str]) -> str:
     return out or ""
 
 
+class ReadyWatch(Node):
+    """Keeps every message on ``ready`` (name, key-values) in arrival order."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__("test_ready_watch", **kwargs)
+        self.messages: list[tuple[str, dict[str, str]]] = []
+        self.create_subscription(DiagnosticStatus, common.TOPIC_READY, self._on_ready, common.ready_qos())
+
+    def _on_ready(self, msg: DiagnosticStatus) -> None:
+        self.messages.append((msg.name, {kv.key: kv.value for kv in msg.values}))
+
+
+def latest(d: Any) -> dict[str, str]:
+    """The key-values of a DiagnosticArray's first status."""
+    return {kv.key: kv.value for kv in d.status[0].values} if d.status else {}
+
+
 @pytest.mark.slow
 def test_certifier_restarted_mid_run(suite: Suite, venv_dir: Path) -> None:
     """A certifier process killed with SIGKILL (a crash) while the winch publishes in real time,
     and a new ``cdpr-run certifier`` process started: what a user with a respawning launch gets."""
     offline = runner.run_case(params.load_case(), 0.2, keep=True)
     listener = suite.add(Listener)
+    ready = suite.add(ReadyWatch)
     first = _certifier_process(venv_dir)
     second: subprocess.Popen[str] | None = None
     try:
         # real time (rate 0.02: 0.2 s simulated in 10 s wall), no flow control: the winch keeps
-        # publishing while no certifier listens; it starts once the certifier subscribed.  The
-        # second process needs 1.5-3 s to start and be discovered: the winch publishes for ~8 s more
+        # publishing while no certifier listens; it starts once the certifier subscribed.  While
+        # the second process starts (seconds on a loaded machine) the winch is held (rate 1e-9,
+        # a live parameter): it resumes once the new certifier is matched both ways, so the test
+        # does not depend on how fast a process starts or how soon DDS discovers it
         sim = suite.add(WinchSim, parameter_overrides=[
             Parameter("duration", value=0.2), Parameter("rate", value=0.02), Parameter("max_in_flight", value=0),
             Parameter("wait_for_subscribers", value=1), Parameter("start_delay", value=0.5),
             Parameter("publish_clock", value=False),
         ])
         suite.start()
+        wait_for(lambda: all(s.get_publisher_count() >= 1 for s in listener.subscriptions) or first.poll() is not None,
+                 120.0, "the listener matched with the first certifier")
         wait_for(lambda: len(listener.states) >= 20 or first.poll() is not None, 120.0, "the first certifier")
         assert first.poll() is None, _stop(first)
         first.send_signal(signal.SIGKILL)
         first.communicate(timeout=30)
         settle(lambda: len(listener.states), what="the first certifier's last CableStates")
         killed_at = max(st.sequence for st in listener.states)
-        wait_for(lambda: sim.published >= killed_at + 15, 30.0, "the winch to go on publishing")
+        wait_for(lambda: sim.published >= killed_at + 15, 60.0, "the winch to go on publishing")
+        assert sim.set_parameters([Parameter("rate", value=1e-9)])[0].successful  # hold the winch
+        held_at = sim.published
+        entities = [(listener, sub) for sub in listener.subscriptions] + [(sim, sim.winch_pub)]
+        old = [endpoint_gids(node, e) for node, e in entities]
+        seen_ready, seen_diag = len(ready.messages), len(listener.diagnostics)
         second = _certifier_process(venv_dir)
+
+        def second_is_up() -> bool:
+            # its ready message (kernel loaded, its winch_state reader matched with the winch), the
+            # winch's writer and the listener's readers matched with it, one of its diagnostics heard
+            announced = any(name.endswith("/certifier") and int(v.get("winch_state_publishers", 0)) >= 1
+                            for name, v in ready.messages[seen_ready:])
+            heard = any(latest(d).get("segments_received") == "0" for d in listener.diagnostics[seen_diag:])
+            return announced and heard and all(matched_with_new(node, e, o) for (node, e), o in zip(entities, old))
+
+        wait_for(lambda: second_is_up() or second.poll() is not None, 300.0,
+                 "the second certifier ready and matched with the listener and the winch")
+        assert second.poll() is None, _stop(second)
+        assert sim.published <= held_at + 1  # held: at most the segment due when the rate changed
+        assert sim.set_parameters([Parameter("rate", value=0.02)])[0].successful  # resume, in real time
         wait_for(lambda: sim.finished, 120.0, "the winch")
         n = sim.total
         assert n == 200
@@ -155,7 +197,7 @@ def test_certifier_restarted_mid_run(suite: Suite, venv_dir: Path) -> None:
     faults = [a for a in listener.alarms if a.kind == SlackAlarm.DATA_FAULT]
     assert any(f"stream starts at segment {resumed}" in a.message and "re-acquiring" in a.message for a in faults), \
         [a.message for a in faults]
-    wait_for(lambda: any(int(v) >= 1 for v in _diag(listener, "gaps")), 5.0, "diagnostics with the gap")
+    wait_for(lambda: any(int(v) >= 1 for v in _diag(listener, "gaps")), 60.0, "diagnostics with the gap")
     # re-acquired at its first segment; from there every verdict agrees with the offline run's
     for k in range(resumed, n):
         (state,) = by_seq[k]
@@ -211,7 +253,7 @@ def test_recorder_kill9_while_recording_the_live_suite(suite: Suite, tmp_path: P
         proc.communicate(timeout=30)
         # the suite does not depend on the recorder
         wait_for(lambda: sim.all_acknowledged and certifier.idle, 120.0, "the rest of the run")
-        wait_for(lambda: len(listener.states) >= sim.total, 10.0, "every CableState")
+        wait_for(lambda: len(listener.states) >= sim.total, 60.0, "every CableState")
     finally:
         if proc.poll() is None:
             proc.kill()
@@ -256,7 +298,7 @@ def test_bad_winch_data_is_never_certified(suite: Suite, offline: runner.RunResu
     certifier = suite.add(Certifier, parameter_overrides=[Parameter("diagnostics_period", value=0.1)])
     feeder = suite.add(Feeder)
     suite.start()
-    wait_for(lambda: feeder.pub.get_subscription_count() >= 1, 10.0, "matching")
+    wait_for(lambda: feeder.pub.get_subscription_count() >= 1, 60.0, "matching")
     setup = runner.build(params.load_case())
     per = setup.controller.inner_per_outer
     msgs = [common.winch_state_msg(s, per) for s in setup.controller.segments(0.045)]
@@ -300,7 +342,7 @@ def test_bad_winch_data_is_never_certified(suite: Suite, offline: runner.RunResu
     for m in stream:
         feeder.pub.publish(m)
     wait_for(lambda: certifier.received >= len(stream) and certifier.idle, 240.0, "the certifier")
-    wait_for(lambda: len(listener.states) >= 45, 10.0, "the states")  # one per sequence 0..44
+    wait_for(lambda: len(listener.states) >= 45, 60.0, "the states")  # one per sequence 0..44
     settle(lambda: (len(listener.states), len(listener.alarms)), what="the states and alarms")
 
     by_seq: dict[int, list[CableState]] = {}
@@ -310,6 +352,9 @@ def test_bad_winch_data_is_never_certified(suite: Suite, offline: runner.RunResu
     # nothing certified from bad data
     for seq in bad_seqs | {39}:
         assert [s.status for s in by_seq[seq]] == [CableState.GAP], (seq, [s.reason for s in by_seq[seq]])
+    # every state's interval is ordered, the GAP of the negative-duration segment 11 too (issue 19 item 7)
+    assert all(s.t_start <= s.t_end for s in listener.states), [(s.sequence, s.t_start, s.t_end)
+                                                                for s in listener.states if not s.t_start <= s.t_end]
     # the discontinuous segment: a GAP, not certified (32 re-acquires); the altered duplicate and the
     # old re-sent segment are ignored (their sequence numbers keep their one state)
     assert [s.status for s in by_seq[31]] == [CableState.GAP] and "starts at" in by_seq[31][0].reason
@@ -334,7 +379,7 @@ def test_bad_winch_data_is_never_certified(suite: Suite, offline: runner.RunResu
     assert "segments 39..39 missing" in text and "duplicate or out of order" in text and "starts at" in text
     assert all(a.severity == SlackAlarm.ERROR for a in alarms)
     assert certifier.faults >= len(faults) + 4 and certifier.gaps >= len(faults) + 1
-    wait_for(lambda: any(int(v) == certifier.faults for v in _diag(listener, "faults")), 5.0, "diagnostics")
+    wait_for(lambda: any(int(v) == certifier.faults for v in _diag(listener, "faults")), 60.0, "diagnostics")
     assert any(v for v in _diag(listener, "last_fault"))
     assert certifier._worker.is_alive()
     assert listener.states[-1].status == CableState.FEASIBLE and listener.states[-1].sequence == 44

@@ -3,8 +3,10 @@ and .venv/bin/cdpr-monitor works without sourcing anything."""
 
 from __future__ import annotations
 
+import ast
 import os
 import subprocess
+import sys
 import xml.etree.ElementTree as ET
 
 import pytest
@@ -29,6 +31,13 @@ def test_ament_index_and_package_xml(install_dir):
     deps = {e.text for e in root.findall("exec_depend")}
     assert {"rclpy", "std_msgs", "geometry_msgs", "sensor_msgs", "diagnostic_msgs",
             "visualization_msgs", "rosgraph_msgs", "cdpr_msgs"} <= deps
+    # every ROS package the launch file imports (launch, launch_ros, ament_index_python)
+    launch_file = share / "cdpr_monitor" / "launch" / "cdpr_monitor.launch.py"
+    tree = ast.parse(launch_file.read_text())
+    imported = {a.name.split(".")[0] for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
+    imported |= {n.module.split(".")[0] for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and n.module}
+    imported -= set(sys.stdlib_module_names)
+    assert {"launch", "launch_ros", "ament_index_python"} <= imported <= deps, (imported, deps)
     msgs_share = install_dir / "cdpr_msgs" / "share"
     assert (msgs_share / "ament_index" / "resource_index" / "packages" / "cdpr_msgs").is_file()
     assert (msgs_share / "ament_index" / "resource_index" / "rosidl_interfaces"

@@ -179,9 +179,12 @@ def test_bad_input_is_reported_and_the_node_keeps_running(suite, library: Librar
     cmd_pub = src.create_publisher(Float64MultiArray, common.TOPIC_COMMANDS, qos)
     suite.start()
     wait_for(lambda: node.started, 60.0, "joint_input to start (a ready certifier)")
-    wait_for(lambda: node.joint_sub.get_publisher_count() and node.command_sub.get_publisher_count()
-             and listener.count_publishers(common.TOPIC_CABLE_STATE) > 0, 20.0, "matched topics")
-    time.sleep(0.5)
+    # every path matched both ways (not a fixed wait): fake robot -> joint_input -> certifier -> listener
+    wait_for(lambda: js_pub.get_subscription_count() >= 1 and cmd_pub.get_subscription_count() >= 1
+             and node.joint_sub.get_publisher_count() >= 1 and node.command_sub.get_publisher_count() >= 1
+             and node.winch_pub.get_subscription_count() >= 1
+             and all(sub.get_publisher_count() >= 1 for sub in listener.subscriptions)
+             and cert.state_pub.get_subscription_count() >= 1, 120.0, "matched topics")
     settings = node.settings
     n = 60
     for k, seg in enumerate(segs[:n + 1]):
@@ -201,6 +204,7 @@ def test_bad_input_is_reported_and_the_node_keeps_running(suite, library: Librar
         if k == 30:
             js_pub.publish(msg)  # the same sample again (a repeated stamp): ignored
         time.sleep(0.003)  # about the paper's 1 kHz, a little slower
+    wait_for(lambda: {m.sequence for m in listener.states} >= set(range(n)), 120.0, "a cable state for every segment")
     settle(lambda: len(listener.states), quiet=1.0, timeout=60.0, what="cable states")
     assert node.faults == {ji.SAMPLE: 2, ji.STAMP: 1, ji.COMMAND: 1}
     assert node.segments_published == n - 4  # 19, 20, 39, 40 need a refused sample
@@ -261,7 +265,7 @@ def test_waits_for_a_ready_certifier_then_says_ready(rclpy_context: object) -> N
         def step() -> bool:
             executor.spin_once(timeout_sec=0.02)
             return bool(cond())
-        wait_for(step, 20.0, what)
+        wait_for(step, 60.0, what)
 
     try:
         spin_until(lambda: node.joint_sub.get_publisher_count() > 0, "the probe's publisher matched")

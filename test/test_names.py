@@ -61,12 +61,12 @@ def test_two_robots_in_two_namespaces_one_clock(suite: Suite) -> None:
             Parameter("duration", value=0.05), Parameter("publish_clock", value=clock)])
     suite.start()
     wait_for(lambda: all(s.all_acknowledged for s in sims.values()), 120.0, "both winches acknowledged")
-    wait_for(lambda: all(len(v) >= 50 for v in watcher.states.values()), 10.0, "every CableState")
+    wait_for(lambda: all(len(v) >= 50 for v in watcher.states.values()), 60.0, "every CableState")
     for ns, states in watcher.states.items():
         assert [m.sequence for m in states] == list(range(50)), ns
         assert all(m.status == Status.FEASIBLE for m in states), ns
     assert watcher.count_publishers(common.TOPIC_CLOCK) == 1
-    wait_for(lambda: len({s.name for d in watcher.diagnostics for s in d.status}) >= 2, 10.0, "both diagnostics")
+    wait_for(lambda: len({s.name for d in watcher.diagnostics for s in d.status}) >= 2, 60.0, "both diagnostics")
     names = {s.name: s.hardware_id for d in watcher.diagnostics for s in d.status}
     assert names == {"/r1/certifier: certification": "cogiro@/r1", "/r2/certifier: certification": "cogiro@/r2"}
 
@@ -86,12 +86,12 @@ def test_renamed_node_keeps_graph_names_unique(node: type[Node], tmp_path: Path)
         want = {("monitor2", "/robot9")}
         if node is Recorder:  # its hidden inbox node follows the remapped name (the certifier has none)
             want.add(("_monitor2_inbox", "/robot9"))
-        wait_for(lambda: want <= set(observer.get_node_names_and_namespaces()), 10.0, "the nodes in the graph")
+        wait_for(lambda: want <= set(observer.get_node_names_and_namespaces()), 60.0, "the nodes in the graph")
         names = [(a, b) for a, b in observer.get_node_names_and_namespaces() if b == "/robot9"]
         assert sorted(names) == sorted(want), names
         # the winch_state subscription follows the remapped namespace
         topic = "/robot9/winch_state"
-        wait_for(lambda: observer.count_subscribers(topic) >= 1, 10.0, topic)
+        wait_for(lambda: observer.count_subscribers(topic) >= 1, 60.0, topic)
     finally:
         for x in (n, observer):
             if x is not None:

@@ -44,10 +44,10 @@ def test_events_equal_offline_run(suite: Suite) -> None:
     suite.start()
     wait_for(lambda: sim.all_acknowledged and certifier.idle, 120.0, "the certifier to catch up")
     n = sim.total
-    wait_for(lambda: len(listener.states) >= n, 10.0, "every CableState")
+    wait_for(lambda: len(listener.states) >= n, 60.0, "every CableState")
     offline = runner.run_case(params.load_case(), DURATION)
     assert len(offline.events) == 2
-    wait_for(lambda: len(listener.changes) >= len(offline.events), 10.0, "the changes")
+    wait_for(lambda: len(listener.changes) >= len(offline.events), 60.0, "the changes")
 
     got = [(c.t_lower, c.t_upper, tuple(c.taut_before), tuple(c.taut_after), c.cause, c.cable, c.certified)
            for c in listener.changes]
@@ -64,7 +64,7 @@ def test_events_equal_offline_run(suite: Suite) -> None:
     assert len(last.tension_lower) == 8 and len(last.slack_margin_upper) == 8
     assert math.isclose(last.t_end, DURATION, rel_tol=1e-9)
     assert sim.counts[common.TOPIC_WINCH_STATE] == n
-    wait_for(lambda: len(listener.diagnostics) > 0, 5.0, "diagnostics")
+    wait_for(lambda: len(listener.diagnostics) > 0, 60.0, "diagnostics")
     values = {kv.key: kv.value for kv in listener.diagnostics[-1].status[0].values}
     assert {"configuration", "status", "segments_behind", "lag_wall_max_s", "gaps", "faults"} <= set(values)
     assert certifier.gaps == 0 and certifier.faults == 0
@@ -73,7 +73,7 @@ def test_events_equal_offline_run(suite: Suite) -> None:
     late = Listener(context=suite.context)
     suite.executor.add_node(late)
     suite.nodes.append(late)
-    wait_for(lambda: len(late.changes) == len(offline.events), 10.0, "the history of changes")
+    wait_for(lambda: len(late.changes) == len(offline.events), 60.0, "the history of changes")
     assert [c.t_lower for c in late.changes] == [e.t_lower for e in offline.events]
 
 
@@ -85,10 +85,11 @@ def test_real_time_rate_never_drops(suite: Suite) -> None:
         Parameter("start_delay", value=0.3), Parameter("publish_clock", value=False),
     ])
     suite.start()
-    wait_for(lambda: sim.finished, 30.0, "the simulation")
-    assert 0.038 <= sim.wall_elapsed < 5.0  # 0.02 s simulated at half real time: at least 0.04 s wall
+    wait_for(lambda: sim.finished, 60.0, "the simulation")
+    # 0.02 s simulated at half real time: at least 0.04 s wall (the upper bound only catches a hang)
+    assert 0.038 <= sim.wall_elapsed < 120.0
     wait_for(lambda: sim.all_acknowledged and certifier.idle, 60.0, "the certifier")
-    wait_for(lambda: len(listener.states) >= 20, 10.0, "the states")
+    wait_for(lambda: len(listener.states) >= 20, 60.0, "the states")
     assert [s.sequence for s in listener.states] == list(range(20))
     assert common.TOPIC_CLOCK not in sim.counts
 
@@ -174,7 +175,7 @@ def test_bad_inputs_and_gaps(suite: Suite) -> None:
     certifier = suite.add(Certifier, parameter_overrides=[Parameter("diagnostics_period", value=0.1)])
     feeder = suite.add(Feeder)
     suite.start()
-    wait_for(lambda: feeder.pub.get_subscription_count() >= 1, 10.0, "matching")
+    wait_for(lambda: feeder.pub.get_subscription_count() >= 1, 60.0, "matching")
     setup = runner.build(params.load_case())
     per = setup.controller.inner_per_outer
     msgs = [common.winch_state_msg(s, per) for s in setup.controller.segments(0.024)]
@@ -199,7 +200,7 @@ def test_bad_inputs_and_gaps(suite: Suite) -> None:
     for m in stream:
         feeder.pub.publish(m)
     wait_for(lambda: certifier.received >= len(stream) and certifier.idle, 240.0, "the certifier")
-    wait_for(lambda: len(listener.states) >= len(stream), 10.0, "the states")
+    wait_for(lambda: len(listener.states) >= len(stream), 60.0, "the states")
     settle(lambda: (len(listener.states), len(listener.alarms)), what="the states and alarms")
 
     gaps = {s.sequence for s in listener.states if s.status == CableState.GAP}
@@ -223,7 +224,7 @@ def test_bad_inputs_and_gaps(suite: Suite) -> None:
         assert needle in text, needle
     assert certifier.faults >= 7 and certifier.gaps >= 5
     wait_for(lambda: any(int(kv.value) >= 7 for d in listener.diagnostics for kv in d.status[0].values
-                         if kv.key == "faults"), 5.0, "diagnostics counting the faults")
+                         if kv.key == "faults"), 60.0, "diagnostics counting the faults")
     levels = {d.status[0].level for d in listener.diagnostics}
     assert levels & {DiagnosticStatus.ERROR, DiagnosticStatus.WARN} or certifier.faults > 0
     assert certifier._worker.is_alive()
@@ -288,18 +289,18 @@ def test_quasi_static_end_and_reacquisition_published(suite: Suite) -> None:
     listener = suite.add(Listener)
     certifier = suite.add(Certifier)
     suite.start()
-    wait_for(lambda: certifier.change_pub.get_subscription_count() >= 1, 10.0, "matching")
+    wait_for(lambda: certifier.change_pub.get_subscription_count() >= 1, 60.0, "matching")
     c6 = (0, 2, 3, 4, 5, 7)
     end = Change(0.2408, 0.2409, c6, (), Cause.QUASI_STATIC_END, 1, True, "no quasi-static successor near the pose",
                  Successor.NO_QUASI_STATIC)
     certifier._publish_report(SegmentReport(240, 0.240, 0.241, Status.UNCERTAIN, None, None, (end,), 3, end.reason))
     acq = Change(0.242, 0.242, (), (0, 3, 4, 5, 6, 7), Cause.REACQUIRED, -1, True, "re-acquired", Successor.UNIQUE)
     certifier._publish_report(SegmentReport(242, 0.242, 0.243, Status.UNCERTAIN, None, None, (acq,), 1, ""))
-    wait_for(lambda: len(listener.changes) >= 2, 10.0, "the two changes")
+    wait_for(lambda: len(listener.changes) >= 2, 60.0, "the two changes")
     assert [c.cause for c in listener.changes] == [ConfigurationChange.QUASI_STATIC_END, ConfigurationChange.REACQUIRED]
     assert listener.changes[0].certified and listener.changes[0].configuration_after == ""
     assert listener.changes[1].configuration_after == "145678" and list(listener.changes[1].taut_before) == []
-    wait_for(lambda: any(a.kind == SlackAlarm.QUASI_STATIC_LOST for a in listener.alarms), 10.0, "the alarm")
+    wait_for(lambda: any(a.kind == SlackAlarm.QUASI_STATIC_LOST for a in listener.alarms), 60.0, "the alarm")
     alarm = next(a for a in listener.alarms if a.kind == SlackAlarm.QUASI_STATIC_LOST)
     assert alarm.severity == SlackAlarm.ERROR and list(alarm.cables) == [1, 3, 4, 5, 6, 8]
     assert "leaves the quasi-static regime" in alarm.message

@@ -3,7 +3,7 @@
 The oracles import nothing from ``cdpr_monitor``; these tests check them against each
 other (mpmath Newton vs. energy minimisation vs. enumeration) and against analytic
 expectations. CoGiRo data: CASPR model library (SCDM/spatial_manipulators/CoGiRo),
-after Gouttefarde et al., IEEE T-RO 31(2), 2015 -- see /work/shared/data/cogiro.md.
+after Gouttefarde et al., IEEE T-RO 31(2), 2015 -- see docs/data/cogiro.md.
 """
 
 from __future__ import annotations

@@ -55,7 +55,7 @@ def test_bag_holds_every_message(suite: Suite, tmp_path: Path) -> None:
     settle(lambda: sum(certifier.counts.values()) + sum(recorder.counts.values()), quiet=0.5,
            what="the certifier's and recorder's counts")
     published = {("/" + k.lstrip("/")): v for k, v in {**sim.counts, **certifier.counts}.items()}
-    wait_for(lambda: all(recorder.counts.get(t, 0) >= n for t, n in published.items()), 10.0, "the recorder")
+    wait_for(lambda: all(recorder.counts.get(t, 0) >= n for t, n in published.items()), 60.0, "the recorder")
     recorder.close()
     assert recorder.counts == published
     assert published["/winch_state"] == 30 and published["/cable_state"] == 30

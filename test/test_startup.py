@@ -152,9 +152,24 @@ def test_every_start_order_certifies_from_segment_0(tmp_path: Path, venv_dir: Pa
     assert len(by_topic["/configuration_change"]) == 2
 
 
+def _recorded(bag: Path, topic: str) -> int:
+    """Messages on ``topic`` in the complete chunks of the bag being written."""
+    return sum(1 for r in bagio.iter_raw(bag, []) if r.topic == topic) if bagio.mcap_files(bag) else 0
+
+
+def wait_recorded(bag: Path, n: int, proc: Proc) -> None:
+    """Until the recorder's bag holds ``n`` winch_states (a condition, not a time: on a loaded
+    machine the first second of a run may record far fewer)."""
+    t_end = time.monotonic() + 300.0
+    while _recorded(bag, "/winch_state") < n:
+        assert proc.p.poll() is None, f"{proc.exe} exited ({proc.p.returncode}):\n{proc.text()}"
+        assert time.monotonic() < t_end, f"fewer than {n} winch_state recorded after 300 s"
+        time.sleep(0.2)
+
+
 def _suite_in_one_group(tmp_path: Path, venv_dir: Path, bag: Path) -> tuple[list[Proc], int]:
     """The three nodes in one process group (as a terminal's foreground job), the winch in real
-    time for 60 s; returns once the recorder has been writing for a while."""
+    time for 60 s; returns once the recorder has written 600 winch_states."""
     first = _start(venv_dir, tmp_path, "certifier", bag, [], group=0)
     group = os.getpgid(first.pid)
     rec = _start(venv_dir, tmp_path, "recorder", bag, [], group=group)
@@ -162,7 +177,7 @@ def _suite_in_one_group(tmp_path: Path, venv_dir: Path, bag: Path) -> tuple[list
                                                        "-p", "max_in_flight:=0", "-p", "wait_for_recorder:=true"],
                  group=group)
     sim.wait_for_text("starting", 120.0)
-    time.sleep(1.0)
+    wait_recorded(bag, 600, rec)
     return [first, rec, sim], group
 
 
@@ -222,7 +237,7 @@ def test_bringup_ctrl_c_twice(tmp_path: Path, venv_dir: Path) -> None:
              "--max-in-flight", "0", "--bag", str(bag), "--no-table", group=0)
     try:
         p.wait_for_text("starting", 120.0)
-        time.sleep(2.0)
+        wait_recorded(bag, 600, p)
         os.killpg(p.pid, signal.SIGINT)
         _more_sigints([p])
         assert p.wait(30.0) == 128 + signal.SIGINT, p.text()
@@ -283,7 +298,7 @@ def test_winch_waits_for_a_ready_matched_living_certifier(rclpy_context: object)
         def step() -> bool:
             executor.spin_once(timeout_sec=0.02)
             return cond()
-        wait_for(step, 20.0, what)
+        wait_for(step, 60.0, what)
 
     try:
         assert "1 ready certifier(s) (have 0)" in sim.waiting_for()

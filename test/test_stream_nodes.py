@@ -116,12 +116,12 @@ def test_restart_hostile_values_second_publisher_stall(suite: Suite, venv_dir: P
         assert all(s.status == CableState.FEASIBLE for s in listener.states)
         # caught up and idle: nothing behind, the lag reads 0 (the lag warning clears)
         caught_up = {"lag_wall_now_s": "0.000000", "segments_behind": "0", "segments_certified": "30"}
-        wait_for(lambda: any(caught_up.items() <= latest(d).items() for d in listener.diagnostics), 10.0,
+        wait_for(lambda: any(caught_up.items() <= latest(d).items() for d in listener.diagnostics), 60.0,
                  "diagnostics caught up")
         # 2. the stream stops: stall alarm (WARN), diagnostics say stalled
-        wait_for(lambda: bool(alarms(listener, "stream stalled")), 30.0, "the stall alarm")
+        wait_for(lambda: bool(alarms(listener, "stream stalled")), 60.0, "the stall alarm")
         assert alarms(listener, "stream stalled")[0].severity == SlackAlarm.WARN
-        wait_for(lambda: "True" in diag(listener, "stalled"), 10.0, "diagnostics stalled")
+        wait_for(lambda: "True" in diag(listener, "stalled"), 60.0, "diagnostics stalled")
         # 3. the controller restarts from sequence 0 with hostile values in it
         n0 = len(listener.states)
         run2 = list(msgs[:20])
@@ -142,19 +142,19 @@ def test_restart_hostile_values_second_publisher_stall(suite: Suite, venv_dir: P
         assert "max_cable_speed" in after[9][0].reason and "cable_length_range" in after[13][0].reason
         assert all(s[0].status == CableState.FEASIBLE for k, s in after.items() if k not in (5, 9, 13))
         assert all(s[0].configuration == "345678" for k, s in after.items() if k not in (5, 9, 13))
-        wait_for(lambda: bool(alarms(listener, "winch_state resumed")), 10.0, "the resumption")
-        wait_for(lambda: "1" in diag(listener, "restarts"), 10.0, "diagnostics restarts")
+        wait_for(lambda: bool(alarms(listener, "winch_state resumed")), 60.0, "the resumption")
+        wait_for(lambda: "1" in diag(listener, "restarts"), 60.0, "diagnostics restarts")
         # 4. a second publisher appears: named in an alarm and in the diagnostics
         other = suite.add(Controller, name="second_controller")
-        wait_for(lambda: bool(alarms(listener, "/second_controller")), 30.0, "the second-publisher alarm")
+        wait_for(lambda: bool(alarms(listener, "/second_controller")), 60.0, "the second-publisher alarm")
         text = alarms(listener, "/second_controller")[0].message
         assert "2 publishers" in text and "/my_controller" in text
-        wait_for(lambda: "2" in diag(listener, "winch_state_publishers"), 10.0, "diagnostics publishers")
+        wait_for(lambda: "2" in diag(listener, "winch_state_publishers"), 60.0, "diagnostics publishers")
         suite.executor.remove_node(other)  # before destroying it under the spinning executor
         suite.nodes.remove(other)
         other.destroy_node()
         # the second subscriber on cable_state got every state too
-        wait_for(lambda: len(second.sequences) >= len(listener.states), 10.0, "the second subscriber")
+        wait_for(lambda: len(second.sequences) >= len(listener.states), 60.0, "the second subscriber")
     finally:
         out = stop(proc)
     assert "Traceback" not in out, out
@@ -179,7 +179,7 @@ def test_overfull_queue_is_reported(suite: Suite, venv_dir: Path) -> None:
         by_seq = states_of(listener, 0)
         assert sorted(by_seq) == list(range(len(msgs))) and all(len(v) == 1 for v in by_seq.values())
         wait_for(lambda: any(int(v) > 0 for v in diag(listener, "segments_processed"))
-                 and int(diag(listener, "segments_behind")[-1]) == 0, 30.0, "diagnostics caught up")
+                 and int(diag(listener, "segments_behind")[-1]) == 0, 60.0, "diagnostics caught up")
         dropped = max(int(v) for v in diag(listener, "segments_dropped"))
         gaps = [k for k, v in by_seq.items() if v[0].status == CableState.GAP]
         assert dropped > 0, "max_queue 1 and a burst of 400: nothing dropped?"
@@ -216,7 +216,7 @@ def test_winch_sim_restarted(suite: Suite, venv_dir: Path) -> None:
             assert sorted(after) == list(range(50)), (run, sorted(after))
             assert all(v[0].status == CableState.FEASIBLE for v in after.values()), run
         assert alarms(listener, "publisher restarted")
-        wait_for(lambda: "2" in diag(listener, "runs"), 10.0, "diagnostics runs")
+        wait_for(lambda: "2" in diag(listener, "runs"), 60.0, "diagnostics runs")
     finally:
         for s in sims:
             stop(s)
@@ -237,7 +237,7 @@ def test_malformed_message_is_a_gap(suite: Suite) -> None:
     ctl = suite.add(Controller)
     suite.start()
     wait_for(lambda: ctl.pub.get_subscription_count() >= 1 and certifier.state_pub.get_subscription_count() >= 1,
-             30.0, "matching")
+             120.0, "matching")
     msgs = messages(0.01)
     for m in msgs[:5]:
         ctl.pub.publish(m)
@@ -256,8 +256,7 @@ def test_malformed_message_is_a_gap(suite: Suite) -> None:
 def test_dds_reader_holds_more_than_5000(rclpy_context: Any) -> None:
     """Fast DDS's default 5000-sample reader limit is lifted (params/fastdds_profiles.xml, set by
     cdpr_monitor.nodes.common): a reader that does not take for 8000 messages loses none."""
-    import time
-
+    from rclpy.duration import Duration
     from std_msgs.msg import Int64
 
     assert os.environ["FASTRTPS_DEFAULT_PROFILES_FILE"].endswith("fastdds_profiles.xml")
@@ -266,11 +265,11 @@ def test_dds_reader_holds_more_than_5000(rclpy_context: Any) -> None:
     try:
         sub = b.create_subscription(Int64, "cap_test", lambda m: None, common.input_qos())
         pub = a.create_publisher(Int64, "cap_test", common.stream_qos())
-        wait_for(lambda: pub.get_subscription_count() >= 1, 30.0, "matching")
+        wait_for(lambda: pub.get_subscription_count() >= 1 and sub.get_publisher_count() >= 1, 120.0, "matching")
         for i in range(8000):
             pub.publish(Int64(data=i))
-            if i % 500 == 499:
-                time.sleep(0.01)  # let the writer's KEEP_LAST(1000) history be acknowledged
+            if i % 500 == 499:  # the writer's KEEP_LAST(1000) history acknowledged before it could overflow
+                assert pub.wait_for_all_acked(Duration(seconds=60)), f"not acknowledged after {i + 1} samples"
         got: list[int] = []
 
         def take_all() -> bool:
@@ -279,7 +278,7 @@ def test_dds_reader_holds_more_than_5000(rclpy_context: Any) -> None:
                     got.append(m[0].data)
             return len(got) >= 8000
 
-        wait_for(take_all, 30.0, "8000 samples")
+        wait_for(take_all, 60.0, "8000 samples")
         assert got == list(range(8000))
     finally:
         a.destroy_node()

@@ -15,6 +15,10 @@
   <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>cdpr_msgs</exec_depend>
+  <!-- launch/cdpr_monitor.launch.py (ros2 launch) -->
+  <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>launch</exec_depend>
+  <exec_depend>launch_ros</exec_depend>
   <!-- the ROS-free library (cdpr_monitor.*): numerics, bags, figures. rosdep keys; on the
        PyPI-only setup of scripts/setup.sh they come from requirements/base.in -->
   <exec_depend>python3-numpy</exec_depend>

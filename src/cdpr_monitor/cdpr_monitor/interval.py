@@ -30,6 +30,7 @@ Infinite and NaN bounds are not supported: constructors reject NaN.
 from __future__ import annotations
 
 import math
+import sys
 from typing import Any, Union
 
 import numpy as np
@@ -37,8 +38,8 @@ from numpy.typing import ArrayLike, NDArray
 
 __all__ = [
     "Interval", "IntervalError", "as_interval", "concatenate", "cross", "dot", "exp", "exp_scalar",
-    "format_enclosure", "hull", "intersect", "matmul", "norm2_upper", "norm_inf_upper", "skew", "sqr", "sqrt",
-    "stack",
+    "format_enclosure", "format_time", "hull", "intersect", "matmul", "norm2_upper", "norm_inf_upper", "skew", "sqr",
+    "sqrt", "stack",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -507,3 +508,12 @@ def format_enclosure(lo: float, hi: float, decimals: int = 12) -> str:
     a = Decimal(lo).quantize(q, rounding=ROUND_FLOOR)
     b = Decimal(hi).quantize(q, rounding=ROUND_CEILING)
     return f"[{a:f}, {b:f}]"
+
+
+def format_time(t: float, digits: int = 12) -> str:
+    """``t`` (s) with ``digits`` significant digits for messages (``%.12g``), except that a
+    subnormal value (the outward-rounded neighbour of 0, ``-5e-324``) and ``-0.0`` print as
+    ``0``: the text is for reading, the certified floats themselves are unchanged."""
+    if t == 0.0 or (math.isfinite(t) and abs(t) < sys.float_info.min):
+        return "0"
+    return f"{t:.{digits}g}"

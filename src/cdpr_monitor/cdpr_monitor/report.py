@@ -28,7 +28,8 @@ def configuration_table(initial: str | None, changes: Sequence[tuple[float, str 
     cols: list[tuple[str, str]] = []
     if initial is not None:
         cols.append(("0", initial))
-    cols += [(f"{t:.7f}", after or "?") for t, after in changes]
+    # a change at t = 0 has the lower end -5e-324 (outward rounding of 0): "0.0000000", not "-0.0000000"
+    cols += [(f"{t:.7f}".replace("-0.0000000", "0.0000000"), after or "?") for t, after in changes]
     if not cols:
         return "(no configuration known)"
     lines = []

@@ -225,8 +225,8 @@ class Certifier(Node):
         self._last_rx = 0.0  # time.monotonic() of the last arrival
         self._last_drain = time.monotonic()
         self._stop = threading.Event()
-        self.diag_timer = self.create_timer(float(p["diagnostics_period"]), self._on_diagnostics_timer)
-        self.watch_timer = self.create_timer(WATCH_PERIOD, self._on_watch_timer)
+        self.diag_timer = common.wall_timer(self, float(p["diagnostics_period"]), self._on_diagnostics_timer)
+        self.watch_timer = common.wall_timer(self, WATCH_PERIOD, self._on_watch_timer)
 
         # state of the stream (worker thread only; the rules are in cdpr_monitor.stream)
         self._last_status: int | None = None
@@ -730,10 +730,7 @@ class Certifier(Node):
         with self._lock:
             values.update((f"published_{t.lstrip('/')}", n) for t, n in self.counts.items())
         st.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
-        out = DiagnosticArray()
-        out.header.stamp = self.get_clock().now().to_msg()
-        out.status = [st]
-        return out
+        return common.diagnostic_array(self, st)
 
     # -- state for callers ---------------------------------------------------------------------------
     @property

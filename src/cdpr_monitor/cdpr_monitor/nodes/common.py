@@ -22,7 +22,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 from builtin_interfaces.msg import Time
-from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Pose
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
 from rclpy.exceptions import (
@@ -374,7 +374,7 @@ class ReadyAnnouncer:
         self.pub = node.create_publisher(Status, TOPIC_READY, ready_qos())
         self._last: tuple[int, ...] | None = None
         self.announce()
-        self.timer = node.create_timer(READY_PERIOD, self.announce)
+        self.timer = wall_timer(node, READY_PERIOD, self.announce)
 
     def announce(self) -> None:
         """Publish the ready message when the matched publisher counts changed."""
@@ -386,6 +386,27 @@ class ReadyAnnouncer:
         values += [KeyValue(key=f"{key}_publishers", value=str(n)) for key, n in zip(self.subscriptions, counts)]
         self.pub.publish(DiagnosticStatus(level=DiagnosticStatus.OK, name=self.node.get_fully_qualified_name(),
                                           message="ready", hardware_id=self.role, values=values))
+
+
+def wall_timer(node: Any, period: float, callback: Callable[[], None]) -> Any:
+    """A timer of ``node`` on the steady (wall) clock: pacing, polling, watchdogs and the
+    diagnostics period run in wall seconds whether or not the node follows ``/clock``
+    (``use_sim_time``; on simulated time a ROS-time timer stops with the simulation, and a
+    winch_sim that publishes ``/clock`` itself would never start)."""
+    from rclpy.clock import Clock, ClockType
+
+    return node.create_timer(period, callback, clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+
+def diagnostic_array(node: Any, status: DiagnosticStatus) -> DiagnosticArray:
+    """The ``/diagnostics`` message of ``node``: header stamp from the node's clock (ROS time:
+    the simulated time of ``/clock`` with ``use_sim_time``, else the system time), ``frame_id``
+    :data:`FRAME`, the one status."""
+    out = DiagnosticArray()
+    out.header.stamp = node.get_clock().now().to_msg()
+    out.header.frame_id = FRAME
+    out.status = [status]
+    return out
 
 
 def stamp(t: float) -> Time:
@@ -1280,7 +1301,12 @@ def segment_from_cdr(data: bytes | bytearray | memoryview) -> WinchSegment | Non
 
 
 def gap_state_msg(sequence: int, t_start: float, t_end: float, reason: str) -> CableState:
-    """CableState with status GAP: nothing is certified for this segment."""
+    """CableState with status GAP: nothing is certified for this segment.
+
+    The interval is ordered: a segment of negative or NaN duration (refused data) gives
+    ``t_end = t_start`` (an empty span at its stated start), never ``t_end < t_start``."""
+    if math.isfinite(t_start) and not t_end >= t_start:
+        t_end = t_start
     msg = CableState()
     msg.header.stamp = stamp(t_start if math.isfinite(t_start) else 0.0)
     msg.header.frame_id = FRAME

@@ -141,15 +141,15 @@ class JointInput(Node):
             JointState, self.resolve_topic_name(common.TOPIC_JOINT_STATES), _unused, qos)
         self._held: list[tuple[int, int, Any]] = []  # taken, received after the last poll began
         self._closing = False
-        self.poll_timer = self.create_timer(float(p["poll_period"]), self._poll)
+        self.poll_timer = common.wall_timer(self, float(p["poll_period"]), self._poll)
         self.ready_nodes: dict[str, dict[str, str]] = {}
         self.ready_sub = self.create_subscription(DiagnosticStatus, common.TOPIC_READY, self._on_ready,
                                                   common.ready_qos())
         self.ready: common.ReadyAnnouncer | None = None
         self.started = False
         self._waiting_since = self._wait_logged = time.monotonic()
-        self.wait_timer = self.create_timer(WAIT_CHECK_PERIOD, self._on_wait_timer)
-        self.diag_timer = self.create_timer(float(p["diagnostics_period"]), self._on_diagnostics_timer)
+        self.wait_timer = common.wall_timer(self, WAIT_CHECK_PERIOD, self._on_wait_timer)
+        self.diag_timer = common.wall_timer(self, float(p["diagnostics_period"]), self._on_diagnostics_timer)
         self.add_post_set_parameters_callback(self._apply_parameters)
 
         # figures (diagnostics)
@@ -304,10 +304,7 @@ class JointInput(Node):
             "last_fault": self.last_fault,
         }
         st.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
-        out = DiagnosticArray()
-        out.header.stamp = self.get_clock().now().to_msg()
-        out.status = [st]
-        return out
+        return common.diagnostic_array(self, st)
 
 
     def destroy_node(self) -> None:

@@ -119,8 +119,8 @@ class Recorder(Node):
                 self.pending.append(name)
             else:
                 self._subscribe(name, typename, self._qos_for(topic))
-        self.discovery_timer = self.create_timer(float(p["discovery_period"]), self._on_discovery_timer)
-        self.poll_timer = self.create_timer(self.poll_period, self._poll) if self._inbox is not None else None
+        self.discovery_timer = common.wall_timer(self, float(p["discovery_period"]), self._on_discovery_timer)
+        self.poll_timer = common.wall_timer(self, self.poll_period, self._poll) if self._inbox is not None else None
         self.get_logger().info(
             f"recording {len(self.subscriptions_by_topic)} topics to {self.output}"
             + (f"; waiting for {self.pending}" if self.pending else "")

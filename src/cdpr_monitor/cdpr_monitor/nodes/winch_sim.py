@@ -160,7 +160,7 @@ class WinchSim(Node):
         self.ready_nodes: dict[str, dict[str, str]] = {}  # name -> key-values of its last ready message
         self.ready_sub = self.create_subscription(DiagnosticStatus, common.TOPIC_READY, self._on_ready,
                                                   common.ready_qos())
-        self.timer = self.create_timer(WAIT_CHECK_PERIOD, self._on_tick)
+        self.timer = common.wall_timer(self, WAIT_CHECK_PERIOD, self._on_tick)
         self._waiting_since = time.monotonic()
         self._wait_logged = self._waiting_since
 
@@ -244,7 +244,7 @@ class WinchSim(Node):
         self._wall_start = now
         # a new timer for the pacing (the EventsExecutor does not see a changed timer_period_ns)
         self.timer.cancel()
-        self.timer = self.create_timer(FLOW_PERIOD if self.rate == 0.0 else POLL_PERIOD, self._on_tick)
+        self.timer = common.wall_timer(self, FLOW_PERIOD if self.rate == 0.0 else POLL_PERIOD, self._on_tick)
         if self.clock_pub is not None:
             clocks = self.count_publishers(common.TOPIC_CLOCK)
             if clocks > 1:
