@@ -56,7 +56,7 @@ from . import acquisition as _acq
 from .acquisition import AcquisitionRegion, Branch
 from .certify import certify_configuration, check_backend
 from .fastcert import certify_configuration_fast
-from .interval import Interval, IntervalError
+from .interval import Interval, IntervalError, format_time
 from .kinematics import distances_interval
 from .model import Model
 from .params import TRACKER_DEFAULTS, configuration_label
@@ -599,7 +599,7 @@ class Tracker:
                     if pt.status not in (Status.FEASIBLE, Status.NEAR_TAUT, Status.UNFEASIBLE,
                                          Status.OVERCONSTRAINED):
                         raise _Undecidable(
-                            f"not decided at t = {seg.end:.12g} s either under the measurement bounds ({pt.reason})")
+                            f"not decided at t = {format_time(seg.end)} s either under the measurement bounds ({pt.reason})")
                 if shortest < 0.0:
                     shortest = 16.0 * self._epsilon(seg)
                 short = end - s <= shortest or depth >= self.settings.max_depth
@@ -689,12 +689,12 @@ class Tracker:
             if isinstance(stop, WorkBoundReached):
                 why = f"work bound of {self.settings.max_certifications} certifications reached"
             elif isinstance(stop, _PoseLost):
-                why = f"pose not certified at t = {seg.start + stop.s:.12g} s itself ({stop.reason})"
+                why = f"pose not certified at t = {format_time(seg.start + stop.s)} s itself ({stop.reason})"
             else:
                 why = stop.reason
             reasons += pending + [
                 f"{why}: configuration {configuration_label(self.taut)} not certified on "
-                f"[{_down(seg.start + s):.12g}, {seg.end:.12g}] s"
+                f"[{format_time(_down(seg.start + s))}, {format_time(seg.end)}] s"
             ]
             pending.clear()
             near_s = False
@@ -726,7 +726,7 @@ class Tracker:
         self.taut = None
         return SegmentReport(
             seg.sequence, seg.start, seg.end, status, None, None, tuple(events), subdivisions,
-            f"at t = {seg.start + s:.12g} s: {reason}", self._work,
+            f"at t = {format_time(seg.start + s)} s: {reason}", self._work,
         )
 
     def _certify_pieces(self, seg: WinchSegment, a: float, b: float, depth: int) -> bool:
@@ -775,12 +775,12 @@ class Tracker:
             return None
         if p.status == Status.FEASIBLE:
             return (
-                f"[{t_lo:.12g}, {t_hi:.12g}] s: configuration {configuration_label(taut)} not "
+                f"[{format_time(t_lo)}, {format_time(t_hi)}] s: configuration {configuration_label(taut)} not "
                 "certified (tangential contact or rounding limit), feasible at both ends"
             )
         if p.status != Status.UNFEASIBLE:
             return (
-                f"[{t_lo:.12g}, {t_hi:.12g}] s: configuration {configuration_label(taut)} "
+                f"[{format_time(t_lo)}, {format_time(t_hi)}] s: configuration {configuration_label(taut)} "
                 f"uncertain ({p.reason})"
             )
         certified_before = self._continuous
@@ -799,7 +799,7 @@ class Tracker:
             return ConfigurationChange(
                 t_lo, t_hi, taut, (), Cause.UNKNOWN, -1, False,
                 f"simultaneous changes of cables {[c + 1 for c in p.violated]} within "
-                f"[{t_lo:.12g}, {t_hi:.12g}] s (overconstrained time interval)",
+                f"[{format_time(t_lo)}, {format_time(t_hi)}] s (overconstrained time interval)",
                 Successor.SIMULTANEOUS,
             )
         if gained:
@@ -828,7 +828,7 @@ class Tracker:
             self._stretch_end = s_succ
             if s_succ > b:
                 note = (note + "; " if note else "") + (
-                    f"successor certified at t = {t_succ:.12g} s, cable {j + 1} alone undecided "
+                    f"successor certified at t = {format_time(t_succ)} s, cable {j + 1} alone undecided "
                     "in between (II-H)"
                 )
             return ConfigurationChange(
@@ -841,7 +841,7 @@ class Tracker:
             return ConfigurationChange(
                 t_lo, t_hi, taut, (), cause, j, False,
                 f"no successor among the candidates of {configuration_label(taut)} (all certified "
-                f"unfeasible at t = {t_succ:.12g} s), but {note}: not a certified end of the "
+                f"unfeasible at t = {format_time(t_succ)} s), but {note}: not a certified end of the "
                 "quasi-static regime",
                 Successor.NONE_CERTIFIED,
             )
@@ -850,7 +850,7 @@ class Tracker:
             return ConfigurationChange(
                 t_lo, t_hi, taut, (), Cause.QUASI_STATIC_END, j, True,
                 f"no quasi-static successor near the pose: every candidate ({tried}) certified "
-                f"unfeasible at t = {t_succ:.12g} s; the platform leaves the quasi-static regime",
+                f"unfeasible at t = {format_time(t_succ)} s; the platform leaves the quasi-static regime",
                 kind,
             )
         if kind == Successor.AMBIGUOUS and nxt is not None:
@@ -863,7 +863,7 @@ class Tracker:
             return ConfigurationChange(
                 t_lo, t_hi, taut, nxt.taut, cause, j, False,
                 f"successor ambiguous: {configuration_label(nxt.taut)} certified feasible at "
-                f"t = {t_succ:.12g} s, "
+                f"t = {format_time(t_succ)} s, "
                 + (f"not excluded: {labels}" if labels else "other cables not certified in between"),
                 kind, names, t_succ,
             )
@@ -871,7 +871,7 @@ class Tracker:
             why = f"successor ambiguous: several configurations certified feasible: {labels}"
         else:
             why = (
-                f"no successor configuration certified feasible up to t = {t_succ:.12g} s"
+                f"no successor configuration certified feasible up to t = {format_time(t_succ)} s"
                 + (f" (not decided: {labels})" if labels else "")
             )
         return ConfigurationChange(t_lo, t_hi, taut, (), cause, j, False, why, kind, names)

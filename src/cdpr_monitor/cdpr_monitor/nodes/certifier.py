@@ -44,6 +44,7 @@ from cdpr_msgs.msg import CableState, ConfigurationChange, SlackAlarm, WinchStat
 
 from .. import params, runner
 from ..certify import Status, certify_configuration
+from ..interval import format_time
 from ..kinematics import attachment_points_world
 from ..stream import MISSING, Decision, Fault, Plausibility, StreamMonitor, StreamSettings, gap_sequences
 from ..tracker import Cause, SegmentReport
@@ -516,17 +517,17 @@ class Certifier(Node):
             self._count(common.TOPIC_CHANGE)
             self.events += 1
             self.get_logger().info(
-                f"configuration change in [{ev.t_lower:.12g}, {ev.t_upper:.12g}] s: "
+                f"configuration change in [{format_time(ev.t_lower)}, {format_time(ev.t_upper)}] s: "
                 f"{common.label(ev.before, n)} -> {common.label(ev.after, n) or '?'}"
             )
             if ev.cause == Cause.QUASI_STATIC_END:
                 self._alarm(SlackAlarm.QUASI_STATIC_LOST, SlackAlarm.ERROR, ev.t_lower, common.one_based(ev.before),
-                            f"the platform leaves the quasi-static regime in [{ev.t_lower:.12g}, "
-                            f"{ev.t_upper:.12g}] s: {ev.reason}")
+                            f"the platform leaves the quasi-static regime in [{format_time(ev.t_lower)}, "
+                            f"{format_time(ev.t_upper)}] s: {ev.reason}")
             if ev.cause == Cause.TENSION_REACHED_ZERO and ev.cable >= 0:
                 self._alarm(SlackAlarm.UNEXPECTED_SLACK, SlackAlarm.WARN, ev.t_lower, [ev.cable + 1],
                             f"cable {ev.cable + 1} became slack (tension reached zero) in "
-                            f"[{ev.t_lower:.12g}, {ev.t_upper:.12g}] s")
+                            f"[{format_time(ev.t_lower)}, {format_time(ev.t_upper)}] s")
         data, mid = self._states.serialize(rep)  # published as bytes (see common, "CDR out")
         self._publish_state(data)
         self._check_alarms(rep)
