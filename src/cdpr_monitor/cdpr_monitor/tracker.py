@@ -599,7 +599,8 @@ class Tracker:
                     if pt.status not in (Status.FEASIBLE, Status.NEAR_TAUT, Status.UNFEASIBLE,
                                          Status.OVERCONSTRAINED):
                         raise _Undecidable(
-                            f"not decided at t = {format_time(seg.end)} s either under the measurement bounds ({pt.reason})")
+                            f"not decided at t = {format_time(seg.end)} s either under the measurement bounds "
+                            f"({pt.reason})")
                 if shortest < 0.0:
                     shortest = 16.0 * self._epsilon(seg)
                 short = end - s <= shortest or depth >= self.settings.max_depth
