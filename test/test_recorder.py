@@ -47,7 +47,7 @@ def test_bag_holds_every_message(suite: Suite, tmp_path: Path) -> None:
     certifier = suite.add(Certifier, parameter_overrides=[Parameter("diagnostics_period", value=0.2)])
     sim = suite.add(WinchSim, parameter_overrides=[
         Parameter("duration", value=0.03), Parameter("wait_for_subscribers", value=2),
-        Parameter("start_delay", value=0.5),
+        Parameter("wait_for_recorder", value=True), Parameter("start_delay", value=0.5),
     ])
     suite.start()
     wait_for(lambda: sim.all_acknowledged and certifier.idle, 120.0, "the run")

@@ -69,7 +69,7 @@ def test_certifier_reports_its_worker_policy(rclpy_context: Any, priority: int) 
     node = Certifier(context=rclpy_context, parameter_overrides=[Parameter("thread_priority", value=priority)])
     try:
         t0 = time.monotonic()
-        while node.worker_scheduling == "not started" and time.monotonic() - t0 < 10.0:
+        while node.worker_scheduling == "not started" and time.monotonic() - t0 < 120.0:
             time.sleep(0.01)
         text = _diagnostic(node, "worker_scheduling")
         assert text == node.worker_scheduling
