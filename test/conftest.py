@@ -90,6 +90,10 @@ class Listener(Node):
         self.create_subscription(SlackAlarm, common.TOPIC_ALARM, self.alarms.append, qos)
         self.create_subscription(DiagnosticArray, common.TOPIC_DIAGNOSTICS, self.diagnostics.append, qos)
 
+    def hears_one(self) -> bool:
+        """Every subscription matched with at least one publisher (a certifier's four topics)."""
+        return all(sub.get_publisher_count() >= 1 for sub in self.subscriptions)
+
 
 def endpoint_gids(node: Node, entity: Any) -> set[bytes]:
     """The graph's endpoints that ``entity`` can match: the publishers on a subscription's

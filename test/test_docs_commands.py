@@ -11,8 +11,8 @@ blocks in the docs", states the conventions).
   fence, one per line, ``<!-- doc-test: KIND ARGS -->``; see :data:`KINDS`.
 
 Blocks of one file run in order in one temporary directory (``{tmp}``), so a block may use what an
-earlier one wrote there.  A block must leave the tracked files under ``bags/`` and ``docs/`` (where
-documented commands write) unchanged; what it writes under ``bags/`` (ignored by git) is removed
+earlier one wrote there.  A block must leave the tracked files under ``bags/`` and ``docs/analysis/``
+(where documented commands write) unchanged; what it writes under ``bags/`` (ignored by git) is removed
 afterwards.
 """
 
@@ -194,8 +194,9 @@ def _node_names() -> set[str]:
 def _tracked_state() -> str | None:
     try:
         # where the documented commands write (bags, the analysis figures and tables); a file
-        # edited elsewhere while the test runs is not the commands' doing
-        return subprocess.run(["git", "status", "--porcelain", "--untracked-files=no", "--", "bags", "docs"], cwd=REPO,
+        # edited elsewhere (docs/*.md) while the test runs is not the commands' doing
+        return subprocess.run(["git", "status", "--porcelain", "--untracked-files=no", "--", "bags", "docs/analysis"],
+                              cwd=REPO,
                               capture_output=True, text=True, check=True, timeout=60).stdout
     except (OSError, subprocess.CalledProcessError):
         return None

@@ -125,7 +125,7 @@ def test_certifier_restarted_mid_run(suite: Suite, venv_dir: Path) -> None:
             Parameter("publish_clock", value=False),
         ])
         suite.start()
-        wait_for(lambda: all(s.get_publisher_count() >= 1 for s in listener.subscriptions) or first.poll() is not None,
+        wait_for(lambda: listener.hears_one() or first.poll() is not None,
                  120.0, "the listener matched with the first certifier")
         wait_for(lambda: len(listener.states) >= 20 or first.poll() is not None, 120.0, "the first certifier")
         assert first.poll() is None, _stop(first)

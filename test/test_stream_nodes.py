@@ -104,7 +104,8 @@ def test_restart_hostile_values_second_publisher_stall(suite: Suite, venv_dir: P
     proc = certifier_process(venv_dir, "stall_timeout:=0.5")
     try:
         suite.start()
-        wait_for(lambda: (ctl.pub.get_subscription_count() >= 1 and len(listener.diagnostics) > 0)
+        wait_for(lambda: (ctl.pub.get_subscription_count() >= 1 and len(listener.diagnostics) > 0
+                          and listener.hears_one())
                  or proc.poll() is not None, 180.0, "the certifier process")
         assert proc.poll() is None, stop(proc)
         msgs = messages(0.03)
@@ -169,7 +170,8 @@ def test_overfull_queue_is_reported(suite: Suite, venv_dir: Path) -> None:
     proc = certifier_process(venv_dir, "max_queue:=1", "max_gap_states:=1000", "stall_timeout:=0.0")
     try:
         suite.start()
-        wait_for(lambda: (ctl.pub.get_subscription_count() >= 1 and len(listener.diagnostics) > 0)
+        wait_for(lambda: (ctl.pub.get_subscription_count() >= 1 and len(listener.diagnostics) > 0
+                          and listener.hears_one())
                  or proc.poll() is not None, 180.0, "the certifier process")
         assert proc.poll() is None, stop(proc)
         msgs = messages(0.4)
@@ -200,7 +202,8 @@ def test_winch_sim_restarted(suite: Suite, venv_dir: Path) -> None:
     sims: list[subprocess.Popen[str]] = []
     try:
         suite.start()
-        wait_for(lambda: len(listener.diagnostics) > 0 or proc.poll() is not None, 180.0, "the certifier process")
+        wait_for(lambda: (len(listener.diagnostics) > 0 and listener.hears_one()) or proc.poll() is not None, 180.0,
+                 "the certifier process")
         assert proc.poll() is None, stop(proc)
         for run in range(2):
             n0 = len(listener.states)
