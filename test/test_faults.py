@@ -131,9 +131,12 @@ def test_certifier_restarted_mid_run(suite: Suite, venv_dir: Path) -> None:
         assert first.poll() is None, _stop(first)
         first.send_signal(signal.SIGKILL)
         first.communicate(timeout=30)
+        # what the winch had published when the certifier died bounds what it certified (its last
+        # CableStates may still be on their way to the listener on a loaded machine)
+        published_at_kill = sim.published
         settle(lambda: len(listener.states), what="the first certifier's last CableStates")
         killed_at = max(st.sequence for st in listener.states)
-        wait_for(lambda: sim.published >= killed_at + 15, 60.0, "the winch to go on publishing")
+        wait_for(lambda: sim.published >= published_at_kill + 15, 60.0, "the winch to go on publishing")
         assert sim.set_parameters([Parameter("rate", value=1e-9)])[0].successful  # hold the winch
         held_at = sim.published
         entities = [(listener, sub) for sub in listener.subscriptions] + [(sim, sim.winch_pub)]
@@ -249,8 +252,14 @@ def test_recorder_kill9_while_recording_the_live_suite(suite: Suite, tmp_path: P
         suite.start()
         wait_for(lambda: certifier.processed >= 30 or proc.poll() is not None, 120.0, "the run to get going")
         assert proc.poll() is None, proc.stdout.read() if proc.stdout else ""
+        # held mid-run (rate 1e-9, a live parameter) until the recorder's file holds complete chunks
+        # of both topics: a recorder process lagging on a loaded machine has written nothing yet
+        assert sim.set_parameters([Parameter("rate", value=1e-9)])[0].successful
+        wait_for(lambda: {"/winch_state", "/cable_state"} <= {r.topic for r in bagio.iter_raw(bag, [])}
+                 if bagio.mcap_files(bag) else False, 300.0, "the recorder's first chunks")
         proc.send_signal(signal.SIGKILL)
         proc.communicate(timeout=30)
+        assert sim.set_parameters([Parameter("rate", value=0.0)])[0].successful  # flow control again
         # the suite does not depend on the recorder
         wait_for(lambda: sim.all_acknowledged and certifier.idle, 120.0, "the rest of the run")
         wait_for(lambda: len(listener.states) >= sim.total, 60.0, "every CableState")

@@ -139,6 +139,9 @@ def test_kill9_leaves_a_readable_bag(suite: Suite, tmp_path: Path, venv_dir: Pat
     proc = _start_recorder(venv_dir, bag, "-p", "chunk_size:=2048")
     try:
         _feed(suite, proc, 300, bag)
+        # written, not only received: the complete chunks hold all but the last few (a recorder
+        # process on a loaded machine may pause longer than the settle's quiet time)
+        wait_for(lambda: sum(1 for _ in bagio.iter_raw(bag, [])) >= 250, 300.0, "250 messages in complete chunks")
         proc.send_signal(signal.SIGKILL)
         proc.communicate(timeout=30)
     finally:
