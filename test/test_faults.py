@@ -245,9 +245,12 @@ def test_recorder_kill9_while_recording_the_live_suite(suite: Suite, tmp_path: P
     try:
         listener = suite.add(Listener)
         certifier = suite.add(Certifier, parameter_overrides=[Parameter("diagnostics_period", value=0.2)])
+        # the recorder process counted by its ready message (alive, winch_state and cable_state
+        # matched), not by the subscription count: a reader of a process killed by an earlier test
+        # stays matched until its lease runs out
         sim = suite.add(WinchSim, parameter_overrides=[
             Parameter("duration", value=0.06), Parameter("wait_for_subscribers", value=2),
-            Parameter("start_delay", value=1.0),
+            Parameter("wait_for_recorder", value=True), Parameter("start_delay", value=1.0),
         ])
         suite.start()
         wait_for(lambda: certifier.processed >= 30 or proc.poll() is not None, 120.0, "the run to get going")
