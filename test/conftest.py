@@ -15,11 +15,35 @@ from typing import Any
 
 import pytest
 
-# ROS 2 isolation, set before any rclpy.init(): a per-session domain id (from the pid) so
-# that concurrent test runs on one machine do not talk to each other, and discovery on
+# ROS 2 isolation, set before any rclpy.init(): a per-session domain id (claimed with a lock
+# file) so that concurrent test runs on one machine do not talk to each other, and discovery on
 # loopback only. ROS_LOCALHOST_ONLY is deprecated in Jazzy (a warning if set):
 # ROS_AUTOMATIC_DISCOVERY_RANGE replaces it.
-os.environ["ROS_DOMAIN_ID"] = str(1 + os.getpid() % 100)
+
+
+def _claim_domain() -> tuple[int, Any]:
+    """A ROS_DOMAIN_ID in 1..100 that no other test session on this machine holds: an exclusive
+    lock on one file per id in the temporary directory, held until this process exits (two
+    sessions that picked the same id from their pids heard each other's nodes: a bringup counted
+    another session's JointStates).  Starts at 1 + pid mod 100; if every id is held, that one."""
+    import fcntl
+    import tempfile
+
+    first = os.getpid() % 100
+    for i in range(100):
+        domain = 1 + (first + i) % 100
+        lock = open(os.path.join(tempfile.gettempdir(), f"cdpr_monitor_ros_domain_{domain}.lock"), "a")  # noqa: SIM115
+        try:
+            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            lock.close()
+            continue
+        return domain, lock
+    return 1 + first, None
+
+
+_DOMAIN, _DOMAIN_LOCK = _claim_domain()
+os.environ["ROS_DOMAIN_ID"] = str(_DOMAIN)
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ.pop("ROS_LOCALHOST_ONLY", None)
 os.environ.pop("ROS_STATIC_PEERS", None)
@@ -28,14 +52,15 @@ os.environ.pop("ROS_STATIC_PEERS", None)
 # (seen here: test_certifier_restarted_mid_run failed until /dev/shm/fastrtps_* was cleared).
 os.environ["FASTDDS_BUILTIN_TRANSPORTS"] = "UDPv4"
 
-import rclpy
-from diagnostic_msgs.msg import DiagnosticArray
-from rclpy.context import Context
-from rclpy.executors import MultiThreadedExecutor
-from rclpy.node import Node
+# (imported after the environment above is set: hence E402)
+import rclpy  # noqa: E402
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
+from rclpy.context import Context  # noqa: E402
+from rclpy.executors import MultiThreadedExecutor  # noqa: E402
+from rclpy.node import Node  # noqa: E402
 
-from cdpr_monitor.nodes import common
-from cdpr_msgs.msg import CableState, ConfigurationChange, SlackAlarm
+from cdpr_monitor.nodes import common  # noqa: E402
+from cdpr_msgs.msg import CableState, ConfigurationChange, SlackAlarm  # noqa: E402
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 
