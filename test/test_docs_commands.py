@@ -41,7 +41,7 @@ KINDS = {
     "replace": "'OLD => NEW': OLD replaced by NEW before the run ({tmp}: the file's temporary directory, "
                "{domain}: the test's ROS_DOMAIN_ID), e.g. shorter durations or outputs into {tmp}",
     "until": "a command that runs until stopped: SIGINT to its process group once TEXT is in its output",
-    "until-node": "likewise, once a node named NAME is in the ROS graph",
+    "until-node": "likewise, once a node named NAME is in the ROS graph with a topic of its own",
     "timeout": "seconds the block may take (default 300)",
 }
 RUN_LANGUAGES = {"bash": "bash", "sh": "bash", "python": "python"}
@@ -175,7 +175,9 @@ def script_of(block: Block, tmp: Path) -> str:
     return out
 
 
-def _node_names() -> set[str]:
+def _node_is_up(name: str) -> bool:
+    """A node ``name`` is in the ROS graph with a topic of its own (beyond /rosout and
+    /parameter_events): it got past creating its subscriptions or publishers."""
     import rclpy
     from rclpy.context import Context
     from rclpy.node import Node
@@ -184,8 +186,17 @@ def _node_names() -> set[str]:
     rclpy.init(context=ctx)
     node = Node("doc_test_graph_watch", context=ctx)
     try:
-        time.sleep(0.5)
-        return set(node.get_node_names())
+        t_end = time.monotonic() + 2.0  # one look at the graph: discovery of what is there
+        while time.monotonic() < t_end:
+            for n, ns in node.get_node_names_and_namespaces():
+                if n != name:
+                    continue
+                topics = node.get_subscriber_names_and_types_by_node(n, ns) + \
+                    node.get_publisher_names_and_types_by_node(n, ns)
+                if {t for t, _ in topics} - {"/rosout", "/parameter_events"}:
+                    return True
+            time.sleep(0.1)
+        return False
     finally:
         node.destroy_node()
         rclpy.try_shutdown(context=ctx)
@@ -227,7 +238,7 @@ def run_block(block: Block, tmp: Path) -> str:
                                          f"{log.read_text()[-4000:]}")
                 if until and until[0].strip('"') in log.read_text():
                     break
-                if until_node and until_node[0] in _node_names():
+                if until_node and _node_is_up(until_node[0]):
                     break
                 if time.monotonic() > t_end:
                     raise AssertionError(f"{block.where}: no {until or until_node} after {timeout} s:\n"
