@@ -47,7 +47,7 @@ def test_bag_holds_every_message(suite: Suite, tmp_path: Path) -> None:
     certifier = suite.add(Certifier, parameter_overrides=[Parameter("diagnostics_period", value=0.2)])
     sim = suite.add(WinchSim, parameter_overrides=[
         Parameter("duration", value=0.03), Parameter("wait_for_subscribers", value=2),
-        Parameter("start_delay", value=0.5),
+        Parameter("wait_for_recorder", value=True), Parameter("start_delay", value=0.5),
     ])
     suite.start()
     wait_for(lambda: sim.all_acknowledged and certifier.idle, 120.0, "the run")
@@ -55,7 +55,7 @@ def test_bag_holds_every_message(suite: Suite, tmp_path: Path) -> None:
     settle(lambda: sum(certifier.counts.values()) + sum(recorder.counts.values()), quiet=0.5,
            what="the certifier's and recorder's counts")
     published = {("/" + k.lstrip("/")): v for k, v in {**sim.counts, **certifier.counts}.items()}
-    wait_for(lambda: all(recorder.counts.get(t, 0) >= n for t, n in published.items()), 10.0, "the recorder")
+    wait_for(lambda: all(recorder.counts.get(t, 0) >= n for t, n in published.items()), 60.0, "the recorder")
     recorder.close()
     assert recorder.counts == published
     assert published["/winch_state"] == 30 and published["/cable_state"] == 30
@@ -139,6 +139,9 @@ def test_kill9_leaves_a_readable_bag(suite: Suite, tmp_path: Path, venv_dir: Pat
     proc = _start_recorder(venv_dir, bag, "-p", "chunk_size:=2048")
     try:
         _feed(suite, proc, 300, bag)
+        # written, not only received: the complete chunks hold all but the last few (a recorder
+        # process on a loaded machine may pause longer than the settle's quiet time)
+        wait_for(lambda: sum(1 for _ in bagio.iter_raw(bag, [])) >= 250, 300.0, "250 messages in complete chunks")
         proc.send_signal(signal.SIGKILL)
         proc.communicate(timeout=30)
     finally:

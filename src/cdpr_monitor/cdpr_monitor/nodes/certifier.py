@@ -56,6 +56,7 @@ from cdpr_msgs.msg import CableState, ConfigurationChange, SlackAlarm, WinchStat
 from .. import params, runner
 from ..analysis import change_of_event
 from ..certify import Status, certify_configuration
+from ..interval import format_time
 from ..kinematics import attachment_points_world
 from ..stream import MISSING, Decision, Fault, Plausibility, StreamMonitor, StreamSettings, gap_sequences
 from ..tracker import Cause, SegmentReport
@@ -247,8 +248,8 @@ class Certifier(Node):
         self._last_rx = 0.0  # time.monotonic() of the last arrival
         self._last_drain = time.monotonic()
         self._stop = threading.Event()
-        self.diag_timer = self.create_timer(float(p["diagnostics_period"]), self._on_diagnostics_timer)
-        self.watch_timer = self.create_timer(WATCH_PERIOD, self._on_watch_timer)
+        self.diag_timer = common.wall_timer(self, float(p["diagnostics_period"]), self._on_diagnostics_timer)
+        self.watch_timer = common.wall_timer(self, WATCH_PERIOD, self._on_watch_timer)
 
         # state of the stream (worker thread only; the rules are in cdpr_monitor.stream)
         self._last_status: int | None = None
@@ -562,7 +563,7 @@ class Certifier(Node):
             if msg.changes:
                 what += " and its " + "; ".join(
                     f"{'certified ' if c.certified else ''}change {c.configuration_before or '?'} -> "
-                    f"{c.configuration_after or '?'} in [{c.t_lower:.12g}, {c.t_upper:.12g}] s" for c in msg.changes)
+                    f"{c.configuration_after or '?'} in [{format_time(c.t_lower)}, {format_time(c.t_upper)}] s" for c in msg.changes)
         text = f"{what} withdrawn: segment {revealed_by} does not continue its data ({why})"
         self.get_logger().error(text)
         self._alarm(SlackAlarm.DATA_FAULT, SlackAlarm.ERROR, t, [], text)
@@ -665,13 +666,13 @@ class Certifier(Node):
             self._count(common.TOPIC_CHANGE)
             self.events += 1
             self.get_logger().info(
-                f"configuration change in [{ev.t_lower:.12g}, {ev.t_upper:.12g}] s: "
+                f"configuration change in [{format_time(ev.t_lower)}, {format_time(ev.t_upper)}] s: "
                 f"{common.label(ev.before, n)} -> {common.label(ev.after, n) or '?'}"
             )
             if ev.cause == Cause.QUASI_STATIC_END:
                 self._alarm(SlackAlarm.QUASI_STATIC_LOST, SlackAlarm.ERROR, ev.t_lower, common.one_based(ev.before),
-                            f"the platform leaves the quasi-static regime in [{ev.t_lower:.12g}, "
-                            f"{ev.t_upper:.12g}] s: {ev.reason}", (ev.t_lower, ev.t_upper, ev.certified))
+                            f"the platform leaves the quasi-static regime in [{format_time(ev.t_lower)}, "
+                            f"{format_time(ev.t_upper)}] s: {ev.reason}", (ev.t_lower, ev.t_upper, ev.certified))
             self._cable_alarms(ev)
         data, mid = self._states.serialize(rep)  # published as bytes (see common, "CDR out")
         self._publish_state(data)
@@ -694,7 +695,7 @@ class Certifier(Node):
         certified flag (the cables of :func:`cdpr_monitor.analysis.change_of_event`)."""
         f = change_of_event(ev, self.n_cables)
         when = (f.t_lower, f.t_upper, f.certified)
-        span = f"in [{f.t_lower:.12g}, {f.t_upper:.12g}] s ({'certified' if f.certified else 'NOT certified'})"
+        span = f"in [{format_time(f.t_lower)}, {format_time(f.t_upper)}] s ({'certified' if f.certified else 'NOT certified'})"
         change = f"{f.before} -> {f.after or '?'}, cause {ev.cause.name} of cable {f.cable or '?'}"
         stay = len(f.taut_after) if f.after else len(f.taut_before) - len(f.became_slack)
         for c in f.became_slack:
@@ -908,10 +909,7 @@ class Certifier(Node):
         with self._lock:
             values.update((f"published_{t.lstrip('/')}", n) for t, n in self.counts.items())
         st.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
-        out = DiagnosticArray()
-        out.header.stamp = self.get_clock().now().to_msg()
-        out.status = [st]
-        return out
+        return common.diagnostic_array(self, st)
 
     # -- state for callers ---------------------------------------------------------------------------
     @property

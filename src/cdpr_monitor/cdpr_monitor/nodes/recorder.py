@@ -152,14 +152,12 @@ class Recorder(Node):
                 self.pending.append(name)
             else:
                 self._subscribe(name, typename, self._qos_for(topic))
-        self.discovery_timer = self.create_timer(float(p["discovery_period"]), self._on_discovery_timer)
+        self.discovery_timer = common.wall_timer(self, float(p["discovery_period"]), self._on_discovery_timer)
         # polling and flushing on the steady clock: wall seconds also with use_sim_time (a /clock that
         # has not started or has stopped must not stop the recording)
-        steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self.poll_timer = self.create_timer(self.poll_period, self._poll, clock=steady) \
-            if self._inbox is not None else None
+        self.poll_timer = common.wall_timer(self, self.poll_period, self._poll) if self._inbox is not None else None
         period = float(p["flush_period"])
-        self.flush_timer = self.create_timer(period, self._on_flush_timer, clock=steady) if period > 0 else None
+        self.flush_timer = common.wall_timer(self, period, self._on_flush_timer) if period > 0 else None
         self.get_logger().info(
             f"recording {len(self.subscriptions_by_topic)} topics to {self.output}"
             + (f"; waiting for {self.pending}" if self.pending else "")
