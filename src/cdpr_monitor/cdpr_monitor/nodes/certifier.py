@@ -563,7 +563,8 @@ class Certifier(Node):
             if msg.changes:
                 what += " and its " + "; ".join(
                     f"{'certified ' if c.certified else ''}change {c.configuration_before or '?'} -> "
-                    f"{c.configuration_after or '?'} in [{format_time(c.t_lower)}, {format_time(c.t_upper)}] s" for c in msg.changes)
+                    f"{c.configuration_after or '?'} in [{format_time(c.t_lower)}, {format_time(c.t_upper)}] s"
+                    for c in msg.changes)
         text = f"{what} withdrawn: segment {revealed_by} does not continue its data ({why})"
         self.get_logger().error(text)
         self._alarm(SlackAlarm.DATA_FAULT, SlackAlarm.ERROR, t, [], text)
@@ -695,7 +696,8 @@ class Certifier(Node):
         certified flag (the cables of :func:`cdpr_monitor.analysis.change_of_event`)."""
         f = change_of_event(ev, self.n_cables)
         when = (f.t_lower, f.t_upper, f.certified)
-        span = f"in [{format_time(f.t_lower)}, {format_time(f.t_upper)}] s ({'certified' if f.certified else 'NOT certified'})"
+        span = (f"in [{format_time(f.t_lower)}, {format_time(f.t_upper)}] s "
+                f"({'certified' if f.certified else 'NOT certified'})")
         change = f"{f.before} -> {f.after or '?'}, cause {ev.cause.name} of cable {f.cable or '?'}"
         stay = len(f.taut_after) if f.after else len(f.taut_before) - len(f.became_slack)
         for c in f.became_slack:
