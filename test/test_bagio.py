@@ -20,7 +20,7 @@ def _winch(store, seq: int):
                                          actuator_velocity=arr, commanded_velocity=-arr, outer_tick=seq // 10,
                                          outer_update=seq % 10 == 0, length_error=np.zeros(0),
                                              velocity_error=np.zeros(0), actuator_time_constant_min=0.0,
-                                             actuator_time_constant_max=0.0)
+                                             actuator_time_constant_max=0.0, last_segment=False)
 
 
 def _write(path: Path, n: int, **kwargs) -> bagio.BagWriter:

@@ -181,9 +181,9 @@ def test_restart_at_rest(case: Case, segments: list[WinchSegment], rest_from: in
     mon = _monitor(case)
     later = _feed(again, mon, segments[rest_from + 70 :])
     _check_rest_entry(later, rest_from + 70, again)
-    # the publisher restarts at rest: the same rest lengths from sequence 0, t = 0
-    rest = segments[-1]
-    renumbered = [dataclasses.replace(rest, sequence=k, start=k * rest.duration) for k in range(40)]
+    # the publisher restarts at rest: the last 40 rest segments (they continue each other; a
+    # segment repeated would not: its velocities decay) renumbered from sequence 0, t = 0
+    renumbered = [dataclasses.replace(g, sequence=k, start=k * g.duration) for k, g in enumerate(segments[-40:])]
     assert mon.restarts == 0
     new_run = _feed(again, mon, renumbered)
     assert mon.restarts == 1
