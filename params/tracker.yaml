@@ -12,3 +12,4 @@ tracker:
   acquisition_yaw_step: 30.0      # angle between the start poses of the wide search, deg (0 < step <= 180)
   acquisition_reach: 0.05         # local search: a configuration certified feasible with its pose box farther than this from the pose guess (any coordinate of the 4 reference points), m (> 0), is another equilibrium branch: reported, not taken
   acquisition_backoff: 16         # most segments between two acquisition attempts while the track stays lost (integer >= 1; the wait doubles after each failed attempt, from 1; 1 = every segment)
+  successor_reach: 0.01           # a successor candidate certified feasible counts only if its pose box lies within this distance of the pose at the change (any coordinate of the 4 reference points), m (> 0); one farther away (another equilibrium branch) is named in the change's reason, not counted

@@ -28,9 +28,9 @@ import numpy as np
 
 if TYPE_CHECKING:
     from .params import Case
-    from .verdict import ConfigurationChange
+    from .verdict import ConfigurationChange, DeclaredStart
 
-__all__ = ["analyze_main", "build_parser", "event_dict", "main"]
+__all__ = ["analyze_main", "build_parser", "declared_dict", "event_dict", "main"]
 
 
 def _case_argument(p: argparse.ArgumentParser) -> None:
@@ -150,6 +150,23 @@ def event_dict(e: ConfigurationChange) -> dict[str, Any]:
     }
 
 
+def declared_dict(d: DeclaredStart | None) -> dict[str, Any] | None:
+    """The check of the declared start as the JSON object of ``track --json`` (cables one-based)."""
+    from .params import configuration_label
+
+    if d is None:
+        return None
+    return {
+        "configuration": configuration_label(d.taut),
+        "t": d.t,
+        "proved": d.proved,
+        "status": d.status.name,
+        "cables": [c + 1 for c in d.cables],
+        "bounds": [list(b) for b in d.bounds],
+        "reason": d.reason,
+    }
+
+
 def _track(args: argparse.Namespace) -> int:
     from .params import configuration_label
     from .report import change_line, configuration_table
@@ -178,6 +195,7 @@ def _track(args: argparse.Namespace) -> int:
             "events": [event_dict(e) for e in res.events],
             "status_counts": dict(res.status_counts),
             "initial_configuration": configuration_label(res.initial) if res.initial else None,
+            "declared_start": declared_dict(res.declared_start),
             "final_configuration": configuration_label(res.final) if res.final else None,
             "simulated_seconds": res.simulated,
             "wall_seconds": res.wall,
@@ -194,6 +212,8 @@ def _track(args: argparse.Namespace) -> int:
         d = event_dict(e)
         print(change_line(e.t_lower, e.t_upper, d["from"], d["to"], d["cause"], d["cable"], e.certified, e.reason))
     counts = ", ".join(f"{k} {v}" for k, v in sorted(res.status_counts.items()))
+    if res.declared_start is not None and not res.declared_start.proved:
+        print(f"Declared start: {res.declared_start.reason}")
     print(f"Segments: {counts}")
     for note in res.notes:
         print(f"  uncertified: {note}")

@@ -239,6 +239,10 @@ class TrackerParams:
             same lengths, reported and not taken.
         acquisition_backoff: most segments between two acquisition attempts while the track
             stays lost (the wait doubles after each failed attempt, from 1; >= 1).
+        successor_reach: a successor candidate certified feasible counts as a successor of a
+            change only if its certified pose box lies within this distance of the pose at the
+            event, m (> 0, each coordinate of the 4 reference points); one farther away is
+            another equilibrium branch, named in the change's reason, not counted.
         path: the file the parameters were read from.
     """
 
@@ -254,6 +258,7 @@ class TrackerParams:
     acquisition_yaw_step: float = 30.0
     acquisition_reach: float = 0.05
     acquisition_backoff: int = 16
+    successor_reach: float = 0.01
 
 
 @dataclass(frozen=True, eq=False)
@@ -902,12 +907,15 @@ TRACKER_DEFAULTS: dict[str, float | int] = {
 
 
 #: Acquisition search of Tracker.acquire (cdpr_monitor.acquisition): "local" or "wide", and
-#: the angle (deg) between the wide search's start poses about the vertical.
+#: the angle (deg) between the wide search's start poses about the vertical, its reach (m) and
+#: back-off (segments); the successor reach (m) of Tracker._successor.
 TRACKER_ACQUISITION_DEFAULTS: dict[str, str | float] = {
     "acquisition_search": "local",
     "acquisition_yaw_step": 30.0,
     "acquisition_reach": 0.05,
     "acquisition_backoff": 16,
+    # a continuous change moves the pose by micrometres within the successor window
+    "successor_reach": 0.01,
 }
 
 
@@ -943,6 +951,7 @@ def load_tracker(path: PathLike) -> TrackerParams:
         acquisition_yaw_step=yaw_step,
         acquisition_reach=_positive(sec, "acquisition_reach"),
         acquisition_backoff=_integer(sec, "acquisition_backoff", 1),
+        successor_reach=_positive(sec, "successor_reach"),
     )
 
 

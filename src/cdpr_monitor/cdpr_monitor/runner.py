@@ -19,7 +19,7 @@ from .kinematics import inverse_kinematics, unknowns_from_pose
 from .model import Model
 from .tracker import Tracker, TrackerSettings, initial_tracker
 from .trajectory import CircleTrajectory
-from .verdict import ConfigurationChange, SegmentReport, Status
+from .verdict import ConfigurationChange, DeclaredStart, SegmentReport, Status
 from .winch import WinchSegment
 
 if TYPE_CHECKING:
@@ -59,7 +59,7 @@ class RunResult:
 
     events: list[ConfigurationChange] = field(default_factory=list)
     status_counts: Counter[str] = field(default_factory=Counter)
-    initial: tuple[int, ...] | None = None
+    initial: tuple[int, ...] | None = None  # the declared start if proved at t = 0, else None
     final: tuple[int, ...] | None = None
     simulated: float = 0.0
     wall: float = 0.0
@@ -68,6 +68,7 @@ class RunResult:
     certifications: int = 0  # certify_configuration calls made by the tracker
     reports: list[SegmentReport] = field(default_factory=list)
     segments: list[WinchSegment] = field(default_factory=list)
+    declared_start: DeclaredStart | None = None  # the check of the case's initial configuration
 
 
 def run_case(
@@ -119,5 +120,8 @@ def run_case(
     for status, count in counts.items():
         res.status_counts[Status(status).name] += count
     res.final = setup.tracker.taut
+    res.declared_start = setup.tracker.declared_start
+    if res.declared_start is not None and not res.declared_start.proved:
+        res.initial = None
     res.certifications = setup.tracker.data.certifications
     return res

@@ -22,13 +22,20 @@ import numpy as np
 from scipy.optimize import linprog  # loaded with the module, not at the first change
 
 from .interval import Interval, as_interval, concatenate, cross, matmul, skew
-from .kinematics import geometric_jacobian, geometric_jacobian_interval, geometric_residual, geometric_residual_interval
+from .kinematics import (
+    geometric_jacobian,
+    geometric_jacobian_interval,
+    geometric_residual,
+    geometric_residual_interval,
+    pose_from_unknowns,
+)
 from .linear import gauss_elimination, krawczyk_solve
 from .model import Model
 
 __all__ = [
     "combined_jacobian", "combined_jacobian_interval", "combined_residual", "combined_residual_interval",
-    "gravity_wrench", "gravity_wrench_interval", "no_equilibrium_near", "solve_tensions", "tensions_float",
+    "gravity_wrench", "gravity_wrench_interval", "no_equilibrium_near", "solve_tensions", "stability_float",
+    "tensions_float",
     "wrench_matrix", "wrench_matrix_interval",
 ]
 
@@ -219,3 +226,84 @@ def excludes_equilibrium(model: Model, u: np.ndarray, box: Interval, taut: np.nd
     uh = matmul(u.reshape(1, 6), wrench_matrix_interval(model, box, taut))  # (1, n)
     uw = matmul(u.reshape(1, 6), gravity_wrench_interval(model, box).reshape(6, 1))  # (1, 1)
     return bool(np.all(uh.lo > 0.0) and np.all(uw.hi < 0.0))
+
+
+def stability_float(model: Model, x0: np.ndarray, taut: np.ndarray, step: float = 1e-4) -> float:
+    """Float (not certified) second-order test of the equilibrium of the cables ``taut`` at the
+    float unknowns x0 (12, m): the smallest eigenvalue of the Hessian of the Lagrangian
+    ``L = U + sum_j mu_j (|A_j B_j|^2 - rho_j^2) / 2`` (U = -(M g) . C the potential energy of the
+    weight, mu_j >= 0 the multipliers of x0's stationarity ``grad U + sum mu_j grad g_j = 0``,
+    least squares) on the tangent space of the taut cables' length constraints, in the pose
+    coordinates (platform position, m; rotation vector, rad), divided by the Hessian's norm.
+
+    Negative: x0 is not a local minimum of U on the poses with ``|A_j B_j| <= rho_j`` (with every
+    tension positive the constrained minimum needs this form positive semidefinite): an
+    **unstable** equilibrium, where a quasi-static platform does not rest.  Positive: a strict
+    local minimum (stable).  6 independent cables leave no tangent space: +inf.  NaN when the
+    multipliers are not all positive or not defined (no verdict).  Finite differences with
+    ``step`` (m, rad): for choosing which candidates count, never a certificate."""
+    taut = np.asarray(taut, dtype=np.intp)
+    n = len(taut)
+    p0, r0 = pose_from_unknowns(model, np.asarray(x0[:12], dtype=np.float64))
+    a = model.exit_points[taut]
+    b = model.attachment_points[taut]
+    com_frame = model.com_affine_mid @ model.reference_points  # the centre of mass, platform frame
+    weight = model.weight.mid()
+
+    def parts(q: np.ndarray) -> tuple[float, np.ndarray]:
+        rot = _rotvec(q[3:]) @ r0
+        p = p0 + q[:3]
+        bw = p + b @ rot.T
+        g = 0.5 * np.sum((a - bw) ** 2, axis=1)
+        return float(-weight @ (p + rot @ com_frame)), g
+
+    def grad(f_index: int, h: float) -> np.ndarray:  # central differences of U (-1) or g_j
+        out = np.zeros(6)
+        for k in range(6):
+            e = np.zeros(6)
+            e[k] = h
+            up, gu = parts(e)
+            dn, gd = parts(-e)
+            out[k] = ((up - dn) if f_index < 0 else (gu[f_index] - gd[f_index])) / (2.0 * h)
+        return out
+
+    gu = grad(-1, step)
+    gg = np.array([grad(j, step) for j in range(n)])  # (n, 6)
+    if n >= 6 and np.linalg.matrix_rank(gg) == 6:
+        return float("inf")
+    mu, *_ = np.linalg.lstsq(gg.T, -gu, rcond=None)
+    if not (np.all(np.isfinite(mu)) and np.all(mu > 0.0)):
+        return float("nan")
+
+    def lagrangian(q: np.ndarray) -> float:
+        u, g = parts(q)
+        return u + float(mu @ g)
+
+    hess = np.zeros((6, 6))
+    for i in range(6):
+        for k in range(i, 6):
+            ei = np.zeros(6)
+            ek = np.zeros(6)
+            ei[i] = step
+            ek[k] = step
+            v = (lagrangian(ei + ek) - lagrangian(ei - ek) - lagrangian(-ei + ek) + lagrangian(-ei - ek)) / (
+                4.0 * step * step)
+            hess[i, k] = hess[k, i] = v
+    _, sv, vt = np.linalg.svd(gg)
+    rank = int(np.sum(sv > 1e-9 * max(1.0, float(sv[0]) if len(sv) else 1.0)))
+    tangent = vt[rank:].T  # (6, 6 - rank)
+    if tangent.shape[1] == 0:
+        return float("inf")
+    reduced = tangent.T @ hess @ tangent
+    norm = float(np.linalg.norm(hess, 2))
+    return float(np.linalg.eigvalsh(reduced)[0]) / (norm if norm > 0.0 else 1.0)
+
+
+def _rotvec(w: np.ndarray) -> np.ndarray:
+    """exp([w]x): the rotation of the rotation vector w (rad), Rodrigues' formula."""
+    th = float(np.linalg.norm(w))
+    k = _skew(np.asarray(w, dtype=np.float64))
+    if th < 1e-12:
+        return np.eye(3) + k
+    return np.eye(3) + (np.sin(th) / th) * k + ((1.0 - np.cos(th)) / (th * th)) * (k @ k)
+

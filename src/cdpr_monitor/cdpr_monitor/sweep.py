@@ -60,7 +60,7 @@ from . import params
 from .controller import WinchController
 from .kinematics import inverse_kinematics, unknowns_from_pose
 from .model import Model
-from .tracker import TrackerSettings, initial_tracker
+from .tracker import Tracker, TrackerSettings, initial_tracker
 from .verdict import Status, Verdict
 from .winch import WinchSegment
 
@@ -79,6 +79,7 @@ __all__ = [
     "random_spec",
     "run_one",
     "run_sweep",
+    "start_run",
 ]
 
 # Documented ranges of the random controller settings (the shipped controller.yaml:
@@ -706,6 +707,23 @@ def check_verdict(ref: Any, robot: Mapping[str, Any], v: Verdict, rho: ArrayF, p
     detail = "; ".join(problems) + (f" (smallest float slack margin {sol.min_slack_margin():.3g} m, "
                                     f"smallest tension {sol.min_tension():.3g} N)")
     return ("undecidable" if near else "disagree"), detail, eq_taut, sol
+
+
+def start_run(spec: RunSpec, settings: TrackerSettings, reference: ReferenceFactory | None = None,
+              ) -> tuple[Model, WinchController, Tracker, Solution]:
+    """The model, winch controller and tracker of one run at t = 0, and the float solver's
+    equilibrium at the first pose, whose taut set is the tracker's declared start (the tracker
+    certifies it at the first segment or refuses it and acquires)."""
+    robot_params = params.load_robot(spec.robot_file)
+    ref = (reference or Reference)(robot_dict(robot_params))
+    model = Model.from_params(robot_params)
+    p, R = spec.trajectory.pose(0.0)
+    rho0 = inverse_kinematics(model, p, R) + spec.extra_length
+    eq0 = ref.equilibrium(rho0, p, R)
+    ctl = WinchController(model, _Controller(spec.gain, spec.time_constant, spec.inner_period, spec.inner_per_outer),
+                          spec.trajectory, rho0, np.zeros(model.n_cables))
+    tracker = initial_tracker(model, settings, tuple(sorted(eq0.taut)), unknowns_from_pose(model, eq0.p, eq0.R))
+    return model, ctl, tracker, eq0
 
 
 def run_one(spec: RunSpec, *, samples_per_segment: int = 3, tolerances: Tolerances | None = None,

@@ -23,7 +23,13 @@ certified on a step shorter than ``epsilon`` it locates the change:
   cables violated at once, or several successors feasible).
 
 Nothing is guessed: without a configuration the tracker has none until
-:meth:`Tracker.acquire` certifies exactly one (a REACQUIRED change).
+:meth:`Tracker.acquire` certifies exactly one (a REACQUIRED change).  A configuration
+declared at the start (:func:`initial_tracker`, or ``Tracker.taut`` set before the first
+segment) is certified at the first segment's start s = 0 before the tracker goes on in it
+(:attr:`Tracker.declared_start`, a :class:`~cdpr_monitor.verdict.DeclaredStart`): proved
+(FEASIBLE, or NEAR_TAUT at rest), or refused, naming the certified violations, and then
+acquired instead (:meth:`Tracker.acquire`).  C is *continuous* (its changes certifiable) only
+from a certified start on: a proved FEASIBLE start, an acquisition, a certified successor.
 
 Bounded work: every segment (its acquisition included) may use at most
 ``max_certifications`` certifications; when that bound is reached the segment is
@@ -45,6 +51,7 @@ are uncertified and their bracket starts at :attr:`Tracker.hole_since`).
 
 from __future__ import annotations
 
+import decimal
 import math
 from dataclasses import dataclass, field
 from itertools import combinations
@@ -59,15 +66,25 @@ from .fastcert import certify_configuration_fast
 from .interval import Interval, IntervalError
 from .kinematics import distances_interval
 from .model import Model
-from .params import TRACKER_DEFAULTS, configuration_label
-from .statics import no_equilibrium_near
-from .verdict import Cause, ConfigurationChange, SegmentReport, Status, Successor, Verdict, worse
+from .params import TRACKER_ACQUISITION_DEFAULTS, TRACKER_DEFAULTS, configuration_label
+from .statics import no_equilibrium_near, stability_float
+from .verdict import (
+    Cause,
+    ConfigurationChange,
+    DeclaredStart,
+    SegmentReport,
+    Status,
+    Successor,
+    Verdict,
+    worse,
+)
 from .winch import WinchSegment, length_enclosure
 from .workspace import Data
 
 __all__ = [
     "Cause",
     "ConfigurationChange",
+    "DeclaredStart",
     "SegmentReport",
     "Successor",
     "Tracker",
@@ -115,6 +132,10 @@ class TrackerSettings:
     # can be certified, e.g. coarse measured inputs); 1 = an attempt on every segment
     acquisition_backoff: int = 16
     backend: str = "compiled"
+    # m: a successor candidate certified FEASIBLE counts as a successor of a change only if its
+    # certified pose box lies within this distance of the pose at the event (each coordinate of
+    # the 4 reference points; Tracker._successor); one farther away is another equilibrium branch
+    successor_reach: float = float(TRACKER_ACQUISITION_DEFAULTS["successor_reach"])
 
     def __post_init__(self) -> None:
         check_backend(self.backend)
@@ -135,6 +156,7 @@ class TrackerSettings:
             acquisition_reach=float(getattr(tracker, "acquisition_reach", 0.05)),
             acquisition_backoff=int(getattr(tracker, "acquisition_backoff", 16)),
             backend=backend,
+            successor_reach=float(getattr(tracker, "successor_reach", TRACKER_ACQUISITION_DEFAULTS["successor_reach"])),
         )
 
 
@@ -238,7 +260,9 @@ class Tracker:
     data: Data = field(init=False)  # the model's workspace, Data(model)
     segments: int = 0
     last_sequence: int | None = None
-    _continuous: bool = True  # C certified without a hole since the last change
+    # C certified without a hole since the last change (False until a certified start: a
+    # declared start proved FEASIBLE at s = 0, an acquisition, a certified successor)
+    _continuous: bool = False
     _step: float = 0.0  # last certified step length (s), carried over segments
     _stretch_end: float = 0.0
     _work: int = 0  # certifications made for the current segment
@@ -253,11 +277,25 @@ class Tracker:
     _prev_uncertain: bool = False  # the last segment's status was UNCERTAIN
     _failed_acquisitions: int = 0  # consecutive failed attempts of the current loss
     _acquisition_wait: int = 0  # segments to skip before the next attempt
+    # the check of the configuration declared at the start (None: none was declared, or the
+    # first segment has not come yet); made once, at the first segment
+    declared_start: DeclaredStart | None = None
+    _start_checked: bool = False
+    # segments that reached the work bound (max_certifications) and the sequence number and
+    # end time (s) of the last one (the certifier's /diagnostics name it)
+    work_bound_segments: int = 0
+    work_bound_last: tuple[int, float] | None = None
+    _bound_hit: bool = False  # the current segment reached the work bound
 
     def __post_init__(self) -> None:
         self.data = Data(self.model)
 
     # -- public API ---------------------------------------------------------------
+    @property
+    def start_pending(self) -> bool:
+        """A declared configuration waits for its check at the first segment (:attr:`declared_start`)."""
+        return not self._start_checked and self.taut is not None
+
     def process(self, seg: WinchSegment) -> SegmentReport:
         """Certify one segment (segments must come in order, without gaps).
 
@@ -269,10 +307,68 @@ class Tracker:
         self.last_sequence = seg.sequence
         self._work = 0
         self._limit = self.settings.max_certifications
+        self._bound_hit = False
         try:
-            return self._advance(seg) if self.taut is not None else self._process(seg)
+            refused = None
+            if not self._start_checked:
+                self._start_checked = True
+                if self.taut is not None:
+                    refused = self._check_start(seg)
+            rep = self._advance(seg) if self.taut is not None else self._process(seg)
+            return rep if refused is None else _with_refusal(rep, refused)
         finally:
             self._limit = None
+
+    def _check_start(self, seg: WinchSegment) -> DeclaredStart | None:
+        """Certify the declared configuration C at the single time s = 0 of the first segment
+        (:attr:`declared_start`).  FEASIBLE: C holds there, continuous from here on; NEAR_TAUT
+        (at rest): pose and tensions certified, the near-taut cables within delta of taut, C
+        kept but not continuous (as after a near-taut stretch); anything else: refused, C is
+        dropped (the caller acquires) and the refusal is returned."""
+        assert self.taut is not None
+        taut = self.taut
+        label = configuration_label(taut)
+        t = seg.start
+        try:
+            v = self._certify(taut, seg, 0.0, 0.0, self.guess)
+        except WorkBoundReached:
+            self._bound_reached(seg)
+            v = None
+        if v is not None and v.status in (Status.FEASIBLE, Status.NEAR_TAUT):
+            if v.status == Status.FEASIBLE:
+                self._continuous = True
+                why = f"declared configuration {label} certified feasible at t = {t:.12g} s"
+            else:
+                self._continuous = False
+                self.hole_since = _down(t)
+                why = f"declared configuration {label} certified near-taut at t = {t:.12g} s ({v.reason})"
+            self.declared_start = DeclaredStart(taut, t, True, v.status, (), (), why)
+            return None
+        cables: tuple[int, ...] = ()
+        bounds: tuple[tuple[float, float], ...] = ()
+        if v is None:
+            status, detail = Status.UNCERTAIN, f"work bound of {self.settings.max_certifications} certifications reached"
+        elif v.status == Status.UNFEASIBLE and v.tensions is not None and v.margins is not None:
+            status = v.status
+            cables = tuple(v.violated)
+            enc = [v.tensions if c in taut else v.margins for c in cables]
+            bounds = tuple((float(e.lo[c]), float(e.hi[c])) for e, c in zip(enc, cables))
+            detail = "; ".join(
+                f"cable {c + 1}'s {'tension' if c in taut else 'slack margin'} is "
+                f"{_enclosure(lo, hi)} {'N' if c in taut else 'm'} < 0"
+                for c, (lo, hi) in zip(cables, bounds)
+            )
+            undecided = [c + 1 for c in v.straddling]
+            if undecided:
+                detail += f" (cable(s) {undecided} not decided)"
+        else:
+            status, detail = v.status, f"not certified ({v.reason})"
+        why = f"declared configuration {label} refused at t = {t:.12g} s: {detail}; acquiring instead"
+        self.declared_start = DeclaredStart(taut, t, False, status, cables, bounds, why)
+        self._guide = taut
+        self.taut = None
+        self._continuous = False
+        return self.declared_start
 
     def _process(self, seg: WinchSegment) -> SegmentReport:
         if self.taut is None:
@@ -288,6 +384,7 @@ class Tracker:
                 found = self.acquire(seg, 0.0)
             except WorkBoundReached:
                 self._back_off()
+                self._bound_reached(seg)
                 return SegmentReport(
                     seg.sequence, seg.start, seg.end, Status.UNCERTAIN, None, None, (), 0,
                     f"work bound of {self.settings.max_certifications} certifications reached "
@@ -307,6 +404,13 @@ class Tracker:
             rep = self._advance(seg)
             return rep._replace(events=(acq,) + rep.events)
         return self._advance(seg)
+
+    def _bound_reached(self, seg: WinchSegment) -> None:
+        """The work bound stopped the certification of ``seg`` (counted once per segment)."""
+        if not self._bound_hit:
+            self._bound_hit = True
+            self.work_bound_segments += 1
+            self.work_bound_last = (seg.sequence, seg.end)
 
     def _back_off(self) -> None:
         """One more failed acquisition attempt: wait 1, 2, 4, ... segments (at most
@@ -687,6 +791,7 @@ class Tracker:
                 stretch_start = s
             assert self.taut is not None
             if isinstance(stop, WorkBoundReached):
+                self._bound_reached(seg)
                 why = f"work bound of {self.settings.max_certifications} certifications reached"
             elif isinstance(stop, _PoseLost):
                 why = f"pose not certified at t = {seg.start + stop.s:.12g} s itself ({stop.reason})"
@@ -817,9 +922,12 @@ class Tracker:
             cands = [tuple(c for c in taut if c != j)]
             later = []
         assert p.z is not None
-        kind, nxt, others, s_succ = self._successor(taut, j, cands, later, seg, b, p.z[:12])
+        kind, nxt, others, s_succ, aside = self._successor(taut, j, cands, later, seg, b, p.z[:12])
         t_succ = seg.start + s_succ
         names = tuple(v.taut for v in others)
+        aside_note = "not counted as successors: " + "; ".join(aside) if aside else ""
+        if aside:
+            note = (note + "; " if note else "") + aside_note
         if kind == Successor.UNIQUE:
             assert nxt is not None and nxt.z is not None
             self.taut = nxt.taut
@@ -864,7 +972,8 @@ class Tracker:
                 t_lo, t_hi, taut, nxt.taut, cause, j, False,
                 f"successor ambiguous: {configuration_label(nxt.taut)} certified feasible at "
                 f"t = {t_succ:.12g} s, "
-                + (f"not excluded: {labels}" if labels else "other cables not certified in between"),
+                + (f"not excluded: {labels}" if labels else "other cables not certified in between")
+                + (f"; {aside_note}" if aside else ""),
                 kind, names, t_succ,
             )
         if kind == Successor.AMBIGUOUS:
@@ -874,12 +983,14 @@ class Tracker:
                 f"no successor configuration certified feasible up to t = {t_succ:.12g} s"
                 + (f" (not decided: {labels})" if labels else "")
             )
+        if aside:
+            why += f"; {aside_note}"
         return ConfigurationChange(t_lo, t_hi, taut, (), cause, j, False, why, kind, names)
 
     def _successor(
         self, taut: tuple[int, ...], j: int, cands: list[tuple[int, ...]], later: list[tuple[int, ...]],
         seg: WinchSegment, b: float, guess: np.ndarray,
-    ) -> tuple[Successor, Verdict | None, list[Verdict], float]:
+    ) -> tuple[Successor, Verdict | None, list[Verdict], float, list[str]]:
         """The successor of C = ``taut`` after the change of cable j located in (a, b].
 
         Every candidate is certified at the single time s = b + successor_probe, then,
@@ -891,18 +1002,37 @@ class Tracker:
         and signs): no other cable changes in between, so (II-H: a change lasts
         until the next event) C' is the configuration just after the change.
         ``later`` candidates (5 cables) are tried at an s where every one of
-        ``cands`` is certified UNFEASIBLE.  Returns (kind, the feasible candidate or
-        None, the candidates not certified UNFEASIBLE besides it, s)."""
+        ``cands`` is certified UNFEASIBLE.
+
+        A FEASIBLE candidate counts as a successor only if it is *near and stable*
+        (:meth:`_set_aside`): its certified pose box within ``successor_reach`` of the pose at
+        the event (``guess``), and, with fewer than 6 cables, its equilibrium not unstable by
+        the float second-order test (:func:`~cdpr_monitor.statics.stability_float`).  One set
+        aside is named (``aside``), neither counted as a competing successor nor followed;
+        it still prevents a NO_QUASI_STATIC outcome (it is then an undecided candidate).
+        Returns (kind, the feasible candidate or None, the candidates not certified
+        UNFEASIBLE besides it, s, the descriptions of those set aside)."""
         eps = self.settings.epsilon
         end = min(seg.duration, b + max(self.settings.successor_window, self.settings.successor_probe))
         s = min(seg.duration, b + self.settings.successor_probe)
         step = 4.0 * eps
         kind, nxt, others = Successor.NONE_CERTIFIED, None, []
+        aside: list[str] = []
         while True:
             vs = [self._certify(c, seg, s, s, guess) for c in cands]
             if later and all(v.status == Status.UNFEASIBLE for v in vs):
                 vs += [self._certify(c, seg, s, s, guess) for c in later]
-            feas = [v for v in vs if v.status == Status.FEASIBLE]
+            feas = []
+            far: list[Verdict] = []
+            aside = []
+            for v in vs:
+                if v.status == Status.FEASIBLE:
+                    why = self._set_aside(v, guess)
+                    if why:
+                        far.append(v)
+                        aside.append(why)
+                    else:
+                        feas.append(v)
             open_ = [
                 v for v in vs
                 if v.status not in (Status.FEASIBLE, Status.UNFEASIBLE) and not self._excluded(v.taut, guess, seg, s)
@@ -910,18 +1040,36 @@ class Tracker:
             if len(feas) == 1 and not open_:
                 changed = (set(taut) ^ set(feas[0].taut)) | {j}
                 if s == b or self._unchanged(feas[0].taut, seg, b, s, changed, guess, 6):
-                    return Successor.UNIQUE, feas[0], [], s
+                    return Successor.UNIQUE, feas[0], [], s, aside
             if len(feas) > 1:
-                return Successor.AMBIGUOUS, None, feas + open_, s
-            if not feas and not open_:
-                return Successor.NO_QUASI_STATIC, None, [], s
+                return Successor.AMBIGUOUS, None, feas + open_, s, aside
+            if not feas and not open_ and not far:
+                return Successor.NO_QUASI_STATIC, None, [], s, aside
             kind = Successor.AMBIGUOUS if feas else Successor.NONE_CERTIFIED
             nxt = feas[0] if feas else None
-            others = open_
+            others = open_ if feas else open_ + far
             if s >= end:
-                return kind, nxt, others, s
+                return kind, nxt, others, s, aside
             s = min(end, b + step)
             step *= 4.0
+
+    def _set_aside(self, v: Verdict, pose: np.ndarray) -> str:
+        """Why the FEASIBLE candidate ``v`` does not count as a successor at the pose ``pose``
+        (12 unknowns, the float pose of C at the event), or "" when it counts: its certified
+        box farther than ``successor_reach`` from the pose (another equilibrium branch: the
+        quasi-static platform moves continuously, micrometres within the successor window),
+        or, with fewer than 6 cables, its equilibrium unstable by the float second-order test
+        (:func:`~cdpr_monitor.statics.stability_float`, a negative value; not certified)."""
+        d = _distance(v, np.asarray(pose[:12], dtype=np.float64))
+        label = configuration_label(v.taut)
+        why = []
+        if d > self.settings.successor_reach:
+            why.append(f"{d:.3g} m from the pose (successor_reach {self.settings.successor_reach:g} m)")
+        if len(v.taut) < 6 and v.z is not None:
+            lam = stability_float(self.model, v.z[:12], np.asarray(v.taut, dtype=np.intp))
+            if lam < 0.0:
+                why.append(f"its equilibrium unstable (float second-order test {lam:.3g})")
+        return f"{label} certified feasible but " + " and ".join(why) if why else ""
 
     def _excluded(self, taut: tuple[int, ...], x: np.ndarray, seg: WinchSegment, s: float) -> bool:
         """``taut`` proven to have no solution at any pose within ``successor_radius``
@@ -964,6 +1112,23 @@ class Tracker:
         return self._unchanged(taut, seg, lo, mid, changed, guess, depth - 1) and self._unchanged(
             taut, seg, mid, hi, changed, guess, depth - 1
         )
+
+
+def _enclosure(lo: float, hi: float, digits: int = 6) -> str:
+    """``[lo, hi]`` to ``digits`` significant digits, rounded outward from the floats' exact
+    decimal values (the printed range contains the certified one)."""
+    a = decimal.Context(prec=digits, rounding=decimal.ROUND_FLOOR).create_decimal(lo)
+    b = decimal.Context(prec=digits, rounding=decimal.ROUND_CEILING).create_decimal(hi)
+    return f"[{a:g}, {b:g}]"
+
+
+def _with_refusal(rep: SegmentReport, refused: DeclaredStart) -> SegmentReport:
+    """The first segment's report after a refused declared start: the refusal heads the reason
+    of its REACQUIRED change, or, without one (the acquisition failed), the report's reason."""
+    if rep.events and rep.events[0].cause == Cause.REACQUIRED:
+        first = rep.events[0]
+        return rep._replace(events=(first._replace(reason=f"{refused.reason}; {first.reason}"),) + rep.events[1:])
+    return rep._replace(reason=f"{refused.reason}; {rep.reason}" if rep.reason else refused.reason)
 
 
 def _sum_inward(a: float, b: float, lower: bool) -> float:

@@ -12,7 +12,8 @@ and the tracker (:mod:`cdpr_monitor.tracker`):
 * :class:`Verdict`: one configuration over one time interval;
 * :class:`Cause`, :class:`Successor`, :class:`ConfigurationChange`: a change of
   configuration (values of ``cdpr_msgs/ConfigurationChange``);
-* :class:`SegmentReport`: the tracker's verdict for one winch segment.
+* :class:`SegmentReport`: the tracker's verdict for one winch segment;
+* :class:`DeclaredStart`: whether a configuration declared at the start was certified there.
 
 Times in s, lengths and margins in m, tensions in N; cables are zero-based.
 """
@@ -32,6 +33,7 @@ __all__ = [
     "STATICS_FAILURES",
     "Cause",
     "ConfigurationChange",
+    "DeclaredStart",
     "Failure",
     "FailureError",
     "SegmentReport",
@@ -313,3 +315,25 @@ class SegmentReport(NamedTuple):
     reason: str
     work: int = 0  # certifications made for this segment (bounded by max_certifications)
     near_taut_tolerance: float = 0.0  # delta (m) of a NEAR_TAUT status, else 0
+
+
+class DeclaredStart(NamedTuple):
+    """The check of a configuration declared at the start (``Tracker.declared_start``): the
+    declared configuration ``taut`` certified at the single time ``t`` (s, absolute: the start
+    of the first segment) by the tracker's own certification.
+
+    ``proved``: certified FEASIBLE there (or NEAR_TAUT: pose and tensions certified, the named
+    slack cables within ``near_taut_tolerance`` of taut), the tracker goes on in it; otherwise
+    refused: the tracker re-acquires instead and nothing is published in its name.
+    ``status`` is the certification's status; ``cables`` (zero-based) the certified violations
+    (a slack cable with margin < 0, a dominant cable with tension < 0), ``bounds`` the enclosure
+    of each one's margin (m) or tension (N), in the same order; ``reason`` says it in words
+    (one-based cable numbers)."""
+
+    taut: tuple[int, ...]
+    t: float
+    proved: bool
+    status: Status
+    cables: tuple[int, ...]
+    bounds: tuple[tuple[float, float], ...]
+    reason: str

@@ -46,7 +46,7 @@ from .. import params, runner
 from ..certify import Status, certify_configuration
 from ..kinematics import attachment_points_world
 from ..stream import MISSING, Decision, Fault, Plausibility, StreamMonitor, StreamSettings, gap_sequences
-from ..tracker import Cause, SegmentReport
+from ..tracker import Cause, DeclaredStart, SegmentReport
 from ..winch import WinchSegment
 from . import common
 
@@ -71,7 +71,9 @@ PARAMETERS: common.ParameterTable = {
     **common.case_file_parameters("robot", "trajectory", "tracker"),
     "initial_configuration": P(
         "", "taut cables at segment 0, e.g. '345678'; '' = the case's initial state; "
-        "'acquire' = certify it from the first segment"),
+        "'acquire' = certify it from the first segment. A declared configuration is certified at the first "
+        "segment's start before anything is published in its name; if it does not hold there it is refused "
+        "(ERROR DATA_FAULT alarm naming the failing cables) and the configuration is acquired instead"),
     "time_tolerance": P(1e-9, "allowed mismatch between a segment's start and the previous end, s", lo=0.0, hi=1.0),
     "diagnostics_period": P(1.0, "period of /diagnostics, s (wall)", lo=0.01, hi=60.0),
     "lag_warning": P(1.0, "wall-clock lag behind the winch above which diagnostics WARN, s", lo=0.0, hi=1.0e6,
@@ -231,6 +233,7 @@ class Certifier(Node):
         # state of the stream (worker thread only; the rules are in cdpr_monitor.stream)
         self._last_status: int | None = None
         self._last_taut: tuple[int, ...] | None = self.tracker.taut
+        self._declared_reported = False  # the check of the declared start was logged and alarmed
         self._last_pose: common.MidPose | None = None
         # figures (read by the diagnostics timer)
         self.counts: dict[str, int] = {}
@@ -259,7 +262,8 @@ class Certifier(Node):
         self._intake = threading.Thread(target=self._intake_loop, name="certifier-intake", daemon=True)
         self._worker.start()
         self._intake.start()
-        label = common.label(self.tracker.taut, self.n_cables) if self.tracker.taut else "to acquire"
+        label = (f"{common.label(self.tracker.taut, self.n_cables)} declared (to be certified at the first "
+                 "segment)") if self.tracker.taut else "to acquire"
         self.get_logger().info(f"robot {self.robot_name} ({self.n_cables} cables), initial configuration {label}")
         # last: kernel loaded, subscription up (winch_sim waits for this: common.ReadyAnnouncer)
         self.ready = common.ReadyAnnouncer(self, common.ROLE_CERTIFIER, {"winch_state": self._winch_handle})
@@ -432,6 +436,9 @@ class Certifier(Node):
             self.tracker.taut = None
             rep = SegmentReport(seq, seg.start, seg.end, Status.FAILED, None, None, (), 0, f"internal error: {err!r}")
         t1 = time.monotonic()
+        if not self._declared_reported and self.tracker.declared_start is not None:
+            self._declared_reported = True
+            self._declared_start(self.tracker.declared_start)
         self._publish_report(rep)
         t_pub = time.time()
         self.certified += 1
@@ -442,6 +449,16 @@ class Certifier(Node):
         self.latency_sum += self.latency_last
         self.processing_max = max(self.processing_max, t1 - t0)
         self.processing_sum += t1 - t0
+
+    def _declared_start(self, d: DeclaredStart) -> None:
+        """The declared start's check, before anything of its segment is published: proved
+        (log), or refused (log ERROR, DATA_FAULT alarm ERROR naming the cables, last_fault)."""
+        if d.proved:
+            self.get_logger().info(d.reason)
+            return
+        self.get_logger().error(d.reason)
+        self.last_fault = d.reason
+        self._alarm(SlackAlarm.DATA_FAULT, SlackAlarm.ERROR, d.t, common.one_based(d.cables), d.reason)
 
     def _report(self, f: Fault) -> None:
         """Log and alarm one stream fault (DATA_FAULT: ERROR, or WARN for restarts / late starts)."""
@@ -695,8 +712,16 @@ class Certifier(Node):
             message = f"lagging {lag:.3f} s behind the winch ({behind} segments waiting)"
         st = DiagnosticStatus(level=level, name=f"{self.get_fully_qualified_name()}: certification",
                               message=message, hardware_id=self.hardware_id)
+        declared = self.tracker.declared_start
+        if self.tracker.start_pending:
+            said = f"{common.label(taut, self.n_cables)} declared, not yet certified"
+            taut = None  # nothing in its name before it is certified
+        else:
+            said = declared.reason if declared is not None else "none declared"
+        bound = self.tracker.work_bound_last
         values = {
             "configuration": common.label(taut, self.n_cables) if taut else "unknown",
+            "declared_start": said,
             "status": Status(status).name if status is not None else "NONE",
             "segments_received": self.received,
             "segments_processed": self.processed,
@@ -726,6 +751,9 @@ class Certifier(Node):
             "interleaved": mon.interleaved,
             "last_fault": self.last_fault,
             "worker_scheduling": self.worker_scheduling,
+            "work_bound_segments": self.tracker.work_bound_segments,
+            "work_bound_last_sequence": bound[0] if bound is not None else -1,
+            "work_bound_last_t_end_s": f"{bound[1]:.9f}" if bound is not None else "",
         }
         with self._lock:
             values.update((f"published_{t.lstrip('/')}", n) for t, n in self.counts.items())
