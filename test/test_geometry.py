@@ -238,7 +238,7 @@ def test_robocrane_event_brackets_hold_the_oracle(crane_run: runner.RunResult, c
     checked = 0
     for k, rep in enumerate(run.reports):
         for ev in rep.events:
-            if ev.t_lower <= 1e-6:  # the start pose is not feasible for 123456 (change at t = 0)
+            if ev.t_lower <= 1e-6:  # the REACQUIRED change at t = 0 (the declared 123456 is refused)
                 continue
             seg = run.segments[k]
             kind = "taut" if ev.cause == Cause.CABLE_BECAME_TAUT else "zero_tension"

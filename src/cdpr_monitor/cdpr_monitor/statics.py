@@ -240,7 +240,8 @@ def stability_float(model: Model, x0: np.ndarray, taut: np.ndarray, step: float 
     tension positive the constrained minimum needs this form positive semidefinite): an
     **unstable** equilibrium, where a quasi-static platform does not rest.  Positive: a strict
     local minimum (stable).  6 independent cables leave no tangent space: +inf.  NaN when the
-    multipliers are not all positive or not defined (no verdict).  Finite differences with
+    multipliers are not all positive, or x0 is not stationary (relative residual above 1e-6):
+    no equilibrium of these cables there, nothing said.  Finite differences with
     ``step`` (m, rad): for choosing which candidates count, never a certificate."""
     taut = np.asarray(taut, dtype=np.intp)
     n = len(taut)
@@ -272,8 +273,9 @@ def stability_float(model: Model, x0: np.ndarray, taut: np.ndarray, step: float 
     if n >= 6 and np.linalg.matrix_rank(gg) == 6:
         return float("inf")
     mu, *_ = np.linalg.lstsq(gg.T, -gu, rcond=None)
-    if not (np.all(np.isfinite(mu)) and np.all(mu > 0.0)):
-        return float("nan")
+    residual = float(np.linalg.norm(gu + gg.T @ mu))
+    if not (np.all(np.isfinite(mu)) and np.all(mu > 0.0) and residual <= 1e-6 * float(np.linalg.norm(gu))):
+        return float("nan")  # not an equilibrium of these cables (in floats)
 
     def lagrangian(q: np.ndarray) -> float:
         u, g = parts(q)

@@ -767,6 +767,9 @@ def run_one(spec: RunSpec, *, samples_per_segment: int = 3, tolerances: Toleranc
         res.certified_events += sum(1 for e in rep.events if e.certified)
         if k == 0 and rep.status != Status.FEASIBLE and not rep.events:
             res.initial_not_certified += 1
+        if k == 0 and tracker.declared_start is not None and not tracker.declared_start.proved:
+            # the float solver's start refused by the certifier (it acquires instead)
+            res.notes.append(f"run {spec.index}: {tracker.declared_start.reason}")
         if rep.taut is not None:
             res.configurations.add(params.configuration_label(rep.taut))
         if rep.status != Status.FEASIBLE or any(not e.certified for e in rep.events):

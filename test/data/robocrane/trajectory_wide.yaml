@@ -1,8 +1,9 @@
 # Test trajectory (test/test_geometry.py): a horizontal circle of radius 1.75 m around the
 # RoboCrane's home pose (0, 0, 1.5), constant identity orientation, in 10 s. Beyond about 1.5 m
 # from the centre some tensions of the 6-cable configuration are negative: at the start
-# (1.75, 0, 1.5) cable 1's tension reaches zero at once, then the platform hangs on 5 and 4
-# cables (23456, 3456, 13456 in the first 1.2 s, every change certified).
+# (1.75, 0, 1.5) the declared 123456 does not hold (cable 1's tension -0.92 N): the tracker
+# refuses it and acquires 23456 at t = 0, then the platform hangs on 5 and 4 cables (23456,
+# 3456, 13456 in the first 1.2 s, every change certified).
 # Units: metres, seconds, radians. World frame: z up (REP 103).
 trajectory:
   kind: circle                    # trajectory kind (only 'circle' is supported)
