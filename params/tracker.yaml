@@ -5,7 +5,7 @@ tracker:
   max_subdivision_depth: 40       # maximal number of halvings of one time step (integer >= 1); with 1 ms segments epsilon binds first
   krawczyk_inflation: 2.0         # inflation factor applied around a point solution before the Krawczyk test (dimensionless, >= 1)
   successor_probe: 0.0            # t_alpha, offset after an event enclosure's upper bound where successor feasibility is tested, s (>= 0; 0 => at the upper bound)
-  max_certifications: 200         # work bound: certifications per segment, acquisition included (integer >= 1); when reached the rest of the segment is UNCERTAIN ("work bound reached"); ~50 us each => <= ~10 ms per segment
+  max_certifications: 1000        # work bound: certifications per segment, acquisition included (integer >= 1); when reached the rest of the segment is UNCERTAIN ("work bound reached"); ~50 us each => <= ~50 ms per segment; chosen from the measured distribution (scripts/work_distribution.py: max 992 in 125 000 segments)
   near_taut_tolerance: 1.0e-8     # delta of the NEAR_TAUT verdict, m (>= 0): a slack margin enclosed in [-delta, delta] is certified within delta of taut
   acquisition_limit: 2000         # most configurations certified by one re-acquisition (integer >= 1); beyond, only those of the cables nearest to taut
   acquisition_search: local       # Tracker.acquire: 'local' (from the pose guess; the uniqueness region is stated) or 'wide' (also from the guess rotated about the vertical: finds other branches, reports ambiguity)

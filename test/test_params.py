@@ -110,14 +110,14 @@ def test_tracker_values_and_defaults(tmp_path: pathlib.Path) -> None:
     trk = load_tracker(PARAMS / "tracker.yaml")
     assert trk.epsilon == 1.0e-9
     assert (trk.max_subdivision_depth, trk.krawczyk_inflation) == (40, 2.0)
-    assert (trk.max_certifications, trk.near_taut_tolerance, trk.successor_probe) == (200, 1.0e-8, 0.0)
+    assert (trk.max_certifications, trk.near_taut_tolerance, trk.successor_probe) == (1000, 1.0e-8, 0.0)
     empty = tmp_path / "tracker.yaml"
     empty.write_text("tracker: {}\n")
     dflt = load_tracker(empty)
     assert (dflt.epsilon, dflt.max_subdivision_depth, dflt.max_certifications, dflt.near_taut_tolerance) == (
         1.0e-9,
         40,
-        200,
+        1000,
         1.0e-8,
     )
 

@@ -38,7 +38,7 @@ C5, C6 = (0, 1, 4, 5, 7), (0, 1, 2, 4, 5, 7)  # 12568, 123568
 
 
 def _high_gain() -> runner.Setup:
-    """The high-gain case with its default work bound (200 certifications per segment):
+    """The high-gain case with its default work bound (1000 certifications per segment):
     its 5-cable segments need about 110 (the approach of a tension to 0, with the
     tensions' mean-value form in time; about 4000 without it, see docs/performance.md)."""
     return runner.build(params.load_case(PARAMS / "case_paper_high_gain.yaml"))
@@ -151,7 +151,7 @@ def test_sweep_seed3_run6_quasi_static_end() -> None:
 
 
 def test_sweep_seed3_run6_default_work_bound() -> None:
-    """With the default work bound (200 certifications per segment) the approach of the
+    """With the default work bound (1000 certifications per segment) the approach of the
     tension to 0 fits in it (the tensions' mean-value form in time): the same certified
     quasi-static ends as with a bound of 20000, every segment within the bound."""
     _, _, reps = _sweep_run(3, 6, 0.5, work=None)

@@ -896,9 +896,11 @@ TRACKER_DEFAULTS: dict[str, float | int] = {
     "max_subdivision_depth": 40,
     "krawczyk_inflation": 2.0,
     "successor_probe": 0.0,
-    # the paper case's busiest segment (an event: halvings, location, successors)
-    # needs 106; about 50 us each in the compiled kernel: <= ~10 ms per segment
-    "max_certifications": 200,
+    # from the measured distribution of certifications per segment (scripts/work_distribution.py,
+    # docs/performance.md "The work bound"): 125 000 segments of the paper circle, the
+    # high-gain circle and 15 sweep seeds, p99.99 744, max 992 (seed 36 run 2), none above
+    # 1000; about 50 us each in the compiled kernel (quiet machine): <= ~50 ms per segment
+    "max_certifications": 1000,
     # 10 nm: far below a cable's elastic stretch, far above the ~1e-10 m margin
     # enclosures of the paper case at rest
     "near_taut_tolerance": 1.0e-8,
