@@ -75,6 +75,7 @@ def summary(name: str, works: list[int], where: list[str], top: int) -> dict[str
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Measure and print (see the module doc); returns the exit code."""
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--cap", type=int, default=20000, help="work bound while measuring (default 20000)")
     ap.add_argument("--seeds", type=int, nargs="*", default=[36, 40, 1, 2, 3], help="sweep seeds")
@@ -98,7 +99,8 @@ def main(argv: list[str] | None = None) -> int:
         json.dump({"cap": a.cap, "sources": rows, "wall_s": time.perf_counter() - t0}, sys.stdout, indent=2)
         print()
         return 0
-    head = "".join(f"{k:>9}" for k in rows[0]["percentiles"]) + f"{'max':>7}" + "".join(f"{'>' + str(b):>7}" for b in BOUNDS)
+    head = ("".join(f"{k:>9}" for k in rows[0]["percentiles"]) + f"{'max':>7}"  # type: ignore[attr-defined]
+            + "".join(f"{'>' + str(b):>7}" for b in BOUNDS))
     print(f"certifications per segment (work bound raised to {a.cap} while measuring)")
     print(f"{'source':44}{'segments':>9}" + head)
     for r in rows:

@@ -51,7 +51,8 @@ def test_wrong_declared_start_is_refused_with_an_alarm(suite: Suite) -> None:
     wait_for(lambda: any(a.kind == SlackAlarm.DATA_FAULT for a in listener.alarms), 10.0, "the alarm")
     alarm = next(a for a in listener.alarms if a.kind == SlackAlarm.DATA_FAULT)
     assert alarm.severity == SlackAlarm.ERROR and list(alarm.cables) == [3] and alarm.t == 0.0
-    assert alarm.message.startswith("declared configuration 145678 refused at t = 0 s: cable 3's slack margin is [-0.04")
+    assert alarm.message.startswith(
+        "declared configuration 145678 refused at t = 0 s: cable 3's slack margin is [-0.04")
     assert all(s.configuration != "145678" for s in listener.states)
     assert all(s.status == CableState.FEASIBLE and s.configuration == "345678" for s in listener.states)
     wait_for(lambda: len(listener.changes) >= 1, 10.0, "the REACQUIRED change")

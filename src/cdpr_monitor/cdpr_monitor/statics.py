@@ -305,7 +305,8 @@ def _rotvec(w: np.ndarray) -> np.ndarray:
     """exp([w]x): the rotation of the rotation vector w (rad), Rodrigues' formula."""
     th = float(np.linalg.norm(w))
     k = _skew(np.asarray(w, dtype=np.float64))
-    if th < 1e-12:
-        return np.eye(3) + k
-    return np.eye(3) + (np.sin(th) / th) * k + ((1.0 - np.cos(th)) / (th * th)) * (k @ k)
+    out: np.ndarray = np.eye(3) + k
+    if th >= 1e-12:
+        out = np.eye(3) + (np.sin(th) / th) * k + ((1.0 - np.cos(th)) / (th * th)) * (k @ k)
+    return out
 

@@ -347,7 +347,8 @@ class Tracker:
         cables: tuple[int, ...] = ()
         bounds: tuple[tuple[float, float], ...] = ()
         if v is None:
-            status, detail = Status.UNCERTAIN, f"work bound of {self.settings.max_certifications} certifications reached"
+            status = Status.UNCERTAIN
+            detail = f"work bound of {self.settings.max_certifications} certifications reached"
         elif v.status == Status.UNFEASIBLE and v.tensions is not None and v.margins is not None:
             status = v.status
             cables = tuple(v.violated)
