@@ -64,7 +64,7 @@ def test_wrong_declared_start_is_refused_with_an_alarm(suite: Suite) -> None:
     wait_for(lambda: len(listener.diagnostics) > n, 10.0, "diagnostics after the run")
     values = _values(listener)
     assert values["configuration"] == "345678" and "refused" in values["declared_start"]
-    assert "cable 3" in values["last_fault"]
+    assert "cable 3" in values["last_fault"] and values["faults"] == "1" and certifier.faults == 1
 
 
 def test_work_bound_segments_in_diagnostics(suite: Suite, tmp_path: Path) -> None:

@@ -234,6 +234,7 @@ class Certifier(Node):
         self._last_status: int | None = None
         self._last_taut: tuple[int, ...] | None = self.tracker.taut
         self._declared_reported = False  # the check of the declared start was logged and alarmed
+        self.declared_faults = 0  # 1 once a declared start was refused (an ERROR fault)
         self._last_pose: common.MidPose | None = None
         # figures (read by the diagnostics timer)
         self.counts: dict[str, int] = {}
@@ -458,6 +459,7 @@ class Certifier(Node):
             return
         self.get_logger().error(d.reason)
         self.last_fault = d.reason
+        self.declared_faults += 1
         self._alarm(SlackAlarm.DATA_FAULT, SlackAlarm.ERROR, d.t, common.one_based(d.cables), d.reason)
 
     def _report(self, f: Fault) -> None:
@@ -517,8 +519,9 @@ class Certifier(Node):
 
     @property
     def faults(self) -> int:
-        """Faults of severity ERROR so far (stream faults, drops, internal errors)."""
-        return self.stream.faults + self.drop_reports + self.internal_errors
+        """Faults of severity ERROR so far (stream faults, drops, internal errors, a refused
+        declared start)."""
+        return self.stream.faults + self.drop_reports + self.internal_errors + self.declared_faults
 
     @property
     def gaps(self) -> int:
