@@ -228,85 +228,50 @@ def excludes_equilibrium(model: Model, u: np.ndarray, box: Interval, taut: np.nd
     return bool(np.all(uh.lo > 0.0) and np.all(uw.hi < 0.0))
 
 
-def stability_float(model: Model, x0: np.ndarray, taut: np.ndarray, step: float = 1e-4) -> float:
+def stability_float(model: Model, x0: np.ndarray, taut: np.ndarray) -> float:
     """Float (not certified) second-order test of the equilibrium of the cables ``taut`` at the
     float unknowns x0 (12, m): the smallest eigenvalue of the Hessian of the Lagrangian
-    ``L = U + sum_j mu_j (|A_j B_j|^2 - rho_j^2) / 2`` (U = -(M g) . C the potential energy of the
-    weight, mu_j >= 0 the multipliers of x0's stationarity ``grad U + sum mu_j grad g_j = 0``,
-    least squares) on the tangent space of the taut cables' length constraints, in the pose
-    coordinates (platform position, m; rotation vector, rad), divided by the Hessian's norm.
+    ``L = U + sum_j mu_j g_j``, ``U = -(M g) . C`` the potential energy of the weight and
+    ``g_j = (|A_j B_j|^2 - rho_j^2) / 2`` the taut cables' constraints ``g_j <= 0``, with the
+    multipliers mu_j of x0's stationarity ``grad U + sum mu_j grad g_j = 0`` (least squares), on
+    the tangent space of the constraints (their gradients' null space), in the pose coordinates
+    (platform position, m; rotation vector about the world axes at x0's orientation, rad),
+    divided by the Hessian's Frobenius norm.  Analytic: with ``r = R b_j`` (or R c for the
+    centre of mass) the rotated point moves by ``phi x r + phi x (phi x r) / 2``.
 
     Negative: x0 is not a local minimum of U on the poses with ``|A_j B_j| <= rho_j`` (with every
-    tension positive the constrained minimum needs this form positive semidefinite): an
+    tension positive a constrained minimum needs this form positive semidefinite): an
     **unstable** equilibrium, where a quasi-static platform does not rest.  Positive: a strict
     local minimum (stable).  6 independent cables leave no tangent space: +inf.  NaN when the
     multipliers are not all positive, or x0 is not stationary (relative residual above 1e-6):
-    no equilibrium of these cables there, nothing said.  Finite differences with
-    ``step`` (m, rad): for choosing which candidates count, never a certificate."""
+    no equilibrium of these cables there, nothing said.  For choosing which successor
+    candidates count (``Tracker._set_aside``), never a certificate."""
     taut = np.asarray(taut, dtype=np.intp)
-    n = len(taut)
     p0, r0 = pose_from_unknowns(model, np.asarray(x0[:12], dtype=np.float64))
-    a = model.exit_points[taut]
-    b = model.attachment_points[taut]
-    com_frame = model.com_affine_mid @ model.reference_points  # the centre of mass, platform frame
-    weight = model.weight.mid()
-
-    def parts(q: np.ndarray) -> tuple[float, np.ndarray]:
-        rot = _rotvec(q[3:]) @ r0
-        p = p0 + q[:3]
-        bw = p + b @ rot.T
-        g = 0.5 * np.sum((a - bw) ** 2, axis=1)
-        return float(-weight @ (p + rot @ com_frame)), g
-
-    def grad(f_index: int, h: float) -> np.ndarray:  # central differences of U (-1) or g_j
-        out = np.zeros(6)
-        for k in range(6):
-            e = np.zeros(6)
-            e[k] = h
-            up, gu = parts(e)
-            dn, gd = parts(-e)
-            out[k] = ((up - dn) if f_index < 0 else (gu[f_index] - gd[f_index])) / (2.0 * h)
-        return out
-
-    gu = grad(-1, step)
-    gg = np.array([grad(j, step) for j in range(n)])  # (n, 6)
-    if n >= 6 and np.linalg.matrix_rank(gg) == 6:
-        return float("inf")
-    mu, *_ = np.linalg.lstsq(gg.T, -gu, rcond=None)
-    residual = float(np.linalg.norm(gu + gg.T @ mu))
-    if not (np.all(np.isfinite(mu)) and np.all(mu > 0.0) and residual <= 1e-6 * float(np.linalg.norm(gu))):
+    w = model.weight.mid()  # M g, N
+    rc = r0 @ (model.com_affine_mid @ model.reference_points)  # centre of mass - origin, world
+    r = model.attachment_points[taut] @ r0.T  # (n, 3) B_j - origin, world
+    e = p0 + r - model.exit_points[taut]  # (n, 3) B_j - A_j
+    grad_u = np.concatenate([-w, -np.cross(rc, w)])
+    grad_g = np.hstack([e, np.cross(r, e)])  # (n, 6)
+    mu, *_ = np.linalg.lstsq(grad_g.T, -grad_u, rcond=None)
+    residual = float(np.linalg.norm(grad_u + grad_g.T @ mu))
+    if not (np.all(np.isfinite(mu)) and np.all(mu > 0.0) and residual <= 1e-6 * float(np.linalg.norm(grad_u))):
         return float("nan")  # not an equilibrium of these cables (in floats)
-
-    def lagrangian(q: np.ndarray) -> float:
-        u, g = parts(q)
-        return u + float(mu @ g)
-
+    eye = np.eye(3)
     hess = np.zeros((6, 6))
-    for i in range(6):
-        for k in range(i, 6):
-            ei = np.zeros(6)
-            ek = np.zeros(6)
-            ei[i] = step
-            ek[k] = step
-            v = (lagrangian(ei + ek) - lagrangian(ei - ek) - lagrangian(-ei + ek) + lagrangian(-ei - ek)) / (
-                4.0 * step * step)
-            hess[i, k] = hess[k, i] = v
-    _, sv, vt = np.linalg.svd(gg)
-    rank = int(np.sum(sv > 1e-9 * max(1.0, float(sv[0]) if len(sv) else 1.0)))
+    hess[3:, 3:] = -(0.5 * (np.outer(w, rc) + np.outer(rc, w)) - float(w @ rc) * eye)
+    sk = _skew(r)  # (n, 3, 3)
+    hess[:3, :3] = float(mu.sum()) * eye
+    hess[:3, 3:] = -np.einsum("j,jab->ab", mu, sk)
+    hess[3:, :3] = -hess[:3, 3:]
+    sym = 0.5 * (np.einsum("ja,jb->jab", e, r) + np.einsum("ja,jb->jab", r, e))
+    rot = np.einsum("jca,jcb->jab", sk, sk) + sym - np.einsum("j,ab->jab", np.einsum("ja,ja->j", e, r), eye)
+    hess[3:, 3:] += np.einsum("j,jab->ab", mu, rot)
+    _, sv, vt = np.linalg.svd(grad_g)
+    rank = int(np.sum(sv > 1e-9 * max(1.0, float(sv[0]))))
     tangent = vt[rank:].T  # (6, 6 - rank)
     if tangent.shape[1] == 0:
         return float("inf")
-    reduced = tangent.T @ hess @ tangent
-    norm = float(np.linalg.norm(hess, 2))
-    return float(np.linalg.eigvalsh(reduced)[0]) / (norm if norm > 0.0 else 1.0)
-
-
-def _rotvec(w: np.ndarray) -> np.ndarray:
-    """exp([w]x): the rotation of the rotation vector w (rad), Rodrigues' formula."""
-    th = float(np.linalg.norm(w))
-    k = _skew(np.asarray(w, dtype=np.float64))
-    out: np.ndarray = np.eye(3) + k
-    if th >= 1e-12:
-        out = np.eye(3) + (np.sin(th) / th) * k + ((1.0 - np.cos(th)) / (th * th)) * (k @ k)
-    return out
-
+    norm = float(np.linalg.norm(hess))
+    return float(np.linalg.eigvalsh(tangent.T @ hess @ tangent)[0]) / (norm if norm > 0.0 else 1.0)
