@@ -79,7 +79,7 @@ def test_paper_circle_declared_145678_is_refused(tmp_path: Path) -> None:
     case = load_case(_paper_declared(tmp_path, "[1, 4, 5, 6, 7, 8]"))
     res = runner.run_case(case, 0.05, keep=True)
     ds = res.declared_start
-    assert ds is not None and not ds.proved and ds.status == Status.UNFEASIBLE
+    assert ds is not None and not ds.proved and ds.refused and ds.status == Status.UNFEASIBLE
     assert ds.taut == (0, 3, 4, 5, 6, 7) and ds.t == 0.0
     assert ds.cables == (2,)
     lo, hi = ds.bounds[0]
@@ -132,7 +132,7 @@ def test_robocrane_radius_2_declared_123456_is_refused(tmp_path: Path) -> None:
     no certified 123456 -> 23456 (the 5-cable pose is 9.7 cm away: no continuous change)."""
     res = runner.run_case(load_case(_robocrane_circle(tmp_path, 2.0)), 0.05, keep=True)
     ds = res.declared_start
-    assert ds is not None and not ds.proved and ds.status == Status.UNFEASIBLE
+    assert ds is not None and not ds.proved and ds.refused and ds.status == Status.UNFEASIBLE
     assert ds.taut == (0, 1, 2, 3, 4, 5) and ds.cables == (0,)
     lo, hi = ds.bounds[0]
     assert lo <= hi < 0.0 and hi == pytest.approx(-1.92, abs=0.01)
@@ -170,7 +170,7 @@ def test_cogiro_at_rest_at_the_centre_declared_345678_is_refused() -> None:
     tr = initial_tracker(model, TrackerSettings(), c, x0)
     reports = [tr.process(_rest_at_centre(model, k)) for k in range(5)]
     ds = tr.declared_start
-    assert ds is not None and not ds.proved and ds.status == Status.UNFEASIBLE and ds.cables == (4,)
+    assert ds is not None and ds.refused and ds.status == Status.UNFEASIBLE and ds.cables == (4,)
     lo, hi = ds.bounds[0]
     assert lo <= hi < 0.0 and hi == pytest.approx(-24.6, abs=0.1)
     assert "cable 5" in ds.reason and "tension" in ds.reason
@@ -193,7 +193,7 @@ def test_correct_declared_start_is_proved_and_paper_results_unchanged() -> None:
     the 20 s circle gives the paper's 11 changes, every one certified, from the proved start."""
     res = runner.run_case(load_case(), 20.0)
     ds = res.declared_start
-    assert ds is not None and ds.proved and ds.status == Status.FEASIBLE and ds.cables == ()
+    assert ds is not None and ds.proved and not ds.refused and ds.status == Status.FEASIBLE and ds.cables == ()
     assert ds.taut == (2, 3, 4, 5, 6, 7) and res.initial == ds.taut
     assert dict(res.status_counts) == {"FEASIBLE": 20000}, res.status_counts
     assert [(f"{e.t_lower:.7f}", configuration_label(e.after)) for e in res.events] == PAPER_TABLE
@@ -225,3 +225,16 @@ def test_acquire_start_has_no_declared_start() -> None:
     rep = setup.tracker.process(seg)
     assert setup.tracker.declared_start is None
     assert rep.events and rep.events[0].cause == Cause.REACQUIRED and rep.events[0].after == (2, 3, 4, 5, 6, 7)
+
+
+def test_undecided_declared_start_is_followed_without_certificate() -> None:
+    """Coarse measurement bounds (0.1 mm, 0.2 m/s, +-10 %): the declared 345678 is neither
+    certified nor refuted at t = 0; it is followed without a certificate (UNCERTAIN segments,
+    not FAILED ones of a hopeless acquisition), never a certified change from it."""
+    res = runner.run_case(load_case(), 0.05, keep=True, bounds=(1e-4, 0.2, 0.1))
+    ds = res.declared_start
+    assert ds is not None and not ds.proved and not ds.refused and ds.cables == ()
+    assert "not certified at t = 0 s" in ds.reason and "followed without a certificate" in ds.reason
+    assert res.initial is None
+    assert not any(e.certified for e in res.events)
+    assert Status.FAILED.name not in res.status_counts, res.status_counts

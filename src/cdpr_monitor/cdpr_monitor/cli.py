@@ -160,6 +160,7 @@ def declared_dict(d: DeclaredStart | None) -> dict[str, Any] | None:
         "configuration": configuration_label(d.taut),
         "t": d.t,
         "proved": d.proved,
+        "refused": d.refused,
         "status": d.status.name,
         "cables": [c + 1 for c in d.cables],
         "bounds": [list(b) for b in d.bounds],

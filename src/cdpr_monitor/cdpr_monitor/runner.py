@@ -59,7 +59,7 @@ class RunResult:
 
     events: list[ConfigurationChange] = field(default_factory=list)
     status_counts: Counter[str] = field(default_factory=Counter)
-    initial: tuple[int, ...] | None = None  # the declared start if proved at t = 0, else None
+    initial: tuple[int, ...] | None = None  # the declared start if proved at t = 0 (after the run), else None
     final: tuple[int, ...] | None = None
     simulated: float = 0.0
     wall: float = 0.0
@@ -122,6 +122,6 @@ def run_case(
     res.final = setup.tracker.taut
     res.declared_start = setup.tracker.declared_start
     if res.declared_start is not None and not res.declared_start.proved:
-        res.initial = None
+        res.initial = None  # refused, or followed without a certificate
     res.certifications = setup.tracker.data.certifications
     return res

@@ -323,8 +323,9 @@ class Tracker:
         """Certify the declared configuration C at the single time s = 0 of the first segment
         (:attr:`declared_start`).  FEASIBLE: C holds there, continuous from here on; NEAR_TAUT
         (at rest): pose and tensions certified, the near-taut cables within delta of taut, C
-        kept but not continuous (as after a near-taut stretch); anything else: refused, C is
-        dropped (the caller acquires) and the refusal is returned."""
+        kept but not continuous (as after a near-taut stretch); UNFEASIBLE (a certified
+        violation) or OVERCONSTRAINED: refused, C is dropped (the caller acquires) and the
+        refusal is returned; not decided: C kept, not continuous."""
         assert self.taut is not None
         taut = self.taut
         label = configuration_label(taut)
@@ -342,14 +343,23 @@ class Tracker:
                 self._continuous = False
                 self.hole_since = _down(t)
                 why = f"declared configuration {label} certified near-taut at t = {t:.12g} s ({v.reason})"
-            self.declared_start = DeclaredStart(taut, t, True, v.status, (), (), why)
+            self.declared_start = DeclaredStart(taut, t, True, False, v.status, (), (), why)
             return None
         cables: tuple[int, ...] = ()
         bounds: tuple[tuple[float, float], ...] = ()
-        if v is None:
-            status = Status.UNCERTAIN
-            detail = f"work bound of {self.settings.max_certifications} certifications reached"
-        elif v.status == Status.UNFEASIBLE and v.tensions is not None and v.margins is not None:
+        if v is None or v.status not in (Status.UNFEASIBLE, Status.OVERCONSTRAINED):
+            # not decided: follow C without a certificate (not continuous: no change from it is
+            # certified before C is certified on its own)
+            status = Status.UNCERTAIN if v is None else v.status
+            detail = (f"work bound of {self.settings.max_certifications} certifications reached" if v is None
+                      else v.reason)
+            why = (f"declared configuration {label} not certified at t = {t:.12g} s ({detail}): followed "
+                   "without a certificate")
+            self.declared_start = DeclaredStart(taut, t, False, False, status, (), (), why)
+            self._continuous = False
+            self.hole_since = _down(t)
+            return None
+        if v.status == Status.UNFEASIBLE and v.tensions is not None and v.margins is not None:
             status = v.status
             cables = tuple(v.violated)
             enc = [v.tensions if c in taut else v.margins for c in cables]
@@ -363,9 +373,9 @@ class Tracker:
             if undecided:
                 detail += f" (cable(s) {undecided} not decided)"
         else:
-            status, detail = v.status, f"not certified ({v.reason})"
+            status, detail = v.status, f"{v.reason} (never certified)"
         why = f"declared configuration {label} refused at t = {t:.12g} s: {detail}; acquiring instead"
-        self.declared_start = DeclaredStart(taut, t, False, status, cables, bounds, why)
+        self.declared_start = DeclaredStart(taut, t, False, True, status, cables, bounds, why)
         self._guide = taut
         self.taut = None
         self._continuous = False

@@ -323,8 +323,11 @@ class DeclaredStart(NamedTuple):
     of the first segment) by the tracker's own certification.
 
     ``proved``: certified FEASIBLE there (or NEAR_TAUT: pose and tensions certified, the named
-    slack cables within ``near_taut_tolerance`` of taut), the tracker goes on in it; otherwise
-    refused: the tracker re-acquires instead and nothing is published in its name.
+    slack cables within ``near_taut_tolerance`` of taut), the tracker goes on in it.
+    ``refused``: certified not to hold there (UNFEASIBLE: a certified violation; or
+    OVERCONSTRAINED, never certified): the tracker acquires instead, nothing is published in its
+    name.  Neither (not decided, e.g. under coarse measurement bounds): the tracker follows it
+    without a certificate (no change from it is certified until one of its own) and says so.
     ``status`` is the certification's status; ``cables`` (zero-based) the certified violations
     (a slack cable with margin < 0, a dominant cable with tension < 0), ``bounds`` the enclosure
     of each one's margin (m) or tension (N), in the same order; ``reason`` says it in words
@@ -333,6 +336,7 @@ class DeclaredStart(NamedTuple):
     taut: tuple[int, ...]
     t: float
     proved: bool
+    refused: bool
     status: Status
     cables: tuple[int, ...]
     bounds: tuple[tuple[float, float], ...]

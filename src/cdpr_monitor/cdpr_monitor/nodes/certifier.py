@@ -453,9 +453,14 @@ class Certifier(Node):
 
     def _declared_start(self, d: DeclaredStart) -> None:
         """The declared start's check, before anything of its segment is published: proved
-        (log), or refused (log ERROR, DATA_FAULT alarm ERROR naming the cables, last_fault)."""
+        (log), not decided (log WARN, VERDICT_UNCERTAIN alarm WARN), or refused (log ERROR,
+        DATA_FAULT alarm ERROR naming the cables, last_fault)."""
         if d.proved:
             self.get_logger().info(d.reason)
+            return
+        if not d.refused:
+            self.get_logger().warning(d.reason)
+            self._alarm(SlackAlarm.VERDICT_UNCERTAIN, SlackAlarm.WARN, d.t, common.one_based(d.taut), d.reason)
             return
         self.get_logger().error(d.reason)
         self.last_fault = d.reason
