@@ -374,6 +374,15 @@ def test_more_than_six_cables_overconstrained(paper: dict, taut: tuple[int, ...]
     assert v.status == Status.OVERCONSTRAINED and v.box is None and v.tensions is None
     tracker = initial_tracker(paper["model"], paper["settings"], taut, paper["x0"])
     rep = tracker.process(seg)
+    # declared at the start: refused (never certified), the tracker acquires instead (issue 19)
+    ds = tracker.declared_start
+    assert ds is not None and ds.refused and ds.status == Status.OVERCONSTRAINED and "overconstrained" in ds.reason
+    assert rep.taut != taut and rep.events and rep.events[0].before == ()
+    assert all(e.before != taut for e in rep.events)
+    # in the course of a run (not declared): the segment is OVERCONSTRAINED, no configuration
+    tracker = initial_tracker(paper["model"], paper["settings"], taut, paper["x0"])
+    tracker._start_checked = True
+    rep = tracker.process(seg)
     assert rep.status == Status.OVERCONSTRAINED and rep.taut is None and rep.verdict is None
 
 
