@@ -22,13 +22,20 @@ import numpy as np
 from scipy.optimize import linprog  # loaded with the module, not at the first change
 
 from .interval import Interval, as_interval, concatenate, cross, matmul, skew
-from .kinematics import geometric_jacobian, geometric_jacobian_interval, geometric_residual, geometric_residual_interval
+from .kinematics import (
+    geometric_jacobian,
+    geometric_jacobian_interval,
+    geometric_residual,
+    geometric_residual_interval,
+    pose_from_unknowns,
+)
 from .linear import gauss_elimination, krawczyk_solve
 from .model import Model
 
 __all__ = [
     "combined_jacobian", "combined_jacobian_interval", "combined_residual", "combined_residual_interval",
-    "gravity_wrench", "gravity_wrench_interval", "no_equilibrium_near", "solve_tensions", "tensions_float",
+    "gravity_wrench", "gravity_wrench_interval", "no_equilibrium_near", "solve_tensions", "stability_float",
+    "tensions_float",
     "wrench_matrix", "wrench_matrix_interval",
 ]
 
@@ -219,3 +226,52 @@ def excludes_equilibrium(model: Model, u: np.ndarray, box: Interval, taut: np.nd
     uh = matmul(u.reshape(1, 6), wrench_matrix_interval(model, box, taut))  # (1, n)
     uw = matmul(u.reshape(1, 6), gravity_wrench_interval(model, box).reshape(6, 1))  # (1, 1)
     return bool(np.all(uh.lo > 0.0) and np.all(uw.hi < 0.0))
+
+
+def stability_float(model: Model, x0: np.ndarray, taut: np.ndarray) -> float:
+    """Float (not certified) second-order test of the equilibrium of the cables ``taut`` at the
+    float unknowns x0 (12, m): the smallest eigenvalue of the Hessian of the Lagrangian
+    ``L = U + sum_j mu_j g_j``, ``U = -(M g) . C`` the potential energy of the weight and
+    ``g_j = (|A_j B_j|^2 - rho_j^2) / 2`` the taut cables' constraints ``g_j <= 0``, with the
+    multipliers mu_j of x0's stationarity ``grad U + sum mu_j grad g_j = 0`` (least squares), on
+    the tangent space of the constraints (their gradients' null space), in the pose coordinates
+    (platform position, m; rotation vector about the world axes at x0's orientation, rad),
+    divided by the Hessian's Frobenius norm.  Analytic: with ``r = R b_j`` (or R c for the
+    centre of mass) the rotated point moves by ``phi x r + phi x (phi x r) / 2``.
+
+    Negative: x0 is not a local minimum of U on the poses with ``|A_j B_j| <= rho_j`` (with every
+    tension positive a constrained minimum needs this form positive semidefinite): an
+    **unstable** equilibrium, where a quasi-static platform does not rest.  Positive: a strict
+    local minimum (stable).  6 independent cables leave no tangent space: +inf.  NaN when the
+    multipliers are not all positive, or x0 is not stationary (relative residual above 1e-6):
+    no equilibrium of these cables there, nothing said.  For choosing which successor
+    candidates count (``Tracker._set_aside``), never a certificate."""
+    taut = np.asarray(taut, dtype=np.intp)
+    p0, r0 = pose_from_unknowns(model, np.asarray(x0[:12], dtype=np.float64))
+    w = model.weight.mid()  # M g, N
+    rc = r0 @ (model.com_affine_mid @ model.reference_points)  # centre of mass - origin, world
+    r = model.attachment_points[taut] @ r0.T  # (n, 3) B_j - origin, world
+    e = p0 + r - model.exit_points[taut]  # (n, 3) B_j - A_j
+    grad_u = np.concatenate([-w, -np.cross(rc, w)])
+    grad_g = np.hstack([e, np.cross(r, e)])  # (n, 6)
+    mu, *_ = np.linalg.lstsq(grad_g.T, -grad_u, rcond=None)
+    residual = float(np.linalg.norm(grad_u + grad_g.T @ mu))
+    if not (np.all(np.isfinite(mu)) and np.all(mu > 0.0) and residual <= 1e-6 * float(np.linalg.norm(grad_u))):
+        return float("nan")  # not an equilibrium of these cables (in floats)
+    eye = np.eye(3)
+    hess = np.zeros((6, 6))
+    hess[3:, 3:] = -(0.5 * (np.outer(w, rc) + np.outer(rc, w)) - float(w @ rc) * eye)
+    sk = _skew(r)  # (n, 3, 3)
+    hess[:3, :3] = float(mu.sum()) * eye
+    hess[:3, 3:] = -np.einsum("j,jab->ab", mu, sk)
+    hess[3:, :3] = -hess[:3, 3:]
+    sym = 0.5 * (np.einsum("ja,jb->jab", e, r) + np.einsum("ja,jb->jab", r, e))
+    rot = np.einsum("jca,jcb->jab", sk, sk) + sym - np.einsum("j,ab->jab", np.einsum("ja,ja->j", e, r), eye)
+    hess[3:, 3:] += np.einsum("j,jab->ab", mu, rot)
+    _, sv, vt = np.linalg.svd(grad_g)
+    rank = int(np.sum(sv > 1e-9 * max(1.0, float(sv[0]))))
+    tangent = vt[rank:].T  # (6, 6 - rank)
+    if tangent.shape[1] == 0:
+        return float("inf")
+    norm = float(np.linalg.norm(hess))
+    return float(np.linalg.eigvalsh(tangent.T @ hess @ tangent)[0]) / (norm if norm > 0.0 else 1.0)

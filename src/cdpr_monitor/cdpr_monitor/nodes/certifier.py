@@ -59,7 +59,7 @@ from ..certify import Status, certify_configuration
 from ..interval import format_time
 from ..kinematics import attachment_points_world
 from ..stream import MISSING, Decision, Fault, Plausibility, StreamMonitor, StreamSettings, gap_sequences
-from ..tracker import Cause, SegmentReport
+from ..tracker import Cause, DeclaredStart, SegmentReport
 from ..tracker import ConfigurationChange as Change
 from ..winch import WinchSegment
 from . import common
@@ -87,7 +87,9 @@ PARAMETERS: common.ParameterTable = {
     **common.case_file_parameters("robot", "trajectory", "tracker"),
     "initial_configuration": P(
         "", "taut cables at segment 0, e.g. '345678'; '' = the case's initial state; "
-        "'acquire' = certify it from the first segment"),
+        "'acquire' = certify it from the first segment. A declared configuration is certified at the first "
+        "segment's start before anything is published in its name; if it does not hold there it is refused "
+        "(ERROR DATA_FAULT alarm naming the failing cables) and the configuration is acquired instead"),
     "time_tolerance": P(0.0, "allowed mismatch between a segment's start and the previous end beyond what rounding "
                         "explains, s (0: the exact model, docs/nodes.md 'Stream rules')", lo=0.0, hi=1.0),
     "diagnostics_period": P(1.0, "period of /diagnostics, s (wall)", lo=0.01, hi=60.0),
@@ -254,6 +256,8 @@ class Certifier(Node):
         # state of the stream (worker thread only; the rules are in cdpr_monitor.stream)
         self._last_status: int | None = None
         self._last_taut: tuple[int, ...] | None = self.tracker.taut
+        self._declared_reported = False  # the check of the declared start was logged and alarmed
+        self.declared_faults = 0  # 1 once a declared start was refused (an ERROR fault)
         self._last_pose: common.MidPose | None = None
         self._last_report: SegmentReport | None = None  # of the last segment given to the tracker
         # figures (read by the diagnostics timer)
@@ -290,7 +294,8 @@ class Certifier(Node):
         self._intake = threading.Thread(target=self._intake_loop, name="certifier-intake", daemon=True)
         self._worker.start()
         self._intake.start()
-        label = common.label(self.tracker.taut, self.n_cables) if self.tracker.taut else "to acquire"
+        label = (f"{common.label(self.tracker.taut, self.n_cables)} declared (to be certified at the first "
+                 "segment)") if self.tracker.taut else "to acquire"
         self.get_logger().info(f"robot {self.robot_name} ({self.n_cables} cables), initial configuration {label}")
         # last: kernel loaded, subscription up (winch_sim waits for this: common.ReadyAnnouncer)
         self.ready = common.ReadyAnnouncer(self, common.ROLE_CERTIFIER, {"winch_state": self._winch_handle})
@@ -533,6 +538,9 @@ class Certifier(Node):
             rep = SegmentReport(seq, seg.start, seg.end, Status.FAILED, None, None, (), 0, f"internal error: {err!r}")
         t1 = time.monotonic()
         self._last_report = rep
+        if not self._declared_reported and self.tracker.declared_start is not None:
+            self._declared_reported = True
+            self._declared_start(self.tracker.declared_start)
         self._publish_report(rep)
         t_pub = time.time()
         self.certified += 1
@@ -568,6 +576,7 @@ class Certifier(Node):
         text = f"{what} withdrawn: segment {revealed_by} does not continue its data ({why})"
         self.get_logger().error(text)
         self._alarm(SlackAlarm.DATA_FAULT, SlackAlarm.ERROR, t, [], text)
+
     def _end_of_run(self, seg: WinchSegment) -> None:
         """The run's last segment (``last_segment``) is finished with: report the run complete
         (log, /diagnostics now), no stall alarm for the silence that follows; the next segment
@@ -589,10 +598,27 @@ class Certifier(Node):
         self.run_complete = None
         self.tracker = runner.build(self.case).tracker
         self._set_initial_configuration()
+        self._declared_reported = False
         self._last_taut = self.tracker.taut
         self._last_status = None
         self._last_pose = None
         self.get_logger().info(f"a new run starts at segment {seg.sequence} (t = {seg.start:.6g} s)")
+
+    def _declared_start(self, d: DeclaredStart) -> None:
+        """The declared start's check, before anything of its segment is published: proved
+        (log), not decided (log WARN, VERDICT_UNCERTAIN alarm WARN), or refused (log ERROR,
+        DATA_FAULT alarm ERROR naming the cables, last_fault)."""
+        if d.proved:
+            self.get_logger().info(d.reason)
+            return
+        if not d.refused:
+            self.get_logger().warning(d.reason)
+            self._alarm(SlackAlarm.VERDICT_UNCERTAIN, SlackAlarm.WARN, d.t, common.one_based(d.taut), d.reason)
+            return
+        self.get_logger().error(d.reason)
+        self.last_fault = d.reason
+        self.declared_faults += 1
+        self._alarm(SlackAlarm.DATA_FAULT, SlackAlarm.ERROR, d.t, common.one_based(d.cables), d.reason)
 
     def _report(self, f: Fault) -> None:
         """Log and alarm one stream fault (DATA_FAULT: ERROR, or WARN for restarts / late starts)."""
@@ -651,8 +677,9 @@ class Certifier(Node):
 
     @property
     def faults(self) -> int:
-        """Faults of severity ERROR so far (stream faults, drops, internal errors)."""
-        return self.stream.faults + self.drop_reports + self.internal_errors
+        """Faults of severity ERROR so far (stream faults, drops, internal errors, a refused
+        declared start)."""
+        return self.stream.faults + self.drop_reports + self.internal_errors + self.declared_faults
 
     @property
     def gaps(self) -> int:
@@ -872,8 +899,16 @@ class Certifier(Node):
             message = f"lagging {lag:.3f} s behind the winch ({behind} segments waiting)"
         st = DiagnosticStatus(level=level, name=f"{self.get_fully_qualified_name()}: certification",
                               message=message, hardware_id=self.hardware_id)
+        declared = self.tracker.declared_start
+        if self.tracker.start_pending:
+            said = f"{common.label(taut, self.n_cables)} declared, not yet certified"
+            taut = None  # nothing in its name before it is certified
+        else:
+            said = declared.reason if declared is not None else "none declared"
+        bound = self.tracker.work_bound_last
         values = {
             "configuration": common.label(taut, self.n_cables) if taut else "unknown",
+            "declared_start": said,
             "status": Status(status).name if status is not None else "NONE",
             "segments_received": self.received,
             "segments_processed": self.processed,
@@ -907,6 +942,9 @@ class Certifier(Node):
             "interleaved": mon.interleaved,
             "last_fault": self.last_fault,
             "worker_scheduling": self.worker_scheduling,
+            "work_bound_segments": self.tracker.work_bound_segments,
+            "work_bound_last_sequence": bound[0] if bound is not None else -1,
+            "work_bound_last_t_end_s": f"{bound[1]:.9f}" if bound is not None else "",
         }
         with self._lock:
             values.update((f"published_{t.lstrip('/')}", n) for t, n in self.counts.items())
