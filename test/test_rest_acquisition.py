@@ -64,6 +64,10 @@ def _write_case(folder: Path, centre: str = "[0.0, 0.0, 2.0]") -> Case:
     return load_case(folder / "case.yaml")
 
 
+#: segments a start in the segments where the platform comes to rest may take to certify the rest
+ENTRY_SEGMENTS = 4
+
+
 @pytest.fixture(scope="module")
 def case(tmp_path_factory: pytest.TempPathFactory) -> Case:
     return _write_case(tmp_path_factory.mktemp("rest_case"))
@@ -76,14 +80,34 @@ def segments(case: Case) -> list[WinchSegment]:
 
 @pytest.fixture(scope="module")
 def rest_from(case: Case, segments: list[WinchSegment]) -> int:
-    """The first segment from which the uninterrupted run is NEAR_TAUT to its end."""
+    """The first segment from which the uninterrupted run rests to its end: NEAR_TAUT and
+    accepted whole (one near-taut piece, one certification: the platform no longer moves).  The
+    segments before it where the platform comes to rest are :func:`test_start_entering_rest`'s."""
     tr = runner.build(case).tracker
-    statuses = [tr.process(g).status for g in segments]
-    k = len(statuses)
-    while k > 0 and statuses[k - 1] == Status.NEAR_TAUT:
+    reports = [tr.process(g) for g in segments]
+    k = len(reports)
+    while k > 0 and reports[k - 1].status == Status.NEAR_TAUT and reports[k - 1].work == 1:
         k -= 1
-    assert len(statuses) - k >= 300, statuses[-400:]  # the rest lasts
+    assert len(reports) - k >= 300, [r.status for r in reports[-400:]]  # the rest lasts
     return k
+
+
+def test_start_entering_rest(case: Case, segments: list[WinchSegment], rest_from: int) -> None:
+    """A certifier that starts at a segment in which the platform comes to rest (the run is
+    NEAR_TAUT there, but not yet one near-taut piece): the start is not at rest, so no
+    first-segment promise; the rest configuration is certified within ENTRY_SEGMENTS segments,
+    nothing before it is certified in another configuration, and it is NEAR_TAUT from then on."""
+    tr = runner.build(case).tracker
+    entry = [k for k in range(rest_from) if tr.process(segments[k]).status == Status.NEAR_TAUT]
+    first = next(k for k in range(rest_from) if all(j in entry for j in range(k, rest_from)))
+    assert first < rest_from  # the run has segments where the platform comes to rest
+    for start in range(first, rest_from):
+        t = runner.build(case).tracker
+        reports = _feed(t, _monitor(case), segments[start:])
+        certified = [k for k in sorted(reports) if reports[k].status == Status.NEAR_TAUT]
+        assert certified and certified[0] - start < ENTRY_SEGMENTS, (start, [reports[k].status for k in certified[:3]])
+        assert all(reports[k].status == Status.UNCERTAIN for k in sorted(reports) if k < certified[0])
+        assert all(reports[k].status == Status.NEAR_TAUT for k in sorted(reports) if k >= certified[0])
 
 
 def _feed(tracker: Tracker, mon: StreamMonitor, segs: Iterable[WinchSegment]) -> dict[int, SegmentReport]:
