@@ -192,7 +192,8 @@ def test_circle_20s_one_slack_alarm_per_cable_that_left(tmp_path: Path, venv_dir
                                               stderr=subprocess.STDOUT, env=env)
         # flow control (rate 0): as fast as the certifier acknowledges, whatever the machine's load
         procs["winch_sim"] = subprocess.Popen(
-            [run, "winch_sim", "--ros-args", "-p", f"duration:={duration}", "-p", "rate:=0.0"],
+            [run, "winch_sim", "--ros-args", "-p", f"duration:={duration}", "-p", "rate:=0.0",
+             "-p", "wait_for_recorder:=false"],
             stdout=logs["winch_sim"], stderr=subprocess.STDOUT, env=env)
 
         def alive() -> None:

@@ -33,7 +33,7 @@ def _values(listener: Listener) -> dict[str, str]:
 def _sim(suite: Suite, duration: float) -> WinchSim:
     return suite.add(WinchSim, parameter_overrides=[
         Parameter("duration", value=duration), Parameter("wait_for_subscribers", value=1),
-        Parameter("start_delay", value=0.3),
+        Parameter("start_delay", value=0.3), Parameter("wait_for_recorder", value=False),
     ])
 
 

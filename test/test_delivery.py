@@ -132,7 +132,7 @@ def test_listener_running_across_a_certifier_restart_loses_nothing(tmp_path: Pat
         # real time, no flow control (the winch goes on while no certifier listens)
         sim = suite.add(WinchSim, parameter_overrides=[
             Parameter("duration", value=0.3), Parameter("rate", value=0.02), Parameter("max_in_flight", value=0),
-            Parameter("publish_clock", value=False),
+            Parameter("publish_clock", value=False), Parameter("wait_for_recorder", value=False),
         ])
         suite.start()
         wait_for(lambda: len(listener.states()) >= 20, 180.0, "the first certifier's CableStates")
@@ -179,6 +179,7 @@ def test_slow_subscriber_accounts_for_every_sequence(tmp_path: Path, venv_dir: P
         diag = suite.add(Listener)
         sim = suite.add(WinchSim, parameter_overrides=[
             Parameter("duration", value=2.0), Parameter("rate", value=0.0), Parameter("publish_clock", value=False),
+            Parameter("wait_for_recorder", value=False),
         ])
         suite.start()
         wait_for(lambda: sim.finished, 600.0, "the winch (flow control)")

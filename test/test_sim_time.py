@@ -57,7 +57,8 @@ def test_winch_sim_publishing_the_clock_runs_on_simulated_time(suite: Suite) -> 
     listener = suite.add(Listener)
     certifier = suite.add(Certifier, parameter_overrides=[*SIM_TIME, Parameter("diagnostics_period", value=0.1)])
     sim = suite.add(WinchSim, parameter_overrides=[*SIM_TIME, Parameter("duration", value=0.02),
-                                                   Parameter("publish_clock", value=True)])
+                                                   Parameter("publish_clock", value=True),
+                                                   Parameter("wait_for_recorder", value=False)])
     suite.start()
     wait_for(lambda: sim.all_acknowledged and certifier.idle, 120.0, "the run on simulated time")
     assert sim.counts[common.TOPIC_CLOCK] == 20
