@@ -141,7 +141,10 @@ def test_certifier_alarm_per_cable_and_severity(suite: Suite) -> None:
     for k, ev in enumerate(events):
         certifier._publish_report(SegmentReport(k, 0.0, 0.001, Status.UNCERTAIN, None, None, (ev,), 1, ""))
     wait_for(lambda: len(listener.changes) >= 4, 30.0, "the changes")
-    wait_for(lambda: sum(a.kind == SlackAlarm.QUASI_STATIC_LOST for a in listener.alarms) >= 1, 30.0, "the alarms")
+    # every alarm of the four changes (the per-cable ones of QUASI_STATIC_END follow its QUASI_STATIC_LOST)
+    wait_for(lambda: sum(a.kind == SlackAlarm.QUASI_STATIC_LOST for a in listener.alarms) >= 1
+             and sum(a.kind in (SlackAlarm.CABLE_BECAME_SLACK, SlackAlarm.CABLE_BECAME_TAUT)
+                     for a in listener.alarms) >= 4, 30.0, "the alarms")
     per_cable = [(a.kind, a.severity, list(a.cables), a.t_lower, a.t_upper, a.certified) for a in listener.alarms
                  if a.kind in (SlackAlarm.CABLE_BECAME_SLACK, SlackAlarm.CABLE_BECAME_TAUT)]
     slack, taut, warn, error, info = (SlackAlarm.CABLE_BECAME_SLACK, SlackAlarm.CABLE_BECAME_TAUT, SlackAlarm.WARN,

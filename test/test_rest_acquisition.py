@@ -362,12 +362,16 @@ def test_acquire_command_at_rest(case: Case, capsys: pytest.CaptureFixture[str])
 
 
 def _rest_stream(segs: list[WinchSegment]) -> Iterator[WinchSegment]:
-    """The run's segments, then its last (rest) segment again and again, numbered on."""
+    """The run's segments, then the rest continued for ever: each next segment starts where the
+    previous one's model ends (its float evaluation, continuous under the stream rules; the last
+    segment repeated would not be: its velocities decay), numbered on."""
     yield from segs
     last = segs[-1]
     k = last.sequence + 1
     while True:
-        yield dataclasses.replace(last, sequence=k, start=k * last.duration)
+        last = dataclasses.replace(last, sequence=k, start=k * last.duration, length=last.length_at(last.duration),
+                                   velocity=last.velocity_at(last.duration))
+        yield last
         k += 1
 
 
