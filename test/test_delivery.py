@@ -46,7 +46,10 @@ LISTENER = textwrap.dedent('''
     node = rclpy.create_node("delivery_listener")
     alarms = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
-    states = (QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE) if depth == 0
+    # depth 0: what docs/nodes.md tells a consumer that must lose nothing (TRANSIENT_LOCAL: also
+    # the CableStates a restarted certifier published before it discovered this listener)
+    states = (QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL) if depth == 0
               else QoSProfile(depth=depth))
 
 

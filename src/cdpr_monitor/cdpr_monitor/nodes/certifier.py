@@ -218,7 +218,10 @@ class Certifier(Node):
         self.add_post_set_parameters_callback(self._apply_parameters)
 
         qos = common.stream_qos()
-        self.state_pub = self.create_publisher(CableState, common.TOPIC_CABLE_STATE, qos)
+        # TRANSIENT_LOCAL: a reader that the graph showed only after the first publications (a
+        # listener running across a restart, discovered late) still gets them, up to the depth
+        self.state_pub = self.create_publisher(CableState, common.TOPIC_CABLE_STATE,
+                                               common.latched_qos(common.STREAM_DEPTH))
         self.change_pub = self.create_publisher(
             ConfigurationChange, common.TOPIC_CHANGE, common.latched_qos(int(p["change_history"]))
         )
