@@ -109,11 +109,15 @@ class Listener(Node):
         self.changes: list[ConfigurationChange] = []
         self.alarms: list[SlackAlarm] = []
         self.diagnostics: list[DiagnosticArray] = []
-        qos = common.stream_qos()
-        self.create_subscription(CableState, common.TOPIC_CABLE_STATE, self.states.append, qos)
+        # as docs/nodes.md ("QoS for consumers") tells a lossless consumer: TRANSIENT_LOCAL, so
+        # that what the certifier published before its graph showed this node still arrives
+        # (discovery takes as long as a busy machine makes it)
+        latched = common.latched_qos(common.STREAM_DEPTH)
+        self.create_subscription(CableState, common.TOPIC_CABLE_STATE, self.states.append, latched)
         self.create_subscription(ConfigurationChange, common.TOPIC_CHANGE, self.changes.append, common.latched_qos())
-        self.create_subscription(SlackAlarm, common.TOPIC_ALARM, self.alarms.append, qos)
-        self.create_subscription(DiagnosticArray, common.TOPIC_DIAGNOSTICS, self.diagnostics.append, qos)
+        self.create_subscription(SlackAlarm, common.TOPIC_ALARM, self.alarms.append, latched)
+        self.create_subscription(DiagnosticArray, common.TOPIC_DIAGNOSTICS, self.diagnostics.append,
+                                 common.stream_qos())
 
     def hears_one(self) -> bool:
         """Every subscription matched with at least one publisher (a certifier's four topics)."""
