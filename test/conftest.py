@@ -78,6 +78,7 @@ class Suite:
         self.executor = MultiThreadedExecutor(num_threads=3, context=self.context)
         self.nodes: list[Node] = []
         self.thread: threading.Thread | None = None
+        self._stop = threading.Event()
 
     def add(self, factory: Callable[..., Node], **kwargs: Any) -> Any:
         node = factory(context=self.context, **kwargs)
@@ -86,15 +87,21 @@ class Suite:
         return node
 
     def start(self) -> None:
-        self.thread = threading.Thread(target=self.executor.spin, daemon=True)
+        self.thread = threading.Thread(target=self._spin, daemon=True)
         self.thread.start()
 
+    def _spin(self) -> None:
+        while not self._stop.is_set():
+            self.executor.spin_once(timeout_sec=0.05)
+
     def close(self) -> None:
-        # the spinning thread has returned before the nodes and the context go away (else
-        # it may wait on a destroyed guard condition)
-        self.executor.shutdown(timeout_sec=5.0)
+        # the spinning thread has returned before the executor is shut down and the nodes and
+        # the context go away (Executor.shutdown while spin() waits destroys the guard
+        # condition it waits on: an AttributeError in the spin thread)
+        self._stop.set()
         if self.thread is not None:
             self.thread.join(timeout=10.0)
+        self.executor.shutdown(timeout_sec=5.0)
         for n in reversed(self.nodes):
             n.destroy_node()
         rclpy.try_shutdown(context=self.context)
