@@ -11,7 +11,7 @@ import pytest
 
 from cdpr_monitor import params, runner
 from cdpr_monitor.certify import Status
-from cdpr_monitor.kinematics import pose_from_unknowns, position_box
+from cdpr_monitor.kinematics import pose_from_unknowns, position_box, quaternion_from_rotation
 from cdpr_monitor.params import configuration_label
 from cdpr_monitor.tracker import SegmentReport, bounds_time_range
 from cdpr_monitor.winch import WinchSegment
@@ -91,7 +91,7 @@ def test_fields_match_the_library(reports: tuple[object, list[SegmentReport]]) -
         assert np.allclose(mid.position, p, rtol=0.0, atol=1e-12)
         assert np.allclose(mid.rotation_matrix(), rot, rtol=0.0, atol=1e-12)
         q = msg.pose.orientation
-        ref_q = common._quaternion(rot)
+        ref_q = quaternion_from_rotation(rot)
         assert np.allclose([q.x, q.y, q.z, q.w], ref_q, rtol=0.0, atol=1e-12)
         assert [msg.pose.position.x, msg.pose.position.y, msg.pose.position.z] == list(mid.position)
     assert with_box >= len(reps) - 2

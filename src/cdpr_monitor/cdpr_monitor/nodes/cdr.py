@@ -1,0 +1,423 @@
+"""Serialized (CDR, XCDR1) messages written and read directly: the CableState builder (message
+and bytes), PoseStamped, the winch_sim's WinchState / joint_states writers, and the WinchState
+reader of the certifier's intake.
+"""
+
+from __future__ import annotations
+
+import array
+import math
+import struct
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from cdpr_msgs.msg import CableState
+
+from ..analysis import state_of_report
+from ..model import Model
+from ..pose_summary import BoxSummarizer, MidPose
+from ..tracker import SegmentReport
+from ..winch import WinchSegment, bounds_from_fields
+from .topics import FRAME
+
+
+class CableStateBuilder:
+    """The CableState of each segment report, built into one message object that is reused.
+
+    Every field is written on every call (nothing of the previous report stays); publishing
+    serializes the message at once, so filling it again after ``publish`` returns is safe.  A
+    caller that keeps messages uses :func:`cable_state_msg` (a new message each call).  Labels
+    and taut-cable lists are cached per configuration, arrays assigned as ``array.array`` in
+    one go (building a fresh CableState and its sub-messages took about 20 us, the numpy
+    calls and the SVD of the mid pose about 60 us more)."""
+
+    def __init__(self, model: Model, msg: CableState | None = None) -> None:
+        self.n_cables = model.n_cables
+        self.boxes = BoxSummarizer(model)
+        self.msg = CableState() if msg is None else msg
+        self.msg.header.frame_id = FRAME
+        self._zeros12 = np.zeros(12, dtype=np.float64)
+        self._labels: dict[tuple[int, ...], array.array[int]] = {}
+        self._cdr_labels: dict[tuple[int, ...], bytes] = {}
+
+    def _taut_array(self, taut: tuple[int, ...]) -> array.array[int]:
+        got = self._labels.get(taut)
+        if got is None:
+            got = self._labels[taut] = array.array("B", taut)
+        return got
+
+    def build(self, report: SegmentReport) -> tuple[CableState, MidPose | None]:
+        """The message of ``report`` (the builder's own) and the mid pose of its box (None
+        without a certified box); the fields from :func:`cdpr_monitor.analysis.state_of_report`."""
+        f = state_of_report(report, self.n_cables)
+        msg = self.msg
+        st = msg.header.stamp
+        st.sec, st.nanosec = _stamp_ns(f.t_start)
+        msg.sequence = f.sequence
+        msg.t_start = f.t_start
+        msg.t_end = f.t_end
+        msg.status = f.status
+        msg.reason = f.reason
+        msg.configuration, msg.taut_cables = f.configuration, self._taut_array(f.taut)
+        msg.subdivisions = f.subdivisions
+        msg.bounds_t_start, msg.bounds_t_end = f.bounds_t_start, f.bounds_t_end
+        v = report.verdict
+        pose = msg.pose
+        p, o, h = pose.position, pose.orientation, msg.position_half_width
+        mid = None
+        if v is not None and v.box is not None:
+            box = self.boxes.summary(v.box)
+            mid = box.mid
+            p.x, p.y, p.z = mid.position
+            o.x, o.y, o.z, o.w = mid.quaternion
+            h.x, h.y, h.z = box.position_half_width
+            msg.attachment_box_half_width[:] = box.half_width
+        else:
+            p.x = p.y = p.z = o.x = o.y = o.z = 0.0
+            o.w = 1.0
+            h.x = h.y = h.z = 0.0
+            msg.attachment_box_half_width[:] = self._zeros12
+        msg.tension_lower = array.array("d", f.tension_lo.tolist()) if f.tension_lo.size else _EMPTY_D
+        msg.tension_upper = array.array("d", f.tension_hi.tolist()) if f.tension_hi.size else _EMPTY_D
+        msg.slack_margin_lower = array.array("d", f.margin_lo.tolist()) if f.margin_lo.size else _EMPTY_D
+        msg.slack_margin_upper = array.array("d", f.margin_hi.tolist()) if f.margin_hi.size else _EMPTY_D
+        msg.near_taut_cables = array.array("B", f.near_taut) if f.near_taut else _EMPTY_B
+        msg.near_taut_tolerance = f.near_taut_tolerance
+        return msg, mid
+
+    def serialize(self, report: SegmentReport) -> tuple[bytes, MidPose | None]:
+        """The serialized CableState of ``report`` (the bytes ``serialize_message`` gives of
+        :meth:`build`'s message, written directly) and the mid pose of its box (or None)."""
+        f = state_of_report(report, self.n_cables)
+        v = report.verdict
+        taut = self._cdr_label(f.taut, f.configuration)
+        out = _cdr_header(*_stamp_ns(f.t_start), _FRAME_CDR)
+        _align(out, 8)
+        out += _SEQ_TIMES_STATUS.pack(f.sequence, f.t_start, f.t_end, f.bounds_t_start, f.bounds_t_end, f.status)
+        _align(out, 4)
+        out += _cdr_string(f.reason)
+        _align(out, 4)
+        out += taut  # uint8[] taut_cables and the configuration string
+        mid = None
+        if v is not None and v.box is not None:
+            box = self.boxes.summary(v.box)
+            mid = box.mid
+            fields = (*mid.position, *mid.quaternion, *box.position_half_width, *box.half_width.tolist())
+        else:
+            fields = _NO_BOX
+        _align(out, 8)
+        out += _POSE_BOXES.pack(*fields)
+        _cdr_doubles(out, f.tension_lo.tolist())
+        _cdr_doubles(out, f.tension_hi.tolist())
+        _cdr_doubles(out, f.margin_lo.tolist())
+        _cdr_doubles(out, f.margin_hi.tolist())
+        _align(out, 4)
+        out += _U32.pack(f.subdivisions)
+        _cdr_bytes(out, bytes(f.near_taut))
+        _align(out, 8)
+        out += _F64.pack(f.near_taut_tolerance)
+        return bytes(out), mid
+
+    def _cdr_label(self, taut: tuple[int, ...], text: str) -> bytes:
+        """The serialized ``taut_cables`` (one-based ``taut``) + ``configuration`` (``text``):
+        uint8[], then a string aligned to 4; cached per configuration."""
+        got = self._cdr_labels.get(taut)
+        if got is None:
+            part = bytearray(_U32.pack(len(taut)) + bytes(taut))
+            part += b"\x00" * (-len(part) % 4)  # the string after it is aligned to 4 (part starts aligned)
+            part += _cdr_string(text)
+            got = self._cdr_labels[taut] = bytes(part)
+        return got
+
+
+# --------------------------------------------------------------------------- CDR out
+#
+# The certifier publishes its CableState and PoseStamped of every segment as serialized bytes
+# (``Publisher.publish(bytes)``): rclpy's conversion of a message object to C and its
+# serialization cost about 55 us more per CableState at 1 kHz than publishing the bytes
+# (measured with cold caches, one message per ms).  Layout: XCDR1 little endian as rmw_fastrtps
+# writes it (encapsulation 00 01 00 00), each primitive aligned to its size relative to byte 4,
+# strings as uint32 length (NUL included), bytes, NUL; sequences as uint32 count then the
+# elements (an empty one without alignment after its count); padding bytes are zeros here
+# (rmw_fastrtps leaves them unset).  ``serialize_message`` is no reference for the length: its
+# buffers carry trailing bytes where a message holds empty sequences (docs/nodes.md, "Pitfall").
+# test/test_cable_state_build.py checks every field with rclpy's deserializer and the exact size
+# with rosbags' (which refuses a wrong length), and the bytes a DDS round trip of the message
+# object delivers.
+
+_CDR_HEAD = b"\x00\x01\x00\x00"
+_STAMP = struct.Struct("<iI")
+_U32 = struct.Struct("<I")
+_SEQ_TIMES_STATUS = struct.Struct("<Q4dB")
+_POSE_BOXES = struct.Struct("<22d")  # Pose (7), Vector3 (3), float64[12]
+_F64 = struct.Struct("<d")
+_POSE7 = struct.Struct("<7d")
+
+
+def _cdr_string(text: str) -> bytes:
+    """A CDR string without its alignment: uint32 length (with the NUL), bytes, NUL."""
+    data = text.encode()
+    return _U32.pack(len(data) + 1) + data + b"\x00"
+
+
+def _cdr_header(sec: int, nanosec: int, frame: bytes) -> bytearray:
+    """Encapsulation and std_msgs/Header (``frame`` = :func:`_cdr_string` of the frame id)."""
+    out = bytearray(_CDR_HEAD)
+    out += _STAMP.pack(sec, nanosec)
+    out += frame
+    return out
+
+
+def _align(out: bytearray, n: int) -> None:
+    pad = -(len(out) - 4) % n
+    if pad:
+        out += b"\x00" * pad
+
+
+_FRAME_CDR = _cdr_string(FRAME)
+
+
+def _stamp_ns(t: float) -> tuple[int, int]:
+    ns = max(0, math.floor(t * 1e9 + 0.5))  # as stamp()
+    return ns // 1_000_000_000, ns % 1_000_000_000
+
+
+def pose_stamped_cdr(t: float, mid: MidPose) -> bytes:
+    """Serialized geometry_msgs/PoseStamped of the mid pose at time ``t`` (s; frame "world")."""
+    out = _cdr_header(*_stamp_ns(t), _FRAME_CDR)
+    _align(out, 8)
+    out += _POSE7.pack(*mid.position, *mid.quaternion)
+    return bytes(out)
+
+
+def _cdr_doubles(out: bytearray, values: list[float]) -> None:
+    _align(out, 4)
+    out += _U32.pack(len(values))
+    if values:  # an empty sequence has no alignment after its count (as on the wire)
+        _align(out, 8)
+        out += struct.pack(f"<{len(values)}d", *values)
+
+
+def _cdr_bytes(out: bytearray, values: bytes) -> None:
+    _align(out, 4)
+    out += _U32.pack(len(values))
+    out += values
+
+
+_SEQ_3D = struct.Struct("<Q3d")
+_TICK = struct.Struct("<I?")
+_2D = struct.Struct("<2d")
+
+
+def _no_bounds_cdr(offset: int) -> bytes:
+    """The bound fields of an exact WinchState (two empty arrays, two 0.0) serialized after
+    ``offset`` bytes of message (relative alignment)."""
+    out = bytearray(offset)
+    _cdr_doubles(out, [])
+    _cdr_doubles(out, [])
+    _align(out, 8)
+    out += _2D.pack(0.0, 0.0)
+    return bytes(out[offset:])
+
+
+_NO_BOUNDS = [_no_bounds_cdr(k) for k in range(8)]
+
+
+class WinchCdr:
+    """The serialized WinchState, rosgraph_msgs/Clock and sensor_msgs/JointState that winch_sim
+    publishes per segment, written directly (see "CDR out"; rclpy's conversion of the three
+    message objects was most of winch_sim's cost per segment).  ``joint_names``: the JointState
+    names (constant)."""
+
+    def __init__(self, inner_per_outer: int, joint_names: Sequence[str]) -> None:
+        self.inner_per_outer = int(inner_per_outer)
+        names = bytearray(_U32.pack(len(joint_names)))
+        for name in joint_names:
+            names += b"\x00" * (-len(names) % 4)  # each string aligned to 4 (relative to its start)
+            names += _cdr_string(name)
+        self._names = bytes(names)
+
+    def messages(self, seg: WinchSegment, outer: tuple[int, bool] | None = None,
+                 last: bool = False) -> tuple[bytes, bytes, bytes]:
+        """(WinchState, Clock, JointState) of ``seg``: what :func:`winch_state_msg` gives,
+        the clock at the segment start, and the joints (lengths, actuator velocities) stamped so.
+        ``outer``: the WinchState's ``(outer_tick, outer_update)`` where they do not follow from
+        the sequence and ``inner_per_outer`` (joint_input); ``last``: its ``last_segment`` (the
+        end of the run)."""
+        sec, nanosec = _stamp_ns(seg.start)
+        length, velocity = seg.length.tolist(), seg.velocity.tolist()
+        out = _cdr_header(sec, nanosec, _FRAME_CDR)
+        _align(out, 8)
+        out += _SEQ_3D.pack(int(seg.sequence), float(seg.start), float(seg.duration), float(seg.time_constant))
+        _cdr_doubles(out, length)
+        _cdr_doubles(out, velocity)
+        _cdr_doubles(out, seg.commanded.tolist())
+        _align(out, 4)
+        k = int(seg.sequence)
+        out += _TICK.pack(*(outer or (k // self.inner_per_outer, k % self.inner_per_outer == 0)))
+        if seg.bounded:
+            le, ve, rng = seg.length_error, seg.velocity_error, seg.time_constant_range
+            _cdr_doubles(out, [] if le is None else le.tolist())
+            _cdr_doubles(out, [] if ve is None else ve.tolist())
+            _align(out, 8)
+            out += _2D.pack(*((0.0, 0.0) if rng is None else rng))
+        else:
+            out += _NO_BOUNDS[len(out) % 8]
+        out += b"\x01" if last else b"\x00"  # bool last_segment
+        clock = _CDR_HEAD + _STAMP.pack(sec, nanosec)
+        return bytes(out), clock, self._joints(sec, nanosec, length, velocity)
+
+    def _joints(self, sec: int, nanosec: int, position: list[float], velocity: list[float]) -> bytes:
+        joints = _cdr_header(sec, nanosec, _FRAME_CDR)
+        _align(joints, 4)
+        joints += self._names
+        _cdr_doubles(joints, position)
+        _cdr_doubles(joints, velocity)
+        _cdr_doubles(joints, [])  # effort
+        return bytes(joints)
+
+    def joint_state(self, t: float, position: Sequence[float], velocity: Sequence[float]) -> tuple[bytes, bytes]:
+        """(JointState, Clock) at time ``t`` (s) with these positions and velocities (the
+        ``joint_names`` order): what winch_sim publishes with ``output standard``."""
+        sec, nanosec = _stamp_ns(t)
+        return (self._joints(sec, nanosec, list(position), list(velocity)),
+                _CDR_HEAD + _STAMP.pack(sec, nanosec))
+
+
+_EMPTY_D: array.array[float] = array.array("d")
+_EMPTY_B: array.array[int] = array.array("B")
+_NO_BOX = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0) + (0.0,) * 15  # identity pose, zero half-widths
+
+
+def cable_state_msg(report: SegmentReport, model: Model) -> CableState:
+    """The CableState of a segment report (a new message; see :class:`CableStateBuilder`)."""
+    return CableStateBuilder(model).build(report)[0]
+
+
+def header_sequence(data: bytes | bytearray | memoryview) -> int:
+    """``sequence`` of a serialized (CDR) CableState or WinchState without deserializing it.
+
+    Both start with ``std_msgs/Header header`` (int32 sec, uint32 nanosec, string frame_id)
+    then ``uint64 sequence``: 4 bytes of encapsulation header (byte 1: 1 = little endian), then
+    the fields aligned to their size relative to byte 4.  About 1 us against about 40 us for
+    ``deserialize_message`` of a CableState (what a winch acknowledgement at 1 kHz costs)."""
+    endian = "<" if data[1] & 1 else ">"
+    (n,) = struct.unpack_from(endian + "I", data, 12)
+    offset = 12 + n  # relative to byte 4: 4 + 4 + 4 + n
+    offset += -offset % 8
+    (seq,) = struct.unpack_from(endian + "Q", data, 4 + offset)
+    return int(seq)
+
+
+_FLOAT64 = np.dtype(np.float64)
+
+
+def segment_from_cdr(data: bytes | bytearray | memoryview) -> WinchSegment | None:
+    """The segment of a serialized WinchState (:func:`winch_state_from_cdr` without its
+    ``last_segment``), or None where the direct reader does not apply."""
+    got = winch_state_from_cdr(data)
+    return None if got is None else got[0]
+
+
+def winch_state_from_cdr(data: bytes | bytearray | memoryview) -> tuple[WinchSegment, bool] | None:
+    """The segment and ``last_segment`` (end of the run) of a serialized (CDR, XCDR1) WinchState
+    read directly with ``struct`` and ``numpy.frombuffer``, or None where this reader does not
+    apply (another encapsulation, an empty array, sizes that do not add up): then deserialize it
+    with rclpy.
+
+    What :func:`segment_from_msg` of ``deserialize_message(data, WinchState)`` gives, at a
+    fraction of the cost (measured: rclpy's deserialization and the message's construction were
+    the certifier's largest cost after the tracker and the publications).  Layout after the 4
+    encapsulation bytes, alignments relative to byte 4: Header (int32, uint32, string), uint64
+    sequence, 3 float64, 3 x (uint32 count, float64[count] aligned to 8), uint32, bool, the
+    bound fields (2 x float64[], 2 float64), bool last_segment (absent from the WinchStates of
+    publishers built before it was added: False)."""
+    if len(data) < 16 or data[0] != 0 or data[1] > 1:
+        return None
+    endian = "<" if data[1] & 1 else ">"
+    size = len(data) - 4
+    (n,) = struct.unpack_from(endian + "I", data, 12)
+    off = 12 + n
+    off += -off % 8
+    if off + 32 > size:
+        return None
+    seq, start, duration, t_a = struct.unpack_from(endian + "Q3d", data, 4 + off)
+    off += 32
+    arrays = []
+    dtype = np.dtype(endian + "f8")
+    for _ in range(3):
+        off += -off % 4
+        if off + 4 > size:
+            return None
+        (count,) = struct.unpack_from(endian + "I", data, 4 + off)
+        off += 4
+        if count == 0:
+            return None
+        off += -off % 8
+        if off + 8 * count > size:
+            return None
+        view = np.frombuffer(data, dtype=dtype, count=count, offset=4 + off)
+        arrays.append(view if dtype == _FLOAT64 else view.astype(np.float64))  # WinchSegment copies it
+        off += 8 * count
+    off += -off % 4
+    if off + 5 > size:  # uint32 outer_tick, bool outer_update
+        return None
+    off += 5
+    errors: list[Any] = []
+    for _ in range(2):  # length_error, velocity_error (possibly empty)
+        off += -off % 4
+        if off + 4 > size:
+            return None
+        (count,) = struct.unpack_from(endian + "I", data, 4 + off)
+        off += 4
+        if count:
+            off += -off % 8
+            if off + 8 * count > size:
+                return None
+            errors.append(np.frombuffer(data, dtype=dtype, count=count, offset=4 + off).astype(np.float64))
+            off += 8 * count
+        else:
+            errors.append(_EMPTY_D)
+    off += -off % 8
+    if off + 16 > size:
+        return None
+    t_min, t_max = struct.unpack_from(endian + "2d", data, 4 + off)
+    off += 16
+    last = off < size and data[4 + off] != 0
+    bounds = bounds_from_fields(errors[0], errors[1], t_min, t_max) if (
+        len(errors[0]) or len(errors[1]) or t_min != 0.0 or t_max != 0.0) else {}
+    return WinchSegment(sequence=int(seq), start=float(start), duration=float(duration), time_constant=float(t_a),
+                        length=arrays[0], velocity=arrays[1], commanded=arrays[2], **bounds), bool(last)
+
+
+def winch_state_last_segment(data: bytes | bytearray | memoryview) -> bool:
+    """``last_segment`` of a serialized (CDR, XCDR1) WinchState without building its segment
+    (the recorder reads it from each one it records): False where it is absent or the layout
+    does not add up (see :func:`winch_state_from_cdr`)."""
+    if len(data) < 16 or data[0] != 0 or data[1] > 1:
+        return False
+    endian = "<" if data[1] & 1 else ">"
+    size = len(data) - 4
+    (n,) = struct.unpack_from(endian + "I", data, 12)
+    off = 12 + n
+    off += -off % 8
+    off += 32  # uint64 sequence, 3 float64
+    for k in range(5):  # length, actuator_velocity, commanded_velocity; (tick) length_error, velocity_error
+        if k == 3:
+            off += -off % 4
+            off += 5  # uint32 outer_tick, bool outer_update
+        off += -off % 4
+        if off + 4 > size:
+            return False
+        (count,) = struct.unpack_from(endian + "I", data, 4 + off)
+        off += 4
+        if count:
+            off += -off % 8
+            off += 8 * count
+    off += -off % 8
+    off += 16  # actuator_time_constant_min, _max
+    return off < size and bool(data[4 + off])
+
+
