@@ -9,7 +9,7 @@ import array
 import math
 import struct
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -321,19 +321,23 @@ def segment_from_cdr(data: bytes | bytearray | memoryview) -> WinchSegment | Non
     return None if got is None else got[0]
 
 
-def winch_state_from_cdr(data: bytes | bytearray | memoryview) -> tuple[WinchSegment, bool] | None:
-    """The segment and ``last_segment`` (end of the run) of a serialized (CDR, XCDR1) WinchState
-    read directly with ``struct`` and ``numpy.frombuffer``, or None where this reader does not
-    apply (another encapsulation, an empty array, sizes that do not add up): then deserialize it
-    with rclpy.
+class _WinchStateLayout(NamedTuple):
+    """Where the fields of a serialized WinchState are (byte offsets into the data)."""
 
-    What :func:`segment_from_msg` of ``deserialize_message(data, WinchState)`` gives, at a
-    fraction of the cost (measured: rclpy's deserialization and the message's construction were
-    the certifier's largest cost after the tracker and the publications).  Layout after the 4
-    encapsulation bytes, alignments relative to byte 4: Header (int32, uint32, string), uint64
-    sequence, 3 float64, 3 x (uint32 count, float64[count] aligned to 8), uint32, bool, the
-    bound fields (2 x float64[], 2 float64), bool last_segment (absent from the WinchStates of
-    publishers built before it was added: False)."""
+    endian: str
+    head: int  # uint64 sequence, float64 start, duration, actuator_time_constant
+    arrays: tuple[tuple[int, int], ...]  # (offset, count) of length, actuator_velocity,
+    # commanded_velocity, length_error, velocity_error
+    time_constant_bounds: int  # float64 actuator_time_constant_min, _max
+    last_segment: int | None  # bool last_segment (None: absent, a publisher built before it)
+
+
+def _winch_state_layout(data: bytes | bytearray | memoryview) -> _WinchStateLayout | None:
+    """The field offsets of a serialized (CDR, XCDR1) WinchState, or None where the layout does
+    not add up or the encapsulation is another one.  After the 4 encapsulation bytes, alignments
+    relative to byte 4: Header (int32, uint32, string), uint64 sequence, 3 float64, 3 x (uint32
+    count, float64[count] aligned to 8), uint32 outer_tick, bool outer_update, 2 x float64[]
+    (length_error, velocity_error), 2 float64, bool last_segment."""
     if len(data) < 16 or data[0] != 0 or data[1] > 1:
         return None
     endian = "<" if data[1] & 1 else ">"
@@ -343,30 +347,15 @@ def winch_state_from_cdr(data: bytes | bytearray | memoryview) -> tuple[WinchSeg
     off += -off % 8
     if off + 32 > size:
         return None
-    seq, start, duration, t_a = struct.unpack_from(endian + "Q3d", data, 4 + off)
+    head = 4 + off
     off += 32
     arrays = []
-    dtype = np.dtype(endian + "f8")
-    for _ in range(3):
-        off += -off % 4
-        if off + 4 > size:
-            return None
-        (count,) = struct.unpack_from(endian + "I", data, 4 + off)
-        off += 4
-        if count == 0:
-            return None
-        off += -off % 8
-        if off + 8 * count > size:
-            return None
-        view = np.frombuffer(data, dtype=dtype, count=count, offset=4 + off)
-        arrays.append(view if dtype == _FLOAT64 else view.astype(np.float64))  # WinchSegment copies it
-        off += 8 * count
-    off += -off % 4
-    if off + 5 > size:  # uint32 outer_tick, bool outer_update
-        return None
-    off += 5
-    errors: list[Any] = []
-    for _ in range(2):  # length_error, velocity_error (possibly empty)
+    for k in range(5):
+        if k == 3:
+            off += -off % 4
+            if off + 5 > size:
+                return None
+            off += 5  # uint32 outer_tick, bool outer_update
         off += -off % 4
         if off + 4 > size:
             return None
@@ -376,16 +365,43 @@ def winch_state_from_cdr(data: bytes | bytearray | memoryview) -> tuple[WinchSeg
             off += -off % 8
             if off + 8 * count > size:
                 return None
-            errors.append(np.frombuffer(data, dtype=dtype, count=count, offset=4 + off).astype(np.float64))
-            off += 8 * count
-        else:
-            errors.append(_EMPTY_D)
+        arrays.append((4 + off, int(count)))
+        off += 8 * count
     off += -off % 8
     if off + 16 > size:
         return None
-    t_min, t_max = struct.unpack_from(endian + "2d", data, 4 + off)
+    bounds = 4 + off
     off += 16
-    last = off < size and data[4 + off] != 0
+    return _WinchStateLayout(endian, head, tuple(arrays), bounds, 4 + off if off < size else None)
+
+
+def winch_state_from_cdr(data: bytes | bytearray | memoryview) -> tuple[WinchSegment, bool] | None:
+    """The segment and ``last_segment`` (end of the run) of a serialized (CDR, XCDR1) WinchState
+    read directly with ``struct`` and ``numpy.frombuffer``, or None where this reader does not
+    apply (another encapsulation, an empty array, sizes that do not add up): then deserialize it
+    with rclpy.
+
+    What :func:`segment_from_msg` of ``deserialize_message(data, WinchState)`` gives, at a
+    fraction of the cost (measured: rclpy's deserialization and the message's construction were
+    the certifier's largest cost after the tracker and the publications).  ``last_segment`` is
+    False in the WinchStates of publishers built before it was added (see
+    :func:`_winch_state_layout`)."""
+    layout = _winch_state_layout(data)
+    if layout is None or any(count == 0 for _, count in layout.arrays[:3]):
+        return None
+    seq, start, duration, t_a = struct.unpack_from(layout.endian + "Q3d", data, layout.head)
+    dtype = np.dtype(layout.endian + "f8")
+    arrays: list[Any] = []
+    for k, (offset, count) in enumerate(layout.arrays):
+        if k >= 3 and count == 0:
+            arrays.append(_EMPTY_D)
+            continue
+        view = np.frombuffer(data, dtype=dtype, count=count, offset=offset)
+        # WinchSegment copies the state arrays; the error arrays are kept: copied here
+        arrays.append(view if k < 3 and dtype == _FLOAT64 else view.astype(np.float64))
+    t_min, t_max = struct.unpack_from(layout.endian + "2d", data, layout.time_constant_bounds)
+    last = layout.last_segment is not None and data[layout.last_segment] != 0
+    errors = arrays[3:]
     bounds = bounds_from_fields(errors[0], errors[1], t_min, t_max) if (
         len(errors[0]) or len(errors[1]) or t_min != 0.0 or t_max != 0.0) else {}
     return WinchSegment(sequence=int(seq), start=float(start), duration=float(duration), time_constant=float(t_a),
@@ -395,29 +411,8 @@ def winch_state_from_cdr(data: bytes | bytearray | memoryview) -> tuple[WinchSeg
 def winch_state_last_segment(data: bytes | bytearray | memoryview) -> bool:
     """``last_segment`` of a serialized (CDR, XCDR1) WinchState without building its segment
     (the recorder reads it from each one it records): False where it is absent or the layout
-    does not add up (see :func:`winch_state_from_cdr`)."""
-    if len(data) < 16 or data[0] != 0 or data[1] > 1:
-        return False
-    endian = "<" if data[1] & 1 else ">"
-    size = len(data) - 4
-    (n,) = struct.unpack_from(endian + "I", data, 12)
-    off = 12 + n
-    off += -off % 8
-    off += 32  # uint64 sequence, 3 float64
-    for k in range(5):  # length, actuator_velocity, commanded_velocity; (tick) length_error, velocity_error
-        if k == 3:
-            off += -off % 4
-            off += 5  # uint32 outer_tick, bool outer_update
-        off += -off % 4
-        if off + 4 > size:
-            return False
-        (count,) = struct.unpack_from(endian + "I", data, 4 + off)
-        off += 4
-        if count:
-            off += -off % 8
-            off += 8 * count
-    off += -off % 8
-    off += 16  # actuator_time_constant_min, _max
-    return off < size and bool(data[4 + off])
+    does not add up (see :func:`_winch_state_layout`)."""
+    layout = _winch_state_layout(data)
+    return layout is not None and layout.last_segment is not None and bool(data[layout.last_segment])
 
 
