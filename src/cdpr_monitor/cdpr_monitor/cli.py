@@ -9,6 +9,8 @@ Offline commands (no ROS needed):
 * ``cdpr-monitor analyze``: read a recorded bag (see :mod:`cdpr_monitor.analysis`);
 * ``cdpr-monitor acquire``: acquire the configuration at one time of a case and print what
   its uniqueness covers, or the branches a wide search finds (:mod:`cdpr_monitor.acquisition`).
+* ``cdpr-monitor plan-slack``: search which cables, slackened by which offsets, keep one cable
+  configuration certified along a whole trajectory (:mod:`cdpr_monitor.slack_plan`).
 """
 
 from __future__ import annotations
@@ -103,6 +105,7 @@ def build_parser() -> argparse.ArgumentParser:
     acq.add_argument("--search", choices=("local", "wide"), default=None,
                      help="acquisition search (default: the tracker file's acquisition_search)")
     acq.add_argument("--json", action="store_true", help="write one JSON object to stdout instead")
+    _plan_slack_parser(sub)
     analyze = sub.add_parser("analyze", help="analyze a recorded bag", add_help=False)
     analyze.add_argument("rest", nargs=argparse.REMAINDER)
     return parser
@@ -369,6 +372,87 @@ def _acquire(args: argparse.Namespace) -> int:
     return 0
 
 
+def _plan_slack_parser(sub: Any) -> None:
+    """The ``plan-slack`` subcommand's arguments."""
+    plan = sub.add_parser(
+        "plan-slack",
+        help="search slack offsets that keep one cable configuration certified along a trajectory",
+        description="Impose slack (the paper's open question): for each 6-cable configuration that a "
+        "float pre-screen (UNCERTIFIED, it only orders and prunes) keeps with non-negative tensions "
+        "along the trajectory, command every other cable at its inverse-kinematics length plus an "
+        "offset from the grid, start at rest in that configuration, and certify every winch segment "
+        "with the tracker. A choice is reported certified only if every segment is FEASIBLE in that "
+        "configuration with no change; its certified tension lower bounds and slack margins are the "
+        "minima over the trajectory. Exit code 0 when a choice is found, 1 when none in the searched "
+        "set, 2 for bad input.",
+    )
+    plan.add_argument("trajectory", metavar="TRAJECTORY",
+                      help="trajectory file (top key trajectory:, its initial_state is not used: the "
+                      "planner starts at rest in each candidate), or a case file (top key case:)")
+    plan.add_argument("--params", metavar="CASE.yaml", default=None,
+                      help="case file giving robot, controller and tracker for a trajectory file "
+                      "(default: params/paper_case.yaml)")
+    plan.add_argument("--offsets", metavar="M,M,...", default=None,
+                      help="slack offset grid, m (default 0.005,0.02,0.05)")
+    plan.add_argument("--samples", type=int, default=None, metavar="N",
+                      help="desired poses of the float pre-screen (default 400)")
+    plan.add_argument("--max-configurations", type=int, default=None, metavar="N",
+                      help="certify at most the N best pre-screened configurations (default: all that pass)")
+    plan.add_argument("--first", action="store_true", help="stop at the first certified choice")
+    plan.add_argument("--no-prune", action="store_true",
+                      help="certify every 6-cable configuration (in the pre-screen's order), not only "
+                      "those the float pre-screen passes")
+    plan.add_argument("--duration", type=float, default=None, metavar="S",
+                      help="simulated seconds to certify (default: the trajectory's duration)")
+    plan.add_argument("--json", action="store_true", help="write one JSON object to stdout instead")
+
+
+def _plan_slack_case(trajectory: str, params_file: str | None) -> Case:
+    """The case of ``plan-slack``: TRAJECTORY as a case file, or as a trajectory file with the
+    robot, controller and tracker of ``params_file``."""
+    import dataclasses
+
+    from .params import ParamsError, _read_yaml, load_case, load_trajectory
+
+    try:
+        data = _read_yaml(Path(trajectory))
+        if isinstance(data, dict) and "case" in data:
+            return load_case(trajectory)
+        case = load_case(params_file)
+        traj, state = load_trajectory(trajectory, case.robot.n_cables)
+        return dataclasses.replace(case, trajectory=traj, initial_state=state, name=Path(trajectory).stem)
+    except (ParamsError, OSError) as err:
+        print(f"cdpr-monitor plan-slack: {err}", file=sys.stderr)
+        raise SystemExit(2) from None
+
+
+def _plan_slack(args: argparse.Namespace) -> int:
+    from .slack_plan import DEFAULT_OFFSETS, DEFAULT_SAMPLES, SlackPlanError, plan_dict, plan_slack, plan_text
+    from .slack_plan import problem_from_case
+
+    try:
+        offsets = (DEFAULT_OFFSETS if args.offsets is None
+                   else tuple(float(v) for v in args.offsets.split(",") if v.strip()))
+    except ValueError:
+        print(f"cdpr-monitor plan-slack: --offsets: expected comma-separated metres, got {args.offsets!r}",
+              file=sys.stderr)
+        return 2
+    case = _plan_slack_case(args.trajectory, args.params)
+    try:
+        problem = problem_from_case(case, args.duration)
+        plan = plan_slack(problem, offsets, args.samples or DEFAULT_SAMPLES, args.max_configurations, args.first,
+                           prune=not args.no_prune)
+    except (SlackPlanError, ValueError) as err:
+        print(f"cdpr-monitor plan-slack: {err}", file=sys.stderr)
+        return 2
+    if args.json:
+        json.dump(plan_dict(plan), sys.stdout, indent=2)
+        print()
+    else:
+        print(plan_text(plan))
+    return 0 if plan.found else 1
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """``cdpr-monitor``: run a command; returns the exit code (2 for bad input)."""
     args_list = list(sys.argv[1:] if argv is None else argv)
@@ -393,6 +477,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _bench(args)
     if args.command == "acquire":
         return _acquire(args)
+    if args.command == "plan-slack":
+        return _plan_slack(args)
     parser.error(f"unknown command {args.command!r}")
     return 2
 

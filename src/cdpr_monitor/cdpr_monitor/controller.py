@@ -4,6 +4,9 @@
   ``rho_m`` (perfect measurement), computes ``rho_c``, the inverse-kinematics
   lengths of the desired pose at the next outer sampling time ``t + dt_h``, and
   sets the commanded actuator velocity ``Vc = K (rho_c - rho_m)``.
+  With slack offsets (``controller.slack_offsets``, the paper's open question
+  "imposing voluntarily cables to be slack"), the chosen cables are commanded at
+  their inverse-kinematics length plus their offset: ``rho_c = IK + offset``.
 * Inner loop, period ``dt_i`` (``dt_h = N dt_i``): it drives the actuator
   velocity towards ``Vc`` with the first-order response of
   :mod:`cdpr_monitor.winch`; each inner period is one :class:`WinchSegment`
@@ -50,11 +53,32 @@ def _winch_step(state: np.ndarray, m: int, duration: float, psi: float, decay: f
     out[3 * m] = state[3 * m]
 
 
+def _offsets(pairs: Any, m: int) -> np.ndarray | None:
+    """The (m,) slack offsets (m) of ``(cable, offset)`` pairs (zero-based cable, m >= 0,
+    finite), None for no pairs; ``ValueError`` naming the cable otherwise."""
+    pairs = tuple(pairs)
+    if not pairs:
+        return None
+    out = np.zeros(m)
+    for cable, offset in pairs:
+        if not 0 <= int(cable) < m:
+            raise ValueError(f"slack offset for cable {int(cable) + 1}: the robot has cables 1..{m}")
+        value = float(offset)
+        if not (math.isfinite(value) and value >= 0.0):
+            raise ValueError(f"slack offset for cable {int(cable) + 1}: expected a finite offset >= 0 m, got {value}")
+        out[int(cable)] = value
+    out.setflags(write=False)
+    return out
+
+
 class WinchController:
     """Generates the inner-loop segments of a run (cable lengths of all cables).
 
     ``initial_lengths`` (m,) in m and ``initial_velocity`` (m,) in m/s are the
-    state at t = 0.
+    state at t = 0.  ``controller.slack_offsets`` (zero-based cable, m) pairs, if the
+    controller has them, are added to those cables' inverse-kinematics lengths in every
+    outer-loop command (:attr:`slack_offsets`, (m,) m; None without offsets: the
+    commands are then the plain inverse-kinematics ones, bit for bit).
     """
 
     def __init__(
@@ -75,6 +99,7 @@ class WinchController:
         model.check_lengths(initial_lengths, "initial lengths")
         m = model.n_cables
         self._m = m
+        self.slack_offsets = _offsets(getattr(controller, "slack_offsets", ()), m)
         velocity = np.asarray(initial_velocity, dtype=np.float64)
         if velocity.shape != (m,):
             raise ValueError(f"initial velocity: expected {m} values, got shape {velocity.shape}")
@@ -123,7 +148,10 @@ class WinchController:
         state = self._state
         if k % self.inner_per_outer == 0:
             p, rot = self.trajectory.pose(start + self.outer_period)
-            np.multiply(self.gain, self._lengths_of(p, rot) - state[:m], out=state[2 * m : 3 * m])
+            desired = self._lengths_of(p, rot)
+            if self.slack_offsets is not None:
+                desired = desired + self.slack_offsets  # rho_c = IK + offset (imposed slack)
+            np.multiply(self.gain, desired - state[:m], out=state[2 * m : 3 * m])
         duration = (k + 1) * period - start
         t_a = self.time_constant
         state.setflags(write=False)

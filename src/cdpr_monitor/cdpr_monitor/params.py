@@ -159,6 +159,10 @@ class ControllerParams:
         inner_period: inner loop sampling period dt_i, s.
         inner_per_outer: the integer dt_h / dt_i (>= 2).
         path: the file the parameters were read from.
+        slack_offsets: ``(cable, offset)`` pairs, ZERO-based cable index and offset in m
+            (>= 0), sorted by cable: the outer loop commands these cables at their
+            inverse-kinematics length plus the offset (imposed slack, the paper's open
+            question); empty (the default) = every cable at its inverse-kinematics length.
     """
 
     gain: float
@@ -167,6 +171,7 @@ class ControllerParams:
     inner_period: float
     inner_per_outer: int
     path: str
+    slack_offsets: tuple[tuple[int, float], ...] = ()
 
 
 @dataclass(frozen=True, eq=False)
@@ -769,12 +774,17 @@ def _tension_limits(sec: _Section) -> tuple[float, float]:
 # --------------------------------------------------------------------------- controller
 
 
-def load_controller(path: PathLike) -> ControllerParams:
-    """Load a controller file (top key ``controller:``; units s and 1/s)."""
+def load_controller(path: PathLike, n_cables: int | None = None) -> ControllerParams:
+    """Load a controller file (top key ``controller:``; units s and 1/s).
+
+    Optional key ``slack_offsets``: a mapping one-based cable number -> offset (m, >= 0)
+    added to that cable's inverse-kinematics length in every outer-loop command; with
+    ``n_cables`` (the robot's) the cable numbers are checked against it.
+    """
     path = pathlib.Path(path)
     top = _top(path, _read_yaml(path), ("controller",))
     sec = _Section(path, "controller", top.get("controller"))
-    sec.check_keys(("gain", "actuator_time_constant", "outer_period", "inner_period"))
+    sec.check_keys(("gain", "actuator_time_constant", "outer_period", "inner_period"), ("slack_offsets",))
     gain = _positive(sec, "gain")
     t_a = _positive(sec, "actuator_time_constant")
     dt_h = _positive(sec, "outer_period")
@@ -792,7 +802,28 @@ def load_controller(path: PathLike) -> ControllerParams:
             f"(ratio {ratio:.12g})",
             sec.sub("outer_period"),
         )
-    return ControllerParams(gain, t_a, dt_h, dt_i, n, str(path))
+    offsets = _slack_offsets(sec, n_cables) if sec.has("slack_offsets") else ()
+    return ControllerParams(gain, t_a, dt_h, dt_i, n, str(path), offsets)
+
+
+def _slack_offsets(sec: _Section, n_cables: int | None) -> tuple[tuple[int, float], ...]:
+    """``controller.slack_offsets``: one-based cable -> m (finite, >= 0), as sorted zero-based pairs."""
+    key = sec.sub("slack_offsets")
+    value = sec.get("slack_offsets")
+    if not isinstance(value, Mapping):
+        sec.fail(f"expected a mapping cable number -> metres, got {_describe(value)}", key)
+    out: dict[int, float] = {}
+    for cable, offset in value.items():
+        ckey = f"{key}.{_short(cable, 20)}"
+        if not isinstance(cable, int) or isinstance(cable, bool) or cable < 1:
+            sec.fail(f"expected a cable number (integer >= 1) as key, got {_describe(cable)}", ckey)
+        if n_cables is not None and cable > n_cables:
+            sec.fail(f"cable {cable} does not exist (cables are 1..{n_cables})", ckey)
+        length = _as_number(sec, ckey, offset)
+        if length < 0.0:
+            sec.fail(f"expected an offset >= 0 m (a slack offset lengthens the cable), got {length}", ckey)
+        out[cable - 1] = length
+    return tuple(sorted(out.items()))
 
 
 def inner_per_outer(outer_period: float, inner_period: float) -> int | None:
@@ -977,7 +1008,7 @@ def load_case(path: PathLike | None = None) -> Case:
     return Case(
         name=name,
         robot=robot,
-        controller=load_controller(files["controller"]),
+        controller=load_controller(files["controller"], robot.n_cables),
         trajectory=trajectory,
         initial_state=initial_state,
         tracker=load_tracker(files["tracker"]),
