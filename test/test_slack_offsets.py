@@ -135,7 +135,7 @@ def test_without_offsets_the_segments_are_bit_identical() -> None:
 def test_controller_refuses_an_offset_on_a_missing_cable() -> None:
     case = load_case()
     bad = dataclasses.replace(case, controller=dataclasses.replace(case.controller, slack_offsets=((8, 0.05),)))
-    with pytest.raises(ValueError, match="cable 9: the robot has cables 1..8"):
+    with pytest.raises(ValueError, match=r"cable 9: the robot has cables 1\.\.8"):
         runner.build(bad)
 
 

@@ -427,8 +427,15 @@ def _plan_slack_case(trajectory: str, params_file: str | None) -> Case:
 
 
 def _plan_slack(args: argparse.Namespace) -> int:
-    from .slack_plan import DEFAULT_OFFSETS, DEFAULT_SAMPLES, SlackPlanError, plan_dict, plan_slack, plan_text
-    from .slack_plan import problem_from_case
+    from .slack_plan import (
+        DEFAULT_OFFSETS,
+        DEFAULT_SAMPLES,
+        SlackPlanError,
+        plan_dict,
+        plan_slack,
+        plan_text,
+        problem_from_case,
+    )
 
     try:
         offsets = (DEFAULT_OFFSETS if args.offsets is None

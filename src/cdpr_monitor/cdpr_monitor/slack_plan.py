@@ -46,6 +46,7 @@ from .controller import WinchController
 from .interval import format_time
 from .kinematics import inverse_kinematics, unknowns_from_pose
 from .model import Model
+from .runner import build
 from .statics import gravity_wrench, wrench_matrix
 from .tracker import TrackerSettings, initial_tracker
 from .trajectory import Trajectory
@@ -63,8 +64,9 @@ __all__ = [
     "SlackPlan",
     "SlackPlanError",
     "SlackProblem",
-    "certify_candidate",
     "cables_text",
+    "candidate_dict",
+    "certify_candidate",
     "plan_dict",
     "plan_slack",
     "plan_text",
@@ -160,10 +162,11 @@ def problem_from_case(case: Case, duration: float | None = None, backend: str = 
     """The problem of a case (its robot, controller, trajectory and tracker; the case's
     initial state is not used: the planner starts at rest in each candidate).  The model and
     trajectory are those :func:`cdpr_monitor.runner.build` makes of the case."""
-    from .runner import build  # (runner imports the tracker's whole stack; keep it lazy)
-
     setup = build(case, backend)
-    total = float(duration) if duration is not None else float(getattr(setup.trajectory, "duration"))
+    length = getattr(setup.trajectory, "duration", None) if duration is None else duration
+    if length is None:
+        raise SlackPlanError(f"case {case.name}: the trajectory states no duration: give one")
+    total = float(length)
     return SlackProblem(
         setup.model, case.controller, setup.trajectory,
         TrackerSettings.from_params(case.tracker, backend), total, case.name,
