@@ -10,7 +10,8 @@ Prints a markdown table, one row per planner run (:func:`cdpr_monitor.slack_plan
 
 * ``--paper``: the paper's circle (params/paper_case.yaml): the paper's own experiment first
   (5 cm added to cables 1 and 2 at t = 0 only, then IK commands: the number of certified
-  configuration changes of ``cdpr-monitor track``), the paper's 345678 with 5 cm on cables 1
+  configuration changes of ``cdpr-monitor track``), the same with the 5 cm held by the controller
+  (params/case_paper_slack.yaml: its changes), the paper's 345678 with 5 cm on cables 1
   and 2 as a controller option (slack offsets, all along), then the planner on the whole circle
   (every configuration certified: ``--no-prune``, so the table shows how long each holds) and
   on its first 5 s;
@@ -48,6 +49,7 @@ from cdpr_monitor.slack_plan import (
 )
 from cdpr_monitor.waypoints import WaypointTrajectory
 
+PARAMS = Path(__file__).resolve().parents[1] / "params"
 HEADER = ("| trajectory | searched | pre-screen (float, uncertified) | answer | choice | certified on | "
           "tension lower bounds, N (certified) | slack margin lower bounds, m (certified) | wall |")
 RULE = "|" + "---|" * 9
@@ -134,6 +136,14 @@ def paper_rows(offsets: tuple[float, ...]) -> list[str]:
     rows.append("| paper circle 20 s, the paper's experiment (5 cm on cables 1, 2 at t = 0 only; `cdpr-monitor track`) "
                 f"| - | - | **{len(res.events)} configuration changes** ({certified} certified) | start 345678 "
                 f"| - | - | - | {time.perf_counter() - t0:.1f} s |")
+    t0 = time.perf_counter()
+    held = runner.run_case(load_case(PARAMS / "case_paper_slack.yaml"), case.trajectory.duration)
+    five = sorted({cables_text(e.after) for e in held.events if len(e.after) == 5})
+    rows.append("| paper circle 20 s, the same with the 5 cm held as slack offsets "
+                "(`track --params params/case_paper_slack.yaml`) | - | - | "
+                f"**{len(held.events)} configuration changes** ({sum(e.certified for e in held.events)} certified), "
+                f"through the 5-cable configurations {', '.join(five) or 'none'} | start 345678 | - | - | - | "
+                f"{time.perf_counter() - t0:.1f} s |")
     problem = problem_from_case(case)
     paper = certify_candidate(problem, (2, 3, 4, 5, 6, 7), [(0, 0.05), (1, 0.05)])
     rows.append(candidate_row("paper circle 20 s, 345678 with 5 cm on cables 1, 2 as slack offsets (all along)",

@@ -257,3 +257,15 @@ def test_plan_slack_help_and_bad_input(tmp_path: Path) -> None:
     problem = problem_from_case(load_case())
     with pytest.raises(SlackPlanError, match="dominant cable"):
         certify_candidate(problem, C345678, [(2, 0.01)])
+
+
+def test_paper_circle_with_the_5_cm_held() -> None:
+    """params/case_paper_slack.yaml (docs/slack_planning.md): no change before 7.597 s (the
+    paper's own run changes at 0.093 s), then 8 certified changes through 5-cable stretches."""
+    res = runner.run_case(load_case(PARAMS / "case_paper_slack.yaml"), 20.0)
+    assert res.initial == C345678 and res.status_counts["FEASIBLE"] == 20000
+    assert len(res.events) == 8 and all(e.certified for e in res.events)
+    first = res.events[0]
+    assert first.before == C345678 and first.after == (2, 3, 5, 6, 7) and first.cable == 4
+    assert 7.5969614 < first.t_lower <= first.t_upper < 7.5969616
+    assert {e.after for e in res.events if len(e.after) == 5} == {(2, 3, 5, 6, 7), (0, 2, 3, 6, 7)}
