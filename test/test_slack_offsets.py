@@ -269,3 +269,31 @@ def test_paper_circle_with_the_5_cm_held() -> None:
     assert first.before == C345678 and first.after == (2, 3, 5, 6, 7) and first.cable == 4
     assert 7.5969614 < first.t_lower <= first.t_upper < 7.5969616
     assert {e.after for e in res.events if len(e.after) == 5} == {(2, 3, 5, 6, 7), (0, 2, 3, 6, 7)}
+
+
+def test_a_refuted_choice_is_refuted_by_the_oracle() -> None:
+    """The paper circle's 345678 with cables 1 and 2 at IK + 5 cm: refuted by a certified change
+    (cable 5's tension reaches 0); the 50-digit oracle puts that zero inside the bracket: positive
+    1 us before it, negative 1 us after, on the controller's own segment."""
+    case = load_case()
+    problem = problem_from_case(case)._replace(duration=7.6)
+    offsets = ((0, 0.05), (1, 0.05))
+    cand = certify_candidate(problem, C345678, offsets)
+    assert not cand.certified and cand.refuted and cand.t_certified == pytest.approx(7.596)
+    assert "certified configuration change 345678 -> 34678" in cand.reason and "cable 5" in cand.reason
+    assert cand.event is not None and cand.event.certified and cand.event.cable == 4
+    lo, hi = cand.event.t_lower, cand.event.t_upper
+    model = problem.model
+    ctl_params = dataclasses.replace(case.controller, slack_offsets=offsets)
+    p, rot = problem.trajectory.pose(0.0)
+    rho0 = inverse_kinematics(model, p, rot) + np.array([0.05, 0.05, 0, 0, 0, 0, 0, 0])
+    ctl = WinchController(model, ctl_params, problem.trajectory, rho0, np.zeros(8))
+    seg = next(s for s in ctl.segments(7.6) if s.sequence == cand.segments)
+    assert seg.start <= lo <= hi <= seg.end
+    robot = load_robot_yaml(PARAMS / "cogiro.yaml")
+    guess = problem.trajectory.pose(seg.start)
+    sign = []
+    for t in (lo - 1e-6, hi + 1e-6):
+        rho = mp_lengths(_seg_dict(seg), mpmath.mpf(t) - mpmath.mpf(seg.start), DPS)
+        sign.append(mp_solve_configuration(robot, C345678, rho, *guess, dps=DPS).tensions[4])
+    assert sign[0] > 0 > sign[1]

@@ -50,7 +50,7 @@ from .runner import build
 from .statics import gravity_wrench, wrench_matrix
 from .tracker import TrackerSettings, initial_tracker
 from .trajectory import Trajectory
-from .verdict import SegmentReport, Status
+from .verdict import ConfigurationChange, SegmentReport, Status
 from .winch import WinchSegment
 
 if TYPE_CHECKING:
@@ -120,7 +120,8 @@ class Candidate(NamedTuple):
     dominant cables); None if no segment was certified.  ``reason``: why not certified ("" if
     it is).  ``wall`` (s): time spent.  ``refuted``: the failure is itself certified (the
     start certified not to hold in C, or a certified change out of C): this choice provably
-    does not keep C; otherwise it is only not proved."""
+    does not keep C; otherwise it is only not proved.  ``event``: the first configuration change
+    out of C (certified or not) when the candidate stopped at one."""
 
     configuration: tuple[int, ...]
     offsets: tuple[tuple[int, float], ...]
@@ -133,6 +134,7 @@ class Candidate(NamedTuple):
     reason: str
     wall: float
     refuted: bool = False  # the failure is certified: a certified change out of C, or the start refused
+    event: ConfigurationChange | None = None  # the first change out of C, if that is how it stopped
 
 
 class SlackPlan(NamedTuple):
@@ -284,6 +286,7 @@ def certify_candidate(
     t_ok = 0.0
     reason = ""
     refuted = False
+    event = None
     for seg in ctl.segments(total):
         rep = tracker.process(seg)
         if done == 0:
@@ -295,6 +298,7 @@ def certify_candidate(
                 break
         reason, refuted = _refusal(rep, seg, cfg)
         if reason:
+            event = rep.events[0] if rep.events else None
             break
         v = rep.verdict
         assert v is not None and v.tensions is not None and v.margins is not None
@@ -311,7 +315,7 @@ def certify_candidate(
     return Candidate(
         cfg, offs, certified, t_ok, done,
         t_lo if done else None, t_hi if done else None, g_lo if done else None,
-        reason, time.perf_counter() - t0, refuted,
+        reason, time.perf_counter() - t0, refuted, event,
     )
 
 
@@ -387,6 +391,12 @@ def candidate_dict(c: Candidate, n_cables: int) -> dict[str, Any]:
         "slack_margin_lower_bound_m": _floats(c.margin_lower, slack),
         "reason": c.reason,
         "refuted": c.refuted,
+        "change": None if c.event is None else {
+            "t_lower_s": c.event.t_lower, "t_upper_s": c.event.t_upper,
+            "before": [i + 1 for i in c.event.before], "after": [i + 1 for i in c.event.after],
+            "cable": c.event.cable + 1 if c.event.cable >= 0 else None,
+            "cause": c.event.cause.name, "certified": c.event.certified,
+        },
         "wall_s": c.wall,
     }
 
@@ -438,7 +448,7 @@ def plan_text(plan: SlackPlan) -> str:
         f"float pre-screen (UNCERTIFIED, orders and prunes only; {plan.samples} desired poses): "
         f"{len(passing)} of {plan.configurations} keep float tensions >= 0: "
         + (", ".join(f"{cables_text(r.configuration)} (min {r.min_tension:.1f} N)" for r in passing) or "none")
-        + ("; only those are certified" if plan.pruned else "; every configuration is certified (no pruning)"),
+        + ("; only those are certified" if plan.pruned else "; no pruning: configurations certified in this order"),
     ]
     for c in plan.candidates:
         head = f"{cables_text(c.configuration)} with {_offsets_text(c.offsets)}"
@@ -453,8 +463,11 @@ def plan_text(plan: SlackPlan) -> str:
                 lines.append("  slack margin lower bounds (m): " + " ".join(
                     f"{i + 1}:{c.margin_lower[i]:.6f}" for i in slack))
         else:
-            lines.append(f"{'refuted' if c.refuted else 'not certified'} {head}: {c.reason} "
-                         f"(held, certified, on [0, {c.t_certified:g}] s)")
+            held = f"held, certified, on [0, {c.t_certified:g}] s" if c.segments else "nothing certified"
+            lines.append(f"{'refuted' if c.refuted else 'not certified'} {head}: {c.reason} ({held})")
+    configs = len({c.configuration for c in plan.candidates})
+    lines.append(f"certified attempts: {len(plan.candidates)} ({configs} configurations), "
+                 f"{sum(c.refuted for c in plan.candidates)} refuted")
     lines.append(
         f"found {len(plan.found)} certified choice(s)" if plan.found
         else "no choice in the searched set keeps one configuration certified along the whole trajectory")
