@@ -466,7 +466,7 @@ def plan_text(plan: SlackPlan) -> str:
             held = f"held, certified, on [0, {c.t_certified:g}] s" if c.segments else "nothing certified"
             lines.append(f"{'refuted' if c.refuted else 'not certified'} {head}: {c.reason} ({held})")
     configs = len({c.configuration for c in plan.candidates})
-    lines.append(f"certified attempts: {len(plan.candidates)} ({configs} configurations), "
+    lines.append(f"certified attempts: {len(plan.candidates)} ({configs} configuration{'s' if configs != 1 else ''}), "
                  f"{sum(c.refuted for c in plan.candidates)} refuted")
     lines.append(
         f"found {len(plan.found)} certified choice(s)" if plan.found
