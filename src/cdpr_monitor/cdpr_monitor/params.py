@@ -34,7 +34,10 @@ from typing import Any, NoReturn
 import numpy as np
 import yaml
 
+from .kinematics import rotation_from_rpy
 from .model import volume_and_scale
+from .posetable import DERIVATIVES, PoseTable, PoseTableError, read_pose_csv
+from .waypoints import WaypointsError, rotation_from_quaternion
 
 __all__ = [
     "TRACKER_DEFAULTS",
@@ -45,6 +48,7 @@ __all__ = [
     "RobotParams",
     "TrackerParams",
     "TrajectoryParams",
+    "check_trajectory_range",
     "configuration_label",
     "default_params_dir",
     "inner_per_outer",
@@ -71,8 +75,8 @@ MIN_CABLES = 6
 COPLANAR_RTOL = 1e-3
 #: Relative tolerance of the "outer period is a multiple of inner period" test.
 PERIOD_RTOL = 1e-9
-#: Supported trajectory kinds and timing laws.
-TRAJECTORY_KINDS = ("circle",)
+#: Supported trajectory kinds (docs/trajectories.md) and timing laws (of the circle).
+TRAJECTORY_KINDS = ("circle", "waypoints", "csv", "caspr")
 TRAJECTORY_TIMINGS = ("constant_speed",)
 
 
@@ -171,18 +175,31 @@ class ControllerParams:
 
 @dataclass(frozen=True, eq=False)
 class TrajectoryParams:
-    """Desired trajectory of the platform frame (units: m, s, rad; world frame).
+    """Desired trajectory of the platform frame (units: m, s, rad; world frame); the kinds and
+    their keys: docs/trajectories.md.  :func:`cdpr_monitor.trajectory.trajectory_from_params`
+    builds the trajectory.
 
     Attributes:
-        kind: trajectory kind ("circle").
+        kind: trajectory kind (:data:`TRAJECTORY_KINDS`: "circle", "waypoints", "csv", "caspr").
         centre: (3,) circle centre, m, world frame; the circle lies in the horizontal plane
-            through it (read-only).
-        radius: circle radius, m (> 0).
-        duration: time of one full circle, s (> 0).
-        start_angle: azimuth at t = 0 about world z from world x, rad.
-        orientation_rpy: (3,) constant orientation, rad, roll-pitch-yaw about fixed x, y, z.
-        timing: time law ("constant_speed").
+            through it (read-only). Other kinds: the first position.
+        radius: circle radius, m (> 0). Other kinds: 0.
+        duration: time of one full circle, s (> 0). Other kinds: the time of the last
+            point (waypoints, csv) or the CASPR trajectory's duration, s.
+        start_angle: azimuth at t = 0 about world z from world x, rad (circle; else 0).
+        orientation_rpy: (3,) constant orientation, rad, roll-pitch-yaw about fixed x, y, z
+            (circle; else zeros).
+        timing: time law ("constant_speed"; other kinds: "").
         path: the file the parameters were read from.
+        table: waypoints, csv: the timed poses (validated), else None.
+        derivatives: waypoints, csv: how the derivatives the table does not give are filled
+            (:data:`cdpr_monitor.posetable.DERIVATIVES`: "given" = zero, the default of
+            waypoints; "estimated", the default of csv), else "".
+        file: csv, caspr: the file read (its path resolved from the trajectory file's
+            folder), else "".
+        trajectory_id: caspr: the trajectory's id in the CASPR file, else "".
+        loaded: caspr: the trajectory ``cdpr_monitor.caspr.load_caspr_trajectory`` returned
+            (``pose(t)``, ``duration``), else None.
     """
 
     kind: str
@@ -193,6 +210,11 @@ class TrajectoryParams:
     orientation_rpy: np.ndarray
     timing: str
     path: str
+    table: PoseTable | None = None
+    derivatives: str = ""
+    file: str = ""
+    trajectory_id: str = ""
+    loaded: Any = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -809,27 +831,54 @@ def inner_per_outer(outer_period: float, inner_period: float) -> int | None:
 
 _TRAJ_REQUIRED = ("kind", "centre", "radius", "duration")
 _TRAJ_OPTIONAL = ("start_angle", "orientation_rpy", "timing")
+#: Keys of each trajectory kind: (required, optional).
+_TRAJ_KEYS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
+    "circle": (_TRAJ_REQUIRED, _TRAJ_OPTIONAL),
+    "waypoints": (("kind", "waypoints"), ("derivatives",)),
+    "csv": (("kind", "file"), ("derivatives",)),
+    "caspr": (("kind", "file", "trajectory_id"), ()),
+}
+_WAYPOINT_KEYS = ("t", "dt", "position", "quaternion", "rpy", "velocity", "acceleration", "angular_velocity")
+#: Pose samples per second of the range check of a CASPR trajectory (its points are h2's).
+RANGE_CHECK_RATE = 100.0
 
 
-def load_trajectory(path: PathLike, n_cables: int) -> tuple[TrajectoryParams, InitialState]:
+def load_trajectory(path: PathLike, n_cables: int, robot: RobotParams | None = None
+                    ) -> tuple[TrajectoryParams, InitialState]:
     """Load a trajectory file (``trajectory:`` and ``initial_state:``).
 
-    ``n_cables`` is the number of cables of the robot, used to validate the initial state.
-    Optional keys: ``start_angle`` (default 0 rad), ``orientation_rpy`` (default zeros),
-    ``timing`` (default constant_speed), ``initial_state.extra_length`` (default none),
+    ``n_cables`` is the number of cables of the robot, used to validate the initial state;
+    with ``robot``, the trajectory's poses are also checked against its cable length range
+    (:func:`check_trajectory_range`).  Kinds and keys: docs/trajectories.md.  The circle's
+    optional keys: ``start_angle`` (default 0 rad), ``orientation_rpy`` (default zeros),
+    ``timing`` (default constant_speed); ``initial_state.extra_length`` (default none),
     ``initial_state.actuator_velocity`` (default 0 m/s).
     """
     path = pathlib.Path(path)
     top = _top(path, _read_yaml(path), ("trajectory", "initial_state"))
     traj = _trajectory(_Section(path, "trajectory", top.get("trajectory")))
     state = _initial_state(_Section(path, "initial_state", top.get("initial_state")), n_cables)
+    if robot is not None:
+        check_trajectory_range(traj, robot)
     return traj, state
 
 
 def _trajectory(sec: _Section) -> TrajectoryParams:
-    sec.check_keys(_TRAJ_REQUIRED, _TRAJ_OPTIONAL)
+    kind = _choice(sec, "kind", TRAJECTORY_KINDS) if sec.has("kind") else "circle"
+    sec.check_keys(*_TRAJ_KEYS[kind])
+    if kind == "waypoints":
+        return _table_params(sec, kind, _waypoint_table(sec), "", _derivatives(sec, "given"))
+    if kind == "csv":
+        file = _relative_file(sec, "file")
+        try:
+            table = read_pose_csv(file)
+        except PoseTableError as err:
+            raise ParamsError(f"{err} (trajectory file {sec.path})") from None
+        return _table_params(sec, kind, table, str(file), _derivatives(sec, "estimated"))
+    if kind == "caspr":
+        return _caspr_params(sec)
     return TrajectoryParams(
-        kind=_choice(sec, "kind", TRAJECTORY_KINDS),
+        kind=kind,
         centre=_vector(sec, "centre", 3),
         radius=_positive(sec, "radius"),
         duration=_positive(sec, "duration"),
@@ -844,6 +893,168 @@ def _trajectory(sec: _Section) -> TrajectoryParams:
         else "constant_speed",
         path=str(sec.path),
     )
+
+
+def _table_params(sec: _Section, kind: str, table: PoseTable, file: str, derivatives: str) -> TrajectoryParams:
+    return TrajectoryParams(kind=kind, centre=_frozen(table.positions[0]), radius=0.0, duration=table.duration,
+                            start_angle=0.0, orientation_rpy=_frozen(np.zeros(3)), timing="", path=str(sec.path),
+                            table=table, derivatives=derivatives, file=file)
+
+
+def _derivatives(sec: _Section, default: str) -> str:
+    return _choice(sec, "derivatives", DERIVATIVES) if sec.has("derivatives") else default
+
+
+def _relative_file(sec: _Section, name: str) -> pathlib.Path:
+    """``sec[name]``: a file, relative to the folder of the file being read (or absolute)."""
+    target = sec.path.parent / _string(sec, name)
+    if not target.is_file():
+        sec.fail(f"file not found: {target}", sec.sub(name))
+    return target
+
+
+def _waypoint_table(sec: _Section) -> PoseTable:
+    """The points of ``trajectory.waypoints``: a list of waypoints (``t`` or ``dt``, s;
+    ``position``, m; ``quaternion`` [x, y, z, w] or ``rpy`` [roll, pitch, yaw], rad, else the
+    previous orientation (identity first); optional ``velocity`` m/s, ``acceleration`` m/s^2,
+    ``angular_velocity`` rad/s platform frame) and holds (``hold: seconds``: the previous
+    waypoint, which must be at rest, repeated that much later)."""
+    key = sec.sub("waypoints")
+    entries = sec.get("waypoints")
+    if not isinstance(entries, list):
+        sec.fail(f"expected a list of waypoints, got {_describe(entries)}", key)
+    times: list[float] = []
+    positions: list[np.ndarray] = []
+    rotations: list[np.ndarray] = []
+    derivs: dict[str, list[np.ndarray]] = {"velocity": [], "acceleration": [], "angular_velocity": []}
+    given = dict.fromkeys(derivs, False)
+    rows: list[str] = []
+    for i, entry in enumerate(entries):
+        wkey = f"{key}[{i}]"
+        if isinstance(entry, Mapping) and "hold" in entry:
+            hsec = _Section(sec.path, wkey, entry)
+            hsec.check_keys(("hold",))
+            if not times:
+                hsec.fail("a hold needs a waypoint before it (the first entry must be a waypoint)", wkey)
+            moving = [name for name, vals in derivs.items() if np.any(vals[-1] != 0.0)]
+            if moving:
+                hsec.fail(f"a hold needs the waypoint before it at rest ({rows[-1]} has a non-zero "
+                          f"{moving[0].replace('_', ' ')})", wkey)
+            times.append(times[-1] + _positive(hsec, "hold"))
+            positions.append(positions[-1])
+            rotations.append(rotations[-1])
+            for vals in derivs.values():
+                vals.append(np.zeros(3))
+            rows.append(f"key '{wkey}' (hold)")
+            continue
+        wsec = _Section(sec.path, wkey, entry)
+        wsec.check_keys(("position",), _WAYPOINT_KEYS)
+        if wsec.has("t") and wsec.has("dt"):
+            wsec.fail("give t (s from the start) or dt (s after the previous entry), not both", wsec.sub("dt"))
+        if wsec.has("t"):
+            t = _number(wsec, "t")
+        elif wsec.has("dt"):
+            if not times:
+                wsec.fail("the first waypoint has no previous entry: give t (0) or nothing", wsec.sub("dt"))
+            t = times[-1] + _positive(wsec, "dt")
+        elif not times:
+            t = 0.0
+        else:
+            wsec.fail("missing key (t, s from the start, or dt, s after the previous entry)", wsec.sub("t"))
+        if not times and t != 0.0:
+            wsec.fail(f"the first waypoint must be at t = 0 s, not {t:g} s", wsec.sub("t"))
+        if times and not t > times[-1]:
+            wsec.fail(f"times not increasing: {t:.9g} s after {times[-1]:.9g} s ({rows[-1]})", wsec.sub("t"))
+        times.append(t)
+        positions.append(_vector(wsec, "position", 3))
+        rotations.append(_waypoint_rotation(wsec, rotations[-1] if rotations else np.eye(3)))
+        for name, vals in derivs.items():
+            if wsec.has(name):
+                given[name] = True
+                vals.append(_vector(wsec, name, 3))
+            else:
+                vals.append(np.zeros(3))
+        rows.append(f"key '{wkey}'")
+    if len(times) < 2:
+        sec.fail(f"fewer than two points ({len(times)}): a trajectory needs at least two "
+                 "(waypoints, or a waypoint and a hold)", key)
+    opt = {name: np.array(vals) if given[name] else None for name, vals in derivs.items()}
+    try:
+        return PoseTable.checked(np.array(times), np.array(positions), np.array(rotations), tuple(rows),
+                                 str(sec.path), velocities=opt["velocity"], accelerations=opt["acceleration"],
+                                 angular_velocities=opt["angular_velocity"])
+    except PoseTableError as err:  # the checks above leave nothing for it: named anyway
+        raise ParamsError(str(err)) from None
+
+
+def _waypoint_rotation(wsec: _Section, previous: np.ndarray) -> np.ndarray:
+    if wsec.has("quaternion") and wsec.has("rpy"):
+        wsec.fail("give quaternion [x, y, z, w] or rpy [roll, pitch, yaw], not both", wsec.sub("rpy"))
+    if wsec.has("quaternion"):
+        q = _vector(wsec, "quaternion", 4, what=" ([x, y, z, w])")
+        try:
+            return rotation_from_quaternion(q, "quaternion [x, y, z, w]")
+        except WaypointsError as err:
+            wsec.fail(str(err), wsec.sub("quaternion"))
+    if wsec.has("rpy"):
+        return rotation_from_rpy(_vector(wsec, "rpy", 3))
+    return previous
+
+
+def _caspr_params(sec: _Section) -> TrajectoryParams:
+    """A CASPR trajectory (``file``, ``trajectory_id``), read by
+    ``cdpr_monitor.caspr.load_caspr_trajectory(path, trajectory_id)`` (imported here, when a file
+    needs it)."""
+    file = _relative_file(sec, "file")
+    trajectory_id = _string(sec, "trajectory_id")
+    try:
+        from .caspr import load_caspr_trajectory  # type: ignore[attr-defined,unused-ignore]
+    except ImportError as err:
+        if err.name not in (f"{__package__}.caspr", "caspr"):
+            raise
+        sec.fail("caspr trajectories need cdpr_monitor.caspr (not in this installation)", sec.sub("kind"))
+    try:
+        loaded = load_caspr_trajectory(file, trajectory_id)
+    except ParamsError:
+        raise
+    except (ValueError, OSError) as err:
+        sec.fail(f"{file}: trajectory {trajectory_id!r}: {err}", sec.sub("file"))
+    duration = float(loaded.duration)
+    if not (math.isfinite(duration) and duration > 0.0):
+        sec.fail(f"{file}: trajectory {trajectory_id!r}: duration {duration} s: expected a positive number",
+                 sec.sub("trajectory_id"))
+    p0, _ = loaded.pose(0.0)
+    return TrajectoryParams(kind="caspr", centre=_frozen(np.asarray(p0, dtype=float)), radius=0.0, duration=duration,
+                            start_angle=0.0, orientation_rpy=_frozen(np.zeros(3)), timing="", path=str(sec.path),
+                            file=str(file), trajectory_id=trajectory_id, loaded=loaded)
+
+
+def check_trajectory_range(traj: TrajectoryParams, robot: RobotParams) -> None:
+    """Refuse (:class:`ParamsError` naming the point and the cable) a trajectory with a pose whose
+    inverse-kinematics length ``|A_i - (p + R b_i)|`` of some cable is outside the robot's
+    ``cable_length_range`` ``(min, max]`` (what a certifier accepts as winch data): each waypoint
+    or CSV row; a CASPR trajectory at :data:`RANGE_CHECK_RATE` poses per second.  The circle is
+    not checked (unchanged)."""
+    table = traj.table
+    if table is None and traj.loaded is not None:
+        n = max(2, math.ceil(traj.duration * RANGE_CHECK_RATE) + 1)
+        ts = np.linspace(0.0, traj.duration, n)
+        poses = [traj.loaded.pose(float(t)) for t in ts]
+        table = PoseTable(ts, np.array([p for p, _ in poses], dtype=float),
+                          np.array([r for _, r in poses], dtype=float), None, None, None,
+                          tuple(f"t = {t:.6g} s" for t in ts), traj.file)
+    if table is None:
+        return
+    bad = table.lengths_outside(robot.exit_points, robot.attachment_points, robot.cable_length_range)
+    if bad is None:
+        return
+    i, k, length = bad
+    lo, hi = robot.cable_length_range
+    p = table.positions[i]
+    raise ParamsError(f"{table.source}: {table.rows[i]}: the pose at t = {table.times[i]:.6g} s, position "
+                      f"({p[0]:.6g}, {p[1]:.6g}, {p[2]:.6g}) m, is outside the robot's range: cable {k + 1} "
+                      f"would be {length:.6g} m long, outside the cable length range ({lo:g}, {hi:g}] m of "
+                      f"{robot.path}")
 
 
 def _initial_state(sec: _Section, n_cables: int) -> InitialState:
@@ -973,7 +1184,7 @@ def load_case(path: PathLike | None = None) -> Case:
     name = _string(sec, "name")
     files = {k: _case_file(sec, k) for k in ("robot", "controller", "trajectory", "tracker")}
     robot = load_robot(files["robot"])
-    trajectory, initial_state = load_trajectory(files["trajectory"], robot.n_cables)
+    trajectory, initial_state = load_trajectory(files["trajectory"], robot.n_cables, robot)
     return Case(
         name=name,
         robot=robot,

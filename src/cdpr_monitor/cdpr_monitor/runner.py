@@ -18,7 +18,7 @@ from .controller import WinchController
 from .kinematics import inverse_kinematics, unknowns_from_pose
 from .model import Model
 from .tracker import Tracker, TrackerSettings, initial_tracker
-from .trajectory import CircleTrajectory
+from .trajectory import PlannedTrajectory, trajectory_from_params
 from .verdict import ConfigurationChange, DeclaredStart, SegmentReport, Status
 from .winch import WinchSegment
 
@@ -33,7 +33,7 @@ class Setup:
     """Everything a run needs, built once from a :class:`~cdpr_monitor.params.Case`."""
 
     model: Model
-    trajectory: CircleTrajectory
+    trajectory: PlannedTrajectory
     controller: WinchController
     tracker: Tracker
 
@@ -42,7 +42,7 @@ def build(case: Case, backend: str = "compiled") -> Setup:
     """The model, trajectory, winch controller and tracker of a case, at t = 0; the
     tracker certifies with ``backend`` (:data:`cdpr_monitor.certify.BACKENDS`)."""
     model = Model.from_params(case.robot)
-    traj = CircleTrajectory.from_params(case.trajectory)
+    traj = trajectory_from_params(case.trajectory, case.robot)
     p, rot = traj.pose(0.0)
     rho0 = inverse_kinematics(model, p, rot) + np.asarray(case.initial_state.extra_length)
     ctl = WinchController(model, case.controller, traj, rho0, case.initial_state.actuator_velocity)
