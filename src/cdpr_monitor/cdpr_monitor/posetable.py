@@ -16,7 +16,8 @@ angular velocities (rad/s, platform frame).  :meth:`PoseTable.trajectory` turns 
   else 0 (no overshoot: a hold, two equal consecutive points, stays still); body angular
   velocities by the same rule on ``log(R_{i-1}^T R_i) / h0`` and ``log(R_i^T R_{i+1}) / h1``;
   accelerations by the three-point derivative of the velocities (exact for a quadratic),
-  zero where the velocity is zero on both sides; first and last point at rest (zero).
+  zero where the velocity is zero at a point equal to a neighbour (a hold stays still);
+  the first and last points at rest (zero velocity and acceleration).
 
 :func:`read_pose_csv` reads the CSV format (see :data:`CSV_COLUMNS` and docs/trajectories.md).
 Errors are :class:`PoseTableError` (a ``ValueError``) with one line naming the file and line.
@@ -147,7 +148,7 @@ class PoseTable:
             if w is None:
                 w = _monotone_slopes(self.times, None, _body_increments(self.rotations))
             if a is None:
-                a = _derivative_of(self.times, v)
+                a = _derivative_of(self.times, v, self.positions)
         try:
             return WaypointTrajectory.through(self.times, self.positions, self.rotations, v, a, w)
         except WaypointsError as err:  # checked() leaves nothing for it to refuse; named anyway
@@ -189,16 +190,17 @@ def _body_increments(rotations: np.ndarray) -> np.ndarray:
     return np.array([rotation_log(rotations[i].T @ rotations[i + 1]) for i in range(len(rotations) - 1)])
 
 
-def _derivative_of(t: np.ndarray, v: np.ndarray) -> np.ndarray:
+def _derivative_of(t: np.ndarray, v: np.ndarray, x: np.ndarray) -> np.ndarray:
     """Three-point derivative (N, 3) of ``v`` (N, 3) at the interior points (exact for a
-    quadratic), zero at both ends and where ``v`` is zero at the point and both neighbours."""
+    quadratic), zero at both ends and, per coordinate, where ``v`` is zero at a point whose
+    value in ``x`` (N, 3) equals a neighbour's (a hold stays still)."""
     out = np.zeros_like(v)
     if len(t) < 3:
         return out
     h0, h1 = np.diff(t)[:-1, None], np.diff(t)[1:, None]
     vm, v0, vp = v[:-2], v[1:-1], v[2:]
     out[1:-1] = (h0 * h0 * vp - h1 * h1 * vm + (h1 * h1 - h0 * h0) * v0) / (h0 * h1 * (h0 + h1))
-    still = (vm == 0.0) & (v0 == 0.0) & (vp == 0.0)
+    still = (v0 == 0.0) & ((x[1:-1] == x[:-2]) | (x[1:-1] == x[2:]))
     out[1:-1][still] = 0.0
     return out
 
