@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Soundness sweep (cdpr_monitor.sweep): 20 random smooth trajectories on CoGiRo and on the
+# Soundness sweep (cdpr_monitor.sweep): 20 random smooth trajectories (Fourier paths, timed
+# waypoints with holds, sampled pose tables: --kinds) on CoGiRo and on the
 # 6-cable robot, every FEASIBLE segment verdict checked at several times by the float
 # quasi-static reference (energy minimisation, Newton on the verdict's configuration, 6-subset
 # enumeration). Prints one line per run and the figures, starting with
@@ -13,7 +14,7 @@ cd "$REPO"
 for arg in "$@"; do
   case "$arg" in
     -h|--help)  # the script's own lines, then (if built) the module's options; no setup
-      sed -n '2,9p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'
+      sed -n '2,10p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'
       if [ -x "$REPO/.venv/bin/python" ]; then
         echo
         set +u
@@ -31,4 +32,4 @@ set +u
 # shellcheck disable=SC1091
 . "$REPO/.venv/bin/cdpr-env"
 set -u
-exec python -m cdpr_monitor.sweep --trajectories 20 --duration 0.2 "$@"
+exec python -m cdpr_monitor.sweep --trajectories 20 --duration 0.2 --kinds fourier,waypoints,table "$@"

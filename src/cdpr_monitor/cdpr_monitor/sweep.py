@@ -2,8 +2,13 @@
 
 For each of N random runs (robot, smooth trajectory, controller gains, initial slack):
 
-1. a :class:`FourierTrajectory` (a few random sine terms in position and in a rotation vector,
-   inside a safe box around the robot's home pose) is followed by the library's
+1. a random trajectory inside a safe box around the robot's home pose, of one of the kinds
+   :data:`TRAJECTORY_KINDS` (``--kinds``; run i takes kind i modulo their number):
+   ``fourier``, a :class:`FourierTrajectory` (a few random sine terms in position and in a
+   rotation vector); ``waypoints``, :func:`random_waypoints` (random timed waypoints with holds,
+   quaternion orientations and some velocities given, the ``waypoints`` kind of the trajectory
+   files); ``table``, :func:`random_table` (a Fourier path sampled as a table of timed poses,
+   derivatives estimated, as the ``csv`` kind reads one), is followed by the library's
    :class:`~cdpr_monitor.controller.WinchController` with random gains;
 2. the initial lengths are the inverse-kinematics lengths of the trajectory's first pose, plus
    extra slack on ``m - 6`` cables (8-cable robot: 2) or, optionally, on one cable of a 6-cable
@@ -60,6 +65,9 @@ from . import params
 from .controller import WinchController
 from .kinematics import inverse_kinematics, unknowns_from_pose
 from .model import Model
+from .posetable import PoseTable
+from .trajectory import Trajectory
+from .waypoints import rotation_from_quaternion
 from .tracker import Tracker, TrackerSettings, initial_tracker
 from .verdict import Status, Verdict
 from .winch import WinchSegment
@@ -69,6 +77,7 @@ __all__ = [
     "INNER_PERIODS",
     "INNER_PER_OUTER",
     "TIME_CONSTANT_RANGE",
+    "TRAJECTORY_KINDS",
     "Bounds",
     "FourierTrajectory",
     "Reference",
@@ -77,6 +86,8 @@ __all__ = [
     "SweepResult",
     "main",
     "random_spec",
+    "random_table",
+    "random_waypoints",
     "run_one",
     "run_sweep",
     "start_run",
@@ -94,6 +105,9 @@ INNER_PER_OUTER = (5, 10, 20)
 """dt_h / dt_i (one of); dt_h = 2.5 .. 40 ms."""
 
 ArrayF = np.ndarray
+TRAJECTORY_KINDS = ("fourier", "waypoints", "table")
+"""Kinds of the random trajectories (module docstring); the library's default is fourier alone
+(the documented seeds' runs), ``scripts/sweep.sh`` draws all three."""
 
 
 # --------------------------------------------------------------------------- measurement bounds
@@ -227,6 +241,72 @@ class FourierTrajectory:
         rot *= max_angle / (2.0 * math.sqrt(3.0) * np.abs(rot).sum(axis=0).max())
         return cls(start, amp, freqs, rng.uniform(0, 2 * math.pi, (terms, 3)), rot,
                    rng.uniform(0, 2 * math.pi, (terms, 3)), float(duration))
+
+
+def random_waypoints(rng: np.random.Generator, centre: ArrayF, half_box: ArrayF, duration: float, *,
+                     max_speed: float = 0.5, max_angle: float = 0.08) -> Trajectory:
+    """Random timed waypoints over ``[0, duration]`` (s) inside ``centre +- half_box / 2`` (m):
+    2 to 5 entries after the first waypoint, each a hold (probability 0.3, not right after the
+    first) or a waypoint, entry durations uniform in [0.5, 1.5] normalised to ``duration``;
+    orientations random rotation vectors of angle at most ``max_angle`` (rad) given as unit
+    quaternions; an interior waypoint gets, with probability 1/2, a random velocity (at most
+    ``max_speed`` / 2 m/s) and angular velocity (at most ``max_angle`` rad/s); steps scaled so
+    that the rest-to-rest peak speed (1.875 times the mean) stays about ``max_speed``.  The
+    first pose is ``(start, R0)``; interpolated by :meth:`PoseTable.trajectory` ("given")."""
+    centre, half_box = np.asarray(centre, dtype=float), np.asarray(half_box, dtype=float)
+    n = int(rng.integers(2, 6))
+    spans = rng.uniform(0.5, 1.5, n)
+    spans *= duration / spans.sum()
+    times = np.concatenate([[0.0], np.cumsum(spans)])
+    times[-1] = duration
+    positions = [centre + rng.uniform(-0.5, 0.5, 3) * half_box]
+    rotations = [np.eye(3)]
+    velocities, angular = [np.zeros(3)], [np.zeros(3)]
+    holds = 0
+    for i in range(1, n + 1):
+        moving = bool(np.any(velocities[-1]) or np.any(angular[-1]))
+        if i > 1 and not moving and rng.random() < 0.3:
+            positions.append(positions[-1])
+            rotations.append(rotations[-1])
+            velocities.append(np.zeros(3))
+            angular.append(np.zeros(3))
+            holds += 1
+            continue
+        step = rng.uniform(-1.0, 1.0, 3) * 0.25 * half_box
+        reach = max_speed / 1.875 * spans[i - 1]
+        if np.linalg.norm(step) > reach:
+            step *= reach / np.linalg.norm(step)
+        target = np.clip(positions[-1] + step, centre - 0.5 * half_box, centre + 0.5 * half_box)
+        w = rng.uniform(-1.0, 1.0, 3)
+        w *= rng.uniform(0.0, max_angle) / max(float(np.linalg.norm(w)), 1e-12)
+        q = Rotation.from_rotvec(w).as_quat()  # (x, y, z, w)
+        positions.append(target)
+        rotations.append(rotation_from_quaternion(q))
+        if i < n and rng.random() < 0.5:
+            v = rng.uniform(-1.0, 1.0, 3)
+            velocities.append(v * 0.5 * max_speed / max(float(np.linalg.norm(v)), 1e-12) * rng.random())
+            angular.append(rng.uniform(-1.0, 1.0, 3) * max_angle / math.sqrt(3.0))
+        else:
+            velocities.append(np.zeros(3))
+            angular.append(np.zeros(3))
+    rows = tuple(f"waypoint {i}" for i in range(len(times)))
+    table = PoseTable.checked(times, np.array(positions), np.array(rotations), rows, "sweep.random_waypoints",
+                              velocities=np.array(velocities), angular_velocities=np.array(angular))
+    return table.trajectory("given")
+
+
+def random_table(rng: np.random.Generator, centre: ArrayF, half_box: ArrayF, duration: float, *,
+                 rows: int = 11, **fourier: Any) -> Trajectory:
+    """A :meth:`FourierTrajectory.random` path sampled at ``rows`` equally spaced times of
+    ``[0, duration]`` (positions and unit quaternions, as a planner's CSV table) and
+    interpolated with its derivatives estimated (:meth:`PoseTable.trajectory`, "estimated")."""
+    path = FourierTrajectory.random(rng, centre, half_box, duration, **fourier)
+    times = np.linspace(0.0, duration, rows)
+    poses = [path.pose(float(t)) for t in times]
+    rots = np.array([rotation_from_quaternion(Rotation.from_matrix(r).as_quat()) for _, r in poses])
+    table = PoseTable.checked(times, np.array([p for p, _ in poses]), rots,
+                              tuple(f"row {i}" for i in range(rows)), "sweep.random_table")
+    return table.trajectory("estimated")
 
 
 # --------------------------------------------------------------------------- float reference
@@ -467,7 +547,7 @@ class RunSpec:
 
     index: int
     robot_file: Path
-    trajectory: FourierTrajectory
+    trajectory: Trajectory  # FourierTrajectory, or a WaypointTrajectory (kinds waypoints, table)
     gain: float  # 1/s
     time_constant: float  # s
     inner_period: float  # s
@@ -475,12 +555,14 @@ class RunSpec:
     extra_length: ArrayF  # (m,) m
     duration: float  # s simulated
     bounds: Bounds | None = None  # measured inputs (None: the exact segments)
+    kind: str = "fourier"  # TRAJECTORY_KINDS
 
     def describe(self) -> str:
         """One line describing the run (robot, gains, initial slack)."""
         slack = ", ".join(f"cable {i + 1} +{1e3 * v:.2f} mm" for i, v in enumerate(self.extra_length) if v)
-        p0 = self.trajectory.start
-        return (f"run {self.index}: {self.robot_file.name}, start ({p0[0]:.3f}, {p0[1]:.3f}, {p0[2]:.3f}) m, "
+        p0 = self.trajectory.pose(0.0)[0]
+        kind = "" if self.kind == "fourier" else f"{self.kind} "
+        return (f"run {self.index}: {self.robot_file.name}, {kind}start ({p0[0]:.3f}, {p0[1]:.3f}, {p0[2]:.3f}) m, "
                 f"K {self.gain:.1f} 1/s, t_a {1e3 * self.time_constant:.2f} ms, dt_i {1e3 * self.inner_period:g} ms, "
                 f"dt_h {1e3 * self.inner_period * self.inner_per_outer:g} ms, slack [{slack or 'none'}], "
                 f"{self.duration:g} s" + ("" if self.bounds is None else f", {self.bounds.describe()}"))
@@ -498,8 +580,9 @@ class _Controller:
 
 def random_spec(index: int, rng: np.random.Generator, robot_file: Path, duration: float,
                 half_box: Sequence[float] = (0.6, 0.6, 0.3),
-                slack_range: tuple[float, float] = (0.0005, 0.02)) -> RunSpec:
-    """A random run on ``robot_file``: a trajectory inside ``home +- half_box`` (m), gains in
+                slack_range: tuple[float, float] = (0.0005, 0.02), kind: str = "fourier") -> RunSpec:
+    """A random run on ``robot_file``: a trajectory of ``kind`` (:data:`TRAJECTORY_KINDS`)
+    inside ``home +- half_box`` (m), gains in
     the documented ranges, and extra length: on ``m - 6`` cables (robots with more than 6
     cables: uniform in ``slack_range``, m), chosen so that the other 6 cables hold the platform
     at the first pose with tensions >= 5 % of the weight / 6; on a 6-cable robot, with
@@ -510,8 +593,11 @@ def random_spec(index: int, rng: np.random.Generator, robot_file: Path, duration
     ref = Reference(robot_dict(robot))
     m = robot.n_cables
     weight = robot.platform_mass * 9.81
+    if kind not in TRAJECTORY_KINDS:
+        raise ValueError(f"trajectory kind {kind!r}: not one of {', '.join(TRAJECTORY_KINDS)}")
+    draw = {"fourier": FourierTrajectory.random, "waypoints": random_waypoints, "table": random_table}[kind]
     for _ in range(200):
-        traj = FourierTrajectory.random(rng, home, np.asarray(half_box), duration)
+        traj: Trajectory = draw(rng, home, np.asarray(half_box), duration)
         p, R = traj.pose(0.0)
         extra = np.zeros(m)
         if m > 6:
@@ -539,7 +625,7 @@ def random_spec(index: int, rng: np.random.Generator, robot_file: Path, duration
                 extra[int(rng.integers(m))] = rng.uniform(0.0005, 0.003)
         return RunSpec(index, Path(robot_file), traj, float(rng.uniform(*GAIN_RANGE)),
                        float(rng.uniform(*TIME_CONSTANT_RANGE)), float(rng.choice(INNER_PERIODS)),
-                       int(rng.choice(INNER_PER_OUTER)), extra, float(duration))
+                       int(rng.choice(INNER_PER_OUTER)), extra, float(duration), kind=kind)
     raise RuntimeError(f"{robot_file}: no start pose with 6 cables under tension found")
 
 
@@ -821,16 +907,18 @@ def run_sweep(robot_files: Sequence[Path], n_trajectories: int, duration: float,
               tolerances: Tolerances | None = None, enumerate_every: int = 0,
               slack_range: tuple[float, float] = (0.0005, 0.02),
               progress: Callable[[str], None] | None = None,
-              bounds: Bounds | str | None = None) -> SweepResult:
+              bounds: Bounds | str | None = None, kinds: Sequence[str] = ("fourier",)) -> SweepResult:
     """``n_trajectories`` random runs of ``duration`` s each, alternating over ``robot_files``
-    (see :func:`random_spec` for ``slack_range``, m, and :func:`run_one`).  ``bounds``: measured
+    and over the trajectory ``kinds`` (:data:`TRAJECTORY_KINDS`; see :func:`random_spec` for
+    ``slack_range``, m, and :func:`run_one`).  ``bounds``: measured
     inputs, the same for every run, or ``"random"`` (:meth:`Bounds.random` per run; the runs'
     trajectories and settings are those of the sweep without bounds)."""
     rng = np.random.default_rng(seed)
     brng = np.random.default_rng(seed + 7919)
     total = SweepResult()
     for i in range(n_trajectories):
-        spec = random_spec(i, rng, Path(robot_files[i % len(robot_files)]), duration, slack_range=slack_range)
+        spec = random_spec(i, rng, Path(robot_files[i % len(robot_files)]), duration, slack_range=slack_range,
+                           kind=kinds[i % len(kinds)])
         if bounds == "random":
             spec = dataclasses.replace(spec, bounds=Bounds.random(brng, spec.inner_period))
         elif isinstance(bounds, Bounds):
@@ -860,7 +948,13 @@ def main(argv: Sequence[str] | None = None) -> int:
                              "constant within +-SPREAD (relative); 'random': drawn per run (Bounds.random)")
     parser.add_argument("--histories", type=int, default=2,
                         help="with --bounds: corner histories checked per sample besides the simulated one")
+    parser.add_argument("--kinds", default="fourier",
+                        help="comma-separated random trajectory kinds, run i takes kind i modulo their number: "
+                             f"{', '.join(TRAJECTORY_KINDS)} (default fourier; scripts/sweep.sh: all three)")
     a = parser.parse_args(argv)
+    kinds = [k.strip() for k in a.kinds.split(",") if k.strip()]
+    if not kinds or any(k not in TRAJECTORY_KINDS for k in kinds):
+        parser.error(f"--kinds {a.kinds!r}: expected a comma-separated list of {', '.join(TRAJECTORY_KINDS)}")
     try:
         bounds: Bounds | str | None = None if a.bounds is None else (Bounds.parse(a.bounds, a.histories) or "random")
     except ValueError as err:
@@ -873,7 +967,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         files.append(path if path.is_file() else params.default_params_dir() / name)
     t0 = time.perf_counter()
     res = run_sweep(files, a.trajectories, a.duration, seed=a.seed, samples_per_segment=a.samples,
-                    enumerate_every=a.enumerate_every, progress=lambda s: print(s, flush=True), bounds=bounds)
+                    enumerate_every=a.enumerate_every, progress=lambda s: print(s, flush=True), bounds=bounds,
+                    kinds=kinds)
     print(res.summary())
     print(f"sweep took {time.perf_counter() - t0:.1f} s wall")
     return 1 if res.disagreements else 0
