@@ -112,12 +112,12 @@ def check_verdict_contains(v: Verdict, sol, where: str) -> None:
     for c in range(len(sol.margins)):
         if c in v.taut:
             t = sol.tensions[c]
-            assert 0 < t and mpf(v.tensions.lo[c]) <= t <= mpf(v.tensions.hi[c]), (
+            assert t > 0 and mpf(v.tensions.lo[c]) <= t <= mpf(v.tensions.hi[c]), (
                 f"{where}: tension of cable {c + 1} = {mpmath.nstr(t, 20)} N outside "
                 f"[{v.tensions.lo[c]!r}, {v.tensions.hi[c]!r}]")
         else:
             g = sol.margins[c]
-            assert 0 < g and mpf(v.margins.lo[c]) <= g <= mpf(v.margins.hi[c]), (
+            assert g > 0 and mpf(v.margins.lo[c]) <= g <= mpf(v.margins.hi[c]), (
                 f"{where}: margin of cable {c + 1} = {mpmath.nstr(g, 20)} m outside "
                 f"[{v.margins.lo[c]!r}, {v.margins.hi[c]!r}]")
 

@@ -66,10 +66,10 @@ from .controller import WinchController
 from .kinematics import inverse_kinematics, unknowns_from_pose
 from .model import Model
 from .posetable import PoseTable
-from .trajectory import Trajectory
-from .waypoints import rotation_from_quaternion
 from .tracker import Tracker, TrackerSettings, initial_tracker
+from .trajectory import Trajectory
 from .verdict import Status, Verdict
+from .waypoints import rotation_from_quaternion
 from .winch import WinchSegment
 
 __all__ = [
@@ -595,7 +595,9 @@ def random_spec(index: int, rng: np.random.Generator, robot_file: Path, duration
     weight = robot.platform_mass * 9.81
     if kind not in TRAJECTORY_KINDS:
         raise ValueError(f"trajectory kind {kind!r}: not one of {', '.join(TRAJECTORY_KINDS)}")
-    draw = {"fourier": FourierTrajectory.random, "waypoints": random_waypoints, "table": random_table}[kind]
+    draws: dict[str, Callable[[np.random.Generator, ArrayF, ArrayF, float], Trajectory]] = {
+        "fourier": FourierTrajectory.random, "waypoints": random_waypoints, "table": random_table}
+    draw = draws[kind]
     for _ in range(200):
         traj: Trajectory = draw(rng, home, np.asarray(half_box), duration)
         p, R = traj.pose(0.0)
