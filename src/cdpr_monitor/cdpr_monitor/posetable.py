@@ -32,7 +32,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from .kinematics import rotation_from_rpy
-from .waypoints import WaypointsError, WaypointTrajectory, rotation_from_quaternion, rotation_log
+from .waypoints import (
+    UNIT_QUATERNION_TOLERANCE,
+    WaypointsError,
+    WaypointTrajectory,
+    rotation_from_quaternion,
+    rotation_log_many,
+)
 
 __all__ = [
     "CSV_COLUMNS",
@@ -187,7 +193,7 @@ def _monotone_slopes(t: np.ndarray, values: np.ndarray | None, increments: np.nd
 
 def _body_increments(rotations: np.ndarray) -> np.ndarray:
     """``log(R_i^T R_{i+1})`` (N - 1, 3), rad, platform frame of ``R_i``."""
-    return np.array([rotation_log(rotations[i].T @ rotations[i + 1]) for i in range(len(rotations) - 1)])
+    return rotation_log_many(np.transpose(rotations[:-1], (0, 2, 1)) @ rotations[1:])
 
 
 def _derivative_of(t: np.ndarray, v: np.ndarray, x: np.ndarray) -> np.ndarray:
@@ -237,20 +243,21 @@ def read_pose_csv(path: str | os.PathLike[str]) -> PoseTable:
     if len(body) < 2:
         raise PoseTableError(f"{p}: fewer than two rows ({len(body)}): a trajectory needs at least two")
     width = len(names)
-    values = np.empty((len(body), width))
-    for r, (n, line) in enumerate(body):
-        fields = line.split(",")
+    split = [line.split(",") for _, line in body]
+    for (n, _), fields in zip(body, split):
         if len(fields) != width:
             raise PoseTableError(f"{p}: line {n}: {len(fields)} values, the header has {width} columns")
-        try:
-            values[r] = [float(x) for x in fields]
-        except ValueError:
+    try:
+        values = np.array([[float(x) for x in fields] for fields in split])
+    except ValueError:
+        for (n, _), fields in zip(body, split):
             for c, x in enumerate(fields):
                 try:
                     float(x)
                 except ValueError:
                     raise PoseTableError(f"{p}: line {n}: column '{names[c]}': not a number: "
                                          f"{x.strip()[:40]!r}") from None
+        raise
     bad = ~np.isfinite(values)
     if bad.any():
         r, c = (int(x) for x in np.argwhere(bad)[0])
@@ -264,12 +271,15 @@ def read_pose_csv(path: str | os.PathLike[str]) -> PoseTable:
     times = values[:, index["time"][0]] - values[0, index["time"][0]]
     quat = group("quaternion")
     if quat is not None:
-        rotations = np.empty((len(body), 3, 3))
-        for r in range(len(body)):
+        norm = np.sqrt(np.sum(quat * quat, axis=1))
+        bad_norm = np.abs(norm - 1.0) > UNIT_QUATERNION_TOLERANCE
+        if bad_norm.any():
+            r = int(np.argmax(bad_norm))
             try:
-                rotations[r] = rotation_from_quaternion(quat[r], "quaternion (qx, qy, qz, qw)")
+                rotation_from_quaternion(quat[r], "quaternion (qx, qy, qz, qw)")
             except WaypointsError as err:
                 raise PoseTableError(f"{p}: {rows[r]}: {err}") from None
+        rotations = _rotations_of_quaternions(quat / norm[:, None])
     else:
         rpy = group("rpy")
         assert rpy is not None  # _columns requires one orientation group
@@ -278,6 +288,17 @@ def read_pose_csv(path: str | os.PathLike[str]) -> PoseTable:
     assert positions is not None
     return PoseTable.checked(times, positions, rotations, rows, str(p), velocities=group("velocity"),
                              accelerations=group("acceleration"), angular_velocities=group("angular_velocity"))
+
+
+def _rotations_of_quaternions(q: np.ndarray) -> np.ndarray:
+    """Rotation matrices (N, 3, 3) of unit quaternions (N, 4) ``(x, y, z, w)``: the formula of
+    :func:`~cdpr_monitor.waypoints.rotation_from_quaternion`, for all rows at once."""
+    x, y, z, w = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
+    out = np.empty((len(q), 3, 3))
+    out[:, 0, 0], out[:, 0, 1], out[:, 0, 2] = 1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - z * w), 2.0 * (x * z + y * w)
+    out[:, 1, 0], out[:, 1, 1], out[:, 1, 2] = 2.0 * (x * y + z * w), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - x * w)
+    out[:, 2, 0], out[:, 2, 1], out[:, 2, 2] = 2.0 * (x * z - y * w), 2.0 * (y * z + x * w), 1.0 - 2.0 * (x * x + y * y)
+    return out
 
 
 def _columns(path: pathlib.Path, line: int, names: list[str]) -> dict[str, list[int]]:

@@ -26,7 +26,6 @@ result, whatever trajectory produced them.
 
 from __future__ import annotations
 
-import bisect
 import math
 from dataclasses import dataclass
 
@@ -39,6 +38,7 @@ __all__ = [
     "rotation_exp",
     "rotation_from_quaternion",
     "rotation_log",
+    "rotation_log_many",
 ]
 
 UNIT_QUATERNION_TOLERANCE = 1e-6  # |norm - 1| accepted in a waypoint's quaternion
@@ -110,6 +110,48 @@ def _right_jacobian(phi: np.ndarray) -> np.ndarray:
     return out
 
 
+def _quintic_coefficients(h: np.ndarray, y0: np.ndarray, v0: np.ndarray, a0: np.ndarray, y1: np.ndarray,
+                          v1: np.ndarray, a1: np.ndarray) -> np.ndarray:
+    """Coefficients (K, 6, d) of the K quintics of lengths ``h`` (K,), s, from (value, first,
+    second derivative) ``(y0, v0, a0)`` to ``(y1, v1, a1)`` (each (K, d)), all at once."""
+    h = np.asarray(h, dtype=np.float64)[:, None]
+    c = np.empty((len(h), 6, y0.shape[1]))
+    c[:, 0], c[:, 1], c[:, 2] = y0, v0, 0.5 * a0
+    c[:, 3] = (20 * (y1 - y0) - (8 * v1 + 12 * v0) * h - (3 * a0 - a1) * h * h) / (2 * h ** 3)
+    c[:, 4] = (30 * (y0 - y1) + (14 * v1 + 16 * v0) * h + (3 * a0 - 2 * a1) * h * h) / (2 * h ** 4)
+    c[:, 5] = (12 * (y1 - y0) - 6 * (v1 + v0) * h - (a0 - a1) * h * h) / (2 * h ** 5)
+    return c
+
+
+def rotation_log_many(rots: np.ndarray) -> np.ndarray:
+    """:func:`rotation_log` of each of the rotations (N, 3, 3): the rotation vectors (N, 3), rad,
+    computed at once (near a half turn, one by one)."""
+    r = np.asarray(rots, dtype=np.float64)
+    c = np.clip(0.5 * (np.trace(r, axis1=1, axis2=2) - 1.0), -1.0, 1.0)
+    a = np.arccos(c)
+    v = 0.5 * np.stack([r[:, 2, 1] - r[:, 1, 2], r[:, 0, 2] - r[:, 2, 0], r[:, 1, 0] - r[:, 0, 1]], axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out = np.where((a < 1e-8)[:, None], v, (a / np.sin(a))[:, None] * v)
+    for i in np.flatnonzero(math.pi - a < 1e-6):
+        out[i] = rotation_log(r[i])
+    return out
+
+
+def _right_jacobian_many(phi: np.ndarray) -> np.ndarray:
+    """:func:`_right_jacobian` of each rotation vector of ``phi`` (N, 3): (N, 3, 3)."""
+    a = np.linalg.norm(phi, axis=1)
+    k = np.zeros((len(phi), 3, 3))
+    k[:, 0, 1], k[:, 0, 2], k[:, 1, 2] = -phi[:, 2], phi[:, 1], -phi[:, 0]
+    k[:, 1, 0], k[:, 2, 0], k[:, 2, 1] = phi[:, 2], -phi[:, 1], phi[:, 0]
+    kk = k @ k
+    small = a < 1e-6
+    safe = np.where(small, 1.0, a)
+    f1 = np.where(small, 0.5, (1.0 - np.cos(safe)) / (safe * safe))
+    f2 = np.where(small, 1.0 / 6.0, (safe - np.sin(safe)) / safe ** 3)
+    out: np.ndarray = np.eye(3)[None] - f1[:, None, None] * k + f2[:, None, None] * kk
+    return out
+
+
 @dataclass(frozen=True)
 class PiecewiseQuintic:
     """Quintic Hermite interpolation of values (N, d) at increasing times (N,), s, with the
@@ -134,15 +176,8 @@ class PiecewiseQuintic:
             i = int(np.argmax(np.diff(t) <= 0.0))
             raise WaypointsError(f"times not increasing: waypoint {i + 1} at {t[i + 1]:g} s "
                                  f"after waypoint {i} at {t[i]:g} s")
-        c = np.empty((len(t) - 1, 6, y.shape[1]))
-        for i in range(len(t) - 1):
-            h = t[i + 1] - t[i]
-            y0, v0, a0, y1, v1, a1 = y[i], dy[i], ddy[i], y[i + 1], dy[i + 1], ddy[i + 1]
-            c[i, 0], c[i, 1], c[i, 2] = y0, v0, 0.5 * a0
-            c[i, 3] = (20 * (y1 - y0) - (8 * v1 + 12 * v0) * h - (3 * a0 - a1) * h * h) / (2 * h ** 3)
-            c[i, 4] = (30 * (y0 - y1) + (14 * v1 + 16 * v0) * h + (3 * a0 - 2 * a1) * h * h) / (2 * h ** 4)
-            c[i, 5] = (12 * (y1 - y0) - 6 * (v1 + v0) * h - (a0 - a1) * h * h) / (2 * h ** 5)
-        return cls(times=t, coefficients=c)
+        return cls(times=t, coefficients=_quintic_coefficients(np.diff(t), y[:-1], dy[:-1], ddy[:-1], y[1:], dy[1:],
+                                                               ddy[1:]))
 
     def _segment(self, t: float) -> tuple[int, float]:
         if t <= self.times[0]:
@@ -150,7 +185,7 @@ class PiecewiseQuintic:
         if t >= self.times[-1]:
             i = len(self.times) - 2
             return i, float(self.times[-1] - self.times[i])
-        i = bisect.bisect_right(self.times.tolist(), t) - 1
+        i = int(np.searchsorted(self.times, t, side="right")) - 1
         return i, t - float(self.times[i])
 
     def value(self, t: float, derivative: int = 0) -> np.ndarray:
@@ -218,12 +253,12 @@ class WaypointTrajectory:
             if not np.all(np.isfinite(arr)):
                 raise WaypointsError(f"{name}: not finite")
         spline = PiecewiseQuintic.through(t, p, v, a)
-        segments = []
-        for i in range(n - 1):
-            end = rotation_log(r[i].T @ r[i + 1])
-            d_end = np.linalg.solve(_right_jacobian(end), w[i + 1])
-            segments.append(PiecewiseQuintic.through(
-                t[i : i + 2], np.stack([np.zeros(3), end]), np.stack([w[i], d_end]), np.zeros((2, 3))))
+        # the orientation segments, all at once (a 10 000-point table in tens of ms)
+        ends = rotation_log_many(np.transpose(r[:-1], (0, 2, 1)) @ r[1:])
+        d_end = np.linalg.solve(_right_jacobian_many(ends), w[1:, :, None])[:, :, 0]
+        zero = np.zeros((n - 1, 3))
+        coefficients = _quintic_coefficients(np.diff(t), zero, w[:-1], zero, ends, d_end, zero)
+        segments = [PiecewiseQuintic(times=t[i : i + 2], coefficients=coefficients[i : i + 1]) for i in range(n - 1)]
         for arr in (t, p, r):
             arr.setflags(write=False)
         return cls(times=t, positions=p, rotations=r, position_spline=spline, orientation_splines=tuple(segments))
@@ -240,7 +275,7 @@ class WaypointTrajectory:
             return position, self.rotations[0]
         if t >= self.times[-1]:
             return position, self.rotations[-1]
-        i = bisect.bisect_right(self.times.tolist(), t) - 1
+        i = int(np.searchsorted(self.times, t, side="right")) - 1
         phi = self.orientation_splines[i].value(t)
         return position, self.rotations[i] @ rotation_exp(phi)
 
@@ -250,6 +285,6 @@ class WaypointTrajectory:
         lin = self.position_spline.value(t, 1)
         if t < self.times[0] or t > self.times[-1]:
             return lin, np.zeros(3)
-        i = min(bisect.bisect_right(self.times.tolist(), t) - 1, len(self.times) - 2)
+        i = min(int(np.searchsorted(self.times, t, side="right")) - 1, len(self.times) - 2)
         seg = self.orientation_splines[i]
         return lin, _right_jacobian(seg.value(t)) @ seg.value(t, 1)
