@@ -3,7 +3,7 @@
 # Initial configuration 234567 = CoGiRo's 345678 (the paper's), cable 1 slack by 5 cm; certified FEASIBLE and unique by Tracker.acquire at t = 0.
 # Units: metres, seconds, radians. World frame: z up (REP 103).
 trajectory:
-  kind: circle                    # trajectory kind (only 'circle' is supported)
+  kind: circle                    # trajectory kind: circle, waypoints, csv or caspr (docs/trajectories.md)
   centre: [0.0, 0.0, 2.0]         # circle centre (platform frame origin), m, world frame
   radius: 1.0                     # circle radius, m
   duration: 20.0                  # time to run the full circle once, s

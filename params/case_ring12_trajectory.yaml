@@ -3,7 +3,7 @@
 # Initial configuration {1,3,4,6,10,12}: the 6-subset with the largest smallest tension at the start (170 N, numpy), the 6 others slack by 5 cm; certified FEASIBLE and unique by Tracker.acquire at t = 0.
 # Units: metres, seconds, radians. World frame: z up (REP 103).
 trajectory:
-  kind: circle                    # trajectory kind (only 'circle' is supported)
+  kind: circle                    # trajectory kind: circle, waypoints, csv or caspr (docs/trajectories.md)
   centre: [0.0, 0.0, 2.0]         # circle centre (platform frame origin), m, world frame
   radius: 1.0                     # circle radius, m
   duration: 20.0                  # time to run the full circle once, s

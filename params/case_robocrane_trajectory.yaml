@@ -2,7 +2,7 @@
 # around the RoboCrane's home pose (0, 0, 1.5), constant identity orientation, in 10 s.
 # Units: metres, seconds, radians. World frame: z up (REP 103).
 trajectory:
-  kind: circle                    # trajectory kind (only 'circle' is supported)
+  kind: circle                    # trajectory kind: circle, waypoints, csv or caspr (docs/trajectories.md)
   centre: [0.0, 0.0, 1.5]         # circle centre (platform frame origin), m, world frame
   radius: 0.5                     # circle radius, m
   duration: 10.0                  # time to run the full circle once, s

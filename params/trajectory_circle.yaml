@@ -2,7 +2,7 @@
 # constant orientation, performed in 20 s, starting at (1, 0, 2).
 # Units: metres, seconds, radians. World frame: z up (REP 103).
 trajectory:
-  kind: circle                    # trajectory kind (only 'circle' is supported)
+  kind: circle                    # trajectory kind: circle, waypoints, csv or caspr (docs/trajectories.md)
   centre: [0.0, 0.0, 2.0]         # circle centre (platform frame origin), m, world frame; circle lies in the plane z = centre z
   radius: 1.0                     # circle radius, m
   duration: 20.0                  # time to run the full circle once, s

@@ -30,6 +30,8 @@ setup(
         ('share/' + package_name + '/params/nodes', rel_glob('../../params/nodes/*.yaml')),
         # Fast DDS reader resource limits (nodes.common.use_dds_profiles)
         ('share/' + package_name + '/params', rel_glob('../../params/*.xml')),
+        # CSV tables of timed poses of the trajectory files (kind csv)
+        ('share/' + package_name + '/params', rel_glob('../../params/*.csv')),
     ],
     # runtime dependencies of the library and the nodes (rclpy and the message packages
     # come from ROS 2: package.xml); the tested versions are pinned in requirements/lock.txt
