@@ -359,6 +359,7 @@ def test_pose_table_checks_its_points() -> None:
 # -- the examples run ------------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", ["case_pick_place.yaml", "case_figure_eight.yaml"])
 def test_track_runs_the_examples(case: str, venv_dir: pathlib.Path) -> None:
     out = subprocess.run([str(venv_dir / "bin" / "cdpr-monitor"), "track", "--params", str(PARAMS / case),
