@@ -9,6 +9,18 @@ package_name = 'cdpr_monitor'
 here = os.path.dirname(os.path.abspath(__file__))
 
 
+def tree(folder, share):
+    """(share/..., [files]) entries of every folder under folder (relative to this directory)."""
+    top = os.path.join(here, folder)
+    out = []
+    for d, _, files in sorted(os.walk(top)):
+        rel = os.path.relpath(d, top)
+        if files:
+            out.append((share if rel == '.' else share + '/' + rel,
+                        sorted(os.path.relpath(os.path.join(d, f), here) for f in files)))
+    return out
+
+
 def rel_glob(pattern):
     """Files matching pattern, relative to this directory (setup.py runs from here)."""
     return sorted(os.path.relpath(p, here) for p in glob(os.path.join(here, pattern))
@@ -30,6 +42,8 @@ setup(
         ('share/' + package_name + '/params/nodes', rel_glob('../../params/nodes/*.yaml')),
         # Fast DDS reader resource limits (nodes.common.use_dds_profiles)
         ('share/' + package_name + '/params', rel_glob('../../params/*.xml')),
+        # CASPR's model files, unchanged (cdpr_monitor.caspr; case files name caspr/models/NAME)
+        *tree('../../params/caspr', 'share/' + package_name + '/params/caspr'),
     ],
     # runtime dependencies of the library and the nodes (rclpy and the message packages
     # come from ROS 2: package.xml); the tested versions are pinned in requirements/lock.txt

@@ -964,15 +964,16 @@ def load_case(path: PathLike | None = None) -> Case:
     """Load a case file; ``None`` loads the packaged default ``params/paper_case.yaml``.
 
     The robot, controller, trajectory and tracker paths are relative to the case file's folder
-    (absolute paths are used as they are).
+    (absolute paths are used as they are).  ``robot:`` may name a CASPR model folder instead of a
+    robot file (e.g. ``caspr/models/CoGiRo``), with the optional ``cable_set:``.
     """
     path = pathlib.Path(path) if path is not None else default_params_dir() / DEFAULT_CASE_FILE
     top = _top(path, _read_yaml(path), ("case",))
     sec = _Section(path, "case", top.get("case"))
-    sec.check_keys(("name", "robot", "controller", "trajectory", "tracker"))
+    sec.check_keys(("name", "robot", "controller", "trajectory", "tracker"), ("cable_set",))
     name = _string(sec, "name")
-    files = {k: _case_file(sec, k) for k in ("robot", "controller", "trajectory", "tracker")}
-    robot = load_robot(files["robot"])
+    robot = _case_robot(sec)
+    files = {k: _case_file(sec, k) for k in ("controller", "trajectory", "tracker")}
     trajectory, initial_state = load_trajectory(files["trajectory"], robot.n_cables)
     return Case(
         name=name,
@@ -983,6 +984,24 @@ def load_case(path: PathLike | None = None) -> Case:
         tracker=load_tracker(files["tracker"]),
         path=str(path),
     )
+
+
+def _case_robot(sec: _Section) -> RobotParams:
+    """``robot:`` a robot YAML file, or a CASPR model folder ``NAME/`` (NAME_bodies.xml and
+    NAME_cables.xml, :func:`cdpr_monitor.caspr.load_caspr_model`) with the optional
+    ``cable_set:`` (default: the file's default cable set)."""
+    target = sec.path.parent / _string(sec, "robot")
+    if target.is_dir():
+        from .caspr import CasprError, load_caspr_model  # lazy: caspr imports this module
+
+        cable_set = _string(sec, "cable_set") if sec.has("cable_set") else None
+        try:
+            return load_caspr_model(target, cable_set)
+        except CasprError as e:
+            sec.fail(f"CASPR model not loaded: {e}", sec.sub("robot"))
+    if sec.has("cable_set"):
+        sec.fail("a cable set is chosen only for a CASPR model folder (robot: is a file)", sec.sub("cable_set"))
+    return load_robot(_case_file(sec, "robot"))
 
 
 def _case_file(sec: _Section, name: str) -> pathlib.Path:
