@@ -195,3 +195,27 @@ def test_certified_verdicts_contain_the_50_digit_solution(run: Run) -> None:
             floats += 1
     print(f"\n[caspr tracking] {name}: {checked} 50-digit solutions inside the verdicts, {floats} float checks")
     assert checked >= 3 * SAMPLES and floats >= SAMPLES // 2
+
+
+@pytest.mark.parametrize(("name", "trajectory_id", "rest", "wrong"),
+                         [("CoGiRo", "general_1", (0, 1, 3, 4, 5, 7), (2, 3, 4, 5, 6, 7)),
+                          ("IPAnema_2", "traj_y_up_slow", (0, 1, 2, 4, 5, 7), (2, 3, 4, 5, 6, 7))])
+def test_declared_start_at_the_first_pose(name: str, trajectory_id: str, rest: tuple[int, ...],
+                                          wrong: tuple[int, ...]) -> None:
+    """The configuration the shipped CASPR cases declare (the rest configuration at the first
+    pose, every cable at length) is proved NEAR_TAUT at t = 0; a wrong one is refused with the
+    certified violation and the tracker acquires the rest configuration instead."""
+    bodies, cables, trajectories = caspr.caspr_model_files(MODELS / name)
+    model = Model.from_params(caspr.load_caspr_robot(bodies, cables))
+    traj = caspr.load_caspr_trajectory(trajectories, trajectory_id)
+    p, rot = traj.pose(0.0)
+    ctl = WinchController(model, load_controller(PARAMS / "controller.yaml"), traj, inverse_kinematics(model, p, rot),
+                          np.zeros(model.n_cables))
+    seg = next(iter(ctl.segments(0.01)))
+    settings = TrackerSettings.from_params(load_tracker(PARAMS / "tracker.yaml"))
+    for declared, proved in ((rest, True), (wrong, False)):
+        tracker = Tracker(model=model, settings=settings, taut=declared, guess=unknowns_from_pose(model, p, rot))
+        rep = tracker.process(seg)
+        start = tracker.declared_start
+        assert start is not None and start.proved is proved and start.refused is (not proved), start
+        assert rep.status == Status.NEAR_TAUT and rep.taut == rest, rep
