@@ -49,7 +49,7 @@ def main() -> None:
         trajectories = caspr.caspr_model_files(folder)[2]
         for e in ET.parse(trajectories).getroot().iter("quintic_spline_trajectory"):
             tid = e.get("id", "")
-            first, best, med = _times(lambda t=tid: caspr.load_caspr_trajectory(trajectories, t), args.repeat)
+            first, best, med = _times(lambda t=tid, f=trajectories: caspr.load_caspr_trajectory(f, t), args.repeat)
             print(f"{'  trajectory ' + tid:<52} {first * 1e3:9.2f} {best * 1e3:9.2f} {med * 1e3:9.2f}")
     print(f"slowest robot load (first or median): {worst * 1e3:.2f} ms (target 500 ms)")
 

@@ -173,7 +173,8 @@ def _refusal(folder: Path, *words: str, cable_set: str | None = None) -> str:
 
 
 def test_out_of_scope_models_are_refused_with_the_reason(tmp_path: Path) -> None:
-    _refusal(_write_model(tmp_path / "P", joint="PLANAR_XY"), "P_bodies.xml", "<joint>", "planar models are out of scope")
+    _refusal(_write_model(tmp_path / "P", joint="PLANAR_XY"), "P_bodies.xml", "<joint>",
+             "planar models are out of scope")
     _refusal(_write_model(tmp_path / "M", links=2), "M_bodies.xml", "<links>", "multi-link models are out of scope")
     _refusal(_write_model(tmp_path / "Q", joint="SPATIAL_QUATERNION"), "Q_bodies.xml",
              "joint type 'SPATIAL_QUATERNION' is out of scope (only SPATIAL_EULER_XYZ)")
@@ -307,13 +308,15 @@ def test_trajectory_refusals(tmp_path: Path) -> None:
     _traj_refusal(_write_traj(tmp_path / "one.xml", _point("0 0 1 0 0 0")), "fewer than two points (1)")
     _traj_refusal(_write_traj(tmp_path / "w.xml", _point("0 0 1 0 0 0") + _point("1 0 1 0 0 0", "0.0")),
                   "<point> 2", "times not increasing")
-    _traj_refusal(_write_traj(tmp_path / "a.xml", _point("0 0 1 0 0 0") + _point("1 0 1 0 0 0", "1", qd="0 0 0 0.1 0 0")),
+    spin = _point("0 0 1 0 0 0") + _point("1 0 1 0 0 0", "1", qd="0 0 0 0.1 0 0")
+    _traj_refusal(_write_traj(tmp_path / "a.xml", spin),
                   "<point> 2", "non-zero angular q_dot / q_ddot")
     _traj_refusal(_write_traj(tmp_path / "n.xml", _point("0 0 1 0 0 0") + _point("1 0 x 0 0 0", "1")),
                   "<point> 2/q", "not a number: 'x'")
     _traj_refusal(_write_traj(tmp_path / "t.xml", _point("0 0 1 0 0 0") + _point("1 0 1 0 0 0")),
                   "missing attribute 'time'")
-    _traj_refusal(_write_traj(tmp_path / "q.xml", two), "<point> 2/q", "coordinate 1 = 1 outside the robot's joint range",
+    _traj_refusal(_write_traj(tmp_path / "q.xml", two), "<point> 2/q",
+                  "coordinate 1 = 1 outside the robot's joint range",
                   q_range=(np.array([-0.5, -0.5, 0.0, -3, -3, -3]), np.array([0.5, 0.5, 2.0, 3, 3, 3])))
     (tmp_path / "root.xml").write_text("<cables/>")
     _traj_refusal(tmp_path / "root.xml", "wrong root element")
@@ -357,7 +360,7 @@ def test_a_case_file_names_a_caspr_model(tmp_path: Path) -> None:
     (tmp_path / "yaml.yaml").write_text(
         "case:\n  name: c\n  robot: controller.yaml\n  cable_set: x\n  controller: controller.yaml\n"
         "  trajectory: trajectory_circle.yaml\n  tracker: tracker.yaml\n")
-    with pytest.raises(ParamsError, match="key 'case.cable_set': a cable set is chosen only for a CASPR model"):
+    with pytest.raises(ParamsError, match=r"key 'case\.cable_set': a cable set is chosen only for a CASPR model"):
         load_case(tmp_path / "yaml.yaml")
 
 

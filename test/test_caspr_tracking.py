@@ -124,7 +124,8 @@ def _check(v: Verdict, sol: Any, where: str) -> None:
     for c in range(len(sol.margins)):
         if c in v.taut:
             t = sol.tensions[c]
-            assert t > 0 and mpmath.mpf(v.tensions.lo[c]) <= t <= mpmath.mpf(v.tensions.hi[c]), f"{where}: tension {c + 1}"
+            assert t > 0, f"{where}: taut cable {c + 1} has tension {t}"
+            assert mpmath.mpf(v.tensions.lo[c]) <= t <= mpmath.mpf(v.tensions.hi[c]), f"{where}: tension {c + 1}"
         else:
             g = sol.margins[c]
             assert mpmath.mpf(v.margins.lo[c]) <= g <= mpmath.mpf(v.margins.hi[c]), f"{where}: margin {c + 1}"

@@ -267,7 +267,8 @@ def _cables(path: pathlib.Path, cset: ET.Element, com: np.ndarray
         f_min = float(_text_numbers(path, props, "force_min", 1, f"{cw}/<properties>")[0])
         f_max = float(_text_numbers(path, props, "force_max", 1, f"{cw}/<properties>")[0])
         if not 0.0 <= f_min < f_max:
-            raise _fail(path, f"{cw}/<properties>", f"expected 0 <= force_min < force_max (N), got {f_min:g}, {f_max:g}")
+            raise _fail(path, f"{cw}/<properties>",
+                        f"expected 0 <= force_min < force_max (N), got {f_min:g}, {f_max:g}")
         lows.append(f_min)
         highs.append(f_max)
         atts = _child(path, cable, "attachments", cw).findall("attachment")
@@ -347,7 +348,8 @@ def load_caspr_model(folder: PathLike, cable_set: str | None = None) -> RobotPar
     bodies, cables, _ = caspr_model_files(d)
     for f in (bodies, cables):
         if not f.is_file():
-            raise CasprError(f"{f}: file not found (a CASPR model folder NAME/ holds NAME_bodies.xml and NAME_cables.xml)")
+            raise CasprError(f"{f}: file not found "
+                             "(a CASPR model folder NAME/ holds NAME_bodies.xml and NAME_cables.xml)")
     return load_caspr_robot(bodies, cables, cable_set)
 
 
@@ -414,7 +416,10 @@ def load_caspr_trajectory(trajectories_xml: PathLike, trajectory_id: str,
     points = _child(path, elem, "points", tw).findall("point")
     if len(points) < 2:
         raise _fail(path, f"{tw}/<points>", f"fewer than two points ({len(points)})")
-    times, qs, qds, qdds = [], [], [], []
+    times: list[float] = []
+    qs: list[np.ndarray] = []
+    qds: list[np.ndarray] = []
+    qdds: list[np.ndarray] = []
     for k, pt in enumerate(points):
         pw = f"{tw}/<point> {k + 1}"
         q = _text_numbers(path, pt, "q", 6, pw)
