@@ -31,9 +31,9 @@ from cdpr_monitor.kinematics import inverse_kinematics, pose_from_unknowns, unkn
 from cdpr_monitor.model import Model
 from cdpr_monitor.params import load_controller, load_tracker
 from cdpr_monitor.tracker import Tracker, TrackerSettings
-from cdpr_monitor.verdict import SegmentReport, Verdict
+from cdpr_monitor.verdict import Cause, SegmentReport, Verdict
 from cdpr_monitor.winch import WinchSegment
-from oracles.mp_reference import mp_lengths, mp_solve_configuration
+from oracles.mp_reference import mp_event_time, mp_lengths, mp_solve_configuration
 from oracles.quasi_static import equilibrium_by_energy, feasible_six_subsets
 
 PARAMS = Path(__file__).resolve().parents[1] / "params"
@@ -42,9 +42,10 @@ DPS = 50
 REST = 0.5  # s tracked after the trajectory's end (the platform comes to rest)
 SAMPLES = 14  # certified segments checked against the oracles per run
 
-#: (model, trajectory id): CoGiRo's general_1 (3 points, 4 s, 0.5 rad of roll) and IPAnema_2's
-#: traj_y_up_slow (1.5 m along y in 5 s)
-RUNS = [("CoGiRo", "general_1"), ("IPAnema_2", "traj_y_up_slow")]
+#: (model, trajectory id): CoGiRo's general_1 (3 points, 4 s, 0.5 rad of roll) and general_3 (its
+#: certified changes, 5-cable configurations among them), IPAnema_2's traj_y_up_slow (1.5 m along y in 5 s)
+RUNS = [("CoGiRo", "general_1"), ("CoGiRo", "general_3"), ("IPAnema_2", "traj_y_up_slow")]
+CERTIFIED_CHANGES = {("CoGiRo", "general_1"): 0, ("CoGiRo", "general_3"): 5, ("IPAnema_2", "traj_y_up_slow"): 0}
 
 
 def _vec(text: str | None) -> list[float]:
@@ -78,6 +79,7 @@ def oracle_robot(name: str, reference: list[Any]) -> dict[str, Any]:
 @dataclass
 class Run:
     name: str
+    trajectory_id: str
     model: Model
     tracker: Tracker
     duration: float
@@ -99,7 +101,7 @@ def _track(name: str, trajectory_id: str) -> Run:
     for seg in ctl.segments(traj.duration + REST):
         reports.append(tracker.process(seg))
         segments.append(seg)
-    return Run(name, model, tracker, traj.duration, reports, segments)
+    return Run(name, trajectory_id, model, tracker, traj.duration, reports, segments)
 
 
 @pytest.fixture(scope="module", params=RUNS, ids=[f"{m}-{t}" for m, t in RUNS])
@@ -149,7 +151,7 @@ def test_tracked_from_rest_and_mostly_certified(run: Run) -> None:
     moving = [r for r, s in zip(run.reports, run.segments, strict=True) if s.end <= run.duration]
     feasible = sum(r.status == Status.FEASIBLE for r in moving)
     print(f"\n[caspr tracking] {counts}, FEASIBLE {feasible}/{len(moving)} while moving")
-    # measured: CoGiRo general_1 3961/4000, IPAnema_2 traj_y_up_slow 4884/5000 (not a soundness
+    # measured: CoGiRo general_1 3961/4000, general_3 3944/4000, IPAnema_2 traj_y_up_slow 4884/5000 (not a soundness
     # claim: a bound on regressions of the tracking of CASPR's own trajectories)
     assert feasible >= 0.95 * len(moving)
     assert counts.get("FAILED", 0) + counts.get("UNCERTAIN", 0) + counts.get("OVERCONSTRAINED", 0) <= 10
@@ -220,3 +222,36 @@ def test_declared_start_at_the_first_pose(name: str, trajectory_id: str, rest: t
         start = tracker.declared_start
         assert start is not None and start.proved is proved and start.refused is (not proved), start
         assert rep.status == Status.NEAR_TAUT and rep.taut == rest, rep
+
+
+@pytest.mark.slow
+def test_certified_changes_bracket_the_50_digit_event_time(run: Run) -> None:
+    """Every certified change (a cable becoming taut, a tension reaching zero) of the run: the
+    50-digit event time of its 'before' configuration lies in the certified enclosure."""
+    robot = _robot_for(run, run.name)
+    checked = 0
+    for k, rep in enumerate(run.reports):
+        for ev in rep.events:
+            if not ev.certified or ev.cause not in (Cause.CABLE_BECAME_TAUT, Cause.TENSION_REACHED_ZERO):
+                continue
+            seg = run.segments[k]
+            prev = run.reports[k - 1].verdict if k else None
+            ref = prev if prev is not None and prev.taut == ev.before else rep.verdict
+            assert ref is not None and ref.box is not None
+            p0, r0 = pose_from_unknowns(run.model, 0.5 * (np.asarray(ref.box.lo[:12]) + np.asarray(ref.box.hi[:12])))
+            with mpmath.mp.workdps(DPS):
+                lo = max(mpmath.mpf(0), mpmath.mpf(ev.t_lower) - mpmath.mpf(seg.start) - mpmath.mpf(1e-6))
+                hi = min(mpmath.mpf(seg.duration), mpmath.mpf(ev.t_upper) - mpmath.mpf(seg.start) + mpmath.mpf(1e-6))
+            start = mp_solve_configuration(robot, ev.before, mp_lengths(_seg(seg), lo, DPS), p0, r0, dps=DPS)
+            kind = "taut" if ev.cause == Cause.CABLE_BECAME_TAUT else "zero_tension"
+            t = mp_event_time(robot, ev.before, _seg(seg), ev.cable, kind, lo, hi, start.p, start.R, dps=DPS)
+            with mpmath.mp.workdps(DPS):
+                t_abs = mpmath.mpf(seg.start) + t
+                assert mpmath.mpf(ev.t_lower) <= t_abs <= mpmath.mpf(ev.t_upper), (
+                    f"{run.name}: change {ev.before} -> {ev.after} (cable {ev.cable + 1}, {ev.cause.name}): "
+                    f"50-digit time {mpmath.nstr(t_abs, 20)} s outside [{ev.t_lower!r}, {ev.t_upper!r}]")
+            checked += 1
+    print(f"\n[caspr tracking] {run.name}: {checked} certified changes bracket the 50-digit event time")
+    # measured: general_3 has 5 certified changes (the others none: their changes are simultaneous
+    # changes of two cables or losses then re-acquisitions, docs/caspr.md); at least those are checked
+    assert checked >= CERTIFIED_CHANGES[(run.name, run.trajectory_id)]
