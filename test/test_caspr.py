@@ -198,6 +198,10 @@ def test_missing_and_non_numeric_fields_name_file_and_element(tmp_path: Path) ->
     _refusal(f, "F_bodies.xml", "missing element <mass>")
     g = _write_model(tmp_path / "G", cables='<cables default_cable_set="one"><cable_set id="one"/></cables>')
     _refusal(g, "G_cables.xml", "expected at least 6 cables, got 0")
+    many = "<cable_ideal/>" * 5000
+    h = _write_model(tmp_path / "H",
+                     cables=f'<cables default_cable_set="one"><cable_set id="one">{many}</cable_set></cables>')
+    _refusal(h, "H_cables.xml", "<cable_set id='one'>", "5000 cables: more than 64 are not read")
 
 
 def test_hostile_xml_is_refused_in_one_line(tmp_path: Path) -> None:

@@ -81,6 +81,9 @@ PLANAR_JOINTS = ("PLANAR_XY", "PLANAR_XZ", "PLANAR_YZ")
 OTHER_TRAJECTORY_KINDS = ("linear_spline_trajectory", "cubic_spline_trajectory",
                           "cubic_spline_average_velocity_trajectory", "parabolic_blend_trajectory",
                           "file_trajectory")
+#: Most cables of a cable set read (CASPR's models have 6 to 10): a file within the size bound
+#: could otherwise hold thousands, and the reference-point choice is quadratic in their number.
+MAX_CABLES = 64
 #: Tolerance on "zero" angular q_dot / q_ddot of a trajectory point (CASPR asserts exact zeros).
 ZERO_TOLERANCE = 0.0
 
@@ -256,6 +259,8 @@ def _cables(path: pathlib.Path, cset: ET.Element, com: np.ndarray
             ) -> tuple[np.ndarray, np.ndarray, tuple[float, float] | None]:
     sw = f"<cable_set id={cset.get('id')!r}>"
     exits, attachments, lows, highs = [], [], [], []
+    if len(cset) > MAX_CABLES:
+        raise _fail(path, sw, f"{len(cset)} cables: more than {MAX_CABLES} are not read")
     for k, cable in enumerate(list(cset)):
         cw = f"{sw}/<{cable.tag} name={cable.get('name', str(k + 1))!r}>"
         if cable.tag != "cable_ideal":
