@@ -298,7 +298,7 @@ def _traj_refusal(path: Path, *words: str, tid: str = "t", q_range: tuple[np.nda
     with pytest.raises(caspr.CasprError) as e:
         caspr.load_caspr_trajectory(path, tid, q_range)
     msg = str(e.value)
-    assert "\n" not in msg and path.name in msg, msg
+    assert "\n" not in msg and len(msg) < 400 and path.name in msg, msg
     for w in words:
         assert w in msg, msg
 
@@ -322,6 +322,9 @@ def test_trajectory_refusals(tmp_path: Path) -> None:
     _traj_refusal(_write_traj(tmp_path / "q.xml", two), "<point> 2/q",
                   "coordinate 1 = 1 outside the robot's joint range",
                   q_range=(np.array([-0.5, -0.5, 0.0, -3, -3, -3]), np.array([0.5, 0.5, 2.0, 3, 3, 3])))
+    many = "".join(f'<quintic_spline_trajectory id="t{k}" time_definition="relative"/>' for k in range(100))
+    (tmp_path / "many.xml").write_text(f"<trajectories><joint_trajectories>{many}</joint_trajectories></trajectories>")
+    _traj_refusal(tmp_path / "many.xml", "no trajectory 'x' (trajectories: t0, t1,", "(100 in all)", tid="x")
     (tmp_path / "root.xml").write_text("<cables/>")
     _traj_refusal(tmp_path / "root.xml", "wrong root element")
 

@@ -77,15 +77,9 @@ GRAVITY = (0.0, 0.0, -9.81)
 SUPPORTED_JOINT = "SPATIAL_EULER_XYZ"
 #: CASPR's planar joint types (3 degrees of freedom): refused, out of scope.
 PLANAR_JOINTS = ("PLANAR_XY", "PLANAR_XZ", "PLANAR_YZ")
-#: CASPR's trajectory kinds other than the quintic spline: refused.
-OTHER_TRAJECTORY_KINDS = ("linear_spline_trajectory", "cubic_spline_trajectory",
-                          "cubic_spline_average_velocity_trajectory", "parabolic_blend_trajectory",
-                          "file_trajectory")
 #: Most cables of a cable set read (CASPR's models have 6 to 10): a file within the size bound
 #: could otherwise hold thousands, and the reference-point choice is quadratic in their number.
 MAX_CABLES = 64
-#: Tolerance on "zero" angular q_dot / q_ddot of a trajectory point (CASPR asserts exact zeros).
-ZERO_TOLERANCE = 0.0
 
 
 class CasprError(ValueError):
@@ -150,6 +144,12 @@ def _attr_numbers(path: pathlib.Path, elem: ET.Element, name: str, size: int, wh
     if value is None:
         raise _fail(path, where, f"missing attribute {name!r}")
     return _numbers(path, value, size, f"{where} {name}")
+
+
+def _names(ids: list[str], limit: int = 12) -> str:
+    """Ids for a message: at most ``limit`` of them, each cut short (a refusal stays one line)."""
+    shown = ", ".join(_short(i, 40) for i in ids[:limit])
+    return (shown + f", ... ({len(ids)} in all)" if len(ids) > limit else shown) or "none"
 
 
 def _frozen(a: np.ndarray) -> np.ndarray:
@@ -247,12 +247,12 @@ def _cable_set(path: pathlib.Path, root: ET.Element, cable_set: str | None) -> E
     wanted = cable_set if cable_set is not None else root.get("default_cable_set")
     if wanted is None:
         raise _fail(path, "<cables>", "no cable set named and no attribute 'default_cable_set' "
-                                      f"(cable sets: {', '.join(ids) or 'none'})")
+                                      f"(cable sets: {_names(ids)})")
     for e, i in zip(sets, ids, strict=True):
         if i == wanted:
             return e
     what = "cable set" if cable_set is not None else "default_cable_set"
-    raise _fail(path, "<cables>", f"unknown {what} {_short(wanted)!r} (cable sets: {', '.join(ids) or 'none'})")
+    raise _fail(path, "<cables>", f"unknown {what} {_short(wanted)!r} (cable sets: {_names(ids)})")
 
 
 def _cables(path: pathlib.Path, cset: ET.Element, com: np.ndarray
@@ -403,7 +403,7 @@ def _trajectory_element(path: pathlib.Path, root: ET.Element, trajectory_id: str
                 return e
     ids = [e.get("id", "?") for e in joint] if joint is not None else []
     raise _fail(path, "<joint_trajectories>", f"no trajectory {_short(trajectory_id)!r} "
-                f"(trajectories: {', '.join(ids) or 'none'})")
+                f"(trajectories: {_names(ids)})")
 
 
 def load_caspr_trajectory(trajectories_xml: PathLike, trajectory_id: str,
@@ -430,7 +430,7 @@ def load_caspr_trajectory(trajectories_xml: PathLike, trajectory_id: str,
         q = _text_numbers(path, pt, "q", 6, pw)
         qd = _text_numbers(path, pt, "q_dot", 6, pw) if pt.find("q_dot") is not None else np.zeros(6)
         qdd = _text_numbers(path, pt, "q_ddot", 6, pw) if pt.find("q_ddot") is not None else np.zeros(6)
-        if np.any(np.abs(qd[3:]) > ZERO_TOLERANCE) or np.any(np.abs(qdd[3:]) > ZERO_TOLERANCE):
+        if np.any(qd[3:] != 0.0) or np.any(qdd[3:] != 0.0):  # CASPR asserts exact zeros
             raise _fail(path, pw, "non-zero angular q_dot / q_ddot: CASPR's orientation spline (SphericalEulerXYZ) "
                                   "supports zero angular velocities and accelerations only")
         if q_range is not None:
