@@ -384,10 +384,9 @@ def test_shipped_caspr_cases_load(case_file: str) -> None:
     assert case.robot.source.startswith("CASPR model")
 
 
-def test_installed_share_holds_the_caspr_files() -> None:
-    share = REPO / "install" / "cdpr_monitor" / "share" / "cdpr_monitor" / "params" / "caspr"
-    if not (REPO / "install" / "cdpr_monitor").is_dir():
-        pytest.skip("not built (scripts/setup.sh)")
+def test_installed_share_holds_the_caspr_files(install_dir: Path) -> None:
+    """setup.py's data_files install params/caspr/** (what `ros2 run` finds in the share)."""
+    share = install_dir / "cdpr_monitor" / "share" / "cdpr_monitor" / "params" / "caspr"
     shipped = sorted(p.relative_to(PARAMS / "caspr") for p in (PARAMS / "caspr").rglob("*") if p.is_file())
     installed = sorted(p.relative_to(share) for p in share.rglob("*") if p.is_file())
     assert installed == shipped
