@@ -25,3 +25,7 @@
     length_scale: [0.0625]     # output standard: m/rad (drum radius); one value or one per joint
     length_offset: [0.0]       # output standard: m, cable length at joint position 0
     counts_per_revolution: [1048576.0]  # output standard: encoder counts per revolution; 0 = not quantised
+    trajectory_source: file    # file (the trajectory file's) or topic (plans on planned_trajectory; duration 0 = no set end)
+    plan_joint: platform       # topic: the one joint name of a plan (MultiDOFJointTrajectory joint_names)
+    plan_position_tolerance: 0.001   # topic: largest jump of the desired position at a plan's start, m
+    plan_orientation_tolerance: 0.01  # topic: largest jump of the desired orientation at a plan's start, rad

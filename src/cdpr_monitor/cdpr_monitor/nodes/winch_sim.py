@@ -24,6 +24,11 @@ bag play`` does at the end of its bag), or, with ``exit_when_done`` false, stays
 stream publishers withdrawn, so that a next run by another publisher is no second publisher.
 By default it waits for a ready recorder too (``wait_for_recorder``), so that the bag is complete
 whatever the start order.
+
+The desired trajectory: the trajectory file's (``trajectory_source file``, the default), or the
+plans a planner publishes as ``trajectory_msgs/MultiDOFJointTrajectory`` on
+``planned_trajectory`` (``trajectory_source topic``: :mod:`.plan_follower`, replies on
+``plan_status``); in topic mode ``duration`` 0 means a run without a set end (until stopped).
 """
 
 from __future__ import annotations
@@ -48,6 +53,7 @@ from cdpr_msgs.msg import CableState, WinchState
 from .. import joint_input, runner
 from ..winch import WinchSegment
 from . import common
+from .plan_follower import PlanFollower
 
 POLL_PERIOD = 0.001  # s wall: pacing timer (real-time mode, and waiting for subscribers)
 FLOW_PERIOD = 0.05  # s wall: safety-net timer in flow-control mode (acknowledgements drive it)
@@ -94,6 +100,16 @@ PARAMETERS: common.ParameterTable = {
     "length_offset": P([0.0], "output standard: cable length at joint position 0, m: one value or one per joint"),
     "counts_per_revolution": P([1048576.0], "output standard: encoder counts per joint revolution (positions "
                                "are truncated to whole counts); 0 = not quantised: one value or one per joint"),
+    "trajectory_source": P("file", "file (the trajectory file's trajectory) or topic (plans received as "
+                           "trajectory_msgs/MultiDOFJointTrajectory on planned_trajectory; the platform holds the "
+                           "trajectory file's start pose until the first, and each plan's last pose after it; "
+                           "duration 0 = no set end)", constraints="one of file, topic"),
+    "plan_joint": P("platform", "trajectory_source topic: the one joint name a plan must have (the platform)"),
+    "plan_position_tolerance": P(0.001, "trajectory_source topic: largest jump of the desired position accepted at "
+                                 "a plan's start, m", lo=0.0, hi=100.0),
+    "plan_orientation_tolerance": P(0.01, "trajectory_source topic: largest jump of the desired orientation "
+                                    "accepted at a plan's start (angle of the relative rotation), rad",
+                                    lo=0.0, hi=3.15),
 }
 del P
 
@@ -104,6 +120,8 @@ WAIT_LOG_PERIOD = 5.0  # s wall: what it waits for is logged this often
 
 
 OUTPUTS = ("winch_state", "standard")
+SOURCES = ("file", "topic")
+OPEN_ENDED = 2**62  # segments of a run without a set end (trajectory_source topic, duration 0)
 WAITING_FOR_RECORDER = "a ready recorder"  # what waiting_for() names for wait_for_recorder
 
 
@@ -126,6 +144,9 @@ class WinchSim(Node):
         if p["output"] not in OUTPUTS:
             raise common.ParameterError(f"parameter 'output': {p['output']!r} is not one of {', '.join(OUTPUTS)}")
         self.standard = p["output"] == "standard"
+        if p["trajectory_source"] not in SOURCES:
+            raise common.ParameterError(f"parameter 'trajectory_source': {p['trajectory_source']!r} is not one of "
+                                        f"{', '.join(SOURCES)}")
         why = _flow_control_problem(float(p["rate"]), int(p["max_in_flight"]), self.standard)
         if why:
             raise common.ParameterError(why)
@@ -137,8 +158,9 @@ class WinchSim(Node):
         self.setup = runner.build(case)
         self.controller = self.setup.controller
         self.n_cables = self.setup.model.n_cables
-        duration = float(p["duration"]) or float(case.trajectory.duration)
-        self.total = round(duration / self.controller.inner_period)
+        from_topic = p["trajectory_source"] == "topic"
+        duration = float(p["duration"]) or (0.0 if from_topic else float(case.trajectory.duration))
+        self.total = round(duration / self.controller.inner_period) if duration else OPEN_ENDED
         self.rate = float(p["rate"])
         self.max_in_flight = int(p["max_in_flight"])
         self.wait_for_certifiers = int(p["wait_for_certifiers"])
@@ -179,6 +201,12 @@ class WinchSim(Node):
         self.ready_nodes: dict[str, dict[str, str]] = {}  # name -> key-values of its last ready message
         self.ready_sub = self.create_subscription(DiagnosticStatus, common.TOPIC_READY, self._on_ready,
                                                   common.ready_qos())
+        self.plans: PlanFollower | None = None
+        if from_topic:
+            self.plans = PlanFollower(
+                self, self.controller, self.setup.model, case.robot, self.setup.trajectory.pose(0.0),
+                lambda: self.published, None if self.total == OPEN_ENDED else self.controller.segment_start(self.total),
+                str(p["plan_joint"]), float(p["plan_position_tolerance"]), float(p["plan_orientation_tolerance"]))
         self.timer = common.wall_timer(self, WAIT_CHECK_PERIOD, self._on_tick)
         self._waiting_since = time.monotonic()
         self._wait_logged = self._waiting_since
@@ -194,10 +222,12 @@ class WinchSim(Node):
         self.add_on_set_parameters_callback(self._validate_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
         self.get_logger().info(
-            f"case {case.name}: {self.n_cables} cables, {self.total} segments of "
+            f"case {case.name}: {self.n_cables} cables, "
+            f"{'no set number of' if self.total == OPEN_ENDED else self.total} segments of "
             f"{self.controller.inner_period} s, rate {self.rate or 'flow control'}, "
             f"window {self.max_in_flight or 'unlimited'}"
             + (f"; output standard: joints {', '.join(self.joint_names)}" if self.standard else "")
+            + (f"; trajectory from plans on {self.plans.sub.topic_name}" if self.plans is not None else "")
         )
 
     # -- parameters ---------------------------------------------------------------------
@@ -350,6 +380,8 @@ class WinchSim(Node):
             if self.rate > 0.0 and time.monotonic() - self._wall_start < self.controller.segment_start(k) / self.rate:
                 return
             self._publish(self.controller.next_segment(), last=k == self.total - 1)
+            if self.plans is not None:
+                self.plans.progress()
         if self.standard:  # the end sample of the last segment (joint_input completes a segment at the next sample)
             self._publish_joints(self.controller.next_segment(), command=False)
         self.finished = True
