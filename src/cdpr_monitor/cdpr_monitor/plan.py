@@ -126,6 +126,11 @@ def pose_distance(a: tuple[np.ndarray, np.ndarray], b: tuple[np.ndarray, np.ndar
     return dp, float(np.linalg.norm(rotation_log(rel)))
 
 
+def _g(x: float) -> str:
+    """A jump for messages: 6 significant digits, below 1e-12 (rounding) shown as 0."""
+    return f"{x if abs(x) >= 1e-12 else 0.0:.6g}"
+
+
 class PlanSequence:
     """The desired trajectory of a controller that takes plans (see the module docstring).
 
@@ -167,6 +172,13 @@ class PlanSequence:
         plan = self.plan_at(t)
         return plan.trajectory.pose(t - plan.start if plan.start > -math.inf else 0.0)
 
+    def schedule(self, t: float) -> str:
+        """The plans in force at ``t`` (s) and after, for messages: ``plan 1 continues, then
+        plan 2 from 0.3 s``."""
+        i = bisect.bisect_right(self._starts, t) - 1
+        later = [f"{p.name} from {p.start:.9g} s" for p in self._plans[i + 1:]]
+        return f"{self._plans[i].name} continues" + (f", then {', '.join(later)}" if later else "")
+
     def replace(self, plan: Plan, now: float) -> Acceptance:
         """Let ``plan`` take over at ``plan.start``; ``now`` (s): the simulated time up to which
         the desired trajectory has been used.  :class:`PlanError` (nothing changed) if it starts
@@ -188,7 +200,7 @@ class PlanSequence:
         dp, da = pose_distance(running, plan.trajectory.pose(0.0))
         if not (dp <= self.position_tolerance and da <= self.orientation_tolerance):
             raise PlanError(
-                f"{plan.name}: its first pose jumps {dp:.6g} m and {da:.6g} rad from the desired pose of "
+                f"{plan.name}: its first pose jumps {_g(dp)} m and {_g(da)} rad from the desired pose of "
                 f"{before.name} at its start {start:.9g} s (tolerances {self.position_tolerance:g} m, "
                 f"{self.orientation_tolerance:g} rad)")
         superseded = tuple(p.name for p in self._plans[keep:])
@@ -211,16 +223,19 @@ def check_cable_lengths(
     length_range: tuple[float, float],
     max_speed: float,
     step: float,
+    max_samples: int = 20_000,
 ) -> None:
     """:class:`PlanError` if the inverse-kinematics cable lengths of ``trajectory`` (sampled every
-    ``step`` s from 0 to its duration, both included) leave the robot's plausible range
+    ``step`` s, or coarser so that there are at most ``max_samples`` + 1 samples, from 0 to its
+    duration, both included) leave the robot's plausible range
     ``length_range`` (m, min exclusive, max inclusive, as the certifier's plausibility check), or
     if their speed between two samples exceeds ``max_speed`` (m/s).  A sampled check of the plan's
     plausibility: it is not a bound between samples."""
     if not step > 0.0:
         raise ValueError(f"step {step} s: must be > 0")
     duration = float(trajectory.duration)
-    n = max(1, math.ceil(duration / step))
+    n = max(1, min(max_samples, math.ceil(duration / step)))
+    step = max(step, duration / n)
     times = [min(duration, i * step) for i in range(n + 1)]
     lo, hi = length_range
     last: np.ndarray | None = None

@@ -50,6 +50,10 @@ def _pose_text(position: np.ndarray, rotation: np.ndarray) -> str:
     return f"({p}) m, quaternion ({x:.6g}, {y:.6g}, {z:.6g}, {w:.6g})"
 
 
+def _jump(x: float) -> str:
+    return f"{x if abs(x) >= 1e-12 else 0.0:.3g}"
+
+
 class PlanFollower:
     """The plans of ``node`` (winch_sim): ``controller`` (its WinchController) is given a
     :class:`PlanSequence` holding ``hold`` (position, rotation) until the first plan.
@@ -117,7 +121,7 @@ class PlanFollower:
         except (PlanMessageError, PlanError) as err:
             self.refused += 1
             reason = str(err).removeprefix(f"{name}: ")
-            self._report("ERROR", "refused", f"{name} refused: {reason}; {self._in_force(now)} continues",
+            self._report("ERROR", "refused", f"{name} refused: {reason}; {self.sequence.schedule(now)}",
                          plan=self.received, stamp_s=f"{common.seconds(msg.header.stamp):.9f}", reason=reason,
                          simulated_time_s=f"{now:.9f}")
             return
@@ -131,15 +135,12 @@ class PlanFollower:
         self._report(
             "WARN" if converted.notes or acc.cut else "OK", "accepted",
             f"{name} accepted: {points} points, from {acc.start:.9g} s to {acc.end:.9g} s (simulated), takes over "
-            f"from {acc.replaced} with a jump of {acc.position_jump:.3g} m and {acc.orientation_jump:.3g} rad"
+            f"from {acc.replaced} with a jump of {_jump(acc.position_jump)} m and {_jump(acc.orientation_jump)} rad"
             + "".join(f"; {n}" for n in notes),
             plan=self.received, stamp_s=f"{common.seconds(msg.header.stamp):.9f}", start_s=f"{acc.start:.9f}",
             end_s=f"{acc.end:.9f}", points=points, position_jump_m=f"{acc.position_jump:.9g}",
             orientation_jump_rad=f"{acc.orientation_jump:.9g}", replaces=acc.replaced,
             superseded=", ".join(acc.superseded), notes="; ".join(notes), simulated_time_s=f"{now:.9f}")
-
-    def _in_force(self, t: float) -> str:
-        return self.sequence.plan_at(t).name
 
     def progress(self) -> None:
         """Announce the start and the end of the plan in force as the simulation passes them
@@ -169,6 +170,11 @@ class PlanFollower:
                                                         ("plans_refused", self.refused))])
         self.status_pub.publish(status)
         self.diagnostics_pub.publish(common.diagnostic_array(self.node, status))
-        log = self.node.get_logger()
-        {"OK": log.info, "WARN": log.warning, "ERROR": log.error}[level](message)
+        log = self.node.get_logger()  # one call site per severity (rclpy refuses a site that changes it)
+        if level == "ERROR":
+            log.error(message)
+        elif level == "WARN":
+            log.warning(message)
+        else:
+            log.info(message)
 
