@@ -12,17 +12,18 @@ stated start time is in the simulation's future when winch_sim reads it.
 from __future__ import annotations
 
 import os
+import re
 import signal
+import subprocess
+import sys
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
-from conftest import Listener, Suite, wait_for
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
-from test_plan_msgs import _msg, _point
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from cdpr_monitor.kinematics import quaternion_from_rotation
@@ -30,12 +31,15 @@ from cdpr_monitor.nodes import common
 from cdpr_monitor.nodes.plan_follower import TOPIC_PLAN, TOPIC_PLAN_STATUS, plan_qos
 from cdpr_monitor.nodes.plan_msgs import trajectory_from_msg
 from cdpr_msgs.msg import CableState
+from conftest import Listener, Suite, wait_for
+from test_plan_msgs import _msg, _point
 
 pytestmark = pytest.mark.ros
 
 HOME = (1.0, 0.0, 2.0)  # the paper case's start pose (the circle's start): held until the first plan
 OK, WARN, ERROR = 0, 1, 2  # DiagnosticStatus levels (the message constants are bytes)
 TIMEOUT = 240.0  # s: bounds a failure only (a loaded machine starts processes slowly)
+REPO = Path(__file__).resolve().parents[1]
 
 
 class Planner(Node):
@@ -154,11 +158,7 @@ def test_a_plan_replaced_at_a_stated_time_is_followed_and_certified(suite: Suite
                 p_.kill()
     assert "Traceback" not in sim.text() + (cert.text() if cert else "")
     states = listener.states
-    assert [s.sequence for s in states] == list(range(1000))
-    bad = [(s.sequence, s.status, s.reason) for s in states
-           if s.status not in (CableState.FEASIBLE, CableState.NEAR_TAUT, CableState.UNCERTAIN)]
-    assert bad == []
-    assert sum(s.status == CableState.UNCERTAIN for s in states) == 0, [s.reason for s in states if s.status == 1][:3]
+    _states_ok(states, 1000)
     # the plans in force as the simulation passed them
     started = [(planner.values(s)["plan"], float(planner.values(s)["start_s"])) for s in planner.events("started")]
     assert started == [("1", 0.0), ("2", 0.3)]
@@ -218,6 +218,9 @@ def test_hostile_plans_are_refused_and_winch_sim_keeps_running(suite: Suite, tmp
             assert reply.message.endswith("; hold continues"), reply.message
             assert why in planner.values(reply)["reason"]
         assert sim.p.poll() is None, sim.text()
+        volatile = planner.create_publisher(MultiDOFJointTrajectory, TOPIC_PLAN, common.stream_qos(1))
+        sim.wait_for_text("offers QoS incompatible with RELIABLE, TRANSIENT_LOCAL", TIMEOUT)
+        planner.destroy_publisher(volatile)
         reply = planner.send(good())
         assert _level(reply) == OK, reply.message
         values = planner.values(reply)
@@ -234,3 +237,64 @@ def test_hostile_plans_are_refused_and_winch_sim_keeps_running(suite: Suite, tmp
     text = sim.text()
     assert "Traceback" not in text, text
     assert text.count("[ERROR]") == len(hostile), text
+
+
+def _docs_planner() -> str:
+    """The Python block of docs/nodes.md under "Plans from a planner"."""
+    section = (REPO / "docs" / "nodes.md").read_text().split("### Plans from a planner", 1)[1]
+    m = re.search(r"```python\n(.*?)```", section, re.S)
+    assert m is not None, "no python block under 'Plans from a planner' in docs/nodes.md"
+    return m.group(1)
+
+
+def _states_ok(states: list[CableState], n: int) -> None:
+    assert [s.sequence for s in states] == list(range(n))
+    bad = [(s.sequence, s.status, s.reason) for s in states
+           if s.status not in (CableState.FEASIBLE, CableState.NEAR_TAUT)]
+    assert bad == []
+
+
+@pytest.mark.slow
+def test_the_docs_planner_is_followed_and_certified(suite: Suite, tmp_path: Path, venv_dir: Path) -> None:
+    """docs/nodes.md's planner, verbatim, in its own process beside winch_sim: its plan (stamp
+    zero, read before the run starts) is accepted, started at 0 s and ended at 0.8 s; the
+    certifier certifies every segment (FEASIBLE or NEAR_TAUT at rest) and the platform ends 5 cm
+    along y; Ctrl-C stops the planner with exit code 0."""
+    from test_startup import Proc
+
+    listener = suite.add(Listener)
+    suite.start()
+    script = tmp_path / "planner.py"
+    script.write_text(_docs_planner())
+    log = tmp_path / "planner.log"
+    sim = _start_winch(venv_dir, tmp_path, "duration:=1.0")
+    cert = None
+    with open(log, "w") as out:
+        planner = subprocess.Popen([sys.executable, str(script)], stdout=out, stderr=subprocess.STDOUT,
+                                   env=dict(os.environ))
+        try:
+            wait_for(lambda: "plan 1 accepted" in log.read_text(), TIMEOUT, "the plan accepted")
+            cert = Proc(venv_dir, tmp_path / "certifier.log", "certifier")
+            assert sim.wait(TIMEOUT) == 0, sim.text()
+            wait_for(lambda: "plan 1 ended" in log.read_text(), TIMEOUT, "the planner told the plan ended")
+            wait_for(lambda: len(listener.states) >= 1000, TIMEOUT, "1000 CableStates")
+            planner.send_signal(signal.SIGINT)
+            assert planner.wait(30.0) == 0, log.read_text()
+            os.killpg(os.getpgid(cert.pid), signal.SIGINT)
+            assert cert.wait(30.0) == 0, cert.text()
+        finally:
+            if planner.poll() is None:
+                planner.kill()
+                planner.wait()
+            for p_ in (sim, cert):
+                if p_ is not None:
+                    p_.kill()
+    text = log.read_text()
+    assert "plan 1 accepted: 2 points, from 0 s to 0.8 s (simulated), takes over from hold with a jump of 0 m" in text
+    assert "plan 1 started at 0 s (simulated)" in text and "plan 1 ended at 0.8 s (simulated)" in text, text
+    assert "Traceback" not in text + sim.text()
+    _states_ok(listener.states, 1000)
+    last = listener.states[-1]
+    mid = np.array([last.pose.position.x, last.pose.position.y, last.pose.position.z])
+    half = np.array([last.position_half_width.x, last.position_half_width.y, last.position_half_width.z])
+    assert np.all(np.abs(mid - np.array([1.0, 0.05, 2.0])) <= half + 1e-3), (mid, half)

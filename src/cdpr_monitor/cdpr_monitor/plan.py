@@ -67,10 +67,14 @@ class PlanTrajectory(Protocol):
     rotation (3, 3), platform to world) at ``tau`` s from the plan's start, and ``duration``
     (s: the plan's pose is constant after it)."""
 
-    def pose(self, t: float) -> tuple[np.ndarray, np.ndarray]: ...
+    def pose(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """The pose at ``t`` s from the plan's start."""
+        ...
 
     @property
-    def duration(self) -> float: ...
+    def duration(self) -> float:
+        """The time of its last pose, s from the plan's start."""
+        ...
 
 
 @dataclass(frozen=True)
@@ -88,6 +92,7 @@ class Hold:
 
     def pose(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """The held pose, whatever ``t`` (s)."""
+        del t  # the same pose at every time
         return self.position, self.rotation
 
 

@@ -201,12 +201,6 @@ class WinchSim(Node):
         self.ready_nodes: dict[str, dict[str, str]] = {}  # name -> key-values of its last ready message
         self.ready_sub = self.create_subscription(DiagnosticStatus, common.TOPIC_READY, self._on_ready,
                                                   common.ready_qos())
-        self.plans: PlanFollower | None = None
-        if from_topic:
-            self.plans = PlanFollower(
-                self, self.controller, self.setup.model, case.robot, self.setup.trajectory.pose(0.0),
-                lambda: self.published, None if self.total == OPEN_ENDED else self.controller.segment_start(self.total),
-                str(p["plan_joint"]), float(p["plan_position_tolerance"]), float(p["plan_orientation_tolerance"]))
         self.timer = common.wall_timer(self, WAIT_CHECK_PERIOD, self._on_tick)
         self._waiting_since = time.monotonic()
         self._wait_logged = self._waiting_since
@@ -219,6 +213,12 @@ class WinchSim(Node):
         self._wall_start: float | None = None
         self.wall_end: float | None = None
         self.finished = False  # every segment published
+        self.plans: PlanFollower | None = None
+        if from_topic:
+            self.plans = PlanFollower(
+                self, self.controller, self.setup.model, case.robot, self.setup.trajectory.pose(0.0),
+                lambda: self.published, None if self.total == OPEN_ENDED else self.controller.segment_start(self.total),
+                str(p["plan_joint"]), float(p["plan_position_tolerance"]), float(p["plan_orientation_tolerance"]))
         self.add_on_set_parameters_callback(self._validate_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
         self.get_logger().info(
