@@ -228,10 +228,11 @@ def check_cable_lengths(
     length_range: tuple[float, float],
     max_speed: float,
     step: float,
-    max_samples: int = 20_000,
+    max_samples: int = 2_000,
 ) -> None:
     """:class:`PlanError` if the inverse-kinematics cable lengths of ``trajectory`` (sampled every
-    ``step`` s, or coarser so that there are at most ``max_samples`` + 1 samples, from 0 to its
+    ``step`` s, or coarser so that there are at most ``max_samples`` + 1 samples (about 0.1-0.3
+    ms each: the check of a 2000-sample plan takes 0.2-0.6 s), from 0 to its
     duration, both included) leave the robot's plausible range
     ``length_range`` (m, min exclusive, max inclusive, as the certifier's plausibility check), or
     if their speed between two samples exceeds ``max_speed`` (m/s).  A sampled check of the plan's
