@@ -167,3 +167,31 @@ def test_cable_lengths_within_range_and_speed(cogiro: tuple[Model, object]) -> N
     fast = _line(HOME, HOME + np.array([0.0, 0.0, 1.0]), 0.05)  # 1 m in 50 ms: 37.5 m/s at mid-way for z
     with pytest.raises(PlanError, match=r"moves at .* m/s, above the robot's max_cable_speed 10 m/s"):
         check_cable_lengths(model, fast, (lo, hi), 10.0, 0.01)
+
+
+def test_cable_check_samples_every_step_and_at_most_max_samples(cogiro: tuple[Model, object]) -> None:
+    """Every ``step`` up to the end (both ends included); a long plan coarser, at most
+    ``max_samples`` + 1 poses (a 200 s plan at 100 Hz would block winch_sim's executor for
+    seconds)."""
+    model, robot = cogiro
+    lo_hi = robot.cable_length_range  # type: ignore[attr-defined]
+
+    class Counting:
+        def __init__(self, duration: float) -> None:
+            self.inner = _line(HOME, HOME + np.array([0.0, 0.1, 0.0]), duration)
+            self.times: list[float] = []
+
+        @property
+        def duration(self) -> float:
+            return self.inner.duration
+
+        def pose(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+            self.times.append(t)
+            return self.inner.pose(t)
+
+    short = Counting(0.05)
+    check_cable_lengths(model, short, lo_hi, 10.0, 0.01)
+    assert short.times == pytest.approx([0.0, 0.01, 0.02, 0.03, 0.04, 0.05], abs=1e-15)
+    long = Counting(200.0)
+    check_cable_lengths(model, long, lo_hi, 10.0, 0.01, max_samples=2000)
+    assert len(long.times) == 2001 and long.times[0] == 0.0 and long.times[-1] == 200.0
