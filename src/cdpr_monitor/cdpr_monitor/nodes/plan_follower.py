@@ -101,7 +101,8 @@ class PlanFollower:
     def _on_incompatible_qos(self, info: Any) -> None:
         self.node.get_logger().warning(
             f"a publisher on {self.sub.topic_name} offers QoS incompatible with RELIABLE, TRANSIENT_LOCAL "
-            f"(policy {info.last_policy_kind}, {info.total_count} so far): its plans never arrive; publish "
+            f"(policy {str(info.last_policy_kind).rsplit('POLICY_', 1)[-1].lower()}, {info.total_count} so far): "
+            "its plans never arrive; publish "
             "them RELIABLE, TRANSIENT_LOCAL (ros2 topic pub --qos-reliability reliable --qos-durability "
             "transient_local)")
 

@@ -82,7 +82,7 @@ def _twists(points: Any, field: str) -> list[Any] | None:
 def _convert(msg: Any, joint: str) -> tuple[WaypointTrajectory, list[str]]:
     names = list(msg.joint_names)
     if names != [joint]:
-        raise PlanMessageError(f"joint_names {names}: expected the one joint {joint!r} (the platform)")
+        raise PlanMessageError(f"joint_names {names}: expected the one joint {joint!r}, the platform's")
     frame = str(msg.header.frame_id)
     if frame not in FRAMES:
         raise PlanMessageError(f"header.frame_id {frame!r}: expected 'world' (or empty)")
