@@ -1,12 +1,12 @@
 # CASPR's own trajectory general_1 of its CoGiRo model (params/caspr/models/CoGiRo/CoGiRo_trajectories.xml):
 # a quintic_spline_trajectory through 3 points in joint space q = x y z (m) + XYZ Euler angles (rad), 4 s,
-# read by cdpr_monitor.caspr.load_caspr_trajectory (docs/caspr.md). Needs the trajectory kind 'caspr'
-# (issue 21 item 1: cdpr_monitor.trajectory).
+# read by cdpr_monitor.caspr.load_caspr_trajectory (docs/caspr.md) through the trajectory kind 'caspr'
+# (cdpr_monitor.trajectory).
 # Units: metres, seconds, radians. World frame: z up (REP 103).
 trajectory:
   kind: caspr                                        # CASPR trajectory XML
   file: caspr/models/CoGiRo/CoGiRo_trajectories.xml  # relative to this file's folder
-  id: general_1                                      # the trajectory's id in that file
+  trajectory_id: general_1                         # the trajectory's id in that file
 
 # Assumed: at rest at the trajectory's first pose, every cable at its inverse-kinematics length there.
 # Then all 8 cables are at length and the configuration is that of the rest: 124568, which the

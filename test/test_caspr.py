@@ -373,15 +373,10 @@ def test_a_case_file_names_a_caspr_model(tmp_path: Path) -> None:
 
 @pytest.mark.parametrize("case_file", ["case_caspr_cogiro.yaml", "case_caspr_ipanema2.yaml"])
 def test_shipped_caspr_cases_load(case_file: str) -> None:
-    """The shipped CASPR cases load (their trajectory file is `kind: caspr`, read by
-    cdpr_monitor.trajectory once issue 21 item 1 is merged: until then this is skipped)."""
-    try:
-        case = load_case(PARAMS / case_file)
-    except ParamsError as e:
-        if "key 'trajectory.kind'" in str(e) or "trajectory.file" in str(e):
-            pytest.skip(f"the trajectory file's kind 'caspr' is not read on this branch: {e}")
-        raise
+    """The shipped CASPR cases load: a CASPR robot and a trajectory file of kind ``caspr``."""
+    case = load_case(PARAMS / case_file)
     assert case.robot.source.startswith("CASPR model")
+    assert case.trajectory.kind == "caspr" and case.trajectory.duration > 0.0
 
 
 def test_installed_share_holds_the_caspr_files(install_dir: Path) -> None:
