@@ -8,7 +8,8 @@ Offline commands (no ROS needed):
   percentiles, peak memory);
 * ``cdpr-monitor analyze``: read a recorded bag (see :mod:`cdpr_monitor.analysis`);
 * ``cdpr-monitor acquire``: acquire the configuration at one time of a case and print what
-  its uniqueness covers, or the branches a wide search finds (:mod:`cdpr_monitor.acquisition`).
+  its uniqueness covers, or the branches a wide search finds (:mod:`cdpr_monitor.acquisition`);
+* ``cdpr-monitor check``: forecast a trajectory file before it runs (:mod:`cdpr_monitor.forecast`).
 """
 
 from __future__ import annotations
@@ -103,6 +104,7 @@ def build_parser() -> argparse.ArgumentParser:
     acq.add_argument("--search", choices=("local", "wide"), default=None,
                      help="acquisition search (default: the tracker file's acquisition_search)")
     acq.add_argument("--json", action="store_true", help="write one JSON object to stdout instead")
+    _check_parser(sub)
     analyze = sub.add_parser("analyze", help="analyze a recorded bag", add_help=False)
     analyze.add_argument("rest", nargs=argparse.REMAINDER)
     return parser
@@ -369,6 +371,152 @@ def _acquire(args: argparse.Namespace) -> int:
     return 0
 
 
+def _check_parser(sub: Any) -> None:
+    """The ``check`` command's options."""
+    check = sub.add_parser(
+        "check",
+        help="forecast a trajectory before it runs: certified configuration changes, slack, verdict",
+        description="Simulate the winch controller along the trajectory file and certify every segment "
+        "(cdpr_monitor.forecast): each configuration change with its certified time enclosure and the "
+        "cables that became taut and slack, the stretches with fewer than 6 taut cables, a "
+        "QUASI_STATIC_END if any, the smallest certified tension and slack-margin lower bounds per cable, "
+        "and one verdict (every segment certified, or the first that is not and why). Start: at rest at "
+        "the trajectory's first pose (lengths from inverse kinematics plus the file's initial_state "
+        "extra_length; its configuration declared, proved or refused at t = 0). Exit code 0 when the "
+        "forecast is certified, 1 when not, 2 for bad input.",
+    )
+    check.add_argument("trajectory", metavar="TRAJECTORY", nargs="?", default=None,
+                       help="trajectory file (trajectory: and initial_state:); default: the case's")
+    check.add_argument("--params", metavar="CASE.yaml", default=None,
+                       help="case file giving robot, controller and tracker (default: params/paper_case.yaml)")
+    check.add_argument("--robot", metavar="ROBOT.yaml", default=None, help="robot file (overrides the case's)")
+    check.add_argument("--controller", metavar="CONTROLLER.yaml", default=None,
+                       help="controller file (overrides the case's)")
+    check.add_argument("--tracker", metavar="TRACKER.yaml", default=None, help="tracker file (overrides the case's)")
+    check.add_argument("--configuration", metavar="LABEL", default=None,
+                       help="configuration declared at t = 0 (e.g. 345678), or 'none' to acquire it "
+                       "(default: the trajectory file's initial_state.configuration)")
+    check.add_argument("--duration", type=float, default=None, metavar="S",
+                       help="plan seconds to check (default: the trajectory's duration)")
+    check.add_argument("--backend", choices=("compiled", "reference"), default="compiled",
+                       help="certification backend (default compiled)")
+    check.add_argument("--json", action="store_true", help="write one JSON object to stdout instead")
+
+
+def _check_inputs(args: argparse.Namespace) -> tuple[Any, Any, Any, Any, Any]:
+    """(robot, controller, tracker params, trajectory object, AtRest start) of ``check``'s
+    arguments; SystemExit(2) with a one-line error for bad input."""
+    from .forecast import AtRest, load_plan
+    from .params import ParamsError, load_controller, load_robot, load_tracker, parse_configuration
+
+    case = _load(args.params)
+    try:
+        robot = load_robot(args.robot) if args.robot else case.robot
+        controller = load_controller(args.controller) if args.controller else case.controller
+        tracker = load_tracker(args.tracker) if args.tracker else case.tracker
+        path = args.trajectory or case.trajectory.path
+        trajectory, state = load_plan(path, robot.n_cables)
+        configuration: tuple[int, ...] | None = state.configuration
+        if args.configuration is not None:
+            configuration = (None if args.configuration.lower() == "none"
+                             else parse_configuration(args.configuration, robot.n_cables))
+    except (ParamsError, ValueError) as err:
+        print(f"cdpr-monitor check: {err}", file=sys.stderr)
+        raise SystemExit(2) from None
+    return robot, controller, tracker, trajectory, AtRest(configuration, state.extra_length)
+
+
+def _round_down(x: float, digits: int = 9) -> str:
+    """``x`` to ``digits`` significant digits, rounded down from its exact value."""
+    from decimal import ROUND_FLOOR, Context
+
+    return f"{Context(prec=digits, rounding=ROUND_FLOOR).create_decimal(x):g}"
+
+
+def _inward(lo: float, hi: float, decimals: int = 6) -> str:
+    """``[lo, hi]`` (s) to ``decimals`` decimals rounded inward (a range on which a bound holds)."""
+    from decimal import ROUND_CEILING, ROUND_FLOOR, Decimal
+
+    q = Decimal(1).scaleb(-decimals)
+    a, b = Decimal(lo).quantize(q, rounding=ROUND_CEILING), Decimal(hi).quantize(q, rounding=ROUND_FLOOR)
+    return f"[{a:f}, {b:f}]" if a <= b else f"[{lo!r}, {hi!r}]"
+
+
+def _check(args: argparse.Namespace) -> int:
+    from .forecast import ForecastError, Outcome, check_trajectory, forecast_dict, plan_duration
+    from .model import Model
+    from .params import configuration_label
+    from .report import change_line, configuration_table
+    from .tracker import TrackerSettings
+
+    robot, controller, tracker, trajectory, start = _check_inputs(args)
+    try:
+        model = Model.from_params(robot)
+        duration = plan_duration(trajectory) if args.duration is None else args.duration
+        show = _progress(sys.stderr.isatty(), duration)
+        t0 = time.perf_counter()
+
+        def progress(t: float) -> None:
+            if show is not None:
+                show(t, max(time.perf_counter() - t0, 1e-9))
+
+        f = check_trajectory(model, controller, TrackerSettings.from_params(tracker, args.backend), trajectory,
+                             start, duration, progress=progress if show is not None else None)
+    except ForecastError as err:
+        print(f"cdpr-monitor check: {err}", file=sys.stderr)
+        return 2
+    wall = time.perf_counter() - t0
+    if show is not None:
+        print(file=sys.stderr)
+    code = 0 if f.verdict.outcome == Outcome.CERTIFIED else 1
+    if args.json:
+        obj = forecast_dict(f)
+        obj["wall_seconds"] = wall
+        json.dump(obj, sys.stdout, indent=2)
+        print()
+        return code
+    print(configuration_table(configuration_label(f.initial) if f.initial else None,
+                              [(c.event.t_lower, configuration_label(c.event.after) if c.event.after else None)
+                               for c in f.changes]))
+    print()
+    print("Certified event-time enclosures:")
+    for c in f.changes:
+        d = event_dict(c.event)
+        print(change_line(c.event.t_lower, c.event.t_upper, d["from"], d["to"], d["cause"], d["cable"],
+                          c.event.certified, c.event.reason, d["became_taut"], d["became_slack"]))
+    if f.declared_start is not None and not f.declared_start.proved:
+        print(f"Declared start: {f.declared_start.reason}")
+    from .interval import format_enclosure
+
+    for s in f.short_stretches:
+        print(f"Fewer than 6 taut cables: {configuration_label(s.configuration)} from "
+              f"{format_enclosure(s.start_lower, s.start_upper)} to {format_enclosure(s.end_lower, s.end_upper)} s"
+              + ("" if s.certified else " (NOT certified)"))
+    scope = "" if code == 0 else " (over the certified segments only: the plan is not certified)"
+    print(f"Smallest certified lower bounds per cable{scope}:")
+    print("  cable  tension (N)       at t (s)                 slack margin (m)  at t (s)")
+    for e in f.cables:
+        def cell(x: float | None, r: tuple[float, float] | None) -> str:
+            # the bound rounded down, its time range rounded inward: the printed claim holds
+            return f"{'-':<17} {'':<24}" if x is None or r is None else f"{_round_down(x):<17} {_inward(*r):<24}"
+
+        print(f"  {e.cable + 1:<5}  {cell(e.tension_lower, e.tension_time)} {cell(e.margin_lower, e.margin_time)}")
+    counts = ", ".join(f"{k} {v}" for k, v in f.status_counts)
+    print(f"Segments: {counts}")
+    v = f.verdict
+    if v.outcome == Outcome.CERTIFIED:
+        print(f"Verdict: CERTIFIED: every segment of [0, {f.checked:.6g}] s certified "
+              f"({f.segments} segments, {wall:.2f} s wall)")
+    elif v.outcome == Outcome.QUASI_STATIC_END:
+        print(f"Verdict: QUASI_STATIC_END in {format_enclosure(v.t_start, v.t_end)} s: {v.reason}")
+    else:
+        where = f"segment {v.sequence} [{v.t_start:.6f}, {v.t_end:.6f}] s" if v.sequence is not None else \
+            f"change at {format_enclosure(v.t_start, v.t_end)} s"
+        print(f"Verdict: {v.outcome.name}: first at {where} {v.status.name}: {v.reason} "
+              f"({v.uncertified_segments} segments not certified)")
+    return code
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """``cdpr-monitor``: run a command; returns the exit code (2 for bad input)."""
     args_list = list(sys.argv[1:] if argv is None else argv)
@@ -393,6 +541,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _bench(args)
     if args.command == "acquire":
         return _acquire(args)
+    if args.command == "check":
+        return _check(args)
     parser.error(f"unknown command {args.command!r}")
     return 2
 
