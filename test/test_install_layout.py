@@ -11,7 +11,8 @@ import xml.etree.ElementTree as ET
 
 import pytest
 
-EXECUTABLES = ["cdpr-monitor", "winch_sim", "certifier", "recorder", "joint_input", "bringup", "analyze"]
+EXECUTABLES = ["cdpr-monitor", "winch_sim", "certifier", "recorder", "joint_input", "bringup", "analyze",
+               "trajectory_checker"]
 MESSAGES = ["WinchState", "CableState", "ConfigurationChange", "SlackAlarm"]
 
 

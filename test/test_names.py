@@ -29,6 +29,7 @@ from cdpr_monitor.nodes import common
 from cdpr_monitor.nodes.certifier import PARAMETERS as CERTIFIER_PARAMETERS
 from cdpr_monitor.nodes.certifier import Certifier
 from cdpr_monitor.nodes.joint_input import PARAMETERS as JOINT_INPUT_PARAMETERS
+from cdpr_monitor.nodes.trajectory_checker import PARAMETERS as CHECKER_PARAMETERS
 from cdpr_monitor.nodes.recorder import PARAMETERS as RECORDER_PARAMETERS
 from cdpr_monitor.nodes.recorder import Recorder
 from cdpr_monitor.nodes.winch_sim import PARAMETERS as WINCH_PARAMETERS
@@ -246,7 +247,7 @@ def test_launch_file_arguments_and_nodes(install_dir: Path, monkeypatch: pytest.
         assert name in declared, name
     nodes = [a for a in actions if type(a).__name__ == "Node"]
     tables = {"certifier": CERTIFIER_PARAMETERS, "recorder": RECORDER_PARAMETERS, "winch_sim": WINCH_PARAMETERS,
-              "joint_input": JOINT_INPUT_PARAMETERS}
+              "joint_input": JOINT_INPUT_PARAMETERS, "trajectory_checker": CHECKER_PARAMETERS}
     assert sorted(n.kwargs["executable"] for n in nodes) == sorted(tables)
     for n in nodes:
         exe = n.kwargs["executable"]

@@ -229,7 +229,7 @@ def test_winch_sim_twice_with_the_defaults(tmp_path: Path, venv_dir: Path) -> No
 # --------------------------------------------------------------------------- shipped parameter files
 
 
-@pytest.mark.parametrize("node", ["winch_sim", "certifier", "recorder", "joint_input"])
+@pytest.mark.parametrize("node", ["winch_sim", "certifier", "recorder", "joint_input", "trajectory_checker"])
 def test_shipped_parameter_file_equals_the_defaults(repo_root: Path, node: str) -> None:
     """params/nodes/<node>.yaml gives every parameter its declared default (the recorder's
     shipped topic list lacked velocity_controller/commands)."""

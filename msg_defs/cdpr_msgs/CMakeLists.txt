@@ -8,13 +8,17 @@ find_package(ament_cmake REQUIRED)
 find_package(rosidl_default_generators REQUIRED)
 find_package(std_msgs REQUIRED)
 find_package(geometry_msgs REQUIRED)
+find_package(trajectory_msgs REQUIRED)
+find_package(action_msgs REQUIRED)
+find_package(builtin_interfaces REQUIRED)
+find_package(unique_identifier_msgs REQUIRED)
 
 # Workaround (ROS 2 Jazzy PyPI wheels): the imported *__rosidl_generator_py targets
 # of the message packages we depend on name the include directory of the wheel build
 # machine (/opt/python/cp311-cp311/include/python3.11), which does not exist here, and
 # CMake fails at generate time. Clear it; the Python include dirs come from
 # find_package(Python3) in rosidl_generator_py anyway.
-foreach(_dep std_msgs geometry_msgs builtin_interfaces)
+foreach(_dep std_msgs geometry_msgs builtin_interfaces trajectory_msgs action_msgs unique_identifier_msgs service_msgs)
   if(TARGET ${_dep}::${_dep}__rosidl_generator_py)
     set_target_properties(${_dep}::${_dep}__rosidl_generator_py
       PROPERTIES INTERFACE_INCLUDE_DIRECTORIES "")
@@ -27,7 +31,9 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/ConfigurationChange.msg"
   "msg/SlackAlarm.msg"
   "msg/Withdrawal.msg"
-  DEPENDENCIES std_msgs geometry_msgs
+  "msg/ShortStretch.msg"
+  "action/CheckTrajectory.action"
+  DEPENDENCIES std_msgs geometry_msgs trajectory_msgs builtin_interfaces action_msgs unique_identifier_msgs
 )
 
 # Environment hook: when the ROS 2 Jazzy runtime comes from a Python virtual environment

@@ -15,6 +15,7 @@
   <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>cdpr_msgs</exec_depend>
+  <exec_depend>trajectory_msgs</exec_depend>
   <!-- launch/cdpr_monitor.launch.py (ros2 launch) -->
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>launch</exec_depend>

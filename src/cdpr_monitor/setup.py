@@ -60,6 +60,7 @@ setup(
             'recorder = cdpr_monitor.nodes.recorder:main',
             'joint_input = cdpr_monitor.nodes.joint_input:main',
             'bringup = cdpr_monitor.nodes.bringup:main',
+            'trajectory_checker = cdpr_monitor.nodes.trajectory_checker:main',
             'analyze = cdpr_monitor.cli:analyze_main',
         ],
     },

@@ -49,6 +49,8 @@ ARGUMENTS = {
                'converted by a joint_input node launched with it)'),
     'keep_alive': ('false', 'keep the certifier and the recorder up when winch_sim has ended its run '
                    '(false: the launch ends with the run)'),
+    'check_trajectories': ('true', 'run trajectory_checker (the CheckTrajectory action: plans forecast before '
+                           'they run)'),
 }
 
 
@@ -76,6 +78,10 @@ def generate_launch_description():
         Node(package='cdpr_monitor', executable='joint_input', name='joint_input', **common,
              condition=IfCondition(EqualsSubstitution(arg['output'], 'standard')),
              parameters=[os.path.join(params, 'joint_input.yaml'), sim_time, {'case_file': text['case_file']}]),
+        Node(package='cdpr_monitor', executable='trajectory_checker', name='trajectory_checker', **common,
+             condition=IfCondition(arg['check_trajectories']),
+             parameters=[os.path.join(params, 'trajectory_checker.yaml'), sim_time,
+                         {'case_file': text['case_file']}]),
         # winch_sim exits at the end of its run (exit_when_done, true in winch_sim.yaml): the launch then
         # shuts down, unless keep_alive
         Node(package='cdpr_monitor', executable='winch_sim', name='winch_sim', **common,

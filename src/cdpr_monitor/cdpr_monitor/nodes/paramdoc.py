@@ -17,11 +17,12 @@ from . import common
 from .certifier import PARAMETERS as CERTIFIER
 from .joint_input import PARAMETERS as JOINT_INPUT
 from .recorder import PARAMETERS as RECORDER
+from .trajectory_checker import PARAMETERS as TRAJECTORY_CHECKER
 from .winch_sim import PARAMETERS as WINCH_SIM
 
 #: node executable -> its parameter table, in the order of docs/nodes.md
 TABLES: dict[str, common.ParameterTable] = {"winch_sim": WINCH_SIM, "certifier": CERTIFIER, "recorder": RECORDER,
-                                            "joint_input": JOINT_INPUT}
+                                            "joint_input": JOINT_INPUT, "trajectory_checker": TRAJECTORY_CHECKER}
 
 
 def _markers(node: str) -> tuple[str, str]:
