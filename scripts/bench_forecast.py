@@ -2,11 +2,14 @@
 
     taskset -c 0 .venv/bin/python scripts/bench_forecast.py [--repeat 5]
 
-Forecasts the paper's 20 s circle (CoGiRo, from its initial state) and a 5 s waypoint plan
-(a pick-and-place-like path through 6 waypoints with holds, from rest at its first pose, the
-paper's 5 cm of slack on cables 1 and 2), ``--repeat`` times each after one warm-up run
-(compiled kernel loaded), and prints the best and the median wall time, the changes and the
-verdict.  Targets (issue 21): the 20 s plan within 1 s on one core, the 5 s plan within 0.3 s.
+Forecasts the paper's 20 s circle (CoGiRo, from its initial state), its first 5 s, and a 5 s
+waypoint plan (a pick-and-place-like path through 6 waypoints with two holds, from rest at its
+first pose with the paper's 5 cm of slack on cables 1 and 2), ``--repeat`` times each after one
+warm-up run (compiled kernel loaded), and prints the best and the median wall and CPU times,
+the changes and the verdict; then the same plan tracked by ``runner.run_case`` (what
+``cdpr-monitor track`` / ``bench`` run) for the circle, so that the forecast's own overhead shows
+on a loaded machine too.  Targets (issue 21): a 20 s plan within 1 s on one core, a 5 s plan
+within 0.3 s.
 """
 
 from __future__ import annotations
@@ -17,7 +20,7 @@ import time
 
 import numpy as np
 
-from cdpr_monitor import fastcert
+from cdpr_monitor import fastcert, runner
 from cdpr_monitor.forecast import AtRest, check_trajectory
 from cdpr_monitor.kinematics import rotation_from_rpy
 from cdpr_monitor.model import Model
@@ -47,19 +50,30 @@ def main() -> None:
     model = Model.from_params(case.robot)
     settings = TrackerSettings.from_params(case.tracker)
     start = AtRest(case.initial_state.configuration, case.initial_state.extra_length)
-    plans = [("20 s circle (paper case)", CircleTrajectory.from_params(case.trajectory), 1.0),
-             ("5 s waypoint plan", five_second_plan(), 0.3)]
-    for name, traj, target in plans:
-        check_trajectory(model, case.controller, settings, traj, start)  # warm-up
-        walls = []
+    circle = CircleTrajectory.from_params(case.trajectory)
+    plans = [("20 s circle (paper case)", circle, 20.0, 1.0),
+             ("5 s of the circle", circle, 5.0, 0.3),
+             ("5 s waypoint plan with holds", five_second_plan(), 5.0, 0.3)]
+    for name, traj, duration, target in plans:
+        check_trajectory(model, case.controller, settings, traj, start, duration)  # warm-up
+        walls, cpus = [], []
         for _ in range(args.repeat):
-            t0 = time.perf_counter()
-            f = check_trajectory(model, case.controller, settings, traj, start)
+            t0, c0 = time.perf_counter(), time.process_time()
+            f = check_trajectory(model, case.controller, settings, traj, start, duration)
             walls.append(time.perf_counter() - t0)
-        print(f"{name}: {f.checked:.3f} s plan, {f.segments} segments, best {min(walls):.3f} s, "
-              f"median {statistics.median(walls):.3f} s wall over {args.repeat} runs "
-              f"(target {target:g} s: {'met' if min(walls) <= target else 'NOT met'}); "
+            cpus.append(time.process_time() - c0)
+        print(f"{name}: {f.checked:.3f} s plan, {f.segments} segments: wall best {min(walls):.3f} s, median "
+              f"{statistics.median(walls):.3f} s; CPU best {min(cpus):.3f} s over {args.repeat} runs "
+              f"(target {target:g} s: {'met' if min(walls) <= target else 'NOT met'} in wall time); "
               f"{len(f.changes)} changes, verdict {f.verdict.outcome.name}, segments {dict(f.status_counts)}")
+        if traj is circle:
+            walls = []
+            for _ in range(args.repeat):
+                t0 = time.perf_counter()
+                runner.run_case(case, duration)
+                walls.append(time.perf_counter() - t0)
+            print(f"  the same plan by runner.run_case (cdpr-monitor track): wall best {min(walls):.3f} s, "
+                  f"median {statistics.median(walls):.3f} s")
 
 
 if __name__ == "__main__":
