@@ -67,13 +67,14 @@ def main() -> None:
               f"(target {target:g} s: {'met' if min(walls) <= target else 'NOT met'} in wall time); "
               f"{len(f.changes)} changes, verdict {f.verdict.outcome.name}, segments {dict(f.status_counts)}")
         if traj is circle:
-            walls = []
+            walls, cpus = [], []
             for _ in range(args.repeat):
-                t0 = time.perf_counter()
+                t0, c0 = time.perf_counter(), time.process_time()
                 runner.run_case(case, duration)
                 walls.append(time.perf_counter() - t0)
+                cpus.append(time.process_time() - c0)
             print(f"  the same plan by runner.run_case (cdpr-monitor track): wall best {min(walls):.3f} s, "
-                  f"median {statistics.median(walls):.3f} s")
+                  f"median {statistics.median(walls):.3f} s; CPU best {min(cpus):.3f} s")
 
 
 if __name__ == "__main__":

@@ -335,7 +335,7 @@ def test_cli_table_and_errors() -> None:
     assert "Verdict: CERTIFIED" in out.stdout and "cable 2 became taut" in out.stdout
     assert "Smallest certified lower bounds per cable" in out.stdout
     bad = _cli("/nonexistent/plan.yaml")
-    assert bad.returncode == 2 and bad.stderr.startswith("cdpr-monitor check: ") and "\n" == bad.stderr[-1:]
+    assert bad.returncode == 2 and bad.stderr.startswith("cdpr-monitor check: ") and bad.stderr[-1:] == "\n"
     assert len(bad.stderr.strip().splitlines()) == 1
     wrong = _cli("--duration", "0.01", "--configuration", "145678", "--json")
     assert wrong.returncode in (0, 1)

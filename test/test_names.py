@@ -29,9 +29,9 @@ from cdpr_monitor.nodes import common
 from cdpr_monitor.nodes.certifier import PARAMETERS as CERTIFIER_PARAMETERS
 from cdpr_monitor.nodes.certifier import Certifier
 from cdpr_monitor.nodes.joint_input import PARAMETERS as JOINT_INPUT_PARAMETERS
-from cdpr_monitor.nodes.trajectory_checker import PARAMETERS as CHECKER_PARAMETERS
 from cdpr_monitor.nodes.recorder import PARAMETERS as RECORDER_PARAMETERS
 from cdpr_monitor.nodes.recorder import Recorder
+from cdpr_monitor.nodes.trajectory_checker import PARAMETERS as CHECKER_PARAMETERS
 from cdpr_monitor.nodes.winch_sim import PARAMETERS as WINCH_PARAMETERS
 from cdpr_monitor.nodes.winch_sim import WinchSim
 from cdpr_msgs.msg import CableState

@@ -15,11 +15,9 @@ from typing import Any
 
 import numpy as np
 import pytest
-from conftest import Suite, wait_for
 from geometry_msgs.msg import Transform
 from rclpy.action import ActionClient
 from rclpy.node import Node
-from test_startup import Proc
 from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
 
 from cdpr_monitor.forecast import AtRest, check_trajectory, load_plan
@@ -29,6 +27,8 @@ from cdpr_monitor.nodes.trajectory_checker import minimal_trajectory_from_msg
 from cdpr_monitor.params import configuration_label, load_case
 from cdpr_monitor.tracker import TrackerSettings
 from cdpr_msgs.action import CheckTrajectory
+from conftest import Suite, wait_for
+from test_startup import Proc
 
 PARAMS = Path(__file__).resolve().parents[1] / "params"
 TIMEOUT = 120.0  # s: bounds a failure only
@@ -50,7 +50,7 @@ def plan_msg(times, positions, yaws) -> MultiDOFJointTrajectory:
         tr.rotation.x, tr.rotation.y, tr.rotation.z, tr.rotation.w = q
         pt.transforms = [tr]
         pt.time_from_start.sec = int(t)
-        pt.time_from_start.nanosec = int(round((t - int(t)) * 1e9))
+        pt.time_from_start.nanosec = round((t - int(t)) * 1e9)
         msg.points.append(pt)
     return msg
 

@@ -411,18 +411,20 @@ def _short_stretches(initial: tuple[int, ...] | None, declared: DeclaredStart | 
 
 
 def _extremes(n_cables: int, reports: list[Any]) -> tuple[CableExtremes, ...]:
-    """The per-cable minima of the certified lower bounds (see :class:`CableExtremes`)."""
+    """The per-cable minima of the certified lower bounds (see :class:`CableExtremes`): one
+    stack of the verdicts' lower bounds, the taut cables masked by configuration."""
     if not reports:
         return tuple(CableExtremes(c, None, None, None, None) for c in range(n_cables))
     inf = math.inf
-    tension = np.full((len(reports), n_cables), inf)
-    margin = np.full((len(reports), n_cables), inf)
-    for k, rep in enumerate(reports):
-        v = rep.verdict
-        taut = list(v.taut)
-        slack = [c for c in range(n_cables) if c not in v.taut]
-        tension[k, taut] = v.tensions.lo[taut]
-        margin[k, slack] = v.margins.lo[slack]
+    configs: dict[tuple[int, ...], int] = {}
+    which = np.fromiter((configs.setdefault(rep.verdict.taut, len(configs)) for rep in reports), dtype=np.intp,
+                        count=len(reports))
+    masks = np.zeros((len(configs), n_cables), dtype=bool)
+    for taut, k in configs.items():
+        masks[k, list(taut)] = True
+    taut_mask = masks[which]
+    tension = np.where(taut_mask, np.stack([rep.verdict.tensions.lo for rep in reports]), inf)
+    margin = np.where(taut_mask, inf, np.stack([rep.verdict.margins.lo for rep in reports]))
     out = []
     kt = np.argmin(tension, axis=0)
     km = np.argmin(margin, axis=0)

@@ -172,12 +172,14 @@ class LiveSource:
         self._at: float = 0.0
 
     def on_winch_state(self, msg: WinchState) -> None:
+        """Keep a WinchState by its sequence (the last LIVE_HISTORY)."""
         with self._lock:
             self._winch[int(msg.sequence)] = msg
             while len(self._winch) > LIVE_HISTORY:
                 self._winch.popitem(last=False)
 
     def on_cable_state(self, msg: CableState) -> None:
+        """A FEASIBLE CableState with its WinchState heard: the live state at that segment's end."""
         if msg.status != CableState.FEASIBLE or not msg.taut_cables:
             return
         with self._lock:
@@ -228,7 +230,8 @@ class TrajectoryChecker(Node):
             self, CheckTrajectory, str(p["action_name"]), execute_callback=self.execute,
             goal_callback=self.on_goal, cancel_callback=self.on_cancel, callback_group=group)
         self.get_logger().info(
-            f"serving the CheckTrajectory action {self.action_name} for robot {case.robot.name} ({self.model.n_cables} cables), "
+            f"serving the CheckTrajectory action {self.action_name} for robot {case.robot.name} "
+            f"({self.model.n_cables} cables), "
             f"controller {case.controller.path}, tracker {case.tracker.path}")
 
     def destroy_node(self) -> None:
@@ -236,7 +239,7 @@ class TrajectoryChecker(Node):
         self.server.destroy()
         super().destroy_node()
 
-    def on_goal(self, goal: CheckTrajectory.Goal) -> GoalResponse:
+    def on_goal(self, goal: CheckTrajectory.Goal) -> GoalResponse:  # noqa: ARG002 (rclpy's signature)
         """A goal is accepted unless one is running (one at a time: its execution holds one of
         the executor's two threads, the other serves cancel requests and the live topics); one
         that cannot be checked is then aborted with its reason (REFUSED), which the goal
@@ -248,7 +251,7 @@ class TrajectoryChecker(Node):
             self._busy = True
         return GoalResponse.ACCEPT
 
-    def on_cancel(self, goal_handle: Any) -> CancelResponse:
+    def on_cancel(self, goal_handle: Any) -> CancelResponse:  # noqa: ARG002 (rclpy's signature)
         """Cancel is always accepted: the forecast stops at its next segment."""
         return CancelResponse.ACCEPT
 
