@@ -10,6 +10,7 @@ goal accepted, result arrived), with timeouts that only bound a failure.
 from __future__ import annotations
 
 import math
+import time
 from pathlib import Path
 from typing import Any
 
@@ -208,3 +209,62 @@ def test_bad_plan_refused_with_reason(client: Client, server: Proc) -> None:
     assert res.result.outcome_name == "REFUSED" and "no certified state heard" in res.result.reason
     server.wait_for_text("goal refused", TIMEOUT)
     assert server.p.poll() is None
+
+
+class Feeder(Node):
+    """Publishes one certified segment as the certifier and the winch would (cable_state
+    TRANSIENT_LOCAL as the certifier does)."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__("test_live_feeder", **kwargs)
+        from cdpr_monitor.nodes import common
+        from cdpr_msgs.msg import CableState, WinchState
+
+        self.winch = self.create_publisher(WinchState, common.TOPIC_WINCH_STATE, common.stream_qos())
+        self.cable = self.create_publisher(CableState, common.TOPIC_CABLE_STATE,
+                                           common.latched_qos(common.STREAM_DEPTH))
+
+
+def test_live_start_from_the_last_certified_segment(suite: Suite, server: Proc, offline) -> None:
+    """START_LIVE: the end state of the last FEASIBLE cable_state's segment (its winch_state heard),
+    its configuration declared and proved at the plan's t = 0: the result equals the offline
+    forecast from that LiveState."""
+    from cdpr_monitor import runner
+    from cdpr_monitor.forecast import LiveState
+    from cdpr_monitor.nodes import common
+    from cdpr_monitor.waypoints import rotation_from_quaternion
+
+    case, run = offline
+    res_run = runner.run_case(case, 0.1, keep=True)
+    seg, rep = res_run.segments[-1], res_run.reports[-1]
+    model = Model.from_params(case.robot)
+    winch_msg = common.winch_state_msg(seg, case.controller.inner_per_outer)
+    cable_msg = common.cable_state_msg(rep, model)
+    feeder = suite.add(Feeder)
+    node = suite.add(Client)
+    suite.start()
+    assert node.client.wait_for_server(timeout_sec=TIMEOUT), server.text()
+    wait_for(lambda: feeder.winch.get_subscription_count() >= 1 and feeder.cable.get_subscription_count() >= 1,
+             TIMEOUT, "the checker's winch_state and cable_state subscriptions")
+    feeder.cable.publish(cable_msg)  # the CableState first: the pairing waits for its WinchState
+    feeder.winch.publish(winch_msg)
+    goal = CheckTrajectory.Goal()
+    goal.trajectory_file = "trajectory_circle.yaml"
+    goal.start = CheckTrajectory.Goal.START_LIVE
+    goal.duration = 0.05
+    deadline = time.monotonic() + TIMEOUT
+    while True:  # until the node has heard both (a refusal says "no certified state heard yet")
+        res = result_of(node.send(goal))
+        if "no certified state heard" not in res.result.reason:
+            break
+        assert time.monotonic() < deadline, "the checker never paired the WinchState with its CableState"
+        time.sleep(0.1)
+    o = cable_msg.pose.orientation
+    p = cable_msg.pose.position
+    live = LiveState(seg.length_at(seg.duration), seg.velocity_at(seg.duration), tuple(rep.taut),
+                     np.array([p.x, p.y, p.z]), rotation_from_quaternion(np.array([o.x, o.y, o.z, o.w])))
+    traj, _ = load_plan(PARAMS / "trajectory_circle.yaml", 8)
+    f = run(traj, live, 0.05)
+    assert f.declared_start is not None and f.declared_start.proved, f.declared_start
+    assert_result_is(res.result, f)
+    assert res.result.initial_configuration == configuration_label(rep.taut)

@@ -162,45 +162,66 @@ def refused_result(reason: str) -> CheckTrajectory.Result:
 
 
 class LiveSource:
-    """The last certified segment heard (thread-safe): WinchStates kept by sequence, paired with
-    the CableState of the same sequence when it is FEASIBLE."""
+    """The last certified segment heard (thread-safe): WinchStates and FEASIBLE CableStates kept
+    by sequence (the last :data:`LIVE_HISTORY` of each, whichever of the two topics delivers
+    first), paired by sequence; the live state is that of the highest sequence paired."""
 
     def __init__(self) -> None:
         self._lock = threading.Lock()
         self._winch: OrderedDict[int, WinchState] = OrderedDict()
+        self._cable: OrderedDict[int, CableState] = OrderedDict()
         self._live: forecast.LiveState | None = None
+        self._sequence = -1
         self._at: float = 0.0
 
     def on_winch_state(self, msg: WinchState) -> None:
-        """Keep a WinchState by its sequence (the last LIVE_HISTORY)."""
+        """Keep a WinchState; pair it with its CableState if that came first."""
+        k = int(msg.sequence)
         with self._lock:
-            self._winch[int(msg.sequence)] = msg
-            while len(self._winch) > LIVE_HISTORY:
-                self._winch.popitem(last=False)
+            _keep(self._winch, k, msg)
+            cable = self._cable.pop(k, None)
+        if cable is not None:
+            self._pair(msg, cable)
 
     def on_cable_state(self, msg: CableState) -> None:
-        """A FEASIBLE CableState with its WinchState heard: the live state at that segment's end."""
+        """Keep a FEASIBLE CableState; pair it with its WinchState if that came first."""
         if msg.status != CableState.FEASIBLE or not msg.taut_cables:
             return
+        k = int(msg.sequence)
         with self._lock:
-            w = self._winch.get(int(msg.sequence))
-        if w is None:
+            winch = self._winch.get(k)
+            if winch is None:
+                _keep(self._cable, k, msg)
+        if winch is not None:
+            self._pair(winch, msg)
+
+    def _pair(self, winch: WinchState, cable: CableState) -> None:
+        """The live state at the end of the segment of ``winch``, certified by ``cable``."""
+        seg = common.segment_from_msg(winch)
+        o = cable.pose.orientation
+        try:
+            rot = rotation_from_quaternion(np.array([o.x, o.y, o.z, o.w]), "cable_state pose")
+        except WaypointsError:
             return
-        seg = common.segment_from_msg(w)
-        o = msg.pose.orientation
-        rot = rotation_from_quaternion(np.array([o.x, o.y, o.z, o.w]), "cable_state pose")
-        p = msg.pose.position
+        p = cable.pose.position
         live = forecast.LiveState(
             lengths=seg.length_at(seg.duration), velocities=seg.velocity_at(seg.duration),
-            configuration=tuple(int(c) - 1 for c in msg.taut_cables),
+            configuration=tuple(int(c) - 1 for c in cable.taut_cables),
             position=np.array([p.x, p.y, p.z]), rotation=rot)
         with self._lock:
-            self._live, self._at = live, seg.end
+            if seg.sequence > self._sequence or seg.sequence == 0:  # a new run restarts at 0
+                self._live, self._sequence, self._at = live, seg.sequence, seg.end
 
     def state(self) -> tuple[forecast.LiveState, float] | None:
         """The live start and its time (s, the segment's end), or None before one was heard."""
         with self._lock:
             return None if self._live is None else (self._live, self._at)
+
+
+def _keep(store: OrderedDict[int, Any], key: int, msg: Any) -> None:
+    store[key] = msg
+    while len(store) > LIVE_HISTORY:
+        store.popitem(last=False)
 
 
 class TrajectoryChecker(Node):
