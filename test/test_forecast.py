@@ -342,3 +342,39 @@ def test_cli_table_and_errors() -> None:
     assert json.loads(wrong.stdout)["declared_start"]["refused"] is True
     helped = _cli("--help")
     assert helped.returncode == 0 and "TRAJECTORY" in helped.stdout and "--json" in helped.stdout
+
+
+# -- fewer than 6 taut cables (the higher-gain circle, II-E) ----------------------------------------
+
+
+def test_short_stretch_against_oracle(robot) -> None:
+    """The higher-gain circle enters 12568 for about 3 us near 1.5545 s: the forecast reports the
+    stretch with the enclosures of its two certified changes, and the 50-digit solution of that
+    5-cable configuration in the middle of the stretch has every tension and slack margin
+    positive; both changes' enclosures hold their 50-digit event times."""
+    case = load_case(PARAMS / "case_paper_high_gain.yaml")
+    model = Model.from_params(case.robot)
+    traj = CircleTrajectory.from_params(case.trajectory)
+    f = check_trajectory(model, case.controller, _settings(case), traj, _paper_start(case), 1.56)
+    assert f.verdict.outcome == Outcome.CERTIFIED, f.verdict
+    (s,) = f.short_stretches
+    assert s.configuration == (0, 1, 4, 5, 7) and s.certified
+    into = next(c for c in f.changes if c.event.after == s.configuration)
+    out = next(c for c in f.changes if c.event.before == s.configuration)
+    assert (s.start_lower, s.start_upper, s.end_lower, s.end_upper) == (
+        into.event.t_lower, into.event.t_upper, out.event.t_lower, out.event.t_upper)
+    assert s.start_upper < s.end_lower
+    p0, r0 = traj.pose(0.0)
+    rho0 = inverse_kinematics(model, p0, r0) + case.initial_state.extra_length
+    segs = segments_of(case, model, traj, rho0, np.zeros(8), 1.56)
+    sub = forecast.Forecast(**{**f.__dict__, "changes": (into, out), "cables": (), "initial": into.event.before,
+                               "declared_start": None})
+    counts = check_against_oracles(sub, segs, robot, p0, r0)
+    assert counts["events"] == 2, counts
+    t = 0.5 * (s.start_upper + s.end_lower)
+    seg = segs[_segment_at(segs, t)]
+    w = Walker(robot, p0, r0)
+    w.solve(into.event.before, seg, 0.0)
+    sol = w.solve(s.configuration, seg, t - seg.start)
+    assert all(sol.tensions[c] > 0 for c in s.configuration), sol.tensions
+    assert all(sol.margins[c] > 0 for c in range(8) if c not in s.configuration), sol.margins
