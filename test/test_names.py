@@ -161,6 +161,9 @@ ERROR_CASES = [
     ("joint_input", ["--ros-args", "-p", "time_constant_min:=0.006", "-p", "time_constant_max:=0.007"],
      "parameter 'time_constant_min/max'"),
     ("joint_input", ["--ros-args", "-p", "velocity_source:=guess"], "parameter 'velocity_source'"),
+    ("trajectory_checker", ["--ros-args", "-p", "feedback_period:=0.0"], "parameter 'feedback_period'"),
+    ("trajectory_checker", ["--ros-args", "-p", "backend:=gpu"], "parameter 'backend'"),
+    ("trajectory_checker", ["--ros-args", "-p", "no_such:=1"], "unknown parameter(s) no_such"),
     ("winch_sim", ["--ros-args", "-p", "output:=standard", "-p", "max_in_flight:=1"],
      "max_in_flight >= 2 with output standard"),
 ]

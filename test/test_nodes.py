@@ -271,7 +271,7 @@ def test_params_files_and_launch_installed(repo_root: Path, install_dir: Path) -
         assert "ros__parameters" in data[f"/**/{name}"]
 
 
-@pytest.mark.parametrize("exe", ["winch_sim", "certifier", "recorder", "joint_input", "bringup"])
+@pytest.mark.parametrize("exe", ["winch_sim", "certifier", "recorder", "joint_input", "bringup", "trajectory_checker"])
 def test_help(exe: str, venv_dir: Path) -> None:
     out = subprocess.run([str(venv_dir / "bin" / "cdpr-run"), exe, "--help"], capture_output=True, text=True,
                          timeout=120, env=dict(os.environ))

@@ -60,7 +60,7 @@ def test_cdpr_run_help_lists_the_executables(venv_dir: Path) -> None:
     out = subprocess.run([run, "--help"], capture_output=True, text=True, timeout=60)
     assert out.returncode == 0, out.stderr
     assert out.stdout.startswith("usage: cdpr-run")
-    for exe in ("certifier", "winch_sim", "recorder", "joint_input", "bringup", "analyze"):
+    for exe in ("certifier", "winch_sim", "recorder", "joint_input", "bringup", "analyze", "trajectory_checker"):
         assert f"  {exe}\n" in out.stdout, out.stdout
     bad = subprocess.run([run, "no_such_exe"], capture_output=True, text=True, timeout=60)
     assert bad.returncode == 2 and "no executable 'no_such_exe'" in bad.stderr
