@@ -41,7 +41,7 @@ import numpy as np
 from .controller import WinchController
 from .kinematics import inverse_kinematics, unknowns_from_pose
 from .model import Model
-from .tracker import Tracker, TrackerSettings, bounds_time_range, initial_tracker
+from .tracker import Tracker, TrackerSettings, initial_tracker, segment_time_range
 from .trajectory import Trajectory
 from .verdict import Cause, ConfigurationChange, DeclaredStart, Status
 
@@ -319,8 +319,10 @@ def check_trajectory(
     next_segment = ctl.next_segment
     events: list[ConfigurationChange] = []
     counts: dict[int, int] = {}
-    # per segment with a certified verdict: its report (for the time range) and its enclosures
-    verdict_reports: list[Any] = []
+    # per segment with a certified verdict: its configuration, the lower bounds of its tension and
+    # margin enclosures and its time range (plain lists of shared tuples, arrays and floats: keeping
+    # the reports alive would make every garbage collection walk them)
+    kept = _Kept([], [], [], [], [], [])
     first_bad: Any = None
     bad = 0
     # segments (sequence, status) in which the configuration held is not certified (for stretches)
@@ -340,8 +342,16 @@ def check_trajectory(
         counts[status] = counts.get(status, 0) + 1
         if rep.events:
             events.extend(rep.events)
-        if rep.verdict is not None:
-            verdict_reports.append(rep)
+        v = rep.verdict
+        if v is not None:
+            tensions, margins = v.tensions, v.margins
+            assert tensions is not None and margins is not None  # a report's verdict is certified
+            kept.taut.append(v.taut)
+            kept.tension.append(tensions.lo)
+            kept.margin.append(margins.lo)
+            kept.t_start.append(rep.t_start)
+            kept.s_lo.append(v.s_lo)
+            kept.s_hi.append(v.s_hi)
         if status != Status.FEASIBLE and status != Status.NEAR_TAUT:
             bad += 1
             uncertified_at.append(seg.start)
@@ -365,7 +375,7 @@ def check_trajectory(
         short_stretches=_short_stretches(initial, declared, changes, uncertified_at, checked),
         quasi_static_end=next((c for c in changes if c.event.cause == Cause.QUASI_STATIC_END and c.event.certified),
                               None),
-        cables=_extremes(model.n_cables, verdict_reports),
+        cables=_extremes(model.n_cables, kept),
         final=tracker.taut,
         status_counts=tuple(sorted((Status(k).name, v) for k, v in counts.items())),
         verdict=_overall(cancelled, first_bad, bad, changes, declared, checked),
@@ -410,21 +420,36 @@ def _short_stretches(initial: tuple[int, ...] | None, declared: DeclaredStart | 
     return tuple(out)
 
 
-def _extremes(n_cables: int, reports: list[Any]) -> tuple[CableExtremes, ...]:
+@dataclass(frozen=True)
+class _Kept:
+    """What the per-cable minima need of each certified verdict, in segment order."""
+
+    taut: list[tuple[int, ...]]
+    tension: list[np.ndarray]
+    margin: list[np.ndarray]
+    t_start: list[float]
+    s_lo: list[float]
+    s_hi: list[float]
+
+    def time_range(self, k: int) -> tuple[float, float]:
+        return segment_time_range(self.t_start[k], self.s_lo[k], self.s_hi[k])
+
+
+def _extremes(n_cables: int, kept: _Kept) -> tuple[CableExtremes, ...]:
     """The per-cable minima of the certified lower bounds (see :class:`CableExtremes`): one
     stack of the verdicts' lower bounds, the taut cables masked by configuration."""
-    if not reports:
+    n = len(kept.taut)
+    if not n:
         return tuple(CableExtremes(c, None, None, None, None) for c in range(n_cables))
     inf = math.inf
     configs: dict[tuple[int, ...], int] = {}
-    which = np.fromiter((configs.setdefault(rep.verdict.taut, len(configs)) for rep in reports), dtype=np.intp,
-                        count=len(reports))
+    which = np.fromiter((configs.setdefault(t, len(configs)) for t in kept.taut), dtype=np.intp, count=n)
     masks = np.zeros((len(configs), n_cables), dtype=bool)
     for taut, k in configs.items():
         masks[k, list(taut)] = True
     taut_mask = masks[which]
-    tension = np.where(taut_mask, np.stack([rep.verdict.tensions.lo for rep in reports]), inf)
-    margin = np.where(taut_mask, inf, np.stack([rep.verdict.margins.lo for rep in reports]))
+    tension = np.where(taut_mask, np.stack(kept.tension), inf)
+    margin = np.where(taut_mask, inf, np.stack(kept.margin))
     out = []
     kt = np.argmin(tension, axis=0)
     km = np.argmin(margin, axis=0)
@@ -434,9 +459,9 @@ def _extremes(n_cables: int, reports: list[Any]) -> tuple[CableExtremes, ...]:
         out.append(CableExtremes(
             c,
             t_lo if t_lo < inf else None,
-            bounds_time_range(reports[kt[c]]) if t_lo < inf else None,
+            kept.time_range(int(kt[c])) if t_lo < inf else None,
             m_lo if m_lo < inf else None,
-            bounds_time_range(reports[km[c]]) if m_lo < inf else None,
+            kept.time_range(int(km[c])) if m_lo < inf else None,
         ))
     return tuple(out)
 

@@ -94,6 +94,7 @@ __all__ = [
     "WorkBoundReached",
     "bounds_time_range",
     "initial_tracker",
+    "segment_time_range",
 ]
 
 
@@ -1250,7 +1251,13 @@ def bounds_time_range(report: SegmentReport) -> tuple[float, float] | None:
     v = report.verdict
     if v is None or v.box is None:
         return None
-    return _sum_inward(report.t_start, v.s_lo, True), _sum_inward(report.t_start, v.s_hi, False)
+    return segment_time_range(report.t_start, v.s_lo, v.s_hi)
+
+
+def segment_time_range(t_start: float, s_lo: float, s_hi: float) -> tuple[float, float]:
+    """Absolute time range (s) of the segment offsets ``[s_lo, s_hi]`` of a segment starting at
+    ``t_start``, rounded inward (each end at most one ulp inside the exact sum)."""
+    return _sum_inward(t_start, s_lo, True), _sum_inward(t_start, s_hi, False)
 
 
 def initial_tracker(
