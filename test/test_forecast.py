@@ -378,3 +378,44 @@ def test_short_stretch_against_oracle(robot) -> None:
     sol = w.solve(s.configuration, seg, t - seg.start)
     assert all(sol.tensions[c] > 0 for c in s.configuration), sol.tensions
     assert all(sol.margins[c] > 0 for c in range(8) if c not in s.configuration), sol.margins
+
+
+def test_cli_robot_override() -> None:
+    """--robot replaces the case's robot (a 7-cable CoGiRo with its own trajectory file)."""
+    out = _cli(str(PARAMS / "case_cogiro7_trajectory.yaml"), "--robot", str(PARAMS / "robot_7cable.yaml"),
+               "--duration", "0.05", "--json")
+    assert out.returncode == 0, out.stderr
+    got = json.loads(out.stdout)
+    assert len(got["cables"]) == 7 and got["initial_configuration"] == "234567"
+    mismatch = _cli(str(PARAMS / "trajectory_circle.yaml"), "--robot", str(PARAMS / "robot_7cable.yaml"),
+                    "--duration", "0.05")
+    assert mismatch.returncode == 2 and "cable 8" in mismatch.stderr, mismatch.stderr
+
+
+def test_verdict_names_the_first_uncertified_segment(case, model) -> None:
+    """A plan that comes to rest where a successor is not decided: the verdict is NOT_CERTIFIED
+    and names the first segment whose tracker status is neither FEASIBLE nor NEAR_TAUT (found
+    here by running the tracker on the same segments), with its status and reason."""
+    from cdpr_monitor.kinematics import unknowns_from_pose
+    from cdpr_monitor.tracker import initial_tracker
+    from cdpr_monitor.verdict import Status
+
+    times = np.array([0.0, 1.2, 1.7])
+    positions = np.array([[1.0, 0.0, 2.0], [0.4, 0.5, 2.3], [0.4, 0.5, 2.3]])
+    plan = WaypointTrajectory.through(times, positions, np.stack([np.eye(3)] * 3))
+    f = check_trajectory(model, case.controller, _settings(case), plan, _paper_start(case), 1.3)
+    p0, r0 = plan.pose(0.0)
+    rho0 = inverse_kinematics(model, p0, r0) + case.initial_state.extra_length
+    trk = initial_tracker(model, _settings(case), case.initial_state.configuration, unknowns_from_pose(model, p0, r0))
+    first = None
+    for seg in segments_of(case, model, plan, rho0, np.zeros(8), 1.3):
+        rep = trk.process(seg)
+        if rep.status not in (Status.FEASIBLE, Status.NEAR_TAUT):
+            first = rep
+            break
+    assert first is not None, "this plan has a segment that is not certified"
+    v = f.verdict
+    assert v.outcome == Outcome.NOT_CERTIFIED
+    assert (v.sequence, v.t_start, v.t_end, v.status, v.reason) == (
+        first.sequence, first.t_start, first.t_end, first.status, first.reason)
+    assert v.uncertified_segments >= 1
