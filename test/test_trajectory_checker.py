@@ -31,6 +31,8 @@ from cdpr_msgs.action import CheckTrajectory
 from conftest import Suite, wait_for
 from test_startup import Proc
 
+pytestmark = pytest.mark.ros
+
 PARAMS = Path(__file__).resolve().parents[1] / "params"
 TIMEOUT = 120.0  # s: bounds a failure only
 
