@@ -31,6 +31,7 @@ from cdpr_monitor.nodes.certifier import Certifier
 from cdpr_monitor.nodes.joint_input import PARAMETERS as JOINT_INPUT_PARAMETERS
 from cdpr_monitor.nodes.recorder import PARAMETERS as RECORDER_PARAMETERS
 from cdpr_monitor.nodes.recorder import Recorder
+from cdpr_monitor.nodes.trajectory_checker import PARAMETERS as CHECKER_PARAMETERS
 from cdpr_monitor.nodes.winch_sim import PARAMETERS as WINCH_PARAMETERS
 from cdpr_monitor.nodes.winch_sim import WinchSim
 from cdpr_msgs.msg import CableState
@@ -160,6 +161,9 @@ ERROR_CASES = [
     ("joint_input", ["--ros-args", "-p", "time_constant_min:=0.006", "-p", "time_constant_max:=0.007"],
      "parameter 'time_constant_min/max'"),
     ("joint_input", ["--ros-args", "-p", "velocity_source:=guess"], "parameter 'velocity_source'"),
+    ("trajectory_checker", ["--ros-args", "-p", "feedback_period:=0.0"], "parameter 'feedback_period'"),
+    ("trajectory_checker", ["--ros-args", "-p", "backend:=gpu"], "parameter 'backend'"),
+    ("trajectory_checker", ["--ros-args", "-p", "no_such:=1"], "unknown parameter(s) no_such"),
     ("winch_sim", ["--ros-args", "-p", "output:=standard", "-p", "max_in_flight:=1"],
      "max_in_flight >= 2 with output standard"),
 ]
@@ -246,7 +250,7 @@ def test_launch_file_arguments_and_nodes(install_dir: Path, monkeypatch: pytest.
         assert name in declared, name
     nodes = [a for a in actions if type(a).__name__ == "Node"]
     tables = {"certifier": CERTIFIER_PARAMETERS, "recorder": RECORDER_PARAMETERS, "winch_sim": WINCH_PARAMETERS,
-              "joint_input": JOINT_INPUT_PARAMETERS}
+              "joint_input": JOINT_INPUT_PARAMETERS, "trajectory_checker": CHECKER_PARAMETERS}
     assert sorted(n.kwargs["executable"] for n in nodes) == sorted(tables)
     for n in nodes:
         exe = n.kwargs["executable"]
