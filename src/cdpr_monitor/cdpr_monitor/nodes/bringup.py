@@ -97,6 +97,7 @@ def main(args: Sequence[str] | None = None) -> int:
     joints: JointInput | None = None
     status = 0
     try:
+        stop.arm()  # before the nodes are built (see common.run_main)
         try:
             listener = ChangeListener(context=context)
             nodes.append(listener)
@@ -126,7 +127,9 @@ def main(args: Sequence[str] | None = None) -> int:
         except KeyboardInterrupt:
             print("bringup: interrupted while starting", file=sys.stderr)
             return 130
-        stop.arm()
+        if stop.requested:
+            print("bringup: interrupted while starting", file=sys.stderr)
+            return 130
         common.freeze_gc()
         executor = common.make_executor(opts.executor, context)
         for n in nodes:

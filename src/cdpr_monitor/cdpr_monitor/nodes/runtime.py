@@ -149,9 +149,10 @@ def freeze_gc() -> None:
 class StopSignals:
     """SIGINT and SIGTERM as the executables handle them (rclpy's own handlers are not installed).
 
-    While the node starts, SIGINT raises KeyboardInterrupt (SIGTERM keeps its default); once
-    :meth:`arm` is called, the first SIGINT / SIGTERM only sets :attr:`received` (the spin loop
-    then ends and the node closes in order: bag written, nodes destroyed, context shut down), and
+    Once :meth:`arm` is called (``run_main`` does before it builds the node), the first SIGINT /
+    SIGTERM only sets :attr:`received` (a node still starting exits with 130 once built; a running
+    one's spin loop ends and the node closes in order: bag written, nodes destroyed, context shut
+    down), and
     every later one is ignored, so that the second SIGINT that ``ros2 launch`` sends after the
     terminal's (to the whole process group) cannot interrupt the close; :meth:`ignore` then
     keeps them ignored through the close and the interpreter's exit."""
@@ -199,8 +200,8 @@ def run_main(prog: str, ros_args: Sequence[str], factory: Callable[[], Any], exe
     ``destroy_node`` closes what it holds) and shut the context down.
 
     A bad parameter, parameter file or path at start (:data:`START_ERRORS`) is one line on
-    stderr, ``<prog>: error: ...``, and exit code 2; Ctrl-C while starting exits with 130, no
-    traceback.  Returns the exit code."""
+    stderr, ``<prog>: error: ...``, and exit code 2; Ctrl-C or SIGTERM while starting exits with
+    130 once the node is built, no traceback.  Returns the exit code."""
     import rclpy
     from rclpy.signals import SignalHandlerOptions
 
@@ -212,6 +213,10 @@ def run_main(prog: str, ros_args: Sequence[str], factory: Callable[[], Any], exe
         return 2
     node = None
     try:
+        # armed before the node is built: a SIGINT / SIGTERM while it starts is kept, not raised
+        # as a KeyboardInterrupt that code called from rclpy's C++ layer may swallow (seen once on
+        # a loaded machine: a joint_input stopped while it created its subscriptions went on)
+        stop.arm()
         try:
             node = factory()
         except START_ERRORS as err:
@@ -220,7 +225,9 @@ def run_main(prog: str, ros_args: Sequence[str], factory: Callable[[], Any], exe
         except KeyboardInterrupt:
             print(f"{prog}: interrupted while starting", file=sys.stderr)
             return 130
-        stop.arm()
+        if stop.requested:
+            print(f"{prog}: interrupted while starting", file=sys.stderr)
+            return 130
         run_node(node, executor_kind, lambda: stop.requested or (done is not None and done(node)))
         return 0
     finally:

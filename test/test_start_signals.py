@@ -1,0 +1,35 @@
+"""A stop signal while a node is still starting is never lost (issue 20: a documented joint_input
+stopped while it created its subscriptions, on a loaded machine, went on waiting for a
+certifier until it was killed)."""
+
+from __future__ import annotations
+
+import os
+import signal
+import time
+from pathlib import Path
+
+import pytest
+
+from test_startup import Proc
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_a_signal_at_any_moment_of_the_start_stops_the_node(tmp_path: Path, venv_dir: Path, sig: int) -> None:
+    """joint_input (waits for a certifier that never comes) signalled at moments spread over its
+    start, from the interpreter's start to its first waiting line: it exits every time, with 0
+    (it was running) or 130 (still starting), or -signal (before ``main`` ran: the interpreter's own
+    handling, a KeyboardInterrupt while the modules import)."""
+    for k, delay in enumerate((0.2, 0.6, 1.0, 1.5, 2.0, 3.0)):
+        proc = Proc(venv_dir, tmp_path / f"joint_input_{k}.log", "joint_input")
+        try:
+            time.sleep(delay)
+            os.killpg(os.getpgid(proc.pid), sig)
+            rc = proc.wait(60.0)
+        finally:
+            proc.kill()
+        assert rc in (0, 130, -sig), (delay, rc, proc.text())
+        if rc != -sig:  # Python's own KeyboardInterrupt while the modules import: before main
+            assert "Traceback" not in proc.text(), proc.text()
