@@ -42,7 +42,6 @@ from __future__ import annotations
 import argparse
 import csv
 import dataclasses
-import functools
 import json
 import math
 import os
@@ -51,17 +50,43 @@ import sys
 import time
 from collections import Counter
 from collections.abc import Iterable, Sequence
-from typing import TYPE_CHECKING, Any, NamedTuple
+from typing import Any
 
 import numpy as np
 
-from . import bagio
+from . import bagio, params
+from .figures import plot_states
 from .interval import format_enclosure
+from .records import (
+    ALARM_KINDS,
+    CAUSE_NAMES,
+    CHANGE_FIELDS,
+    SEVERITIES,
+    STATE_FIELDS,
+    STATUS_NAMES,
+    WITHDRAWN,
+    Alarm,
+    Change,
+    MeasurementBounds,
+    State,
+    Winch,
+    Withdrawn,
+    change_of_event,
+    changed_cables,
+    gap_state,
+    same_change,
+    same_value,
+    show_value,
+    state_of_report,
+    stream_bounds,
+    value_name,
+    withdrawn_of,
+)
 from .report import change_line, configuration_table
-
-if TYPE_CHECKING:
-    from .verdict import ConfigurationChange, SegmentReport
-    from .winch import WinchSegment
+from .stream import Plausibility, StreamMonitor, StreamSettings, apply
+from .timeline import NOT_CERTIFIED, Stretch, timeline
+from .verdict import SegmentReport, Status
+from .winch import WinchSegment
 
 __all__ = [
     "ALARM_KINDS",
@@ -109,277 +134,15 @@ TYPE_WITHDRAWAL = "cdpr_msgs/msg/Withdrawal"
 OUR_TYPES = {TYPE_WINCH: "winch_state", TYPE_STATE: "cable_state", TYPE_CHANGE: "configuration_change",
              TYPE_ALARM: "slack_alarm", TYPE_WITHDRAWAL: "withdrawal"}
 
-# constants of cdpr_msgs (the values of certify.Status, tracker.Cause and SlackAlarm)
-STATUS_NAMES = {0: "FEASIBLE", 1: "UNCERTAIN", 2: "OVERCONSTRAINED", 3: "FAILED", 4: "UNFEASIBLE", 5: "GAP",
-                6: "NEAR_TAUT"}
-FEASIBLE = 0
-GAP = 5
-NEAR_TAUT = 6
-REACQUIRED = 4
-CAUSE_NAMES = {0: "CABLE_BECAME_TAUT", 1: "TENSION_REACHED_ZERO", 2: "UNKNOWN", 3: "QUASI_STATIC_END", 4: "REACQUIRED"}
-ALARM_KINDS = {0: "CABLE_BECAME_SLACK", 1: "CONTROL_LOST", 2: "VERDICT_UNCERTAIN", 3: "DATA_FAULT",
-               4: "QUASI_STATIC_LOST", 5: "CABLE_BECAME_TAUT"}
-SEVERITIES = {0: "INFO", 1: "WARN", 2: "ERROR"}
 #: the alarm kinds raised for a configuration change (they carry its enclosure and certified flag)
 CHANGE_ALARMS = ("CABLE_BECAME_SLACK", "CABLE_BECAME_TAUT", "QUASI_STATIC_LOST")
-#: the analysis' status of a CableState that a Withdrawal withdrew (not a cdpr_msgs constant)
-WITHDRAWN = 255
-STATUS_NAMES[WITHDRAWN] = "WITHDRAWN"
-
-NOT_CERTIFIED = "not certified"
 
 
 class AnalysisError(Exception):
     """A bag cannot be analysed; the message names the file or topic and says why."""
 
 
-# --------------------------------------------------------------------------- records
-
-
-def _floats(a: Any) -> np.ndarray:
-    return np.asarray(a, dtype=np.float64).reshape(-1)
-
-
-def _ints(a: Any) -> tuple[int, ...]:
-    return tuple(int(x) for x in np.asarray(a).reshape(-1))
-
-
-def _name(table: dict[int, str], value: int) -> str:
-    return table.get(int(value), f"#{int(value)}")
-
-
-@dataclasses.dataclass(frozen=True)
-class State:
-    """One ``cdpr_msgs/CableState``: times in s, tensions in N, margins in m, cables one-based."""
-
-    sequence: int
-    t_start: float
-    t_end: float
-    status: int
-    reason: str
-    taut: tuple[int, ...]
-    configuration: str
-    tension_lo: np.ndarray
-    tension_hi: np.ndarray
-    margin_lo: np.ndarray
-    margin_hi: np.ndarray
-    subdivisions: int
-    bounds_t_start: float = 0.0  # where the tension and margin bounds hold (0, 0: no bounds)
-    bounds_t_end: float = 0.0
-    near_taut: tuple[int, ...] = ()  # status NEAR_TAUT: cables within near_taut_tolerance of taut
-    near_taut_tolerance: float = 0.0  # m
-
-    @classmethod
-    def from_msg(cls, m: Any) -> State:
-        """The record of one deserialized ``cdpr_msgs/CableState``."""
-        return cls(int(m.sequence), float(m.t_start), float(m.t_end), int(m.status), str(m.reason),
-                   _ints(m.taut_cables), str(m.configuration), _floats(m.tension_lower),
-                   _floats(m.tension_upper), _floats(m.slack_margin_lower), _floats(m.slack_margin_upper),
-                   int(m.subdivisions), float(getattr(m, "bounds_t_start", 0.0)),
-                   float(getattr(m, "bounds_t_end", 0.0)), _ints(getattr(m, "near_taut_cables", ())),
-                   float(getattr(m, "near_taut_tolerance", 0.0)))
-
-    @property
-    def status_name(self) -> str:
-        """The status as its ``CableState`` constant name (FEASIBLE, GAP, ...)."""
-        return _name(STATUS_NAMES, self.status)
-
-
-@dataclasses.dataclass(frozen=True)
-class Change:
-    """One ``cdpr_msgs/ConfigurationChange`` (cables one-based; ``cable`` 0 = unknown): ``cause``
-    and ``cable`` name the triggering event, ``became_taut`` / ``became_slack`` every cable that
-    changed state (the message's ``cables_taut`` / ``cables_slack``)."""
-
-    t_lower: float
-    t_upper: float
-    before: str
-    after: str
-    taut_before: tuple[int, ...]
-    taut_after: tuple[int, ...]
-    cause: int
-    cable: int
-    certified: bool
-    reason: str
-    became_taut: tuple[int, ...] = ()
-    became_slack: tuple[int, ...] = ()
-
-    @classmethod
-    def from_msg(cls, m: Any) -> Change:
-        """The record of one deserialized ``cdpr_msgs/ConfigurationChange`` (bags recorded before
-        ``cables_taut`` / ``cables_slack`` existed: derived from the other fields)."""
-        before, after, cause, cable = _ints(m.taut_before), _ints(m.taut_after), int(m.cause), int(m.cable)
-        if hasattr(m, "cables_taut"):
-            taut, slack = _ints(m.cables_taut), _ints(m.cables_slack)
-        else:
-            taut, slack = changed_cables(before, after, cause, cable)
-        return cls(float(m.t_lower), float(m.t_upper), str(m.configuration_before), str(m.configuration_after),
-                   before, after, cause, cable, bool(m.certified), str(m.reason), taut, slack)
-
-    def as_dict(self) -> dict[str, Any]:
-        """The change as a JSON object (times in s, cables one-based, cable None if unknown)."""
-        return {"t_lower": self.t_lower, "t_upper": self.t_upper, "from": self.before, "to": self.after or None,
-                "cause": _name(CAUSE_NAMES, self.cause), "cable": self.cable or None,
-                "became_taut": list(self.became_taut), "became_slack": list(self.became_slack),
-                "certified": self.certified, "reason": self.reason}
-
-
-def changed_cables(before: Sequence[int], after: Sequence[int], cause: int, cable: int
-                   ) -> tuple[tuple[int, ...], tuple[int, ...]]:
-    """The cables that became taut and those that became slack at a change (one-based, increasing;
-    ``ConfigurationChange.cables_taut`` / ``cables_slack``): the set differences of the taut cables
-    ``before`` and ``after``; when ``after`` is empty (QUASI_STATIC_END, no successor established)
-    only the cause's ``cable``, on the side it left; nothing for REACQUIRED (``before`` empty) or
-    an unknown cable (simultaneous changes)."""
-    if not before or cause == REACQUIRED:
-        return (), ()
-    if after:
-        return tuple(sorted(set(after) - set(before))), tuple(sorted(set(before) - set(after)))
-    if cable <= 0:
-        return (), ()
-    return ((), (cable,)) if cable in before else ((cable,), ())
-
-
-@dataclasses.dataclass(frozen=True)
-class Alarm:
-    """One ``cdpr_msgs/SlackAlarm`` (times in s; ``t_lower`` / ``t_upper`` / ``certified``: the
-    change's enclosure and flag for the per-cable kinds, else ``t``, ``t`` and False)."""
-
-    t: float
-    cables: tuple[int, ...]
-    kind: int
-    severity: int
-    message: str
-    t_lower: float = math.nan
-    t_upper: float = math.nan
-    certified: bool = False
-
-    @classmethod
-    def from_msg(cls, m: Any) -> Alarm:
-        """The record of one deserialized ``cdpr_msgs/SlackAlarm`` (older bags: no enclosure, NaN)."""
-        return cls(float(m.t), _ints(m.cables), int(m.kind), int(m.severity), str(m.message),
-                   float(getattr(m, "t_lower", math.nan)), float(getattr(m, "t_upper", math.nan)),
-                   bool(getattr(m, "certified", False)))
-
-    def as_dict(self) -> dict[str, Any]:
-        """The alarm as a JSON object (kind and severity by name; no enclosure recorded: None)."""
-        return {"t": self.t, "kind": _name(ALARM_KINDS, self.kind), "severity": _name(SEVERITIES, self.severity),
-                "cables": list(self.cables), "t_lower": self.t_lower if math.isfinite(self.t_lower) else None,
-                "t_upper": self.t_upper if math.isfinite(self.t_upper) else None,
-                "certified": self.certified, "message": self.message}
-
-
-@dataclasses.dataclass(frozen=True)
-class Winch:
-    """One ``cdpr_msgs/WinchState`` (the exact floats of the segment)."""
-
-    sequence: int
-    start: float
-    duration: float
-    time_constant: float
-    length: np.ndarray
-    velocity: np.ndarray
-    commanded: np.ndarray
-    bounds: dict[str, Any] = dataclasses.field(default_factory=dict)  # WinchSegment keywords; {} = exact
-
-    @classmethod
-    def from_msg(cls, m: Any) -> Winch:
-        """The record of one deserialized ``cdpr_msgs/WinchState`` (bags recorded before the
-        bound fields existed read as exact segments)."""
-        from .winch import bounds_from_fields
-
-        bounds = bounds_from_fields(getattr(m, "length_error", ()), getattr(m, "velocity_error", ()),
-                                    getattr(m, "actuator_time_constant_min", 0.0),
-                                    getattr(m, "actuator_time_constant_max", 0.0))
-        return cls(int(m.sequence), float(m.segment_start), float(m.segment_duration),
-                   float(m.actuator_time_constant), _floats(m.length), _floats(m.actuator_velocity),
-                   _floats(m.commanded_velocity), bounds)
-
-
-class MeasurementBounds(NamedTuple):
-    """The measurement bounds a stream of WinchStates carried (cdpr_msgs/WinchState's bound
-    fields): how many segments had any, the largest length error (m) and velocity error (m/s)
-    over all cables, and the widest time-constant range (s; None if every t_a was exact)."""
-
-    bounded: int  # segments with a nonzero bound
-    segments: int  # segments read
-    length_error: float
-    velocity_error: float
-    time_constant_range: tuple[float, float] | None
-
-    def describe(self) -> str:
-        """One line for a report or a figure title."""
-        if not self.bounded:
-            return "none (the exact model)"
-        rng = self.time_constant_range
-        t_a = "exact time constant" if rng is None else f"time constant in [{rng[0]:.6g}, {rng[1]:.6g}] s"
-        return (f"{self.bounded} of {self.segments} segments: length error up to {self.length_error:.3g} m, "
-                f"velocity error up to {self.velocity_error:.3g} m/s, {t_a}")
-
-
-def stream_bounds(winch: Iterable[Winch]) -> MeasurementBounds | None:
-    """The :class:`MeasurementBounds` of recorded WinchStates (None if there are none)."""
-    n = bounded = 0
-    le = ve = 0.0
-    t_lo, t_hi = math.inf, -math.inf
-    for w in winch:
-        n += 1
-        b = w.bounds
-        if not b:
-            continue
-        bounded += 1
-        if "length_error" in b:
-            le = max(le, float(np.max(b["length_error"])))
-        if "velocity_error" in b:
-            ve = max(ve, float(np.max(b["velocity_error"])))
-        if "time_constant_range" in b:
-            t_lo, t_hi = min(t_lo, b["time_constant_range"][0]), max(t_hi, b["time_constant_range"][1])
-    if not n:
-        return None
-    return MeasurementBounds(bounded, n, le, ve, (t_lo, t_hi) if t_lo <= t_hi else None)
-
-
-def _same_change(a: Change, b: Change) -> bool:
-    return all(_same(getattr(a, f), getattr(b, f)) for f in CHANGE_FIELDS)
-
-
-@dataclasses.dataclass(frozen=True)
-class Withdrawn:
-    """One ``cdpr_msgs/Withdrawal``: the verdicts on ``sequences`` (CableStates of
-    [t_start, t_end] s) and the changes published with them, withdrawn because segment
-    ``revealed_by`` does not continue their data."""
-
-    sequences: tuple[int, ...]
-    t_start: float
-    t_end: float
-    statuses: tuple[int, ...]
-    changes: tuple[Change, ...]
-    revealed_by: int
-    reason: str
-
-    @classmethod
-    def from_msg(cls, m: Any) -> Withdrawn:
-        """The record of one deserialized ``cdpr_msgs/Withdrawal``."""
-        return cls(_ints(m.sequences), float(m.t_start), float(m.t_end), _ints(m.statuses),
-                   tuple(Change.from_msg(c) for c in m.changes), int(m.revealed_by), str(m.reason))
-
-    def covers(self, st: State) -> bool:
-        """Whether the CableState ``st`` is one this withdrawal withdraws (its sequence, in its
-        time range: a restarted stream reuses sequence numbers)."""
-        if st.sequence not in self.sequences:
-            return False
-        return not self.statuses or self.t_start <= st.t_start <= self.t_end
-
-    def withdraws(self, ch: Change) -> bool:
-        """Whether the recorded change ``ch`` is one of the withdrawn changes."""
-        return any(_same_change(ch, c) for c in self.changes)
-
-    def as_dict(self) -> dict[str, Any]:
-        """The withdrawal as a JSON object."""
-        return {"sequences": list(self.sequences), "t_start": self.t_start, "t_end": self.t_end,
-                "statuses": [_name(STATUS_NAMES, v) for v in self.statuses],
-                "changes": [c.as_dict() for c in self.changes], "revealed_by": self.revealed_by,
-                "reason": self.reason}
+# --------------------------------------------------------------------------- recording
 
 
 @dataclasses.dataclass
@@ -568,62 +331,6 @@ def withdrawn_applied(rec: Recording) -> tuple[list[State], list[Change], list[C
 # --------------------------------------------------------------------------- summary
 
 
-@dataclasses.dataclass(frozen=True)
-class Stretch:
-    """A time range [t0, t1] (s) with one configuration (``certified``) or not certified."""
-
-    t0: float
-    t1: float
-    configuration: str
-    taut: tuple[int, ...]
-    certified: bool
-    status: str
-
-
-def timeline(states: Sequence[State], changes: Sequence[Change]) -> list[Stretch]:
-    """The configuration against time: every CableState's range, split at the events inside it
-    (at their ``t_lower``); ranges of non-FEASIBLE states are "not certified"."""
-    out: list[Stretch] = []
-
-    def add(s: Stretch) -> None:
-        if s.t1 < s.t0:
-            return
-        if out:
-            last = out[-1]
-            same = (last.configuration, last.certified, last.status) == (s.configuration, s.certified, s.status)
-            if same and abs(last.t1 - s.t0) <= 1e-12:
-                out[-1] = dataclasses.replace(last, t1=s.t1)
-                return
-        out.append(s)
-
-    ci = 0
-    for st in states:
-        if st.status == NEAR_TAUT and st.configuration:
-            # the configuration's pose and tensions are certified, the near-taut cables
-            # only to within the tolerance: counted apart from the certified time
-            near = ",".join(str(c) for c in st.near_taut)
-            add(Stretch(st.t_start, st.t_end, f"{st.configuration} (near taut: {near})", st.taut, False,
-                        st.status_name))
-            while ci < len(changes) and changes[ci].t_lower < st.t_end:
-                ci += 1
-            continue
-        if st.status != FEASIBLE:
-            add(Stretch(st.t_start, st.t_end, NOT_CERTIFIED, (), False, st.status_name))
-            while ci < len(changes) and changes[ci].t_lower < st.t_end:
-                ci += 1
-            continue
-        t = st.t_start
-        while ci < len(changes) and changes[ci].t_lower < st.t_end:
-            c = changes[ci]
-            ci += 1
-            if c.t_lower < st.t_start:
-                continue
-            add(Stretch(t, c.t_lower, c.before, c.taut_before, True, "FEASIBLE"))
-            t = c.t_lower
-        add(Stretch(t, st.t_end, st.configuration, st.taut, True, "FEASIBLE"))
-    return out
-
-
 def initial_configuration(rec: Recording) -> str | None:
     """Configuration at the start of the recording: of the first CableState (its ``before`` if an
     event happened inside it)."""
@@ -640,7 +347,7 @@ def _extreme(states: Iterable[State], taut: bool) -> dict[str, Any] | None:
     """Smallest certified lower bound: tension of a taut cable (taut) or margin of a slack one."""
     best: dict[str, Any] | None = None
     for st in states:
-        if st.status != FEASIBLE:
+        if st.status != Status.FEASIBLE:
             continue
         arr = st.tension_lo if taut else st.margin_lo
         hi = st.tension_hi if taut else st.margin_hi
@@ -659,9 +366,9 @@ def _per_cable(states: Sequence[State]) -> list[dict[str, Any]]:
     n = max((s.tension_lo.size for s in states), default=0)
     out = []
     for k in range(n):
-        tens = [float(s.tension_lo[k]) for s in states if s.status == FEASIBLE and k + 1 in s.taut
+        tens = [float(s.tension_lo[k]) for s in states if s.status == Status.FEASIBLE and k + 1 in s.taut
                 and k < s.tension_lo.size]
-        marg = [float(s.margin_lo[k]) for s in states if s.status == FEASIBLE and k + 1 not in s.taut
+        marg = [float(s.margin_lo[k]) for s in states if s.status == Status.FEASIBLE and k + 1 not in s.taut
                 and k < s.margin_lo.size]
         out.append({"cable": k + 1, "min_tension": min(tens) if tens else None,
                     "min_slack_margin": min(marg) if marg else None,
@@ -673,7 +380,7 @@ def near_taut_stretches(states: Sequence[State]) -> list[dict[str, Any]]:
     """Runs of consecutive NEAR_TAUT CableStates, with their configurations and near-taut cables."""
     out: list[dict[str, Any]] = []
     for st in states:
-        if st.status != NEAR_TAUT:
+        if st.status != Status.NEAR_TAUT:
             continue
         last = out[-1] if out else None
         if last is not None and st.sequence <= last["last_sequence"] + 1:
@@ -694,7 +401,7 @@ def uncertain_stretches(states: Sequence[State]) -> list[dict[str, Any]]:
     """Runs of consecutive CableStates whose status is neither FEASIBLE nor NEAR_TAUT."""
     out: list[dict[str, Any]] = []
     for st in states:
-        if st.status in (FEASIBLE, NEAR_TAUT):
+        if st.status in (Status.FEASIBLE, Status.NEAR_TAUT):
             continue
         last = out[-1] if out else None
         if last is not None and st.sequence <= last["last_sequence"] + 1:
@@ -720,7 +427,7 @@ def summarize(rec: Recording) -> dict[str, Any]:
         total[s.configuration] = total.get(s.configuration, 0.0) + (s.t1 - s.t0)
     span = sum(total.values())
     statuses = Counter(s.status_name for s in states)
-    alarms = Counter(_name(ALARM_KINDS, a.kind) for a in rec.alarms)
+    alarms = Counter(value_name(ALARM_KINDS, a.kind) for a in rec.alarms)
     seqs = [s.sequence for s in rec.states]
     return {
         "bag": str(rec.path),
@@ -830,7 +537,7 @@ def format_text(rec: Recording, summary: dict[str, Any], recert: dict[str, Any] 
     out.append(f"Number of changes: {s['changes']} ({s['changes_certified']} certified)"
                + (f"; {s['changes_withdrawn']} more WITHDRAWN (not counted)" if s["changes_withdrawn"] else ""))
     for c, e in zip(rec.changes, s["events"]):
-        line = change_line(c.t_lower, c.t_upper, c.before, c.after, _name(CAUSE_NAMES, c.cause), c.cable,
+        line = change_line(c.t_lower, c.t_upper, c.before, c.after, value_name(CAUSE_NAMES, c.cause), c.cable,
                            c.certified, c.reason, c.became_taut, c.became_slack)
         out.append(("  WITHDRAWN:" + line) if e["withdrawn"] else line)
     if s["withdrawals"]:
@@ -912,91 +619,9 @@ def _fmt(v: float | None, spec: str) -> str:
 
 
 def _segment(w: Winch) -> WinchSegment:
-    from .winch import WinchSegment
-
     return WinchSegment(sequence=w.sequence, start=w.start, duration=w.duration, time_constant=w.time_constant,
                         length=w.length.copy(), velocity=w.velocity.copy(), commanded=w.commanded.copy(),
                         **w.bounds)
-
-
-@functools.lru_cache(maxsize=4096)
-def _configuration_fields(taut: tuple[int, ...], n: int) -> tuple[tuple[int, ...], str]:
-    """The one-based taut cables and the label of a zero-based configuration (cached)."""
-    from .params import configuration_label
-
-    return tuple(int(i) + 1 for i in sorted(taut)), configuration_label(taut, n)
-
-
-_NO_FLOATS = np.zeros(0)
-_NO_FLOATS.setflags(write=False)
-
-
-def state_of_report(rep: SegmentReport, n: int) -> State:
-    """The CableState fields of a segment report, the one mapping of the report to the message:
-    the certifier node writes its messages from it (``nodes.common.CableStateBuilder``) and
-    ``--recertify`` compares with it.  Cables one-based, times in s, tensions in N, margins in m;
-    the pose fields (display and box summary) are the node's."""
-    from .tracker import bounds_time_range
-
-    v = rep.verdict
-    tl = th = ml = mh = _NO_FLOATS
-    if v is not None and v.tensions is not None:
-        tl, th = _floats(v.tensions.lo), _floats(v.tensions.hi)
-    if v is not None and v.margins is not None:
-        ml, mh = _floats(v.margins.lo), _floats(v.margins.hi)
-    taut, label = _configuration_fields(tuple(rep.taut), n) if rep.taut else ((), "")
-    bounds = bounds_time_range(rep) or (0.0, 0.0)
-    near_taut = v is not None and rep.status == NEAR_TAUT
-    near = tuple(int(i) + 1 for i in sorted(v.near_taut)) if near_taut and v is not None else ()
-    tol = float(rep.near_taut_tolerance) if near_taut else 0.0
-    return State(int(rep.sequence), float(rep.t_start), float(rep.t_end), int(rep.status), rep.reason, taut, label,
-                 tl, th, ml, mh, int(rep.subdivisions), *bounds, near, tol)
-
-
-def change_of_event(ev: ConfigurationChange, n: int) -> Change:
-    """The ConfigurationChange fields of a tracker event, the one mapping of the event to the
-    message (``nodes.common.change_msg`` writes its messages from it)."""
-    from .params import configuration_label
-
-    def lab(x: tuple[int, ...] | None) -> str:
-        return configuration_label(x, n) if x else ""
-
-    def one(x: tuple[int, ...] | None) -> tuple[int, ...]:
-        return tuple(int(i) + 1 for i in sorted(x)) if x else ()
-
-    before, after, cause = one(ev.before), one(ev.after), int(ev.cause)
-    cable = int(ev.cable) + 1 if ev.cable >= 0 else 0
-    return Change(float(ev.t_lower), float(ev.t_upper), lab(ev.before), lab(ev.after), before, after, cause, cable,
-                  bool(ev.certified), ev.reason, *changed_cables(before, after, cause, cable))
-
-
-def _gap_state(sequence: int, t_start: float, t_end: float) -> State:
-    """A CableState with status GAP (``common.gap_state_msg``; the reason is not compared)."""
-    e = np.zeros(0)
-    return State(sequence, t_start, t_end, GAP, "", (), "", e, e, e, e, 0)
-
-
-def _same(a: Any, b: Any) -> bool:
-    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
-        x, y = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
-        return x.shape == y.shape and bool(np.array_equal(x, y, equal_nan=True))
-    if isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b):
-        return True
-    return bool(a == b)
-
-
-def _show(v: Any) -> str:
-    if isinstance(v, float):
-        return repr(v)
-    if isinstance(v, np.ndarray):
-        return np.array2string(v, precision=17, separator=",", max_line_width=10_000)
-    return repr(v)
-
-
-STATE_FIELDS = ("t_start", "t_end", "status", "configuration", "taut", "reason", "subdivisions",
-                "tension_lo", "tension_hi", "margin_lo", "margin_hi", "bounds_t_start", "bounds_t_end")
-CHANGE_FIELDS = ("t_lower", "t_upper", "before", "after", "cause", "cable", "certified", "reason", "became_taut",
-                 "became_slack")
 
 
 def recertify(rec: Recording, case_file: str | None = None, initial: str | None = None,
@@ -1012,8 +637,7 @@ def recertify(rec: Recording, case_file: str | None = None, initial: str | None 
     recorded CableState are not run (the certifier had not got there when the recording
     stopped).  Returns the differences (strings; none for a bag the suite recorded) and figures.
     """
-    from . import params, runner
-    from .verdict import SegmentReport, Status
+    from . import runner  # (lazy: the compiled kernel, only for --recertify)
 
     try:
         case = params.load_case(case_file)
@@ -1033,40 +657,22 @@ def recertify(rec: Recording, case_file: str | None = None, initial: str | None 
     last_seq = max((s.sequence for s in rec.states), default=-1)
     todo = [w for w in rec.winch if w.sequence <= last_seq]  # in recording (reception) order
     skipped = len(rec.winch) - len(todo)
-    from .stream import Plausibility, StreamMonitor, StreamSettings, gap_sequences
-
     mon = StreamMonitor(n, Plausibility.of_robot(case.robot), settings or StreamSettings())
     states: list[State] = []
     changes: list[Change] = []
     withdrawals: list[Withdrawn] = []
-    last: tuple[SegmentReport, list[Change]] | None = None  # the last segment given to the tracker
+    last: SegmentReport | None = None  # the last segment given to the tracker
     t0 = time.perf_counter()
     for w in todo:
         seg = _segment(w)
-        d = mon.accept(seg)
-        if d.withdraw is not None:
-            withdrawals.append(_withdrawn(last if last is not None and last[0].sequence == d.withdraw else None,
-                                          d.withdraw, w.sequence, d.faults[0].message))
-            last = None
-        t_prev, t_next = d.gap_times
-        states += [_gap_state(k, t_prev, t_next) for k in gap_sequences(d, max_gap_states)]
-        if d.gap_self:
-            t = w.start if math.isfinite(w.start) else 0.0
-            states.append(_gap_state(w.sequence, t, t + w.duration))
-        if not d.certify:
-            continue
-        if d.reacquire:
-            tracker.taut = None
-        try:
-            rep = tracker.process(seg)
-        except Exception as err:
-            tracker.taut = None
-            rep = SegmentReport(seg.sequence, seg.start, seg.end, Status.FAILED, None, None, (), 0,
-                                f"internal error: {err!r}")
-        mine = [change_of_event(ev, n) for ev in rep.events]
-        changes += mine
-        last = (rep, mine)
-        states.append(state_of_report(rep, n))
+        out = apply(mon.accept(seg), seg, tracker, last, max_gap_states)
+        last = out.last
+        if out.withdrawn is not None:
+            withdrawals.append(withdrawn_of(out.withdrawn, n))
+        states += [gap_state(*g) for g in out.gaps]
+        if out.report is not None:
+            changes += [change_of_event(ev, n) for ev in out.report.events]
+            states.append(state_of_report(out.report, n))
     wall = time.perf_counter() - t0
     diffs = _compare(rec, states, changes) + _compare_withdrawals(rec.withdrawals, withdrawals)
     return {"case": case.name, "initial_configuration": label, "segments": len(todo), "skipped": skipped,
@@ -1077,26 +683,15 @@ def recertify(rec: Recording, case_file: str | None = None, initial: str | None 
             "differences": diffs}
 
 
-def _withdrawn(last: tuple[SegmentReport, list[Change]] | None, sequence: int, revealed_by: int,
-               reason: str) -> Withdrawn:
-    """The Withdrawal the certifier publishes (``nodes.common.withdrawal_msg``) of the verdict on
-    segment ``sequence`` (``last``: its report and changes; None: not known)."""
-    if last is None:
-        return Withdrawn((sequence,), 0.0, 0.0, (), (), revealed_by, reason)
-    rep, mine = last
-    return Withdrawn((sequence,), float(rep.t_start), float(rep.t_end), (int(rep.status),), tuple(mine),
-                     revealed_by, reason)
-
-
 def _compare_withdrawals(recorded: Sequence[Withdrawn], mine: Sequence[Withdrawn]) -> list[str]:
     """Differences between the recorded and the recomputed withdrawals (in order)."""
     diffs = []
     for i, (a, b) in enumerate(zip(recorded, mine)):
         for f in ("sequences", "t_start", "t_end", "statuses", "revealed_by"):  # (reasons quote the stream checks)
-            if not _same(getattr(a, f), getattr(b, f)):
-                diffs.append(f"withdrawal {i + 1} (segment(s) {a.sequences}): {f}: recorded {_show(getattr(a, f))}, "
-                             f"recomputed {_show(getattr(b, f))}")
-        if len(a.changes) != len(b.changes) or not all(_same_change(x, y) for x, y in zip(a.changes, b.changes)):
+            if not same_value(getattr(a, f), getattr(b, f)):
+                diffs.append(f"withdrawal {i + 1} (segment(s) {a.sequences}): {f}: recorded "
+                             f"{show_value(getattr(a, f))}, recomputed {show_value(getattr(b, f))}")
+        if len(a.changes) != len(b.changes) or not all(same_change(x, y) for x, y in zip(a.changes, b.changes)):
             diffs.append(f"withdrawal {i + 1} (segment(s) {a.sequences}): changes: recorded "
                          f"{[c.as_dict() for c in a.changes]}, recomputed {[c.as_dict() for c in b.changes]}")
     for a in recorded[len(mine):]:
@@ -1123,19 +718,19 @@ def _compare(rec: Recording, states: Sequence[State], changes: Sequence[Change])
         for x, y in zip(a, b):
             for f in STATE_FIELDS:
                 u, v = getattr(x, f), getattr(y, f)
-                if f == "reason" and x.status == GAP and y.status == GAP:
+                if f == "reason" and x.status == Status.GAP and y.status == Status.GAP:
                     continue  # the node's GAP reasons quote its own stream checks
-                if not _same(u, v):
+                if not same_value(u, v):
                     if f == "status":
-                        u, v = _name(STATUS_NAMES, u), _name(STATUS_NAMES, v)
-                    diffs.append(f"segment {seq}: {f}: recorded {_show(u)}, recomputed {_show(v)}")
+                        u, v = value_name(STATUS_NAMES, u), value_name(STATUS_NAMES, v)
+                    diffs.append(f"segment {seq}: {f}: recorded {show_value(u)}, recomputed {show_value(v)}")
     t_last = max((s.t_end for s in rec.states), default=math.inf)
     mine_events = [c for c in changes if c.t_lower <= t_last]
     for i, (rc, mc) in enumerate(zip(rec.changes, mine_events)):
         for f in CHANGE_FIELDS:
-            if not _same(getattr(rc, f), getattr(mc, f)):
-                diffs.append(f"event {i + 1} ({rc.before} -> {rc.after}): {f}: recorded {_show(getattr(rc, f))}, "
-                             f"recomputed {_show(getattr(mc, f))}")
+            if not same_value(getattr(rc, f), getattr(mc, f)):
+                diffs.append(f"event {i + 1} ({rc.before} -> {rc.after}): {f}: recorded {show_value(getattr(rc, f))}, "
+                             f"recomputed {show_value(getattr(mc, f))}")
     for ch in rec.changes[len(mine_events):]:
         diffs.append(f"event at {ch.t_lower!r} s ({ch.before} -> {ch.after}) recorded but not recomputed")
     for ch in mine_events[len(rec.changes):]:
@@ -1190,14 +785,14 @@ def write_csv(rec: Recording, out: pathlib.Path) -> list[pathlib.Path]:
         w.writerow(["t_lower", "t_upper", "from", "to", "cause", "cable", "certified", "reason", "became_taut",
                     "became_slack"])
         for c in rec.changes:
-            w.writerow([repr(c.t_lower), repr(c.t_upper), c.before, c.after, _name(CAUSE_NAMES, c.cause),
+            w.writerow([repr(c.t_lower), repr(c.t_upper), c.before, c.after, value_name(CAUSE_NAMES, c.cause),
                         c.cable, int(c.certified), c.reason, " ".join(str(k) for k in c.became_taut),
                         " ".join(str(k) for k in c.became_slack)])
     with open(paths[2], "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["t", "kind", "severity", "cables", "message", "t_lower", "t_upper", "certified"])
         for a in rec.alarms:
-            w.writerow([repr(a.t), _name(ALARM_KINDS, a.kind), _name(SEVERITIES, a.severity),
+            w.writerow([repr(a.t), value_name(ALARM_KINDS, a.kind), value_name(SEVERITIES, a.severity),
                         " ".join(str(c) for c in a.cables), a.message, repr(a.t_lower), repr(a.t_upper),
                         int(a.certified)])
     return paths
@@ -1205,8 +800,6 @@ def write_csv(rec: Recording, out: pathlib.Path) -> list[pathlib.Path]:
 
 def plot_bag(rec: Recording, out: pathlib.Path, t_max: float | None = None) -> list[pathlib.Path]:
     """The figures of the recording (:func:`cdpr_monitor.figures.plot_states`) in ``out``."""
-    from .figures import plot_states
-
     if not rec.states:
         raise AnalysisError(f"{rec.path}: topic cable_state: no CableState to plot")
     try:

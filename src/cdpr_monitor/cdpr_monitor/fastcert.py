@@ -97,7 +97,7 @@ per workspace); both layouts, and those of the kernel's outputs, are named in th
 from __future__ import annotations
 
 from functools import lru_cache
-from typing import TYPE_CHECKING, Any, NamedTuple
+from typing import Any, NamedTuple, Protocol
 
 import numpy as np
 from llvmlite import ir
@@ -120,9 +120,6 @@ from .verdict import (
     uncertain_verdict,
 )
 from .winch import WinchSegment
-
-if TYPE_CHECKING:
-    from .workspace import Data
 
 __all__ = ["OutLayout", "certify_configuration_fast", "model_layout", "out_layout", "pack_model", "warm_up"]
 
@@ -3256,8 +3253,19 @@ def _interval(lo: np.ndarray, hi: np.ndarray) -> Interval:
     return iv
 
 
+class Workspace(Protocol):
+    """What the kernel reuses of a model from call to call (:class:`cdpr_monitor.workspace.Data`
+    is the one implementation; declared here so that this module needs no import of it)."""
+
+    model: Model
+    model_pack: np.ndarray
+    preconditioners: dict[tuple[int, ...], np.ndarray]
+    taut_arrays: dict[tuple[int, ...], np.ndarray]
+    certifications: int
+
+
 def _check_call(
-    model: Model, data: Data, taut: tuple[int, ...], seg: WinchSegment, s_lo: float, s_hi: float,
+    model: Model, data: Workspace, taut: tuple[int, ...], seg: WinchSegment, s_lo: float, s_hi: float,
     guess: np.ndarray, validate: bool,
 ) -> np.ndarray:
     """The checks that keep the compiled code inside its arrays; returns taut as int64."""
@@ -3287,7 +3295,7 @@ def _check_call(
     return t
 
 
-def _keep_preconditioner(data: Data, taut: tuple[int, ...], had: bool, ynext: np.ndarray) -> None:
+def _keep_preconditioner(data: Workspace, taut: tuple[int, ...], had: bool, ynext: np.ndarray) -> None:
     prec = data.preconditioners
     if not had and len(prec) >= 512:
         prec.clear()
@@ -3296,7 +3304,7 @@ def _keep_preconditioner(data: Data, taut: tuple[int, ...], had: bool, ynext: np
 
 def certify_configuration_fast(
     model: Model,
-    data: Data,
+    data: Workspace,
     taut: tuple[int, ...],
     seg: WinchSegment,
     s_lo: float,
@@ -3396,7 +3404,7 @@ def certify_configuration_fast(
 
 
 def _certify_combined(
-    model: Model, data: Data, taut: tuple[int, ...], seg: WinchSegment, s_lo: float, s_hi: float,
+    model: Model, data: Workspace, taut: tuple[int, ...], seg: WinchSegment, s_lo: float, s_hi: float,
     guess: np.ndarray, inflation: float, validate: bool, near_taut: float = 0.0,
 ) -> Verdict:
     """:func:`certify_configuration_fast` for n < 6 taut cables (II-E): the combined

@@ -3,11 +3,11 @@
 One drawing routine, :func:`plot_states`, for both sources of certified segments:
 
 * a recorded bag (``cdpr-monitor analyze --plots DIR``): its ``cable_state`` and
-  ``configuration_change`` messages as :class:`cdpr_monitor.analysis.State` /
-  :class:`~cdpr_monitor.analysis.Change` records;
+  ``configuration_change`` messages as :class:`cdpr_monitor.records.State` /
+  :class:`~cdpr_monitor.records.Change` records;
 * a tracked run (``cdpr-monitor track --plots DIR``, :func:`plot_run`): the tracker's reports
   mapped to the same records with the certifier node's field mapping
-  (:func:`cdpr_monitor.analysis.state_of_report`).
+  (:func:`cdpr_monitor.records.state_of_report`).
 
 Figures written to the output folder:
 
@@ -40,17 +40,9 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .analysis import (
-    FEASIBLE,
-    NOT_CERTIFIED,
-    Change,
-    MeasurementBounds,
-    State,
-    Stretch,
-    change_of_event,
-    state_of_report,
-    timeline,
-)
+from .records import Change, MeasurementBounds, State, change_of_event, state_of_report
+from .timeline import NOT_CERTIFIED, Stretch, timeline
+from .verdict import Status
 
 if TYPE_CHECKING:
     from .runner import RunResult
@@ -118,7 +110,7 @@ def _feasible_value(k: int, attr: str, taut: bool | None) -> Callable[[State], f
 
     def get(s: State) -> float | None:
         arr = getattr(s, attr)
-        if s.status != FEASIBLE or k >= arr.size:
+        if s.status != Status.FEASIBLE or k >= arr.size:
             return None
         if taut is not None and (k + 1 in s.taut) != taut:
             return None
@@ -139,7 +131,7 @@ def plot_states(
     docstring) into the folder ``out`` (created); returns the paths.
 
     ``name`` goes into the title of Fig. 3; ``t_max`` (s) limits the time span; ``bounds``: the
-    run's measurement bounds (:func:`cdpr_monitor.analysis.stream_bounds`), shown when any
+    run's measurement bounds (:func:`cdpr_monitor.records.stream_bounds`), shown when any
     segment had one.  Raises ``ValueError`` when no state lies in the time span.
     """
     measured = "" if bounds is None or not bounds.bounded else "\nmeasured input: " + bounds.describe()

@@ -32,6 +32,10 @@ status GAP itself; missing segments get GAP states; after any of them, and at a 
 tracker re-acquires (it certifies the configuration from the next segment's own data).  A
 verdict already given on the predecessor of a discontinuous segment is withdrawn by the caller
 (the certifier publishes a ``cdpr_msgs/Withdrawal``; docs/nodes.md, "Stream rules").
+
+What a decision comes to is applied in one place, :func:`apply`, by both the node and
+``--recertify``: the withdrawal, the GAP states (:class:`Gap`), re-acquiring, and the tracker's
+report (a tracker exception turned into a FAILED report).
 """
 
 from __future__ import annotations
@@ -39,12 +43,16 @@ from __future__ import annotations
 import math
 from collections import deque
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
 from .interval import IntervalError
+from .verdict import SegmentReport, Status
 from .winch import WinchSegment, length_enclosure, velocity_enclosure
+
+if TYPE_CHECKING:
+    from .tracker import Tracker
 
 # fault kinds (Fault.kind)
 BAD = "bad"  # invalid or implausible values
@@ -498,3 +506,82 @@ def gap_sequences(decision: Decision, cap: int) -> range:
         return range(0)
     first, stop = decision.missing
     return range(first, min(stop, first + cap))
+
+
+class Gap(NamedTuple):
+    """A CableState with status GAP that a :class:`Decision` calls for: nothing is certified for
+    segment ``sequence`` in [t_start, t_end] s; ``reason`` says why."""
+
+    sequence: int
+    t_start: float
+    t_end: float
+    reason: str
+
+
+class WithdrawnVerdict(NamedTuple):
+    """The verdict on segment ``sequence`` withdrawn because segment ``revealed_by`` does not
+    continue its data (``reason``: the stream check); ``report``: that verdict's report if it is
+    the one the caller gave last (its changes are withdrawn with it), else None (not known)."""
+
+    sequence: int
+    revealed_by: int
+    reason: str
+    report: SegmentReport | None
+
+
+class Applied(NamedTuple):
+    """What one :class:`Decision` came to (:func:`apply`), in the order it is published:
+    ``withdrawn`` (or None), the ``gaps`` (the missing segments', then the segment's own), the
+    tracker's ``report`` (None: not certified); ``error``: what the tracker raised (the report
+    is then FAILED, the tracker re-acquires); ``last``: the report a withdrawal at the next
+    segment refers to (pass it as ``last`` then)."""
+
+    withdrawn: WithdrawnVerdict | None
+    gaps: tuple[Gap, ...]
+    report: SegmentReport | None
+    error: Exception | None
+    last: SegmentReport | None
+
+
+def missing_gaps(decision: Decision, cap: int) -> tuple[Gap, ...]:
+    """The GAP states of the segments that never arrived (at most ``cap``, the first), between
+    ``decision.gap_times``."""
+    if decision.missing is None:
+        return ()
+    t_prev, t_next = decision.gap_times
+    first, stop = decision.missing
+    why = f"segments {first}..{stop - 1} missing"
+    return tuple(Gap(k, t_prev, t_next, why) for k in gap_sequences(decision, cap))
+
+
+def apply(decision: Decision, seg: WinchSegment, tracker: Tracker, last: SegmentReport | None,
+          max_gap_states: int) -> Applied:
+    """Apply the stream's decision on ``seg``, the one step of the certifier node and of
+    ``analyze --recertify``: the withdrawal of ``last`` (the report of the segment given to the
+    tracker before, or None) if ``seg`` does not continue it; GAP states for the missing
+    segments (at most ``max_gap_states``) and for ``seg`` itself if it is not certified; else
+    ``tracker.process(seg)`` (after ``tracker.taut = None`` if the decision re-acquires), a
+    tracker exception turned into a FAILED report (and ``tracker.taut = None``: re-acquire)."""
+    d = decision
+    withdrawn = None
+    if d.withdraw is not None:
+        known = last if last is not None and last.sequence == d.withdraw else None
+        withdrawn = WithdrawnVerdict(d.withdraw, seg.sequence, d.faults[0].message, known)
+        last = None
+    gaps = missing_gaps(d, max_gap_states)
+    if d.gap_self:
+        t = seg.start if math.isfinite(seg.start) else 0.0
+        gaps += (Gap(seg.sequence, t, t + seg.duration, d.faults[0].message),)
+    if not d.certify:
+        return Applied(withdrawn, gaps, None, None, last)
+    if d.reacquire:
+        tracker.taut = None
+    error = None
+    try:
+        rep = tracker.process(seg)
+    except Exception as err:
+        error = err
+        tracker.taut = None
+        rep = SegmentReport(seg.sequence, seg.start, seg.end, Status.FAILED, None, None, (), 0,
+                            f"internal error: {err!r}")
+    return Applied(withdrawn, gaps, rep, error, rep)

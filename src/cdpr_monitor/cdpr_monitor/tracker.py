@@ -78,6 +78,8 @@ from .verdict import (
     Status,
     Successor,
     Verdict,
+    bounds_time_range,
+    segment_time_range,
     worse,
 )
 from .winch import WinchSegment, length_enclosure
@@ -1221,19 +1223,6 @@ def _with_refusal(rep: SegmentReport, refused: DeclaredStart) -> SegmentReport:
     return rep._replace(reason=f"{refused.reason}; {rep.reason}" if rep.reason else refused.reason)
 
 
-def _sum_inward(a: float, b: float, lower: bool) -> float:
-    """fl(a + b) moved one ulp towards the inside when rounding moved it outside the
-    exact a + b (inside = above it for a lower end, below it for an upper end)."""
-    s = a + b
-    bb = s - a
-    err = (a - (s - bb)) + (b - bb)  # TwoSum: a + b = s + err exactly
-    if lower and err > 0.0:
-        return _up(s)
-    if not lower and err < 0.0:
-        return _down(s)
-    return s
-
-
 def _distance(v: Verdict, x: np.ndarray) -> float:
     """Largest distance (m) from the 12 values ``x`` to the verdict's pose box (or its float
     solution where it has no box), over the coordinates of the 4 reference points."""
@@ -1242,22 +1231,6 @@ def _distance(v: Verdict, x: np.ndarray) -> float:
         return float(np.max(np.maximum(np.abs(np.asarray(b.lo) - x), np.abs(np.asarray(b.hi) - x))))
     assert v.z is not None
     return float(np.max(np.abs(np.asarray(v.z[:12]) - x)))
-
-
-def bounds_time_range(report: SegmentReport) -> tuple[float, float] | None:
-    """Absolute time range (s, simulated) on which ``report.verdict``'s box, tensions
-    and margins hold (the verdict's segment offsets plus the segment start, rounded
-    inward), or None without a verdict."""
-    v = report.verdict
-    if v is None or v.box is None:
-        return None
-    return segment_time_range(report.t_start, v.s_lo, v.s_hi)
-
-
-def segment_time_range(t_start: float, s_lo: float, s_hi: float) -> tuple[float, float]:
-    """Absolute time range (s) of the segment offsets ``[s_lo, s_hi]`` of a segment starting at
-    ``t_start``, rounded inward (each end at most one ulp inside the exact sum)."""
-    return _sum_inward(t_start, s_lo, True), _sum_inward(t_start, s_hi, False)
 
 
 def initial_tracker(

@@ -13,7 +13,9 @@ and the tracker (:mod:`cdpr_monitor.tracker`):
 * :class:`Cause`, :class:`Successor`, :class:`ConfigurationChange`: a change of
   configuration (values of ``cdpr_msgs/ConfigurationChange``);
 * :class:`SegmentReport`: the tracker's verdict for one winch segment;
-* :class:`DeclaredStart`: whether a configuration declared at the start was certified there.
+* :class:`DeclaredStart`: whether a configuration declared at the start was certified there;
+* :func:`bounds_time_range`, :func:`segment_time_range`: the absolute time range (rounded
+  inward) on which a report's bounds hold.
 
 Times in s, lengths and margins in m, tensions in N; cables are zero-based.
 """
@@ -40,12 +42,14 @@ __all__ = [
     "Status",
     "Successor",
     "Verdict",
+    "bounds_time_range",
     "decided_room",
     "failure_reason",
     "failure_text",
     "near_taut_margins",
     "near_taut_reason",
     "overconstrained_verdict",
+    "segment_time_range",
     "signs_reason",
     "uncertain_verdict",
     "worse",
@@ -341,3 +345,32 @@ class DeclaredStart(NamedTuple):
     cables: tuple[int, ...]
     bounds: tuple[tuple[float, float], ...]
     reason: str
+
+
+def _sum_inward(a: float, b: float, lower: bool) -> float:
+    """fl(a + b) moved one ulp towards the inside when rounding moved it outside the
+    exact a + b (inside = above it for a lower end, below it for an upper end)."""
+    s = a + b
+    bb = s - a
+    err = (a - (s - bb)) + (b - bb)  # TwoSum: a + b = s + err exactly
+    if lower and err > 0.0:
+        return float(np.nextafter(s, np.inf))
+    if not lower and err < 0.0:
+        return float(np.nextafter(s, -np.inf))
+    return s
+
+
+def bounds_time_range(report: SegmentReport) -> tuple[float, float] | None:
+    """Absolute time range (s, simulated) on which ``report.verdict``'s box, tensions
+    and margins hold (the verdict's segment offsets plus the segment start, rounded
+    inward), or None without a verdict."""
+    v = report.verdict
+    if v is None or v.box is None:
+        return None
+    return segment_time_range(report.t_start, v.s_lo, v.s_hi)
+
+
+def segment_time_range(t_start: float, s_lo: float, s_hi: float) -> tuple[float, float]:
+    """Absolute time range (s) of the segment offsets ``[s_lo, s_hi]`` of a segment starting at
+    ``t_start``, rounded inward (each end at most one ulp inside the exact sum)."""
+    return _sum_inward(t_start, s_lo, True), _sum_inward(t_start, s_hi, False)

@@ -24,7 +24,7 @@ from rclpy.parameter import Parameter
 
 from cdpr_msgs.msg import ConfigurationChange
 
-from ..analysis import CAUSE_NAMES
+from ..records import CAUSE_NAMES
 from ..report import change_line, configuration_table
 from . import common
 from .certifier import PARAMETERS as Certifier_PARAMETERS

@@ -15,9 +15,9 @@ import numpy as np
 
 from cdpr_msgs.msg import CableState
 
-from ..analysis import state_of_report
 from ..model import Model
 from ..pose_summary import BoxSummarizer, MidPose
+from ..records import state_of_report
 from ..tracker import SegmentReport
 from ..winch import WinchSegment, bounds_from_fields
 from .topics import FRAME
@@ -50,7 +50,7 @@ class CableStateBuilder:
 
     def build(self, report: SegmentReport) -> tuple[CableState, MidPose | None]:
         """The message of ``report`` (the builder's own) and the mid pose of its box (None
-        without a certified box); the fields from :func:`cdpr_monitor.analysis.state_of_report`."""
+        without a certified box); the fields from :func:`cdpr_monitor.records.state_of_report`."""
         f = state_of_report(report, self.n_cables)
         msg = self.msg
         st = msg.header.stamp

@@ -54,11 +54,21 @@ from visualization_msgs.msg import Marker, MarkerArray
 from cdpr_msgs.msg import CableState, ConfigurationChange, SlackAlarm, WinchState, Withdrawal
 
 from .. import params, runner
-from ..analysis import change_of_event
 from ..certify import Status, certify_configuration
 from ..interval import format_time
 from ..kinematics import attachment_points_world
-from ..stream import MISSING, Decision, Fault, Plausibility, StreamMonitor, StreamSettings, gap_sequences
+from ..records import change_of_event
+from ..stream import (
+    MISSING,
+    Decision,
+    Fault,
+    Plausibility,
+    StreamMonitor,
+    StreamSettings,
+    WithdrawnVerdict,
+    apply,
+    missing_gaps,
+)
 from ..tracker import Cause, DeclaredStart, SegmentReport
 from ..tracker import ConfigurationChange as Change
 from ..winch import WinchSegment
@@ -514,33 +524,28 @@ class Certifier(Node):
             self._stop.wait(0.01)
 
     def _handle(self, seg: WinchSegment, t_rx: float) -> None:
-        """Check one segment against the stream (:class:`StreamMonitor`), then certify it or
-        publish GAP states; ``t_rx``: its reception, ``time.time()`` s."""
+        """Check one segment against the stream (:class:`StreamMonitor`), then apply the decision
+        (:func:`cdpr_monitor.stream.apply`, as ``--recertify`` does): publish the withdrawal, the
+        GAP states and the report; ``t_rx``: its reception, ``time.time()`` s."""
         seq = seg.sequence
         d = self.stream.accept(seg)
         for f in d.faults:
             self._report(f)
-        if d.withdraw is not None:
-            self._withdraw(d.withdraw, seq, d.faults[0].message)
-        if d.missing is not None:
-            self._missing(d)
-        if d.gap_self:
-            t = seg.start if math.isfinite(seg.start) else 0.0
-            self._publish_gap(seq, t, t + seg.duration, d.faults[0].message)
-            self._status_changed(Status.GAP)
-        if not d.certify:
-            return
-        if d.reacquire:
-            self.tracker.taut = None
         t0 = time.monotonic()
-        try:
-            rep = self.tracker.process(seg)
-        except Exception as err:
-            self.get_logger().error(f"tracker failed on segment {seq}: {err!r}")
-            self.tracker.taut = None
-            rep = SegmentReport(seq, seg.start, seg.end, Status.FAILED, None, None, (), 0, f"internal error: {err!r}")
+        out = apply(d, seg, self.tracker, self._last_report, self.max_gap_states)
         t1 = time.monotonic()
-        self._last_report = rep
+        self._last_report = out.last
+        if out.withdrawn is not None:
+            self._withdraw(out.withdrawn)
+        for g in out.gaps:
+            self._publish_gap(g.sequence, g.t_start, g.t_end, g.reason)
+        if out.gaps:
+            self._status_changed(Status.GAP)
+        rep = out.report
+        if rep is None:
+            return
+        if out.error is not None:
+            self.get_logger().error(f"tracker failed on segment {seq}: {out.error!r}")
         if not self._declared_reported and self.tracker.declared_start is not None:
             self._declared_reported = True
             self._declared_start(self.tracker.declared_start)
@@ -555,12 +560,10 @@ class Certifier(Node):
         self.processing_max = max(self.processing_max, t1 - t0)
         self.processing_sum += t1 - t0
 
-    def _withdraw(self, sequence: int, revealed_by: int, why: str) -> None:
-        """Withdraw the verdict published on segment ``sequence`` and the changes published with
-        it (segment ``revealed_by`` does not continue it): a Withdrawal and a DATA_FAULT ERROR."""
-        rep, self._last_report = self._last_report, None
-        if rep is not None and rep.sequence != sequence:
-            rep = None  # (not expected: the stream monitor's predecessor is the last one certified)
+    def _withdraw(self, w: WithdrawnVerdict) -> None:
+        """Withdraw the verdict published on segment ``w.sequence`` and the changes published with
+        it (segment ``w.revealed_by`` does not continue it): a Withdrawal and a DATA_FAULT ERROR."""
+        rep, sequence, revealed_by, why = w.report, w.sequence, w.revealed_by, w.reason
         n = self.n_cables
         msg = common.withdrawal_msg(rep, sequence, revealed_by, why, n)
         self.withdrawal_pub.publish(msg)
@@ -634,12 +637,8 @@ class Certifier(Node):
 
     def _missing(self, d: Decision) -> None:
         """GAP states for the segments that never arrived (at most max_gap_states)."""
-        assert d.missing is not None
-        t_prev, t_next = d.gap_times
-        first, stop = d.missing
-        why = f"segments {first}..{stop - 1} missing"
-        for k in gap_sequences(d, self.max_gap_states):
-            self._publish_gap(k, t_prev, t_next, why)
+        for g in missing_gaps(d, self.max_gap_states):
+            self._publish_gap(g.sequence, g.t_start, g.t_end, g.reason)
         self._status_changed(Status.GAP)
 
     def _report_dropped(self, run: list[int], last: bool) -> None:
@@ -723,7 +722,7 @@ class Certifier(Node):
         """One CABLE_BECAME_SLACK alarm per cable that left the taut set at the change ``ev`` (WARN;
         ERROR when fewer than 6 stay taut or no quasi-static configuration follows) and one
         CABLE_BECAME_TAUT (INFO) per cable that joined it, each with the change's enclosure and
-        certified flag (the cables of :func:`cdpr_monitor.analysis.change_of_event`)."""
+        certified flag (the cables of :func:`cdpr_monitor.records.change_of_event`)."""
         f = change_of_event(ev, self.n_cables)
         when = (f.t_lower, f.t_upper, f.certified)
         span = (f"in [{format_time(f.t_lower)}, {format_time(f.t_upper)}] s "

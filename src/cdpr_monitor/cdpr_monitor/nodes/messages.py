@@ -18,10 +18,10 @@ from geometry_msgs.msg import Pose
 
 from cdpr_msgs.msg import CableState, ConfigurationChange, WinchState, Withdrawal
 
-from ..analysis import change_of_event
 from ..certify import Status
 from ..kinematics import quaternion_from_rotation as _quaternion
 from ..params import configuration_label
+from ..records import change_of_event
 from ..tracker import ConfigurationChange as Change
 from ..tracker import SegmentReport
 from ..winch import WinchSegment, bounds_from_fields
@@ -117,7 +117,7 @@ def segment_from_msg(msg: WinchState) -> WinchSegment:
 
 def change_msg(ev: Change, n_cables: int) -> ConfigurationChange:
     """The ConfigurationChange of a tracker event (fields from
-    :func:`cdpr_monitor.analysis.change_of_event`)."""
+    :func:`cdpr_monitor.records.change_of_event`)."""
     f = change_of_event(ev, n_cables)
     msg = ConfigurationChange()
     msg.header.stamp = stamp(f.t_lower)
