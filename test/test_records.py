@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from cdpr_monitor import analysis, records, stream
-from cdpr_monitor.stream import Decision, Fault, Gap, StreamMonitor, apply
+from cdpr_monitor.stream import Decision, Fault, Gap, apply
 from cdpr_monitor.verdict import Cause, ConfigurationChange, SegmentReport, Status
 from cdpr_monitor.winch import WinchSegment
 
@@ -124,8 +124,8 @@ def test_apply_is_the_one_step_of_node_and_recertify(monkeypatch: pytest.MonkeyP
 
 
 def test_records_typed_with_the_verdict_enums() -> None:
-    assert records.STATUS_NAMES == {**{int(s): s.name for s in Status}, records.WITHDRAWN: "WITHDRAWN"}
-    assert records.CAUSE_NAMES == {int(c): c.name for c in Cause}
+    assert {**{int(s): s.name for s in Status}, records.WITHDRAWN: "WITHDRAWN"} == records.STATUS_NAMES
+    assert {int(c): c.name for c in Cause} == records.CAUSE_NAMES
     msg = SimpleNamespace(sequence=1, t_start=0.0, t_end=1e-3, status=5, reason="", taut_cables=[],
                           configuration="", tension_lower=[], tension_upper=[], slack_margin_lower=[],
                           slack_margin_upper=[], subdivisions=0)
@@ -187,15 +187,9 @@ def _cycles() -> list[set[str]]:
              if p.name != "__init__.py"}
     graph = {m: _relative_imports(p, set(files)) - {m} for m, p in files.items()}
     found: list[set[str]] = []
-    for m in graph:  # the modules that reach m and that m reaches
-        seen, todo = set(), [m]
-        while todo:
-            for d in graph[todo.pop()]:
-                if d not in seen:
-                    seen.add(d)
-                    todo.append(d)
-        if m in seen:
-            comp = {x for x in seen if m in _reach(graph, x)} | {m}
+    for m in graph:  # m's circle: the modules m reaches that reach m back
+        if m in _reach(graph, m):
+            comp = {x for x in _reach(graph, m) if m in _reach(graph, x)} | {m}
             if comp not in found:
                 found.append(comp)
     return found
@@ -221,3 +215,18 @@ def test_no_import_circle(module: str) -> None:
 def test_nodes_do_not_import_the_bag_analysis() -> None:
     for p in (PACKAGE / "nodes").glob("*.py"):
         assert "analysis" not in _relative_imports(p, {"analysis"}), p.name
+
+
+def test_withdrawal_message_is_the_record() -> None:
+    """The node's Withdrawal (nodes.messages.withdrawal_msg) read back as a bag record equals
+    the record ``--recertify`` computes (records.withdrawn_of), known report or not."""
+    from cdpr_monitor.nodes.messages import withdrawal_msg
+
+    ev = ConfigurationChange(0.004, 0.0041, (0, 1, 2, 3, 4, 5), (0, 1, 2, 3, 4, 6), Cause.TENSION_REACHED_ZERO, 5,
+                             True, "bracket")
+    rep = SegmentReport(4, 0.004, 0.005, Status.FEASIBLE, (0, 1, 2, 3, 4, 6), None, (ev,), 1, "")
+    for known in (rep, None):
+        w = stream.WithdrawnVerdict(4, 5, "segment 5: discontinuous", known)
+        got = records.Withdrawn.from_msg(withdrawal_msg(known, 4, 5, w.reason, 8))
+        assert got == records.withdrawn_of(w, 8)
+    assert records.withdrawn_of(stream.WithdrawnVerdict(4, 5, "", rep), 8).changes[0].became_slack == (6,)

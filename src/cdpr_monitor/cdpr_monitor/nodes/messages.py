@@ -21,7 +21,9 @@ from cdpr_msgs.msg import CableState, ConfigurationChange, WinchState, Withdrawa
 from ..certify import Status
 from ..kinematics import quaternion_from_rotation as _quaternion
 from ..params import configuration_label
-from ..records import change_of_event
+from ..records import Change as ChangeRecord
+from ..records import change_of_event, withdrawn_of
+from ..stream import WithdrawnVerdict
 from ..tracker import ConfigurationChange as Change
 from ..tracker import SegmentReport
 from ..winch import WinchSegment, bounds_from_fields
@@ -118,7 +120,11 @@ def segment_from_msg(msg: WinchState) -> WinchSegment:
 def change_msg(ev: Change, n_cables: int) -> ConfigurationChange:
     """The ConfigurationChange of a tracker event (fields from
     :func:`cdpr_monitor.records.change_of_event`)."""
-    f = change_of_event(ev, n_cables)
+    return _change_msg(change_of_event(ev, n_cables))
+
+
+def _change_msg(f: ChangeRecord) -> ConfigurationChange:
+    """The ConfigurationChange of a change record."""
     msg = ConfigurationChange()
     msg.header.stamp = stamp(f.t_lower)
     msg.header.frame_id = FRAME
@@ -168,18 +174,19 @@ def withdrawal_msg(rep: SegmentReport | None, sequence: int, revealed_by: int, r
                    n_cables: int) -> Withdrawal:
     """The Withdrawal of the verdict on segment ``sequence`` (its report ``rep``, with the
     configuration changes published with it; None if the report is not known: then only the
-    sequence is named), revealed by segment ``revealed_by``."""
+    sequence is named), revealed by segment ``revealed_by`` (fields from
+    :func:`cdpr_monitor.records.withdrawn_of`)."""
+    f = withdrawn_of(WithdrawnVerdict(int(sequence), int(revealed_by), reason, rep), n_cables)
     msg = Withdrawal()
     msg.header.frame_id = FRAME
-    msg.sequences = [int(sequence)]
-    msg.revealed_by = int(revealed_by)
-    msg.reason = reason
+    msg.sequences = list(f.sequences)
+    msg.revealed_by = f.revealed_by
+    msg.reason = f.reason
     if rep is not None:
-        t0, t1 = float(rep.t_start), float(rep.t_end)
-        msg.t_start, msg.t_end = t0, t1
-        msg.statuses = [int(rep.status)]
-        msg.changes = [change_msg(ev, n_cables) for ev in rep.events]
-        msg.header.stamp = stamp(t0 if math.isfinite(t0) else 0.0)
+        msg.t_start, msg.t_end = f.t_start, f.t_end
+        msg.statuses = [int(s) for s in f.statuses]
+        msg.changes = [_change_msg(c) for c in f.changes]
+        msg.header.stamp = stamp(f.t_start if math.isfinite(f.t_start) else 0.0)
     return msg
 
 
