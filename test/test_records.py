@@ -151,12 +151,16 @@ def test_old_names_still_import() -> None:
 
 def test_records_is_ros_free_and_numba_free() -> None:
     """``records`` (and ``timeline``, ``figures``) import without rclpy, the nodes, the bag
-    analysis or the compiled kernel."""
+    analysis or the compiled kernel; ``analysis`` without rclpy, numba or matplotlib."""
     code = ("import sys, cdpr_monitor.records, cdpr_monitor.timeline, cdpr_monitor.figures; "
             "bad = [m for m in sys.modules if m.split('.')[0] in ('rclpy', 'numba', 'cdpr_msgs') "
             "or m in ('cdpr_monitor.analysis', 'cdpr_monitor.nodes', 'cdpr_monitor.fastcert')]; print(bad)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=True)
     assert out.stdout.strip() == "[]", out.stdout + out.stderr
+    code = ("import sys, cdpr_monitor.analysis; "
+            "print([m for m in sys.modules if m.split('.')[0] in ('rclpy', 'numba', 'matplotlib')])")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=True)
+    assert out.stdout.strip() == "[]", out.stdout + out.stderr  # the kernel: only for --recertify
 
 
 # --------------------------------------------------------------------------- import graph
