@@ -32,6 +32,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/SlackAlarm.msg"
   "msg/Withdrawal.msg"
   "msg/ShortStretch.msg"
+  "msg/Forecast.msg"
   "action/CheckTrajectory.action"
   DEPENDENCIES std_msgs geometry_msgs trajectory_msgs builtin_interfaces action_msgs unique_identifier_msgs
 )

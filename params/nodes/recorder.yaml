@@ -3,7 +3,7 @@
   ros__parameters:
     topics: [winch_state, joint_states, cable_state, configuration_change, slack_alarm,
              platform_pose, cable_markers, /diagnostics, /clock, velocity_controller/commands,
-             withdrawal]
+             withdrawal, planned_trajectory, plan_status, forecast]
     output: ""                 # bag folder; "" = bags/rosbag2_<date-time>
     compression: zstd          # zstd, lz4 or none (per chunk)
     chunk_size: 1048576        # bytes per chunk (uncompressed); kill -9 loses at most the open chunk

@@ -36,6 +36,18 @@ uint8 QUASI_STATIC_LOST=4
 # A cable joined the taut set at a configuration change (INFO, one per cable of the change's
 # ConfigurationChange.cables_taut; t_lower / t_upper and certified as for CABLE_BECAME_SLACK).
 uint8 CABLE_BECAME_TAUT=5
+# A forecast (cdpr_msgs/Forecast on `forecast`, computed by trajectory_checker when winch_sim
+# accepts a plan) says that a cable will leave the taut set: one alarm per cable of each forecast
+# change's cables_slack, published by the certifier when the forecast arrives, ahead of the
+# change. WARN, ERROR when fewer than 6 cables stay taut or no quasi-static configuration
+# follows; t_lower / t_upper = the forecast change's certified enclosure (s, simulated time),
+# t = t_lower; certified = the forecast change's flag (false, or a forecast whose verdict is not
+# CERTIFIED: the message says so); lead_time = t_lower minus the certifier's simulated time when
+# it published. INFO (cables = those of the alarms withdrawn, lead_time 0): a forecast withdrawn
+# (its plan replaced or superseded): its FORECAST alarms from the message's time on no longer
+# hold. Changes whose enclosure is wholly past when the forecast arrives get none (the live
+# alarms have said it); one whose enclosure has begun is published with lead_time < 0.
+uint8 FORECAST=6
 
 # Severity values (mirror diagnostic_msgs/DiagnosticStatus levels OK/WARN/ERROR)
 uint8 INFO=0
@@ -58,9 +70,16 @@ string message
 
 # Enclosure [t_lower, t_upper] (s, simulated time) of the time the alarm refers to: for
 # CABLE_BECAME_SLACK, CABLE_BECAME_TAUT and QUASI_STATIC_LOST the event-time enclosure of the
-# configuration change (t = t_lower); for the other kinds t_lower = t_upper = t.
+# configuration change (t = t_lower), for FORECAST the forecast change's; for the other kinds
+# t_lower = t_upper = t.
 float64 t_lower
 float64 t_upper
 # CABLE_BECAME_SLACK, CABLE_BECAME_TAUT, QUASI_STATIC_LOST: the change's certified flag (the
-# enclosure and the change of this cable are proven); false for the other kinds.
+# enclosure and the change of this cable are proven); FORECAST: the forecast change's; false for
+# the other kinds.
 bool certified
+# FORECAST: t_lower minus the certifier's simulated time (the end of the last segment it
+# processed; the forecast's plan start before any) when it published the alarm, s: how long
+# before the forecast change's enclosure begins the warning was given (negative: late); 0 for
+# the other kinds.
+float64 lead_time

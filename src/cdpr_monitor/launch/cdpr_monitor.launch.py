@@ -50,7 +50,10 @@ ARGUMENTS = {
     'keep_alive': ('false', 'keep the certifier and the recorder up when winch_sim has ended its run '
                    '(false: the launch ends with the run)'),
     'check_trajectories': ('true', 'run trajectory_checker (the CheckTrajectory action: plans forecast before '
-                           'they run)'),
+                           'they run; with trajectory_source topic also the forecast of every plan winch_sim '
+                           'accepts, on forecast, and the FORECAST alarms)'),
+    'trajectory_source': ('file', "winch_sim's trajectory: file (the case's) or topic (plans on "
+                          'planned_trajectory)'),
 }
 
 
@@ -62,7 +65,7 @@ def generate_launch_description():
     # launch_ros reads a substituted parameter value as YAML ('' would be null, '345678' an
     # integer): the string parameters keep their text
     text = {name: ParameterValue(arg[name], value_type=str)
-            for name in ('case_file', 'initial_configuration', 'bag', 'output')}
+            for name in ('case_file', 'initial_configuration', 'bag', 'output', 'trajectory_source')}
     common = {'namespace': arg['namespace'], 'output': 'screen'}
     sim_time = {'use_sim_time': arg['use_sim_time']}
     return LaunchDescription([
@@ -91,5 +94,6 @@ def generate_launch_description():
                           'max_in_flight': arg['max_in_flight'],
                           'wait_for_certifiers': arg['wait_for_certifiers'],
                           'wait_for_recorder': arg['record'], 'start_delay': arg['start_delay'],
-                          'publish_clock': arg['publish_clock'], 'output': text['output']}]),
+                          'publish_clock': arg['publish_clock'], 'output': text['output'],
+                          'trajectory_source': text['trajectory_source']}]),
     ])

@@ -63,6 +63,7 @@ from ..tracker import Cause, DeclaredStart, SegmentReport
 from ..tracker import ConfigurationChange as Change
 from ..winch import WinchSegment
 from . import common
+from .forecast_alarms import ForecastAlarms
 
 GREEN = ColorRGBA(r=0.1, g=0.8, b=0.1, a=1.0)
 GREY = ColorRGBA(r=0.5, g=0.5, b=0.5, a=0.6)
@@ -300,6 +301,9 @@ class Certifier(Node):
         label = (f"{common.label(self.tracker.taut, self.n_cables)} declared (to be certified at the first "
                  "segment)") if self.tracker.taut else "to acquire"
         self.get_logger().info(f"robot {self.robot_name} ({self.n_cables} cables), initial configuration {label}")
+        # FORECAST alarms of the plans' forecasts (heard in the executor thread, not the worker's)
+        self.forecast_alarms = ForecastAlarms(self, self._publish_forecast_alarm,
+                                              lambda: self.last_t_end if self.processed else None)
         # last: kernel loaded, subscription up (winch_sim waits for this: common.ReadyAnnouncer)
         self.ready = common.ReadyAnnouncer(self, common.ROLE_CERTIFIER, {"winch_state": self._winch_handle})
 
@@ -783,6 +787,10 @@ class Certifier(Node):
         msg.kind = kind
         msg.severity = severity
         msg.message = message
+        self.alarm_pub.publish(msg)
+        self._count(common.TOPIC_ALARM)
+
+    def _publish_forecast_alarm(self, msg: SlackAlarm) -> None:
         self.alarm_pub.publish(msg)
         self._count(common.TOPIC_ALARM)
 

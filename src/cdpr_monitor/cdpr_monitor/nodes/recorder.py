@@ -168,8 +168,9 @@ class Recorder(Node):
 
     @staticmethod
     def _qos_for(topic: str) -> QoSProfile:
-        if topic.lstrip("/") in (common.TOPIC_CHANGE, common.TOPIC_ALARM, common.TOPIC_WITHDRAWAL):
-            # the certifier's TRANSIENT_LOCAL topics
+        if topic.lstrip("/") in (common.TOPIC_CHANGE, common.TOPIC_ALARM, common.TOPIC_WITHDRAWAL,
+                                 "planned_trajectory", "plan_status", "forecast"):
+            # the TRANSIENT_LOCAL topics (certifier, planner, winch_sim's replies, forecasts)
             return QoSProfile(history=HistoryPolicy.KEEP_ALL, depth=1000,
                               reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
         return common.input_qos()

@@ -39,6 +39,11 @@ SUITE_TOPICS: dict[str, str] = {
     TOPIC_CLOCK: "rosgraph_msgs/msg/Clock",
     TOPIC_COMMANDS: "std_msgs/msg/Float64MultiArray",
     TOPIC_WITHDRAWAL: "cdpr_msgs/msg/Withdrawal",
+    # TRANSIENT_LOCAL: a planner's plans, winch_sim's replies, trajectory_checker's forecasts
+    # (names also in plan_follower.TOPIC_PLAN / TOPIC_PLAN_STATUS, forecast_alarms.TOPIC_FORECAST)
+    "planned_trajectory": "trajectory_msgs/msg/MultiDOFJointTrajectory",
+    "plan_status": "diagnostic_msgs/msg/DiagnosticStatus",
+    "forecast": "cdpr_msgs/msg/Forecast",
 }
 
 STREAM_DEPTH = 1000

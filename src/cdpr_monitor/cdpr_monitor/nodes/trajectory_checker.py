@@ -45,17 +45,26 @@ from ..tracker import TrackerSettings
 from ..verdict import Status
 from ..waypoints import WaypointsError, rotation_from_quaternion
 from . import common
+from .plan_forecast import PlanForecaster
 from .plan_msgs import PlanMessageError, trajectory_from_msg
 
 P = common.parameter
 
 PARAMETERS: common.ParameterTable = {
-    **common.case_file_parameters("robot", "controller", "tracker"),
+    **common.case_file_parameters("robot", "controller", "trajectory", "tracker"),
     "action_name": P("check_trajectory", "name of the CheckTrajectory action (relative: in the node's namespace)"),
     "feedback_period": P(0.1, "plan time between two feedback messages, s", lo=0.001, hi=3600.0),
     "max_duration": P(3600.0, "refuse a plan longer than this, s (bounds the work of one goal)", lo=0.001, hi=1e6),
     "backend": P("compiled", "certification backend: compiled (the numba kernel) or reference (numpy, 20-100x "
                  "slower)", constraints="one of compiled, reference"),
+    "forecast_plans": P(True, "forecast every plan winch_sim accepts (planned_trajectory, plan_status) and "
+                        "publish it on forecast (cdpr_msgs/Forecast); needs winch_sim's case files"),
+    "plan_joint": P("platform", "forecast_plans: the plan joint name (winch_sim's plan_joint)"),
+    "plan_start_tolerance": P(0.01, "forecast_plans: distance between a plan's first pose and the certified pose "
+                              "at its start beyond which the forecast says the plan starts elsewhere, m",
+                              lo=0.0, hi=100.0),
+    "plan_start_angle_tolerance": P(0.01, "forecast_plans: the same for the orientation (angle), rad",
+                                    lo=0.0, hi=3.2),
 }
 del P
 
@@ -185,7 +194,8 @@ class TrajectoryChecker(Node):
     def __init__(self, **kwargs: object) -> None:
         super().__init__("trajectory_checker", **kwargs)  # type: ignore[arg-type]
         p = common.declare_parameters(self, PARAMETERS)
-        case = common.load_case(p["case_file"], p["robot_file"], p["controller_file"], "", p["tracker_file"])
+        case = common.load_case(p["case_file"], p["robot_file"], p["controller_file"], p["trajectory_file"],
+                                p["tracker_file"])
         if p["backend"] not in ("compiled", "reference"):
             raise common.ParameterError(f"parameter 'backend': {p['backend']!r} is not compiled or reference")
         self.case = case
@@ -201,6 +211,10 @@ class TrajectoryChecker(Node):
                                  common.stream_qos(), callback_group=group)
         self.create_subscription(CableState, common.TOPIC_CABLE_STATE, self.live.on_cable_state,
                                  common.latched_qos(common.STREAM_DEPTH), callback_group=group)
+        self.callback_group = group
+        self.plans = PlanForecaster(self, self.model, case, self.settings, str(p["plan_joint"]),
+                                    float(p["plan_start_tolerance"]), float(p["plan_start_angle_tolerance"])) \
+            if p["forecast_plans"] else None
         self.action_name = self.resolve_topic_name(str(p["action_name"]))
         self.server = ActionServer(
             self, CheckTrajectory, str(p["action_name"]), execute_callback=self.execute,
@@ -208,11 +222,15 @@ class TrajectoryChecker(Node):
         self.get_logger().info(
             f"serving the CheckTrajectory action {self.action_name} for robot {case.robot.name} "
             f"({self.model.n_cables} cables), "
-            f"controller {case.controller.path}, tracker {case.tracker.path}")
+            f"controller {case.controller.path}, tracker {case.tracker.path}"
+            + (f"; forecasting the plans on {self.plans.plan_sub.topic_name} on {self.plans.pub.topic_name}"
+               if self.plans is not None else ""))
 
     def destroy_node(self) -> None:
         """Stop serving (the action server first), then the node."""
         self.server.destroy()
+        if self.plans is not None:
+            self.plans.stop()
         super().destroy_node()
 
     def on_goal(self, goal: CheckTrajectory.Goal) -> GoalResponse:  # noqa: ARG002 (rclpy's signature)

@@ -1,0 +1,134 @@
+"""Warnings ahead of time: the FORECAST slack alarms of a plan's forecast, and their withdrawal.
+
+The live suite forecasts every plan winch_sim accepts (:mod:`cdpr_monitor.nodes.plan_forecast`,
+in trajectory_checker) and the certifier turns each forecast into one warning per cable that the
+forecast says goes slack (:mod:`cdpr_monitor.nodes.forecast_alarms`).  This module is the rule,
+without ROS:
+
+* :func:`to_simulated_time`: a forecast change's enclosure (plan time, s) shifted to simulated
+  time by the plan's start, rounded outward (so it still encloses the event time);
+* :func:`slack_warnings`: the warnings of a forecast's changes at the certifier's simulated time
+  ``now``: one per cable of each change's ``cables_slack``; WARN, ERROR when fewer than 6 cables
+  stay taut or no quasi-static configuration follows (as the live CABLE_BECAME_SLACK); the lead
+  time ``t_lower - now`` (s); a change whose enclosure is wholly past (``t_upper <= now``) gets
+  none (the live alarms have said it), one whose enclosure has begun gets a negative lead time;
+  the text says when the change or the forecast's verdict is not certified;
+* :class:`RaisedWarnings`: the warnings raised per plan, so that a withdrawn forecast (a plan
+  replaced from a time on) names the warnings it withdraws.
+
+Cables are one-based here (the messages' convention); times in s.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Sequence
+from typing import NamedTuple
+
+__all__ = [
+    "ERROR",
+    "FULL_SET",
+    "INFO",
+    "WARN",
+    "ForecastChange",
+    "RaisedWarnings",
+    "SlackWarning",
+    "slack_warnings",
+    "to_simulated_time",
+]
+
+INFO, WARN, ERROR = 0, 1, 2  # SlackAlarm severities
+FULL_SET = 6  # fewer taut cables: the pose is not fully controlled (section II-E)
+CAUSE_QUASI_STATIC_END = 3  # ConfigurationChange.QUASI_STATIC_END
+
+
+class ForecastChange(NamedTuple):
+    """A forecast configuration change (the fields of a ``cdpr_msgs/ConfigurationChange``):
+    enclosure ``[t_lower, t_upper]`` (s, simulated time), labels before / after ('' after: not
+    established), one-based taut cables before / after, the cables that become slack, the cause
+    value and its cable, ``certified`` and the reason."""
+
+    t_lower: float
+    t_upper: float
+    before: str
+    after: str
+    taut_before: tuple[int, ...]
+    taut_after: tuple[int, ...]
+    cables_slack: tuple[int, ...]
+    cause: int
+    cable: int
+    certified: bool
+    reason: str = ""
+
+
+class SlackWarning(NamedTuple):
+    """One FORECAST alarm: ``cable`` (one-based) will leave the taut set in ``[t_lower,
+    t_upper]`` (s, simulated time); ``lead_time`` = ``t_lower - now`` (s); ``certified``: the
+    change's flag; ``severity`` WARN / ERROR; ``message`` the alarm's text."""
+
+    cable: int
+    t_lower: float
+    t_upper: float
+    lead_time: float
+    certified: bool
+    severity: int
+    message: str
+
+
+def to_simulated_time(start: float, t_lower: float, t_upper: float) -> tuple[float, float]:
+    """``[start + t_lower, start + t_upper]`` (s) rounded outward (one ulp each way when the sum
+    is not exact; ``start`` 0 changes nothing)."""
+    if start == 0.0:
+        return float(t_lower), float(t_upper)
+    lo, hi = start + t_lower, start + t_upper
+    return math.nextafter(lo, -math.inf), math.nextafter(hi, math.inf)
+
+
+def _time(t: float) -> str:
+    return f"{t:.9f}".rstrip("0").rstrip(".")
+
+
+def slack_warnings(changes: Iterable[ForecastChange], now: float, plan: int, outcome: str,
+                   reason: str = "") -> list[SlackWarning]:
+    """The FORECAST warnings of the changes of plan ``plan``'s forecast (overall verdict name
+    ``outcome``, e.g. ``CERTIFIED``, and ``reason`` when not) at simulated time ``now`` (s), in
+    the changes' order, then by cable (see the module docstring)."""
+    out: list[SlackWarning] = []
+    verdict = "" if outcome == "CERTIFIED" else f"; the forecast is {outcome}" + (f": {reason}" if reason else "")
+    for c in changes:
+        if not c.cables_slack or c.t_upper <= now:
+            continue
+        stay = len(c.taut_after) if c.after else len(c.taut_before) - len(c.cables_slack)
+        qse = c.cause == CAUSE_QUASI_STATIC_END
+        severity = ERROR if stay < FULL_SET or qse else WARN
+        left = (f"{stay} cables stay taut" if c.after else
+                "no quasi-static configuration follows" if qse else "successor not established")
+        lead = c.t_lower - now
+        when = (f"in {lead:.6g} s" if lead > 0.0 else f"late: the enclosure began {-lead:.6g} s ago")
+        span = (f"[{_time(c.t_lower)}, {_time(c.t_upper)}] s "
+                f"({'certified' if c.certified else 'NOT certified' + (': ' + c.reason if c.reason else '')})")
+        for cable in c.cables_slack:
+            out.append(SlackWarning(
+                int(cable), c.t_lower, c.t_upper, lead, bool(c.certified), severity,
+                f"forecast (plan {plan}): cable {cable} goes slack {when}, {span}: {c.before} -> {c.after or '?'}; "
+                f"{left}{verdict}"))
+    return out
+
+
+class RaisedWarnings:
+    """The warnings raised so far, per plan (for withdrawals)."""
+
+    def __init__(self) -> None:
+        self._by_plan: dict[int, list[SlackWarning]] = {}
+
+    def add(self, plan: int, warnings: Sequence[SlackWarning]) -> None:
+        """Record the warnings raised for ``plan``."""
+        self._by_plan.setdefault(plan, []).extend(warnings)
+
+    def withdraw(self, plan: int, t_from: float) -> list[SlackWarning]:
+        """Forget and return the warnings of ``plan`` whose enclosure begins at or after
+        ``t_from`` (s): those a replacement of the plan there withdraws."""
+        kept = self._by_plan.get(plan, [])
+        gone = [w for w in kept if w.t_lower >= t_from]
+        self._by_plan[plan] = [w for w in kept if w.t_lower < t_from]
+        return gone
