@@ -82,9 +82,14 @@ def test_forecast_alarms_come_first_and_the_live_changes_lie_in_the_forecast(sui
     fl = suite.add(ForecastListener)
     suite.start()
     sim = _start_winch(venv_dir, tmp_path, "duration:=0.6", "rate:=0.001")
-    checker = cert = None
+    checker: Any = None
+    cert: Any = None
     try:
+        # the forecaster hears the plans as winch_sim does (a planner latches only its last plan)
+        checker = Proc(venv_dir, tmp_path / "trajectory_checker.log", "trajectory_checker")
         wait_for(lambda: bool(planner.events("holding")), TIMEOUT, "winch_sim holding")
+        wait_for(lambda: planner.pub.get_subscription_count() >= 2, TIMEOUT, "winch_sim and trajectory_checker "
+                 "subscribed to planned_trajectory")
         reply = planner.send(_pick_and_place())
         assert reply.message.startswith("plan 1 accepted: 4 points, from 0 s to 0.6 s"), reply.message
         jumped = _msg([_point(0.0, (1.0, 0.02, 2.0)), _point(0.3, (1.0, 0.1, 2.0))], stamp=0.3)
@@ -92,8 +97,9 @@ def test_forecast_alarms_come_first_and_the_live_changes_lie_in_the_forecast(sui
         assert _level(reply) == ERROR, reply.message
         assert "plan 2 refused" in reply.message, reply.message
 
-        checker = Proc(venv_dir, tmp_path / "trajectory_checker.log", "trajectory_checker")
-        wait_for(lambda: any(f.kind == Forecast.FORECAST for f in fl.forecasts), TIMEOUT, "plan 1's forecast")
+        wait_for(lambda: any(f.kind == Forecast.FORECAST for f in fl.forecasts) or "Traceback" in checker.text(),
+                 TIMEOUT, "plan 1's forecast")
+        assert fl.forecasts, checker.text()
         forecast = next(f for f in fl.forecasts if f.kind == Forecast.FORECAST)
         assert (forecast.plan, forecast.plan_start) == (1, 0.0)
         assert forecast.outcome_name == "CERTIFIED", (forecast.outcome_name, forecast.reason)

@@ -156,8 +156,11 @@ class PlanForecaster:
             msg = self._find(values)
             if msg is None:
                 self._unmatched.append(values)
+                self.node.get_logger().info(f"plan {plan} accepted by winch_sim: its message not heard yet "
+                                            f"(stamp {values.get('stamp_s')} s, {values.get('points')} points)")
                 return
             self._seen.add(plan)
+        self.node.get_logger().info(f"plan {plan} accepted by winch_sim from {start:.9g} s: forecasting it")
         earlier = [values.get("replaces", "")] + [s.strip() for s in values.get("superseded", "").split(",")]
         for name in earlier:
             if name.startswith("plan "):
