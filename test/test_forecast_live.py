@@ -154,3 +154,90 @@ def test_forecast_alarms_come_first_and_the_live_changes_lie_in_the_forecast(sui
         if got.certified:
             assert want.t_lower <= got.t_lower and got.t_upper <= want.t_upper, (got, want)
     assert all(c.certified for c in live)
+
+
+@pytest.mark.slow
+def test_a_replaced_plan_withdraws_its_forecast_and_the_new_one_is_forecast_from_the_live_state(
+        suite: Suite, tmp_path: Path, venv_dir: Path) -> None:
+    """Plan 1 (the pick-and-place) is forecast and warned as above; plan 2, stamped 0.3 s,
+    continues plan 1's desired pose there and goes elsewhere: winch_sim accepts it, so
+    trajectory_checker withdraws plan 1's forecast from 0.3 s (the certifier's INFO FORECAST
+    alarm names the cables of the warnings it withdraws: those of plan 1's changes after 0.3 s)
+    and forecasts plan 2 from the certified state at the end of the segment ending at 0.3 s; the
+    live changes after 0.3 s are plan 2's forecast's (same configurations), each certified live
+    enclosure meeting the forecast's: from a live state the forecast simulates the controller on
+    data equal to winch_sim's up to rounding (the state read from the WinchState, the plan's time
+    shifted by 0.3 s), so the two enclosures of one change agree to about 1e-12 s but neither
+    need hold the other (docs/forecast.md)."""
+    from cdpr_monitor.nodes.plan_msgs import trajectory_from_msg
+    from test_startup import Proc
+
+    planner = suite.add(Planner)
+    listener = suite.add(Listener)
+    fl = suite.add(ForecastListener)
+    suite.start()
+    sim = _start_winch(venv_dir, tmp_path, "duration:=0.8", "rate:=0.001")
+    checker: Any = None
+    cert: Any = None
+    try:
+        checker = Proc(venv_dir, tmp_path / "trajectory_checker.log", "trajectory_checker")
+        wait_for(lambda: bool(planner.events("holding")), TIMEOUT, "winch_sim holding")
+        wait_for(lambda: planner.pub.get_subscription_count() >= 2, TIMEOUT, "winch_sim and trajectory_checker "
+                 "subscribed to planned_trajectory")
+        plan1 = _pick_and_place()
+        assert "plan 1 accepted" in planner.send(plan1).message
+        wait_for(lambda: any(f.kind == Forecast.FORECAST for f in fl.forecasts), TIMEOUT, "plan 1's forecast")
+        first = fl.forecasts[0]
+        cert = Proc(venv_dir, tmp_path / "certifier.log", "certifier")
+        n_slack = sum(len(c.cables_slack) for c in first.changes)
+        wait_for(lambda: sum(a.kind == SlackAlarm.FORECAST for a in listener.alarms) >= n_slack, TIMEOUT,
+                 "plan 1's FORECAST alarms")
+
+        p, r = trajectory_from_msg(plan1).pose(0.3)
+        q = tuple(float(v) for v in quaternion_from_rotation(r))
+        plan2 = _msg([_point(0.0, tuple(float(v) for v in p), q),  # type: ignore[arg-type]
+                      _point(0.4, (0.9, 0.05, 2.05))], stamp=0.3)
+        reply = planner.send(plan2)
+        assert "plan 2 accepted" in reply.message and "takes over from plan 1" in reply.message, reply.message
+        wait_for(lambda: any(f.kind == Forecast.WITHDRAWN for f in fl.forecasts), TIMEOUT, "plan 1's withdrawal")
+        withdrawn = next(f for f in fl.forecasts if f.kind == Forecast.WITHDRAWN)
+        assert (withdrawn.plan, withdrawn.withdrawn_from) == (1, 0.3)
+        gone = sorted({cable for c in first.changes if c.t_lower >= 0.3 for cable in c.cables_slack})
+
+        def info() -> list[SlackAlarm]:
+            return [a for a in listener.alarms if a.kind == SlackAlarm.FORECAST and a.severity == SlackAlarm.INFO]
+
+        wait_for(lambda: bool(info()), TIMEOUT, "the certifier's withdrawal alarm")
+        assert list(info()[0].cables) == gone and "forecast of plan 1 withdrawn from 0.3 s" in info()[0].message
+
+        fl.set_rate(0.02)  # the certifier reaches 0.3 s in about 15 s of wall time
+        wait_for(lambda: any(f.plan == 2 and f.kind != Forecast.WITHDRAWN for f in fl.forecasts), TIMEOUT,
+                 "plan 2's forecast")
+        fl.set_rate(0.0)
+        assert sim.wait(TIMEOUT) == 0, sim.text()
+        wait_for(lambda: len(listener.states) >= 800, TIMEOUT, "800 CableStates")
+    finally:
+        for p_ in (sim, cert, checker):
+            if p_ is not None:
+                p_.kill()
+    assert "Traceback" not in sim.text() + cert.text() + checker.text()
+    second = next(f for f in fl.forecasts if f.plan == 2)
+    assert second.kind == Forecast.FORECAST, (second.kind, second.reason)
+    assert second.plan_start == 0.3 and "the certified state at the end of segment 299" in second.start, second.start
+    live = [c for c in listener.changes if c.t_lower >= 0.3 and c.t_upper <= second.checked_until]
+    predicted = list(second.changes)
+    assert _pairs(live) == _pairs(predicted), (_pairs(live), _pairs(predicted))
+    for got, want in zip(live, predicted):
+        if got.certified and want.certified:
+            # both enclose the event time of their own data: they meet; measured, they agree to about
+            # 1e-12 s (enclosures 1e-6 s wide), not one inside the other (docs/forecast.md)
+            assert want.t_lower <= got.t_upper and got.t_lower <= want.t_upper, (got, want)
+            assert abs(got.t_lower - want.t_lower) < 1e-9 and abs(got.t_upper - want.t_upper) < 1e-9, (got, want)
+    # plan 2's warnings: one per cable its forecast says goes slack
+    plan2_alarms = [a for a in listener.alarms if a.kind == SlackAlarm.FORECAST and "(plan 2)" in a.message]
+    # plan 2's warnings: one per cable its forecast says goes slack, but for changes already past when
+    # the certifier heard the forecast (the forecast of a live start is made while the run goes on)
+    expected = [[c] for ch in predicted for c in ch.cables_slack]
+    got = [list(a.cables) for a in plan2_alarms]
+    assert got == expected[len(expected) - len(got):], (got, expected)
+    assert all(a.lead_time <= a.t_lower - 0.3 for a in plan2_alarms)

@@ -139,7 +139,12 @@ def test_fields_and_types():
         "header", "t_lower", "t_upper", "configuration_before", "configuration_after",
         "taut_before", "taut_after", "cause", "cable", "certified", "reason", "cables_taut", "cables_slack"}
     assert set(SlackAlarm.get_fields_and_field_types()) == {
-        "header", "t", "cables", "kind", "severity", "message", "t_lower", "t_upper", "certified"}
+        "header", "t", "cables", "kind", "severity", "message", "t_lower", "t_upper", "certified", "lead_time"}
+    assert SlackAlarm.FORECAST == 6 and SlackAlarm().lead_time == 0.0
+    from cdpr_msgs.msg import Forecast
+
+    assert (Forecast.FORECAST, Forecast.WITHDRAWN, Forecast.NOT_FORECAST) == (0, 1, 2)
+    assert Forecast.get_fields_and_field_types()["changes"] == "sequence<cdpr_msgs/ConfigurationChange>"
     fields = Withdrawal.get_fields_and_field_types()
     assert fields["sequences"] == "sequence<uint64>" and fields["statuses"] == "sequence<uint8>"
     assert fields["changes"] == "sequence<cdpr_msgs/ConfigurationChange>"
