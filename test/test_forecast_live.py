@@ -167,8 +167,8 @@ def test_a_replaced_plan_withdraws_its_forecast_and_the_new_one_is_forecast_from
     live changes after 0.3 s are plan 2's forecast's (same configurations), each certified live
     enclosure meeting the forecast's: from a live state the forecast simulates the controller on
     data equal to winch_sim's up to rounding (the state read from the WinchState, the plan's time
-    shifted by 0.3 s), so the two enclosures of one change agree to about 1e-12 s but neither
-    need hold the other (docs/forecast.md)."""
+    shifted by 0.3 s) with a tracker that starts afresh there, so the two enclosures of one change
+    agree to about 1e-9 s but neither need hold the other (docs/forecast.md)."""
     from cdpr_monitor.nodes.plan_msgs import trajectory_from_msg
     from test_startup import Proc
 
@@ -229,10 +229,10 @@ def test_a_replaced_plan_withdraws_its_forecast_and_the_new_one_is_forecast_from
     assert _pairs(live) == _pairs(predicted), (_pairs(live), _pairs(predicted))
     for got, want in zip(live, predicted):
         if got.certified and want.certified:
-            # both enclose the event time of their own data: they meet; measured, they agree to about
-            # 1e-12 s (enclosures 1e-6 s wide), not one inside the other (docs/forecast.md)
+            # both enclose the event time (of data equal up to rounding): they meet; measured, their ends
+            # are about 1e-9 s apart (enclosures 1e-6 s wide), neither inside the other (docs/forecast.md)
             assert want.t_lower <= got.t_upper and got.t_lower <= want.t_upper, (got, want)
-            assert abs(got.t_lower - want.t_lower) < 1e-9 and abs(got.t_upper - want.t_upper) < 1e-9, (got, want)
+            assert abs(got.t_lower - want.t_lower) < 1e-7 and abs(got.t_upper - want.t_upper) < 1e-7, (got, want)
     # plan 2's warnings: one per cable its forecast says goes slack
     plan2_alarms = [a for a in listener.alarms if a.kind == SlackAlarm.FORECAST and "(plan 2)" in a.message]
     # plan 2's warnings: one per cable its forecast says goes slack, but for changes already past when

@@ -45,8 +45,10 @@ uint8 CABLE_BECAME_TAUT=5
 # CERTIFIED: the message says so); lead_time = t_lower minus the certifier's simulated time when
 # it published. INFO (cables = those of the alarms withdrawn, lead_time 0): a forecast withdrawn
 # (its plan replaced or superseded): its FORECAST alarms from the message's time on no longer
-# hold. Changes whose enclosure is wholly past when the forecast arrives get none (the live
-# alarms have said it); one whose enclosure has begun is published with lead_time < 0.
+# hold; INFO (cables empty) when a plan could not be forecast (the message says why). Changes
+# whose enclosure is wholly past when the forecast arrives get none (the live alarms have said
+# it); one whose enclosure has begun is published with lead_time < 0. The forecast changes are
+# on `forecast` only, never on configuration_change.
 uint8 FORECAST=6
 
 # Severity values (mirror diagnostic_msgs/DiagnosticStatus levels OK/WARN/ERROR)
