@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import os
 import signal
+import subprocess
 import time
 from pathlib import Path
 
@@ -27,7 +28,11 @@ def test_a_signal_at_any_moment_of_the_start_stops_the_node(tmp_path: Path, venv
         try:
             time.sleep(delay)
             os.killpg(os.getpgid(proc.pid), sig)
-            rc = proc.wait(60.0)
+            try:
+                rc = proc.wait(60.0)
+            except subprocess.TimeoutExpired:
+                raise AssertionError(f"signalled {delay} s after its start, still running 60 s later:\n"
+                                     f"{proc.text()}") from None
         finally:
             proc.kill()
         assert rc in (0, 130, -sig), (delay, rc, proc.text())

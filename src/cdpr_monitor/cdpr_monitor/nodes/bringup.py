@@ -82,6 +82,8 @@ def main(args: Sequence[str] | None = None) -> int:
     file, 130 / 143 after SIGINT / SIGTERM (the bag is closed and the report printed)."""
     opts, ros_args = build_parser().parse_known_args(list(sys.argv[1:] if args is None else args))
     context = Context()
+    stop = common.StopSignals()
+    stop.arm()  # before rclpy.init and the nodes (see common.run_main)
     try:
         rclpy.init(args=["bringup", *ros_args], context=context,
                    signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
@@ -91,13 +93,14 @@ def main(args: Sequence[str] | None = None) -> int:
     # ROS arguments (-p, --params-file) go to every node: a parameter is refused only if no
     # node of the three declares it, and goes to each node that does
     shared = {*Certifier_PARAMETERS, *WinchSim_PARAMETERS, *Recorder_PARAMETERS, *JointInput_PARAMETERS}
-    stop = common.StopSignals()
     nodes: list[Node] = []
     recorder: Recorder | None = None
     joints: JointInput | None = None
     status = 0
     try:
-        stop.arm()  # before the nodes are built (see common.run_main)
+        if stop.requested:
+            print("bringup: interrupted while starting", file=sys.stderr)
+            return 130
         try:
             listener = ChangeListener(context=context)
             nodes.append(listener)

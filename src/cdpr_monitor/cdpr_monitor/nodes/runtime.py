@@ -206,6 +206,10 @@ def run_main(prog: str, ros_args: Sequence[str], factory: Callable[[], Any], exe
     from rclpy.signals import SignalHandlerOptions
 
     stop = StopSignals()
+    # armed before rclpy.init and the node: a SIGINT / SIGTERM while the node starts is kept, not
+    # raised as a KeyboardInterrupt in the middle of rclpy's initialisation (seen on a loaded
+    # machine: a joint_input signalled while it started went on, or never exited)
+    stop.arm()
     try:
         rclpy.init(args=[prog, *ros_args], signal_handler_options=SignalHandlerOptions.NO)
     except START_ERRORS as err:
@@ -213,10 +217,9 @@ def run_main(prog: str, ros_args: Sequence[str], factory: Callable[[], Any], exe
         return 2
     node = None
     try:
-        # armed before the node is built: a SIGINT / SIGTERM while it starts is kept, not raised
-        # as a KeyboardInterrupt that code called from rclpy's C++ layer may swallow (seen once on
-        # a loaded machine: a joint_input stopped while it created its subscriptions went on)
-        stop.arm()
+        if stop.requested:
+            print(f"{prog}: interrupted while starting", file=sys.stderr)
+            return 130
         try:
             node = factory()
         except START_ERRORS as err:
