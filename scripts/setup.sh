@@ -223,7 +223,25 @@ if [ ! -x "\$lib/\$1" ] || [ ! -f "\$lib/\$1" ]; then
   echo "cdpr-run: no executable '\$1' in package cdpr_monitor (cdpr-run --help lists them)" >&2
   exit 2
 fi
+# a SIGINT / SIGTERM while the environment is sourced (its helpers run as child processes, which
+# may end without dying of it: bash then goes on) is kept, and ends the run before the node
+# starts, as it would have ended the node (it would otherwise start and never see the signal)
+signalled=0
+trap 'signalled=130' INT
+trap 'signalled=143' TERM
+set +e
 . "$VENV/bin/cdpr-env"
+sourced=\$?
+set -e
+trap - INT TERM
+if [ "\$signalled" != 0 ]; then
+  echo "cdpr-run: interrupted while starting" >&2
+  exit "\$signalled"
+fi
+if [ "\$sourced" != 0 ]; then
+  echo "cdpr-run: the environment did not load ($VENV/bin/cdpr-env: exit \$sourced)" >&2
+  exit "\$sourced"
+fi
 exe="\$lib/\$1"; shift
 exec "\$exe" "\$@"
 EOF

@@ -20,10 +20,12 @@ from test_startup import Proc
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
 def test_a_signal_at_any_moment_of_the_start_stops_the_node(tmp_path: Path, venv_dir: Path, sig: int) -> None:
     """joint_input (waits for a certifier that never comes) signalled at moments spread over its
-    start, from the interpreter's start to its first waiting line: it exits every time, with 0
-    (it was running) or 130 (still starting), or -signal (before ``main`` ran: the interpreter's own
+    start, from ``cdpr-run`` sourcing the environment (a signal there once went to the
+    environment's helper processes only, and the node then started) to its first waiting line: it
+    exits every time, with 0 (it was running), 130 (still starting), 128 + signal (``cdpr-run``
+    before the node), or -signal (before ``main`` ran: the interpreter's own
     handling, a KeyboardInterrupt while the modules import)."""
-    for k, delay in enumerate((0.2, 0.6, 1.0, 1.5, 2.0, 3.0)):
+    for k, delay in enumerate((0.05, 0.1, 0.2, 0.3, 0.6, 1.0, 1.5, 2.0, 3.0)):
         proc = Proc(venv_dir, tmp_path / f"joint_input_{k}.log", "joint_input")
         try:
             time.sleep(delay)
@@ -35,6 +37,8 @@ def test_a_signal_at_any_moment_of_the_start_stops_the_node(tmp_path: Path, venv
                                      f"{proc.text()}") from None
         finally:
             proc.kill()
-        assert rc in (0, 130, -sig), (delay, rc, proc.text())
-        if rc != -sig:  # Python's own KeyboardInterrupt while the modules import: before main
+        early = "Fatal Python error: init_import_site" in proc.text()  # the interpreter's own start: exit 1
+        assert rc in (0, 130, 128 + sig, -sig) or (early and rc == 1), (delay, rc, proc.text())
+        if rc not in (-sig, 128 + sig) and not early:  # before the node's main: the interpreter's own
+            # KeyboardInterrupt while the modules import, or the environment's helpers' (cdpr-run)
             assert "Traceback" not in proc.text(), proc.text()
