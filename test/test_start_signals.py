@@ -23,10 +23,14 @@ def test_a_signal_at_any_moment_of_the_start_stops_the_node(tmp_path: Path, venv
     start, from ``cdpr-run`` sourcing the environment (a signal there once went to the
     environment's helper processes only, and the node then started) to its first waiting line: it
     exits every time, with 0 (it was running), 130 (still starting), 128 + signal (``cdpr-run``
-    before the node), or -signal (before ``main`` ran: the interpreter's own
-    handling, a KeyboardInterrupt while the modules import)."""
+    before the node), or -signal (before ``main`` ran: the interpreter's own handling, a
+    KeyboardInterrupt while the modules import). Started with the default SIGINT / SIGTERM
+    dispositions a terminal gives: a suite started in the background by a non-interactive shell
+    inherits SIGINT ignored, and a process that ignores SIGINT until its ``run_main`` arms the
+    handlers loses an early one."""
     for k, delay in enumerate((0.05, 0.1, 0.2, 0.3, 0.6, 1.0, 1.5, 2.0, 3.0)):
-        proc = Proc(venv_dir, tmp_path / f"joint_input_{k}.log", "joint_input")
+        proc = Proc(venv_dir, tmp_path / f"joint_input_{k}.log", "joint_input",
+                    default_signals=True)
         try:
             time.sleep(delay)
             os.killpg(os.getpgid(proc.pid), sig)

@@ -28,16 +28,24 @@ pytestmark = pytest.mark.ros
 N = 100  # segments (0.1 s simulated: both configuration changes of the paper case)
 
 
+def _default_signals() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
 class Proc:
     """A node process; ``group``: join that process group (0: a new one of its own, in this
     session; None: a new session)."""
 
-    def __init__(self, venv_dir: Path, log: Path, exe: str, *args: str, group: int | None = None) -> None:
+    def __init__(self, venv_dir: Path, log: Path, exe: str, *args: str, group: int | None = None,
+                 default_signals: bool = False) -> None:
         self.exe = exe
         self.log = log
         self._out = open(log, "w")  # noqa: SIM115 (closed in wait)
         cmd = [str(venv_dir / "bin" / "cdpr-run"), exe, *args]
         kwargs: dict[str, object] = {"start_new_session": True} if group is None else {"process_group": group}
+        if default_signals:  # SIGINT / SIGTERM as a terminal gives them, whatever this process inherited
+            kwargs["preexec_fn"] = _default_signals
         self.p = subprocess.Popen(cmd, stdout=self._out, stderr=subprocess.STDOUT, env=dict(os.environ),
                                   **kwargs)  # type: ignore[call-overload]
 
