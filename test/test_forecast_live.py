@@ -92,13 +92,15 @@ def test_forecast_alarms_come_first_and_the_live_changes_lie_in_the_forecast(sui
                  "subscribed to planned_trajectory")
         reply = planner.send(_pick_and_place())
         assert reply.message.startswith("plan 1 accepted: 4 points, from 0 s to 0.6 s"), reply.message
+        # plan 2 only once plan 1 is forecast: the planner latches one plan (depth 1), so a plan 2
+        # sent at once can replace plan 1 in its history before trajectory_checker has read it
+        wait_for(lambda: any(f.kind == Forecast.FORECAST for f in fl.forecasts) or "Traceback" in checker.text(),
+                 TIMEOUT, "plan 1's forecast")
         jumped = _msg([_point(0.0, (1.0, 0.02, 2.0)), _point(0.3, (1.0, 0.1, 2.0))], stamp=0.3)
         reply = planner.send(jumped)
         assert _level(reply) == ERROR, reply.message
         assert "plan 2 refused" in reply.message, reply.message
 
-        wait_for(lambda: any(f.kind == Forecast.FORECAST for f in fl.forecasts) or "Traceback" in checker.text(),
-                 TIMEOUT, "plan 1's forecast")
         assert fl.forecasts, checker.text()
         forecast = next(f for f in fl.forecasts if f.kind == Forecast.FORECAST)
         assert (forecast.plan, forecast.plan_start) == (1, 0.0)

@@ -28,7 +28,9 @@ library and shifted by ``T`` to simulated time with outward rounding
 
 A plan that takes over from an earlier one (the reply's ``replaces``) or supersedes later ones
 withdraws their forecasts from its start: one WITHDRAWN message each (a running forecast of
-theirs is cancelled and not published).  A refused plan is not forecast.  Forecasts run one at a
+theirs is cancelled and not published).  A refused plan is not forecast.  An accepted plan whose
+message this node never heard (a planner latching one plan, depth 1, replaced it before this node
+read it) gets a NOT_FORECAST message saying so once a later plan is matched.  Forecasts run one at a
 time in a worker thread (a 20 s plan costs about a second of CPU), never in the certifier's
 process.
 """
@@ -160,6 +162,14 @@ class PlanForecaster:
                                             f"(stamp {values.get('stamp_s')} s, {values.get('points')} points)")
                 return
             self._seen.add(plan)
+            lost = [v for v in self._unmatched if int(v["plan"]) < plan]
+            self._unmatched = [v for v in self._unmatched if v not in lost]
+        for values_lost in lost:  # a planner's latch (depth 1) kept only a later plan
+            self._publish_not_forecast(int(values_lost["plan"]), float(values_lost["start_s"]),
+                                       float(values_lost["end_s"]),
+                                       f"its message was never heard here (stamp {values_lost.get('stamp_s')} s, "
+                                       f"{values_lost.get('points')} points) and plan {plan} came after it: a planner "
+                                       "that latches one plan (depth 1) replaced it before it was read")
         self.node.get_logger().info(f"plan {plan} accepted by winch_sim from {start:.9g} s: forecasting it")
         earlier = [values.get("replaces", "")] + [s.strip() for s in values.get("superseded", "").split(",")]
         for name in earlier:
