@@ -103,7 +103,7 @@ def test_forecast_alarms_come_first_and_the_live_changes_lie_in_the_forecast(sui
 
         assert fl.forecasts, checker.text()
         forecast = next(f for f in fl.forecasts if f.kind == Forecast.FORECAST)
-        assert (forecast.plan, forecast.plan_start) == (1, 0.0)
+        assert (forecast.plan, forecast.plan_start, forecast.enclosure_widening) == (1, 0.0, 0.0)
         assert forecast.outcome_name == "CERTIFIED", (forecast.outcome_name, forecast.reason)
         assert forecast.initial_configuration == "345678"
         assert abs(forecast.checked_until - 0.6) < 1e-9
@@ -167,10 +167,11 @@ def test_a_replaced_plan_withdraws_its_forecast_and_the_new_one_is_forecast_from
     alarm names the cables of the warnings it withdraws: those of plan 1's changes after 0.3 s)
     and forecasts plan 2 from the certified state at the end of the segment ending at 0.3 s; the
     live changes after 0.3 s are plan 2's forecast's (same configurations), each certified live
-    enclosure meeting the forecast's: from a live state the forecast simulates the controller on
-    data equal to winch_sim's up to rounding (the state read from the WinchState, the plan's time
-    shifted by 0.3 s) with a tracker that starts afresh there, so the two enclosures of one change
-    agree to about 1e-9 s but neither need hold the other (docs/forecast.md)."""
+    enclosure inside the forecast's: from a live state the forecast continues winch_sim's controller
+    (its segments bit for bit, test_forecast_continuation.py) with a tracker that starts afresh there,
+    so its certified enclosure and the live one hold the same event time, and widened by the
+    tracker's bound on the width of a change's enclosure (live_enclosure_width 0) it holds the live
+    one, no wider than that (docs/forecast.md)."""
     from cdpr_monitor.nodes.plan_msgs import trajectory_from_msg
     from test_startup import Proc
 
@@ -229,12 +230,14 @@ def test_a_replaced_plan_withdraws_its_forecast_and_the_new_one_is_forecast_from
     live = [c for c in listener.changes if c.t_lower >= 0.3 and c.t_upper <= second.checked_until]
     predicted = list(second.changes)
     assert _pairs(live) == _pairs(predicted), (_pairs(live), _pairs(predicted))
+    # the forecast continues winch_sim's controller on the same data, so both enclose the same event time;
+    # widened by live_enclosure_width (0: the tracker's bound, 1.31e-4 s) the forecast's enclosure holds
+    # every certified live one no wider than that (docs/forecast.md, "From a live state")
+    assert 1.3e-4 < second.enclosure_widening < 1.4e-4 and first.enclosure_widening == 0.0
+    assert all(c.certified for c in live) and all(c.certified for c in predicted)
     for got, want in zip(live, predicted):
-        if got.certified and want.certified:
-            # both enclose the event time (of data equal up to rounding): they meet; measured, their ends
-            # are about 1e-9 s apart (enclosures 1e-6 s wide), neither inside the other (docs/forecast.md)
-            assert want.t_lower <= got.t_upper and got.t_lower <= want.t_upper, (got, want)
-            assert abs(got.t_lower - want.t_lower) < 1e-7 and abs(got.t_upper - want.t_upper) < 1e-7, (got, want)
+        assert got.t_upper - got.t_lower <= second.enclosure_widening, got
+        assert want.t_lower <= got.t_lower and got.t_upper <= want.t_upper, (got, want)
     # plan 2's warnings: one per cable its forecast says goes slack
     plan2_alarms = [a for a in listener.alarms if a.kind == SlackAlarm.FORECAST and "(plan 2)" in a.message]
     # plan 2's warnings: one per cable its forecast says goes slack, but for changes already past when

@@ -48,3 +48,11 @@ string final_configuration
 # robot follows the model; published here only (not on configuration_change: they are forecasts,
 # not live certificates).
 cdpr_msgs/ConfigurationChange[] changes
+# FORECAST of a plan that starts after the run's start (plan_start > 0): each change's enclosure
+# is the forecast's certified one widened by this on each side, rounded outward (s;
+# trajectory_checker's live_enclosure_width): it still holds the event time, and it holds every
+# certified enclosure of the same change that the live certifier publishes on
+# configuration_change no wider than this (the two share the event time: docs/forecast.md,
+# "From a live state"). 0: not widened (a plan from the run's start: the forecast then computes
+# what the certifier computes, the same enclosures).
+float64 enclosure_widening

@@ -79,6 +79,14 @@ class WinchController:
     controller has them, are added to those cables' inverse-kinematics lengths in every
     outer-loop command (:attr:`slack_offsets`, (m,) m; None without offsets: the
     commands are then the plain inverse-kinematics ones, bit for bit).
+
+    ``first_segment`` and ``commanded`` continue a running controller: the state given is the
+    one at the start of its segment ``first_segment`` (which starts at ``first_segment *
+    inner_period`` s, with the outer loop updating at the multiples of ``inner_per_outer`` as
+    from 0), ``commanded`` (m,), m/s, the velocity command in force there (the last outer-loop
+    update's, kept when ``first_segment`` is no update; default 0, as at t = 0): from the end
+    state of a running controller's last segment the segments it generates are that
+    controller's next ones, bit for bit (the same floats, the same operations).
     """
 
     def __init__(
@@ -88,6 +96,9 @@ class WinchController:
         trajectory: Trajectory,
         initial_lengths: np.ndarray,
         initial_velocity: np.ndarray,
+        *,
+        first_segment: int = 0,
+        commanded: np.ndarray | None = None,
     ) -> None:
         self.model = model
         self.gain = float(controller.gain)
@@ -109,10 +120,18 @@ class WinchController:
         state = np.empty(3 * m + 1)
         state[:m] = np.asarray(initial_lengths, dtype=np.float64)
         state[m : 2 * m] = velocity
-        state[2 * m : 3 * m] = 0.0
+        if commanded is None:
+            state[2 * m : 3 * m] = 0.0
+        else:
+            vc = np.asarray(commanded, dtype=np.float64)
+            if vc.shape != (m,):
+                raise ValueError(f"commanded velocity: expected {m} values, got shape {vc.shape}")
+            state[2 * m : 3 * m] = vc
         state[3 * m] = self.time_constant
+        if int(first_segment) != first_segment or first_segment < 0:
+            raise ValueError(f"first segment: expected an integer >= 0, got {first_segment!r}")
         self._state = state
-        self._k = 0
+        self._k = int(first_segment)
         self._rotation_key = b""
         self._rotated = np.zeros((m, 3))
         # load the compiled end-state loop now (numba's cache; compiled by scripts/setup.sh),

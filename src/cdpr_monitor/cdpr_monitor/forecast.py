@@ -44,6 +44,7 @@ from .model import Model
 from .tracker import Tracker, TrackerSettings, initial_tracker, segment_time_range
 from .trajectory import Trajectory
 from .verdict import Cause, ConfigurationChange, DeclaredStart, Status
+from .winch import WinchSegment
 
 __all__ = [
     "AtRest",
@@ -59,6 +60,7 @@ __all__ = [
     "forecast_dict",
     "load_plan",
     "plan_duration",
+    "winch_controller",
 ]
 
 FULL_SET = 6  # a configuration with fewer taut cables is a "short" one (section II-E)
@@ -89,13 +91,38 @@ class LiveState:
     ``configuration``: the zero-based taut cables certified there (declared to the tracker:
     proved or refused at t = 0); ``position`` (3,), m, world frame, and ``rotation`` (3, 3),
     platform to world: the certified pose (the mid pose of the last certified box), only the
-    start of the pose search (None: the plan's first pose)."""
+    start of the pose search (None: the plan's first pose).
+
+    ``sequence`` (None: a fresh controller in plan time): the forecast **continues a running
+    controller** (winch_sim's) whose next segment is number ``sequence``: its segments are
+    numbered, timed and commanded on that controller's simulated clock (segment k from
+    ``k * inner_period`` s, an outer-loop update at each multiple of ``inner_per_outer``, the
+    plan's pose at ``t - plan_start``: :meth:`cdpr_monitor.plan.Plan.pose`), from the command
+    ``commanded`` (m,), m/s, in force there; every time of the :class:`Forecast` is then that
+    simulated time.  With the end state of the controller's segment ``sequence - 1``
+    (:meth:`after`), the forecast's winch segments are the controller's next ones bit for bit
+    (``test/test_forecast_continuation.py``).  ``plan_start`` (s, simulated time): the plan's
+    start as the controller's plan sequence holds it (the same float)."""
 
     lengths: np.ndarray
     velocities: np.ndarray
     configuration: tuple[int, ...]
     position: np.ndarray | None = None
     rotation: np.ndarray | None = None
+    sequence: int | None = None
+    commanded: np.ndarray | None = None
+    plan_start: float = 0.0
+
+    @classmethod
+    def after(cls, segment: WinchSegment, configuration: tuple[int, ...], plan_start: float,
+              position: np.ndarray | None = None, rotation: np.ndarray | None = None) -> LiveState:
+        """The state of a running controller at the end of its (exact) ``segment``: lengths and
+        velocities there (:meth:`~cdpr_monitor.winch.WinchSegment.length_at` and ``velocity_at``
+        of its duration, the floats the controller computes), its command kept, the next segment
+        ``segment.sequence + 1``; ``configuration`` (zero-based) and the pose as above."""
+        d = segment.duration
+        return cls(segment.length_at(d), segment.velocity_at(d), tuple(configuration), position, rotation,
+                   int(segment.sequence) + 1, np.array(segment.commanded, dtype=np.float64), float(plan_start))
 
 
 @dataclass(frozen=True)
@@ -179,7 +206,10 @@ class Forecast:
     none was declared); ``changes``; ``short_stretches``; ``quasi_static_end``: the first
     certified QUASI_STATIC_END change or None; ``cables``: one :class:`CableExtremes` per cable;
     ``final``: the configuration at the end (None: lost); ``status_counts``: segments per
-    status name; ``verdict``; ``segments``: segments checked."""
+    status name; ``verdict``; ``segments``: segments checked; ``start_time``: the plan's start on
+    the forecast's clock (s): 0, plan time, unless the forecast continues a running controller
+    (:attr:`LiveState.sequence`): then every time here (``checked`` too) is that controller's
+    simulated time and the plan starts at ``start_time``, its first segment's start."""
 
     duration: float
     checked: float
@@ -193,6 +223,7 @@ class Forecast:
     status_counts: tuple[tuple[str, int], ...]
     verdict: OverallVerdict
     segments: int
+    start_time: float = 0.0
 
 
 def load_plan(path: str | Any, n_cables: int, robot: Any = None) -> tuple[Trajectory, Any]:
@@ -233,9 +264,10 @@ def _configuration(taut: Any, n_cables: int, what: str) -> tuple[int, ...]:
     return cables
 
 
-def _start(model: Model, trajectory: Trajectory, start: AtRest | LiveState,
-           settings: TrackerSettings) -> tuple[np.ndarray, np.ndarray, Tracker]:
-    """Initial lengths (m), velocities (m/s) and the tracker of a start."""
+def _start_state(model: Model, trajectory: Trajectory, start: AtRest | LiveState
+                 ) -> tuple[np.ndarray, np.ndarray, tuple[int, ...] | None, np.ndarray]:
+    """Initial lengths (m), velocities (m/s), the declared configuration and the pose
+    unknowns of the search's start, of a start."""
     m = model.n_cables
     p, rot = trajectory.pose(0.0)
     if isinstance(start, AtRest):
@@ -254,16 +286,53 @@ def _start(model: Model, trajectory: Trajectory, start: AtRest | LiveState,
             rot = np.asarray(start.rotation, dtype=np.float64)
             if rot.shape != (3, 3) or not np.all(np.isfinite(rot)):
                 raise ForecastError(f"live state rotation: expected a finite 3x3 matrix, got {rot.shape}")
+        if start.sequence is not None:
+            if int(start.sequence) != start.sequence or start.sequence < 0:
+                raise ForecastError(f"live state sequence: expected an integer >= 0, got {start.sequence!r}")
+            if start.commanded is not None:
+                _vector(start.commanded, m, "live state commanded velocities")
+            if not math.isfinite(start.plan_start):
+                raise ForecastError(f"live state plan_start: expected a finite time, got {start.plan_start!r}")
     try:
         model.check_lengths(lengths, "start lengths")
     except ValueError as err:
         raise ForecastError(str(err)) from None
-    x0 = unknowns_from_pose(model, p, rot)
+    return lengths, velocities, taut, np.asarray(unknowns_from_pose(model, p, rot), dtype=np.float64)
+
+
+def _start(model: Model, trajectory: Trajectory, start: AtRest | LiveState,
+           settings: TrackerSettings) -> tuple[np.ndarray, np.ndarray, Tracker]:
+    """Initial lengths (m), velocities (m/s) and the tracker of a start."""
+    lengths, velocities, taut, x0 = _start_state(model, trajectory, start)
     if taut is None:
-        tracker = Tracker(model=model, settings=settings, taut=None, guess=np.asarray(x0, dtype=np.float64))
+        tracker = Tracker(model=model, settings=settings, taut=None, guess=x0)
     else:
         tracker = initial_tracker(model, settings, taut, x0)
     return lengths, velocities, tracker
+
+
+def _controller(model: Model, controller: Any, trajectory: Trajectory, start: AtRest | LiveState,
+                lengths: np.ndarray, velocities: np.ndarray) -> WinchController:
+    try:
+        if isinstance(start, LiveState) and start.sequence is not None:
+            from .plan import Plan
+
+            # the running controller's clock: the plan evaluated at t - plan_start as its plan sequence does
+            plan = Plan(float(start.plan_start), trajectory)  # type: ignore[arg-type]
+            return WinchController(model, controller, plan, lengths, velocities, first_segment=int(start.sequence),
+                                   commanded=start.commanded)
+        return WinchController(model, controller, trajectory, lengths, velocities)
+    except ValueError as err:
+        raise ForecastError(str(err)) from None
+
+
+def winch_controller(model: Model, controller: Any, trajectory: Trajectory,
+                     start: AtRest | LiveState) -> WinchController:
+    """The winch controller a forecast of ``trajectory`` from ``start`` simulates (its
+    :meth:`~cdpr_monitor.controller.WinchController.next_segment` gives the forecast's
+    segments in order); :class:`ForecastError` for a bad start."""
+    lengths, velocities, _, _ = _start_state(model, trajectory, start)
+    return _controller(model, controller, trajectory, start, lengths, velocities)
 
 
 def _changed(e: ConfigurationChange) -> Change:
@@ -310,10 +379,9 @@ def check_trajectory(
     if not math.isfinite(total) or total <= 0.0:
         raise ForecastError(f"duration: expected a positive number of seconds, got {duration!r}")
     lengths, velocities, tracker = _start(model, trajectory, start, settings)
-    try:
-        ctl = WinchController(model, controller, trajectory, lengths, velocities)
-    except ValueError as err:
-        raise ForecastError(str(err)) from None
+    ctl = _controller(model, controller, trajectory, start, lengths, velocities)
+    first = int(start.sequence) if isinstance(start, LiveState) and start.sequence is not None else 0
+    t0 = ctl.segment_start(first)  # the plan's start on the forecast's clock (0: plan time)
     is_cancelled = _cancelled(cancel)
     n = max(1, round(total / ctl.inner_period))
     process = tracker.process
@@ -329,8 +397,8 @@ def check_trajectory(
     # segments (sequence, status) in which the configuration held is not certified (for stretches)
     uncertified_at: list[float] = []
     cancelled = False
-    checked = 0.0
-    next_progress = progress_period
+    checked = t0
+    next_progress = t0 + progress_period
     segments = 0
     for _ in range(n):
         if is_cancelled():
@@ -366,43 +434,45 @@ def check_trajectory(
         progress(checked)
     changes = tuple(_changed(e) for e in events)
     declared = tracker.declared_start
-    initial = _initial(declared, changes)
+    initial = _initial(declared, changes, t0)
     return Forecast(
         duration=total,
         checked=checked,
         initial=initial,
         declared_start=declared,
         changes=changes,
-        short_stretches=_short_stretches(initial, declared, changes, uncertified_at, checked),
+        short_stretches=_short_stretches(initial, declared, changes, uncertified_at, checked, t0),
         quasi_static_end=next((c for c in changes if c.event.cause == Cause.QUASI_STATIC_END and c.event.certified),
                               None),
         cables=_extremes(model.n_cables, kept),
         final=tracker.taut,
         status_counts=tuple(sorted((Status(k).name, v) for k, v in counts.items())),
-        verdict=_overall(cancelled, first_bad, bad, changes, declared, checked),
+        verdict=_overall(cancelled, first_bad, bad, changes, declared, checked, first, t0),
         segments=segments,
+        start_time=t0,
     )
 
 
-def _initial(declared: DeclaredStart | None, changes: tuple[Change, ...]) -> tuple[int, ...] | None:
-    """The configuration certified at t = 0: a proved declared start, or a certified
-    acquisition at the first segment's start."""
+def _initial(declared: DeclaredStart | None, changes: tuple[Change, ...], t0: float = 0.0) -> tuple[int, ...] | None:
+    """The configuration certified at the plan's start ``t0`` (s): a proved declared start, or a
+    certified acquisition at the first segment's start."""
     if declared is not None and declared.proved:
         return declared.taut
     if changes:
         e = changes[0].event
-        if e.cause == Cause.REACQUIRED and e.certified and e.t_upper <= 0.0 and e.after:
+        if e.cause == Cause.REACQUIRED and e.certified and e.t_upper <= t0 and e.after:
             return e.after
     return None
 
 
 def _short_stretches(initial: tuple[int, ...] | None, declared: DeclaredStart | None, changes: tuple[Change, ...],
-                     uncertified_at: list[float], end: float) -> tuple[ShortStretch, ...]:
-    """The stretches in configurations of fewer than 6 cables, bounded by the changes."""
+                     uncertified_at: list[float], end: float, t0: float = 0.0) -> tuple[ShortStretch, ...]:
+    """The stretches in configurations of fewer than 6 cables, bounded by the changes (the plan
+    starts at ``t0``, s)."""
     out: list[ShortStretch] = []
     current = initial if initial is not None else (declared.taut if declared is not None and not declared.refused
                                                   else None)
-    since = (0.0, 0.0)
+    since = (t0, t0)
     since_certified = initial is not None
 
     def close(until: tuple[float, float], until_certified: bool) -> None:
@@ -468,7 +538,7 @@ def _extremes(n_cables: int, kept: _Kept) -> tuple[CableExtremes, ...]:
 
 
 def _overall(cancelled: bool, first_bad: Any, bad: int, changes: tuple[Change, ...],
-             declared: DeclaredStart | None, checked: float) -> OverallVerdict:
+             declared: DeclaredStart | None, checked: float, first: int = 0, t0: float = 0.0) -> OverallVerdict:
     """One verdict: QUASI_STATIC_END if one is certified before anything uncertified; else the
     first segment or change not certified; else CANCELLED or CERTIFIED."""
     first_change = next((c.event for c in changes if not c.event.certified), None)
@@ -485,11 +555,11 @@ def _overall(cancelled: bool, first_bad: Any, bad: int, changes: tuple[Change, .
         return OverallVerdict(Outcome.NOT_CERTIFIED, None, first_change.t_lower, first_change.t_upper,
                               Status.UNCERTAIN, f"change not certified: {first_change.reason}", bad)
     if declared is not None and not declared.proved and not declared.refused:
-        return OverallVerdict(Outcome.NOT_CERTIFIED, 0, 0.0, 0.0, declared.status, declared.reason, bad)
+        return OverallVerdict(Outcome.NOT_CERTIFIED, first, t0, t0, declared.status, declared.reason, bad)
     if cancelled:
         return OverallVerdict(Outcome.CANCELLED, None, checked, checked, Status.UNCERTAIN,
-                              f"cancelled after {checked:.6g} s of the plan", bad)
-    return OverallVerdict(Outcome.CERTIFIED, None, 0.0, checked, Status.FEASIBLE, "", 0)
+                              f"cancelled after {checked - t0:.6g} s of the plan", bad)
+    return OverallVerdict(Outcome.CERTIFIED, None, t0, checked, Status.FEASIBLE, "", 0)
 
 
 def _enclosure_pair(r: tuple[float, float] | None) -> list[float] | None:

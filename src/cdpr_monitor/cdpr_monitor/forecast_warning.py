@@ -7,6 +7,8 @@ without ROS:
 
 * :func:`to_simulated_time`: a forecast change's enclosure (plan time, s) shifted to simulated
   time by the plan's start, rounded outward (so it still encloses the event time);
+* :func:`widen`: an enclosure widened by a width each way, rounded outward (a forecast from a
+  live state holds the live certifier's enclosures of its changes no wider than that width);
 * :func:`slack_warnings`: the warnings of a forecast's changes at the certifier's simulated time
   ``now``: one per cable of each change's ``cables_slack``; WARN, ERROR when fewer than 6 cables
   stay taut or no quasi-static configuration follows (as the live CABLE_BECAME_SLACK); the lead
@@ -35,6 +37,7 @@ __all__ = [
     "SlackWarning",
     "slack_warnings",
     "to_simulated_time",
+    "widen",
 ]
 
 INFO, WARN, ERROR = 0, 1, 2  # SlackAlarm severities
@@ -82,6 +85,19 @@ def to_simulated_time(start: float, t_lower: float, t_upper: float) -> tuple[flo
         return float(t_lower), float(t_upper)
     lo, hi = start + t_lower, start + t_upper
     return math.nextafter(lo, -math.inf), math.nextafter(hi, math.inf)
+
+
+def widen(t_lower: float, t_upper: float, width: float) -> tuple[float, float]:
+    """``[t_lower - width, t_upper + width]`` (s) rounded outward (one ulp each way; ``width``
+    0 changes nothing).  If ``[t_lower, t_upper]`` holds an event time t* and another enclosure
+    of t* is no wider than ``width``, that one lies inside the result: its lower end is >= t* -
+    width >= t_lower - width, its upper end <= t* + width <= t_upper + width (the forecast from a
+    live state and the live certifier's enclosure of the same change: docs/forecast.md)."""
+    if not width >= 0.0:
+        raise ValueError(f"widening {width!r} s: must be >= 0")
+    if width == 0.0:
+        return float(t_lower), float(t_upper)
+    return math.nextafter(t_lower - width, -math.inf), math.nextafter(t_upper + width, math.inf)
 
 
 def _time(t: float) -> str:

@@ -110,6 +110,12 @@ class Plan:
         """Simulated time (s) of the plan's last pose."""
         return self.start + float(self.trajectory.duration)
 
+    def pose(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """The desired pose at simulated time ``t`` (s): the trajectory's at ``t - start`` (the
+        initial hold's, start -inf: its pose), as :meth:`PlanSequence.pose` evaluates it (a
+        forecast that continues winch_sim's controller uses the same arithmetic)."""
+        return self.trajectory.pose(t - self.start if self.start > -math.inf else 0.0)
+
 
 class Acceptance(NamedTuple):
     """What :meth:`PlanSequence.replace` did with an accepted plan."""
@@ -174,8 +180,7 @@ class PlanSequence:
     def pose(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """Desired (position (3,), m, world frame; rotation (3, 3), platform to world) at ``t``
         (s, simulated time)."""
-        plan = self.plan_at(t)
-        return plan.trajectory.pose(t - plan.start if plan.start > -math.inf else 0.0)
+        return self.plan_at(t).pose(t)
 
     def schedule(self, t: float) -> str:
         """The plans in force at ``t`` (s) and after, for messages: ``plan 1 continues, then

@@ -95,6 +95,7 @@ __all__ = [
     "TrackerSettings",
     "WorkBoundReached",
     "bounds_time_range",
+    "change_width_bound",
     "initial_tracker",
     "segment_time_range",
 ]
@@ -203,6 +204,7 @@ class _Undecidable(Exception):
 
 
 _POINT_CHECK_DEPTH = 4  # halvings with the pose test failing before the point s is tried
+_LONGEST_MOVE = 1e-4  # s: Tracker._locate moves a bracket's end by steps below this (exact segments)
 
 
 def _down(x: float) -> float:
@@ -953,7 +955,7 @@ class Tracker:
         taut = self.taut
         eps = self._epsilon(seg)
         step = eps
-        longest = seg.duration if seg.bounded else 1e-4
+        longest = seg.duration if seg.bounded else _LONGEST_MOVE
         lower = a if since is None else since  # C certified on [.., lower]
         t_lo = _down(seg.start + lower)
         if not self._continuous and self.hole_since is not None:
@@ -1238,3 +1240,28 @@ def initial_tracker(
 ) -> Tracker:
     """A tracker starting in configuration ``taut`` near the unknowns ``x0`` (12,)."""
     return Tracker(model=model, settings=settings, taut=tuple(sorted(taut)), guess=np.asarray(x0, dtype=np.float64))
+
+
+def change_width_bound(settings: TrackerSettings, duration: float, t_max: float) -> float:
+    """The widest enclosure ``t_upper - t_lower`` (s) of a certified change the tracker gives on an
+    exact segment of ``duration`` s at times up to ``t_max`` s, when no uncertain or near-taut
+    stretch precedes the change in its segment (rounded up).
+
+    :meth:`Tracker._locate` encloses a change in ``[start + lower, start + b]`` rounded outward:
+    ``lower`` is the start of the failed step, ``b`` the first point where the configuration is
+    certified unfeasible.  The failed step is at most ``max(epsilon, duration / 2**max_depth)``
+    long (halved until either bound); ``b`` moves on from its end by ``epsilon``, ``2 epsilon``,
+    ``4 epsilon``, ... while each step is below 1e-4 s; a bracket not closed so is no change (an
+    uncertain stretch).  A change after such a stretch (or a near-taut one) in the same segment
+    has ``lower`` at the stretch's start: its enclosure is bounded only by the segment (no event
+    time tolerance bounds it; refinement does not go on).  A bounded (measured) segment moves
+    ``b`` up to its duration: not covered here."""
+    eps = float(settings.epsilon)
+    step = max(eps, float(duration) * 0.5 ** int(settings.max_depth))
+    move, h = 0.0, eps
+    while h < _LONGEST_MOVE:
+        move += h
+        h *= 2.0
+    # the float sums of the steps and the two outward-rounded ends: a few ulps of the times
+    return math.nextafter((step + move) * (1.0 + 1e-9) + 8.0 * math.ulp(abs(float(t_max)) + float(duration)),
+                          math.inf)

@@ -19,12 +19,21 @@ its stamp and point count.  The forecast starts from the state at ``T``:
   the forecast waits for it (so it begins once the certifier has certified up to ``T``); a
   segment ending at ``T`` that is not certified, or none, gives a NOT_FORECAST message saying so.
 
+From either state the forecast continues winch_sim's controller (:attr:`cdpr_monitor.forecast.LiveState.
+sequence`: its segment numbers, its absolute-time arithmetic, its command in force at ``T``, the
+plan's start as winch_sim holds it, the same float), so that its winch segments are winch_sim's
+bit for bit and its times are simulated time.  Its tracker starts afresh at ``T`` where the
+certifier's carries its boxes from before: both enclosures of a change hold the same event time,
+but need not be nested; from a later start (``T`` > 0) the forecast's are published widened by
+``live_enclosure_width`` each way (outward rounded: they then hold every live enclosure of the
+change no wider than that; docs/forecast.md), at ``T`` = 0 as computed (the same computation as
+the certifier's).  (At ``T`` = 0 without a declared configuration it starts at rest at the plan's
+first pose and acquires it, as ``cdpr-monitor check`` does.)
+
 The plan's first pose is compared with that state's pose by
 :func:`cdpr_monitor.trajectory.check_start` (``plan_start_tolerance``): the text is in the
 message's ``start``; the forecast is made either way (the controller starts from the live
-lengths; the plan's pose only sets its commands).  Forecast changes are in plan time from the
-library and shifted by ``T`` to simulated time with outward rounding
-(:func:`cdpr_monitor.forecast_warning.to_simulated_time`).
+lengths; the plan's pose only sets its commands).
 
 A plan that takes over from an earlier one (the reply's ``replaces``) or supersedes later ones
 withdraws their forecasts from its start: one WITHDRAWN message each (a running forecast of
@@ -49,8 +58,9 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 from cdpr_msgs.msg import CableState, Forecast, WinchState
 
 from .. import forecast
-from ..forecast_warning import to_simulated_time
+from ..forecast_warning import to_simulated_time, widen
 from ..kinematics import inverse_kinematics
+from ..tracker import change_width_bound
 from ..trajectory import check_start
 from ..waypoints import WaypointsError, rotation_from_quaternion
 from . import messages
@@ -74,15 +84,18 @@ class _Job(NamedTuple):
     state: Any  # forecast.LiveState or None: wait for the certified state at `start`
     origin: str
     cancel: threading.Event
+    exact_start: float = 0.0  # s: the plan's start as winch_sim's plan sequence holds it (the same float)
 
 
 class PlanForecaster:
     """The live forecasts of ``node`` (trajectory_checker): ``model``, ``case`` (its controller
     and initial state) and tracker ``settings``; ``joint``: the plan joint (winch_sim's
-    ``plan_joint``); ``start_tolerance`` (m) and ``angle_tolerance`` (rad): of check_start."""
+    ``plan_joint``); ``start_tolerance`` (m) and ``angle_tolerance`` (rad): of check_start;
+    ``widening`` (s): how much the change enclosures of a forecast from a later start are widened
+    each way (0: :func:`~cdpr_monitor.tracker.change_width_bound`)."""
 
     def __init__(self, node: Any, model: Any, case: Any, settings: Any, joint: str, start_tolerance: float,
-                 angle_tolerance: float) -> None:
+                 angle_tolerance: float, widening: float = 0.0) -> None:
         self.node = node
         self.model = model
         self.case = case
@@ -90,6 +103,7 @@ class PlanForecaster:
         self.joint = joint
         self.start_tolerance = float(start_tolerance)
         self.angle_tolerance = float(angle_tolerance)
+        self.widening = float(widening)
         self.n_cables = int(model.n_cables)
         self._lock = threading.Lock()
         self._received: list[MultiDOFJointTrajectory] = []
@@ -176,13 +190,18 @@ class PlanForecaster:
             if name.startswith("plan "):
                 self._withdraw(int(name.removeprefix("plan ")), start, f"replaced by plan {plan} from {start:.9g} s")
         try:
-            trajectory = plan_from_msg(msg, self.joint).trajectory
+            converted = plan_from_msg(msg, self.joint)
         except PlanMessageError as err:  # winch_sim accepted it: a different joint name here
             self._publish_not_forecast(plan, start, end, f"the plan message does not convert here: {err}")
             return
-        state = self._initial_state() if start <= START_TIME_TOLERANCE else None
+        trajectory = converted.trajectory
+        # winch_sim's start of the plan, the same float: the stamp as it converts it, or (stamp 0) its
+        # next outer-loop update, segment_start(k) = k * inner_period
+        period = float(self.case.controller.inner_period)
+        exact = converted.start if converted.start is not None else round(start / period) * period
+        state = self._initial_state(exact) if start <= START_TIME_TOLERANCE else None
         job = _Job(plan, start, end, trajectory, state[0] if state else None,
-                   state[1] if state else "", threading.Event())
+                   state[1] if state else "", threading.Event(), exact)
         with self._lock:
             self._jobs[plan] = job
             if job.state is None:
@@ -192,7 +211,7 @@ class PlanForecaster:
         else:
             self._try_waiting()
 
-    def _initial_state(self) -> tuple[Any, str]:
+    def _initial_state(self, plan_start: float) -> tuple[Any, str]:
         """winch_sim's initial state (see the module docstring)."""
         from ..trajectory import trajectory_from_params
 
@@ -205,7 +224,8 @@ class PlanForecaster:
             return (forecast.AtRest(None, np.asarray(init.extra_length, dtype=np.float64)),
                     "winch_sim's initial state (at rest at the plan's first pose, the case's initial_state extra "
                     "lengths; configuration acquired)")
-        return (forecast.LiveState(lengths, velocities, tuple(init.configuration), p, rot),
+        # winch_sim's controller before its first segment: segment 0 next, no command yet
+        return (forecast.LiveState(lengths, velocities, tuple(init.configuration), p, rot, 0, None, plan_start),
                 "winch_sim's initial state (the case's trajectory start pose and initial_state)")
 
     def _withdraw(self, plan: int, t_from: float, reason: str) -> None:
@@ -283,7 +303,7 @@ class PlanForecaster:
                                         f"certified (CableState status {int(cable.status)}: {cable.reason})"))
                         break
                     try:
-                        ready.append((job, _live_state(winch, cable),
+                        ready.append((job, _live_state(winch, cable, job.exact_start),
                                       f"the certified state at the end of segment {seq} ({_label(cable)})"))
                     except WaypointsError as err:
                         refused.append((job, f"segment {seq}'s pose: {err}"))
@@ -324,14 +344,24 @@ class PlanForecaster:
         msg.kind = Forecast.FORECAST
         msg.plan, msg.plan_start, msg.plan_end = job.plan, job.start, job.end
         msg.start = f"{job.origin}; {where}"
-        msg.checked_until = to_simulated_time(job.start, 0.0, float(f.checked))[1]
+        # a forecast that continues winch_sim's controller is in its simulated time already
+        shift = 0.0 if isinstance(state, forecast.LiveState) and state.sequence is not None else job.start
+        # from a later start the certifier's tracker carries its boxes from before, the forecast's
+        # starts afresh: the enclosures of a change need not be nested; widened by `widening` each
+        # way, the forecast's holds every live one no wider than that (docs/forecast.md)
+        widening = 0.0
+        if job.start > START_TIME_TOLERANCE:
+            widening = self.widening or change_width_bound(self.settings, float(self.case.controller.inner_period),
+                                                           float(f.checked))
+        msg.enclosure_widening = widening
+        msg.checked_until = to_simulated_time(shift, 0.0, float(f.checked))[1]
         msg.outcome, msg.outcome_name, msg.reason = int(f.verdict.outcome), f.verdict.outcome.name, f.verdict.reason
         msg.initial_configuration = messages.label(f.initial, self.n_cables) if f.initial else ""
         msg.final_configuration = messages.label(f.final, self.n_cables) if f.final else ""
         changes = []
         for c in f.changes:
             m = messages.change_msg(c.event, self.n_cables)
-            m.t_lower, m.t_upper = to_simulated_time(job.start, m.t_lower, m.t_upper)
+            m.t_lower, m.t_upper = widen(*to_simulated_time(shift, m.t_lower, m.t_upper), widening)
             m.header.stamp = messages.stamp(max(0.0, m.t_lower))
             changes.append(m)
         msg.changes = changes
@@ -357,14 +387,14 @@ def _label(cable: CableState) -> str:
     return "".join(str(int(c)) for c in cable.taut_cables) + f", status {int(cable.status)}"
 
 
-def _live_state(winch: WinchState, cable: CableState) -> forecast.LiveState:
-    """The state at the end of ``winch``'s segment, certified by ``cable``."""
-    seg = messages.segment_from_msg(winch)
+def _live_state(winch: WinchState, cable: CableState, plan_start: float) -> forecast.LiveState:
+    """The state at the end of ``winch``'s segment, certified by ``cable``: winch_sim's controller
+    there (its end state, its command, the next segment's number; the plan starting at
+    ``plan_start``, s, winch_sim's float), continued by the forecast."""
     o, p = cable.pose.orientation, cable.pose.position
     rot = rotation_from_quaternion(np.array([o.x, o.y, o.z, o.w]), "cable_state pose")
-    return forecast.LiveState(lengths=seg.length_at(seg.duration), velocities=seg.velocity_at(seg.duration),
-                              configuration=tuple(int(c) - 1 for c in cable.taut_cables),
-                              position=np.array([p.x, p.y, p.z]), rotation=rot)
+    return forecast.LiveState.after(messages.segment_from_msg(winch), tuple(int(c) - 1 for c in cable.taut_cables),
+                                    plan_start, np.array([p.x, p.y, p.z]), rot)
 
 
 def _keep(store: OrderedDict[int, Any], key: int, msg: Any) -> None:

@@ -65,6 +65,12 @@ PARAMETERS: common.ParameterTable = {
                               lo=0.0, hi=100.0),
     "plan_start_angle_tolerance": P(0.01, "forecast_plans: the same for the orientation (angle), rad",
                                     lo=0.0, hi=3.2),
+    "live_enclosure_width": P(0.0, "forecast_plans: the change enclosures of a plan forecast from a later start "
+                              "(a live state) are published widened by this on each side (outward rounded), so that "
+                              "each holds every certified live enclosure of the same change no wider than this, s; "
+                              "0 = the tracker's bound for a change with no undecided stretch before it in its "
+                              "segment (tracker.change_width_bound: 1.31e-4 s with the default tracker file; "
+                              "docs/forecast.md)", lo=0.0, hi=1.0),
 }
 del P
 
@@ -213,7 +219,8 @@ class TrajectoryChecker(Node):
                                  common.latched_qos(common.STREAM_DEPTH), callback_group=group)
         self.callback_group = group
         self.plans = PlanForecaster(self, self.model, case, self.settings, str(p["plan_joint"]),
-                                    float(p["plan_start_tolerance"]), float(p["plan_start_angle_tolerance"])) \
+                                    float(p["plan_start_tolerance"]), float(p["plan_start_angle_tolerance"]),
+                                    float(p["live_enclosure_width"])) \
             if p["forecast_plans"] else None
         self.action_name = self.resolve_topic_name(str(p["action_name"]))
         self.server = ActionServer(
