@@ -42,8 +42,9 @@ string reason
 # Configuration certified at the plan's start (empty: not certified there) and at its end.
 string initial_configuration
 string final_configuration
-# Every forecast configuration change (certified enclosures in simulated time; cables_taut /
-# cables_slack the cables that become taut / slack; certified false where not, with its reason).
+# Every forecast configuration change (certified enclosures in simulated time, widened by
+# enclosure_widening below; cables_taut / cables_slack the cables that become taut / slack;
+# certified false where not, with its reason).
 # The same changes the certifier will publish on configuration_change as the plan runs, if the
 # robot follows the model; published here only (not on configuration_change: they are forecasts,
 # not live certificates).
