@@ -25,7 +25,7 @@ from cdpr_monitor.forecast_warning import widen
 from cdpr_monitor.kinematics import quaternion_from_rotation, rotation_from_rpy
 from cdpr_monitor.nodes import messages
 from cdpr_monitor.nodes.plan_follower import PlanFollower
-from cdpr_monitor.nodes.plan_forecast import _live_state
+from cdpr_monitor.nodes.plan_forecast import _live_state, update_time
 from cdpr_monitor.nodes.plan_msgs import plan_from_msg, trajectory_from_msg
 from cdpr_monitor.params import load_case
 from cdpr_monitor.tracker import TrackerSettings, change_width_bound
@@ -127,10 +127,12 @@ def _cable_state(rep: Any, model: Any) -> CableState:
     return deserialize_message(serialize_message(cable_state_msg(rep, model)), CableState)
 
 
-@pytest.mark.parametrize("at", [0.3, 0.305])
-def test_the_forecast_from_a_live_state_continues_winch_sims_segments_and_holds_the_live_enclosures(at: float) -> None:
+@pytest.mark.parametrize("at", [0.3, 0.305, None])
+def test_the_forecast_from_a_live_state_continues_winch_sims_segments_and_holds_the_live_enclosures(
+        at: float | None) -> None:
     """Plan 1 (the pick-and-place) from the start, plan 2 stamped ``at`` s (0.3: an outer-loop
-    update; 0.305: within an outer period, where the command of the update before is carried on):
+    update; 0.305: within an outer period, where the command of the update before is carried on;
+    None: stamp 0, from winch_sim's next outer-loop update after it arrives at 0.195 s: 0.2 s):
     the forecast of plan 2 from the certified state at the end of the segment ending at ``at``
     generates winch_sim's segments from there bit for bit (sequence, start, duration, lengths,
     velocities, commands, time constant), and every certified live change after ``at`` (the
@@ -139,22 +141,27 @@ def test_the_forecast_from_a_live_state_continues_winch_sims_segments_and_holds_
     (trajectory_checker's default), being no wider than that."""
     case = load_case(REPO / "params" / "paper_case.yaml")
     plan1 = _pick_and_place()
-    plan2 = _replacement(plan1, at)
-    segments, accepted = _winch_sim(case, {0: plan1, 100: plan2})
-    assert [r["plan"] for r in accepted] == ["1", "2"] and float(accepted[1]["start_s"]) == at, accepted
-    k0 = round(at / case.controller.inner_period)  # the first segment of plan 2's forecast
+    plan2 = _replacement(plan1, 0.2 if at is None else at)
+    if at is None:
+        plan2.header.stamp.sec, plan2.header.stamp.nanosec = 0, 0
+    segments, accepted = _winch_sim(case, {0: plan1, 195 if at is None else 100: plan2})
+    assert [r["plan"] for r in accepted] == ["1", "2"], accepted
+    start_s = float(accepted[1]["start_s"])
+    assert start_s == (0.2 if at is None else at), accepted
+    k0 = round(start_s / case.controller.inner_period)  # the first segment of plan 2's forecast
 
     # the certifier: its tracker on winch_sim's segments from the run's start
     setup = runner.build(case)
     reports = [setup.tracker.process(seg) for seg in segments]
     before = reports[k0 - 1]
-    assert before.verdict is not None and before.t_end == at
+    assert before.verdict is not None and abs(before.t_end - start_s) < 1e-12
 
     # trajectory_checker: the state at the end of segment k0 - 1, as heard
     plan = plan_from_msg(plan2, "platform")
-    assert plan.start is not None
+    exact = update_time(start_s, case.controller.inner_period) if plan.start is None else plan.start
+    assert (plan.start is None) == (at is None)
     n = int(case.controller.inner_per_outer)
-    state = _live_state(_roundtrip(segments[k0 - 1], n), _cable_state(before, setup.model), plan.start)
+    state = _live_state(_roundtrip(segments[k0 - 1], n), _cable_state(before, setup.model), exact)
     assert state.sequence == k0
     ctl = forecast.winch_controller(setup.model, case.controller, plan.trajectory, state)
     for seg in segments[k0:]:

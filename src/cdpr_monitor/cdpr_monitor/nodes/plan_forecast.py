@@ -69,7 +69,7 @@ from .plan_follower import PLAN_QOS_DEPTH, STATUS_DEPTH, TOPIC_PLAN, TOPIC_PLAN_
 from .plan_msgs import PlanMessageError, plan_from_msg
 from .topics import FRAME, STREAM_DEPTH, TOPIC_CABLE_STATE, TOPIC_WINCH_STATE, latched_qos, stream_qos
 
-__all__ = ["START_TIME_TOLERANCE", "PlanForecaster"]
+__all__ = ["START_TIME_TOLERANCE", "PlanForecaster", "update_time"]
 
 START_TIME_TOLERANCE = 1e-9  # s: a segment end this close to a plan's start is the start
 KEPT = 2000  # WinchStates / CableStates kept by sequence for pairing
@@ -195,10 +195,9 @@ class PlanForecaster:
             self._publish_not_forecast(plan, start, end, f"the plan message does not convert here: {err}")
             return
         trajectory = converted.trajectory
-        # winch_sim's start of the plan, the same float: the stamp as it converts it, or (stamp 0) its
-        # next outer-loop update, segment_start(k) = k * inner_period
-        period = float(self.case.controller.inner_period)
-        exact = converted.start if converted.start is not None else round(start / period) * period
+        exact = converted.start
+        if exact is None:  # stamp 0: winch_sim's next outer-loop update
+            exact = update_time(start, float(self.case.controller.inner_period))
         state = self._initial_state(exact) if start <= START_TIME_TOLERANCE else None
         job = _Job(plan, start, end, trajectory, state[0] if state else None,
                    state[1] if state else "", threading.Event(), exact)
@@ -374,6 +373,14 @@ class PlanForecaster:
         self.node.get_logger().info(
             f"forecast of plan {job.plan} from {job.start:.9g} s: {f.verdict.outcome.name}, {len(f.changes)} "
             f"changes, to {msg.checked_until:.9g} s" + (f" ({f.verdict.reason})" if f.verdict.reason else ""))
+
+
+def update_time(start: float, inner_period: float) -> float:
+    """winch_sim's start (s) of a plan with stamp 0, the same float, from its ``start_s`` reply
+    (``start``, s, 9 decimals): its next outer-loop update ``segment_start(k) = k *
+    inner_period`` (a plan with a stamp starts at the stamp as ``plan_msgs.plan_from_msg``
+    converts it)."""
+    return round(start / inner_period) * inner_period
 
 
 def messages_one_line(err: BaseException) -> str:
