@@ -22,8 +22,11 @@ QUASI_STATIC_END if one is certified, the smallest certified tension lower bound
 margin lower bound per cable (over the certified verdicts, outward-rounded enclosures), and one
 overall :class:`Outcome` naming the first segment that is not certified and why.
 
-Times are plan time (s): 0 is the start of the plan (the controller's first segment); cables are
-zero-based here (the CLI and the action print them one-based).  No ROS here: the ROS 2 action
+Times are plan time (s): 0 is the start of the plan (the controller's first segment), unless the
+forecast continues a running controller (:attr:`LiveState.sequence`: then its simulated time,
+:attr:`Forecast.start_time` the plan's start, the segments the controller's next ones bit for
+bit: :func:`winch_controller`); cables are zero-based here (the CLI and the action print them
+one-based).  No ROS here: the ROS 2 action
 (:mod:`cdpr_monitor.nodes.trajectory_checker`) and ``cdpr-monitor check`` call this.
 """
 
