@@ -90,7 +90,13 @@ _CHECK_SLACK = 1e-12  # relative slack of the consistency check (a float test, n
 
 
 class JointInputError(ValueError):
-    """Settings that cannot describe the robot; the message names the setting."""
+    """Settings that cannot describe the robot: ``setting`` (its name, e.g. ``length_scale``,
+    ``time_constant_min/max``) and ``reason``; the message is ``"{setting}: {reason}"``."""
+
+    def __init__(self, setting: str, reason: str) -> None:
+        super().__init__(f"{setting}: {reason}")
+        self.setting = setting
+        self.reason = reason
 
 
 class Fault(NamedTuple):
@@ -118,15 +124,15 @@ def _per_joint(name: str, values: Sequence[float] | float, n: int, *, positive: 
     if arr.size == 1:
         arr = np.full(n, arr[0])
     if arr.size != n:
-        raise JointInputError(f"{name}: {arr.size} values for {n} joints (give one value, or one per joint)")
+        raise JointInputError(name, f"{arr.size} values for {n} joints (give one value, or one per joint)")
     if not bool(np.all(np.isfinite(arr))):
-        raise JointInputError(f"{name}: values must be finite, got {arr.tolist()}")
+        raise JointInputError(name, f"values must be finite, got {arr.tolist()}")
     if positive and not bool(np.all(arr > 0.0)):
-        raise JointInputError(f"{name}: values must be > 0, got {arr.tolist()}")
+        raise JointInputError(name, f"values must be > 0, got {arr.tolist()}")
     if nonneg and not bool(np.all(arr >= 0.0)):
-        raise JointInputError(f"{name}: values must be >= 0, got {arr.tolist()}")
+        raise JointInputError(name, f"values must be >= 0, got {arr.tolist()}")
     if nonzero and not bool(np.all(arr != 0.0)):
-        raise JointInputError(f"{name}: values must be non-zero, got {arr.tolist()}")
+        raise JointInputError(name, f"values must be non-zero, got {arr.tolist()}")
     arr.setflags(write=False)
     return arr
 
@@ -182,38 +188,38 @@ class JointInputSettings:
         joints = tuple(str(j) for j in joints)
         n = len(joints)
         if n == 0:
-            raise JointInputError("joints: give the winch joint names in cable order")
+            raise JointInputError("joints", "give the winch joint names in cable order")
         if len(set(joints)) != n or any(not j for j in joints):
-            raise JointInputError(f"joints: names must be distinct and non-empty, got {list(joints)}")
+            raise JointInputError("joints", f"names must be distinct and non-empty, got {list(joints)}")
         cmd = tuple(str(j) for j in command_joints) or joints
         if len(set(cmd)) != len(cmd):
-            raise JointInputError(f"command_joints: names must be distinct, got {list(cmd)}")
+            raise JointInputError("command_joints", f"names must be distinct, got {list(cmd)}")
         missing = [j for j in joints if j not in cmd]
         if missing:
-            raise JointInputError(f"command_joints: no command for joint(s) {', '.join(missing)} "
+            raise JointInputError("command_joints", f"no command for joint(s) {', '.join(missing)} "
                                   f"(the velocity controller's joints: {', '.join(cmd)})")
         order = np.array([cmd.index(j) for j in joints], dtype=np.intp)
         order.setflags(write=False)
         t_a = float(time_constant)
         if not (math.isfinite(t_a) and t_a > 0.0):
-            raise JointInputError(f"actuator_time_constant: {t_a} s must be finite and > 0")
+            raise JointInputError("actuator_time_constant", f"{t_a} s must be finite and > 0")
         rng = None
         if time_constant_range is not None:
             lo, hi = (float(v) for v in time_constant_range)
             if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 < lo <= t_a <= hi):
-                raise JointInputError(f"time_constant_min/max: [{lo}, {hi}] s must be finite, > 0 and contain "
+                raise JointInputError("time_constant_min/max", f"[{lo}, {hi}] s must be finite, > 0 and contain "
                                       f"actuator_time_constant {t_a} s")
             rng = None if lo == hi == t_a else (lo, hi)
         if not (math.isfinite(sample_period) and sample_period >= 0.0):
-            raise JointInputError(f"sample_period: {sample_period} s must be finite and >= 0")
+            raise JointInputError("sample_period", f"{sample_period} s must be finite and >= 0")
         if max_duration is None:
             max_duration = 1.5 * sample_period
         if not (math.isfinite(max_duration) and max_duration >= 0.0):
-            raise JointInputError(f"max_segment_duration: {max_duration} s must be finite and >= 0")
+            raise JointInputError("max_segment_duration", f"{max_duration} s must be finite and >= 0")
         if not (max_speed > 0.0):  # inf allowed (no limit); NaN refused
-            raise JointInputError(f"max_cable_speed: {max_speed} m/s must be > 0")
+            raise JointInputError("max_cable_speed", f"{max_speed} m/s must be > 0")
         if velocity_source not in VELOCITY_SOURCES:
-            raise JointInputError(f"velocity_source: {velocity_source!r} is not one of {', '.join(VELOCITY_SOURCES)}")
+            raise JointInputError("velocity_source", f"{velocity_source!r} is not one of {', '.join(VELOCITY_SOURCES)}")
         scale = _per_joint("length_scale", length_scale, n, nonzero=True)
         cpr = _per_joint("counts_per_revolution", counts_per_revolution, n, nonneg=True)
         with np.errstate(divide="ignore"):

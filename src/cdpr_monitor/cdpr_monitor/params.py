@@ -37,10 +37,10 @@ import yaml
 from .kinematics import rotation_from_rpy
 from .model import volume_and_scale
 from .posetable import DERIVATIVES, PoseTable, PoseTableError, read_pose_csv
+from .settings import TRACKER, Setting
 from .waypoints import WaypointsError, rotation_from_quaternion
 
 __all__ = [
-    "TRACKER_DEFAULTS",
     "Case",
     "ControllerParams",
     "InitialState",
@@ -81,7 +81,16 @@ TRAJECTORY_TIMINGS = ("constant_speed",)
 
 
 class ParamsError(ValueError):
-    """A parameter file is malformed; the message names the file and the key."""
+    """A parameter file is malformed; the message names the file and the key.
+
+    ``file`` (the path), ``key`` (the dotted key, e.g. ``tracker.epsilon``) and ``reason`` (the
+    message after them) where the problem is a key of a file ('' otherwise)."""
+
+    def __init__(self, message: str, *, file: str = "", key: str = "", reason: str = "") -> None:
+        super().__init__(message)
+        self.file = file
+        self.key = key
+        self.reason = reason
 
 
 # --------------------------------------------------------------------------- dataclasses
@@ -240,7 +249,10 @@ class InitialState:
 
 @dataclass(frozen=True, eq=False)
 class TrackerParams:
-    """Settings of the certified configuration tracker.
+    """Settings of the certified configuration tracker: the keys of a tracker file, declared
+    (type, default, unit, range, description) in :data:`cdpr_monitor.settings.TRACKER`, whose
+    defaults these fields take and whose ranges they are checked against
+    (:class:`~cdpr_monitor.settings.SettingError`).
 
     Attributes:
         epsilon: smallest time step of the adaptive halving, s (> 0).
@@ -270,22 +282,25 @@ class TrackerParams:
             change only if its certified pose box lies within this distance of the pose at the
             event, m (> 0, each coordinate of the 4 reference points); one farther away is
             another equilibrium branch, named in the change's reason, not counted.
-        path: the file the parameters were read from.
+        path: the file the parameters were read from ('' = none: the defaults).
     """
 
-    epsilon: float
-    max_subdivision_depth: int
-    krawczyk_inflation: float
-    successor_probe: float
-    max_certifications: int
-    near_taut_tolerance: float
-    path: str
-    acquisition_limit: int = 2000
-    acquisition_search: str = "local"
-    acquisition_yaw_step: float = 30.0
-    acquisition_reach: float = 0.05
-    acquisition_backoff: int = 16
-    successor_reach: float = 0.01
+    epsilon: float = TRACKER.default("epsilon")
+    max_subdivision_depth: int = TRACKER.default("max_subdivision_depth")
+    krawczyk_inflation: float = TRACKER.default("krawczyk_inflation")
+    successor_probe: float = TRACKER.default("successor_probe")
+    max_certifications: int = TRACKER.default("max_certifications")
+    near_taut_tolerance: float = TRACKER.default("near_taut_tolerance")
+    path: str = ""
+    acquisition_limit: int = TRACKER.default("acquisition_limit")
+    acquisition_search: str = TRACKER.default("acquisition_search")
+    acquisition_yaw_step: float = TRACKER.default("acquisition_yaw_step")
+    acquisition_reach: float = TRACKER.default("acquisition_reach")
+    acquisition_backoff: int = TRACKER.default("acquisition_backoff")
+    successor_reach: float = TRACKER.default("successor_reach")
+
+    def __post_init__(self) -> None:
+        TRACKER.check_object(self)
 
 
 @dataclass(frozen=True, eq=False)
@@ -413,7 +428,9 @@ class _Section:
         return name if self.key == "<top level>" else f"{self.key}.{name}"
 
     def fail(self, message: str, key: str | None = None) -> NoReturn:
-        raise ParamsError(f"{self.path}: key '{key or self.key}': {message}") from None
+        key = key or self.key
+        raise ParamsError(f"{self.path}: key '{key}': {message}", file=str(self.path), key=key,
+                          reason=message) from None
 
     def check_keys(self, required: Iterable[str], optional: Iterable[str] = ()) -> None:
         required = tuple(required)
@@ -1133,34 +1150,19 @@ def _actuator_velocity(sec: _Section, n_cables: int) -> np.ndarray:
 
 # --------------------------------------------------------------------------- tracker
 
-TRACKER_DEFAULTS: dict[str, float | int] = {
-    "epsilon": 1.0e-9,  # below ~2e-10 s double precision cannot resolve the paper case
-    "max_subdivision_depth": 40,
-    "krawczyk_inflation": 2.0,
-    "successor_probe": 0.0,
-    # from the measured distribution of certifications per segment (scripts/work_distribution.py,
-    # docs/performance.md "The work bound"): 125 000 segments of the paper circle, the
-    # high-gain circle and 15 sweep seeds, p99.99 744, max 992 (seed 36 run 2), none above
-    # 1000; about 50 us each in the compiled kernel (quiet machine): <= ~50 ms per segment
-    "max_certifications": 1000,
-    # 10 nm: far below a cable's elastic stretch, far above the ~1e-10 m margin
-    # enclosures of the paper case at rest
-    "near_taut_tolerance": 1.0e-8,
-    "acquisition_limit": 2000,  # C(8,6) + C(8,5) = 84 for CoGiRo; C(12,6) + C(12,5) = 1716
-}
-
-
-#: Acquisition search of Tracker.acquire (cdpr_monitor.acquisition): "local" or "wide", and
-#: the angle (deg) between the wide search's start poses about the vertical, its reach (m) and
-#: back-off (segments); the successor reach (m) of Tracker._successor.
-TRACKER_ACQUISITION_DEFAULTS: dict[str, str | float] = {
-    "acquisition_search": "local",
-    "acquisition_yaw_step": 30.0,
-    "acquisition_reach": 0.05,
-    "acquisition_backoff": 16,
-    # a continuous change moves the pose by micrometres within the successor window
-    "successor_reach": 0.01,
-}
+def _setting(sec: _Section, setting: Setting) -> Any:
+    """``sec[setting.name]`` checked against its declaration (:mod:`cdpr_monitor.settings`)."""
+    value = sec.get(setting.name)
+    if setting.kind == "double":
+        value = _number(sec, setting.name)  # a number (an integer is one), finite
+    elif setting.kind == "int" and (not isinstance(value, int) or isinstance(value, bool)):
+        sec.fail(f"expected an integer, got {_describe(value)}", sec.sub(setting.name))
+    elif setting.kind == "string":
+        value = _choice(sec, setting.name, setting.one_of) if setting.one_of else _string(sec, setting.name)
+    why = setting.problem(value)
+    if why:
+        sec.fail(why, sec.sub(setting.name))
+    return value
 
 
 def load_tracker(path: PathLike) -> TrackerParams:
@@ -1169,34 +1171,10 @@ def load_tracker(path: PathLike) -> TrackerParams:
     top = _top(path, _read_yaml(path), ("tracker",))
     raw = top.get("tracker")
     sec = _Section(path, "tracker", {} if raw is None else raw)
-    sec.check_keys((), tuple(TRACKER_DEFAULTS) + tuple(TRACKER_ACQUISITION_DEFAULTS))
-    sec = _Section(
-        path,
-        "tracker",
-        {**TRACKER_DEFAULTS, **TRACKER_ACQUISITION_DEFAULTS,
-         **{k: v for k, v in sec.data.items() if v is not None}},
-    )
-    yaw_step = _positive(sec, "acquisition_yaw_step")
-    if yaw_step > 180.0:
-        sec.fail(f"expected an angle in (0, 180] deg, got {yaw_step}", sec.sub("acquisition_yaw_step"))
-    inflation = _number(sec, "krawczyk_inflation")
-    if inflation < 1.0:
-        sec.fail(f"expected a number >= 1, got {inflation}", sec.sub("krawczyk_inflation"))
-    return TrackerParams(
-        epsilon=_positive(sec, "epsilon"),
-        max_subdivision_depth=_integer(sec, "max_subdivision_depth", 1),
-        krawczyk_inflation=inflation,
-        successor_probe=_non_negative(sec, "successor_probe"),
-        max_certifications=_integer(sec, "max_certifications", 1),
-        near_taut_tolerance=_non_negative(sec, "near_taut_tolerance"),
-        path=str(path),
-        acquisition_limit=_integer(sec, "acquisition_limit", 1),
-        acquisition_search=_choice(sec, "acquisition_search", ("local", "wide")),
-        acquisition_yaw_step=yaw_step,
-        acquisition_reach=_positive(sec, "acquisition_reach"),
-        acquisition_backoff=_integer(sec, "acquisition_backoff", 1),
-        successor_reach=_positive(sec, "successor_reach"),
-    )
+    sec.check_keys((), tuple(TRACKER))
+    given = {k: v for k, v in sec.data.items() if v is not None}
+    sec = _Section(path, "tracker", {**TRACKER.defaults(), **given})
+    return TrackerParams(path=str(path), **{name: _setting(sec, s) for name, s in TRACKER.items()})
 
 
 # --------------------------------------------------------------------------- case

@@ -48,8 +48,9 @@ from typing import TYPE_CHECKING, NamedTuple
 import numpy as np
 
 from .interval import IntervalError
+from .settings import STREAM
 from .verdict import SegmentReport, Status
-from .winch import WinchSegment, length_enclosure, velocity_enclosure
+from .winch import SegmentError, WinchSegment, length_enclosure, velocity_enclosure
 
 if TYPE_CHECKING:
     from .tracker import Tracker
@@ -84,6 +85,9 @@ MESSAGE_FIELDS = {"start": "segment_start", "duration": "segment_duration", "tim
 class StreamSettings:
     """Tolerances of the stream checks, beyond what rounding explains (:func:`rounding_allowances`).
 
+    The three tolerances are declared (type, default, unit, range) in
+    :data:`cdpr_monitor.settings.STREAM`, also the certifier's parameters of the same names.
+
     Attributes:
         time_tolerance: s allowed between a segment's start and the previous segment's end,
             on top of the rounding allowance (default 0: the exact model).
@@ -99,17 +103,14 @@ class StreamSettings:
         interleave_window: segments.
     """
 
-    time_tolerance: float = 0.0
-    length_tolerance: float = 0.0
-    velocity_tolerance: float = 0.0
+    time_tolerance: float = STREAM.default("time_tolerance")
+    length_tolerance: float = STREAM.default("length_tolerance")
+    velocity_tolerance: float = STREAM.default("velocity_tolerance")
     interleave_count: int = 3
     interleave_window: int = 100
 
     def __post_init__(self) -> None:
-        for name in ("time_tolerance", "length_tolerance", "velocity_tolerance"):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v >= 0.0):
-                raise ValueError(f"stream setting {name} must be a finite number >= 0, got {v}")
+        STREAM.check_object(self)  # the tolerances' declarations (SettingError, a ValueError)
         if self.interleave_count < 2 or self.interleave_window < self.interleave_count:
             raise ValueError(f"stream settings interleave_count {self.interleave_count} must be >= 2 and "
                              f"<= interleave_window {self.interleave_window}")
@@ -235,11 +236,8 @@ class StreamMonitor:
         finite values, positive duration / time constant / lengths), then plausibility."""
         try:
             seg.check(self.n_cables)
-        except ValueError as err:
-            why = str(err)
-            head, _, rest = why.partition(": ")
-            word, sep, tail = rest.partition(" ")
-            return f"{head}: {MESSAGE_FIELDS.get(word, word)}{sep}{tail}" if rest else why
+        except SegmentError as err:  # named as the WinchState message names the field
+            return f"segment {err.sequence}: {MESSAGE_FIELDS.get(err.named, err.named)} {err.problem}"
         k = seg.sequence
         if seg.start < 0.0:
             return f"segment {k}: segment_start {seg.start!r} s is negative"

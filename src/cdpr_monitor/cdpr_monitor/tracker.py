@@ -68,7 +68,8 @@ from .fastcert import certify_configuration_fast
 from .interval import Interval, IntervalError, format_time
 from .kinematics import distances_interval
 from .model import Model
-from .params import TRACKER_ACQUISITION_DEFAULTS, TRACKER_DEFAULTS, configuration_label
+from .params import TrackerParams, configuration_label
+from .settings import TRACKER
 from .statics import no_equilibrium_near, stability_float
 from .verdict import (
     Cause,
@@ -102,67 +103,58 @@ __all__ = [
 
 @dataclass(frozen=True)
 class TrackerSettings:
-    """Settings of the tracking; the defaults are those of ``params/tracker.yaml``
-    (:data:`cdpr_monitor.params.TRACKER_DEFAULTS`).
+    """Settings of the tracking.  Those of a tracker file are declared (type, default, unit,
+    range, description) in :data:`cdpr_monitor.settings.TRACKER`, under the file's key or the
+    attribute name its :attr:`~cdpr_monitor.settings.Setting.field` gives; their defaults are
+    taken from it and their values checked against it
+    (:class:`~cdpr_monitor.settings.SettingError`).
 
     ``epsilon`` (s): smallest step of the adaptive halving; ``max_depth``: most
     halvings of one step; ``max_certifications``: the per-segment work bound;
     ``near_taut`` (m): the tolerance delta of the NEAR_TAUT status; ``backend``:
     the certification backend (:data:`cdpr_monitor.certify.BACKENDS`, checked here:
-    :class:`~cdpr_monitor.certify.BackendError`).
+    :class:`~cdpr_monitor.certify.BackendError`).  Not in a tracker file: ``method``,
+    ``successor_window``, ``successor_radius``, ``backend``.
     """
 
-    epsilon: float = float(TRACKER_DEFAULTS["epsilon"])
-    max_depth: int = int(TRACKER_DEFAULTS["max_subdivision_depth"])
-    inflation: float = float(TRACKER_DEFAULTS["krawczyk_inflation"])
-    successor_probe: float = float(TRACKER_DEFAULTS["successor_probe"])
+    epsilon: float = TRACKER.default("epsilon")
+    max_depth: int = TRACKER.default("max_subdivision_depth")
+    inflation: float = TRACKER.default("krawczyk_inflation")
+    successor_probe: float = TRACKER.default("successor_probe")
     method: str = "gauss"
-    max_certifications: int = int(TRACKER_DEFAULTS["max_certifications"])
-    near_taut: float = float(TRACKER_DEFAULTS["near_taut_tolerance"])
-    acquisition_limit: int = 2000  # most certifications of one Tracker.acquire
+    max_certifications: int = TRACKER.default("max_certifications")
+    near_taut: float = TRACKER.default("near_taut_tolerance")
+    acquisition_limit: int = TRACKER.default("acquisition_limit")  # most certifications of one Tracker.acquire
     successor_window: float = 1e-5  # s after the bracket where the successor may be certified
     # m: "near the pose": a candidate without equilibrium (tensions >= 0) at every pose
     # within this distance (each coordinate of the 4 reference points) is excluded
     successor_radius: float = 1e-3
     # Tracker.acquire: "local" (from the pose guess) or "wide" (also from the guess rotated
     # about the vertical by multiples of acquisition_yaw_step degrees; cdpr_monitor.acquisition)
-    acquisition_search: str = "local"
-    acquisition_yaw_step: float = 30.0
+    acquisition_search: str = TRACKER.default("acquisition_search")
+    acquisition_yaw_step: float = TRACKER.default("acquisition_yaw_step")
     # m: the local search takes a configuration only if its certified pose box lies within
     # this distance of the pose guess (each coordinate of the 4 reference points); one
     # farther away is another equilibrium branch of the same lengths, reported, not taken
-    acquisition_reach: float = 0.05
+    acquisition_reach: float = TRACKER.default("acquisition_reach")
     # most segments between two acquisition attempts while the track stays lost (the wait
     # doubles after each failed attempt, from 1: bounded cost per segment when nothing
     # can be certified, e.g. coarse measured inputs); 1 = an attempt on every segment
-    acquisition_backoff: int = 16
+    acquisition_backoff: int = TRACKER.default("acquisition_backoff")
     backend: str = "compiled"
     # m: a successor candidate certified FEASIBLE counts as a successor of a change only if its
     # certified pose box lies within this distance of the pose at the event (each coordinate of
     # the 4 reference points; Tracker._successor); one farther away is another equilibrium branch
-    successor_reach: float = float(TRACKER_ACQUISITION_DEFAULTS["successor_reach"])
+    successor_reach: float = TRACKER.default("successor_reach")
 
     def __post_init__(self) -> None:
         check_backend(self.backend)
+        TRACKER.check_object(self)
 
     @classmethod
-    def from_params(cls, tracker: object, backend: str = "compiled") -> TrackerSettings:
-        """From a :class:`cdpr_monitor.params.TrackerParams`, with the given backend."""
-        return cls(
-            epsilon=float(tracker.epsilon),  # type: ignore[attr-defined]
-            max_depth=int(tracker.max_subdivision_depth),  # type: ignore[attr-defined]
-            inflation=float(tracker.krawczyk_inflation),  # type: ignore[attr-defined]
-            successor_probe=float(tracker.successor_probe),  # type: ignore[attr-defined]
-            max_certifications=int(tracker.max_certifications),  # type: ignore[attr-defined]
-            near_taut=float(tracker.near_taut_tolerance),  # type: ignore[attr-defined]
-            acquisition_limit=int(getattr(tracker, "acquisition_limit", 2000)),
-            acquisition_search=str(getattr(tracker, "acquisition_search", "local")),
-            acquisition_yaw_step=float(getattr(tracker, "acquisition_yaw_step", 30.0)),
-            acquisition_reach=float(getattr(tracker, "acquisition_reach", 0.05)),
-            acquisition_backoff=int(getattr(tracker, "acquisition_backoff", 16)),
-            backend=backend,
-            successor_reach=float(getattr(tracker, "successor_reach", TRACKER_ACQUISITION_DEFAULTS["successor_reach"])),
-        )
+    def from_params(cls, tracker: TrackerParams, backend: str = "compiled") -> TrackerSettings:
+        """From a tracker file's settings, with the given backend."""
+        return cls(backend=backend, **{s.attribute: getattr(tracker, name) for name, s in TRACKER.items()})
 
 
 # the segment's status when a change leaves the tracker without a configuration

@@ -35,10 +35,25 @@ import numpy as np
 
 from .interval import Interval, exp_scalar, hull
 
-__all__ = ["WinchSegment", "acceleration_enclosure", "bounds_from_fields", "length_enclosure", "velocity_enclosure"]
+__all__ = ["SegmentError", "WinchSegment", "acceleration_enclosure", "bounds_from_fields", "length_enclosure",
+           "velocity_enclosure"]
 
 _nd = math.nextafter
 _F64 = np.dtype(np.float64)
+
+
+class SegmentError(ValueError):
+    """A segment that cannot describe the robot (:meth:`WinchSegment.check`): ``sequence``,
+    ``field`` (the WinchSegment attribute at fault), ``problem`` (what is wrong with it) and
+    ``named`` (how the message names the field: ``field`` unless a phrase says it better); the
+    message is ``"segment {sequence}: {named} {problem}"``."""
+
+    def __init__(self, sequence: int, field: str, problem: str, *, named: str = "") -> None:
+        self.sequence = sequence
+        self.field = field
+        self.problem = problem
+        self.named = named or field
+        super().__init__(f"segment {sequence}: {self.named} {problem}")
 
 
 @dataclass(frozen=True)
@@ -209,18 +224,16 @@ class WinchSegment:
         return out
 
     def check(self, n_cables: int) -> None:
-        """Raise ``ValueError`` (naming the field) unless the segment describes a robot
+        """Raise :class:`SegmentError` (naming the field) unless the segment describes a robot
         with ``n_cables`` cables: finite times, positive duration and time constant,
         finite velocities, finite positive lengths."""
         for name in ("start", "duration", "time_constant"):
             value = getattr(self, name)
             if not math.isfinite(value):
-                raise ValueError(f"segment {self.sequence}: {name} is {value}")
+                raise SegmentError(self.sequence, name, f"is {value}")
         if not self.duration > 0.0 or not self.time_constant > 0.0:
-            raise ValueError(
-                f"segment {self.sequence}: duration {self.duration} s and time constant "
-                f"{self.time_constant} s must be positive"
-            )
+            raise SegmentError(self.sequence, "duration", f"{self.duration} s and time constant "
+                               f"{self.time_constant} s must be positive")
         if self.length.shape == self.velocity.shape == self.commanded.shape == (n_cables,):
             # the common case without numpy calls: a sum is finite only if every term
             # is (a finite sum that overflows takes the detailed checks below, which pass)
@@ -232,16 +245,14 @@ class WinchSegment:
         for name in ("length", "velocity", "commanded"):
             arr = np.asarray(getattr(self, name))
             if arr.shape != (n_cables,):
-                raise ValueError(
-                    f"segment {self.sequence}: {name} has {arr.size} values, the robot {n_cables} cables"
-                )
+                raise SegmentError(self.sequence, name, f"has {arr.size} values, the robot {n_cables} cables")
             bad = ~np.isfinite(arr)
             if bool(bad.any()):
                 cables = [int(i) + 1 for i in np.flatnonzero(bad)]
-                raise ValueError(f"segment {self.sequence}: {name} of cable(s) {cables} is not finite")
+                raise SegmentError(self.sequence, name, f"of cable(s) {cables} is not finite")
         if not bool(np.all(self.length > 0.0)):
             cables = [int(i) + 1 for i in np.flatnonzero(~(self.length > 0.0))]
-            raise ValueError(f"segment {self.sequence}: length of cable(s) {cables} is not positive")
+            raise SegmentError(self.sequence, "length", f"of cable(s) {cables} is not positive")
         if self.bounded:
             self.check_bounds(n_cables)
 
@@ -259,30 +270,25 @@ class WinchSegment:
         )
 
     def check_bounds(self, n_cables: int) -> None:
-        """Raise ``ValueError`` (naming the field) unless the measurement bounds are valid:
+        """Raise :class:`SegmentError` (naming the field) unless the measurement bounds are valid:
         errors finite and >= 0 with one value per cable, ``0 < time_constant_min <=
         time_constant <= time_constant_max`` finite, each true length interval positive."""
         for name, arr in zip(("length_error", "velocity_error"), self.errors(), strict=True):
             if arr.shape != (n_cables,):
-                raise ValueError(
-                    f"segment {self.sequence}: {name} has {arr.size} values, the robot {n_cables} cables"
-                )
+                raise SegmentError(self.sequence, name, f"has {arr.size} values, the robot {n_cables} cables")
             bad = ~(np.isfinite(arr) & (arr >= 0.0))
             if bool(bad.any()):
                 cables = [int(i) + 1 for i in np.flatnonzero(bad)]
-                raise ValueError(f"segment {self.sequence}: {name} of cable(s) {cables} is not finite and >= 0")
+                raise SegmentError(self.sequence, name, f"of cable(s) {cables} is not finite and >= 0")
         t_lo, t_a, t_hi = self.time_constant_min, self.time_constant, self.time_constant_max
         if not (math.isfinite(t_lo) and math.isfinite(t_hi) and 0.0 < t_lo <= t_a <= t_hi):
-            raise ValueError(
-                f"segment {self.sequence}: time constant range [{t_lo}, {t_hi}] s must be finite, "
-                f"positive and contain time_constant {t_a} s"
-            )
+            raise SegmentError(self.sequence, "time_constant_range", f"[{t_lo}, {t_hi}] s must be finite, "
+                               f"positive and contain time_constant {t_a} s", named="time constant range")
         short = ~(self.length - self.errors()[0] > 0.0)
         if bool(short.any()):
             cables = [int(i) + 1 for i in np.flatnonzero(short)]
-            raise ValueError(
-                f"segment {self.sequence}: length - length_error of cable(s) {cables} is not positive"
-            )
+            raise SegmentError(self.sequence, "length_error", f"of cable(s) {cables} is not positive",
+                               named="length - length_error")
 
     def with_bounds(
         self, length_error: float | np.ndarray = 0.0, velocity_error: float | np.ndarray = 0.0,

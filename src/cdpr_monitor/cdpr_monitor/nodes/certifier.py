@@ -58,6 +58,7 @@ from ..certify import Status, certify_configuration
 from ..interval import format_time
 from ..kinematics import attachment_points_world
 from ..records import change_of_event
+from ..settings import CERTIFIER
 from ..stream import (
     MISSING,
     Decision,
@@ -74,6 +75,7 @@ from ..tracker import ConfigurationChange as Change
 from ..winch import WinchSegment
 from . import common
 from .forecast_alarms import ForecastAlarms
+from .parameters import parameters_of
 
 GREEN = ColorRGBA(r=0.1, g=0.8, b=0.1, a=1.0)
 GREY = ColorRGBA(r=0.5, g=0.5, b=0.5, a=0.6)
@@ -92,56 +94,11 @@ INTAKE_PERIOD = 0.02
 SWITCH_INTERVAL = 1e-4
 
 
-P = common.parameter
-
+#: the case files, then the parameters declared in :data:`cdpr_monitor.settings.CERTIFIER`
 PARAMETERS: common.ParameterTable = {
     **common.case_file_parameters("robot", "trajectory", "tracker"),
-    "initial_configuration": P(
-        "", "taut cables at segment 0, e.g. '345678'; '' = the case's initial state; "
-        "'acquire' = certify it from the first segment. A declared configuration is certified at the first "
-        "segment's start before anything is published in its name; if it does not hold there it is refused "
-        "(ERROR DATA_FAULT alarm naming the failing cables) and the configuration is acquired instead"),
-    "time_tolerance": P(0.0, "allowed mismatch between a segment's start and the previous end beyond what rounding "
-                        "explains, s (0: the exact model, docs/nodes.md 'Stream rules')", lo=0.0, hi=1.0),
-    "diagnostics_period": P(1.0, "period of /diagnostics, s (wall)", lo=0.01, hi=60.0),
-    "lag_warning": P(1.0, "wall-clock lag behind the winch above which diagnostics WARN, s", lo=0.0, hi=1.0e6,
-                     live=True),
-    "markers_every": P(
-        20, "publish cable_markers every n-th segment (20: 50 Hz at 1 kHz, plenty for RViz / Foxglove; "
-        "1 = every segment, which costs about a quarter of a millisecond per segment)", lo=1, hi=1_000_000,
-        live=True),
-    "pose_every": P(1, "publish platform_pose every n-th certified segment (1 = every one)", lo=1, hi=1_000_000,
-                    live=True),
-    "length_tolerance": P(
-        0.0, "allowed mismatch between a segment's start lengths and the previous segment's model at its end "
-        "beyond what rounding and the measurement bounds explain, m (0: the exact model)", lo=0.0, hi=1.0),
-    "velocity_tolerance": P(
-        0.0, "allowed mismatch between a segment's start actuator velocities and the previous segment's model "
-        "at its end beyond what rounding and the measurement bounds explain, m/s (0: the exact model)",
-        lo=0.0, hi=10.0),
-    "stall_timeout": P(
-        2.0, "wall s without winch_state (once a stream has started) after which the stream is reported stalled "
-        "(DATA_FAULT WARN, diagnostics WARN); 0 = never", lo=0.0, hi=3600.0),
-    "max_queue": P(
-        300_000, "WinchStates waiting for the worker at most (about 0.3 kB each); beyond, arrivals are dropped "
-        "and reported (DATA_FAULT, GAP states, segments_dropped)", lo=1, hi=100_000_000),
-    "thread_priority": P(
-        10, "SCHED_FIFO priority of the worker thread that certifies the segments (Linux; 0 = the normal "
-        "scheduler). Lets a certifier that fell behind catch up on a loaded machine. Needs CAP_SYS_NICE or an "
-        "rtprio limit; if refused, the worker runs normally and the log and /diagnostics (worker_scheduling) "
-        "say so", lo=0, hi=98),
-    "change_history": P(100, "configuration changes, and withdrawals, kept for late subscribers (TRANSIENT_LOCAL "
-                        "depth)", lo=1, hi=100_000),
-    "max_gap_states": P(100, "at most this many GAP CableStates per gap (one per missing segment)",
-                        lo=1, hi=1_000_000),
-    "alarm_history": P(1000, "slack alarms kept for subscribers that match later, e.g. after a restart "
-                       "(TRANSIENT_LOCAL depth)", lo=1, hi=100_000),
-    "start_hold": P(
-        5.0, "wall s the worker holds its first publication after start until every subscription the ROS graph "
-        "shows on cable_state, slack_alarm and configuration_change is matched (the segments queue meanwhile, "
-        "nothing is lost); 0 = do not wait", lo=0.0, hi=600.0),
+    **parameters_of(CERTIFIER),
 }
-del P
 
 
 def _kernel_dispatchers() -> list[Any]:

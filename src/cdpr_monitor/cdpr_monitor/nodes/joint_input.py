@@ -23,7 +23,7 @@ import argparse
 import bisect
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -88,32 +88,32 @@ WAIT_LOG_PERIOD = 5.0  # s wall: what it waits for is logged this often
 _ERROR_KINDS = (ji.SAMPLE, ji.COMMAND, ji.NO_COMMAND, ji.INCONSISTENT, ji.NO_VELOCITY, ji.DURATION)
 
 
-def settings_of(p: dict[str, object], n_cables: int, t_a: float, inner_period: float = 0.0,
+def settings_of(p: Mapping[str, Any], n_cables: int, t_a: float, inner_period: float = 0.0,
                 max_speed: float = float("inf")) -> ji.JointInputSettings:
-    """The converter settings of the node's parameter values (raises ParameterError naming the
-    parameter); ``inner_period`` (s) is the sample period when ``sample_period`` is 0 or absent,
+    """The converter settings of the node's parameter values (``p``: name -> value of the
+    declared type, :data:`PARAMETERS`; raises ParameterError naming the parameter);
+    ``inner_period`` (s) is the sample period when ``sample_period`` is 0 or absent,
     ``max_speed`` (m/s) the robot file's ``max_cable_speed``."""
-    joints = list(p["joints"]) or [f"winch_{i + 1}" for i in range(n_cables)]  # type: ignore[call-overload]
-    t_lo, t_hi = float(p["time_constant_min"]), float(p["time_constant_max"])  # type: ignore[arg-type]
-    t_nom = float(p["actuator_time_constant"]) or t_a  # type: ignore[arg-type]
+    joints = [str(j) for j in p["joints"]] or [f"winch_{i + 1}" for i in range(n_cables)]
+    t_lo, t_hi = float(p["time_constant_min"]), float(p["time_constant_max"])
+    t_nom = float(p["actuator_time_constant"]) or t_a
+
+    def doubles(name: str) -> list[float]:
+        return [float(v) for v in p[name]]
+
     try:
         return ji.JointInputSettings.create(
-            joints, t_nom, command_joints=list(p["command_joints"]),  # type: ignore[call-overload]
-            length_scale=list(p["length_scale"]),  # type: ignore[call-overload]
-            length_offset=list(p["length_offset"]),  # type: ignore[call-overload]
-            counts_per_revolution=list(p["counts_per_revolution"]),  # type: ignore[call-overload]
-            calibration_error=list(p["calibration_error"]),  # type: ignore[call-overload]
-            velocity_error=list(p["velocity_error"]),  # type: ignore[call-overload]
+            joints, t_nom, command_joints=[str(j) for j in p["command_joints"]],
+            length_scale=doubles("length_scale"), length_offset=doubles("length_offset"),
+            counts_per_revolution=doubles("counts_per_revolution"),
+            calibration_error=doubles("calibration_error"), velocity_error=doubles("velocity_error"),
             time_constant_range=None if t_lo == t_hi == 0.0 else (t_lo, t_hi),
             velocity_source=str(p["velocity_source"]), bounds=bool(p["bounds"]),
-            max_duration=float(p["max_segment_duration"]) or None,  # type: ignore[arg-type]
-            sample_period=float(p.get("sample_period", 0.0)) or inner_period,  # type: ignore[arg-type]
+            max_duration=float(p["max_segment_duration"]) or None,
+            sample_period=float(p.get("sample_period", 0.0)) or inner_period,
             max_speed=max_speed)
     except ji.JointInputError as err:
-        name = str(err).split(":", 1)[0]
-        name = "time_constant_min/max" if name.startswith("time_constant") else name
-        name = "actuator_time_constant" if name.startswith("actuator") else name
-        raise common.ParameterError(f"parameter '{name}': {str(err).split(': ', 1)[-1]}") from None
+        raise common.ParameterError(f"parameter '{err.setting}': {err.reason}") from None
 
 
 class JointInput(Node):

@@ -13,6 +13,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+from .. import settings
 from . import common
 from .certifier import PARAMETERS as CERTIFIER
 from .joint_input import PARAMETERS as JOINT_INPUT
@@ -25,6 +26,17 @@ TABLES: dict[str, common.ParameterTable] = {"winch_sim": WINCH_SIM, "certifier":
                                             "joint_input": JOINT_INPUT, "trajectory_checker": TRAJECTORY_CHECKER}
 
 
+#: setting group -> its table of settings (not node parameters), after the node tables
+SETTINGS: dict[str, settings.SettingGroup] = {"tracker": settings.TRACKER}
+
+
+def _tables() -> dict[str, str]:
+    """marker name -> generated Markdown table."""
+    out = {node: common.parameter_table(table) for node, table in TABLES.items()}
+    out.update({f"settings:{name}": settings.markdown_table(group) for name, group in SETTINGS.items()})
+    return out
+
+
 def _markers(node: str) -> tuple[str, str]:
     return f"<!-- parameters:{node} begin (generated: python -m cdpr_monitor.nodes.paramdoc) -->", \
         f"<!-- parameters:{node} end -->"
@@ -33,12 +45,12 @@ def _markers(node: str) -> tuple[str, str]:
 def render(text: str) -> str:
     """``text`` with every node's table between its markers replaced by the generated one;
     raises ``ValueError`` naming a node whose markers are missing."""
-    for node, table in TABLES.items():
+    for node, table in _tables().items():
         begin, end = _markers(node)
         a, b = text.find(begin), text.find(end)
         if a < 0 or b < a:
             raise ValueError(f"no markers {begin!r} ... {end!r}")
-        text = text[: a + len(begin)] + "\n" + common.parameter_table(table) + "\n" + text[b:]
+        text = text[: a + len(begin)] + "\n" + table + "\n" + text[b:]
     return text
 
 
@@ -51,8 +63,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = p.parse_args(argv)
     path = Path(args.write or args.check) if (args.write or args.check) else None
     if path is None:
-        for node, table in TABLES.items():
-            print(f"{node}:\n\n{common.parameter_table(table)}\n")
+        for node, table in _tables().items():
+            print(f"{node}:\n\n{table}\n")
         return 0
     try:
         old = path.read_text()

@@ -15,11 +15,22 @@ from rclpy.exceptions import (
 )
 from rclpy.parameter import Parameter
 
+from ..settings import Setting, SettingGroup
+
 _NOT_OURS = ("use_sim_time", "start_type_description_service")
 
 
 class ParameterError(ValueError):
-    """A node parameter (or a file it names) that cannot be used; the message names it."""
+    """A node parameter (or a file it names) that cannot be used; the message names it.
+
+    Where one parameter's value is refused: ``parameter`` (its name), ``value`` and ``reason``
+    ('' / None otherwise)."""
+
+    def __init__(self, message: str, *, parameter: str = "", value: object = None, reason: str = "") -> None:
+        super().__init__(message)
+        self.parameter = parameter
+        self.value = value
+        self.reason = reason
 
 
 _TYPE_NAMES = {
@@ -29,6 +40,17 @@ _TYPE_NAMES = {
     ParameterType.PARAMETER_STRING: "a string",
     ParameterType.PARAMETER_STRING_ARRAY: "a list of strings",
     ParameterType.PARAMETER_DOUBLE_ARRAY: "a list of numbers (doubles)",
+}
+
+
+#: ParameterType -> the setting kind of :mod:`cdpr_monitor.settings`
+_KIND_OF_TYPE = {
+    ParameterType.PARAMETER_BOOL: "bool",
+    ParameterType.PARAMETER_INTEGER: "int",
+    ParameterType.PARAMETER_DOUBLE: "double",
+    ParameterType.PARAMETER_STRING: "string",
+    ParameterType.PARAMETER_STRING_ARRAY: "string[]",
+    ParameterType.PARAMETER_DOUBLE_ARRAY: "double[]",
 }
 
 
@@ -79,6 +101,28 @@ def parameter(
     return default, d
 
 
+def parameter_of(setting: Setting) -> tuple[object, ParameterDescriptor]:
+    """The parameter table entry of a declared setting (:mod:`cdpr_monitor.settings`): its
+    type, default, description, inclusive range (``FloatingPointRange`` / ``IntegerRange``),
+    read-only or live, and its ``one_of`` values as the descriptor's additional constraints.
+    Raises TypeError for a range a ROS descriptor cannot state (open or one-sided)."""
+    if setting.lower_open or (setting.lower is None) != (setting.upper is None):
+        raise TypeError(f"setting {setting.name}: range {setting.range_text()} is no ROS parameter range")
+    default = list(setting.default) if setting.kind.endswith("[]") else setting.default
+    constraints = setting.constraints or (f"one of {', '.join(setting.one_of)}" if setting.one_of else "")
+    entry = parameter(default, setting.description, lo=setting.lower, hi=setting.upper,
+                      live=not setting.read_only, constraints=constraints)
+    if _KIND_OF_TYPE[int(entry[1].type)] != setting.kind:
+        raise TypeError(f"setting {setting.name}: a {setting.kind} setting with a default of another type")
+    return entry
+
+
+def parameters_of(group: SettingGroup) -> ParameterTable:
+    """The parameter table of a group of declared settings (:func:`parameter_of` each), in
+    its order."""
+    return {name: parameter_of(s) for name, s in group.items()}
+
+
 def case_file_parameters(*files: str) -> ParameterTable:
     """The case file and the part files (``robot``, ``controller``, ``trajectory``,
     ``tracker``) a node reads, as entries of its parameter table: read-only paths, '' = the
@@ -104,12 +148,9 @@ def _range_text(d: ParameterDescriptor) -> str:
 def parameter_table(table: ParameterTable) -> str:
     """The Markdown table of a node's parameters (docs/nodes.md is checked against it by
     ``test/test_names.py``): name, type and range, default, live or read-only, description."""
-    kinds = {ParameterType.PARAMETER_BOOL: "bool", ParameterType.PARAMETER_INTEGER: "int",
-             ParameterType.PARAMETER_DOUBLE: "double", ParameterType.PARAMETER_STRING: "string",
-             ParameterType.PARAMETER_STRING_ARRAY: "string[]", ParameterType.PARAMETER_DOUBLE_ARRAY: "double[]"}
     out = ["| name | type | default | changes | description |", "| --- | --- | --- | --- | --- |"]
     for name, (default, d) in table.items():
-        kind = " ".join(x for x in (kinds.get(int(d.type), "?"), _range_text(d)) if x)
+        kind = " ".join(x for x in (_KIND_OF_TYPE.get(int(d.type), "?"), _range_text(d)) if x)
         if isinstance(default, bool):
             shown = "true" if default else "false"
         elif isinstance(default, list) and default and isinstance(default[0], float):
@@ -169,13 +210,15 @@ def declare_parameters(
                 node.declare_parameter(name, default, descriptor)
         except InvalidParameterTypeException:
             value = overrides[name].value if name in overrides else default
-            raise ParameterError(
-                f"parameter '{name}': wrong type: {value!r} is not {_TYPE_NAMES.get(kinds[name], 'of its type')}"
-                + (f" (quote a text: -p \"{name}:='...'\")" if kinds[name] == ParameterType.PARAMETER_STRING else "")
-            ) from None
-        except InvalidParameterValueException as err:
-            reason = str(err).split("Reason: ", 1)[-1].rsplit(f": {name}", 1)[0]
-            raise ParameterError(f"parameter '{name}': {reason}") from None
+            reason = (f"wrong type: {value!r} is not {_TYPE_NAMES.get(kinds[name], 'of its type')}"
+                      + (f" (quote a text: -p \"{name}:='...'\")" if kinds[name] == ParameterType.PARAMETER_STRING
+                         else ""))
+            raise ParameterError(f"parameter '{name}': {reason}", parameter=name, value=value, reason=reason) from None
+        except InvalidParameterValueException:
+            # the descriptor refused it: its range (the only constraint rclpy checks here)
+            value = overrides[name].value if name in overrides else default
+            reason = f"{value!r} out of range {_range_text(descriptor) or '(descriptor)'}"
+            raise ParameterError(f"parameter '{name}': {reason}", parameter=name, value=value, reason=reason) from None
     reject_unknown_parameters(node, shared)
 
     def coerce_all(changed: list[Parameter]) -> list[Parameter]:

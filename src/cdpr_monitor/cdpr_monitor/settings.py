@@ -1,0 +1,340 @@
+"""Every setting declared once: type, default, unit, range and description.
+
+The one table of settings, in the manner of ros2_controllers' ``generate_parameter_library``
+(one YAML per controller: ``type``, ``default_value``, ``description``, ``read_only``,
+``validation: {bounds<>: [lo, hi], one_of<>: [[...]]}``), here as Python objects so that the
+library's settings stay statically typed (mypy strict).  Everything else is derived from it at
+import time:
+
+- the library's frozen settings dataclasses take their defaults from it and check their
+  values against it (:meth:`Setting.check`): :class:`cdpr_monitor.params.TrackerParams`
+  (the keys of a tracker file), :class:`cdpr_monitor.tracker.TrackerSettings` (the same
+  settings under the tracker's attribute names, :attr:`Setting.field`) and
+  :class:`cdpr_monitor.stream.StreamSettings`;
+- :func:`cdpr_monitor.params.load_tracker` reads and checks a tracker file's keys from it;
+- the nodes' ROS parameters (type, default, description, range as ``FloatingPointRange`` /
+  ``IntegerRange``, read-only or live) are made from it by
+  :func:`cdpr_monitor.nodes.parameters.parameters_of`, and docs/nodes.md's parameter tables
+  from those (``python -m cdpr_monitor.nodes.paramdoc``).
+
+``test/test_settings.py`` checks that every setting is declared once and that the library
+defaults, the node defaults, ``params/tracker.yaml`` and the documentation agree with it.
+
+Declared here so far: the tracker file's settings (:data:`TRACKER`), the stream tolerances
+(:data:`STREAM`) and the certifier node's parameters (:data:`CERTIFIER`); the other nodes'
+parameter tables are still written in their modules (``PARAMETERS``, with
+:func:`cdpr_monitor.nodes.parameters.parameter`).
+
+ROS-free: the library and the nodes import it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+__all__ = [
+    "CERTIFIER",
+    "GROUPS",
+    "KINDS",
+    "STREAM",
+    "TRACKER",
+    "Setting",
+    "SettingError",
+    "SettingGroup",
+    "markdown_table",
+]
+
+#: the setting types, as ROS parameter types are named (generate_parameter_library's words)
+KINDS = ("bool", "int", "double", "string", "string[]", "double[]")
+
+
+class SettingError(ValueError):
+    """A value a setting refuses: ``group`` (e.g. 'tracker'), ``name`` (the setting), ``value``
+    and ``reason`` (why, e.g. 'expected a number >= 0, got -1.0'); the message names them."""
+
+    def __init__(self, group: str, name: str, value: object, reason: str) -> None:
+        super().__init__(f"{group} setting {name}: {reason}")
+        self.group = group
+        self.name = name
+        self.value = value
+        self.reason = reason
+
+
+def _g(x: float) -> str:
+    return f"{x:g}"
+
+
+@dataclass(frozen=True)
+class Setting:
+    """One setting.
+
+    Attributes:
+        name: its key (the tracker file's key, the node's parameter name).
+        kind: one of :data:`KINDS`.
+        default: its default value (a tuple for the array kinds).
+        description: what it sets, as ``ros2 param describe`` shows it.
+        unit: its SI unit ('' = dimensionless, a count or a text), e.g. 's', 'm', 'deg'.
+        lower, upper: inclusive bounds of an int or double (None = unbounded);
+            ``lower_open``: the lower bound itself is excluded (> lower).
+        one_of: the values a string may take (empty: any).
+        read_only: False = may be changed while a node runs (``ros2 param set``).
+        constraints: further constraints in words (a ROS descriptor's additional_constraints).
+        field: its attribute name in :class:`cdpr_monitor.tracker.TrackerSettings` where that
+            differs from ``name`` ('' = the same).
+    """
+
+    name: str
+    kind: str
+    default: Any
+    description: str
+    unit: str = ""
+    lower: float | None = None
+    upper: float | None = None
+    lower_open: bool = False
+    one_of: tuple[str, ...] = ()
+    read_only: bool = True
+    constraints: str = ""
+    field: str = ""
+
+    def __post_init__(self) -> None:
+        if self.kind not in KINDS:
+            raise TypeError(f"setting {self.name}: kind {self.kind!r} is not one of {', '.join(KINDS)}")
+        if (self.lower is not None or self.upper is not None) and self.kind not in ("int", "double"):
+            raise TypeError(f"setting {self.name}: bounds need an int or double setting")
+        if self.one_of and self.kind != "string":
+            raise TypeError(f"setting {self.name}: one_of needs a string setting")
+        self.check(self.default, "declaration")
+
+    @property
+    def attribute(self) -> str:
+        """The library's attribute name of this setting (``field`` or ``name``)."""
+        return self.field or self.name
+
+    @property
+    def python_type(self) -> type:
+        """The Python type of its value."""
+        return {"bool": bool, "int": int, "double": float, "string": str}.get(self.kind, tuple)
+
+    def range_text(self) -> str:
+        """Its range in interval notation, e.g. '(0, 180]', '[1, inf)', '' if unbounded."""
+        if self.lower is None and self.upper is None:
+            return ""
+        lo = "-inf" if self.lower is None else _g(self.lower)
+        hi = "inf" if self.upper is None else _g(self.upper)
+        return f"{'(' if self.lower_open or self.lower is None else '['}{lo}, {hi}{']' if self.upper is not None else ')'}"
+
+    def problem(self, value: object) -> str:
+        """Why ``value`` is refused ('' if it is accepted): the type, then the range."""
+        k = self.kind
+        if k == "bool":
+            return "" if isinstance(value, bool) else f"expected a boolean, got {value!r}"
+        if k == "string":
+            if not isinstance(value, str):
+                return f"expected a string, got {value!r}"
+            if self.one_of and value not in self.one_of:
+                return f"unsupported value {value!r} (supported: {', '.join(self.one_of)})"
+            return ""
+        if k in ("string[]", "double[]"):
+            item = str if k == "string[]" else float
+            ok = isinstance(value, list | tuple) and all(
+                isinstance(x, item) and not isinstance(x, bool) for x in value)
+            return "" if ok else f"expected a list of {'strings' if item is str else 'numbers'}, got {value!r}"
+        if k == "int":
+            if not isinstance(value, int) or isinstance(value, bool):
+                return f"expected an integer, got {value!r}"
+            if self.lower is not None and value < self.lower:
+                return f"expected an integer >= {_g(self.lower)}, got {value}"
+        else:
+            if not isinstance(value, int | float) or isinstance(value, bool):
+                return f"expected a number, got {value!r}"
+            if not math.isfinite(value):
+                return f"expected a finite number, got {value}"
+            if self.lower is not None and self.lower_open and not value > self.lower:
+                return f"expected a {'positive number' if self.lower == 0.0 else f'number > {_g(self.lower)}'}, got {value}"
+            if self.lower is not None and not value >= self.lower:
+                return f"expected a number >= {_g(self.lower)}, got {value}"
+        if self.upper is not None and not value <= self.upper:
+            what = "an angle" if self.unit == "deg" else ("an integer" if k == "int" else "a number")
+            unit = f" {self.unit}" if self.unit else ""
+            return f"expected {what} in {self.range_text()}{unit}, got {value}"
+        return ""
+
+    def check(self, value: object, group: str = "") -> Any:
+        """``value`` if this setting accepts it, else :class:`SettingError`."""
+        why = self.problem(value)
+        if why:
+            raise SettingError(group, self.name, value, why)
+        return value
+
+
+class SettingGroup(Mapping[str, Setting]):
+    """The settings of one concern (a file section, a node), in their documented order."""
+
+    def __init__(self, name: str, *settings: Setting) -> None:
+        self.name = name
+        self._settings = {s.name: s for s in settings}
+        if len(self._settings) != len(settings):
+            raise TypeError(f"settings {name}: a name declared twice")
+
+    def __getitem__(self, name: str) -> Setting:
+        return self._settings[name]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._settings)
+
+    def __len__(self) -> int:
+        return len(self._settings)
+
+    def default(self, name: str) -> Any:
+        """The default of setting ``name``."""
+        return self._settings[name].default
+
+    def defaults(self) -> dict[str, Any]:
+        """name -> default, in order."""
+        return {n: s.default for n, s in self._settings.items()}
+
+    def check_object(self, obj: object) -> None:
+        """Check every setting of this group on the attributes of ``obj`` (by :attr:`Setting.attribute`,
+        those it has): :class:`SettingError` naming the first refused one (the attribute's name)."""
+        for s in self._settings.values():
+            if hasattr(obj, s.attribute):
+                value = getattr(obj, s.attribute)
+                why = s.problem(value)
+                if why:
+                    raise SettingError(self.name, s.attribute, value, why)
+
+
+def _shown(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return f"`{value:g}`"
+    if isinstance(value, str):
+        return f"`'{value}'`"
+    return f"`{value}`"
+
+
+def markdown_table(group: SettingGroup) -> str:
+    """The Markdown table of a group of settings (key, type, default, unit, range, description):
+    docs/nodes.md's table of the tracker file (``python -m cdpr_monitor.nodes.paramdoc``)."""
+    out = ["| key | type | default | unit | range | description |", "| --- | --- | --- | --- | --- | --- |"]
+    for name, st in group.items():
+        rng = st.range_text() or (", ".join(f"`{v}`" for v in st.one_of) if st.one_of else "")
+        out.append(f"| `{name}` | {st.kind} | {_shown(st.default)} | {st.unit or '-'} | {rng or '-'} | "
+                   f"{st.description.replace('|', '/')} |")
+    return "\n".join(out)
+
+
+# --------------------------------------------------------------------------- tracker file
+
+#: The tracker file's settings (top key ``tracker:``, ``params/tracker.yaml``): the keys of
+#: :class:`cdpr_monitor.params.TrackerParams`; :class:`cdpr_monitor.tracker.TrackerSettings`
+#: holds them under their ``field`` names.
+TRACKER = SettingGroup(
+    "tracker",
+    # below ~2e-10 s double precision cannot resolve the paper case
+    Setting("epsilon", "double", 1.0e-9, "smallest time step of the adaptive halving", "s", lower=0.0,
+            lower_open=True),
+    Setting("max_subdivision_depth", "int", 40, "maximal number of halvings of one time step", lower=1,
+            field="max_depth"),
+    Setting("krawczyk_inflation", "double", 2.0, "inflation factor around a point solution before the "
+            "Krawczyk test", lower=1.0, field="inflation"),
+    Setting("successor_probe", "double", 0.0, "offset t_alpha after an event enclosure's upper bound where the "
+            "successor's feasibility is tested (0: at the upper bound)", "s", lower=0.0),
+    # from the measured distribution of certifications per segment (scripts/work_distribution.py,
+    # docs/performance.md "The work bound"): 125 000 segments of the paper circle, the
+    # high-gain circle and 15 sweep seeds, p99.99 744, max 992 (seed 36 run 2), none above
+    # 1000; about 50 us each in the compiled kernel (quiet machine): <= ~50 ms per segment
+    Setting("max_certifications", "int", 1000, "work bound: certifications per segment, acquisition included; "
+            "when reached the rest of the segment is UNCERTAIN", lower=1),
+    # 10 nm: far below a cable's elastic stretch, far above the ~1e-10 m margin
+    # enclosures of the paper case at rest
+    Setting("near_taut_tolerance", "double", 1.0e-8, "tolerance delta of the NEAR_TAUT status: a slack margin "
+            "enclosed in [-delta, delta] is reported within delta of taut", "m", lower=0.0, field="near_taut"),
+    # C(8,6) + C(8,5) = 84 for CoGiRo; C(12,6) + C(12,5) = 1716
+    Setting("acquisition_limit", "int", 2000, "most configurations certified by one re-acquisition; with more "
+            "candidates only those formed from the cables nearest to taut at the pose guess are tried", lower=1),
+    Setting("acquisition_search", "string", "local", "re-acquisition search: local (from the pose guess) or wide "
+            "(also from the guess rotated about the vertical: finds other branches, reports ambiguity)",
+            one_of=("local", "wide")),
+    Setting("acquisition_yaw_step", "double", 30.0, "angle between the start poses of the wide search", "deg",
+            lower=0.0, lower_open=True, upper=180.0),
+    Setting("acquisition_reach", "double", 0.05, "the local search takes a configuration only if its certified "
+            "pose box lies within this distance of the pose guess (each coordinate of the 4 reference points); "
+            "one farther away is another equilibrium branch, reported and not taken", "m", lower=0.0,
+            lower_open=True),
+    Setting("acquisition_backoff", "int", 16, "most segments between two acquisition attempts while the track "
+            "stays lost (the wait doubles after each failed attempt, from 1; 1 = every segment)", lower=1),
+    # a continuous change moves the pose by micrometres within the successor window
+    Setting("successor_reach", "double", 0.01, "a successor candidate certified feasible counts only if its pose "
+            "box lies within this distance of the pose at the change (each coordinate of the 4 reference "
+            "points); one farther away is another equilibrium branch, named in the change's reason", "m",
+            lower=0.0, lower_open=True),
+)
+
+
+# --------------------------------------------------------------------------- stream checks
+
+#: The tolerances of the stream checks (:class:`cdpr_monitor.stream.StreamSettings`), also the
+#: certifier's parameters of the same names.
+STREAM = SettingGroup(
+    "stream",
+    Setting("time_tolerance", "double", 0.0, "allowed mismatch between a segment's start and the previous end "
+            "beyond what rounding explains, s (0: the exact model, docs/nodes.md 'Stream rules')", "s",
+            lower=0.0, upper=1.0),
+    Setting("length_tolerance", "double", 0.0, "allowed mismatch between a segment's start lengths and the "
+            "previous segment's model at its end beyond what rounding and the measurement bounds explain, m (0: "
+            "the exact model)", "m", lower=0.0, upper=1.0),
+    Setting("velocity_tolerance", "double", 0.0, "allowed mismatch between a segment's start actuator velocities "
+            "and the previous segment's model at its end beyond what rounding and the measurement bounds "
+            "explain, m/s (0: the exact model)", "m/s", lower=0.0, upper=10.0),
+)
+
+
+# --------------------------------------------------------------------------- certifier node
+
+#: The certifier node's parameters after its case-file parameters, in their documented order.
+CERTIFIER = SettingGroup(
+    "certifier",
+    Setting("initial_configuration", "string", "",
+            "taut cables at segment 0, e.g. '345678'; '' = the case's initial state; 'acquire' = certify it from "
+            "the first segment. A declared configuration is certified at the first segment's start before "
+            "anything is published in its name; if it does not hold there it is refused (ERROR DATA_FAULT alarm "
+            "naming the failing cables) and the configuration is acquired instead"),
+    STREAM["time_tolerance"],
+    Setting("diagnostics_period", "double", 1.0, "period of /diagnostics, s (wall)", "s", lower=0.01, upper=60.0),
+    Setting("lag_warning", "double", 1.0, "wall-clock lag behind the winch above which diagnostics WARN, s", "s",
+            lower=0.0, upper=1.0e6, read_only=False),
+    Setting("markers_every", "int", 20, "publish cable_markers every n-th segment (20: 50 Hz at 1 kHz, plenty for "
+            "RViz / Foxglove; 1 = every segment, which costs about a quarter of a millisecond per segment)",
+            lower=1, upper=1_000_000, read_only=False),
+    Setting("pose_every", "int", 1, "publish platform_pose every n-th certified segment (1 = every one)",
+            lower=1, upper=1_000_000, read_only=False),
+    STREAM["length_tolerance"],
+    STREAM["velocity_tolerance"],
+    Setting("stall_timeout", "double", 2.0, "wall s without winch_state (once a stream has started) after which "
+            "the stream is reported stalled (DATA_FAULT WARN, diagnostics WARN); 0 = never", "s", lower=0.0,
+            upper=3600.0),
+    Setting("max_queue", "int", 300_000, "WinchStates waiting for the worker at most (about 0.3 kB each); "
+            "beyond, arrivals are dropped and reported (DATA_FAULT, GAP states, segments_dropped)", lower=1,
+            upper=100_000_000),
+    Setting("thread_priority", "int", 10, "SCHED_FIFO priority of the worker thread that certifies the segments "
+            "(Linux; 0 = the normal scheduler). Lets a certifier that fell behind catch up on a loaded machine. "
+            "Needs CAP_SYS_NICE or an rtprio limit; if refused, the worker runs normally and the log and "
+            "/diagnostics (worker_scheduling) say so", lower=0, upper=98),
+    Setting("change_history", "int", 100, "configuration changes, and withdrawals, kept for late subscribers "
+            "(TRANSIENT_LOCAL depth)", lower=1, upper=100_000),
+    Setting("max_gap_states", "int", 100, "at most this many GAP CableStates per gap (one per missing segment)",
+            lower=1, upper=1_000_000),
+    Setting("alarm_history", "int", 1000, "slack alarms kept for subscribers that match later, e.g. after a "
+            "restart (TRANSIENT_LOCAL depth)", lower=1, upper=100_000),
+    Setting("start_hold", "double", 5.0, "wall s the worker holds its first publication after start until every "
+            "subscription the ROS graph shows on cable_state, slack_alarm and configuration_change is matched "
+            "(the segments queue meanwhile, nothing is lost); 0 = do not wait", "s", lower=0.0, upper=600.0),
+)
+
+#: every group, by name
+GROUPS: dict[str, SettingGroup] = {g.name: g for g in (TRACKER, STREAM, CERTIFIER)}
