@@ -16,6 +16,7 @@ the same values (nodes/messages.py or the builder's message), and rclpy's
 from __future__ import annotations
 
 import array
+import dataclasses
 import random
 import struct
 import sys
@@ -174,9 +175,10 @@ def _floats(rng: random.Random, n: int) -> np.ndarray:
     return np.array([rng.uniform(-1e3, 1e3) * 10.0 ** rng.randrange(-12, 4) for _ in range(n)])
 
 
-def _segment(rng: random.Random) -> WinchSegment:
+def _segment(rng: random.Random, top: int = 2**32) -> WinchSegment:
+    """A random segment, sequence below ``top`` (uint32 outer_tick = sequence // inner_per_outer)."""
     n = rng.randrange(1, 13)
-    seg = WinchSegment(sequence=rng.randrange(0, 2**63), start=rng.uniform(0.0, 1e6), duration=rng.uniform(1e-6, 1.0),
+    seg = WinchSegment(sequence=rng.randrange(0, top), start=rng.uniform(0.0, 1e6), duration=rng.uniform(1e-6, 1.0),
                        time_constant=rng.uniform(1e-4, 1.0), length=np.abs(_floats(rng, n)) + 0.1,
                        velocity=_floats(rng, n), commanded=_floats(rng, n))
     if rng.random() < 0.6:
@@ -193,17 +195,18 @@ def test_winch_state_clock_joint_state_writers(seed: int) -> None:
     """WinchCdr.messages / joint_state (winch_sim, joint_input) against the .msg layout and the
     rclpy-built WinchState (messages.winch_state_msg), Clock and JointState."""
     rng = random.Random(seed)
-    seg = _segment(rng)
+    outer = (rng.randrange(0, 2**32), rng.random() < 0.5) if rng.random() < 0.5 else None
+    seg = _segment(rng, 2**32 if outer is None else 2**64)
     n = seg.length.size
     inner = rng.randrange(1, 50)
     names = [_text(rng) or "j" for _ in range(n)]
     writer = cdr.WinchCdr(inner, names)
     last = rng.random() < 0.3
-    outer = (rng.randrange(0, 2**32), rng.random() < 0.5) if rng.random() < 0.5 else None
     winch, clock, joints = writer.messages(seg, outer, last)
 
-    w = messages.winch_state_msg(seg, inner, last=last)
+    w = messages.winch_state_msg(seg if outer is None else dataclasses.replace(seg, sequence=0), inner, last=last)
     if outer is not None:
+        w.sequence = seg.sequence
         w.outer_tick, w.outer_update = outer
     assert winch == reference_cdr("cdpr_msgs/WinchState", w)
     assert deserialize_message(winch, WinchState) == w
@@ -230,6 +233,7 @@ def test_winch_state_reader(seed: int) -> None:
     seg = _segment(rng)
     w = messages.winch_state_msg(seg, rng.randrange(1, 50), last=rng.random() < 0.5)
     w.header.frame_id = _text(rng)
+    w.sequence = rng.randrange(0, 2**64)
     data = reference_cdr("cdpr_msgs/WinchState", w)
     got = cdr.winch_state_from_cdr(data)
     assert got is not None
@@ -253,6 +257,9 @@ def reports() -> tuple[Any, list[SegmentReport]]:
 def _random_report(rng: random.Random, rep: SegmentReport, n: int) -> SegmentReport:
     taut = tuple(sorted(rng.sample(range(n), rng.randrange(0, n + 1))))
     status = rng.choice(list(Status)) if rep.verdict is not None else rep.status
+    if rep.verdict is not None and rng.random() < 0.5:  # near-taut cables (NEAR_TAUT), 0 to 3 of them
+        status = Status.NEAR_TAUT
+        rep = rep._replace(verdict=rep.verdict._replace(near_taut=tuple(rng.sample(range(n), rng.randrange(0, 4)))))
     return rep._replace(sequence=rng.randrange(0, 2**63), t_start=rng.uniform(0.0, 1e5), t_end=rng.uniform(0.0, 1e5),
                         status=status, taut=taut, subdivisions=rng.randrange(0, 2**32), reason=_text(rng),
                         near_taut_tolerance=rng.uniform(0.0, 1e-6))
