@@ -158,8 +158,7 @@ def test_the_msg_parser_reads_the_definitions_as_rosidl_does(cls: type) -> None:
     generated for the message class (``get_fields_and_field_types``)."""
     got = {}
     for f in parse_msg(_ros_name(cls)):
-        base = f.type if f.type in PRIMITIVES or f.type == "string" else f.type
-        base = {"float64": "double", "float32": "float", "uint8": "uint8", "bool": "boolean"}.get(base, base)
+        base = {"float64": "double", "float32": "float", "bool": "boolean", "byte": "octet"}.get(f.type, f.type)
         got[f.name] = base if f.array is None else (f"sequence<{base}>" if f.array < 0 else f"{base}[{f.array}]")
     assert got == cls.get_fields_and_field_types()  # type: ignore[attr-defined]
 

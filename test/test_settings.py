@@ -122,7 +122,8 @@ def test_a_bad_tracker_key_is_refused_naming_file_and_key(tmp_path: Path, key: s
 def test_library_dataclasses_check_the_declared_ranges(cls: type, attr: str, value: object) -> None:
     with pytest.raises(SettingError) as err:
         cls(**{attr: value})
-    assert (err.value.name, err.value.value) == (attr, value) or (attr, math.isnan(err.value.value))
+    assert err.value.name == attr
+    assert err.value.value == value or (math.isnan(err.value.value) and math.isnan(value))  # type: ignore[arg-type]
     assert attr in str(err.value)
 
 

@@ -124,7 +124,8 @@ class Setting:
             return ""
         lo = "-inf" if self.lower is None else _g(self.lower)
         hi = "inf" if self.upper is None else _g(self.upper)
-        return f"{'(' if self.lower_open or self.lower is None else '['}{lo}, {hi}{']' if self.upper is not None else ')'}"
+        left = "(" if self.lower_open or self.lower is None else "["
+        return f"{left}{lo}, {hi}{']' if self.upper is not None else ')'}"
 
     def problem(self, value: object) -> str:
         """Why ``value`` is refused ('' if it is accepted): the type, then the range."""
@@ -153,7 +154,8 @@ class Setting:
             if not math.isfinite(value):
                 return f"expected a finite number, got {value}"
             if self.lower is not None and self.lower_open and not value > self.lower:
-                return f"expected a {'positive number' if self.lower == 0.0 else f'number > {_g(self.lower)}'}, got {value}"
+                what = "positive number" if self.lower == 0.0 else f"number > {_g(self.lower)}"
+                return f"expected a {what}, got {value}"
             if self.lower is not None and not value >= self.lower:
                 return f"expected a number >= {_g(self.lower)}, got {value}"
         if self.upper is not None and not value <= self.upper:
