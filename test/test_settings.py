@@ -36,15 +36,16 @@ def _attribute(cls: type, name: str) -> str:
 
 
 def test_every_setting_has_one_declaration() -> None:
-    """A name declared in two groups is the same Setting object (one declaration), and no
+    """A library setting that is also a node parameter is the same Setting object (one
+    declaration; two nodes may each have a parameter of one name, e.g. ``joints``), and no
     module keeps its own table of defaults."""
-    seen: dict[str, Setting] = {}
+    library = {name: st for g in settings.LIBRARY_GROUPS for name, st in settings.GROUPS[g].items()}
     for group in settings.GROUPS.values():
         for name, st in group.items():
             assert st.name == name
-            if name in seen:
-                assert seen[name] is st, f"setting {name} declared twice"
-            seen[name] = st
+            if name in library:
+                assert library[name] is st, f"setting {name} declared twice ({group.name})"
+    assert set(settings.LIBRARY_GROUPS) <= set(settings.GROUPS)
     for mod in (params, tracker, stream):
         assert not hasattr(mod, "TRACKER_DEFAULTS") and not hasattr(mod, "TRACKER_ACQUISITION_DEFAULTS")
 

@@ -16,8 +16,11 @@ from rclpy.parameter import Parameter
 
 from cdpr_monitor.nodes import paramdoc
 from cdpr_monitor.nodes.certifier import PARAMETERS as CERTIFIER_PARAMETERS
+from cdpr_monitor.nodes.joint_input import PARAMETERS as JOINT_INPUT_PARAMETERS
 from cdpr_monitor.nodes.parameters import ParameterError, declare_parameters, parameter_of, parameters_of
-from cdpr_monitor.settings import CERTIFIER, TRACKER, Setting
+from cdpr_monitor.nodes.trajectory_checker import PARAMETERS as CHECKER_PARAMETERS
+from cdpr_monitor.nodes.winch_sim import PARAMETERS as WINCH_SIM_PARAMETERS
+from cdpr_monitor.settings import CERTIFIER, JOINT_INPUT, TRACKER, TRAJECTORY_CHECKER, WINCH_SIM, Setting
 
 pytestmark = pytest.mark.ros
 
@@ -29,7 +32,8 @@ _TYPES = {"bool": ParameterType.PARAMETER_BOOL, "int": ParameterType.PARAMETER_I
 
 def _check_entry(st: Setting, entry: tuple[object, object]) -> None:
     default, d = entry
-    assert default == st.default and type(default) is st.python_type, st.name
+    want = list(st.default) if st.kind.endswith("[]") else st.default
+    assert default == want and (type(default) is list if st.kind.endswith("[]") else type(default) is st.python_type)
     assert d.type == _TYPES[st.kind] and d.description == st.description  # type: ignore[attr-defined]
     assert d.read_only == st.read_only  # type: ignore[attr-defined]
     if st.lower is None:
@@ -42,13 +46,21 @@ def _check_entry(st: Setting, entry: tuple[object, object]) -> None:
         assert (r.from_value, r.to_value) == (st.lower, st.upper)
 
 
-def test_certifier_parameters_are_the_declared_settings() -> None:
-    """Every CERTIFIER setting is a certifier parameter with the declared type, default,
-    description, range and read-only flag; the other entries are the case files."""
-    for name, st in CERTIFIER.items():
-        _check_entry(st, CERTIFIER_PARAMETERS[name])
-    assert set(CERTIFIER_PARAMETERS) - set(CERTIFIER) == {"case_file", "robot_file", "trajectory_file",
-                                                        "tracker_file"}
+NODES = {"certifier": (CERTIFIER_PARAMETERS, CERTIFIER), "winch_sim": (WINCH_SIM_PARAMETERS, WINCH_SIM),
+         "joint_input": (JOINT_INPUT_PARAMETERS, JOINT_INPUT),
+         "trajectory_checker": (CHECKER_PARAMETERS, TRAJECTORY_CHECKER)}
+
+
+@pytest.mark.parametrize("node", list(NODES))
+def test_node_parameters_are_the_declared_settings(node: str) -> None:
+    """Every setting of the node's group is a parameter of the node with the declared type,
+    default, description, range and read-only flag; the other entries are its case files."""
+    table, group = NODES[node]
+    for name, st in group.items():
+        _check_entry(st, table[name])
+    assert set(table) - set(group) <= {"case_file", "robot_file", "controller_file", "trajectory_file",
+                                       "tracker_file"}
+    assert list(table)[: len(table) - len(group)] == [n for n in table if n.endswith("_file")]
 
 
 def test_docs_tables_are_generated_from_the_declarations() -> None:

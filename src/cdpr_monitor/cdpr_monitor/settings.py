@@ -20,10 +20,13 @@ import time:
 ``test/test_settings.py`` checks that every setting is declared once and that the library
 defaults, the node defaults, ``params/tracker.yaml`` and the documentation agree with it.
 
-Declared here so far: the tracker file's settings (:data:`TRACKER`), the stream tolerances
-(:data:`STREAM`) and the certifier node's parameters (:data:`CERTIFIER`); the other nodes'
-parameter tables are still written in their modules (``PARAMETERS``, with
-:func:`cdpr_monitor.nodes.parameters.parameter`).
+Declared here: the tracker file's settings (:data:`TRACKER`), the stream tolerances
+(:data:`STREAM`) and the parameters of the certifier, winch_sim, joint_input and
+trajectory_checker nodes (:data:`CERTIFIER`, :data:`WINCH_SIM`, :data:`JOINT_INPUT`,
+:data:`TRAJECTORY_CHECKER`; their case-file parameters come from
+:func:`cdpr_monitor.nodes.parameters.case_file_parameters`).  Not yet: the recorder's
+parameters (its ``PARAMETERS`` table in ``nodes/recorder.py``, whose topic list default is
+the suite's topic names) and the bringup's.
 
 ROS-free: the library and the nodes import it.
 """
@@ -38,9 +41,13 @@ from typing import Any
 __all__ = [
     "CERTIFIER",
     "GROUPS",
+    "JOINT_INPUT",
     "KINDS",
+    "LIBRARY_GROUPS",
     "STREAM",
     "TRACKER",
+    "TRAJECTORY_CHECKER",
+    "WINCH_SIM",
     "Setting",
     "SettingError",
     "SettingGroup",
@@ -338,5 +345,194 @@ CERTIFIER = SettingGroup(
             "(the segments queue meanwhile, nothing is lost); 0 = do not wait", "s", lower=0.0, upper=600.0),
 )
 
+
+# --------------------------------------------------------------------------- other nodes
+
+#: The winch_sim node's parameters after its case-file parameters, in their documented order.
+WINCH_SIM = SettingGroup(
+    "winch_sim",
+    Setting("gain", "double", 0.0,
+            "outer-loop gain K, 1/s (0 = the controller file's)",
+            unit="1/s", lower=0.0, upper=10000.0),
+    Setting("actuator_time_constant", "double", 0.0,
+            "first-order actuator time constant t_a, s (0 = the file's)",
+            unit="s", lower=0.0, upper=10.0),
+    Setting("inner_period", "double", 0.0,
+            "inner loop (segment) period, s (0 = the file's)",
+            unit="s", lower=0.0, upper=1.0),
+    Setting("outer_period", "double", 0.0,
+            "outer loop period, s; integer multiple >= 2 of inner_period (0 = the file's)",
+            unit="s", lower=0.0, upper=10.0),
+    Setting("duration", "double", 0.2,
+            "simulated time to run, s (0 = the trajectory's duration)",
+            unit="s", lower=0.0, upper=1000000.0),
+    Setting("rate", "double", 0.0,
+            "real-time factor (1 = real time); 0 = as fast as the certifier acknowledges (flow control on "
+            "cable_state)",
+            lower=0.0, upper=1000.0, read_only=False),
+    Setting("publish_clock", "bool", True,
+            "publish /clock (rosgraph_msgs/Clock) with the segment start times"),
+    Setting("max_in_flight", "int", 8,
+            "flow-control window: segments published ahead of the last cable_state acknowledgement; 0 = "
+            "unlimited (only with rate > 0)",
+            lower=0, upper=1000000, read_only=False),
+    Setting("wait_for_certifiers", "int", 1,
+            "start once this many certifiers said ready (kernel loaded, subscribed) on 'ready' and their "
+            "winch_state subscriptions (and, with flow control, cable_state publishers) are matched; 0 = do "
+            "not wait for any",
+            lower=0, upper=1000),
+    Setting("wait_for_recorder", "bool", True,
+            "also wait for a ready recorder (bag open, subscribed), so that the bag holds the run from "
+            "segment 0 whatever the start order; false = do not (no recorder, or a recorder that may join "
+            "late: it then says so)"),
+    Setting("recorder_timeout", "double", 0.0,
+            "with wait_for_recorder: once everything else is there, start without a recorder after this many "
+            "wall s, with a warning; 0 = wait as long as it takes",
+            unit="s", lower=0.0, upper=3600.0),
+    Setting("exit_when_done", "bool", True,
+            "exit once the run is over: every segment published (the last with last_segment true) and, when "
+            "certifiers were waited for, acknowledged; false = stay up idle, the stream publishers withdrawn "
+            "(a next run by another publisher is no second publisher)"),
+    Setting("wait_for_subscribers", "int", 0,
+            "and for at least this many winch_state subscriptions (any node; joint_states with output "
+            "standard)",
+            lower=0, upper=1000),
+    Setting("start_delay", "double", 0.5,
+            "wall time to wait once all the above are there (discovery of the other topics), s",
+            unit="s", lower=0.0, upper=60.0),
+    Setting("output", "string", "winch_state",
+            "winch_state (cdpr_msgs/WinchState and joint_states of the cable lengths) or standard (what a "
+            "ros2_control robot publishes: joint_states in rad with quantised encoder positions, velocity "
+            "commands on velocity_controller/commands; joint_input converts them, and the start then also "
+            "waits for a ready joint_input)",
+            one_of=("winch_state", "standard")),
+    Setting("joints", "string[]", (),
+            "output standard: the winch joint names of cables 1..m; [] = winch_1..winch_m"),
+    Setting("length_scale", "double[]", (0.0625,),
+            "output standard: cable length per joint angle, m/rad (drum radius): one value or one per joint",
+            unit="m/rad"),
+    Setting("length_offset", "double[]", (0.0,),
+            "output standard: cable length at joint position 0, m: one value or one per joint",
+            unit="m"),
+    Setting("counts_per_revolution", "double[]", (1048576.0,),
+            "output standard: encoder counts per joint revolution (positions are truncated to whole counts); "
+            "0 = not quantised: one value or one per joint"),
+    Setting("trajectory_source", "string", "file",
+            "file (the trajectory file's trajectory) or topic (plans received as "
+            "trajectory_msgs/MultiDOFJointTrajectory on planned_trajectory; the platform holds the trajectory"
+            " file's start pose until the first, and each plan's last pose after it; duration 0 = no set end)",
+            one_of=("file", "topic")),
+    Setting("plan_joint", "string", "platform",
+            "trajectory_source topic: the one joint name a plan must have (the platform)"),
+    Setting("plan_position_tolerance", "double", 0.001,
+            "trajectory_source topic: largest jump of the desired position accepted at a plan's start, m",
+            unit="m", lower=0.0, upper=100.0),
+    Setting("plan_orientation_tolerance", "double", 0.01,
+            "trajectory_source topic: largest jump of the desired orientation accepted at a plan's start "
+            "(angle of the relative rotation), rad",
+            unit="rad", lower=0.0, upper=3.15),
+)
+
+
+#: The joint_input node's parameters after its case-file parameters, in their documented order.
+JOINT_INPUT = SettingGroup(
+    "joint_input",
+    Setting("joints", "string[]", (),
+            "winch joint names in cable order (the JointState names of cables 1..m); [] = winch_1..winch_m "
+            "(m: the robot file's cables)"),
+    Setting("command_joints", "string[]", (),
+            "the velocity controller's joints, in the order of its commands' data; [] = joints"),
+    Setting("length_scale", "double[]", (0.0625,),
+            "cable length per joint angle, m/rad (the drum radius; negative if the cable pays out for a "
+            "negative angle): one value for every joint or one per joint",
+            unit="m/rad"),
+    Setting("length_offset", "double[]", (0.0,),
+            "cable length at joint position 0, m: one value or one per joint",
+            unit="m"),
+    Setting("counts_per_revolution", "double[]", (1048576.0,),
+            "encoder counts per joint revolution (the position is a whole number of counts; the length error "
+            "counts one whole count); 0 = positions not quantised: one value or one per joint"),
+    Setting("calibration_error", "double[]", (0.0,),
+            "bound on the error of length_offset + length_scale * position beyond quantisation (calibration, "
+            "drum radius), m: one value or one per joint",
+            unit="m"),
+    Setting("velocity_error", "double[]", (0.0,),
+            "bound on the error of the JointState velocity (times length_scale), m/s: one value or one per "
+            "joint (estimated velocities get their own derived error)",
+            unit="m/s"),
+    Setting("velocity_source", "string", "auto",
+            "start velocities: joint_states (required in each sample), estimate (from two lengths under the "
+            "winch model), auto (the sample's if it has velocities, else estimated)",
+            one_of=("auto", "joint_states", "estimate")),
+    Setting("actuator_time_constant", "double", 0.0,
+            "nominal first-order actuator time constant t_a, s (0 = the controller file's)",
+            unit="s", lower=0.0, upper=10.0),
+    Setting("time_constant_min", "double", 0.0,
+            "smallest true t_a, s (0 with time_constant_max 0 = exactly actuator_time_constant)",
+            unit="s", lower=0.0, upper=10.0),
+    Setting("time_constant_max", "double", 0.0,
+            "largest true t_a, s",
+            unit="s", lower=0.0, upper=10.0),
+    Setting("max_segment_duration", "double", 0.0,
+            "refuse a segment longer than this, s (samples lost: a command may have been applied in between, "
+            "and the winch model holds one command per segment); the samples lost are counted (samples_lost);"
+            " 0 = 1.5 x sample_period (give a large value, e.g. 3600, for no limit)",
+            unit="s", lower=0.0, upper=3600.0),
+    Setting("sample_period", "double", 0.0,
+            "expected period of the JointStates (the joint state broadcaster's, i.e. the controller manager's"
+            " update period), s; 0 = the controller file's inner_period",
+            unit="s", lower=0.0, upper=60.0),
+    Setting("bounds", "bool", True,
+            "publish the measurement bounds; false = exact segments (the certificates are then about the "
+            "converted floats only: simulations without encoders)"),
+    Setting("wait_for_certifiers", "int", 1,
+            "start converting once this many certifiers said ready on 'ready' with a matched winch_state "
+            "subscription (earlier samples are dropped, counted); 0 = at once",
+            lower=0, upper=1000),
+    Setting("poll_period", "double", 0.001,
+            "take the JointStates and commands every this many s (wall) and convert them in the order of "
+            "their DDS reception times (whatever the executor's callback order)",
+            unit="s", lower=0.0001, upper=1.0),
+    Setting("diagnostics_period", "double", 1.0,
+            "period of /diagnostics, s (wall)",
+            unit="s", lower=0.01, upper=60.0),
+    Setting("log_period", "double", 5.0,
+            "faults of one kind are logged at most once per this many s (wall; the first at once, then a "
+            "count)",
+            unit="s", lower=0.0, upper=3600.0, read_only=False),
+)
+
+
+#: The trajectory_checker node's parameters after its case-file parameters, in their documented order.
+TRAJECTORY_CHECKER = SettingGroup(
+    "trajectory_checker",
+    Setting("action_name", "string", "check_trajectory",
+            "name of the CheckTrajectory action (relative: in the node's namespace)"),
+    Setting("feedback_period", "double", 0.1,
+            "plan time between two feedback messages, s",
+            unit="s", lower=0.001, upper=3600.0),
+    Setting("max_duration", "double", 3600.0,
+            "refuse a plan longer than this, s (bounds the work of one goal)",
+            unit="s", lower=0.001, upper=1000000.0),
+    Setting("backend", "string", "compiled",
+            "certification backend: compiled (the numba kernel) or reference (numpy, 20-100x slower)",
+            one_of=("compiled", "reference")),
+    Setting("forecast_plans", "bool", True,
+            "forecast every plan winch_sim accepts (planned_trajectory, plan_status) and publish it on "
+            "forecast (cdpr_msgs/Forecast); needs winch_sim's case files"),
+    Setting("plan_joint", "string", "platform",
+            "forecast_plans: the plan joint name (winch_sim's plan_joint)"),
+    Setting("plan_start_tolerance", "double", 0.01,
+            "forecast_plans: distance between a plan's first pose and the certified pose at its start beyond "
+            "which the forecast says the plan starts elsewhere, m",
+            unit="m", lower=0.0, upper=100.0),
+    Setting("plan_start_angle_tolerance", "double", 0.01,
+            "forecast_plans: the same for the orientation (angle), rad",
+            unit="rad", lower=0.0, upper=3.2),
+)
+
 #: every group, by name
-GROUPS: dict[str, SettingGroup] = {g.name: g for g in (TRACKER, STREAM, CERTIFIER)}
+GROUPS: dict[str, SettingGroup] = {g.name: g for g in (TRACKER, STREAM, CERTIFIER, WINCH_SIM, JOINT_INPUT,
+                                                       TRAJECTORY_CHECKER)}
+#: the groups of the library's settings (the others are node parameters)
+LIBRARY_GROUPS = ("tracker", "stream")

@@ -35,53 +35,15 @@ from std_msgs.msg import Float64MultiArray
 from cdpr_msgs.msg import WinchState
 
 from .. import joint_input as ji
+from ..settings import JOINT_INPUT
 from . import common
+from .parameters import parameters_of
 
-P = common.parameter
-
+#: the case files, then the parameters declared in :data:`cdpr_monitor.settings.JOINT_INPUT`
 PARAMETERS: common.ParameterTable = {
     **common.case_file_parameters("robot", "controller"),
-    "joints": P([], "winch joint names in cable order (the JointState names of cables 1..m); [] = winch_1..winch_m "
-                "(m: the robot file's cables)"),
-    "command_joints": P([], "the velocity controller's joints, in the order of its commands' data; [] = joints"),
-    "length_scale": P([0.0625], "cable length per joint angle, m/rad (the drum radius; negative if the cable pays "
-                      "out for a negative angle): one value for every joint or one per joint"),
-    "length_offset": P([0.0], "cable length at joint position 0, m: one value or one per joint"),
-    "counts_per_revolution": P([1048576.0], "encoder counts per joint revolution (the position is a whole number "
-                               "of counts; the length error counts one whole count); 0 = positions not quantised: "
-                               "one value or one per joint"),
-    "calibration_error": P([0.0], "bound on the error of length_offset + length_scale * position beyond "
-                           "quantisation (calibration, drum radius), m: one value or one per joint"),
-    "velocity_error": P([0.0], "bound on the error of the JointState velocity (times length_scale), m/s: one "
-                        "value or one per joint (estimated velocities get their own derived error)"),
-    "velocity_source": P("auto", "start velocities: joint_states (required in each sample), estimate (from two "
-                         "lengths under the winch model), auto (the sample's if it has velocities, else estimated)",
-                         constraints="one of auto, joint_states, estimate"),
-    "actuator_time_constant": P(0.0, "nominal first-order actuator time constant t_a, s (0 = the controller "
-                                "file's)", lo=0.0, hi=10.0),
-    "time_constant_min": P(0.0, "smallest true t_a, s (0 with time_constant_max 0 = exactly "
-                           "actuator_time_constant)", lo=0.0, hi=10.0),
-    "time_constant_max": P(0.0, "largest true t_a, s", lo=0.0, hi=10.0),
-    "max_segment_duration": P(0.0, "refuse a segment longer than this, s (samples lost: a command may have "
-                              "been applied in between, and the winch model holds one command per segment); the "
-                              "samples lost are counted (samples_lost); 0 = 1.5 x sample_period (give a large value, "
-                              "e.g. 3600, for no limit)", lo=0.0, hi=3600.0),
-    "sample_period": P(0.0, "expected period of the JointStates (the joint state broadcaster's, i.e. the "
-                       "controller manager's update period), s; 0 = the controller file's inner_period",
-                       lo=0.0, hi=60.0),
-    "bounds": P(True, "publish the measurement bounds; false = exact segments (the certificates are then about "
-                "the converted floats only: simulations without encoders)"),
-    "wait_for_certifiers": P(1, "start converting once this many certifiers said ready on 'ready' with a matched "
-                             "winch_state subscription (earlier samples are dropped, counted); 0 = at once",
-                             lo=0, hi=1000),
-    "poll_period": P(0.001, "take the JointStates and commands every this many s (wall) and convert them in the "
-                     "order of their DDS reception times (whatever the executor's callback order)",
-                     lo=0.0001, hi=1.0),
-    "diagnostics_period": P(1.0, "period of /diagnostics, s (wall)", lo=0.01, hi=60.0),
-    "log_period": P(5.0, "faults of one kind are logged at most once per this many s (wall; the first at once, "
-                    "then a count)", lo=0.0, hi=3600.0, live=True),
+    **parameters_of(JOINT_INPUT),
 }
-del P
 
 WAIT_CHECK_PERIOD = 0.05  # s wall: start conditions checked this often while waiting
 WAIT_LOG_PERIOD = 5.0  # s wall: what it waits for is logged this often

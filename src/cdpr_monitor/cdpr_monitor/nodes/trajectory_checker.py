@@ -41,32 +41,20 @@ from cdpr_msgs.msg import CableState, ShortStretch, WinchState
 from .. import forecast
 from ..model import Model
 from ..params import ParamsError, default_params_dir
+from ..settings import TRAJECTORY_CHECKER
 from ..tracker import TrackerSettings
 from ..verdict import Status
 from ..waypoints import WaypointsError, rotation_from_quaternion
 from . import common
+from .parameters import parameters_of
 from .plan_forecast import PlanForecaster
 from .plan_msgs import PlanMessageError, trajectory_from_msg
 
-P = common.parameter
-
+#: the case files, then the parameters declared in :data:`cdpr_monitor.settings.TRAJECTORY_CHECKER`
 PARAMETERS: common.ParameterTable = {
     **common.case_file_parameters("robot", "controller", "trajectory", "tracker"),
-    "action_name": P("check_trajectory", "name of the CheckTrajectory action (relative: in the node's namespace)"),
-    "feedback_period": P(0.1, "plan time between two feedback messages, s", lo=0.001, hi=3600.0),
-    "max_duration": P(3600.0, "refuse a plan longer than this, s (bounds the work of one goal)", lo=0.001, hi=1e6),
-    "backend": P("compiled", "certification backend: compiled (the numba kernel) or reference (numpy, 20-100x "
-                 "slower)", constraints="one of compiled, reference"),
-    "forecast_plans": P(True, "forecast every plan winch_sim accepts (planned_trajectory, plan_status) and "
-                        "publish it on forecast (cdpr_msgs/Forecast); needs winch_sim's case files"),
-    "plan_joint": P("platform", "forecast_plans: the plan joint name (winch_sim's plan_joint)"),
-    "plan_start_tolerance": P(0.01, "forecast_plans: distance between a plan's first pose and the certified pose "
-                              "at its start beyond which the forecast says the plan starts elsewhere, m",
-                              lo=0.0, hi=100.0),
-    "plan_start_angle_tolerance": P(0.01, "forecast_plans: the same for the orientation (angle), rad",
-                                    lo=0.0, hi=3.2),
+    **parameters_of(TRAJECTORY_CHECKER),
 }
-del P
 
 LIVE_HISTORY = 2000  # WinchStates kept by sequence to pair with a later CableState
 

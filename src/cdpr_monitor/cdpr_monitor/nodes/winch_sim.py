@@ -51,67 +51,21 @@ from std_msgs.msg import Float64MultiArray
 from cdpr_msgs.msg import CableState, WinchState
 
 from .. import joint_input, runner
+from ..settings import WINCH_SIM
 from ..winch import WinchSegment
 from . import common
+from .parameters import parameters_of
 from .plan_follower import PlanFollower
 
 POLL_PERIOD = 0.001  # s wall: pacing timer (real-time mode, and waiting for subscribers)
 FLOW_PERIOD = 0.05  # s wall: safety-net timer in flow-control mode (acknowledgements drive it)
 
 
-P = common.parameter
-
+#: the case files, then the parameters declared in :data:`cdpr_monitor.settings.WINCH_SIM`
 PARAMETERS: common.ParameterTable = {
     **common.case_file_parameters("robot", "controller", "trajectory"),
-    "gain": P(0.0, "outer-loop gain K, 1/s (0 = the controller file's)", lo=0.0, hi=1.0e4),
-    "actuator_time_constant": P(0.0, "first-order actuator time constant t_a, s (0 = the file's)", lo=0.0, hi=10.0),
-    "inner_period": P(0.0, "inner loop (segment) period, s (0 = the file's)", lo=0.0, hi=1.0),
-    "outer_period": P(0.0, "outer loop period, s; integer multiple >= 2 of inner_period (0 = the file's)",
-                      lo=0.0, hi=10.0),
-    "duration": P(0.2, "simulated time to run, s (0 = the trajectory's duration)", lo=0.0, hi=1.0e6),
-    "rate": P(0.0, "real-time factor (1 = real time); 0 = as fast as the certifier acknowledges (flow control "
-              "on cable_state)", lo=0.0, hi=1.0e3, live=True),
-    "publish_clock": P(True, "publish /clock (rosgraph_msgs/Clock) with the segment start times"),
-    "max_in_flight": P(8, "flow-control window: segments published ahead of the last cable_state acknowledgement; "
-                       "0 = unlimited (only with rate > 0)", lo=0, hi=1_000_000, live=True),
-    "wait_for_certifiers": P(
-        1, "start once this many certifiers said ready (kernel loaded, subscribed) on 'ready' and their "
-        "winch_state subscriptions (and, with flow control, cable_state publishers) are matched; 0 = "
-        "do not wait for any", lo=0, hi=1000),
-    "wait_for_recorder": P(True, "also wait for a ready recorder (bag open, subscribed), so that the bag holds "
-                           "the run from segment 0 whatever the start order; false = do not (no recorder, or "
-                           "a recorder that may join late: it then says so)"),
-    "recorder_timeout": P(0.0, "with wait_for_recorder: once everything else is there, start without a recorder "
-                          "after this many wall s, with a warning; 0 = wait as long as it takes", lo=0.0, hi=3600.0),
-    "exit_when_done": P(True, "exit once the run is over: every segment published (the last with last_segment "
-                        "true) and, when certifiers were waited for, acknowledged; false = stay up idle, the "
-                        "stream publishers withdrawn (a next run by another publisher is no second publisher)"),
-    "wait_for_subscribers": P(0, "and for at least this many winch_state subscriptions (any node; joint_states with "
-                              "output standard)", lo=0, hi=1000),
-    "start_delay": P(0.5, "wall time to wait once all the above are there (discovery of the other topics), s",
-                     lo=0.0, hi=60.0),
-    "output": P("winch_state", "winch_state (cdpr_msgs/WinchState and joint_states of the cable lengths) or "
-                "standard (what a ros2_control robot publishes: joint_states in rad with quantised encoder "
-                "positions, velocity commands on velocity_controller/commands; joint_input converts them, and "
-                "the start then also waits for a ready joint_input)", constraints="one of winch_state, standard"),
-    "joints": P([], "output standard: the winch joint names of cables 1..m; [] = winch_1..winch_m"),
-    "length_scale": P([0.0625], "output standard: cable length per joint angle, m/rad (drum radius): one value "
-                      "or one per joint"),
-    "length_offset": P([0.0], "output standard: cable length at joint position 0, m: one value or one per joint"),
-    "counts_per_revolution": P([1048576.0], "output standard: encoder counts per joint revolution (positions "
-                               "are truncated to whole counts); 0 = not quantised: one value or one per joint"),
-    "trajectory_source": P("file", "file (the trajectory file's trajectory) or topic (plans received as "
-                           "trajectory_msgs/MultiDOFJointTrajectory on planned_trajectory; the platform holds the "
-                           "trajectory file's start pose until the first, and each plan's last pose after it; "
-                           "duration 0 = no set end)", constraints="one of file, topic"),
-    "plan_joint": P("platform", "trajectory_source topic: the one joint name a plan must have (the platform)"),
-    "plan_position_tolerance": P(0.001, "trajectory_source topic: largest jump of the desired position accepted at "
-                                 "a plan's start, m", lo=0.0, hi=100.0),
-    "plan_orientation_tolerance": P(0.01, "trajectory_source topic: largest jump of the desired orientation "
-                                    "accepted at a plan's start (angle of the relative rotation), rad",
-                                    lo=0.0, hi=3.15),
+    **parameters_of(WINCH_SIM),
 }
-del P
 
 MAX_PER_CALLBACK = 100  # segments published per callback at most (a winch that fell behind returns
 # to the executor in between, so that a signal or an acknowledgement is handled)
