@@ -59,7 +59,14 @@ TIME_TOLERANCE = 1e-9
 
 
 class PlanError(ValueError):
-    """A plan refused (the message says why: the field, the time, the jump)."""
+    """A plan refused: ``reason`` says why (the field, the time, the jump) and ``plan`` names
+    the plan ('' where the check does not know it); the message is ``"{plan}: {reason}"``, or
+    the reason alone."""
+
+    def __init__(self, reason: str, plan: str = "") -> None:
+        super().__init__(f"{plan}: {reason}" if plan else reason)
+        self.reason = reason
+        self.plan = plan
 
 
 class PlanTrajectory(Protocol):
@@ -190,24 +197,24 @@ class PlanSequence:
         in the past, at or after the run's end, or with a jump of the desired pose."""
         start = float(plan.start)
         if not math.isfinite(start):
-            raise PlanError(f"{plan.name}: start time {start} s is not finite")
+            raise PlanError(f"start time {start} s is not finite", plan.name)
         if start < now - TIME_TOLERANCE:
-            raise PlanError(f"{plan.name}: starts at {start:.9g} s, in the past of the simulation (now {now:.9g} s: "
-                            "the desired trajectory up to then is already commanded)")
+            raise PlanError(f"starts at {start:.9g} s, in the past of the simulation (now {now:.9g} s: "
+                            "the desired trajectory up to then is already commanded)", plan.name)
         if self.run_end is not None and start >= self.run_end:
-            raise PlanError(f"{plan.name}: starts at {start:.9g} s, at or after the run's end ({self.run_end:.9g} s)")
+            raise PlanError(f"starts at {start:.9g} s, at or after the run's end ({self.run_end:.9g} s)", plan.name)
         keep = bisect.bisect_left(self._starts, start)  # plans starting at or after `start` are superseded
         if keep == 0:
-            raise PlanError(f"{plan.name}: starts at {start:.9g} s, before every plan still known "
-                            f"(from {self._starts[0]:.9g} s)")
+            raise PlanError(f"starts at {start:.9g} s, before every plan still known "
+                            f"(from {self._starts[0]:.9g} s)", plan.name)
         before = self._plans[keep - 1]
         running = before.trajectory.pose(start - before.start if before.start > -math.inf else 0.0)
         dp, da = pose_distance(running, plan.trajectory.pose(0.0))
         if not (dp <= self.position_tolerance and da <= self.orientation_tolerance):
             raise PlanError(
-                f"{plan.name}: its first pose jumps {_g(dp)} m and {_g(da)} rad from the desired pose of "
+                f"its first pose jumps {_g(dp)} m and {_g(da)} rad from the desired pose of "
                 f"{before.name} at its start {start:.9g} s (tolerances {self.position_tolerance:g} m, "
-                f"{self.orientation_tolerance:g} rad)")
+                f"{self.orientation_tolerance:g} rad)", plan.name)
         superseded = tuple(p.name for p in self._plans[keep:])
         del self._plans[keep:], self._starts[keep:]
         self._plans.append(plan)

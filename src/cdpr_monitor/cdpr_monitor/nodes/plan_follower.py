@@ -121,7 +121,7 @@ class PlanFollower:
             acc = self.sequence.replace(plan, now)
         except (PlanMessageError, PlanError) as err:
             self.refused += 1
-            reason = str(err).removeprefix(f"{name}: ")
+            reason = err.reason if isinstance(err, PlanError) else str(err)
             self._report("ERROR", "refused", f"{name} refused: {reason}; {self.sequence.schedule(now)}",
                          plan=self.received, stamp_s=f"{common.seconds(msg.header.stamp):.9f}", reason=reason,
                          simulated_time_s=f"{now:.9f}")
