@@ -14,6 +14,9 @@ from rclpy.context import Context
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
+from cdpr_monitor.acquisition import SEARCHES
+from cdpr_monitor.certify import BACKENDS
+from cdpr_monitor.joint_input import VELOCITY_SOURCES
 from cdpr_monitor.nodes import paramdoc
 from cdpr_monitor.nodes.certifier import PARAMETERS as CERTIFIER_PARAMETERS
 from cdpr_monitor.nodes.joint_input import PARAMETERS as JOINT_INPUT_PARAMETERS
@@ -61,6 +64,13 @@ def test_node_parameters_are_the_declared_settings(node: str) -> None:
     assert set(table) - set(group) <= {"case_file", "robot_file", "controller_file", "trajectory_file",
                                        "tracker_file"}
     assert list(table)[: len(table) - len(group)] == [n for n in table if n.endswith("_file")]
+
+
+def test_declared_choices_are_the_library_s() -> None:
+    """A string parameter's declared values are those the library accepts."""
+    assert TRAJECTORY_CHECKER["backend"].one_of == BACKENDS
+    assert JOINT_INPUT["velocity_source"].one_of == VELOCITY_SOURCES
+    assert TRACKER["acquisition_search"].one_of == SEARCHES
 
 
 def test_docs_tables_are_generated_from_the_declarations() -> None:

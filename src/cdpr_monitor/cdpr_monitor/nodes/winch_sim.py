@@ -73,8 +73,8 @@ WAIT_CHECK_PERIOD = 0.05  # s wall: start conditions checked this often while wa
 WAIT_LOG_PERIOD = 5.0  # s wall: what it waits for is logged this often
 
 
-OUTPUTS = ("winch_state", "standard")
-SOURCES = ("file", "topic")
+OUTPUTS = WINCH_SIM["output"].one_of  # ("winch_state", "standard")
+SOURCES = WINCH_SIM["trajectory_source"].one_of  # ("file", "topic")
 OPEN_ENDED = 2**62  # segments of a run without a set end (trajectory_source topic, duration 0)
 WAITING_FOR_RECORDER = "a ready recorder"  # what waiting_for() names for wait_for_recorder
 
