@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 import pytest
 import yaml
+from diagnostic_msgs.msg import DiagnosticStatus
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from rclpy.duration import Duration
@@ -25,6 +26,8 @@ from cdpr_monitor.nodes.recorder import Recorder
 from cdpr_monitor.nodes.winch_sim import WinchSim
 from cdpr_msgs.msg import WinchState
 from conftest import Listener, Suite, settle, wait_for
+
+TIMEOUT = 240.0  # s: bounds a failure only (a loaded machine starts a process in seconds)
 
 pytestmark = pytest.mark.ros
 
@@ -91,6 +94,13 @@ class Feeder(Node):
     def __init__(self, **kwargs: Any) -> None:
         super().__init__("test_bag_feeder", **kwargs)
         self.pub = self.create_publisher(WinchState, common.TOPIC_WINCH_STATE, common.stream_qos())
+        self.ready: list[DiagnosticStatus] = []
+        self.create_subscription(DiagnosticStatus, common.TOPIC_READY, self.ready.append, common.ready_qos())
+
+    def recorder_ready(self) -> bool:
+        """The recorder announced ready: built (bag open, subscriptions made), so a signal now
+        is a stop, not an interrupted start (exit 130)."""
+        return any(kv.key == "role" and kv.value == common.ROLE_RECORDER for s in self.ready for kv in s.values)
 
 
 def _start_recorder(venv_dir: Path, bag: Path, *extra: str) -> subprocess.Popen[str]:
@@ -101,7 +111,8 @@ def _start_recorder(venv_dir: Path, bag: Path, *extra: str) -> subprocess.Popen[
 def _feed(suite: Suite, proc: subprocess.Popen[str], n: int, bag: Path) -> None:
     feeder = suite.add(Feeder)
     suite.start()
-    wait_for(lambda: feeder.pub.get_subscription_count() >= 1 or proc.poll() is not None, 60.0, "the recorder")
+    wait_for(lambda: (feeder.pub.get_subscription_count() >= 1 and feeder.recorder_ready()) or proc.poll() is not None,
+             TIMEOUT, "the recorder's ready announcement")
     assert proc.poll() is None, proc.stdout.read() if proc.stdout else ""
     setup = runner.build(params.load_case())
     for seg in setup.controller.segments(n * setup.controller.inner_period):
