@@ -12,10 +12,11 @@
   :mod:`cdpr_monitor.winch`; each inner period is one :class:`WinchSegment`
   whose end state (length and velocity) starts the next one.
 
-The end state is computed by a small compiled loop (:func:`_winch_step`, the float
-operations of :meth:`WinchSegment.length_at` / ``velocity_at``, bit for bit) straight
-into the next segment's packed array: eight numpy operations on (m,) arrays and the
-segment's copy cost about 5 us per segment, as much as a seventh of a certification.
+The end state is computed by the winch model's one formula, compiled
+(:data:`cdpr_monitor.winch.state_at`, what :meth:`WinchSegment.length_at` / ``velocity_at``
+compute) straight into the next segment's packed array: eight numpy operations on (m,)
+arrays and the segment's copy cost about 5 us per segment, as much as a seventh of a
+certification.
 """
 
 from __future__ import annotations
@@ -25,32 +26,12 @@ from collections.abc import Iterator
 from typing import Any
 
 import numpy as np
-from numba import njit
 
 from .model import Model
 from .trajectory import Trajectory
-from .winch import WinchSegment
+from .winch import WinchSegment, state_at
 
 __all__ = ["WinchController"]
-
-
-@njit(cache=True)
-def _winch_step(state: np.ndarray, m: int, duration: float, psi: float, decay: float, out: np.ndarray) -> None:
-    """``out`` = the packed state ``[rho, V, Vc, t_a]`` (3 m + 1,) after ``duration`` s from
-    ``state``: rho0 + V0 s + (Vc - V0) psi(s) and Vc - (Vc - V0) exp(-s/t_a), per cable with
-    the float operations of :meth:`WinchSegment.length_at` and ``velocity_at`` (``psi`` =
-    psi(duration), ``decay`` = exp(-duration/t_a), both computed by the caller); Vc and t_a
-    copied.  Plain IEEE products and sums in this order, no fused multiply-add (numba's
-    default, no fastmath): the same floats as the numpy expressions."""
-    for i in range(m):
-        rho0 = state[i]
-        v0 = state[m + i]
-        vc = state[2 * m + i]
-        dv = vc - v0
-        out[i] = (rho0 + v0 * duration) + dv * psi
-        out[m + i] = vc - dv * decay
-        out[2 * m + i] = vc
-    out[3 * m] = state[3 * m]
 
 
 def _offsets(pairs: Any, m: int) -> np.ndarray | None:
@@ -119,7 +100,7 @@ class WinchController:
         # with the argument types of next_segment (a read-only state), not in the first segment
         warm = state.copy()
         warm.setflags(write=False)
-        _winch_step(warm, m, 0.0, 0.0, 1.0, np.empty(3 * m + 1))
+        state_at(warm, m, 0.0, np.empty(3 * m + 1))
 
     def _lengths_of(self, position: np.ndarray, rotation: np.ndarray) -> np.ndarray:
         """:func:`~cdpr_monitor.kinematics.inverse_kinematics` of the pose (m,), m, with
@@ -156,12 +137,9 @@ class WinchController:
         t_a = self.time_constant
         state.setflags(write=False)
         seg = WinchSegment.from_packed(k, start, duration, t_a, state, m)
-        # the end state: seg.length_at(duration) and seg.velocity_at(duration) with the
-        # same float operations (Vc - V0 computed once: V0 - Vc is its exact negation)
-        u = duration / t_a
-        psi = t_a * (u - (-math.expm1(-u)))
+        # the end state, seg.state_at(duration): the next segment's packed array
         nxt = np.empty(3 * m + 1)
-        _winch_step(state, m, duration, psi, math.exp(-duration / t_a), nxt)
+        state_at(state, m, duration, nxt)
         self._state = nxt
         self._k = k + 1
         return seg

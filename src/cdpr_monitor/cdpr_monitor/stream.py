@@ -49,7 +49,7 @@ import numpy as np
 
 from .interval import IntervalError
 from .verdict import SegmentReport, Status
-from .winch import WinchSegment, length_enclosure, velocity_enclosure
+from .winch import WinchSegment, length_enclosure, state_at, velocity_enclosure
 
 if TYPE_CHECKING:
     from .tracker import Tracker
@@ -228,6 +228,7 @@ class StreamMonitor:
         self._previous: WinchSegment | None = None  # last accepted segment if it is the predecessor
         self._last_start = 0.0  # start of the last accepted segment, s
         self._regressions: deque[int] = deque()  # `received` counts at which the sequence went back
+        self._end_state = np.empty(3 * self.n_cables + 1)  # discontinuity(): the previous model end
 
     # -- the one segment validator --------------------------------------------------------------
     def validate(self, seg: WinchSegment) -> str:
@@ -278,23 +279,20 @@ class StreamMonitor:
         st = self.settings
         k = seg.sequence
         end = previous.end
-        dt, t_a = previous.duration, previous.time_constant
+        dt = float(previous.duration)
         t_allow = ROUNDING_ULPS * _EPS * (abs(previous.start) + abs(dt)) * (1.0 + 2.0**-40) + st.time_tolerance
         if not abs(seg.start - end) <= t_allow + abs(math.nextafter(end, math.inf) - end):
             return (f"segment {k}: starts at {seg.start:.17g} s, previous segment ended at {end:.17g} s "
                     f"(difference {seg.start - end:.3g} s > {t_allow:.3g} s allowed: rounding + "
                     f"time_tolerance {st.time_tolerance:g} s)")
-        # previous.length_at(dt) and previous.velocity_at(dt), the same float operations per
-        # cable in plain Python (numpy calls on a few values cost more than the arithmetic)
-        u = dt / t_a
-        psi = t_a * (u - (-math.expm1(-u)))
-        decay = math.exp(-dt / t_a)
+        # previous's model at its end, previous.state_at(dt) (the winch model's one formula)
         n = self.n_cables
-        before = previous.packed.tolist()
+        end_state = self._end_state
+        state_at(previous.packed, n, dt, end_state)
+        model_end = end_state.tolist()
         now = seg.packed.tolist()
-        rho, vel, cmd = before[:n], before[n:2 * n], before[2 * n:3 * n]
-        models = ([r + v * dt + (c - v) * psi for r, v, c in zip(rho, vel, cmd)],
-                  [c + (v - c) * decay for v, c in zip(vel, cmd)])
+        rho = previous.packed[:n].tolist()
+        models = (model_end[:n], model_end[n:2 * n])
         values = (now[:n], now[n:2 * n])
         diffs = [[abs(a - b) for a, b in zip(value, model)] for value, model in zip(values, models)]
         bounded = previous.bounded or seg.bounded

@@ -35,10 +35,57 @@ import numpy as np
 
 from .interval import Interval, exp_scalar, hull
 
-__all__ = ["WinchSegment", "acceleration_enclosure", "bounds_from_fields", "length_enclosure", "velocity_enclosure"]
+__all__ = [
+    "WinchSegment",
+    "acceleration_enclosure",
+    "bounds_from_fields",
+    "length_enclosure",
+    "state_at",
+    "velocity_enclosure",
+]
 
 _nd = math.nextafter
 _F64 = np.dtype(np.float64)
+
+
+def _state_at(packed: np.ndarray, m: int, s: float, out: np.ndarray) -> None:
+    """THE float model of a segment (the one place it is written): ``out`` (3 m + 1,) = the
+    packed state ``[rho(s) (m,), V(s) (m,), Vc (m,), t_a]`` at time offset ``s`` (s) of the
+    segment whose packed floats are ``packed`` (``[rho0, V0, Vc, t_a, ...]``, the layout of
+    :attr:`WinchSegment.packed`; a bounded segment's bounds that follow are not read):
+
+        u = s / t_a,   psi = t_a (u - (-expm1(-u))),   decay = exp(-s / t_a),
+        rho(s) = (rho0 + V0 s) + (Vc - V0) psi,        V(s) = Vc - (Vc - V0) decay,
+
+    in this order of IEEE operations per cable (no fused multiply-add: numba's default
+    without fastmath).  :meth:`WinchSegment.length_at` / ``velocity_at``, the controller's
+    end state (:class:`~cdpr_monitor.controller.WinchController`: the next segment's packed
+    array) and the stream's continuity check (:meth:`~cdpr_monitor.stream.StreamMonitor.
+    discontinuity`) all call :data:`state_at`, compiled by numba when it is installed (this
+    plain function otherwise: ``state_at.py_func`` is it, and test_winch_formula checks that
+    both give the same bits).  ``V(s) = Vc + (V0 - Vc) decay`` exactly (V0 - Vc is the exact
+    negation of Vc - V0)."""
+    t_a = packed[3 * m]
+    u = s / t_a
+    psi = t_a * (u - (-math.expm1(-u)))
+    decay = math.exp(-s / t_a)
+    for i in range(m):
+        rho0 = packed[i]
+        v0 = packed[m + i]
+        vc = packed[2 * m + i]
+        dv = vc - v0
+        out[i] = (rho0 + v0 * s) + dv * psi
+        out[m + i] = vc - dv * decay
+        out[2 * m + i] = vc
+    out[3 * m] = t_a
+
+
+try:  # compiled where numba is installed (it is for the certifier); the plain function otherwise
+    from numba import njit as _njit
+
+    state_at: Callable[[np.ndarray, int, float, np.ndarray], None] = _njit(cache=True)(_state_at)
+except ImportError:  # pragma: no cover
+    state_at = _state_at
 
 
 @dataclass(frozen=True)
@@ -303,19 +350,22 @@ class WinchSegment:
             np.broadcast_to(np.asarray(velocity_error, dtype=np.float64), (m,)), rng,
         )
 
-    def length_at(self, s: float) -> np.ndarray:
-        """Float approximation of rho(s) (m,)."""
-        u = s / self.time_constant
-        psi = self.time_constant * (u - (-math.expm1(-u)))
-        out: np.ndarray = self.length + self.velocity * s + (self.commanded - self.velocity) * psi
+    def state_at(self, s: float) -> np.ndarray:
+        """The float model's packed state ``[rho(s) (m,), V(s) (m,), Vc (m,), t_a]`` at time
+        offset ``s`` (s) (:data:`state_at`, the one formula); a new array."""
+        m = self.length.size
+        out = np.empty(3 * m + 1)
+        state_at(self._packed, m, float(s), out)  # type: ignore[attr-defined]
         return out
 
+    def length_at(self, s: float) -> np.ndarray:
+        """Float approximation of rho(s) (m,), m (:data:`state_at`)."""
+        return self.state_at(s)[: self.length.size]
+
     def velocity_at(self, s: float) -> np.ndarray:
-        """Float approximation of V(s) (m,)."""
-        out: np.ndarray = self.commanded + (self.velocity - self.commanded) * math.exp(
-            -s / self.time_constant
-        )
-        return out
+        """Float approximation of V(s) (m,), m/s (:data:`state_at`)."""
+        m = self.length.size
+        return self.state_at(s)[m : 2 * m]
 
 
 def bounds_from_fields(length_error: Any, velocity_error: Any, t_min: float, t_max: float) -> dict[str, Any]:
