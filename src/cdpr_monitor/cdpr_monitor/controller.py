@@ -33,6 +33,8 @@ from .winch import WinchSegment, state_at
 
 __all__ = ["WinchController"]
 
+_wrap = WinchSegment._wrap
+
 
 def _offsets(pairs: Any, m: int) -> np.ndarray | None:
     """The (m,) slack offsets (m) of ``(cable, offset)`` pairs (zero-based cable, m >= 0,
@@ -136,7 +138,9 @@ class WinchController:
         duration = (k + 1) * period - start
         t_a = self.time_constant
         state.setflags(write=False)
-        seg = WinchSegment.from_packed(k, start, duration, t_a, state, m)
+        # (from_packed's checks hold by construction: a read-only float64 array of 3 m + 1
+        # values ending with t_a, built by __init__ or by state_at below)
+        seg = _wrap(k, start, duration, t_a, state, m)
         # the end state, seg.state_at(duration): the next segment's packed array
         nxt = np.empty(3 * m + 1)
         state_at(state, m, duration, nxt)

@@ -179,6 +179,9 @@ _FEASIBLE = Status.FEASIBLE
 _new_tuple = tuple.__new__
 if len(SegmentReport._fields) != 11:  # pragma: no cover (Tracker._advance builds it by position)
     raise ImportError("tracker: SegmentReport has a new field; Tracker._advance builds it by position")
+if Verdict._fields != ("status", "geometric", "static", "taut", "s_lo", "s_hi", "box", "tensions", "margins",
+                       "violated", "straddling", "reason", "z", "room", "near_taut", "failure"):  # pragma: no cover
+    raise ImportError("tracker: Verdict's fields changed; _merge builds it by position")
 
 
 class WorkBoundReached(Exception):
@@ -238,20 +241,19 @@ def _merge(a: Verdict | None, b: Verdict) -> Verdict:
     assert a.tensions is not None and b.tensions is not None
     assert a.margins is not None and b.margins is not None
     near = tuple(sorted(set(a.near_taut) | set(b.near_taut))) if a.near_taut or b.near_taut else ()
-    out = b._replace(
-        s_lo=min(a.s_lo, b.s_lo),
-        box=_hull(a.box, b.box),
-        tensions=_hull(a.tensions, b.tensions),
-        margins=_hull(a.margins, b.margins),
-        room=min(a.room, b.room),
-    )
-    if near and b.status != Status.NEAR_TAUT:
-        out = out._replace(
-            status=a.status, geometric=a.geometric, straddling=near, near_taut=near, reason=a.reason
-        )
+    # b with the hulls (and the near-taut fields below), built as one tuple in the field order
+    # of Verdict (what b._replace(...) builds, without its per-field bookkeeping: one merge
+    # per certified step)
+    status, geometric, straddling, reason, near_taut = b.status, b.geometric, b.straddling, b.reason, b.near_taut
+    if near and status != Status.NEAR_TAUT:
+        status, geometric, straddling, near_taut, reason = a.status, a.geometric, near, near, a.reason
     elif near:
-        out = out._replace(straddling=near, near_taut=near)
-    return out
+        straddling = near_taut = near
+    return _new_tuple(Verdict, (
+        status, geometric, b.static, b.taut, min(a.s_lo, b.s_lo), b.s_hi, _hull(a.box, b.box),
+        _hull(a.tensions, b.tensions), _hull(a.margins, b.margins), b.violated, straddling, reason, b.z,
+        min(a.room, b.room), near_taut, b.failure,
+    ))
 
 
 @dataclass

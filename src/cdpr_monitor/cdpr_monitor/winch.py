@@ -200,6 +200,14 @@ class WinchSegment:
                 f"segment {sequence}: packed must be a read-only float64 array of {3 * m + 1} values "
                 "ending with the time constant"
             )
+        return cls._wrap(sequence, start, duration, time_constant, packed, m)
+
+    @classmethod
+    def _wrap(
+        cls, sequence: int, start: float, duration: float, time_constant: float, packed: np.ndarray, m: int
+    ) -> WinchSegment:
+        """:meth:`from_packed` without its checks, for a caller that built ``packed`` so
+        (:class:`~cdpr_monitor.controller.WinchController`: its own read-only state array)."""
         seg = object.__new__(cls)
         d = seg.__dict__
         d["sequence"] = sequence
