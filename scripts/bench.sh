@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Speed benchmarks (python -m cdpr_monitor.benchmarks): one table with
+# Speed benchmarks (python -m cdpr_tools.benchmarks): one table with
 #   (a) the offline certifier on the paper's 20 s circle (cdpr-monitor bench --json, own process),
 #   (b) the node suite over loopback DDS, winch_sim at 1 kHz real time + certifier + recorder:
 #       end-to-end latency WinchState -> CableState, certifier lag, dropped segments, bag losses,
@@ -11,7 +11,7 @@
 #   (h) Tracker.acquire time by cable count (the (d) cases, at their start),
 #   (i) measured inputs: the circle from bounded segments (--bounds), kernel cost exact vs bounded.
 # Benchmarks print figures; nothing here is a pass/fail test. About 3-5 minutes on 2 cores.
-# Extra arguments go to python -m cdpr_monitor.benchmarks (--help), e.g.
+# Extra arguments go to python -m cdpr_tools.benchmarks (--help), e.g.
 #   scripts/bench.sh --duration 5 --lengths 1,5 --suite-duration 2 --json
 set -euo pipefail
 REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -26,7 +26,7 @@ for arg in "$@"; do
         # shellcheck disable=SC1091
         . "$REPO/.venv/bin/cdpr-env"
         set -u
-        exec python -m cdpr_monitor.benchmarks --help
+        exec python -m cdpr_tools.benchmarks --help
       fi
       echo "(run scripts/setup.sh first for the full list of options)"
       exit 0 ;;
@@ -42,5 +42,5 @@ export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$((101 + $$ % 100))}"
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 unset ROS_LOCALHOST_ONLY || true
 echo "[bench] $(date -u +%Y-%m-%dT%H:%M:%SZ) commit $(git rev-parse --short HEAD 2>/dev/null || echo '?'), nproc $(nproc), ROS_DOMAIN_ID $ROS_DOMAIN_ID"
-echo "[bench] command: python -m cdpr_monitor.benchmarks $*"
-exec python -m cdpr_monitor.benchmarks "$@"
+echo "[bench] command: python -m cdpr_tools.benchmarks $*"
+exec python -m cdpr_tools.benchmarks "$@"

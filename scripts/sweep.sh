@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Soundness sweep (cdpr_monitor.sweep): 20 random smooth trajectories (Fourier paths, timed
+# Soundness sweep (cdpr_tools.sweep): 20 random smooth trajectories (Fourier paths, timed
 # waypoints with holds, sampled pose tables: --kinds) on CoGiRo and on the
 # 6-cable robot, every FEASIBLE segment verdict checked at several times by the float
 # quasi-static reference (energy minimisation, Newton on the verdict's configuration, 6-subset
@@ -21,7 +21,7 @@ for arg in "$@"; do
         # shellcheck disable=SC1091
         . "$REPO/.venv/bin/cdpr-env"
         set -u
-        exec python -m cdpr_monitor.sweep --help
+        exec python -m cdpr_tools.sweep --help
       fi
       echo "(run scripts/setup.sh first for the full list of options)"
       exit 0 ;;
@@ -32,4 +32,4 @@ set +u
 # shellcheck disable=SC1091
 . "$REPO/.venv/bin/cdpr-env"
 set -u
-exec python -m cdpr_monitor.sweep --trajectories 20 --duration 0.2 --kinds fourier,waypoints,table "$@"
+exec python -m cdpr_tools.sweep --trajectories 20 --duration 0.2 --kinds fourier,waypoints,table "$@"

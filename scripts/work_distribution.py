@@ -5,7 +5,7 @@ The default of the work bound ``max_certifications`` (params/tracker.yaml) is ch
 figures (docs/performance.md, "The work bound").  Each source is tracked with the bound raised to
 ``--cap`` so that the distribution is not cut at the default: the paper's 20 s circle, the
 high-gain circle (params/case_paper_high_gain.yaml, its whole trajectory) and the runs of the
-soundness sweep for the given seeds (``python -m cdpr_monitor.sweep --seed S --trajectories N
+soundness sweep for the given seeds (``python -m cdpr_tools.sweep --seed S --trajectories N
 --duration D``: the same trajectories, the tracker alone, no float checks).  Prints, per source
 and over all, the segment count, percentiles, the maximum, the segments above some bounds and
 where the largest ones are.
@@ -27,8 +27,9 @@ from pathlib import Path
 
 import numpy as np
 
-from cdpr_monitor import params, runner, sweep
+from cdpr_monitor import params, runner
 from cdpr_monitor.tracker import TrackerSettings
+from cdpr_tools import sweep
 
 BOUNDS = (200, 500, 1000, 2000, 5000)
 PERCENTILES = (50.0, 90.0, 99.0, 99.9, 99.99)

@@ -1,4 +1,4 @@
-"""Smoke test of the benchmark code (cdpr_monitor.benchmarks, scripts/bench.sh) with tiny
+"""Smoke test of the benchmark code (cdpr_tools.benchmarks, scripts/bench.sh) with tiny
 durations: the table is produced with every part; no speed is checked (benchmarks print
 figures, they are not timed tests)."""
 
@@ -8,7 +8,8 @@ import json
 
 import pytest
 
-from cdpr_monitor import benchmarks, params, runner
+from cdpr_monitor import params, runner
+from cdpr_tools import benchmarks
 
 pytestmark = pytest.mark.ros
 
@@ -100,7 +101,7 @@ def test_machine_watch_reports_late_wake_ups() -> None:
     import time
 
     watch = benchmarks.MachineWatch()
-    time.sleep(0.3)
+    time.sleep(0.3)  # the scenario, not a wait: the watch watches 0.3 s
     got = watch.stop()
     assert got["samples"] > 50 and got["worst_ms"] >= 0.0
     fake = {"late": [(10.0, 7.5, 0.0), (20.0, 30.0, 10.0)]}

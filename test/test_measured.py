@@ -373,7 +373,7 @@ def test_bounded_tracker_events_hold_every_history(run: tuple, robot: dict, boun
 def test_sweep_with_random_bounds_has_no_disagreement() -> None:
     """The soundness sweep fed measured segments (random bounds per run, values moved inside
     them) and checked for the simulated history and two corner histories per sample."""
-    from cdpr_monitor import sweep
+    from cdpr_tools import sweep
 
     robots = [PARAMS / "cogiro.yaml", PARAMS / "robot_6cable.yaml"]
     res = sweep.run_sweep(robots, 3, 0.05, seed=4, samples_per_segment=3, slack_range=(0.0001, 0.002),
@@ -388,7 +388,7 @@ def test_sweep_with_random_bounds_has_no_disagreement() -> None:
 
 def test_sweep_bounds_are_honoured() -> None:
     """Bounds.measure keeps the truth inside the measured bounds; the corners lie on them."""
-    from cdpr_monitor import sweep
+    from cdpr_tools import sweep
 
     st = runner.build(load_case())
     seg = st.controller.next_segment()
@@ -412,7 +412,7 @@ def test_sweep_bounds_are_honoured() -> None:
 
 
 def test_measured_table_prints_its_parts() -> None:
-    from cdpr_monitor import measured_table
+    from cdpr_tools import measured_table
 
     lines: list[str] = []
     assert measured_table.main(["--duration", "0.1", "--errors", "0,1e-9"], out=lines.append) == 0

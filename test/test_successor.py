@@ -26,11 +26,12 @@ import numpy as np
 import pytest
 from scipy.optimize import nnls
 
-from cdpr_monitor import params, runner, statics, sweep
+from cdpr_monitor import params, runner, statics
 from cdpr_monitor.certify import Status, Verdict
 from cdpr_monitor.kinematics import unknowns_from_pose
 from cdpr_monitor.model import Model
 from cdpr_monitor.tracker import Cause, Successor, Tracker, TrackerSettings, initial_tracker
+from cdpr_tools import sweep
 
 PARAMS = Path(__file__).resolve().parents[1] / "params"
 T_END = 1.556  # just after the 5-cable stretch 12568 of the high-gain case (1.5545 s)

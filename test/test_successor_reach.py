@@ -3,7 +3,7 @@ its certified pose box lies within ``successor_reach`` of the pose at the change
 than 6 cables, its equilibrium is not unstable (float second-order test,
 ``statics.stability_float``); the work bound's segments are counted by the tracker.
 
-* Run 2 of ``python -m cdpr_monitor.sweep --seed 40 --trajectories 10 --duration 0.5``: the
+* Run 2 of ``python -m cdpr_tools.sweep --seed 40 --trajectories 10 --duration 0.5``: the
   continuous change 12367 -> 123467 near 0.40738 s was AMBIGUOUS (and the segment
   OVERCONSTRAINED, the track lost) because a 13467 box about 2 m away, an unstable equilibrium,
   was certified feasible.  Now it is certified UNIQUE and names 13467 as not counted.  The
@@ -22,11 +22,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cdpr_monitor import params, runner, statics, sweep
+from cdpr_monitor import params, runner, statics
 from cdpr_monitor.kinematics import pose_from_unknowns
 from cdpr_monitor.params import configuration_label
 from cdpr_monitor.tracker import Cause, Successor, Tracker, TrackerSettings
 from cdpr_monitor.verdict import Status
+from cdpr_tools import sweep
 from oracles.quasi_static import equilibrium_by_energy
 
 PARAMS = Path(__file__).resolve().parents[1] / "params"

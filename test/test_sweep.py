@@ -1,4 +1,4 @@
-"""Soundness sweep (cdpr_monitor.sweep), short variant: random smooth trajectories on CoGiRo and
+"""Soundness sweep (cdpr_tools.sweep), short variant: random smooth trajectories on CoGiRo and
 on the 6-cable robot; every FEASIBLE verdict checked by float quasi-static solvers.
 
 The full sweep (20 trajectories) is scripts/sweep.sh.  Here:
@@ -23,13 +23,14 @@ from typing import Any
 import numpy as np
 import pytest
 
-from cdpr_monitor import params, sweep
+from cdpr_monitor import params
 from cdpr_monitor.certify import Status
 from cdpr_monitor.interval import Interval
 from cdpr_monitor.kinematics import inverse_kinematics, unknowns_from_pose
 from cdpr_monitor.model import Model
 from cdpr_monitor.tracker import TrackerSettings, initial_tracker
 from cdpr_monitor.winch import WinchSegment
+from cdpr_tools import sweep
 from oracles import quasi_static as qs
 
 PARAMS = Path(__file__).resolve().parents[1] / "params"

@@ -11,8 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cdpr_monitor import sweep
 from cdpr_monitor.waypoints import WaypointTrajectory, rotation_log
+from cdpr_tools import sweep
 from test_sweep import ROBOTS, OracleReference, _report
 
 

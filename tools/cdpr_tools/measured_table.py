@@ -21,7 +21,7 @@ Printed per error level (a markdown table, then the details):
   (same cable and cause, a bracket holding its time to within 10 ms), the width of its time
   enclosure, else what it reports.
 
-``python -m cdpr_monitor.measured_table --help`` (about 15 minutes for the default 20 s on one core).
+``python -m cdpr_tools.measured_table --help`` (about 15 minutes for the default 20 s on one core).
 """
 
 from __future__ import annotations
@@ -35,11 +35,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import params, runner
-from .certify import certify_configuration
-from .params import Case, configuration_label
-from .verdict import ConfigurationChange, Status
-from .winch import WinchSegment
+from cdpr_monitor import params, runner
+from cdpr_monitor.certify import certify_configuration
+from cdpr_monitor.params import Case, configuration_label
+from cdpr_monitor.verdict import ConfigurationChange, Status
+from cdpr_monitor.winch import WinchSegment
 
 __all__ = ["ERRORS", "EventOutcome", "LevelResult", "format_table", "main", "run_exact", "run_level"]
 
@@ -232,7 +232,7 @@ def _markdown(head: Sequence[str], rows: Sequence[Sequence[str]]) -> list[str]:
 
 def main(argv: Sequence[str] | None = None, out: Callable[[str], None] = print) -> int:
     """Command line: run the levels, print the table."""
-    parser = argparse.ArgumentParser(prog="python -m cdpr_monitor.measured_table",
+    parser = argparse.ArgumentParser(prog="python -m cdpr_tools.measured_table",
                                      description=__doc__.split("\n\n")[0])
     parser.add_argument("--params", metavar="CASE.yaml", default=None, help="case file (default: the paper case)")
     parser.add_argument("--duration", type=float, default=20.0, help="simulated s (default 20)")

@@ -38,7 +38,7 @@ bounds attached (:meth:`WinchSegment.with_bounds`); each sample is then checked 
 simulated history and for ``histories`` more histories drawn at corners of the bounds (per
 cable: start length and velocity at either end, one time constant at either end).
 
-Run ``python -m cdpr_monitor.sweep --help`` (``scripts/sweep.sh`` runs the full sweep).
+Run ``python -m cdpr_tools.sweep --help`` (``scripts/sweep.sh`` runs the full sweep).
 Frames: world z up (REP 103); platform points in the platform frame.  Units: m, kg, s, N, rad.
 The reference solver is injectable (``run_sweep(..., reference=...)``): the test suite also
 runs the sweep with the independent oracle of ``test/oracles/quasi_static.py``.
@@ -61,16 +61,16 @@ import numpy as np
 from scipy.optimize import minimize, nnls, root
 from scipy.spatial.transform import Rotation
 
-from . import params
-from .controller import WinchController
-from .kinematics import inverse_kinematics, unknowns_from_pose
-from .model import Model
-from .posetable import PoseTable
-from .tracker import Tracker, TrackerSettings, initial_tracker
-from .trajectory import Trajectory
-from .verdict import Status, Verdict
-from .waypoints import rotation_from_quaternion
-from .winch import WinchSegment
+from cdpr_monitor import params
+from cdpr_monitor.controller import WinchController
+from cdpr_monitor.kinematics import inverse_kinematics, unknowns_from_pose
+from cdpr_monitor.model import Model
+from cdpr_monitor.posetable import PoseTable
+from cdpr_monitor.tracker import Tracker, TrackerSettings, initial_tracker
+from cdpr_monitor.trajectory import Trajectory
+from cdpr_monitor.verdict import Status, Verdict
+from cdpr_monitor.waypoints import rotation_from_quaternion
+from cdpr_monitor.winch import WinchSegment
 
 __all__ = [
     "GAIN_RANGE",
@@ -936,7 +936,7 @@ def run_sweep(robot_files: Sequence[Path], n_trajectories: int, duration: float,
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Command line: run the sweep, print the figures, exit 1 on any disagreement."""
-    parser = argparse.ArgumentParser(prog="python -m cdpr_monitor.sweep", description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(prog="python -m cdpr_tools.sweep", description=__doc__.split("\n\n")[0])
     parser.add_argument("--trajectories", type=int, default=20, help="number of random runs (default 20)")
     parser.add_argument("--duration", type=float, default=0.2, help="simulated s per run (default 0.2)")
     parser.add_argument("--seed", type=int, default=1)

@@ -1,4 +1,4 @@
-"""Speed benchmarks of cdpr_monitor (``scripts/bench.sh``, ``python -m cdpr_monitor.benchmarks``).
+"""Speed benchmarks of cdpr_monitor (``scripts/bench.sh``, ``python -m cdpr_tools.benchmarks``).
 
 Prints one table with:
 
@@ -70,7 +70,7 @@ __all__ = [
     "write_doc",
 ]
 
-REPO = Path(__file__).resolve().parents[3]
+REPO = Path(__file__).resolve().parents[2]
 PAPER_CASE = "params/paper_case.yaml"
 # the paper's circle with gain 60 1/s: 5-cable configurations (II-E) appear
 FIVE_CABLE_CASE = "params/case_paper_high_gain.yaml"
@@ -86,7 +86,7 @@ def _params_dir() -> Path:
     here = REPO / "params"
     if (here / "paper_case.yaml").is_file():
         return REPO
-    from .params import default_params_dir
+    from cdpr_monitor.params import default_params_dir
 
     return default_params_dir().parent
 
@@ -139,9 +139,9 @@ def measured_kernel(n_segments: int = 300, repeats: int = 5) -> list[dict[str, A
     configuration and pose guess before each of the first ``n_segments`` segments, certified over
     the whole segment, exact and with each of :data:`MEASURED_BOUNDS`, interleaved ``repeats``
     times; the best time of each (us per certification) and the ratio to the exact one."""
-    from . import fastcert, runner
-    from .params import load_case
-    from .workspace import Data
+    from cdpr_monitor import fastcert, runner
+    from cdpr_monitor.params import load_case
+    from cdpr_monitor.workspace import Data
 
     st = runner.build(load_case())
     cases = []
@@ -197,10 +197,10 @@ def _hostile_segment(g: Any, kind: str) -> Any:
 def hostile(repeat: int = 3) -> list[dict[str, Any]]:
     """Per hostile kind: the worst of ``repeat`` runs (each on a fresh tracker after 10 good
     segments of the paper case) of the hostile segment's time and work, and what follows."""
-    from .params import load_case
-    from .runner import build
-    from .tracker import initial_tracker
-    from .verdict import Status
+    from cdpr_monitor.params import load_case
+    from cdpr_monitor.runner import build
+    from cdpr_monitor.tracker import initial_tracker
+    from cdpr_monitor.verdict import Status
 
     setup = build(load_case(_params_dir() / PAPER_CASE))
     segs = list(setup.controller.segments(0.015))
@@ -332,10 +332,10 @@ def suite(duration: float = 2.0, rate: float = 1.0, catch_up: float = 120.0,
     from rclpy.node import Node
     from rclpy.parameter import Parameter
 
-    from .nodes import common
-    from .nodes.certifier import Certifier
-    from .nodes.recorder import Recorder, message_class
-    from .nodes.winch_sim import WinchSim
+    from cdpr_monitor.nodes import common
+    from cdpr_monitor.nodes.certifier import Certifier
+    from cdpr_monitor.nodes.recorder import Recorder, message_class
+    from cdpr_monitor.nodes.winch_sim import WinchSim
 
     class TimedWinchSim(WinchSim):
         def __init__(self, **kwargs: Any) -> None:
@@ -614,9 +614,8 @@ def recorder_load(seconds: float = 3.0, bag_dir: Path | None = None, executor_ki
     from rclpy.context import Context
     from rclpy.serialization import serialize_message
 
+    from cdpr_monitor.nodes import common
     from cdpr_msgs.msg import CableState, WinchState
-
-    from .nodes import common
 
     tmp = Path(tempfile.mkdtemp(prefix="cdpr_bench_rec_")) if bag_dir is None else bag_dir
     bag = tmp / "load_bag"
@@ -696,8 +695,8 @@ def acquisition(case: str, repeats: int = 5) -> dict[str, Any]:
     """Wall time of ``Tracker.acquire`` at the start of ``case`` (in this process, after
     one discarded call that loads the kernel): median of ``repeats``, with the number of
     certifications of one acquisition and its outcome."""
-    from .params import configuration_label, load_case
-    from .runner import build
+    from cdpr_monitor.params import configuration_label, load_case
+    from cdpr_monitor.runner import build
 
     setup = build(load_case(_params_dir() / case))
     trk = setup.tracker
@@ -719,7 +718,7 @@ def acquisition(case: str, repeats: int = 5) -> dict[str, Any]:
         "certifications": certs, "limit": trk.settings.acquisition_limit,
         "found": configuration_label(found) if found else "none",
         "certified": bool(acq.certified) if acq is not None else False,
-        "command": f"python -m cdpr_monitor.benchmarks (acquisition: Tracker.acquire at the start of {case})",
+        "command": f"python -m cdpr_tools.benchmarks (acquisition: Tracker.acquire at the start of {case})",
     }
 
 
@@ -1015,10 +1014,10 @@ def commands(res: dict[str, Any]) -> list[str]:
     for o in res.get("measured", []):
         out.append(o["command"])
     if res.get("measured_kernel"):
-        out.append("in-process: cdpr_monitor.benchmarks.measured_kernel() (paper case, first 300 segments, "
+        out.append("in-process: cdpr_tools.benchmarks.measured_kernel() (paper case, first 300 segments, "
                    "each certified over the whole segment, exact and bounded, best of 5)")
     if "hostile" in res:
-        out.append("in-process: cdpr_monitor.benchmarks.hostile() (paper case, 10 good segments, one hostile, 3 good)")
+        out.append("in-process: cdpr_tools.benchmarks.hostile() (paper case, 10 good segments, one hostile, 3 good)")
     if "five_cable" in res:
         out.append(res["five_cable"]["command"])
     if res.get("acquisition"):
@@ -1027,21 +1026,21 @@ def commands(res: dict[str, Any]) -> list[str]:
         out.append(sc["command"])
     if "suite" in res:
         out.append(f"in-process: WinchSim(rate {a['rate']:g}, max_in_flight 0, duration {a['suite_duration']:g}) "
-                   "+ Certifier(diagnostics_period 0.5) + Recorder + probe (cdpr_monitor.benchmarks.suite)")
+                   "+ Certifier(diagnostics_period 0.5) + Recorder + probe (cdpr_tools.benchmarks.suite)")
     if "suite_processes" in res:
         tp = a.get("thread_priority")
         out.append("one process per node: cdpr-run certifier"
                    + (f" -p thread_priority:={tp}" if tp is not None else "")
                    + ", cdpr-run recorder as processes; WinchSim + probe in the benchmark process, a machine "
-                   "watch (1 ms sleeper) in its own (cdpr_monitor.benchmarks.suite(processes=True))")
+                   "watch (1 ms sleeper) in its own (cdpr_tools.benchmarks.suite(processes=True))")
     if "recorder_load" in res:
         out.append(res["recorder_load"]["command"] + f"  + publisher loop {a['load_seconds']:g} s "
-                   "(cdpr_monitor.benchmarks.recorder_load)")
+                   "(cdpr_tools.benchmarks.recorder_load)")
     return list(dict.fromkeys(out))
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="python -m cdpr_monitor.benchmarks", description=__doc__.split("\n\n")[0])
+    p = argparse.ArgumentParser(prog="python -m cdpr_tools.benchmarks", description=__doc__.split("\n\n")[0])
     p.add_argument("--duration", type=float, default=20.0, help="offline run of the paper case, s (default 20)")
     p.add_argument("--lengths", default="1,5,20", help="trajectory lengths, s (default 1,5,20)")
     p.add_argument("--rest-duration", type=float, default=25.0,
@@ -1086,7 +1085,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m cdpr_monitor.benchmarks``: run, print the commands and the table."""
+    """``python -m cdpr_tools.benchmarks``: run, print the commands and the table."""
     args = build_parser().parse_args(argv)
     t0 = time.monotonic()
     res = run(args)
