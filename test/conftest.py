@@ -154,12 +154,21 @@ def matched_with_new(node: Node, entity: Any, old: set[bytes]) -> bool:
     return bool(now - old) and matched >= len(now)
 
 
-def wait_for(cond: Callable[[], bool], timeout: float, what: str) -> None:
+def wait_until(cond: Callable[[], object], timeout: float, interval: float = 0.02) -> bool:
+    """True as soon as ``cond()`` is true, False once ``timeout`` s have passed without it (``cond``
+    is asked every ``interval`` s; an exception it raises ends the wait)."""
     t_end = time.monotonic() + timeout
     while not cond():
         if time.monotonic() > t_end:
-            raise AssertionError(f"timed out after {timeout} s waiting for {what}")
-        time.sleep(0.02)
+            return False
+        time.sleep(interval)
+    return True
+
+
+def wait_for(cond: Callable[[], object], timeout: float, what: str, interval: float = 0.02) -> None:
+    """Wait until ``cond()`` is true; AssertionError naming ``what`` after ``timeout`` s."""
+    if not wait_until(cond, timeout, interval):
+        raise AssertionError(f"timed out after {timeout} s waiting for {what}")
 
 
 def settle(value: Callable[[], object], quiet: float = 0.3, timeout: float = 10.0, what: str = "") -> None:

@@ -17,6 +17,7 @@ import yaml
 from mcap.reader import make_reader
 
 from cdpr_monitor import bagio
+from conftest import wait_for
 from test_bagio import _winch, _write  # the bagio tests' message helpers
 
 
@@ -111,17 +112,11 @@ def test_recorder_killed_at_once_and_after_a_second_leaves_a_readable_file(tmp_p
         proc.send_signal(signal.SIGKILL)
         proc.communicate(timeout=30)
 
-    def wait(cond, timeout: float, what: str) -> None:  # type: ignore[no-untyped-def]
-        t_end = time.monotonic() + timeout
-        while not cond():
-            assert time.monotonic() < t_end, f"timed out after {timeout} s waiting for {what}"
-            time.sleep(0.01)
-
     # 1. killed as soon as its file exists: the suite's channels are there, no message
     bag = tmp_path / "at_once"
     proc = start(bag)
     try:
-        wait(lambda: ((bag / "at_once_0.mcap").is_file() and (bag / "at_once_0.mcap").stat().st_size > 0)
+        wait_for(lambda: ((bag / "at_once_0.mcap").is_file() and (bag / "at_once_0.mcap").stat().st_size > 0)
              or proc.poll() is not None, 120.0, "the bag file")
     finally:
         kill(proc)
@@ -137,7 +132,7 @@ def test_recorder_killed_at_once_and_after_a_second_leaves_a_readable_file(tmp_p
     node = Node("test_flush_feeder", context=ctx)
     pub = node.create_publisher(WinchState, common.TOPIC_WINCH_STATE, common.stream_qos())
     try:
-        wait(lambda: pub.get_subscription_count() >= 1 or proc.poll() is not None, 120.0, "the recorder")
+        wait_for(lambda: pub.get_subscription_count() >= 1 or proc.poll() is not None, 120.0, "the recorder")
         assert proc.poll() is None
         setup = runner.build(params.load_case())
         for seg in setup.controller.segments(40 * setup.controller.inner_period):
@@ -147,7 +142,7 @@ def test_recorder_killed_at_once_and_after_a_second_leaves_a_readable_file(tmp_p
         graph = {str(i.topic_type_hash) for i in node.get_publishers_info_by_topic(common.TOPIC_WINCH_STATE)}
         assert graph == {bagio.type_hash("cdpr_msgs/msg/WinchState")}, graph
         t0 = time.monotonic()
-        wait(lambda: _channels(bag / "after_a_second_0.mcap")[2] == 40, 30.0, "the 40 messages on disk")
+        wait_for(lambda: _channels(bag / "after_a_second_0.mcap")[2] == 40, 30.0, "the 40 messages on disk")
         assert time.monotonic() - t0 < 10.0  # a flush period (1 s) plus a poll, on a loaded machine
     finally:
         kill(proc)
@@ -199,17 +194,12 @@ def test_recorder_on_sim_time_without_clock_still_writes(tmp_path: Path, venv_di
     node = Node("test_sim_feeder", context=ctx)
     pub = node.create_publisher(WinchState, common.TOPIC_WINCH_STATE, common.stream_qos())
     try:
-        t_end = time.monotonic() + 120.0
-        while pub.get_subscription_count() < 1 and proc.poll() is None:
-            assert time.monotonic() < t_end, "the recorder did not subscribe"
-            time.sleep(0.02)
+        wait_for(lambda: pub.get_subscription_count() >= 1 or proc.poll() is not None, 120.0,
+                 "the recorder's subscription")
         setup = runner.build(params.load_case())
         for seg in setup.controller.segments(10 * setup.controller.inner_period):
             pub.publish(common.winch_state_msg(seg, setup.controller.inner_per_outer))
-        t_end = time.monotonic() + 30.0
-        while _channels(bag / "sim_0.mcap")[2] < 10:
-            assert time.monotonic() < t_end, "the messages never reached the file"
-            time.sleep(0.05)
+        wait_for(lambda: _channels(bag / "sim_0.mcap")[2] >= 10, 30.0, "the messages in the file")
     finally:
         proc.send_signal(signal.SIGKILL)
         proc.communicate(timeout=30)

@@ -30,6 +30,8 @@ from pathlib import Path
 
 import pytest
 
+from conftest import wait_until
+
 REPO = Path(__file__).resolve().parents[1]
 DOCS = sorted([REPO / "README.md", *(REPO / "docs").rglob("*.md")])
 
@@ -185,18 +187,18 @@ def _node_is_up(name: str) -> bool:
     ctx = Context()
     rclpy.init(context=ctx)
     node = Node("doc_test_graph_watch", context=ctx)
-    try:
-        t_end = time.monotonic() + 2.0  # one look at the graph: discovery of what is there
-        while time.monotonic() < t_end:
-            for n, ns in node.get_node_names_and_namespaces():
-                if n != name:
-                    continue
-                topics = node.get_subscriber_names_and_types_by_node(n, ns) + \
-                    node.get_publisher_names_and_types_by_node(n, ns)
-                if {t for t, _ in topics} - {"/rosout", "/parameter_events"}:
-                    return True
-            time.sleep(0.1)
+    def has_topics() -> bool:
+        for n, ns in node.get_node_names_and_namespaces():
+            if n != name:
+                continue
+            topics = node.get_subscriber_names_and_types_by_node(n, ns) + \
+                node.get_publisher_names_and_types_by_node(n, ns)
+            if {t for t, _ in topics} - {"/rosout", "/parameter_events"}:
+                return True
         return False
+
+    try:
+        return wait_until(has_topics, 2.0, interval=0.1)  # one look at the graph: discovery of what is there
     finally:
         node.destroy_node()
         rclpy.try_shutdown(context=ctx)
@@ -232,18 +234,16 @@ def run_block(block: Block, tmp: Path) -> str:
     t_end = time.monotonic() + timeout
     try:
         if until or until_node:
-            while True:
+            def up() -> bool:
                 if proc.poll() is not None:
                     raise AssertionError(f"{block.where}: exited ({proc.returncode}) before it was stopped:\n"
                                          f"{log.read_text()[-4000:]}")
-                if until and until[0].strip('"') in log.read_text():
-                    break
-                if until_node and _node_is_up(until_node[0]):
-                    break
-                if time.monotonic() > t_end:
-                    raise AssertionError(f"{block.where}: no {until or until_node} after {timeout} s:\n"
-                                         f"{log.read_text()[-4000:]}")
-                time.sleep(0.2)
+                return bool((until and until[0].strip('"') in log.read_text())
+                            or (until_node and _node_is_up(until_node[0])))
+
+            if not wait_until(up, timeout, interval=0.2):
+                raise AssertionError(f"{block.where}: no {until or until_node} after {timeout} s:\n"
+                                     f"{log.read_text()[-4000:]}")
             os.killpg(proc.pid, signal.SIGINT)
             rc = proc.wait(timeout=60)
             ok = rc in (0, 130, -signal.SIGINT)

@@ -233,7 +233,7 @@ def test_node_survives_a_hostile_publisher(venv_dir: Path, tmp_path: Path) -> No
             msg.header.stamp = common.stamp(seg.start)
             js_pub.publish(msg)
             sent += 1
-            time.sleep(0.002)
+            time.sleep(0.002)  # the scenario, not a wait: a sample stream at about 500 Hz
             ex.spin_once(timeout_sec=0.0)
         spin_until(lambda: diags and int(diags[-1].get("samples_received", 0)) == sent
                    and int(diags[-1].get("faults_command", 0)) == 6, 60.0, "every sample and fault counted")

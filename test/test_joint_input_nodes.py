@@ -57,8 +57,7 @@ def _run_suite(tmp_path: Path, venv_dir: Path, joint_args: list[str], sim_args: 
         "recorder": Proc(venv_dir, tmp_path / "recorder.log", "recorder", "-o", str(bag)),
         "joint_input": Proc(venv_dir, tmp_path / "joint_input.log", "joint_input", "--ros-args", *joint_args),
     }
-    try:
-        time.sleep(1.0)  # the winch starts while the others are still starting: it waits for them
+    try:  # the winch starts while the others are still starting: it waits for them (their ready announcements)
         sim = procs["winch_sim"] = Proc(
             venv_dir, tmp_path / "winch_sim.log", "winch_sim", "--exit-when-done", "--ros-args",
             "-p", "output:=standard", "-p", f"duration:={N / 1000}", "-p", "wait_for_recorder:=true", *sim_args)
@@ -203,7 +202,7 @@ def test_bad_input_is_reported_and_the_node_keeps_running(suite, library: Librar
         js_pub.publish(msg)
         if k == 30:
             js_pub.publish(msg)  # the same sample again (a repeated stamp): ignored
-        time.sleep(0.003)  # about the paper's 1 kHz, a little slower
+        time.sleep(0.003)  # the scenario, not a wait: a sample stream at about the paper's 1 kHz, a little slower
     wait_for(lambda: {m.sequence for m in listener.states} >= set(range(n)), 120.0, "a cable state for every segment")
     settle(lambda: len(listener.states), quiet=1.0, timeout=60.0, what="cable states")
     assert node.faults == {ji.SAMPLE: 2, ji.STAMP: 1, ji.COMMAND: 1}

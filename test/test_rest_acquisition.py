@@ -421,7 +421,7 @@ def test_certifier_killed_and_restarted_at_rest(case: Case, segments: list[Winch
                 return
             winch.pub.publish(common.winch_state_msg(seg, 10))
             published[0] = seg.sequence
-            time.sleep(1e-3)
+            time.sleep(1e-3)  # the scenario, not a wait: a stream at about 1 kHz
 
     first = certifier()
     second: subprocess.Popen[str] | None = None

@@ -202,7 +202,9 @@ def test_winch_sim_twice_with_the_defaults(tmp_path: Path, venv_dir: Path) -> No
             assert sim.wait(240.0) == 0, sim.text()  # by itself
             cert.wait_for_text("run complete", 60.0)
             assert cert.text().count("run complete") == run + 1, cert.text()
-        time.sleep(1.0)  # longer than stall_timeout: no stall alarm after a complete run (checked in the bag)
+        # the scenario, not a wait: a rest in real time longer than stall_timeout after a complete run,
+        # and no stall alarm for it (checked in the bag)
+        time.sleep(1.0)
         for p in (cert, rec):  # at once
             os.killpg(os.getpgid(p.pid), signal.SIGINT)
         assert cert.wait(30.0) == 0 and rec.wait(30.0) == 0, cert.text() + rec.text()
@@ -269,9 +271,15 @@ def test_recorder_stopped_at_the_end_of_a_run_keeps_its_tail(suite: Suite, tmp_p
     closing = threading.Event()
 
     class ClosingRecorder(Recorder):
+        polls_closing = 0  # polls of the close's wait for the tail
+
         def _await_tail(self) -> None:
             closing.set()
             super()._await_tail()
+
+        def _poll(self, final: bool = False) -> None:
+            self.polls_closing += closing.is_set()
+            super()._poll(final)
 
     bag = tmp_path / "bag"
     rec = suite.add(ClosingRecorder, parameter_overrides=[Parameter("output", value=str(bag))])
@@ -290,8 +298,8 @@ def test_recorder_stopped_at_the_end_of_a_run_keeps_its_tail(suite: Suite, tmp_p
     assert rec.run_end == n - 1
 
     def certifier_tail() -> None:
-        closing.wait(30.0)
-        time.sleep(0.2)  # the close has begun and would be over without the wait for the tail
+        # the close waits for the tail (it has polled twice without it) and would be over without that wait
+        wait_for(lambda: rec.polls_closing >= 2, 30.0, "the close's wait for the tail")
         feeder.states.publish(common.gap_state_msg(n - 1, segs[-1].start, segs[-1].end, "test"))
 
     tail = threading.Thread(target=certifier_tail)

@@ -6,7 +6,6 @@ from __future__ import annotations
 import errno
 import os
 import threading
-import time
 from typing import Any
 
 import pytest
@@ -14,6 +13,7 @@ from rclpy.parameter import Parameter
 
 from cdpr_monitor.nodes import common
 from cdpr_monitor.nodes.certifier import Certifier
+from conftest import wait_until
 
 pytestmark = pytest.mark.skipif(not hasattr(os, "sched_getscheduler"), reason="Linux scheduling API")
 
@@ -68,9 +68,7 @@ def _diagnostic(node: Certifier, key: str) -> str:
 def test_certifier_reports_its_worker_policy(rclpy_context: Any, priority: int) -> None:
     node = Certifier(context=rclpy_context, parameter_overrides=[Parameter("thread_priority", value=priority)])
     try:
-        t0 = time.monotonic()
-        while node.worker_scheduling == "not started" and time.monotonic() - t0 < 120.0:
-            time.sleep(0.01)
+        wait_until(lambda: node.worker_scheduling != "not started", 120.0)  # the worker thread has begun
         text = _diagnostic(node, "worker_scheduling")
         assert text == node.worker_scheduling
         # what the kernel says of the worker thread (Linux: a thread id is a pid for sched_*)

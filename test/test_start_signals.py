@@ -32,7 +32,7 @@ def test_a_signal_at_any_moment_of_the_start_stops_the_node(tmp_path: Path, venv
         proc = Proc(venv_dir, tmp_path / f"joint_input_{k}.log", "joint_input",
                     default_signals=True)
         try:
-            time.sleep(delay)
+            time.sleep(delay)  # the scenario, not a wait: the signal at a moment of the start
             os.killpg(os.getpgid(proc.pid), sig)
             try:
                 rc = proc.wait(60.0)

@@ -22,6 +22,7 @@ import yaml
 from cdpr_monitor import bagio
 from cdpr_monitor.certify import Status
 from cdpr_monitor.nodes import common
+from conftest import wait_for, wait_until
 
 pytestmark = pytest.mark.ros
 
@@ -57,11 +58,11 @@ class Proc:
         return self.log.read_text()
 
     def wait_for_text(self, text: str, timeout: float) -> None:
-        t_end = time.monotonic() + timeout
-        while text not in self.text():
+        def logged() -> bool:
             assert self.p.poll() is None, f"{self.exe} exited ({self.p.returncode}):\n{self.text()}"
-            assert time.monotonic() < t_end, f"{self.exe}: no {text!r} after {timeout} s:\n{self.text()}"
-            time.sleep(0.05)
+            return text in self.text()
+
+        assert wait_until(logged, timeout, interval=0.05), f"{self.exe}: no {text!r} after {timeout} s:\n{self.text()}"
 
     def wait(self, timeout: float) -> int:
         try:
@@ -144,7 +145,7 @@ def test_every_start_order_certifies_from_segment_0(tmp_path: Path, venv_dir: Pa
             if which == "winch_sim" and which != order[-1]:
                 procs[which].wait_for_text("waiting", 60.0)  # it is up and waits (logged every 5 s)
             else:
-                time.sleep(1.0)  # the next one starts while this one is still starting
+                time.sleep(1.0)  # the scenario, not a wait: the next one starts while this one is still starting
         assert procs["winch_sim"].wait(180.0) == 0, procs["winch_sim"].text()
         # the winch exits once its readers acknowledged everything (common.flush_publishers);
         # the certifier, stopped first, likewise waits for the recorder's acknowledgements
@@ -173,11 +174,11 @@ def _recorded(bag: Path, topic: str) -> int:
 def wait_recorded(bag: Path, n: int, proc: Proc) -> None:
     """Until the recorder's bag holds ``n`` winch_states (a condition, not a time: on a loaded
     machine the first second of a run may record far fewer)."""
-    t_end = time.monotonic() + 300.0
-    while _recorded(bag, "/winch_state") < n:
+    def recorded() -> bool:
         assert proc.p.poll() is None, f"{proc.exe} exited ({proc.p.returncode}):\n{proc.text()}"
-        assert time.monotonic() < t_end, f"fewer than {n} winch_state recorded after 300 s"
-        time.sleep(0.2)
+        return _recorded(bag, "/winch_state") >= n
+
+    wait_for(recorded, 300.0, f"{n} winch_state recorded", interval=0.2)
 
 
 def _suite_in_one_group(tmp_path: Path, venv_dir: Path, bag: Path) -> tuple[list[Proc], int]:
@@ -200,7 +201,7 @@ def _more_sigints(procs: list[Proc], timeout: float = 30.0) -> None:
     user several)."""
     t_end = time.monotonic() + timeout
     while time.monotonic() < t_end and any(p.p.poll() is None for p in procs):
-        time.sleep(0.02)
+        time.sleep(0.02)  # the scenario, not a wait: one more SIGINT every 20 ms
         for p in procs:
             if p.p.poll() is None:
                 with contextlib.suppress(ProcessLookupError):
@@ -299,7 +300,6 @@ def test_winch_waits_for_a_ready_matched_living_certifier(rclpy_context: object)
     from rclpy.parameter import Parameter
 
     from cdpr_monitor.nodes.winch_sim import WinchSim
-    from conftest import wait_for
 
     sim = WinchSim(context=rclpy_context, parameter_overrides=[Parameter("start_delay", value=60.0),
                                                                Parameter("wait_for_recorder", value=True)])

@@ -10,7 +10,6 @@ goal accepted, result arrived), with timeouts that only bound a failure.
 from __future__ import annotations
 
 import math
-import time
 from pathlib import Path
 from typing import Any
 
@@ -254,13 +253,14 @@ def test_live_start_from_the_last_certified_segment(suite: Suite, server: Proc, 
     goal.trajectory_file = "trajectory_circle.yaml"
     goal.start = CheckTrajectory.Goal.START_LIVE
     goal.duration = 0.05
-    deadline = time.monotonic() + TIMEOUT
-    while True:  # until the node has heard both (a refusal says "no certified state heard yet")
-        res = result_of(node.send(goal))
-        if "no certified state heard" not in res.result.reason:
-            break
-        assert time.monotonic() < deadline, "the checker never paired the WinchState with its CableState"
-        time.sleep(0.1)
+    answers: list[Any] = []
+
+    def paired() -> bool:  # the node has heard both (a refusal says "no certified state heard yet")
+        answers.append(result_of(node.send(goal)))
+        return "no certified state heard" not in answers[-1].result.reason
+
+    wait_for(paired, TIMEOUT, "the checker to pair the WinchState with its CableState", interval=0.1)
+    res = answers[-1]
     o = cable_msg.pose.orientation
     p = cable_msg.pose.position
     live = LiveState(seg.length_at(seg.duration), seg.velocity_at(seg.duration), tuple(rep.taut),
