@@ -260,8 +260,8 @@ def test_circle_20s_one_slack_alarm_per_cable_that_left(tmp_path: Path, venv_dir
     # test_soundness computes it) of every change of the first 0.2 s lies in its slack alarm's
     import mpmath
 
+    from helpers.soundness import mp_event as _mp_event
     from oracles.mp_reference import load_robot_yaml
-    from test_soundness import _mp_event
 
     short = runner.run_case(params.load_case(), 0.2, keep=True)
     robot = load_robot_yaml(REPO / "params" / "cogiro.yaml")

@@ -36,19 +36,17 @@ from cdpr_monitor.params import configuration_label, load_case
 from cdpr_monitor.statics import solve_tensions
 from cdpr_monitor.tracker import Cause, TrackerSettings, initial_tracker
 from cdpr_monitor.winch import WinchSegment
+from helpers import soundness
+from helpers.soundness import DPS, Walker, check_verdicts, mp_event, mpf, sample_segments, seg_dict
 from oracles.mp_reference import (
     load_robot_yaml,
     mp_event_time,
-    mp_lengths,
-    mp_solve_configuration,
     mp_translated_lengths,
 )
-from oracles.quasi_static import equilibrium_by_energy, feasible_six_subsets
 
 PARAMS = Path(__file__).resolve().parents[1] / "params"
 RUN_DURATION = 0.2
 N_SEGMENTS = 40
-DPS = 50
 COUNTS: dict[str, int] = {}
 
 
@@ -60,14 +58,6 @@ def count(key: str, n: int = 1) -> None:
 def _report():
     yield
     print("\n[test_soundness] checks:", ", ".join(f"{k}={v}" for k, v in sorted(COUNTS.items())))
-
-
-def mpf(x: float) -> mpmath.mpf:
-    return mpmath.mpf(float(x))
-
-
-def seg_dict(seg: WinchSegment) -> dict:
-    return {"rho0": seg.length, "V0": seg.velocity, "Vc": seg.commanded, "t_a": seg.time_constant}
 
 
 # -- fixtures ------------------------------------------------------------------------------
@@ -92,65 +82,12 @@ def robot() -> dict:
 def samples(run: runner.RunResult) -> list[int]:
     """~N_SEGMENTS report indices with FEASIBLE verdicts: every segment with an event and
     its neighbours, the rest evenly spread over the run."""
-    ok = [i for i, r in enumerate(run.reports) if r.verdict is not None and r.verdict.status == Status.FEASIBLE]
-    with_events = [i for i, r in enumerate(run.reports) if r.events]
-    chosen = {j for i in with_events for j in (i - 1, i, i + 1) if j in ok}
-    rest = [i for i in ok if i not in chosen]
-    need = max(0, N_SEGMENTS - len(chosen))
-    chosen |= {rest[int(k)] for k in np.linspace(0, len(rest) - 1, need)}
-    return sorted(chosen)
-
-
-class Walker:
-    """50-digit solutions along increasing times, each warm-started from the previous one."""
-
-    def __init__(self, robot: dict) -> None:
-        self.robot = robot
-        self.p: object = np.array([1.0, 0.0, 2.0])
-        self.R: object = np.eye(3)
-
-    def solve(self, taut: tuple[int, ...], seg: WinchSegment, s: object):
-        rho = mp_lengths(seg_dict(seg), s, DPS)
-        res = mp_solve_configuration(self.robot, taut, rho, self.p, self.R, dps=DPS)
-        self.p, self.R = res.p, res.R
-        return res
-
-    def pose_float(self) -> tuple[np.ndarray, np.ndarray]:
-        p = np.array([float(v) for v in self.p])  # type: ignore[attr-defined]
-        r = np.array([[float(self.R[i, j]) for j in range(3)] for i in range(3)])  # type: ignore[index]
-        return p, r
+    return sample_segments(run, N_SEGMENTS, around=(-1, 0, 1))
 
 
 def check_verdict_contains(v: Verdict, sol, where: str) -> None:
-    """The mp solution (of v's configuration at one time of v's interval) is inside v."""
-    assert v.box is not None and v.tensions is not None and v.margins is not None
-    m = len(sol.margins)
-    for i in range(12):
-        count("box coordinate")
-        assert mpf(v.box.lo[i]) <= sol.B_ref[i] <= mpf(v.box.hi[i]), (
-            f"{where}: pose coordinate {i} = {mpmath.nstr(sol.B_ref[i], 20)} outside "
-            f"[{v.box.lo[i]!r}, {v.box.hi[i]!r}]"
-        )
-    for c in range(m):
-        if c in v.taut:
-            count("tension")
-            t = sol.tensions[c]
-            assert t > 0, f"{where}: cable {c + 1} has tension {t} <= 0 in a FEASIBLE configuration"
-            assert mpf(v.tensions.lo[c]) <= t <= mpf(v.tensions.hi[c]), (
-                f"{where}: tension of cable {c + 1} = {mpmath.nstr(t, 20)} N outside "
-                f"[{v.tensions.lo[c]!r}, {v.tensions.hi[c]!r}]"
-            )
-            assert v.margins.lo[c] == 0.0 == v.margins.hi[c]
-            assert abs(sol.margins[c]) < mpf(1e-40)
-        else:
-            count("margin")
-            g = sol.margins[c]
-            assert g > 0, f"{where}: slack cable {c + 1} has margin {g} <= 0 in a FEASIBLE configuration"
-            assert mpf(v.margins.lo[c]) <= g <= mpf(v.margins.hi[c]), (
-                f"{where}: margin of cable {c + 1} = {mpmath.nstr(g, 20)} m outside "
-                f"[{v.margins.lo[c]!r}, {v.margins.hi[c]!r}]"
-            )
-            assert v.tensions.lo[c] == 0.0 == v.tensions.hi[c]
+    """The mp solution (of v's configuration at one time of v's interval) is inside v (counted)."""
+    soundness.check_verdict_contains(v, sol, where, count)
 
 
 def sample_times(v: Verdict, rng: np.random.Generator, n: int) -> list[float]:
@@ -186,46 +123,11 @@ def test_verdicts_contain_mp_solution_and_quasi_static_agrees(
     run: runner.RunResult, robot: dict, samples: list[int]
 ) -> None:
     rng = np.random.default_rng(2024)
-    walker = Walker(robot)
-    skipped_float = 0
-    extra_subsets = []
-    for k in samples:
-        rep, seg = run.reports[k], run.segments[k]
-        v = rep.verdict
-        assert v is not None
-        for j, s in enumerate(sample_times(v, rng, 3)):
-            sol = walker.solve(v.taut, seg, s)
-            where = f"segment {k} (t = {seg.start + s:.9f} s, CC {configuration_label(v.taut)})"
-            check_verdict_contains(v, sol, where)
-            count("mp solutions in verdicts")
-            if j not in (1, 2):
-                continue
-            # (b) independent float quasi-static solvers, from the previous pose
-            rho_f = [float(x) for x in mp_lengths(seg_dict(seg), s, DPS)]
-            min_margin = min(float(sol.margins[c]) for c in range(len(rho_f)) if c not in v.taut)
-            min_tension = min(float(t) for t in sol.tensions.values())
-            p0, r0 = walker.pose_float()
-            p0 = p0 + np.array([1e-3, -1e-3, 1e-3])  # do not start on the answer
-            if min_margin > 1e-8:
-                subsets = [sub for sub, *_ in feasible_six_subsets(robot, rho_f, p0, r0)]
-                count("six-subset enumeration")
-                assert v.taut in subsets, f"{where}: enumeration finds {subsets}"
-            if min_margin < 1e-8 or min_tension < 1.0:
-                # closer to a change than the float solvers can resolve
-                skipped_float += 1
-                continue
-            # the energy solver's activity tolerance must be below the smallest slack margin
-            _, _, taut_e, _ = equilibrium_by_energy(robot, rho_f, p0, r0, active_tol=min(1e-7, 0.1 * min_margin))
-            count("energy minimisation")
-            assert tuple(sorted(taut_e)) == v.taut, (
-                f"{where}: energy minimisation finds CC {configuration_label(taut_e)} "
-                f"(smallest slack margin {min_margin:.3g} m)"
-            )
-            if len(subsets) > 1:
-                extra_subsets.append((k, subsets))
+    # (a) at 5 times of each verdict; (b) the independent float quasi-static solvers at 2 of them
+    tally = check_verdicts(run, robot, samples, lambda v: sample_times(v, rng, 3), float_at=(1, 2), count=count)
     print(
-        f"\n[test_soundness] (b) float solver checks skipped near tangency: {skipped_float}; "
-        f"times with several feasible 6-subsets: {len(extra_subsets)} {extra_subsets[:3]}"
+        f"\n[test_soundness] (b) float solver checks skipped near tangency: {tally.skipped_float}; "
+        f"times with several feasible 6-subsets: {len(tally.several_subsets)} {tally.several_subsets[:3]}"
     )
     assert COUNTS.get("energy minimisation", 0) >= N_SEGMENTS
 
@@ -233,31 +135,9 @@ def test_verdicts_contain_mp_solution_and_quasi_static_agrees(
 # -- (c): event enclosures -------------------------------------------------------------
 
 
-def _event_segment(run: runner.RunResult, ev) -> int:
-    for k, r in enumerate(run.reports):
-        if ev in r.events:
-            return k
-    raise AssertionError(f"event {ev} not in any report")
-
-
 def _mp_event(run: runner.RunResult, robot: dict, ev) -> tuple[int, mpmath.mpf, Walker]:
     """The 50-digit event time (segment-local) of ev's 'before' configuration."""
-    k = _event_segment(run, ev)
-    seg = run.segments[k]
-    kind = "taut" if ev.cause == Cause.CABLE_BECAME_TAUT else "zero_tension"
-    with mp.workdps(DPS):
-        lo_local = max(mpf(0), mpf(ev.t_lower) - mpf(seg.start) - mpf(1e-6))
-        hi_local = min(mpf(seg.duration), mpf(ev.t_upper) - mpf(seg.start) + mpf(1e-6))
-    walker = Walker(robot)
-    # warm start: walk the 'before' configuration from the start of the run's segment
-    prev = run.reports[k - 1].verdict
-    assert prev is not None
-    walker.solve(ev.before, seg, 0.0)
-    walker.solve(ev.before, seg, lo_local)
-    t = mp_event_time(
-        robot, ev.before, seg_dict(seg), ev.cable, kind, lo_local, hi_local, walker.p, walker.R, dps=DPS
-    )
-    return k, t, walker
+    return mp_event(run, robot, ev)
 
 
 @pytest.fixture(scope="module")
