@@ -6,6 +6,7 @@ The changes come from a real forecast (the docs' pick-and-place plan), not made 
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -15,7 +16,6 @@ from cdpr_monitor.forecast import AtRest, check_trajectory
 from cdpr_monitor.forecast_warning import (
     ERROR,
     WARN,
-    ForecastChange,
     RaisedWarnings,
     slack_warnings,
     to_simulated_time,
@@ -23,12 +23,13 @@ from cdpr_monitor.forecast_warning import (
 from cdpr_monitor.kinematics import rotation_from_rpy
 from cdpr_monitor.model import Model
 from cdpr_monitor.params import load_case
+from cdpr_monitor.records import Change
 from cdpr_monitor.tracker import TrackerSettings
 from cdpr_monitor.waypoints import WaypointTrajectory
 
 
 @pytest.fixture(scope="module")
-def changes() -> list[ForecastChange]:
+def changes() -> list[Change]:
     case = load_case()
     plan = WaypointTrajectory.through(
         np.array([0.0, 0.25, 0.35, 0.6]),
@@ -37,18 +38,14 @@ def changes() -> list[ForecastChange]:
     model = Model.from_params(case.robot)
     f = check_trajectory(model, case.controller, TrackerSettings.from_params(case.tracker), plan,
                          AtRest(case.initial_state.configuration, case.initial_state.extra_length))
-    out = []
-    for c in f.changes:
-        x = change_of_event(c.event, model.n_cables)
-        out.append(ForecastChange(x.t_lower, x.t_upper, x.before, x.after, tuple(x.taut_before), tuple(x.taut_after),
-                                  tuple(x.became_slack), int(x.cause), int(x.cable), bool(x.certified), x.reason))
+    out = [change_of_event(c.event, model.n_cables) for c in f.changes]
     assert len(out) == 4 and all(c.certified for c in out)
     return out
 
 
-def test_one_warning_per_cable_going_slack_with_its_lead_time(changes: list[ForecastChange]) -> None:
+def test_one_warning_per_cable_going_slack_with_its_lead_time(changes: list[Change]) -> None:
     w = slack_warnings(changes, 0.0, 1, "CERTIFIED")
-    expected = [(cable, c) for c in changes for cable in c.cables_slack]
+    expected = [(cable, c) for c in changes for cable in c.became_slack]
     assert [x.cable for x in w] == [cable for cable, _ in expected]
     assert len(w) >= 1
     for x, (cable, c) in zip(w, expected):
@@ -61,7 +58,7 @@ def test_one_warning_per_cable_going_slack_with_its_lead_time(changes: list[Fore
     assert changes[0].before == "345678" and changes[0].after == "235678" and w[0].cable == 4
 
 
-def test_past_changes_get_none_begun_ones_a_negative_lead_time(changes: list[ForecastChange]) -> None:
+def test_past_changes_get_none_begun_ones_a_negative_lead_time(changes: list[Change]) -> None:
     first = changes[0]
     assert not any(x.t_upper == first.t_upper for x in slack_warnings(changes, first.t_upper, 1, "CERTIFIED"))
     mid = 0.5 * (first.t_lower + first.t_upper)
@@ -70,8 +67,8 @@ def test_past_changes_get_none_begun_ones_a_negative_lead_time(changes: list[For
     assert slack_warnings(changes, math.inf, 1, "CERTIFIED") == []
 
 
-def test_not_certified_changes_and_forecasts_say_so(changes: list[ForecastChange]) -> None:
-    doubtful = [changes[0]._replace(certified=False, reason="successor ambiguous: 235678, 234678")]
+def test_not_certified_changes_and_forecasts_say_so(changes: list[Change]) -> None:
+    doubtful = [replace(changes[0], certified=False, reason="successor ambiguous: 235678, 234678")]
     w = slack_warnings(doubtful, 0.0, 3, "NOT_CERTIFIED", "segment 12 UNCERTAIN")
     assert not w[0].certified
     assert "NOT certified: successor ambiguous: 235678, 234678" in w[0].message
@@ -79,16 +76,16 @@ def test_not_certified_changes_and_forecasts_say_so(changes: list[ForecastChange
     assert "plan 3" in w[0].message
 
 
-def test_a_change_to_fewer_than_six_or_no_successor_is_an_error(changes: list[ForecastChange]) -> None:
+def test_a_change_to_fewer_than_six_or_no_successor_is_an_error(changes: list[Change]) -> None:
     c = changes[0]
-    five = c._replace(after="23567", taut_after=(2, 3, 5, 6, 7))
-    qse = c._replace(after="", taut_after=(), cause=3)
+    five = replace(c, after="23567", taut_after=(2, 3, 5, 6, 7))
+    qse = replace(c, after="", taut_after=(), cause=3)
     w5, wq = slack_warnings([five], 0.0, 1, "CERTIFIED")[0], slack_warnings([qse], 0.0, 1, "CERTIFIED")[0]
     assert w5.severity == ERROR and "5 cables stay taut" in w5.message
     assert wq.severity == ERROR and "no quasi-static configuration follows" in wq.message
 
 
-def test_withdrawal_names_the_warnings_from_its_time_on(changes: list[ForecastChange]) -> None:
+def test_withdrawal_names_the_warnings_from_its_time_on(changes: list[Change]) -> None:
     raised = RaisedWarnings()
     w = slack_warnings(changes, 0.0, 1, "CERTIFIED")
     raised.add(1, w)

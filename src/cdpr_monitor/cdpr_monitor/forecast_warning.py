@@ -8,9 +8,11 @@ without ROS:
 * :func:`to_simulated_time`: a forecast change's enclosure (plan time, s) shifted to simulated
   time by the plan's start, rounded outward (so it still encloses the event time);
 * :func:`slack_warnings`: the warnings of a forecast's changes at the certifier's simulated time
-  ``now``: one per cable of each change's ``cables_slack``; WARN, ERROR when fewer than 6 cables
-  stay taut or no quasi-static configuration follows (as the live CABLE_BECAME_SLACK); the lead
-  time ``t_lower - now`` (s); a change whose enclosure is wholly past (``t_upper <= now``) gets
+  ``now`` (each change a :class:`cdpr_monitor.records.Change`, the record of a
+  ``cdpr_msgs/ConfigurationChange``): one per cable of each change's ``became_slack`` (the
+  message's ``cables_slack``); WARN, ERROR when fewer than 6 cables stay taut or no
+  quasi-static configuration follows (as the live CABLE_BECAME_SLACK); the lead time
+  ``t_lower - now`` (s); a change whose enclosure is wholly past (``t_upper <= now``) gets
   none (the live alarms have said it), one whose enclosure has begun gets a negative lead time;
   the text says when the change or the forecast's verdict is not certified;
 * :class:`RaisedWarnings`: the warnings raised per plan, so that a withdrawn forecast (a plan
@@ -25,12 +27,14 @@ import math
 from collections.abc import Iterable, Sequence
 from typing import NamedTuple
 
+from .records import Change
+from .verdict import Cause
+
 __all__ = [
     "ERROR",
     "FULL_SET",
     "INFO",
     "WARN",
-    "ForecastChange",
     "RaisedWarnings",
     "SlackWarning",
     "slack_warnings",
@@ -39,26 +43,6 @@ __all__ = [
 
 INFO, WARN, ERROR = 0, 1, 2  # SlackAlarm severities
 FULL_SET = 6  # fewer taut cables: the pose is not fully controlled (section II-E)
-CAUSE_QUASI_STATIC_END = 3  # ConfigurationChange.QUASI_STATIC_END
-
-
-class ForecastChange(NamedTuple):
-    """A forecast configuration change (the fields of a ``cdpr_msgs/ConfigurationChange``):
-    enclosure ``[t_lower, t_upper]`` (s, simulated time), labels before / after ('' after: not
-    established), one-based taut cables before / after, the cables that become slack, the cause
-    value and its cable, ``certified`` and the reason."""
-
-    t_lower: float
-    t_upper: float
-    before: str
-    after: str
-    taut_before: tuple[int, ...]
-    taut_after: tuple[int, ...]
-    cables_slack: tuple[int, ...]
-    cause: int
-    cable: int
-    certified: bool
-    reason: str = ""
 
 
 class SlackWarning(NamedTuple):
@@ -88,18 +72,19 @@ def _time(t: float) -> str:
     return f"{t:.9f}".rstrip("0").rstrip(".")
 
 
-def slack_warnings(changes: Iterable[ForecastChange], now: float, plan: int, outcome: str,
+def slack_warnings(changes: Iterable[Change], now: float, plan: int, outcome: str,
                    reason: str = "") -> list[SlackWarning]:
     """The FORECAST warnings of the changes of plan ``plan``'s forecast (overall verdict name
     ``outcome``, e.g. ``CERTIFIED``, and ``reason`` when not) at simulated time ``now`` (s), in
-    the changes' order, then by cable (see the module docstring)."""
+    the changes' order, then by cable (see the module docstring); a change's enclosure is in
+    simulated time (s), cables one-based."""
     out: list[SlackWarning] = []
     verdict = "" if outcome == "CERTIFIED" else f"; the forecast is {outcome}" + (f": {reason}" if reason else "")
     for c in changes:
-        if not c.cables_slack or c.t_upper <= now:
+        if not c.became_slack or c.t_upper <= now:
             continue
-        stay = len(c.taut_after) if c.after else len(c.taut_before) - len(c.cables_slack)
-        qse = c.cause == CAUSE_QUASI_STATIC_END
+        stay = len(c.taut_after) if c.after else len(c.taut_before) - len(c.became_slack)
+        qse = c.cause == Cause.QUASI_STATIC_END
         severity = ERROR if stay < FULL_SET or qse else WARN
         left = (f"{stay} cables stay taut" if c.after else
                 "no quasi-static configuration follows" if qse else "successor not established")
@@ -107,7 +92,7 @@ def slack_warnings(changes: Iterable[ForecastChange], now: float, plan: int, out
         when = (f"in {lead:.6g} s" if lead > 0.0 else f"late: the enclosure began {-lead:.6g} s ago")
         span = (f"[{_time(c.t_lower)}, {_time(c.t_upper)}] s "
                 f"({'certified' if c.certified else 'NOT certified' + (': ' + c.reason if c.reason else '')})")
-        for cable in c.cables_slack:
+        for cable in c.became_slack:
             out.append(SlackWarning(
                 int(cable), c.t_lower, c.t_upper, lead, bool(c.certified), severity,
                 f"forecast (plan {plan}): cable {cable} goes slack {when}, {span}: {c.before} -> {c.after or '?'}; "

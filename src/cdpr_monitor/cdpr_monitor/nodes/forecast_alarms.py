@@ -19,7 +19,8 @@ from typing import Any
 
 from cdpr_msgs.msg import Forecast, SlackAlarm
 
-from ..forecast_warning import ForecastChange, RaisedWarnings, slack_warnings
+from ..forecast_warning import RaisedWarnings, slack_warnings
+from ..records import Change
 from . import messages
 from .topics import FRAME, latched_qos
 
@@ -34,13 +35,9 @@ def forecast_qos(depth: int = FORECAST_HISTORY) -> Any:
     return latched_qos(depth)
 
 
-def forecast_change(msg: Any) -> ForecastChange:
-    """The :class:`ForecastChange` of a ``cdpr_msgs/ConfigurationChange``."""
-    return ForecastChange(
-        float(msg.t_lower), float(msg.t_upper), str(msg.configuration_before), str(msg.configuration_after),
-        tuple(int(c) for c in msg.taut_before), tuple(int(c) for c in msg.taut_after),
-        tuple(int(c) for c in msg.cables_slack), int(msg.cause), int(msg.cable), bool(msg.certified),
-        str(msg.reason))
+def forecast_change(msg: Any) -> Change:
+    """The record (:class:`cdpr_monitor.records.Change`) of a forecast's ``cdpr_msgs/ConfigurationChange``."""
+    return Change.from_msg(msg)
 
 
 class ForecastAlarms:
