@@ -2,10 +2,10 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 155665760
+    nanoseconds: 764621306
   starting_time:
-    nanoseconds_since_epoch: 1797067948203367717
-  message_count: 1014
+    nanoseconds_since_epoch: 1798070835684815650
+  message_count: 1024
   topics_with_message_count:
   - topic_metadata:
       name: /winch_state
@@ -27,7 +27,7 @@ rosbag2_bagfile_information:
           sec: 0
           nsec: 0
         avoid_ros_namespace_conventions: false
-      type_description_hash: RIHS01_4d39d1beb3610f905fc85052104d0ec72bff3307ac23535af4c0f9bbd554c21d
+      type_description_hash: RIHS01_cea4bc697a0bc47f054598dcbb8ea88888744a30e364a2c7a52055e8653a26bc
     message_count: 200
   - topic_metadata:
       name: /joint_states
@@ -71,7 +71,7 @@ rosbag2_bagfile_information:
           sec: 0
           nsec: 0
         avoid_ros_namespace_conventions: false
-      type_description_hash: RIHS01_52f66ae43adcbb4c7396a0937131d992747880c9adb32043c6e0f1da2560d03f
+      type_description_hash: RIHS01_8b5571256461b90895291c7ccad7953cc49296f14c17d72d93dcdd3e7a44eb8c
     message_count: 200
   - topic_metadata:
       name: /configuration_change
@@ -93,7 +93,7 @@ rosbag2_bagfile_information:
           sec: 0
           nsec: 0
         avoid_ros_namespace_conventions: false
-      type_description_hash: RIHS01_ad33ba00f337ca5512e89b0425e76e7fcd58cb6a83dec6dddad963e3712f6fcc
+      type_description_hash: RIHS01_031d0ae38d581b099762ee0e2df6cd5173d952a040263bb606051d5b3dd6501b
     message_count: 4
   - topic_metadata:
       name: /slack_alarm
@@ -101,9 +101,9 @@ rosbag2_bagfile_information:
       serialization_format: cdr
       offered_qos_profiles:
       - history: keep_last
-        depth: 1000
+        depth: 100
         reliability: reliable
-        durability: volatile
+        durability: transient_local
         deadline:
           sec: 0
           nsec: 0
@@ -115,8 +115,8 @@ rosbag2_bagfile_information:
           sec: 0
           nsec: 0
         avoid_ros_namespace_conventions: false
-      type_description_hash: RIHS01_429ba26efa0e7c8ca753bc1225a917bb9b2b8d9760bf51c8f928a4bf47e48cc0
-    message_count: 0
+      type_description_hash: RIHS01_55665262f94fc2f1a34b2af5552f656c1847081c23afb34bdd239c180f31f0f6
+    message_count: 8
   - topic_metadata:
       name: /platform_pose
       type: geometry_msgs/msg/PoseStamped
@@ -182,7 +182,7 @@ rosbag2_bagfile_information:
           nsec: 0
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
-    message_count: 0
+    message_count: 2
   - topic_metadata:
       name: /clock
       type: rosgraph_msgs/msg/Clock
@@ -205,6 +205,116 @@ rosbag2_bagfile_information:
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564
     message_count: 200
+  - topic_metadata:
+      name: /velocity_controller/commands
+      type: std_msgs/msg/Float64MultiArray
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: keep_last
+        depth: 1000
+        reliability: reliable
+        durability: volatile
+        deadline:
+          sec: 0
+          nsec: 0
+        lifespan:
+          sec: 0
+          nsec: 0
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 0
+          nsec: 0
+        avoid_ros_namespace_conventions: false
+      type_description_hash: RIHS01_1025ddc6b9552d191f89ef1a8d2f60f3d373e28b283d8891ddcc974e8c55397f
+    message_count: 0
+  - topic_metadata:
+      name: /withdrawal
+      type: cdpr_msgs/msg/Withdrawal
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: keep_last
+        depth: 100
+        reliability: reliable
+        durability: transient_local
+        deadline:
+          sec: 0
+          nsec: 0
+        lifespan:
+          sec: 0
+          nsec: 0
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 0
+          nsec: 0
+        avoid_ros_namespace_conventions: false
+      type_description_hash: RIHS01_70e144ccf3812b9d8cb10376c67ea56856110f46cce0445ea6d4f8d7c9c9eb43
+    message_count: 0
+  - topic_metadata:
+      name: /planned_trajectory
+      type: trajectory_msgs/msg/MultiDOFJointTrajectory
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: keep_last
+        depth: 100
+        reliability: reliable
+        durability: transient_local
+        deadline:
+          sec: 0
+          nsec: 0
+        lifespan:
+          sec: 0
+          nsec: 0
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 0
+          nsec: 0
+        avoid_ros_namespace_conventions: false
+      type_description_hash: RIHS01_3a18fd095292a65cfde8833c72985a30af981f3ec44494655c6267262b443a4a
+    message_count: 0
+  - topic_metadata:
+      name: /plan_status
+      type: diagnostic_msgs/msg/DiagnosticStatus
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: keep_last
+        depth: 100
+        reliability: reliable
+        durability: transient_local
+        deadline:
+          sec: 0
+          nsec: 0
+        lifespan:
+          sec: 0
+          nsec: 0
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 0
+          nsec: 0
+        avoid_ros_namespace_conventions: false
+      type_description_hash: RIHS01_b0e3e692ea2d54a8af2f4ef1930e81556a2db55216b771f8a7d2724ed47bf0e4
+    message_count: 0
+  - topic_metadata:
+      name: /forecast
+      type: cdpr_msgs/msg/Forecast
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: keep_last
+        depth: 100
+        reliability: reliable
+        durability: transient_local
+        deadline:
+          sec: 0
+          nsec: 0
+        lifespan:
+          sec: 0
+          nsec: 0
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 0
+          nsec: 0
+        avoid_ros_namespace_conventions: false
+      type_description_hash: RIHS01_447569b810bd2ebe1b09a551f4f00ebe220e39e905de9d69eacda10c774f56bf
+    message_count: 0
   compression_format: ''
   compression_mode: ''
   relative_file_paths:
@@ -212,9 +322,9 @@ rosbag2_bagfile_information:
   files:
   - path: sample_paper_0.2s_0.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797067948203367717
+      nanoseconds_since_epoch: 1798070835684815650
     duration:
-      nanoseconds: 155665760
-    message_count: 1014
+      nanoseconds: 764621306
+    message_count: 1024
   custom_data: null
   ros_distro: jazzy
