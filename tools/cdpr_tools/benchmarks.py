@@ -23,7 +23,7 @@ i. measured inputs (bounded segments, :data:`MEASURED_BOUNDS`): the paper case t
    segments carrying measurement bounds (``cdpr-monitor bench --bounds``), and one compiled
    certification over a whole segment, exact vs bounded (:func:`measured_kernel`).
 
-Benchmarks print figures; they are never timed unit tests (``test/test_benchmarks.py`` runs this
+Benchmarks print figures; they are never timed unit tests (``test/ros/test_benchmarks.py`` runs this
 with tiny durations and only checks that the table is produced).  ROS is imported lazily: the
 offline parts (a, d) need no ROS.
 

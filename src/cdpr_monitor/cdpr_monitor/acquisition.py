@@ -18,7 +18,7 @@ is FEASIBLE.  That is a statement about a region, made explicit here:
   ``successor_radius``, 1 mm) for which every test passes, 0 if none does;
 * beyond that box nothing is claimed: the geometric systems have other solutions
   (assembly modes, other *branches*: on CoGiRo at the paper's start, feasible
-  equilibria rotated by 100-180 degrees exist; ``test/test_acquisition.py``).  The
+  equilibria rotated by 100-180 degrees exist; ``test/lib/test_acquisition.py``).  The
   **wide search** (``acquisition_search: wide``) also starts Newton from the pose
   guess rotated about the vertical through the platform origin by multiples of
   ``acquisition_yaw_step`` degrees; every distinct FEASIBLE solution found with a

@@ -143,7 +143,7 @@ class CableStateBuilder:
 # elements (an empty one without alignment after its count); padding bytes are zeros here
 # (rmw_fastrtps leaves them unset).  ``serialize_message`` is no reference for the length: its
 # buffers carry trailing bytes where a message holds empty sequences (docs/nodes.md, "Pitfall").
-# test/test_cable_state_build.py checks every field with rclpy's deserializer and the exact size
+# test/ros/test_cable_state_build.py checks every field with rclpy's deserializer and the exact size
 # with rosbags' (which refuses a wrong length), and the bytes a DDS round trip of the message
 # object delivers.
 

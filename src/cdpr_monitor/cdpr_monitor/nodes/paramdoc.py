@@ -2,7 +2,7 @@
 
 ``python -m cdpr_monitor.nodes.paramdoc`` prints them; ``--write docs/nodes.md`` rewrites
 each table between its ``<!-- parameters:NODE begin -->`` / ``<!-- parameters:NODE end -->``
-markers; ``--check docs/nodes.md`` exits 1 when the file differs (``test/test_names.py``
+markers; ``--check docs/nodes.md`` exits 1 when the file differs (``test/ros/test_names.py``
 runs the check, so the documented parameters are the declared ones).
 """
 

@@ -103,7 +103,7 @@ def _range_text(d: ParameterDescriptor) -> str:
 
 def parameter_table(table: ParameterTable) -> str:
     """The Markdown table of a node's parameters (docs/nodes.md is checked against it by
-    ``test/test_names.py``): name, type and range, default, live or read-only, description."""
+    ``test/ros/test_names.py``): name, type and range, default, live or read-only, description."""
     kinds = {ParameterType.PARAMETER_BOOL: "bool", ParameterType.PARAMETER_INTEGER: "int",
              ParameterType.PARAMETER_DOUBLE: "double", ParameterType.PARAMETER_STRING: "string",
              ParameterType.PARAMETER_STRING_ARRAY: "string[]", ParameterType.PARAMETER_DOUBLE_ARRAY: "double[]"}
