@@ -147,7 +147,7 @@ def _range_text(d: ParameterDescriptor) -> str:
 
 def parameter_table(table: ParameterTable) -> str:
     """The Markdown table of a node's parameters (docs/nodes.md is checked against it by
-    ``test/test_names.py``): name, type and range, default, live or read-only, description."""
+    ``test/ros/test_names.py``): name, type and range, default, live or read-only, description."""
     out = ["| name | type | default | changes | description |", "| --- | --- | --- | --- | --- |"]
     for name, (default, d) in table.items():
         kind = " ".join(x for x in (_KIND_OF_TYPE.get(int(d.type), "?"), _range_text(d)) if x)
