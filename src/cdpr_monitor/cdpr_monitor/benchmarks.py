@@ -446,7 +446,7 @@ def suite(duration: float = 2.0, rate: float = 1.0, catch_up: float = 120.0,
         stalls = stalls_during(machine, t_first, t_last)
         cpu1 = _thread_cpu()
         named = {thread.native_id: "executor"}
-        if certifier is not None:
+        if certifier is not None and certifier._worker is not None:
             named[certifier._worker.native_id] = "certifier worker"
         cpu: dict[str, float] = {}
         for tid, c in cpu1.items():

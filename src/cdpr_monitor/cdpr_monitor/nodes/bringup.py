@@ -16,7 +16,6 @@ import sys
 import time
 from collections.abc import Sequence
 
-import rclpy
 from rclpy.context import Context
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
@@ -33,6 +32,7 @@ from .joint_input import PARAMETERS as JointInput_PARAMETERS
 from .joint_input import JointInput
 from .recorder import PARAMETERS as Recorder_PARAMETERS
 from .recorder import Recorder
+from .runtime import StopSignals, run_nodes
 from .winch_sim import PARAMETERS as WinchSim_PARAMETERS
 from .winch_sim import WinchSim
 
@@ -81,94 +81,80 @@ def main(args: Sequence[str] | None = None) -> int:
     """Exit code 0 when every segment is certified, 1 on --timeout, 2 on a bad parameter or
     file, 130 / 143 after SIGINT / SIGTERM (the bag is closed and the report printed)."""
     opts, ros_args = build_parser().parse_known_args(list(sys.argv[1:] if args is None else args))
-    context = Context()
-    stop = common.StopSignals()
-    stop.arm()  # before rclpy.init and the nodes (see common.run_main)
-    try:
-        rclpy.init(args=["bringup", *ros_args], context=context,
-                   signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
-    except common.START_ERRORS as err:
-        print(f"bringup: error: {common.one_line(err)}", file=sys.stderr)
-        return 2
+    # the process's life (stop signals armed before rclpy.init, errors at start, the close) is
+    # every executable's: runtime.run_nodes
+    return run_nodes("bringup", ros_args, lambda nodes, context: _build(nodes, context, opts),
+                            lambda nodes, stop: _run(nodes, stop, opts), context=Context())
+
+
+def _build(nodes: list[Node], context: Context, opts: argparse.Namespace) -> None:
+    """The nodes of the demo, appended to ``nodes`` as they are built: the change listener, the
+    certifier, the recorder (unless ``--no-record``), joint_input (``--output standard``) and
+    winch_sim, last."""
     # ROS arguments (-p, --params-file) go to every node: a parameter is refused only if no
     # node of the three declares it, and goes to each node that does
     shared = {*Certifier_PARAMETERS, *WinchSim_PARAMETERS, *Recorder_PARAMETERS, *JointInput_PARAMETERS}
-    nodes: list[Node] = []
-    recorder: Recorder | None = None
-    joints: JointInput | None = None
+    nodes.append(ChangeListener(context=context))
+    nodes.append(Certifier(context=context, shared_parameters=shared, parameter_overrides=_given(case_file=opts.case)))
+    recorder = None
+    if not opts.no_record:
+        recorder = Recorder(context=context, shared_parameters=shared,
+                            parameter_overrides=_given(output=opts.bag or None))
+        nodes.append(recorder)
+    if opts.output == "standard":
+        nodes.append(JointInput(context=context, shared_parameters=shared,
+                                parameter_overrides=_given(case_file=opts.case)))
+    nodes.append(WinchSim(context=context, shared_parameters=shared, parameter_overrides=[
+        *_given(case_file=opts.case, rate=None if opts.rate is None else float(opts.rate),
+                duration=None if opts.duration is None else float(opts.duration),
+                max_in_flight=opts.max_in_flight),
+        Parameter("wait_for_certifiers", value=1),
+        Parameter("wait_for_recorder", value=recorder is not None),
+        Parameter("output", value=opts.output),
+    ]))
+
+
+def _run(nodes: list[Node], stop: StopSignals, opts: argparse.Namespace) -> int:
+    """Spin the nodes until every segment is published and certified (or ``--timeout``, or a stop
+    signal), let the last messages reach the recorder and the listener, close the bag and print
+    the report; returns the exit code."""
+    listener, certifier, sim = nodes[0], nodes[1], nodes[-1]
+    assert isinstance(listener, ChangeListener) and isinstance(certifier, Certifier) and isinstance(sim, WinchSim)
+    recorder = next((n for n in nodes if isinstance(n, Recorder)), None)
+    joints = next((n for n in nodes if isinstance(n, JointInput)), None)
+    context = certifier.context
     status = 0
+    common.freeze_gc()
+    executor = common.make_executor(opts.executor, context)
+    for n in nodes:
+        executor.add_node(n)
+    t0 = time.monotonic()
+    done = 0.0
     try:
-        if stop.requested:
-            print("bringup: interrupted while starting", file=sys.stderr)
-            return 130
-        try:
-            listener = ChangeListener(context=context)
-            nodes.append(listener)
-            certifier = Certifier(context=context, shared_parameters=shared,
-                                  parameter_overrides=_given(case_file=opts.case))
-            nodes.append(certifier)
-            if not opts.no_record:
-                recorder = Recorder(context=context, shared_parameters=shared,
-                                    parameter_overrides=_given(output=opts.bag or None))
-                nodes.append(recorder)
-            if opts.output == "standard":
-                joints = JointInput(context=context, shared_parameters=shared,
-                                    parameter_overrides=_given(case_file=opts.case))
-                nodes.append(joints)
-            sim = WinchSim(context=context, shared_parameters=shared, parameter_overrides=[
-                *_given(case_file=opts.case, rate=None if opts.rate is None else float(opts.rate),
-                        duration=None if opts.duration is None else float(opts.duration),
-                        max_in_flight=opts.max_in_flight),
-                Parameter("wait_for_certifiers", value=1),
-                Parameter("wait_for_recorder", value=recorder is not None),
-                Parameter("output", value=opts.output),
-            ])
-            nodes.append(sim)
-        except common.START_ERRORS as err:
-            print(f"bringup: error: {common.one_line(err)}", file=sys.stderr)
-            return 2
-        except KeyboardInterrupt:
-            print("bringup: interrupted while starting", file=sys.stderr)
-            return 130
-        if stop.requested:
-            print("bringup: interrupted while starting", file=sys.stderr)
-            return 130
-        common.freeze_gc()
-        executor = common.make_executor(opts.executor, context)
-        for n in nodes:
-            executor.add_node(n)
-        t0 = time.monotonic()
-        done = 0.0
-        try:
-            while context.ok() and not stop.requested and not (sim.all_acknowledged and certifier.idle):
-                executor.spin_once(timeout_sec=0.05)
-                if opts.timeout and time.monotonic() - t0 > opts.timeout:
-                    print(f"[bringup] timeout after {opts.timeout} s", file=sys.stderr)
-                    status = 1
-                    break
-            done = time.monotonic()
-            # let the last messages reach the recorder and the listener
-            t_end = time.monotonic() + 2.0
-            while context.ok() and not stop.requested and time.monotonic() < t_end:
-                executor.spin_once(timeout_sec=0.05)
-                recorded = recorder is None or all(recorder.counts.get(t, 0) >= c
-                                                   for t, c in _published(sim, certifier, joints))
-                if recorded and len(listener.changes) >= certifier.events:
-                    break
-        except ExternalShutdownException:
-            pass
-        if stop.received is not None:
-            status = 128 + int(stop.received)
-        done = done or time.monotonic()
-        if recorder is not None:
-            recorder.close()
-        wall = done - sim.started_at if sim.started_at is not None else 0.0
-        _report(sim, certifier, recorder, listener, opts, wall, joints)
-    finally:
-        stop.ignore()  # nothing interrupts the close and the exit
-        for n in reversed(nodes):
-            n.destroy_node()
-        rclpy.try_shutdown(context=context)
+        while context.ok() and not stop.requested and not (sim.all_acknowledged and certifier.idle):
+            executor.spin_once(timeout_sec=0.05)
+            if opts.timeout and time.monotonic() - t0 > opts.timeout:
+                print(f"[bringup] timeout after {opts.timeout} s", file=sys.stderr)
+                status = 1
+                break
+        done = time.monotonic()
+        # let the last messages reach the recorder and the listener
+        t_end = time.monotonic() + 2.0
+        while context.ok() and not stop.requested and time.monotonic() < t_end:
+            executor.spin_once(timeout_sec=0.05)
+            recorded = recorder is None or all(recorder.counts.get(t, 0) >= c
+                                               for t, c in _published(sim, certifier, joints))
+            if recorded and len(listener.changes) >= certifier.events:
+                break
+    except ExternalShutdownException:
+        pass
+    if stop.received is not None:
+        status = 128 + int(stop.received)
+    done = done or time.monotonic()
+    if recorder is not None:
+        recorder.close()
+    wall = done - sim.started_at if sim.started_at is not None else 0.0
+    _report(sim, certifier, recorder, listener, opts, wall, joints)
     return status
 
 

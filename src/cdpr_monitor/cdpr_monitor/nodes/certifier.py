@@ -1,17 +1,20 @@
 """certifier: certifies, segment by segment, which cables of the robot are taut.
 
-Subscribes to ``winch_state`` (cdpr_msgs/WinchState, RELIABLE + KEEP_ALL).  The subscription's
-callback (executor thread) only moves each message, still serialized, out of DDS into the
-certifier's own queue (at most ``max_queue``; what does not fit is reported, never silently
-lost); a worker thread takes them in order, checks each against the stream
-(:mod:`cdpr_monitor.stream`: validity, plausibility for the robot, sequence, time, length and
-velocity continuity, restarts) and runs the configuration tracker of :mod:`cdpr_monitor.tracker`
-on those that pass.  Publishes ``cable_state`` (one CableState per received or missing segment),
-``configuration_change``, ``withdrawal`` (both RELIABLE + TRANSIENT_LOCAL) and ``slack_alarm``
-(RELIABLE + TRANSIENT_LOCAL: one alarm per cable that became slack or taut at a change, with the
-change's enclosure), ``platform_pose``, ``cable_markers`` and ``/diagnostics``; the first
-publication after start waits (at most ``start_hold``) until the subscriptions the graph shows
-are matched.
+A managed (lifecycle) node (``rclpy.lifecycle``; configure = case and kernel, activate = worker
+thread and ready, see :class:`Certifier`), active at once by default (``autostart``).
+
+Subscribes to ``winch_state`` (cdpr_msgs/WinchState, RELIABLE + KEEP_ALL) raw: the callback
+(executor thread, :class:`~.intake.Intake`) only moves each message, still serialized, out of
+DDS into the certifier's own queue (at most ``max_queue``; what does not fit, or arrives while
+the node is not active, is reported, never silently lost); a worker thread takes them in order,
+checks each against the stream (:mod:`cdpr_monitor.stream`: validity, plausibility for the
+robot, sequence, time, length and velocity continuity, restarts) and runs the configuration
+tracker of :mod:`cdpr_monitor.tracker` on those that pass. Publishes ``cable_state`` (one
+CableState per received or missing segment), ``configuration_change``, ``withdrawal`` (both
+RELIABLE + TRANSIENT_LOCAL) and ``slack_alarm`` (RELIABLE + TRANSIENT_LOCAL: one alarm per cable
+that became slack or taut at a change, with the change's enclosure), ``platform_pose``,
+``cable_markers`` and ``/diagnostics``; the first publication after start waits (at most
+``start_hold``) until the subscriptions the graph shows are matched.
 
 A segment that fails a stream rule is reported (log, DATA_FAULT alarm, CableState with status
 GAP, diagnostics) and nothing is certified across it: the next accepted segment starts with
@@ -36,27 +39,24 @@ import math
 import sys
 import threading
 import time
-from collections import deque
 from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import Point, PoseStamped
-from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
-from rclpy.node import Node
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import PoseStamped
+from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from rclpy.parameter import Parameter
 from rclpy.serialization import deserialize_message
-from rclpy.type_support import check_is_valid_msg_type
-from std_msgs.msg import ColorRGBA
-from visualization_msgs.msg import Marker, MarkerArray
+from visualization_msgs.msg import MarkerArray
 
 from cdpr_msgs.msg import CableState, ConfigurationChange, SlackAlarm, WinchState, Withdrawal
 
 from .. import params, runner
 from ..certify import Status, certify_configuration
 from ..interval import format_time
-from ..kinematics import attachment_points_world
+from ..model import Model
+from ..params import Case
 from ..records import change_of_event
 from ..stream import (
     MISSING,
@@ -69,22 +69,20 @@ from ..stream import (
     apply,
     missing_gaps,
 )
-from ..tracker import Cause, DeclaredStart, SegmentReport
+from ..tracker import Cause, DeclaredStart, SegmentReport, Tracker
 from ..tracker import ConfigurationChange as Change
 from ..winch import WinchSegment
 from . import common
+from .diagnostics import CertifierDiagnostics
 from .forecast_alarms import ForecastAlarms
+from .intake import Intake, RefusedRun
+from .markers import CableMarkers
+from .runtime import START_ERRORS, one_line
 
-GREEN = ColorRGBA(r=0.1, g=0.8, b=0.1, a=1.0)
-GREY = ColorRGBA(r=0.5, g=0.5, b=0.5, a=0.6)
-ORANGE = ColorRGBA(r=1.0, g=0.55, b=0.0, a=1.0)
-PLATFORM = ColorRGBA(r=0.2, g=0.4, b=0.9, a=0.5)
 #: s wall: period of the stall and publisher checks, and the worker's idle wake-up
 WATCH_PERIOD = 0.25
 UNNAMED_WAITS = 20  # watch periods (5 s) the two-publishers alarm waits for the graph to name a publisher
 UNNAMED_PUBLISHER = "(unnamed)"  # a winch_state publisher whose node the graph does not know
-#: s wall: the intake thread takes what waits in DDS when the worker has not for this long
-INTAKE_PERIOD = 0.02
 #: s: the interpreter's thread switch interval in a process with a certifier (Python's default is
 #: 5 ms).  The subscription callback needs the GIL for every WinchState while the worker thread
 #: certifies: with 5 ms it got it about once per 5 ms, fewer than the 1000 WinchStates/s of a
@@ -140,6 +138,10 @@ PARAMETERS: common.ParameterTable = {
         5.0, "wall s the worker holds its first publication after start until every subscription the ROS graph "
         "shows on cable_state, slack_alarm and configuration_change is matched (the segments queue meanwhile, "
         "nothing is lost); 0 = do not wait", lo=0.0, hi=600.0),
+    "autostart": P(
+        True, "configure and activate the node (a managed, lifecycle node) when it starts, so that it certifies "
+        "at once; false = stay unconfigured until a lifecycle manager (or ros2 lifecycle set) configures and "
+        "activates it through ~/change_state"),
 }
 del P
 
@@ -195,39 +197,73 @@ def warm_kernel(case: Any = None, logger: Any = None) -> tuple[float, int]:
     return wall, compiled
 
 
-class Certifier(Node):
-    """Certified cable-configuration monitor of a stream of winch segments."""
+class Certifier(LifecycleNode):
+    """Certified cable-configuration monitor of a stream of winch segments: a managed
+    (lifecycle) node.
+
+    Transitions (the standard services ``~/change_state``, ``~/get_state``, ...):
+    configure = load the case and the compiled kernel (``on_configure``); activate = start the
+    worker thread and announce ready; deactivate = stop certifying after the segment in work
+    (log WARN, ``/diagnostics`` WARN: the WinchStates arriving meanwhile are counted and, once
+    active again, reported as dropped with GAP states); cleanup = release the case and the
+    tracker.  With ``autostart`` (default true) the node configures and activates itself when
+    built, so ``ros2 run cdpr_monitor certifier`` certifies at once; a bad parameter or case file
+    then raises (the one-line error, exit code 2)."""
+
+    case: Case
+    model: Model
+    tracker: Tracker
+    stream: StreamMonitor
+    n_cables: int
+    _states: common.CableStateBuilder
+    _markers: CableMarkers
 
     def __init__(self, **kwargs: object) -> None:
         shared = kwargs.pop("shared_parameters", ())
         super().__init__("certifier", **kwargs)  # type: ignore[arg-type]
         p = common.declare_parameters(self, PARAMETERS, shared)  # type: ignore[arg-type]
-        case = common.load_case(p["case_file"], p["robot_file"], "", p["trajectory_file"], p["tracker_file"])
-        setup = runner.build(case)
-        self.case = case
-        self.model = setup.model
-        self.tracker = setup.tracker
-        self.n_cables = self.model.n_cables
+        self.settings = p
         self.initial_configuration = str(p["initial_configuration"]).strip()
-        self._set_initial_configuration()
-        # load (or compile) the certifier kernel now, not on the first live segment
-        warm_kernel(case, self.get_logger())
-        self.robot_name = case.robot.name
-        self.stream = StreamMonitor(self.n_cables, Plausibility.of_robot(case.robot), StreamSettings(
-            time_tolerance=float(p["time_tolerance"]), length_tolerance=float(p["length_tolerance"]),
-            velocity_tolerance=float(p["velocity_tolerance"])))
         self.stall_timeout = float(p["stall_timeout"])
-        self.max_queue = int(p["max_queue"])
         self.thread_priority = int(p["thread_priority"])
-        self.worker_scheduling = "not started"  # set by the worker thread (common.real_time_priority)
-        # distinct per robot: two robots of one type differ by their namespace
-        self.hardware_id = f"{self.robot_name}@{self.get_namespace()}"
         self.lag_warning = float(p["lag_warning"])
         self.markers_every = int(p["markers_every"])
         self.pose_every = int(p["pose_every"])
         self.max_gap_states = int(p["max_gap_states"])
+        self.start_hold = float(p["start_hold"])
         self.add_post_set_parameters_callback(self._apply_parameters)
+        self.lifecycle_state = "unconfigured"
+        self.configured = False
+        self.active = False
+        self.hardware_id = f"unconfigured@{self.get_namespace()}"
+        self.worker_scheduling = "not started"  # set by the worker thread (common.real_time_priority)
+        self._init_figures()
+        self._create_publishers(p)
+        # the intake: a raw subscription whose callback only queues the CDR bytes (nodes/intake.py)
+        self.intake = Intake(int(p["max_queue"]))
+        self.winch_sub = self.create_subscription(WinchState, common.TOPIC_WINCH_STATE, self.intake.on_message,
+                                                  common.input_qos(), raw=True)
+        self.winch_topic = self.winch_sub.topic_name
+        self._lock = threading.Lock()  # publication counts (two threads)
+        self._stop = threading.Event()
+        self._worker: threading.Thread | None = None
+        self.ready: common.ReadyAnnouncer | None = None
+        self._diagnostics = CertifierDiagnostics(self)
+        self.diag_timer = common.wall_timer(self, float(p["diagnostics_period"]), self._on_diagnostics_timer)
+        self.watch_timer = common.wall_timer(self, WATCH_PERIOD, self._on_watch_timer)
+        if sys.getswitchinterval() > SWITCH_INTERVAL:
+            sys.setswitchinterval(SWITCH_INTERVAL)  # process-wide (see SWITCH_INTERVAL)
+        # FORECAST alarms of the plans' forecasts (heard in the executor thread, not the worker's)
+        self.forecast_alarms = ForecastAlarms(self, self._publish_forecast_alarm,
+                                              lambda: self.last_t_end if self.processed else None)
+        self._configure_error: BaseException | None = None
+        if bool(p["autostart"]):
+            self.trigger_configure()
+            if self._configure_error is not None:
+                raise self._configure_error
+            self.trigger_activate()
 
+    def _create_publishers(self, p: dict[str, Any]) -> None:
         qos = common.stream_qos()
         # TRANSIENT_LOCAL: a reader that the graph showed only after the first publications (a
         # listener running across a restart, discovered late) still gets them, up to the depth
@@ -238,45 +274,22 @@ class Certifier(Node):
         )
         self.alarm_pub = self.create_publisher(
             SlackAlarm, common.TOPIC_ALARM, common.latched_qos(int(p["alarm_history"])))
-        self.start_hold = float(p["start_hold"])
         self.withdrawal_pub = self.create_publisher(
             Withdrawal, common.TOPIC_WITHDRAWAL, common.latched_qos(int(p["change_history"])))
         self.pose_pub = self.create_publisher(PoseStamped, common.TOPIC_POSE, qos)
         self.marker_pub = self.create_publisher(MarkerArray, common.TOPIC_MARKERS, qos)
         self.diag_pub = self.create_publisher(DiagnosticArray, common.TOPIC_DIAGNOSTICS, qos)
-        self._states = common.CableStateBuilder(self.model)
-        self._markers = self._marker_template()
 
-        # intake (see _drain): a subscription that no executor sees, taken by the worker thread
-        # between segments and by the intake thread when the worker is busy; items of _pending:
-        # (serialized WinchState, DDS reception time.time(), the run of arrivals dropped just before
-        # it or None); a run is [first sequence, last sequence, count]
-        check_is_valid_msg_type(WinchState)  # loads its type support
-        with self.handle:
-            self._winch_handle = _rclpy.Subscription(
-                self.handle, WinchState, common.TOPIC_WINCH_STATE, common.input_qos().get_c_qos_profile())
-        self.winch_topic = self._winch_handle.get_topic_name()
-        self._pending: deque[tuple[bytes, float, list[int] | None]] = deque()
-        self._take_lock = threading.Lock()  # one taker at a time: arrival order is kept
-        self._lock = threading.Lock()  # publication counts (two threads)
-        self._dropped = 0  # arrivals refused because _pending held max_queue
-        self._drop_run: list[int] | None = None  # the current run of dropped arrivals
-        self._last_rx = 0.0  # time.monotonic() of the last arrival
-        self._last_drain = time.monotonic()
-        self._stop = threading.Event()
-        self.diag_timer = common.wall_timer(self, float(p["diagnostics_period"]), self._on_diagnostics_timer)
-        self.watch_timer = common.wall_timer(self, WATCH_PERIOD, self._on_watch_timer)
-
-        # state of the stream (worker thread only; the rules are in cdpr_monitor.stream)
-        self._last_status: int | None = None
-        self._last_taut: tuple[int, ...] | None = self.tracker.taut
+    def _init_figures(self) -> None:
+        """The state of the stream (worker thread only; the rules are in cdpr_monitor.stream) and
+        the figures the diagnostics read, over the node's life."""
+        self.last_status: int | None = None
+        self._last_taut: tuple[int, ...] | None = None
         self._declared_reported = False  # the check of the declared start was logged and alarmed
         self.declared_faults = 0  # 1 once a declared start was refused (an ERROR fault)
         self._last_pose: common.MidPose | None = None
         self._last_report: SegmentReport | None = None  # of the last segment given to the tracker
-        # figures (read by the diagnostics timer)
         self.counts: dict[str, int] = {}
-        self.received = 0
         self.processed = 0  # segments the worker finished with (certified, GAP or ignored)
         self.certified = 0  # of which given to the tracker
         self.gap_states = 0  # GAP CableStates published
@@ -302,20 +315,96 @@ class Certifier(Node):
         self.latency_sum = 0.0
         self.processing_max = 0.0
         self.processing_sum = 0.0
-        if sys.getswitchinterval() > SWITCH_INTERVAL:
-            sys.setswitchinterval(SWITCH_INTERVAL)  # process-wide (see SWITCH_INTERVAL)
-        self._worker = threading.Thread(target=self._work, name="certifier-worker", daemon=True)
-        self._intake = threading.Thread(target=self._intake_loop, name="certifier-intake", daemon=True)
-        self._worker.start()
-        self._intake.start()
+
+    # -- lifecycle ----------------------------------------------------------------------------
+    def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:  # noqa: ARG002 (rclpy's signature)
+        """Load the case (parameters ``case_file`` ...) and the compiled kernel (compiling what
+        numba's cache lacks); a bad parameter or file fails the transition (logged)."""
+        p = self.settings
+        try:
+            case = common.load_case(p["case_file"], p["robot_file"], "", p["trajectory_file"], p["tracker_file"])
+            setup = runner.build(case)
+            self.case, self.model, self.tracker = case, setup.model, setup.tracker
+            self.n_cables = self.model.n_cables
+            self._set_initial_configuration()
+            # load (or compile) the certifier kernel now, not on the first live segment
+            warm_kernel(case, self.get_logger())
+            self.stream = StreamMonitor(self.n_cables, Plausibility.of_robot(case.robot), StreamSettings(
+                time_tolerance=float(p["time_tolerance"]), length_tolerance=float(p["length_tolerance"]),
+                velocity_tolerance=float(p["velocity_tolerance"])))
+        except START_ERRORS as err:
+            self._configure_error = err
+            self.get_logger().error(f"configure failed: {one_line(err)}")
+            return TransitionCallbackReturn.FAILURE
+        self._configure_error = None
+        self.robot_name = case.robot.name
+        # distinct per robot: two robots of one type differ by their namespace
+        self.hardware_id = f"{self.robot_name}@{self.get_namespace()}"
+        self._states = common.CableStateBuilder(self.model)
+        self._markers = CableMarkers(self.model)
+        self._last_taut = self.tracker.taut
+        self._declared_reported = False
+        self.last_status = None
+        self._last_pose = None
+        self._last_report = None
+        self.run_complete = None
+        self.configured = True
+        self.lifecycle_state = "inactive"
         label = (f"{common.label(self.tracker.taut, self.n_cables)} declared (to be certified at the first "
                  "segment)") if self.tracker.taut else "to acquire"
         self.get_logger().info(f"robot {self.robot_name} ({self.n_cables} cables), initial configuration {label}")
-        # FORECAST alarms of the plans' forecasts (heard in the executor thread, not the worker's)
-        self.forecast_alarms = ForecastAlarms(self, self._publish_forecast_alarm,
-                                              lambda: self.last_t_end if self.processed else None)
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
+        """Start the worker thread, take arrivals into the queue, announce ready."""
+        self._stop.clear()
+        self.intake.accepting = True
+        self._worker = threading.Thread(target=self._work, name="certifier-worker", daemon=True)
+        self._worker.start()
+        self.active = True
+        self.lifecycle_state = "active"
+        if state.label != "unconfigured":  # not the start: a reactivation
+            self.get_logger().info("active: certifying again")
         # last: kernel loaded, subscription up (winch_sim waits for this: common.ReadyAnnouncer)
-        self.ready = common.ReadyAnnouncer(self, common.ROLE_CERTIFIER, {"winch_state": self._winch_handle})
+        self.ready = common.ReadyAnnouncer(self, common.ROLE_CERTIFIER, {"winch_state": self.winch_sub})
+        return super().on_activate(state)
+
+    def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:
+        """Stop certifying (after the segment in work); say so (log WARN, /diagnostics now)."""
+        self._stop_worker()
+        self.get_logger().warning(
+            f"inactive: not certifying; {self.intake.queued} segment(s) wait in the queue (certified once "
+            "active again), later arrivals are counted and reported as dropped (GAP states) once active")
+        self._publish_diagnostics()
+        return super().on_deactivate(state)
+
+    def on_cleanup(self, state: LifecycleState) -> TransitionCallbackReturn:  # noqa: ARG002 (rclpy's signature)
+        """Release the case, the tracker and the stream monitor (configure loads them again)."""
+        self.configured = False
+        self.lifecycle_state = "unconfigured"
+        del self.case, self.model, self.tracker, self.stream, self._states, self._markers
+        self.get_logger().info("cleaned up: case and tracker released")
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_shutdown(self, state: LifecycleState) -> TransitionCallbackReturn:  # noqa: ARG002 (rclpy's signature)
+        """Stop the worker (the node is destroyed next)."""
+        self._stop_worker()
+        self.lifecycle_state = "finalized"
+        return TransitionCallbackReturn.SUCCESS
+
+    def _stop_worker(self) -> None:
+        self.intake.accepting = False
+        self.active = False
+        if self.configured:
+            self.lifecycle_state = "inactive"
+        self._stop.set()
+        self.intake.wake()
+        if self._worker is not None:
+            self._worker.join(timeout=30.0)
+            self._worker = None
+        if self.ready is not None:
+            self.ready.close()
+            self.ready = None
 
     def _set_initial_configuration(self) -> None:
         """The tracker's configuration at segment 0 (parameter ``initial_configuration``)."""
@@ -340,67 +429,23 @@ class Certifier(Node):
                 self.pose_every = int(q.value)
 
     # -- callbacks ------------------------------------------------------------------------------
-    def _drain(self) -> int:
-        """Take every WinchState waiting in DDS into ``_pending`` (any thread; returns how many).
-
-        DDS keeps at most 5000 samples per reader whatever the QoS (Fast DDS's default
-        resource limits, measured) and loses the rest silently: nothing may wait there.  Beyond
-        ``max_queue`` waiting here, arrivals are dropped and reported (:meth:`_report_dropped`)."""
-        with self._take_lock:
-            n = 0
-            pending = self._pending
-            limit = self.max_queue
-            with self._winch_handle:
-                take = self._winch_handle.take_message
-                while (got := take(WinchState, True)) is not None:
-                    data, info = got
-                    n += 1
-                    if len(pending) >= limit:
-                        seq = common.header_sequence(data)
-                        run = self._drop_run
-                        if run is None:
-                            self._drop_run = [seq, seq, 1]
-                        else:
-                            run[1] = seq
-                            run[2] += 1
-                        self._dropped += 1
-                        continue
-                    before, self._drop_run = self._drop_run, None
-                    pending.append((data, 1e-9 * info["received_timestamp"], before))
-            self.received += n
-            self._last_drain = time.monotonic()
-            if n:
-                self._last_rx = self._last_drain
-            return n
-
-    def _intake_loop(self) -> None:
-        """While the worker is busy on a long segment, take what arrives every INTAKE_PERIOD."""
-        while not self._stop.wait(INTAKE_PERIOD):
-            if time.monotonic() - self._last_drain >= INTAKE_PERIOD:
-                try:
-                    self._drain()
-                except Exception as err:  # destroyed / shut down
-                    if self._stop.is_set() or not self.context.ok():
-                        return
-                    self.get_logger().error(f"taking winch_state failed: {err!r}")
-
     def _on_diagnostics_timer(self) -> None:
-        try:
-            self._drain()  # so that segments_behind also counts what was still in DDS
-        except Exception as err:
-            self.get_logger().debug(f"taking winch_state failed: {err!r}")
-        self.diag_pub.publish(self.diagnostics())
+        self._publish_diagnostics()
+
+    def _publish_diagnostics(self) -> None:
+        self.diag_pub.publish(self._diagnostics.message())
         self._count(common.TOPIC_DIAGNOSTICS)
 
     def _on_watch_timer(self) -> None:
-        """Stall alarm and publishers of winch_state (executor thread)."""
-        if (self.stall_timeout > 0.0 and not self.stalled and self.received
-                and time.monotonic() - self._last_rx > self.stall_timeout and not self._run_ends_here()):
+        """Stall alarm (while active) and publishers of winch_state (executor thread)."""
+        silence = time.monotonic() - self.intake.last_rx
+        if (self.active and self.stall_timeout > 0.0 and not self.stalled and self.received
+                and silence > self.stall_timeout and not self._run_ends_here()):
             self.stalled = True
             self._alarm(SlackAlarm.DATA_FAULT, SlackAlarm.WARN, self.last_t_end, [],
-                        f"stream stalled: no winch_state for {time.monotonic() - self._last_rx:.3g} s "
+                        f"stream stalled: no winch_state for {silence:.3g} s "
                         f"(stall_timeout {self.stall_timeout:g} s; last segment {self.last_sequence})")
-        elif self.stalled and time.monotonic() - self._last_rx <= self.stall_timeout:
+        elif self.stalled and silence <= self.stall_timeout:
             self.stalled = False
             self._alarm(SlackAlarm.DATA_FAULT, SlackAlarm.INFO, self.last_t_end, [], "winch_state resumed")
         n = self.count_publishers(self.winch_topic)
@@ -426,55 +471,35 @@ class Certifier(Node):
         was certified, or is the last one still waiting in the queue (a certifier behind)."""
         if self.run_complete is not None:
             return True
-        try:
-            data = self._pending[-1][0]
-        except IndexError:
+        data = self.intake.last_queued()
+        if data is None:
             return False
         got = common.winch_state_from_cdr(data)
         return got is not None and got[1]
 
     # -- worker -----------------------------------------------------------------------------------
     def _work(self) -> None:
-        """Take from DDS, certify in order; when nothing waits, block in rcl_wait (GIL released)."""
-        pending = self._pending
-        context = self.context.handle
-        assert context is not None
+        """Certify the queued WinchStates in order; when nothing waits, block (GIL released) and
+        report a run of refused arrivals that nothing followed."""
+        intake = self.intake
         self.worker_scheduling = common.real_time_priority(self.thread_priority)
         if self.thread_priority and not self.worker_scheduling.startswith("SCHED_FIFO"):
             self.get_logger().warning(f"worker thread: {self.worker_scheduling}")  # refused: say why
         else:
             self.get_logger().info(f"worker thread: {self.worker_scheduling}")
-        wait_set = _rclpy.WaitSet(1, 0, 0, 0, 0, 0, context)
         held = False
         while not self._stop.is_set():
-            try:
-                self._drain()
-                if not pending:
-                    with self._winch_handle, context:
-                        wait_set.clear_entities()
-                        wait_set.add_subscription(self._winch_handle)
-                        wait_set.wait(int(WATCH_PERIOD * 1e9))
-                    if not pending and not self._drain() and self._drop_run is not None:
-                        # dropped, and nothing arrived after them: checked again under the lock, as
-                        # the intake thread may have taken an arrival meanwhile (it carries the run)
-                        # and dropped more after it (a run that must not be reported before it)
-                        run = None
-                        with self._take_lock:
-                            if not pending:
-                                run, self._drop_run = self._drop_run, None
-                        if run is not None:
-                            self._report_dropped(run, last=True)
-                    continue
-            except Exception as err:  # destroyed / shut down
-                if self._stop.is_set() or not self.context.ok():
-                    return
-                self.get_logger().error(f"taking winch_state failed: {err!r}")
-                self._stop.wait(WATCH_PERIOD)
+            item = intake.next()
+            if item is None:
+                if not intake.wait(WATCH_PERIOD) and not self._stop.is_set():
+                    run = intake.take_last_run()  # refused, and nothing arrived after them
+                    if run is not None:
+                        self._report_refused(run, last=True)
                 continue
             if not held:
                 held = True
                 self._hold_first_burst()
-            data, t_rx, before = pending.popleft()
+            data, t_rx, before = item
             self.busy = True
             self._current_rx = t_rx
             seg = None
@@ -486,7 +511,7 @@ class Certifier(Node):
                     got = common.segment_from_msg(msg), bool(msg.last_segment)
                 seg, last = got
                 if before is not None:
-                    self._report_dropped(before, last=False)
+                    self._report_refused(before, last=False)
                 if self.run_complete is not None:
                     self._new_run(seg)
                 self._handle(seg, t_rx)
@@ -610,7 +635,7 @@ class Certifier(Node):
         self._set_initial_configuration()
         self._declared_reported = False
         self._last_taut = self.tracker.taut
-        self._last_status = None
+        self.last_status = None
         self._last_pose = None
         self.get_logger().info(f"a new run starts at segment {seg.sequence} (t = {seg.start:.6g} s)")
 
@@ -645,13 +670,19 @@ class Certifier(Node):
             self._publish_gap(g.sequence, g.t_start, g.t_end, g.reason)
         self._status_changed(Status.GAP)
 
-    def _report_dropped(self, run: list[int], last: bool) -> None:
-        """A run of arrivals the callback refused (queue full): DATA_FAULT now; their GAP states
-        come from the sequence jump at the segment that follows them, or here if none followed
-        (``last``)."""
-        first, end, n = run
-        why = (f"{n} segment(s) {first}..{end} dropped: the certifier's queue held max_queue = "
-               f"{self.max_queue} segments (the certifier is too slow for this stream)")
+    def _report_refused(self, run: RefusedRun, last: bool) -> None:
+        """A run of arrivals the intake refused (queue full, or the certifier not active):
+        DATA_FAULT now; their GAP states come from the sequence jump at the segment that follows
+        them, or here if none followed (``last``)."""
+        first, end = run.first, run.last
+        if run.inactive == 0:
+            why = (f"{run.full} segment(s) {first}..{end} dropped: the certifier's queue held max_queue = "
+                   f"{self.intake.max_queue} segments (the certifier is too slow for this stream)")
+        else:
+            why = (f"{run.count} segment(s) {first}..{end} dropped: {run.inactive} arrived while the certifier "
+                   "was not active (lifecycle state inactive or unconfigured), not certified")
+            if run.full:
+                why += f"; {run.full} because its queue held max_queue = {self.intake.max_queue} segments"
         self.drop_reports += 1
         self._report(Fault(MISSING, end, self.last_t_end, why, True))
         if last:
@@ -718,8 +749,8 @@ class Certifier(Node):
                 self._count(common.TOPIC_POSE)
         if rep.sequence % self.markers_every == 0 and self._last_pose is not None:
             last = self._last_pose
-            self.marker_pub.publish(self.markers(rep, np.array(last.position), last.rotation_matrix(),
-                                                 certified=mid is not None))
+            self.marker_pub.publish(self._markers.update(rep, np.array(last.position), last.rotation_matrix(),
+                                                         certified=mid is not None))
             self._count(common.TOPIC_MARKERS)
 
     def _cable_alarms(self, ev: Change) -> None:
@@ -755,7 +786,7 @@ class Certifier(Node):
         self._status_changed(rep.status, rep)
 
     def _status_changed(self, status: int, rep: SegmentReport | None = None) -> None:
-        previous, self._last_status = self._last_status, int(status)
+        previous, self.last_status = self.last_status, int(status)
         if rep is None or int(status) == previous:
             return
         if status == Status.FEASIBLE:
@@ -801,58 +832,15 @@ class Certifier(Node):
         with self._lock:
             self.counts[topic] = self.counts.get(topic, 0) + 1
 
-    # -- messages ----------------------------------------------------------------------------------
-    def _marker_template(self) -> MarkerArray:
-        """The MarkerArray published on cable_markers, built once; :meth:`markers` updates it."""
-        out = MarkerArray()
-        for i in range(self.n_cables):
-            m = Marker()
-            m.header.frame_id = common.FRAME
-            m.ns = "cables"
-            m.id = i
-            m.type = Marker.LINE_LIST
-            m.action = Marker.ADD
-            m.pose.orientation.w = 1.0
-            m.scale.x = 0.02
-            a = self.model.exit_points[i]
-            m.points = [Point(x=float(a[0]), y=float(a[1]), z=float(a[2])), Point()]
-            out.markers.append(m)
-        pts = self.model.attachment_points
-        lo, hi = pts.min(axis=0), pts.max(axis=0)
-        self._platform_centre = 0.5 * (lo + hi)
-        m = Marker()
-        m.header.frame_id = common.FRAME
-        m.ns = "platform"
-        m.id = 0
-        m.type = Marker.CUBE
-        m.action = Marker.ADD
-        m.scale.x, m.scale.y, m.scale.z = (float(max(v, 0.02)) for v in hi - lo)
-        out.markers.append(m)
-        return out
+    # -- state for callers ---------------------------------------------------------------------------
+    def published_counts(self) -> dict[str, int]:
+        """Messages published so far per topic, keyed ``published_<topic>`` (the diagnostics')."""
+        with self._lock:
+            return {f"published_{t.lstrip('/')}": n for t, n in self.counts.items()}
 
-    def markers(self, rep: SegmentReport, position: np.ndarray, rotation: np.ndarray,
-                certified: bool) -> MarkerArray:
-        """Cables (exit point -> attachment point; taut green, slack grey, uncertain orange) and
-        the platform (box of its attachment points) at the mid pose.
-
-        The same MarkerArray object every call (updated in place: publishing serializes it)."""
-        out = self._markers
-        stamp = common.stamp(rep.t_end)
-        b = attachment_points_world(self.model, position, rotation).tolist()
-        taut = set(rep.taut) if rep.taut is not None else set()
-        sure = certified and rep.status == Status.FEASIBLE
-        cables = out.markers
-        for i in range(self.n_cables):
-            m = cables[i]
-            m.header.stamp = stamp
-            m.color = (GREEN if i in taut else GREY) if sure else ORANGE
-            p = m.points[1]
-            p.x, p.y, p.z = b[i]
-        m = cables[self.n_cables]
-        m.header.stamp = stamp
-        m.pose = common.pose_msg(position + rotation @ self._platform_centre, rotation)
-        m.color = PLATFORM if sure else ORANGE
-        return out
+    def diagnostics(self) -> DiagnosticArray:
+        """The ``/diagnostics`` message of now (:class:`~.diagnostics.CertifierDiagnostics`)."""
+        return self._diagnostics.message()
 
     def lag_now(self) -> float:
         """Wall s since the reception of the oldest segment not yet finished (0 when caught up)."""
@@ -861,118 +849,28 @@ class Certifier(Node):
         return max(0.0, time.time() - self._current_rx) if self.busy else self.latency_last
 
     @property
+    def received(self) -> int:
+        """WinchStates received on ``winch_state`` (queued or refused)."""
+        return self.intake.received
+
+    @property
     def segments_dropped(self) -> int:
         """WinchStates refused because the queue held max_queue (reported)."""
-        return self._dropped
+        return self.intake.dropped
 
     def segments_behind(self) -> int:
         """Received WinchStates not yet finished: in the certifier's queue plus the one in work."""
-        return max(0, self.received - self.processed - self._dropped)
+        intake = self.intake
+        return max(0, intake.received - self.processed - intake.dropped - intake.inactive)
 
-    def diagnostics(self) -> DiagnosticArray:
-        """The ``/diagnostics`` message of now: level, configuration, lag, counters."""
-        behind = self.segments_behind()
-        lag = self.lag_now()
-        taut = self.tracker.taut
-        status = self._last_status
-        mon = self.stream
-        mean = self.latency_sum / self.certified if self.certified else 0.0
-        level = DiagnosticStatus.OK
-        message = "certified"
-        if status is None:
-            message = "waiting for winch_state"
-        elif status not in (Status.FEASIBLE, Status.NEAR_TAUT):
-            level = DiagnosticStatus.WARN if status == Status.UNCERTAIN else DiagnosticStatus.ERROR
-            detail = self.last_fault if status == Status.GAP else "verdict not certified"
-            message = f"{Status(status).name}: {detail}"
-        elif taut is not None and len(taut) < 6:
-            level = DiagnosticStatus.ERROR
-            message = "fewer than 6 cables taut"
-        elif status == Status.NEAR_TAUT:  # certified pose and tensions (at rest)
-            message = "certified, some slack cables within near_taut_tolerance of taut (NEAR_TAUT)"
-        if self.run_complete is not None and status is not None:  # the end of a run, not a stall
-            message = (f"run complete (last segment {self.run_complete[0]}), ready for the next run"
-                       + ("" if message == "certified" else f"; {message}"))
-        if len(self.winch_publishers) > 1:
-            level = DiagnosticStatus.ERROR
-            names = ", ".join(self.winch_publishers)
-            message = f"{len(self.winch_publishers)} publishers on winch_state: {names}; " + message
-        elif mon.interleaved and level < DiagnosticStatus.ERROR:
-            level = DiagnosticStatus.ERROR
-            message = "interleaved winch_state stream (several publishers?); " + message
-        if self.stalled and level < DiagnosticStatus.ERROR:
-            level = DiagnosticStatus.WARN
-            message = (f"stalled: no winch_state for {time.monotonic() - self._last_rx:.1f} s "
-                       f"(last segment {self.last_sequence}); " + message)
-        if level == DiagnosticStatus.OK and lag > self.lag_warning:
-            level = DiagnosticStatus.WARN
-            message = f"lagging {lag:.3f} s behind the winch ({behind} segments waiting)"
-        st = DiagnosticStatus(level=level, name=f"{self.get_fully_qualified_name()}: certification",
-                              message=message, hardware_id=self.hardware_id)
-        declared = self.tracker.declared_start
-        if self.tracker.start_pending:
-            said = f"{common.label(taut, self.n_cables)} declared, not yet certified"
-            taut = None  # nothing in its name before it is certified
-        else:
-            said = declared.reason if declared is not None else "none declared"
-        bound = self.tracker.work_bound_last
-        values = {
-            "configuration": common.label(taut, self.n_cables) if taut else "unknown",
-            "declared_start": said,
-            "status": Status(status).name if status is not None else "NONE",
-            "segments_received": self.received,
-            "segments_processed": self.processed,
-            "segments_certified": self.certified,
-            "segments_gap_states": self.gap_states,
-            "segments_missing": mon.missing,
-            "segments_rejected": mon.rejected,
-            "segments_duplicate": mon.duplicates,
-            "segments_dropped": self._dropped,
-            "last_sequence": self.last_sequence,
-            "last_t_end_s": f"{self.last_t_end:.9f}",
-            "segments_behind": behind,
-            "segments_queued": len(self._pending),
-            "lag_wall_now_s": f"{lag:.6f}",
-            "lag_wall_last_s": f"{self.latency_last:.6f}",
-            "lag_wall_mean_s": f"{mean:.6f}",
-            "lag_wall_max_s": f"{self.latency_max:.6f}",
-            "processing_mean_s": f"{self.processing_sum / self.certified if self.certified else 0.0:.6f}",
-            "processing_max_s": f"{self.processing_max:.6f}",
-            "configuration_changes": self.events,
-            "verdicts_withdrawn": self.verdicts_withdrawn,
-            "changes_withdrawn": self.changes_withdrawn,
-            "gaps": self.gaps,
-            "faults": self.faults,
-            "restarts": mon.restarts,
-            "runs": mon.runs,
-            "stalled": self.stalled,
-            "run_complete": self.run_complete is not None,
-            "runs_complete": self.runs_complete,
-            "winch_state_publishers": max(len(self.winch_publishers), self.count_publishers(self.winch_topic)),
-            "interleaved": mon.interleaved,
-            "last_fault": self.last_fault,
-            "worker_scheduling": self.worker_scheduling,
-            "work_bound_segments": self.tracker.work_bound_segments,
-            "work_bound_last_sequence": bound[0] if bound is not None else -1,
-            "work_bound_last_t_end_s": f"{bound[1]:.9f}" if bound is not None else "",
-        }
-        with self._lock:
-            values.update((f"published_{t.lstrip('/')}", n) for t, n in self.counts.items())
-        st.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
-        return common.diagnostic_array(self, st)
-
-    # -- state for callers ---------------------------------------------------------------------------
     @property
     def idle(self) -> bool:
         """Every received WinchState finished with (certified, GAP or ignored, or dropped)."""
         return self.segments_behind() == 0
 
     def destroy_node(self) -> None:
-        """Stop the worker and intake threads (the queue is left), then destroy the node."""
-        self._stop.set()
-        self._worker.join(timeout=30.0)
-        self._intake.join(timeout=5.0)
-        self._winch_handle.destroy_when_not_in_use()
+        """Stop the worker thread (the queue is left), then destroy the node."""
+        self._stop_worker()
         super().destroy_node()
 
 

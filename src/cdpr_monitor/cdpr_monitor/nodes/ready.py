@@ -41,6 +41,12 @@ class ReadyAnnouncer:
         self.announce()
         self.timer = wall_timer(node, READY_PERIOD, self.announce)
 
+    def close(self) -> None:
+        """Stop announcing: the timer and the publisher are destroyed (a TRANSIENT_LOCAL
+        announcement leaves with its publisher, so a node that started later no longer sees it)."""
+        self.node.destroy_timer(self.timer)
+        self.node.destroy_publisher(self.pub)
+
     def announce(self) -> None:
         """Publish the ready message when the matched publisher counts changed."""
         counts = tuple(int(sub.get_publisher_count()) for sub in self.subscriptions.values())

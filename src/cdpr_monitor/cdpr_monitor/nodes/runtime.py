@@ -194,14 +194,39 @@ def one_line(err: BaseException) -> str:
 
 def run_main(prog: str, ros_args: Sequence[str], factory: Callable[[], Any], executor_kind: str,
              done: Callable[[Any], bool] | None = None) -> int:
-    """What every executable's ``main`` does: ``rclpy.init`` (ROS arguments ``ros_args``, no
-    rclpy signal handlers), build the node with ``factory()``, spin it (:func:`run_node`) until
-    ``done(node)``, SIGINT or SIGTERM (:class:`StopSignals`), then destroy it (the node's
-    ``destroy_node`` closes what it holds) and shut the context down.
+    """What every executable's ``main`` does (:func:`run_nodes` with one node): ``rclpy.init``
+    (ROS arguments ``ros_args``, no rclpy signal handlers), build the node with ``factory()``,
+    spin it (:func:`run_node`) until ``done(node)``, SIGINT or SIGTERM (:class:`StopSignals`),
+    then flush its publishers, destroy it (the node's ``destroy_node`` closes what it holds) and
+    shut the context down.
 
     A bad parameter, parameter file or path at start (:data:`START_ERRORS`) is one line on
     stderr, ``<prog>: error: ...``, and exit code 2; Ctrl-C or SIGTERM while starting exits with
     130 once the node is built, no traceback.  Returns the exit code."""
+
+    def build(nodes: list[Any], _context: Any) -> None:
+        nodes.append(factory())
+
+    def run(nodes: list[Any], stop: StopSignals) -> int:
+        node = nodes[0]
+        run_node(node, executor_kind, lambda: stop.requested or (done is not None and done(node)))
+        return 0
+
+    return run_nodes(prog, ros_args, build, run, flush=True)
+
+
+def run_nodes(prog: str, ros_args: Sequence[str], build: Callable[[list[Any], Any], None],
+              run: Callable[[list[Any], StopSignals], int], context: Any = None, flush: bool = False) -> int:
+    """The life of a process of nodes: arm the stop signals (:class:`StopSignals`, before
+    ``rclpy.init``), ``rclpy.init`` (``context``, or the default one; ROS arguments ``ros_args``,
+    no rclpy signal handlers), ``build(nodes, context)`` (appends each node to ``nodes`` as soon as
+    it is built, so that a failure later destroys those built), ``run(nodes, stop)`` (spins them;
+    returns the exit code), then, whatever happened, ignore further stop signals, flush the
+    publishers (``flush``), destroy the nodes in reverse order and shut the context down.
+
+    A bad parameter, parameter file or path at start (:data:`START_ERRORS`) is one line on
+    stderr, ``<prog>: error: ...``, and exit code 2; Ctrl-C or SIGTERM while starting exits with
+    130, no traceback.  Returns the exit code."""
     import rclpy
     from rclpy.signals import SignalHandlerOptions
 
@@ -211,17 +236,17 @@ def run_main(prog: str, ros_args: Sequence[str], factory: Callable[[], Any], exe
     # machine: a joint_input signalled while it started went on, or never exited)
     stop.arm()
     try:
-        rclpy.init(args=[prog, *ros_args], signal_handler_options=SignalHandlerOptions.NO)
+        rclpy.init(args=[prog, *ros_args], context=context, signal_handler_options=SignalHandlerOptions.NO)
     except START_ERRORS as err:
         print(f"{prog}: error: {one_line(err)}", file=sys.stderr)
         return 2
-    node = None
+    nodes: list[Any] = []
     try:
         if stop.requested:
             print(f"{prog}: interrupted while starting", file=sys.stderr)
             return 130
         try:
-            node = factory()
+            build(nodes, context)
         except START_ERRORS as err:
             print(f"{prog}: error: {one_line(err)}", file=sys.stderr)
             return 2
@@ -231,14 +256,14 @@ def run_main(prog: str, ros_args: Sequence[str], factory: Callable[[], Any], exe
         if stop.requested:
             print(f"{prog}: interrupted while starting", file=sys.stderr)
             return 130
-        run_node(node, executor_kind, lambda: stop.requested or (done is not None and done(node)))
-        return 0
+        return run(nodes, stop)
     finally:
         stop.ignore()  # nothing interrupts the close and the exit (the process's main: not restored)
-        if node is not None:
-            flush_publishers(node)
+        for node in reversed(nodes):
+            if flush:
+                flush_publishers(node)
             node.destroy_node()
-        rclpy.try_shutdown()
+        rclpy.try_shutdown(context=context)
 
 
 FLUSH_TIMEOUT = 2.0  # s: at most this long in all for the readers' acknowledgements at exit
