@@ -57,7 +57,6 @@ from ..certify import Status, certify_configuration
 from ..interval import format_time
 from ..model import Model
 from ..params import Case
-from ..records import change_of_event
 from ..stream import (
     MISSING,
     Decision,
@@ -69,10 +68,10 @@ from ..stream import (
     apply,
     missing_gaps,
 )
-from ..tracker import Cause, DeclaredStart, SegmentReport, Tracker
-from ..tracker import ConfigurationChange as Change
+from ..tracker import DeclaredStart, SegmentReport, Tracker
 from ..winch import WinchSegment
 from . import common
+from .alarms import SlackAlarms
 from .diagnostics import CertifierDiagnostics
 from .forecast_alarms import ForecastAlarms
 from .intake import Intake, RefusedRun
@@ -239,6 +238,7 @@ class Certifier(LifecycleNode):
         self.worker_scheduling = "not started"  # set by the worker thread (common.real_time_priority)
         self._init_figures()
         self._create_publishers(p)
+        self.alarms = SlackAlarms(self._publish_alarm)
         # the intake: a raw subscription whose callback only queues the CDR bytes (nodes/intake.py)
         self.intake = Intake(int(p["max_queue"]))
         self.winch_sub = self.create_subscription(WinchState, common.TOPIC_WINCH_STATE, self.intake.on_message,
@@ -254,7 +254,7 @@ class Certifier(LifecycleNode):
         if sys.getswitchinterval() > SWITCH_INTERVAL:
             sys.setswitchinterval(SWITCH_INTERVAL)  # process-wide (see SWITCH_INTERVAL)
         # FORECAST alarms of the plans' forecasts (heard in the executor thread, not the worker's)
-        self.forecast_alarms = ForecastAlarms(self, self._publish_forecast_alarm,
+        self.forecast_alarms = ForecastAlarms(self, self._publish_alarm,
                                               lambda: self.last_t_end if self.processed else None)
         self._configure_error: BaseException | None = None
         if bool(p["autostart"]):
@@ -283,8 +283,6 @@ class Certifier(LifecycleNode):
     def _init_figures(self) -> None:
         """The state of the stream (worker thread only; the rules are in cdpr_monitor.stream) and
         the figures the diagnostics read, over the node's life."""
-        self.last_status: int | None = None
-        self._last_taut: tuple[int, ...] | None = None
         self._declared_reported = False  # the check of the declared start was logged and alarmed
         self.declared_faults = 0  # 1 once a declared start was refused (an ERROR fault)
         self._last_pose: common.MidPose | None = None
@@ -342,9 +340,8 @@ class Certifier(LifecycleNode):
         self.hardware_id = f"{self.robot_name}@{self.get_namespace()}"
         self._states = common.CableStateBuilder(self.model)
         self._markers = CableMarkers(self.model)
-        self._last_taut = self.tracker.taut
+        self.alarms.start(self.n_cables, self.tracker.taut)
         self._declared_reported = False
-        self.last_status = None
         self._last_pose = None
         self._last_report = None
         self.run_complete = None
@@ -569,7 +566,7 @@ class Certifier(LifecycleNode):
         for g in out.gaps:
             self._publish_gap(g.sequence, g.t_start, g.t_end, g.reason)
         if out.gaps:
-            self._status_changed(Status.GAP)
+            self.alarms.status(Status.GAP)
         rep = out.report
         if rep is None:
             return
@@ -634,8 +631,7 @@ class Certifier(LifecycleNode):
         self.tracker = runner.build(self.case).tracker
         self._set_initial_configuration()
         self._declared_reported = False
-        self._last_taut = self.tracker.taut
-        self.last_status = None
+        self.alarms.start(self.n_cables, self.tracker.taut)
         self._last_pose = None
         self.get_logger().info(f"a new run starts at segment {seg.sequence} (t = {seg.start:.6g} s)")
 
@@ -668,7 +664,7 @@ class Certifier(LifecycleNode):
         """GAP states for the segments that never arrived (at most max_gap_states)."""
         for g in missing_gaps(d, self.max_gap_states):
             self._publish_gap(g.sequence, g.t_start, g.t_end, g.reason)
-        self._status_changed(Status.GAP)
+        self.alarms.status(Status.GAP)
 
     def _report_refused(self, run: RefusedRun, last: bool) -> None:
         """A run of arrivals the intake refused (queue full, or the certifier not active):
@@ -706,7 +702,7 @@ class Certifier(LifecycleNode):
         self._alarm(SlackAlarm.DATA_FAULT, SlackAlarm.ERROR, t, [], why)
         if seq >= 0:
             self._publish_gap(seq, t, t, why)
-        self._status_changed(Status.GAP)
+        self.alarms.status(Status.GAP)
 
     def _publish_gap(self, seq: int, t_start: float, t_end: float, why: str) -> None:
         self._publish_state(common.gap_state_msg(seq, t_start, t_end, why))
@@ -734,14 +730,10 @@ class Certifier(LifecycleNode):
                 f"configuration change in [{format_time(ev.t_lower)}, {format_time(ev.t_upper)}] s: "
                 f"{common.label(ev.before, n)} -> {common.label(ev.after, n) or '?'}"
             )
-            if ev.cause == Cause.QUASI_STATIC_END:
-                self._alarm(SlackAlarm.QUASI_STATIC_LOST, SlackAlarm.ERROR, ev.t_lower, common.one_based(ev.before),
-                            f"the platform leaves the quasi-static regime in [{format_time(ev.t_lower)}, "
-                            f"{format_time(ev.t_upper)}] s: {ev.reason}", (ev.t_lower, ev.t_upper, ev.certified))
-            self._cable_alarms(ev)
+            self.alarms.change(ev)
         data, mid = self._states.serialize(rep)  # published as bytes (see common, "CDR out")
         self._publish_state(data)
-        self._check_alarms(rep)
+        self.alarms.segment(rep)
         if mid is not None:
             self._last_pose = mid
             if rep.sequence % self.pose_every == 0:
@@ -753,74 +745,12 @@ class Certifier(LifecycleNode):
                                                          certified=mid is not None))
             self._count(common.TOPIC_MARKERS)
 
-    def _cable_alarms(self, ev: Change) -> None:
-        """One CABLE_BECAME_SLACK alarm per cable that left the taut set at the change ``ev`` (WARN;
-        ERROR when fewer than 6 stay taut or no quasi-static configuration follows) and one
-        CABLE_BECAME_TAUT (INFO) per cable that joined it, each with the change's enclosure and
-        certified flag (the cables of :func:`cdpr_monitor.records.change_of_event`)."""
-        f = change_of_event(ev, self.n_cables)
-        when = (f.t_lower, f.t_upper, f.certified)
-        span = (f"in [{format_time(f.t_lower)}, {format_time(f.t_upper)}] s "
-                f"({'certified' if f.certified else 'NOT certified'})")
-        change = f"{f.before} -> {f.after or '?'}, cause {ev.cause.name} of cable {f.cable or '?'}"
-        stay = len(f.taut_after) if f.after else len(f.taut_before) - len(f.became_slack)
-        for c in f.became_slack:
-            severity = SlackAlarm.ERROR if stay < 6 or ev.cause == Cause.QUASI_STATIC_END else SlackAlarm.WARN
-            left = (f"{stay} cables stay taut" if f.after else
-                    "no quasi-static configuration follows" if ev.cause == Cause.QUASI_STATIC_END
-                    else "successor not established")
-            self._alarm(SlackAlarm.CABLE_BECAME_SLACK, severity, f.t_lower, [c],
-                        f"cable {c} became slack {span}: {change}; {left}", when)
-        for c in f.became_taut:
-            self._alarm(SlackAlarm.CABLE_BECAME_TAUT, SlackAlarm.INFO, f.t_lower, [c],
-                        f"cable {c} became taut {span}: {change}", when)
-
-    def _check_alarms(self, rep: SegmentReport) -> None:
-        n_taut = len(rep.taut) if rep.taut is not None else None
-        before = len(self._last_taut) if self._last_taut is not None else None
-        if n_taut is not None and n_taut < 6 and (before is None or before >= 6):
-            self._alarm(SlackAlarm.CONTROL_LOST, SlackAlarm.ERROR, rep.t_end, common.one_based(rep.taut),
-                        f"only {n_taut} cables taut (configuration {common.label(rep.taut, self.n_cables)}): "
-                        "the pose is not fully controlled")
-        self._last_taut = rep.taut
-        self._status_changed(rep.status, rep)
-
-    def _status_changed(self, status: int, rep: SegmentReport | None = None) -> None:
-        previous, self.last_status = self.last_status, int(status)
-        if rep is None or int(status) == previous:
-            return
-        if status == Status.FEASIBLE:
-            if previous is not None:
-                self._alarm(SlackAlarm.VERDICT_UNCERTAIN, SlackAlarm.INFO, rep.t_start, common.one_based(rep.taut),
-                            f"certified again: configuration {common.label(rep.taut, self.n_cables)}")
-            return
-        if status == Status.NEAR_TAUT:  # a definite certified verdict (at rest): information only
-            self._alarm(SlackAlarm.VERDICT_UNCERTAIN, SlackAlarm.INFO, rep.t_start, common.one_based(rep.taut),
-                        f"segment {rep.sequence}: NEAR_TAUT: configuration {common.label(rep.taut, self.n_cables)} "
-                        f"pose and tensions certified; {rep.reason}")
-            return
-        severity = SlackAlarm.WARN if status == Status.UNCERTAIN else SlackAlarm.ERROR
-        what = "configuration lost" if rep.taut is None else "verdict not certified"
-        self._alarm(SlackAlarm.VERDICT_UNCERTAIN, severity, rep.t_start, common.one_based(rep.taut),
-                    f"segment {rep.sequence}: {what}: {Status(status).name}: {rep.reason}")
-
     def _alarm(self, kind: int, severity: int, t: float, cables: list[int], message: str,
                change: tuple[float, float, bool] | None = None) -> None:
-        """Publish a SlackAlarm; ``change``: the (t_lower, t_upper, certified) of the configuration
-        change it is raised for (else t, t, False)."""
-        msg = SlackAlarm()
-        msg.header.stamp = common.stamp(t)
-        msg.header.frame_id = common.FRAME
-        msg.t = float(t)
-        msg.t_lower, msg.t_upper, msg.certified = change if change is not None else (float(t), float(t), False)
-        msg.cables = cables
-        msg.kind = kind
-        msg.severity = severity
-        msg.message = message
-        self.alarm_pub.publish(msg)
-        self._count(common.TOPIC_ALARM)
+        """Publish a SlackAlarm (:meth:`.alarms.SlackAlarms.raise_alarm`)."""
+        self.alarms.raise_alarm(kind, severity, t, cables, message, change)
 
-    def _publish_forecast_alarm(self, msg: SlackAlarm) -> None:
+    def _publish_alarm(self, msg: SlackAlarm) -> None:
         self.alarm_pub.publish(msg)
         self._count(common.TOPIC_ALARM)
 
@@ -833,6 +763,11 @@ class Certifier(LifecycleNode):
             self.counts[topic] = self.counts.get(topic, 0) + 1
 
     # -- state for callers ---------------------------------------------------------------------------
+    @property
+    def last_status(self) -> int | None:
+        """The status of the last segment finished with (None before any, or since a new run)."""
+        return self.alarms.last_status
+
     def published_counts(self) -> dict[str, int]:
         """Messages published so far per topic, keyed ``published_<topic>`` (the diagnostics')."""
         with self._lock:
