@@ -257,11 +257,14 @@ class Certifier(LifecycleNode):
         self.forecast_alarms = ForecastAlarms(self, self._publish_alarm,
                                               lambda: self.last_t_end if self.processed else None)
         self._configure_error: BaseException | None = None
-        if bool(p["autostart"]):
+        self._activations = 0
+        self._starting = bool(p["autostart"])  # a configure error is raised (run_main's one line), not logged
+        if self._starting:
             self.trigger_configure()
             if self._configure_error is not None:
                 raise self._configure_error
             self.trigger_activate()
+        self._starting = False
 
     def _create_publishers(self, p: dict[str, Any]) -> None:
         qos = common.stream_qos()
@@ -332,7 +335,8 @@ class Certifier(LifecycleNode):
                 velocity_tolerance=float(p["velocity_tolerance"])))
         except START_ERRORS as err:
             self._configure_error = err
-            self.get_logger().error(f"configure failed: {one_line(err)}")
+            if not self._starting:
+                self.get_logger().error(f"configure failed: {one_line(err)}")
             return TransitionCallbackReturn.FAILURE
         self._configure_error = None
         self.robot_name = case.robot.name
@@ -360,7 +364,8 @@ class Certifier(LifecycleNode):
         self._worker.start()
         self.active = True
         self.lifecycle_state = "active"
-        if state.label != "unconfigured":  # not the start: a reactivation
+        self._activations += 1
+        if self._activations > 1:
             self.get_logger().info("active: certifying again")
         # last: kernel loaded, subscription up (winch_sim waits for this: common.ReadyAnnouncer)
         self.ready = common.ReadyAnnouncer(self, common.ROLE_CERTIFIER, {"winch_state": self.winch_sub})
