@@ -20,3 +20,4 @@
     max_gap_states: 100        # at most this many GAP CableStates per gap
     alarm_history: 1000        # slack alarms kept for subscribers that match later (TRANSIENT_LOCAL depth)
     start_hold: 5.0            # wall s: first publication held until the graph's subscriptions are matched (0 = no hold)
+    autostart: true            # configure and activate at start (a lifecycle node); false = wait for a lifecycle manager
