@@ -161,13 +161,32 @@ def test_restart_hostile_values_second_publisher_stall(suite: Suite, venv_dir: P
     assert "Traceback" not in out, out
 
 
+class Holder(Node):
+    """A cable_state subscription the certifier's publisher cannot match (it asks a 1 ms deadline,
+    the publisher offers none): the certifier holds its first publication for ``start_hold``, and
+    a burst meanwhile fills its queue whatever the machine's speed."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        from rclpy.duration import Duration
+
+        super().__init__("holder", **kwargs)
+        qos = common.latched_qos(common.STREAM_DEPTH)
+        qos.deadline = Duration(nanoseconds=1_000_000)
+        self.create_subscription(CableState, common.TOPIC_CABLE_STATE, lambda _m: None, qos)
+
+
 @pytest.mark.slow
 def test_overfull_queue_is_reported(suite: Suite, venv_dir: Path) -> None:
-    """max_queue 1 and a burst of 400 segments: whatever is dropped is reported and every
-    sequence number gets exactly one state (certified or GAP)."""
+    """max_queue 1 and a burst of 400 segments while the worker holds its first publication (a
+    subscription it cannot match, :class:`Holder`): what is dropped is reported and every sequence
+    number gets exactly one state (certified or GAP).  (The subscription's callback queues each
+    WinchState as the executor hands it over; without the hold a worker that keeps up would take
+    each one before the next and nothing would be dropped.)"""
     listener = suite.add(Listener)
     ctl = suite.add(Controller)
-    proc = certifier_process(venv_dir, "max_queue:=1", "max_gap_states:=1000", "stall_timeout:=0.0")
+    suite.add(Holder)
+    proc = certifier_process(venv_dir, "max_queue:=1", "max_gap_states:=1000", "stall_timeout:=0.0",
+                             "start_hold:=3.0")
     try:
         suite.start()
         wait_for(lambda: (ctl.pub.get_subscription_count() >= 1 and len(listener.diagnostics) > 0

@@ -3,10 +3,11 @@ with the bookkeeping of what it refused.
 
 The ``winch_state`` subscription is an ordinary raw one (``create_subscription(..., raw=True)``,
 as ros2/demos' ``listener_serialized.py``): its callback, :meth:`Intake.on_message`, runs in
-the executor thread and only appends the CDR bytes and the DDS reception time to the queue, so
-that nothing waits in DDS (Fast DDS keeps at most 5000 samples per reader whatever the QoS
-depth and loses the rest silently, see docs/nodes.md "Intake and alarms").  The worker thread
-takes them in arrival order (:meth:`Intake.next`) and blocks in :meth:`Intake.wait` when
+the executor thread and only appends the CDR bytes and the time it ran to the queue, so that
+nothing waits in DDS longer than the executor takes to hand it over (Fast DDS keeps at most
+5000 samples per reader by default whatever the QoS depth and loses the rest silently; the
+nodes' profiles file raises that to 100 000: docs/nodes.md "Intake and alarms").  The worker
+thread takes them in arrival order (:meth:`Intake.next`) and blocks in :meth:`Intake.wait` when
 nothing waits.
 
 The reception time of a WinchState is the wall time (``time.time()``) at which its callback
