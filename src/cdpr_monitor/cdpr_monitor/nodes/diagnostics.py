@@ -9,21 +9,86 @@ monitor, its tracker and its intake) and builds one ``diagnostic_msgs/Diagnostic
 from __future__ import annotations
 
 import time
-from typing import TYPE_CHECKING
+from typing import Any, Protocol
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
 from ..certify import Status
+from ..stream import StreamMonitor
+from ..tracker import Tracker
+from .intake import Intake
 from .messages import diagnostic_array, label
 
-if TYPE_CHECKING:
-    from .certifier import Certifier
+
+class CertifierFigures(Protocol):
+    """What the diagnostics read of the certifier node (:class:`~.certifier.Certifier`; declared
+    here so that this module does not import the node's)."""
+
+    configured: bool
+    active: bool
+    lifecycle_state: str
+    hardware_id: str
+    tracker: Tracker
+    stream: StreamMonitor
+    intake: Intake
+    n_cables: int
+    last_fault: str
+    run_complete: tuple[int, float] | None
+    winch_publishers: list[str]
+    winch_topic: str
+    stalled: bool
+    lag_warning: float
+    last_sequence: int
+    last_t_end: float
+    processed: int
+    certified: int
+    gap_states: int
+    events: int
+    verdicts_withdrawn: int
+    changes_withdrawn: int
+    runs_complete: int
+    latency_last: float
+    latency_max: float
+    latency_sum: float
+    processing_max: float
+    processing_sum: float
+    worker_scheduling: str
+
+    @property
+    def last_status(self) -> int | None:
+        """The status of the last segment finished with."""
+
+    @property
+    def gaps(self) -> int:
+        """Stretches not certified across."""
+
+    @property
+    def faults(self) -> int:
+        """Faults of severity ERROR."""
+
+    def lag_now(self) -> float:
+        """Wall s behind the winch now."""
+
+    def segments_behind(self) -> int:
+        """Received and not yet finished."""
+
+    def published_counts(self) -> dict[str, int]:
+        """``published_<topic>`` counts."""
+
+    def count_publishers(self, topic_name: str) -> int:
+        """Publishers the graph shows on a topic (rclpy's Node)."""
+
+    def get_fully_qualified_name(self) -> str:
+        """The node's full name (rclpy's Node)."""
+
+    def get_clock(self) -> Any:
+        """The node's clock (rclpy's Node)."""
 
 
 class CertifierDiagnostics:
     """The ``/diagnostics`` message of a :class:`~.certifier.Certifier` (any thread)."""
 
-    def __init__(self, node: Certifier) -> None:
+    def __init__(self, node: CertifierFigures) -> None:
         self.node = node
 
     def message(self) -> DiagnosticArray:
