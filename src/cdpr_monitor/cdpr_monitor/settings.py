@@ -343,6 +343,10 @@ CERTIFIER = SettingGroup(
     Setting("start_hold", "double", 5.0, "wall s the worker holds its first publication after start until every "
             "subscription the ROS graph shows on cable_state, slack_alarm and configuration_change is matched "
             "(the segments queue meanwhile, nothing is lost); 0 = do not wait", "s", lower=0.0, upper=600.0),
+    Setting("autostart", "bool", True,
+            "configure and activate the node (a managed, lifecycle node) when it starts, so that it certifies at "
+            "once; false = stay unconfigured until a lifecycle manager (or ros2 lifecycle set) configures and "
+            "activates it through ~/change_state"),
 )
 
 
