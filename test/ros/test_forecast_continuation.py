@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 import pytest
 from rclpy.serialization import deserialize_message, serialize_message
+from test_plan_msgs import _msg, _point
 
 from cdpr_monitor import forecast, runner
 from cdpr_monitor.forecast_warning import widen
@@ -31,7 +32,6 @@ from cdpr_monitor.params import load_case
 from cdpr_monitor.tracker import TrackerSettings, change_width_bound
 from cdpr_monitor.winch import WinchSegment
 from cdpr_msgs.msg import CableState, WinchState
-from test_plan_msgs import _msg, _point
 
 REPO = Path(__file__).resolve().parents[2]
 HOME = (1.0, 0.0, 2.0)  # the paper case's start pose

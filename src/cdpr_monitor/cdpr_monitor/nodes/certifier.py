@@ -55,11 +55,9 @@ from cdpr_msgs.msg import CableState, ConfigurationChange, SlackAlarm, WinchStat
 from .. import params, runner
 from ..certify import Status, certify_configuration
 from ..interval import format_time
-from ..kinematics import attachment_points_world
-from ..records import change_of_event
-from ..settings import CERTIFIER
 from ..model import Model
 from ..params import Case
+from ..settings import CERTIFIER
 from ..stream import (
     MISSING,
     Decision,
@@ -77,9 +75,9 @@ from . import common
 from .alarms import SlackAlarms
 from .diagnostics import CertifierDiagnostics
 from .forecast_alarms import ForecastAlarms
-from .parameters import parameters_of
 from .intake import Intake, RefusedRun
 from .markers import CableMarkers
+from .parameters import parameters_of
 from .runtime import START_ERRORS, one_line
 
 #: s wall: period of the stall and publisher checks, and the worker's idle wake-up
