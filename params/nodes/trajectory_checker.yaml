@@ -15,3 +15,4 @@
     plan_joint: platform       # the plan joint name (winch_sim's plan_joint)
     plan_start_tolerance: 0.01 # m: a plan's first pose farther from the certified pose at its start is said so
     plan_start_angle_tolerance: 0.01  # rad: the same for the orientation
+    live_enclosure_width: 0.0  # s: later-start forecasts widened by this each way; 0 = tracker.change_width_bound

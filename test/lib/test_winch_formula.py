@@ -38,7 +38,7 @@ def _bits(a: np.ndarray) -> list[str]:
 
 
 def test_compiled_and_python_versions_agree_bit_for_bit() -> None:
-    assert state_at is not state_at.py_func  # numba is installed: the compiled one is used
+    assert state_at.compiled() is not state_at.py_func  # numba is installed: the compiled one is used
     rng = np.random.default_rng(20261224)
     for _ in range(300):
         m = int(rng.integers(1, 13))

@@ -95,12 +95,33 @@ def _state_at(packed: np.ndarray, m: int, s: float, out: np.ndarray) -> None:
     out[3 * m] = t_a
 
 
-try:  # compiled where numba is installed (it is for the certifier); the plain function otherwise
-    from numba import njit as _njit
+class _StateAt:
+    """:data:`state_at`: :func:`_state_at` compiled by numba on its first call (numba is imported
+    then, not when this module is: the records and the stream rules stay importable without it),
+    the plain function where numba is not installed; ``py_func`` is the plain function."""
 
-    state_at: Callable[[np.ndarray, int, float, np.ndarray], None] = _njit(cache=True)(_state_at)
-except ImportError:  # pragma: no cover
-    state_at = _state_at
+    py_func = staticmethod(_state_at)
+
+    def __init__(self) -> None:
+        self._f: Callable[[np.ndarray, int, float, np.ndarray], None] | None = None
+
+    def compiled(self) -> Callable[[np.ndarray, int, float, np.ndarray], None]:
+        """The function the calls run (compiled on the first call)."""
+        if self._f is None:
+            try:
+                from numba import njit
+            except ImportError:  # pragma: no cover
+                self._f = _state_at
+            else:
+                self._f = njit(cache=True)(_state_at)
+        return self._f
+
+    def __call__(self, packed: np.ndarray, m: int, s: float, out: np.ndarray) -> None:
+        f = self._f if self._f is not None else self.compiled()
+        f(packed, m, s, out)
+
+
+state_at = _StateAt()
 
 
 @dataclass(frozen=True)
