@@ -77,24 +77,27 @@ def test_two_robots_in_two_namespaces_one_clock(suite: Suite) -> None:
 
 @pytest.mark.parametrize("node", [Certifier, Recorder], ids=["certifier", "recorder"])
 def test_renamed_node_keeps_graph_names_unique(node: type[Node], tmp_path: Path) -> None:
+    # a namespace of its own per case: the previous case's node, destroyed, may still be in
+    # another participant's graph for a while (how soon DDS announces a departure is not ours)
+    ns = f"/robot9_{node.__name__.lower()}"
     ctx = Context()
-    rclpy.init(args=["x", "--ros-args", "-r", "__node:=monitor2", "-r", "__ns:=/robot9"], context=ctx)
+    rclpy.init(args=["x", "--ros-args", "-r", "__node:=monitor2", "-r", f"__ns:={ns}"], context=ctx)
     observer_ctx = Context()
     rclpy.init(context=observer_ctx)
     n = observer = None
     try:
         extra = [Parameter("output", value=str(tmp_path / "bag"))] if node is Recorder else []
         n = node(context=ctx, parameter_overrides=extra)
-        assert n.get_fully_qualified_name() == "/robot9/monitor2"
+        assert n.get_fully_qualified_name() == f"{ns}/monitor2"
         observer = Node("test_observer", context=observer_ctx)
-        want = {("monitor2", "/robot9")}
+        want = {("monitor2", ns)}
         if node is Recorder:  # its hidden inbox node follows the remapped name (the certifier has none)
-            want.add(("_monitor2_inbox", "/robot9"))
+            want.add(("_monitor2_inbox", ns))
         wait_for(lambda: want <= set(observer.get_node_names_and_namespaces()), 60.0, "the nodes in the graph")
-        names = [(a, b) for a, b in observer.get_node_names_and_namespaces() if b == "/robot9"]
+        names = [(a, b) for a, b in observer.get_node_names_and_namespaces() if b == ns]
         assert sorted(names) == sorted(want), names
         # the winch_state subscription follows the remapped namespace
-        topic = "/robot9/winch_state"
+        topic = f"{ns}/winch_state"
         wait_for(lambda: observer.count_subscribers(topic) >= 1, 60.0, topic)
     finally:
         for x in (n, observer):
