@@ -1,6 +1,7 @@
 """Node processes of the ROS half of the tests (``cdpr-run EXE`` as a user starts them): :class:`Proc`
-(its log, waiting for a line), :func:`stop_in_order` (Ctrl-C in turn), :func:`bag_checks` (a
-recorded bag is complete and consistent), :class:`FakeNode` (an announcer on ``ready``)."""
+(its log, waiting for a line), :func:`stop_piped` (Ctrl-C, its output), :func:`stop_in_order`
+(Ctrl-C in turn), :func:`bag_checks` (a recorded bag is complete and consistent), :class:`FakeNode`
+(an announcer on ``ready``)."""
 
 from __future__ import annotations
 
@@ -62,6 +63,18 @@ class Proc:
             os.killpg(os.getpgid(self.p.pid), signal.SIGKILL)
             self.p.wait(timeout=10)
         self._out.close()
+
+
+def stop_piped(proc: subprocess.Popen[str]) -> str:
+    """Ctrl-C to a process started with its output piped; its output (killed after 30 s)."""
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGINT)
+    try:
+        out, _ = proc.communicate(timeout=30)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        out, _ = proc.communicate()
+    return out or ""
 
 
 def stop_in_order(procs: dict[str, Proc], order: tuple[str, ...]) -> None:

@@ -9,7 +9,6 @@ so; with the default (``autostart`` true) it certifies at once.  Every wait is o
 from __future__ import annotations
 
 import os
-import signal
 import subprocess
 from collections.abc import Sequence
 from pathlib import Path
@@ -23,6 +22,7 @@ from rclpy.node import Node
 from cdpr_monitor import params, runner
 from cdpr_monitor.nodes import common
 from cdpr_msgs.msg import CableState, SlackAlarm, WinchState
+from helpers.procs import stop_piped as stop
 from helpers.ros import Listener, Suite
 from helpers.waiting import wait_for
 
@@ -70,17 +70,6 @@ def certifier_process(venv_dir: Path, *params_: str) -> subprocess.Popen[str]:
     for p in params_:
         args += ["-p", p]
     return subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=dict(os.environ))
-
-
-def stop(proc: subprocess.Popen[str]) -> str:
-    if proc.poll() is None:
-        proc.send_signal(signal.SIGINT)
-    try:
-        out, _ = proc.communicate(timeout=30)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-        out, _ = proc.communicate()
-    return out or ""
 
 
 def segments(duration: float) -> list[WinchState]:

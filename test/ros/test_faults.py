@@ -43,6 +43,7 @@ from cdpr_monitor.nodes.certifier import Certifier
 from cdpr_monitor.nodes.recorder import Recorder
 from cdpr_monitor.nodes.winch_sim import WinchSim
 from cdpr_msgs.msg import CableState, ConfigurationChange, SlackAlarm, WinchState
+from helpers.procs import stop_piped as _stop
 from helpers.ros import Listener, Suite, endpoint_gids, matched_with_new
 from helpers.waiting import settle, wait_for
 
@@ -75,17 +76,6 @@ def _certifier_process(venv_dir: Path) -> subprocess.Popen[str]:
         [str(venv_dir / "bin" / "cdpr-run"), "certifier", "--ros-args", "-p", "diagnostics_period:=0.1",
          "--log-level", "warn"],
         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=dict(os.environ))
-
-
-def _stop(proc: subprocess.Popen[str]) -> str:
-    if proc.poll() is None:
-        proc.send_signal(signal.SIGINT)
-    try:
-        out, _ = proc.communicate(timeout=30)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-        out, _ = proc.communicate()
-    return out or ""
 
 
 class ReadyWatch(Node):

@@ -387,6 +387,7 @@ def test_certifier_killed_and_restarted_at_rest(case: Case, segments: list[Winch
 
     from cdpr_monitor.nodes import common
     from cdpr_msgs.msg import CableState, ConfigurationChange, WinchState
+    from helpers.procs import stop_piped as stop
     from helpers.ros import Listener
     from helpers.waiting import settle, wait_for
 
@@ -400,16 +401,6 @@ def test_certifier_killed_and_restarted_at_rest(case: Case, segments: list[Winch
             [str(venv_dir / "bin" / "cdpr-run"), "certifier", "--ros-args", "-p", f"case_file:={case.path}",
              "-p", "diagnostics_period:=0.1", "--log-level", "error"],
             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=dict(os.environ))
-
-    def stop(proc: subprocess.Popen[str]) -> str:
-        if proc.poll() is None:
-            proc.send_signal(signal.SIGINT)
-        try:
-            out, _ = proc.communicate(timeout=30)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            out, _ = proc.communicate()
-        return out or ""
 
     listener = suite.add(Listener)
     winch = suite.add(Winch)
