@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
@@ -219,9 +220,14 @@ def test_hostile_plans_are_refused_and_winch_sim_keeps_running(suite: Suite, tmp
             assert reply.message.endswith("; hold continues"), reply.message
             assert why in planner.values(reply)["reason"]
         assert sim.p.poll() is None, sim.text()
-        volatile = planner.create_publisher(MultiDOFJointTrajectory, TOPIC_PLAN, common.stream_qos(1))
+        # the VOLATILE publisher lives on a node of its own that no executor spins: destroying a
+        # publisher of a node being spun in another thread can pull its QoS event handler out
+        # of the wait set mid-wait (InvalidHandle in the spin thread, and no reply heard again:
+        # the CI failure of 9602f85)
+        stranger = rclpy.create_node("test_volatile_planner", context=suite.context)
+        stranger.create_publisher(MultiDOFJointTrajectory, TOPIC_PLAN, common.stream_qos(1))
         sim.wait_for_text("offers QoS incompatible with RELIABLE, TRANSIENT_LOCAL", TIMEOUT)
-        planner.destroy_publisher(volatile)
+        stranger.destroy_node()
         reply = planner.send(good())
         assert _level(reply) == OK, reply.message
         values = planner.values(reply)
