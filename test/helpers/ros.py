@@ -44,6 +44,27 @@ class Suite:
         while not self._stop.is_set():
             self.executor.spin_once(timeout_sec=0.05)
 
+    def remove(self, node: Node) -> None:
+        """Take ``node`` out and destroy it, with the spinning paused: destroying a node (or
+        one of its entities) while the executor waits on it in the other thread raises
+        InvalidHandle there, and the spin thread dies (nothing heard after)."""
+        spinning = self.thread is not None
+        if spinning:
+            self._pause()
+        self.executor.remove_node(node)
+        self.nodes.remove(node)
+        node.destroy_node()
+        if spinning:
+            self.start()
+
+    def _pause(self) -> None:
+        self._stop.set()
+        assert self.thread is not None
+        self.thread.join(timeout=10.0)
+        assert not self.thread.is_alive(), "the spin thread did not return"
+        self.thread = None
+        self._stop.clear()
+
     def close(self) -> None:
         # the spinning thread has returned before the executor is shut down and the nodes and
         # the context go away (Executor.shutdown while spin() waits destroys the guard

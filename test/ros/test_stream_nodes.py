@@ -141,9 +141,7 @@ def test_restart_hostile_values_second_publisher_stall(suite: Suite, venv_dir: P
         text = alarms(listener, "/second_controller")[0].message
         assert "2 publishers" in text and "/my_controller" in text
         wait_for(lambda: "2" in diag(listener, "winch_state_publishers"), 60.0, "diagnostics publishers")
-        suite.executor.remove_node(other)  # before destroying it under the spinning executor
-        suite.nodes.remove(other)
-        other.destroy_node()
+        suite.remove(other)
         # the second subscriber on cable_state got every state too
         wait_for(lambda: len(second.sequences) >= len(listener.states), 60.0, "the second subscriber")
     finally:
