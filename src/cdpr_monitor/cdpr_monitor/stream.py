@@ -164,6 +164,17 @@ class Decision(NamedTuple):
     withdraw: int | None = None
 
 
+class _Order(NamedTuple):
+    """Where a valid segment certified next stands in the stream (:meth:`StreamMonitor._order`):
+    ``reacquire`` as :attr:`Decision.reacquire`, the ``missing`` sequences and their
+    ``gap_times`` (s), the faults to report."""
+
+    reacquire: bool
+    missing: tuple[int, int] | None
+    gap_times: tuple[float, float]
+    faults: list[Fault]
+
+
 def rounding_allowances(previous: WinchSegment) -> tuple[float, list[float], list[float]]:
     """What rounding can explain between ``previous``'s model end and the next segment's start:
     ``(time s, [length m per cable], [velocity m/s per cable])``.
@@ -371,84 +382,102 @@ class StreamMonitor:
         """Decide on the next received segment (in reception order) and update the state."""
         self.received += 1
         k = int(seg.sequence)
-        faults: list[Fault] = []
-        missing: tuple[int, int] | None = None
-        gap_times = _NO_GAP
         why = self.validate(seg)
         if why:
-            self.rejected += 1
-            self.faults += 1
-            expected = self.expected
-            if expected is not None and 0 < k < expected:  # a late copy: its sequence has its state
-                return Decision(False, False, False, None, _NO_GAP, (Fault(
-                    BAD, k, _finite(seg.start), f"bad data: {why} (sequence {k} already past: ignored)", True),))
-            self.gaps += 1
-            if expected is not None and k > expected:
-                self.missing += k - expected
-                missing = (expected, k)
-                t_prev = self.last_end if self.last_end is not None and self._previous is not None else math.nan
-                gap_times = (t_prev, _finite(seg.start))
-            self.expected = k + 1
-            self._previous = None
-            return Decision(False, False, True, missing, gap_times,
-                            (Fault(BAD, k, _finite(seg.start), f"bad data: {why}", True),))
+            return self._bad_data(seg, k, why)
+        order = self._order(seg, k)
+        if isinstance(order, Decision):  # not certified: a duplicate, or a discontinuity
+            return order
+        self.accepted += 1
+        self.expected = k + 1
+        self.last_end = seg.end
+        self._last_start = seg.start
+        self._previous = seg
+        return Decision(True, order.reacquire, False, order.missing, order.gap_times, tuple(order.faults))
+
+    def _bad_data(self, seg: WinchSegment, k: int, why: str) -> Decision:
+        """The decision on a segment with bad data (``why``): ignored if its sequence is past
+        (a late copy), else a GAP state, with the missing sequences before it."""
+        self.rejected += 1
+        self.faults += 1
+        expected = self.expected
+        if expected is not None and 0 < k < expected:  # a late copy: its sequence has its state
+            return Decision(False, False, False, None, _NO_GAP, (Fault(
+                BAD, k, _finite(seg.start), f"bad data: {why} (sequence {k} already past: ignored)", True),))
+        self.gaps += 1
+        missing: tuple[int, int] | None = None
+        gap_times = _NO_GAP
+        if expected is not None and k > expected:
+            self.missing += k - expected
+            missing = (expected, k)
+            t_prev = self.last_end if self.last_end is not None and self._previous is not None else math.nan
+            gap_times = (t_prev, _finite(seg.start))
+        self.expected = k + 1
+        self._previous = None
+        return Decision(False, False, True, missing, gap_times,
+                        (Fault(BAD, k, _finite(seg.start), f"bad data: {why}", True),))
+
+    def _order(self, seg: WinchSegment, k: int) -> _Order | Decision:
+        """Where a valid segment stands in the stream: the first of a run, a restart, a
+        duplicate (a Decision: ignored), after missing sequences, after a rejected one, or the
+        next one, checked for continuity with its predecessor (a Decision when it does not
+        continue it)."""
         expected, last_end = self.expected, self.last_end
-        reacquire = False
+        faults: list[Fault] = []
         if expected is None:
             self.runs += 1
             if k != 0 or seg.start != 0.0:  # segments before it are not ours to certify: a gap
-                reacquire = True
                 self.gaps += 1
                 faults.append(Fault(LATE_START, k, seg.start, f"stream starts at segment {k} (t = "
                                     f"{seg.start:.9g} s), not at segment 0 at t = 0: re-acquiring", False))
-        elif (k == 0 and expected > 0) or (
-                k >= expected and last_end is not None and seg.start < self._last_start):
+                return _Order(True, None, _NO_GAP, faults)
+            return _Order(False, None, _NO_GAP, faults)
+        if (k == 0 and expected > 0) or (k >= expected and last_end is not None and seg.start < self._last_start):
             self.restarts += 1
             self.runs += 1
-            reacquire = True
             self._regressed(faults, k, seg.start)
             after = f"after segment {expected - 1}" + (f" (ended at t = {last_end:.9g} s)" if last_end is not None
                                                         else "")
             faults.append(Fault(RESTART, k, seg.start, f"segment {k} at t = {seg.start:.9g} s {after}: the "
                                 "publisher restarted, a new run: re-acquiring", False))
-        elif k < expected:
+            return _Order(True, None, _NO_GAP, faults)
+        if k < expected:
             self.duplicates += 1
             self.faults += 1
             self._regressed(faults, k, seg.start)
             faults.append(Fault(DUPLICATE, k, seg.start, f"segment {k}: duplicate or out of order (expected "
                                 f"{expected}); ignored", True))
             return Decision(False, False, False, None, _NO_GAP, tuple(faults))
-        elif k > expected:
+        if k > expected:
             self.missing += k - expected
             self.gaps += 1
             self.faults += 1
-            reacquire = True
-            missing = (expected, k)
             t_prev = last_end if last_end is not None and self._previous is not None else math.nan
-            gap_times = (t_prev, seg.start)
             faults.append(Fault(MISSING, k, seg.start, f"segments {expected}..{k - 1} missing (between t = "
                                 f"{t_prev:.9g} s and {seg.start:.9g} s): re-acquiring", True))
-        elif self._previous is None:
-            reacquire = True  # the predecessor was rejected or lost: nothing to check continuity against
-        else:
-            why = self.discontinuity(self._previous, seg)
-            if why:
-                self.rejected += 1
-                self.gaps += 1
-                self.faults += 1
-                self.withdrawn += 1
-                self.expected = k + 1
-                withdrawn = int(self._previous.sequence)
-                self._previous = None
-                return Decision(False, False, True, None, _NO_GAP, (Fault(
-                    DISCONTINUOUS, k, seg.start, f"{why}: not certified, re-acquiring; the verdict of segment "
-                    f"{withdrawn} is withdrawn", True),), withdrawn)
-        self.accepted += 1
+            return _Order(True, (expected, k), (t_prev, seg.start), faults)
+        if self._previous is None:
+            return _Order(True, None, _NO_GAP, faults)  # the predecessor was rejected or lost: nothing to check
+        refused = self._continues(seg, k)
+        return _Order(False, None, _NO_GAP, faults) if refused is None else refused
+
+    def _continues(self, seg: WinchSegment, k: int) -> Decision | None:
+        """None if ``seg`` continues the previous accepted segment, else the decision that
+        rejects it and withdraws the previous one's verdict."""
+        assert self._previous is not None
+        why = self.discontinuity(self._previous, seg)
+        if not why:
+            return None
+        self.rejected += 1
+        self.gaps += 1
+        self.faults += 1
+        self.withdrawn += 1
         self.expected = k + 1
-        self.last_end = seg.end
-        self._last_start = seg.start
-        self._previous = seg
-        return Decision(True, reacquire, False, missing, gap_times, tuple(faults))
+        withdrawn = int(self._previous.sequence)
+        self._previous = None
+        return Decision(False, False, True, None, _NO_GAP, (Fault(
+            DISCONTINUOUS, k, seg.start, f"{why}: not certified, re-acquiring; the verdict of segment "
+            f"{withdrawn} is withdrawn", True),), withdrawn)
 
     def skip(self, first: int, stop: int) -> Decision:
         """Sequences ``first..stop-1`` will never be seen (dropped before they reached this
