@@ -46,7 +46,7 @@ from .kinematics import inverse_kinematics, unknowns_from_pose
 from .model import Model
 from .tracker import Tracker, TrackerSettings, initial_tracker, segment_time_range
 from .trajectory import Trajectory
-from .verdict import Cause, ConfigurationChange, DeclaredStart, Status
+from .verdict import Cause, ConfigurationChange, DeclaredStart, Status, Verdict
 from .winch import WinchSegment
 
 __all__ = [
@@ -385,8 +385,52 @@ def check_trajectory(
     ctl = _controller(model, controller, trajectory, start, lengths, velocities)
     first = int(start.sequence) if isinstance(start, LiveState) and start.sequence is not None else 0
     t0 = ctl.segment_start(first)  # the plan's start on the forecast's clock (0: plan time)
-    is_cancelled = _cancelled(cancel)
-    n = max(1, round(total / ctl.inner_period))
+    run = _track(tracker, ctl, max(1, round(total / ctl.inner_period)), t0, _cancelled(cancel), progress,
+                 progress_period)
+    checked = run.checked
+    changes = tuple(_changed(e) for e in run.events)
+    declared = tracker.declared_start
+    initial = _initial(declared, changes, t0)
+    return Forecast(
+        duration=total,
+        checked=checked,
+        initial=initial,
+        declared_start=declared,
+        changes=changes,
+        short_stretches=_short_stretches(initial, declared, changes, run.uncertified_at, checked, t0),
+        quasi_static_end=next((c for c in changes if c.event.cause == Cause.QUASI_STATIC_END and c.event.certified),
+                              None),
+        cables=_extremes(model.n_cables, run.kept),
+        final=tracker.taut,
+        status_counts=tuple(sorted((Status(k).name, v) for k, v in run.counts.items())),
+        verdict=_overall(run.cancelled, run.first_bad, run.bad, changes, declared, checked, first, t0),
+        segments=run.segments,
+        start_time=t0,
+    )
+
+
+@dataclass(frozen=True)
+class _Tracked:
+    """What :func:`_track` gathered along the forecast: the configuration changes in order, the
+    segments per status, the certified verdicts' lower bounds (:class:`_Kept`), the first report
+    not certified (FEASIBLE or NEAR_TAUT) and how many were not, the starts (s) of those
+    segments, whether it was cancelled, the time checked up to (s) and the segments tracked."""
+
+    events: list[ConfigurationChange]
+    counts: dict[int, int]
+    kept: _Kept
+    first_bad: Any
+    bad: int
+    uncertified_at: list[float]
+    cancelled: bool
+    checked: float
+    segments: int
+
+
+def _track(tracker: Tracker, ctl: WinchController, n: int, t0: float, is_cancelled: Callable[[], bool],
+           progress: Callable[[float], None] | None, progress_period: float) -> _Tracked:
+    """Track ``n`` segments of the controller from the plan start ``t0`` (s), polling
+    ``is_cancelled`` before each and calling ``progress`` every ``progress_period`` s and at the end."""
     process = tracker.process
     next_segment = ctl.next_segment
     events: list[ConfigurationChange] = []
@@ -414,16 +458,8 @@ def check_trajectory(
         counts[status] = counts.get(status, 0) + 1
         if rep.events:
             events.extend(rep.events)
-        v = rep.verdict
-        if v is not None:
-            tensions, margins = v.tensions, v.margins
-            assert tensions is not None and margins is not None  # a report's verdict is certified
-            kept.taut.append(v.taut)
-            kept.tension.append(tensions.lo)
-            kept.margin.append(margins.lo)
-            kept.t_start.append(rep.t_start)
-            kept.s_lo.append(v.s_lo)
-            kept.s_hi.append(v.s_hi)
+        if rep.verdict is not None:
+            kept.add(rep.verdict, rep.t_start)
         if status != Status.FEASIBLE and status != Status.NEAR_TAUT:
             bad += 1
             uncertified_at.append(seg.start)
@@ -435,25 +471,7 @@ def check_trajectory(
             next_progress = checked + progress_period
     if progress is not None:
         progress(checked)
-    changes = tuple(_changed(e) for e in events)
-    declared = tracker.declared_start
-    initial = _initial(declared, changes, t0)
-    return Forecast(
-        duration=total,
-        checked=checked,
-        initial=initial,
-        declared_start=declared,
-        changes=changes,
-        short_stretches=_short_stretches(initial, declared, changes, uncertified_at, checked, t0),
-        quasi_static_end=next((c for c in changes if c.event.cause == Cause.QUASI_STATIC_END and c.event.certified),
-                              None),
-        cables=_extremes(model.n_cables, kept),
-        final=tracker.taut,
-        status_counts=tuple(sorted((Status(k).name, v) for k, v in counts.items())),
-        verdict=_overall(cancelled, first_bad, bad, changes, declared, checked, first, t0),
-        segments=segments,
-        start_time=t0,
-    )
+    return _Tracked(events, counts, kept, first_bad, bad, uncertified_at, cancelled, checked, segments)
 
 
 def _initial(declared: DeclaredStart | None, changes: tuple[Change, ...], t0: float = 0.0) -> tuple[int, ...] | None:
@@ -504,6 +522,17 @@ class _Kept:
     t_start: list[float]
     s_lo: list[float]
     s_hi: list[float]
+
+    def add(self, v: Verdict, t_start: float) -> None:
+        """Keep the certified verdict ``v`` of the segment starting at ``t_start`` (s)."""
+        tensions, margins = v.tensions, v.margins
+        assert tensions is not None and margins is not None  # a report's verdict is certified
+        self.taut.append(v.taut)
+        self.tension.append(tensions.lo)
+        self.margin.append(margins.lo)
+        self.t_start.append(t_start)
+        self.s_lo.append(v.s_lo)
+        self.s_hi.append(v.s_hi)
 
     def time_range(self, k: int) -> tuple[float, float]:
         return segment_time_range(self.t_start[k], self.s_lo[k], self.s_hi[k])
