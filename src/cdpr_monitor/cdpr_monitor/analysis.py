@@ -497,6 +497,15 @@ def _when(d: dict[str, Any]) -> str:
 def format_text(rec: Recording, summary: dict[str, Any], recert: dict[str, Any] | None = None) -> str:
     """The human-readable report."""
     s = summary
+    out = _text_bag(s) + _text_changes(rec, s) + _text_extremes(s) + _text_alarms(s) + _text_stretches(s)
+    if recert is not None:
+        out.append("")
+        out.append(format_recertify(recert))
+    return "\n".join(out)
+
+
+def _text_bag(s: dict[str, Any]) -> list[str]:
+    """The report's head: the bag, its files and topics, the segments and sequences recorded."""
     out: list[str] = []
     state = "complete" if s["complete"] else "TRUNCATED"
     ns = f" robot namespace {s['namespace']}:" if s.get("namespace") is not None else ""
@@ -528,6 +537,12 @@ def format_text(rec: Recording, summary: dict[str, Any], recert: dict[str, Any] 
         out.append(f"Measurement bounds (winch_state): {s['measurement_bounds']['text']}"
                    + ("; every certificate holds for every history within them" if s["measurement_bounds"]["bounded"]
                       else ""))
+    return out
+
+
+def _text_changes(rec: Recording, s: dict[str, Any]) -> list[str]:
+    """The configuration changes: the table, one line each, and the withdrawals."""
+    out: list[str] = []
     out.append("")
     out.append("Configuration changes (topic configuration_change):")
     out.append("")
@@ -551,6 +566,12 @@ def format_text(rec: Recording, summary: dict[str, Any], recert: dict[str, Any] 
             out.append(f"  segment(s) {seqs} [{w['t_start']:.6f}, {w['t_end']:.6f}] s "
                        f"({'/'.join(w['statuses']) or '?'}), {changes}; revealed by segment {w['revealed_by']}: "
                        f"{w['reason']}")
+    return out
+
+
+def _text_extremes(s: dict[str, Any]) -> list[str]:
+    """The time in each configuration and the smallest certified tension and slack margin."""
+    out: list[str] = []
     out.append("")
     out.append("Time in each configuration:")
     for d in s["time_in_configuration"]:
@@ -571,6 +592,12 @@ def format_text(rec: Recording, summary: dict[str, Any], recert: dict[str, Any] 
         f"{d['cable']}: {_fmt(d['min_tension'], '.1f')} / {_fmt(d['min_slack_margin'], '.3g')}"
         for d in s["per_cable"]))
     out.append("")
+    return out
+
+
+def _text_alarms(s: dict[str, Any]) -> list[str]:
+    """The alarms recorded (the first 50)."""
+    out: list[str] = []
     if s["alarms"]:
         out.append("Alarms (slack_alarm): " + ", ".join(f"{k} {v}" for k, v in s["alarm_counts"].items()))
         for a in s["alarms"][:50]:
@@ -584,6 +611,12 @@ def format_text(rec: Recording, summary: dict[str, Any], recert: dict[str, Any] 
             out.append(f"  ... {len(s['alarms']) - 50} more (see --json / --csv)")
     else:
         out.append("Alarms (slack_alarm): none")
+    return out
+
+
+def _text_stretches(s: dict[str, Any]) -> list[str]:
+    """The uncertain and the near-taut stretches."""
+    out: list[str] = []
     if s["uncertain"]:
         out.append(f"Uncertain stretches (status not FEASIBLE): {len(s['uncertain'])}")
         for u in s["uncertain"]:
@@ -605,10 +638,7 @@ def format_text(rec: Recording, summary: dict[str, Any], recert: dict[str, Any] 
                        f"{u['tolerance']:.3g} m")
     else:
         out.append("Near-taut stretches (status NEAR_TAUT): none")
-    if recert is not None:
-        out.append("")
-        out.append(format_recertify(recert))
-    return "\n".join(out)
+    return out
 
 
 def _fmt(v: float | None, spec: str) -> str:
