@@ -36,6 +36,7 @@ import math
 import os
 import pathlib
 from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -145,92 +146,116 @@ def plot_states(
     if not states:
         raise ValueError("no certified state to plot" + (f" before {t_max:g} s" if t_max is not None else ""))
     stretches = timeline(states, changes)
-    colours = _colours(s.configuration for s in stretches)
-    n = max(s.tension_lo.size for s in states)
-    t0 = states[0].t_start
-    t1 = max(s.t_end for s in states)
-    paths: list[pathlib.Path] = []
     from matplotlib import colormaps
 
-    lines = colormaps["tab10"]
+    run = _Run(states, changes, stretches, _colours(s.configuration for s in stretches),
+               max(s.tension_lo.size for s in states), states[0].t_start, max(s.t_end for s in states),
+               colormaps["tab10"], measured)
+    paths = [_plot_tensions(run, folder / "tensions.png", name)]
+    paths += [_plot_cable(run, k, folder / f"cable_{k + 1}.png") for k in range(run.n)]
+    paths.append(_plot_margins(run, folder / "slack_margins.png", bounds))
+    return paths
 
-    # Fig. 3
+
+@dataclass(frozen=True)
+class _Run:
+    """What the figures of :func:`plot_states` share: the states and changes in the time span,
+    the configuration stretches and their colours, the number of cables ``n``, the span
+    [t0, t1] (s), the cables' line colours (a colormap) and the measurement bounds' title line."""
+
+    states: Sequence[State]
+    changes: Sequence[Change]
+    stretches: Sequence[Stretch]
+    colours: dict[str, Any]
+    n: int
+    t0: float
+    t1: float
+    lines: Any
+    measured: str
+
+
+def _plot_tensions(run: _Run, path: pathlib.Path, name: str) -> pathlib.Path:
+    """Fig. 3: every cable's certified tension over the configuration bands (``name`` in the title)."""
     fig = _figure(9.0, 5.0)
     ax = fig.add_subplot()
-    _bands(ax, stretches, colours)
-    for k in range(n):
-        t, lo = _steps(states, _feasible_value(k, "tension_lo", None))
-        _, hi = _steps(states, _feasible_value(k, "tension_hi", None))
+    _bands(ax, run.stretches, run.colours)
+    for k in range(run.n):
+        t, lo = _steps(run.states, _feasible_value(k, "tension_lo", None))
+        _, hi = _steps(run.states, _feasible_value(k, "tension_hi", None))
         if t.size:
-            ax.fill_between(t, lo, hi, color=lines(k % 10), alpha=0.35, lw=0)
-            ax.plot(t, 0.5 * (lo + hi), color=lines(k % 10), lw=1.2, label=f"cable {k + 1}")
-    for c in changes:
+            ax.fill_between(t, lo, hi, color=run.lines(k % 10), alpha=0.35, lw=0)
+            ax.plot(t, 0.5 * (lo + hi), color=run.lines(k % 10), lw=1.2, label=f"cable {k + 1}")
+    for c in run.changes:
         ax.axvline(c.t_lower, color="k", ls="--", lw=0.7)
-    ax.set_xlim(t0, t1)
+    ax.set_xlim(run.t0, run.t1)
     ax.set_xlabel("time (s)")
     ax.set_ylabel("certified tension (N)")
-    ax.set_title("Cable tensions and taut-cable configuration" + (f" ({name})" if name else "") + measured,
-                 fontsize=10 if measured else None)
+    ax.set_title("Cable tensions and taut-cable configuration" + (f" ({name})" if name else "") + run.measured,
+                 fontsize=10 if run.measured else None)
     ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
-    paths.append(folder / "tensions.png")
-    fig.savefig(paths[-1], dpi=DPI)
+    fig.savefig(path, dpi=DPI)
+    return path
 
-    # Fig. 4, one per cable
-    for k in range(n):
-        fig = _figure(7.0, 3.5)
-        ax = fig.add_subplot()
-        first = True
-        for s in stretches:
-            if not s.certified:
-                ax.axvspan(s.t0, s.t1, color=colours[NOT_CERTIFIED], alpha=0.5, lw=0, zorder=0)
-            elif k + 1 not in s.taut:
-                ax.axvspan(s.t0, s.t1, color="0.8", lw=0, zorder=0, label="slack" if first else None)
-                first = False
-        t, lo = _steps(states, _feasible_value(k, "tension_lo", None))
-        _, hi = _steps(states, _feasible_value(k, "tension_hi", None))
-        if t.size:
-            ax.fill_between(t, lo, hi, color=lines(k % 10), alpha=0.4, lw=0, label="enclosure [lo, hi]")
-            ax.plot(t, lo, color=lines(k % 10), lw=1.0)
-        shown: set[str] = set()
-        for c in changes:  # the message's words: cables_taut / cables_slack of each change
-            what = "became taut" if k + 1 in c.became_taut else "became slack" if k + 1 in c.became_slack else ""
-            if what:
-                ax.axvline(c.t_lower, color="k", ls="--" if what == "became taut" else ":", lw=0.8,
-                           label=f"cable {k + 1} {what}" if what not in shown else None)
-                shown.add(what)
-        ax.set_xlim(t0, t1)
-        ax.set_xlabel("time (s)")
-        ax.set_ylabel(f"tension of cable {k + 1} (N)")
-        ax.set_title(f"Cable {k + 1}: certified tension, slack intervals shaded")
-        ax.legend(loc="best", fontsize=8)
-        paths.append(folder / f"cable_{k + 1}.png")
-        fig.savefig(paths[-1], dpi=DPI)
 
-    # slack margins
+def _plot_cable(run: _Run, k: int, path: pathlib.Path) -> pathlib.Path:
+    """Fig. 4 of the zero-based cable ``k``: its tension enclosure, its slack intervals shaded,
+    the changes at which it became taut or slack."""
+    fig = _figure(7.0, 3.5)
+    ax = fig.add_subplot()
+    first = True
+    for s in run.stretches:
+        if not s.certified:
+            ax.axvspan(s.t0, s.t1, color=run.colours[NOT_CERTIFIED], alpha=0.5, lw=0, zorder=0)
+        elif k + 1 not in s.taut:
+            ax.axvspan(s.t0, s.t1, color="0.8", lw=0, zorder=0, label="slack" if first else None)
+            first = False
+    t, lo = _steps(run.states, _feasible_value(k, "tension_lo", None))
+    _, hi = _steps(run.states, _feasible_value(k, "tension_hi", None))
+    if t.size:
+        ax.fill_between(t, lo, hi, color=run.lines(k % 10), alpha=0.4, lw=0, label="enclosure [lo, hi]")
+        ax.plot(t, lo, color=run.lines(k % 10), lw=1.0)
+    shown: set[str] = set()
+    for c in run.changes:  # the message's words: cables_taut / cables_slack of each change
+        what = "became taut" if k + 1 in c.became_taut else "became slack" if k + 1 in c.became_slack else ""
+        if what:
+            ax.axvline(c.t_lower, color="k", ls="--" if what == "became taut" else ":", lw=0.8,
+                       label=f"cable {k + 1} {what}" if what not in shown else None)
+            shown.add(what)
+    ax.set_xlim(run.t0, run.t1)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel(f"tension of cable {k + 1} (N)")
+    ax.set_title(f"Cable {k + 1}: certified tension, slack intervals shaded")
+    ax.legend(loc="best", fontsize=8)
+    fig.savefig(path, dpi=DPI)
+    return path
+
+
+def _plot_margins(run: _Run, path: pathlib.Path, bounds: MeasurementBounds | None) -> pathlib.Path:
+    """The slack cables' certified margin lower bounds (log scale), with the length error of
+    measured inputs (``bounds``) as a line."""
     fig = _figure(9.0, 4.5)
     ax = fig.add_subplot()
     drawn = False
-    for k in range(n):
-        t, lo = _steps(states, _feasible_value(k, "margin_lo", False))
+    for k in range(run.n):
+        t, lo = _steps(run.states, _feasible_value(k, "margin_lo", False))
         if t.size and np.any(lo > 0):
-            ax.plot(t, np.where(lo > 0, lo, np.nan), color=lines(k % 10), lw=1.2, label=f"cable {k + 1}")
+            ax.plot(t, np.where(lo > 0, lo, np.nan), color=run.lines(k % 10), lw=1.2, label=f"cable {k + 1}")
             drawn = True
-    for c in changes:
+    for c in run.changes:
         ax.axvline(c.t_lower, color="k", ls="--", lw=0.7)
-    if measured and bounds is not None and bounds.length_error > 0:
+    if run.measured and bounds is not None and bounds.length_error > 0:
         ax.axhline(bounds.length_error, color="r", ls=":", lw=1.0,
                    label=f"length error {bounds.length_error:.3g} m")
         drawn = True
     if drawn:
         ax.set_yscale("log")
         ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
-    ax.set_xlim(t0, t1)
+    ax.set_xlim(run.t0, run.t1)
     ax.set_xlabel("time (s)")
     ax.set_ylabel("certified slack margin lower bound (m)")
-    ax.set_title("Slack margins rho - |AB| of the slack cables" + measured, fontsize=10 if measured else None)
-    paths.append(folder / "slack_margins.png")
-    fig.savefig(paths[-1], dpi=DPI)
-    return paths
+    ax.set_title("Slack margins rho - |AB| of the slack cables" + run.measured, fontsize=10 if run.measured else None)
+    fig.savefig(path, dpi=DPI)
+    return path
 
 
 def plot_run(
