@@ -42,7 +42,6 @@ import time
 from collections.abc import Sequence
 from typing import Any
 
-import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
@@ -54,7 +53,6 @@ from cdpr_msgs.msg import CableState, ConfigurationChange, SlackAlarm, WinchStat
 
 from .. import params, runner
 from ..certify import Status, certify_configuration
-from ..interval import format_time
 from ..model import Model
 from ..params import Case
 from ..settings import CERTIFIER
@@ -65,18 +63,17 @@ from ..stream import (
     Plausibility,
     StreamMonitor,
     StreamSettings,
-    WithdrawnVerdict,
     apply,
     missing_gaps,
 )
-from ..tracker import DeclaredStart, SegmentReport, Tracker
+from ..tracker import SegmentReport, Tracker
 from ..winch import WinchSegment
 from . import common
 from .alarms import SlackAlarms
 from .diagnostics import CertifierDiagnostics
 from .forecast_alarms import ForecastAlarms
 from .intake import Intake, RefusedRun
-from .markers import CableMarkers
+from .outcomes import Published, SegmentOutcomes
 from .parameters import parameters_of
 from .runtime import START_ERRORS, one_line
 
@@ -167,8 +164,7 @@ class Certifier(LifecycleNode):
     tracker: Tracker
     stream: StreamMonitor
     n_cables: int
-    _states: common.CableStateBuilder
-    _markers: CableMarkers
+    outcomes: SegmentOutcomes
 
     def __init__(self, **kwargs: object) -> None:
         shared = kwargs.pop("shared_parameters", ())
@@ -241,7 +237,6 @@ class Certifier(LifecycleNode):
         the figures the diagnostics read, over the node's life."""
         self._declared_reported = False  # the check of the declared start was logged and alarmed
         self.declared_faults = 0  # 1 once a declared start was refused (an ERROR fault)
-        self._last_pose: common.MidPose | None = None
         self._last_report: SegmentReport | None = None  # of the last segment given to the tracker
         self.counts: dict[str, int] = {}
         self.processed = 0  # segments the worker finished with (certified, GAP or ignored)
@@ -295,11 +290,9 @@ class Certifier(LifecycleNode):
         self.robot_name = case.robot.name
         # distinct per robot: two robots of one type differ by their namespace
         self.hardware_id = f"{self.robot_name}@{self.get_namespace()}"
-        self._states = common.CableStateBuilder(self.model)
-        self._markers = CableMarkers(self.model)
+        self.outcomes = SegmentOutcomes(self, self.model)
         self.alarms.start(self.n_cables, self.tracker.taut)
         self._declared_reported = False
-        self._last_pose = None
         self._last_report = None
         self.run_complete = None
         self.configured = True
@@ -337,7 +330,7 @@ class Certifier(LifecycleNode):
         """Release the case, the tracker and the stream monitor (configure loads them again)."""
         self.configured = False
         self.lifecycle_state = "unconfigured"
-        del self.case, self.model, self.tracker, self.stream, self._states, self._markers
+        del self.case, self.model, self.tracker, self.stream, self.outcomes
         self.get_logger().info("cleaned up: case and tracker released")
         return TransitionCallbackReturn.SUCCESS
 
@@ -389,7 +382,7 @@ class Certifier(LifecycleNode):
 
     def _publish_diagnostics(self) -> None:
         self.diag_pub.publish(self._diagnostics.message())
-        self._count(common.TOPIC_DIAGNOSTICS)
+        self.count_published(common.TOPIC_DIAGNOSTICS)
 
     def _on_watch_timer(self) -> None:
         """Stall alarm (while active) and publishers of winch_state (executor thread)."""
@@ -509,9 +502,8 @@ class Certifier(LifecycleNode):
 
     def _handle(self, seg: WinchSegment, t_rx: float) -> None:
         """Check one segment against the stream (:class:`StreamMonitor`), then apply the decision
-        (:func:`cdpr_monitor.stream.apply`, as ``--recertify`` does): publish the withdrawal, the
-        GAP states and the report; ``t_rx``: its reception, ``time.time()`` s."""
-        seq = seg.sequence
+        (:func:`cdpr_monitor.stream.apply`, as ``--recertify`` does) and publish what it came to
+        (:class:`~.outcomes.SegmentOutcomes`); ``t_rx``: its reception, ``time.time()`` s."""
         d = self.stream.accept(seg)
         for f in d.faults:
             self._report(f)
@@ -519,53 +511,38 @@ class Certifier(LifecycleNode):
         out = apply(d, seg, self.tracker, self._last_report, self.max_gap_states)
         t1 = time.monotonic()
         self._last_report = out.last
-        if out.withdrawn is not None:
-            self._withdraw(out.withdrawn)
-        for g in out.gaps:
-            self._publish_gap(g.sequence, g.t_start, g.t_end, g.reason)
-        if out.gaps:
-            self.alarms.status(Status.GAP)
-        rep = out.report
-        if rep is None:
-            return
-        if out.error is not None:
-            self.get_logger().error(f"tracker failed on segment {seq}: {out.error!r}")
-        if not self._declared_reported and self.tracker.declared_start is not None:
+        declared = None
+        if out.report is not None and not self._declared_reported and self.tracker.declared_start is not None:
             self._declared_reported = True
-            self._declared_start(self.tracker.declared_start)
-        self._publish_report(rep)
+            declared = self.tracker.declared_start
+        done = self.outcomes.applied(out, seg.sequence, declared, self.last_t_end)
+        self._count_outcome(done)
+        if done.report is not None:
+            self._certified_figures(seg, t_rx, t1 - t0)
+
+    def _count_outcome(self, done: Published) -> None:
+        """The figures of what :meth:`_handle` published (the diagnostics')."""
+        self.gap_states += done.gap_states
+        self.events += done.events
+        if done.withdrawn_changes is not None:
+            self.verdicts_withdrawn += 1
+            self.changes_withdrawn += done.withdrawn_changes
+        if done.refused:
+            self.last_fault = done.refused
+            self.declared_faults += 1
+
+    def _certified_figures(self, seg: WinchSegment, t_rx: float, processing: float) -> None:
+        """A segment certified (its report published now): the latency from its reception
+        ``t_rx`` (``time.time()`` s) and the tracker's ``processing`` time (s)."""
         t_pub = time.time()
         self.certified += 1
-        self.last_sequence = seq
+        self.last_sequence = seg.sequence
         self.last_t_end = seg.end
         self.latency_last = max(0.0, t_pub - t_rx)
         self.latency_max = max(self.latency_max, self.latency_last)
         self.latency_sum += self.latency_last
-        self.processing_max = max(self.processing_max, t1 - t0)
-        self.processing_sum += t1 - t0
-
-    def _withdraw(self, w: WithdrawnVerdict) -> None:
-        """Withdraw the verdict published on segment ``w.sequence`` and the changes published with
-        it (segment ``w.revealed_by`` does not continue it): a Withdrawal and a DATA_FAULT ERROR."""
-        rep, sequence, revealed_by, why = w.report, w.sequence, w.revealed_by, w.reason
-        n = self.n_cables
-        msg = common.withdrawal_msg(rep, sequence, revealed_by, why, n)
-        self.withdrawal_pub.publish(msg)
-        self._count(common.TOPIC_WITHDRAWAL)
-        self.verdicts_withdrawn += 1
-        self.changes_withdrawn += len(msg.changes)
-        what = f"segment {sequence}'s verdict"
-        t = float(rep.t_start) if rep is not None and math.isfinite(rep.t_start) else self.last_t_end
-        if rep is not None:
-            what += f" ({Status(rep.status).name} {common.label(rep.taut, n) if rep.taut else 'no configuration'})"
-            if msg.changes:
-                what += " and its " + "; ".join(
-                    f"{'certified ' if c.certified else ''}change {c.configuration_before or '?'} -> "
-                    f"{c.configuration_after or '?'} in [{format_time(c.t_lower)}, {format_time(c.t_upper)}] s"
-                    for c in msg.changes)
-        text = f"{what} withdrawn: segment {revealed_by} does not continue its data ({why})"
-        self.get_logger().error(text)
-        self._alarm(SlackAlarm.DATA_FAULT, SlackAlarm.ERROR, t, [], text)
+        self.processing_max = max(self.processing_max, processing)
+        self.processing_sum += processing
 
     def _end_of_run(self, seg: WinchSegment) -> None:
         """The run's last segment (``last_segment``) is finished with: report the run complete
@@ -580,7 +557,7 @@ class Certifier(LifecycleNode):
             f"{self.certified} segments certified, {self.gap_states} GAP states, {mon.missing} missing, "
             f"{mon.rejected} rejected since the start; ready for the next run")
         self.diag_pub.publish(self.diagnostics())
-        self._count(common.TOPIC_DIAGNOSTICS)
+        self.count_published(common.TOPIC_DIAGNOSTICS)
 
     def _new_run(self, seg: WinchSegment) -> None:
         """The first segment after a complete run: a new run, certified as by a certifier
@@ -590,24 +567,8 @@ class Certifier(LifecycleNode):
         self._set_initial_configuration()
         self._declared_reported = False
         self.alarms.start(self.n_cables, self.tracker.taut)
-        self._last_pose = None
+        self.outcomes.new_run()
         self.get_logger().info(f"a new run starts at segment {seg.sequence} (t = {seg.start:.6g} s)")
-
-    def _declared_start(self, d: DeclaredStart) -> None:
-        """The declared start's check, before anything of its segment is published: proved
-        (log), not decided (log WARN, VERDICT_UNCERTAIN alarm WARN), or refused (log ERROR,
-        DATA_FAULT alarm ERROR naming the cables, last_fault)."""
-        if d.proved:
-            self.get_logger().info(d.reason)
-            return
-        if not d.refused:
-            self.get_logger().warning(d.reason)
-            self._alarm(SlackAlarm.VERDICT_UNCERTAIN, SlackAlarm.WARN, d.t, common.one_based(d.taut), d.reason)
-            return
-        self.get_logger().error(d.reason)
-        self.last_fault = d.reason
-        self.declared_faults += 1
-        self._alarm(SlackAlarm.DATA_FAULT, SlackAlarm.ERROR, d.t, common.one_based(d.cables), d.reason)
 
     def _report(self, f: Fault) -> None:
         """Log and alarm one stream fault (DATA_FAULT: ERROR, or WARN for restarts / late starts)."""
@@ -663,7 +624,7 @@ class Certifier(LifecycleNode):
         self.alarms.status(Status.GAP)
 
     def _publish_gap(self, seq: int, t_start: float, t_end: float, why: str) -> None:
-        self._publish_state(common.gap_state_msg(seq, t_start, t_end, why))
+        self.outcomes.gap(seq, t_start, t_end, why)
         self.gap_states += 1
 
     @property
@@ -679,29 +640,9 @@ class Certifier(LifecycleNode):
 
     # -- publication -------------------------------------------------------------------------------
     def _publish_report(self, rep: SegmentReport) -> None:
-        n = self.n_cables
-        for ev in rep.events:
-            self.change_pub.publish(common.change_msg(ev, n))
-            self._count(common.TOPIC_CHANGE)
-            self.events += 1
-            self.get_logger().info(
-                f"configuration change in [{format_time(ev.t_lower)}, {format_time(ev.t_upper)}] s: "
-                f"{common.label(ev.before, n)} -> {common.label(ev.after, n) or '?'}"
-            )
-            self.alarms.change(ev)
-        data, mid = self._states.serialize(rep)  # published as bytes (see common, "CDR out")
-        self._publish_state(data)
-        self.alarms.segment(rep)
-        if mid is not None:
-            self._last_pose = mid
-            if rep.sequence % self.pose_every == 0:
-                self.pose_pub.publish(common.pose_stamped_cdr(rep.t_end, mid))
-                self._count(common.TOPIC_POSE)
-        if rep.sequence % self.markers_every == 0 and self._last_pose is not None:
-            last = self._last_pose
-            self.marker_pub.publish(self._markers.update(rep, np.array(last.position), last.rotation_matrix(),
-                                                         certified=mid is not None))
-            self._count(common.TOPIC_MARKERS)
+        """Publish a tracker report (:meth:`.outcomes.SegmentOutcomes.report`), counted."""
+        self.outcomes.report(rep)
+        self.events += len(rep.events)
 
     def _alarm(self, kind: int, severity: int, t: float, cables: list[int], message: str,
                change: tuple[float, float, bool] | None = None) -> None:
@@ -710,13 +651,10 @@ class Certifier(LifecycleNode):
 
     def _publish_alarm(self, msg: SlackAlarm) -> None:
         self.alarm_pub.publish(msg)
-        self._count(common.TOPIC_ALARM)
+        self.count_published(common.TOPIC_ALARM)
 
-    def _publish_state(self, msg: CableState | bytes) -> None:
-        self.state_pub.publish(msg)
-        self._count(common.TOPIC_CABLE_STATE)
-
-    def _count(self, topic: str) -> None:
+    def count_published(self, topic: str) -> None:
+        """One more message published on ``topic`` (any thread)."""
         with self._lock:
             self.counts[topic] = self.counts.get(topic, 0) + 1
 
