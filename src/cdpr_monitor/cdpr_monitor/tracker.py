@@ -58,6 +58,7 @@ import math
 from dataclasses import dataclass, field
 from itertools import combinations
 from math import comb
+from typing import NamedTuple
 
 import numpy as np
 
@@ -198,6 +199,100 @@ class _Undecidable(Exception):
         self.reason = reason
 
 
+class _Location(NamedTuple):
+    """What :meth:`Tracker._locate` found on a failed short step, and where the tracking goes on.
+
+    ``outcome``: None (the step certified in pieces), the description of an uncertain stretch
+    (C still holds at its end, the stretch is not certified), or the located change;
+    ``end`` (s, segment offset): the bracket's end b' (where C was last certified at a point),
+    or after a change followed into its successor, the time the successor was certified."""
+
+    outcome: ConfigurationChange | str | None
+    end: float
+
+
+@dataclass(slots=True)
+class _Walk:
+    """The state of :meth:`Tracker._steps` along one segment: ``s`` (s, segment offset) the time
+    C is followed up to, ``h`` (s) the next step, ``shortest`` (s) the failed step length that is
+    located (-1: not computed yet), ``depth`` the halvings of the current step; what the report
+    gathers (events, status, reasons, the merged verdict, ``subdivisions`` the steps tried); the
+    hole not yet resolved (``stretch_start``, ``pending``: the descriptions of its uncertain
+    parts); rest: ``near_s`` (s ends a near-taut piece), ``near_part`` (a near-taut piece not
+    inside a certified event bracket) and its ``near_reason``."""
+
+    s: float
+    h: float
+    shortest: float
+    near_s: bool
+    events: list[ConfigurationChange] = field(default_factory=list)
+    status: Status = Status.FEASIBLE
+    reasons: list[str] = field(default_factory=list)
+    merged: Verdict | None = None
+    subdivisions: int = 0
+    depth: int = 0
+    stretch_start: float | None = None
+    pending: list[str] = field(default_factory=list)
+    near_reason: str = ""
+    near_part: bool = False
+
+class _BracketEnd(NamedTuple):
+    """The end b' of a change bracket (s, segment offset) and C's verdict at that point."""
+
+    verdict: Verdict
+    b: float
+
+
+class _Bracket(NamedTuple):
+    """A located change of C: certified UNFEASIBLE at b (segment offset, s), certified on
+    [.., lower]; [t_lo, t_hi] the enclosure of the event time (absolute, s, rounded outward);
+    ``certified_before``: C certified as holding up to the bracket (else ``note`` says why not)."""
+
+    t_lo: float
+    t_hi: float
+    lower: float
+    b: float
+    certified_before: bool
+    note: str
+
+
+class _Candidates(NamedTuple):
+    """The successor candidates of a change of one cable (II-H, II-E): its ``cause``, the
+    candidates certified first and the 5-cable ones tried ``later`` (when every first one is
+    certified UNFEASIBLE)."""
+
+    cause: Cause
+    first: list[tuple[int, ...]]
+    later: list[tuple[int, ...]]
+
+
+class _Candidates6And5(NamedTuple):
+    """What :meth:`Tracker._candidates_at` found at one time: the candidates certified FEASIBLE
+    (near enough), those not decided, the distinct FEASIBLE ``branches`` (wide search), every
+    candidate ``tried``, the (distance m, configuration) of FEASIBLE ones beyond the reach
+    (local search), the undecided ones with a float solution (``open_``), the NEAR_TAUT ones."""
+
+    feasible: list[Verdict]
+    undecided: list[tuple[int, ...]]
+    branches: list[Branch]
+    tried: list[tuple[int, ...]]
+    far: list[tuple[float, tuple[int, ...]]]
+    open_: list[Verdict]
+    near: list[Verdict]
+
+
+class _SuccessorSearch(NamedTuple):
+    """What :meth:`Tracker._successor` found: the ``kind`` of successor, the FEASIBLE candidate
+    (or None), the candidates not certified UNFEASIBLE besides it, the segment offset ``s``
+    (s) where they were certified, the descriptions of the FEASIBLE candidates set aside."""
+
+    kind: Successor
+    nxt: Verdict | None
+    others: list[Verdict]
+    s: float
+    aside: list[str]
+
+
 _POINT_CHECK_DEPTH = 4  # halvings with the pose test failing before the point s is tried
 _LONGEST_MOVE = 1e-4  # s: Tracker._locate moves a bracket's end by steps below this (exact segments)
 
@@ -265,7 +360,6 @@ class Tracker:
     # declared start proved FEASIBLE at s = 0, an acquisition, a certified successor)
     _continuous: bool = False
     _step: float = 0.0  # last certified step length (s), carried over segments
-    _stretch_end: float = 0.0
     _work: int = 0  # certifications made for the current segment
     _limit: int | None = None  # the work bound while process() runs (direct calls are unbounded)
     _near_end: bool = False  # the last segment ended with a near-taut piece
@@ -462,22 +556,59 @@ class Tracker:
         if search not in _acq.SEARCHES:
             raise ValueError(f"acquisition search {search!r}: expected one of {', '.join(_acq.SEARCHES)}")
         m = self.model.n_cables
-        cables = list(range(m))
         starts = _acq.start_poses(self.model, self.guess, search, self.settings.acquisition_yaw_step)
         per = len(starts)
         limit = max(1, self.settings.acquisition_limit)
         if self._limit is not None:  # inside process(): within the segment's work bound too
             limit = max(1, min(limit, self._limit - self._work))
         full = (comb(m, 6) + comb(m, 5)) * per <= limit
-        if not full:
-            k = 6
-            while k < m and (comb(k + 1, 6) + comb(k + 1, 5)) * per <= limit:
-                k += 1
-            rho = seg.length_at(s)
-            x = np.asarray(self.guess[:12], dtype=np.float64).reshape(4, 3)
-            attach = np.asarray(self.model.affine_mid) @ x
-            margin = rho - np.linalg.norm(attach - np.asarray(self.model.exit_points), axis=1)
-            cables = sorted(int(c) for c in np.argsort(margin, kind="stable")[:k])
+        cables = list(range(m)) if full else self._nearest_to_taut(seg, s, per, limit)
+        found = self._candidates_at(seg, s, search, cables, starts)
+        scope = "" if full else (
+            f" (only the {len(cables)} cables nearest to taut tried: acquisition_limit {limit}"
+            f" < {(comb(m, 6) + comb(m, 5)) * per} certifications)"
+        )
+        if found.near and not found.feasible and not found.branches:
+            # at rest: no candidate FEASIBLE, some certified NEAR_TAUT
+            rest = self._acquire_at_rest(seg, s, search, found.near, found.open_, found.undecided, cables, full, per,
+                                         len(found.tried), scope)
+            if rest is not None:
+                return rest
+        if search == "local":
+            one = found.feasible[0] if len(found.feasible) == 1 else None
+            chosen = None if one is None or one.box is None else (one.taut, one.z, one.box[:12])
+            many = False
+        else:  # (a NEAR_TAUT solution at the guess besides a FEASIBLE branch: ambiguous too)
+            branches, near = found.branches, found.near
+            chosen = (branches[0].taut, branches[0].z, branches[0].box) if len(branches) == 1 and not near else None
+            many = len(branches) > 1 or bool(branches and near)
+        if chosen is not None:
+            taut, z, box = chosen
+            assert z is not None and box is not None
+            return self._acquired(seg, s, search, taut, z, box, found, cables, full, per, scope)
+        self._not_acquired(seg, s, search, found, many, per, scope)
+        return None
+
+    def _nearest_to_taut(self, seg: WinchSegment, s: float, per: int, limit: int) -> list[int]:
+        """The k cables nearest to taut at the pose guess (smallest float margins
+        ``rho_i - |A_i B_i|`` at segment offset s), k the largest with (C(k, 6) + C(k, 5)) x
+        ``per`` certifications within ``limit``."""
+        m = self.model.n_cables
+        k = 6
+        while k < m and (comb(k + 1, 6) + comb(k + 1, 5)) * per <= limit:
+            k += 1
+        rho = seg.length_at(s)
+        x = np.asarray(self.guess[:12], dtype=np.float64).reshape(4, 3)
+        attach = np.asarray(self.model.affine_mid) @ x
+        margin = rho - np.linalg.norm(attach - np.asarray(self.model.exit_points), axis=1)
+        return sorted(int(c) for c in np.argsort(margin, kind="stable")[:k])
+
+    def _candidates_at(
+        self, seg: WinchSegment, s: float, search: str, cables: list[int], starts: list[np.ndarray]
+    ) -> _Candidates6And5:
+        """Certify the 6-cable configurations of ``cables`` at segment offset s, then (wide
+        search, or none FEASIBLE) the 5-cable ones, from the pose guess and the ``starts``
+        (:class:`_Candidates6And5`)."""
         feasible: list[Verdict] = []
         undecided: list[tuple[int, ...]] = []
         branches: list[Branch] = []
@@ -523,79 +654,77 @@ class Tracker:
                 undecided = [c for c in undecided if not self._excluded(c, self.guess[:12], seg, s)]
             if feasible and search == "local":
                 break
+        return _Candidates6And5(feasible, undecided, branches, tried, far, open_, near)
+
+    def _acquired(
+        self, seg: WinchSegment, s: float, search: str, taut: tuple[int, ...], z: np.ndarray, box: Interval,
+        found: _Candidates6And5, cables: list[int], full: bool, per: int, scope: str,
+    ) -> tuple[int, ...]:
+        """Take ``taut`` (its solution ``z``, certified pose box ``box``) as C from segment offset s
+        (a REACQUIRED change, certified iff unique): its region is stated against every 6- and
+        5-cable configuration of the cables tried."""
         t = seg.start + s
-        labels = ", ".join(configuration_label(v.taut) for v in feasible)
-        scope = "" if full else (
-            f" (only the {len(cables)} cables nearest to taut tried: acquisition_limit {limit}"
-            f" < {(comb(m, 6) + comb(m, 5)) * per} certifications)"
+        others = [c for n in (6, 5) for c in combinations(cables, n)]
+        radius = _acq.uniqueness_radius(self.model, taut, z, seg, s, others, self.settings.successor_radius)
+        orient = _acq.orientation_range(self.model, radius)
+        said = _acq.statement(radius, orient, len(others), search, per, self.settings.acquisition_yaw_step,
+                              scope, len(taut) == 6)
+        self.acquisition_region = AcquisitionRegion(search, len(found.tried), per, box, radius, orient,
+                                                    tuple(found.branches), said)
+        certified = full and not found.undecided and len(found.feasible) == 1
+        why = "re-acquired: the only candidate certified feasible"
+        if found.undecided:
+            why += f"; not unique: {len(found.undecided)} candidates not decided"
+        why += f"; {said}"
+        if found.far:
+            reach = self.settings.acquisition_reach
+            why += (f"; other equilibrium branches beyond acquisition_reach {reach:g} m, not taken: "
+                    + ", ".join(f"{configuration_label(c)} at {d:.3g} m" for d, c in sorted(found.far)[:4]))
+        self.acquisition = ConfigurationChange(
+            t, t, (), taut, Cause.REACQUIRED, -1, certified, why,
+            Successor.UNIQUE if certified else Successor.AMBIGUOUS, tuple(found.undecided[:8]), t,
         )
-        if near and not feasible and not branches:
-            # at rest: no candidate FEASIBLE, some certified NEAR_TAUT
-            rest = self._acquire_at_rest(seg, s, search, near, open_, undecided, cables, full, per, len(tried), scope)
-            if rest is not None:
-                return rest
-        if search == "local":
-            one = feasible[0] if len(feasible) == 1 else None
-            chosen = None if one is None or one.box is None else (one.taut, one.z, one.box[:12])
-            many = False
-        else:  # (a NEAR_TAUT solution at the guess besides a FEASIBLE branch: ambiguous too)
-            chosen = (branches[0].taut, branches[0].z, branches[0].box) if len(branches) == 1 and not near else None
-            many = len(branches) > 1 or bool(branches and near)
-        if chosen is not None:
-            taut, z, box = chosen
-            assert z is not None and box is not None
-            # the region: against every 6- and 5-cable configuration of the cables tried
-            others = [c for n in (6, 5) for c in combinations(cables, n)]
-            radius = _acq.uniqueness_radius(self.model, taut, z, seg, s, others, self.settings.successor_radius)
-            orient = _acq.orientation_range(self.model, radius)
-            said = _acq.statement(radius, orient, len(others), search, per, self.settings.acquisition_yaw_step,
-                                  scope, len(taut) == 6)
-            self.acquisition_region = AcquisitionRegion(search, len(tried), per, box, radius, orient,
-                                                        tuple(branches), said)
-            certified = full and not undecided and len(feasible) == 1
-            why = "re-acquired: the only candidate certified feasible"
-            if undecided:
-                why += f"; not unique: {len(undecided)} candidates not decided"
-            why += f"; {said}"
-            if far:
-                why += (f"; other equilibrium branches beyond acquisition_reach {reach:g} m, not taken: "
-                        + ", ".join(f"{configuration_label(c)} at {d:.3g} m" for d, c in sorted(far)[:4]))
-            self.acquisition = ConfigurationChange(
-                t, t, (), taut, Cause.REACQUIRED, -1, certified, why,
-                Successor.UNIQUE if certified else Successor.AMBIGUOUS, tuple(undecided[:8]), t,
-            )
-            self.taut = taut
-            self.guess = z
-            # C is certified from here on (its uniqueness is the REACQUIRED event's flag)
-            self._continuous = True
-            return self.taut
+        self.taut = taut
+        self.guess = z
+        # C is certified from here on (its uniqueness is the REACQUIRED event's flag)
+        self._continuous = True
+        return self.taut
+
+    def _not_acquired(
+        self, seg: WinchSegment, s: float, search: str, found: _Candidates6And5, many: bool, per: int, scope: str,
+    ) -> None:
+        """No configuration taken at segment offset s (ambiguous, several feasible, or none
+        certified): the REACQUIRED change that says so; the local search carries the pose guess
+        along (:meth:`_follow`)."""
+        t = seg.start + s
+        reach = self.settings.acquisition_reach
+        branches, near, feasible = found.branches, found.near, found.feasible
         if many:
             why = (f"ambiguous: {len(branches)} feasible solutions found by the wide search: "
                    + "; ".join(b.describe() for b in sorted(branches, key=lambda b: b.rotation_deg)[:8])
                    + ("; and certified near-taut at the pose guess: "
                       + ", ".join(configuration_label(v.taut) for v in near) if near else "") + scope)
-            found = tuple(b.taut for b in branches) + tuple(v.taut for v in near)
+            names = tuple(b.taut for b in branches) + tuple(v.taut for v in near)
         else:
+            labels = ", ".join(configuration_label(v.taut) for v in feasible)
             why = (
                 f"several configurations certified feasible: {labels}" if feasible
-                else f"no configuration certified feasible near the pose guess ({len(undecided)} not decided)"
+                else f"no configuration certified feasible near the pose guess ({len(found.undecided)} not decided)"
             ) + scope
-            found = tuple(v.taut for v in feasible)
-        if far:
-            far.sort()
+            names = tuple(v.taut for v in feasible)
+        if found.far:
             why += (f"; certified feasible only farther than acquisition_reach {reach:g} m from the pose guess "
                     "(another equilibrium branch of these lengths, not taken): "
-                    + ", ".join(f"{configuration_label(c)} at {d:.3g} m" for d, c in far[:4]))
+                    + ", ".join(f"{configuration_label(c)} at {d:.3g} m" for d, c in sorted(found.far)[:4]))
         if search == "local" and not feasible:
-            self._follow(open_, guess12)
-        self.acquisition_region = AcquisitionRegion(search, len(tried), per, None, 0.0, 0.0, tuple(branches), why)
+            self._follow(found.open_, np.asarray(self.guess[:12], dtype=np.float64))
+        self.acquisition_region = AcquisitionRegion(search, len(found.tried), per, None, 0.0, 0.0, tuple(branches), why)
         self.acquisition = ConfigurationChange(
             t, t, (), (), Cause.REACQUIRED, -1, False, why,
-            Successor.AMBIGUOUS if found else Successor.NONE_CERTIFIED,
-            found, math.nan,
+            Successor.AMBIGUOUS if names else Successor.NONE_CERTIFIED,
+            names, math.nan,
         )
         self.taut = None
-        return None
 
     def _acquire_at_rest(
         self, seg: WinchSegment, s: float, search: str, near: list[Verdict], open_: list[Verdict],
@@ -738,176 +867,210 @@ class Tracker:
     def _steps(self, seg: WinchSegment, first: Verdict | None) -> SegmentReport:
         """The segment's steps (adaptive halving, change location); ``first``: the
         verdict of the first step [0, min(duration, step)] if it was certified already."""
+        dur = seg.duration
+        walk = self._walk_start(seg)
+        assert self.taut is not None
+        try:
+            while walk.s < dur:
+                end = min(dur, walk.s + walk.h)
+                if first is None:
+                    v = self._certify(self.taut, seg, walk.s, end, self.guess)
+                else:
+                    v, first = first, None
+                walk.subdivisions += 1
+                if v.status == Status.FEASIBLE:
+                    self._certified_step(walk, v, end)
+                    continue
+                if v.status == Status.OVERCONSTRAINED:
+                    return self._lost(seg, walk.s, Status.OVERCONSTRAINED, v.reason, walk.events, walk.subdivisions)
+                if seg.bounded and walk.s == 0.0 and end == dur and self._prev_uncertain:
+                    self._check_decidable(seg)
+                if walk.shortest < 0.0:
+                    walk.shortest = 16.0 * self._epsilon(seg)
+                short = end - walk.s <= walk.shortest or walk.depth >= self.settings.max_depth
+                if v.status == Status.NEAR_TAUT and walk.near_s:
+                    self._near_taut_step(walk, v, end)
+                    continue
+                if walk.depth == _POINT_CHECK_DEPTH and v.box is None:
+                    self._check_pose_at(seg, walk.s)
+                if not short:
+                    walk.h = 0.5 * (end - walk.s)
+                    walk.depth += 1
+                    continue
+                # [s, end] is shorter than epsilon (or halved max_depth times) and
+                # not certified: locate the change
+                walk.depth = 0
+                lost = self._located(seg, walk, end)
+                if lost is not None:
+                    return lost
+        except (WorkBoundReached, _PoseLost, _Undecidable) as stop:
+            self._stopped(seg, walk, stop)
+        return self._segment_report(seg, walk)
+
+    def _walk_start(self, seg: WinchSegment) -> _Walk:
+        """The walk along ``seg`` from s = 0, with the step carried over from the last segment."""
+        dur = seg.duration
+        h = self._step if self._step > 0.0 else dur
+        if seg.bounded and h < 1e-2 * dur:
+            h = dur  # (a step left tiny by an undecidable stretch: halving down is cheaper than growing)
         # a failed step this short is located; with measurement bounds from 16 epsilon on (the
         # certified steps shrink geometrically towards an undecidable stretch: stop early),
         # computed on the first failure (-1: not yet)
         shortest = self.settings.epsilon if not seg.bounded else -1.0
-        dur = seg.duration
-        s = 0.0
-        h = self._step if self._step > 0.0 else dur
-        if seg.bounded and h < 1e-2 * dur:
-            h = dur  # (a step left tiny by an undecidable stretch: halving down is cheaper than growing)
-        events: list[ConfigurationChange] = []
-        status = Status.FEASIBLE
-        reasons: list[str] = []
-        merged: Verdict | None = None
-        subdivisions = 0
-        depth = 0  # halvings of the current step
-        stretch_start: float | None = None  # start of a hole (uncertain or near-taut) not yet resolved
-        pending: list[str] = []  # descriptions of its uncertain parts
-        near_s = self._near_end  # s ends a near-taut piece
-        near_reason = ""
-        near_part = False  # a near-taut piece not inside a certified event bracket
+        return _Walk(s=0.0, h=h, shortest=shortest, near_s=self._near_end)
+
+    def _certified_step(self, walk: _Walk, v: Verdict, end: float) -> None:
+        """C certified FEASIBLE on [s, end]: go on from end with a grown step."""
+        assert v.z is not None
+        self.guess = v.z
+        walk.merged = _merge(walk.merged, v)
+        walk.s = end
+        walk.h = _growth(v) * walk.h
+        self._step = walk.h  # the next segment starts with the grown step
+        walk.near_s = False
+        walk.depth = 0
+
+    def _near_taut_step(self, walk: _Walk, v: Verdict, end: float) -> None:
+        """At rest (after a near-taut piece): accept [s, end] as near-taut, one certification
+        per step as in motion.  A margin that really crosses 0 leaves [-delta, delta] and is
+        located as usual; the bracket of that change starts at the near-taut stretch in any case."""
+        assert v.z is not None
+        if walk.stretch_start is None:
+            walk.stretch_start = walk.s
+        walk.merged = _merge(walk.merged, v)
+        walk.near_reason = v.reason
+        walk.near_part = True
+        self.guess = v.z
+        walk.s = end
+        walk.h = 2.0 * walk.h
+        self._step = walk.h
+        walk.depth = 0
+
+    def _check_decidable(self, seg: WinchSegment) -> None:
+        """Measured input after an UNCERTAIN segment (an undecided stretch): if C is not
+        decided at the segment's end either (neither certified nor violated), the stretch goes
+        on; halving cannot decide more than the bounds allow, so the segment is reported
+        UNCERTAIN at once (raises :class:`_Undecidable`)."""
         assert self.taut is not None
-        try:
-            while s < dur:
-                end = min(dur, s + h)
-                if first is None:
-                    v = self._certify(self.taut, seg, s, end, self.guess)
-                else:
-                    v, first = first, None
-                subdivisions += 1
-                if v.status == Status.FEASIBLE:
-                    assert v.z is not None
-                    self.guess = v.z
-                    merged = _merge(merged, v)
-                    s = end
-                    h = _growth(v) * h
-                    self._step = h  # the next segment starts with the grown step
-                    near_s = False
-                    depth = 0
-                    continue
-                if v.status == Status.OVERCONSTRAINED:
-                    return self._lost(seg, s, Status.OVERCONSTRAINED, v.reason, events, subdivisions)
-                if seg.bounded and s == 0.0 and end == dur and self._prev_uncertain:
-                    # measured input after an UNCERTAIN segment (an undecided stretch): if C is
-                    # not decided at the segment's end either (neither certified nor
-                    # violated), the stretch goes on; halving cannot decide more than the
-                    # bounds allow, so report the segment UNCERTAIN at once
-                    pt = self._certify(self.taut, seg, dur, dur, self.guess)
-                    if pt.status not in (Status.FEASIBLE, Status.NEAR_TAUT, Status.UNFEASIBLE,
-                                         Status.OVERCONSTRAINED):
-                        raise _Undecidable(
-                            f"not decided at t = {format_time(seg.end)} s either under the measurement bounds "
-                            f"({pt.reason})")
-                if shortest < 0.0:
-                    shortest = 16.0 * self._epsilon(seg)
-                short = end - s <= shortest or depth >= self.settings.max_depth
-                if v.status == Status.NEAR_TAUT and near_s:
-                    # at rest (after a near-taut piece): accept [s, end] as near-taut, one
-                    # certification per step as in motion.  A margin that really crosses 0
-                    # leaves [-delta, delta] and is located as usual; the bracket of that
-                    # change starts at the near-taut stretch in any case
-                    assert v.z is not None
-                    if stretch_start is None:
-                        stretch_start = s
-                    merged = _merge(merged, v)
-                    near_reason = v.reason
-                    near_part = True
-                    self.guess = v.z
-                    s = end
-                    h = 2.0 * h
-                    self._step = h
-                    depth = 0
-                    continue
-                if depth == _POINT_CHECK_DEPTH and v.box is None:
-                    # after repeated failures of the pose test: if C's pose cannot be
-                    # certified even at the single time s, no shorter step can certify
-                    # it (hostile data: absurd lengths or velocities); stop here
-                    pt = self._certify(self.taut, seg, s, s, self.guess)
-                    if pt.box is None:
-                        raise _PoseLost(s, pt.reason)
-                if not short:
-                    h = 0.5 * (end - s)
-                    depth += 1
-                    continue
-                # [s, end] is shorter than epsilon (or halved max_depth times) and
-                # not certified: locate the change
-                depth = 0
-                outcome = self._locate(seg, s, end, stretch_start)
-                if outcome is None:  # [s, end] certified in pieces
-                    merged = None
-                    s = end
-                    continue
-                if isinstance(outcome, ConfigurationChange):
-                    events.append(outcome)
-                    if outcome.certified:
-                        pending.clear()  # the uncertain stretch lies inside the certified bracket
-                        near_part = False  # so does a near-taut one
-                    else:
-                        status = worse(status, Status.UNCERTAIN)
-                        reasons += pending + [outcome.reason]
-                        pending.clear()
-                    stretch_start = None
-                    near_s = False
-                    if not outcome.after:
-                        st = _LOST_STATUS[outcome.successor]
-                        return self._lost(seg, self._stretch_end, st, outcome.reason, events, subdivisions)
-                    if self._continuous:  # set by _locate with the successor
-                        self.hole_since = None
-                    merged = None
-                    s = self._stretch_end
-                    h = dur - s
-                else:
-                    # tangential contact or rounding limit: C still holds at the stretch
-                    # end, but the stretch is not certified.  If a change follows in this
-                    # segment, its bracket starts at the stretch (and stays certified);
-                    # otherwise the stretch is reported UNCERTAIN.
-                    if stretch_start is None:
-                        stretch_start = s
-                    b = self._stretch_end
-                    w = self._certify(self.taut, seg, s, b, self.guess)
-                    if w.status == Status.NEAR_TAUT:
-                        # the stretch is near-taut as a whole; it enters rest if C is
-                        # still near-taut at its end (else a tangential contact)
-                        merged = _merge(merged, w)
-                        near_reason = w.reason
-                        near_part = True
-                        near_s = self._certify(self.taut, seg, b, b, self.guess).status == Status.NEAR_TAUT
-                    else:
-                        pending.append(outcome)
-                        merged = None  # the verdict covers only certified time after the stretch
-                        near_s = False
-                    s = b
-                    h = dur - s
-        except (WorkBoundReached, _PoseLost, _Undecidable) as stop:
-            # nothing is certified from s on: report it, keep C (not continuous any more)
+        pt = self._certify(self.taut, seg, seg.duration, seg.duration, self.guess)
+        if pt.status not in (Status.FEASIBLE, Status.NEAR_TAUT, Status.UNFEASIBLE, Status.OVERCONSTRAINED):
+            raise _Undecidable(
+                f"not decided at t = {format_time(seg.end)} s either under the measurement bounds ({pt.reason})")
+
+    def _check_pose_at(self, seg: WinchSegment, s: float) -> None:
+        """After repeated failures of the pose test: if C's pose cannot be certified even at
+        the single time s, no shorter step can certify it (hostile data: absurd lengths or
+        velocities); stop here (raises :class:`_PoseLost`)."""
+        assert self.taut is not None
+        pt = self._certify(self.taut, seg, s, s, self.guess)
+        if pt.box is None:
+            raise _PoseLost(s, pt.reason)
+
+    def _located(self, seg: WinchSegment, walk: _Walk, end: float) -> SegmentReport | None:
+        """Locate the change on the failed short step [s, end] (:meth:`_locate`) and go on after
+        it; the segment's report when the change leaves the tracker without a configuration."""
+        outcome, after = self._locate(seg, walk.s, end, walk.stretch_start)
+        if outcome is None:  # [s, end] certified in pieces
+            walk.merged = None
+            walk.s = end
+            return None
+        if isinstance(outcome, ConfigurationChange):
+            return self._after_change(seg, walk, outcome, after)
+        self._after_stretch(seg, walk, outcome, after)
+        return None
+
+    def _after_change(
+        self, seg: WinchSegment, walk: _Walk, change: ConfigurationChange, after: float
+    ) -> SegmentReport | None:
+        """A located change: the walk goes on at ``after`` in the successor (set by
+        :meth:`_locate`), or, without one, the segment ends there (its report)."""
+        walk.events.append(change)
+        if change.certified:
+            walk.pending.clear()  # the uncertain stretch lies inside the certified bracket
+            walk.near_part = False  # so does a near-taut one
+        else:
+            walk.status = worse(walk.status, Status.UNCERTAIN)
+            walk.reasons += walk.pending + [change.reason]
+            walk.pending.clear()
+        walk.stretch_start = None
+        walk.near_s = False
+        if not change.after:
+            return self._lost(seg, after, _LOST_STATUS[change.successor], change.reason, walk.events,
+                              walk.subdivisions)
+        if self._continuous:  # set by _locate with the successor
+            self.hole_since = None
+        walk.merged = None
+        walk.s = after
+        walk.h = seg.duration - after
+        return None
+
+    def _after_stretch(self, seg: WinchSegment, walk: _Walk, reason: str, b: float) -> None:
+        """Tangential contact or rounding limit: C still holds at the stretch end b, but the
+        stretch is not certified.  If a change follows in this segment, its bracket starts at
+        the stretch (and stays certified); otherwise the stretch is reported UNCERTAIN, or
+        NEAR_TAUT when it is near-taut as a whole."""
+        assert self.taut is not None
+        if walk.stretch_start is None:
+            walk.stretch_start = walk.s
+        w = self._certify(self.taut, seg, walk.s, b, self.guess)
+        if w.status == Status.NEAR_TAUT:
+            # the stretch is near-taut as a whole; it enters rest if C is
+            # still near-taut at its end (else a tangential contact)
+            walk.merged = _merge(walk.merged, w)
+            walk.near_reason = w.reason
+            walk.near_part = True
+            walk.near_s = self._certify(self.taut, seg, b, b, self.guess).status == Status.NEAR_TAUT
+        else:
+            walk.pending.append(reason)
+            walk.merged = None  # the verdict covers only certified time after the stretch
+            walk.near_s = False
+        walk.s = b
+        walk.h = seg.duration - b
+
+    def _stopped(self, seg: WinchSegment, walk: _Walk, stop: Exception) -> None:
+        """Nothing is certified from s on (work bound, pose lost, undecidable): report it, keep
+        C (not continuous any more)."""
+        walk.status = worse(walk.status, Status.UNCERTAIN)
+        if walk.stretch_start is None:
+            walk.stretch_start = walk.s
+        assert self.taut is not None
+        if isinstance(stop, WorkBoundReached):
+            self._bound_reached(seg)
+            why = f"work bound of {self.settings.max_certifications} certifications reached"
+        elif isinstance(stop, _PoseLost):
+            why = f"pose not certified at t = {format_time(seg.start + stop.s)} s itself ({stop.reason})"
+        else:
+            assert isinstance(stop, _Undecidable)
+            why = stop.reason
+        walk.reasons += walk.pending + [
+            f"{why}: configuration {configuration_label(self.taut)} not certified on "
+            f"[{format_time(_down(seg.start + walk.s))}, {format_time(seg.end)}] s"
+        ]
+        walk.pending.clear()
+        walk.near_s = False
+        self._step = 0.0
+
+    def _segment_report(self, seg: WinchSegment, walk: _Walk) -> SegmentReport:
+        """The report of a segment walked to its end; C's continuity and rest carried over."""
+        status, reasons = walk.status, walk.reasons
+        if walk.pending:
             status = worse(status, Status.UNCERTAIN)
-            if stretch_start is None:
-                stretch_start = s
-            assert self.taut is not None
-            if isinstance(stop, WorkBoundReached):
-                self._bound_reached(seg)
-                why = f"work bound of {self.settings.max_certifications} certifications reached"
-            elif isinstance(stop, _PoseLost):
-                why = f"pose not certified at t = {format_time(seg.start + stop.s)} s itself ({stop.reason})"
-            else:
-                why = stop.reason
-            reasons += pending + [
-                f"{why}: configuration {configuration_label(self.taut)} not certified on "
-                f"[{format_time(_down(seg.start + s))}, {format_time(seg.end)}] s"
-            ]
-            pending.clear()
-            near_s = False
-            self._step = 0.0
-        if pending:
-            status = worse(status, Status.UNCERTAIN)
-            reasons += pending
-        if near_part:
+            reasons += walk.pending
+        if walk.near_part:
             status = worse(status, Status.NEAR_TAUT)
-        if stretch_start is not None:
+        if walk.stretch_start is not None:
             self._continuous = False
             if self.hole_since is None:
-                self.hole_since = _down(seg.start + stretch_start)
-        self._near_end = near_s
+                self.hole_since = _down(seg.start + walk.stretch_start)
+        self._near_end = walk.near_s
         if status == Status.NEAR_TAUT:
             self._rest_taut = self.taut
         self._prev_uncertain = status == Status.UNCERTAIN
         if status == Status.NEAR_TAUT and not reasons:
-            reasons.append(near_reason)
+            reasons.append(walk.near_reason)
         return SegmentReport(
-            seg.sequence, seg.start, seg.end, status, self.taut, merged, tuple(events),
-            subdivisions, "; ".join(reasons), self._work,
+            seg.sequence, seg.start, seg.end, status, self.taut, walk.merged, tuple(walk.events),
+            walk.subdivisions, "; ".join(reasons), self._work,
             self.settings.near_taut if status == Status.NEAR_TAUT else 0.0,
         )
 
@@ -933,9 +1096,7 @@ class Tracker:
             return False
         return self._certify_pieces(seg, a, m, depth - 1) and self._certify_pieces(seg, m, b, depth - 1)
 
-    def _locate(
-        self, seg: WinchSegment, a: float, b: float, since: float | None = None
-    ) -> ConfigurationChange | str | None:
+    def _locate(self, seg: WinchSegment, a: float, b: float, since: float | None = None) -> _Location:
         """C holds on [.., a] (certified) but is not certified on [a, b], b - a <= eps.
 
         The end of the bracket moves forward (steps eps, 2 eps, 4 eps, ...) while C
@@ -943,142 +1104,128 @@ class Tracker:
         point); it stops where C is certified UNFEASIBLE (a change in (a, b']) or
         FEASIBLE (no change located: an uncertain stretch [a, b']).  The steps stop growing
         at 1e-4 s, or for a segment with measurement bounds (whose uncertain stretches can
-        last long) at the segment's duration.
+        last long) at the segment's duration.  Returns what was found and where the tracking
+        goes on (:class:`_Location`).
         """
         assert self.taut is not None
         taut = self.taut
-        eps = self._epsilon(seg)
-        step = eps
-        longest = seg.duration if seg.bounded else _LONGEST_MOVE
         lower = a if since is None else since  # C certified on [.., lower]
         t_lo = _down(seg.start + lower)
         if not self._continuous and self.hole_since is not None:
             # C was not certified on a hole since the last change: the change may lie in it
             t_lo = min(t_lo, self.hole_since)
+        p, b = self._bracket_end(seg, b)
+        t_hi = _up(seg.start + b)
+        if p.status == Status.FEASIBLE and self._certify_pieces(seg, a, b, 12):
+            # near a crossing just after b the margin's enclosure over [a, b] can
+            # straddle 0 while both ends are certified: shorter pieces certify it
+            return _Location(None, b)
+        if p.status == Status.FEASIBLE:
+            return _Location(
+                f"[{format_time(t_lo)}, {format_time(t_hi)}] s: configuration {configuration_label(taut)} not "
+                "certified (tangential contact or rounding limit), feasible at both ends", b,
+            )
+        if p.status != Status.UNFEASIBLE:
+            return _Location(
+                f"[{format_time(t_lo)}, {format_time(t_hi)}] s: configuration {configuration_label(taut)} "
+                f"uncertain ({p.reason})", b,
+            )
+        return self._change(seg, p, _Bracket(t_lo, t_hi, lower, b, *self._certified_before(seg, p, lower, b)))
+
+    def _bracket_end(self, seg: WinchSegment, b: float) -> _BracketEnd:
+        """C at the point b, and, while it is uncertain (or near-taut) there, at points moved on by
+        eps, 2 eps, 4 eps, ... (up to 1e-4 s, or the segment's duration for a bounded segment)."""
+        assert self.taut is not None
+        taut = self.taut
+        step = self._epsilon(seg)
+        longest = seg.duration if seg.bounded else _LONGEST_MOVE
         p = self._certify(taut, seg, b, b, self.guess)
         while p.status in (Status.UNCERTAIN, Status.NEAR_TAUT) and b < seg.duration and step < longest:
             b = min(seg.duration, b + step)
             step *= 2.0
             p = self._certify(taut, seg, b, b, self.guess)
-        t_hi = _up(seg.start + b)
-        self._stretch_end = b
-        if p.status == Status.FEASIBLE and self._certify_pieces(seg, a, b, 12):
-            # near a crossing just after b the margin's enclosure over [a, b] can
-            # straddle 0 while both ends are certified: shorter pieces certify it
-            return None
-        if p.status == Status.FEASIBLE:
-            return (
-                f"[{format_time(t_lo)}, {format_time(t_hi)}] s: configuration {configuration_label(taut)} not "
-                "certified (tangential contact or rounding limit), feasible at both ends"
-            )
-        if p.status != Status.UNFEASIBLE:
-            return (
-                f"[{format_time(t_lo)}, {format_time(t_hi)}] s: configuration {configuration_label(taut)} "
-                f"uncertain ({p.reason})"
-            )
-        certified_before = self._continuous
-        note = "" if certified_before else "configuration not certified on a stretch before the change"
-        if certified_before and len(p.violated) == 1:
+        return _BracketEnd(p, b)
+
+    def _certified_before(self, seg: WinchSegment, p: Verdict, lower: float, b: float) -> tuple[bool, str]:
+        """Whether the change C certified UNFEASIBLE at b (``p``) is certified as the first one
+        after ``lower``, and the note when it is not: C continuous up to ``lower``, and, with one
+        violated cable, every other cable's sign certified over the whole bracket [lower, b]."""
+        assert self.taut is not None
+        if not self._continuous:
+            return False, "configuration not certified on a stretch before the change"
+        if len(p.violated) == 1:
             # every other cable must keep its certified sign over the whole bracket,
             # or the cable named as the cause might not be the first to change
-            w = self._certify(taut, seg, lower, b, self.guess)
+            w = self._certify(self.taut, seg, lower, b, self.guess)
             undecided = set(w.violated) | set(w.straddling)
             if w.box is None or not undecided <= set(p.violated):
-                certified_before = False
-                note = "other cables not decided over the event bracket"
-        gained = [c for c in p.violated if c not in taut]
-        lost = [c for c in p.violated if c in taut]
+                return False, "other cables not decided over the event bracket"
+        return True, ""
+
+    def _change(self, seg: WinchSegment, p: Verdict, br: _Bracket) -> _Location:
+        """The change of C located in the bracket ``br`` (C certified UNFEASIBLE at its end,
+        ``p``): simultaneous (several cables violated), or the change of the one violated cable
+        to the successor :meth:`_successor` finds (II-H)."""
+        assert self.taut is not None
+        taut = self.taut
         if len(p.violated) != 1:
-            return ConfigurationChange(
-                t_lo, t_hi, taut, (), Cause.UNKNOWN, -1, False,
+            return _Location(ConfigurationChange(
+                br.t_lo, br.t_hi, taut, (), Cause.UNKNOWN, -1, False,
                 f"simultaneous changes of cables {[c + 1 for c in p.violated]} within "
-                f"[{format_time(t_lo)}, {format_time(t_hi)}] s (overconstrained time interval)",
+                f"[{format_time(br.t_lo)}, {format_time(br.t_hi)}] s (overconstrained time interval)",
                 Successor.SIMULTANEOUS,
-            )
-        if gained:
-            j = gained[0]
-            cause = Cause.CABLE_BECAME_TAUT
-            base = tuple(sorted(taut + (j,)))
-            cands = [tuple(c for c in base if c != k) for k in taut]
-            if len(base) <= 6:
-                cands.insert(0, base)
-            # II-E: then 5-cable successors, when every 6-cable one is certified UNFEASIBLE
-            later: list[tuple[int, ...]] = [c for c in combinations(base, 5) if j in c] if len(taut) == 6 else []
-        else:
-            j = lost[0]
-            cause = Cause.TENSION_REACHED_ZERO
-            cands = [tuple(c for c in taut if c != j)]
-            later = []
+            ), br.b)
+        j = p.violated[0]
+        cause, cands, later = _successor_candidates(taut, j)
         assert p.z is not None
-        kind, nxt, others, s_succ, aside = self._successor(taut, j, cands, later, seg, b, p.z[:12])
-        t_succ = seg.start + s_succ
-        names = tuple(v.taut for v in others)
-        aside_note = "not counted as successors: " + "; ".join(aside) if aside else ""
-        if aside:
+        found = self._successor(taut, j, cands, later, seg, br.b, p.z[:12])
+        aside_note = "not counted as successors: " + "; ".join(found.aside) if found.aside else ""
+        note = br.note
+        if found.aside:
             note = (note + "; " if note else "") + aside_note
-        if kind == Successor.UNIQUE:
-            assert nxt is not None and nxt.z is not None
-            self.taut = nxt.taut
-            self.guess = nxt.z
-            self._continuous = True
-            self._stretch_end = s_succ
-            if s_succ > b:
+        if found.kind == Successor.UNIQUE or (found.kind == Successor.AMBIGUOUS and found.nxt is not None):
+            return self._follow_successor(found, taut, j, cause, br, note, aside_note, seg.start)
+        return _Location(_no_successor(found, taut, j, cause, cands + later, br, note, aside_note, seg.start), br.b)
+
+    def _follow_successor(
+        self, found: _SuccessorSearch, taut: tuple[int, ...], j: int, cause: Cause, br: _Bracket, note: str,
+        aside_note: str, start: float,
+    ) -> _Location:
+        """Go on in the successor C' certified FEASIBLE at ``found.s`` (UNIQUE: the certified
+        change; AMBIGUOUS: others not excluded, followed uncertified): C' is certified from
+        there on (the ambiguity is the event's)."""
+        nxt = found.nxt
+        assert nxt is not None and nxt.z is not None
+        self.taut = nxt.taut
+        self.guess = nxt.z
+        self._continuous = True
+        s_succ = found.s
+        t_succ = start + s_succ
+        if found.kind == Successor.UNIQUE:
+            if s_succ > br.b:
                 note = (note + "; " if note else "") + (
                     f"successor certified at t = {format_time(t_succ)} s, cable {j + 1} alone undecided "
                     "in between (II-H)"
                 )
-            return ConfigurationChange(
-                t_lo, t_hi, taut, nxt.taut, cause, j, certified_before, note, kind, (), t_succ,
-            )
+            return _Location(ConfigurationChange(
+                br.t_lo, br.t_hi, taut, nxt.taut, cause, j, br.certified_before, note, found.kind, (), t_succ,
+            ), s_succ)
+        names = tuple(v.taut for v in found.others)
         labels = ", ".join(configuration_label(c) for c in names)
-        if kind == Successor.NO_QUASI_STATIC and not certified_before:
-            # C not certified up to the bracket: other changes may have happened in the
-            # hole, the candidates of C need not hold the successor: nothing is claimed
-            return ConfigurationChange(
-                t_lo, t_hi, taut, (), cause, j, False,
-                f"no successor among the candidates of {configuration_label(taut)} (all certified "
-                f"unfeasible at t = {format_time(t_succ)} s), but {note}: not a certified end of the "
-                "quasi-static regime",
-                Successor.NONE_CERTIFIED,
-            )
-        if kind == Successor.NO_QUASI_STATIC:
-            tried = ", ".join(configuration_label(c) for c in cands + later)
-            return ConfigurationChange(
-                t_lo, t_hi, taut, (), Cause.QUASI_STATIC_END, j, True,
-                f"no quasi-static successor near the pose: every candidate ({tried}) certified "
-                f"unfeasible at t = {format_time(t_succ)} s; the platform leaves the quasi-static regime",
-                kind,
-            )
-        if kind == Successor.AMBIGUOUS and nxt is not None:
-            # one candidate feasible, others not excluded: follow it, uncertified
-            assert nxt.z is not None
-            self.taut = nxt.taut
-            self.guess = nxt.z
-            self._continuous = True  # C' certified from s_succ on (the ambiguity is this event's)
-            self._stretch_end = s_succ
-            return ConfigurationChange(
-                t_lo, t_hi, taut, nxt.taut, cause, j, False,
-                f"successor ambiguous: {configuration_label(nxt.taut)} certified feasible at "
-                f"t = {format_time(t_succ)} s, "
-                + (f"not excluded: {labels}" if labels else "other cables not certified in between")
-                + (f"; {aside_note}" if aside else ""),
-                kind, names, t_succ,
-            )
-        if kind == Successor.AMBIGUOUS:
-            why = f"successor ambiguous: several configurations certified feasible: {labels}"
-        else:
-            why = (
-                f"no successor configuration certified feasible up to t = {format_time(t_succ)} s"
-                + (f" (not decided: {labels})" if labels else "")
-            )
-        if aside:
-            why += f"; {aside_note}"
-        return ConfigurationChange(t_lo, t_hi, taut, (), cause, j, False, why, kind, names)
+        return _Location(ConfigurationChange(
+            br.t_lo, br.t_hi, taut, nxt.taut, cause, j, False,
+            f"successor ambiguous: {configuration_label(nxt.taut)} certified feasible at "
+            f"t = {format_time(t_succ)} s, "
+            + (f"not excluded: {labels}" if labels else "other cables not certified in between")
+            + (f"; {aside_note}" if found.aside else ""),
+            found.kind, names, t_succ,
+        ), s_succ)
+
 
     def _successor(
         self, taut: tuple[int, ...], j: int, cands: list[tuple[int, ...]], later: list[tuple[int, ...]],
         seg: WinchSegment, b: float, guess: np.ndarray,
-    ) -> tuple[Successor, Verdict | None, list[Verdict], float, list[str]]:
+    ) -> _SuccessorSearch:
         """The successor of C = ``taut`` after the change of cable j located in (a, b].
 
         Every candidate is certified at the single time s = b + successor_probe, then,
@@ -1098,8 +1245,8 @@ class Tracker:
         the float second-order test (:func:`~cdpr_monitor.statics.stability_float`).  One set
         aside is named (``aside``), neither counted as a competing successor nor followed;
         it still prevents a NO_QUASI_STATIC outcome (it is then an undecided candidate).
-        Returns (kind, the feasible candidate or None, the candidates not certified
-        UNFEASIBLE besides it, s, the descriptions of those set aside)."""
+        Returns (:class:`_SuccessorSearch`) the kind, the feasible candidate or None, the
+        candidates not certified UNFEASIBLE besides it, s, the descriptions of those set aside."""
         eps = self.settings.epsilon
         end = min(seg.duration, b + max(self.settings.successor_window, self.settings.successor_probe))
         s = min(seg.duration, b + self.settings.successor_probe)
@@ -1128,16 +1275,16 @@ class Tracker:
             if len(feas) == 1 and not open_:
                 changed = (set(taut) ^ set(feas[0].taut)) | {j}
                 if s == b or self._unchanged(feas[0].taut, seg, b, s, changed, guess, 6):
-                    return Successor.UNIQUE, feas[0], [], s, aside
+                    return _SuccessorSearch(Successor.UNIQUE, feas[0], [], s, aside)
             if len(feas) > 1:
-                return Successor.AMBIGUOUS, None, feas + open_, s, aside
+                return _SuccessorSearch(Successor.AMBIGUOUS, None, feas + open_, s, aside)
             if not feas and not open_ and not far:
-                return Successor.NO_QUASI_STATIC, None, [], s, aside
+                return _SuccessorSearch(Successor.NO_QUASI_STATIC, None, [], s, aside)
             kind = Successor.AMBIGUOUS if feas else Successor.NONE_CERTIFIED
             nxt = feas[0] if feas else None
             others = open_ if feas else open_ + far
             if s >= end:
-                return kind, nxt, others, s, aside
+                return _SuccessorSearch(kind, nxt, others, s, aside)
             s = min(end, b + step)
             step *= 4.0
 
@@ -1227,6 +1374,63 @@ def _distance(v: Verdict, x: np.ndarray) -> float:
         return float(np.max(np.maximum(np.abs(np.asarray(b.lo) - x), np.abs(np.asarray(b.hi) - x))))
     assert v.z is not None
     return float(np.max(np.abs(np.asarray(v.z[:12]) - x)))
+
+
+def _successor_candidates(taut: tuple[int, ...], j: int) -> _Candidates:
+    """The candidates for the configuration after cable j changed in C = ``taut`` (II-H): a
+    gained cable (j slack in C: CABLE_BECAME_TAUT): C plus j if it has at most 6 cables, then C
+    plus j minus each cable of C, and, when C has 6 cables, the 5-cable ones with j, tried later
+    (II-E); a lost cable (TENSION_REACHED_ZERO): C minus j."""
+    if j not in taut:
+        base = tuple(sorted(taut + (j,)))
+        cands = [tuple(c for c in base if c != k) for k in taut]
+        if len(base) <= 6:
+            cands.insert(0, base)
+        # II-E: then 5-cable successors, when every 6-cable one is certified UNFEASIBLE
+        later: list[tuple[int, ...]] = [c for c in combinations(base, 5) if j in c] if len(taut) == 6 else []
+        return _Candidates(Cause.CABLE_BECAME_TAUT, cands, later)
+    return _Candidates(Cause.TENSION_REACHED_ZERO, [tuple(c for c in taut if c != j)], [])
+
+
+def _no_successor(
+    found: _SuccessorSearch, taut: tuple[int, ...], j: int, cause: Cause, tried: list[tuple[int, ...]],
+    br: _Bracket, note: str, aside_note: str, start: float,
+) -> ConfigurationChange:
+    """The change of cable j of C = ``taut`` when no successor is followed: no quasi-static
+    successor (a certified QUASI_STATIC_END if C was certified up to the bracket, else nothing
+    claimed), several feasible (AMBIGUOUS) or none certified; ``tried``: every candidate,
+    ``start`` (s): the segment's start."""
+    t_succ = start + found.s
+    names = tuple(v.taut for v in found.others)
+    labels = ", ".join(configuration_label(c) for c in names)
+    if found.kind == Successor.NO_QUASI_STATIC and not br.certified_before:
+        # C not certified up to the bracket: other changes may have happened in the
+        # hole, the candidates of C need not hold the successor: nothing is claimed
+        return ConfigurationChange(
+            br.t_lo, br.t_hi, taut, (), cause, j, False,
+            f"no successor among the candidates of {configuration_label(taut)} (all certified "
+            f"unfeasible at t = {format_time(t_succ)} s), but {note}: not a certified end of the "
+            "quasi-static regime",
+            Successor.NONE_CERTIFIED,
+        )
+    if found.kind == Successor.NO_QUASI_STATIC:
+        listed = ", ".join(configuration_label(c) for c in tried)
+        return ConfigurationChange(
+            br.t_lo, br.t_hi, taut, (), Cause.QUASI_STATIC_END, j, True,
+            f"no quasi-static successor near the pose: every candidate ({listed}) certified "
+            f"unfeasible at t = {format_time(t_succ)} s; the platform leaves the quasi-static regime",
+            found.kind,
+        )
+    if found.kind == Successor.AMBIGUOUS:
+        why = f"successor ambiguous: several configurations certified feasible: {labels}"
+    else:
+        why = (
+            f"no successor configuration certified feasible up to t = {format_time(t_succ)} s"
+            + (f" (not decided: {labels})" if labels else "")
+        )
+    if found.aside:
+        why += f"; {aside_note}"
+    return ConfigurationChange(br.t_lo, br.t_hi, taut, (), cause, j, False, why, found.kind, names)
 
 
 def initial_tracker(
