@@ -68,7 +68,7 @@ from cdpr_monitor.model import Model
 from cdpr_monitor.posetable import PoseTable
 from cdpr_monitor.tracker import Tracker, TrackerSettings, initial_tracker
 from cdpr_monitor.trajectory import Trajectory
-from cdpr_monitor.verdict import Status, Verdict
+from cdpr_monitor.verdict import SegmentReport, Status, Verdict
 from cdpr_monitor.waypoints import rotation_from_quaternion
 from cdpr_monitor.winch import WinchSegment
 
@@ -848,21 +848,7 @@ def run_one(spec: RunSpec, *, samples_per_segment: int = 3, tolerances: Toleranc
         t0 = time.perf_counter()
         rep = tracker.process(seg)
         res.wall_tracker += time.perf_counter() - t0
-        res.segments += 1
-        name = Status(rep.status).name
-        res.status_counts[name] = res.status_counts.get(name, 0) + 1
-        res.events += len(rep.events)
-        res.certified_events += sum(1 for e in rep.events if e.certified)
-        if k == 0 and rep.status != Status.FEASIBLE and not rep.events:
-            res.initial_not_certified += 1
-        if k == 0 and tracker.declared_start is not None and not tracker.declared_start.proved:
-            # the float solver's start refused by the certifier (it acquires instead)
-            res.notes.append(f"run {spec.index}: {tracker.declared_start.reason}")
-        if rep.taut is not None:
-            res.configurations.add(params.configuration_label(rep.taut))
-        if rep.status != Status.FEASIBLE or any(not e.certified for e in rep.events):
-            res.notes.append(f"run {spec.index} segment {seg.sequence} [{seg.start:.6f}, {seg.end:.6f}] s "
-                             f"{name}: {rep.reason or 'uncertified event: ' + '; '.join(e.reason for e in rep.events)}")
+        _count_report(res, spec, k, seg, rep, tracker)
         v = rep.verdict
         if rep.status != Status.FEASIBLE or v is None or v.status != Status.FEASIBLE:
             continue
@@ -873,25 +859,8 @@ def run_one(spec: RunSpec, *, samples_per_segment: int = 3, tolerances: Toleranc
         # the simulated history first (it carries the walk), then corners of the bounds
         others = [] if bounds is None else bounds.corners(seg, brng)
         for s, hist in [(s, h) for s in sorted(set(times)) for h in [true_seg, *others]]:
-            rho = hist.length_at(s)
-            outcome, detail, eq_taut, sol = check_verdict(ref, robot, v, rho, walk_p, walk_R, tol)
-            if hist is not true_seg:
-                detail = (detail + "; " if detail else "") + "corner history of the bounds"
-            elif sol is not None and outcome in ("agree", "undecidable"):
-                walk_p, walk_R = sol.p, sol.R
-            if (enumerate_every and outcome == "agree" and len(v.taut) == 6 and model.n_cables <= 8
-                    and res.samples % enumerate_every == 0):
-                subsets = ref.feasible_six_subsets(rho, walk_p + 1e-3, walk_R)
-                if v.taut not in subsets:
-                    near = sol is not None and _near_tangency(sol, tol)
-                    outcome = "undecidable" if near else "disagree"
-                    detail = ("6-subset enumeration finds " + str([params.configuration_label(x) for x in subsets])
-                              + (f" (smallest float slack margin {sol.min_slack_margin():.3g} m, smallest tension "
-                                 f"{sol.min_tension():.3g} N)" if sol is not None else ""))
-            res.samples += 1
-            sample = Sample(spec.index, seg.sequence, seg.start + s, v.taut, eq_taut, outcome, detail)
-            {"disagree": res.disagreements, "undecidable": res.undecidable,
-             "solver_failed": res.solver_failures}.get(outcome, []).append(sample)
+            walk_p, walk_R = _check_sample(res, spec, ref, robot, model, v, seg, s, hist, hist is true_seg,
+                                           walk_p, walk_R, tol, enumerate_every)
         res.wall_reference += time.perf_counter() - t1
     res.lines.append(
         f"  run {spec.index}: {res.segments} segments, checked {res.checked_segments} ({res.samples} samples), "
@@ -902,6 +871,56 @@ def run_one(spec: RunSpec, *, samples_per_segment: int = 3, tolerances: Toleranc
         + f" (tracker {res.wall_tracker:.1f} s, reference {res.wall_reference:.1f} s)"
     )
     return res
+
+
+def _count_report(res: SweepResult, spec: RunSpec, k: int, seg: WinchSegment, rep: SegmentReport,
+                  tracker: Tracker) -> None:
+    """Count the tracker's report of the run's k-th segment in ``res`` (statuses, events,
+    configurations, the notes on what is not certified)."""
+    res.segments += 1
+    name = Status(rep.status).name
+    res.status_counts[name] = res.status_counts.get(name, 0) + 1
+    res.events += len(rep.events)
+    res.certified_events += sum(1 for e in rep.events if e.certified)
+    if k == 0 and rep.status != Status.FEASIBLE and not rep.events:
+        res.initial_not_certified += 1
+    if k == 0 and tracker.declared_start is not None and not tracker.declared_start.proved:
+        # the float solver's start refused by the certifier (it acquires instead)
+        res.notes.append(f"run {spec.index}: {tracker.declared_start.reason}")
+    if rep.taut is not None:
+        res.configurations.add(params.configuration_label(rep.taut))
+    if rep.status != Status.FEASIBLE or any(not e.certified for e in rep.events):
+        res.notes.append(f"run {spec.index} segment {seg.sequence} [{seg.start:.6f}, {seg.end:.6f}] s "
+                         f"{name}: {rep.reason or 'uncertified event: ' + '; '.join(e.reason for e in rep.events)}")
+
+
+def _check_sample(res: SweepResult, spec: RunSpec, ref: Any, robot: Mapping[str, Any], model: Model, v: Verdict,
+                  seg: WinchSegment, s: float, hist: WinchSegment, simulated: bool, walk_p: ArrayF,
+                  walk_R: ArrayF, tol: Tolerances, enumerate_every: int) -> tuple[ArrayF, ArrayF]:
+    """Check the FEASIBLE verdict ``v`` of ``seg`` at segment offset s against the float
+    reference on the history ``hist`` (the ``simulated`` one, or a corner of the bounds), and
+    every ``enumerate_every``-th agreeing sample by 6-subset enumeration; the sample is counted
+    in ``res``.  Returns the float pose walked on (from the simulated history's solution)."""
+    rho = hist.length_at(s)
+    outcome, detail, eq_taut, sol = check_verdict(ref, robot, v, rho, walk_p, walk_R, tol)
+    if not simulated:
+        detail = (detail + "; " if detail else "") + "corner history of the bounds"
+    elif sol is not None and outcome in ("agree", "undecidable"):
+        walk_p, walk_R = sol.p, sol.R
+    if (enumerate_every and outcome == "agree" and len(v.taut) == 6 and model.n_cables <= 8
+            and res.samples % enumerate_every == 0):
+        subsets = ref.feasible_six_subsets(rho, walk_p + 1e-3, walk_R)
+        if v.taut not in subsets:
+            near = sol is not None and _near_tangency(sol, tol)
+            outcome = "undecidable" if near else "disagree"
+            detail = ("6-subset enumeration finds " + str([params.configuration_label(x) for x in subsets])
+                      + (f" (smallest float slack margin {sol.min_slack_margin():.3g} m, smallest tension "
+                         f"{sol.min_tension():.3g} N)" if sol is not None else ""))
+    res.samples += 1
+    sample = Sample(spec.index, seg.sequence, seg.start + s, v.taut, eq_taut, outcome, detail)
+    {"disagree": res.disagreements, "undecidable": res.undecidable,
+     "solver_failed": res.solver_failures}.get(outcome, []).append(sample)
+    return walk_p, walk_R
 
 
 def run_sweep(robot_files: Sequence[Path], n_trajectories: int, duration: float, *, seed: int = 1,
