@@ -47,7 +47,8 @@ import sys
 import tempfile
 import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -228,9 +229,6 @@ def hostile(repeat: int = 3) -> list[dict[str, Any]]:
 
 # --------------------------------------------------------------------------- node suite (b)
 
-LAST_SUITE_SERIES: list[tuple[int, float]] = []  # (sequence, end-to-end latency s) of the last suite() run
-
-
 CERTIFIER = "import sys; from cdpr_monitor.nodes.certifier import main; sys.exit(main())"
 
 # one more subscriber on cable_state in its own process, as ``ros2 topic hz cable_state`` adds
@@ -326,230 +324,291 @@ def suite(duration: float = 2.0, rate: float = 1.0, catch_up: float = 120.0,
     (:data:`EXTRA_SUBSCRIBER`, what ``ros2 topic hz`` adds).  ``thread_priority``: the
     certifier's parameter of that name (None: its default)."""
     _ros_isolation()
-    import rclpy
-    from diagnostic_msgs.msg import DiagnosticArray
-    from rclpy.context import Context
-    from rclpy.node import Node
-    from rclpy.parameter import Parameter
-
-    from cdpr_monitor.nodes import common
-    from cdpr_monitor.nodes.certifier import Certifier
-    from cdpr_monitor.nodes.recorder import Recorder, message_class
-    from cdpr_monitor.nodes.winch_sim import WinchSim
-
-    class TimedWinchSim(WinchSim):
-        def __init__(self, **kwargs: Any) -> None:
-            self.pub_wall: dict[int, float] = {}
-            super().__init__(**kwargs)
-
-        def _publish(self, seg: Any, last: bool = False) -> None:
-            self.pub_wall[self.published] = time.monotonic()
-            super()._publish(seg, last)
-
-    class Probe(Node):
-        """cable_state (the latency) and /diagnostics (the certifier's figures and publication
-        counts): what a probe adds to the machine's load is part of what it measures."""
-
-        def __init__(self, **kwargs: Any) -> None:
-            super().__init__("bench_probe", **kwargs)
-            self.rx_wall: dict[int, float] = {}
-            self.diagnostics: list[dict[str, str]] = []
-            self.counts: dict[str, int] = {}
-            qos = common.stream_qos()
-            # raw: the probe reads the sequence only (it shares the executor with the suite)
-            self.create_subscription(message_class(common.SUITE_TOPICS[common.TOPIC_CABLE_STATE]),
-                                     common.TOPIC_CABLE_STATE, self._on_state, qos, raw=True)
-            self.create_subscription(DiagnosticArray, common.TOPIC_DIAGNOSTICS, self._on_diag, qos)
-
-        def _on_state(self, data: bytes) -> None:
-            self.rx_wall.setdefault(common.header_sequence(data), time.monotonic())
-
-        def _on_diag(self, msg: DiagnosticArray) -> None:
-            self.counts["/diagnostics"] = self.counts.get("/diagnostics", 0) + 1
-            for st in msg.status:
-                self.diagnostics.append({kv.key: kv.value for kv in st.values})
-
     tmp = Path(tempfile.mkdtemp(prefix="cdpr_bench_suite_")) if bag_dir is None else bag_dir
-    bag = tmp / "bag"
-    procs: dict[str, subprocess.Popen[str]] = {}
-    priority = [] if thread_priority is None else ["-p", f"thread_priority:={thread_priority}"]
-    if processes:
-        warn = ["--log-level", "warn"]
-        procs["certifier"] = subprocess.Popen(
-            [sys.executable, "-c", CERTIFIER, "--executor", executor_kind, "--ros-args",
-             "-p", f"diagnostics_period:={diagnostics_period}", *priority, *warn],
-            cwd=tmp, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-        procs["recorder"] = subprocess.Popen(
-            [sys.executable, "-c", RECORDER, "-o", str(bag), "--executor", executor_kind, "--ros-args", *warn],
-            cwd=tmp, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    if extra_subscriber:
-        procs["extra"] = subprocess.Popen([sys.executable, "-c", EXTRA_SUBSCRIBER, "--ros-args", "--log-level", "warn"],
-                                          cwd=tmp, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    context = Context()
-    rclpy.init(args=["bench_suite", "--ros-args", "--log-level", "warn"], context=context)
-    executor = common.make_executor(executor_kind, context, num_threads=3)
-    nodes: list[Any] = []
-    thread = None
-    watch: MachineWatch | None = None
-    stop = threading.Event()
+    run = _SuiteRun(tmp / "bag", executor_kind, diagnostics_period, thread_priority)
     try:
-        probe = Probe(context=context)
-        certifier = recorder = None
+        if processes:
+            run.start_node_processes(tmp)
+        if extra_subscriber:
+            run.procs["extra"] = subprocess.Popen(
+                [sys.executable, "-c", EXTRA_SUBSCRIBER, "--ros-args", "--log-level", "warn"],
+                cwd=tmp, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        run.start_nodes(processes, 2 + (1 if extra_subscriber else 0), duration, rate)
+        timing = run.measure(duration, rate, catch_up)
+        stopped = run.stop_nodes()
+        return _suite_figures(run, timing, stopped, duration, rate, processes)
+    finally:
+        run.close()
+        if bag_dir is None:
+            shutil.rmtree(tmp, ignore_errors=True)
+
+
+def _wait_until(done: Any, timeout: float, period: float = 0.05) -> bool:
+    """Poll ``done()`` every ``period`` s until it is true (True) or ``timeout`` s passed (False)."""
+    t_end = time.monotonic() + timeout
+    while not done():
+        if time.monotonic() >= t_end:
+            return False
+        time.sleep(period)
+    return True
+
+
+@dataclass(frozen=True)
+class _SuiteTiming:
+    """What :meth:`_SuiteRun.measure` took: the wall s from the winch's start to the last
+    CableState, the machine watch's figures and its stalls during the run, the CPU s by
+    thread role and node process."""
+
+    wall_all: float
+    machine: dict[str, Any]
+    stalls: list[tuple[float, float, float]]
+    cpu: dict[str, float]
+
+
+@dataclass(frozen=True)
+class _SuiteStop:
+    """What stopping the suite counted: the messages published per topic (the recorder's
+    reference), those in the bag, the extra subscriber's CableStates (-1: none ran), the notes
+    on node processes that did not stop cleanly."""
+
+    published: dict[str, int]
+    in_bag: dict[str, int]
+    extra_count: int
+    stop_notes: list[str]
+
+
+class _SuiteRun:
+    """The node suite of :func:`suite` while it runs: its ROS context and executor (spun in a
+    thread of its own), the nodes of this process, the node processes, the machine watch."""
+
+    def __init__(self, bag: Path, executor_kind: str, diagnostics_period: float, thread_priority: int | None) -> None:
+        import rclpy
+        from rclpy.context import Context
+
+        from cdpr_monitor.nodes import common
+
+        self.bag = bag
+        self.executor_kind = executor_kind
+        self.diagnostics_period = diagnostics_period
+        self.thread_priority = thread_priority
+        self.procs: dict[str, subprocess.Popen[str]] = {}
+        self.context = Context()
+        rclpy.init(args=["bench_suite", "--ros-args", "--log-level", "warn"], context=self.context)
+        self.executor = common.make_executor(executor_kind, self.context, num_threads=3)
+        self.nodes: list[Any] = []
+        self.thread: threading.Thread | None = None
+        self.watch: MachineWatch | None = None
+        self.stop = threading.Event()
+        self.certifier: Any = None
+        self.recorder: Any = None
+
+    def _priority(self) -> list[str]:
+        return [] if self.thread_priority is None else ["-p", f"thread_priority:={self.thread_priority}"]
+
+    def start_node_processes(self, cwd: Path) -> None:
+        """The certifier and the recorder, each in a process of its own."""
+        warn = ["--log-level", "warn"]
+        self.procs["certifier"] = subprocess.Popen(
+            [sys.executable, "-c", CERTIFIER, "--executor", self.executor_kind, "--ros-args",
+             "-p", f"diagnostics_period:={self.diagnostics_period}", *self._priority(), *warn],
+            cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        self.procs["recorder"] = subprocess.Popen(
+            [sys.executable, "-c", RECORDER, "-o", str(self.bag), "--executor", self.executor_kind, "--ros-args",
+             *warn], cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+
+    def start_nodes(self, processes: bool, readers: int, duration: float, rate: float) -> None:
+        """The probe (and, in one process, the certifier and the recorder), then, once the
+        ``readers`` cable_state readers are discovered, the winch; spin them in a thread."""
+        from rclpy.parameter import Parameter
+
+        from cdpr_monitor.nodes import common
+
+        from .bench_nodes import Probe, TimedWinchSim
+
+        self.probe = Probe(context=self.context)
         if not processes:
-            certifier = Certifier(context=context, parameter_overrides=[
-                Parameter("diagnostics_period", value=float(diagnostics_period)),
-                *([] if thread_priority is None else [Parameter("thread_priority", value=int(thread_priority))])])
-            recorder = Recorder(context=context, parameter_overrides=[Parameter("output", value=str(bag))])
+            from cdpr_monitor.nodes.certifier import Certifier
+            from cdpr_monitor.nodes.recorder import Recorder
+
+            self.certifier = Certifier(context=self.context, parameter_overrides=[
+                Parameter("diagnostics_period", value=float(self.diagnostics_period)),
+                *([] if self.thread_priority is None
+                  else [Parameter("thread_priority", value=int(self.thread_priority))])])
+            self.recorder = Recorder(context=self.context, parameter_overrides=[
+                Parameter("output", value=str(self.bag))])
         # the cable_state readers (probe, recorder, extra subscriber) discovered before the winch starts
-        readers = 2 + (1 if extra_subscriber else 0)
-        t_wait = time.monotonic()
-        while probe.count_subscribers(common.TOPIC_CABLE_STATE) < readers and time.monotonic() - t_wait < 120.0:
-            if any(p.poll() is not None for p in procs.values()):
-                break
-            time.sleep(0.05)
-        sim = TimedWinchSim(context=context, parameter_overrides=[
+        _wait_until(lambda: self.probe.count_subscribers(common.TOPIC_CABLE_STATE) >= readers
+                    or any(p.poll() is not None for p in self.procs.values()), 120.0)
+        self.sim = TimedWinchSim(context=self.context, parameter_overrides=[
             Parameter("duration", value=float(duration)), Parameter("rate", value=float(rate)),
             Parameter("max_in_flight", value=0), Parameter("wait_for_subscribers", value=2),
             Parameter("wait_for_recorder", value=True),
             Parameter("start_delay", value=1.0),
         ])
-        nodes = [n for n in (probe, certifier, recorder, sim) if n is not None]
-        for n in nodes:
-            executor.add_node(n)
+        self.nodes = [n for n in (self.probe, self.certifier, self.recorder, self.sim) if n is not None]
+        for n in self.nodes:
+            self.executor.add_node(n)
         common.freeze_gc()  # as the nodes' main() and bringup do
+        self.thread = threading.Thread(target=self._spin, daemon=True)
+        self.watch = MachineWatch()
+        self.thread.start()
 
-        def spin() -> None:
-            while not stop.is_set() and context.ok():
-                executor.spin_once(timeout_sec=0.05)
+    def _spin(self) -> None:
+        while not self.stop.is_set() and self.context.ok():
+            self.executor.spin_once(timeout_sec=0.05)
 
-        thread = threading.Thread(target=spin, daemon=True)
-        watch = MachineWatch()
-        thread.start()
+    def _exited(self) -> str | None:
+        """The names and output of the node processes that exited (None: none did)."""
+        gone = [(k, p) for k, p in self.procs.items() if p.poll() is not None]
+        if not gone:
+            return None
+        return "; ".join(f"{k}: {p.stdout.read() if p.stdout else ''}" for k, p in gone)
+
+    def measure(self, duration: float, rate: float, catch_up: float) -> _SuiteTiming:
+        """Wait for the winch to start, publish its segments and the probe to receive their
+        CableStates (at most ``catch_up`` s after the winch finished); the CPU each took."""
+        sim, probe = self.sim, self.probe
+        assert self.watch is not None and self.thread is not None
         t0 = time.monotonic()
         while sim.started_at is None and time.monotonic() - t0 < 120.0:
-            if any(p.poll() is not None for p in procs.values()):
-                raise RuntimeError("a node process exited: " + "; ".join(
-                    f"{k}: {p.stdout.read() if p.stdout else ''}" for k, p in procs.items() if p.poll() is not None))
+            exited = self._exited()
+            if exited is not None:
+                raise RuntimeError("a node process exited: " + exited)
             time.sleep(0.01)
         cpu0 = _thread_cpu()
-        pcpu0 = {k: _process_cpu(p.pid) for k, p in procs.items()}
+        pcpu0 = {k: _process_cpu(p.pid) for k, p in self.procs.items()}
         t0 = time.monotonic()
-        while not sim.finished and time.monotonic() - t0 < duration / max(rate, 1e-9) + 60.0:
-            time.sleep(0.05)
-        t_fin = time.monotonic()
-        while len(probe.rx_wall) < sim.published and time.monotonic() - t_fin < catch_up:
-            time.sleep(0.05)
+        _wait_until(lambda: sim.finished, duration / max(rate, 1e-9) + 60.0)
+        _wait_until(lambda: len(probe.rx_wall) >= sim.published, catch_up)
         wall_all = time.monotonic() - (sim.started_at or t0)
-        machine = watch.stop()
+        machine = self.watch.stop()
         t_first = min(sim.pub_wall.values(), default=t0)
         t_last = max(probe.rx_wall.values(), default=time.monotonic())
-        stalls = stalls_during(machine, t_first, t_last)
         cpu1 = _thread_cpu()
-        named = {thread.native_id: "executor"}
-        if certifier is not None and certifier._worker is not None:
-            named[certifier._worker.native_id] = "certifier worker"
+        named = {self.thread.native_id: "executor"}
+        if self.certifier is not None and self.certifier._worker is not None:
+            named[self.certifier._worker.native_id] = "certifier worker"
         cpu: dict[str, float] = {}
         for tid, c in cpu1.items():
             key = named.get(tid, "other (DDS, main)")
             cpu[key] = cpu.get(key, 0.0) + c - cpu0.get(tid, 0.0)
-        for k, p in procs.items():
+        for k, p in self.procs.items():
             cpu[f"{k} process"] = _process_cpu(p.pid) - pcpu0[k]
+        return _SuiteTiming(wall_all, machine, stalls_during(machine, t_first, t_last), cpu)
 
-        def published() -> dict[str, int]:
-            if certifier is not None:
-                theirs = dict(certifier.counts)
-            else:  # the certifier's own counts (its last /diagnostics), /diagnostics as received
-                last = probe.diagnostics[-1] if probe.diagnostics else {}
-                theirs = {k[len("published_"):]: int(v) for k, v in last.items()
-                          if k.startswith("published_") and k != "published_diagnostics"}
-                theirs["/diagnostics"] = probe.counts.get("/diagnostics", 0)
-            return {("/" + k.lstrip("/")): v for k, v in {**sim.counts, **theirs}.items()}
+    def published(self) -> dict[str, int]:
+        """Messages published per topic: winch_sim's, and the certifier's own counts (in one
+        process), or those of its last /diagnostics with /diagnostics as received."""
+        if self.certifier is not None:
+            theirs = dict(self.certifier.counts)
+        else:
+            last = self.probe.diagnostics[-1] if self.probe.diagnostics else {}
+            theirs = {k[len("published_"):]: int(v) for k, v in last.items()
+                      if k.startswith("published_") and k != "published_diagnostics"}
+            theirs["/diagnostics"] = self.probe.counts.get("/diagnostics", 0)
+        return {("/" + k.lstrip("/")): v for k, v in {**self.sim.counts, **theirs}.items()}
 
-        time.sleep(1.2)  # a last diagnostics message, and the last messages to the recorder
+    def stop_nodes(self) -> _SuiteStop:
+        """Stop the extra subscriber, the certifier and the recorder once the last messages are
+        in, and count what was published and what is in the bag."""
+        from cdpr_monitor.nodes import common
+
+        probe = self.probe
+        # a last diagnostics message after the run (its counts include the last publications)
+        heard = probe.counts.get("/diagnostics", 0)
+        _wait_until(lambda: probe.counts.get("/diagnostics", 0) > heard, 5.0 + 4.0 * self.diagnostics_period)
         extra_count = -1
         stop_notes: list[str] = []
-        if "extra" in procs:
-            out = _interrupt(procs["extra"], "extra subscriber", stop_notes)
+        if "extra" in self.procs:
+            out = _interrupt(self.procs["extra"], "extra subscriber", stop_notes)
             for line in out.splitlines():
                 if line.startswith("extra subscriber:"):
                     extra_count = int(line.split()[2])
-        if recorder is not None:
-            assert certifier is not None
-            t_wait = time.monotonic()
-            while (any(recorder.counts.get(t, 0) < n for t, n in published().items())
-                   and time.monotonic() - t_wait < 5.0):
-                time.sleep(0.05)
-            certifier.diag_timer.cancel()
-            time.sleep(0.3)
-            pub = published()
+        if self.recorder is not None:
+            recorder = self.recorder
+
+            def recorded() -> bool:
+                return all(recorder.counts.get(t, 0) >= n for t, n in self.published().items())
+
+            _wait_until(recorded, 5.0)
+            self.certifier.diag_timer.cancel()
+            _wait_until(recorded, 5.0)  # a diagnostics message published as the timer was cancelled
+            pub = self.published()
             recorder.close()
         else:
-            _interrupt(procs["certifier"], "certifier", stop_notes)  # no more diagnostics
-            time.sleep(1.0)
-            pub = published()
-            _interrupt(procs["recorder"], "recorder", stop_notes)
-        in_bag = _bag_counts(bag)
-        lat = [probe.rx_wall[s] - sim.pub_wall[s] for s in probe.rx_wall if s in sim.pub_wall]
-        # steady state: after the first simulated second (start-up: discovery, first calls)
-        steady = [probe.rx_wall[s] - sim.pub_wall[s] for s in probe.rx_wall
-                  if s in sim.pub_wall and s >= 1000]
-        by_seq = sorted((s, probe.rx_wall[s] - sim.pub_wall[s]) for s in probe.rx_wall if s in sim.pub_wall)
-        worst = sorted(by_seq, key=lambda x: -x[1])[:10]
-        LAST_SUITE_SERIES[:] = by_seq
-        diag = probe.diagnostics
-        behind = [int(d.get("segments_behind", 0)) for d in diag]
-        last = diag[-1] if diag else {}
-        return {
-            "simulated_seconds": duration,
-            "rate": rate,
-            "mode": "one process per node (certifier, recorder; winch_sim + probe)" if processes
-            else "one process",
-            "executor": executor_kind,
-            "segments_published": sim.published,
-            "cable_states_received": len(probe.rx_wall),
-            "dropped_segments": sim.published - len(probe.rx_wall),
-            "extra_subscriber_cable_states": extra_count,
-            "winch_wall_seconds": sim.wall_elapsed,
-            "wall_until_last_cable_state": wall_all,
-            "e2e_latency_p50_ms": _pct(lat, 50) * 1e3,
-            "e2e_latency_p99_ms": _pct(lat, 99) * 1e3,
-            "e2e_latency_max_ms": (max(lat) if lat else float("nan")) * 1e3,
-            "e2e_steady_p50_ms": _pct(steady, 50) * 1e3,
-            "e2e_steady_p99_ms": _pct(steady, 99) * 1e3,
-            "e2e_steady_max_ms": (max(steady) if steady else float("nan")) * 1e3,
-            "e2e_worst": [(s, round(x * 1e3, 1)) for s, x in worst],
-            "machine_worst_wakeup_ms": max((x[1] for x in stalls), default=0.0),
-            "machine_late_wakeups": len(stalls),
-            "machine_stall_steal_ms": sum(x[2] for x in stalls),
-            "machine_stalls": stalls,
-            "machine_watch_samples": machine.get("samples", 0),
-            "diag_lag_mean_ms": float(last.get("lag_wall_mean_s", "nan")) * 1e3,
-            "diag_lag_max_ms": float(last.get("lag_wall_max_s", "nan")) * 1e3,
-            "diag_processing_mean_ms": float(last.get("processing_mean_s", "nan")) * 1e3,
-            "diag_segments_behind_max": max(behind) if behind else -1,
-            "certifier_worker_scheduling": last.get("worker_scheduling", "?"),
-            "diagnostics_messages": len(diag),
-            "cpu_seconds": cpu,
-            "cpu_window_seconds": wall_all,
-            "recorder_published": pub,
-            "recorder_in_bag": in_bag,
-            "recorder_lost": {t: n - in_bag.get(t, 0) for t, n in pub.items()},
-            "stop_notes": stop_notes,
-        }
-    finally:
-        stop.set()
-        if thread is not None:
-            thread.join(timeout=10.0)
-        executor.shutdown(timeout_sec=5.0)
-        for n in reversed(nodes):
+            _interrupt(self.procs["certifier"], "certifier", stop_notes)  # no more diagnostics
+            # the certifier's endpoints gone from the graph: what it sent before it stopped is in
+            _wait_until(lambda: probe.count_publishers(common.TOPIC_CABLE_STATE) == 0, 10.0)
+            pub = self.published()
+            _interrupt(self.procs["recorder"], "recorder", stop_notes)
+        return _SuiteStop(pub, _bag_counts(self.bag), extra_count, stop_notes)
+
+    def close(self) -> None:
+        """Stop the spin thread, the executor, the nodes, the context and every process left."""
+        import rclpy
+
+        self.stop.set()
+        if self.thread is not None:
+            self.thread.join(timeout=10.0)
+        self.executor.shutdown(timeout_sec=5.0)
+        for n in reversed(self.nodes):
             n.destroy_node()
-        rclpy.try_shutdown(context=context)
-        for p in [*procs.values(), *([watch.proc] if watch is not None else [])]:
+        rclpy.try_shutdown(context=self.context)
+        for p in [*self.procs.values(), *([self.watch.proc] if self.watch is not None else [])]:
             if p.poll() is None:
                 p.kill()
                 p.wait()
-        if bag_dir is None:
-            shutil.rmtree(tmp, ignore_errors=True)
+
+
+def _suite_figures(run: _SuiteRun, timing: _SuiteTiming, stopped: _SuiteStop, duration: float, rate: float,
+                   processes: bool) -> dict[str, Any]:
+    """The figures of a :func:`suite` run."""
+    sim, probe = run.sim, run.probe
+    lat = [probe.rx_wall[s] - sim.pub_wall[s] for s in probe.rx_wall if s in sim.pub_wall]
+    # steady state: after the first simulated second (start-up: discovery, first calls)
+    steady = [probe.rx_wall[s] - sim.pub_wall[s] for s in probe.rx_wall if s in sim.pub_wall and s >= 1000]
+    by_seq = sorted((s, probe.rx_wall[s] - sim.pub_wall[s]) for s in probe.rx_wall if s in sim.pub_wall)
+    worst = sorted(by_seq, key=lambda x: -x[1])[:10]
+    diag = probe.diagnostics
+    behind = [int(d.get("segments_behind", 0)) for d in diag]
+    last = diag[-1] if diag else {}
+    stalls, pub, in_bag = timing.stalls, stopped.published, stopped.in_bag
+    return {
+        "simulated_seconds": duration,
+        "rate": rate,
+        "mode": "one process per node (certifier, recorder; winch_sim + probe)" if processes else "one process",
+        "executor": run.executor_kind,
+        "segments_published": sim.published,
+        "cable_states_received": len(probe.rx_wall),
+        "dropped_segments": sim.published - len(probe.rx_wall),
+        "extra_subscriber_cable_states": stopped.extra_count,
+        "winch_wall_seconds": sim.wall_elapsed,
+        "wall_until_last_cable_state": timing.wall_all,
+        "e2e_latency_p50_ms": _pct(lat, 50) * 1e3,
+        "e2e_latency_p99_ms": _pct(lat, 99) * 1e3,
+        "e2e_latency_max_ms": (max(lat) if lat else float("nan")) * 1e3,
+        "e2e_steady_p50_ms": _pct(steady, 50) * 1e3,
+        "e2e_steady_p99_ms": _pct(steady, 99) * 1e3,
+        "e2e_steady_max_ms": (max(steady) if steady else float("nan")) * 1e3,
+        "e2e_worst": [(s, round(x * 1e3, 1)) for s, x in worst],
+        "machine_worst_wakeup_ms": max((x[1] for x in stalls), default=0.0),
+        "machine_late_wakeups": len(stalls),
+        "machine_stall_steal_ms": sum(x[2] for x in stalls),
+        "machine_stalls": stalls,
+        "machine_watch_samples": timing.machine.get("samples", 0),
+        "diag_lag_mean_ms": float(last.get("lag_wall_mean_s", "nan")) * 1e3,
+        "diag_lag_max_ms": float(last.get("lag_wall_max_s", "nan")) * 1e3,
+        "diag_processing_mean_ms": float(last.get("processing_mean_s", "nan")) * 1e3,
+        "diag_segments_behind_max": max(behind) if behind else -1,
+        "certifier_worker_scheduling": last.get("worker_scheduling", "?"),
+        "diagnostics_messages": len(diag),
+        "cpu_seconds": timing.cpu,
+        "cpu_window_seconds": timing.wall_all,
+        "recorder_published": pub,
+        "recorder_in_bag": in_bag,
+        "recorder_lost": {t: n - in_bag.get(t, 0) for t, n in pub.items()},
+        "stop_notes": stopped.stop_notes,
+    }
 
 
 def _interrupt(proc: subprocess.Popen[str], name: str, notes: list[str], timeout: float = 30.0) -> str:
@@ -792,7 +851,11 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     return res
 
 
-def _offline_rows(o: dict[str, Any], row: Any) -> None:
+#: a table row's writer: (part, figure, value)
+_Row = Callable[[str, str, str], None]
+
+
+def _offline_rows(o: dict[str, Any], row: _Row) -> None:
     part = f"(a) offline, {o['case']}, {o['simulated_seconds']:g} s"
     row(part, "real-time factor: wall / CPU time / certifier alone",
         f"{_f(o['real_time_factor'], 3)} / {_f(o.get('cpu_real_time_factor', float('nan')), 3)} / "
@@ -832,6 +895,14 @@ def table_rows(res: dict[str, Any]) -> list[tuple[str, str, str]]:
     o = res.get("offline")
     if o is not None:
         _offline_rows(o, row)
+    for part_rows in (_suite_rows, _suite_runs_rows, _recorder_rows, _five_cable_rows, _scaling_rows,
+                      _rest_rows, _measured_rows):
+        part_rows(res, row)
+    return rows
+
+
+def _suite_rows(res: dict[str, Any], row: _Row) -> None:
+    """(b) the node suite, one process and one process per node."""
     for key, label in (("suite", "one process"), ("suite_processes", "one process per node")):
         if key not in res:
             continue
@@ -869,6 +940,10 @@ def table_rows(res: dict[str, Any]) -> list[tuple[str, str, str]]:
             + (f" ({', '.join(f'{t} {n}' for t, n in sorted(lost.items()))})" if lost else " (every topic complete)")
             + (f"; in the bag beyond the probe's count: {', '.join(f'{t} {n}' for t, n in sorted(extra.items()))}"
                if extra else ""))
+
+
+def _suite_runs_rows(res: dict[str, Any], row: _Row) -> None:
+    """(b) the node suite's repeated runs, one process per node."""
     runs = res.get("suite_processes_runs", [])
     if runs:
         part = (f"(b) node suite, one process per node, {len(runs)} runs of {runs[0]['simulated_seconds']:g} s "
@@ -882,6 +957,10 @@ def table_rows(res: dict[str, Any]) -> list[tuple[str, str, str]]:
         row(part, "p99 <= 10 ms: runs (of the undisturbed runs)",
             f"{sum(r['e2e_latency_p99_ms'] <= 10.0 for r in runs)} of {len(runs)} "
             f"({sum(r['e2e_latency_p99_ms'] <= 10.0 for r in quiet)} of {len(quiet)})")
+
+
+def _recorder_rows(res: dict[str, Any], row: _Row) -> None:
+    """(c) the recorder load test."""
     if "recorder_load" in res:
         r = res["recorder_load"]
         part = f"(c) recorder load test, {r['publish_seconds']:.1f} s, 2 topics"
@@ -890,6 +969,10 @@ def table_rows(res: dict[str, Any]) -> list[tuple[str, str, str]]:
         row(part, "MB/s written (CDR; bag file)", f"{r['mb_per_second']:.2f} ({r['bag_file_mb']:.2f} MB zstd)")
         row(part, "messages lost per topic (published - in bag)",
             ", ".join(f"{t} {r['lost'][t]} of {r['published'][t]}" for t in sorted(r["lost"])))
+
+
+def _five_cable_rows(res: dict[str, Any], row: _Row) -> None:
+    """(g) the 5-cable stretches (II-E)."""
     if "five_cable" in res:
         f5 = res["five_cable"]
         part = f"(g) 5-cable stretches (II-E), {f5['case']}, {f5['simulated_seconds']:g} s"
@@ -902,6 +985,10 @@ def table_rows(res: dict[str, Any]) -> list[tuple[str, str, str]]:
         row(part, "events / statuses / UNCERTAIN + FAILED", f"{f5['events']} / "
             + ", ".join(f"{k} {v}" for k, v in sorted(f5["status_counts"].items()))
             + f" / {100.0 * bad / max(f5['segments'], 1):.3f} %")
+
+
+def _scaling_rows(res: dict[str, Any], row: _Row) -> None:
+    """(h) the acquisition and (d) the scaling by cable count and trajectory length."""
     for ac in res.get("acquisition", []):
         part = "(h) Tracker.acquire at the start, by cable count"
         row(part, f"{ac['cables']:>2} cables ({ac['case']})",
@@ -917,6 +1004,10 @@ def table_rows(res: dict[str, Any]) -> list[tuple[str, str, str]]:
         row(part, f"{ln['simulated_seconds']:g} s simulated",
             f"wall {ln['wall_seconds']:.1f} s (process {ln['process_wall_seconds']:.1f} s), "
             f"RTF {_f(ln['real_time_factor'], 3)}, peak {ln['peak_memory_mib']:.0f} MiB")
+
+
+def _rest_rows(res: dict[str, Any], row: _Row) -> None:
+    """(e) the paper case held at rest."""
     if "rest" in res:
         o = res["rest"]
         part = f"(e) paper case held at rest, {o['simulated_seconds']:g} s (circle 20 s, then still)"
@@ -931,6 +1022,10 @@ def table_rows(res: dict[str, Any]) -> list[tuple[str, str, str]]:
             f"{o.get('certifications_per_segment', float('nan')):.3f}")
         row(part, "statuses; UNCERTAIN + FAILED share",
             ", ".join(f"{k} {v}" for k, v in sorted(counts.items())) + f"; {100.0 * bad / n:.3f} %")
+
+
+def _measured_rows(res: dict[str, Any], row: _Row) -> None:
+    """(i) measured inputs and (f) the hostile segments."""
     for o in res.get("measured", []):
         part = f"(i) measured inputs (bounds LE,VE,SPREAD = {','.join(f'{x:g}' for x in o['bounds'])}), paper case"
         base = res.get("offline") if o["simulated_seconds"] == res.get("offline", {}).get("simulated_seconds") else None
@@ -954,8 +1049,6 @@ def table_rows(res: dict[str, Any]) -> list[tuple[str, str, str]]:
         part = "(f) hostile segment after 10 good ones (paper case)"
         row(part, h["kind"], f"worst {_f(h['worst_ms'], 2)} ms, {h['work']} certifications (bound {h['bound']}), "
             f"{h['status']}; next 3: {', '.join(h['after'])}")
-    return rows
-
 
 def format_table(res: dict[str, Any]) -> str:
     """The figures as a plain-text table (one row per figure, the part named once)."""
