@@ -507,14 +507,14 @@ def test_bad_node_parameters_refused_at_run_time(live_nodes: dict[str, Node]) ->
         assert n.get_parameter(name).value == before, (node, name)
     cert, sim = live_nodes["certifier"], live_nodes["winch_sim"]
     # good live values are applied
-    assert cert.set_parameters([Parameter("lag_warning", value=0.25)])[0].successful and cert.lag_warning == 0.25
-    assert cert.set_parameters([Parameter("markers_every", value=5)])[0].successful and cert.markers_every == 5
-    assert cert.set_parameters([Parameter("pose_every", value=3)])[0].successful and cert.pose_every == 3
+    assert cert.set_parameters([Parameter("lag_warning", value=0.25)])[0].successful and cert.params.lag_warning == 0.25
+    assert cert.set_parameters([Parameter("markers_every", value=5)])[0].successful and cert.params.markers_every == 5
+    assert cert.set_parameters([Parameter("pose_every", value=3)])[0].successful and cert.params.pose_every == 3
     # the cross-check goes both ways: with an unlimited window, rate 0 is refused
     assert sim.set_parameters([Parameter("rate", value=1.0)])[0].successful
     assert sim.set_parameters([Parameter("max_in_flight", value=0)])[0].successful
     (r,) = sim.set_parameters([Parameter("rate", value=0.0)])
-    assert not r.successful and "max_in_flight" in r.reason and sim.rate == 1.0
+    assert not r.successful and "max_in_flight" in r.reason and sim.params.rate == 1.0
 
 
 def _params_file(tmp_path: Path, node: str, key: str, value: Any) -> Path:

@@ -113,13 +113,13 @@ def test_integer_given_for_a_double_or_a_label(rclpy_context: Any) -> None:
                                                       "-p", "lag_warning:=2"])
     try:
         assert sim.get_parameter("duration").value == 20.0 and sim.total == 20000
-        assert sim.rate == 1.0
+        assert sim.params.rate == 1.0
         assert cert.get_parameter("initial_configuration").value == "345678"
         assert cert.tracker.taut == (2, 3, 4, 5, 6, 7)
-        assert cert.lag_warning == 2.0
+        assert cert.params.lag_warning == 2.0
         # live: ros2 param set certifier lag_warning 3
         assert cert.set_parameters([Parameter("lag_warning", value=3)])[0].successful
-        assert cert.get_parameter("lag_warning").value == 3.0 and cert.lag_warning == 3.0
+        assert cert.get_parameter("lag_warning").value == 3.0 and cert.params.lag_warning == 3.0
         # the quoted form stays a string
         quoted = Certifier(context=rclpy_context, cli_args=["--ros-args", "-p", "initial_configuration:='235678'"])
         assert quoted.tracker.taut == (1, 2, 4, 5, 6, 7)
@@ -134,7 +134,7 @@ def test_integer_in_a_parameter_file(rclpy_context: Any, tmp_path: Path) -> None
     path.write_text("/**/certifier:\n  ros__parameters:\n    initial_configuration: 235678\n    lag_warning: 3\n")
     cert = Certifier(context=rclpy_context, cli_args=["--ros-args", "--params-file", str(path)])
     try:
-        assert cert.tracker.taut == (1, 2, 4, 5, 6, 7) and cert.lag_warning == 3.0
+        assert cert.tracker.taut == (1, 2, 4, 5, 6, 7) and cert.params.lag_warning == 3.0
     finally:
         cert.destroy_node()
 

@@ -243,12 +243,12 @@ def test_winch_sim_parameters(suite: Suite, repo_root: Path) -> None:
     r = sim.set_parameters([Parameter("gain", value=3.0)])[0]
     assert not r.successful  # read-only once running
     r = sim.set_parameters([Parameter("rate", value=2.0)])[0]
-    assert r.successful and sim.rate == 2.0
+    assert r.successful and sim.params.rate == 2.0
     # validated together, applied after: rate 1 with an unlimited window is fine, then rate 0 is not
     r = sim.set_parameters_atomically([Parameter("rate", value=1.0), Parameter("max_in_flight", value=0)])
-    assert r.successful and (sim.rate, sim.max_in_flight) == (1.0, 0)
+    assert r.successful and (sim.params.rate, sim.params.max_in_flight) == (1.0, 0)
     r = sim.set_parameters([Parameter("rate", value=0.0)])[0]
-    assert not r.successful and "flow control" in r.reason and sim.rate == 1.0
+    assert not r.successful and "flow control" in r.reason and sim.params.rate == 1.0
     desc = sim.describe_parameter("gain")
     assert desc.description and desc.floating_point_range
     with pytest.raises(Exception, match="integer multiple"):

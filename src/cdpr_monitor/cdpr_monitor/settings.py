@@ -36,18 +36,23 @@ from __future__ import annotations
 import math
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar, Self
 
 __all__ = [
+    "CASE_FILES",
     "CERTIFIER",
     "GROUPS",
     "JOINT_INPUT",
     "KINDS",
     "LIBRARY_GROUPS",
+    "NODES",
+    "RECORDER",
     "STREAM",
     "TRACKER",
+    "TRACKER_INTERNAL",
     "TRAJECTORY_CHECKER",
     "WINCH_SIM",
+    "NodeParams",
     "Setting",
     "SettingError",
     "SettingGroup",
@@ -216,6 +221,46 @@ class SettingGroup(Mapping[str, Setting]):
                     raise SettingError(self.name, s.attribute, value, why)
 
 
+class NodeParams:
+    """The base of a node's typed parameters (:mod:`cdpr_monitor.node_params`, generated): a
+    frozen dataclass with one attribute per setting of :attr:`SETTINGS`, of its type (a tuple for
+    the array kinds), whose values are checked against their declarations when built
+    (:class:`SettingError` naming the first refused one), as generate_parameter_library's
+    ``Params`` struct is."""
+
+    SETTINGS: ClassVar[SettingGroup]
+
+    def __post_init__(self) -> None:
+        for name, st in self.SETTINGS.items():
+            st.check(getattr(self, name), self.SETTINGS.name)
+
+    @classmethod
+    def from_values(cls, values: Mapping[str, Any]) -> Self:
+        """From parameter values (name -> value of the declared type; lists for the array
+        kinds): the settings not in ``values`` keep their defaults."""
+        return cls(**{n: _typed(cls.SETTINGS[n], v) for n, v in values.items() if n in cls.SETTINGS})
+
+    def replaced(self, values: Mapping[str, Any]) -> Self:
+        """A copy with ``values`` (name -> value) set, checked; names not declared are ignored
+        (a live parameter update: the node keeps the new object)."""
+        return type(self)(**{**self.values(), **{n: _typed(self.SETTINGS[n], v) for n, v in values.items()
+                                                  if n in self.SETTINGS}})
+
+    def values(self) -> dict[str, Any]:
+        """name -> value, in the declared order."""
+        return {n: getattr(self, n) for n in self.SETTINGS}
+
+
+def _typed(st: Setting, value: Any) -> Any:
+    """``value`` as a :class:`NodeParams` attribute holds it: a tuple for the array kinds, a
+    float for an integer given to a double (the rest is checked by the dataclass)."""
+    if st.kind.endswith("[]") and isinstance(value, list | tuple):
+        return tuple(float(v) if st.kind == "double[]" and type(v) is int else v for v in value)
+    if st.kind == "double" and type(value) is int:
+        return float(value)
+    return value
+
+
 def _shown(value: Any) -> str:
     if isinstance(value, bool):
         return "true" if value else "false"
@@ -282,6 +327,24 @@ TRACKER = SettingGroup(
             "box lies within this distance of the pose at the change (each coordinate of the 4 reference "
             "points); one farther away is another equilibrium branch, named in the change's reason", "m",
             lower=0.0, lower_open=True),
+)
+
+
+#: The tracker's settings that no tracker file sets (a library caller may, e.g. ``backend``):
+#: :class:`cdpr_monitor.tracker.TrackerSettings` takes their defaults from here.
+TRACKER_INTERNAL = SettingGroup(
+    "tracker_internal",
+    Setting("method", "string", "gauss", "statics method of the certification: gauss (Gaussian elimination, "
+            "the paper's) or krawczyk (the linear Krawczyk operator over the box)", one_of=("gauss", "krawczyk")),
+    Setting("successor_window", "double", 1e-5, "time after an event enclosure's upper bound up to which the "
+            "successor configuration may be certified", "s", lower=0.0),
+    # "near the pose": a candidate without equilibrium (tensions >= 0) at every pose within this
+    # distance (each coordinate of the 4 reference points) is excluded
+    Setting("successor_radius", "double", 1e-3, "distance (each coordinate of the 4 reference points) within "
+            "which a successor candidate proven to have no equilibrium is excluded", "m", lower=0.0),
+    Setting("backend", "string", "compiled",
+            "certification backend: compiled (the numba kernel) or reference (numpy, 20-100x slower)",
+            one_of=("compiled", "reference")),
 )
 
 
@@ -518,9 +581,7 @@ TRAJECTORY_CHECKER = SettingGroup(
     Setting("max_duration", "double", 3600.0,
             "refuse a plan longer than this, s (bounds the work of one goal)",
             unit="s", lower=0.001, upper=1000000.0),
-    Setting("backend", "string", "compiled",
-            "certification backend: compiled (the numba kernel) or reference (numpy, 20-100x slower)",
-            one_of=("compiled", "reference")),
+    TRACKER_INTERNAL["backend"],
     Setting("forecast_plans", "bool", True,
             "forecast every plan winch_sim accepts (planned_trajectory, plan_status) and publish it on "
             "forecast (cdpr_msgs/Forecast); needs winch_sim's case files"),
@@ -542,8 +603,69 @@ TRAJECTORY_CHECKER = SettingGroup(
             unit="s", lower=0.0, upper=1.0),
 )
 
+#: The recorder node's parameters, in their documented order.
+RECORDER = SettingGroup(
+    "recorder",
+    # the suite's topic names (nodes/topics.py SUITE_TOPICS, ROS-side; nodes/recorder.py checks at
+    # import that this default is exactly those names, in their order)
+    Setting("topics", "string[]", ("winch_state", "joint_states", "cable_state", "configuration_change",
+                                   "slack_alarm", "platform_pose", "cable_markers", "/diagnostics", "/clock",
+                                   "velocity_controller/commands", "withdrawal", "planned_trajectory",
+                                   "plan_status", "forecast"),
+            "topics to record (relative names follow the node's namespace); types of the suite's topics are known, "
+            "others are taken from the graph when they appear"),
+    Setting("output", "string", "", "bag folder to create ('' = bags/rosbag2_<date-time>)"),
+    Setting("compression", "string", "zstd", "chunk compression: zstd, lz4 or none",
+            one_of=("zstd", "lz4", "none")),
+    Setting("chunk_size", "int", 1024 * 1024, "chunk size, bytes (uncompressed); kill -9 loses at most the open "
+            "chunk", "B", lower=1024, upper=1 << 30),
+    Setting("flush_period", "double", 1.0, "write the open chunk to the file at least every this many s (wall), so "
+            "that kill -9 loses at most this much; 0 = only when a chunk is full", "s", lower=0.0, upper=3600.0),
+    Setting("max_bag_size", "int", 0, "split files at this size, bytes (0 = never)", "B", lower=0, upper=1 << 50),
+    Setting("max_bag_duration", "double", 0.0, "split files after this much time, s (0 = never)", "s", lower=0.0,
+            upper=1.0e9),
+    Setting("poll_period", "double", 0.01, "take the recorded topics' messages in batches every this many s (wall, "
+            "also on sim time; their subscriptions belong to the hidden node _<name>_inbox, which nobody spins); 0 = "
+            "one callback per message (several times the CPU per message at 1 kHz)", "s", lower=0.0, upper=1.0),
+    Setting("discovery_period", "double", 0.5, "period of the graph look-up for topics of unknown type and for type "
+            "hashes, s", "s", lower=0.01, upper=3600.0),
+)
+
+
+# --------------------------------------------------------------------------- case files
+
+#: The case file and the part files replacing the case's (:func:`cdpr_monitor.nodes.cases.load_case`):
+#: read-only paths, '' = the case's own; each node declares those it reads first (:data:`NODES`).
+CASE_FILES = SettingGroup(
+    "case_files",
+    Setting("case_file", "string", "", "case file (YAML); '' = params/paper_case.yaml"),
+    Setting("robot_file", "string", "", "robot file replacing the case's ('' = the case's)"),
+    Setting("controller_file", "string", "", "controller file replacing the case's ('' = the case's)"),
+    Setting("trajectory_file", "string", "", "trajectory + initial state file replacing the case's ('' = the "
+            "case's)"),
+    Setting("tracker_file", "string", "", "tracker settings file replacing the case's ('' = the case's)"),
+)
+
+
+def _node(group: SettingGroup, *files: str) -> SettingGroup:
+    """A node's parameters: ``case_file``, the part files ``files`` (e.g. 'robot'), then ``group``."""
+    parts = [CASE_FILES["case_file"], *(CASE_FILES[f"{f}_file"] for f in files)]
+    return SettingGroup(group.name, *parts, *group.values())
+
+
+#: node executable -> every parameter it declares, in its documented order (docs/nodes.md): the
+#: typed parameter classes of :mod:`cdpr_monitor.node_params` are generated from these
+#: (``python -m cdpr_monitor.settingsgen``)
+NODES: dict[str, SettingGroup] = {
+    "winch_sim": _node(WINCH_SIM, "robot", "controller", "trajectory"),
+    "certifier": _node(CERTIFIER, "robot", "trajectory", "tracker"),
+    "recorder": RECORDER,
+    "joint_input": _node(JOINT_INPUT, "robot", "controller"),
+    "trajectory_checker": _node(TRAJECTORY_CHECKER, "robot", "controller", "trajectory", "tracker"),
+}
+
 #: every group, by name
-GROUPS: dict[str, SettingGroup] = {g.name: g for g in (TRACKER, STREAM, CERTIFIER, WINCH_SIM, JOINT_INPUT,
-                                                       TRAJECTORY_CHECKER)}
+GROUPS: dict[str, SettingGroup] = {g.name: g for g in (TRACKER, TRACKER_INTERNAL, STREAM, CASE_FILES, CERTIFIER,
+                                                       WINCH_SIM, JOINT_INPUT, TRAJECTORY_CHECKER, RECORDER)}
 #: the groups of the library's settings (the others are node parameters)
-LIBRARY_GROUPS = ("tracker", "stream")
+LIBRARY_GROUPS = ("tracker", "tracker_internal", "stream")

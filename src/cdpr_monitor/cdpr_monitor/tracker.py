@@ -69,7 +69,7 @@ from .interval import Interval, IntervalError, format_time
 from .kinematics import distances_interval
 from .model import Model
 from .params import TrackerParams, configuration_label
-from .settings import TRACKER
+from .settings import TRACKER, TRACKER_INTERNAL
 from .statics import no_equilibrium_near, stability_float
 from .verdict import (
     Cause,
@@ -114,22 +114,24 @@ class TrackerSettings:
     halvings of one step; ``max_certifications``: the per-segment work bound;
     ``near_taut`` (m): the tolerance delta of the NEAR_TAUT status; ``backend``:
     the certification backend (:data:`cdpr_monitor.certify.BACKENDS`, checked here:
-    :class:`~cdpr_monitor.certify.BackendError`).  Not in a tracker file: ``method``,
-    ``successor_window``, ``successor_radius``, ``backend``.
+    :class:`~cdpr_monitor.certify.BackendError`).  Not in a tracker file, declared in
+    :data:`cdpr_monitor.settings.TRACKER_INTERNAL`: ``method``, ``successor_window``,
+    ``successor_radius``, ``backend``.
     """
 
     epsilon: float = TRACKER.default("epsilon")
     max_depth: int = TRACKER.default("max_subdivision_depth")
     inflation: float = TRACKER.default("krawczyk_inflation")
     successor_probe: float = TRACKER.default("successor_probe")
-    method: str = "gauss"
+    method: str = TRACKER_INTERNAL.default("method")
     max_certifications: int = TRACKER.default("max_certifications")
     near_taut: float = TRACKER.default("near_taut_tolerance")
     acquisition_limit: int = TRACKER.default("acquisition_limit")  # most certifications of one Tracker.acquire
-    successor_window: float = 1e-5  # s after the bracket where the successor may be certified
+    # s after the bracket where the successor may be certified
+    successor_window: float = TRACKER_INTERNAL.default("successor_window")
     # m: "near the pose": a candidate without equilibrium (tensions >= 0) at every pose
     # within this distance (each coordinate of the 4 reference points) is excluded
-    successor_radius: float = 1e-3
+    successor_radius: float = TRACKER_INTERNAL.default("successor_radius")
     # Tracker.acquire: "local" (from the pose guess) or "wide" (also from the guess rotated
     # about the vertical by multiples of acquisition_yaw_step degrees; cdpr_monitor.acquisition)
     acquisition_search: str = TRACKER.default("acquisition_search")
@@ -142,7 +144,7 @@ class TrackerSettings:
     # doubles after each failed attempt, from 1: bounded cost per segment when nothing
     # can be certified, e.g. coarse measured inputs); 1 = an attempt on every segment
     acquisition_backoff: int = TRACKER.default("acquisition_backoff")
-    backend: str = "compiled"
+    backend: str = TRACKER_INTERNAL.default("backend")
     # m: a successor candidate certified FEASIBLE counts as a successor of a change only if its
     # certified pose box lies within this distance of the pose at the event (each coordinate of
     # the 4 reference points; Tracker._successor); one farther away is another equilibrium branch
@@ -151,6 +153,7 @@ class TrackerSettings:
     def __post_init__(self) -> None:
         check_backend(self.backend)
         TRACKER.check_object(self)
+        TRACKER_INTERNAL.check_object(self)
 
     @classmethod
     def from_params(cls, tracker: TrackerParams, backend: str = "compiled") -> TrackerSettings:

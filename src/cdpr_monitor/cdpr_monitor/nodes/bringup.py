@@ -23,6 +23,7 @@ from rclpy.parameter import Parameter
 
 from cdpr_msgs.msg import ConfigurationChange
 
+from ..node_params import WinchSimParams
 from ..records import CAUSE_NAMES
 from ..report import change_line, configuration_table
 from . import common
@@ -55,14 +56,16 @@ def build_parser() -> argparse.ArgumentParser:
     """The ``bringup`` argument parser (the nodes' main parameters as options)."""
     p = argparse.ArgumentParser(prog="bringup", description=__doc__.split("\n\n")[0])
     p.add_argument("--case", default=None, help="case file (default params/paper_case.yaml)")
-    p.add_argument("--duration", type=float, default=None, help="simulated seconds (default 0.2)")
+    sim = WinchSimParams()  # the defaults of winch_sim's parameters that options set
+    p.add_argument("--duration", type=float, default=None, help=f"simulated seconds (default {sim.duration:g})")
     p.add_argument("--rate", type=float, default=None,
-                   help="real-time factor; 0 (default) = as fast as the certifier keeps up")
-    p.add_argument("--max-in-flight", type=int, default=None, help="flow-control window, segments (default 8)")
+                   help=f"real-time factor; 0 = as fast as the certifier keeps up (default {sim.rate:g})")
+    p.add_argument("--max-in-flight", type=int, default=None,
+                   help=f"flow-control window, segments (default {sim.max_in_flight})")
     p.add_argument("--bag", default="", help="bag folder to write (default bags/rosbag2_<date-time>)")
-    p.add_argument("--output", choices=("winch_state", "standard"), default="winch_state",
-                   help="winch_sim's output: winch_state (default) or standard (JointState + velocity commands, "
-                   "converted by a joint_input node)")
+    p.add_argument("--output", choices=WinchSimParams.SETTINGS["output"].one_of, default=sim.output,
+                   help=f"winch_sim's output: winch_state or standard (JointState + velocity commands, "
+                   f"converted by a joint_input node; default {sim.output})")
     p.add_argument("--no-record", action="store_true", help="do not run the recorder")
     p.add_argument("--no-table", action="store_true", help="do not print the configuration-change table")
     p.add_argument("--timeout", type=float, default=0.0, help="give up after this many wall seconds (0 = never)")

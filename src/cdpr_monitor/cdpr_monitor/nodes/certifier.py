@@ -56,8 +56,8 @@ from .. import params, runner
 from ..certify import Status, certify_configuration
 from ..interval import format_time
 from ..model import Model
+from ..node_params import CertifierParams
 from ..params import Case
-from ..settings import CERTIFIER
 from ..stream import (
     MISSING,
     Decision,
@@ -77,7 +77,7 @@ from .diagnostics import CertifierDiagnostics
 from .forecast_alarms import ForecastAlarms
 from .intake import Intake, RefusedRun
 from .markers import CableMarkers
-from .parameters import parameters_of
+from .parameters import parameters_of, read_parameters, updated
 from .runtime import START_ERRORS, one_line
 
 #: s wall: period of the stall and publisher checks, and the worker's idle wake-up
@@ -92,10 +92,8 @@ SWITCH_INTERVAL = 1e-4
 
 
 #: the case files, then the parameters declared in :data:`cdpr_monitor.settings.CERTIFIER`
-PARAMETERS: common.ParameterTable = {
-    **common.case_file_parameters("robot", "trajectory", "tracker"),
-    **parameters_of(CERTIFIER),
-}
+#: (:class:`~cdpr_monitor.node_params.CertifierParams`)
+PARAMETERS: common.ParameterTable = parameters_of(CertifierParams.SETTINGS)
 
 
 def _kernel_dispatchers() -> list[Any]:
@@ -173,16 +171,8 @@ class Certifier(LifecycleNode):
     def __init__(self, **kwargs: object) -> None:
         shared = kwargs.pop("shared_parameters", ())
         super().__init__("certifier", **kwargs)  # type: ignore[arg-type]
-        p = common.declare_parameters(self, PARAMETERS, shared)  # type: ignore[arg-type]
-        self.settings = p
-        self.initial_configuration = str(p["initial_configuration"]).strip()
-        self.stall_timeout = float(p["stall_timeout"])
-        self.thread_priority = int(p["thread_priority"])
-        self.lag_warning = float(p["lag_warning"])
-        self.markers_every = int(p["markers_every"])
-        self.pose_every = int(p["pose_every"])
-        self.max_gap_states = int(p["max_gap_states"])
-        self.start_hold = float(p["start_hold"])
+        self.params = read_parameters(self, CertifierParams, shared)  # type: ignore[arg-type]
+        p = self.params
         self.add_post_set_parameters_callback(self._apply_parameters)
         self.lifecycle_state = "unconfigured"
         self.configured = False
@@ -193,7 +183,7 @@ class Certifier(LifecycleNode):
         self._create_publishers(p)
         self.alarms = SlackAlarms(self._publish_alarm)
         # the intake: a raw subscription whose callback only queues the CDR bytes (nodes/intake.py)
-        self.intake = Intake(int(p["max_queue"]))
+        self.intake = Intake(p.max_queue)
         self.winch_sub = self.create_subscription(WinchState, common.TOPIC_WINCH_STATE, self.intake.on_message,
                                                   common.input_qos(), raw=True)
         self.winch_topic = self.winch_sub.topic_name
@@ -202,7 +192,7 @@ class Certifier(LifecycleNode):
         self._worker: threading.Thread | None = None
         self.ready: common.ReadyAnnouncer | None = None
         self._diagnostics = CertifierDiagnostics(self)
-        self.diag_timer = common.wall_timer(self, float(p["diagnostics_period"]), self._on_diagnostics_timer)
+        self.diag_timer = common.wall_timer(self, p.diagnostics_period, self._on_diagnostics_timer)
         self.watch_timer = common.wall_timer(self, WATCH_PERIOD, self._on_watch_timer)
         if sys.getswitchinterval() > SWITCH_INTERVAL:
             sys.setswitchinterval(SWITCH_INTERVAL)  # process-wide (see SWITCH_INTERVAL)
@@ -211,7 +201,7 @@ class Certifier(LifecycleNode):
                                               lambda: self.last_t_end if self.processed else None)
         self._configure_error: BaseException | None = None
         self._activations = 0
-        self._starting = bool(p["autostart"])  # a configure error is raised (run_main's one line), not logged
+        self._starting = p.autostart  # a configure error is raised (run_main's one line), not logged
         if self._starting:
             self.trigger_configure()
             if self._configure_error is not None:
@@ -219,19 +209,19 @@ class Certifier(LifecycleNode):
             self.trigger_activate()
         self._starting = False
 
-    def _create_publishers(self, p: dict[str, Any]) -> None:
+    def _create_publishers(self, p: CertifierParams) -> None:
         qos = common.stream_qos()
         # TRANSIENT_LOCAL: a reader that the graph showed only after the first publications (a
         # listener running across a restart, discovered late) still gets them, up to the depth
         self.state_pub = self.create_publisher(CableState, common.TOPIC_CABLE_STATE,
                                                common.latched_qos(common.STREAM_DEPTH))
         self.change_pub = self.create_publisher(
-            ConfigurationChange, common.TOPIC_CHANGE, common.latched_qos(int(p["change_history"]))
+            ConfigurationChange, common.TOPIC_CHANGE, common.latched_qos(p.change_history)
         )
         self.alarm_pub = self.create_publisher(
-            SlackAlarm, common.TOPIC_ALARM, common.latched_qos(int(p["alarm_history"])))
+            SlackAlarm, common.TOPIC_ALARM, common.latched_qos(p.alarm_history))
         self.withdrawal_pub = self.create_publisher(
-            Withdrawal, common.TOPIC_WITHDRAWAL, common.latched_qos(int(p["change_history"])))
+            Withdrawal, common.TOPIC_WITHDRAWAL, common.latched_qos(p.change_history))
         self.pose_pub = self.create_publisher(PoseStamped, common.TOPIC_POSE, qos)
         self.marker_pub = self.create_publisher(MarkerArray, common.TOPIC_MARKERS, qos)
         self.diag_pub = self.create_publisher(DiagnosticArray, common.TOPIC_DIAGNOSTICS, qos)
@@ -274,9 +264,9 @@ class Certifier(LifecycleNode):
     def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:  # noqa: ARG002 (rclpy's signature)
         """Load the case (parameters ``case_file`` ...) and the compiled kernel (compiling what
         numba's cache lacks); a bad parameter or file fails the transition (logged)."""
-        p = self.settings
+        p = self.params
         try:
-            case = common.load_case(p["case_file"], p["robot_file"], "", p["trajectory_file"], p["tracker_file"])
+            case = common.load_case(p.case_file, p.robot_file, "", p.trajectory_file, p.tracker_file)
             setup = runner.build(case)
             self.case, self.model, self.tracker = case, setup.model, setup.tracker
             self.n_cables = self.model.n_cables
@@ -284,8 +274,8 @@ class Certifier(LifecycleNode):
             # load (or compile) the certifier kernel now, not on the first live segment
             warm_kernel(case, self.get_logger())
             self.stream = StreamMonitor(self.n_cables, Plausibility.of_robot(case.robot), StreamSettings(
-                time_tolerance=float(p["time_tolerance"]), length_tolerance=float(p["length_tolerance"]),
-                velocity_tolerance=float(p["velocity_tolerance"])))
+                time_tolerance=p.time_tolerance, length_tolerance=p.length_tolerance,
+                velocity_tolerance=p.velocity_tolerance))
         except START_ERRORS as err:
             self._configure_error = err
             if not self._starting:
@@ -363,7 +353,7 @@ class Certifier(LifecycleNode):
 
     def _set_initial_configuration(self) -> None:
         """The tracker's configuration at segment 0 (parameter ``initial_configuration``)."""
-        initial = self.initial_configuration
+        initial = self.params.initial_configuration.strip()
         if initial == "acquire":
             self.tracker.taut = None
         elif initial:
@@ -374,14 +364,9 @@ class Certifier(LifecycleNode):
 
     # -- parameters -------------------------------------------------------------------------
     def _apply_parameters(self, changed: list[Parameter]) -> None:
-        """Apply the live parameters once set (their ranges were checked by rclpy)."""
-        for q in changed:
-            if q.name == "lag_warning":
-                self.lag_warning = float(q.value)
-            elif q.name == "markers_every":
-                self.markers_every = int(q.value)
-            elif q.name == "pose_every":
-                self.pose_every = int(q.value)
+        """Apply the live parameters once set (their ranges were checked by rclpy): the new
+        typed parameters replace the old (lag_warning, markers_every, pose_every)."""
+        self.params = updated(self.params, changed)
 
     # -- callbacks ------------------------------------------------------------------------------
     def _on_diagnostics_timer(self) -> None:
@@ -394,13 +379,13 @@ class Certifier(LifecycleNode):
     def _on_watch_timer(self) -> None:
         """Stall alarm (while active) and publishers of winch_state (executor thread)."""
         silence = time.monotonic() - self.intake.last_rx
-        if (self.active and self.stall_timeout > 0.0 and not self.stalled and self.received
-                and silence > self.stall_timeout and not self._run_ends_here()):
+        if (self.active and self.params.stall_timeout > 0.0 and not self.stalled and self.received
+                and silence > self.params.stall_timeout and not self._run_ends_here()):
             self.stalled = True
             self._alarm(SlackAlarm.DATA_FAULT, SlackAlarm.WARN, self.last_t_end, [],
                         f"stream stalled: no winch_state for {silence:.3g} s "
-                        f"(stall_timeout {self.stall_timeout:g} s; last segment {self.last_sequence})")
-        elif self.stalled and silence <= self.stall_timeout:
+                        f"(stall_timeout {self.params.stall_timeout:g} s; last segment {self.last_sequence})")
+        elif self.stalled and silence <= self.params.stall_timeout:
             self.stalled = False
             self._alarm(SlackAlarm.DATA_FAULT, SlackAlarm.INFO, self.last_t_end, [], "winch_state resumed")
         n = self.count_publishers(self.winch_topic)
@@ -437,8 +422,8 @@ class Certifier(LifecycleNode):
         """Certify the queued WinchStates in order; when nothing waits, block (GIL released) and
         report a run of refused arrivals that nothing followed."""
         intake = self.intake
-        self.worker_scheduling = common.real_time_priority(self.thread_priority)
-        if self.thread_priority and not self.worker_scheduling.startswith("SCHED_FIFO"):
+        self.worker_scheduling = common.real_time_priority(self.params.thread_priority)
+        if self.params.thread_priority and not self.worker_scheduling.startswith("SCHED_FIFO"):
             self.get_logger().warning(f"worker thread: {self.worker_scheduling}")  # refused: say why
         else:
             self.get_logger().info(f"worker thread: {self.worker_scheduling}")
@@ -489,10 +474,10 @@ class Certifier(LifecycleNode):
         wall s, until each output publisher is matched with every subscription the ROS graph shows
         on its topic, so that subscribers already running (e.g. when this certifier restarts)
         receive the first CableStates and alarms; arrivals queue meanwhile (nothing is lost)."""
-        if self.start_hold <= 0.0:
+        if self.params.start_hold <= 0.0:
             return
         pubs = (self.state_pub, self.alarm_pub, self.change_pub, self.withdrawal_pub)
-        t_end = time.monotonic() + self.start_hold
+        t_end = time.monotonic() + self.params.start_hold
         while True:
             short = [(pub.topic_name, pub.get_subscription_count(), self.count_subscribers(pub.topic_name))
                      for pub in pubs]
@@ -503,7 +488,7 @@ class Certifier(LifecycleNode):
                 self.get_logger().warning(
                     "first publication after start: " + "; ".join(
                         f"{topic} matched with {m} of its {n} subscriptions" for topic, m, n in short)
-                    + f" after start_hold = {self.start_hold:g} s (incompatible QoS?): publishing anyway")
+                    + f" after start_hold = {self.params.start_hold:g} s (incompatible QoS?): publishing anyway")
                 return
             self._stop.wait(0.01)
 
@@ -516,7 +501,7 @@ class Certifier(LifecycleNode):
         for f in d.faults:
             self._report(f)
         t0 = time.monotonic()
-        out = apply(d, seg, self.tracker, self._last_report, self.max_gap_states)
+        out = apply(d, seg, self.tracker, self._last_report, self.params.max_gap_states)
         t1 = time.monotonic()
         self._last_report = out.last
         if out.withdrawn is not None:
@@ -620,7 +605,7 @@ class Certifier(LifecycleNode):
 
     def _missing(self, d: Decision) -> None:
         """GAP states for the segments that never arrived (at most max_gap_states)."""
-        for g in missing_gaps(d, self.max_gap_states):
+        for g in missing_gaps(d, self.params.max_gap_states):
             self._publish_gap(g.sequence, g.t_start, g.t_end, g.reason)
         self.alarms.status(Status.GAP)
 
@@ -694,10 +679,10 @@ class Certifier(LifecycleNode):
         self.alarms.segment(rep)
         if mid is not None:
             self._last_pose = mid
-            if rep.sequence % self.pose_every == 0:
+            if rep.sequence % self.params.pose_every == 0:
                 self.pose_pub.publish(common.pose_stamped_cdr(rep.t_end, mid))
                 self._count(common.TOPIC_POSE)
-        if rep.sequence % self.markers_every == 0 and self._last_pose is not None:
+        if rep.sequence % self.params.markers_every == 0 and self._last_pose is not None:
             last = self._last_pose
             self.marker_pub.publish(self._markers.update(rep, np.array(last.position), last.rotation_matrix(),
                                                          certified=mid is not None))

@@ -14,6 +14,7 @@ from typing import Any, Protocol
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
 from ..certify import Status
+from ..node_params import CertifierParams
 from ..stream import StreamMonitor
 from ..tracker import Tracker
 from .intake import Intake
@@ -37,7 +38,7 @@ class CertifierFigures(Protocol):
     winch_publishers: list[str]
     winch_topic: str
     stalled: bool
-    lag_warning: float
+    params: CertifierParams
     last_sequence: int
     last_t_end: float
     processed: int
@@ -136,7 +137,7 @@ class CertifierDiagnostics:
             message = (f"stalled: no winch_state for {time.monotonic() - node.intake.last_rx:.1f} s "
                        f"(last segment {node.last_sequence}); " + message)
         lag = node.lag_now()
-        if level == DiagnosticStatus.OK and lag > node.lag_warning:
+        if level == DiagnosticStatus.OK and lag > node.params.lag_warning:
             level = DiagnosticStatus.WARN
             message = f"lagging {lag:.3f} s behind the winch ({node.segments_behind()} segments waiting)"
         if not node.active:

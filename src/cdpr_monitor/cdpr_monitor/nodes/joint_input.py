@@ -23,7 +23,7 @@ import argparse
 import bisect
 import sys
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -35,47 +35,41 @@ from std_msgs.msg import Float64MultiArray
 from cdpr_msgs.msg import WinchState
 
 from .. import joint_input as ji
-from ..settings import JOINT_INPUT
+from ..node_params import JointInputParams
 from . import common
-from .parameters import parameters_of
+from .parameters import parameters_of, read_parameters, updated
 
 #: the case files, then the parameters declared in :data:`cdpr_monitor.settings.JOINT_INPUT`
-PARAMETERS: common.ParameterTable = {
-    **common.case_file_parameters("robot", "controller"),
-    **parameters_of(JOINT_INPUT),
-}
+#: (:class:`~cdpr_monitor.node_params.JointInputParams`)
+PARAMETERS: common.ParameterTable = parameters_of(JointInputParams.SETTINGS)
 
 WAIT_CHECK_PERIOD = 0.05  # s wall: start conditions checked this often while waiting
 WAIT_LOG_PERIOD = 5.0  # s wall: what it waits for is logged this often
 _ERROR_KINDS = (ji.SAMPLE, ji.COMMAND, ji.NO_COMMAND, ji.INCONSISTENT, ji.NO_VELOCITY, ji.DURATION)
 
 
-def settings_of(p: Mapping[str, Any], n_cables: int, t_a: float, inner_period: float = 0.0,
+def settings_of(p: JointInputParams, n_cables: int, t_a: float, inner_period: float = 0.0,
                 max_speed: float = float("inf")) -> ji.JointInputSettings:
-    """The converter settings of the node's parameter values (``p``: name -> value of the
-    declared type, :data:`PARAMETERS`; raises ParameterError naming the parameter);
-    ``inner_period`` (s) is the sample period when ``sample_period`` is 0 or absent,
-    ``max_speed`` (m/s) the robot file's ``max_cable_speed``."""
-    joints = [str(j) for j in p["joints"]] or [f"winch_{i + 1}" for i in range(n_cables)]
-    t_lo, t_hi = float(p["time_constant_min"]), float(p["time_constant_max"])
-    t_nom = float(p["actuator_time_constant"]) or t_a
-
-    def doubles(name: str) -> list[float]:
-        return [float(v) for v in p[name]]
-
+    """The converter settings of the node's parameters (raises ParameterError naming the
+    parameter); ``t_a`` (s) is the actuator time constant when ``actuator_time_constant`` is 0,
+    ``inner_period`` (s) the sample period when ``sample_period`` is 0, ``max_speed`` (m/s) the
+    robot file's ``max_cable_speed``."""
+    joints = list(p.joints) or [f"winch_{i + 1}" for i in range(n_cables)]
+    t_lo, t_hi = p.time_constant_min, p.time_constant_max
     try:
         return ji.JointInputSettings.create(
-            joints, t_nom, command_joints=[str(j) for j in p["command_joints"]],
-            length_scale=doubles("length_scale"), length_offset=doubles("length_offset"),
-            counts_per_revolution=doubles("counts_per_revolution"),
-            calibration_error=doubles("calibration_error"), velocity_error=doubles("velocity_error"),
+            joints, p.actuator_time_constant or t_a, command_joints=list(p.command_joints),
+            length_scale=list(p.length_scale), length_offset=list(p.length_offset),
+            counts_per_revolution=list(p.counts_per_revolution),
+            calibration_error=list(p.calibration_error), velocity_error=list(p.velocity_error),
             time_constant_range=None if t_lo == t_hi == 0.0 else (t_lo, t_hi),
-            velocity_source=str(p["velocity_source"]), bounds=bool(p["bounds"]),
-            max_duration=float(p["max_segment_duration"]) or None,
-            sample_period=float(p.get("sample_period", 0.0)) or inner_period,
+            velocity_source=p.velocity_source, bounds=p.bounds,
+            max_duration=p.max_segment_duration or None,
+            sample_period=p.sample_period or inner_period,
             max_speed=max_speed)
     except ji.JointInputError as err:
-        raise common.ParameterError(f"parameter '{err.setting}': {err.reason}") from None
+        raise common.ParameterError(f"parameter '{err.setting}': {err.reason}", parameter=err.setting,
+                                    reason=err.reason) from None
 
 
 class JointInput(Node):
@@ -84,17 +78,16 @@ class JointInput(Node):
     def __init__(self, **kwargs: object) -> None:
         shared = kwargs.pop("shared_parameters", ())
         super().__init__("joint_input", **kwargs)  # type: ignore[arg-type]
-        p = common.declare_parameters(self, PARAMETERS, shared)  # type: ignore[arg-type]
-        case = common.load_case(p["case_file"], p["robot_file"], p["controller_file"])
-        if case.robot.n_cables != (len(p["joints"]) or case.robot.n_cables):
+        self.params = p = read_parameters(self, JointInputParams, shared)  # type: ignore[arg-type]
+        case = common.load_case(p.case_file, p.robot_file, p.controller_file)
+        if case.robot.n_cables != (len(p.joints) or case.robot.n_cables):
             raise common.ParameterError(
-                f"parameter 'joints': {len(p['joints'])} joints, the robot {case.robot.name} has "
-                f"{case.robot.n_cables} cables")
+                f"parameter 'joints': {len(p.joints)} joints, the robot {case.robot.name} has "
+                f"{case.robot.n_cables} cables", parameter="joints", value=list(p.joints),
+                reason=f"{len(p.joints)} joints for {case.robot.n_cables} cables")
         self.settings = settings_of(p, case.robot.n_cables, case.controller.actuator_time_constant,
                                     case.controller.inner_period, case.robot.max_cable_speed)
         self.converter = ji.JointStateConverter(self.settings)
-        self.wait_for_certifiers = int(p["wait_for_certifiers"])
-        self.log_period = float(p["log_period"])
         self._cdr = common.WinchCdr(1, self.settings.joints)
 
         qos = common.stream_qos()
@@ -112,7 +105,7 @@ class JointInput(Node):
             JointState, self.resolve_topic_name(common.TOPIC_JOINT_STATES), _unused, qos)
         self._held: list[tuple[int, int, Any]] = []  # taken, received after the last poll began
         self._closing = False
-        self.poll_timer = common.wall_timer(self, float(p["poll_period"]), self._poll)
+        self.poll_timer = common.wall_timer(self, p.poll_period, self._poll)
         self.ready_nodes: dict[str, dict[str, str]] = {}
         self.ready_sub = self.create_subscription(DiagnosticStatus, common.TOPIC_READY, self._on_ready,
                                                   common.ready_qos())
@@ -120,7 +113,7 @@ class JointInput(Node):
         self.started = False
         self._waiting_since = self._wait_logged = time.monotonic()
         self.wait_timer = common.wall_timer(self, WAIT_CHECK_PERIOD, self._on_wait_timer)
-        self.diag_timer = common.wall_timer(self, float(p["diagnostics_period"]), self._on_diagnostics_timer)
+        self.diag_timer = common.wall_timer(self, p.diagnostics_period, self._on_diagnostics_timer)
         self.add_post_set_parameters_callback(self._apply_parameters)
 
         # figures (diagnostics)
@@ -145,10 +138,8 @@ class JointInput(Node):
 
     # -- parameters -------------------------------------------------------------------------
     def _apply_parameters(self, changed: list[Parameter]) -> None:
-        """Apply the live parameters once set (ranges and read-only ones are checked by rclpy)."""
-        for q in changed:
-            if q.name == "log_period":
-                self.log_period = float(q.value)
+        """Apply the live parameters once set (log_period): the new typed parameters replace the old."""
+        self.params = updated(self.params, changed)
 
     # -- start ------------------------------------------------------------------------------
     def _on_ready(self, msg: DiagnosticStatus) -> None:
@@ -161,8 +152,8 @@ class JointInput(Node):
                  for i in self.get_publishers_info_by_topic(self.ready_sub.topic_name)}
         have = sum(1 for name, v in self.ready_nodes.items() if name in alive
                    and v.get("role") == common.ROLE_CERTIFIER and int(v.get("winch_state_publishers", 0)) >= 1)
-        if have < self.wait_for_certifiers:
-            return f"{self.wait_for_certifiers} ready certifier(s) (have {have})"
+        if have < self.params.wait_for_certifiers:
+            return f"{self.params.wait_for_certifiers} ready certifier(s) (have {have})"
         return ""
 
     def _on_wait_timer(self) -> None:
@@ -241,7 +232,7 @@ class JointInput(Node):
         now = time.monotonic()
         self._fault_at = now
         last, quiet = self._logged.get(f.kind, (-1e300, 0))
-        if now - last < self.log_period:
+        if now - last < self.params.log_period:
             self._logged[f.kind] = (last, quiet + 1)
             return
         more = f" ({quiet} more '{f.kind}' fault(s) since the last one logged)" if quiet else ""

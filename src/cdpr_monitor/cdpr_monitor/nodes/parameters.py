@@ -4,8 +4,8 @@ range, description), their declaration, coercion and the refusal of unknown ones
 
 from __future__ import annotations
 
-from collections.abc import Iterable
-from typing import Any
+from collections.abc import Callable, Iterable
+from typing import Any, TypeVar
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
 from rclpy.exceptions import (
@@ -15,7 +15,7 @@ from rclpy.exceptions import (
 )
 from rclpy.parameter import Parameter
 
-from ..settings import Setting, SettingGroup
+from ..settings import CASE_FILES, NodeParams, Setting, SettingError, SettingGroup
 
 _NOT_OURS = ("use_sim_time", "start_type_description_service")
 
@@ -126,13 +126,35 @@ def parameters_of(group: SettingGroup) -> ParameterTable:
 def case_file_parameters(*files: str) -> ParameterTable:
     """The case file and the part files (``robot``, ``controller``, ``trajectory``,
     ``tracker``) a node reads, as entries of its parameter table: read-only paths, '' = the
-    case's own (:func:`load_case`)."""
-    what = {"robot": "robot file", "controller": "controller file",
-            "trajectory": "trajectory + initial state file", "tracker": "tracker settings file"}
-    table = {"case_file": parameter("", "case file (YAML); '' = params/paper_case.yaml")}
-    for f in files:
-        table[f"{f}_file"] = parameter("", f"{what[f]} replacing the case's ('' = the case's)")
-    return table
+    case's own (:func:`load_case`), declared in :data:`cdpr_monitor.settings.CASE_FILES`."""
+    return {name: parameter_of(CASE_FILES[name]) for name in ("case_file", *(f"{f}_file" for f in files))}
+
+
+P = TypeVar("P", bound=NodeParams)
+
+
+def read_parameters(node: Any, cls: type[P], shared: Iterable[str] = ()) -> P:
+    """Declare the parameters of ``cls`` (a generated class of :mod:`cdpr_monitor.node_params`)
+    on ``node`` (:func:`declare_parameters`) and read them, once, into an object of it: one
+    typed attribute per parameter, every value checked against its declaration (the ranges by
+    rclpy, the choices and types here); a refused value raises :class:`ParameterError` with its
+    fields (``parameter``, ``value``, ``reason``)."""
+    return _checked(lambda: cls.from_values(declare_parameters(node, parameters_of(cls.SETTINGS), shared)))
+
+
+def updated(params: P, changed: Iterable[Parameter]) -> P:
+    """``params`` with the parameters ``changed`` (a set request, after rclpy accepted it) set: a
+    node's post-set callback keeps the new object (as generate_parameter_library's
+    ``ParamListener`` hands out a new ``Params``)."""
+    return _checked(lambda: params.replaced({q.name: q.value for q in changed}))
+
+
+def _checked(make: Callable[[], P]) -> P:
+    try:
+        return make()
+    except SettingError as err:
+        raise ParameterError(f"parameter '{err.name}': {err.reason}", parameter=err.name, value=err.value,
+                             reason=err.reason) from None
 
 
 def _range_text(d: ParameterDescriptor) -> str:

@@ -38,9 +38,14 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.serialization import deserialize_message, serialize_message
 
 from .. import bagio
+from ..node_params import RecorderParams
+from ..settings import RECORDER
 from . import common
+from .parameters import parameters_of, read_parameters
 
 DEFAULT_TOPICS = list(common.SUITE_TOPICS)
+if tuple(DEFAULT_TOPICS) != RECORDER.default("topics"):  # pragma: no cover (the two lists of the suite's topics)
+    raise ImportError("recorder: settings.RECORDER's topics default is not nodes/topics.py's SUITE_TOPICS")
 TAIL_TIMEOUT = 2.0  # s wall: at a stop after the end of a run, wait at most this long for its tail
 TAIL_QUIET = 0.1  # s wall: ... and until nothing arrived for this long
 
@@ -68,27 +73,9 @@ def _qos_dict(qos: QoSProfile) -> dict[str, Any]:
     )
 
 
-P = common.parameter
-
-PARAMETERS: common.ParameterTable = {
-    "topics": P(list(DEFAULT_TOPICS), "topics to record (relative names follow the node's namespace); types of the "
-                "suite's topics are known, others are taken from the graph when they appear"),
-    "output": P("", "bag folder to create ('' = bags/rosbag2_<date-time>)"),
-    "compression": P("zstd", "chunk compression: zstd, lz4 or none", constraints="one of zstd, lz4, none"),
-    "chunk_size": P(1024 * 1024, "chunk size, bytes (uncompressed); kill -9 loses at most the open chunk",
-                    lo=1024, hi=1 << 30),
-    "flush_period": P(1.0, "write the open chunk to the file at least every this many s (wall), so that kill -9 "
-                      "loses at most this much; 0 = only when a chunk is full", lo=0.0, hi=3600.0),
-    "max_bag_size": P(0, "split files at this size, bytes (0 = never)", lo=0, hi=1 << 50),
-    "max_bag_duration": P(0.0, "split files after this much time, s (0 = never)", lo=0.0, hi=1.0e9),
-    "poll_period": P(
-        0.01, "take the recorded topics' messages in batches every this many s (wall, also on sim time; their "
-        "subscriptions belong to the hidden node _<name>_inbox, which nobody spins); 0 = one callback per message "
-        "(several times the CPU per message at 1 kHz)", lo=0.0, hi=1.0),
-    "discovery_period": P(0.5, "period of the graph look-up for topics of unknown type and for type hashes, s",
-                          lo=0.01, hi=3600.0),
-}
-del P
+#: the parameters declared in :data:`cdpr_monitor.settings.RECORDER`
+#: (:class:`~cdpr_monitor.node_params.RecorderParams`)
+PARAMETERS: common.ParameterTable = parameters_of(RecorderParams.SETTINGS)
 
 
 class Recorder(Node):
@@ -97,18 +84,15 @@ class Recorder(Node):
     def __init__(self, **kwargs: object) -> None:
         shared = kwargs.pop("shared_parameters", ())
         super().__init__("recorder", **kwargs)  # type: ignore[arg-type]
-        p = common.declare_parameters(self, PARAMETERS, shared)  # type: ignore[arg-type]
-        compression = str(p["compression"])
-        if compression not in ("zstd", "lz4", "none"):
-            raise common.ParameterError(f"parameter 'compression': {compression!r} is not one of zstd, lz4, none")
-        self.output = pathlib.Path(str(p["output"]) or default_output())
+        self.params = p = read_parameters(self, RecorderParams, shared)  # type: ignore[arg-type]
+        self.output = pathlib.Path(p.output or default_output())
         try:
             self.writer = bagio.BagWriter(
                 self.output,
-                compression=compression,
-                chunk_size=int(p["chunk_size"]),
-                max_file_size=int(p["max_bag_size"]),
-                max_file_duration=int(float(p["max_bag_duration"]) * 1e9),
+                compression=p.compression,
+                chunk_size=p.chunk_size,
+                max_file_size=p.max_bag_size,
+                max_file_duration=int(p.max_bag_duration * 1e9),
             )
         except FileExistsError as err:
             raise common.ParameterError(f"parameter 'output': {err}") from None
@@ -131,18 +115,17 @@ class Recorder(Node):
         if self.own_namespace:
             self.writer.set_custom_data("namespace", self.own_namespace)
         self._rx_clock = self.get_clock()
-        self.poll_period = float(self.get_parameter("poll_period").value)
         # polling: the subscriptions live on a node of their own that no executor spins, and a
         # timer of this node takes what they hold (one wake-up per period instead of one per message)
         self._inbox: Node | None = None
-        if self.poll_period > 0:
+        if p.poll_period > 0:
             # no global arguments: a `-r __node:=x` remap must not rename it to x as well
             self._inbox = Node(f"_{self.get_name()}_inbox", context=self.context, namespace=self.get_namespace(),
                                start_parameter_services=False, enable_rosout=False, use_global_arguments=False)
         self._held: list[tuple[int, int, str, bytes]] = []  # taken, not yet written (see _poll)
         self.subscriptions_by_topic: dict[str, Any] = {}
         self.pending: list[str] = []
-        for topic in self.get_parameter("topics").value:
+        for topic in p.topics:
             name = self.resolve_topic_name(topic)
             typename = common.SUITE_TOPICS.get(topic) or common.SUITE_TOPICS.get(name.lstrip("/"))
             if typename is None and name in common.SUITE_TOPICS:
@@ -151,12 +134,12 @@ class Recorder(Node):
                 self.pending.append(name)
             else:
                 self._subscribe(name, typename, self._qos_for(topic))
-        self.discovery_timer = common.wall_timer(self, float(p["discovery_period"]), self._on_discovery_timer)
+        self.discovery_timer = common.wall_timer(self, p.discovery_period, self._on_discovery_timer)
         # polling and flushing on the steady clock: wall seconds also with use_sim_time (a /clock that
         # has not started or has stopped must not stop the recording)
-        self.poll_timer = common.wall_timer(self, self.poll_period, self._poll) if self._inbox is not None else None
-        period = float(p["flush_period"])
-        self.flush_timer = common.wall_timer(self, period, self._on_flush_timer) if period > 0 else None
+        self.poll_timer = common.wall_timer(self, p.poll_period, self._poll) if self._inbox is not None else None
+        self.flush_timer = common.wall_timer(self, p.flush_period, self._on_flush_timer) \
+            if p.flush_period > 0 else None
         self.get_logger().info(
             f"recording {len(self.subscriptions_by_topic)} topics to {self.output}"
             + (f"; waiting for {self.pending}" if self.pending else "")

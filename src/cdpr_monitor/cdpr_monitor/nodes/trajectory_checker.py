@@ -40,21 +40,19 @@ from cdpr_msgs.msg import CableState, ShortStretch, WinchState
 
 from .. import forecast
 from ..model import Model
+from ..node_params import TrajectoryCheckerParams
 from ..params import ParamsError, default_params_dir
-from ..settings import TRAJECTORY_CHECKER
 from ..tracker import TrackerSettings
 from ..verdict import Status
 from ..waypoints import WaypointsError, rotation_from_quaternion
 from . import common
-from .parameters import parameters_of
+from .parameters import parameters_of, read_parameters
 from .plan_forecast import PlanForecaster
 from .plan_msgs import PlanMessageError, trajectory_from_msg
 
 #: the case files, then the parameters declared in :data:`cdpr_monitor.settings.TRAJECTORY_CHECKER`
-PARAMETERS: common.ParameterTable = {
-    **common.case_file_parameters("robot", "controller", "trajectory", "tracker"),
-    **parameters_of(TRAJECTORY_CHECKER),
-}
+#: (:class:`~cdpr_monitor.node_params.TrajectoryCheckerParams`)
+PARAMETERS: common.ParameterTable = parameters_of(TrajectoryCheckerParams.SETTINGS)
 
 LIVE_HISTORY = 2000  # WinchStates kept by sequence to pair with a later CableState
 
@@ -181,16 +179,11 @@ class TrajectoryChecker(Node):
 
     def __init__(self, **kwargs: object) -> None:
         super().__init__("trajectory_checker", **kwargs)  # type: ignore[arg-type]
-        p = common.declare_parameters(self, PARAMETERS)
-        case = common.load_case(p["case_file"], p["robot_file"], p["controller_file"], p["trajectory_file"],
-                                p["tracker_file"])
-        if p["backend"] not in ("compiled", "reference"):
-            raise common.ParameterError(f"parameter 'backend': {p['backend']!r} is not compiled or reference")
+        self.params = p = read_parameters(self, TrajectoryCheckerParams)
+        case = common.load_case(p.case_file, p.robot_file, p.controller_file, p.trajectory_file, p.tracker_file)
         self.case = case
         self.model = Model.from_params(case.robot)
-        self.settings = TrackerSettings.from_params(case.tracker, str(p["backend"]))
-        self.feedback_period = float(p["feedback_period"])
-        self.max_duration = float(p["max_duration"])
+        self.settings = TrackerSettings.from_params(case.tracker, p.backend)
         self.live = LiveSource()
         self._busy_lock = threading.Lock()
         self._busy = False  # a goal accepted and not finished
@@ -200,13 +193,12 @@ class TrajectoryChecker(Node):
         self.create_subscription(CableState, common.TOPIC_CABLE_STATE, self.live.on_cable_state,
                                  common.latched_qos(common.STREAM_DEPTH), callback_group=group)
         self.callback_group = group
-        self.plans = PlanForecaster(self, self.model, case, self.settings, str(p["plan_joint"]),
-                                    float(p["plan_start_tolerance"]), float(p["plan_start_angle_tolerance"]),
-                                    float(p["live_enclosure_width"])) \
-            if p["forecast_plans"] else None
-        self.action_name = self.resolve_topic_name(str(p["action_name"]))
+        self.plans = PlanForecaster(self, self.model, case, self.settings, p.plan_joint, p.plan_start_tolerance,
+                                    p.plan_start_angle_tolerance, p.live_enclosure_width) \
+            if p.forecast_plans else None
+        self.action_name = self.resolve_topic_name(p.action_name)
         self.server = ActionServer(
-            self, CheckTrajectory, str(p["action_name"]), execute_callback=self.execute,
+            self, CheckTrajectory, p.action_name, execute_callback=self.execute,
             goal_callback=self.on_goal, cancel_callback=self.on_cancel, callback_group=group)
         self.get_logger().info(
             f"serving the CheckTrajectory action {self.action_name} for robot {case.robot.name} "
@@ -252,8 +244,9 @@ class TrajectoryChecker(Node):
         else:
             raise PlanMessageError("no plan: trajectory has no points and trajectory_file is empty")
         duration = float(goal.duration) or forecast.plan_duration(trajectory)
-        if not 0.0 < duration <= self.max_duration:
-            raise PlanMessageError(f"duration {duration:g} s: expected in (0, max_duration {self.max_duration:g}] s")
+        longest = self.params.max_duration
+        if not 0.0 < duration <= longest:
+            raise PlanMessageError(f"duration {duration:g} s: expected in (0, max_duration {longest:g}] s")
         if goal.start == CheckTrajectory.Goal.START_LIVE:
             heard = self.live.state()
             if heard is None:
@@ -300,7 +293,7 @@ class TrajectoryChecker(Node):
             try:
                 out["forecast"] = forecast.check_trajectory(
                     self.model, self.case.controller, self.settings, trajectory, start, duration,
-                    progress=progress, progress_period=self.feedback_period,
+                    progress=progress, progress_period=self.params.feedback_period,
                     cancel=lambda: bool(goal_handle.is_cancel_requested))
             except Exception as err:  # reported as the goal's refusal, the node keeps serving
                 out["error"] = err

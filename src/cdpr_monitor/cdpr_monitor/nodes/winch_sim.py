@@ -51,10 +51,10 @@ from std_msgs.msg import Float64MultiArray
 from cdpr_msgs.msg import CableState, WinchState
 
 from .. import joint_input, runner
-from ..settings import WINCH_SIM
+from ..node_params import JointInputParams, WinchSimParams
 from ..winch import WinchSegment
 from . import common
-from .parameters import parameters_of
+from .parameters import parameters_of, read_parameters, updated
 from .plan_follower import PlanFollower
 
 POLL_PERIOD = 0.001  # s wall: pacing timer (real-time mode, and waiting for subscribers)
@@ -62,10 +62,8 @@ FLOW_PERIOD = 0.05  # s wall: safety-net timer in flow-control mode (acknowledge
 
 
 #: the case files, then the parameters declared in :data:`cdpr_monitor.settings.WINCH_SIM`
-PARAMETERS: common.ParameterTable = {
-    **common.case_file_parameters("robot", "controller", "trajectory"),
-    **parameters_of(WINCH_SIM),
-}
+#: (:class:`~cdpr_monitor.node_params.WinchSimParams`)
+PARAMETERS: common.ParameterTable = parameters_of(WinchSimParams.SETTINGS)
 
 MAX_PER_CALLBACK = 100  # segments published per callback at most (a winch that fell behind returns
 # to the executor in between, so that a signal or an acknowledgement is handled)
@@ -73,8 +71,6 @@ WAIT_CHECK_PERIOD = 0.05  # s wall: start conditions checked this often while wa
 WAIT_LOG_PERIOD = 5.0  # s wall: what it waits for is logged this often
 
 
-OUTPUTS = WINCH_SIM["output"].one_of  # ("winch_state", "standard")
-SOURCES = WINCH_SIM["trajectory_source"].one_of  # ("file", "topic")
 OPEN_ENDED = 2**62  # segments of a run without a set end (trajectory_source topic, duration 0)
 WAITING_FOR_RECORDER = "a ready recorder"  # what waiting_for() names for wait_for_recorder
 
@@ -94,45 +90,55 @@ class WinchSim(Node):
     def __init__(self, **kwargs: object) -> None:
         shared = kwargs.pop("shared_parameters", ())
         super().__init__("winch_sim", **kwargs)  # type: ignore[arg-type]
-        p = common.declare_parameters(self, PARAMETERS, shared)  # type: ignore[arg-type]
-        if p["output"] not in OUTPUTS:
-            raise common.ParameterError(f"parameter 'output': {p['output']!r} is not one of {', '.join(OUTPUTS)}")
-        self.standard = p["output"] == "standard"
-        if p["trajectory_source"] not in SOURCES:
-            raise common.ParameterError(f"parameter 'trajectory_source': {p['trajectory_source']!r} is not one of "
-                                        f"{', '.join(SOURCES)}")
-        why = _flow_control_problem(float(p["rate"]), int(p["max_in_flight"]), self.standard)
+        self.params = p = read_parameters(self, WinchSimParams, shared)  # type: ignore[arg-type]
+        self.standard = p.output == "standard"
+        why = _flow_control_problem(p.rate, p.max_in_flight, self.standard)
         if why:
             raise common.ParameterError(why)
-        case = common.load_case(p["case_file"], p["robot_file"], p["controller_file"], p["trajectory_file"])
-        case = common.override_controller(
-            case, p["gain"], p["actuator_time_constant"], p["inner_period"], p["outer_period"]
-        )
-        self.case = case
-        self.setup = runner.build(case)
-        self.controller = self.setup.controller
-        self.n_cables = self.setup.model.n_cables
-        from_topic = p["trajectory_source"] == "topic"
-        duration = float(p["duration"]) or (0.0 if from_topic else float(case.trajectory.duration))
-        self.total = round(duration / self.controller.inner_period) if duration else OPEN_ENDED
-        self.rate = float(p["rate"])
-        self.max_in_flight = int(p["max_in_flight"])
-        self.wait_for_certifiers = int(p["wait_for_certifiers"])
-        self.wait_for_recorder = bool(p["wait_for_recorder"])
-        self.recorder_timeout = float(p["recorder_timeout"])
-        self.exit_when_done = bool(p["exit_when_done"])
+        self._load_case(p)
+        self._create_endpoints(p)
+        self._init_figures()
+        self.wait_for_recorder = p.wait_for_recorder  # until recorder_timeout gives up waiting
         self._others_ready_at: float | None = None  # when all but the recorder were there
         self.withdrawn = False  # stream publishers destroyed after the run (exit_when_done false)
-        self.wait_for = int(p["wait_for_subscribers"])
-        self.start_delay = float(p["start_delay"])
+        self.plans: PlanFollower | None = None
+        if p.trajectory_source == "topic":
+            self.plans = PlanFollower(
+                self, self.controller, self.setup.model, self.case.robot, self.setup.trajectory.pose(0.0),
+                lambda: self.published, None if self.total == OPEN_ENDED else self.controller.segment_start(self.total),
+                p.plan_joint, p.plan_position_tolerance, p.plan_orientation_tolerance)
+        self.add_on_set_parameters_callback(self._validate_parameters)
+        self.add_post_set_parameters_callback(self._apply_parameters)
+        self.get_logger().info(
+            f"case {self.case.name}: {self.n_cables} cables, "
+            f"{'no set number of' if self.total == OPEN_ENDED else self.total} segments of "
+            f"{self.controller.inner_period} s, rate {p.rate or 'flow control'}, "
+            f"window {p.max_in_flight or 'unlimited'}"
+            + (f"; output standard: joints {', '.join(self.joint_names)}" if self.standard else "")
+            + (f"; trajectory from plans on {self.plans.sub.topic_name}" if self.plans is not None else "")
+        )
+
+    def _load_case(self, p: WinchSimParams) -> None:
+        """The case with the controller overrides, its controller and model, the number of
+        segments to run and, with output standard, the joints."""
+        case = common.load_case(p.case_file, p.robot_file, p.controller_file, p.trajectory_file)
+        self.case = common.override_controller(case, p.gain, p.actuator_time_constant, p.inner_period,
+                                               p.outer_period)
+        self.setup = runner.build(self.case)
+        self.controller = self.setup.controller
+        self.n_cables = self.setup.model.n_cables
+        from_topic = p.trajectory_source == "topic"
+        duration = p.duration or (0.0 if from_topic else float(self.case.trajectory.duration))
+        self.total = round(duration / self.controller.inner_period) if duration else OPEN_ENDED
         self.joints: joint_input.JointInputSettings | None = None
         if self.standard:
             from .joint_input import settings_of
 
-            self.joints = settings_of({**p, "command_joints": [], "calibration_error": [0.0],
-                                       "velocity_error": [0.0], "velocity_source": "auto", "bounds": True,
-                                       "max_segment_duration": 0.0,
-                                       "time_constant_min": 0.0, "time_constant_max": 0.0},
+            # the encoder model of joint_input's parameters of the same names; exact otherwise
+            self.joints = settings_of(JointInputParams(joints=p.joints, length_scale=p.length_scale,
+                                                       length_offset=p.length_offset,
+                                                       counts_per_revolution=p.counts_per_revolution,
+                                                       actuator_time_constant=p.actuator_time_constant),
                                       self.n_cables, self.controller.time_constant)
             if self.joints.n_cables != self.n_cables:
                 raise common.ParameterError(f"parameter 'joints': {self.joints.n_cables} joints, the robot has "
@@ -142,13 +148,14 @@ class WinchSim(Node):
             self.joint_names = [f"cable_{i + 1}" for i in range(self.n_cables)]
         self._cdr = common.WinchCdr(self.controller.inner_per_outer, self.joint_names)
 
+    def _create_endpoints(self, p: WinchSimParams) -> None:
         qos = common.stream_qos()
         # output standard: no winch_state publisher (joint_input is the one the certifier hears)
         self.winch_pub = None if self.standard else self.create_publisher(WinchState, common.TOPIC_WINCH_STATE, qos)
         self.command_pub = self.create_publisher(Float64MultiArray, common.TOPIC_COMMANDS, qos) \
             if self.standard else None
         self.joint_pub = self.create_publisher(JointState, common.TOPIC_JOINT_STATES, qos)
-        self.clock_pub = self.create_publisher(Clock, common.TOPIC_CLOCK, qos) if p["publish_clock"] else None
+        self.clock_pub = self.create_publisher(Clock, common.TOPIC_CLOCK, qos) if p.publish_clock else None
         # raw: only the sequence is read (common.header_sequence), no deserialization
         self.ack_sub = self.create_subscription(CableState, common.TOPIC_CABLE_STATE, self._on_cable_state, qos,
                                                 raw=True)
@@ -156,9 +163,10 @@ class WinchSim(Node):
         self.ready_sub = self.create_subscription(DiagnosticStatus, common.TOPIC_READY, self._on_ready,
                                                   common.ready_qos())
         self.timer = common.wall_timer(self, WAIT_CHECK_PERIOD, self._on_tick)
+
+    def _init_figures(self) -> None:
         self._waiting_since = time.monotonic()
         self._wait_logged = self._waiting_since
-
         self.published = 0  # segments published
         self.acked = -1  # highest sequence acknowledged by the certifier
         self.acks = 0
@@ -167,47 +175,27 @@ class WinchSim(Node):
         self._wall_start: float | None = None
         self.wall_end: float | None = None
         self.finished = False  # every segment published
-        self.plans: PlanFollower | None = None
-        if from_topic:
-            self.plans = PlanFollower(
-                self, self.controller, self.setup.model, case.robot, self.setup.trajectory.pose(0.0),
-                lambda: self.published, None if self.total == OPEN_ENDED else self.controller.segment_start(self.total),
-                str(p["plan_joint"]), float(p["plan_position_tolerance"]), float(p["plan_orientation_tolerance"]))
-        self.add_on_set_parameters_callback(self._validate_parameters)
-        self.add_post_set_parameters_callback(self._apply_parameters)
-        self.get_logger().info(
-            f"case {case.name}: {self.n_cables} cables, "
-            f"{'no set number of' if self.total == OPEN_ENDED else self.total} segments of "
-            f"{self.controller.inner_period} s, rate {self.rate or 'flow control'}, "
-            f"window {self.max_in_flight or 'unlimited'}"
-            + (f"; output standard: joints {', '.join(self.joint_names)}" if self.standard else "")
-            + (f"; trajectory from plans on {self.plans.sub.topic_name}" if self.plans is not None else "")
-        )
 
     # -- parameters ---------------------------------------------------------------------
     def _validate_parameters(self, changed: list[Parameter]) -> SetParametersResult:
         """Refuse a live change that leaves flow control without a window (ranges and
         read-only parameters are checked by rclpy)."""
         values = {q.name: q.value for q in changed}
-        rate = float(values.get("rate", self.rate))
-        window = int(values.get("max_in_flight", self.max_in_flight))
+        rate = float(values.get("rate", self.params.rate))
+        window = int(values.get("max_in_flight", self.params.max_in_flight))
         why = _flow_control_problem(rate, window, self.standard)
         return SetParametersResult(successful=not why, reason=why)
 
     def _apply_parameters(self, changed: list[Parameter]) -> None:
         """Apply the live parameters once set: the schedule stays continuous across a rate change."""
-        for q in changed:
-            if q.name == "rate":
-                self.rate = float(q.value)
-                if self._wall_start is not None:
-                    self._rebase()
-            elif q.name == "max_in_flight":
-                self.max_in_flight = int(q.value)
+        self.params = updated(self.params, changed)
+        if any(q.name == "rate" for q in changed) and self._wall_start is not None:
+            self._rebase()
 
     def _rebase(self) -> None:
         """Keep the schedule continuous when the rate changes: segment `published` is due now."""
-        if self.rate > 0 and self._wall_start is not None:
-            self._wall_start = time.monotonic() - self.controller.segment_start(self.published) / self.rate
+        if self.params.rate > 0 and self._wall_start is not None:
+            self._wall_start = time.monotonic() - self.controller.segment_start(self.published) / self.params.rate
 
     # -- callbacks ------------------------------------------------------------------------
     def _on_cable_state(self, data: bytes) -> None:
@@ -215,7 +203,7 @@ class WinchSim(Node):
         seq = common.header_sequence(data)
         if seq > self.acked:
             self.acked = seq
-        if self.rate == 0.0:
+        if self.params.rate == 0.0:
             self._publish_due()
 
     def _on_ready(self, msg: DiagnosticStatus) -> None:
@@ -230,7 +218,7 @@ class WinchSim(Node):
         if self._wall_start is None and not self._ready():
             return
         self._publish_due()
-        if self.finished and not self.exit_when_done and not self.withdrawn and self.run_over:
+        if self.finished and not self.params.exit_when_done and not self.withdrawn and self.run_over:
             self._withdraw()
 
     def _withdraw(self) -> None:
@@ -248,12 +236,13 @@ class WinchSim(Node):
         now = time.monotonic()
         if self._matched_at is None:
             missing = self.waiting_for()
-            if missing == WAITING_FOR_RECORDER and self.recorder_timeout > 0.0:
+            if missing == WAITING_FOR_RECORDER and self.params.recorder_timeout > 0.0:
                 if self._others_ready_at is None:
                     self._others_ready_at = now
-                if now - self._others_ready_at >= self.recorder_timeout:
+                if now - self._others_ready_at >= self.params.recorder_timeout:
                     self.get_logger().warning(
-                        f"no ready recorder after {self.recorder_timeout:g} s (recorder_timeout): starting without "
+                        f"no ready recorder after {self.params.recorder_timeout:g} s (recorder_timeout): starting "
+                        "without "
                         "one; nothing records this run from segment 0 (a recorder started later says it joined late)")
                     self.wait_for_recorder = False
                     missing = self.waiting_for()
@@ -267,12 +256,13 @@ class WinchSim(Node):
                     self.get_logger().info(f"waiting {now - self._waiting_since:.0f} s for {missing}{hint}")
                 return False
             self._matched_at = now
-        if now - self._matched_at < self.start_delay:
+        if now - self._matched_at < self.params.start_delay:
             return False
         self._wall_start = now
         # a new timer for the pacing (the EventsExecutor does not see a changed timer_period_ns)
         self.timer.cancel()
-        self.timer = common.wall_timer(self, FLOW_PERIOD if self.rate == 0.0 else POLL_PERIOD, self._on_tick)
+        period = FLOW_PERIOD if self.params.rate == 0.0 else POLL_PERIOD
+        self.timer = common.wall_timer(self, period, self._on_tick)
         if self.clock_pub is not None:
             clocks = self.count_publishers(common.TOPIC_CLOCK)
             if clocks > 1:
@@ -301,37 +291,40 @@ class WinchSim(Node):
 
         certifiers = [n for n, v in ready.items()
                       if v["role"] == common.ROLE_CERTIFIER and matched(v, "winch_state", 1)]
-        if self.rate == 0.0 and self.ack_sub.get_publisher_count() < min(len(certifiers), self.wait_for_certifiers):
+        wanted = self.params.wait_for_certifiers
+        if self.params.rate == 0.0 and self.ack_sub.get_publisher_count() < min(len(certifiers), wanted):
             certifiers = []
-        counted = min(len(certifiers), max(self.wait_for_certifiers, 1))
+        counted = min(len(certifiers), max(self.params.wait_for_certifiers, 1))
         recorders = [n for n, v in ready.items() if v["role"] == common.ROLE_RECORDER
                      and matched(v, "winch_state", 1) and matched(v, "cable_state", counted)]
         out = []
-        if len(certifiers) < self.wait_for_certifiers:
-            out.append(f"{self.wait_for_certifiers} ready certifier(s) (have {len(certifiers)})")
+        if len(certifiers) < self.params.wait_for_certifiers:
+            out.append(f"{self.params.wait_for_certifiers} ready certifier(s) (have {len(certifiers)})")
         if self.wait_for_recorder and not recorders:
             out.append(WAITING_FOR_RECORDER)
-        if self.standard and self.wait_for_certifiers > 0 and not any(
+        if self.standard and self.params.wait_for_certifiers > 0 and not any(
                 v["role"] == common.ROLE_JOINT_INPUT and matched(v, "joint_states", 1) and matched(v, "commands", 1)
                 for v in ready.values()):
             out.append("a ready joint_input")
         pub = self.joint_pub if self.winch_pub is None else self.winch_pub
         subs = pub.get_subscription_count()
-        if subs < self.wait_for:
-            out.append(f"{self.wait_for} matched {pub.topic_name.lstrip('/')} subscriptions (have {subs})")
+        if subs < self.params.wait_for_subscribers:
+            out.append(f"{self.params.wait_for_subscribers} matched {pub.topic_name.lstrip('/')} subscriptions "
+                       f"(have {subs})")
         return ", ".join(out)
 
     def _publish_due(self) -> None:
         if self._wall_start is None or self.finished:
             return
         stop = self.published + MAX_PER_CALLBACK
+        window, rate = self.params.max_in_flight, self.params.rate
         while self.published < self.total:
             k = self.published
             if k >= stop:  # behind schedule: catch up over several callbacks (signals, acks)
                 return
-            if self.max_in_flight > 0 and k > self.acked + self.max_in_flight:
+            if window > 0 and k > self.acked + window:
                 return
-            if self.rate > 0.0 and time.monotonic() - self._wall_start < self.controller.segment_start(k) / self.rate:
+            if rate > 0.0 and time.monotonic() - self._wall_start < self.controller.segment_start(k) / rate:
                 return
             self._publish(self.controller.next_segment(), last=k == self.total - 1)
             if self.plans is not None:
@@ -391,7 +384,7 @@ class WinchSim(Node):
     @property
     def run_over(self) -> bool:
         """Every segment published and, when certifiers were waited for, acknowledged."""
-        return self.finished and (self.all_acknowledged or self.wait_for_certifiers == 0)
+        return self.finished and (self.all_acknowledged or self.params.wait_for_certifiers == 0)
 
     @property
     def started_at(self) -> float | None:
@@ -427,7 +420,7 @@ def main(args: Sequence[str] | None = None) -> int:
     """``ros2 run cdpr_monitor winch_sim``; returns the exit code (2 for a bad parameter)."""
     opts, ros_args = parse_args(args, __doc__.split("\n\n")[0], "winch_sim")
     return common.run_main("winch_sim", ros_args, WinchSim, opts.executor,
-                           lambda node: (opts.exit_when_done or node.exit_when_done) and node.run_over)
+                           lambda node: (opts.exit_when_done or node.params.exit_when_done) and node.run_over)
 
 
 if __name__ == "__main__":
