@@ -17,6 +17,7 @@ import numpy as np
 from .controller import WinchController
 from .kinematics import inverse_kinematics, unknowns_from_pose
 from .model import Model
+from .settings import TRACKER_INTERNAL
 from .tracker import Tracker, TrackerSettings, initial_tracker
 from .trajectory import PlannedTrajectory, trajectory_from_params
 from .verdict import ConfigurationChange, DeclaredStart, SegmentReport, Status
@@ -38,7 +39,7 @@ class Setup:
     tracker: Tracker
 
 
-def build(case: Case, backend: str = "compiled") -> Setup:
+def build(case: Case, backend: str = TRACKER_INTERNAL.default("backend")) -> Setup:
     """The model, trajectory, winch controller and tracker of a case, at t = 0; the
     tracker certifies with ``backend`` (:data:`cdpr_monitor.certify.BACKENDS`)."""
     model = Model.from_params(case.robot)
@@ -76,7 +77,7 @@ def run_case(
     duration: float,
     progress: Callable[[float, float], None] | None = None,
     keep: bool = False,
-    backend: str = "compiled",
+    backend: str = TRACKER_INTERNAL.default("backend"),
     bounds: tuple[float, float, float] | None = None,
 ) -> RunResult:
     """Simulate and track ``duration`` seconds of the case.

@@ -47,6 +47,7 @@ from .interval import format_time
 from .kinematics import inverse_kinematics, unknowns_from_pose
 from .model import Model
 from .runner import build
+from .settings import TRACKER_INTERNAL
 from .statics import gravity_wrench, wrench_matrix
 from .tracker import TrackerSettings, initial_tracker
 from .trajectory import Trajectory
@@ -160,7 +161,8 @@ class SlackPlan(NamedTuple):
         return tuple(c for c in self.candidates if c.certified)
 
 
-def problem_from_case(case: Case, duration: float | None = None, backend: str = "compiled") -> SlackProblem:
+def problem_from_case(case: Case, duration: float | None = None,
+                      backend: str = TRACKER_INTERNAL.default("backend")) -> SlackProblem:
     """The problem of a case (its robot, controller, trajectory and tracker; the case's
     initial state is not used: the planner starts at rest in each candidate).  The model and
     trajectory are those :func:`cdpr_monitor.runner.build` makes of the case."""

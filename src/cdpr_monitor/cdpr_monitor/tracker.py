@@ -156,7 +156,7 @@ class TrackerSettings:
         TRACKER_INTERNAL.check_object(self)
 
     @classmethod
-    def from_params(cls, tracker: TrackerParams, backend: str = "compiled") -> TrackerSettings:
+    def from_params(cls, tracker: TrackerParams, backend: str = TRACKER_INTERNAL.default("backend")) -> TrackerSettings:
         """From a tracker file's settings, with the given backend."""
         return cls(backend=backend, **{s.attribute: getattr(tracker, name) for name, s in TRACKER.items()})
 
