@@ -313,7 +313,7 @@ def load_caspr_robot(bodies_xml: PathLike, cables_xml: PathLike, cable_set: str 
     try:
         refs, virtual, choice = _params._automatic_reference(sec, attachment_points)
     except _params.ParamsError as e:
-        why = str(e).split(": ", 2)[-1]
+        why = e.reason or str(e)  # the reason alone: the file and key are the cable set's here
         raise _fail(cpath, f"<cable_set id={cset.get('id')!r}>", why) from None
     span = float(np.max(np.linalg.norm(exit_points[:, None, :] - exit_points[None, :, :], axis=-1)))
     home = body.q_initial[:3] if np.all(body.q_initial[3:] == 0.0) else None

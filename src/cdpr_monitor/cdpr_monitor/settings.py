@@ -3,8 +3,8 @@
 The one table of settings, in the manner of ros2_controllers' ``generate_parameter_library``
 (one YAML per controller: ``type``, ``default_value``, ``description``, ``read_only``,
 ``validation: {bounds<>: [lo, hi], one_of<>: [[...]]}``), here as Python objects so that the
-library's settings stay statically typed (mypy strict).  Everything else is derived from it at
-import time:
+library's settings stay statically typed (mypy strict).  Everything else is derived from it, at
+import time or, for the nodes' typed parameters, by a generated module checked to be current:
 
 - the library's frozen settings dataclasses take their defaults from it and check their
   values against it (:meth:`Setting.check`): :class:`cdpr_monitor.params.TrackerParams`
@@ -15,18 +15,24 @@ import time:
 - the nodes' ROS parameters (type, default, description, range as ``FloatingPointRange`` /
   ``IntegerRange``, read-only or live) are made from it by
   :func:`cdpr_monitor.nodes.parameters.parameters_of`, and docs/nodes.md's parameter tables
-  from those (``python -m cdpr_monitor.nodes.paramdoc``).
+  from those (``python -m cdpr_monitor.nodes.paramdoc``);
+- each node's typed parameters, one frozen class per node with one typed attribute per
+  parameter (:mod:`cdpr_monitor.node_params`, :class:`NodeParams`), are generated from
+  :data:`NODES` (``python -m cdpr_monitor.settingsgen --write``), as generate_parameter_library
+  generates a ``Params`` struct; a node reads its parameters once into one
+  (:func:`cdpr_monitor.nodes.parameters.read_parameters`).
 
-``test/test_settings.py`` checks that every setting is declared once and that the library
-defaults, the node defaults, ``params/tracker.yaml`` and the documentation agree with it.
+``test/lib/test_settings.py`` and ``test/lib/test_node_params.py`` check that every setting is
+declared once and that the library defaults, the node defaults, ``params/tracker.yaml``,
+``params/nodes/*.yaml``, the generated classes and the documentation agree with it.
 
-Declared here: the tracker file's settings (:data:`TRACKER`), the stream tolerances
-(:data:`STREAM`) and the parameters of the certifier, winch_sim, joint_input and
-trajectory_checker nodes (:data:`CERTIFIER`, :data:`WINCH_SIM`, :data:`JOINT_INPUT`,
-:data:`TRAJECTORY_CHECKER`; their case-file parameters come from
-:func:`cdpr_monitor.nodes.parameters.case_file_parameters`).  Not yet: the recorder's
-parameters (its ``PARAMETERS`` table in ``nodes/recorder.py``, whose topic list default is
-the suite's topic names) and the bringup's.
+Declared here: the tracker file's settings (:data:`TRACKER`), the tracker's settings no file
+sets (:data:`TRACKER_INTERNAL`), the stream tolerances (:data:`STREAM`), the case files
+(:data:`CASE_FILES`) and the parameters of the certifier, winch_sim, joint_input,
+trajectory_checker and recorder nodes (:data:`CERTIFIER`, :data:`WINCH_SIM`,
+:data:`JOINT_INPUT`, :data:`TRAJECTORY_CHECKER`, :data:`RECORDER`); :data:`NODES` gives each
+node's whole list (its case files first).  ``bringup`` has options, not parameters: their
+defaults are winch_sim's.
 
 ROS-free: the library and the nodes import it.
 """

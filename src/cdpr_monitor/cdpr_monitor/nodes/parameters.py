@@ -1,5 +1,7 @@
 """ROS parameters of the nodes: one table per node of declared parameters (type, default,
-range, description), their declaration, coercion and the refusal of unknown ones.
+range, description) made from :mod:`cdpr_monitor.settings`, their declaration, coercion and the
+refusal of unknown ones, and the node's typed parameters read once (:func:`read_parameters`
+into a class of :mod:`cdpr_monitor.node_params`) and replaced on a live change (:func:`updated`).
 """
 
 from __future__ import annotations
