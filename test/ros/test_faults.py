@@ -417,7 +417,7 @@ START_CASES: list[tuple[str, str, Any, str]] = [
     ("winch_sim", "controller_file", str(BAD / "controller_not_multiple.yaml"), "outer_period"),
     ("winch_sim", "trajectory_file", str(BAD / "trajectory_nan_radius.yaml"), "radius"),
     ("winch_sim", "publish_clock", 1, "type"),
-    ("recorder", "compression", "gzip", "not one of"),
+    ("recorder", "compression", "gzip", "unsupported value 'gzip' (supported: zstd, lz4, none)"),
     ("recorder", "chunk_size", 10, "out of range"),
     ("recorder", "max_bag_size", -1, "out of range"),
     ("recorder", "max_bag_duration", -1.0, "out of range"),
@@ -537,7 +537,7 @@ FILE_CASES: list[tuple[str, str, Any, str]] = [
     ("winch_sim", "max_in_flight", -3, "out of range"),
     ("winch_sim", "inner_period", 0.003, "integer multiple"),
     ("winch_sim", "rate", "fast", "type"),
-    ("recorder", "compression", "bz2", "not one of"),
+    ("recorder", "compression", "bz2", "unsupported value"),
     ("recorder", "chunk_size", 100, "out of range"),
 ]
 

@@ -63,6 +63,7 @@ __all__ = [
     "SettingError",
     "SettingGroup",
     "markdown_table",
+    "typed",
 ]
 
 #: the setting types, as ROS parameter types are named (generate_parameter_library's words)
@@ -244,12 +245,12 @@ class NodeParams:
     def from_values(cls, values: Mapping[str, Any]) -> Self:
         """From parameter values (name -> value of the declared type; lists for the array
         kinds): the settings not in ``values`` keep their defaults."""
-        return cls(**{n: _typed(cls.SETTINGS[n], v) for n, v in values.items() if n in cls.SETTINGS})
+        return cls(**{n: typed(cls.SETTINGS[n], v) for n, v in values.items() if n in cls.SETTINGS})
 
     def replaced(self, values: Mapping[str, Any]) -> Self:
         """A copy with ``values`` (name -> value) set, checked; names not declared are ignored
         (a live parameter update: the node keeps the new object)."""
-        return type(self)(**{**self.values(), **{n: _typed(self.SETTINGS[n], v) for n, v in values.items()
+        return type(self)(**{**self.values(), **{n: typed(self.SETTINGS[n], v) for n, v in values.items()
                                                   if n in self.SETTINGS}})
 
     def values(self) -> dict[str, Any]:
@@ -257,7 +258,7 @@ class NodeParams:
         return {n: getattr(self, n) for n in self.SETTINGS}
 
 
-def _typed(st: Setting, value: Any) -> Any:
+def typed(st: Setting, value: Any) -> Any:
     """``value`` as a :class:`NodeParams` attribute holds it: a tuple for the array kinds, a
     float for an integer given to a double (the rest is checked by the dataclass)."""
     if st.kind.endswith("[]") and isinstance(value, list | tuple):

@@ -9,7 +9,13 @@ from __future__ import annotations
 from collections.abc import Callable, Iterable
 from typing import Any, TypeVar
 
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
+from rcl_interfaces.msg import (
+    FloatingPointRange,
+    IntegerRange,
+    ParameterDescriptor,
+    ParameterType,
+    SetParametersResult,
+)
 from rclpy.exceptions import (
     InvalidParameterTypeException,
     InvalidParameterValueException,
@@ -17,7 +23,7 @@ from rclpy.exceptions import (
 )
 from rclpy.parameter import Parameter
 
-from ..settings import CASE_FILES, NodeParams, Setting, SettingError, SettingGroup
+from ..settings import CASE_FILES, NodeParams, Setting, SettingError, SettingGroup, typed
 
 _NOT_OURS = ("use_sim_time", "start_type_description_service")
 
@@ -140,8 +146,22 @@ def read_parameters(node: Any, cls: type[P], shared: Iterable[str] = ()) -> P:
     on ``node`` (:func:`declare_parameters`) and read them, once, into an object of it: one
     typed attribute per parameter, every value checked against its declaration (the ranges by
     rclpy, the choices and types here); a refused value raises :class:`ParameterError` with its
-    fields (``parameter``, ``value``, ``reason``)."""
-    return _checked(lambda: cls.from_values(declare_parameters(node, parameters_of(cls.SETTINGS), shared)))
+    fields (``parameter``, ``value``, ``reason``).  A later set request is checked against the
+    same declarations before rclpy applies it (refused with the reason), so that
+    :func:`updated` never meets a refused value."""
+    params = _checked(lambda: cls.from_values(declare_parameters(node, parameters_of(cls.SETTINGS), shared)))
+
+    def check(changed: list[Parameter]) -> SetParametersResult:
+        for q in changed:
+            if q.name in cls.SETTINGS:
+                st = cls.SETTINGS[q.name]
+                why = st.problem(typed(st, q.value))
+                if why:
+                    return SetParametersResult(successful=False, reason=f"parameter '{q.name}': {why}")
+        return SetParametersResult(successful=True)
+
+    node.add_on_set_parameters_callback(check)
+    return params
 
 
 def updated(params: P, changed: Iterable[Parameter]) -> P:
