@@ -184,3 +184,26 @@ def test_the_recorder_topics_default_is_the_suite_s_topics() -> None:
     assert isinstance(suite, ast.Dict)
     names = tuple(consts[k.id] if isinstance(k, ast.Name) else k.value for k in suite.keys)  # type: ignore[union-attr]
     assert RECORDER.default("topics") == names
+
+
+def test_the_launch_file_s_defaults_are_the_declared_ones() -> None:
+    """Each launch argument that sets a node parameter of the same name has that parameter's
+    declared default (the launch file is parsed, not run: it lists its arguments as text, read
+    as YAML by launch_ros); 'bag' is the recorder's output."""
+    path = REPO / "src" / "cdpr_monitor" / "launch" / "cdpr_monitor.launch.py"
+    tree = ast.parse(path.read_text())
+    (table,) = [n.value for n in tree.body if isinstance(n, ast.Assign)
+                and any(isinstance(t, ast.Name) and t.id == "ARGUMENTS" for t in n.targets)]
+    arguments = ast.literal_eval(table)
+    owners = {"initial_configuration": "certifier", "bag": "recorder"}
+    checked = []
+    for name, (default, _) in arguments.items():
+        node = owners.get(name, "winch_sim")
+        param = "output" if name == "bag" else name
+        if param not in NODES[node]:
+            continue
+        want = NODES[node].default(param)
+        got = default if isinstance(want, str) else yaml.safe_load(default)
+        assert got == want and type(got) is type(want), (name, default, want)
+        checked.append(name)
+    assert {"duration", "rate", "max_in_flight", "start_delay", "output", "trajectory_source"} <= set(checked)
