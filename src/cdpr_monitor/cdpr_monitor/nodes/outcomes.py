@@ -21,6 +21,7 @@ from cdpr_msgs.msg import SlackAlarm
 from ..certify import Status
 from ..interval import format_time
 from ..model import Model
+from ..node_params import CertifierParams
 from ..pose_summary import MidPose
 from ..stream import Applied, WithdrawnVerdict
 from ..tracker import DeclaredStart, SegmentReport
@@ -34,7 +35,7 @@ __all__ = ["OutcomeOutputs", "Published", "SegmentOutcomes"]
 class OutcomeOutputs(Protocol):
     """What :class:`SegmentOutcomes` publishes through (the certifier node; declared here so
     that this module does not import the node's): its publishers, its alarms, the live
-    parameters ``pose_every`` and ``markers_every``, its per-topic count and its logger."""
+    parameters (``params.pose_every``, ``params.markers_every``), its per-topic count and its logger."""
 
     state_pub: Any
     change_pub: Any
@@ -42,8 +43,7 @@ class OutcomeOutputs(Protocol):
     pose_pub: Any
     marker_pub: Any
     alarms: SlackAlarms
-    pose_every: int
-    markers_every: int
+    params: CertifierParams
 
     def count_published(self, topic: str) -> None:
         """One more message published on ``topic``."""
@@ -161,10 +161,10 @@ class SegmentOutcomes:
         out.alarms.segment(rep)
         if mid is not None:
             self.last_pose = mid
-            if rep.sequence % out.pose_every == 0:
+            if rep.sequence % out.params.pose_every == 0:
                 out.pose_pub.publish(cdr.pose_stamped_cdr(rep.t_end, mid))
                 out.count_published(topics.TOPIC_POSE)
-        if rep.sequence % out.markers_every == 0 and self.last_pose is not None:
+        if rep.sequence % out.params.markers_every == 0 and self.last_pose is not None:
             last = self.last_pose
             out.marker_pub.publish(self._markers.update(rep, np.array(last.position), last.rotation_matrix(),
                                                         certified=mid is not None))
