@@ -904,6 +904,85 @@ def run_one(spec: RunSpec, *, samples_per_segment: int = 3, tolerances: Toleranc
     return res
 
 
+def sweep_specs(robot_files: Sequence[Path], n_trajectories: int, duration: float, *, seed: int = 1,
+                slack_range: tuple[float, float] = (0.0005, 0.02), bounds: Bounds | str | None = None,
+                kinds: Sequence[str] = ("fourier",)) -> list[RunSpec]:
+    """The runs of :func:`run_sweep`, drawn in order from ``seed`` (the same whatever runs them)."""
+    rng = np.random.default_rng(seed)
+    brng = np.random.default_rng(seed + 7919)
+    specs = []
+    for i in range(n_trajectories):
+        spec = random_spec(i, rng, Path(robot_files[i % len(robot_files)]), duration, slack_range=slack_range,
+                           kind=kinds[i % len(kinds)])
+        if bounds == "random":
+            spec = dataclasses.replace(spec, bounds=Bounds.random(brng, spec.inner_period))
+        elif isinstance(bounds, Bounds):
+            spec = dataclasses.replace(spec, bounds=bounds)
+        specs.append(spec)
+    return specs
+
+
+def batch_task(payload: tuple[RunSpec, dict[str, Any]]) -> dict[str, Any]:
+    """One run of the sweep as a batch task (:mod:`cdpr_monitor.batch`): ``payload`` is the
+    run and :func:`run_one`'s keyword arguments; the row's figures (verdict AGREE when no
+    sample disagrees)."""
+    spec, kwargs = payload
+    r = run_one(spec, **kwargs)
+    good = sum(n for k, n in r.status_counts.items() if k in ("FEASIBLE", "NEAR_TAUT"))
+    bad = [f"segment {x.sequence} t = {x.t:.12f} s: certified {params.configuration_label(x.verdict_taut)}, float "
+           f"{params.configuration_label(x.reference_taut) if x.reference_taut is not None else '?'}: {x.detail}"
+           for x in r.disagreements]
+    return {"verdict": "DISAGREE" if bad else "AGREE", "changes": r.events, "certified_changes": r.certified_events,
+            "segments": r.segments, "certified_share": good / r.segments if r.segments else None,
+            "detail": "; ".join(bad[:5]) or (r.notes[0] if r.notes else ""), "run": spec.describe(),
+            "checked_segments": r.checked_segments, "samples": r.samples, "disagreements": len(r.disagreements),
+            "undecidable": len(r.undecidable), "solver_failures": len(r.solver_failures),
+            "status_counts": r.status_counts, "not_certified": len(r.notes)}
+
+
+def _batch_sweep(a: argparse.Namespace, files: Sequence[Path], bounds: Bounds | str | None,
+                 kinds: Sequence[str]) -> int:
+    """The sweep's runs as tasks on dask.distributed (``--workers``/``--scheduler``/``--out``):
+    one row per run, the totals printed; exit 1 on any disagreement, 2 on a failed run."""
+    import json
+
+    from cdpr_monitor.batch import BatchError, Task, file_fingerprint, run_batch, summary_line
+
+    specs = sweep_specs(files, a.trajectories, a.duration, seed=a.seed, bounds=bounds, kinds=kinds)
+    runner = f"{batch_task.__module__}:{batch_task.__name__}"
+    common = {"seed": a.seed, "trajectories": a.trajectories, "duration": a.duration, "samples": a.samples,
+              "enumerate_every": a.enumerate_every, "robots": [str(f) for f in files], "bounds": a.bounds,
+              "histories": a.histories, "kinds": list(kinds)}
+    tasks = []
+    for i, spec in enumerate(specs):
+        kwargs = {"samples_per_segment": a.samples, "seed": a.seed * 1000 + i, "enumerate_every": a.enumerate_every}
+        fp = file_fingerprint({**common, "run": i, **{f"robot{j}": str(f) for j, f in enumerate(files)}})
+        tasks.append(Task(i, f"run {i}", "sweep", runner, (spec, kwargs), fp))
+    try:
+        res = run_batch(tasks, None if a.out is None else Path(a.out), workers=a.workers, scheduler=a.scheduler,
+                        restart=a.restart, progress=a.progress)
+    except BatchError as err:
+        print(f"cdpr-sweep: {err}", file=sys.stderr)
+        return 2
+    totals: dict[str, int] = {}
+    for r in res.rows:
+        for k, v in json.loads(r["figures"] or "{}").items():
+            if isinstance(v, int):
+                totals[k] = totals.get(k, 0) + v
+        print(f"{r['input']}: {r['status']} {r['verdict'] or ''} {r['segments']} segments, "
+              f"{r['certified_changes']}/{r['changes']} changes certified {r['detail'] or ''}".rstrip())
+    print(f"checked {totals.get('checked_segments', 0)} segments ({totals.get('samples', 0)} samples), "
+          f"disagreements {totals.get('disagreements', 0)}")
+    print(f"undecidable by the float solver: {totals.get('undecidable', 0)} samples; float solver failures: "
+          f"{totals.get('solver_failures', 0)} samples")
+    print(summary_line(res) + (f"; table {a.out}" if a.out else ""))
+    if res.interrupted:
+        return 130
+    if any(r["status"] != "ok" for r in res.rows):
+        return 2
+    return 1 if totals.get("disagreements", 0) else 0
+
+
 def run_sweep(robot_files: Sequence[Path], n_trajectories: int, duration: float, *, seed: int = 1,
               samples_per_segment: int = 3, reference: ReferenceFactory | None = None,
               tolerances: Tolerances | None = None, enumerate_every: int = 0,
@@ -915,16 +994,9 @@ def run_sweep(robot_files: Sequence[Path], n_trajectories: int, duration: float,
     ``slack_range``, m, and :func:`run_one`).  ``bounds``: measured
     inputs, the same for every run, or ``"random"`` (:meth:`Bounds.random` per run; the runs'
     trajectories and settings are those of the sweep without bounds)."""
-    rng = np.random.default_rng(seed)
-    brng = np.random.default_rng(seed + 7919)
     total = SweepResult()
-    for i in range(n_trajectories):
-        spec = random_spec(i, rng, Path(robot_files[i % len(robot_files)]), duration, slack_range=slack_range,
-                           kind=kinds[i % len(kinds)])
-        if bounds == "random":
-            spec = dataclasses.replace(spec, bounds=Bounds.random(brng, spec.inner_period))
-        elif isinstance(bounds, Bounds):
-            spec = dataclasses.replace(spec, bounds=bounds)
+    for i, spec in enumerate(sweep_specs(robot_files, n_trajectories, duration, seed=seed, slack_range=slack_range,
+                                         bounds=bounds, kinds=kinds)):
         one = run_one(spec, samples_per_segment=samples_per_segment, tolerances=tolerances,
                       reference=reference, seed=seed * 1000 + i, enumerate_every=enumerate_every)
         total.merge(one)
@@ -953,6 +1025,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--kinds", default="fourier",
                         help="comma-separated random trajectory kinds, run i takes kind i modulo their number: "
                              f"{', '.join(TRAJECTORY_KINDS)} (default fourier; scripts/sweep.sh: all three)")
+    batch = parser.add_argument_group("batch: the runs as tasks on dask.distributed (cdpr_monitor.batch)")
+    batch.add_argument("--workers", type=int, default=None, metavar="N",
+                       help="run on a local cluster of N worker processes (a batch; default one per core with "
+                       "--out or --scheduler)")
+    batch.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT", help="run on this Dask scheduler")
+    batch.add_argument("--out", default=None, metavar="TABLE",
+                       help="write one row per run to TABLE.csv, .json or .parquet (resumable: a rerun skips "
+                       "the rows done)")
+    batch.add_argument("--restart", action="store_true", help="with --out: run every row again")
+    batch.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
+                       help="progress bar on stderr (default: when stderr is a terminal)")
     a = parser.parse_args(argv)
     kinds = [k.strip() for k in a.kinds.split(",") if k.strip()]
     if not kinds or any(k not in TRAJECTORY_KINDS for k in kinds):
@@ -967,6 +1050,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     for name in a.robots.split(","):
         path = Path(name)
         files.append(path if path.is_file() else params.default_params_dir() / name)
+    if a.workers is not None or a.scheduler is not None or a.out is not None:
+        if a.workers is not None and a.workers < 1:
+            parser.error(f"--workers {a.workers}: expected >= 1")
+        return _batch_sweep(a, files, bounds, kinds)
     t0 = time.perf_counter()
     res = run_sweep(files, a.trajectories, a.duration, seed=a.seed, samples_per_segment=a.samples,
                     enumerate_every=a.enumerate_every, progress=lambda s: print(s, flush=True), bounds=bounds,

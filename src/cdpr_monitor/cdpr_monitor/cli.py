@@ -476,8 +476,13 @@ def _check_parser(sub: Any) -> None:
         "extra_length; its configuration declared, proved or refused at t = 0). Exit code 0 when the "
         "forecast is certified, 1 when not, 2 for bad input.",
     )
-    check.add_argument("trajectory", metavar="TRAJECTORY", nargs="?", default=None,
-                       help="trajectory file (trajectory: and initial_state:); default: the case's")
+    check.add_argument("trajectory", metavar="TRAJECTORY", nargs="*", default=[],
+                       help="trajectory file (trajectory: and initial_state:); default: the case's. Several "
+                       "files or globs ('plans/*.yaml'): a batch (below), one row per file")
+    check.add_argument("--cases", metavar="TABLE.csv", default=None,
+                       help="batch: a CSV table of cases, one row each, columns among "
+                       f"{', '.join(CASE_COLUMNS)} (paths relative to the table's folder; empty cells: "
+                       "the options' values)")
     check.add_argument("--params", metavar="CASE.yaml", default=None,
                        help="case file giving robot, controller and tracker (default: params/paper_case.yaml)")
     check.add_argument("--robot", metavar="ROBOT.yaml", default=None, help="robot file (overrides the case's)")
@@ -491,7 +496,188 @@ def _check_parser(sub: Any) -> None:
                        help="plan seconds to check (default: the trajectory's duration)")
     check.add_argument("--backend", choices=("compiled", "reference"), default="compiled",
                        help="certification backend (default compiled)")
-    check.add_argument("--json", action="store_true", help="write one JSON object to stdout instead")
+    check.add_argument("--json", action="store_true", help="write one JSON object to stdout instead "
+                       "(a batch: its rows as a JSON list)")
+    _batch_arguments(check)
+
+
+# ----------------------------------------------------------------------------- batches
+
+# columns of a ``check --cases`` table
+CASE_COLUMNS = ("name", "trajectory", "params", "robot", "controller", "tracker", "configuration", "duration",
+                "backend")
+_CASE_PATHS = ("trajectory", "params", "robot", "controller", "tracker")
+_ANALYZE_VALUED = ("--plots", "--plot-until", "--csv", "--params", "--initial", "--namespace")
+_BATCH_FLAGS = ("--out", "--workers", "--scheduler", "--restart", "--progress", "--no-progress", "--cases")
+
+
+def _batch_arguments(p: argparse.ArgumentParser) -> None:
+    """The options of a batch (cdpr_monitor.batch: tasks on dask.distributed)."""
+    g = p.add_argument_group("batch (many inputs as tasks on dask.distributed; docs/batch.md)")
+    g.add_argument("--out", metavar="TABLE", default=None,
+                   help="write the batch's table (one row per input) to TABLE.csv, .json or .parquet; a rerun "
+                   "with the same TABLE skips the rows already done (default: a text table on stdout)")
+    g.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="worker processes of the embedded local cluster (default: one per core)")
+    g.add_argument("--scheduler", metavar="tcp://HOST:PORT", default=None,
+                   help="run on this Dask scheduler (default: Dask's configuration scheduler-address, "
+                   "else the local cluster)")
+    g.add_argument("--restart", action="store_true", help="run every row again (ignore the rows of --out)")
+    g.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
+                   help="progress bar on stderr (default: when stderr is a terminal)")
+
+
+def _has_glob(name: str) -> bool:
+    return any(c in name for c in "*?[")
+
+
+def _expand(patterns: Sequence[str], what: str) -> list[str]:
+    """``patterns`` with each glob replaced by its sorted matches; SystemExit(2) for a glob
+    that matches nothing."""
+    import glob
+
+    out: list[str] = []
+    for pattern in patterns:
+        if _has_glob(pattern):
+            found = sorted(glob.glob(pattern, recursive=True))
+            if not found:
+                print(f"cdpr-monitor {what}: {pattern!r}: no file matches", file=sys.stderr)
+                raise SystemExit(2)
+            out += found
+        else:
+            out.append(pattern)
+    return out
+
+
+def _absolute(path: str | None, folder: Path | None = None) -> str | None:
+    if path is None or path == "":
+        return None
+    p = Path(path)
+    return str((folder / p if folder is not None and not p.is_absolute() else p).resolve())
+
+
+def _check_cases(table: str, defaults: dict[str, Any]) -> list[tuple[str, dict[str, Any]]]:
+    """(name, options) of each row of a ``--cases`` table; SystemExit(2) for a bad table."""
+    import csv
+
+    path = Path(table)
+    try:
+        with path.open(newline="") as f:
+            reader = csv.DictReader(f)
+            unknown = sorted(set(reader.fieldnames or ()) - set(CASE_COLUMNS))
+            if unknown or not reader.fieldnames:
+                raise ValueError(f"columns {unknown or 'none'}: expected among {', '.join(CASE_COLUMNS)}")
+            rows = list(reader)
+    except (OSError, ValueError, csv.Error) as err:
+        print(f"cdpr-monitor check: --cases {table}: {err}", file=sys.stderr)
+        raise SystemExit(2) from None
+    out = []
+    for i, r in enumerate(rows):
+        opts = dict(defaults)
+        for key in CASE_COLUMNS[1:]:
+            cell = (r.get(key) or "").strip()
+            if cell:
+                opts[key] = _absolute(cell, path.parent) if key in _CASE_PATHS else cell
+        out.append(((r.get("name") or "").strip() or f"{path.name}:{i + 2}", opts))  # (line 1: the header)
+    return out
+
+
+def _check_tasks(args: argparse.Namespace) -> list[Any]:
+    from .batch import Task, case_files, check_task, file_fingerprint
+
+    defaults: dict[str, Any] = {
+        "params": _absolute(args.params), "robot": _absolute(args.robot), "controller": _absolute(args.controller),
+        "tracker": _absolute(args.tracker), "configuration": args.configuration, "duration": args.duration,
+        "backend": args.backend}
+    inputs = [(name, {**defaults, "trajectory": _absolute(name)}) for name in _expand(args.trajectory, "check")]
+    if args.cases is not None:
+        inputs += _check_cases(args.cases, defaults)
+    runner = f"{check_task.__module__}:{check_task.__name__}"
+    return [Task(i, name, "check", runner, opts, file_fingerprint({**opts, **case_files(opts["params"])}))
+            for i, (name, opts) in enumerate(inputs)]
+
+
+def _is_batch(args: argparse.Namespace, inputs: Sequence[str]) -> bool:
+    return (len(inputs) > 1 or any(_has_glob(x) for x in inputs) or getattr(args, "cases", None) is not None
+            or args.out is not None or args.workers is not None or args.scheduler is not None)
+
+
+def _run_batch(args: argparse.Namespace, tasks: Sequence[Any], what: str, good: str) -> int:
+    """Run ``tasks``, write or print the table. Exit code: 0 every row ok with verdict
+    ``good``, 1 some row with another verdict, 2 some row failed (error or lost), 130 on
+    Ctrl-C (the rows done written)."""
+    from .batch import BatchError, run_batch, summary_line, text_table
+
+    if not tasks:
+        print(f"cdpr-monitor {what}: no inputs", file=sys.stderr)
+        return 2
+    if args.workers is not None and args.workers < 1:
+        print(f"cdpr-monitor {what}: --workers {args.workers}: expected >= 1", file=sys.stderr)
+        return 2
+    out = Path(args.out) if args.out is not None else None
+    try:
+        res = run_batch(tasks, out, workers=args.workers, scheduler=args.scheduler, restart=args.restart,
+                        progress=args.progress)
+    except BatchError as err:
+        print(f"cdpr-monitor {what}: {err}", file=sys.stderr)
+        return 2
+    if out is not None:
+        print(f"Wrote {out}: {summary_line(res)}")
+    elif getattr(args, "json", False):
+        json.dump(list(res.rows), sys.stdout, indent=1)
+        print()
+    else:
+        print(text_table(res.rows))
+        print(summary_line(res))
+    if res.interrupted:
+        return 130
+    if any(r["status"] != "ok" for r in res.rows):
+        return 2
+    return 0 if all(r["verdict"] == good for r in res.rows) else 1
+
+
+def _analyze_batch_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="cdpr-monitor analyze",
+        description="Re-certify many bags as a batch (tasks on dask.distributed): one row per bag.")
+    p.add_argument("bag", metavar="BAG", nargs="+", help="bag folders or .mcap files, or globs ('runs/*')")
+    p.add_argument("--recertify", action="store_true", help="required: the batch re-certifies each bag")
+    p.add_argument("--params", metavar="CASE.yaml", default=None, help="case file of the robot and tracker")
+    p.add_argument("--initial", metavar="LABEL", default=None, help="initial configuration")
+    p.add_argument("--namespace", metavar="NS", default=None, help="only the robot of this namespace")
+    p.add_argument("--json", action="store_true", help="without --out: the rows as a JSON list on stdout")
+    _batch_arguments(p)
+    return p
+
+
+def _analyze_batch(argv: Sequence[str]) -> int | None:
+    """``cdpr-monitor analyze --recertify`` of several bags (or with a batch option) as a
+    batch; None when ``argv`` is one ordinary analysis (cdpr_monitor.analysis owns it)."""
+    bags: list[str] = []
+    valued = False
+    for a in argv:  # the positional arguments of analysis.build_parser's options
+        if valued:
+            valued = False
+        elif a.startswith("-"):
+            valued = a in _ANALYZE_VALUED
+        else:
+            bags.append(a)
+    if not (any(a.split("=")[0] in _BATCH_FLAGS for a in argv) or len(bags) > 1 or any(map(_has_glob, bags))):
+        return None
+    args = _analyze_batch_parser().parse_args(argv)
+    if not args.recertify:
+        print("cdpr-monitor analyze: several bags (a batch) need --recertify: a batch re-certifies each bag",
+              file=sys.stderr)
+        return 2
+    from .batch import Task, case_files, file_fingerprint, recertify_task
+
+    runner = f"{recertify_task.__module__}:{recertify_task.__name__}"
+    tasks = []
+    for i, bag in enumerate(_expand(args.bag, "analyze")):
+        opts = {"bag": _absolute(bag), "params": _absolute(args.params), "initial": args.initial,
+                "namespace": args.namespace}
+        tasks.append(Task(i, bag, "recertify", runner, opts, file_fingerprint({**opts, **case_files(opts["params"])})))
+    return _run_batch(args, tasks, "analyze", "SAME")
 
 
 def _check_inputs(args: argparse.Namespace) -> tuple[Any, Any, Any, Any, Any]:
@@ -534,6 +720,9 @@ def _inward(lo: float, hi: float, decimals: int = 6) -> str:
 
 
 def _check(args: argparse.Namespace) -> int:
+    if _is_batch(args, args.trajectory):
+        return _run_batch(args, _check_tasks(args), "check", "CERTIFIED")
+    args.trajectory = args.trajectory[0] if args.trajectory else None
     from .forecast import ForecastError, Outcome, check_trajectory, forecast_dict, plan_duration
     from .model import Model
     from .params import configuration_label
@@ -612,6 +801,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     """``cdpr-monitor``: run a command; returns the exit code (2 for bad input)."""
     args_list = list(sys.argv[1:] if argv is None else argv)
     if args_list[:1] == ["analyze"]:
+        batch = _analyze_batch(args_list[1:])  # several bags: a batch of --recertify
+        if batch is not None:
+            return batch
         # analyze owns its options (argparse.REMAINDER would miss a leading one)
         from .analysis import main as analysis_main
 
