@@ -65,11 +65,9 @@ def _check_row(trajectory: Path) -> dict[str, Any]:
 def test_check_batch_one_table_the_same_with_one_and_two_workers(tmp_path: Path, capsys: Any) -> None:
     plans = tmp_path / "plans"
     plans.mkdir()
-    for name in ("trajectory_circle.yaml", "trajectory_figure_eight.yaml", "trajectory_figure_eight.csv"):
+    for name in ("trajectory_circle.yaml", "trajectory_figure_eight.yaml", "trajectory_figure_eight.csv",
+                 "trajectory_pick_place.yaml"):
         shutil.copy(PARAMS / name, plans / name)
-    (plans / "trajectory_circle_no_declared_start.yaml").write_text(
-        (PARAMS / "trajectory_circle.yaml").read_text().replace("configuration: [3, 4, 5, 6, 7, 8]",
-                                                                "configuration: null"))
     one, two = tmp_path / "one.csv", tmp_path / "two.parquet"
     args = ["check", str(plans / "*.yaml"), "--params", str(PARAMS / "paper_case.yaml"), "--duration", DURATION,
             "--no-progress"]

@@ -310,10 +310,12 @@ def output_format(path: Path) -> str:
 
 
 def _typed(row: Mapping[str, Any]) -> dict[str, Any]:
+    """``row`` with exactly the columns of :data:`COLUMNS`, each of its type or None (an empty
+    text is None)."""
     out: dict[str, Any] = {}
     for name, kind in COLUMNS.items():
         v = row.get(name)
-        if v is None or (v == "" and kind is not str):
+        if v is None or v == "":  # (CSV cannot tell an empty text from none: both are none)
             out[name] = None
         elif kind is float:
             out[name] = float(v)
@@ -482,7 +484,7 @@ def run_batch(tasks: Sequence[Task], out: Path | None = None, *, workers: int | 
     for t in tasks:
         r = earlier.get(t.fingerprint)
         if r is not None and r["status"] == "ok":
-            done[t.index] = {**r, "index": t.index, "input": t.input}
+            done[t.index] = _typed({**r, "index": t.index, "input": t.input})
     reused = len(done)
     todo = [t for t in tasks if t.index not in done]
     journal = None
@@ -556,9 +558,9 @@ def _drive(todo: Sequence[Task], done: dict[int, dict[str, Any]], worker_functio
                 else:
                     row = _lost_row(task, f.exception() if f.status == "error" else RuntimeError(f.status))
                 f.release()
-                done[task.index] = row
+                row = done[task.index] = _typed(row)
                 if journal is not None:
-                    journal.write(json.dumps(_typed(row)) + "\n")
+                    journal.write(json.dumps(row) + "\n")
                     journal.flush()
                 prog.update(row)
                 if on_row is not None:
