@@ -137,3 +137,21 @@ def test_recertify_batch_of_bags(tmp_path: Path, capsys: Any) -> None:
     assert "time_in_configuration" in json.loads(capsys.readouterr().out)
     # several bags without --recertify: refused
     assert main(["analyze", str(bags / "a"), str(bags / "b")]) == 2
+
+
+def test_sweep_batch_gives_the_figures_of_the_sequential_sweep(tmp_path: Path, capsys: Any) -> None:
+    from cdpr_tools import sweep
+
+    opts = ["--trajectories", "2", "--duration", "0.02", "--samples", "2", "--enumerate-every", "0", "--seed", "5"]
+    out = tmp_path / "sweep.csv"
+    assert sweep.main([*opts, "--workers", "1", "--out", str(out), "--no-progress"]) == 0
+    rows = batch.read_table(out)
+    files = [PARAMS / "cogiro.yaml", PARAMS / "robot_6cable.yaml"]
+    for r, spec in zip(rows, sweep.sweep_specs(files, 2, 0.02, seed=5), strict=True):
+        one = sweep.run_one(spec, samples_per_segment=2, seed=5 * 1000 + spec.index)
+        figures = json.loads(r["figures"])
+        assert figures["run"] == spec.describe()
+        assert (r["segments"], r["changes"], r["certified_changes"]) == (one.segments, one.events, one.certified_events)
+        assert (figures["samples"], figures["disagreements"]) == (one.samples, len(one.disagreements))
+        assert r["verdict"] == ("DISAGREE" if one.disagreements else "AGREE")
+    assert f"{len(rows)} rows" in capsys.readouterr().out

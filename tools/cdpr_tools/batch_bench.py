@@ -61,6 +61,9 @@ def _timed(tasks: list[batch.Task], workers: int) -> dict[str, Any]:
 
 def measure(n_tasks: int, duration: float, n_noop: int) -> dict[str, Any]:
     """The figures (see the module doc)."""
+    import distributed  # (imported before the clock starts: run_task asks it for the worker)
+
+    del distributed
     noop = _tasks(n_noop, f"{__name__}:noop_task", "noop", {})
     c0, t0 = time.process_time(), time.perf_counter()
     for t in noop:

@@ -556,17 +556,17 @@ def _drive(todo: Sequence[Task], done: dict[int, dict[str, Any]], worker_functio
                               pure=False, retries=0)
             by_key[f.key] = t
             futures.append(f)
-        ac = as_completed(futures, with_results=False)
+        # the results come with the completions (no fetch per row), as many at once as have finished
+        ac = as_completed(futures, with_results=True, raise_errors=False)
         for group in ac.batches():
-            finished = [f for f in group if f.status in ("finished", "error", "lost", "cancelled")]
-            attempts = _attempts(client, [f.key for f in finished if f.status == "finished"])
-            for f in finished:
+            attempts = _attempts(client, [f.key for f, _ in group if f.status == "finished"])
+            for f, result in group:
                 task = by_key[f.key]
                 if f.status == "finished":
-                    row = dict(f.result())
+                    row = dict(result)
                     row["attempts"] = attempts.get(f.key)
-                else:
-                    row = _lost_row(task, f.exception() if f.status == "error" else RuntimeError(f.status))
+                else:  # KilledWorker: its worker died on every try (or the task was cancelled)
+                    row = _lost_row(task, result if isinstance(result, BaseException) else RuntimeError(f.status))
                 f.release()
                 row = done[task.index] = _typed(row)
                 if journal is not None:
