@@ -461,6 +461,32 @@ def _attempts(client: Any, keys: Sequence[str]) -> dict[str, int]:
     return {k: 1 + int(v) for k, v in counts.items()}
 
 
+FLUSH_PERIOD = 1.0  # s between two writes of the finished rows to the journal (at most)
+POLL_PERIOD = 0.02  # s between two looks for finished tasks when none was ready
+
+
+def _flush(client: Any, held: list[tuple[Any, dict[str, Any]]], by_key: Mapping[str, Task],
+           done: dict[int, dict[str, Any]], journal: Any, prog: _Progress,
+           on_row: Callable[[Mapping[str, Any]], None] | None) -> None:
+    """The ``held`` rows, with their attempts, into ``done`` and the journal; their futures released."""
+    if not held:
+        return
+    attempts = _attempts(client, [f.key for f, row in held if row["status"] != "lost"])
+    for f, row in held:
+        if row["status"] != "lost":
+            row["attempts"] = attempts.get(f.key)
+        row = done[by_key[f.key].index] = _typed(row)
+        if journal is not None:
+            journal.write(json.dumps(row) + "\n")
+        prog.update(row)
+        if on_row is not None:
+            on_row(row)
+    if journal is not None:
+        journal.flush()
+    client.cancel([f for f, _ in held])  # (release: the results are no longer needed on the workers)
+    held.clear()
+
+
 def _lost_row(task: Task, err: BaseException) -> dict[str, Any]:
     row: dict[str, Any] = dict.fromkeys(COLUMNS)
     row.update(index=task.index, input=task.input, kind=task.kind, fingerprint=task.fingerprint,
@@ -556,25 +582,31 @@ def _drive(todo: Sequence[Task], done: dict[int, dict[str, Any]], worker_functio
                               pure=False, retries=0)
             by_key[f.key] = t
             futures.append(f)
-        # the results come with the completions (no fetch per row), as many at once as have finished
+        # the results come with the completions (no fetch per row), as many at once as have
+        # finished; the rows are kept (their futures held, so that the scheduler still knows how
+        # often each task was involved in a worker's death) and flushed at most every
+        # FLUSH_PERIOD s: one scheduler round trip for many rows
         ac = as_completed(futures, with_results=True, raise_errors=False)
-        for group in ac.batches():
-            attempts = _attempts(client, [f.key for f, _ in group if f.status == "finished"])
-            for f, result in group:
-                task = by_key[f.key]
-                if f.status == "finished":
-                    row = dict(result)
-                    row["attempts"] = attempts.get(f.key)
-                else:  # KilledWorker: its worker died on every try (or the task was cancelled)
-                    row = _lost_row(task, result if isinstance(result, BaseException) else RuntimeError(f.status))
-                f.release()
-                row = done[task.index] = _typed(row)
-                if journal is not None:
-                    journal.write(json.dumps(row) + "\n")
-                    journal.flush()
-                prog.update(row)
-                if on_row is not None:
-                    on_row(row)
+        held: list[tuple[Any, dict[str, Any]]] = []
+        last = time.monotonic()
+        try:
+            while not (ac.is_empty() and not held):
+                group = ac.next_batch(block=False) if not ac.is_empty() else []
+                for f, result in group:
+                    task = by_key[f.key]
+                    if f.status == "finished":
+                        row = dict(result)
+                    else:  # KilledWorker: its worker died on every try (or the task was cancelled)
+                        row = _lost_row(task, result if isinstance(result, BaseException) else RuntimeError(f.status))
+                    held.append((f, row))
+                if held and (ac.is_empty() or time.monotonic() - last >= FLUSH_PERIOD):
+                    _flush(client, held, by_key, done, journal, prog, on_row)
+                    last = time.monotonic()
+                if not group:
+                    time.sleep(POLL_PERIOD)
+        finally:  # (a Ctrl-C too: the rows finished are kept)
+            with contextlib.suppress(Exception):
+                _flush(client, held, by_key, done, journal, prog, on_row)
         return False, n_workers
     except KeyboardInterrupt:
         print(f"\ncdpr-monitor batch: interrupted: {len(done)} rows done, kept (rerun with the same output "
