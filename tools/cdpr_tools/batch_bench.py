@@ -56,7 +56,9 @@ def _timed(tasks: list[batch.Task], workers: int) -> dict[str, Any]:
     assert all(r["status"] == "ok" for r in rows), [r["detail"] for r in rows if r["status"] != "ok"]
     return {"startup_s": startup, "wall": wall, "driver_cpu": cpu, "task_wall": sum(r["wall_seconds"] for r in rows),
             "task_cpu": sum(r["cpu_seconds"] for r in rows), "workers": res.workers,
-            "pids": len({r["pid"] for r in rows}), "throughput_tasks_per_s": len(rows) / wall}
+            "pids": len({r["pid"] for r in rows}), "throughput_tasks_per_s": len(rows) / wall,
+            # tasks running at once on average (the tasks' wall times over the batch's)
+            "concurrency": sum(r["wall_seconds"] for r in rows) / wall}
 
 
 def measure(n_tasks: int, duration: float, n_noop: int) -> dict[str, Any]:
@@ -119,7 +121,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{f['tasks']} x check of the paper circle, {f['plan_seconds']:g} s each, {w} worker(s): "
               f"{r['wall']:.2f} s wall (start-up apart: {r['startup_s']:.1f} s), throughput "
               f"{r['throughput_tasks_per_s']:.3f} tasks/s; tasks' CPU {r['task_cpu']:.2f} s, tasks' wall "
-              f"{r['task_wall']:.2f} s, driver CPU {r['driver_cpu']:.2f} s, {r['pids']} worker process(es)")
+              f"{r['task_wall']:.2f} s ({r['concurrency']:.2f} running at once on average), driver CPU "
+              f"{r['driver_cpu']:.2f} s, {r['pids']} worker process(es)")
     print(f"speedup 2 vs 1 worker: {f['speedup']:.2f}; task CPU per plan second "
           f"{f['task_cpu_s_per_plan_second']:.4f} s (CPU real-time factor {1 / f['task_cpu_s_per_plan_second']:.1f})")
     return 0
