@@ -144,3 +144,26 @@ def test_ctrl_c_keeps_the_rows_done_and_the_rerun_does_the_rest(tmp_path: Path) 
     assert [r for r in rows if r["input"] != GATED and r["status"] == "ok"] == \
         [r for r in kept if r["status"] == "ok"]
     assert not journal.exists()
+
+
+def killing_task(task: Task) -> dict[str, Any]:
+    """The batch's worker function, except that the task named "dies" kills its own worker
+    process every time it runs."""
+    if task.input == "dies":
+        os.kill(os.getpid(), signal.SIGKILL)
+    return batch.run_task(task)
+
+
+def test_a_task_that_kills_every_worker_is_a_lost_row(tmp_path: Path) -> None:
+    import dask
+
+    tasks = [_task(0, "plain", duration=0.02), _task(1, "dies", duration=0.02), _task(2, "plain again", duration=0.03)]
+    with dask.config.set({"distributed.scheduler.allowed-failures": 1}):  # (the local scheduler: this process)
+        res = batch.run_batch(tasks, tmp_path / "t.json", workers=2, progress=False, worker_function=killing_task)
+    rows = batch.read_table(tmp_path / "t.json")
+    assert [r["index"] for r in rows] == [0, 1, 2] and rows == list(res.rows)
+    lost = rows[1]
+    assert lost["status"] == "lost" and "KilledWorker" in lost["detail"], lost
+    assert lost["verdict"] is None and lost["pid"] is None
+    assert [r["status"] for r in (rows[0], rows[2])] == ["ok", "ok"]
+    assert (rows[0]["segments"], rows[2]["segments"]) == (20, 30)

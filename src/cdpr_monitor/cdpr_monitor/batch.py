@@ -487,6 +487,16 @@ def _flush(client: Any, held: list[tuple[Any, dict[str, Any]]], by_key: Mapping[
     held.clear()
 
 
+def _exception_of(result: Any, status: str) -> BaseException:
+    """The exception of a failed future's ``result`` as ``as_completed(raise_errors=False)``
+    gives it: the exception, or (type, exception, traceback)."""
+    if isinstance(result, BaseException):
+        return result
+    if isinstance(result, tuple) and len(result) == 3 and isinstance(result[1], BaseException):
+        return result[1]
+    return RuntimeError(f"task {status}")
+
+
 def _lost_row(task: Task, err: BaseException) -> dict[str, Any]:
     row: dict[str, Any] = dict.fromkeys(COLUMNS)
     row.update(index=task.index, input=task.input, kind=task.kind, fingerprint=task.fingerprint,
@@ -597,7 +607,7 @@ def _drive(todo: Sequence[Task], done: dict[int, dict[str, Any]], worker_functio
                     if f.status == "finished":
                         row = dict(result)
                     else:  # KilledWorker: its worker died on every try (or the task was cancelled)
-                        row = _lost_row(task, result if isinstance(result, BaseException) else RuntimeError(f.status))
+                        row = _lost_row(task, _exception_of(result, f.status))
                     held.append((f, row))
                 if held and (ac.is_empty() or time.monotonic() - last >= FLUSH_PERIOD):
                     _flush(client, held, by_key, done, journal, prog, on_row)
