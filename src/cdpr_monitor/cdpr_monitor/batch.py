@@ -604,10 +604,8 @@ def _drive(todo: Sequence[Task], done: dict[int, dict[str, Any]], worker_functio
                 group = ac.next_batch(block=False) if not ac.is_empty() else []
                 for f, result in group:
                     task = by_key[f.key]
-                    if f.status == "finished":
-                        row = dict(result)
-                    else:  # KilledWorker: its worker died on every try (or the task was cancelled)
-                        row = _lost_row(task, _exception_of(result, f.status))
+                    # not finished: KilledWorker (its worker died on every try), or cancelled
+                    row = dict(result) if f.status == "finished" else _lost_row(task, _exception_of(result, f.status))
                     held.append((f, row))
                 if held and (ac.is_empty() or time.monotonic() - last >= FLUSH_PERIOD):
                     _flush(client, held, by_key, done, journal, prog, on_row)
