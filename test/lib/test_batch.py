@@ -155,3 +155,24 @@ def test_sweep_batch_gives_the_figures_of_the_sequential_sweep(tmp_path: Path, c
         assert (figures["samples"], figures["disagreements"]) == (one.samples, len(one.disagreements))
         assert r["verdict"] == ("DISAGREE" if one.disagreements else "AGREE")
     assert f"{len(rows)} rows" in capsys.readouterr().out
+
+
+def test_a_running_scheduler_by_option_and_by_dask_configuration(tmp_path: Path, capsys: Any) -> None:
+    import dask
+    from distributed import LocalCluster
+
+    plan = str(PARAMS / "trajectory_circle.yaml")
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        address = cluster.scheduler_address
+        assert main(["check", plan, "--duration", "0.02", "--scheduler", address, "--json"]) == 0
+        by_option = json.loads(capsys.readouterr().out)
+        with dask.config.set({"scheduler-address": address}):
+            assert main(["check", plan, "--duration", "0.02", "--out", str(tmp_path / "t.csv")]) == 0
+        by_config = batch.read_table(tmp_path / "t.csv")
+        workers = set(cluster.scheduler_info["workers"])
+    assert [r["worker"] for r in by_option] == [r["worker"] for r in by_config] and by_config[0]["worker"] in workers
+    assert _stable(by_option) == _stable(by_config) and by_config[0]["verdict"] == "CERTIFIED"
+    capsys.readouterr()
+    with dask.config.set({"distributed.comm.timeouts.connect": "1s"}):
+        assert main(["check", plan, "--duration", "0.02", "--scheduler", "tcp://127.0.0.1:9"]) == 2
+    assert "scheduler tcp://127.0.0.1:9: cannot connect" in capsys.readouterr().err
