@@ -817,6 +817,8 @@ def build_parser() -> argparse.ArgumentParser:
         description="Analyse a bag recorded by the cdpr_monitor suite: configuration changes (the paper's "
         "table), time in each configuration, smallest certified tension and slack margin, alarms, "
         "uncertain stretches; optionally re-certify the recorded winch segments.",
+        epilog="Several bags (or globs) with --recertify: a batch on dask.distributed, one row per bag "
+        "(cdpr-monitor analyze --recertify BAG BAG ... --help lists its options; docs/batch.md).",
     )
     p.add_argument("bag", metavar="BAG", help="rosbag2 bag folder or single .mcap file")
     p.add_argument("--json", action="store_true", help="write one JSON object to stdout instead of text")
