@@ -77,7 +77,7 @@ def test_check_batch_one_table_the_same_with_one_and_two_workers(tmp_path: Path,
     names = sorted(str(p) for p in plans.glob("*.yaml"))
     assert [r["input"] for r in rows1] == names  # one row per input, in the glob's order
     assert _stable(rows1) == _stable(rows2)
-    assert len({r["pid"] for r in rows2}) >= 1 and all(r["status"] == "ok" for r in rows1)
+    assert all(r["status"] == "ok" and r["worker"] and r["pid"] for r in rows1 + rows2)
     for r in rows1:
         single = _check_row(Path(r["input"]))
         assert r["verdict"] == single["outcome"]
@@ -114,6 +114,13 @@ def test_check_batch_from_a_table_of_cases(tmp_path: Path, capsys: Any) -> None:
     assert code == (0 if all(r["verdict"] == "CERTIFIED" for r in rows) else 1)
     with pytest.raises(SystemExit):
         main(["check", "--cases", str(tmp_path / "missing.csv")])
+    capsys.readouterr()
+    (tmp_path / "ro").mkdir(mode=0o500)
+    if not os.access(tmp_path / "ro", os.W_OK):  # (root may write anywhere)
+        assert main(["check", "--cases", str(table), "--out", str(tmp_path / "ro" / "t.csv")]) == 2
+        assert "cannot write" in capsys.readouterr().err
+    assert main(["check", "--cases", str(table), "--out", str(tmp_path / "t.xlsx")]) == 2
+    assert "unknown table format" in capsys.readouterr().err
 
 
 def test_recertify_batch_of_bags(tmp_path: Path, capsys: Any) -> None:

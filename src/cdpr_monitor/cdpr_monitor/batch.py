@@ -536,8 +536,11 @@ def run_batch(tasks: Sequence[Task], out: Path | None = None, *, workers: int | 
     journal = None
     if out is not None:
         jp = journal_path(out)
-        jp.parent.mkdir(parents=True, exist_ok=True)
-        journal = jp.open("w")
+        try:
+            jp.parent.mkdir(parents=True, exist_ok=True)
+            journal = jp.open("w")
+        except OSError as err:
+            raise BatchError(f"{out}: cannot write beside it: {err.strerror or err}") from None
         for r in done.values():  # the reused rows first: the journal alone holds the whole batch
             journal.write(json.dumps(_typed(r)) + "\n")
         journal.flush()
