@@ -874,13 +874,6 @@ def _length_at(rho0, v0, vc, t_a, s):
 
 
 @njit(cache=True)
-def _residual_float(aff_mid, exit_pts, d2_mid, taut, x, rho):
-    f = np.empty(12)
-    _residual_float_into(aff_mid, exit_pts, d2_mid, taut, x, rho, f)
-    return f
-
-
-@njit(cache=True)
 def _residual_float_into(aff_mid, exit_pts, d2_mid, taut, x, rho, f):
     """kinematics.geometric_residual (float) into f[:6 + n] (n = len(taut))."""
     for r in range(6):
@@ -901,13 +894,6 @@ def _residual_float_into(aff_mid, exit_pts, d2_mid, taut, x, rho, f):
             b -= exit_pts[k, c]
             s += b * b
         f[6 + r] = s - rho[k] ** 2
-
-
-@njit(cache=True)
-def _jacobian_float(aff_mid, exit_pts, taut, x):
-    jac = np.empty((12, 12))
-    _jacobian_float_into(aff_mid, exit_pts, taut, x, jac)
-    return jac
 
 
 @njit(cache=True)
