@@ -234,6 +234,26 @@ def bounds_layout(m: int) -> tuple[int, int, int, int, int]:
     return b, b + m, b + 2 * m, b + 2 * m + 1, b + 2 * m + 2
 
 
+class KernelModel(NamedTuple):
+    """The model's constants as every kernel function takes them: one argument, the views of
+    :func:`pack_model`'s array (:func:`model_layout`) by name (:func:`_unpack_model`, once per
+    call).  Affine coefficients ``B_j = sum_q a_jq X_q`` (m, 4) and the exit points A_j (m, 3)
+    in m; the squared distances of the four reference points (6,) in m^2; the centre of mass's
+    coefficients n_q (4,); the weight M g (3,) in N (zero components exact)."""
+
+    aff_lo: np.ndarray
+    aff_hi: np.ndarray
+    aff_mid: np.ndarray
+    exit_pts: np.ndarray
+    d2_lo: np.ndarray
+    d2_hi: np.ndarray
+    d2_mid: np.ndarray
+    com_lo: np.ndarray
+    com_hi: np.ndarray
+    wt_lo: np.ndarray
+    wt_hi: np.ndarray
+
+
 _out_layout = njit(cache=True)(out_layout)
 _model_layout = njit(cache=True)(model_layout)
 _segment_layout = njit(cache=True)(segment_layout)
@@ -874,7 +894,7 @@ def _length_at(rho0, v0, vc, t_a, s):
 
 
 @njit(cache=True)
-def _residual_float_into(aff_mid, exit_pts, d2_mid, taut, x, rho, f):
+def _residual_float_into(mdl, taut, x, rho, f):
     """kinematics.geometric_residual (float) into f[:6 + n] (n = len(taut))."""
     for r in range(6):
         i = _PI[r]
@@ -883,21 +903,21 @@ def _residual_float_into(aff_mid, exit_pts, d2_mid, taut, x, rho, f):
         for c in range(3):
             d = x[3 * i + c] - x[3 * j + c]
             s += d * d
-        f[r] = s - d2_mid[r]
+        f[r] = s - mdl.d2_mid[r]
     for r in range(taut.size):
         k = taut[r]
         s = 0.0
         for c in range(3):
             b = 0.0
             for q in range(4):
-                b += aff_mid[k, q] * x[3 * q + c]
-            b -= exit_pts[k, c]
+                b += mdl.aff_mid[k, q] * x[3 * q + c]
+            b -= mdl.exit_pts[k, c]
             s += b * b
         f[6 + r] = s - rho[k] ** 2
 
 
 @njit(cache=True)
-def _jacobian_float_into(aff_mid, exit_pts, taut, x, jac):
+def _jacobian_float_into(mdl, taut, x, jac):
     """kinematics.geometric_jacobian (float) into jac[:6 + n, :12] (n = len(taut));
     every other entry of jac is set to 0."""
     jac[:, :] = 0.0
@@ -913,14 +933,14 @@ def _jacobian_float_into(aff_mid, exit_pts, taut, x, jac):
         for c in range(3):
             b = 0.0
             for q in range(4):
-                b += aff_mid[k, q] * x[3 * q + c]
-            b = 2.0 * (b - exit_pts[k, c])
+                b += mdl.aff_mid[k, q] * x[3 * q + c]
+            b = 2.0 * (b - mdl.exit_pts[k, c])
             for q in range(4):
-                jac[6 + r, 3 * q + c] = aff_mid[k, q] * b
+                jac[6 + r, 3 * q + c] = mdl.aff_mid[k, q] * b
 
 
 @njit(cache=True)
-def _newton(aff_mid, exit_pts, d2_mid, taut, rho, z0):
+def _newton(mdl, taut, rho, z0):
     """certify._newton on the geometric system: (z, ok).  Same steps and stopping
     rules; the linear solves by LU with partial pivoting, in preallocated buffers."""
     z = z0.copy()
@@ -932,10 +952,10 @@ def _newton(aff_mid, exit_pts, d2_mid, taut, rho, z0):
         scale = max(scale, abs(z[i]))
     step = _INF
     for _ in range(_NEWTON_MAX):
-        _jacobian_float_into(aff_mid, exit_pts, taut, z, jac)
+        _jacobian_float_into(mdl, taut, z, jac)
         if not _lu_into(jac, piv):
             return z, False
-        _residual_float_into(aff_mid, exit_pts, d2_mid, taut, z, rho, f)
+        _residual_float_into(mdl, taut, z, rho, f)
         _lu_solve_into(jac, piv, f)  # f = dz
         step = 0.0
         finite = True
@@ -949,10 +969,10 @@ def _newton(aff_mid, exit_pts, d2_mid, taut, rho, z0):
         if step <= 1e-15 * scale:
             return z, True
         if step <= 1e-9 * scale:
-            _jacobian_float_into(aff_mid, exit_pts, taut, z, jac)
+            _jacobian_float_into(mdl, taut, z, jac)
             if not _lu_into(jac, piv):
                 return z, True
-            _residual_float_into(aff_mid, exit_pts, d2_mid, taut, z, rho, f)
+            _residual_float_into(mdl, taut, z, rho, f)
             _lu_solve_into(jac, piv, f)
             final = z - f
             for i in range(12):
@@ -963,7 +983,7 @@ def _newton(aff_mid, exit_pts, d2_mid, taut, rho, z0):
 
 
 @njit(cache=True)
-def _newton_chord(aff_mid, exit_pts, d2_mid, taut, rho, z0, yprev):
+def _newton_chord(mdl, taut, rho, z0, yprev):
     """Chord iterations ``z <- z - Y F(z)`` with the preconditioner Y of the previous
     certification of this configuration (a nearby pose): each step costs a residual
     and a product instead of a Jacobian and an LU.  (z, ok); ok is False, and
@@ -977,7 +997,7 @@ def _newton_chord(aff_mid, exit_pts, d2_mid, taut, rho, z0, yprev):
         scale = max(scale, abs(z[i]))
     prev = _INF
     for _ in range(8):
-        _residual_float_into(aff_mid, exit_pts, d2_mid, taut, z, rho, f)
+        _residual_float_into(mdl, taut, z, rho, f)
         step = 0.0
         for i in range(12):
             d = 0.0
@@ -997,7 +1017,7 @@ def _newton_chord(aff_mid, exit_pts, d2_mid, taut, rho, z0, yprev):
 
 
 @njit(cache=True)
-def _attach(aff_lo, aff_hi, cables, xlo, xhi, xpt, exit_pts, olo, ohi, sub=True):
+def _attach(mdl, cables, xlo, xhi, xpt, olo, ohi, sub=True):
     """B_k(X) - A_k (k in cables; B_k(X) if not sub) into olo, ohi (len(cables), 3):
     the product affine[cables] @ X.reshape(4, 3) exactly as :func:`_mm` computes it
     (midpoint-radius, k = 4), written out without scratch arrays, each midpoint and
@@ -1011,10 +1031,10 @@ def _attach(aff_lo, aff_hi, cables, xlo, xhi, xpt, exit_pts, olo, ohi, sub=True)
         # affine midpoints and radii computed once for its three columns
         for r in range(cables.size):
             kk = cables[r]
-            a0, ar0 = _mid_rad(aff_lo[kk, 0], aff_hi[kk, 0])
-            a1, ar1 = _mid_rad(aff_lo[kk, 1], aff_hi[kk, 1])
-            a2, ar2 = _mid_rad(aff_lo[kk, 2], aff_hi[kk, 2])
-            a3, ar3 = _mid_rad(aff_lo[kk, 3], aff_hi[kk, 3])
+            a0, ar0 = _mid_rad(mdl.aff_lo[kk, 0], mdl.aff_hi[kk, 0])
+            a1, ar1 = _mid_rad(mdl.aff_lo[kk, 1], mdl.aff_hi[kk, 1])
+            a2, ar2 = _mid_rad(mdl.aff_lo[kk, 2], mdl.aff_hi[kk, 2])
+            a3, ar3 = _mid_rad(mdl.aff_lo[kk, 3], mdl.aff_hi[kk, 3])
             aa0 = abs(a0)
             aa1 = abs(a1)
             aa2 = abs(a2)
@@ -1045,7 +1065,7 @@ def _attach(aff_lo, aff_hi, cables, xlo, xhi, xpt, exit_pts, olo, ohi, sub=True)
                 sra += ar3 * ab3
                 lo, hi = _finish(acc, sab, 0.0, sra, True, False, g0, g1)
                 if sub:
-                    e = exit_pts[kk, c]
+                    e = mdl.exit_pts[kk, c]
                     lo = _down(lo - e)
                     hi = _up(hi - e)
                 olo[r, c] = lo
@@ -1067,10 +1087,10 @@ def _attach(aff_lo, aff_hi, cables, xlo, xhi, xpt, exit_pts, olo, ohi, sub=True)
         xw[i] = _up(ab + rb)
     for r in range(cables.size):
         kk = cables[r]
-        a0, ar0 = _mid_rad(aff_lo[kk, 0], aff_hi[kk, 0])
-        a1, ar1 = _mid_rad(aff_lo[kk, 1], aff_hi[kk, 1])
-        a2, ar2 = _mid_rad(aff_lo[kk, 2], aff_hi[kk, 2])
-        a3, ar3 = _mid_rad(aff_lo[kk, 3], aff_hi[kk, 3])
+        a0, ar0 = _mid_rad(mdl.aff_lo[kk, 0], mdl.aff_hi[kk, 0])
+        a1, ar1 = _mid_rad(mdl.aff_lo[kk, 1], mdl.aff_hi[kk, 1])
+        a2, ar2 = _mid_rad(mdl.aff_lo[kk, 2], mdl.aff_hi[kk, 2])
+        a3, ar3 = _mid_rad(mdl.aff_lo[kk, 3], mdl.aff_hi[kk, 3])
         aa0 = abs(a0)
         aa1 = abs(a1)
         aa2 = abs(a2)
@@ -1098,7 +1118,7 @@ def _attach(aff_lo, aff_hi, cables, xlo, xhi, xpt, exit_pts, olo, ohi, sub=True)
             sra += ar3 * xw[9 + c]
             lo, hi = _finish(acc, sab, srb, sra, False, False, g0, g1)
             if sub:
-                e = exit_pts[kk, c]
+                e = mdl.exit_pts[kk, c]
                 lo = _down(lo - e)
                 hi = _up(hi - e)
             olo[r, c] = lo
@@ -1106,12 +1126,12 @@ def _attach(aff_lo, aff_hi, cables, xlo, xhi, xpt, exit_pts, olo, ohi, sub=True)
 
 
 @njit(cache=True)
-def _distances(aff_lo, aff_hi, cables, xlo, xhi, xpt, exit_pts, dlo, dhi):
+def _distances(mdl, cables, xlo, xhi, xpt, dlo, dhi):
     """|A_k B_k(X)| (distances_interval); returns False if a sqrt argument is < 0."""
     k = cables.size
     blo = carray(_sf(k * 3), (k, 3))
     bhi = carray(_sf(k * 3), (k, 3))
-    _attach(aff_lo, aff_hi, cables, xlo, xhi, xpt, exit_pts, blo, bhi)
+    _attach(mdl, cables, xlo, xhi, xpt, blo, bhi)
     for r in range(k):
         slo = 0.0
         shi = 0.0
@@ -1126,7 +1146,7 @@ def _distances(aff_lo, aff_hi, cables, xlo, xhi, xpt, exit_pts, dlo, dhi):
 
 
 @njit(cache=True)
-def _residual_interval(aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, taut, z, rlo, rhi, olo, ohi):
+def _residual_interval(mdl, taut, z, rlo, rhi, olo, ohi):
     """geometric_residual_interval at the float point z for rho in [rlo, rhi], into
     olo[:6 + n], ohi[:6 + n] (n = len(taut))."""
     for r in range(6):
@@ -1139,12 +1159,12 @@ def _residual_interval(aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, taut, z, rlo, rhi
             qlo, qhi = _sqr(_down(d), _up(d))
             slo = _down(slo + qlo)
             shi = _up(shi + qhi)
-        olo[r] = _down(slo - d2_hi[r])
-        ohi[r] = _up(shi - d2_lo[r])
+        olo[r] = _down(slo - mdl.d2_hi[r])
+        ohi[r] = _up(shi - mdl.d2_lo[r])
     nt = taut.size
     blo = carray(_sf(nt * 3), (nt, 3))
     bhi = carray(_sf(nt * 3), (nt, 3))
-    _attach(aff_lo, aff_hi, taut, z, z, True, exit_pts, blo, bhi)
+    _attach(mdl, taut, z, z, True, blo, bhi)
     for r in range(nt):
         slo = 0.0
         shi = 0.0
@@ -1159,7 +1179,7 @@ def _residual_interval(aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, taut, z, rlo, rhi
 
 
 @njit(cache=True)
-def _jacobian_interval(aff_lo, aff_hi, exit_pts, taut, xlo, xhi, jlo, jhi):
+def _jacobian_interval(mdl, taut, xlo, xhi, jlo, jhi):
     """geometric_jacobian_interval over the box [xlo, xhi] into the rows 0 .. 6 + n
     and columns 0 .. 12 of jlo, jhi (n = len(taut)); every other entry is set to 0."""
     jlo[:, :] = 0.0
@@ -1177,12 +1197,12 @@ def _jacobian_interval(aff_lo, aff_hi, exit_pts, taut, xlo, xhi, jlo, jhi):
     nt = taut.size
     blo = carray(_sf(nt * 3), (nt, 3))
     bhi = carray(_sf(nt * 3), (nt, 3))
-    _attach(aff_lo, aff_hi, taut, xlo, xhi, False, exit_pts, blo, bhi)
+    _attach(mdl, taut, xlo, xhi, False, blo, bhi)
     for r in range(nt):
         k = taut[r]
         for q in range(4):
             for c in range(3):
-                lo, hi = _mul(aff_lo[k, q], aff_hi[k, q], 2.0 * blo[r, c], 2.0 * bhi[r, c])
+                lo, hi = _mul(mdl.aff_lo[k, q], mdl.aff_hi[k, q], 2.0 * blo[r, c], 2.0 * bhi[r, c])
                 jlo[6 + r, 3 * q + c] = lo
                 jhi[6 + r, 3 * q + c] = hi
 
@@ -1517,7 +1537,7 @@ def _linear_enclosure(y, jlo, jhi, cpre, beta, rlo, rhi, vlo, vhi):
 
 
 @njit(cache=True)
-def _first_radius(aff, taut, y, dlo, dhi, inflation, tiny, r):
+def _first_radius(mdl, taut, y, dlo, dhi, inflation, tiny, r):
     """certify._first_radius: the radius of the first Krawczyk box, grown (floats,
     no rigour needed: it only saves failed attempts) until it covers the predicted
     image ``inflation (|d| + |Y| rad(J(z +- r)) r)``.  For the geometric system
@@ -1539,7 +1559,7 @@ def _first_radius(aff, taut, y, dlo, dhi, inflation, tiny, r):
             for c in range(3):
                 rb = 0.0
                 for q in range(4):
-                    rb += abs(aff[k, q]) * r[3 * q + c]
+                    rb += abs(mdl.aff_lo[k, q]) * r[3 * q + c]
                 acc += rb * rb
             e[6 + row] = 2.0 * acc
         grown = False
@@ -1563,7 +1583,7 @@ def _first_radius(aff, taut, y, dlo, dhi, inflation, tiny, r):
 
 
 @njit(cache=True)
-def _krawczyk(aff_lo, aff_hi, exit_pts, taut, z, y, dlo, dhi, inflation, xlo, xhi, jlo, jhi, clo, chi, cpre):
+def _krawczyk(mdl, taut, z, y, dlo, dhi, inflation, xlo, xhi, jlo, jhi, clo, chi, cpre):
     """certify.krawczyk from d (an enclosure of Y F(z, p) for all parameters p):
     epsilon-inflation (the first box from the Newton step's size ``inflation |d|``
     grown by :func:`_first_radius`, then, while K(X) is not inside X,
@@ -1580,12 +1600,12 @@ def _krawczyk(aff_lo, aff_hi, exit_pts, taut, z, y, dlo, dhi, inflation, xlo, xh
     for i in range(n):
         tiny[i] = 1e-15 * (1.0 + abs(z[i]))
         r[i] = inflation * max(abs(dlo[i]), abs(dhi[i])) + tiny[i]
-    _first_radius(aff_lo, taut, y, dlo, dhi, inflation, tiny, r)
+    _first_radius(mdl, taut, y, dlo, dhi, inflation, tiny, r)
     for attempt in range(4):
         for i in range(n):
             xlo[i] = _down(z[i] - r[i])
             xhi[i] = _up(z[i] + r[i])
-        _jacobian_interval(aff_lo, aff_hi, exit_pts, taut, xlo, xhi, jlo, jhi)
+        _jacobian_interval(mdl, taut, xlo, xhi, jlo, jhi)
         _contraction_geometric(y, jlo, jhi, clo, chi)
         _mid_rad_pre(clo, chi, cpre)
         _krawczyk_image_pre(z, dlo, dhi, cpre, xlo, xhi, klo, khi)
@@ -1609,7 +1629,7 @@ def _krawczyk(aff_lo, aff_hi, exit_pts, taut, z, y, dlo, dhi, inflation, xlo, xh
             xhi[i] = min(xhi[i], khi[i])
             hlo[i] = min(xlo[i], z[i])
             hhi[i] = max(xhi[i], z[i])
-        _jacobian_interval(aff_lo, aff_hi, exit_pts, taut, hlo, hhi, jlo, jhi)
+        _jacobian_interval(mdl, taut, hlo, hhi, jlo, jhi)
         _contraction_geometric(y, jlo, jhi, clo, chi)
         _mid_rad_pre(clo, chi, cpre)
         _krawczyk_image_pre(z, dlo, dhi, cpre, xlo, xhi, klo, khi)
@@ -1676,7 +1696,7 @@ def _krawczyk_inside(z, dlo, dhi, inflation, cpre, blo, bhi, xlo, xhi):
 
 
 @njit(cache=True)
-def _centered_margins(aff_lo, aff_hi, exit_pts, slack, z, y, xlo, xhi, cpre, reslo, reshi, rmlo, rmhi, glo, ghi):
+def _centered_margins(mdl, slack, z, y, xlo, xhi, cpre, reslo, reshi, rmlo, rmhi, glo, ghi):
     """rho_j - |A_j B_j(x)| at one time, |A_j B_j| by the centered form
     ``d(x~) - (G Y) F(x~) + (G C)(X - x~)`` (certify._centered_distances) of the
     Krawczyk result (X, Y, C), F(x~) in [reslo, reshi], rho in [rmlo, rmhi]; into
@@ -1686,10 +1706,10 @@ def _centered_margins(aff_lo, aff_hi, exit_pts, slack, z, y, xlo, xhi, cpre, res
     nz = z.size
     dvlo = carray(_sf(ns * 3), (ns, 3))
     dvhi = carray(_sf(ns * 3), (ns, 3))
-    _attach(aff_lo, aff_hi, slack, xlo, xhi, False, exit_pts, dvlo, dvhi)
+    _attach(mdl, slack, xlo, xhi, False, dvlo, dvhi)
     dlo = carray(_sf(ns), ns)
     dhi = carray(_sf(ns), ns)
-    if not _distances(aff_lo, aff_hi, slack, xlo, xhi, False, exit_pts, dlo, dhi):
+    if not _distances(mdl, slack, xlo, xhi, False, dlo, dhi):
         return False
     gl = carray(_szf(ns * nz), (ns, nz))
     gh = carray(_szf(ns * nz), (ns, nz))
@@ -1700,12 +1720,12 @@ def _centered_margins(aff_lo, aff_hi, exit_pts, slack, z, y, xlo, xhi, cpre, res
         for c in range(3):
             ulo, uhi = _div(dvlo[r, c], dvhi[r, c], dlo[r], dhi[r])
             for q in range(4):
-                lo, hi = _mul(aff_lo[k, q], aff_hi[k, q], ulo, uhi)
+                lo, hi = _mul(mdl.aff_lo[k, q], mdl.aff_hi[k, q], ulo, uhi)
                 gl[r, 3 * q + c] = lo
                 gh[r, 3 * q + c] = hi
     d0lo = carray(_sf(ns), ns)
     d0hi = carray(_sf(ns), ns)
-    if not _distances(aff_lo, aff_hi, slack, z, z, True, exit_pts, d0lo, d0hi):
+    if not _distances(mdl, slack, z, z, True, d0lo, d0hi):
         return False
     gylo = carray(_sf(ns * nz), (ns, nz))
     gyhi = carray(_sf(ns * nz), (ns, nz))
@@ -1737,7 +1757,7 @@ def _centered_margins(aff_lo, aff_hi, exit_pts, slack, z, y, xlo, xhi, cpre, res
 
 @njit(cache=True)
 def _slack_rates(
-    aff_lo, aff_hi, exit_pts, taut, slack, y, xlo, xhi, jlo, jhi, cpre, beta, rlo, rhi, vlo, vhi,
+    mdl, taut, slack, y, xlo, xhi, jlo, jhi, cpre, beta, rlo, rhi, vlo, vhi,
     gdlo, gdhi, xdlo, xdhi, dvlo, dvhi, bdlo, bdhi, dlo, dhi, prlo, prhi,
 ):
     """slack_rates of certify._refined_margins for one Krawczyk result (X, Y, J, C)
@@ -1757,15 +1777,15 @@ def _slack_rates(
         qhi[6 + r] = hi * 2.0
     if not _linear_enclosure(y, jlo, jhi, cpre, beta, qlo, qhi, xdlo, xdhi):
         return False
-    _attach(aff_lo, aff_hi, slack, xlo, xhi, False, exit_pts, dvlo, dvhi)
-    if not _distances(aff_lo, aff_hi, slack, xlo, xhi, False, exit_pts, dlo, dhi):
+    _attach(mdl, slack, xlo, xhi, False, dvlo, dvhi)
+    if not _distances(mdl, slack, xlo, xhi, False, dlo, dhi):
         return False
     alo = carray(_sf(ns * 4), (ns, 4))
     ahi = carray(_sf(ns * 4), (ns, 4))
     for r in range(ns):
         for q in range(4):
-            alo[r, q] = aff_lo[slack[r], q]
-            ahi[r, q] = aff_hi[slack[r], q]
+            alo[r, q] = mdl.aff_lo[slack[r], q]
+            ahi[r, q] = mdl.aff_hi[slack[r], q]
     _mm(alo, ahi, False, xdlo[:12].reshape((4, 3)), xdhi[:12].reshape((4, 3)), False, bdlo, bdhi)
     for r in range(ns):
         if not dlo[r] > 0.0:
@@ -1787,7 +1807,7 @@ def _slack_rates(
 
 @njit(cache=True)
 def _refined_margins(
-    aff_lo, aff_hi, exit_pts, spk, taut, slack, inflation,
+    mdl, spk, taut, slack, inflation,
     z, y, xlo, xhi, jlo, jhi, clo, chi, cpre, rlo, rhi, vlo, vhi,
     rmlo, rmhi, vmlo, vmhi, resmlo, resmhi, s_lo, s_hi, glo, ghi,
 ):
@@ -1802,7 +1822,7 @@ def _refined_margins(
     nz = z.size
     if s_hi == s_lo:
         return _centered_margins(
-            aff_lo, aff_hi, exit_pts, slack, z, y, xlo, xhi, cpre, resmlo, resmhi, rmlo, rmhi, glo, ghi
+            mdl, slack, z, y, xlo, xhi, cpre, resmlo, resmhi, rmlo, rmhi, glo, ghi
         )
     beta = _norm_inf_upper(clo, chi)
     s_m = 0.5 * (s_lo + s_hi)
@@ -1818,7 +1838,7 @@ def _refined_margins(
     gmlo = carray(_sf(ns), ns)
     gmhi = carray(_sf(ns), ns)
     if not _centered_margins(
-        aff_lo, aff_hi, exit_pts, slack, z, y, xmlo, xmhi, cpre, resmlo, resmhi, rmlo, rmhi, gmlo, gmhi
+        mdl, slack, z, y, xmlo, xmhi, cpre, resmlo, resmhi, rmlo, rmhi, gmlo, gmhi
     ):
         return False
     dslo = _down(s_lo - s_m)
@@ -1837,7 +1857,7 @@ def _refined_margins(
     prlo = carray(_sf(ns), ns)
     prhi = carray(_sf(ns), ns)
     if not _slack_rates(
-        aff_lo, aff_hi, exit_pts, taut, slack, y, xlo, xhi, jlo, jhi, cpre, beta, rlo, rhi, vlo, vhi,
+        mdl, taut, slack, y, xlo, xhi, jlo, jhi, cpre, beta, rlo, rhi, vlo, vhi,
         gdlo, gdhi, xdlo, xdhi, dvlo, dvhi, bdlo, bdhi, dlo, dhi, prlo, prhi,
     ):
         return False
@@ -1852,7 +1872,7 @@ def _refined_margins(
     # I - Y J(X_m)) for its contraction
     jmlo = carray(_sf(12 * 12), (12, 12))
     jmhi = carray(_sf(12 * 12), (12, 12))
-    _jacobian_interval(aff_lo, aff_hi, exit_pts, taut, xmlo, xmhi, jmlo, jmhi)
+    _jacobian_interval(mdl, taut, xmlo, xmhi, jmlo, jmhi)
     g1lo = carray(_sf(ns), ns)
     g1hi = carray(_sf(ns), ns)
     x1lo = carray(_sf(12), 12)
@@ -1866,7 +1886,7 @@ def _refined_margins(
     p1lo = carray(_sf(ns), ns)
     p1hi = carray(_sf(ns), ns)
     if not _slack_rates(
-        aff_lo, aff_hi, exit_pts, taut, slack, y, xmlo, xmhi, jmlo, jmhi, cpre, beta, rmlo, rmhi, vmlo, vmhi,
+        mdl, taut, slack, y, xmlo, xmhi, jmlo, jmhi, cpre, beta, rmlo, rmhi, vmlo, vmhi,
         g1lo, g1hi, x1lo, x1hi, w1lo, w1hi, b1lo, b1hi, d1lo, d1hi, p1lo, p1hi,
     ):
         return True
@@ -1896,8 +1916,8 @@ def _refined_margins(
     athi = carray(_sf(6 * 4), (6, 4))
     for r in range(6):
         for q in range(4):
-            atlo[r, q] = aff_lo[taut[r], q]
-            athi[r, q] = aff_hi[taut[r], q]
+            atlo[r, q] = mdl.aff_lo[taut[r], q]
+            athi[r, q] = mdl.aff_hi[taut[r], q]
     _mm(atlo, athi, False, xdlo.reshape((4, 3)), xdhi.reshape((4, 3)), False, btlo, bthi)
     for r in range(6):
         k = taut[r]
@@ -1921,8 +1941,8 @@ def _refined_margins(
     ahi2 = carray(_sf(ns * 4), (ns, 4))
     for r in range(ns):
         for q in range(4):
-            alo2[r, q] = aff_lo[slack[r], q]
-            ahi2[r, q] = aff_hi[slack[r], q]
+            alo2[r, q] = mdl.aff_lo[slack[r], q]
+            ahi2[r, q] = mdl.aff_hi[slack[r], q]
     _mm(alo2, ahi2, False, xxlo.reshape((4, 3)), xxhi.reshape((4, 3)), False, bblo, bbhi)
     dm = max(-dslo, dshi)
     quad = _upp(_upp(dm * dm) * 0.5)  # >= (s - s_m)^2 / 2 on T (also when s_m is rounded)
@@ -1972,7 +1992,7 @@ def _cross_iv(alo, ahi, blo, bhi, olo, ohi):
 
 @njit(cache=True)
 def _solve_tensions(
-    aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, xlo, xhi, method, lam_lo, lam_hi
+    mdl, taut, xlo, xhi, method, lam_lo, lam_hi
 ):
     """Enclosure of lambda solving H lambda = w for every pose of the box
     (statics.solve_tensions): method 0 is linear.gauss_elimination (the paper's
@@ -1982,7 +2002,7 @@ def _solve_tensions(
     # H columns [A_j - B_j ; B_j x A_j]
     blo = carray(_sf(6 * 3), (6, 3))
     bhi = carray(_sf(6 * 3), (6, 3))
-    _attach(aff_lo, aff_hi, taut, xlo, xhi, False, exit_pts, blo, bhi, False)
+    _attach(mdl, taut, xlo, xhi, False, blo, bhi, False)
     hlo = carray(_sf(6 * 6), (6, 6))
     hhi = carray(_sf(6 * 6), (6, 6))
     bj_lo = carray(_sf(3), 3)
@@ -1993,7 +2013,7 @@ def _solve_tensions(
     for j in range(6):
         k = taut[j]
         for c in range(3):
-            a[c] = exit_pts[k, c]
+            a[c] = mdl.exit_pts[k, c]
             bj_lo[c] = blo[j, c]
             bj_hi[c] = bhi[j, c]
         for c in range(3):
@@ -2006,13 +2026,14 @@ def _solve_tensions(
     # w = [-M g ; (M g) x C]
     cl = carray(_sf(1 * 3), (1, 3))
     ch = carray(_sf(1 * 3), (1, 3))
-    _mm(com_lo.reshape((1, 4)), com_hi.reshape((1, 4)), False, xlo.reshape((4, 3)), xhi.reshape((4, 3)), False, cl, ch)
+    _mm(mdl.com_lo.reshape((1, 4)), mdl.com_hi.reshape((1, 4)), False, xlo.reshape((4, 3)), xhi.reshape((4, 3)), False,
+        cl, ch)
     wlo = carray(_sf(6 * 1), (6, 1))
     whi = carray(_sf(6 * 1), (6, 1))
     for c in range(3):
-        wlo[c, 0] = -wt_hi[c]
-        whi[c, 0] = -wt_lo[c]
-    _cross_iv(wt_lo, wt_hi, cl[0], ch[0], cr_lo, cr_hi)
+        wlo[c, 0] = -mdl.wt_hi[c]
+        whi[c, 0] = -mdl.wt_lo[c]
+    _cross_iv(mdl.wt_lo, mdl.wt_hi, cl[0], ch[0], cr_lo, cr_hi)
     for c in range(3):
         wlo[3 + c, 0] = cr_lo[c]
         whi[3 + c, 0] = cr_hi[c]
@@ -2070,12 +2091,12 @@ def _solve_tensions(
 
 
 @njit(cache=True)
-def _wrench_into(aff_lo, aff_hi, exit_pts, taut, xlo, xhi, hlo, hhi):
+def _wrench_into(mdl, taut, xlo, xhi, hlo, hhi):
     """H (6, 6) over the box of unknowns, columns [A_j - B_j ; B_j x A_j], into hlo, hhi
     (the same operations as :func:`_solve_tensions`)."""
     blo = carray(_sf(6 * 3), (6, 3))
     bhi = carray(_sf(6 * 3), (6, 3))
-    _attach(aff_lo, aff_hi, taut, xlo, xhi, False, exit_pts, blo, bhi, False)
+    _attach(mdl, taut, xlo, xhi, False, blo, bhi, False)
     bj_lo = carray(_sf(3), 3)
     bj_hi = carray(_sf(3), 3)
     a = carray(_sf(3), 3)
@@ -2084,7 +2105,7 @@ def _wrench_into(aff_lo, aff_hi, exit_pts, taut, xlo, xhi, hlo, hhi):
     for j in range(6):
         k = taut[j]
         for c in range(3):
-            a[c] = exit_pts[k, c]
+            a[c] = mdl.exit_pts[k, c]
             bj_lo[c] = blo[j, c]
             bj_hi[c] = bhi[j, c]
         for c in range(3):
@@ -2153,7 +2174,7 @@ def _gauss_into(hlo, hhi, wlo, whi, xlo, xhi):
 
 @njit(cache=True)
 def _tensions_in_time(
-    aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, inflation,
+    mdl, taut, inflation,
     z, y, xlo, xhi, jlo, jhi, clo, chi, cpre, rlo, rhi, vlo, vhi, resmlo, resmhi,
     s_lo, s_hi, method, lam_lo, lam_hi,
 ):
@@ -2176,7 +2197,7 @@ def _tensions_in_time(
     lmlo = carray(_sf(6), 6)
     lmhi = carray(_sf(6), 6)
     st, _pivot, _beta_s = _solve_tensions(
-        aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, xmlo, xmhi, method, lmlo, lmhi
+        mdl, taut, xmlo, xmhi, method, lmlo, lmhi
     )
     if st != _ST_OK:
         return False
@@ -2197,21 +2218,21 @@ def _tensions_in_time(
     athi = carray(_sf(6 * 4), (6, 4))
     for r in range(6):
         for q in range(4):
-            atlo[r, q] = aff_lo[taut[r], q]
-            athi[r, q] = aff_hi[taut[r], q]
+            atlo[r, q] = mdl.aff_lo[taut[r], q]
+            athi[r, q] = mdl.aff_hi[taut[r], q]
     bdlo = carray(_sf(6 * 3), (6, 3))  # B_j'
     bdhi = carray(_sf(6 * 3), (6, 3))
     _mm(atlo, athi, False, xdlo.reshape((4, 3)), xdhi.reshape((4, 3)), False, bdlo, bdhi)
     cdlo = carray(_sf(1 * 3), (1, 3))  # C'
     cdhi = carray(_sf(1 * 3), (1, 3))
-    _mm(com_lo.reshape((1, 4)), com_hi.reshape((1, 4)), False, xdlo.reshape((4, 3)), xdhi.reshape((4, 3)), False,
-        cdlo, cdhi)
+    _mm(mdl.com_lo.reshape((1, 4)), mdl.com_hi.reshape((1, 4)), False, xdlo.reshape((4, 3)), xdhi.reshape((4, 3)),
+        False, cdlo, cdhi)
     # the right-hand side w' - H' lambda
     wlo = carray(_sf(6), 6)
     whi = carray(_sf(6), 6)
     crlo = carray(_sf(3), 3)
     crhi = carray(_sf(3), 3)
-    _cross_iv(wt_lo, wt_hi, cdlo[0], cdhi[0], crlo, crhi)
+    _cross_iv(mdl.wt_lo, mdl.wt_hi, cdlo[0], cdhi[0], crlo, crhi)
     for c in range(3):
         wlo[c] = 0.0
         whi[c] = 0.0
@@ -2223,7 +2244,7 @@ def _tensions_in_time(
     for j in range(6):
         k = taut[j]
         for c in range(3):
-            a[c] = exit_pts[k, c]
+            a[c] = mdl.exit_pts[k, c]
             bj_lo[c] = bdlo[j, c]
             bj_hi[c] = bdhi[j, c]
         _cross_iv(bj_lo, bj_hi, a, a, crlo, crhi)
@@ -2236,7 +2257,7 @@ def _tensions_in_time(
             whi[3 + c] = _up(whi[3 + c] - lo)
     hlo = carray(_sf(6 * 6), (6, 6))
     hhi = carray(_sf(6 * 6), (6, 6))
-    _wrench_into(aff_lo, aff_hi, exit_pts, taut, xlo, xhi, hlo, hhi)
+    _wrench_into(mdl, taut, xlo, xhi, hlo, hhi)
     ldlo = carray(_sf(6), 6)
     ldhi = carray(_sf(6), 6)
     if not _gauss_into(hlo, hhi, wlo, whi, ldlo, ldhi):
@@ -2343,8 +2364,7 @@ def _sign_flags(lo, hi, cables, flags):
 
 @njit(cache=True)
 def _unpack_model(mpk, m):
-    """The arrays of :func:`pack_model` (:func:`model_layout`): affine lo / hi / mid
-    (m, 4), exit points (m, 3), d2 lo / hi / mid (6,), n_q lo / hi (4,), M g lo / hi (3,)."""
+    """The :class:`KernelModel` of :func:`pack_model`'s array (views, :func:`model_layout`)."""
     a_lo, a_hi, a_mid, e, d_lo, d_hi, d_mid, c_lo, c_hi, w_lo, w_hi, size = _model_layout(m)
     aff_lo = mpk[a_lo : a_lo + 4 * m].reshape((m, 4))
     aff_hi = mpk[a_hi : a_hi + 4 * m].reshape((m, 4))
@@ -2357,7 +2377,7 @@ def _unpack_model(mpk, m):
     com_hi = mpk[c_hi : c_hi + 4]
     wt_lo = mpk[w_lo : w_lo + 3]
     wt_hi = mpk[w_hi : size]
-    return aff_lo, aff_hi, aff_mid, exit_pts, d2_lo, d2_hi, d2_mid, com_lo, com_hi, wt_lo, wt_hi
+    return KernelModel(aff_lo, aff_hi, aff_mid, exit_pts, d2_lo, d2_hi, d2_mid, com_lo, com_hi, wt_lo, wt_hi)
 
 
 @njit(cache=True)
@@ -2414,7 +2434,7 @@ def _mean_value_in_time(y, taut, rlo, rhi, vlo, vhi, resmlo, resmhi, s_lo, s_hi,
 
 @njit(cache=True)
 def _slack_margins(
-    aff_lo, aff_hi, exit_pts, spk, taut, slk, inflation,
+    mdl, spk, taut, slk, inflation,
     z, y, xlo, xhi, jlo, jhi, clo, chi, cpre, rlo, rhi, vlo, vhi,
     rmlo, rmhi, vmlo, vmhi, resmlo, resmhi, s_lo, s_hi, mar_lo, mar_hi, flags,
 ):
@@ -2425,7 +2445,7 @@ def _slack_margins(
     ns = slk.size
     dsl = carray(_sf(ns), ns)
     dsh = carray(_sf(ns), ns)
-    _distances(aff_lo, aff_hi, slk, xlo, xhi, False, exit_pts, dsl, dsh)
+    _distances(mdl, slk, xlo, xhi, False, dsl, dsh)
     gl = carray(_sf(ns), ns)
     gh = carray(_sf(ns), ns)
     any_low = False
@@ -2440,7 +2460,7 @@ def _slack_margins(
         ml = carray(_sf(ns), ns)
         mh = carray(_sf(ns), ns)
         if _refined_margins(
-            aff_lo, aff_hi, exit_pts, spk, taut, slk, inflation,
+            mdl, spk, taut, slk, inflation,
             z, y, xlo, xhi, jlo, jhi, clo, chi, cpre, rlo, rhi, vlo, vhi,
             rmlo, rmhi, vmlo, vmhi, resmlo, resmhi, s_lo, s_hi, ml, mh,
         ):
@@ -2455,13 +2475,13 @@ def _slack_margins(
 
 
 @njit(cache=True)
-def _tensions_into(aff_lo, aff_hi, exit_pts, taut, xlo, xhi, lam_lo, lam_hi, rlo, rhi, ten_lo, ten_hi):
+def _tensions_into(mdl, taut, xlo, xhi, lam_lo, lam_hi, rlo, rhi, ten_lo, ten_hi):
     """tau_j = lambda_j (|A_j B_j(X)| n rho_j) (rho_j alone if that intersection is
     empty, which cannot happen for a valid segment) into ten_lo, ten_hi (by cable)."""
     n = taut.size
     dtl = carray(_sf(n), n)
     dth = carray(_sf(n), n)
-    _distances(aff_lo, aff_hi, taut, xlo, xhi, False, exit_pts, dtl, dth)
+    _distances(mdl, taut, xlo, xhi, False, dtl, dth)
     empty = False
     for r in range(n):
         k = taut[r]
@@ -2504,7 +2524,7 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have
     # atomic reference counting
     mpk = _borrow(mpk)
     spk = _borrow(spk)
-    aff_lo, aff_hi, aff_mid, exit_pts, d2_lo, d2_hi, d2_mid, com_lo, com_hi, wt_lo, wt_hi = _unpack_model(mpk, m)
+    mdl = _unpack_model(mpk, m)
     rho0, v0, vc, t_a = _unpack_segment(spk, m)
 
     codes = np.zeros(C_FLAGS + m, dtype=np.int64)
@@ -2530,9 +2550,9 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have
     rho_mid = _length_at(rho0, v0, vc, t_a, 0.5 * (s_lo + s_hi))
     ok = False
     if have_y:
-        z, ok = _newton_chord(aff_mid, exit_pts, d2_mid, taut, rho_mid, guess, yprev)
+        z, ok = _newton_chord(mdl, taut, rho_mid, guess, yprev)
     if not ok:
-        z, ok = _newton(aff_mid, exit_pts, d2_mid, taut, rho_mid, guess)
+        z, ok = _newton(mdl, taut, rho_mid, guess)
     z_out[:] = z
     if not ok:
         codes[C_FAILURE] = _NEWTON_FAILED
@@ -2540,9 +2560,9 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have
     # Krawczyk
     reslo = carray(_sf(12), 12)
     reshi = carray(_sf(12), 12)
-    _residual_interval(aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, taut, z, rlo, rhi, reslo, reshi)
+    _residual_interval(mdl, taut, z, rlo, rhi, reslo, reshi)
     jz = carray(_sf(12 * 12), (12, 12))
-    _jacobian_float_into(aff_mid, exit_pts, taut, z, jz)
+    _jacobian_float_into(mdl, taut, z, jz)
     y = carray(_sf(12 * 12), (12, 12))
     ok = _inverse_into(jz, y)
     if not ok:
@@ -2562,7 +2582,7 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have
     _winch_enclosure(spk, m, s_m, s_m, rmlo, rmhi, vmlo, vmhi)
     resmlo = carray(_sf(12), 12)
     resmhi = carray(_sf(12), 12)
-    _residual_interval(aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, taut, z, rmlo, rmhi, resmlo, resmhi)
+    _residual_interval(mdl, taut, z, rmlo, rmhi, resmlo, resmhi)
     if s_hi > s_lo:
         _mean_value_in_time(y, taut, rlo, rhi, vlo, vhi, resmlo, resmhi, s_lo, s_hi, dlo, dhi)
     xlo = carray(_sf(12), 12)
@@ -2573,7 +2593,7 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have
     chi = carray(_sf(12 * 12), (12, 12))
     cpre = carray(_sf(3 * 12 * 12), (3, 12, 12))
     certified = _krawczyk(
-        aff_lo, aff_hi, exit_pts, taut, z, y, dlo, dhi, inflation, xlo, xhi, jlo, jhi, clo, chi, cpre
+        mdl, taut, z, y, dlo, dhi, inflation, xlo, xhi, jlo, jhi, clo, chi, cpre
     )
     if not certified:
         codes[C_FAILURE] = _KRAWCZYK_FAILED
@@ -2585,7 +2605,7 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have
     geometric = _FEAS
     if ns > 0:
         codes[C_REFINED], geometric = _slack_margins(
-            aff_lo, aff_hi, exit_pts, spk, taut, slack, inflation,
+            mdl, spk, taut, slack, inflation,
             z, y, xlo, xhi, jlo, jhi, clo, chi, cpre, rlo, rhi, vlo, vhi,
             rmlo, rmhi, vmlo, vmhi, resmlo, resmhi, s_lo, s_hi, mar_lo, mar_hi, flags,
         )
@@ -2594,7 +2614,7 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have
     lam_lo = carray(_sf(6), 6)
     lam_hi = carray(_sf(6), 6)
     st, pivot, beta = _solve_tensions(
-        aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, xlo, xhi, method, lam_lo, lam_hi
+        mdl, taut, xlo, xhi, method, lam_lo, lam_hi
     )
     out[o_beta] = beta
     codes[C_STATICS] = st
@@ -2606,13 +2626,13 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have
                 low = True
         if low:
             _tensions_in_time(
-                aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, inflation,
+                mdl, taut, inflation,
                 z, y, xlo, xhi, jlo, jhi, clo, chi, cpre, rlo, rhi, vlo, vhi, resmlo, resmhi,
                 s_lo, s_hi, method, lam_lo, lam_hi,
             )
     if st == _ST_OK:
         static = _sign_flags(lam_lo, lam_hi, taut, flags)
-        _tensions_into(aff_lo, aff_hi, exit_pts, taut, xlo, xhi, lam_lo, lam_hi, rlo, rhi, ten_lo, ten_hi)
+        _tensions_into(mdl, taut, xlo, xhi, lam_lo, lam_hi, rlo, rhi, ten_lo, ten_hi)
     else:
         static = _UNC
     if geometric == _FEAS and static == _FEAS:
@@ -2653,9 +2673,21 @@ _SKEW = np.array(
 
 
 @njit(cache=True)
-def _statics_float_into(aff_mid, exit_pts, com_mid, wt_mid, taut, z, f):
+def _model_mids(mdl, com_mid, wt_mid):
+    """The float midpoints of n_q (4,) and M g (3,) for the float combined system."""
+    for q in range(4):
+        com_mid[q] = 0.5 * (mdl.com_lo[q] + mdl.com_hi[q])
+    for c in range(3):
+        wt_mid[c] = 0.5 * (mdl.wt_lo[c] + mdl.wt_hi[c])
+
+
+@njit(cache=True)
+def _statics_float_into(mdl, taut, z, f):
     """statics.combined_residual's last 6 rows (float) into f[6 + n:]."""
     n = taut.size
+    com_mid = carray(_sf(4), 4)
+    wt_mid = carray(_sf(3), 3)
+    _model_mids(mdl, com_mid, wt_mid)
     x = z[:12]
     cc = carray(_szf(3), 3)
     for c in range(3):
@@ -2673,39 +2705,42 @@ def _statics_float_into(aff_mid, exit_pts, com_mid, wt_mid, taut, z, f):
         for c in range(3):
             s = 0.0
             for q in range(4):
-                s += aff_mid[k, q] * x[3 * q + c]
+                s += mdl.aff_mid[k, q] * x[3 * q + c]
             b[c] = s
         for c in range(3):
             i = (c + 1) % 3
             j = (c + 2) % 3
-            f[6 + n + c] += lam * (exit_pts[k, c] - b[c])
-            f[9 + n + c] += lam * (b[i] * exit_pts[k, j] - b[j] * exit_pts[k, i])
+            f[6 + n + c] += lam * (mdl.exit_pts[k, c] - b[c])
+            f[9 + n + c] += lam * (b[i] * mdl.exit_pts[k, j] - b[j] * mdl.exit_pts[k, i])
 
 
 @njit(cache=True)
-def _combined_residual_float_into(aff_mid, exit_pts, d2_mid, com_mid, wt_mid, taut, z, rho, f):
+def _combined_residual_float_into(mdl, taut, z, rho, f):
     """statics.combined_residual (float) into f (12 + n,)."""
-    _residual_float_into(aff_mid, exit_pts, d2_mid, taut, z, rho, f)
-    _statics_float_into(aff_mid, exit_pts, com_mid, wt_mid, taut, z, f)
+    _residual_float_into(mdl, taut, z, rho, f)
+    _statics_float_into(mdl, taut, z, f)
 
 
 @njit(cache=True)
-def _combined_jacobian_float_into(aff_mid, exit_pts, com_mid, wt_mid, taut, z, jac):
+def _combined_jacobian_float_into(mdl, taut, z, jac):
     """statics.combined_jacobian (float) into jac (12 + n, 12 + n): the geometric rows,
     then d(H lambda - w)/dx = [-mu_q I ; -[Q_q]x - n_q [M g]x] per point q (mu_q =
     sum_j a_jq lambda_j, Q_q = sum_j a_jq lambda_j A_j) and d/d lambda = H(x)."""
     n = taut.size
-    _jacobian_float_into(aff_mid, exit_pts, taut, z, jac)
+    com_mid = carray(_sf(4), 4)
+    wt_mid = carray(_sf(3), 3)
+    _model_mids(mdl, com_mid, wt_mid)
+    _jacobian_float_into(mdl, taut, z, jac)
     b = carray(_sf(3), 3)
     for q in range(4):
         mu = 0.0
         qv = np.zeros(3)
         for r in range(n):
             k = taut[r]
-            al = aff_mid[k, q] * z[12 + r]
+            al = mdl.aff_mid[k, q] * z[12 + r]
             mu += al
             for c in range(3):
-                qv[c] += al * exit_pts[k, c]
+                qv[c] += al * mdl.exit_pts[k, c]
         for c in range(3):
             jac[6 + n + c, 3 * q + c] = -mu
         # -skew(Q) - n_q skew(M g); skew(v) = [[0, -v2, v1], [v2, 0, -v0], [-v1, v0, 0]]
@@ -2721,26 +2756,26 @@ def _combined_jacobian_float_into(aff_mid, exit_pts, com_mid, wt_mid, taut, z, j
         for c in range(3):
             s = 0.0
             for q in range(4):
-                s += aff_mid[k, q] * z[3 * q + c]
+                s += mdl.aff_mid[k, q] * z[3 * q + c]
             b[c] = s
         for c in range(3):
             i = (c + 1) % 3
             j = (c + 2) % 3
-            jac[6 + n + c, 12 + r] = exit_pts[k, c] - b[c]
-            jac[9 + n + c, 12 + r] = b[i] * exit_pts[k, j] - b[j] * exit_pts[k, i]
+            jac[6 + n + c, 12 + r] = mdl.exit_pts[k, c] - b[c]
+            jac[9 + n + c, 12 + r] = b[i] * mdl.exit_pts[k, j] - b[j] * mdl.exit_pts[k, i]
 
 
 @njit(cache=True)
-def _tensions_guess(aff_mid, exit_pts, com_mid, wt_mid, taut, x):
+def _tensions_guess(mdl, taut, x):
     """Float least-squares lambda (n,) at the pose x (statics.tensions_float; normal
     equations, an approximation only: Newton's starting point)."""
     n = taut.size
     z = np.zeros(12 + n)
     z[:12] = x[:12]
     jac = carray(_sf((12 + n) * (12 + n)), (12 + n, 12 + n))
-    _combined_jacobian_float_into(aff_mid, exit_pts, com_mid, wt_mid, taut, z, jac)
+    _combined_jacobian_float_into(mdl, taut, z, jac)
     f = carray(_szf(12 + n), 12 + n)
-    _statics_float_into(aff_mid, exit_pts, com_mid, wt_mid, taut, z, f)  # = w at lambda = 0
+    _statics_float_into(mdl, taut, z, f)  # = w at lambda = 0
     hth = carray(_sf(n * n), (n, n))
     htw = carray(_sf(n), n)
     for a in range(n):
@@ -2762,7 +2797,7 @@ def _tensions_guess(aff_mid, exit_pts, com_mid, wt_mid, taut, x):
 
 
 @njit(cache=True)
-def _newton_combined(aff_mid, exit_pts, d2_mid, com_mid, wt_mid, taut, rho, z0, yprev, have_y):
+def _newton_combined(mdl, taut, rho, z0, yprev, have_y):
     """Float solution of the combined system: chord iterations from the previous
     preconditioner when ``have_y`` (:func:`_newton_chord`'s rule), else / then
     Newton (certify._newton's stopping rules).  (z, ok, the chord iterations
@@ -2776,7 +2811,7 @@ def _newton_combined(aff_mid, exit_pts, d2_mid, com_mid, wt_mid, taut, rho, z0, 
         z = z0.copy()
         prev = _INF
         for _ in range(8):
-            _combined_residual_float_into(aff_mid, exit_pts, d2_mid, com_mid, wt_mid, taut, z, rho, f)
+            _combined_residual_float_into(mdl, taut, z, rho, f)
             step = 0.0
             for i in range(nz):
                 d = 0.0
@@ -2800,10 +2835,10 @@ def _newton_combined(aff_mid, exit_pts, d2_mid, com_mid, wt_mid, taut, rho, z0, 
     piv = carray(_si(nz), nz)
     step = _INF
     for _ in range(_NEWTON_MAX):
-        _combined_jacobian_float_into(aff_mid, exit_pts, com_mid, wt_mid, taut, z, jac)
+        _combined_jacobian_float_into(mdl, taut, z, jac)
         if not _lu_into(jac, piv):
             return z, False, False
-        _combined_residual_float_into(aff_mid, exit_pts, d2_mid, com_mid, wt_mid, taut, z, rho, f)
+        _combined_residual_float_into(mdl, taut, z, rho, f)
         _lu_solve_into(jac, piv, f)  # f = dz
         step = 0.0
         finite = True
@@ -2817,10 +2852,10 @@ def _newton_combined(aff_mid, exit_pts, d2_mid, com_mid, wt_mid, taut, rho, z0, 
         if step <= 1e-15 * scale:
             return z, True, False
         if step <= 1e-9 * scale:
-            _combined_jacobian_float_into(aff_mid, exit_pts, com_mid, wt_mid, taut, z, jac)
+            _combined_jacobian_float_into(mdl, taut, z, jac)
             if not _lu_into(jac, piv):
                 return z, True, False
-            _combined_residual_float_into(aff_mid, exit_pts, d2_mid, com_mid, wt_mid, taut, z, rho, f)
+            _combined_residual_float_into(mdl, taut, z, rho, f)
             _lu_solve_into(jac, piv, f)
             final = z - f
             for i in range(nz):
@@ -2831,13 +2866,13 @@ def _newton_combined(aff_mid, exit_pts, d2_mid, com_mid, wt_mid, taut, rho, z0, 
 
 
 @njit(cache=True)
-def _com_interval(com_lo, com_hi, xlo, xhi, clo, chi):
+def _com_interval(mdl, xlo, xhi, clo, chi):
     """C = sum_q n_q X_q (3,), term by term with outward rounding."""
     for c in range(3):
         slo = 0.0
         shi = 0.0
         for q in range(4):
-            lo, hi = _mul(com_lo[q], com_hi[q], xlo[3 * q + c], xhi[3 * q + c])
+            lo, hi = _mul(mdl.com_lo[q], mdl.com_hi[q], xlo[3 * q + c], xhi[3 * q + c])
             slo = _down(slo + lo)
             shi = _up(shi + hi)
         clo[c] = slo
@@ -2845,22 +2880,22 @@ def _com_interval(com_lo, com_hi, xlo, xhi, clo, chi):
 
 
 @njit(cache=True)
-def _statics_residual_interval(aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, z, olo, ohi):
+def _statics_residual_interval(mdl, taut, z, olo, ohi):
     """H(x) lambda - w(x) at the float point z = (x, lambda) (affine coefficients and
     mass are intervals) into olo[6 + n:], ohi[6 + n:]."""
     n = taut.size
     blo = carray(_sf(n * 3), (n, 3))
     bhi = carray(_sf(n * 3), (n, 3))
-    _attach(aff_lo, aff_hi, taut, z, z, True, exit_pts, blo, bhi, False)
+    _attach(mdl, taut, z, z, True, blo, bhi, False)
     cl = carray(_sf(3), 3)
     ch = carray(_sf(3), 3)
-    _com_interval(com_lo, com_hi, z, z, cl, ch)
+    _com_interval(mdl, z, z, cl, ch)
     mlo = carray(_sf(3), 3)
     mhi = carray(_sf(3), 3)
-    _cross_iv(wt_lo, wt_hi, cl, ch, mlo, mhi)
+    _cross_iv(mdl.wt_lo, mdl.wt_hi, cl, ch, mlo, mhi)
     for c in range(3):
-        olo[6 + n + c] = wt_lo[c]
-        ohi[6 + n + c] = wt_hi[c]
+        olo[6 + n + c] = mdl.wt_lo[c]
+        ohi[6 + n + c] = mdl.wt_hi[c]
         olo[9 + n + c] = -mhi[c]
         ohi[9 + n + c] = -mlo[c]
     a = carray(_sf(3), 3)
@@ -2870,7 +2905,7 @@ def _statics_residual_interval(aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, 
         k = taut[r]
         lam = z[12 + r]
         for c in range(3):
-            a[c] = exit_pts[k, c]
+            a[c] = mdl.exit_pts[k, c]
         _cross_iv(blo[r], bhi[r], a, a, crlo, crhi)
         for c in range(3):
             lo, hi = _mul(lam, lam, _down(a[c] - bhi[r, c]), _up(a[c] - blo[r, c]))
@@ -2883,21 +2918,21 @@ def _statics_residual_interval(aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, 
 
 @njit(cache=True)
 def _combined_residual_interval(
-    aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, com_lo, com_hi, wt_lo, wt_hi, taut, z, rlo, rhi, olo, ohi
+    mdl, taut, z, rlo, rhi, olo, ohi
 ):
     """statics.combined_residual_interval: the combined residual at the float point z
     for rho in [rlo, rhi], into olo, ohi (12 + n,)."""
-    _residual_interval(aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, taut, z, rlo, rhi, olo, ohi)
-    _statics_residual_interval(aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, z, olo, ohi)
+    _residual_interval(mdl, taut, z, rlo, rhi, olo, ohi)
+    _statics_residual_interval(mdl, taut, z, olo, ohi)
 
 
 @njit(cache=True)
-def _combined_jacobian_interval(aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, zlo, zhi, jlo, jhi):
+def _combined_jacobian_interval(mdl, taut, zlo, zhi, jlo, jhi):
     """statics.combined_jacobian_interval over the box [zlo, zhi] (12 + n,) into jlo,
     jhi (12 + n, 12 + n); the float version's formulas (:func:`_combined_jacobian_float_into`)
     in interval arithmetic, sums term by term with outward rounding."""
     n = taut.size
-    _jacobian_interval(aff_lo, aff_hi, exit_pts, taut, zlo, zhi, jlo, jhi)
+    _jacobian_interval(mdl, taut, zlo, zhi, jlo, jhi)
     qlo = carray(_sf(3), 3)
     qhi = carray(_sf(3), 3)
     for q in range(4):
@@ -2907,11 +2942,11 @@ def _combined_jacobian_interval(aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo,
         qhi[:] = 0.0
         for r in range(n):
             k = taut[r]
-            alo, ahi = _mul(aff_lo[k, q], aff_hi[k, q], zlo[12 + r], zhi[12 + r])
+            alo, ahi = _mul(mdl.aff_lo[k, q], mdl.aff_hi[k, q], zlo[12 + r], zhi[12 + r])
             mlo = _down(mlo + alo)
             mhi = _up(mhi + ahi)
             for c in range(3):
-                e = exit_pts[k, c]
+                e = mdl.exit_pts[k, c]
                 lo, hi = _mul(alo, ahi, e, e)
                 qlo[c] = _down(qlo[c] + lo)
                 qhi[c] = _up(qhi[c] + hi)
@@ -2923,7 +2958,7 @@ def _combined_jacobian_interval(aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo,
             row = _SKEW[e6, 0]
             col = _SKEW[e6, 1]
             comp = _SKEW[e6, 3]
-            lo, hi = _mul(com_lo[q], com_hi[q], wt_lo[comp], wt_hi[comp])
+            lo, hi = _mul(mdl.com_lo[q], mdl.com_hi[q], mdl.wt_lo[comp], mdl.wt_hi[comp])
             slo = _down(qlo[comp] + lo)
             shi = _up(qhi[comp] + hi)
             if _SKEW[e6, 2] > 0:
@@ -2934,14 +2969,14 @@ def _combined_jacobian_interval(aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo,
                 jhi[9 + n + row, 3 * q + col] = -slo
     blo = carray(_sf(n * 3), (n, 3))
     bhi = carray(_sf(n * 3), (n, 3))
-    _attach(aff_lo, aff_hi, taut, zlo, zhi, False, exit_pts, blo, bhi, False)
+    _attach(mdl, taut, zlo, zhi, False, blo, bhi, False)
     a = carray(_sf(3), 3)
     crlo = carray(_sf(3), 3)
     crhi = carray(_sf(3), 3)
     for r in range(n):
         k = taut[r]
         for c in range(3):
-            a[c] = exit_pts[k, c]
+            a[c] = mdl.exit_pts[k, c]
         _cross_iv(blo[r], bhi[r], a, a, crlo, crhi)
         for c in range(3):
             jlo[6 + n + c, 12 + r] = _down(a[c] - bhi[r, c])
@@ -2952,7 +2987,7 @@ def _combined_jacobian_interval(aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo,
 
 @njit(cache=True)
 def _krawczyk_combined(
-    aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, z, y, dlo, dhi, inflation,
+    mdl, taut, z, y, dlo, dhi, inflation,
     xlo, xhi, jlo, jhi, clo, chi, cpre,
 ):
     """:func:`_krawczyk` for the combined system (12 + n unknowns): the same first
@@ -2974,7 +3009,7 @@ def _krawczyk_combined(
         for i in range(nz):
             xlo[i] = z[i] - r[i]
             xhi[i] = z[i] + r[i]
-        _combined_jacobian_interval(aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, xlo, xhi, jlo, jhi)
+        _combined_jacobian_interval(mdl, taut, xlo, xhi, jlo, jhi)
         for i in range(nz):
             s = 0.0
             for j in range(nz):
@@ -3002,7 +3037,7 @@ def _krawczyk_combined(
         for i in range(nz):
             xlo[i] = _down(z[i] - r[i])
             xhi[i] = _up(z[i] + r[i])
-        _combined_jacobian_interval(aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, xlo, xhi, jlo, jhi)
+        _combined_jacobian_interval(mdl, taut, xlo, xhi, jlo, jhi)
         _contraction(y, jlo, jhi, clo, chi)
         _mid_rad_pre(clo, chi, cpre)
         _krawczyk_image_pre(z, dlo, dhi, cpre, xlo, xhi, klo, khi)
@@ -3023,7 +3058,7 @@ def _krawczyk_combined(
             xhi[i] = min(xhi[i], khi[i])
             hlo[i] = min(xlo[i], z[i])
             hhi[i] = max(xhi[i], z[i])
-        _combined_jacobian_interval(aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, hlo, hhi, jlo, jhi)
+        _combined_jacobian_interval(mdl, taut, hlo, hhi, jlo, jhi)
         _contraction(y, jlo, jhi, clo, chi)
         _mid_rad_pre(clo, chi, cpre)
         _krawczyk_image_pre(z, dlo, dhi, cpre, xlo, xhi, klo, khi)
@@ -3055,13 +3090,7 @@ def _kernel_combined(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, yprev, hav
     # atomic reference counting
     mpk = _borrow(mpk)
     spk = _borrow(spk)
-    aff_lo, aff_hi, aff_mid, exit_pts, d2_lo, d2_hi, d2_mid, com_lo, com_hi, wt_lo, wt_hi = _unpack_model(mpk, m)
-    com_mid = carray(_sf(4), 4)
-    for q in range(4):
-        com_mid[q] = 0.5 * (com_lo[q] + com_hi[q])
-    wt_mid = carray(_sf(3), 3)
-    for c in range(3):
-        wt_mid[c] = 0.5 * (wt_lo[c] + wt_hi[c])
+    mdl = _unpack_model(mpk, m)
     rho0, v0, vc, t_a = _unpack_segment(spk, m)
 
     codes = np.zeros(C_FLAGS + m, dtype=np.int64)
@@ -3085,8 +3114,8 @@ def _kernel_combined(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, yprev, hav
     vhi = carray(_sf(m), m)
     _winch_enclosure(spk, m, s_lo, s_hi, rlo, rhi, vlo, vhi)
     rho_mid = _length_at(rho0, v0, vc, t_a, 0.5 * (s_lo + s_hi))
-    z0 = guess.copy() if guess.size == nz else _tensions_guess(aff_mid, exit_pts, com_mid, wt_mid, taut, guess)
-    z, ok, chord = _newton_combined(aff_mid, exit_pts, d2_mid, com_mid, wt_mid, taut, rho_mid, z0, yprev, have_y)
+    z0 = guess.copy() if guess.size == nz else _tensions_guess(mdl, taut, guess)
+    z, ok, chord = _newton_combined(mdl, taut, rho_mid, z0, yprev, have_y)
     codes[C_PIVOT] = 1 if chord else 0
     z_out[:] = z
     if not ok:
@@ -3095,10 +3124,10 @@ def _kernel_combined(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, yprev, hav
     reslo = carray(_sf(nz), nz)
     reshi = carray(_sf(nz), nz)
     _combined_residual_interval(
-        aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, com_lo, com_hi, wt_lo, wt_hi, taut, z, rlo, rhi, reslo, reshi
+        mdl, taut, z, rlo, rhi, reslo, reshi
     )
     jf = carray(_sf(nz * nz), (nz, nz))
-    _combined_jacobian_float_into(aff_mid, exit_pts, com_mid, wt_mid, taut, z, jf)
+    _combined_jacobian_float_into(mdl, taut, z, jf)
     y = carray(_sf(nz * nz), (nz, nz))
     ok = _inverse_into(jf, y)
     if not ok:
@@ -3118,7 +3147,7 @@ def _kernel_combined(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, yprev, hav
     resmlo = carray(_sf(nz), nz)
     resmhi = carray(_sf(nz), nz)
     _combined_residual_interval(
-        aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, com_lo, com_hi, wt_lo, wt_hi, taut, z, rmlo, rmhi, resmlo, resmhi
+        mdl, taut, z, rmlo, rmhi, resmlo, resmhi
     )
     if s_hi > s_lo:
         _mean_value_in_time(y, taut, rlo, rhi, vlo, vhi, resmlo, resmhi, s_lo, s_hi, dlo, dhi)
@@ -3130,7 +3159,7 @@ def _kernel_combined(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, yprev, hav
     chi = carray(_sf(nz * nz), (nz, nz))
     cpre = carray(_sf(3 * nz * nz), (3, nz, nz))
     if not _krawczyk_combined(
-        aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, z, y, dlo, dhi, inflation,
+        mdl, taut, z, y, dlo, dhi, inflation,
         xlo, xhi, jlo, jhi, clo, chi, cpre,
     ):
         codes[C_FAILURE] = _KRAWCZYK_FAILED
@@ -3142,14 +3171,14 @@ def _kernel_combined(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, yprev, hav
     geometric = _FEAS
     if ns > 0:
         codes[C_REFINED], geometric = _slack_margins(
-            aff_lo, aff_hi, exit_pts, spk, taut, slack, inflation,
+            mdl, spk, taut, slack, inflation,
             z, y, xlo, xhi, jlo, jhi, clo, chi, cpre, rlo, rhi, vlo, vhi,
             rmlo, rmhi, vmlo, vmhi, resmlo, resmhi, s_lo, s_hi, mar_lo, mar_hi, flags,
         )
 
     # statics: lambda from the box; tau_j = lambda_j (|A_j B_j(X)| n rho_j)
     static = _sign_flags(xlo[12:], xhi[12:], taut, flags)
-    _tensions_into(aff_lo, aff_hi, exit_pts, taut, xlo, xhi, xlo[12:], xhi[12:], rlo, rhi, ten_lo, ten_hi)
+    _tensions_into(mdl, taut, xlo, xhi, xlo[12:], xhi[12:], rlo, rhi, ten_lo, ten_hi)
     if geometric == _FEAS and static == _FEAS:
         status = _FEAS
     elif geometric == _UNF or static == _UNF:
