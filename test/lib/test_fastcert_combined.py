@@ -1,5 +1,5 @@
 """The compiled II-E kernel (fewer than 6 taut cables: the combined system of 12 + n
-unknowns, ``fastcert._kernel_combined``) against the numpy reference
+unknowns, through the one ``fastcert._kernel``) against the numpy reference
 (``certify.certify_configuration_reference``) and the independent 50-digit oracle.
 
 Cases: cable 5 of the paper case is paid out at 3 m/s from just short of the length
@@ -150,13 +150,13 @@ def test_warmed_chord_newton_agrees(setup: runner.Setup, scenario: tuple[list[Wi
             chord += warmed
             assert data_f.preconditioners[C5].shape == (17, 17)
     assert chord >= 38
-    # the chord iterations themselves converge here (the kernel reports it in codes[C_PIVOT])
+    # the chord iterations themselves converge here (the kernel reports it in codes[C_CHORD])
     y = data_f.preconditioners[C5]
-    codes, _ = fastcert._kernel_combined(
-        data_f.model_pack, segs[2].packed, 8, np.array(C5), 0.0, 5e-5, zf, 2.0, y, True,
-        np.empty((17, 17)),
+    codes, _ = fastcert._kernel(
+        data_f.model_pack, segs[2].packed, 8, np.array(C5), 0.0, 5e-5, zf, 2.0, 0, y, True,
+        np.empty((17, 17)), 0.0,
     )
-    assert codes[fastcert.C_FAILURE] == 0 and codes[fastcert.C_PIVOT] == 1
+    assert codes[fastcert.C_FAILURE] == 0 and codes[fastcert.C_CHORD] == 1
 
 
 def test_compiled_combined_holds_the_mp_solution(setup: runner.Setup, cases: list[tuple]) -> None:

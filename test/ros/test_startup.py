@@ -251,12 +251,12 @@ def test_warm_kernel_covers_the_five_cable_kernel(venv_dir: Path) -> None:
         from cdpr_monitor import fastcert, params, runner
         from cdpr_monitor.nodes.certifier import warm_kernel
         warm_kernel()
-        assert fastcert._kernel_combined.signatures, "the 5-cable kernel was not loaded"
-        misses = sum(sum(d.stats.cache_misses.values()) for d in (fastcert._kernel, fastcert._kernel_combined))
+        assert fastcert._kernel.signatures, "the kernel was not loaded"
+        misses = sum(fastcert._kernel.stats.cache_misses.values())
         s = runner.build(params.load_case("params/case_paper_high_gain.yaml"))
         for seg in s.controller.segments(1.6):  # its first 5-cable stretch is at 1.554 s
             s.tracker.process(seg)
-        after = sum(sum(d.stats.cache_misses.values()) for d in (fastcert._kernel, fastcert._kernel_combined))
+        after = sum(fastcert._kernel.stats.cache_misses.values())
         print("compiled during the run:", after - misses)
         assert after == misses
     """)

@@ -164,10 +164,11 @@ C_GEOMETRIC = 1  # Status of the slack margins
 C_STATIC = 2  # Status of the tensions
 C_STATUS = 3  # Status of the verdict
 C_STATICS = 4  # 6 cables: _ST_OK or the statics' failure
-C_PIVOT = 5  # 6 cables: the pivot of _ST_PIVOT; fewer: 1 if the chord iterations converged
+C_PIVOT = 5  # 6 cables: the pivot of _ST_PIVOT
 C_REFINED = 6  # 1 if the refined slack margins were used
 C_Y_WRITTEN = 7  # 1 if the new preconditioner was written to ynext
-C_FLAGS = 8  # from here, per cable: 1 violated, 2 straddling, else 0
+C_CHORD = 8  # 1 if the chord iterations from the previous preconditioner converged
+C_FLAGS = 9  # from here, per cable: 1 violated, 2 straddling, else 0
 
 
 def out_layout(nz: int, m: int) -> tuple[int, int, int, int, int, int, int, int, int]:
@@ -940,80 +941,77 @@ def _jacobian_float_into(mdl, taut, x, jac):
 
 
 @njit(cache=True)
-def _newton(mdl, taut, rho, z0):
-    """certify._newton on the geometric system: (z, ok).  Same steps and stopping
-    rules; the linear solves by LU with partial pivoting, in preallocated buffers."""
-    z = z0.copy()
-    jac = carray(_sf(12 * 12), (12, 12))
-    f = carray(_sf(12), 12)
-    piv = carray(_si(12), 12)
+def _newton(mdl, taut, rho, z0, yprev, have_y):
+    """Float solution of the system (:func:`_system_size` unknowns), as certify._newton:
+    chord iterations ``z <- z - Y F(z)`` from the preconditioner Y of the previous
+    certification of this configuration (a nearby pose) when ``have_y``: each step costs a
+    residual and a product instead of a Jacobian and an LU, kept only if the steps shrink at
+    least 100 times per iteration down to ``1e-13 scale`` (the error is then below
+    ``1e-15 scale``, as Newton's); else (or then) Newton's method from z0 with
+    certify._newton's stopping rules, the linear solves by LU with partial pivoting.
+    (z, ok, the chord iterations converged); only the approximate point: no bearing on
+    what is certified."""
+    nz = z0.size
+    f = carray(_sf(nz), nz)
     scale = 1.0
-    for i in range(12):
-        scale = max(scale, abs(z[i]))
+    for i in range(nz):
+        scale = max(scale, abs(z0[i]))
+    if have_y:
+        z = z0.copy()
+        prev = _INF
+        for _ in range(8):
+            _system_residual_float_into(mdl, taut, z, rho, f)
+            step = 0.0
+            for i in range(nz):
+                d = 0.0
+                for j in range(nz):
+                    d += yprev[i, j] * f[j]
+                z[i] -= d
+                step = max(step, abs(d))
+            if not step < _INF or step > 0.01 * prev:
+                break
+            if step <= 1e-13 * scale:
+                finite = True
+                for i in range(nz):
+                    if not np.isfinite(z[i]):
+                        finite = False
+                if finite:
+                    return z, True, True
+                break
+            prev = step
+    z = z0.copy()
+    jac = carray(_sf(nz * nz), (nz, nz))
+    piv = carray(_si(nz), nz)
     step = _INF
     for _ in range(_NEWTON_MAX):
-        _jacobian_float_into(mdl, taut, z, jac)
+        _system_jacobian_float_into(mdl, taut, z, jac)
         if not _lu_into(jac, piv):
-            return z, False
-        _residual_float_into(mdl, taut, z, rho, f)
+            return z, False, False
+        _system_residual_float_into(mdl, taut, z, rho, f)
         _lu_solve_into(jac, piv, f)  # f = dz
         step = 0.0
         finite = True
-        for i in range(12):
+        for i in range(nz):
             z[i] -= f[i]
             if not np.isfinite(z[i]):
                 finite = False
             step = max(step, abs(f[i]))
         if not finite:
-            return z0.copy(), False
+            return z0.copy(), False, False
         if step <= 1e-15 * scale:
-            return z, True
+            return z, True, False
         if step <= 1e-9 * scale:
-            _jacobian_float_into(mdl, taut, z, jac)
+            _system_jacobian_float_into(mdl, taut, z, jac)
             if not _lu_into(jac, piv):
-                return z, True
-            _residual_float_into(mdl, taut, z, rho, f)
+                return z, True, False
+            _system_residual_float_into(mdl, taut, z, rho, f)
             _lu_solve_into(jac, piv, f)
             final = z - f
-            for i in range(12):
+            for i in range(nz):
                 if not np.isfinite(final[i]):
-                    return z, True
-            return final, True
-    return z, step <= 1e-11 * scale
-
-
-@njit(cache=True)
-def _newton_chord(mdl, taut, rho, z0, yprev):
-    """Chord iterations ``z <- z - Y F(z)`` with the preconditioner Y of the previous
-    certification of this configuration (a nearby pose): each step costs a residual
-    and a product instead of a Jacobian and an LU.  (z, ok); ok is False, and
-    :func:`_newton` takes over, unless the steps shrink at least 100 times per
-    iteration down to ``1e-13 scale`` (the error is then below ``1e-15 scale``, as
-    Newton's).  Only the approximate point: no bearing on what is certified."""
-    z = z0.copy()
-    f = carray(_sf(12), 12)
-    scale = 1.0
-    for i in range(12):
-        scale = max(scale, abs(z[i]))
-    prev = _INF
-    for _ in range(8):
-        _residual_float_into(mdl, taut, z, rho, f)
-        step = 0.0
-        for i in range(12):
-            d = 0.0
-            for j in range(12):
-                d += yprev[i, j] * f[j]
-            z[i] -= d
-            step = max(step, abs(d))
-        if not step < _INF or step > 0.01 * prev:
-            return z0, False
-        if step <= 1e-13 * scale:
-            for i in range(12):
-                if not np.isfinite(z[i]):
-                    return z0, False
-            return z, True
-        prev = step
-    return z0, False
+                    return z, True, False
+            return final, True, False
+    return z, step <= 1e-11 * scale, False
 
 
 @njit(cache=True)
@@ -1584,14 +1582,13 @@ def _first_radius(mdl, taut, y, dlo, dhi, inflation, tiny, r):
 
 @njit(cache=True)
 def _krawczyk(mdl, taut, z, y, dlo, dhi, inflation, xlo, xhi, jlo, jhi, clo, chi, cpre):
-    """certify.krawczyk from d (an enclosure of Y F(z, p) for all parameters p):
-    epsilon-inflation (the first box from the Newton step's size ``inflation |d|``
-    grown by :func:`_first_radius`, then, while K(X) is not inside X,
-    ``r = max(r, inflation |K - z| + tiny)``, times 10 from the third retry on; 4
-    boxes at most), then one more contraction step on K(X) n X.  The box into xlo,
-    xhi; J and C = I - Y J of the box of that step (joined with z) into jlo, jhi,
-    clo, chi, and C's midpoint-radius form (:func:`_mid_rad_pre`) into cpre.  False
-    if the test fails."""
+    """certify.krawczyk from d (an enclosure of Y F(z, p) for all parameters p), for the
+    system of nz = z.size unknowns: epsilon-inflation (the first box from the Newton step's
+    size ``inflation |d|`` grown by :func:`_first_radius`, then, while K(X) is not inside X,
+    ``r = max(r, inflation |K - z| + tiny)``, times 10 from the third retry on; 4 boxes at
+    most), then one more contraction step on K(X) n X.  The box into xlo, xhi; J and
+    C = I - Y J of the box of that step (joined with z) into jlo, jhi, clo, chi, and C's
+    midpoint-radius form (:func:`_mid_rad_pre`) into cpre.  False if the test fails."""
     n = z.size
     klo = carray(_sf(n), n)
     khi = carray(_sf(n), n)
@@ -1600,13 +1597,16 @@ def _krawczyk(mdl, taut, z, y, dlo, dhi, inflation, xlo, xhi, jlo, jhi, clo, chi
     for i in range(n):
         tiny[i] = 1e-15 * (1.0 + abs(z[i]))
         r[i] = inflation * max(abs(dlo[i]), abs(dhi[i])) + tiny[i]
-    _first_radius(mdl, taut, y, dlo, dhi, inflation, tiny, r)
+    if n == 12:
+        _first_radius(mdl, taut, y, dlo, dhi, inflation, tiny, r)
+    else:
+        _first_radius_combined(mdl, taut, z, y, dlo, dhi, inflation, tiny, r, xlo, xhi, jlo, jhi)
     for attempt in range(4):
         for i in range(n):
             xlo[i] = _down(z[i] - r[i])
             xhi[i] = _up(z[i] + r[i])
-        _jacobian_interval(mdl, taut, xlo, xhi, jlo, jhi)
-        _contraction_geometric(y, jlo, jhi, clo, chi)
+        _system_jacobian_interval(mdl, taut, xlo, xhi, jlo, jhi)
+        _system_contraction(y, jlo, jhi, clo, chi)
         _mid_rad_pre(clo, chi, cpre)
         _krawczyk_image_pre(z, dlo, dhi, cpre, xlo, xhi, klo, khi)
         inside = True
@@ -1629,8 +1629,8 @@ def _krawczyk(mdl, taut, z, y, dlo, dhi, inflation, xlo, xhi, jlo, jhi, clo, chi
             xhi[i] = min(xhi[i], khi[i])
             hlo[i] = min(xlo[i], z[i])
             hhi[i] = max(xhi[i], z[i])
-        _jacobian_interval(mdl, taut, hlo, hhi, jlo, jhi)
-        _contraction_geometric(y, jlo, jhi, clo, chi)
+        _system_jacobian_interval(mdl, taut, hlo, hhi, jlo, jhi)
+        _system_contraction(y, jlo, jhi, clo, chi)
         _mid_rad_pre(clo, chi, cpre)
         _krawczyk_image_pre(z, dlo, dhi, cpre, xlo, xhi, klo, khi)
         empty = False
@@ -1643,6 +1643,53 @@ def _krawczyk(mdl, taut, z, y, dlo, dhi, inflation, xlo, xhi, jlo, jhi, clo, chi
                 xhi[i] = min(xhi[i], khi[i])
         return True
     return False
+
+
+@njit(cache=True)
+def _system_contraction(y, jlo, jhi, clo, chi):
+    """C = I - Y J(X): :func:`_contraction_geometric` for the geometric system (12
+    unknowns, its structural zeros skipped), :func:`_contraction` for the combined one."""
+    if y.shape[0] == 12:
+        _contraction_geometric(y, jlo, jhi, clo, chi)
+    else:
+        _contraction(y, jlo, jhi, clo, chi)
+
+
+@njit(cache=True)
+def _first_radius_combined(mdl, taut, z, y, dlo, dhi, inflation, tiny, r, xlo, xhi, jlo, jhi):
+    """:func:`_first_radius` for the combined system (12 + n unknowns): rad(J) r with J the
+    combined Jacobian over z +- r (floats: it only picks the box); xlo .. jhi are scratch."""
+    nz = z.size
+    rn = carray(_sf(nz), nz)
+    e = carray(_sf(nz), nz)
+    for _ in range(3):
+        for i in range(nz):
+            xlo[i] = z[i] - r[i]
+            xhi[i] = z[i] + r[i]
+        _system_jacobian_interval(mdl, taut, xlo, xhi, jlo, jhi)
+        for i in range(nz):
+            s = 0.0
+            for j in range(nz):
+                s += 0.5 * (jhi[i, j] - jlo[i, j]) * r[j]
+            e[i] = s
+        grown = False
+        finite = True
+        for i in range(nz):
+            ci = 0.0
+            for j in range(nz):
+                ci += abs(y[i, j]) * e[j]
+            rn[i] = inflation * (max(abs(dlo[i]), abs(dhi[i])) + ci) + tiny[i]
+            if not rn[i] < _INF:
+                finite = False
+        if not finite:
+            break
+        for i in range(nz):
+            if rn[i] > 1.01 * r[i]:
+                grown = True
+            if rn[i] > r[i]:
+                r[i] = rn[i]
+        if not grown:
+            break
 
 
 @njit(cache=True)
@@ -2511,15 +2558,32 @@ def _room(mar_lo, mar_hi, ten_lo, ten_hi):
 
 
 @njit(cache=True)
+def _system_size(n):
+    """The number of unknowns of the system of n taut cables: the pose (12) for n = 6, the
+    pose and the tensions' lambda (12 + n, the combined system of II-E) for n < 6."""
+    return 12 if n == 6 else 12 + n
+
+
+@njit(cache=True)
 def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have_y, ynext, near_taut):
-    """The whole 6-cable certificate.  Returns (codes (C_FLAGS + m,) int64, out float64).
+    """The whole certificate of configuration ``taut`` (1 to 6 cables) over [s_lo, s_hi].
+    Returns (codes (C_FLAGS + m,) int64, out float64).
 
-    ``yprev`` (12, 12): the preconditioner of the previous certification of this
-    configuration if ``have_y`` (the chord start of Newton's method); the new one is
-    written to ``ynext`` (12, 12) when computed (codes[C_Y_WRITTEN] = 1).  ``near_taut``:
-    the tolerance delta (m) of the NEAR_TAUT status (``verdict.near_taut_margins``).
+    One sequence of steps for every system size nz = :func:`_system_size` (n): 12 unknowns
+    (the pose) for 6 cables, 12 + n (pose and lambda, II-E) for fewer; the size-specific
+    parts are the system's residual and Jacobian (``_system_*``), the first Krawczyk radius
+    and the statics (6 cables: :func:`_solve_tensions` over the box, method 0 Gauss, 1
+    Krawczyk; fewer: lambda from the certified box).
 
-    codes: indexed by the ``C_*`` constants; out: laid out by :func:`out_layout` (nz = 12)."""
+    ``guess``: nz values, or 12 (the pose; for n < 6 the least-squares lambda is appended).
+    ``yprev`` (nz, nz): the preconditioner of the previous certification of this
+    configuration if ``have_y`` (the chord start of Newton's method); the new one is written
+    to ``ynext`` (nz, nz) when computed (codes[C_Y_WRITTEN] = 1).  ``near_taut``: the
+    tolerance delta (m) of the NEAR_TAUT status (:func:`_near_taut`).
+
+    codes: indexed by the ``C_*`` constants; out: laid out by :func:`out_layout`."""
+    n = taut.size
+    nz = _system_size(n)
     # the inputs borrowed (they outlive the call): their views are passed down without
     # atomic reference counting
     mpk = _borrow(mpk)
@@ -2528,12 +2592,12 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have
     rho0, v0, vc, t_a = _unpack_segment(spk, m)
 
     codes = np.zeros(C_FLAGS + m, dtype=np.int64)
-    o_blo, o_bhi, o_mlo, o_mhi, o_tlo, o_thi, o_beta, o_room, o_size = _out_layout(12, m)
+    o_blo, o_bhi, o_mlo, o_mhi, o_tlo, o_thi, o_beta, o_room, o_size = _out_layout(nz, m)
     out = np.zeros(o_size)
     flags = codes[C_FLAGS:]
-    z_out = out[0:12]
-    box_lo = out[o_blo : o_blo + 12]
-    box_hi = out[o_bhi : o_bhi + 12]
+    z_out = out[0:nz]
+    box_lo = out[o_blo : o_blo + nz]
+    box_hi = out[o_bhi : o_bhi + nz]
     mar_lo = out[o_mlo : o_mlo + m]
     mar_hi = out[o_mhi : o_mhi + m]
     ten_lo = out[o_tlo : o_tlo + m]
@@ -2548,30 +2612,30 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have
     vhi = carray(_sf(m), m)
     _winch_enclosure(spk, m, s_lo, s_hi, rlo, rhi, vlo, vhi)
     rho_mid = _length_at(rho0, v0, vc, t_a, 0.5 * (s_lo + s_hi))
-    ok = False
-    if have_y:
-        z, ok = _newton_chord(mdl, taut, rho_mid, guess, yprev)
-    if not ok:
-        z, ok = _newton(mdl, taut, rho_mid, guess)
+    if guess.size == nz:
+        z, ok, chord = _newton(mdl, taut, rho_mid, guess, yprev, have_y)
+    else:
+        z, ok, chord = _newton(mdl, taut, rho_mid, _tensions_guess(mdl, taut, guess), yprev, have_y)
+    codes[C_CHORD] = 1 if chord else 0
     z_out[:] = z
     if not ok:
         codes[C_FAILURE] = _NEWTON_FAILED
         return codes, out
     # Krawczyk
-    reslo = carray(_sf(12), 12)
-    reshi = carray(_sf(12), 12)
-    _residual_interval(mdl, taut, z, rlo, rhi, reslo, reshi)
-    jz = carray(_sf(12 * 12), (12, 12))
-    _jacobian_float_into(mdl, taut, z, jz)
-    y = carray(_sf(12 * 12), (12, 12))
+    reslo = carray(_sf(nz), nz)
+    reshi = carray(_sf(nz), nz)
+    _system_residual_interval(mdl, taut, z, rlo, rhi, reslo, reshi)
+    jz = carray(_sf(nz * nz), (nz, nz))
+    _system_jacobian_float_into(mdl, taut, z, jz)
+    y = carray(_sf(nz * nz), (nz, nz))
     ok = _inverse_into(jz, y)
     if not ok:
         codes[C_FAILURE] = _SINGULAR_JACOBIAN
         return codes, out
     ynext[:, :] = y
     codes[C_Y_WRITTEN] = 1
-    dlo = carray(_sf(12), 12)
-    dhi = carray(_sf(12), 12)
+    dlo = carray(_sf(nz), nz)
+    dhi = carray(_sf(nz), nz)
     _mv_point(y, reslo, reshi, dlo, dhi)
     # the point time s_m: rho, V and the residual F(z, s_m)
     s_m = 0.5 * (s_lo + s_hi)
@@ -2580,28 +2644,25 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have
     vmlo = carray(_sf(m), m)
     vmhi = carray(_sf(m), m)
     _winch_enclosure(spk, m, s_m, s_m, rmlo, rmhi, vmlo, vmhi)
-    resmlo = carray(_sf(12), 12)
-    resmhi = carray(_sf(12), 12)
-    _residual_interval(mdl, taut, z, rmlo, rmhi, resmlo, resmhi)
+    resmlo = carray(_sf(nz), nz)
+    resmhi = carray(_sf(nz), nz)
+    _system_residual_interval(mdl, taut, z, rmlo, rmhi, resmlo, resmhi)
     if s_hi > s_lo:
         _mean_value_in_time(y, taut, rlo, rhi, vlo, vhi, resmlo, resmhi, s_lo, s_hi, dlo, dhi)
-    xlo = carray(_sf(12), 12)
-    xhi = carray(_sf(12), 12)
-    jlo = carray(_sf(12 * 12), (12, 12))
-    jhi = carray(_sf(12 * 12), (12, 12))
-    clo = carray(_sf(12 * 12), (12, 12))
-    chi = carray(_sf(12 * 12), (12, 12))
-    cpre = carray(_sf(3 * 12 * 12), (3, 12, 12))
-    certified = _krawczyk(
-        mdl, taut, z, y, dlo, dhi, inflation, xlo, xhi, jlo, jhi, clo, chi, cpre
-    )
-    if not certified:
+    xlo = carray(_sf(nz), nz)
+    xhi = carray(_sf(nz), nz)
+    jlo = carray(_sf(nz * nz), (nz, nz))
+    jhi = carray(_sf(nz * nz), (nz, nz))
+    clo = carray(_sf(nz * nz), (nz, nz))
+    chi = carray(_sf(nz * nz), (nz, nz))
+    cpre = carray(_sf(3 * nz * nz), (3, nz, nz))
+    if not _krawczyk(mdl, taut, z, y, dlo, dhi, inflation, xlo, xhi, jlo, jhi, clo, chi, cpre):
         codes[C_FAILURE] = _KRAWCZYK_FAILED
         return codes, out
     box_lo[:] = xlo
     box_hi[:] = xhi
 
-    # slack margins
+    # slack margins: naive, then refined where one reaches 0
     geometric = _FEAS
     if ns > 0:
         codes[C_REFINED], geometric = _slack_margins(
@@ -2610,55 +2671,64 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have
             rmlo, rmhi, vmlo, vmhi, resmlo, resmhi, s_lo, s_hi, mar_lo, mar_hi, flags,
         )
 
-    # statics
-    lam_lo = carray(_sf(6), 6)
-    lam_hi = carray(_sf(6), 6)
-    st, pivot, beta = _solve_tensions(
-        mdl, taut, xlo, xhi, method, lam_lo, lam_hi
-    )
-    out[o_beta] = beta
-    codes[C_STATICS] = st
-    codes[C_PIVOT] = pivot
-    if st == _ST_OK and s_hi > s_lo:
-        low = False
-        for r in range(6):
-            if not lam_lo[r] > 0.0:
-                low = True
-        if low:
-            _tensions_in_time(
-                mdl, taut, inflation,
-                z, y, xlo, xhi, jlo, jhi, clo, chi, cpre, rlo, rhi, vlo, vhi, resmlo, resmhi,
-                s_lo, s_hi, method, lam_lo, lam_hi,
-            )
-    if st == _ST_OK:
-        static = _sign_flags(lam_lo, lam_hi, taut, flags)
-        _tensions_into(mdl, taut, xlo, xhi, lam_lo, lam_hi, rlo, rhi, ten_lo, ten_hi)
-    else:
-        static = _UNC
+    # statics; tau_j = lambda_j (|A_j B_j(X)| n rho_j)
+    if n == 6:
+        lam_lo = carray(_sf(6), 6)
+        lam_hi = carray(_sf(6), 6)
+        st, pivot, beta = _solve_tensions(mdl, taut, xlo, xhi, method, lam_lo, lam_hi)
+        out[o_beta] = beta
+        codes[C_STATICS] = st
+        codes[C_PIVOT] = pivot
+        if st == _ST_OK and s_hi > s_lo:
+            low = False
+            for r in range(6):
+                if not lam_lo[r] > 0.0:
+                    low = True
+            if low:
+                _tensions_in_time(
+                    mdl, taut, inflation,
+                    z, y, xlo, xhi, jlo, jhi, clo, chi, cpre, rlo, rhi, vlo, vhi, resmlo, resmhi,
+                    s_lo, s_hi, method, lam_lo, lam_hi,
+                )
+        if st == _ST_OK:
+            static = _sign_flags(lam_lo, lam_hi, taut, flags)
+            _tensions_into(mdl, taut, xlo, xhi, lam_lo, lam_hi, rlo, rhi, ten_lo, ten_hi)
+        else:
+            static = _UNC
+    else:  # lambda from the box (II-E: no separate statics)
+        static = _sign_flags(xlo[12:], xhi[12:], taut, flags)
+        _tensions_into(mdl, taut, xlo, xhi, xlo[12:], xhi[12:], rlo, rhi, ten_lo, ten_hi)
     if geometric == _FEAS and static == _FEAS:
         status = _FEAS
     elif geometric == _UNF or static == _UNF:
         status = _UNF
     else:
         status = _UNC
-    if status == _UNC and static == _FEAS and ns > 0:
-        # NEAR_TAUT: every undecided slack margin enclosed in [-delta, delta]
-        near = False
-        for r in range(ns):
-            k = slack[r]
-            if flags[k] == 2:
-                near = True
-                if not (-near_taut <= mar_lo[k] and mar_hi[k] <= near_taut):
-                    near = False
-                    break
-        if near:
-            status = _NEAR
-            geometric = _NEAR
+    if status == _UNC and static == _FEAS and _near_taut(slack, flags, mar_lo, mar_hi, near_taut):
+        status = _NEAR
+        geometric = _NEAR
     codes[C_GEOMETRIC] = geometric
     codes[C_STATIC] = static
     codes[C_STATUS] = status
     out[o_room] = _room(mar_lo, mar_hi, ten_lo, ten_hi)
     return codes, out
+
+
+@njit(cache=True)
+def _near_taut(slack, flags, mar_lo, mar_hi, near_taut):
+    """The NEAR_TAUT test of the margins (``verdict.near_taut_margins``, the one the reference
+    applies; the same answer, tested): some slack cable straddles (flags 2) and every
+    straddling one has its margin enclosure [mar_lo, mar_hi] (by cable) inside
+    [-near_taut, near_taut] (a NaN bound fails).  For the kernel's verdict that is UNCERTAIN
+    with FEASIBLE statics."""
+    near = False
+    for r in range(slack.size):
+        k = slack[r]
+        if flags[k] == 2:
+            near = True
+            if not (-near_taut <= mar_lo[k] and mar_hi[k] <= near_taut):
+                return False
+    return near
 
 
 # ---------------------------------------------------------------- II-E: fewer than 6 taut cables
@@ -2715,22 +2785,33 @@ def _statics_float_into(mdl, taut, z, f):
 
 
 @njit(cache=True)
-def _combined_residual_float_into(mdl, taut, z, rho, f):
-    """statics.combined_residual (float) into f (12 + n,)."""
+def _system_residual_float_into(mdl, taut, z, rho, f):
+    """The system's residual (float) into f (:func:`_system_size` (n),): the geometric rows
+    (kinematics.geometric_residual), and for n < 6 the statics rows (statics.combined_residual)."""
     _residual_float_into(mdl, taut, z, rho, f)
-    _statics_float_into(mdl, taut, z, f)
+    if taut.size < 6:
+        _statics_float_into(mdl, taut, z, f)
 
 
 @njit(cache=True)
-def _combined_jacobian_float_into(mdl, taut, z, jac):
-    """statics.combined_jacobian (float) into jac (12 + n, 12 + n): the geometric rows,
-    then d(H lambda - w)/dx = [-mu_q I ; -[Q_q]x - n_q [M g]x] per point q (mu_q =
-    sum_j a_jq lambda_j, Q_q = sum_j a_jq lambda_j A_j) and d/d lambda = H(x)."""
+def _system_jacobian_float_into(mdl, taut, z, jac):
+    """The system's Jacobian (float) into jac (nz, nz): kinematics.geometric_jacobian, and for
+    n < 6 the statics rows and the lambda columns (statics.combined_jacobian)."""
+    _jacobian_float_into(mdl, taut, z, jac)
+    if taut.size < 6:
+        _statics_jacobian_float_into(mdl, taut, z, jac)
+
+
+@njit(cache=True)
+def _statics_jacobian_float_into(mdl, taut, z, jac):
+    """statics.combined_jacobian's statics rows (float) into jac[6 + n:] (12 + n, 12 + n;
+    the geometric rows written, every other entry 0): d(H lambda - w)/dx = [-mu_q I ;
+    -[Q_q]x - n_q [M g]x] per point q (mu_q = sum_j a_jq lambda_j, Q_q = sum_j a_jq lambda_j
+    A_j) and d/d lambda = H(x)."""
     n = taut.size
     com_mid = carray(_sf(4), 4)
     wt_mid = carray(_sf(3), 3)
     _model_mids(mdl, com_mid, wt_mid)
-    _jacobian_float_into(mdl, taut, z, jac)
     b = carray(_sf(3), 3)
     for q in range(4):
         mu = 0.0
@@ -2773,7 +2854,7 @@ def _tensions_guess(mdl, taut, x):
     z = np.zeros(12 + n)
     z[:12] = x[:12]
     jac = carray(_sf((12 + n) * (12 + n)), (12 + n, 12 + n))
-    _combined_jacobian_float_into(mdl, taut, z, jac)
+    _system_jacobian_float_into(mdl, taut, z, jac)
     f = carray(_szf(12 + n), 12 + n)
     _statics_float_into(mdl, taut, z, f)  # = w at lambda = 0
     hth = carray(_sf(n * n), (n, n))
@@ -2794,75 +2875,6 @@ def _tensions_guess(mdl, taut, x):
         for r in range(n):
             z[12 + r] = htw[r]
     return z
-
-
-@njit(cache=True)
-def _newton_combined(mdl, taut, rho, z0, yprev, have_y):
-    """Float solution of the combined system: chord iterations from the previous
-    preconditioner when ``have_y`` (:func:`_newton_chord`'s rule), else / then
-    Newton (certify._newton's stopping rules).  (z, ok, the chord iterations
-    converged); no bearing on what is certified."""
-    nz = z0.size
-    f = carray(_sf(nz), nz)
-    scale = 1.0
-    for i in range(nz):
-        scale = max(scale, abs(z0[i]))
-    if have_y:
-        z = z0.copy()
-        prev = _INF
-        for _ in range(8):
-            _combined_residual_float_into(mdl, taut, z, rho, f)
-            step = 0.0
-            for i in range(nz):
-                d = 0.0
-                for j in range(nz):
-                    d += yprev[i, j] * f[j]
-                z[i] -= d
-                step = max(step, abs(d))
-            if not step < _INF or step > 0.01 * prev:
-                break
-            if step <= 1e-13 * scale:
-                finite = True
-                for i in range(nz):
-                    if not np.isfinite(z[i]):
-                        finite = False
-                if finite:
-                    return z, True, True
-                break
-            prev = step
-    z = z0.copy()
-    jac = carray(_sf(nz * nz), (nz, nz))
-    piv = carray(_si(nz), nz)
-    step = _INF
-    for _ in range(_NEWTON_MAX):
-        _combined_jacobian_float_into(mdl, taut, z, jac)
-        if not _lu_into(jac, piv):
-            return z, False, False
-        _combined_residual_float_into(mdl, taut, z, rho, f)
-        _lu_solve_into(jac, piv, f)  # f = dz
-        step = 0.0
-        finite = True
-        for i in range(nz):
-            z[i] -= f[i]
-            if not np.isfinite(z[i]):
-                finite = False
-            step = max(step, abs(f[i]))
-        if not finite:
-            return z0.copy(), False, False
-        if step <= 1e-15 * scale:
-            return z, True, False
-        if step <= 1e-9 * scale:
-            _combined_jacobian_float_into(mdl, taut, z, jac)
-            if not _lu_into(jac, piv):
-                return z, True, False
-            _combined_residual_float_into(mdl, taut, z, rho, f)
-            _lu_solve_into(jac, piv, f)
-            final = z - f
-            for i in range(nz):
-                if not np.isfinite(final[i]):
-                    return z, True, False
-            return final, True, False
-    return z, step <= 1e-11 * scale, False
 
 
 @njit(cache=True)
@@ -2917,22 +2929,32 @@ def _statics_residual_interval(mdl, taut, z, olo, ohi):
 
 
 @njit(cache=True)
-def _combined_residual_interval(
-    mdl, taut, z, rlo, rhi, olo, ohi
-):
-    """statics.combined_residual_interval: the combined residual at the float point z
-    for rho in [rlo, rhi], into olo, ohi (12 + n,)."""
+def _system_residual_interval(mdl, taut, z, rlo, rhi, olo, ohi):
+    """The system's residual at the float point z for rho in [rlo, rhi] into olo, ohi (nz,):
+    geometric_residual_interval, and for n < 6 statics.combined_residual_interval's
+    statics rows."""
     _residual_interval(mdl, taut, z, rlo, rhi, olo, ohi)
-    _statics_residual_interval(mdl, taut, z, olo, ohi)
+    if taut.size < 6:
+        _statics_residual_interval(mdl, taut, z, olo, ohi)
 
 
 @njit(cache=True)
-def _combined_jacobian_interval(mdl, taut, zlo, zhi, jlo, jhi):
-    """statics.combined_jacobian_interval over the box [zlo, zhi] (12 + n,) into jlo,
-    jhi (12 + n, 12 + n); the float version's formulas (:func:`_combined_jacobian_float_into`)
-    in interval arithmetic, sums term by term with outward rounding."""
-    n = taut.size
+def _system_jacobian_interval(mdl, taut, zlo, zhi, jlo, jhi):
+    """The system's Jacobian over the box [zlo, zhi] (nz,) into jlo, jhi (nz, nz):
+    geometric_jacobian_interval, and for n < 6 statics.combined_jacobian_interval's
+    statics rows and lambda columns."""
     _jacobian_interval(mdl, taut, zlo, zhi, jlo, jhi)
+    if taut.size < 6:
+        _statics_jacobian_interval(mdl, taut, zlo, zhi, jlo, jhi)
+
+
+@njit(cache=True)
+def _statics_jacobian_interval(mdl, taut, zlo, zhi, jlo, jhi):
+    """statics.combined_jacobian_interval's statics rows over the box [zlo, zhi] (12 + n,)
+    into jlo[6 + n:], jhi[6 + n:] (the geometric rows written, every other entry 0); the
+    float version's formulas (:func:`_statics_jacobian_float_into`) in interval arithmetic,
+    sums term by term with outward rounding."""
+    n = taut.size
     qlo = carray(_sf(3), 3)
     qhi = carray(_sf(3), 3)
     for q in range(4):
@@ -2985,213 +3007,6 @@ def _combined_jacobian_interval(mdl, taut, zlo, zhi, jlo, jhi):
             jhi[9 + n + c, 12 + r] = crhi[c]
 
 
-@njit(cache=True)
-def _krawczyk_combined(
-    mdl, taut, z, y, dlo, dhi, inflation,
-    xlo, xhi, jlo, jhi, clo, chi, cpre,
-):
-    """:func:`_krawczyk` for the combined system (12 + n unknowns): the same first
-    radius rule (certify._first_radius, with rad(J) of the combined Jacobian over
-    z +- r), epsilon-inflation, 4 boxes at most and the one more contraction step;
-    C = I - Y J by the general product (:func:`_contraction`)."""
-    nz = z.size
-    klo = carray(_sf(nz), nz)
-    khi = carray(_sf(nz), nz)
-    r = carray(_sf(nz), nz)
-    tiny = carray(_sf(nz), nz)
-    for i in range(nz):
-        tiny[i] = 1e-15 * (1.0 + abs(z[i]))
-        r[i] = inflation * max(abs(dlo[i]), abs(dhi[i])) + tiny[i]
-    # first radius (floats: only picks the box)
-    rn = carray(_sf(nz), nz)
-    e = carray(_sf(nz), nz)
-    for _ in range(3):
-        for i in range(nz):
-            xlo[i] = z[i] - r[i]
-            xhi[i] = z[i] + r[i]
-        _combined_jacobian_interval(mdl, taut, xlo, xhi, jlo, jhi)
-        for i in range(nz):
-            s = 0.0
-            for j in range(nz):
-                s += 0.5 * (jhi[i, j] - jlo[i, j]) * r[j]
-            e[i] = s
-        grown = False
-        finite = True
-        for i in range(nz):
-            ci = 0.0
-            for j in range(nz):
-                ci += abs(y[i, j]) * e[j]
-            rn[i] = inflation * (max(abs(dlo[i]), abs(dhi[i])) + ci) + tiny[i]
-            if not rn[i] < _INF:
-                finite = False
-        if not finite:
-            break
-        for i in range(nz):
-            if rn[i] > 1.01 * r[i]:
-                grown = True
-            if rn[i] > r[i]:
-                r[i] = rn[i]
-        if not grown:
-            break
-    for attempt in range(4):
-        for i in range(nz):
-            xlo[i] = _down(z[i] - r[i])
-            xhi[i] = _up(z[i] + r[i])
-        _combined_jacobian_interval(mdl, taut, xlo, xhi, jlo, jhi)
-        _contraction(y, jlo, jhi, clo, chi)
-        _mid_rad_pre(clo, chi, cpre)
-        _krawczyk_image_pre(z, dlo, dhi, cpre, xlo, xhi, klo, khi)
-        inside = True
-        for i in range(nz):
-            if not (klo[i] > xlo[i] and khi[i] < xhi[i]):
-                inside = False
-        if not inside:
-            grow = 1.0 if attempt < 2 else 10.0
-            for i in range(nz):
-                mag = max(abs(_down(klo[i] - z[i])), abs(_up(khi[i] - z[i])))
-                r[i] = max(r[i], inflation * mag + tiny[i]) * grow
-            continue
-        hlo = carray(_sf(nz), nz)
-        hhi = carray(_sf(nz), nz)
-        for i in range(nz):
-            xlo[i] = max(xlo[i], klo[i])
-            xhi[i] = min(xhi[i], khi[i])
-            hlo[i] = min(xlo[i], z[i])
-            hhi[i] = max(xhi[i], z[i])
-        _combined_jacobian_interval(mdl, taut, hlo, hhi, jlo, jhi)
-        _contraction(y, jlo, jhi, clo, chi)
-        _mid_rad_pre(clo, chi, cpre)
-        _krawczyk_image_pre(z, dlo, dhi, cpre, xlo, xhi, klo, khi)
-        empty = False
-        for i in range(nz):
-            if max(xlo[i], klo[i]) > min(xhi[i], khi[i]):
-                empty = True
-        if not empty:
-            for i in range(nz):
-                xlo[i] = max(xlo[i], klo[i])
-                xhi[i] = min(xhi[i], khi[i])
-        return True
-    return False
-
-
-@njit(cache=True)
-def _kernel_combined(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, yprev, have_y, ynext):
-    """The whole certificate of a configuration of n < 6 taut cables (II-E): the
-    combined system in z = (x, lambda), 12 + n unknowns, through the steps of
-    :func:`_kernel` (winch enclosure, Newton, Krawczyk with the mean-value form in
-    time, naive and refined slack margins) with lambda taken from the certified
-    box (no separate statics).  Returns (codes (C_FLAGS + m,), out) as :func:`_kernel`
-    (codes[C_PIVOT]: 1 if the chord iterations from ``yprev`` converged; out laid out by
-    :func:`out_layout` with nz = 12 + n, its statics' bound 0).  ``guess``: 12 + n
-    values, or 12 (least-squares lambda appended)."""
-    n = taut.size
-    nz = 12 + n
-    # the inputs borrowed (they outlive the call): their views are passed down without
-    # atomic reference counting
-    mpk = _borrow(mpk)
-    spk = _borrow(spk)
-    mdl = _unpack_model(mpk, m)
-    rho0, v0, vc, t_a = _unpack_segment(spk, m)
-
-    codes = np.zeros(C_FLAGS + m, dtype=np.int64)
-    o_blo, o_bhi, o_mlo, o_mhi, o_tlo, o_thi, _o_beta, o_room, o_size = _out_layout(nz, m)
-    out = np.zeros(o_size)
-    flags = codes[C_FLAGS:]
-    z_out = out[0:nz]
-    box_lo = out[o_blo : o_blo + nz]
-    box_hi = out[o_bhi : o_bhi + nz]
-    mar_lo = out[o_mlo : o_mlo + m]
-    mar_hi = out[o_mhi : o_mhi + m]
-    ten_lo = out[o_tlo : o_tlo + m]
-    ten_hi = out[o_thi : o_thi + m]
-
-    slack = _slack_cables(taut, m)
-    ns = slack.size
-
-    rlo = carray(_sf(m), m)
-    rhi = carray(_sf(m), m)
-    vlo = carray(_sf(m), m)
-    vhi = carray(_sf(m), m)
-    _winch_enclosure(spk, m, s_lo, s_hi, rlo, rhi, vlo, vhi)
-    rho_mid = _length_at(rho0, v0, vc, t_a, 0.5 * (s_lo + s_hi))
-    z0 = guess.copy() if guess.size == nz else _tensions_guess(mdl, taut, guess)
-    z, ok, chord = _newton_combined(mdl, taut, rho_mid, z0, yprev, have_y)
-    codes[C_PIVOT] = 1 if chord else 0
-    z_out[:] = z
-    if not ok:
-        codes[C_FAILURE] = _NEWTON_FAILED
-        return codes, out
-    reslo = carray(_sf(nz), nz)
-    reshi = carray(_sf(nz), nz)
-    _combined_residual_interval(
-        mdl, taut, z, rlo, rhi, reslo, reshi
-    )
-    jf = carray(_sf(nz * nz), (nz, nz))
-    _combined_jacobian_float_into(mdl, taut, z, jf)
-    y = carray(_sf(nz * nz), (nz, nz))
-    ok = _inverse_into(jf, y)
-    if not ok:
-        codes[C_FAILURE] = _SINGULAR_JACOBIAN
-        return codes, out
-    ynext[:, :] = y
-    codes[C_Y_WRITTEN] = 1
-    dlo = carray(_sf(nz), nz)
-    dhi = carray(_sf(nz), nz)
-    _mv_point(y, reslo, reshi, dlo, dhi)
-    s_m = 0.5 * (s_lo + s_hi)
-    rmlo = carray(_sf(m), m)
-    rmhi = carray(_sf(m), m)
-    vmlo = carray(_sf(m), m)
-    vmhi = carray(_sf(m), m)
-    _winch_enclosure(spk, m, s_m, s_m, rmlo, rmhi, vmlo, vmhi)
-    resmlo = carray(_sf(nz), nz)
-    resmhi = carray(_sf(nz), nz)
-    _combined_residual_interval(
-        mdl, taut, z, rmlo, rmhi, resmlo, resmhi
-    )
-    if s_hi > s_lo:
-        _mean_value_in_time(y, taut, rlo, rhi, vlo, vhi, resmlo, resmhi, s_lo, s_hi, dlo, dhi)
-    xlo = carray(_sf(nz), nz)
-    xhi = carray(_sf(nz), nz)
-    jlo = carray(_sf(nz * nz), (nz, nz))
-    jhi = carray(_sf(nz * nz), (nz, nz))
-    clo = carray(_sf(nz * nz), (nz, nz))
-    chi = carray(_sf(nz * nz), (nz, nz))
-    cpre = carray(_sf(3 * nz * nz), (3, nz, nz))
-    if not _krawczyk_combined(
-        mdl, taut, z, y, dlo, dhi, inflation,
-        xlo, xhi, jlo, jhi, clo, chi, cpre,
-    ):
-        codes[C_FAILURE] = _KRAWCZYK_FAILED
-        return codes, out
-    box_lo[:] = xlo
-    box_hi[:] = xhi
-
-    # slack margins: naive, then refined where one reaches 0
-    geometric = _FEAS
-    if ns > 0:
-        codes[C_REFINED], geometric = _slack_margins(
-            mdl, spk, taut, slack, inflation,
-            z, y, xlo, xhi, jlo, jhi, clo, chi, cpre, rlo, rhi, vlo, vhi,
-            rmlo, rmhi, vmlo, vmhi, resmlo, resmhi, s_lo, s_hi, mar_lo, mar_hi, flags,
-        )
-
-    # statics: lambda from the box; tau_j = lambda_j (|A_j B_j(X)| n rho_j)
-    static = _sign_flags(xlo[12:], xhi[12:], taut, flags)
-    _tensions_into(mdl, taut, xlo, xhi, xlo[12:], xhi[12:], rlo, rhi, ten_lo, ten_hi)
-    if geometric == _FEAS and static == _FEAS:
-        status = _FEAS
-    elif geometric == _UNF or static == _UNF:
-        status = _UNF
-    else:
-        status = _UNC
-    codes[C_GEOMETRIC] = geometric
-    codes[C_STATIC] = static
-    codes[C_STATUS] = status
-    out[o_room] = _room(mar_lo, mar_hi, ten_lo, ten_hi)
-    return codes, out
-
-
 # ---------------------------------------------------------------- Python front end
 
 # the kernel's codes are the values of verdict.Failure (the constants above are frozen into
@@ -3235,7 +3050,6 @@ def _layout(nz: int, m: int) -> OutLayout:
 
 
 _EMPTY: tuple[int, ...] = ()
-_NO_Y = np.zeros((12, 12))
 _STATUS = {int(s): s for s in Status}
 _METHODS = {"gauss": 0, "krawczyk": 1}
 _S_FEASIBLE = Status.FEASIBLE
@@ -3273,10 +3087,13 @@ class Workspace(Protocol):
     is the one implementation; declared here so that this module needs no import of it)."""
 
     model: Model
-    model_pack: np.ndarray
     preconditioners: dict[tuple[int, ...], np.ndarray]
     taut_arrays: dict[tuple[int, ...], np.ndarray]
     certifications: int
+
+    @property
+    def model_pack(self) -> np.ndarray:
+        """The model's constants in :func:`model_layout` (:func:`pack_model`)."""
 
 
 def _check_call(
@@ -3330,8 +3147,9 @@ def certify_configuration_fast(
     validate: bool = True,
     near_taut: float = 0.0,
 ) -> Verdict:
-    """:func:`cdpr_monitor.certify.certify_configuration` with the compiled kernel, for
-    configurations of 1 to 6 cables (fewer than 6: :func:`_kernel_combined`); more than
+    """:func:`cdpr_monitor.certify.certify_configuration` with the compiled kernel
+    (:func:`_kernel`), for configurations of 1 to 6 cables (fewer than 6: the combined
+    system of 12 + n unknowns, II-E; ``method`` then has no statics to choose); more than
     6 are OVERCONSTRAINED (never certified), no cable raises ``ValueError``.
 
     ``data`` is the model's workspace (``Data(model)``).  ``validate=False`` skips
@@ -3339,9 +3157,7 @@ def certify_configuration_fast(
     checks that keep the compiled code inside its arrays (workspace, number of
     cables, guess length, cable indices) are always made."""
     n = len(taut)
-    if n != 6:
-        if 0 < n < 6:
-            return _certify_combined(model, data, taut, seg, s_lo, s_hi, guess, inflation, validate, near_taut)
+    if not 0 < n <= 6:
         if n == 0:
             raise ValueError("configuration (): no dominant cable")
         if data.model is not model:
@@ -3353,26 +3169,31 @@ def certify_configuration_fast(
         return overconstrained_verdict(taut, s_lo, s_hi)
     meth = _METHODS.get(method)
     if meth is None:
-        raise ValueError(f"unknown method {method!r}")
+        if n == 6:
+            raise ValueError(f"unknown method {method!r}")
+        meth = 0  # (no statics to choose for n < 6, as the reference)
     t = _check_call(model, data, taut, seg, s_lo, s_hi, guess, validate)
     m = model.n_cables
+    nz = 12 if n == 6 else 12 + n
     data.certifications += 1
     g = guess if type(guess) is np.ndarray and guess.dtype == np.float64 else np.asarray(guess, dtype=np.float64)
+    if len(g) != nz:
+        g = g[:12] if n == 6 else np.ascontiguousarray(g[:12])
     yprev = data.preconditioners.get(taut)
-    ynext = np.empty((12, 12))
+    have_y = yprev is not None and yprev.shape[0] == nz
+    ynext = np.empty((nz, nz))
     codes, out = _kernel(
-        data.model_pack, seg.packed, m, t, float(s_lo), float(s_hi), g if len(g) == 12 else g[:12],
-        float(inflation), meth,
-        _NO_Y if yprev is None else yprev, yprev is not None, ynext, float(near_taut),
+        data.model_pack, seg.packed, m, t, float(s_lo), float(s_hi), g, float(inflation), meth,
+        yprev if have_y else _no_preconditioner(nz), have_y, ynext, float(near_taut),
     )
     cl = codes.tolist()
     if cl[C_Y_WRITTEN]:
         _keep_preconditioner(data, taut, yprev is not None, ynext)
     code = cl[C_FAILURE]
     if code != _OK:
-        return uncertain_verdict(taut, s_lo, s_hi, Failure(code), None if code == _NEWTON_FAILED else out[:12].copy())
+        return uncertain_verdict(taut, s_lo, s_hi, Failure(code), None if code == _NEWTON_FAILED else out[:nz].copy())
     # box, margins, tensions: Intervals of views of out (as _interval, inlined: per call)
-    b_lo, b_hi, mg_lo, mg_hi, tn_lo, tn_hi, i_room = _out_slices(12, m)
+    b_lo, b_hi, mg_lo, mg_hi, tn_lo, tn_hi, i_room = _out_slices(nz, m)
     box = _new_interval(Interval)
     box.lo = out[b_lo]
     box.hi = out[b_hi]
@@ -3386,7 +3207,7 @@ def certify_configuration_fast(
     if cl[C_STATUS] == _FEAS:  # every sign decided: nothing violated or straddling, no reason
         f = _S_FEASIBLE
         return _new_tuple(Verdict, (
-            f, f, f, taut, s_lo, s_hi, box, tensions, margins, _EMPTY, _EMPTY, "", out[:12].copy(), room,
+            f, f, f, taut, s_lo, s_hi, box, tensions, margins, _EMPTY, _EMPTY, "", out[:nz].copy(), room,
             _EMPTY, _NO_FAILURE,
         ))
     geometric = _STATUS[cl[C_GEOMETRIC]]
@@ -3406,7 +3227,7 @@ def certify_configuration_fast(
         if st == _ST_PIVOT:
             reason = failure_reason(failure, pivot=cl[C_PIVOT])
         elif st == _ST_NOT_CONTRACTING:
-            reason = failure_reason(failure, beta=float(out[_layout(12, m).beta]))
+            reason = failure_reason(failure, beta=float(out[_layout(nz, m).beta]))
         else:
             reason = failure_reason(failure)
     else:
@@ -3414,68 +3235,19 @@ def certify_configuration_fast(
         reason = signs_reason(geometric, static)
     return Verdict(
         status, geometric, static, taut, s_lo, s_hi, box, tensions, margins,
-        violated, straddling, reason, out[:12].copy(), room, near, failure,
+        violated, straddling, reason, out[:nz].copy(), room, near, failure,
     )
 
 
-def _certify_combined(
-    model: Model, data: Workspace, taut: tuple[int, ...], seg: WinchSegment, s_lo: float, s_hi: float,
-    guess: np.ndarray, inflation: float, validate: bool, near_taut: float = 0.0,
-) -> Verdict:
-    """:func:`certify_configuration_fast` for n < 6 taut cables (II-E): the combined
-    system of 12 + n unknowns, compiled (:func:`_kernel_combined`); the NEAR_TAUT
-    decision of the reference (``verdict.near_taut_margins``) on its margins."""
-    t = _check_call(model, data, taut, seg, s_lo, s_hi, guess, validate)
-    m = model.n_cables
-    nz = 12 + len(taut)
-    data.certifications += 1
-    g = np.asarray(guess, dtype=np.float64)
-    g = g if len(g) == nz else np.ascontiguousarray(g[:12])
-    yprev = data.preconditioners.get(taut)
-    have_y = yprev is not None and yprev.shape == (nz, nz)
-    ynext = np.empty((nz, nz))
-    codes, out = _kernel_combined(
-        data.model_pack, seg.packed, m, t, float(s_lo), float(s_hi), g, float(inflation),
-        yprev if have_y else np.zeros((nz, nz)), have_y, ynext,
-    )
-    cl = codes.tolist()
-    if cl[C_Y_WRITTEN]:
-        _keep_preconditioner(data, taut, yprev is not None, ynext)
-    code = cl[C_FAILURE]
-    z = out[:nz].copy()
-    if code != _OK:
-        return uncertain_verdict(taut, s_lo, s_hi, Failure(code), None if code == _NEWTON_FAILED else z)
-    lay = _layout(nz, m)
-    box = _interval(out[lay.box_lo : lay.box_hi], out[lay.box_hi : lay.margins_lo])
-    margins = _interval(out[lay.margins_lo : lay.margins_hi], out[lay.margins_hi : lay.tensions_lo])
-    tensions = _interval(out[lay.tensions_lo : lay.tensions_hi], out[lay.tensions_hi : lay.beta])
-    room = float(out[lay.room])
-    geometric, static, status = _STATUS[cl[C_GEOMETRIC]], _STATUS[cl[C_STATIC]], _STATUS[cl[C_STATUS]]
-    flags = cl[C_FLAGS:]
-    violated = tuple(c for c in range(m) if flags[c] == 1)
-    straddling = tuple(c for c in range(m) if flags[c] == 2)
-    near: tuple[int, ...] = ()
-    if status == Status.UNCERTAIN and static == Status.FEASIBLE and near_taut_margins(
-        margins.lo, margins.hi, straddling, near_taut
-    ):
-        status = geometric = Status.NEAR_TAUT
-        near = straddling
-        failure = Failure.NEAR_TAUT
-        reason = near_taut_reason(near, near_taut)
-    elif status == Status.FEASIBLE:
-        failure = Failure.NONE
-        reason = ""
-    else:
-        failure = Failure.SIGNS
-        reason = signs_reason(geometric, static)
-    return Verdict(
-        status, geometric, static, taut, s_lo, s_hi, box, tensions, margins,
-        violated, straddling, reason, z, room, near, failure,
-    )
+@lru_cache(maxsize=8)
+def _no_preconditioner(nz: int) -> np.ndarray:
+    """The (nz, nz) array passed as ``yprev`` when there is none (never read)."""
+    return np.zeros((nz, nz))
 
 
 def warm_up() -> None:
-    """Compile (or load from the cache) the kernel now, on a small synthetic call."""
+    """Compile (or load from the cache) the kernel now, on small synthetic calls (6 and 5
+    cables, with and without a preconditioner: one compiled specialization)."""
     m = 8
     rng = np.random.default_rng(0)
     mpk = rng.uniform(0.1, 1.0, model_layout(m)[-1])
@@ -3489,4 +3261,4 @@ def warm_up() -> None:
     _kernel(mpk, spk, m, np.arange(6, dtype=np.int64), 0.0, 0.0, np.ones(12), 2.0, 0, y, True, y.copy(), 0.0)
     y5 = np.eye(17)
     for s_hi, have in ((0.0, False), (1e-3, True)):
-        _kernel_combined(mpk, spk, m, np.arange(5, dtype=np.int64), 0.0, s_hi, np.ones(12), 2.0, y5, have, y5.copy())
+        _kernel(mpk, spk, m, np.arange(5, dtype=np.int64), 0.0, s_hi, np.ones(12), 2.0, 0, y5, have, y5.copy(), 0.0)
