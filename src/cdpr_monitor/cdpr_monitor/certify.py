@@ -57,7 +57,6 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from . import fastcert
 from .interval import Interval, IntervalError, as_interval, concatenate, cross, intersect, matmul, norm_inf_upper
 from .kinematics import (
     distances_interval,
@@ -114,12 +113,34 @@ __all__ = [
 ]
 
 #: The certification backends: the compiled kernel (:mod:`cdpr_monitor.fastcert`) for
-#: configurations of 1 to 6 cables, or the numpy reference of this module for all.
+#: configurations of 1 to 6 cables, or the numpy reference of this module for all.  Only
+#: the compiled one needs numba (imported on its first use): the reference runs without it.
 BACKENDS = ("compiled", "reference")
 
 
 class BackendError(ValueError):
-    """An unknown certification backend was asked for (the message names it)."""
+    """An unknown certification backend was asked for, or the compiled one where numba
+    cannot be imported (the message names it)."""
+
+
+_certify_fast: Callable[..., Verdict] | None = None  # fastcert's, once the compiled backend was used
+
+
+def _compiled_backend() -> Callable[..., Verdict]:
+    """:func:`cdpr_monitor.fastcert.certify_configuration_fast`, imported on the compiled
+    backend's first use; a :class:`BackendError` naming the reference backend where numba
+    (or llvmlite) is missing."""
+    global _certify_fast
+    if _certify_fast is None:
+        try:
+            from .fastcert import certify_configuration_fast
+        except ModuleNotFoundError as err:
+            if (err.name or "").split(".")[0] not in ("numba", "llvmlite"):
+                raise
+            raise BackendError(f"the compiled certification backend needs numba, which cannot be imported "
+                               f"({err}): install numba or use backend='reference'") from err
+        _certify_fast = certify_configuration_fast
+    return _certify_fast
 
 
 def check_backend(backend: str) -> str:
@@ -551,7 +572,7 @@ def certify_configuration(
         seg.check(model.n_cables)
     if backend == "compiled":
         if 0 < len(taut) <= 6:
-            return fastcert.certify_configuration_fast(
+            return _compiled_backend()(
                 model, data, taut, seg, s_lo, s_hi, guess, inflation, method, validate=False, near_taut=near_taut
             )
     elif backend != "reference":
