@@ -7,12 +7,29 @@ It is the ``backend="compiled"`` of :func:`~cdpr_monitor.certify.certify_configu
 boxes, tensions, margins, the float approximate solution ``z``), the same failure
 codes and reasons (both statics methods, ``"gauss"`` and ``"krawczyk"``): the
 kernel returns :class:`~cdpr_monitor.verdict.Failure` values, the texts come from
-the one table of :mod:`cdpr_monitor.verdict`.  Fewer than 6 cables (II-E):
-:func:`_kernel_combined`, the combined system of 12 + n unknowns (pose and lambda)
-through the same steps (Newton with the chord start, Krawczyk with the mean-value
-form in time, naive / centered / first-order margins; lambda from the box, no
-separate statics).  More than 6: OVERCONSTRAINED, never certified.  This module
-does not import :mod:`cdpr_monitor.certify` (which imports it).
+the one table of :mod:`cdpr_monitor.verdict`.  Fewer than 6 cables (II-E): the
+combined system of 12 + n unknowns (pose and lambda) through the same kernel and the
+same steps (Newton with the chord start, Krawczyk with the mean-value form in time,
+naive / centered / first-order margins; lambda from the box, no separate statics).
+More than 6: OVERCONSTRAINED, never certified.  This module does not import
+:mod:`cdpr_monitor.certify` (which imports it on the compiled backend's first use).
+
+Kernel layout
+-------------
+One kernel, :func:`_kernel`, written once over the system size nz = :func:`_system_size`
+(n): 12 unknowns (the pose) for 6 taut cables, 12 + n (pose and lambda) for fewer.  Every
+step is the same code for both; what depends on the system sits in a few functions that
+branch on it: the system's residual and Jacobian (``_system_residual_float_into``,
+``_system_jacobian_float_into``, ``_system_residual_interval``,
+``_system_jacobian_interval``: the geometric rows, plus the statics rows for n < 6), the
+contraction ``I - Y J`` (:func:`_system_contraction`: the structured 12 x 12 product or the
+general one), the first Krawczyk radius (:func:`_first_radius` or
+:func:`_first_radius_combined`) and the statics (6 cables: :func:`_solve_tensions` over the
+box and its mean-value form in time; fewer: lambda read off the box).  The model reaches every
+function as one named tuple of arrays, :class:`KernelModel` (views of the packed model,
+:func:`_unpack_model`).  NEAR_TAUT is decided in the kernel for every size, by
+:func:`_near_taut` (the rule of ``verdict.near_taut_margins``, which the reference applies;
+tested equal), and :func:`certify_configuration_fast` is the one Python front end.
 
 What the kernel does (one compiled call, no Python in between), step by step as
 in :mod:`cdpr_monitor.certify`:
@@ -48,8 +65,9 @@ in :mod:`cdpr_monitor.certify`:
    (``certify._tensions_in_time``, :func:`_tensions_in_time`): lambda(s_m) on the
    point-time Krawczyk box plus lambda'(T) ds, H(X_T) lambda' = w' - H' lambda by
    Gauss elimination; the tensions ``lambda * (|A_j B_j(X)| n rho_j)``;
-6. the NEAR_TAUT decision (``certify.near_taut_margins``): statics FEASIBLE, no margin
-   certified negative, every undecided margin inside ``[-near_taut, near_taut]``.
+6. the NEAR_TAUT decision (:func:`_near_taut`, ``verdict.near_taut_margins``'s rule): statics
+   FEASIBLE, no margin certified negative, every undecided margin inside
+   ``[-near_taut, near_taut]``.
 
 Rounding (identical rigour to :mod:`cdpr_monitor.interval`)
 ----------------------------------------------------------
@@ -113,7 +131,6 @@ from .verdict import (
     Status,
     Verdict,
     failure_reason,
-    near_taut_margins,
     near_taut_reason,
     overconstrained_verdict,
     signs_reason,
@@ -2564,6 +2581,8 @@ def _system_size(n):
     return 12 if n == 6 else 12 + n
 
 
+# (about 140 lines: the steps of the module docstring in order, each one call; split, the
+# parts would pass the same twenty stack arrays to each other)
 @njit(cache=True)
 def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have_y, ynext, near_taut):
     """The whole certificate of configuration ``taut`` (1 to 6 cables) over [s_lo, s_hi].
