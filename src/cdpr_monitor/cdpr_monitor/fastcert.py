@@ -25,9 +25,12 @@ branch on it: the system's residual and Jacobian (``_system_residual_float_into`
 contraction ``I - Y J`` (:func:`_system_contraction`: the structured 12 x 12 product or the
 general one), the first Krawczyk radius (:func:`_first_radius` or
 :func:`_first_radius_combined`) and the statics (6 cables: :func:`_solve_tensions` over the
-box and its mean-value form in time; fewer: lambda read off the box).  The model reaches every
-function as one named tuple of arrays, :class:`KernelModel` (views of the packed model,
-:func:`_unpack_model`).  NEAR_TAUT is decided in the kernel for every size, by
+box and its mean-value form in time; fewer: lambda read off the box).  :func:`_kernel` inlines
+that one body, :func:`_certify`, twice: once with nz the constant 12, once with 12 + n.  The
+model reaches every step as one named tuple of arrays, :class:`KernelModel` (views of the
+packed model, :func:`_unpack_model`; the functions bind the fields they use once, at their
+top), except the two primitives :func:`_attach` and :func:`_distances`, which take the affine
+coefficients and exit points as :func:`_mm` takes its operands.  NEAR_TAUT is decided in the kernel for every size, by
 :func:`_near_taut` (the rule of ``verdict.near_taut_margins``, which the reference applies;
 tested equal), and :func:`certify_configuration_fast` is the one Python front end.
 
@@ -914,6 +917,9 @@ def _length_at(rho0, v0, vc, t_a, s):
 @njit(cache=True)
 def _residual_float_into(mdl, taut, x, rho, f):
     """kinematics.geometric_residual (float) into f[:6 + n] (n = len(taut))."""
+    aff_mid = mdl.aff_mid
+    exit_pts = mdl.exit_pts
+    d2_mid = mdl.d2_mid
     for r in range(6):
         i = _PI[r]
         j = _PJ[r]
@@ -921,15 +927,15 @@ def _residual_float_into(mdl, taut, x, rho, f):
         for c in range(3):
             d = x[3 * i + c] - x[3 * j + c]
             s += d * d
-        f[r] = s - mdl.d2_mid[r]
+        f[r] = s - d2_mid[r]
     for r in range(taut.size):
         k = taut[r]
         s = 0.0
         for c in range(3):
             b = 0.0
             for q in range(4):
-                b += mdl.aff_mid[k, q] * x[3 * q + c]
-            b -= mdl.exit_pts[k, c]
+                b += aff_mid[k, q] * x[3 * q + c]
+            b -= exit_pts[k, c]
             s += b * b
         f[6 + r] = s - rho[k] ** 2
 
@@ -938,6 +944,8 @@ def _residual_float_into(mdl, taut, x, rho, f):
 def _jacobian_float_into(mdl, taut, x, jac):
     """kinematics.geometric_jacobian (float) into jac[:6 + n, :12] (n = len(taut));
     every other entry of jac is set to 0."""
+    aff_mid = mdl.aff_mid
+    exit_pts = mdl.exit_pts
     jac[:, :] = 0.0
     for r in range(6):
         i = _PI[r]
@@ -951,10 +959,10 @@ def _jacobian_float_into(mdl, taut, x, jac):
         for c in range(3):
             b = 0.0
             for q in range(4):
-                b += mdl.aff_mid[k, q] * x[3 * q + c]
-            b = 2.0 * (b - mdl.exit_pts[k, c])
+                b += aff_mid[k, q] * x[3 * q + c]
+            b = 2.0 * (b - exit_pts[k, c])
             for q in range(4):
-                jac[6 + r, 3 * q + c] = mdl.aff_mid[k, q] * b
+                jac[6 + r, 3 * q + c] = aff_mid[k, q] * b
 
 
 @njit(cache=True)
@@ -1032,7 +1040,7 @@ def _newton(mdl, taut, rho, z0, yprev, have_y):
 
 
 @njit(cache=True)
-def _attach(mdl, cables, xlo, xhi, xpt, olo, ohi, sub=True):
+def _attach(aff_lo, aff_hi, cables, xlo, xhi, xpt, exit_pts, olo, ohi, sub=True):
     """B_k(X) - A_k (k in cables; B_k(X) if not sub) into olo, ohi (len(cables), 3):
     the product affine[cables] @ X.reshape(4, 3) exactly as :func:`_mm` computes it
     (midpoint-radius, k = 4), written out without scratch arrays, each midpoint and
@@ -1046,10 +1054,10 @@ def _attach(mdl, cables, xlo, xhi, xpt, olo, ohi, sub=True):
         # affine midpoints and radii computed once for its three columns
         for r in range(cables.size):
             kk = cables[r]
-            a0, ar0 = _mid_rad(mdl.aff_lo[kk, 0], mdl.aff_hi[kk, 0])
-            a1, ar1 = _mid_rad(mdl.aff_lo[kk, 1], mdl.aff_hi[kk, 1])
-            a2, ar2 = _mid_rad(mdl.aff_lo[kk, 2], mdl.aff_hi[kk, 2])
-            a3, ar3 = _mid_rad(mdl.aff_lo[kk, 3], mdl.aff_hi[kk, 3])
+            a0, ar0 = _mid_rad(aff_lo[kk, 0], aff_hi[kk, 0])
+            a1, ar1 = _mid_rad(aff_lo[kk, 1], aff_hi[kk, 1])
+            a2, ar2 = _mid_rad(aff_lo[kk, 2], aff_hi[kk, 2])
+            a3, ar3 = _mid_rad(aff_lo[kk, 3], aff_hi[kk, 3])
             aa0 = abs(a0)
             aa1 = abs(a1)
             aa2 = abs(a2)
@@ -1080,7 +1088,7 @@ def _attach(mdl, cables, xlo, xhi, xpt, olo, ohi, sub=True):
                 sra += ar3 * ab3
                 lo, hi = _finish(acc, sab, 0.0, sra, True, False, g0, g1)
                 if sub:
-                    e = mdl.exit_pts[kk, c]
+                    e = exit_pts[kk, c]
                     lo = _down(lo - e)
                     hi = _up(hi - e)
                 olo[r, c] = lo
@@ -1102,10 +1110,10 @@ def _attach(mdl, cables, xlo, xhi, xpt, olo, ohi, sub=True):
         xw[i] = _up(ab + rb)
     for r in range(cables.size):
         kk = cables[r]
-        a0, ar0 = _mid_rad(mdl.aff_lo[kk, 0], mdl.aff_hi[kk, 0])
-        a1, ar1 = _mid_rad(mdl.aff_lo[kk, 1], mdl.aff_hi[kk, 1])
-        a2, ar2 = _mid_rad(mdl.aff_lo[kk, 2], mdl.aff_hi[kk, 2])
-        a3, ar3 = _mid_rad(mdl.aff_lo[kk, 3], mdl.aff_hi[kk, 3])
+        a0, ar0 = _mid_rad(aff_lo[kk, 0], aff_hi[kk, 0])
+        a1, ar1 = _mid_rad(aff_lo[kk, 1], aff_hi[kk, 1])
+        a2, ar2 = _mid_rad(aff_lo[kk, 2], aff_hi[kk, 2])
+        a3, ar3 = _mid_rad(aff_lo[kk, 3], aff_hi[kk, 3])
         aa0 = abs(a0)
         aa1 = abs(a1)
         aa2 = abs(a2)
@@ -1133,7 +1141,7 @@ def _attach(mdl, cables, xlo, xhi, xpt, olo, ohi, sub=True):
             sra += ar3 * xw[9 + c]
             lo, hi = _finish(acc, sab, srb, sra, False, False, g0, g1)
             if sub:
-                e = mdl.exit_pts[kk, c]
+                e = exit_pts[kk, c]
                 lo = _down(lo - e)
                 hi = _up(hi - e)
             olo[r, c] = lo
@@ -1141,12 +1149,12 @@ def _attach(mdl, cables, xlo, xhi, xpt, olo, ohi, sub=True):
 
 
 @njit(cache=True)
-def _distances(mdl, cables, xlo, xhi, xpt, dlo, dhi):
+def _distances(aff_lo, aff_hi, cables, xlo, xhi, xpt, exit_pts, dlo, dhi):
     """|A_k B_k(X)| (distances_interval); returns False if a sqrt argument is < 0."""
     k = cables.size
     blo = carray(_sf(k * 3), (k, 3))
     bhi = carray(_sf(k * 3), (k, 3))
-    _attach(mdl, cables, xlo, xhi, xpt, blo, bhi)
+    _attach(aff_lo, aff_hi, cables, xlo, xhi, xpt, exit_pts, blo, bhi)
     for r in range(k):
         slo = 0.0
         shi = 0.0
@@ -1164,6 +1172,11 @@ def _distances(mdl, cables, xlo, xhi, xpt, dlo, dhi):
 def _residual_interval(mdl, taut, z, rlo, rhi, olo, ohi):
     """geometric_residual_interval at the float point z for rho in [rlo, rhi], into
     olo[:6 + n], ohi[:6 + n] (n = len(taut))."""
+    aff_lo = mdl.aff_lo
+    aff_hi = mdl.aff_hi
+    exit_pts = mdl.exit_pts
+    d2_lo = mdl.d2_lo
+    d2_hi = mdl.d2_hi
     for r in range(6):
         i = _PI[r]
         j = _PJ[r]
@@ -1174,12 +1187,12 @@ def _residual_interval(mdl, taut, z, rlo, rhi, olo, ohi):
             qlo, qhi = _sqr(_down(d), _up(d))
             slo = _down(slo + qlo)
             shi = _up(shi + qhi)
-        olo[r] = _down(slo - mdl.d2_hi[r])
-        ohi[r] = _up(shi - mdl.d2_lo[r])
+        olo[r] = _down(slo - d2_hi[r])
+        ohi[r] = _up(shi - d2_lo[r])
     nt = taut.size
     blo = carray(_sf(nt * 3), (nt, 3))
     bhi = carray(_sf(nt * 3), (nt, 3))
-    _attach(mdl, taut, z, z, True, blo, bhi)
+    _attach(aff_lo, aff_hi, taut, z, z, True, exit_pts, blo, bhi)
     for r in range(nt):
         slo = 0.0
         shi = 0.0
@@ -1197,6 +1210,9 @@ def _residual_interval(mdl, taut, z, rlo, rhi, olo, ohi):
 def _jacobian_interval(mdl, taut, xlo, xhi, jlo, jhi):
     """geometric_jacobian_interval over the box [xlo, xhi] into the rows 0 .. 6 + n
     and columns 0 .. 12 of jlo, jhi (n = len(taut)); every other entry is set to 0."""
+    aff_lo = mdl.aff_lo
+    aff_hi = mdl.aff_hi
+    exit_pts = mdl.exit_pts
     jlo[:, :] = 0.0
     jhi[:, :] = 0.0
     for r in range(6):
@@ -1212,12 +1228,12 @@ def _jacobian_interval(mdl, taut, xlo, xhi, jlo, jhi):
     nt = taut.size
     blo = carray(_sf(nt * 3), (nt, 3))
     bhi = carray(_sf(nt * 3), (nt, 3))
-    _attach(mdl, taut, xlo, xhi, False, blo, bhi)
+    _attach(aff_lo, aff_hi, taut, xlo, xhi, False, exit_pts, blo, bhi)
     for r in range(nt):
         k = taut[r]
         for q in range(4):
             for c in range(3):
-                lo, hi = _mul(mdl.aff_lo[k, q], mdl.aff_hi[k, q], 2.0 * blo[r, c], 2.0 * bhi[r, c])
+                lo, hi = _mul(aff_lo[k, q], aff_hi[k, q], 2.0 * blo[r, c], 2.0 * bhi[r, c])
                 jlo[6 + r, 3 * q + c] = lo
                 jhi[6 + r, 3 * q + c] = hi
 
@@ -1558,6 +1574,7 @@ def _first_radius(mdl, taut, y, dlo, dhi, inflation, tiny, r):
     image ``inflation (|d| + |Y| rad(J(z +- r)) r)``.  For the geometric system
     rad(J) r is ``2 sum_c (r_ic + r_jc)^2`` on the rigidity row (i, j) and
     ``2 sum_c (sum_q |a_kq| r_qc)^2`` on the row of cable k."""
+    aff_lo = mdl.aff_lo
     e = carray(_sf(12), 12)
     rn = carray(_sf(12), 12)
     for _ in range(3):
@@ -1574,7 +1591,7 @@ def _first_radius(mdl, taut, y, dlo, dhi, inflation, tiny, r):
             for c in range(3):
                 rb = 0.0
                 for q in range(4):
-                    rb += abs(mdl.aff_lo[k, q]) * r[3 * q + c]
+                    rb += abs(aff_lo[k, q]) * r[3 * q + c]
                 acc += rb * rb
             e[6 + row] = 2.0 * acc
         grown = False
@@ -1662,7 +1679,7 @@ def _krawczyk(mdl, taut, z, y, dlo, dhi, inflation, xlo, xhi, jlo, jhi, clo, chi
     return False
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _system_contraction(y, jlo, jhi, clo, chi):
     """C = I - Y J(X): :func:`_contraction_geometric` for the geometric system (12
     unknowns, its structural zeros skipped), :func:`_contraction` for the combined one."""
@@ -1766,14 +1783,17 @@ def _centered_margins(mdl, slack, z, y, xlo, xhi, cpre, reslo, reshi, rmlo, rmhi
     Krawczyk result (X, Y, C), F(x~) in [reslo, reshi], rho in [rmlo, rmhi]; into
     glo, ghi (len(slack),).  False if not available.  z has 12 unknowns, or 12 + n
     for the combined system of II-E (G is then 0 in the lambda columns)."""
+    aff_lo = mdl.aff_lo
+    aff_hi = mdl.aff_hi
+    exit_pts = mdl.exit_pts
     ns = slack.size
     nz = z.size
     dvlo = carray(_sf(ns * 3), (ns, 3))
     dvhi = carray(_sf(ns * 3), (ns, 3))
-    _attach(mdl, slack, xlo, xhi, False, dvlo, dvhi)
+    _attach(aff_lo, aff_hi, slack, xlo, xhi, False, exit_pts, dvlo, dvhi)
     dlo = carray(_sf(ns), ns)
     dhi = carray(_sf(ns), ns)
-    if not _distances(mdl, slack, xlo, xhi, False, dlo, dhi):
+    if not _distances(aff_lo, aff_hi, slack, xlo, xhi, False, exit_pts, dlo, dhi):
         return False
     gl = carray(_szf(ns * nz), (ns, nz))
     gh = carray(_szf(ns * nz), (ns, nz))
@@ -1784,12 +1804,12 @@ def _centered_margins(mdl, slack, z, y, xlo, xhi, cpre, reslo, reshi, rmlo, rmhi
         for c in range(3):
             ulo, uhi = _div(dvlo[r, c], dvhi[r, c], dlo[r], dhi[r])
             for q in range(4):
-                lo, hi = _mul(mdl.aff_lo[k, q], mdl.aff_hi[k, q], ulo, uhi)
+                lo, hi = _mul(aff_lo[k, q], aff_hi[k, q], ulo, uhi)
                 gl[r, 3 * q + c] = lo
                 gh[r, 3 * q + c] = hi
     d0lo = carray(_sf(ns), ns)
     d0hi = carray(_sf(ns), ns)
-    if not _distances(mdl, slack, z, z, True, d0lo, d0hi):
+    if not _distances(aff_lo, aff_hi, slack, z, z, True, exit_pts, d0lo, d0hi):
         return False
     gylo = carray(_sf(ns * nz), (ns, nz))
     gyhi = carray(_sf(ns * nz), (ns, nz))
@@ -1829,6 +1849,9 @@ def _slack_rates(
     rows (into xdlo, xdhi), B_j - A_j over X (dv), B_j' (bd), |A_j B_j(X)| (d),
     (B_j - A_j).B_j' (pr), and g_j' = V_j - pr / d (gd).  False if not available.
     12 unknowns, or 12 + n for the combined system (x' then holds lambda' too)."""
+    aff_lo = mdl.aff_lo
+    aff_hi = mdl.aff_hi
+    exit_pts = mdl.exit_pts
     ns = slack.size
     nz = y.shape[0]
     nt = taut.size
@@ -1841,15 +1864,15 @@ def _slack_rates(
         qhi[6 + r] = hi * 2.0
     if not _linear_enclosure(y, jlo, jhi, cpre, beta, qlo, qhi, xdlo, xdhi):
         return False
-    _attach(mdl, slack, xlo, xhi, False, dvlo, dvhi)
-    if not _distances(mdl, slack, xlo, xhi, False, dlo, dhi):
+    _attach(aff_lo, aff_hi, slack, xlo, xhi, False, exit_pts, dvlo, dvhi)
+    if not _distances(aff_lo, aff_hi, slack, xlo, xhi, False, exit_pts, dlo, dhi):
         return False
     alo = carray(_sf(ns * 4), (ns, 4))
     ahi = carray(_sf(ns * 4), (ns, 4))
     for r in range(ns):
         for q in range(4):
-            alo[r, q] = mdl.aff_lo[slack[r], q]
-            ahi[r, q] = mdl.aff_hi[slack[r], q]
+            alo[r, q] = aff_lo[slack[r], q]
+            ahi[r, q] = aff_hi[slack[r], q]
     _mm(alo, ahi, False, xdlo[:12].reshape((4, 3)), xdhi[:12].reshape((4, 3)), False, bdlo, bdhi)
     for r in range(ns):
         if not dlo[r] > 0.0:
@@ -1882,6 +1905,8 @@ def _refined_margins(
     [vmlo, vmhi] and the residual F(z, s_m) in [resmlo, resmhi].  Fewer than 6 taut
     cables (the combined system, 12 + n unknowns): the first-order form only, as
     certify._refined_margins."""
+    aff_lo = mdl.aff_lo
+    aff_hi = mdl.aff_hi
     ns = slack.size
     nz = z.size
     if s_hi == s_lo:
@@ -1980,8 +2005,8 @@ def _refined_margins(
     athi = carray(_sf(6 * 4), (6, 4))
     for r in range(6):
         for q in range(4):
-            atlo[r, q] = mdl.aff_lo[taut[r], q]
-            athi[r, q] = mdl.aff_hi[taut[r], q]
+            atlo[r, q] = aff_lo[taut[r], q]
+            athi[r, q] = aff_hi[taut[r], q]
     _mm(atlo, athi, False, xdlo.reshape((4, 3)), xdhi.reshape((4, 3)), False, btlo, bthi)
     for r in range(6):
         k = taut[r]
@@ -2005,8 +2030,8 @@ def _refined_margins(
     ahi2 = carray(_sf(ns * 4), (ns, 4))
     for r in range(ns):
         for q in range(4):
-            alo2[r, q] = mdl.aff_lo[slack[r], q]
-            ahi2[r, q] = mdl.aff_hi[slack[r], q]
+            alo2[r, q] = aff_lo[slack[r], q]
+            ahi2[r, q] = aff_hi[slack[r], q]
     _mm(alo2, ahi2, False, xxlo.reshape((4, 3)), xxhi.reshape((4, 3)), False, bblo, bbhi)
     dm = max(-dslo, dshi)
     quad = _upp(_upp(dm * dm) * 0.5)  # >= (s - s_m)^2 / 2 on T (also when s_m is rounded)
@@ -2062,11 +2087,18 @@ def _solve_tensions(
     (statics.solve_tensions): method 0 is linear.gauss_elimination (the paper's
     preconditioned interval Gauss elimination), 1 linear.krawczyk_solve.
     Returns (code, pivot index, ||I - Y H||_inf bound)."""
+    aff_lo = mdl.aff_lo
+    aff_hi = mdl.aff_hi
+    exit_pts = mdl.exit_pts
+    com_lo = mdl.com_lo
+    com_hi = mdl.com_hi
+    wt_lo = mdl.wt_lo
+    wt_hi = mdl.wt_hi
     n = 6
     # H columns [A_j - B_j ; B_j x A_j]
     blo = carray(_sf(6 * 3), (6, 3))
     bhi = carray(_sf(6 * 3), (6, 3))
-    _attach(mdl, taut, xlo, xhi, False, blo, bhi, False)
+    _attach(aff_lo, aff_hi, taut, xlo, xhi, False, exit_pts, blo, bhi, False)
     hlo = carray(_sf(6 * 6), (6, 6))
     hhi = carray(_sf(6 * 6), (6, 6))
     bj_lo = carray(_sf(3), 3)
@@ -2077,7 +2109,7 @@ def _solve_tensions(
     for j in range(6):
         k = taut[j]
         for c in range(3):
-            a[c] = mdl.exit_pts[k, c]
+            a[c] = exit_pts[k, c]
             bj_lo[c] = blo[j, c]
             bj_hi[c] = bhi[j, c]
         for c in range(3):
@@ -2090,14 +2122,14 @@ def _solve_tensions(
     # w = [-M g ; (M g) x C]
     cl = carray(_sf(1 * 3), (1, 3))
     ch = carray(_sf(1 * 3), (1, 3))
-    _mm(mdl.com_lo.reshape((1, 4)), mdl.com_hi.reshape((1, 4)), False, xlo.reshape((4, 3)), xhi.reshape((4, 3)), False,
+    _mm(com_lo.reshape((1, 4)), com_hi.reshape((1, 4)), False, xlo.reshape((4, 3)), xhi.reshape((4, 3)), False,
         cl, ch)
     wlo = carray(_sf(6 * 1), (6, 1))
     whi = carray(_sf(6 * 1), (6, 1))
     for c in range(3):
-        wlo[c, 0] = -mdl.wt_hi[c]
-        whi[c, 0] = -mdl.wt_lo[c]
-    _cross_iv(mdl.wt_lo, mdl.wt_hi, cl[0], ch[0], cr_lo, cr_hi)
+        wlo[c, 0] = -wt_hi[c]
+        whi[c, 0] = -wt_lo[c]
+    _cross_iv(wt_lo, wt_hi, cl[0], ch[0], cr_lo, cr_hi)
     for c in range(3):
         wlo[3 + c, 0] = cr_lo[c]
         whi[3 + c, 0] = cr_hi[c]
@@ -2158,9 +2190,12 @@ def _solve_tensions(
 def _wrench_into(mdl, taut, xlo, xhi, hlo, hhi):
     """H (6, 6) over the box of unknowns, columns [A_j - B_j ; B_j x A_j], into hlo, hhi
     (the same operations as :func:`_solve_tensions`)."""
+    aff_lo = mdl.aff_lo
+    aff_hi = mdl.aff_hi
+    exit_pts = mdl.exit_pts
     blo = carray(_sf(6 * 3), (6, 3))
     bhi = carray(_sf(6 * 3), (6, 3))
-    _attach(mdl, taut, xlo, xhi, False, blo, bhi, False)
+    _attach(aff_lo, aff_hi, taut, xlo, xhi, False, exit_pts, blo, bhi, False)
     bj_lo = carray(_sf(3), 3)
     bj_hi = carray(_sf(3), 3)
     a = carray(_sf(3), 3)
@@ -2169,7 +2204,7 @@ def _wrench_into(mdl, taut, xlo, xhi, hlo, hhi):
     for j in range(6):
         k = taut[j]
         for c in range(3):
-            a[c] = mdl.exit_pts[k, c]
+            a[c] = exit_pts[k, c]
             bj_lo[c] = blo[j, c]
             bj_hi[c] = bhi[j, c]
         for c in range(3):
@@ -2250,6 +2285,13 @@ def _tensions_in_time(
     [sum_j lambda_j B_j' ; (M g) x C' - sum_j lambda_j B_j' x A_j] (lambda over X_T),
     x' from J(X_T) x' = 2 rho_k V_k (rho, V over T in [rlo, rhi], [vlo, vhi]).
     False (lam untouched) if not available."""
+    aff_lo = mdl.aff_lo
+    aff_hi = mdl.aff_hi
+    exit_pts = mdl.exit_pts
+    com_lo = mdl.com_lo
+    com_hi = mdl.com_hi
+    wt_lo = mdl.wt_lo
+    wt_hi = mdl.wt_hi
     s_m = 0.5 * (s_lo + s_hi)
     dmlo = carray(_sf(12), 12)
     dmhi = carray(_sf(12), 12)
@@ -2282,21 +2324,21 @@ def _tensions_in_time(
     athi = carray(_sf(6 * 4), (6, 4))
     for r in range(6):
         for q in range(4):
-            atlo[r, q] = mdl.aff_lo[taut[r], q]
-            athi[r, q] = mdl.aff_hi[taut[r], q]
+            atlo[r, q] = aff_lo[taut[r], q]
+            athi[r, q] = aff_hi[taut[r], q]
     bdlo = carray(_sf(6 * 3), (6, 3))  # B_j'
     bdhi = carray(_sf(6 * 3), (6, 3))
     _mm(atlo, athi, False, xdlo.reshape((4, 3)), xdhi.reshape((4, 3)), False, bdlo, bdhi)
     cdlo = carray(_sf(1 * 3), (1, 3))  # C'
     cdhi = carray(_sf(1 * 3), (1, 3))
-    _mm(mdl.com_lo.reshape((1, 4)), mdl.com_hi.reshape((1, 4)), False, xdlo.reshape((4, 3)), xdhi.reshape((4, 3)),
+    _mm(com_lo.reshape((1, 4)), com_hi.reshape((1, 4)), False, xdlo.reshape((4, 3)), xdhi.reshape((4, 3)),
         False, cdlo, cdhi)
     # the right-hand side w' - H' lambda
     wlo = carray(_sf(6), 6)
     whi = carray(_sf(6), 6)
     crlo = carray(_sf(3), 3)
     crhi = carray(_sf(3), 3)
-    _cross_iv(mdl.wt_lo, mdl.wt_hi, cdlo[0], cdhi[0], crlo, crhi)
+    _cross_iv(wt_lo, wt_hi, cdlo[0], cdhi[0], crlo, crhi)
     for c in range(3):
         wlo[c] = 0.0
         whi[c] = 0.0
@@ -2308,7 +2350,7 @@ def _tensions_in_time(
     for j in range(6):
         k = taut[j]
         for c in range(3):
-            a[c] = mdl.exit_pts[k, c]
+            a[c] = exit_pts[k, c]
             bj_lo[c] = bdlo[j, c]
             bj_hi[c] = bdhi[j, c]
         _cross_iv(bj_lo, bj_hi, a, a, crlo, crhi)
@@ -2506,10 +2548,13 @@ def _slack_margins(
     ones (:func:`_refined_margins`) when a naive lower bound is <= 0, into mar_lo,
     mar_hi (indexed by cable), sign flags as :func:`_sign_flags`.  Returns (1 if the
     refined margins were used else 0, the geometric status)."""
+    aff_lo = mdl.aff_lo
+    aff_hi = mdl.aff_hi
+    exit_pts = mdl.exit_pts
     ns = slk.size
     dsl = carray(_sf(ns), ns)
     dsh = carray(_sf(ns), ns)
-    _distances(mdl, slk, xlo, xhi, False, dsl, dsh)
+    _distances(aff_lo, aff_hi, slk, xlo, xhi, False, exit_pts, dsl, dsh)
     gl = carray(_sf(ns), ns)
     gh = carray(_sf(ns), ns)
     any_low = False
@@ -2542,10 +2587,13 @@ def _slack_margins(
 def _tensions_into(mdl, taut, xlo, xhi, lam_lo, lam_hi, rlo, rhi, ten_lo, ten_hi):
     """tau_j = lambda_j (|A_j B_j(X)| n rho_j) (rho_j alone if that intersection is
     empty, which cannot happen for a valid segment) into ten_lo, ten_hi (by cable)."""
+    aff_lo = mdl.aff_lo
+    aff_hi = mdl.aff_hi
+    exit_pts = mdl.exit_pts
     n = taut.size
     dtl = carray(_sf(n), n)
     dth = carray(_sf(n), n)
-    _distances(mdl, taut, xlo, xhi, False, dtl, dth)
+    _distances(aff_lo, aff_hi, taut, xlo, xhi, False, exit_pts, dtl, dth)
     empty = False
     for r in range(n):
         k = taut[r]
@@ -2581,11 +2629,25 @@ def _system_size(n):
     return 12 if n == 6 else 12 + n
 
 
-# (about 140 lines: the steps of the module docstring in order, each one call; split, the
-# parts would pass the same twenty stack arrays to each other)
 @njit(cache=True)
 def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have_y, ynext, near_taut):
-    """The whole certificate of configuration ``taut`` (1 to 6 cables) over [s_lo, s_hi].
+    """The whole certificate of configuration ``taut`` (1 to 6 cables) over [s_lo, s_hi]:
+    :func:`_certify`, compiled once with the system size nz = :func:`_system_size` (n) a
+    constant (12) for 6 cables and once for fewer (12 + n).  Returns (codes (C_FLAGS + m,)
+    int64, out float64)."""
+    if taut.size == 6:
+        return _certify(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have_y, ynext, near_taut, 12)
+    return _certify(
+        mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have_y, ynext, near_taut, 12 + taut.size
+    )
+
+
+# (about 140 lines: the steps of the module docstring in order, each one call; split, the
+# parts would pass the same twenty stack arrays to each other)
+@njit(cache=True, inline="always")
+def _certify(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have_y, ynext, near_taut, nz):
+    """The whole certificate of configuration ``taut`` (1 to 6 cables) over [s_lo, s_hi], for
+    the system of nz = :func:`_system_size` (n) unknowns (inlined into :func:`_kernel` twice).
     Returns (codes (C_FLAGS + m,) int64, out float64).
 
     One sequence of steps for every system size nz = :func:`_system_size` (n): 12 unknowns
@@ -2602,7 +2664,6 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have
 
     codes: indexed by the ``C_*`` constants; out: laid out by :func:`out_layout`."""
     n = taut.size
-    nz = _system_size(n)
     # the inputs borrowed (they outlive the call): their views are passed down without
     # atomic reference counting
     mpk = _borrow(mpk)
@@ -2764,15 +2825,21 @@ _SKEW = np.array(
 @njit(cache=True)
 def _model_mids(mdl, com_mid, wt_mid):
     """The float midpoints of n_q (4,) and M g (3,) for the float combined system."""
+    com_lo = mdl.com_lo
+    com_hi = mdl.com_hi
+    wt_lo = mdl.wt_lo
+    wt_hi = mdl.wt_hi
     for q in range(4):
-        com_mid[q] = 0.5 * (mdl.com_lo[q] + mdl.com_hi[q])
+        com_mid[q] = 0.5 * (com_lo[q] + com_hi[q])
     for c in range(3):
-        wt_mid[c] = 0.5 * (mdl.wt_lo[c] + mdl.wt_hi[c])
+        wt_mid[c] = 0.5 * (wt_lo[c] + wt_hi[c])
 
 
 @njit(cache=True)
 def _statics_float_into(mdl, taut, z, f):
     """statics.combined_residual's last 6 rows (float) into f[6 + n:]."""
+    aff_mid = mdl.aff_mid
+    exit_pts = mdl.exit_pts
     n = taut.size
     com_mid = carray(_sf(4), 4)
     wt_mid = carray(_sf(3), 3)
@@ -2794,16 +2861,16 @@ def _statics_float_into(mdl, taut, z, f):
         for c in range(3):
             s = 0.0
             for q in range(4):
-                s += mdl.aff_mid[k, q] * x[3 * q + c]
+                s += aff_mid[k, q] * x[3 * q + c]
             b[c] = s
         for c in range(3):
             i = (c + 1) % 3
             j = (c + 2) % 3
-            f[6 + n + c] += lam * (mdl.exit_pts[k, c] - b[c])
-            f[9 + n + c] += lam * (b[i] * mdl.exit_pts[k, j] - b[j] * mdl.exit_pts[k, i])
+            f[6 + n + c] += lam * (exit_pts[k, c] - b[c])
+            f[9 + n + c] += lam * (b[i] * exit_pts[k, j] - b[j] * exit_pts[k, i])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _system_residual_float_into(mdl, taut, z, rho, f):
     """The system's residual (float) into f (:func:`_system_size` (n),): the geometric rows
     (kinematics.geometric_residual), and for n < 6 the statics rows (statics.combined_residual)."""
@@ -2812,7 +2879,7 @@ def _system_residual_float_into(mdl, taut, z, rho, f):
         _statics_float_into(mdl, taut, z, f)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _system_jacobian_float_into(mdl, taut, z, jac):
     """The system's Jacobian (float) into jac (nz, nz): kinematics.geometric_jacobian, and for
     n < 6 the statics rows and the lambda columns (statics.combined_jacobian)."""
@@ -2827,6 +2894,8 @@ def _statics_jacobian_float_into(mdl, taut, z, jac):
     the geometric rows written, every other entry 0): d(H lambda - w)/dx = [-mu_q I ;
     -[Q_q]x - n_q [M g]x] per point q (mu_q = sum_j a_jq lambda_j, Q_q = sum_j a_jq lambda_j
     A_j) and d/d lambda = H(x)."""
+    aff_mid = mdl.aff_mid
+    exit_pts = mdl.exit_pts
     n = taut.size
     com_mid = carray(_sf(4), 4)
     wt_mid = carray(_sf(3), 3)
@@ -2837,10 +2906,10 @@ def _statics_jacobian_float_into(mdl, taut, z, jac):
         qv = np.zeros(3)
         for r in range(n):
             k = taut[r]
-            al = mdl.aff_mid[k, q] * z[12 + r]
+            al = aff_mid[k, q] * z[12 + r]
             mu += al
             for c in range(3):
-                qv[c] += al * mdl.exit_pts[k, c]
+                qv[c] += al * exit_pts[k, c]
         for c in range(3):
             jac[6 + n + c, 3 * q + c] = -mu
         # -skew(Q) - n_q skew(M g); skew(v) = [[0, -v2, v1], [v2, 0, -v0], [-v1, v0, 0]]
@@ -2856,13 +2925,13 @@ def _statics_jacobian_float_into(mdl, taut, z, jac):
         for c in range(3):
             s = 0.0
             for q in range(4):
-                s += mdl.aff_mid[k, q] * z[3 * q + c]
+                s += aff_mid[k, q] * z[3 * q + c]
             b[c] = s
         for c in range(3):
             i = (c + 1) % 3
             j = (c + 2) % 3
-            jac[6 + n + c, 12 + r] = mdl.exit_pts[k, c] - b[c]
-            jac[9 + n + c, 12 + r] = b[i] * mdl.exit_pts[k, j] - b[j] * mdl.exit_pts[k, i]
+            jac[6 + n + c, 12 + r] = exit_pts[k, c] - b[c]
+            jac[9 + n + c, 12 + r] = b[i] * exit_pts[k, j] - b[j] * exit_pts[k, i]
 
 
 @njit(cache=True)
@@ -2899,11 +2968,13 @@ def _tensions_guess(mdl, taut, x):
 @njit(cache=True)
 def _com_interval(mdl, xlo, xhi, clo, chi):
     """C = sum_q n_q X_q (3,), term by term with outward rounding."""
+    com_lo = mdl.com_lo
+    com_hi = mdl.com_hi
     for c in range(3):
         slo = 0.0
         shi = 0.0
         for q in range(4):
-            lo, hi = _mul(mdl.com_lo[q], mdl.com_hi[q], xlo[3 * q + c], xhi[3 * q + c])
+            lo, hi = _mul(com_lo[q], com_hi[q], xlo[3 * q + c], xhi[3 * q + c])
             slo = _down(slo + lo)
             shi = _up(shi + hi)
         clo[c] = slo
@@ -2914,19 +2985,24 @@ def _com_interval(mdl, xlo, xhi, clo, chi):
 def _statics_residual_interval(mdl, taut, z, olo, ohi):
     """H(x) lambda - w(x) at the float point z = (x, lambda) (affine coefficients and
     mass are intervals) into olo[6 + n:], ohi[6 + n:]."""
+    aff_lo = mdl.aff_lo
+    aff_hi = mdl.aff_hi
+    exit_pts = mdl.exit_pts
+    wt_lo = mdl.wt_lo
+    wt_hi = mdl.wt_hi
     n = taut.size
     blo = carray(_sf(n * 3), (n, 3))
     bhi = carray(_sf(n * 3), (n, 3))
-    _attach(mdl, taut, z, z, True, blo, bhi, False)
+    _attach(aff_lo, aff_hi, taut, z, z, True, exit_pts, blo, bhi, False)
     cl = carray(_sf(3), 3)
     ch = carray(_sf(3), 3)
     _com_interval(mdl, z, z, cl, ch)
     mlo = carray(_sf(3), 3)
     mhi = carray(_sf(3), 3)
-    _cross_iv(mdl.wt_lo, mdl.wt_hi, cl, ch, mlo, mhi)
+    _cross_iv(wt_lo, wt_hi, cl, ch, mlo, mhi)
     for c in range(3):
-        olo[6 + n + c] = mdl.wt_lo[c]
-        ohi[6 + n + c] = mdl.wt_hi[c]
+        olo[6 + n + c] = wt_lo[c]
+        ohi[6 + n + c] = wt_hi[c]
         olo[9 + n + c] = -mhi[c]
         ohi[9 + n + c] = -mlo[c]
     a = carray(_sf(3), 3)
@@ -2936,7 +3012,7 @@ def _statics_residual_interval(mdl, taut, z, olo, ohi):
         k = taut[r]
         lam = z[12 + r]
         for c in range(3):
-            a[c] = mdl.exit_pts[k, c]
+            a[c] = exit_pts[k, c]
         _cross_iv(blo[r], bhi[r], a, a, crlo, crhi)
         for c in range(3):
             lo, hi = _mul(lam, lam, _down(a[c] - bhi[r, c]), _up(a[c] - blo[r, c]))
@@ -2947,7 +3023,7 @@ def _statics_residual_interval(mdl, taut, z, olo, ohi):
             ohi[9 + n + c] = _up(ohi[9 + n + c] + hi)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _system_residual_interval(mdl, taut, z, rlo, rhi, olo, ohi):
     """The system's residual at the float point z for rho in [rlo, rhi] into olo, ohi (nz,):
     geometric_residual_interval, and for n < 6 statics.combined_residual_interval's
@@ -2957,7 +3033,7 @@ def _system_residual_interval(mdl, taut, z, rlo, rhi, olo, ohi):
         _statics_residual_interval(mdl, taut, z, olo, ohi)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _system_jacobian_interval(mdl, taut, zlo, zhi, jlo, jhi):
     """The system's Jacobian over the box [zlo, zhi] (nz,) into jlo, jhi (nz, nz):
     geometric_jacobian_interval, and for n < 6 statics.combined_jacobian_interval's
@@ -2973,6 +3049,13 @@ def _statics_jacobian_interval(mdl, taut, zlo, zhi, jlo, jhi):
     into jlo[6 + n:], jhi[6 + n:] (the geometric rows written, every other entry 0); the
     float version's formulas (:func:`_statics_jacobian_float_into`) in interval arithmetic,
     sums term by term with outward rounding."""
+    aff_lo = mdl.aff_lo
+    aff_hi = mdl.aff_hi
+    exit_pts = mdl.exit_pts
+    com_lo = mdl.com_lo
+    com_hi = mdl.com_hi
+    wt_lo = mdl.wt_lo
+    wt_hi = mdl.wt_hi
     n = taut.size
     qlo = carray(_sf(3), 3)
     qhi = carray(_sf(3), 3)
@@ -2983,11 +3066,11 @@ def _statics_jacobian_interval(mdl, taut, zlo, zhi, jlo, jhi):
         qhi[:] = 0.0
         for r in range(n):
             k = taut[r]
-            alo, ahi = _mul(mdl.aff_lo[k, q], mdl.aff_hi[k, q], zlo[12 + r], zhi[12 + r])
+            alo, ahi = _mul(aff_lo[k, q], aff_hi[k, q], zlo[12 + r], zhi[12 + r])
             mlo = _down(mlo + alo)
             mhi = _up(mhi + ahi)
             for c in range(3):
-                e = mdl.exit_pts[k, c]
+                e = exit_pts[k, c]
                 lo, hi = _mul(alo, ahi, e, e)
                 qlo[c] = _down(qlo[c] + lo)
                 qhi[c] = _up(qhi[c] + hi)
@@ -2999,7 +3082,7 @@ def _statics_jacobian_interval(mdl, taut, zlo, zhi, jlo, jhi):
             row = _SKEW[e6, 0]
             col = _SKEW[e6, 1]
             comp = _SKEW[e6, 3]
-            lo, hi = _mul(mdl.com_lo[q], mdl.com_hi[q], mdl.wt_lo[comp], mdl.wt_hi[comp])
+            lo, hi = _mul(com_lo[q], com_hi[q], wt_lo[comp], wt_hi[comp])
             slo = _down(qlo[comp] + lo)
             shi = _up(qhi[comp] + hi)
             if _SKEW[e6, 2] > 0:
@@ -3010,14 +3093,14 @@ def _statics_jacobian_interval(mdl, taut, zlo, zhi, jlo, jhi):
                 jhi[9 + n + row, 3 * q + col] = -slo
     blo = carray(_sf(n * 3), (n, 3))
     bhi = carray(_sf(n * 3), (n, 3))
-    _attach(mdl, taut, zlo, zhi, False, blo, bhi, False)
+    _attach(aff_lo, aff_hi, taut, zlo, zhi, False, exit_pts, blo, bhi, False)
     a = carray(_sf(3), 3)
     crlo = carray(_sf(3), 3)
     crhi = carray(_sf(3), 3)
     for r in range(n):
         k = taut[r]
         for c in range(3):
-            a[c] = mdl.exit_pts[k, c]
+            a[c] = exit_pts[k, c]
         _cross_iv(blo[r], bhi[r], a, a, crlo, crhi)
         for c in range(3):
             jlo[6 + n + c, 12 + r] = _down(a[c] - bhi[r, c])
