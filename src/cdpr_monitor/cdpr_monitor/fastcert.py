@@ -917,9 +917,7 @@ def _length_at(rho0, v0, vc, t_a, s):
 @njit(cache=True)
 def _residual_float_into(mdl, taut, x, rho, f):
     """kinematics.geometric_residual (float) into f[:6 + n] (n = len(taut))."""
-    aff_mid = mdl.aff_mid
-    exit_pts = mdl.exit_pts
-    d2_mid = mdl.d2_mid
+    aff_mid, exit_pts, d2_mid = mdl.aff_mid, mdl.exit_pts, mdl.d2_mid
     for r in range(6):
         i = _PI[r]
         j = _PJ[r]
@@ -944,8 +942,7 @@ def _residual_float_into(mdl, taut, x, rho, f):
 def _jacobian_float_into(mdl, taut, x, jac):
     """kinematics.geometric_jacobian (float) into jac[:6 + n, :12] (n = len(taut));
     every other entry of jac is set to 0."""
-    aff_mid = mdl.aff_mid
-    exit_pts = mdl.exit_pts
+    aff_mid, exit_pts = mdl.aff_mid, mdl.exit_pts
     jac[:, :] = 0.0
     for r in range(6):
         i = _PI[r]
@@ -1172,11 +1169,7 @@ def _distances(aff_lo, aff_hi, cables, xlo, xhi, xpt, exit_pts, dlo, dhi):
 def _residual_interval(mdl, taut, z, rlo, rhi, olo, ohi):
     """geometric_residual_interval at the float point z for rho in [rlo, rhi], into
     olo[:6 + n], ohi[:6 + n] (n = len(taut))."""
-    aff_lo = mdl.aff_lo
-    aff_hi = mdl.aff_hi
-    exit_pts = mdl.exit_pts
-    d2_lo = mdl.d2_lo
-    d2_hi = mdl.d2_hi
+    aff_lo, aff_hi, exit_pts, d2_lo, d2_hi = mdl.aff_lo, mdl.aff_hi, mdl.exit_pts, mdl.d2_lo, mdl.d2_hi
     for r in range(6):
         i = _PI[r]
         j = _PJ[r]
@@ -1210,9 +1203,7 @@ def _residual_interval(mdl, taut, z, rlo, rhi, olo, ohi):
 def _jacobian_interval(mdl, taut, xlo, xhi, jlo, jhi):
     """geometric_jacobian_interval over the box [xlo, xhi] into the rows 0 .. 6 + n
     and columns 0 .. 12 of jlo, jhi (n = len(taut)); every other entry is set to 0."""
-    aff_lo = mdl.aff_lo
-    aff_hi = mdl.aff_hi
-    exit_pts = mdl.exit_pts
+    aff_lo, aff_hi, exit_pts = mdl.aff_lo, mdl.aff_hi, mdl.exit_pts
     jlo[:, :] = 0.0
     jhi[:, :] = 0.0
     for r in range(6):
@@ -1783,9 +1774,7 @@ def _centered_margins(mdl, slack, z, y, xlo, xhi, cpre, reslo, reshi, rmlo, rmhi
     Krawczyk result (X, Y, C), F(x~) in [reslo, reshi], rho in [rmlo, rmhi]; into
     glo, ghi (len(slack),).  False if not available.  z has 12 unknowns, or 12 + n
     for the combined system of II-E (G is then 0 in the lambda columns)."""
-    aff_lo = mdl.aff_lo
-    aff_hi = mdl.aff_hi
-    exit_pts = mdl.exit_pts
+    aff_lo, aff_hi, exit_pts = mdl.aff_lo, mdl.aff_hi, mdl.exit_pts
     ns = slack.size
     nz = z.size
     dvlo = carray(_sf(ns * 3), (ns, 3))
@@ -1849,9 +1838,7 @@ def _slack_rates(
     rows (into xdlo, xdhi), B_j - A_j over X (dv), B_j' (bd), |A_j B_j(X)| (d),
     (B_j - A_j).B_j' (pr), and g_j' = V_j - pr / d (gd).  False if not available.
     12 unknowns, or 12 + n for the combined system (x' then holds lambda' too)."""
-    aff_lo = mdl.aff_lo
-    aff_hi = mdl.aff_hi
-    exit_pts = mdl.exit_pts
+    aff_lo, aff_hi, exit_pts = mdl.aff_lo, mdl.aff_hi, mdl.exit_pts
     ns = slack.size
     nz = y.shape[0]
     nt = taut.size
@@ -1905,8 +1892,7 @@ def _refined_margins(
     [vmlo, vmhi] and the residual F(z, s_m) in [resmlo, resmhi].  Fewer than 6 taut
     cables (the combined system, 12 + n unknowns): the first-order form only, as
     certify._refined_margins."""
-    aff_lo = mdl.aff_lo
-    aff_hi = mdl.aff_hi
+    aff_lo, aff_hi = mdl.aff_lo, mdl.aff_hi
     ns = slack.size
     nz = z.size
     if s_hi == s_lo:
@@ -2087,13 +2073,8 @@ def _solve_tensions(
     (statics.solve_tensions): method 0 is linear.gauss_elimination (the paper's
     preconditioned interval Gauss elimination), 1 linear.krawczyk_solve.
     Returns (code, pivot index, ||I - Y H||_inf bound)."""
-    aff_lo = mdl.aff_lo
-    aff_hi = mdl.aff_hi
-    exit_pts = mdl.exit_pts
-    com_lo = mdl.com_lo
-    com_hi = mdl.com_hi
-    wt_lo = mdl.wt_lo
-    wt_hi = mdl.wt_hi
+    aff_lo, aff_hi, exit_pts, com_lo, com_hi = mdl.aff_lo, mdl.aff_hi, mdl.exit_pts, mdl.com_lo, mdl.com_hi
+    wt_lo, wt_hi = mdl.wt_lo, mdl.wt_hi
     n = 6
     # H columns [A_j - B_j ; B_j x A_j]
     blo = carray(_sf(6 * 3), (6, 3))
@@ -2190,9 +2171,7 @@ def _solve_tensions(
 def _wrench_into(mdl, taut, xlo, xhi, hlo, hhi):
     """H (6, 6) over the box of unknowns, columns [A_j - B_j ; B_j x A_j], into hlo, hhi
     (the same operations as :func:`_solve_tensions`)."""
-    aff_lo = mdl.aff_lo
-    aff_hi = mdl.aff_hi
-    exit_pts = mdl.exit_pts
+    aff_lo, aff_hi, exit_pts = mdl.aff_lo, mdl.aff_hi, mdl.exit_pts
     blo = carray(_sf(6 * 3), (6, 3))
     bhi = carray(_sf(6 * 3), (6, 3))
     _attach(aff_lo, aff_hi, taut, xlo, xhi, False, exit_pts, blo, bhi, False)
@@ -2285,13 +2264,8 @@ def _tensions_in_time(
     [sum_j lambda_j B_j' ; (M g) x C' - sum_j lambda_j B_j' x A_j] (lambda over X_T),
     x' from J(X_T) x' = 2 rho_k V_k (rho, V over T in [rlo, rhi], [vlo, vhi]).
     False (lam untouched) if not available."""
-    aff_lo = mdl.aff_lo
-    aff_hi = mdl.aff_hi
-    exit_pts = mdl.exit_pts
-    com_lo = mdl.com_lo
-    com_hi = mdl.com_hi
-    wt_lo = mdl.wt_lo
-    wt_hi = mdl.wt_hi
+    aff_lo, aff_hi, exit_pts, com_lo, com_hi = mdl.aff_lo, mdl.aff_hi, mdl.exit_pts, mdl.com_lo, mdl.com_hi
+    wt_lo, wt_hi = mdl.wt_lo, mdl.wt_hi
     s_m = 0.5 * (s_lo + s_hi)
     dmlo = carray(_sf(12), 12)
     dmhi = carray(_sf(12), 12)
@@ -2548,9 +2522,7 @@ def _slack_margins(
     ones (:func:`_refined_margins`) when a naive lower bound is <= 0, into mar_lo,
     mar_hi (indexed by cable), sign flags as :func:`_sign_flags`.  Returns (1 if the
     refined margins were used else 0, the geometric status)."""
-    aff_lo = mdl.aff_lo
-    aff_hi = mdl.aff_hi
-    exit_pts = mdl.exit_pts
+    aff_lo, aff_hi, exit_pts = mdl.aff_lo, mdl.aff_hi, mdl.exit_pts
     ns = slk.size
     dsl = carray(_sf(ns), ns)
     dsh = carray(_sf(ns), ns)
@@ -2587,9 +2559,7 @@ def _slack_margins(
 def _tensions_into(mdl, taut, xlo, xhi, lam_lo, lam_hi, rlo, rhi, ten_lo, ten_hi):
     """tau_j = lambda_j (|A_j B_j(X)| n rho_j) (rho_j alone if that intersection is
     empty, which cannot happen for a valid segment) into ten_lo, ten_hi (by cable)."""
-    aff_lo = mdl.aff_lo
-    aff_hi = mdl.aff_hi
-    exit_pts = mdl.exit_pts
+    aff_lo, aff_hi, exit_pts = mdl.aff_lo, mdl.aff_hi, mdl.exit_pts
     n = taut.size
     dtl = carray(_sf(n), n)
     dth = carray(_sf(n), n)
@@ -2825,10 +2795,7 @@ _SKEW = np.array(
 @njit(cache=True)
 def _model_mids(mdl, com_mid, wt_mid):
     """The float midpoints of n_q (4,) and M g (3,) for the float combined system."""
-    com_lo = mdl.com_lo
-    com_hi = mdl.com_hi
-    wt_lo = mdl.wt_lo
-    wt_hi = mdl.wt_hi
+    com_lo, com_hi, wt_lo, wt_hi = mdl.com_lo, mdl.com_hi, mdl.wt_lo, mdl.wt_hi
     for q in range(4):
         com_mid[q] = 0.5 * (com_lo[q] + com_hi[q])
     for c in range(3):
@@ -2838,8 +2805,7 @@ def _model_mids(mdl, com_mid, wt_mid):
 @njit(cache=True)
 def _statics_float_into(mdl, taut, z, f):
     """statics.combined_residual's last 6 rows (float) into f[6 + n:]."""
-    aff_mid = mdl.aff_mid
-    exit_pts = mdl.exit_pts
+    aff_mid, exit_pts = mdl.aff_mid, mdl.exit_pts
     n = taut.size
     com_mid = carray(_sf(4), 4)
     wt_mid = carray(_sf(3), 3)
@@ -2894,8 +2860,7 @@ def _statics_jacobian_float_into(mdl, taut, z, jac):
     the geometric rows written, every other entry 0): d(H lambda - w)/dx = [-mu_q I ;
     -[Q_q]x - n_q [M g]x] per point q (mu_q = sum_j a_jq lambda_j, Q_q = sum_j a_jq lambda_j
     A_j) and d/d lambda = H(x)."""
-    aff_mid = mdl.aff_mid
-    exit_pts = mdl.exit_pts
+    aff_mid, exit_pts = mdl.aff_mid, mdl.exit_pts
     n = taut.size
     com_mid = carray(_sf(4), 4)
     wt_mid = carray(_sf(3), 3)
@@ -2968,8 +2933,7 @@ def _tensions_guess(mdl, taut, x):
 @njit(cache=True)
 def _com_interval(mdl, xlo, xhi, clo, chi):
     """C = sum_q n_q X_q (3,), term by term with outward rounding."""
-    com_lo = mdl.com_lo
-    com_hi = mdl.com_hi
+    com_lo, com_hi = mdl.com_lo, mdl.com_hi
     for c in range(3):
         slo = 0.0
         shi = 0.0
@@ -2985,11 +2949,7 @@ def _com_interval(mdl, xlo, xhi, clo, chi):
 def _statics_residual_interval(mdl, taut, z, olo, ohi):
     """H(x) lambda - w(x) at the float point z = (x, lambda) (affine coefficients and
     mass are intervals) into olo[6 + n:], ohi[6 + n:]."""
-    aff_lo = mdl.aff_lo
-    aff_hi = mdl.aff_hi
-    exit_pts = mdl.exit_pts
-    wt_lo = mdl.wt_lo
-    wt_hi = mdl.wt_hi
+    aff_lo, aff_hi, exit_pts, wt_lo, wt_hi = mdl.aff_lo, mdl.aff_hi, mdl.exit_pts, mdl.wt_lo, mdl.wt_hi
     n = taut.size
     blo = carray(_sf(n * 3), (n, 3))
     bhi = carray(_sf(n * 3), (n, 3))
@@ -3049,13 +3009,8 @@ def _statics_jacobian_interval(mdl, taut, zlo, zhi, jlo, jhi):
     into jlo[6 + n:], jhi[6 + n:] (the geometric rows written, every other entry 0); the
     float version's formulas (:func:`_statics_jacobian_float_into`) in interval arithmetic,
     sums term by term with outward rounding."""
-    aff_lo = mdl.aff_lo
-    aff_hi = mdl.aff_hi
-    exit_pts = mdl.exit_pts
-    com_lo = mdl.com_lo
-    com_hi = mdl.com_hi
-    wt_lo = mdl.wt_lo
-    wt_hi = mdl.wt_hi
+    aff_lo, aff_hi, exit_pts, com_lo, com_hi = mdl.aff_lo, mdl.aff_hi, mdl.exit_pts, mdl.com_lo, mdl.com_hi
+    wt_lo, wt_hi = mdl.wt_lo, mdl.wt_hi
     n = taut.size
     qlo = carray(_sf(3), 3)
     qhi = carray(_sf(3), 3)
