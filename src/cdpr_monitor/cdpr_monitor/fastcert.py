@@ -7,12 +7,32 @@ It is the ``backend="compiled"`` of :func:`~cdpr_monitor.certify.certify_configu
 boxes, tensions, margins, the float approximate solution ``z``), the same failure
 codes and reasons (both statics methods, ``"gauss"`` and ``"krawczyk"``): the
 kernel returns :class:`~cdpr_monitor.verdict.Failure` values, the texts come from
-the one table of :mod:`cdpr_monitor.verdict`.  Fewer than 6 cables (II-E):
-:func:`_kernel_combined`, the combined system of 12 + n unknowns (pose and lambda)
-through the same steps (Newton with the chord start, Krawczyk with the mean-value
-form in time, naive / centered / first-order margins; lambda from the box, no
-separate statics).  More than 6: OVERCONSTRAINED, never certified.  This module
-does not import :mod:`cdpr_monitor.certify` (which imports it).
+the one table of :mod:`cdpr_monitor.verdict`.  Fewer than 6 cables (II-E): the
+combined system of 12 + n unknowns (pose and lambda) through the same kernel and the
+same steps (Newton with the chord start, Krawczyk with the mean-value form in time,
+naive / centered / first-order margins; lambda from the box, no separate statics).
+More than 6: OVERCONSTRAINED, never certified.  This module does not import
+:mod:`cdpr_monitor.certify` (which imports it on the compiled backend's first use).
+
+Kernel layout
+-------------
+One kernel, :func:`_kernel`, written once over the system size nz = :func:`_system_size`
+(n): 12 unknowns (the pose) for 6 taut cables, 12 + n (pose and lambda) for fewer.  Every
+step is the same code for both; what depends on the system sits in a few functions that
+branch on it: the system's residual and Jacobian (``_system_residual_float_into``,
+``_system_jacobian_float_into``, ``_system_residual_interval``,
+``_system_jacobian_interval``: the geometric rows, plus the statics rows for n < 6), the
+contraction ``I - Y J`` (:func:`_system_contraction`: the structured 12 x 12 product or the
+general one), the first Krawczyk radius (:func:`_first_radius` or
+:func:`_first_radius_combined`) and the statics (6 cables: :func:`_solve_tensions` over the
+box and its mean-value form in time; fewer: lambda read off the box).  :func:`_kernel` inlines
+that one body, :func:`_certify`, twice: once with nz the constant 12, once with 12 + n.  The
+model reaches every step as one named tuple of arrays, :class:`KernelModel` (views of the
+packed model, :func:`_unpack_model`; the functions bind the fields they use once, at their
+top), except the two primitives :func:`_attach` and :func:`_distances`, which take the affine
+coefficients and exit points as :func:`_mm` takes its operands.  NEAR_TAUT is decided in the kernel for every size, by
+:func:`_near_taut` (the rule of ``verdict.near_taut_margins``, which the reference applies;
+tested equal), and :func:`certify_configuration_fast` is the one Python front end.
 
 What the kernel does (one compiled call, no Python in between), step by step as
 in :mod:`cdpr_monitor.certify`:
@@ -48,8 +68,9 @@ in :mod:`cdpr_monitor.certify`:
    (``certify._tensions_in_time``, :func:`_tensions_in_time`): lambda(s_m) on the
    point-time Krawczyk box plus lambda'(T) ds, H(X_T) lambda' = w' - H' lambda by
    Gauss elimination; the tensions ``lambda * (|A_j B_j(X)| n rho_j)``;
-6. the NEAR_TAUT decision (``certify.near_taut_margins``): statics FEASIBLE, no margin
-   certified negative, every undecided margin inside ``[-near_taut, near_taut]``.
+6. the NEAR_TAUT decision (:func:`_near_taut`, ``verdict.near_taut_margins``'s rule): statics
+   FEASIBLE, no margin certified negative, every undecided margin inside
+   ``[-near_taut, near_taut]``.
 
 Rounding (identical rigour to :mod:`cdpr_monitor.interval`)
 ----------------------------------------------------------
@@ -113,7 +134,6 @@ from .verdict import (
     Status,
     Verdict,
     failure_reason,
-    near_taut_margins,
     near_taut_reason,
     overconstrained_verdict,
     signs_reason,
@@ -164,10 +184,11 @@ C_GEOMETRIC = 1  # Status of the slack margins
 C_STATIC = 2  # Status of the tensions
 C_STATUS = 3  # Status of the verdict
 C_STATICS = 4  # 6 cables: _ST_OK or the statics' failure
-C_PIVOT = 5  # 6 cables: the pivot of _ST_PIVOT; fewer: 1 if the chord iterations converged
+C_PIVOT = 5  # 6 cables: the pivot of _ST_PIVOT
 C_REFINED = 6  # 1 if the refined slack margins were used
 C_Y_WRITTEN = 7  # 1 if the new preconditioner was written to ynext
-C_FLAGS = 8  # from here, per cable: 1 violated, 2 straddling, else 0
+C_CHORD = 8  # 1 if the chord iterations from the previous preconditioner converged
+C_FLAGS = 9  # from here, per cable: 1 violated, 2 straddling, else 0
 
 
 def out_layout(nz: int, m: int) -> tuple[int, int, int, int, int, int, int, int, int]:
@@ -232,6 +253,26 @@ def bounds_layout(m: int) -> tuple[int, int, int, int, int]:
     An exact segment's array ends at ``segment_layout(m)[-1]``: its size tells them apart."""
     b = 3 * m + 1
     return b, b + m, b + 2 * m, b + 2 * m + 1, b + 2 * m + 2
+
+
+class KernelModel(NamedTuple):
+    """The model's constants as every kernel function takes them: one argument, the views of
+    :func:`pack_model`'s array (:func:`model_layout`) by name (:func:`_unpack_model`, once per
+    call).  Affine coefficients ``B_j = sum_q a_jq X_q`` (m, 4) and the exit points A_j (m, 3)
+    in m; the squared distances of the four reference points (6,) in m^2; the centre of mass's
+    coefficients n_q (4,); the weight M g (3,) in N (zero components exact)."""
+
+    aff_lo: np.ndarray
+    aff_hi: np.ndarray
+    aff_mid: np.ndarray
+    exit_pts: np.ndarray
+    d2_lo: np.ndarray
+    d2_hi: np.ndarray
+    d2_mid: np.ndarray
+    com_lo: np.ndarray
+    com_hi: np.ndarray
+    wt_lo: np.ndarray
+    wt_hi: np.ndarray
 
 
 _out_layout = njit(cache=True)(out_layout)
@@ -874,15 +915,9 @@ def _length_at(rho0, v0, vc, t_a, s):
 
 
 @njit(cache=True)
-def _residual_float(aff_mid, exit_pts, d2_mid, taut, x, rho):
-    f = np.empty(12)
-    _residual_float_into(aff_mid, exit_pts, d2_mid, taut, x, rho, f)
-    return f
-
-
-@njit(cache=True)
-def _residual_float_into(aff_mid, exit_pts, d2_mid, taut, x, rho, f):
+def _residual_float_into(mdl, taut, x, rho, f):
     """kinematics.geometric_residual (float) into f[:6 + n] (n = len(taut))."""
+    aff_mid, exit_pts, d2_mid = mdl.aff_mid, mdl.exit_pts, mdl.d2_mid
     for r in range(6):
         i = _PI[r]
         j = _PJ[r]
@@ -904,16 +939,10 @@ def _residual_float_into(aff_mid, exit_pts, d2_mid, taut, x, rho, f):
 
 
 @njit(cache=True)
-def _jacobian_float(aff_mid, exit_pts, taut, x):
-    jac = np.empty((12, 12))
-    _jacobian_float_into(aff_mid, exit_pts, taut, x, jac)
-    return jac
-
-
-@njit(cache=True)
-def _jacobian_float_into(aff_mid, exit_pts, taut, x, jac):
+def _jacobian_float_into(mdl, taut, x, jac):
     """kinematics.geometric_jacobian (float) into jac[:6 + n, :12] (n = len(taut));
     every other entry of jac is set to 0."""
+    aff_mid, exit_pts = mdl.aff_mid, mdl.exit_pts
     jac[:, :] = 0.0
     for r in range(6):
         i = _PI[r]
@@ -934,80 +963,77 @@ def _jacobian_float_into(aff_mid, exit_pts, taut, x, jac):
 
 
 @njit(cache=True)
-def _newton(aff_mid, exit_pts, d2_mid, taut, rho, z0):
-    """certify._newton on the geometric system: (z, ok).  Same steps and stopping
-    rules; the linear solves by LU with partial pivoting, in preallocated buffers."""
-    z = z0.copy()
-    jac = carray(_sf(12 * 12), (12, 12))
-    f = carray(_sf(12), 12)
-    piv = carray(_si(12), 12)
+def _newton(mdl, taut, rho, z0, yprev, have_y):
+    """Float solution of the system (:func:`_system_size` unknowns), as certify._newton:
+    chord iterations ``z <- z - Y F(z)`` from the preconditioner Y of the previous
+    certification of this configuration (a nearby pose) when ``have_y``: each step costs a
+    residual and a product instead of a Jacobian and an LU, kept only if the steps shrink at
+    least 100 times per iteration down to ``1e-13 scale`` (the error is then below
+    ``1e-15 scale``, as Newton's); else (or then) Newton's method from z0 with
+    certify._newton's stopping rules, the linear solves by LU with partial pivoting.
+    (z, ok, the chord iterations converged); only the approximate point: no bearing on
+    what is certified."""
+    nz = z0.size
+    f = carray(_sf(nz), nz)
     scale = 1.0
-    for i in range(12):
-        scale = max(scale, abs(z[i]))
+    for i in range(nz):
+        scale = max(scale, abs(z0[i]))
+    if have_y:
+        z = z0.copy()
+        prev = _INF
+        for _ in range(8):
+            _system_residual_float_into(mdl, taut, z, rho, f)
+            step = 0.0
+            for i in range(nz):
+                d = 0.0
+                for j in range(nz):
+                    d += yprev[i, j] * f[j]
+                z[i] -= d
+                step = max(step, abs(d))
+            if not step < _INF or step > 0.01 * prev:
+                break
+            if step <= 1e-13 * scale:
+                finite = True
+                for i in range(nz):
+                    if not np.isfinite(z[i]):
+                        finite = False
+                if finite:
+                    return z, True, True
+                break
+            prev = step
+    z = z0.copy()
+    jac = carray(_sf(nz * nz), (nz, nz))
+    piv = carray(_si(nz), nz)
     step = _INF
     for _ in range(_NEWTON_MAX):
-        _jacobian_float_into(aff_mid, exit_pts, taut, z, jac)
+        _system_jacobian_float_into(mdl, taut, z, jac)
         if not _lu_into(jac, piv):
-            return z, False
-        _residual_float_into(aff_mid, exit_pts, d2_mid, taut, z, rho, f)
+            return z, False, False
+        _system_residual_float_into(mdl, taut, z, rho, f)
         _lu_solve_into(jac, piv, f)  # f = dz
         step = 0.0
         finite = True
-        for i in range(12):
+        for i in range(nz):
             z[i] -= f[i]
             if not np.isfinite(z[i]):
                 finite = False
             step = max(step, abs(f[i]))
         if not finite:
-            return z0.copy(), False
+            return z0.copy(), False, False
         if step <= 1e-15 * scale:
-            return z, True
+            return z, True, False
         if step <= 1e-9 * scale:
-            _jacobian_float_into(aff_mid, exit_pts, taut, z, jac)
+            _system_jacobian_float_into(mdl, taut, z, jac)
             if not _lu_into(jac, piv):
-                return z, True
-            _residual_float_into(aff_mid, exit_pts, d2_mid, taut, z, rho, f)
+                return z, True, False
+            _system_residual_float_into(mdl, taut, z, rho, f)
             _lu_solve_into(jac, piv, f)
             final = z - f
-            for i in range(12):
+            for i in range(nz):
                 if not np.isfinite(final[i]):
-                    return z, True
-            return final, True
-    return z, step <= 1e-11 * scale
-
-
-@njit(cache=True)
-def _newton_chord(aff_mid, exit_pts, d2_mid, taut, rho, z0, yprev):
-    """Chord iterations ``z <- z - Y F(z)`` with the preconditioner Y of the previous
-    certification of this configuration (a nearby pose): each step costs a residual
-    and a product instead of a Jacobian and an LU.  (z, ok); ok is False, and
-    :func:`_newton` takes over, unless the steps shrink at least 100 times per
-    iteration down to ``1e-13 scale`` (the error is then below ``1e-15 scale``, as
-    Newton's).  Only the approximate point: no bearing on what is certified."""
-    z = z0.copy()
-    f = carray(_sf(12), 12)
-    scale = 1.0
-    for i in range(12):
-        scale = max(scale, abs(z[i]))
-    prev = _INF
-    for _ in range(8):
-        _residual_float_into(aff_mid, exit_pts, d2_mid, taut, z, rho, f)
-        step = 0.0
-        for i in range(12):
-            d = 0.0
-            for j in range(12):
-                d += yprev[i, j] * f[j]
-            z[i] -= d
-            step = max(step, abs(d))
-        if not step < _INF or step > 0.01 * prev:
-            return z0, False
-        if step <= 1e-13 * scale:
-            for i in range(12):
-                if not np.isfinite(z[i]):
-                    return z0, False
-            return z, True
-        prev = step
-    return z0, False
+                    return z, True, False
+            return final, True, False
+    return z, step <= 1e-11 * scale, False
 
 
 @njit(cache=True)
@@ -1140,9 +1166,10 @@ def _distances(aff_lo, aff_hi, cables, xlo, xhi, xpt, exit_pts, dlo, dhi):
 
 
 @njit(cache=True)
-def _residual_interval(aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, taut, z, rlo, rhi, olo, ohi):
+def _residual_interval(mdl, taut, z, rlo, rhi, olo, ohi):
     """geometric_residual_interval at the float point z for rho in [rlo, rhi], into
     olo[:6 + n], ohi[:6 + n] (n = len(taut))."""
+    aff_lo, aff_hi, exit_pts, d2_lo, d2_hi = mdl.aff_lo, mdl.aff_hi, mdl.exit_pts, mdl.d2_lo, mdl.d2_hi
     for r in range(6):
         i = _PI[r]
         j = _PJ[r]
@@ -1173,9 +1200,10 @@ def _residual_interval(aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, taut, z, rlo, rhi
 
 
 @njit(cache=True)
-def _jacobian_interval(aff_lo, aff_hi, exit_pts, taut, xlo, xhi, jlo, jhi):
+def _jacobian_interval(mdl, taut, xlo, xhi, jlo, jhi):
     """geometric_jacobian_interval over the box [xlo, xhi] into the rows 0 .. 6 + n
     and columns 0 .. 12 of jlo, jhi (n = len(taut)); every other entry is set to 0."""
+    aff_lo, aff_hi, exit_pts = mdl.aff_lo, mdl.aff_hi, mdl.exit_pts
     jlo[:, :] = 0.0
     jhi[:, :] = 0.0
     for r in range(6):
@@ -1531,12 +1559,13 @@ def _linear_enclosure(y, jlo, jhi, cpre, beta, rlo, rhi, vlo, vhi):
 
 
 @njit(cache=True)
-def _first_radius(aff, taut, y, dlo, dhi, inflation, tiny, r):
+def _first_radius(mdl, taut, y, dlo, dhi, inflation, tiny, r):
     """certify._first_radius: the radius of the first Krawczyk box, grown (floats,
     no rigour needed: it only saves failed attempts) until it covers the predicted
     image ``inflation (|d| + |Y| rad(J(z +- r)) r)``.  For the geometric system
     rad(J) r is ``2 sum_c (r_ic + r_jc)^2`` on the rigidity row (i, j) and
     ``2 sum_c (sum_q |a_kq| r_qc)^2`` on the row of cable k."""
+    aff_lo = mdl.aff_lo
     e = carray(_sf(12), 12)
     rn = carray(_sf(12), 12)
     for _ in range(3):
@@ -1553,7 +1582,7 @@ def _first_radius(aff, taut, y, dlo, dhi, inflation, tiny, r):
             for c in range(3):
                 rb = 0.0
                 for q in range(4):
-                    rb += abs(aff[k, q]) * r[3 * q + c]
+                    rb += abs(aff_lo[k, q]) * r[3 * q + c]
                 acc += rb * rb
             e[6 + row] = 2.0 * acc
         grown = False
@@ -1577,15 +1606,14 @@ def _first_radius(aff, taut, y, dlo, dhi, inflation, tiny, r):
 
 
 @njit(cache=True)
-def _krawczyk(aff_lo, aff_hi, exit_pts, taut, z, y, dlo, dhi, inflation, xlo, xhi, jlo, jhi, clo, chi, cpre):
-    """certify.krawczyk from d (an enclosure of Y F(z, p) for all parameters p):
-    epsilon-inflation (the first box from the Newton step's size ``inflation |d|``
-    grown by :func:`_first_radius`, then, while K(X) is not inside X,
-    ``r = max(r, inflation |K - z| + tiny)``, times 10 from the third retry on; 4
-    boxes at most), then one more contraction step on K(X) n X.  The box into xlo,
-    xhi; J and C = I - Y J of the box of that step (joined with z) into jlo, jhi,
-    clo, chi, and C's midpoint-radius form (:func:`_mid_rad_pre`) into cpre.  False
-    if the test fails."""
+def _krawczyk(mdl, taut, z, y, dlo, dhi, inflation, xlo, xhi, jlo, jhi, clo, chi, cpre):
+    """certify.krawczyk from d (an enclosure of Y F(z, p) for all parameters p), for the
+    system of nz = z.size unknowns: epsilon-inflation (the first box from the Newton step's
+    size ``inflation |d|`` grown by :func:`_first_radius`, then, while K(X) is not inside X,
+    ``r = max(r, inflation |K - z| + tiny)``, times 10 from the third retry on; 4 boxes at
+    most), then one more contraction step on K(X) n X.  The box into xlo, xhi; J and
+    C = I - Y J of the box of that step (joined with z) into jlo, jhi, clo, chi, and C's
+    midpoint-radius form (:func:`_mid_rad_pre`) into cpre.  False if the test fails."""
     n = z.size
     klo = carray(_sf(n), n)
     khi = carray(_sf(n), n)
@@ -1594,13 +1622,16 @@ def _krawczyk(aff_lo, aff_hi, exit_pts, taut, z, y, dlo, dhi, inflation, xlo, xh
     for i in range(n):
         tiny[i] = 1e-15 * (1.0 + abs(z[i]))
         r[i] = inflation * max(abs(dlo[i]), abs(dhi[i])) + tiny[i]
-    _first_radius(aff_lo, taut, y, dlo, dhi, inflation, tiny, r)
+    if n == 12:
+        _first_radius(mdl, taut, y, dlo, dhi, inflation, tiny, r)
+    else:
+        _first_radius_combined(mdl, taut, z, y, dlo, dhi, inflation, tiny, r, xlo, xhi, jlo, jhi)
     for attempt in range(4):
         for i in range(n):
             xlo[i] = _down(z[i] - r[i])
             xhi[i] = _up(z[i] + r[i])
-        _jacobian_interval(aff_lo, aff_hi, exit_pts, taut, xlo, xhi, jlo, jhi)
-        _contraction_geometric(y, jlo, jhi, clo, chi)
+        _system_jacobian_interval(mdl, taut, xlo, xhi, jlo, jhi)
+        _system_contraction(y, jlo, jhi, clo, chi)
         _mid_rad_pre(clo, chi, cpre)
         _krawczyk_image_pre(z, dlo, dhi, cpre, xlo, xhi, klo, khi)
         inside = True
@@ -1623,8 +1654,8 @@ def _krawczyk(aff_lo, aff_hi, exit_pts, taut, z, y, dlo, dhi, inflation, xlo, xh
             xhi[i] = min(xhi[i], khi[i])
             hlo[i] = min(xlo[i], z[i])
             hhi[i] = max(xhi[i], z[i])
-        _jacobian_interval(aff_lo, aff_hi, exit_pts, taut, hlo, hhi, jlo, jhi)
-        _contraction_geometric(y, jlo, jhi, clo, chi)
+        _system_jacobian_interval(mdl, taut, hlo, hhi, jlo, jhi)
+        _system_contraction(y, jlo, jhi, clo, chi)
         _mid_rad_pre(clo, chi, cpre)
         _krawczyk_image_pre(z, dlo, dhi, cpre, xlo, xhi, klo, khi)
         empty = False
@@ -1637,6 +1668,53 @@ def _krawczyk(aff_lo, aff_hi, exit_pts, taut, z, y, dlo, dhi, inflation, xlo, xh
                 xhi[i] = min(xhi[i], khi[i])
         return True
     return False
+
+
+@njit(cache=True, inline="always")
+def _system_contraction(y, jlo, jhi, clo, chi):
+    """C = I - Y J(X): :func:`_contraction_geometric` for the geometric system (12
+    unknowns, its structural zeros skipped), :func:`_contraction` for the combined one."""
+    if y.shape[0] == 12:
+        _contraction_geometric(y, jlo, jhi, clo, chi)
+    else:
+        _contraction(y, jlo, jhi, clo, chi)
+
+
+@njit(cache=True)
+def _first_radius_combined(mdl, taut, z, y, dlo, dhi, inflation, tiny, r, xlo, xhi, jlo, jhi):
+    """:func:`_first_radius` for the combined system (12 + n unknowns): rad(J) r with J the
+    combined Jacobian over z +- r (floats: it only picks the box); xlo .. jhi are scratch."""
+    nz = z.size
+    rn = carray(_sf(nz), nz)
+    e = carray(_sf(nz), nz)
+    for _ in range(3):
+        for i in range(nz):
+            xlo[i] = z[i] - r[i]
+            xhi[i] = z[i] + r[i]
+        _system_jacobian_interval(mdl, taut, xlo, xhi, jlo, jhi)
+        for i in range(nz):
+            s = 0.0
+            for j in range(nz):
+                s += 0.5 * (jhi[i, j] - jlo[i, j]) * r[j]
+            e[i] = s
+        grown = False
+        finite = True
+        for i in range(nz):
+            ci = 0.0
+            for j in range(nz):
+                ci += abs(y[i, j]) * e[j]
+            rn[i] = inflation * (max(abs(dlo[i]), abs(dhi[i])) + ci) + tiny[i]
+            if not rn[i] < _INF:
+                finite = False
+        if not finite:
+            break
+        for i in range(nz):
+            if rn[i] > 1.01 * r[i]:
+                grown = True
+            if rn[i] > r[i]:
+                r[i] = rn[i]
+        if not grown:
+            break
 
 
 @njit(cache=True)
@@ -1690,12 +1768,13 @@ def _krawczyk_inside(z, dlo, dhi, inflation, cpre, blo, bhi, xlo, xhi):
 
 
 @njit(cache=True)
-def _centered_margins(aff_lo, aff_hi, exit_pts, slack, z, y, xlo, xhi, cpre, reslo, reshi, rmlo, rmhi, glo, ghi):
+def _centered_margins(mdl, slack, z, y, xlo, xhi, cpre, reslo, reshi, rmlo, rmhi, glo, ghi):
     """rho_j - |A_j B_j(x)| at one time, |A_j B_j| by the centered form
     ``d(x~) - (G Y) F(x~) + (G C)(X - x~)`` (certify._centered_distances) of the
     Krawczyk result (X, Y, C), F(x~) in [reslo, reshi], rho in [rmlo, rmhi]; into
     glo, ghi (len(slack),).  False if not available.  z has 12 unknowns, or 12 + n
     for the combined system of II-E (G is then 0 in the lambda columns)."""
+    aff_lo, aff_hi, exit_pts = mdl.aff_lo, mdl.aff_hi, mdl.exit_pts
     ns = slack.size
     nz = z.size
     dvlo = carray(_sf(ns * 3), (ns, 3))
@@ -1751,7 +1830,7 @@ def _centered_margins(aff_lo, aff_hi, exit_pts, slack, z, y, xlo, xhi, cpre, res
 
 @njit(cache=True)
 def _slack_rates(
-    aff_lo, aff_hi, exit_pts, taut, slack, y, xlo, xhi, jlo, jhi, cpre, beta, rlo, rhi, vlo, vhi,
+    mdl, taut, slack, y, xlo, xhi, jlo, jhi, cpre, beta, rlo, rhi, vlo, vhi,
     gdlo, gdhi, xdlo, xdhi, dvlo, dvhi, bdlo, bdhi, dlo, dhi, prlo, prhi,
 ):
     """slack_rates of certify._refined_margins for one Krawczyk result (X, Y, J, C)
@@ -1759,6 +1838,7 @@ def _slack_rates(
     rows (into xdlo, xdhi), B_j - A_j over X (dv), B_j' (bd), |A_j B_j(X)| (d),
     (B_j - A_j).B_j' (pr), and g_j' = V_j - pr / d (gd).  False if not available.
     12 unknowns, or 12 + n for the combined system (x' then holds lambda' too)."""
+    aff_lo, aff_hi, exit_pts = mdl.aff_lo, mdl.aff_hi, mdl.exit_pts
     ns = slack.size
     nz = y.shape[0]
     nt = taut.size
@@ -1801,7 +1881,7 @@ def _slack_rates(
 
 @njit(cache=True)
 def _refined_margins(
-    aff_lo, aff_hi, exit_pts, spk, taut, slack, inflation,
+    mdl, spk, taut, slack, inflation,
     z, y, xlo, xhi, jlo, jhi, clo, chi, cpre, rlo, rhi, vlo, vhi,
     rmlo, rmhi, vmlo, vmhi, resmlo, resmhi, s_lo, s_hi, glo, ghi,
 ):
@@ -1812,11 +1892,12 @@ def _refined_margins(
     [vmlo, vmhi] and the residual F(z, s_m) in [resmlo, resmhi].  Fewer than 6 taut
     cables (the combined system, 12 + n unknowns): the first-order form only, as
     certify._refined_margins."""
+    aff_lo, aff_hi = mdl.aff_lo, mdl.aff_hi
     ns = slack.size
     nz = z.size
     if s_hi == s_lo:
         return _centered_margins(
-            aff_lo, aff_hi, exit_pts, slack, z, y, xlo, xhi, cpre, resmlo, resmhi, rmlo, rmhi, glo, ghi
+            mdl, slack, z, y, xlo, xhi, cpre, resmlo, resmhi, rmlo, rmhi, glo, ghi
         )
     beta = _norm_inf_upper(clo, chi)
     s_m = 0.5 * (s_lo + s_hi)
@@ -1832,7 +1913,7 @@ def _refined_margins(
     gmlo = carray(_sf(ns), ns)
     gmhi = carray(_sf(ns), ns)
     if not _centered_margins(
-        aff_lo, aff_hi, exit_pts, slack, z, y, xmlo, xmhi, cpre, resmlo, resmhi, rmlo, rmhi, gmlo, gmhi
+        mdl, slack, z, y, xmlo, xmhi, cpre, resmlo, resmhi, rmlo, rmhi, gmlo, gmhi
     ):
         return False
     dslo = _down(s_lo - s_m)
@@ -1851,7 +1932,7 @@ def _refined_margins(
     prlo = carray(_sf(ns), ns)
     prhi = carray(_sf(ns), ns)
     if not _slack_rates(
-        aff_lo, aff_hi, exit_pts, taut, slack, y, xlo, xhi, jlo, jhi, cpre, beta, rlo, rhi, vlo, vhi,
+        mdl, taut, slack, y, xlo, xhi, jlo, jhi, cpre, beta, rlo, rhi, vlo, vhi,
         gdlo, gdhi, xdlo, xdhi, dvlo, dvhi, bdlo, bdhi, dlo, dhi, prlo, prhi,
     ):
         return False
@@ -1866,7 +1947,7 @@ def _refined_margins(
     # I - Y J(X_m)) for its contraction
     jmlo = carray(_sf(12 * 12), (12, 12))
     jmhi = carray(_sf(12 * 12), (12, 12))
-    _jacobian_interval(aff_lo, aff_hi, exit_pts, taut, xmlo, xmhi, jmlo, jmhi)
+    _jacobian_interval(mdl, taut, xmlo, xmhi, jmlo, jmhi)
     g1lo = carray(_sf(ns), ns)
     g1hi = carray(_sf(ns), ns)
     x1lo = carray(_sf(12), 12)
@@ -1880,7 +1961,7 @@ def _refined_margins(
     p1lo = carray(_sf(ns), ns)
     p1hi = carray(_sf(ns), ns)
     if not _slack_rates(
-        aff_lo, aff_hi, exit_pts, taut, slack, y, xmlo, xmhi, jmlo, jmhi, cpre, beta, rmlo, rmhi, vmlo, vmhi,
+        mdl, taut, slack, y, xmlo, xmhi, jmlo, jmhi, cpre, beta, rmlo, rmhi, vmlo, vmhi,
         g1lo, g1hi, x1lo, x1hi, w1lo, w1hi, b1lo, b1hi, d1lo, d1hi, p1lo, p1hi,
     ):
         return True
@@ -1986,12 +2067,14 @@ def _cross_iv(alo, ahi, blo, bhi, olo, ohi):
 
 @njit(cache=True)
 def _solve_tensions(
-    aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, xlo, xhi, method, lam_lo, lam_hi
+    mdl, taut, xlo, xhi, method, lam_lo, lam_hi
 ):
     """Enclosure of lambda solving H lambda = w for every pose of the box
     (statics.solve_tensions): method 0 is linear.gauss_elimination (the paper's
     preconditioned interval Gauss elimination), 1 linear.krawczyk_solve.
     Returns (code, pivot index, ||I - Y H||_inf bound)."""
+    aff_lo, aff_hi, exit_pts, com_lo, com_hi = mdl.aff_lo, mdl.aff_hi, mdl.exit_pts, mdl.com_lo, mdl.com_hi
+    wt_lo, wt_hi = mdl.wt_lo, mdl.wt_hi
     n = 6
     # H columns [A_j - B_j ; B_j x A_j]
     blo = carray(_sf(6 * 3), (6, 3))
@@ -2020,7 +2103,8 @@ def _solve_tensions(
     # w = [-M g ; (M g) x C]
     cl = carray(_sf(1 * 3), (1, 3))
     ch = carray(_sf(1 * 3), (1, 3))
-    _mm(com_lo.reshape((1, 4)), com_hi.reshape((1, 4)), False, xlo.reshape((4, 3)), xhi.reshape((4, 3)), False, cl, ch)
+    _mm(com_lo.reshape((1, 4)), com_hi.reshape((1, 4)), False, xlo.reshape((4, 3)), xhi.reshape((4, 3)), False,
+        cl, ch)
     wlo = carray(_sf(6 * 1), (6, 1))
     whi = carray(_sf(6 * 1), (6, 1))
     for c in range(3):
@@ -2084,9 +2168,10 @@ def _solve_tensions(
 
 
 @njit(cache=True)
-def _wrench_into(aff_lo, aff_hi, exit_pts, taut, xlo, xhi, hlo, hhi):
+def _wrench_into(mdl, taut, xlo, xhi, hlo, hhi):
     """H (6, 6) over the box of unknowns, columns [A_j - B_j ; B_j x A_j], into hlo, hhi
     (the same operations as :func:`_solve_tensions`)."""
+    aff_lo, aff_hi, exit_pts = mdl.aff_lo, mdl.aff_hi, mdl.exit_pts
     blo = carray(_sf(6 * 3), (6, 3))
     bhi = carray(_sf(6 * 3), (6, 3))
     _attach(aff_lo, aff_hi, taut, xlo, xhi, False, exit_pts, blo, bhi, False)
@@ -2167,7 +2252,7 @@ def _gauss_into(hlo, hhi, wlo, whi, xlo, xhi):
 
 @njit(cache=True)
 def _tensions_in_time(
-    aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, inflation,
+    mdl, taut, inflation,
     z, y, xlo, xhi, jlo, jhi, clo, chi, cpre, rlo, rhi, vlo, vhi, resmlo, resmhi,
     s_lo, s_hi, method, lam_lo, lam_hi,
 ):
@@ -2179,6 +2264,8 @@ def _tensions_in_time(
     [sum_j lambda_j B_j' ; (M g) x C' - sum_j lambda_j B_j' x A_j] (lambda over X_T),
     x' from J(X_T) x' = 2 rho_k V_k (rho, V over T in [rlo, rhi], [vlo, vhi]).
     False (lam untouched) if not available."""
+    aff_lo, aff_hi, exit_pts, com_lo, com_hi = mdl.aff_lo, mdl.aff_hi, mdl.exit_pts, mdl.com_lo, mdl.com_hi
+    wt_lo, wt_hi = mdl.wt_lo, mdl.wt_hi
     s_m = 0.5 * (s_lo + s_hi)
     dmlo = carray(_sf(12), 12)
     dmhi = carray(_sf(12), 12)
@@ -2190,7 +2277,7 @@ def _tensions_in_time(
     lmlo = carray(_sf(6), 6)
     lmhi = carray(_sf(6), 6)
     st, _pivot, _beta_s = _solve_tensions(
-        aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, xmlo, xmhi, method, lmlo, lmhi
+        mdl, taut, xmlo, xmhi, method, lmlo, lmhi
     )
     if st != _ST_OK:
         return False
@@ -2218,8 +2305,8 @@ def _tensions_in_time(
     _mm(atlo, athi, False, xdlo.reshape((4, 3)), xdhi.reshape((4, 3)), False, bdlo, bdhi)
     cdlo = carray(_sf(1 * 3), (1, 3))  # C'
     cdhi = carray(_sf(1 * 3), (1, 3))
-    _mm(com_lo.reshape((1, 4)), com_hi.reshape((1, 4)), False, xdlo.reshape((4, 3)), xdhi.reshape((4, 3)), False,
-        cdlo, cdhi)
+    _mm(com_lo.reshape((1, 4)), com_hi.reshape((1, 4)), False, xdlo.reshape((4, 3)), xdhi.reshape((4, 3)),
+        False, cdlo, cdhi)
     # the right-hand side w' - H' lambda
     wlo = carray(_sf(6), 6)
     whi = carray(_sf(6), 6)
@@ -2250,7 +2337,7 @@ def _tensions_in_time(
             whi[3 + c] = _up(whi[3 + c] - lo)
     hlo = carray(_sf(6 * 6), (6, 6))
     hhi = carray(_sf(6 * 6), (6, 6))
-    _wrench_into(aff_lo, aff_hi, exit_pts, taut, xlo, xhi, hlo, hhi)
+    _wrench_into(mdl, taut, xlo, xhi, hlo, hhi)
     ldlo = carray(_sf(6), 6)
     ldhi = carray(_sf(6), 6)
     if not _gauss_into(hlo, hhi, wlo, whi, ldlo, ldhi):
@@ -2357,8 +2444,7 @@ def _sign_flags(lo, hi, cables, flags):
 
 @njit(cache=True)
 def _unpack_model(mpk, m):
-    """The arrays of :func:`pack_model` (:func:`model_layout`): affine lo / hi / mid
-    (m, 4), exit points (m, 3), d2 lo / hi / mid (6,), n_q lo / hi (4,), M g lo / hi (3,)."""
+    """The :class:`KernelModel` of :func:`pack_model`'s array (views, :func:`model_layout`)."""
     a_lo, a_hi, a_mid, e, d_lo, d_hi, d_mid, c_lo, c_hi, w_lo, w_hi, size = _model_layout(m)
     aff_lo = mpk[a_lo : a_lo + 4 * m].reshape((m, 4))
     aff_hi = mpk[a_hi : a_hi + 4 * m].reshape((m, 4))
@@ -2371,7 +2457,7 @@ def _unpack_model(mpk, m):
     com_hi = mpk[c_hi : c_hi + 4]
     wt_lo = mpk[w_lo : w_lo + 3]
     wt_hi = mpk[w_hi : size]
-    return aff_lo, aff_hi, aff_mid, exit_pts, d2_lo, d2_hi, d2_mid, com_lo, com_hi, wt_lo, wt_hi
+    return KernelModel(aff_lo, aff_hi, aff_mid, exit_pts, d2_lo, d2_hi, d2_mid, com_lo, com_hi, wt_lo, wt_hi)
 
 
 @njit(cache=True)
@@ -2428,7 +2514,7 @@ def _mean_value_in_time(y, taut, rlo, rhi, vlo, vhi, resmlo, resmhi, s_lo, s_hi,
 
 @njit(cache=True)
 def _slack_margins(
-    aff_lo, aff_hi, exit_pts, spk, taut, slk, inflation,
+    mdl, spk, taut, slk, inflation,
     z, y, xlo, xhi, jlo, jhi, clo, chi, cpre, rlo, rhi, vlo, vhi,
     rmlo, rmhi, vmlo, vmhi, resmlo, resmhi, s_lo, s_hi, mar_lo, mar_hi, flags,
 ):
@@ -2436,6 +2522,7 @@ def _slack_margins(
     ones (:func:`_refined_margins`) when a naive lower bound is <= 0, into mar_lo,
     mar_hi (indexed by cable), sign flags as :func:`_sign_flags`.  Returns (1 if the
     refined margins were used else 0, the geometric status)."""
+    aff_lo, aff_hi, exit_pts = mdl.aff_lo, mdl.aff_hi, mdl.exit_pts
     ns = slk.size
     dsl = carray(_sf(ns), ns)
     dsh = carray(_sf(ns), ns)
@@ -2454,7 +2541,7 @@ def _slack_margins(
         ml = carray(_sf(ns), ns)
         mh = carray(_sf(ns), ns)
         if _refined_margins(
-            aff_lo, aff_hi, exit_pts, spk, taut, slk, inflation,
+            mdl, spk, taut, slk, inflation,
             z, y, xlo, xhi, jlo, jhi, clo, chi, cpre, rlo, rhi, vlo, vhi,
             rmlo, rmhi, vmlo, vmhi, resmlo, resmhi, s_lo, s_hi, ml, mh,
         ):
@@ -2469,9 +2556,10 @@ def _slack_margins(
 
 
 @njit(cache=True)
-def _tensions_into(aff_lo, aff_hi, exit_pts, taut, xlo, xhi, lam_lo, lam_hi, rlo, rhi, ten_lo, ten_hi):
+def _tensions_into(mdl, taut, xlo, xhi, lam_lo, lam_hi, rlo, rhi, ten_lo, ten_hi):
     """tau_j = lambda_j (|A_j B_j(X)| n rho_j) (rho_j alone if that intersection is
     empty, which cannot happen for a valid segment) into ten_lo, ten_hi (by cable)."""
+    aff_lo, aff_hi, exit_pts = mdl.aff_lo, mdl.aff_hi, mdl.exit_pts
     n = taut.size
     dtl = carray(_sf(n), n)
     dth = carray(_sf(n), n)
@@ -2505,29 +2593,61 @@ def _room(mar_lo, mar_hi, ten_lo, ten_hi):
 
 
 @njit(cache=True)
+def _system_size(n):
+    """The number of unknowns of the system of n taut cables: the pose (12) for n = 6, the
+    pose and the tensions' lambda (12 + n, the combined system of II-E) for n < 6."""
+    return 12 if n == 6 else 12 + n
+
+
+@njit(cache=True)
 def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have_y, ynext, near_taut):
-    """The whole 6-cable certificate.  Returns (codes (C_FLAGS + m,) int64, out float64).
+    """The whole certificate of configuration ``taut`` (1 to 6 cables) over [s_lo, s_hi]:
+    :func:`_certify`, compiled once with the system size nz = :func:`_system_size` (n) a
+    constant (12) for 6 cables and once for fewer (12 + n).  Returns (codes (C_FLAGS + m,)
+    int64, out float64)."""
+    if taut.size == 6:
+        return _certify(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have_y, ynext, near_taut, 12)
+    return _certify(
+        mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have_y, ynext, near_taut, 12 + taut.size
+    )
 
-    ``yprev`` (12, 12): the preconditioner of the previous certification of this
-    configuration if ``have_y`` (the chord start of Newton's method); the new one is
-    written to ``ynext`` (12, 12) when computed (codes[C_Y_WRITTEN] = 1).  ``near_taut``:
-    the tolerance delta (m) of the NEAR_TAUT status (``verdict.near_taut_margins``).
 
-    codes: indexed by the ``C_*`` constants; out: laid out by :func:`out_layout` (nz = 12)."""
+# (about 140 lines: the steps of the module docstring in order, each one call; split, the
+# parts would pass the same twenty stack arrays to each other)
+@njit(cache=True, inline="always")
+def _certify(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have_y, ynext, near_taut, nz):
+    """The whole certificate of configuration ``taut`` (1 to 6 cables) over [s_lo, s_hi], for
+    the system of nz = :func:`_system_size` (n) unknowns (inlined into :func:`_kernel` twice).
+    Returns (codes (C_FLAGS + m,) int64, out float64).
+
+    One sequence of steps for every system size nz = :func:`_system_size` (n): 12 unknowns
+    (the pose) for 6 cables, 12 + n (pose and lambda, II-E) for fewer; the size-specific
+    parts are the system's residual and Jacobian (``_system_*``), the first Krawczyk radius
+    and the statics (6 cables: :func:`_solve_tensions` over the box, method 0 Gauss, 1
+    Krawczyk; fewer: lambda from the certified box).
+
+    ``guess``: nz values, or 12 (the pose; for n < 6 the least-squares lambda is appended).
+    ``yprev`` (nz, nz): the preconditioner of the previous certification of this
+    configuration if ``have_y`` (the chord start of Newton's method); the new one is written
+    to ``ynext`` (nz, nz) when computed (codes[C_Y_WRITTEN] = 1).  ``near_taut``: the
+    tolerance delta (m) of the NEAR_TAUT status (:func:`_near_taut`).
+
+    codes: indexed by the ``C_*`` constants; out: laid out by :func:`out_layout`."""
+    n = taut.size
     # the inputs borrowed (they outlive the call): their views are passed down without
     # atomic reference counting
     mpk = _borrow(mpk)
     spk = _borrow(spk)
-    aff_lo, aff_hi, aff_mid, exit_pts, d2_lo, d2_hi, d2_mid, com_lo, com_hi, wt_lo, wt_hi = _unpack_model(mpk, m)
+    mdl = _unpack_model(mpk, m)
     rho0, v0, vc, t_a = _unpack_segment(spk, m)
 
     codes = np.zeros(C_FLAGS + m, dtype=np.int64)
-    o_blo, o_bhi, o_mlo, o_mhi, o_tlo, o_thi, o_beta, o_room, o_size = _out_layout(12, m)
+    o_blo, o_bhi, o_mlo, o_mhi, o_tlo, o_thi, o_beta, o_room, o_size = _out_layout(nz, m)
     out = np.zeros(o_size)
     flags = codes[C_FLAGS:]
-    z_out = out[0:12]
-    box_lo = out[o_blo : o_blo + 12]
-    box_hi = out[o_bhi : o_bhi + 12]
+    z_out = out[0:nz]
+    box_lo = out[o_blo : o_blo + nz]
+    box_hi = out[o_bhi : o_bhi + nz]
     mar_lo = out[o_mlo : o_mlo + m]
     mar_hi = out[o_mhi : o_mhi + m]
     ten_lo = out[o_tlo : o_tlo + m]
@@ -2542,30 +2662,30 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have
     vhi = carray(_sf(m), m)
     _winch_enclosure(spk, m, s_lo, s_hi, rlo, rhi, vlo, vhi)
     rho_mid = _length_at(rho0, v0, vc, t_a, 0.5 * (s_lo + s_hi))
-    ok = False
-    if have_y:
-        z, ok = _newton_chord(aff_mid, exit_pts, d2_mid, taut, rho_mid, guess, yprev)
-    if not ok:
-        z, ok = _newton(aff_mid, exit_pts, d2_mid, taut, rho_mid, guess)
+    if guess.size == nz:
+        z, ok, chord = _newton(mdl, taut, rho_mid, guess, yprev, have_y)
+    else:
+        z, ok, chord = _newton(mdl, taut, rho_mid, _tensions_guess(mdl, taut, guess), yprev, have_y)
+    codes[C_CHORD] = 1 if chord else 0
     z_out[:] = z
     if not ok:
         codes[C_FAILURE] = _NEWTON_FAILED
         return codes, out
     # Krawczyk
-    reslo = carray(_sf(12), 12)
-    reshi = carray(_sf(12), 12)
-    _residual_interval(aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, taut, z, rlo, rhi, reslo, reshi)
-    jz = carray(_sf(12 * 12), (12, 12))
-    _jacobian_float_into(aff_mid, exit_pts, taut, z, jz)
-    y = carray(_sf(12 * 12), (12, 12))
+    reslo = carray(_sf(nz), nz)
+    reshi = carray(_sf(nz), nz)
+    _system_residual_interval(mdl, taut, z, rlo, rhi, reslo, reshi)
+    jz = carray(_sf(nz * nz), (nz, nz))
+    _system_jacobian_float_into(mdl, taut, z, jz)
+    y = carray(_sf(nz * nz), (nz, nz))
     ok = _inverse_into(jz, y)
     if not ok:
         codes[C_FAILURE] = _SINGULAR_JACOBIAN
         return codes, out
     ynext[:, :] = y
     codes[C_Y_WRITTEN] = 1
-    dlo = carray(_sf(12), 12)
-    dhi = carray(_sf(12), 12)
+    dlo = carray(_sf(nz), nz)
+    dhi = carray(_sf(nz), nz)
     _mv_point(y, reslo, reshi, dlo, dhi)
     # the point time s_m: rho, V and the residual F(z, s_m)
     s_m = 0.5 * (s_lo + s_hi)
@@ -2574,85 +2694,91 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have
     vmlo = carray(_sf(m), m)
     vmhi = carray(_sf(m), m)
     _winch_enclosure(spk, m, s_m, s_m, rmlo, rmhi, vmlo, vmhi)
-    resmlo = carray(_sf(12), 12)
-    resmhi = carray(_sf(12), 12)
-    _residual_interval(aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, taut, z, rmlo, rmhi, resmlo, resmhi)
+    resmlo = carray(_sf(nz), nz)
+    resmhi = carray(_sf(nz), nz)
+    _system_residual_interval(mdl, taut, z, rmlo, rmhi, resmlo, resmhi)
     if s_hi > s_lo:
         _mean_value_in_time(y, taut, rlo, rhi, vlo, vhi, resmlo, resmhi, s_lo, s_hi, dlo, dhi)
-    xlo = carray(_sf(12), 12)
-    xhi = carray(_sf(12), 12)
-    jlo = carray(_sf(12 * 12), (12, 12))
-    jhi = carray(_sf(12 * 12), (12, 12))
-    clo = carray(_sf(12 * 12), (12, 12))
-    chi = carray(_sf(12 * 12), (12, 12))
-    cpre = carray(_sf(3 * 12 * 12), (3, 12, 12))
-    certified = _krawczyk(
-        aff_lo, aff_hi, exit_pts, taut, z, y, dlo, dhi, inflation, xlo, xhi, jlo, jhi, clo, chi, cpre
-    )
-    if not certified:
+    xlo = carray(_sf(nz), nz)
+    xhi = carray(_sf(nz), nz)
+    jlo = carray(_sf(nz * nz), (nz, nz))
+    jhi = carray(_sf(nz * nz), (nz, nz))
+    clo = carray(_sf(nz * nz), (nz, nz))
+    chi = carray(_sf(nz * nz), (nz, nz))
+    cpre = carray(_sf(3 * nz * nz), (3, nz, nz))
+    if not _krawczyk(mdl, taut, z, y, dlo, dhi, inflation, xlo, xhi, jlo, jhi, clo, chi, cpre):
         codes[C_FAILURE] = _KRAWCZYK_FAILED
         return codes, out
     box_lo[:] = xlo
     box_hi[:] = xhi
 
-    # slack margins
+    # slack margins: naive, then refined where one reaches 0
     geometric = _FEAS
     if ns > 0:
         codes[C_REFINED], geometric = _slack_margins(
-            aff_lo, aff_hi, exit_pts, spk, taut, slack, inflation,
+            mdl, spk, taut, slack, inflation,
             z, y, xlo, xhi, jlo, jhi, clo, chi, cpre, rlo, rhi, vlo, vhi,
             rmlo, rmhi, vmlo, vmhi, resmlo, resmhi, s_lo, s_hi, mar_lo, mar_hi, flags,
         )
 
-    # statics
-    lam_lo = carray(_sf(6), 6)
-    lam_hi = carray(_sf(6), 6)
-    st, pivot, beta = _solve_tensions(
-        aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, xlo, xhi, method, lam_lo, lam_hi
-    )
-    out[o_beta] = beta
-    codes[C_STATICS] = st
-    codes[C_PIVOT] = pivot
-    if st == _ST_OK and s_hi > s_lo:
-        low = False
-        for r in range(6):
-            if not lam_lo[r] > 0.0:
-                low = True
-        if low:
-            _tensions_in_time(
-                aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, inflation,
-                z, y, xlo, xhi, jlo, jhi, clo, chi, cpre, rlo, rhi, vlo, vhi, resmlo, resmhi,
-                s_lo, s_hi, method, lam_lo, lam_hi,
-            )
-    if st == _ST_OK:
-        static = _sign_flags(lam_lo, lam_hi, taut, flags)
-        _tensions_into(aff_lo, aff_hi, exit_pts, taut, xlo, xhi, lam_lo, lam_hi, rlo, rhi, ten_lo, ten_hi)
-    else:
-        static = _UNC
+    # statics; tau_j = lambda_j (|A_j B_j(X)| n rho_j)
+    if n == 6:
+        lam_lo = carray(_sf(6), 6)
+        lam_hi = carray(_sf(6), 6)
+        st, pivot, beta = _solve_tensions(mdl, taut, xlo, xhi, method, lam_lo, lam_hi)
+        out[o_beta] = beta
+        codes[C_STATICS] = st
+        codes[C_PIVOT] = pivot
+        if st == _ST_OK and s_hi > s_lo:
+            low = False
+            for r in range(6):
+                if not lam_lo[r] > 0.0:
+                    low = True
+            if low:
+                _tensions_in_time(
+                    mdl, taut, inflation,
+                    z, y, xlo, xhi, jlo, jhi, clo, chi, cpre, rlo, rhi, vlo, vhi, resmlo, resmhi,
+                    s_lo, s_hi, method, lam_lo, lam_hi,
+                )
+        if st == _ST_OK:
+            static = _sign_flags(lam_lo, lam_hi, taut, flags)
+            _tensions_into(mdl, taut, xlo, xhi, lam_lo, lam_hi, rlo, rhi, ten_lo, ten_hi)
+        else:
+            static = _UNC
+    else:  # lambda from the box (II-E: no separate statics)
+        static = _sign_flags(xlo[12:], xhi[12:], taut, flags)
+        _tensions_into(mdl, taut, xlo, xhi, xlo[12:], xhi[12:], rlo, rhi, ten_lo, ten_hi)
     if geometric == _FEAS and static == _FEAS:
         status = _FEAS
     elif geometric == _UNF or static == _UNF:
         status = _UNF
     else:
         status = _UNC
-    if status == _UNC and static == _FEAS and ns > 0:
-        # NEAR_TAUT: every undecided slack margin enclosed in [-delta, delta]
-        near = False
-        for r in range(ns):
-            k = slack[r]
-            if flags[k] == 2:
-                near = True
-                if not (-near_taut <= mar_lo[k] and mar_hi[k] <= near_taut):
-                    near = False
-                    break
-        if near:
-            status = _NEAR
-            geometric = _NEAR
+    if status == _UNC and static == _FEAS and _near_taut(slack, flags, mar_lo, mar_hi, near_taut):
+        status = _NEAR
+        geometric = _NEAR
     codes[C_GEOMETRIC] = geometric
     codes[C_STATIC] = static
     codes[C_STATUS] = status
     out[o_room] = _room(mar_lo, mar_hi, ten_lo, ten_hi)
     return codes, out
+
+
+@njit(cache=True)
+def _near_taut(slack, flags, mar_lo, mar_hi, near_taut):
+    """The NEAR_TAUT test of the margins (``verdict.near_taut_margins``, the one the reference
+    applies; the same answer, tested): some slack cable straddles (flags 2) and every
+    straddling one has its margin enclosure [mar_lo, mar_hi] (by cable) inside
+    [-near_taut, near_taut] (a NaN bound fails).  For the kernel's verdict that is UNCERTAIN
+    with FEASIBLE statics."""
+    near = False
+    for r in range(slack.size):
+        k = slack[r]
+        if flags[k] == 2:
+            near = True
+            if not (-near_taut <= mar_lo[k] and mar_hi[k] <= near_taut):
+                return False
+    return near
 
 
 # ---------------------------------------------------------------- II-E: fewer than 6 taut cables
@@ -2667,9 +2793,23 @@ _SKEW = np.array(
 
 
 @njit(cache=True)
-def _statics_float_into(aff_mid, exit_pts, com_mid, wt_mid, taut, z, f):
+def _model_mids(mdl, com_mid, wt_mid):
+    """The float midpoints of n_q (4,) and M g (3,) for the float combined system."""
+    com_lo, com_hi, wt_lo, wt_hi = mdl.com_lo, mdl.com_hi, mdl.wt_lo, mdl.wt_hi
+    for q in range(4):
+        com_mid[q] = 0.5 * (com_lo[q] + com_hi[q])
+    for c in range(3):
+        wt_mid[c] = 0.5 * (wt_lo[c] + wt_hi[c])
+
+
+@njit(cache=True)
+def _statics_float_into(mdl, taut, z, f):
     """statics.combined_residual's last 6 rows (float) into f[6 + n:]."""
+    aff_mid, exit_pts = mdl.aff_mid, mdl.exit_pts
     n = taut.size
+    com_mid = carray(_sf(4), 4)
+    wt_mid = carray(_sf(3), 3)
+    _model_mids(mdl, com_mid, wt_mid)
     x = z[:12]
     cc = carray(_szf(3), 3)
     for c in range(3):
@@ -2696,20 +2836,35 @@ def _statics_float_into(aff_mid, exit_pts, com_mid, wt_mid, taut, z, f):
             f[9 + n + c] += lam * (b[i] * exit_pts[k, j] - b[j] * exit_pts[k, i])
 
 
-@njit(cache=True)
-def _combined_residual_float_into(aff_mid, exit_pts, d2_mid, com_mid, wt_mid, taut, z, rho, f):
-    """statics.combined_residual (float) into f (12 + n,)."""
-    _residual_float_into(aff_mid, exit_pts, d2_mid, taut, z, rho, f)
-    _statics_float_into(aff_mid, exit_pts, com_mid, wt_mid, taut, z, f)
+@njit(cache=True, inline="always")
+def _system_residual_float_into(mdl, taut, z, rho, f):
+    """The system's residual (float) into f (:func:`_system_size` (n),): the geometric rows
+    (kinematics.geometric_residual), and for n < 6 the statics rows (statics.combined_residual)."""
+    _residual_float_into(mdl, taut, z, rho, f)
+    if taut.size < 6:
+        _statics_float_into(mdl, taut, z, f)
+
+
+@njit(cache=True, inline="always")
+def _system_jacobian_float_into(mdl, taut, z, jac):
+    """The system's Jacobian (float) into jac (nz, nz): kinematics.geometric_jacobian, and for
+    n < 6 the statics rows and the lambda columns (statics.combined_jacobian)."""
+    _jacobian_float_into(mdl, taut, z, jac)
+    if taut.size < 6:
+        _statics_jacobian_float_into(mdl, taut, z, jac)
 
 
 @njit(cache=True)
-def _combined_jacobian_float_into(aff_mid, exit_pts, com_mid, wt_mid, taut, z, jac):
-    """statics.combined_jacobian (float) into jac (12 + n, 12 + n): the geometric rows,
-    then d(H lambda - w)/dx = [-mu_q I ; -[Q_q]x - n_q [M g]x] per point q (mu_q =
-    sum_j a_jq lambda_j, Q_q = sum_j a_jq lambda_j A_j) and d/d lambda = H(x)."""
+def _statics_jacobian_float_into(mdl, taut, z, jac):
+    """statics.combined_jacobian's statics rows (float) into jac[6 + n:] (12 + n, 12 + n;
+    the geometric rows written, every other entry 0): d(H lambda - w)/dx = [-mu_q I ;
+    -[Q_q]x - n_q [M g]x] per point q (mu_q = sum_j a_jq lambda_j, Q_q = sum_j a_jq lambda_j
+    A_j) and d/d lambda = H(x)."""
+    aff_mid, exit_pts = mdl.aff_mid, mdl.exit_pts
     n = taut.size
-    _jacobian_float_into(aff_mid, exit_pts, taut, z, jac)
+    com_mid = carray(_sf(4), 4)
+    wt_mid = carray(_sf(3), 3)
+    _model_mids(mdl, com_mid, wt_mid)
     b = carray(_sf(3), 3)
     for q in range(4):
         mu = 0.0
@@ -2745,16 +2900,16 @@ def _combined_jacobian_float_into(aff_mid, exit_pts, com_mid, wt_mid, taut, z, j
 
 
 @njit(cache=True)
-def _tensions_guess(aff_mid, exit_pts, com_mid, wt_mid, taut, x):
+def _tensions_guess(mdl, taut, x):
     """Float least-squares lambda (n,) at the pose x (statics.tensions_float; normal
     equations, an approximation only: Newton's starting point)."""
     n = taut.size
     z = np.zeros(12 + n)
     z[:12] = x[:12]
     jac = carray(_sf((12 + n) * (12 + n)), (12 + n, 12 + n))
-    _combined_jacobian_float_into(aff_mid, exit_pts, com_mid, wt_mid, taut, z, jac)
+    _system_jacobian_float_into(mdl, taut, z, jac)
     f = carray(_szf(12 + n), 12 + n)
-    _statics_float_into(aff_mid, exit_pts, com_mid, wt_mid, taut, z, f)  # = w at lambda = 0
+    _statics_float_into(mdl, taut, z, f)  # = w at lambda = 0
     hth = carray(_sf(n * n), (n, n))
     htw = carray(_sf(n), n)
     for a in range(n):
@@ -2776,77 +2931,9 @@ def _tensions_guess(aff_mid, exit_pts, com_mid, wt_mid, taut, x):
 
 
 @njit(cache=True)
-def _newton_combined(aff_mid, exit_pts, d2_mid, com_mid, wt_mid, taut, rho, z0, yprev, have_y):
-    """Float solution of the combined system: chord iterations from the previous
-    preconditioner when ``have_y`` (:func:`_newton_chord`'s rule), else / then
-    Newton (certify._newton's stopping rules).  (z, ok, the chord iterations
-    converged); no bearing on what is certified."""
-    nz = z0.size
-    f = carray(_sf(nz), nz)
-    scale = 1.0
-    for i in range(nz):
-        scale = max(scale, abs(z0[i]))
-    if have_y:
-        z = z0.copy()
-        prev = _INF
-        for _ in range(8):
-            _combined_residual_float_into(aff_mid, exit_pts, d2_mid, com_mid, wt_mid, taut, z, rho, f)
-            step = 0.0
-            for i in range(nz):
-                d = 0.0
-                for j in range(nz):
-                    d += yprev[i, j] * f[j]
-                z[i] -= d
-                step = max(step, abs(d))
-            if not step < _INF or step > 0.01 * prev:
-                break
-            if step <= 1e-13 * scale:
-                finite = True
-                for i in range(nz):
-                    if not np.isfinite(z[i]):
-                        finite = False
-                if finite:
-                    return z, True, True
-                break
-            prev = step
-    z = z0.copy()
-    jac = carray(_sf(nz * nz), (nz, nz))
-    piv = carray(_si(nz), nz)
-    step = _INF
-    for _ in range(_NEWTON_MAX):
-        _combined_jacobian_float_into(aff_mid, exit_pts, com_mid, wt_mid, taut, z, jac)
-        if not _lu_into(jac, piv):
-            return z, False, False
-        _combined_residual_float_into(aff_mid, exit_pts, d2_mid, com_mid, wt_mid, taut, z, rho, f)
-        _lu_solve_into(jac, piv, f)  # f = dz
-        step = 0.0
-        finite = True
-        for i in range(nz):
-            z[i] -= f[i]
-            if not np.isfinite(z[i]):
-                finite = False
-            step = max(step, abs(f[i]))
-        if not finite:
-            return z0.copy(), False, False
-        if step <= 1e-15 * scale:
-            return z, True, False
-        if step <= 1e-9 * scale:
-            _combined_jacobian_float_into(aff_mid, exit_pts, com_mid, wt_mid, taut, z, jac)
-            if not _lu_into(jac, piv):
-                return z, True, False
-            _combined_residual_float_into(aff_mid, exit_pts, d2_mid, com_mid, wt_mid, taut, z, rho, f)
-            _lu_solve_into(jac, piv, f)
-            final = z - f
-            for i in range(nz):
-                if not np.isfinite(final[i]):
-                    return z, True, False
-            return final, True, False
-    return z, step <= 1e-11 * scale, False
-
-
-@njit(cache=True)
-def _com_interval(com_lo, com_hi, xlo, xhi, clo, chi):
+def _com_interval(mdl, xlo, xhi, clo, chi):
     """C = sum_q n_q X_q (3,), term by term with outward rounding."""
+    com_lo, com_hi = mdl.com_lo, mdl.com_hi
     for c in range(3):
         slo = 0.0
         shi = 0.0
@@ -2859,16 +2946,17 @@ def _com_interval(com_lo, com_hi, xlo, xhi, clo, chi):
 
 
 @njit(cache=True)
-def _statics_residual_interval(aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, z, olo, ohi):
+def _statics_residual_interval(mdl, taut, z, olo, ohi):
     """H(x) lambda - w(x) at the float point z = (x, lambda) (affine coefficients and
     mass are intervals) into olo[6 + n:], ohi[6 + n:]."""
+    aff_lo, aff_hi, exit_pts, wt_lo, wt_hi = mdl.aff_lo, mdl.aff_hi, mdl.exit_pts, mdl.wt_lo, mdl.wt_hi
     n = taut.size
     blo = carray(_sf(n * 3), (n, 3))
     bhi = carray(_sf(n * 3), (n, 3))
     _attach(aff_lo, aff_hi, taut, z, z, True, exit_pts, blo, bhi, False)
     cl = carray(_sf(3), 3)
     ch = carray(_sf(3), 3)
-    _com_interval(com_lo, com_hi, z, z, cl, ch)
+    _com_interval(mdl, z, z, cl, ch)
     mlo = carray(_sf(3), 3)
     mhi = carray(_sf(3), 3)
     _cross_iv(wt_lo, wt_hi, cl, ch, mlo, mhi)
@@ -2895,23 +2983,35 @@ def _statics_residual_interval(aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, 
             ohi[9 + n + c] = _up(ohi[9 + n + c] + hi)
 
 
-@njit(cache=True)
-def _combined_residual_interval(
-    aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, com_lo, com_hi, wt_lo, wt_hi, taut, z, rlo, rhi, olo, ohi
-):
-    """statics.combined_residual_interval: the combined residual at the float point z
-    for rho in [rlo, rhi], into olo, ohi (12 + n,)."""
-    _residual_interval(aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, taut, z, rlo, rhi, olo, ohi)
-    _statics_residual_interval(aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, z, olo, ohi)
+@njit(cache=True, inline="always")
+def _system_residual_interval(mdl, taut, z, rlo, rhi, olo, ohi):
+    """The system's residual at the float point z for rho in [rlo, rhi] into olo, ohi (nz,):
+    geometric_residual_interval, and for n < 6 statics.combined_residual_interval's
+    statics rows."""
+    _residual_interval(mdl, taut, z, rlo, rhi, olo, ohi)
+    if taut.size < 6:
+        _statics_residual_interval(mdl, taut, z, olo, ohi)
+
+
+@njit(cache=True, inline="always")
+def _system_jacobian_interval(mdl, taut, zlo, zhi, jlo, jhi):
+    """The system's Jacobian over the box [zlo, zhi] (nz,) into jlo, jhi (nz, nz):
+    geometric_jacobian_interval, and for n < 6 statics.combined_jacobian_interval's
+    statics rows and lambda columns."""
+    _jacobian_interval(mdl, taut, zlo, zhi, jlo, jhi)
+    if taut.size < 6:
+        _statics_jacobian_interval(mdl, taut, zlo, zhi, jlo, jhi)
 
 
 @njit(cache=True)
-def _combined_jacobian_interval(aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, zlo, zhi, jlo, jhi):
-    """statics.combined_jacobian_interval over the box [zlo, zhi] (12 + n,) into jlo,
-    jhi (12 + n, 12 + n); the float version's formulas (:func:`_combined_jacobian_float_into`)
-    in interval arithmetic, sums term by term with outward rounding."""
+def _statics_jacobian_interval(mdl, taut, zlo, zhi, jlo, jhi):
+    """statics.combined_jacobian_interval's statics rows over the box [zlo, zhi] (12 + n,)
+    into jlo[6 + n:], jhi[6 + n:] (the geometric rows written, every other entry 0); the
+    float version's formulas (:func:`_statics_jacobian_float_into`) in interval arithmetic,
+    sums term by term with outward rounding."""
+    aff_lo, aff_hi, exit_pts, com_lo, com_hi = mdl.aff_lo, mdl.aff_hi, mdl.exit_pts, mdl.com_lo, mdl.com_hi
+    wt_lo, wt_hi = mdl.wt_lo, mdl.wt_hi
     n = taut.size
-    _jacobian_interval(aff_lo, aff_hi, exit_pts, taut, zlo, zhi, jlo, jhi)
     qlo = carray(_sf(3), 3)
     qhi = carray(_sf(3), 3)
     for q in range(4):
@@ -2964,219 +3064,6 @@ def _combined_jacobian_interval(aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo,
             jhi[9 + n + c, 12 + r] = crhi[c]
 
 
-@njit(cache=True)
-def _krawczyk_combined(
-    aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, z, y, dlo, dhi, inflation,
-    xlo, xhi, jlo, jhi, clo, chi, cpre,
-):
-    """:func:`_krawczyk` for the combined system (12 + n unknowns): the same first
-    radius rule (certify._first_radius, with rad(J) of the combined Jacobian over
-    z +- r), epsilon-inflation, 4 boxes at most and the one more contraction step;
-    C = I - Y J by the general product (:func:`_contraction`)."""
-    nz = z.size
-    klo = carray(_sf(nz), nz)
-    khi = carray(_sf(nz), nz)
-    r = carray(_sf(nz), nz)
-    tiny = carray(_sf(nz), nz)
-    for i in range(nz):
-        tiny[i] = 1e-15 * (1.0 + abs(z[i]))
-        r[i] = inflation * max(abs(dlo[i]), abs(dhi[i])) + tiny[i]
-    # first radius (floats: only picks the box)
-    rn = carray(_sf(nz), nz)
-    e = carray(_sf(nz), nz)
-    for _ in range(3):
-        for i in range(nz):
-            xlo[i] = z[i] - r[i]
-            xhi[i] = z[i] + r[i]
-        _combined_jacobian_interval(aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, xlo, xhi, jlo, jhi)
-        for i in range(nz):
-            s = 0.0
-            for j in range(nz):
-                s += 0.5 * (jhi[i, j] - jlo[i, j]) * r[j]
-            e[i] = s
-        grown = False
-        finite = True
-        for i in range(nz):
-            ci = 0.0
-            for j in range(nz):
-                ci += abs(y[i, j]) * e[j]
-            rn[i] = inflation * (max(abs(dlo[i]), abs(dhi[i])) + ci) + tiny[i]
-            if not rn[i] < _INF:
-                finite = False
-        if not finite:
-            break
-        for i in range(nz):
-            if rn[i] > 1.01 * r[i]:
-                grown = True
-            if rn[i] > r[i]:
-                r[i] = rn[i]
-        if not grown:
-            break
-    for attempt in range(4):
-        for i in range(nz):
-            xlo[i] = _down(z[i] - r[i])
-            xhi[i] = _up(z[i] + r[i])
-        _combined_jacobian_interval(aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, xlo, xhi, jlo, jhi)
-        _contraction(y, jlo, jhi, clo, chi)
-        _mid_rad_pre(clo, chi, cpre)
-        _krawczyk_image_pre(z, dlo, dhi, cpre, xlo, xhi, klo, khi)
-        inside = True
-        for i in range(nz):
-            if not (klo[i] > xlo[i] and khi[i] < xhi[i]):
-                inside = False
-        if not inside:
-            grow = 1.0 if attempt < 2 else 10.0
-            for i in range(nz):
-                mag = max(abs(_down(klo[i] - z[i])), abs(_up(khi[i] - z[i])))
-                r[i] = max(r[i], inflation * mag + tiny[i]) * grow
-            continue
-        hlo = carray(_sf(nz), nz)
-        hhi = carray(_sf(nz), nz)
-        for i in range(nz):
-            xlo[i] = max(xlo[i], klo[i])
-            xhi[i] = min(xhi[i], khi[i])
-            hlo[i] = min(xlo[i], z[i])
-            hhi[i] = max(xhi[i], z[i])
-        _combined_jacobian_interval(aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, hlo, hhi, jlo, jhi)
-        _contraction(y, jlo, jhi, clo, chi)
-        _mid_rad_pre(clo, chi, cpre)
-        _krawczyk_image_pre(z, dlo, dhi, cpre, xlo, xhi, klo, khi)
-        empty = False
-        for i in range(nz):
-            if max(xlo[i], klo[i]) > min(xhi[i], khi[i]):
-                empty = True
-        if not empty:
-            for i in range(nz):
-                xlo[i] = max(xlo[i], klo[i])
-                xhi[i] = min(xhi[i], khi[i])
-        return True
-    return False
-
-
-@njit(cache=True)
-def _kernel_combined(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, yprev, have_y, ynext):
-    """The whole certificate of a configuration of n < 6 taut cables (II-E): the
-    combined system in z = (x, lambda), 12 + n unknowns, through the steps of
-    :func:`_kernel` (winch enclosure, Newton, Krawczyk with the mean-value form in
-    time, naive and refined slack margins) with lambda taken from the certified
-    box (no separate statics).  Returns (codes (C_FLAGS + m,), out) as :func:`_kernel`
-    (codes[C_PIVOT]: 1 if the chord iterations from ``yprev`` converged; out laid out by
-    :func:`out_layout` with nz = 12 + n, its statics' bound 0).  ``guess``: 12 + n
-    values, or 12 (least-squares lambda appended)."""
-    n = taut.size
-    nz = 12 + n
-    # the inputs borrowed (they outlive the call): their views are passed down without
-    # atomic reference counting
-    mpk = _borrow(mpk)
-    spk = _borrow(spk)
-    aff_lo, aff_hi, aff_mid, exit_pts, d2_lo, d2_hi, d2_mid, com_lo, com_hi, wt_lo, wt_hi = _unpack_model(mpk, m)
-    com_mid = carray(_sf(4), 4)
-    for q in range(4):
-        com_mid[q] = 0.5 * (com_lo[q] + com_hi[q])
-    wt_mid = carray(_sf(3), 3)
-    for c in range(3):
-        wt_mid[c] = 0.5 * (wt_lo[c] + wt_hi[c])
-    rho0, v0, vc, t_a = _unpack_segment(spk, m)
-
-    codes = np.zeros(C_FLAGS + m, dtype=np.int64)
-    o_blo, o_bhi, o_mlo, o_mhi, o_tlo, o_thi, _o_beta, o_room, o_size = _out_layout(nz, m)
-    out = np.zeros(o_size)
-    flags = codes[C_FLAGS:]
-    z_out = out[0:nz]
-    box_lo = out[o_blo : o_blo + nz]
-    box_hi = out[o_bhi : o_bhi + nz]
-    mar_lo = out[o_mlo : o_mlo + m]
-    mar_hi = out[o_mhi : o_mhi + m]
-    ten_lo = out[o_tlo : o_tlo + m]
-    ten_hi = out[o_thi : o_thi + m]
-
-    slack = _slack_cables(taut, m)
-    ns = slack.size
-
-    rlo = carray(_sf(m), m)
-    rhi = carray(_sf(m), m)
-    vlo = carray(_sf(m), m)
-    vhi = carray(_sf(m), m)
-    _winch_enclosure(spk, m, s_lo, s_hi, rlo, rhi, vlo, vhi)
-    rho_mid = _length_at(rho0, v0, vc, t_a, 0.5 * (s_lo + s_hi))
-    z0 = guess.copy() if guess.size == nz else _tensions_guess(aff_mid, exit_pts, com_mid, wt_mid, taut, guess)
-    z, ok, chord = _newton_combined(aff_mid, exit_pts, d2_mid, com_mid, wt_mid, taut, rho_mid, z0, yprev, have_y)
-    codes[C_PIVOT] = 1 if chord else 0
-    z_out[:] = z
-    if not ok:
-        codes[C_FAILURE] = _NEWTON_FAILED
-        return codes, out
-    reslo = carray(_sf(nz), nz)
-    reshi = carray(_sf(nz), nz)
-    _combined_residual_interval(
-        aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, com_lo, com_hi, wt_lo, wt_hi, taut, z, rlo, rhi, reslo, reshi
-    )
-    jf = carray(_sf(nz * nz), (nz, nz))
-    _combined_jacobian_float_into(aff_mid, exit_pts, com_mid, wt_mid, taut, z, jf)
-    y = carray(_sf(nz * nz), (nz, nz))
-    ok = _inverse_into(jf, y)
-    if not ok:
-        codes[C_FAILURE] = _SINGULAR_JACOBIAN
-        return codes, out
-    ynext[:, :] = y
-    codes[C_Y_WRITTEN] = 1
-    dlo = carray(_sf(nz), nz)
-    dhi = carray(_sf(nz), nz)
-    _mv_point(y, reslo, reshi, dlo, dhi)
-    s_m = 0.5 * (s_lo + s_hi)
-    rmlo = carray(_sf(m), m)
-    rmhi = carray(_sf(m), m)
-    vmlo = carray(_sf(m), m)
-    vmhi = carray(_sf(m), m)
-    _winch_enclosure(spk, m, s_m, s_m, rmlo, rmhi, vmlo, vmhi)
-    resmlo = carray(_sf(nz), nz)
-    resmhi = carray(_sf(nz), nz)
-    _combined_residual_interval(
-        aff_lo, aff_hi, exit_pts, d2_lo, d2_hi, com_lo, com_hi, wt_lo, wt_hi, taut, z, rmlo, rmhi, resmlo, resmhi
-    )
-    if s_hi > s_lo:
-        _mean_value_in_time(y, taut, rlo, rhi, vlo, vhi, resmlo, resmhi, s_lo, s_hi, dlo, dhi)
-    xlo = carray(_sf(nz), nz)
-    xhi = carray(_sf(nz), nz)
-    jlo = carray(_sf(nz * nz), (nz, nz))
-    jhi = carray(_sf(nz * nz), (nz, nz))
-    clo = carray(_sf(nz * nz), (nz, nz))
-    chi = carray(_sf(nz * nz), (nz, nz))
-    cpre = carray(_sf(3 * nz * nz), (3, nz, nz))
-    if not _krawczyk_combined(
-        aff_lo, aff_hi, exit_pts, com_lo, com_hi, wt_lo, wt_hi, taut, z, y, dlo, dhi, inflation,
-        xlo, xhi, jlo, jhi, clo, chi, cpre,
-    ):
-        codes[C_FAILURE] = _KRAWCZYK_FAILED
-        return codes, out
-    box_lo[:] = xlo
-    box_hi[:] = xhi
-
-    # slack margins: naive, then refined where one reaches 0
-    geometric = _FEAS
-    if ns > 0:
-        codes[C_REFINED], geometric = _slack_margins(
-            aff_lo, aff_hi, exit_pts, spk, taut, slack, inflation,
-            z, y, xlo, xhi, jlo, jhi, clo, chi, cpre, rlo, rhi, vlo, vhi,
-            rmlo, rmhi, vmlo, vmhi, resmlo, resmhi, s_lo, s_hi, mar_lo, mar_hi, flags,
-        )
-
-    # statics: lambda from the box; tau_j = lambda_j (|A_j B_j(X)| n rho_j)
-    static = _sign_flags(xlo[12:], xhi[12:], taut, flags)
-    _tensions_into(aff_lo, aff_hi, exit_pts, taut, xlo, xhi, xlo[12:], xhi[12:], rlo, rhi, ten_lo, ten_hi)
-    if geometric == _FEAS and static == _FEAS:
-        status = _FEAS
-    elif geometric == _UNF or static == _UNF:
-        status = _UNF
-    else:
-        status = _UNC
-    codes[C_GEOMETRIC] = geometric
-    codes[C_STATIC] = static
-    codes[C_STATUS] = status
-    out[o_room] = _room(mar_lo, mar_hi, ten_lo, ten_hi)
-    return codes, out
-
-
 # ---------------------------------------------------------------- Python front end
 
 # the kernel's codes are the values of verdict.Failure (the constants above are frozen into
@@ -3220,7 +3107,6 @@ def _layout(nz: int, m: int) -> OutLayout:
 
 
 _EMPTY: tuple[int, ...] = ()
-_NO_Y = np.zeros((12, 12))
 _STATUS = {int(s): s for s in Status}
 _METHODS = {"gauss": 0, "krawczyk": 1}
 _S_FEASIBLE = Status.FEASIBLE
@@ -3258,10 +3144,13 @@ class Workspace(Protocol):
     is the one implementation; declared here so that this module needs no import of it)."""
 
     model: Model
-    model_pack: np.ndarray
     preconditioners: dict[tuple[int, ...], np.ndarray]
     taut_arrays: dict[tuple[int, ...], np.ndarray]
     certifications: int
+
+    @property
+    def model_pack(self) -> np.ndarray:
+        """The model's constants in :func:`model_layout` (:func:`pack_model`)."""
 
 
 def _check_call(
@@ -3315,8 +3204,9 @@ def certify_configuration_fast(
     validate: bool = True,
     near_taut: float = 0.0,
 ) -> Verdict:
-    """:func:`cdpr_monitor.certify.certify_configuration` with the compiled kernel, for
-    configurations of 1 to 6 cables (fewer than 6: :func:`_kernel_combined`); more than
+    """:func:`cdpr_monitor.certify.certify_configuration` with the compiled kernel
+    (:func:`_kernel`), for configurations of 1 to 6 cables (fewer than 6: the combined
+    system of 12 + n unknowns, II-E; ``method`` then has no statics to choose); more than
     6 are OVERCONSTRAINED (never certified), no cable raises ``ValueError``.
 
     ``data`` is the model's workspace (``Data(model)``).  ``validate=False`` skips
@@ -3324,9 +3214,7 @@ def certify_configuration_fast(
     checks that keep the compiled code inside its arrays (workspace, number of
     cables, guess length, cable indices) are always made."""
     n = len(taut)
-    if n != 6:
-        if 0 < n < 6:
-            return _certify_combined(model, data, taut, seg, s_lo, s_hi, guess, inflation, validate, near_taut)
+    if not 0 < n <= 6:
         if n == 0:
             raise ValueError("configuration (): no dominant cable")
         if data.model is not model:
@@ -3338,26 +3226,31 @@ def certify_configuration_fast(
         return overconstrained_verdict(taut, s_lo, s_hi)
     meth = _METHODS.get(method)
     if meth is None:
-        raise ValueError(f"unknown method {method!r}")
+        if n == 6:
+            raise ValueError(f"unknown method {method!r}")
+        meth = 0  # (no statics to choose for n < 6, as the reference)
     t = _check_call(model, data, taut, seg, s_lo, s_hi, guess, validate)
     m = model.n_cables
+    nz = 12 if n == 6 else 12 + n
     data.certifications += 1
     g = guess if type(guess) is np.ndarray and guess.dtype == np.float64 else np.asarray(guess, dtype=np.float64)
+    if len(g) != nz:
+        g = g[:12] if n == 6 else np.ascontiguousarray(g[:12])
     yprev = data.preconditioners.get(taut)
-    ynext = np.empty((12, 12))
+    have_y = yprev is not None and yprev.shape[0] == nz
+    ynext = np.empty((nz, nz))
     codes, out = _kernel(
-        data.model_pack, seg.packed, m, t, float(s_lo), float(s_hi), g if len(g) == 12 else g[:12],
-        float(inflation), meth,
-        _NO_Y if yprev is None else yprev, yprev is not None, ynext, float(near_taut),
+        data.model_pack, seg.packed, m, t, float(s_lo), float(s_hi), g, float(inflation), meth,
+        yprev if have_y else _no_preconditioner(nz), have_y, ynext, float(near_taut),
     )
     cl = codes.tolist()
     if cl[C_Y_WRITTEN]:
         _keep_preconditioner(data, taut, yprev is not None, ynext)
     code = cl[C_FAILURE]
     if code != _OK:
-        return uncertain_verdict(taut, s_lo, s_hi, Failure(code), None if code == _NEWTON_FAILED else out[:12].copy())
+        return uncertain_verdict(taut, s_lo, s_hi, Failure(code), None if code == _NEWTON_FAILED else out[:nz].copy())
     # box, margins, tensions: Intervals of views of out (as _interval, inlined: per call)
-    b_lo, b_hi, mg_lo, mg_hi, tn_lo, tn_hi, i_room = _out_slices(12, m)
+    b_lo, b_hi, mg_lo, mg_hi, tn_lo, tn_hi, i_room = _out_slices(nz, m)
     box = _new_interval(Interval)
     box.lo = out[b_lo]
     box.hi = out[b_hi]
@@ -3371,7 +3264,7 @@ def certify_configuration_fast(
     if cl[C_STATUS] == _FEAS:  # every sign decided: nothing violated or straddling, no reason
         f = _S_FEASIBLE
         return _new_tuple(Verdict, (
-            f, f, f, taut, s_lo, s_hi, box, tensions, margins, _EMPTY, _EMPTY, "", out[:12].copy(), room,
+            f, f, f, taut, s_lo, s_hi, box, tensions, margins, _EMPTY, _EMPTY, "", out[:nz].copy(), room,
             _EMPTY, _NO_FAILURE,
         ))
     geometric = _STATUS[cl[C_GEOMETRIC]]
@@ -3391,7 +3284,7 @@ def certify_configuration_fast(
         if st == _ST_PIVOT:
             reason = failure_reason(failure, pivot=cl[C_PIVOT])
         elif st == _ST_NOT_CONTRACTING:
-            reason = failure_reason(failure, beta=float(out[_layout(12, m).beta]))
+            reason = failure_reason(failure, beta=float(out[_layout(nz, m).beta]))
         else:
             reason = failure_reason(failure)
     else:
@@ -3399,68 +3292,19 @@ def certify_configuration_fast(
         reason = signs_reason(geometric, static)
     return Verdict(
         status, geometric, static, taut, s_lo, s_hi, box, tensions, margins,
-        violated, straddling, reason, out[:12].copy(), room, near, failure,
+        violated, straddling, reason, out[:nz].copy(), room, near, failure,
     )
 
 
-def _certify_combined(
-    model: Model, data: Workspace, taut: tuple[int, ...], seg: WinchSegment, s_lo: float, s_hi: float,
-    guess: np.ndarray, inflation: float, validate: bool, near_taut: float = 0.0,
-) -> Verdict:
-    """:func:`certify_configuration_fast` for n < 6 taut cables (II-E): the combined
-    system of 12 + n unknowns, compiled (:func:`_kernel_combined`); the NEAR_TAUT
-    decision of the reference (``verdict.near_taut_margins``) on its margins."""
-    t = _check_call(model, data, taut, seg, s_lo, s_hi, guess, validate)
-    m = model.n_cables
-    nz = 12 + len(taut)
-    data.certifications += 1
-    g = np.asarray(guess, dtype=np.float64)
-    g = g if len(g) == nz else np.ascontiguousarray(g[:12])
-    yprev = data.preconditioners.get(taut)
-    have_y = yprev is not None and yprev.shape == (nz, nz)
-    ynext = np.empty((nz, nz))
-    codes, out = _kernel_combined(
-        data.model_pack, seg.packed, m, t, float(s_lo), float(s_hi), g, float(inflation),
-        yprev if have_y else np.zeros((nz, nz)), have_y, ynext,
-    )
-    cl = codes.tolist()
-    if cl[C_Y_WRITTEN]:
-        _keep_preconditioner(data, taut, yprev is not None, ynext)
-    code = cl[C_FAILURE]
-    z = out[:nz].copy()
-    if code != _OK:
-        return uncertain_verdict(taut, s_lo, s_hi, Failure(code), None if code == _NEWTON_FAILED else z)
-    lay = _layout(nz, m)
-    box = _interval(out[lay.box_lo : lay.box_hi], out[lay.box_hi : lay.margins_lo])
-    margins = _interval(out[lay.margins_lo : lay.margins_hi], out[lay.margins_hi : lay.tensions_lo])
-    tensions = _interval(out[lay.tensions_lo : lay.tensions_hi], out[lay.tensions_hi : lay.beta])
-    room = float(out[lay.room])
-    geometric, static, status = _STATUS[cl[C_GEOMETRIC]], _STATUS[cl[C_STATIC]], _STATUS[cl[C_STATUS]]
-    flags = cl[C_FLAGS:]
-    violated = tuple(c for c in range(m) if flags[c] == 1)
-    straddling = tuple(c for c in range(m) if flags[c] == 2)
-    near: tuple[int, ...] = ()
-    if status == Status.UNCERTAIN and static == Status.FEASIBLE and near_taut_margins(
-        margins.lo, margins.hi, straddling, near_taut
-    ):
-        status = geometric = Status.NEAR_TAUT
-        near = straddling
-        failure = Failure.NEAR_TAUT
-        reason = near_taut_reason(near, near_taut)
-    elif status == Status.FEASIBLE:
-        failure = Failure.NONE
-        reason = ""
-    else:
-        failure = Failure.SIGNS
-        reason = signs_reason(geometric, static)
-    return Verdict(
-        status, geometric, static, taut, s_lo, s_hi, box, tensions, margins,
-        violated, straddling, reason, z, room, near, failure,
-    )
+@lru_cache(maxsize=8)
+def _no_preconditioner(nz: int) -> np.ndarray:
+    """The (nz, nz) array passed as ``yprev`` when there is none (never read)."""
+    return np.zeros((nz, nz))
 
 
 def warm_up() -> None:
-    """Compile (or load from the cache) the kernel now, on a small synthetic call."""
+    """Compile (or load from the cache) the kernel now, on small synthetic calls (6 and 5
+    cables, with and without a preconditioner: one compiled specialization)."""
     m = 8
     rng = np.random.default_rng(0)
     mpk = rng.uniform(0.1, 1.0, model_layout(m)[-1])
@@ -3474,4 +3318,4 @@ def warm_up() -> None:
     _kernel(mpk, spk, m, np.arange(6, dtype=np.int64), 0.0, 0.0, np.ones(12), 2.0, 0, y, True, y.copy(), 0.0)
     y5 = np.eye(17)
     for s_hi, have in ((0.0, False), (1e-3, True)):
-        _kernel_combined(mpk, spk, m, np.arange(5, dtype=np.int64), 0.0, s_hi, np.ones(12), 2.0, y5, have, y5.copy())
+        _kernel(mpk, spk, m, np.arange(5, dtype=np.int64), 0.0, s_hi, np.ones(12), 2.0, 0, y5, have, y5.copy(), 0.0)
