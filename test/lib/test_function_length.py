@@ -23,24 +23,9 @@ ROOTS = (REPO / "src", REPO / "tools")
 LONGEST = 80
 _REASON = re.compile(r"#\s*long:\s*\S.{8,}")  # a reason of a few words, not a bare tag
 
-# Functions another change of this issue rewrites (item 3: one kernel over the system size in
-# fastcert/certify; item 4: the typed settings of the nodes' __init__): they are theirs to split
-# or give a reason.  An entry no longer over the limit fails the test below, so the list only
-# shrinks.
-PENDING = {
-    ("src/cdpr_monitor/cdpr_monitor/fastcert.py", "_refined_margins"),
-    ("src/cdpr_monitor/cdpr_monitor/fastcert.py", "_kernel"),
-    ("src/cdpr_monitor/cdpr_monitor/fastcert.py", "_kernel_combined"),
-    ("src/cdpr_monitor/cdpr_monitor/fastcert.py", "_attach"),
-    ("src/cdpr_monitor/cdpr_monitor/fastcert.py", "_tensions_in_time"),
-    ("src/cdpr_monitor/cdpr_monitor/fastcert.py", "certify_configuration_fast"),
-    ("src/cdpr_monitor/cdpr_monitor/fastcert.py", "_solve_tensions"),
-    ("src/cdpr_monitor/cdpr_monitor/fastcert.py", "_mm"),
-    ("src/cdpr_monitor/cdpr_monitor/fastcert.py", "_krawczyk_combined"),
-    ("src/cdpr_monitor/cdpr_monitor/certify.py", "certify_configuration_reference"),
-    ("src/cdpr_monitor/cdpr_monitor/certify.py", "_refined_margins"),
-    ("src/cdpr_monitor/cdpr_monitor/nodes/winch_sim.py", "__init__"),
-}
+# Functions still to split or give a reason (an entry no longer over the limit fails the test
+# below, so the list only shrinks): none left.
+PENDING: set[tuple[str, str]] = set()
 
 
 def _has_reason(lines: list[str], node: ast.FunctionDef | ast.AsyncFunctionDef) -> bool:

@@ -383,6 +383,8 @@ def _centered_distances(
     return (d0 - matmul(gy, residual)) + matmul(matmul(g, kr.contraction), kr.box - z)
 
 
+# long: the second-order slack margins in the order of their derivation in the docstring (the
+# compiled twin follows it step by step)
 def _refined_margins(
     model: Model,
     seg: WinchSegment,
@@ -582,6 +584,8 @@ def certify_configuration(
     )
 
 
+# long: the reference certificate, the paper's steps in order (the specification the compiled
+# kernel is checked against, block for block)
 def certify_configuration_reference(
     model: Model,
     data: Data,

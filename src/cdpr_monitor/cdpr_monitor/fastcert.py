@@ -478,6 +478,8 @@ def _finish(c, sab, srb, sra, bpt, apt, g0, g1):
     return _down(c - rad), _up(c + rad)
 
 
+# long: one interval product written out per operand kind (point or interval, each side), so that
+# every entry's terms stay in interval.matmul's order (the same floats)
 @njit(cache=True)
 def _mm(alo, ahi, apt, blo, bhi, bpt, olo, ohi):
     """Enclosure of A @ B (2-D), the midpoint-radius product of interval.matmul:
@@ -1036,6 +1038,8 @@ def _newton(mdl, taut, rho, z0, yprev, have_y):
     return z, step <= 1e-11 * scale, False
 
 
+# long: _mm's product for the attachment points, unrolled without scratch arrays (point and
+# interval X); each entry's terms in _mm's order (the same floats)
 @njit(cache=True)
 def _attach(aff_lo, aff_hi, cables, xlo, xhi, xpt, exit_pts, olo, ohi, sub=True):
     """B_k(X) - A_k (k in cables; B_k(X) if not sub) into olo, ohi (len(cables), 3):
@@ -1879,6 +1883,8 @@ def _slack_rates(
     return True
 
 
+# long: certify._refined_margins step by step (compiled twin, the same floats), its twenty-odd
+# stack arrays shared by every step
 @njit(cache=True)
 def _refined_margins(
     mdl, spk, taut, slack, inflation,
@@ -2065,6 +2071,8 @@ def _cross_iv(alo, ahi, blo, bhi, olo, ohi):
         ohi[c] = _up(p_hi - q_lo)
 
 
+# long: statics.solve_tensions compiled: the wrench matrix, then Gauss or Krawczyk on the same
+# stack arrays (the same floats)
 @njit(cache=True)
 def _solve_tensions(
     mdl, taut, xlo, xhi, method, lam_lo, lam_hi
@@ -2250,6 +2258,8 @@ def _gauss_into(hlo, hhi, wlo, whi, xlo, xhi):
     return True
 
 
+# long: certify._tensions_in_time compiled: the mean-value form in time, each step on the stack
+# arrays of the previous (the same floats)
 @njit(cache=True)
 def _tensions_in_time(
     mdl, taut, inflation,
@@ -2612,8 +2622,8 @@ def _kernel(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have
     )
 
 
-# (about 140 lines: the steps of the module docstring in order, each one call; split, the
-# parts would pass the same twenty stack arrays to each other)
+# long: the steps of the module docstring in order, each one call; split, the parts would
+# pass the same twenty stack arrays to each other
 @njit(cache=True, inline="always")
 def _certify(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, have_y, ynext, near_taut, nz):
     """The whole certificate of configuration ``taut`` (1 to 6 cables) over [s_lo, s_hi], for
@@ -3191,6 +3201,8 @@ def _keep_preconditioner(data: Workspace, taut: tuple[int, ...], had: bool, ynex
     prec[taut] = ynext
 
 
+# long: the per-segment entry: argument checks, one kernel call and the Verdict built inline (each
+# helper call is paid once per certification)
 def certify_configuration_fast(
     model: Model,
     data: Workspace,
