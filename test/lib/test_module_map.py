@@ -21,7 +21,7 @@ DOC = REPO / "docs" / "architecture.md"
 #: the layers of the library (1-4); 5-6 are the nodes, 7 the tools
 LIBRARY_LAYERS = (1, 2, 3, 4)
 #: rule 3: the circles that function-level imports close (debts named in the doc), as sets of modules
-CIRCLE_DEBTS = {frozenset({"params", "caspr"}), frozenset({"forecast", "cli"})}
+CIRCLE_DEBTS = {frozenset({"params", "caspr"})}
 #: rule 4: importing these imports neither numba nor ROS
 NUMBA_FREE = ("records", "verdict", "interval", "settings", "node_params", "settingsgen", "timeline", "report",
               "winch", "joint_input")

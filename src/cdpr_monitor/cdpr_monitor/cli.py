@@ -29,9 +29,10 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .records import declared_dict, event_dict  # the JSON of track --json (re-exported)
+
 if TYPE_CHECKING:
     from .params import Case
-    from .verdict import ConfigurationChange, DeclaredStart
 
 __all__ = ["analyze_main", "build_parser", "declared_dict", "event_dict", "main"]
 
@@ -137,46 +138,6 @@ def _progress(enabled: bool, total: float) -> Callable[[float, float], None] | N
         )
 
     return show
-
-
-def event_dict(e: ConfigurationChange) -> dict[str, Any]:
-    """A configuration change as the JSON object of ``track --json`` (cables one-based)."""
-    from .analysis import changed_cables
-    from .params import configuration_label
-
-    before = tuple(int(i) + 1 for i in sorted(e.before))
-    after = tuple(int(i) + 1 for i in sorted(e.after))
-    taut, slack = changed_cables(before, after, int(e.cause), e.cable + 1 if e.cable >= 0 else 0)
-    return {
-        "t_lower": e.t_lower,
-        "t_upper": e.t_upper,
-        "from": configuration_label(e.before),
-        "to": configuration_label(e.after) if e.after else None,
-        "cause": e.cause.name,
-        "cable": e.cable + 1 if e.cable >= 0 else None,
-        "became_taut": list(taut),
-        "became_slack": list(slack),
-        "certified": e.certified,
-        "reason": e.reason,
-    }
-
-
-def declared_dict(d: DeclaredStart | None) -> dict[str, Any] | None:
-    """The check of the declared start as the JSON object of ``track --json`` (cables one-based)."""
-    from .params import configuration_label
-
-    if d is None:
-        return None
-    return {
-        "configuration": configuration_label(d.taut),
-        "t": d.t,
-        "proved": d.proved,
-        "refused": d.refused,
-        "status": d.status.name,
-        "cables": [c + 1 for c in d.cables],
-        "bounds": [list(b) for b in d.bounds],
-        "reason": d.reason,
-    }
 
 
 def _track(args: argparse.Namespace) -> int:

@@ -600,9 +600,9 @@ def _enclosure_pair(r: tuple[float, float] | None) -> list[float] | None:
 
 def forecast_dict(f: Forecast) -> dict[str, Any]:
     """The forecast as the JSON object of ``cdpr-monitor check --json`` (cables one-based; the
-    changes as ``track --json`` writes them, :func:`cdpr_monitor.cli.event_dict`)."""
-    from .cli import declared_dict, event_dict
+    changes as ``track --json`` writes them, :func:`cdpr_monitor.records.event_dict`)."""
     from .params import configuration_label
+    from .records import declared_dict, event_dict
 
     def label(c: tuple[int, ...] | None) -> str | None:
         return configuration_label(c) if c else None

@@ -31,7 +31,7 @@ from typing import TYPE_CHECKING, Any, NamedTuple
 import numpy as np
 
 from .params import configuration_label
-from .verdict import Cause, ConfigurationChange, SegmentReport, Status, bounds_time_range
+from .verdict import Cause, ConfigurationChange, DeclaredStart, SegmentReport, Status, bounds_time_range
 from .winch import bounds_from_fields
 
 if TYPE_CHECKING:
@@ -53,6 +53,8 @@ __all__ = [
     "Withdrawn",
     "change_of_event",
     "changed_cables",
+    "declared_dict",
+    "event_dict",
     "gap_state",
     "same_change",
     "same_value",
@@ -426,3 +428,38 @@ def show_value(v: Any) -> str:
     if isinstance(v, np.ndarray):
         return np.array2string(v, precision=17, separator=",", max_line_width=10_000)
     return repr(v)
+
+
+def event_dict(e: ConfigurationChange) -> dict[str, Any]:
+    """A configuration change as the JSON object of ``track --json`` (cables one-based)."""
+    before = tuple(int(i) + 1 for i in sorted(e.before))
+    after = tuple(int(i) + 1 for i in sorted(e.after))
+    taut, slack = changed_cables(before, after, int(e.cause), e.cable + 1 if e.cable >= 0 else 0)
+    return {
+        "t_lower": e.t_lower,
+        "t_upper": e.t_upper,
+        "from": configuration_label(e.before),
+        "to": configuration_label(e.after) if e.after else None,
+        "cause": e.cause.name,
+        "cable": e.cable + 1 if e.cable >= 0 else None,
+        "became_taut": list(taut),
+        "became_slack": list(slack),
+        "certified": e.certified,
+        "reason": e.reason,
+    }
+
+
+def declared_dict(d: DeclaredStart | None) -> dict[str, Any] | None:
+    """The check of the declared start as the JSON object of ``track --json`` (cables one-based)."""
+    if d is None:
+        return None
+    return {
+        "configuration": configuration_label(d.taut),
+        "t": d.t,
+        "proved": d.proved,
+        "refused": d.refused,
+        "status": d.status.name,
+        "cables": [c + 1 for c in d.cables],
+        "bounds": [list(b) for b in d.bounds],
+        "reason": d.reason,
+    }
