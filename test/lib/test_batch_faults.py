@@ -167,3 +167,15 @@ def test_a_task_that_kills_every_worker_is_a_lost_row(tmp_path: Path) -> None:
     assert lost["verdict"] is None and lost["pid"] is None
     assert [r["status"] for r in (rows[0], rows[2])] == ["ok", "ok"]
     assert (rows[0]["segments"], rows[2]["segments"]) == (20, 30)
+
+
+def test_a_worker_is_given_a_task_only_when_its_thread_is_free() -> None:
+    """The embedded cluster's scheduler queues the tasks (worker-saturation 1.0): with Dask's
+    default a one-thread worker holds two, and a task could wait behind a long one (the gated
+    task of the test above) while the other worker idles."""
+    client, cluster = batch._client(None, 2)
+    try:
+        assert client.run_on_scheduler(lambda dask_scheduler: dask_scheduler.WORKER_SATURATION) == 1.0
+    finally:
+        client.close()
+        cluster.close()

@@ -434,9 +434,13 @@ def _client(scheduler: str | None, workers: int | None) -> tuple[Any, Any]:
     # (the whole process group) stops the driver, which closes them, without a traceback from each
     ignore = threading.current_thread() is threading.main_thread()
     previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if ignore else None
+    # worker-saturation 1.0: the scheduler hands a worker its next task only when its one thread
+    # is free (Dask's default 1.1 gives a one-thread worker two, so a task can wait behind a
+    # long one while the other worker is idle)
     try:
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
-                               silence_logs=40)
+        with dask.config.set({"distributed.scheduler.worker-saturation": 1.0}):
+            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                                   silence_logs=40)
     finally:
         if ignore:
             signal.signal(signal.SIGINT, previous)
