@@ -32,7 +32,10 @@ def gated_task(task: Task) -> dict[str, Any]:
     ``<markers>/<pid>.started`` and then waits for ``<markers>/release``."""
     if task.input == GATED:
         markers = Path(task.payload["markers"])
-        (markers / f"{os.getpid()}.started").write_text(str(os.getpid()))
+        # written under another name, then renamed: a reader never sees an empty marker
+        tmp = markers / f"{os.getpid()}.writing"
+        tmp.write_text(str(os.getpid()))
+        os.replace(tmp, markers / f"{os.getpid()}.started")
         deadline = time.monotonic() + LIMIT
         while not (markers / "release").exists() and time.monotonic() < deadline:
             time.sleep(0.05)
