@@ -14,9 +14,11 @@ import os
 import signal
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
+
+import pytest
 
 from cdpr_monitor import batch
 from cdpr_monitor.batch import Task, case_files, check_task, file_fingerprint
@@ -116,6 +118,19 @@ def test_killed_worker_work_bound_and_malformed_input(tmp_path: Path) -> None:
     assert [r["status"] for r in again.rows] == [r["status"] for r in rows]
 
 
+@pytest.fixture
+def ctrl_c_raises() -> Iterator[None]:
+    """Python's own SIGINT handler for the test: a suite started in the background by a
+    non-interactive shell runs with SIGINT ignored (as a terminal's Ctrl-C never is), and a
+    Ctrl-C sent then would go unheard."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+@pytest.mark.usefixtures("ctrl_c_raises")
 def test_ctrl_c_keeps_the_rows_done_and_the_rerun_does_the_rest(tmp_path: Path) -> None:
     tasks = _inputs(tmp_path)
     markers = tmp_path / "markers"
