@@ -500,6 +500,24 @@ def _mm(alo, ahi, apt, blo, bhi, bpt, olo, ohi):
         for q in range(k):
             for j in range(p):
                 mr[q * p + j], mr[kp + q * p + j] = _mid_rad(blo[q, j], bhi[q, j])
+        if p > 1:
+            # a row's p sums side by side (the loop over the columns innermost: the vector
+            # units without reassociation; each entry's terms in the same order)
+            acc = carray(_sf(3 * p), 3 * p)
+            for i in range(n):
+                for j in range(3 * p):
+                    acc[j] = 0.0
+                for q in range(k):
+                    a = alo[i, q]
+                    aa = abs(a)
+                    for j in range(p):
+                        b = mr[q * p + j]
+                        acc[j] += a * b
+                        acc[p + j] += aa * abs(b)
+                        acc[2 * p + j] += aa * mr[kp + q * p + j]
+                for j in range(p):
+                    olo[i, j], ohi[i, j] = _finish(acc[j], acc[p + j], acc[2 * p + j], 0.0, False, True, g0, g1)
+            return
         for i in range(n):
             for j in range(p):
                 c = 0.0
@@ -538,19 +556,23 @@ def _mm(alo, ahi, apt, blo, bhi, bpt, olo, ohi):
         for q in range(k):
             buf[i * k + q], buf[nk + i * k + q] = _mid_rad(alo[i, q], ahi[i, q])
     if bpt:
+        acc = carray(_sf(3 * p), 3 * p)
         for i in range(n):
-            for j in range(p):
-                c = 0.0
-                sab = 0.0
-                sra = 0.0
-                for q in range(k):
-                    a = buf[i * k + q]
+            # the row's p sums side by side (columns innermost; each entry's terms in order)
+            for j in range(3 * p):
+                acc[j] = 0.0
+            for q in range(k):
+                a = buf[i * k + q]
+                aa = abs(a)
+                ar = buf[nk + i * k + q]
+                for j in range(p):
                     b = blo[q, j]
                     ab = abs(b)
-                    c += a * b
-                    sab += abs(a) * ab
-                    sra += buf[nk + i * k + q] * ab
-                olo[i, j], ohi[i, j] = _finish(c, sab, 0.0, sra, True, False, g0, g1)
+                    acc[j] += a * b
+                    acc[p + j] += aa * ab
+                    acc[2 * p + j] += ar * ab
+            for j in range(p):
+                olo[i, j], ohi[i, j] = _finish(acc[j], acc[p + j], 0.0, acc[2 * p + j], True, False, g0, g1)
         return
     o_mb = 2 * nk
     o_rb = o_mb + kp
@@ -561,6 +583,25 @@ def _mm(alo, ahi, apt, blo, bhi, bpt, olo, ohi):
             buf[o_mb + q * p + j] = m
             buf[o_rb + q * p + j] = r
             buf[o_wb + q * p + j] = _up(abs(m) + r)
+    if p > 1:
+        acc = carray(_sf(4 * p), 4 * p)
+        for i in range(n):
+            # the row's p sums side by side (columns innermost; each entry's terms in order)
+            for j in range(4 * p):
+                acc[j] = 0.0
+            for q in range(k):
+                a = buf[i * k + q]
+                aa = abs(a)
+                ar = buf[nk + i * k + q]
+                for j in range(p):
+                    b = buf[o_mb + q * p + j]
+                    acc[j] += a * b
+                    acc[p + j] += aa * abs(b)
+                    acc[2 * p + j] += aa * buf[o_rb + q * p + j]
+                    acc[3 * p + j] += ar * buf[o_wb + q * p + j]
+            for j in range(p):
+                olo[i, j], ohi[i, j] = _finish(acc[j], acc[p + j], acc[2 * p + j], acc[3 * p + j], False, False, g0, g1)
+        return
     for i in range(n):
         for j in range(p):
             c = 0.0
@@ -638,7 +679,8 @@ def _lu_solve_into(lu, piv, x):
 def _inverse_into(w, inv):
     """Float inverse of w (destroyed) by Gauss-Jordan with partial pivoting into inv
     (an approximation: only a preconditioner); False on an exact zero or non-finite
-    pivot / result."""
+    pivot / result.  Step k reads w in the columns k .. n - 1 only: the columns before k
+    are not updated (nothing reads them again; inv gets the same floats)."""
     n = w.shape[0]
     for i in range(n):
         for j in range(n):
@@ -655,24 +697,27 @@ def _inverse_into(w, inv):
         if not (best > 0.0 and best < _INF):
             return False
         if p != k:
-            for j in range(n):
+            for j in range(k, n):
                 t = w[k, j]
                 w[k, j] = w[p, j]
                 w[p, j] = t
+            for j in range(n):
                 t = inv[k, j]
                 inv[k, j] = inv[p, j]
                 inv[p, j] = t
         d = 1.0 / w[k, k]
-        for j in range(n):
+        for j in range(k + 1, n):
             w[k, j] *= d
+        for j in range(n):
             inv[k, j] *= d
         for i in range(n):
             if i == k:
                 continue
             f = w[i, k]
             if f != 0.0:
-                for j in range(n):
+                for j in range(k + 1, n):
                     w[i, j] -= f * w[k, j]
+                for j in range(n):
                     inv[i, j] -= f * inv[k, j]
     for i in range(n):
         for j in range(n):
@@ -1156,6 +1201,15 @@ def _distances(aff_lo, aff_hi, cables, xlo, xhi, xpt, exit_pts, dlo, dhi):
     blo = carray(_sf(k * 3), (k, 3))
     bhi = carray(_sf(k * 3), (k, 3))
     _attach(aff_lo, aff_hi, cables, xlo, xhi, xpt, exit_pts, blo, bhi)
+    return _norms(blo, bhi, dlo, dhi)
+
+
+@njit(cache=True)
+def _norms(blo, bhi, dlo, dhi):
+    """The Euclidean norms of the rows of the interval matrix [blo, bhi] (k, 3): the second
+    half of :func:`_distances`, for vectors B_k(X) - A_k that :func:`_attach` gave already
+    (the same floats); returns False if a sqrt argument is < 0."""
+    k = blo.shape[0]
     for r in range(k):
         slo = 0.0
         shi = 0.0
@@ -1251,8 +1305,10 @@ def _contraction_geometric(y, jlo, jhi, clo, chi):
     """:func:`_contraction` for the Jacobian of the geometric system: the same
     products and order, without the structural zeros of J (rigidity row (i, j) is
     zero outside the columns of points i and j), which add nothing to any sum.
-    The three columns of a point share their non-zero rows: they are summed side by
-    side (each entry's terms in the same order as in :func:`_mm`: the same floats).
+    Column by column, the twelve rows' sums side by side (the loop over the rows
+    innermost, over Y transposed: the vector units take four rows at once without
+    any reassociation; each entry's terms in the same order as in :func:`_mm`: the
+    same floats).
     """
     g = _gamma(12)
     g0 = g * (1.0 + 4 * _U)
@@ -1268,43 +1324,38 @@ def _contraction_geometric(y, jlo, jhi, clo, chi):
             mb[q, j] = m
             ab[q, j] = abs(m)
             rb[q, j] = r
+    yt = carray(_sf(12 * 12), (12, 12))
+    ya = carray(_sf(12 * 12), (12, 12))
     for i in range(12):
-        for pt in range(4):
-            j0 = 3 * pt
-            c0 = 0.0
-            c1 = 0.0
-            c2 = 0.0
-            s0 = 0.0
-            s1 = 0.0
-            s2 = 0.0
-            r0 = 0.0
-            r1 = 0.0
-            r2 = 0.0
-            for t in range(9):
-                q = _COL_ROWS[pt, t]
-                a = y[i, q]
-                aa = abs(a)
-                c0 += a * mb[q, j0]
-                c1 += a * mb[q, j0 + 1]
-                c2 += a * mb[q, j0 + 2]
-                s0 += aa * ab[q, j0]
-                s1 += aa * ab[q, j0 + 1]
-                s2 += aa * ab[q, j0 + 2]
-                r0 += aa * rb[q, j0]
-                r1 += aa * rb[q, j0 + 1]
-                r2 += aa * rb[q, j0 + 2]
-            lo, hi = _finish(c0, s0, r0, 0.0, False, True, g0, g1)
-            e = 1.0 if i == j0 else 0.0
-            clo[i, j0] = _down(e - hi)
-            chi[i, j0] = _up(e - lo)
-            lo, hi = _finish(c1, s1, r1, 0.0, False, True, g0, g1)
-            e = 1.0 if i == j0 + 1 else 0.0
-            clo[i, j0 + 1] = _down(e - hi)
-            chi[i, j0 + 1] = _up(e - lo)
-            lo, hi = _finish(c2, s2, r2, 0.0, False, True, g0, g1)
-            e = 1.0 if i == j0 + 2 else 0.0
-            clo[i, j0 + 2] = _down(e - hi)
-            chi[i, j0 + 2] = _up(e - lo)
+        for q in range(12):
+            a = y[i, q]
+            yt[q, i] = a
+            ya[q, i] = abs(a)
+    cc = carray(_sf(12), 12)
+    cs = carray(_sf(12), 12)
+    cr = carray(_sf(12), 12)
+    for j in range(12):
+        pt = j // 3
+        for i in range(12):
+            cc[i] = 0.0
+            cs[i] = 0.0
+            cr[i] = 0.0
+        for t in range(9):
+            q = _COL_ROWS[pt, t]
+            bm = mb[q, j]
+            ba = ab[q, j]
+            br = rb[q, j]
+            for i in range(12):
+                a = yt[q, i]
+                aa = ya[q, i]
+                cc[i] += a * bm
+                cs[i] += aa * ba
+                cr[i] += aa * br
+        for i in range(12):
+            lo, hi = _finish(cc[i], cs[i], cr[i], 0.0, False, True, g0, g1)
+            e = 1.0 if i == j else 0.0
+            clo[i, j] = _down(e - hi)
+            chi[i, j] = _up(e - lo)
 
 
 @njit(cache=True)
@@ -1362,8 +1413,9 @@ def _mv_point(y, vlo, vhi, olo, ohi):
 @njit(cache=True)
 def _mid_rad_pre(clo, chi, cpre):
     """Midpoint, radius and ``|mid| + rad`` (rounded up) of every entry of C into
-    cpre (3, n, k): what :func:`_mm` computes of an interval operand, once for a
-    contraction that several products reuse."""
+    cpre[0:3] (n, k): what :func:`_mm` computes of an interval operand, once for a
+    contraction that several products reuse; the midpoints and radii transposed into
+    cpre[3:5] (k, n) for :func:`_cmv_pre` (square C: cpre is (5, n, n))."""
     n, k = clo.shape
     for i in range(n):
         for j in range(k):
@@ -1371,12 +1423,17 @@ def _mid_rad_pre(clo, chi, cpre):
             cpre[0, i, j] = m
             cpre[1, i, j] = r
             cpre[2, i, j] = _up(abs(m) + r)
+            cpre[3, j, i] = m
+            cpre[4, j, i] = r
 
 
 @njit(cache=True)
 def _cmv_pre(cpre, wlo, whi, plo, phi):
     """C @ w for an interval matrix C given by :func:`_mid_rad_pre` and an interval
     vector w (n,): the general branch of :func:`_mm`, same operations and order.
+    The n rows' sums side by side (the loop over the rows innermost, over the
+    transposed midpoints and radii: the vector units take four rows at once
+    without any reassociation; each entry's terms in the order of :func:`_mm`).
     """
     n = cpre.shape[1]
     k = cpre.shape[2]
@@ -1391,48 +1448,24 @@ def _cmv_pre(cpre, wlo, whi, plo, phi):
         mb[q] = m
         rb[q] = r
         wb[q] = _up(abs(m) + r)
-    # two rows side by side (independent sums, each in the order of _mm)
-    for i in range(0, n - 1, 2):
-        c = 0.0
-        sab = 0.0
-        srb = 0.0
-        sra = 0.0
-        c2 = 0.0
-        sab2 = 0.0
-        srb2 = 0.0
-        sra2 = 0.0
-        for q in range(k):
-            b = mb[q]
-            ab = abs(b)
-            a = cpre[0, i, q]
+    c = carray(_szf(n), n)
+    sab = carray(_szf(n), n)
+    srb = carray(_szf(n), n)
+    sra = carray(_szf(n), n)
+    for q in range(k):
+        b = mb[q]
+        ab = abs(b)
+        rq = rb[q]
+        wq = wb[q]
+        for i in range(n):
+            a = cpre[3, q, i]
             aa = abs(a)
-            c += a * b
-            sab += aa * ab
-            srb += aa * rb[q]
-            sra += cpre[1, i, q] * wb[q]
-            a2 = cpre[0, i + 1, q]
-            aa2 = abs(a2)
-            c2 += a2 * b
-            sab2 += aa2 * ab
-            srb2 += aa2 * rb[q]
-            sra2 += cpre[1, i + 1, q] * wb[q]
-        plo[i], phi[i] = _finish(c, sab, srb, sra, False, False, g0, g1)
-        plo[i + 1], phi[i + 1] = _finish(c2, sab2, srb2, sra2, False, False, g0, g1)
-    if n % 2:
-        i = n - 1
-        c = 0.0
-        sab = 0.0
-        srb = 0.0
-        sra = 0.0
-        for q in range(k):
-            a = cpre[0, i, q]
-            aa = abs(a)
-            b = mb[q]
-            c += a * b
-            sab += aa * abs(b)
-            srb += aa * rb[q]
-            sra += cpre[1, i, q] * wb[q]
-        plo[i], phi[i] = _finish(c, sab, srb, sra, False, False, g0, g1)
+            c[i] += a * b
+            sab[i] += aa * ab
+            srb[i] += aa * rq
+            sra[i] += cpre[4, q, i] * wq
+    for i in range(n):
+        plo[i], phi[i] = _finish(c[i], sab[i], srb[i], sra[i], False, False, g0, g1)
 
 
 @njit(cache=True)
@@ -1449,21 +1482,30 @@ def _mm_right_pre(alo, ahi, cpre, olo, ohi):
     for i in range(n):
         for q in range(k):
             ma[i, q], ra[i, q] = _mid_rad(alo[i, q], ahi[i, q])
+    # a row's p sums side by side (the loop over the columns innermost: vector units,
+    # no reassociation; each entry's terms in the order of _mm)
+    c = carray(_sf(p), p)
+    sab = carray(_sf(p), p)
+    srb = carray(_sf(p), p)
+    sra = carray(_sf(p), p)
     for i in range(n):
         for j in range(p):
-            c = 0.0
-            sab = 0.0
-            srb = 0.0
-            sra = 0.0
-            for q in range(k):
-                a = ma[i, q]
-                aa = abs(a)
+            c[j] = 0.0
+            sab[j] = 0.0
+            srb[j] = 0.0
+            sra[j] = 0.0
+        for q in range(k):
+            a = ma[i, q]
+            aa = abs(a)
+            rq = ra[i, q]
+            for j in range(p):
                 b = cpre[0, q, j]
-                c += a * b
-                sab += aa * abs(b)
-                srb += aa * cpre[1, q, j]
-                sra += ra[i, q] * cpre[2, q, j]
-            olo[i, j], ohi[i, j] = _finish(c, sab, srb, sra, False, False, g0, g1)
+                c[j] += a * b
+                sab[j] += aa * abs(b)
+                srb[j] += aa * cpre[1, q, j]
+                sra[j] += rq * cpre[2, q, j]
+        for j in range(p):
+            olo[i, j], ohi[i, j] = _finish(c[j], sab[j], srb[j], sra[j], False, False, g0, g1)
 
 
 @njit(cache=True)
@@ -1786,7 +1828,7 @@ def _centered_margins(mdl, slack, z, y, xlo, xhi, cpre, reslo, reshi, rmlo, rmhi
     _attach(aff_lo, aff_hi, slack, xlo, xhi, False, exit_pts, dvlo, dvhi)
     dlo = carray(_sf(ns), ns)
     dhi = carray(_sf(ns), ns)
-    if not _distances(aff_lo, aff_hi, slack, xlo, xhi, False, exit_pts, dlo, dhi):
+    if not _norms(dvlo, dvhi, dlo, dhi):
         return False
     gl = carray(_szf(ns * nz), (ns, nz))
     gh = carray(_szf(ns * nz), (ns, nz))
@@ -1835,13 +1877,15 @@ def _centered_margins(mdl, slack, z, y, xlo, xhi, cpre, reslo, reshi, rmlo, rmhi
 @njit(cache=True)
 def _slack_rates(
     mdl, taut, slack, y, xlo, xhi, jlo, jhi, cpre, beta, rlo, rhi, vlo, vhi,
-    gdlo, gdhi, xdlo, xdhi, dvlo, dvhi, bdlo, bdhi, dlo, dhi, prlo, prhi,
+    gdlo, gdhi, xdlo, xdhi, dvlo, dvhi, bdlo, bdhi, dlo, dhi, prlo, prhi, have_dv, dv_ok,
 ):
     """slack_rates of certify._refined_margins for one Krawczyk result (X, Y, J, C)
     and rho, V in [rlo, rhi], [vlo, vhi]: x' from J(X) x' = 2 rho_k V_k on the taut
     rows (into xdlo, xdhi), B_j - A_j over X (dv), B_j' (bd), |A_j B_j(X)| (d),
     (B_j - A_j).B_j' (pr), and g_j' = V_j - pr / d (gd).  False if not available.
-    12 unknowns, or 12 + n for the combined system (x' then holds lambda' too)."""
+    12 unknowns, or 12 + n for the combined system (x' then holds lambda' too).
+    ``have_dv``: dv and d hold already B_j - A_j and |A_j B_j| over this X (by
+    :func:`_attach` and :func:`_norms`, whose result was ``dv_ok``), not computed again."""
     aff_lo, aff_hi, exit_pts = mdl.aff_lo, mdl.aff_hi, mdl.exit_pts
     ns = slack.size
     nz = y.shape[0]
@@ -1855,9 +1899,13 @@ def _slack_rates(
         qhi[6 + r] = hi * 2.0
     if not _linear_enclosure(y, jlo, jhi, cpre, beta, qlo, qhi, xdlo, xdhi):
         return False
-    _attach(aff_lo, aff_hi, slack, xlo, xhi, False, exit_pts, dvlo, dvhi)
-    if not _distances(aff_lo, aff_hi, slack, xlo, xhi, False, exit_pts, dlo, dhi):
-        return False
+    if have_dv:
+        if not dv_ok:
+            return False
+    else:
+        _attach(aff_lo, aff_hi, slack, xlo, xhi, False, exit_pts, dvlo, dvhi)
+        if not _norms(dvlo, dvhi, dlo, dhi):
+            return False
     alo = carray(_sf(ns * 4), (ns, 4))
     ahi = carray(_sf(ns * 4), (ns, 4))
     for r in range(ns):
@@ -1889,9 +1937,11 @@ def _slack_rates(
 def _refined_margins(
     mdl, spk, taut, slack, inflation,
     z, y, xlo, xhi, jlo, jhi, clo, chi, cpre, rlo, rhi, vlo, vhi,
-    rmlo, rmhi, vmlo, vmhi, resmlo, resmhi, s_lo, s_hi, glo, ghi,
+    rmlo, rmhi, vmlo, vmhi, resmlo, resmhi, s_lo, s_hi, glo, ghi, dvlo, dvhi, dlo, dhi, dv_ok,
 ):
     """certify._refined_margins into glo, ghi (len(slack),); False if not available.
+    dvlo, dvhi, dlo, dhi: B_j - A_j and |A_j B_j| over X_T (the slack cables', by
+    :func:`_attach` and :func:`_norms`, whose result was ``dv_ok``).
 
     (xlo .. cpre) is the Krawczyk result over T = [s_lo, s_hi] (kr_t), rho and V over T
     in [rlo, rhi], [vlo, vhi]; at the point time s_m: rho, V in [rmlo, rmhi],
@@ -1929,17 +1979,13 @@ def _refined_margins(
     gdhi = carray(_sf(ns), ns)
     xdlo = carray(_sf(nz), nz)
     xdhi = carray(_sf(nz), nz)
-    dvlo = carray(_sf(ns * 3), (ns, 3))
-    dvhi = carray(_sf(ns * 3), (ns, 3))
     bdlo = carray(_sf(ns * 3), (ns, 3))
     bdhi = carray(_sf(ns * 3), (ns, 3))
-    dlo = carray(_sf(ns), ns)
-    dhi = carray(_sf(ns), ns)
     prlo = carray(_sf(ns), ns)
     prhi = carray(_sf(ns), ns)
     if not _slack_rates(
         mdl, taut, slack, y, xlo, xhi, jlo, jhi, cpre, beta, rlo, rhi, vlo, vhi,
-        gdlo, gdhi, xdlo, xdhi, dvlo, dvhi, bdlo, bdhi, dlo, dhi, prlo, prhi,
+        gdlo, gdhi, xdlo, xdhi, dvlo, dvhi, bdlo, bdhi, dlo, dhi, prlo, prhi, True, dv_ok,
     ):
         return False
     for r in range(ns):
@@ -1968,7 +2014,7 @@ def _refined_margins(
     p1hi = carray(_sf(ns), ns)
     if not _slack_rates(
         mdl, taut, slack, y, xmlo, xmhi, jmlo, jmhi, cpre, beta, rmlo, rmhi, vmlo, vmhi,
-        g1lo, g1hi, x1lo, x1hi, w1lo, w1hi, b1lo, b1hi, d1lo, d1hi, p1lo, p1hi,
+        g1lo, g1hi, x1lo, x1hi, w1lo, w1hi, b1lo, b1hi, d1lo, d1hi, p1lo, p1hi, False, True,
     ):
         return True
     # V'(T) = (Vc - V0) exp(-s/t_a) / t_a
@@ -2075,11 +2121,13 @@ def _cross_iv(alo, ahi, blo, bhi, olo, ohi):
 # stack arrays (the same floats)
 @njit(cache=True)
 def _solve_tensions(
-    mdl, taut, xlo, xhi, method, lam_lo, lam_hi
+    mdl, taut, xlo, xhi, method, lam_lo, lam_hi, bt_lo, bt_hi, have_b
 ):
     """Enclosure of lambda solving H lambda = w for every pose of the box
     (statics.solve_tensions): method 0 is linear.gauss_elimination (the paper's
     preconditioned interval Gauss elimination), 1 linear.krawczyk_solve.
+    ``have_b``: [bt_lo, bt_hi] (6, 3) holds already B_j(X) of the taut cables
+    (:func:`_attach` without the subtraction), not computed again.
     Returns (code, pivot index, ||I - Y H||_inf bound)."""
     aff_lo, aff_hi, exit_pts, com_lo, com_hi = mdl.aff_lo, mdl.aff_hi, mdl.exit_pts, mdl.com_lo, mdl.com_hi
     wt_lo, wt_hi = mdl.wt_lo, mdl.wt_hi
@@ -2087,7 +2135,11 @@ def _solve_tensions(
     # H columns [A_j - B_j ; B_j x A_j]
     blo = carray(_sf(6 * 3), (6, 3))
     bhi = carray(_sf(6 * 3), (6, 3))
-    _attach(aff_lo, aff_hi, taut, xlo, xhi, False, exit_pts, blo, bhi, False)
+    if have_b:
+        blo[:, :] = bt_lo
+        bhi[:, :] = bt_hi
+    else:
+        _attach(aff_lo, aff_hi, taut, xlo, xhi, False, exit_pts, blo, bhi, False)
     hlo = carray(_sf(6 * 6), (6, 6))
     hhi = carray(_sf(6 * 6), (6, 6))
     bj_lo = carray(_sf(3), 3)
@@ -2286,8 +2338,9 @@ def _tensions_in_time(
         return False
     lmlo = carray(_sf(6), 6)
     lmhi = carray(_sf(6), 6)
+    unused = carray(_sf(6 * 3), (6, 3))
     st, _pivot, _beta_s = _solve_tensions(
-        mdl, taut, xmlo, xmhi, method, lmlo, lmhi
+        mdl, taut, xmlo, xmhi, method, lmlo, lmhi, unused, unused, False
     )
     if st != _ST_OK:
         return False
@@ -2536,7 +2589,10 @@ def _slack_margins(
     ns = slk.size
     dsl = carray(_sf(ns), ns)
     dsh = carray(_sf(ns), ns)
-    _distances(aff_lo, aff_hi, slk, xlo, xhi, False, exit_pts, dsl, dsh)
+    dvlo = carray(_sf(ns * 3), (ns, 3))
+    dvhi = carray(_sf(ns * 3), (ns, 3))
+    _attach(aff_lo, aff_hi, slk, xlo, xhi, False, exit_pts, dvlo, dvhi)
+    dv_ok = _norms(dvlo, dvhi, dsl, dsh)  # (_distances, its vectors kept for _refined_margins)
     gl = carray(_sf(ns), ns)
     gh = carray(_sf(ns), ns)
     any_low = False
@@ -2553,7 +2609,7 @@ def _slack_margins(
         if _refined_margins(
             mdl, spk, taut, slk, inflation,
             z, y, xlo, xhi, jlo, jhi, clo, chi, cpre, rlo, rhi, vlo, vhi,
-            rmlo, rmhi, vmlo, vmhi, resmlo, resmhi, s_lo, s_hi, ml, mh,
+            rmlo, rmhi, vmlo, vmhi, resmlo, resmhi, s_lo, s_hi, ml, mh, dvlo, dvhi, dsl, dsh, dv_ok,
         ):
             refined = 1
             for r in range(ns):
@@ -2566,14 +2622,27 @@ def _slack_margins(
 
 
 @njit(cache=True)
-def _tensions_into(mdl, taut, xlo, xhi, lam_lo, lam_hi, rlo, rhi, ten_lo, ten_hi):
+def _tensions_into(mdl, taut, xlo, xhi, lam_lo, lam_hi, rlo, rhi, ten_lo, ten_hi, bt_lo, bt_hi, have_b):
     """tau_j = lambda_j (|A_j B_j(X)| n rho_j) (rho_j alone if that intersection is
-    empty, which cannot happen for a valid segment) into ten_lo, ten_hi (by cable)."""
+    empty, which cannot happen for a valid segment) into ten_lo, ten_hi (by cable).
+    ``have_b``: [bt_lo, bt_hi] (n, 3) holds already B_j(X) (:func:`_attach` without the
+    subtraction; B_j(X) - A_j is then its last step, the same floats)."""
     aff_lo, aff_hi, exit_pts = mdl.aff_lo, mdl.aff_hi, mdl.exit_pts
     n = taut.size
     dtl = carray(_sf(n), n)
     dth = carray(_sf(n), n)
-    _distances(aff_lo, aff_hi, taut, xlo, xhi, False, exit_pts, dtl, dth)
+    if have_b:
+        dvl = carray(_sf(n * 3), (n, 3))
+        dvh = carray(_sf(n * 3), (n, 3))
+        for r in range(n):
+            k = taut[r]
+            for c in range(3):
+                e = exit_pts[k, c]
+                dvl[r, c] = _down(bt_lo[r, c] - e)
+                dvh[r, c] = _up(bt_hi[r, c] - e)
+        _norms(dvl, dvh, dtl, dth)
+    else:
+        _distances(aff_lo, aff_hi, taut, xlo, xhi, False, exit_pts, dtl, dth)
     empty = False
     for r in range(n):
         k = taut[r]
@@ -2715,7 +2784,7 @@ def _certify(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, hav
     jhi = carray(_sf(nz * nz), (nz, nz))
     clo = carray(_sf(nz * nz), (nz, nz))
     chi = carray(_sf(nz * nz), (nz, nz))
-    cpre = carray(_sf(3 * nz * nz), (3, nz, nz))
+    cpre = carray(_sf(5 * nz * nz), (5, nz, nz))
     if not _krawczyk(mdl, taut, z, y, dlo, dhi, inflation, xlo, xhi, jlo, jhi, clo, chi, cpre):
         codes[C_FAILURE] = _KRAWCZYK_FAILED
         return codes, out
@@ -2732,10 +2801,14 @@ def _certify(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, hav
         )
 
     # statics; tau_j = lambda_j (|A_j B_j(X)| n rho_j)
+    bt_lo = carray(_sf(n * 3), (n, 3))
+    bt_hi = carray(_sf(n * 3), (n, 3))
     if n == 6:
         lam_lo = carray(_sf(6), 6)
         lam_hi = carray(_sf(6), 6)
-        st, pivot, beta = _solve_tensions(mdl, taut, xlo, xhi, method, lam_lo, lam_hi)
+        # B_j(X) of the taut cables once, for the statics and the tensions
+        _attach(mdl.aff_lo, mdl.aff_hi, taut, xlo, xhi, False, mdl.exit_pts, bt_lo, bt_hi, False)
+        st, pivot, beta = _solve_tensions(mdl, taut, xlo, xhi, method, lam_lo, lam_hi, bt_lo, bt_hi, True)
         out[o_beta] = beta
         codes[C_STATICS] = st
         codes[C_PIVOT] = pivot
@@ -2752,12 +2825,12 @@ def _certify(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, hav
                 )
         if st == _ST_OK:
             static = _sign_flags(lam_lo, lam_hi, taut, flags)
-            _tensions_into(mdl, taut, xlo, xhi, lam_lo, lam_hi, rlo, rhi, ten_lo, ten_hi)
+            _tensions_into(mdl, taut, xlo, xhi, lam_lo, lam_hi, rlo, rhi, ten_lo, ten_hi, bt_lo, bt_hi, True)
         else:
             static = _UNC
     else:  # lambda from the box (II-E: no separate statics)
         static = _sign_flags(xlo[12:], xhi[12:], taut, flags)
-        _tensions_into(mdl, taut, xlo, xhi, xlo[12:], xhi[12:], rlo, rhi, ten_lo, ten_hi)
+        _tensions_into(mdl, taut, xlo, xhi, xlo[12:], xhi[12:], rlo, rhi, ten_lo, ten_hi, bt_lo, bt_hi, False)
     if geometric == _FEAS and static == _FEAS:
         status = _FEAS
     elif geometric == _UNF or static == _UNF:
