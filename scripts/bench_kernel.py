@@ -58,14 +58,16 @@ def record(duration: float) -> dict[str, list[tuple[Any, ...]]]:
     return out
 
 
-def replay(calls: list[tuple[Any, ...]], repeat: int) -> tuple[float, float, str]:
-    """(best CPU us per call, best wall us per call, SHA-256 of every output)."""
+def replay(calls: list[tuple[Any, ...]], repeat: int, model_pack: np.ndarray) -> tuple[float, float, str]:
+    """(best CPU us per call, best wall us per call, SHA-256 of every output); the model's
+    packed array is the replaying version's own (``model_pack``: its layout may differ from
+    the recording version's)."""
     kernel = fastcert._kernel
     best_cpu = best_wall = float("inf")
     digest = ""
     for r in range(repeat):
         h = hashlib.sha256()
-        args = [tuple(a.copy() if isinstance(a, np.ndarray) else a for a in c) for c in calls]
+        args = [(model_pack, *(a.copy() if isinstance(a, np.ndarray) else a for a in c[1:])) for c in calls]
         c0 = time.process_time()
         w0 = time.perf_counter()
         results = [kernel(*a) for a in args]
@@ -100,8 +102,9 @@ def main() -> int:
     with open(a.file, "rb") as f:
         rec = pickle.load(f)
     fastcert.warm_up()
+    cases = dict(RUNS)
     for name, calls in rec.items():
-        cpu, wall, digest = replay(calls, a.repeat)
+        cpu, wall, digest = replay(calls, a.repeat, fastcert.pack_model(runner.build(load_case(PARAMS / cases[name])).model))
         print(f"{name:24s} calls {len(calls):6d}  CPU {cpu:7.2f} us/call  wall {wall:7.2f} us/call  {digest[:16]}")
     return 0
 

@@ -26,7 +26,7 @@ def test_the_model_reaches_the_kernel_as_one_named_tuple() -> None:
     mdl = fastcert._unpack_model(fastcert.pack_model(model), model.n_cables)
     assert isinstance(mdl, fastcert.KernelModel)
     assert mdl._fields == ("aff_lo", "aff_hi", "aff_mid", "exit_pts", "d2_lo", "d2_hi", "d2_mid",
-                           "com_lo", "com_hi", "wt_lo", "wt_hi")
+                           "com_lo", "com_hi", "wt_lo", "wt_hi", "aff_m", "aff_r")
     assert np.array_equal(mdl.aff_lo, model.affine.lo) and np.array_equal(mdl.exit_pts, model.exit_points)
 
 

@@ -83,7 +83,11 @@ def test_model_pack_round_trip(setup: runner.Setup) -> None:
     model = setup.model
     m = model.n_cables
     parts = fastcert._unpack_model(fastcert.pack_model(model), m)
-    aff_lo, aff_hi, aff_mid, exit_pts, d2_lo, d2_hi, d2_mid, com_lo, com_hi, wt_lo, wt_hi = parts
+    aff_lo, aff_hi, aff_mid, exit_pts, d2_lo, d2_hi, d2_mid, com_lo, com_hi, wt_lo, wt_hi, aff_m, aff_r = parts
+    # the affine coefficients' midpoints and radii, as the kernel's _mid_rad gives them (enclosing)
+    ref = [fastcert._mid_rad(lo, hi) for lo, hi in zip(aff_lo.ravel(), aff_hi.ravel(), strict=True)]
+    assert np.array_equal(aff_m.ravel(), [r[0] for r in ref]) and np.array_equal(aff_r.ravel(), [r[1] for r in ref])
+    assert np.all(aff_m - aff_r <= aff_lo) and np.all(aff_hi <= aff_m + aff_r)
     assert np.array_equal(aff_lo, model.affine.lo) and np.array_equal(aff_hi, model.affine.hi)
     assert np.array_equal(aff_mid, model.affine_mid) and np.array_equal(exit_pts, model.exit_points)
     assert np.array_equal(d2_lo, model.d2.lo) and np.array_equal(d2_hi, model.d2.hi)

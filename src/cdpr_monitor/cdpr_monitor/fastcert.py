@@ -221,11 +221,12 @@ class OutLayout(NamedTuple):
     size: int
 
 
-def model_layout(m: int) -> tuple[int, int, int, int, int, int, int, int, int, int, int, int]:
+def model_layout(m: int) -> tuple[int, int, int, int, int, int, int, int, int, int, int, int, int, int]:
     """Offsets in :func:`pack_model`'s array for m cables: ``(affine lo, affine hi,
     affine mid`` ((m, 4) each, row-major)``, exit points`` ((m, 3))``, d2 lo, d2 hi,
     d2 mid`` (6 each)``, n_q lo, n_q hi`` (4 each)``, M g lo, M g hi`` (3 each)``,
-    size)``; the size is 15 m + 32."""
+    affine midpoints, affine radii`` ((m, 4) each: :func:`_mid_rad` of the affine
+    intervals, what :func:`_mm` computes of them)``, size)``; the size is 23 m + 32."""
     aff_lo = 0
     aff_hi = 4 * m
     aff_mid = 8 * m
@@ -237,7 +238,9 @@ def model_layout(m: int) -> tuple[int, int, int, int, int, int, int, int, int, i
     com_hi = com_lo + 4
     wt_lo = com_hi + 4
     wt_hi = wt_lo + 3
-    return aff_lo, aff_hi, aff_mid, exit_pts, d2_lo, d2_hi, d2_mid, com_lo, com_hi, wt_lo, wt_hi, wt_hi + 3
+    aff_m = wt_hi + 3
+    aff_r = aff_m + 4 * m
+    return aff_lo, aff_hi, aff_mid, exit_pts, d2_lo, d2_hi, d2_mid, com_lo, com_hi, wt_lo, wt_hi, aff_m, aff_r, aff_r + 4 * m
 
 
 def segment_layout(m: int) -> tuple[int, int, int, int, int]:
@@ -273,6 +276,8 @@ class KernelModel(NamedTuple):
     com_hi: np.ndarray
     wt_lo: np.ndarray
     wt_hi: np.ndarray
+    aff_m: np.ndarray
+    aff_r: np.ndarray
 
 
 _out_layout = njit(cache=True)(out_layout)
@@ -462,6 +467,13 @@ def _mid_rad(lo, hi):
     a = _up(m - lo)
     b = _up(hi - m)
     return m, (a if a > b else b)
+
+
+@njit(cache=True)
+def _mid_rad_into(lo, hi, mid, rad):
+    """:func:`_mid_rad` of every entry of [lo, hi] (1-D) into mid, rad."""
+    for i in range(lo.size):
+        mid[i], rad[i] = _mid_rad(lo[i], hi[i])
 
 
 @njit(cache=True)
@@ -1086,12 +1098,13 @@ def _newton(mdl, taut, rho, z0, yprev, have_y):
 # long: _mm's product for the attachment points, unrolled without scratch arrays (point and
 # interval X); each entry's terms in _mm's order (the same floats)
 @njit(cache=True)
-def _attach(aff_lo, aff_hi, cables, xlo, xhi, xpt, exit_pts, olo, ohi, sub=True):
+def _attach(aff_m, aff_r, cables, xlo, xhi, xpt, exit_pts, olo, ohi, sub=True):
     """B_k(X) - A_k (k in cables; B_k(X) if not sub) into olo, ohi (len(cables), 3):
     the product affine[cables] @ X.reshape(4, 3) exactly as :func:`_mm` computes it
     (midpoint-radius, k = 4), written out without scratch arrays, each midpoint and
     radius computed once where it is reused (each entry's terms in the order of
-    :func:`_mm`: the same floats)."""
+    :func:`_mm`: the same floats).  The affine coefficients come as their midpoints and
+    radii (``KernelModel.aff_m``, ``aff_r``: :func:`_mid_rad` of each, once per model)."""
     g = _gamma(4)
     g0 = g * (1.0 + 4 * _U)
     g1 = 1.0 + g + 4 * _U
@@ -1100,10 +1113,10 @@ def _attach(aff_lo, aff_hi, cables, xlo, xhi, xpt, exit_pts, olo, ohi, sub=True)
         # affine midpoints and radii computed once for its three columns
         for r in range(cables.size):
             kk = cables[r]
-            a0, ar0 = _mid_rad(aff_lo[kk, 0], aff_hi[kk, 0])
-            a1, ar1 = _mid_rad(aff_lo[kk, 1], aff_hi[kk, 1])
-            a2, ar2 = _mid_rad(aff_lo[kk, 2], aff_hi[kk, 2])
-            a3, ar3 = _mid_rad(aff_lo[kk, 3], aff_hi[kk, 3])
+            a0, ar0 = aff_m[kk, 0], aff_r[kk, 0]
+            a1, ar1 = aff_m[kk, 1], aff_r[kk, 1]
+            a2, ar2 = aff_m[kk, 2], aff_r[kk, 2]
+            a3, ar3 = aff_m[kk, 3], aff_r[kk, 3]
             aa0 = abs(a0)
             aa1 = abs(a1)
             aa2 = abs(a2)
@@ -1156,10 +1169,10 @@ def _attach(aff_lo, aff_hi, cables, xlo, xhi, xpt, exit_pts, olo, ohi, sub=True)
         xw[i] = _up(ab + rb)
     for r in range(cables.size):
         kk = cables[r]
-        a0, ar0 = _mid_rad(aff_lo[kk, 0], aff_hi[kk, 0])
-        a1, ar1 = _mid_rad(aff_lo[kk, 1], aff_hi[kk, 1])
-        a2, ar2 = _mid_rad(aff_lo[kk, 2], aff_hi[kk, 2])
-        a3, ar3 = _mid_rad(aff_lo[kk, 3], aff_hi[kk, 3])
+        a0, ar0 = aff_m[kk, 0], aff_r[kk, 0]
+        a1, ar1 = aff_m[kk, 1], aff_r[kk, 1]
+        a2, ar2 = aff_m[kk, 2], aff_r[kk, 2]
+        a3, ar3 = aff_m[kk, 3], aff_r[kk, 3]
         aa0 = abs(a0)
         aa1 = abs(a1)
         aa2 = abs(a2)
@@ -1195,12 +1208,13 @@ def _attach(aff_lo, aff_hi, cables, xlo, xhi, xpt, exit_pts, olo, ohi, sub=True)
 
 
 @njit(cache=True)
-def _distances(aff_lo, aff_hi, cables, xlo, xhi, xpt, exit_pts, dlo, dhi):
-    """|A_k B_k(X)| (distances_interval); returns False if a sqrt argument is < 0."""
+def _distances(aff_m, aff_r, cables, xlo, xhi, xpt, exit_pts, dlo, dhi):
+    """|A_k B_k(X)| (distances_interval; the affine coefficients' midpoints and radii as
+    :func:`_attach` takes them); returns False if a sqrt argument is < 0."""
     k = cables.size
     blo = carray(_sf(k * 3), (k, 3))
     bhi = carray(_sf(k * 3), (k, 3))
-    _attach(aff_lo, aff_hi, cables, xlo, xhi, xpt, exit_pts, blo, bhi)
+    _attach(aff_m, aff_r, cables, xlo, xhi, xpt, exit_pts, blo, bhi)
     return _norms(blo, bhi, dlo, dhi)
 
 
@@ -1224,9 +1238,10 @@ def _norms(blo, bhi, dlo, dhi):
 
 
 @njit(cache=True)
-def _residual_interval(mdl, taut, z, rlo, rhi, olo, ohi):
+def _residual_interval(mdl, taut, z, rlo, rhi, olo, ohi, sqlo, sqhi):
     """geometric_residual_interval at the float point z for rho in [rlo, rhi], into
-    olo[:6 + n], ohi[:6 + n] (n = len(taut))."""
+    olo[:6 + n], ohi[:6 + n] (n = len(taut)); the enclosures of |A_k B_k(z)|^2 of the taut
+    cables into sqlo, sqhi (n,), for :func:`_residual_lengths`."""
     aff_lo, aff_hi, exit_pts, d2_lo, d2_hi = mdl.aff_lo, mdl.aff_hi, mdl.exit_pts, mdl.d2_lo, mdl.d2_hi
     for r in range(6):
         i = _PI[r]
@@ -1243,7 +1258,7 @@ def _residual_interval(mdl, taut, z, rlo, rhi, olo, ohi):
     nt = taut.size
     blo = carray(_sf(nt * 3), (nt, 3))
     bhi = carray(_sf(nt * 3), (nt, 3))
-    _attach(aff_lo, aff_hi, taut, z, z, True, exit_pts, blo, bhi)
+    _attach(mdl.aff_m, mdl.aff_r, taut, z, z, True, exit_pts, blo, bhi)
     for r in range(nt):
         slo = 0.0
         shi = 0.0
@@ -1251,10 +1266,21 @@ def _residual_interval(mdl, taut, z, rlo, rhi, olo, ohi):
             qlo, qhi = _sqr(blo[r, c], bhi[r, c])
             slo = _down(slo + qlo)
             shi = _up(shi + qhi)
+        sqlo[r] = slo
+        sqhi[r] = shi
+    _residual_lengths(taut, sqlo, sqhi, rlo, rhi, olo, ohi)
+
+
+@njit(cache=True)
+def _residual_lengths(taut, sqlo, sqhi, rlo, rhi, olo, ohi):
+    """The taut cables' rows of :func:`_residual_interval` for rho in [rlo, rhi] from the
+    squared distances it gave (sqlo, sqhi): the residual at the same z for other lengths
+    without the geometry again (the same floats)."""
+    for r in range(taut.size):
         k = taut[r]
         plo, phi = _sqr(rlo[k], rhi[k])
-        olo[6 + r] = _down(slo - phi)
-        ohi[6 + r] = _up(shi - plo)
+        olo[6 + r] = _down(sqlo[r] - phi)
+        ohi[6 + r] = _up(sqhi[r] - plo)
 
 
 @njit(cache=True)
@@ -1277,7 +1303,7 @@ def _jacobian_interval(mdl, taut, xlo, xhi, jlo, jhi):
     nt = taut.size
     blo = carray(_sf(nt * 3), (nt, 3))
     bhi = carray(_sf(nt * 3), (nt, 3))
-    _attach(aff_lo, aff_hi, taut, xlo, xhi, False, exit_pts, blo, bhi)
+    _attach(mdl.aff_m, mdl.aff_r, taut, xlo, xhi, False, exit_pts, blo, bhi)
     for r in range(nt):
         k = taut[r]
         for q in range(4):
@@ -1825,7 +1851,7 @@ def _centered_margins(mdl, slack, z, y, xlo, xhi, cpre, reslo, reshi, rmlo, rmhi
     nz = z.size
     dvlo = carray(_sf(ns * 3), (ns, 3))
     dvhi = carray(_sf(ns * 3), (ns, 3))
-    _attach(aff_lo, aff_hi, slack, xlo, xhi, False, exit_pts, dvlo, dvhi)
+    _attach(mdl.aff_m, mdl.aff_r, slack, xlo, xhi, False, exit_pts, dvlo, dvhi)
     dlo = carray(_sf(ns), ns)
     dhi = carray(_sf(ns), ns)
     if not _norms(dvlo, dvhi, dlo, dhi):
@@ -1844,7 +1870,7 @@ def _centered_margins(mdl, slack, z, y, xlo, xhi, cpre, reslo, reshi, rmlo, rmhi
                 gh[r, 3 * q + c] = hi
     d0lo = carray(_sf(ns), ns)
     d0hi = carray(_sf(ns), ns)
-    if not _distances(aff_lo, aff_hi, slack, z, z, True, exit_pts, d0lo, d0hi):
+    if not _distances(mdl.aff_m, mdl.aff_r, slack, z, z, True, exit_pts, d0lo, d0hi):
         return False
     gylo = carray(_sf(ns * nz), (ns, nz))
     gyhi = carray(_sf(ns * nz), (ns, nz))
@@ -1903,7 +1929,7 @@ def _slack_rates(
         if not dv_ok:
             return False
     else:
-        _attach(aff_lo, aff_hi, slack, xlo, xhi, False, exit_pts, dvlo, dvhi)
+        _attach(mdl.aff_m, mdl.aff_r, slack, xlo, xhi, False, exit_pts, dvlo, dvhi)
         if not _norms(dvlo, dvhi, dlo, dhi):
             return False
     alo = carray(_sf(ns * 4), (ns, 4))
@@ -2139,7 +2165,7 @@ def _solve_tensions(
         blo[:, :] = bt_lo
         bhi[:, :] = bt_hi
     else:
-        _attach(aff_lo, aff_hi, taut, xlo, xhi, False, exit_pts, blo, bhi, False)
+        _attach(mdl.aff_m, mdl.aff_r, taut, xlo, xhi, False, exit_pts, blo, bhi, False)
     hlo = carray(_sf(6 * 6), (6, 6))
     hhi = carray(_sf(6 * 6), (6, 6))
     bj_lo = carray(_sf(3), 3)
@@ -2234,7 +2260,7 @@ def _wrench_into(mdl, taut, xlo, xhi, hlo, hhi):
     aff_lo, aff_hi, exit_pts = mdl.aff_lo, mdl.aff_hi, mdl.exit_pts
     blo = carray(_sf(6 * 3), (6, 3))
     bhi = carray(_sf(6 * 3), (6, 3))
-    _attach(aff_lo, aff_hi, taut, xlo, xhi, False, exit_pts, blo, bhi, False)
+    _attach(mdl.aff_m, mdl.aff_r, taut, xlo, xhi, False, exit_pts, blo, bhi, False)
     bj_lo = carray(_sf(3), 3)
     bj_hi = carray(_sf(3), 3)
     a = carray(_sf(3), 3)
@@ -2508,7 +2534,7 @@ def _sign_flags(lo, hi, cables, flags):
 @njit(cache=True)
 def _unpack_model(mpk, m):
     """The :class:`KernelModel` of :func:`pack_model`'s array (views, :func:`model_layout`)."""
-    a_lo, a_hi, a_mid, e, d_lo, d_hi, d_mid, c_lo, c_hi, w_lo, w_hi, size = _model_layout(m)
+    a_lo, a_hi, a_mid, e, d_lo, d_hi, d_mid, c_lo, c_hi, w_lo, w_hi, a_m, a_r, size = _model_layout(m)
     aff_lo = mpk[a_lo : a_lo + 4 * m].reshape((m, 4))
     aff_hi = mpk[a_hi : a_hi + 4 * m].reshape((m, 4))
     aff_mid = mpk[a_mid : a_mid + 4 * m].reshape((m, 4))
@@ -2519,8 +2545,10 @@ def _unpack_model(mpk, m):
     com_lo = mpk[c_lo : c_lo + 4]
     com_hi = mpk[c_hi : c_hi + 4]
     wt_lo = mpk[w_lo : w_lo + 3]
-    wt_hi = mpk[w_hi : size]
-    return KernelModel(aff_lo, aff_hi, aff_mid, exit_pts, d2_lo, d2_hi, d2_mid, com_lo, com_hi, wt_lo, wt_hi)
+    wt_hi = mpk[w_hi : a_m]
+    aff_m = mpk[a_m : a_r].reshape((m, 4))
+    aff_r = mpk[a_r : size].reshape((m, 4))
+    return KernelModel(aff_lo, aff_hi, aff_mid, exit_pts, d2_lo, d2_hi, d2_mid, com_lo, com_hi, wt_lo, wt_hi, aff_m, aff_r)
 
 
 @njit(cache=True)
@@ -2591,7 +2619,7 @@ def _slack_margins(
     dsh = carray(_sf(ns), ns)
     dvlo = carray(_sf(ns * 3), (ns, 3))
     dvhi = carray(_sf(ns * 3), (ns, 3))
-    _attach(aff_lo, aff_hi, slk, xlo, xhi, False, exit_pts, dvlo, dvhi)
+    _attach(mdl.aff_m, mdl.aff_r, slk, xlo, xhi, False, exit_pts, dvlo, dvhi)
     dv_ok = _norms(dvlo, dvhi, dsl, dsh)  # (_distances, its vectors kept for _refined_margins)
     gl = carray(_sf(ns), ns)
     gh = carray(_sf(ns), ns)
@@ -2642,7 +2670,7 @@ def _tensions_into(mdl, taut, xlo, xhi, lam_lo, lam_hi, rlo, rhi, ten_lo, ten_hi
                 dvh[r, c] = _up(bt_hi[r, c] - e)
         _norms(dvl, dvh, dtl, dth)
     else:
-        _distances(aff_lo, aff_hi, taut, xlo, xhi, False, exit_pts, dtl, dth)
+        _distances(mdl.aff_m, mdl.aff_r, taut, xlo, xhi, False, exit_pts, dtl, dth)
     empty = False
     for r in range(n):
         k = taut[r]
@@ -2753,7 +2781,9 @@ def _certify(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, hav
     # Krawczyk
     reslo = carray(_sf(nz), nz)
     reshi = carray(_sf(nz), nz)
-    _system_residual_interval(mdl, taut, z, rlo, rhi, reslo, reshi)
+    sqlo = carray(_sf(n), n)
+    sqhi = carray(_sf(n), n)
+    _system_residual_interval(mdl, taut, z, rlo, rhi, reslo, reshi, sqlo, sqhi)
     jz = carray(_sf(nz * nz), (nz, nz))
     _system_jacobian_float_into(mdl, taut, z, jz)
     y = carray(_sf(nz * nz), (nz, nz))
@@ -2775,7 +2805,11 @@ def _certify(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, hav
     _winch_enclosure(spk, m, s_m, s_m, rmlo, rmhi, vmlo, vmhi)
     resmlo = carray(_sf(nz), nz)
     resmhi = carray(_sf(nz), nz)
-    _system_residual_interval(mdl, taut, z, rmlo, rmhi, resmlo, resmhi)
+    # the same z: only the cable rows depend on rho (the rigidity and statics rows copied)
+    for i in range(nz):
+        resmlo[i] = reslo[i]
+        resmhi[i] = reshi[i]
+    _residual_lengths(taut, sqlo, sqhi, rmlo, rmhi, resmlo, resmhi)
     if s_hi > s_lo:
         _mean_value_in_time(y, taut, rlo, rhi, vlo, vhi, resmlo, resmhi, s_lo, s_hi, dlo, dhi)
     xlo = carray(_sf(nz), nz)
@@ -2807,7 +2841,7 @@ def _certify(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, hav
         lam_lo = carray(_sf(6), 6)
         lam_hi = carray(_sf(6), 6)
         # B_j(X) of the taut cables once, for the statics and the tensions
-        _attach(mdl.aff_lo, mdl.aff_hi, taut, xlo, xhi, False, mdl.exit_pts, bt_lo, bt_hi, False)
+        _attach(mdl.aff_m, mdl.aff_r, taut, xlo, xhi, False, mdl.exit_pts, bt_lo, bt_hi, False)
         st, pivot, beta = _solve_tensions(mdl, taut, xlo, xhi, method, lam_lo, lam_hi, bt_lo, bt_hi, True)
         out[o_beta] = beta
         codes[C_STATICS] = st
@@ -3036,7 +3070,7 @@ def _statics_residual_interval(mdl, taut, z, olo, ohi):
     n = taut.size
     blo = carray(_sf(n * 3), (n, 3))
     bhi = carray(_sf(n * 3), (n, 3))
-    _attach(aff_lo, aff_hi, taut, z, z, True, exit_pts, blo, bhi, False)
+    _attach(mdl.aff_m, mdl.aff_r, taut, z, z, True, exit_pts, blo, bhi, False)
     cl = carray(_sf(3), 3)
     ch = carray(_sf(3), 3)
     _com_interval(mdl, z, z, cl, ch)
@@ -3067,11 +3101,11 @@ def _statics_residual_interval(mdl, taut, z, olo, ohi):
 
 
 @njit(cache=True, inline="always")
-def _system_residual_interval(mdl, taut, z, rlo, rhi, olo, ohi):
+def _system_residual_interval(mdl, taut, z, rlo, rhi, olo, ohi, sqlo, sqhi):
     """The system's residual at the float point z for rho in [rlo, rhi] into olo, ohi (nz,):
     geometric_residual_interval, and for n < 6 statics.combined_residual_interval's
-    statics rows."""
-    _residual_interval(mdl, taut, z, rlo, rhi, olo, ohi)
+    statics rows; sqlo, sqhi as :func:`_residual_interval`."""
+    _residual_interval(mdl, taut, z, rlo, rhi, olo, ohi, sqlo, sqhi)
     if taut.size < 6:
         _statics_residual_interval(mdl, taut, z, olo, ohi)
 
@@ -3131,7 +3165,7 @@ def _statics_jacobian_interval(mdl, taut, zlo, zhi, jlo, jhi):
                 jhi[9 + n + row, 3 * q + col] = -slo
     blo = carray(_sf(n * 3), (n, 3))
     bhi = carray(_sf(n * 3), (n, 3))
-    _attach(aff_lo, aff_hi, taut, zlo, zhi, False, exit_pts, blo, bhi, False)
+    _attach(mdl.aff_m, mdl.aff_r, taut, zlo, zhi, False, exit_pts, blo, bhi, False)
     a = carray(_sf(3), 3)
     crlo = carray(_sf(3), 3)
     crhi = carray(_sf(3), 3)
@@ -3165,7 +3199,7 @@ def pack_model(model: Model) -> np.ndarray:
     """The model's constants as one float64 array in :func:`model_layout`
     (what :class:`~cdpr_monitor.workspace.Data` keeps for the kernel)."""
     m = model.n_cables
-    a_lo, a_hi, a_mid, e, d_lo, d_hi, d_mid, c_lo, c_hi, w_lo, w_hi, size = model_layout(m)
+    a_lo, a_hi, a_mid, e, d_lo, d_hi, d_mid, c_lo, c_hi, w_lo, w_hi, a_m, a_r, size = model_layout(m)
     pack = np.empty(size, dtype=np.float64)
     pack[a_lo:a_hi] = model.affine.lo.ravel()
     pack[a_hi:a_mid] = model.affine.hi.ravel()
@@ -3180,7 +3214,8 @@ def pack_model(model: Model) -> np.ndarray:
     # enclosure [-2**-1074, 2**-1074] of it would only bring subnormal arithmetic)
     zero_g = np.asarray(model.gravity) == 0.0
     pack[w_lo:w_hi] = np.where(zero_g, 0.0, model.weight.lo)
-    pack[w_hi:size] = np.where(zero_g, 0.0, model.weight.hi)
+    pack[w_hi:a_m] = np.where(zero_g, 0.0, model.weight.hi)
+    _mid_rad_into(pack[a_lo:a_hi], pack[a_hi:a_mid], pack[a_m:a_r], pack[a_r:size])
     return pack  # writable, as the kernel was compiled for (do not modify it)
 
 
