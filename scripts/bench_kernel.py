@@ -86,6 +86,7 @@ def replay(calls: list[tuple[Any, ...]], repeat: int, model_pack: np.ndarray) ->
 
 
 def main() -> int:
+    """Record or replay (the module docstring)."""
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("action", choices=("record", "replay"))
     p.add_argument("file", help="the recording (pickle)")
@@ -104,7 +105,8 @@ def main() -> int:
     fastcert.warm_up()
     cases = dict(RUNS)
     for name, calls in rec.items():
-        cpu, wall, digest = replay(calls, a.repeat, fastcert.pack_model(runner.build(load_case(PARAMS / cases[name])).model))
+        pack = fastcert.pack_model(runner.build(load_case(PARAMS / cases[name])).model)
+        cpu, wall, digest = replay(calls, a.repeat, pack)
         print(f"{name:24s} calls {len(calls):6d}  CPU {cpu:7.2f} us/call  wall {wall:7.2f} us/call  {digest[:16]}")
     return 0
 

@@ -85,7 +85,11 @@ Rounding (identical rigour to :mod:`cdpr_monitor.interval`)
 * matrix products use the midpoint-radius form with Rump's ``gamma_k`` bound,
   the very formulas of :func:`cdpr_monitor.interval.matmul` (valid for any
   summation order and with or without FMA), except that the underflow term
-  ``k * 2**-1074`` is replaced by the larger normal number ``2**-1022``;
+  ``k * 2**-1074`` is replaced by the larger normal number ``2**-1022``.  The hot
+  products (``I - Y J``, ``C w``, ``A C``, :func:`_mm` with several columns)
+  run the loop over independent rows or columns innermost, so that the vector units
+  take four entries at once; each entry's sum keeps its order (no reassociation), so
+  the floats are those of the scalar loops (``test/lib/test_fastcert_products.py``);
 * sums of a few interval terms are accumulated term by term with outward
   rounding (rigorous; the reference uses a ``gamma_k`` bound instead);
 * the exponential's argument is halved until ``|r| <= 1/2`` by a loop (exact),
@@ -240,7 +244,8 @@ def model_layout(m: int) -> tuple[int, int, int, int, int, int, int, int, int, i
     wt_hi = wt_lo + 3
     aff_m = wt_hi + 3
     aff_r = aff_m + 4 * m
-    return aff_lo, aff_hi, aff_mid, exit_pts, d2_lo, d2_hi, d2_mid, com_lo, com_hi, wt_lo, wt_hi, aff_m, aff_r, aff_r + 4 * m
+    size = aff_r + 4 * m
+    return aff_lo, aff_hi, aff_mid, exit_pts, d2_lo, d2_hi, d2_mid, com_lo, com_hi, wt_lo, wt_hi, aff_m, aff_r, size
 
 
 def segment_layout(m: int) -> tuple[int, int, int, int, int]:
@@ -1242,7 +1247,7 @@ def _residual_interval(mdl, taut, z, rlo, rhi, olo, ohi, sqlo, sqhi):
     """geometric_residual_interval at the float point z for rho in [rlo, rhi], into
     olo[:6 + n], ohi[:6 + n] (n = len(taut)); the enclosures of |A_k B_k(z)|^2 of the taut
     cables into sqlo, sqhi (n,), for :func:`_residual_lengths`."""
-    aff_lo, aff_hi, exit_pts, d2_lo, d2_hi = mdl.aff_lo, mdl.aff_hi, mdl.exit_pts, mdl.d2_lo, mdl.d2_hi
+    exit_pts, d2_lo, d2_hi = mdl.exit_pts, mdl.d2_lo, mdl.d2_hi
     for r in range(6):
         i = _PI[r]
         j = _PJ[r]
@@ -2155,7 +2160,7 @@ def _solve_tensions(
     ``have_b``: [bt_lo, bt_hi] (6, 3) holds already B_j(X) of the taut cables
     (:func:`_attach` without the subtraction), not computed again.
     Returns (code, pivot index, ||I - Y H||_inf bound)."""
-    aff_lo, aff_hi, exit_pts, com_lo, com_hi = mdl.aff_lo, mdl.aff_hi, mdl.exit_pts, mdl.com_lo, mdl.com_hi
+    exit_pts, com_lo, com_hi = mdl.exit_pts, mdl.com_lo, mdl.com_hi
     wt_lo, wt_hi = mdl.wt_lo, mdl.wt_hi
     n = 6
     # H columns [A_j - B_j ; B_j x A_j]
@@ -2257,7 +2262,7 @@ def _solve_tensions(
 def _wrench_into(mdl, taut, xlo, xhi, hlo, hhi):
     """H (6, 6) over the box of unknowns, columns [A_j - B_j ; B_j x A_j], into hlo, hhi
     (the same operations as :func:`_solve_tensions`)."""
-    aff_lo, aff_hi, exit_pts = mdl.aff_lo, mdl.aff_hi, mdl.exit_pts
+    exit_pts = mdl.exit_pts
     blo = carray(_sf(6 * 3), (6, 3))
     bhi = carray(_sf(6 * 3), (6, 3))
     _attach(mdl.aff_m, mdl.aff_r, taut, xlo, xhi, False, exit_pts, blo, bhi, False)
@@ -2548,7 +2553,9 @@ def _unpack_model(mpk, m):
     wt_hi = mpk[w_hi : a_m]
     aff_m = mpk[a_m : a_r].reshape((m, 4))
     aff_r = mpk[a_r : size].reshape((m, 4))
-    return KernelModel(aff_lo, aff_hi, aff_mid, exit_pts, d2_lo, d2_hi, d2_mid, com_lo, com_hi, wt_lo, wt_hi, aff_m, aff_r)
+    return KernelModel(
+        aff_lo, aff_hi, aff_mid, exit_pts, d2_lo, d2_hi, d2_mid, com_lo, com_hi, wt_lo, wt_hi, aff_m, aff_r
+    )
 
 
 @njit(cache=True)
@@ -2613,7 +2620,7 @@ def _slack_margins(
     ones (:func:`_refined_margins`) when a naive lower bound is <= 0, into mar_lo,
     mar_hi (indexed by cable), sign flags as :func:`_sign_flags`.  Returns (1 if the
     refined margins were used else 0, the geometric status)."""
-    aff_lo, aff_hi, exit_pts = mdl.aff_lo, mdl.aff_hi, mdl.exit_pts
+    exit_pts = mdl.exit_pts
     ns = slk.size
     dsl = carray(_sf(ns), ns)
     dsh = carray(_sf(ns), ns)
@@ -2655,7 +2662,7 @@ def _tensions_into(mdl, taut, xlo, xhi, lam_lo, lam_hi, rlo, rhi, ten_lo, ten_hi
     empty, which cannot happen for a valid segment) into ten_lo, ten_hi (by cable).
     ``have_b``: [bt_lo, bt_hi] (n, 3) holds already B_j(X) (:func:`_attach` without the
     subtraction; B_j(X) - A_j is then its last step, the same floats)."""
-    aff_lo, aff_hi, exit_pts = mdl.aff_lo, mdl.aff_hi, mdl.exit_pts
+    exit_pts = mdl.exit_pts
     n = taut.size
     dtl = carray(_sf(n), n)
     dth = carray(_sf(n), n)
@@ -3066,7 +3073,7 @@ def _com_interval(mdl, xlo, xhi, clo, chi):
 def _statics_residual_interval(mdl, taut, z, olo, ohi):
     """H(x) lambda - w(x) at the float point z = (x, lambda) (affine coefficients and
     mass are intervals) into olo[6 + n:], ohi[6 + n:]."""
-    aff_lo, aff_hi, exit_pts, wt_lo, wt_hi = mdl.aff_lo, mdl.aff_hi, mdl.exit_pts, mdl.wt_lo, mdl.wt_hi
+    exit_pts, wt_lo, wt_hi = mdl.exit_pts, mdl.wt_lo, mdl.wt_hi
     n = taut.size
     blo = carray(_sf(n * 3), (n, 3))
     bhi = carray(_sf(n * 3), (n, 3))
