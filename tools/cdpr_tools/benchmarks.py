@@ -235,18 +235,21 @@ CERTIFIER = "import sys; from cdpr_monitor.nodes.certifier import main; sys.exit
 # (raw, like hz; RELIABLE + KEEP_LAST(100): a reliable reader the writer must serve); prints its count
 EXTRA_SUBSCRIBER = """
 import sys, rclpy
+from rclpy.executors import ExternalShutdownException
 from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy
 from cdpr_msgs.msg import CableState
-rclpy.init(args=sys.argv)
-node = rclpy.create_node("extra_cable_state_subscriber")
 n = [0]
 def on(_data):
     n[0] += 1
-node.create_subscription(CableState, "cable_state", on, QoSProfile(
-    history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE), raw=True)
+# everything from init on inside the try: the SIGINT that ends the run may come as soon as the
+# subscription is matched, before spin() is entered (a loaded machine)
 try:
+    rclpy.init(args=sys.argv)
+    node = rclpy.create_node("extra_cable_state_subscriber")
+    node.create_subscription(CableState, "cable_state", on, QoSProfile(
+        history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE), raw=True)
     rclpy.spin(node)
-except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
+except (KeyboardInterrupt, ExternalShutdownException):
     pass
 print(f"extra subscriber: {n[0]} CableStates", flush=True)
 """
