@@ -844,6 +844,15 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
             res["suite_processes"] = runs[0]
             if len(runs) > 1:
                 res["suite_processes_runs"] = runs
+        if args.node_cpu:
+            from .node_cpu import node_cpu
+
+            res["node_cpu"] = []
+            for output in [o for o in args.node_cpu_output.split(",") if o]:
+                say(f"CPU per node, one process per node, output {output}: {args.node_cpu_duration:g} s at rate 1")
+                res["node_cpu"].append(node_cpu(args.node_cpu_duration, output, catch_up=min(args.catch_up, 20.0),
+                                                extra_subscriber=args.extra_subscriber,
+                                                thread_priority=args.thread_priority))
         if not args.suite_only:
             say(f"recorder load: {args.load_seconds:g} s")
             res["recorder_load"] = recorder_load(args.load_seconds)
@@ -895,7 +904,7 @@ def table_rows(res: dict[str, Any]) -> list[tuple[str, str, str]]:
     o = res.get("offline")
     if o is not None:
         _offline_rows(o, row)
-    for part_rows in (_suite_rows, _suite_runs_rows, _recorder_rows, _five_cable_rows, _scaling_rows,
+    for part_rows in (_suite_rows, _suite_runs_rows, _node_cpu_rows, _recorder_rows, _five_cable_rows, _scaling_rows,
                       _rest_rows, _measured_rows):
         part_rows(res, row)
     return rows
@@ -957,6 +966,16 @@ def _suite_runs_rows(res: dict[str, Any], row: _Row) -> None:
         row(part, "p99 <= 10 ms: runs (of the undisturbed runs)",
             f"{sum(r['e2e_latency_p99_ms'] <= 10.0 for r in runs)} of {len(runs)} "
             f"({sum(r['e2e_latency_p99_ms'] <= 10.0 for r in quiet)} of {len(quiet)})")
+
+
+def _node_cpu_rows(res: dict[str, Any], row: _Row) -> None:
+    """(j) the CPU of every node per segment, one process per node (:mod:`cdpr_tools.node_cpu`)."""
+    if res.get("node_cpu"):
+        from .node_cpu import rows
+
+        for r in res["node_cpu"]:
+            for part, what, value in rows(r):
+                row(part, what, value)
 
 
 def _recorder_rows(res: dict[str, Any], row: _Row) -> None:
@@ -1126,6 +1145,10 @@ def commands(res: dict[str, Any]) -> list[str]:
                    + (f" -p thread_priority:={tp}" if tp is not None else "")
                    + ", cdpr-run recorder as processes; WinchSim + probe in the benchmark process, a machine "
                    "watch (1 ms sleeper) in its own (cdpr_tools.benchmarks.suite(processes=True))")
+    if res.get("node_cpu"):
+        from .node_cpu import command
+
+        out += [command(r["output"], r["simulated_seconds"]) for r in res["node_cpu"]]
     if "recorder_load" in res:
         out.append(res["recorder_load"]["command"] + f"  + publisher loop {a['load_seconds']:g} s "
                    "(cdpr_tools.benchmarks.recorder_load)")
@@ -1157,6 +1180,12 @@ def build_parser() -> argparse.ArgumentParser:
                    "the normal scheduler)")
     p.add_argument("--catch-up", type=float, default=120.0,
                    help="wall s to wait for the certifier after the winch finished (default 120)")
+    p.add_argument("--node-cpu", action="store_true",
+                   help="(j): the CPU of every node per segment at 1 kHz, one process per node (winch_sim, "
+                   "joint_input with output standard, certifier, recorder; cdpr_tools.node_cpu)")
+    p.add_argument("--node-cpu-duration", type=float, default=5.0, help="(j): simulated s per run (default 5)")
+    p.add_argument("--node-cpu-output", default="winch_state,standard",
+                   help="(j): winch_sim's output, one run each (default winch_state,standard)")
     p.add_argument("--load-seconds", type=float, default=3.0, help="recorder load test, s (default 3)")
     p.add_argument("--no-warm-up", dest="warm_up", action="store_false",
                    help="skip the discarded 0.01 s runs that fill the numba cache first")
