@@ -222,7 +222,7 @@ def node_cpu(duration: float = 5.0, output: str = "winch_state", rate: float = 1
         # the certifier's counts (its last /diagnostics), then everything stopped
         heard = probe.counts.get("/diagnostics", 0)
         _wait_until(lambda: probe.counts.get("/diagnostics", 0) > heard, 5.0)
-        diag = next((d for d in reversed(probe.diagnostics) if "worker_scheduling" in d), {})
+        diag: dict[str, str] = next((d for d in reversed(probe.diagnostics) if "worker_scheduling" in d), {})
         notes = run.close()
         in_bag = _bag_counts(run.bag)
     finally:
