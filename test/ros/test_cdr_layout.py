@@ -26,8 +26,8 @@ from typing import Any, NamedTuple
 import numpy as np
 import pytest
 from builtin_interfaces.msg import Time
-from geometry_msgs.msg import PoseStamped
-from rclpy.serialization import deserialize_message
+from geometry_msgs.msg import Point, PoseStamped
+from rclpy.serialization import deserialize_message, serialize_message
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
@@ -328,3 +328,80 @@ def test_reference_serializer_is_rclpy_s_where_rclpy_is_exact() -> None:
         m.near_taut_cables = array.array("B", [rng.randrange(0, 256) for _ in range(rng.randrange(0, 3))])
         m.near_taut_tolerance = rng.uniform(-1, 1)
         assert deserialize_message(reference_cdr("cdpr_msgs/CableState", m), CableState) == m
+
+
+def _random_marker(rng: random.Random) -> Any:
+    from std_msgs.msg import ColorRGBA
+    from visualization_msgs.msg import Marker, UVCoordinate
+
+    m = Marker()
+    m.header.stamp = Time(sec=rng.randrange(0, 2**31), nanosec=rng.randrange(0, 10**9))
+    m.header.frame_id, m.ns, m.text, m.mesh_resource = _text(rng), _text(rng), _text(rng), _text(rng)
+    m.id, m.type, m.action = rng.randrange(-2**31, 2**31), rng.randrange(0, 13), rng.choice((0, 2, 3))
+    p, o = m.pose.position, m.pose.orientation
+    p.x, p.y, p.z, o.x, o.y, o.z, o.w = _floats(rng, 7).tolist()
+    m.scale.x, m.scale.y, m.scale.z = _floats(rng, 3).tolist()
+    m.color = ColorRGBA(r=rng.random(), g=rng.random(), b=rng.random(), a=rng.random())
+    m.lifetime.sec, m.lifetime.nanosec = rng.randrange(0, 100), rng.randrange(0, 10**9)
+    m.frame_locked = rng.random() < 0.5
+    m.points = [Point(x=x, y=y, z=z) for x, y, z in _floats(rng, 3 * rng.randrange(0, 4)).reshape(-1, 3).tolist()]
+    m.colors = [ColorRGBA(r=rng.random(), a=rng.random()) for _ in range(rng.randrange(0, 3))]
+    m.texture_resource = _text(rng)
+    m.texture.header.frame_id, m.texture.format = _text(rng), _text(rng)
+    m.texture.data = [rng.randrange(0, 256) for _ in range(rng.randrange(0, 7))]
+    m.uv_coordinates = [UVCoordinate(u=rng.random(), v=rng.random()) for _ in range(rng.randrange(0, 3))]
+    m.mesh_file.filename = _text(rng)
+    m.mesh_file.data = [rng.randrange(0, 256) for _ in range(rng.randrange(0, 5))]
+    m.mesh_use_embedded_materials = rng.random() < 0.5
+    return m
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_marker_array_writer(seed: int) -> None:
+    """MarkerArrayCdr (cable_markers) against the .msg layout (every Marker field: strings of
+    random length, points, colours, texture, uv coordinates, mesh file) and rclpy's deserializer,
+    once built and after the numbers it packs in place changed."""
+    from visualization_msgs.msg import MarkerArray
+
+    rng = random.Random(seed)
+    msg = MarkerArray(markers=[_random_marker(rng) for _ in range(rng.randrange(0, 4))])
+    writer = cdr.MarkerArrayCdr(msg)
+    for _ in range(3):
+        raw = writer.serialize(msg)
+        assert raw == reference_cdr("visualization_msgs/MarkerArray", msg)
+        # float32 fields (colours, uv) come back rounded: as from rclpy's own serialization
+        assert deserialize_message(raw, MarkerArray) == deserialize_message(serialize_message(msg), MarkerArray)
+        for m in msg.markers:  # what an update changes: stamps, poses, colours, points
+            m.header.stamp = Time(sec=rng.randrange(0, 2**31), nanosec=rng.randrange(0, 10**9))
+            p, o = m.pose.position, m.pose.orientation
+            p.x, p.y, p.z, o.x, o.y, o.z, o.w = _floats(rng, 7).tolist()
+            m.color.r, m.color.b = rng.random(), rng.random()
+            for q in m.points:
+                q.x, q.y, q.z = _floats(rng, 3).tolist()
+    if msg.markers:
+        msg.markers[0].points = [*msg.markers[0].points, Point()]
+        with pytest.raises(ValueError, match="points"):
+            writer.serialize(msg)
+
+
+def test_cable_markers_bytes_are_the_message(reports: tuple[Any, list[SegmentReport]]) -> None:
+    """CableMarkers.serialize (what the certifier publishes) is the serialized MarkerArray of
+    CableMarkers.update for the same segment, pose and certified flag."""
+    from visualization_msgs.msg import MarkerArray
+
+    from cdpr_monitor.nodes.markers import CableMarkers
+    from cdpr_monitor.pose_summary import BoxSummarizer
+
+    model, reps = reports
+    rng = random.Random(5)
+    markers, boxes = CableMarkers(model), BoxSummarizer(model)
+    for rep in reps:
+        if rep.verdict is None or rep.verdict.box is None:
+            continue
+        mid = boxes.summary(rep.verdict.box).mid
+        certified = rng.random() < 0.7
+        rep = rep._replace(taut=tuple(sorted(rng.sample(range(model.n_cables), 6))), status=rng.choice(list(Status)))
+        raw = markers.serialize(rep, np.array(mid.position), mid.rotation_matrix(), certified)
+        msg = markers.update(rep, np.array(mid.position), mid.rotation_matrix(), certified)
+        assert raw == reference_cdr("visualization_msgs/MarkerArray", msg)
+        assert deserialize_message(raw, MarkerArray) == deserialize_message(serialize_message(msg), MarkerArray)

@@ -92,14 +92,24 @@ class BoxSummarizer:
         self._o_rad = tuple(orad.tolist())
         self._o_mid = tuple(model.origin_affine_mid.tolist())  # what pose_from_unknowns uses
         self._rot_map = tuple(tuple(row) for row in model.rotation_map.tolist())
+        self._mid = np.empty(12)  # summary()'s work arrays (one summarizer per thread)
+        self._d = np.empty((2, 12))
 
     def summary(self, box: Any) -> BoxSummary:
         """Of the first 12 entries of ``box`` (a 5-cable verdict's box carries the multipliers
         of its combined system after them)."""
         lo, hi = box.lo[:12], box.hi[:12]
-        # box.mid_rad() (the same floats; np.clip costs more than the rest together)
-        mid = np.minimum(np.maximum(0.5 * (lo + hi), lo), hi)
-        rad = np.maximum(np.nextafter(mid - lo, math.inf), np.nextafter(hi - mid, math.inf))
+        # box.mid_rad() (the same floats; np.clip costs more than the rest together), into the
+        # summarizer's own arrays (no temporaries: a third of the cost of these numpy calls)
+        mid, d = self._mid, self._d
+        np.add(lo, hi, out=mid)
+        np.multiply(mid, 0.5, out=mid)
+        np.maximum(mid, lo, out=mid)
+        np.minimum(mid, hi, out=mid)
+        np.subtract(mid, lo, out=d[0])
+        np.subtract(hi, mid, out=d[1])
+        np.nextafter(d, math.inf, out=d)
+        rad = np.maximum(d[0], d[1])  # a new array: the summary keeps it
         x = mid.tolist()
         r = rad.tolist()
         return BoxSummary(self.mid_pose(x), self.position_half_width(x, r), rad)

@@ -41,6 +41,7 @@ class CableStateBuilder:
         self._zeros12 = np.zeros(12, dtype=np.float64)
         self._labels: dict[tuple[int, ...], array.array[int]] = {}
         self._cdr_labels: dict[tuple[int, ...], bytes] = {}
+        self._layouts: dict[tuple[Any, ...], _StateLayout] = {}
 
     def _taut_array(self, taut: tuple[int, ...]) -> array.array[int]:
         got = self._labels.get(taut)
@@ -89,17 +90,21 @@ class CableStateBuilder:
 
     def serialize(self, report: SegmentReport) -> tuple[bytes, MidPose | None]:
         """The serialized CableState of ``report`` (the bytes ``serialize_message`` gives of
-        :meth:`build`'s message, written directly) and the mid pose of its box (or None)."""
+        :meth:`build`'s message, written directly) and the mid pose of its box (or None).
+
+        One ``Struct.pack`` of the numbers with the constant parts of the message's layout,
+        compiled once per reason, configuration, array sizes and near-taut cables
+        (:func:`_state_layout`; at most :data:`MAX_LAYOUTS` kept)."""
         f = state_of_report(report, self.n_cables)
         v = report.verdict
-        taut = self._cdr_label(f.taut, f.configuration)
-        out = _cdr_header(*_stamp_ns(f.t_start), _FRAME_CDR)
-        _align(out, 8)
-        out += _SEQ_TIMES_STATUS.pack(f.sequence, f.t_start, f.t_end, f.bounds_t_start, f.bounds_t_end, f.status)
-        _align(out, 4)
-        out += _cdr_string(f.reason)
-        _align(out, 4)
-        out += taut  # uint8[] taut_cables and the configuration string
+        tl, th, ml, mh = f.tension_lo.tolist(), f.tension_hi.tolist(), f.margin_lo.tolist(), f.margin_hi.tolist()
+        key = (f.reason, f.taut, len(tl), len(th), len(ml), len(mh), f.near_taut)
+        lay = self._layouts.get(key)
+        if lay is None:
+            if len(self._layouts) >= MAX_LAYOUTS:
+                self._layouts.clear()
+            lay = self._layouts[key] = _state_layout(f.reason, self._cdr_label(f.taut, f.configuration),
+                                                     (len(tl), len(th), len(ml), len(mh)), f.near_taut)
         mid = None
         if v is not None and v.box is not None:
             box = self.boxes.summary(v.box)
@@ -107,18 +112,12 @@ class CableStateBuilder:
             fields = (*mid.position, *mid.quaternion, *box.position_half_width, *box.half_width.tolist())
         else:
             fields = _NO_BOX
-        _align(out, 8)
-        out += _POSE_BOXES.pack(*fields)
-        _cdr_doubles(out, f.tension_lo.tolist())
-        _cdr_doubles(out, f.tension_hi.tolist())
-        _cdr_doubles(out, f.margin_lo.tolist())
-        _cdr_doubles(out, f.margin_hi.tolist())
-        _align(out, 4)
-        out += _U32.pack(f.subdivisions)
-        _cdr_bytes(out, bytes(f.near_taut))
-        _align(out, 8)
-        out += _F64.pack(f.near_taut_tolerance)
-        return bytes(out), mid
+        a0, a1, a2, a3 = lay.arrays
+        sec, nanosec = _stamp_ns(f.t_start)
+        data = lay.struct.pack(_CDR_HEAD, sec, nanosec, lay.frame, f.sequence, f.t_start, f.t_end, f.bounds_t_start,
+                               f.bounds_t_end, f.status, lay.label, *fields, a0, *tl, a1, *th, a2, *ml, a3, *mh,
+                               lay.near, f.subdivisions, lay.tail, f.near_taut_tolerance)
+        return data, mid
 
     def _cdr_label(self, taut: tuple[int, ...], text: str) -> bytes:
         """The serialized ``taut_cables`` (one-based ``taut``) + ``configuration`` (``text``):
@@ -179,9 +178,13 @@ def _align(out: bytearray, n: int) -> None:
 _FRAME_CDR = _cdr_string(FRAME)
 
 
-def _stamp_ns(t: float) -> tuple[int, int]:
+def stamp_ns(t: float) -> tuple[int, int]:
+    """(sec, nanosec) of the header stamp of time ``t`` (s), as ``messages.stamp``."""
     ns = max(0, math.floor(t * 1e9 + 0.5))  # as stamp()
     return ns // 1_000_000_000, ns % 1_000_000_000
+
+
+_stamp_ns = stamp_ns
 
 
 def pose_stamped_cdr(t: float, mid: MidPose) -> bytes:
@@ -190,6 +193,64 @@ def pose_stamped_cdr(t: float, mid: MidPose) -> bytes:
     _align(out, 8)
     out += _POSE7.pack(*mid.position, *mid.quaternion)
     return bytes(out)
+
+
+class _StateLayout(NamedTuple):
+    """A precompiled CableState layout: everything between the numbers, for one ``reason``,
+    configuration, array sizes and near-taut cables (:func:`_state_layout`): the message is one
+    ``Struct.pack`` of the numbers and these constant byte strings (padding included)."""
+
+    struct: struct.Struct
+    frame: bytes  # encapsulation ... padding before the uint64 sequence (after the stamp)
+    label: bytes  # padding, reason, taut_cables, configuration, padding before the pose
+    arrays: tuple[bytes, bytes, bytes, bytes]  # per float64[]: padding, count, padding
+    near: bytes  # padding before subdivisions
+    tail: bytes  # near_taut_cables (padding, count, bytes), padding before near_taut_tolerance
+
+
+def _pad(at: int, n: int) -> bytes:
+    """Zero bytes that align body offset ``at`` (bytes after the encapsulation) to ``n``."""
+    return b"\x00" * (-at % n)
+
+
+def _state_layout(reason: str, label: bytes, sizes: tuple[int, int, int, int],
+                  near_taut: tuple[int, ...]) -> _StateLayout:
+    """The layout of a CableState with these variable-size fields (``label``: the serialized
+    ``taut_cables`` and ``configuration``, :meth:`CableStateBuilder._cdr_label`), by the rules of
+    "CDR out" (the body offset ``at`` is counted from the byte after the encapsulation)."""
+    fmt = ["<"]
+    at = 8  # stamp (int32 sec, uint32 nanosec)
+    frame = _FRAME_CDR + _pad(8 + len(_FRAME_CDR), 8)
+    at += len(frame)
+    fmt += ["4siI", f"{len(frame)}s", "Q4dB"]
+    at += 41
+    text = _pad(at, 4) + _cdr_string(reason)
+    text += _pad(at + len(text), 4) + label
+    text += _pad(at + len(text), 8)
+    at += len(text)
+    fmt += [f"{len(text)}s", "22d"]
+    at += 22 * 8
+    arrays = []
+    for n in sizes:
+        head = _pad(at, 4) + _U32.pack(n)
+        if n:
+            head += _pad(at + len(head), 8)
+        arrays.append(head)
+        at += len(head) + 8 * n
+        fmt += [f"{len(head)}s", f"{n}d"]
+    near = _pad(at, 4)
+    at += len(near) + 4
+    fmt += [f"{len(near)}s", "I"]
+    tail = _pad(at, 4) + _U32.pack(len(near_taut)) + bytes(near_taut)
+    tail += _pad(at + len(tail), 8)
+    fmt += [f"{len(tail)}s", "d"]
+    return _StateLayout(struct.Struct("".join(fmt)), frame, text, (arrays[0], arrays[1], arrays[2], arrays[3]),
+                        near, tail)
+
+
+#: CableState layouts a builder keeps (one per reason, configuration, sizes; a stream whose
+#: reasons keep changing recompiles, about 10 us each)
+MAX_LAYOUTS = 256
 
 
 def _cdr_doubles(out: bytearray, values: list[float]) -> None:
@@ -284,6 +345,122 @@ class WinchCdr:
         sec, nanosec = _stamp_ns(t)
         return (self._joints(sec, nanosec, list(position), list(velocity)),
                 _CDR_HEAD + _STAMP.pack(sec, nanosec))
+
+
+# --------------------------------------------------------------------------- MarkerArray
+
+_3I = struct.Struct("<3i")
+_3D = struct.Struct("<3d")
+_4F = struct.Struct("<4f")
+_2F = struct.Struct("<2f")
+_BOOL = struct.Struct("<?")
+
+
+class _Body:
+    """A serialized message being written (see "CDR out"): each value aligned to its size
+    relative to the byte after the encapsulation; :meth:`put` returns where the value went."""
+
+    def __init__(self) -> None:
+        self.out = bytearray(_CDR_HEAD)
+
+    def put(self, s: struct.Struct, *values: Any, align: int) -> int:
+        _align(self.out, align)
+        at = len(self.out)
+        self.out += s.pack(*values)
+        return at
+
+    def string(self, text: str) -> None:
+        _align(self.out, 4)
+        self.out += _cdr_string(text)
+
+    def octets(self, data: Any) -> None:
+        self.put(_U32, len(data), align=4)
+        self.out += bytes(data)
+
+    def header(self, header: Any) -> int:
+        at = self.put(_STAMP, header.stamp.sec, header.stamp.nanosec, align=4)
+        self.string(header.frame_id)
+        return at
+
+
+class _MarkerPlaces(NamedTuple):
+    """Where the numbers of one Marker that change from one publication to the next are in the
+    serialized MarkerArray: its header stamp, pose, colour and each point."""
+
+    stamp: int
+    pose: int
+    color: int
+    points: tuple[int, ...]
+
+
+def _marker(body: _Body, m: Any) -> _MarkerPlaces:
+    """visualization_msgs/Marker ``m`` written into ``body`` (every field, in the .msg order)."""
+    stamp = body.header(m.header)
+    body.string(m.ns)
+    body.put(_3I, m.id, m.type, m.action, align=4)
+    p, o = m.pose.position, m.pose.orientation
+    pose = body.put(_POSE7, p.x, p.y, p.z, o.x, o.y, o.z, o.w, align=8)
+    body.put(_3D, m.scale.x, m.scale.y, m.scale.z, align=8)
+    c = m.color
+    color = body.put(_4F, c.r, c.g, c.b, c.a, align=4)
+    body.put(_STAMP, m.lifetime.sec, m.lifetime.nanosec, align=4)
+    body.put(_BOOL, m.frame_locked, align=1)
+    body.put(_U32, len(m.points), align=4)
+    points = tuple(body.put(_3D, q.x, q.y, q.z, align=8) for q in m.points)
+    body.put(_U32, len(m.colors), align=4)
+    for c in m.colors:
+        body.put(_4F, c.r, c.g, c.b, c.a, align=4)
+    body.string(m.texture_resource)
+    body.header(m.texture.header)
+    body.string(m.texture.format)
+    body.octets(m.texture.data)
+    body.put(_U32, len(m.uv_coordinates), align=4)
+    for uv in m.uv_coordinates:
+        body.put(_2F, uv.u, uv.v, align=4)
+    body.string(m.text)
+    body.string(m.mesh_resource)
+    body.string(m.mesh_file.filename)
+    body.octets(m.mesh_file.data)
+    body.put(_BOOL, m.mesh_use_embedded_materials, align=1)
+    return _MarkerPlaces(stamp, pose, color, points)
+
+
+class MarkerArrayCdr:
+    """The serialized visualization_msgs/MarkerArray of one MarkerArray object that a caller
+    updates in place (the certifier's ``cable_markers``): written in full once, from ``msg``
+    as it is when this is built; then :meth:`serialize` packs only the numbers that may change
+    (each marker's header stamp, pose, colour and points) into a copy of those bytes.  What
+    else the markers hold (how many, their points, strings, ids, types, scales) must stay as it
+    was: :meth:`serialize` refuses (ValueError) a message whose marker or point counts changed.
+    rclpy's conversion and serialization of the 9 markers of the CoGiRo case cost about 0.3 ms
+    per publication."""
+
+    def __init__(self, msg: Any) -> None:
+        body = _Body()
+        body.put(_U32, len(msg.markers), align=4)
+        self.places = tuple(_marker(body, m) for m in msg.markers)
+        self.template = bytes(body.out)
+
+    def serialize(self, msg: Any) -> bytes:
+        """The serialized ``msg`` (the MarkerArray this was built from, updated since)."""
+        out = bytearray(self.template)
+        markers = msg.markers
+        if len(markers) != len(self.places):
+            raise ValueError(f"MarkerArrayCdr: {len(markers)} markers, built for {len(self.places)}")
+        pack3, pose7, color4, stamp2 = _3D.pack_into, _POSE7.pack_into, _4F.pack_into, _STAMP.pack_into
+        for m, at in zip(markers, self.places):
+            st = m.header.stamp
+            stamp2(out, at.stamp, st.sec, st.nanosec)
+            p, o = m.pose.position, m.pose.orientation
+            pose7(out, at.pose, p.x, p.y, p.z, o.x, o.y, o.z, o.w)
+            c = m.color
+            color4(out, at.color, c.r, c.g, c.b, c.a)
+            points = m.points
+            if len(points) != len(at.points):
+                raise ValueError(f"MarkerArrayCdr: marker {m.id} has {len(points)} points, built for {len(at.points)}")
+            for q, where in zip(points, at.points):
+                pack3(out, where, q.x, q.y, q.z)
+        return bytes(out)
 
 
 _EMPTY_D: array.array[float] = array.array("d")

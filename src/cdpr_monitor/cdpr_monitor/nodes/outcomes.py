@@ -166,8 +166,8 @@ class SegmentOutcomes:
                 out.count_published(topics.TOPIC_POSE)
         if rep.sequence % out.params.markers_every == 0 and self.last_pose is not None:
             last = self.last_pose
-            out.marker_pub.publish(self._markers.update(rep, np.array(last.position), last.rotation_matrix(),
-                                                        certified=mid is not None))
+            out.marker_pub.publish(self._markers.serialize(rep, np.array(last.position), last.rotation_matrix(),
+                                                           certified=mid is not None))
             out.count_published(topics.TOPIC_MARKERS)
 
     def _publish_state(self, msg: Any) -> None:
