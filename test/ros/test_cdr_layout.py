@@ -405,3 +405,28 @@ def test_cable_markers_bytes_are_the_message(reports: tuple[Any, list[SegmentRep
         msg = markers.update(rep, np.array(mid.position), mid.rotation_matrix(), certified)
         assert raw == reference_cdr("visualization_msgs/MarkerArray", msg)
         assert deserialize_message(raw, MarkerArray) == deserialize_message(serialize_message(msg), MarkerArray)
+
+
+def test_winch_state_reader_known_layout_is_checked_before_use() -> None:
+    """The reader keeps the last WinchState layout: a message of the same size whose frame_id
+    length or array counts differ (so every later field moves) is read by its own layout."""
+    base = WinchSegment(sequence=3, start=0.5, duration=0.001, time_constant=0.005, length=np.full(4, 2.0),
+                        velocity=np.zeros(4), commanded=np.ones(4))
+    for frame, n_err in (("world", 0), ("worl", 0), ("worldxxxx", 0), ("w", 1)):
+        seg = base if not n_err else base.with_bounds(np.full(4, 1e-6), np.full(4, 1e-6), 0.0)
+        w = messages.winch_state_msg(seg, 5)
+        w.header.frame_id = frame
+        for data in (reference_cdr("cdpr_msgs/WinchState", w), cdr.WinchCdr(5, ["a"] * 4).messages(seg)[0]):
+            got = cdr.winch_state_from_cdr(data)
+            assert got is not None
+            assert np.array_equal(got[0].packed, messages.segment_from_msg(deserialize_message(data, WinchState)).packed)
+    # same size, other counts: 2 cables of frame "w" + 16 bytes ... against the last layout
+    a = messages.winch_state_msg(base, 5)
+    b = messages.winch_state_msg(dataclasses.replace(base, length=np.full(2, 3.0), velocity=np.zeros(2),
+                                                     commanded=np.ones(2)), 5)
+    b.header.frame_id = "w" * (len(a.header.frame_id) + 48)  # 6 doubles fewer, 48 bytes more of frame_id
+    da, db = reference_cdr("cdpr_msgs/WinchState", a), reference_cdr("cdpr_msgs/WinchState", b)
+    assert len(da) == len(db)
+    for data, msg in ((da, a), (db, b), (da, a)):
+        got = cdr.winch_state_from_cdr(data)
+        assert got is not None and np.array_equal(got[0].length, np.asarray(msg.length))

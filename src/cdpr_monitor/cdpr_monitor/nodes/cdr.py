@@ -149,8 +149,6 @@ class CableStateBuilder:
 _CDR_HEAD = b"\x00\x01\x00\x00"
 _STAMP = struct.Struct("<iI")
 _U32 = struct.Struct("<I")
-_SEQ_TIMES_STATUS = struct.Struct("<Q4dB")
-_POSE_BOXES = struct.Struct("<22d")  # Pose (7), Vector3 (3), float64[12]
 _F64 = struct.Struct("<d")
 _POSE7 = struct.Struct("<7d")
 
@@ -259,12 +257,6 @@ def _cdr_doubles(out: bytearray, values: list[float]) -> None:
     if values:  # an empty sequence has no alignment after its count (as on the wire)
         _align(out, 8)
         out += struct.pack(f"<{len(values)}d", *values)
-
-
-def _cdr_bytes(out: bytearray, values: bytes) -> None:
-    _align(out, 4)
-    out += _U32.pack(len(values))
-    out += values
 
 
 _SEQ_3D = struct.Struct("<Q3d")
@@ -507,6 +499,7 @@ class _WinchStateLayout(NamedTuple):
     # commanded_velocity, length_error, velocity_error
     time_constant_bounds: int  # float64 actuator_time_constant_min, _max
     last_segment: int | None  # bool last_segment (None: absent, a publisher built before it)
+    count_places: tuple[int, ...] = ()  # uint32 counts of the five arrays
 
 
 def _winch_state_layout(data: bytes | bytearray | memoryview) -> _WinchStateLayout | None:
@@ -527,6 +520,7 @@ def _winch_state_layout(data: bytes | bytearray | memoryview) -> _WinchStateLayo
     head = 4 + off
     off += 32
     arrays = []
+    places: list[int] = []
     for k in range(5):
         if k == 3:
             off += -off % 4
@@ -536,6 +530,7 @@ def _winch_state_layout(data: bytes | bytearray | memoryview) -> _WinchStateLayo
         off += -off % 4
         if off + 4 > size:
             return None
+        places.append(4 + off)
         (count,) = struct.unpack_from(endian + "I", data, 4 + off)
         off += 4
         if count:
@@ -549,7 +544,46 @@ def _winch_state_layout(data: bytes | bytearray | memoryview) -> _WinchStateLayo
         return None
     bounds = 4 + off
     off += 16
-    return _WinchStateLayout(endian, head, tuple(arrays), bounds, 4 + off if off < size else None)
+    return _WinchStateLayout(endian, head, tuple(arrays), bounds, 4 + off if off < size else None, tuple(places))
+
+
+class _KnownLayout(NamedTuple):
+    """A WinchState layout seen before, and what identifies it: the message size, the
+    encapsulation byte, and the frame_id length and the five array counts as ``check`` reads
+    them (every offset of a layout follows from these, in order)."""
+
+    size: int
+    endian: int
+    check: struct.Struct
+    expect: tuple[int, ...]
+    layout: _WinchStateLayout
+
+
+def _known(data: bytes | bytearray | memoryview, layout: _WinchStateLayout) -> _KnownLayout:
+    """The :class:`_KnownLayout` of ``layout``, read from ``data``."""
+    fmt, at = layout.endian, 0
+    for place in (12, *layout.count_places):  # the frame_id's length, then the array counts
+        fmt += f"{place - at}xI"
+        at = place + 4
+    check = struct.Struct(fmt)
+    return _KnownLayout(len(data), data[1], check, check.unpack_from(data), layout)
+
+
+#: the WinchState layout of the last message read (a stream keeps one): replaced at once, as a whole
+_last_layout: list[_KnownLayout | None] = [None]
+
+
+def _layout_of(data: bytes | bytearray | memoryview) -> _WinchStateLayout | None:
+    """:func:`_winch_state_layout`, or the last one if ``data`` has it (its size, encapsulation,
+    frame_id length and array counts): one ``unpack_from`` instead of the walk."""
+    known = _last_layout[0]
+    if known is not None and len(data) == known.size and data[1] == known.endian and data[0] == 0 \
+            and known.check.unpack_from(data) == known.expect:
+        return known.layout
+    layout = _winch_state_layout(data)
+    if layout is not None:
+        _last_layout[0] = _known(data, layout)
+    return layout
 
 
 def winch_state_from_cdr(data: bytes | bytearray | memoryview) -> tuple[WinchSegment, bool] | None:
@@ -563,7 +597,7 @@ def winch_state_from_cdr(data: bytes | bytearray | memoryview) -> tuple[WinchSeg
     the certifier's largest cost after the tracker and the publications).  ``last_segment`` is
     False in the WinchStates of publishers built before it was added (see
     :func:`_winch_state_layout`)."""
-    layout = _winch_state_layout(data)
+    layout = _layout_of(data)
     if layout is None or any(count == 0 for _, count in layout.arrays[:3]):
         return None
     seq, start, duration, t_a = struct.unpack_from(layout.endian + "Q3d", data, layout.head)
