@@ -83,7 +83,12 @@ CHANGE_FIELDS = ("t_lower", "t_upper", "before", "after", "cause", "cable", "cer
                  "became_slack")
 
 
+_FLOAT64 = np.dtype(np.float64)
+
+
 def _floats(a: Any) -> np.ndarray:
+    if type(a) is np.ndarray and a.ndim == 1 and a.dtype == _FLOAT64:  # the common case, without a call
+        return a
     return np.asarray(a, dtype=np.float64).reshape(-1)
 
 
@@ -96,10 +101,14 @@ def value_name(table: dict[int, str], value: int) -> str:
     return table.get(int(value), f"#{int(value)}")
 
 
+_STATUS_OF: dict[int, Status] = {int(s): s for s in Status}
+
+
 def _status(value: Any) -> Status | int:
     """The :class:`Status` of a message's value (a value it has not: the int)."""
     v = int(value)
-    return Status(v) if v in STATUS_NAMES and v != WITHDRAWN else v
+    got = _STATUS_OF.get(v)
+    return got if got is not None else v
 
 
 def _cause(value: Any) -> Cause | int:
@@ -381,8 +390,20 @@ def state_of_report(rep: SegmentReport, n: int) -> State:
     near_taut = v is not None and rep.status == Status.NEAR_TAUT
     near = tuple(int(i) + 1 for i in sorted(v.near_taut)) if near_taut and v is not None else ()
     tol = float(rep.near_taut_tolerance) if near_taut else 0.0
-    return State(int(rep.sequence), float(rep.t_start), float(rep.t_end), _status(rep.status), rep.reason, taut,
-                 label, tl, th, ml, mh, int(rep.subdivisions), *bounds, near, tol)
+    return _state(int(rep.sequence), float(rep.t_start), float(rep.t_end), _status(rep.status), rep.reason, taut,
+                  label, tl, th, ml, mh, int(rep.subdivisions), *bounds, near, tol)
+
+
+_STATE_NAMES = tuple(f.name for f in dataclasses.fields(State))
+
+
+def _state(*values: Any) -> State:
+    """``State(*values)`` (every field, in order) with the instance dict written directly: the
+    generated frozen ``__init__`` sets each of the 17 fields through ``object.__setattr__``
+    (about 3 us per CableState); frozen afterwards as usual."""
+    st = object.__new__(State)
+    st.__dict__.update(zip(_STATE_NAMES, values))
+    return st
 
 
 def change_of_event(ev: ConfigurationChange, n: int) -> Change:
