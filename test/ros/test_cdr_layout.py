@@ -419,7 +419,8 @@ def test_winch_state_reader_known_layout_is_checked_before_use() -> None:
         for data in (reference_cdr("cdpr_msgs/WinchState", w), cdr.WinchCdr(5, ["a"] * 4).messages(seg)[0]):
             got = cdr.winch_state_from_cdr(data)
             assert got is not None
-            assert np.array_equal(got[0].packed, messages.segment_from_msg(deserialize_message(data, WinchState)).packed)
+            want = messages.segment_from_msg(deserialize_message(data, WinchState))
+            assert np.array_equal(got[0].packed, want.packed)
     # same size, other counts: 2 cables of frame "w" + 16 bytes ... against the last layout
     a = messages.winch_state_msg(base, 5)
     b = messages.winch_state_msg(dataclasses.replace(base, length=np.full(2, 3.0), velocity=np.zeros(2),
