@@ -241,6 +241,10 @@ class StreamMonitor:
         self._last_start = 0.0  # start of the last accepted segment, s
         self._regressions: deque[int] = deque()  # `received` counts at which the sequence went back
         self._end_state = np.empty(3 * self.n_cables + 1)  # discontinuity(): the previous model end
+        # packed.tolist() of the last segment validated and of the previous accepted one (each
+        # with its segment: the floats are read once per segment, not once per rule)
+        self._floats: tuple[WinchSegment | None, list[float]] = (None, [])
+        self._previous_floats: tuple[WinchSegment | None, list[float]] = (None, [])
 
     # -- the one segment validator --------------------------------------------------------------
     def validate(self, seg: WinchSegment) -> str:
@@ -257,6 +261,7 @@ class StreamMonitor:
         # values cost more than the comparisons
         n = self.n_cables
         packed = seg.packed.tolist()
+        self._floats = (seg, packed)
         lo, hi = self.plausibility.length_range
         length = packed[:n]
         if min(length) <= lo or max(length) > hi:
@@ -299,8 +304,8 @@ class StreamMonitor:
         end_state = self._end_state
         state_at(previous.packed, n, dt, end_state)
         model_end = end_state.tolist()
-        now = seg.packed.tolist()
-        rho = previous.packed[:n].tolist()
+        now = self._floats[1] if self._floats[0] is seg else seg.packed.tolist()
+        rho = (self._previous_floats[1] if self._previous_floats[0] is previous else previous.packed.tolist())[:n]
         models = (model_end[:n], model_end[n:2 * n])
         values = (now[:n], now[n:2 * n])
         diffs = [[abs(a - b) for a, b in zip(value, model)] for value, model in zip(values, models)]
@@ -393,6 +398,7 @@ class StreamMonitor:
         self.last_end = seg.end
         self._last_start = seg.start
         self._previous = seg
+        self._previous_floats = self._floats
         return Decision(True, order.reacquire, False, order.missing, order.gap_times, tuple(order.faults))
 
     def _bad_data(self, seg: WinchSegment, k: int, why: str) -> Decision:

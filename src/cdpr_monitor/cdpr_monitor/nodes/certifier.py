@@ -129,7 +129,9 @@ def warm_kernel(case: Any = None, logger: Any = None) -> tuple[float, int]:
     t0 = time.monotonic()
     warm = runner.build(case)
     seg = warm.controller.next_segment()
-    warm.tracker.process(seg)
+    rep = warm.tracker.process(seg)
+    if rep.verdict is not None and rep.verdict.box is not None:  # the compiled box summary of the CableStates
+        common.BoxSummarizer(warm.model).summary(rep.verdict.box)
     # the fewer-than-six-cable kernel (II-E, a 5-cable configuration), through the tracker's
     # own call: else the first 5-cable configuration of a live run compiles it (about 15-40 s)
     taut = warm.tracker.taut
