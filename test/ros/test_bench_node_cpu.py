@@ -35,6 +35,7 @@ def _fake(output: str) -> dict:
     return {"output": output, "simulated_seconds": 5.0, "rate": 1.0, "window_segments": 4000,
             "window_wall_seconds": 4.0, "cpu_us_per_segment": nodes, "certifier_worker_us_per_segment": 250.0,
             "observers_cpu_us_per_segment": {"extra subscriber": 30.0}, "suite_cores": 0.45, "all_cores": 0.48,
+            "suite_cores_window": 0.44,
             "segments_per_second": 1000.0, "unaccounted": 0, "winch_states_in_bag": 5000,
             "cable_states_received": 5000, "machine_late_wakeups": 0, "machine_worst_wakeup_ms": 0.0,
             "machine_stall_steal_ms": 0.0, "load_average": 1.5}
@@ -44,7 +45,8 @@ def test_rows_give_every_node_in_the_suite_order_and_the_cores() -> None:
     rows = {what: value for _, what, value in node_cpu.rows(_fake("standard"))}
     assert rows["CPU us per segment: winch_sim / joint_input / certifier / recorder"] == (
         "40 / 50 / 300 / 60 (certifier worker thread 250)")
-    assert rows["suite (the nodes) / with the observers (extra subscriber)"] == "0.45 / 0.48 cores"
+    assert rows["suite at 1 kHz (the nodes' CPU per segment x 1000/s); measured over the window: the nodes / "
+                "with the observers (extra subscriber)"] == "0.45 cores; 0.44 / 0.48 cores"
     res = {"scaling": [], "lengths": [], "node_cpu": [_fake("winch_state"), _fake("standard")]}
     parts = {p for p, _, _ in benchmarks.table_rows(res)}
     assert any("(j)" in p and "output winch_state" in p for p in parts)

@@ -97,7 +97,7 @@ class _Run:
         self.closed = False
 
     def start(self, output: str, duration: float, rate: float, extra_subscriber: bool,
-              thread_priority: int | None) -> None:
+              thread_priority: int | None, certifier_params: Sequence[str] = ()) -> None:
         """The node processes, the probe (spun in a thread), the winch last, the machine watch."""
         import rclpy
         from rclpy.context import Context
@@ -106,6 +106,7 @@ class _Run:
 
         warn = ["--log-level", "warn"]
         prio = [] if thread_priority is None else ["-p", f"thread_priority:={thread_priority}"]
+        prio += [a for p in certifier_params for a in ("-p", p)]
         self._start("certifier", [CERTIFIER, "--ros-args", "-p", "diagnostics_period:=0.5", *prio, *warn])
         self._start("recorder", [RECORDER, "-o", str(self.bag), "--ros-args", *warn])
         if output == "standard":
@@ -178,20 +179,21 @@ class _Run:
 
 def node_cpu(duration: float = 5.0, output: str = "winch_state", rate: float = 1.0, skip: int = 1000,
              extra_subscriber: bool = True, thread_priority: int | None = None, catch_up: float = 20.0,
-             segment_period: float = 0.001) -> dict[str, Any]:
+             segment_period: float = 0.001, certifier_params: Sequence[str] = ()) -> dict[str, Any]:
     """One run of the suite, one process per node (module doc); its figures.
 
     ``output``: winch_sim's (``winch_state``, or ``standard``: joint_input converts);
     ``skip``: CableStates left out at the start (capped at a quarter of the run); ``catch_up``: wall
     s without a new CableState after which the run is taken as over (the unaccounted ones counted);
-    ``segment_period``: s per segment of the case (the paper case's 1 ms), for the count."""
+    ``segment_period``: s per segment of the case (the paper case's 1 ms), for the count;
+    ``certifier_params``: more ``NAME:=VALUE`` parameters of the certifier (e.g. ``pose_every:=20``)."""
     _ros_isolation()
     expected = round(duration / segment_period)
     skip = min(skip, expected // 4)
     tmp = Path(tempfile.mkdtemp(prefix="cdpr_bench_cpu_"))
     run = _Run(tmp)
     try:
-        run.start(output, duration, rate, extra_subscriber, thread_priority)
+        run.start(output, duration, rate, extra_subscriber, thread_priority, certifier_params)
         probe = run.probe
 
         def got(n: int) -> bool:
@@ -235,17 +237,24 @@ def node_cpu(duration: float = 5.0, output: str = "winch_state", rate: float = 1
     nodes = {k: v for k, v in per.items() if k in NODES}
     published = int(in_bag.get("/winch_state", 0))
     received = len(run.probe.rx_wall)
+    # every sequence from 0 to the last one published (or given a CableState: a GAP of a
+    # sequence that never came as a WinchState) without a CableState
+    top = max(published, max(run.probe.rx_wall, default=-1) + 1)
+    unaccounted = top - sum(1 for s in run.probe.rx_wall if 0 <= s < top)
     return {
         "output": output, "simulated_seconds": duration, "rate": rate, "window_segments": n1 - n0,
         "window_wall_seconds": wall, "skipped": n0,
         "cpu_us_per_segment": nodes,
         "observers_cpu_us_per_segment": {k: v for k, v in per.items() if k in OBSERVERS},
         "certifier_worker_us_per_segment": (w1 - w0) / segments * 1e6,
-        "suite_cores": sum((cpu1[k] - cpu0[k]) for k in nodes) / wall if wall > 0 else float("nan"),
+        # the nodes' CPU per segment x the segment rate of the stream (1 kHz at rate 1)
+        "suite_cores": sum(nodes.values()) * 1e-6 * rate / segment_period,
+        "suite_cores_window": sum((cpu1[k] - cpu0[k]) for k in nodes) / wall if wall > 0 else float("nan"),
         "all_cores": sum((cpu1[k] - cpu0[k]) for k in per) / wall if wall > 0 else float("nan"),
         "segments_per_second": (n1 - n0) / wall if wall > 0 else float("nan"),
         "winch_states_in_bag": published, "cable_states_received": received,
-        "unaccounted": published - received if published else expected - received,
+        "unaccounted": unaccounted, "joint_states_in_bag": int(in_bag.get("/joint_states", 0)),
+        "certifier_params": list(certifier_params),
         "in_bag": in_bag, "worker_scheduling": diag.get("worker_scheduling", "?"),
         "certifier_published": {k: v for k, v in diag.items() if k.startswith("published_")},
         "machine_late_wakeups": len(stalls_during(machine, t0, t1)),
@@ -275,13 +284,19 @@ def rows(res: dict[str, Any]) -> list[tuple[str, str, str]]:
             " / ".join(f"{cpu[k]:.0f}" for k in NODES if k in cpu)
             + f" (certifier worker thread {res['certifier_worker_us_per_segment']:.0f})")]
     obs = res["observers_cpu_us_per_segment"]
-    out.append((part, "suite (the nodes) / with the observers (" + ", ".join(obs) + ")",
-                f"{res['suite_cores']:.2f} / {res['all_cores']:.2f} cores"))
+    out.append((part, "suite at 1 kHz (the nodes' CPU per segment x 1000/s); measured over the window: "
+                "the nodes / with the observers (" + ", ".join(obs) + ")",
+                f"{res['suite_cores']:.2f} cores; {res.get('suite_cores_window', float('nan')):.2f} / "
+                f"{res['all_cores']:.2f} cores"))
     out.append((part, "window (after the first CableStates), segments/s",
                 f"{res['window_segments']} segments in {res['window_wall_seconds']:.2f} s wall, "
-                f"{res['segments_per_second']:.0f}/s"))
-    out.append((part, "unaccounted segments (WinchStates in the bag - CableStates received)",
-                f"{res['unaccounted']} ({res['winch_states_in_bag']} - {res['cable_states_received']})"))
+                f"{res['segments_per_second']:.0f}/s"
+                + ("" if res["segments_per_second"] > 900 else " (behind real time: the producers' figures include "
+                   "idle time)")))
+    out.append((part, "unaccounted segments (sequences without a CableState; WinchStates in the bag, CableStates)",
+                f"{res['unaccounted']} ({res['winch_states_in_bag']}, {res['cable_states_received']})"))
+    if res.get("certifier_params"):
+        out.append((part, "certifier parameters", " ".join(res["certifier_params"])))
     out.append((part, "machine: late wake-ups > 5 ms of a 1 ms sleeper; load average", machine_summary(res)
                 + f"; {res['load_average']:.1f}"))
     for note in res.get("stop_notes", []):
@@ -299,13 +314,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--skip", type=int, default=1000, help="CableStates left out at the start (default 1000)")
     p.add_argument("--thread-priority", type=int, default=None, help="the certifier's thread_priority")
     p.add_argument("--no-extra-subscriber", dest="extra_subscriber", action="store_false")
+    p.add_argument("--certifier-param", action="append", default=[], metavar="NAME:=VALUE",
+                   help="a parameter of the certifier (repeatable), e.g. pose_every:=20")
     p.add_argument("--json", action="store_true", help="also print the figures as JSON")
     args = p.parse_args(argv)
     results = []
     for output in [o for o in args.output.split(",") if o]:
         for _ in range(max(1, args.runs)):
             results.append(node_cpu(args.duration, output, skip=args.skip, extra_subscriber=args.extra_subscriber,
-                                    thread_priority=args.thread_priority))
+                                    thread_priority=args.thread_priority, certifier_params=args.certifier_param))
     for res in results:
         print(f"command: {command(res['output'], res['simulated_seconds'])}")
         for part, what, value in rows(res):
