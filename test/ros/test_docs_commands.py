@@ -177,6 +177,34 @@ def script_of(block: Block, tmp: Path) -> str:
     return out
 
 
+def _default_signals() -> None:
+    """SIGINT / SIGTERM as a terminal gives them to a command, whatever the suite inherited (a
+    suite started in the background by a non-interactive shell has SIGINT ignored, and a block's
+    process would then lose a SIGINT that came before rclpy installed its handler)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
+def _node_is_gone(name: str) -> bool:
+    """No node ``name`` is left in the ROS graph (one of an earlier block or test, which the graph
+    may still show for a while after its process ended): a node of that name seen afterwards is
+    the block's own."""
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.node import Node
+
+    ctx = Context()
+    rclpy.init(context=ctx)
+    node = Node("doc_test_graph_watch", context=ctx)
+    try:
+        time.sleep(1.0)  # (discovery of what is there, before a look can say "none")
+        return wait_until(lambda: all(n != name for n, _ in node.get_node_names_and_namespaces()), 60.0,
+                          interval=0.2)
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown(context=ctx)
+
+
 def _node_is_up(name: str) -> bool:
     """A node ``name`` is in the ROS graph with a topic of its own (beyond /rosout and
     /parameter_events): it got past creating its subscriptions or publishers."""
@@ -228,9 +256,11 @@ def run_block(block: Block, tmp: Path) -> str:
     log = tmp / f"block_{n}.log"
     timeout = float(block.marker("timeout")[0]) if block.marker("timeout") else DEFAULT_TIMEOUT
     until, until_node = block.marker("until"), block.marker("until-node")
+    if until_node and not _node_is_gone(until_node[0]):
+        raise AssertionError(f"{block.where}: a node {until_node[0]} of an earlier run is still in the ROS graph")
     with open(log, "w") as out:
         proc = subprocess.Popen(["bash", str(script)], stdout=out, stderr=subprocess.STDOUT, cwd=REPO,
-                                env=dict(os.environ), start_new_session=True)
+                                env=dict(os.environ), start_new_session=True, preexec_fn=_default_signals)
     t_end = time.monotonic() + timeout
     try:
         if until or until_node:

@@ -177,6 +177,36 @@ class _Run:
         return notes
 
 
+def _window(run: _Run, expected: int, skip: int, catch_up: float, start_timeout: float) -> tuple[Any, Any]:
+    """The samples of ``run`` (:meth:`_Run.sample`) at the ``skip``-th CableState and when the
+    last one had arrived: the ``expected``-th, or the last before nothing new came for
+    ``catch_up`` s (samples every SAMPLE_PERIOD s while they come)."""
+    probe = run.probe
+
+    def got(n: int) -> bool:
+        return len(probe.rx_wall) >= n
+
+    if not _wait_until(lambda: got(max(skip, 1)) or run.exited() is not None, start_timeout, 0.002):
+        raise RuntimeError(f"no CableState within {start_timeout:g} s")
+    if run.exited() is not None:
+        raise RuntimeError("a node process exited: " + str(run.exited()))
+    first = run.sample()
+    last = first
+    t_new, seen = time.monotonic(), first[1]
+    while not got(expected):
+        time.sleep(0.002)
+        now, count = time.monotonic(), len(probe.rx_wall)
+        if count != seen:
+            seen, t_new = count, now
+            if now - last[0] >= SAMPLE_PERIOD:
+                last = run.sample()
+        elif now - t_new > catch_up:
+            break
+    if len(probe.rx_wall) != last[1]:
+        last = run.sample()
+    return first, last
+
+
 def node_cpu(duration: float = 5.0, output: str = "winch_state", rate: float = 1.0, skip: int = 1000,
              extra_subscriber: bool = True, thread_priority: int | None = None, catch_up: float = 20.0,
              segment_period: float = 0.001, certifier_params: Sequence[str] = ()) -> dict[str, Any]:
@@ -194,31 +224,8 @@ def node_cpu(duration: float = 5.0, output: str = "winch_state", rate: float = 1
     run = _Run(tmp)
     try:
         run.start(output, duration, rate, extra_subscriber, thread_priority, certifier_params)
+        first, last = _window(run, expected, skip, catch_up, 180.0 + duration)
         probe = run.probe
-
-        def got(n: int) -> bool:
-            return len(probe.rx_wall) >= n
-
-        if not _wait_until(lambda: got(max(skip, 1)) or run.exited() is not None, 180.0 + duration, 0.002):
-            raise RuntimeError(f"no CableState within {180.0 + duration:g} s")
-        if run.exited() is not None:
-            raise RuntimeError("a node process exited: " + str(run.exited()))
-        first = run.sample()
-        last = first
-        # until the last CableState, or nothing new for catch_up s; the window ends at the
-        # sample taken when the last one had arrived (samples every SAMPLE_PERIOD s while they come)
-        t_new, seen = time.monotonic(), first[1]
-        while not got(expected):
-            time.sleep(0.002)
-            now, count = time.monotonic(), len(probe.rx_wall)
-            if count != seen:
-                seen, t_new = count, now
-                if now - last[0] >= SAMPLE_PERIOD:
-                    last = run.sample()
-            elif now - t_new > catch_up:
-                break
-        if len(probe.rx_wall) != last[1]:
-            last = run.sample()
         assert run.watch is not None
         machine = run.watch.stop()
         # the certifier's counts (its last /diagnostics), then everything stopped
