@@ -25,8 +25,10 @@ import shutil
 import signal
 import subprocess
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -185,10 +187,9 @@ def _default_signals() -> None:
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
-def _node_is_gone(name: str) -> bool:
-    """No node ``name`` is left in the ROS graph (one of an earlier block or test, which the graph
-    may still show for a while after its process ended): a node of that name seen afterwards is
-    the block's own."""
+@contextlib.contextmanager
+def _graph_watch() -> Iterator[Any]:
+    """A node of its own context that looks at the ROS graph, destroyed after."""
     import rclpy
     from rclpy.context import Context
     from rclpy.node import Node
@@ -197,25 +198,26 @@ def _node_is_gone(name: str) -> bool:
     rclpy.init(context=ctx)
     node = Node("doc_test_graph_watch", context=ctx)
     try:
-        time.sleep(1.0)  # (discovery of what is there, before a look can say "none")
-        return wait_until(lambda: all(n != name for n, _ in node.get_node_names_and_namespaces()), 60.0,
-                          interval=0.2)
+        yield node
     finally:
         node.destroy_node()
         rclpy.try_shutdown(context=ctx)
 
 
+def _node_is_gone(name: str) -> bool:
+    """No node ``name`` is left in the ROS graph (one of an earlier block or test, which the graph
+    may still show for a while after its process ended): a node of that name seen afterwards is
+    the block's own."""
+    with _graph_watch() as node:
+        time.sleep(1.0)  # (discovery of what is there, before a look can say "none")
+        return wait_until(lambda: all(n != name for n, _ in node.get_node_names_and_namespaces()), 60.0,
+                          interval=0.2)
+
+
 def _node_is_up(name: str) -> bool:
     """A node ``name`` is in the ROS graph with a topic of its own (beyond /rosout and
     /parameter_events): it got past creating its subscriptions or publishers."""
-    import rclpy
-    from rclpy.context import Context
-    from rclpy.node import Node
-
-    ctx = Context()
-    rclpy.init(context=ctx)
-    node = Node("doc_test_graph_watch", context=ctx)
-    def has_topics() -> bool:
+    def has_topics(node: Any) -> bool:
         for n, ns in node.get_node_names_and_namespaces():
             if n != name:
                 continue
@@ -225,11 +227,8 @@ def _node_is_up(name: str) -> bool:
                 return True
         return False
 
-    try:
-        return wait_until(has_topics, 2.0, interval=0.1)  # one look at the graph: discovery of what is there
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown(context=ctx)
+    with _graph_watch() as node:
+        return wait_until(lambda: has_topics(node), 2.0, interval=0.1)  # one look: discovery of what is there
 
 
 def _tracked_state() -> str | None:
