@@ -20,13 +20,13 @@ Rotation9 = tuple[float, float, float, float, float, float, float, float, float]
 _POLAR_STEPS = 8  # Newton steps of the polar decomposition at most (3 go from 1e-3 to 1e-16)
 
 
-def _nearest_rotation(m: Rotation9) -> Rotation9 | None:
-    """The rotation nearest (Frobenius) to the 3x3 matrix ``m``: the orthogonal factor of its
-    polar decomposition, what ``kinematics.pose_from_unknowns`` gets from an SVD, by Newton's
-    iteration ``R <- (R + R^-T) / 2`` (quadratic convergence; ``R^-T`` = cofactors / det).
-    None where ``m`` is not close to a rotation (det <= 0 or no convergence): the caller then
-    takes the SVD."""
-    a, b, c, d, e, f, g, h, i = m
+def _polar_factor(a: float, b: float, c: float, d: float, e: float, f: float, g: float, h: float,
+                  i: float) -> tuple[bool, float, float, float, float, float, float, float, float, float]:
+    """The orthogonal factor of the polar decomposition of [[a, b, c], [d, e, f], [g, h, i]] by
+    Newton's iteration ``R <- (R + R^-T) / 2`` (quadratic convergence; ``R^-T`` = cofactors /
+    det), row by row after a True, or False (and the matrix reached) where det <= 0 or it does not
+    converge in :data:`_POLAR_STEPS` steps.  Plain Python that numba also compiles (the
+    compiled summary, :func:`_summary_floats`): the same floats either way."""
     for _ in range(_POLAR_STEPS):
         # cofactors of [[a, b, c], [d, e, f], [g, h, i]]: R^-T = cof / det
         ca, cb, cc = e * i - f * h, f * g - d * i, d * h - e * g
@@ -34,17 +34,29 @@ def _nearest_rotation(m: Rotation9) -> Rotation9 | None:
         cg, ch, ci = b * f - c * e, c * d - a * f, a * e - b * d
         det = a * ca + b * cb + c * cc
         if not det > 0.0:
-            return None
+            return False, a, b, c, d, e, f, g, h, i
         k = 0.5 / det
         na, nb, nc = 0.5 * a + k * ca, 0.5 * b + k * cb, 0.5 * c + k * cc
         nd, ne, nf = 0.5 * d + k * cd, 0.5 * e + k * ce, 0.5 * f + k * cf
         ng, nh, ni = 0.5 * g + k * cg, 0.5 * h + k * ch, 0.5 * i + k * ci
-        step = max(abs(na - a), abs(nb - b), abs(nc - c), abs(nd - d), abs(ne - e), abs(nf - f),
-                   abs(ng - g), abs(nh - h), abs(ni - i))
+        step = abs(na - a)  # the largest change, as Python's max (the first unless a later is larger)
+        for v in (abs(nb - b), abs(nc - c), abs(nd - d), abs(ne - e), abs(nf - f), abs(ng - g), abs(nh - h),
+                  abs(ni - i)):
+            if v > step:
+                step = v
         a, b, c, d, e, f, g, h, i = na, nb, nc, nd, ne, nf, ng, nh, ni
         if step <= 1e-8:  # the error after a step is about half the square of the step before
-            return (a, b, c, d, e, f, g, h, i)
-    return None
+            return True, a, b, c, d, e, f, g, h, i
+    return False, a, b, c, d, e, f, g, h, i
+
+
+def _nearest_rotation(m: Rotation9) -> Rotation9 | None:
+    """The rotation nearest (Frobenius) to the 3x3 matrix ``m`` (9 floats, row by row): the
+    orthogonal factor of its polar decomposition (:func:`_polar_factor`), what
+    ``kinematics.pose_from_unknowns`` gets from an SVD.  None where ``m`` is not close to a
+    rotation (det <= 0 or no convergence): the caller then takes the SVD."""
+    ok, a, b, c, d, e, f, g, h, i = _polar_factor(*m)
+    return (a, b, c, d, e, f, g, h, i) if ok else None
 
 
 class MidPose(NamedTuple):
@@ -236,28 +248,7 @@ def _summary_floats(lo: np.ndarray, hi: np.ndarray, c: np.ndarray, out: np.ndarr
             mm[3 * ci + ri] = (c[at] * cols[ci, 0] + c[at + 1] * cols[ci, 1] + c[at + 2] * cols[ci, 2]
                                + c[at + 3] * cols[ci, 3])
     # _nearest_rotation
-    a, b, cc, d, e, f, g, h, i = mm[0], mm[1], mm[2], mm[3], mm[4], mm[5], mm[6], mm[7], mm[8]
-    done = False
-    for _ in range(_POLAR_STEPS):
-        ca, cb, c3 = e * i - f * h, f * g - d * i, d * h - e * g
-        cd, ce, cf = cc * h - b * i, a * i - cc * g, b * g - a * h
-        cg, ch, ci2 = b * f - cc * e, cc * d - a * f, a * e - b * d
-        det = a * ca + b * cb + cc * c3
-        if not det > 0.0:
-            return False
-        k = 0.5 / det
-        na, nb, nc = 0.5 * a + k * ca, 0.5 * b + k * cb, 0.5 * cc + k * c3
-        nd, ne, nf = 0.5 * d + k * cd, 0.5 * e + k * ce, 0.5 * f + k * cf
-        ng, nh, ni = 0.5 * g + k * cg, 0.5 * h + k * ch, 0.5 * i + k * ci2
-        step = abs(na - a)  # Python's max: the first unless a later one is larger
-        for v in (abs(nb - b), abs(nc - cc), abs(nd - d), abs(ne - e), abs(nf - f), abs(ng - g), abs(nh - h),
-                  abs(ni - i)):
-            if v > step:
-                step = v
-        a, b, cc, d, e, f, g, h, i = na, nb, nc, nd, ne, nf, ng, nh, ni
-        if step <= 1e-8:
-            done = True
-            break
+    done, a, b, cc, d, e, f, g, h, i = _polar_factor(mm[0], mm[1], mm[2], mm[3], mm[4], mm[5], mm[6], mm[7], mm[8])
     if not done:
         return False
     out[3], out[4], out[5], out[6], out[7], out[8], out[9], out[10], out[11] = a, b, cc, d, e, f, g, h, i
@@ -318,9 +309,11 @@ class _Compiled:
             self._tried = True
             try:
                 from numba import njit
+                from numba.extending import register_jitable
             except ImportError:  # pragma: no cover
                 self._f = None
             else:
+                register_jitable(_polar_factor)  # callable from the compiled summary, unchanged here
                 self._f = njit(cache=True)(_summary_floats)
         return self._f
 
