@@ -1,6 +1,6 @@
 """Time to load a CASPR robot and a CASPR trajectory (cdpr_monitor.caspr; target: a robot within 0.5 s).
 
-    .venv/bin/python scripts/bench_caspr.py [--repeat 20]
+    .venv/bin/cdpr-python scripts/bench_caspr.py [--repeat 20]
 
 For every model folder in params/caspr/models: the first load in this process (cold: the first
 call also imports nothing more, the module is imported before timing), then the best and the

@@ -1,6 +1,6 @@
 """Time to forecast a plan (cdpr_monitor.forecast.check_trajectory, ROS-free, one thread).
 
-    taskset -c 0 .venv/bin/python scripts/bench_forecast.py [--repeat 5]
+    taskset -c 0 .venv/bin/cdpr-python scripts/bench_forecast.py [--repeat 5]
 
 Forecasts the paper's 20 s circle (CoGiRo, from its initial state), its first 5 s, and a 5 s
 waypoint plan (a pick-and-place-like path through 6 waypoints with two holds, from rest at its

@@ -1,6 +1,6 @@
 """Cost of cdpr_monitor.joint_input per JointState sample (ROS-free: the conversion alone, no DDS).
 
-    .venv/bin/python scripts/bench_joint_input.py [--seconds 2] [--repeat 5]
+    .venv/bin/cdpr-python scripts/bench_joint_input.py [--seconds 2] [--repeat 5]
 
 Feeds the paper case's winch states, encoded as a ros2_control robot publishes them (20-bit
 encoders, a command every outer-loop update), to a JointStateConverter with and without bounds

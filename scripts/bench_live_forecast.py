@@ -1,6 +1,6 @@
 """Latency of the live forecast: from a plan's arrival to its FORECAST alarms.
 
-    taskset -c 0 .venv/bin/python scripts/bench_live_forecast.py [--repeat 3]
+    taskset -c 0 .venv/bin/cdpr-python scripts/bench_live_forecast.py [--repeat 3]
 
 What trajectory_checker (``nodes/plan_forecast.py``) and the certifier
 (``nodes/forecast_alarms.py``) do between a plan's ``trajectory_msgs/MultiDOFJointTrajectory``

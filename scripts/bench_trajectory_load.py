@@ -1,6 +1,6 @@
 """Cost of loading a CSV trajectory of timed poses (issue 21 target: a 10 000-row CSV within 0.5 s).
 
-    .venv/bin/python scripts/bench_trajectory_load.py [--rows 10000] [--repeat 5] [--velocities]
+    .venv/bin/cdpr-python scripts/bench_trajectory_load.py [--rows 10000] [--repeat 5] [--velocities]
 
 Writes a CSV of ``--rows`` rows (a figure of eight over rows / 100 s at 100 Hz, columns
 t,x,y,z,qx,qy,qz,qw; with ``--velocities`` also vx,vy,vz,wx,wy,wz) to a temporary folder and a

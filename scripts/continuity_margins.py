@@ -1,7 +1,7 @@
 """How close the suite's publishers come to the continuity rule's rounding allowance, and what the
 stream check costs per segment (ROS-free).
 
-    .venv/bin/python scripts/continuity_margins.py [--seconds 20] [--rest 5]
+    .venv/bin/cdpr-python scripts/continuity_margins.py [--seconds 20] [--rest 5]
 
 For the paper circle (then ``--rest`` s at rest), the high-gain circle and joint_input's exact
 pass-through of the circle (``bounds`` false, unquantised encoders, ns stamps), prints over all

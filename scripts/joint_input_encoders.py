@@ -1,6 +1,6 @@
 """What encoder resolution certifies the paper case through joint_input (offline, no DDS).
 
-    .venv/bin/python scripts/joint_input_encoders.py [--duration 0.2] [--bits 12 16 20 24] [--spread 0.1]
+    .venv/bin/cdpr-python scripts/joint_input_encoders.py [--duration 0.2] [--bits 12 16 20 24] [--spread 0.1]
 
 The paper case's winches are encoded as a ros2_control robot publishes them (a drum radius of
 0.0625 m, positions truncated to whole encoder counts, exact velocities, a command per outer-loop

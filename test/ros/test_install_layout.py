@@ -97,3 +97,21 @@ def test_installed_msgs_import_after_sourcing(repo_root, tmp_path, script):
     # symlink install: the library is the source tree itself, edits need no re-install
     path = os.path.realpath(result.stdout.strip().splitlines()[-1])
     assert path == str(repo_root / "src" / "cdpr_monitor" / "cdpr_monitor" / "__init__.py")
+
+
+def test_cdpr_python_runs_scripts_without_sourcing(repo_root, venv_dir, tmp_path):
+    """.venv/bin/cdpr-python (what the docs run scripts/ and python -m cdpr_tools.* with) sees the
+    install from a shell that sourced nothing, from any directory; .venv/bin/python alone does not."""
+    code = ("import sys; from cdpr_msgs.msg import WinchState; import rclpy, cdpr_monitor, cdpr_tools; "
+            "print(sys.argv[1:], cdpr_monitor.__file__)")
+    result = subprocess.run([str(venv_dir / "bin" / "cdpr-python"), "-c", code, "a b", "c"], cwd=tmp_path,
+                            env=_clean_env(), capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    assert "['a b', 'c']" in result.stdout  # arguments passed through as given
+    bare = subprocess.run([str(venv_dir / "bin" / "python"), "-c", "import cdpr_monitor"], cwd=tmp_path,
+                          env=_clean_env(), capture_output=True, text=True, timeout=120)
+    assert bare.returncode != 0  # (why the docs say cdpr-python)
+    usage = subprocess.run([str(venv_dir / "bin" / "cdpr-python"), str(repo_root / "scripts" / "bench_forecast.py"),
+                            "--help"], cwd=tmp_path, env=_clean_env(), capture_output=True, text=True, timeout=120)
+    assert usage.returncode == 0, usage.stderr
+    assert "--repeat" in usage.stdout
