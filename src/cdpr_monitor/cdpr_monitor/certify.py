@@ -67,6 +67,7 @@ from .kinematics import (
 )
 from .linear import SingularSystemError, gauss_elimination
 from .model import PAIRS, Model
+from .settings import TRACKER, TRACKER_INTERNAL
 from .statics import (
     combined_jacobian,
     combined_jacobian_interval,
@@ -115,7 +116,7 @@ __all__ = [
 #: The certification backends: the compiled kernel (:mod:`cdpr_monitor.fastcert`) for
 #: configurations of 1 to 6 cables, or the numpy reference of this module for all.  Only
 #: the compiled one needs numba (imported on its first use): the reference runs without it.
-BACKENDS = ("compiled", "reference")
+BACKENDS = TRACKER_INTERNAL["backend"].one_of  # ("compiled", "reference")
 
 
 class BackendError(ValueError):
@@ -548,11 +549,11 @@ def certify_configuration(
     s_lo: float,
     s_hi: float,
     guess: np.ndarray,
-    inflation: float = 2.0,
-    method: str = "gauss",
+    inflation: float = TRACKER.default("krawczyk_inflation"),
+    method: str = TRACKER_INTERNAL.default("method"),
     validate: bool = True,
     near_taut: float = 0.0,
-    backend: str = "compiled",
+    backend: str = TRACKER_INTERNAL.default("backend"),
 ) -> Verdict:
     """Certify configuration ``taut`` over ``[seg.start + s_lo, seg.start + s_hi]``.
 
@@ -594,8 +595,8 @@ def certify_configuration_reference(
     s_lo: float,
     s_hi: float,
     guess: np.ndarray,
-    inflation: float = 2.0,
-    method: str = "gauss",
+    inflation: float = TRACKER.default("krawczyk_inflation"),
+    method: str = TRACKER_INTERNAL.default("method"),
     near_taut: float = 0.0,
 ) -> Verdict:
     """Reference (numpy) certification of ``taut`` over ``[seg.start + s_lo, seg.start + s_hi]``.

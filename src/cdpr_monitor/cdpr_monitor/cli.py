@@ -30,6 +30,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .records import declared_dict, event_dict  # the JSON of track --json (re-exported)
+from .settings import TRACKER_INTERNAL
 
 if TYPE_CHECKING:
     from .params import Case
@@ -54,8 +55,8 @@ def _case_argument(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--backend",
-        choices=("compiled", "reference"),
-        default="compiled",
+        choices=TRACKER_INTERNAL["backend"].one_of,
+        default=TRACKER_INTERNAL.default("backend"),
         help="certification backend: the compiled kernel (default) or the numpy reference (20-100 times slower)",
     )
 
@@ -455,7 +456,8 @@ def _check_parser(sub: Any) -> None:
                        "(default: the trajectory file's initial_state.configuration)")
     check.add_argument("--duration", type=float, default=None, metavar="S",
                        help="plan seconds to check (default: the trajectory's duration)")
-    check.add_argument("--backend", choices=("compiled", "reference"), default="compiled",
+    check.add_argument("--backend", choices=TRACKER_INTERNAL["backend"].one_of,
+                       default=TRACKER_INTERNAL.default("backend"),
                        help="certification backend (default compiled)")
     check.add_argument("--json", action="store_true", help="write one JSON object to stdout instead "
                        "(a batch: its rows as a JSON list)")

@@ -133,6 +133,7 @@ from numba.np.numpy_support import carray
 
 from .interval import Interval, _inverse_factorials
 from .model import Model
+from .settings import TRACKER, TRACKER_INTERNAL
 from .verdict import (
     Failure,
     Status,
@@ -2148,8 +2149,6 @@ def _cross_iv(alo, ahi, blo, bhi, olo, ohi):
         ohi[c] = _up(p_hi - q_lo)
 
 
-# long: statics.solve_tensions compiled: the wrench matrix, then Gauss or Krawczyk on the same
-# stack arrays (the same floats)
 @njit(cache=True)
 def _solve_tensions(
     mdl, taut, xlo, xhi, method, lam_lo, lam_hi, bt_lo, bt_hi, have_b
@@ -2160,19 +2159,51 @@ def _solve_tensions(
     ``have_b``: [bt_lo, bt_hi] (6, 3) holds already B_j(X) of the taut cables
     (:func:`_attach` without the subtraction), not computed again.
     Returns (code, pivot index, ||I - Y H||_inf bound)."""
-    exit_pts, com_lo, com_hi = mdl.exit_pts, mdl.com_lo, mdl.com_hi
+    com_lo, com_hi = mdl.com_lo, mdl.com_hi
     wt_lo, wt_hi = mdl.wt_lo, mdl.wt_hi
-    n = 6
-    # H columns [A_j - B_j ; B_j x A_j]
-    blo = carray(_sf(6 * 3), (6, 3))
-    bhi = carray(_sf(6 * 3), (6, 3))
-    if have_b:
-        blo[:, :] = bt_lo
-        bhi[:, :] = bt_hi
-    else:
-        _attach(mdl.aff_m, mdl.aff_r, taut, xlo, xhi, False, exit_pts, blo, bhi, False)
     hlo = carray(_sf(6 * 6), (6, 6))
     hhi = carray(_sf(6 * 6), (6, 6))
+    if have_b:
+        _wrench_columns(mdl.exit_pts, taut, bt_lo, bt_hi, hlo, hhi)
+    else:
+        _wrench_into(mdl, taut, xlo, xhi, hlo, hhi)
+    # w = [-M g ; (M g) x C]
+    cl = carray(_sf(1 * 3), (1, 3))
+    ch = carray(_sf(1 * 3), (1, 3))
+    _mm(com_lo.reshape((1, 4)), com_hi.reshape((1, 4)), False, xlo.reshape((4, 3)), xhi.reshape((4, 3)), False,
+        cl, ch)
+    wlo = carray(_sf(6 * 1), (6, 1))
+    whi = carray(_sf(6 * 1), (6, 1))
+    for c in range(3):
+        wlo[c, 0] = -wt_hi[c]
+        whi[c, 0] = -wt_lo[c]
+    cr_lo = carray(_sf(3), 3)
+    cr_hi = carray(_sf(3), 3)
+    _cross_iv(wt_lo, wt_hi, cl[0], ch[0], cr_lo, cr_hi)
+    for c in range(3):
+        wlo[3 + c, 0] = cr_lo[c]
+        whi[3 + c, 0] = cr_hi[c]
+    y = carray(_sf(6 * 6), (6, 6))
+    if not _midpoint_inverse(hlo, hhi, y):
+        return _ST_MID_SINGULAR, 0, 0.0
+    if method == 1:
+        return _krawczyk_linear(hlo, hhi, wlo, whi, y, lam_lo, lam_hi)
+    code, pivot = _preconditioned_gauss(hlo, hhi, wlo, whi, y, lam_lo, lam_hi)
+    return code, pivot, 0.0
+
+
+@njit(cache=True)
+def _wrench_into(mdl, taut, xlo, xhi, hlo, hhi):
+    """H (6, 6) over the box of unknowns, columns [A_j - B_j ; B_j x A_j], into hlo, hhi."""
+    blo = carray(_sf(6 * 3), (6, 3))
+    bhi = carray(_sf(6 * 3), (6, 3))
+    _attach(mdl.aff_m, mdl.aff_r, taut, xlo, xhi, False, mdl.exit_pts, blo, bhi, False)
+    _wrench_columns(mdl.exit_pts, taut, blo, bhi, hlo, hhi)
+
+
+@njit(cache=True)
+def _wrench_columns(exit_pts, taut, blo, bhi, hlo, hhi):
+    """H's columns [A_j - B_j ; B_j x A_j] from B_j(X) in [blo, bhi] (6, 3) into hlo, hhi."""
     bj_lo = carray(_sf(3), 3)
     bj_hi = carray(_sf(3), 3)
     a = carray(_sf(3), 3)
@@ -2191,32 +2222,24 @@ def _solve_tensions(
         for c in range(3):
             hlo[3 + c, j] = cr_lo[c]
             hhi[3 + c, j] = cr_hi[c]
-    # w = [-M g ; (M g) x C]
-    cl = carray(_sf(1 * 3), (1, 3))
-    ch = carray(_sf(1 * 3), (1, 3))
-    _mm(com_lo.reshape((1, 4)), com_hi.reshape((1, 4)), False, xlo.reshape((4, 3)), xhi.reshape((4, 3)), False,
-        cl, ch)
-    wlo = carray(_sf(6 * 1), (6, 1))
-    whi = carray(_sf(6 * 1), (6, 1))
-    for c in range(3):
-        wlo[c, 0] = -wt_hi[c]
-        whi[c, 0] = -wt_lo[c]
-    _cross_iv(wt_lo, wt_hi, cl[0], ch[0], cr_lo, cr_hi)
-    for c in range(3):
-        wlo[3 + c, 0] = cr_lo[c]
-        whi[3 + c, 0] = cr_hi[c]
-    # precondition by the midpoint inverse
+
+
+@njit(cache=True)
+def _midpoint_inverse(hlo, hhi, y):
+    """The float inverse of the midpoint of [hlo, hhi] (6, 6) into y; False if singular."""
     hm = carray(_sf(6 * 6), (6, 6))
     for i in range(6):
         for j in range(6):
             mm = 0.5 * (hlo[i, j] + hhi[i, j])
             hm[i, j] = min(max(mm, hlo[i, j]), hhi[i, j])
-    y = carray(_sf(6 * 6), (6, 6))
-    ok = _inverse_into(hm, y)
-    if not ok:
-        return _ST_MID_SINGULAR, 0, 0.0
-    if method == 1:
-        return _krawczyk_linear(hlo, hhi, wlo, whi, y, lam_lo, lam_hi)
+    return _inverse_into(hm, y)
+
+
+@njit(cache=True)
+def _preconditioned_gauss(hlo, hhi, wlo, whi, y, xlo, xhi):
+    """linear.gauss_elimination of H x = w (6 x 6; w (6, 1)) preconditioned by y, into xlo,
+    xhi (6,).  Returns (_ST_OK, 0), or (_ST_PIVOT, k) when pivot k holds 0."""
+    n = 6
     mlo = carray(_sf(6 * 6), (6, 6))
     mhi = carray(_sf(6 * 6), (6, 6))
     _mm(y, y, True, hlo, hhi, False, mlo, mhi)
@@ -2232,7 +2255,7 @@ def _solve_tensions(
         plo = mlo[k, k]
         phi = mhi[k, k]
         if plo <= 0.0 and phi >= 0.0:
-            return _ST_PIVOT, k, 0.0
+            return _ST_PIVOT, k
         for i in range(k + 1, n):
             flo, fhi = _div(mlo[i, k], mhi[i, k], plo, phi)
             for j in range(k + 1, n):
@@ -2246,91 +2269,7 @@ def _solve_tensions(
         plo = mlo[k, k]
         phi = mhi[k, k]
         if plo <= 0.0 and phi >= 0.0:
-            return _ST_PIVOT, k, 0.0
-        slo = rlo[k]
-        shi = rhi[k]
-        for j in range(k + 1, n):
-            lo, hi = _mul(mlo[k, j], mhi[k, j], lam_lo[j], lam_hi[j])
-            slo = _down(slo - hi)
-            shi = _up(shi - lo)
-        lam_lo[k], lam_hi[k] = _div(slo, shi, plo, phi)
-    return _ST_OK, 0, 0.0
-
-
-
-@njit(cache=True)
-def _wrench_into(mdl, taut, xlo, xhi, hlo, hhi):
-    """H (6, 6) over the box of unknowns, columns [A_j - B_j ; B_j x A_j], into hlo, hhi
-    (the same operations as :func:`_solve_tensions`)."""
-    exit_pts = mdl.exit_pts
-    blo = carray(_sf(6 * 3), (6, 3))
-    bhi = carray(_sf(6 * 3), (6, 3))
-    _attach(mdl.aff_m, mdl.aff_r, taut, xlo, xhi, False, exit_pts, blo, bhi, False)
-    bj_lo = carray(_sf(3), 3)
-    bj_hi = carray(_sf(3), 3)
-    a = carray(_sf(3), 3)
-    cr_lo = carray(_sf(3), 3)
-    cr_hi = carray(_sf(3), 3)
-    for j in range(6):
-        k = taut[j]
-        for c in range(3):
-            a[c] = exit_pts[k, c]
-            bj_lo[c] = blo[j, c]
-            bj_hi[c] = bhi[j, c]
-        for c in range(3):
-            hlo[c, j] = _down(a[c] - bj_hi[c])
-            hhi[c, j] = _up(a[c] - bj_lo[c])
-        _cross_iv(bj_lo, bj_hi, a, a, cr_lo, cr_hi)
-        for c in range(3):
-            hlo[3 + c, j] = cr_lo[c]
-            hhi[3 + c, j] = cr_hi[c]
-
-
-@njit(cache=True)
-def _gauss_into(hlo, hhi, wlo, whi, xlo, xhi):
-    """linear.gauss_elimination of H x = w (6 x 6, w a vector) preconditioned by the
-    midpoint inverse, into xlo, xhi; False if a pivot holds 0 or the midpoint is
-    singular (the elimination of :func:`_solve_tensions`, method 0)."""
-    n = 6
-    hm = carray(_sf(6 * 6), (6, 6))
-    for i in range(6):
-        for j in range(6):
-            mm = 0.5 * (hlo[i, j] + hhi[i, j])
-            hm[i, j] = min(max(mm, hlo[i, j]), hhi[i, j])
-    y = carray(_sf(6 * 6), (6, 6))
-    ok = _inverse_into(hm, y)
-    if not ok:
-        return False
-    mlo = carray(_sf(6 * 6), (6, 6))
-    mhi = carray(_sf(6 * 6), (6, 6))
-    _mm(y, y, True, hlo, hhi, False, mlo, mhi)
-    rlo2 = carray(_sf(6 * 1), (6, 1))
-    rhi2 = carray(_sf(6 * 1), (6, 1))
-    _mm(y, y, True, wlo.reshape((6, 1)), whi.reshape((6, 1)), False, rlo2, rhi2)
-    rlo = carray(_sf(6), 6)
-    rhi = carray(_sf(6), 6)
-    for i in range(6):
-        rlo[i] = rlo2[i, 0]
-        rhi[i] = rhi2[i, 0]
-    for k in range(n - 1):
-        plo = mlo[k, k]
-        phi = mhi[k, k]
-        if plo <= 0.0 and phi >= 0.0:
-            return False
-        for i in range(k + 1, n):
-            flo, fhi = _div(mlo[i, k], mhi[i, k], plo, phi)
-            for j in range(k + 1, n):
-                lo, hi = _mul(flo, fhi, mlo[k, j], mhi[k, j])
-                mlo[i, j] = _down(mlo[i, j] - hi)
-                mhi[i, j] = _up(mhi[i, j] - lo)
-            lo, hi = _mul(flo, fhi, rlo[k], rhi[k])
-            rlo[i] = _down(rlo[i] - hi)
-            rhi[i] = _up(rhi[i] - lo)
-    for k in range(n - 1, -1, -1):
-        plo = mlo[k, k]
-        phi = mhi[k, k]
-        if plo <= 0.0 and phi >= 0.0:
-            return False
+            return _ST_PIVOT, k
         slo = rlo[k]
         shi = rhi[k]
         for j in range(k + 1, n):
@@ -2338,7 +2277,18 @@ def _gauss_into(hlo, hhi, wlo, whi, xlo, xhi):
             slo = _down(slo - hi)
             shi = _up(shi - lo)
         xlo[k], xhi[k] = _div(slo, shi, plo, phi)
-    return True
+    return _ST_OK, 0
+
+
+@njit(cache=True)
+def _gauss_into(hlo, hhi, wlo, whi, xlo, xhi):
+    """linear.gauss_elimination of H x = w (6 x 6, w a vector) preconditioned by the
+    midpoint inverse, into xlo, xhi; False if a pivot holds 0 or the midpoint is
+    singular (the elimination of :func:`_solve_tensions`, method 0)."""
+    y = carray(_sf(6 * 6), (6, 6))
+    if not _midpoint_inverse(hlo, hhi, y):
+        return False
+    return _preconditioned_gauss(hlo, hhi, wlo.reshape((6, 1)), whi.reshape((6, 1)), y, xlo, xhi)[0] == _ST_OK
 
 
 # long: certify._tensions_in_time compiled: the mean-value form in time, each step on the stack
@@ -3326,8 +3276,8 @@ def certify_configuration_fast(
     s_lo: float,
     s_hi: float,
     guess: np.ndarray,
-    inflation: float = 2.0,
-    method: str = "gauss",
+    inflation: float = TRACKER.default("krawczyk_inflation"),
+    method: str = TRACKER_INTERNAL.default("method"),
     validate: bool = True,
     near_taut: float = 0.0,
 ) -> Verdict:

@@ -31,6 +31,7 @@ from .kinematics import (
 )
 from .linear import gauss_elimination, krawczyk_solve
 from .model import Model
+from .settings import TRACKER_INTERNAL
 
 __all__ = [
     "combined_jacobian", "combined_jacobian_interval", "combined_residual", "combined_residual_interval",
@@ -119,7 +120,7 @@ def gravity_wrench_interval(model: Model, box: Interval) -> Interval:
 
 
 def solve_tensions(
-    model: Model, box: Interval, taut: np.ndarray, method: str = "gauss"
+    model: Model, box: Interval, taut: np.ndarray, method: str = TRACKER_INTERNAL.default("method")
 ) -> Interval:
     """Enclosure of lambda (6,) solving H lambda = w for every pose in the box
     (6-cable configurations; section II-D).  ``method`` is ``"gauss"``
