@@ -1645,7 +1645,6 @@ def _first_radius(mdl, taut, y, dlo, dhi, inflation, tiny, r):
     ``2 sum_c (sum_q |a_kq| r_qc)^2`` on the row of cable k."""
     aff_lo = mdl.aff_lo
     e = carray(_sf(12), 12)
-    rn = carray(_sf(12), 12)
     for _ in range(3):
         for row in range(6):
             i = _PI[row]
@@ -1663,24 +1662,35 @@ def _first_radius(mdl, taut, y, dlo, dhi, inflation, tiny, r):
                     rb += abs(aff_lo[k, q]) * r[3 * q + c]
                 acc += rb * rb
             e[6 + row] = 2.0 * acc
-        grown = False
-        finite = True
-        for i in range(12):
-            ci = 0.0
-            for j in range(12):
-                ci += abs(y[i, j]) * e[j]
-            rn[i] = inflation * (max(abs(dlo[i]), abs(dhi[i])) + ci) + tiny[i]
-            if not rn[i] < _INF:
-                finite = False
-        if not finite:
-            break  # hopeless box sizes: leave it to the Krawczyk test to fail
-        for i in range(12):
-            if rn[i] > 1.01 * r[i]:
-                grown = True
-            if rn[i] > r[i]:
-                r[i] = rn[i]
-        if not grown:
+        if not _grow_radius(y, e, dlo, dhi, inflation, tiny, r):
             break
+
+
+@njit(cache=True)
+def _grow_radius(y, e, dlo, dhi, inflation, tiny, r):
+    """One growth of the first Krawczyk radius r (:func:`_first_radius`, the geometric or the
+    combined system) to ``inflation (|d| + |Y| e) + tiny`` with e = rad(J) r predicted (floats);
+    whether r grew by more than 1 %.  False too when the prediction is not finite (hopeless box
+    sizes: the Krawczyk test is left to fail)."""
+    n = r.size
+    rn = carray(_sf(n), n)
+    finite = True
+    for i in range(n):
+        ci = 0.0
+        for j in range(n):
+            ci += abs(y[i, j]) * e[j]
+        rn[i] = inflation * (max(abs(dlo[i]), abs(dhi[i])) + ci) + tiny[i]
+        if not rn[i] < _INF:
+            finite = False
+    if not finite:
+        return False
+    grown = False
+    for i in range(n):
+        if rn[i] > 1.01 * r[i]:
+            grown = True
+        if rn[i] > r[i]:
+            r[i] = rn[i]
+    return grown
 
 
 @njit(cache=True)
@@ -1763,7 +1773,6 @@ def _first_radius_combined(mdl, taut, z, y, dlo, dhi, inflation, tiny, r, xlo, x
     """:func:`_first_radius` for the combined system (12 + n unknowns): rad(J) r with J the
     combined Jacobian over z +- r (floats: it only picks the box); xlo .. jhi are scratch."""
     nz = z.size
-    rn = carray(_sf(nz), nz)
     e = carray(_sf(nz), nz)
     for _ in range(3):
         for i in range(nz):
@@ -1775,23 +1784,7 @@ def _first_radius_combined(mdl, taut, z, y, dlo, dhi, inflation, tiny, r, xlo, x
             for j in range(nz):
                 s += 0.5 * (jhi[i, j] - jlo[i, j]) * r[j]
             e[i] = s
-        grown = False
-        finite = True
-        for i in range(nz):
-            ci = 0.0
-            for j in range(nz):
-                ci += abs(y[i, j]) * e[j]
-            rn[i] = inflation * (max(abs(dlo[i]), abs(dhi[i])) + ci) + tiny[i]
-            if not rn[i] < _INF:
-                finite = False
-        if not finite:
-            break
-        for i in range(nz):
-            if rn[i] > 1.01 * r[i]:
-                grown = True
-            if rn[i] > r[i]:
-                r[i] = rn[i]
-        if not grown:
+        if not _grow_radius(y, e, dlo, dhi, inflation, tiny, r):
             break
 
 
