@@ -22,6 +22,7 @@ Extends test_nodes.py / test_recorder.py / test_params.py where they stop:
 
 from __future__ import annotations
 
+import gc
 import itertools
 import math
 import os
@@ -432,6 +433,35 @@ def _start_error(ctx: Any, node: str, overrides: list[Parameter], cli: list[str]
         return f"{type(err).__name__}: {err}"
     n.destroy_node()
     raise AssertionError(f"{node} started with {[(p.name, p.value) for p in overrides]} {cli or ''}")
+
+
+def _undestroyed(cls: type[Node]) -> list[Node]:
+    """The instances of ``cls`` in memory whose rcl node is not destroyed."""
+    out = []
+    for obj in gc.get_objects():
+        if isinstance(obj, cls):
+            try:
+                with obj.handle:
+                    out.append(obj)
+            except Exception:  # destroyed: rclpy's InvalidHandle
+                pass
+    return out
+
+
+@pytest.mark.parametrize(("node", "name", "value"), [
+    ("certifier", "time_tolerance", -1.0),  # refused while reading the parameters
+    ("certifier", "case_file", "/nonexistent/case.yaml"),  # refused while configuring (autostart)
+    ("winch_sim", "duration", -1.0),
+    ("recorder", "compression", "gzip"),
+])
+def test_a_node_refused_at_start_is_destroyed_at_once(ctx: Any, tmp_path: Path, node: str, name: str,
+                                                      value: Any) -> None:
+    """A constructor that raises leaves no live rcl node for the garbage collector to finalize
+    later (rclpy doing so from the collector once hung Fast DDS's participant destruction in this
+    suite): the half-built node was destroyed before the error reached the caller."""
+    before = {id(n) for n in _undestroyed(NODES[node])}
+    _start_error(ctx, node, [Parameter(name, value=value), *_recorder_output(node, tmp_path, name)])
+    assert [n for n in _undestroyed(NODES[node]) if id(n) not in before] == []
 
 
 @pytest.fixture

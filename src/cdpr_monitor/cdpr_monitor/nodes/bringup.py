@@ -38,6 +38,7 @@ from .winch_sim import PARAMETERS as WinchSim_PARAMETERS
 from .winch_sim import WinchSim
 
 
+@common.released_if_construction_fails
 class ChangeListener(Node):
     """Collects the ConfigurationChange messages (TRANSIENT_LOCAL: also those sent before it joined)."""
 

@@ -146,6 +146,7 @@ def warm_kernel(case: Any = None, logger: Any = None) -> tuple[float, int]:
     return wall, compiled
 
 
+@common.released_if_construction_fails
 class Certifier(LifecycleNode):
     """Certified cable-configuration monitor of a stream of winch segments: a managed
     (lifecycle) node.

@@ -64,6 +64,7 @@ from .runtime import freeze_gc as freeze_gc
 from .runtime import make_executor as make_executor
 from .runtime import one_line as one_line
 from .runtime import real_time_priority as real_time_priority
+from .runtime import released_if_construction_fails as released_if_construction_fails
 from .runtime import run_main as run_main
 from .runtime import run_node as run_node
 from .runtime import spin_until as spin_until

@@ -72,6 +72,7 @@ def settings_of(p: JointInputParams, n_cables: int, t_a: float, inner_period: fl
                                     reason=err.reason) from None
 
 
+@common.released_if_construction_fails
 class JointInput(Node):
     """JointState + velocity commands in, bounded WinchState segments out."""
 

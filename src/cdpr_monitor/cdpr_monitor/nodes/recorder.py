@@ -78,6 +78,7 @@ def _qos_dict(qos: QoSProfile) -> dict[str, Any]:
 PARAMETERS: common.ParameterTable = parameters_of(RecorderParams.SETTINGS)
 
 
+@common.released_if_construction_fails
 class Recorder(Node):
     """Raw-subscription recorder writing a rosbag2-layout MCAP bag."""
 

@@ -9,21 +9,25 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import functools
 import io
 import os
 import signal
 import sys
 import time
 from collections.abc import Callable, Sequence
-from typing import Any
+from typing import Any, TypeVar
 
 from rclpy.exceptions import (
     ParameterException,
 )
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.node import Node
 
 from .. import params
 from .parameters import ParameterError
+
+_N = TypeVar("_N", bound=Node)  # a node class
 
 #: Fast DDS profiles file (params/): default DataReader resource limits of 100 000 samples
 DDS_PROFILES_FILE = "fastdds_profiles.xml"
@@ -184,6 +188,31 @@ class StopSignals:
 
 START_ERRORS: tuple[type[BaseException], ...] = (
     params.ParamsError, ParameterError, ValueError, OSError, ParameterException, _rclpy.RCLError)
+
+
+def released_if_construction_fails(cls: type[_N]) -> type[_N]:
+    """Class decorator of a node class: when its constructor raises (a bad parameter, case or
+    file), the half-built node is destroyed before the error propagates (its own ``destroy_node``,
+    or, where that fails on what was not built yet, its rclpy base class's), so that nothing of it
+    is left for the garbage collector. rclpy finalizing an rcl node from the collector, at some
+    later moment and with the GIL held, can hang in Fast DDS's participant destruction (seen in
+    the test suite: ``DomainParticipant::set_listener`` spinning while a DDS thread waits)."""
+    init = cls.__init__
+
+    @functools.wraps(init)
+    def __init__(self: Any, *args: Any, **kwargs: Any) -> None:
+        try:
+            init(self, *args, **kwargs)
+        except BaseException:
+            try:
+                self.destroy_node()
+            except Exception:
+                with contextlib.suppress(Exception):
+                    super(cls, self).destroy_node()
+            raise
+
+    cls.__init__ = __init__  # type: ignore[method-assign]
+    return cls
 
 
 def one_line(err: BaseException) -> str:

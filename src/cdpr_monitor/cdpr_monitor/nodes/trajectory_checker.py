@@ -174,6 +174,7 @@ def _keep(store: OrderedDict[int, Any], key: int, msg: Any) -> None:
         store.popitem(last=False)
 
 
+@common.released_if_construction_fails
 class TrajectoryChecker(Node):
     """Serves ``check_trajectory``: forecasts of plans, one worker thread per goal."""
 

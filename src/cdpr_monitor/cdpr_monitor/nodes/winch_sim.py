@@ -84,6 +84,7 @@ def _flow_control_problem(rate: float, max_in_flight: int, standard: bool = Fals
     return ""
 
 
+@common.released_if_construction_fails
 class WinchSim(Node):
     """Runs the controller and winch model of a case and publishes its segments."""
 
