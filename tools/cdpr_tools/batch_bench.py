@@ -10,7 +10,10 @@ the engine's own cost per task.
 2. ``--tasks`` copies of ``cdpr-monitor check`` of the paper circle for ``--duration`` s each
    (the same plan, each its own task and row), on a local cluster of 1 then 2 worker processes:
    wall time, throughput (tasks/s), the speedup, the tasks' own wall and CPU seconds (from the
-   rows) and the driver's CPU.
+   rows) and the driver's CPU;
+3. the machine's own ceiling: the same check tasks run by :func:`run_task` in a pool of 1 then 2
+   plain processes (``multiprocessing``, spawned, no Dask): the speedup two independent processes
+   get on this machine, which the engine's cannot exceed.
 
 Each part gets a fresh cluster, started (and its workers' kernel loaded) before the clock starts. The figures
 are printed, one per line; ``--json`` prints one JSON object instead.
@@ -61,6 +64,29 @@ def _timed(tasks: list[batch.Task], workers: int) -> dict[str, Any]:
             "concurrency": sum(r["wall_seconds"] for r in rows) / wall}
 
 
+def _warm(_i: int) -> int:
+    """A pool process's first task: the kernel loaded; its pid."""
+    batch.warm_kernel()
+    return os.getpid()
+
+
+def _plain(tasks: list[batch.Task], processes: int) -> dict[str, Any]:
+    """Run ``tasks`` by :func:`batch.run_task` in a pool of ``processes`` spawned processes, each
+    started and its kernel loaded before the clock starts; wall time and throughput."""
+    import multiprocessing
+
+    with multiprocessing.get_context("spawn").Pool(processes) as pool:
+        pids: set[int] = set()
+        while len(pids) < processes:  # every process up, the kernel loaded in each
+            pids |= set(pool.map(_warm, range(4 * processes), chunksize=1))
+        t0 = time.perf_counter()
+        rows = pool.map(batch.run_task, tasks, chunksize=1)
+        wall = time.perf_counter() - t0
+    assert all(r["status"] == "ok" for r in rows), [r["detail"] for r in rows if r["status"] != "ok"]
+    return {"wall": wall, "throughput_tasks_per_s": len(rows) / wall,
+            "task_cpu": sum(r["cpu_seconds"] for r in rows), "task_wall": sum(r["wall_seconds"] for r in rows)}
+
+
 def measure(n_tasks: int, duration: float, n_noop: int) -> dict[str, Any]:
     """The figures (see the module doc)."""
     import distributed  # (imported before the clock starts: run_task asks it for the worker)
@@ -92,6 +118,9 @@ def measure(n_tasks: int, duration: float, n_noop: int) -> dict[str, Any]:
     out["plan_seconds"] = duration
     out["speedup"] = two["throughput_tasks_per_s"] / one["throughput_tasks_per_s"]
     out["task_cpu_s_per_plan_second"] = one["task_cpu"] / (n_tasks * duration)
+    for procs in (1, 2):
+        out[f"plain_{procs}"] = _plain(check, procs)
+    out["plain_speedup"] = out["plain_2"]["throughput_tasks_per_s"] / out["plain_1"]["throughput_tasks_per_s"]
     out["load_average_end"] = os.getloadavg()
     return out
 
@@ -123,6 +152,13 @@ def main(argv: list[str] | None = None) -> int:
               f"{r['throughput_tasks_per_s']:.3f} tasks/s; tasks' CPU {r['task_cpu']:.2f} s, tasks' wall "
               f"{r['task_wall']:.2f} s ({r['concurrency']:.2f} running at once on average), driver CPU "
               f"{r['driver_cpu']:.2f} s, {r['pids']} worker process(es)")
+    for n in (1, 2):
+        r = f[f"plain_{n}"]
+        print(f"the same tasks in {n} plain process(es), no Dask: {r['wall']:.2f} s wall, throughput "
+              f"{r['throughput_tasks_per_s']:.3f} tasks/s; tasks' CPU {r['task_cpu']:.2f} s, tasks' wall "
+              f"{r['task_wall']:.2f} s")
+    print(f"speedup 2 vs 1 plain process (the machine's ceiling): {f['plain_speedup']:.2f}; the engine's "
+          f"share of it: {f['speedup'] / f['plain_speedup']:.2f}")
     print(f"speedup 2 vs 1 worker: {f['speedup']:.2f}; task CPU per plan second "
           f"{f['task_cpu_s_per_plan_second']:.4f} s (CPU real-time factor {1 / f['task_cpu_s_per_plan_second']:.1f})")
     return 0
