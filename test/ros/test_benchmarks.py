@@ -106,3 +106,26 @@ def test_machine_watch_reports_late_wake_ups() -> None:
     assert got["samples"] > 50 and got["worst_ms"] >= 0.0
     fake = {"late": [(10.0, 7.5, 0.0), (20.0, 30.0, 10.0)]}
     assert benchmarks.stalls_during(fake, 15.0, 25.0) == [(20.0, 30.0, 10.0)]
+
+
+def _cpu_ticks(pid: int) -> int:
+    from pathlib import Path
+
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return int(fields[11]) + int(fields[12])  # utime + stime
+
+
+def test_cpu_hogs_burn_during_the_block_and_are_gone_after() -> None:
+    """--cpu-hogs N (issue 23 item 4's busy machine): N processes that burn CPU while the suite
+    parts run, killed and reaped after them."""
+    from pathlib import Path
+
+    from helpers.waiting import wait_for
+
+    with benchmarks.cpu_hogs(2) as pids:
+        assert len(set(pids)) == 2
+        for pid in pids:
+            wait_for(lambda pid=pid: _cpu_ticks(pid) >= 5, 60.0, f"CPU-bound process {pid} to burn 50 ms")
+    assert not [pid for pid in pids if Path(f"/proc/{pid}").exists()]
+    with benchmarks.cpu_hogs(0) as none:
+        assert none == []

@@ -36,6 +36,7 @@ executor's delay included).  Same process, same clock: latency = receive - publi
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import random
@@ -47,7 +48,7 @@ import sys
 import tempfile
 import threading
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -833,34 +834,62 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
             say(f"offline: {case}, {args.scaling_duration:g} s")
             res["scaling"].append(offline(case, args.scaling_duration))
     if not args.no_ros:
-        say(f"node suite: {args.suite_duration:g} s simulated at rate {args.rate:g}")
-        res["suite"] = suite(args.suite_duration, args.rate, catch_up=args.catch_up,
-                             extra_subscriber=args.extra_subscriber, thread_priority=args.thread_priority)
-        if args.processes:
-            say(f"node suite, one process per node: {args.suite_duration:g} s simulated at rate {args.rate:g}")
-            runs = []
-            for i in range(max(1, args.suite_runs)):
-                if i:
-                    say(f"node suite, one process per node: run {i + 1} of {args.suite_runs}")
-                runs.append(suite(args.suite_duration, args.rate, catch_up=args.catch_up, processes=True,
-                                  extra_subscriber=args.extra_subscriber, thread_priority=args.thread_priority))
-            res["suite_processes"] = runs[0]
-            if len(runs) > 1:
-                res["suite_processes_runs"] = runs
-        if args.node_cpu:
-            from .node_cpu import node_cpu
-
-            res["node_cpu"] = []
-            for output in [o for o in args.node_cpu_output.split(",") if o]:
-                say(f"CPU per node, one process per node, output {output}: {args.node_cpu_duration:g} s at rate 1")
-                res["node_cpu"].append(node_cpu(args.node_cpu_duration, output, catch_up=min(args.catch_up, 20.0),
-                                                extra_subscriber=args.extra_subscriber,
-                                                thread_priority=args.thread_priority))
-        if not args.suite_only:
-            say(f"recorder load: {args.load_seconds:g} s")
-            res["recorder_load"] = recorder_load(args.load_seconds)
+        with cpu_hogs(args.cpu_hogs) as hogs:
+            if hogs:
+                say(f"{len(hogs)} CPU-bound process(es) beside the node suite parts (pids {hogs})")
+            _ros_parts(args, res, say)
+        res["cpu_hogs"] = args.cpu_hogs
     res["bench_peak_memory_mib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     return res
+
+
+#: what --cpu-hogs starts: what a controller or a physics simulator on the same computer does
+CPU_HOG = "while 1: pass"
+
+
+@contextlib.contextmanager
+def cpu_hogs(n: int) -> Iterator[list[int]]:
+    """``n`` CPU-bound processes (``python -c 'while 1: pass'``, each its own session) running
+    while the block runs, killed (SIGKILL) and reaped after it whatever happens; yields their pids."""
+    procs = [subprocess.Popen([sys.executable, "-c", CPU_HOG], start_new_session=True,
+                              stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL) for _ in range(n)]
+    try:
+        yield [p.pid for p in procs]
+    finally:
+        for p in procs:
+            p.kill()
+        for p in procs:
+            p.wait()
+
+
+def _ros_parts(args: argparse.Namespace, res: dict[str, Any], say: Callable[[str], None]) -> None:
+    """The node suite parts (b), (j) and the recorder load into ``res``."""
+    say(f"node suite: {args.suite_duration:g} s simulated at rate {args.rate:g}")
+    res["suite"] = suite(args.suite_duration, args.rate, catch_up=args.catch_up,
+                         extra_subscriber=args.extra_subscriber, thread_priority=args.thread_priority)
+    if args.processes:
+        say(f"node suite, one process per node: {args.suite_duration:g} s simulated at rate {args.rate:g}")
+        runs = []
+        for i in range(max(1, args.suite_runs)):
+            if i:
+                say(f"node suite, one process per node: run {i + 1} of {args.suite_runs}")
+            runs.append(suite(args.suite_duration, args.rate, catch_up=args.catch_up, processes=True,
+                              extra_subscriber=args.extra_subscriber, thread_priority=args.thread_priority))
+        res["suite_processes"] = runs[0]
+        if len(runs) > 1:
+            res["suite_processes_runs"] = runs
+    if args.node_cpu:
+        from .node_cpu import node_cpu
+
+        res["node_cpu"] = []
+        for output in [o for o in args.node_cpu_output.split(",") if o]:
+            say(f"CPU per node, one process per node, output {output}: {args.node_cpu_duration:g} s at rate 1")
+            res["node_cpu"].append(node_cpu(args.node_cpu_duration, output, catch_up=min(args.catch_up, 20.0),
+                                            extra_subscriber=args.extra_subscriber,
+                                            thread_priority=args.thread_priority))
+    if not args.suite_only:
+        say(f"recorder load: {args.load_seconds:g} s")
+        res["recorder_load"] = recorder_load(args.load_seconds)
 
 
 #: a table row's writer: (part, figure, value)
@@ -1181,6 +1210,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--thread-priority", type=int, default=None, metavar="N",
                    help="(b): the certifier's thread_priority parameter (default: the node's default; 0 = "
                    "the normal scheduler)")
+    p.add_argument("--cpu-hogs", type=int, default=0, metavar="N",
+                   help="(b), (j): N CPU-bound processes (python -c 'while 1: pass') beside the node suite, "
+                   "started before and killed after it (default 0)")
     p.add_argument("--catch-up", type=float, default=120.0,
                    help="wall s to wait for the certifier after the winch finished (default 120)")
     p.add_argument("--node-cpu", action="store_true",
@@ -1215,7 +1247,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     t0 = time.monotonic()
     res = run(args)
     res["total_wall_seconds"] = time.monotonic() - t0
-    print(f"machine: {res['nproc']} cores (nproc {_nproc()}); python {sys.version.split()[0]}")
+    hogs = f"; {res['cpu_hogs']} CPU-bound process(es) beside the node suite" if res.get("cpu_hogs") else ""
+    print(f"machine: {res['nproc']} cores (nproc {_nproc()}); python {sys.version.split()[0]}{hogs}")
     print("commands:")
     for c in commands(res):
         print(f"  {c}")
