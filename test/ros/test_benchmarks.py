@@ -5,11 +5,13 @@ figures, they are not timed tests)."""
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import pytest
 
 from cdpr_monitor import params, runner
 from cdpr_tools import benchmarks
+from helpers.waiting import wait_for
 
 pytestmark = pytest.mark.ros
 
@@ -109,8 +111,6 @@ def test_machine_watch_reports_late_wake_ups() -> None:
 
 
 def _cpu_ticks(pid: int) -> int:
-    from pathlib import Path
-
     fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
     return int(fields[11]) + int(fields[12])  # utime + stime
 
@@ -118,10 +118,6 @@ def _cpu_ticks(pid: int) -> int:
 def test_cpu_hogs_burn_during_the_block_and_are_gone_after() -> None:
     """--cpu-hogs N (issue 23 item 4's busy machine): N processes that burn CPU while the suite
     parts run, killed and reaped after them."""
-    from pathlib import Path
-
-    from helpers.waiting import wait_for
-
     with benchmarks.cpu_hogs(2) as pids:
         assert len(set(pids)) == 2
         for pid in pids:

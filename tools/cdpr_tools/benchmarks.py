@@ -1211,8 +1211,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="(b): the certifier's thread_priority parameter (default: the node's default; 0 = "
                    "the normal scheduler)")
     p.add_argument("--cpu-hogs", type=int, default=0, metavar="N",
-                   help="(b), (j): N CPU-bound processes (python -c 'while 1: pass') beside the node suite, "
-                   "started before and killed after it (default 0)")
+                   help="(b), (j) and the recorder load: N CPU-bound processes (python -c 'while 1: pass') beside "
+                   "them, started before and killed after them (default 0)")
     p.add_argument("--catch-up", type=float, default=120.0,
                    help="wall s to wait for the certifier after the winch finished (default 120)")
     p.add_argument("--node-cpu", action="store_true",
