@@ -10,6 +10,7 @@ goal accepted, result arrived), with timeouts that only bound a failure.
 from __future__ import annotations
 
 import math
+import threading
 from pathlib import Path
 from typing import Any
 
@@ -62,10 +63,38 @@ WAYPOINTS = plan_msg([0.0, 0.25, 0.35, 0.6], [[1.0, 0.0, 2.0], [0.8, 0.15, 2.15]
                                               [0.6, 0.3, 2.05]], [0.0, 0.0, 0.0, 0.05])
 
 
+class _LockedActionClient(ActionClient):
+    """rclpy 7's ActionClient registers a request's future only after sending the request; a
+    response that another executor thread handles in between is dropped ("Ignoring unexpected
+    goal response", the future never done: seen once beside two CPU-bound processes). Sending
+    and handling under one lock closes that window (``execute`` awaits nothing: the lock is never
+    held across a suspension)."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self._window = threading.Lock()
+
+    def send_goal_async(self, *args: Any, **kwargs: Any) -> Any:
+        with self._window:
+            return super().send_goal_async(*args, **kwargs)
+
+    def _cancel_goal_async(self, *args: Any, **kwargs: Any) -> Any:
+        with self._window:
+            return super()._cancel_goal_async(*args, **kwargs)
+
+    def _get_result_async(self, *args: Any, **kwargs: Any) -> Any:
+        with self._window:
+            return super()._get_result_async(*args, **kwargs)
+
+    async def execute(self, taken_data: Any) -> None:
+        with self._window:
+            await super().execute(taken_data)
+
+
 class Client(Node):
     def __init__(self, **kwargs: Any) -> None:
         super().__init__("test_check_client", **kwargs)
-        self.client = ActionClient(self, CheckTrajectory, "check_trajectory")
+        self.client = _LockedActionClient(self, CheckTrajectory, "check_trajectory")
         self.feedback: list[float] = []
 
     def on_feedback(self, fb: Any) -> None:
