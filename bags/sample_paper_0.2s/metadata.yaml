@@ -2,10 +2,10 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 764621306
+    nanoseconds: 717299562
   starting_time:
-    nanoseconds_since_epoch: 1798070835684815650
-  message_count: 1024
+    nanoseconds_since_epoch: 1798127423234996972
+  message_count: 1025
   topics_with_message_count:
   - topic_metadata:
       name: /winch_state
@@ -182,7 +182,7 @@ rosbag2_bagfile_information:
           nsec: 0
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
-    message_count: 2
+    message_count: 3
   - topic_metadata:
       name: /clock
       type: rosgraph_msgs/msg/Clock
@@ -313,7 +313,7 @@ rosbag2_bagfile_information:
           sec: 0
           nsec: 0
         avoid_ros_namespace_conventions: false
-      type_description_hash: RIHS01_447569b810bd2ebe1b09a551f4f00ebe220e39e905de9d69eacda10c774f56bf
+      type_description_hash: RIHS01_5bccd95271770c40c7720cb173d339715521f87e4848d5c69ee4d5d4cacee110
     message_count: 0
   compression_format: ''
   compression_mode: ''
@@ -322,9 +322,9 @@ rosbag2_bagfile_information:
   files:
   - path: sample_paper_0.2s_0.mcap
     starting_time:
-      nanoseconds_since_epoch: 1798070835684815650
+      nanoseconds_since_epoch: 1798127423234996972
     duration:
-      nanoseconds: 764621306
-    message_count: 1024
+      nanoseconds: 717299562
+    message_count: 1025
   custom_data: null
   ros_distro: jazzy

@@ -67,7 +67,9 @@ def test_five_to_six_successor_certified() -> None:
     rep, ev = _change(reps, C5)
     assert ev.after == C6 and ev.cause == Cause.CABLE_BECAME_TAUT and ev.cable == 2
     assert ev.certified and ev.successor == Successor.UNIQUE and ev.candidates == ()
-    assert ev.t_upper < ev.t_successor <= ev.t_upper + 1e-5, ev
+    # the successor certified at the bracket's end b or after it (II-H): t_upper is b rounded
+    # outward, t_successor b rounded to nearest, so t_successor may be t_upper's lower neighbour
+    assert ev.t_lower < ev.t_successor <= ev.t_upper + 1e-5, ev
     assert rep.status == Status.FEASIBLE and rep.taut == C6
     assert all(r.status == Status.FEASIBLE for r in reps)
 

@@ -175,15 +175,16 @@ def test_work_bound_segments_counted() -> None:
 
 
 def test_default_work_bound_holds_seed36_run2() -> None:
-    """Run 2 of the seed 36 sweep: its segments near 0.022 s need up to 992 certifications
-    (tensions >= 150 N, margins >= 5.9 mm); with the former default of 200 they were 38
-    UNCERTAIN segments ("work bound of 200 certifications reached"), with the default chosen
-    from the measured distribution (1000, docs/performance.md) none reaches the bound."""
+    """Run 2 of the seed 36 sweep: its segments near 0.022 s need hundreds of certifications
+    (tensions >= 150 N, margins >= 5.9 mm; up to 992 before the step rule's ceiling,
+    tracker.StepCeiling, 550 with it); with the former default of 200 they were 38 UNCERTAIN
+    segments ("work bound of 200 certifications reached"), with the default chosen from the
+    measured distribution (1000, docs/performance.md) none reaches the bound."""
     settings = TrackerSettings()
     assert settings.max_certifications == 1000
     _, ctl, trk, _ = sweep.start_run(_spec(36, 2, 0.5), settings)
     reps = [trk.process(ctl.next_segment()) for _ in range(60)]
-    assert max(r.work for r in reps) == 992
+    assert 200 < max(r.work for r in reps) < 1000
     assert trk.work_bound_segments == 0 and not any("work bound" in r.reason for r in reps)
     assert sum(r.status == Status.FEASIBLE for r in reps) >= 58, [r.reason for r in reps if r.reason]
     _, ctl, trk, _ = sweep.start_run(_spec(36, 2, 0.5), replace(settings, max_certifications=200))

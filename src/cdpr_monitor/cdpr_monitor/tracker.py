@@ -76,6 +76,7 @@ from .verdict import (
     Cause,
     ConfigurationChange,
     DeclaredStart,
+    Failure,
     SegmentReport,
     Status,
     Successor,
@@ -92,6 +93,7 @@ __all__ = [
     "ConfigurationChange",
     "DeclaredStart",
     "SegmentReport",
+    "StepCeiling",
     "Successor",
     "Tracker",
     "TrackerSettings",
@@ -316,6 +318,53 @@ def _growth(v: Verdict) -> float:
     return 2.0 if room >= 2.0 else 1.5 if room >= 1.0 else 1.2
 
 
+@dataclass
+class StepCeiling:
+    """The step rule's memory of steps that failed (it saves failed attempts only: every step is
+    certified as usual, whatever its length).
+
+    After a step of length ``L`` (s) failed Krawczyk's test (the pose box over the step did not
+    contract) or left a sign undecided, and was halved, the grown steps stay below ``L`` (at
+    :data:`_BELOW` of it) until ``backoff`` certified steps later; then ``L`` is tried again (a
+    probe).  A probe that fails doubles ``backoff`` (up to :data:`_BACKOFF_MAX`): a fast stretch
+    of motion settles at a length that certifies, with one failed probe per ``backoff`` steps; a
+    probe certified over ``L`` resets it to 2, so sporadic failures cost what they did before."""
+
+    length: float = math.inf  # s: the shortest failed step since the last probe (inf: none)
+    streak: int = 0  # certified steps since it was set
+    backoff: int = 2  # certified steps before the next probe
+    probe: float = 0.0  # s: the failed length a probe is trying again (0: no probe running)
+
+    def failed(self, length: float) -> None:
+        """A step of ``length`` (s) failed (:data:`_CEILING_FAILURES`) and is halved."""
+        if self.probe > 0.0:
+            self.backoff = min(2 * self.backoff, _BACKOFF_MAX)
+            self.probe = 0.0
+        self.length = min(self.length, length)
+        self.streak = 0
+
+    def grown(self, h: float, growth: float, length: float) -> float:
+        """The next step (s) after a step of nominal length ``h`` (s) certified on ``length``
+        (s: shorter than ``h`` at a segment's end) and its growth."""
+        g = growth * h
+        if self.length < math.inf:
+            self.streak += 1
+            if self.streak >= self.backoff:
+                self.probe, self.length = self.length, math.inf
+            elif g > _BELOW * self.length:
+                g = max(h, _BELOW * self.length)
+        elif self.probe > 0.0 and length >= self.probe:
+            self.backoff, self.probe = 2, 0.0
+        return g
+
+
+_BACKOFF_MAX = 64  # certified steps between probes of a length that keeps failing
+_BELOW = 0.75  # the grown steps' cap below a failed length (share of it)
+_TAIL = 1e-6  # a step that would end this close before the segment's end (share of its duration) ends there
+#: the failures that set the ceiling (not NEAR_TAUT at rest, nor a failed Newton's method)
+_CEILING_FAILURES = frozenset((Failure.KRAWCZYK_FAILED, Failure.SIGNS))
+
+
 def _hull(a: Interval, b: Interval) -> Interval:
     """:func:`~cdpr_monitor.interval.hull` of two Intervals of one shape (two numpy
     calls, no conversions: the tracker merges a verdict per certified step)."""
@@ -363,6 +412,7 @@ class Tracker:
     # declared start proved FEASIBLE at s = 0, an acquisition, a certified successor)
     _continuous: bool = False
     _step: float = 0.0  # last certified step length (s), carried over segments
+    _ceiling: StepCeiling = field(default_factory=StepCeiling)
     _work: int = 0  # certifications made for the current segment
     _limit: int | None = None  # the work bound while process() runs (direct calls are unbounded)
     _near_end: bool = False  # the last segment ended with a near-taut piece
@@ -850,7 +900,7 @@ class Tracker:
         dur = seg.duration
         h = self._step if self._step > 0.0 else dur
         assert self.taut is not None
-        if h >= dur and (self._limit is None or self._work < self._limit):
+        if h >= (1.0 - _TAIL) * dur and (self._limit is None or self._work < self._limit):
             # the common case ahead of the general loop's bookkeeping: the first step
             # covers the segment and is certified FEASIBLE (what _steps would conclude)
             v = self._certify(self.taut, seg, 0.0, dur, self.guess)
@@ -858,7 +908,7 @@ class Tracker:
                 return self._steps(seg, v)
             assert v.z is not None
             self.guess = v.z
-            self._step = _growth(v) * h
+            self._step = self._ceiling.grown(h, _growth(v), dur)
             self._near_end = False
             self._prev_uncertain = False
             # SegmentReport(...) with every field, as a plain tuple (namedtuple's _make)
@@ -875,7 +925,9 @@ class Tracker:
         assert self.taut is not None
         try:
             while walk.s < dur:
-                end = min(dur, walk.s + walk.h)
+                end = walk.s + walk.h
+                if end >= dur - _TAIL * dur:
+                    end = dur  # (not a last step of a few ulps: float sums of the steps fall short of dur)
                 if first is None:
                     v = self._certify(self.taut, seg, walk.s, end, self.guess)
                 else:
@@ -897,6 +949,8 @@ class Tracker:
                 if walk.depth == _POINT_CHECK_DEPTH and v.box is None:
                     self._check_pose_at(seg, walk.s)
                 if not short:
+                    if v.failure in _CEILING_FAILURES:
+                        self._ceiling.failed(end - walk.s)
                     walk.h = 0.5 * (end - walk.s)
                     walk.depth += 1
                     continue
@@ -927,8 +981,8 @@ class Tracker:
         assert v.z is not None
         self.guess = v.z
         walk.merged = _merge(walk.merged, v)
+        walk.h = self._ceiling.grown(walk.h, _growth(v), end - walk.s)
         walk.s = end
-        walk.h = _growth(v) * walk.h
         self._step = walk.h  # the next segment starts with the grown step
         walk.near_s = False
         walk.depth = 0
@@ -1052,6 +1106,7 @@ class Tracker:
         walk.pending.clear()
         walk.near_s = False
         self._step = 0.0
+        self._ceiling = StepCeiling()
 
     def _segment_report(self, seg: WinchSegment, walk: _Walk) -> SegmentReport:
         """The report of a segment walked to its end; C's continuity and rest carried over."""
