@@ -7,6 +7,7 @@ from __future__ import annotations
 import os
 import signal
 import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -46,3 +47,23 @@ def test_a_signal_at_any_moment_of_the_start_stops_the_node(tmp_path: Path, venv
         if rc not in (-sig, 128 + sig) and not early:  # before the node's main: the interpreter's own
             # KeyboardInterrupt while the modules import, or the environment's helpers' (cdpr-run)
             assert "Traceback" not in proc.text(), proc.text()
+
+
+@pytest.mark.ros
+def test_an_interrupt_turned_into_an_import_error_ends_as_the_interrupt() -> None:
+    """Ctrl-C while numpy's C extensions import (seen at 0.3 s into joint_input's start on a loaded
+    machine): numpy raises ImportError from the KeyboardInterrupt, a traceback about a broken
+    installation and exit 1. The nodes' package hook ends the process by SIGINT instead, with one
+    line; any other error keeps its traceback."""
+
+    def run(code: str) -> subprocess.CompletedProcess[str]:
+        return subprocess.run([sys.executable, "-c", "import cdpr_monitor.nodes\n" + code],
+                              capture_output=True, text=True, timeout=120)
+
+    for code in ("raise ImportError('numpy C-extensions') from KeyboardInterrupt()",
+                 "try:\n    raise KeyboardInterrupt\nexcept KeyboardInterrupt:\n    raise ImportError('numpy')"):
+        r = run(code)
+        assert r.returncode == -signal.SIGINT, (r.returncode, r.stderr)
+        assert r.stderr == "interrupted while starting\n", r.stderr
+    r = run("raise ImportError('a real one')")
+    assert r.returncode == 1 and "Traceback" in r.stderr and "ImportError: a real one" in r.stderr
