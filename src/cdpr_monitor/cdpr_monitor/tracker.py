@@ -361,8 +361,16 @@ class StepCeiling:
 _BACKOFF_MAX = 64  # certified steps between probes of a length that keeps failing
 _BELOW = 0.75  # the grown steps' cap below a failed length (share of it)
 _TAIL = 1e-6  # a step that would end this close before the segment's end (share of its duration) ends there
+
 #: the failures that set the ceiling (not NEAR_TAUT at rest, nor a failed Newton's method)
 _CEILING_FAILURES = frozenset((Failure.KRAWCZYK_FAILED, Failure.SIGNS))
+
+
+def _reaches_end(end: float, dur: float) -> bool:
+    """A step ending at ``end`` (s, segment offset) ends the segment of ``dur`` (s): at or after its
+    end, or within :data:`_TAIL` of it (the float sums of the steps fall a few ulps short of dur; a
+    last step that short would cost a certification)."""
+    return end >= dur - _TAIL * dur
 
 
 def _hull(a: Interval, b: Interval) -> Interval:
@@ -900,7 +908,7 @@ class Tracker:
         dur = seg.duration
         h = self._step if self._step > 0.0 else dur
         assert self.taut is not None
-        if h >= (1.0 - _TAIL) * dur and (self._limit is None or self._work < self._limit):
+        if _reaches_end(h, dur) and (self._limit is None or self._work < self._limit):
             # the common case ahead of the general loop's bookkeeping: the first step
             # covers the segment and is certified FEASIBLE (what _steps would conclude)
             v = self._certify(self.taut, seg, 0.0, dur, self.guess)
@@ -926,8 +934,8 @@ class Tracker:
         try:
             while walk.s < dur:
                 end = walk.s + walk.h
-                if end >= dur - _TAIL * dur:
-                    end = dur  # (not a last step of a few ulps: float sums of the steps fall short of dur)
+                if _reaches_end(end, dur):
+                    end = dur
                 if first is None:
                     v = self._certify(self.taut, seg, walk.s, end, self.guess)
                 else:
