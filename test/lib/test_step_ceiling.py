@@ -46,7 +46,7 @@ def test_the_failed_length_is_probed_again_with_a_growing_backoff() -> None:
     c.failed(1e-3)  # the probe failed: twice as many steps before the next one
     assert c.backoff == 4
     for _ in range(3):
-        assert c.grown(0.5e-3, 2.0, 0.5e-3) == pytest.approx(0.75e-3) or c.length < math.inf
+        assert c.grown(0.5e-3, 2.0, 0.5e-3) == pytest.approx(0.75e-3)  # capped while the ceiling holds
     assert c.length < math.inf
     c.grown(0.5e-3, 2.0, 0.5e-3)
     assert c.length == math.inf  # 4th: probe again
