@@ -57,7 +57,17 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from .interval import Interval, IntervalError, as_interval, concatenate, cross, intersect, matmul, norm_inf_upper
+from .interval import (
+    Interval,
+    IntervalError,
+    as_interval,
+    concatenate,
+    cross,
+    intersect,
+    matmul,
+    norm_inf_upper,
+    weighted_norm_upper,
+)
 from .kinematics import (
     distances_interval,
     geometric_jacobian,
@@ -339,14 +349,29 @@ def krawczyk_inside(
 
 def _linear_enclosure(kr: KrawczykResult, rhs: Interval) -> Interval | None:
     """Enclosure of the solutions v of J v = rhs for all J in ``kr.jac`` (None if
-    the Neumann bound does not apply)."""
+    neither Neumann bound applies).
+
+    v - v0 = Y (rhs - J v0) + (I - Y J)(v - v0), so w = |v - v0| <= |zres| + |C| w with
+    zres and C = ``kr.contraction`` enclosing the two terms.  For any norm in which
+    ||C|| <= beta < 1, ||w|| <= ||zres|| / (1 - beta): the infinity norm, and the weighted
+    max norm ||w||_u = max_i w_i / u_i of :func:`~cdpr_monitor.interval.weighted_norm_upper`
+    (whose bound is near the spectral radius of |C|: it applies where the infinity norm
+    reaches 1, and where both apply each component keeps the smaller radius)."""
     v0 = kr.y @ rhs.mid()
     zres = matmul(kr.y, rhs - matmul(kr.jac, v0))
     beta = norm_inf_upper(kr.contraction)
-    if not beta < 1.0:
+    u, beta_u = weighted_norm_upper(kr.contraction)
+    if not (beta < 1.0 or beta_u < 1.0):
         return None
-    e = float(np.nextafter(float(np.max(zres.mag())) / (1.0 - beta) * (1.0 + 1e-12), np.inf))
-    v = Interval.from_mid_rad(v0, np.full_like(v0, e))
+    zmag = zres.mag()
+    rad = np.full_like(v0, np.inf)
+    if beta < 1.0:
+        rad[:] = float(np.nextafter(float(np.max(zmag)) / (1.0 - beta) * (1.0 + 1e-12), np.inf))
+    if beta_u < 1.0:
+        zmag_u = float(np.max(np.nextafter(zmag / u, np.inf)))
+        e_u = float(np.nextafter(zmag_u / (1.0 - beta_u) * (1.0 + 1e-12), np.inf))
+        rad = np.minimum(rad, np.nextafter(u * e_u, np.inf))
+    v = Interval.from_mid_rad(v0, rad)
     try:
         return intersect(v, (zres + v0) + matmul(kr.contraction, v - v0))
     except IntervalError:
@@ -457,14 +482,27 @@ def _refined_margins(
     if at_m is None:
         return first
     gdot_m = at_m[0]
-    xd = xdot.reshape(4, 3)
-    rig = (xd[_PI] - xd[_PJ]).sqr().sum(axis=1) * -2.0
-    bdot_t = matmul(model.affine[t], xd)  # (6, 3)
     acc_t = acceleration_enclosure(seg, s_lo, s_hi)
-    taut_q = (vel_t[t].sqr() + rho_t[t] * acc_t[t] - bdot_t.sqr().sum(axis=1)) * 2.0
-    xddot = _linear_enclosure(kr_t, concatenate([rig, taut_q]))
+
+    def pose_acceleration(xdot: Interval) -> Interval | None:
+        xd = xdot.reshape(4, 3)
+        rig = (xd[_PI] - xd[_PJ]).sqr().sum(axis=1) * -2.0
+        bdot_t = matmul(model.affine[t], xd)  # (6, 3)
+        taut_q = (vel_t[t].sqr() + rho_t[t] * acc_t[t] - bdot_t.sqr().sum(axis=1)) * 2.0
+        return _linear_enclosure(kr_t, concatenate([rig, taut_q]))
+
+    xddot = pose_acceleration(xdot)
     if xddot is None:
         return first
+    # x'(T) again, tighter: x'(s_m) + x''(T) (T - s_m) (x'' is continuous on the segment),
+    # intersected with the x'(T) of the linear enclosure; then x''(T) and B_j'(T) from it
+    with contextlib.suppress(IntervalError):  # an empty intersection cannot happen mathematically
+        xdot = intersect(xdot, at_m[1] + xddot * ds)
+        again = pose_acceleration(xdot)
+        if again is not None:
+            xddot = again
+        bdot = matmul(model.affine[slack], xdot[:12].reshape(4, 3))
+        proj = (dvec * bdot).sum(axis=1)
     bddot = matmul(model.affine[slack], xddot.reshape(4, 3))
     dddot = (bdot.sqr().sum(axis=1) + (dvec * bddot).sum(axis=1)) / dist - proj.sqr() / (dist * dist.sqr())
     gddot = acc_t[slack] - dddot

@@ -1574,10 +1574,35 @@ def _norm_inf_upper(clo, chi):
 
 
 @njit(cache=True)
-def _linear_enclosure(y, jlo, jhi, cpre, beta, rlo, rhi, vlo, vhi):
+def _neumann_bounds(clo, chi, nb):
+    """The norms of C = [clo, chi] (n, n) that :func:`_linear_enclosure` bounds with, into nb
+    (n + 2,): nb[0] >= the infinity norm of |C| (:func:`_norm_inf_upper`), nb[2:] the weights
+    u > 0 and nb[1] >= the weighted norm max_i (|C| u)_i / u_i (interval.weighted_norm_upper)."""
+    n, k = clo.shape
+    beta = _norm_inf_upper(clo, chi)
+    nb[0] = beta
+    u = nb[2:]
+    floor = 1e-3 * beta + _TINY_NORMAL
+    for i in range(n):
+        s = 0.0
+        for j in range(k):
+            s += max(abs(clo[i, j]), abs(chi[i, j]))
+        u[i] = s + floor
+    g = _gamma(k)
+    best = 0.0
+    for i in range(n):
+        s = 0.0
+        for j in range(k):
+            s += max(abs(clo[i, j]), abs(chi[i, j])) * u[j]
+        best = max(best, _upp(_upp(s * (1.0 + g) + _TINY_NORMAL) / u[i]))
+    nb[1] = best
+
+
+@njit(cache=True)
+def _linear_enclosure(y, jlo, jhi, cpre, nb, rlo, rhi, vlo, vhi):
     """certify._linear_enclosure: solutions of J v = rhs for all J in J(X); False if
-    the Neumann bound does not apply.  C = I - Y J(X) by :func:`_mid_rad_pre`,
-    beta >= its infinity norm (:func:`_norm_inf_upper`)."""
+    neither Neumann bound applies.  C = I - Y J(X) by :func:`_mid_rad_pre`, its norms
+    and weights nb by :func:`_neumann_bounds`."""
     n = rlo.size
     rm = carray(_sf(n), n)
     for i in range(n):
@@ -1602,17 +1627,29 @@ def _linear_enclosure(y, jlo, jhi, cpre, beta, rlo, rhi, vlo, vhi):
     zlo = carray(_sf(n), n)
     zhi = carray(_sf(n), n)
     _mv_point(y, tlo, thi, zlo, zhi)
-    if not beta < 1.0:
+    beta = nb[0]
+    beta_u = nb[1]
+    if not (beta < 1.0 or beta_u < 1.0):
         return False
-    zmag = 0.0
-    for i in range(n):
-        zmag = max(zmag, max(abs(zlo[i]), abs(zhi[i])))
-    e = _upp(zmag / (1.0 - beta) * (1.0 + 1e-12))
+    # |v - v0| <= e (infinity norm) and |v - v0| <= e_u u (weighted norm): the smaller, entrywise
+    e = _INF
+    if beta < 1.0:
+        zmag = 0.0
+        for i in range(n):
+            zmag = max(zmag, max(abs(zlo[i]), abs(zhi[i])))
+        e = _upp(zmag / (1.0 - beta) * (1.0 + 1e-12))
+    e_u = _INF
+    if beta_u < 1.0:
+        zmag = 0.0
+        for i in range(n):
+            zmag = max(zmag, _upp(max(abs(zlo[i]), abs(zhi[i])) / nb[2 + i]))
+        e_u = _upp(zmag / (1.0 - beta_u) * (1.0 + 1e-12))
     xlo = carray(_sf(n), n)
     xhi = carray(_sf(n), n)
     for i in range(n):
-        xlo[i] = _down(v0[i] - e)
-        xhi[i] = _up(v0[i] + e)
+        r = min(e, _upp(nb[2 + i] * e_u))
+        xlo[i] = _down(v0[i] - r)
+        xhi[i] = _up(v0[i] + r)
     wlo = carray(_sf(n), n)
     whi = carray(_sf(n), n)
     for i in range(n):
@@ -1901,7 +1938,7 @@ def _centered_margins(mdl, slack, z, y, xlo, xhi, cpre, reslo, reshi, rmlo, rmhi
 
 @njit(cache=True)
 def _slack_rates(
-    mdl, taut, slack, y, xlo, xhi, jlo, jhi, cpre, beta, rlo, rhi, vlo, vhi,
+    mdl, taut, slack, y, xlo, xhi, jlo, jhi, cpre, nb, rlo, rhi, vlo, vhi,
     gdlo, gdhi, xdlo, xdhi, dvlo, dvhi, bdlo, bdhi, dlo, dhi, prlo, prhi, have_dv, dv_ok,
 ):
     """slack_rates of certify._refined_margins for one Krawczyk result (X, Y, J, C)
@@ -1911,7 +1948,7 @@ def _slack_rates(
     12 unknowns, or 12 + n for the combined system (x' then holds lambda' too).
     ``have_dv``: dv and d hold already B_j - A_j and |A_j B_j| over this X (by
     :func:`_attach` and :func:`_norms`, whose result was ``dv_ok``), not computed again."""
-    aff_lo, aff_hi, exit_pts = mdl.aff_lo, mdl.aff_hi, mdl.exit_pts
+    exit_pts = mdl.exit_pts
     ns = slack.size
     nz = y.shape[0]
     nt = taut.size
@@ -1922,7 +1959,7 @@ def _slack_rates(
         lo, hi = _mul(rlo[k], rhi[k], vlo[k], vhi[k])
         qlo[6 + r] = lo * 2.0
         qhi[6 + r] = hi * 2.0
-    if not _linear_enclosure(y, jlo, jhi, cpre, beta, qlo, qhi, xdlo, xdhi):
+    if not _linear_enclosure(y, jlo, jhi, cpre, nb, qlo, qhi, xdlo, xdhi):
         return False
     if have_dv:
         if not dv_ok:
@@ -1931,124 +1968,25 @@ def _slack_rates(
         _attach(mdl.aff_m, mdl.aff_r, slack, xlo, xhi, False, exit_pts, dvlo, dvhi)
         if not _norms(dvlo, dvhi, dlo, dhi):
             return False
-    alo = carray(_sf(ns * 4), (ns, 4))
-    ahi = carray(_sf(ns * 4), (ns, 4))
-    for r in range(ns):
-        for q in range(4):
-            alo[r, q] = aff_lo[slack[r], q]
-            ahi[r, q] = aff_hi[slack[r], q]
-    _mm(alo, ahi, False, xdlo[:12].reshape((4, 3)), xdhi[:12].reshape((4, 3)), False, bdlo, bdhi)
     for r in range(ns):
         if not dlo[r] > 0.0:
             return False
-        slo = 0.0
-        shi = 0.0
-        for c in range(3):
-            lo, hi = _mul(dvlo[r, c], dvhi[r, c], bdlo[r, c], bdhi[r, c])
-            slo = _down(slo + lo)
-            shi = _up(shi + hi)
-        prlo[r] = slo
-        prhi[r] = shi
-        ddlo, ddhi = _div(slo, shi, dlo[r], dhi[r])
+    _slack_projections(mdl, slack, xdlo, xdhi, dvlo, dvhi, bdlo, bdhi, prlo, prhi)
+    for r in range(ns):
+        ddlo, ddhi = _div(prlo[r], prhi[r], dlo[r], dhi[r])
         k = slack[r]
         gdlo[r] = _down(vlo[k] - ddhi)
         gdhi[r] = _up(vhi[k] - ddlo)
     return True
 
 
-# long: certify._refined_margins step by step (compiled twin, the same floats), its twenty-odd
-# stack arrays shared by every step
 @njit(cache=True)
-def _refined_margins(
-    mdl, spk, taut, slack, inflation,
-    z, y, xlo, xhi, jlo, jhi, clo, chi, cpre, rlo, rhi, vlo, vhi,
-    rmlo, rmhi, vmlo, vmhi, resmlo, resmhi, s_lo, s_hi, glo, ghi, dvlo, dvhi, dlo, dhi, dv_ok,
-):
-    """certify._refined_margins into glo, ghi (len(slack),); False if not available.
-    dvlo, dvhi, dlo, dhi: B_j - A_j and |A_j B_j| over X_T (the slack cables', by
-    :func:`_attach` and :func:`_norms`, whose result was ``dv_ok``).
-
-    (xlo .. cpre) is the Krawczyk result over T = [s_lo, s_hi] (kr_t), rho and V over T
-    in [rlo, rhi], [vlo, vhi]; at the point time s_m: rho, V in [rmlo, rmhi],
-    [vmlo, vmhi] and the residual F(z, s_m) in [resmlo, resmhi].  Fewer than 6 taut
-    cables (the combined system, 12 + n unknowns): the first-order form only, as
-    certify._refined_margins."""
+def _pose_acceleration(mdl, taut, y, jlo, jhi, cpre, nb, xdlo, xdhi, rlo, rhi, vlo, vhi, aclo, achi, xxlo, xxhi):
+    """x''(T) into xxlo, xxhi (12,) from J(X_T) x'' = q (certify._refined_margins): q =
+    -2 |X_i' - X_j'|^2 on the rigidity rows, 2 (V_k^2 + rho_k V_k') - 2 |B_k'|^2 on the taut
+    rows, for x'(T) in [xdlo, xdhi], rho, V, V' over T in [rlo, rhi], [vlo, vhi], [aclo,
+    achi].  False if :func:`_linear_enclosure` does not apply (xxlo, xxhi unchanged)."""
     aff_lo, aff_hi = mdl.aff_lo, mdl.aff_hi
-    ns = slack.size
-    nz = z.size
-    if s_hi == s_lo:
-        return _centered_margins(
-            mdl, slack, z, y, xlo, xhi, cpre, resmlo, resmhi, rmlo, rmhi, glo, ghi
-        )
-    beta = _norm_inf_upper(clo, chi)
-    s_m = 0.5 * (s_lo + s_hi)
-    # a Krawczyk box of its own at the point time s_m, inside X_T, with the same z, Y
-    # and C_T = I - Y J(X_T) (certify.krawczyk_inside)
-    dmlo = carray(_sf(nz), nz)
-    dmhi = carray(_sf(nz), nz)
-    _mv_point(y, resmlo, resmhi, dmlo, dmhi)
-    xmlo = carray(_sf(nz), nz)
-    xmhi = carray(_sf(nz), nz)
-    if not _krawczyk_inside(z, dmlo, dmhi, inflation, cpre, xlo, xhi, xmlo, xmhi):
-        return False
-    gmlo = carray(_sf(ns), ns)
-    gmhi = carray(_sf(ns), ns)
-    if not _centered_margins(
-        mdl, slack, z, y, xmlo, xmhi, cpre, resmlo, resmhi, rmlo, rmhi, gmlo, gmhi
-    ):
-        return False
-    dslo = _down(s_lo - s_m)
-    dshi = _up(s_hi - s_m)
-    # first order: g(s_m) + g'(T) ds
-    gdlo = carray(_sf(ns), ns)
-    gdhi = carray(_sf(ns), ns)
-    xdlo = carray(_sf(nz), nz)
-    xdhi = carray(_sf(nz), nz)
-    bdlo = carray(_sf(ns * 3), (ns, 3))
-    bdhi = carray(_sf(ns * 3), (ns, 3))
-    prlo = carray(_sf(ns), ns)
-    prhi = carray(_sf(ns), ns)
-    if not _slack_rates(
-        mdl, taut, slack, y, xlo, xhi, jlo, jhi, cpre, beta, rlo, rhi, vlo, vhi,
-        gdlo, gdhi, xdlo, xdhi, dvlo, dvhi, bdlo, bdhi, dlo, dhi, prlo, prhi, True, dv_ok,
-    ):
-        return False
-    for r in range(ns):
-        lo, hi = _mul(gdlo[r], gdhi[r], dslo, dshi)
-        glo[r] = _down(gmlo[r] + lo)
-        ghi[r] = _up(gmhi[r] + hi)
-    if taut.size != 6:
-        return True
-    # second order: g(s_m) + g'(s_m) ds + g''(T) [0, max (s - s_m)^2 / 2]
-    # J(X_m) for the residual of the Neumann bound of x'(s_m); C_T (a superset of
-    # I - Y J(X_m)) for its contraction
-    jmlo = carray(_sf(12 * 12), (12, 12))
-    jmhi = carray(_sf(12 * 12), (12, 12))
-    _jacobian_interval(mdl, taut, xmlo, xmhi, jmlo, jmhi)
-    g1lo = carray(_sf(ns), ns)
-    g1hi = carray(_sf(ns), ns)
-    x1lo = carray(_sf(12), 12)
-    x1hi = carray(_sf(12), 12)
-    w1lo = carray(_sf(ns * 3), (ns, 3))
-    w1hi = carray(_sf(ns * 3), (ns, 3))
-    b1lo = carray(_sf(ns * 3), (ns, 3))
-    b1hi = carray(_sf(ns * 3), (ns, 3))
-    d1lo = carray(_sf(ns), ns)
-    d1hi = carray(_sf(ns), ns)
-    p1lo = carray(_sf(ns), ns)
-    p1hi = carray(_sf(ns), ns)
-    if not _slack_rates(
-        mdl, taut, slack, y, xmlo, xmhi, jmlo, jmhi, cpre, beta, rmlo, rmhi, vmlo, vmhi,
-        g1lo, g1hi, x1lo, x1hi, w1lo, w1hi, b1lo, b1hi, d1lo, d1hi, p1lo, p1hi, False, True,
-    ):
-        return True
-    # V'(T) = (Vc - V0) exp(-s/t_a) / t_a
-    m = vlo.size
-    aclo = carray(_sf(m), m)
-    achi = carray(_sf(m), m)
-    _acceleration_into(spk, m, s_lo, s_hi, aclo, achi)
-    # J(X_T) x'' = q: -2 |X_i' - X_j'|^2 on the rigidity rows,
-    # 2 (V_k^2 + rho_k V_k') - 2 |B_k'|^2 on the taut rows
     qlo = carray(_sf(12), 12)
     qhi = carray(_sf(12), 12)
     for r in range(6):
@@ -2083,10 +2021,154 @@ def _refined_margins(
             ahi = _up(ahi - lo)
         qlo[6 + r] = 2.0 * alo
         qhi[6 + r] = 2.0 * ahi
+    return _linear_enclosure(y, jlo, jhi, cpre, nb, qlo, qhi, xxlo, xxhi)
+
+
+@njit(cache=True)
+def _tightened_rates(x1lo, x1hi, xxlo, xxhi, dslo, dshi, xdlo, xdhi):
+    """x'(T) in [xdlo, xdhi] intersected in place with x'(s_m) + x''(T) (T - s_m) (x'(s_m)
+    in [x1lo, x1hi], x''(T) in [xxlo, xxhi], T - s_m in [dslo, dshi]); False, and x'(T)
+    unchanged, if an intersection is empty (which cannot happen mathematically)."""
+    n = xdlo.size
+    tlo = carray(_sf(n), n)
+    thi = carray(_sf(n), n)
+    for i in range(n):
+        lo, hi = _mul(xxlo[i], xxhi[i], dslo, dshi)
+        tlo[i] = max(xdlo[i], _down(x1lo[i] + lo))
+        thi[i] = min(xdhi[i], _up(x1hi[i] + hi))
+        if not tlo[i] <= thi[i]:
+            return False
+    for i in range(n):
+        xdlo[i] = tlo[i]
+        xdhi[i] = thi[i]
+    return True
+
+
+@njit(cache=True)
+def _slack_projections(mdl, slack, xdlo, xdhi, dvlo, dvhi, bdlo, bdhi, prlo, prhi):
+    """B_j'(T) = a_j x'(T) (the slack cables' rows of the affine coefficients) into bdlo,
+    bdhi (ns, 3) and (B_j - A_j).B_j' into prlo, prhi (ns,), as :func:`_slack_rates`."""
+    aff_lo, aff_hi = mdl.aff_lo, mdl.aff_hi
+    ns = slack.size
+    alo = carray(_sf(ns * 4), (ns, 4))
+    ahi = carray(_sf(ns * 4), (ns, 4))
+    for r in range(ns):
+        for q in range(4):
+            alo[r, q] = aff_lo[slack[r], q]
+            ahi[r, q] = aff_hi[slack[r], q]
+    _mm(alo, ahi, False, xdlo[:12].reshape((4, 3)), xdhi[:12].reshape((4, 3)), False, bdlo, bdhi)
+    for r in range(ns):
+        slo = 0.0
+        shi = 0.0
+        for c in range(3):
+            lo, hi = _mul(dvlo[r, c], dvhi[r, c], bdlo[r, c], bdhi[r, c])
+            slo = _down(slo + lo)
+            shi = _up(shi + hi)
+        prlo[r] = slo
+        prhi[r] = shi
+
+
+# long: certify._refined_margins step by step (compiled twin, the same floats), its twenty-odd
+# stack arrays shared by every step
+@njit(cache=True)
+def _refined_margins(
+    mdl, spk, taut, slack, inflation,
+    z, y, xlo, xhi, jlo, jhi, clo, chi, cpre, rlo, rhi, vlo, vhi,
+    rmlo, rmhi, vmlo, vmhi, resmlo, resmhi, s_lo, s_hi, glo, ghi, dvlo, dvhi, dlo, dhi, dv_ok,
+):
+    """certify._refined_margins into glo, ghi (len(slack),); False if not available.
+    dvlo, dvhi, dlo, dhi: B_j - A_j and |A_j B_j| over X_T (the slack cables', by
+    :func:`_attach` and :func:`_norms`, whose result was ``dv_ok``).
+
+    (xlo .. cpre) is the Krawczyk result over T = [s_lo, s_hi] (kr_t), rho and V over T
+    in [rlo, rhi], [vlo, vhi]; at the point time s_m: rho, V in [rmlo, rmhi],
+    [vmlo, vmhi] and the residual F(z, s_m) in [resmlo, resmhi].  Fewer than 6 taut
+    cables (the combined system, 12 + n unknowns): the first-order form only, as
+    certify._refined_margins."""
+    aff_lo, aff_hi = mdl.aff_lo, mdl.aff_hi
+    ns = slack.size
+    nz = z.size
+    if s_hi == s_lo:
+        return _centered_margins(
+            mdl, slack, z, y, xlo, xhi, cpre, resmlo, resmhi, rmlo, rmhi, glo, ghi
+        )
+    nb = carray(_sf(nz + 2), nz + 2)
+    _neumann_bounds(clo, chi, nb)
+    s_m = 0.5 * (s_lo + s_hi)
+    # a Krawczyk box of its own at the point time s_m, inside X_T, with the same z, Y
+    # and C_T = I - Y J(X_T) (certify.krawczyk_inside)
+    dmlo = carray(_sf(nz), nz)
+    dmhi = carray(_sf(nz), nz)
+    _mv_point(y, resmlo, resmhi, dmlo, dmhi)
+    xmlo = carray(_sf(nz), nz)
+    xmhi = carray(_sf(nz), nz)
+    if not _krawczyk_inside(z, dmlo, dmhi, inflation, cpre, xlo, xhi, xmlo, xmhi):
+        return False
+    gmlo = carray(_sf(ns), ns)
+    gmhi = carray(_sf(ns), ns)
+    if not _centered_margins(
+        mdl, slack, z, y, xmlo, xmhi, cpre, resmlo, resmhi, rmlo, rmhi, gmlo, gmhi
+    ):
+        return False
+    dslo = _down(s_lo - s_m)
+    dshi = _up(s_hi - s_m)
+    # first order: g(s_m) + g'(T) ds
+    gdlo = carray(_sf(ns), ns)
+    gdhi = carray(_sf(ns), ns)
+    xdlo = carray(_sf(nz), nz)
+    xdhi = carray(_sf(nz), nz)
+    bdlo = carray(_sf(ns * 3), (ns, 3))
+    bdhi = carray(_sf(ns * 3), (ns, 3))
+    prlo = carray(_sf(ns), ns)
+    prhi = carray(_sf(ns), ns)
+    if not _slack_rates(
+        mdl, taut, slack, y, xlo, xhi, jlo, jhi, cpre, nb, rlo, rhi, vlo, vhi,
+        gdlo, gdhi, xdlo, xdhi, dvlo, dvhi, bdlo, bdhi, dlo, dhi, prlo, prhi, True, dv_ok,
+    ):
+        return False
+    for r in range(ns):
+        lo, hi = _mul(gdlo[r], gdhi[r], dslo, dshi)
+        glo[r] = _down(gmlo[r] + lo)
+        ghi[r] = _up(gmhi[r] + hi)
+    if taut.size != 6:
+        return True
+    # second order: g(s_m) + g'(s_m) ds + g''(T) [0, max (s - s_m)^2 / 2]
+    # J(X_m) for the residual of the Neumann bound of x'(s_m); C_T (a superset of
+    # I - Y J(X_m)) for its contraction
+    jmlo = carray(_sf(12 * 12), (12, 12))
+    jmhi = carray(_sf(12 * 12), (12, 12))
+    _jacobian_interval(mdl, taut, xmlo, xmhi, jmlo, jmhi)
+    g1lo = carray(_sf(ns), ns)
+    g1hi = carray(_sf(ns), ns)
+    x1lo = carray(_sf(12), 12)
+    x1hi = carray(_sf(12), 12)
+    w1lo = carray(_sf(ns * 3), (ns, 3))
+    w1hi = carray(_sf(ns * 3), (ns, 3))
+    b1lo = carray(_sf(ns * 3), (ns, 3))
+    b1hi = carray(_sf(ns * 3), (ns, 3))
+    d1lo = carray(_sf(ns), ns)
+    d1hi = carray(_sf(ns), ns)
+    p1lo = carray(_sf(ns), ns)
+    p1hi = carray(_sf(ns), ns)
+    if not _slack_rates(
+        mdl, taut, slack, y, xmlo, xmhi, jmlo, jmhi, cpre, nb, rmlo, rmhi, vmlo, vmhi,
+        g1lo, g1hi, x1lo, x1hi, w1lo, w1hi, b1lo, b1hi, d1lo, d1hi, p1lo, p1hi, False, True,
+    ):
+        return True
+    # V'(T) = (Vc - V0) exp(-s/t_a) / t_a
+    m = vlo.size
+    aclo = carray(_sf(m), m)
+    achi = carray(_sf(m), m)
+    _acceleration_into(spk, m, s_lo, s_hi, aclo, achi)
     xxlo = carray(_sf(12), 12)
     xxhi = carray(_sf(12), 12)
-    if not _linear_enclosure(y, jlo, jhi, cpre, beta, qlo, qhi, xxlo, xxhi):
+    if not _pose_acceleration(mdl, taut, y, jlo, jhi, cpre, nb, xdlo, xdhi, rlo, rhi, vlo, vhi, aclo, achi, xxlo, xxhi):
         return True
+    # x'(T) again, tighter: x'(s_m) + x''(T) (T - s_m) (x'' is continuous on the segment),
+    # intersected with the x'(T) of the linear enclosure; then x''(T) and B_j'(T) from it
+    if _tightened_rates(x1lo, x1hi, xxlo, xxhi, dslo, dshi, xdlo, xdhi):
+        _pose_acceleration(mdl, taut, y, jlo, jhi, cpre, nb, xdlo, xdhi, rlo, rhi, vlo, vhi, aclo, achi, xxlo, xxhi)
+        _slack_projections(mdl, slack, xdlo, xdhi, dvlo, dvhi, bdlo, bdhi, prlo, prhi)
     bblo = carray(_sf(ns * 3), (ns, 3))
     bbhi = carray(_sf(ns * 3), (ns, 3))
     alo2 = carray(_sf(ns * 4), (ns, 4))
@@ -2319,7 +2401,8 @@ def _tensions_in_time(
     if st != _ST_OK:
         return False
     # x'(T): J(X_T) x' = 2 rho_k V_k on the taut rows
-    beta = _norm_inf_upper(clo, chi)
+    nb = carray(_sf(14), 14)
+    _neumann_bounds(clo, chi, nb)
     qlo = carray(_szf(12), 12)
     qhi = carray(_szf(12), 12)
     for r in range(6):
@@ -2329,7 +2412,7 @@ def _tensions_in_time(
         qhi[6 + r] = hi * 2.0
     xdlo = carray(_sf(12), 12)
     xdhi = carray(_sf(12), 12)
-    if not _linear_enclosure(y, jlo, jhi, cpre, beta, qlo, qhi, xdlo, xdhi):
+    if not _linear_enclosure(y, jlo, jhi, cpre, nb, qlo, qhi, xdlo, xdhi):
         return False
     atlo = carray(_sf(6 * 4), (6, 4))
     athi = carray(_sf(6 * 4), (6, 4))

@@ -385,6 +385,18 @@ def norm_inf_upper(x: Interval) -> float:
     return float(np.max(_up(rows * (1.0 + _gamma(k)) + k * _ETA)))
 
 
+def weighted_norm_upper(x: Interval) -> tuple[np.ndarray, float]:
+    """Weights u > 0 and an upper bound of the weighted norm ``max_i (|x| u)_i / u_i`` of the
+    interval matrix ``x`` (n, n).  u = |x| 1 + 1e-3 ||x||_inf + 2^-1022: one power step
+    towards the Perron vector of |x|, so that the bound is close to the spectral radius of |x|
+    (often half its infinity norm).  Any u > 0 gives a valid norm: only the bound is rigorous."""
+    mag = x.mag()
+    k = mag.shape[1]
+    u = mag.sum(axis=1) + (1e-3 * norm_inf_upper(x) + 2.0**-1022)
+    rows = _up(mag @ u * (1.0 + _gamma(k)) + k * _ETA)
+    return u, float(np.max(_up(rows / u)))
+
+
 def norm2_upper(x: Interval) -> float:
     """Upper bound of the Euclidean norm of an interval vector."""
     s = Interval(np.zeros_like(x.lo), x.mag()).sqr().sum()
