@@ -2,9 +2,9 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 717299562
+    nanoseconds: 717783226
   starting_time:
-    nanoseconds_since_epoch: 1798127423234996972
+    nanoseconds_since_epoch: 1798140071740150286
   message_count: 1025
   topics_with_message_count:
   - topic_metadata:
@@ -322,9 +322,9 @@ rosbag2_bagfile_information:
   files:
   - path: sample_paper_0.2s_0.mcap
     starting_time:
-      nanoseconds_since_epoch: 1798127423234996972
+      nanoseconds_since_epoch: 1798140071740150286
     duration:
-      nanoseconds: 717299562
+      nanoseconds: 717783226
     message_count: 1025
   custom_data: null
   ros_distro: jazzy
