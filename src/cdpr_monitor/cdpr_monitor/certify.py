@@ -494,23 +494,33 @@ def _refined_margins(
     xddot = pose_acceleration(xdot)
     if xddot is None:
         return first
-    # x'(T) again, tighter: x'(s_m) + x''(T) (T - s_m) (x'' is continuous on the segment),
-    # intersected with the x'(T) of the linear enclosure; then x''(T) and B_j'(T) from it
-    with contextlib.suppress(IntervalError):  # an empty intersection cannot happen mathematically
-        xdot = intersect(xdot, at_m[1] + xddot * ds)
-        again = pose_acceleration(xdot)
-        if again is not None:
-            xddot = again
-        bdot = matmul(model.affine[slack], xdot[:12].reshape(4, 3))
-        proj = (dvec * bdot).sum(axis=1)
-    bddot = matmul(model.affine[slack], xddot.reshape(4, 3))
-    dddot = (bdot.sqr().sum(axis=1) + (dvec * bddot).sum(axis=1)) / dist - proj.sqr() / (dist * dist.sqr())
-    gddot = acc_t[slack] - dddot
     # (s - s_m)^2 / 2 <= mag(ds)^2 / 2 (s_m is a float, not the exact midpoint)
     dm = float(ds.mag().max())
     quad = Interval(0.0, float(np.nextafter(np.nextafter(dm * dm, np.inf) * 0.5, np.inf)))
-    second = g_m + gdot_m * ds + gddot * quad
-    return Interval(np.maximum(first.lo, second.lo), np.minimum(first.hi, second.hi))
+
+    def second_order(xddot: Interval, bdot: Interval, proj: Interval) -> Interval:
+        bddot = matmul(model.affine[slack], xddot.reshape(4, 3))
+        dddot = (bdot.sqr().sum(axis=1) + (dvec * bddot).sum(axis=1)) / dist - proj.sqr() / (dist * dist.sqr())
+        gddot = acc_t[slack] - dddot
+        return g_m + gdot_m * ds + gddot * quad
+
+    second = second_order(xddot, bdot, proj)
+    margins = Interval(np.maximum(first.lo, second.lo), np.minimum(first.hi, second.hi))
+    if bool(np.all((margins.lo > 0.0) | (margins.hi < 0.0))):
+        return margins
+    # a sign left undecided: x'(T) again, tighter, x'(s_m) + x''(T) (T - s_m) (x'' is continuous
+    # on the segment) intersected with the x'(T) of the linear enclosure; then x''(T) and
+    # B_j'(T) from it, and the second order once more
+    try:
+        xdot = intersect(xdot, at_m[1] + xddot * ds)
+    except IntervalError:  # an empty intersection cannot happen mathematically
+        return margins
+    again = pose_acceleration(xdot)
+    if again is not None:
+        xddot = again
+    bdot = matmul(model.affine[slack], xdot[:12].reshape(4, 3))
+    second = second_order(xddot, bdot, (dvec * bdot).sum(axis=1))
+    return Interval(np.maximum(margins.lo, second.lo), np.minimum(margins.hi, second.hi))
 
 
 def _tensions_in_time(

@@ -2164,11 +2164,6 @@ def _refined_margins(
     xxhi = carray(_sf(12), 12)
     if not _pose_acceleration(mdl, taut, y, jlo, jhi, cpre, nb, xdlo, xdhi, rlo, rhi, vlo, vhi, aclo, achi, xxlo, xxhi):
         return True
-    # x'(T) again, tighter: x'(s_m) + x''(T) (T - s_m) (x'' is continuous on the segment),
-    # intersected with the x'(T) of the linear enclosure; then x''(T) and B_j'(T) from it
-    if _tightened_rates(x1lo, x1hi, xxlo, xxhi, dslo, dshi, xdlo, xdhi):
-        _pose_acceleration(mdl, taut, y, jlo, jhi, cpre, nb, xdlo, xdhi, rlo, rhi, vlo, vhi, aclo, achi, xxlo, xxhi)
-        _slack_projections(mdl, slack, xdlo, xdhi, dvlo, dvhi, bdlo, bdhi, prlo, prhi)
     bblo = carray(_sf(ns * 3), (ns, 3))
     bbhi = carray(_sf(ns * 3), (ns, 3))
     alo2 = carray(_sf(ns * 4), (ns, 4))
@@ -2177,35 +2172,46 @@ def _refined_margins(
         for q in range(4):
             alo2[r, q] = aff_lo[slack[r], q]
             ahi2[r, q] = aff_hi[slack[r], q]
-    _mm(alo2, ahi2, False, xxlo.reshape((4, 3)), xxhi.reshape((4, 3)), False, bblo, bbhi)
     dm = max(-dslo, dshi)
     quad = _upp(_upp(dm * dm) * 0.5)  # >= (s - s_m)^2 / 2 on T (also when s_m is rounded)
-    for r in range(ns):
-        # d'' = (|B'|^2 + (B - A).B'') / d - ((B - A).B')^2 / d^3
-        nlo = 0.0
-        nhi = 0.0
-        for c in range(3):
-            lo, hi = _sqr(bdlo[r, c], bdhi[r, c])
-            nlo = _down(nlo + lo)
-            nhi = _up(nhi + hi)
-            lo, hi = _mul(dvlo[r, c], dvhi[r, c], bblo[r, c], bbhi[r, c])
-            nlo = _down(nlo + lo)
-            nhi = _up(nhi + hi)
-        alo, ahi = _div(nlo, nhi, dlo[r], dhi[r])
-        plo, phi = _sqr(prlo[r], prhi[r])
-        slo, shi = _sqr(dlo[r], dhi[r])
-        clo3, chi3 = _mul(dlo[r], dhi[r], slo, shi)
-        blo, bhi = _div(plo, phi, clo3, chi3)
-        k = slack[r]
-        # g'' = V' - d''
-        gglo = _down(aclo[k] - _up(ahi - blo))
-        gghi = _up(achi[k] - _down(alo - bhi))
-        lo1, hi1 = _mul(g1lo[r], g1hi[r], dslo, dshi)
-        lo2, hi2 = _mul(gglo, gghi, 0.0, quad)
-        lo = _down(_down(gmlo[r] + lo1) + lo2)
-        hi = _up(_up(gmhi[r] + hi1) + hi2)
-        glo[r] = max(glo[r], lo)
-        ghi[r] = min(ghi[r], hi)
+    for attempt in range(2):
+        _mm(alo2, ahi2, False, xxlo.reshape((4, 3)), xxhi.reshape((4, 3)), False, bblo, bbhi)
+        undecided = False
+        for r in range(ns):
+            # d'' = (|B'|^2 + (B - A).B'') / d - ((B - A).B')^2 / d^3
+            nlo = 0.0
+            nhi = 0.0
+            for c in range(3):
+                lo, hi = _sqr(bdlo[r, c], bdhi[r, c])
+                nlo = _down(nlo + lo)
+                nhi = _up(nhi + hi)
+                lo, hi = _mul(dvlo[r, c], dvhi[r, c], bblo[r, c], bbhi[r, c])
+                nlo = _down(nlo + lo)
+                nhi = _up(nhi + hi)
+            alo, ahi = _div(nlo, nhi, dlo[r], dhi[r])
+            plo, phi = _sqr(prlo[r], prhi[r])
+            slo, shi = _sqr(dlo[r], dhi[r])
+            clo3, chi3 = _mul(dlo[r], dhi[r], slo, shi)
+            blo, bhi = _div(plo, phi, clo3, chi3)
+            k = slack[r]
+            # g'' = V' - d''
+            gglo = _down(aclo[k] - _up(ahi - blo))
+            gghi = _up(achi[k] - _down(alo - bhi))
+            lo1, hi1 = _mul(g1lo[r], g1hi[r], dslo, dshi)
+            lo2, hi2 = _mul(gglo, gghi, 0.0, quad)
+            lo = _down(_down(gmlo[r] + lo1) + lo2)
+            hi = _up(_up(gmhi[r] + hi1) + hi2)
+            glo[r] = max(glo[r], lo)
+            ghi[r] = min(ghi[r], hi)
+            if not (glo[r] > 0.0 or ghi[r] < 0.0):
+                undecided = True
+        # a sign left undecided: x'(T) again, tighter, x'(s_m) + x''(T) (T - s_m) (x'' is
+        # continuous on the segment) intersected with the x'(T) of the linear enclosure; then
+        # x''(T) and B_j'(T) from it, and the second order once more
+        if attempt == 1 or not undecided or not _tightened_rates(x1lo, x1hi, xxlo, xxhi, dslo, dshi, xdlo, xdhi):
+            break
+        _pose_acceleration(mdl, taut, y, jlo, jhi, cpre, nb, xdlo, xdhi, rlo, rhi, vlo, vhi, aclo, achi, xxlo, xxhi)
+        _slack_projections(mdl, slack, xdlo, xdhi, dvlo, dvhi, bdlo, bdhi, prlo, prhi)
     return True
 
 
