@@ -428,7 +428,9 @@ def _refined_margins(
 
     * first order: g(s_m) + g'([s]) ([s] - s_m);
     * second order (6 dominant cables): g(s_m) + g'(s_m)([s] - s_m) + g''([s]) [0, h^2/8]
-      (Lagrange remainder, h = s_hi - s_lo).
+      (Lagrange remainder, h = s_hi - s_lo);
+    * when that leaves a sign undecided: x'(T) once more, as x'(s_m) + x''([s]) ([s] - s_m)
+      intersected with the first enclosure, then x''([s]) and the second order from it.
 
     The naive ``rho_j([s]) - |A_j B_j(X)|`` loses the correlation between a slack
     cable's length and the pose (both move with time), and the first-order form
