@@ -150,3 +150,26 @@ def test_the_weighted_bound_applies_where_the_infinity_norm_does_not() -> None:
             assert ref is not None
             found += 1
     assert found >= 5
+
+
+def test_no_bound_from_infinite_or_nan_entries() -> None:
+    """An overflowed contraction (entries near 1e308, inf or NaN) gives no bound below 1 in
+    either norm, and no enclosure."""
+    n = 4
+    for bad in (1e308, np.inf, np.nan):
+        lo = np.full((n, n), 0.01)
+        hi = np.full((n, n), 0.02)
+        hi[1, 2] = bad
+        nb = np.empty(n + 2)
+        fastcert._neumann_bounds(lo, hi, nb)
+        assert not nb[0] < 1.0 and not nb[1] < 1.0, (bad, nb[:2])
+        _u, beta_u = weighted_norm_upper(Interval(lo, hi))
+        assert not beta_u < 1.0, bad
+    y = np.eye(n)
+    jlo = np.eye(n) * 0.999
+    jhi = np.eye(n) * 1.001
+    rlo = np.array([1.0, np.nan, 0.0, 0.0])
+    rhi = np.array([1.0, 1.0, 0.0, 0.0])
+    ok, _nb, _vlo, _vhi = _compiled(y, jlo, jhi, rlo, rhi)
+    assert not ok
+    assert _reference(y, jlo, jhi, rlo, rhi) is None

@@ -364,6 +364,8 @@ def _linear_enclosure(kr: KrawczykResult, rhs: Interval) -> Interval | None:
     if not (beta < 1.0 or beta_u < 1.0):
         return None
     zmag = zres.mag()
+    if not bool(np.all(zmag < np.inf)):  # overflow or NaN: no radius bounds it
+        return None
     rad = np.full_like(v0, np.inf)
     if beta < 1.0:
         rad[:] = float(np.nextafter(float(np.max(zmag)) / (1.0 - beta) * (1.0 + 1e-12), np.inf))

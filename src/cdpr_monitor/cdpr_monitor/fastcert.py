@@ -1562,13 +1562,18 @@ def _krawczyk_image_pre(z, dlo, dhi, cpre, xlo, xhi, klo, khi):
 
 @njit(cache=True)
 def _norm_inf_upper(clo, chi):
+    """An upper bound of the infinity norm of |C|, C = [clo, chi]; inf if an entry is NaN."""
     n, k = clo.shape
     g = _gamma(k)
     best = 0.0
     for i in range(n):
         s = 0.0
         for j in range(k):
-            s += max(abs(clo[i, j]), abs(chi[i, j]))
+            a = abs(clo[i, j])
+            b = abs(chi[i, j])
+            if not (a <= _INF and b <= _INF):  # (max would drop a NaN)
+                return _INF
+            s += max(a, b)
         best = max(best, _upp(s * (1.0 + g) + _TINY_NORMAL))
     return best
 
@@ -1581,6 +1586,9 @@ def _neumann_bounds(clo, chi, nb):
     n, k = clo.shape
     beta = _norm_inf_upper(clo, chi)
     nb[0] = beta
+    nb[1] = _INF
+    if not beta < _INF:  # (an infinite or NaN entry: no weighted bound either)
+        return
     u = nb[2:]
     floor = 1e-3 * beta + _TINY_NORMAL
     for i in range(n):
@@ -1594,7 +1602,9 @@ def _neumann_bounds(clo, chi, nb):
         s = 0.0
         for j in range(k):
             s += max(abs(clo[i, j]), abs(chi[i, j])) * u[j]
-        best = max(best, _upp(_upp(s * (1.0 + g) + _TINY_NORMAL) / u[i]))
+        v = _upp(_upp(s * (1.0 + g) + _TINY_NORMAL) / u[i])
+        if not v <= best:  # larger, or NaN (an overflow to inf / inf): then no bound
+            best = v if v == v else _INF
     nb[1] = best
 
 
@@ -1631,6 +1641,9 @@ def _linear_enclosure(y, jlo, jhi, cpre, nb, rlo, rhi, vlo, vhi):
     beta_u = nb[1]
     if not (beta < 1.0 or beta_u < 1.0):
         return False
+    for i in range(n):
+        if not (abs(zlo[i]) < _INF and abs(zhi[i]) < _INF):  # (overflow or NaN: no radius bounds it)
+            return False
     # |v - v0| <= e (infinity norm) and |v - v0| <= e_u u (weighted norm): the smaller, entrywise
     e = _INF
     if beta < 1.0:

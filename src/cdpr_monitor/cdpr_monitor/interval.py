@@ -392,9 +392,13 @@ def weighted_norm_upper(x: Interval) -> tuple[np.ndarray, float]:
     (often half its infinity norm).  Any u > 0 gives a valid norm: only the bound is rigorous."""
     mag = x.mag()
     k = mag.shape[1]
-    u = mag.sum(axis=1) + (1e-3 * norm_inf_upper(x) + 2.0**-1022)
-    rows = _up(mag @ u * (1.0 + _gamma(k)) + k * _ETA)
-    return u, float(np.max(_up(rows / u)))
+    beta = norm_inf_upper(x)
+    if not beta < np.inf:  # an infinite or NaN entry: no bound
+        return np.ones(mag.shape[0]), float(np.inf)
+    u = mag.sum(axis=1) + (1e-3 * beta + 2.0**-1022)
+    with np.errstate(over="ignore", invalid="ignore"):
+        bound = float(np.max(_up(_up(mag @ u * (1.0 + _gamma(k)) + k * _ETA) / u)))
+    return u, bound if bound == bound else float(np.inf)  # (NaN: an overflow to inf / inf)
 
 
 def norm2_upper(x: Interval) -> float:
