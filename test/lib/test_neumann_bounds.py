@@ -57,7 +57,7 @@ def test_norm_bounds_hold_the_exact_norms(seed: int) -> None:
     assert np.all(u > 0.0)
     assert Fraction(float(nb[0])) >= _exact_inf(mag)
     assert Fraction(float(nb[1])) >= _exact_weighted(mag, u)
-    u_ref, beta_u = weighted_norm_upper(Interval(lo, hi))
+    u_ref, beta_u = weighted_norm_upper(Interval(lo, hi), norm_inf_upper(Interval(lo, hi)))
     assert np.all(u_ref > 0.0)
     assert Fraction(beta_u) >= _exact_weighted(mag, u_ref)
     assert Fraction(norm_inf_upper(Interval(lo, hi))) >= _exact_inf(mag)
@@ -163,7 +163,7 @@ def test_no_bound_from_infinite_or_nan_entries() -> None:
         nb = np.empty(n + 2)
         fastcert._neumann_bounds(lo, hi, nb)
         assert not nb[0] < 1.0 and not nb[1] < 1.0, (bad, nb[:2])
-        _u, beta_u = weighted_norm_upper(Interval(lo, hi))
+        _u, beta_u = weighted_norm_upper(Interval(lo, hi), norm_inf_upper(Interval(lo, hi)))
         assert not beta_u < 1.0, bad
     y = np.eye(n)
     jlo = np.eye(n) * 0.999

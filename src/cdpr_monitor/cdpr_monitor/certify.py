@@ -360,7 +360,7 @@ def _linear_enclosure(kr: KrawczykResult, rhs: Interval) -> Interval | None:
     v0 = kr.y @ rhs.mid()
     zres = matmul(kr.y, rhs - matmul(kr.jac, v0))
     beta = norm_inf_upper(kr.contraction)
-    u, beta_u = weighted_norm_upper(kr.contraction)
+    u, beta_u = weighted_norm_upper(kr.contraction, beta)
     if not (beta < 1.0 or beta_u < 1.0):
         return None
     zmag = zres.mag()
@@ -460,6 +460,11 @@ def _refined_margins(
     n = len(t)
     ds = Interval(np.nextafter(s_lo - s_m, -np.inf), np.nextafter(s_hi - s_m, np.inf))
 
+    def projections(xdot: Interval, dvec: Interval) -> tuple[Interval, Interval]:
+        """B_j' = a_j x' (k, 3) and (B_j - A_j).B_j' of the slack cables."""
+        bdot = matmul(model.affine[slack], xdot[:12].reshape(4, 3))
+        return bdot, (dvec * bdot).sum(axis=1)
+
     def slack_rates(kr: KrawczykResult, rho: Interval, vel: Interval) -> tuple[Interval, ...] | None:
         rhs = Interval(np.zeros(n_unknowns), np.zeros(n_unknowns))
         rhs[6 : 6 + n] = (rho[t] * vel[t]) * 2.0
@@ -468,9 +473,8 @@ def _refined_margins(
             return None
         xb = kr.box[:12]
         dvec = model.attachment_box(xb, slack) - model.exit_points[slack]  # (k, 3)
-        bdot = matmul(model.affine[slack], xdot[:12].reshape(4, 3))  # (k, 3)
+        bdot, proj = projections(xdot, dvec)
         dist = distances_interval(model, xb, slack)
-        proj = (dvec * bdot).sum(axis=1)
         return vel[slack] - proj / dist, xdot, dvec, bdot, dist, proj
 
     rho_t = length_enclosure(seg, s_lo, s_hi)
@@ -522,8 +526,7 @@ def _refined_margins(
     again = pose_acceleration(xdot)
     if again is not None:
         xddot = again
-    bdot = matmul(model.affine[slack], xdot[:12].reshape(4, 3))
-    second = second_order(xddot, bdot, (dvec * bdot).sum(axis=1))
+    second = second_order(xddot, *projections(xdot, dvec))
     return Interval(np.maximum(margins.lo, second.lo), np.minimum(margins.hi, second.hi))
 
 

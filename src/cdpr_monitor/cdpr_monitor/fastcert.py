@@ -1561,21 +1561,40 @@ def _krawczyk_image_pre(z, dlo, dhi, cpre, xlo, xhi, klo, khi):
 
 
 @njit(cache=True)
-def _norm_inf_upper(clo, chi):
-    """An upper bound of the infinity norm of |C|, C = [clo, chi]; inf if an entry is NaN."""
+def _abs_row_sums(clo, chi, rows):
+    """rows[i] = sum_j |C_ij| (float sums, not bounds), C = [clo, chi]; False if an entry is
+    NaN (max would drop it)."""
     n, k = clo.shape
-    g = _gamma(k)
-    best = 0.0
     for i in range(n):
         s = 0.0
         for j in range(k):
             a = abs(clo[i, j])
             b = abs(chi[i, j])
-            if not (a <= _INF and b <= _INF):  # (max would drop a NaN)
-                return _INF
+            if not (a <= _INF and b <= _INF):
+                return False
             s += max(a, b)
-        best = max(best, _upp(s * (1.0 + g) + _TINY_NORMAL))
+        rows[i] = s
+    return True
+
+
+@njit(cache=True)
+def _row_sums_bound(rows, k):
+    """An upper bound of the largest exact sum of k non-negative terms whose float sums are rows."""
+    g = _gamma(k)
+    best = 0.0
+    for i in range(rows.size):
+        best = max(best, _upp(rows[i] * (1.0 + g) + _TINY_NORMAL))
     return best
+
+
+@njit(cache=True)
+def _norm_inf_upper(clo, chi):
+    """An upper bound of the infinity norm of |C|, C = [clo, chi]; inf if an entry is NaN."""
+    n, k = clo.shape
+    rows = carray(_sf(n), n)
+    if not _abs_row_sums(clo, chi, rows):
+        return _INF
+    return _row_sums_bound(rows, k)
 
 
 @njit(cache=True)
@@ -1584,18 +1603,17 @@ def _neumann_bounds(clo, chi, nb):
     (n + 2,): nb[0] >= the infinity norm of |C| (:func:`_norm_inf_upper`), nb[2:] the weights
     u > 0 and nb[1] >= the weighted norm max_i (|C| u)_i / u_i (interval.weighted_norm_upper)."""
     n, k = clo.shape
-    beta = _norm_inf_upper(clo, chi)
-    nb[0] = beta
-    nb[1] = _INF
-    if not beta < _INF:  # (an infinite or NaN entry: no weighted bound either)
-        return
+    nb[0] = nb[1] = _INF
     u = nb[2:]
+    if not _abs_row_sums(clo, chi, u):  # (a NaN entry: no bound)
+        return
+    beta = _row_sums_bound(u, k)
+    nb[0] = beta
+    if not beta < _INF:  # (an infinite entry: no weighted bound either)
+        return
     floor = 1e-3 * beta + _TINY_NORMAL
     for i in range(n):
-        s = 0.0
-        for j in range(k):
-            s += max(abs(clo[i, j]), abs(chi[i, j]))
-        u[i] = s + floor
+        u[i] += floor  # u = |C| 1 + floor
     g = _gamma(k)
     best = 0.0
     for i in range(n):

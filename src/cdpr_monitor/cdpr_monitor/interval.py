@@ -385,14 +385,14 @@ def norm_inf_upper(x: Interval) -> float:
     return float(np.max(_up(rows * (1.0 + _gamma(k)) + k * _ETA)))
 
 
-def weighted_norm_upper(x: Interval) -> tuple[np.ndarray, float]:
+def weighted_norm_upper(x: Interval, beta: float) -> tuple[np.ndarray, float]:
     """Weights u > 0 and an upper bound of the weighted norm ``max_i (|x| u)_i / u_i`` of the
-    interval matrix ``x`` (n, n).  u = |x| 1 + 1e-3 ||x||_inf + 2^-1022: one power step
-    towards the Perron vector of |x|, so that the bound is close to the spectral radius of |x|
-    (often half its infinity norm).  Any u > 0 gives a valid norm: only the bound is rigorous."""
+    interval matrix ``x`` (n, n), whose :func:`norm_inf_upper` is ``beta``.  u = |x| 1 +
+    1e-3 beta + 2^-1022: one power step towards the Perron vector of |x|, so that the bound is
+    close to the spectral radius of |x| (often half its infinity norm).  Any u > 0 gives a
+    valid norm: only the bound is rigorous."""
     mag = x.mag()
     k = mag.shape[1]
-    beta = norm_inf_upper(x)
     if not beta < np.inf:  # an infinite or NaN entry: no bound
         return np.ones(mag.shape[0]), float(np.inf)
     u = mag.sum(axis=1) + (1e-3 * beta + 2.0**-1022)
