@@ -230,6 +230,8 @@ class _Walk:
     h: float
     shortest: float
     near_s: bool
+    start: float = 0.0  # s: the segment's start time (absolute)
+    approach: int = -1  # the cable whose predicted crossing the steps approach (-1: none)
     events: list[ConfigurationChange] = field(default_factory=list)
     status: Status = Status.FEASIBLE
     reasons: list[str] = field(default_factory=list)
@@ -366,6 +368,40 @@ _TAIL = 1e-6  # a step that would end this close before the segment's end (share
 _CEILING_FAILURES = frozenset((Failure.KRAWCZYK_FAILED, Failure.SIGNS))
 
 
+_PREDICTED_SHARE = 0.9  # of the predicted time to a crossing: the step the prediction takes
+
+
+def _crossing_distance(
+    prev: Verdict | None, prev_start: float, last: Verdict | None, last_start: float, j: int,
+    taut: tuple[int, ...], s: float,
+) -> float:
+    """The time (s) from the absolute time ``s`` to where cable ``j``'s sign quantity in
+    configuration ``taut`` (its slack margin, m, or its tension, N) reaches 0 on the line through
+    the midpoints of its enclosures on the last two steps certified FEASIBLE (``prev`` then
+    ``last``: adjacent, ``last`` ending at ``s``; their segments start at ``prev_start``,
+    ``last_start``); 0 when there is no such line or it does not fall towards 0.  Floats, no
+    rigour needed: it only chooses where steps end (:meth:`Tracker._shorter_step`)."""
+    if prev is None or last is None or prev.taut != taut or last.taut != taut:
+        return 0.0
+    a1, b1 = prev_start + prev.s_lo, prev_start + prev.s_hi
+    a2, b2 = last_start + last.s_lo, last_start + last.s_hi
+    tol = 1e-3 * (b2 - a2)
+    if not (abs(b1 - a2) <= tol and abs(b2 - s) <= tol and b2 > a2 and b1 > a1):
+        return 0.0
+    dominant = j in taut
+    e1 = prev.tensions if dominant else prev.margins
+    e2 = last.tensions if dominant else last.margins
+    if e1 is None or e2 is None:
+        return 0.0
+    g1 = 0.5 * (float(e1.lo[j]) + float(e1.hi[j]))
+    g2 = 0.5 * (float(e2.lo[j]) + float(e2.hi[j]))
+    if not g1 > g2 > 0.0:
+        return 0.0
+    m2 = 0.5 * (a2 + b2)
+    d = m2 + g2 * (m2 - 0.5 * (a1 + b1)) / (g1 - g2) - s
+    return d if d > 0.0 else 0.0
+
+
 def _reaches_end(end: float, dur: float) -> bool:
     """A step ending at ``end`` (s, segment offset) ends the segment of ``dur`` (s): at or after its
     end, or within :data:`_TAIL` of it (the float sums of the steps fall a few ulps short of dur; a
@@ -443,6 +479,12 @@ class Tracker:
     work_bound_segments: int = 0
     work_bound_last: tuple[int, float] | None = None
     _bound_hit: bool = False  # the current segment reached the work bound
+    # the last two steps certified FEASIBLE and their segments' start times (s): the points of
+    # the crossing prediction (:func:`_crossing_distance`)
+    _last: Verdict | None = None
+    _last_start: float = 0.0
+    _prev: Verdict | None = None
+    _prev_start: float = 0.0
 
     def __post_init__(self) -> None:
         self.data = Data(self.model)
@@ -916,6 +958,7 @@ class Tracker:
                 return self._steps(seg, v)
             assert v.z is not None
             self.guess = v.z
+            self._prev, self._prev_start, self._last, self._last_start = self._last, self._last_start, v, seg.start
             self._step = self._ceiling.grown(h, _growth(v), dur)
             self._near_end = False
             self._prev_uncertain = False
@@ -959,7 +1002,7 @@ class Tracker:
                 if not short:
                     if v.failure in _CEILING_FAILURES:
                         self._ceiling.failed(end - walk.s)
-                    walk.h = 0.5 * (end - walk.s)
+                    walk.h = self._shorter_step(walk, v, end)
                     walk.depth += 1
                     continue
                 # [s, end] is shorter than epsilon (or halved max_depth times) and
@@ -982,18 +1025,58 @@ class Tracker:
         # certified steps shrink geometrically towards an undecidable stretch: stop early),
         # computed on the first failure (-1: not yet)
         shortest = self.settings.epsilon if not seg.bounded else -1.0
-        return _Walk(s=0.0, h=h, shortest=shortest, near_s=self._near_end)
+        return _Walk(s=0.0, h=h, shortest=shortest, near_s=self._near_end, start=seg.start)
 
     def _certified_step(self, walk: _Walk, v: Verdict, end: float) -> None:
         """C certified FEASIBLE on [s, end]: go on from end with a grown step."""
         assert v.z is not None
         self.guess = v.z
+        self._prev, self._prev_start, self._last, self._last_start = self._last, self._last_start, v, walk.start
         walk.merged = _merge(walk.merged, v)
         walk.h = self._ceiling.grown(walk.h, _growth(v), end - walk.s)
         walk.s = end
+        if walk.approach >= 0:
+            self._approach(walk, v.taut)
         self._step = walk.h  # the next segment starts with the grown step
         walk.near_s = False
         walk.depth = 0
+
+    def _shorter_step(self, walk: _Walk, v: Verdict, end: float) -> float:
+        """The step after the failed step ``v`` on [s, end]: half of it, or, when one cable's sign
+        was left undecided (nothing violated) and its predicted crossing
+        (:func:`_crossing_distance`) is nearer, :data:`_PREDICTED_SHARE` of the time to it (the
+        walk then approaches that crossing: :meth:`_approach`).  It only chooses where the next
+        step ends: a crossing is reached in fewer steps than by halving."""
+        half = 0.5 * (end - walk.s)
+        if len(v.straddling) != 1 or v.violated:
+            return half
+        j = v.straddling[0]
+        d = _crossing_distance(self._prev, self._prev_start, self._last, self._last_start, j, v.taut,
+                               walk.start + walk.s)
+        h = _PREDICTED_SHARE * d
+        if not 0.0 < h < half:
+            return half
+        if not walk.s + h > walk.s:  # (below the time's resolution)
+            h = self._floor(walk)
+        walk.approach = j
+        return h
+
+    def _floor(self, walk: _Walk) -> float:
+        """The shortest step (s) a prediction takes: half the located length (``walk.shortest``,
+        or epsilon before that is known), so that the walk always moves on."""
+        return 0.5 * (walk.shortest if walk.shortest > 0.0 else self.settings.epsilon)
+
+    def _approach(self, walk: _Walk, taut: tuple[int, ...]) -> None:
+        """After a certified step towards a predicted crossing: the next step at most
+        :data:`_PREDICTED_SHARE` of the time to it as predicted again, and once that is below
+        :meth:`_floor`, one step of that length (across the crossing: short enough to be located);
+        the approach ends where no crossing is predicted."""
+        d = _crossing_distance(self._prev, self._prev_start, self._last, self._last_start, walk.approach, taut,
+                               walk.start + walk.s)
+        if d <= 0.0:
+            walk.approach = -1
+            return
+        walk.h = min(walk.h, max(_PREDICTED_SHARE * d, self._floor(walk)))
 
     def _near_taut_step(self, walk: _Walk, v: Verdict, end: float) -> None:
         """At rest (after a near-taut piece): accept [s, end] as near-taut, one certification
@@ -1067,6 +1150,8 @@ class Tracker:
         walk.merged = None
         walk.s = after
         walk.h = seg.duration - after
+        walk.approach = -1
+        self._ceiling = StepCeiling()  # the failed lengths were the former configuration's
         return None
 
     def _after_stretch(self, seg: WinchSegment, walk: _Walk, reason: str, b: float) -> None:
@@ -1091,6 +1176,7 @@ class Tracker:
             walk.near_s = False
         walk.s = b
         walk.h = seg.duration - b
+        walk.approach = -1
 
     def _stopped(self, seg: WinchSegment, walk: _Walk, stop: Exception) -> None:
         """Nothing is certified from s on (work bound, pose lost, undecidable): report it, keep
