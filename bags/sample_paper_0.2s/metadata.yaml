@@ -2,9 +2,9 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 462060438
+    nanoseconds: 685815103
   starting_time:
-    nanoseconds_since_epoch: 1798140518818700714
+    nanoseconds_since_epoch: 1798149747586337915
   message_count: 1024
   topics_with_message_count:
   - topic_metadata:
@@ -322,9 +322,9 @@ rosbag2_bagfile_information:
   files:
   - path: sample_paper_0.2s_0.mcap
     starting_time:
-      nanoseconds_since_epoch: 1798140518818700714
+      nanoseconds_since_epoch: 1798149747586337915
     duration:
-      nanoseconds: 462060438
+      nanoseconds: 685815103
     message_count: 1024
   custom_data: null
   ros_distro: jazzy
