@@ -230,7 +230,7 @@ class _Walk:
     h: float
     shortest: float
     near_s: bool
-    start: float = 0.0  # s: the segment's start time (absolute)
+    start: float  # s: the segment's start time (absolute)
     approach: int = -1  # the cable whose predicted crossing the steps approach (-1: none)
     events: list[ConfigurationChange] = field(default_factory=list)
     status: Status = Status.FEASIBLE
@@ -958,7 +958,7 @@ class Tracker:
                 return self._steps(seg, v)
             assert v.z is not None
             self.guess = v.z
-            self._prev, self._prev_start, self._last, self._last_start = self._last, self._last_start, v, seg.start
+            self._remember(v, seg.start)
             self._step = self._ceiling.grown(h, _growth(v), dur)
             self._near_end = False
             self._prev_uncertain = False
@@ -1031,7 +1031,7 @@ class Tracker:
         """C certified FEASIBLE on [s, end]: go on from end with a grown step."""
         assert v.z is not None
         self.guess = v.z
-        self._prev, self._prev_start, self._last, self._last_start = self._last, self._last_start, v, walk.start
+        self._remember(v, walk.start)
         walk.merged = _merge(walk.merged, v)
         walk.h = self._ceiling.grown(walk.h, _growth(v), end - walk.s)
         walk.s = end
@@ -1040,6 +1040,16 @@ class Tracker:
         self._step = walk.h  # the next segment starts with the grown step
         walk.near_s = False
         walk.depth = 0
+
+    def _remember(self, v: Verdict, start: float) -> None:
+        """The step certified FEASIBLE in ``v`` (its segment starting at ``start``, s) becomes the
+        last of the two the crossing prediction draws its line through."""
+        self._prev, self._prev_start, self._last, self._last_start = self._last, self._last_start, v, start
+
+    def _time_to_crossing(self, walk: _Walk, j: int, taut: tuple[int, ...]) -> float:
+        """:func:`_crossing_distance` of cable ``j`` in ``taut`` from where the walk is (s)."""
+        return _crossing_distance(self._prev, self._prev_start, self._last, self._last_start, j, taut,
+                                  walk.start + walk.s)
 
     def _shorter_step(self, walk: _Walk, v: Verdict, end: float) -> float:
         """The step after the failed step ``v`` on [s, end]: half of it, or, when one cable's sign
@@ -1051,9 +1061,7 @@ class Tracker:
         if len(v.straddling) != 1 or v.violated:
             return half
         j = v.straddling[0]
-        d = _crossing_distance(self._prev, self._prev_start, self._last, self._last_start, j, v.taut,
-                               walk.start + walk.s)
-        h = _PREDICTED_SHARE * d
+        h = _PREDICTED_SHARE * self._time_to_crossing(walk, j, v.taut)
         if not 0.0 < h < half:
             return half
         if not walk.s + h > walk.s:  # (below the time's resolution)
@@ -1071,8 +1079,7 @@ class Tracker:
         :data:`_PREDICTED_SHARE` of the time to it as predicted again, and once that is below
         :meth:`_floor`, one step of that length (across the crossing: short enough to be located);
         the approach ends where no crossing is predicted."""
-        d = _crossing_distance(self._prev, self._prev_start, self._last, self._last_start, walk.approach, taut,
-                               walk.start + walk.s)
+        d = self._time_to_crossing(walk, walk.approach, taut)
         if d <= 0.0:
             walk.approach = -1
             return
