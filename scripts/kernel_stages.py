@@ -7,7 +7,7 @@
 Builds an instrumented copy of ``cdpr_monitor/fastcert.py`` in a temporary directory (the
 installed module is not touched): ``_kernel`` and ``_certify`` take one more argument, ``stop``,
 and return right after step ``stop`` of the certificate (1 Newton's method at the mid time, 2 the
-residual enclosure, the float Jacobian and the preconditioner Y, 3 the mean value form in time, 4
+residual enclosure, the float Jacobian and the preconditioner Y, 3 the moving centre's residual (mean value form in time), 4
 Krawczyk's test and contraction, 5 the slack margins, 0 everything: the statics and tensions
 too).  Then it replays a recording of :mod:`bench_kernel` (``record``) through the copy for each
 ``stop`` and prints, per run of the recording, the best CPU time per call over ``--repeat``
@@ -36,13 +36,13 @@ from cdpr_monitor.params import load_case
 PARAMS = Path(__file__).resolve().parent.parent / "params"
 CASES = {"paper_circle": "paper_case.yaml", "paper_circle_high_gain": "case_paper_high_gain.yaml",
          "ring12": "case_ring12.yaml"}
-STEPS = ("Newton", "residual, Y", "mean value in time", "Krawczyk", "slack margins", "statics, tensions")
+STEPS = ("Newton", "residual, Y", "moving centre, mean value in time", "Krawczyk", "slack margins", "statics, tensions")
 
 #: the text after which step k returns (each must occur once in fastcert.py)
 _AFTER = (
     "        codes[C_FAILURE] = _NEWTON_FAILED\n        return codes, out\n    # Krawczyk\n",
     "    ynext[:, :] = y\n    codes[C_Y_WRITTEN] = 1\n",
-    "        _mean_value_in_time(y, taut, rlo, rhi, vlo, vhi, resmlo, resmhi, s_lo, s_hi, dlo, dhi)\n",
+    "                         jlo, jhi, dlo, dhi)\n",
     "    box_lo[:] = xlo\n    box_hi[:] = xhi\n",
     "            rmlo, rmhi, vmlo, vmhi, resmlo, resmhi, s_lo, s_hi, mar_lo, mar_hi, flags,\n        )\n",
 )
@@ -66,7 +66,8 @@ def instrumented(source: str) -> str:
         if s.count(anchor) != 1:
             raise SystemExit(f"kernel_stages: step {k}'s anchor occurs {s.count(anchor)} times in fastcert.py: "
                              "update _AFTER")
-        s = s.replace(anchor, f"{anchor}    if stop == {k}:\n        return codes, out\n")
+        pad = " " * (8 if k == 3 else 4)  # step 3 returns inside the branch of an interval of time
+        s = s.replace(anchor, f"{anchor}{pad}if stop == {k}:\n{pad}    return codes, out\n")
     return s
 
 

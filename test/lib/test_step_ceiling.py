@@ -91,15 +91,17 @@ def _run(case: str, duration: float) -> tuple[Counter[int], list[tuple[object, .
 
 
 def test_a_fast_stretch_repeats_few_failed_pose_tests_and_concludes_the_same(monkeypatch: pytest.MonkeyPatch) -> None:
-    # the first second of CASPR's CoGiRo trajectory: Krawczyk fails over steps of more than a
-    # fraction of a segment, for hundreds of segments in a row
-    with_ceiling = _run("case_caspr_cogiro.yaml", 1.0)
+    # the first 3 s of CASPR's CoGiRo trajectory: Krawczyk fails over steps of more than a
+    # fraction of a segment, for hundreds of segments in a row (2026-12-25, with the moving
+    # centre: 4570 of 14384 certifications fail it without the ceiling, 145 of 9644 with it;
+    # the first second alone, the stretch of this test before, no longer holds enough)
+    with_ceiling = _run("case_caspr_cogiro.yaml", 3.0)
 
     def no_cap(self: StepCeiling, h: float, growth: float, length: float) -> float:
         return growth * h
 
     monkeypatch.setattr(StepCeiling, "grown", no_cap)
-    without = _run("case_caspr_cogiro.yaml", 1.0)
+    without = _run("case_caspr_cogiro.yaml", 3.0)
     failed = with_ceiling[0][Failure.KRAWCZYK_FAILED]
     failed_before = without[0][Failure.KRAWCZYK_FAILED]
     total, total_before = sum(with_ceiling[0].values()), sum(without[0].values())

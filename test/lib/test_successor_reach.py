@@ -177,8 +177,9 @@ def test_work_bound_segments_counted() -> None:
 def test_default_work_bound_holds_seed36_run2() -> None:
     """Run 2 of the seed 36 sweep: its segments near 0.022 s need hundreds of certifications
     (tensions >= 150 N, margins >= 5.9 mm; up to 992 before the step rule's ceiling,
-    tracker.StepCeiling, 550 with it); with the former default of 200 they were 38 UNCERTAIN
-    segments ("work bound of 200 certifications reached"), with the default chosen from the
+    tracker.StepCeiling, 550 with it, 285 with the moving centre of the Krawczyk test over an
+    interval); with the former default of 200 they were 38 UNCERTAIN segments ("work bound of
+    200 certifications reached"; 1 since the moving centre), with the default chosen from the
     measured distribution (1000, docs/performance.md) none reaches the bound."""
     settings = TrackerSettings()
     assert settings.max_certifications == 1000
@@ -190,4 +191,4 @@ def test_default_work_bound_holds_seed36_run2() -> None:
     _, ctl, trk, _ = sweep.start_run(_spec(36, 2, 0.5), replace(settings, max_certifications=200))
     for _ in range(60):
         trk.process(ctl.next_segment())
-    assert trk.work_bound_segments >= 10
+    assert trk.work_bound_segments >= 1

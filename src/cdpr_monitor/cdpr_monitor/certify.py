@@ -14,7 +14,9 @@ For a configuration C (zero-based dominant cables) and the time interval
    test is at least as strong as Kantorovich's (it holds whenever
    Kantorovich's does for a box of the same radius) and needs no norm of the
    Hessian, though our system's Hessian is constant (see
-   :func:`cdpr_monitor.kinematics.geometric_hessian`);
+   :func:`cdpr_monitor.kinematics.geometric_hessian`).  Over an interval of time the
+   centre moves along the float tangent, ``x~ + v (s - s_m)``, and the box only holds the
+   deviation from it (:func:`krawczyk_moving`); at a single time :func:`krawczyk`;
 3. 6-cable configurations: the geometric system (4)+(5) is square (12 unknowns);
    slack cables are checked by ``rho_j(T) - |A_j B_j(X)|`` and the tensions by
    preconditioned interval Gauss elimination on ``H(X) lambda = w(X)`` (II-D),
@@ -229,37 +231,32 @@ class KrawczykResult(NamedTuple):
     jac: Interval  # J over that box
 
 
+def _preconditioner(jac_point: np.ndarray) -> np.ndarray:
+    """Y ~ J(x~)^-1 (floats); :class:`CertificationError` SINGULAR_JACOBIAN if it has none."""
+    try:
+        y: np.ndarray = np.linalg.inv(jac_point)
+    except np.linalg.LinAlgError:
+        raise CertificationError(Failure.SINGULAR_JACOBIAN) from None
+    if not np.all(np.isfinite(y)):
+        raise CertificationError(Failure.SINGULAR_JACOBIAN)
+    return y
+
+
 def krawczyk(
     residual: Interval,
     z: np.ndarray,
     jac_point: np.ndarray,
     jac_box: JacobianBox,
     inflation: float,
-    motion: tuple[Interval, Interval, Interval] | None = None,
 ) -> KrawczykResult:
     """Krawczyk test around the float point z; returns the certified box.
 
-    ``residual`` encloses F(z, p) for all parameters p; ``jac_box(X)`` encloses
-    the Jacobian over a box X.  Raises :class:`CertificationError`.
-
-    ``motion = (F_m, dF, ds)`` gives the mean-value form in time of the residual,
-    ``F(z, s) = F(z, s_m) + dF/ds(xi) (s - s_m)`` with ``F_m`` enclosing F(z, s_m),
-    ``dF`` enclosing dF/ds over the interval and ``ds`` the range of s - s_m;
-    then ``Y F(z, s)`` lies in ``Y F_m + (Y dF) ds``: the lengths move together
-    along the trajectory, which ``residual`` (every length independently in its
-    range) does not know, and that product keeps.
+    ``residual`` encloses F(z, p) for all parameters p (one time; over an interval of time
+    :func:`krawczyk_moving` is used); ``jac_box(X)`` encloses the Jacobian over a box X.
+    Raises :class:`CertificationError`.
     """
-    try:
-        y = np.linalg.inv(jac_point)
-    except np.linalg.LinAlgError:
-        raise CertificationError(Failure.SINGULAR_JACOBIAN) from None
-    if not np.all(np.isfinite(y)):
-        raise CertificationError(Failure.SINGULAR_JACOBIAN)
+    y = _preconditioner(jac_point)
     d = matmul(y, residual)
-    if motion is not None:
-        res_m, rate, ds = motion
-        d_mv = matmul(y, res_m) + matmul(y, rate) * ds
-        d = Interval(np.maximum(d.lo, d_mv.lo), np.minimum(d.hi, d_mv.hi))
     tiny = 1e-15 * (1.0 + np.abs(z))
     n = len(z)
     eye = as_interval(np.eye(n))
@@ -286,6 +283,56 @@ def krawczyk(
         k2 = (as_interval(z) - d) + matmul(c, box - z)
         with contextlib.suppress(IntervalError):  # cannot happen mathematically; stay sound
             box = intersect(k2, box)
+        return KrawczykResult(box, y, c, jac)
+    raise CertificationError(Failure.KRAWCZYK_FAILED)
+
+
+def krawczyk_moving(
+    res_m: Interval,
+    rate: Interval,
+    ds: Interval,
+    z: np.ndarray,
+    jac_point: np.ndarray,
+    jac_box: JacobianBox,
+    inflation: float,
+) -> KrawczykResult:
+    """Krawczyk test over an interval of time around the moving centre ``c(s) = z + v (s - s_m)``.
+
+    ``res_m`` encloses F(z, s_m), ``rate`` dF/ds over the interval (the motion of the lengths
+    only: dF/ds = -2 rho V on the cable rows), ``ds`` the range of s - s_m; ``v`` is the float
+    tangent ``-Y mid(rate)`` (no rigour needed: any v gives a valid test).  G(s) = F(c(s), s)
+    moves by ``G'(s) = J(c(s)) v + dF/ds``, about 0 at s_m by the choice of v, so
+    ``d`` (an enclosure of Y G(s) for every s, by the mean-value form in time) is of the order
+    of ds^2 instead of ds: the Krawczyk box ``E`` is the deviation from the centre, not the
+    whole path.  For every s, ``K(c(s) + E) = c(s) - Y G(s) + C E`` with C = I - Y J over the
+    hull ``z + v ds + E`` (which holds every c(s) + E); ``-d + C E`` inside E proves a unique
+    solution in ``c(s) + E`` for every s and, E being symmetric, |C| r < r, hence
+    spectral radius of |C| < 1: the solution is unique in the whole hull too.  The box returned
+    is the hull of ``z + v ds + (K n E)`` and z; ``contraction`` and ``jac`` are those of the
+    tested hull (they hold that box and z).  Raises :class:`CertificationError`.
+    """
+    y = _preconditioner(jac_point)
+    v = -(y @ rate.mid())
+    if not np.all(np.isfinite(v)):
+        raise CertificationError(Failure.KRAWCZYK_FAILED)
+    path = as_interval(z) + as_interval(v) * ds
+    g_rate = matmul(jac_box(path), as_interval(v)) + rate
+    d = matmul(y, res_m) + matmul(y, g_rate) * ds
+    tiny = 1e-15 * (1.0 + np.abs(z))
+    n = len(z)
+    eye = as_interval(np.eye(n))
+    r = inflation * d.mag() + tiny
+    for attempt in range(4):
+        e = Interval(-r, r)
+        jac = jac_box(path + e)
+        with np.errstate(over="ignore", invalid="ignore"):
+            c = eye - matmul(y, jac)
+            k = matmul(c, e) - d
+        if not k.interior_of(e):
+            r = np.maximum(r, inflation * k.mag() + tiny) * (1.0 if attempt < 2 else 10.0)
+            continue
+        tube = path + intersect(k, e)
+        box = Interval(np.minimum(tube.lo, z), np.maximum(tube.hi, z))
         return KrawczykResult(box, y, c, jac)
     raise CertificationError(Failure.KRAWCZYK_FAILED)
 
@@ -689,7 +736,6 @@ def certify_configuration_reference(
             def jac_box(b: Interval) -> Interval:
                 return combined_jacobian_interval(model, b, t)
 
-        motion = None
         if s_hi > s_lo:
             s_m = 0.5 * (s_lo + s_hi)
             rho_m = length_enclosure(seg, s_m, s_m)
@@ -700,8 +746,9 @@ def certify_configuration_reference(
             rate = Interval(np.zeros(len(z)), np.zeros(len(z)))
             rate[6 : 6 + n] = (rho[t] * velocity_enclosure(seg, s_lo, s_hi)[t]) * -2.0
             ds = Interval(np.nextafter(s_lo - s_m, -np.inf), np.nextafter(s_hi - s_m, np.inf))
-            motion = (res_m, rate, ds)
-        kr = krawczyk(residual, z, jac_point, jac_box, inflation, motion)
+            kr = krawczyk_moving(res_m, rate, ds, z, jac_point, jac_box, inflation)
+        else:
+            kr = krawczyk(residual, z, jac_point, jac_box, inflation)
         box = kr.box
         xbox = box[:12]
     except CertificationError as err:

@@ -48,12 +48,16 @@ in :mod:`cdpr_monitor.certify`:
 2. float Newton on the 12 geometric equations (same stopping rules as
    ``certify._newton``; a 12x12 LU with partial pivoting replaces LAPACK, and
    Gauss-Jordan replaces ``np.linalg.inv`` for the preconditioners);
-3. the Krawczyk test with the mean-value form in time of the residual,
-   ``d = (Y F) n (Y F(z, s_m) + (Y dF/ds) [s - s_m])`` with dF/ds = -2 rho_k V_k
-   on the taut rows, the first radius from the predicted coupling
-   (``certify._first_radius``), the same epsilon-inflation (up to 4 boxes,
-   inflating the Krawczyk image) and the one extra contraction step, with J over
-   the hull of its box and z (``certify.krawczyk``);
+3. over an interval of time, the Krawczyk test around the moving centre
+   ``z + v (s - s_m)`` (``certify.krawczyk_moving``, :func:`_moving_residual`,
+   :func:`_krawczyk_moving`): v = -Y dF/ds (floats), ``d = Y F(z, s_m) + (Y (J(path) v
+   + dF/ds)) [s - s_m]`` with dF/ds = -2 rho_k V_k on the taut rows, the box E of the
+   deviation from the centre, K = -d + C E with C over the hull path + E, the same
+   epsilon-inflation, no extra contraction; at a single time the Krawczyk test around z
+   (``certify.krawczyk``): d = Y F, the first radius from the predicted coupling
+   (``certify._first_radius``), the same epsilon-inflation (up to 4 boxes, inflating the
+   Krawczyk image) and the one extra contraction step, with J over the hull of its box
+   and z;
 4. the naive slack margins, and the refined margins when a naive one reaches 0
    (``certify._refined_margins``): for an interval, a Krawczyk box at the point
    time s_m inside the box over T, with that box's contraction
@@ -1762,6 +1766,43 @@ def _grow_radius(y, e, dlo, dhi, inflation, tiny, r):
 
 
 @njit(cache=True)
+def _contraction_over(mdl, taut, y, xlo, xhi, jlo, jhi, clo, chi, cpre):
+    """J over the box [xlo, xhi] into jlo, jhi, C = I - Y J into clo, chi and C's
+    midpoint-radius form (:func:`_mid_rad_pre`) into cpre."""
+    _system_jacobian_interval(mdl, taut, xlo, xhi, jlo, jhi)
+    _system_contraction(y, jlo, jhi, clo, chi)
+    _mid_rad_pre(clo, chi, cpre)
+
+
+@njit(cache=True)
+def _initial_radius(z, dlo, dhi, inflation, tiny, r):
+    """The epsilon-inflation's start (floats: it only picks the box): ``tiny = 1e-15 (1 + |z|)``
+    and the radius ``r = inflation |d| + tiny``, in place."""
+    for i in range(z.size):
+        tiny[i] = 1e-15 * (1.0 + abs(z[i]))
+        r[i] = inflation * max(abs(dlo[i]), abs(dhi[i])) + tiny[i]
+
+
+@njit(cache=True)
+def _inside_else_grow(z, klo, khi, xlo, xhi, inflation, tiny, attempt, r):
+    """Whether the Krawczyk image K lies strictly inside the box X (both around z); if not, the
+    epsilon-inflation of the radius r in place: ``r = max(r, inflation |K - z| + tiny)``, times
+    10 from the third attempt (``attempt`` counts from 0) on."""
+    n = z.size
+    inside = True
+    for i in range(n):
+        if not (klo[i] > xlo[i] and khi[i] < xhi[i]):
+            inside = False
+    if inside:
+        return True
+    grow = 1.0 if attempt < 2 else 10.0
+    for i in range(n):
+        mag = max(abs(_down(klo[i] - z[i])), abs(_up(khi[i] - z[i])))
+        r[i] = max(r[i], inflation * mag + tiny[i]) * grow
+    return False
+
+
+@njit(cache=True)
 def _krawczyk(mdl, taut, z, y, dlo, dhi, inflation, xlo, xhi, jlo, jhi, clo, chi, cpre):
     """certify.krawczyk from d (an enclosure of Y F(z, p) for all parameters p), for the
     system of nz = z.size unknowns: epsilon-inflation (the first box from the Newton step's
@@ -1775,9 +1816,7 @@ def _krawczyk(mdl, taut, z, y, dlo, dhi, inflation, xlo, xhi, jlo, jhi, clo, chi
     khi = carray(_sf(n), n)
     r = carray(_sf(n), n)
     tiny = carray(_sf(n), n)
-    for i in range(n):
-        tiny[i] = 1e-15 * (1.0 + abs(z[i]))
-        r[i] = inflation * max(abs(dlo[i]), abs(dhi[i])) + tiny[i]
+    _initial_radius(z, dlo, dhi, inflation, tiny, r)
     if n == 12:
         _first_radius(mdl, taut, y, dlo, dhi, inflation, tiny, r)
     else:
@@ -1786,19 +1825,9 @@ def _krawczyk(mdl, taut, z, y, dlo, dhi, inflation, xlo, xhi, jlo, jhi, clo, chi
         for i in range(n):
             xlo[i] = _down(z[i] - r[i])
             xhi[i] = _up(z[i] + r[i])
-        _system_jacobian_interval(mdl, taut, xlo, xhi, jlo, jhi)
-        _system_contraction(y, jlo, jhi, clo, chi)
-        _mid_rad_pre(clo, chi, cpre)
+        _contraction_over(mdl, taut, y, xlo, xhi, jlo, jhi, clo, chi, cpre)
         _krawczyk_image_pre(z, dlo, dhi, cpre, xlo, xhi, klo, khi)
-        inside = True
-        for i in range(n):
-            if not (klo[i] > xlo[i] and khi[i] < xhi[i]):
-                inside = False
-        if not inside:
-            grow = 1.0 if attempt < 2 else 10.0
-            for i in range(n):
-                mag = max(abs(_down(klo[i] - z[i])), abs(_up(khi[i] - z[i])))
-                r[i] = max(r[i], inflation * mag + tiny[i]) * grow
+        if not _inside_else_grow(z, klo, khi, xlo, xhi, inflation, tiny, attempt, r):
             continue
         # K(X) holds the solution: one more contraction step on X' = K(X) n X, with J
         # over the hull of X' and z (the slopes in the Krawczyk operator join z to
@@ -1810,9 +1839,7 @@ def _krawczyk(mdl, taut, z, y, dlo, dhi, inflation, xlo, xhi, jlo, jhi, clo, chi
             xhi[i] = min(xhi[i], khi[i])
             hlo[i] = min(xlo[i], z[i])
             hhi[i] = max(xhi[i], z[i])
-        _system_jacobian_interval(mdl, taut, hlo, hhi, jlo, jhi)
-        _system_contraction(y, jlo, jhi, clo, chi)
-        _mid_rad_pre(clo, chi, cpre)
+        _contraction_over(mdl, taut, y, hlo, hhi, jlo, jhi, clo, chi, cpre)
         _krawczyk_image_pre(z, dlo, dhi, cpre, xlo, xhi, klo, khi)
         empty = False
         for i in range(n):
@@ -1822,6 +1849,99 @@ def _krawczyk(mdl, taut, z, y, dlo, dhi, inflation, xlo, xhi, jlo, jhi, clo, chi
             for i in range(n):
                 xlo[i] = max(xlo[i], klo[i])
                 xhi[i] = min(xhi[i], khi[i])
+        return True
+    return False
+
+
+@njit(cache=True)
+def _moving_residual(mdl, taut, z, y, rlo, rhi, vlo, vhi, resmlo, resmhi, s_lo, s_hi, v, plo, phi,
+                     jlo, jhi, dlo, dhi):
+    """certify.krawczyk_moving's residual over [s_lo, s_hi] (s_lo < s_hi): the float tangent
+    ``v = -Y mid(dF/ds)`` into v, the path ``z + v ds`` (ds = s - s_m) into [plo, phi], and
+    d = Y F(z, s_m) + (Y (J(path) v + dF/ds)) ds into dlo, dhi: an enclosure of Y F(z + v ds, s)
+    for every s (the mean-value form in time; dF/ds = -2 rho_k V_k on the cable rows 6 .. 6 + n,
+    0 elsewhere).  J over the path is left in jlo, jhi (scratch)."""
+    nz = z.size
+    s_m = 0.5 * (s_lo + s_hi)
+    dslo = _down(s_lo - s_m)
+    dshi = _up(s_hi - s_m)
+    ratelo = carray(_szf(nz), nz)
+    ratehi = carray(_szf(nz), nz)
+    for r in range(taut.size):
+        k = taut[r]
+        lo, hi = _mul(rlo[k], rhi[k], vlo[k], vhi[k])
+        ratelo[6 + r] = -2.0 * hi
+        ratehi[6 + r] = -2.0 * lo
+    for i in range(nz):
+        acc = 0.0
+        for j in range(nz):
+            acc += y[i, j] * (0.5 * ratelo[j] + 0.5 * ratehi[j])
+        v[i] = -acc
+    for i in range(nz):
+        lo, hi = _mul(v[i], v[i], dslo, dshi)
+        plo[i] = _down(z[i] + lo)
+        phi[i] = _up(z[i] + hi)
+    _system_jacobian_interval(mdl, taut, plo, phi, jlo, jhi)
+    # g' = J(path) v + dF/ds, term by term with outward rounding (v is a point)
+    glo = carray(_sf(nz), nz)
+    ghi = carray(_sf(nz), nz)
+    for i in range(nz):
+        alo = ratelo[i]
+        ahi = ratehi[i]
+        for j in range(nz):
+            vj = v[j]
+            if vj == 0.0 or (jlo[i, j] == 0.0 and jhi[i, j] == 0.0):
+                continue
+            if vj > 0.0:
+                alo = _down(alo + _downp(jlo[i, j] * vj))
+                ahi = _up(ahi + _upp(jhi[i, j] * vj))
+            else:
+                alo = _down(alo + _downp(jhi[i, j] * vj))
+                ahi = _up(ahi + _upp(jlo[i, j] * vj))
+        glo[i] = alo
+        ghi[i] = ahi
+    ymlo = carray(_sf(nz), nz)
+    ymhi = carray(_sf(nz), nz)
+    _mv_point(y, resmlo, resmhi, ymlo, ymhi)
+    yglo = carray(_sf(nz), nz)
+    yghi = carray(_sf(nz), nz)
+    _mv_point(y, glo, ghi, yglo, yghi)
+    for i in range(nz):
+        lo, hi = _mul(yglo[i], yghi[i], dslo, dshi)
+        dlo[i] = _down(ymlo[i] + lo)
+        dhi[i] = _up(ymhi[i] + hi)
+
+
+@njit(cache=True)
+def _krawczyk_moving(mdl, taut, z, y, dlo, dhi, plo, phi, inflation, xlo, xhi, jlo, jhi, clo, chi, cpre):
+    """certify.krawczyk_moving from :func:`_moving_residual`'s d and path [plo, phi]: the
+    Krawczyk box E = [-r, r] of the deviation from the moving centre z + v ds, K = -d + C E with
+    C = I - Y J over the hull path + E (epsilon-inflation as :func:`_krawczyk`, 4 boxes at
+    most; no second contraction).  The box (the hull of path + (K n E) and z) into xlo, xhi;
+    J, C and C's midpoint-radius form of the tested hull into jlo, jhi, clo, chi, cpre.  False
+    if the test fails."""
+    n = z.size
+    zero = carray(_szf(n), n)
+    elo = carray(_sf(n), n)
+    ehi = carray(_sf(n), n)
+    klo = carray(_sf(n), n)
+    khi = carray(_sf(n), n)
+    r = carray(_sf(n), n)
+    tiny = carray(_sf(n), n)
+    _initial_radius(z, dlo, dhi, inflation, tiny, r)
+    for attempt in range(4):
+        for i in range(n):
+            elo[i] = -r[i]
+            ehi[i] = r[i]
+            xlo[i] = _down(plo[i] - r[i])
+            xhi[i] = _up(phi[i] + r[i])
+        _contraction_over(mdl, taut, y, xlo, xhi, jlo, jhi, clo, chi, cpre)
+        _krawczyk_image_pre(zero, dlo, dhi, cpre, elo, ehi, klo, khi)
+        if not _inside_else_grow(zero, klo, khi, elo, ehi, inflation, tiny, attempt, r):
+            continue
+        for i in range(n):
+            xlo[i] = min(_down(plo[i] + klo[i]), z[i])
+            xhi[i] = max(_up(phi[i] + khi[i]), z[i])
         return True
     return False
 
@@ -1872,9 +1992,7 @@ def _krawczyk_inside(z, dlo, dhi, inflation, cpre, blo, bhi, xlo, xhi):
     khi = carray(_sf(n), n)
     r = carray(_sf(n), n)
     tiny = carray(_sf(n), n)
-    for i in range(n):
-        tiny[i] = 1e-15 * (1.0 + abs(z[i]))
-        r[i] = inflation * max(abs(dlo[i]), abs(dhi[i])) + tiny[i]
+    _initial_radius(z, dlo, dhi, inflation, tiny, r)
     for attempt in range(4):
         for i in range(n):
             xlo[i] = max(_down(z[i] - r[i]), blo[i])
@@ -2646,34 +2764,6 @@ def _slack_cables(taut, m):
 
 
 @njit(cache=True)
-def _mean_value_in_time(y, taut, rlo, rhi, vlo, vhi, resmlo, resmhi, s_lo, s_hi, dlo, dhi):
-    """d = (Y F) n (Y F(z, s_m) + (Y dF/ds) ds) in place (d holds Y F on entry), with
-    dF/ds = -2 rho_k V_k on the cable rows 6 .. 6 + n (0 elsewhere: the rigidity and
-    statics rows do not depend on time)."""
-    nz = dlo.size
-    s_m = 0.5 * (s_lo + s_hi)
-    ratelo = carray(_szf(nz), nz)
-    ratehi = carray(_szf(nz), nz)
-    for r in range(taut.size):
-        k = taut[r]
-        lo, hi = _mul(rlo[k], rhi[k], vlo[k], vhi[k])
-        ratelo[6 + r] = -2.0 * hi
-        ratehi[6 + r] = -2.0 * lo
-    ymlo = carray(_sf(nz), nz)
-    ymhi = carray(_sf(nz), nz)
-    _mv_point(y, resmlo, resmhi, ymlo, ymhi)
-    yrlo = carray(_sf(nz), nz)
-    yrhi = carray(_sf(nz), nz)
-    _mv_point(y, ratelo, ratehi, yrlo, yrhi)
-    dslo = _down(s_lo - s_m)
-    dshi = _up(s_hi - s_m)
-    for i in range(nz):
-        lo, hi = _mul(yrlo[i], yrhi[i], dslo, dshi)
-        dlo[i] = max(dlo[i], _down(ymlo[i] + lo))
-        dhi[i] = min(dhi[i], _up(ymhi[i] + hi))
-
-
-@njit(cache=True)
 def _slack_margins(
     mdl, spk, taut, slk, inflation,
     z, y, xlo, xhi, jlo, jhi, clo, chi, cpre, rlo, rhi, vlo, vhi,
@@ -2865,7 +2955,8 @@ def _certify(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, hav
     codes[C_Y_WRITTEN] = 1
     dlo = carray(_sf(nz), nz)
     dhi = carray(_sf(nz), nz)
-    _mv_point(y, reslo, reshi, dlo, dhi)
+    if s_hi == s_lo:
+        _mv_point(y, reslo, reshi, dlo, dhi)
     # the point time s_m: rho, V and the residual F(z, s_m)
     s_m = 0.5 * (s_lo + s_hi)
     rmlo = carray(_sf(m), m)
@@ -2880,8 +2971,6 @@ def _certify(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, hav
         resmlo[i] = reslo[i]
         resmhi[i] = reshi[i]
     _residual_lengths(taut, sqlo, sqhi, rmlo, rmhi, resmlo, resmhi)
-    if s_hi > s_lo:
-        _mean_value_in_time(y, taut, rlo, rhi, vlo, vhi, resmlo, resmhi, s_lo, s_hi, dlo, dhi)
     xlo = carray(_sf(nz), nz)
     xhi = carray(_sf(nz), nz)
     jlo = carray(_sf(nz * nz), (nz, nz))
@@ -2889,7 +2978,17 @@ def _certify(mpk, spk, m, taut, s_lo, s_hi, guess, inflation, method, yprev, hav
     clo = carray(_sf(nz * nz), (nz, nz))
     chi = carray(_sf(nz * nz), (nz, nz))
     cpre = carray(_sf(5 * nz * nz), (5, nz, nz))
-    if not _krawczyk(mdl, taut, z, y, dlo, dhi, inflation, xlo, xhi, jlo, jhi, clo, chi, cpre):
+    if s_hi > s_lo:  # the moving centre z + v (s - s_m)
+        v = carray(_sf(nz), nz)
+        plo = carray(_sf(nz), nz)
+        phi = carray(_sf(nz), nz)
+        _moving_residual(mdl, taut, z, y, rlo, rhi, vlo, vhi, resmlo, resmhi, s_lo, s_hi, v, plo, phi,
+                         jlo, jhi, dlo, dhi)
+        certified = _krawczyk_moving(mdl, taut, z, y, dlo, dhi, plo, phi, inflation, xlo, xhi, jlo, jhi, clo,
+                                     chi, cpre)
+    else:
+        certified = _krawczyk(mdl, taut, z, y, dlo, dhi, inflation, xlo, xhi, jlo, jhi, clo, chi, cpre)
+    if not certified:
         codes[C_FAILURE] = _KRAWCZYK_FAILED
         return codes, out
     box_lo[:] = xlo
