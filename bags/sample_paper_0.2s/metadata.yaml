@@ -2,10 +2,10 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 633208578
+    nanoseconds: 683281497
   starting_time:
-    nanoseconds_since_epoch: 1798158847317974060
-  message_count: 1025
+    nanoseconds_since_epoch: 1798160794187124969
+  message_count: 1024
   topics_with_message_count:
   - topic_metadata:
       name: /winch_state
@@ -182,7 +182,7 @@ rosbag2_bagfile_information:
           nsec: 0
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
-    message_count: 3
+    message_count: 2
   - topic_metadata:
       name: /clock
       type: rosgraph_msgs/msg/Clock
@@ -322,9 +322,9 @@ rosbag2_bagfile_information:
   files:
   - path: sample_paper_0.2s_0.mcap
     starting_time:
-      nanoseconds_since_epoch: 1798158847317974060
+      nanoseconds_since_epoch: 1798160794187124969
     duration:
-      nanoseconds: 633208578
-    message_count: 1025
+      nanoseconds: 683281497
+    message_count: 1024
   custom_data: null
   ros_distro: jazzy

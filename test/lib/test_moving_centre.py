@@ -24,7 +24,6 @@ import pathlib
 
 import numpy as np
 import pytest
-import yaml
 
 from cdpr_monitor import certify, fastcert, runner
 from cdpr_monitor.certify import Data, Status
@@ -32,6 +31,7 @@ from cdpr_monitor.interval import Interval
 from cdpr_monitor.kinematics import geometric_jacobian, geometric_jacobian_interval, geometric_residual_interval
 from cdpr_monitor.params import load_case
 from cdpr_monitor.winch import length_enclosure, velocity_enclosure
+from helpers.cases import waypoint_case
 from helpers.soundness import check_verdicts
 from oracles.mp_reference import load_robot_yaml
 
@@ -44,18 +44,11 @@ N_ORACLE = 12  # fast segments checked against the 50-digit solution (plus the w
 @pytest.fixture(scope="module")
 def run(tmp_path_factory: pytest.TempPathFactory) -> runner.RunResult:
     folder = tmp_path_factory.mktemp("fast_leg")
-    (folder / "traj.yaml").write_text(yaml.safe_dump({
-        "trajectory": {"kind": "waypoints", "waypoints": [
-            {"t": 0.0, "position": [1.0, 0.0, 2.0], "rpy": [0.0, 0.0, 0.0]},
-            {"t": 1.2, "position": [0.4, 0.5, 2.3], "rpy": [0.0, 0.0, 0.0]},
-        ]},
-        "initial_state": {"configuration": [3, 4, 5, 6, 7, 8], "extra_length": {1: 0.05, 2: 0.05}},
-    }))
-    (folder / "case.yaml").write_text(yaml.safe_dump({"case": {
-        "name": "fast_leg", "robot": str(PARAMS / "cogiro.yaml"),
-        "controller": str(PARAMS / "controller.yaml"), "trajectory": "traj.yaml",
-        "tracker": str(PARAMS / "tracker.yaml")}}))
-    return runner.run_case(load_case(folder / "case.yaml"), DURATION, keep=True)
+    case = waypoint_case(folder, "fast_leg", [
+        {"t": 0.0, "position": [1.0, 0.0, 2.0], "rpy": [0.0, 0.0, 0.0]},
+        {"t": 1.2, "position": [0.4, 0.5, 2.3], "rpy": [0.0, 0.0, 0.0]},
+    ])
+    return runner.run_case(load_case(case), DURATION, keep=True)
 
 
 def _fast(run: runner.RunResult) -> list[int]:

@@ -103,7 +103,13 @@ from .verdict import (
     uncertain_verdict,
     worse,
 )
-from .winch import WinchSegment, acceleration_enclosure, length_enclosure, velocity_enclosure
+from .winch import (
+    WinchSegment,
+    acceleration_enclosure,
+    acceleration_factors,
+    length_enclosure,
+    velocity_enclosure,
+)
 from .workspace import Data
 
 JacobianBox = Callable[[Interval], Interval]  # encloses the Jacobian over a box
@@ -569,12 +575,58 @@ def _refined_margins(
     try:
         xdot = intersect(xdot, at_m[1] + xddot * ds)
     except IntervalError:  # an empty intersection cannot happen mathematically
+        pass
+    else:
+        again = pose_acceleration(xdot)
+        if again is not None:
+            xddot = again
+        bdot, proj = projections(xdot, dvec)
+        second = second_order(xddot, bdot, proj)
+        margins = Interval(np.maximum(margins.lo, second.lo), np.minimum(margins.hi, second.hi))
+        if bool(np.all((margins.lo > 0.0) | (margins.hi < 0.0))):
+            return margins
+    return _split_second_order(model, seg, kr_t, t, slack, s_lo, s_hi, xdot, dvec, dist, bdot, proj,
+                               g_m + gdot_m * ds, quad, margins)
+
+
+def _split_second_order(
+    model: Model, seg: WinchSegment, kr_t: KrawczykResult, t: np.ndarray, slack: np.ndarray, s_lo: float,
+    s_hi: float, xdot: Interval, dvec: Interval, dist: Interval, bdot: Interval, proj: Interval,
+    linear: Interval, quad: Interval, margins: Interval,
+) -> Interval:
+    """The last stage of :func:`_refined_margins`, for margins the other forms leave undecided:
+    the second order ``linear + g''(T) quad`` (``linear`` = g(s_m) + g'(s_m) ds) with g'' split
+    along the winches' common time constant.  V_k'(s) = K_k eps(s), one factor eps for every
+    cable (:func:`~cdpr_monitor.winch.acceleration_factors`), so x'' = x_rest + x_eps eps with
+    J x_rest = q without its V' terms and J x_eps = 2 rho_k K_k on the rows (5), and
+    ``g_j'' = (K_j - (B_j - A_j).B_eps / d) eps - [(|B'|^2 + (B_j - A_j).B_rest) / d - proj^2 / d^3]``:
+    the slack winch's acceleration and the pose's response to the taut winches' are enclosed as
+    one coefficient (near a hold they nearly cancel; enclosed apart, they left margins of a
+    few micrometres undecided over 1 ms: 3 to 40 times wider enclosures).  Taken only where it
+    proves a margin positive: a margin it would certify negative is left to the other forms (at
+    rest the controller brings the slack cables within nanometres of taut, and the NEAR_TAUT
+    verdict covers those, [-delta, delta])."""
+    rho_t = length_enclosure(seg, s_lo, s_hi)
+    vel_t = velocity_enclosure(seg, s_lo, s_hi)
+    k_acc, eps = acceleration_factors(seg, s_lo, s_hi)
+    q_eps = Interval(np.zeros(12), np.zeros(12))
+    q_eps[6:12] = (rho_t[t] * k_acc[t]) * 2.0
+    xd = xdot.reshape(4, 3)
+    bdot_t = matmul(model.affine[t], xd)  # (6, 3)
+    q_rest = concatenate([(xd[_PI] - xd[_PJ]).sqr().sum(axis=1) * -2.0,
+                          (vel_t[t].sqr() - bdot_t.sqr().sum(axis=1)) * 2.0])
+    x_eps = _linear_enclosure(kr_t, q_eps)
+    x_rest = _linear_enclosure(kr_t, q_rest)
+    if x_eps is None or x_rest is None:
         return margins
-    again = pose_acceleration(xdot)
-    if again is not None:
-        xddot = again
-    second = second_order(xddot, *projections(xdot, dvec))
-    return Interval(np.maximum(margins.lo, second.lo), np.minimum(margins.hi, second.hi))
+    b_eps = matmul(model.affine[slack], x_eps.reshape(4, 3))  # (k, 3)
+    b_rest = matmul(model.affine[slack], x_rest.reshape(4, 3))
+    coef = k_acc[slack] - (dvec * b_eps).sum(axis=1) / dist
+    rest = (bdot.sqr().sum(axis=1) + (dvec * b_rest).sum(axis=1)) / dist - proj.sqr() / (dist * dist.sqr())
+    split = linear + (coef * eps - rest) * quad
+    take = (split.lo > 0.0) & ~((margins.lo > 0.0) | (margins.hi < 0.0))
+    return Interval(np.where(take, np.maximum(margins.lo, split.lo), margins.lo),
+                    np.where(take, np.minimum(margins.hi, split.hi), margins.hi))
 
 
 def _tensions_in_time(

@@ -64,8 +64,11 @@ in :mod:`cdpr_monitor.certify`:
    (``certify.krawczyk_inside``), gives g(s_m) by centered distances; the first-order form
    g(s_m) + g'(T) ds (x' from the implicit function theorem over the box of T)
    is intersected with the second-order form g(s_m) + g'(s_m) ds + g''(T) [0, ds^2/2]
-   (x'' from J(X_T) x'' = q, V' from the winch acceleration enclosure); at a
-   single time, the centered form with the box of T;
+   (x'' from J(X_T) x'' = q, V' from the winch acceleration enclosure), and, for a
+   margin still undecided, the second order split along the winches' common time
+   constant (V' = K eps(s), :func:`_split_second_order`, ``certify._split_second_order``),
+   taken where it proves the margin positive; at a single time, the centered form with
+   the box of T;
 5. the statics by preconditioned interval Gauss elimination (paper II-D;
    ``method="gauss"``) or the linear Krawczyk operator (``"krawczyk"``) over the box;
    when a lower bound is <= 0, intersected with the mean-value form in time
@@ -944,6 +947,31 @@ def _winch_enclosure(spk, m, s_lo, s_hi, rlo, rhi, vlo, vhi):
     else:
         rho0, v0, vc, t_a = _unpack_segment(spk, m)
         _length_enclosure(rho0, v0, vc, t_a, s_lo, s_hi, rlo, rhi, vlo, vhi)
+
+
+@njit(cache=True)
+def _acceleration_factors(spk, m, s_lo, s_hi, klo, khi):
+    """winch.acceleration_factors: V'(s) = K eps(s) with K = Vc - V0 into klo, khi (m,) (over
+    the bounds: -D) and the enclosure of the common factor eps(s) = exp(-s/t_a) / t_a over
+    [s_lo, s_hi] (x [t_lo, t_hi] over the bounds) returned as (lo, hi)."""
+    if spk.size > _segment_layout(m)[4]:
+        o_tl = _bounds_layout(m)[2]
+        t_lo = spk[o_tl]
+        t_hi = spk[o_tl + 1]
+        for i in range(m):
+            _r_lo, _r_hi, d_lo, d_hi = _bounded_parameters(spk, m, i)
+            klo[i] = -d_hi
+            khi[i] = -d_lo
+    else:
+        _rho0, v0, vc, t_a = _unpack_segment(spk, m)
+        t_lo = t_a
+        t_hi = t_a
+        for i in range(m):
+            klo[i] = _down(vc[i] - v0[i])
+            khi[i] = _up(vc[i] - v0[i])
+    e_hi = _decay(s_lo, t_hi)[1]
+    e_lo = _decay(s_hi, t_lo)[0]
+    return _downp(e_lo / t_hi), _upp(e_hi / t_lo)
 
 
 @njit(cache=True)
@@ -2327,29 +2355,9 @@ def _refined_margins(
         _mm(alo2, ahi2, False, xxlo.reshape((4, 3)), xxhi.reshape((4, 3)), False, bblo, bbhi)
         undecided = False
         for r in range(ns):
-            # d'' = (|B'|^2 + (B - A).B'') / d - ((B - A).B')^2 / d^3
-            nlo = 0.0
-            nhi = 0.0
-            for c in range(3):
-                lo, hi = _sqr(bdlo[r, c], bdhi[r, c])
-                nlo = _down(nlo + lo)
-                nhi = _up(nhi + hi)
-                lo, hi = _mul(dvlo[r, c], dvhi[r, c], bblo[r, c], bbhi[r, c])
-                nlo = _down(nlo + lo)
-                nhi = _up(nhi + hi)
-            alo, ahi = _div(nlo, nhi, dlo[r], dhi[r])
-            plo, phi = _sqr(prlo[r], prhi[r])
-            slo, shi = _sqr(dlo[r], dhi[r])
-            clo3, chi3 = _mul(dlo[r], dhi[r], slo, shi)
-            blo, bhi = _div(plo, phi, clo3, chi3)
             k = slack[r]
-            # g'' = V' - d''
-            gglo = _down(aclo[k] - _up(ahi - blo))
-            gghi = _up(achi[k] - _down(alo - bhi))
-            lo1, hi1 = _mul(g1lo[r], g1hi[r], dslo, dshi)
-            lo2, hi2 = _mul(gglo, gghi, 0.0, quad)
-            lo = _down(_down(gmlo[r] + lo1) + lo2)
-            hi = _up(_up(gmhi[r] + hi1) + hi2)
+            lo, hi = _second_order_margin(r, aclo[k], achi[k], bdlo, bdhi, dvlo, dvhi, bblo, bbhi, prlo, prhi, dlo,
+                                          dhi, gmlo, gmhi, g1lo, g1hi, dslo, dshi, quad)
             glo[r] = max(glo[r], lo)
             ghi[r] = min(ghi[r], hi)
             if not (glo[r] > 0.0 or ghi[r] < 0.0):
@@ -2361,7 +2369,101 @@ def _refined_margins(
             break
         _pose_acceleration(mdl, taut, y, jlo, jhi, cpre, nb, xdlo, xdhi, rlo, rhi, vlo, vhi, aclo, achi, xxlo, xxhi)
         _slack_projections(mdl, slack, xdlo, xdhi, dvlo, dvhi, bdlo, bdhi, prlo, prhi)
+    if undecided:
+        _split_second_order(mdl, spk, taut, slack, y, jlo, jhi, cpre, nb, xdlo, xdhi, rlo, rhi, vlo, vhi, s_lo, s_hi,
+                            alo2, ahi2, dvlo, dvhi, dlo, dhi, bdlo, bdhi, prlo, prhi, gmlo, gmhi, g1lo, g1hi, dslo,
+                            dshi, quad, glo, ghi)
     return True
+
+
+@njit(cache=True)
+def _second_order_margin(r, alo_r, ahi_r, bdlo, bdhi, dvlo, dvhi, bblo, bbhi, prlo, prhi, dlo, dhi, gmlo, gmhi, g1lo,
+                         g1hi, dslo, dshi, quad):
+    """Slack cable r's second-order margin g(s_m) + g'(s_m) ds + (a - d'') [0, quad] as (lo, hi),
+    with d'' = (|B'|^2 + (B - A).B'') / d - ((B - A).B')^2 / d^3 from B' in [bdlo, bdhi], B - A in
+    [dvlo, dvhi], B'' (or its part without eps) in [bblo, bbhi], (B - A).B' in [prlo, prhi] and
+    d in [dlo, dhi], and a = [alo_r, ahi_r] the winch's term (V_j', or the coefficient of eps
+    times eps)."""
+    nlo = 0.0
+    nhi = 0.0
+    for c in range(3):
+        lo, hi = _sqr(bdlo[r, c], bdhi[r, c])
+        nlo = _down(nlo + lo)
+        nhi = _up(nhi + hi)
+        lo, hi = _mul(dvlo[r, c], dvhi[r, c], bblo[r, c], bbhi[r, c])
+        nlo = _down(nlo + lo)
+        nhi = _up(nhi + hi)
+    alo, ahi = _div(nlo, nhi, dlo[r], dhi[r])
+    plo, phi = _sqr(prlo[r], prhi[r])
+    slo, shi = _sqr(dlo[r], dhi[r])
+    clo3, chi3 = _mul(dlo[r], dhi[r], slo, shi)
+    blo, bhi = _div(plo, phi, clo3, chi3)
+    # g'' = a - d''
+    gglo = _down(alo_r - _up(ahi - blo))
+    gghi = _up(ahi_r - _down(alo - bhi))
+    lo1, hi1 = _mul(g1lo[r], g1hi[r], dslo, dshi)
+    lo2, hi2 = _mul(gglo, gghi, 0.0, quad)
+    return _down(_down(gmlo[r] + lo1) + lo2), _up(_up(gmhi[r] + hi1) + hi2)
+
+
+@njit(cache=True)
+def _split_second_order(mdl, spk, taut, slack, y, jlo, jhi, cpre, nb, xdlo, xdhi, rlo, rhi, vlo, vhi, s_lo, s_hi,
+                        alo2, ahi2, dvlo, dvhi, dlo, dhi, bdlo, bdhi, prlo, prhi, gmlo, gmhi, g1lo, g1hi, dslo, dshi,
+                        quad, glo, ghi):
+    """certify._split_second_order, the last stage of :func:`_refined_margins` for the margins
+    in [glo, ghi] left undecided: g(s_m) + g'(s_m) ds + g''(T) [0, quad] with g'' = (K_j -
+    (B_j - A_j).B_eps / d) eps - [(|B'|^2 + (B_j - A_j).B_rest) / d - ((B_j - A_j).B')^2 / d^3]
+    (V'(s) = K eps(s), :func:`_acceleration_factors`; x'' = x_rest + x_eps eps, x_rest from
+    :func:`_pose_acceleration` without the V' terms, J x_eps = 2 rho_k K_k on the taut rows),
+    taken only where it proves the margin positive.  alo2, ahi2: the slack cables' affine
+    coefficients (ns, 4); the other arrays as in :func:`_refined_margins`."""
+    ns = slack.size
+    m = vlo.size
+    klo = carray(_sf(m), m)
+    khi = carray(_sf(m), m)
+    eplo, ephi = _acceleration_factors(spk, m, s_lo, s_hi, klo, khi)
+    no_acc = carray(_szf(m), m)
+    xrlo = carray(_sf(12), 12)
+    xrhi = carray(_sf(12), 12)
+    if not _pose_acceleration(mdl, taut, y, jlo, jhi, cpre, nb, xdlo, xdhi, rlo, rhi, vlo, vhi, no_acc, no_acc,
+                              xrlo, xrhi):
+        return
+    qelo = carray(_szf(12), 12)
+    qehi = carray(_szf(12), 12)
+    for r in range(6):
+        k = taut[r]
+        lo, hi = _mul(rlo[k], rhi[k], klo[k], khi[k])
+        qelo[6 + r] = 2.0 * lo
+        qehi[6 + r] = 2.0 * hi
+    xelo = carray(_sf(12), 12)
+    xehi = carray(_sf(12), 12)
+    if not _linear_enclosure(y, jlo, jhi, cpre, nb, qelo, qehi, xelo, xehi):
+        return
+    belo = carray(_sf(ns * 3), (ns, 3))
+    behi = carray(_sf(ns * 3), (ns, 3))
+    _mm(alo2, ahi2, False, xelo.reshape((4, 3)), xehi.reshape((4, 3)), False, belo, behi)
+    brlo = carray(_sf(ns * 3), (ns, 3))
+    brhi = carray(_sf(ns * 3), (ns, 3))
+    _mm(alo2, ahi2, False, xrlo.reshape((4, 3)), xrhi.reshape((4, 3)), False, brlo, brhi)
+    for r in range(ns):
+        if glo[r] > 0.0 or ghi[r] < 0.0:
+            continue
+        # the coefficient of eps: K_j - (B_j - A_j).B_eps / d
+        nlo = 0.0
+        nhi = 0.0
+        for c in range(3):
+            lo, hi = _mul(dvlo[r, c], dvhi[r, c], belo[r, c], behi[r, c])
+            nlo = _down(nlo + lo)
+            nhi = _up(nhi + hi)
+        lo, hi = _div(nlo, nhi, dlo[r], dhi[r])
+        k = slack[r]
+        cflo, cfhi = _mul(_down(klo[k] - hi), _up(khi[k] - lo), eplo, ephi)
+        # the rest of g'': (|B'|^2 + (B - A).B_rest) / d - ((B - A).B')^2 / d^3
+        lo, hi = _second_order_margin(r, cflo, cfhi, bdlo, bdhi, dvlo, dvhi, brlo, brhi, prlo, prhi, dlo, dhi, gmlo,
+                                      gmhi, g1lo, g1hi, dslo, dshi, quad)
+        if lo > 0.0:
+            glo[r] = max(glo[r], lo)
+            ghi[r] = min(ghi[r], hi)
 
 
 # ---------------------------------------------------------------- statics

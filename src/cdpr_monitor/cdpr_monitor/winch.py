@@ -39,6 +39,7 @@ __all__ = [
     "SegmentError",
     "WinchSegment",
     "acceleration_enclosure",
+    "acceleration_factors",
     "bounds_from_fields",
     "length_enclosure",
     "state_at",
@@ -500,6 +501,23 @@ def velocity_enclosure(seg: WinchSegment, s_lo: float, s_hi: float) -> Interval:
     _, v_lo = _point_enclosures(seg, s_lo)
     _, v_hi = _point_enclosures(seg, s_hi)
     return hull(v_lo, v_hi)
+
+
+def acceleration_factors(seg: WinchSegment, s_lo: float, s_hi: float) -> tuple[Interval, Interval]:
+    """V'(s) = (Vc - V0) exp(-s/t_a) / t_a as ``K eps(s)``: K = Vc - V0 (m,), m/s, and the
+    enclosure (1/s, > 0) of the factor ``eps(s) = exp(-s/t_a) / t_a`` for s in [s_lo, s_hi] (and
+    t_a in its range for a bounded segment, whose K holds every V0 of the bounds; eps is not
+    monotone in t_a: interval evaluation).  One factor for every cable: V'(s) of all cables is K
+    times the same eps(s), which :func:`acceleration_enclosure` (each V' over the interval) loses."""
+    if seg.bounded:
+        t_lo, t_hi = seg.time_constant_min, seg.time_constant_max
+        _, d = _bounded_parameters(seg)
+    else:
+        t_lo = t_hi = seg.time_constant
+        d = Interval(seg.velocity) - Interval(seg.commanded)
+    e_hi = _decay_enclosure(float(s_lo), t_hi)[1]
+    e_lo = _decay_enclosure(float(s_hi), t_lo)[0]
+    return -d, Interval(_nd(e_lo / t_hi, -math.inf), _nd(e_hi / t_lo, math.inf))
 
 
 def acceleration_enclosure(seg: WinchSegment, s_lo: float, s_hi: float) -> Interval:
