@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from scipy.optimize import nnls
+from scipy.optimize import linprog, nnls
 
 from cdpr_monitor import params, runner, statics
 from cdpr_monitor.certify import Status, Verdict
@@ -189,6 +189,45 @@ def test_no_equilibrium_near_is_sound(setup_paper: runner.Setup) -> None:
             kept += 1
     assert excluded >= 5 and kept >= 1
     assert not statics.no_equilibrium_near(model, x0, 1e-3, np.array((2, 3, 4, 5, 6, 7)))
+
+
+def _lp_margin(model: object, x: np.ndarray, t: np.ndarray) -> float:
+    """The largest t of ``u . g_k + t <= 0`` for the columns ``g = [-h_j/|h_j|, w/|w|]``, |u_i| <= 1
+    (scipy's HiGHS linear programme: a method independent of statics.farkas_direction)."""
+    h = statics.wrench_matrix(model, x, t)
+    w = statics.gravity_wrench(model, x)
+    g = np.column_stack([-h / np.linalg.norm(h, axis=0), w / np.linalg.norm(w)])
+    n = g.shape[1]
+    res = linprog(c=np.r_[np.zeros(6), -1.0], A_ub=np.hstack([g.T, np.ones((n, 1))]), b_ub=np.zeros(n),
+                  bounds=[(-1.0, 1.0)] * 6 + [(None, 1.0)], method="highs")
+    assert res.success
+    return float(res.x[6])
+
+
+def test_farkas_direction_separates_where_a_linear_programme_does(setup_paper: runner.Setup) -> None:
+    """statics.farkas_direction (the nearest point of the columns' hull to 0) finds a separating
+    direction wherever the linear programme's margin is positive, and none where it is not (0 in
+    the hull: an equilibrium with tensions >= 0 at the pose), at the paper's start and 1 cm off."""
+    model = setup_paper.model
+    x0 = setup_paper.tracker.guess[:12]
+    rng = np.random.default_rng(5)
+    from itertools import combinations
+
+    found = none = 0
+    for x in (x0, x0 + rng.uniform(-1e-2, 1e-2, 12)):
+        for taut in list(combinations(range(8), 5)) + list(combinations(range(8), 6)):
+            t = np.array(taut)
+            u = statics.farkas_direction(model, x, t)
+            margin = _lp_margin(model, x, t)
+            if u is None:
+                assert margin < 1e-9, (taut, margin)
+                none += 1
+                continue
+            assert margin > 0.0, (taut, margin)
+            h = statics.wrench_matrix(model, x, t)
+            assert np.all(u @ h > 0.0) and u @ statics.gravity_wrench(model, x) < 0.0, taut
+            found += 1
+    assert found >= 100 and none >= 2, (found, none)
 
 
 @pytest.fixture(scope="module")

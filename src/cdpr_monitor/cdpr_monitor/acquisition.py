@@ -193,13 +193,13 @@ def distances_within(model: Model, x: np.ndarray, r: float) -> Interval | None:
 
 class _Directions:
     """Farkas candidates u per configuration at one point x: closed-form ones first, the
-    linear programme's (:func:`~cdpr_monitor.statics.farkas_direction`, computed once) next."""
+    hull's nearest point to 0 (:func:`~cdpr_monitor.statics.farkas_direction`, computed once) next."""
 
     def __init__(self, model: Model, x: np.ndarray, taut: tuple[int, ...],
                  seeds: Iterable[tuple[int, ...]] = ()) -> None:
         self.model, self.x = model, x
         self.seeded: dict[tuple[int, ...], list[np.ndarray]] = {}
-        self.lp: dict[tuple[int, ...], np.ndarray | None] = {}
+        self.nearest: dict[tuple[int, ...], np.ndarray | None] = {}
         self._seed(taut)
         for c in seeds:
             self._seed_any(c)
@@ -257,10 +257,10 @@ class _Directions:
         for u in self.seeded.get(taut, ()):
             if excludes_equilibrium(self.model, u, box, t):
                 return True
-        if taut not in self.lp:
-            self.lp[taut] = farkas_direction(self.model, self.x, t)
-        lp = self.lp[taut]
-        return lp is not None and excludes_equilibrium(self.model, lp, box, t)
+        if taut not in self.nearest:
+            self.nearest[taut] = farkas_direction(self.model, self.x, t)
+        near = self.nearest[taut]
+        return near is not None and excludes_equilibrium(self.model, near, box, t)
 
 
 def excluded_within(
@@ -318,11 +318,16 @@ def uniqueness_radius(
     directions = _Directions(model, x, taut, seeds)
     r = r0
     for _ in range(RADIUS_STEPS):
-        dist = distances_within(model, x, r)
-        if (len(taut) != 6 or unique_in_box(model, taut, z, rho, r)) and all(
-            excluded_within(model, o, x, rho, r, dist, directions) for o in cands
-        ):
-            return r
+        if len(taut) != 6 or unique_in_box(model, taut, z, rho, r):
+            dist = distances_within(model, x, r)
+            failed = next(
+                (k for k, o in enumerate(cands) if not excluded_within(model, o, x, rho, r, dist, directions)), None
+            )
+            if failed is None:
+                return r
+            # the candidate not excluded is tried first at the next, smaller radius (each test is a
+            # function of the candidate and the box alone: the order changes no answer, only the work)
+            cands.insert(0, cands.pop(failed))
         r *= 0.1
     return 0.0
 

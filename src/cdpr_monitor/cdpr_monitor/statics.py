@@ -19,7 +19,7 @@ equations (4), (5) and ``H(x) lambda - w(x) = 0``: still quadratic in z.
 from __future__ import annotations
 
 import numpy as np
-from scipy.optimize import linprog  # loaded with the module, not at the first change
+from scipy.optimize import nnls  # loaded with the module, not at the first change
 
 from .interval import Interval, as_interval, concatenate, cross, matmul, skew
 from .kinematics import (
@@ -183,7 +183,7 @@ def no_equilibrium_near(model: Model, x0: np.ndarray, radius: float, taut: np.nd
 
     Farkas' lemma: a vector u (6,) with ``u . h_j(x) > 0`` for every cable j and
     ``u . w(x) < 0`` over the box excludes it (``u . H lambda >= 0 > u . w``).  u
-    comes from a float linear programme at x0 (:func:`farkas_direction`); both
+    comes from floats at x0 (:func:`farkas_direction`); both
     inequalities are then verified in interval arithmetic over the box
     (:func:`excludes_equilibrium`).  False when no such u is found (nothing proven)."""
     x0 = np.asarray(x0[:12], dtype=np.float64)
@@ -195,11 +195,20 @@ def no_equilibrium_near(model: Model, x0: np.ndarray, radius: float, taut: np.nd
     return excludes_equilibrium(model, u, Interval(lo, hi), taut)
 
 
+_SIMPLEX_WEIGHT = 1e3  # weight of the row sum(lambda) = 1 in the non-negative least squares
+
+
 def farkas_direction(model: Model, x0: np.ndarray, taut: np.ndarray) -> np.ndarray | None:
-    """A candidate u (6,) for :func:`no_equilibrium_near` at the float unknowns x0: the
-    float linear programme maximising the smallest of ``u . h_j / |h_j|`` and
-    ``-u . w / |w|`` with ``|u_i| <= 1`` (no rigour needed: it is only a candidate), or
-    None when that smallest margin is not positive."""
+    """A candidate u (6,) for :func:`no_equilibrium_near` at the float unknowns x0 (no rigour
+    needed: it is only a candidate), or None when none separates at x0.
+
+    With the columns ``g = [-h_j / |h_j|, w / |w|]``, u must make every ``u . g_k < 0``.  The
+    point p of their convex hull nearest to 0 (non-negative least squares ``min |G lambda|`` with
+    ``sum lambda = 1`` weighted in) gives ``g_k . p >= |p|^2`` for every k, so ``u = -p``
+    separates with the largest Euclidean margin, scaled to ``max |u_i| = 1``; None when p is 0
+    (0 in the hull: tensions >= 0 balance the weight at x0) or a column does not separate in
+    floats.  About 0.1 ms (a linear programme through scipy's HiGHS, its former source, about
+    1.5 ms, mostly the call's overhead)."""
     x0 = np.asarray(x0[:12], dtype=np.float64)
     h = wrench_matrix(model, x0, taut)  # (6, n)
     w = gravity_wrench(model, x0)
@@ -207,16 +216,15 @@ def farkas_direction(model: Model, x0: np.ndarray, taut: np.ndarray) -> np.ndarr
     if not np.all(np.isfinite(scale)) or np.any(scale <= 0.0):
         return None
     g = np.column_stack([-h, w[:, None]]) / scale  # columns: -h_j / |h_j|, w / |w|
-    n = g.shape[1]
-    # maximise t: u . g_k + t <= 0 for every column k
-    a_ub = np.hstack([g.T, np.ones((n, 1))])
-    res = linprog(
-        c=np.r_[np.zeros(6), -1.0], A_ub=a_ub, b_ub=np.zeros(n),
-        bounds=[(-1.0, 1.0)] * 6 + [(None, 1.0)], method="highs",
-    )
-    if not res.success or not res.x[6] > 0.0:
+    a = np.vstack([g, np.full((1, g.shape[1]), _SIMPLEX_WEIGHT)])
+    try:
+        lam, _ = nnls(a, np.r_[np.zeros(6), _SIMPLEX_WEIGHT])
+    except RuntimeError:  # the iteration limit: no candidate
         return None
-    out: np.ndarray = res.x[:6]
+    p = g @ lam
+    if not (np.all(np.isfinite(p)) and np.all(g.T @ p > 0.0)):
+        return None
+    out: np.ndarray = -p / float(np.max(np.abs(p)))
     return out
 
 
