@@ -248,6 +248,14 @@ def _preconditioner(jac_point: np.ndarray) -> np.ndarray:
     return y
 
 
+def _inflated(r: np.ndarray, mag: np.ndarray, inflation: float, tiny: np.ndarray, attempt: int) -> np.ndarray:
+    """The epsilon-inflation of the Krawczyk box's radius r after a failed attempt (counting from
+    0), the image's distance ``mag`` from the centre: ``max(r, inflation mag + tiny)``, times 10
+    from the third attempt on (the kernel's ``_inside_else_grow``)."""
+    out: np.ndarray = np.maximum(r, inflation * mag + tiny) * (1.0 if attempt < 2 else 10.0)
+    return out
+
+
 def krawczyk(
     residual: Interval,
     z: np.ndarray,
@@ -278,7 +286,7 @@ def krawczyk(
             c = eye - matmul(y, jac)
             k = (as_interval(z) - d) + matmul(c, box - z)
         if not k.interior_of(box):
-            r = np.maximum(r, inflation * (k - z).mag() + tiny) * (1.0 if attempt < 2 else 10.0)
+            r = _inflated(r, (k - z).mag(), inflation, tiny, attempt)
             continue
         # K(X) holds the solution: one more contraction step on X' = K(X) n X, with J
         # over the hull of X' and z (the slopes in the Krawczyk operator join z to
@@ -335,7 +343,7 @@ def krawczyk_moving(
             c = eye - matmul(y, jac)
             k = matmul(c, e) - d
         if not k.interior_of(e):
-            r = np.maximum(r, inflation * k.mag() + tiny) * (1.0 if attempt < 2 else 10.0)
+            r = _inflated(r, k.mag(), inflation, tiny, attempt)
             continue
         tube = path + intersect(k, e)
         box = Interval(np.minimum(tube.lo, z), np.maximum(tube.hi, z))
@@ -390,7 +398,7 @@ def krawczyk_inside(
         box = Interval(np.maximum(wide.lo, outer.lo), np.minimum(wide.hi, outer.hi))
         k = (as_interval(z) - d) + matmul(c, box - z)
         if not k.interior_of(box):
-            r = np.maximum(r, inflation * (k - z).mag() + tiny) * (1.0 if attempt < 2 else 10.0)
+            r = _inflated(r, (k - z).mag(), inflation, tiny, attempt)
             continue
         box = intersect(k, box)
         k2 = (as_interval(z) - d) + matmul(c, box - z)
@@ -544,15 +552,7 @@ def _refined_margins(
         return first
     gdot_m = at_m[0]
     acc_t = acceleration_enclosure(seg, s_lo, s_hi)
-
-    def pose_acceleration(xdot: Interval) -> Interval | None:
-        xd = xdot.reshape(4, 3)
-        rig = (xd[_PI] - xd[_PJ]).sqr().sum(axis=1) * -2.0
-        bdot_t = matmul(model.affine[t], xd)  # (6, 3)
-        taut_q = (vel_t[t].sqr() + rho_t[t] * acc_t[t] - bdot_t.sqr().sum(axis=1)) * 2.0
-        return _linear_enclosure(kr_t, concatenate([rig, taut_q]))
-
-    xddot = pose_acceleration(xdot)
+    xddot = _pose_acceleration(model, kr_t, t, xdot, rho_t, vel_t, acc_t)
     if xddot is None:
         return first
     # (s - s_m)^2 / 2 <= mag(ds)^2 / 2 (s_m is a float, not the exact midpoint)
@@ -561,8 +561,7 @@ def _refined_margins(
 
     def second_order(xddot: Interval, bdot: Interval, proj: Interval) -> Interval:
         bddot = matmul(model.affine[slack], xddot.reshape(4, 3))
-        dddot = (bdot.sqr().sum(axis=1) + (dvec * bddot).sum(axis=1)) / dist - proj.sqr() / (dist * dist.sqr())
-        gddot = acc_t[slack] - dddot
+        gddot = acc_t[slack] - _distance_second_derivative(bdot, dvec, bddot, dist, proj)
         return g_m + gdot_m * ds + gddot * quad
 
     second = second_order(xddot, bdot, proj)
@@ -577,7 +576,7 @@ def _refined_margins(
     except IntervalError:  # an empty intersection cannot happen mathematically
         pass
     else:
-        again = pose_acceleration(xdot)
+        again = _pose_acceleration(model, kr_t, t, xdot, rho_t, vel_t, acc_t)
         if again is not None:
             xddot = again
         bdot, proj = projections(xdot, dvec)
@@ -585,14 +584,38 @@ def _refined_margins(
         margins = Interval(np.maximum(margins.lo, second.lo), np.minimum(margins.hi, second.hi))
         if bool(np.all((margins.lo > 0.0) | (margins.hi < 0.0))):
             return margins
-    return _split_second_order(model, seg, kr_t, t, slack, s_lo, s_hi, xdot, dvec, dist, bdot, proj,
-                               g_m + gdot_m * ds, quad, margins)
+    return _split_second_order(model, seg, kr_t, t, slack, s_lo, s_hi, rho_t, vel_t, xdot, dvec, dist, bdot,
+                               proj, g_m + gdot_m * ds, quad, margins)
+
+
+def _pose_acceleration(
+    model: Model, kr_t: KrawczykResult, t: np.ndarray, xdot: Interval, rho_t: Interval, vel_t: Interval,
+    acc_t: Interval | None,
+) -> Interval | None:
+    """x''(T) from J(X_T) x'' = q (:func:`_refined_margins`) for x'(T) in ``xdot``, rho, V, V' over T
+    in ``rho_t``, ``vel_t``, ``acc_t``; ``acc_t`` None: q without its V' terms (the x_rest of
+    :func:`_split_second_order`).  None if :func:`_linear_enclosure` does not apply."""
+    xd = xdot.reshape(4, 3)
+    rig = (xd[_PI] - xd[_PJ]).sqr().sum(axis=1) * -2.0
+    bdot_t = matmul(model.affine[t], xd)  # (6, 3)
+    if acc_t is None:
+        taut_q = (vel_t[t].sqr() - bdot_t.sqr().sum(axis=1)) * 2.0
+    else:
+        taut_q = (vel_t[t].sqr() + rho_t[t] * acc_t[t] - bdot_t.sqr().sum(axis=1)) * 2.0
+    return _linear_enclosure(kr_t, concatenate([rig, taut_q]))
+
+
+def _distance_second_derivative(bdot: Interval, dvec: Interval, bddot: Interval, dist: Interval,
+                                proj: Interval) -> Interval:
+    """d'' = (|B'|^2 + (B - A).B'') / d - ((B - A).B')^2 / d^3 of the slack cables (k,), from B' and
+    B'' (k, 3), B - A (k, 3), d = |A B| and proj = (B - A).B' (k,)."""
+    return (bdot.sqr().sum(axis=1) + (dvec * bddot).sum(axis=1)) / dist - proj.sqr() / (dist * dist.sqr())
 
 
 def _split_second_order(
     model: Model, seg: WinchSegment, kr_t: KrawczykResult, t: np.ndarray, slack: np.ndarray, s_lo: float,
-    s_hi: float, xdot: Interval, dvec: Interval, dist: Interval, bdot: Interval, proj: Interval,
-    linear: Interval, quad: Interval, margins: Interval,
+    s_hi: float, rho_t: Interval, vel_t: Interval, xdot: Interval, dvec: Interval, dist: Interval,
+    bdot: Interval, proj: Interval, linear: Interval, quad: Interval, margins: Interval,
 ) -> Interval:
     """The last stage of :func:`_refined_margins`, for margins the other forms leave undecided:
     the second order ``linear + g''(T) quad`` (``linear`` = g(s_m) + g'(s_m) ds) with g'' split
@@ -606,23 +629,17 @@ def _split_second_order(
     proves a margin positive: a margin it would certify negative is left to the other forms (at
     rest the controller brings the slack cables within nanometres of taut, and the NEAR_TAUT
     verdict covers those, [-delta, delta])."""
-    rho_t = length_enclosure(seg, s_lo, s_hi)
-    vel_t = velocity_enclosure(seg, s_lo, s_hi)
     k_acc, eps = acceleration_factors(seg, s_lo, s_hi)
     q_eps = Interval(np.zeros(12), np.zeros(12))
     q_eps[6:12] = (rho_t[t] * k_acc[t]) * 2.0
-    xd = xdot.reshape(4, 3)
-    bdot_t = matmul(model.affine[t], xd)  # (6, 3)
-    q_rest = concatenate([(xd[_PI] - xd[_PJ]).sqr().sum(axis=1) * -2.0,
-                          (vel_t[t].sqr() - bdot_t.sqr().sum(axis=1)) * 2.0])
     x_eps = _linear_enclosure(kr_t, q_eps)
-    x_rest = _linear_enclosure(kr_t, q_rest)
+    x_rest = _pose_acceleration(model, kr_t, t, xdot, rho_t, vel_t, None)
     if x_eps is None or x_rest is None:
         return margins
     b_eps = matmul(model.affine[slack], x_eps.reshape(4, 3))  # (k, 3)
     b_rest = matmul(model.affine[slack], x_rest.reshape(4, 3))
     coef = k_acc[slack] - (dvec * b_eps).sum(axis=1) / dist
-    rest = (bdot.sqr().sum(axis=1) + (dvec * b_rest).sum(axis=1)) / dist - proj.sqr() / (dist * dist.sqr())
+    rest = _distance_second_derivative(bdot, dvec, b_rest, dist, proj)
     split = linear + (coef * eps - rest) * quad
     take = (split.lo > 0.0) & ~((margins.lo > 0.0) | (margins.hi < 0.0))
     return Interval(np.where(take, np.maximum(margins.lo, split.lo), margins.lo),
@@ -775,14 +792,13 @@ def certify_configuration_reference(
         return uncertain_verdict(taut, s_lo, s_hi, Failure.NEWTON_FAILED, None)
     slack = np.setdiff1d(np.arange(m), t)
     try:
+        residual_of = geometric_residual_interval if n == 6 else combined_residual_interval
         if n == 6:
-            residual = geometric_residual_interval(model, z, rho, t)
             jac_point = geometric_jacobian(model, z, t)
 
             def jac_box(b: Interval) -> Interval:
                 return geometric_jacobian_interval(model, b, t)
         else:
-            residual = combined_residual_interval(model, z, rho, t)
             jac_point = combined_jacobian(model, z, t)
 
             def jac_box(b: Interval) -> Interval:
@@ -790,17 +806,13 @@ def certify_configuration_reference(
 
         if s_hi > s_lo:
             s_m = 0.5 * (s_lo + s_hi)
-            rho_m = length_enclosure(seg, s_m, s_m)
-            if n == 6:
-                res_m = geometric_residual_interval(model, z, rho_m, t)
-            else:
-                res_m = combined_residual_interval(model, z, rho_m, t)
+            res_m = residual_of(model, z, length_enclosure(seg, s_m, s_m), t)
             rate = Interval(np.zeros(len(z)), np.zeros(len(z)))
             rate[6 : 6 + n] = (rho[t] * velocity_enclosure(seg, s_lo, s_hi)[t]) * -2.0
             ds = Interval(np.nextafter(s_lo - s_m, -np.inf), np.nextafter(s_hi - s_m, np.inf))
             kr = krawczyk_moving(res_m, rate, ds, z, jac_point, jac_box, inflation)
         else:
-            kr = krawczyk(residual, z, jac_point, jac_box, inflation)
+            kr = krawczyk(residual_of(model, z, rho, t), z, jac_point, jac_box, inflation)
         box = kr.box
         xbox = box[:12]
     except CertificationError as err:
