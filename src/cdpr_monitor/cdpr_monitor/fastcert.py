@@ -977,20 +977,14 @@ def _acceleration_factors(spk, m, s_lo, s_hi, klo, khi):
 @njit(cache=True)
 def _acceleration_into(spk, m, s_lo, s_hi, aclo, achi):
     """V'([s_lo, s_hi]) = (Vc - V0) exp(-s/t_a) / t_a into aclo, achi (winch.acceleration_enclosure);
-    over the bounds: -D times exp(-s/t_a) / t_a over [s_lo, s_hi] x [t_lo, t_hi]."""
+    over the bounds: -D times exp(-s/t_a) / t_a over [s_lo, s_hi] x [t_lo, t_hi], the product of
+    :func:`_acceleration_factors`."""
     if spk.size > _segment_layout(m)[4]:
-        o_tl = _bounds_layout(m)[2]
-        t_lo = spk[o_tl]
-        t_hi = spk[o_tl + 1]
-        e_hi = _decay(s_lo, t_hi)[1]
-        e_lo = _decay(s_hi, t_lo)[0]
-        q_lo = _downp(e_lo / t_hi)
-        q_hi = _upp(e_hi / t_lo)
+        klo = carray(_sf(m), m)
+        khi = carray(_sf(m), m)
+        elo, ehi = _acceleration_factors(spk, m, s_lo, s_hi, klo, khi)
         for i in range(m):
-            _r_lo, _r_hi, d_lo, d_hi = _bounded_parameters(spk, m, i)
-            lo, hi = _mul(d_lo, d_hi, q_lo, q_hi)
-            aclo[i] = -hi
-            achi[i] = -lo
+            aclo[i], achi[i] = _mul(klo[i], khi[i], elo, ehi)
         return
     _rho0, v0, vc, t_a = _unpack_segment(spk, m)
     e_hi = _decay(s_lo, t_a)[1]

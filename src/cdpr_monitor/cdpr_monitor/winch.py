@@ -522,8 +522,9 @@ def acceleration_factors(seg: WinchSegment, s_lo: float, s_hi: float) -> tuple[I
 
 def acceleration_enclosure(seg: WinchSegment, s_lo: float, s_hi: float) -> Interval:
     """Interval (m,) holding V'(s) = (Vc - V0) exp(-s/t_a) / t_a for s in [s_lo, s_hi], m/s^2."""
-    if seg.bounded:
-        return _bounded_acceleration_enclosure(seg, s_lo, s_hi)
+    if seg.bounded:  # -D exp(-s/t_a) / t_a over [s_lo, s_hi] x [t_lo, t_hi] (not monotone in t_a)
+        k, eps = acceleration_factors(seg, s_lo, s_hi)
+        return k * eps
     _, e_hi, _, _ = _decay_enclosure(float(s_lo), seg.time_constant)
     e_lo, _, _, _ = _decay_enclosure(float(s_hi), seg.time_constant)
     dv = Interval(seg.commanded) - Interval(seg.velocity)
@@ -596,13 +597,3 @@ def _bounded_length_enclosure(seg: WinchSegment, s_lo: float, s_hi: float) -> In
 
     return _monotone_hull(r_lo, v_lo, *_bounded_point_enclosures(seg, s_hi), general)
 
-
-def _bounded_acceleration_enclosure(seg: WinchSegment, s_lo: float, s_hi: float) -> Interval:
-    """:func:`acceleration_enclosure` of a bounded segment: -D exp(-s/t_a) / t_a by interval
-    evaluation over [s_lo, s_hi] x [t_lo, t_hi] (not monotone in t_a)."""
-    t_lo, t_hi = seg.time_constant_min, seg.time_constant_max
-    _, d = _bounded_parameters(seg)
-    e_hi = _decay_enclosure(float(s_lo), t_hi)[1]
-    e_lo = _decay_enclosure(float(s_hi), t_lo)[0]
-    rate = Interval(_nd(e_lo / t_hi, -math.inf), _nd(e_hi / t_lo, math.inf))  # exp(-s/t_a) / t_a > 0
-    return -(d * rate)
