@@ -33,17 +33,22 @@ from helpers.waiting import settle, wait_for
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
 LISTENER = textwrap.dedent('''
+    import signal
     import sys
     import time
 
     import rclpy
-    from rclpy.executors import ExternalShutdownException
+    from rclpy.signals import SignalHandlerOptions
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
     from cdpr_msgs.msg import CableState, SlackAlarm
 
     depth, busy = int(sys.argv[1]), float(sys.argv[2])  # depth 0: KEEP_ALL; busy: s per CableState
-    rclpy.init()
+    # the listener's own SIGINT: a flag its spin loop reads every 0.1 s (rclpy's handler shuts the
+    # context down from the signal, which under load was seen not to end rclpy.spin within 60 s)
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+    stopping = []
+    signal.signal(signal.SIGINT, lambda *_: stopping.append(True))
     node = rclpy.create_node("delivery_listener")
     alarms = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -68,10 +73,8 @@ LISTENER = textwrap.dedent('''
     node.create_subscription(CableState, "cable_state", on_state, states)
     node.create_subscription(SlackAlarm, "slack_alarm", on_alarm, alarms)
     print("LISTENING", flush=True)
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+    while not stopping:
+        rclpy.spin_once(node, timeout_sec=0.1)
     # each step of the exit named, so that a hang under load says where it is (rclpy or DDS)
     print("SPIN ENDED", flush=True)
     node.destroy_node()
