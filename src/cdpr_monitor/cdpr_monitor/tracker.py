@@ -1171,12 +1171,11 @@ class Tracker:
             walk.stretch_start = walk.s
         w = self._certify(self.taut, seg, walk.s, b, self.guess)
         if w.status == Status.NEAR_TAUT:
-            # the stretch is near-taut as a whole; it enters rest if C is
-            # still near-taut at its end (else a tangential contact)
+            # the stretch is near-taut as a whole; it enters rest or is a tangential contact
             walk.merged = _merge(walk.merged, w)
             walk.near_reason = w.reason
+            walk.near_s = self._enters_rest(seg, b, walk.near_part)
             walk.near_part = True
-            walk.near_s = self._certify(self.taut, seg, b, b, self.guess).status == Status.NEAR_TAUT
         else:
             walk.pending.append(reason)
             walk.merged = None  # the verdict covers only certified time after the stretch
@@ -1184,6 +1183,19 @@ class Tracker:
         walk.s = b
         walk.h = seg.duration - b
         walk.approach = -1
+
+    def _enters_rest(self, seg: WinchSegment, b: float, again: bool) -> bool:
+        """After a stretch certified NEAR_TAUT as a whole that ends at b: whether the walk goes on
+        at rest (accepting near-taut steps whole) rather than after a tangential contact.  At rest
+        if C is near-taut at b itself, or, for a stretch that is not the segment's first near-taut
+        one (``again``), at the segment's end: a margin settling inside [-delta, delta] (a hold
+        being reached) gives stretch after stretch, each ending at an instant where it happens to
+        be certified positive."""
+        assert self.taut is not None
+        if self._certify(self.taut, seg, b, b, self.guess).status == Status.NEAR_TAUT:
+            return True
+        end = seg.duration
+        return again and b < end and self._certify(self.taut, seg, end, end, self.guess).status == Status.NEAR_TAUT
 
     def _stopped(self, seg: WinchSegment, walk: _Walk, stop: Exception) -> None:
         """Nothing is certified from s on (work bound, pose lost, undecidable): report it, keep
