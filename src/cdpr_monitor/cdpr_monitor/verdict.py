@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 from enum import IntEnum
+from functools import lru_cache
 from typing import NamedTuple
 
 import numpy as np
@@ -163,11 +164,13 @@ def failure_reason(failure: Failure, **detail: object) -> str:
     return "statics: " + text if failure in STATICS_FAILURES else text
 
 
+@lru_cache(maxsize=256)
 def near_taut_reason(cables: tuple[int, ...], delta: float) -> str:
     """:attr:`Verdict.reason` of a NEAR_TAUT verdict (zero-based ``cables``, delta in m)."""
     return failure_reason(Failure.NEAR_TAUT, cables=", ".join(str(c + 1) for c in cables), delta=delta)
 
 
+@lru_cache(maxsize=64)
 def signs_reason(geometric: Status, static: Status) -> str:
     """:attr:`Verdict.reason` of a verdict with a certified pose and a sign not
     certified positive (:attr:`Failure.SIGNS`)."""
