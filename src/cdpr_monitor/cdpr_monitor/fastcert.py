@@ -1825,6 +1825,19 @@ def _inside_else_grow(z, klo, khi, xlo, xhi, inflation, tiny, attempt, r):
 
 
 @njit(cache=True)
+def _intersect_unless_empty(xlo, xhi, klo, khi):
+    """X = X n K in place after the extra contraction step, unless that intersection is empty
+    (which cannot happen mathematically: X is then kept)."""
+    n = xlo.size
+    for i in range(n):
+        if max(xlo[i], klo[i]) > min(xhi[i], khi[i]):
+            return
+    for i in range(n):
+        xlo[i] = max(xlo[i], klo[i])
+        xhi[i] = min(xhi[i], khi[i])
+
+
+@njit(cache=True)
 def _krawczyk(mdl, taut, z, y, dlo, dhi, inflation, xlo, xhi, jlo, jhi, clo, chi, cpre):
     """certify.krawczyk from d (an enclosure of Y F(z, p) for all parameters p), for the
     system of nz = z.size unknowns: epsilon-inflation (the first box from the Newton step's
@@ -1863,14 +1876,7 @@ def _krawczyk(mdl, taut, z, y, dlo, dhi, inflation, xlo, xhi, jlo, jhi, clo, chi
             hhi[i] = max(xhi[i], z[i])
         _contraction_over(mdl, taut, y, hlo, hhi, jlo, jhi, clo, chi, cpre)
         _krawczyk_image_pre(z, dlo, dhi, cpre, xlo, xhi, klo, khi)
-        empty = False
-        for i in range(n):
-            if max(xlo[i], klo[i]) > min(xhi[i], khi[i]):
-                empty = True
-        if not empty:  # (an empty intersection cannot happen mathematically)
-            for i in range(n):
-                xlo[i] = max(xlo[i], klo[i])
-                xhi[i] = min(xhi[i], khi[i])
+        _intersect_unless_empty(xlo, xhi, klo, khi)
         return True
     return False
 
@@ -2020,28 +2026,13 @@ def _krawczyk_inside(z, dlo, dhi, inflation, cpre, blo, bhi, xlo, xhi):
             xlo[i] = max(_down(z[i] - r[i]), blo[i])
             xhi[i] = min(_up(z[i] + r[i]), bhi[i])
         _krawczyk_image_pre(z, dlo, dhi, cpre, xlo, xhi, klo, khi)
-        inside = True
-        for i in range(n):
-            if not (klo[i] > xlo[i] and khi[i] < xhi[i]):
-                inside = False
-        if not inside:
-            grow = 1.0 if attempt < 2 else 10.0
-            for i in range(n):
-                mag = max(abs(_down(klo[i] - z[i])), abs(_up(khi[i] - z[i])))
-                r[i] = max(r[i], inflation * mag + tiny[i]) * grow
+        if not _inside_else_grow(z, klo, khi, xlo, xhi, inflation, tiny, attempt, r):
             continue
         for i in range(n):
             xlo[i] = max(xlo[i], klo[i])
             xhi[i] = min(xhi[i], khi[i])
         _krawczyk_image_pre(z, dlo, dhi, cpre, xlo, xhi, klo, khi)
-        empty = False
-        for i in range(n):
-            if max(xlo[i], klo[i]) > min(xhi[i], khi[i]):
-                empty = True
-        if not empty:
-            for i in range(n):
-                xlo[i] = max(xlo[i], klo[i])
-                xhi[i] = min(xhi[i], khi[i])
+        _intersect_unless_empty(xlo, xhi, klo, khi)
         return True
     return False
 
