@@ -31,7 +31,7 @@ from cdpr_monitor.interval import Interval
 from cdpr_monitor.kinematics import geometric_jacobian, geometric_jacobian_interval, geometric_residual_interval
 from cdpr_monitor.params import load_case
 from cdpr_monitor.winch import length_enclosure, velocity_enclosure
-from helpers.cases import waypoint_case
+from helpers.cases import BENCH_PLAN, waypoint_case
 from helpers.soundness import check_verdicts
 from oracles.mp_reference import load_robot_yaml
 
@@ -44,10 +44,7 @@ N_ORACLE = 12  # fast segments checked against the 50-digit solution (plus the w
 @pytest.fixture(scope="module")
 def run(tmp_path_factory: pytest.TempPathFactory) -> runner.RunResult:
     folder = tmp_path_factory.mktemp("fast_leg")
-    case = waypoint_case(folder, "fast_leg", [
-        {"t": 0.0, "position": [1.0, 0.0, 2.0], "rpy": [0.0, 0.0, 0.0]},
-        {"t": 1.2, "position": [0.4, 0.5, 2.3], "rpy": [0.0, 0.0, 0.0]},
-    ])
+    case = waypoint_case(folder, "fast_leg", BENCH_PLAN[:2])
     return runner.run_case(load_case(case), DURATION, keep=True)
 
 

@@ -25,23 +25,16 @@ from cdpr_monitor import runner
 from cdpr_monitor import tracker as tracker_module
 from cdpr_monitor.params import load_case
 from cdpr_monitor.verdict import Status, Successor
-from helpers.cases import waypoint_case
+from helpers.cases import BENCH_PLAN, waypoint_case
 
 PARAMS = pathlib.Path(__file__).resolve().parents[2] / "params"
-HOLDS = ((1.2, 1.7), (3.0, 3.5))  # s
+HOLDS = ((1.2, 1.7), (3.0, 3.5))  # s: BENCH_PLAN's holds
 DURATION = 3.2  # s
 
 
 @pytest.fixture(scope="module")
 def case(tmp_path_factory: pytest.TempPathFactory) -> pathlib.Path:
-    return waypoint_case(tmp_path_factory.mktemp("rest_entry"), "rest_entry", [
-        {"t": 0.0, "position": [1.0, 0.0, 2.0], "rpy": [0.0, 0.0, 0.0]},
-        {"t": HOLDS[0][0], "position": [0.4, 0.5, 2.3], "rpy": [0.0, 0.0, 0.0]},
-        {"hold": HOLDS[0][1] - HOLDS[0][0]},
-        {"t": HOLDS[1][0], "position": [-0.3, 0.2, 1.8], "rpy": [0.0, 0.0, 0.08]},
-        {"hold": HOLDS[1][1] - HOLDS[1][0]},
-        {"t": 5.0, "position": [0.5, -0.4, 2.0], "rpy": [0.0, 0.0, 0.0]},
-    ])
+    return waypoint_case(tmp_path_factory.mktemp("rest_entry"), "rest_entry", BENCH_PLAN)
 
 
 def _run(case: pathlib.Path, duration: float) -> tuple[list[tuple[float, Status, int]], list[tuple[object, ...]]]:

@@ -31,7 +31,7 @@ from mpmath import mp
 from cdpr_monitor import certify, fastcert, runner, winch
 from cdpr_monitor.certify import Data, Status
 from cdpr_monitor.params import load_case
-from helpers.cases import waypoint_case
+from helpers.cases import BENCH_PLAN, waypoint_case
 from helpers.soundness import check_verdicts
 from oracles.mp_reference import load_robot_yaml
 
@@ -44,12 +44,7 @@ N_ORACLE = 10
 @pytest.fixture(scope="module")
 def run(tmp_path_factory: pytest.TempPathFactory) -> runner.RunResult:
     folder = tmp_path_factory.mktemp("hold_departure")
-    case = waypoint_case(folder, "hold_departure", [
-        {"t": 0.0, "position": [1.0, 0.0, 2.0], "rpy": [0.0, 0.0, 0.0]},
-        {"t": 1.2, "position": [0.4, 0.5, 2.3], "rpy": [0.0, 0.0, 0.0]},
-        {"hold": 0.5},
-        {"t": 3.0, "position": [-0.3, 0.2, 1.8], "rpy": [0.0, 0.0, 0.08]},
-    ])
+    case = waypoint_case(folder, "hold_departure", BENCH_PLAN[:4])
     return runner.run_case(load_case(case), DURATION, keep=True)
 
 
