@@ -94,6 +94,10 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--bounds", metavar="LE,VE,SPREAD", default=None,
                        help="track the segments as measurements: start lengths within +-LE m, velocities "
                        "within +-VE m/s, time constant within +-SPREAD (relative)")
+    bench.add_argument("--per-segment", action="store_true",
+                       help="one Tracker.process call per segment, each one's latency measured alone (default: "
+                       "the segments of an outer-loop period in one compiled run, Tracker.process_run, the "
+                       "same certificates; each segment's latency is its share of the run's time)")
     acq = sub.add_parser(
         "acquire",
         help="acquire the configuration at one time of a case: uniqueness region, branches",
@@ -234,7 +238,8 @@ def _bench(args: argparse.Namespace) -> int:
     gc.freeze()
     show = _progress(sys.stderr.isatty(), duration)
     cpu0 = time.process_time()
-    res = run_case(case, duration, progress=show, backend=args.backend, bounds=bounds)
+    res = run_case(case, duration, progress=show, backend=args.backend, bounds=bounds,
+                   compiled_run=not args.per_segment)
     cpu = time.process_time() - cpu0
     if show is not None:
         print(file=sys.stderr)
@@ -261,6 +266,8 @@ def _bench(args: argparse.Namespace) -> int:
         "events": len(res.events),
         "status_counts": dict(res.status_counts),
         "bounds": bounds,
+        # False: the segments of an outer-loop period in one compiled run share its time
+        "latency_per_segment": bool(args.per_segment or bounds is not None),
     }
     if args.json:
         json.dump(figures, sys.stdout, indent=2)
@@ -279,6 +286,7 @@ def _bench(args: argparse.Namespace) -> int:
     print(
         f"latency p50/p99/max  {figures['latency_p50_ms']:.3f} / {figures['latency_p99_ms']:.3f} / "
         f"{figures['latency_max_ms']:.3f} ms per segment"
+        + ("" if figures["latency_per_segment"] else " (a compiled run's segments share its time; --per-segment)")
     )
     print(f"peak memory          {figures['peak_memory_mib']:.1f} MiB")
     print(f"events               {figures['events']}")

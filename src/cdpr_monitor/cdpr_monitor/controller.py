@@ -167,6 +167,20 @@ class WinchController:
         self._k = k + 1
         return seg
 
+    def period_left(self, k: int) -> int:
+        """The segments from segment ``k`` (included) to the end of its outer-loop period: the
+        ones that continue segment k with the same commanded velocity."""
+        return self.inner_per_outer - k % self.inner_per_outer
+
+    def resume(self, k: int, state: np.ndarray) -> None:
+        """Go on at segment ``k`` from its packed start state ``state`` (3 m + 1,): the end
+        state of segment k - 1 computed outside :meth:`next_segment`
+        (:meth:`cdpr_monitor.tracker.Tracker.process_run`), by the same formula."""
+        if state.shape != (3 * self._m + 1,) or k <= 0:
+            raise ValueError(f"resume at segment {k}: expected k > 0 and {3 * self._m + 1} values, got {state.shape}")
+        self._state = np.array(state, dtype=np.float64)
+        self._k = int(k)
+
     def segments(self, duration: float) -> Iterator[WinchSegment]:
         """Segments covering [0, duration] (s)."""
         n = round(duration / self.inner_period)

@@ -3622,6 +3622,16 @@ def certify_configuration_fast(
     cl = codes.tolist()
     if cl[C_Y_WRITTEN]:
         _keep_preconditioner(data, taut, yprev is not None, ynext)
+    return verdict_of(taut, s_lo, s_hi, cl, out, nz, m, near_taut)
+
+
+def verdict_of(
+    taut: tuple[int, ...], s_lo: float, s_hi: float, cl: list[int], out: np.ndarray, nz: int, m: int,
+    near_taut: float,
+) -> Verdict:
+    """The :class:`~cdpr_monitor.verdict.Verdict` of one kernel call on [s_lo, s_hi] (s): its
+    codes as a list ``cl`` and its float output ``out`` (:func:`out_layout` (nz, m); the box,
+    margins and tensions are views of it, z a copy)."""
     code = cl[C_FAILURE]
     if code != _OK:
         return uncertain_verdict(taut, s_lo, s_hi, Failure(code), None if code == _NEWTON_FAILED else out[:nz].copy())

@@ -28,6 +28,8 @@ if TYPE_CHECKING:
 
 __all__ = ["RunResult", "Setup", "build", "run_case"]
 
+_FEASIBLE = Status.FEASIBLE
+
 
 @dataclass
 class Setup:
@@ -79,13 +81,18 @@ def run_case(
     keep: bool = False,
     backend: str = TRACKER_INTERNAL.default("backend"),
     bounds: tuple[float, float, float] | None = None,
+    compiled_run: bool = True,
 ) -> RunResult:
     """Simulate and track ``duration`` seconds of the case.
 
     ``keep`` stores every segment and report (memory grows with the run); ``backend``
     as in :func:`build`; ``bounds`` = (length error m, velocity error m/s, time-constant
     spread): the segments are tracked as measurements
-    (:meth:`~cdpr_monitor.winch.WinchSegment.with_bounds`).
+    (:meth:`~cdpr_monitor.winch.WinchSegment.with_bounds`).  ``compiled_run``: the segments of
+    one outer-loop period through :meth:`~cdpr_monitor.tracker.Tracker.process_run` (the same
+    reports as one :meth:`~cdpr_monitor.tracker.Tracker.process` per segment, which False
+    makes; exact segments only); the latency of each segment of such a run is its share of the
+    run's time.
     """
     setup = build(case, backend)
     res = RunResult(initial=setup.tracker.taut)
@@ -95,27 +102,48 @@ def run_case(
     clock = time.perf_counter
     latencies = res.latencies
     counts: dict[int, int] = {}
-    for seg in setup.controller.segments(duration):
+    ctl = setup.controller
+    tracker = setup.tracker
+    total = round(duration / ctl.inner_period)
+    period = ctl.inner_period
+    done = 0
+    while done < total:
+        seg = ctl.next_segment()
         if bounds is not None:
             seg = seg.with_bounds(*bounds)
         t0 = clock()
-        rep = process(seg)
-        t1 = clock()
-        latencies.append(t1 - t0)
-        counts[rep.status] = counts.get(rep.status, 0) + 1
-        if rep.events:
-            res.events.extend(rep.events)
-        if rep.reason:
-            res.notes.append(
-                f"segment {rep.sequence} [{rep.t_start:.6f}, {rep.t_end:.6f}] s "
-                f"{Status(rep.status).name}: {rep.reason}"
-            )
-        res.simulated = seg.end
+        if compiled_run and bounds is None:
+            run = tracker.process_run(seg, min(total - done, ctl.period_left(seg.sequence)), period, keep)
+            t1 = clock()
+            if run.end_state is not None:
+                ctl.resume(seg.sequence + run.processed, run.end_state)
+            processed, reports, segs = run.processed, run.reports, run.segments
+        else:
+            reports = [process(seg)]
+            t1 = clock()
+            processed, segs = 1, [seg]
+        share = (t1 - t0) / processed  # the segments of one compiled run share its time
+        latencies.extend([share] * processed)
+        done += processed
+        if processed > len(reports):  # the compiled run's FEASIBLE segments, without reports
+            counts[_FEASIBLE] = counts.get(_FEASIBLE, 0) + processed - len(reports)
+        for rep in reports:
+            counts[rep.status] = counts.get(rep.status, 0) + 1
+            if rep.events:
+                res.events.extend(rep.events)
+            if rep.reason:
+                res.notes.append(
+                    f"segment {rep.sequence} [{rep.t_start:.6f}, {rep.t_end:.6f}] s "
+                    f"{Status(rep.status).name}: {rep.reason}"
+                )
+        last = seg.sequence + processed - 1
+        start = last * period
+        res.simulated = start + ((last + 1) * period - start)  # its end, as WinchSegment.end
         if keep:
-            res.reports.append(rep)
-            res.segments.append(seg)
+            res.reports.extend(reports)
+            res.segments.extend(segs)
         if progress is not None and t1 - last_progress > 0.5:
-            progress(seg.end, t1 - t_wall0)
+            progress(res.simulated, t1 - t_wall0)
             last_progress = t1
     res.wall = time.perf_counter() - t_wall0
     for status, count in counts.items():

@@ -65,7 +65,8 @@ import numpy as np
 from . import acquisition as _acq
 from .acquisition import AcquisitionRegion, Branch
 from .certify import certify_configuration, check_backend
-from .fastcert import certify_configuration_fast
+from .fastcert import _METHODS, C_Y_WRITTEN, _keep_preconditioner, certify_configuration_fast, verdict_of
+from .fastrun import STOP_COUNT, STOP_VERDICT, run_segments
 from .interval import Interval, IntervalError, format_time
 from .kinematics import distances_interval
 from .model import Model
@@ -185,6 +186,50 @@ if Verdict._fields != ("status", "geometric", "static", "taut", "s_lo", "s_hi", 
 
 class WorkBoundReached(Exception):
     """Raised by :meth:`Tracker._certify` when the segment's work bound is used up."""
+
+
+_wrap_segment = WinchSegment._wrap
+
+
+class SegmentRun(NamedTuple):
+    """What :meth:`Tracker.process_run` did: ``processed`` segments (from its first on), their
+    reports and segments (all of them with ``keep``, else only the last one's when it left the
+    compiled path), and the packed state at the end of the last one (``None`` when only the
+    first was processed, by :meth:`Tracker.process`: the controller's own end state is it)."""
+
+    processed: int
+    reports: list[SegmentReport]
+    segments: list[WinchSegment]
+    end_state: np.ndarray | None
+
+
+class _CompiledRun(NamedTuple):
+    """The output of one :func:`cdpr_monitor.fastrun.run_segments` call: segment j and its
+    verdict on demand."""
+
+    taut: tuple[int, ...]
+    first: WinchSegment
+    period: float  # s
+    m: int
+    nz: int
+    near_taut: float  # m
+    states: np.ndarray  # (count + 1, 3 m + 1), read-only
+    codes: np.ndarray
+    outs: np.ndarray
+
+    def segment(self, j: int) -> WinchSegment:
+        """Segment j of the run (0: ``first``), as the controller builds it."""
+        if j == 0:
+            return self.first
+        k = self.first.sequence + j
+        start = k * self.period
+        return _wrap_segment(k, start, (k + 1) * self.period - start, self.first.time_constant, self.states[j],
+                             self.m)
+
+    def verdict(self, j: int) -> Verdict:
+        """The verdict of segment j's certification over its whole length."""
+        return verdict_of(self.taut, 0.0, self.segment(j).duration, self.codes[j].tolist(), self.outs[j], self.nz,
+                          self.m, self.near_taut)
 
 
 class _PoseLost(Exception):
@@ -515,6 +560,115 @@ class Tracker:
                     refused = self._check_start(seg)
             rep = self._advance(seg) if self.taut is not None else self._process(seg)
             return rep if refused is None else _with_refusal(rep, refused)
+        finally:
+            self._limit = None
+
+    def process_run(self, first: WinchSegment, count: int, period: float, keep: bool = False) -> SegmentRun:
+        """:meth:`process` of ``first`` and of the ``count - 1`` segments that continue it inside
+        one period of the controller's outer loop (sequence numbers on, start ``k period``, each
+        one's state the last one's at its end: :data:`cdpr_monitor.winch.state_at`), the common
+        case in compiled code (:mod:`cdpr_monitor.fastrun`): while a segment's carried step covers
+        it and is certified FEASIBLE, nothing returns to Python.  The first segment that leaves
+        that path, if any, is processed as :meth:`process` does, from its verdict, and ends the
+        run.  Every certificate, report and state is the one :meth:`process` gives segment by
+        segment.  Falls back to :meth:`process` of ``first`` alone where the compiled path does
+        not apply (no configuration, a declared start unchecked, not the compiled backend, a
+        segment with measurement bounds, no work allowed).  ``keep``: build every report and
+        segment (else only those of the segment that left the fast path)."""
+        if not self._compiled_run_applies(first, count):
+            return SegmentRun(1, [self.process(first)], [first], None)
+        first.check(self.model.n_cables)
+        run, stop, done, h = self._run_compiled(first, count, period)
+        reports: list[SegmentReport] = []
+        segs: list[WinchSegment] = []
+        if done:
+            self._feasible_run(run, done, h)
+            if keep:
+                for j in range(done):
+                    sj = run.segment(j)
+                    v = run.verdict(j) if j < done - 2 else (self._prev if j == done - 2 else self._last)
+                    reports.append(_new_tuple(SegmentReport, (
+                        sj.sequence, sj.start, sj.end, _FEASIBLE, run.taut, v, (), 1, "", 1, 0.0
+                    )))
+                    segs.append(sj)
+        processed = done
+        if stop != STOP_COUNT:
+            sj = run.segment(done)
+            rep = self._process_from(sj, run.verdict(done)) if stop == STOP_VERDICT else self.process(sj)
+            reports.append(rep)
+            segs.append(sj)
+            processed += 1
+        return SegmentRun(processed, reports, segs, run.states[processed])
+
+    def _compiled_run_applies(self, first: WinchSegment, count: int) -> bool:
+        """:meth:`process_run`'s compiled path can take ``first``: a configuration of 1 to 6 cables
+        with its declared start checked, the compiled backend, an exact segment, work allowed."""
+        taut, st = self.taut, self.settings
+        if taut is None or not self._start_checked or st.backend != "compiled" or first.bounded or count < 1:
+            return False
+        n = len(taut)
+        if not 0 < n <= 6 or (n == 6 and st.method not in _METHODS):
+            return False
+        if len(self.guess) != 12 + n if n < 6 else len(self.guess) < 12:
+            return False
+        return st.max_certifications is None or st.max_certifications >= 1
+
+    def _run_compiled(self, first: WinchSegment, count: int, period: float) -> tuple[_CompiledRun, int, int, float]:
+        """:func:`cdpr_monitor.fastrun.run_segments` from the tracker's state; the certification
+        count, the preconditioner and the step ceiling updated as the calls of :meth:`_certify`
+        update them.  Returns (the run, its stop reason, segments certified FEASIBLE, the step
+        carried after them, s)."""
+        taut, st, data = self.taut, self.settings, self.data
+        assert taut is not None
+        m, n = self.model.n_cables, len(taut)
+        nz = 12 if n == 6 else 12 + n
+        t = data.taut_arrays.get(taut)
+        if t is None:
+            t = np.array(taut, dtype=np.int64)
+        yprev = data.preconditioners.get(taut)
+        have_y = yprev is not None and yprev.shape[0] == nz
+        y = yprev.copy() if yprev is not None and have_y else np.zeros((nz, nz))
+        ce = self._ceiling
+        ceiling = np.array([ce.length, ce.streak, ce.backoff, ce.probe])
+        h0 = self._step if self._step > 0.0 else first.duration
+        stop, done, h, _, states, codes, outs = run_segments(
+            data.model_pack, m, t, first.sequence, count, period, first.start, first.duration, first.packed,
+            np.array(self.guess[:nz], dtype=np.float64), float(st.inflation), _METHODS.get(st.method, 0), y, have_y,
+            float(st.near_taut), h0, ceiling,
+        )
+        calls = done + (1 if stop == STOP_VERDICT else 0)
+        data.certifications += calls
+        if calls and codes[:calls, C_Y_WRITTEN].any():
+            _keep_preconditioner(data, taut, yprev is not None, y)
+        ce.length, ce.streak, ce.backoff, ce.probe = (
+            float(ceiling[0]), int(ceiling[1]), int(ceiling[2]), float(ceiling[3])
+        )
+        self._work = 1
+        return _CompiledRun(taut, first, period, m, nz, float(st.near_taut), states, codes, outs), stop, done, h
+
+    def _feasible_run(self, run: _CompiledRun, done: int, h: float) -> None:
+        """The tracker's state after the first ``done`` segments of ``run`` were certified FEASIBLE
+        (what :meth:`_advance` leaves after each)."""
+        self.segments += done
+        self.last_sequence = run.first.sequence + done - 1
+        self._step = h
+        self._near_end = False
+        self._prev_uncertain = False
+        for j in range(max(0, done - 2), done):  # the crossing prediction's two points
+            self._remember(run.verdict(j), run.segment(j).start)
+        assert self._last is not None and self._last.z is not None
+        self.guess = self._last.z
+
+    def _process_from(self, seg: WinchSegment, first: Verdict) -> SegmentReport:
+        """:meth:`process` of ``seg`` whose first step over the whole segment was certified
+        (``first``, not FEASIBLE) already (one certification counted)."""
+        self.segments += 1
+        self.last_sequence = seg.sequence
+        self._work = 1
+        self._limit = self.settings.max_certifications
+        self._bound_hit = False
+        try:
+            return self._steps(seg, first)
         finally:
             self._limit = None
 

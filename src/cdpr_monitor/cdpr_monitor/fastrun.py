@@ -1,0 +1,147 @@
+"""Compiled run of consecutive segments on the tracker's fast path: segments whose first step
+covers them and is certified FEASIBLE, one compiled call for up to one outer-loop period.
+
+Inside one period of the controller's outer loop the commanded velocity Vc is constant and each
+inner-loop segment starts where the last one ended: segment k + 1's packed state is
+:data:`cdpr_monitor.winch.state_at` of segment k's at its duration (what
+:meth:`~cdpr_monitor.controller.WinchController.next_segment` computes).  :func:`_run` walks such
+segments in compiled code: per segment the same checks as :meth:`WinchSegment.check
+<cdpr_monitor.winch.WinchSegment.check>`, one call of the certification kernel
+(:func:`cdpr_monitor.fastcert._kernel`) over the whole segment with the same arguments as the
+Python path gives it, the tracker's step rule (:func:`cdpr_monitor.tracker._growth`,
+:meth:`cdpr_monitor.tracker.StepCeiling.grown`, :func:`cdpr_monitor.tracker._reaches_end`: the
+same floating-point operations) and the winch step.  It stops before a segment whose carried
+step does not cover it or whose state fails the checks (nothing certified there), or after a
+certification that is not FEASIBLE (its codes and output are returned: the tracker's general
+walk goes on from that verdict).  So every certificate is the one the Python path makes, bit for
+bit (``test/lib/test_fastrun.py`` compares whole runs); only the Python between the calls is
+gone.  Nothing here decides a status: the kernel does, as on every path.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .fastcert import _FEAS, _OK, C_FAILURE, C_FLAGS, C_STATUS, C_Y_WRITTEN, _kernel, _out_layout, out_layout
+from .winch import _state_at
+
+__all__ = ["CEILING_SIZE", "run_segments"]
+
+#: the step ceiling as floats: length (s, inf: none), streak, backoff, probe (s)
+CEILING_SIZE = 4
+_BELOW = 0.75  # tracker._BELOW
+_TAIL = 1e-6  # tracker._TAIL
+
+_state_at_compiled = njit(cache=True)(_state_at)
+
+# stop reasons (the first value returned by _run)
+STOP_COUNT = 0  # every segment asked for was certified FEASIBLE
+STOP_STEP = 1  # segment `done` was not tried: the carried step does not cover it, or its state fails the checks
+STOP_VERDICT = 2  # segment `done` was certified, not FEASIBLE: its codes and output are returned
+
+
+@njit(cache=True)
+def _state_ok(spk, m, duration):
+    """:meth:`WinchSegment.check`'s pass condition for an exact segment of the run: finite start
+    and duration (the caller's), duration and time constant positive, every packed value finite
+    and every length positive."""
+    t_a = spk[3 * m]
+    if not (math.isfinite(duration) and duration > 0.0 and math.isfinite(t_a) and t_a > 0.0):
+        return False
+    total = 0.0
+    for i in range(3 * m + 1):
+        total += spk[i]
+    if not math.isfinite(total):
+        return False
+    for i in range(m):  # noqa: SIM110 (numba compiles no generator into all())
+        if not spk[i] > 0.0:
+            return False
+    return True
+
+
+@njit(cache=True)
+def _run(mpk, m, taut, k0, count, period, start0, dur0, states, states_ro, guess, inflation, method,
+         y, have_y, near_taut, h, ceiling, codes_all, outs):
+    """Certify up to ``count`` segments k0, k0 + 1, ... (inner period ``period``, s; the first
+    starting at ``start0`` s for ``dur0`` s, the others at k * period for (k + 1) * period - k *
+    period, as the controller's) with configuration ``taut``.  ``states`` (count + 1, 3 m + 1):
+    row 0 the first segment's packed state, the next rows written (the winch step);
+    ``states_ro``: the same memory read-only (the kernel's segment argument).  ``guess`` (nz,),
+    ``y`` (nz, nz) and ``have_y``: the approximate solution and preconditioner of the last
+    certification (updated as the Python path updates them); ``h``: the carried step (s);
+    ``ceiling``: :class:`~cdpr_monitor.tracker.StepCeiling` as floats (updated).  Row j of
+    ``codes_all`` / ``outs``: segment j's kernel codes and output.  Returns (stop reason, segments
+    certified FEASIBLE, the carried step after them, have_y)."""
+    nz = guess.size
+    _, _, _, _, _, _, _, i_room, _ = _out_layout(nz, m)
+    ynext = np.empty((nz, nz))
+    for j in range(count):
+        k = k0 + j
+        if j == 0:
+            start = start0
+            dur = dur0
+        else:
+            start = k * period
+            dur = (k + 1) * period - start
+        _state_at_compiled(states[j], m, dur, states[j + 1])
+        if j > 0 and not (math.isfinite(start) and _state_ok(states[j], m, dur)):
+            return STOP_STEP, j, h, have_y
+        if not h >= dur - _TAIL * dur:
+            return STOP_STEP, j, h, have_y
+        codes, out = _kernel(mpk, states_ro[j], m, taut, 0.0, dur, guess, inflation, method, y, have_y, ynext,
+                             near_taut)
+        codes_all[j, :] = codes
+        outs[j, :] = out
+        if codes[C_Y_WRITTEN] == 1:
+            y[:, :] = ynext
+            have_y = True
+        if codes[C_FAILURE] != _OK or codes[C_STATUS] != _FEAS:
+            return STOP_VERDICT, j, h, have_y
+        guess[:] = out[:nz]
+        room = out[i_room]
+        growth = 2.0 if room >= 2.0 else 1.5 if room >= 1.0 else 1.2
+        h = _grown(ceiling, h, growth, dur)
+    return STOP_COUNT, count, h, have_y
+
+
+@njit(cache=True)
+def _grown(ceiling, h, growth, length):
+    """:meth:`cdpr_monitor.tracker.StepCeiling.grown` on the floats of ``ceiling`` (length,
+    streak, backoff, probe), the same operations."""
+    g = growth * h
+    if ceiling[0] < np.inf:
+        ceiling[1] += 1.0
+        if ceiling[1] >= ceiling[2]:
+            ceiling[3] = ceiling[0]
+            ceiling[0] = np.inf
+        elif g > _BELOW * ceiling[0]:
+            g = max(h, _BELOW * ceiling[0])
+    elif ceiling[3] > 0.0 and length >= ceiling[3]:
+        ceiling[2] = 2.0
+        ceiling[3] = 0.0
+    return g
+
+
+def run_segments(
+    mpk: np.ndarray, m: int, taut: np.ndarray, k0: int, count: int, period: float, start0: float, dur0: float,
+    first: np.ndarray, guess: np.ndarray, inflation: float, method: int, y: np.ndarray, have_y: bool,
+    near_taut: float, h: float, ceiling: np.ndarray,
+) -> tuple[int, int, float, bool, np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`_run` with its arrays allocated: ``first`` the first segment's packed state (3 m + 1,);
+    ``guess`` and ``y`` are updated in place (copies of the caller's: see the tracker).  Returns
+    (stop reason, done, h, have_y, states (count + 1, 3 m + 1) read-only, codes (count, ...),
+    outs (count, ...))."""
+    nz = guess.size
+    size = out_layout(nz, m)[-1]
+    states = np.empty((count + 1, 3 * m + 1))
+    states[0] = first
+    ro = states.view()
+    ro.setflags(write=False)
+    codes = np.zeros((count, C_FLAGS + m), dtype=np.int64)
+    outs = np.zeros((count, size))
+    stop, done, h, have_y = _run(mpk, m, taut, k0, count, period, start0, dur0, states, ro, guess, inflation,
+                                 method, y, have_y, near_taut, h, ceiling, codes, outs)
+    return int(stop), int(done), float(h), bool(have_y), ro, codes, outs
