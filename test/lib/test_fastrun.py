@@ -3,7 +3,8 @@ one ``Tracker.process`` per segment gives, bit for bit: every report (status, co
 verdict with its box, tensions, margins and z, events, reasons, work), every segment's packed
 state, the certification count and the changes, on runs that take every way out of the compiled
 loop (a segment certified but not FEASIBLE, a carried step too short for the segment, the end of
-the outer-loop period) and on 6-cable, 5-cable (II-E) and 12-cable robots.  Its step rule and its
+the outer-loop period) on 6-cable, 5-cable (II-E) and 12-cable robots, exact and with measurement
+bounds.  Its step rule and its
 segment checks are compared with the Python ones they replace.
 """
 
@@ -26,13 +27,17 @@ from cdpr_monitor.winch import SegmentError, WinchSegment
 
 PARAMS = pathlib.Path(__file__).resolve().parents[2] / "params"
 
-#: (case file, seconds): the paper circle (changes), the high-gain circle (5-cable stretches), a
-#: pick-and-place with holds (NEAR_TAUT, a lost track), 12 cables
+#: (case file, seconds, measurement bounds): the paper circle (changes), the high-gain circle
+#: (5-cable stretches), a pick-and-place with holds (NEAR_TAUT, a lost track), 12 cables; the
+#: circle measured (bounds LE, VE, SPREAD as ``cdpr-monitor bench --bounds``: mostly FEASIBLE, and
+#: mostly UNCERTAIN)
 CASES = (
-    ("paper_case.yaml", 20.0),
-    ("case_paper_high_gain.yaml", 12.0),
-    ("case_pick_place.yaml", 10.0),
-    ("case_ring12.yaml", 3.0),
+    ("paper_case.yaml", 20.0, None),
+    ("case_paper_high_gain.yaml", 12.0, None),
+    ("case_pick_place.yaml", 10.0, None),
+    ("case_ring12.yaml", 3.0, None),
+    ("paper_case.yaml", 8.0, (1e-9, 2e-6, 0.05)),
+    ("paper_case.yaml", 1.0, (1e-6, 2e-3, 0.05)),
 )
 
 
@@ -60,9 +65,10 @@ def stops() -> Counter[int]:
     return Counter()
 
 
-@pytest.mark.parametrize(("name", "duration"), CASES)
+@pytest.mark.parametrize(("name", "duration", "bounds"), CASES)
 def test_a_compiled_run_gives_every_report_of_the_segment_by_segment_run(
-    name: str, duration: float, stops: Counter[int], monkeypatch: pytest.MonkeyPatch
+    name: str, duration: float, bounds: tuple[float, float, float] | None, stops: Counter[int],
+    monkeypatch: pytest.MonkeyPatch,
 ) -> None:
     run_segments = tracker_module.run_segments
 
@@ -72,16 +78,18 @@ def test_a_compiled_run_gives_every_report_of_the_segment_by_segment_run(
         return out
 
     case = load_case(PARAMS / name)
-    plain = runner.run_case(case, duration, keep=True, compiled_run=False)
+    plain = runner.run_case(case, duration, keep=True, compiled_run=False, bounds=bounds)
     monkeypatch.setattr(tracker_module, "run_segments", counted)
     before = sum(stops.values())
-    fast = runner.run_case(case, duration, keep=True, compiled_run=True)
+    fast = runner.run_case(case, duration, keep=True, compiled_run=True, bounds=bounds)
     assert sum(stops.values()) > before  # the compiled path ran
     assert len(plain.reports) == len(fast.reports) == round(duration / case.controller.inner_period)
     for i, (a, b) in enumerate(zip(plain.reports, fast.reports, strict=True)):
         _same(tuple(a), tuple(b), f"{name}: report {i}")
     for a, b in zip(plain.segments, fast.segments, strict=True):
         assert (a.sequence, a.start, a.duration, a.time_constant) == (b.sequence, b.start, b.duration, b.time_constant)
+        assert a.bounded == b.bounded == (bounds is not None)
+        assert a.time_constant_range == b.time_constant_range
         _same(a.packed, b.packed, f"{name}: segment {a.sequence}")
     _same(tuple(plain.events), tuple(fast.events), f"{name}: changes")
     assert plain.certifications == fast.certifications
@@ -125,12 +133,16 @@ def test_the_step_rule_is_the_trackers() -> None:
         h = min(max(want, 1e-6), 1e-2)
 
 
+@pytest.mark.parametrize("bounded", [False, True])
 @pytest.mark.parametrize("fault", ["nan_length", "inf_velocity", "nan_command", "zero_length", "negative_length",
-                                   "zero_time_constant", "nan_time_constant", "zero_duration", "good"])
-def test_the_compiled_segment_check_is_winch_segment_check(fault: str) -> None:
+                                   "zero_time_constant", "nan_time_constant", "zero_duration", "length_below_error",
+                                   "good"])
+def test_the_compiled_segment_check_is_winch_segment_check(fault: str, bounded: bool) -> None:
     m = 8
     packed = np.concatenate([np.full(m, 5.0), np.full(m, 0.01), np.full(m, -0.02), [0.005]])
     duration = 1e-3
+    if fault == "length_below_error" and not bounded:
+        pytest.skip("an error needs bounds")
     if fault == "nan_length":
         packed[3] = math.nan
     elif fault == "inf_velocity":
@@ -147,10 +159,18 @@ def test_the_compiled_segment_check_is_winch_segment_check(fault: str) -> None:
         packed[3 * m] = math.nan
     elif fault == "zero_duration":
         duration = 0.0
+    errors = np.full(m, 1e-3)
+    if fault == "length_below_error":
+        errors[4] = 5.0
+    t_a = float(packed[3 * m])
+    seg = WinchSegment(3, 3e-3, duration, t_a, packed[:m], packed[m : 2 * m], packed[2 * m : 3 * m],
+                       errors if bounded else None, np.full(m, 1e-4) if bounded else None,
+                       (0.004, 0.006) if bounded and math.isfinite(t_a) and t_a > 0 else None)
+    assert seg.bounded == bounded
     try:
-        WinchSegment._wrap(3, 3e-3, duration, float(packed[3 * m]), packed, m).check(m)
+        seg.check(m)
         valid = True
     except SegmentError:
         valid = False
-    assert fastrun._state_ok(packed, m, duration) == valid
+    assert fastrun._state_ok(np.array(seg.packed), m, duration) == valid
     assert valid == (fault == "good")

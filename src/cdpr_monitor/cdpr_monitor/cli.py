@@ -213,21 +213,25 @@ def _warm_up() -> None:
     fastcert.warm_up()
 
 
+def _bench_bounds(text: str | None) -> tuple[float, float, float] | None:
+    """``--bounds LE,VE,SPREAD`` of ``cdpr-monitor bench`` (None: exact segments)."""
+    if text is None:
+        return None
+    try:
+        le, ve, sp = (float(x) for x in text.split(","))
+    except ValueError:
+        raise SystemExit(f"cdpr-monitor bench: --bounds {text!r}: expected LE,VE,SPREAD") from None
+    if not (all(math.isfinite(x) and x >= 0.0 for x in (le, ve, sp)) and sp < 1.0):
+        raise SystemExit(f"cdpr-monitor bench: --bounds {text!r}: errors must be finite and >= 0, 0 <= SPREAD < 1")
+    return le, ve, sp
+
+
 def _bench(args: argparse.Namespace) -> int:
     from .runner import run_case
 
     case = _load(args.params)
     duration = case.trajectory.duration if args.duration is None else args.duration
-    bounds = None
-    if args.bounds is not None:
-        try:
-            le, ve, sp = (float(x) for x in args.bounds.split(","))
-        except ValueError:
-            raise SystemExit(f"cdpr-monitor bench: --bounds {args.bounds!r}: expected LE,VE,SPREAD") from None
-        if not (all(math.isfinite(x) and x >= 0.0 for x in (le, ve, sp)) and sp < 1.0):
-            raise SystemExit(f"cdpr-monitor bench: --bounds {args.bounds!r}: errors must be finite and >= 0, "
-                             "0 <= SPREAD < 1")
-        bounds = (le, ve, sp)
+    bounds = _bench_bounds(args.bounds)
     # the one-off start-up (numba loads the compiled kernel from its cache, or
     # compiles it in a fresh checkout) is measured apart from the tracking loop
     t0 = time.perf_counter()

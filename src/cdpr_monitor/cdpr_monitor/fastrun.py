@@ -45,19 +45,21 @@ STOP_VERDICT = 2  # segment `done` was certified, not FEASIBLE: its codes and ou
 
 @njit(cache=True)
 def _state_ok(spk, m, duration):
-    """:meth:`WinchSegment.check`'s pass condition for an exact segment of the run: finite start
-    and duration (the caller's), duration and time constant positive, every packed value finite
-    and every length positive."""
+    """:meth:`WinchSegment.check`'s pass condition for a segment of the run whose measurement
+    bounds, if any, are the first segment's (checked there): finite duration, positive duration
+    and time constant, every packed value finite, every length positive and, with bounds, every
+    length less its error positive."""
     t_a = spk[3 * m]
     if not (math.isfinite(duration) and duration > 0.0 and math.isfinite(t_a) and t_a > 0.0):
         return False
     total = 0.0
-    for i in range(3 * m + 1):
+    for i in range(spk.size):
         total += spk[i]
     if not math.isfinite(total):
         return False
+    bounded = spk.size > 3 * m + 1
     for i in range(m):  # noqa: SIM110 (numba compiles no generator into all())
-        if not spk[i] > 0.0:
+        if not spk[i] > 0.0 or (bounded and not spk[i] - spk[3 * m + 1 + i] > 0.0):
             return False
     return True
 
@@ -67,8 +69,9 @@ def _run(mpk, m, taut, k0, count, period, start0, dur0, states, states_ro, guess
          y, have_y, near_taut, h, ceiling, codes_all, outs):
     """Certify up to ``count`` segments k0, k0 + 1, ... (inner period ``period``, s; the first
     starting at ``start0`` s for ``dur0`` s, the others at k * period for (k + 1) * period - k *
-    period, as the controller's) with configuration ``taut``.  ``states`` (count + 1, 3 m + 1):
-    row 0 the first segment's packed state, the next rows written (the winch step);
+    period, as the controller's) with configuration ``taut``.  ``states`` (count + 1, 3 m + 1, or
+    5 m + 3 with measurement bounds): row 0 the first segment's packed array, the next rows' first
+    3 m + 1 values written (the winch step), their bounds row 0's;
     ``states_ro``: the same memory read-only (the kernel's segment argument).  ``guess`` (nz,),
     ``y`` (nz, nz) and ``have_y``: the approximate solution and preconditioner of the last
     certification (updated as the Python path updates them); ``h``: the carried step (s);
@@ -131,13 +134,13 @@ def run_segments(
     near_taut: float, h: float, ceiling: np.ndarray,
 ) -> tuple[int, int, float, bool, np.ndarray, np.ndarray, np.ndarray]:
     """:func:`_run` with its arrays allocated: ``first`` the first segment's packed state (3 m + 1,);
-    ``guess`` and ``y`` are updated in place (copies of the caller's: see the tracker).  Returns
-    (stop reason, done, h, have_y, states (count + 1, 3 m + 1) read-only, codes (count, ...),
-    outs (count, ...))."""
+    with measurement bounds (5 m + 3,) they hold for every segment of the run.  ``guess`` and ``y``
+    are updated in place (copies of the caller's: see the tracker).  Returns (stop reason, done,
+    h, have_y, states (count + 1, first.size) read-only, codes (count, ...), outs (count, ...))."""
     nz = guess.size
     size = out_layout(nz, m)[-1]
-    states = np.empty((count + 1, 3 * m + 1))
-    states[0] = first
+    states = np.empty((count + 1, first.size))
+    states[:] = first  # (a bounded segment's bounds, the same in every row)
     ro = states.view()
     ro.setflags(write=False)
     codes = np.zeros((count, C_FLAGS + m), dtype=np.int64)

@@ -91,7 +91,7 @@ def run_case(
     (:meth:`~cdpr_monitor.winch.WinchSegment.with_bounds`).  ``compiled_run``: the segments of
     one outer-loop period through :meth:`~cdpr_monitor.tracker.Tracker.process_run` (the same
     reports as one :meth:`~cdpr_monitor.tracker.Tracker.process` per segment, which False
-    makes; exact segments only); the latency of each segment of such a run is its share of the
+    makes; with ``bounds`` the same bounds on each); the latency of each segment of such a run is its share of the
     run's time.
     """
     setup = build(case, backend)
@@ -112,7 +112,7 @@ def run_case(
         if bounds is not None:
             seg = seg.with_bounds(*bounds)
         t0 = clock()
-        if compiled_run and bounds is None:
+        if compiled_run:
             run = tracker.process_run(seg, min(total - done, ctl.period_left(seg.sequence)), period, keep)
             t1 = clock()
             if run.end_state is not None:

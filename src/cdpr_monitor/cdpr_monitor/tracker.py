@@ -223,8 +223,11 @@ class _CompiledRun(NamedTuple):
             return self.first
         k = self.first.sequence + j
         start = k * self.period
-        return _wrap_segment(k, start, (k + 1) * self.period - start, self.first.time_constant, self.states[j],
-                             self.m)
+        f, m, row = self.first, self.m, self.states[j]
+        if not f.bounded:
+            return _wrap_segment(k, start, (k + 1) * self.period - start, f.time_constant, row, m)
+        return WinchSegment(k, start, (k + 1) * self.period - start, f.time_constant, row[:m], row[m : 2 * m],
+                            row[2 * m : 3 * m], f.length_error, f.velocity_error, f.time_constant_range)
 
     def verdict(self, j: int) -> Verdict:
         """The verdict of segment j's certification over its whole length."""
@@ -570,12 +573,13 @@ class Tracker:
         case in compiled code (:mod:`cdpr_monitor.fastrun`): while a segment's carried step covers
         it and is certified FEASIBLE, nothing returns to Python.  The first segment that leaves
         that path, if any, is processed as :meth:`process` does, from its verdict, and ends the
-        run.  Every certificate, report and state is the one :meth:`process` gives segment by
-        segment.  Falls back to :meth:`process` of ``first`` alone where the compiled path does
-        not apply (no configuration, a declared start unchecked, not the compiled backend, a
-        segment with measurement bounds, no work allowed).  ``keep``: build every report and
-        segment (else only those of the segment that left the fast path)."""
-        if not self._compiled_run_applies(first, count):
+        run.  With measurement bounds, the next segments have ``first``'s.  Every certificate,
+        report and state is the one :meth:`process` gives segment by segment.  Falls back to
+        :meth:`process` of ``first`` alone where the compiled path does not apply (no
+        configuration, a declared start unchecked, not the compiled backend, no work allowed).
+        ``keep``: build every report and segment (else only those of the segment that left the
+        fast path)."""
+        if count < 1 or not self._compiled_run_applies():
             return SegmentRun(1, [self.process(first)], [first], None)
         first.check(self.model.n_cables)
         run, stop, done, h = self._run_compiled(first, count, period)
@@ -598,13 +602,13 @@ class Tracker:
             reports.append(rep)
             segs.append(sj)
             processed += 1
-        return SegmentRun(processed, reports, segs, run.states[processed])
+        return SegmentRun(processed, reports, segs, run.states[processed, : 3 * run.m + 1])
 
-    def _compiled_run_applies(self, first: WinchSegment, count: int) -> bool:
-        """:meth:`process_run`'s compiled path can take ``first``: a configuration of 1 to 6 cables
-        with its declared start checked, the compiled backend, an exact segment, work allowed."""
+    def _compiled_run_applies(self) -> bool:
+        """:meth:`process_run`'s compiled path applies: a configuration of 1 to 6 cables with its
+        declared start checked, the compiled backend, work allowed."""
         taut, st = self.taut, self.settings
-        if taut is None or not self._start_checked or st.backend != "compiled" or first.bounded or count < 1:
+        if taut is None or not self._start_checked or st.backend != "compiled":
             return False
         n = len(taut)
         if not 0 < n <= 6 or (n == 6 and st.method not in _METHODS):
