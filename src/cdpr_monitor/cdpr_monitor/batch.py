@@ -278,10 +278,11 @@ def recertify_task(options: Mapping[str, Any]) -> dict[str, Any]:
 def warm_kernel() -> None:
     """Load (or compile) the compiled kernel in this process, if numba is there."""
     try:
-        from . import fastcert
+        from . import fastcert, fastrun
     except ImportError:
         return
     fastcert.warm_up()
+    fastrun.warm_up()
 
 
 def _warm_plugin() -> Any:

@@ -207,10 +207,11 @@ def _track(args: argparse.Namespace) -> int:
 def _warm_up() -> None:
     """Load (or compile) the compiled kernel if numba is there."""
     try:
-        from . import fastcert
+        from . import fastcert, fastrun
     except ImportError:
         return
     fastcert.warm_up()
+    fastrun.warm_up()
 
 
 def _bench_bounds(text: str | None) -> tuple[float, float, float] | None:

@@ -25,10 +25,21 @@ import math
 import numpy as np
 from numba import njit
 
-from .fastcert import _FEAS, _OK, C_FAILURE, C_FLAGS, C_STATUS, C_Y_WRITTEN, _kernel, _out_layout, out_layout
+from .fastcert import (
+    _FEAS,
+    _OK,
+    C_FAILURE,
+    C_FLAGS,
+    C_STATUS,
+    C_Y_WRITTEN,
+    _kernel,
+    _out_layout,
+    model_layout,
+    out_layout,
+)
 from .winch import _state_at
 
-__all__ = ["CEILING_SIZE", "run_segments"]
+__all__ = ["CEILING_SIZE", "run_segments", "warm_up"]
 
 #: the step ceiling as floats: length (s, inf: none), streak, backoff, probe (s)
 CEILING_SIZE = 4
@@ -148,3 +159,15 @@ def run_segments(
     stop, done, h, have_y = _run(mpk, m, taut, k0, count, period, start0, dur0, states, ro, guess, inflation,
                                  method, y, have_y, near_taut, h, ceiling, codes, outs)
     return int(stop), int(done), float(h), bool(have_y), ro, codes, outs
+
+
+def warm_up() -> None:
+    """Load (or compile) :func:`_run` now, on one synthetic segment (its argument types are those
+    of the tracker's calls: one compiled specialization), so that no run's first period holds it."""
+    m = 8
+    mpk = np.random.default_rng(0).uniform(0.1, 1.0, model_layout(m)[-1])
+    first = np.zeros(3 * m + 1)
+    first[:m] = 5.0
+    first[3 * m] = 0.005
+    run_segments(mpk, m, np.arange(6, dtype=np.int64), 0, 1, 1e-3, 0.0, 1e-3, first, np.ones(12), 2.0, 0,
+                 np.eye(12), False, 0.0, 1e-3, np.array([np.inf, 0.0, 2.0, 0.0]))

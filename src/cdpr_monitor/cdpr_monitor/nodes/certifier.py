@@ -51,7 +51,7 @@ from visualization_msgs.msg import MarkerArray
 
 from cdpr_msgs.msg import CableState, ConfigurationChange, SlackAlarm, WinchState, Withdrawal
 
-from .. import params, runner
+from .. import fastrun, params, runner
 from ..certify import Status, certify_configuration
 from ..model import Model
 from ..node_params import CertifierParams
@@ -97,10 +97,11 @@ def _kernel_dispatchers() -> list[Any]:
     try:
         import numba
 
-        from .. import fastcert
+        from .. import fastcert, fastrun
     except ImportError:
         return []
-    return [v for v in vars(fastcert).values() if isinstance(v, numba.core.registry.CPUDispatcher)]
+    return [v for mod in (fastcert, fastrun) for v in vars(mod).values()
+            if isinstance(v, numba.core.registry.CPUDispatcher)]
 
 
 def kernel_cached() -> bool | None:
@@ -138,6 +139,7 @@ def warm_kernel(case: Any = None, logger: Any = None) -> tuple[float, int]:
     if taut is not None and len(taut) >= 6:
         certify_configuration(warm.model, warm.tracker.data, tuple(sorted(taut))[:5], seg, 0.0, seg.duration,
                               warm.tracker.guess)
+    fastrun.warm_up()  # the compiled run of offline tracking (cdpr-monitor track, bench; runner.run_case)
     wall = time.monotonic() - t0
     compiled = sum(sum(d.stats.cache_misses.values()) for d in _kernel_dispatchers())
     if logger is not None:
