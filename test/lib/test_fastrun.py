@@ -1,11 +1,12 @@
 """The compiled run of segments (``Tracker.process_run``, :mod:`cdpr_monitor.fastrun`) gives what
 one ``Tracker.process`` per segment gives, bit for bit: every report (status, configuration,
 verdict with its box, tensions, margins and z, events, reasons, work), every segment's packed
-state, the certification count and the changes, on runs that take every way out of the compiled
-loop (a segment certified but not FEASIBLE, a carried step too short for the segment, the end of
-the outer-loop period) on 6-cable, 5-cable (II-E) and 12-cable robots, exact and with measurement
-bounds.  Its step rule and its
-segment checks are compared with the Python ones they replace.
+state, the certification count, the changes and the tracker's state after each period, on runs
+through holds (near-taut segments at rest, accepted in the compiled loop) that take every way out
+of the compiled loop (a segment certified neither FEASIBLE nor near-taut at rest, a carried step
+too short for the segment, the end of the outer-loop period) on 6-cable, 5-cable (II-E) and
+12-cable robots, exact and with measurement bounds.  Its step rule and its segment checks are
+compared with the Python ones they replace.
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ from cdpr_monitor import tracker as tracker_module
 from cdpr_monitor.interval import Interval
 from cdpr_monitor.params import load_case
 from cdpr_monitor.tracker import StepCeiling
+from cdpr_monitor.verdict import Status
 from cdpr_monitor.winch import SegmentError, WinchSegment
 
 PARAMS = pathlib.Path(__file__).resolve().parents[2] / "params"
@@ -98,10 +100,53 @@ def test_a_compiled_run_gives_every_report_of_the_segment_by_segment_run(
     assert (plain.final, plain.simulated) == (fast.final, fast.simulated)
 
 
-def test_without_reports_the_counts_are_the_same() -> None:
+def _tracker_state(tr: tracker_module.Tracker) -> tuple[Any, ...]:
+    """What the tracker carries from one segment to the next."""
+    ce = tr._ceiling
+    last = [(v.z.tobytes() if v is not None and v.z is not None else None, s)
+            for v, s in ((tr._last, tr._last_start), (tr._prev, tr._prev_start))]
+    return (tr.taut, np.asarray(tr.guess).tobytes(), tr._continuous, tr._step, tr._near_end, tr.hole_since,
+            tr._rest_taut, tr._prev_uncertain, tr.segments, tr.last_sequence, tr.data.certifications,
+            (ce.length, ce.streak, ce.backoff, ce.probe), last, tr._work,
+            {k: v.tobytes() for k, v in tr.data.preconditioners.items()})
+
+
+@pytest.mark.parametrize(("name", "duration"), [("case_pick_place.yaml", 8.0), ("case_paper_high_gain.yaml", 4.0)])
+def test_the_tracker_carries_the_same_state_after_each_compiled_run(name: str, duration: float) -> None:
+    """Through holds (near-taut at rest, a lost track) and 5-cable stretches: after every period
+    the tracker's state is the one of one process() per segment."""
+    case = load_case(PARAMS / name)
+    a, b = runner.build(case), runner.build(case)
+    total = round(duration / case.controller.inner_period)
+    done = 0
+    while done < total:
+        seg = b.controller.next_segment()
+        run = b.tracker.process_run(seg, min(total - done, b.controller.period_left(seg.sequence)),
+                                    case.controller.inner_period)
+        if run.end_state is not None:
+            b.controller.resume(seg.sequence + run.processed, run.end_state)
+        for _ in range(run.processed):
+            a.tracker.process(a.controller.next_segment())
+        done += run.processed
+        assert _tracker_state(a.tracker) == _tracker_state(b.tracker), done
+        assert a.controller._k == b.controller._k
+        assert a.controller._state.tobytes() == b.controller._state.tobytes(), done
+
+
+def test_without_reports_the_counts_are_the_same(monkeypatch: pytest.MonkeyPatch) -> None:
     case = load_case(PARAMS / "case_pick_place.yaml")
     plain = runner.run_case(case, 6.0, compiled_run=False)
+    accepted = tracker_module.Tracker._accepted_run
+    near: list[int] = []
+
+    def counted(self: tracker_module.Tracker, *args: Any) -> Any:
+        out = accepted(self, *args)
+        near.extend(r.sequence for r in out[0] if r.status == Status.NEAR_TAUT)
+        return out
+
+    monkeypatch.setattr(tracker_module.Tracker, "_accepted_run", counted)
     fast = runner.run_case(case, 6.0, compiled_run=True)
+    assert len(near) > 500  # the holds' segments accepted near-taut in the compiled loop (708 of 6000)
     assert (plain.status_counts, plain.certifications, plain.notes) == (fast.status_counts, fast.certifications,
                                                                        fast.notes)
     _same(tuple(plain.events), tuple(fast.events), "changes")

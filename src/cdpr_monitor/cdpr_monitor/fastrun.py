@@ -27,6 +27,7 @@ from numba import njit
 
 from .fastcert import (
     _FEAS,
+    _NEAR,
     _OK,
     C_FAILURE,
     C_FLAGS,
@@ -49,9 +50,9 @@ _TAIL = 1e-6  # tracker._TAIL
 _state_at_compiled = njit(cache=True)(_state_at)
 
 # stop reasons (the first value returned by _run)
-STOP_COUNT = 0  # every segment asked for was certified FEASIBLE
+STOP_COUNT = 0  # every segment asked for was certified FEASIBLE (or accepted near-taut at rest)
 STOP_STEP = 1  # segment `done` was not tried: the carried step does not cover it, or its state fails the checks
-STOP_VERDICT = 2  # segment `done` was certified, not FEASIBLE: its codes and output are returned
+STOP_VERDICT = 2  # segment `done` was certified, neither FEASIBLE nor accepted at rest: its codes, output returned
 
 
 @njit(cache=True)
@@ -77,7 +78,7 @@ def _state_ok(spk, m, duration):
 
 @njit(cache=True)
 def _run(mpk, m, taut, k0, count, period, start0, dur0, states, states_ro, guess, inflation, method,
-         y, have_y, near_taut, h, ceiling, codes_all, outs):
+         y, have_y, near_taut, h, ceiling, rest, codes_all, outs):
     """Certify up to ``count`` segments k0, k0 + 1, ... (inner period ``period``, s; the first
     starting at ``start0`` s for ``dur0`` s, the others at k * period for (k + 1) * period - k *
     period, as the controller's) with configuration ``taut``.  ``states`` (count + 1, 3 m + 1, or
@@ -86,9 +87,14 @@ def _run(mpk, m, taut, k0, count, period, start0, dur0, states, states_ro, guess
     ``states_ro``: the same memory read-only (the kernel's segment argument).  ``guess`` (nz,),
     ``y`` (nz, nz) and ``have_y``: the approximate solution and preconditioner of the last
     certification (updated as the Python path updates them); ``h``: the carried step (s);
-    ``ceiling``: :class:`~cdpr_monitor.tracker.StepCeiling` as floats (updated).  Row j of
-    ``codes_all`` / ``outs``: segment j's kernel codes and output.  Returns (stop reason, segments
-    certified FEASIBLE, the carried step after them, have_y)."""
+    ``ceiling``: :class:`~cdpr_monitor.tracker.StepCeiling` as floats (updated); ``rest``: the
+    tracker's ``_near_end`` and ``_prev_uncertain`` (1 or 0, updated).  A segment certified
+    NEAR_TAUT over its whole length right after a near-taut piece (``_near_end``; with
+    measurement bounds not after an UNCERTAIN segment, where the tracker first certifies the
+    segment's end) is accepted as the tracker's walk accepts it at rest (the step doubled), any
+    other status stops the run.  Row j of ``codes_all`` / ``outs``: segment j's kernel codes and
+    output.  Returns (stop reason, segments certified FEASIBLE or accepted near-taut, the
+    carried step after them, have_y)."""
     nz = guess.size
     _, _, _, _, _, _, _, i_room, _ = _out_layout(nz, m)
     ynext = np.empty((nz, nz))
@@ -112,12 +118,19 @@ def _run(mpk, m, taut, k0, count, period, start0, dur0, states, states_ro, guess
         if codes[C_Y_WRITTEN] == 1:
             y[:, :] = ynext
             have_y = True
-        if codes[C_FAILURE] != _OK or codes[C_STATUS] != _FEAS:
+        if codes[C_FAILURE] != _OK:
             return STOP_VERDICT, j, h, have_y
+        if codes[C_STATUS] == _FEAS:
+            room = out[i_room]
+            growth = 2.0 if room >= 2.0 else 1.5 if room >= 1.0 else 1.2
+            h = _grown(ceiling, h, growth, dur)
+            rest[0] = 0
+        elif codes[C_STATUS] == _NEAR and rest[0] == 1 and (states.shape[1] == 3 * m + 1 or rest[1] == 0):
+            h = 2.0 * h  # (Tracker._near_taut_step)
+        else:
+            return STOP_VERDICT, j, h, have_y
+        rest[1] = 0
         guess[:] = out[:nz]
-        room = out[i_room]
-        growth = 2.0 if room >= 2.0 else 1.5 if room >= 1.0 else 1.2
-        h = _grown(ceiling, h, growth, dur)
     return STOP_COUNT, count, h, have_y
 
 
@@ -142,7 +155,7 @@ def _grown(ceiling, h, growth, length):
 def run_segments(
     mpk: np.ndarray, m: int, taut: np.ndarray, k0: int, count: int, period: float, start0: float, dur0: float,
     first: np.ndarray, guess: np.ndarray, inflation: float, method: int, y: np.ndarray, have_y: bool,
-    near_taut: float, h: float, ceiling: np.ndarray,
+    near_taut: float, h: float, ceiling: np.ndarray, rest: np.ndarray,
 ) -> tuple[int, int, float, bool, np.ndarray, np.ndarray, np.ndarray]:
     """:func:`_run` with its arrays allocated: ``first`` the first segment's packed state (3 m + 1,);
     with measurement bounds (5 m + 3,) they hold for every segment of the run.  ``guess`` and ``y``
@@ -157,7 +170,7 @@ def run_segments(
     codes = np.zeros((count, C_FLAGS + m), dtype=np.int64)
     outs = np.zeros((count, size))
     stop, done, h, have_y = _run(mpk, m, taut, k0, count, period, start0, dur0, states, ro, guess, inflation,
-                                 method, y, have_y, near_taut, h, ceiling, codes, outs)
+                                 method, y, have_y, near_taut, h, ceiling, rest, codes, outs)
     return int(stop), int(done), float(h), bool(have_y), ro, codes, outs
 
 
@@ -170,4 +183,4 @@ def warm_up() -> None:
     first[:m] = 5.0
     first[3 * m] = 0.005
     run_segments(mpk, m, np.arange(6, dtype=np.int64), 0, 1, 1e-3, 0.0, 1e-3, first, np.ones(12), 2.0, 0,
-                 np.eye(12), False, 0.0, 1e-3, np.array([np.inf, 0.0, 2.0, 0.0]))
+                 np.eye(12), False, 0.0, 1e-3, np.array([np.inf, 0.0, 2.0, 0.0]), np.zeros(2, dtype=np.int64))

@@ -65,7 +65,8 @@ import numpy as np
 from . import acquisition as _acq
 from .acquisition import AcquisitionRegion, Branch
 from .certify import certify_configuration, check_backend
-from .fastcert import _METHODS, C_Y_WRITTEN, _keep_preconditioner, certify_configuration_fast, verdict_of
+from .fastcert import _FEAS as _FEAS_CODE
+from .fastcert import _METHODS, C_STATUS, C_Y_WRITTEN, _keep_preconditioner, certify_configuration_fast, verdict_of
 from .fastrun import STOP_COUNT, STOP_VERDICT, run_segments
 from .interval import Interval, IntervalError, format_time
 from .kinematics import distances_interval
@@ -571,30 +572,20 @@ class Tracker:
         one period of the controller's outer loop (sequence numbers on, start ``k period``, each
         one's state the last one's at its end: :data:`cdpr_monitor.winch.state_at`), the common
         case in compiled code (:mod:`cdpr_monitor.fastrun`): while a segment's carried step covers
-        it and is certified FEASIBLE, nothing returns to Python.  The first segment that leaves
+        it and is certified FEASIBLE, or NEAR_TAUT after a near-taut piece (at rest, accepted as
+        :meth:`_steps` accepts it), nothing returns to Python.  The first segment that leaves
         that path, if any, is processed as :meth:`process` does, from its verdict, and ends the
         run.  With measurement bounds, the next segments have ``first``'s.  Every certificate,
         report and state is the one :meth:`process` gives segment by segment.  Falls back to
         :meth:`process` of ``first`` alone where the compiled path does not apply (no
         configuration, a declared start unchecked, not the compiled backend, no work allowed).
-        ``keep``: build every report and segment (else only those of the segment that left the
-        fast path)."""
+        ``keep``: build every report and segment (else only those of the near-taut segments and of
+        the segment that left the fast path)."""
         if count < 1 or not self._compiled_run_applies():
             return SegmentRun(1, [self.process(first)], [first], None)
         first.check(self.model.n_cables)
         run, stop, done, h = self._run_compiled(first, count, period)
-        reports: list[SegmentReport] = []
-        segs: list[WinchSegment] = []
-        if done:
-            self._feasible_run(run, done, h)
-            if keep:
-                for j in range(done):
-                    sj = run.segment(j)
-                    v = run.verdict(j) if j < done - 2 else (self._prev if j == done - 2 else self._last)
-                    reports.append(_new_tuple(SegmentReport, (
-                        sj.sequence, sj.start, sj.end, _FEASIBLE, run.taut, v, (), 1, "", 1, 0.0
-                    )))
-                    segs.append(sj)
+        reports, segs = self._accepted_run(run, done, h, keep) if done else ([], [])
         processed = done
         if stop != STOP_COUNT:
             sj = run.segment(done)
@@ -638,7 +629,7 @@ class Tracker:
         stop, done, h, _, states, codes, outs = run_segments(
             data.model_pack, m, t, first.sequence, count, period, first.start, first.duration, first.packed,
             np.array(self.guess[:nz], dtype=np.float64), float(st.inflation), _METHODS.get(st.method, 0), y, have_y,
-            float(st.near_taut), h0, ceiling,
+            float(st.near_taut), h0, ceiling, np.array([self._near_end, self._prev_uncertain], dtype=np.int64),
         )
         calls = done + (1 if stop == STOP_VERDICT else 0)
         data.certifications += calls
@@ -650,18 +641,46 @@ class Tracker:
         self._work = 1
         return _CompiledRun(taut, first, period, m, nz, float(st.near_taut), states, codes, outs), stop, done, h
 
-    def _feasible_run(self, run: _CompiledRun, done: int, h: float) -> None:
-        """The tracker's state after the first ``done`` segments of ``run`` were certified FEASIBLE
-        (what :meth:`_advance` leaves after each)."""
+    def _accepted_run(
+        self, run: _CompiledRun, done: int, h: float, keep: bool
+    ) -> tuple[list[SegmentReport], list[WinchSegment]]:
+        """The tracker's state after the first ``done`` segments of ``run`` (what :meth:`_advance`
+        leaves after a segment certified FEASIBLE, :meth:`_steps` after one accepted near-taut at
+        rest); returns their reports and segments: every one with ``keep``, else the near-taut
+        ones (their reasons)."""
         self.segments += done
         self.last_sequence = run.first.sequence + done - 1
         self._step = h
-        self._near_end = False
         self._prev_uncertain = False
-        for j in range(max(0, done - 2), done):  # the crossing prediction's two points
-            self._remember(run.verdict(j), run.segment(j).start)
-        assert self._last is not None and self._last.z is not None
-        self.guess = self._last.z
+        feasible = run.codes[:done, C_STATUS] == _FEAS_CODE
+        kept: dict[int, Verdict] = {}
+        for j in np.flatnonzero(feasible)[-2:].tolist():  # the crossing prediction's two points
+            kept[j] = run.verdict(j)
+            self._remember(kept[j], run.segment(j).start)
+        self._near_end = not feasible[done - 1]
+        if not feasible.all():  # near-taut at rest (Tracker._segment_report)
+            self._continuous = False
+            self._rest_taut = run.taut
+            if self.hole_since is None:
+                self.hole_since = _down(run.segment(int(np.argmin(feasible))).start + 0.0)
+        last = kept.get(done - 1) or run.verdict(done - 1)
+        kept[done - 1] = last
+        assert last.z is not None
+        self.guess = last.z
+        reports: list[SegmentReport] = []
+        segs: list[WinchSegment] = []
+        for j in range(done):
+            if feasible[j] and not keep:
+                continue
+            sj = run.segment(j)
+            v = kept.get(j) or run.verdict(j)
+            near = not feasible[j]
+            reports.append(_new_tuple(SegmentReport, (
+                sj.sequence, sj.start, sj.end, Status.NEAR_TAUT if near else _FEASIBLE, run.taut, v, (), 1,
+                v.reason if near else "", 1, self.settings.near_taut if near else 0.0,
+            )))
+            segs.append(sj)
+        return reports, segs
 
     def _process_from(self, seg: WinchSegment, first: Verdict) -> SegmentReport:
         """:meth:`process` of ``seg`` whose first step over the whole segment was certified
