@@ -20,7 +20,7 @@ import time
 
 import numpy as np
 
-from cdpr_monitor import fastcert, runner
+from cdpr_monitor import fastcert, fastrun, runner
 from cdpr_monitor.forecast import AtRest, check_trajectory
 from cdpr_monitor.kinematics import rotation_from_rpy
 from cdpr_monitor.model import Model
@@ -46,6 +46,7 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=5, help="timed runs per plan (after one warm-up run)")
     args = ap.parse_args()
     fastcert.warm_up()
+    fastrun.warm_up()
     case = load_case()
     model = Model.from_params(case.robot)
     settings = TrackerSettings.from_params(case.tracker)

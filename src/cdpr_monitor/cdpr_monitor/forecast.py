@@ -429,10 +429,12 @@ class _Tracked:
 
 def _track(tracker: Tracker, ctl: WinchController, n: int, t0: float, is_cancelled: Callable[[], bool],
            progress: Callable[[float], None] | None, progress_period: float) -> _Tracked:
-    """Track ``n`` segments of the controller from the plan start ``t0`` (s), polling
-    ``is_cancelled`` before each and calling ``progress`` every ``progress_period`` s and at the end."""
-    process = tracker.process
+    """Track ``n`` segments of the controller from the plan start ``t0`` (s), one compiled run
+    per outer-loop period (:meth:`Tracker.process_run`: the reports of one ``process`` per
+    segment), polling ``is_cancelled`` before each period and calling ``progress`` every
+    ``progress_period`` s and at the end."""
     next_segment = ctl.next_segment
+    period = ctl.inner_period
     events: list[ConfigurationChange] = []
     counts: dict[int, int] = {}
     # per segment with a certified verdict: its configuration, the lower bounds of its tension and
@@ -447,28 +449,31 @@ def _track(tracker: Tracker, ctl: WinchController, n: int, t0: float, is_cancell
     checked = t0
     next_progress = t0 + progress_period
     segments = 0
-    for _ in range(n):
+    while segments < n:
         if is_cancelled():
             cancelled = True
             break
-        seg = next_segment()
-        rep = process(seg)
-        segments += 1
-        status = rep.status
-        counts[status] = counts.get(status, 0) + 1
-        if rep.events:
-            events.extend(rep.events)
-        if rep.verdict is not None:
-            kept.add(rep.verdict, rep.t_start)
-        if status != Status.FEASIBLE and status != Status.NEAR_TAUT:
-            bad += 1
-            uncertified_at.append(seg.start)
-            if first_bad is None:
-                first_bad = rep
-        checked = seg.end
-        if progress is not None and checked >= next_progress:
-            progress(checked)
-            next_progress = checked + progress_period
+        first = next_segment()
+        run = tracker.process_run(first, min(n - segments, ctl.period_left(first.sequence)), period, keep=True)
+        if run.end_state is not None:
+            ctl.resume(first.sequence + run.processed, run.end_state)
+        for rep, seg in zip(run.reports, run.segments, strict=True):
+            segments += 1
+            status = rep.status
+            counts[status] = counts.get(status, 0) + 1
+            if rep.events:
+                events.extend(rep.events)
+            if rep.verdict is not None:
+                kept.add(rep.verdict, rep.t_start)
+            if status != Status.FEASIBLE and status != Status.NEAR_TAUT:
+                bad += 1
+                uncertified_at.append(seg.start)
+                if first_bad is None:
+                    first_bad = rep
+            checked = seg.end
+            if progress is not None and checked >= next_progress:
+                progress(checked)
+                next_progress = checked + progress_period
     if progress is not None:
         progress(checked)
     return _Tracked(events, counts, kept, first_bad, bad, uncertified_at, cancelled, checked, segments)
