@@ -160,6 +160,11 @@ def test_the_runs_above_left_the_compiled_loop_every_way(stops: Counter[int]) ->
     assert stops[fastrun.STOP_COUNT] > 0 and stops[fastrun.STOP_STEP] > 0 and stops[fastrun.STOP_VERDICT] > 0
 
 
+def test_the_compiled_constants_are_the_trackers() -> None:
+    assert fastrun._BELOW == tracker_module._BELOW and fastrun._TAIL == tracker_module._TAIL
+    assert fastrun._FEAS == Status.FEASIBLE and fastrun._NEAR == Status.NEAR_TAUT
+
+
 def test_the_step_rule_is_the_trackers() -> None:
     rng = np.random.default_rng(7)
     py = StepCeiling()

@@ -1,5 +1,6 @@
 """Compiled run of consecutive segments on the tracker's fast path: segments whose first step
-covers them and is certified FEASIBLE, one compiled call for up to one outer-loop period.
+covers them and is certified FEASIBLE (or NEAR_TAUT at rest), one compiled call for up to one
+outer-loop period.
 
 Inside one period of the controller's outer loop the commanded velocity Vc is constant and each
 inner-loop segment starts where the last one ended: segment k + 1's packed state is
@@ -10,10 +11,12 @@ segments in compiled code: per segment the same checks as :meth:`WinchSegment.ch
 (:func:`cdpr_monitor.fastcert._kernel`) over the whole segment with the same arguments as the
 Python path gives it, the tracker's step rule (:func:`cdpr_monitor.tracker._growth`,
 :meth:`cdpr_monitor.tracker.StepCeiling.grown`, :func:`cdpr_monitor.tracker._reaches_end`: the
-same floating-point operations) and the winch step.  It stops before a segment whose carried
-step does not cover it or whose state fails the checks (nothing certified there), or after a
-certification that is not FEASIBLE (its codes and output are returned: the tracker's general
-walk goes on from that verdict).  So every certificate is the one the Python path makes, bit for
+same floating-point operations) and the winch step; a segment with measurement bounds passes them
+on to the next ones.  A segment certified NEAR_TAUT over its whole length right after a near-taut
+piece is accepted as the tracker's walk accepts it at rest (``Tracker._near_taut_step``).  It
+stops before a segment whose carried step does not cover it or whose state fails the checks
+(nothing certified there), or after any other verdict (its codes and output are returned: the
+tracker's general walk goes on from that verdict).  So every certificate is the one the Python path makes, bit for
 bit (``test/lib/test_fastrun.py`` compares whole runs); only the Python between the calls is
 gone.  Nothing here decides a status: the kernel does, as on every path.
 """
@@ -40,10 +43,9 @@ from .fastcert import (
 )
 from .winch import _state_at
 
-__all__ = ["CEILING_SIZE", "run_segments", "warm_up"]
+__all__ = ["STOP_COUNT", "STOP_STEP", "STOP_VERDICT", "run_segments", "warm_up"]
 
-#: the step ceiling as floats: length (s, inf: none), streak, backoff, probe (s)
-CEILING_SIZE = 4
+# the tracker's constants (this module is below it: test_fastrun checks they are equal)
 _BELOW = 0.75  # tracker._BELOW
 _TAIL = 1e-6  # tracker._TAIL
 
@@ -158,8 +160,9 @@ def run_segments(
     near_taut: float, h: float, ceiling: np.ndarray, rest: np.ndarray,
 ) -> tuple[int, int, float, bool, np.ndarray, np.ndarray, np.ndarray]:
     """:func:`_run` with its arrays allocated: ``first`` the first segment's packed state (3 m + 1,);
-    with measurement bounds (5 m + 3,) they hold for every segment of the run.  ``guess`` and ``y``
-    are updated in place (copies of the caller's: see the tracker).  Returns (stop reason, done,
+    with measurement bounds (5 m + 3,) they hold for every segment of the run.  ``guess``, ``y``,
+    ``ceiling`` and ``rest`` are updated in place as :func:`_run` says (the tracker passes
+    copies of its own).  Returns (stop reason, done,
     h, have_y, states (count + 1, first.size) read-only, codes (count, ...), outs (count, ...))."""
     nz = guess.size
     size = out_layout(nz, m)[-1]
