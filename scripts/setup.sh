@@ -305,7 +305,7 @@ done
 t=$(now)
 ( set +u; . "$VENV/bin/cdpr-env"; set -u
   "$VPY" -c 'from cdpr_monitor.nodes.certifier import warm_kernel
-wall, compiled = warm_kernel()
+wall, compiled = warm_kernel(offline=True)
 print(f"[setup] certifier kernel: {compiled} functions compiled ({wall:.1f} s)" if compiled
       else f"[setup] certifier kernel: in numba'"'"'s cache ({wall:.1f} s)")' ) || {
   echo "setup.sh: compiling the certifier kernel failed" >&2; exit 1; }

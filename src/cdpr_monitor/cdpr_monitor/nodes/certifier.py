@@ -116,11 +116,13 @@ def kernel_cached() -> bool | None:
         return None
 
 
-def warm_kernel(case: Any = None, logger: Any = None) -> tuple[float, int]:
+def warm_kernel(case: Any = None, logger: Any = None, offline: bool = False) -> tuple[float, int]:
     """Load the compiled certifier kernel, compiling what numba's cache does not hold, by
     certifying the first segment of ``case`` (``None``: the paper case); ``scripts/setup.sh``
     calls it so that the nodes' first start only loads.  Logs (``logger``) before and after;
-    returns (wall seconds, functions compiled)."""
+    returns (wall seconds, functions compiled).  ``offline`` also loads the compiled run of
+    offline tracking (:func:`cdpr_monitor.fastrun.warm_up`: ``cdpr-monitor track``, ``bench``,
+    the forecast; the node does not use it)."""
     if case is None:
         case = params.load_case()
     cached = kernel_cached()
@@ -139,7 +141,8 @@ def warm_kernel(case: Any = None, logger: Any = None) -> tuple[float, int]:
     if taut is not None and len(taut) >= 6:
         certify_configuration(warm.model, warm.tracker.data, tuple(sorted(taut))[:5], seg, 0.0, seg.duration,
                               warm.tracker.guess)
-    fastrun.warm_up()  # the compiled run of offline tracking (cdpr-monitor track, bench; runner.run_case)
+    if offline:
+        fastrun.warm_up()
     wall = time.monotonic() - t0
     compiled = sum(sum(d.stats.cache_misses.values()) for d in _kernel_dispatchers())
     if logger is not None:
