@@ -187,10 +187,11 @@ def test_bringup_ctrl_c_twice(tmp_path: Path, venv_dir: Path) -> None:
 
 
 def test_first_start_does_not_compile(venv_dir: Path) -> None:
-    """scripts/setup.sh left the whole certifier kernel in numba's cache."""
+    """scripts/setup.sh left the whole certifier kernel in numba's cache, and the compiled run of
+    offline tracking (fastrun)."""
     out = subprocess.run(
         [str(venv_dir / "bin" / "python"), "-c",
-         "from cdpr_monitor.nodes.certifier import warm_kernel; print('compiled', warm_kernel()[1])"],
+         "from cdpr_monitor.nodes.certifier import warm_kernel; print('compiled', warm_kernel(offline=True)[1])"],
         capture_output=True, text=True, timeout=300, env=dict(os.environ))
     assert out.returncode == 0, out.stderr
     assert "compiled 0" in out.stdout, out.stdout + "(run scripts/setup.sh: it compiles the kernel)"
