@@ -36,7 +36,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from itertools import combinations
 from typing import TYPE_CHECKING, Any, NamedTuple
 
@@ -49,7 +49,7 @@ from .model import Model
 from .runner import build
 from .settings import TRACKER_INTERNAL
 from .statics import gravity_wrench, wrench_matrix
-from .tracker import TrackerSettings, initial_tracker
+from .tracker import Tracker, TrackerSettings, initial_tracker
 from .trajectory import Trajectory
 from .verdict import ConfigurationChange, SegmentReport, Status
 from .winch import WinchSegment
@@ -289,8 +289,7 @@ def certify_candidate(
     reason = ""
     refuted = False
     event = None
-    for seg in ctl.segments(total):
-        rep = tracker.process(seg)
+    for seg, rep in _reports(ctl, tracker, total):
         if done == 0:
             ds = tracker.declared_start
             if ds is None or not ds.proved or ds.status != Status.FEASIBLE:
@@ -319,6 +318,21 @@ def certify_candidate(
         t_lo if done else None, t_hi if done else None, g_lo if done else None,
         reason, time.perf_counter() - t0, refuted, event,
     )
+
+
+def _reports(ctl: WinchController, tracker: Tracker, duration: float) -> Iterator[tuple[WinchSegment, SegmentReport]]:
+    """The controller's segments over [0, duration] (s) and their reports, one compiled run per
+    outer-loop period (:meth:`Tracker.process_run`: the reports of one ``process`` per segment; a
+    caller that stops early leaves at most the rest of a period certified for nothing)."""
+    n = round(duration / ctl.inner_period)
+    k = 0
+    while k < n:
+        first = ctl.next_segment()
+        run = tracker.process_run(first, min(n - k, ctl.period_left(first.sequence)), ctl.inner_period, keep=True)
+        if run.end_state is not None:
+            ctl.resume(first.sequence + run.processed, run.end_state)
+        k += run.processed
+        yield from zip(run.segments, run.reports, strict=True)
 
 
 def plan_slack(
