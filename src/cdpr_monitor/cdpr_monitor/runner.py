@@ -91,8 +91,8 @@ def run_case(
     (:meth:`~cdpr_monitor.winch.WinchSegment.with_bounds`).  ``compiled_run``: the segments of
     one outer-loop period through :meth:`~cdpr_monitor.tracker.Tracker.process_run` (the same
     reports as one :meth:`~cdpr_monitor.tracker.Tracker.process` per segment, which False
-    makes; with ``bounds`` the same bounds on each); the latency of each segment of such a run is its share of the
-    run's time.
+    makes; with ``bounds`` the same bounds on each); the latency of each segment of such a run
+    is its share of the run's time.
     """
     setup = build(case, backend)
     res = RunResult(initial=setup.tracker.taut)
