@@ -259,7 +259,7 @@ def _bench(args: argparse.Namespace) -> int:
         "cpu_seconds": cpu,
         "real_time_factor": res.simulated / res.wall if res.wall > 0 else float("inf"),
         "cpu_real_time_factor": res.simulated / cpu if cpu > 0 else float("inf"),
-        # the certifier alone: Tracker.process wall time, without the winch simulation
+        # the certifier alone: the tracker's wall time (--per-segment: without the winch simulation)
         "certifier_real_time_factor": res.simulated / float(np.sum(res.latencies)) if res.latencies else float("inf"),
         "certifications_per_segment": res.certifications / max(len(res.latencies), 1),
         "segments": int(lat.size),
@@ -272,7 +272,7 @@ def _bench(args: argparse.Namespace) -> int:
         "status_counts": dict(res.status_counts),
         "bounds": bounds,
         # False: the segments of an outer-loop period in one compiled run share its time
-        "latency_per_segment": bool(args.per_segment or bounds is not None),
+        "latency_per_segment": bool(args.per_segment),
     }
     if args.json:
         json.dump(figures, sys.stdout, indent=2)
@@ -285,7 +285,8 @@ def _bench(args: argparse.Namespace) -> int:
     print(f"real-time factor     {figures['real_time_factor']:.3f} (wall), "
           f"{figures['cpu_real_time_factor']:.3f} (CPU time)")
     print(f"certifier alone      real-time factor {figures['certifier_real_time_factor']:.3f} "
-          "(sum of Tracker.process times; the rest is the winch simulation)")
+          + ("(sum of Tracker.process times; the rest is the winch simulation)" if figures["latency_per_segment"]
+             else "(sum of the compiled runs' times, the winch simulation inside)"))
     print(f"certifications       {figures['certifications_per_segment']:.3f} per segment")
     print(f"segments/s           {figures['segments_per_second']:.1f}")
     print(

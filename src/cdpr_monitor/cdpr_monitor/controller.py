@@ -167,6 +167,11 @@ class WinchController:
         self._k = k + 1
         return seg
 
+    @property
+    def next_sequence(self) -> int:
+        """The sequence number of the segment :meth:`next_segment` gives next."""
+        return self._k
+
     def period_left(self, k: int) -> int:
         """The segments from segment ``k`` (included) to the end of its outer-loop period: the
         ones that continue segment k with the same commanded velocity."""

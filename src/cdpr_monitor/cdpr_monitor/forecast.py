@@ -44,6 +44,7 @@ import numpy as np
 from .controller import WinchController
 from .kinematics import inverse_kinematics, unknowns_from_pose
 from .model import Model
+from .runner import track_period
 from .tracker import Tracker, TrackerSettings, initial_tracker, segment_time_range
 from .trajectory import Trajectory
 from .verdict import Cause, ConfigurationChange, DeclaredStart, Status, Verdict
@@ -430,11 +431,9 @@ class _Tracked:
 def _track(tracker: Tracker, ctl: WinchController, n: int, t0: float, is_cancelled: Callable[[], bool],
            progress: Callable[[float], None] | None, progress_period: float) -> _Tracked:
     """Track ``n`` segments of the controller from the plan start ``t0`` (s), one compiled run
-    per outer-loop period (:meth:`Tracker.process_run`: the reports of one ``process`` per
-    segment), polling ``is_cancelled`` before each period and calling ``progress`` every
+    per outer-loop period (:func:`cdpr_monitor.runner.track_period`: the reports of one
+    ``process`` per segment), polling ``is_cancelled`` before each period and calling ``progress`` every
     ``progress_period`` s and at the end."""
-    next_segment = ctl.next_segment
-    period = ctl.inner_period
     events: list[ConfigurationChange] = []
     counts: dict[int, int] = {}
     # per segment with a certified verdict: its configuration, the lower bounds of its tension and
@@ -453,10 +452,7 @@ def _track(tracker: Tracker, ctl: WinchController, n: int, t0: float, is_cancell
         if is_cancelled():
             cancelled = True
             break
-        first = next_segment()
-        run = tracker.process_run(first, min(n - segments, ctl.period_left(first.sequence)), period, keep=True)
-        if run.end_state is not None:
-            ctl.resume(first.sequence + run.processed, run.end_state)
+        run = track_period(tracker, ctl, n - segments, keep=True)
         for rep, seg in zip(run.reports, run.segments, strict=True):
             segments += 1
             status = rep.status

@@ -18,7 +18,7 @@ from .controller import WinchController
 from .kinematics import inverse_kinematics, unknowns_from_pose
 from .model import Model
 from .settings import TRACKER_INTERNAL
-from .tracker import Tracker, TrackerSettings, initial_tracker
+from .tracker import SegmentRun, Tracker, TrackerSettings, initial_tracker
 from .trajectory import PlannedTrajectory, trajectory_from_params
 from .verdict import ConfigurationChange, DeclaredStart, SegmentReport, Status
 from .winch import WinchSegment
@@ -26,7 +26,7 @@ from .winch import WinchSegment
 if TYPE_CHECKING:
     from .params import Case
 
-__all__ = ["RunResult", "Setup", "build", "run_case"]
+__all__ = ["RunResult", "Setup", "build", "run_case", "track_period"]
 
 _FEASIBLE = Status.FEASIBLE
 
@@ -74,6 +74,25 @@ class RunResult:
     declared_start: DeclaredStart | None = None  # the check of the case's initial configuration
 
 
+def track_period(
+    tracker: Tracker, ctl: WinchController, limit: int, keep: bool = False,
+    bounds: tuple[float, float, float] | None = None,
+) -> SegmentRun:
+    """The controller's next segments, at most ``limit`` (>= 1) and not past the end of the
+    current outer-loop period, tracked by one :meth:`Tracker.process_run
+    <cdpr_monitor.tracker.Tracker.process_run>` (the reports of one ``process`` per segment);
+    the controller then continues after the last one processed.  ``bounds`` (length error m,
+    velocity error m/s, time-constant spread): the segments taken as measurements
+    (:meth:`~cdpr_monitor.winch.WinchSegment.with_bounds`)."""
+    first = ctl.next_segment()
+    if bounds is not None:
+        first = first.with_bounds(*bounds)
+    run = tracker.process_run(first, min(limit, ctl.period_left(first.sequence)), ctl.inner_period, keep)
+    if run.end_state is not None:
+        ctl.resume(first.sequence + run.processed, run.end_state)
+    return run
+
+
 def run_case(
     case: Case,
     duration: float,
@@ -108,17 +127,16 @@ def run_case(
     period = ctl.inner_period
     done = 0
     while done < total:
-        seg = ctl.next_segment()
-        if bounds is not None:
-            seg = seg.with_bounds(*bounds)
         t0 = clock()
         if compiled_run:
-            run = tracker.process_run(seg, min(total - done, ctl.period_left(seg.sequence)), period, keep)
+            run = track_period(tracker, ctl, total - done, keep, bounds)
             t1 = clock()
-            if run.end_state is not None:
-                ctl.resume(seg.sequence + run.processed, run.end_state)
             processed, reports, segs = run.processed, run.reports, run.segments
         else:
+            seg = ctl.next_segment()
+            if bounds is not None:
+                seg = seg.with_bounds(*bounds)
+            t0 = clock()
             reports = [process(seg)]
             t1 = clock()
             processed, segs = 1, [seg]
@@ -136,7 +154,7 @@ def run_case(
                     f"segment {rep.sequence} [{rep.t_start:.6f}, {rep.t_end:.6f}] s "
                     f"{Status(rep.status).name}: {rep.reason}"
                 )
-        last = seg.sequence + processed - 1
+        last = ctl.next_sequence - 1
         start = last * period
         res.simulated = start + ((last + 1) * period - start)  # its end, as WinchSegment.end
         if keep:

@@ -46,7 +46,7 @@ from .controller import WinchController
 from .interval import format_time
 from .kinematics import inverse_kinematics, unknowns_from_pose
 from .model import Model
-from .runner import build
+from .runner import build, track_period
 from .settings import TRACKER_INTERNAL
 from .statics import gravity_wrench, wrench_matrix
 from .tracker import Tracker, TrackerSettings, initial_tracker
@@ -322,15 +322,12 @@ def certify_candidate(
 
 def _reports(ctl: WinchController, tracker: Tracker, duration: float) -> Iterator[tuple[WinchSegment, SegmentReport]]:
     """The controller's segments over [0, duration] (s) and their reports, one compiled run per
-    outer-loop period (:meth:`Tracker.process_run`: the reports of one ``process`` per segment; a
+    outer-loop period (:func:`cdpr_monitor.runner.track_period`: the reports of one ``process`` per segment; a
     caller that stops early leaves at most the rest of a period certified for nothing)."""
     n = round(duration / ctl.inner_period)
     k = 0
     while k < n:
-        first = ctl.next_segment()
-        run = tracker.process_run(first, min(n - k, ctl.period_left(first.sequence)), ctl.inner_period, keep=True)
-        if run.end_state is not None:
-            ctl.resume(first.sequence + run.processed, run.end_state)
+        run = track_period(tracker, ctl, n - k, keep=True)
         k += run.processed
         yield from zip(run.segments, run.reports, strict=True)
 
