@@ -41,7 +41,8 @@ def on(_data):
 subs = [node.create_subscription(CableState, "cable_state", on, qos, raw=True) for _ in range(int(sys.argv[1]))]
 subs.append(node.create_subscription(PoseStamped, "platform_pose", on, qos, raw=True))
 try:
-    rclpy.spin(node)
+    while rclpy.ok():  # (a timeout: a SIGINT whose wake-up rclpy.spin loses under load still ends it)
+        rclpy.spin_once(node, timeout_sec=0.1)
 except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
     pass
 """

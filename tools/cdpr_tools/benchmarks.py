@@ -249,7 +249,8 @@ try:
     node = rclpy.create_node("extra_cable_state_subscriber")
     node.create_subscription(CableState, "cable_state", on, QoSProfile(
         history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE), raw=True)
-    rclpy.spin(node)
+    while rclpy.ok():  # (a timeout: a SIGINT whose wake-up rclpy.spin loses under load still ends it)
+        rclpy.spin_once(node, timeout_sec=0.1)
 except (KeyboardInterrupt, ExternalShutdownException):
     pass
 print(f"extra subscriber: {n[0]} CableStates", flush=True)
