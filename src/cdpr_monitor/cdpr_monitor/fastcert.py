@@ -3546,15 +3546,23 @@ def _check_call(
     if not 0.0 <= s_lo <= s_hi <= seg.duration:
         raise ValueError(f"time offsets [{s_lo}, {s_hi}] outside [0, {seg.duration}]")
     n = len(taut)
+    t = taut_array(data, taut)
+    if len(guess) < 12:
+        raise ValueError(f"guess has {len(guess)} values, need 12" + ("" if n == 6 else f" or {12 + n}"))
+    return t
+
+
+def taut_array(data: Workspace, taut: tuple[int, ...]) -> np.ndarray:
+    """Configuration ``taut`` as the kernel's int64 array, kept in the workspace (built and checked
+    once per configuration: ``ValueError`` unless its cables are distinct indices of the model)."""
     t = data.taut_arrays.get(taut)
     if t is None:
+        m, n = data.model.n_cables, len(taut)
         if not (min(taut) >= 0 and max(taut) < m and len(set(taut)) == n):
             raise ValueError(f"configuration {taut}: cables must be {n} distinct indices in [0, {m})")
         t = np.array(taut, dtype=np.int64)
         if len(data.taut_arrays) < 4096:
             data.taut_arrays[taut] = t
-    if len(guess) < 12:
-        raise ValueError(f"guess has {len(guess)} values, need 12" + ("" if n == 6 else f" or {12 + n}"))
     return t
 
 

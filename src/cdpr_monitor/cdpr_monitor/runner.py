@@ -127,8 +127,8 @@ def run_case(
     period = ctl.inner_period
     done = 0
     while done < total:
-        t0 = clock()
         if compiled_run:
+            t0 = clock()
             run = track_period(tracker, ctl, total - done, keep, bounds)
             t1 = clock()
             processed, reports, segs = run.processed, run.reports, run.segments

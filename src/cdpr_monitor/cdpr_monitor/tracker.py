@@ -66,7 +66,15 @@ from . import acquisition as _acq
 from .acquisition import AcquisitionRegion, Branch
 from .certify import certify_configuration, check_backend
 from .fastcert import _FEAS as _FEAS_CODE
-from .fastcert import _METHODS, C_STATUS, C_Y_WRITTEN, _keep_preconditioner, certify_configuration_fast, verdict_of
+from .fastcert import (
+    _METHODS,
+    C_STATUS,
+    C_Y_WRITTEN,
+    _keep_preconditioner,
+    certify_configuration_fast,
+    taut_array,
+    verdict_of,
+)
 from .fastrun import STOP_COUNT, STOP_VERDICT, run_segments
 from .interval import Interval, IntervalError, format_time
 from .kinematics import distances_interval
@@ -218,22 +226,29 @@ class _CompiledRun(NamedTuple):
     codes: np.ndarray
     outs: np.ndarray
 
+    def times(self, j: int) -> tuple[float, float]:
+        """Start and duration (s) of segment j of the run, as the controller computes them."""
+        if j == 0:
+            return self.first.start, self.first.duration
+        k = self.first.sequence + j
+        start = k * self.period
+        return start, (k + 1) * self.period - start
+
     def segment(self, j: int) -> WinchSegment:
         """Segment j of the run (0: ``first``), as the controller builds it."""
         if j == 0:
             return self.first
-        k = self.first.sequence + j
-        start = k * self.period
-        f, m, row = self.first, self.m, self.states[j]
+        start, duration = self.times(j)
+        k, f, m, row = self.first.sequence + j, self.first, self.m, self.states[j]
         if not f.bounded:
-            return _wrap_segment(k, start, (k + 1) * self.period - start, f.time_constant, row, m)
-        return WinchSegment(k, start, (k + 1) * self.period - start, f.time_constant, row[:m], row[m : 2 * m],
-                            row[2 * m : 3 * m], f.length_error, f.velocity_error, f.time_constant_range)
+            return _wrap_segment(k, start, duration, f.time_constant, row, m)
+        return WinchSegment(k, start, duration, f.time_constant, row[:m], row[m : 2 * m], row[2 * m : 3 * m],
+                            f.length_error, f.velocity_error, f.time_constant_range)
 
     def verdict(self, j: int) -> Verdict:
         """The verdict of segment j's certification over its whole length."""
-        return verdict_of(self.taut, 0.0, self.segment(j).duration, self.codes[j].tolist(), self.outs[j], self.nz,
-                          self.m, self.near_taut)
+        return verdict_of(self.taut, 0.0, self.times(j)[1], self.codes[j].tolist(), self.outs[j], self.nz, self.m,
+                          self.near_taut)
 
 
 class _PoseLost(Exception):
@@ -617,9 +632,7 @@ class Tracker:
         assert taut is not None
         m, n = self.model.n_cables, len(taut)
         nz = 12 if n == 6 else 12 + n
-        t = data.taut_arrays.get(taut)
-        if t is None:
-            t = np.array(taut, dtype=np.int64)
+        t = taut_array(data, taut)
         yprev = data.preconditioners.get(taut)
         have_y = yprev is not None and yprev.shape[0] == nz
         y = yprev.copy() if yprev is not None and have_y else np.zeros((nz, nz))
@@ -656,13 +669,13 @@ class Tracker:
         kept: dict[int, Verdict] = {}
         for j in np.flatnonzero(feasible)[-2:].tolist():  # the crossing prediction's two points
             kept[j] = run.verdict(j)
-            self._remember(kept[j], run.segment(j).start)
+            self._remember(kept[j], run.times(j)[0])
         self._near_end = not feasible[done - 1]
         if not feasible.all():  # near-taut at rest (Tracker._segment_report)
             self._continuous = False
             self._rest_taut = run.taut
             if self.hole_since is None:
-                self.hole_since = _down(run.segment(int(np.argmin(feasible))).start + 0.0)
+                self.hole_since = _down(run.times(int(np.argmin(feasible)))[0] + 0.0)
         last = kept.get(done - 1) or run.verdict(done - 1)
         kept[done - 1] = last
         assert last.z is not None
