@@ -97,7 +97,8 @@ class _Run:
         self.closed = False
 
     def start(self, output: str, duration: float, rate: float, extra_subscriber: bool,
-              thread_priority: int | None, certifier_params: Sequence[str] = ()) -> None:
+              thread_priority: int | None, certifier_params: Sequence[str] = (),
+              winch_params: Sequence[str] = ()) -> None:
         """The node processes, the probe (spun in a thread), the winch last, the machine watch."""
         import rclpy
         from rclpy.context import Context
@@ -129,7 +130,8 @@ class _Run:
                     or self.exited() is not None, 120.0)
         self._start("winch_sim", [WINCH_SIM, "--ros-args", "-p", f"duration:={duration}", "-p", f"rate:={rate}",
                                   "-p", "max_in_flight:=0", "-p", f"output:={output}", "-p", "start_delay:=1.0",
-                                  "-p", "exit_when_done:=false", "-p", "wait_for_recorder:=true", *warn])
+                                  "-p", "exit_when_done:=false", "-p", "wait_for_recorder:=true",
+                                  *[a for p in winch_params for a in ("-p", p)], *warn])
         self.watch = MachineWatch()
 
     def _start(self, name: str, argv: list[str]) -> None:
@@ -209,21 +211,23 @@ def _window(run: _Run, expected: int, skip: int, catch_up: float, start_timeout:
 
 def node_cpu(duration: float = 5.0, output: str = "winch_state", rate: float = 1.0, skip: int = 1000,
              extra_subscriber: bool = True, thread_priority: int | None = None, catch_up: float = 20.0,
-             segment_period: float = 0.001, certifier_params: Sequence[str] = ()) -> dict[str, Any]:
+             segment_period: float = 0.001, certifier_params: Sequence[str] = (),
+             winch_params: Sequence[str] = ()) -> dict[str, Any]:
     """One run of the suite, one process per node (module doc); its figures.
 
     ``output``: winch_sim's (``winch_state``, or ``standard``: joint_input converts);
     ``skip``: CableStates left out at the start (capped at a quarter of the run); ``catch_up``: wall
     s without a new CableState after which the run is taken as over (the unaccounted ones counted);
     ``segment_period``: s per segment of the case (the paper case's 1 ms), for the count;
-    ``certifier_params``: more ``NAME:=VALUE`` parameters of the certifier (e.g. ``pose_every:=20``)."""
+    ``certifier_params``, ``winch_params``: more ``NAME:=VALUE`` parameters of the certifier (e.g.
+    ``pose_every:=20``) and of winch_sim (e.g. ``publish_clock:=false``)."""
     _ros_isolation()
     expected = round(duration / segment_period)
     skip = min(skip, expected // 4)
     tmp = Path(tempfile.mkdtemp(prefix="cdpr_bench_cpu_"))
     run = _Run(tmp)
     try:
-        run.start(output, duration, rate, extra_subscriber, thread_priority, certifier_params)
+        run.start(output, duration, rate, extra_subscriber, thread_priority, certifier_params, winch_params)
         first, last = _window(run, expected, skip, catch_up, 180.0 + duration)
         probe = run.probe
         assert run.watch is not None
@@ -262,6 +266,7 @@ def node_cpu(duration: float = 5.0, output: str = "winch_state", rate: float = 1
         "winch_states_in_bag": published, "cable_states_received": received,
         "unaccounted": unaccounted, "joint_states_in_bag": int(in_bag.get("/joint_states", 0)),
         "certifier_params": list(certifier_params),
+        "winch_params": list(winch_params),
         "in_bag": in_bag, "worker_scheduling": diag.get("worker_scheduling", "?"),
         "certifier_published": {k: v for k, v in diag.items() if k.startswith("published_")},
         "machine_late_wakeups": len(stalls_during(machine, t0, t1)),
@@ -304,6 +309,8 @@ def rows(res: dict[str, Any]) -> list[tuple[str, str, str]]:
                 f"{res['unaccounted']} ({res['winch_states_in_bag']}, {res['cable_states_received']})"))
     if res.get("certifier_params"):
         out.append((part, "certifier parameters", " ".join(res["certifier_params"])))
+    if res.get("winch_params"):
+        out.append((part, "winch_sim parameters", " ".join(res["winch_params"])))
     out.append((part, "machine: late wake-ups > 5 ms of a 1 ms sleeper; load average", machine_summary(res)
                 + f"; {res['load_average']:.1f}"))
     for note in res.get("stop_notes", []):
@@ -323,13 +330,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--no-extra-subscriber", dest="extra_subscriber", action="store_false")
     p.add_argument("--certifier-param", action="append", default=[], metavar="NAME:=VALUE",
                    help="a parameter of the certifier (repeatable), e.g. pose_every:=20")
+    p.add_argument("--winch-param", action="append", default=[], metavar="NAME:=VALUE",
+                   help="a parameter of winch_sim (repeatable), e.g. publish_clock:=false")
     p.add_argument("--json", action="store_true", help="also print the figures as JSON")
     args = p.parse_args(argv)
     results = []
     for output in [o for o in args.output.split(",") if o]:
         for _ in range(max(1, args.runs)):
             results.append(node_cpu(args.duration, output, skip=args.skip, extra_subscriber=args.extra_subscriber,
-                                    thread_priority=args.thread_priority, certifier_params=args.certifier_param))
+                                    thread_priority=args.thread_priority, certifier_params=args.certifier_param,
+                                    winch_params=args.winch_param))
     for res in results:
         print(f"command: {command(res['output'], res['simulated_seconds'])}")
         for part, what, value in rows(res):

@@ -204,16 +204,6 @@ def _track(args: argparse.Namespace) -> int:
     return 0
 
 
-def _warm_up() -> None:
-    """Load (or compile) the compiled kernel if numba is there."""
-    try:
-        from . import fastcert, fastrun
-    except ImportError:
-        return
-    fastcert.warm_up()
-    fastrun.warm_up()
-
-
 def _bench_bounds(text: str | None) -> tuple[float, float, float] | None:
     """``--bounds LE,VE,SPREAD`` of ``cdpr-monitor bench`` (None: exact segments)."""
     if text is None:
@@ -228,6 +218,7 @@ def _bench_bounds(text: str | None) -> tuple[float, float, float] | None:
 
 
 def _bench(args: argparse.Namespace) -> int:
+    from .batch import warm_kernel
     from .runner import run_case
 
     case = _load(args.params)
@@ -236,7 +227,7 @@ def _bench(args: argparse.Namespace) -> int:
     # the one-off start-up (numba loads the compiled kernel from its cache, or
     # compiles it in a fresh checkout) is measured apart from the tracking loop
     t0 = time.perf_counter()
-    _warm_up()
+    warm_kernel()  # the kernel and the compiled run of offline tracking
     startup = time.perf_counter() - t0
     # what is loaded now lives as long as the process: out of the cyclic collector's
     # full passes (each one scanned every module object, tens of ms, as the nodes do)
