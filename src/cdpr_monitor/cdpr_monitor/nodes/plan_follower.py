@@ -14,6 +14,7 @@ hold (at construction), and each plan's start and end as the simulation passes t
 
 from __future__ import annotations
 
+import contextlib
 from typing import Any
 
 import numpy as np
@@ -65,10 +66,11 @@ class PlanFollower:
 
     def __init__(self, node: Any, controller: Any, model: Any, robot: Any, hold: tuple[np.ndarray, np.ndarray],
                  generated: Any, run_end: float | None, joint: str, position_tolerance: float,
-                 orientation_tolerance: float) -> None:
+                 orientation_tolerance: float, lock: Any = None) -> None:
         from rclpy.event_handler import SubscriptionEventCallbacks
 
         self.node = node
+        self.lock = contextlib.nullcontext() if lock is None else lock  # held while a plan is taken in
         self.controller = controller
         self.model = model
         self.length_range = tuple(float(v) for v in robot.cable_length_range)
@@ -107,7 +109,12 @@ class PlanFollower:
             "transient_local)")
 
     def _on_plan(self, msg: MultiDOFJointTrajectory) -> None:
-        """Convert, check and hand over a plan; refuse it with the reason."""
+        """Convert, check and hand over a plan; refuse it with the reason (holding ``lock``: the
+        node may generate segments in another thread)."""
+        with self.lock:
+            self._take_plan(msg)
+
+    def _take_plan(self, msg: MultiDOFJointTrajectory) -> None:
         self.received += 1
         name = f"plan {self.received}"
         now = self.now()

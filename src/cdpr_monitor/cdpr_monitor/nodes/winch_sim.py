@@ -12,11 +12,22 @@ published before the sample of the update that applies them; after the last segm
 sample (its end state) completes it.
 
 Pacing (``rate``, the real-time factor): ``rate > 0`` publishes segment k at wall time
-``t_k / rate`` after the start (late ticks catch up: segments are never dropped);
+``t_k / rate`` after the start (late ticks catch up: segments are never dropped), from a thread
+of its own that sleeps until each segment is due (a 1 kHz rclpy timer cost about twice the CPU
+per segment: docs/performance.md); the executor's callbacks (acknowledgements, plans, parameter
+changes) and that thread take turns on one lock;
 ``rate == 0`` runs as fast as the certifier keeps up: segment k is published only once the
 certifier's CableState of segment ``k - max_in_flight`` arrived on ``cable_state`` (flow
 control).  ``max_in_flight > 0`` also bounds the lead in real-time mode (the simulation then
 slows down rather than running away from a slow certifier).
+
+Acknowledgements: winch_sim subscribes to ``cable_state`` only while it needs them: from the
+start with flow control or a window (``max_in_flight > 0``), else from :data:`ACK_LEAD` s of
+wall time before the end of the run (to know when the run is acknowledged), or once a parameter
+change makes it need them.  That late subscription is TRANSIENT_LOCAL when every ``cable_state``
+publisher offers it (the certifier does: the CableStates published before it matched still
+arrive), VOLATILE otherwise.  A subscription at 1 kHz cost winch_sim about a fifth of its CPU
+per segment (docs/performance.md).
 
 The end of the run: the last segment's WinchState has ``last_segment`` true; once every segment
 is acknowledged (when certifiers were waited for) the node exits (``exit_when_done``, as ``ros2
@@ -35,8 +46,10 @@ from __future__ import annotations
 
 import argparse
 import sys
+import threading
 import time
 from collections.abc import Sequence
+from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticStatus
 from rcl_interfaces.msg import (
@@ -44,6 +57,7 @@ from rcl_interfaces.msg import (
 )
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
@@ -57,8 +71,10 @@ from . import common
 from .parameters import parameters_of, read_parameters, updated
 from .plan_follower import PlanFollower
 
-POLL_PERIOD = 0.001  # s wall: pacing timer (real-time mode, and waiting for subscribers)
-FLOW_PERIOD = 0.05  # s wall: safety-net timer in flow-control mode (acknowledgements drive it)
+FLOW_PERIOD = 0.05  # s wall: once started, the timer that withdraws, raises the pacer's errors and, in
+# flow-control mode, is the safety net (acknowledgements drive it)
+PACER_WAIT = 0.01  # s wall: the pacer re-checks at least this often (a rate change, a window, a stop)
+ACK_LEAD = 1.0  # s wall: without flow control or window, cable_state is subscribed this long before the end
 
 
 #: the case files, then the parameters declared in :data:`cdpr_monitor.settings.WINCH_SIM`
@@ -99,6 +115,11 @@ class WinchSim(Node):
         self._load_case(p)
         self._create_endpoints(p)
         self._init_figures()
+        # the pacer thread (started with the run) and the executor's callbacks take turns on it
+        self._lock = threading.Condition()
+        self._pacer: threading.Thread | None = None
+        self._stopping = False
+        self._pacer_error: BaseException | None = None
         self.wait_for_recorder = p.wait_for_recorder  # until recorder_timeout gives up waiting
         self._others_ready_at: float | None = None  # when all but the recorder were there
         self.withdrawn = False  # stream publishers destroyed after the run (exit_when_done false)
@@ -107,7 +128,7 @@ class WinchSim(Node):
             self.plans = PlanFollower(
                 self, self.controller, self.setup.model, self.case.robot, self.setup.trajectory.pose(0.0),
                 lambda: self.published, None if self.total == OPEN_ENDED else self.controller.segment_start(self.total),
-                p.plan_joint, p.plan_position_tolerance, p.plan_orientation_tolerance)
+                p.plan_joint, p.plan_position_tolerance, p.plan_orientation_tolerance, lock=self._lock)
         self.add_on_set_parameters_callback(self._validate_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
         self.get_logger().info(
@@ -157,9 +178,9 @@ class WinchSim(Node):
             if self.standard else None
         self.joint_pub = self.create_publisher(JointState, common.TOPIC_JOINT_STATES, qos)
         self.clock_pub = self.create_publisher(Clock, common.TOPIC_CLOCK, qos) if p.publish_clock else None
-        # raw: only the sequence is read (common.header_sequence), no deserialization
-        self.ack_sub = self.create_subscription(CableState, common.TOPIC_CABLE_STATE, self._on_cable_state, qos,
-                                                raw=True)
+        self.ack_sub: Any = None  # cable_state, while needed (_subscribe_acks)
+        if self._acks_needed():
+            self._subscribe_acks()
         self.ready_nodes: dict[str, dict[str, str]] = {}  # name -> key-values of its last ready message
         self.ready_sub = self.create_subscription(DiagnosticStatus, common.TOPIC_READY, self._on_ready,
                                                   common.ready_qos())
@@ -189,23 +210,54 @@ class WinchSim(Node):
 
     def _apply_parameters(self, changed: list[Parameter]) -> None:
         """Apply the live parameters once set: the schedule stays continuous across a rate change."""
-        self.params = updated(self.params, changed)
-        if any(q.name == "rate" for q in changed) and self._wall_start is not None:
-            self._rebase()
+        with self._lock:
+            self.params = updated(self.params, changed)
+            if any(q.name == "rate" for q in changed) and self._wall_start is not None:
+                self._rebase()
+            if self._acks_needed():
+                self._subscribe_acks()
+            self._lock.notify()
 
     def _rebase(self) -> None:
         """Keep the schedule continuous when the rate changes: segment `published` is due now."""
         if self.params.rate > 0 and self._wall_start is not None:
             self._wall_start = time.monotonic() - self.controller.segment_start(self.published) / self.params.rate
 
+    # -- acknowledgements ---------------------------------------------------------------------
+    def _acks_needed(self) -> bool:
+        """Whether publishing waits for acknowledgements now (flow control, a window)."""
+        return self.params.rate == 0.0 or self.params.max_in_flight > 0
+
+    def _end_near(self) -> bool:
+        """Whether the run's end is at most :data:`ACK_LEAD` s of wall time away (or passed)."""
+        if self.total == OPEN_ENDED or self._wall_start is None or self.params.rate <= 0.0:
+            return False
+        left = self.controller.segment_start(self.total) - self.controller.segment_start(self.published)
+        return left / self.params.rate <= ACK_LEAD
+
+    def _subscribe_acks(self) -> None:
+        """Subscribe to ``cable_state`` (raw: only the sequence is read, common.header_sequence):
+        TRANSIENT_LOCAL, KEEP_LAST(1) if every publisher the graph shows offers TRANSIENT_LOCAL
+        (at least one), else the stream's QoS (VOLATILE)."""
+        if self.ack_sub is not None:
+            return
+        infos = self.get_publishers_info_by_topic(self.resolve_topic_name(common.TOPIC_CABLE_STATE))
+        latched = bool(infos) and all(i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for i in infos)
+        qos = common.latched_qos(1) if latched else common.stream_qos()
+        self.ack_sub = self.create_subscription(CableState, common.TOPIC_CABLE_STATE, self._on_cable_state, qos,
+                                                raw=True)
+
     # -- callbacks ------------------------------------------------------------------------
     def _on_cable_state(self, data: bytes) -> None:
-        self.acks += 1
         seq = common.header_sequence(data)
-        if seq > self.acked:
-            self.acked = seq
-        if self.params.rate == 0.0:
-            self._publish_due()
+        with self._lock:
+            self.acks += 1
+            if seq > self.acked:
+                self.acked = seq
+            if self.params.rate == 0.0:
+                self._publish_due()
+            elif self.params.max_in_flight > 0:
+                self._lock.notify()  # a pacer waiting for the window
 
     def _on_ready(self, msg: DiagnosticStatus) -> None:
         values = {kv.key: kv.value for kv in msg.values}
@@ -216,11 +268,54 @@ class WinchSim(Node):
             self.ready_nodes[msg.name] = values
 
     def _on_tick(self) -> None:
-        if self._wall_start is None and not self._ready():
-            return
-        self._publish_due()
-        if self.finished and not self.params.exit_when_done and not self.withdrawn and self.run_over:
-            self._withdraw()
+        if self._pacer_error is not None:  # raised where a timer's exception goes: out of spin
+            raise self._pacer_error
+        with self._lock:
+            if self._wall_start is None:
+                if not self._ready():
+                    return
+                self._pacer = threading.Thread(target=self._pace, name="winch_sim-pacer", daemon=True)
+                self._pacer.start()
+            if self.ack_sub is None and (self._acks_needed() or self._end_near() or self.finished):
+                self._subscribe_acks()
+            if self.params.rate == 0.0:
+                self._publish_due()
+            if self.finished and not self.params.exit_when_done and not self.withdrawn and self.run_over:
+                self._withdraw()
+
+    def _pace(self) -> None:
+        """The pacer thread: publish each segment when it is due (``_publish_due``), sleeping
+        (the lock released) until the next is due, at most :data:`PACER_WAIT`; in flow-control
+        mode (rate 0) the acknowledgements publish and this only waits."""
+        try:
+            with self._lock:
+                while not self.finished and not self._stopping:
+                    if self.params.rate > 0.0:
+                        self._publish_due()
+                    if self.finished or self._stopping:
+                        return
+                    self._lock.wait(self._until_due())
+        except Exception as err:  # a context shut down under it ends the run quietly
+            if self.context.ok() and not self._stopping:
+                self._pacer_error = err
+
+    def _until_due(self) -> float:
+        """Wall s until the next segment is due (0: now, e.g. behind schedule), at most
+        :data:`PACER_WAIT` (also while flow control or the window holds it)."""
+        rate, k = self.params.rate, self.published
+        start = self._wall_start
+        if rate <= 0.0 or start is None or (0 < self.params.max_in_flight < k - self.acked):
+            return PACER_WAIT
+        return min(PACER_WAIT, max(0.0, start + self.controller.segment_start(k) / rate - time.monotonic()))
+
+    def destroy_node(self) -> None:
+        """Stop the pacer thread (after the segment it is publishing), then destroy the node."""
+        with self._lock:
+            self._stopping = True
+            self._lock.notify()
+        if self._pacer is not None and self._pacer is not threading.current_thread():
+            self._pacer.join(timeout=5.0)
+        super().destroy_node()
 
     def _withdraw(self) -> None:
         """The run is over and the node stays up: its readers' acknowledgements flushed, the
@@ -260,10 +355,10 @@ class WinchSim(Node):
         if now - self._matched_at < self.params.start_delay:
             return False
         self._wall_start = now
-        # a new timer for the pacing (the EventsExecutor does not see a changed timer_period_ns)
+        # a new timer (the EventsExecutor does not see a changed timer_period_ns): the pacer
+        # thread publishes (_on_tick starts it)
         self.timer.cancel()
-        period = FLOW_PERIOD if self.params.rate == 0.0 else POLL_PERIOD
-        self.timer = common.wall_timer(self, period, self._on_tick)
+        self.timer = common.wall_timer(self, FLOW_PERIOD, self._on_tick)
         if self.clock_pub is not None:
             clocks = self.count_publishers(common.TOPIC_CLOCK)
             if clocks > 1:
@@ -293,7 +388,8 @@ class WinchSim(Node):
         certifiers = [n for n, v in ready.items()
                       if v["role"] == common.ROLE_CERTIFIER and matched(v, "winch_state", 1)]
         wanted = self.params.wait_for_certifiers
-        if self.params.rate == 0.0 and self.ack_sub.get_publisher_count() < min(len(certifiers), wanted):
+        acks = 0 if self.ack_sub is None else self.ack_sub.get_publisher_count()
+        if self.params.rate == 0.0 and acks < min(len(certifiers), wanted):
             certifiers = []
         counted = min(len(certifiers), max(self.params.wait_for_certifiers, 1))
         recorders = [n for n, v in ready.items() if v["role"] == common.ROLE_RECORDER
