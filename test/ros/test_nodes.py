@@ -8,6 +8,7 @@ from __future__ import annotations
 import math
 import os
 import subprocess
+import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -17,6 +18,7 @@ from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import PoseStamped
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy
 from rclpy.serialization import serialize_message
 from visualization_msgs.msg import MarkerArray
 
@@ -306,3 +308,47 @@ def test_quasi_static_end_and_reacquisition_published(suite: Suite) -> None:
     alarm = next(a for a in listener.alarms if a.kind == SlackAlarm.QUASI_STATIC_LOST)
     assert alarm.severity == SlackAlarm.ERROR and list(alarm.cables) == [1, 3, 4, 5, 6, 8]
     assert "leaves the quasi-static regime" in alarm.message
+
+
+def test_real_time_winch_subscribes_to_acknowledgements_only_near_the_end(suite: Suite) -> None:
+    """rate > 0 without a window: no cable_state subscription (a 1 kHz one costs winch_sim a
+    fifth of its CPU) until ACK_LEAD s of wall before the end; then, TRANSIENT_LOCAL (what the
+    certifier offers), every segment acknowledged; the pacer thread published each segment no
+    earlier than due."""
+    from cdpr_monitor.nodes import winch_sim
+
+    certifier = suite.add(Certifier)
+    sim = suite.add(WinchSim, parameter_overrides=[
+        Parameter("duration", value=4.0), Parameter("rate", value=1.0), Parameter("max_in_flight", value=0),
+        Parameter("start_delay", value=0.2), Parameter("wait_for_recorder", value=False),
+    ])
+    assert sim.ack_sub is None
+    suite.start()
+    wait_for(lambda: sim.started_at is not None, 120.0, "the start")
+    early = []
+    while sim.published < 0.5 * sim.total:  # the first 2 s of 4 s: at least 2 s of wall before the end
+        early.append(sim.ack_sub is None)
+        time.sleep(0.05)
+    assert early and all(early), "cable_state subscribed before the last second"
+    wait_for(lambda: sim.all_acknowledged and certifier.idle, 120.0, "every segment acknowledged")
+    assert sim.ack_sub is not None
+    assert sim.ack_sub.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
+    assert sim.acked == sim.total - 1
+    assert sim.wall_elapsed >= sim.controller.segment_start(sim.total - 1)  # not ahead of the schedule
+    assert winch_sim.ACK_LEAD < 1.5
+
+
+def test_a_live_window_subscribes_to_acknowledgements_at_once(suite: Suite) -> None:
+    """A window set live (max_in_flight > 0) needs the acknowledgements from then on: the
+    subscription is made in the parameter change, and the run ends acknowledged."""
+    certifier = suite.add(Certifier)
+    sim = suite.add(WinchSim, parameter_overrides=[
+        Parameter("duration", value=3.0), Parameter("rate", value=1.0), Parameter("max_in_flight", value=0),
+        Parameter("start_delay", value=0.2), Parameter("wait_for_recorder", value=False),
+    ])
+    suite.start()
+    wait_for(lambda: sim.published > 100, 120.0, "the first segments")
+    assert sim.ack_sub is None
+    assert sim.set_parameters([Parameter("max_in_flight", value=50)])[0].successful
+    assert sim.ack_sub is not None
+    wait_for(lambda: sim.all_acknowledged and certifier.idle, 120.0, "every segment acknowledged")
