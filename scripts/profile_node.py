@@ -11,7 +11,14 @@ time (``time.thread_time`` of this thread, best of --repeat passes, each pass a 
 tracker on the same segments) per segment in all and split by stage (wrapped functions; the
 stages' sum is below the total by the wrapper-free rest of ``_handle``).
 
-    source .venv/bin/cdpr-env && python scripts/profile_node.py [--segments 2000] [--readers 4]
+    source .venv/bin/cdpr-env && python scripts/profile_node.py [--segments 2000] [--readers 4] \
+        [--gap 0.7 [--batch 2] [--busy]]
+
+``--gap`` sleeps between segments, as the live worker idles between two WinchStates of a 1 kHz
+winch (``--batch K``: K segments back to back, then K gaps; ``--busy``: a process sweeping 8 MiB of
+memory beside it, as the other nodes do to the caches): on this machine kind the same work then
+costs 1.3-2 times the CPU of the back-to-back passes (docs/performance.md, "Live costs twice
+offline").
 
 CPU time, not wall time: other load on the machine matters little (the DDS threads that send
 to the readers run beside this thread and are not counted; ``process`` CPU is printed too).
@@ -48,12 +55,31 @@ except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
 """
 
 
+BUSY = """
+import time
+buf = bytearray(8 << 20)
+while True:  # touch one byte per 64-byte line, then rest: a process that keeps evicting the caches
+    for i in range(0, len(buf), 4096):
+        buf[i:i + 4096:64] = bytes(64)
+    time.sleep(0.0005)
+"""
+
+
 def main() -> int:
     """Replay, print the table; returns the exit code."""
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--segments", type=int, default=2000)
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--readers", type=int, default=0, help="cable_state readers in another process")
+    parser.add_argument("--gap", type=float, default=0.0,
+                        help="wall ms slept between two segments (0: none): the live worker sleeps between "
+                        "segments and other processes run meanwhile; with --busy, caches then start cold")
+    parser.add_argument("--batch", type=int, default=1,
+                        help="with --gap: segments handled one after the other per wake-up (the sleep is "
+                        "--batch times --gap)")
+    parser.add_argument("--busy", action="store_true",
+                        help="with --gap: a process sweeping 8 MiB of memory runs beside it (what the other "
+                        "nodes do to the caches between two segments)")
     args = parser.parse_args()
     os.environ.setdefault("ROS_DOMAIN_ID", str(150 + os.getpid() % 50))
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
@@ -70,6 +96,10 @@ def main() -> int:
     data = [serialize_message(common.winch_state_msg(ctl.next_segment(), ctl.inner_per_outer))
             for _ in range(args.segments)]
 
+    gap = args.gap * 1e-3
+    busy = None
+    if args.busy:
+        busy = subprocess.Popen([sys.executable, "-c", BUSY])
     readers = None
     if args.readers:
         readers = subprocess.Popen([sys.executable, "-c", READERS, str(args.readers), "--ros-args",
@@ -118,9 +148,12 @@ def main() -> int:
             common.freeze_gc()
             spent.clear()  # not the kernel's warm-up in the constructor
             p0, t0 = time.process_time(), clock()
+            k = 0
             for raw in data:
                 seg = common.segment_from_cdr(raw)
                 node._handle(seg, time.time())
+                if gap and (k := k + 1) % args.batch == 0:
+                    time.sleep(gap * args.batch)
             total = clock() - t0
             proc = time.process_time() - p0
             figures = {"total (worker thread)": total, "process (all threads)": proc, **spent}
@@ -131,12 +164,15 @@ def main() -> int:
         for obj, attr, fn in originals:
             setattr(obj, attr, fn)
         rclpy.try_shutdown()
-        if readers is not None:
-            readers.terminate()
-            readers.wait()
+        for proc in (readers, busy):
+            if proc is not None:
+                proc.terminate()
+                proc.wait()
     assert best is not None
     n = args.segments
     print(f"[profile_node] {n} segments of the paper case, {args.readers} cable_state reader(s), "
+          f"gap {args.gap:g} ms per segment, {args.batch} per wake-up"
+          f"{' beside a cache-sweeping process' if busy else ''}, "
           f"best of {args.repeat} (CPU us per segment)")
     for name, v in best.items():
         print(f"  {name:32s} {1e6 * v / n:8.1f}")

@@ -10,7 +10,7 @@
     diagnostics_period: 1.0    # s wall
     lag_warning: 1.0           # s wall: diagnostics WARN above this lag behind the winch
     markers_every: 20          # publish cable_markers every n-th segment (20: 50 Hz at 1 kHz; 1 = every one)
-    pose_every: 1              # publish platform_pose every n-th certified segment
+    pose_every: 10             # publish platform_pose every n-th certified segment (10: 100 Hz at 1 kHz)
     length_tolerance: 0.0      # m: the same for the start lengths against the previous segment's model end, beyond rounding and the bounds
     velocity_tolerance: 0.0    # m/s: the same for the actuator velocities
     stall_timeout: 2.0         # wall s without winch_state before the stall alarm (0 = never)

@@ -13,6 +13,7 @@
     duration: 0.2              # simulated seconds to run (0 = the trajectory's duration)
     rate: 0.0                  # real-time factor; 0 = as fast as the certifier acknowledges
     publish_clock: true        # publish /clock with the segment start times
+    joint_states_every: 10     # output winch_state: joint_states every n-th segment and with the last (10: 100 Hz)
     max_in_flight: 8           # segments published ahead of the last cable_state acknowledgement
     wait_for_certifiers: 1     # start once this many certifiers said ready (0 = do not wait)
     wait_for_recorder: true    # and a ready recorder (the bag holds the run from segment 0 in any start order)

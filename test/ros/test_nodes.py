@@ -96,6 +96,8 @@ def test_real_time_rate_never_drops(suite: Suite) -> None:
     wait_for(lambda: len(listener.states) >= 20, 60.0, "the states")
     assert [s.sequence for s in listener.states] == list(range(20))
     assert common.TOPIC_CLOCK not in sim.counts
+    # joint_states at a display's rate (joint_states_every 10): segments 0 and 10, and the last
+    assert sim.counts[common.TOPIC_JOINT_STATES] == 3 and sim.counts[common.TOPIC_WINCH_STATE] == 20
 
 
 class Display(Node):
@@ -149,7 +151,7 @@ def test_markers_and_pose_decimated_cable_state_every_segment(suite: Suite) -> N
 def test_default_decimation() -> None:
     from cdpr_monitor.nodes.certifier import PARAMETERS
 
-    assert PARAMETERS["markers_every"][0] == 20 and PARAMETERS["pose_every"][0] == 1
+    assert PARAMETERS["markers_every"][0] == 20 and PARAMETERS["pose_every"][0] == 10
 
 
 @pytest.mark.parametrize("frame_id", ["", "w", "world", "abcdefgh", "x" * 13])

@@ -52,6 +52,11 @@ class WinchSimParams(NodeParams):
     rate: float = NODES["winch_sim"].default("rate")
     #: publish /clock (rosgraph_msgs/Clock) with the segment start times
     publish_clock: bool = NODES["winch_sim"].default("publish_clock")
+    #: ([1, 1e+06], live) output winch_state: publish joint_states (the cable lengths, for robot_state_publisher
+    #: and RViz) every n-th segment and with the last (10: 100 Hz at 1 kHz; every WinchState carries the same
+    #: lengths; 1 = every segment: one more message per segment for every subscriber, the recorder's included);
+    #: output standard publishes every sample (joint_input reads them)
+    joint_states_every: int = NODES["winch_sim"].default("joint_states_every")
     #: ([0, 1e+06], live) flow-control window: segments published ahead of the last cable_state acknowledgement;
     #: 0 = unlimited (only with rate > 0)
     max_in_flight: int = NODES["winch_sim"].default("max_in_flight")
@@ -130,7 +135,9 @@ class CertifierParams(NodeParams):
     #: ([1, 1e+06], live) publish cable_markers every n-th segment (20: 50 Hz at 1 kHz, plenty for RViz /
     #: Foxglove; 1 = every segment, which costs about a quarter of a millisecond per segment)
     markers_every: int = NODES["certifier"].default("markers_every")
-    #: ([1, 1e+06], live) publish platform_pose every n-th certified segment (1 = every one)
+    #: ([1, 1e+06], live) publish platform_pose every n-th certified segment (10: 100 Hz at 1 kHz, for RViz /
+    #: Foxglove; every CableState carries the same pose, the certified box's midpoint; 1 = every one: one more
+    #: message per segment for every subscriber, the recorder's included)
     pose_every: int = NODES["certifier"].default("pose_every")
     #: (m, [0, 1]) allowed mismatch between a segment's start lengths and the previous segment's model at its
     #: end beyond what rounding and the measurement bounds explain, m (0: the exact model)

@@ -390,7 +390,9 @@ CERTIFIER = SettingGroup(
     Setting("markers_every", "int", 20, "publish cable_markers every n-th segment (20: 50 Hz at 1 kHz, plenty for "
             "RViz / Foxglove; 1 = every segment, which costs about a quarter of a millisecond per segment)",
             lower=1, upper=1_000_000, read_only=False),
-    Setting("pose_every", "int", 1, "publish platform_pose every n-th certified segment (1 = every one)",
+    Setting("pose_every", "int", 10, "publish platform_pose every n-th certified segment (10: 100 Hz at 1 kHz, "
+            "for RViz / Foxglove; every CableState carries the same pose, the certified box's midpoint; 1 = every "
+            "one: one more message per segment for every subscriber, the recorder's included)",
             lower=1, upper=1_000_000, read_only=False),
     STREAM["length_tolerance"],
     STREAM["velocity_tolerance"],
@@ -446,6 +448,12 @@ WINCH_SIM = SettingGroup(
             lower=0.0, upper=1000.0, read_only=False),
     Setting("publish_clock", "bool", True,
             "publish /clock (rosgraph_msgs/Clock) with the segment start times"),
+    Setting("joint_states_every", "int", 10,
+            "output winch_state: publish joint_states (the cable lengths, for robot_state_publisher and RViz) "
+            "every n-th segment and with the last (10: 100 Hz at 1 kHz; every WinchState carries the same lengths; "
+            "1 = every segment: one more message per segment for every subscriber, the recorder's included); "
+            "output standard publishes every sample (joint_input reads them)",
+            lower=1, upper=1_000_000, read_only=False),
     Setting("max_in_flight", "int", 8,
             "flow-control window: segments published ahead of the last cable_state acknowledgement; 0 = "
             "unlimited (only with rate > 0)",

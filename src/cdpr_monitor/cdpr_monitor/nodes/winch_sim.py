@@ -450,8 +450,9 @@ class WinchSim(Node):
             self._count(common.TOPIC_CLOCK)
         self.winch_pub.publish(winch)
         self._count(common.TOPIC_WINCH_STATE)
-        self.joint_pub.publish(joints)
-        self._count(common.TOPIC_JOINT_STATES)
+        if last or seg.sequence % self.params.joint_states_every == 0:  # a display's rate
+            self.joint_pub.publish(joints)
+            self._count(common.TOPIC_JOINT_STATES)
         self.published += 1
 
     def _publish_joints(self, seg: WinchSegment, command: bool) -> None:
