@@ -13,8 +13,8 @@ sample (its end state) completes it.
 
 Pacing (``rate``, the real-time factor): ``rate > 0`` publishes segment k at wall time
 ``t_k / rate`` after the start (late ticks catch up: segments are never dropped), from a thread
-of its own that sleeps until each segment is due (a 1 kHz rclpy timer cost about twice the CPU
-per segment: docs/performance.md); the executor's callbacks (acknowledgements, plans, parameter
+of its own that sleeps until each segment is due (a 1 kHz rclpy timer cost about three times the
+CPU per tick: docs/performance.md); the executor's callbacks (acknowledgements, plans, parameter
 changes) and that thread take turns on one lock;
 ``rate == 0`` runs as fast as the certifier keeps up: segment k is published only once the
 certifier's CableState of segment ``k - max_in_flight`` arrived on ``cable_state`` (flow
@@ -301,11 +301,12 @@ class WinchSim(Node):
 
     def _until_due(self) -> float:
         """Wall s until the next segment is due (0: now, e.g. behind schedule), at most
-        :data:`PACER_WAIT` (also while flow control or the window holds it)."""
+        :data:`PACER_WAIT`; :data:`FLOW_PERIOD` while flow control or the window holds it (an
+        acknowledgement or a parameter change wakes the pacer at once)."""
         rate, k = self.params.rate, self.published
         start = self._wall_start
         if rate <= 0.0 or start is None or (0 < self.params.max_in_flight < k - self.acked):
-            return PACER_WAIT
+            return FLOW_PERIOD
         return min(PACER_WAIT, max(0.0, start + self.controller.segment_start(k) / rate - time.monotonic()))
 
     def destroy_node(self) -> None:
