@@ -293,9 +293,10 @@ class WinchCdr:
         self._names = bytes(names)
 
     def messages(self, seg: WinchSegment, outer: tuple[int, bool] | None = None,
-                 last: bool = False) -> tuple[bytes, bytes, bytes]:
+                 last: bool = False, joints: bool = True) -> tuple[bytes, bytes, bytes]:
         """(WinchState, Clock, JointState) of ``seg``: what :func:`winch_state_msg` gives,
-        the clock at the segment start, and the joints (lengths, actuator velocities) stamped so.
+        the clock at the segment start, and the joints (lengths, actuator velocities) stamped so
+        (``b""`` unless ``joints``: not written when not published).
         ``outer``: the WinchState's ``(outer_tick, outer_update)`` where they do not follow from
         the sequence and ``inner_per_outer`` (joint_input); ``last``: its ``last_segment`` (the
         end of the run)."""
@@ -320,7 +321,7 @@ class WinchCdr:
             out += _NO_BOUNDS[len(out) % 8]
         out += b"\x01" if last else b"\x00"  # bool last_segment
         clock = _CDR_HEAD + _STAMP.pack(sec, nanosec)
-        return bytes(out), clock, self._joints(sec, nanosec, length, velocity)
+        return bytes(out), clock, self._joints(sec, nanosec, length, velocity) if joints else b""
 
     def _joints(self, sec: int, nanosec: int, position: list[float], velocity: list[float]) -> bytes:
         joints = _cdr_header(sec, nanosec, _FRAME_CDR)

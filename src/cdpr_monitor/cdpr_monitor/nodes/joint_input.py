@@ -220,7 +220,7 @@ class JointInput(Node):
         out = self.converter.joint_state(st.sec * 1_000_000_000 + st.nanosec, msg.name, msg.position, msg.velocity)
         if out.segment is not None:
             tick = out.command_count
-            winch, _, _ = self._cdr.messages(out.segment, (tick, tick != self._last_tick))
+            winch, _, _ = self._cdr.messages(out.segment, (tick, tick != self._last_tick), joints=False)
             self._last_tick = tick
             self.winch_pub.publish(winch)
             self.segments_published += 1

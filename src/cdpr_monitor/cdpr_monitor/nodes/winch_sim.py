@@ -445,13 +445,14 @@ class WinchSim(Node):
             self.published += 1
             return
         assert self.winch_pub is not None
-        winch, clock, joints = self._cdr.messages(seg, last=last)  # serialized (common.WinchCdr)
+        display = last or seg.sequence % self.params.joint_states_every == 0  # joint_states at a display's rate
+        winch, clock, joints = self._cdr.messages(seg, last=last, joints=display)  # serialized (common.WinchCdr)
         if self.clock_pub is not None:
             self.clock_pub.publish(clock)
             self._count(common.TOPIC_CLOCK)
         self.winch_pub.publish(winch)
         self._count(common.TOPIC_WINCH_STATE)
-        if last or seg.sequence % self.params.joint_states_every == 0:  # a display's rate
+        if display:
             self.joint_pub.publish(joints)
             self._count(common.TOPIC_JOINT_STATES)
         self.published += 1
