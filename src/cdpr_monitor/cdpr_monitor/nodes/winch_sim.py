@@ -276,7 +276,7 @@ class WinchSim(Node):
                     return
                 self._pacer = threading.Thread(target=self._pace, name="winch_sim-pacer", daemon=True)
                 self._pacer.start()
-            if self.ack_sub is None and (self._acks_needed() or self._end_near() or self.finished):
+            if self.ack_sub is None and self._end_near():  # (flow control, a window: subscribed when set)
                 self._subscribe_acks()
             if self.params.rate == 0.0:
                 self._publish_due()
