@@ -15,7 +15,12 @@ turn:
 - ``events``: ``rclpy.experimental.EventsExecutor`` built once, the same loop (what the suite's
   nodes use, and the README's and docs/nodes.md's examples);
 - ``poll``: no executor for the subscription: the messages taken every 10 ms from its handle (the
-  recorder's ``poll_period``, public rclpy objects, rclpy's own ``wait_for_message`` way).
+  recorder's ``poll_period``, public rclpy objects, rclpy's own ``wait_for_message`` way);
+- ``handoff``: an EventsExecutor in the main thread whose callback queues the message for a worker
+  thread woken by a ``threading.Event`` (the certifier's intake before the eighteenth session);
+- ``worker``: the subscription on a node of its own spun by a second EventsExecutor in the worker
+  thread, its callback run there (the certifier's intake now); the main thread spins the first
+  EventsExecutor (the node's timers and services) as in ``handoff``.
 
 Prints, per way, the subscriber process's CPU (user + system, every thread, ``time.process_time``)
 between its 500th message and its ``messages - 200``-th, per message (us), best and median over the
@@ -32,7 +37,7 @@ import statistics
 import subprocess
 import sys
 
-WAYS = ("spin_once", "single", "events", "poll")
+WAYS = ("spin_once", "single", "events", "poll", "handoff", "worker")
 
 PUBLISHER = r"""
 import sys, time, rclpy
@@ -94,6 +99,39 @@ if way == "poll":
             while (taken := sub.handle.take_message(sub.msg_type, True)) is not None:
                 on_message(taken[0])
         time.sleep(0.01)
+elif way in ("handoff", "worker"):
+    import collections, threading
+    from rclpy.experimental import EventsExecutor
+    from rclpy.node import Node
+    main_ex = EventsExecutor()
+    main_ex.add_node(node)
+    if way == "handoff":
+        pending = collections.deque()
+        arrived = threading.Event()
+        def on_arrival(data):
+            pending.append(data)
+            arrived.set()
+        node.create_subscription(CableState, "bench_cable_state", on_arrival, qos, raw=True)
+        def work():
+            while going():
+                if not arrived.wait(0.1):
+                    continue
+                arrived.clear()
+                while pending:
+                    on_message(pending.popleft())
+    else:
+        inbox = Node("bench_subscriber_inbox", start_parameter_services=False, enable_rosout=False)
+        inbox.create_subscription(CableState, "bench_cable_state", on_message, qos, raw=True)
+        worker_ex = EventsExecutor()
+        worker_ex.add_node(inbox)
+        def work():
+            while going():
+                worker_ex.spin_once(timeout_sec=0.1)
+    th = threading.Thread(target=work, daemon=True)
+    th.start()
+    while going():
+        main_ex.spin_once(timeout_sec=0.1)
+    th.join()
 else:
     node.create_subscription(CableState, "bench_cable_state", on_message, qos, raw=True)
     if way == "spin_once":

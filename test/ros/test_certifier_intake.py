@@ -4,7 +4,6 @@ hands to the worker (with the arrival that follows them, or alone)."""
 
 from __future__ import annotations
 
-import threading
 import time
 
 from rclpy.serialization import serialize_message
@@ -58,20 +57,3 @@ def test_not_active_arrivals_counted_and_reported_alone() -> None:
     run = intake.take_last_run()  # nothing followed them: reported alone
     assert run == RefusedRun(0, 6, full=0, inactive=7) and run.count == 7
     assert intake.take_last_run() is None
-
-
-def test_wait_wakes_on_an_arrival() -> None:
-    intake = Intake(max_queue=10)
-    intake.accepting = True
-    assert not intake.wait(0.0)
-    woke = threading.Event()
-
-    def worker() -> None:
-        if intake.wait(60.0):
-            woke.set()
-
-    t = threading.Thread(target=worker)
-    t.start()
-    intake.on_message(cdr(0))
-    t.join(60.0)
-    assert woke.is_set()

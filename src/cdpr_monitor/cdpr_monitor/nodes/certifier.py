@@ -3,14 +3,18 @@
 A managed (lifecycle) node (``rclpy.lifecycle``; configure = case and kernel, activate = worker
 thread and ready, see :class:`Certifier`), active at once by default (``autostart``).
 
-Subscribes to ``winch_state`` (cdpr_msgs/WinchState, RELIABLE + KEEP_ALL) raw: the callback
-(executor thread, :class:`~.intake.Intake`) only moves each message, still serialized, out of
-DDS into the certifier's own queue (at most ``max_queue``; what does not fit, or arrives while
-the node is not active, is reported, never silently lost); a worker thread takes them in order,
-checks each against the stream (:mod:`cdpr_monitor.stream`: validity, plausibility for the
-robot, sequence, time, length and velocity continuity, restarts) and runs the configuration
-tracker of :mod:`cdpr_monitor.tracker` on those that pass. Publishes ``cable_state`` (one
-CableState per received or missing segment), ``configuration_change``, ``withdrawal`` (both
+Subscribes to ``winch_state`` (cdpr_msgs/WinchState, RELIABLE + KEEP_ALL) raw, on a hidden node of
+its own that the worker thread spins with an executor of its own: the callback
+(:class:`~.intake.Intake`) only moves each message, still serialized, out of DDS into the
+certifier's queue (at most ``max_queue``; what does not fit, or arrives while the node is not
+active, is reported, never silently lost), and the worker takes them in order, so that a WinchState
+wakes one thread, not an executor thread that then wakes the worker (that hand-over cost the
+certifier about 40-60 us of CPU per message: ``scripts/bench_subscriber.py``, ways ``handoff`` and
+``worker``). While no worker runs (not active) the node's watch timer takes the arrivals (counted as
+refused). The worker checks each against the stream (:mod:`cdpr_monitor.stream`: validity,
+plausibility for the robot, sequence, time, length and velocity continuity, restarts) and runs the
+configuration tracker of :mod:`cdpr_monitor.tracker` on those that pass. Publishes ``cable_state``
+(one CableState per received or missing segment), ``configuration_change``, ``withdrawal`` (both
 RELIABLE + TRANSIENT_LOCAL) and ``slack_alarm`` (RELIABLE + TRANSIENT_LOCAL: one alarm per cable
 that became slack or taut at a change, with the change's enclosure), ``platform_pose``,
 ``cable_markers`` and ``/diagnostics``; the first publication after start waits (at most
@@ -44,7 +48,9 @@ from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped
+from rclpy.executors import ExternalShutdownException
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
+from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.serialization import deserialize_message
 from visualization_msgs.msg import MarkerArray
@@ -79,6 +85,12 @@ from .runtime import START_ERRORS, one_line
 
 #: s wall: period of the stall and publisher checks, and the worker's idle wake-up
 WATCH_PERIOD = 0.25
+#: s wall: while segments wait in the queue, the worker takes what waits in DDS at least this often
+#: (the queue's ``max_queue`` check and the reception times happen when a WinchState is taken)
+TAKE_PERIOD = 0.002
+#: s wall: the idle worker's longest wait for a WinchState (the inbox's executor cannot be woken:
+#: a worker told to stop ends within this)
+IDLE_WAIT = 0.05
 UNNAMED_WAITS = 20  # watch periods (5 s) the two-publishers alarm waits for the graph to name a publisher
 UNNAMED_PUBLISHER = "(unnamed)"  # a winch_state publisher whose node the graph does not know
 #: s: the interpreter's thread switch interval in a process with a certifier (Python's default is
@@ -186,14 +198,22 @@ class Certifier(LifecycleNode):
         self._init_figures()
         self._create_publishers(p)
         self.alarms = SlackAlarms(self._publish_alarm)
-        # the intake: a raw subscription whose callback only queues the CDR bytes (nodes/intake.py)
+        # the intake: a raw subscription whose callback only queues the CDR bytes (nodes/intake.py), on
+        # a hidden node that the worker thread spins (no global arguments: a `-r __node:=x` must not
+        # rename it too; the topic name is resolved by this node)
         self.intake = Intake(p.max_queue)
-        self.winch_sub = self.create_subscription(WinchState, common.TOPIC_WINCH_STATE, self.intake.on_message,
-                                                  common.input_qos(), raw=True)
+        self._inbox = Node(f"_{self.get_name()}_inbox", context=self.context, namespace=self.get_namespace(),
+                           start_parameter_services=False, enable_rosout=False, use_global_arguments=False)
+        self.winch_sub = self._inbox.create_subscription(
+            WinchState, self.resolve_topic_name(common.TOPIC_WINCH_STATE), self.intake.on_message,
+            common.input_qos(), raw=True)
         self.winch_topic = self.winch_sub.topic_name
+        self._inbox_executor = common.make_executor(common.DEFAULT_EXECUTOR, self.context)
+        self._inbox_executor.add_node(self._inbox)
         self._lock = threading.Lock()  # publication counts (two threads)
         self._stop = threading.Event()
         self._worker: threading.Thread | None = None
+        self._last_take = 0.0  # time.monotonic() s of the last _take_arrivals
         self.ready: common.ReadyAnnouncer | None = None
         self._diagnostics = CertifierDiagnostics(self)
         self.diag_timer = common.wall_timer(self, p.diagnostics_period, self._on_diagnostics_timer)
@@ -339,15 +359,15 @@ class Certifier(LifecycleNode):
         return TransitionCallbackReturn.SUCCESS
 
     def _stop_worker(self) -> None:
-        self.intake.accepting = False
         self.active = False
         if self.configured:
             self.lifecycle_state = "inactive"
         self._stop.set()
-        self.intake.wake()
-        if self._worker is not None:
+        if self._worker is not None:  # (it takes what waits in DDS, still accepted, before it ends)
             self._worker.join(timeout=30.0)
-            self._worker = None
+            if not self._worker.is_alive():
+                self._worker = None
+        self.intake.accepting = False
         if self.ready is not None:
             self.ready.close()
             self.ready = None
@@ -378,7 +398,10 @@ class Certifier(LifecycleNode):
         self.count_published(common.TOPIC_DIAGNOSTICS)
 
     def _on_watch_timer(self) -> None:
-        """Stall alarm (while active) and publishers of winch_state (executor thread)."""
+        """Stall alarm (while active), publishers of winch_state, and the arrivals while no
+        worker takes them (executor thread)."""
+        if self._worker is None:
+            self._take_arrivals(0.0)
         silence = time.monotonic() - self.intake.last_rx
         if (self.active and self.params.stall_timeout > 0.0 and not self.stalled and self.received
                 and silence > self.params.stall_timeout and not self._run_ends_here()):
@@ -419,9 +442,29 @@ class Certifier(LifecycleNode):
         return got is not None and got[1]
 
     # -- worker -----------------------------------------------------------------------------------
+    def _take_arrivals(self, timeout: float) -> bool:
+        """Move what waits in DDS into the queue (the inbox's executor: at most ``timeout`` s
+        blocked, GIL released, until a WinchState arrives); whether one waits in the queue.  One
+        thread at a time: the worker while it runs, else the executor thread's watch timer."""
+        try:
+            self._inbox_executor.spin_once(timeout_sec=timeout)
+        except ExternalShutdownException:  # the context shut down (Ctrl-C): the node stops next
+            self._stop.set()
+        self._last_take = time.monotonic()
+        return self.intake.queued > 0
+
     def _work(self) -> None:
-        """Certify the queued WinchStates in order; when nothing waits, block (GIL released) and
-        report a run of refused arrivals that nothing followed."""
+        """Certify the queued WinchStates in order, taking what waits in DDS when the queue is
+        empty and every :data:`TAKE_PERIOD` while it is not; when nothing waits, block (GIL
+        released) and report a run of refused arrivals that nothing followed.  Once stopped,
+        take what waits (still accepted) and end."""
+        try:
+            self._work_until_stopped()
+        finally:
+            if self.context.ok():
+                self._take_arrivals(0.0)
+
+    def _work_until_stopped(self) -> None:
         intake = self.intake
         self.worker_scheduling = common.real_time_priority(self.params.thread_priority)
         if self.params.thread_priority and not self.worker_scheduling.startswith("SCHED_FIFO"):
@@ -432,11 +475,14 @@ class Certifier(LifecycleNode):
         while not self._stop.is_set():
             item = intake.next()
             if item is None:
-                if not intake.wait(WATCH_PERIOD) and not self._stop.is_set():
+                if not self._take_arrivals(IDLE_WAIT) and not self._stop.is_set() \
+                        and time.monotonic() - intake.last_rx >= WATCH_PERIOD:
                     run = intake.take_last_run()  # refused, and nothing arrived after them
                     if run is not None:
                         self._report_refused(run, last=True)
                 continue
+            if time.monotonic() - self._last_take > TAKE_PERIOD:  # behind: what came meanwhile
+                self._take_arrivals(0.0)
             if not held:
                 held = True
                 self._hold_first_burst()
@@ -474,7 +520,8 @@ class Certifier(LifecycleNode):
         """Before the first publication after start (worker thread): wait, at most ``start_hold``
         wall s, until each output publisher is matched with every subscription the ROS graph shows
         on its topic, so that subscribers already running (e.g. when this certifier restarts)
-        receive the first CableStates and alarms; arrivals queue meanwhile (nothing is lost)."""
+        receive the first CableStates and alarms; arrivals are taken into the queue meanwhile (what
+        does not fit is reported, nothing is lost)."""
         if self.params.start_hold <= 0.0:
             return
         pubs = (self.state_pub, self.alarm_pub, self.change_pub, self.withdrawal_pub)
@@ -491,7 +538,7 @@ class Certifier(LifecycleNode):
                         f"{topic} matched with {m} of its {n} subscriptions" for topic, m, n in short)
                     + f" after start_hold = {self.params.start_hold:g} s (incompatible QoS?): publishing anyway")
                 return
-            self._stop.wait(0.01)
+            self._take_arrivals(0.01)  # (they queue meanwhile)
 
     def _handle(self, seg: WinchSegment, t_rx: float) -> None:
         """Check one segment against the stream (:class:`StreamMonitor`), then apply the decision
@@ -693,9 +740,11 @@ class Certifier(LifecycleNode):
         return self.segments_behind() == 0
 
     def destroy_node(self) -> None:
-        """Stop the worker thread (the queue is left), then destroy the node."""
+        """Stop the worker thread (the queue is left), then destroy the node and its inbox."""
         self._stop_worker()
+        self._inbox_executor.shutdown()
         super().destroy_node()
+        self._inbox.destroy_node()
 
 
 def main(args: Sequence[str] | None = None) -> int:

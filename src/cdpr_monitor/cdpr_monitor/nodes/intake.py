@@ -2,20 +2,22 @@
 with the bookkeeping of what it refused.
 
 The ``winch_state`` subscription is an ordinary raw one (``create_subscription(..., raw=True)``,
-as ros2/demos' ``listener_serialized.py``): its callback, :meth:`Intake.on_message`, runs in
-the executor thread and only appends the CDR bytes and the time it ran to the queue, so that
-nothing waits in DDS longer than the executor takes to hand it over (Fast DDS keeps at most
-5000 samples per reader by default whatever the QoS depth and loses the rest silently; the
-nodes' profiles file raises that to 100 000: docs/nodes.md "Intake and alarms").  The worker
-thread takes them in arrival order (:meth:`Intake.next`) and blocks in :meth:`Intake.wait` when
-nothing waits.
+as ros2/demos' ``listener_serialized.py``) on a hidden node of the certifier that its worker
+thread spins with an executor of its own: its callback, :meth:`Intake.on_message`, runs in the
+worker thread when it takes what waits in DDS (whenever the queue is empty, and every few ms
+while it is not) and only appends the CDR bytes and the time it ran to the queue (Fast DDS keeps
+at most 5000 samples per reader by default whatever the QoS depth and loses the rest silently;
+the nodes' profiles file raises that to 100 000: docs/nodes.md "Intake and alarms").  The
+worker then takes them in arrival order (:meth:`Intake.next`); while no worker runs, the
+certifier's watch timer takes the arrivals (refused: not active).
 
 The reception time of a WinchState is the wall time (``time.time()``) at which its callback
 ran, not the DDS reception time of its sample: rclpy 7.1's EventsExecutor (the nodes' default
 executor) fails on a subscription callback that takes the message info (``SystemError: null
 argument to internal routine`` at the first message, raw or not; the Python executors pass it),
 so the callback takes the message only.  The certifier's lag figures (``lag_wall_*``) therefore
-start when the executor hands the message over; the end-to-end latency of the benchmarks
+start when the worker takes the message from DDS (while it certifies, a WinchState waits there up
+to the certifier's ``TAKE_PERIOD`` and the segment in work); the end-to-end latency of the benchmarks
 (publish -> CableState received) includes the time in DDS as before.
 
 Nothing is refused silently: an arrival is refused when the queue holds ``max_queue`` (the
@@ -71,8 +73,7 @@ class Intake:
         self.inactive = 0
         self.last_rx = 0.0
         self._run: RefusedRun | None = None  # the current run of refused arrivals
-        self._lock = threading.Lock()  # _run and the queue's tail (callback and worker)
-        self._arrived = threading.Event()
+        self._lock = threading.Lock()  # _run and the queue's tail (callback and other threads)
 
     def on_message(self, data: bytes) -> None:
         """The raw subscription's callback (executor thread): queue one serialized WinchState
@@ -97,7 +98,6 @@ class Intake:
                 return
             before, self._run = self._run, None
             self.pending.append((data, t_rx, before))
-        self._arrived.set()
 
     def next(self) -> Pending | None:
         """The oldest waiting WinchState (worker thread), or None."""
@@ -105,18 +105,6 @@ class Intake:
             return self.pending.popleft()
         except IndexError:
             return None
-
-    def wait(self, timeout: float) -> bool:
-        """Block (GIL released) until a WinchState waits or ``timeout`` s passed; whether one waits."""
-        self._arrived.clear()
-        if self.pending:
-            return True
-        self._arrived.wait(timeout)
-        return bool(self.pending)
-
-    def wake(self) -> None:
-        """Let a worker blocked in :meth:`wait` return now (e.g. to stop)."""
-        self._arrived.set()
 
     def take_last_run(self) -> RefusedRun | None:
         """The run of refused arrivals that nothing followed (the queue empty), now reported
