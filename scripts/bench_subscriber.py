@@ -17,7 +17,7 @@ turn:
 - ``poll``: no executor for the subscription: the messages taken every 10 ms from its handle (the
   recorder's ``poll_period``, public rclpy objects, rclpy's own ``wait_for_message`` way);
 - ``handoff``: an EventsExecutor in the main thread whose callback queues the message for a worker
-  thread woken by a ``threading.Event`` (the certifier's intake before the eighteenth session);
+  thread woken by a ``threading.Event`` (the certifier's intake until 2026-12-25, fifteenth session);
 - ``worker``: the subscription on a node of its own spun by a second EventsExecutor in the worker
   thread, its callback run there (the certifier's intake now); the main thread spins the first
   EventsExecutor (the node's timers and services) as in ``handoff``.

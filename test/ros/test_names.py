@@ -90,9 +90,9 @@ def test_renamed_node_keeps_graph_names_unique(node: type[Node], tmp_path: Path)
         n = node(context=ctx, parameter_overrides=extra)
         assert n.get_fully_qualified_name() == f"{ns}/monitor2"
         observer = Node("test_observer", context=observer_ctx)
-        want = {("monitor2", ns)}
-        if node is Recorder:  # its hidden inbox node follows the remapped name (the certifier has none)
-            want.add(("_monitor2_inbox", ns))
+        # and its hidden inbox node (the subscriptions its worker or its timer takes from) follows
+        # the remapped name
+        want = {("monitor2", ns), ("_monitor2_inbox", ns)}
         wait_for(lambda: want <= set(observer.get_node_names_and_namespaces()), 60.0, "the nodes in the graph")
         names = [(a, b) for a, b in observer.get_node_names_and_namespaces() if b == ns]
         assert sorted(names) == sorted(want), names
