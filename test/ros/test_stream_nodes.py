@@ -266,6 +266,36 @@ def test_malformed_message_is_a_gap(suite: Suite) -> None:
     assert certifier._worker.is_alive() and certifier.faults >= 1
 
 
+def test_worker_takes_the_winch_states_itself(suite: Suite) -> None:
+    """The certifier's worker thread takes the WinchStates from DDS itself (its inbox node and
+    executor): a certifier that no executor spins still certifies every segment, in order, and
+    counts them; destroyed, it stops its worker."""
+    from rclpy.parameter import Parameter
+
+    from cdpr_monitor.nodes.certifier import Certifier
+
+    listener = suite.add(Listener)
+    ctl = suite.add(Controller)
+    suite.start()
+    certifier = Certifier(context=suite.context, parameter_overrides=[Parameter("start_hold", value=0.0)])
+    try:
+        wait_for(lambda: ctl.pub.get_subscription_count() >= 1 and certifier.state_pub.get_subscription_count() >= 1,
+                 120.0, "matching")
+        msgs = messages(0.2)
+        for m in msgs:
+            ctl.pub.publish(m)
+        wait_for(lambda: len(listener.states) >= len(msgs), 120.0, "a state for every segment")
+        by_seq = states_of(listener, 0)
+        assert sorted(by_seq) == list(range(len(msgs))) and all(len(v) == 1 for v in by_seq.values())
+        assert all(v[0].status in (CableState.FEASIBLE, CableState.NEAR_TAUT) for v in by_seq.values())
+        assert certifier.received == len(msgs) and certifier.idle
+        worker = certifier._worker
+        assert worker is not None and worker.is_alive()
+    finally:
+        certifier.destroy_node()
+    assert not worker.is_alive()
+
+
 def test_dds_reader_holds_more_than_5000(rclpy_context: Any) -> None:
     """Fast DDS's default 5000-sample reader limit is lifted (params/fastdds_profiles.xml, set by
     cdpr_monitor.nodes.common): a reader that does not take for 8000 messages loses none."""
