@@ -57,3 +57,18 @@ def test_not_active_arrivals_counted_and_reported_alone() -> None:
     run = intake.take_last_run()  # nothing followed them: reported alone
     assert run == RefusedRun(0, 6, full=0, inactive=7) and run.count == 7
     assert intake.take_last_run() is None
+
+
+def test_a_refused_message_too_short_for_a_sequence_is_counted() -> None:
+    """A hostile or broken WinchState (cut before its sequence number) refused: counted, no
+    exception in the callback (the certifier's worker runs it), the run of readable ones intact."""
+    intake = Intake(max_queue=10)
+    intake.on_message(cdr(3))
+    intake.on_message(b"\x00\x01\x00\x00\x01")
+    intake.on_message(cdr(5))
+    assert intake.received == 3 and intake.inactive == 3 and intake.queued == 0
+    intake.accepting = True
+    assert intake.take_last_run() == RefusedRun(3, 5, full=0, inactive=3)
+    intake.accepting = False
+    intake.on_message(b"")  # alone: counted, in no run
+    assert intake.inactive == 4 and intake.queued == 0 and not intake.refused_pending

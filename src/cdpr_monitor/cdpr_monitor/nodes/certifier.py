@@ -214,6 +214,8 @@ class Certifier(LifecycleNode):
         self._stop = threading.Event()
         self._worker: threading.Thread | None = None
         self._last_take = 0.0  # time.monotonic() s of the last _take_arrivals
+        self._take_lock = threading.Lock()  # the inbox's executor: one thread at a time, none once closed
+        self._closed = False
         self.ready: common.ReadyAnnouncer | None = None
         self._diagnostics = CertifierDiagnostics(self)
         self.diag_timer = common.wall_timer(self, p.diagnostics_period, self._on_diagnostics_timer)
@@ -446,10 +448,15 @@ class Certifier(LifecycleNode):
         """Move what waits in DDS into the queue (the inbox's executor: at most ``timeout`` s
         blocked, GIL released, until a WinchState arrives); whether one waits in the queue.  One
         thread at a time: the worker while it runs, else the executor thread's watch timer."""
-        try:
-            self._inbox_executor.spin_once(timeout_sec=timeout)
-        except ExternalShutdownException:  # the context shut down (Ctrl-C): the node stops next
-            self._stop.set()
+        with self._take_lock:
+            if self._closed:
+                return False
+            try:
+                self._inbox_executor.spin_once(timeout_sec=timeout)
+            except ExternalShutdownException:  # the context shut down (Ctrl-C): the node stops next
+                self._stop.set()
+            except Exception as err:  # never let the worker die: say so and go on
+                self.get_logger().error(f"internal error while taking winch_state messages: {err!r}")
         self._last_take = time.monotonic()
         return self.intake.queued > 0
 
@@ -742,7 +749,9 @@ class Certifier(LifecycleNode):
     def destroy_node(self) -> None:
         """Stop the worker thread (the queue is left), then destroy the node and its inbox."""
         self._stop_worker()
-        self._inbox_executor.shutdown()
+        with self._take_lock:  # (the watch timer may run in another thread meanwhile)
+            self._closed = True
+            self._inbox_executor.shutdown()
         super().destroy_node()
         self._inbox.destroy_node()
 

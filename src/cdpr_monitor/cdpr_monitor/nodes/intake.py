@@ -28,6 +28,7 @@ worker reports with the arrival that follows it (or alone once nothing follows).
 
 from __future__ import annotations
 
+import struct
 import threading
 import time
 from collections import deque
@@ -76,19 +77,27 @@ class Intake:
         self._lock = threading.Lock()  # _run and the queue's tail (callback and other threads)
 
     def on_message(self, data: bytes) -> None:
-        """The raw subscription's callback (executor thread): queue one serialized WinchState
-        with its reception time (now, ``time.time()``), or refuse it."""
+        """The raw subscription's callback (the certifier's worker thread, or its watch timer while
+        no worker runs): queue one serialized WinchState with its reception time (now,
+        ``time.time()``), or refuse it.  A refused message too short to hold a sequence number is
+        counted (``dropped`` or ``inactive``) without a place in a run of sequences."""
         t_rx = time.time()
         self.received += 1
         self.last_rx = time.monotonic()
         with self._lock:
             full = len(self.pending) >= self.max_queue
             if full or not self.accepting:
-                seq = header_sequence(data)
+                try:
+                    seq: int | None = header_sequence(data)
+                except (struct.error, IndexError):  # a hostile or broken message: no sequence
+                    seq = None
                 run = self._run
-                if run is None:
+                if run is None and seq is not None:
                     run = self._run = RefusedRun(seq, seq)
-                run.last = seq
+                if run is None:
+                    run = RefusedRun(0, 0)  # (counted below, reported nowhere but the counters)
+                elif seq is not None:
+                    run.last = seq
                 if self.accepting:
                     run.full += 1
                     self.dropped += 1
