@@ -16,6 +16,7 @@
     stall_timeout: 2.0         # wall s without winch_state before the stall alarm (0 = never)
     max_queue: 300000          # WinchStates waiting for the worker at most; beyond: dropped and reported
     thread_priority: 10        # SCHED_FIFO priority of the worker thread (0 = normal scheduler; needs an rtprio limit)
+    cpu_dma_latency: -1        # us: PM QoS request held while active (0 = idle CPUs poll; needs root); -1 = leave the machine
     change_history: 100        # configuration changes kept for late subscribers
     max_gap_states: 100        # at most this many GAP CableStates per gap
     alarm_history: 1000        # slack alarms kept for subscribers that match later (TRANSIENT_LOCAL depth)

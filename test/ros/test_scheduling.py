@@ -87,3 +87,47 @@ def test_certifier_reports_its_worker_policy(rclpy_context: Any, priority: int) 
 def test_thread_priority_out_of_range_refused(rclpy_context: Any) -> None:
     with pytest.raises(Exception, match="thread_priority"):
         Certifier(context=rclpy_context, parameter_overrides=[Parameter("thread_priority", value=99)])
+
+
+def test_cpu_latency_request_held_while_the_file_is_open(tmp_path: Any) -> None:
+    """CpuLatencyRequest writes the 32-bit latency to the PM QoS file and holds it open until
+    released; -1 holds nothing; a refusal is said with the remedy."""
+    path = tmp_path / "cpu_dma_latency"  # a plain file in place of the device
+    path.write_bytes(b"")
+    req = common.CpuLatencyRequest()
+    assert req.hold(-1, str(path)) == "not requested (cpu_dma_latency -1)" and not req.held
+    assert req.hold(0, str(path)) == f"0 us held on {path}" and req.held
+    assert path.read_bytes() == (0).to_bytes(4, "little", signed=True)
+    fd = req._fd
+    assert fd is not None and os.fstat(fd)  # open while held
+    req.release()
+    assert not req.held and req.state == "released"
+    with pytest.raises(OSError):
+        os.fstat(fd)
+    req.release()  # idempotent
+    missing = tmp_path / "absent" / "cpu_dma_latency"
+    text = req.hold(0, str(missing))
+    assert not req.held and text.startswith(f"none ({missing} 0 us refused: ") and "cpu_dma_latency to -1" in text
+
+
+def test_certifier_holds_its_cpu_latency_request_only_while_active(rclpy_context: Any) -> None:
+    """cpu_dma_latency 0: held while active (or the refusal said), released when deactivated;
+    the default -1 holds nothing; /diagnostics shows which."""
+    node = Certifier(context=rclpy_context, parameter_overrides=[Parameter("cpu_dma_latency", value=0)])
+    try:
+        text = _diagnostic(node, "cpu_dma_latency")
+        assert text == node.cpu_latency.state
+        if node.cpu_latency.held:
+            assert text == "0 us held on /dev/cpu_dma_latency"
+        else:
+            assert text.startswith("none (/dev/cpu_dma_latency 0 us refused: "), text
+        node.trigger_deactivate()
+        assert not node.cpu_latency.held and _diagnostic(node, "cpu_dma_latency") in ("released", text)
+    finally:
+        node.destroy_node()
+    other = Certifier(context=rclpy_context)
+    try:
+        assert not other.cpu_latency.held
+        assert _diagnostic(other, "cpu_dma_latency") == "not requested (cpu_dma_latency -1)"
+    finally:
+        other.destroy_node()

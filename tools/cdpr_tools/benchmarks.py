@@ -319,18 +319,18 @@ def stalls_during(watch: dict[str, Any], t0: float, t1: float) -> list[tuple[flo
 def suite(duration: float = 2.0, rate: float = 1.0, catch_up: float = 120.0,
           bag_dir: Path | None = None, executor_kind: str = "events", processes: bool = False,
           diagnostics_period: float = 0.5, extra_subscriber: bool = True,
-          thread_priority: int | None = None) -> dict[str, Any]:
+          thread_priority: int | None = None, cpu_dma_latency: int | None = None) -> dict[str, Any]:
     """winch_sim (rate real time, no window) + certifier + recorder + probe over loopback DDS.
 
     ``processes=False``: all four in this process, one executor (what ``bringup`` does).
     ``processes=True``: certifier and recorder each in its own process (``cdpr-run certifier``,
     ``cdpr-run recorder``, as a user runs them), winch_sim and the probe in this one.
     ``extra_subscriber``: one more subscriber on ``cable_state`` in a process of its own
-    (:data:`EXTRA_SUBSCRIBER`, what ``ros2 topic hz`` adds).  ``thread_priority``: the
-    certifier's parameter of that name (None: its default)."""
+    (:data:`EXTRA_SUBSCRIBER`, what ``ros2 topic hz`` adds).  ``thread_priority``,
+    ``cpu_dma_latency``: the certifier's parameters of those names (None: their defaults)."""
     _ros_isolation()
     tmp = Path(tempfile.mkdtemp(prefix="cdpr_bench_suite_")) if bag_dir is None else bag_dir
-    run = _SuiteRun(tmp / "bag", executor_kind, diagnostics_period, thread_priority)
+    run = _SuiteRun(tmp / "bag", executor_kind, diagnostics_period, thread_priority, cpu_dma_latency)
     try:
         if processes:
             run.start_node_processes(tmp)
@@ -386,7 +386,8 @@ class _SuiteRun:
     """The node suite of :func:`suite` while it runs: its ROS context and executor (spun in a
     thread of its own), the nodes of this process, the node processes, the machine watch."""
 
-    def __init__(self, bag: Path, executor_kind: str, diagnostics_period: float, thread_priority: int | None) -> None:
+    def __init__(self, bag: Path, executor_kind: str, diagnostics_period: float, thread_priority: int | None,
+                 cpu_dma_latency: int | None = None) -> None:
         import rclpy
         from rclpy.context import Context
 
@@ -396,6 +397,7 @@ class _SuiteRun:
         self.executor_kind = executor_kind
         self.diagnostics_period = diagnostics_period
         self.thread_priority = thread_priority
+        self.cpu_dma_latency = cpu_dma_latency
         self.procs: dict[str, subprocess.Popen[str]] = {}
         self.context = Context()
         rclpy.init(args=["bench_suite", "--ros-args", "--log-level", "warn"], context=self.context)
@@ -408,7 +410,8 @@ class _SuiteRun:
         self.recorder: Any = None
 
     def _priority(self) -> list[str]:
-        return [] if self.thread_priority is None else ["-p", f"thread_priority:={self.thread_priority}"]
+        return ([] if self.thread_priority is None else ["-p", f"thread_priority:={self.thread_priority}"]) + (
+            [] if self.cpu_dma_latency is None else ["-p", f"cpu_dma_latency:={self.cpu_dma_latency}"])
 
     def start_node_processes(self, cwd: Path) -> None:
         """The certifier and the recorder, each in a process of its own."""
@@ -438,7 +441,9 @@ class _SuiteRun:
             self.certifier = Certifier(context=self.context, parameter_overrides=[
                 Parameter("diagnostics_period", value=float(self.diagnostics_period)),
                 *([] if self.thread_priority is None
-                  else [Parameter("thread_priority", value=int(self.thread_priority))])])
+                  else [Parameter("thread_priority", value=int(self.thread_priority))]),
+                *([] if self.cpu_dma_latency is None
+                  else [Parameter("cpu_dma_latency", value=int(self.cpu_dma_latency))])])
             self.recorder = Recorder(context=self.context, parameter_overrides=[
                 Parameter("output", value=str(self.bag))])
         # the cable_state readers (probe, recorder, extra subscriber) discovered before the winch starts
@@ -867,7 +872,8 @@ def _ros_parts(args: argparse.Namespace, res: dict[str, Any], say: Callable[[str
     """The node suite parts (b), (j) and the recorder load into ``res``."""
     say(f"node suite: {args.suite_duration:g} s simulated at rate {args.rate:g}")
     res["suite"] = suite(args.suite_duration, args.rate, catch_up=args.catch_up,
-                         extra_subscriber=args.extra_subscriber, thread_priority=args.thread_priority)
+                         extra_subscriber=args.extra_subscriber, thread_priority=args.thread_priority,
+                         cpu_dma_latency=args.cpu_dma_latency)
     if args.processes:
         say(f"node suite, one process per node: {args.suite_duration:g} s simulated at rate {args.rate:g}")
         runs = []
@@ -875,7 +881,8 @@ def _ros_parts(args: argparse.Namespace, res: dict[str, Any], say: Callable[[str
             if i:
                 say(f"node suite, one process per node: run {i + 1} of {args.suite_runs}")
             runs.append(suite(args.suite_duration, args.rate, catch_up=args.catch_up, processes=True,
-                              extra_subscriber=args.extra_subscriber, thread_priority=args.thread_priority))
+                              extra_subscriber=args.extra_subscriber, thread_priority=args.thread_priority,
+                              cpu_dma_latency=args.cpu_dma_latency))
         res["suite_processes"] = runs[0]
         if len(runs) > 1:
             res["suite_processes_runs"] = runs
@@ -1174,8 +1181,10 @@ def commands(res: dict[str, Any]) -> list[str]:
                    "+ Certifier(diagnostics_period 0.5) + Recorder + probe (cdpr_tools.benchmarks.suite)")
     if "suite_processes" in res:
         tp = a.get("thread_priority")
+        lat = a.get("cpu_dma_latency")
         out.append("one process per node: cdpr-run certifier"
                    + (f" -p thread_priority:={tp}" if tp is not None else "")
+                   + (f" -p cpu_dma_latency:={lat}" if lat is not None else "")
                    + ", cdpr-run recorder as processes; WinchSim + probe in the benchmark process, a machine "
                    "watch (1 ms sleeper) in its own (cdpr_tools.benchmarks.suite(processes=True))")
     if res.get("node_cpu"):
@@ -1211,6 +1220,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--thread-priority", type=int, default=None, metavar="N",
                    help="(b): the certifier's thread_priority parameter (default: the node's default; 0 = "
                    "the normal scheduler)")
+    p.add_argument("--cpu-dma-latency", type=int, default=None, metavar="US",
+                   help="(b): the certifier's cpu_dma_latency parameter (default: the node's default, -1; 0 = "
+                   "idle CPUs poll while it is active, machine-wide: needs root)")
     p.add_argument("--cpu-hogs", type=int, default=0, metavar="N",
                    help="(b), (j) and the recorder load: N CPU-bound processes (python -c 'while 1: pass') beside "
                    "them, started before and killed after them (default 0)")

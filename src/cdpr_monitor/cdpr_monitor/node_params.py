@@ -156,6 +156,13 @@ class CertifierParams(NodeParams):
     #: rtprio limit; if refused, the worker runs normally and the log and /diagnostics (worker_scheduling) say
     #: so
     thread_priority: int = NODES["certifier"].default("thread_priority")
+    #: (us, [-1, 1e+08]) while the certifier is active, hold a Linux PM QoS request of this many us on
+    #: /dev/cpu_dma_latency (as cyclictest does): 0 = idle CPUs poll instead of halting, so that a 1 kHz stream
+    #: finds them awake with warm caches (less CPU per segment and lower latency, at the cost of power, and of
+    #: host CPU on a virtual machine). Machine-wide while held. Needs write access to /dev/cpu_dma_latency
+    #: (root); if refused, nothing is held and the log and /diagnostics (cpu_dma_latency) say so; -1 = leave the
+    #: machine as it is
+    cpu_dma_latency: int = NODES["certifier"].default("cpu_dma_latency")
     #: ([1, 100000]) configuration changes, and withdrawals, kept for late subscribers (TRANSIENT_LOCAL depth)
     change_history: int = NODES["certifier"].default("change_history")
     #: ([1, 1e+06]) at most this many GAP CableStates per gap (one per missing segment)

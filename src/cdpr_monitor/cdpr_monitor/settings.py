@@ -406,6 +406,12 @@ CERTIFIER = SettingGroup(
             "(Linux; 0 = the normal scheduler). Lets a certifier that fell behind catch up on a loaded machine. "
             "Needs CAP_SYS_NICE or an rtprio limit; if refused, the worker runs normally and the log and "
             "/diagnostics (worker_scheduling) say so", lower=0, upper=98),
+    Setting("cpu_dma_latency", "int", -1, "while the certifier is active, hold a Linux PM QoS request of this "
+            "many us on /dev/cpu_dma_latency (as cyclictest does): 0 = idle CPUs poll instead of halting, so that "
+            "a 1 kHz stream finds them awake with warm caches (less CPU per segment and lower latency, at the cost "
+            "of power, and of host CPU on a virtual machine). Machine-wide while held. Needs write access to "
+            "/dev/cpu_dma_latency (root); if refused, nothing is held and the log and /diagnostics "
+            "(cpu_dma_latency) say so; -1 = leave the machine as it is", "us", lower=-1, upper=100_000_000),
     Setting("change_history", "int", 100, "configuration changes, and withdrawals, kept for late subscribers "
             "(TRANSIENT_LOCAL depth)", lower=1, upper=100_000),
     Setting("max_gap_states", "int", 100, "at most this many GAP CableStates per gap (one per missing segment)",

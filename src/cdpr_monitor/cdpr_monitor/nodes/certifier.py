@@ -195,6 +195,7 @@ class Certifier(LifecycleNode):
         self.active = False
         self.hardware_id = f"unconfigured@{self.get_namespace()}"
         self.worker_scheduling = "not started"  # set by the worker thread (common.real_time_priority)
+        self.cpu_latency = common.CpuLatencyRequest()  # held while active (cpu_dma_latency)
         self._init_figures()
         self._create_publishers(p)
         self.alarms = SlackAlarms(self._publish_alarm)
@@ -328,6 +329,7 @@ class Certifier(LifecycleNode):
         self.intake.accepting = True
         self._worker = threading.Thread(target=self._work, name="certifier-worker", daemon=True)
         self._worker.start()
+        self._hold_cpu_latency()
         self.active = True
         self.lifecycle_state = "active"
         self._activations += 1
@@ -360,7 +362,18 @@ class Certifier(LifecycleNode):
         self.lifecycle_state = "finalized"
         return TransitionCallbackReturn.SUCCESS
 
+    def _hold_cpu_latency(self) -> None:
+        """The PM QoS request of ``cpu_dma_latency`` while active (logged: refused as a warning)."""
+        wanted = self.params.cpu_dma_latency
+        state = self.cpu_latency.hold(wanted)
+        if wanted >= 0:
+            if self.cpu_latency.held:
+                self.get_logger().info(f"cpu_dma_latency: {state}")
+            else:
+                self.get_logger().warning(f"cpu_dma_latency: {state}")
+
     def _stop_worker(self) -> None:
+        self.cpu_latency.release()
         self.active = False
         if self.configured:
             self.lifecycle_state = "inactive"

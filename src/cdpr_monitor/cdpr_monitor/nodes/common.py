@@ -57,6 +57,7 @@ from .runtime import DEFAULT_EXECUTOR as DEFAULT_EXECUTOR
 from .runtime import EXECUTORS as EXECUTORS
 from .runtime import FLUSH_TIMEOUT as FLUSH_TIMEOUT
 from .runtime import START_ERRORS as START_ERRORS
+from .runtime import CpuLatencyRequest as CpuLatencyRequest
 from .runtime import StopSignals as StopSignals
 from .runtime import add_executor_argument as add_executor_argument
 from .runtime import flush_publishers as flush_publishers

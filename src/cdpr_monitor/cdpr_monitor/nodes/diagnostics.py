@@ -54,6 +54,7 @@ class CertifierFigures(Protocol):
     processing_max: float
     processing_sum: float
     worker_scheduling: str
+    cpu_latency: Any
 
     @property
     def last_status(self) -> int | None:
@@ -185,6 +186,7 @@ class CertifierDiagnostics:
             "winch_state_publishers": max(len(node.winch_publishers), node.count_publishers(node.winch_topic)),
             "last_fault": node.last_fault,
             "worker_scheduling": node.worker_scheduling,
+            "cpu_dma_latency": node.cpu_latency.state,
         })
         if node.configured:
             values.update(gaps=node.gaps, faults=node.faults)

@@ -13,6 +13,7 @@ import functools
 import io
 import os
 import signal
+import struct
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -135,6 +136,57 @@ def real_time_priority(priority: int) -> str:
         return (f"SCHED_OTHER (SCHED_FIFO {priority} refused: {err.strerror or err}; "
                 "grant CAP_SYS_NICE or an rtprio limit, or set thread_priority to 0)")
     return f"SCHED_FIFO {priority}"
+
+
+CPU_DMA_LATENCY = "/dev/cpu_dma_latency"
+
+
+class CpuLatencyRequest:
+    """A Linux PM QoS request on ``/dev/cpu_dma_latency`` (the kernel's PM QoS interface: a
+    32-bit latency in us written to the open file holds for as long as the file stays open, for
+    every CPU), as ``cyclictest`` makes one.  0 keeps idle CPUs in their polling state instead of
+    halting: on this kind of virtual machine (cpuidle ``haltpoll``, ``guest_halt_poll_ns=0``) a
+    halted vCPU costs the next wake-up of a 1 kHz stream its caches (docs/performance.md, "Live
+    costs twice offline").  :attr:`state` says what holds (or why nothing does)."""
+
+    def __init__(self) -> None:
+        self._fd: int | None = None
+        self.state = "not requested"
+
+    def hold(self, latency_us: int, path: str = CPU_DMA_LATENCY) -> str:
+        """Hold ``latency_us`` (< 0: release any request and hold none); returns :attr:`state`."""
+        self.release()
+        if latency_us < 0:
+            self.state = "not requested (cpu_dma_latency -1)"
+            return self.state
+        try:
+            fd = os.open(path, os.O_WRONLY)
+        except OSError as err:
+            self.state = (f"none ({path} {latency_us} us refused: {err.strerror or err}; needs write access to "
+                          f"{path}, or set cpu_dma_latency to -1)")
+            return self.state
+        try:
+            os.write(fd, struct.pack("i", latency_us))
+        except OSError as err:
+            os.close(fd)
+            self.state = f"none ({path} {latency_us} us refused: {err.strerror or err})"
+            return self.state
+        self._fd = fd
+        self.state = f"{latency_us} us held on {path}"
+        return self.state
+
+    def release(self) -> None:
+        """Close the request (the kernel drops it); idempotent."""
+        if self._fd is not None:
+            with contextlib.suppress(OSError):
+                os.close(self._fd)
+            self._fd = None
+            self.state = "released"
+
+    @property
+    def held(self) -> bool:
+        """Whether a request is held."""
+        return self._fd is not None
 
 
 def freeze_gc() -> None:
