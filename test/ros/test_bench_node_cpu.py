@@ -53,6 +53,20 @@ def test_rows_give_every_node_in_the_suite_order_and_the_cores() -> None:
     assert any("(j)" in p and "output standard" in p for p in parts)
 
 
+def test_a_run_with_losses_names_the_missing_sequences_and_the_probes_silence() -> None:
+    # 1.2 s without a reception between sequences 14 and 15
+    received = {k: 10.0 + 0.001 * k + (1.2 if k >= 15 else 0.0) for k in range(20) if k not in (3, 7, 8, 9)}
+    assert node_cpu.missing_ranges(received, 22) == [(3, 3), (7, 9), (20, 21)]
+    assert node_cpu.longest_silence(received, 0.0, 100.0) == pytest.approx(1.201)
+    assert node_cpu.longest_silence(received, 11.2185, 100.0) == 0.0  # (fewer than two in the window)
+    res = {**_fake("winch_state"), "unaccounted": 5, "missing": [(3, 3), (7, 9)], "cable_states_in_bag": 5000,
+           "probe_longest_silence_ms": 1200.0}
+    rows = {what: value for _, what, value in node_cpu.rows(res)}
+    assert rows["sequences the probe never received (first ranges); CableStates in the bag; the probe's longest "
+                "silence in the window"] == "3, 7-9; 5000; 1200 ms"
+    assert not any("never received" in what for _, what, _ in node_cpu.rows(_fake("winch_state")))
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("output", ["winch_state", "standard"])
 def test_every_node_of_the_live_suite_is_measured(output: str) -> None:

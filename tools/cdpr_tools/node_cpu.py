@@ -22,6 +22,7 @@ shared with other processes still make them somewhat higher than on a quiet one.
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import os
 import shutil
@@ -48,7 +49,7 @@ from .benchmarks import (
     stalls_during,
 )
 
-__all__ = ["NODES", "main", "node_cpu", "rows", "thread_cpu"]
+__all__ = ["NODES", "longest_silence", "main", "missing_ranges", "node_cpu", "rows", "thread_cpu"]
 
 WINCH_SIM = "import sys; from cdpr_monitor.nodes.winch_sim import main; sys.exit(main())"
 JOINT_INPUT = "import sys; from cdpr_monitor.nodes.joint_input import main; sys.exit(main())"
@@ -252,6 +253,7 @@ def node_cpu(duration: float = 5.0, output: str = "winch_state", rate: float = 1
     # sequence that never came as a WinchState) without a CableState
     top = max(published, max(run.probe.rx_wall, default=-1) + 1)
     unaccounted = top - sum(1 for s in run.probe.rx_wall if 0 <= s < top)
+    missing = missing_ranges(run.probe.rx_wall, top)
     return {
         "output": output, "simulated_seconds": duration, "rate": rate, "window_segments": n1 - n0,
         "window_wall_seconds": wall, "skipped": n0,
@@ -264,7 +266,10 @@ def node_cpu(duration: float = 5.0, output: str = "winch_state", rate: float = 1
         "all_cores": sum((cpu1[k] - cpu0[k]) for k in per) / wall if wall > 0 else float("nan"),
         "segments_per_second": (n1 - n0) / wall if wall > 0 else float("nan"),
         "winch_states_in_bag": published, "cable_states_received": received,
-        "unaccounted": unaccounted, "joint_states_in_bag": int(in_bag.get("/joint_states", 0)),
+        "unaccounted": unaccounted, "missing": missing[:MISSING_SHOWN],
+        "probe_longest_silence_ms": 1e3 * longest_silence(run.probe.rx_wall, t0, t1),
+        "cable_states_in_bag": int(in_bag.get("/cable_state", 0)),
+        "joint_states_in_bag": int(in_bag.get("/joint_states", 0)),
         "certifier_params": list(certifier_params),
         "winch_params": list(winch_params),
         "in_bag": in_bag, "worker_scheduling": diag.get("worker_scheduling", "?"),
@@ -275,6 +280,29 @@ def node_cpu(duration: float = 5.0, output: str = "winch_state", rate: float = 1
         "load_average": os.getloadavg()[0],
         "stop_notes": notes,
     }
+
+
+MISSING_SHOWN = 10  # missing ranges kept in a result
+
+
+def missing_ranges(received: dict[int, float], top: int) -> list[tuple[int, int]]:
+    """The runs ``(first, last)`` of sequence numbers in ``[0, top)`` not in ``received``."""
+    out: list[tuple[int, int]] = []
+    for k in range(top):
+        if k in received:
+            continue
+        if out and out[-1][1] == k - 1:
+            out[-1] = (out[-1][0], k)
+        else:
+            out.append((k, k))
+    return out
+
+
+def longest_silence(received: dict[int, float], t0: float, t1: float) -> float:
+    """The longest time (s) between two consecutive receptions (``time.monotonic()`` values of
+    ``received``) within ``[t0, t1]``: how long the probe took nothing (0 if fewer than two)."""
+    times = sorted(t for t in received.values() if t0 <= t <= t1)
+    return max((b - a for a, b in itertools.pairwise(times)), default=0.0)
 
 
 def command(output: str, duration: float) -> str:
@@ -307,6 +335,12 @@ def rows(res: dict[str, Any]) -> list[tuple[str, str, str]]:
                    "idle time)")))
     out.append((part, "unaccounted segments (sequences without a CableState; WinchStates in the bag, CableStates)",
                 f"{res['unaccounted']} ({res['winch_states_in_bag']}, {res['cable_states_received']})"))
+    if res.get("missing"):
+        out.append((part, "sequences the probe never received (first ranges); CableStates in the bag; the probe's "
+                    "longest silence in the window",
+                    ", ".join(f"{a}-{b}" if b > a else f"{a}" for a, b in res["missing"])
+                    + f"; {res.get('cable_states_in_bag', '?')}; "
+                    f"{res.get('probe_longest_silence_ms', float('nan')):.0f} ms"))
     if res.get("certifier_params"):
         out.append((part, "certifier parameters", " ".join(res["certifier_params"])))
     if res.get("winch_params"):
