@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import os
 import threading
+import time
 
 import pytest
 
@@ -65,6 +66,34 @@ def test_a_run_with_losses_names_the_missing_sequences_and_the_probes_silence() 
     assert rows["sequences the probe never received (first ranges); CableStates in the bag; the probe's longest "
                 "silence in the window"] == "3, 7-9; 5000; 1200 ms"
     assert not any("never received" in what for _, what, _ in node_cpu.rows(_fake("winch_state")))
+
+
+def test_the_probe_gets_the_cable_states_published_before_it_was_matched(rclpy_context) -> None:
+    """The certifier's cable_state publisher is TRANSIENT_LOCAL: a probe matched late (DDS
+    matches some time after the graph shows both) still gets what was published before."""
+    import rclpy
+
+    from cdpr_monitor.nodes import common
+    from cdpr_msgs.msg import CableState
+    from cdpr_tools.bench_nodes import Probe
+
+    pub_node = rclpy.create_node("early_certifier", context=rclpy_context)
+    pub = pub_node.create_publisher(CableState, common.TOPIC_CABLE_STATE, common.latched_qos(common.STREAM_DEPTH))
+    for k in range(5):
+        pub.publish(CableState(sequence=k))
+    probe = Probe(context=rclpy_context)
+    executor = common.make_executor("events", rclpy_context)
+    executor.add_node(probe)
+    try:
+        t_end = time.monotonic() + 60.0
+        while len(probe.rx_wall) < 5 and time.monotonic() < t_end:
+            executor.spin_once(timeout_sec=0.05)
+        assert sorted(probe.rx_wall) == [0, 1, 2, 3, 4]
+        assert probe.cable_state_writers == 1
+    finally:
+        executor.shutdown()
+        probe.destroy_node()
+        pub_node.destroy_node()
 
 
 @pytest.mark.slow

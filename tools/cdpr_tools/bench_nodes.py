@@ -32,7 +32,14 @@ class TimedWinchSim(WinchSim):
 
 class Probe(Node):
     """cable_state (the latency) and /diagnostics (the certifier's figures and publication
-    counts): what a probe adds to the machine's load is part of what it measures."""
+    counts): what a probe adds to the machine's load is part of what it measures.
+
+    Its cable_state subscription is TRANSIENT_LOCAL, as the certifier's publisher (the last
+    ``STREAM_DEPTH`` CableStates): DDS matches the certifier's writer to it some time after the
+    graph shows both, and the CableStates published in between would otherwise never reach it
+    (counted as unaccounted segments though the certifier published them).
+    :attr:`cable_state_writers` counts the publishers matched to it (a benchmark starts the winch
+    once the certifier's is)."""
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__("bench_probe", **kwargs)
@@ -41,12 +48,18 @@ class Probe(Node):
         self.counts: dict[str, int] = {}
         qos = common.stream_qos()
         # raw: the probe reads the sequence only (it shares the executor with the suite)
-        self.create_subscription(message_class(common.SUITE_TOPICS[common.TOPIC_CABLE_STATE]),
-                                 common.TOPIC_CABLE_STATE, self._on_state, qos, raw=True)
+        self._state_sub = self.create_subscription(
+            message_class(common.SUITE_TOPICS[common.TOPIC_CABLE_STATE]), common.TOPIC_CABLE_STATE, self._on_state,
+            common.latched_qos(common.STREAM_DEPTH), raw=True)
         self.create_subscription(DiagnosticArray, common.TOPIC_DIAGNOSTICS, self._on_diag, qos)
 
     def _on_state(self, data: bytes) -> None:
         self.rx_wall.setdefault(common.header_sequence(data), time.monotonic())
+
+    @property
+    def cable_state_writers(self) -> int:
+        """Publishers matched to the cable_state subscription now (DDS's count, no spinning)."""
+        return int(self._state_sub.get_publisher_count())
 
     def _on_diag(self, msg: DiagnosticArray) -> None:
         self.counts["/diagnostics"] = self.counts.get("/diagnostics", 0) + 1

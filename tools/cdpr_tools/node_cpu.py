@@ -127,8 +127,8 @@ class _Run:
         self.thread.start()
         # the cable_state readers (probe, recorder, extra) before the winch (it waits for the rest)
         readers = 2 + int(extra_subscriber)
-        _wait_until(lambda: self.probe.count_subscribers(common.TOPIC_CABLE_STATE) >= readers
-                    or self.exited() is not None, 120.0)
+        _wait_until(lambda: (self.probe.count_subscribers(common.TOPIC_CABLE_STATE) >= readers
+                             and self.probe.cable_state_writers >= 1) or self.exited() is not None, 120.0)
         self._start("winch_sim", [WINCH_SIM, "--ros-args", "-p", f"duration:={duration}", "-p", f"rate:={rate}",
                                   "-p", "max_in_flight:=0", "-p", f"output:={output}", "-p", "start_delay:=1.0",
                                   "-p", "exit_when_done:=false", "-p", "wait_for_recorder:=true",
