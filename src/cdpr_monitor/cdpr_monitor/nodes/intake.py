@@ -91,19 +91,19 @@ class Intake:
                     seq: int | None = header_sequence(data)
                 except (struct.error, IndexError):  # a hostile or broken message: no sequence
                     seq = None
-                run = self._run
-                if run is None and seq is not None:
-                    run = self._run = RefusedRun(seq, seq)
-                if run is None:
-                    run = RefusedRun(0, 0)  # (counted below, reported nowhere but the counters)
-                elif seq is not None:
-                    run.last = seq
+                if seq is not None:
+                    if self._run is None:
+                        self._run = RefusedRun(seq, seq)
+                    self._run.last = seq
+                run = self._run  # (None: a message without a sequence, and no run: the counters only)
                 if self.accepting:
-                    run.full += 1
                     self.dropped += 1
+                    if run is not None:
+                        run.full += 1
                 else:
-                    run.inactive += 1
                     self.inactive += 1
+                    if run is not None:
+                        run.inactive += 1
                 return
             before, self._run = self._run, None
             self.pending.append((data, t_rx, before))
