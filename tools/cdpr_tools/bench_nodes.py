@@ -39,7 +39,7 @@ class Probe(Node):
     graph shows both, and the CableStates published in between would otherwise never reach it
     (counted as unaccounted segments though the certifier published them).
     :attr:`cable_state_writers` counts the publishers matched to it (a benchmark starts the winch
-    once the certifier's is)."""
+    once the certifier's is: :meth:`ready_for`)."""
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__("bench_probe", **kwargs)
@@ -60,6 +60,11 @@ class Probe(Node):
     def cable_state_writers(self) -> int:
         """Publishers matched to the cable_state subscription now (DDS's count, no spinning)."""
         return int(self._state_sub.get_publisher_count())
+
+    def ready_for(self, readers: int) -> bool:
+        """Whether the graph shows ``readers`` cable_state subscriptions (this one included) and
+        DDS has matched a publisher (the certifier's) to this one: the winch may start."""
+        return self.count_subscribers(common.TOPIC_CABLE_STATE) >= readers and self.cable_state_writers >= 1
 
     def _on_diag(self, msg: DiagnosticArray) -> None:
         self.counts["/diagnostics"] = self.counts.get("/diagnostics", 0) + 1

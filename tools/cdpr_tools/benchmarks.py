@@ -447,9 +447,8 @@ class _SuiteRun:
             self.recorder = Recorder(context=self.context, parameter_overrides=[
                 Parameter("output", value=str(self.bag))])
         # the cable_state readers (probe, recorder, extra subscriber) discovered before the winch starts
-        _wait_until(lambda: (self.probe.count_subscribers(common.TOPIC_CABLE_STATE) >= readers
-                             and self.probe.cable_state_writers >= 1)
-                    or any(p.poll() is not None for p in self.procs.values()), 120.0)
+        _wait_until(lambda: self.probe.ready_for(readers) or any(p.poll() is not None for p in self.procs.values()),
+                    120.0)
         self.sim = TimedWinchSim(context=self.context, parameter_overrides=[
             Parameter("duration", value=float(duration)), Parameter("rate", value=float(rate)),
             Parameter("max_in_flight", value=0), Parameter("wait_for_subscribers", value=2),

@@ -127,8 +127,7 @@ class _Run:
         self.thread.start()
         # the cable_state readers (probe, recorder, extra) before the winch (it waits for the rest)
         readers = 2 + int(extra_subscriber)
-        _wait_until(lambda: (self.probe.count_subscribers(common.TOPIC_CABLE_STATE) >= readers
-                             and self.probe.cable_state_writers >= 1) or self.exited() is not None, 120.0)
+        _wait_until(lambda: self.probe.ready_for(readers) or self.exited() is not None, 120.0)
         self._start("winch_sim", [WINCH_SIM, "--ros-args", "-p", f"duration:={duration}", "-p", f"rate:={rate}",
                                   "-p", "max_in_flight:=0", "-p", f"output:={output}", "-p", "start_delay:=1.0",
                                   "-p", "exit_when_done:=false", "-p", "wait_for_recorder:=true",
@@ -252,8 +251,8 @@ def node_cpu(duration: float = 5.0, output: str = "winch_state", rate: float = 1
     # every sequence from 0 to the last one published (or given a CableState: a GAP of a
     # sequence that never came as a WinchState) without a CableState
     top = max(published, max(run.probe.rx_wall, default=-1) + 1)
-    unaccounted = top - sum(1 for s in run.probe.rx_wall if 0 <= s < top)
     missing = missing_ranges(run.probe.rx_wall, top)
+    unaccounted = sum(b - a + 1 for a, b in missing)
     return {
         "output": output, "simulated_seconds": duration, "rate": rate, "window_segments": n1 - n0,
         "window_wall_seconds": wall, "skipped": n0,
