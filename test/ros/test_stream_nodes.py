@@ -86,6 +86,17 @@ def states_of(listener: Listener, since: int) -> dict[int, list[CableState]]:
     return out
 
 
+def one_state_each(ctl: Controller, listener: Listener, msgs: list[Any]) -> dict[int, list[CableState]]:
+    """Publish ``msgs`` (sequences 0..) on ``ctl``'s publisher and wait for a CableState for each;
+    returns them by sequence, exactly one each (asserted)."""
+    for m in msgs:
+        ctl.pub.publish(m)
+    wait_for(lambda: len(listener.states) >= len(msgs), 120.0, "a state for every segment")
+    by_seq = states_of(listener, 0)
+    assert sorted(by_seq) == list(range(len(msgs))) and all(len(v) == 1 for v in by_seq.values())
+    return by_seq
+
+
 @pytest.mark.slow
 def test_restart_hostile_values_second_publisher_stall(suite: Suite, venv_dir: Path) -> None:
     listener = suite.add(Listener)
@@ -182,11 +193,7 @@ def test_overfull_queue_is_reported(suite: Suite, venv_dir: Path) -> None:
                  or proc.poll() is not None, 180.0, "the certifier process")
         assert proc.poll() is None, stop(proc)
         msgs = messages(0.4)
-        for m in msgs:
-            ctl.pub.publish(m)
-        wait_for(lambda: len(listener.states) >= len(msgs), 120.0, "a state for every segment")
-        by_seq = states_of(listener, 0)
-        assert sorted(by_seq) == list(range(len(msgs))) and all(len(v) == 1 for v in by_seq.values())
+        by_seq = one_state_each(ctl, listener, msgs)
         wait_for(lambda: any(int(v) > 0 for v in diag(listener, "segments_processed"))
                  and int(diag(listener, "segments_behind")[-1]) == 0, 60.0, "diagnostics caught up")
         dropped = max(int(v) for v in diag(listener, "segments_dropped"))
@@ -282,11 +289,7 @@ def test_worker_takes_the_winch_states_itself(suite: Suite) -> None:
         wait_for(lambda: ctl.pub.get_subscription_count() >= 1 and certifier.state_pub.get_subscription_count() >= 1,
                  120.0, "matching")
         msgs = messages(0.2)
-        for m in msgs:
-            ctl.pub.publish(m)
-        wait_for(lambda: len(listener.states) >= len(msgs), 120.0, "a state for every segment")
-        by_seq = states_of(listener, 0)
-        assert sorted(by_seq) == list(range(len(msgs))) and all(len(v) == 1 for v in by_seq.values())
+        by_seq = one_state_each(ctl, listener, msgs)
         assert all(v[0].status in (CableState.FEASIBLE, CableState.NEAR_TAUT) for v in by_seq.values())
         assert certifier.received == len(msgs) and certifier.idle
         worker = certifier._worker
